@@ -1,0 +1,93 @@
+cmake_minimum_required(VERSION 3.25)
+project(seegrasp VERSION 0.1.0 LANGUAGES C CXX
+        DESCRIPTION "Learned image-based visual servoing for arm-gripper synergy grasping")
+
+# Options are prefixed with the project name; tests, tools and benchmarks only when top-level.
+option(SEEGRASP_NATIVE "Compile for this machine's CPU (-march=native)" ON)
+option(SEEGRASP_BUILD_TESTS "Build the unit tests" ${PROJECT_IS_TOP_LEVEL})
+option(SEEGRASP_BUILD_BENCH "Build the Google Benchmark programs" ${PROJECT_IS_TOP_LEVEL})
+option(SEEGRASP_BUILD_CLI "Build the seegrasp command-line tool" ${PROJECT_IS_TOP_LEVEL})
+option(SEEGRASP_BUILD_EXAMPLES "Build the examples" ${PROJECT_IS_TOP_LEVEL})
+option(SEEGRASP_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(BUILD_SHARED_LIBS "Build shared libraries (keeps private dependencies private)" ON)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+# Installed binaries find the installed libraries without LD_LIBRARY_PATH.
+set(CMAKE_INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
+
+# All binaries of the build tree land side by side: build/seegrasp is the CLI.
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
+set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/lib)
+
+add_compile_options(-Wall -Wextra -Wpedantic)
+if(SEEGRASP_NATIVE)
+  add_compile_options(-march=native)
+endif()
+if(CMAKE_BUILD_TYPE STREQUAL "Release")
+  add_compile_options(-O3)
+endif()
+if(SEEGRASP_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+include(cmake/Dependencies.cmake)
+include(cmake/SeegraspModule.cmake)
+
+# The module graph (each folder under src/ is one library, seegrasp::<name>):
+#   core                          errors, atomic files, seeded RNG, progress
+#   nn       -> core              the Siamese AlexNet, forward/backward, optimisers, safetensors
+#   vision   -> core              iconic images, detections, colour segmentation (OpenCV)
+#   sim      -> core, vision      Panda URDF, Bullet world, kinematics, eye-in-hand camera
+#   expert   -> sim, vision       Eq. 2 / Eq. 3 demonstrations
+#   dataset  -> core              robomimic-layout HDF5 reader/writer
+#   train    -> nn, dataset       the trainer
+#   control  -> nn, vision        the integrator-facing controller (no Bullet, no HDF5)
+#   eval     -> control, expert, sim  closed-loop evaluation, metrics, plots
+foreach(module core nn vision sim expert dataset train control eval)
+  if(EXISTS ${PROJECT_SOURCE_DIR}/src/${module}/CMakeLists.txt)
+    add_subdirectory(src/${module})
+  endif()
+endforeach()
+
+if(SEEGRASP_BUILD_CLI)
+  add_subdirectory(src/cli)
+endif()
+
+if(SEEGRASP_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+
+if(SEEGRASP_BUILD_BENCH AND EXISTS ${PROJECT_SOURCE_DIR}/bench/CMakeLists.txt)
+  add_subdirectory(bench)
+endif()
+
+if(SEEGRASP_BUILD_EXAMPLES AND EXISTS ${PROJECT_SOURCE_DIR}/examples/CMakeLists.txt)
+  add_subdirectory(examples)
+endif()
+
+# Package config: find_package(seegrasp CONFIG REQUIRED) after cmake --install.
+install(DIRECTORY include/seegrasp DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(DIRECTORY data/ DESTINATION ${CMAKE_INSTALL_DATADIR}/seegrasp
+        FILES_MATCHING PATTERN "*.urdf" PATTERN "*.safetensors" PATTERN "*.json")
+install(EXPORT seegrasp-targets NAMESPACE seegrasp::
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/seegrasp)
+configure_package_config_file(cmake/seegrasp-config.cmake.in
+  ${PROJECT_BINARY_DIR}/seegrasp-config.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/seegrasp)
+write_basic_package_version_file(${PROJECT_BINARY_DIR}/seegrasp-config-version.cmake
+  COMPATIBILITY SameMinorVersion)
+install(FILES ${PROJECT_BINARY_DIR}/seegrasp-config.cmake
+              ${PROJECT_BINARY_DIR}/seegrasp-config-version.cmake
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/seegrasp)

@@ -1,0 +1,41 @@
+# seegrasp_add_module(<name> SOURCES ... [PUBLIC ...] [PRIVATE ...])
+#
+# Creates the library seegrasp_<name> with the alias seegrasp::<name>, exported as
+# seegrasp::<name> from the installed package. Headers live in include/seegrasp/<name>/.
+# PUBLIC lists what the module's public headers need; everything else goes in PRIVATE, so that a
+# program linking seegrasp::control never sees Bullet, urdfdom or HDF5.
+function(seegrasp_add_module name)
+  cmake_parse_arguments(arg "" "" "SOURCES;PUBLIC;PRIVATE" ${ARGN})
+  add_library(seegrasp_${name} ${arg_SOURCES})
+  add_library(seegrasp::${name} ALIAS seegrasp_${name})
+  set_target_properties(seegrasp_${name} PROPERTIES
+    EXPORT_NAME ${name}
+    OUTPUT_NAME seegrasp_${name}
+    VERSION ${PROJECT_VERSION}
+    SOVERSION ${PROJECT_VERSION_MAJOR})
+  target_include_directories(seegrasp_${name} PUBLIC
+    $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
+    $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+  target_link_libraries(seegrasp_${name} PUBLIC ${arg_PUBLIC} PRIVATE ${arg_PRIVATE})
+  install(TARGETS seegrasp_${name} EXPORT seegrasp-targets
+    LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+    ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+    RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+endfunction()
+
+# seegrasp_add_test(<name> SOURCES ... LIBS ... [LABELS ...])
+# One GoogleTest executable per unit; tests are discovered into ctest individually.
+function(seegrasp_add_test name)
+  cmake_parse_arguments(arg "" "TIMEOUT" "SOURCES;LIBS;LABELS" ${ARGN})
+  add_executable(${name} ${arg_SOURCES})
+  target_link_libraries(${name} PRIVATE ${arg_LIBS} GTest::gtest GTest::gtest_main)
+  target_compile_definitions(${name} PRIVATE
+    SEEGRASP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    SEEGRASP_BINARY_DIR="${PROJECT_BINARY_DIR}")
+  set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/tests)
+  if(NOT arg_TIMEOUT)
+    set(arg_TIMEOUT 300)
+  endif()
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
+    PROPERTIES TIMEOUT ${arg_TIMEOUT} LABELS "${arg_LABELS}")
+endfunction()

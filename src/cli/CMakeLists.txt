@@ -1,0 +1,30 @@
+# The seegrasp CLI. Each module's commands are compiled in only when the module exists.
+add_executable(seegrasp main.cpp)
+target_compile_definitions(seegrasp PRIVATE SEEGRASP_VERSION="${PROJECT_VERSION}")
+target_link_libraries(seegrasp PRIVATE CLI11::CLI11 nlohmann_json::nlohmann_json seegrasp::core)
+
+# <module>: <command files>
+set(seegrasp_cli_commands
+  "nn:predict.cpp;inspect_model.cpp"
+  "sim:render.cpp"
+  "expert:generate.cpp"
+  "dataset:inspect_dataset.cpp"
+  "train:train.cpp"
+  "eval:eval.cpp;demo.cpp"
+  "bench:bench.cpp")
+foreach(entry ${seegrasp_cli_commands})
+  string(REPLACE ":" ";" parts "${entry}")
+  list(GET parts 0 module)
+  list(REMOVE_AT parts 0)
+  if(TARGET seegrasp::${module})
+    target_link_libraries(seegrasp PRIVATE seegrasp::${module})
+    string(TOUPPER ${module} upper)
+    target_compile_definitions(seegrasp PRIVATE SEEGRASP_HAVE_${upper}=1)
+  endif()
+  foreach(file ${parts})
+    if((TARGET seegrasp::${module} OR module STREQUAL "bench") AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${file})
+      target_sources(seegrasp PRIVATE ${file})
+    endif()
+  endforeach()
+endforeach()
+install(TARGETS seegrasp RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -1,0 +1,3 @@
+seegrasp_add_test(core_test
+  SOURCES rng_test.cpp atomic_file_test.cpp
+  LIBS seegrasp::core)

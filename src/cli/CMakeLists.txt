@@ -1,5 +1,5 @@
 # The seegrasp CLI. Each module's commands are compiled in only when the module exists.
-add_executable(seegrasp main.cpp)
+add_executable(seegrasp main.cpp inspect.cpp)
 target_compile_definitions(seegrasp PRIVATE SEEGRASP_VERSION="${PROJECT_VERSION}")
 target_link_libraries(seegrasp PRIVATE CLI11::CLI11 nlohmann_json::nlohmann_json seegrasp::core)
 

@@ -54,7 +54,10 @@ include(cmake/SeegraspModule.cmake)
 #   train    -> nn, dataset       the trainer
 #   control  -> nn, vision        the integrator-facing controller (no Bullet, no HDF5)
 #   eval     -> control, expert, sim  closed-loop evaluation, metrics, plots
-foreach(module core nn vision sim expert dataset train control eval)
+set(SEEGRASP_ALL_MODULES core nn vision sim expert dataset train control eval)
+set(SEEGRASP_MODULES "${SEEGRASP_ALL_MODULES}" CACHE STRING
+    "Modules to build (a subset is handy while working on one; dependencies must be included)")
+foreach(module ${SEEGRASP_MODULES})
   if(EXISTS ${PROJECT_SOURCE_DIR}/src/${module}/CMakeLists.txt)
     add_subdirectory(src/${module})
   endif()

@@ -1,0 +1,79 @@
+#pragma once
+// The scripted expert of paper §4.2.2 — Eq. 2 (position quadratic in time, arriving at rest) and
+// Eq. 3 (gripper width linear in time) — written as a field over the relative pose, so that the
+// label of an image depends on what the camera sees and on nothing else.
+//
+// Why a field: the policy sees only the two images. Eq. 2 with a fixed duration gives two
+// different velocities at the same relative pose (a demonstration that started far away moves
+// faster than one that started close). A quadratic that arrives at rest with a fixed deceleration
+// a, p(t) = p* + (p0 - p*)(1 - t/T)^2 with T = sqrt(2 |p0 - p*| / a), moves in a straight line
+// with speed sqrt(2 a d) at distance d, whatever the start. Its time-to-go sqrt(2 d / a) is then
+// a function of d too, so a width that is linear in time-to-go is linear in time (Eq. 3).
+//
+// Two changes make the field usable in a 25 Hz closed loop, both documented in docs/expert.md:
+//   - the last millimetres use a proportional tail v = k d (k = final_gain); the pure square
+//     root has an infinite slope at d = 0 and would make a sampled loop chatter around the goal;
+//   - the gripper finishes closing where the tail begins (d_c = 2 a / k^2), and stays closed
+//     inside it, so the width at the goal does not depend on the last millimetre of error.
+//
+// Scale: a ball of radius 2R at twice the distance makes the same image as a ball of radius R,
+// so the field is expressed in distance x reference_radius / R. Labels agree on such pairs. In
+// physical terms a ball of radius R is approached with deceleration a x reference_radius / R and
+// the gripper closes over close_time x R / reference_radius.
+//
+// All vectors are in the camera (tool) frame, in metres and m/s.
+#include <Eigen/Core>
+
+namespace seegrasp::expert {
+
+struct ExpertFieldConfig {
+  double reference_radius = 0.025;  // m: the ball radius for which the numbers below hold
+  double deceleration = 0.3;        // m/s^2: a in Eq. 2
+  double final_gain = 16.0;         // 1/s: k of the proportional tail, < 2 / control period
+  double max_speed = 0.5;           // m/s: cap on the speed far from the goal
+  double close_time = 1.0;          // s: the gripper closes over this much time-to-go
+
+  // Throws ConfigError naming the field.
+  void validate() const;
+
+  // Distance (at the reference radius) below which the proportional tail applies, m.
+  double tail_distance() const { return 2.0 * deceleration / (final_gain * final_gain); }
+};
+
+struct ExpertCommand {
+  Eigen::Vector3d velocity = Eigen::Vector3d::Zero();  // m/s, camera frame
+  double width_fraction = 1.0;  // 1 = fully open (w_max), 0 = closed to the object (w_s)
+};
+
+// The expert's command for a camera that must move by `to_grasp` (camera frame, m: from the
+// camera's position to where the camera sits at the grasp pose) to grasp a ball of `radius` m.
+// Pure and deterministic. Throws ConfigError on a non-finite displacement or radius <= 0.
+ExpertCommand expert_command(const ExpertFieldConfig& config, const Eigen::Vector3d& to_grasp,
+                             double radius);
+
+// Speed of the field at scaled distance `d_ref` (m at the reference radius), m/s.
+double expert_speed(const ExpertFieldConfig& config, double d_ref);
+
+// Time-to-go of the quadratic phase at scaled distance `d_ref`, s: sqrt(2 d / a).
+double quadratic_time_to_go(const ExpertFieldConfig& config, double d_ref);
+
+// The gripper's width fraction at scaled distance `d_ref`.
+double expert_width_fraction(const ExpertFieldConfig& config, double d_ref);
+
+// The paper-literal expert (kept for comparison): Eq. 2 with a fixed duration T from the start,
+// and Eq. 3 over the whole duration. It violates "same image, same label": two demonstrations
+// passing the same pose at different times get different velocities. Stateful, by design.
+class PaperLiteralExpert {
+ public:
+  // `start_to_grasp`: displacement at t = 0 (camera frame, m); `duration`: T in s (> 0).
+  PaperLiteralExpert(const Eigen::Vector3d& start_to_grasp, double duration);
+  // Velocity and width at time t (s since the start); zero velocity, closed gripper after T.
+  ExpertCommand command(double t) const;
+  double duration() const { return duration_; }
+
+ private:
+  Eigen::Vector3d start_to_grasp_;
+  double duration_;
+};
+
+}  // namespace seegrasp::expert

@@ -1,0 +1,3 @@
+seegrasp_add_module(expert
+  SOURCES expert_field.cpp
+  PUBLIC seegrasp::core Eigen3::Eigen)

@@ -1,0 +1,69 @@
+#include "seegrasp/expert/expert_field.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "seegrasp/core/check.hpp"
+
+namespace seegrasp::expert {
+
+void ExpertFieldConfig::validate() const {
+  constexpr const char* where = "ExpertFieldConfig";
+  check::positive(where, "reference_radius", reference_radius);
+  check::positive(where, "deceleration", deceleration);
+  check::positive(where, "final_gain", final_gain);
+  check::positive(where, "max_speed", max_speed);
+  check::positive(where, "close_time", close_time);
+  // Beyond 2/period a sampled proportional loop diverges; 50/s is that bound at 25 Hz.
+  if (final_gain >= 50.0) check::fail(where, "final_gain", final_gain, "< 50 1/s (2 / 0.04 s)");
+}
+
+double expert_speed(const ExpertFieldConfig& config, double d_ref) {
+  const double d = std::max(d_ref, 0.0);
+  return std::min({config.max_speed, std::sqrt(2.0 * config.deceleration * d),
+                   config.final_gain * d});
+}
+
+double quadratic_time_to_go(const ExpertFieldConfig& config, double d_ref) {
+  return std::sqrt(2.0 * std::max(d_ref, 0.0) / config.deceleration);
+}
+
+double expert_width_fraction(const ExpertFieldConfig& config, double d_ref) {
+  const double end = quadratic_time_to_go(config, config.tail_distance());
+  const double t = quadratic_time_to_go(config, d_ref);
+  return std::clamp((t - end) / config.close_time, 0.0, 1.0);
+}
+
+ExpertCommand expert_command(const ExpertFieldConfig& config, const Eigen::Vector3d& to_grasp,
+                             double radius) {
+  if (!to_grasp.allFinite()) {
+    throw ConfigError("expert_command: to_grasp is not finite: expected a finite displacement");
+  }
+  check::positive("expert_command", "radius", radius);
+  const double d = to_grasp.norm();
+  const double d_ref = d * config.reference_radius / radius;
+  ExpertCommand command;
+  command.width_fraction = expert_width_fraction(config, d_ref);
+  if (d > 0.0) command.velocity = to_grasp * (expert_speed(config, d_ref) / d);
+  return command;
+}
+
+PaperLiteralExpert::PaperLiteralExpert(const Eigen::Vector3d& start_to_grasp, double duration)
+    : start_to_grasp_(start_to_grasp), duration_(duration) {
+  if (!start_to_grasp.allFinite()) {
+    throw ConfigError("PaperLiteralExpert: start_to_grasp is not finite");
+  }
+  check::positive("PaperLiteralExpert", "duration", duration);
+}
+
+ExpertCommand PaperLiteralExpert::command(double t) const {
+  // p(t) = p* + (p0 - p*)(1 - t/T)^2, so the remaining displacement is (p* - p0)(1 - t/T)^2 and
+  // the velocity is 2 (p* - p0)(1 - t/T) / T.
+  ExpertCommand command;
+  const double s = std::clamp(1.0 - t / duration_, 0.0, 1.0);
+  command.velocity = start_to_grasp_ * (2.0 * s / duration_);
+  command.width_fraction = s;  // Eq. 3: linear in time over the whole demonstration
+  return command;
+}
+
+}  // namespace seegrasp::expert

@@ -1,0 +1,155 @@
+#include "seegrasp/expert/expert_field.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <vector>
+
+#include "seegrasp/core/error.hpp"
+
+namespace seegrasp::expert {
+namespace {
+
+struct Sample {
+  double t, d, speed, width;
+};
+
+// Integrates the field with a fine step (1 ms) from a start displacement, at radius R.
+std::vector<Sample> integrate(const ExpertFieldConfig& config, Eigen::Vector3d to_grasp,
+                              double radius, double duration) {
+  const double dt = 1e-3;
+  std::vector<Sample> samples;
+  for (double t = 0; t < duration; t += dt) {
+    const ExpertCommand c = expert_command(config, to_grasp, radius);
+    samples.push_back({t, to_grasp.norm(), c.velocity.norm(), c.width_fraction});
+    to_grasp -= c.velocity * dt;
+  }
+  return samples;
+}
+
+TEST(ExpertField, SpeedIsZeroAtTheGoalAndGrowsWithDistance) {
+  const ExpertFieldConfig config;
+  EXPECT_EQ(expert_speed(config, 0.0), 0.0);
+  double previous = 0.0;
+  const double cap_distance = config.max_speed * config.max_speed / (2 * config.deceleration);
+  for (double d = 1e-4; d < cap_distance; d *= 1.3) {
+    const double v = expert_speed(config, d);
+    EXPECT_GT(v, previous);
+    previous = v;
+  }
+  EXPECT_DOUBLE_EQ(expert_speed(config, 10.0), config.max_speed);
+}
+
+TEST(ExpertField, TheSpeedProfileIsContinuousWhereTheTailBegins) {
+  const ExpertFieldConfig config;
+  const double dc = config.tail_distance();
+  EXPECT_NEAR(expert_speed(config, dc * (1 - 1e-9)), expert_speed(config, dc * (1 + 1e-9)), 1e-9);
+  EXPECT_NEAR(expert_speed(config, dc), std::sqrt(2 * config.deceleration * dc), 1e-12);
+}
+
+TEST(ExpertField, VelocityPointsAtTheGraspPose) {
+  const ExpertFieldConfig config;
+  const Eigen::Vector3d to_grasp(0.05, -0.02, 0.2);
+  const ExpertCommand c = expert_command(config, to_grasp, 0.03);
+  EXPECT_NEAR(c.velocity.normalized().dot(to_grasp.normalized()), 1.0, 1e-12);
+}
+
+TEST(ExpertField, PositionIsQuadraticInTimeAndArrivesAtRest) {
+  // Eq. 2: in the deceleration phase d(t) = a (T - t)^2 / 2, so sqrt(d) falls linearly in time.
+  ExpertFieldConfig config;
+  config.max_speed = 10.0;  // no cap: the whole approach is the quadratic phase plus the tail
+  const double radius = config.reference_radius;
+  const auto samples = integrate(config, Eigen::Vector3d(0.1, 0.05, 0.25), radius, 4.0);
+  const double T = quadratic_time_to_go(config, samples.front().d);
+  for (const auto& s : samples) {
+    if (s.d < 3 * config.tail_distance()) break;
+    const double expected = 0.5 * config.deceleration * (T - s.t) * (T - s.t);
+    EXPECT_NEAR(s.d, expected, 2e-3 * samples.front().d) << "t=" << s.t;
+  }
+  EXPECT_LT(samples.back().d, 1e-6);
+  EXPECT_LT(samples.back().speed, 1e-5);
+}
+
+TEST(ExpertField, WidthClosesLinearlyInTimeToTheObjectWidth) {
+  // Eq. 3: while the gripper closes, the width fraction falls at a constant rate: 1/close_time at
+  // the reference radius, (reference_radius / R) / close_time for a ball of radius R.
+  const ExpertFieldConfig config;
+  const double radius = 0.03;
+  const double rate_expected = config.reference_radius / radius / config.close_time;
+  const auto samples = integrate(config, Eigen::Vector3d(0.0, 0.1, 0.3), radius, 6.0);
+  int closing = 0;
+  for (std::size_t i = 1; i < samples.size(); ++i) {
+    if (samples[i].width > 0.02 && samples[i].width < 0.98) {
+      const double rate = (samples[i - 1].width - samples[i].width) / 1e-3;
+      EXPECT_NEAR(rate, rate_expected, 0.02 * rate_expected) << "t=" << samples[i].t;
+      ++closing;
+    }
+  }
+  EXPECT_GT(closing, 500);
+  EXPECT_EQ(samples.front().width, 1.0);
+  EXPECT_EQ(samples.back().width, 0.0);
+}
+
+TEST(ExpertField, TheGripperIsClosedInsideTheTail) {
+  const ExpertFieldConfig config;
+  EXPECT_EQ(expert_width_fraction(config, config.tail_distance()), 0.0);
+  EXPECT_EQ(expert_width_fraction(config, 0.0), 0.0);
+  EXPECT_GT(expert_width_fraction(config, 2 * config.tail_distance()), 0.0);
+  EXPECT_EQ(expert_width_fraction(config, 1.0), 1.0);
+}
+
+TEST(ExpertField, ABallTwiceAsLargeAtTwiceTheDistanceGetsTheSameLabel) {
+  const ExpertFieldConfig config;
+  const Eigen::Vector3d to_grasp(0.03, -0.01, 0.12);
+  for (double scale : {0.5, 1.5, 2.0}) {
+    const ExpertCommand a = expert_command(config, to_grasp, 0.025);
+    const ExpertCommand b = expert_command(config, to_grasp * scale, 0.025 * scale);
+    EXPECT_NEAR((a.velocity - b.velocity).norm(), 0.0, 1e-12);
+    EXPECT_NEAR(a.width_fraction, b.width_fraction, 1e-12);
+  }
+}
+
+TEST(ExpertField, LabelsOneMillimetreApartDifferByLessThanTwoPercentOfTheRange) {
+  // The label invariant's tolerance (issue 4) holds for the field itself at the smallest radius,
+  // where its gain is highest, for a label range of +-0.5 m/s.
+  const ExpertFieldConfig config;
+  const double range = 2 * 0.5;
+  Eigen::Vector3d worst = Eigen::Vector3d::Zero();
+  for (double x = -0.004; x <= 0.004; x += 0.0005) {
+    const Eigen::Vector3d p(x, 0.0, 0.0);
+    const Eigen::Vector3d q = p + Eigen::Vector3d(0.0, 0.0, 0.001);
+    const auto a = expert_command(config, p, config.reference_radius);
+    const auto b = expert_command(config, q, config.reference_radius);
+    worst = worst.cwiseMax((a.velocity - b.velocity).cwiseAbs());
+  }
+  EXPECT_LT(worst.maxCoeff(), 0.02 * range);
+}
+
+TEST(ExpertField, RejectsBadInput) {
+  const ExpertFieldConfig config;
+  EXPECT_THROW(expert_command(config, Eigen::Vector3d(NAN, 0, 0), 0.03), ConfigError);
+  EXPECT_THROW(expert_command(config, Eigen::Vector3d(0, 0, 0.1), 0.0), ConfigError);
+  EXPECT_THROW(expert_command(config, Eigen::Vector3d(0, 0, 0.1), -0.03), ConfigError);
+  ExpertFieldConfig bad;
+  bad.final_gain = 60.0;
+  EXPECT_THROW(bad.validate(), ConfigError);
+  bad = ExpertFieldConfig{};
+  bad.deceleration = NAN;
+  EXPECT_THROW(bad.validate(), ConfigError);
+  EXPECT_NO_THROW(ExpertFieldConfig{}.validate());
+}
+
+TEST(PaperLiteralExpert, GivesDifferentLabelsAtTheSamePose) {
+  // Documents why paper-literal violates "same image, same label": two fixed-duration
+  // demonstrations that pass the same pose do so with different velocities.
+  const Eigen::Vector3d far(0.0, 0.0, 0.30), near(0.0, 0.0, 0.15);
+  const PaperLiteralExpert a(far, 3.0), b(near, 3.0);
+  // a reaches 0.15 m to go when (1 - t/T)^2 = 0.5.
+  const double ta = 3.0 * (1.0 - std::sqrt(0.5));
+  const double va = a.command(ta).velocity.norm();
+  const double vb = b.command(0.0).velocity.norm();
+  EXPECT_GT(std::abs(va - vb), 0.01);
+}
+
+}  // namespace
+}  // namespace seegrasp::expert

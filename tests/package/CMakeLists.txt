@@ -1,0 +1,26 @@
+# Installs the build tree into a scratch prefix and builds tests/package/app against it.
+set(prefix ${PROJECT_BINARY_DIR}/package-test/prefix)
+set(app_build ${PROJECT_BINARY_DIR}/package-test/app)
+set(consumer_modules core)
+foreach(m nn control)
+  if(TARGET seegrasp::${m})
+    list(APPEND consumer_modules ${m})
+  endif()
+endforeach()
+string(REPLACE ";" "\\;" consumer_modules_arg "${consumer_modules}")
+add_test(NAME package_install
+  COMMAND ${CMAKE_COMMAND} --install ${PROJECT_BINARY_DIR} --prefix ${prefix})
+add_test(NAME package_find_package_consumer_builds
+  COMMAND ${CMAKE_COMMAND} -E env --unset=CMAKE_PREFIX_PATH
+          ${CMAKE_COMMAND} -S ${CMAKE_CURRENT_SOURCE_DIR}/app -B ${app_build}
+          -DCMAKE_PREFIX_PATH=${prefix} -DSEEGRASP_CONSUMER_MODULES=${consumer_modules_arg})
+add_test(NAME package_consumer_compiles
+  COMMAND ${CMAKE_COMMAND} --build ${app_build})
+add_test(NAME package_consumer_runs COMMAND ${app_build}/consumer)
+set_tests_properties(package_install PROPERTIES FIXTURES_SETUP package_prefix)
+set_tests_properties(package_find_package_consumer_builds PROPERTIES
+  FIXTURES_REQUIRED package_prefix FIXTURES_SETUP package_configured)
+set_tests_properties(package_consumer_compiles PROPERTIES
+  FIXTURES_REQUIRED package_configured FIXTURES_SETUP package_built)
+set_tests_properties(package_consumer_runs PROPERTIES FIXTURES_REQUIRED package_built
+  PASS_REGULAR_EXPRESSION "rng [0-9]+")

@@ -34,11 +34,20 @@ struct DTypeEntry {
 };
 
 constexpr std::array<DTypeEntry, 15> kDTypes = {{
-    {DType::BOOL, "BOOL", 1},  {DType::U8, "U8", 1},   {DType::I8, "I8", 1},
-    {DType::I16, "I16", 2},    {DType::U16, "U16", 2}, {DType::F16, "F16", 2},
-    {DType::BF16, "BF16", 2},  {DType::I32, "I32", 4}, {DType::U32, "U32", 4},
-    {DType::F32, "F32", 4},    {DType::F64, "F64", 8}, {DType::I64, "I64", 8},
-    {DType::U64, "U64", 8},    {DType::F8_E5M2, "F8_E5M2", 1},
+    {DType::BOOL, "BOOL", 1},
+    {DType::U8, "U8", 1},
+    {DType::I8, "I8", 1},
+    {DType::I16, "I16", 2},
+    {DType::U16, "U16", 2},
+    {DType::F16, "F16", 2},
+    {DType::BF16, "BF16", 2},
+    {DType::I32, "I32", 4},
+    {DType::U32, "U32", 4},
+    {DType::F32, "F32", 4},
+    {DType::F64, "F64", 8},
+    {DType::I64, "I64", 8},
+    {DType::U64, "U64", 8},
+    {DType::F8_E5M2, "F8_E5M2", 1},
     {DType::F8_E4M3, "F8_E4M3", 1},
 }};
 
@@ -46,8 +55,7 @@ const DTypeEntry& entry_of(DType dtype) {
   for (const auto& entry : kDTypes) {
     if (entry.dtype == dtype) return entry;
   }
-  throw ConfigError("safetensors: invalid DType value " +
-                    std::to_string(static_cast<int>(dtype)));
+  throw ConfigError("safetensors: invalid DType value " + std::to_string(static_cast<int>(dtype)));
 }
 
 std::optional<DType> dtype_from_name(std::string_view name) {
@@ -202,8 +210,8 @@ class HeaderParser final : public nlohmann::json_sax<nlohmann::json> {
         if (field_ == Field::kDtype) {
           const auto dtype = dtype_from_name(value);
           if (!dtype) {
-            tensor_fail("unknown dtype " + shown(value) + " (expected one of " +
-                        all_dtype_names() + ")");
+            tensor_fail("unknown dtype " + shown(value) + " (expected one of " + all_dtype_names() +
+                        ")");
           }
           tensor_.dtype = *dtype;
           state_ = State::kTensor;
@@ -331,7 +339,8 @@ class HeaderParser final : public nlohmann::json_sax<nlohmann::json> {
                    const nlohmann::detail::exception& error) override {
     // nlohmann's text: "[json.exception.parse_error.101] parse error at line 1, column 7: ...".
     std::string what = error.what();
-    if (const auto bracket = what.find("] "); what.rfind("[json.", 0) == 0 && bracket != what.npos) {
+    if (const auto bracket = what.find("] ");
+        what.rfind("[json.", 0) == 0 && bracket != what.npos) {
       what.erase(0, bracket + 2);
     }
     constexpr std::size_t kMaxShown = 300;
@@ -341,8 +350,8 @@ class HeaderParser final : public nlohmann::json_sax<nlohmann::json> {
       what.resize(cut);
       what += "...";
     }
-    fail(source_, "header is not valid JSON (byte " + std::to_string(position) + " of the header): " +
-                      what);
+    fail(source_,
+         "header is not valid JSON (byte " + std::to_string(position) + " of the header): " + what);
   }
 
  private:
@@ -563,12 +572,12 @@ std::string make_header(std::span<const TensorToWrite> tensors,
                   " cannot be written (expected F32 or BF16)");
     }
     const auto count = checked_element_count(tensor.shape);
-    if (!count) config_fail(label + ": element count of shape " + shape_text(tensor.shape) +
-                            " overflows 64 bits");
+    if (!count)
+      config_fail(label + ": element count of shape " + shape_text(tensor.shape) +
+                  " overflows 64 bits");
     if (*count != tensor.data.size()) {
-      config_fail(label + ": data has " + std::to_string(tensor.data.size()) +
-                  " values, shape " + shape_text(tensor.shape) + " needs " +
-                  std::to_string(*count));
+      config_fail(label + ": data has " + std::to_string(tensor.data.size()) + " values, shape " +
+                  shape_text(tensor.shape) + " needs " + std::to_string(*count));
     }
     const std::uint64_t bytes = *count * dtype_size(tensor.dtype);  // <= data.size() * 4
     auto& entry = root[tensor.name] = nlohmann::ordered_json::object();
@@ -583,7 +592,8 @@ std::string make_header(std::span<const TensorToWrite> tensors,
 }
 
 // Emits the file's bytes in pieces to `sink`, converting BF16 in bounded chunks.
-void emit(std::span<const TensorToWrite> tensors, const std::map<std::string, std::string>& metadata,
+void emit(std::span<const TensorToWrite> tensors,
+          const std::map<std::string, std::string>& metadata,
           const std::function<void(const char*, std::size_t)>& sink) {
   const std::string header = make_header(tensors, metadata);
   const std::uint64_t n = header.size();
@@ -715,10 +725,11 @@ Header parse_header(std::string_view json, std::uint64_t buffer_bytes, std::stri
     previous = &tensor;
   }
   if (covered != buffer_bytes) {
-    fail(source, std::to_string(buffer_bytes - covered) +
-                     " trailing bytes in the buffer are not covered by any tensor (tensors end at " +
-                     std::to_string(covered) + ", the buffer is " + std::to_string(buffer_bytes) +
-                     " bytes)");
+    fail(source,
+         std::to_string(buffer_bytes - covered) +
+             " trailing bytes in the buffer are not covered by any tensor (tensors end at " +
+             std::to_string(covered) + ", the buffer is " + std::to_string(buffer_bytes) +
+             " bytes)");
   }
   return header;
 }

@@ -1,1 +1,18 @@
 seegrasp_add_test(nn_safetensors_test SOURCES safetensors_test.cpp LIBS seegrasp::nn)
+
+# libFuzzer target for the safetensors parser (issue 8). Configure with clang and
+# -DSEEGRASP_FUZZ=ON; the parser's source is compiled into the target itself so that it carries
+# the fuzzer's coverage instrumentation.
+option(SEEGRASP_FUZZ "Build the libFuzzer targets (needs clang)" OFF)
+if(SEEGRASP_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "SEEGRASP_FUZZ needs clang: configure with -DCMAKE_CXX_COMPILER=clang++")
+  endif()
+  add_executable(fuzz_safetensors fuzz_safetensors.cpp ${PROJECT_SOURCE_DIR}/src/nn/safetensors.cpp)
+  target_compile_options(fuzz_safetensors PRIVATE -fsanitize=fuzzer,address,undefined)
+  target_link_options(fuzz_safetensors PRIVATE -fsanitize=fuzzer,address,undefined)
+  target_link_libraries(fuzz_safetensors PRIVATE seegrasp::core nlohmann_json::nlohmann_json)
+endif()
+
+# The network (issue 2): kernels, whole network, model files, inference, optimisers, parity.
+seegrasp_add_test(nn_layers_test SOURCES layers_test.cpp LIBS seegrasp::nn)

@@ -72,8 +72,8 @@ std::string f32_bytes(std::initializer_list<float> values) {
 
 // A fresh folder under the build tree for files the tests write.
 fs::path scratch_dir(const std::string& name) {
-  const fs::path dir =
-      fs::path(SEEGRASP_BINARY_DIR) / "test-scratch" / ("safetensors-" + std::to_string(::getpid())) / name;
+  const fs::path dir = fs::path(SEEGRASP_BINARY_DIR) / "test-scratch" /
+                       ("safetensors-" + std::to_string(::getpid())) / name;
   fs::remove_all(dir);
   fs::create_directories(dir);
   return dir;
@@ -211,8 +211,8 @@ TEST(SafetensorsReader, HasThirtyDistinctRejectionRules) {
 // ------------------------------------------------------------------------------ finer points
 
 TEST(SafetensorsReader, RefusesEveryNonIntegerShapeEntry) {
-  for (const std::string entry : {"-1", "1.5", "2.0", "1e2", "18446744073709551616", "\"2\"", "null",
-                                  "true", "[2]", "{}"}) {
+  for (const std::string entry :
+       {"-1", "1.5", "2.0", "1e2", "18446744073709551616", "\"2\"", "null", "true", "[2]", "{}"}) {
     SCOPED_TRACE(entry);
     const std::string message = rejection(one(replaced(kTensorA, "[2]", "[1," + entry + "]")));
     EXPECT_NE(message.find("shape[1] must be a non-negative integer"), std::string::npos)
@@ -230,11 +230,11 @@ TEST(SafetensorsReader, ParsesTheLargestUnsigned64BitIntegerExactly) {
 TEST(SafetensorsReader, FoldsElementCountLeftToRightAsTheReference) {
   // [2^63, 2^63, 0] overflows before the 0 is reached; [0, 2^63, 2^63] never does.
   const std::string big = "9223372036854775808";
-  const std::string overflow = rejection(
-      make_file(R"({"a":{"dtype":"U8","shape":[)" + big + "," + big + R"(,0],"data_offsets":[0,0]}})"));
+  const std::string overflow = rejection(make_file(R"({"a":{"dtype":"U8","shape":[)" + big + "," +
+                                                   big + R"(,0],"data_offsets":[0,0]}})"));
   EXPECT_NE(overflow.find("overflows 64 bits"), std::string::npos) << overflow;
-  const st::Header ok = parse_string(
-      make_file(R"({"a":{"dtype":"U8","shape":[0,)" + big + "," + big + R"(],"data_offsets":[0,0]}})"));
+  const st::Header ok = parse_string(make_file(R"({"a":{"dtype":"U8","shape":[0,)" + big + "," +
+                                               big + R"(],"data_offsets":[0,0]}})"));
   ASSERT_EQ(ok.tensors.size(), 1u);
   EXPECT_EQ(ok.tensors[0].element_count(), 0u);
 }
@@ -249,9 +249,9 @@ TEST(SafetensorsReader, ByteOverflowNamesDtypeAndElementCount) {
 }
 
 TEST(SafetensorsReader, RejectsMalformedUtf8Sequences) {
-  for (const std::string& bad : {std::string("\xC0\xAF"), std::string("\xED\xA0\x80"),
-                                std::string("\xF4\x90\x80\x80"), std::string("\xE2\x82"),
-                                std::string("\x80"), std::string("\xF8\x88\x80\x80\x80")}) {
+  for (const std::string& bad :
+       {std::string("\xC0\xAF"), std::string("\xED\xA0\x80"), std::string("\xF4\x90\x80\x80"),
+        std::string("\xE2\x82"), std::string("\x80"), std::string("\xF8\x88\x80\x80\x80")}) {
     const std::string message = rejection(make_file("{\"" + bad + "\":{}}"));
     EXPECT_NE(message.find("header is not valid UTF-8"), std::string::npos) << message;
   }
@@ -297,12 +297,11 @@ TEST(SafetensorsReader, EscapesControlCharactersInNames) {
 TEST(SafetensorsReader, AcceptsWhatTheReferenceAccepts) {
   // Out-of-order entries, a scalar, zero-size tensors sharing an offset, non-ASCII names,
   // F8 dtypes, metadata anywhere in the object.
-  const std::string json =
-      R"({"z":{"dtype":"F32","shape":[0,5],"data_offsets":[8,8]},)"
-      R"("caf\u00e9":{"dtype":"I64","shape":[],"data_offsets":[0,8]},)"
-      R"("__metadata__":{"format":"pt","":""},)"
-      R"("y":{"dtype":"BF16","shape":[0],"data_offsets":[8,8]},)"
-      R"("ñ":{"dtype":"F8_E4M3","shape":[2,1],"data_offsets":[8,10]}})";
+  const std::string json = R"({"z":{"dtype":"F32","shape":[0,5],"data_offsets":[8,8]},)"
+                           R"("caf\u00e9":{"dtype":"I64","shape":[],"data_offsets":[0,8]},)"
+                           R"("__metadata__":{"format":"pt","":""},)"
+                           R"("y":{"dtype":"BF16","shape":[0],"data_offsets":[8,8]},)"
+                           R"("ñ":{"dtype":"F8_E4M3","shape":[2,1],"data_offsets":[8,10]}})";
   const st::Header header = parse_string(make_file(json, std::string(10, '\0')));
   ASSERT_EQ(header.tensors.size(), 4u);
   EXPECT_EQ(header.tensors[0].name, "caf\xC3\xA9");
@@ -349,13 +348,14 @@ TEST(SafetensorsReader, SurvivesEverySingleByteMutationOfAValidFile) {
   // A miniature fuzzer: each byte replaced by values that matter to the grammar. Each result must
   // be accepted or refused with FormatError, never crash (run under ASan in the sanitizer build).
   const std::vector<float> w = {1, 2, 3, 4};
-  const std::vector<st::TensorToWrite> tensors = {{.name = "w", .shape = {2, 2}, .data = w},
-                                                  {.name = "v", .shape = {}, .data = std::span(w).first(1)}};
+  const std::vector<st::TensorToWrite> tensors = {
+      {.name = "w", .shape = {2, 2}, .data = w},
+      {.name = "v", .shape = {}, .data = std::span(w).first(1)}};
   const std::string file = st::serialize(tensors, {{"k", "v"}});
   std::size_t accepted = 0, refused = 0;
   for (std::size_t i = 0; i < file.size(); ++i) {
-    for (const char value : {'\0', '\xff', '{', '}', '[', ']', '"', ',', ':', '0', '9', '-', ' ',
-                             '\x80', 'e', '.'}) {
+    for (const char value :
+         {'\0', '\xff', '{', '}', '[', ']', '"', ',', ':', '0', '9', '-', ' ', '\x80', 'e', '.'}) {
       std::string mutated = file;
       mutated[i] = value;
       try {
@@ -415,7 +415,8 @@ TEST(SafetensorsConversion, Bf16RoundsToNearestEvenOnRandomAndSpecialValues) {
   std::vector<std::uint32_t> patterns = {0x3F808000u, 0x3F818000u, 0x3F807FFFu, 0x3F808001u,
                                          0x7F7FFFFFu, 0xFF7FFFFFu, 0x7F7F8000u, 0x00008000u,
                                          0x00018000u, 0x80000000u, 0x7F800000u, 0xFF800000u};
-  for (int i = 0; i < 2'000'000; ++i) patterns.push_back(static_cast<std::uint32_t>(rng.next_u64()));
+  for (int i = 0; i < 2'000'000; ++i)
+    patterns.push_back(static_cast<std::uint32_t>(rng.next_u64()));
   for (const std::uint32_t p : patterns) {
     const float value = std::bit_cast<float>(p);
     const std::uint16_t got = st::f32_to_bf16(value);
@@ -426,8 +427,8 @@ TEST(SafetensorsConversion, Bf16RoundsToNearestEvenOnRandomAndSpecialValues) {
     ASSERT_EQ(got, bf16_reference(value)) << std::hex << p;
     ASSERT_EQ(bits_of(st::bf16_to_f32(got)), static_cast<std::uint32_t>(got) << 16);
   }
-  EXPECT_EQ(st::f32_to_bf16(1.0f + 0x1p-8f), 0x3F80);        // tie, even below
-  EXPECT_EQ(st::f32_to_bf16(1.0f + 3 * 0x1p-8f), 0x3F82);    // tie, even above
+  EXPECT_EQ(st::f32_to_bf16(1.0f + 0x1p-8f), 0x3F80);                     // tie, even below
+  EXPECT_EQ(st::f32_to_bf16(1.0f + 3 * 0x1p-8f), 0x3F82);                 // tie, even above
   EXPECT_EQ(st::f32_to_bf16(std::bit_cast<float>(0x7F7FFFFFu)), 0x7F80);  // FLT_MAX -> inf
   EXPECT_EQ(st::f32_to_bf16(std::bit_cast<float>(0x7F800001u)) & 0x7FC0, 0x7FC0);  // quiet NaN
 }
@@ -510,11 +511,12 @@ TEST(SafetensorsRoundTrip, ProducesTheReferenceWritersBytes) {
   // The reference writer's output for one F32 tensor "attn.0" [1,2,3] = 0..5 (its JSON is exactly
   // 64 bytes, so no padding), and for an empty file ("{}" + 6 spaces).
   const std::vector<float> data = {0, 1, 2, 3, 4, 5};
-  const std::vector<st::TensorToWrite> tensors = {{.name = "attn.0", .shape = {1, 2, 3}, .data = data}};
-  const std::string expected_json = R"({"attn.0":{"dtype":"F32","shape":[1,2,3],"data_offsets":[0,24]}})";
+  const std::vector<st::TensorToWrite> tensors = {
+      {.name = "attn.0", .shape = {1, 2, 3}, .data = data}};
+  const std::string expected_json =
+      R"({"attn.0":{"dtype":"F32","shape":[1,2,3],"data_offsets":[0,24]}})";
   ASSERT_EQ(expected_json.size(), 64u);
-  EXPECT_EQ(st::serialize(tensors, {}),
-            make_file(expected_json, f32_bytes({0, 1, 2, 3, 4, 5})));
+  EXPECT_EQ(st::serialize(tensors, {}), make_file(expected_json, f32_bytes({0, 1, 2, 3, 4, 5})));
   EXPECT_EQ(st::serialize({}, {}), make_file("{}      "));
   EXPECT_EQ(st::serialize({}, {{"framework", "pt"}}),
             make_file(R"({"__metadata__":{"framework":"pt"}}     )"));
@@ -531,9 +533,10 @@ TEST(SafetensorsSerialize, RefusesBadTensorsWithConfigError) {
     }
     return std::string("accepted");
   };
-  EXPECT_NE(message({{.name = "a", .shape = {6}, .data = six}, {.name = "a", .shape = {6}, .data = six}})
-                .find("tensor \"a\" is given twice"),
-            std::string::npos);
+  EXPECT_NE(
+      message({{.name = "a", .shape = {6}, .data = six}, {.name = "a", .shape = {6}, .data = six}})
+          .find("tensor \"a\" is given twice"),
+      std::string::npos);
   EXPECT_NE(message({{.name = "a", .shape = {2, 2}, .data = six}})
                 .find("data has 6 values, shape [2,2] needs 4"),
             std::string::npos);
@@ -626,16 +629,15 @@ TEST(SafetensorsReader, KeepsReadingTheFileItOpenedWhenItIsReplaced) {
   const fs::path path = scratch_dir("replaced") / "m.safetensors";
   st::write(path, single("w", {8}, first), {});
   const st::Reader reader = st::Reader::open(path);
-  const st::Reader copy = reader;  // copies share the open file
+  const st::Reader copy = reader;                 // copies share the open file
   st::write(path, single("w", {8}, second), {});  // atomic rename over it
   EXPECT_EQ(copy.read_f32("w"), first);
   EXPECT_EQ(st::Reader::open(path).read_f32("w"), second);
 }
 
 TEST(SafetensorsReader, RefusesReadsOfTheWrongDtypeSizeOrName) {
-  const std::string json =
-      R"({"i":{"dtype":"I32","shape":[2],"data_offsets":[0,8]},)"
-      R"("f":{"dtype":"F32","shape":[2],"data_offsets":[8,16]}})";
+  const std::string json = R"({"i":{"dtype":"I32","shape":[2],"data_offsets":[0,8]},)"
+                           R"("f":{"dtype":"F32","shape":[2],"data_offsets":[8,16]}})";
   const fs::path path = scratch_dir("wrong-read") / "m.safetensors";
   write_bytes(path, make_file(json, std::string(16, '\0')));
   const st::Reader reader = st::Reader::open(path);
@@ -650,12 +652,16 @@ TEST(SafetensorsReader, RefusesReadsOfTheWrongDtypeSizeOrName) {
   EXPECT_NE(message([&] { reader.read_f32("i"); }).find("I32, which cannot be read as float32"),
             std::string::npos);
   std::vector<float> three(3);
-  EXPECT_NE(message([&] { reader.read_f32(*reader.header().find("f"), three); })
-                .find("has 2 elements (shape [2]), but the output holds 3"),
+  EXPECT_NE(message([&] {
+              reader.read_f32(*reader.header().find("f"), three);
+            }).find("has 2 elements (shape [2]), but the output holds 3"),
             std::string::npos);
-  EXPECT_NE(message([&] { reader.read_f32("g"); }).find("no tensor \"g\" in the file (it has 2 tensors: i, f)"),
+  EXPECT_NE(message([&] {
+              reader.read_f32("g");
+            }).find("no tensor \"g\" in the file (it has 2 tensors: i, f)"),
             std::string::npos);
-  st::TensorInfo foreign{.name = "f", .dtype = st::DType::F32, .shape = {2}, .begin = 16, .end = 24};
+  st::TensorInfo foreign{
+      .name = "f", .dtype = st::DType::F32, .shape = {2}, .begin = 16, .end = 24};
   std::vector<float> two(2);
   EXPECT_NE(message([&] { reader.read_f32(foreign, two); }).find("do not describe this file"),
             std::string::npos);
@@ -704,7 +710,8 @@ std::vector<std::uint32_t> hex_values(const std::string& csv) {
   std::vector<std::uint32_t> out;
   std::istringstream in(csv);
   std::string item;
-  while (std::getline(in, item, ',')) out.push_back(static_cast<std::uint32_t>(std::stoul(item, nullptr, 16)));
+  while (std::getline(in, item, ','))
+    out.push_back(static_cast<std::uint32_t>(std::stoul(item, nullptr, 16)));
   return out;
 }
 
@@ -740,8 +747,8 @@ TEST(SafetensorsTorchFixture, ReadsAFileLaidOutByPyTorchWithTorchsValues) {
       continue;
     }
     const std::vector<float> got = reader.read_f32(e.name);
-    const std::vector<std::uint32_t> want = e.values == "none" ? std::vector<std::uint32_t>{}
-                                                               : hex_values(e.values);
+    const std::vector<std::uint32_t> want =
+        e.values == "none" ? std::vector<std::uint32_t>{} : hex_values(e.values);
     ASSERT_EQ(got.size(), want.size());
     for (std::size_t i = 0; i < got.size(); ++i) {
       expect_same_float(bits_of(got[i]), want[i], e.name + "[" + std::to_string(i) + "]");
@@ -787,9 +794,9 @@ TEST(SafetensorsInterop, AnIndependentPythonReaderReadsOurFiles) {
   const fs::path file = dir / "ours.safetensors";
   const fs::path out = dir / "listing.txt";
   st::write(file, tensors, metadata);
-  const std::string command = "PYTHONIOENCODING=utf-8 " + std::string(python) + " " + SEEGRASP_SOURCE_DIR +
-                              "/tools/make_safetensors_fixture.py read '" + file.string() +
-                              "' > '" + out.string() + "'";
+  const std::string command = "PYTHONIOENCODING=utf-8 " + std::string(python) + " " +
+                              SEEGRASP_SOURCE_DIR + "/tools/make_safetensors_fixture.py read '" +
+                              file.string() + "' > '" + out.string() + "'";
   const int rc = std::system(command.c_str());
   if (rc != 0) {
     // numpy missing is a skip; anything else (the reader refused our file) is a failure.
@@ -814,9 +821,10 @@ TEST(SafetensorsInterop, AnIndependentPythonReaderReadsOurFiles) {
     const auto values = hex_values(read.values);
     ASSERT_EQ(values.size(), written.data.size());
     for (std::size_t i = 0; i < values.size(); ++i) {
-      const std::uint32_t expected = written.dtype == st::DType::BF16
-                                         ? static_cast<std::uint32_t>(st::f32_to_bf16(written.data[i])) << 16
-                                         : bits_of(written.data[i]);
+      const std::uint32_t expected =
+          written.dtype == st::DType::BF16
+              ? static_cast<std::uint32_t>(st::f32_to_bf16(written.data[i])) << 16
+              : bits_of(written.data[i]);
       expect_same_float(values[i], expected, std::to_string(i));
     }
   }

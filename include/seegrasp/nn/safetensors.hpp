@@ -34,17 +34,33 @@ namespace seegrasp::nn::safetensors {
 
 // The reference implementation's dtypes. F8_* are accepted in headers (the reference does) but
 // cannot be read as float32 here.
-enum class DType { BOOL, U8, I8, I16, U16, F16, BF16, I32, U32, F32, F64, I64, U64, F8_E5M2, F8_E4M3 };
+enum class DType {
+  BOOL,
+  U8,
+  I8,
+  I16,
+  U16,
+  F16,
+  BF16,
+  I32,
+  U32,
+  F32,
+  F64,
+  I64,
+  U64,
+  F8_E5M2,
+  F8_E4M3
+};
 
-std::string_view dtype_name(DType dtype);   // "F32", ...
-std::size_t dtype_size(DType dtype);        // bytes per element
+std::string_view dtype_name(DType dtype);  // "F32", ...
+std::size_t dtype_size(DType dtype);       // bytes per element
 
 struct TensorInfo {
   std::string name;
   DType dtype = DType::F32;
   std::vector<std::uint64_t> shape;  // row-major (PyTorch) order; [] is a scalar (1 element)
-  std::uint64_t begin = 0;  // byte offset into the buffer
-  std::uint64_t end = 0;    // one past the last byte
+  std::uint64_t begin = 0;           // byte offset into the buffer
+  std::uint64_t end = 0;             // one past the last byte
   // Product of `shape` (1 for a scalar). Never overflows for a TensorInfo from parse_header();
   // throws FormatError naming the tensor if a hand-made shape overflows 64 bits.
   std::uint64_t element_count() const;
@@ -52,7 +68,7 @@ struct TensorInfo {
 
 struct Header {
   std::map<std::string, std::string> metadata;
-  std::vector<TensorInfo> tensors;  // sorted by (begin, end), ties by name
+  std::vector<TensorInfo> tensors;                      // sorted by (begin, end), ties by name
   const TensorInfo* find(std::string_view name) const;  // nullptr if absent
 };
 

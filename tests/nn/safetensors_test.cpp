@@ -70,10 +70,26 @@ std::string f32_bytes(std::initializer_list<float> values) {
   return out;
 }
 
+fs::path scratch_root() {
+  return fs::path(SEEGRASP_BINARY_DIR) / "test-scratch" /
+         ("safetensors-" + std::to_string(::getpid()));
+}
+
+// Removes this process's scratch files when the run ends (a failed run's are removed too; rerun a
+// single test with --gtest_filter to look at its files before teardown).
+class ScratchCleanup : public testing::Environment {
+ public:
+  void TearDown() override {
+    std::error_code ec;
+    fs::remove_all(scratch_root(), ec);
+  }
+};
+const testing::Environment* const kScratchCleanup =
+    testing::AddGlobalTestEnvironment(new ScratchCleanup);
+
 // A fresh folder under the build tree for files the tests write.
 fs::path scratch_dir(const std::string& name) {
-  const fs::path dir = fs::path(SEEGRASP_BINARY_DIR) / "test-scratch" /
-                       ("safetensors-" + std::to_string(::getpid())) / name;
+  const fs::path dir = scratch_root() / name;
   fs::remove_all(dir);
   fs::create_directories(dir);
   return dir;

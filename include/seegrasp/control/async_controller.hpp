@@ -1,0 +1,85 @@
+#pragma once
+// Runs a Controller on its own thread as camera frames arrive, so that a 1 kHz robot loop can
+// read the newest command without ever waiting for the network.
+//
+//   camera thread:   async.submit(Observation::from_mask(mask), capture_time_s);
+//   worker thread:   (inside) tick(newest observation, capture-time difference) -> publish
+//   1 kHz loop:      Command c = async.latest();   // wait-free: one atomic load, no lock
+//
+// Frames that arrive while a tick runs are not queued: the newest replaces the waiting one
+// (counted in dropped()), so latency never builds up. dt is the difference of the capture times
+// of the frames ticked (the first frame, and the first after a stale spell, use config.period);
+// a capture time that goes backwards is a Fault tick. When no frame arrives for stale_after
+// seconds (if > 0), the worker ticks without one every period (status Fault, "no camera frame"),
+// so the published command ramps to zero with the configured limits; the next frame resumes.
+//
+// Threading: submit(), reset(), stop() and the statistics may be called from any thread;
+// latest() from exactly ONE thread (the real-time loop: it is a single-reader mailbox,
+// latest_value.hpp). submit() takes a mutex shared only with the worker, never with latest().
+#include <atomic>
+#include <condition_variable>
+#include <cstdint>
+#include <mutex>
+#include <thread>
+
+#include "seegrasp/control/command.hpp"
+#include "seegrasp/control/controller.hpp"
+#include "seegrasp/control/latest_value.hpp"
+#include "seegrasp/control/observation.hpp"
+
+namespace seegrasp::control {
+
+class AsyncController {
+ public:
+  // Takes the controller and starts the worker. Throws std::system_error if the thread cannot
+  // be started.
+  explicit AsyncController(Controller controller);
+  // Stops and joins the worker.
+  ~AsyncController();
+  AsyncController(const AsyncController&) = delete;
+  AsyncController& operator=(const AsyncController&) = delete;
+
+  // Hands over the newest observation and the time its frame was captured (s, a monotonic
+  // clock). Never throws; does not wait for the tick.
+  void submit(Observation observation, double capture_time_s);
+
+  // The newest command: sequence 0 and NoTarget before the first tick. Wait-free, allocates
+  // nothing, never throws. One reader thread only.
+  Command latest() { return mailbox_.read(); }
+
+  // Asks the worker to reset the controller (Controller::reset) before its next tick; frames
+  // submitted before the call are discarded. Returns at once.
+  void reset();
+
+  // Stops the worker and waits for it (idempotent). latest() keeps returning the last command;
+  // submit() does nothing afterwards.
+  void stop();
+
+  std::uint64_t ticks() const { return ticks_.load(std::memory_order_relaxed); }
+  std::uint64_t dropped() const { return dropped_.load(std::memory_order_relaxed); }
+  // Duration of the last tick and the longest one, s (the network's latency as run here).
+  double last_tick_seconds() const { return last_tick_s_.load(std::memory_order_relaxed); }
+  double max_tick_seconds() const { return max_tick_s_.load(std::memory_order_relaxed); }
+
+ private:
+  void run();
+
+  Controller controller_;
+  LatestValue<Command> mailbox_;
+
+  std::mutex mutex_;  // guards the fields below it, up to the atomics
+  std::condition_variable wake_;
+  Observation pending_;
+  double pending_time_ = 0.0;
+  bool has_pending_ = false;
+  bool reset_requested_ = false;
+  bool stopping_ = false;
+
+  std::atomic<std::uint64_t> ticks_{0};
+  std::atomic<std::uint64_t> dropped_{0};
+  std::atomic<double> last_tick_s_{0.0};
+  std::atomic<double> max_tick_s_{0.0};
+  std::thread worker_;  // last: starts after everything above exists
+};
+
+}  // namespace seegrasp::control

@@ -1,0 +1,58 @@
+#pragma once
+// The limits and settings of the controller, shared by the 25 Hz Controller, the 1 kHz
+// CommandFilter and the AsyncController.
+//
+// Units: SI throughout (m, m/s, m/s^2, m/s^3, s). Velocities and accelerations are those of the
+// tool (camera) frame's origin; the limits are on the Euclidean norm of the 3-vector (whole-vector
+// saturation keeps the direction), so they hold in any frame.
+//
+// Why these defaults. The Franka Panda's Cartesian translation limits are 1.7 m/s, 13 m/s^2 and
+// 6500 m/s^3; they are what the robot refuses, not what a servo should use next to a person, and
+// the 6500 m/s^3 jerk bound only guards 1 ms discontinuities. We stay well inside them:
+//   max_speed 0.25 m/s   ISO 10218-1's "reduced speed" for collaborative work; ~15% of 1.7.
+//                        The scripted expert is faster far from the object (up to ~0.4 m/s),
+//                        so far away the learned field is saturated; near the object, where
+//                        precision matters, it is not (the paper's last centimetres run at a
+//                        few cm/s).
+//   max_accel 2 m/s^2    ~15% of 13; stops from max_speed in ~0.15 s and ~2 cm.
+//   max_jerk 50 m/s^3    <1% of 6500; reaches max_accel in 0.04 s, one 25 Hz period, so the
+//                        1 kHz stage can smooth every 25 Hz step within one period.
+//   stop_speed 0.025 m/s paper §5.5: 1 mm per 25 Hz period.
+//   max_width 0.08 m     the Franka Hand's opening; max_width_speed 0.1 m/s its usual speed.
+//   stale_after 0.2 s    five 25 Hz periods: a camera frame or two may be late, not five.
+//   object_width 0.05 m  the 50 mm reference ball; set it for each object (docs/integration.md).
+#include <string>
+
+namespace seegrasp::control {
+
+struct ControllerConfig {
+  double max_speed = 0.25;       // m/s, > 0: whole-vector saturation (direction kept)
+  double max_accel = 2.0;        // m/s^2, > 0: on the norm of the acceleration vector
+  double max_jerk = 50.0;        // m/s^3, > 0: on the norm of the jerk vector
+  // m/s, >= 0 and < max_speed: a network speed below this latches Converged (paper §5.5,
+  // 0.025 = 1 mm per 25 Hz tick). 0 disables convergence (run to standstill, the paper's
+  // precision protocol).
+  double stop_speed = 0.025;
+  double object_width = 0.05;    // m, w_s in [0, max_width]: what the gripper closes to
+  double max_width = 0.08;       // m, > 0: the gripper's full opening (Franka Hand 0.08)
+  double max_width_speed = 0.1;  // m/s, > 0: rate limit of the commanded width
+  // s, 0 (disabled) or > period: a command older than this ramps to zero in the CommandFilter
+  // and the AsyncController; they resume when a new command arrives.
+  double stale_after = 0.2;
+  // s, > 0: the nominal control period (25 Hz). The CommandFilter interpolates over it; a tick
+  // whose dt is unusable (<= 0, NaN, inf) integrates its ramp to zero with it instead.
+  double period = 0.04;
+  // OpenMP threads for the network's forward pass, in [1, 256]: 1 leaves the other cores to the
+  // robot's real-time loop.
+  int inference_threads = 1;
+
+  // Throws ConfigError (a std::invalid_argument) naming the field, its value and the allowed
+  // range: "ControllerConfig.max_speed = nan: expected a finite number > 0". Catches the classic
+  // mistake of a NaN limit that silently disables a clamp.
+  void validate() const;
+
+  // One line "max_speed=0.25 max_accel=2 ..." for logs and saved run settings.
+  std::string to_string() const;
+};
+
+}  // namespace seegrasp::control

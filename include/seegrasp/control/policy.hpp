@@ -1,0 +1,38 @@
+#pragma once
+// What the Controller needs from a policy: an iconic image in, four raw outputs out. The
+// network-backed policy (Controller::load) is the one integrators use; the interface lets tests,
+// baselines and other learned models run through the same limiter chain and status logic.
+#include <array>
+#include <opencv2/core.hpp>
+#include <string>
+
+#include "seegrasp/nn/label_normalization.hpp"
+#include "seegrasp/vision/iconic.hpp"
+
+namespace seegrasp::control {
+
+class Policy {
+ public:
+  virtual ~Policy() = default;
+
+  // The iconic image this policy takes (side in px, 1 or 3 equal channels). Constant.
+  virtual vision::IconicConfig input() const = 0;
+
+  // How raw outputs map back to [vx, vy, vz] in m/s (tool frame) and the normalised width
+  // (1 = open at max_width, 0 = closed to object_width). Constant.
+  virtual nn::LabelNormalization label_normalization() const = 0;
+
+  // Sets the target image: CV_8UC(input().channels), input().size square, 0 = black, 255 =
+  // white. May allocate. Throws ConfigError for an image of the wrong type or size.
+  virtual void set_target(const cv::Mat& target) = 0;
+
+  // Raw outputs [vx, vy, vz, width] (normalised; nominally in [0, 1]) for the current image, of
+  // the same type as the target's. Called from the control tick: must allocate nothing after
+  // the first call. May throw; the Controller reports that as a Fault and never rethrows.
+  virtual std::array<float, 4> predict(const cv::Mat& current) = 0;
+
+  // A short description for logs, e.g. the model file's name.
+  virtual std::string describe() const = 0;
+};
+
+}  // namespace seegrasp::control

@@ -1,0 +1,102 @@
+#include "seegrasp/control/command_filter.hpp"
+
+#include <Eigen/LU>
+
+#include <algorithm>
+#include <cmath>
+
+namespace seegrasp::control {
+
+namespace {
+
+// libfranka's cycle; used to integrate a ramp to zero when the given dt is unusable.
+constexpr double kFallbackDt = 1e-3;
+constexpr double kOrthonormalTolerance = 1e-3;
+
+MotionLimits limits_of(const ControllerConfig& config) {
+  config.validate();
+  return MotionLimits{config.max_speed, config.max_accel, config.max_jerk};
+}
+
+bool is_rotation(const Eigen::Matrix3d& r) {
+  if (!r.allFinite()) return false;
+  const Eigen::Matrix3d residual = r.transpose() * r - Eigen::Matrix3d::Identity();
+  // A reflection (det -1) is orthonormal too but would mirror the motion.
+  return residual.cwiseAbs().maxCoeff() <= kOrthonormalTolerance && r.determinant() > 0.0;
+}
+
+}  // namespace
+
+CommandFilter::CommandFilter(const ControllerConfig& config)
+    : config_(config), limiter_(limits_of(config)), width_(config.max_width) {
+  output_.gripper_width = width_;
+}
+
+void CommandFilter::reset() {
+  limiter_.reset();
+  output_ = FilteredCommand{};
+  output_.gripper_width = width_ = config_.max_width;
+  sequence_ = 0;
+  now_ = received_at_ = ramp_elapsed_ = 0.0;
+  ramp_from_.setZero();
+  ramp_to_.setZero();
+}
+
+FilteredCommand CommandFilter::update(const Command& latest, const Eigen::Matrix3d& base_R_tool,
+                                      double dt) {
+  // libfranka's first call of a motion has a zero period: nothing has elapsed, hold.
+  if (dt == 0.0) return output_;
+  const bool dt_ok = dt > 0.0 && std::isfinite(dt);
+  const double h = dt_ok ? dt : kFallbackDt;
+  now_ += h;
+
+  const bool rotation_ok = is_rotation(base_R_tool);
+  if (rotation_ok) last_rotation_ = base_R_tool;
+  const bool command_ok = latest.linear_velocity.allFinite() && std::isfinite(latest.gripper_width);
+
+  if (latest.sequence != 0 && latest.sequence != sequence_ && command_ok) {
+    // A new command: ramp from what is being sent (in the tool frame) to it, so neither a late
+    // command nor a resumed one makes the target jump.
+    sequence_ = latest.sequence;
+    received_at_ = now_;
+    ramp_from_ = last_rotation_.transpose() * limiter_.velocity();
+    ramp_to_ = latest.linear_velocity;
+    ramp_elapsed_ = 0.0;
+  }
+  if (command_ok) width_ = latest.gripper_width;
+
+  Status status = latest.status;
+  const char* reason = latest.reason;
+  Eigen::Vector3d target = Eigen::Vector3d::Zero();
+  if (!dt_ok) {
+    status = Status::Fault;
+    reason = "time step not finite or negative";
+  } else if (!command_ok) {
+    status = Status::Fault;
+    reason = "command not finite";
+  } else if (sequence_ == 0) {
+    status = Status::NoTarget;
+    reason = "no command yet";
+  } else if (config_.stale_after > 0.0 && now_ - received_at_ > config_.stale_after) {
+    status = Status::Fault;
+    reason = "stale command";
+  } else if (!rotation_ok) {
+    status = Status::Fault;
+    reason = "rotation not finite or not orthonormal";
+  } else {
+    ramp_elapsed_ += h;
+    const double s = std::min(1.0, ramp_elapsed_ / config_.period);
+    target = base_R_tool * (ramp_from_ + s * (ramp_to_ - ramp_from_));
+  }
+
+  const LimitResult result = limiter_.step(target, h);
+  output_.linear_velocity = limiter_.velocity();
+  output_.gripper_width = width_;
+  output_.status = status;
+  output_.reason = reason;
+  output_.limited = result != LimitResult::Reached;
+  output_.at_rest = limiter_.at_rest();
+  return output_;
+}
+
+}  // namespace seegrasp::control

@@ -1,0 +1,240 @@
+#include "seegrasp/control/controller.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+#include "seegrasp/control/motion_limiter.hpp"
+#include "seegrasp/core/error.hpp"
+#include "seegrasp/vision/target_image.hpp"
+
+namespace seegrasp::control {
+
+namespace {
+
+constexpr const char* kBadDt = "dt not finite or <= 0";
+
+// What an observation gave this tick, before the limiter.
+struct Evaluation {
+  Status status = Status::Fault;
+  const char* reason = "";
+  Eigen::Vector3d velocity = Eigen::Vector3d::Zero();  // m/s, tool frame, unsaturated
+  double width_fraction = 1.0;                         // n in [0, 1]
+};
+
+const char* no_detection_reason(vision::DetectionStatus status) {
+  switch (status) {
+    case vision::DetectionStatus::Empty: return "no detection: empty";
+    case vision::DetectionStatus::TooSmall: return "no detection: disc too small";
+    case vision::DetectionStatus::OutOfView: return "no detection: out of view";
+    default: return "invalid detection";
+  }
+}
+
+// Copies an iconic image into the policy's buffer, converting between 1 and 3 equal channels.
+// A plain loop: cv::cvtColor may use scratch memory, and the tick must not allocate.
+void copy_iconic(const cv::Mat& from, cv::Mat& to) {
+  if (from.channels() == to.channels()) {
+    from.copyTo(to);
+    return;
+  }
+  for (int r = 0; r < from.rows; ++r) {
+    const std::uint8_t* in = from.ptr<std::uint8_t>(r);
+    std::uint8_t* out = to.ptr<std::uint8_t>(r);
+    if (from.channels() == 1) {
+      for (int c = 0; c < from.cols; ++c) out[3 * c] = out[3 * c + 1] = out[3 * c + 2] = in[c];
+    } else {
+      for (int c = 0; c < from.cols; ++c) {
+        out[c] = static_cast<std::uint8_t>((in[3 * c] + in[3 * c + 1] + in[3 * c + 2] + 1) / 3);
+      }
+    }
+  }
+}
+
+}  // namespace
+
+struct Controller::Impl {
+  ControllerConfig config;
+  std::unique_ptr<Policy> policy;
+  vision::IconicConfig iconic;
+  nn::LabelNormalization normalization;
+  MotionLimiter limiter;
+  cv::Mat input;  // the policy's current image, drawn into in place
+  double width = 0.0;
+  bool converged = false;
+  std::uint64_t sequence = 0;
+
+  Impl(std::unique_ptr<Policy> p, const ControllerConfig& c)
+      : config(c),
+        policy(std::move(p)),
+        limiter(MotionLimits{c.max_speed, c.max_accel, c.max_jerk}),
+        width(c.max_width) {}
+
+  // Draws `observation` into `input`; returns the reason it could not (nullptr when it could) and
+  // sets `fault` when that is bad data rather than no detection.
+  const char* render(const Observation& observation, bool& fault) {
+    fault = false;
+    switch (observation.kind()) {
+      case Observation::Kind::None:
+        return observation.reason();
+      case Observation::Kind::Invalid:
+        fault = true;
+        return observation.reason();
+      case Observation::Kind::Circle: {
+        const vision::Detection d = vision::render_iconic_from_circle(
+            observation.circle(), observation.source_size(), iconic, input);
+        if (d.detected()) return nullptr;
+        fault = d.status == vision::DetectionStatus::InvalidInput;
+        return no_detection_reason(d.status);
+      }
+      case Observation::Kind::Iconic: {
+        const cv::Mat& image = observation.iconic();
+        if (image.rows != iconic.size || image.cols != iconic.size) {
+          fault = true;
+          return "iconic image is not the model's input size";
+        }
+        copy_iconic(image, input);
+        return nullptr;
+      }
+    }
+    fault = true;
+    return "unknown observation";
+  }
+
+  Evaluation evaluate(const Observation& observation) {
+    Evaluation e;
+    try {
+      bool fault = false;
+      if (const char* why = render(observation, fault)) {
+        e.status = fault ? Status::Fault : Status::NoTarget;
+        e.reason = why;
+        return e;
+      }
+      const std::array<float, 4> raw = policy->predict(input);
+      for (float x : raw) {
+        if (!std::isfinite(x)) {
+          e.reason = "non-finite network output";
+          return e;
+        }
+      }
+      const std::array<double, 4> physical = normalization.to_physical(raw);
+      e.velocity = Eigen::Vector3d(physical[0], physical[1], physical[2]);
+      if (!e.velocity.allFinite() || !std::isfinite(physical[3])) {
+        e.reason = "non-finite network output";
+        return e;
+      }
+      // A network slightly outside its training range must not open past max_width or close
+      // past object_width.
+      e.width_fraction = std::clamp(physical[3], 0.0, 1.0);
+      e.status = Status::Approaching;
+      e.reason = "following the network";
+    } catch (...) {
+      e = Evaluation{};
+      e.reason = "policy failed";
+    }
+    return e;
+  }
+};
+
+Controller::Controller(std::unique_ptr<Policy> policy, const ControllerConfig& config) {
+  config.validate();
+  if (!policy) throw ConfigError("Controller: policy is null: expected a policy");
+  impl_ = std::make_unique<Impl>(std::move(policy), config);
+  impl_->iconic = impl_->policy->input();
+  impl_->iconic.validate();
+  impl_->normalization = impl_->policy->label_normalization();
+  impl_->normalization.validate();
+  // The buffers are made here, at their final size, so that no tick has to.
+  impl_->input = cv::Mat::zeros(impl_->iconic.size, impl_->iconic.size,
+                                CV_MAKETYPE(CV_8U, impl_->iconic.channels));
+  cv::Mat target;
+  vision::render_target_image(impl_->iconic, vision::TargetImageConfig{}, target);
+  impl_->policy->set_target(target);
+}
+
+Controller::~Controller() = default;
+Controller::Controller(Controller&&) noexcept = default;
+Controller& Controller::operator=(Controller&&) noexcept = default;
+
+void Controller::set_target(const Observation& target) {
+  if (!impl_) throw ConfigError("Controller::set_target: controller moved from");
+  cv::Mat image = cv::Mat::zeros(impl_->input.size(), impl_->input.type());
+  std::swap(image, impl_->input);  // render() draws into `input`; keep the tick's buffer intact
+  bool fault = false;
+  const char* why = impl_->render(target, fault);
+  std::swap(image, impl_->input);
+  if (why) {
+    std::ostringstream out;
+    out << "Controller::set_target: the target observation is not usable (" << why
+        << "): expected a detection inside the image";
+    throw ConfigError(out.str());
+  }
+  impl_->policy->set_target(image);
+}
+
+Command Controller::tick(const Observation& current, double dt) {
+  Command command;
+  if (!impl_) {
+    command.status = Status::Fault;
+    command.reason = "controller moved from";
+    return command;
+  }
+  Impl& s = *impl_;
+  const ControllerConfig& c = s.config;
+  const bool dt_ok = dt > 0.0 && std::isfinite(dt);
+  const double h = dt_ok ? dt : c.period;
+
+  Eigen::Vector3d target = Eigen::Vector3d::Zero();
+  double width_target = s.width;  // hold unless told otherwise
+  if (s.converged) {
+    // Latched: the observation no longer matters, the network is not even run.
+    command.status = dt_ok ? Status::Converged : Status::Fault;
+    command.reason = dt_ok ? "converged: stopping and closing" : kBadDt;
+    width_target = c.object_width;
+  } else if (!dt_ok) {
+    command.status = Status::Fault;
+    command.reason = kBadDt;
+  } else {
+    Evaluation e = s.evaluate(current);
+    command.status = e.status;
+    command.reason = e.reason;
+    if (e.status == Status::Approaching) {
+      saturate(e.velocity, c.max_speed);
+      // Paper §5.5: below 1 mm per tick the arm stops and the gripper closes, in this tick.
+      if (c.stop_speed > 0.0 && e.velocity.norm() < c.stop_speed) {
+        s.converged = true;
+        command.status = Status::Converged;
+        command.reason = "speed below stop_speed";
+        width_target = c.object_width;
+      } else {
+        target = e.velocity;
+        width_target = c.object_width + e.width_fraction * (c.max_width - c.object_width);
+      }
+    }
+  }
+
+  s.limiter.step(target, h);
+  const double max_step = c.max_width_speed * h;
+  s.width += std::clamp(width_target - s.width, -max_step, max_step);
+  s.width = std::clamp(s.width, 0.0, c.max_width);
+
+  command.linear_velocity = s.limiter.velocity();
+  command.gripper_width = s.width;
+  command.sequence = ++s.sequence;
+  return command;
+}
+
+void Controller::reset() {
+  if (!impl_) return;
+  impl_->limiter.reset();
+  impl_->width = impl_->config.max_width;
+  impl_->converged = false;
+}
+
+const ControllerConfig& Controller::config() const { return impl_->config; }
+vision::IconicConfig Controller::iconic_config() const { return impl_->iconic; }
+const Policy& Controller::policy() const { return *impl_->policy; }
+const cv::Mat& Controller::last_input() const { return impl_->input; }
+bool Controller::converged() const { return impl_ && impl_->converged; }
+
+}  // namespace seegrasp::control

@@ -1,0 +1,43 @@
+#include "seegrasp/control/controller_config.hpp"
+
+#include <sstream>
+
+#include "seegrasp/core/check.hpp"
+
+namespace seegrasp::control {
+
+void ControllerConfig::validate() const {
+  constexpr const char* where = "ControllerConfig";
+  check::positive(where, "max_speed", max_speed);
+  check::positive(where, "max_accel", max_accel);
+  check::positive(where, "max_jerk", max_jerk);
+  check::non_negative(where, "stop_speed", stop_speed);
+  // A threshold at or above the speed limit would declare convergence on the first tick.
+  if (!(stop_speed < max_speed)) {
+    check::fail(where, "stop_speed", stop_speed, "a number < max_speed");
+  }
+  check::positive(where, "max_width", max_width);
+  check::in_range(where, "object_width", object_width, 0.0, max_width);
+  check::positive(where, "max_width_speed", max_width_speed);
+  check::positive(where, "period", period);
+  check::non_negative(where, "stale_after", stale_after);
+  // Shorter than one period would call every command stale before the next one can arrive.
+  if (stale_after != 0.0 && !(stale_after > period)) {
+    check::fail(where, "stale_after", stale_after, "0 (disabled) or a number > period");
+  }
+  if (inference_threads < 1 || inference_threads > 256) {
+    check::fail(where, "inference_threads", inference_threads, "an integer in [1, 256]");
+  }
+}
+
+std::string ControllerConfig::to_string() const {
+  std::ostringstream out;
+  out << "max_speed=" << max_speed << " max_accel=" << max_accel << " max_jerk=" << max_jerk
+      << " stop_speed=" << stop_speed << " object_width=" << object_width
+      << " max_width=" << max_width << " max_width_speed=" << max_width_speed
+      << " stale_after=" << stale_after << " period=" << period
+      << " inference_threads=" << inference_threads;
+  return out.str();
+}
+
+}  // namespace seegrasp::control

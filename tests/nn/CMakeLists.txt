@@ -16,3 +16,4 @@ endif()
 
 # The network (issue 2): kernels, whole network, model files, inference, optimisers, parity.
 seegrasp_add_test(nn_layers_test SOURCES layers_test.cpp LIBS seegrasp::nn)
+seegrasp_add_test(nn_network_test SOURCES network_test.cpp LIBS seegrasp::nn)

@@ -1,0 +1,30 @@
+#pragma once
+// How the network's 4 outputs map to a command. Training labels are normalised per component to
+// [0, 1] (paper §3: "all data are normalized to 0-1"):
+//   normalised = (physical - action_min) / (action_max - action_min)
+// so a raw output maps back with physical = action_min + raw * (action_max - action_min).
+// Component order is the network's: [vx, vy, vz, width]. vx, vy, vz are the tool (camera) frame
+// linear velocity in m/s; width is the gripper command in the dataset's unit (metres, or the
+// normalised opening 1 = open, 0 = at the object's setting, see paper NOTES).
+// The trainer fills it from the dataset; it is stored in the model file (metadata "action_min",
+// "action_max") so that the controller needs nothing else.
+#include <array>
+
+namespace seegrasp::nn {
+
+struct LabelNormalization {
+  std::array<double, 4> action_min = {0.0, 0.0, 0.0, 0.0};
+  std::array<double, 4> action_max = {1.0, 1.0, 1.0, 1.0};
+
+  // Throws ConfigError: every bound finite and action_max[i] > action_min[i].
+  void validate() const;
+
+  // Raw network output (normalised) -> physical command [vx, vy, vz (m/s), width].
+  std::array<double, 4> to_physical(const std::array<float, 4>& raw) const;
+  // Physical command -> normalised label (what the network is trained to output).
+  std::array<float, 4> to_normalized(const std::array<double, 4>& physical) const;
+
+  bool operator==(const LabelNormalization&) const = default;
+};
+
+}  // namespace seegrasp::nn

@@ -1,0 +1,154 @@
+#include "branch.hpp"
+
+#include <algorithm>
+
+namespace seegrasp::nn::detail {
+
+BranchLayout::BranchLayout(const Architecture& a) {
+  static constexpr int kKernel[kConvLayers] = {11, 5, 3, 3, 3};
+  static constexpr int kStride[kConvLayers] = {4, 1, 1, 1, 1};
+  static constexpr int kPadding[kConvLayers] = {2, 2, 1, 1, 1};
+  const auto channels = a.branch_channels();
+  int c = a.input_channels(), side = a.input_size;
+  input_floats = std::size_t(c) * side * side;
+  record_floats = input_floats;
+  std::size_t largest = input_floats;
+  int pool_index = 0;
+  for (int i = 0; i < kConvLayers; ++i) {
+    conv[i] = layers::ConvShape{.in_channels = c,
+                                .in_height = side,
+                                .in_width = side,
+                                .out_channels = channels[i],
+                                .kernel = kKernel[i],
+                                .stride = kStride[i],
+                                .padding = kPadding[i]};
+    c = channels[i];
+    side = conv[i].out_height();
+    record_floats += conv[i].output_size();
+    largest = std::max(largest, conv[i].output_size());
+    // torchvision places a max-pool after conv 1, conv 2 and conv 5.
+    if (i == 0 || i == 1 || i == 4) {
+      pool[pool_index] = layers::PoolShape{.channels = c, .in_height = side, .in_width = side};
+      side = pool[pool_index].out_height();
+      record_floats += pool[pool_index].output_size();
+      record_indices += pool[pool_index].output_size();
+      ++pool_index;
+    }
+  }
+  average = layers::AdaptivePoolShape{.channels = c, .in_height = side, .in_width = side};
+  feature_size = static_cast<int>(average.output_size());
+  max_activation = largest;
+}
+
+void BranchRecord::bind(const BranchLayout& layout, float* floats, std::int32_t* indices,
+                        float* feature_row) {
+  input = floats;
+  floats += layout.input_floats;
+  int pool_index = 0;
+  for (int i = 0; i < kConvLayers; ++i) {
+    conv[i] = floats;
+    floats += layout.conv[i].output_size();
+    if (i == 0 || i == 1 || i == 4) {
+      pool[pool_index] = floats;
+      argmax[pool_index] = indices;
+      floats += layout.pool[pool_index].output_size();
+      indices += layout.pool[pool_index].output_size();
+      ++pool_index;
+    }
+  }
+  features = feature_row;
+}
+
+namespace {
+
+// Input of conv i: the image, a pool's output or the previous ReLU's.
+const float* conv_input(const BranchRecord& r, int i) {
+  switch (i) {
+    case 0: return r.input;
+    case 1: return r.pool[0];
+    case 2: return r.pool[1];
+    default: return r.conv[i - 1];
+  }
+}
+
+const float* weight(const Parameters& p, int i) { return p.conv_weight(i).data(); }
+const float* bias(const Parameters& p, int i) { return p.conv_bias(i).data(); }
+
+}  // namespace
+
+Range split(int n, int count, int index, int align) {
+  const int units = (n + align - 1) / align;
+  const int begin = std::min(n, static_cast<int>(std::int64_t{units} * index / count) * align);
+  const int end =
+      index + 1 == count ? n : std::min(n, static_cast<int>(std::int64_t{units} * (index + 1) / count) * align);
+  return {begin, end};
+}
+
+void branch_forward(const BranchLayout& l, const Parameters& w, const BranchRecord& r,
+                    layers::Scratch& scratch) {
+  int pool_index = 0;
+  for (int i = 0; i < kConvLayers; ++i) {
+    layers::conv2d_forward(l.conv[i], conv_input(r, i), weight(w, i), bias(w, i), r.conv[i],
+                           scratch, /*relu=*/true);
+    if (i == 0 || i == 1 || i == 4) {
+      layers::maxpool_forward(l.pool[pool_index], r.conv[i], r.pool[pool_index],
+                              r.argmax[pool_index]);
+      ++pool_index;
+    }
+  }
+  layers::adaptive_avgpool_forward(l.average, r.pool[2], r.features);
+}
+
+void branch_forward_team(const BranchLayout& l, const Parameters& w, const BranchRecord& r,
+                         layers::Scratch& scratch, int thread, int threads) {
+  int pool_index = 0;
+  for (int i = 0; i < kConvLayers; ++i) {
+    // Each thread unfolds and multiplies its own run of output positions.
+    const Range p = split(l.conv[i].positions(), threads, thread, 16);
+    layers::conv2d_forward(l.conv[i], conv_input(r, i), weight(w, i), bias(w, i), r.conv[i],
+                           scratch, /*relu=*/true, p.begin, p.end);
+#pragma omp barrier
+    if (i == 0 || i == 1 || i == 4) {
+      const Range c = split(l.pool[pool_index].channels, threads, thread);
+      layers::maxpool_forward(l.pool[pool_index], r.conv[i], r.pool[pool_index],
+                              r.argmax[pool_index], c.begin, c.end);
+      if (pool_index == 2) {
+        // Same channels, same thread: no barrier needed between the two pools.
+        layers::adaptive_avgpool_forward(l.average, r.pool[2], r.features, c.begin, c.end);
+      }
+#pragma omp barrier
+      ++pool_index;
+    }
+  }
+}
+
+void branch_backward(const BranchLayout& l, const Parameters& w, const BranchRecord& r,
+                     const float* d_features, const BranchGradients& g, float* a, float* b,
+                     layers::Scratch& scratch) {
+  // a <- d pool3 output, b <- d conv5 output.
+  layers::adaptive_avgpool_backward(l.average, d_features, a);
+  layers::maxpool_backward(l.pool[2], a, r.argmax[2], b);
+  layers::relu_backward({r.conv[4], l.conv[4].output_size()}, {b, l.conv[4].output_size()});
+  // conv5, conv4, conv3: dy in b, dx into a, then swap.
+  for (int i = 4; i >= 2; --i) {
+    layers::conv2d_backward(l.conv[i], conv_input(r, i), weight(w, i), b, g.weight[i], g.bias[i],
+                            a, scratch);
+    if (i > 2) {
+      layers::relu_backward({r.conv[i - 1], l.conv[i - 1].output_size()},
+                            {a, l.conv[i - 1].output_size()});
+    }
+    std::swap(a, b);
+  }
+  // b holds d pool2 output.
+  layers::maxpool_backward(l.pool[1], b, r.argmax[1], a);
+  layers::relu_backward({r.conv[1], l.conv[1].output_size()}, {a, l.conv[1].output_size()});
+  layers::conv2d_backward(l.conv[1], conv_input(r, 1), weight(w, 1), a, g.weight[1], g.bias[1], b,
+                          scratch);
+  layers::maxpool_backward(l.pool[0], b, r.argmax[0], a);
+  layers::relu_backward({r.conv[0], l.conv[0].output_size()}, {a, l.conv[0].output_size()});
+  // The image needs no gradient.
+  layers::conv2d_backward(l.conv[0], conv_input(r, 0), weight(w, 0), a, g.weight[0], g.bias[0],
+                          nullptr, scratch);
+}
+
+}  // namespace seegrasp::nn::detail

@@ -1,0 +1,69 @@
+#pragma once
+// One AlexNet branch (torchvision `features` + adaptive pool + flatten) as a sequence of layer
+// kernels over buffers owned by a session. Internal to the nn module.
+#include <cstddef>
+#include <cstdint>
+
+#include "seegrasp/nn/architecture.hpp"
+#include "seegrasp/nn/layers.hpp"
+#include "seegrasp/nn/parameters.hpp"
+
+namespace seegrasp::nn::detail {
+
+struct BranchLayout {
+  explicit BranchLayout(const Architecture& architecture);  // input_size must be > 0
+
+  layers::ConvShape conv[kConvLayers];
+  layers::PoolShape pool[3];
+  layers::AdaptivePoolShape average;
+  std::size_t input_floats = 0;
+  std::size_t record_floats = 0;   // input + every activation kept for backward
+  std::size_t record_indices = 0;  // max-pool argmax entries
+  std::size_t max_activation = 0;  // largest single activation, for gradient buffers
+  int feature_size = 0;
+};
+
+// Where one image's activations live. conv[i] holds the ReLU's output (in place), pool[i] the
+// max-pool's, features the adaptive pool's (flattened C, H, W).
+struct BranchRecord {
+  float* input = nullptr;
+  float* conv[kConvLayers] = {};
+  float* pool[3] = {};
+  std::int32_t* argmax[3] = {};
+  float* features = nullptr;
+
+  // Carves the record out of `floats` (record_floats) and `indices` (record_indices); features
+  // are stored separately (feature_size floats), usually a row of the head's input matrix.
+  void bind(const BranchLayout& layout, float* floats, std::int32_t* indices, float* features);
+};
+
+struct BranchGradients {
+  float* weight[kConvLayers] = {};
+  float* bias[kConvLayers] = {};
+};
+
+// The branch on one image, one thread: record.input must hold the preprocessed image.
+void branch_forward(const BranchLayout& layout, const Parameters& weights,
+                    const BranchRecord& record, layers::Scratch& scratch);
+
+// The same, cut across the threads of the enclosing OpenMP parallel region (each calls it with
+// its own id and scratch); synchronises with barriers, ends after one.
+void branch_forward_team(const BranchLayout& layout, const Parameters& weights,
+                         const BranchRecord& record, layers::Scratch& scratch, int thread,
+                         int threads);
+
+// Backward from d_features; adds the convolutions' weight and bias gradients to `gradients`.
+// work_a and work_b hold max_activation floats each.
+void branch_backward(const BranchLayout& layout, const Parameters& weights,
+                     const BranchRecord& record, const float* d_features,
+                     const BranchGradients& gradients, float* work_a, float* work_b,
+                     layers::Scratch& scratch);
+
+// [begin, end) of part `index` of `count` near-equal parts of [0, n), boundaries rounded to a
+// multiple of `align` (the last part takes the rest).
+struct Range {
+  int begin, end;
+};
+Range split(int n, int count, int index, int align = 1);
+
+}  // namespace seegrasp::nn::detail

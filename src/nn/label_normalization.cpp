@@ -1,0 +1,37 @@
+#include "seegrasp/nn/label_normalization.hpp"
+
+#include <cmath>
+#include <string>
+
+#include "seegrasp/core/check.hpp"
+
+namespace seegrasp::nn {
+
+void LabelNormalization::validate() const {
+  for (int i = 0; i < 4; ++i) {
+    const std::string index = "[" + std::to_string(i) + "]";
+    check::finite("label_normalization", "action_min" + index, action_min[i]);
+    check::finite("label_normalization", "action_max" + index, action_max[i]);
+    if (!(action_max[i] > action_min[i])) {
+      check::fail("label_normalization", "action_max" + index, action_max[i],
+                  "a bound > action_min" + index + " = " + std::to_string(action_min[i]));
+    }
+  }
+}
+
+std::array<double, 4> LabelNormalization::to_physical(const std::array<float, 4>& raw) const {
+  std::array<double, 4> out{};
+  for (int i = 0; i < 4; ++i) out[i] = action_min[i] + raw[i] * (action_max[i] - action_min[i]);
+  return out;
+}
+
+std::array<float, 4> LabelNormalization::to_normalized(
+    const std::array<double, 4>& physical) const {
+  std::array<float, 4> out{};
+  for (int i = 0; i < 4; ++i) {
+    out[i] = static_cast<float>((physical[i] - action_min[i]) / (action_max[i] - action_min[i]));
+  }
+  return out;
+}
+
+}  // namespace seegrasp::nn

@@ -1,0 +1,314 @@
+#include "seegrasp/nn/model.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <nlohmann/json.hpp>
+#include <set>
+
+#include "seegrasp/core/error.hpp"
+#include "seegrasp/core/rng.hpp"
+#include "seegrasp/nn/safetensors.hpp"
+
+namespace seegrasp::nn {
+namespace {
+
+// The marker of a file written by save_model(); its value is the metadata layout's version.
+// Not "format": safetensors.torch writes {"format": "pt"} into plain PyTorch files.
+constexpr const char* kFormatKey = "seegrasp_format";
+constexpr const char* kFormatVersion = "1";
+
+const std::set<std::string>& owned_keys() {
+  static const std::set<std::string> keys = {
+      kFormatKey,   "input_size",  "pixel_format", "width_multiplier", "head_hidden", "dropout",
+      "input_mean", "input_std",   "action_min",   "action_max"};
+  return keys;
+}
+
+std::string number(double value) {
+  char buffer[40];
+  std::snprintf(buffer, sizeof buffer, "%.17g", value);
+  return buffer;
+}
+
+template <typename T>
+std::string number_list(const T* values, std::size_t n, int digits) {
+  std::string out = "[";
+  for (std::size_t i = 0; i < n; ++i) {
+    char buffer[40];
+    std::snprintf(buffer, sizeof buffer, "%.*g", digits, static_cast<double>(values[i]));
+    if (i) out += ",";
+    out += buffer;
+  }
+  return out + "]";
+}
+
+[[noreturn]] void bad_metadata(const std::filesystem::path& path, std::string_view key,
+                               std::string_view value, std::string_view expected) {
+  throw FormatError(path.string() + ": metadata " + std::string(key) + " = \"" +
+                    std::string(value) + "\": expected " + std::string(expected));
+}
+
+const std::string& required(const std::map<std::string, std::string>& meta,
+                            const std::filesystem::path& path, const std::string& key) {
+  const auto it = meta.find(key);
+  if (it == meta.end()) {
+    throw FormatError(path.string() + ": metadata key " + key + " missing (required when " +
+                      kFormatKey + " is present)");
+  }
+  return it->second;
+}
+
+double parse_double(const std::filesystem::path& path, const std::string& key,
+                    const std::string& text) {
+  try {
+    std::size_t used = 0;
+    const double value = std::stod(text, &used);
+    if (used == text.size() && std::isfinite(value)) return value;
+  } catch (const std::exception&) {
+  }
+  bad_metadata(path, key, text, "a finite number");
+}
+
+std::vector<double> parse_list(const std::filesystem::path& path, const std::string& key,
+                               const std::string& text, std::size_t count_min,
+                               std::size_t count_max) {
+  const auto json = nlohmann::json::parse(text, nullptr, /*allow_exceptions=*/false);
+  const std::string expected = count_min == count_max
+                                   ? "a JSON list of " + std::to_string(count_min) + " numbers"
+                                   : "a JSON list of " + std::to_string(count_min) + " to " +
+                                         std::to_string(count_max) + " numbers";
+  if (!json.is_array() || json.size() < count_min || json.size() > count_max) {
+    bad_metadata(path, key, text, expected);
+  }
+  std::vector<double> values;
+  for (const auto& v : json) {
+    if (!v.is_number() || !std::isfinite(v.get<double>())) bad_metadata(path, key, text, expected);
+    values.push_back(v.get<double>());
+  }
+  return values;
+}
+
+Architecture architecture_from_metadata(const std::map<std::string, std::string>& meta,
+                                        const std::filesystem::path& path) {
+  Architecture a;
+  const std::string& version = required(meta, path, kFormatKey);
+  if (version != kFormatVersion) {
+    bad_metadata(path, kFormatKey, version, std::string("\"") + kFormatVersion + "\"");
+  }
+  const double size = parse_double(path, "input_size", required(meta, path, "input_size"));
+  if (size != std::floor(size) || size < 0 || size > kMaxInputSize) {
+    bad_metadata(path, "input_size", meta.at("input_size"), "an integer side in pixels");
+  }
+  a.input_size = static_cast<int>(size);
+  const std::string& format = required(meta, path, "pixel_format");
+  if (format != "gray" && format != "rgb") bad_metadata(path, "pixel_format", format, "gray or rgb");
+  a.pixel_format = format == "gray" ? PixelFormat::gray : PixelFormat::rgb;
+  a.width_multiplier =
+      parse_double(path, "width_multiplier", required(meta, path, "width_multiplier"));
+  a.head_hidden.clear();
+  for (const double h : parse_list(path, "head_hidden", required(meta, path, "head_hidden"), 0, 16)) {
+    if (h != std::floor(h) || h < 1 || h > 65536) {
+      bad_metadata(path, "head_hidden", meta.at("head_hidden"), "integer widths in [1, 65536]");
+    }
+    a.head_hidden.push_back(static_cast<int>(h));
+  }
+  a.dropout = parse_double(path, "dropout", required(meta, path, "dropout"));
+  try {
+    a.validate();
+  } catch (const ConfigError& e) {
+    throw FormatError(path.string() + ": metadata describes an invalid network: " + e.what());
+  }
+  return a;
+}
+
+// A PyTorch-written file: the architecture follows from the tensor shapes.
+Architecture architecture_from_shapes(const safetensors::Header& header,
+                                      const std::filesystem::path& path, int input_size) {
+  const auto* first = header.find("features.0.weight");
+  if (first == nullptr) {
+    throw FormatError(path.string() + ": tensor features.0.weight missing (not a seegrasp or "
+                      "torchvision AlexNet model)");
+  }
+  const auto& s = first->shape;
+  if (s.size() != 4 || (s[1] != 1 && s[1] != 3) || s[2] != 11 || s[3] != 11 || s[0] < 1 ||
+      s[0] > 4 * 64) {
+    throw FormatError(path.string() + ": tensor features.0.weight has shape " +
+                      shape_string(std::vector<std::int64_t>(s.begin(), s.end())) +
+                      ", expected [c1,1,11,11] or [c1,3,11,11] (AlexNet's first convolution)");
+  }
+  Architecture a;
+  a.input_size = input_size;
+  a.pixel_format = s[1] == 1 ? PixelFormat::gray : PixelFormat::rgb;
+  a.width_multiplier = static_cast<double>(s[0]) / kAlexNetChannels[0];
+  a.dropout = 0.0;
+  a.head_hidden.clear();
+  int layers = 0;
+  while (header.find("head." + std::to_string(layers) + ".weight") != nullptr) ++layers;
+  if (layers == 0) throw FormatError(path.string() + ": tensor head.0.weight missing");
+  for (int l = 0; l + 1 < layers; ++l) {
+    const auto& shape = header.find("head." + std::to_string(l) + ".weight")->shape;
+    if (shape.size() != 2 || shape[0] < 1 || shape[0] > 65536) {
+      throw FormatError(path.string() + ": tensor head." + std::to_string(l) + ".weight has shape " +
+                        shape_string(std::vector<std::int64_t>(shape.begin(), shape.end())) +
+                        ", expected [out,in] with out in [1, 65536]");
+    }
+    a.head_hidden.push_back(static_cast<int>(shape[0]));
+  }
+  try {
+    a.validate();
+  } catch (const ConfigError& e) {
+    throw FormatError(path.string() + ": the tensor shapes give an invalid network: " + e.what());
+  }
+  return a;
+}
+
+void check_finite(const Tensor& t, const std::filesystem::path& path) {
+  for (std::size_t i = 0; i < t.size(); ++i) {
+    if (!std::isfinite(t.values[i])) {
+      throw FormatError(path.string() + ": tensor " + t.name + " has a non-finite value (" +
+                        (std::isnan(t.values[i]) ? "NaN" : "Inf") + ") at element " +
+                        std::to_string(i));
+    }
+  }
+}
+
+}  // namespace
+
+Model Model::random(const Architecture& architecture, std::uint64_t seed) {
+  Model model;
+  model.architecture = architecture;
+  model.weights = Parameters(architecture);
+  auto tensors = model.weights.tensors();
+  for (std::size_t i = 0; i < tensors.size(); i += 2) {
+    // PyTorch's reset_parameters(): kaiming_uniform(a = sqrt(5)) on the weight is uniform in
+    // +-1/sqrt(fan_in), and so is the bias.
+    const auto& shape = tensors[i].shape;
+    std::int64_t fan_in = 1;
+    for (std::size_t d = 1; d < shape.size(); ++d) fan_in *= shape[d];
+    const double bound = 1.0 / std::sqrt(static_cast<double>(fan_in));
+    for (std::size_t j = i; j < i + 2; ++j) {
+      Rng rng = Rng::for_item(seed, j);
+      for (auto& v : tensors[j].values) v = static_cast<float>(rng.uniform(-bound, bound));
+    }
+  }
+  return model;
+}
+
+void Model::validate() const {
+  architecture.validate();
+  input_normalization.validate();
+  if (label_normalization) label_normalization->validate();
+  if (!weights.matches(architecture)) {
+    throw ConfigError("model: the weights' tensors do not match the architecture");
+  }
+  for (const auto& t : weights.tensors()) check_finite(t, "model");
+  for (const auto& [key, value] : extra_metadata) {
+    if (owned_keys().count(key)) {
+      throw ConfigError("model.extra_metadata[\"" + key + "\"]: the key belongs to the model "
+                        "format; set the field instead");
+    }
+  }
+}
+
+std::map<std::string, std::string> model_metadata(const Model& model) {
+  std::map<std::string, std::string> meta = model.extra_metadata;
+  const Architecture& a = model.architecture;
+  meta[kFormatKey] = kFormatVersion;
+  meta["input_size"] = std::to_string(a.input_size);
+  meta["pixel_format"] = std::string(pixel_format_name(a.pixel_format));
+  meta["width_multiplier"] = number(a.width_multiplier);
+  meta["head_hidden"] = number_list(a.head_hidden.data(), a.head_hidden.size(), 10);
+  meta["dropout"] = number(a.dropout);
+  const std::size_t channels = a.input_channels();
+  meta["input_mean"] = number_list(model.input_normalization.mean.data(), channels, 9);
+  meta["input_std"] = number_list(model.input_normalization.std.data(), channels, 9);
+  if (model.label_normalization) {
+    meta["action_min"] = number_list(model.label_normalization->action_min.data(), 4, 17);
+    meta["action_max"] = number_list(model.label_normalization->action_max.data(), 4, 17);
+  }
+  return meta;
+}
+
+void save_model(const Model& model, const std::filesystem::path& path) {
+  model.validate();
+  std::vector<safetensors::TensorToWrite> tensors;
+  for (const auto& t : model.weights.tensors()) {
+    tensors.push_back({t.name, std::vector<std::uint64_t>(t.shape.begin(), t.shape.end()),
+                       t.span(), safetensors::DType::F32});
+  }
+  safetensors::write(path, tensors, model_metadata(model));
+}
+
+Model load_model(const std::filesystem::path& path, const LoadOptions& options) {
+  const auto reader = safetensors::Reader::open(path);
+  const auto& header = reader.header();
+  const auto& meta = reader.metadata();
+  const bool ours = meta.count(kFormatKey) != 0;
+
+  Model model;
+  model.architecture = ours ? architecture_from_metadata(meta, path)
+                            : architecture_from_shapes(header, path, options.input_size);
+  const Architecture& a = model.architecture;
+  model.weights = Parameters(a);
+  const std::string reason =
+      ours ? "for the architecture in its metadata"
+           : "for a " + std::to_string(a.input_channels()) + "-channel model of width x" +
+                 number(a.width_multiplier) + " (from features.0.weight)";
+  std::set<std::string> expected;
+  for (auto& t : model.weights.tensors()) {
+    expected.insert(t.name);
+    const auto* info = header.find(t.name);
+    if (info == nullptr) throw FormatError(path.string() + ": tensor " + t.name + " missing");
+    const std::vector<std::int64_t> shape(info->shape.begin(), info->shape.end());
+    if (shape != t.shape) {
+      throw FormatError(path.string() + ": tensor " + t.name + " has shape " + shape_string(shape) +
+                        ", expected " + t.shape_string() + " " + reason);
+    }
+    reader.read_f32(*info, t.span());
+    check_finite(t, path);
+  }
+  for (const auto& info : header.tensors) {
+    if (!expected.count(info.name)) {
+      throw FormatError(path.string() + ": unexpected tensor " + info.name + " (a " +
+                        std::to_string(a.head_layers()) + "-layer head has head.0 to head." +
+                        std::to_string(a.head_layers() - 1) + ")");
+    }
+  }
+
+  if (ours) {
+    const std::size_t channels = a.input_channels();
+    if (meta.count("input_mean") || meta.count("input_std")) {
+      const auto mean = parse_list(path, "input_mean", required(meta, path, "input_mean"),
+                                   channels, channels);
+      const auto std = parse_list(path, "input_std", required(meta, path, "input_std"), channels,
+                                  channels);
+      for (std::size_t c = 0; c < channels; ++c) {
+        if (!(std[c] > 0)) bad_metadata(path, "input_std", meta.at("input_std"), "values > 0");
+        model.input_normalization.mean[c] = static_cast<float>(mean[c]);
+        model.input_normalization.std[c] = static_cast<float>(std[c]);
+      }
+    }
+    if (meta.count("action_min") || meta.count("action_max")) {
+      const auto lo = parse_list(path, "action_min", required(meta, path, "action_min"), 4, 4);
+      const auto hi = parse_list(path, "action_max", required(meta, path, "action_max"), 4, 4);
+      LabelNormalization labels;
+      for (int i = 0; i < 4; ++i) {
+        labels.action_min[i] = lo[i];
+        labels.action_max[i] = hi[i];
+        if (!(hi[i] > lo[i])) {
+          bad_metadata(path, "action_max", meta.at("action_max"),
+                       "every action_max[i] > action_min[i]");
+        }
+      }
+      model.label_normalization = labels;
+    }
+    for (const auto& [key, value] : meta) {
+      if (!owned_keys().count(key)) model.extra_metadata[key] = value;
+    }
+  } else {
+    model.extra_metadata = meta;
+  }
+  return model;
+}
+
+}  // namespace seegrasp::nn

@@ -1,0 +1,280 @@
+// The whole Siamese network: sessions against the naive double reference, finite-difference
+// gradients of the full network, the shared-target shortcut, determinism across thread counts.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "reference.hpp"
+#include "seegrasp/core/error.hpp"
+#include "seegrasp/nn/inference_session.hpp"
+#include "seegrasp/nn/model.hpp"
+#include "seegrasp/nn/training_session.hpp"
+
+namespace seegrasp::nn {
+namespace {
+
+using reference::Vec;
+
+// Small enough for finite differences of the whole network in double.
+Architecture tiny(PixelFormat format) {
+  return Architecture{.input_size = 64,
+                      .pixel_format = format,
+                      .width_multiplier = 0.0625,
+                      .head_hidden = {12, 8},
+                      .dropout = 0.0};
+}
+
+struct Images {
+  std::vector<std::vector<std::uint8_t>> data;
+  std::vector<ImageView> views;
+  Images(int count, const Architecture& a, std::uint64_t seed) {
+    for (int i = 0; i < count; ++i) {
+      data.push_back(reference::random_image(a.input_size, a.input_channels(), seed + i));
+    }
+    for (auto& d : data) views.push_back({d.data(), a.input_size, a.input_size, a.input_channels()});
+  }
+};
+
+std::vector<std::array<float, 4>> random_labels(int count, std::uint64_t seed) {
+  Rng rng(seed);
+  std::vector<std::array<float, 4>> labels(count);
+  for (auto& l : labels)
+    for (auto& v : l) v = static_cast<float>(rng.uniform());
+  return labels;
+}
+
+double reference_loss(const Model& m, const reference::Weights& w, const Images& current,
+                      const Images& target, const std::vector<std::array<float, 4>>& labels) {
+  double sum = 0;
+  const int b = static_cast<int>(current.views.size());
+  for (int n = 0; n < b; ++n) {
+    const auto& t = target.views[target.views.size() == 1 ? 0 : n];
+    const Vec y = reference::network(m.architecture, w,
+                                     reference::preprocess(current.views[n], m.input_normalization),
+                                     reference::preprocess(t, m.input_normalization));
+    for (int k = 0; k < 4; ++k) sum += (y[k] - labels[n][k]) * (y[k] - labels[n][k]);
+  }
+  return sum / (4.0 * b);
+}
+
+double max_relative_difference(const Parameters& a, const Parameters& b) {
+  double worst = 0;
+  for (std::size_t i = 0; i < a.tensor_count(); ++i) {
+    double diff = 0, scale = 1e-20;
+    for (std::size_t j = 0; j < a.tensors()[i].size(); ++j) {
+      diff = std::max(diff, double(std::abs(a.tensors()[i].values[j] - b.tensors()[i].values[j])));
+      scale = std::max(scale, double(std::abs(b.tensors()[i].values[j])));
+    }
+    worst = std::max(worst, diff / scale);
+  }
+  return worst;
+}
+
+class Network : public ::testing::TestWithParam<PixelFormat> {};
+
+TEST_P(Network, PairForwardMatchesNaiveReference) {
+  Model model = Model::random(tiny(GetParam()), 1);
+  model.input_normalization = {{0.4f, 0.5f, 0.3f}, {0.25f, 0.2f, 0.3f}};
+  const reference::Weights w(model.weights);
+  Images images(2, model.architecture, 100);
+  InferenceSession session(model, {.threads = 2});
+  const RawOutput y = session.predict_pair(images.views[0], images.views[1]);
+  const Vec expected = reference::network(
+      model.architecture, w, reference::preprocess(images.views[0], model.input_normalization),
+      reference::preprocess(images.views[1], model.input_normalization));
+  double scale = 0;
+  for (double v : expected) scale = std::max(scale, std::abs(v));
+  for (int k = 0; k < 4; ++k) EXPECT_NEAR(y[k], expected[k], 1e-5 * scale) << k;
+}
+
+TEST_P(Network, CachedTargetTickEqualsPairForward) {
+  const Model model = Model::random(tiny(GetParam()), 2);
+  Images images(3, model.architecture, 200);
+  for (const int threads : {1, 2, 3}) {
+    InferenceSession session(model, {.threads = threads});
+    EXPECT_FALSE(session.has_target());
+    EXPECT_THROW(session.predict(images.views[0]), ConfigError);
+    session.set_target(images.views[2]);
+    for (int i = 0; i < 2; ++i) {
+      const RawOutput tick = session.predict(images.views[i]);
+      const RawOutput pair = session.predict_pair(images.views[i], images.views[2]);
+      for (int k = 0; k < 4; ++k) EXPECT_NEAR(tick[k], pair[k], 1e-6 + 1e-5 * std::abs(pair[k]));
+    }
+    // predict_pair with another target leaves the cache alone.
+    const RawOutput before = session.predict(images.views[0]);
+    (void)session.predict_pair(images.views[0], images.views[1]);
+    EXPECT_EQ(session.predict(images.views[0]), before);
+  }
+}
+
+TEST_P(Network, TrainingForwardMatchesInference) {
+  const Model model = Model::random(tiny(GetParam()), 3);
+  Images current(3, model.architecture, 300), target(3, model.architecture, 400);
+  TrainingSession training(model.architecture, model.input_normalization, {.threads = 2});
+  std::vector<std::array<float, 4>> out(3);
+  training.evaluate(model.weights, {current.views, target.views, {}}, out);
+  InferenceSession inference(model, {.threads = 2});
+  for (int n = 0; n < 3; ++n) {
+    const RawOutput y = inference.predict_pair(current.views[n], target.views[n]);
+    for (int k = 0; k < 4; ++k) EXPECT_NEAR(out[n][k], y[k], 1e-6 + 1e-5 * std::abs(y[k]));
+  }
+}
+
+// d loss / d w against central differences of the double reference, on sampled coordinates of
+// every tensor. A coordinate whose difference quotient changes with the step sits on a ReLU or
+// max-pool kink and is skipped (rare: the step is 1e-5).
+void check_gradients_by_finite_differences(PixelFormat format, bool shared) {
+  Model model = Model::random(tiny(format), 4);
+  Images current(2, model.architecture, 500), target(shared ? 1 : 2, model.architecture, 600);
+  const auto labels = random_labels(2, 7);
+  TrainingSession training(model.architecture, model.input_normalization, {.threads = 2});
+  Gradients g(model.architecture);
+  const double loss = training.forward_backward(model.weights, {current.views, target.views, labels}, g);
+
+  reference::Weights w(model.weights);
+  EXPECT_NEAR(loss, reference_loss(model, w, current, target, labels), 1e-6 * (1 + loss));
+  Rng pick(8);
+  int checked = 0, skipped = 0;
+  for (std::size_t t = 0; t < w.tensors.size(); ++t) {
+    const std::size_t n = w.tensors[t].size();
+    double scale = 1e-12, worst = 0;
+    std::vector<std::pair<double, double>> pairs;
+    for (int s = 0; s < 6; ++s) {
+      const std::size_t j = pick.below(n);
+      const double x0 = w.tensors[t][j];
+      const auto at = [&](double eps) {
+        w.tensors[t][j] = x0 + eps;
+        const double up = reference_loss(model, w, current, target, labels);
+        w.tensors[t][j] = x0 - eps;
+        const double down = reference_loss(model, w, current, target, labels);
+        w.tensors[t][j] = x0;
+        return (up - down) / (2 * eps);
+      };
+      const double d1 = at(1e-5), d2 = at(2e-5);
+      if (std::abs(d1 - d2) > 1e-3 * std::abs(d1) + 1e-9) {
+        ++skipped;
+        continue;
+      }
+      ++checked;
+      pairs.push_back({g.tensors()[t].values[j], d1});
+      scale = std::max(scale, std::abs(d1));
+    }
+    for (const auto& [analytic, numeric] : pairs) {
+      worst = std::max(worst, std::abs(analytic - numeric) / scale);
+    }
+    EXPECT_LT(worst, 1e-3) << model.weights.tensors()[t].name;
+  }
+  EXPECT_GT(checked, 4 * skipped) << "too many coordinates on kinks";
+}
+
+TEST_P(Network, GradientsMatchFiniteDifferencesWithSharedTarget) {
+  check_gradients_by_finite_differences(GetParam(), /*shared=*/true);
+}
+
+TEST_P(Network, GradientsMatchFiniteDifferencesWithPerSampleTargets) {
+  check_gradients_by_finite_differences(GetParam(), /*shared=*/false);
+}
+
+INSTANTIATE_TEST_SUITE_P(GrayAndRgb, Network,
+                         ::testing::Values(PixelFormat::gray, PixelFormat::rgb),
+                         [](const auto& info) { return std::string(pixel_format_name(info.param)); });
+
+TEST(TrainingSession, SharedTargetGivesTheGradientOfTheRepeatedTarget) {
+  const Model model = Model::random(tiny(PixelFormat::rgb), 5);
+  Images current(5, model.architecture, 700), one(1, model.architecture, 800);
+  // The same image at five different addresses is the per-sample path.
+  std::vector<std::vector<std::uint8_t>> copies(5, one.data[0]);
+  std::vector<ImageView> repeated;
+  for (auto& c : copies) repeated.push_back({c.data(), 64, 64, 3});
+  const auto labels = random_labels(5, 9);
+  TrainingSession training(model.architecture, {}, {.threads = 2});
+  Gradients shared(model.architecture), separate(model.architecture);
+  const double l1 = training.forward_backward(model.weights, {current.views, one.views, labels}, shared);
+  const double l2 = training.forward_backward(model.weights, {current.views, repeated, labels}, separate);
+  EXPECT_NEAR(l1, l2, 1e-6 * l1);
+  EXPECT_LT(max_relative_difference(shared, separate), 1e-5);
+}
+
+TEST(TrainingSession, StepIsBitIdenticalForAnyThreadCount) {
+  Architecture a = tiny(PixelFormat::gray);
+  a.dropout = 0.3;
+  const Model model = Model::random(a, 6);
+  Images current(19, a, 900), target(1, a, 1000);
+  const auto labels = random_labels(19, 10);
+  std::vector<Gradients> results;
+  std::vector<double> losses;
+  for (const int threads : {1, 2, 3, 5}) {
+    TrainingSession training(a, {}, {.threads = threads});
+    Gradients g(a);
+    losses.push_back(training.forward_backward(model.weights, {current.views, target.views, labels}, g, 77));
+    results.push_back(std::move(g));
+  }
+  for (std::size_t r = 1; r < results.size(); ++r) {
+    EXPECT_EQ(losses[r], losses[0]);
+    for (std::size_t t = 0; t < results[0].tensor_count(); ++t) {
+      EXPECT_EQ(results[r].tensors()[t].values, results[0].tensors()[t].values)
+          << results[0].tensors()[t].name << " differs with thread count #" << r;
+    }
+  }
+}
+
+TEST(TrainingSession, DropoutIsSeededAndOffInEvaluation) {
+  Architecture a = tiny(PixelFormat::gray);
+  a.dropout = 0.5;
+  const Model model = Model::random(a, 7);
+  Images current(4, a, 1100), target(1, a, 1200);
+  const auto labels = random_labels(4, 11);
+  TrainingSession training(a, {}, {.threads = 2});
+  Gradients g1(a), g2(a), g3(a);
+  const double l1 = training.forward_backward(model.weights, {current.views, target.views, labels}, g1, 1);
+  const double l2 = training.forward_backward(model.weights, {current.views, target.views, labels}, g2, 1);
+  const double l3 = training.forward_backward(model.weights, {current.views, target.views, labels}, g3, 2);
+  EXPECT_EQ(l1, l2);
+  EXPECT_NE(l1, l3);
+  const double e1 = training.evaluate(model.weights, {current.views, target.views, labels});
+  Model no_dropout = model;
+  no_dropout.architecture.dropout = 0.0;
+  TrainingSession plain(no_dropout.architecture, {}, {.threads = 2});
+  EXPECT_EQ(e1, plain.evaluate(model.weights, {current.views, target.views, labels}));
+}
+
+TEST(TrainingSession, GradientsAccumulateAcrossCalls) {
+  const Model model = Model::random(tiny(PixelFormat::gray), 8);
+  Images current(3, model.architecture, 1300), target(1, model.architecture, 1400);
+  const auto labels = random_labels(3, 12);
+  TrainingSession training(model.architecture, {}, {.threads = 2});
+  Gradients once(model.architecture), twice(model.architecture);
+  training.forward_backward(model.weights, {current.views, target.views, labels}, once);
+  training.forward_backward(model.weights, {current.views, target.views, labels}, twice);
+  training.forward_backward(model.weights, {current.views, target.views, labels}, twice);
+  once.scale(2.0f);
+  EXPECT_LT(max_relative_difference(twice, once), 1e-6);
+}
+
+TEST(TrainingSession, RefusesInconsistentBatches) {
+  const Architecture a = tiny(PixelFormat::gray);
+  const Model model = Model::random(a, 9);
+  Images current(2, a, 1500), target(1, a, 1600);
+  Images rgb(1, tiny(PixelFormat::rgb), 1700);
+  const auto labels = random_labels(2, 13);
+  TrainingSession training(a, {}, {.threads = 1});
+  Gradients g(a);
+  EXPECT_THROW(training.forward_backward(model.weights, {{}, target.views, {}}, g), ConfigError);
+  EXPECT_THROW(training.forward_backward(model.weights, {current.views, target.views,
+                                                         std::span(labels).first(1)}, g),
+               ConfigError);
+  try {
+    training.forward_backward(model.weights, {current.views, rgb.views, labels}, g);
+    FAIL() << "an RGB target for a gray model was accepted";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("target[0]"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("expected 64x64 with 1 channel"), std::string::npos)
+        << e.what();
+  }
+  Gradients wrong(tiny(PixelFormat::rgb));
+  EXPECT_THROW(training.forward_backward(model.weights, {current.views, target.views, labels}, wrong),
+               ConfigError);
+}
+
+}  // namespace
+}  // namespace seegrasp::nn

@@ -12,6 +12,7 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(BULLET IMPORTED_TARGET bullet-float64)
 find_package(urdfdom QUIET)
 find_package(HDF5 COMPONENTS C)
+find_package(ZLIB)  # the dataset writer and reader deflate image chunks themselves
 
 if(SEEGRASP_BUILD_CLI OR SEEGRASP_BUILD_TESTS)
   find_package(CLI11 2.1 REQUIRED)

@@ -9,7 +9,7 @@ level=${1:-full}
 
 build=(build-essential cmake pkg-config git libeigen3-dev libopencv-dev libbullet-dev
        liburdfdom-dev libhdf5-dev libcli11-dev nlohmann-json3-dev libgtest-dev libgmock-dev
-       libbenchmark-dev)
+       libbenchmark-dev zlib1g-dev)
 ci=(python3 python3-numpy python3-h5py clang libclang-rt-14-dev openmpi-bin libopenmpi-dev
     ffmpeg)
 full=(python3-torch python3-opencv)

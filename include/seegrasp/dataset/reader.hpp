@@ -1,0 +1,134 @@
+#pragma once
+// Reads a seegrasp dataset (layout.hpp, docs/dataset.md) without ever loading it whole: the
+// constructor checks the layout, then images are streamed chunk by chunk into caller buffers.
+//
+//   dataset::Reader reader("D.h5");
+//   SampleIndex train(reader, "train");             // sample_index.hpp
+//   std::vector<SampleRef> batch = ...;              // e.g. train[k] for shuffled k
+//   std::vector<std::uint8_t> images(batch.size() * reader.image_format().bytes());
+//   std::vector<float> labels(batch.size() * kActionDim);
+//   reader.read_samples(batch, images, labels);
+//
+// What the constructor checks (FormatError naming the file, the object path, the expected and the
+// found value; nothing large is allocated before the check that bounds it):
+//   - an HDF5 file (not truncated: HDF5's end-of-file check), /data with format =
+//     "seegrasp-dataset" and version = 1, total, env_args, action_names[4], action_min[4],
+//     action_max[4] with every min < max, all finite;
+//   - every child of /data is a group demo_<i>, at least one; each has num_samples N in
+//     [1, max_samples_per_demo], ball_radius > 0, and every dataset of the layout with its dtype
+//     (class and size) and shape, the same N in all of them;
+//   - the image size (H, W <= max_image_side, C = 1 or 3) equal in every demo and in its target;
+//   - the storage accounts for the data: every image chunk written, contiguous data inside the
+//     file, decompressed chunks no larger than max_chunk_bytes;
+//   - total = the sum of N; mask/train and mask/valid exist, name existing demos, no demo twice;
+//   - the labels (read at open, 16 bytes a sample) finite and in [0, 1].
+// Image data and states are checked when read (a corrupt chunk throws FormatError naming the demo
+// and sample); check_dataset() (check.hpp) reads everything.
+//
+// Threading: every const member function is thread-safe, so a loader may run several prefetch
+// threads on one Reader. HDF5 calls are serialised by the module's process-wide lock, but
+// decompression runs outside it, in the calling threads, in parallel.
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <filesystem>
+#include <memory>
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "seegrasp/dataset/demo.hpp"
+#include "seegrasp/dataset/layout.hpp"
+
+namespace seegrasp::dataset {
+
+struct ReaderOptions {
+  // Decompressed image chunks kept for reuse (bytes); 0 disables the cache. Useful when a file's
+  // chunks hold several images (files rewritten by other tools) or for repeated validation passes.
+  std::size_t cache_bytes = std::size_t{32} << 20;
+  // Open image datasets kept between reads (saves re-opening them in file order), >= 1.
+  int open_datasets = 64;
+  // Sanity limits checked before anything is allocated.
+  int max_image_side = 4096;                      // pixels
+  std::uint64_t max_samples_per_demo = 1u << 24;  // N
+  std::uint64_t max_demos = 1u << 24;
+  std::size_t max_chunk_bytes = std::size_t{64} << 20;      // one decompressed chunk
+  std::size_t max_attribute_bytes = std::size_t{16} << 20;  // env_args and other strings
+
+  // Throws ConfigError naming the field.
+  void validate() const;
+};
+
+// One sample: demonstration `demo` (the i of /data/demo_<i>) and its sample `index` (< N).
+struct SampleRef {
+  std::uint32_t demo = 0;
+  std::uint32_t index = 0;
+  bool operator==(const SampleRef&) const = default;
+};
+
+struct DemoInfo {
+  std::uint32_t demo = 0;         // i of /data/demo_<i>
+  std::string name;               // "demo_<i>"
+  std::uint64_t num_samples = 0;  // N
+  double ball_radius = 0.0;       // m
+};
+
+class Reader {
+ public:
+  // Opens and validates `path`. Throws FileError if it cannot be read, FormatError if it is not a
+  // valid seegrasp dataset (see above), ConfigError for bad options.
+  explicit Reader(const std::filesystem::path& path, ReaderOptions options = {});
+  // The same from a file image in memory (HDF5's core driver; the bytes are copied). `name` is
+  // used in messages. For fuzzing and for tests.
+  static Reader from_memory(std::string_view bytes, std::string name, ReaderOptions options = {});
+
+  ~Reader();
+  Reader(Reader&&) noexcept;
+  Reader& operator=(Reader&&) noexcept;
+
+  // What the file was opened as (the path, or `name` for from_memory).
+  const std::string& name() const;
+
+  ImageFormat image_format() const;
+  std::uint64_t total_samples() const;
+  // In index order (demo_0, demo_1, ...; gaps allowed).
+  const std::vector<DemoInfo>& demos() const;
+  // Throws ConfigError if there is no demo_<demo>.
+  const DemoInfo& demo(std::uint32_t demo) const;
+
+  const std::vector<std::string>& action_names() const;
+  // Label limits: value = min + label * (max - min); [vx, vy, vz] m/s tool frame, width m.
+  const std::array<double, kActionDim>& action_min() const;
+  const std::array<double, kActionDim>& action_max() const;
+  // /data attr env_args, verbatim (the generator's configuration as JSON).
+  const std::string& env_args() const;
+
+  // Demo indices of mask/<split> in the file's order ("train", "valid"; other masks present in
+  // the file are listed by split_names()). Throws ConfigError for an unknown split.
+  const std::vector<std::uint32_t>& split(std::string_view split) const;
+  std::vector<std::string> split_names() const;
+
+  // Reads samples `refs` in order. `images`: refs.size() × H×W×C bytes (sample after sample,
+  // HWC), or empty to skip images; `actions`: refs.size() × 4 normalised labels, or empty.
+  // Throws ConfigError for a ref outside the file or a buffer of the wrong size, FormatError
+  // naming the demo and sample for corrupt data, FileError for an I/O error.
+  void read_samples(std::span<const SampleRef> refs, std::span<std::uint8_t> images,
+                    std::span<float> actions) const;
+  // The target image of `demo` (H×W×C bytes) into `out`. Throws as read_samples.
+  void read_target_image(std::uint32_t demo, std::span<std::uint8_t> out) const;
+  // The N × 4 normalised labels of `demo`, held in memory since the constructor.
+  std::span<const float> actions(std::uint32_t demo) const;
+  // All states of `demo` (N rows each; see DemoStates). Throws as read_samples.
+  DemoStates read_states(std::uint32_t demo) const;
+
+  // How the images are stored, for `seegrasp inspect`: e.g. "deflate level 1, 1 image per chunk".
+  std::string storage_summary() const;
+
+ private:
+  struct Impl;
+  explicit Reader(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace seegrasp::dataset

@@ -1,0 +1,19 @@
+# HDF5, zlib and OpenCV stay PRIVATE: no HDF5 or OpenCV type appears in a public header, and a
+# program linking seegrasp::dataset does not see them.
+if(NOT HDF5_FOUND OR NOT ZLIB_FOUND)
+  message(WARNING "seegrasp: HDF5 or zlib not found (libhdf5-dev, zlib1g-dev): dataset module skipped")
+  return()
+endif()
+seegrasp_add_module(dataset
+  SOURCES
+    check.cpp
+    contact_sheet.cpp
+    deflate.cpp
+    demo.cpp
+    hdf5.cpp
+    layout.cpp
+    reader.cpp
+    sample_index.cpp
+    writer.cpp
+  PUBLIC seegrasp::core
+  PRIVATE HDF5::HDF5 ZLIB::ZLIB Threads::Threads opencv_core opencv_imgproc opencv_imgcodecs)

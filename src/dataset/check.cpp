@@ -1,0 +1,178 @@
+#include "seegrasp/dataset/check.hpp"
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <map>
+#include <mutex>
+#include <sstream>
+#include <thread>
+
+#include "seegrasp/core/error.hpp"
+
+namespace seegrasp::dataset {
+namespace {
+
+[[noreturn]] void problem(const Reader& reader, const DemoInfo& demo, const std::string& what) {
+  throw FormatError(reader.name() + ": /data/" + demo.name + ": " + what);
+}
+
+void expect_finite(const Reader& reader, const DemoInfo& demo, std::string_view field,
+                   const std::vector<double>& values, std::size_t width) {
+  for (std::size_t i = 0; i < values.size(); ++i) {
+    if (!std::isfinite(values[i])) {
+      std::ostringstream out;
+      out << field << "[" << i / width << "][" << i % width << "] = " << values[i]
+          << ", expected a finite number";
+      problem(reader, demo, out.str());
+    }
+  }
+}
+
+}  // namespace
+
+std::string fnv1a64_hex(std::string_view bytes) {
+  std::uint64_t hash = 0xcbf29ce484222325ULL;
+  for (const char c : bytes) {
+    hash ^= static_cast<unsigned char>(c);
+    hash *= 0x100000001b3ULL;
+  }
+  char text[17];
+  std::snprintf(text, sizeof text, "%016llx", static_cast<unsigned long long>(hash));
+  return text;
+}
+
+namespace {
+
+// Decompresses and checks one demo; throws FormatError naming it.
+void check_demo(const Reader& reader, const DemoInfo& demo, std::vector<std::uint8_t>& images,
+                std::vector<SampleRef>& refs, const std::function<void(std::uint64_t)>& advance) {
+  const std::size_t image_bytes = reader.image_format().bytes();
+  const std::size_t batch = images.size() / image_bytes;
+  reader.read_target_image(demo.demo, std::span(images.data(), image_bytes));
+  for (std::uint64_t first = 0; first < demo.num_samples; first += batch) {
+    const auto count =
+        static_cast<std::size_t>(std::min<std::uint64_t>(batch, demo.num_samples - first));
+    refs.resize(count);
+    for (std::size_t i = 0; i < count; ++i) {
+      refs[i] = SampleRef{demo.demo, static_cast<std::uint32_t>(first + i)};
+    }
+    reader.read_samples(refs, std::span(images.data(), count * image_bytes), {});
+    advance(count);
+  }
+  const DemoStates states = reader.read_states(demo.demo);
+  expect_finite(reader, demo, "states/joint_positions", states.joint_positions, kJointDim);
+  expect_finite(reader, demo, "states/tcp_pose", states.tcp_pose, kPoseDim);
+  expect_finite(reader, demo, "states/camera_pose", states.camera_pose, kPoseDim);
+  expect_finite(reader, demo, "states/ball_position", states.ball_position, kBallPositionDim);
+  expect_finite(reader, demo, "states/command", states.command, kCommandDim);
+  expect_finite(reader, demo, "states/time", states.time, 1);
+  for (std::size_t i = 1; i < states.time.size(); ++i) {
+    if (states.time[i] < states.time[i - 1]) {
+      std::ostringstream out;
+      out << "states/time decreases at sample " << i << " (" << states.time[i - 1] << " s, then "
+          << states.time[i] << " s)";
+      problem(reader, demo, out.str());
+    }
+  }
+}
+
+}  // namespace
+
+DatasetReport check_dataset(const Reader& reader, const CheckOptions& options) {
+  if (options.threads < 0) {
+    throw ConfigError("CheckOptions.threads = " + std::to_string(options.threads) +
+                      ": expected >= 0");
+  }
+  const std::vector<DemoInfo>& demos = reader.demos();
+  const std::size_t image_bytes = reader.image_format().bytes();
+  const std::uint64_t total = reader.total_samples();
+
+  // Images and states, in parallel: workers take demos in index order; after a failure no demo
+  // beyond the failing one is started, and the lowest failing demo is reported, so the error
+  // does not depend on the thread count.
+  std::size_t threads = options.threads > 0 ? static_cast<std::size_t>(options.threads)
+                                            : std::max(1u, std::thread::hardware_concurrency());
+  threads = std::min(threads, demos.size());
+  std::atomic<std::size_t> next{0};
+  std::atomic<std::size_t> first_failure{demos.size()};
+  std::mutex mutex;  // guards failures, done and the progress callback
+  std::map<std::size_t, std::exception_ptr> failures;
+  std::uint64_t done = 0;
+  const auto worker = [&] {
+    // About 8 MB of images at a time: every chunk decompressed, memory stays small.
+    std::vector<std::uint8_t> images(
+        std::max<std::size_t>(1, (std::size_t{8} << 20) / image_bytes) * image_bytes);
+    std::vector<SampleRef> refs;
+    for (std::size_t d; (d = next.fetch_add(1)) < demos.size();) {
+      if (d > first_failure.load()) break;
+      try {
+        check_demo(reader, demos[d], images, refs, [&](std::uint64_t count) {
+          std::lock_guard<std::mutex> lock(mutex);
+          done += count;
+          if (options.progress) options.progress(done, total);
+        });
+      } catch (...) {
+        std::lock_guard<std::mutex> lock(mutex);
+        failures.emplace(d, std::current_exception());
+        std::size_t seen = first_failure.load();
+        while (d < seen && !first_failure.compare_exchange_weak(seen, d)) {
+        }
+      }
+    }
+  };
+  std::vector<std::thread> pool;
+  for (std::size_t t = 1; t < threads; ++t) pool.emplace_back(worker);
+  worker();
+  for (auto& t : pool) t.join();
+  if (!failures.empty()) std::rethrow_exception(failures.begin()->second);
+
+  DatasetReport report;
+  report.demos = demos.size();
+  report.samples = total;
+  report.image = reader.image_format();
+  report.storage = reader.storage_summary();
+  report.env_args_bytes = reader.env_args().size();
+  report.env_args_digest = fnv1a64_hex(reader.env_args());
+  report.ball_radius_min = std::numeric_limits<double>::infinity();
+  report.samples_per_demo_min = std::numeric_limits<std::uint64_t>::max();
+  std::array<double, kActionDim> sum{};
+  for (std::size_t a = 0; a < kActionDim; ++a) {
+    report.actions[a].name = reader.action_names()[a];
+    report.actions[a].min = std::numeric_limits<double>::infinity();
+    report.actions[a].max = -std::numeric_limits<double>::infinity();
+    report.actions[a].limit_min = reader.action_min()[a];
+    report.actions[a].limit_max = reader.action_max()[a];
+  }
+  // Label statistics, serially in file order so the mean's rounding is always the same.
+  for (const DemoInfo& demo : demos) {
+    report.ball_radius_min = std::min(report.ball_radius_min, demo.ball_radius);
+    report.ball_radius_max = std::max(report.ball_radius_max, demo.ball_radius);
+    report.samples_per_demo_min = std::min(report.samples_per_demo_min, demo.num_samples);
+    report.samples_per_demo_max = std::max(report.samples_per_demo_max, demo.num_samples);
+    const std::span<const float> labels = reader.actions(demo.demo);
+    for (std::size_t i = 0; i < labels.size(); ++i) {
+      ActionStats& s = report.actions[i % kActionDim];
+      s.min = std::min<double>(s.min, labels[i]);
+      s.max = std::max<double>(s.max, labels[i]);
+      sum[i % kActionDim] += labels[i];
+    }
+  }
+  for (std::size_t a = 0; a < kActionDim; ++a) {
+    report.actions[a].mean = total > 0 ? sum[a] / static_cast<double>(total) : 0.0;
+  }
+  for (const std::string& name : reader.split_names()) {
+    SplitStats s;
+    s.name = name;
+    for (const std::uint32_t d : reader.split(name)) {
+      ++s.demos;
+      s.samples += reader.demo(d).num_samples;
+    }
+    report.splits.push_back(s);
+  }
+  return report;
+}
+
+}  // namespace seegrasp::dataset

@@ -1,0 +1,145 @@
+#include "hdf5.hpp"
+
+#include <sstream>
+
+#include "seegrasp/core/error.hpp"
+
+namespace seegrasp::dataset::detail {
+namespace {
+
+std::mutex& hdf5_mutex() {
+  static std::mutex mutex;
+  return mutex;
+}
+
+herr_t collect_error(unsigned /*n*/, const H5E_error2_t* err, void* data) {
+  auto* messages = static_cast<std::vector<std::string>*>(data);
+  try {
+    if (err->desc != nullptr && err->desc[0] != '\0') messages->emplace_back(err->desc);
+  } catch (...) {
+    return -1;  // never let an exception cross HDF5's C frames
+  }
+  return 0;
+}
+
+}  // namespace
+
+std::unique_lock<std::mutex> lock_hdf5() {
+  std::unique_lock<std::mutex> lock(hdf5_mutex());
+  static bool initialised = false;  // guarded by the lock
+  if (!initialised) {
+    H5open();
+    // HDF5 prints its error stack to stderr by default; our exceptions carry it instead.
+    H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+    initialised = true;
+  }
+  return lock;
+}
+
+void Hid::reset() {
+  if (id_ >= 0) {
+    H5Idec_ref(id_);
+    id_ = H5I_INVALID_HID;
+  }
+}
+
+herr_t Hid::close_file() {
+  const herr_t rc = H5Fclose(id_);
+  id_ = H5I_INVALID_HID;
+  return rc;
+}
+
+std::string take_hdf5_errors() {
+  std::vector<std::string> messages;
+  H5Ewalk2(H5E_DEFAULT, H5E_WALK_DOWNWARD, collect_error, &messages);
+  H5Eclear2(H5E_DEFAULT);
+  // The outer entries repeat the API call ("can't open dataset"); the innermost say why
+  // ("truncated file: eof = ...", "inflate() failed"). Keep the last three, deduplicated.
+  std::vector<std::string> kept;
+  for (auto it = messages.rbegin(); it != messages.rend() && kept.size() < 3; ++it) {
+    bool seen = false;
+    for (const auto& k : kept) seen = seen || k == *it;
+    if (!seen) kept.push_back(*it);
+  }
+  std::string text;
+  for (auto it = kept.rbegin(); it != kept.rend(); ++it) {
+    if (!text.empty()) text += "; ";
+    text += *it;
+  }
+  return text;
+}
+
+void throw_hdf5(Fault fault, std::string_view file, std::string_view object,
+                std::string_view what) {
+  std::string message(file);
+  if (!object.empty()) message += std::string(": ") + std::string(object);
+  message += std::string(": ") + std::string(what);
+  const std::string why = take_hdf5_errors();
+  if (!why.empty()) message += " (HDF5: " + why + ")";
+  if (fault == Fault::kFile) throw FileError(message);
+  throw FormatError(message);
+}
+
+void throw_format(const Where& where, std::string_view what) {
+  std::string message(where.file);
+  if (!where.object.empty()) message += std::string(": ") + std::string(where.object);
+  message += std::string(": ") + std::string(what);
+  throw FormatError(message);
+}
+
+std::string describe_type(hid_t type) {
+  const H5T_class_t cls = H5Tget_class(type);
+  const std::size_t size = H5Tget_size(type);
+  switch (cls) {
+    case H5T_INTEGER:
+      return std::string(H5Tget_sign(type) == H5T_SGN_NONE ? "uint" : "int") +
+             std::to_string(size * 8);
+    case H5T_FLOAT:
+      return "float" + std::to_string(size * 8);
+    case H5T_STRING:
+      return H5Tis_variable_str(type) > 0 ? "variable-length string"
+                                          : "string of " + std::to_string(size) + " bytes";
+    case H5T_COMPOUND:
+      return "compound";
+    case H5T_ENUM:
+      return "enum";
+    case H5T_ARRAY:
+      return "array";
+    case H5T_VLEN:
+      return "variable-length sequence";
+    case H5T_OPAQUE:
+      return "opaque";
+    case H5T_REFERENCE:
+      return "reference";
+    case H5T_BITFIELD:
+      return "bitfield";
+    case H5T_TIME:
+      return "time";
+    default:
+      return "unknown type";
+  }
+}
+
+std::string describe_dims(const std::vector<hsize_t>& dims) {
+  std::ostringstream out;
+  out << "(";
+  for (std::size_t i = 0; i < dims.size(); ++i) out << (i ? ", " : "") << dims[i];
+  out << ")";
+  return out.str();
+}
+
+std::vector<hsize_t> dataspace_dims(hid_t space, const Where& where) {
+  const H5S_class_t cls = H5Sget_simple_extent_type(space);
+  if (cls == H5S_SCALAR) return {};
+  if (cls != H5S_SIMPLE) {
+    throw_format(where, "expected an array, found an empty (null) dataspace");
+  }
+  const int rank = check_rc(H5Sget_simple_extent_ndims(space), Fault::kFormat, where,
+                            "cannot read the dataspace");
+  std::vector<hsize_t> dims(static_cast<std::size_t>(rank));
+  check_rc(H5Sget_simple_extent_dims(space, dims.data(), nullptr), Fault::kFormat, where,
+           "cannot read the dataspace");
+  return dims;
+}
+
+}  // namespace seegrasp::dataset::detail

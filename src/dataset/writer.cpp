@@ -1,0 +1,612 @@
+#include "seegrasp/dataset/writer.hpp"
+
+#include <signal.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cerrno>
+#include <cmath>
+#include <condition_variable>
+#include <deque>
+#include <exception>
+#include <map>
+#include <set>
+#include <sstream>
+#include <thread>
+
+#include "deflate.hpp"
+#include "hdf5.hpp"
+#include "seegrasp/core/atomic_file.hpp"
+#include "seegrasp/core/check.hpp"
+#include "seegrasp/core/error.hpp"
+#include "seegrasp/core/rng.hpp"
+
+namespace seegrasp::dataset {
+namespace fs = std::filesystem;
+using detail::check_id;
+using detail::check_rc;
+using detail::Fault;
+using detail::Hid;
+using detail::Where;
+
+namespace {
+
+// Salt for the split's random stream, so that a split seed equal to the generator's seed does
+// not reuse the generator's per-demo streams.
+constexpr std::uint64_t kSplitStream = 0x73706c6974ULL;  // "split"
+
+// A demo whose images are compressed: ready for its turn to be written.
+struct EncodedDemo {
+  std::size_t index = 0;
+  Demo demo;                       // current_images and target_image released after compression
+  std::vector<std::uint8_t> blob;  // zlib streams: image 0, ..., image N-1, then the target
+  std::vector<std::size_t> ends;   // ends[k]: end of stream k in blob (N + 1 entries)
+};
+
+void remove_stale_temporaries(const fs::path& path) {
+  const fs::path folder = path.has_parent_path() ? path.parent_path() : fs::path(".");
+  const std::string prefix = path.filename().string() + ".tmp-";
+  std::error_code ec;
+  for (fs::directory_iterator it(folder, ec), end; !ec && it != end; it.increment(ec)) {
+    const std::string file = it->path().filename().string();
+    if (file.size() <= prefix.size() || file.compare(0, prefix.size(), prefix) != 0) continue;
+    const std::string digits = file.substr(prefix.size());
+    if (digits.size() > 9 ||
+        !std::all_of(digits.begin(), digits.end(), [](char c) { return c >= '0' && c <= '9'; })) {
+      continue;
+    }
+    const auto pid = static_cast<pid_t>(std::stol(digits));
+    if (pid <= 0 || pid == ::getpid()) continue;
+    // Only a process that no longer exists is known to have abandoned its file; a live one may
+    // still be writing it.
+    if (::kill(pid, 0) == -1 && errno == ESRCH) {
+      std::error_code remove_ec;
+      fs::remove(it->path(), remove_ec);
+    }
+  }
+}
+
+Hid create_plist(hid_t cls, const Where& where) {
+  return Hid(check_id(H5Pcreate(cls), Fault::kFile, where, "cannot create a property list"));
+}
+
+Hid simple_space(const std::vector<hsize_t>& dims, const Where& where) {
+  return Hid(check_id(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr),
+                      Fault::kFile, where, "cannot create a dataspace"));
+}
+
+void write_attribute(hid_t object, const char* name, hid_t file_type, hid_t mem_type,
+                     const std::vector<hsize_t>& dims, const void* data, const Where& where) {
+  const std::string what = std::string("cannot write attribute ") + name;
+  Hid space = dims.empty() ? Hid(check_id(H5Screate(H5S_SCALAR), Fault::kFile, where, what))
+                           : simple_space(dims, where);
+  Hid attr(check_id(H5Acreate2(object, name, file_type, space.get(), H5P_DEFAULT, H5P_DEFAULT),
+                    Fault::kFile, where, what));
+  check_rc(H5Awrite(attr.get(), mem_type, data), Fault::kFile, where, what);
+}
+
+void write_attribute_i64(hid_t object, const char* name, std::int64_t value, const Where& where) {
+  write_attribute(object, name, H5T_STD_I64LE, H5T_NATIVE_INT64, {}, &value, where);
+}
+
+void write_attribute_f64(hid_t object, const char* name, const std::vector<double>& values,
+                         bool scalar, const Where& where) {
+  write_attribute(object, name, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE,
+                  scalar ? std::vector<hsize_t>{} : std::vector<hsize_t>{values.size()},
+                  values.data(), where);
+}
+
+// Variable-length UTF-8 strings: what h5py writes for a Python str, and reads back as str.
+void write_attribute_strings(hid_t object, const char* name, const std::vector<std::string>& values,
+                             bool scalar, const Where& where) {
+  const std::string what = std::string("cannot write attribute ") + name;
+  Hid type(check_id(H5Tcopy(H5T_C_S1), Fault::kFile, where, what));
+  check_rc(H5Tset_size(type.get(), H5T_VARIABLE), Fault::kFile, where, what);
+  check_rc(H5Tset_cset(type.get(), H5T_CSET_UTF8), Fault::kFile, where, what);
+  std::vector<const char*> pointers;
+  for (const auto& v : values) pointers.push_back(v.c_str());
+  write_attribute(object, name, type.get(), type.get(),
+                  scalar ? std::vector<hsize_t>{} : std::vector<hsize_t>{values.size()},
+                  pointers.data(), where);
+}
+
+}  // namespace
+
+void WriterConfig::validate() const {
+  constexpr std::string_view where = "WriterConfig";
+  check::in_range(where, "image.height", image.height, 1, 4096);
+  check::in_range(where, "image.width", image.width, 1, 4096);
+  if (image.channels != 1 && image.channels != 3) {
+    check::fail(where, "image.channels", image.channels, "1 (gray) or 3 (RGB)");
+  }
+  if (action_names.size() != kActionDim) {
+    check::fail(where, "action_names.size()", action_names.size(), "4 ([vx, vy, vz, width])");
+  }
+  for (std::size_t i = 0; i < action_names.size(); ++i) {
+    if (action_names[i].empty()) {
+      check::fail(where, "action_names[" + std::to_string(i) + "]", "\"\"", "a non-empty name");
+    }
+  }
+  if (action_min.size() != kActionDim) {
+    check::fail(where, "action_min.size()", action_min.size(), "4");
+  }
+  if (action_max.size() != kActionDim) {
+    check::fail(where, "action_max.size()", action_max.size(), "4");
+  }
+  for (std::size_t i = 0; i < kActionDim; ++i) {
+    // (Built with append: GCC 12 warns falsely about "[" + std::to_string(i).)
+    std::string index = "[";
+    index.append(std::to_string(i)).append("]");
+    check::finite(where, "action_min" + index, action_min[i]);
+    check::finite(where, "action_max" + index, action_max[i]);
+    if (!(action_max[i] > action_min[i])) {
+      std::ostringstream rule;
+      rule << "a value > action_min" << index << " = " << action_min[i];
+      check::fail(where, "action_max" + index, action_max[i], rule.str());
+    }
+  }
+  if (!(valid_fraction >= 0.0 && valid_fraction < 1.0)) {
+    check::fail(where, "valid_fraction", valid_fraction, "a fraction in [0, 1)");
+  }
+  check::in_range(where, "compression_level", compression_level, 0, 9);
+  check::in_range(where, "compression_threads", compression_threads, 0, 256);
+  check::in_range(where, "max_pending_demos", max_pending_demos, 1, 1 << 20);
+}
+
+std::vector<std::size_t> choose_valid_demos(std::size_t num_demos, double valid_fraction,
+                                            std::uint64_t seed) {
+  std::size_t count = 0;
+  if (num_demos >= 2 && valid_fraction > 0) {
+    const auto wanted = static_cast<std::size_t>(std::llround(valid_fraction * double(num_demos)));
+    count = std::clamp<std::size_t>(wanted, 1, num_demos - 1);
+  }
+  // A partial Fisher-Yates shuffle with seegrasp::Rng: the same split on every platform.
+  std::vector<std::size_t> order(num_demos);
+  for (std::size_t i = 0; i < num_demos; ++i) order[i] = i;
+  Rng rng = Rng::for_item(seed, kSplitStream);
+  for (std::size_t i = 0; i < count; ++i) {
+    const std::size_t j = i + static_cast<std::size_t>(rng.below(num_demos - i));
+    std::swap(order[i], order[j]);
+  }
+  std::vector<std::size_t> valid(order.begin(), order.begin() + static_cast<long>(count));
+  std::sort(valid.begin(), valid.end());
+  return valid;
+}
+
+struct Writer::Impl {
+  fs::path path;
+  fs::path temporary;
+  std::string name;  // path as text, for messages
+  WriterConfig config;
+
+  // HDF5 objects: used only by the thread whose turn it is to write, under the HDF5 lock.
+  Hid file;
+  Hid data;
+  Hid image_dcpl;
+  Hid target_dcpl;
+  Hid plain_dcpl;
+  Hid gcpl;
+
+  // Ordering and back pressure.
+  mutable std::mutex mutex;
+  std::condition_variable changed;
+  std::size_t next = 0;            // the next index to write
+  std::set<std::size_t> accepted;  // indices >= next that were added
+  std::map<std::size_t, EncodedDemo> ready;
+  std::size_t in_flight = 0;  // accepted and not yet written
+  bool writing = false;       // some thread is writing demos
+  bool closed = false;        // finish() began, or the writer failed
+  std::exception_ptr error;
+
+  // The optional compression pool.
+  std::deque<std::pair<std::size_t, Demo>> jobs;
+  std::vector<std::thread> pool;
+  bool stopping = false;
+
+  std::atomic<std::size_t> demos_written{0};
+  std::atomic<std::uint64_t> samples_written{0};
+
+  Where where(std::string_view object = {}) const { return Where{name, object}; }
+
+  void open_file();
+  void write_demo(EncodedDemo& demo);
+  void write_masks_and_totals();
+  EncodedDemo encode(std::size_t index, Demo demo) const;
+  void deliver(EncodedDemo demo);
+  void fail(std::exception_ptr e);
+  void pool_loop();
+  void stop_pool();
+  void close_handles();
+  void abandon();
+};
+
+void Writer::Impl::open_file() {
+  auto lock = detail::lock_hdf5();
+  const Where w = where();
+  file = Hid(H5Fcreate(temporary.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT));
+  if (!file) {
+    detail::throw_hdf5(Fault::kFile, name, {},
+                       "cannot create the temporary file " + temporary.string());
+  }
+  // Modification times would make two runs with the same inputs differ in their bytes.
+  gcpl = create_plist(H5P_GROUP_CREATE, w);
+  check_rc(H5Pset_obj_track_times(gcpl.get(), false), Fault::kFile, w, "property list");
+  plain_dcpl = create_plist(H5P_DATASET_CREATE, w);
+  check_rc(H5Pset_obj_track_times(plain_dcpl.get(), false), Fault::kFile, w, "property list");
+
+  const auto h = static_cast<hsize_t>(config.image.height);
+  const auto wd = static_cast<hsize_t>(config.image.width);
+  const auto c = static_cast<hsize_t>(config.image.channels);
+  // One image per chunk: a trainer reading shuffled samples decompresses only what it uses.
+  image_dcpl = create_plist(H5P_DATASET_CREATE, w);
+  const hsize_t image_chunk[4] = {1, h, wd, c};
+  check_rc(H5Pset_chunk(image_dcpl.get(), 4, image_chunk), Fault::kFile, w, "property list");
+  check_rc(H5Pset_deflate(image_dcpl.get(), static_cast<unsigned>(config.compression_level)),
+           Fault::kFile, w, "property list");
+  check_rc(H5Pset_obj_track_times(image_dcpl.get(), false), Fault::kFile, w, "property list");
+  target_dcpl = create_plist(H5P_DATASET_CREATE, w);
+  const hsize_t target_chunk[3] = {h, wd, c};
+  check_rc(H5Pset_chunk(target_dcpl.get(), 3, target_chunk), Fault::kFile, w, "property list");
+  check_rc(H5Pset_deflate(target_dcpl.get(), static_cast<unsigned>(config.compression_level)),
+           Fault::kFile, w, "property list");
+  check_rc(H5Pset_obj_track_times(target_dcpl.get(), false), Fault::kFile, w, "property list");
+
+  const Where wdata = where("/data");
+  data = Hid(check_id(H5Gcreate2(file.get(), "data", H5P_DEFAULT, gcpl.get(), H5P_DEFAULT),
+                      Fault::kFile, wdata, "cannot create the group"));
+  write_attribute_strings(data.get(), "format", {std::string(kFormat)}, true, wdata);
+  write_attribute_i64(data.get(), "version", kVersion, wdata);
+  write_attribute_strings(data.get(), "env_args", {config.env_args}, true, wdata);
+  write_attribute_strings(data.get(), "action_names", config.action_names, false, wdata);
+  write_attribute_f64(data.get(), "action_min", config.action_min, false, wdata);
+  write_attribute_f64(data.get(), "action_max", config.action_max, false, wdata);
+}
+
+EncodedDemo Writer::Impl::encode(std::size_t index, Demo demo) const {
+  EncodedDemo out;
+  out.index = index;
+  const std::size_t bytes = config.image.bytes();
+  const std::size_t n = demo.num_samples;
+  out.ends.reserve(n + 1);
+  // Iconic images shrink ~100x; start with a guess and let the vector grow.
+  out.blob.reserve((n + 1) * (bytes / 64 + 64));
+  for (std::size_t i = 0; i < n; ++i) {
+    detail::deflate_append(demo.current_images.data() + i * bytes, bytes, config.compression_level,
+                           config.run_length_encoding, out.blob);
+    out.ends.push_back(out.blob.size());
+  }
+  detail::deflate_append(demo.target_image.data(), bytes, config.compression_level,
+                         config.run_length_encoding, out.blob);
+  out.ends.push_back(out.blob.size());
+  demo.current_images = {};  // memory: keep only the compressed copy while waiting
+  demo.target_image = {};
+  out.demo = std::move(demo);
+  return out;
+}
+
+void Writer::Impl::write_demo(EncodedDemo& e) {
+  auto lock = detail::lock_hdf5();
+  const std::string group_name = demo_name(e.index);
+  const std::string group_path = "/data/" + group_name;
+  const Demo& d = e.demo;
+  const auto n = static_cast<hsize_t>(d.num_samples);
+  const auto h = static_cast<hsize_t>(config.image.height);
+  const auto wd = static_cast<hsize_t>(config.image.width);
+  const auto c = static_cast<hsize_t>(config.image.channels);
+
+  const Where wg = where(group_path);
+  Hid group(
+      check_id(H5Gcreate2(data.get(), group_name.c_str(), H5P_DEFAULT, gcpl.get(), H5P_DEFAULT),
+               Fault::kFile, wg, "cannot create the group"));
+  write_attribute_i64(group.get(), "num_samples", static_cast<std::int64_t>(n), wg);
+  write_attribute_f64(group.get(), "ball_radius", {d.ball_radius}, true, wg);
+  for (const char* sub : {"obs", "states"}) {
+    Hid g(check_id(H5Gcreate2(group.get(), sub, H5P_DEFAULT, gcpl.get(), H5P_DEFAULT), Fault::kFile,
+                   wg, std::string("cannot create the group ") + sub));
+  }
+
+  {
+    const std::string object = group_path + "/" + std::string(kCurrentImage);
+    const Where w = where(object);
+    Hid space = simple_space({n, h, wd, c}, w);
+    Hid images(check_id(H5Dcreate2(group.get(), std::string(kCurrentImage).c_str(), H5T_STD_U8LE,
+                                   space.get(), H5P_DEFAULT, image_dcpl.get(), H5P_DEFAULT),
+                        Fault::kFile, w, "cannot create the dataset"));
+    for (hsize_t i = 0; i < n; ++i) {
+      const std::size_t begin = i == 0 ? 0 : e.ends[i - 1];
+      const hsize_t offset[4] = {i, 0, 0, 0};
+      if (H5Dwrite_chunk(images.get(), H5P_DEFAULT, 0, offset, e.ends[i] - begin,
+                         e.blob.data() + begin) < 0) {
+        detail::throw_hdf5(
+            Fault::kFile, name, object,
+            "cannot write the chunk of sample " + std::to_string(i) + " (disk full?)");
+      }
+    }
+  }
+  {
+    const std::string object = group_path + "/" + std::string(kTargetImage);
+    const Where w = where(object);
+    Hid space = simple_space({h, wd, c}, w);
+    Hid target(check_id(H5Dcreate2(group.get(), std::string(kTargetImage).c_str(), H5T_STD_U8LE,
+                                   space.get(), H5P_DEFAULT, target_dcpl.get(), H5P_DEFAULT),
+                        Fault::kFile, w, "cannot create the dataset"));
+    const std::size_t begin = e.ends[n - 1];
+    const hsize_t offset[3] = {0, 0, 0};
+    check_rc(H5Dwrite_chunk(target.get(), H5P_DEFAULT, 0, offset, e.ends[n] - begin,
+                            e.blob.data() + begin),
+             Fault::kFile, w, "cannot write the chunk (disk full?)");
+  }
+
+  // Labels and states are small (248 bytes a sample): contiguous, uncompressed, any tool reads
+  // any slice of them directly.
+  const auto write_plain = [&](std::string_view rel, hid_t file_type, hid_t mem_type,
+                               std::vector<hsize_t> dims, const void* values) {
+    const std::string object = group_path + "/" + std::string(rel);
+    const Where w = where(object);
+    Hid space = simple_space(dims, w);
+    Hid ds(check_id(H5Dcreate2(group.get(), std::string(rel).c_str(), file_type, space.get(),
+                               H5P_DEFAULT, plain_dcpl.get(), H5P_DEFAULT),
+                    Fault::kFile, w, "cannot create the dataset"));
+    check_rc(H5Dwrite(ds.get(), mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, values), Fault::kFile, w,
+             "cannot write (disk full?)");
+  };
+  write_plain(kActions, H5T_IEEE_F32LE, H5T_NATIVE_FLOAT, {n, kActionDim}, d.actions.data());
+  const DemoStates& s = d.states;
+  write_plain(kJointPositions, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {n, kJointDim},
+              s.joint_positions.data());
+  write_plain(kTcpPose, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {n, kPoseDim}, s.tcp_pose.data());
+  write_plain(kCameraPose, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {n, kPoseDim}, s.camera_pose.data());
+  write_plain(kBallPosition, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {n, kBallPositionDim},
+              s.ball_position.data());
+  write_plain(kCommand, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {n, kCommandDim}, s.command.data());
+  write_plain(kTime, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {n}, s.time.data());
+}
+
+void Writer::Impl::write_masks_and_totals() {
+  auto lock = detail::lock_hdf5();
+  const std::size_t num_demos = next;
+  std::uint64_t total = samples_written.load();
+  write_attribute_i64(data.get(), "total", static_cast<std::int64_t>(total), where("/data"));
+
+  const std::vector<std::size_t> valid =
+      choose_valid_demos(num_demos, config.valid_fraction, config.split_seed);
+  std::vector<std::string> valid_names;
+  std::vector<std::string> train_names;
+  std::size_t v = 0;
+  for (std::size_t i = 0; i < num_demos; ++i) {
+    if (v < valid.size() && valid[v] == i) {
+      valid_names.push_back(demo_name(i));
+      ++v;
+    } else {
+      train_names.push_back(demo_name(i));
+    }
+  }
+
+  const Where wmask = where("/mask");
+  Hid mask(check_id(H5Gcreate2(file.get(), "mask", H5P_DEFAULT, gcpl.get(), H5P_DEFAULT),
+                    Fault::kFile, wmask, "cannot create the group"));
+  // Fixed-length, NUL-padded byte strings: what robomimic writes (np.array(names, dtype="S"))
+  // and decodes with .decode("utf-8").
+  const auto write_names = [&](std::string_view split, const std::vector<std::string>& names) {
+    const std::string object = "/mask/" + std::string(split);
+    const Where w = where(object);
+    std::size_t width = 1;
+    for (const auto& s : names) width = std::max(width, s.size());
+    Hid type(check_id(H5Tcopy(H5T_C_S1), Fault::kFile, w, "cannot create the string type"));
+    check_rc(H5Tset_size(type.get(), width), Fault::kFile, w, "string type");
+    check_rc(H5Tset_strpad(type.get(), H5T_STR_NULLPAD), Fault::kFile, w, "string type");
+    std::vector<char> buffer(names.size() * width, '\0');
+    for (std::size_t i = 0; i < names.size(); ++i) {
+      std::copy(names[i].begin(), names[i].end(), buffer.begin() + static_cast<long>(i * width));
+    }
+    Hid space = simple_space({names.size()}, w);
+    Hid ds(check_id(H5Dcreate2(mask.get(), std::string(split).c_str(), type.get(), space.get(),
+                               H5P_DEFAULT, plain_dcpl.get(), H5P_DEFAULT),
+                    Fault::kFile, w, "cannot create the dataset"));
+    if (!names.empty()) {
+      check_rc(H5Dwrite(ds.get(), type.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, buffer.data()),
+               Fault::kFile, w, "cannot write (disk full?)");
+    }
+  };
+  write_names(kTrainSplit, train_names);
+  write_names(kValidSplit, valid_names);
+}
+
+void Writer::Impl::deliver(EncodedDemo demo) {
+  std::unique_lock<std::mutex> lock(mutex);
+  if (error) return;
+  ready.emplace(demo.index, std::move(demo));
+  if (writing) return;  // the thread writing now will find it
+  writing = true;
+  while (!error && !ready.empty() && ready.begin()->first == next) {
+    auto node = ready.extract(ready.begin());
+    lock.unlock();
+    std::exception_ptr failure;
+    try {
+      write_demo(node.mapped());
+    } catch (...) {
+      failure = std::current_exception();
+    }
+    const std::uint64_t n = node.mapped().demo.num_samples;
+    node = {};  // free the compressed images before taking the lock again
+    lock.lock();
+    if (failure) {
+      writing = false;
+      lock.unlock();
+      fail(failure);
+      std::rethrow_exception(failure);
+    }
+    accepted.erase(next);
+    ++next;
+    --in_flight;
+    demos_written.fetch_add(1);
+    samples_written.fetch_add(n);
+    changed.notify_all();
+  }
+  writing = false;
+  changed.notify_all();
+}
+
+void Writer::Impl::fail(std::exception_ptr e) {
+  std::lock_guard<std::mutex> lock(mutex);
+  if (!error) error = e;
+  closed = true;
+  ready.clear();
+  jobs.clear();
+  changed.notify_all();
+}
+
+void Writer::Impl::pool_loop() {
+  for (;;) {
+    std::pair<std::size_t, Demo> job;
+    {
+      std::unique_lock<std::mutex> lock(mutex);
+      changed.wait(lock, [&] { return stopping || !jobs.empty(); });
+      if (stopping) return;
+      job = std::move(jobs.front());
+      jobs.pop_front();
+    }
+    try {
+      deliver(encode(job.first, std::move(job.second)));
+    } catch (...) {
+      fail(std::current_exception());  // add_demo and finish rethrow it in the caller's thread
+    }
+  }
+}
+
+void Writer::Impl::stop_pool() {
+  {
+    std::lock_guard<std::mutex> lock(mutex);
+    stopping = true;
+    changed.notify_all();
+  }
+  for (auto& t : pool) t.join();
+  pool.clear();
+}
+
+void Writer::Impl::close_handles() {
+  auto lock = detail::lock_hdf5();
+  data.reset();
+  image_dcpl.reset();
+  target_dcpl.reset();
+  plain_dcpl.reset();
+  gcpl.reset();
+  if (file) file.close_file();
+  H5Eclear2(H5E_DEFAULT);
+}
+
+void Writer::Impl::abandon() {
+  stop_pool();
+  close_handles();
+  std::error_code ec;
+  fs::remove(temporary, ec);
+}
+
+Writer::Writer(fs::path path, WriterConfig config) : impl_(std::make_unique<Impl>()) {
+  config.validate();
+  impl_->path = std::move(path);
+  impl_->temporary = temporary_path_for(impl_->path);
+  impl_->name = impl_->path.string();
+  impl_->config = std::move(config);
+  remove_stale_temporaries(impl_->path);
+  try {
+    impl_->open_file();
+    for (int i = 0; i < impl_->config.compression_threads; ++i) {
+      impl_->pool.emplace_back([impl = impl_.get()] { impl->pool_loop(); });
+    }
+  } catch (...) {
+    impl_->abandon();
+    throw;
+  }
+}
+
+Writer::~Writer() {
+  if (impl_ && (impl_->file || !impl_->pool.empty())) impl_->abandon();
+}
+
+void Writer::add_demo(std::size_t index, Demo demo) {
+  Impl& m = *impl_;
+  demo.validate(m.config.image, "Writer.add_demo: demo " + std::to_string(index));
+  {
+    std::unique_lock<std::mutex> lock(m.mutex);
+    if (m.error) std::rethrow_exception(m.error);
+    if (m.closed) throw Error(m.name + ": add_demo after finish()");
+    if (index < m.next || m.accepted.count(index) != 0) {
+      throw ConfigError("Writer.add_demo: demo " + std::to_string(index) + " was already added");
+    }
+    // Back pressure; the next index never waits, so the writer always makes progress.
+    m.changed.wait(lock, [&] {
+      return m.error || index == m.next ||
+             m.in_flight < static_cast<std::size_t>(m.config.max_pending_demos);
+    });
+    if (m.error) std::rethrow_exception(m.error);
+    if (m.accepted.count(index) != 0) {
+      throw ConfigError("Writer.add_demo: demo " + std::to_string(index) + " was already added");
+    }
+    m.accepted.insert(index);
+    ++m.in_flight;
+    if (!m.pool.empty()) {
+      m.jobs.emplace_back(index, std::move(demo));
+      m.changed.notify_all();
+      return;
+    }
+  }
+  EncodedDemo encoded;
+  try {
+    encoded = m.encode(index, std::move(demo));
+  } catch (...) {
+    m.fail(std::current_exception());
+    throw;
+  }
+  m.deliver(std::move(encoded));
+  std::lock_guard<std::mutex> lock(m.mutex);
+  if (m.error) std::rethrow_exception(m.error);
+}
+
+void Writer::finish() {
+  Impl& m = *impl_;
+  try {
+    {
+      std::unique_lock<std::mutex> lock(m.mutex);
+      if (m.closed && !m.error) throw Error(m.name + ": finish() called twice");
+      m.closed = true;
+      // Everything that can be written has been once the queue is empty and nobody is writing.
+      m.changed.wait(lock, [&] {
+        return m.error || (m.jobs.empty() && !m.writing && m.in_flight == m.ready.size());
+      });
+      if (m.error) std::rethrow_exception(m.error);
+      if (!m.ready.empty()) {
+        throw Error(m.name + ": demo " + std::to_string(m.next) + " was never added (demos up to " +
+                    std::to_string(m.ready.rbegin()->first) + " were)");
+      }
+      if (m.next == 0) throw Error(m.name + ": no demonstrations were added");
+    }
+    m.stop_pool();
+    m.write_masks_and_totals();
+    {
+      auto lock = detail::lock_hdf5();
+      m.data.reset();
+      m.image_dcpl.reset();
+      m.target_dcpl.reset();
+      m.plain_dcpl.reset();
+      m.gcpl.reset();
+      if (m.file.close_file() < 0) {
+        detail::throw_hdf5(Fault::kFile, m.name, {},
+                           "cannot flush and close " + m.temporary.string() + " (disk full?)");
+      }
+    }
+    commit_file(m.temporary, m.path);
+  } catch (...) {
+    m.fail(std::current_exception());
+    m.abandon();
+    throw;
+  }
+}
+
+std::size_t Writer::demos_written() const { return impl_->demos_written.load(); }
+std::uint64_t Writer::samples_written() const { return impl_->samples_written.load(); }
+const fs::path& Writer::path() const { return impl_->path; }
+const WriterConfig& Writer::config() const { return impl_->config; }
+
+}  // namespace seegrasp::dataset

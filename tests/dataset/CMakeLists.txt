@@ -1,0 +1,29 @@
+if(NOT TARGET seegrasp::dataset)
+  return()
+endif()
+
+seegrasp_add_test(dataset_writer_test
+  SOURCES writer_test.cpp
+  LIBS seegrasp::dataset Threads::Threads)
+seegrasp_add_test(dataset_reader_test
+  SOURCES reader_test.cpp
+  LIBS seegrasp::dataset HDF5::HDF5 Threads::Threads)
+seegrasp_add_test(dataset_layout_test
+  SOURCES layout_test.cpp
+  LIBS seegrasp::dataset HDF5::HDF5 ZLIB::ZLIB nlohmann_json::nlohmann_json)
+seegrasp_add_test(dataset_check_test
+  SOURCES check_test.cpp
+  LIBS seegrasp::dataset HDF5::HDF5 opencv_imgcodecs)
+
+# Writer throughput (pairs/s, peak RSS) at 224x224x3 and 96x96x1: a measurement, not a test.
+add_executable(dataset_writer_bench writer_bench.cpp)
+target_link_libraries(dataset_writer_bench PRIVATE seegrasp::dataset Threads::Threads)
+set_target_properties(dataset_writer_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/tests)
+
+# libFuzzer target for issue 8; needs clang (-fsanitize=fuzzer).
+if(SEEGRASP_FUZZ)
+  add_executable(fuzz_dataset fuzz_dataset.cpp)
+  target_link_libraries(fuzz_dataset PRIVATE seegrasp::dataset)
+  target_compile_options(fuzz_dataset PRIVATE -fsanitize=fuzzer)
+  target_link_options(fuzz_dataset PRIVATE -fsanitize=fuzzer)
+endif()

@@ -1,0 +1,32 @@
+// libFuzzer entry for the dataset reader (issue 8): the input is an HDF5 file image, opened in
+// memory with HDF5's core driver, validated, and read completely. Any seegrasp::Error (or
+// ConfigError) is the expected outcome for a malformed input; a crash, a sanitizer report or
+// another exception is a bug. Seed the corpus with small valid files (the tests write them) and
+// their truncations.
+#include <cstddef>
+#include <cstdint>
+#include <string_view>
+
+#include "seegrasp/core/error.hpp"
+#include "seegrasp/dataset/check.hpp"
+#include "seegrasp/dataset/reader.hpp"
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  using namespace seegrasp::dataset;
+  // Small limits keep each run fast; the checks themselves are what is being fuzzed.
+  ReaderOptions options;
+  options.cache_bytes = 1 << 20;
+  options.max_image_side = 256;
+  options.max_samples_per_demo = 1 << 12;
+  options.max_demos = 1 << 10;
+  options.max_chunk_bytes = 1 << 20;
+  options.max_attribute_bytes = 1 << 16;
+  try {
+    const Reader reader = Reader::from_memory(
+        std::string_view(reinterpret_cast<const char*>(data), size), "fuzz.h5", options);
+    check_dataset(reader, {.threads = 1});  // every image, target, label and state
+  } catch (const seegrasp::Error&) {
+  } catch (const seegrasp::ConfigError&) {
+  }
+  return 0;
+}

@@ -9,6 +9,7 @@ seegrasp_add_module(control
     controller.cpp
     controller_config.cpp
     motion_limiter.cpp
+    network_policy.cpp
     observation.cpp
     width_streamer.cpp
   PUBLIC seegrasp::nn seegrasp::vision Eigen3::Eigen opencv_core

@@ -63,7 +63,7 @@ FilteredCommand CommandFilter::update(const Command& latest, const Eigen::Matrix
     ramp_to_ = latest.linear_velocity;
     ramp_elapsed_ = 0.0;
   }
-  if (command_ok) width_ = latest.gripper_width;
+  if (command_ok && latest.sequence != 0) width_ = latest.gripper_width;
 
   Status status = latest.status;
   const char* reason = latest.reason;
@@ -83,6 +83,10 @@ FilteredCommand CommandFilter::update(const Command& latest, const Eigen::Matrix
   } else if (!rotation_ok) {
     status = Status::Fault;
     reason = "rotation not finite or not orthonormal";
+  } else if (latest.status != Status::Approaching) {
+    // Every other status means "stop": brake now with the filter's own limits rather than
+    // interpolating the controller's 25 Hz ramp, which would add a period of lag to the stop.
+    ramp_elapsed_ += h;
   } else {
     ramp_elapsed_ += h;
     const double s = std::min(1.0, ramp_elapsed_ / config_.period);

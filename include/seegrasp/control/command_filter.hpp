@@ -12,8 +12,12 @@
 //     -> MotionLimiter: |v| <= max_speed, |a| <= max_accel, |jerk| <= max_jerk, measured on the
 //        1 kHz output itself (see motion_limiter.hpp for the exact definitions)
 //
-// Lag: about one period (the interpolation) plus the limiter's own, ~max_accel / max_jerk at
-// full acceleration. With the defaults that is 40 + 40 ms at most.
+// A command whose status is not Approaching (Converged, NoTarget, Fault) means "stop": the filter
+// brakes toward zero at once, with its own limits, instead of interpolating the controller's
+// 25 Hz ramp (which would add a period to the stopping distance).
+//
+// Lag: about half a period on average (the interpolation) plus the limiter's own, up to
+// max_accel / max_jerk at full acceleration: with the defaults 20 + 40 ms at most.
 //
 // Faults ramp to zero (never jump): no command yet (sequence 0, reported as NoTarget), a command
 // with non-finite values, a stale command (none new for stale_after > 0 seconds; the filter

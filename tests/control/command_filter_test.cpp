@@ -1,0 +1,270 @@
+#include "seegrasp/control/command_filter.hpp"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <limits>
+#include <memory>
+
+#include "fake_policy.hpp"
+#include "limit_checker.hpp"
+#include "seegrasp/control/controller.hpp"
+#include "seegrasp/core/error.hpp"
+#include "seegrasp/core/rng.hpp"
+
+namespace seegrasp::control {
+namespace {
+
+using testing::LimitChecker;
+
+constexpr double kNan = std::numeric_limits<double>::quiet_NaN();
+const Eigen::Matrix3d kIdentity = Eigen::Matrix3d::Identity();
+
+int scale() {
+  const char* s = std::getenv("SEEGRASP_PROPERTY_SCALE");
+  return s ? std::max(1, std::atoi(s)) : 1;
+}
+
+Command command(double vx, double vy, double vz, std::uint64_t sequence) {
+  Command c;
+  c.linear_velocity = Eigen::Vector3d(vx, vy, vz);
+  c.gripper_width = 0.07;
+  c.status = Status::Approaching;
+  c.reason = "following the network";
+  c.sequence = sequence;
+  return c;
+}
+
+// The same command as a 25 Hz stream sampled at 1 kHz step `i`: a new sequence number every 40.
+Command stream(double vx, double vy, double vz, int i, std::uint64_t first = 1) {
+  return command(vx, vy, vz, first + static_cast<std::uint64_t>(i / 40));
+}
+
+Eigen::Matrix3d random_rotation(Rng& rng) {
+  Eigen::Quaterniond q(rng.normal(), rng.normal(), rng.normal(), rng.normal());
+  return q.normalized().toRotationMatrix();
+}
+
+TEST(CommandFilter, RefusesAnInvalidConfig) {
+  EXPECT_THROW(CommandFilter(ControllerConfig{.max_jerk = 0}), ConfigError);
+}
+
+TEST(CommandFilter, HoldsOnLibfrankasZeroFirstPeriodAndWaitsForACommand) {
+  CommandFilter filter;
+  FilteredCommand out = filter.update(Command{}, kIdentity, 0.0);
+  EXPECT_TRUE(out.linear_velocity.isZero(0.0));
+  EXPECT_TRUE(out.at_rest);
+  out = filter.update(Command{}, kIdentity, 1e-3);
+  EXPECT_EQ(out.status, Status::NoTarget);
+  EXPECT_STREQ(out.reason, "no command yet");
+  EXPECT_EQ(out.gripper_width, 0.08);
+}
+
+TEST(CommandFilter, ReachesTheCommandRotatedIntoTheBaseFrame) {
+  CommandFilter filter;
+  // Tool x is base y, tool y is base -x (a 90 degree turn about z).
+  Eigen::Matrix3d base_R_tool;
+  base_R_tool << 0, -1, 0, 1, 0, 0, 0, 0, 1;
+  FilteredCommand out;
+  for (int i = 0; i < 1000; ++i) out = filter.update(stream(0.1, 0, 0.05, i), base_R_tool, 1e-3);
+  EXPECT_LT((out.linear_velocity - Eigen::Vector3d(0, 0.1, 0.05)).norm(), 1e-12);
+  EXPECT_EQ(out.status, Status::Approaching);
+  EXPECT_EQ(out.gripper_width, 0.07);
+  EXPECT_FALSE(out.limited);
+}
+
+TEST(CommandFilter, InterpolatesA25HzStepIntoARampOverOnePeriod) {
+  CommandFilter filter;
+  FilteredCommand out;
+  for (int i = 0; i < 160; ++i) out = filter.update(command(0.05, 0, 0, 1), kIdentity, 1e-3);
+  ASSERT_NEAR(out.linear_velocity.x(), 0.05, 1e-12);
+  // A new command 0.02 m/s higher: the output rises steadily, not in a step.
+  double previous = out.linear_velocity.x();
+  for (int i = 0; i < 20; ++i) {
+    out = filter.update(command(0.07, 0, 0, 2), kIdentity, 1e-3);
+    EXPECT_GE(out.linear_velocity.x(), previous);
+    EXPECT_LE(out.linear_velocity.x() - previous, 2.0 * 1e-3 + 1e-12);  // max_accel * dt
+    previous = out.linear_velocity.x();
+  }
+  EXPECT_GT(previous, 0.05);
+  EXPECT_LT(previous, 0.07);
+  for (int i = 0; i < 180; ++i) out = filter.update(command(0.07, 0, 0, 2), kIdentity, 1e-3);
+  EXPECT_NEAR(out.linear_velocity.x(), 0.07, 1e-12);
+}
+
+TEST(CommandFilter, DecaysAStaleCommandToZeroAndResumesWithANewOne) {
+  CommandFilter filter(ControllerConfig{.stale_after = 0.1});
+  FilteredCommand out;
+  for (int i = 0; i < 100; ++i) out = filter.update(command(0.1, 0, 0, 1), kIdentity, 1e-3);
+  EXPECT_EQ(out.status, Status::Approaching);
+  EXPECT_NEAR(out.linear_velocity.x(), 0.1, 1e-12);
+  // The same sequence number for longer than stale_after: stale.
+  int steps = 0;
+  while (!out.at_rest && steps < 2000) {
+    out = filter.update(command(0.1, 0, 0, 1), kIdentity, 1e-3);
+    ++steps;
+  }
+  EXPECT_EQ(out.status, Status::Fault);
+  EXPECT_STREQ(out.reason, "stale command");
+  EXPECT_TRUE(out.linear_velocity.isZero(0.0));
+  EXPECT_LT(steps, 400);
+  for (int i = 0; i < 300; ++i) out = filter.update(stream(0.1, 0, 0, i, 2), kIdentity, 1e-3);
+  EXPECT_EQ(out.status, Status::Approaching);
+  EXPECT_NEAR(out.linear_velocity.x(), 0.1, 1e-12);
+}
+
+TEST(CommandFilter, NeverGoesStaleWhenStaleAfterIsZero) {
+  CommandFilter filter(ControllerConfig{.stale_after = 0.0});
+  FilteredCommand out;
+  for (int i = 0; i < 3000; ++i) out = filter.update(command(0.1, 0, 0, 1), kIdentity, 1e-3);
+  EXPECT_EQ(out.status, Status::Approaching);
+  EXPECT_NEAR(out.linear_velocity.x(), 0.1, 1e-12);
+}
+
+TEST(CommandFilter, RampsDownOnBadRotationsCommandsAndTimeSteps) {
+  Eigen::Matrix3d scaled = 2.0 * kIdentity;
+  Eigen::Matrix3d mirrored = kIdentity;
+  mirrored(2, 2) = -1;
+  Eigen::Matrix3d nan_rotation = kIdentity;
+  nan_rotation(0, 1) = kNan;
+  struct Case {
+    Command c;
+    Eigen::Matrix3d r;
+    double dt;
+    const char* reason;
+  };
+  const Case cases[] = {
+      {command(0.1, 0, 0, 1), scaled, 1e-3, "rotation not finite or not orthonormal"},
+      {command(0.1, 0, 0, 1), mirrored, 1e-3, "rotation not finite or not orthonormal"},
+      {command(0.1, 0, 0, 1), nan_rotation, 1e-3, "rotation not finite or not orthonormal"},
+      {command(kNan, 0, 0, 2), kIdentity, 1e-3, "command not finite"},
+      {command(0.1, 0, 0, 1), kIdentity, -1e-3, "time step not finite or negative"},
+      {command(0.1, 0, 0, 1), kIdentity, kNan, "time step not finite or negative"},
+  };
+  for (const Case& bad : cases) {
+    CommandFilter filter;
+    FilteredCommand out;
+    for (int i = 0; i < 150; ++i) out = filter.update(command(0.1, 0, 0, 1), kIdentity, 1e-3);
+    const double before = out.linear_velocity.norm();
+    ASSERT_NEAR(before, 0.1, 1e-12);
+    out = filter.update(bad.c, bad.r, bad.dt);
+    EXPECT_EQ(out.status, Status::Fault);
+    EXPECT_STREQ(out.reason, bad.reason);
+    EXPECT_GT(out.linear_velocity.norm(), before - 2.0 * 1e-3 - 1e-12) << bad.reason;
+    for (int i = 0; i < 500; ++i) out = filter.update(bad.c, bad.r, bad.dt);
+    EXPECT_TRUE(out.at_rest) << bad.reason;
+  }
+}
+
+// Random 25 Hz commands (reversals at full speed, NaN commands, silent stale spells), random and
+// jumping rotations, 1 kHz time steps with jitter and lost cycles: the base-frame output obeys
+// the limits on every step.
+TEST(CommandFilterProperty, NeverJumpsOnRandomCommandsRotationsAndTimeSteps) {
+  std::uint64_t total = 0;
+  double speed = 0, accel = 0, jerk = 0;
+  const int sequences = 100 * scale();
+  for (int s = 0; s < sequences; ++s) {
+    Rng rng = Rng::for_item(31, s);
+    ControllerConfig config;
+    config.max_speed = std::exp(rng.uniform(std::log(0.05), std::log(1.5)));
+    config.max_accel = std::exp(rng.uniform(std::log(0.2), std::log(12.0)));
+    config.max_jerk = std::exp(rng.uniform(std::log(5.0), std::log(6000.0)));
+    config.stale_after = rng.uniform() < 0.3 ? 0.0 : rng.uniform(0.05, 0.5);
+    CommandFilter filter(config);
+    LimitChecker check(config.max_speed, config.max_accel, config.max_jerk);
+    Command latest;
+    std::uint64_t sequence = 0;
+    double next_command = 0.0, now = 0.0, silent_until = 0.0;
+    Eigen::Matrix3d rotation = random_rotation(rng);
+    for (int k = 0; k < 10000; ++k) {
+      double dt = 1e-3 * (rng.uniform() < 0.02 ? static_cast<double>(1 + rng.below(3)) : 1.0);
+      dt *= rng.uniform(0.5, 1.5);
+      now += dt;
+      if (rng.uniform() < 0.0005) silent_until = now + rng.uniform(0.0, 1.0);
+      if (now >= next_command && now >= silent_until) {
+        next_command = now + 0.04 * rng.uniform(0.7, 1.3);
+        const double u = rng.uniform();
+        Eigen::Vector3d v;
+        if (u < 0.3) {
+          v = Eigen::Vector3d(rng.normal(), rng.normal(), rng.normal()).normalized() *
+              config.max_speed * 2.0;
+        } else if (u < 0.5) {
+          v = -latest.linear_velocity;
+        } else if (u < 0.52) {
+          v = Eigen::Vector3d(kNan, 0, 0);
+        } else {
+          v = Eigen::Vector3d(rng.normal(), rng.normal(), rng.normal()) * 0.3 * config.max_speed;
+        }
+        latest = command(v.x(), v.y(), v.z(), ++sequence);
+      }
+      const double r = rng.uniform();
+      if (r < 0.001) rotation = random_rotation(rng);  // a jump
+      else if (r < 0.0015) rotation(0, 0) = kNan;       // garbage, until the next jump
+      else if (r < 0.3 && rotation.allFinite()) {
+        // Slow turning, as the arm's orientation drifts.
+        rotation = rotation * Eigen::AngleAxisd(0.001, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+      }
+      const FilteredCommand out = filter.update(latest, rotation, dt);
+      const std::string problem = check.add(out.linear_velocity, dt);
+      ASSERT_TRUE(problem.empty()) << "sequence " << s << " step " << k << ": " << problem;
+    }
+    total += check.samples;
+    speed = std::max(speed, check.max_speed_ratio);
+    accel = std::max(accel, check.max_accel_ratio);
+    jerk = std::max(jerk, check.max_jerk_ratio);
+  }
+  std::printf("[ filter ] %llu 1 kHz steps, 0 limit violations (peak speed %.9f, accel %.9f, "
+              "jerk %.9f of the limits)\n",
+              static_cast<unsigned long long>(total), speed, accel, jerk);
+  EXPECT_GT(speed, 0.99);
+  EXPECT_GT(accel, 0.99);
+  EXPECT_GT(jerk, 0.99);
+}
+
+// The whole chain as an integrator runs it: a Controller on random observations at ~25 Hz, the
+// filter at 1 kHz in between. Neither output ever breaks the limits.
+TEST(CommandFilterProperty, FedByARandomControllerNeverJumps) {
+  std::uint64_t total = 0, ticks = 0;
+  const int sequences = 20 * scale();
+  for (int s = 0; s < sequences; ++s) {
+    Rng rng = Rng::for_item(77, s);
+    const ControllerConfig config;
+    auto policy = std::make_unique<testing::FakePolicy>(32, 1, [&rng](const cv::Mat&) {
+      std::array<float, 4> out{};
+      for (float& x : out) x = static_cast<float>(rng.uniform(-0.2, 1.2));
+      if (rng.uniform() < 0.01) out[0] = std::nanf("");
+      return out;
+    });
+    Controller controller(std::move(policy), config);
+    CommandFilter filter(config);
+    LimitChecker check(config.max_speed, config.max_accel, config.max_jerk);
+    Command latest;
+    double until_tick = 0.0;
+    for (int k = 0; k < 20000; ++k) {
+      const double dt = 1e-3 * rng.uniform(0.8, 1.2);
+      until_tick -= dt;
+      if (until_tick <= 0.0) {
+        const double tick_dt = 0.04 * rng.uniform(0.8, 1.2);
+        until_tick = rng.uniform() < 0.01 ? 0.5 : tick_dt;  // now and then a late frame
+        const Observation obs =
+            rng.uniform() < 0.2 ? Observation::none()
+                                : Observation::from_circle({rng.uniform(0, 640), rng.uniform(0, 480)},
+                                                           rng.uniform(5, 100), {640, 480});
+        latest = controller.tick(obs, tick_dt);
+        ++ticks;
+      }
+      const FilteredCommand out = filter.update(latest, kIdentity, dt);
+      const std::string problem = check.add(out.linear_velocity, dt);
+      ASSERT_TRUE(problem.empty()) << "sequence " << s << " step " << k << ": " << problem;
+    }
+    total += check.samples;
+  }
+  std::printf("[ pipeline ] %llu 1 kHz steps fed by %llu controller ticks, 0 limit violations\n",
+              static_cast<unsigned long long>(total), static_cast<unsigned long long>(ticks));
+}
+
+}  // namespace
+}  // namespace seegrasp::control

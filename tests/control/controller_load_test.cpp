@@ -1,0 +1,137 @@
+// Controller::load against real model files, made here with nn's API.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <string>
+#include <unistd.h>
+#include <vector>
+
+#include "fake_policy.hpp"
+#include "seegrasp/control/controller.hpp"
+#include "seegrasp/core/error.hpp"
+#include "seegrasp/nn/inference_session.hpp"
+#include "seegrasp/nn/model.hpp"
+#include "seegrasp/nn/safetensors.hpp"
+#include "seegrasp/vision/target_image.hpp"
+
+namespace seegrasp::control {
+namespace {
+
+namespace fs = std::filesystem;
+
+const nn::Architecture kTiny{.input_size = 64,
+                             .pixel_format = nn::PixelFormat::gray,
+                             .width_multiplier = 0.0625,  // 4/64: shape inference recovers it
+                             .head_hidden = {16},
+                             .dropout = 0.0};
+
+class ControllerLoad : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    folder_ = fs::temp_directory_path() / ("seegrasp_control_load_" + std::to_string(getpid()));
+    fs::create_directories(folder_);
+  }
+  void TearDown() override { fs::remove_all(folder_); }
+  std::string path(const std::string& name) const { return (folder_ / name).string(); }
+
+  static nn::Model model_with_labels() {
+    nn::Model m = nn::Model::random(kTiny, 9);
+    m.label_normalization = testing::test_normalization();
+    return m;
+  }
+
+  // The message of the exception load() throws ("" if none).
+  static std::string load_error(const std::string& file) {
+    try {
+      Controller::load(file);
+    } catch (const std::exception& e) {
+      return e.what();
+    }
+    return "";
+  }
+
+  fs::path folder_;
+};
+
+TEST_F(ControllerLoad, LoadsAModelWrittenBySaveModel) {
+  nn::save_model(model_with_labels(), path("good.safetensors"));
+  Controller c = Controller::load(path("good.safetensors"));
+  EXPECT_EQ(c.iconic_config().size, 64);
+  EXPECT_EQ(c.iconic_config().channels, 1);
+  EXPECT_EQ(c.policy().describe(), path("good.safetensors"));
+  const Command cmd = c.tick(Observation::from_circle({320, 240}, 60, {640, 480}), 0.04);
+  EXPECT_TRUE(cmd.linear_velocity.allFinite());
+  EXPECT_NE(cmd.status, Status::Fault) << cmd.reason;
+}
+
+TEST_F(ControllerLoad, RefusesAModelWithoutLabelNormalisationNamingTheFile) {
+  nn::Model m = nn::Model::random(kTiny, 9);
+  m.label_normalization.reset();
+  nn::save_model(m, path("no_labels.safetensors"));
+  const std::string error = load_error(path("no_labels.safetensors"));
+  EXPECT_NE(error.find(path("no_labels.safetensors")), std::string::npos) << error;
+  EXPECT_NE(error.find("label normalisation"), std::string::npos) << error;
+  EXPECT_THROW(Controller::load(path("no_labels.safetensors")), FormatError);
+}
+
+TEST_F(ControllerLoad, RefusesAModelWithoutArchitectureMetadataNamingTheFile) {
+  // What PyTorch's safetensors.torch.save_file writes: the tensors and no seegrasp metadata.
+  const nn::Model m = model_with_labels();
+  std::vector<nn::safetensors::TensorToWrite> tensors;
+  for (const auto& t : m.weights.tensors()) {
+    tensors.push_back({t.name, std::vector<std::uint64_t>(t.shape.begin(), t.shape.end()),
+                       t.span()});
+  }
+  nn::safetensors::write(path("bare.safetensors"), tensors, {{"format", "pt"}});
+  const std::string error = load_error(path("bare.safetensors"));
+  EXPECT_NE(error.find(path("bare.safetensors")), std::string::npos) << error;
+  EXPECT_NE(error.find("architecture"), std::string::npos) << error;
+  EXPECT_THROW(Controller::load(path("bare.safetensors")), FormatError);
+}
+
+TEST_F(ControllerLoad, RefusesAMissingFileAndABadConfig) {
+  EXPECT_THROW(Controller::load(path("absent.safetensors")), FileError);
+  nn::save_model(model_with_labels(), path("good.safetensors"));
+  EXPECT_THROW(Controller::load(path("good.safetensors"), ControllerConfig{.max_speed = -1}),
+               ConfigError);
+}
+
+// With limits too wide to bind, the first command is the network's own output de-normalised
+// with the model's label ranges: the controller feeds the network the right images (the fixed
+// target, the current disc) and maps its outputs with the stored normalisation.
+TEST_F(ControllerLoad, TheCommandIsTheNetworksOutputDenormalised) {
+  nn::Model m = model_with_labels();
+  m.label_normalization->action_min = {-0.3, -0.2, -0.1, 0.0};
+  m.label_normalization->action_max = {0.3, 0.2, 0.1, 1.0};
+  const ControllerConfig wide{.max_speed = 100,
+                              .max_accel = 1e9,
+                              .max_jerk = 1e12,
+                              .stop_speed = 0.0,
+                              .object_width = 0.02};
+  Controller controller = Controller::from_model(m, wide, "in memory");
+  const Observation current = Observation::from_circle({300, 260}, 45, {640, 480});
+  const Command c = controller.tick(current, 0.04);
+
+  nn::InferenceSession session(m, nn::InferenceOptions{.threads = 1});
+  const cv::Mat target = vision::target_image(vision::IconicConfig{.size = 64});
+  const cv::Mat image =
+      vision::iconic_from_circle({{300, 260}, 45}, {640, 480}, vision::IconicConfig{.size = 64})
+          .image;
+  const auto view = [](const cv::Mat& i) {
+    return nn::ImageView{i.data, i.rows, i.cols, 1, static_cast<std::ptrdiff_t>(i.step)};
+  };
+  session.set_target(view(target));
+  const std::array<double, 4> expected =
+      m.label_normalization->to_physical(session.predict(view(image)));
+  EXPECT_EQ(c.status, Status::Approaching);
+  EXPECT_NEAR(c.linear_velocity.x(), expected[0], 1e-12);
+  EXPECT_NEAR(c.linear_velocity.y(), expected[1], 1e-12);
+  EXPECT_NEAR(c.linear_velocity.z(), expected[2], 1e-12);
+  const double n = std::clamp(expected[3], 0.0, 1.0);
+  // The width moves toward w_s + n (w_max - w_s) at max_width_speed from fully open.
+  const double wanted = 0.02 + n * (0.08 - 0.02);
+  EXPECT_NEAR(c.gripper_width, std::max(wanted, 0.08 - 0.1 * 0.04), 1e-12);
+}
+
+}  // namespace
+}  // namespace seegrasp::control

@@ -3,17 +3,18 @@ add_executable(seegrasp main.cpp inspect.cpp)
 target_compile_definitions(seegrasp PRIVATE SEEGRASP_VERSION="${PROJECT_VERSION}")
 target_link_libraries(seegrasp PRIVATE CLI11::CLI11 nlohmann_json::nlohmann_json seegrasp::core)
 
-# <module>: <command files>
+# <module>:<command files, comma-separated> (a ";" would split the entry itself: CMake lists)
 set(seegrasp_cli_commands
-  "nn:predict.cpp;inspect_model.cpp"
+  "nn:predict.cpp,inspect_model.cpp"
   "sim:render.cpp"
   "expert:generate.cpp"
   "dataset:inspect_dataset.cpp"
   "train:train.cpp"
-  "eval:eval.cpp;demo.cpp"
+  "eval:eval.cpp,demo.cpp"
   "bench:bench.cpp")
 foreach(entry ${seegrasp_cli_commands})
   string(REPLACE ":" ";" parts "${entry}")
+  string(REPLACE "," ";" parts "${parts}")
   list(GET parts 0 module)
   list(REMOVE_AT parts 0)
   if(TARGET seegrasp::${module})
@@ -27,4 +28,8 @@ foreach(entry ${seegrasp_cli_commands})
     endif()
   endforeach()
 endforeach()
+# predict reads image files.
+if(TARGET seegrasp::nn)
+  target_link_libraries(seegrasp PRIVATE opencv_core opencv_imgproc opencv_imgcodecs)
+endif()
 install(TARGETS seegrasp RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -18,17 +18,19 @@ using Index = Eigen::Index;
 // Blocking sizes as Eigen would choose them, with buffers we own.
 class ScratchBlocking : public Eigen::internal::level3_blocking<float, float> {
  public:
-  ScratchBlocking(Index rows, Index cols, Index depth, Scratch& scratch) {
+  ScratchBlocking(Index rows, Index cols, Index depth) {
     this->m_mc = rows;
     this->m_nc = cols;
     this->m_kc = depth;
     Eigen::internal::computeProductBlockingSizes<float, float, 1, Index>(this->m_kc, this->m_mc,
                                                                          this->m_nc, Index{1});
-    const std::size_t size_a = round_up(std::size_t(this->m_kc) * this->m_mc);
-    const std::size_t size_b = round_up(std::size_t(this->m_kc) * this->m_nc);
-    float* buffer = scratch.packing(size_a + size_b);
+  }
+  std::size_t size_a() const { return round_up(std::size_t(this->m_kc) * this->m_mc); }
+  std::size_t size_b() const { return round_up(std::size_t(this->m_kc) * this->m_nc); }
+  void use(Scratch& scratch) {
+    float* buffer = scratch.packing(size_a() + size_b());
     this->m_blockA = buffer;
-    this->m_blockB = buffer + size_a;
+    this->m_blockB = buffer + size_a();
   }
 
  private:
@@ -39,7 +41,8 @@ template <int LhsOrder, int RhsOrder>
 void run_colmajor(Index rows, Index cols, Index depth, const float* lhs, Index lhs_stride,
                   const float* rhs, Index rhs_stride, float* res, Index res_stride, float alpha,
                   Scratch& scratch) {
-  ScratchBlocking blocking(rows, cols, depth, scratch);
+  ScratchBlocking blocking(rows, cols, depth);
+  blocking.use(scratch);
   Eigen::internal::general_matrix_matrix_product<Index, float, LhsOrder, false, float, RhsOrder,
                                                  false, Eigen::ColMajor, 1>::run(rows, cols, depth,
                                                                                  lhs, lhs_stride,
@@ -50,6 +53,12 @@ void run_colmajor(Index rows, Index cols, Index depth, const float* lhs, Index l
 }
 
 }  // namespace
+
+std::size_t gemm_packing_floats(int m, int n, int k) {
+  if (m <= 0 || n <= 0 || k <= 0) return 0;
+  const ScratchBlocking blocking(n, m, k);  // the column-major problem gemm() hands to Eigen
+  return blocking.size_a() + blocking.size_b();
+}
 
 void gemm(bool trans_a, bool trans_b, int m, int n, int k, float alpha, const float* a, int lda,
           const float* b, int ldb, float beta, float* c, int ldc, Scratch& scratch) {

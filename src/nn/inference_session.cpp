@@ -10,8 +10,11 @@
 #include "branch.hpp"
 #include "seegrasp/core/check.hpp"
 #include "seegrasp/core/error.hpp"
+#include "seegrasp/nn/threads.hpp"
 
 namespace seegrasp::nn {
+
+int default_threads() { return omp_get_max_threads(); }
 
 void InferenceOptions::validate() const {
   check::in_range("inference_options", "threads", threads, 0, 256);

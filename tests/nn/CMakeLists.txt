@@ -17,3 +17,6 @@ endif()
 # The network (issue 2): kernels, whole network, model files, inference, optimisers, parity.
 seegrasp_add_test(nn_layers_test SOURCES layers_test.cpp LIBS seegrasp::nn)
 seegrasp_add_test(nn_network_test SOURCES network_test.cpp LIBS seegrasp::nn)
+seegrasp_add_test(nn_model_test SOURCES model_test.cpp LIBS seegrasp::nn)
+seegrasp_add_test(nn_inference_test SOURCES inference_test.cpp LIBS seegrasp::nn)
+seegrasp_add_test(nn_optimizer_test SOURCES optimizer_test.cpp LIBS seegrasp::nn)

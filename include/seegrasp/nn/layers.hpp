@@ -45,6 +45,9 @@ class Scratch {
 // packing buffers from `scratch`.
 void gemm(bool trans_a, bool trans_b, int m, int n, int k, float alpha, const float* a, int lda,
           const float* b, int ldb, float beta, float* c, int ldc, Scratch& scratch);
+// The packing floats gemm() takes from Scratch::packing for an m x n x k product (either
+// transposition), so that callers can size a Scratch before a hot loop.
+std::size_t gemm_packing_floats(int m, int n, int k);
 
 // ---- matrix-vector (batch-1 fully connected layers) ----------------------------------------
 // y[r] = (accumulate ? y[r] : 0) + sum_j w[r * ldw + j] * x[j] for r in [0, rows), j in [0, cols).

@@ -1,0 +1,272 @@
+// `seegrasp bench`: the speed figures of issue 2 (tick latency, pair forward, training throughput,
+// peak memory) for each network preset, as one JSON report. With --preset all each preset runs in
+// its own child process, so that its peak RSS is its own.
+#include "bench.hpp"
+
+#include <fcntl.h>
+#include <spawn.h>
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+
+#include "command.hpp"
+#include "seegrasp/core/atomic_file.hpp"
+#include "seegrasp/core/error.hpp"
+
+#ifdef SEEGRASP_HAVE_NN
+#include "seegrasp/core/rng.hpp"
+#include "seegrasp/nn/inference_session.hpp"
+#include "seegrasp/nn/model.hpp"
+#include "seegrasp/nn/optimizer.hpp"
+#include "seegrasp/nn/threads.hpp"
+#include "seegrasp/nn/training_session.hpp"
+#endif
+
+extern char** environ;
+
+namespace seegrasp::cli {
+
+std::vector<std::pair<std::string, BenchSection>>& bench_sections() {
+  static std::vector<std::pair<std::string, BenchSection>> sections;
+  return sections;
+}
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double ms_since(Clock::time_point start) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+}
+
+double percentile(std::vector<double> v, double q) {
+  std::sort(v.begin(), v.end());
+  const double pos = q * double(v.size() - 1);
+  const std::size_t lo = static_cast<std::size_t>(pos);
+  const std::size_t hi = std::min(v.size() - 1, lo + 1);
+  return v[lo] + (pos - double(lo)) * (v[hi] - v[lo]);
+}
+
+double peak_rss_mb() {
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  return double(usage.ru_maxrss) / 1024.0;  // ru_maxrss is in KiB on Linux
+}
+
+double load_average() {
+  std::ifstream in("/proc/loadavg");
+  double one = -1;
+  in >> one;
+  return one;
+}
+
+#ifdef SEEGRASP_HAVE_NN
+const std::vector<std::string> kPresets = {"quick", "paper_128", "paper"};
+
+nn::Architecture preset_architecture(const std::string& name) {
+  if (name == "paper_128") {
+    nn::Architecture a = nn::Architecture::paper();
+    a.input_size = 128;
+    return a;
+  }
+  return nn::Architecture::preset(name);
+}
+
+struct Images {
+  std::vector<std::vector<std::uint8_t>> data;
+  std::vector<nn::ImageView> views;
+  Images(int count, const nn::Architecture& a, std::uint64_t seed) {
+    const int side = a.input_size, channels = a.input_channels();
+    for (int i = 0; i < count; ++i) {
+      Rng rng = Rng::for_item(seed, i);
+      std::vector<std::uint8_t> image(std::size_t(side) * side * channels);
+      for (auto& v : image) v = static_cast<std::uint8_t>(rng.below(256));
+      data.push_back(std::move(image));
+    }
+    for (auto& d : data) views.push_back({d.data(), side, side, channels});
+  }
+};
+
+// Ticks of a session: median and p99 in ms.
+std::pair<double, double> time_ticks(nn::InferenceSession& session, const Images& images,
+                                     int ticks) {
+  for (int i = 0; i < 5; ++i) (void)session.predict(images.views[i % images.views.size()]);
+  std::vector<double> ms;
+  for (int i = 0; i < ticks; ++i) {
+    const auto start = Clock::now();
+    (void)session.predict(images.views[i % images.views.size()]);
+    ms.push_back(ms_since(start));
+  }
+  return {percentile(ms, 0.5), percentile(ms, 0.99)};
+}
+
+nlohmann::json bench_preset(const std::string& name, const BenchOptions& options) {
+  const nn::Architecture a = preset_architecture(name);
+  const int threads = options.threads > 0 ? options.threads : nn::default_threads();
+  const int ticks = options.quick ? 50 : 200;
+  const int pairs = options.quick ? 10 : 30;
+  const int train_steps = options.quick ? 1 : 3;
+  const int batch = 256;
+  std::cerr << "bench " << name << ": " << a.input_size << "x" << a.input_size << " "
+            << nn::pixel_format_name(a.pixel_format) << ", width x" << a.width_multiplier << ", "
+            << a.parameter_count() << " parameters, " << threads << " threads\n";
+  const nn::Model model = nn::Model::random(a, 1);
+  Images images(8, a, 2);
+  nlohmann::json out;
+
+  {
+    nn::InferenceSession session(model, {.threads = threads});
+    session.set_target(images.views[0]);
+    const auto [median, p99] = time_ticks(session, images, ticks);
+    out["tick_ms_median"] = median;
+    out["tick_ms_p99"] = p99;
+    std::vector<double> ms;
+    for (int i = 0; i < pairs + 2; ++i) {
+      const auto start = Clock::now();
+      (void)session.predict_pair(images.views[(i + 1) % 8], images.views[0]);
+      if (i >= 2) ms.push_back(ms_since(start));
+    }
+    out["pair_ms_median"] = percentile(ms, 0.5);
+    std::cerr << "  tick " << median << " ms (p99 " << p99 << "), pair " << out["pair_ms_median"]
+              << " ms\n";
+  }
+  {
+    // The same ticks with the head stored as bfloat16, and what that costs in accuracy: the
+    // largest output difference from the float32 pair forward over the sample images.
+    nn::InferenceSession session(model, {.threads = threads, .head_precision = nn::HeadPrecision::bf16});
+    session.set_target(images.views[0]);
+    const auto [median, p99] = time_ticks(session, images, ticks);
+    double worst = 0;
+    for (int i = 1; i < 8; ++i) {
+      const auto y16 = session.predict(images.views[i]);
+      const auto y32 = session.predict_pair(images.views[i], images.views[0]);
+      for (int k = 0; k < 4; ++k) worst = std::max(worst, double(std::abs(y16[k] - y32[k])));
+    }
+    out["tick_bf16_ms_median"] = median;
+    out["tick_bf16_ms_p99"] = p99;
+    out["bf16_max_abs_output_error"] = worst;
+    std::cerr << "  bf16 head: tick " << median << " ms (p99 " << p99 << "), max |error| " << worst
+              << "\n";
+  }
+  {
+    // A training step as the trainer runs it: zero the gradients, forward + backward on a batch
+    // of 256 pairs sharing the target image, one Adam update.
+    nn::Model trained = model;
+    Images current(batch, a, 3);
+    std::vector<std::array<float, 4>> labels(batch, {0.5f, 0.5f, 0.5f, 0.5f});
+    const nn::ImageView target[1] = {images.views[0]};
+    nn::TrainingSession session(a, {}, {.threads = threads});
+    nn::Gradients gradients(a);
+    nn::Adam adam(trained.weights);
+    std::vector<double> ms;
+    for (int step = 0; step < train_steps + 1; ++step) {
+      const auto start = Clock::now();
+      gradients.set_zero();
+      session.forward_backward(trained.weights, {current.views, target, labels}, gradients, step);
+      adam.step(trained.weights, gradients, threads);
+      if (step > 0) ms.push_back(ms_since(start));  // the first step sizes the workspace
+    }
+    const double step_ms = percentile(ms, 0.5);
+    out["train_step_ms_median"] = step_ms;
+    out["train_pairs_per_s"] = batch / (step_ms / 1000.0);
+    out["train_batch"] = batch;
+    std::cerr << "  training: " << step_ms << " ms per step of " << batch << " pairs = "
+              << out["train_pairs_per_s"] << " pairs/s\n";
+  }
+  out["input_size"] = a.input_size;
+  out["pixel_format"] = std::string(nn::pixel_format_name(a.pixel_format));
+  out["width_multiplier"] = a.width_multiplier;
+  out["parameters"] = a.parameter_count();
+  out["ticks"] = ticks;
+  out["peak_rss_mb"] = peak_rss_mb();
+  return out;
+}
+
+// Runs `seegrasp bench --preset NAME` in a child process and returns its preset object.
+nlohmann::json bench_preset_in_child(const std::string& name, const BenchOptions& options) {
+  const auto json = std::filesystem::temp_directory_path() /
+                    ("seegrasp-bench-" + std::to_string(getpid()) + "-" + name + ".json");
+  std::vector<std::string> args = {"/proc/self/exe", "bench",   "--preset",   name,
+                                   "--threads",      std::to_string(options.threads), "--json",
+                                   json.string()};
+  if (options.quick) args.push_back("--quick");
+  std::vector<char*> argv;
+  for (auto& s : args) argv.push_back(s.data());
+  argv.push_back(nullptr);
+  // The child's report goes to its --json file; its stdout copy is not wanted here.
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, "/dev/null", O_WRONLY, 0);
+  pid_t pid = 0;
+  const int rc = posix_spawn(&pid, argv[0], &actions, nullptr, argv.data(), environ);
+  posix_spawn_file_actions_destroy(&actions);
+  if (rc != 0) throw Error("bench: cannot start a child process for preset " + name);
+  int status = 0;
+  waitpid(pid, &status, 0);
+  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
+    throw Error("bench: the child process for preset " + name + " failed");
+  }
+  const auto report = nlohmann::json::parse(read_file(json, 1 << 20));
+  std::filesystem::remove(json);
+  return report.at("presets").at(name);
+}
+
+nlohmann::json bench_network(const BenchOptions& options) {
+  nlohmann::json presets = nlohmann::json::object();
+  if (options.preset == "all") {
+    for (const auto& name : kPresets) presets[name] = bench_preset_in_child(name, options);
+  } else {
+    presets[options.preset] = bench_preset(options.preset, options);
+  }
+  return presets;
+}
+
+SEEGRASP_BENCH_SECTION("presets", bench_network)
+#endif
+
+void run_bench(const BenchOptions& options) {
+  nlohmann::json report;
+#ifdef SEEGRASP_HAVE_NN
+  report["threads"] = options.threads > 0 ? options.threads : nn::default_threads();
+#else
+  report["threads"] = options.threads;
+#endif
+  report["load_average_1min_at_start"] = load_average();
+  for (const auto& [name, section] : bench_sections()) report[name] = section(options);
+  const std::string text = report.dump(2) + "\n";
+  std::cout << text;
+  if (!options.json.empty()) write_file_atomically(options.json, text);
+}
+
+void add_bench(CLI::App& app) {
+  auto options = std::make_shared<BenchOptions>();
+  auto* cmd = app.add_subcommand(
+      "bench",
+      "Time the network presets (random weights, random images): control tick (median, p99; "
+      "float32 and bfloat16 head), full pair forward, training throughput at batch 256 with Adam, "
+      "peak memory. Prints a JSON report. Run on an idle machine; takes a few minutes.");
+  cmd->add_option("--json", options->json, "Also write the JSON report to this file");
+  cmd->add_option("--preset", options->preset,
+                  "paper (224 RGB), paper_128 (the paper network at 128x128), quick, or all "
+                  "(each in its own process, so peak_rss_mb is per preset)")
+      ->default_val("all")
+      ->check(CLI::IsMember({"all", "paper", "paper_128", "quick"}));
+  cmd->add_option("--threads", options->threads, "OpenMP threads; 0 = all cores")
+      ->default_val(0)
+      ->check(CLI::Range(0, 256));
+  cmd->add_flag("--quick", options->quick,
+                "Fewer repetitions (50 ticks, 1 training step): a smoke test");
+  cmd->callback([options] { run_bench(*options); });
+}
+
+}  // namespace
+}  // namespace seegrasp::cli
+
+SEEGRASP_COMMAND(seegrasp::cli::add_bench)

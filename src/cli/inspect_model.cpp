@@ -1,0 +1,62 @@
+// `seegrasp inspect MODEL.safetensors`: loads the model with every check the library applies and
+// prints what a user needs to know before using it.
+#include <iostream>
+#include <nlohmann/json.hpp>
+
+#include "inspect.hpp"
+#include "seegrasp/nn/model.hpp"
+
+namespace seegrasp::cli {
+
+void inspect_model(const InspectOptions& options) {
+  const nn::Model model = nn::load_model(options.file);
+  const nn::Architecture& a = model.architecture;
+  nlohmann::json summary;
+  summary["file"] = options.file.string();
+  summary["input_size"] = a.input_size;  // 0: not recorded (a PyTorch-written file)
+  summary["pixel_format"] = std::string(nn::pixel_format_name(a.pixel_format));
+  summary["width_multiplier"] = a.width_multiplier;
+  summary["branch_channels"] = a.branch_channels();
+  std::vector<int> head;
+  for (int l = 0; l < a.head_layers(); ++l) head.push_back(a.head_in(l));
+  head.push_back(nn::kOutputs);
+  summary["head"] = head;
+  summary["dropout"] = a.dropout;
+  summary["parameters"] = a.parameter_count();
+  summary["input_mean"] = model.input_normalization.mean;
+  summary["input_std"] = model.input_normalization.std;
+  if (model.label_normalization) {
+    summary["action_min"] = model.label_normalization->action_min;
+    summary["action_max"] = model.label_normalization->action_max;
+  }
+  summary["metadata"] = nn::model_metadata(model);
+  if (options.json) {
+    std::cout << summary.dump(2) << "\n";
+    return;
+  }
+  std::cout << options.file.string() << ": Siamese AlexNet, " << a.parameter_count()
+            << " parameters\n";
+  std::cout << "  input        "
+            << (a.input_size ? std::to_string(a.input_size) + "x" + std::to_string(a.input_size)
+                             : std::string("size not recorded (any side >= 63)"))
+            << ", " << nn::pixel_format_name(a.pixel_format) << "\n";
+  std::cout << "  branch       width x" << a.width_multiplier << ", channels "
+            << nlohmann::json(a.branch_channels()).dump() << "\n";
+  std::cout << "  head         " << nlohmann::json(head).dump() << ", dropout " << a.dropout
+            << "\n";
+  std::cout << "  input norm   mean " << nlohmann::json(model.input_normalization.mean).dump()
+            << ", std " << nlohmann::json(model.input_normalization.std).dump() << "\n";
+  if (model.label_normalization) {
+    std::cout << "  labels       action_min "
+              << nlohmann::json(model.label_normalization->action_min).dump() << ", action_max "
+              << nlohmann::json(model.label_normalization->action_max).dump()
+              << " ([vx, vy, vz] m/s camera frame, width)\n";
+  } else {
+    std::cout << "  labels       no label normalisation recorded (raw outputs only)\n";
+  }
+  for (const auto& [key, value] : model.extra_metadata) {
+    std::cout << "  metadata     " << key << " = " << value << "\n";
+  }
+}
+
+}  // namespace seegrasp::cli

@@ -1,0 +1,97 @@
+// `seegrasp predict`: the network on one image pair, read from image files with OpenCV.
+#include <iostream>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "command.hpp"
+#include "seegrasp/core/error.hpp"
+#include "seegrasp/nn/inference_session.hpp"
+#include "seegrasp/nn/model.hpp"
+
+namespace seegrasp::cli {
+namespace {
+
+struct PredictOptions {
+  std::filesystem::path model, current, target;
+  int threads = 0;
+};
+
+// Reads an 8-bit image and converts it to the model's pixel format (OpenCV decodes to BGR).
+// `size` 0 accepts any size (the model does not record one).
+cv::Mat read_image(const std::filesystem::path& path, nn::PixelFormat format, int size) {
+  const cv::Mat raw = cv::imread(path.string(), cv::IMREAD_UNCHANGED);
+  if (raw.empty()) throw FileError(path.string() + ": cannot read as an image");
+  if (raw.depth() != CV_8U) {
+    throw FormatError(path.string() + ": image has " + std::to_string(raw.elemSize1() * 8) +
+                      "-bit samples, expected 8-bit");
+  }
+  if (size != 0 && (raw.rows != size || raw.cols != size)) {
+    throw FormatError(path.string() + ": image is " + std::to_string(raw.cols) + "x" +
+                      std::to_string(raw.rows) + ", expected " + std::to_string(size) + "x" +
+                      std::to_string(size) + " (the model's input size)");
+  }
+  cv::Mat out;
+  const int channels = raw.channels();
+  if (format == nn::PixelFormat::gray) {
+    if (channels == 1) out = raw;
+    else cv::cvtColor(raw, out, channels == 4 ? cv::COLOR_BGRA2GRAY : cv::COLOR_BGR2GRAY);
+  } else {
+    if (channels == 1) cv::cvtColor(raw, out, cv::COLOR_GRAY2RGB);
+    else cv::cvtColor(raw, out, channels == 4 ? cv::COLOR_BGRA2RGB : cv::COLOR_BGR2RGB);
+  }
+  return out;
+}
+
+nn::ImageView view(const cv::Mat& m) {
+  return {m.data, m.rows, m.cols, m.channels(), static_cast<std::ptrdiff_t>(m.step)};
+}
+
+void run_predict(const PredictOptions& o) {
+  // The input size comes from the model's metadata or, for a PyTorch-written file, from the
+  // current image (and the target must match it).
+  const cv::Mat probe = cv::imread(o.current.string(), cv::IMREAD_UNCHANGED);
+  if (probe.empty()) throw FileError(o.current.string() + ": cannot read as an image");
+  const nn::Model model = nn::load_model(o.model, {.input_size = probe.cols});
+  const int size = model.architecture.input_size;
+  const auto format = model.architecture.pixel_format;
+  if (probe.rows != probe.cols) {
+    throw FormatError(o.current.string() + ": image is " + std::to_string(probe.cols) + "x" +
+                      std::to_string(probe.rows) + ", expected a square image of " +
+                      std::to_string(size) + "x" + std::to_string(size));
+  }
+  const cv::Mat current = read_image(o.current, format, size);
+  const cv::Mat target = read_image(o.target, format, size);
+  nn::InferenceSession session(model, {.threads = o.threads});
+  session.set_target(view(target), o.target.string());
+  const nn::RawOutput raw = session.predict(view(current), o.current.string());
+  nlohmann::json out;
+  out["raw"] = raw;
+  if (model.label_normalization) {
+    const auto c = model.label_normalization->to_physical(raw);
+    out["command"] = {{"vx", c[0]}, {"vy", c[1]}, {"vz", c[2]}, {"width", c[3]}};
+  }
+  std::cout << out.dump() << "\n";
+}
+
+void add_predict(CLI::App& app) {
+  auto options = std::make_shared<PredictOptions>();
+  auto* cmd = app.add_subcommand(
+      "predict",
+      "Run the network on one image pair and print JSON: {\"raw\": [vx, vy, vz, width]} (the 4 "
+      "normalised outputs) and, when the model records its label normalisation, \"command\": "
+      "{vx, vy, vz in m/s (camera frame), width in the dataset's unit}. Images must have the "
+      "model's input size; they are converted to its pixel format (gray or RGB).");
+  cmd->add_option("--model", options->model, "Model file (.safetensors)")->required();
+  cmd->add_option("--current", options->current, "Current camera image (PNG, 8-bit)")->required();
+  cmd->add_option("--target", options->target, "Target image (PNG, 8-bit)")->required();
+  cmd->add_option("--threads", options->threads, "OpenMP threads; 0 = all cores")
+      ->default_val(0)
+      ->check(CLI::Range(0, 256));
+  cmd->callback([options] { run_predict(*options); });
+}
+
+}  // namespace
+}  // namespace seegrasp::cli
+
+SEEGRASP_COMMAND(seegrasp::cli::add_predict)

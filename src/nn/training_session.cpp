@@ -1,0 +1,488 @@
+#include "seegrasp/nn/training_session.hpp"
+
+#include <omp.h>
+
+#include <algorithm>
+#include <cstring>
+#include <string>
+#include <vector>
+
+#include "branch.hpp"
+#include "seegrasp/core/check.hpp"
+#include "seegrasp/core/error.hpp"
+#include "seegrasp/core/rng.hpp"
+
+namespace seegrasp::nn {
+
+void TrainingOptions::validate() const {
+  check::in_range("training_options", "threads", threads, 0, 256);
+}
+
+namespace {
+
+// Branch gradients are accumulated in this many lanes (image i goes to lane i % kLanes, images in
+// increasing order) and the lanes are summed in order: the same arithmetic for any thread count.
+constexpr int kLanes = 8;
+// Column blocks of the head's GEMMs: fixed, so each output element is computed the same way
+// whatever the thread count (Eigen's micro-kernel order depends on an element's place in its
+// block).
+constexpr int kHeadBlock = 128;
+// Element-wise reductions work in chunks of this many floats.
+constexpr std::size_t kChunk = 1 << 14;
+
+int block_count(int n) { return (n + kHeadBlock - 1) / kHeadBlock; }
+
+}  // namespace
+
+struct TrainingSession::Impl {
+  Impl(const Architecture& a, const InputNormalization& n, const TrainingOptions& options)
+      : architecture(a), normalization(n), layout(checked(a, n, options)) {
+    threads = options.threads > 0 ? options.threads : omp_get_max_threads();
+    feature_size = layout.feature_size;
+    head_layers = architecture.head_layers();
+    scratch.resize(threads);
+    std::size_t branch_params = 0;
+    for (int i = 0; i < kConvLayers; ++i) {
+      branch_params += layout.conv[i].weight_size() + std::size_t(layout.conv[i].out_channels);
+    }
+    lane_gradients.assign(kLanes, FloatBuffer(branch_params));
+    lane_work_a.assign(kLanes, FloatBuffer(layout.max_activation));
+    lane_work_b.assign(kLanes, FloatBuffer(layout.max_activation));
+    lane_scratch.resize(kLanes);
+    shared_features = FloatBuffer(feature_size);
+    shared_gradient = FloatBuffer(feature_size);
+    target_half = FloatBuffer(architecture.head_out(0));
+    column_sum = FloatBuffer(architecture.head_out(0));
+  }
+
+  static const Architecture& checked(const Architecture& a, const InputNormalization& n,
+                                     const TrainingOptions& options) {
+    a.validate();
+    n.validate();
+    options.validate();
+    if (a.input_size == 0) {
+      throw ConfigError("training session: architecture.input_size = 0: expected the input side");
+    }
+    return a;
+  }
+
+  // ---- workspace ----------------------------------------------------------------------------
+  void reserve(int batch, int items) {
+    const int f = feature_size;
+    if (items > item_capacity) {
+      record_floats = FloatBuffer(layout.record_floats * std::size_t(items));
+      record_indices.assign(layout.record_indices * std::size_t(items), 0);
+      item_capacity = items;
+    }
+    if (batch > batch_capacity) {
+      head_input = FloatBuffer(std::size_t(batch) * 2 * f);
+      head_input_gradient = FloatBuffer(std::size_t(batch) * 2 * f);
+      outputs.clear();
+      masks.clear();
+      int widest = 1;
+      for (int l = 0; l < head_layers; ++l) {
+        outputs.emplace_back(std::size_t(batch) * architecture.head_out(l));
+        masks.emplace_back(l + 1 < head_layers ? std::size_t(batch) * architecture.head_out(l) : 0);
+        widest = std::max(widest, architecture.head_out(l));
+      }
+      gradient_a = FloatBuffer(std::size_t(batch) * widest);
+      gradient_b = FloatBuffer(std::size_t(batch) * widest);
+      labels = FloatBuffer(std::size_t(batch) * kOutputs);
+      batch_capacity = batch;
+      size_scratch(batch);
+    }
+  }
+
+  // Any thread may run any image or head block, so every scratch is sized for the largest
+  // request of the step up front: steady-state steps then never allocate.
+  void size_scratch(int batch) {
+    std::size_t packing = 0, columns = 0;
+    const auto gemm = [&](int m, int n, int k) {
+      packing = std::max(packing, layers::gemm_packing_floats(m, n, k));
+    };
+    for (const auto& c : layout.conv) {
+      const int cout = c.out_channels, k = c.patch_size(), p = c.positions();
+      gemm(cout, p, k);  // forward
+      gemm(cout, k, p);  // weight gradient
+      gemm(k, p, cout);  // input gradient
+      columns = std::max(columns, std::size_t(k) * p);
+    }
+    for (int l = 0; l < head_layers; ++l) {
+      const int in = architecture.head_in(l), out = architecture.head_out(l);
+      for (int width : {std::min(out, kHeadBlock), out % kHeadBlock}) {
+        if (width == 0) continue;
+        gemm(batch, width, in);  // forward block (depth <= in)
+        gemm(batch, width, in / 2);
+        gemm(width, in, batch);  // weight gradient block
+        gemm(width, in / 2, batch);
+      }
+      for (int width : {std::min(in, kHeadBlock), in % kHeadBlock, (in / 2) % kHeadBlock}) {
+        if (width == 0) continue;
+        gemm(batch, width, out);  // input gradient block
+        gemm(1, width, out);      // shared target's feature gradient
+      }
+    }
+    for (auto* set : {&scratch, &lane_scratch}) {
+      for (auto& s : *set) {
+        s.packing(packing);
+        s.columns(columns);
+        s.column_gradients(columns);
+      }
+    }
+  }
+
+  // Binds item i's record: currents are items 0..B-1 (features in head_input row i, first half);
+  // targets follow (shared: one item whose features go to shared_features; per-sample: row i,
+  // second half).
+  detail::BranchRecord record(int item, int batch, bool shared) {
+    detail::BranchRecord r;
+    const int f = feature_size;
+    float* features;
+    if (item < batch) {
+      features = head_input.data() + std::size_t(item) * 2 * f;
+    } else if (shared) {
+      features = shared_features.data();
+    } else {
+      features = head_input.data() + std::size_t(item - batch) * 2 * f + f;
+    }
+    r.bind(layout, record_floats.data() + layout.record_floats * std::size_t(item),
+           record_indices.data() + layout.record_indices * std::size_t(item), features);
+    return r;
+  }
+
+  // ---- checks ---------------------------------------------------------------------------------
+  bool check_batch(const TrainingBatch& batch, bool need_labels) const {
+    const std::size_t b = batch.current.size();
+    if (b == 0) throw ConfigError("training batch: no current images");
+    if (b > 1 << 20) throw ConfigError("training batch: more than 2^20 pairs");
+    if (batch.target.size() != 1 && batch.target.size() != b) {
+      throw ConfigError("training batch: " + std::to_string(batch.target.size()) +
+                        " target images for " + std::to_string(b) +
+                        " current images: expected 1 (shared) or one per pair");
+    }
+    if ((need_labels || !batch.labels.empty()) && batch.labels.size() != b) {
+      throw ConfigError("training batch: " + std::to_string(batch.labels.size()) + " labels for " +
+                        std::to_string(b) + " pairs");
+    }
+    const auto check = [&](const ImageView& image, const char* which, std::size_t i) {
+      const std::string problem =
+          check_image(image, architecture.input_size, architecture.pixel_format);
+      if (!problem.empty()) {
+        throw ConfigError("training batch: " + std::string(which) + "[" + std::to_string(i) +
+                          "]: " + problem);
+      }
+    };
+    for (std::size_t i = 0; i < b; ++i) check(batch.current[i], "current", i);
+    for (std::size_t i = 0; i < batch.target.size(); ++i) check(batch.target[i], "target", i);
+    bool shared = true;
+    for (const auto& t : batch.target) {
+      shared = shared && t.data == batch.target[0].data && t.stride() == batch.target[0].stride();
+    }
+    return shared;
+  }
+
+  void check_weights(const Parameters& weights) const {
+    if (!weights.matches(architecture)) {
+      throw ConfigError("training session: the weights do not have the architecture's layout");
+    }
+  }
+
+  // ---- forward ----------------------------------------------------------------------------------
+  // Branches for every item, then the head. Leaves the raw outputs in outputs.back().
+  void forward(const Parameters& w, const TrainingBatch& batch, bool shared, bool train,
+               std::uint64_t dropout_seed) {
+    const int b = static_cast<int>(batch.current.size());
+    const int items = b + (shared ? 1 : b);
+    const int f = feature_size;
+    reserve(b, items);
+
+#pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
+    for (int item = 0; item < items; ++item) {
+      const detail::BranchRecord r = record(item, b, shared);
+      const ImageView& image = item < b ? batch.current[item] : batch.target[item - b];
+      image_to_input(image, architecture.input_size, architecture.pixel_format, normalization,
+                     {r.input, layout.input_floats});
+      detail::branch_forward(layout, w, r, scratch[omp_get_thread_num()]);
+    }
+
+    const int out0 = architecture.head_out(0);
+    const float* w0 = w.head_weight(0).data();
+    const float* b0 = w.head_bias(0).data();
+    if (shared) {
+      // The target's share of layer 0, once: b0 + W0[:, F:2F] f_target.
+#pragma omp parallel for schedule(static) num_threads(threads)
+      for (int blk = 0; blk < block_count(out0); ++blk) {
+        const int o0 = blk * kHeadBlock, o1 = std::min(out0, o0 + kHeadBlock);
+        std::memcpy(target_half.data() + o0, b0 + o0, sizeof(float) * (o1 - o0));
+        layers::gemv(o1 - o0, f, w0 + std::size_t(o0) * 2 * f + f, 2 * f, shared_features.data(),
+                     target_half.data() + o0, true);
+      }
+    }
+    for (int l = 0; l < head_layers; ++l) {
+      const int in = architecture.head_in(l), out = architecture.head_out(l);
+      // Layer 0 reads the [current | target] rows of head_input (only the current half when the
+      // target is shared); later layers the previous output.
+      const float* x = l == 0 ? head_input.data() : outputs[l - 1].data();
+      const int ldx = l == 0 ? 2 * f : in;
+      const int depth = (l == 0 && shared) ? f : in;
+      const float* start = (l == 0 && shared) ? target_half.data() : w.head_bias(l).data();
+      const float* weight = w.head_weight(l).data();
+      float* y = outputs[l].data();
+#pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
+      for (int blk = 0; blk < block_count(out); ++blk) {
+        const int o0 = blk * kHeadBlock, o1 = std::min(out, o0 + kHeadBlock);
+        for (int n = 0; n < b; ++n) {
+          std::memcpy(y + std::size_t(n) * out + o0, start + o0, sizeof(float) * (o1 - o0));
+        }
+        layers::gemm(false, true, b, o1 - o0, depth, 1.0f, x, ldx, weight + std::size_t(o0) * in, in,
+                     1.0f, y + o0, out, scratch[omp_get_thread_num()]);
+      }
+      if (l + 1 < head_layers) {
+        const float p = static_cast<float>(architecture.dropout);
+        const bool drop = train && p > 0.0f;
+        float* mask = masks[l].data();
+#pragma omp parallel for schedule(static) num_threads(threads)
+        for (int n = 0; n < b; ++n) {
+          float* row = y + std::size_t(n) * out;
+          for (int o = 0; o < out; ++o) row[o] = row[o] > 0.0f ? row[o] : 0.0f;
+          if (drop) {
+            Rng rng = Rng::for_item(dropout_seed, std::uint64_t(n) * head_layers + l);
+            float* m = mask + std::size_t(n) * out;
+            layers::dropout_mask(p, rng, {m, std::size_t(out)});
+            for (int o = 0; o < out; ++o) row[o] *= m[o];
+          }
+        }
+      }
+    }
+  }
+
+  double loss(const TrainingBatch& batch, float* d_output) {
+    const int b = static_cast<int>(batch.current.size());
+    for (int n = 0; n < b; ++n) {
+      std::memcpy(labels.data() + std::size_t(n) * kOutputs, batch.labels[n].data(),
+                  sizeof(float) * kOutputs);
+    }
+    const std::size_t count = std::size_t(b) * kOutputs;
+    return layers::mse_loss({outputs.back().data(), count}, {labels.data(), count},
+                            d_output ? std::span<float>(d_output, count) : std::span<float>());
+  }
+
+  // ---- backward ---------------------------------------------------------------------------------
+  void backward(const Parameters& w, const TrainingBatch& batch, bool shared, Gradients& g) {
+    const int b = static_cast<int>(batch.current.size());
+    const int f = feature_size;
+    const bool drop = architecture.dropout > 0.0;
+    float* dz = gradient_a.data();  // gradient at the current layer's output (pre-activation)
+    float* da = gradient_b.data();  // gradient at its input
+    loss_gradient_into(dz, batch);
+
+    for (int l = head_layers - 1; l >= 0; --l) {
+      const int in = architecture.head_in(l), out = architecture.head_out(l);
+      const bool first = l == 0;
+      const float* x = first ? head_input.data() : outputs[l - 1].data();
+      const int ldx = first ? 2 * f : in;
+      const int width = (first && shared) ? f : in;  // columns of W that saw per-sample inputs
+      const float* weight = w.head_weight(l).data();
+      float* dweight = g.head_weight(l).data();
+      float* dbias = g.head_bias(l).data();
+      float* dx = first ? head_input_gradient.data() : da;
+      const int lddx = first ? 2 * f : in;
+
+#pragma omp parallel num_threads(threads)
+      {
+        layers::Scratch& s = scratch[omp_get_thread_num()];
+        // dW[o0:o1, :width] += dz[:, o0:o1]^T x
+#pragma omp for schedule(dynamic, 1) nowait
+        for (int blk = 0; blk < block_count(out); ++blk) {
+          const int o0 = blk * kHeadBlock, o1 = std::min(out, o0 + kHeadBlock);
+          layers::gemm(true, false, o1 - o0, width, b, 1.0f, dz + o0, out, x, ldx, 1.0f,
+                       dweight + std::size_t(o0) * in, in, s);
+        }
+        // dx[:, i0:i1] = dz W[:, i0:i1]
+#pragma omp for schedule(dynamic, 1) nowait
+        for (int blk = 0; blk < block_count(width); ++blk) {
+          const int i0 = blk * kHeadBlock, i1 = std::min(width, i0 + kHeadBlock);
+          layers::gemm(false, false, b, i1 - i0, out, 1.0f, dz, out, weight + i0, in, 0.0f,
+                       dx + i0, lddx, s);
+        }
+        // Bias (and, for a shared target, the batch sum the target's share needs).
+#pragma omp for schedule(static)
+        for (int o = 0; o < out; ++o) {
+          double sum = 0.0;
+          for (int n = 0; n < b; ++n) sum += dz[std::size_t(n) * out + o];
+          if (first) column_sum[o] = static_cast<float>(sum);
+          dbias[o] += static_cast<float>(sum);
+        }
+      }
+
+      if (first && shared) {
+        // The target's share is W0[:, F:2F] f_t for every sample: dW0[:, F:] += s f_t^T and
+        // d f_t = W0[:, F:]^T s, with s the batch sum of dz.
+        const float* s = column_sum.data();
+#pragma omp parallel num_threads(threads)
+        {
+#pragma omp for schedule(static) nowait
+          for (int o = 0; o < out; ++o) {
+            float* row = dweight + std::size_t(o) * in + f;
+            const float so = s[o];
+            for (int j = 0; j < f; ++j) row[j] += so * shared_features[j];
+          }
+#pragma omp for schedule(dynamic, 1)
+          for (int blk = 0; blk < block_count(f); ++blk) {
+            const int j0 = blk * kHeadBlock, j1 = std::min(f, j0 + kHeadBlock);
+            layers::gemm(false, false, 1, j1 - j0, out, 1.0f, s, out, weight + f + j0, in, 0.0f,
+                         shared_gradient.data() + j0, f, scratch[omp_get_thread_num()]);
+          }
+        }
+      }
+
+      if (!first) {
+        // Through the previous layer's dropout and ReLU: its output is > 0 exactly where the
+        // ReLU passed and the mask kept.
+        const float* a = outputs[l - 1].data();
+        const float* mask = drop ? masks[l - 1].data() : nullptr;
+        const std::size_t count = std::size_t(b) * in;
+#pragma omp parallel for schedule(static) num_threads(threads)
+        for (std::size_t i = 0; i < count; ++i) {
+          da[i] = a[i] > 0.0f ? (mask ? da[i] * mask[i] : da[i]) : 0.0f;
+        }
+        std::swap(dz, da);
+      }
+    }
+
+    branches_backward(w, b, shared, g);
+  }
+
+  void loss_gradient_into(float* dz, const TrainingBatch& batch) { last_loss = loss(batch, dz); }
+
+  void branches_backward(const Parameters& w, int b, bool shared, Gradients& g) {
+    const int items = b + (shared ? 1 : b);
+    const int f = feature_size;
+#pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
+    for (int lane = 0; lane < kLanes; ++lane) {
+      FloatBuffer& lane_g = lane_gradients[lane];
+      std::fill(lane_g.begin(), lane_g.end(), 0.0f);
+      detail::BranchGradients bg;
+      float* p = lane_g.data();
+      for (int i = 0; i < kConvLayers; ++i) {
+        bg.weight[i] = p;
+        p += layout.conv[i].weight_size();
+        bg.bias[i] = p;
+        p += layout.conv[i].out_channels;
+      }
+      for (int item = lane; item < items; item += kLanes) {
+        const float* d_features;
+        if (item < b) {
+          d_features = head_input_gradient.data() + std::size_t(item) * 2 * f;
+        } else if (shared) {
+          d_features = shared_gradient.data();
+        } else {
+          d_features = head_input_gradient.data() + std::size_t(item - b) * 2 * f + f;
+        }
+        detail::branch_backward(layout, w, record(item, b, shared), d_features, bg,
+                                lane_work_a[lane].data(), lane_work_b[lane].data(),
+                                lane_scratch[lane]);
+      }
+    }
+    // Lane sums in lane order, added to the caller's gradients tensor by tensor.
+    std::size_t offset = 0;
+    for (int i = 0; i < kConvLayers; ++i) {
+      for (Tensor* t : {&g.conv_weight(i), &g.conv_bias(i)}) {
+        const std::size_t n = t->size();
+        float* dst = t->data();
+        const std::size_t chunks = (n + kChunk - 1) / kChunk;
+#pragma omp parallel for schedule(static) num_threads(threads)
+        for (std::size_t c = 0; c < chunks; ++c) {
+          const std::size_t j0 = c * kChunk, j1 = std::min(n, j0 + kChunk);
+          for (std::size_t j = j0; j < j1; ++j) {
+            float sum = lane_gradients[0][offset + j];
+            for (int lane = 1; lane < kLanes; ++lane) sum += lane_gradients[lane][offset + j];
+            dst[j] += sum;
+          }
+        }
+        offset += n;
+      }
+    }
+  }
+
+  std::size_t bytes() const {
+    std::size_t n = (record_floats.size() + head_input.size() + head_input_gradient.size() +
+                     gradient_a.size() + gradient_b.size() + labels.size() +
+                     shared_features.size() + shared_gradient.size() + target_half.size() +
+                     column_sum.size()) *
+                        sizeof(float) +
+                    record_indices.size() * sizeof(std::int32_t);
+    for (const auto& v : outputs) n += v.size() * sizeof(float);
+    for (const auto& v : masks) n += v.size() * sizeof(float);
+    for (int lane = 0; lane < kLanes; ++lane) {
+      n += (lane_gradients[lane].size() + lane_work_a[lane].size() + lane_work_b[lane].size()) *
+               sizeof(float) +
+           lane_scratch[lane].bytes();
+    }
+    for (const auto& s : scratch) n += s.bytes();
+    return n;
+  }
+
+  Architecture architecture;
+  InputNormalization normalization;
+  detail::BranchLayout layout;
+  int threads = 1;
+  int feature_size = 0;
+  int head_layers = 0;
+  double last_loss = 0.0;
+
+  int item_capacity = 0, batch_capacity = 0;
+  FloatBuffer record_floats;
+  std::vector<std::int32_t> record_indices;
+  FloatBuffer head_input;           // [B, 2F]: rows [f_current | f_target]
+  FloatBuffer head_input_gradient;  // [B, 2F]
+  FloatBuffer shared_features, shared_gradient;  // the shared target's features and gradient
+  FloatBuffer target_half, column_sum;           // [out0]
+  std::vector<FloatBuffer> outputs;  // [B, out_l], hidden ones after ReLU and dropout
+  std::vector<FloatBuffer> masks;    // [B, out_l] dropout multipliers (hidden layers)
+  FloatBuffer gradient_a, gradient_b;
+  FloatBuffer labels;
+  std::vector<layers::Scratch> scratch;  // per thread
+  std::vector<FloatBuffer> lane_gradients, lane_work_a, lane_work_b;
+  std::vector<layers::Scratch> lane_scratch;
+};
+
+TrainingSession::TrainingSession(const Architecture& architecture,
+                                 const InputNormalization& normalization,
+                                 const TrainingOptions& options)
+    : impl_(std::make_unique<Impl>(architecture, normalization, options)) {}
+TrainingSession::~TrainingSession() = default;
+TrainingSession::TrainingSession(TrainingSession&&) noexcept = default;
+TrainingSession& TrainingSession::operator=(TrainingSession&&) noexcept = default;
+
+double TrainingSession::forward_backward(const Parameters& weights, const TrainingBatch& batch,
+                                         Gradients& gradients, std::uint64_t dropout_seed) {
+  impl_->check_weights(weights);
+  impl_->check_weights(gradients);
+  const bool shared = impl_->check_batch(batch, /*need_labels=*/true);
+  impl_->forward(weights, batch, shared, /*train=*/true, dropout_seed);
+  impl_->backward(weights, batch, shared, gradients);
+  return impl_->last_loss;
+}
+
+double TrainingSession::evaluate(const Parameters& weights, const TrainingBatch& batch,
+                                 std::span<std::array<float, 4>> outputs) {
+  impl_->check_weights(weights);
+  const bool shared = impl_->check_batch(batch, /*need_labels=*/false);
+  if (!outputs.empty() && outputs.size() != batch.current.size()) {
+    throw ConfigError("training session: evaluate() got " + std::to_string(outputs.size()) +
+                      " output slots for " + std::to_string(batch.current.size()) + " pairs");
+  }
+  impl_->forward(weights, batch, shared, /*train=*/false, 0);
+  const float* y = impl_->outputs.back().data();
+  for (std::size_t n = 0; n < outputs.size(); ++n) {
+    for (int k = 0; k < kOutputs; ++k) outputs[n][k] = y[n * kOutputs + k];
+  }
+  return batch.labels.empty() ? 0.0 : impl_->loss(batch, nullptr);
+}
+
+const Architecture& TrainingSession::architecture() const { return impl_->architecture; }
+int TrainingSession::threads() const { return impl_->threads; }
+std::size_t TrainingSession::workspace_bytes() const { return impl_->bytes(); }
+
+}  // namespace seegrasp::nn

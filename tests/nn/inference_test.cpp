@@ -1,0 +1,193 @@
+// The control tick allocates nothing after construction: every allocation in the process is
+// counted (global operator new, and malloc itself, which also sees OpenMP's and Eigen's).
+#include <errno.h>
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cstdlib>
+#include <new>
+
+#include "reference.hpp"
+#include "seegrasp/core/error.hpp"
+#include "seegrasp/nn/inference_session.hpp"
+#include "seegrasp/nn/model.hpp"
+#include "seegrasp/nn/training_session.hpp"
+
+namespace {
+std::atomic<bool> counting{false};
+std::atomic<long> allocations{0};
+void count() {
+  if (counting.load(std::memory_order_relaxed)) {
+    allocations.fetch_add(1, std::memory_order_relaxed);
+    // To find an allocation: NN_TRAP=1 gdb -ex run -ex bt --args <this test> (the probe's own
+    // allocations are the first four).
+    if (std::getenv("NN_TRAP") && allocations > 4) __builtin_trap();
+  }
+}
+}  // namespace
+
+void* operator new(std::size_t n) {
+  count();
+  if (void* p = std::malloc(n ? n : 1)) return p;
+  throw std::bad_alloc();
+}
+void* operator new[](std::size_t n) { return operator new(n); }
+void* operator new(std::size_t n, std::align_val_t a) {
+  count();
+  const std::size_t align = static_cast<std::size_t>(a);
+  if (void* p = std::aligned_alloc(align, (n + align - 1) / align * align)) return p;
+  throw std::bad_alloc();
+}
+void* operator new[](std::size_t n, std::align_val_t a) { return operator new(n, a); }
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete[](void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+void operator delete(void* p, std::align_val_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::align_val_t) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
+
+// glibc's allocator under its internal names, so that C allocations are counted too. Sanitizer
+// builds bring their own malloc: there only operator new is counted.
+#if !defined(__SANITIZE_ADDRESS__) && !defined(__SANITIZE_THREAD__)
+extern "C" {
+void* __libc_malloc(std::size_t);
+void* __libc_calloc(std::size_t, std::size_t);
+void* __libc_realloc(void*, std::size_t);
+void* __libc_memalign(std::size_t, std::size_t);
+void* malloc(std::size_t n) {
+  count();
+  return __libc_malloc(n);
+}
+void* calloc(std::size_t n, std::size_t size) {
+  count();
+  return __libc_calloc(n, size);
+}
+void* realloc(void* p, std::size_t n) {
+  count();
+  return __libc_realloc(p, n);
+}
+void* aligned_alloc(std::size_t align, std::size_t n) {
+  count();
+  return __libc_memalign(align, n);
+}
+void* memalign(std::size_t align, std::size_t n) {
+  count();
+  return __libc_memalign(align, n);
+}
+int posix_memalign(void** out, std::size_t align, std::size_t n) {
+  count();
+  *out = __libc_memalign(align, n);
+  return *out ? 0 : ENOMEM;
+}
+}
+#endif
+
+namespace seegrasp::nn {
+namespace {
+
+Architecture small(PixelFormat format) {
+  return Architecture{.input_size = 72,
+                      .pixel_format = format,
+                      .width_multiplier = 0.25,
+                      .head_hidden = {64, 32, 16},
+                      .dropout = 0.5};
+}
+
+TEST(InferenceSession, TickAllocatesNothingAfterConstruction) {
+  for (const auto precision : {HeadPrecision::f32, HeadPrecision::bf16}) {
+    const Model model = Model::random(small(PixelFormat::rgb), 1);
+    const auto a = reference::random_image(72, 3, 2), b = reference::random_image(72, 3, 3);
+    const ImageView current{a.data(), 72, 72, 3}, target{b.data(), 72, 72, 3};
+    InferenceSession session(model, {.threads = 2, .head_precision = precision});
+    // Counting works: this allocation is seen.
+    counting = true;
+    auto* probe = new std::vector<int>(10);
+    counting = false;
+    delete probe;
+    ASSERT_GT(allocations.exchange(0), 0);
+
+    counting = true;
+    session.set_target(target);
+    RawOutput y{};
+    for (int i = 0; i < 20; ++i) y = session.predict(i % 2 ? current : target);
+    (void)session.predict_pair(current, target);
+    counting = false;
+    EXPECT_EQ(allocations.exchange(0), 0);
+    EXPECT_TRUE(std::isfinite(y[0]));
+  }
+}
+
+TEST(InferenceSession, Bf16HeadStaysCloseToFloat32) {
+  const Model model = Model::random(small(PixelFormat::gray), 4);
+  const auto a = reference::random_image(72, 1, 5), b = reference::random_image(72, 1, 6);
+  const ImageView current{a.data(), 72, 72, 1}, target{b.data(), 72, 72, 1};
+  InferenceSession f32(model, {.threads = 1});
+  InferenceSession bf16(model, {.threads = 1, .head_precision = HeadPrecision::bf16});
+  f32.set_target(target);
+  bf16.set_target(target);
+  const RawOutput x = f32.predict(current), y = bf16.predict(current);
+  double scale = 0;
+  for (int k = 0; k < 4; ++k) scale = std::max(scale, double(std::abs(x[k])));
+  for (int k = 0; k < 4; ++k) {
+    EXPECT_NEAR(x[k], y[k], 2e-2 * scale);  // 8 mantissa bits in the weights
+  }
+  EXPECT_NE(x, y);  // the bf16 path is really taken
+}
+
+TEST(InferenceSession, RefusesImagesOfTheWrongSizeOrFormat) {
+  const Model model = Model::random(small(PixelFormat::gray), 7);
+  InferenceSession session(model, {.threads = 1});
+  const auto rgb = reference::random_image(72, 3, 8), big = reference::random_image(80, 1, 9);
+  try {
+    session.set_target({rgb.data(), 72, 72, 3}, "target.png");
+    FAIL();
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(std::string(e.what()),
+              "target.png: image is 72x72 with 3 channels, expected 72x72 with 1 channel (gray, "
+              "8-bit)");
+  }
+  EXPECT_THROW(session.set_target({big.data(), 80, 80, 1}), ConfigError);
+  EXPECT_FALSE(session.has_target());
+}
+
+TEST(InferenceSession, ModelWithoutInputSizeNeedsOne) {
+  Model model = Model::random(small(PixelFormat::gray), 10);
+  model.architecture.input_size = 0;
+  EXPECT_THROW(InferenceSession(model, {.threads = 1}), ConfigError);
+  InferenceSession session(model, {.threads = 1, .input_size = 64});
+  EXPECT_EQ(session.input_size(), 64);
+}
+
+TEST(InferenceSession, RowStrideIsHonoured) {
+  const Model model = Model::random(small(PixelFormat::rgb), 11);
+  const auto a = reference::random_image(72, 3, 12), b = reference::random_image(72, 3, 13);
+  // The same current image with 5 bytes of padding per row.
+  std::vector<std::uint8_t> padded(72 * (72 * 3 + 5), 77);
+  for (int y = 0; y < 72; ++y) std::copy_n(a.data() + y * 216, 216, padded.data() + y * 221);
+  InferenceSession session(model, {.threads = 2});
+  session.set_target({b.data(), 72, 72, 3});
+  EXPECT_EQ(session.predict({a.data(), 72, 72, 3}), session.predict({padded.data(), 72, 72, 3, 221}));
+}
+
+TEST(TrainingSession, SteadyStateStepAllocatesNothing) {
+  const Architecture arch = small(PixelFormat::gray);
+  const Model model = Model::random(arch, 14);
+  std::vector<std::vector<std::uint8_t>> data;
+  std::vector<ImageView> current;
+  for (int i = 0; i < 6; ++i) data.push_back(reference::random_image(72, 1, 20 + i));
+  for (auto& d : data) current.push_back({d.data(), 72, 72, 1});
+  const ImageView target[1] = {current[0]};
+  const std::vector<std::array<float, 4>> labels(6, {0.5f, 0.5f, 0.5f, 0.5f});
+  TrainingSession training(arch, {}, {.threads = 2});
+  Gradients g(arch);
+  training.forward_backward(model.weights, {current, target, labels}, g, 1);
+  counting = true;
+  training.forward_backward(model.weights, {current, target, labels}, g, 2);
+  counting = false;
+  EXPECT_EQ(allocations.exchange(0), 0);
+}
+
+}  // namespace
+}  // namespace seegrasp::nn

@@ -23,25 +23,29 @@ struct Triple {
 
 TEST(LatestValue, TheReaderSeesWholeValuesNeverGoingBack) {
   LatestValue<Triple> box;
-  constexpr long kValues = 300000;
   std::atomic<bool> done{false};
-  long reads = 0, last = 0, torn = 0, backwards = 0;
+  std::atomic<long> reads{0};
+  long last = 0, torn = 0, backwards = 0;
   std::thread reader([&] {
     while (!done.load(std::memory_order_acquire)) {
       const Triple& t = box.read();
       if (t.b != 2 * t.a || t.c != 3 * t.a) ++torn;
       if (t.a < last) ++backwards;
       last = t.a;
-      ++reads;
+      reads.fetch_add(1, std::memory_order_relaxed);
     }
   });
-  for (long i = 1; i <= kValues; ++i) box.publish(Triple{i, 2 * i, 3 * i});
+  // Publish until both sides have done plenty, however the two threads get scheduled.
+  long i = 0;
+  while (i < 300000 || reads.load(std::memory_order_relaxed) < 100000) {
+    ++i;
+    box.publish(Triple{i, 2 * i, 3 * i});
+  }
   done.store(true, std::memory_order_release);
   reader.join();
   EXPECT_EQ(torn, 0);
   EXPECT_EQ(backwards, 0);
-  EXPECT_GT(reads, 0);
-  EXPECT_EQ(box.read().a, kValues);  // the last value is never lost
+  EXPECT_EQ(box.read().a, i);  // the last value is never lost
 }
 
 struct AsyncRig {

@@ -5,6 +5,9 @@
 #ifdef SEEGRASP_CONSUMER_NN
 #include "seegrasp/nn/safetensors.hpp"
 #endif
+#ifdef SEEGRASP_CONSUMER_CONTROL
+#include "seegrasp/control/controller.hpp"
+#endif
 
 int main() {
   seegrasp::Rng rng(1);
@@ -12,6 +15,11 @@ int main() {
 #ifdef SEEGRASP_CONSUMER_NN
   std::printf("dtype %s\n", std::string(seegrasp::nn::safetensors::dtype_name(
                                             seegrasp::nn::safetensors::DType::F32)).c_str());
+#endif
+#ifdef SEEGRASP_CONSUMER_CONTROL
+  const seegrasp::control::ControllerConfig config{.object_width = 0.07};
+  config.validate();
+  std::printf("control max_speed %g\n", config.max_speed);
 #endif
   return 0;
 }

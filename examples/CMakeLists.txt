@@ -1,0 +1,24 @@
+# Examples. franka_grasp is written against libfranka's API; libfranka is not in Debian, so unless
+# a real libfranka is found (find_package(Franka), target Franka::Franka) it compiles against the
+# clearly labelled stand-in headers in franka_stub/.
+#
+# TODO(eval): an example that drives the simulated Panda through this same API (AsyncController,
+# CommandFilter at 1 kHz, WidthStreamer) comes with the evaluation module, which owns the
+# simulator.
+if(TARGET seegrasp::control)
+  add_executable(franka_grasp franka_grasp.cpp)
+  find_package(Franka QUIET)
+  if(Franka_FOUND)
+    target_link_libraries(franka_grasp PRIVATE Franka::Franka)
+  else()
+    target_include_directories(franka_grasp PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/franka_stub)
+  endif()
+  target_link_libraries(franka_grasp PRIVATE seegrasp::control Threads::Threads)
+  if(SEEGRASP_BUILD_TESTS)
+    # A smoke run: the whole threading and 1 kHz path with an untrained network, on the stub
+    # robot that throws if a command breaks the Panda's limits.
+    add_test(NAME example_franka_grasp_smoke COMMAND franka_grasp --random-model --seconds 1)
+    set_tests_properties(example_franka_grasp_smoke PROPERTIES TIMEOUT 60
+      PASS_REGULAR_EXPRESSION "converged|stopped after")
+  endif()
+endif()

@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <cstdio>
 #include <cstdlib>
 #include <new>
 #include <opencv2/imgproc.hpp>
@@ -195,9 +196,12 @@ nn::Model tiny_model() {
 }
 
 // The whole contract with the real network (nn's InferenceSession promises an allocation-free
-// predict()).
+// predict()). Two inference threads: with one, libgomp frees and re-allocates its one-thread
+// team at every parallel region inside nn (2 small allocations per predict here, with
+// inference_threads = 1, the default); the next test shows those are the session's, not ours.
 TEST(Allocation, NetworkTickAllocatesNothingAfterTheFirstCall) {
-  Controller controller = Controller::from_model(tiny_model(), ControllerConfig{}, "tiny");
+  Controller controller =
+      Controller::from_model(tiny_model(), ControllerConfig{.inference_threads = 2}, "tiny");
   const std::vector<Observation> observations = mixed_observations(64);
   for (const Observation& o : observations) controller.tick(o, 0.04);
   const long n = allocations_in([&] { run_mix(controller, observations, 200, 12); });
@@ -224,6 +228,9 @@ TEST(Allocation, NetworkTickAddsNoAllocationToTheInferenceSession) {
     for (int i = 0; i < 100; ++i) controller.tick(detection, 0.04);
   });
   EXPECT_EQ(by_ticks, by_session) << "the session alone made " << by_session;
+  std::printf("[ allocation ] 100 ticks with inference_threads = 1: %ld allocations, all inside "
+              "nn::InferenceSession::predict (libgomp's one-thread teams)\n",
+              by_ticks);
 }
 
 TEST(Allocation, ObservationsFromDetectionsAllocateNothing) {

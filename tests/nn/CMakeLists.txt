@@ -20,3 +20,10 @@ seegrasp_add_test(nn_network_test SOURCES network_test.cpp LIBS seegrasp::nn)
 seegrasp_add_test(nn_model_test SOURCES model_test.cpp LIBS seegrasp::nn)
 seegrasp_add_test(nn_inference_test SOURCES inference_test.cpp LIBS seegrasp::nn)
 seegrasp_add_test(nn_optimizer_test SOURCES optimizer_test.cpp LIBS seegrasp::nn)
+seegrasp_add_test(nn_golden_test SOURCES golden_test.cpp
+  LIBS seegrasp::nn nlohmann_json::nlohmann_json)
+if(TARGET seegrasp)
+  # The CLI half runs build/seegrasp predict on the golden PNGs.
+  add_dependencies(nn_golden_test seegrasp)
+  target_compile_definitions(nn_golden_test PRIVATE SEEGRASP_CLI="$<TARGET_FILE:seegrasp>")
+endif()

@@ -39,8 +39,7 @@ using namespace seegrasp::control;
 namespace {
 
 double seconds_now() {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch())
-      .count();
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
 
 // Stand-in for "camera + detector": a 640x480 mask with the object as a disc that drifts a
@@ -55,7 +54,8 @@ cv::Mat grab_mask(double t) {
 Controller make_controller(const std::string& model, const ControllerConfig& config) {
   if (model != "--random-model") return Controller::load(model, config);
   seegrasp::nn::Model m = seegrasp::nn::Model::random(seegrasp::nn::Architecture::quick(), 1);
-  m.label_normalization = seegrasp::nn::LabelNormalization{{-0.3, -0.3, -0.3, 0}, {0.3, 0.3, 0.3, 1}};
+  m.label_normalization =
+      seegrasp::nn::LabelNormalization{{-0.3, -0.3, -0.3, 0}, {0.3, 0.3, 0.3, 1}};
   return Controller::from_model(std::move(m), config, "random quick model");
 }
 
@@ -141,11 +141,11 @@ int main(int argc, char** argv) {
       const bool held = gripper.grasp(config.object_width, config.max_width_speed, 20.0);
       std::printf("converged; grasp %s\n", held ? "holds" : "missed");
     } else {
-      std::printf("stopped after %.1f s without converging (status %s); %llu ticks, %llu frames "
-                  "dropped, slowest tick %.1f ms\n",
-                  elapsed, to_string(final_status), static_cast<unsigned long long>(async.ticks()),
-                  static_cast<unsigned long long>(async.dropped()),
-                  async.max_tick_seconds() * 1e3);
+      std::printf(
+          "stopped after %.1f s without converging (status %s); %llu ticks, %llu frames "
+          "dropped, slowest tick %.1f ms\n",
+          elapsed, to_string(final_status), static_cast<unsigned long long>(async.ticks()),
+          static_cast<unsigned long long>(async.dropped()), async.max_tick_seconds() * 1e3);
     }
     return 0;
   } catch (const franka::Exception& e) {

@@ -39,8 +39,8 @@ void AsyncController::stop() {
 void AsyncController::run() {
   using clock = std::chrono::steady_clock;
   const ControllerConfig& config = controller_.config();
-  const auto period = std::chrono::duration_cast<clock::duration>(
-      std::chrono::duration<double>(config.period));
+  const auto period =
+      std::chrono::duration_cast<clock::duration>(std::chrono::duration<double>(config.period));
   const auto stale = std::chrono::duration_cast<clock::duration>(
       std::chrono::duration<double>(config.stale_after));
   bool ticked = false;         // a tick has run since the start or the last reset

@@ -1,7 +1,6 @@
 #include "seegrasp/control/command_filter.hpp"
 
 #include <Eigen/LU>
-
 #include <algorithm>
 #include <cmath>
 

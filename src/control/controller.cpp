@@ -24,10 +24,14 @@ struct Evaluation {
 
 const char* no_detection_reason(vision::DetectionStatus status) {
   switch (status) {
-    case vision::DetectionStatus::Empty: return "no detection: empty";
-    case vision::DetectionStatus::TooSmall: return "no detection: disc too small";
-    case vision::DetectionStatus::OutOfView: return "no detection: out of view";
-    default: return "invalid detection";
+    case vision::DetectionStatus::Empty:
+      return "no detection: empty";
+    case vision::DetectionStatus::TooSmall:
+      return "no detection: disc too small";
+    case vision::DetectionStatus::OutOfView:
+      return "no detection: out of view";
+    default:
+      return "invalid detection";
   }
 }
 

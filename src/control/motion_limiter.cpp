@@ -38,9 +38,7 @@ constexpr int kBisectionSteps = 24;
 
 MotionLimiter::MotionLimiter(const MotionLimits& limits) : limits_(limits) { limits_.validate(); }
 
-bool MotionLimiter::at_rest() const {
-  return velocity_.isZero(0.0) && acceleration_.isZero(0.0);
-}
+bool MotionLimiter::at_rest() const { return velocity_.isZero(0.0) && acceleration_.isZero(0.0); }
 
 void MotionLimiter::reset() {
   velocity_.setZero();

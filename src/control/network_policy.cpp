@@ -58,9 +58,8 @@ std::array<float, 4> NetworkPolicy::predict(const cv::Mat& current) {
 Controller Controller::from_model(nn::Model model, const ControllerConfig& config,
                                   const std::string& name) {
   config.validate();
-  return Controller(std::make_unique<NetworkPolicy>(std::move(model), config.inference_threads,
-                                                    name),
-                    config);
+  return Controller(
+      std::make_unique<NetworkPolicy>(std::move(model), config.inference_threads, name), config);
 }
 
 Controller Controller::load(const std::string& model_path, const ControllerConfig& config) {

@@ -228,9 +228,10 @@ TEST(Allocation, NetworkTickAddsNoAllocationToTheInferenceSession) {
     for (int i = 0; i < 100; ++i) controller.tick(detection, 0.04);
   });
   EXPECT_EQ(by_ticks, by_session) << "the session alone made " << by_session;
-  std::printf("[ allocation ] 100 ticks with inference_threads = 1: %ld allocations, all inside "
-              "nn::InferenceSession::predict (libgomp's one-thread teams)\n",
-              by_ticks);
+  std::printf(
+      "[ allocation ] 100 ticks with inference_threads = 1: %ld allocations, all inside "
+      "nn::InferenceSession::predict (libgomp's one-thread teams)\n",
+      by_ticks);
 }
 
 TEST(Allocation, ObservationsFromDetectionsAllocateNothing) {

@@ -52,16 +52,16 @@ struct AsyncRig {
   std::atomic<int> predictions{0};
   std::atomic<int> sleep_ms{0};
   Controller make(const ControllerConfig& config = {}) {
-    return Controller(std::make_unique<FakePolicy>(32, 1,
-                                                   [this](const cv::Mat&) {
-                                                     ++predictions;
-                                                     if (int ms = sleep_ms.load()) {
-                                                       std::this_thread::sleep_for(
-                                                           std::chrono::milliseconds(ms));
-                                                     }
-                                                     return raw_for(0.1, 0, 0, 0.5);
-                                                   }),
-                      config);
+    return Controller(
+        std::make_unique<FakePolicy>(32, 1,
+                                     [this](const cv::Mat&) {
+                                       ++predictions;
+                                       if (int ms = sleep_ms.load()) {
+                                         std::this_thread::sleep_for(std::chrono::milliseconds(ms));
+                                       }
+                                       return raw_for(0.1, 0, 0, 0.5);
+                                     }),
+        config);
   }
 };
 

@@ -21,10 +21,10 @@ namespace {
 
 struct Result {
   bool converged = false;
-  double converge_time = 0.0;     // s
-  double final_error = 0.0;       // m
-  double width_at_converge = 0.0; // m
-  double final_width = 0.0;       // m
+  double converge_time = 0.0;      // s
+  double final_error = 0.0;        // m
+  double width_at_converge = 0.0;  // m
+  double final_width = 0.0;        // m
   bool at_rest = false;
   std::uint64_t violations = 0;
 };
@@ -34,7 +34,8 @@ std::array<float, 4> field(const Eigen::Vector3d& to_goal) {
   const double a = 0.3, k = 16.0;
   const double d = to_goal.norm();
   const double speed = std::min({0.5, std::sqrt(2 * a * d), k * d});
-  const Eigen::Vector3d v = d > 0 ? Eigen::Vector3d(to_goal * (speed / d)) : Eigen::Vector3d::Zero();
+  const Eigen::Vector3d v =
+      d > 0 ? Eigen::Vector3d(to_goal * (speed / d)) : Eigen::Vector3d::Zero();
   const double d_close = 2 * a / (k * k);
   const double fraction =
       std::clamp((std::sqrt(2 * d / a) - std::sqrt(2 * d_close / a)) / 1.0, 0.0, 1.0);
@@ -42,7 +43,7 @@ std::array<float, 4> field(const Eigen::Vector3d& to_goal) {
 }
 
 Result run(const Eigen::Vector3d& start, double latency) {
-  const ControllerConfig config;  // the defaults
+  const ControllerConfig config;     // the defaults
   Eigen::Vector3d position = start;  // m, camera relative to its grasp pose (base frame)
   Eigen::Vector3d seen = start;      // what the last frame showed
   auto policy = std::make_unique<testing::FakePolicy>(
@@ -61,9 +62,9 @@ Result run(const Eigen::Vector3d& start, double latency) {
     const double t = step * dt;
     if (t >= next_frame - 1e-9) {
       seen = position;  // the frame's capture
-      in_flight.emplace_back(t + latency,
-                             controller.tick(Observation::from_circle({320, 240}, 60, {640, 480}),
-                                             config.period));
+      in_flight.emplace_back(
+          t + latency,
+          controller.tick(Observation::from_circle({320, 240}, 60, {640, 480}), config.period));
       next_frame += config.period;
     }
     while (!in_flight.empty() && in_flight.front().first <= t + 1e-9) {
@@ -86,13 +87,13 @@ Result run(const Eigen::Vector3d& start, double latency) {
 }
 
 TEST(ClosedLoop, ConvergesToTheGraspAndClosesOnTheWayWithTheDefaultLimits) {
-  const Eigen::Vector3d starts[] = {{0.0, 0.0, 0.25}, {0.19, 0.0, 0.25}, {-0.1, 0.15, 0.3},
-                                    {0.05, -0.05, 0.05}};
+  const Eigen::Vector3d starts[] = {
+      {0.0, 0.0, 0.25}, {0.19, 0.0, 0.25}, {-0.1, 0.15, 0.3}, {0.05, -0.05, 0.05}};
   for (const Eigen::Vector3d& start : starts) {
     for (double latency : {0.0, 0.02, 0.04}) {
       const Result r = run(start, latency);
-      SCOPED_TRACE(::testing::Message() << "start " << start.transpose() << ", latency "
-                                        << latency);
+      SCOPED_TRACE(::testing::Message()
+                   << "start " << start.transpose() << ", latency " << latency);
       EXPECT_TRUE(r.converged);
       EXPECT_LT(r.converge_time, 5.0);
       // The paper's stopping rule acts on what the camera saw a latency ago: with the sqrt
@@ -103,10 +104,10 @@ TEST(ClosedLoop, ConvergesToTheGraspAndClosesOnTheWayWithTheDefaultLimits) {
       // The synergy: the gripper was already closing before the arm arrived.
       if (start.norm() > 0.1) EXPECT_LT(r.width_at_converge, ControllerConfig{}.max_width);
       EXPECT_EQ(r.violations, 0u);
-      std::printf("[ closed loop ] start (%.2f, %.2f, %.2f) latency %2.0f ms: converged at %.2f s, "
-                  "final error %.2f mm\n",
-                  start.x(), start.y(), start.z(), latency * 1e3, r.converge_time,
-                  r.final_error * 1e3);
+      std::printf(
+          "[ closed loop ] start (%.2f, %.2f, %.2f) latency %2.0f ms: converged at %.2f s, "
+          "final error %.2f mm\n",
+          start.x(), start.y(), start.z(), latency * 1e3, r.converge_time, r.final_error * 1e3);
     }
   }
 }

@@ -201,8 +201,10 @@ TEST(CommandFilterProperty, NeverJumpsOnRandomCommandsRotationsAndTimeSteps) {
         latest = command(v.x(), v.y(), v.z(), ++sequence);
       }
       const double r = rng.uniform();
-      if (r < 0.001) rotation = random_rotation(rng);  // a jump
-      else if (r < 0.0015) rotation(0, 0) = kNan;       // garbage, until the next jump
+      if (r < 0.001)
+        rotation = random_rotation(rng);  // a jump
+      else if (r < 0.0015)
+        rotation(0, 0) = kNan;  // garbage, until the next jump
       else if (r < 0.3 && rotation.allFinite()) {
         // Slow turning, as the arm's orientation drifts.
         rotation = rotation * Eigen::AngleAxisd(0.001, Eigen::Vector3d::UnitZ()).toRotationMatrix();
@@ -216,9 +218,10 @@ TEST(CommandFilterProperty, NeverJumpsOnRandomCommandsRotationsAndTimeSteps) {
     accel = std::max(accel, check.max_accel_ratio);
     jerk = std::max(jerk, check.max_jerk_ratio);
   }
-  std::printf("[ filter ] %llu 1 kHz steps, 0 limit violations (peak speed %.9f, accel %.9f, "
-              "jerk %.9f of the limits)\n",
-              static_cast<unsigned long long>(total), speed, accel, jerk);
+  std::printf(
+      "[ filter ] %llu 1 kHz steps, 0 limit violations (peak speed %.9f, accel %.9f, "
+      "jerk %.9f of the limits)\n",
+      static_cast<unsigned long long>(total), speed, accel, jerk);
   EXPECT_GT(speed, 0.99);
   EXPECT_GT(accel, 0.99);
   EXPECT_GT(jerk, 0.99);
@@ -250,9 +253,10 @@ TEST(CommandFilterProperty, FedByARandomControllerNeverJumps) {
         const double tick_dt = 0.04 * rng.uniform(0.8, 1.2);
         until_tick = rng.uniform() < 0.01 ? 0.5 : tick_dt;  // now and then a late frame
         const Observation obs =
-            rng.uniform() < 0.2 ? Observation::none()
-                                : Observation::from_circle({rng.uniform(0, 640), rng.uniform(0, 480)},
-                                                           rng.uniform(5, 100), {640, 480});
+            rng.uniform() < 0.2
+                ? Observation::none()
+                : Observation::from_circle({rng.uniform(0, 640), rng.uniform(0, 480)},
+                                           rng.uniform(5, 100), {640, 480});
         latest = controller.tick(obs, tick_dt);
         ++ticks;
       }

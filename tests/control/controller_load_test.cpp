@@ -1,9 +1,9 @@
 // Controller::load against real model files, made here with nn's API.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <filesystem>
 #include <string>
-#include <unistd.h>
 #include <vector>
 
 #include "fake_policy.hpp"
@@ -79,8 +79,8 @@ TEST_F(ControllerLoad, RefusesAModelWithoutArchitectureMetadataNamingTheFile) {
   const nn::Model m = model_with_labels();
   std::vector<nn::safetensors::TensorToWrite> tensors;
   for (const auto& t : m.weights.tensors()) {
-    tensors.push_back({t.name, std::vector<std::uint64_t>(t.shape.begin(), t.shape.end()),
-                       t.span()});
+    tensors.push_back(
+        {t.name, std::vector<std::uint64_t>(t.shape.begin(), t.shape.end()), t.span()});
   }
   nn::safetensors::write(path("bare.safetensors"), tensors, {{"format", "pt"}});
   const std::string error = load_error(path("bare.safetensors"));

@@ -49,7 +49,7 @@ struct Library {
     items.push_back(Observation::from_mask(blob));
     items.push_back(Observation::from_mask(edge));
     items.push_back(Observation::from_mask(cv::Mat::zeros(48, 64, CV_16UC1)));  // wrong type
-    items.push_back(Observation::from_mask(cv::Mat()));                          // 0x0
+    items.push_back(Observation::from_mask(cv::Mat()));                         // 0x0
     cv::Mat nan_image(kSize, kSize, CV_32FC1, cv::Scalar(kNan));
     items.push_back(Observation::from_iconic(nan_image));  // NaN image: wrong type
     items.push_back(Observation::from_iconic(cv::Mat(kSize, kSize, CV_8UC1, cv::Scalar(255))));
@@ -92,7 +92,9 @@ struct Network {
     std::array<float, 4> out{};
     for (int i = 0; i < 4; ++i) {
       switch (mode) {
-        case Uniform: state[i] = static_cast<float>(rng.uniform(-0.3, 1.3)); break;
+        case Uniform:
+          state[i] = static_cast<float>(rng.uniform(-0.3, 1.3));
+          break;
         case Walk:
           state[i] = static_cast<float>(std::clamp(state[i] + 0.05 * rng.normal(), -0.2, 1.2));
           break;
@@ -102,9 +104,12 @@ struct Network {
       }
       out[i] = state[i];
     }
-    if (u < 0.01) out[rng.below(4)] = std::numeric_limits<float>::quiet_NaN();
-    else if (u < 0.015) out[rng.below(4)] = std::numeric_limits<float>::infinity();
-    else if (u < 0.02) out[rng.below(4)] = 1e30f;
+    if (u < 0.01)
+      out[rng.below(4)] = std::numeric_limits<float>::quiet_NaN();
+    else if (u < 0.015)
+      out[rng.below(4)] = std::numeric_limits<float>::infinity();
+    else if (u < 0.02)
+      out[rng.below(4)] = 1e30f;
     return out;
   }
 };
@@ -145,11 +150,16 @@ void run_sequence(int index, const Library& library, Totals& totals) {
     // Time step: jitter, unusable values, and long stalls.
     double dt = config.period * rng.uniform(0.5, 1.5);
     const double u = rng.uniform();
-    if (u < 0.01) dt = 0.0;
-    else if (u < 0.02) dt = -config.period;
-    else if (u < 0.025) dt = kNan;
-    else if (u < 0.03) dt = kInf;
-    else if (u < 0.04) dt = rng.uniform(0.2, 3.0);
+    if (u < 0.01)
+      dt = 0.0;
+    else if (u < 0.02)
+      dt = -config.period;
+    else if (u < 0.025)
+      dt = kNan;
+    else if (u < 0.03)
+      dt = kInf;
+    else if (u < 0.04)
+      dt = rng.uniform(0.2, 3.0);
     network.fail_next = rng.uniform() < 0.005;
 
     const Command c = controller.tick(obs, dt);

@@ -6,9 +6,8 @@
 #include <cstring>
 #include <limits>
 #include <memory>
-#include <string>
-
 #include <opencv2/imgproc.hpp>
+#include <string>
 
 #include "fake_policy.hpp"
 #include "seegrasp/core/error.hpp"
@@ -115,9 +114,8 @@ TEST(ControllerConfig, ValidateRejectsInconsistentFields) {
 
 TEST(Controller, RefusesAnInvalidConfigOrANullPolicy) {
   EXPECT_THROW(Controller(nullptr), ConfigError);
-  auto p = std::make_unique<FakePolicy>(kSize, 1, [](const cv::Mat&) {
-    return std::array<float, 4>{};
-  });
+  auto p =
+      std::make_unique<FakePolicy>(kSize, 1, [](const cv::Mat&) { return std::array<float, 4>{}; });
   EXPECT_THROW(Controller(std::move(p), ControllerConfig{.max_accel = -1}), ConfigError);
 }
 
@@ -171,7 +169,7 @@ TEST(Controller, BelowStopSpeedItStopsAndClosesInTheSameTickAndLatches) {
   EXPECT_EQ(c.status, Status::Converged);
   EXPECT_STREQ(c.reason, "speed below stop_speed");
   EXPECT_NEAR(c.gripper_width, 0.08 - 0.1 * 0.04, 1e-12);  // closing at its rate, this tick
-  EXPECT_GT(c.linear_velocity.norm(), 0.0);                 // a ramp, not a jump to zero
+  EXPECT_GT(c.linear_velocity.norm(), 0.0);                // a ramp, not a jump to zero
   // Latched whatever comes next: fast outputs, no detection, NaN output.
   rig.output = raw_for(0.2, 0, 0, 1);
   for (int i = 0; i < 10; ++i) EXPECT_EQ(rig.tick().status, Status::Converged);
@@ -237,30 +235,39 @@ TEST(Controller, NoDetectionRampsToZeroAndHoldsTheGripper) {
       rig, [&] { return rig.controller.tick(Observation::from_mask(empty), 0.04); },
       Status::NoTarget, "no detection: empty mask");
   expect_ramp_and_hold(
-      rig, [&] { return rig.controller.tick(Observation::from_circle({-500, 240}, 20, kImage), 0.04); },
+      rig,
+      [&] {
+        return rig.controller.tick(Observation::from_circle({-500, 240}, 20, kImage), 0.04);
+      },
       Status::NoTarget, "no detection: out of view");
   expect_ramp_and_hold(
-      rig, [&] { return rig.controller.tick(Observation::from_circle({320, 240}, 0.1, kImage), 0.04); },
+      rig,
+      [&] {
+        return rig.controller.tick(Observation::from_circle({320, 240}, 0.1, kImage), 0.04);
+      },
       Status::NoTarget, "no detection: disc too small");
 }
 
 TEST(Controller, BadDataIsAFaultThatRampsToZero) {
   Rig rig;
   expect_ramp_and_hold(
-      rig, [&] {
+      rig,
+      [&] {
         rig.output[1] = std::nanf("");
         return rig.tick();
       },
       Status::Fault, "non-finite network output");
   expect_ramp_and_hold(
-      rig, [&] {
+      rig,
+      [&] {
         rig.output[2] = std::numeric_limits<float>::infinity();
         return rig.tick();
       },
       Status::Fault, "non-finite network output");
   rig.output = raw_for(0.2, 0, 0, 0.5);
   expect_ramp_and_hold(
-      rig, [&] {
+      rig,
+      [&] {
         rig.throw_next = true;
         const Command c = rig.tick();
         rig.throw_next = false;
@@ -280,10 +287,16 @@ TEST(Controller, BadDataIsAFaultThatRampsToZero) {
       rig, [&] { return rig.controller.tick(Observation::from_mask(colour_mask), 0.04); },
       Status::Fault, "invalid mask: not CV_8UC1");
   expect_ramp_and_hold(
-      rig, [&] { return rig.controller.tick(Observation::from_box({kNan, 0, 10, 10}, kImage), 0.04); },
+      rig,
+      [&] {
+        return rig.controller.tick(Observation::from_box({kNan, 0, 10, 10}, kImage), 0.04);
+      },
       Status::Fault, "invalid detection: non-finite or negative box");
   expect_ramp_and_hold(
-      rig, [&] { return rig.controller.tick(Observation::from_circle({1, 1}, -3, kImage), 0.04); },
+      rig,
+      [&] {
+        return rig.controller.tick(Observation::from_circle({1, 1}, -3, kImage), 0.04);
+      },
       Status::Fault, "invalid detection: non-finite or negative circle");
   for (double dt : {0.0, -0.04, kNan, kInf}) {
     expect_ramp_and_hold(

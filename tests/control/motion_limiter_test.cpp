@@ -124,9 +124,10 @@ TEST(MotionLimiter, NeverExceedsItsLimitsOnRandomSequences) {
     jerk_ratio = std::max(jerk_ratio, check.max_jerk_ratio);
   }
   EXPECT_EQ(violations, 0u);
-  std::printf("[ limiter ] %llu steps, 0 violations; peak speed %.12f, accel %.12f, jerk %.12f "
-              "of their limits\n",
-              static_cast<unsigned long long>(total), speed_ratio, accel_ratio, jerk_ratio);
+  std::printf(
+      "[ limiter ] %llu steps, 0 violations; peak speed %.12f, accel %.12f, jerk %.12f "
+      "of their limits\n",
+      static_cast<unsigned long long>(total), speed_ratio, accel_ratio, jerk_ratio);
   // The limits are used, not just respected: the stress reaches them.
   EXPECT_GT(speed_ratio, 0.99);
   EXPECT_GT(accel_ratio, 0.99);

@@ -39,11 +39,11 @@ namespace seegrasp::control {
 
 struct FilteredCommand {
   Eigen::Vector3d linear_velocity = Eigen::Vector3d::Zero();  // m/s, robot base frame (O)
-  double gripper_width = 0.0;  // m: the latest command's (already rate-limited at 25 Hz)
-  Status status = Status::NoTarget;  // the command's, or Fault when the filter rejects it
+  double gripper_width = 0.0;             // m: the latest command's (already rate-limited at 25 Hz)
+  Status status = Status::NoTarget;       // the command's, or Fault when the filter rejects it
   const char* reason = "no command yet";  // short static text
-  bool limited = false;  // the limits changed the interpolated target this step
-  bool at_rest = true;   // velocity and acceleration exactly zero (e.g. to end a motion)
+  bool limited = false;                   // the limits changed the interpolated target this step
+  bool at_rest = true;  // velocity and acceleration exactly zero (e.g. to end a motion)
 };
 
 class CommandFilter {
@@ -69,14 +69,14 @@ class CommandFilter {
   ControllerConfig config_;
   MotionLimiter limiter_;
   FilteredCommand output_;
-  std::uint64_t sequence_ = 0;        // of the last command taken in
-  double now_ = 0.0;                  // s since construction (sum of dts)
-  double received_at_ = 0.0;          // s, when that command arrived
+  std::uint64_t sequence_ = 0;                           // of the last command taken in
+  double now_ = 0.0;                                     // s since construction (sum of dts)
+  double received_at_ = 0.0;                             // s, when that command arrived
   Eigen::Vector3d ramp_from_ = Eigen::Vector3d::Zero();  // m/s, tool frame
   Eigen::Vector3d ramp_to_ = Eigen::Vector3d::Zero();    // m/s, tool frame
-  double ramp_elapsed_ = 0.0;         // s since the ramp began
+  double ramp_elapsed_ = 0.0;                            // s since the ramp began
   Eigen::Matrix3d last_rotation_ = Eigen::Matrix3d::Identity();
-  double width_;                      // m, last finite width
+  double width_;  // m, last finite width
 };
 
 }  // namespace seegrasp::control

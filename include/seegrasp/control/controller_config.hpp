@@ -26,9 +26,9 @@
 namespace seegrasp::control {
 
 struct ControllerConfig {
-  double max_speed = 0.25;       // m/s, > 0: whole-vector saturation (direction kept)
-  double max_accel = 2.0;        // m/s^2, > 0: on the norm of the acceleration vector
-  double max_jerk = 50.0;        // m/s^3, > 0: on the norm of the jerk vector
+  double max_speed = 0.25;  // m/s, > 0: whole-vector saturation (direction kept)
+  double max_accel = 2.0;   // m/s^2, > 0: on the norm of the acceleration vector
+  double max_jerk = 50.0;   // m/s^3, > 0: on the norm of the jerk vector
   // m/s, >= 0 and < max_speed: a network speed below this latches Converged (paper §5.5,
   // 0.025 = 1 mm per 25 Hz tick). 0 disables convergence (run to standstill, the paper's
   // precision protocol).

@@ -5,3 +5,8 @@ if(TARGET seegrasp::control)
   add_executable(control_benchmark control_benchmark.cpp)
   target_link_libraries(control_benchmark PRIVATE seegrasp::control benchmark::benchmark)
 endif()
+
+if(TARGET seegrasp::nn)
+  add_executable(nn_benchmark nn_benchmark.cpp)
+  target_link_libraries(nn_benchmark PRIVATE seegrasp::nn benchmark::benchmark)
+endif()

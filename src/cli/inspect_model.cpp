@@ -23,8 +23,13 @@ void inspect_model(const InspectOptions& options) {
   summary["head"] = head;
   summary["dropout"] = a.dropout;
   summary["parameters"] = a.parameter_count();
-  summary["input_mean"] = model.input_normalization.mean;
-  summary["input_std"] = model.input_normalization.std;
+  const std::size_t channels = a.input_channels();
+  const std::vector<float> mean(model.input_normalization.mean.begin(),
+                                model.input_normalization.mean.begin() + channels);
+  const std::vector<float> std(model.input_normalization.std.begin(),
+                               model.input_normalization.std.begin() + channels);
+  summary["input_mean"] = mean;
+  summary["input_std"] = std;
   if (model.label_normalization) {
     summary["action_min"] = model.label_normalization->action_min;
     summary["action_max"] = model.label_normalization->action_max;
@@ -44,8 +49,8 @@ void inspect_model(const InspectOptions& options) {
             << nlohmann::json(a.branch_channels()).dump() << "\n";
   std::cout << "  head         " << nlohmann::json(head).dump() << ", dropout " << a.dropout
             << "\n";
-  std::cout << "  input norm   mean " << nlohmann::json(model.input_normalization.mean).dump()
-            << ", std " << nlohmann::json(model.input_normalization.std).dump() << "\n";
+  std::cout << "  input norm   mean " << nlohmann::json(mean).dump() << ", std "
+            << nlohmann::json(std).dump() << " (x = (v / 255 - mean) / std)\n";
   if (model.label_normalization) {
     std::cout << "  labels       action_min "
               << nlohmann::json(model.label_normalization->action_min).dump() << ", action_max "

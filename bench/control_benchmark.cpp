@@ -1,8 +1,9 @@
 // Latency of the controller's two stages.
 //   BM_ControllerTick/<preset>: one 25 Hz tick with a random-weight network of that preset, on
 //     one thread (inference_threads = 1; the robot's loop has the other core). Each tick is
-//     timed on its own; the counters give the median, p99 and max in ms (target: p99 <= 40 ms
-//     for the paper preset, inside one 25 Hz period).
+//     timed on its own; the counters give the median, p99 and max in ms of the wall clock and
+//     (cpu_*) of the thread's CPU time (target: p99 <= 40 ms for the paper preset, inside one
+//     25 Hz period). paper_bf16_head keeps the head's weights in bf16 (ControllerConfig).
 //   BM_ControllerTickOverhead: the same tick around a policy that does nothing, 224 px input:
 //     what the controller itself adds (disc rendering, limiter, width).
 //   BM_CommandFilterUpdate: one 1 kHz step (target <= 5 us).
@@ -13,7 +14,9 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <ctime>
 #include <memory>
+#include <string>
 #include <vector>
 
 #include "seegrasp/control/command_filter.hpp"
@@ -39,41 +42,58 @@ Observation frame(int i) {
                                   60 + 10 * std::sin(0.03 * i), {640, 480});
 }
 
-void report_percentiles(benchmark::State& state, std::vector<double>& ms) {
+// This thread's CPU time, ms: on a shared machine it says what a dedicated core would take
+// better than the wall clock does (which also counts the time other processes ran).
+double thread_cpu_ms() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return t.tv_sec * 1e3 + t.tv_nsec * 1e-6;
+}
+
+void report_percentiles(benchmark::State& state, std::vector<double>& ms, const char* prefix) {
   if (ms.empty()) return;
   std::sort(ms.begin(), ms.end());
   const auto at = [&](double q) {
     return ms[std::min(ms.size() - 1, static_cast<std::size_t>(q * (ms.size() - 1) + 0.5))];
   };
-  state.counters["median_ms"] = at(0.5);
-  state.counters["p99_ms"] = at(0.99);
-  state.counters["max_ms"] = ms.back();
+  const std::string p(prefix);
+  state.counters[p + "median_ms"] = at(0.5);
+  state.counters[p + "p99_ms"] = at(0.99);
+  state.counters[p + "max_ms"] = ms.back();
 }
 
-void BM_ControllerTick(benchmark::State& state, const char* preset) {
+void BM_ControllerTick(benchmark::State& state, const char* preset, bool bf16_head) {
   nn::Model model = nn::Model::random(nn::Architecture::preset(preset), 1);
   model.label_normalization = labels();
   ControllerConfig config;
   config.inference_threads = 1;
+  config.bf16_head = bf16_head;
   config.stop_speed = 0.0;  // keep running the network: never latch Converged
   Controller controller = Controller::from_model(std::move(model), config, preset);
   for (int i = 0; i < 3; ++i) controller.tick(frame(i), 0.04);  // warm-up
-  std::vector<double> ms;
+  std::vector<double> ms, cpu;
   ms.reserve(10000);
+  cpu.reserve(10000);
   int i = 0;
   for (auto _ : state) {
     const auto start = std::chrono::steady_clock::now();
+    const double cpu_start = thread_cpu_ms();
     const Command c = controller.tick(frame(i++), 0.04);
+    cpu.push_back(thread_cpu_ms() - cpu_start);
     const auto stop = std::chrono::steady_clock::now();
     benchmark::DoNotOptimize(c);
     ms.push_back(std::chrono::duration<double, std::milli>(stop - start).count());
   }
-  report_percentiles(state, ms);
+  report_percentiles(state, ms, "");
+  report_percentiles(state, cpu, "cpu_");
 }
-BENCHMARK_CAPTURE(BM_ControllerTick, paper, "paper")
+BENCHMARK_CAPTURE(BM_ControllerTick, paper, "paper", false)
     ->Unit(benchmark::kMillisecond)
     ->Iterations(200);
-BENCHMARK_CAPTURE(BM_ControllerTick, quick, "quick")
+BENCHMARK_CAPTURE(BM_ControllerTick, paper_bf16_head, "paper", true)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(200);
+BENCHMARK_CAPTURE(BM_ControllerTick, quick, "quick", false)
     ->Unit(benchmark::kMillisecond)
     ->Iterations(500);
 

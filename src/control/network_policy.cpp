@@ -31,10 +31,8 @@ nn::ImageView view_of(const cv::Mat& image) {
 
 }  // namespace
 
-NetworkPolicy::NetworkPolicy(nn::Model model, int threads, std::string name)
-    : model_(checked(std::move(model), name)),
-      session_(*model_, nn::InferenceOptions{.threads = threads}),
-      name_(std::move(name)) {}
+NetworkPolicy::NetworkPolicy(nn::Model model, const nn::InferenceOptions& options, std::string name)
+    : model_(checked(std::move(model), name)), session_(*model_, options), name_(std::move(name)) {}
 
 vision::IconicConfig NetworkPolicy::input() const {
   vision::IconicConfig c;
@@ -58,8 +56,10 @@ std::array<float, 4> NetworkPolicy::predict(const cv::Mat& current) {
 Controller Controller::from_model(nn::Model model, const ControllerConfig& config,
                                   const std::string& name) {
   config.validate();
-  return Controller(
-      std::make_unique<NetworkPolicy>(std::move(model), config.inference_threads, name), config);
+  const nn::InferenceOptions options{
+      .threads = config.inference_threads,
+      .head_precision = config.bf16_head ? nn::HeadPrecision::bf16 : nn::HeadPrecision::f32};
+  return Controller(std::make_unique<NetworkPolicy>(std::move(model), options, name), config);
 }
 
 Controller Controller::load(const std::string& model_path, const ControllerConfig& config) {

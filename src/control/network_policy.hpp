@@ -14,7 +14,7 @@ class NetworkPolicy final : public Policy {
  public:
   // Throws FormatError naming `name` when the model lacks its input size or label
   // normalisation; ConfigError when the model or the options do not validate.
-  NetworkPolicy(nn::Model model, int threads, std::string name);
+  NetworkPolicy(nn::Model model, const nn::InferenceOptions& options, std::string name);
 
   vision::IconicConfig input() const override;
   nn::LabelNormalization label_normalization() const override;

@@ -133,5 +133,18 @@ TEST_F(ControllerLoad, TheCommandIsTheNetworksOutputDenormalised) {
   EXPECT_NEAR(c.gripper_width, std::max(wanted, 0.08 - 0.1 * 0.04), 1e-12);
 }
 
+TEST_F(ControllerLoad, Bf16HeadGivesNearlyTheSameCommand) {
+  const ControllerConfig wide{
+      .max_speed = 100, .max_accel = 1e9, .max_jerk = 1e12, .stop_speed = 0.0};
+  ControllerConfig bf16 = wide;
+  bf16.bf16_head = true;
+  Controller f32_controller = Controller::from_model(model_with_labels(), wide);
+  Controller bf16_controller = Controller::from_model(model_with_labels(), bf16);
+  const Observation current = Observation::from_circle({300, 260}, 45, {640, 480});
+  const Command a = f32_controller.tick(current, 0.04);
+  const Command b = bf16_controller.tick(current, 0.04);
+  EXPECT_LT((a.linear_velocity - b.linear_velocity).norm(), 0.01);  // m/s, of a +-0.5 range
+}
+
 }  // namespace
 }  // namespace seegrasp::control

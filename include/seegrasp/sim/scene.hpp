@@ -1,0 +1,83 @@
+#pragma once
+// The scene around the robot: a table plane (tilt configurable), one ball following a trajectory
+// in time, and the robot's start configuration. The ball is kinematic: its position is a function
+// of time, not simulated physically, and nothing collides with it (the gripper is virtual).
+//
+// Frame: the robot's base frame (z up, m). Time: s since World::reset.
+// Threading: values; BallTrajectory::position is const and reentrant (a custom callable must be
+// too if shared between threads).
+#include <Eigen/Core>
+#include <functional>
+
+#include "seegrasp/sim/kinematics.hpp"
+#include "seegrasp/sim/panda.hpp"
+
+namespace seegrasp::sim {
+
+// A plane through `pivot` whose upward normal leans by `tilt_deg` from base +z toward the
+// horizontal direction `tilt_azimuth_deg` (0 = base +x, 90 = base +y). It carries the ball in
+// the static scenario and sets the object plane in the tilt experiments (paper §5.6).
+struct TableConfig {
+  Eigen::Vector3d pivot{0.5, 0.0, 0.0};  // m, base frame: a point of the table surface
+  double tilt_deg = 0.0;                 // deg, in [0, 80); the paper works at 30, fails past 45
+  double tilt_azimuth_deg = 0.0;         // deg, any finite value
+  // Throws ConfigError naming the field.
+  void validate() const;
+
+  Eigen::Vector3d normal() const;  // unit, base frame, pointing up out of the surface
+  // Signed distance (m) of a point above the surface (positive on the normal's side).
+  double signed_distance(const Eigen::Vector3d& point) const;
+  // The centre of a ball of `radius` (m) resting on the surface, above base (x, y) measured
+  // vertically: the centre lies `radius` along the normal from the surface point.
+  Eigen::Vector3d ball_resting_at(double x, double y, double radius) const;
+};
+
+// Where the ball is at time t.
+class BallTrajectory {
+ public:
+  enum class Kind { Fixed, Line, Circle, Custom };
+
+  // Throws ConfigError for non-finite values.
+  static BallTrajectory fixed(const Eigen::Vector3d& position);
+  // position(t) = start + velocity * t (m, m/s).
+  static BallTrajectory line(const Eigen::Vector3d& start, const Eigen::Vector3d& velocity);
+  // A circle of `radius` (m, > 0) around `centre` in the plane normal to `normal`, travelled at
+  // `speed` (m/s along the circle; sign = direction, right-handed about the normal), starting at
+  // `phase` (rad) from a fixed in-plane direction (base x projected onto the plane, or base y if
+  // the normal is along x).
+  static BallTrajectory circle(const Eigen::Vector3d& centre, double radius, double speed,
+                               const Eigen::Vector3d& normal = Eigen::Vector3d::UnitZ(),
+                               double phase = 0.0);
+  // Any callable t -> position (m, base frame); it must be deterministic.
+  static BallTrajectory custom(std::function<Eigen::Vector3d(double)> position);
+
+  BallTrajectory() : BallTrajectory(fixed(Eigen::Vector3d(0.35, 0.05, 0.04))) {}
+
+  // Base frame, m. Throws FormatError if a custom callable returns a non-finite position.
+  Eigen::Vector3d position(double t) const;
+  Kind kind() const { return kind_; }
+
+ private:
+  explicit BallTrajectory(Kind kind) : kind_(kind) {}
+  Kind kind_ = Kind::Fixed;
+  Eigen::Vector3d origin_ = Eigen::Vector3d::Zero();    // fixed/start/centre
+  Eigen::Vector3d velocity_ = Eigen::Vector3d::Zero();  // line
+  Eigen::Vector3d axis_u_ = Eigen::Vector3d::UnitX();   // circle in-plane basis
+  Eigen::Vector3d axis_v_ = Eigen::Vector3d::UnitY();
+  double radius_ = 0.0, angular_speed_ = 0.0, phase_ = 0.0;
+  std::function<Eigen::Vector3d(double)> custom_;
+};
+
+struct SceneConfig {
+  TableConfig table{};
+  double ball_radius = 0.04;  // m, > 0 (the paper's objects: 2.5-4.5 cm)
+  BallTrajectory ball{};      // default: fixed at (0.35, 0.05, 0.04), on the default table
+  // The robot's configuration at World construction and reset() without arguments (rad, DOF
+  // order; its size must be the robot's DOF). Default: the Panda's start pose of the libfranka
+  // examples, camera looking straight down.
+  Eigen::VectorXd start_q = panda::start_configuration();
+  // Throws ConfigError naming the field.
+  void validate() const;
+};
+
+}  // namespace seegrasp::sim

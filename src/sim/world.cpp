@@ -1,0 +1,536 @@
+#include "seegrasp/sim/world.hpp"
+
+#include <BulletDynamics/Featherstone/btMultiBody.h>
+#include <BulletDynamics/Featherstone/btMultiBodyConstraintSolver.h>
+#include <BulletDynamics/Featherstone/btMultiBodyDynamicsWorld.h>
+#include <BulletDynamics/Featherstone/btMultiBodyJointLimitConstraint.h>
+#include <BulletDynamics/Featherstone/btMultiBodyJointMotor.h>
+#include <BulletDynamics/Featherstone/btMultiBodyLinkCollider.h>
+#include <btBulletDynamicsCommon.h>
+
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+#include "seegrasp/core/check.hpp"
+#include "seegrasp/core/error.hpp"
+
+// Mixing float headers with double libraries links silently and breaks (reference notes §2.4.7).
+static_assert(sizeof(btScalar) == 8,
+              "seegrasp::sim needs Bullet built with BT_USE_DOUBLE_PRECISION");
+
+namespace seegrasp::sim {
+
+void WorldConfig::validate() const {
+  constexpr const char* where = "WorldConfig";
+  check::in_range(where, "physics_rate_hz", physics_rate_hz, 50.0, 10000.0);
+  if (substeps_per_tick < 1 || substeps_per_tick > 100) {
+    check::fail(where, "substeps_per_tick", substeps_per_tick, "an integer in [1, 100]");
+  }
+  if (solver_iterations < 1 || solver_iterations > 1000) {
+    check::fail(where, "solver_iterations", solver_iterations, "an integer in [1, 1000]");
+  }
+  check::non_negative(where, "gravity", gravity);
+  if (camera_link.empty()) check::fail(where, "camera_link", "\"\"", "a link name");
+  if (tcp_link.empty()) check::fail(where, "tcp_link", "\"\"", "a link name");
+  camera.validate();
+  controller.validate();
+  target.validate();
+}
+
+namespace {
+
+btVector3 bt(const Eigen::Vector3d& v) { return btVector3(v.x(), v.y(), v.z()); }
+
+btQuaternion bt(const Eigen::Matrix3d& r) {
+  const Eigen::Quaterniond q(r);
+  return btQuaternion(q.x(), q.y(), q.z(), q.w());
+}
+
+Eigen::Isometry3d to_eigen(const btTransform& t) {
+  Eigen::Isometry3d out = Eigen::Isometry3d::Identity();
+  const btMatrix3x3& b = t.getBasis();
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) out.linear()(r, c) = b[r][c];
+  out.translation() = Eigen::Vector3d(t.getOrigin().x(), t.getOrigin().y(), t.getOrigin().z());
+  return out;
+}
+
+btTransform to_bt(const Eigen::Isometry3d& t) {
+  return btTransform(bt(Eigen::Matrix3d(t.linear())), bt(Eigen::Vector3d(t.translation())));
+}
+
+// Bullet wants a diagonal inertia in the body frame: the body frame of a link is its COM with
+// the tensor's principal axes (what Bullet's own URDF importer does), as a proper rotation.
+struct BodyFrame {
+  Eigen::Isometry3d in_link = Eigen::Isometry3d::Identity();  // body frame in the URDF link frame
+  Eigen::Vector3d principal_inertia = Eigen::Vector3d::Zero();
+  double mass = 0.0;
+};
+
+BodyFrame body_frame_of(const Link& link, bool movable) {
+  BodyFrame b;
+  if (link.inertial) {
+    b.mass = link.inertial->mass;
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(link.inertial->inertia);
+    Eigen::Matrix3d p = eig.eigenvectors();
+    if (p.determinant() < 0) p.col(2) = -p.col(2);
+    b.in_link.linear() = p;
+    b.in_link.translation() = link.inertial->com;
+    b.principal_inertia = eig.eigenvalues().cwiseMax(0.0);
+  } else if (movable) {
+    b.mass = 1e-3;  // a massless moving link still needs a body: 1 g, documented
+  }
+  // Featherstone divides by the joint-space inertia: keep every principal moment positive.
+  const double floor = std::max(1e-9, 1e-6 * b.principal_inertia.maxCoeff());
+  b.principal_inertia = b.principal_inertia.cwiseMax(floor);
+  return b;
+}
+
+}  // namespace
+
+struct World::Impl {
+  std::shared_ptr<const RobotDescription> description;
+  WorldConfig config;
+  SceneConfig scene;
+  Kinematics kin;
+  CartesianVelocityController controller;
+  PinholeCamera camera;
+  int camera_link = 0, tcp_link = 0;
+  int finger_joint = -1;  // the finger leader joint or -1
+  double dt = 0.004;      // s, one physics step
+  double time = 0.0;
+  long ticks = 0;
+  double finger_width = 0.0;
+  KinematicState state;
+  Eigen::Matrix3d held = Eigen::Matrix3d::Identity();
+  JointVector qd_command;
+
+  // Bullet. Declared in construction order; the destructor tears down in reverse explicitly.
+  std::unique_ptr<btDefaultCollisionConfiguration> collision_config;
+  std::unique_ptr<btCollisionDispatcher> dispatcher;
+  std::unique_ptr<btDbvtBroadphase> broadphase;
+  std::unique_ptr<btMultiBodyConstraintSolver> solver;
+  std::unique_ptr<btMultiBodyDynamicsWorld> world;
+  std::unique_ptr<btMultiBody> body;
+  std::vector<std::unique_ptr<btCollisionShape>> shapes;
+  std::vector<std::unique_ptr<btMultiBodyLinkCollider>> colliders;
+  std::vector<std::unique_ptr<btMultiBodyJointMotor>> motors;  // by Bullet link, null if fixed
+  std::vector<std::unique_ptr<btMultiBodyJointLimitConstraint>> limits;
+  btAlignedObjectArray<btQuaternion> scratch_q;  // reused by forwardKinematics (no allocation)
+  btAlignedObjectArray<btVector3> scratch_m;
+
+  std::vector<int> bullet_of_link;   // URDF link -> Bullet link (-1 base, -2 no body)
+  std::vector<int> joint_of_bullet;  // Bullet link -> URDF joint
+  std::vector<BodyFrame> frames;     // by URDF link
+  std::vector<int> dof_bullet;       // DOF -> Bullet link
+
+  Impl(const RobotDescription& robot, const WorldConfig& cfg, const SceneConfig& sc)
+      : description(std::make_shared<const RobotDescription>(robot)),
+        config((cfg.validate(), cfg)),
+        scene((sc.validate(), sc)),
+        kin(description, cfg.camera_link),
+        controller(kin, kin.tip_link(), cfg.controller),
+        camera(cfg.camera) {
+    camera_link = kin.tip_link();
+    tcp_link = description->link_index(config.tcp_link);
+    if (!config.finger_joint.empty()) finger_joint = description->joint_index(config.finger_joint);
+    dt = 1.0 / config.physics_rate_hz;
+    state = kin.make_state();
+    check_start(scene.start_q);
+    build_bullet();
+    qd_command.setZero(kin.dof());
+  }
+
+  ~Impl() {
+    if (world) {
+      for (auto& l : limits) world->removeMultiBodyConstraint(l.get());
+      for (auto& m : motors)
+        if (m) world->removeMultiBodyConstraint(m.get());
+      for (auto& c : colliders) world->removeCollisionObject(c.get());
+      if (body) world->removeMultiBody(body.get());
+    }
+  }
+
+  void check_start(const Eigen::VectorXd& q) const {
+    if (q.size() != kin.dof()) {
+      std::ostringstream out;
+      out << "SceneConfig.start_q has " << q.size() << " entries, expected " << kin.dof()
+          << " for robot '" << description->name() << "'";
+      throw ConfigError(out.str());
+    }
+  }
+
+  void build_bullet() {
+    const RobotDescription& d = *description;
+    const std::size_t nl = d.links().size();
+    bullet_of_link.assign(nl, -2);
+    frames.resize(nl);
+    // Which URDF links become Bullet bodies: the root, links with mass, and children of movable
+    // joints. Massless frames on fixed joints (flange, TCP, camera) are folded into the parent.
+    std::vector<int> body_parent(nl, -1);  // nearest bodied ancestor
+    std::vector<Eigen::Isometry3d> from_body(
+        nl, Eigen::Isometry3d::Identity());  // its URDF frame -> this
+    int count = 0;
+    bullet_of_link[0] = -1;
+    frames[0] = body_frame_of(d.links()[0], false);
+    for (std::size_t k = 1; k < nl; ++k) {
+      const Joint& joint = d.joints()[d.links()[k].parent_joint];
+      const int parent = joint.parent_link;
+      const bool parent_has_body = bullet_of_link[parent] != -2;
+      body_parent[k] = parent_has_body ? parent : body_parent[parent];
+      from_body[k] =
+          (parent_has_body ? Eigen::Isometry3d::Identity() : from_body[parent]) * joint.origin;
+      if (d.links()[k].inertial || joint.movable()) {
+        if (!joint.movable() || true) bullet_of_link[k] = count++;
+        frames[k] = body_frame_of(d.links()[k], joint.movable());
+      }
+    }
+    const BodyFrame& base = frames[0];
+    body = std::make_unique<btMultiBody>(count, base.mass, bt(base.principal_inertia),
+                                         /*fixedBase=*/true, /*canSleep=*/false);
+    body->setBaseWorldTransform(to_bt(base.in_link));
+    joint_of_bullet.assign(count, -1);
+    for (std::size_t k = 1; k < nl; ++k) {
+      const int i = bullet_of_link[k];
+      if (i < 0) continue;
+      const int jidx = d.links()[k].parent_joint;
+      const Joint& joint = d.joints()[jidx];
+      joint_of_bullet[i] = jidx;
+      const int pb = body_parent[k];
+      const BodyFrame& pf = frames[pb];
+      const BodyFrame& cf = frames[k];
+      const Eigen::Matrix3d pp = pf.in_link.linear(), pc = cf.in_link.linear();
+      const Eigen::Matrix3d r_bk = from_body[k].linear();  // child URDF frame in parent URDF frame
+      // Bullet's conventions (btMultiBody::setup*): rotation taking parent-body vectors to
+      // this body's frame at q = 0, the pivot offset in the parent body frame, the COM offset in
+      // this body frame, and the axis in this body frame.
+      const btQuaternion rot_parent_to_this =
+          bt(Eigen::Matrix3d(pc.transpose() * r_bk.transpose() * pp));
+      const btVector3 parent_com_to_pivot = bt(Eigen::Vector3d(
+          pp.transpose() * (from_body[k].translation() - pf.in_link.translation())));
+      const btVector3 pivot_to_com = bt(Eigen::Vector3d(pc.transpose() * cf.in_link.translation()));
+      const btVector3 axis = bt(Eigen::Vector3d(pc.transpose() * joint.axis));
+      const int parent_index = bullet_of_link[pb];
+      switch (joint.type) {
+        case JointType::Revolute:
+        case JointType::Continuous:
+          body->setupRevolute(i, cf.mass, bt(cf.principal_inertia), parent_index,
+                              rot_parent_to_this, axis, parent_com_to_pivot, pivot_to_com, true);
+          break;
+        case JointType::Prismatic:
+          body->setupPrismatic(i, cf.mass, bt(cf.principal_inertia), parent_index,
+                               rot_parent_to_this, axis, parent_com_to_pivot, pivot_to_com, true);
+          break;
+        case JointType::Fixed:
+          body->setupFixed(i, cf.mass, bt(cf.principal_inertia), parent_index, rot_parent_to_this,
+                           parent_com_to_pivot, pivot_to_com, true);
+          break;
+      }
+    }
+    body->finalizeMultiDof();
+    // Bullet's defaults damp every link (0.04) and clamp joint speeds at 100 rad/s: neither
+    // belongs in a velocity-tracking arm (reference notes §2.4.4).
+    body->setLinearDamping(0);
+    body->setAngularDamping(0);
+    body->setHasSelfCollision(false);
+
+    collision_config = std::make_unique<btDefaultCollisionConfiguration>();
+    dispatcher = std::make_unique<btCollisionDispatcher>(collision_config.get());
+    broadphase = std::make_unique<btDbvtBroadphase>();
+    solver = std::make_unique<btMultiBodyConstraintSolver>();
+    world = std::make_unique<btMultiBodyDynamicsWorld>(dispatcher.get(), broadphase.get(),
+                                                       solver.get(), collision_config.get());
+    world->setGravity(btVector3(0, 0, -config.gravity));
+    world->getSolverInfo().m_numIterations = config.solver_iterations;
+    world->addMultiBody(body.get());
+
+    // Every body needs a collider in the world, or its constraints get no island and the motors
+    // do nothing (reference notes §2.4.1). Filter mask 0: in the world, colliding with nothing.
+    add_collider(0, -1);
+    for (std::size_t k = 1; k < nl; ++k)
+      if (bullet_of_link[k] >= 0) add_collider(static_cast<int>(k), bullet_of_link[k]);
+
+    motors.resize(count);
+    for (int i = 0; i < count; ++i) {
+      const Joint& joint = d.joints()[joint_of_bullet[i]];
+      if (!joint.movable()) continue;
+      // No effort in the URDF: a strong motor rather than none.
+      const double effort = joint.max_effort > 0 ? joint.max_effort : 1e4;
+      motors[i] = std::make_unique<btMultiBodyJointMotor>(body.get(), i, 0, 0.0, effort * dt);
+      world->addMultiBodyConstraint(motors[i].get());
+      if (joint.type != JointType::Continuous) {
+        limits.push_back(std::make_unique<btMultiBodyJointLimitConstraint>(
+            body.get(), i, joint.lower, joint.upper));
+        world->addMultiBodyConstraint(limits.back().get());
+      }
+    }
+    dof_bullet.resize(kin.dof());
+    for (int i = 0; i < kin.dof(); ++i) {
+      dof_bullet[i] = bullet_of_link[d.joints()[kin.dof_joint(i)].child_link];
+    }
+  }
+
+  void add_collider(int link, int bullet_index) {
+    const Link& l = description->links()[link];
+    auto compound = std::make_unique<btCompoundShape>();
+    const Eigen::Isometry3d to_body = frames[link].in_link.inverse();
+    for (const CollisionShape& s : l.collisions) {
+      std::unique_ptr<btCollisionShape> shape;
+      switch (s.type) {
+        case CollisionShape::Type::Sphere:
+          shape = std::make_unique<btSphereShape>(std::max(s.size.x(), 1e-4));
+          break;
+        case CollisionShape::Type::Box:
+          shape = std::make_unique<btBoxShape>(bt(Eigen::Vector3d(0.5 * s.size.cwiseMax(2e-4))));
+          break;
+        case CollisionShape::Type::Cylinder:
+          shape = std::make_unique<btCylinderShapeZ>(btVector3(std::max(s.size.x(), 1e-4),
+                                                               std::max(s.size.x(), 1e-4),
+                                                               std::max(0.5 * s.size.y(), 1e-4)));
+          break;
+      }
+      compound->addChildShape(to_bt(to_body * s.origin), shape.get());
+      shapes.push_back(std::move(shape));
+    }
+    if (l.collisions.empty()) {
+      auto sphere = std::make_unique<btSphereShape>(0.005);
+      compound->addChildShape(btTransform::getIdentity(), sphere.get());
+      shapes.push_back(std::move(sphere));
+    }
+    auto collider = std::make_unique<btMultiBodyLinkCollider>(body.get(), bullet_index);
+    collider->setCollisionShape(compound.get());
+    shapes.push_back(std::move(compound));
+    world->addCollisionObject(collider.get(), btBroadphaseProxy::DefaultFilter, 0);
+    if (bullet_index < 0) {
+      body->setBaseCollider(collider.get());
+    } else {
+      body->getLink(bullet_index).m_collider = collider.get();
+    }
+    colliders.push_back(std::move(collider));
+  }
+
+  // After any direct change of joint positions: refresh the link transforms and move the
+  // colliders with them (reference notes §2.4.2).
+  void sync_bullet() {
+    body->forwardKinematics(scratch_q, scratch_m);
+    body->updateCollisionObjectWorldTransforms(scratch_q, scratch_m);
+  }
+
+  void read_state() {
+    JointVector q(kin.dof());
+    for (int i = 0; i < kin.dof(); ++i) q[i] = body->getJointPos(dof_bullet[i]);
+    kin.forward(q, state);
+  }
+
+  JointVector read_qd() const {
+    JointVector qd(kin.dof());
+    for (int i = 0; i < kin.dof(); ++i) qd[i] = body->getJointVel(dof_bullet[i]);
+    return qd;
+  }
+
+  void set_fingers(double width) {
+    finger_width = width;
+    if (finger_joint < 0) return;
+    const RobotDescription& d = *description;
+    const Joint& leader = d.joints()[finger_joint];
+    const double each = std::clamp(0.5 * width, leader.lower, leader.upper);
+    finger_width = 2.0 * each;
+    kin.set_off_chain_position(state, finger_joint, each);
+    for (std::size_t j = 0; j < d.joints().size(); ++j) {
+      const Joint& joint = d.joints()[j];
+      double value;
+      if (static_cast<int>(j) == finger_joint) {
+        value = each;
+      } else if (joint.mimic && joint.mimic->joint == finger_joint) {
+        value = joint.mimic->multiplier * each + joint.mimic->offset;
+      } else {
+        continue;
+      }
+      const int b = bullet_of_link[joint.child_link];
+      if (b >= 0) {
+        body->setJointPos(b, value);
+        body->setJointVel(b, 0.0);
+        // A velocity target of 0 alone lets gravity creep the fingers; a weak position term
+        // holds them where they were set.
+        if (motors[b]) {
+          motors[b]->setPositionTarget(value, 0.2);
+          motors[b]->setVelocityTarget(0.0, 1.0);
+        }
+      }
+    }
+  }
+
+  void reset(const JointVectorRef& q_in, double t) {
+    kin.check_positions(q_in, "World::reset: q");
+    check::finite("World::reset", "time", t);
+    const JointVector q = kin.clamp_to_limits(q_in);
+    for (int i = 0; i < body->getNumLinks(); ++i) body->setJointVel(i, 0.0);
+    for (int i = 0; i < kin.dof(); ++i) body->setJointPos(dof_bullet[i], q[i]);
+    set_fingers(finger_width);
+    sync_bullet();
+    read_state();
+    held = state.link_poses[camera_link].linear();
+    time = t;
+    ticks = 0;
+    qd_command.setZero(kin.dof());
+  }
+
+  // Admissible joint velocities for raw joint commands: the same bounds as the controller's.
+  JointVector bound_joint_velocities(const JointVector& qd_in) const {
+    JointVector lo, hi;
+    joint_velocity_bounds(kin, kin.positions(state), config.controller, dt, lo, hi);
+    JointVector qd = qd_in;
+    for (int i = 0; i < kin.dof(); ++i) {
+      qd[i] = std::clamp(qd[i], std::min(lo[i], 0.0), std::max(hi[i], 0.0));
+    }
+    return qd;
+  }
+
+  void physics_step(const JointVector& qd) {
+    qd_command = qd;
+    for (int i = 0; i < kin.dof(); ++i) motors[dof_bullet[i]]->setVelocityTarget(qd[i], 1.0);
+    // Off-chain joints (fingers) hold their set positions (motor PD set in set_fingers).
+    world->stepSimulation(dt, 0, dt);  // exactly one step of dt (reference notes §2.4.6)
+    time += dt;
+    read_state();
+  }
+
+  double tracking_error() const {
+    const JointVector qd = read_qd();
+    double worst = 0.0;
+    for (int i = 0; i < kin.dof(); ++i) worst = std::max(worst, std::abs(qd[i] - qd_command[i]));
+    return worst;
+  }
+};
+
+World::World(const RobotDescription& robot, const WorldConfig& config, const SceneConfig& scene)
+    : impl_(std::make_unique<Impl>(robot, config, scene)) {
+  impl_->reset(impl_->scene.start_q, 0.0);
+}
+
+World::~World() = default;
+World::World(World&&) noexcept = default;
+World& World::operator=(World&&) noexcept = default;
+
+void World::reset(const JointVectorRef& q, double time) { impl_->reset(q, time); }
+void World::reset() { impl_->reset(impl_->scene.start_q, 0.0); }
+
+void World::set_scene(const SceneConfig& scene) {
+  scene.validate();
+  impl_->check_start(scene.start_q);
+  impl_->scene = scene;
+}
+
+void World::set_finger_width(double width) {
+  check::finite("World::set_finger_width", "width", width);
+  impl_->set_fingers(width);
+  impl_->sync_bullet();
+  impl_->read_state();
+}
+
+void World::set_held_orientation(const Eigen::Matrix3d& rotation) {
+  if (!rotation.allFinite() ||
+      !(rotation.transpose() * rotation).isApprox(Eigen::Matrix3d::Identity(), 1e-6) ||
+      rotation.determinant() < 0) {
+    throw ConfigError("World::set_held_orientation: expected a finite rotation matrix");
+  }
+  impl_->held = rotation;
+}
+
+StepReport World::step(const Eigen::Vector3d& tool_velocity) {
+  if (!tool_velocity.allFinite()) {
+    std::ostringstream out;
+    out << "World::step: tool_velocity = (" << tool_velocity.transpose()
+        << ") m/s (tool frame): expected finite values";
+    throw ConfigError(out.str());
+  }
+  Impl& w = *impl_;
+  StepReport report;
+  for (int s = 0; s < w.config.substeps_per_tick; ++s) {
+    report.command = w.controller.solve(w.state, tool_velocity, &w.held, w.dt);
+    w.physics_step(report.command.joint_velocities);
+  }
+  report.max_tracking_error = w.tracking_error();
+  ++w.ticks;
+  return report;
+}
+
+StepReport World::step_joint_velocities(const JointVectorRef& joint_velocities) {
+  Impl& w = *impl_;
+  w.kin.check_positions(joint_velocities, "World::step_joint_velocities: joint_velocities");
+  const JointVector wanted = joint_velocities;
+  StepReport report;
+  for (int s = 0; s < w.config.substeps_per_tick; ++s) {
+    report.command.joint_velocities = w.bound_joint_velocities(wanted);
+    w.physics_step(report.command.joint_velocities);
+  }
+  report.max_tracking_error = w.tracking_error();
+  ++w.ticks;
+  return report;
+}
+
+double World::time() const { return impl_->time; }
+long World::ticks() const { return impl_->ticks; }
+double World::control_period() const { return impl_->config.substeps_per_tick * impl_->dt; }
+JointVector World::q() const { return impl_->kin.positions(impl_->state); }
+JointVector World::qd() const { return impl_->read_qd(); }
+double World::finger_width() const { return impl_->finger_width; }
+const KinematicState& World::kinematic_state() const { return impl_->state; }
+const Eigen::Isometry3d& World::link_pose(int link) const {
+  return impl_->kin.pose(impl_->state, link);
+}
+const Eigen::Isometry3d& World::camera_pose() const {
+  return impl_->state.link_poses[impl_->camera_link];
+}
+const Eigen::Isometry3d& World::tcp_pose() const {
+  return impl_->state.link_poses[impl_->tcp_link];
+}
+Eigen::Vector3d World::ball_position() const { return impl_->scene.ball.position(impl_->time); }
+Eigen::Vector3d World::ball_in_camera() const { return camera_pose().inverse() * ball_position(); }
+double World::ball_radius() const { return impl_->scene.ball_radius; }
+
+double World::grasp_distance() const {
+  return sim::grasp_distance(impl_->scene.ball_radius, impl_->config.camera.fov_deg,
+                             impl_->config.target);
+}
+
+Eigen::Vector3d World::grasp_point() const {
+  const Eigen::Isometry3d& c = camera_pose();
+  return c.translation() + grasp_distance() * c.linear().col(2);
+}
+
+const PinholeCamera& World::camera() const { return impl_->camera; }
+
+SphereProjection World::render_ball_mask(cv::Mat& mask) const {
+  return render_sphere_mask(impl_->camera, ball_in_camera(), impl_->scene.ball_radius, mask);
+}
+
+SphereProjection World::project_ball() const {
+  return project_sphere(impl_->camera, ball_in_camera(), impl_->scene.ball_radius);
+}
+
+const Kinematics& World::kinematics() const { return impl_->kin; }
+const RobotDescription& World::description() const { return *impl_->description; }
+const WorldConfig& World::config() const { return impl_->config; }
+const SceneConfig& World::scene() const { return impl_->scene; }
+int World::camera_link() const { return impl_->camera_link; }
+int World::tcp_link() const { return impl_->tcp_link; }
+
+Eigen::Isometry3d World::bullet_link_pose(int link) const {
+  Impl& w = *impl_;
+  if (link < 0 || link >= static_cast<int>(w.bullet_of_link.size()) ||
+      w.bullet_of_link[link] == -2) {
+    throw ConfigError("World::bullet_link_pose: link index " + std::to_string(link) +
+                      " has no Bullet body");
+  }
+  // The cached transforms are one step stale after stepSimulation (reference notes §2.4.3).
+  w.body->forwardKinematics(w.scratch_q, w.scratch_m);
+  const int b = w.bullet_of_link[link];
+  const btTransform body_in_world =
+      b < 0 ? w.body->getBaseWorldTransform() : w.body->getLink(b).m_cachedWorldTransform;
+  return to_eigen(body_in_world) * w.frames[link].in_link.inverse();
+}
+
+}  // namespace seegrasp::sim

@@ -151,4 +151,90 @@ void branch_backward(const BranchLayout& l, const Parameters& w, const BranchRec
                           nullptr, scratch);
 }
 
+int images_per_gemm(const layers::ConvShape& shape) {
+  // About 256 GEMM columns keep Eigen's micro-kernel busy; beyond that grouping only costs memory.
+  constexpr int kColumns = 256;
+  return std::clamp((kColumns + shape.positions() - 1) / shape.positions(), 1, kGroup);
+}
+
+namespace {
+
+// Runs `f(first, count)` over consecutive sub-groups of `images` images of size `per`.
+template <typename F>
+void in_groups(int images, int per, F&& f) {
+  for (int first = 0; first < images; first += per) f(first, std::min(per, images - first));
+}
+
+}  // namespace
+
+void branch_forward_images(const BranchLayout& l, const Parameters& w,
+                           std::span<const BranchRecord> records, layers::Scratch& scratch) {
+  const int n = static_cast<int>(records.size());
+  const float* x[kGroup];
+  float* y[kGroup];
+  int pool_index = 0;
+  for (int i = 0; i < kConvLayers; ++i) {
+    for (int g = 0; g < n; ++g) {
+      x[g] = conv_input(records[g], i);
+      y[g] = records[g].conv[i];
+    }
+    in_groups(n, images_per_gemm(l.conv[i]), [&](int first, int count) {
+      layers::conv2d_forward_images(l.conv[i], count, x + first, weight(w, i), bias(w, i),
+                                    y + first, scratch, /*relu=*/true);
+    });
+    if (i == 0 || i == 1 || i == 4) {
+      for (const auto& r : records) {
+        layers::maxpool_forward(l.pool[pool_index], r.conv[i], r.pool[pool_index],
+                                r.argmax[pool_index]);
+      }
+      ++pool_index;
+    }
+  }
+  for (const auto& r : records) layers::adaptive_avgpool_forward(l.average, r.pool[2], r.features);
+}
+
+void branch_backward_images(const BranchLayout& l, const Parameters& w,
+                            std::span<const BranchRecord> records,
+                            std::span<const float* const> d_features, const BranchGradients& gr,
+                            float* work_a, float* work_b, layers::Scratch& scratch) {
+  const int n = static_cast<int>(records.size());
+  float* a[kGroup];
+  float* b[kGroup];
+  const float* x[kGroup];
+  for (int g = 0; g < n; ++g) {
+    a[g] = work_a + l.max_activation * g;
+    b[g] = work_b + l.max_activation * g;
+  }
+  const auto relu_mask = [&](int conv, float* const* grads) {
+    for (int g = 0; g < n; ++g) {
+      layers::relu_backward({records[g].conv[conv], l.conv[conv].output_size()},
+                            {grads[g], l.conv[conv].output_size()});
+    }
+  };
+  // conv i's backward for the group: dy in dy[], input gradients (if any) into dx[].
+  const auto conv_backward = [&](int i, float* const* dy, float* const* dx) {
+    for (int g = 0; g < n; ++g) x[g] = conv_input(records[g], i);
+    in_groups(n, images_per_gemm(l.conv[i]), [&](int first, int count) {
+      layers::conv2d_backward_images(l.conv[i], count, x + first, weight(w, i), dy + first,
+                                     gr.weight[i], gr.bias[i], dx ? dx + first : nullptr, scratch);
+    });
+  };
+  for (int g = 0; g < n; ++g) {
+    layers::adaptive_avgpool_backward(l.average, d_features[g], a[g]);
+    layers::maxpool_backward(l.pool[2], a[g], records[g].argmax[2], b[g]);
+  }
+  relu_mask(4, b);
+  conv_backward(4, b, a);
+  relu_mask(3, a);
+  conv_backward(3, a, b);
+  relu_mask(2, b);
+  conv_backward(2, b, a);  // a: d pool2 output
+  for (int g = 0; g < n; ++g) layers::maxpool_backward(l.pool[1], a[g], records[g].argmax[1], b[g]);
+  relu_mask(1, b);
+  conv_backward(1, b, a);  // a: d pool1 output
+  for (int g = 0; g < n; ++g) layers::maxpool_backward(l.pool[0], a[g], records[g].argmax[0], b[g]);
+  relu_mask(0, b);
+  conv_backward(0, b, nullptr);  // the images need no gradient
+}
+
 }  // namespace seegrasp::nn::detail

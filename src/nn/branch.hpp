@@ -3,6 +3,7 @@
 // kernels over buffers owned by a session. Internal to the nn module.
 #include <cstddef>
 #include <cstdint>
+#include <span>
 
 #include "seegrasp/nn/architecture.hpp"
 #include "seegrasp/nn/layers.hpp"
@@ -58,6 +59,23 @@ void branch_backward(const BranchLayout& layout, const Parameters& weights,
                      const BranchRecord& record, const float* d_features,
                      const BranchGradients& gradients, float* work_a, float* work_b,
                      layers::Scratch& scratch);
+
+// Training runs the branch on groups of up to kGroup images, layer by layer: a layer whose maps
+// are small multiplies several images in one GEMM (images_per_gemm), which amortises packing its
+// weights. Results depend on the grouping, which the caller fixes (not on the thread count).
+inline constexpr int kGroup = 8;
+int images_per_gemm(const layers::ConvShape& shape);
+
+// Forward of records.size() <= kGroup images, one thread.
+void branch_forward_images(const BranchLayout& layout, const Parameters& weights,
+                           std::span<const BranchRecord> records, layers::Scratch& scratch);
+// Backward of the same group; d_features[g] is image g's feature gradient. work_a and work_b
+// hold records.size() * max_activation floats each.
+void branch_backward_images(const BranchLayout& layout, const Parameters& weights,
+                            std::span<const BranchRecord> records,
+                            std::span<const float* const> d_features,
+                            const BranchGradients& gradients, float* work_a, float* work_b,
+                            layers::Scratch& scratch);
 
 // [begin, end) of part `index` of `count` near-equal parts of [0, n), boundaries rounded to a
 // multiple of `align` (the last part takes the rest).

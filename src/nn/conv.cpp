@@ -7,9 +7,9 @@
 
 namespace seegrasp::nn::layers {
 
-void im2col(const ConvShape& s, const float* x, float* col, int p_begin, int p_end) {
+void im2col(const ConvShape& s, const float* x, float* col, int p_begin, int p_end, int ld) {
   const int ow = s.out_width();
-  const int width = p_end - p_begin;
+  const int width = ld > 0 ? ld : p_end - p_begin;
   const int k = s.kernel;
   for (int c = 0; c < s.in_channels; ++c) {
     const float* plane = x + std::size_t(c) * s.in_height * s.in_width;
@@ -49,10 +49,10 @@ void im2col(const ConvShape& s, const float* x, float* col, int p_begin, int p_e
   }
 }
 
-void col2im(const ConvShape& s, const float* col, float* dx) {
+void col2im(const ConvShape& s, const float* col, float* dx, int ld) {
   std::memset(dx, 0, sizeof(float) * s.input_size());
   const int oh = s.out_height(), ow = s.out_width();
-  const int positions = oh * ow;
+  const int positions = ld > 0 ? ld : oh * ow;
   const int k = s.kernel;
   for (int c = 0; c < s.in_channels; ++c) {
     float* plane = dx + std::size_t(c) * s.in_height * s.in_width;
@@ -121,6 +121,64 @@ void conv2d_backward(const ConvShape& s, const float* x, const float* weight, co
     gemm(true, false, k, positions, s.out_channels, 1.0f, weight, k, dy, positions, 0.0f, dcol,
          positions, scratch);
     col2im(s, dcol, dx);
+  }
+}
+
+}  // namespace seegrasp::nn::layers
+
+namespace seegrasp::nn::layers {
+
+void conv2d_forward_images(const ConvShape& s, int count, const float* const* x,
+                           const float* weight, const float* bias, float* const* y,
+                           Scratch& scratch, bool relu) {
+  const int p = s.positions(), k = s.patch_size(), width = count * p;
+  float* col = scratch.columns(std::size_t(k) * width);
+  float* out = scratch.staging(std::size_t(s.out_channels) * width);
+  for (int g = 0; g < count; ++g) im2col(s, x[g], col + std::size_t(g) * p, 0, p, width);
+  for (int co = 0; co < s.out_channels; ++co) {
+    std::fill(out + std::size_t(co) * width, out + std::size_t(co + 1) * width, bias[co]);
+  }
+  gemm(false, false, s.out_channels, width, k, 1.0f, weight, k, col, width, 1.0f, out, width,
+       scratch);
+  for (int g = 0; g < count; ++g) {
+    for (int co = 0; co < s.out_channels; ++co) {
+      const float* src = out + std::size_t(co) * width + std::size_t(g) * p;
+      float* dst = y[g] + std::size_t(co) * p;
+      if (relu) {
+        for (int i = 0; i < p; ++i) dst[i] = src[i] > 0.0f ? src[i] : 0.0f;
+      } else {
+        std::copy(src, src + p, dst);
+      }
+    }
+  }
+}
+
+void conv2d_backward_images(const ConvShape& s, int count, const float* const* x,
+                            const float* weight, const float* const* dy, float* dweight,
+                            float* dbias, float* const* dx, Scratch& scratch) {
+  const int p = s.positions(), k = s.patch_size(), width = count * p;
+  float* col = scratch.columns(std::size_t(k) * width);
+  float* grad = scratch.staging(std::size_t(s.out_channels) * width);
+  for (int g = 0; g < count; ++g) {
+    im2col(s, x[g], col + std::size_t(g) * p, 0, p, width);
+    for (int co = 0; co < s.out_channels; ++co) {
+      std::copy(dy[g] + std::size_t(co) * p, dy[g] + std::size_t(co + 1) * p,
+                grad + std::size_t(co) * width + std::size_t(g) * p);
+    }
+  }
+  gemm(false, true, s.out_channels, k, width, 1.0f, grad, width, col, width, 1.0f, dweight, k,
+       scratch);
+  for (int co = 0; co < s.out_channels; ++co) {
+    const float* row = grad + std::size_t(co) * width;
+    double sum = 0.0;
+    for (int i = 0; i < width; ++i) sum += row[i];
+    dbias[co] += static_cast<float>(sum);
+  }
+  if (dx != nullptr) {
+    float* dcol = scratch.column_gradients(std::size_t(k) * width);
+    gemm(true, false, k, width, s.out_channels, 1.0f, weight, k, grad, width, 0.0f, dcol, width,
+         scratch);
+    for (int g = 0; g < count; ++g) col2im(s, dcol + std::size_t(g) * p, dx[g], width);
   }
 }
 

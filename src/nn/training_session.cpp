@@ -46,8 +46,8 @@ struct TrainingSession::Impl {
       branch_params += layout.conv[i].weight_size() + std::size_t(layout.conv[i].out_channels);
     }
     lane_gradients.assign(kLanes, FloatBuffer(branch_params));
-    lane_work_a.assign(kLanes, FloatBuffer(layout.max_activation));
-    lane_work_b.assign(kLanes, FloatBuffer(layout.max_activation));
+    lane_work_a.assign(kLanes, FloatBuffer(layout.max_activation * detail::kGroup));
+    lane_work_b.assign(kLanes, FloatBuffer(layout.max_activation * detail::kGroup));
     lane_scratch.resize(kLanes);
     shared_features = FloatBuffer(feature_size);
     shared_gradient = FloatBuffer(feature_size);
@@ -96,16 +96,20 @@ struct TrainingSession::Impl {
   // Any thread may run any image or head block, so every scratch is sized for the largest
   // request of the step up front: steady-state steps then never allocate.
   void size_scratch(int batch) {
-    std::size_t packing = 0, columns = 0;
+    std::size_t packing = 0, columns = 0, staging = 0;
     const auto gemm = [&](int m, int n, int k) {
       packing = std::max(packing, layers::gemm_packing_floats(m, n, k));
     };
     for (const auto& c : layout.conv) {
-      const int cout = c.out_channels, k = c.patch_size(), p = c.positions();
-      gemm(cout, p, k);  // forward
-      gemm(cout, k, p);  // weight gradient
-      gemm(k, p, cout);  // input gradient
-      columns = std::max(columns, std::size_t(k) * p);
+      const int cout = c.out_channels, k = c.patch_size();
+      for (int images = 1; images <= detail::images_per_gemm(c); ++images) {
+        const int p = images * c.positions();
+        gemm(cout, p, k);  // forward
+        gemm(cout, k, p);  // weight gradient
+        gemm(k, p, cout);  // input gradient
+        columns = std::max(columns, std::size_t(k) * p);
+        staging = std::max(staging, std::size_t(cout) * p);
+      }
     }
     for (int l = 0; l < head_layers; ++l) {
       const int in = architecture.head_in(l), out = architecture.head_out(l);
@@ -127,6 +131,7 @@ struct TrainingSession::Impl {
         s.packing(packing);
         s.columns(columns);
         s.column_gradients(columns);
+        s.staging(staging);
       }
     }
   }
@@ -196,13 +201,21 @@ struct TrainingSession::Impl {
     const int f = feature_size;
     reserve(b, items);
 
+    // Groups of kGroup consecutive items, each run layer by layer by one thread.
+    const int groups = (items + detail::kGroup - 1) / detail::kGroup;
 #pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
-    for (int item = 0; item < items; ++item) {
-      const detail::BranchRecord r = record(item, b, shared);
-      const ImageView& image = item < b ? batch.current[item] : batch.target[item - b];
-      image_to_input(image, architecture.input_size, architecture.pixel_format, normalization,
-                     {r.input, layout.input_floats});
-      detail::branch_forward(layout, w, r, scratch[omp_get_thread_num()]);
+    for (int group = 0; group < groups; ++group) {
+      const int first = group * detail::kGroup, count = std::min(detail::kGroup, items - first);
+      detail::BranchRecord records[detail::kGroup];
+      for (int g = 0; g < count; ++g) {
+        const int item = first + g;
+        records[g] = record(item, b, shared);
+        const ImageView& image = item < b ? batch.current[item] : batch.target[item - b];
+        image_to_input(image, architecture.input_size, architecture.pixel_format, normalization,
+                       {records[g].input, layout.input_floats});
+      }
+      detail::branch_forward_images(layout, w, {records, std::size_t(count)},
+                                    scratch[omp_get_thread_num()]);
     }
 
     const int out0 = architecture.head_out(0);
@@ -370,18 +383,27 @@ struct TrainingSession::Impl {
         bg.bias[i] = p;
         p += layout.conv[i].out_channels;
       }
-      for (int item = lane; item < items; item += kLanes) {
-        const float* d_features;
-        if (item < b) {
-          d_features = head_input_gradient.data() + std::size_t(item) * 2 * f;
-        } else if (shared) {
-          d_features = shared_gradient.data();
-        } else {
-          d_features = head_input_gradient.data() + std::size_t(item - b) * 2 * f + f;
+      // Group j of kGroup consecutive items goes to lane j % kLanes, in increasing j.
+      const int groups = (items + detail::kGroup - 1) / detail::kGroup;
+      for (int group = lane; group < groups; group += kLanes) {
+        const int first = group * detail::kGroup, count = std::min(detail::kGroup, items - first);
+        detail::BranchRecord records[detail::kGroup];
+        const float* d_features[detail::kGroup];
+        for (int g = 0; g < count; ++g) {
+          const int item = first + g;
+          records[g] = record(item, b, shared);
+          if (item < b) {
+            d_features[g] = head_input_gradient.data() + std::size_t(item) * 2 * f;
+          } else if (shared) {
+            d_features[g] = shared_gradient.data();
+          } else {
+            d_features[g] = head_input_gradient.data() + std::size_t(item - b) * 2 * f + f;
+          }
         }
-        detail::branch_backward(layout, w, record(item, b, shared), d_features, bg,
-                                lane_work_a[lane].data(), lane_work_b[lane].data(),
-                                lane_scratch[lane]);
+        detail::branch_backward_images(layout, w, {records, std::size_t(count)},
+                                       {d_features, std::size_t(count)}, bg,
+                                       lane_work_a[lane].data(), lane_work_b[lane].data(),
+                                       lane_scratch[lane]);
       }
     }
     // Lane sums in lane order, added to the caller's gradients tensor by tensor.

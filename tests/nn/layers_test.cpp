@@ -185,6 +185,39 @@ TEST(Conv2d, BackwardMatchesFiniteDifferences) {
   }
 }
 
+TEST(Conv2d, SeveralImagesInOneGemmMatchOneAtATime) {
+  layers::Scratch scratch;
+  for (const auto& s : kConvShapes) {
+    constexpr int kImages = 3;
+    std::vector<std::vector<float>> x, dy, y(kImages, std::vector<float>(s.output_size())),
+        dx(kImages, std::vector<float>(s.input_size()));
+    for (int g = 0; g < kImages; ++g) {
+      x.push_back(reference::to_float(reference::random_vector(s.input_size(), 30 + g)));
+      dy.push_back(reference::to_float(reference::random_vector(s.output_size(), 40 + g)));
+    }
+    const auto w = reference::to_float(reference::random_vector(s.weight_size(), 50));
+    const auto b = reference::to_float(reference::random_vector(s.out_channels, 51));
+    const float* xs[kImages] = {x[0].data(), x[1].data(), x[2].data()};
+    const float* dys[kImages] = {dy[0].data(), dy[1].data(), dy[2].data()};
+    float* ys[kImages] = {y[0].data(), y[1].data(), y[2].data()};
+    float* dxs[kImages] = {dx[0].data(), dx[1].data(), dx[2].data()};
+    layers::conv2d_forward_images(s, kImages, xs, w.data(), b.data(), ys, scratch, true);
+    std::vector<float> dw(w.size(), 0.0f), db(b.size(), 0.0f), dw1(w.size(), 0.0f),
+        db1(b.size(), 0.0f), one(s.output_size()), dx1(s.input_size());
+    layers::conv2d_backward_images(s, kImages, xs, w.data(), dys, dw.data(), db.data(), dxs,
+                                   scratch);
+    for (int g = 0; g < kImages; ++g) {
+      layers::conv2d_forward(s, xs[g], w.data(), b.data(), one.data(), scratch, true);
+      EXPECT_LT(relative_error(y[g], reference::to_double(one.data(), one.size())), 1e-6);
+      layers::conv2d_backward(s, xs[g], w.data(), dys[g], dw1.data(), db1.data(), dx1.data(),
+                              scratch);
+      EXPECT_LT(relative_error(dx[g], reference::to_double(dx1.data(), dx1.size())), 1e-6);
+    }
+    EXPECT_LT(relative_error(dw, reference::to_double(dw1.data(), dw1.size())), 1e-5);
+    EXPECT_LT(relative_error(db, reference::to_double(db1.data(), db1.size())), 1e-5);
+  }
+}
+
 TEST(MaxPool2d, ForwardMatchesNaiveAndSplitsByChannel) {
   const layers::PoolShape s{4, 13, 11};
   const auto x = reference::random_vector(s.input_size(), 15);

@@ -25,9 +25,11 @@ class Scratch {
   float* columns(std::size_t n) { return grow(columns_, n); }
   float* column_gradients(std::size_t n) { return grow(column_gradients_, n); }
   float* packing(std::size_t n) { return grow(packing_, n); }
+  float* staging(std::size_t n) { return grow(staging_, n); }
   // Bytes held, for memory reports.
   std::size_t bytes() const {
-    return (columns_.size() + column_gradients_.size() + packing_.size()) * sizeof(float);
+    return (columns_.size() + column_gradients_.size() + packing_.size() + staging_.size()) *
+           sizeof(float);
   }
 
  private:
@@ -35,7 +37,7 @@ class Scratch {
     if (buffer.size() < n) buffer = FloatBuffer(n);
     return buffer.data();
   }
-  FloatBuffer columns_, column_gradients_, packing_;
+  FloatBuffer columns_, column_gradients_, packing_, staging_;
 };
 
 // ---- GEMM -----------------------------------------------------------------------------------
@@ -81,11 +83,12 @@ struct ConvShape {
 
 // Unfolds the receptive fields of output positions [p_begin, p_end) (p = oy * out_width + ox)
 // into col [patch_size, p_end - p_begin] (row r = (c * kernel + ky) * kernel + kx), zeros where
-// the window overlaps the padding.
-void im2col(const ConvShape& shape, const float* x, float* col, int p_begin, int p_end);
+// the window overlaps the padding. Rows are `ld` floats apart (0: p_end - p_begin).
+void im2col(const ConvShape& shape, const float* x, float* col, int p_begin, int p_end,
+            int ld = 0);
 // The adjoint of im2col over all positions: dx = sum of col's entries at their source pixels
-// (dx is overwritten).
-void col2im(const ConvShape& shape, const float* col, float* dx);
+// (dx is overwritten). col's rows are `ld` floats apart (0: positions()).
+void col2im(const ConvShape& shape, const float* col, float* dx, int ld = 0);
 
 // y[:, p] = bias + weight * patch(p) for p in [p_begin, p_end) (p_end < 0: all positions), then
 // max(., 0) when `relu`. Only those columns of y are written (y is the whole output, row stride
@@ -99,6 +102,17 @@ void conv2d_forward(const ConvShape& shape, const float* x, const float* weight,
 // through any ReLU).
 void conv2d_backward(const ConvShape& shape, const float* x, const float* weight, const float* dy,
                      float* dweight, float* dbias, float* dx, Scratch& scratch);
+
+// The same on `count` images at once: one GEMM over all their positions, which amortises
+// packing the weights when each image has few positions (the small maps of the later layers).
+// x[g], y[g], dy[g], dx[g] are image g's buffers; dx may be null (no input gradient). The
+// weight and bias gradients are summed over the images.
+void conv2d_forward_images(const ConvShape& shape, int count, const float* const* x,
+                           const float* weight, const float* bias, float* const* y,
+                           Scratch& scratch, bool relu);
+void conv2d_backward_images(const ConvShape& shape, int count, const float* const* x,
+                            const float* weight, const float* const* dy, float* dweight,
+                            float* dbias, float* const* dx, Scratch& scratch);
 
 // ---- ReLU -----------------------------------------------------------------------------------
 // y = max(x, 0); x and y may be the same buffer.

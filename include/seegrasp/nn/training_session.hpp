@@ -13,8 +13,9 @@
 //
 // Determinism: for the same weights, batch and dropout seed the loss and the gradients are
 // bit-identical whatever the thread count. Work is cut into pieces that do not depend on the
-// thread count (one image per branch task, fixed row blocks for the head, 8 fixed gradient lanes
-// summed in lane order), and every reduction runs in a fixed order.
+// thread count (groups of 8 consecutive images per branch task, fixed column blocks for the
+// head's GEMMs, 8 fixed gradient lanes summed in lane order), and every reduction runs in a
+// fixed order.
 //
 // Memory: the session owns its workspace (activations of every image of the batch, per-thread
 // scratch); it grows on the first batch of a given size and is then reused, so steady-state

@@ -106,6 +106,7 @@ struct World::Impl {
   KinematicState state;
   Eigen::Matrix3d held = Eigen::Matrix3d::Identity();
   JointVector qd_command;
+  Jacobian jacobian_scratch;
 
   // Bullet. Declared in construction order; the destructor tears down in reverse explicitly.
   std::unique_ptr<btDefaultCollisionConfiguration> collision_config;
@@ -116,8 +117,20 @@ struct World::Impl {
   std::unique_ptr<btMultiBody> body;
   std::vector<std::unique_ptr<btCollisionShape>> shapes;
   std::vector<std::unique_ptr<btMultiBodyLinkCollider>> colliders;
-  std::vector<std::unique_ptr<btMultiBodyJointMotor>> motors;  // by Bullet link, null if fixed
+  std::vector<std::unique_ptr<btMultiBodyJointMotor>> motors;  // by DOF
+  // By DOF (null for continuous joints). A limit constraint is in the world only while its joint
+  // is within kLimitActivation of a limit: far from the limits its two solver rows would cost
+  // time and do nothing (the controller brakes well before the limit anyway).
   std::vector<std::unique_ptr<btMultiBodyJointLimitConstraint>> limits;
+  std::vector<bool> limit_active;
+  static constexpr double kLimitActivation = 0.15;  // rad (or m)
+  // Movable joints that are not DOFs (the fingers): pinned to their set positions before and
+  // after every physics step, with no motor and no solver rows.
+  struct Pinned {
+    int bullet_link;
+    int joint;
+  };
+  std::vector<Pinned> pinned;
   btAlignedObjectArray<btQuaternion> scratch_q;  // reused by forwardKinematics (no allocation)
   btAlignedObjectArray<btVector3> scratch_m;
 
@@ -145,9 +158,9 @@ struct World::Impl {
 
   ~Impl() {
     if (world) {
-      for (auto& l : limits) world->removeMultiBodyConstraint(l.get());
-      for (auto& m : motors)
-        if (m) world->removeMultiBodyConstraint(m.get());
+      for (std::size_t i = 0; i < limits.size(); ++i)
+        if (limits[i] && limit_active[i]) world->removeMultiBodyConstraint(limits[i].get());
+      for (auto& m : motors) world->removeMultiBodyConstraint(m.get());
       for (auto& c : colliders) world->removeCollisionObject(c.get());
       if (body) world->removeMultiBody(body.get());
     }
@@ -252,23 +265,60 @@ struct World::Impl {
     for (std::size_t k = 1; k < nl; ++k)
       if (bullet_of_link[k] >= 0) add_collider(static_cast<int>(k), bullet_of_link[k]);
 
-    motors.resize(count);
-    for (int i = 0; i < count; ++i) {
-      const Joint& joint = d.joints()[joint_of_bullet[i]];
-      if (!joint.movable()) continue;
+    dof_bullet.resize(kin.dof());
+    motors.resize(kin.dof());
+    limits.resize(kin.dof());
+    limit_active.assign(kin.dof(), false);
+    for (int i = 0; i < kin.dof(); ++i) {
+      const Joint& joint = d.joints()[kin.dof_joint(i)];
+      const int b = bullet_of_link[joint.child_link];
+      dof_bullet[i] = b;
       // No effort in the URDF: a strong motor rather than none.
       const double effort = joint.max_effort > 0 ? joint.max_effort : 1e4;
-      motors[i] = std::make_unique<btMultiBodyJointMotor>(body.get(), i, 0, 0.0, effort * dt);
+      motors[i] = std::make_unique<btMultiBodyJointMotor>(body.get(), b, 0, 0.0, effort * dt);
       world->addMultiBodyConstraint(motors[i].get());
       if (joint.type != JointType::Continuous) {
-        limits.push_back(std::make_unique<btMultiBodyJointLimitConstraint>(
-            body.get(), i, joint.lower, joint.upper));
-        world->addMultiBodyConstraint(limits.back().get());
+        limits[i] = std::make_unique<btMultiBodyJointLimitConstraint>(body.get(), b, joint.lower,
+                                                                      joint.upper);
       }
     }
-    dof_bullet.resize(kin.dof());
+    for (int i = 0; i < count; ++i) {
+      const int j = joint_of_bullet[i];
+      if (d.joints()[j].movable() && kin.joint_dof(j) < 0) pinned.push_back(Pinned{i, j});
+    }
+  }
+
+  // Puts each limit constraint into the world when its joint nears a limit, and out again.
+  void update_limits(const JointVector& q) {
     for (int i = 0; i < kin.dof(); ++i) {
-      dof_bullet[i] = bullet_of_link[d.joints()[kin.dof_joint(i)].child_link];
+      if (!limits[i]) continue;
+      const bool near = std::min(q[i] - kin.lower()[i], kin.upper()[i] - q[i]) < kLimitActivation;
+      if (near && !limit_active[i]) world->addMultiBodyConstraint(limits[i].get());
+      if (!near && limit_active[i]) world->removeMultiBodyConstraint(limits[i].get());
+      limit_active[i] = near;
+    }
+  }
+
+  // Joint torques that hold every body against gravity (tau = sum J_com^T m g over the bodies),
+  // from our kinematics at the current state. A real Franka compensates gravity in its own
+  // controller; here it keeps the velocity motors from spending their solver iterations on it.
+  void apply_gravity_compensation() {
+    if (!config.gravity_compensation || config.gravity == 0) return;
+    const Eigen::Vector3d up_force(0, 0, config.gravity);
+    JointVector tau = JointVector::Zero(kin.dof());
+    const std::size_t nl = description->links().size();
+    for (std::size_t k = 0; k < nl; ++k) {
+      if (bullet_of_link[k] < 0 || frames[k].mass <= 0) continue;
+      kin.jacobian(state, static_cast<int>(k), frames[k].in_link.translation(), jacobian_scratch);
+      tau.noalias() += jacobian_scratch.topRows<3>().transpose() * (frames[k].mass * up_force);
+    }
+    for (int i = 0; i < kin.dof(); ++i) body->addJointTorque(dof_bullet[i], tau[i]);
+  }
+
+  void pin_off_chain_joints() {
+    for (const Pinned& p : pinned) {
+      body->setJointPos(p.bullet_link, state.joint_positions[p.joint]);
+      body->setJointVel(p.bullet_link, 0.0);
     }
   }
 
@@ -333,33 +383,10 @@ struct World::Impl {
   void set_fingers(double width) {
     finger_width = width;
     if (finger_joint < 0) return;
-    const RobotDescription& d = *description;
-    const Joint& leader = d.joints()[finger_joint];
+    const Joint& leader = description->joints()[finger_joint];
     const double each = std::clamp(0.5 * width, leader.lower, leader.upper);
     finger_width = 2.0 * each;
     kin.set_off_chain_position(state, finger_joint, each);
-    for (std::size_t j = 0; j < d.joints().size(); ++j) {
-      const Joint& joint = d.joints()[j];
-      double value;
-      if (static_cast<int>(j) == finger_joint) {
-        value = each;
-      } else if (joint.mimic && joint.mimic->joint == finger_joint) {
-        value = joint.mimic->multiplier * each + joint.mimic->offset;
-      } else {
-        continue;
-      }
-      const int b = bullet_of_link[joint.child_link];
-      if (b >= 0) {
-        body->setJointPos(b, value);
-        body->setJointVel(b, 0.0);
-        // A velocity target of 0 alone lets gravity creep the fingers; a weak position term
-        // holds them where they were set.
-        if (motors[b]) {
-          motors[b]->setPositionTarget(value, 0.2);
-          motors[b]->setVelocityTarget(0.0, 1.0);
-        }
-      }
-    }
   }
 
   void reset(const JointVectorRef& q_in, double t) {
@@ -369,8 +396,11 @@ struct World::Impl {
     for (int i = 0; i < body->getNumLinks(); ++i) body->setJointVel(i, 0.0);
     for (int i = 0; i < kin.dof(); ++i) body->setJointPos(dof_bullet[i], q[i]);
     set_fingers(finger_width);
+    kin.forward(q, state);  // mimic followers get their positions for pinning
+    pin_off_chain_joints();
     sync_bullet();
     read_state();
+    update_limits(kin.positions(state));
     held = state.link_poses[camera_link].linear();
     time = t;
     ticks = 0;
@@ -390,9 +420,12 @@ struct World::Impl {
 
   void physics_step(const JointVector& qd) {
     qd_command = qd;
-    for (int i = 0; i < kin.dof(); ++i) motors[dof_bullet[i]]->setVelocityTarget(qd[i], 1.0);
-    // Off-chain joints (fingers) hold their set positions (motor PD set in set_fingers).
+    for (int i = 0; i < kin.dof(); ++i) motors[i]->setVelocityTarget(qd[i], 1.0);
+    update_limits(kin.positions(state));
+    pin_off_chain_joints();
+    apply_gravity_compensation();      // Bullet clears applied torques after every step
     world->stepSimulation(dt, 0, dt);  // exactly one step of dt (reference notes §2.4.6)
+    pin_off_chain_joints();
     time += dt;
     read_state();
   }
@@ -426,8 +459,9 @@ void World::set_scene(const SceneConfig& scene) {
 void World::set_finger_width(double width) {
   check::finite("World::set_finger_width", "width", width);
   impl_->set_fingers(width);
+  impl_->kin.forward(impl_->kin.positions(impl_->state), impl_->state);
+  impl_->pin_off_chain_joints();
   impl_->sync_bullet();
-  impl_->read_state();
 }
 
 void World::set_held_orientation(const Eigen::Matrix3d& rotation) {

@@ -22,15 +22,29 @@ MaskMoments moments_of(const cv::Mat& mask) {
   MaskMoments m;
   for (int row = 0; row < mask.rows; ++row) {
     const std::uint8_t* p = mask.ptr<std::uint8_t>(row);
-    std::uint64_t s0 = 0, s1 = 0;
-    for (int col = 0; col < mask.cols; ++col) {
-      const std::uint32_t w = kBinary ? (p[col] != 0 ? 255u : 0u) : p[col];
-      s0 += w;
-      s1 += static_cast<std::uint64_t>(w) * static_cast<std::uint64_t>(col);
+    // 32-bit row sums vectorise well and cannot overflow: 255 * 4095 * 4096 < 2^32 for the widest
+    // mask IconicConfig allows; wider masks take the 64-bit path.
+    if (mask.cols <= 4096) {
+      std::uint32_t s0 = 0, s1 = 0;
+      for (int col = 0; col < mask.cols; ++col) {
+        const std::uint32_t w = kBinary ? (p[col] != 0 ? 255u : 0u) : p[col];
+        s0 += w;
+        s1 += w * static_cast<std::uint32_t>(col);
+      }
+      m.m00 += s0;
+      m.m10 += s1;
+      m.m01 += static_cast<std::uint64_t>(s0) * static_cast<std::uint64_t>(row);
+    } else {
+      std::uint64_t s0 = 0, s1 = 0;
+      for (int col = 0; col < mask.cols; ++col) {
+        const std::uint64_t w = kBinary ? (p[col] != 0 ? 255u : 0u) : p[col];
+        s0 += w;
+        s1 += w * static_cast<std::uint64_t>(col);
+      }
+      m.m00 += s0;
+      m.m10 += s1;
+      m.m01 += s0 * static_cast<std::uint64_t>(row);
     }
-    m.m00 += s0;
-    m.m10 += s1;
-    m.m01 += s0 * static_cast<std::uint64_t>(row);
   }
   return m;
 }

@@ -84,17 +84,19 @@ TEST(World, TracksTheCommandedToolVelocityWithinTwoPercentOverATick) {
       const double error = (achieved - v).norm() / v.norm();
       double& slot = tick == 0 ? worst_from_rest : worst;
       slot = std::max(slot, error);
-      worst_rotation = std::max(
-          worst_rotation,
-          Eigen::AngleAxisd(before.linear().transpose() * world.camera_pose().linear()).angle());
+      if (tick > 0) {
+        worst_rotation = std::max(
+            worst_rotation,
+            Eigen::AngleAxisd(before.linear().transpose() * world.camera_pose().linear()).angle());
+      }
     }
   }
   EXPECT_LE(worst, 0.02);
   EXPECT_LE(worst_from_rest, 0.1);
-  EXPECT_LE(worst_rotation, 1e-3);
+  EXPECT_LE(worst_rotation, 1e-4);  // rad per tick at speed: w = 0 holds
   std::printf(
       "tool velocity tracking over a tick: max relative error %.3f %% at speed, %.3f %% in the "
-      "first tick from rest; max rotation in a tick %.2g rad\n",
+      "first tick from rest; max rotation in a tick at speed %.2g rad\n",
       100 * worst, 100 * worst_from_rest, worst_rotation);
 }
 

@@ -10,10 +10,11 @@
 // Frames: base frame = the URDF root link (z up); tool frame = camera frame (see camera.hpp).
 // Units: m, rad, s, m/s, rad/s.
 //
-// What is simulated: rigid-body dynamics of the arm (and fingers) under gravity, motors with the
-// URDF effort limits, joint-limit constraints. Not simulated: contacts (every collider is in the
-// world only to make Bullet solve the motors; it collides with nothing), the gripper's action
-// (the fingers are set kinematically by set_finger_width), the ball's dynamics.
+// What is simulated: rigid-body dynamics of the arm under gravity (compensated by joint torques,
+// as a real Franka does), velocity motors with the URDF effort limits, joint-limit constraints
+// (in the solver while a joint is within 0.15 rad of a limit). Not simulated: contacts (every
+// collider is in the world only to make Bullet solve the motors; it collides with nothing), the
+// gripper's action (the fingers are set kinematically by set_finger_width), the ball's dynamics.
 //
 // Determinism: the same description, configs and calls give bit-identical states.
 // Threading: a World is not thread-safe; separate Worlds may run on separate threads.
@@ -40,6 +41,9 @@ struct WorldConfig {
   int substeps_per_tick = 10;                        // physics steps per control tick, in [1, 100]
   int solver_iterations = 30;  // Bullet solver iterations, in [1, 1000]; 20-30 track tightly
   double gravity = 9.81;       // m/s^2 along base -z, >= 0
+  // Joint torques cancelling gravity are applied at every physics step (a real Franka's
+  // controller does this), so the velocity motors only fight inertia.
+  bool gravity_compensation = true;
   CameraConfig camera{};
   VelocityControllerConfig controller{};
   vision::TargetImageConfig target{};  // sets the virtual gripper's reach (grasp_distance)

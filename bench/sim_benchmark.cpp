@@ -1,0 +1,133 @@
+// Cost of the simulator's pieces and of one whole control tick, on one core.
+//
+//   BM_ControlTick   what the expert/evaluation pays per 25 Hz tick: 10 physics substeps, each
+//                    with forward kinematics + the Cartesian DLS controller, then the camera mask
+//                    and the iconic image at 224 px. Target: <= 0.5 ms.
+#include <benchmark/benchmark.h>
+
+#include <cmath>
+
+#include "seegrasp/sim/inverse_kinematics.hpp"
+#include "seegrasp/sim/panda.hpp"
+#include "seegrasp/sim/sphere_renderer.hpp"
+#include "seegrasp/sim/velocity_controller.hpp"
+#include "seegrasp/sim/world.hpp"
+#include "seegrasp/vision/iconic.hpp"
+
+namespace {
+
+using namespace seegrasp;
+using namespace seegrasp::sim;
+
+const RobotDescription& panda_description() {
+  static const RobotDescription d = panda::load();
+  return d;
+}
+
+// A commanded velocity that circles, so the arm stays near its start however long the run.
+Eigen::Vector3d circling_velocity(long k) {
+  const double a = 0.1 * static_cast<double>(k);
+  return {0.08 * std::cos(a), 0.08 * std::sin(a), 0.02 * std::sin(0.3 * a)};
+}
+
+// The ball 0.25 m below the camera at the start pose: a disc of ~25 px radius at 224.
+SceneConfig bench_scene(const World& probe) {
+  SceneConfig scene;
+  scene.ball_radius = 0.04;
+  scene.ball = BallTrajectory::fixed(probe.camera_pose() * Eigen::Vector3d(0.02, -0.01, 0.25));
+  return scene;
+}
+
+void BM_ControlTick(benchmark::State& state) {
+  const World probe(panda_description());
+  World world(panda_description(), {}, bench_scene(probe));
+  const vision::IconicConfig icfg{.size = 224, .channels = 1};
+  cv::Mat mask, iconic;
+  long k = 0;
+  for (auto _ : state) {
+    world.step(circling_velocity(k++));
+    world.render_ball_mask(mask);
+    const vision::Detection d = vision::render_iconic_from_mask(mask, icfg, iconic);
+    benchmark::DoNotOptimize(d);
+  }
+  state.counters["ticks/s"] =
+      benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_ControlTick)->Unit(benchmark::kMicrosecond);
+
+void BM_PhysicsTick(benchmark::State& state) {
+  World world(panda_description());
+  long k = 0;
+  for (auto _ : state) benchmark::DoNotOptimize(world.step(circling_velocity(k++)));
+}
+BENCHMARK(BM_PhysicsTick)->Unit(benchmark::kMicrosecond);
+
+void BM_ForwardKinematics(benchmark::State& state) {
+  const Kinematics kin(panda_description(), panda::kCameraLink);
+  KinematicState s = kin.make_state();
+  JointVector q = panda::start_configuration();
+  for (auto _ : state) {
+    q[0] += 1e-9;
+    kin.forward(q, s);
+    benchmark::DoNotOptimize(s.link_poses.back());
+  }
+}
+BENCHMARK(BM_ForwardKinematics);
+
+void BM_Jacobian(benchmark::State& state) {
+  const Kinematics kin(panda_description(), panda::kCameraLink);
+  KinematicState s = kin.make_state();
+  kin.forward(panda::start_configuration(), s);
+  Jacobian j;
+  for (auto _ : state) {
+    kin.jacobian(s, kin.tip_link(), Eigen::Vector3d::Zero(), j);
+    benchmark::DoNotOptimize(j);
+  }
+}
+BENCHMARK(BM_Jacobian);
+
+void BM_CartesianController(benchmark::State& state) {
+  const Kinematics kin(panda_description(), panda::kCameraLink);
+  KinematicState s = kin.make_state();
+  kin.forward(panda::start_configuration(), s);
+  const CartesianVelocityController c(kin, kin.tip_link());
+  const Eigen::Matrix3d hold = kin.pose(s, kin.tip_link()).linear();
+  for (auto _ : state) benchmark::DoNotOptimize(c.solve(s, {0.1, 0.05, -0.08}, &hold, 0.004));
+}
+BENCHMARK(BM_CartesianController);
+
+void BM_PlacementIk(benchmark::State& state) {
+  const Kinematics kin(panda_description(), panda::kCameraLink);
+  KinematicState s = kin.make_state();
+  const Eigen::Isometry3d target = camera_pose_looking_along(
+      {0.5, 0.1, 0.4}, -Eigen::Vector3d::UnitZ(), -Eigen::Vector3d::UnitY());
+  const JointVector seed = panda::start_configuration();
+  for (auto _ : state)
+    benchmark::DoNotOptimize(solve_ik(kin, kin.tip_link(), target, seed, {}, &s));
+}
+BENCHMARK(BM_PlacementIk)->Unit(benchmark::kMicrosecond);
+
+// Mask rendering by the silhouette's size: radius ~ 8, 25 and 53 px (the target disc) at 224.
+void BM_RenderBallMask(benchmark::State& state) {
+  const PinholeCamera cam({.fov_deg = 70, .resolution = 224});
+  const double distance = static_cast<double>(state.range(0)) / 1000.0;
+  cv::Mat mask;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(render_sphere_mask(cam, {0.01, -0.005, distance}, 0.04, mask));
+  }
+}
+BENCHMARK(BM_RenderBallMask)->Arg(800)->Arg(250)->Arg(128);
+
+void BM_IconicFromMask(benchmark::State& state) {
+  const PinholeCamera cam({.fov_deg = 70, .resolution = 224});
+  cv::Mat mask, iconic;
+  render_sphere_mask(cam, {0.01, -0.005, 0.25}, 0.04, mask);
+  const vision::IconicConfig icfg{.size = 224, .channels = static_cast<int>(state.range(0))};
+  for (auto _ : state)
+    benchmark::DoNotOptimize(vision::render_iconic_from_mask(mask, icfg, iconic));
+}
+BENCHMARK(BM_IconicFromMask)->Arg(1)->Arg(3);
+
+}  // namespace
+
+BENCHMARK_MAIN();

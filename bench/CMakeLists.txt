@@ -10,3 +10,8 @@ if(TARGET seegrasp::nn)
   add_executable(nn_benchmark nn_benchmark.cpp)
   target_link_libraries(nn_benchmark PRIVATE seegrasp::nn benchmark::benchmark)
 endif()
+
+if(TARGET seegrasp::sim)
+  add_executable(sim_benchmark sim_benchmark.cpp)
+  target_link_libraries(sim_benchmark PRIVATE seegrasp::sim benchmark::benchmark)
+endif()

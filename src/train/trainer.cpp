@@ -1,0 +1,674 @@
+#include "seegrasp/train/trainer.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <sstream>
+
+#include "seegrasp/core/atomic_file.hpp"
+#include "seegrasp/core/progress.hpp"
+#include "seegrasp/core/rng.hpp"
+#include "seegrasp/dataset/reader.hpp"
+#include "seegrasp/dataset/sample_index.hpp"
+#include "seegrasp/nn/optimizer.hpp"
+#include "seegrasp/nn/training_session.hpp"
+#include "seegrasp/train/training_log.hpp"
+
+namespace seegrasp::train {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+using Json = nlohmann::ordered_json;
+
+namespace {
+
+double seconds_since(Clock::time_point start) {
+  return std::chrono::duration<double>(Clock::now() - start).count();
+}
+
+// FNV-1a, 64 bits: a fingerprint for "is this the same file / the same run", not security.
+struct Fnv {
+  std::uint64_t h = 0xcbf29ce484222325ULL;
+  void add(const void* data, std::size_t n) {
+    const auto* p = static_cast<const unsigned char*>(data);
+    for (std::size_t i = 0; i < n; ++i) h = (h ^ p[i]) * 0x100000001b3ULL;
+  }
+  void add(std::string_view s) { add(s.data(), s.size()); }
+  std::string hex() const {
+    char buffer[20];
+    std::snprintf(buffer, sizeof buffer, "%016llx", static_cast<unsigned long long>(h));
+    return buffer;
+  }
+};
+
+std::string hash_file(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw FileError(path.string() + ": cannot open for reading");
+  Fnv f;
+  std::vector<char> buffer(1 << 20);
+  while (in) {
+    in.read(buffer.data(), static_cast<std::streamsize>(buffer.size()));
+    f.add(buffer.data(), static_cast<std::size_t>(in.gcount()));
+  }
+  return f.hex();
+}
+
+// Seeds of the run's random streams, one per use, so that they never correlate.
+std::uint64_t stream_seed(std::uint64_t seed, std::uint64_t stream) {
+  std::uint64_t state = seed ^ (stream * 0x9e3779b97f4a7c15ULL);
+  return splitmix64(state);
+}
+constexpr std::uint64_t kWeightsStream = 1;
+constexpr std::uint64_t kDropoutStream = 2;
+
+std::string number(double v) {
+  char buffer[40];
+  std::snprintf(buffer, sizeof buffer, "%.17g", v);
+  return buffer;
+}
+
+// What identifies the dataset's contents without reading every image: its shape, its splits and
+// its labels (16 bytes a sample), and the generator's configuration.
+Json dataset_fingerprint(const dataset::Reader& reader) {
+  Fnv labels, demos;
+  for (const auto& d : reader.demos()) {
+    demos.add(&d.demo, sizeof d.demo);
+    demos.add(&d.num_samples, sizeof d.num_samples);
+    const auto a = reader.actions(d.demo);
+    labels.add(a.data(), a.size_bytes());
+  }
+  Fnv splits;
+  for (const auto& name : {"train", "valid"}) {
+    const auto& s = reader.split(name);
+    splits.add(name);
+    splits.add(s.data(), s.size() * sizeof(std::uint32_t));
+  }
+  Fnv env;
+  env.add(reader.env_args());
+  const auto f = reader.image_format();
+  Json j;
+  j["file"] = fs::path(reader.name()).filename().string();
+  j["samples"] = reader.total_samples();
+  j["demos"] = reader.demos().size();
+  j["image"] = {f.height, f.width, f.channels};
+  j["train_demos"] = reader.split("train").size();
+  j["valid_demos"] = reader.split("valid").size();
+  j["action_min"] = reader.action_min();
+  j["action_max"] = reader.action_max();
+  j["demos_hash"] = demos.hex();
+  j["labels_hash"] = labels.hex();
+  j["splits_hash"] = splits.hex();
+  j["env_args_hash"] = env.hex();
+  return j;
+}
+
+Json architecture_json(const nn::Architecture& a) {
+  Json j;
+  j["input_size"] = a.input_size;
+  j["pixel_format"] = std::string(nn::pixel_format_name(a.pixel_format));
+  j["width_multiplier"] = a.width_multiplier;
+  j["head_hidden"] = a.head_hidden;
+  j["dropout"] = a.dropout;
+  j["parameters"] = a.parameter_count();
+  return j;
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------------------------------------
+
+struct Trainer::Impl {
+  TrainerConfig config;
+  TrainerHooks hooks;
+  dataset::Reader reader;
+  dataset::SampleIndex train_index;
+  dataset::SampleIndex valid_index;
+  std::optional<TargetImages> targets;
+  nn::Model model;
+  std::optional<SampleOrder> order;
+  std::int64_t total_steps = 0;
+  std::optional<nn::TrainingSession> session;
+  nn::Gradients gradients;
+  std::unique_ptr<nn::Adam> adam;
+  std::unique_ptr<nn::Sgd> sgd;
+  nn::StepLrSchedule schedule;
+  TrainerState state;
+  Json fingerprint;
+  std::string init_hash;
+  bool resumed = false;
+  std::vector<std::uint64_t> positions;  // scratch of the loader thread's plan
+
+  fs::path config_path, log_path, checkpoint_path, model_path, last_path;
+
+  Impl(TrainerConfig c, TrainerHooks h)
+      : config(checked(std::move(c))),
+        hooks(std::move(h)),
+        reader(config.dataset),
+        train_index(reader, "train"),
+        valid_index(reader, "valid") {}
+
+  static TrainerConfig checked(TrainerConfig c) {
+    c.validate();
+    return c;
+  }
+
+  void say(const std::string& text) const {
+    if (hooks.message) {
+      hooks.message(text);
+    } else if (hooks.progress != nullptr) {
+      std::fprintf(hooks.progress, "train: %s\n", text.c_str());
+      std::fflush(hooks.progress);
+    }
+  }
+
+  bool writer() const { return hooks.parallel.rank == 0; }
+
+  // ---- set-up ----------------------------------------------------------------------------------
+  void check_dataset() {
+    const std::string name = reader.name();
+    if (train_index.empty()) {
+      throw ConfigError(name + ": mask/train holds no samples: nothing to train on");
+    }
+    if (valid_index.empty()) {
+      throw ConfigError(name + ": mask/valid holds no samples: the trainer needs a validation "
+                        "split to choose model.safetensors (regenerate with more demos)");
+    }
+    const auto f = reader.image_format();
+    if (f.height != f.width || f.height < nn::kMinInputSize || f.height > nn::kMaxInputSize) {
+      throw ConfigError(name + ": images are " + std::to_string(f.width) + "x" +
+                        std::to_string(f.height) + ", the network takes square images of " +
+                        std::to_string(nn::kMinInputSize) + " to " +
+                        std::to_string(nn::kMaxInputSize) + " pixels");
+    }
+  }
+
+  void build_model() {
+    const auto f = reader.image_format();
+    const nn::PixelFormat format = f.channels == 1 ? nn::PixelFormat::gray : nn::PixelFormat::rgb;
+    if (!config.init.empty()) {
+      model = nn::load_model(config.init, {.input_size = f.height});
+      const nn::Architecture& a = model.architecture;
+      if (a.pixel_format != format) {
+        throw ConfigError(config.init.string() + ": a " + std::to_string(a.input_channels()) +
+                          "-channel (" + std::string(nn::pixel_format_name(a.pixel_format)) +
+                          ") network, but " + reader.name() + " has " +
+                          std::to_string(f.channels) + "-channel (" +
+                          std::string(nn::pixel_format_name(format)) +
+                          ") images; convert the weights for " +
+                          std::string(nn::pixel_format_name(format)) +
+                          " (tools/convert_torchvision_alexnet.py --pixel-format)");
+      }
+      if (a.input_size != f.height) {
+        // The convolutions and the adaptive pool work at any input size: the weights carry over.
+        say("the network in " + config.init.filename().string() + " was set up for " +
+            std::to_string(a.input_size) + "-pixel images; training it on the dataset's " +
+            std::to_string(f.height) + "-pixel images");
+        model.architecture.input_size = f.height;
+      }
+      init_hash = hash_file(config.init);
+    } else {
+      nn::Architecture a = nn::Architecture::preset(config.preset);
+      a.input_size = f.height;
+      a.pixel_format = format;
+      model = nn::Model::random(a, stream_seed(config.seed, kWeightsStream));
+    }
+    if (config.dropout >= 0) model.architecture.dropout = config.dropout;
+    model.architecture.validate();
+    nn::LabelNormalization labels;
+    labels.action_min = reader.action_min();
+    labels.action_max = reader.action_max();
+    labels.validate();
+    model.label_normalization = labels;
+    model.extra_metadata["trainer_config"] = result_fields_json(config);
+    model.extra_metadata["trainer_dataset"] = fingerprint.dump();
+  }
+
+  std::string run_hash() const {
+    Fnv f;
+    f.add(result_fields_json(config));
+    f.add(fingerprint.dump());
+    f.add(init_hash);
+    f.add(architecture_json(model.architecture).dump());
+    return f.hex();
+  }
+
+  Json run_json() const {
+    Json j;
+    j["config"] = Json::parse(config_to_json(config));
+    j["architecture"] = architecture_json(model.architecture);
+    j["dataset"] = fingerprint;
+    j["init_hash"] = init_hash;
+    j["steps_per_epoch"] = order->steps_per_epoch();
+    j["total_steps"] = total_steps;
+    j["train_samples"] = train_index.size();
+    j["valid_samples"] = valid_index.size();
+    j["run_hash"] = run_hash();
+    return j;
+  }
+
+  void inspect_run_folder() {
+    const bool has_config = fs::exists(config_path);
+    const bool has_checkpoint = fs::exists(checkpoint_path);
+    const std::string folder = config.run_dir.string();
+    if (!has_config) {
+      if (has_checkpoint) {
+        throw FormatError(checkpoint_path.string() +
+                          ": a checkpoint without config.json beside it: not a run folder this "
+                          "trainer wrote; choose another --out");
+      }
+      if (config.resume) say("no run in " + folder + " yet: starting from the beginning");
+      return;
+    }
+    if (!config.resume) {
+      throw ConfigError(folder + " already holds a training run (config.json): pass --resume to "
+                        "continue it, or choose another --out");
+    }
+    const Json saved = Json::parse(read_file(config_path, 16 << 20), nullptr, false);
+    if (!saved.is_object() || !saved.contains("config") || !saved.contains("dataset")) {
+      throw FormatError(config_path.string() + ": not a run configuration written by the trainer");
+    }
+    const TrainerConfig before = config_from_json(saved["config"].dump(), config_path.string());
+    std::vector<std::string> problems = result_differences(before, config);
+    if (saved["dataset"] != fingerprint) {
+      problems.push_back("dataset: " + config.dataset.string() +
+                         " has other contents than the dataset the run was started on (" +
+                         saved["dataset"].value("file", std::string("?")) + ")");
+    }
+    if (saved.value("init_hash", std::string()) != init_hash && !config.init.empty() &&
+        !before.init.empty()) {
+      problems.push_back("init: " + config.init.string() +
+                         " has other contents than when the run started");
+    }
+    if (!problems.empty()) {
+      std::string text = folder + " was started with another configuration; --resume needs the "
+                         "same (or choose another --out):";
+      for (const auto& p : problems) text += "\n  " + p;
+      throw ConfigError(text);
+    }
+    if (!has_checkpoint) {
+      say("no checkpoint in " + folder + " yet: starting from the beginning");
+      return;
+    }
+    state = read_checkpoint(checkpoint_path, model.weights, adam.get());
+    if (state.run_hash != run_hash()) {
+      throw FormatError(checkpoint_path.string() +
+                        ": the checkpoint belongs to another run than config.json describes");
+    }
+    resumed = true;
+    std::ostringstream note;
+    note << "resuming " << folder << " from its checkpoint at step " << state.step << " (epoch "
+         << static_cast<double>(state.step) / double(order->steps_per_epoch()) << ")";
+    say(note.str());
+  }
+
+  void setup() {
+    check_dataset();
+    fingerprint = dataset_fingerprint(reader);
+    build_model();
+    std::vector<std::uint32_t> demos = train_index.demos();
+    demos.insert(demos.end(), valid_index.demos().begin(), valid_index.demos().end());
+    targets.emplace(reader, demos);
+    order.emplace(train_index.size(), config.batch_size, config.shuffle, config.seed);
+    total_steps = config.steps > 0
+                      ? config.steps
+                      : std::int64_t(config.epochs) * std::int64_t(order->steps_per_epoch());
+    session.emplace(model.architecture, model.input_normalization,
+                    nn::TrainingOptions{.threads = config.threads});
+    gradients = nn::Gradients(model.architecture);
+    schedule = {.initial_lr = config.learning_rate,
+                .gamma = config.lr_gamma,
+                .step_epochs = config.lr_step_epochs};
+    schedule.validate();
+    if (config.optimizer == OptimizerKind::adam) {
+      adam = std::make_unique<nn::Adam>(model.weights,
+                                        nn::AdamConfig{.learning_rate = config.learning_rate});
+    } else {
+      sgd = std::make_unique<nn::Sgd>(config.learning_rate);
+    }
+    config_path = config.run_dir / "config.json";
+    log_path = config.run_dir / "log.csv";
+    checkpoint_path = config.run_dir / "checkpoint.safetensors";
+    model_path = config.run_dir / "model.safetensors";
+    last_path = config.run_dir / "last.safetensors";
+    state.run_hash = run_hash();
+    inspect_run_folder();
+  }
+
+  // ---- one step --------------------------------------------------------------------------------
+  std::uint64_t dropout_seed(std::uint64_t step, std::uint64_t first) const {
+    Rng rng = Rng::for_item(stream_seed(config.seed, kDropoutStream), step);
+    const std::uint64_t seed = rng.next_u64();
+    return first == 0 ? seed : Rng::for_item(seed, first).next_u64();
+  }
+
+  double compute_gradient(const LoadedBatch& batch, nn::Gradients& g) {
+    g.set_zero();
+    double loss = session->forward_backward(model.weights, batch.view(), g,
+                                            dropout_seed(batch.step, batch.first));
+    if (batch.size() != batch.global_size) {
+      const double share = double(batch.size()) / double(batch.global_size);
+      g.scale(static_cast<float>(share));
+      loss *= share;
+    }
+    return loss;
+  }
+
+  std::string divergence_note() const {
+    std::string where = "step " + std::to_string(state.step + 1) + " (epoch " +
+                        std::to_string(order->epoch_of(std::uint64_t(state.step)) + 1) + ")";
+    std::string keep = fs::exists(checkpoint_path)
+                           ? " The last good checkpoint stays in " + checkpoint_path.string() + "."
+                           : " No checkpoint had been written yet.";
+    return where + keep + " Lower --lr, or check the dataset's labels and images.";
+  }
+
+  void apply_step(const nn::Gradients& g, double loss) {
+    if (!std::isfinite(loss)) {
+      throw DivergedError(std::string("training stopped: the loss is ") +
+                          (std::isnan(loss) ? "NaN" : "infinite") + " at " + divergence_note());
+    }
+    for (const auto& t : g.tensors()) {
+      for (const float v : t.values) {
+        if (!std::isfinite(v)) {
+          throw DivergedError("training stopped: the gradient of " + t.name + " is " +
+                              (std::isnan(v) ? "NaN" : "infinite") + " at " + divergence_note());
+        }
+      }
+    }
+    const double lr = schedule.at_epoch(int(order->epoch_of(std::uint64_t(state.step))));
+    if (adam) {
+      adam->set_learning_rate(lr);
+      adam->step(model.weights, g, config.threads);
+    } else {
+      sgd->set_learning_rate(lr);
+      sgd->step(model.weights, g, config.threads);
+    }
+    ++state.step;
+  }
+
+  // This rank's share [lo, hi) of a batch of n pairs.
+  std::pair<std::uint64_t, std::uint64_t> share(std::uint64_t n) const {
+    const auto r = std::uint64_t(hooks.parallel.rank), R = std::uint64_t(hooks.parallel.ranks);
+    return {n * r / R, n * (r + 1) / R};
+  }
+
+  // ---- validation ------------------------------------------------------------------------------
+  ValidationResult validate() {
+    const std::uint64_t n = valid_index.size();
+    const std::uint64_t b = std::uint64_t(config.batch_size);
+    const std::uint64_t batches = (n + b - 1) / b;
+    // Sums in double, batch by batch in file order: the same figures for any thread count.
+    std::array<double, 8> sums{};  // sse[4], sse of final samples, count, count final, spare
+    std::vector<std::array<float, 4>> outputs;
+    {
+      BatchLoader loader(
+          reader, *targets, batches,
+          [&](std::uint64_t k, LoadedBatch& batch) {
+            const std::uint64_t size = std::min(b, n - k * b);
+            const auto [lo, hi] = share(size);
+            batch.step = k;
+            batch.first = lo;
+            batch.global_size = size;
+            valid_index.range(k * b + lo, std::size_t(hi - lo), batch.refs);
+          },
+          config.prefetch_batches + 1);
+      for (std::uint64_t k = 0; k < batches; ++k) {
+        const LoadedBatch& batch = loader.next();
+        if (batch.size() == 0) continue;
+        outputs.resize(batch.size());
+        session->evaluate(model.weights, batch.view(), outputs);
+        for (std::size_t i = 0; i < batch.size(); ++i) {
+          const auto& ref = batch.refs[i];
+          const std::uint64_t length = reader.demo(ref.demo).num_samples;
+          const bool final = 4 * std::uint64_t(ref.index) >= 3 * length;
+          double sample = 0.0;
+          for (int c = 0; c < 4; ++c) {
+            const double e = double(outputs[i][c]) - double(batch.labels[i][c]);
+            sums[c] += e * e;
+            sample += e * e;
+          }
+          if (final) {
+            sums[4] += sample;
+            sums[6] += 1;
+          }
+          sums[5] += 1;
+        }
+      }
+    }
+    if (hooks.parallel.sum_values) hooks.parallel.sum_values(sums);
+    ValidationResult v;
+    v.samples = std::uint64_t(sums[5]);
+    double total = 0.0;
+    for (int c = 0; c < 4; ++c) {
+      v.mse[c] = sums[c] / std::max(1.0, sums[5]);
+      total += sums[c];
+    }
+    v.loss = total / (4.0 * std::max(1.0, sums[5]));
+    v.loss_final = sums[4] / (4.0 * std::max(1.0, sums[6]));
+    return v;
+  }
+
+  // ---- files -----------------------------------------------------------------------------------
+  void save(const fs::path& path, double valid_loss) {
+    model.extra_metadata["trainer_step"] = std::to_string(state.step);
+    model.extra_metadata["trainer_valid_loss"] = number(valid_loss);
+    nn::save_model(model, path);
+  }
+
+  TrainingSummary run();
+};
+
+TrainingSummary Trainer::Impl::run() {
+  const auto session_start = Clock::now();
+  const double elapsed_base = state.elapsed_s;
+  const std::int64_t start_step = state.step;
+  TrainingSummary summary;
+  summary.start_step = start_step;
+
+  std::optional<TrainingLog> log;
+  if (writer()) {
+    fs::create_directories(config.run_dir);
+    write_file_atomically(config_path, run_json().dump(2) + "\n");
+    log.emplace(log_path, resumed ? state.step : 0);
+  }
+
+  const std::uint64_t spe = order->steps_per_epoch();
+  const std::uint64_t remaining_pairs =
+      order->pairs_before(std::uint64_t(total_steps)) -
+      order->pairs_before(std::uint64_t(std::min(state.step, total_steps)));
+  Progress progress("train", remaining_pairs, "pairs", writer() ? hooks.progress : nullptr);
+
+  double step_s = 0.0, row_step_s = 0.0, loader_wait_s = 0.0;
+  std::uint64_t pairs = 0, row_pairs = 0;
+  double last_logged_train = std::numeric_limits<double>::quiet_NaN();
+  std::string status;
+
+  const auto checkpoint = [&] {
+    if (!writer()) return;
+    const auto t = Clock::now();
+    state.elapsed_s = elapsed_base + seconds_since(session_start);
+    write_checkpoint(checkpoint_path, model.weights, adam.get(), state);
+    summary.checkpoint_s += seconds_since(t);
+  };
+  const auto run_validation = [&] {
+    const auto t = Clock::now();
+    const ValidationResult v = validate();
+    summary.validation_s += seconds_since(t);
+    if (!std::isfinite(v.loss)) {
+      throw DivergedError("training stopped: the validation loss is not finite after step " +
+                          std::to_string(state.step) + "." + divergence_note());
+    }
+    state.last_valid_step = state.step;
+    state.last_valid_loss = v.loss;
+    summary.final_validation = v;
+    if (v.loss < state.best_valid_loss) {
+      state.best_valid_loss = v.loss;
+      state.best_step = state.step;
+      if (writer()) {
+        const auto t2 = Clock::now();
+        save(model_path, v.loss);
+        summary.checkpoint_s += seconds_since(t2);
+      }
+    }
+    return v;
+  };
+
+  while (state.step < total_steps) {
+    // One loader per epoch (or the rest of one): its thread reads ahead while steps compute.
+    const std::uint64_t epoch = order->epoch_of(std::uint64_t(state.step));
+    const std::uint64_t end = std::min<std::uint64_t>((epoch + 1) * spe, std::uint64_t(total_steps));
+    const std::uint64_t first_step = std::uint64_t(state.step);
+    BatchLoader loader(
+        reader, *targets, end - first_step,
+        [&, first_step](std::uint64_t k, LoadedBatch& batch) {
+          const std::uint64_t step = first_step + k;
+          const std::uint64_t size = std::uint64_t(order->batch_size_at(step));
+          const auto [lo, hi] = share(size);
+          batch.step = step;
+          batch.first = lo;
+          batch.global_size = size;
+          order->batch_positions(step, lo, hi - lo, positions);
+          batch.refs.resize(positions.size());
+          for (std::size_t i = 0; i < positions.size(); ++i) {
+            batch.refs[i] = train_index[positions[i]];
+          }
+        },
+        config.prefetch_batches + 1);
+
+    for (std::uint64_t s = first_step; s < end; ++s) {
+      const auto t0 = Clock::now();
+      const LoadedBatch& batch = loader.next();
+      if (hooks.on_batch) hooks.on_batch(batch);
+      const double lr = schedule.at_epoch(int(epoch));
+      double loss = compute_gradient(batch, gradients);
+      if (hooks.parallel.sum_gradients) {
+        hooks.parallel.sum_gradients(gradients);
+        double l[1] = {loss};
+        if (hooks.parallel.sum_values) hooks.parallel.sum_values(l);
+        loss = l[0];
+      }
+      apply_step(gradients, loss);
+      const double dt = seconds_since(t0);
+      step_s += dt;
+      row_step_s += dt;
+      const auto global = std::uint64_t(batch.global_size);
+      pairs += global;
+      row_pairs += global;
+      state.log_loss_sum += loss;
+      state.log_loss_count += 1;
+
+      if (config.stop_after_steps > 0 && state.step == config.stop_after_steps) {
+        // As a kill would: nothing after this step reaches the disk.
+        summary.stopped_early = true;
+        break;
+      }
+
+      const auto step = std::uint64_t(state.step);
+      const bool epoch_end = step % spe == 0;
+      const bool last = state.step == total_steps;
+      const bool validate_now = epoch_end || last ||
+                                (config.validate_every_steps > 0 &&
+                                 step % std::uint64_t(config.validate_every_steps) == 0);
+      std::optional<ValidationResult> v;
+      if (validate_now) v = run_validation();
+      if (validate_now || step % std::uint64_t(config.log_every_steps) == 0) {
+        LogRow row;
+        row.step = state.step;
+        row.epoch = double(step) / double(spe);
+        row.learning_rate = lr;
+        if (state.log_loss_count > 0) {
+          row.train_loss = state.log_loss_sum / double(state.log_loss_count);
+          last_logged_train = row.train_loss;
+        }
+        if (v) {
+          row.valid_loss = v->loss;
+          row.valid_loss_final = v->loss_final;
+          row.valid_mse = v->mse;
+        }
+        row.pairs_per_s = row_step_s > 0 ? double(row_pairs) / row_step_s : 0.0;
+        row.elapsed_s = elapsed_base + seconds_since(session_start);
+        if (log) log->append(row);
+        state.log_loss_sum = 0.0;
+        state.log_loss_count = 0;
+        row_pairs = 0;
+        row_step_s = 0.0;
+        char text[160];
+        std::snprintf(text, sizeof text, "epoch %.2f  loss %.5f%s", row.epoch, row.train_loss,
+                      v ? ("  valid " + number(v->loss).substr(0, 8)).c_str() : "");
+        status = text;
+      }
+      const bool periodic = config.checkpoint_every_steps > 0 &&
+                            step % std::uint64_t(config.checkpoint_every_steps) == 0;
+      if (validate_now || epoch_end || last || periodic) checkpoint();
+      progress.update(pairs, status);
+    }
+    loader_wait_s += loader.wait_seconds();
+    if (summary.stopped_early) break;
+  }
+
+  if (!summary.stopped_early) {
+    // A run resumed after its last step still ends with its final validation and files.
+    if (state.last_valid_step != state.step) {
+      run_validation();
+      checkpoint();
+    }
+    if (writer()) {
+      const auto t = Clock::now();
+      save(last_path, state.last_valid_loss);
+      summary.checkpoint_s += seconds_since(t);
+    }
+    progress.finish(status);
+  }
+
+  summary.steps = state.step;
+  summary.epochs = double(state.step) / double(spe);
+  summary.best_valid_loss = state.best_valid_loss;
+  summary.best_step = state.best_step;
+  summary.final_train_loss = last_logged_train;
+  summary.wall_s = seconds_since(session_start);
+  summary.loader_wait_s = loader_wait_s;
+  summary.train_pairs_per_s = step_s > 0 ? double(pairs) / step_s : 0.0;
+  summary.overall_pairs_per_s = summary.wall_s > 0 ? double(pairs) / summary.wall_s : 0.0;
+  if (!std::isfinite(summary.final_validation.loss) || summary.final_validation.samples == 0) {
+    summary.final_validation.loss = state.last_valid_loss;
+  }
+  return summary;
+}
+
+// ---- Trainer ------------------------------------------------------------------------------------
+
+Trainer::Trainer(TrainerConfig config, TrainerHooks hooks)
+    : impl_(std::make_unique<Impl>(std::move(config), std::move(hooks))) {
+  const auto& p = impl_->hooks.parallel;
+  if (p.ranks < 1 || p.rank < 0 || p.rank >= p.ranks) {
+    throw ConfigError("trainer: data-parallel rank " + std::to_string(p.rank) + " of " +
+                      std::to_string(p.ranks) + ": expected 0 <= rank < ranks");
+  }
+  impl_->setup();
+}
+
+Trainer::~Trainer() = default;
+
+TrainingSummary Trainer::run() { return impl_->run(); }
+const TrainerConfig& Trainer::config() const { return impl_->config; }
+const nn::Model& Trainer::model() const { return impl_->model; }
+const SampleOrder& Trainer::order() const { return *impl_->order; }
+std::int64_t Trainer::total_steps() const { return impl_->total_steps; }
+std::int64_t Trainer::step() const { return impl_->state.step; }
+const TrainerState& Trainer::state() const { return impl_->state; }
+
+double Trainer::compute_gradient(const LoadedBatch& batch, nn::Gradients& gradients) {
+  return impl_->compute_gradient(batch, gradients);
+}
+
+void Trainer::apply_step(const nn::Gradients& gradients, double loss) {
+  impl_->apply_step(gradients, loss);
+}
+
+ValidationResult Trainer::validate_now() { return impl_->validate(); }
+
+}  // namespace seegrasp::train

@@ -4,3 +4,7 @@ seegrasp_add_test(train_sample_order_test SOURCES sample_order_test.cpp LIBS see
 # HDF5 directly only to corrupt a chunk on purpose.
 seegrasp_add_test(train_trainer_test SOURCES trainer_test.cpp
   LIBS seegrasp::train HDF5::HDF5 nlohmann_json::nlohmann_json)
+# Against PyTorch's weights after a few SGD and Adam steps (golden files from
+# tools/train_parity.py golden tests/train/golden; torch is not needed here).
+seegrasp_add_test(train_parity_test SOURCES parity_test.cpp
+  LIBS seegrasp::train nlohmann_json::nlohmann_json)

@@ -56,7 +56,16 @@ struct InferenceSession::Impl {
     current.bind(layout, activations.data(), indices.data(), features.data());
     target.bind(layout, activations.data(), indices.data(), features.data() + f);
     pair_current.bind(layout, activations.data(), indices.data(), pair_features.data());
-    pair_target.bind(layout, activations.data(), indices.data(), pair_features.data() + f);
+    // With two or more threads the pair's branches run side by side, one thread each, so the
+    // target's needs its own activations.
+    if (threads >= 2) {
+      second_activations = FloatBuffer(layout.record_floats);
+      second_indices.resize(layout.record_indices);
+      pair_target.bind(layout, second_activations.data(), second_indices.data(),
+                       pair_features.data() + f);
+    } else {
+      pair_target.bind(layout, activations.data(), indices.data(), pair_features.data() + f);
+    }
     target_half = FloatBuffer(architecture.head_out(0));
     for (int l = 0; l < architecture.head_layers(); ++l) {
       outputs.emplace_back(architecture.head_out(l));
@@ -178,9 +187,20 @@ struct InferenceSession::Impl {
 
   RawOutput predict_pair(const ImageView& current_image, const ImageView& target_image) {
     load_input(target_image, pair_target, "target image");
-    run_branch(pair_target);
-    load_input(current_image, pair_current, "current image");
-    run_branch(pair_current);
+    if (threads >= 2) {
+      load_input(current_image, pair_current, "current image");
+      // Two whole branches, one per thread, need no barrier inside the branch.
+#pragma omp parallel for schedule(static, 1) num_threads(2)
+      for (int i = 0; i < 2; ++i) {
+        detail::branch_forward(layout, model->weights, i == 0 ? pair_current : pair_target,
+                               scratch[omp_get_thread_num()]);
+      }
+    } else {
+      // One activation arena: the target's pass must end before the current image is loaded.
+      run_branch(pair_target);
+      load_input(current_image, pair_current, "current image");
+      run_branch(pair_current);
+    }
     return head(pair_features.data(), /*cached=*/false);
   }
 
@@ -192,6 +212,8 @@ struct InferenceSession::Impl {
   // One activation arena serves every branch pass (inference keeps only the features).
   FloatBuffer activations;
   std::vector<std::int32_t> indices;
+  FloatBuffer second_activations;  // predict_pair's target branch when it runs beside the current
+  std::vector<std::int32_t> second_indices;
   FloatBuffer features;       // [current | cached target]
   FloatBuffer pair_features;  // [current | target] of predict_pair()
   detail::BranchRecord current, target, pair_current, pair_target;
@@ -228,9 +250,9 @@ std::span<const float> InferenceSession::target_features() const {
 }
 std::size_t InferenceSession::workspace_bytes() const {
   const Impl& i = *impl_;
-  std::size_t bytes = (i.activations.size() + i.features.size() + i.pair_features.size() +
+  std::size_t bytes = (i.activations.size() + i.second_activations.size() + i.features.size() + i.pair_features.size() +
                        i.target_half.size()) * sizeof(float) +
-                      i.indices.size() * sizeof(std::int32_t);
+                      (i.indices.size() + i.second_indices.size()) * sizeof(std::int32_t);
   for (const auto& o : i.outputs) bytes += o.size() * sizeof(float);
   for (const auto& h : i.head_bf16) bytes += h.size() * sizeof(std::uint16_t);
   for (const auto& s : i.scratch) bytes += s.bytes();

@@ -8,3 +8,9 @@ seegrasp_add_test(train_trainer_test SOURCES trainer_test.cpp
 # tools/train_parity.py golden tests/train/golden; torch is not needed here).
 seegrasp_add_test(train_parity_test SOURCES parity_test.cpp
   LIBS seegrasp::train nlohmann_json::nlohmann_json)
+# SIGKILL the CLI at random moments and resume it (issue 8's promise for the trainer).
+if(TARGET seegrasp)
+  seegrasp_add_test(train_kill_resume_test SOURCES kill_resume_test.cpp LIBS seegrasp::train)
+  add_dependencies(train_kill_resume_test seegrasp)
+  target_compile_definitions(train_kill_resume_test PRIVATE SEEGRASP_CLI="$<TARGET_FILE:seegrasp>")
+endif()

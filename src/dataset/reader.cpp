@@ -128,42 +128,20 @@ std::vector<double> read_float_attribute(hid_t object, const char* name, std::si
   return values;
 }
 
-// Strings from a string-typed attribute or dataset, fixed-length or variable-length, bounded by
-// `max_bytes` in all. `read(mem_type, buffer)` performs the H5Aread/H5Dread.
+// Strings from a string-typed attribute or dataset, fixed-length only, bounded by `max_bytes` in
+// all. `read(mem_type, buffer)` performs the H5Aread/H5Dread. Variable-length strings are
+// refused before anything is read: their bytes live in HDF5's global heap, and libhdf5 1.10's
+// global-heap parser crashes (SEGV in H5HG_read) and hangs on corrupt files, as fuzzing showed.
+// The writer stores fixed-length strings, as robomimic does for its masks.
 template <typename ReadFn>
-std::vector<std::string> read_strings(hid_t file_type, hid_t space, std::uint64_t count,
-                                      std::size_t max_bytes, const Where& where,
-                                      std::string_view what, ReadFn read) {
-  std::vector<std::string> out;
+std::vector<std::string> read_strings(hid_t file_type, std::uint64_t count, std::size_t max_bytes,
+                                      const Where& where, std::string_view what, ReadFn read) {
   const htri_t variable = H5Tis_variable_str(file_type);
   check_rc(variable, Fault::kFormat, where, "cannot read a string type");
-  Hid mem(check_id(H5Tcopy(H5T_C_S1), Fault::kFormat, where, "cannot make a string type"));
-  check_rc(H5Tset_cset(mem.get(), H5Tget_cset(file_type)), Fault::kFormat, where, "string type");
   if (variable > 0) {
-    if (count > max_bytes) throw_format(where, std::string(what) + ": too many strings");
-    check_rc(H5Tset_size(mem.get(), H5T_VARIABLE), Fault::kFormat, where, "string type");
-    std::vector<char*> pointers(static_cast<std::size_t>(count), nullptr);
-    const herr_t rc = read(mem.get(), pointers.data());
-    std::size_t total = 0;
-    bool too_long = false;
-    if (rc >= 0) {
-      for (char* p : pointers) {
-        const std::size_t length = p == nullptr ? 0 : std::strlen(p);
-        total += length;
-        if (total > max_bytes) {
-          too_long = true;
-          break;
-        }
-        out.emplace_back(p == nullptr ? "" : p);
-      }
-      H5Dvlen_reclaim(mem.get(), space, H5P_DEFAULT, pointers.data());
-    }
-    check_rc(rc, Fault::kFormat, where, std::string("cannot read ") + std::string(what));
-    if (too_long) {
-      throw_format(where, std::string(what) + " holds more than " + std::to_string(max_bytes) +
-                              " bytes of text");
-    }
-    return out;
+    throw_format(where, std::string(what) +
+                            " is a variable-length string, expected fixed-length strings (from "
+                            "h5py: numpy.bytes_ or dtype \"S\")");
   }
   const std::size_t width = H5Tget_size(file_type);
   std::uint64_t bytes = 0;
@@ -172,12 +150,15 @@ std::vector<std::string> read_strings(hid_t file_type, hid_t space, std::uint64_
                             std::to_string(width) + " bytes exceed the limit of " +
                             std::to_string(max_bytes) + " bytes");
   }
+  Hid mem(check_id(H5Tcopy(H5T_C_S1), Fault::kFormat, where, "cannot make a string type"));
+  check_rc(H5Tset_cset(mem.get(), H5Tget_cset(file_type)), Fault::kFormat, where, "string type");
   check_rc(H5Tset_size(mem.get(), width), Fault::kFormat, where, "string type");
   const H5T_str_t pad = H5Tget_strpad(file_type);
   check_rc(H5Tset_strpad(mem.get(), pad), Fault::kFormat, where, "string type");
   std::vector<char> buffer(static_cast<std::size_t>(bytes));
   check_rc(read(mem.get(), buffer.data()), Fault::kFormat, where,
            std::string("cannot read ") + std::string(what));
+  std::vector<std::string> out;
   for (std::uint64_t i = 0; i < count; ++i) {
     const char* begin = buffer.data() + i * width;
     std::size_t length = 0;
@@ -199,9 +180,7 @@ std::vector<std::string> read_string_attribute(hid_t object, const char* name,
                             ", expected a string");
   }
   const std::uint64_t count = attribute_count(attr.get(), name, where);
-  Hid space(check_id(H5Aget_space(attr.get()), Fault::kFormat, where, "cannot read an attribute"));
-  return read_strings(type.get(), space.get(), count, max_bytes, where,
-                      std::string("attribute ") + name,
+  return read_strings(type.get(), count, max_bytes, where, std::string("attribute ") + name,
                       [&](hid_t mem, void* buffer) { return H5Aread(attr.get(), mem, buffer); });
 }
 
@@ -368,8 +347,17 @@ class DatasetChecker {
         }
         break;
       }
-      case H5D_COMPACT:
-        break;  // the data sit in the object header HDF5 has already read
+      case H5D_COMPACT: {
+        // The data sit in the object header; libhdf5 1.10 copies `bytes` out of it without
+        // checking that the header holds that many (a fuzzed file made it read out of bounds).
+        const hsize_t stored = H5Dget_storage_size(ds);
+        if (stored != bytes) {
+          throw_format(where, "compact storage holds " + std::to_string(stored) +
+                                  " bytes, expected " + std::to_string(bytes) + " for shape " +
+                                  describe_dims(dims));
+        }
+        break;
+      }
       case H5D_CHUNKED: {
         const int rank = H5Pget_chunk(dcpl.get(), 0, nullptr);
         if (rank != static_cast<int>(dims.size())) {
@@ -379,6 +367,21 @@ class DatasetChecker {
         s.chunk.resize(dims.size());
         check_rc(H5Pget_chunk(dcpl.get(), rank, s.chunk.data()), Fault::kFormat, where,
                  "cannot read the chunk shape");
+        // Chunks may outgrow an extendible axis, never a fixed one: libhdf5 1.10 trusts that and
+        // copies out of bounds otherwise (a fuzzed file with a (32, 8224, 3) chunk for a
+        // (32, 32, 3) image made it crash).
+        std::vector<hsize_t> max_dims(dims.size());
+        {
+          Hid space(check_id(H5Dget_space(ds), Fault::kFormat, where, "cannot read the shape"));
+          check_rc(H5Sget_simple_extent_dims(space.get(), nullptr, max_dims.data()), Fault::kFormat,
+                   where, "cannot read the shape");
+        }
+        for (std::size_t i = 0; i < dims.size(); ++i) {
+          if (max_dims[i] != H5S_UNLIMITED && (max_dims[i] < dims[i] || s.chunk[i] > max_dims[i])) {
+            throw_format(where, "has chunks " + describe_dims(s.chunk) +
+                                    " larger than its fixed shape " + describe_dims(max_dims));
+          }
+        }
         std::uint64_t chunk_bytes = element_size;
         std::uint64_t chunks = 1;
         for (std::size_t i = 0; i < dims.size(); ++i) {
@@ -777,8 +780,8 @@ void Reader::Impl::validate_masks() {
     }
     std::vector<std::string> listed;
     if (dims[0] > 0) {
-      listed = read_strings(type.get(), space.get(), dims[0], kMaxNameBytes * (dims[0] + 1), w,
-                            "the demo names", [&](hid_t mem, void* buffer) {
+      listed = read_strings(type.get(), dims[0], kMaxNameBytes * (dims[0] + 1), w, "the demo names",
+                            [&](hid_t mem, void* buffer) {
                               return H5Dread(ds.get(), mem, H5S_ALL, H5S_ALL, H5P_DEFAULT, buffer);
                             });
     }

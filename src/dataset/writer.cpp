@@ -97,18 +97,26 @@ void write_attribute_f64(hid_t object, const char* name, const std::vector<doubl
                   values.data(), where);
 }
 
-// Variable-length UTF-8 strings: what h5py writes for a Python str, and reads back as str.
+// Fixed-length, NUL-padded UTF-8 strings. Not variable-length ones (what h5py writes for a str):
+// those live in HDF5's global heap, whose parser in libhdf5 1.10 crashes and hangs on corrupt
+// files (found by fuzzing), so the reader refuses them and never parses a global heap. h5py
+// reads these as bytes (numpy.bytes_); .decode() gives the str.
 void write_attribute_strings(hid_t object, const char* name, const std::vector<std::string>& values,
                              bool scalar, const Where& where) {
   const std::string what = std::string("cannot write attribute ") + name;
+  std::size_t width = 1;
+  for (const auto& v : values) width = std::max(width, v.size());
+  std::vector<char> buffer(values.size() * width, '\0');
+  for (std::size_t i = 0; i < values.size(); ++i) {
+    std::copy(values[i].begin(), values[i].end(), buffer.begin() + static_cast<long>(i * width));
+  }
   Hid type(check_id(H5Tcopy(H5T_C_S1), Fault::kFile, where, what));
-  check_rc(H5Tset_size(type.get(), H5T_VARIABLE), Fault::kFile, where, what);
+  check_rc(H5Tset_size(type.get(), width), Fault::kFile, where, what);
+  check_rc(H5Tset_strpad(type.get(), H5T_STR_NULLPAD), Fault::kFile, where, what);
   check_rc(H5Tset_cset(type.get(), H5T_CSET_UTF8), Fault::kFile, where, what);
-  std::vector<const char*> pointers;
-  for (const auto& v : values) pointers.push_back(v.c_str());
   write_attribute(object, name, type.get(), type.get(),
                   scalar ? std::vector<hsize_t>{} : std::vector<hsize_t>{values.size()},
-                  pointers.data(), where);
+                  buffer.data(), where);
 }
 
 }  // namespace
@@ -124,9 +132,16 @@ void WriterConfig::validate() const {
     check::fail(where, "action_names.size()", action_names.size(), "4 ([vx, vy, vz, width])");
   }
   for (std::size_t i = 0; i < action_names.size(); ++i) {
-    if (action_names[i].empty()) {
-      check::fail(where, "action_names[" + std::to_string(i) + "]", "\"\"", "a non-empty name");
+    const std::string& name = action_names[i];
+    if (name.empty() || name.size() > 64 || name.find('\0') != std::string::npos) {
+      check::fail(where, "action_names[" + std::to_string(i) + "]", "\"" + name + "\"",
+                  "a name of 1 to 64 bytes without NUL");
     }
+  }
+  // Attributes sit in the object header, whose messages HDF5 limits to 64 KiB.
+  if (env_args.size() > kMaxEnvArgsBytes || env_args.find('\0') != std::string::npos) {
+    check::fail(where, "env_args", std::to_string(env_args.size()) + " bytes",
+                "at most " + std::to_string(kMaxEnvArgsBytes) + " bytes of text without NUL");
   }
   if (action_min.size() != kActionDim) {
     check::fail(where, "action_min.size()", action_min.size(), "4");

@@ -19,12 +19,14 @@ def main(path):
     out = {"datasets": {}, "attrs": {}, "masks": {}}
     with h5py.File(path, "r") as f:
         data = f["data"]
+        # Strings are fixed-length: h5py gives numpy.bytes_, decoded here as a user would.
         out["attrs"] = {
-            "format": data.attrs["format"],
+            "format": data.attrs["format"].decode("utf-8"),
             "version": int(data.attrs["version"]),
             "total": int(data.attrs["total"]),
-            "env_args": data.attrs["env_args"],
-            "action_names": [str(s) for s in data.attrs["action_names"]],
+            "env_args": data.attrs["env_args"].decode("utf-8"),
+            "env_args_seed": json.loads(data.attrs["env_args"])["seed"],
+            "action_names": [s.decode("utf-8") for s in data.attrs["action_names"]],
             "action_min": [float(v) for v in data.attrs["action_min"]],
             "action_max": [float(v) for v in data.attrs["action_max"]],
         }

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 #include <hdf5.h>
 
+#include <algorithm>
 #include <cstdint>
 #include <filesystem>
 #include <functional>
@@ -64,17 +65,25 @@ inline void set_doubles_attribute(hid_t file, const std::string& object, const c
   H5Sclose(space);
 }
 
+// A fixed-length string attribute, as the writer stores them; `variable` makes it a
+// variable-length one (what h5py writes for a str), which the reader refuses.
 inline void set_string_attribute(hid_t file, const std::string& object, const char* name,
-                                 const std::string& value) {
+                                 const std::string& value, bool variable = false) {
   H5Adelete_by_name(file, object.c_str(), name, H5P_DEFAULT);
   const hid_t type = H5Tcopy(H5T_C_S1);
-  H5Tset_size(type, H5T_VARIABLE);
+  H5Tset_size(type, variable ? H5T_VARIABLE : std::max<std::size_t>(1, value.size()));
   const hid_t space = H5Screate(H5S_SCALAR);
   const hid_t attr = H5Acreate_by_name(file, object.c_str(), name, type, space, H5P_DEFAULT,
                                        H5P_DEFAULT, H5P_DEFAULT);
   ASSERT_GE(attr, 0);
   const char* p = value.c_str();
-  H5Awrite(attr, type, &p);
+  if (variable) {
+    H5Awrite(attr, type, &p);
+  } else {
+    std::string padded = value;
+    padded.resize(std::max<std::size_t>(1, value.size()), '\0');
+    H5Awrite(attr, type, padded.data());
+  }
   H5Aclose(attr);
   H5Sclose(space);
   H5Tclose(type);

@@ -60,19 +60,20 @@ std::vector<std::string> links(hid_t file, const std::string& group) {
   return names;
 }
 
-std::string read_vlen_string_attribute(hid_t file, const std::string& object, const char* name) {
+// Strings are fixed-length and NUL-padded (never in HDF5's global heap), UTF-8.
+std::string read_string_attribute(hid_t file, const std::string& object, const char* name) {
   const hid_t attr = H5Aopen_by_name(file, object.c_str(), name, H5P_DEFAULT, H5P_DEFAULT);
   const hid_t type = H5Aget_type(attr);
   EXPECT_EQ(H5Tget_class(type), H5T_STRING);
-  EXPECT_GT(H5Tis_variable_str(type), 0) << name;
+  EXPECT_EQ(H5Tis_variable_str(type), 0) << name;
   EXPECT_EQ(H5Tget_cset(type), H5T_CSET_UTF8) << name;
-  char* value = nullptr;
-  H5Aread(attr, type, &value);
-  std::string out = value;
-  H5free_memory(value);
+  EXPECT_EQ(H5Tget_strpad(type), H5T_STR_NULLPAD) << name;
+  std::string value(H5Tget_size(type), '\0');
+  H5Aread(attr, type, value.data());
+  value.resize(value.find('\0') == std::string::npos ? value.size() : value.find('\0'));
   H5Tclose(type);
   H5Aclose(attr);
-  return out;
+  return value;
 }
 
 class DatasetLayout : public ::testing::Test {
@@ -95,8 +96,8 @@ TEST_F(DatasetLayout, HasExactlyTheDocumentedGroupsDatasetsAndTypes) {
             (std::vector<std::string>{"demo_0", "demo_1", "demo_2", "demo_3", "demo_4"}));
   EXPECT_EQ(links(file, "/mask"), (std::vector<std::string>{"train", "valid"}));
 
-  EXPECT_EQ(read_vlen_string_attribute(file, "/data", "format"), "seegrasp-dataset");
-  EXPECT_EQ(read_vlen_string_attribute(file, "/data", "env_args"), config_.env_args);
+  EXPECT_EQ(read_string_attribute(file, "/data", "format"), "seegrasp-dataset");
+  EXPECT_EQ(read_string_attribute(file, "/data", "env_args"), config_.env_args);
   std::int64_t version = 0;
   std::int64_t total = 0;
   {
@@ -221,6 +222,7 @@ TEST_F(DatasetLayout, LooksTheSameFromPythonH5py) {
   EXPECT_EQ(seen["attrs"]["format"], "seegrasp-dataset");
   EXPECT_EQ(seen["attrs"]["version"], 1);
   EXPECT_EQ(seen["attrs"]["env_args"], config_.env_args);
+  EXPECT_EQ(seen["attrs"]["env_args_seed"], 7);  // json.loads reads the bytes directly
   EXPECT_EQ(seen["attrs"]["action_names"].get<std::vector<std::string>>(), config_.action_names);
   EXPECT_EQ(seen["attrs"]["action_min"].get<std::vector<double>>(), config_.action_min);
   EXPECT_EQ(seen["attrs"]["action_max"].get<std::vector<double>>(), config_.action_max);

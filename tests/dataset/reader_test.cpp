@@ -119,6 +119,16 @@ TEST_F(DatasetReader, RefusesAForeignHdf5File) {
   expect_refused(path_, {"format = \"robomimic\"", "expected \"seegrasp-dataset\""});
 }
 
+// Variable-length strings live in HDF5's global heap, where corrupt files crash libhdf5: the
+// reader refuses them before reading, with a hint for h5py users.
+TEST_F(DatasetReader, RefusesVariableLengthStrings) {
+  edit_file(path_, [](hid_t f) {
+    testing::set_string_attribute(f, "/data", "env_args", "{\"seed\": 1}", true);
+  });
+  expect_refused(path_,
+                 {"/data", "attribute env_args is a variable-length string", "numpy.bytes_"});
+}
+
 TEST_F(DatasetReader, RefusesAnotherVersion) {
   edit_file(path_, [](hid_t f) { testing::set_int_attribute(f, "/data", "version", 2); });
   expect_refused(path_, {"/data", "version = 2"});
@@ -319,6 +329,34 @@ TEST_F(DatasetReader, ChecksReportTheFirstCorruptDemoWhateverTheThreadCount) {
           << threads << " threads: " << e.what();
     }
   }
+}
+
+// Inputs on which fuzz_dataset made libhdf5 1.10.8 crash, hang or read out of bounds before the
+// reader learned to refuse them (variable-length strings, chunks larger than a fixed shape).
+// Each must now be refused with an Error, quickly.
+TEST(DatasetReaderFuzzFindings, AreRefusedCleanly) {
+  const fs::path folder = fs::path(SEEGRASP_SOURCE_DIR) / "tests/dataset/fuzz_findings";
+  int files = 0;
+  for (const auto& entry : fs::directory_iterator(folder)) {
+    if (entry.path().extension() != ".h5") continue;
+    ++files;
+    const std::string bytes = file_bytes(entry.path());
+    EXPECT_THROW(
+        {
+          const Reader reader = Reader::from_memory(bytes, entry.path().filename().string());
+          check_dataset(reader, {.threads = 1});
+        },
+        Error)
+        << entry.path();
+    EXPECT_THROW(
+        {
+          const Reader reader(entry.path());
+          check_dataset(reader, {.threads = 1});
+        },
+        Error)
+        << entry.path();
+  }
+  EXPECT_GE(files, 4);
 }
 
 TEST_F(DatasetReader, OpensTheSameDataFromMemory) {

@@ -141,6 +141,12 @@ TEST(DatasetWriter, ValidatesItsConfigNamingTheField) {
   c.compression_level = 10;
   EXPECT_NE(message(c).find("compression_level"), std::string::npos);
   c = good;
+  c.env_args = std::string(kMaxEnvArgsBytes + 1, ' ');
+  EXPECT_NE(message(c).find("env_args"), std::string::npos);
+  c = good;
+  c.action_names[3] = "";
+  EXPECT_NE(message(c).find("action_names[3]"), std::string::npos);
+  c = good;
   c.max_pending_demos = 0;
   EXPECT_NE(message(c).find("max_pending_demos"), std::string::npos);
 }

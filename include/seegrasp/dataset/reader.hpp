@@ -20,6 +20,8 @@
 //   - the image size (H, W <= max_image_side, C = 1 or 3) equal in every demo and in its target;
 //   - the storage accounts for the data: every image chunk written, contiguous data inside the
 //     file, decompressed chunks no larger than max_chunk_bytes;
+//   - strings (attributes, masks) fixed-length: variable-length strings are refused unread, as
+//     their bytes sit in HDF5's global heap, whose parser crashes on corrupt files;
 //   - total = the sum of N; mask/train and mask/valid exist, name existing demos, no demo twice;
 //   - the labels (read at open, 16 bytes a sample) finite and in [0, 1].
 // Image data and states are checked when read (a corrupt chunk throws FormatError naming the demo

@@ -39,6 +39,9 @@
 
 namespace seegrasp::dataset {
 
+// HDF5 keeps attributes in the object header, whose messages are limited to 64 KiB.
+inline constexpr std::size_t kMaxEnvArgsBytes = 60000;
+
 struct WriterConfig {
   ImageFormat image;  // every image of the dataset; height, width in [1, 4096], channels 1 or 3
 
@@ -47,7 +50,8 @@ struct WriterConfig {
   std::vector<double> action_min;  // 4 values: [vx, vy, vz] m/s (tool frame), width m
   std::vector<double> action_max;  // 4 values, each > its action_min
 
-  // JSON of the full generator configuration and seed, stored verbatim as /data attr env_args.
+  // JSON of the full generator configuration and seed, stored verbatim as /data attr env_args
+  // (a fixed-length string: at most kMaxEnvArgsBytes, no NUL).
   std::string env_args = "{}";
 
   // Fraction of the demonstrations (not samples) put in mask/valid, chosen with

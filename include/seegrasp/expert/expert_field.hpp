@@ -29,7 +29,12 @@ namespace seegrasp::expert {
 struct ExpertFieldConfig {
   double reference_radius = 0.025;  // m: the ball radius for which the numbers below hold
   double deceleration = 0.3;        // m/s^2: a in Eq. 2
-  double final_gain = 16.0;         // 1/s: k of the proportional tail, < 2 / control period
+  // 1/s: k of the proportional tail, < 2 / control period. 10 rather than a stiffer tail because
+  // it bounds how fast labels change with the pose: |d velocity / d pose| <= k and the width's
+  // slope peaks at k / (2 a close_time) where the gripper finishes closing. At k = 10 two poses
+  // 1 mm apart (at the reference radius) differ by at most 1% (velocity, range 1 m/s) and 1.7%
+  // (width) of the label range, inside issue 4's 2%; k = 16 gave 2.7% on the width.
+  double final_gain = 10.0;
   double max_speed = 0.5;           // m/s: cap on the speed far from the goal
   double close_time = 1.0;          // s: the gripper closes over this much time-to-go
 

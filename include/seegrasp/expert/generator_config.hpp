@@ -1,0 +1,134 @@
+#pragma once
+// What the demonstration generator does, as one plain configuration struct (docs/expert.md).
+//
+// A demonstration (paper §4.2): a ball of random radius rests at a random place; the camera
+// starts on one of several concentric rings around the grasp position ("annual rings of a
+// tree", §4.2.1), looking along the approach axis; the scripted expert (expert_field.hpp) drives
+// the simulated arm to the grasp pose while every tick records what the camera saw and the label.
+//
+// Frames and units: positions in the robot's base frame (z up), m; the approach axis and the
+// image-down hint are base-frame directions; velocities m/s in the camera (tool) frame; time s.
+//
+// Labels (what the network learns, paper §4.2.3), each normalised to [0, 1]:
+//   vx, vy, vz  from [-velocity_limit, +velocity_limit] m/s, camera frame;
+//   width       the normalised opening n itself (action_min 0, action_max 1): 1 = fully open at
+//               gripper_max_width, 0 = closed to the object's width w_s = 2 R. A controller maps
+//               it back to metres with w_s + n (w_max - w_s). states/command keeps metres.
+//
+// Threading: plain values.
+#include <Eigen/Core>
+#include <array>
+#include <cstdint>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "seegrasp/expert/detection_noise.hpp"
+#include "seegrasp/expert/expert_field.hpp"
+#include "seegrasp/sim/scene.hpp"
+#include "seegrasp/sim/world.hpp"
+#include "seegrasp/vision/iconic.hpp"
+
+namespace seegrasp::expert {
+
+// How the labels are made.
+enum class ExpertMode {
+  // The label is a function of the relative pose (expert_field.hpp): the same image always gets
+  // the same label. The default.
+  consistent,
+  // Eq. 2 with a fixed duration from each demonstration's start and Eq. 3 over that duration
+  // (PaperLiteralExpert). Kept for comparison: it violates "same image, same label", because two
+  // demonstrations pass the same pose at different speeds (tests/expert measures by how much).
+  paper_literal,
+};
+
+// "consistent" | "paper-literal".
+std::string_view expert_mode_name(ExpertMode mode);
+// Throws ConfigError naming `where` and the allowed names.
+ExpertMode parse_expert_mode(std::string_view name, std::string_view where);
+
+// Where demonstrations start, relative to the grasp position (where the camera sits when the ball
+// is at the gripper's reach). A start point is
+//   grasp position - height * approach_axis + r (cos(theta) u + sin(theta) v)
+// with u, v the camera's x and y at the grasp pose (the plane across the approach axis).
+// Demonstration i uses ring (i / angles) % radii.size() and angle slot i % angles, so a dataset
+// covers every ring and angle evenly; jitter and height are random.
+struct StartRingsConfig {
+  std::vector<double> radii = {0.03, 0.07, 0.11, 0.15};  // m, ring radii, each >= 0, >= 1 ring
+  int angles = 8;                 // angle slots per ring, evenly spaced over 360 deg, >= 1
+  double angle_jitter = 1.0;      // fraction of one slot, uniform in +-jitter/2, in [0, 1]
+  double radius_jitter = 0.01;    // m, uniform in +-radius_jitter (radius kept >= 0), >= 0
+  double height_min = 0.20;       // m, distance back along the approach axis, >= 0
+  double height_max = 0.35;       // m, >= height_min
+  // Throws ConfigError naming the field.
+  void validate() const;
+};
+
+// The object: a ball of uniform random radius at a uniform random position.
+struct BallSamplingConfig {
+  double radius_min = 0.025;  // m, > 0 (the paper's objects: 2.5-4.5 cm)
+  double radius_max = 0.045;  // m, >= radius_min
+  // Uniform box of ball centres (base frame, m). With on_table, only x and y are drawn and the
+  // ball rests on `table` (its z follows from the table and the radius).
+  Eigen::Vector3d position_min{0.35, -0.15, 0.0};
+  Eigen::Vector3d position_max{0.55, 0.15, 0.0};
+  bool on_table = true;
+  sim::TableConfig table;  // default: horizontal at z = 0
+  // Throws ConfigError naming the field.
+  void validate() const;
+};
+
+struct GeneratorConfig {
+  ExpertMode mode = ExpertMode::consistent;
+  ExpertFieldConfig field;             // the consistent expert (Eq. 2 / Eq. 3 as a field)
+  double paper_literal_duration = 2.0;  // s, T of the paper-literal mode, > 0
+
+  StartRingsConfig rings;
+  BallSamplingConfig ball;
+  // The camera's optical axis during the demonstration (base frame; the ball lies ahead along
+  // it at the grasp pose) and the direction that appears as "down" in the image. Up-down grasp:
+  // looking straight down, image down = base -y (the Panda's start pose).
+  Eigen::Vector3d approach_axis{0.0, 0.0, -1.0};
+  Eigen::Vector3d image_down_hint{0.0, -1.0, 0.0};
+
+  // The simulator: physics rate, solver, controller, camera (FOV, and the resolution the ball's
+  // mask is rendered at) and the target disc (which fixes the grasp distance).
+  // The world's gravity compensation must stay on: without it Bullet's velocity motors lag by a
+  // steady ~7e-3 rad/s at the Panda's load, which the expert's proportional tail turns into a
+  // standing offset of about 0.5 mm at the goal (demonstrations would end short of the target).
+  sim::WorldConfig world;
+  // The recorded images: size and channels (1 gray, 3 RGB with equal channels).
+  vision::IconicConfig image{.size = 224, .channels = 3};
+  // Detection noise (sim-to-real); DetectionNoiseConfig::none() for exact geometry.
+  DetectionNoiseConfig noise;
+
+  double velocity_limit = 0.5;      // m/s per component: the velocity labels' range, >= field.max_speed
+  double gripper_max_width = 0.10;  // m, w_max, > 2 * ball.radius_max (the paper's adjustable
+                                    // gripper; the Franka Hand's 0.08 m holds balls up to 4 cm)
+
+  // End of a demonstration: converged once the remaining displacement to the grasp pose is below
+  // goal_tolerance for goal_ticks samples in a row (so every demonstration ends with a few
+  // samples at the goal), or after max_ticks samples. Paper-literal: T plus goal_ticks samples.
+  double goal_tolerance = 0.0005;  // m, > 0
+  int goal_ticks = 5;              // >= 1
+  int max_ticks = 300;             // samples, >= goal_ticks
+
+  // Start sampling: the ball's silhouette must lie inside the image with this margin (fraction of
+  // the image side) and the inverse kinematics must succeed; otherwise the height, jitter and ball
+  // are drawn again, at most max_start_attempts times (then the configuration is refused).
+  double start_view_margin = 0.02;  // in [0, 0.25)
+  int max_start_attempts = 200;     // >= 1
+
+  // Throws ConfigError naming the field (nested fields as "GeneratorConfig.rings.height_max").
+  void validate() const;
+
+  // Label normalisation stored with the dataset: [vx, vy, vz] m/s, width fraction (see above).
+  std::array<double, 4> action_min() const;
+  std::array<double, 4> action_max() const;
+};
+
+// The configuration and seed as a JSON object (the dataset's env_args): every field above, plus
+// "seed" and "generator" = "seegrasp expert". Deterministic (same input, same bytes).
+std::string to_json(const GeneratorConfig& config, std::uint64_t seed);
+
+}  // namespace seegrasp::expert

@@ -1,0 +1,292 @@
+// `seegrasp generate`: expert demonstrations in simulation -> a seegrasp dataset (docs/expert.md,
+// docs/dataset.md). A thin shell over expert::generate_dataset: options -> GeneratorConfig, a
+// progress bar, SIGINT/SIGTERM turned into a clean stop, a summary and an optional JSON report.
+#include <sys/resource.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cmath>
+#include <csignal>
+#include <cstdio>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+
+#include "command.hpp"
+#include "seegrasp/core/atomic_file.hpp"
+#include "seegrasp/core/error.hpp"
+#include "seegrasp/core/progress.hpp"
+#include "seegrasp/expert/dataset_generation.hpp"
+#include "seegrasp/expert/generator_config.hpp"
+#if defined(SEEGRASP_HAVE_NN)
+#include "seegrasp/nn/architecture.hpp"
+#endif
+
+namespace seegrasp::cli {
+namespace {
+
+struct GenerateOptions {
+  std::filesystem::path out;
+  std::uint64_t pairs = 0;
+  std::uint64_t seed = 0;
+  std::string preset = "quick";
+  int image_size = 0;  // 0: the preset's
+  int channels = 0;    // 0: the preset's
+  double fov_deg = 70.0;
+  std::string ball_radius;  // "MIN,MAX" in m; empty: the default 0.025,0.045
+  std::string mode = "consistent";
+  bool no_noise = false;
+  int threads = 0;
+  std::filesystem::path json;
+};
+
+// The signal that asked us to stop (0: none). Lock-free atomics are safe in a signal handler.
+std::atomic<int> g_signal{0};
+std::atomic<bool> g_cancel{false};
+static_assert(std::atomic<bool>::is_always_lock_free && std::atomic<int>::is_always_lock_free);
+
+extern "C" void on_stop_signal(int signal) {
+  g_signal.store(signal);
+  g_cancel.store(true);
+}
+
+// Installs the handlers for the lifetime of the object and restores the old ones after.
+class StopSignals {
+ public:
+  StopSignals() {
+    struct sigaction action = {};
+    action.sa_handler = on_stop_signal;
+    sigemptyset(&action.sa_mask);
+    sigaction(SIGINT, &action, &old_int_);
+    sigaction(SIGTERM, &action, &old_term_);
+  }
+  ~StopSignals() {
+    sigaction(SIGINT, &old_int_, nullptr);
+    sigaction(SIGTERM, &old_term_, nullptr);
+  }
+  StopSignals(const StopSignals&) = delete;
+  StopSignals& operator=(const StopSignals&) = delete;
+
+ private:
+  struct sigaction old_int_ = {}, old_term_ = {};
+};
+
+struct Preset {
+  int size;
+  int channels;
+};
+
+// The network presets' input (include/seegrasp/nn/architecture.hpp), so that a dataset made with
+// --preset X trains the network preset X without options.
+Preset preset_image(const std::string& name) {
+  if (name != "paper" && name != "quick") {
+    throw ConfigError("--preset = \"" + name + "\": expected \"paper\" or \"quick\"");
+  }
+#if defined(SEEGRASP_HAVE_NN)
+  const nn::Architecture a = nn::Architecture::preset(name);
+  return {a.input_size, a.input_channels()};
+#else
+  return name == "paper" ? Preset{224, 3} : Preset{96, 1};
+#endif
+}
+
+// "MIN,MAX" (m) -> the two radii.
+std::pair<double, double> parse_radius_range(const std::string& text) {
+  const std::size_t comma = text.find(',');
+  auto fail = [&](const std::string& why) -> std::pair<double, double> {
+    throw ConfigError("--ball-radius = \"" + text + "\": " + why +
+                      " (expected MIN,MAX in metres, e.g. 0.025,0.045)");
+  };
+  if (comma == std::string::npos) return fail("no comma");
+  double lo = 0, hi = 0;
+  try {
+    std::size_t used_lo = 0, used_hi = 0;
+    const std::string a = text.substr(0, comma), b = text.substr(comma + 1);
+    lo = std::stod(a, &used_lo);
+    hi = std::stod(b, &used_hi);
+    if (used_lo != a.size() || used_hi != b.size()) return fail("not two numbers");
+  } catch (const std::logic_error&) {
+    return fail("not two numbers");
+  }
+  if (!(lo > 0) || !std::isfinite(hi)) return fail("radii must be finite and > 0");
+  if (hi < lo) return fail("MAX is smaller than MIN");
+  return {lo, hi};
+}
+
+expert::GeneratorConfig make_config(const GenerateOptions& o) {
+  expert::GeneratorConfig config;
+  const Preset preset = preset_image(o.preset);
+  config.image.size = o.image_size != 0 ? o.image_size : preset.size;
+  config.image.channels = o.channels != 0 ? o.channels : preset.channels;
+  if (config.image.channels != 1 && config.image.channels != 3) {
+    throw ConfigError("--channels = " + std::to_string(config.image.channels) +
+                      ": expected 1 (gray) or 3 (RGB)");
+  }
+  if (config.image.size < 8 || config.image.size > 4096) {
+    throw ConfigError("--image-size = " + std::to_string(config.image.size) +
+                      ": expected an integer in [8, 4096] px");
+  }
+  // The mask is rendered at the recorded size: no resampling between camera and iconic image.
+  config.world.camera.resolution = config.image.size;
+  if (!(std::isfinite(o.fov_deg) && o.fov_deg > 0 && o.fov_deg < 180)) {
+    std::ostringstream out;
+    out << "--fov = " << o.fov_deg << ": expected degrees in (0, 180), e.g. 70";
+    throw ConfigError(out.str());
+  }
+  config.world.camera.fov_deg = o.fov_deg;
+  if (!o.ball_radius.empty()) {
+    const auto [lo, hi] = parse_radius_range(o.ball_radius);
+    config.ball.radius_min = lo;
+    config.ball.radius_max = hi;
+    // The gripper must open wider than the largest ball; keep the default unless it cannot.
+    if (!(config.gripper_max_width > 2.0 * hi)) config.gripper_max_width = 2.0 * hi + 0.01;
+  }
+  config.mode = expert::parse_expert_mode(o.mode, "--mode");
+  if (o.no_noise) config.noise = expert::DetectionNoiseConfig::none();
+  config.validate();
+  return config;
+}
+
+// Fails before any work if the report could not be written at the end.
+void check_writable_folder(const std::filesystem::path& file, const char* option) {
+  const std::filesystem::path folder =
+      file.parent_path().empty() ? std::filesystem::path(".") : file.parent_path();
+  std::error_code ec;
+  if (!std::filesystem::is_directory(folder, ec)) {
+    throw FileError(file.string() + ": " + option + " folder " + folder.string() +
+                    " does not exist");
+  }
+  if (::access(folder.c_str(), W_OK) != 0) {
+    throw FileError(file.string() + ": " + option + " folder " + folder.string() +
+                    " is not writable");
+  }
+}
+
+long peak_rss_kib() {
+  struct rusage usage = {};
+  getrusage(RUSAGE_SELF, &usage);
+  return usage.ru_maxrss;  // KiB on Linux
+}
+
+void run_generate(const GenerateOptions& o) {
+  if (o.pairs < 1) throw ConfigError("--pairs = 0: expected at least 1 sample");
+  const expert::GeneratorConfig config = make_config(o);
+  check_writable_folder(o.out, "--out");
+  if (!o.json.empty()) check_writable_folder(o.json, "--json");
+
+  g_signal.store(0);
+  g_cancel.store(false);
+  expert::GenerationStats stats;
+  {
+    Progress progress("generate", o.pairs, "pairs");
+    expert::GenerationOptions go;
+    go.pairs = o.pairs;
+    go.seed = o.seed;
+    go.threads = o.threads;
+    go.cancel = &g_cancel;
+    go.on_progress = [&](const expert::GenerationProgress& p) {
+      progress.update(p.pairs, std::to_string(p.demos) + " demos");
+    };
+    const StopSignals signals;
+    stats = expert::generate_dataset(o.out, config, go);
+    if (!stats.cancelled) progress.finish(std::to_string(stats.demos) + " demos");
+  }
+  if (stats.cancelled) {
+    std::fprintf(stderr,
+                 "\nseegrasp generate: interrupted after %llu pairs; nothing was written to %s "
+                 "(run the command again to start over)\n",
+                 static_cast<unsigned long long>(stats.pairs), o.out.c_str());
+    std::fflush(nullptr);
+    // Die of the signal, as the shell expects (exit status 128 + signal).
+    const int signal = g_signal.load() != 0 ? g_signal.load() : SIGINT;
+    std::signal(signal, SIG_DFL);
+    std::raise(signal);
+    throw Error("interrupted");  // not reached
+  }
+
+  const long rss = peak_rss_kib();
+  std::printf(
+      "%s: %llu pairs in %llu demos (%llu..%llu samples each), %.1f s, %.0f pairs/s, %d threads\n"
+      "  image %dx%dx%d, mode %s, seed %llu, fov %.1f deg, ball radius %.3f..%.3f m\n"
+      "  start draws %llu, unconverged %llu, noisy frames %llu, labels clipped %llu, "
+      "peak RSS %.0f MiB\n",
+      o.out.c_str(), static_cast<unsigned long long>(stats.pairs),
+      static_cast<unsigned long long>(stats.demos),
+      static_cast<unsigned long long>(stats.min_samples_per_demo),
+      static_cast<unsigned long long>(stats.max_samples_per_demo), stats.seconds,
+      stats.pairs_per_s, stats.threads, config.image.size, config.image.size,
+      config.image.channels, std::string(expert::expert_mode_name(config.mode)).c_str(),
+      static_cast<unsigned long long>(o.seed), config.world.camera.fov_deg,
+      config.ball.radius_min, config.ball.radius_max,
+      static_cast<unsigned long long>(stats.start_attempts),
+      static_cast<unsigned long long>(stats.unconverged_demos),
+      static_cast<unsigned long long>(stats.noisy_frames),
+      static_cast<unsigned long long>(stats.clipped_labels), rss / 1024.0);
+
+  if (!o.json.empty()) {
+    const nlohmann::json report = {
+        {"out", o.out.string()},
+        {"pairs", stats.pairs},
+        {"pairs_requested", o.pairs},
+        {"demos", stats.demos},
+        {"seconds", stats.seconds},
+        {"pairs_per_s", stats.pairs_per_s},
+        {"threads", stats.threads},
+        {"seed", o.seed},
+        {"mode", std::string(expert::expert_mode_name(config.mode))},
+        {"image",
+         {{"size", config.image.size}, {"channels", config.image.channels}}},
+        {"fov_deg", config.world.camera.fov_deg},
+        {"ball_radius_m", {config.ball.radius_min, config.ball.radius_max}},
+        {"samples_per_demo", {{"min", stats.min_samples_per_demo},
+                              {"max", stats.max_samples_per_demo}}},
+        {"start_attempts", stats.start_attempts},
+        {"unconverged_demos", stats.unconverged_demos},
+        {"discarded_demos", stats.discarded_demos},
+        {"noisy_frames", stats.noisy_frames},
+        {"undetected_frames", stats.undetected_frames},
+        {"clipped_labels", stats.clipped_labels},
+        {"peak_rss_mib", rss / 1024.0}};
+    write_file_atomically(o.json, report.dump(2) + "\n");
+  }
+}
+
+void add_generate(CLI::App& app) {
+  auto o = std::make_shared<GenerateOptions>();
+  auto* cmd = app.add_subcommand(
+      "generate",
+      "Make expert demonstrations in simulation and write them as a dataset (HDF5, "
+      "docs/dataset.md). Ctrl-C stops cleanly: nothing is left under --out");
+  cmd->add_option("--out", o->out, "Dataset file to write (replaced atomically)")->required();
+  cmd->add_option("--pairs", o->pairs,
+                  "At least this many (image, label) samples; whole demonstrations")
+      ->required();
+  cmd->add_option("--seed", o->seed, "Seed of every random draw (default 0)");
+  cmd->add_option("--preset", o->preset,
+                  "Image format of a network preset: quick = 96 px gray, paper = 224 px RGB "
+                  "(default quick)");
+  cmd->add_option("--image-size", o->image_size,
+                  "Image side in px, overrides the preset (8..4096)");
+  cmd->add_option("--channels", o->channels, "1 (gray) or 3 (RGB), overrides the preset");
+  cmd->add_option("--fov", o->fov_deg, "Camera field of view across the image, deg (default 70)");
+  cmd->add_option("--ball-radius", o->ball_radius,
+                  "Ball radius range MIN,MAX in m (default 0.025,0.045)");
+  cmd->add_option("--mode", o->mode,
+                  "consistent (labels a function of the relative pose; default) or "
+                  "paper-literal (fixed-duration Eq. 2; violates same image -> same label)");
+  cmd->add_flag("--no-noise", o->no_noise,
+                "Exact detections: no mask jitter, finger occlusion or detector boxes");
+  cmd->add_option("--threads", o->threads,
+                  "Worker threads, each with its own simulator (default 0 = all cores)")
+      ->check(CLI::Range(0, 1024));
+  cmd->add_option("--json", o->json,
+                  "Also write a JSON report {pairs, demos, seconds, pairs_per_s, ...} here");
+  cmd->callback([o] { run_generate(*o); });
+}
+
+}  // namespace
+
+SEEGRASP_COMMAND(add_generate)
+
+}  // namespace seegrasp::cli

@@ -1,0 +1,272 @@
+#include "seegrasp/expert/demo_generator.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <numbers>
+#include <optional>
+#include <sstream>
+
+#include "seegrasp/core/error.hpp"
+#include "seegrasp/core/rng.hpp"
+#include "seegrasp/sim/camera.hpp"
+#include "seegrasp/sim/inverse_kinematics.hpp"
+#include "seegrasp/sim/panda.hpp"
+#include "seegrasp/sim/sphere_renderer.hpp"
+#include "seegrasp/vision/target_image.hpp"
+
+namespace seegrasp::expert {
+
+std::array<double, 7> pose_to_array(const Eigen::Isometry3d& pose) {
+  Eigen::Quaterniond q(pose.linear());
+  q.normalize();
+  // q and -q are the same rotation: one sign keeps the stored numbers continuous and comparable.
+  if (q.w() < 0) q.coeffs() = -q.coeffs();
+  const Eigen::Vector3d t = pose.translation();
+  return {t.x(), t.y(), t.z(), q.x(), q.y(), q.z(), q.w()};
+}
+
+namespace {
+
+sim::World make_world(const GeneratorConfig& config, const sim::RobotDescription& robot) {
+  config.validate();
+  return sim::World(robot, config.world, sim::SceneConfig{.table = config.ball.table});
+}
+
+template <std::size_t N>
+void append(std::vector<double>& out, const std::array<double, N>& values) {
+  out.insert(out.end(), values.begin(), values.end());
+}
+
+void append(std::vector<double>& out, const Eigen::Vector3d& v) {
+  out.insert(out.end(), {v.x(), v.y(), v.z()});
+}
+
+}  // namespace
+
+struct DemoGenerator::Impl {
+  GeneratorConfig config;
+  sim::World world;
+  Eigen::Matrix3d camera_rotation;  // base frame, the whole demonstration
+  cv::Mat target;                   // the fixed target image
+  cv::Mat mask;                     // scratch: the rendered ball mask
+  sim::KinematicState ik_workspace;
+  Eigen::VectorXd ik_seed = sim::panda::start_configuration();
+
+  Impl(const GeneratorConfig& c, const sim::RobotDescription& robot)
+      : config(c),
+        world(make_world(c, robot)),
+        camera_rotation(sim::camera_rotation_looking_along(c.approach_axis, c.image_down_hint)),
+        ik_workspace(world.kinematics().make_state()) {
+    vision::render_target_image(config.image, config.world.target, target);
+    // The dataset's layout stores the Panda's 7 joints (and IK starts from its start pose).
+    if (world.kinematics().dof() != static_cast<int>(dataset::kJointDim)) {
+      throw ConfigError("DemoGenerator: the robot has " + std::to_string(world.kinematics().dof()) +
+                        " joints on the camera's chain, expected " +
+                        std::to_string(dataset::kJointDim) + " (the dataset layout's Panda)");
+    }
+  }
+
+  dataset::ImageFormat format() const {
+    return {config.image.size, config.image.size, config.image.channels};
+  }
+
+  // The ball and the camera's start pose; draws from `rng` in a fixed order per attempt.
+  std::pair<DemoStart, sim::JointVector> sample_start(Rng& rng, std::uint64_t index) {
+    const StartRingsConfig& rings = config.rings;
+    const BallSamplingConfig& ball = config.ball;
+    const auto n_rings = static_cast<std::uint64_t>(rings.radii.size());
+    const auto n_angles = static_cast<std::uint64_t>(rings.angles);
+    const int ring = static_cast<int>((index / n_angles) % n_rings);
+    const double slot = static_cast<double>(index % n_angles);
+    const Eigen::Vector3d u = camera_rotation.col(0), v = camera_rotation.col(1);
+    const Eigen::Vector3d axis = camera_rotation.col(2);
+    const sim::PinholeCamera& camera = world.camera();
+    const double side = camera.resolution();
+    const double margin = config.start_view_margin * side;
+    for (int attempt = 1; attempt <= config.max_start_attempts; ++attempt) {
+      DemoStart s;
+      s.attempts = attempt;
+      s.ring = ring;
+      s.ball_radius = rng.uniform(ball.radius_min, ball.radius_max);
+      const double x = rng.uniform(ball.position_min.x(), ball.position_max.x());
+      const double y = rng.uniform(ball.position_min.y(), ball.position_max.y());
+      const double z = rng.uniform(ball.position_min.z(), ball.position_max.z());
+      s.ball_position = ball.on_table ? ball.table.ball_resting_at(x, y, s.ball_radius)
+                                      : Eigen::Vector3d(x, y, z);
+      s.ring_radius = std::max(
+          0.0, rings.radii[ring] + rng.uniform(-rings.radius_jitter, rings.radius_jitter));
+      s.angle = 2.0 * std::numbers::pi *
+                (slot + rings.angle_jitter * rng.uniform(-0.5, 0.5)) / static_cast<double>(n_angles);
+      s.height = rng.uniform(rings.height_min, rings.height_max);
+
+      const double d = sim::grasp_distance(s.ball_radius, config.world.camera.fov_deg,
+                                           config.world.target);
+      const Eigen::Vector3d grasp_position = s.ball_position - d * axis;
+      const Eigen::Vector3d start = grasp_position - s.height * axis +
+                                    s.ring_radius * (std::cos(s.angle) * u + std::sin(s.angle) * v);
+      s.camera_pose.linear() = camera_rotation;
+      s.camera_pose.translation() = start;
+      const Eigen::Vector3d ball_in_camera = s.camera_pose.inverse() * s.ball_position;
+      s.to_grasp = ball_in_camera - d * Eigen::Vector3d::UnitZ();
+
+      // The whole silhouette in view (with the margin) at the start; after that the straight
+      // approach only brings the ball closer to the image centre.
+      const sim::SphereProjection p = sim::project_sphere(camera, ball_in_camera, s.ball_radius);
+      if (p.kind != sim::SilhouetteKind::Ellipse) continue;
+      const double lo = -0.5 + margin, hi = side - 0.5 - margin;
+      if (p.bounds.x < lo || p.bounds.y < lo || p.bounds.x + p.bounds.width > hi ||
+          p.bounds.y + p.bounds.height > hi) {
+        continue;
+      }
+      const sim::IkResult ik = sim::solve_ik(world.kinematics(), world.camera_link(),
+                                             s.camera_pose, ik_seed, {}, &ik_workspace);
+      if (!ik.success) continue;
+      return {s, ik.q};
+    }
+    std::ostringstream out;
+    out << "demonstration " << index << ": no start point on ring " << ring << " (radius "
+        << rings.radii[ring] << " m) had the ball in view and the pose reachable in "
+        << config.max_start_attempts
+        << " draws: widen GeneratorConfig.rings.height_min/height_max, shrink the ring radii or "
+           "move GeneratorConfig.ball.position_min/max toward the robot";
+    throw Error(out.str());
+  }
+
+  DemoResult generate(std::uint64_t seed, std::uint64_t index) {
+    Rng rng = Rng::for_item(seed, index);
+    auto [start, q0] = sample_start(rng, index);
+    DemoResult result;
+    result.start = start;
+    const double radius = start.ball_radius;
+
+    sim::SceneConfig scene;
+    scene.table = config.ball.table;
+    scene.ball_radius = radius;
+    scene.ball = sim::BallTrajectory::fixed(start.ball_position);
+    scene.start_q = q0;
+    world.set_scene(scene);
+
+    const double object_width = 2.0 * radius;  // w_s
+    const double open_width = config.gripper_max_width;
+    const double grasp_distance = world.grasp_distance();
+    const bool literal = config.mode == ExpertMode::paper_literal;
+    const std::optional<PaperLiteralExpert> paper =
+        literal ? std::optional<PaperLiteralExpert>(
+                      PaperLiteralExpert(start.to_grasp, config.paper_literal_duration))
+                : std::nullopt;
+    auto command_at = [&](const Eigen::Vector3d& to_grasp, double t) {
+      return literal ? paper->command(t) : expert_command(config.field, to_grasp, radius);
+    };
+    // The fingers start where the expert's first command puts them: a state the label agrees with.
+    world.set_finger_width(object_width +
+                           command_at(start.to_grasp, 0.0).width_fraction * (open_width - object_width));
+    world.reset(q0, 0.0);
+    // Hold the exact start orientation, not the one IK reached to within its tolerance.
+    world.set_held_orientation(camera_rotation);
+
+    dataset::Demo& demo = result.demo;
+    const dataset::ImageFormat image = format();
+    const std::size_t bytes = image.bytes();
+    demo.ball_radius = radius;
+    demo.target_image.assign(target.data, target.data + bytes);
+    const std::size_t expected = 64;  // typical length: avoids most regrowth
+    demo.current_images.reserve(expected * bytes);
+    demo.actions.reserve(expected * dataset::kActionDim);
+
+    const double limit = config.velocity_limit;
+    const int literal_ticks =
+        static_cast<int>(std::ceil(config.paper_literal_duration / world.control_period() - 1e-9));
+    int at_goal = 0;
+    for (int k = 0; k < config.max_ticks; ++k) {
+      const Eigen::Vector3d ball_in_camera = world.ball_in_camera();
+      const Eigen::Vector3d to_grasp = ball_in_camera - grasp_distance * Eigen::Vector3d::UnitZ();
+
+      // 1. The image, rendered straight into the demonstration's buffer.
+      demo.current_images.resize((static_cast<std::size_t>(k) + 1) * bytes);
+      cv::Mat out(image.height, image.width, CV_MAKETYPE(CV_8U, image.channels),
+                  demo.current_images.data() + static_cast<std::size_t>(k) * bytes);
+      AppliedNoise applied;
+      const vision::Detection detection = render_detection(
+          world.camera(), ball_in_camera, radius, config.noise, rng, config.image, mask, out, &applied);
+      if (applied.jitter || applied.occlusion || applied.box) ++result.noisy_frames;
+      if (!detection.detected()) ++result.undetected_frames;
+
+      // 2. The label from the ground truth.
+      const double t = world.time();
+      ExpertCommand command = command_at(to_grasp, t);
+      for (int i = 0; i < 3; ++i) {
+        if (std::abs(command.velocity[i]) > limit) {
+          command.velocity[i] = std::clamp(command.velocity[i], -limit, limit);
+          ++result.clipped_labels;
+        }
+      }
+      const double n = std::clamp(command.width_fraction, 0.0, 1.0);
+      const double width = object_width + n * (open_width - object_width);
+
+      // 3. Record.
+      for (int i = 0; i < 3; ++i) {
+        const float label = static_cast<float>((command.velocity[i] + limit) / (2.0 * limit));
+        demo.actions.push_back(std::clamp(label, 0.0f, 1.0f));
+      }
+      demo.actions.push_back(static_cast<float>(n));
+      dataset::DemoStates& s = demo.states;
+      const sim::JointVector q = world.q();
+      s.joint_positions.insert(s.joint_positions.end(), q.data(), q.data() + q.size());
+      append(s.tcp_pose, pose_to_array(world.tcp_pose()));
+      append(s.camera_pose, pose_to_array(world.camera_pose()));
+      append(s.ball_position, world.ball_position());
+      append(s.command, std::array<double, 4>{command.velocity.x(), command.velocity.y(),
+                                              command.velocity.z(), width});
+      s.time.push_back(t);
+      ++demo.num_samples;
+      result.final_error = to_grasp.norm();
+
+      // The end: the goal held for goal_ticks samples (consistent), or the fixed duration plus
+      // goal_ticks samples (paper-literal).
+      if (literal) {
+        if (k + 1 >= literal_ticks + config.goal_ticks) {
+          result.converged = true;
+          break;
+        }
+      } else {
+        at_goal = to_grasp.norm() < config.goal_tolerance ? at_goal + 1 : 0;
+        if (at_goal >= config.goal_ticks) {
+          result.converged = true;
+          break;
+        }
+      }
+
+      // 4. Act.
+      world.set_finger_width(width);
+      world.step(command.velocity);
+    }
+    return result;
+  }
+};
+
+DemoGenerator::DemoGenerator(const GeneratorConfig& config, const sim::RobotDescription& robot)
+    : impl_(std::make_unique<Impl>(config, robot)) {}
+
+DemoGenerator::DemoGenerator(const GeneratorConfig& config)
+    : DemoGenerator(config, sim::panda::load()) {}
+
+DemoGenerator::~DemoGenerator() = default;
+DemoGenerator::DemoGenerator(DemoGenerator&&) noexcept = default;
+DemoGenerator& DemoGenerator::operator=(DemoGenerator&&) noexcept = default;
+
+DemoResult DemoGenerator::generate(std::uint64_t seed, std::uint64_t index) {
+  return impl_->generate(seed, index);
+}
+
+DemoStart DemoGenerator::sample_start(std::uint64_t seed, std::uint64_t index) {
+  Rng rng = Rng::for_item(seed, index);
+  return impl_->sample_start(rng, index).first;
+}
+
+const GeneratorConfig& DemoGenerator::config() const { return impl_->config; }
+dataset::ImageFormat DemoGenerator::image_format() const { return impl_->format(); }
+const cv::Mat& DemoGenerator::target_image() const { return impl_->target; }
+const sim::World& DemoGenerator::world() const { return impl_->world; }
+
+}  // namespace seegrasp::expert

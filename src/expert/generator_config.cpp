@@ -1,0 +1,220 @@
+#include "seegrasp/expert/generator_config.hpp"
+
+#include <cmath>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "seegrasp/core/check.hpp"
+#include "seegrasp/core/error.hpp"
+
+namespace seegrasp::expert {
+
+std::string_view expert_mode_name(ExpertMode mode) {
+  return mode == ExpertMode::consistent ? "consistent" : "paper-literal";
+}
+
+ExpertMode parse_expert_mode(std::string_view name, std::string_view where) {
+  if (name == "consistent") return ExpertMode::consistent;
+  if (name == "paper-literal") return ExpertMode::paper_literal;
+  std::ostringstream out;
+  out << where << " = \"" << name << "\": expected \"consistent\" or \"paper-literal\"";
+  throw ConfigError(out.str());
+}
+
+namespace {
+
+void check_vector(std::string_view where, std::string_view field, const Eigen::Vector3d& v) {
+  if (!v.allFinite()) {
+    std::ostringstream value;
+    value << "(" << v.transpose() << ")";
+    check::fail(where, field, value.str(), "finite coordinates");
+  }
+}
+
+void check_direction(std::string_view where, std::string_view field, const Eigen::Vector3d& v) {
+  check_vector(where, field, v);
+  if (v.norm() < 1e-9) check::fail(where, field, "(0 0 0)", "a non-zero direction");
+}
+
+// Re-throws a nested struct's ConfigError with the enclosing path in front, so the message names
+// "GeneratorConfig.world.camera.fov_deg" rather than "CameraConfig.fov_deg".
+template <typename F>
+void nested(std::string_view path, F&& validate) {
+  try {
+    validate();
+  } catch (const ConfigError& e) {
+    throw ConfigError(std::string(path) + ": " + e.what());
+  }
+}
+
+}  // namespace
+
+void StartRingsConfig::validate() const {
+  constexpr const char* where = "StartRingsConfig";
+  if (radii.empty()) check::fail(where, "radii", "[]", "at least one ring radius (m)");
+  for (std::size_t i = 0; i < radii.size(); ++i) {
+    check::non_negative(where, "radii[" + std::to_string(i) + "]", radii[i]);
+  }
+  if (angles < 1) check::fail(where, "angles", angles, "an integer >= 1");
+  check::in_range(where, "angle_jitter", angle_jitter, 0.0, 1.0);
+  check::non_negative(where, "radius_jitter", radius_jitter);
+  check::non_negative(where, "height_min", height_min);
+  check::finite(where, "height_max", height_max);
+  if (height_max < height_min) {
+    check::fail(where, "height_max", height_max, ">= height_min = " + std::to_string(height_min));
+  }
+}
+
+void BallSamplingConfig::validate() const {
+  constexpr const char* where = "BallSamplingConfig";
+  check::positive(where, "radius_min", radius_min);
+  check::positive(where, "radius_max", radius_max);
+  if (radius_max < radius_min) {
+    check::fail(where, "radius_max", radius_max,
+                ">= radius_min = " + std::to_string(radius_min) + " m");
+  }
+  check_vector(where, "position_min", position_min);
+  check_vector(where, "position_max", position_max);
+  const int dims = on_table ? 2 : 3;
+  for (int k = 0; k < dims; ++k) {
+    if (position_max[k] < position_min[k]) {
+      check::fail(where, std::string("position_max.") + "xyz"[k], position_max[k],
+                  ">= position_min." + std::string(1, "xyz"[k]) + " = " +
+                      std::to_string(position_min[k]) + " m");
+    }
+  }
+  nested("BallSamplingConfig.table", [&] { table.validate(); });
+}
+
+void GeneratorConfig::validate() const {
+  constexpr const char* where = "GeneratorConfig";
+  nested("GeneratorConfig.field", [&] { field.validate(); });
+  check::positive(where, "paper_literal_duration", paper_literal_duration);
+  nested("GeneratorConfig.rings", [&] { rings.validate(); });
+  nested("GeneratorConfig.ball", [&] { ball.validate(); });
+  check_direction(where, "approach_axis", approach_axis);
+  check_direction(where, "image_down_hint", image_down_hint);
+  if (approach_axis.normalized().cross(image_down_hint.normalized()).norm() < 1e-6) {
+    check::fail(where, "image_down_hint", "parallel to approach_axis",
+                "a direction across the approach axis");
+  }
+  nested("GeneratorConfig.world", [&] { world.validate(); });
+  nested("GeneratorConfig.image", [&] { image.validate(); });
+  nested("GeneratorConfig.noise", [&] { noise.validate(); });
+  check::positive(where, "velocity_limit", velocity_limit);
+  // Every velocity component of the field is at most its speed, which is at most max_speed: a
+  // limit below it would clip labels of the consistent expert.
+  if (velocity_limit < field.max_speed) {
+    check::fail(where, "velocity_limit", velocity_limit,
+                ">= field.max_speed = " + std::to_string(field.max_speed) + " m/s");
+  }
+  check::positive(where, "gripper_max_width", gripper_max_width);
+  if (!(gripper_max_width > 2.0 * ball.radius_max)) {
+    check::fail(where, "gripper_max_width", gripper_max_width,
+                "> 2 * ball.radius_max = " + std::to_string(2.0 * ball.radius_max) +
+                    " m (the gripper must open wider than the largest ball)");
+  }
+  check::positive(where, "goal_tolerance", goal_tolerance);
+  if (goal_ticks < 1) check::fail(where, "goal_ticks", goal_ticks, "an integer >= 1");
+  if (max_ticks < goal_ticks) {
+    check::fail(where, "max_ticks", max_ticks, ">= goal_ticks = " + std::to_string(goal_ticks));
+  }
+  if (!(std::isfinite(start_view_margin) && start_view_margin >= 0 && start_view_margin < 0.25)) {
+    check::fail(where, "start_view_margin", start_view_margin, "a fraction in [0, 0.25)");
+  }
+  if (max_start_attempts < 1) {
+    check::fail(where, "max_start_attempts", max_start_attempts, "an integer >= 1");
+  }
+}
+
+std::array<double, 4> GeneratorConfig::action_min() const {
+  return {-velocity_limit, -velocity_limit, -velocity_limit, 0.0};
+}
+
+std::array<double, 4> GeneratorConfig::action_max() const {
+  return {velocity_limit, velocity_limit, velocity_limit, 1.0};
+}
+
+namespace {
+
+nlohmann::json vec(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
+
+}  // namespace
+
+std::string to_json(const GeneratorConfig& c, std::uint64_t seed) {
+  using nlohmann::json;
+  // nlohmann's default object is sorted by key, so the text is deterministic.
+  json out;
+  out["generator"] = "seegrasp expert";
+  out["seed"] = seed;
+  out["mode"] = std::string(expert_mode_name(c.mode));
+  out["field"] = {{"reference_radius_m", c.field.reference_radius},
+                  {"deceleration_m_s2", c.field.deceleration},
+                  {"final_gain_1_s", c.field.final_gain},
+                  {"max_speed_m_s", c.field.max_speed},
+                  {"close_time_s", c.field.close_time}};
+  out["paper_literal_duration_s"] = c.paper_literal_duration;
+  out["rings"] = {{"radii_m", c.rings.radii},
+                  {"angles", c.rings.angles},
+                  {"angle_jitter", c.rings.angle_jitter},
+                  {"radius_jitter_m", c.rings.radius_jitter},
+                  {"height_min_m", c.rings.height_min},
+                  {"height_max_m", c.rings.height_max}};
+  out["ball"] = {{"radius_min_m", c.ball.radius_min},
+                 {"radius_max_m", c.ball.radius_max},
+                 {"position_min_m", vec(c.ball.position_min)},
+                 {"position_max_m", vec(c.ball.position_max)},
+                 {"on_table", c.ball.on_table},
+                 {"table",
+                  {{"pivot_m", vec(c.ball.table.pivot)},
+                   {"tilt_deg", c.ball.table.tilt_deg},
+                   {"tilt_azimuth_deg", c.ball.table.tilt_azimuth_deg}}}};
+  out["approach_axis"] = vec(c.approach_axis);
+  out["image_down_hint"] = vec(c.image_down_hint);
+  const sim::WorldConfig& w = c.world;
+  out["world"] = {{"camera_link", w.camera_link},
+                  {"tcp_link", w.tcp_link},
+                  {"finger_joint", w.finger_joint},
+                  {"physics_rate_hz", w.physics_rate_hz},
+                  {"substeps_per_tick", w.substeps_per_tick},
+                  {"control_period_s", w.substeps_per_tick / w.physics_rate_hz},
+                  {"solver_iterations", w.solver_iterations},
+                  {"gravity_m_s2", w.gravity},
+                  {"gravity_compensation", w.gravity_compensation},
+                  {"camera", {{"fov_deg", w.camera.fov_deg}, {"resolution_px", w.camera.resolution}}},
+                  {"controller",
+                   {{"singular_value_threshold", w.controller.singular_value_threshold},
+                    {"max_damping", w.controller.max_damping},
+                    {"velocity_limit_scale", w.controller.velocity_limit_scale},
+                    {"position_margin", w.controller.position_margin},
+                    {"orientation_gain", w.controller.orientation_gain}}},
+                  {"target", {{"radius_fraction", w.target.radius_fraction}}}};
+  out["image"] = {{"size_px", c.image.size},
+                  {"channels", c.image.channels},
+                  {"min_radius_px", c.image.min_radius_px}};
+  out["noise"] = {{"jitter_probability", c.noise.jitter_probability},
+                  {"jitter_centre", c.noise.jitter_centre},
+                  {"jitter_radius", c.noise.jitter_radius},
+                  {"occlusion_probability", c.noise.occlusion_probability},
+                  {"occlusion_max_fraction", c.noise.occlusion_max_fraction},
+                  {"box_probability", c.noise.box_probability},
+                  {"box_jitter", c.noise.box_jitter}};
+  const auto lo = c.action_min(), hi = c.action_max();
+  out["labels"] = {
+      {"names", {"vx", "vy", "vz", "width"}},
+      {"action_min", lo},
+      {"action_max", hi},
+      {"velocity_limit_m_s", c.velocity_limit},
+      {"width",
+       "normalised opening n: 1 = open at gripper_max_width, 0 = closed to the object width "
+       "2 * ball_radius; width_m = 2 R + n (gripper_max_width - 2 R)"}};
+  out["gripper_max_width_m"] = c.gripper_max_width;
+  out["goal_tolerance_m"] = c.goal_tolerance;
+  out["goal_ticks"] = c.goal_ticks;
+  out["max_ticks"] = c.max_ticks;
+  out["start_view_margin"] = c.start_view_margin;
+  out["max_start_attempts"] = c.max_start_attempts;
+  return out.dump();
+}
+
+}  // namespace seegrasp::expert

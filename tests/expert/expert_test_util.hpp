@@ -1,0 +1,78 @@
+#pragma once
+// Shared helpers of the expert tests: small, fast generator configurations, the Panda loaded once,
+// scratch paths, and the relative pose recomputed from a sample's recorded states (independently
+// of the generator's own code path).
+#include <unistd.h>
+
+#include <Eigen/Geometry>
+#include <filesystem>
+#include <string>
+
+#include "seegrasp/expert/generator_config.hpp"
+#include "seegrasp/sim/camera.hpp"
+#include "seegrasp/sim/panda.hpp"
+#include "seegrasp/sim/robot_description.hpp"
+
+namespace seegrasp::expert::test {
+
+inline const sim::RobotDescription& panda() {
+  static const sim::RobotDescription robot = sim::panda::load();
+  return robot;
+}
+
+// 64 px gray, exact detections: what the geometry tests need, and fast.
+inline GeneratorConfig small_config() {
+  GeneratorConfig c;
+  c.image = {.size = 64, .channels = 1};
+  c.world.camera.resolution = 64;
+  c.noise = DetectionNoiseConfig::none();
+  return c;
+}
+
+// Every start straight above the grasp position at a random height: all demonstrations travel the
+// same line, so samples of different demonstrations share relative poses all along the approach
+// (not only at the goal), which is what the label-invariant test needs.
+inline GeneratorConfig vertical_config() {
+  GeneratorConfig c = small_config();
+  c.rings.radii = {0.0};
+  c.rings.angles = 1;
+  c.rings.angle_jitter = 0.0;
+  c.rings.radius_jitter = 0.0;
+  c.rings.height_min = 0.05;
+  c.rings.height_max = 0.30;
+  return c;
+}
+
+// A scratch file name unique to this process and test.
+inline std::filesystem::path scratch_path(const std::string& name) {
+  const std::filesystem::path dir = std::filesystem::temp_directory_path() /
+                                    ("seegrasp_expert_test_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  return dir / name;
+}
+
+inline void remove_scratch() {
+  std::error_code ec;
+  std::filesystem::remove_all(std::filesystem::temp_directory_path() /
+                                  ("seegrasp_expert_test_" + std::to_string(::getpid())),
+                              ec);
+}
+
+// [x, y, z, qx, qy, qz, qw] -> pose.
+inline Eigen::Isometry3d pose_from(const double* p) {
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+  pose.linear() = Eigen::Quaterniond(p[6], p[3], p[4], p[5]).normalized().toRotationMatrix();
+  pose.translation() = Eigen::Vector3d(p[0], p[1], p[2]);
+  return pose;
+}
+
+// The displacement from the camera to its grasp position (camera frame, m) of a recorded sample.
+inline Eigen::Vector3d to_grasp_from_states(const GeneratorConfig& c, const double* camera_pose,
+                                            const double* ball_position, double radius) {
+  const Eigen::Vector3d ball(ball_position[0], ball_position[1], ball_position[2]);
+  const Eigen::Vector3d in_camera = pose_from(camera_pose).inverse() * ball;
+  const double d = sim::grasp_distance(radius, c.world.camera.fov_deg, c.world.target);
+  return in_camera - d * Eigen::Vector3d::UnitZ();
+}
+
+}  // namespace seegrasp::expert::test

@@ -14,3 +14,7 @@ if(TARGET seegrasp)
   add_dependencies(train_kill_resume_test seegrasp)
   target_compile_definitions(train_kill_resume_test PRIVATE SEEGRASP_CLI="$<TARGET_FILE:seegrasp>")
 endif()
+# tools/convert_torchvision_alexnet.py into the trainer's --init (skipped without torch). Importing
+# torch dominates its time (15 s on a busy 2-core machine): `ctest -LE torch` leaves it out.
+seegrasp_add_test(train_convert_init_test SOURCES convert_init_test.cpp LIBS seegrasp::train
+  LABELS torch)

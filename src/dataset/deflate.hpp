@@ -14,6 +14,10 @@ namespace seegrasp::dataset::detail {
 void deflate_append(const std::uint8_t* src, std::size_t size, int level, bool run_length,
                     std::vector<std::uint8_t>& out);
 
+// Adler-32 of data[0, size) continuing from `adler` (1 to start), as zlib's adler32() computes
+// it; vectorised with AVX2 where the CPU has it.
+std::uint32_t adler32_of(const std::uint8_t* data, std::size_t size, std::uint32_t adler = 1);
+
 // Inflates a zlib stream that must decode to exactly `dst_size` bytes (Adler-32 checked).
 // Returns an empty string on success, otherwise what is wrong ("zlib: incorrect data check",
 // "decodes to more than 3072 bytes", ...). Never writes past dst[dst_size).

@@ -2,6 +2,11 @@ if(NOT TARGET seegrasp::dataset)
   return()
 endif()
 
+# The internal zlib wrapper, compiled in directly (it is not part of the public API).
+seegrasp_add_test(dataset_deflate_test
+  SOURCES deflate_test.cpp ${PROJECT_SOURCE_DIR}/src/dataset/deflate.cpp
+  LIBS seegrasp::core ZLIB::ZLIB)
+target_include_directories(dataset_deflate_test PRIVATE ${PROJECT_SOURCE_DIR}/src/dataset)
 seegrasp_add_test(dataset_writer_test
   SOURCES writer_test.cpp
   LIBS seegrasp::dataset Threads::Threads)

@@ -36,10 +36,9 @@ void BM_GeneratorTick(benchmark::State& state) {
     benchmark::DoNotOptimize(r.demo.actions.data());
   }
   state.SetItemsProcessed(static_cast<std::int64_t>(samples));
-  // (samples / 1000) per second, inverted: milliseconds per sample.
-  state.counters["ms_per_tick"] =
-      benchmark::Counter(static_cast<double>(samples) / 1e3,
-                         benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  // Samples per second, inverted: the wall time of one tick.
+  state.counters["time_per_tick"] = benchmark::Counter(
+      static_cast<double>(samples), benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
   state.counters["samples_per_demo"] =
       static_cast<double>(samples) / static_cast<double>(state.iterations());
 }

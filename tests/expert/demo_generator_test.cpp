@@ -132,9 +132,11 @@ TEST_F(Rollouts, PositionFollowsTheQuadraticOfEq2) {
     }
     const double slope = (n * sts - st * ss) / (n * stt - st * st);
     const double intercept = (ss - slope * st) / n;
-    EXPECT_NEAR(-slope, expected, 0.08 * expected);
+    // Measured: within 3% (each tick holds its command, so the arm runs slightly ahead of the
+    // continuous curve), residuals below 1e-3 sqrt(m).
+    EXPECT_NEAR(-slope, expected, 0.05 * expected);
     for (std::size_t i = 0; i < t.size(); ++i) {
-      EXPECT_NEAR(s[i], intercept + slope * t[i], 0.01) << "t = " << t[i];
+      EXPECT_NEAR(s[i], intercept + slope * t[i], 3e-3) << "t = " << t[i];
     }
     ++checked;
   }
@@ -171,13 +173,15 @@ TEST_F(Rollouts, WidthClosesLinearlyInTimeToTheObjectWidth) {
     const double slope = (n * stw - st * sw) / (n * stt - st * st);
     const double intercept = (sw - slope * st) / n;
     const double expected = c.field.reference_radius / d.ball_radius / c.field.close_time;
-    EXPECT_NEAR(-slope, expected, 0.1 * expected) << "radius " << d.ball_radius;
+    // Measured: 2-4% faster than the continuous rate (the sampled loop runs slightly ahead near the
+    // end of closing), residuals below 0.005.
+    EXPECT_NEAR(-slope, expected, 0.06 * expected) << "radius " << d.ball_radius;
     for (std::size_t i = 0; i < t.size(); ++i) {
-      EXPECT_NEAR(w[i], intercept + slope * t[i], 0.03) << "t = " << t[i];
+      EXPECT_NEAR(w[i], intercept + slope * t[i], 0.01) << "t = " << t[i];
     }
     ++checked;
   }
-  EXPECT_GE(checked, 2);
+  EXPECT_GE(checked, 6);
 }
 
 TEST_F(Rollouts, SampleKIsWhatTheCameraSawAfterTheStepOfTickKMinus1) {

@@ -27,16 +27,19 @@
 namespace seegrasp::expert {
 
 struct ExpertFieldConfig {
+  // The defaults (tuned for the generator, docs/expert.md) keep two limits at once:
+  //   - labels change slowly with the pose: |d velocity / d pose| <= k everywhere, and the width
+  //     label's slope peaks at k / (2 a close_time) where the gripper finishes closing; with
+  //     k = 8, a = 0.4, close_time = 0.6 two poses 1 mm apart (at the reference radius) differ
+  //     by at most 0.8% (velocity, range 1 m/s) and 1.7% (width) of the label range, inside
+  //     issue 4's 2% (the first defaults, k = 16, a = 0.3, close_time = 1, gave 2.7% on the width);
+  //   - the gripper starts closing at a = 0.4 * (2 / k + close_time)^2 / 2 = 0.144 m (reference
+  //     radius), so demonstrations from the default rings mostly start fully open (Eq. 3 from w_max).
   double reference_radius = 0.025;  // m: the ball radius for which the numbers below hold
-  double deceleration = 0.3;        // m/s^2: a in Eq. 2
-  // 1/s: k of the proportional tail, < 2 / control period. 10 rather than a stiffer tail because
-  // it bounds how fast labels change with the pose: |d velocity / d pose| <= k and the width's
-  // slope peaks at k / (2 a close_time) where the gripper finishes closing. At k = 10 two poses
-  // 1 mm apart (at the reference radius) differ by at most 1% (velocity, range 1 m/s) and 1.7%
-  // (width) of the label range, inside issue 4's 2%; k = 16 gave 2.7% on the width.
-  double final_gain = 10.0;
+  double deceleration = 0.4;        // m/s^2: a in Eq. 2
+  double final_gain = 8.0;          // 1/s: k of the proportional tail, < 2 / control period
   double max_speed = 0.5;           // m/s: cap on the speed far from the goal
-  double close_time = 1.0;          // s: the gripper closes over this much time-to-go
+  double close_time = 0.6;          // s: the gripper closes over this much time-to-go
 
   // Throws ConfigError naming the field.
   void validate() const;

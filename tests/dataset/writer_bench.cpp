@@ -26,6 +26,15 @@ using namespace seegrasp::dataset;
 
 namespace {
 
+// User + system CPU seconds of this process so far: on a shared machine, pairs per CPU-second
+// says what the writer costs even when the wall-clock rate is depressed by other load.
+double cpu_seconds() {
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  return static_cast<double>(usage.ru_utime.tv_sec + usage.ru_stime.tv_sec) +
+         1e-6 * static_cast<double>(usage.ru_utime.tv_usec + usage.ru_stime.tv_usec);
+}
+
 double peak_rss_mb() {
   rusage usage{};
   getrusage(RUSAGE_SELF, &usage);
@@ -111,6 +120,7 @@ int main(int argc, char** argv) {
   config.compression_threads = compression_threads;
 
   const auto start = std::chrono::steady_clock::now();
+  const double cpu_start = cpu_seconds();
   {
     Writer writer(out, config);
     std::atomic<std::size_t> next{0};
@@ -141,13 +151,15 @@ int main(int argc, char** argv) {
   }
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const double cpu = cpu_seconds() - cpu_start;
   const double mb = static_cast<double>(std::filesystem::file_size(out)) / 1e6;
   std::printf(
       "write %dx%dx%d: %ld pairs in %zu demos, %.2f s, %.0f pairs/s, file %.1f MB "
       "(%.0f bytes/pair), level %d%s, %d producers, %d compression threads, "
-      "peak RSS %.0f MB (%.0f MB before writing)\n",
+      "peak RSS %.0f MB (%.0f MB before writing); CPU %.2f s = %.0f pairs per CPU-second\n",
       size, size, channels, pairs, demos, seconds, pairs / seconds, mb, mb * 1e6 / pairs, level,
-      rle ? " RLE" : "", producers, compression_threads, peak_rss_mb(), rss_before);
+      rle ? " RLE" : "", producers, compression_threads, peak_rss_mb(), rss_before, cpu,
+      pairs / cpu);
 
   if (read) {
     const Reader reader(out);
@@ -160,6 +172,7 @@ int main(int argc, char** argv) {
     for (std::uint64_t k = order.size(); k > 1; --k)
       std::swap(order[k - 1], order[shuffle.below(k)]);
     const auto t0 = std::chrono::steady_clock::now();
+    const double cpu0 = cpu_seconds();
     std::atomic<std::size_t> next_batch{0};
     constexpr std::size_t kBatch = 256;
     std::vector<std::thread> threads;
@@ -179,8 +192,11 @@ int main(int argc, char** argv) {
     }
     for (auto& t : threads) t.join();
     const double rs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    std::printf("read shuffled, %d threads: %.0f samples/s, peak RSS %.0f MB\n", producers,
-                order.size() / rs, peak_rss_mb());
+    const double rcpu = cpu_seconds() - cpu0;
+    std::printf(
+        "read shuffled, %d threads: %.0f samples/s, %.0f samples per CPU-second, peak RSS "
+        "%.0f MB\n",
+        producers, order.size() / rs, order.size() / rcpu, peak_rss_mb());
   }
   std::filesystem::remove(out);
   return 0;

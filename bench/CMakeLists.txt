@@ -15,3 +15,8 @@ if(TARGET seegrasp::sim)
   add_executable(sim_benchmark sim_benchmark.cpp)
   target_link_libraries(sim_benchmark PRIVATE seegrasp::sim benchmark::benchmark)
 endif()
+
+if(TARGET seegrasp::expert)
+  add_executable(expert_benchmark expert_benchmark.cpp)
+  target_link_libraries(expert_benchmark PRIVATE seegrasp::expert benchmark::benchmark)
+endif()

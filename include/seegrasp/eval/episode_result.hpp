@@ -1,0 +1,94 @@
+#pragma once
+// What one closed-loop episode did: its draw, its outcome, the metrics (docs/evaluation.md) and
+// the 25 Hz trace behind the figures.
+//
+// Frames: positions in the base frame; velocities of the command in the tool (camera) frame;
+// errors in the camera frame at that tick. Units: m, m/s, m/s^2, m/s^3, s. Non-applicable values
+// are NaN (written as null in JSON).
+// Threading: plain values.
+#include <Eigen/Core>
+#include <cstdint>
+#include <limits>
+#include <vector>
+
+#include "seegrasp/control/command.hpp"
+#include "seegrasp/eval/metrics.hpp"
+
+namespace seegrasp::eval {
+
+inline constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+// m: "arrived" for the synergy statistics: beyond every controller's stopping distance (2-5 mm)
+// and the success tolerance (R / 4 <= 11 mm).
+inline constexpr double kSynergyNearDistance = 0.02;
+
+// One control tick (the frame is captured at `time`, then the command runs for one period).
+struct TickRecord {
+  double time = 0.0;                                       // s since the episode's start
+  Eigen::Vector3d command = Eigen::Vector3d::Zero();       // m/s, tool frame: Controller output
+  Eigen::Vector3d sent_mean = Eigen::Vector3d::Zero();     // m/s, base frame: mean 1 kHz output
+  double width = 0.0;                                      // m, commanded gripper width
+  control::Status status = control::Status::NoTarget;
+  bool detected = false;                                   // the mask had the ball
+  Eigen::Vector3d camera_position = Eigen::Vector3d::Zero();  // m, base frame
+  Eigen::Vector3d grasp_point = Eigen::Vector3d::Zero();      // m, base frame
+  Eigen::Vector3d ball_position = Eigen::Vector3d::Zero();    // m, base frame
+  Eigen::Vector3d error = Eigen::Vector3d::Zero();  // m, camera frame: ball centre - grasp point
+};
+
+// How an episode ended.
+enum class Outcome : std::uint8_t {
+  grasped,             // the success rule held (success_criteria.hpp)
+  table_collision,     // the grasp held but the fingertips were in the table
+  converged_off_target,  // converged and closed with the ball outside the tolerance
+  lost_target,         // no detection for SuccessCriteria::lost_target_s
+  timeout,             // max_time_s ran out (precision mode: no standstill in time)
+  standstill,          // precision mode: the arm came to rest; success says where
+  start_failed,        // the start pose could not be reached (IK); not run
+};
+const char* to_string(Outcome outcome);
+
+struct EpisodeResult {
+  std::uint64_t index = 0;
+  // ---- the draw ----
+  double ball_radius = 0.0;       // m
+  double object_width = 0.0;      // m, w_s = 2 R
+  double grasp_distance = 0.0;    // m, camera to ball centre at the grasp (the stopping distance)
+  int ring = 0;
+  double start_distance = 0.0;    // m, |camera - its grasp pose| at the start
+  Eigen::Vector3d ball_start = Eigen::Vector3d::Zero();  // m, base frame
+  double tilt_azimuth_deg = kNaN;  // deg, the table's lean direction (tilt > 0)
+
+  // ---- outcome ----
+  bool success = false;
+  Outcome outcome = Outcome::timeout;
+  double duration_s = 0.0;           // s simulated
+  double time_to_converge_s = kNaN;  // s, first Converged status
+  double time_to_grasp_s = kNaN;     // s, first tick of the held grasp (success only)
+  double final_error = kNaN;         // m, |ball centre - grasp point| at the end
+  Eigen::Vector3d final_error_camera = Eigen::Vector3d::Constant(kNaN);  // m, camera frame
+  double final_width = kNaN;         // m, commanded at the end
+  double table_clearance = kNaN;     // m, fingertips above the table at the grasp (table only)
+  bool standstill = false;           // precision mode: the arm came to rest
+
+  // ---- the paper's metrics at the policy's last evaluation (convergence or standstill) ----
+  double gamma = kNaN;   // m/s, Eq. 5 on the policy's de-normalised output
+  double ew = kNaN;      // Eq. 6, normalised, signed (Table 1)
+  // ---- synergy (Eq. 7) ----
+  double synergy_rank_correlation = kNaN;  // Spearman(s, distance): < 0 = grows as d shrinks
+  // Largest s while farther than kSynergyNearDistance from the grasp pose (before arrival: the
+  // sequential baseline's is 0 there), and the mean s closer than that.
+  double synergy_max_far = kNaN;
+  double synergy_mean_near = kNaN;
+  // ---- motion ----
+  double path_length = 0.0;          // m, camera path
+  double peak_accel_command = 0.0;   // m/s^2, of the 1 kHz base-frame output
+  double peak_jerk_command = 0.0;    // m/s^3, of the 1 kHz base-frame output
+  double peak_speed_command = 0.0;   // m/s, of the 1 kHz base-frame output
+  double peak_accel_arm = 0.0;       // m/s^2, of the simulated camera, from 25 Hz positions
+  double peak_jerk_arm = 0.0;        // m/s^3, of the simulated camera, from 25 Hz positions
+
+  std::vector<TickRecord> ticks;       // the 25 Hz trace (kept when asked: EpisodeOptions)
+  std::vector<SynergySample> synergy;  // the synergy curve (always kept: a few kB)
+};
+
+}  // namespace seegrasp::eval

@@ -1,0 +1,90 @@
+#pragma once
+// One closed-loop episode, driven exactly as an integrator drives a robot through the public
+// controller API (docs/integration.md), with the simulated Panda as the robot:
+//
+//   every 25 Hz tick (one World::step):
+//     camera: World::render_ball_mask -> control::Observation::from_mask (Coverage: the
+//             simulator's anti-aliased mask)
+//     network thread: Controller::tick(observation, period) -> Command (tool frame)
+//     1 kHz loop: 40 x CommandFilter::update(latest command, base_R_camera, 1 ms) -> base-frame
+//             velocity; the fingers follow the command's width (set kinematically)
+//     arm:    the base-frame velocities of the tick, averaged, rotated into the tool frame and
+//             held for the tick by World::step (see the TODO below)
+//
+// The command reaches the 1 kHz loop EvalConfig::latency_s after its frame (0: at once).
+//
+// TODO(lead: World per-substep stepping): World::step holds one tool velocity for a whole tick
+// (10 physics substeps). Until the world can step one substep with a base-frame velocity, the
+// arm gets the mean of the tick's 40 filter outputs: the same displacement over the tick as the
+// 1 kHz signal (to the arm's tracking), but the within-tick profile is flattened. The filter's
+// own output (what a Franka would receive) is measured exactly: peak_*_command.
+//
+// Starts: expert::DemoGenerator::sample_start on start_stream_seed(config.seed), episode `index`
+// (its ring and angle slot follow from the index); the joint configuration is solved with the
+// same IK call and seed the generator uses. Everything else drawn per episode (tilt azimuth,
+// motion direction) comes from Rng::for_item of another fixed mix of the seed. An episode's
+// result therefore depends on (config, index) only, not on the thread or the episodes before.
+//
+// Threading: a runner owns its World and sampler: one per thread.
+#include <cstdint>
+#include <memory>
+#include <opencv2/core.hpp>
+
+#include "seegrasp/control/command.hpp"
+#include "seegrasp/control/controller.hpp"
+#include "seegrasp/eval/episode_result.hpp"
+#include "seegrasp/eval/eval_config.hpp"
+#include "seegrasp/nn/model.hpp"
+#include "seegrasp/sim/robot_description.hpp"
+#include "seegrasp/sim/world.hpp"
+
+namespace seegrasp::eval {
+
+// What a TickObserver sees after each tick's command was computed (before the arm moved).
+struct TickView {
+  const sim::World& world;
+  const control::Controller& controller;
+  const control::Command& command;
+  const cv::Mat& mask;           // the camera's mask this tick (resolution^2, CV_8UC1)
+  const EpisodeResult& episode;  // the draw and the trace so far
+};
+
+class TickObserver {
+ public:
+  virtual ~TickObserver() = default;
+  virtual void on_tick(const TickView& view) = 0;
+};
+
+struct EpisodeOptions {
+  bool keep_trace = false;            // fill EpisodeResult::ticks and ::synergy
+  TickObserver* observer = nullptr;   // called every tick (e.g. the video writer)
+};
+
+class EpisodeRunner {
+ public:
+  // Validates `config`, builds the sampler and the world. `model`: the policy's weights loaded
+  // once (nn::load_model(config.model)), used to read the network's own output at the end of an
+  // episode for gamma and e_w; required for ControllerKind::policy, ignored otherwise (the
+  // Controller itself is made with Controller::load(config.model) per episode, as an integrator
+  // makes one per object width). Throws ConfigError, FileError, FormatError.
+  EpisodeRunner(const EvalConfig& config, const sim::RobotDescription& robot,
+                std::shared_ptr<const nn::Model> model = nullptr);
+  ~EpisodeRunner();
+  EpisodeRunner(EpisodeRunner&&) noexcept;
+  EpisodeRunner& operator=(EpisodeRunner&&) noexcept;
+
+  // Runs episode `index`. Never throws for what happens in the loop (that is the outcome);
+  // throws Error if the sampler finds no start (a configuration that cannot work), FileError or
+  // FormatError if the model cannot be loaded.
+  EpisodeResult run(std::uint64_t index, const EpisodeOptions& options = {});
+
+  const EvalConfig& config() const;
+  // The iconic input the controllers take (size, channels).
+  vision::IconicConfig input() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace seegrasp::eval

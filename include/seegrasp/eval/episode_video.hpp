@@ -1,0 +1,30 @@
+#pragma once
+// An MP4 of one episode at 25 frames per second, one frame per control tick:
+//
+//   +---------------------------+--------------+
+//   | external view (simplified)| camera view  |   external: the arm as thick lines between its
+//   | arm, virtual fingers,     | (ball mask)  |   link frames, the ball, the table, the virtual
+//   | ball, table               +--------------+   fingers at the grasp distance, from a fixed
+//   |                           | iconic input |   orthographic viewpoint (not a rendering of the
+//   |                           | (network)    |   Panda's meshes); camera: the simulator's ball
+//   +---------------------------+--------------+   mask with the target disc outlined; iconic:
+//   | t, status, command (mm/s), width, error  |   what the controller fed its policy
+//   +------------------------------------------+
+//
+// Written with OpenCV's VideoWriter (FFmpeg backend: H.264 "avc1" when available, else MPEG-4
+// Part 2 "mp4v") into a temporary file, then renamed (atomic).
+#include <cstdint>
+#include <filesystem>
+
+#include "seegrasp/eval/episode_result.hpp"
+#include "seegrasp/eval/eval_config.hpp"
+
+namespace seegrasp::eval {
+
+// Runs episode `index` of `config` (as evaluate() would: same result) and writes its video to
+// `path`. Throws ConfigError, FileError (cannot open a video writer or write the file),
+// FormatError (model), Error (no start). Returns the episode (with its trace).
+EpisodeResult write_episode_video(const EvalConfig& config, std::uint64_t index,
+                                  const std::filesystem::path& path);
+
+}  // namespace seegrasp::eval

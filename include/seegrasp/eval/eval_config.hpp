@@ -1,0 +1,118 @@
+#pragma once
+// What one closed-loop evaluation runs (docs/evaluation.md): the scenario of paper §5, the
+// controller (the learned policy or a baseline), the randomisation and the success rule.
+//
+//   eval::EvalConfig config;                       // defaults: static scenario, expert, 20 episodes
+//   config.controller = eval::ControllerKind::policy;
+//   config.model = "runs/quick/model.safetensors";
+//   config.validate();
+//   eval::Evaluation result = eval::evaluate(config);   // evaluation.hpp
+//
+// Start poses and balls come from the demonstration generator's own sampler (expert::
+// DemoGenerator::sample_start: rings around the grasp position, random ball radius and place)
+// on a stream derived from `seed` that never coincides with `seegrasp generate --seed` (held-out
+// starts even when the numbers are equal).
+//
+// Frames and units: base frame (z up), m, m/s, s, degrees where the name says _deg.
+// Threading: plain values.
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <string_view>
+
+#include "seegrasp/control/controller_config.hpp"
+#include "seegrasp/eval/ibvs_policy.hpp"
+#include "seegrasp/eval/success_criteria.hpp"
+#include "seegrasp/expert/generator_config.hpp"
+
+namespace seegrasp::eval {
+
+// Paper §5's experiments.
+enum class Scenario {
+  static_table,  // "static": up-down grasp of a ball resting on the table (§5.2.1)
+  side,          // "side": the camera looks horizontally at a ball held in the air (§5.2.2)
+  dynamic,       // "dynamic": the ball moves on the table on a line or circle (§5.3)
+};
+
+enum class ControllerKind {
+  policy,      // the trained network, control::Controller::load(model)
+  expert,      // the scripted expert's field on ground truth (expert_policy.hpp): an upper bound
+  sequential,  // the expert's arm motion with the gripper open until Converged, then closing
+  ibvs,        // classic IBVS on the disc's centre and radius (ibvs_policy.hpp), then closing
+};
+
+// How the ball moves in the dynamic scenario.
+enum class Motion {
+  line,    // straight across the table at target_speed, direction drawn per episode
+  circle,  // a circle of circle_radius on the table at target_speed, phase drawn per episode
+  mixed,   // even episodes line, odd episodes circle
+};
+
+// Names as on the command line: "static" | "side" | "dynamic", "policy" | "expert" | ...
+std::string_view scenario_name(Scenario scenario);
+std::string_view controller_name(ControllerKind kind);
+std::string_view motion_name(Motion motion);
+// Throw ConfigError naming `where` (e.g. "--scenario") and the allowed names.
+Scenario parse_scenario(std::string_view name, std::string_view where);
+ControllerKind parse_controller(std::string_view name, std::string_view where);
+Motion parse_motion(std::string_view name, std::string_view where);
+
+struct EvalConfig {
+  Scenario scenario = Scenario::static_table;
+  ControllerKind controller = ControllerKind::expert;
+  // Model file (seegrasp train's model.safetensors); required for `policy`, unused otherwise.
+  std::filesystem::path model;
+
+  int episodes = 20;       // >= 1
+  std::uint64_t seed = 1;  // the evaluation stream (held out from `generate --seed`, see above)
+
+  double fov_deg = 70.0;   // camera FOV, deg, in (0, 180); sets the grasp distance (paper §5.4)
+  // Object plane tilt (paper §5.6), deg in [0, 80): the table under the ball leans by this much
+  // toward an azimuth drawn per episode; the camera keeps its up-down approach, so the ball's
+  // image is unchanged and the success rule's finger-table clearance decides (docs/evaluation.md).
+  // Only for the table scenarios (static, dynamic).
+  double tilt_deg = 0.0;
+  double target_speed = 0.03;  // m/s, >= 0: the ball's speed in the dynamic scenario
+  Motion motion = Motion::mixed;
+  double circle_radius = 0.05;  // m, > 0: radius of the circular motion
+  double ball_radius_min = 0.025;  // m, > 0
+  double ball_radius_max = 0.045;  // m, >= ball_radius_min
+
+  // Paper §5.5's precision protocol: stop_speed 0 (never latch Converged), run until the arm
+  // stands still (or max_time_s), then report gamma and e_w at the end.
+  bool precision = false;
+
+  // Iconic input and camera resolution for the baselines (px, 0 = 96, the quick preset's); the
+  // policy always uses its model's input size and pixel format.
+  int image_size = 0;
+  double max_time_s = 8.0;  // s per episode, > 0 (precision: at least the standstill wait)
+  // s, >= 0: time from a camera frame to its command reaching the 1 kHz stage (the network's
+  // latency on a robot), rounded to whole milliseconds; 0 = the command is there at once.
+  double latency_s = 0.0;
+
+  // Limits of the controller chain (the control module's defaults). object_width and max_width
+  // are set per episode: w_s = 2 R, w_max = the generator's gripper_max_width (the width label's
+  // normalisation); stop_speed becomes 0 under `precision`.
+  control::ControllerConfig limits;
+  IbvsConfig ibvs;
+  SuccessCriteria success;
+
+  // Worker threads, each with its own World and Controller; 0 = hardware threads. Results do not
+  // depend on it.
+  int threads = 0;
+
+  // Throws ConfigError naming the field ("EvalConfig.tilt_deg = 90: expected ...").
+  void validate() const;
+};
+
+// The generator configuration whose sampler draws this evaluation's starts and balls: the
+// training defaults (rings, heights, ball box, gripper width, label limits) with the scenario's
+// approach axis and ball placement, the FOV, the radii and the camera resolution `image_size`.
+// Throws ConfigError if `config` does not validate.
+expert::GeneratorConfig sampling_config(const EvalConfig& config, int image_size);
+
+// The seed of the start-pose stream for evaluation seed `seed` (a fixed mix, so that evaluation
+// seed S and dataset seed S draw different starts).
+std::uint64_t start_stream_seed(std::uint64_t seed);
+
+}  // namespace seegrasp::eval

@@ -1,0 +1,82 @@
+#pragma once
+// Many episodes of one configuration, in parallel, and their aggregate (docs/evaluation.md).
+//
+//   eval::Evaluation e = eval::evaluate(config);
+//   eval::write_json(e, "static.json");      // atomically
+//
+// Episodes 0..N-1 are spread over config.threads workers (each with its own EpisodeRunner, hence
+// World and Controller) and stored by index, so the result -- and its JSON, which has no wall
+// times in it -- does not depend on the thread count.
+//
+// Threading: call from one thread; it starts and joins its own workers.
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "seegrasp/eval/episode_result.hpp"
+#include "seegrasp/eval/eval_config.hpp"
+
+namespace seegrasp::eval {
+
+struct Aggregate {
+  int episodes = 0;
+  int successes = 0;
+  double success_rate = 0.0;                 // successes / episodes
+  double gamma_mean = kNaN;                  // m/s, over episodes with a value
+  double gamma_median = kNaN;                // m/s
+  double ew_mean = kNaN;                     // normalised, signed
+  double ew_abs_mean = kNaN;                 // |e_w|
+  double final_error_mm_median = kNaN;       // mm, all episodes that ran
+  double final_error_mm_mean = kNaN;
+  double final_error_mm_p90 = kNaN;
+  double time_to_converge_s_median = kNaN;   // s, episodes that converged
+  double time_to_grasp_s_median = kNaN;      // s, successful episodes
+  double grasp_distance_mm_mean = kNaN;      // mm: the stopping distance (FOV experiment)
+  double path_length_m_mean = kNaN;
+  double peak_accel_command_max = kNaN;      // m/s^2 over all episodes
+  double peak_jerk_command_max = kNaN;       // m/s^3
+  double peak_accel_arm_median = kNaN;       // m/s^2
+  double peak_jerk_arm_median = kNaN;        // m/s^3
+  // Synergy: per-episode Spearman(s, distance) averaged, and over all samples pooled.
+  double synergy_rank_correlation_mean = kNaN;
+  double synergy_rank_correlation_pooled = kNaN;
+  double synergy_max_far = kNaN;             // the largest far-away synergy of any episode
+  double synergy_mean_near = kNaN;           // mean over episodes of the near synergy
+  std::vector<std::pair<std::string, int>> outcomes;  // outcome name -> count
+};
+
+struct Evaluation {
+  EvalConfig config;
+  std::vector<EpisodeResult> episodes;  // by index
+  Aggregate aggregate;
+  double wall_s = 0.0;  // not part of the JSON (it would make reruns differ)
+};
+
+struct EvaluateOptions {
+  // Keep each episode's 25 Hz trace (for figures). Costs ~200 bytes per tick.
+  bool keep_traces = false;
+  // Called from the calling thread after each finished episode (done, total).
+  std::function<void(int done, int total)> on_progress;
+};
+
+// Runs config.episodes episodes. Throws ConfigError (bad config), FileError/FormatError (model),
+// Error (the sampler finds no start).
+Evaluation evaluate(const EvalConfig& config, const EvaluateOptions& options = {});
+
+// The aggregate of some episodes.
+Aggregate aggregate(const std::vector<EpisodeResult>& episodes);
+
+// JSON text: "config", the aggregate's fields at the top level (episodes, success_rate,
+// gamma_mean (m/s), ew_mean, final_error_mm_median, time_to_converge_s_median, ...) and
+// "per_episode" rows. Deterministic. NaN values are null.
+std::string to_json(const Evaluation& evaluation);
+// Several evaluations of a sweep (tilt or target speed): {"sweep_parameter", "sweep": [...]}
+// with each point's aggregate and episodes, plus the pooled aggregate at the top level.
+std::string sweep_to_json(const std::vector<Evaluation>& points, const std::string& parameter);
+
+// Writes text atomically. Throws FileError naming the path.
+void write_json(const std::filesystem::path& path, const std::string& text);
+
+}  // namespace seegrasp::eval

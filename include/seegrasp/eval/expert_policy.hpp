@@ -1,0 +1,51 @@
+#pragma once
+// The scripted expert as a control::Policy, so that it runs through exactly the chain the learned
+// policy runs through (Controller: saturation, stop rule, jerk-limited limiter, width rate limit;
+// then the 1 kHz CommandFilter): the expert's field (expert/expert_field.hpp) evaluated on the
+// true displacement to the grasp pose. It is what the network imitates, so an upper bound on
+// what the network can reach. Its outputs are encoded with the dataset's label normalisation
+// (velocity_limit, width fraction) exactly as the labels are.
+//
+// The image is ignored (the policy reads a GroundTruth that the episode runner fills in for the
+// frame being ticked), but the Controller still draws it, so "no detection" behaves as for the
+// network (NoTarget, the policy is not called).
+// Threading: one instance per Controller; the GroundTruth is written by the thread that ticks.
+#include <Eigen/Core>
+#include <array>
+#include <string>
+
+#include "seegrasp/control/policy.hpp"
+#include "seegrasp/eval/records_output.hpp"
+#include "seegrasp/expert/expert_field.hpp"
+
+namespace seegrasp::eval {
+
+// What the camera frame being ticked shows, from the simulator.
+struct GroundTruth {
+  Eigen::Vector3d to_grasp = Eigen::Vector3d::Zero();  // m, camera frame: camera -> its grasp pose
+  double ball_radius = 0.04;                           // m
+};
+
+class ExpertPolicy final : public control::Policy, public RecordsOutput {
+ public:
+  // `truth` must outlive the policy. `velocity_limit`: m/s, the label range per component (the
+  // generator clips labels there too). Throws ConfigError for a bad field or limit.
+  ExpertPolicy(const vision::IconicConfig& input, const expert::ExpertFieldConfig& field,
+               double velocity_limit, const GroundTruth* truth);
+
+  vision::IconicConfig input() const override { return input_; }
+  nn::LabelNormalization label_normalization() const override;
+  void set_target(const cv::Mat&) override {}
+  std::array<float, 4> predict(const cv::Mat& current) override;
+  std::string describe() const override { return "expert"; }
+  const std::array<float, 4>& last_output() const override { return last_; }
+
+ private:
+  vision::IconicConfig input_;
+  expert::ExpertFieldConfig field_;
+  double limit_;
+  const GroundTruth* truth_;
+  std::array<float, 4> last_{};
+};
+
+}  // namespace seegrasp::eval

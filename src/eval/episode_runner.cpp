@@ -1,0 +1,432 @@
+#include "seegrasp/eval/episode_runner.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <deque>
+#include <numbers>
+#include <optional>
+
+#include "seegrasp/control/command_filter.hpp"
+#include "seegrasp/control/observation.hpp"
+#include "seegrasp/core/error.hpp"
+#include "seegrasp/core/rng.hpp"
+#include "seegrasp/eval/expert_policy.hpp"
+#include "seegrasp/eval/ibvs_policy.hpp"
+#include "seegrasp/eval/sequential_policy.hpp"
+#include "seegrasp/expert/demo_generator.hpp"
+#include "seegrasp/nn/inference_session.hpp"
+#include "seegrasp/sim/inverse_kinematics.hpp"
+#include "seegrasp/sim/panda.hpp"
+#include "seegrasp/vision/target_image.hpp"
+
+namespace seegrasp::eval {
+
+const char* to_string(Outcome outcome) {
+  switch (outcome) {
+    case Outcome::grasped:
+      return "grasped";
+    case Outcome::table_collision:
+      return "fingers in the table";
+    case Outcome::converged_off_target:
+      return "converged off target";
+    case Outcome::lost_target:
+      return "lost the target";
+    case Outcome::timeout:
+      return "timeout";
+    case Outcome::standstill:
+      return "standstill";
+    case Outcome::start_failed:
+      return "start unreachable";
+  }
+  return "?";
+}
+
+namespace {
+
+constexpr double kFilterDt = 1e-3;  // s: the 1 kHz stage's cycle (libfranka's)
+
+// Per-episode draws other than the start (tilt azimuth, motion), on their own stream.
+std::uint64_t extra_stream_seed(std::uint64_t seed) {
+  std::uint64_t state = seed ^ 0x6576616c2d657874ULL;  // "eval-ext"
+  return splitmix64(state);
+}
+
+vision::IconicConfig input_for(const EvalConfig& config, const nn::Model* model) {
+  if (config.controller == ControllerKind::policy) {
+    if (model == nullptr) {
+      throw ConfigError("EpisodeRunner: the policy controller needs its model loaded");
+    }
+    const nn::Architecture& a = model->architecture;
+    if (a.input_size == 0) {
+      throw FormatError(config.model.string() +
+                        ": the model does not record its input size: expected a model written "
+                        "by seegrasp train");
+    }
+    return vision::IconicConfig{.size = a.input_size, .channels = a.input_channels()};
+  }
+  return vision::IconicConfig{.size = config.image_size > 0 ? config.image_size : 96,
+                              .channels = 1};
+}
+
+bool on_table(Scenario scenario) { return scenario != Scenario::side; }
+
+}  // namespace
+
+struct EpisodeRunner::Impl {
+  EvalConfig config;
+  std::shared_ptr<const nn::Model> model;
+  vision::IconicConfig input;
+  expert::GeneratorConfig sampling;
+  expert::DemoGenerator sampler;
+  sim::World world;
+  cv::Mat mask;
+  sim::KinematicState ik_workspace;
+  // The network's own output at the end of an episode (gamma, e_w), from the image it last saw.
+  std::optional<nn::InferenceSession> probe;
+  cv::Mat target;      // the fixed target image at the input size
+  cv::Mat last_input;  // copy of the Controller's input on the last tick that ran the policy
+
+  Impl(const EvalConfig& c, const sim::RobotDescription& robot,
+       std::shared_ptr<const nn::Model> m)
+      : config(c),
+        model(std::move(m)),
+        input(input_for(c, model.get())),
+        sampling(sampling_config(c, input.size)),
+        sampler(sampling, robot),
+        world(robot, sampling.world, sim::SceneConfig{.table = sampling.ball.table}),
+        ik_workspace(world.kinematics().make_state()) {
+    vision::render_target_image(input, sampling.world.target, target);
+    if (config.controller == ControllerKind::policy) {
+      probe.emplace(*model, nn::InferenceOptions{.threads = 1});
+      probe->set_target(view(target));
+    }
+  }
+
+  static nn::ImageView view(const cv::Mat& m) {
+    return nn::ImageView{m.data, m.rows, m.cols, m.channels(), static_cast<std::ptrdiff_t>(m.step)};
+  }
+
+  control::ControllerConfig controller_config(double radius) const {
+    control::ControllerConfig cc = config.limits;
+    cc.object_width = 2.0 * radius;
+    // The width label's normalisation: n = 1 is the generator's fully open gripper.
+    cc.max_width = sampling.gripper_max_width;
+    cc.period = world.control_period();
+    cc.inference_threads = 1;
+    if (config.precision) cc.stop_speed = 0.0;
+    cc.validate();
+    return cc;
+  }
+
+  control::Controller make_controller(const control::ControllerConfig& cc, double radius,
+                                      GroundTruth* truth) const {
+    switch (config.controller) {
+      case ControllerKind::policy:
+        return control::Controller::load(config.model.string(), cc);
+      case ControllerKind::expert:
+        return control::Controller(
+            std::make_unique<ExpertPolicy>(input, sampling.field, sampling.velocity_limit, truth),
+            cc);
+      case ControllerKind::sequential:
+        return control::Controller(
+            std::make_unique<SequentialPolicy>(std::make_unique<ExpertPolicy>(
+                input, sampling.field, sampling.velocity_limit, truth)),
+            cc);
+      case ControllerKind::ibvs:
+        return control::Controller(
+            std::make_unique<IbvsPolicy>(input, config.fov_deg, radius, config.ibvs,
+                                         sampling.world.target),
+            cc);
+    }
+    throw ConfigError("EpisodeRunner: unknown controller");
+  }
+
+  // The ball's path for this episode, starting at `start` on `table`.
+  sim::BallTrajectory trajectory(const Eigen::Vector3d& start, const sim::TableConfig& table,
+                                 std::uint64_t index, Rng& rng) const {
+    const double direction = rng.uniform(0.0, 2.0 * std::numbers::pi);
+    if (config.scenario != Scenario::dynamic || config.target_speed == 0.0) {
+      return sim::BallTrajectory::fixed(start);
+    }
+    const bool circle = config.motion == Motion::circle ||
+                        (config.motion == Motion::mixed && index % 2 == 1);
+    const Eigen::Vector3d n = table.normal();
+    if (!circle) {
+      // A horizontal direction, moved into the (possibly tilted) table plane.
+      Eigen::Vector3d d(std::cos(direction), std::sin(direction), 0.0);
+      d -= d.dot(n) * n;
+      d.normalize();
+      return sim::BallTrajectory::line(start, config.target_speed * d);
+    }
+    // Alternate the sense of rotation; place the centre so that the circle starts at `start`.
+    const double speed = (index / 2) % 2 == 0 ? config.target_speed : -config.target_speed;
+    const sim::BallTrajectory probe_circle = sim::BallTrajectory::circle(
+        start, config.circle_radius, speed, n, direction);
+    const Eigen::Vector3d offset = probe_circle.position(0.0) - start;
+    return sim::BallTrajectory::circle(start - offset, config.circle_radius, speed, n, direction);
+  }
+
+  EpisodeResult run(std::uint64_t index, const EpisodeOptions& options) {
+    EpisodeResult r;
+    r.index = index;
+    const expert::DemoStart start = sampler.sample_start(start_stream_seed(config.seed), index);
+    const double radius = start.ball_radius;
+    r.ball_radius = radius;
+    r.object_width = 2.0 * radius;
+    r.ring = start.ring;
+    r.start_distance = start.to_grasp.norm();
+    r.ball_start = start.ball_position;
+
+    // The same IK call the generator makes for this start (its seed and defaults).
+    const sim::IkResult ik =
+        sim::solve_ik(world.kinematics(), world.camera_link(), start.camera_pose,
+                      sim::panda::start_configuration(), {}, &ik_workspace);
+    if (!ik.success) {
+      r.outcome = Outcome::start_failed;
+      return r;
+    }
+
+    Rng rng = Rng::for_item(extra_stream_seed(config.seed), index);
+    sim::SceneConfig scene;
+    scene.ball_radius = radius;
+    scene.table = sampling.ball.table;
+    const double azimuth = rng.uniform(0.0, 360.0);
+    if (on_table(config.scenario) && config.tilt_deg > 0.0) {
+      // The table leans about the ball's contact point, so the ball stays where it was drawn
+      // (the start pose, reached by the IK above, is still valid).
+      scene.table.tilt_deg = config.tilt_deg;
+      scene.table.tilt_azimuth_deg = azimuth;
+      scene.table.pivot = start.ball_position - radius * scene.table.normal();
+      r.tilt_azimuth_deg = azimuth;
+    }
+    scene.ball = trajectory(start.ball_position, scene.table, index, rng);
+    scene.start_q = Eigen::VectorXd(ik.q);
+    world.set_scene(scene);
+    const control::ControllerConfig cc = controller_config(radius);
+    world.set_finger_width(cc.max_width);
+    world.reset(ik.q, 0.0);
+    world.set_held_orientation(start.camera_pose.linear());
+    r.grasp_distance = world.grasp_distance();
+
+    GroundTruth truth;
+    truth.ball_radius = radius;
+    control::Controller controller = make_controller(cc, radius, &truth);
+    control::CommandFilter filter(cc);
+
+    const double period = world.control_period();
+    const int ms_per_tick = static_cast<int>(std::lround(period / kFilterDt));
+    const long latency_ms = std::lround(config.latency_s / kFilterDt);
+    const int max_ticks = static_cast<int>(std::ceil(config.max_time_s / period - 1e-9));
+    const SuccessCriteria& rule = config.success;
+    const double tolerance = rule.position_tolerance(radius);
+    const int lost_ticks = std::max(1, static_cast<int>(std::ceil(rule.lost_target_s / period)));
+
+    std::deque<std::pair<long, control::Command>> in_flight;  // (ready at ms, command)
+    control::Command available;                                // what the 1 kHz loop has
+    MotionPeaks command_peaks, arm_peaks;
+    std::vector<Eigen::Vector3d> positions;
+    std::vector<double> times, widths, distances;
+    std::vector<Eigen::Vector3d> commands;
+    positions.reserve(static_cast<std::size_t>(max_ticks) + 1);
+    r.ticks.reserve(static_cast<std::size_t>(max_ticks));
+    const bool has_probe = probe.has_value();
+    bool policy_ran = false;
+    int hold = 0, off_target = 0, undetected = 0, still = 0;
+    double hold_start = kNaN;
+    bool ended = false;
+    TickRecord last;
+
+    for (int k = 0; k < max_ticks && !ended; ++k) {
+      const Eigen::Isometry3d camera = world.camera_pose();
+      const Eigen::Vector3d ball_in_camera = world.ball_in_camera();
+      const Eigen::Vector3d to_grasp = ball_in_camera - r.grasp_distance * Eigen::Vector3d::UnitZ();
+      truth.to_grasp = to_grasp;
+
+      // The camera frame and the network thread's tick.
+      world.render_ball_mask(mask);
+      const control::Observation observation =
+          control::Observation::from_mask(mask, vision::MaskEncoding::Coverage);
+      const bool was_converged = controller.converged();
+      const control::Command command = controller.tick(observation, period);
+      // The policy ran this tick if the controller followed it or latched on its output now.
+      const bool evaluated = command.status == control::Status::Approaching ||
+                             (!was_converged && controller.converged());
+      if (evaluated) {
+        policy_ran = true;
+        if (has_probe) controller.last_input().copyTo(last_input);
+      }
+
+      TickRecord t;
+      t.time = world.time();
+      t.command = command.linear_velocity;
+      t.width = command.gripper_width;
+      t.status = command.status;
+      t.detected = observation.has_detection();
+      t.camera_position = camera.translation();
+      t.grasp_point = world.grasp_point();
+      t.ball_position = world.ball_position();
+      t.error = to_grasp;  // ball centre - grasp point, camera frame
+      positions.push_back(t.camera_position);
+      times.push_back(t.time);
+      commands.push_back(t.command);
+      widths.push_back(t.width);
+      distances.push_back(to_grasp.norm());
+      if (std::isnan(r.time_to_converge_s) && command.status == control::Status::Converged) {
+        r.time_to_converge_s = t.time;
+      }
+
+      // ---- the success rule on this frame (success_criteria.hpp) ----
+      const double error = to_grasp.norm();
+      const bool position_ok = error <= tolerance;
+      const bool width_ok = std::abs(command.gripper_width - r.object_width) <= rule.width_tolerance;
+      undetected = command.status == control::Status::NoTarget ? undetected + 1 : 0;
+      if (!config.precision) {
+        hold = position_ok && width_ok ? hold + 1 : 0;
+        if (hold == 1) hold_start = t.time;
+        off_target = controller.converged() && width_ok && !position_ok ? off_target + 1 : 0;
+        if (hold >= rule.hold_ticks) {
+          r.time_to_grasp_s = hold_start;
+          r.outcome = Outcome::grasped;
+          ended = true;
+        } else if (off_target >= rule.hold_ticks) {
+          r.outcome = Outcome::converged_off_target;
+          ended = true;
+        }
+      }
+      if (!ended && undetected >= lost_ticks) {
+        r.outcome = Outcome::lost_target;
+        ended = true;
+      }
+      if (!ended && config.precision && still >= rule.standstill_ticks) {
+        r.outcome = Outcome::standstill;
+        r.standstill = true;
+        ended = true;
+      }
+      r.ticks.push_back(t);
+      last = t;
+      if (options.observer) {
+        options.observer->on_tick(TickView{world, controller, command, mask, r});
+      }
+      if (ended) break;
+
+      // ---- the 1 kHz loop for one period, then the arm ----
+      in_flight.emplace_back(static_cast<long>(k) * ms_per_tick + latency_ms, command);
+      const Eigen::Matrix3d base_R_camera = camera.linear();
+      Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+      double sent_width = available.gripper_width;
+      for (int m = 0; m < ms_per_tick; ++m) {
+        const long now = static_cast<long>(k) * ms_per_tick + m;
+        while (!in_flight.empty() && in_flight.front().first <= now) {
+          available = in_flight.front().second;
+          in_flight.pop_front();
+        }
+        const control::FilteredCommand out = filter.update(available, base_R_camera, kFilterDt);
+        command_peaks.add(out.linear_velocity, kFilterDt);
+        sum += out.linear_velocity;
+        sent_width = out.gripper_width;
+      }
+      const Eigen::Vector3d mean_base = sum / ms_per_tick;
+      r.ticks.back().sent_mean = mean_base;
+      world.set_finger_width(sent_width);
+      // TODO(lead: World per-substep stepping): step each 4 ms physics substep with the mean of
+      // its four 1 kHz outputs (base frame) instead of the tick's mean, once World has it.
+      const sim::StepReport report = world.step(base_R_camera.transpose() * mean_base);
+      (void)report;
+      const double moved = (world.camera_pose().translation() - camera.translation()).norm();
+      still = moved < rule.standstill_speed * period ? still + 1 : 0;
+    }
+    if (!ended) r.outcome = Outcome::timeout;
+
+    // ---- the end: where the ball is relative to the grasp point, and the width ----
+    r.duration_s = last.time;
+    r.final_error = last.error.norm();
+    r.final_error_camera = last.error;
+    r.final_width = last.width;
+    if (on_table(config.scenario)) {
+      const Eigen::Isometry3d& camera = world.camera_pose();
+      r.table_clearance =
+          fingertip_table_clearance(rule, camera, last.grasp_point, last.width, scene.table);
+    }
+    if (config.precision) {
+      const bool width_ok = std::abs(last.width - r.object_width) <= rule.width_tolerance;
+      r.success = r.standstill && r.final_error <= tolerance && width_ok;
+    } else {
+      r.success = r.outcome == Outcome::grasped;
+    }
+    if (r.success && on_table(config.scenario) && r.table_clearance < rule.table_clearance) {
+      r.success = false;
+      r.outcome = Outcome::table_collision;
+    }
+
+    // ---- the paper's metrics on the policy's own last output ----
+    if (policy_ran) {
+      std::array<float, 4> raw{};
+      nn::LabelNormalization normalization = controller.policy().label_normalization();
+      bool have = false;
+      if (has_probe) {
+        raw = probe->predict(view(last_input));
+        have = true;
+      } else if (const auto* recorder = dynamic_cast<const RecordsOutput*>(&controller.policy())) {
+        raw = recorder->last_output();
+        have = true;
+      }
+      if (have) {
+        const std::array<double, 4> physical = normalization.to_physical(raw);
+        r.gamma = gamma_metric(Eigen::Vector3d(physical[0], physical[1], physical[2]));
+        // The width output is already the normalised opening n = (w - w_s) / (w_max - w_s).
+        r.ew = physical[3];
+      }
+    }
+
+    // ---- synergy and motion ----
+    const SynergyNormalization sn{.max_speed = cc.max_speed,
+                                  .max_width_speed = cc.max_width_speed};
+    r.synergy = synergy_curve(times, commands, widths, distances, sn);
+    std::vector<double> s, d;
+    double far_max = kNaN, near_sum = 0;
+    int near_count = 0;
+    for (const SynergySample& x : r.synergy) {
+      s.push_back(x.synergy);
+      d.push_back(x.distance);
+      if (x.distance > kSynergyNearDistance) {
+        far_max = std::isnan(far_max) ? x.synergy : std::max(far_max, x.synergy);
+      } else {
+        near_sum += x.synergy;
+        ++near_count;
+      }
+    }
+    r.synergy_rank_correlation = spearman(s, d);
+    r.synergy_max_far = far_max;
+    r.synergy_mean_near = near_count > 0 ? near_sum / near_count : kNaN;
+    r.path_length = path_length(positions);
+    r.peak_accel_command = command_peaks.peak_acceleration();
+    r.peak_jerk_command = command_peaks.peak_jerk();
+    r.peak_speed_command = command_peaks.peak_speed();
+    for (std::size_t k = 1; k < positions.size(); ++k) {
+      arm_peaks.add((positions[k] - positions[k - 1]) / period, period);
+    }
+    r.peak_accel_arm = arm_peaks.peak_acceleration();
+    r.peak_jerk_arm = arm_peaks.peak_jerk();
+    if (!options.keep_trace) {
+      r.ticks.clear();
+      r.ticks.shrink_to_fit();
+    }
+    return r;
+  }
+};
+
+EpisodeRunner::EpisodeRunner(const EvalConfig& config, const sim::RobotDescription& robot,
+                             std::shared_ptr<const nn::Model> model)
+    : impl_(std::make_unique<Impl>(config, robot, std::move(model))) {}
+EpisodeRunner::~EpisodeRunner() = default;
+EpisodeRunner::EpisodeRunner(EpisodeRunner&&) noexcept = default;
+EpisodeRunner& EpisodeRunner::operator=(EpisodeRunner&&) noexcept = default;
+
+EpisodeResult EpisodeRunner::run(std::uint64_t index, const EpisodeOptions& options) {
+  return impl_->run(index, options);
+}
+
+const EvalConfig& EpisodeRunner::config() const { return impl_->config; }
+vision::IconicConfig EpisodeRunner::input() const { return impl_->input; }
+
+}  // namespace seegrasp::eval

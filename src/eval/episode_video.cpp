@@ -1,0 +1,289 @@
+#include "seegrasp/eval/episode_video.hpp"
+
+#include <unistd.h>
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <numbers>
+#include <optional>
+#include <opencv2/imgproc.hpp>
+#include <opencv2/videoio.hpp>
+#include <string>
+
+#include "seegrasp/core/atomic_file.hpp"
+#include "seegrasp/core/error.hpp"
+#include "seegrasp/eval/episode_runner.hpp"
+#include "seegrasp/eval/plot.hpp"
+#include "seegrasp/nn/model.hpp"
+#include "seegrasp/sim/panda.hpp"
+#include "seegrasp/sim/sphere_renderer.hpp"
+#include "seegrasp/vision/target_image.hpp"
+
+namespace seegrasp::eval {
+
+namespace {
+
+namespace fs = std::filesystem;
+
+constexpr int kExternal = 576;  // px, the external view's side
+constexpr int kSide = 288;      // px, the camera and iconic panels' side
+constexpr int kBar = 64;        // px, the text bar's height
+const cv::Scalar kInk(30, 30, 30);
+const cv::Scalar kBallColour(0, 140, 255);  // BGR orange
+const cv::Scalar kArmColour(110, 100, 95);
+const cv::Scalar kFingerColour(150, 70, 20);
+
+cv::Point pt(const cv::Point2d& p) { return {static_cast<int>(std::lround(p.x)),
+                                              static_cast<int>(std::lround(p.y))}; }
+
+class VideoRecorder final : public TickObserver {
+ public:
+  VideoRecorder(const EvalConfig& config, cv::VideoWriter& writer)
+      : config_(config), writer_(writer), view_(-50.0, 18.0),
+        display_camera_(sim::CameraConfig{.fov_deg = config.fov_deg, .resolution = kSide}),
+        frame_(kExternal + kBar, kExternal + kSide, CV_8UC3) {}
+
+  void on_tick(const TickView& v) override {
+    if (!map_) fix_viewpoint(v);
+    frame_.setTo(cv::Scalar(255, 255, 255));
+    cv::Mat external = frame_(cv::Rect(0, 0, kExternal, kExternal));
+    draw_external(v, external);
+    cv::Mat camera = frame_(cv::Rect(kExternal, 0, kSide, kSide));
+    draw_camera(v, camera);
+    cv::Mat iconic = frame_(cv::Rect(kExternal, kSide, kSide, kSide));
+    draw_iconic(v, iconic);
+    cv::Mat bar = frame_(cv::Rect(0, kExternal, kExternal + kSide, kBar));
+    draw_bar(v, bar);
+    cv::line(frame_, {kExternal, 0}, {kExternal, kExternal}, cv::Scalar(200, 200, 200), 1);
+    cv::line(frame_, {kExternal, kSide}, {kExternal + kSide, kSide}, cv::Scalar(200, 200, 200), 1);
+    writer_.write(frame_);
+    ++frames_;
+  }
+
+  int frames() const { return frames_; }
+
+ private:
+  // One fixed viewpoint for the whole video: the arm at the start, the ball's whole path, the
+  // table around it.
+  void fix_viewpoint(const TickView& v) {
+    Eigen::Vector2d lo = Eigen::Vector2d::Constant(INFINITY), hi = -lo;
+    auto grow = [&](const Eigen::Vector3d& p) {
+      const Eigen::Vector2d q = view_.project(p);
+      lo = lo.cwiseMin(q);
+      hi = hi.cwiseMax(q);
+    };
+    const auto& links = v.world.description().links();
+    for (std::size_t i = 0; i < links.size(); ++i) {
+      grow(v.world.link_pose(static_cast<int>(i)).translation());
+    }
+    for (double t = 0; t <= config_.max_time_s; t += 0.5) {
+      const Eigen::Vector3d b = v.world.scene().ball.position(t);
+      grow(b + Eigen::Vector3d::Constant(0.08));
+      grow(b - Eigen::Vector3d::Constant(0.08));
+    }
+    for (const Eigen::Vector3d& c : table_corners(v)) grow(c);
+    grow(Eigen::Vector3d(0, 0, 0));
+    map_.emplace(lo, hi, cv::Size(kExternal, kExternal), 24);
+  }
+
+  std::vector<Eigen::Vector3d> table_corners(const TickView& v) const {
+    const sim::TableConfig& table = v.world.scene().table;
+    const Eigen::Vector3d n = table.normal();
+    const Eigen::Vector3d ball = v.episode.ball_start;
+    const Eigen::Vector3d contact = ball - table.signed_distance(ball) * n;
+    Eigen::Vector3d u = Eigen::Vector3d::UnitX() - n.x() * n;
+    u.normalize();
+    const Eigen::Vector3d w = n.cross(u);
+    const double half = 0.25;
+    return {contact + half * (u + w), contact + half * (u - w), contact + half * (-u - w),
+            contact + half * (-u + w)};
+  }
+
+  cv::Point px(const Eigen::Vector3d& p) const { return pt((*map_)(view_.project(p))); }
+
+  void draw_external(const TickView& v, cv::Mat& img) const {
+    const bool table = config_.scenario != Scenario::side;
+    if (table) {
+      std::vector<Eigen::Vector3d> c = table_corners(v);
+      std::vector<cv::Point> polygon;
+      for (const Eigen::Vector3d& p : c) polygon.push_back(px(p));
+      cv::fillConvexPoly(img, polygon, cv::Scalar(232, 236, 238), cv::LINE_AA);
+      for (int i = 1; i < 10; ++i) {
+        const double f = i / 10.0;
+        cv::line(img, px(c[0] + f * (c[1] - c[0])), px(c[3] + f * (c[2] - c[3])),
+                 cv::Scalar(212, 216, 218), 1, cv::LINE_AA);
+        cv::line(img, px(c[0] + f * (c[3] - c[0])), px(c[1] + f * (c[2] - c[1])),
+                 cv::Scalar(212, 216, 218), 1, cv::LINE_AA);
+      }
+    }
+    // The robot's base plate.
+    cv::circle(img, px({0, 0, 0}), static_cast<int>(0.1 * map_->scale), cv::Scalar(200, 200, 200),
+               cv::FILLED, cv::LINE_AA);
+
+    const sim::RobotDescription& robot = v.world.description();
+    const int thick = std::max(3, static_cast<int>(0.07 * map_->scale));
+    for (const sim::Joint& j : robot.joints()) {
+      const std::string& child = robot.links()[static_cast<std::size_t>(j.child_link)].name;
+      // The real fingers, TCP and camera frames: the virtual gripper is drawn below instead.
+      if (child.find("finger") != std::string::npos || child.find("tcp") != std::string::npos ||
+          child.find("camera") != std::string::npos) {
+        continue;
+      }
+      const Eigen::Vector3d a = v.world.link_pose(j.parent_link).translation();
+      const Eigen::Vector3d b = v.world.link_pose(j.child_link).translation();
+      if ((a - b).norm() < 1e-4) continue;
+      cv::line(img, px(a), px(b), kArmColour, thick, cv::LINE_AA);
+      cv::circle(img, px(b), thick / 2 + 1, cv::Scalar(70, 65, 60), cv::FILLED, cv::LINE_AA);
+    }
+
+    // The ball.
+    const Eigen::Vector3d ball = v.world.ball_position();
+    const int r = std::max(2, static_cast<int>(std::lround(v.world.ball_radius() * map_->scale)));
+    cv::circle(img, px(ball), r, kBallColour, cv::FILLED, cv::LINE_AA);
+    cv::circle(img, px(ball), r, cv::Scalar(0, 90, 180), 1, cv::LINE_AA);
+
+    // The camera, its view cone, and the virtual fingers at the grasp distance.
+    const Eigen::Isometry3d& cam = v.world.camera_pose();
+    const Eigen::Vector3d c = cam.translation();
+    const Eigen::Vector3d x = cam.linear().col(0), y = cam.linear().col(1), z = cam.linear().col(2);
+    const double reach = v.world.grasp_distance();
+    const double half = 0.06 * std::tan(0.5 * config_.fov_deg * std::numbers::pi / 180.0);
+    for (double sx : {-1.0, 1.0}) {
+      for (double sy : {-1.0, 1.0}) {
+        cv::line(img, px(c), px(c + 0.06 * z + half * (sx * x + sy * y)),
+                 cv::Scalar(120, 180, 120), 1, cv::LINE_AA);
+      }
+    }
+    const double w = 0.5 * v.command.gripper_width + 0.5 * config_.success.finger_thickness;
+    const double tip = config_.success.finger_tip_depth;
+    for (double side : {-1.0, 1.0}) {
+      const Eigen::Vector3d root = c + side * w * y;
+      const Eigen::Vector3d end = c + (reach + tip) * z + side * w * y;
+      cv::line(img, px(c), px(root), kFingerColour, 3, cv::LINE_AA);
+      cv::line(img, px(root), px(end), kFingerColour, 3, cv::LINE_AA);
+    }
+    cv::drawMarker(img, px(v.world.grasp_point()), cv::Scalar(0, 0, 200), cv::MARKER_CROSS, 10, 1);
+    cv::putText(img, "external view (simplified: links as lines, virtual fingers)", {10, 20},
+                cv::FONT_HERSHEY_SIMPLEX, 0.45, kInk, 1, cv::LINE_AA);
+  }
+
+  void draw_camera(const TickView& v, cv::Mat& img) {
+    sim::render_sphere_mask(display_camera_, v.world.ball_in_camera(), v.world.ball_radius(),
+                            display_mask_);
+    const cv::Vec3b background(60, 60, 60);
+    for (int r = 0; r < kSide; ++r) {
+      const std::uint8_t* m = display_mask_.ptr<std::uint8_t>(r);
+      cv::Vec3b* out = img.ptr<cv::Vec3b>(r);
+      for (int c = 0; c < kSide; ++c) {
+        const double a = m[c] / 255.0;
+        for (int k = 0; k < 3; ++k) {
+          out[c][k] = static_cast<std::uint8_t>((1 - a) * background[k] + a * kBallColour[k]);
+        }
+      }
+    }
+    const double centre = 0.5 * (kSide - 1);
+    const double radius = vision::TargetImageConfig{}.radius_fraction * kSide;
+    cv::circle(img, pt({centre, centre}), static_cast<int>(std::lround(radius)),
+               cv::Scalar(90, 220, 90), 1, cv::LINE_AA);
+    cv::drawMarker(img, pt({centre, centre}), cv::Scalar(90, 220, 90), cv::MARKER_CROSS, 12, 1);
+    cv::putText(img, "camera (ball mask), target disc", {6, 18}, cv::FONT_HERSHEY_SIMPLEX, 0.42,
+                cv::Scalar(235, 235, 235), 1, cv::LINE_AA);
+  }
+
+  void draw_iconic(const TickView& v, cv::Mat& img) {
+    const cv::Mat& input = v.controller.last_input();
+    if (input.channels() == 1) {
+      cv::cvtColor(input, colour_, cv::COLOR_GRAY2BGR);
+    } else {
+      input.copyTo(colour_);
+    }
+    cv::resize(colour_, img, img.size(), 0, 0, cv::INTER_NEAREST);
+    cv::putText(img, "iconic input of the controller", {6, 18}, cv::FONT_HERSHEY_SIMPLEX, 0.42,
+                cv::Scalar(120, 200, 255), 1, cv::LINE_AA);
+  }
+
+  void draw_bar(const TickView& v, cv::Mat& img) const {
+    img.setTo(cv::Scalar(245, 245, 245));
+    char line[256];
+    std::snprintf(line, sizeof line, "t %5.2f s   %s   status: %s (%s)",
+                  v.world.time(), (std::string(controller_name(config_.controller)) + ", " +
+                                   std::string(scenario_name(config_.scenario))).c_str(),
+                  control::to_string(v.command.status), v.command.reason);
+    cv::putText(img, line, {10, 24}, cv::FONT_HERSHEY_SIMPLEX, 0.5, kInk, 1, cv::LINE_AA);
+    const Eigen::Vector3d vel = v.command.linear_velocity * 1e3;
+    const Eigen::Vector3d error = v.world.ball_in_camera() -
+                                  v.world.grasp_distance() * Eigen::Vector3d::UnitZ();
+    std::snprintf(line, sizeof line,
+                  "command v = (%+6.1f, %+6.1f, %+6.1f) mm/s (camera frame)   width %5.1f mm "
+                  "(object %4.1f)   distance %5.1f mm",
+                  vel.x(), vel.y(), vel.z(), v.command.gripper_width * 1e3,
+                  v.episode.object_width * 1e3, error.norm() * 1e3);
+    cv::putText(img, line, {10, 50}, cv::FONT_HERSHEY_SIMPLEX, 0.5, kInk, 1, cv::LINE_AA);
+  }
+
+  const EvalConfig& config_;
+  cv::VideoWriter& writer_;
+  OrthographicView view_;
+  std::optional<ViewportMap> map_;
+  sim::PinholeCamera display_camera_;
+  cv::Mat display_mask_, colour_;
+  cv::Mat frame_;
+  int frames_ = 0;
+};
+
+}  // namespace
+
+EpisodeResult write_episode_video(const EvalConfig& config, std::uint64_t index,
+                                  const fs::path& path) {
+  config.validate();
+  const sim::RobotDescription robot = sim::panda::load();
+  std::shared_ptr<const nn::Model> model;
+  if (config.controller == ControllerKind::policy) {
+    model = std::make_shared<const nn::Model>(nn::load_model(config.model));
+  }
+  EpisodeRunner runner(config, robot, model);
+
+  // VideoWriter picks the container from the extension: the temporary keeps ".mp4".
+  const fs::path folder = path.parent_path().empty() ? fs::path(".") : path.parent_path();
+  std::string name = ".";
+  name += path.stem().string();
+  name += ".tmp-";
+  name += std::to_string(::getpid());
+  name += ".mp4";
+  const fs::path temporary = folder / name;
+  const cv::Size size(kExternal + kSide, kExternal + kBar);
+  cv::VideoWriter writer;
+  for (const char* codec : {"avc1", "mp4v"}) {
+    writer.open(temporary.string(), cv::CAP_FFMPEG,
+                cv::VideoWriter::fourcc(codec[0], codec[1], codec[2], codec[3]), 25.0, size);
+    if (writer.isOpened()) break;
+  }
+  if (!writer.isOpened()) {
+    std::error_code ec;
+    fs::remove(temporary, ec);
+    throw FileError(path.string() +
+                    ": could not open a video writer (OpenCV's FFmpeg backend, codec avc1 or "
+                    "mp4v) for " + temporary.string());
+  }
+  EpisodeResult result;
+  try {
+    VideoRecorder recorder(config, writer);
+    result = runner.run(index, EpisodeOptions{.keep_trace = true, .observer = &recorder});
+    writer.release();
+    std::error_code ec;
+    if (recorder.frames() == 0 || fs::file_size(temporary, ec) == 0 || ec) {
+      throw FileError(path.string() + ": the video writer produced no data");
+    }
+    commit_file(temporary, path);
+  } catch (...) {
+    writer.release();
+    std::error_code ec;
+    fs::remove(temporary, ec);
+    throw;
+  }
+  return result;
+}
+
+}  // namespace seegrasp::eval

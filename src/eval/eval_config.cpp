@@ -1,0 +1,158 @@
+#include "seegrasp/eval/eval_config.hpp"
+
+#include <cmath>
+#include <string>
+
+#include "seegrasp/core/check.hpp"
+#include "seegrasp/core/rng.hpp"
+
+namespace seegrasp::eval {
+
+namespace {
+
+constexpr const char* kWhere = "EvalConfig";
+
+// The baselines' iconic size when nothing else decides it: the quick preset's input.
+constexpr int kDefaultImageSize = 96;
+
+template <typename E, std::size_t N>
+E parse_named(std::string_view name, std::string_view where, const E (&values)[N],
+              std::string_view (*name_of)(E)) {
+  std::string allowed;
+  for (E v : values) {
+    if (name == name_of(v)) return v;
+    allowed += (allowed.empty() ? "\"" : ", \"") + std::string(name_of(v)) + "\"";
+  }
+  throw ConfigError(std::string(where) + " = \"" + std::string(name) + "\": expected one of " +
+                    allowed);
+}
+
+}  // namespace
+
+std::string_view scenario_name(Scenario scenario) {
+  switch (scenario) {
+    case Scenario::static_table:
+      return "static";
+    case Scenario::side:
+      return "side";
+    case Scenario::dynamic:
+      return "dynamic";
+  }
+  return "?";
+}
+
+std::string_view controller_name(ControllerKind kind) {
+  switch (kind) {
+    case ControllerKind::policy:
+      return "policy";
+    case ControllerKind::expert:
+      return "expert";
+    case ControllerKind::sequential:
+      return "sequential";
+    case ControllerKind::ibvs:
+      return "ibvs";
+  }
+  return "?";
+}
+
+std::string_view motion_name(Motion motion) {
+  switch (motion) {
+    case Motion::line:
+      return "line";
+    case Motion::circle:
+      return "circle";
+    case Motion::mixed:
+      return "mixed";
+  }
+  return "?";
+}
+
+Scenario parse_scenario(std::string_view name, std::string_view where) {
+  constexpr Scenario all[] = {Scenario::static_table, Scenario::side, Scenario::dynamic};
+  return parse_named(name, where, all, &scenario_name);
+}
+
+ControllerKind parse_controller(std::string_view name, std::string_view where) {
+  constexpr ControllerKind all[] = {ControllerKind::policy, ControllerKind::expert,
+                                    ControllerKind::sequential, ControllerKind::ibvs};
+  return parse_named(name, where, all, &controller_name);
+}
+
+Motion parse_motion(std::string_view name, std::string_view where) {
+  constexpr Motion all[] = {Motion::line, Motion::circle, Motion::mixed};
+  return parse_named(name, where, all, &motion_name);
+}
+
+void EvalConfig::validate() const {
+  if (episodes < 1) check::fail(kWhere, "episodes", episodes, "an integer >= 1");
+  if (!(std::isfinite(fov_deg) && fov_deg > 0 && fov_deg < 180)) {
+    check::fail(kWhere, "fov_deg", fov_deg, "degrees in (0, 180)");
+  }
+  if (!(std::isfinite(tilt_deg) && tilt_deg >= 0 && tilt_deg < 80)) {
+    check::fail(kWhere, "tilt_deg", tilt_deg, "degrees in [0, 80)");
+  }
+  if (tilt_deg > 0 && scenario == Scenario::side) {
+    check::fail(kWhere, "tilt_deg", tilt_deg,
+                "0 in the side scenario (the ball is held in the air: there is no object plane)");
+  }
+  check::non_negative(kWhere, "target_speed", target_speed);
+  check::positive(kWhere, "circle_radius", circle_radius);
+  check::positive(kWhere, "ball_radius_min", ball_radius_min);
+  check::positive(kWhere, "ball_radius_max", ball_radius_max);
+  if (ball_radius_max < ball_radius_min) {
+    check::fail(kWhere, "ball_radius_max", ball_radius_max,
+                ">= ball_radius_min = " + std::to_string(ball_radius_min));
+  }
+  if (controller == ControllerKind::policy && model.empty()) {
+    check::fail(kWhere, "model", "\"\"", "a model file for the policy controller");
+  }
+  if (image_size != 0 && (image_size < 8 || image_size > 4096)) {
+    check::fail(kWhere, "image_size", image_size, "0 (the default) or a side in [8, 4096] px");
+  }
+  check::positive(kWhere, "max_time_s", max_time_s);
+  check::non_negative(kWhere, "latency_s", latency_s);
+  if (latency_s >= max_time_s) {
+    check::fail(kWhere, "latency_s", latency_s, "< max_time_s");
+  }
+  limits.validate();
+  ibvs.validate();
+  success.validate();
+  if (threads < 0) check::fail(kWhere, "threads", threads, "an integer >= 0 (0 = all cores)");
+}
+
+expert::GeneratorConfig sampling_config(const EvalConfig& config, int image_size) {
+  config.validate();
+  expert::GeneratorConfig g;  // the training defaults: rings, heights, ball box, label limits
+  const int side = image_size > 0 ? image_size : kDefaultImageSize;
+  g.image = {.size = side, .channels = 1};
+  g.world.camera.resolution = side;
+  g.world.camera.fov_deg = config.fov_deg;
+  g.noise = expert::DetectionNoiseConfig::none();
+  g.ball.radius_min = config.ball_radius_min;
+  g.ball.radius_max = config.ball_radius_max;
+  // The gripper must open wider than the largest ball (as `seegrasp generate --ball-radius`).
+  if (!(g.gripper_max_width > 2.0 * config.ball_radius_max)) {
+    g.gripper_max_width = 2.0 * config.ball_radius_max + 0.01;
+  }
+  if (config.scenario == Scenario::side) {
+    // Paper §5.2.2: the hand looks horizontally (along base +x, image upright) at a ball held in
+    // the air in front of the robot. Far enough out that the camera, 0.3-0.45 m behind the
+    // ball, is still in the Panda's dexterous workspace with the hand horizontal.
+    g.approach_axis = Eigen::Vector3d(1.0, 0.0, 0.0);
+    g.image_down_hint = Eigen::Vector3d(0.0, 0.0, -1.0);
+    g.ball.on_table = false;
+    g.ball.position_min = Eigen::Vector3d(0.60, -0.12, 0.30);
+    g.ball.position_max = Eigen::Vector3d(0.72, 0.12, 0.45);
+  }
+  g.validate();
+  return g;
+}
+
+std::uint64_t start_stream_seed(std::uint64_t seed) {
+  // "eval-sta": any fixed odd mix would do; it only has to differ from the identity that
+  // `seegrasp generate --seed` uses.
+  std::uint64_t state = seed ^ 0x6576616c2d737461ULL;
+  return splitmix64(state);
+}
+
+}  // namespace seegrasp::eval

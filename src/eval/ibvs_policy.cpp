@@ -1,0 +1,89 @@
+#include "seegrasp/eval/ibvs_policy.hpp"
+
+#include <cmath>
+#include <numbers>
+
+#include "seegrasp/core/check.hpp"
+#include "seegrasp/vision/circle.hpp"
+
+namespace seegrasp::eval {
+
+void IbvsConfig::validate() const {
+  constexpr const char* where = "IbvsConfig";
+  check::positive(where, "gain_at_infinity", gain_at_infinity);
+  check::positive(where, "gain_at_zero", gain_at_zero);
+  if (!(gain_at_zero > gain_at_infinity)) {
+    check::fail(where, "gain_at_zero", gain_at_zero,
+                "> gain_at_infinity = " + std::to_string(gain_at_infinity));
+  }
+  check::positive(where, "gain_slope", gain_slope);
+  check::positive(where, "max_speed", max_speed);
+}
+
+double IbvsConfig::gain(double error_norm) const {
+  // lambda(0) = l0, lambda(inf) = linf, lambda'(0) = -slope.
+  const double span = gain_at_zero - gain_at_infinity;
+  return span * std::exp(-gain_slope * error_norm / span) + gain_at_infinity;
+}
+
+IbvsPolicy::IbvsPolicy(const vision::IconicConfig& input, double fov_deg, double ball_radius,
+                       const IbvsConfig& config, const vision::TargetImageConfig& target)
+    : input_(input), config_(config), ball_radius_(ball_radius) {
+  input_.validate();
+  config_.validate();
+  target.validate();
+  if (input_.channels != 1) {
+    check::fail("IbvsPolicy", "input.channels", input_.channels, "1 (a gray iconic image)");
+  }
+  if (!(std::isfinite(fov_deg) && fov_deg > 0 && fov_deg < 180)) {
+    check::fail("IbvsPolicy", "fov_deg", fov_deg, "degrees in (0, 180)");
+  }
+  check::positive("IbvsPolicy", "ball_radius", ball_radius);
+  const double side = input_.size;
+  // The intrinsics at the iconic size: the camera image is square and only scaled to it.
+  focal_px_ = 0.5 * side / std::tan(0.5 * fov_deg * std::numbers::pi / 180.0);
+  centre_px_ = 0.5 * (side - 1.0);
+  desired_rho_ = target.radius_fraction * side / focal_px_;
+}
+
+nn::LabelNormalization IbvsPolicy::label_normalization() const {
+  const double m = config_.max_speed;
+  return nn::LabelNormalization{{-m, -m, -m, 0.0}, {m, m, m, 1.0}};
+}
+
+void IbvsPolicy::set_target(const cv::Mat& target) {
+  if (target.type() != CV_8UC1 || target.rows != input_.size || target.cols != input_.size) {
+    throw ConfigError("IbvsPolicy::set_target: expected a " + std::to_string(input_.size) + "x" +
+                      std::to_string(input_.size) + " CV_8UC1 image");
+  }
+  // s* is the fixed target disc's (0, 0, rho*), set at construction from the same config.
+}
+
+std::array<float, 4> IbvsPolicy::predict(const cv::Mat& current) {
+  velocity_.setZero();
+  error_.setZero();
+  const std::optional<vision::Circle> circle =
+      vision::circle_from_mask(current, vision::MaskEncoding::Coverage);
+  if (circle && circle->radius > 0) {
+    const double x = (circle->centre.x - centre_px_) / focal_px_;
+    const double y = (circle->centre.y - centre_px_) / focal_px_;
+    const double rho = circle->radius / focal_px_;
+    // Depth from the known radius: rho = tan(asin(R / Z)) on the optical axis.
+    const double z = ball_radius_ * std::sqrt(1.0 + rho * rho) / rho;
+    error_ = Eigen::Vector3d(x, y, rho - desired_rho_);
+    const double lambda = config_.gain(error_.norm());
+    // v = -lambda L^-1 e with L upper triangular (see the header): back substitution.
+    const double vz = -lambda * z * error_.z() / rho;
+    velocity_ = Eigen::Vector3d(lambda * z * error_.x() + x * vz,
+                                lambda * z * error_.y() + y * vz, vz);
+    if (!velocity_.allFinite()) velocity_.setZero();
+    const double speed = velocity_.norm();
+    if (speed > config_.max_speed) velocity_ *= config_.max_speed / speed;
+  }
+  // The gripper stays open: the Controller closes it once the speed falls below stop_speed.
+  last_ = label_normalization().to_normalized(
+      {velocity_.x(), velocity_.y(), velocity_.z(), 1.0});
+  return last_;
+}
+
+}  // namespace seegrasp::eval

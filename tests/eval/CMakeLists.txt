@@ -1,0 +1,31 @@
+seegrasp_add_test(eval_metrics_test SOURCES metrics_test.cpp LIBS seegrasp::eval)
+seegrasp_add_test(eval_closed_loop_test SOURCES closed_loop_test.cpp
+  LIBS seegrasp::eval opencv_imgcodecs)
+
+# The CLI refuses bad options with a message that names them.
+if(TARGET seegrasp)
+  add_test(NAME eval_cli_requires_model_for_policy
+           COMMAND seegrasp eval --controller policy --episodes 1)
+  set_tests_properties(eval_cli_requires_model_for_policy PROPERTIES
+    PASS_REGULAR_EXPRESSION "--model is required for --controller policy")
+  add_test(NAME eval_cli_rejects_unknown_scenario
+           COMMAND seegrasp eval --controller expert --scenario upside-down)
+  set_tests_properties(eval_cli_rejects_unknown_scenario PROPERTIES
+    PASS_REGULAR_EXPRESSION "--scenario = \"upside-down\": expected one of")
+  add_test(NAME eval_cli_rejects_speed_outside_dynamic
+           COMMAND seegrasp eval --controller expert --target-speed 0.05)
+  set_tests_properties(eval_cli_rejects_speed_outside_dynamic PROPERTIES
+    PASS_REGULAR_EXPRESSION "--target-speed applies to --scenario dynamic only")
+  add_test(NAME eval_cli_rejects_tilt_in_side_scenario
+           COMMAND seegrasp eval --controller expert --scenario side --tilt 30)
+  set_tests_properties(eval_cli_rejects_tilt_in_side_scenario PROPERTIES
+    PASS_REGULAR_EXPRESSION "--tilt applies to the table scenarios")
+  add_test(NAME eval_cli_rejects_non_mp4_video
+           COMMAND seegrasp eval --controller expert --video out.avi)
+  set_tests_properties(eval_cli_rejects_non_mp4_video PROPERTIES
+    PASS_REGULAR_EXPRESSION "expected a file name ending in .mp4")
+  add_test(NAME eval_cli_rejects_bad_ball_radius
+           COMMAND seegrasp eval --controller expert --ball-radius 0.05,0.02)
+  set_tests_properties(eval_cli_rejects_bad_ball_radius PROPERTIES
+    PASS_REGULAR_EXPRESSION "ball_radius_max")
+endif()

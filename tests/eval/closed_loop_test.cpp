@@ -1,0 +1,238 @@
+// Short closed-loop episodes on the simulated Panda through the public controller API: the expert
+// (ground truth, through the same Controller and 1 kHz CommandFilter as the network) must reach
+// the grasp; the baselines must behave as documented; results must not depend on threads.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <filesystem>
+#include <opencv2/imgcodecs.hpp>
+
+#include "seegrasp/core/error.hpp"
+#include "seegrasp/eval/episode_runner.hpp"
+#include "seegrasp/eval/episode_video.hpp"
+#include "seegrasp/eval/evaluation.hpp"
+#include "seegrasp/eval/figures.hpp"
+#include "seegrasp/expert/demo_generator.hpp"
+#include "seegrasp/nn/model.hpp"
+#include "seegrasp/sim/panda.hpp"
+
+namespace seegrasp::eval {
+namespace {
+
+namespace fs = std::filesystem;
+
+fs::path scratch() {
+  const fs::path dir = fs::temp_directory_path() /
+                       ("seegrasp_eval_test_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  return dir;
+}
+
+EvalConfig small(ControllerKind kind, int episodes = 2) {
+  EvalConfig c;
+  c.controller = kind;
+  c.episodes = episodes;
+  c.seed = 7;
+  c.threads = 1;
+  c.image_size = 64;  // fast renders; the geometry does not depend on it
+  c.max_time_s = 6.0;
+  return c;
+}
+
+void expect_within_limits(const EpisodeResult& r, const control::ControllerConfig& limits) {
+  // The 1 kHz output obeys the controller's limits (the limiter's guarantee, measured here on the
+  // signal the arm received).
+  EXPECT_LE(r.peak_speed_command, limits.max_speed * (1 + 1e-9));
+  EXPECT_LE(r.peak_accel_command, limits.max_accel * (1 + 1e-6));
+  EXPECT_LE(r.peak_jerk_command, limits.max_jerk * (1 + 1e-6));
+}
+
+TEST(ClosedLoop, ExpertReachesTheGraspThroughThePublicApi) {
+  const EvalConfig c = small(ControllerKind::expert, 3);
+  const Evaluation e = evaluate(c);
+  ASSERT_EQ(e.episodes.size(), 3u);
+  for (const EpisodeResult& r : e.episodes) {
+    SCOPED_TRACE(::testing::Message() << "episode " << r.index << ": " << to_string(r.outcome)
+                                      << ", error " << r.final_error * 1e3 << " mm");
+    EXPECT_TRUE(r.success);
+    EXPECT_EQ(r.outcome, Outcome::grasped);
+    EXPECT_LT(r.final_error, 0.005);
+    EXPECT_LE(r.final_error, c.success.position_tolerance(r.ball_radius));
+    EXPECT_TRUE(std::isfinite(r.time_to_converge_s));
+    EXPECT_NEAR(r.final_width, r.object_width, c.success.width_tolerance);
+    // Converged on the network's (here: the expert's) speed falling below stop_speed.
+    EXPECT_LT(r.gamma, c.limits.stop_speed);
+    // The expert closes during the approach: synergy before arrival, growing toward the goal.
+    EXPECT_GT(r.synergy_max_far, 0.0);
+    EXPECT_LT(r.synergy_rank_correlation, 0.0);
+    EXPECT_GT(r.table_clearance, 0.0);
+    EXPECT_GT(r.path_length, 0.1 * r.start_distance);
+    expect_within_limits(r, c.limits);
+  }
+  EXPECT_DOUBLE_EQ(e.aggregate.success_rate, 1.0);
+}
+
+TEST(ClosedLoop, SequentialKeepsTheGripperOpenUntilItConverges) {
+  const Evaluation e = evaluate(small(ControllerKind::sequential, 1));
+  const EpisodeResult& r = e.episodes.front();
+  EXPECT_TRUE(r.success) << to_string(r.outcome);
+  EXPECT_EQ(r.synergy_max_far, 0.0) << "no closing before arrival";
+  EXPECT_NEAR(r.ew, 1.0, 1e-6) << "fully open when it converged";
+  // Closing only after stopping takes longer than the expert's synergy.
+  const Evaluation expert = evaluate(small(ControllerKind::expert, 1));
+  EXPECT_GT(r.time_to_grasp_s, expert.episodes.front().time_to_grasp_s);
+}
+
+TEST(ClosedLoop, IbvsConvergesWithKnownIntrinsicsAndBallSize) {
+  const Evaluation e = evaluate(small(ControllerKind::ibvs, 2));
+  for (const EpisodeResult& r : e.episodes) {
+    EXPECT_TRUE(r.success) << to_string(r.outcome) << ", error " << r.final_error * 1e3 << " mm";
+    EXPECT_EQ(r.synergy_max_far, 0.0);
+  }
+}
+
+TEST(ClosedLoop, PrecisionProtocolRunsTheExpertToStandstill) {
+  EvalConfig c = small(ControllerKind::expert, 1);
+  c.precision = true;
+  c.max_time_s = 10.0;
+  const EpisodeResult r = evaluate(c).episodes.front();
+  EXPECT_TRUE(r.standstill);
+  EXPECT_EQ(r.outcome, Outcome::standstill);
+  EXPECT_TRUE(std::isnan(r.time_to_converge_s)) << "stop threshold 0: never latches";
+  EXPECT_LT(r.gamma, 0.002);
+  EXPECT_LT(r.final_error, 0.001);
+  EXPECT_NEAR(r.ew, 0.0, 1e-6) << "the expert is closed inside its tail";
+  EXPECT_TRUE(r.success);
+}
+
+TEST(ClosedLoop, ExpertGraspsABallMovingAtThreeCentimetresPerSecond) {
+  EvalConfig c = small(ControllerKind::expert, 2);  // episode 0 a line, 1 a circle
+  c.scenario = Scenario::dynamic;
+  c.target_speed = 0.03;
+  c.max_time_s = 10.0;
+  const Evaluation e = evaluate(c);
+  for (const EpisodeResult& r : e.episodes) {
+    EXPECT_TRUE(r.success) << to_string(r.outcome) << ", error " << r.final_error * 1e3 << " mm";
+  }
+}
+
+TEST(ClosedLoop, SideScenarioLooksHorizontallyAtABallInTheAir) {
+  EvalConfig c = small(ControllerKind::expert, 1);
+  c.scenario = Scenario::side;
+  EpisodeRunner runner(c, sim::panda::load());
+  const EpisodeResult r = runner.run(0, {.keep_trace = true});
+  EXPECT_TRUE(r.success) << to_string(r.outcome);
+  EXPECT_TRUE(std::isnan(r.table_clearance)) << "no table under a ball held in the air";
+  ASSERT_FALSE(r.ticks.empty());
+  // The camera moved along base +x toward the ball (its optical axis), at a height.
+  const Eigen::Vector3d travel = r.ticks.back().camera_position - r.ticks.front().camera_position;
+  EXPECT_GT(r.ticks.front().ball_position.z(), 0.25);
+  EXPECT_GT(travel.x(), 0.5 * travel.norm());
+}
+
+TEST(ClosedLoop, PolicyWithATinyRandomModelRunsThroughControllerLoad) {
+  // An untrained network: no claim about success, only that the whole path (load, inference,
+  // the end-of-episode probe) runs and reports finite metrics.
+  nn::Model m = nn::Model::random(nn::Architecture::quick(), 3);
+  m.label_normalization = nn::LabelNormalization{{-0.5, -0.5, -0.5, 0.0}, {0.5, 0.5, 0.5, 1.0}};
+  const fs::path model = scratch() / "random_quick.safetensors";
+  nn::save_model(m, model);
+  EvalConfig c = small(ControllerKind::policy, 1);
+  c.model = model;
+  c.max_time_s = 1.0;
+  const EpisodeResult r = evaluate(c).episodes.front();
+  EXPECT_NE(r.outcome, Outcome::start_failed);
+  EXPECT_TRUE(std::isfinite(r.gamma));
+  EXPECT_TRUE(std::isfinite(r.ew));
+  expect_within_limits(r, c.limits);
+  fs::remove(model);
+}
+
+TEST(Evaluation, SameSeedGivesTheSameJsonWhateverTheThreadCount) {
+  EvalConfig c = small(ControllerKind::expert, 3);
+  c.max_time_s = 4.0;
+  const std::string one = to_json(evaluate(c));
+  c.threads = 2;
+  const std::string two = to_json(evaluate(c));
+  EXPECT_EQ(one, two);
+  c.seed = 8;
+  EXPECT_NE(to_json(evaluate(c)), one);
+}
+
+TEST(EpisodeRunner, StartsComeFromTheGeneratorsSamplerOnAHeldOutStream) {
+  const EvalConfig c = small(ControllerKind::expert, 1);
+  EXPECT_NE(start_stream_seed(c.seed), c.seed);
+  expert::DemoGenerator sampler(sampling_config(c, 64));
+  const expert::DemoStart held_out = sampler.sample_start(start_stream_seed(c.seed), 0);
+  const expert::DemoStart training = sampler.sample_start(c.seed, 0);
+  EpisodeRunner runner(c, sim::panda::load());
+  const EpisodeResult r = runner.run(0);
+  EXPECT_EQ(r.ball_radius, held_out.ball_radius);
+  EXPECT_EQ(r.ball_start, held_out.ball_position);
+  EXPECT_NE(r.ball_start, training.ball_position);
+}
+
+TEST(EvalConfig, RejectsBadOptionsNamingTheField) {
+  auto rejects = [](auto edit, const char* field) {
+    EvalConfig c;
+    edit(c);
+    try {
+      c.validate();
+      ADD_FAILURE() << "accepted a bad " << field;
+    } catch (const ConfigError& e) {
+      EXPECT_NE(std::string(e.what()).find(field), std::string::npos) << e.what();
+    }
+  };
+  rejects([](EvalConfig& c) { c.episodes = 0; }, "episodes");
+  rejects([](EvalConfig& c) { c.fov_deg = 180; }, "fov_deg");
+  rejects([](EvalConfig& c) { c.tilt_deg = 85; }, "tilt_deg");
+  rejects([](EvalConfig& c) { c.scenario = Scenario::side; c.tilt_deg = 30; }, "tilt_deg");
+  rejects([](EvalConfig& c) { c.target_speed = -0.01; }, "target_speed");
+  rejects([](EvalConfig& c) { c.ball_radius_max = 0.01; }, "ball_radius_max");
+  rejects([](EvalConfig& c) { c.controller = ControllerKind::policy; }, "model");
+  rejects([](EvalConfig& c) { c.max_time_s = NAN; }, "max_time_s");
+  rejects([](EvalConfig& c) { c.limits.max_speed = 0; }, "max_speed");
+  EXPECT_THROW(parse_scenario("upside-down", "--scenario"), ConfigError);
+  EXPECT_THROW(parse_controller("pid", "--controller"), ConfigError);
+  EXPECT_EQ(parse_scenario("static", "--scenario"), Scenario::static_table);
+}
+
+TEST(Figures, WritesReadablePngsAndCsvs) {
+  EvalConfig c = small(ControllerKind::expert, 2);
+  c.max_time_s = 4.0;
+  EvaluateOptions options;
+  options.keep_traces = true;
+  const Evaluation e = evaluate(c, options);
+  const fs::path dir = scratch() / "figures";
+  std::vector<fs::path> files = write_episode_figures(e, dir);
+  const auto synergy = write_synergy_figure({{"expert", &e}}, dir / "synergy.png");
+  files.insert(files.end(), synergy.begin(), synergy.end());
+  ASSERT_GE(files.size(), 6u);
+  for (const fs::path& f : files) {
+    ASSERT_TRUE(fs::exists(f)) << f;
+    EXPECT_GT(fs::file_size(f), 10u) << f;
+    if (f.extension() == ".png") {
+      const cv::Mat img = cv::imread(f.string());
+      EXPECT_FALSE(img.empty()) << f;
+    }
+  }
+  fs::remove_all(dir);
+}
+
+TEST(Video, WritesAnMp4OfOneEpisode) {
+  EvalConfig c = small(ControllerKind::expert, 1);
+  c.max_time_s = 0.6;  // 15 frames
+  const fs::path path = scratch() / "episode.mp4";
+  const EpisodeResult r = write_episode_video(c, 0, path);
+  ASSERT_TRUE(fs::exists(path));
+  EXPECT_GT(fs::file_size(path), 1000u);
+  EXPECT_EQ(r.ticks.size(), 15u);
+  for (const auto& entry : fs::directory_iterator(path.parent_path())) {
+    EXPECT_EQ(entry.path().string().find(".tmp-"), std::string::npos) << "temporary left behind";
+  }
+  fs::remove(path);
+}
+
+}  // namespace
+}  // namespace seegrasp::eval

@@ -18,8 +18,9 @@
 //     [1, max_samples_per_demo], ball_radius > 0, and every dataset of the layout with its dtype
 //     (class and size) and shape, the same N in all of them;
 //   - the image size (H, W <= max_image_side, C = 1 or 3) equal in every demo and in its target;
-//   - the storage accounts for the data: every image chunk written, contiguous data inside the
-//     file, decompressed chunks no larger than max_chunk_bytes;
+//   - the storage accounts for the data: every chunk written, contiguous data inside the file,
+//     compact data of the claimed size, chunks no larger than a fixed shape nor than
+//     max_chunk_bytes decompressed, only filters this HDF5 build has;
 //   - strings (attributes, masks) fixed-length: variable-length strings are refused unread, as
 //     their bytes sit in HDF5's global heap, whose parser crashes on corrupt files;
 //   - total = the sum of N; mask/train and mask/valid exist, name existing demos, no demo twice;

@@ -42,14 +42,16 @@ def percentile(values, q):
 
 
 def timed(fn, repeats, warmup=2):
+    """Wall ms of each repeat, and the process CPU ms per repeat (all threads)."""
     for _ in range(warmup):
         fn()
     out = []
+    cpu0 = time.process_time()
     for _ in range(repeats):
         start = time.perf_counter()
         fn()
         out.append((time.perf_counter() - start) * 1000.0)
-    return out
+    return out, (time.process_time() - cpu0) * 1000.0 / repeats
 
 
 def images(n, side, channels=3):
@@ -60,7 +62,7 @@ def bench_inference(side, ticks, pairs):
     net = Siamese(3, 1.0, PAPER_HEAD).eval()
     cur, tgt = images(1, side), images(1, side)
     with torch.inference_mode():
-        pair = timed(lambda: net(cur, tgt), pairs)
+        pair, _ = timed(lambda: net(cur, tgt), pairs)
         # Cached target: its features and its half of the first layer, computed once.
         f = net.branch(tgt).shape[1]
         w0, b0 = net.head[0].weight, net.head[0].bias
@@ -75,10 +77,11 @@ def bench_inference(side, ticks, pairs):
                     x = torch.relu(x)
             return x
 
-        ticks_ms = timed(tick, ticks, warmup=5)
+        ticks_ms, tick_cpu = timed(tick, ticks, warmup=5)
     return {"pair_ms_median": statistics.median(pair),
             "tick_ms_median": statistics.median(ticks_ms),
-            "tick_ms_p99": percentile(ticks_ms, 0.99)}
+            "tick_ms_p99": percentile(ticks_ms, 0.99),
+            "tick_cpu_ms": tick_cpu}
 
 
 def bench_training(side, steps, batch=256):
@@ -95,9 +98,10 @@ def bench_training(side, steps, batch=256):
         loss.backward()
         optimiser.step()
 
-    ms = timed(step, steps, warmup=1)
+    ms, cpu = timed(step, steps, warmup=1)
     return {"train_step_ms_median": statistics.median(ms),
-            "train_pairs_per_s": batch / (statistics.median(ms) / 1000.0)}
+            "train_pairs_per_s": batch / (statistics.median(ms) / 1000.0),
+            "train_cpu_ms_per_pair": cpu / batch}
 
 
 def main():
@@ -162,6 +166,16 @@ def main():
         print(f"{name:34}{a:12.2f}{b:12.2f}{ratio:8.2f}x")
     print(f"(ratio > 1: seegrasp faster; {args.threads} threads; load average at our start "
           f"{ours.get('load_average_1min_at_start')})")
+    # Process CPU time per unit of work: steadier than wall time on a shared machine (with
+    # --threads 1 it is the work itself; with more threads both sides also count spinning).
+    cpu_rows = [("tick 224, CPU ms", o["paper"].get("tick_cpu_ms"), peer["paper"]["tick_cpu_ms"]),
+                ("training 224, CPU ms per pair", o["paper"].get("train_cpu_ms_per_pair"),
+                 peer["paper"]["train_cpu_ms_per_pair"]),
+                ("training 128, CPU ms per pair", o["paper_128"].get("train_cpu_ms_per_pair"),
+                 peer["paper_128"]["train_cpu_ms_per_pair"])]
+    for name, a, b in cpu_rows:
+        if a:
+            print(f"{name:34}{a:12.2f}{b:12.2f}{b / a:8.2f}x")
     if args.json:
         with open(args.json, "w") as f:
             json.dump(report, f, indent=2)

@@ -10,6 +10,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <ctime>
 #include <chrono>
 #include <cstdio>
 #include <fstream>
@@ -54,6 +55,15 @@ double percentile(std::vector<double> v, double q) {
   return v[lo] + (pos - double(lo)) * (v[hi] - v[lo]);
 }
 
+// Seconds of CPU time used by the whole process (all threads) so far. On a shared machine it is
+// a steadier measure of work than wall time (with 1 thread it is the work itself; with more it
+// also counts time spent spinning at barriers).
+double process_cpu_s() {
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
+}
+
 double peak_rss_mb() {
   rusage usage{};
   getrusage(RUSAGE_SELF, &usage);
@@ -94,17 +104,20 @@ struct Images {
   }
 };
 
-// Ticks of a session: median and p99 in ms.
-std::pair<double, double> time_ticks(nn::InferenceSession& session, const Images& images,
-                                     int ticks) {
+struct TickTimes {
+  double median_ms, p99_ms, cpu_ms;  // cpu_ms: process CPU time per tick (all threads)
+};
+
+TickTimes time_ticks(nn::InferenceSession& session, const Images& images, int ticks) {
   for (int i = 0; i < 5; ++i) (void)session.predict(images.views[i % images.views.size()]);
   std::vector<double> ms;
+  const double cpu0 = process_cpu_s();
   for (int i = 0; i < ticks; ++i) {
     const auto start = Clock::now();
     (void)session.predict(images.views[i % images.views.size()]);
     ms.push_back(ms_since(start));
   }
-  return {percentile(ms, 0.5), percentile(ms, 0.99)};
+  return {percentile(ms, 0.5), percentile(ms, 0.99), (process_cpu_s() - cpu0) * 1e3 / ticks};
 }
 
 nlohmann::json bench_preset(const std::string& name, const BenchOptions& options) {
@@ -124,9 +137,10 @@ nlohmann::json bench_preset(const std::string& name, const BenchOptions& options
   {
     nn::InferenceSession session(model, {.threads = threads});
     session.set_target(images.views[0]);
-    const auto [median, p99] = time_ticks(session, images, ticks);
+    const auto [median, p99, cpu] = time_ticks(session, images, ticks);
     out["tick_ms_median"] = median;
     out["tick_ms_p99"] = p99;
+    out["tick_cpu_ms"] = cpu;
     std::vector<double> ms;
     for (int i = 0; i < pairs + 2; ++i) {
       const auto start = Clock::now();
@@ -142,7 +156,7 @@ nlohmann::json bench_preset(const std::string& name, const BenchOptions& options
     // largest output difference from the float32 pair forward over the sample images.
     nn::InferenceSession session(model, {.threads = threads, .head_precision = nn::HeadPrecision::bf16});
     session.set_target(images.views[0]);
-    const auto [median, p99] = time_ticks(session, images, ticks);
+    const auto [median, p99, cpu] = time_ticks(session, images, ticks);
     double worst = 0;
     for (int i = 1; i < 8; ++i) {
       const auto y16 = session.predict(images.views[i]);
@@ -151,6 +165,7 @@ nlohmann::json bench_preset(const std::string& name, const BenchOptions& options
     }
     out["tick_bf16_ms_median"] = median;
     out["tick_bf16_ms_p99"] = p99;
+    out["tick_bf16_cpu_ms"] = cpu;
     out["bf16_max_abs_output_error"] = worst;
     std::cerr << "  bf16 head: tick " << median << " ms (p99 " << p99 << "), max |error| " << worst
               << "\n";
@@ -166,7 +181,9 @@ nlohmann::json bench_preset(const std::string& name, const BenchOptions& options
     nn::Gradients gradients(a);
     nn::Adam adam(trained.weights);
     std::vector<double> ms;
+    double cpu0 = 0;
     for (int step = 0; step < train_steps + 1; ++step) {
+      if (step == 1) cpu0 = process_cpu_s();
       const auto start = Clock::now();
       gradients.set_zero();
       session.forward_backward(trained.weights, {current.views, target, labels}, gradients, step);
@@ -174,6 +191,7 @@ nlohmann::json bench_preset(const std::string& name, const BenchOptions& options
       if (step > 0) ms.push_back(ms_since(start));  // the first step sizes the workspace
     }
     const double step_ms = percentile(ms, 0.5);
+    out["train_cpu_ms_per_pair"] = (process_cpu_s() - cpu0) * 1e3 / (double(train_steps) * batch);
     out["train_step_ms_median"] = step_ms;
     out["train_pairs_per_s"] = batch / (step_ms / 1000.0);
     out["train_batch"] = batch;

@@ -10,4 +10,4 @@ seegrasp_add_test(sim_camera_test
   LIBS seegrasp::sim)
 seegrasp_add_test(sim_world_test
   SOURCES world_test.cpp ../vision/alloc_counter.cpp
-  LIBS seegrasp::sim)
+  LIBS seegrasp::sim Threads::Threads)

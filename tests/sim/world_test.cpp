@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cstring>
+#include <thread>
 
 #include "../vision/alloc_counter.hpp"
 #include "seegrasp/core/error.hpp"
@@ -36,6 +37,7 @@ Eigen::VectorXd good_configuration(const World& world, Rng& rng) {
 
 TEST(World, BulletAgreesWithOurKinematics) {
   World world(panda_description());
+  world.set_finger_width(0.05);
   Rng rng(2);
   double worst = 0;
   for (int trial = 0; trial < 10; ++trial) {
@@ -50,7 +52,7 @@ TEST(World, BulletAgreesWithOurKinematics) {
                               .maxCoeff());
     }
   }
-  EXPECT_LT(worst, 1e-4);  // the fingers drift a little (position hold is soft)
+  EXPECT_LT(worst, 1e-9);  // every body, fingers (pinned) included
   EXPECT_THROW(world.bullet_link_pose(world.tcp_link()), ConfigError);  // massless: no body
 }
 
@@ -163,6 +165,26 @@ TEST(World, SameInputsGiveBitIdenticalRuns) {
   const JointVector a = run(ma), b = run(mb);
   EXPECT_EQ(std::memcmp(a.data(), b.data(), sizeof(double) * 7), 0);
   EXPECT_EQ(ma, mb);
+}
+
+TEST(World, WorldsOnSeparateThreadsGiveTheSameResults) {
+  // The dataset generator runs one World per thread: they must not share state through Bullet.
+  auto run = [](std::uint64_t seed) {
+    World world(panda_description());
+    Rng rng(seed);
+    for (int tick = 0; tick < 30; ++tick) {
+      world.step(Eigen::Vector3d(rng.uniform(-0.2, 0.2), rng.uniform(-0.2, 0.2), 0.0));
+    }
+    return world.q();
+  };
+  const JointVector a_alone = run(1), b_alone = run(2);
+  JointVector a, b;
+  std::thread ta([&] { a = run(1); });
+  std::thread tb([&] { b = run(2); });
+  ta.join();
+  tb.join();
+  EXPECT_EQ(std::memcmp(a.data(), a_alone.data(), sizeof(double) * 7), 0);
+  EXPECT_EQ(std::memcmp(b.data(), b_alone.data(), sizeof(double) * 7), 0);
 }
 
 TEST(World, TheBallFollowsItsTrajectoryInWorldTime) {

@@ -1,0 +1,220 @@
+// `seegrasp render`: what the eye-in-hand camera sees for one joint configuration and one ball:
+// the simulated segmentation mask and the iconic image the network would get, as PNGs, plus a
+// JSON summary (poses, the analytic silhouette, the detection, the grasp geometry) on stdout.
+// Pure kinematics and rendering: no physics is stepped.
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "command.hpp"
+#include "seegrasp/core/error.hpp"
+#include "seegrasp/sim/camera.hpp"
+#include "seegrasp/sim/kinematics.hpp"
+#include "seegrasp/sim/panda.hpp"
+#include "seegrasp/sim/robot_description.hpp"
+#include "seegrasp/sim/sphere_renderer.hpp"
+#include "seegrasp/vision/iconic.hpp"
+#include "seegrasp/vision/image_io.hpp"
+#include "seegrasp/vision/target_image.hpp"
+
+namespace seegrasp::cli {
+namespace {
+
+struct RenderOptions {
+  std::string q;
+  std::string ball;
+  double radius = 0.04;
+  double fov_deg = 70.0;
+  int size = 224;
+  int camera_size = 0;  // 0: same as size
+  int channels = 1;
+  double target_fraction = 113.0 / 480.0;
+  std::filesystem::path urdf;
+  std::string camera_link = sim::panda::kCameraLink;
+  std::string tcp_link = sim::panda::kTcpLink;
+  std::filesystem::path out;
+};
+
+// "a,b,c" -> numbers; the option name goes into the error.
+std::vector<double> parse_list(const std::string& text, const std::string& option) {
+  std::vector<double> values;
+  std::stringstream in(text);
+  std::string item;
+  while (std::getline(in, item, ',')) {
+    std::size_t used = 0;
+    double v = 0;
+    try {
+      v = std::stod(item, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used == 0 || used != item.size() || !std::isfinite(v)) {
+      throw ConfigError(option + " = \"" + text + "\": '" + item + "' is not a finite number");
+    }
+    values.push_back(v);
+  }
+  return values;
+}
+
+nlohmann::json pose_json(const Eigen::Isometry3d& pose) {
+  const Eigen::Quaterniond q(pose.linear());
+  const Eigen::Vector3d p = pose.translation();
+  return {{"position", {p.x(), p.y(), p.z()}}, {"quaternion_xyzw", {q.x(), q.y(), q.z(), q.w()}}};
+}
+
+nlohmann::json circle_json(const vision::Circle& c) {
+  return {{"centre", {c.centre.x, c.centre.y}}, {"radius", c.radius}};
+}
+
+const char* kind_name(sim::SilhouetteKind kind) {
+  switch (kind) {
+    case sim::SilhouetteKind::Ellipse:
+      return "ellipse";
+    case sim::SilhouetteKind::Unbounded:
+      return "unbounded";
+    case sim::SilhouetteKind::Behind:
+      return "behind";
+    case sim::SilhouetteKind::Inside:
+      return "inside";
+  }
+  return "unknown";
+}
+
+void run_render(const RenderOptions& o) {
+  const sim::RobotDescription robot =
+      sim::RobotDescription::load_file(o.urdf.empty() ? sim::panda::urdf_path() : o.urdf);
+  const sim::Kinematics kin(robot, o.camera_link);
+  const std::vector<double> qv = parse_list(o.q, "--q");
+  if (static_cast<int>(qv.size()) != kin.dof()) {
+    throw ConfigError("--q has " + std::to_string(qv.size()) + " values, expected " +
+                      std::to_string(kin.dof()) + " joint angles (rad) for robot '" + robot.name() +
+                      "'");
+  }
+  Eigen::VectorXd q(kin.dof());
+  for (int i = 0; i < kin.dof(); ++i) {
+    q[i] = qv[i];
+    if (q[i] < kin.lower()[i] || q[i] > kin.upper()[i]) {
+      std::ostringstream msg;
+      msg << "--q[" << i << "] = " << q[i] << " rad is outside the limits of joint '"
+          << robot.joints()[kin.dof_joint(i)].name << "': [" << kin.lower()[i] << ", "
+          << kin.upper()[i] << "]";
+      throw ConfigError(msg.str());
+    }
+  }
+  if (!(std::isfinite(o.radius) && o.radius > 0)) {
+    throw ConfigError("--radius = " + std::to_string(o.radius) + ": expected a ball radius > 0 m");
+  }
+  const std::vector<double> bv = parse_list(o.ball, "--ball");
+  if (bv.size() != 3) throw ConfigError("--ball needs x,y,z (m, base frame), got " + o.ball);
+  const Eigen::Vector3d ball(bv[0], bv[1], bv[2]);
+  const vision::TargetImageConfig target{.radius_fraction = o.target_fraction};
+  target.validate();
+  const sim::PinholeCamera camera(
+      {.fov_deg = o.fov_deg, .resolution = o.camera_size > 0 ? o.camera_size : o.size});
+  const vision::IconicConfig icfg{.size = o.size, .channels = o.channels};
+  icfg.validate();
+  const double grasp = sim::grasp_distance(o.radius, o.fov_deg, target);  // validates the radius
+
+  sim::KinematicState state = kin.make_state();
+  kin.forward(q, state);
+  const Eigen::Isometry3d camera_pose = kin.pose(state, kin.tip_link());
+  const Eigen::Isometry3d tcp_pose = kin.pose(state, robot.link_index(o.tcp_link));
+  const Eigen::Vector3d ball_camera = camera_pose.inverse() * ball;
+
+  cv::Mat mask, iconic, target_img;
+  const sim::SphereProjection p = sim::render_sphere_mask(camera, ball_camera, o.radius, mask);
+  const vision::Detection det = vision::render_iconic_from_mask(mask, icfg, iconic);
+  vision::render_target_image(icfg, target, target_img);
+
+  std::filesystem::create_directories(o.out);
+  const std::filesystem::path mask_path = o.out / "mask.png", iconic_path = o.out / "iconic.png",
+                              target_path = o.out / "target.png";
+  vision::write_png(mask_path, mask);
+  vision::write_png(iconic_path, iconic);
+  vision::write_png(target_path, target_img);
+
+  const Eigen::Vector3d grasp_point =
+      camera_pose.translation() + grasp * camera_pose.linear().col(2);
+  nlohmann::json out;
+  out["q"] = qv;
+  out["tcp_pose"] = pose_json(tcp_pose);
+  out["camera_pose"] = pose_json(camera_pose);
+  out["camera"] = {
+      {"fov_deg", o.fov_deg}, {"resolution", camera.resolution()}, {"focal_px", camera.focal_px()}};
+  out["ball"] = {{"radius", o.radius},
+                 {"position_base", {ball.x(), ball.y(), ball.z()}},
+                 {"position_camera", {ball_camera.x(), ball_camera.y(), ball_camera.z()}},
+                 {"distance", ball_camera.norm()}};
+  nlohmann::json proj = {{"kind", kind_name(p.kind)}, {"in_view", p.in_view}};
+  if (p.kind == sim::SilhouetteKind::Ellipse) {
+    proj["centre"] = {p.centre.x, p.centre.y};
+    proj["semi_major"] = p.semi_major;
+    proj["semi_minor"] = p.semi_minor;
+    proj["angle_rad"] = p.angle;
+    proj["equal_area_radius"] = p.equal_area_radius;
+    proj["centre_projection"] = {p.centre_projection.x, p.centre_projection.y};
+    proj["fully_in_view"] = p.fully_in_view;
+  }
+  out["projection"] = proj;
+  nlohmann::json d = {{"status", vision::to_string(det.status)}};
+  if (det.status != vision::DetectionStatus::Empty &&
+      det.status != vision::DetectionStatus::InvalidInput) {
+    d["source_circle"] = circle_json(det.source);
+    d["iconic_circle"] = circle_json(det.iconic);
+  }
+  out["detection"] = d;
+  out["target_circle"] = circle_json(vision::target_circle(o.size, target));
+  out["grasp"] = {{"distance", grasp},
+                  {"point_base", {grasp_point.x(), grasp_point.y(), grasp_point.z()}},
+                  {"ball_offset_m", (ball - grasp_point).norm()}};
+  out["files"] = {{"mask", mask_path.string()},
+                  {"iconic", iconic_path.string()},
+                  {"target", target_path.string()}};
+  std::printf("%s\n", out.dump(2).c_str());
+}
+
+void add_render(CLI::App& app) {
+  auto o = std::make_shared<RenderOptions>();
+  auto* cmd = app.add_subcommand(
+      "render",
+      "Show what the eye-in-hand camera sees: for joint angles --q and a ball at --ball, write "
+      "DIR/mask.png (the simulated anti-aliased segmentation mask at the camera resolution), "
+      "DIR/iconic.png (the network's input: the iconic disc made from that mask) and "
+      "DIR/target.png (the fixed target image), and print JSON with the TCP and camera poses "
+      "(base frame, quaternion x,y,z,w), the ball's analytic silhouette, the detection and the "
+      "grasp distance. Kinematics only: no physics is simulated.");
+  cmd->add_option("--q", o->q, "Joint angles in rad, comma-separated (7 for the Panda)")
+      ->required();
+  cmd->add_option("--ball", o->ball, "Ball centre x,y,z in m, robot base frame")->required();
+  cmd->add_option("--radius", o->radius, "Ball radius in m")->default_val(0.04);
+  cmd->add_option("--fov", o->fov_deg,
+                  "Camera field of view in degrees, across the square image, in (0, 180)")
+      ->default_val(70.0);
+  cmd->add_option("--size", o->size, "Iconic image size in px (the network input), 8-4096")
+      ->default_val(224);
+  cmd->add_option("--camera-size", o->camera_size,
+                  "Camera (mask) resolution in px; 0 = the same as --size")
+      ->default_val(0);
+  cmd->add_option("--channels", o->channels, "Iconic image channels: 1 (gray) or 3")
+      ->default_val(1)
+      ->check(CLI::IsMember({1, 3}));
+  cmd->add_option("--target-fraction", o->target_fraction,
+                  "Target disc radius as a fraction of the image side (the paper's 113/480)")
+      ->default_val(113.0 / 480.0);
+  cmd->add_option("--urdf", o->urdf, "Robot URDF; default: the bundled franka_panda.urdf");
+  cmd->add_option("--camera-link", o->camera_link, "URDF link of the camera frame")
+      ->default_val(std::string(sim::panda::kCameraLink));
+  cmd->add_option("--tcp-link", o->tcp_link, "URDF link reported as the TCP")
+      ->default_val(std::string(sim::panda::kTcpLink));
+  cmd->add_option("--out", o->out, "Output folder (created if missing)")->required();
+  cmd->callback([o] { run_render(*o); });
+}
+
+}  // namespace
+}  // namespace seegrasp::cli
+
+SEEGRASP_COMMAND(seegrasp::cli::add_render)

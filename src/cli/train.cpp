@@ -87,6 +87,8 @@ void run_train(const TrainOptions& o) {
   out["loader_wait_s"] = s.loader_wait_s;
   out["validation_s"] = s.validation_s;
   out["checkpoint_s"] = s.checkpoint_s;
+  out["weights_mb"] = double(s.weight_bytes) / (1 << 20);
+  out["workspace_mb"] = double(s.workspace_bytes) / (1 << 20);
   out["peak_rss_mb"] = peak_rss_mb();
   const std::string text = out.dump(2) + "\n";
   if (!o.json.empty()) write_file_atomically(o.json, text);

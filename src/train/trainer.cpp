@@ -347,6 +347,8 @@ struct Trainer::Impl {
 
   double compute_gradient(const LoadedBatch& batch, nn::Gradients& g) {
     g.set_zero();
+    // A rank whose slice is empty (a short batch split over many ranks) adds nothing.
+    if (batch.size() == 0) return 0.0;
     double loss = session->forward_backward(model.weights, batch.view(), g,
                                             dropout_seed(batch.step, batch.first));
     if (batch.size() != batch.global_size) {
@@ -545,10 +547,12 @@ TrainingSummary Trainer::Impl::run() {
       if (hooks.on_batch) hooks.on_batch(batch);
       const double lr = schedule.at_epoch(int(epoch));
       double loss = compute_gradient(batch, gradients);
-      if (hooks.parallel.sum_gradients) {
-        hooks.parallel.sum_gradients(gradients);
+      // Data parallel: every rank ends up with the same summed gradient and loss, so every
+      // rank takes the same optimiser step (and the same decision on a non-finite value).
+      if (hooks.parallel.sum_gradients) hooks.parallel.sum_gradients(gradients);
+      if (hooks.parallel.sum_values) {
         double l[1] = {loss};
-        if (hooks.parallel.sum_values) hooks.parallel.sum_values(l);
+        hooks.parallel.sum_values(l);
         loss = l[0];
       }
       apply_step(gradients, loss);
@@ -624,6 +628,8 @@ TrainingSummary Trainer::Impl::run() {
     progress.finish(status);
   }
 
+  summary.weight_bytes = std::size_t(model.weights.element_count()) * sizeof(float);
+  summary.workspace_bytes = session->workspace_bytes();
   summary.steps = state.step;
   summary.epochs = double(state.step) / double(spe);
   summary.best_valid_loss = state.best_valid_loss;

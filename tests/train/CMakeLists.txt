@@ -18,3 +18,5 @@ endif()
 # torch dominates its time (15 s on a busy 2-core machine): `ctest -LE torch` leaves it out.
 seegrasp_add_test(train_convert_init_test SOURCES convert_init_test.cpp LIBS seegrasp::train
   LABELS torch)
+# Two ranks in two threads with a stand-in for MPI_Allreduce: the data-parallel seam.
+seegrasp_add_test(train_data_parallel_test SOURCES data_parallel_test.cpp LIBS seegrasp::train)

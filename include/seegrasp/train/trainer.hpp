@@ -83,9 +83,16 @@ struct TrainingSummary {
   double checkpoint_s = 0.0;     // time spent writing checkpoints and models
   double validation_s = 0.0;     // time spent validating
   bool stopped_early = false;    // stop_after_steps hit: no final files written
+  // Memory: the network's weights (each of weights, gradients and Adam's two moments is this
+  // big) and the training session's workspace (activations of a batch and scratch), bytes.
+  std::size_t weight_bytes = 0;
+  std::size_t workspace_bytes = 0;
 };
 
-// How a data-parallel driver plugs in (issue 9). One process: the defaults.
+// How a data-parallel driver plugs in (issue 9). One process: the defaults. Construct the
+// Trainer on every rank before any rank calls run() (a barrier): the constructor inspects the
+// run folder that rank 0's run() then writes into. Every rank reads the dataset and, on resume,
+// the checkpoint; rank 0 alone writes files.
 struct DataParallel {
   int rank = 0;
   int ranks = 1;

@@ -21,14 +21,14 @@ std::vector<float> random(std::size_t n, std::uint64_t seed) {
 
 // The branch's convolutions at 224x224: {in_channels, side, out_channels, kernel, stride, pad}.
 const layers::ConvShape kConv[] = {
-    {3, 224, 224, 64, 11, 4, 2},   {64, 27, 27, 192, 5, 1, 2}, {192, 13, 13, 384, 3, 1, 1},
-    {384, 13, 13, 256, 3, 1, 1},   {256, 13, 13, 256, 3, 1, 1},
+    {3, 224, 224, 64, 11, 4, 2}, {64, 27, 27, 192, 5, 1, 2},  {192, 13, 13, 384, 3, 1, 1},
+    {384, 13, 13, 256, 3, 1, 1}, {256, 13, 13, 256, 3, 1, 1},
 };
 
 // flops per iteration -> a GFLOP/s counter.
 void set_flops(benchmark::State& state, double flops) {
-  state.counters["GFLOP/s"] = benchmark::Counter(flops * double(state.iterations()) / 1e9,
-                                                 benchmark::Counter::kIsRate);
+  state.counters["GFLOP/s"] =
+      benchmark::Counter(flops * double(state.iterations()) / 1e9, benchmark::Counter::kIsRate);
 }
 
 void BM_ConvForward(benchmark::State& state) {

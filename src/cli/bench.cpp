@@ -10,9 +10,9 @@
 #include <unistd.h>
 
 #include <algorithm>
-#include <ctime>
 #include <chrono>
 #include <cstdio>
+#include <ctime>
 #include <fstream>
 #include <iostream>
 #include <sstream>
@@ -154,7 +154,8 @@ nlohmann::json bench_preset(const std::string& name, const BenchOptions& options
   {
     // The same ticks with the head stored as bfloat16, and what that costs in accuracy: the
     // largest output difference from the float32 pair forward over the sample images.
-    nn::InferenceSession session(model, {.threads = threads, .head_precision = nn::HeadPrecision::bf16});
+    nn::InferenceSession session(model,
+                                 {.threads = threads, .head_precision = nn::HeadPrecision::bf16});
     session.set_target(images.views[0]);
     const auto [median, p99, cpu] = time_ticks(session, images, ticks);
     double worst = 0;
@@ -195,8 +196,8 @@ nlohmann::json bench_preset(const std::string& name, const BenchOptions& options
     out["train_step_ms_median"] = step_ms;
     out["train_pairs_per_s"] = batch / (step_ms / 1000.0);
     out["train_batch"] = batch;
-    std::cerr << "  training: " << step_ms << " ms per step of " << batch << " pairs = "
-              << out["train_pairs_per_s"] << " pairs/s\n";
+    std::cerr << "  training: " << step_ms << " ms per step of " << batch
+              << " pairs = " << out["train_pairs_per_s"] << " pairs/s\n";
   }
   out["input_size"] = a.input_size;
   out["pixel_format"] = std::string(nn::pixel_format_name(a.pixel_format));
@@ -211,9 +212,10 @@ nlohmann::json bench_preset(const std::string& name, const BenchOptions& options
 nlohmann::json bench_preset_in_child(const std::string& name, const BenchOptions& options) {
   const auto json = std::filesystem::temp_directory_path() /
                     ("seegrasp-bench-" + std::to_string(getpid()) + "-" + name + ".json");
-  std::vector<std::string> args = {"/proc/self/exe", "bench",   "--preset",   name,
-                                   "--threads",      std::to_string(options.threads), "--json",
-                                   json.string()};
+  std::vector<std::string> args = {"/proc/self/exe", "bench",
+                                   "--preset",       name,
+                                   "--threads",      std::to_string(options.threads),
+                                   "--json",         json.string()};
   if (options.quick) args.push_back("--quick");
   std::vector<char*> argv;
   for (auto& s : args) argv.push_back(s.data());

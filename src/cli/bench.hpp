@@ -35,6 +35,6 @@ struct BenchSectionRegistration {
 
 #define SEEGRASP_BENCH_CONCAT2(a, b) a##b
 #define SEEGRASP_BENCH_CONCAT(a, b) SEEGRASP_BENCH_CONCAT2(a, b)
-#define SEEGRASP_BENCH_SECTION(name, section)                                          \
-  static const ::seegrasp::cli::BenchSectionRegistration SEEGRASP_BENCH_CONCAT(        \
+#define SEEGRASP_BENCH_SECTION(name, section)                                   \
+  static const ::seegrasp::cli::BenchSectionRegistration SEEGRASP_BENCH_CONCAT( \
       bench_registration_, __LINE__)(name, section);

@@ -34,11 +34,15 @@ cv::Mat read_image(const std::filesystem::path& path, nn::PixelFormat format, in
   cv::Mat out;
   const int channels = raw.channels();
   if (format == nn::PixelFormat::gray) {
-    if (channels == 1) out = raw;
-    else cv::cvtColor(raw, out, channels == 4 ? cv::COLOR_BGRA2GRAY : cv::COLOR_BGR2GRAY);
+    if (channels == 1)
+      out = raw;
+    else
+      cv::cvtColor(raw, out, channels == 4 ? cv::COLOR_BGRA2GRAY : cv::COLOR_BGR2GRAY);
   } else {
-    if (channels == 1) cv::cvtColor(raw, out, cv::COLOR_GRAY2RGB);
-    else cv::cvtColor(raw, out, channels == 4 ? cv::COLOR_BGRA2RGB : cv::COLOR_BGR2RGB);
+    if (channels == 1)
+      cv::cvtColor(raw, out, cv::COLOR_GRAY2RGB);
+    else
+      cv::cvtColor(raw, out, channels == 4 ? cv::COLOR_BGRA2RGB : cv::COLOR_BGR2RGB);
   }
   return out;
 }

@@ -70,9 +70,7 @@ std::array<int, 5> Architecture::branch_channels() const {
   return channels;
 }
 
-int Architecture::feature_size() const {
-  return branch_channels()[4] * kPooledSide * kPooledSide;
-}
+int Architecture::feature_size() const { return branch_channels()[4] * kPooledSide * kPooledSide; }
 
 int Architecture::head_in(int layer) const {
   return layer == 0 ? 2 * feature_size() : head_hidden[layer - 1];

@@ -64,10 +64,14 @@ namespace {
 // Input of conv i: the image, a pool's output or the previous ReLU's.
 const float* conv_input(const BranchRecord& r, int i) {
   switch (i) {
-    case 0: return r.input;
-    case 1: return r.pool[0];
-    case 2: return r.pool[1];
-    default: return r.conv[i - 1];
+    case 0:
+      return r.input;
+    case 1:
+      return r.pool[0];
+    case 2:
+      return r.pool[1];
+    default:
+      return r.conv[i - 1];
   }
 }
 
@@ -80,7 +84,9 @@ Range split(int n, int count, int index, int align) {
   const int units = (n + align - 1) / align;
   const int begin = std::min(n, static_cast<int>(std::int64_t{units} * index / count) * align);
   const int end =
-      index + 1 == count ? n : std::min(n, static_cast<int>(std::int64_t{units} * (index + 1) / count) * align);
+      index + 1 == count
+          ? n
+          : std::min(n, static_cast<int>(std::int64_t{units} * (index + 1) / count) * align);
   return {begin, end};
 }
 
@@ -131,8 +137,8 @@ void branch_backward(const BranchLayout& l, const Parameters& w, const BranchRec
   layers::relu_backward({r.conv[4], l.conv[4].output_size()}, {b, l.conv[4].output_size()});
   // conv5, conv4, conv3: dy in b, dx into a, then swap.
   for (int i = 4; i >= 2; --i) {
-    layers::conv2d_backward(l.conv[i], conv_input(r, i), weight(w, i), b, g.weight[i], g.bias[i],
-                            a, scratch);
+    layers::conv2d_backward(l.conv[i], conv_input(r, i), weight(w, i), b, g.weight[i], g.bias[i], a,
+                            scratch);
     if (i > 2) {
       layers::relu_backward({r.conv[i - 1], l.conv[i - 1].output_size()},
                             {a, l.conv[i - 1].output_size()});

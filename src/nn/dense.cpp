@@ -36,7 +36,9 @@ namespace {
 // Four rows share each load of x; four independent accumulators hide the FMA latency. The head
 // is memory-bound at batch 1, so this only has to keep the loads streaming.
 inline __m512 load_weights(const float* p) { return _mm512_loadu_ps(p); }
-inline __m512 load_weights_masked(const float* p, __mmask16 m) { return _mm512_maskz_loadu_ps(m, p); }
+inline __m512 load_weights_masked(const float* p, __mmask16 m) {
+  return _mm512_maskz_loadu_ps(m, p);
+}
 inline __m512 load_weights(const std::uint16_t* p) {
   const __m256i raw = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(p));
   return _mm512_castsi512_ps(_mm512_slli_epi32(_mm512_cvtepu16_epi32(raw), 16));

@@ -20,10 +20,10 @@ bool InputNormalization::is_identity() const { return *this == InputNormalizatio
 
 std::string check_image(const ImageView& image, int size, PixelFormat format) {
   const int channels = channel_count(format);
-  const bool fits = image.data != nullptr && image.height == size && image.width == size &&
-                    image.channels == channels &&
-                    (image.row_stride == 0 ||
-                     image.row_stride >= std::ptrdiff_t{image.width} * image.channels);
+  const bool fits =
+      image.data != nullptr && image.height == size && image.width == size &&
+      image.channels == channels &&
+      (image.row_stride == 0 || image.row_stride >= std::ptrdiff_t{image.width} * image.channels);
   if (fits) return {};  // the hot path builds no string
   const auto describe = [](int h, int w, int c) {
     return std::to_string(w) + "x" + std::to_string(h) + " with " + std::to_string(c) +

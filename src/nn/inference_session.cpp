@@ -31,8 +31,9 @@ Architecture session_architecture(const Model& model, const InferenceOptions& op
   Architecture a = model.architecture;
   if (a.input_size == 0) {
     if (options.input_size == 0) {
-      throw ConfigError("inference session: the model does not record its input size; set "
-                        "InferenceOptions::input_size");
+      throw ConfigError(
+          "inference session: the model does not record its input size; set "
+          "InferenceOptions::input_size");
     }
     a.input_size = options.input_size;
   }
@@ -163,8 +164,9 @@ struct InferenceSession::Impl {
             layers::gemv_bf16(count, cols, head_bf16[l].data() + std::size_t(r.begin) * cols, cols,
                               in, out + r.begin, true);
           } else {
-            layers::gemv(count, cols, model->weights.head_weight(l).data() + std::size_t(r.begin) * ld,
-                         ld, in, out + r.begin, true);
+            layers::gemv(count, cols,
+                         model->weights.head_weight(l).data() + std::size_t(r.begin) * ld, ld, in,
+                         out + r.begin, true);
           }
           if (l + 1 < layers_count) {
             for (int i = r.begin; i < r.end; ++i) out[i] = out[i] > 0.0f ? out[i] : 0.0f;
@@ -250,8 +252,9 @@ std::span<const float> InferenceSession::target_features() const {
 }
 std::size_t InferenceSession::workspace_bytes() const {
   const Impl& i = *impl_;
-  std::size_t bytes = (i.activations.size() + i.second_activations.size() + i.features.size() + i.pair_features.size() +
-                       i.target_half.size()) * sizeof(float) +
+  std::size_t bytes = (i.activations.size() + i.second_activations.size() + i.features.size() +
+                       i.pair_features.size() + i.target_half.size()) *
+                          sizeof(float) +
                       (i.indices.size() + i.second_indices.size()) * sizeof(std::int32_t);
   for (const auto& o : i.outputs) bytes += o.size() * sizeof(float);
   for (const auto& h : i.head_bf16) bytes += h.size() * sizeof(std::uint16_t);

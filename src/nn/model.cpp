@@ -19,8 +19,8 @@ constexpr const char* kFormatVersion = "1";
 
 const std::set<std::string>& owned_keys() {
   static const std::set<std::string> keys = {
-      kFormatKey,   "input_size",  "pixel_format", "width_multiplier", "head_hidden", "dropout",
-      "input_mean", "input_std",   "action_min",   "action_max"};
+      kFormatKey, "input_size", "pixel_format", "width_multiplier", "head_hidden",
+      "dropout",  "input_mean", "input_std",    "action_min",       "action_max"};
   return keys;
 }
 
@@ -101,12 +101,14 @@ Architecture architecture_from_metadata(const std::map<std::string, std::string>
   }
   a.input_size = static_cast<int>(size);
   const std::string& format = required(meta, path, "pixel_format");
-  if (format != "gray" && format != "rgb") bad_metadata(path, "pixel_format", format, "gray or rgb");
+  if (format != "gray" && format != "rgb")
+    bad_metadata(path, "pixel_format", format, "gray or rgb");
   a.pixel_format = format == "gray" ? PixelFormat::gray : PixelFormat::rgb;
   a.width_multiplier =
       parse_double(path, "width_multiplier", required(meta, path, "width_multiplier"));
   a.head_hidden.clear();
-  for (const double h : parse_list(path, "head_hidden", required(meta, path, "head_hidden"), 0, 16)) {
+  for (const double h :
+       parse_list(path, "head_hidden", required(meta, path, "head_hidden"), 0, 16)) {
     if (h != std::floor(h) || h < 1 || h > 65536) {
       bad_metadata(path, "head_hidden", meta.at("head_hidden"), "integer widths in [1, 65536]");
     }
@@ -126,7 +128,8 @@ Architecture architecture_from_shapes(const safetensors::Header& header,
                                       const std::filesystem::path& path, int input_size) {
   const auto* first = header.find("features.0.weight");
   if (first == nullptr) {
-    throw FormatError(path.string() + ": tensor features.0.weight missing (not a seegrasp or "
+    throw FormatError(path.string() +
+                      ": tensor features.0.weight missing (not a seegrasp or "
                       "torchvision AlexNet model)");
   }
   const auto& s = first->shape;
@@ -148,7 +151,8 @@ Architecture architecture_from_shapes(const safetensors::Header& header,
   for (int l = 0; l + 1 < layers; ++l) {
     const auto& shape = header.find("head." + std::to_string(l) + ".weight")->shape;
     if (shape.size() != 2 || shape[0] < 1 || shape[0] > 65536) {
-      throw FormatError(path.string() + ": tensor head." + std::to_string(l) + ".weight has shape " +
+      throw FormatError(path.string() + ": tensor head." + std::to_string(l) +
+                        ".weight has shape " +
                         shape_string(std::vector<std::int64_t>(shape.begin(), shape.end())) +
                         ", expected [out,in] with out in [1, 65536]");
     }
@@ -204,7 +208,8 @@ void Model::validate() const {
   for (const auto& t : weights.tensors()) check_finite(t, "model");
   for (const auto& [key, value] : extra_metadata) {
     if (owned_keys().count(key)) {
-      throw ConfigError("model.extra_metadata[\"" + key + "\"]: the key belongs to the model "
+      throw ConfigError("model.extra_metadata[\"" + key +
+                        "\"]: the key belongs to the model "
                         "format; set the field instead");
     }
   }
@@ -233,8 +238,8 @@ void save_model(const Model& model, const std::filesystem::path& path) {
   model.validate();
   std::vector<safetensors::TensorToWrite> tensors;
   for (const auto& t : model.weights.tensors()) {
-    tensors.push_back({t.name, std::vector<std::uint64_t>(t.shape.begin(), t.shape.end()),
-                       t.span(), safetensors::DType::F32});
+    tensors.push_back({t.name, std::vector<std::uint64_t>(t.shape.begin(), t.shape.end()), t.span(),
+                       safetensors::DType::F32});
   }
   safetensors::write(path, tensors, model_metadata(model));
 }
@@ -250,10 +255,10 @@ Model load_model(const std::filesystem::path& path, const LoadOptions& options) 
                             : architecture_from_shapes(header, path, options.input_size);
   const Architecture& a = model.architecture;
   model.weights = Parameters(a);
-  const std::string reason =
-      ours ? "for the architecture in its metadata"
-           : "for a " + std::to_string(a.input_channels()) + "-channel model of width x" +
-                 number(a.width_multiplier) + " (from features.0.weight)";
+  const std::string reason = ours ? "for the architecture in its metadata"
+                                  : "for a " + std::to_string(a.input_channels()) +
+                                        "-channel model of width x" + number(a.width_multiplier) +
+                                        " (from features.0.weight)";
   std::set<std::string> expected;
   for (auto& t : model.weights.tensors()) {
     expected.insert(t.name);
@@ -278,10 +283,10 @@ Model load_model(const std::filesystem::path& path, const LoadOptions& options) 
   if (ours) {
     const std::size_t channels = a.input_channels();
     if (meta.count("input_mean") || meta.count("input_std")) {
-      const auto mean = parse_list(path, "input_mean", required(meta, path, "input_mean"),
-                                   channels, channels);
-      const auto std = parse_list(path, "input_std", required(meta, path, "input_std"), channels,
-                                  channels);
+      const auto mean =
+          parse_list(path, "input_mean", required(meta, path, "input_mean"), channels, channels);
+      const auto std =
+          parse_list(path, "input_std", required(meta, path, "input_std"), channels, channels);
       for (std::size_t c = 0; c < channels; ++c) {
         if (!(std[c] > 0)) bad_metadata(path, "input_std", meta.at("input_std"), "values > 0");
         model.input_normalization.mean[c] = static_cast<float>(mean[c]);

@@ -23,7 +23,8 @@ Parameters::Parameters(const Architecture& architecture) {
   int in = architecture.input_channels();
   for (int i = 0; i < kConvLayers; ++i) {
     const std::string prefix = "features." + std::to_string(kConvModuleIndex[i]);
-    tensors_.push_back(make_tensor(prefix + ".weight", {channels[i], in, kKernels[i], kKernels[i]}));
+    tensors_.push_back(
+        make_tensor(prefix + ".weight", {channels[i], in, kKernels[i], kKernels[i]}));
     tensors_.push_back(make_tensor(prefix + ".bias", {channels[i]}));
     in = channels[i];
   }
@@ -55,7 +56,8 @@ std::int64_t Parameters::element_count() const {
 bool Parameters::same_layout(const Parameters& other) const {
   if (tensors_.size() != other.tensors_.size()) return false;
   for (std::size_t i = 0; i < tensors_.size(); ++i) {
-    if (tensors_[i].name != other.tensors_[i].name || tensors_[i].shape != other.tensors_[i].shape) {
+    if (tensors_[i].name != other.tensors_[i].name ||
+        tensors_[i].shape != other.tensors_[i].shape) {
       return false;
     }
   }

@@ -247,8 +247,8 @@ struct TrainingSession::Impl {
         for (int n = 0; n < b; ++n) {
           std::memcpy(y + std::size_t(n) * out + o0, start + o0, sizeof(float) * (o1 - o0));
         }
-        layers::gemm(false, true, b, o1 - o0, depth, 1.0f, x, ldx, weight + std::size_t(o0) * in, in,
-                     1.0f, y + o0, out, scratch[omp_get_thread_num()]);
+        layers::gemm(false, true, b, o1 - o0, depth, 1.0f, x, ldx, weight + std::size_t(o0) * in,
+                     in, 1.0f, y + o0, out, scratch[omp_get_thread_num()]);
       }
       if (l + 1 < head_layers) {
         const float p = static_cast<float>(architecture.dropout);
@@ -315,8 +315,8 @@ struct TrainingSession::Impl {
 #pragma omp for schedule(dynamic, 1) nowait
         for (int blk = 0; blk < block_count(width); ++blk) {
           const int i0 = blk * kHeadBlock, i1 = std::min(width, i0 + kHeadBlock);
-          layers::gemm(false, false, b, i1 - i0, out, 1.0f, dz, out, weight + i0, in, 0.0f,
-                       dx + i0, lddx, s);
+          layers::gemm(false, false, b, i1 - i0, out, 1.0f, dz, out, weight + i0, in, 0.0f, dx + i0,
+                       lddx, s);
         }
         // Bias (and, for a shared target, the batch sum the target's share needs).
 #pragma omp for schedule(static)
@@ -400,10 +400,9 @@ struct TrainingSession::Impl {
             d_features[g] = head_input_gradient.data() + std::size_t(item - b) * 2 * f + f;
           }
         }
-        detail::branch_backward_images(layout, w, {records, std::size_t(count)},
-                                       {d_features, std::size_t(count)}, bg,
-                                       lane_work_a[lane].data(), lane_work_b[lane].data(),
-                                       lane_scratch[lane]);
+        detail::branch_backward_images(
+            layout, w, {records, std::size_t(count)}, {d_features, std::size_t(count)}, bg,
+            lane_work_a[lane].data(), lane_work_b[lane].data(), lane_scratch[lane]);
       }
     }
     // Lane sums in lane order, added to the caller's gradients tensor by tensor.
@@ -428,12 +427,12 @@ struct TrainingSession::Impl {
   }
 
   std::size_t bytes() const {
-    std::size_t n = (record_floats.size() + head_input.size() + head_input_gradient.size() +
-                     gradient_a.size() + gradient_b.size() + labels.size() +
-                     shared_features.size() + shared_gradient.size() + target_half.size() +
-                     column_sum.size()) *
-                        sizeof(float) +
-                    record_indices.size() * sizeof(std::int32_t);
+    std::size_t n =
+        (record_floats.size() + head_input.size() + head_input_gradient.size() + gradient_a.size() +
+         gradient_b.size() + labels.size() + shared_features.size() + shared_gradient.size() +
+         target_half.size() + column_sum.size()) *
+            sizeof(float) +
+        record_indices.size() * sizeof(std::int32_t);
     for (const auto& v : outputs) n += v.size() * sizeof(float);
     for (const auto& v : masks) n += v.size() * sizeof(float);
     for (int lane = 0; lane < kLanes; ++lane) {
@@ -456,12 +455,12 @@ struct TrainingSession::Impl {
   int item_capacity = 0, batch_capacity = 0;
   FloatBuffer record_floats;
   std::vector<std::int32_t> record_indices;
-  FloatBuffer head_input;           // [B, 2F]: rows [f_current | f_target]
-  FloatBuffer head_input_gradient;  // [B, 2F]
+  FloatBuffer head_input;                        // [B, 2F]: rows [f_current | f_target]
+  FloatBuffer head_input_gradient;               // [B, 2F]
   FloatBuffer shared_features, shared_gradient;  // the shared target's features and gradient
   FloatBuffer target_half, column_sum;           // [out0]
-  std::vector<FloatBuffer> outputs;  // [B, out_l], hidden ones after ReLU and dropout
-  std::vector<FloatBuffer> masks;    // [B, out_l] dropout multipliers (hidden layers)
+  std::vector<FloatBuffer> outputs;              // [B, out_l], hidden ones after ReLU and dropout
+  std::vector<FloatBuffer> masks;                // [B, out_l] dropout multipliers (hidden layers)
   FloatBuffer gradient_a, gradient_b;
   FloatBuffer labels;
   std::vector<layers::Scratch> scratch;  // per thread

@@ -26,8 +26,7 @@ struct Golden {
   explicit Golden(const std::string& variant)
       : reader(safetensors::Reader::open(kGolden / ("golden_" + variant + ".safetensors"))) {
     side = std::stoi(reader.metadata().at("input_size"));
-    model = load_model(kGolden / ("torch_model_" + variant + ".safetensors"),
-                       {.input_size = side});
+    model = load_model(kGolden / ("torch_model_" + variant + ".safetensors"), {.input_size = side});
     const auto mean = nlohmann::json::parse(reader.metadata().at("input_mean"));
     const auto std = nlohmann::json::parse(reader.metadata().at("input_std"));
     for (std::size_t c = 0; c < mean.size(); ++c) {
@@ -40,13 +39,14 @@ struct Golden {
       std::vector<std::uint8_t> bytes(values.begin(), values.end());
       const std::size_t image = std::size_t(side) * side * channels;
       for (std::size_t i = 0; i < values.size() / image; ++i) {
-        images.push_back(std::vector<std::uint8_t>(bytes.begin() + i * image,
-                                                   bytes.begin() + (i + 1) * image));
+        images.push_back(
+            std::vector<std::uint8_t>(bytes.begin() + i * image, bytes.begin() + (i + 1) * image));
       }
     }
     for (auto& d : images) views.push_back({d.data(), side, side, channels});
     const auto l = reader.read_f32("labels");
-    for (std::size_t i = 0; i < l.size() / 4; ++i) labels.push_back({l[4 * i], l[4 * i + 1], l[4 * i + 2], l[4 * i + 3]});
+    for (std::size_t i = 0; i < l.size() / 4; ++i)
+      labels.push_back({l[4 * i], l[4 * i + 1], l[4 * i + 2], l[4 * i + 3]});
     batch = static_cast<int>(labels.size());
   }
   std::span<const ImageView> current() const { return std::span(views).first(batch); }

@@ -168,7 +168,8 @@ TEST(InferenceSession, RowStrideIsHonoured) {
   for (int y = 0; y < 72; ++y) std::copy_n(a.data() + y * 216, 216, padded.data() + y * 221);
   InferenceSession session(model, {.threads = 2});
   session.set_target({b.data(), 72, 72, 3});
-  EXPECT_EQ(session.predict({a.data(), 72, 72, 3}), session.predict({padded.data(), 72, 72, 3, 221}));
+  EXPECT_EQ(session.predict({a.data(), 72, 72, 3}),
+            session.predict({padded.data(), 72, 72, 3, 221}));
 }
 
 TEST(TrainingSession, SteadyStateStepAllocatesNothing) {

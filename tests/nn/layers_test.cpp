@@ -73,7 +73,8 @@ TEST(Gemm, MatchesNaiveProductForEveryTransposition) {
               sum += double(af[ta ? p * lda + i : i * lda + p]) *
                      double(bf[tb ? j * ldb + p : p * ldb + j]);
             }
-            const double expected = beta * double(reference::to_float(c0)[i * ldc + j]) + 0.75 * sum;
+            const double expected =
+                beta * double(reference::to_float(c0)[i * ldc + j]) + 0.75 * sum;
             worst = std::max(worst, std::abs(expected - cf[i * ldc + j]));
           }
         EXPECT_LT(worst, 1e-4) << "trans_a " << ta << " trans_b " << tb << " beta " << beta;
@@ -121,7 +122,8 @@ TEST(Conv2d, ForwardMatchesNaiveConvolutionOnEveryShape) {
     const auto w = reference::random_vector(s.weight_size(), 7);
     const auto b = reference::random_vector(s.out_channels, 8);
     const auto expected = reference::conv2d(s, x, w, b);
-    const auto xf = reference::to_float(x), wf = reference::to_float(w), bf = reference::to_float(b);
+    const auto xf = reference::to_float(x), wf = reference::to_float(w),
+               bf = reference::to_float(b);
     std::vector<float> y(s.output_size(), NAN);
     layers::conv2d_forward(s, xf.data(), wf.data(), bf.data(), y.data(), scratch);
     EXPECT_LT(relative_error(y, expected), 1e-5) << "in " << s.in_channels << "x" << s.in_height;
@@ -160,7 +162,8 @@ TEST(Conv2d, BackwardMatchesFiniteDifferences) {
     const auto w = reference::random_vector(s.weight_size(), 12);
     const auto b = reference::random_vector(s.out_channels, 13);
     const auto r = reference::random_vector(s.output_size(), 14);  // L = <r, y>
-    const auto xf = reference::to_float(x), wf = reference::to_float(w), rf = reference::to_float(r);
+    const auto xf = reference::to_float(x), wf = reference::to_float(w),
+               rf = reference::to_float(r);
     std::vector<float> dw(w.size(), 0.5f), db(b.size(), 0.25f), dx(x.size(), NAN);
     layers::conv2d_backward(s, xf.data(), wf.data(), rf.data(), dw.data(), db.data(), dx.data(),
                             scratch);
@@ -171,14 +174,14 @@ TEST(Conv2d, BackwardMatchesFiniteDifferences) {
     const auto xd = reference::to_double(xf.data(), xf.size());
     Vec nx(x.size()), nw(w.size()), nb(b.size());
     for (std::size_t i = 0; i < x.size(); ++i)
-      nx[i] = numeric_derivative([&](const Vec& v) { return dot(r, reference::conv2d(s, v, wd, b)); },
-                                 xd, i, 1e-4);
+      nx[i] = numeric_derivative(
+          [&](const Vec& v) { return dot(r, reference::conv2d(s, v, wd, b)); }, xd, i, 1e-4);
     for (std::size_t i = 0; i < w.size(); ++i)
-      nw[i] = numeric_derivative([&](const Vec& v) { return dot(r, reference::conv2d(s, xd, v, b)); },
-                                 wd, i, 1e-4);
+      nw[i] = numeric_derivative(
+          [&](const Vec& v) { return dot(r, reference::conv2d(s, xd, v, b)); }, wd, i, 1e-4);
     for (std::size_t i = 0; i < b.size(); ++i)
-      nb[i] = numeric_derivative([&](const Vec& v) { return dot(r, reference::conv2d(s, xd, wd, v)); },
-                                 b, i, 1e-4);
+      nb[i] = numeric_derivative(
+          [&](const Vec& v) { return dot(r, reference::conv2d(s, xd, wd, v)); }, b, i, 1e-4);
     EXPECT_LT(relative_error(dx, nx), 1e-5);
     EXPECT_LT(relative_error(dw, nw), 1e-5);
     EXPECT_LT(relative_error(db, nb), 1e-5);
@@ -289,13 +292,14 @@ TEST(AdaptiveAvgPool2d, ForwardAndBackwardMatchReferenceForSmallAndLargeMaps) {
     const auto xf = reference::to_float(x), rf = reference::to_float(r);
     std::vector<float> y(s.output_size()), dx(x.size());
     layers::adaptive_avgpool_forward(s, xf.data(), y.data());
-    EXPECT_LT(relative_error(y, reference::adaptive_avgpool(s, reference::to_double(xf.data(), xf.size()))),
+    EXPECT_LT(relative_error(
+                  y, reference::adaptive_avgpool(s, reference::to_double(xf.data(), xf.size()))),
               1e-6);
     layers::adaptive_avgpool_backward(s, rf.data(), dx.data());
     Vec n(x.size());
     for (std::size_t i = 0; i < x.size(); ++i)
-      n[i] = numeric_derivative([&](const Vec& v) { return dot(r, reference::adaptive_avgpool(s, v)); },
-                                x, i, 1e-4);
+      n[i] = numeric_derivative(
+          [&](const Vec& v) { return dot(r, reference::adaptive_avgpool(s, v)); }, x, i, 1e-4);
     EXPECT_LT(relative_error(dx, n), 1e-6) << "side " << side;
   }
 }
@@ -334,9 +338,15 @@ TEST(Linear, ForwardAndBackwardMatchReferenceAndFiniteDifferences) {
   layers::linear_backward(batch, in, out, xf.data(), in, wf.data(), in, rf.data(), out, dw.data(),
                           in, db.data(), dx.data(), in, scratch);
   Vec nx(x.size()), nw(w.size()), nb(out);
-  const auto loss_x = [&](const Vec& v) { return dot(r, reference::linear(batch, in, out, v, wd, b)); };
-  const auto loss_w = [&](const Vec& v) { return dot(r, reference::linear(batch, in, out, xd, v, b)); };
-  const auto loss_b = [&](const Vec& v) { return dot(r, reference::linear(batch, in, out, xd, wd, v)); };
+  const auto loss_x = [&](const Vec& v) {
+    return dot(r, reference::linear(batch, in, out, v, wd, b));
+  };
+  const auto loss_w = [&](const Vec& v) {
+    return dot(r, reference::linear(batch, in, out, xd, v, b));
+  };
+  const auto loss_b = [&](const Vec& v) {
+    return dot(r, reference::linear(batch, in, out, xd, wd, v));
+  };
   for (std::size_t i = 0; i < x.size(); ++i) nx[i] = numeric_derivative(loss_x, xd, i, 1e-4);
   for (std::size_t i = 0; i < w.size(); ++i) nw[i] = numeric_derivative(loss_w, wd, i, 1e-4);
   for (int i = 0; i < out; ++i) nb[i] = numeric_derivative(loss_b, b, i, 1e-4);

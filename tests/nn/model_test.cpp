@@ -230,15 +230,17 @@ TEST_F(ModelFile, RefusesMissingAndUnexpectedTensors) {
   const Model model = Model::random(small(), 7);
   write_raw(path("missing.safetensors"), model, model_metadata(model),
             [](auto& tensors) { tensors.erase(tensors.begin() + 13); });
-  EXPECT_NE(error_of([&] { load_model(path("missing.safetensors")); })
-                .find("missing.safetensors: tensor head.1.bias missing"),
+  EXPECT_NE(error_of([&] {
+              load_model(path("missing.safetensors"));
+            }).find("missing.safetensors: tensor head.1.bias missing"),
             std::string::npos);
   std::vector<float> extra(4, 0.0f);
   write_raw(path("extra.safetensors"), model, model_metadata(model), [&](auto& tensors) {
     tensors.push_back({"classifier.1.weight", {4}, extra});
   });
-  EXPECT_NE(error_of([&] { load_model(path("extra.safetensors")); })
-                .find("unexpected tensor classifier.1.weight"),
+  EXPECT_NE(error_of([&] {
+              load_model(path("extra.safetensors"));
+            }).find("unexpected tensor classifier.1.weight"),
             std::string::npos);
 }
 
@@ -247,8 +249,9 @@ TEST_F(ModelFile, RefusesBadMetadataNamingTheKey) {
   auto meta = model_metadata(model);
   meta["pixel_format"] = "bgr";
   write_raw(path("fmt.safetensors"), model, meta);
-  EXPECT_NE(error_of([&] { load_model(path("fmt.safetensors")); })
-                .find("metadata pixel_format = \"bgr\": expected gray or rgb"),
+  EXPECT_NE(error_of([&] {
+              load_model(path("fmt.safetensors"));
+            }).find("metadata pixel_format = \"bgr\": expected gray or rgb"),
             std::string::npos);
   meta = model_metadata(model);
   meta["input_std"] = "[0.2,0,0.2]";
@@ -259,14 +262,16 @@ TEST_F(ModelFile, RefusesBadMetadataNamingTheKey) {
   meta["action_min"] = "[0,0,0]";
   meta["action_max"] = "[1,1,1,1]";
   write_raw(path("act.safetensors"), model, meta);
-  EXPECT_NE(error_of([&] { load_model(path("act.safetensors")); })
-                .find("metadata action_min = \"[0,0,0]\": expected a JSON list of 4 numbers"),
+  EXPECT_NE(error_of([&] {
+              load_model(path("act.safetensors"));
+            }).find("metadata action_min = \"[0,0,0]\": expected a JSON list of 4 numbers"),
             std::string::npos);
   meta = model_metadata(model);
   meta.erase("head_hidden");
   write_raw(path("key.safetensors"), model, meta);
-  EXPECT_NE(error_of([&] { load_model(path("key.safetensors")); })
-                .find("metadata key head_hidden missing"),
+  EXPECT_NE(error_of([&] {
+              load_model(path("key.safetensors"));
+            }).find("metadata key head_hidden missing"),
             std::string::npos);
 }
 
@@ -284,7 +289,8 @@ TEST(Model, RandomInitialisationIsPyTorchsUniformAndSeeded) {
   // conv1 of an RGB model: fan_in 3 * 11 * 11, bound 1 / sqrt(363).
   const double bound = 1.0 / std::sqrt(363.0);
   double max_abs = 0;
-  for (const float v : a.weights.conv_weight(0).values) max_abs = std::max(max_abs, double(std::abs(v)));
+  for (const float v : a.weights.conv_weight(0).values)
+    max_abs = std::max(max_abs, double(std::abs(v)));
   EXPECT_LE(max_abs, bound);
   EXPECT_GT(max_abs, 0.95 * bound);
 }

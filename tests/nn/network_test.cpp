@@ -31,7 +31,8 @@ struct Images {
     for (int i = 0; i < count; ++i) {
       data.push_back(reference::random_image(a.input_size, a.input_channels(), seed + i));
     }
-    for (auto& d : data) views.push_back({d.data(), a.input_size, a.input_size, a.input_channels()});
+    for (auto& d : data)
+      views.push_back({d.data(), a.input_size, a.input_size, a.input_channels()});
   }
 };
 
@@ -129,7 +130,8 @@ void check_gradients_by_finite_differences(PixelFormat format, bool shared) {
   const auto labels = random_labels(2, 7);
   TrainingSession training(model.architecture, model.input_normalization, {.threads = 2});
   Gradients g(model.architecture);
-  const double loss = training.forward_backward(model.weights, {current.views, target.views, labels}, g);
+  const double loss =
+      training.forward_backward(model.weights, {current.views, target.views, labels}, g);
 
   reference::Weights w(model.weights);
   EXPECT_NEAR(loss, reference_loss(model, w, current, target, labels), 1e-6 * (1 + loss));
@@ -177,7 +179,9 @@ TEST_P(Network, GradientsMatchFiniteDifferencesWithPerSampleTargets) {
 
 INSTANTIATE_TEST_SUITE_P(GrayAndRgb, Network,
                          ::testing::Values(PixelFormat::gray, PixelFormat::rgb),
-                         [](const auto& info) { return std::string(pixel_format_name(info.param)); });
+                         [](const auto& info) {
+                           return std::string(pixel_format_name(info.param));
+                         });
 
 TEST(TrainingSession, SharedTargetGivesTheGradientOfTheRepeatedTarget) {
   const Model model = Model::random(tiny(PixelFormat::rgb), 5);
@@ -189,8 +193,10 @@ TEST(TrainingSession, SharedTargetGivesTheGradientOfTheRepeatedTarget) {
   const auto labels = random_labels(5, 9);
   TrainingSession training(model.architecture, {}, {.threads = 2});
   Gradients shared(model.architecture), separate(model.architecture);
-  const double l1 = training.forward_backward(model.weights, {current.views, one.views, labels}, shared);
-  const double l2 = training.forward_backward(model.weights, {current.views, repeated, labels}, separate);
+  const double l1 =
+      training.forward_backward(model.weights, {current.views, one.views, labels}, shared);
+  const double l2 =
+      training.forward_backward(model.weights, {current.views, repeated, labels}, separate);
   EXPECT_NEAR(l1, l2, 1e-6 * l1);
   EXPECT_LT(max_relative_difference(shared, separate), 1e-5);
 }
@@ -206,7 +212,8 @@ TEST(TrainingSession, StepIsBitIdenticalForAnyThreadCount) {
   for (const int threads : {1, 2, 3, 5}) {
     TrainingSession training(a, {}, {.threads = threads});
     Gradients g(a);
-    losses.push_back(training.forward_backward(model.weights, {current.views, target.views, labels}, g, 77));
+    losses.push_back(
+        training.forward_backward(model.weights, {current.views, target.views, labels}, g, 77));
     results.push_back(std::move(g));
   }
   for (std::size_t r = 1; r < results.size(); ++r) {
@@ -226,9 +233,12 @@ TEST(TrainingSession, DropoutIsSeededAndOffInEvaluation) {
   const auto labels = random_labels(4, 11);
   TrainingSession training(a, {}, {.threads = 2});
   Gradients g1(a), g2(a), g3(a);
-  const double l1 = training.forward_backward(model.weights, {current.views, target.views, labels}, g1, 1);
-  const double l2 = training.forward_backward(model.weights, {current.views, target.views, labels}, g2, 1);
-  const double l3 = training.forward_backward(model.weights, {current.views, target.views, labels}, g3, 2);
+  const double l1 =
+      training.forward_backward(model.weights, {current.views, target.views, labels}, g1, 1);
+  const double l2 =
+      training.forward_backward(model.weights, {current.views, target.views, labels}, g2, 1);
+  const double l3 =
+      training.forward_backward(model.weights, {current.views, target.views, labels}, g3, 2);
   EXPECT_EQ(l1, l2);
   EXPECT_NE(l1, l3);
   const double e1 = training.evaluate(model.weights, {current.views, target.views, labels});
@@ -260,8 +270,8 @@ TEST(TrainingSession, RefusesInconsistentBatches) {
   TrainingSession training(a, {}, {.threads = 1});
   Gradients g(a);
   EXPECT_THROW(training.forward_backward(model.weights, {{}, target.views, {}}, g), ConfigError);
-  EXPECT_THROW(training.forward_backward(model.weights, {current.views, target.views,
-                                                         std::span(labels).first(1)}, g),
+  EXPECT_THROW(training.forward_backward(
+                   model.weights, {current.views, target.views, std::span(labels).first(1)}, g),
                ConfigError);
   try {
     training.forward_backward(model.weights, {current.views, rgb.views, labels}, g);
@@ -272,8 +282,9 @@ TEST(TrainingSession, RefusesInconsistentBatches) {
         << e.what();
   }
   Gradients wrong(tiny(PixelFormat::rgb));
-  EXPECT_THROW(training.forward_backward(model.weights, {current.views, target.views, labels}, wrong),
-               ConfigError);
+  EXPECT_THROW(
+      training.forward_backward(model.weights, {current.views, target.views, labels}, wrong),
+      ConfigError);
 }
 
 }  // namespace

@@ -59,8 +59,8 @@ inline Vec maxpool(const layers::PoolShape& s, const Vec& x) {
         double best = -INFINITY;
         for (int ky = 0; ky < s.kernel; ++ky)
           for (int kx = 0; kx < s.kernel; ++kx)
-            best = std::max(best, x[(c * s.in_height + oy * s.stride + ky) * s.in_width +
-                                    ox * s.stride + kx]);
+            best = std::max(
+                best, x[(c * s.in_height + oy * s.stride + ky) * s.in_width + ox * s.stride + kx]);
         y[(c * oh + oy) * ow + ox] = best;
       }
   return y;
@@ -136,14 +136,12 @@ inline Vec branch(const Architecture& a, const Weights& w, Vec x) {
 }
 
 // The whole Siamese network: features concatenated [current, target], then the head.
-inline Vec network(const Architecture& a, const Weights& w, const Vec& current,
-                   const Vec& target) {
+inline Vec network(const Architecture& a, const Weights& w, const Vec& current, const Vec& target) {
   Vec x = branch(a, w, current);
   const Vec t = branch(a, w, target);
   x.insert(x.end(), t.begin(), t.end());
   for (int l = 0; l < a.head_layers(); ++l) {
-    x = linear(1, a.head_in(l), a.head_out(l), x, w.tensors[10 + 2 * l],
-               w.tensors[10 + 2 * l + 1]);
+    x = linear(1, a.head_in(l), a.head_out(l), x, w.tensors[10 + 2 * l], w.tensors[10 + 2 * l + 1]);
     if (l + 1 < a.head_layers()) x = relu(x);
   }
   return x;

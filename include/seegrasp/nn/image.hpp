@@ -21,7 +21,9 @@ struct ImageView {
   int channels = 0;                    // 1 (gray) or 3 (R, G, B)
   std::ptrdiff_t row_stride = 0;       // bytes between rows; 0 = width * channels (packed)
 
-  std::ptrdiff_t stride() const { return row_stride != 0 ? row_stride : std::ptrdiff_t{width} * channels; }
+  std::ptrdiff_t stride() const {
+    return row_stride != 0 ? row_stride : std::ptrdiff_t{width} * channels;
+  }
 };
 
 // Per-channel normalisation applied after scaling to [0, 1]: x = (v / 255 - mean[c]) / std[c].

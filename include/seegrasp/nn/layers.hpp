@@ -74,8 +74,8 @@ struct ConvShape {
 
   int out_height() const { return (in_height + 2 * padding - kernel) / stride + 1; }
   int out_width() const { return (in_width + 2 * padding - kernel) / stride + 1; }
-  int positions() const { return out_height() * out_width(); }        // GEMM n
-  int patch_size() const { return in_channels * kernel * kernel; }     // GEMM k
+  int positions() const { return out_height() * out_width(); }      // GEMM n
+  int patch_size() const { return in_channels * kernel * kernel; }  // GEMM k
   std::size_t input_size() const { return std::size_t(in_channels) * in_height * in_width; }
   std::size_t output_size() const { return std::size_t(out_channels) * positions(); }
   std::size_t weight_size() const { return std::size_t(out_channels) * patch_size(); }
@@ -84,8 +84,7 @@ struct ConvShape {
 // Unfolds the receptive fields of output positions [p_begin, p_end) (p = oy * out_width + ox)
 // into col [patch_size, p_end - p_begin] (row r = (c * kernel + ky) * kernel + kx), zeros where
 // the window overlaps the padding. Rows are `ld` floats apart (0: p_end - p_begin).
-void im2col(const ConvShape& shape, const float* x, float* col, int p_begin, int p_end,
-            int ld = 0);
+void im2col(const ConvShape& shape, const float* x, float* col, int p_begin, int p_end, int ld = 0);
 // The adjoint of im2col over all positions: dx = sum of col's entries at their source pixels
 // (dx is overwritten). col's rows are `ld` floats apart (0: positions()).
 void col2im(const ConvShape& shape, const float* col, float* dx, int ld = 0);
@@ -94,8 +93,7 @@ void col2im(const ConvShape& shape, const float* col, float* dx, int ld = 0);
 // max(., 0) when `relu`. Only those columns of y are written (y is the whole output, row stride
 // positions()), so threads can split the positions.
 void conv2d_forward(const ConvShape& shape, const float* x, const float* weight, const float* bias,
-                    float* y, Scratch& scratch, bool relu = false, int p_begin = 0,
-                    int p_end = -1);
+                    float* y, Scratch& scratch, bool relu = false, int p_begin = 0, int p_end = -1);
 
 // Gradients of one image: dweight += dy * col(x)^T, dbias += row sums of dy, and, when dx is not
 // null, dx = col2im(weight^T * dy) (overwritten). dy is the gradient at the output (already

@@ -41,8 +41,8 @@ struct TrainingOptions {
 // A batch of B image pairs and their labels. Images must have the architecture's size and pixel
 // format. The spans are only read during the call.
 struct TrainingBatch {
-  std::span<const ImageView> current;  // B images
-  std::span<const ImageView> target;   // 1 image (shared by all pairs) or B images
+  std::span<const ImageView> current;            // B images
+  std::span<const ImageView> target;             // 1 image (shared by all pairs) or B images
   std::span<const std::array<float, 4>> labels;  // B normalised labels [vx, vy, vz, width]
 };
 

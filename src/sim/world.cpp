@@ -102,6 +102,7 @@ struct World::Impl {
   double dt = 0.004;      // s, one physics step
   double time = 0.0;
   long ticks = 0;
+  long physics_steps = 0;
   double finger_width = 0.0;
   KinematicState state;
   Eigen::Matrix3d held = Eigen::Matrix3d::Identity();
@@ -404,6 +405,7 @@ struct World::Impl {
     held = state.link_poses[camera_link].linear();
     time = t;
     ticks = 0;
+    physics_steps = 0;
     qd_command.setZero(kin.dof());
   }
 
@@ -427,6 +429,7 @@ struct World::Impl {
     world->stepSimulation(dt, 0, dt);  // exactly one step of dt (reference notes §2.4.6)
     pin_off_chain_joints();
     time += dt;
+    ++physics_steps;
     read_state();
   }
 
@@ -491,6 +494,26 @@ StepReport World::step(const Eigen::Vector3d& tool_velocity) {
   return report;
 }
 
+StepReport World::substep(const Eigen::Vector3d& linear_velocity, Frame frame) {
+  if (!linear_velocity.allFinite()) {
+    std::ostringstream out;
+    out << "World::substep: linear_velocity = (" << linear_velocity.transpose()
+        << ") m/s: expected finite values";
+    throw ConfigError(out.str());
+  }
+  Impl& w = *impl_;
+  const Eigen::Vector3d v_tool =
+      frame == Frame::Tool
+          ? linear_velocity
+          : Eigen::Vector3d(w.state.link_poses[w.camera_link].linear().transpose() *
+                            linear_velocity);
+  StepReport report;
+  report.command = w.controller.solve(w.state, v_tool, &w.held, w.dt);
+  w.physics_step(report.command.joint_velocities);
+  report.max_tracking_error = w.tracking_error();
+  return report;
+}
+
 StepReport World::step_joint_velocities(const JointVectorRef& joint_velocities) {
   Impl& w = *impl_;
   w.kin.check_positions(joint_velocities, "World::step_joint_velocities: joint_velocities");
@@ -507,6 +530,7 @@ StepReport World::step_joint_velocities(const JointVectorRef& joint_velocities) 
 
 double World::time() const { return impl_->time; }
 long World::ticks() const { return impl_->ticks; }
+long World::physics_steps() const { return impl_->physics_steps; }
 double World::control_period() const { return impl_->config.substeps_per_tick * impl_->dt; }
 JointVector World::q() const { return impl_->kin.positions(impl_->state); }
 JointVector World::qd() const { return impl_->read_qd(); }

@@ -66,6 +66,23 @@ TEST(World, ControlTickIsExactlyTenPhysicsSteps) {
   EXPECT_EQ(world.ticks(), 50);
 }
 
+TEST(World, SubstepsAddUpToATickAndAcceptBaseFrameVelocities) {
+  World a(panda_description()), b(panda_description());
+  const Eigen::Vector3d v(0.05, -0.03, 0.04);
+  a.step(v);
+  for (int i = 0; i < 10; ++i) b.substep(v);
+  EXPECT_EQ(std::memcmp(a.q().data(), b.q().data(), sizeof(double) * 7), 0);
+  EXPECT_EQ(b.physics_steps(), 10);
+  EXPECT_EQ(b.ticks(), 0);
+  // A base-frame velocity moves the camera along that base-frame direction.
+  const Eigen::Vector3d v_base(0.0, 0.1, 0.0);
+  const Eigen::Vector3d before = b.camera_pose().translation();
+  for (int i = 0; i < 40; ++i) b.substep(v_base, World::Frame::Base);
+  const Eigen::Vector3d moved = (b.camera_pose().translation() - before) / (40 * 0.004);
+  EXPECT_LT((moved - v_base).norm(), 0.01 * v_base.norm());
+  EXPECT_THROW(b.substep({std::nan(""), 0, 0}, World::Frame::Base), ConfigError);
+}
+
 TEST(World, TracksTheCommandedToolVelocityWithinTwoPercentOverATick) {
   World world(panda_description());
   Rng rng(4);

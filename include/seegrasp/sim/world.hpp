@@ -88,9 +88,18 @@ class World {
   // limits and braked before the position limits. Throws ConfigError for a wrong size/non-finite.
   StepReport step_joint_velocities(const JointVectorRef& joint_velocities);
 
+  // One physics step (1 / physics_rate_hz s) with a commanded linear velocity of the camera frame
+  // (m/s) expressed in `frame`, and zero angular velocity. For drivers faster than the control
+  // tick, e.g. a 1 kHz command filter that outputs base-frame velocities: substeps_per_tick calls
+  // with the tool-frame velocity v are bit-identical to step(v). Does not count as a tick.
+  // Throws ConfigError for a non-finite velocity.
+  enum class Frame { Tool, Base };
+  StepReport substep(const Eigen::Vector3d& linear_velocity, Frame frame = Frame::Tool);
+
   // ---- State (after the last reset/step) ----
   double time() const;                                 // s
-  long ticks() const;                                  // control ticks since reset
+  long ticks() const;                                  // step() calls since reset
+  long physics_steps() const;                          // physics steps since reset
   double control_period() const;                       // s, substeps_per_tick / physics_rate_hz
   JointVector q() const;                               // rad
   JointVector qd() const;                              // rad/s

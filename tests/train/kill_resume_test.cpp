@@ -66,7 +66,9 @@ void expect_complete_files(const fs::path& run) {
     const fs::path p = run / name;
     if (!fs::exists(p)) continue;
     EXPECT_NO_THROW(nn::safetensors::Reader::open(p)) << p;
-    if (std::string(name) != "checkpoint.safetensors") EXPECT_NO_THROW(nn::load_model(p)) << p;
+    if (std::string(name) != "checkpoint.safetensors") {
+      EXPECT_NO_THROW(nn::load_model(p)) << p;
+    }
   }
 }
 

@@ -14,8 +14,13 @@ void ExpertFieldConfig::validate() const {
   check::positive(where, "final_gain", final_gain);
   check::positive(where, "max_speed", max_speed);
   check::positive(where, "close_time", close_time);
+  check::non_negative(where, "close_end_distance", close_end_distance);
   // Beyond 2/period a sampled proportional loop diverges; 50/s is that bound at 25 Hz.
   if (final_gain >= 50.0) check::fail(where, "final_gain", final_gain, "< 50 1/s (2 / 0.04 s)");
+}
+
+double ExpertFieldConfig::closed_distance() const {
+  return std::max(close_end_distance, tail_distance());
 }
 
 double expert_speed(const ExpertFieldConfig& config, double d_ref) {
@@ -29,7 +34,7 @@ double quadratic_time_to_go(const ExpertFieldConfig& config, double d_ref) {
 }
 
 double expert_width_fraction(const ExpertFieldConfig& config, double d_ref) {
-  const double end = quadratic_time_to_go(config, config.tail_distance());
+  const double end = quadratic_time_to_go(config, config.closed_distance());
   const double t = quadratic_time_to_go(config, d_ref);
   return std::clamp((t - end) / config.close_time, 0.0, 1.0);
 }

@@ -92,9 +92,11 @@ TEST(ExpertField, WidthClosesLinearlyInTimeToTheObjectWidth) {
 
 TEST(ExpertField, TheGripperIsClosedInsideTheTail) {
   const ExpertFieldConfig config;
+  EXPECT_GE(config.closed_distance(), config.tail_distance());
   EXPECT_EQ(expert_width_fraction(config, config.tail_distance()), 0.0);
+  EXPECT_EQ(expert_width_fraction(config, config.closed_distance()), 0.0);
   EXPECT_EQ(expert_width_fraction(config, 0.0), 0.0);
-  EXPECT_GT(expert_width_fraction(config, 2 * config.tail_distance()), 0.0);
+  EXPECT_GT(expert_width_fraction(config, 1.1 * config.closed_distance()), 0.0);
   EXPECT_EQ(expert_width_fraction(config, 1.0), 1.0);
 }
 
@@ -123,6 +125,13 @@ TEST(ExpertField, LabelsOneMillimetreApartDifferByLessThanTwoPercentOfTheRange) 
     worst = worst.cwiseMax((a.velocity - b.velocity).cwiseAbs());
   }
   EXPECT_LT(worst.maxCoeff(), 0.02 * range);
+  // The width label (range 1) along the approach axis, densely around where closing ends.
+  double worst_width = 0.0;
+  for (double d = 0.0; d < 0.3; d += 1e-4) {
+    worst_width = std::max(worst_width, std::abs(expert_width_fraction(config, d) -
+                                                 expert_width_fraction(config, d + 0.001)));
+  }
+  EXPECT_LT(worst_width, 0.02);
 }
 
 TEST(ExpertField, RejectsBadInput) {

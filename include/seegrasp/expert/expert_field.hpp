@@ -13,8 +13,9 @@
 // Two changes make the field usable in a 25 Hz closed loop, both documented in docs/expert.md:
 //   - the last millimetres use a proportional tail v = k d (k = final_gain); the pure square
 //     root has an infinite slope at d = 0 and would make a sampled loop chatter around the goal;
-//   - the gripper finishes closing where the tail begins (d_c = 2 a / k^2), and stays closed
-//     inside it, so the width at the goal does not depend on the last millimetre of error.
+//   - the gripper finishes closing a little before the goal (close_end_distance, outside the
+//     tail), and stays closed inside it, so the width at the goal does not depend on the last
+//     millimetres of error and the width label's slope stays bounded.
 //
 // Scale: a ball of radius 2R at twice the distance makes the same image as a ball of radius R,
 // so the field is expressed in distance x reference_radius / R. Labels agree on such pairs. In
@@ -27,25 +28,34 @@
 namespace seegrasp::expert {
 
 struct ExpertFieldConfig {
-  // The defaults (tuned for the generator, docs/expert.md) keep two limits at once:
-  //   - labels change slowly with the pose: |d velocity / d pose| <= k everywhere, and the width
-  //     label's slope peaks at k / (2 a close_time) where the gripper finishes closing; with
-  //     k = 8, a = 0.4, close_time = 0.6 two poses 1 mm apart (at the reference radius) differ
-  //     by at most 0.8% (velocity, range 1 m/s) and 1.7% (width) of the label range, inside
-  //     issue 4's 2% (the first defaults, k = 16, a = 0.3, close_time = 1, gave 2.7% on the width);
-  //   - the gripper starts closing at a = 0.4 * (2 / k + close_time)^2 / 2 = 0.144 m (reference
-  //     radius), so demonstrations from the default rings mostly start fully open (Eq. 3 from w_max).
+  // The defaults keep three things at once (docs/expert.md):
+  //   - labels change slowly with the pose (issue 4: poses 1 mm apart, labels within 2% of the
+  //     range): the velocity's slope is at most k (1.6% per mm of a 1 m/s range with k = 16);
+  //     the width's slope peaks where closing ends, 1 / (close_time * sqrt(2 a d_end)), 1.7% per
+  //     mm with a = 0.4, close_time = 0.6 and d_end = close_end_distance = 12 mm;
+  //   - the loop stops close to the goal: the controller stops below 1 mm per tick (0.025 m/s),
+  //     which the tail reaches at 0.025 / k = 1.6 mm (reference radius); a gentler tail (k = 8)
+  //     would stop 3 mm short;
+  //   - demonstrations mostly start open: closing starts at a (T_end + close_time)^2 / 2 =
+  //     0.14 m from the goal (reference radius), T_end = sqrt(2 d_end / a).
+  // The gripper is closed to the object's width for the last d_end: 12 mm above the equator of a
+  // 2.5 cm ball its chord is 44 mm, so the closed fingers (50 mm apart) still clear it.
   double reference_radius = 0.025;  // m: the ball radius for which the numbers below hold
   double deceleration = 0.4;        // m/s^2: a in Eq. 2
-  double final_gain = 8.0;          // 1/s: k of the proportional tail, < 2 / control period
+  double final_gain = 16.0;         // 1/s: k of the proportional tail, < 2 / control period
   double max_speed = 0.5;           // m/s: cap on the speed far from the goal
   double close_time = 0.6;          // s: the gripper closes over this much time-to-go
+  double close_end_distance = 0.012;  // m (reference radius): closing ends here, >= tail_distance
 
   // Throws ConfigError naming the field.
   void validate() const;
 
   // Distance (at the reference radius) below which the proportional tail applies, m.
   double tail_distance() const { return 2.0 * deceleration / (final_gain * final_gain); }
+  // Distance (at the reference radius) where the gripper has finished closing, m: the larger of
+  // close_end_distance and tail_distance(), so closing always happens in the quadratic phase and
+  // stays linear in time (Eq. 3).
+  double closed_distance() const;
 };
 
 struct ExpertCommand {

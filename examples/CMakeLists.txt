@@ -22,3 +22,14 @@ if(TARGET seegrasp::control)
       PASS_REGULAR_EXPRESSION "converged|stopped after")
   endif()
 endif()
+
+# sim_grasp drives the simulated Panda through the same API (AsyncController, the 1 kHz
+# CommandFilter, WidthStreamer); it needs the simulator, hence the eval module.
+if(TARGET seegrasp::eval)
+  add_executable(sim_grasp sim_grasp.cpp)
+  target_link_libraries(sim_grasp PRIVATE seegrasp::eval Threads::Threads)
+  if(SEEGRASP_BUILD_TESTS)
+    add_test(NAME example_sim_grasp_smoke COMMAND sim_grasp --expert --lockstep --seconds 8)
+    set_tests_properties(example_sim_grasp_smoke PROPERTIES TIMEOUT 120)  # exit 0 = grasped
+  endif()
+endif()

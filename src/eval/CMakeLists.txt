@@ -19,5 +19,5 @@ seegrasp_add_module(eval
     episode_video.cpp
   PUBLIC seegrasp::control seegrasp::sim seegrasp::expert seegrasp::nn seegrasp::core
          Eigen3::Eigen opencv_core
-  PRIVATE nlohmann_json::nlohmann_json Threads::Threads opencv_imgproc opencv_imgcodecs
+  PRIVATE seegrasp::vision_io nlohmann_json::nlohmann_json Threads::Threads opencv_imgproc opencv_imgcodecs
           opencv_videoio)

@@ -25,6 +25,8 @@ const char* to_string(Outcome outcome) {
   switch (outcome) {
     case Outcome::grasped:
       return "grasped";
+    case Outcome::grasped_tracking:
+      return "grasped while tracking";
     case Outcome::table_collision:
       return "fingers in the table";
     case Outcome::converged_off_target:
@@ -281,12 +283,17 @@ struct EpisodeRunner::Impl {
       const bool width_ok = std::abs(command.gripper_width - r.object_width) <= rule.width_tolerance;
       undetected = command.status == control::Status::NoTarget ? undetected + 1 : 0;
       if (!config.precision) {
-        hold = position_ok && width_ok ? hold + 1 : 0;
+        // Static and side: the grasp is judged at convergence (the arm stopping, the gripper
+        // closed). Dynamic: also while tracking -- a ball that keeps moving faster than
+        // stop_speed never lets the stop rule latch, but fingers closed at the object's width
+        // around it hold it all the same.
+        const bool judged = controller.converged() || config.scenario == Scenario::dynamic;
+        hold = judged && position_ok && width_ok ? hold + 1 : 0;
         if (hold == 1) hold_start = t.time;
         off_target = controller.converged() && width_ok && !position_ok ? off_target + 1 : 0;
         if (hold >= rule.hold_ticks) {
           r.time_to_grasp_s = hold_start;
-          r.outcome = Outcome::grasped;
+          r.outcome = controller.converged() ? Outcome::grasped : Outcome::grasped_tracking;
           ended = true;
         } else if (off_target >= rule.hold_ticks) {
           r.outcome = Outcome::converged_off_target;
@@ -351,7 +358,7 @@ struct EpisodeRunner::Impl {
       const bool width_ok = std::abs(last.width - r.object_width) <= rule.width_tolerance;
       r.success = r.standstill && r.final_error <= tolerance && width_ok;
     } else {
-      r.success = r.outcome == Outcome::grasped;
+      r.success = r.outcome == Outcome::grasped || r.outcome == Outcome::grasped_tracking;
     }
     if (r.success && on_table(config.scenario) && r.table_clearance < rule.table_clearance) {
       r.success = false;

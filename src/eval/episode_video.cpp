@@ -85,7 +85,8 @@ class VideoRecorder final : public TickObserver {
     }
     for (const Eigen::Vector3d& c : table_corners(v)) grow(c);
     grow(Eigen::Vector3d(0, 0, 0));
-    map_.emplace(lo, hi, cv::Size(kExternal, kExternal), 24);
+    // The margin leaves room for the links' thickness and for the arm rising above its start.
+    map_.emplace(lo, hi, cv::Size(kExternal, kExternal), 64);
   }
 
   std::vector<Eigen::Vector3d> table_corners(const TickView& v) const {
@@ -211,16 +212,16 @@ class VideoRecorder final : public TickObserver {
                   v.world.time(), (std::string(controller_name(config_.controller)) + ", " +
                                    std::string(scenario_name(config_.scenario))).c_str(),
                   control::to_string(v.command.status), v.command.reason);
-    cv::putText(img, line, {10, 24}, cv::FONT_HERSHEY_SIMPLEX, 0.5, kInk, 1, cv::LINE_AA);
+    cv::putText(img, line, {10, 24}, cv::FONT_HERSHEY_SIMPLEX, 0.45, kInk, 1, cv::LINE_AA);
     const Eigen::Vector3d vel = v.command.linear_velocity * 1e3;
     const Eigen::Vector3d error = v.world.ball_in_camera() -
                                   v.world.grasp_distance() * Eigen::Vector3d::UnitZ();
     std::snprintf(line, sizeof line,
-                  "command v = (%+6.1f, %+6.1f, %+6.1f) mm/s (camera frame)   width %5.1f mm "
-                  "(object %4.1f)   distance %5.1f mm",
+                  "command v = (%+6.1f, %+6.1f, %+6.1f) mm/s, camera frame   width %5.1f mm "
+                  "(object %4.1f)   to grasp %5.1f mm",
                   vel.x(), vel.y(), vel.z(), v.command.gripper_width * 1e3,
                   v.episode.object_width * 1e3, error.norm() * 1e3);
-    cv::putText(img, line, {10, 50}, cv::FONT_HERSHEY_SIMPLEX, 0.5, kInk, 1, cv::LINE_AA);
+    cv::putText(img, line, {10, 50}, cv::FONT_HERSHEY_SIMPLEX, 0.45, kInk, 1, cv::LINE_AA);
   }
 
   const EvalConfig& config_;

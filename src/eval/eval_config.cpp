@@ -135,14 +135,15 @@ expert::GeneratorConfig sampling_config(const EvalConfig& config, int image_size
     g.gripper_max_width = 2.0 * config.ball_radius_max + 0.01;
   }
   if (config.scenario == Scenario::side) {
-    // Paper §5.2.2: the hand looks horizontally (along base +x, image upright) at a ball held in
-    // the air in front of the robot. Far enough out that the camera, 0.3-0.45 m behind the
-    // ball, is still in the Panda's dexterous workspace with the hand horizontal.
-    g.approach_axis = Eigen::Vector3d(1.0, 0.0, 0.0);
+    // Paper §5.2.2: the hand looks horizontally (along base +y, image upright) at a ball held in
+    // the air to the robot's left. Looking forward (+x) instead, the Panda with a horizontal hand
+    // reaches the start poses but often meets its joint limits on the way in (the generator's
+    // own expert ended within R / 4 in about half of 32 tries, against 32 of 32 sideways).
+    g.approach_axis = Eigen::Vector3d(0.0, 1.0, 0.0);
     g.image_down_hint = Eigen::Vector3d(0.0, 0.0, -1.0);
     g.ball.on_table = false;
-    g.ball.position_min = Eigen::Vector3d(0.60, -0.12, 0.30);
-    g.ball.position_max = Eigen::Vector3d(0.72, 0.12, 0.45);
+    g.ball.position_min = Eigen::Vector3d(0.35, 0.45, 0.30);
+    g.ball.position_max = Eigen::Vector3d(0.50, 0.60, 0.45);
   }
   g.validate();
   return g;

@@ -89,6 +89,8 @@ Json episode_json(const EpisodeResult& e) {
   j["grasp_distance_mm"] = mm(e.grasp_distance);
   j["ring"] = e.ring;
   j["start_distance_m"] = number(e.start_distance);
+  j["ball_start_m"] = {number(e.ball_start.x()), number(e.ball_start.y()),
+                       number(e.ball_start.z())};
   j["tilt_azimuth_deg"] = number(e.tilt_azimuth_deg);
   j["duration_s"] = number(e.duration_s);
   j["time_to_converge_s"] = number(e.time_to_converge_s);

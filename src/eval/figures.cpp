@@ -101,34 +101,47 @@ void draw_3d(const Evaluation& e, int max_paths, cv::Mat& img) {
   for (double x = lo.x(); x <= hi.x() + 1e-9; x += 2 * step) tick({x, lo.y(), lo.z()}, x, {-14, 16});
   for (double y = lo.y(); y <= hi.y() + 1e-9; y += 2 * step) tick({hi.x(), y, lo.z()}, y, {6, 12});
   for (double z = lo.z(); z <= hi.z() + 1e-9; z += 2 * step) tick({lo.x(), hi.y(), z}, z, {-40, 4});
-  cv::putText(img, "x (m)", cv::Point(px({0.5 * (lo.x() + hi.x()), lo.y(), lo.z()})) + cv::Point(0, 34),
+  cv::putText(img, "x (m)", cv::Point(px({0.5 * (lo.x() + hi.x()), lo.y(), lo.z()})) + cv::Point(-30, 44),
               cv::FONT_HERSHEY_SIMPLEX, 0.45, kInk, 1, cv::LINE_AA);
   cv::putText(img, "y (m)", cv::Point(px({hi.x(), 0.5 * (lo.y() + hi.y()), lo.z()})) + cv::Point(30, 24),
               cv::FONT_HERSHEY_SIMPLEX, 0.45, kInk, 1, cv::LINE_AA);
-  cv::putText(img, "z (m)", cv::Point(px({lo.x(), hi.y(), hi.z()})) + cv::Point(-40, -12),
+  cv::putText(img, "z (m)", cv::Point(px({lo.x(), hi.y(), hi.z()})) + cv::Point(-48, 18),
               cv::FONT_HERSHEY_SIMPLEX, 0.45, kInk, 1, cv::LINE_AA);
 
-  for (std::size_t i = 0; i < shown.size(); ++i) {
-    const EpisodeResult& r = *shown[i];
-    const cv::Scalar c = palette(static_cast<int>(i));
-    // The ball at the end (and its path when it moved), its shadow on the floor.
-    const Eigen::Vector3d ball = r.ticks.back().ball_position;
-    for (std::size_t k = 1; k < r.ticks.size(); ++k) {
-      if ((r.ticks[k].ball_position - r.ticks[k - 1].ball_position).norm() > 1e-9) {
-        cv::line(img, px(r.ticks[k - 1].ball_position), px(r.ticks[k].ball_position),
+  // Balls first (behind every path), as outlines over a light fill, with their paths if they
+  // moved; then the end-effector paths.
+  for (const EpisodeResult* r : shown) {
+    for (std::size_t k = 1; k < r->ticks.size(); ++k) {
+      if ((r->ticks[k].ball_position - r->ticks[k - 1].ball_position).norm() > 1e-9) {
+        cv::line(img, px(r->ticks[k - 1].ball_position), px(r->ticks[k].ball_position),
                  cv::Scalar(160, 160, 160), 1, cv::LINE_AA);
       }
     }
-    cv::circle(img, px(ball), std::max(2, static_cast<int>(r.ball_radius * map.scale)),
-               cv::Scalar(200, 225, 250), cv::FILLED, cv::LINE_AA);
-    cv::circle(img, px(ball), std::max(2, static_cast<int>(r.ball_radius * map.scale)),
-               cv::Scalar(60, 120, 200), 1, cv::LINE_AA);
+    const Eigen::Vector3d ball = r->ticks.back().ball_position;
+    const int radius = std::max(2, static_cast<int>(r->ball_radius * map.scale));
+    cv::Mat overlay = img.clone();
+    cv::circle(overlay, px(ball), radius, cv::Scalar(200, 225, 250), cv::FILLED, cv::LINE_AA);
+    cv::addWeighted(overlay, 0.5, img, 0.5, 0.0, img);
+    cv::circle(img, px(ball), radius, cv::Scalar(110, 160, 220), 1, cv::LINE_AA);
+  }
+  for (std::size_t i = 0; i < shown.size(); ++i) {
+    const EpisodeResult& r = *shown[i];
+    const cv::Scalar c = palette(static_cast<int>(i));
     for (std::size_t k = 1; k < r.ticks.size(); ++k) {
       cv::line(img, px(r.ticks[k - 1].grasp_point), px(r.ticks[k].grasp_point), c, 2, cv::LINE_AA);
     }
     cv::circle(img, px(r.ticks.front().grasp_point), 4, c, cv::FILLED, cv::LINE_AA);
+  }
+  // End markers last, so that no path hides a failure.
+  for (std::size_t i = 0; i < shown.size(); ++i) {
+    const EpisodeResult& r = *shown[i];
     const cv::Point end = px(r.ticks.back().grasp_point);
-    cv::drawMarker(img, end, r.success ? c : cv::Scalar(0, 0, 220), cv::MARKER_TILTED_CROSS, 9, 2);
+    if (r.success) {
+      cv::drawMarker(img, end, palette(static_cast<int>(i)), cv::MARKER_TILTED_CROSS, 9, 2);
+    } else {
+      cv::drawMarker(img, end, cv::Scalar(255, 255, 255), cv::MARKER_TILTED_CROSS, 15, 5);
+      cv::drawMarker(img, end, cv::Scalar(0, 0, 220), cv::MARKER_TILTED_CROSS, 13, 2);
+    }
   }
   std::snprintf(label, sizeof label, "%zu of %zu episodes", shown.size(), e.episodes.size());
   cv::putText(img, std::string(label) + ": dot = start, x = end (red x = failed)",
@@ -147,7 +160,8 @@ std::vector<fs::path> write_episode_figures(const Evaluation& e, const fs::path&
   // ---- trajectories (Fig. 5 / 6) ----
   {
     cv::Mat img(620, 760, CV_8UC3, cv::Scalar(255, 255, 255));
-    draw_3d(e, max_paths, img);
+    cv::Mat below_title = img(cv::Rect(0, 36, img.cols, img.rows - 36));
+    draw_3d(e, max_paths, below_title);
     const std::string title = "End-effector trajectories (" + what + ")";
     cv::putText(img, title, {12, 26}, cv::FONT_HERSHEY_SIMPLEX, 0.6, kInk, 1, cv::LINE_AA);
     const fs::path png = dir / (prefix + "trajectories_3d.png");

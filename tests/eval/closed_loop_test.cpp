@@ -57,7 +57,7 @@ TEST(ClosedLoop, ExpertReachesTheGraspThroughThePublicApi) {
                                       << ", error " << r.final_error * 1e3 << " mm");
     EXPECT_TRUE(r.success);
     EXPECT_EQ(r.outcome, Outcome::grasped);
-    EXPECT_LT(r.final_error, 0.005);
+    EXPECT_LT(r.final_error, 0.003);  // issue 7: median <= 3 mm
     EXPECT_LE(r.final_error, c.success.position_tolerance(r.ball_radius));
     EXPECT_TRUE(std::isfinite(r.time_to_converge_s));
     EXPECT_NEAR(r.final_width, r.object_width, c.success.width_tolerance);
@@ -125,10 +125,10 @@ TEST(ClosedLoop, SideScenarioLooksHorizontallyAtABallInTheAir) {
   EXPECT_TRUE(r.success) << to_string(r.outcome);
   EXPECT_TRUE(std::isnan(r.table_clearance)) << "no table under a ball held in the air";
   ASSERT_FALSE(r.ticks.empty());
-  // The camera moved along base +x toward the ball (its optical axis), at a height.
+  // The camera moved along base +y toward the ball (its optical axis), at a height.
   const Eigen::Vector3d travel = r.ticks.back().camera_position - r.ticks.front().camera_position;
   EXPECT_GT(r.ticks.front().ball_position.z(), 0.25);
-  EXPECT_GT(travel.x(), 0.5 * travel.norm());
+  EXPECT_GT(travel.y(), 0.5 * travel.norm());
 }
 
 TEST(ClosedLoop, PolicyWithATinyRandomModelRunsThroughControllerLoad) {

@@ -37,7 +37,8 @@ struct TickRecord {
 
 // How an episode ended.
 enum class Outcome : std::uint8_t {
-  grasped,             // the success rule held (success_criteria.hpp)
+  grasped,             // the success rule held at convergence (success_criteria.hpp)
+  grasped_tracking,    // dynamic scenario: it held while following the ball, not converged
   table_collision,     // the grasp held but the fingertips were in the table
   converged_off_target,  // converged and closed with the ball outside the tolerance
   lost_target,         // no detection for SuccessCriteria::lost_target_s

@@ -9,8 +9,11 @@
 //      inside the friction cone of any pad with mu >= 0.26 (rubber on fruit: ~0.5), and inside
 //      the Franka pad's half-breadth of 10 mm across the closing direction for R <= 40 mm.
 //   2. width: the commanded width is the object's, |w - w_s| <= width_tolerance (w_s = 2 R).
-//   3. held: 1 and 2 for hold_ticks consecutive control ticks (the fingers would have closed and
-//      the ball stayed between them; with a moving ball this is a grasp while tracking).
+//   3. held: 1 and 2 for hold_ticks consecutive control ticks after the controller converged
+//      (the arm stopping, the fingers closed, the ball staying between them). In the dynamic
+//      scenario also without convergence: a ball that keeps moving faster than stop_speed never
+//      lets the stop rule latch, but fingers closed at its width around it hold it all the same
+//      (outcome "grasped while tracking").
 //   4. clearance (ball on a table): at that moment the virtual fingertips -- the Franka finger
 //      boxes of the URDF (finger_thickness along the closing axis, finger_breadth across it),
 //      inner faces at +-w/2 from the grasp point, tips finger_tip_depth past it along the optical

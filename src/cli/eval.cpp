@@ -1,0 +1,295 @@
+// `seegrasp eval`: closed-loop episodes of a controller on the simulated Panda through the public
+// control API (include/seegrasp/eval/, docs/evaluation.md): a summary on stdout, progress on
+// stderr, and optionally a JSON report, figures and a video.
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "command.hpp"
+#include "seegrasp/core/error.hpp"
+#include "seegrasp/core/progress.hpp"
+#include "seegrasp/eval/episode_video.hpp"
+#include "seegrasp/eval/evaluation.hpp"
+#include "seegrasp/eval/figures.hpp"
+
+namespace seegrasp::cli {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct EvalOptions {
+  fs::path model;
+  int episodes = 20;
+  std::uint64_t seed = 1;
+  std::string scenario = "static";
+  std::string controller = "policy";
+  double fov = 70.0;
+  std::string tilt = "0";
+  std::string target_speed = "0.03";
+  std::string motion = "mixed";
+  std::string ball_radius;
+  bool precision = false;
+  fs::path json, plots, video;
+  int threads = 0;
+  double max_time = 0.0;  // 0: the default for the mode
+  double latency = 0.0;
+  int image_size = 0;
+};
+
+std::vector<double> parse_numbers(const std::string& text, const std::string& option) {
+  std::vector<double> values;
+  std::stringstream in(text);
+  std::string item;
+  while (std::getline(in, item, ',')) {
+    std::size_t used = 0;
+    double v = 0;
+    try {
+      v = std::stod(item, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used == 0 || used != item.size() || !std::isfinite(v)) {
+      throw ConfigError(option + " = \"" + text + "\": '" + item +
+                        "' is not a finite number (expected a number or a comma-separated list)");
+    }
+    values.push_back(v);
+  }
+  if (values.empty()) throw ConfigError(option + " = \"\": expected a number");
+  return values;
+}
+
+void check_folder_of(const fs::path& file, const char* option) {
+  const fs::path folder = file.parent_path().empty() ? fs::path(".") : file.parent_path();
+  std::error_code ec;
+  if (!fs::is_directory(folder, ec)) {
+    throw FileError(file.string() + ": " + option + " folder " + folder.string() +
+                    " does not exist");
+  }
+  if (::access(folder.c_str(), W_OK) != 0) {
+    throw FileError(file.string() + ": " + option + " folder " + folder.string() +
+                    " is not writable");
+  }
+}
+
+std::string summary(const eval::Evaluation& e) {
+  const eval::Aggregate& a = e.aggregate;
+  char out[1024];
+  std::string outcomes;
+  for (const auto& [name, count] : a.outcomes) {
+    outcomes += (outcomes.empty() ? "" : ", ") + name + " " + std::to_string(count);
+  }
+  std::snprintf(
+      out, sizeof out,
+      "  success %d/%d (%.1f%%)   final error median %.2f mm (p90 %.2f)   time to converge "
+      "%.2f s, to grasp %.2f s (medians)\n"
+      "  gamma mean %.4f m/s   e_w mean %+.4f (|e_w| %.4f)   grasp distance %.1f mm\n"
+      "  synergy: rank correlation with distance %+.2f per episode (pooled %+.2f), max far "
+      "(> 2 cm) %.2f, mean near %.2f\n"
+      "  1 kHz command peaks: accel %.2f m/s^2, jerk %.1f m/s^3; arm (25 Hz) median peaks "
+      "%.2f m/s^2, %.1f m/s^3; path %.3f m\n"
+      "  outcomes: %s\n",
+      a.successes, a.episodes, 100.0 * a.success_rate, a.final_error_mm_median,
+      a.final_error_mm_p90, a.time_to_converge_s_median, a.time_to_grasp_s_median, a.gamma_mean,
+      a.ew_mean, a.ew_abs_mean, a.grasp_distance_mm_mean, a.synergy_rank_correlation_mean,
+      a.synergy_rank_correlation_pooled, a.synergy_max_far, a.synergy_mean_near,
+      a.peak_accel_command_max, a.peak_jerk_command_max, a.peak_accel_arm_median,
+      a.peak_jerk_arm_median, a.path_length_m_mean, outcomes.c_str());
+  return out;
+}
+
+void run_eval(const EvalOptions& o, bool speed_given, bool tilt_given) {
+  eval::EvalConfig base;
+  base.scenario = eval::parse_scenario(o.scenario, "--scenario");
+  base.controller = eval::parse_controller(o.controller, "--controller");
+  if (base.controller == eval::ControllerKind::policy && o.model.empty()) {
+    throw ConfigError("--model is required for --controller policy (or choose --controller "
+                      "expert|sequential|ibvs)");
+  }
+  base.model = o.model;
+  base.episodes = o.episodes;
+  base.seed = o.seed;
+  base.fov_deg = o.fov;
+  base.motion = eval::parse_motion(o.motion, "--motion");
+  base.precision = o.precision;
+  base.threads = o.threads;
+  base.latency_s = o.latency;
+  base.image_size = o.image_size;
+  base.max_time_s = o.max_time > 0 ? o.max_time : (o.precision ? 12.0 : 8.0);
+  if (base.scenario == eval::Scenario::dynamic && o.max_time <= 0) base.max_time_s = 10.0;
+  if (!o.ball_radius.empty()) {
+    const std::vector<double> r = parse_numbers(o.ball_radius, "--ball-radius");
+    if (r.size() != 2) {
+      throw ConfigError("--ball-radius = \"" + o.ball_radius +
+                        "\": expected MIN,MAX in metres, e.g. 0.025,0.045");
+    }
+    base.ball_radius_min = r[0];
+    base.ball_radius_max = r[1];
+  }
+  const std::vector<double> tilts = parse_numbers(o.tilt, "--tilt");
+  const std::vector<double> speeds = parse_numbers(o.target_speed, "--target-speed");
+  if (speed_given && base.scenario != eval::Scenario::dynamic) {
+    throw ConfigError("--target-speed applies to --scenario dynamic only (the scenario is " +
+                      o.scenario + ")");
+  }
+  if (tilt_given && base.scenario == eval::Scenario::side) {
+    throw ConfigError("--tilt applies to the table scenarios (static, dynamic): in the side "
+                      "scenario the ball is held in the air");
+  }
+  if (tilts.size() > 1 && speeds.size() > 1) {
+    throw ConfigError("--tilt and --target-speed are both lists: sweep one at a time");
+  }
+  if (!o.video.empty() && o.video.extension() != ".mp4") {
+    throw ConfigError("--video = " + o.video.string() + ": expected a file name ending in .mp4");
+  }
+  if (!o.json.empty()) check_folder_of(o.json, "--json");
+  if (!o.video.empty()) check_folder_of(o.video, "--video");
+
+  std::vector<eval::EvalConfig> points;
+  const std::string parameter = speeds.size() > 1 ? "target_speed" : "tilt_deg";
+  for (double t : tilts) {
+    for (double s : speeds) {
+      eval::EvalConfig c = base;
+      c.tilt_deg = t;
+      c.target_speed = s;
+      c.validate();  // every point, before any work
+      points.push_back(c);
+    }
+  }
+
+  std::vector<eval::Evaluation> results;
+  for (const eval::EvalConfig& c : points) {
+    std::string label = "eval " + std::string(eval::controller_name(c.controller)) + "/" +
+                        std::string(eval::scenario_name(c.scenario));
+    if (points.size() > 1) {
+      char b[64];
+      std::snprintf(b, sizeof b, parameter == "tilt_deg" ? " tilt %g" : " speed %g", 
+                    parameter == "tilt_deg" ? c.tilt_deg : c.target_speed);
+      label += b;
+    }
+    Progress progress(label, static_cast<std::uint64_t>(c.episodes), "episodes");
+    eval::EvaluateOptions options;
+    options.keep_traces = !o.plots.empty();
+    options.on_progress = [&](int done, int) { progress.update(static_cast<std::uint64_t>(done)); };
+    results.push_back(eval::evaluate(c, options));
+    progress.finish();
+  }
+
+  for (const eval::Evaluation& e : results) {
+    const eval::EvalConfig& c = e.config;
+    std::printf("seegrasp eval: %s on %s%s, %d episodes (seed %llu), fov %.0f deg", 
+                std::string(eval::controller_name(c.controller)).c_str(),
+                std::string(eval::scenario_name(c.scenario)).c_str(),
+                c.precision ? " (precision protocol)" : "", c.episodes,
+                static_cast<unsigned long long>(c.seed), c.fov_deg);
+    if (c.tilt_deg > 0) std::printf(", tilt %.0f deg", c.tilt_deg);
+    if (c.scenario == eval::Scenario::dynamic) {
+      std::printf(", ball %s at %.3f m/s", std::string(eval::motion_name(c.motion)).c_str(),
+                  c.target_speed);
+    }
+    std::printf(", %.1f s wall\n%s", e.wall_s, summary(e).c_str());
+  }
+
+  if (!o.plots.empty()) {
+    std::vector<fs::path> files;
+    for (std::size_t i = 0; i < results.size(); ++i) {
+      const std::string prefix = results.size() > 1 ? "point" + std::to_string(i) + "_" : "";
+      auto f = eval::write_episode_figures(results[i], o.plots, prefix);
+      files.insert(files.end(), f.begin(), f.end());
+    }
+    std::vector<std::pair<std::string, const eval::Evaluation*>> runs;
+    runs.emplace_back(std::string(eval::controller_name(base.controller)), &results.front());
+    auto f = eval::write_synergy_figure(runs, o.plots / "synergy.png");
+    files.insert(files.end(), f.begin(), f.end());
+    if (results.size() > 1) {
+      std::vector<const eval::Evaluation*> sweep;
+      for (const eval::Evaluation& e : results) sweep.push_back(&e);
+      auto g = eval::write_sweep_figure(
+          {{std::string(eval::controller_name(base.controller)), sweep}}, parameter,
+          o.plots / ("success_vs_" + parameter + ".png"));
+      files.insert(files.end(), g.begin(), g.end());
+    }
+    std::printf("figures: %zu files in %s\n", files.size(), o.plots.c_str());
+  }
+  if (!o.video.empty()) {
+    const eval::EpisodeResult r = eval::write_episode_video(points.front(), 0, o.video);
+    std::printf("video: %s (episode 0, %zu frames, %s)\n", o.video.c_str(), r.ticks.size(),
+                eval::to_string(r.outcome));
+  }
+  if (!o.json.empty()) {
+    eval::write_json(o.json, results.size() == 1 ? eval::to_json(results.front())
+                                                 : eval::sweep_to_json(results, parameter));
+    std::printf("json: %s\n", o.json.c_str());
+  }
+}
+
+void add_eval(CLI::App& app) {
+  auto o = std::make_shared<EvalOptions>();
+  auto* cmd = app.add_subcommand(
+      "eval",
+      "Closed-loop evaluation on the simulated Panda through the public controller API (25 Hz "
+      "controller, 1 kHz command filter), from random start poses on the rings with held-out "
+      "seeds (docs/evaluation.md)");
+  cmd->add_option("--model", o->model, "Model file (seegrasp train's model.safetensors); "
+                                       "required for --controller policy")
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--episodes", o->episodes, "Episodes (default 20)")->check(CLI::Range(1, 1000000));
+  cmd->add_option("--seed", o->seed,
+                  "Evaluation seed (default 1); its start poses never coincide with "
+                  "`seegrasp generate --seed` of the same number");
+  cmd->add_option("--scenario", o->scenario,
+                  "static (up-down grasp, ball on the table; default), side (camera looking "
+                  "horizontally at a ball in the air) or dynamic (ball moving on the table)");
+  cmd->add_option("--controller", o->controller,
+                  "policy (the trained network; default), expert (ground-truth field, an upper "
+                  "bound), sequential (expert motion, gripper open until converged), ibvs "
+                  "(classic IBVS with known intrinsics and ball size)");
+  cmd->add_option("--fov", o->fov, "Camera field of view, deg (default 70; the paper also 135)");
+  auto* tilt = cmd->add_option(
+      "--tilt", o->tilt,
+      "Table tilt under the ball, deg in [0, 80), or a comma-separated list to sweep "
+      "(default 0); the camera keeps its up-down approach (docs/evaluation.md)");
+  auto* speed = cmd->add_option(
+      "--target-speed", o->target_speed,
+      "Ball speed in the dynamic scenario, m/s, or a comma-separated list to sweep "
+      "(default 0.03)");
+  cmd->add_option("--motion", o->motion,
+                  "Ball motion in the dynamic scenario: line, circle (radius 5 cm) or mixed "
+                  "(alternating; default)");
+  cmd->add_option("--ball-radius", o->ball_radius,
+                  "Ball radius range MIN,MAX in m (default 0.025,0.045, the training range)");
+  cmd->add_flag("--precision", o->precision,
+                "Paper 5.5's protocol: stop threshold 0, run to standstill, report gamma and "
+                "e_w at the end");
+  cmd->add_option("--json", o->json, "Write the report (aggregate and per-episode rows) here, "
+                                     "atomically");
+  cmd->add_option("--plots", o->plots,
+                  "Write figures (PNG) and their series (CSV) into this folder (created)");
+  cmd->add_option("--video", o->video, "Write an MP4 of episode 0 (external view, camera view, "
+                                       "iconic input, command)");
+  cmd->add_option("--threads", o->threads,
+                  "Episodes in parallel, each with its own simulator and controller (default 0 = "
+                  "all cores); results do not depend on it")
+      ->check(CLI::Range(0, 1024));
+  cmd->add_option("--max-time", o->max_time,
+                  "Simulated seconds per episode (default 8; dynamic 10; precision 12)")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--latency", o->latency,
+                  "Seconds from a camera frame to its command at the 1 kHz stage (default 0)")
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--image-size", o->image_size,
+                  "Camera and iconic image side for the baselines, px (default 96; the policy "
+                  "uses its model's input)")
+      ->check(CLI::Range(8, 4096));
+  cmd->callback([o, tilt, speed] { run_eval(*o, speed->count() > 0, tilt->count() > 0); });
+}
+
+}  // namespace
+
+SEEGRASP_COMMAND(add_eval)
+
+}  // namespace seegrasp::cli

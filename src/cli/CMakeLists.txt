@@ -28,7 +28,10 @@ foreach(entry ${seegrasp_cli_commands})
     endif()
   endforeach()
 endforeach()
-# predict reads image files.
+# predict, render and the figures read and write image files.
+if(TARGET seegrasp::vision_io)
+  target_link_libraries(seegrasp PRIVATE seegrasp::vision_io)
+endif()
 if(TARGET seegrasp::nn)
   target_link_libraries(seegrasp PRIVATE opencv_core opencv_imgproc opencv_imgcodecs)
 endif()

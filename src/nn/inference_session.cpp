@@ -110,13 +110,23 @@ struct InferenceSession::Impl {
                    model->input_normalization, {record.input, layout.input_floats}, what);
   }
 
-  void run_branch(const detail::BranchRecord& record) {
-#pragma omp parallel num_threads(threads)
-    {
-      const int t = omp_get_thread_num();
-      detail::branch_forward_team(layout, model->weights, record, scratch[t], t,
-                                  omp_get_num_threads());
+  // Runs body(thread, team_size) on `threads` threads. One thread runs it directly: libgomp
+  // builds (and allocates) a new team for every 1-thread parallel region, which would break the
+  // allocation-free tick. Barriers inside `body` are no-ops then.
+  template <typename Body>
+  void team(Body&& body) {
+    if (threads <= 1) {
+      body(0, 1);
+      return;
     }
+#pragma omp parallel num_threads(threads)
+    body(omp_get_thread_num(), omp_get_num_threads());
+  }
+
+  void run_branch(const detail::BranchRecord& record) {
+    team([&](int t, int n) {
+      detail::branch_forward_team(layout, model->weights, record, scratch[t], t, n);
+    });
   }
 
   void set_target(const ImageView& image, std::string_view what) {
@@ -125,15 +135,13 @@ struct InferenceSession::Impl {
     const Tensor& w0 = model->weights.head_weight(0);
     const float* b0 = model->weights.head_bias(0).data();
     const int rows = architecture.head_out(0);
-#pragma omp parallel num_threads(threads)
-    {
-      const int t = omp_get_thread_num(), n = omp_get_num_threads();
+    team([&](int t, int n) {
       detail::branch_forward_team(layout, model->weights, target, scratch[t], t, n);
       const detail::Range r = detail::split(rows, n, t, 4);
       std::memcpy(target_half.data() + r.begin, b0 + r.begin, sizeof(float) * (r.end - r.begin));
       layers::gemv(r.end - r.begin, f, w0.data() + std::size_t(r.begin) * 2 * f + f, 2 * f,
                    features.data() + f, target_half.data() + r.begin, /*accumulate=*/true);
-    }
+    });
     has_target = true;
   }
 
@@ -143,9 +151,7 @@ struct InferenceSession::Impl {
     const int f = layout.feature_size;
     const int layers_count = architecture.head_layers();
     const bool bf16 = cached && precision == HeadPrecision::bf16;
-#pragma omp parallel num_threads(threads)
-    {
-      const int t = omp_get_thread_num(), n = omp_get_num_threads();
+    team([&](int t, int n) {
       const float* in = x;
       for (int l = 0; l < layers_count; ++l) {
         const int rows = architecture.head_out(l);
@@ -175,7 +181,7 @@ struct InferenceSession::Impl {
 #pragma omp barrier
         in = out;
       }
-    }
+    });
     const float* y = outputs.back().data();
     return {y[0], y[1], y[2], y[3]};
   }

@@ -196,16 +196,17 @@ nn::Model tiny_model() {
 }
 
 // The whole contract with the real network (nn's InferenceSession promises an allocation-free
-// predict()). Two inference threads: with one, libgomp frees and re-allocates its one-thread
-// team at every parallel region inside nn (2 small allocations per predict here, with
-// inference_threads = 1, the default); the next test shows those are the session's, not ours.
+// predict()), with one inference thread (the default; nn then runs no OpenMP region, whose
+// one-thread teams libgomp re-allocates) and with two.
 TEST(Allocation, NetworkTickAllocatesNothingAfterTheFirstCall) {
-  Controller controller =
-      Controller::from_model(tiny_model(), ControllerConfig{.inference_threads = 2}, "tiny");
-  const std::vector<Observation> observations = mixed_observations(64);
-  for (const Observation& o : observations) controller.tick(o, 0.04);
-  const long n = allocations_in([&] { run_mix(controller, observations, 200, 12); });
-  EXPECT_EQ(n, 0) << "allocations in 200 network ticks";
+  for (int threads : {1, 2}) {
+    Controller controller = Controller::from_model(
+        tiny_model(), ControllerConfig{.inference_threads = threads}, "tiny");
+    const std::vector<Observation> observations = mixed_observations(64);
+    for (const Observation& o : observations) controller.tick(o, 0.04);
+    const long n = allocations_in([&] { run_mix(controller, observations, 200, 12); });
+    EXPECT_EQ(n, 0) << "allocations in 200 network ticks with " << threads << " threads";
+  }
 }
 
 // The controller's own share: a tick on a detection allocates no more than the session's
@@ -227,11 +228,8 @@ TEST(Allocation, NetworkTickAddsNoAllocationToTheInferenceSession) {
   const long by_ticks = allocations_in([&] {
     for (int i = 0; i < 100; ++i) controller.tick(detection, 0.04);
   });
+  EXPECT_EQ(by_session, 0) << "allocations in 100 predict() calls with 1 thread";
   EXPECT_EQ(by_ticks, by_session) << "the session alone made " << by_session;
-  std::printf(
-      "[ allocation ] 100 ticks with inference_threads = 1: %ld allocations, all inside "
-      "nn::InferenceSession::predict (libgomp's one-thread teams)\n",
-      by_ticks);
 }
 
 TEST(Allocation, ObservationsFromDetectionsAllocateNothing) {

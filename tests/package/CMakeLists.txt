@@ -24,3 +24,12 @@ set_tests_properties(package_consumer_compiles PROPERTIES
   FIXTURES_REQUIRED package_configured FIXTURES_SETUP package_built)
 set_tests_properties(package_consumer_runs PROPERTIES FIXTURES_REQUIRED package_built
   PASS_REGULAR_EXPRESSION "rng [0-9]+")
+
+# Linking the controller must not drag Bullet, urdfdom or HDF5 into the program, not even
+# indirectly at run time (Debian's OpenCV imgcodecs loads GDAL, which loads HDF5).
+if(TARGET seegrasp::control)
+  add_test(NAME package_controller_pulls_in_no_bullet_urdfdom_or_hdf5
+    COMMAND sh -c "ldd '${app_build}/consumer' | grep -iE 'bullet|urdf|hdf5' && exit 1 || exit 0")
+  set_tests_properties(package_controller_pulls_in_no_bullet_urdfdom_or_hdf5 PROPERTIES
+    FIXTURES_REQUIRED package_built)
+endif()

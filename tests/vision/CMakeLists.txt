@@ -3,4 +3,4 @@ seegrasp_add_test(vision_iconic_test
   LIBS seegrasp::vision)
 seegrasp_add_test(vision_color_segmentation_test
   SOURCES color_segmentation_test.cpp
-  LIBS seegrasp::vision)
+  LIBS seegrasp::vision seegrasp::vision_io)

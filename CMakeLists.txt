@@ -48,8 +48,9 @@ include(cmake/SeegraspModule.cmake)
 #   core                          errors, atomic files, seeded RNG, progress
 #   nn       -> core              the Siamese AlexNet, forward/backward, optimisers, safetensors
 #   vision   -> core              iconic images, detections, colour segmentation (OpenCV)
+#   vision_io -> vision           image files (OpenCV imgcodecs; kept out of the controller)
 #   sim      -> core, vision      Panda URDF, Bullet world, kinematics, eye-in-hand camera
-#   expert   -> sim, vision       Eq. 2 / Eq. 3 demonstrations
+#   expert   -> sim, vision, dataset  Eq. 2 / Eq. 3 demonstrations, seegrasp generate
 #   dataset  -> core              robomimic-layout HDF5 reader/writer
 #   train    -> nn, dataset       the trainer
 #   control  -> nn, vision        the integrator-facing controller (no Bullet, no HDF5)

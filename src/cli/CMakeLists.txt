@@ -6,10 +6,11 @@ target_link_libraries(seegrasp PRIVATE CLI11::CLI11 nlohmann_json::nlohmann_json
 # <module>:<command files, comma-separated> (a ";" would split the entry itself: CMake lists)
 set(seegrasp_cli_commands
   "nn:predict.cpp,inspect_model.cpp"
-  "sim:render.cpp"
-  "expert:generate.cpp"
+  "sim:render.cpp,bench_sim.cpp"
+  "expert:generate.cpp,bench_generate.cpp"
   "dataset:inspect_dataset.cpp"
   "train:train.cpp"
+  "control:bench_control.cpp"
   "eval:eval.cpp,demo.cpp"
   "bench:bench.cpp")
 foreach(entry ${seegrasp_cli_commands})

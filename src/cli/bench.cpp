@@ -39,15 +39,8 @@ std::vector<std::pair<std::string, BenchSection>>& bench_sections() {
   return sections;
 }
 
-namespace {
-
-using Clock = std::chrono::steady_clock;
-
-double ms_since(Clock::time_point start) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
-}
-
 double percentile(std::vector<double> v, double q) {
+  if (v.empty()) return 0.0;
   std::sort(v.begin(), v.end());
   const double pos = q * double(v.size() - 1);
   const std::size_t lo = static_cast<std::size_t>(pos);
@@ -64,6 +57,12 @@ double process_cpu_s() {
   return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
 }
 
+double thread_cpu_s() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
+}
+
 double peak_rss_mb() {
   rusage usage{};
   getrusage(RUSAGE_SELF, &usage);
@@ -75,6 +74,14 @@ double load_average() {
   double one = -1;
   in >> one;
   return one;
+}
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double ms_since(Clock::time_point start) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
 }
 
 #ifdef SEEGRASP_HAVE_NN
@@ -213,6 +220,7 @@ nlohmann::json bench_preset_in_child(const std::string& name, const BenchOptions
   const auto json = std::filesystem::temp_directory_path() /
                     ("seegrasp-bench-" + std::to_string(getpid()) + "-" + name + ".json");
   std::vector<std::string> args = {"/proc/self/exe", "bench",
+                                   "--sections",     "presets",
                                    "--preset",       name,
                                    "--threads",      std::to_string(options.threads),
                                    "--json",         json.string()};
@@ -259,7 +267,17 @@ void run_bench(const BenchOptions& options) {
   report["threads"] = options.threads;
 #endif
   report["load_average_1min_at_start"] = load_average();
-  for (const auto& [name, section] : bench_sections()) report[name] = section(options);
+  for (const auto& wanted : options.sections) {
+    const bool known = std::any_of(bench_sections().begin(), bench_sections().end(),
+                                   [&](const auto& entry) { return entry.first == wanted; });
+    if (!known) throw ConfigError("bench: --sections names \"" + wanted + "\", not built in");
+  }
+  for (const auto& [name, section] : bench_sections()) {
+    const bool selected = options.sections.empty() ||
+                          std::find(options.sections.begin(), options.sections.end(), name) !=
+                              options.sections.end();
+    if (selected) report[name] = section(options);
+  }
   const std::string text = report.dump(2) + "\n";
   std::cout << text;
   if (!options.json.empty()) write_file_atomically(options.json, text);
@@ -269,9 +287,13 @@ void add_bench(CLI::App& app) {
   auto options = std::make_shared<BenchOptions>();
   auto* cmd = app.add_subcommand(
       "bench",
-      "Time the network presets (random weights, random images): control tick (median, p99; "
-      "float32 and bfloat16 head), full pair forward, training throughput at batch 256 with Adam, "
-      "peak memory. Prints a JSON report. Run on an idle machine; takes a few minutes.");
+      "Measure speed and print a JSON report. Sections: presets (the network presets with random "
+      "weights: control tick median/p99 in float32 and with a bfloat16 head, full pair forward, "
+      "training throughput at batch 256 with Adam, peak memory), sim (one simulated control "
+      "tick: 10 physics substeps + kinematics + controller + mask + iconic image, one core), "
+      "generate (expert demonstrations written to a scratch HDF5 file, pairs/s), control (the "
+      "controller's tick with the paper network on one core, and the 1 kHz filter). Run on an "
+      "idle machine; all sections take several minutes.");
   cmd->add_option("--json", options->json, "Also write the JSON report to this file");
   cmd->add_option("--preset", options->preset,
                   "paper (224 RGB), paper_128 (the paper network at 128x128), quick, or all "
@@ -281,6 +303,9 @@ void add_bench(CLI::App& app) {
   cmd->add_option("--threads", options->threads, "OpenMP threads; 0 = all cores")
       ->default_val(0)
       ->check(CLI::Range(0, 256));
+  cmd->add_option("--sections", options->sections,
+                  "Only these sections (comma-separated): presets, sim, generate, control")
+      ->delimiter(',');
   cmd->add_flag("--quick", options->quick,
                 "Fewer repetitions (50 ticks, 1 training step): a smoke test");
   cmd->callback([options] { run_bench(*options); });

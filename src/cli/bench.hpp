@@ -19,11 +19,19 @@ struct BenchOptions {
   int threads = 0;             // OpenMP threads; 0 = all cores
   bool quick = false;          // fewer repetitions (a smoke test, not for quoting)
   std::filesystem::path json;  // also write the report here
+  std::vector<std::string> sections;  // report sections to run ("presets", "sim", ...); empty = all
 };
 
 using BenchSection = nlohmann::json (*)(const BenchOptions&);
 
 std::vector<std::pair<std::string, BenchSection>>& bench_sections();
+
+// Measuring helpers shared by the sections (bench.cpp).
+double percentile(std::vector<double> values, double q);  // q in [0, 1], linear interpolation
+double process_cpu_s();  // CPU seconds of the whole process so far (all threads)
+double thread_cpu_s();   // CPU seconds of the calling thread so far
+double peak_rss_mb();    // peak resident memory of this process, MiB
+double load_average();   // the 1-minute load average when the section ran
 
 struct BenchSectionRegistration {
   BenchSectionRegistration(const char* name, BenchSection section) {

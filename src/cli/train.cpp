@@ -83,6 +83,8 @@ void run_train(const TrainOptions& o) {
   out["final_train_loss"] = finite_or_null(s.final_train_loss);
   out["train_pairs_per_s"] = s.train_pairs_per_s;
   out["overall_pairs_per_s"] = s.overall_pairs_per_s;
+  out["step_s_median"] = s.step_s_median;
+  out["steady_pairs_per_s"] = s.steady_pairs_per_s;
   out["wall_s"] = s.wall_s;
   out["loader_wait_s"] = s.loader_wait_s;
   out["validation_s"] = s.validation_s;

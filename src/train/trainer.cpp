@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -55,6 +56,19 @@ std::string hash_file(const fs::path& path) {
     f.add(buffer.data(), static_cast<std::size_t>(in.gcount()));
   }
   return f.hex();
+}
+
+// True when no value is NaN or infinite. On the bits (exponent all ones), as an integer OR that
+// the compiler vectorises: a float reduction would not be (no reassociation without fast-math),
+// and this runs over every gradient every step (100 M values for the paper network).
+bool all_finite(std::span<const float> values) {
+  std::uint32_t bad = 0;
+  for (const float v : values) {
+    std::uint32_t bits;
+    std::memcpy(&bits, &v, sizeof bits);
+    bad |= static_cast<std::uint32_t>((bits & 0x7f800000u) == 0x7f800000u);
+  }
+  return bad == 0;
 }
 
 // Seeds of the run's random streams, one per use, so that they never correlate.
@@ -147,9 +161,17 @@ struct Trainer::Impl {
   Impl(TrainerConfig c, TrainerHooks h)
       : config(checked(std::move(c))),
         hooks(std::move(h)),
-        reader(config.dataset),
+        reader(config.dataset, reader_options()),
         train_index(reader, "train"),
         valid_index(reader, "valid") {}
+
+  // Training reads each image once an epoch in a new order: the reader's chunk cache would only
+  // copy every image once more.
+  static dataset::ReaderOptions reader_options() {
+    dataset::ReaderOptions o;
+    o.cache_bytes = 0;
+    return o;
+  }
 
   static TrainerConfig checked(TrainerConfig c) {
     c.validate();
@@ -374,12 +396,11 @@ struct Trainer::Impl {
                           (std::isnan(loss) ? "NaN" : "infinite") + " at " + divergence_note());
     }
     for (const auto& t : g.tensors()) {
-      for (const float v : t.values) {
-        if (!std::isfinite(v)) {
-          throw DivergedError("training stopped: the gradient of " + t.name + " is " +
-                              (std::isnan(v) ? "NaN" : "infinite") + " at " + divergence_note());
-        }
-      }
+      if (all_finite(t.span())) continue;
+      const float v = *std::find_if(t.values.begin(), t.values.end(),
+                                    [](float x) { return !std::isfinite(x); });
+      throw DivergedError("training stopped: the gradient of " + t.name + " is " +
+                          (std::isnan(v) ? "NaN" : "infinite") + " at " + divergence_note());
     }
     const double lr = schedule.at_epoch(int(order->epoch_of(std::uint64_t(state.step))));
     if (adam) {
@@ -485,6 +506,8 @@ TrainingSummary Trainer::Impl::run() {
   Progress progress("train", remaining_pairs, "pairs", writer() ? hooks.progress : nullptr);
 
   double step_s = 0.0, row_step_s = 0.0, loader_wait_s = 0.0;
+  std::vector<double> step_times;  // 8 bytes a step, for the median
+  step_times.reserve(std::size_t(std::max<std::int64_t>(0, total_steps - state.step)));
   std::uint64_t pairs = 0, row_pairs = 0;
   double last_logged_train = std::numeric_limits<double>::quiet_NaN();
   std::string status;
@@ -557,6 +580,7 @@ TrainingSummary Trainer::Impl::run() {
       }
       apply_step(gradients, loss);
       const double dt = seconds_since(t0);
+      step_times.push_back(dt);
       step_s += dt;
       row_step_s += dt;
       const auto global = std::uint64_t(batch.global_size);
@@ -639,6 +663,12 @@ TrainingSummary Trainer::Impl::run() {
   summary.loader_wait_s = loader_wait_s;
   summary.train_pairs_per_s = step_s > 0 ? double(pairs) / step_s : 0.0;
   summary.overall_pairs_per_s = summary.wall_s > 0 ? double(pairs) / summary.wall_s : 0.0;
+  if (!step_times.empty()) {
+    std::nth_element(step_times.begin(), step_times.begin() + step_times.size() / 2,
+                     step_times.end());
+    summary.step_s_median = step_times[step_times.size() / 2];
+    summary.steady_pairs_per_s = double(config.batch_size) / summary.step_s_median;
+  }
   if (!std::isfinite(summary.final_validation.loss) || summary.final_validation.samples == 0) {
     summary.final_validation.loss = state.last_valid_loss;
   }

@@ -78,6 +78,10 @@ struct TrainingSummary {
   // and checkpoint writing excluded) and over its whole wall time.
   double train_pairs_per_s = 0.0;
   double overall_pairs_per_s = 0.0;
+  // Median wall time of one step in this session (the steady state: the first step, which sizes
+  // the workspace, and occasional stalls do not count), s; and full batches / that.
+  double step_s_median = 0.0;
+  double steady_pairs_per_s = 0.0;
   double wall_s = 0.0;           // this session
   double loader_wait_s = 0.0;    // time steps waited for the loader (this session)
   double checkpoint_s = 0.0;     // time spent writing checkpoints and models

@@ -10,8 +10,9 @@
 // The loop ends when the controller has converged and the filter's output is at rest; the ball
 // is then between the fingers, or the program says by how much it is not.
 //
-// The simulator steps one 25 Hz tick at a time (World::step holds a tool velocity for 40 ms), so
-// the arm gets the mean of the tick's forty 1 kHz outputs; see seegrasp/eval/episode_runner.hpp.
+// The simulated arm advances one physics step (4 ms) at a time with the mean of that step's four
+// 1 kHz outputs (World::substep, base frame): the Cartesian controller of the simulator holds a
+// velocity for a physics step, as a robot's interpolates between its own cycles.
 //
 //   sim_grasp --model model.safetensors [--seconds S] [--lockstep]
 //   sim_grasp --expert [--seconds S] [--lockstep]
@@ -156,6 +157,7 @@ int main(int argc, char** argv) {
     cv::Mat mask;
     const double period = world.control_period();  // 0.04 s
     const int ms_per_tick = static_cast<int>(std::lround(period / 1e-3));
+    const int ms_per_step = ms_per_tick / world_config.substeps_per_tick;  // 4 ms at 250 Hz
     const auto wall_start = std::chrono::steady_clock::now();
     control::FilteredCommand out;
     long moves = 0;
@@ -171,21 +173,25 @@ int main(int argc, char** argv) {
         while (async.latest().sequence == before) std::this_thread::yield();
       }
       // Robot: the 1 kHz loop for one camera period.
-      const Eigen::Matrix3d base_R_camera = world.camera_pose().linear();
+      const double tick_start = world.time();
       Eigen::Vector3d sum = Eigen::Vector3d::Zero();
       for (int m = 0; m < ms_per_tick; ++m) {
-        out = filter.update(async.latest(), base_R_camera, 1e-3);
+        // The camera's rotation in the base frame, as the robot reports it every cycle.
+        out = filter.update(async.latest(), world.camera_pose().linear(), 1e-3);
         sum += out.linear_velocity;
-        const double now = world.time() + (m + 1) * 1e-3;
+        const double now = tick_start + (m + 1) * 1e-3;
         if (auto w = streamer.update(out.gripper_width, now)) {
           world.set_finger_width(*w);  // Gripper::move(*w, config.max_width_speed) on a Franka
           ++moves;
+        }
+        if ((m + 1) % ms_per_step == 0) {
+          world.substep(sum / ms_per_step, sim::World::Frame::Base);
+          sum.setZero();
         }
         if (!lockstep) {
           std::this_thread::sleep_until(wall_start + std::chrono::duration<double>(now));
         }
       }
-      world.step(base_R_camera.transpose() * (sum / ms_per_tick));
       if (out.status == control::Status::Converged && out.at_rest) break;
     }
     async.stop();

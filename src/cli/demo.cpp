@@ -121,12 +121,12 @@ std::string report(const DemoOptions& o, const std::vector<Run>& runs,
     << "` on this machine: expert demonstrations in simulation, the quick network trained on "
        "them, and closed-loop evaluations in the simulated Panda through the public controller "
        "API (25 Hz `Controller`, 1 kHz `CommandFilter`). Definitions: docs/evaluation.md.\n\n";
-  r << "## Steps\n\n| step | output | wall time |\n|---|---|---|\n";
+  r << "## Steps\n\n| step | wall time |\n|---|---|\n";
   for (const auto& [step, seconds] : timings) {
     char b[32];
     std::snprintf(b, sizeof b, "%.1f s", seconds);
-    r << "| " << step << " | | " << (seconds < 0 ? std::string("reused") : std::string(b))
-      << " |\n";
+    r << "| " << step << " | "
+      << (seconds < 0 ? std::string("reused (--reuse)") : std::string(b)) << " |\n";
   }
   r << "\nModel: `model.safetensors` (quick preset). Dataset: `dataset.h5`. Each evaluation's "
        "full report: `eval/<name>.json`.\n\n";
@@ -134,8 +134,8 @@ std::string report(const DemoOptions& o, const std::vector<Run>& runs,
   r << "## Results (" << runs.front().config.episodes
     << " episodes each, held-out seed 1000)\n\n"
     << "| evaluation | success | final error median (mm) | time to converge (s) | time to grasp "
-       "(s) | gamma mean (mm/s) | e_w mean | synergy rank corr. | synergy far max |\n"
-    << "|---|---|---|---|---|---|---|---|---|\n";
+       "(s) | gamma mean (mm/s) | e_w mean | synergy rank corr. | synergy far max | outcomes |\n"
+    << "|---|---|---|---|---|---|---|---|---|---|\n";
   std::vector<std::pair<std::string, Json>> loaded;
   for (const Run& run : runs) {
     const fs::path p = dir / "eval" / (run.name + ".json");
@@ -149,7 +149,14 @@ std::string report(const DemoOptions& o, const std::vector<Run>& runs,
       << fmt(j, "time_to_grasp_s_median", "%.2f") << " | " << fmt(j, "gamma_mean", "%.2f", 1e3)
       << " | " << fmt(j, "ew_mean", "%+.4f") << " | "
       << fmt(j, "synergy_rank_correlation_mean", "%+.2f") << " | "
-      << fmt(j, "synergy_max_far", "%.2f") << " |\n";
+      << fmt(j, "synergy_max_far", "%.2f") << " | ";
+    std::string outcomes;
+    if (j.contains("outcomes")) {
+      for (const auto& [name, count] : j["outcomes"].items()) {
+        outcomes += (outcomes.empty() ? "" : ", ") + name + " " + std::to_string(count.get<int>());
+      }
+    }
+    r << outcomes << " |\n";
   }
   r << "\ngamma and e_w are the policy's own output at its last evaluation: at the convergence "
        "tick in the normal runs (so gamma < the 25 mm/s stop speed by construction, and e_w is "
@@ -176,7 +183,12 @@ std::string report(const DemoOptions& o, const std::vector<Run>& runs,
     r << "| " << target << " | " << goal << " | " << b << " | "
       << (std::isnan(measured) ? "not run" : met ? "met" : "**missed**") << " |\n";
   };
-  r << "## Issue 7's targets for the quick model\n\n| target | goal | measured | |\n|---|---|---|---|\n";
+  r << "## Issue 7's targets for the quick model\n\n"
+    << "The issue asks for 200 episodes per target; these use the demo's "
+    << runs.front().config.episodes << " (`seegrasp eval --episodes 200` for the full count). "
+    << "In the precision runs the policy's gamma and e_w are read at standstill, or at the end "
+       "of the 12 s if the arm never came to rest (the outcomes column says which).\n\n"
+    << "| target | goal | measured | |\n|---|---|---|---|\n";
   const double static_success = value("policy_static", "success_rate");
   row("static success", ">= 95%", 100 * static_success, "%.1f%%", static_success >= 0.95);
   const double error = value("policy_static", "final_error_mm_median");
@@ -184,7 +196,7 @@ std::string report(const DemoOptions& o, const std::vector<Run>& runs,
   const double gamma = value("policy_precision", "gamma_mean");
   row("precision: gamma mean", "<= 2 mm/s", gamma * 1e3, "%.2f mm/s", gamma <= 0.002);
   const double ew = value("policy_precision", "ew_abs_mean");
-  row("precision: |e_w| mean", "<= 0.005", ew, "%.4f", ew <= 0.005);
+  row("precision: \\|e_w\\| mean", "<= 0.005", ew, "%.4f", ew <= 0.005);
   const double dynamic = value("policy_dynamic", "success_rate");
   row("dynamic 3 cm/s success", ">= 90%", 100 * dynamic, "%.1f%%", dynamic >= 0.90);
   const double rank = value("policy_static", "synergy_rank_correlation_mean");

@@ -97,6 +97,14 @@ struct EpisodeRunner::Impl {
         sampler(sampling, robot),
         world(robot, sampling.world, sim::SceneConfig{.table = sampling.ball.table}),
         ik_workspace(world.kinematics().make_state()) {
+    // The 1 kHz stage drives the arm one physics step at a time: each step must span whole
+    // milliseconds (250 Hz: 4 ms).
+    const double ms_per_step = 1000.0 / sampling.world.physics_rate_hz;
+    if (std::abs(ms_per_step - std::round(ms_per_step)) > 1e-9 || ms_per_step < 1.0) {
+      throw ConfigError("EpisodeRunner: physics_rate_hz = " +
+                        std::to_string(sampling.world.physics_rate_hz) +
+                        ": expected a rate that divides 1000 Hz (the 1 kHz command filter)");
+    }
     vision::render_target_image(input, sampling.world.target, target);
     if (config.controller == ControllerKind::policy) {
       probe.emplace(*model, nn::InferenceOptions{.threads = 1});
@@ -217,6 +225,7 @@ struct EpisodeRunner::Impl {
 
     const double period = world.control_period();
     const int ms_per_tick = static_cast<int>(std::lround(period / kFilterDt));
+    const int ms_per_substep = ms_per_tick / world.config().substeps_per_tick;
     const long latency_ms = std::lround(config.latency_s / kFilterDt);
     const int max_ticks = static_cast<int>(std::ceil(config.max_time_s / period - 1e-9));
     const SuccessCriteria& rule = config.success;
@@ -304,7 +313,8 @@ struct EpisodeRunner::Impl {
         r.outcome = Outcome::lost_target;
         ended = true;
       }
-      if (!ended && config.precision && still >= rule.standstill_ticks) {
+      // Standing still with the ball in view (a lost target also stops the arm: not the same).
+      if (!ended && config.precision && still >= rule.standstill_ticks && undetected == 0) {
         r.outcome = Outcome::standstill;
         r.standstill = true;
         ended = true;
@@ -316,29 +326,29 @@ struct EpisodeRunner::Impl {
       }
       if (ended) break;
 
-      // ---- the 1 kHz loop for one period, then the arm ----
+      // ---- the 1 kHz loop for one period, the arm one physics step per ms_per_substep ----
       in_flight.emplace_back(static_cast<long>(k) * ms_per_tick + latency_ms, command);
-      const Eigen::Matrix3d base_R_camera = camera.linear();
-      Eigen::Vector3d sum = Eigen::Vector3d::Zero();
-      double sent_width = available.gripper_width;
+      Eigen::Vector3d tick_sum = Eigen::Vector3d::Zero(), step_sum = Eigen::Vector3d::Zero();
       for (int m = 0; m < ms_per_tick; ++m) {
         const long now = static_cast<long>(k) * ms_per_tick + m;
         while (!in_flight.empty() && in_flight.front().first <= now) {
           available = in_flight.front().second;
           in_flight.pop_front();
         }
-        const control::FilteredCommand out = filter.update(available, base_R_camera, kFilterDt);
+        // The rotation as the robot reports it now (libfranka: O_T_EE every millisecond).
+        const control::FilteredCommand out =
+            filter.update(available, world.camera_pose().linear(), kFilterDt);
         command_peaks.add(out.linear_velocity, kFilterDt);
-        sum += out.linear_velocity;
-        sent_width = out.gripper_width;
+        tick_sum += out.linear_velocity;
+        step_sum += out.linear_velocity;
+        world.set_finger_width(out.gripper_width);
+        if ((m + 1) % ms_per_substep == 0) {
+          // One physics step holds the mean of its milliseconds' outputs (base frame).
+          world.substep(step_sum / ms_per_substep, sim::World::Frame::Base);
+          step_sum.setZero();
+        }
       }
-      const Eigen::Vector3d mean_base = sum / ms_per_tick;
-      r.ticks.back().sent_mean = mean_base;
-      world.set_finger_width(sent_width);
-      // TODO(lead: World per-substep stepping): step each 4 ms physics substep with the mean of
-      // its four 1 kHz outputs (base frame) instead of the tick's mean, once World has it.
-      const sim::StepReport report = world.step(base_R_camera.transpose() * mean_base);
-      (void)report;
+      r.ticks.back().sent_mean = tick_sum / ms_per_tick;
       const double moved = (world.camera_pose().translation() - camera.translation()).norm();
       still = moved < rule.standstill_speed * period ? still + 1 : 0;
     }

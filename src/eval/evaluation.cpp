@@ -74,8 +74,8 @@ Json config_json(const EvalConfig& c) {
                  {"gain_slope", c.ibvs.gain_slope},
                  {"max_speed", c.ibvs.max_speed}};
   }
-  // Until World can step per physics substep (episode_runner.hpp's TODO).
-  j["arm_stepping"] = "mean of the tick's 40 CommandFilter outputs, held for the tick";
+  j["arm_stepping"] = "World::substep per physics step (4 ms) with the mean of its 1 kHz "
+                      "CommandFilter outputs, base frame";
   return j;
 }
 

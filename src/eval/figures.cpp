@@ -241,7 +241,8 @@ std::vector<fs::path> write_synergy_figure(
   double top = 1.0;
   // Log-spaced bins from 2 mm to 32 cm for the mean curve.
   std::vector<double> edges;
-  for (double d = 0.002; d < 0.33; d *= 1.4142) edges.push_back(d);
+  for (double d = 0.002; d < 0.5; d *= 1.4142) edges.push_back(d);
+  std::vector<Series> means;
   for (std::size_t i = 0; i < runs.size(); ++i) {
     const auto& [label, e] = runs[i];
     std::vector<double> x, y;
@@ -268,10 +269,17 @@ std::vector<fs::path> write_synergy_figure(
       top = std::max(top, my.back());
     }
     const cv::Scalar c = palette(static_cast<int>(i));
-    plot.add({.label = "", .x = x, .y = y, .colour = c, .style = Series::Style::points,
+    // Samples in a light tint (every run's drawn before any mean), means in full colour on top.
+    const cv::Scalar light = 0.35 * c + 0.65 * cv::Scalar(255, 255, 255);
+    plot.add({.label = "", .x = x, .y = y, .colour = light, .style = Series::Style::points,
               .thickness = 2});
-    plot.add({.label = label + " (binned mean)", .x = mx, .y = my, .colour = c, .thickness = 3});
+    // Alternate solid and dashed, thinning, so that coinciding curves (two baselines at 0)
+    // stay visible.
+    means.push_back({.label = label + " (binned mean)", .x = mx, .y = my, .colour = c,
+                     .style = i % 2 == 1 ? Series::Style::dashed : Series::Style::line,
+                     .thickness = std::max(2, 4 - static_cast<int>(i))});
   }
+  for (Series& m : means) plot.add(std::move(m));
   plot.x_range(0.0, 32.0).y_range(-0.5, std::ceil(std::min(top * 1.3, 30.0)));
   write_png(png, plot.render({760, 460}));
   const fs::path csv = with_suffix(png, ".csv");

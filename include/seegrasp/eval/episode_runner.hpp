@@ -2,21 +2,18 @@
 // One closed-loop episode, driven exactly as an integrator drives a robot through the public
 // controller API (docs/integration.md), with the simulated Panda as the robot:
 //
-//   every 25 Hz tick (one World::step):
+//   every 25 Hz tick (40 ms):
 //     camera: World::render_ball_mask -> control::Observation::from_mask (Coverage: the
 //             simulator's anti-aliased mask)
 //     network thread: Controller::tick(observation, period) -> Command (tool frame)
-//     1 kHz loop: 40 x CommandFilter::update(latest command, base_R_camera, 1 ms) -> base-frame
-//             velocity; the fingers follow the command's width (set kinematically)
-//     arm:    the base-frame velocities of the tick, averaged, rotated into the tool frame and
-//             held for the tick by World::step (see the TODO below)
+//     1 kHz loop: every ms CommandFilter::update(latest command, base_R_camera now, 1 ms) ->
+//             base-frame velocity; the fingers follow the command's width (set kinematically)
+//     arm:    every physics step (4 ms at 250 Hz), World::substep(mean of its four 1 kHz
+//             outputs, base frame)
 //
-// The command reaches the 1 kHz loop EvalConfig::latency_s after its frame (0: at once).
-//
-// TODO(lead: World per-substep stepping): World::step holds one tool velocity for a whole tick
-// (10 physics substeps). Until the world can step one substep with a base-frame velocity, the
-// arm gets the mean of the tick's 40 filter outputs: the same displacement over the tick as the
-// 1 kHz signal (to the arm's tracking), but the within-tick profile is flattened. The filter's
+// The command reaches the 1 kHz loop EvalConfig::latency_s after its frame (0: at once). The arm
+// follows the filter at the physics rate (4 ms), not at 1 kHz: within a step the Cartesian
+// controller holds the step's mean velocity, as a robot's own interpolation would. The filter's
 // own output (what a Franka would receive) is measured exactly: peak_*_command.
 //
 // Starts: expert::DemoGenerator::sample_start on start_stream_seed(config.seed), episode `index`

@@ -217,11 +217,11 @@ class VideoRecorder final : public TickObserver {
     const Eigen::Vector3d error = v.world.ball_in_camera() -
                                   v.world.grasp_distance() * Eigen::Vector3d::UnitZ();
     std::snprintf(line, sizeof line,
-                  "command v = (%+6.1f, %+6.1f, %+6.1f) mm/s, camera frame   width %5.1f mm "
+                  "v = (%+6.1f, %+6.1f, %+6.1f) mm/s (camera frame)   width %5.1f mm "
                   "(object %4.1f)   to grasp %5.1f mm",
                   vel.x(), vel.y(), vel.z(), v.command.gripper_width * 1e3,
                   v.episode.object_width * 1e3, error.norm() * 1e3);
-    cv::putText(img, line, {10, 50}, cv::FONT_HERSHEY_SIMPLEX, 0.45, kInk, 1, cv::LINE_AA);
+    cv::putText(img, line, {10, 50}, cv::FONT_HERSHEY_SIMPLEX, 0.43, kInk, 1, cv::LINE_AA);
   }
 
   const EvalConfig& config_;

@@ -73,6 +73,34 @@ TEST(ClosedLoop, ExpertReachesTheGraspThroughThePublicApi) {
   EXPECT_DOUBLE_EQ(e.aggregate.success_rate, 1.0);
 }
 
+TEST(SuccessRule, AConvergedGraspOutsideTheToleranceFails) {
+  EvalConfig c = small(ControllerKind::expert, 1);
+  c.success.position_tolerance_fraction = 0.001;  // 0.03-0.05 mm: tighter than the stop rule
+  const EpisodeResult r = evaluate(c).episodes.front();
+  EXPECT_FALSE(r.success);
+  EXPECT_EQ(r.outcome, Outcome::converged_off_target);
+  EXPECT_TRUE(std::isfinite(r.time_to_converge_s));
+}
+
+TEST(SuccessRule, FingersInASteepTableFailTheGrasp) {
+  // Same approach and error as on a flat table; only the slope under the ball changes.
+  EvalConfig c = small(ControllerKind::expert, 6);
+  c.tilt_deg = 60.0;
+  const Evaluation e = evaluate(c);
+  int collisions = 0;
+  for (const EpisodeResult& r : e.episodes) {
+    EXPECT_TRUE(std::isfinite(r.tilt_azimuth_deg));
+    if (r.outcome == Outcome::table_collision) {
+      ++collisions;
+      EXPECT_FALSE(r.success);
+      EXPECT_LT(r.table_clearance, 0.0);
+    } else {
+      EXPECT_GE(r.table_clearance, 0.0) << to_string(r.outcome);
+    }
+  }
+  EXPECT_GE(collisions, 1) << "at 60 deg most azimuths put a finger in the slope";
+}
+
 TEST(ClosedLoop, SequentialKeepsTheGripperOpenUntilItConverges) {
   const Evaluation e = evaluate(small(ControllerKind::sequential, 1));
   const EpisodeResult& r = e.episodes.front();

@@ -72,7 +72,15 @@ struct DemoGenerator::Impl {
   }
 
   // The ball and the camera's start pose; draws from `rng` in a fixed order per attempt.
-  std::pair<DemoStart, sim::JointVector> sample_start(Rng& rng, std::uint64_t index) {
+  // Whether demonstration `index` starts near the goal: one draw from a stream of its own.
+  bool is_recovery(std::uint64_t seed, std::uint64_t index) const {
+    if (config.recovery.fraction <= 0.0) return false;
+    std::uint64_t mix = seed ^ 0x7265636f76657279ULL;  // "recovery"
+    return Rng::for_item(splitmix64(mix), index).uniform() < config.recovery.fraction;
+  }
+
+  std::pair<DemoStart, sim::JointVector> sample_start(Rng& rng, std::uint64_t index,
+                                                      bool recovery) {
     const StartRingsConfig& rings = config.rings;
     const BallSamplingConfig& ball = config.ball;
     const auto n_rings = static_cast<std::uint64_t>(rings.radii.size());
@@ -87,21 +95,29 @@ struct DemoGenerator::Impl {
     for (int attempt = 1; attempt <= config.max_start_attempts; ++attempt) {
       DemoStart s;
       s.attempts = attempt;
-      s.ring = ring;
+      s.ring = recovery ? -1 : ring;
+      s.recovery = recovery;
       s.ball_radius = rng.uniform(ball.radius_min, ball.radius_max);
       const double x = rng.uniform(ball.position_min.x(), ball.position_max.x());
       const double y = rng.uniform(ball.position_min.y(), ball.position_max.y());
       const double z = rng.uniform(ball.position_min.z(), ball.position_max.z());
       s.ball_position = ball.on_table ? ball.table.ball_resting_at(x, y, s.ball_radius)
                                       : Eigen::Vector3d(x, y, z);
-      s.ring_radius = std::max(
-          0.0, rings.radii[ring] + rng.uniform(-rings.radius_jitter, rings.radius_jitter));
-      s.angle = 2.0 * std::numbers::pi *
-                (slot + rings.angle_jitter * rng.uniform(-0.5, 0.5)) / static_cast<double>(n_angles);
-      s.height = rng.uniform(rings.height_min, rings.height_max);
-
       const double d = sim::grasp_distance(s.ball_radius, config.world.camera.fov_deg,
                                            config.world.target);
+      if (recovery) {
+        // Uniform in the disc of radius radius_max * D, and in the height interval.
+        const RecoveryStartsConfig& r = config.recovery;
+        s.ring_radius = r.radius_max * d * std::sqrt(rng.uniform());
+        s.angle = 2.0 * std::numbers::pi * rng.uniform();
+        s.height = d * rng.uniform(r.height_min, r.height_max);
+      } else {
+        s.ring_radius = std::max(
+            0.0, rings.radii[ring] + rng.uniform(-rings.radius_jitter, rings.radius_jitter));
+        s.angle = 2.0 * std::numbers::pi * (slot + rings.angle_jitter * rng.uniform(-0.5, 0.5)) /
+                  static_cast<double>(n_angles);
+        s.height = rng.uniform(rings.height_min, rings.height_max);
+      }
       const Eigen::Vector3d grasp_position = s.ball_position - d * axis;
       const Eigen::Vector3d start = grasp_position - s.height * axis +
                                     s.ring_radius * (std::cos(s.angle) * u + std::sin(s.angle) * v);
@@ -125,6 +141,12 @@ struct DemoGenerator::Impl {
       return {s, ik.q};
     }
     std::ostringstream out;
+    if (recovery) {
+      out << "demonstration " << index << ": no recovery start had the ball in view and the pose "
+          << "reachable in " << config.max_start_attempts
+          << " draws: narrow GeneratorConfig.recovery.radius_max or raise recovery.height_min";
+      throw Error(out.str());
+    }
     out << "demonstration " << index << ": no start point on ring " << ring << " (radius "
         << rings.radii[ring] << " m) had the ball in view and the pose reachable in "
         << config.max_start_attempts
@@ -135,7 +157,7 @@ struct DemoGenerator::Impl {
 
   DemoResult generate(std::uint64_t seed, std::uint64_t index) {
     Rng rng = Rng::for_item(seed, index);
-    auto [start, q0] = sample_start(rng, index);
+    auto [start, q0] = sample_start(rng, index, is_recovery(seed, index));
     DemoResult result;
     result.start = start;
     const double radius = start.ball_radius;
@@ -261,7 +283,7 @@ DemoResult DemoGenerator::generate(std::uint64_t seed, std::uint64_t index) {
 
 DemoStart DemoGenerator::sample_start(std::uint64_t seed, std::uint64_t index) {
   Rng rng = Rng::for_item(seed, index);
-  return impl_->sample_start(rng, index).first;
+  return impl_->sample_start(rng, index, impl_->is_recovery(seed, index)).first;
 }
 
 const GeneratorConfig& DemoGenerator::config() const { return impl_->config; }

@@ -65,6 +65,20 @@ void StartRingsConfig::validate() const {
   }
 }
 
+void RecoveryStartsConfig::validate() const {
+  constexpr const char* where = "RecoveryStartsConfig";
+  check::in_range(where, "fraction", fraction, 0.0, 1.0);
+  check::finite(where, "height_min", height_min);
+  if (!(height_min > -0.6)) {
+    check::fail(where, "height_min", height_min, "> -0.6 (in grasp distances)");
+  }
+  check::finite(where, "height_max", height_max);
+  if (height_max < height_min) {
+    check::fail(where, "height_max", height_max, ">= height_min = " + std::to_string(height_min));
+  }
+  check::non_negative(where, "radius_max", radius_max);
+}
+
 void BallSamplingConfig::validate() const {
   constexpr const char* where = "BallSamplingConfig";
   check::positive(where, "radius_min", radius_min);
@@ -91,6 +105,7 @@ void GeneratorConfig::validate() const {
   nested("GeneratorConfig.field", [&] { field.validate(); });
   check::positive(where, "paper_literal_duration", paper_literal_duration);
   nested("GeneratorConfig.rings", [&] { rings.validate(); });
+  nested("GeneratorConfig.recovery", [&] { recovery.validate(); });
   nested("GeneratorConfig.ball", [&] { ball.validate(); });
   check_direction(where, "approach_axis", approach_axis);
   check_direction(where, "image_down_hint", image_down_hint);
@@ -161,6 +176,10 @@ std::string to_json(const GeneratorConfig& c, std::uint64_t seed) {
                   {"radius_jitter_m", c.rings.radius_jitter},
                   {"height_min_m", c.rings.height_min},
                   {"height_max_m", c.rings.height_max}};
+  out["recovery"] = {{"fraction", c.recovery.fraction},
+                     {"height_min_grasp_distances", c.recovery.height_min},
+                     {"height_max_grasp_distances", c.recovery.height_max},
+                     {"radius_max_grasp_distances", c.recovery.radius_max}};
   out["ball"] = {{"radius_min_m", c.ball.radius_min},
                  {"radius_max_m", c.ball.radius_max},
                  {"position_min_m", vec(c.ball.position_min)},

@@ -108,6 +108,21 @@ TEST_F(DatasetGeneration, TheSameRelativePoseGetsTheSameLabelAcrossDemosAndRadii
   EXPECT_LT(inv.worst, 0.02);
 }
 
+TEST_F(DatasetGeneration, RecoveryStartsPastTheGoalKeepTheLabelInvariant) {
+  // Recovery starts on the same vertical line, half of them past the grasp position: the labels
+  // on the way back agree with each other as the approach's do.
+  GeneratorConfig c = test::vertical_config();
+  c.recovery.fraction = 0.5;
+  c.recovery.radius_max = 0.0;
+  const auto path = scratch_path("invariant_recovery.h5");
+  generate_dataset(path, c, options(1200, 2, 23));
+  const Invariant inv = measure_invariant(path, c, 0.001);
+  std::printf("consistent with recovery starts: worst label difference %.2f%% over %zu pairs\n",
+              100 * inv.worst, inv.pairs);
+  EXPECT_GT(inv.pairs_away_from_goal, 200u);
+  EXPECT_LT(inv.worst, 0.02);
+}
+
 TEST_F(DatasetGeneration, PaperLiteralLabelsViolateTheInvariant) {
   // The fixed-duration spline of the paper gives the same pose different labels depending on
   // where the demonstration started: the same measurement fails by far.

@@ -306,6 +306,59 @@ TEST(DemoGenerator, ResamplesStartsThatWouldLoseTheBallAndRefusesImpossibleRings
   EXPECT_THROW(impossible.generate(1, 0), Error);
 }
 
+TEST(DemoGenerator, RecoveryStartsLieNearTheGoalSomePastItAndTheirLabelsPointBack) {
+  GeneratorConfig c = small_config();
+  c.recovery.fraction = 0.5;
+  DemoGenerator g(c, panda());
+  const sim::PinholeCamera camera(c.world.camera);
+  int recovery = 0, past = 0;
+  for (std::uint64_t i = 0; i < 64; ++i) {
+    const DemoStart s = g.sample_start(5, i);
+    if (!s.recovery) {
+      EXPECT_GE(s.height, c.rings.height_min);  // ring starts are unchanged
+      continue;
+    }
+    ++recovery;
+    EXPECT_EQ(s.ring, -1);
+    const double d = sim::grasp_distance(s.ball_radius, c.world.camera.fov_deg);
+    EXPECT_GE(s.height, c.recovery.height_min * d - 1e-12);
+    EXPECT_LE(s.height, c.recovery.height_max * d + 1e-12);
+    EXPECT_LE(s.ring_radius, c.recovery.radius_max * d + 1e-12);
+    EXPECT_TRUE(sim::project_sphere(camera, s.camera_pose.inverse() * s.ball_position,
+                                    s.ball_radius)
+                    .fully_in_view);
+    if (s.height < 0) ++past;
+  }
+  // Binomial(64, 0.5): 16..48 holds with probability 1 - 1e-4; the draws are fixed by the seed.
+  EXPECT_GT(recovery, 16);
+  EXPECT_LT(recovery, 48);
+  EXPECT_GT(past, 0);
+
+  // Which demonstrations are recovery starts does not move the ring starts' draws.
+  GeneratorConfig rings_only = c;
+  rings_only.recovery.fraction = 0.0;
+  DemoGenerator h(rings_only, panda());
+  for (std::uint64_t i = 0; i < 16; ++i) {
+    const DemoStart a = g.sample_start(5, i), b = h.sample_start(5, i);
+    if (!a.recovery) EXPECT_EQ(a.camera_pose.matrix(), b.camera_pose.matrix());
+  }
+
+  // A start past the goal: the first command moves the camera back (+z is toward the ball).
+  bool checked = false;
+  for (std::uint64_t i = 0; i < 64 && !checked; ++i) {
+    const DemoStart s = g.sample_start(5, i);
+    if (!s.recovery || s.height > -0.1 * sim::grasp_distance(s.ball_radius, c.world.camera.fov_deg)) {
+      continue;
+    }
+    const DemoResult r = g.generate(5, i);
+    ASSERT_TRUE(r.converged);
+    EXPECT_LT(r.final_error, c.goal_tolerance);
+    EXPECT_LT(command_velocity(r.demo, 0).z(), 0.0);
+    checked = true;
+  }
+  EXPECT_TRUE(checked);
+}
+
 TEST(DemoGenerator, PaperLiteralDemonstrationsLastTheirFixedDuration) {
   GeneratorConfig c = small_config();
   c.mode = ExpertMode::paper_literal;

@@ -36,10 +36,11 @@ namespace seegrasp::expert {
 struct DemoStart {
   double ball_radius = 0.0;                                // m
   Eigen::Vector3d ball_position = Eigen::Vector3d::Zero(); // m, base frame
-  int ring = 0;                // index into StartRingsConfig::radii
+  bool recovery = false;       // a recovery start (RecoveryStartsConfig), not on a ring
+  int ring = 0;                // index into StartRingsConfig::radii; -1 for a recovery start
   double ring_radius = 0.0;    // m, after jitter
   double angle = 0.0;          // rad, around the approach axis from the camera's x axis
-  double height = 0.0;         // m, back along the approach axis
+  double height = 0.0;         // m, back along the approach axis (negative: past the goal)
   Eigen::Isometry3d camera_pose = Eigen::Isometry3d::Identity();  // base frame, at the start
   Eigen::Vector3d to_grasp = Eigen::Vector3d::Zero();  // m, camera frame, at the first sample
   int attempts = 1;            // draws until the start was in view and reachable

@@ -64,6 +64,24 @@ struct StartRingsConfig {
   void validate() const;
 };
 
+// Recovery starts. Ring starts all lie 0.20-0.35 m back and the expert arrives at rest, so a
+// closed-loop policy that overshoots a little (a moving ball, a late stop) or drifts sideways near
+// the goal sees images no demonstration ever labelled, closer than the grasp distance above all.
+// A fraction of demonstrations start near the grasp position instead, some of them past it; their
+// labels point back. Offsets are in units of the grasp distance D (so the images agree across
+// ball radii, as the labels do): height in [height_min, height_max] * D back along the approach
+// axis (negative = past the grasp position, closer to the ball), lateral offset uniform in a disc
+// of radius radius_max * D. Whether demonstration i is one depends on (seed, i) only, drawn from a
+// stream of its own, so the ring starts' draws do not change with the fraction.
+struct RecoveryStartsConfig {
+  double fraction = 0.25;    // of all demonstrations, in [0, 1]
+  double height_min = -0.3;  // x D, > -0.6 (the camera stays well clear of the ball)
+  double height_max = 0.4;   // x D, >= height_min
+  double radius_max = 0.25;  // x D, >= 0
+  // Throws ConfigError naming the field.
+  void validate() const;
+};
+
 // The object: a ball of uniform random radius at a uniform random position.
 struct BallSamplingConfig {
   double radius_min = 0.025;  // m, > 0 (the paper's objects: 2.5-4.5 cm)
@@ -84,6 +102,7 @@ struct GeneratorConfig {
   double paper_literal_duration = 2.0;  // s, T of the paper-literal mode, > 0
 
   StartRingsConfig rings;
+  RecoveryStartsConfig recovery;
   BallSamplingConfig ball;
   // The camera's optical axis during the demonstration (base frame; the ball lies ahead along
   // it at the grasp pose) and the direction that appears as "down" in the image. Up-down grasp:

@@ -55,6 +55,8 @@ include(cmake/SeegraspModule.cmake)
 #   train    -> nn, dataset       the trainer
 #   control  -> nn, vision        the integrator-facing controller (no Bullet, no HDF5)
 #   eval     -> control, expert, sim  closed-loop evaluation, metrics, plots
+#   parallel -> nn, core (+ MPI, private)  mpirun for train and generate; only with
+#                                          SEEGRASP_WITH_MPI (cmake/Dependencies.cmake)
 set(SEEGRASP_ALL_MODULES core nn vision sim expert dataset train control eval)
 set(SEEGRASP_MODULES "${SEEGRASP_ALL_MODULES}" CACHE STRING
     "Modules to build (a subset is handy while working on one; dependencies must be included)")
@@ -63,6 +65,10 @@ foreach(module ${SEEGRASP_MODULES})
     add_subdirectory(src/${module})
   endif()
 endforeach()
+# Not in SEEGRASP_MODULES: whether it exists follows SEEGRASP_WITH_MPI alone.
+if(SEEGRASP_WITH_MPI AND TARGET seegrasp::nn)
+  add_subdirectory(src/parallel)
+endif()
 
 if(SEEGRASP_BUILD_CLI)
   add_subdirectory(src/cli)

@@ -17,3 +17,15 @@ find_package(ZLIB)  # the dataset writer and reader deflate image chunks themsel
 if(SEEGRASP_BUILD_CLI OR SEEGRASP_BUILD_TESTS)
   find_package(CLI11 2.1 REQUIRED)
 endif()
+
+# MPI (issue 9, docs/scaling.md): data-parallel `seegrasp train` and sharded `seegrasp generate`
+# under mpirun. Optional: on when Debian's OpenMPI (libopenmpi-dev) is found; without it the CLI
+# runs one process and refuses to be started as several ranks. Only seegrasp::parallel and the
+# CLI link it: no other module's headers name an MPI type.
+find_package(MPI COMPONENTS C QUIET)
+option(SEEGRASP_WITH_MPI "Build seegrasp::parallel (MPI) for mpirun -np N seegrasp train/generate"
+       ${MPI_C_FOUND})
+if(SEEGRASP_WITH_MPI AND NOT MPI_C_FOUND)
+  message(FATAL_ERROR "SEEGRASP_WITH_MPI=ON but no MPI C library was found: install "
+                      "libopenmpi-dev (tools/install_deps.sh build) or pass -DSEEGRASP_WITH_MPI=OFF")
+endif()

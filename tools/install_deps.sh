@@ -1,17 +1,19 @@
 #!/usr/bin/env bash
 # Installs seegrasp's Debian 12 packages. Usage: tools/install_deps.sh [build|ci|full]
-#   build  what compiling the library, the CLI and the tests needs
-#   ci     build + what the test suite's extra checks need (h5py, clang fuzzers, MPI, ffmpeg)
+#   build  what compiling the library, the CLI (with MPI) and the tests needs
+#   ci     build + what the test suite's extra checks need (h5py, clang fuzzers, ffmpeg)
 #   full   ci + PyTorch and OpenCV for Python (golden files, the LibTorch peer benchmark)
 # Packages already installed are skipped, so a second run costs a few seconds.
 set -euo pipefail
 level=${1:-full}
 
+# openmpi-bin and libopenmpi-dev: `mpirun -np N seegrasp train|generate` (docs/scaling.md). The
+# build works without them (SEEGRASP_WITH_MPI follows whether CMake finds MPI), but then the CLI
+# runs one process only, so the default set has them.
 build=(build-essential cmake pkg-config git libeigen3-dev libopencv-dev libbullet-dev
        liburdfdom-dev libhdf5-dev libcli11-dev nlohmann-json3-dev libgtest-dev libgmock-dev
-       libbenchmark-dev zlib1g-dev)
-ci=(python3 python3-numpy python3-h5py clang libclang-rt-14-dev openmpi-bin libopenmpi-dev
-    ffmpeg)
+       libbenchmark-dev zlib1g-dev openmpi-bin libopenmpi-dev)
+ci=(python3 python3-numpy python3-h5py clang libclang-rt-14-dev ffmpeg)
 full=(python3-torch python3-opencv)
 
 case "$level" in

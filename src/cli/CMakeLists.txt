@@ -29,6 +29,11 @@ foreach(entry ${seegrasp_cli_commands})
     endif()
   endforeach()
 endforeach()
+# mpirun -np N seegrasp train/generate (issue 9): only with SEEGRASP_WITH_MPI.
+if(TARGET seegrasp::parallel)
+  target_link_libraries(seegrasp PRIVATE seegrasp::parallel)
+  target_compile_definitions(seegrasp PRIVATE SEEGRASP_HAVE_PARALLEL=1)
+endif()
 # predict, render and the figures read and write image files.
 if(TARGET seegrasp::vision_io)
   target_link_libraries(seegrasp PRIVATE seegrasp::vision_io)

@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <chrono>
 #include <cmath>
 #include <csignal>
 #include <cstdio>
@@ -12,13 +13,19 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include "command.hpp"
+#include "mpi_launch.hpp"
 #include "seegrasp/core/atomic_file.hpp"
 #include "seegrasp/core/error.hpp"
 #include "seegrasp/core/progress.hpp"
 #include "seegrasp/expert/dataset_generation.hpp"
 #include "seegrasp/expert/generator_config.hpp"
+#include "seegrasp/expert/sharded_generation.hpp"
+#if defined(SEEGRASP_HAVE_PARALLEL)
+#include "seegrasp/parallel/communicator.hpp"
+#endif
 #if defined(SEEGRASP_HAVE_NN)
 #include "seegrasp/nn/architecture.hpp"
 #endif
@@ -37,6 +44,7 @@ struct GenerateOptions {
   std::string ball_radius;  // "MIN,MAX" in m; empty: the default 0.025,0.045
   std::string mode = "consistent";
   bool no_noise = false;
+  double recovery_fraction = -1.0;  // < 0: the default (RecoveryStartsConfig)
   int threads = 0;
   std::filesystem::path json;
 };
@@ -144,6 +152,7 @@ expert::GeneratorConfig make_config(const GenerateOptions& o) {
   }
   config.mode = expert::parse_expert_mode(o.mode, "--mode");
   if (o.no_noise) config.noise = expert::DetectionNoiseConfig::none();
+  if (o.recovery_fraction >= 0.0) config.recovery.fraction = o.recovery_fraction;
   config.validate();
   return config;
 }
@@ -169,8 +178,98 @@ long peak_rss_kib() {
   return usage.ru_maxrss;  // KiB on Linux
 }
 
+// What the summary adds for a run over several ranks.
+struct RanksReport {
+  int rank = 0;
+  int ranks = 1;
+  double merge_s = 0.0;
+};
+
+#if defined(SEEGRASP_HAVE_PARALLEL)
+// `mpirun -np N seegrasp generate`: every rank makes its shard (demos rank, rank + N, ...), rank 0
+// merges them into --out (expert/sharded_generation.hpp) and removes them.
+expert::GenerationStats generate_mpi(const GenerateOptions& o,
+                                     const expert::GeneratorConfig& config,
+                                     expert::GenerationOptions go, RanksReport& report) {
+  parallel::Communicator world;
+  const int rank = world.rank(), ranks = world.ranks();
+  report.rank = rank;
+  report.ranks = ranks;
+  go.threads = threads_per_rank(o.threads, world.local_ranks());
+  const auto start = std::chrono::steady_clock::now();
+  if (rank != 0) go.on_progress = nullptr;
+  expert::ShardExchange exchange{
+      .rank = rank,
+      .ranks = ranks,
+      .allgather = [&](const std::vector<std::uint64_t>& mine) { return world.allgather(mine); }};
+  expert::ShardResult shard;
+  try {
+    shard = expert::generate_shard(o.out, config, go, exchange);
+  } catch (const std::exception& e) {
+    // Failures seen by the exchange end every rank in step; one before it (a shard this rank
+    // cannot create) would leave the others waiting: end the job.
+    std::fprintf(stderr, "seegrasp: error (rank %d of %d): %s\n", rank, ranks, e.what());
+    std::fflush(stderr);
+    expert::remove_shards(o.out, ranks);
+    world.abort(1);
+  }
+  expert::GenerationStats stats = shard.stats;
+  if (stats.cancelled) return stats;
+  // The dataset's statistics: sums over the ranks' demos below K. This is also the barrier
+  // after which every shard is complete under its final name.
+  std::uint64_t sums[9] = {stats.pairs, stats.demos, stats.discarded_demos,
+                           stats.unconverged_demos, stats.start_attempts, stats.clipped_labels,
+                           stats.noisy_frames, stats.undetected_frames, 0};
+  world.sum(sums);
+  std::uint64_t extremes[2] = {~std::uint64_t{0} - (stats.min_samples_per_demo == 0
+                                                         ? ~std::uint64_t{0}
+                                                         : stats.min_samples_per_demo),
+                               stats.max_samples_per_demo};
+  world.max(extremes);
+  std::string merge_error;
+  if (rank == 0) {
+    std::fprintf(stderr, "generate: %d ranks x %d threads made %llu demos; merging into %s\n",
+                 ranks, go.threads, static_cast<unsigned long long>(shard.demos_needed),
+                 o.out.c_str());
+    std::vector<std::filesystem::path> paths;
+    for (int r = 0; r < ranks; ++r) paths.push_back(expert::shard_path(o.out, r, ranks));
+    try {
+      report.merge_s = expert::merge_shards(o.out, config, go, paths, shard.demos_needed).seconds;
+    } catch (const std::exception& e) {
+      merge_error = e.what();
+    }
+    expert::remove_shards(o.out, ranks);
+  }
+  std::uint64_t failed[1] = {merge_error.empty() ? 0u : 1u};
+  world.sum(failed);
+  if (failed[0] != 0) {
+    if (rank == 0) throw Error(merge_error);
+    throw Error("generate: rank 0 could not merge the shards (its message is above)");
+  }
+  if (rank != 0) return stats;  // rank 0 prints the summary and writes the report
+  stats.pairs = sums[0];
+  stats.demos = sums[1];
+  stats.discarded_demos = sums[2];
+  stats.unconverged_demos = sums[3];
+  stats.start_attempts = sums[4];
+  stats.clipped_labels = sums[5];
+  stats.noisy_frames = sums[6];
+  stats.undetected_frames = sums[7];
+  stats.min_samples_per_demo = ~std::uint64_t{0} - extremes[0];
+  stats.max_samples_per_demo = extremes[1];
+  stats.threads = go.threads;
+  stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  stats.pairs_per_s = stats.seconds > 0 ? double(stats.pairs) / stats.seconds : 0.0;
+  return stats;
+}
+#endif
+
 void run_generate(const GenerateOptions& o) {
   if (o.pairs < 1) throw ConfigError("--pairs = 0: expected at least 1 sample");
+  const bool mpi = launcher_ranks() > 1;
+#if !defined(SEEGRASP_HAVE_PARALLEL)
+  refuse_mpi_launch("generate");
+#endif
   const expert::GeneratorConfig config = make_config(o);
   check_writable_folder(o.out, "--out");
   if (!o.json.empty()) check_writable_folder(o.json, "--json");
@@ -178,8 +277,9 @@ void run_generate(const GenerateOptions& o) {
   g_signal.store(0);
   g_cancel.store(false);
   expert::GenerationStats stats;
+  RanksReport ranks;
   {
-    Progress progress("generate", o.pairs, "pairs");
+    Progress progress("generate", o.pairs, "pairs", launcher_rank() == 0 ? stderr : nullptr);
     expert::GenerationOptions go;
     go.pairs = o.pairs;
     go.seed = o.seed;
@@ -189,11 +289,18 @@ void run_generate(const GenerateOptions& o) {
       progress.update(p.pairs, std::to_string(p.demos) + " demos");
     };
     const StopSignals signals;
-    stats = expert::generate_dataset(o.out, config, go);
+    if (mpi) {
+#if defined(SEEGRASP_HAVE_PARALLEL)
+      stats = generate_mpi(o, config, go, ranks);
+#endif
+    } else {
+      stats = expert::generate_dataset(o.out, config, go);
+    }
     if (!stats.cancelled) progress.finish(std::to_string(stats.demos) + " demos");
   }
+  if (ranks.rank != 0 && !stats.cancelled) return;  // rank 0 speaks for the job
   if (stats.cancelled) {
-    std::fprintf(stderr,
+    if (ranks.rank == 0) std::fprintf(stderr,
                  "\nseegrasp generate: interrupted after %llu pairs; nothing was written to %s "
                  "(run the command again to start over)\n",
                  static_cast<unsigned long long>(stats.pairs), o.out.c_str());
@@ -247,7 +354,9 @@ void run_generate(const GenerateOptions& o) {
         {"noisy_frames", stats.noisy_frames},
         {"undetected_frames", stats.undetected_frames},
         {"clipped_labels", stats.clipped_labels},
-        {"peak_rss_mib", rss / 1024.0}};
+        {"peak_rss_mib", rss / 1024.0},
+        {"ranks", ranks.ranks},
+        {"merge_seconds", ranks.merge_s}};
     write_file_atomically(o.json, report.dump(2) + "\n");
   }
 }
@@ -257,7 +366,9 @@ void add_generate(CLI::App& app) {
   auto* cmd = app.add_subcommand(
       "generate",
       "Make expert demonstrations in simulation and write them as a dataset (HDF5, "
-      "docs/dataset.md). Ctrl-C stops cleanly: nothing is left under --out");
+      "docs/dataset.md). Ctrl-C stops cleanly: nothing is left under --out. Under `mpirun -np "
+      "N` (a build with MPI) each rank makes every N-th demonstration into a shard beside --out "
+      "and rank 0 merges them into the file one process would write (docs/scaling.md)");
   cmd->add_option("--out", o->out, "Dataset file to write (replaced atomically)")->required();
   cmd->add_option("--pairs", o->pairs,
                   "At least this many (image, label) samples; whole demonstrations")
@@ -277,8 +388,13 @@ void add_generate(CLI::App& app) {
                   "paper-literal (fixed-duration Eq. 2; violates same image -> same label)");
   cmd->add_flag("--no-noise", o->no_noise,
                 "Exact detections: no mask jitter, finger occlusion or detector boxes");
+  cmd->add_option("--recovery-fraction", o->recovery_fraction,
+                  "Fraction of demonstrations that start near the grasp pose, some past it, so "
+                  "the policy learns to come back (default 0.25; 0 = ring starts only)")
+      ->check(CLI::Range(0.0, 1.0));
   cmd->add_option("--threads", o->threads,
-                  "Worker threads, each with its own simulator (default 0 = all cores)")
+                  "Worker threads, each with its own simulator (default 0 = all cores; under "
+                  "mpirun the rank's share of them)")
       ->check(CLI::Range(0, 1024));
   cmd->add_option("--json", o->json,
                   "Also write a JSON report {pairs, demos, seconds, pairs_per_s, ...} here");

@@ -1,15 +1,23 @@
 // `seegrasp train`: the trainer (include/seegrasp/train/trainer.hpp, docs/training.md).
 #include <sys/resource.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <exception>
 #include <iostream>
 #include <nlohmann/json.hpp>
 #include <optional>
 
 #include "command.hpp"
+#include "mpi_launch.hpp"
 #include "seegrasp/core/atomic_file.hpp"
 #include "seegrasp/core/error.hpp"
 #include "seegrasp/train/trainer.hpp"
+#if defined(SEEGRASP_HAVE_PARALLEL)
+#include "seegrasp/parallel/communicator.hpp"
+#include "seegrasp/parallel/gradient_reducer.hpp"
+#endif
 
 namespace seegrasp::cli {
 namespace {
@@ -27,6 +35,17 @@ struct TrainOptions {
   int threads = 0;
   bool resume = false;
   std::int64_t stop_after_steps = 0;
+  double bucket_mb = 16.0;  // MPI: gradient allreduce bucket
+  bool allreduce_timing = false;  // MPI: a barrier before each allreduce (measuring)
+};
+
+// What a data-parallel run adds to the summary (rank 0's view).
+struct ParallelReport {
+  int ranks = 1;
+  int threads_per_rank = 0;
+  double allreduce_s = 0.0;  // inside the gradient sums, this session
+  double allreduce_wait_s = -1.0;  // waiting for the slowest rank (measured with a barrier), or -1
+  std::uint64_t allreduce_steps = 0, allreduce_calls = 0, allreduce_bytes = 0;
 };
 
 double peak_rss_mb() {
@@ -37,7 +56,7 @@ double peak_rss_mb() {
 
 nlohmann::json finite_or_null(double v) { return std::isfinite(v) ? nlohmann::json(v) : nullptr; }
 
-void run_train(const TrainOptions& o) {
+train::TrainerConfig make_config(const TrainOptions& o) {
   train::TrainerConfig c = train::TrainerConfig::for_preset(o.preset);
   c.dataset = o.dataset;
   c.run_dir = o.out;
@@ -58,16 +77,20 @@ void run_train(const TrainOptions& o) {
   c.threads = o.threads;
   c.resume = o.resume;
   c.stop_after_steps = o.stop_after_steps;
+  return c;
+}
 
-  train::Trainer trainer(c);
+void describe(const train::Trainer& trainer, const train::TrainerConfig& c) {
   const auto& a = trainer.model().architecture;
   std::cerr << "train: " << a.input_size << "x" << a.input_size << " "
             << nn::pixel_format_name(a.pixel_format) << ", width x" << a.width_multiplier << ", "
             << a.parameter_count() << " parameters; " << trainer.order().samples()
             << " training pairs, " << trainer.order().steps_per_epoch() << " steps of "
             << c.batch_size << " an epoch, " << trainer.total_steps() << " steps\n";
-  const train::TrainingSummary s = trainer.run();
+}
 
+void report(const TrainOptions& o, const train::TrainerConfig& c, const train::TrainingSummary& s,
+            const ParallelReport& p) {
   nlohmann::ordered_json out;
   out["run"] = c.run_dir.string();
   out["model"] = (c.run_dir / "model.safetensors").string();
@@ -91,7 +114,17 @@ void run_train(const TrainOptions& o) {
   out["checkpoint_s"] = s.checkpoint_s;
   out["weights_mb"] = double(s.weight_bytes) / (1 << 20);
   out["workspace_mb"] = double(s.workspace_bytes) / (1 << 20);
-  out["peak_rss_mb"] = peak_rss_mb();
+  out["peak_rss_mb"] = peak_rss_mb();  // this process (rank 0)
+  out["ranks"] = p.ranks;
+  if (p.ranks > 1) {
+    const double steps = double(std::max<std::uint64_t>(1, p.allreduce_steps));
+    out["threads_per_rank"] = p.threads_per_rank;
+    out["allreduce_s"] = p.allreduce_s;
+    out["allreduce_ms_per_step"] = 1e3 * p.allreduce_s / steps;
+    out["allreduce_calls_per_step"] = double(p.allreduce_calls) / steps;
+    out["allreduce_mb_per_step"] = double(p.allreduce_bytes) / steps / 1e6;
+    if (p.allreduce_wait_s >= 0) out["allreduce_wait_ms_per_step"] = 1e3 * p.allreduce_wait_s / steps;
+  }
   const std::string text = out.dump(2) + "\n";
   if (!o.json.empty()) write_file_atomically(o.json, text);
   if (s.stopped_early) {
@@ -101,6 +134,115 @@ void run_train(const TrainOptions& o) {
     std::cerr << "train: best validation MSE " << s.best_valid_loss << " after step "
               << s.best_step << " -> " << out["model"].get<std::string>() << "\n";
   }
+  if (p.ranks > 1) {
+    const double steps = double(std::max<std::uint64_t>(1, p.allreduce_steps));
+    std::cerr << "train: " << p.ranks << " ranks x " << p.threads_per_rank
+              << " threads; gradient allreduce " << 1e3 * p.allreduce_s / steps << " ms/step ("
+              << double(p.allreduce_bytes) / steps / 1e6 << " MB, "
+              << double(p.allreduce_calls) / steps << " calls)\n";
+  }
+}
+
+#if defined(SEEGRASP_HAVE_PARALLEL)
+// FNV-1a over the weights' bytes: the ranks compare their final weights with it.
+std::uint64_t weights_hash(const nn::Parameters& weights) {
+  std::uint64_t h = 1469598103934665603ULL;
+  for (const auto& t : weights.tensors()) {
+    const auto* b = reinterpret_cast<const unsigned char*>(t.data());
+    for (std::size_t i = 0; i < t.size() * sizeof(float); ++i) h = (h ^ b[i]) * 1099511628211ULL;
+  }
+  return h;
+}
+
+// `mpirun -np N seegrasp train`: every rank runs a Trainer on its slice of each global batch;
+// the gradients and losses are summed here, so every rank takes the same optimiser step.
+void run_train_mpi(const TrainOptions& o) {
+  parallel::Communicator world;
+  const int rank = world.rank(), ranks = world.ranks();
+  train::TrainerConfig c = make_config(o);
+  c.threads = threads_per_rank(o.threads, world.local_ranks());
+  parallel::GradientReducer reducer(
+      world, {.bucket_bytes = std::max<std::size_t>(4, std::size_t(o.bucket_mb * 1e6)),
+              .barrier_first = o.allreduce_timing});
+
+  train::TrainerHooks hooks;
+  hooks.parallel.rank = rank;
+  hooks.parallel.ranks = ranks;
+  hooks.parallel.sum_gradients = [&](nn::Gradients& g) { reducer.sum(g); };
+  hooks.parallel.sum_values = [&](std::span<double> v) { world.sum(v); };
+  if (rank != 0) {
+    hooks.progress = nullptr;  // rank 0 speaks for the job
+    hooks.message = [](const std::string&) {};
+  }
+
+  // Every rank inspects the run folder (and reads the checkpoint) before rank 0 writes into it;
+  // the sum is that barrier, and tells every rank whether all could start.
+  std::optional<train::Trainer> trainer;
+  std::exception_ptr failed;
+  try {
+    trainer.emplace(c, hooks);
+  } catch (...) {
+    failed = std::current_exception();
+  }
+  double failures[1] = {failed ? 1.0 : 0.0};
+  world.sum(failures);
+  if (failed) std::rethrow_exception(failed);  // the same message on each rank that failed
+  if (failures[0] > 0) {
+    throw Error("train: another rank could not start (its message is above); nothing was run");
+  }
+  if (rank == 0) {
+    describe(*trainer, c);
+    std::cerr << "train: " << ranks << " ranks (" << world.local_ranks() << " on this machine) x "
+              << c.threads << " threads, global batch " << c.batch_size << "\n";
+  }
+
+  train::TrainingSummary s;
+  try {
+    s = trainer->run();
+  } catch (const train::DivergedError&) {
+    throw;  // every rank saw the same summed loss and gradient, so every rank stops here
+  } catch (const std::exception& e) {
+    // An error of this rank alone (a file it could not write or read): the others may be
+    // waiting in an allreduce, so the whole job ends.
+    std::fprintf(stderr, "seegrasp: error (rank %d of %d): %s\n", rank, ranks, e.what());
+    std::fflush(stderr);
+    world.abort(1);
+  }
+
+  // The ranks took the same steps from the same weights: their weights must be the same bits.
+  const auto hashes = world.allgather({weights_hash(trainer->model().weights)});
+  for (int r = 1; r < ranks; ++r) {
+    if (hashes[std::size_t(r)] != hashes[0]) {
+      throw Error("train: rank " + std::to_string(r) + " ended with other weights than rank 0 "
+                  "(the allreduce gave the ranks different sums): the files are rank 0's");
+    }
+  }
+  if (rank != 0) return;
+  const parallel::ReductionStats& rs = reducer.stats();
+  report(o, c, s,
+         {.ranks = ranks,
+          .threads_per_rank = c.threads,
+          .allreduce_s = rs.seconds,
+          .allreduce_wait_s = o.allreduce_timing ? rs.wait_seconds : -1.0,
+          .allreduce_steps = rs.calls,
+          .allreduce_calls = rs.allreduces,
+          .allreduce_bytes = rs.bytes});
+}
+#endif
+
+void run_train(const TrainOptions& o) {
+  if (launcher_ranks() > 1) {
+#if defined(SEEGRASP_HAVE_PARALLEL)
+    run_train_mpi(o);
+    return;
+#else
+    refuse_mpi_launch("train");
+#endif
+  }
+  const train::TrainerConfig c = make_config(o);
+  train::Trainer trainer(c);
+  describe(trainer, c);
+  report(o, c, trainer.run(), {});
 }
 
 void add_train(CLI::App& app) {
@@ -110,7 +252,10 @@ void add_train(CLI::App& app) {
       "Train the policy network on a dataset (supervised imitation, MSE loss). Writes "
       "RUN/config.json, RUN/log.csv, RUN/checkpoint.safetensors, RUN/model.safetensors (best on "
       "mask/valid) and RUN/last.safetensors. Killed runs continue with --resume and end "
-      "bit-identical to an uninterrupted run. Options left out take the preset's recipe.");
+      "bit-identical to an uninterrupted run. Options left out take the preset's recipe. "
+      "Under `mpirun -np N` (a build with MPI): synchronous data-parallel training, each rank "
+      "computing its slice of every global batch; the same batch, rate and order as one "
+      "process, rank 0 writes the files, --resume works with another N (docs/scaling.md).");
   cmd->add_option("--dataset", o->dataset, "Dataset file (HDF5, from seegrasp generate)")
       ->required()
       ->check(CLI::ExistingFile);
@@ -148,7 +293,9 @@ void add_train(CLI::App& app) {
   cmd->add_option("--seed", o->seed, "Seeds the initial weights, the order and dropout")
       ->default_val(0);
   cmd->add_option("--threads", o->threads,
-                  "Compute threads; 0 = all cores. The result does not depend on it")
+                  "Compute threads (of each rank under mpirun); 0 = all cores (OMP_NUM_THREADS "
+                  "if set; under mpirun the rank's cores, shared with the machine's other "
+                  "ranks). The result does not depend on it")
       ->default_val(0)
       ->check(CLI::Range(0, 256));
   cmd->add_flag("--resume", o->resume,
@@ -162,6 +309,13 @@ void add_train(CLI::App& app) {
   cmd->add_option("--log-every", o->log_every,
                   "A row of log.csv every this many steps [preset: 50 paper, 25 quick]");
   cmd->add_option("--json", o->json, "Also write a JSON summary (losses, pairs/s, peak RSS)");
+  cmd->add_option("--bucket-mb", o->bucket_mb,
+                  "Under mpirun: gradients are summed with MPI_Allreduce in buckets of this "
+                  "many MB (small tensors packed together, large ones in pieces) [16]")
+      ->check(CLI::Range(0.001, 4096.0));
+  // For docs/scaling.md's measurement: a barrier before each allreduce, so its time is the
+  // reduction alone (the wait for the slowest rank is reported apart).
+  cmd->add_flag("--allreduce-timing", o->allreduce_timing)->group("");
   // For the resume tests: stop after this many steps as a kill would (no checkpoint, no model).
   cmd->add_option("--stop-after-steps", o->stop_after_steps)->group("");
   cmd->callback([o] { run_train(*o); });

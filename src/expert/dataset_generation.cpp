@@ -9,6 +9,7 @@
 #include <thread>
 #include <vector>
 
+#include "dataset_writer_config.hpp"
 #include "seegrasp/core/check.hpp"
 #include "seegrasp/core/error.hpp"
 #include "seegrasp/core/rng.hpp"
@@ -114,16 +115,8 @@ GenerationStats generate_dataset(const std::filesystem::path& path, const Genera
   generators.reserve(static_cast<std::size_t>(threads));
   for (int t = 0; t < threads; ++t) generators.emplace_back(config, robot);
 
-  dataset::WriterConfig wc;
-  wc.image = generators.front().image_format();
-  const auto lo = config.action_min(), hi = config.action_max();
-  wc.action_min.assign(lo.begin(), lo.end());
-  wc.action_max.assign(hi.begin(), hi.end());
-  wc.env_args = to_json(config, options.seed);
-  wc.valid_fraction = options.valid_fraction;
-  std::uint64_t split_state = options.seed ^ 0x5eed5911ca7e0000ULL;  // split seed from the seed
-  wc.split_seed = splitmix64(split_state);
-  wc.compression_level = options.compression_level;
+  dataset::WriterConfig wc =
+      detail::dataset_writer_config(config, options, generators.front().image_format());
   wc.compression_threads = 0;  // the workers compress their own demos: no extra threads
   wc.max_pending_demos = 2 * threads + 2;
   dataset::Writer writer(path, wc);

@@ -1,0 +1,30 @@
+#pragma once
+// The dataset::WriterConfig of a generated dataset, in one place: the one-process generator and
+// the merge of a sharded (MPI) run must write the same bytes, so they must agree on every field
+// that reaches the file. Private to seegrasp::expert.
+#include "seegrasp/core/rng.hpp"
+#include "seegrasp/dataset/writer.hpp"
+#include "seegrasp/expert/dataset_generation.hpp"
+#include "seegrasp/expert/generator_config.hpp"
+
+namespace seegrasp::expert::detail {
+
+// Everything but the threading fields (compression_threads, max_pending_demos), which do not
+// change the file's bytes.
+inline dataset::WriterConfig dataset_writer_config(const GeneratorConfig& config,
+                                                   const GenerationOptions& options,
+                                                   const dataset::ImageFormat& image) {
+  dataset::WriterConfig wc;
+  wc.image = image;
+  const auto lo = config.action_min(), hi = config.action_max();
+  wc.action_min.assign(lo.begin(), lo.end());
+  wc.action_max.assign(hi.begin(), hi.end());
+  wc.env_args = to_json(config, options.seed);
+  wc.valid_fraction = options.valid_fraction;
+  std::uint64_t split_state = options.seed ^ 0x5eed5911ca7e0000ULL;  // split seed from the seed
+  wc.split_seed = splitmix64(split_state);
+  wc.compression_level = options.compression_level;
+  return wc;
+}
+
+}  // namespace seegrasp::expert::detail

@@ -1,0 +1,264 @@
+#include "seegrasp/expert/sharded_generation.hpp"
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <exception>
+#include <mutex>
+#include <optional>
+#include <thread>
+
+#include "dataset_writer_config.hpp"
+#include "seegrasp/core/check.hpp"
+#include "seegrasp/core/error.hpp"
+#include "seegrasp/dataset/reader.hpp"
+#include "seegrasp/dataset/writer.hpp"
+#include "seegrasp/expert/demo_generator.hpp"
+#include "seegrasp/sim/panda.hpp"
+#include "seegrasp/sim/robot_description.hpp"
+
+namespace seegrasp::expert {
+
+void ShardExchange::validate() const {
+  constexpr const char* where = "ShardExchange";
+  if (ranks < 1) check::fail(where, "ranks", ranks, "an integer >= 1");
+  if (rank < 0 || rank >= ranks) check::fail(where, "rank", rank, "0 <= rank < ranks");
+  if (!allgather) check::fail(where, "allgather", "empty", "a collective");
+}
+
+std::filesystem::path shard_path(const std::filesystem::path& out, int rank, int ranks) {
+  std::filesystem::path p = out;
+  p += ".shard-" + std::to_string(rank) + "-of-" + std::to_string(ranks);
+  return p;
+}
+
+void remove_shards(const std::filesystem::path& out, int ranks) {
+  std::error_code ec;
+  for (int r = 0; r < ranks; ++r) std::filesystem::remove(shard_path(out, r, ranks), ec);
+}
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+// What the exchange carries first: this rank's state.
+enum Status : std::uint64_t { kRunning = 0, kCancelled = 1, kFailed = 2 };
+
+// One finished local demo, kept for the statistics of the demos that end up below K.
+struct Finished {
+  bool done = false;
+  std::uint64_t samples = 0;
+  DemoResult summary;  // without the images (moved into the writer)
+};
+
+}  // namespace
+
+ShardResult generate_shard(const std::filesystem::path& out, const GeneratorConfig& config,
+                           const GenerationOptions& options, const ShardExchange& exchange) {
+  config.validate();
+  options.validate();
+  exchange.validate();
+  const Clock::time_point start = Clock::now();
+  const auto R = std::uint64_t(exchange.ranks), rank = std::uint64_t(exchange.rank);
+  const int threads = options.threads > 0
+                          ? options.threads
+                          : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+
+  std::optional<sim::RobotDescription> loaded;
+  if (options.robot == nullptr) loaded.emplace(sim::panda::load());
+  const sim::RobotDescription& robot = options.robot != nullptr ? *options.robot : *loaded;
+  std::vector<DemoGenerator> generators;
+  generators.reserve(std::size_t(threads));
+  for (int t = 0; t < threads; ++t) generators.emplace_back(config, robot);
+
+  ShardResult result;
+  result.path = shard_path(out, exchange.rank, exchange.ranks);
+  dataset::WriterConfig wc =
+      detail::dataset_writer_config(config, options, generators.front().image_format());
+  wc.compression_threads = 0;
+  wc.max_pending_demos = 2 * threads + 2;
+  const dataset::ImageFormat format = wc.image;
+  std::optional<dataset::Writer> writer(std::in_place, result.path, wc);
+
+  std::atomic<bool> stop{false};
+  std::atomic<std::uint64_t> next_local{0};
+  std::mutex mutex;  // guards finished, error
+  std::vector<Finished> finished;
+  std::exception_ptr error;
+  const std::atomic<bool>* cancel = options.cancel;
+
+  auto work = [&](int t) {
+    try {
+      while (!stop.load()) {
+        const std::uint64_t j = next_local.fetch_add(1);
+        const std::uint64_t index = rank + j * R;
+        DemoResult r = generators[std::size_t(t)].generate(options.seed, index);
+        r.demo.validate(format, "demo " + std::to_string(index));
+        {
+          std::lock_guard lock(mutex);
+          if (finished.size() <= j) finished.resize(j + 1);
+          Finished& f = finished[j];
+          f.done = true;
+          f.samples = r.demo.num_samples;
+          f.summary.start = r.start;
+          f.summary.converged = r.converged;
+          f.summary.clipped_labels = r.clipped_labels;
+          f.summary.noisy_frames = r.noisy_frames;
+          f.summary.undetected_frames = r.undetected_frames;
+        }
+        // Every local index taken is finished and added, so the shard has no gaps.
+        writer->add_demo(std::size_t(j), std::move(r.demo));
+      }
+    } catch (...) {
+      std::lock_guard lock(mutex);
+      if (!error) error = std::current_exception();
+      stop.store(true);
+    }
+  };
+  std::vector<std::thread> workers;
+  for (int t = 0; t < threads; ++t) workers.emplace_back(work, t);
+
+  // The meetings: every rank sends [status, samples of its finished prefix j = 0, 1, ...].
+  std::uint64_t needed = 0;  // K once known
+  Status verdict = kRunning;
+  const auto interval = std::chrono::duration<double>(options.progress_interval_s);
+  while (true) {
+    std::this_thread::sleep_for(interval);
+    std::vector<std::uint64_t> mine{kRunning};
+    {
+      std::lock_guard lock(mutex);
+      if (error) mine[0] = kFailed;
+      for (const Finished& f : finished) {
+        if (!f.done) break;
+        mine.push_back(f.samples);
+      }
+    }
+    if (mine[0] == kRunning && cancel != nullptr && cancel->load()) mine[0] = kCancelled;
+    const auto all = exchange.allgather(mine);
+    for (const auto& v : all) verdict = std::max(verdict, Status(v.empty() ? kFailed : v[0]));
+    if (verdict != kRunning) break;
+    // Walk the dataset's indices while every demo is known: demo i is rank i % R's (i / R)-th.
+    std::uint64_t pairs = 0, i = 0;
+    for (;; ++i) {
+      const auto& v = all[std::size_t(i % R)];
+      const std::uint64_t j = i / R;
+      if (j + 1 >= v.size()) break;
+      pairs += v[j + 1];
+      if (pairs >= options.pairs) {
+        needed = i + 1;
+        break;
+      }
+    }
+    if (options.on_progress) {
+      options.on_progress({std::min(pairs, options.pairs), needed > 0 ? needed : i,
+                           std::chrono::duration<double>(Clock::now() - start).count()});
+    }
+    if (needed > 0) break;
+  }
+  stop.store(true);
+  for (std::thread& w : workers) w.join();
+  if (error) std::rethrow_exception(error);  // the writer's destructor removes the temporary
+  if (verdict == kFailed) {
+    throw Error("seegrasp generate: another rank failed (its message is in the job's output); "
+                "nothing was written to " + out.string());
+  }
+
+  result.local_demos = next_local.load();
+  result.stats.threads = threads;
+  if (verdict == kCancelled) {
+    result.stats.cancelled = true;
+    return result;  // the writer is destroyed unfinished: its temporary is removed
+  }
+  result.demos_needed = needed;
+  if (result.local_demos > 0) {
+    writer->finish();
+  } else {
+    writer.reset();
+  }
+  GenerationStats& s = result.stats;
+  for (std::uint64_t j = 0; j < finished.size(); ++j) {
+    const Finished& f = finished[j];
+    if (rank + j * R >= needed) {
+      ++s.discarded_demos;
+      continue;
+    }
+    s.pairs += f.samples;
+    ++s.demos;
+    s.unconverged_demos += f.summary.converged ? 0 : 1;
+    s.start_attempts += std::uint64_t(f.summary.start.attempts);
+    s.clipped_labels += std::uint64_t(f.summary.clipped_labels);
+    s.noisy_frames += std::uint64_t(f.summary.noisy_frames);
+    s.undetected_frames += std::uint64_t(f.summary.undetected_frames);
+    s.min_samples_per_demo =
+        s.min_samples_per_demo == 0 ? f.samples : std::min(s.min_samples_per_demo, f.samples);
+    s.max_samples_per_demo = std::max(s.max_samples_per_demo, f.samples);
+  }
+  s.seconds = std::chrono::duration<double>(Clock::now() - start).count();
+  s.pairs_per_s = s.seconds > 0 ? double(s.pairs) / s.seconds : 0.0;
+  return result;
+}
+
+GenerationStats merge_shards(const std::filesystem::path& out, const GeneratorConfig& config,
+                             const GenerationOptions& options,
+                             const std::vector<std::filesystem::path>& shards,
+                             std::uint64_t demos_needed) {
+  config.validate();
+  options.validate();
+  if (shards.empty()) throw ConfigError("merge_shards: no shards given (expected one per rank)");
+  if (demos_needed == 0) throw ConfigError("merge_shards: demos_needed = 0, expected >= 1");
+  const Clock::time_point start = Clock::now();
+  const std::uint64_t R = shards.size();
+  dataset::ReaderOptions ro;
+  ro.cache_bytes = 0;  // each image is read once
+  std::vector<std::optional<dataset::Reader>> readers(shards.size());
+  for (std::size_t r = 0; r < shards.size() && r < demos_needed; ++r) readers[r].emplace(shards[r], ro);
+  const dataset::ImageFormat format = readers[0]->image_format();
+  for (std::size_t r = 0; r < readers.size(); ++r) {
+    if (readers[r] && !(readers[r]->image_format() == format)) {
+      throw FormatError(shards[r].string() + ": images of another format than " +
+                        shards[0].string() + "'s: not shards of one run");
+    }
+  }
+
+  dataset::WriterConfig wc = detail::dataset_writer_config(config, options, format);
+  // Reading (inflating) runs here; compressing again in a pool of the writer's.
+  const int threads = options.threads > 0
+                          ? options.threads
+                          : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  wc.compression_threads = threads;
+  wc.max_pending_demos = 2 * threads + 2;
+  dataset::Writer writer(out, wc);
+  std::vector<dataset::SampleRef> refs;
+  for (std::uint64_t i = 0; i < demos_needed; ++i) {
+    const dataset::Reader& reader = *readers[std::size_t(i % R)];
+    const auto j = static_cast<std::uint32_t>(i / R);
+    const auto& demos = reader.demos();
+    if (!std::any_of(demos.begin(), demos.end(), [&](const auto& d) { return d.demo == j; })) {
+      throw FormatError(reader.name() + ": no demo_" + std::to_string(j) + " (demo " +
+                        std::to_string(i) + " of the dataset): the shard is incomplete");
+    }
+    const dataset::DemoInfo& info = reader.demo(j);
+    dataset::Demo d;
+    d.num_samples = std::size_t(info.num_samples);
+    d.ball_radius = info.ball_radius;
+    d.target_image.resize(format.bytes());
+    reader.read_target_image(j, d.target_image);
+    refs.resize(d.num_samples);
+    for (std::size_t n = 0; n < refs.size(); ++n) refs[n] = {j, static_cast<std::uint32_t>(n)};
+    d.current_images.resize(d.num_samples * format.bytes());
+    d.actions.resize(d.num_samples * 4);
+    reader.read_samples(refs, d.current_images, d.actions);
+    d.states = reader.read_states(j);
+    writer.add_demo(std::size_t(i), std::move(d));
+  }
+  writer.finish();
+  GenerationStats s;
+  s.threads = threads;
+  s.pairs = writer.samples_written();
+  s.demos = writer.demos_written();
+  s.seconds = std::chrono::duration<double>(Clock::now() - start).count();
+  s.pairs_per_s = s.seconds > 0 ? double(s.pairs) / s.seconds : 0.0;
+  return s;
+}
+
+}  // namespace seegrasp::expert

@@ -9,6 +9,9 @@ option(SEEGRASP_BUILD_BENCH "Build the Google Benchmark programs" ${PROJECT_IS_T
 option(SEEGRASP_BUILD_CLI "Build the seegrasp command-line tool" ${PROJECT_IS_TOP_LEVEL})
 option(SEEGRASP_BUILD_EXAMPLES "Build the examples" ${PROJECT_IS_TOP_LEVEL})
 option(SEEGRASP_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+# The libFuzzer targets tests/*/fuzz_*.cpp (issue 8, docs/security.md). Needs clang; the
+# libraries are then static and coverage-instrumented. tools/fuzz.sh configures and runs them.
+option(SEEGRASP_FUZZ "Build the libFuzzer targets fuzz_* (needs clang; see tools/fuzz.sh)" OFF)
 option(BUILD_SHARED_LIBS "Build shared libraries (keeps private dependencies private)" ON)
 
 set(CMAKE_CXX_STANDARD 20)
@@ -39,6 +42,16 @@ endif()
 if(SEEGRASP_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
+endif()
+# Fuzzing: every library carries libFuzzer's coverage instrumentation, so the fuzz targets are
+# guided by the code they call, not only by their own file. Static libraries, because a shared one
+# would need the fuzzer runtime's coverage callbacks exported to it by each program that loads it.
+if(SEEGRASP_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "SEEGRASP_FUZZ needs clang: configure with CC=clang CXX=clang++")
+  endif()
+  set(BUILD_SHARED_LIBS OFF)
+  add_compile_options(-fsanitize=fuzzer-no-link)
 endif()
 
 include(cmake/Dependencies.cmake)

@@ -2,6 +2,9 @@
 
 #include <cmath>
 
+static_assert(seegrasp::control::Observation::kMaxMaskSide == 16384, "update the reason text");
+static_assert(seegrasp::control::Observation::kMaxIconicSide == 4096, "update the reason text");
+
 namespace seegrasp::control {
 
 Observation Observation::none() { return Observation{}; }
@@ -31,6 +34,9 @@ Observation Observation::circle_in(const vision::Circle& circle, cv::Size image)
 Observation Observation::from_mask(const cv::Mat& mask, vision::MaskEncoding encoding) {
   if (mask.empty()) return invalid("invalid mask: empty (0x0) image");
   if (mask.type() != CV_8UC1) return invalid("invalid mask: not CV_8UC1");
+  if (mask.rows > kMaxMaskSide || mask.cols > kMaxMaskSide) {
+    return invalid("invalid mask: larger than 16384 px on a side");
+  }
   const std::optional<vision::Circle> circle = vision::circle_from_mask(mask, encoding);
   if (!circle) {
     Observation o;
@@ -56,6 +62,10 @@ Observation Observation::from_iconic(const cv::Mat& image) {
   if (image.empty()) return invalid("invalid iconic image: empty (0x0)");
   if (image.type() != CV_8UC1 && image.type() != CV_8UC3) {
     return invalid("invalid iconic image: not CV_8UC1 or CV_8UC3");
+  }
+  // Checked before the copy: a view of a huge image would otherwise be cloned (and could throw).
+  if (image.rows > kMaxIconicSide || image.cols > kMaxIconicSide) {
+    return invalid("invalid iconic image: larger than 4096 px, the largest iconic size");
   }
   Observation o;
   o.kind_ = Kind::Iconic;

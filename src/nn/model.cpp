@@ -254,11 +254,23 @@ Model load_model(const std::filesystem::path& path, const LoadOptions& options) 
   model.architecture = ours ? architecture_from_metadata(meta, path)
                             : architecture_from_shapes(header, path, options.input_size);
   const Architecture& a = model.architecture;
-  model.weights = Parameters(a);
   const std::string reason = ours ? "for the architecture in its metadata"
                                   : "for a " + std::to_string(a.input_channels()) +
                                         "-channel model of width x" + number(a.width_multiplier) +
                                         " (from features.0.weight)";
+  // The architecture decides what is allocated (4 bytes a parameter): a small file whose metadata
+  // claims a huge network is refused here, before that allocation, if its tensor data could not
+  // hold the parameters even in the smallest dtype read (2 bytes, F16/BF16). So loading never
+  // allocates more than twice the file's size for the weights.
+  std::uint64_t data_bytes = 0;
+  for (const auto& info : header.tensors) data_bytes += info.end - info.begin;
+  const auto parameters = static_cast<std::uint64_t>(a.parameter_count());
+  if (parameters > data_bytes / 2) {
+    throw FormatError(path.string() + ": " + std::to_string(parameters) + " parameters " + reason +
+                      " need at least " + std::to_string(2 * parameters) +
+                      " bytes of tensor data, but the file holds " + std::to_string(data_bytes));
+  }
+  model.weights = Parameters(a);
   std::set<std::string> expected;
   for (auto& t : model.weights.tensors()) {
     expected.insert(t.name);

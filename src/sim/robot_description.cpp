@@ -65,6 +65,70 @@ std::string quoted(const std::string& kind, const std::string& name) {
   return kind + " '" + name + "'";
 }
 
+bool xml_space(char c) { return c == ' ' || c == '\t' || c == '\n' || c == '\r'; }
+
+// Refuses text over the limits of robot_description.hpp before urdfdom parses it. The scan follows
+// TinyXML's lexical rules where they matter for nesting (comments, CDATA, declarations and
+// processing instructions are skipped, quoted attribute values are skipped inside tags); on text
+// TinyXML would read differently it counts more elements, never fewer, and such text is malformed
+// anyway. Cost: one pass, no allocation.
+void check_urdf_limits(std::string_view xml, const std::string& source) {
+  if (xml.size() > kMaxUrdfBytes) {
+    fail(source, "URDF text is " + std::to_string(xml.size()) + " bytes, at most " +
+                     std::to_string(kMaxUrdfBytes) + " are accepted");
+  }
+  constexpr auto npos = std::string_view::npos;
+  const auto skip_past = [&](std::size_t from, std::string_view end) {
+    const std::size_t at = xml.find(end, from);
+    return at == npos ? npos : at + end.size();
+  };
+  int depth = 0;
+  std::size_t links = 0, joints = 0;
+  for (std::size_t i = xml.find('<'); i != npos; i = i < xml.size() ? xml.find('<', i) : npos) {
+    const std::string_view rest = xml.substr(i);
+    if (rest.starts_with("<!--")) {
+      i = skip_past(i + 4, "-->");
+    } else if (rest.starts_with("<![CDATA[")) {
+      i = skip_past(i + 9, "]]>");
+    } else if (rest.starts_with("</")) {
+      if (depth > 0) --depth;
+      i = skip_past(i + 2, ">");
+    } else if (rest.starts_with("<?") || rest.starts_with("<!")) {
+      i = skip_past(i + 2, ">");
+    } else {
+      if (++depth > kMaxUrdfDepth) {
+        fail(source, "elements nest deeper than " + std::to_string(kMaxUrdfDepth) +
+                         " levels (at byte " + std::to_string(i) + ")");
+      }
+      std::size_t end = i + 1;
+      while (end < xml.size() && !xml_space(xml[end]) && xml[end] != '>' && xml[end] != '/') {
+        ++end;
+      }
+      const std::string_view name = xml.substr(i + 1, end - i - 1);
+      if (depth == 2 && name == "link" && ++links > kMaxUrdfLinks) {
+        fail(source, "more than " + std::to_string(kMaxUrdfLinks) + " <link> elements");
+      }
+      if (depth == 2 && name == "joint" && ++joints > kMaxUrdfLinks) {
+        fail(source, "more than " + std::to_string(kMaxUrdfLinks) + " <joint> elements");
+      }
+      char quote = 0;
+      for (; end < xml.size(); ++end) {
+        const char c = xml[end];
+        if (quote != 0) {
+          if (c == quote) quote = 0;
+        } else if (c == '"' || c == '\'') {
+          quote = c;
+        } else if (c == '>') {
+          break;
+        }
+      }
+      if (end >= xml.size()) break;  // an unterminated tag: urdfdom refuses it
+      if (xml[end - 1] == '/') --depth;  // <name ... />
+      i = end + 1;
+    }
+  }
+}
+
 }  // namespace
 
 // Converts urdfdom's model into ours, checking what urdfdom lets through.
@@ -263,12 +327,13 @@ class RobotDescriptionBuilder {
 
 RobotDescription RobotDescription::load_file(const std::filesystem::path& path) {
   // 16 MiB is far above any URDF without inline meshes; read_file names the path on failure.
-  const std::string xml = read_file(path, std::uintmax_t{16} << 20);
+  const std::string xml = read_file(path, kMaxUrdfBytes);
   return parse(xml, path.string());
 }
 
 RobotDescription RobotDescription::parse(std::string_view urdf_xml, std::string_view source_name) {
   const std::string source(source_name);
+  check_urdf_limits(urdf_xml, source);
   urdf::ModelInterfaceSharedPtr model;
   std::string messages;
   {

@@ -32,3 +32,8 @@ if(SEEGRASP_FUZZ)
   target_compile_options(fuzz_dataset PRIVATE -fsanitize=fuzzer)
   target_link_options(fuzz_dataset PRIVATE -fsanitize=fuzzer)
 endif()
+
+# Files that claim more than they hold, refused before the claim is allocated (issue 8).
+seegrasp_add_test(dataset_bounded_resources_test
+  SOURCES bounded_resources_test.cpp ../core/heap_peak.cpp
+  LIBS seegrasp::dataset HDF5::HDF5)

@@ -11,6 +11,7 @@
 #include <fstream>
 #include <iterator>
 #include <nlohmann/json.hpp>
+#include <random>
 #include <string>
 #include <thread>
 #include <vector>
@@ -151,6 +152,46 @@ TEST_F(GenerateCli, CtrlCStopsCleanlyAndLeavesNothing) {
   EXPECT_FALSE(fs::exists(out));
   EXPECT_FALSE(fs::exists(out.string() + ".tmp-" + std::to_string(pid)));
   EXPECT_NE(read_text(scratch_path("long.log")).find("nothing was written"), std::string::npos);
+}
+
+TEST_F(GenerateCli, KilledAtRandomMomentsTheOldFileOrACompleteNewOneIsThere) {
+  // A previous dataset sits under the name; runs replacing it are killed at random moments over
+  // their whole duration (the final rename included). Whatever the moment, the name holds the old
+  // file byte for byte or a complete new one, and a rerun finishes.
+  const fs::path out = scratch_path("replaced.h5");
+  ASSERT_EQ(run(small(out, "60")).exit_code(), 0);
+  const std::string old_bytes = read_text(out);
+  const auto t0 = std::chrono::steady_clock::now();
+  const fs::path reference = scratch_path("reference.h5");
+  ASSERT_EQ(run(small(reference, "600")).exit_code(), 0);
+  const double duration =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const std::string new_bytes = read_text(reference);
+  std::mt19937_64 rng(std::random_device{}());
+  std::uniform_real_distribution<double> moment(0.0, 1.2 * duration);
+  int replaced = 0;
+  for (int trial = 0; trial < 4; ++trial) {
+    const double delay = moment(rng);
+    const pid_t pid = spawn(small(out, "600"), scratch_path("killed_run.log"));
+    std::this_thread::sleep_for(std::chrono::duration<double>(delay));
+    kill(pid, SIGKILL);
+    int status = 0;
+    waitpid(pid, &status, 0);
+    const std::string now = read_text(out);
+    SCOPED_TRACE("killed after " + std::to_string(delay) + " s of a " + std::to_string(duration) +
+                 " s run");
+    ASSERT_TRUE(now == old_bytes || now == new_bytes) << "a partial file under the final name";
+    if (now == new_bytes) {
+      ++replaced;
+      ASSERT_EQ(run(small(out, "60")).exit_code(), 0);  // put the old file back
+      ASSERT_EQ(read_text(out), old_bytes);
+    }
+  }
+  std::printf("4 kills at random moments: %d after the rename, %d before; old or new intact\n",
+              replaced, 4 - replaced);
+  const CliRun again = run(small(out, "600"));
+  ASSERT_EQ(again.exit_code(), 0) << again.output;
+  EXPECT_EQ(read_text(out), new_bytes);
 }
 
 TEST_F(GenerateCli, AfterKill9ARerunCleansUpAndSucceeds) {

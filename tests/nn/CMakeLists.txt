@@ -1,13 +1,9 @@
 seegrasp_add_test(nn_safetensors_test SOURCES safetensors_test.cpp LIBS seegrasp::nn)
 
-# libFuzzer target for the safetensors parser (issue 8). Configure with clang and
-# -DSEEGRASP_FUZZ=ON; the parser's source is compiled into the target itself so that it carries
-# the fuzzer's coverage instrumentation.
-option(SEEGRASP_FUZZ "Build the libFuzzer targets (needs clang)" OFF)
+# libFuzzer target for the safetensors parser (issue 8; SEEGRASP_FUZZ is declared at the top
+# level, tools/fuzz.sh safetensors runs it). The parser's source is compiled into the target
+# itself, so the target needs only core.
 if(SEEGRASP_FUZZ)
-  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
-    message(FATAL_ERROR "SEEGRASP_FUZZ needs clang: configure with -DCMAKE_CXX_COMPILER=clang++")
-  endif()
   add_executable(fuzz_safetensors fuzz_safetensors.cpp ${PROJECT_SOURCE_DIR}/src/nn/safetensors.cpp)
   target_compile_options(fuzz_safetensors PRIVATE -fsanitize=fuzzer,address,undefined)
   target_link_options(fuzz_safetensors PRIVATE -fsanitize=fuzzer,address,undefined)
@@ -26,4 +22,13 @@ if(TARGET seegrasp)
   # The CLI half runs build/seegrasp predict on the golden PNGs.
   add_dependencies(nn_golden_test seegrasp)
   target_compile_definitions(nn_golden_test PRIVATE SEEGRASP_CLI="$<TARGET_FILE:seegrasp>")
+endif()
+
+# Files that claim more memory than they hold, and predict's oversized image headers (issue 8).
+seegrasp_add_test(nn_bounded_resources_test SOURCES bounded_resources_test.cpp
+  ../core/heap_peak.cpp LIBS seegrasp::nn)
+if(TARGET seegrasp)
+  add_dependencies(nn_bounded_resources_test seegrasp)
+  target_compile_definitions(nn_bounded_resources_test PRIVATE
+    SEEGRASP_CLI="$<TARGET_FILE:seegrasp>")
 endif()

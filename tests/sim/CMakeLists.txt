@@ -11,3 +11,16 @@ seegrasp_add_test(sim_camera_test
 seegrasp_add_test(sim_world_test
   SOURCES world_test.cpp ../vision/alloc_counter.cpp
   LIBS seegrasp::sim Threads::Threads)
+
+# URDF text over the loader's limits (issue 8), and the fuzz seed corpus.
+seegrasp_add_test(sim_bounded_resources_test
+  SOURCES bounded_resources_test.cpp ../core/heap_peak.cpp
+  LIBS seegrasp::sim)
+
+# libFuzzer target for the URDF loader and the kinematics built from it (issue 8); needs
+# -DSEEGRASP_FUZZ=ON and clang. tools/fuzz.sh urdf runs it on tests/sim/fuzz_corpus.
+if(SEEGRASP_FUZZ)
+  add_executable(fuzz_urdf fuzz_urdf.cpp)
+  target_link_libraries(fuzz_urdf PRIVATE seegrasp::sim)
+  target_link_options(fuzz_urdf PRIVATE -fsanitize=fuzzer)
+endif()

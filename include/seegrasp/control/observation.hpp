@@ -8,8 +8,10 @@
 // copies the image (one allocation, outside the tick).
 //
 // The factories never throw: data that cannot be turned into a detection (a mask that is not
-// CV_8UC1, a non-finite or negative box or radius, an image of an unsupported type) gives an
-// Observation that makes tick() return Fault with the reason, as the other bad-data cases do.
+// CV_8UC1 or is larger than kMaxMaskSide, a non-finite or negative box or radius, an image of an
+// unsupported type or larger than any iconic image) gives an Observation that makes tick() return
+// Fault with the reason, as the other bad-data cases do. Nothing is scanned or copied before its
+// size has been checked, so a huge cv::Mat header costs nothing.
 //
 // Pixel coordinates follow vision/circle.hpp: x right, y down, integers at pixel centres; a
 // source image that is not square is centre-cropped to a square before scaling.
@@ -28,6 +30,13 @@ class Observation {
     Iconic,   // an iconic image given as is
     Invalid,  // data that cannot be used (reason() says why): tick() reports Fault
   };
+
+  // Largest mask side accepted (px): far beyond any camera served at 25 Hz (a 16384 x 16384 scan
+  // takes ~0.1 s), and well inside the range where the mask's integer moments are exact.
+  static constexpr int kMaxMaskSide = 16384;
+  // Largest iconic image side (vision::IconicConfig allows up to 4096): a larger image can never
+  // be the model's input, so from_iconic refuses it without copying it.
+  static constexpr int kMaxIconicSide = 4096;
 
   // A segmentation mask, CV_8UC1 at the camera image's size. With MaskEncoding::Binary (the
   // default) any non-zero pixel is the object; with Coverage the value is the pixel's coverage

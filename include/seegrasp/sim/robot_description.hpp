@@ -10,6 +10,7 @@
 //
 // Immutable once loaded; share it freely between threads.
 #include <Eigen/Geometry>
+#include <cstddef>
 #include <filesystem>
 #include <optional>
 #include <string>
@@ -17,6 +18,14 @@
 #include <vector>
 
 namespace seegrasp::sim {
+
+// Limits on URDF text, checked before urdfdom sees it (so before any allocation proportional to
+// the robot): its size, how deeply elements nest (urdfdom's TinyXML parser recurses once per level
+// and overflows the stack on a file of 100 000 nested tags), and the number of <link> and <joint>
+// elements. A real robot is far inside them (the Panda: 12 KB, depth 5, 14 links).
+inline constexpr std::size_t kMaxUrdfBytes = std::size_t{16} << 20;  // 16 MiB
+inline constexpr int kMaxUrdfDepth = 64;                             // nested elements
+inline constexpr std::size_t kMaxUrdfLinks = 1024;                   // and as many joints
 
 enum class JointType { Revolute, Continuous, Prismatic, Fixed };
 
@@ -72,8 +81,9 @@ class RobotDescription {
  public:
   // Loads a URDF file. Throws FileError naming the path if it cannot be read, FormatError naming
   // the file and the offending element (urdfdom's own message, captured from its log, or ours:
-  // unsupported joint type, missing or inverted limits, zero axis, negative mass, inertia that is
-  // not positive semi-definite, non-finite numbers, mimic of an unknown joint).
+  // text over one of the limits above, unsupported joint type, missing or inverted limits, zero
+  // axis, negative mass, inertia that is not positive semi-definite, non-finite numbers, mimic of
+  // an unknown joint).
   static RobotDescription load_file(const std::filesystem::path& path);
 
   // The same from a string; `source_name` stands for the file name in messages.

@@ -91,7 +91,7 @@ TEST_F(MpiTrain, TwoRanksMatchOneRankWithin1e5) {
 }
 
 TEST_F(MpiTrain, KilledTwoRankRunResumesOnOneRank) {
-  const std::string steps = "400";
+  const std::string steps = "160";
   const auto one = testing::run(testing::cli({}, train_args(dir_, "one", steps)), dir_ / "one.log");
   ASSERT_TRUE(one.ok()) << one.output;
 

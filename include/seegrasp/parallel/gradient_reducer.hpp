@@ -3,14 +3,15 @@
 // (docs/scaling.md):
 //   - consecutive small tensors (biases, the convolutions) are packed into one buffer of up to
 //     `bucket_bytes` and reduced in one call, so a step pays MPI's latency a few times, not once
-//     per tensor (the paper network has 26 tensors, 16 of them under 64 KiB);
+//     per tensor (the paper network has 22 tensors, 19 of them under 4 MB);
 //   - a tensor larger than a bucket is reduced in place in bucket-sized pieces, so no copy of the
-//     388 MB head is ever made and each call stays well under MPI's int count.
+//     387 MB head is ever made and each call stays well under MPI's int count.
 // The reduction is blocking and starts after the backward pass; docs/scaling.md says why it is
 // not overlapped with it.
 //
-// Every rank gets the same bits (MPI sums each element in one order on all ranks for the
-// algorithms Open MPI uses; the trainer also checks the final weights agree, see train.cpp).
+// The ranks must get the same bits, or their weights drift apart. MPI recommends but does not
+// promise it; Open MPI's algorithms give it here, and `seegrasp train` compares a hash of every
+// rank's final weights (src/cli/train.cpp) so a library that does not is caught.
 #include <cstddef>
 #include <cstdint>
 #include <vector>
@@ -21,7 +22,7 @@
 namespace seegrasp::parallel {
 
 struct GradientReducerConfig {
-  std::size_t bucket_bytes = std::size_t{16} << 20;  // >= 4 (one float)
+  std::size_t bucket_bytes = 16000000;  // >= 4 (one float); the CLI's --bucket-mb 16
   // For measuring: a barrier before each sum, so that `seconds` is the reduction itself and
   // `wait_seconds` the time this rank waited for the slowest one. Off in normal runs (it costs
   // one more latency a step).

@@ -74,10 +74,10 @@ struct StartRingsConfig {
 // of radius radius_max * D. Whether demonstration i is one depends on (seed, i) only, drawn from a
 // stream of its own, so the ring starts' draws do not change with the fraction.
 struct RecoveryStartsConfig {
-  double fraction = 0.25;    // of all demonstrations, in [0, 1]
-  double height_min = -0.3;  // x D, > -0.6 (the camera stays well clear of the ball)
-  double height_max = 0.4;   // x D, >= height_min
-  double radius_max = 0.25;  // x D, >= 0
+  double fraction = 0.4;     // of all demonstrations, in [0, 1]
+  double height_min = -0.4;  // x D, > -0.6 (the camera stays well clear of the ball)
+  double height_max = 0.3;   // x D, >= height_min
+  double radius_max = 0.2;   // x D, >= 0
   // Throws ConfigError naming the field.
   void validate() const;
 };

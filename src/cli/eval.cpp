@@ -34,6 +34,7 @@ struct EvalOptions {
   std::string motion = "mixed";
   std::string ball_radius;
   bool precision = false;
+  bool align_fingers = false;
   fs::path json, plots, video;
   int threads = 0;
   double max_time = 0.0;  // 0: the default for the mode
@@ -116,6 +117,7 @@ void run_eval(const EvalOptions& o, bool speed_given, bool tilt_given) {
   base.fov_deg = o.fov;
   base.motion = eval::parse_motion(o.motion, "--motion");
   base.precision = o.precision;
+  base.align_fingers = o.align_fingers;
   base.threads = o.threads;
   base.latency_s = o.latency;
   base.image_size = o.image_size;
@@ -262,6 +264,10 @@ void add_eval(CLI::App& app) {
                   "(alternating; default)");
   cmd->add_option("--ball-radius", o->ball_radius,
                   "Ball radius range MIN,MAX in m (default 0.025,0.045, the training range)");
+  cmd->add_flag("--align-fingers", o->align_fingers,
+                "On a tilted table: turn the hand about its approach axis at the start so the "
+                "fingers close along the slope's level line (a grasp-planning choice; the iconic "
+                "input and the camera-frame output turn with it)");
   cmd->add_flag("--precision", o->precision,
                 "Paper 5.5's protocol: stop threshold 0, run to standstill, report gamma and "
                 "e_w at the end");

@@ -47,6 +47,24 @@ namespace {
 
 constexpr double kFilterDt = 1e-3;  // s: the 1 kHz stage's cycle (libfranka's)
 
+// The camera's rotation turned about its optical axis (by at most 90 deg) so that its y axis, the
+// fingers' closing direction, lies along the table's level line: perpendicular to both the
+// optical axis and the table's normal. Unchanged when the two are parallel (no tilt to follow).
+Eigen::Matrix3d fingers_along_level_line(const Eigen::Isometry3d& camera,
+                                         const sim::TableConfig& table) {
+  const Eigen::Matrix3d r = camera.linear();
+  const Eigen::Vector3d axis = r.col(2);
+  const Eigen::Vector3d level = axis.cross(table.normal());
+  if (level.norm() < 1e-9) return r;
+  const Eigen::Vector3d y = r.col(1);
+  // Angle from y to the level line about the axis, folded into [-90, 90] deg (either sign of
+  // the line closes the fingers the same way).
+  double angle = std::atan2(axis.dot(y.cross(level)), y.dot(level));
+  if (angle > std::numbers::pi / 2) angle -= std::numbers::pi;
+  if (angle < -std::numbers::pi / 2) angle += std::numbers::pi;
+  return Eigen::AngleAxisd(angle, axis).toRotationMatrix() * r;
+}
+
 // Per-episode draws other than the start (tilt azimuth, motion), on their own stream.
 std::uint64_t extra_stream_seed(std::uint64_t seed) {
   std::uint64_t state = seed ^ 0x6576616c2d657874ULL;  // "eval-ext"
@@ -187,27 +205,29 @@ struct EpisodeRunner::Impl {
     r.start_distance = start.to_grasp.norm();
     r.ball_start = start.ball_position;
 
-    // The same IK call the generator makes for this start (its seed and defaults).
-    const sim::IkResult ik =
-        sim::solve_ik(world.kinematics(), world.camera_link(), start.camera_pose,
-                      sim::panda::start_configuration(), {}, &ik_workspace);
-    if (!ik.success) {
-      r.outcome = Outcome::start_failed;
-      return r;
-    }
-
     Rng rng = Rng::for_item(extra_stream_seed(config.seed), index);
     sim::SceneConfig scene;
     scene.ball_radius = radius;
     scene.table = sampling.ball.table;
     const double azimuth = rng.uniform(0.0, 360.0);
+    Eigen::Isometry3d camera_start = start.camera_pose;
     if (on_table(config.scenario) && config.tilt_deg > 0.0) {
       // The table leans about the ball's contact point, so the ball stays where it was drawn
-      // (the start pose, reached by the IK above, is still valid).
+      // (the start pose is still valid).
       scene.table.tilt_deg = config.tilt_deg;
       scene.table.tilt_azimuth_deg = azimuth;
       scene.table.pivot = start.ball_position - radius * scene.table.normal();
       r.tilt_azimuth_deg = azimuth;
+      if (config.align_fingers) camera_start.linear() = fingers_along_level_line(camera_start, scene.table);
+    }
+
+    // The same IK call the generator makes for this start (its seed and defaults).
+    const sim::IkResult ik =
+        sim::solve_ik(world.kinematics(), world.camera_link(), camera_start,
+                      sim::panda::start_configuration(), {}, &ik_workspace);
+    if (!ik.success) {
+      r.outcome = Outcome::start_failed;
+      return r;
     }
     scene.ball = trajectory(start.ball_position, scene.table, index, rng);
     scene.start_q = Eigen::VectorXd(ik.q);
@@ -215,7 +235,7 @@ struct EpisodeRunner::Impl {
     const control::ControllerConfig cc = controller_config(radius);
     world.set_finger_width(cc.max_width);
     world.reset(ik.q, 0.0);
-    world.set_held_orientation(start.camera_pose.linear());
+    world.set_held_orientation(camera_start.linear());
     r.grasp_distance = world.grasp_distance();
 
     GroundTruth truth;

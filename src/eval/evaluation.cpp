@@ -48,6 +48,7 @@ Json config_json(const EvalConfig& c) {
   j["seed"] = c.seed;
   j["fov_deg"] = c.fov_deg;
   j["tilt_deg"] = c.tilt_deg;
+  j["align_fingers"] = c.align_fingers;
   j["target_speed_m_s"] = c.scenario == Scenario::dynamic ? Json(c.target_speed) : Json(nullptr);
   j["motion"] = c.scenario == Scenario::dynamic ? Json(std::string(motion_name(c.motion)))
                                                  : Json(nullptr);

@@ -101,6 +101,20 @@ TEST(SuccessRule, FingersInASteepTableFailTheGrasp) {
   EXPECT_GE(collisions, 1) << "at 60 deg most azimuths put a finger in the slope";
 }
 
+TEST(SuccessRule, FingersTurnedAlongTheLevelLineClearTheSameSlope) {
+  // The same episodes as above with the hand turned at the start so the fingers close along the
+  // slope's level line: every grasp clears the table.
+  EvalConfig c = small(ControllerKind::expert, 6);
+  c.tilt_deg = 60.0;
+  c.align_fingers = true;
+  const Evaluation e = evaluate(c);
+  for (const EpisodeResult& r : e.episodes) {
+    EXPECT_NE(r.outcome, Outcome::table_collision);
+    EXPECT_GE(r.table_clearance, 0.0);
+  }
+  EXPECT_EQ(e.aggregate.successes, e.aggregate.episodes);
+}
+
 TEST(ClosedLoop, SequentialKeepsTheGripperOpenUntilItConverges) {
   const Evaluation e = evaluate(small(ControllerKind::sequential, 1));
   const EpisodeResult& r = e.episodes.front();

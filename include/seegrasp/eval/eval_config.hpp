@@ -72,6 +72,12 @@ struct EvalConfig {
   // image is unchanged and the success rule's finger-table clearance decides (docs/evaluation.md).
   // Only for the table scenarios (static, dynamic).
   double tilt_deg = 0.0;
+  // On a tilted table, turn the hand about its approach axis at the start so the fingers close
+  // along the slope's level line (both fingertips at one height), as a grasp planner on a slope
+  // would. The policy is unaffected in principle: its input is a disc and its output is in the
+  // camera frame, so a turn about the optical axis turns both. Off: the Panda's fixed hand yaw,
+  // so on a random azimuth the fingers often close up and down the slope.
+  bool align_fingers = false;
   double target_speed = 0.03;  // m/s, >= 0: the ball's speed in the dynamic scenario
   Motion motion = Motion::mixed;
   double circle_radius = 0.05;  // m, > 0: radius of the circular motion

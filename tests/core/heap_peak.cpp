@@ -16,8 +16,16 @@
 #define SEEGRASP_HEAP_VIA_ASAN 0
 #endif
 
-#if SEEGRASP_HEAP_VIA_ASAN
+#if SEEGRASP_HEAP_VIA_ASAN && __has_include(<sanitizer/allocator_interface.h>)
 #include <sanitizer/allocator_interface.h>
+#elif SEEGRASP_HEAP_VIA_ASAN
+// GCC's libasan exports the same interface but Debian ships its header only with clang.
+extern "C" {
+int __sanitizer_install_malloc_and_free_hooks(void (*malloc_hook)(const volatile void*,
+                                                                  std::size_t),
+                                              void (*free_hook)(const volatile void*));
+std::size_t __sanitizer_get_allocated_size(const volatile void* p);
+}
 #else
 #include <malloc.h>
 #endif

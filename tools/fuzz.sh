@@ -6,13 +6,14 @@
 # static coverage-instrumented libraries of the modules the targets need), builds fuzz_TARGET,
 # copies its seeds to build-fuzz/corpus/TARGET/ (emptied first) and runs it for SECONDS seconds
 # (each target in turn for `all`). Prints the executions, executions per second and crashes of
-# each run; exits 1 if any run crashed, leaked, timed out or ran out of memory. The input that did
+# each run; exits 1 if any run crashed, leaked, timed out or ran out of memory in our code (a
+# crash inside Debian's libhdf5 is reported and kept but does not fail: docs/security.md). The input that did
 # it is kept in build-fuzz/findings/TARGET/ (reproduce: build-fuzz/fuzz_TARGET FILE).
 # Needs clang and libclang-rt-14-dev (tools/install_deps.sh ci).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-usage() { sed -n '2,11p' "$0" | sed 's/^# \{0,1\}//'; }
+usage() { sed -n '2,12p' "$0" | sed 's/^# \{0,1\}//'; }
 if [ "${1:-}" = "-h" ] || [ "${1:-}" = "--help" ]; then usage; exit 0; fi
 if [ $# -ne 2 ]; then usage >&2; exit 2; fi
 target=$1
@@ -58,7 +59,10 @@ run_one() {
       lsan="suppressions=$PWD/tests/dataset/fuzz_dataset.lsan.supp" ;;
     urdf)
       seeds=(tests/sim/fuzz_corpus data/franka_panda.urdf)
-      flags=(-max_len=65536 -rss_limit_mb=2048 -timeout=10 -dict=tests/sim/fuzz_urdf.dict) ;;
+      flags=(-max_len=65536 -rss_limit_mb=2048 -timeout=10 -dict=tests/sim/fuzz_urdf.dict)
+      # urdfdom 3 leaks the links of a URDF whose joints form a cycle (shared_ptr cycles inside
+      # its model, after it has refused the file); docs/security.md.
+      lsan="suppressions=$PWD/tests/sim/fuzz_urdf.lsan.supp" ;;
     controller)
       seeds=(tests/control/fuzz_corpus)
       flags=(-max_len=4096 -rss_limit_mb=2048 -timeout=10) ;;
@@ -84,11 +88,26 @@ run_one() {
   rate=$(sed -n 's/^stat::average_exec_per_sec: *//p' "$log" | tail -1)
   found=$(( $(count) - before ))
   if [ "$rc" -ne 0 ] && [ "$found" -eq 0 ]; then found=1; fi  # died without writing an input
-  printf 'fuzz.sh: %-11s %10s executions in %s s, %s exec/s, %d crashes\n' \
-    "$name" "${runs:-?}" "$seconds" "${rate:-?}" "$found"
-  summary+=("$(printf '%-11s %10s executions in %s s, %s exec/s, %d crashes' \
-    "$name" "${runs:-?}" "$seconds" "${rate:-?}" "$found")")
+  # A crash whose innermost frame of real code lies in a library we trust but cannot fix (Debian's
+  # libhdf5, see docs/security.md) is reported and kept, but does not fail the run; libFuzzer
+  # stops at the first crash, so such a run ends early.
+  local trusted=""
   if [ "$found" -ne 0 ]; then
+    trusted=$(grep -E '^ +#[0-9]+ 0x[0-9a-f]+ in ' "$log" |
+      grep -v -E '__interceptor_|__asan|__sanitizer|__ubsan|sysdeps|libc\.so|/libc-' | head -1 |
+      grep -o -E 'libhdf5[a-z_]*\.so' || true)
+  fi
+  local what="$found crashes"
+  if [ -n "$trusted" ]; then what="0 crashes in our code, 1 inside $trusted"; fi
+  printf 'fuzz.sh: %-11s %10s executions in %s s, %s exec/s, %s\n' \
+    "$name" "${runs:-?}" "$seconds" "${rate:-?}" "$what"
+  summary+=("$(printf '%-11s %10s executions in %s s, %s exec/s, %s' \
+    "$name" "${runs:-?}" "$seconds" "${rate:-?}" "$what")")
+  if [ "$found" -ne 0 ] && [ -n "$trusted" ]; then
+    echo "fuzz.sh: fuzz_$name stopped on a crash inside $trusted (trusted, not ours to fix;" \
+         "kept in $findings, docs/security.md); the stack:" >&2
+    grep -E '^ +#[0-9]+ ' "$log" | head -12 >&2
+  elif [ "$found" -ne 0 ]; then
     echo "fuzz.sh: fuzz_$name failed (exit $rc); the end of $log:" >&2
     tail -n 40 "$log" >&2
     failed=1

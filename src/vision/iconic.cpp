@@ -118,6 +118,11 @@ inline std::uint8_t coverage_byte(double coverage) {
   return static_cast<std::uint8_t>(coverage * 255.0 + 0.5);
 }
 
+// v (a whole number) as an index in [-1, n]: -1 and n stand for "before" and "past" the image.
+int pixel_index(double v, int n) {
+  return static_cast<int>(std::clamp(v, -1.0, static_cast<double>(n)));
+}
+
 }  // namespace
 
 void draw_disc(const Circle& c, cv::Mat& out) {
@@ -132,8 +137,10 @@ void draw_disc(const Circle& c, cv::Mat& out) {
   const int channels = out.channels();
   const double outer = c.radius + 0.5;
   const double inner = c.radius - 0.5;
-  const int row_lo = std::max(0, static_cast<int>(std::ceil(c.centre.y - outer)));
-  const int row_hi = std::min(out.rows - 1, static_cast<int>(std::floor(c.centre.y + outer)));
+  // Pixel bounds are clamped in double before the conversion: a finite but huge circle (a
+  // detection far outside the image) must not overflow int (found by fuzz_controller).
+  const int row_lo = std::max(0, pixel_index(std::ceil(c.centre.y - outer), out.rows));
+  const int row_hi = std::min(out.rows - 1, pixel_index(std::floor(c.centre.y + outer), out.rows));
   for (int row = row_lo; row <= row_hi; ++row) {
     const double dy = row - c.centre.y;
     const double outer_sq = outer * outer - dy * dy;
@@ -142,9 +149,9 @@ void draw_disc(const Circle& c, cv::Mat& out) {
     // Columns within `half_inner` of the centre are fully covered: no square root needed there.
     const double inner_sq = inner > 0 ? inner * inner - dy * dy : -1.0;
     const double half_inner = inner_sq > 0 ? std::sqrt(inner_sq) : -1.0;
-    const int col_lo = std::max(0, static_cast<int>(std::ceil(c.centre.x - half_outer)));
+    const int col_lo = std::max(0, pixel_index(std::ceil(c.centre.x - half_outer), out.cols));
     const int col_hi =
-        std::min(out.cols - 1, static_cast<int>(std::floor(c.centre.x + half_outer)));
+        std::min(out.cols - 1, pixel_index(std::floor(c.centre.x + half_outer), out.cols));
     std::uint8_t* p = out.ptr<std::uint8_t>(row);
     for (int col = col_lo; col <= col_hi; ++col) {
       const double dx = col - c.centre.x;

@@ -170,6 +170,18 @@ TEST(IconicImage, PartlyVisibleDiscIsDrawnClipped) {
   EXPECT_GT(cv::countNonZero(result.image), 0);
 }
 
+TEST(IconicImage, HugeFiniteCirclesDrawNothingOrFillWithoutOverflow) {
+  // Found by fuzz_controller: a finite circle far outside the image overflowed the int
+  // conversion of its pixel bounds (undefined behaviour).
+  cv::Mat out(32, 32, CV_8UC1);
+  draw_disc(Circle{{-9.8e16, 3.0}, 5.0}, out);
+  EXPECT_EQ(cv::countNonZero(out), 0);
+  draw_disc(Circle{{16.0, 16.0}, 1e18}, out);
+  EXPECT_EQ(cv::countNonZero(out), 32 * 32);
+  draw_disc(Circle{{1e17, -1e17}, 1e15}, out);
+  EXPECT_EQ(cv::countNonZero(out), 0);
+}
+
 TEST(IconicImage, RejectsInvalidConfigAndMaskType) {
   cv::Mat out;
   EXPECT_THROW(render_iconic_from_circle(Circle{{1, 1}, 1}, {10, 10}, {.size = 0}, out),

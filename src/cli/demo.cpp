@@ -204,7 +204,9 @@ std::string report(const DemoOptions& o, const std::vector<Run>& runs,
   const double far = value("sequential_static", "synergy_max_far");
   row("sequential: synergy before arrival (> 2 cm)", "0", far, "%.3f", far == 0.0);
   r << "\nThe tilt target (30 deg, >= 90%) is not part of the demo: `seegrasp eval --model "
-       "model.safetensors --tilt 0,15,30,45,60 --plots DIR` sweeps it.\n\n";
+       "model.safetensors --tilt 0,15,30,45,60 --plots DIR` sweeps it with the Panda's fixed "
+       "hand yaw, `--align-fingers` with the fingers closing along the slope's level line "
+       "(docs/evaluation.md).\n\n";
 
   r << "## Figures\n\n";
   const std::pair<const char*, const char*> figures[] = {

@@ -191,14 +191,21 @@ class RobotDescriptionBuilder {
     const urdf::Inertial& ui = *link.inertial;
     const std::string where = quoted("link", link.name) + " <inertial>";
     if (!finite_pose(ui.origin)) fail(source, where + " has a non-finite origin");
-    if (!(std::isfinite(ui.mass) && ui.mass >= 0)) {
+    if (!(std::isfinite(ui.mass) && ui.mass >= 0 && ui.mass <= kMaxLinkMass)) {
       std::ostringstream out;
-      out << where << " mass = " << ui.mass << ", expected a finite value >= 0";
+      out << where << " mass = " << ui.mass << ", expected a value in [0, " << kMaxLinkMass
+          << "] kg";
       fail(source, out.str());
     }
     Eigen::Matrix3d inertia;
     inertia << ui.ixx, ui.ixy, ui.ixz, ui.ixy, ui.iyy, ui.iyz, ui.ixz, ui.iyz, ui.izz;
     if (!inertia.allFinite()) fail(source, where + " has a non-finite inertia");
+    if (inertia.cwiseAbs().maxCoeff() > kMaxLinkInertia) {
+      std::ostringstream out;
+      out << where << " inertia has an entry of magnitude " << inertia.cwiseAbs().maxCoeff()
+          << ", expected at most " << kMaxLinkInertia << " kg m^2";
+      fail(source, out.str());
+    }
     const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(inertia);
     if (eig.eigenvalues().minCoeff() < -1e-12 * std::max(1.0, eig.eigenvalues().maxCoeff())) {
       fail(source, where + " inertia is not positive semi-definite");

@@ -133,6 +133,25 @@ TEST(UrdfLimits, OversizedTextIsRefusedByParseAndByLoadFile) {
   fs::remove(path);
 }
 
+TEST(UrdfLimits, MassesAndInertiasThatWouldOverflowTheirSumsAreRefused) {
+  // Found by fuzz_urdf: two links of 1e308 kg each, both finite, summed to an infinite mass.
+  const auto robot = [](const std::string& mass, const std::string& ixx) {
+    std::string xml = "<robot name=\"r\">";
+    for (const char* name : {"a", "b"}) {
+      xml += std::string("<link name=\"") + name + "\"><inertial><mass value=\"" + mass +
+             "\"/><inertia ixx=\"" + ixx +
+             "\" ixy=\"0\" ixz=\"0\" iyy=\"1\" iyz=\"0\" izz=\"1\"/></inertial></link>";
+    }
+    return xml + "<joint name=\"j\" type=\"fixed\"><parent link=\"a\"/><child link=\"b\"/>" +
+           "</joint></robot>";
+  };
+  EXPECT_EQ(parse(robot("2", "1")).message, "");
+  EXPECT_NE(parse(robot("1e308", "1")).message.find("mass = 1e+308, expected a value in [0, 1e+09] kg"),
+            std::string::npos);
+  EXPECT_NE(parse(robot("1", "1e300")).message.find("inertia has an entry of magnitude 1e+300"),
+            std::string::npos);
+}
+
 TEST(UrdfFuzzCorpus, ValidSeedsLoadAndRejectSeedsAreRefused) {
   const fs::path dir = fs::path(SEEGRASP_SOURCE_DIR) / "tests/sim/fuzz_corpus";
   int valid = 0, rejected = 0;

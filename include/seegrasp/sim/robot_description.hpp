@@ -26,6 +26,11 @@ namespace seegrasp::sim {
 inline constexpr std::size_t kMaxUrdfBytes = std::size_t{16} << 20;  // 16 MiB
 inline constexpr int kMaxUrdfDepth = 64;                             // nested elements
 inline constexpr std::size_t kMaxUrdfLinks = 1024;                   // and as many joints
+// Largest link mass (kg) and inertia entry (kg m^2) accepted: far above any robot, and small
+// enough that sums and rotations of them over kMaxUrdfLinks links stay finite (found by fuzz_urdf:
+// two masses of 1e308 summed to infinity).
+inline constexpr double kMaxLinkMass = 1e9;
+inline constexpr double kMaxLinkInertia = 1e9;
 
 enum class JointType { Revolute, Continuous, Prismatic, Fixed };
 

@@ -8,12 +8,19 @@ foreach(m nn control)
   endif()
 endforeach()
 string(REPLACE ";" "\\;" consumer_modules_arg "${consumer_modules}")
+# A sanitized library needs the sanitizer runtime first in the program that loads it.
+set(consumer_flags)
+if(SEEGRASP_SANITIZE)
+  set(consumer_flags "-DCMAKE_CXX_FLAGS=-fsanitize=address,undefined"
+                     "-DCMAKE_EXE_LINKER_FLAGS=-fsanitize=address,undefined")
+endif()
 add_test(NAME package_install
   COMMAND ${CMAKE_COMMAND} --install ${PROJECT_BINARY_DIR} --prefix ${prefix})
 add_test(NAME package_find_package_consumer_builds
   COMMAND ${CMAKE_COMMAND} -E env --unset=CMAKE_PREFIX_PATH
           ${CMAKE_COMMAND} -S ${CMAKE_CURRENT_SOURCE_DIR}/app -B ${app_build}
-          -DCMAKE_PREFIX_PATH=${prefix} -DSEEGRASP_CONSUMER_MODULES=${consumer_modules_arg})
+          -DCMAKE_PREFIX_PATH=${prefix} -DSEEGRASP_CONSUMER_MODULES=${consumer_modules_arg}
+          ${consumer_flags})
 add_test(NAME package_consumer_compiles
   COMMAND ${CMAKE_COMMAND} --build ${app_build})
 add_test(NAME package_consumer_runs COMMAND ${app_build}/consumer)

@@ -10,7 +10,7 @@ cmake_args=(-DCMAKE_BUILD_TYPE=Release)
 ctest_args=()
 while [ $# -gt 0 ]; do
   case "$1" in
-    # -O1 with line tables only: readable sanitizer stack traces at about half the compile time
+    # -O1 with line tables only: readable sanitizer stack traces, cheaper to compile than
     # of RelWithDebInfo's -O2 -g (Eigen's templates make full debug info expensive).
     --sanitize) build=build-sanitize
                 cmake_args=(-DCMAKE_BUILD_TYPE=Sanitize -DSEEGRASP_SANITIZE=ON

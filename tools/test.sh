@@ -11,7 +11,7 @@ ctest_args=()
 while [ $# -gt 0 ]; do
   case "$1" in
     # -O1 with line tables only: readable sanitizer stack traces, cheaper to compile than
-    # of RelWithDebInfo's -O2 -g (Eigen's templates make full debug info expensive).
+    # RelWithDebInfo's -O2 -g (Eigen's templates make full debug info expensive).
     --sanitize) build=build-sanitize
                 cmake_args=(-DCMAKE_BUILD_TYPE=Sanitize -DSEEGRASP_SANITIZE=ON
                             "-DCMAKE_CXX_FLAGS_SANITIZE=-O1 -g1 -DNDEBUG"

@@ -17,7 +17,9 @@ namespace seegrasp::cli {
 namespace {
 
 // [vx, vy, vz] are velocities, width is a distance.
-const char* action_unit(std::size_t a) { return a < 3 ? "m/s" : "m"; }
+// The velocity labels are m/s; the width label is the normalised opening itself (1 = open at
+// the gripper's maximum, 0 = closed to the object's width: docs/expert.md), so it has no unit.
+const char* action_unit(std::size_t a) { return a < 3 ? "m/s" : "(fraction)"; }
 
 // What env_args says about itself: its seed and top-level keys, if it is a JSON object.
 nlohmann::json env_args_summary(const std::string& env_args, const dataset::DatasetReport& r) {

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "command.hpp"
+#include "number_list.hpp"
 #include "seegrasp/core/error.hpp"
 #include "seegrasp/core/progress.hpp"
 #include "seegrasp/eval/episode_video.hpp"
@@ -41,28 +42,6 @@ struct EvalOptions {
   double latency = 0.0;
   int image_size = 0;
 };
-
-std::vector<double> parse_numbers(const std::string& text, const std::string& option) {
-  std::vector<double> values;
-  std::stringstream in(text);
-  std::string item;
-  while (std::getline(in, item, ',')) {
-    std::size_t used = 0;
-    double v = 0;
-    try {
-      v = std::stod(item, &used);
-    } catch (const std::exception&) {
-      used = 0;
-    }
-    if (used == 0 || used != item.size() || !std::isfinite(v)) {
-      throw ConfigError(option + " = \"" + text + "\": '" + item +
-                        "' is not a finite number (expected a number or a comma-separated list)");
-    }
-    values.push_back(v);
-  }
-  if (values.empty()) throw ConfigError(option + " = \"\": expected a number");
-  return values;
-}
 
 void check_folder_of(const fs::path& file, const char* option) {
   const fs::path folder = file.parent_path().empty() ? fs::path(".") : file.parent_path();
@@ -124,7 +103,7 @@ void run_eval(const EvalOptions& o, bool speed_given, bool tilt_given) {
   base.max_time_s = o.max_time > 0 ? o.max_time : (o.precision ? 12.0 : 8.0);
   if (base.scenario == eval::Scenario::dynamic && o.max_time <= 0) base.max_time_s = 10.0;
   if (!o.ball_radius.empty()) {
-    const std::vector<double> r = parse_numbers(o.ball_radius, "--ball-radius");
+    const std::vector<double> r = parse_number_list(o.ball_radius, "--ball-radius");
     if (r.size() != 2) {
       throw ConfigError("--ball-radius = \"" + o.ball_radius +
                         "\": expected MIN,MAX in metres, e.g. 0.025,0.045");
@@ -132,8 +111,8 @@ void run_eval(const EvalOptions& o, bool speed_given, bool tilt_given) {
     base.ball_radius_min = r[0];
     base.ball_radius_max = r[1];
   }
-  const std::vector<double> tilts = parse_numbers(o.tilt, "--tilt");
-  const std::vector<double> speeds = parse_numbers(o.target_speed, "--target-speed");
+  const std::vector<double> tilts = parse_number_list(o.tilt, "--tilt");
+  const std::vector<double> speeds = parse_number_list(o.target_speed, "--target-speed");
   if (speed_given && base.scenario != eval::Scenario::dynamic) {
     throw ConfigError("--target-speed applies to --scenario dynamic only (the scenario is " +
                       o.scenario + ")");

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "command.hpp"
+#include "number_list.hpp"
 #include "seegrasp/core/error.hpp"
 #include "seegrasp/sim/camera.hpp"
 #include "seegrasp/sim/kinematics.hpp"
@@ -38,27 +39,6 @@ struct RenderOptions {
   std::string tcp_link = sim::panda::kTcpLink;
   std::filesystem::path out;
 };
-
-// "a,b,c" -> numbers; the option name goes into the error.
-std::vector<double> parse_list(const std::string& text, const std::string& option) {
-  std::vector<double> values;
-  std::stringstream in(text);
-  std::string item;
-  while (std::getline(in, item, ',')) {
-    std::size_t used = 0;
-    double v = 0;
-    try {
-      v = std::stod(item, &used);
-    } catch (const std::exception&) {
-      used = 0;
-    }
-    if (used == 0 || used != item.size() || !std::isfinite(v)) {
-      throw ConfigError(option + " = \"" + text + "\": '" + item + "' is not a finite number");
-    }
-    values.push_back(v);
-  }
-  return values;
-}
 
 nlohmann::json pose_json(const Eigen::Isometry3d& pose) {
   const Eigen::Quaterniond q(pose.linear());
@@ -88,7 +68,7 @@ void run_render(const RenderOptions& o) {
   const sim::RobotDescription robot =
       sim::RobotDescription::load_file(o.urdf.empty() ? sim::panda::urdf_path() : o.urdf);
   const sim::Kinematics kin(robot, o.camera_link);
-  const std::vector<double> qv = parse_list(o.q, "--q");
+  const std::vector<double> qv = parse_number_list(o.q, "--q");
   if (static_cast<int>(qv.size()) != kin.dof()) {
     throw ConfigError("--q has " + std::to_string(qv.size()) + " values, expected " +
                       std::to_string(kin.dof()) + " joint angles (rad) for robot '" + robot.name() +
@@ -108,7 +88,7 @@ void run_render(const RenderOptions& o) {
   if (!(std::isfinite(o.radius) && o.radius > 0)) {
     throw ConfigError("--radius = " + std::to_string(o.radius) + ": expected a ball radius > 0 m");
   }
-  const std::vector<double> bv = parse_list(o.ball, "--ball");
+  const std::vector<double> bv = parse_number_list(o.ball, "--ball");
   if (bv.size() != 3) throw ConfigError("--ball needs x,y,z (m, base frame), got " + o.ball);
   const Eigen::Vector3d ball(bv[0], bv[1], bv[2]);
   const vision::TargetImageConfig target{.radius_fraction = o.target_fraction};

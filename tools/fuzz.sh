@@ -94,7 +94,7 @@ run_one() {
   local trusted=""
   if [ "$found" -ne 0 ]; then
     trusted=$(grep -E '^ +#[0-9]+ 0x[0-9a-f]+ in ' "$log" |
-      grep -v -E '__interceptor_|__asan|__sanitizer|__ubsan|sysdeps|libc\.so|/libc-' | head -1 |
+      grep -v -E '__interceptor_|__asan|__sanitizer|__ubsan|fuzzer::|sysdeps|libc\.so|/libc-' | head -1 |
       grep -o -E 'libhdf5[a-z_]*\.so' || true)
   fi
   local what="$found crashes"

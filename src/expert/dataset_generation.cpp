@@ -102,18 +102,8 @@ GenerationStats generate_dataset(const std::filesystem::path& path, const Genera
   config.validate();
   options.validate();
   const Clock::time_point start = Clock::now();
-  const int threads = options.threads > 0
-                          ? options.threads
-                          : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-
-  std::optional<sim::RobotDescription> loaded;
-  if (options.robot == nullptr) loaded.emplace(sim::panda::load());
-  const sim::RobotDescription& robot = options.robot != nullptr ? *options.robot : *loaded;
-
-  // Every worker's generator is built before the file exists: a bad config fails fast.
-  std::vector<DemoGenerator> generators;
-  generators.reserve(static_cast<std::size_t>(threads));
-  for (int t = 0; t < threads; ++t) generators.emplace_back(config, robot);
+  const int threads = detail::worker_threads(options);
+  std::vector<DemoGenerator> generators = detail::make_generators(config, options, threads);
 
   dataset::WriterConfig wc =
       detail::dataset_writer_config(config, options, generators.front().image_format());

@@ -1,11 +1,18 @@
 #pragma once
 // The dataset::WriterConfig of a generated dataset, in one place: the one-process generator and
 // the merge of a sharded (MPI) run must write the same bytes, so they must agree on every field
-// that reaches the file. Private to seegrasp::expert.
+// that reaches the file. Also the worker set-up both share. Private to seegrasp::expert.
+#include <algorithm>
+#include <optional>
+#include <thread>
+#include <vector>
+
 #include "seegrasp/core/rng.hpp"
 #include "seegrasp/dataset/writer.hpp"
 #include "seegrasp/expert/dataset_generation.hpp"
+#include "seegrasp/expert/demo_generator.hpp"
 #include "seegrasp/expert/generator_config.hpp"
+#include "seegrasp/sim/panda.hpp"
 
 namespace seegrasp::expert::detail {
 
@@ -25,6 +32,25 @@ inline dataset::WriterConfig dataset_writer_config(const GeneratorConfig& config
   wc.split_seed = splitmix64(split_state);
   wc.compression_level = options.compression_level;
   return wc;
+}
+
+// GenerationOptions::threads resolved: 0 = all cores.
+inline int worker_threads(const GenerationOptions& options) {
+  return options.threads > 0 ? options.threads
+                             : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+}
+
+// One generator per worker (each copies the robot into its own world), built before any file
+// exists so that a bad configuration fails fast. The robot is options.robot or the Panda.
+inline std::vector<DemoGenerator> make_generators(const GeneratorConfig& config,
+                                                  const GenerationOptions& options, int threads) {
+  std::optional<sim::RobotDescription> loaded;
+  if (options.robot == nullptr) loaded.emplace(sim::panda::load());
+  const sim::RobotDescription& robot = options.robot != nullptr ? *options.robot : *loaded;
+  std::vector<DemoGenerator> generators;
+  generators.reserve(static_cast<std::size_t>(threads));
+  for (int t = 0; t < threads; ++t) generators.emplace_back(config, robot);
+  return generators;
 }
 
 }  // namespace seegrasp::expert::detail

@@ -60,16 +60,8 @@ ShardResult generate_shard(const std::filesystem::path& out, const GeneratorConf
   exchange.validate();
   const Clock::time_point start = Clock::now();
   const auto R = std::uint64_t(exchange.ranks), rank = std::uint64_t(exchange.rank);
-  const int threads = options.threads > 0
-                          ? options.threads
-                          : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-
-  std::optional<sim::RobotDescription> loaded;
-  if (options.robot == nullptr) loaded.emplace(sim::panda::load());
-  const sim::RobotDescription& robot = options.robot != nullptr ? *options.robot : *loaded;
-  std::vector<DemoGenerator> generators;
-  generators.reserve(std::size_t(threads));
-  for (int t = 0; t < threads; ++t) generators.emplace_back(config, robot);
+  const int threads = detail::worker_threads(options);
+  std::vector<DemoGenerator> generators = detail::make_generators(config, options, threads);
 
   ShardResult result;
   result.path = shard_path(out, exchange.rank, exchange.ranks);
@@ -222,9 +214,7 @@ GenerationStats merge_shards(const std::filesystem::path& out, const GeneratorCo
 
   dataset::WriterConfig wc = detail::dataset_writer_config(config, options, format);
   // Reading (inflating) runs here; compressing again in a pool of the writer's.
-  const int threads = options.threads > 0
-                          ? options.threads
-                          : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  const int threads = detail::worker_threads(options);
   wc.compression_threads = threads;
   wc.max_pending_demos = 2 * threads + 2;
   dataset::Writer writer(out, wc);

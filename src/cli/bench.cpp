@@ -162,7 +162,7 @@ nlohmann::json bench_preset(const std::string& name, const BenchOptions& options
     // The same ticks with the head stored as bfloat16, and what that costs in accuracy: the
     // largest output difference from the float32 pair forward over the sample images.
     nn::InferenceSession session(model,
-                                 {.threads = threads, .head_precision = nn::HeadPrecision::bf16});
+                                 {.threads = threads, .head_precision = nn::HeadPrecision::Bf16});
     session.set_target(images.views[0]);
     const auto [median, p99, cpu] = time_ticks(session, images, ticks);
     double worst = 0;

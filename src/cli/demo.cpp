@@ -72,28 +72,30 @@ std::vector<Run> demo_runs(const fs::path& model, int episodes, int threads) {
     c.seed = 1000;  // held out: starts differ from the dataset's (eval_config.hpp)
     c.threads = threads;
     c.image_size = 96;  // the quick network's input, for the baselines too
-    c.max_time_s = precision ? 12.0 : scenario == eval::Scenario::dynamic ? 10.0 : 8.0;
+    c.max_time_s = precision ? 12.0 : scenario == eval::Scenario::Dynamic ? 10.0 : 8.0;
     c.target_speed = 0.03;
     return c;
   };
   using eval::ControllerKind;
   using eval::Scenario;
   return {
-      {"policy_static", "policy, static", make(ControllerKind::policy, Scenario::static_table, false)},
+      {"policy_static", "policy, static",
+       make(ControllerKind::Policy, Scenario::StaticTable, false)},
       {"sequential_static", "sequential, static",
-       make(ControllerKind::sequential, Scenario::static_table, false)},
-      {"ibvs_static", "IBVS, static", make(ControllerKind::ibvs, Scenario::static_table, false)},
+       make(ControllerKind::Sequential, Scenario::StaticTable, false)},
+      {"ibvs_static", "IBVS, static", make(ControllerKind::Ibvs, Scenario::StaticTable, false)},
       {"expert_static", "expert (upper bound), static",
-       make(ControllerKind::expert, Scenario::static_table, false)},
+       make(ControllerKind::Expert, Scenario::StaticTable, false)},
       {"policy_dynamic", "policy, dynamic 3 cm/s",
-       make(ControllerKind::policy, Scenario::dynamic, false)},
+       make(ControllerKind::Policy, Scenario::Dynamic, false)},
       {"sequential_dynamic", "sequential, dynamic 3 cm/s",
-       make(ControllerKind::sequential, Scenario::dynamic, false)},
-      {"ibvs_dynamic", "IBVS, dynamic 3 cm/s", make(ControllerKind::ibvs, Scenario::dynamic, false)},
+       make(ControllerKind::Sequential, Scenario::Dynamic, false)},
+      {"ibvs_dynamic", "IBVS, dynamic 3 cm/s",
+       make(ControllerKind::Ibvs, Scenario::Dynamic, false)},
       {"policy_precision", "policy, precision protocol",
-       make(ControllerKind::policy, Scenario::static_table, true)},
+       make(ControllerKind::Policy, Scenario::StaticTable, true)},
       {"expert_precision", "expert, precision protocol",
-       make(ControllerKind::expert, Scenario::static_table, true)},
+       make(ControllerKind::Expert, Scenario::StaticTable, true)},
   };
 }
 

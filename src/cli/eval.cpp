@@ -86,7 +86,7 @@ void run_eval(const EvalOptions& o, bool speed_given, bool tilt_given) {
   eval::EvalConfig base;
   base.scenario = eval::parse_scenario(o.scenario, "--scenario");
   base.controller = eval::parse_controller(o.controller, "--controller");
-  if (base.controller == eval::ControllerKind::policy && o.model.empty()) {
+  if (base.controller == eval::ControllerKind::Policy && o.model.empty()) {
     throw ConfigError("--model is required for --controller policy (or choose --controller "
                       "expert|sequential|ibvs)");
   }
@@ -101,7 +101,7 @@ void run_eval(const EvalOptions& o, bool speed_given, bool tilt_given) {
   base.latency_s = o.latency;
   base.image_size = o.image_size;
   base.max_time_s = o.max_time > 0 ? o.max_time : (o.precision ? 12.0 : 8.0);
-  if (base.scenario == eval::Scenario::dynamic && o.max_time <= 0) base.max_time_s = 10.0;
+  if (base.scenario == eval::Scenario::Dynamic && o.max_time <= 0) base.max_time_s = 10.0;
   if (!o.ball_radius.empty()) {
     const std::vector<double> r = parse_number_list(o.ball_radius, "--ball-radius");
     if (r.size() != 2) {
@@ -113,11 +113,11 @@ void run_eval(const EvalOptions& o, bool speed_given, bool tilt_given) {
   }
   const std::vector<double> tilts = parse_number_list(o.tilt, "--tilt");
   const std::vector<double> speeds = parse_number_list(o.target_speed, "--target-speed");
-  if (speed_given && base.scenario != eval::Scenario::dynamic) {
+  if (speed_given && base.scenario != eval::Scenario::Dynamic) {
     throw ConfigError("--target-speed applies to --scenario dynamic only (the scenario is " +
                       o.scenario + ")");
   }
-  if (tilt_given && base.scenario == eval::Scenario::side) {
+  if (tilt_given && base.scenario == eval::Scenario::Side) {
     throw ConfigError("--tilt applies to the table scenarios (static, dynamic): in the side "
                       "scenario the ball is held in the air");
   }
@@ -168,7 +168,7 @@ void run_eval(const EvalOptions& o, bool speed_given, bool tilt_given) {
                 c.precision ? " (precision protocol)" : "", c.episodes,
                 static_cast<unsigned long long>(c.seed), c.fov_deg);
     if (c.tilt_deg > 0) std::printf(", tilt %.0f deg", c.tilt_deg);
-    if (c.scenario == eval::Scenario::dynamic) {
+    if (c.scenario == eval::Scenario::Dynamic) {
       std::printf(", ball %s at %.3f m/s", std::string(eval::motion_name(c.motion)).c_str(),
                   c.target_speed);
     }

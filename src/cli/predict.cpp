@@ -116,7 +116,7 @@ cv::Mat read_image(const ImageFile& file, nn::PixelFormat format, int size) {
   }
   cv::Mat out;
   const int channels = raw.channels();
-  if (format == nn::PixelFormat::gray) {
+  if (format == nn::PixelFormat::Gray) {
     if (channels == 1)
       out = raw;
     else

@@ -23,21 +23,21 @@ namespace seegrasp::eval {
 
 const char* to_string(Outcome outcome) {
   switch (outcome) {
-    case Outcome::grasped:
+    case Outcome::Grasped:
       return "grasped";
-    case Outcome::grasped_tracking:
+    case Outcome::GraspedTracking:
       return "grasped while tracking";
-    case Outcome::table_collision:
+    case Outcome::TableCollision:
       return "fingers in the table";
-    case Outcome::converged_off_target:
+    case Outcome::ConvergedOffTarget:
       return "converged off target";
-    case Outcome::lost_target:
+    case Outcome::LostTarget:
       return "lost the target";
-    case Outcome::timeout:
+    case Outcome::Timeout:
       return "timeout";
-    case Outcome::standstill:
+    case Outcome::Standstill:
       return "standstill";
-    case Outcome::start_failed:
+    case Outcome::StartFailed:
       return "start unreachable";
   }
   return "?";
@@ -72,7 +72,7 @@ std::uint64_t extra_stream_seed(std::uint64_t seed) {
 }
 
 vision::IconicConfig input_for(const EvalConfig& config, const nn::Model* model) {
-  if (config.controller == ControllerKind::policy) {
+  if (config.controller == ControllerKind::Policy) {
     if (model == nullptr) {
       throw ConfigError("EpisodeRunner: the policy controller needs its model loaded");
     }
@@ -88,7 +88,7 @@ vision::IconicConfig input_for(const EvalConfig& config, const nn::Model* model)
                               .channels = 1};
 }
 
-bool on_table(Scenario scenario) { return scenario != Scenario::side; }
+bool on_table(Scenario scenario) { return scenario != Scenario::Side; }
 
 }  // namespace
 
@@ -124,7 +124,7 @@ struct EpisodeRunner::Impl {
                         ": expected a rate that divides 1000 Hz (the 1 kHz command filter)");
     }
     vision::render_target_image(input, sampling.world.target, target);
-    if (config.controller == ControllerKind::policy) {
+    if (config.controller == ControllerKind::Policy) {
       probe.emplace(*model, nn::InferenceOptions{.threads = 1});
       probe->set_target(view(target));
     }
@@ -149,18 +149,18 @@ struct EpisodeRunner::Impl {
   control::Controller make_controller(const control::ControllerConfig& cc, double radius,
                                       GroundTruth* truth) const {
     switch (config.controller) {
-      case ControllerKind::policy:
+      case ControllerKind::Policy:
         return control::Controller::load(config.model.string(), cc);
-      case ControllerKind::expert:
+      case ControllerKind::Expert:
         return control::Controller(
             std::make_unique<ExpertPolicy>(input, sampling.field, sampling.velocity_limit, truth),
             cc);
-      case ControllerKind::sequential:
+      case ControllerKind::Sequential:
         return control::Controller(
             std::make_unique<SequentialPolicy>(std::make_unique<ExpertPolicy>(
                 input, sampling.field, sampling.velocity_limit, truth)),
             cc);
-      case ControllerKind::ibvs:
+      case ControllerKind::Ibvs:
         return control::Controller(
             std::make_unique<IbvsPolicy>(input, config.fov_deg, radius, config.ibvs,
                                          sampling.world.target),
@@ -173,11 +173,11 @@ struct EpisodeRunner::Impl {
   sim::BallTrajectory trajectory(const Eigen::Vector3d& start, const sim::TableConfig& table,
                                  std::uint64_t index, Rng& rng) const {
     const double direction = rng.uniform(0.0, 2.0 * std::numbers::pi);
-    if (config.scenario != Scenario::dynamic || config.target_speed == 0.0) {
+    if (config.scenario != Scenario::Dynamic || config.target_speed == 0.0) {
       return sim::BallTrajectory::fixed(start);
     }
-    const bool circle = config.motion == Motion::circle ||
-                        (config.motion == Motion::mixed && index % 2 == 1);
+    const bool circle =
+        config.motion == Motion::Circle || (config.motion == Motion::Mixed && index % 2 == 1);
     const Eigen::Vector3d n = table.normal();
     if (!circle) {
       // A horizontal direction, moved into the (possibly tilted) table plane.
@@ -226,7 +226,7 @@ struct EpisodeRunner::Impl {
         sim::solve_ik(world.kinematics(), world.camera_link(), camera_start,
                       sim::panda::start_configuration(), {}, &ik_workspace);
     if (!ik.success) {
-      r.outcome = Outcome::start_failed;
+      r.outcome = Outcome::StartFailed;
       return r;
     }
     scene.ball = trajectory(start.ball_position, scene.table, index, rng);
@@ -316,26 +316,26 @@ struct EpisodeRunner::Impl {
         // closed). Dynamic: also while tracking -- a ball that keeps moving faster than
         // stop_speed never lets the stop rule latch, but fingers closed at the object's width
         // around it hold it all the same.
-        const bool judged = controller.converged() || config.scenario == Scenario::dynamic;
+        const bool judged = controller.converged() || config.scenario == Scenario::Dynamic;
         hold = judged && position_ok && width_ok ? hold + 1 : 0;
         if (hold == 1) hold_start = t.time;
         off_target = controller.converged() && width_ok && !position_ok ? off_target + 1 : 0;
         if (hold >= rule.hold_ticks) {
           r.time_to_grasp_s = hold_start;
-          r.outcome = controller.converged() ? Outcome::grasped : Outcome::grasped_tracking;
+          r.outcome = controller.converged() ? Outcome::Grasped : Outcome::GraspedTracking;
           ended = true;
         } else if (off_target >= rule.hold_ticks) {
-          r.outcome = Outcome::converged_off_target;
+          r.outcome = Outcome::ConvergedOffTarget;
           ended = true;
         }
       }
       if (!ended && undetected >= lost_ticks) {
-        r.outcome = Outcome::lost_target;
+        r.outcome = Outcome::LostTarget;
         ended = true;
       }
       // Standing still with the ball in view (a lost target also stops the arm: not the same).
       if (!ended && config.precision && still >= rule.standstill_ticks && undetected == 0) {
-        r.outcome = Outcome::standstill;
+        r.outcome = Outcome::Standstill;
         r.standstill = true;
         ended = true;
       }
@@ -372,7 +372,7 @@ struct EpisodeRunner::Impl {
       const double moved = (world.camera_pose().translation() - camera.translation()).norm();
       still = moved < rule.standstill_speed * period ? still + 1 : 0;
     }
-    if (!ended) r.outcome = Outcome::timeout;
+    if (!ended) r.outcome = Outcome::Timeout;
 
     // ---- the end: where the ball is relative to the grasp point, and the width ----
     r.duration_s = last.time;
@@ -388,11 +388,11 @@ struct EpisodeRunner::Impl {
       const bool width_ok = std::abs(last.width - r.object_width) <= rule.width_tolerance;
       r.success = r.standstill && r.final_error <= tolerance && width_ok;
     } else {
-      r.success = r.outcome == Outcome::grasped || r.outcome == Outcome::grasped_tracking;
+      r.success = r.outcome == Outcome::Grasped || r.outcome == Outcome::GraspedTracking;
     }
     if (r.success && on_table(config.scenario) && r.table_clearance < rule.table_clearance) {
       r.success = false;
-      r.outcome = Outcome::table_collision;
+      r.outcome = Outcome::TableCollision;
     }
 
     // ---- the paper's metrics on the policy's own last output ----

@@ -105,7 +105,7 @@ class VideoRecorder final : public TickObserver {
   cv::Point px(const Eigen::Vector3d& p) const { return pt((*map_)(view_.project(p))); }
 
   void draw_external(const TickView& v, cv::Mat& img) const {
-    const bool table = config_.scenario != Scenario::side;
+    const bool table = config_.scenario != Scenario::Side;
     if (table) {
       std::vector<Eigen::Vector3d> c = table_corners(v);
       std::vector<cv::Point> polygon;
@@ -241,7 +241,7 @@ EpisodeResult write_episode_video(const EvalConfig& config, std::uint64_t index,
   config.validate();
   const sim::RobotDescription robot = sim::panda::load();
   std::shared_ptr<const nn::Model> model;
-  if (config.controller == ControllerKind::policy) {
+  if (config.controller == ControllerKind::Policy) {
     model = std::make_shared<const nn::Model>(nn::load_model(config.model));
   }
   EpisodeRunner runner(config, robot, model);

@@ -31,11 +31,11 @@ E parse_named(std::string_view name, std::string_view where, const E (&values)[N
 
 std::string_view scenario_name(Scenario scenario) {
   switch (scenario) {
-    case Scenario::static_table:
+    case Scenario::StaticTable:
       return "static";
-    case Scenario::side:
+    case Scenario::Side:
       return "side";
-    case Scenario::dynamic:
+    case Scenario::Dynamic:
       return "dynamic";
   }
   return "?";
@@ -43,13 +43,13 @@ std::string_view scenario_name(Scenario scenario) {
 
 std::string_view controller_name(ControllerKind kind) {
   switch (kind) {
-    case ControllerKind::policy:
+    case ControllerKind::Policy:
       return "policy";
-    case ControllerKind::expert:
+    case ControllerKind::Expert:
       return "expert";
-    case ControllerKind::sequential:
+    case ControllerKind::Sequential:
       return "sequential";
-    case ControllerKind::ibvs:
+    case ControllerKind::Ibvs:
       return "ibvs";
   }
   return "?";
@@ -57,29 +57,29 @@ std::string_view controller_name(ControllerKind kind) {
 
 std::string_view motion_name(Motion motion) {
   switch (motion) {
-    case Motion::line:
+    case Motion::Line:
       return "line";
-    case Motion::circle:
+    case Motion::Circle:
       return "circle";
-    case Motion::mixed:
+    case Motion::Mixed:
       return "mixed";
   }
   return "?";
 }
 
 Scenario parse_scenario(std::string_view name, std::string_view where) {
-  constexpr Scenario all[] = {Scenario::static_table, Scenario::side, Scenario::dynamic};
+  constexpr Scenario all[] = {Scenario::StaticTable, Scenario::Side, Scenario::Dynamic};
   return parse_named(name, where, all, &scenario_name);
 }
 
 ControllerKind parse_controller(std::string_view name, std::string_view where) {
-  constexpr ControllerKind all[] = {ControllerKind::policy, ControllerKind::expert,
-                                    ControllerKind::sequential, ControllerKind::ibvs};
+  constexpr ControllerKind all[] = {ControllerKind::Policy, ControllerKind::Expert,
+                                    ControllerKind::Sequential, ControllerKind::Ibvs};
   return parse_named(name, where, all, &controller_name);
 }
 
 Motion parse_motion(std::string_view name, std::string_view where) {
-  constexpr Motion all[] = {Motion::line, Motion::circle, Motion::mixed};
+  constexpr Motion all[] = {Motion::Line, Motion::Circle, Motion::Mixed};
   return parse_named(name, where, all, &motion_name);
 }
 
@@ -91,7 +91,7 @@ void EvalConfig::validate() const {
   if (!(std::isfinite(tilt_deg) && tilt_deg >= 0 && tilt_deg < 80)) {
     check::fail(kWhere, "tilt_deg", tilt_deg, "degrees in [0, 80)");
   }
-  if (tilt_deg > 0 && scenario == Scenario::side) {
+  if (tilt_deg > 0 && scenario == Scenario::Side) {
     check::fail(kWhere, "tilt_deg", tilt_deg,
                 "0 in the side scenario (the ball is held in the air: there is no object plane)");
   }
@@ -103,7 +103,7 @@ void EvalConfig::validate() const {
     check::fail(kWhere, "ball_radius_max", ball_radius_max,
                 ">= ball_radius_min = " + std::to_string(ball_radius_min));
   }
-  if (controller == ControllerKind::policy && model.empty()) {
+  if (controller == ControllerKind::Policy && model.empty()) {
     check::fail(kWhere, "model", "\"\"", "a model file for the policy controller");
   }
   if (image_size != 0 && (image_size < 8 || image_size > 4096)) {
@@ -135,7 +135,7 @@ expert::GeneratorConfig sampling_config(const EvalConfig& config, int image_size
   if (!(g.gripper_max_width > 2.0 * config.ball_radius_max)) {
     g.gripper_max_width = 2.0 * config.ball_radius_max + 0.01;
   }
-  if (config.scenario == Scenario::side) {
+  if (config.scenario == Scenario::Side) {
     // Paper §5.2.2: the hand looks horizontally (along base +y, image upright) at a ball held in
     // the air to the robot's left. Looking forward (+x) instead, the Panda with a horizontal hand
     // reaches the start poses but often meets its joint limits on the way in (the generator's

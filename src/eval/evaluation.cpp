@@ -43,15 +43,15 @@ Json config_json(const EvalConfig& c) {
   Json j;
   j["scenario"] = std::string(scenario_name(c.scenario));
   j["controller"] = std::string(controller_name(c.controller));
-  j["model"] = c.controller == ControllerKind::policy ? Json(c.model.string()) : Json(nullptr);
+  j["model"] = c.controller == ControllerKind::Policy ? Json(c.model.string()) : Json(nullptr);
   j["episodes"] = c.episodes;
   j["seed"] = c.seed;
   j["fov_deg"] = c.fov_deg;
   j["tilt_deg"] = c.tilt_deg;
   j["align_fingers"] = c.align_fingers;
-  j["target_speed_m_s"] = c.scenario == Scenario::dynamic ? Json(c.target_speed) : Json(nullptr);
-  j["motion"] = c.scenario == Scenario::dynamic ? Json(std::string(motion_name(c.motion)))
-                                                 : Json(nullptr);
+  j["target_speed_m_s"] = c.scenario == Scenario::Dynamic ? Json(c.target_speed) : Json(nullptr);
+  j["motion"] =
+      c.scenario == Scenario::Dynamic ? Json(std::string(motion_name(c.motion))) : Json(nullptr);
   j["circle_radius_m"] = c.circle_radius;
   j["ball_radius_m"] = {c.ball_radius_min, c.ball_radius_max};
   j["precision"] = c.precision;
@@ -69,7 +69,7 @@ Json config_json(const EvalConfig& c) {
                   {"lost_target_s", c.success.lost_target_s},
                   {"standstill_speed_m_s", c.success.standstill_speed},
                   {"standstill_ticks", c.success.standstill_ticks}};
-  if (c.controller == ControllerKind::ibvs) {
+  if (c.controller == ControllerKind::Ibvs) {
     j["ibvs"] = {{"gain_at_zero", c.ibvs.gain_at_zero},
                  {"gain_at_infinity", c.ibvs.gain_at_infinity},
                  {"gain_slope", c.ibvs.gain_slope},
@@ -179,7 +179,7 @@ Aggregate aggregate(const std::vector<EpisodeResult>& episodes) {
   for (const EpisodeResult& e : episodes) {
     if (e.success) ++a.successes;
     ++outcomes[to_string(e.outcome)];
-    if (e.outcome == Outcome::start_failed) continue;
+    if (e.outcome == Outcome::StartFailed) continue;
     gamma.push_back(e.gamma);
     ew.push_back(e.ew);
     ew_abs.push_back(std::abs(e.ew));
@@ -230,7 +230,7 @@ Evaluation evaluate(const EvalConfig& config, const EvaluateOptions& options) {
   const auto started = std::chrono::steady_clock::now();
   const sim::RobotDescription robot = sim::panda::load();
   std::shared_ptr<const nn::Model> model;
-  if (config.controller == ControllerKind::policy) {
+  if (config.controller == ControllerKind::Policy) {
     model = std::make_shared<const nn::Model>(nn::load_model(config.model));
   }
   // Fail here, in the calling thread, with the config's own message if it cannot run.

@@ -36,7 +36,7 @@ const EpisodeResult* traced(const Evaluation& e, int preferred) {
 std::string describe(const EvalConfig& c) {
   std::string s = std::string(controller_name(c.controller)) + ", " +
                   std::string(scenario_name(c.scenario));
-  if (c.scenario == Scenario::dynamic) {
+  if (c.scenario == Scenario::Dynamic) {
     char b[48];
     std::snprintf(b, sizeof b, " %.0f mm/s", c.target_speed * 1e3);
     s += b;
@@ -271,12 +271,12 @@ std::vector<fs::path> write_synergy_figure(
     const cv::Scalar c = palette(static_cast<int>(i));
     // Samples in a light tint (every run's drawn before any mean), means in full colour on top.
     const cv::Scalar light = 0.35 * c + 0.65 * cv::Scalar(255, 255, 255);
-    plot.add({.label = "", .x = x, .y = y, .colour = light, .style = Series::Style::points,
+    plot.add({.label = "", .x = x, .y = y, .colour = light, .style = Series::Style::Points,
               .thickness = 2});
     // Alternate solid and dashed, thinning, so that coinciding curves (two baselines at 0)
     // stay visible.
     means.push_back({.label = label + " (binned mean)", .x = mx, .y = my, .colour = c,
-                     .style = i % 2 == 1 ? Series::Style::dashed : Series::Style::line,
+                     .style = i % 2 == 1 ? Series::Style::Dashed : Series::Style::Line,
                      .thickness = std::max(2, 4 - static_cast<int>(i))});
   }
   for (Series& m : means) plot.add(std::move(m));
@@ -315,7 +315,7 @@ std::vector<fs::path> write_sweep_figure(
     }
     const cv::Scalar c = palette(static_cast<int>(i));
     plot.add({.label = sweeps[i].first, .x = x, .y = y, .colour = c, .thickness = 2});
-    plot.add({.label = "", .x = x, .y = y, .colour = c, .style = Series::Style::points,
+    plot.add({.label = "", .x = x, .y = y, .colour = c, .style = Series::Style::Points,
               .thickness = 5});
   }
   plot.y_range(0.0, 105.0);

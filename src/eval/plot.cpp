@@ -191,10 +191,10 @@ cv::Mat Plot::render(cv::Size size) const {
         continue;
       }
       const cv::Point2d p = px(s.x[i], s.y[i]) + shift;
-      if (s.style == Series::Style::points) {
+      if (s.style == Series::Style::Points) {
         cv::circle(clip, p, s.thickness, s.colour, cv::FILLED, cv::LINE_AA);
       } else if (previous) {
-        if (s.style == Series::Style::dashed) {
+        if (s.style == Series::Style::Dashed) {
           dashed_line(clip, *previous, p, s.colour, s.thickness);
         } else {
           cv::line(clip, *previous, p, s.colour, s.thickness, cv::LINE_AA);
@@ -237,7 +237,7 @@ cv::Mat Plot::render(cv::Size size) const {
     for (const Series& s : series_) {
       if (s.label.empty()) continue;
       const int y = box.y + 14 + row * 18;
-      if (s.style == Series::Style::points) {
+      if (s.style == Series::Style::Points) {
         cv::circle(img, {box.x + 16, y - 4}, 4, s.colour, cv::FILLED, cv::LINE_AA);
       } else {
         cv::line(img, {box.x + 6, y - 4}, {box.x + 28, y - 4}, s.colour, 2, cv::LINE_AA);

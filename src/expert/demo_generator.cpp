@@ -172,7 +172,7 @@ struct DemoGenerator::Impl {
     const double object_width = 2.0 * radius;  // w_s
     const double open_width = config.gripper_max_width;
     const double grasp_distance = world.grasp_distance();
-    const bool literal = config.mode == ExpertMode::paper_literal;
+    const bool literal = config.mode == ExpertMode::PaperLiteral;
     const std::optional<PaperLiteralExpert> paper =
         literal ? std::optional<PaperLiteralExpert>(
                       PaperLiteralExpert(start.to_grasp, config.paper_literal_duration))

@@ -10,12 +10,12 @@
 namespace seegrasp::expert {
 
 std::string_view expert_mode_name(ExpertMode mode) {
-  return mode == ExpertMode::consistent ? "consistent" : "paper-literal";
+  return mode == ExpertMode::Consistent ? "consistent" : "paper-literal";
 }
 
 ExpertMode parse_expert_mode(std::string_view name, std::string_view where) {
-  if (name == "consistent") return ExpertMode::consistent;
-  if (name == "paper-literal") return ExpertMode::paper_literal;
+  if (name == "consistent") return ExpertMode::Consistent;
+  if (name == "paper-literal") return ExpertMode::PaperLiteral;
   std::ostringstream out;
   out << where << " = \"" << name << "\": expected \"consistent\" or \"paper-literal\"";
   throw ConfigError(out.str());

@@ -9,12 +9,12 @@
 namespace seegrasp::nn {
 
 std::string_view pixel_format_name(PixelFormat format) {
-  return format == PixelFormat::gray ? "gray" : "rgb";
+  return format == PixelFormat::Gray ? "gray" : "rgb";
 }
 
 PixelFormat parse_pixel_format(std::string_view name, std::string_view where) {
-  if (name == "gray") return PixelFormat::gray;
-  if (name == "rgb") return PixelFormat::rgb;
+  if (name == "gray") return PixelFormat::Gray;
+  if (name == "rgb") return PixelFormat::Rgb;
   throw ConfigError(std::string(where) + " = \"" + std::string(name) +
                     "\": expected \"gray\" or \"rgb\"");
 }
@@ -23,7 +23,7 @@ Architecture Architecture::paper() { return Architecture{}; }
 
 Architecture Architecture::quick() {
   return Architecture{.input_size = 96,
-                      .pixel_format = PixelFormat::gray,
+                      .pixel_format = PixelFormat::Gray,
                       .width_multiplier = 0.25,
                       .head_hidden = {512, 256, 128, 64, 32},
                       .dropout = 0.0};
@@ -43,7 +43,7 @@ void Architecture::validate() const {
                 "0 (not recorded) or a side in [63, 1024] pixels (every max-pool needs a 3x3 "
                 "window)");
   }
-  if (pixel_format != PixelFormat::gray && pixel_format != PixelFormat::rgb) {
+  if (pixel_format != PixelFormat::Gray && pixel_format != PixelFormat::Rgb) {
     check::fail(where, "pixel_format", static_cast<int>(pixel_format), "gray or rgb");
   }
   check::in_range(where, "width_multiplier", width_multiplier, 1e-6, 4.0);

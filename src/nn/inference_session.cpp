@@ -72,7 +72,7 @@ struct InferenceSession::Impl {
       outputs.emplace_back(architecture.head_out(l));
     }
     scratch.resize(threads);
-    if (precision == HeadPrecision::bf16) {
+    if (precision == HeadPrecision::Bf16) {
       // Only what a tick reads: the current half of layer 0, all of the later layers.
       for (int l = 0; l < architecture.head_layers(); ++l) {
         const Tensor& w = model->weights.head_weight(l);
@@ -150,7 +150,7 @@ struct InferenceSession::Impl {
   RawOutput head(const float* x, bool cached) {
     const int f = layout.feature_size;
     const int layers_count = architecture.head_layers();
-    const bool bf16 = cached && precision == HeadPrecision::bf16;
+    const bool bf16 = cached && precision == HeadPrecision::Bf16;
     team([&](int t, int n) {
       const float* in = x;
       for (int l = 0; l < layers_count; ++l) {

@@ -103,7 +103,7 @@ Architecture architecture_from_metadata(const std::map<std::string, std::string>
   const std::string& format = required(meta, path, "pixel_format");
   if (format != "gray" && format != "rgb")
     bad_metadata(path, "pixel_format", format, "gray or rgb");
-  a.pixel_format = format == "gray" ? PixelFormat::gray : PixelFormat::rgb;
+  a.pixel_format = format == "gray" ? PixelFormat::Gray : PixelFormat::Rgb;
   a.width_multiplier =
       parse_double(path, "width_multiplier", required(meta, path, "width_multiplier"));
   a.head_hidden.clear();
@@ -141,7 +141,7 @@ Architecture architecture_from_shapes(const safetensors::Header& header,
   }
   Architecture a;
   a.input_size = input_size;
-  a.pixel_format = s[1] == 1 ? PixelFormat::gray : PixelFormat::rgb;
+  a.pixel_format = s[1] == 1 ? PixelFormat::Gray : PixelFormat::Rgb;
   a.width_multiplier = static_cast<double>(s[0]) / kAlexNetChannels[0];
   a.dropout = 0.0;
   a.head_hidden.clear();

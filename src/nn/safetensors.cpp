@@ -34,21 +34,21 @@ struct DTypeEntry {
 };
 
 constexpr std::array<DTypeEntry, 15> kDTypes = {{
-    {DType::BOOL, "BOOL", 1},
+    {DType::Bool, "BOOL", 1},
     {DType::U8, "U8", 1},
     {DType::I8, "I8", 1},
     {DType::I16, "I16", 2},
     {DType::U16, "U16", 2},
     {DType::F16, "F16", 2},
-    {DType::BF16, "BF16", 2},
+    {DType::Bf16, "BF16", 2},
     {DType::I32, "I32", 4},
     {DType::U32, "U32", 4},
     {DType::F32, "F32", 4},
     {DType::F64, "F64", 8},
     {DType::I64, "I64", 8},
     {DType::U64, "U64", 8},
-    {DType::F8_E5M2, "F8_E5M2", 1},
-    {DType::F8_E4M3, "F8_E4M3", 1},
+    {DType::F8E5M2, "F8_E5M2", 1},
+    {DType::F8E4M3, "F8_E4M3", 1},
 }};
 
 const DTypeEntry& entry_of(DType dtype) {
@@ -518,7 +518,7 @@ void convert_to_f32(DType dtype, const unsigned char* in, std::size_t count, flo
       }
       return;
     case DType::F16:
-    case DType::BF16:
+    case DType::Bf16:
       for (std::size_t i = 0; i < count; ++i) {
         std::uint16_t bits;
         std::memcpy(&bits, in + 2 * i, 2);
@@ -533,7 +533,7 @@ void convert_to_f32(DType dtype, const unsigned char* in, std::size_t count, flo
 }
 
 bool readable_as_f32(DType dtype) {
-  return dtype == DType::F32 || dtype == DType::F64 || dtype == DType::F16 || dtype == DType::BF16;
+  return dtype == DType::F32 || dtype == DType::F64 || dtype == DType::F16 || dtype == DType::Bf16;
 }
 
 // --------------------------------------------------------------------------------- writing
@@ -567,7 +567,7 @@ std::string make_header(std::span<const TensorToWrite> tensors,
       config_fail(label + ": name is not valid UTF-8");
     }
     if (!names.insert(tensor.name).second) config_fail(label + " is given twice");
-    if (tensor.dtype != DType::F32 && tensor.dtype != DType::BF16) {
+    if (tensor.dtype != DType::F32 && tensor.dtype != DType::Bf16) {
       config_fail(label + ": dtype " + std::string(dtype_name(tensor.dtype)) +
                   " cannot be written (expected F32 or BF16)");
     }

@@ -210,7 +210,7 @@ struct Trainer::Impl {
 
   void build_model() {
     const auto f = reader.image_format();
-    const nn::PixelFormat format = f.channels == 1 ? nn::PixelFormat::gray : nn::PixelFormat::rgb;
+    const nn::PixelFormat format = f.channels == 1 ? nn::PixelFormat::Gray : nn::PixelFormat::Rgb;
     if (!config.init.empty()) {
       model = nn::load_model(config.init, {.input_size = f.height});
       const nn::Architecture& a = model.architecture;
@@ -345,7 +345,7 @@ struct Trainer::Impl {
                 .gamma = config.lr_gamma,
                 .step_epochs = config.lr_step_epochs};
     schedule.validate();
-    if (config.optimizer == OptimizerKind::adam) {
+    if (config.optimizer == OptimizerKind::Adam) {
       adam = std::make_unique<nn::Adam>(model.weights,
                                         nn::AdamConfig{.learning_rate = config.learning_rate});
     } else {

@@ -49,12 +49,12 @@ std::string show(const Json& v) { return v.is_string() ? v.get<std::string>() : 
 }  // namespace
 
 std::string_view optimizer_name(OptimizerKind kind) {
-  return kind == OptimizerKind::sgd ? "sgd" : "adam";
+  return kind == OptimizerKind::Sgd ? "sgd" : "adam";
 }
 
 OptimizerKind parse_optimizer(std::string_view name, std::string_view where) {
-  if (name == "adam") return OptimizerKind::adam;
-  if (name == "sgd") return OptimizerKind::sgd;
+  if (name == "adam") return OptimizerKind::Adam;
+  if (name == "sgd") return OptimizerKind::Sgd;
   throw ConfigError(std::string(where) + " = \"" + std::string(name) +
                     "\": expected \"adam\" or \"sgd\"");
 }
@@ -91,7 +91,7 @@ void TrainerConfig::validate() const {
   if (init.empty() && preset != "paper" && preset != "quick") {
     check::fail(kWhere, "preset", "\"" + preset + "\"", "\"paper\" or \"quick\"");
   }
-  if (optimizer != OptimizerKind::adam && optimizer != OptimizerKind::sgd) {
+  if (optimizer != OptimizerKind::Adam && optimizer != OptimizerKind::Sgd) {
     check::fail(kWhere, "optimizer", static_cast<int>(optimizer), "adam or sgd");
   }
   if (!(std::isfinite(learning_rate) && learning_rate > 0 && learning_rate <= 1e30)) {

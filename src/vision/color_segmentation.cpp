@@ -37,7 +37,7 @@ Segmentation segment_color(const cv::Mat& image, const ColorSegmentationConfig& 
   }
   cv::Mat hsv;
   cv::cvtColor(image, hsv,
-               config.format == PixelFormat::BGR ? cv::COLOR_BGR2HSV : cv::COLOR_RGB2HSV);
+               config.channel_order == ChannelOrder::Bgr ? cv::COLOR_BGR2HSV : cv::COLOR_RGB2HSV);
   const HsvRange& r = config.range;
   cv::Mat in_range;
   if (r.hue_min <= r.hue_max) {

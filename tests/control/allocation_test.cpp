@@ -186,7 +186,7 @@ TEST(Allocation, TickAllocatesNothingAfterTheFirstCall) {
 
 nn::Model tiny_model() {
   const nn::Architecture tiny{.input_size = 64,
-                              .pixel_format = nn::PixelFormat::gray,
+                              .pixel_format = nn::PixelFormat::Gray,
                               .width_multiplier = 0.05,
                               .head_hidden = {16},
                               .dropout = 0.0};

@@ -20,7 +20,7 @@ namespace {
 namespace fs = std::filesystem;
 
 const nn::Architecture kTiny{.input_size = 64,
-                             .pixel_format = nn::PixelFormat::gray,
+                             .pixel_format = nn::PixelFormat::Gray,
                              .width_multiplier = 0.0625,  // 4/64: shape inference recovers it
                              .head_hidden = {16},
                              .dropout = 0.0};

@@ -49,14 +49,14 @@ void expect_within_limits(const EpisodeResult& r, const control::ControllerConfi
 }
 
 TEST(ClosedLoop, ExpertReachesTheGraspThroughThePublicApi) {
-  const EvalConfig c = small(ControllerKind::expert, 3);
+  const EvalConfig c = small(ControllerKind::Expert, 3);
   const Evaluation e = evaluate(c);
   ASSERT_EQ(e.episodes.size(), 3u);
   for (const EpisodeResult& r : e.episodes) {
     SCOPED_TRACE(::testing::Message() << "episode " << r.index << ": " << to_string(r.outcome)
                                       << ", error " << r.final_error * 1e3 << " mm");
     EXPECT_TRUE(r.success);
-    EXPECT_EQ(r.outcome, Outcome::grasped);
+    EXPECT_EQ(r.outcome, Outcome::Grasped);
     EXPECT_LT(r.final_error, 0.003);  // issue 7: median <= 3 mm
     EXPECT_LE(r.final_error, c.success.position_tolerance(r.ball_radius));
     EXPECT_TRUE(std::isfinite(r.time_to_converge_s));
@@ -74,23 +74,23 @@ TEST(ClosedLoop, ExpertReachesTheGraspThroughThePublicApi) {
 }
 
 TEST(SuccessRule, AConvergedGraspOutsideTheToleranceFails) {
-  EvalConfig c = small(ControllerKind::expert, 1);
+  EvalConfig c = small(ControllerKind::Expert, 1);
   c.success.position_tolerance_fraction = 0.001;  // 0.03-0.05 mm: tighter than the stop rule
   const EpisodeResult r = evaluate(c).episodes.front();
   EXPECT_FALSE(r.success);
-  EXPECT_EQ(r.outcome, Outcome::converged_off_target);
+  EXPECT_EQ(r.outcome, Outcome::ConvergedOffTarget);
   EXPECT_TRUE(std::isfinite(r.time_to_converge_s));
 }
 
 TEST(SuccessRule, FingersInASteepTableFailTheGrasp) {
   // Same approach and error as on a flat table; only the slope under the ball changes.
-  EvalConfig c = small(ControllerKind::expert, 6);
+  EvalConfig c = small(ControllerKind::Expert, 6);
   c.tilt_deg = 60.0;
   const Evaluation e = evaluate(c);
   int collisions = 0;
   for (const EpisodeResult& r : e.episodes) {
     EXPECT_TRUE(std::isfinite(r.tilt_azimuth_deg));
-    if (r.outcome == Outcome::table_collision) {
+    if (r.outcome == Outcome::TableCollision) {
       ++collisions;
       EXPECT_FALSE(r.success);
       EXPECT_LT(r.table_clearance, 0.0);
@@ -104,30 +104,30 @@ TEST(SuccessRule, FingersInASteepTableFailTheGrasp) {
 TEST(SuccessRule, FingersTurnedAlongTheLevelLineClearTheSameSlope) {
   // The same episodes as above with the hand turned at the start so the fingers close along the
   // slope's level line: every grasp clears the table.
-  EvalConfig c = small(ControllerKind::expert, 6);
+  EvalConfig c = small(ControllerKind::Expert, 6);
   c.tilt_deg = 60.0;
   c.align_fingers = true;
   const Evaluation e = evaluate(c);
   for (const EpisodeResult& r : e.episodes) {
-    EXPECT_NE(r.outcome, Outcome::table_collision);
+    EXPECT_NE(r.outcome, Outcome::TableCollision);
     EXPECT_GE(r.table_clearance, 0.0);
   }
   EXPECT_EQ(e.aggregate.successes, e.aggregate.episodes);
 }
 
 TEST(ClosedLoop, SequentialKeepsTheGripperOpenUntilItConverges) {
-  const Evaluation e = evaluate(small(ControllerKind::sequential, 1));
+  const Evaluation e = evaluate(small(ControllerKind::Sequential, 1));
   const EpisodeResult& r = e.episodes.front();
   EXPECT_TRUE(r.success) << to_string(r.outcome);
   EXPECT_EQ(r.synergy_max_far, 0.0) << "no closing before arrival";
   EXPECT_NEAR(r.ew, 1.0, 1e-6) << "fully open when it converged";
   // Closing only after stopping takes longer than the expert's synergy.
-  const Evaluation expert = evaluate(small(ControllerKind::expert, 1));
+  const Evaluation expert = evaluate(small(ControllerKind::Expert, 1));
   EXPECT_GT(r.time_to_grasp_s, expert.episodes.front().time_to_grasp_s);
 }
 
 TEST(ClosedLoop, IbvsConvergesWithKnownIntrinsicsAndBallSize) {
-  const Evaluation e = evaluate(small(ControllerKind::ibvs, 2));
+  const Evaluation e = evaluate(small(ControllerKind::Ibvs, 2));
   for (const EpisodeResult& r : e.episodes) {
     EXPECT_TRUE(r.success) << to_string(r.outcome) << ", error " << r.final_error * 1e3 << " mm";
     EXPECT_EQ(r.synergy_max_far, 0.0);
@@ -135,12 +135,12 @@ TEST(ClosedLoop, IbvsConvergesWithKnownIntrinsicsAndBallSize) {
 }
 
 TEST(ClosedLoop, PrecisionProtocolRunsTheExpertToStandstill) {
-  EvalConfig c = small(ControllerKind::expert, 1);
+  EvalConfig c = small(ControllerKind::Expert, 1);
   c.precision = true;
   c.max_time_s = 10.0;
   const EpisodeResult r = evaluate(c).episodes.front();
   EXPECT_TRUE(r.standstill);
-  EXPECT_EQ(r.outcome, Outcome::standstill);
+  EXPECT_EQ(r.outcome, Outcome::Standstill);
   EXPECT_TRUE(std::isnan(r.time_to_converge_s)) << "stop threshold 0: never latches";
   EXPECT_LT(r.gamma, 0.002);
   EXPECT_LT(r.final_error, 0.001);
@@ -149,8 +149,8 @@ TEST(ClosedLoop, PrecisionProtocolRunsTheExpertToStandstill) {
 }
 
 TEST(ClosedLoop, ExpertGraspsABallMovingAtThreeCentimetresPerSecond) {
-  EvalConfig c = small(ControllerKind::expert, 2);  // episode 0 a line, 1 a circle
-  c.scenario = Scenario::dynamic;
+  EvalConfig c = small(ControllerKind::Expert, 2);  // episode 0 a line, 1 a circle
+  c.scenario = Scenario::Dynamic;
   c.target_speed = 0.03;
   c.max_time_s = 10.0;
   const Evaluation e = evaluate(c);
@@ -160,8 +160,8 @@ TEST(ClosedLoop, ExpertGraspsABallMovingAtThreeCentimetresPerSecond) {
 }
 
 TEST(ClosedLoop, SideScenarioLooksHorizontallyAtABallInTheAir) {
-  EvalConfig c = small(ControllerKind::expert, 1);
-  c.scenario = Scenario::side;
+  EvalConfig c = small(ControllerKind::Expert, 1);
+  c.scenario = Scenario::Side;
   EpisodeRunner runner(c, sim::panda::load());
   const EpisodeResult r = runner.run(0, {.keep_trace = true});
   EXPECT_TRUE(r.success) << to_string(r.outcome);
@@ -180,11 +180,11 @@ TEST(ClosedLoop, PolicyWithATinyRandomModelRunsThroughControllerLoad) {
   m.label_normalization = nn::LabelNormalization{{-0.5, -0.5, -0.5, 0.0}, {0.5, 0.5, 0.5, 1.0}};
   const fs::path model = scratch() / "random_quick.safetensors";
   nn::save_model(m, model);
-  EvalConfig c = small(ControllerKind::policy, 1);
+  EvalConfig c = small(ControllerKind::Policy, 1);
   c.model = model;
   c.max_time_s = 1.0;
   const EpisodeResult r = evaluate(c).episodes.front();
-  EXPECT_NE(r.outcome, Outcome::start_failed);
+  EXPECT_NE(r.outcome, Outcome::StartFailed);
   EXPECT_TRUE(std::isfinite(r.gamma));
   EXPECT_TRUE(std::isfinite(r.ew));
   expect_within_limits(r, c.limits);
@@ -192,7 +192,7 @@ TEST(ClosedLoop, PolicyWithATinyRandomModelRunsThroughControllerLoad) {
 }
 
 TEST(Evaluation, SameSeedGivesTheSameJsonWhateverTheThreadCount) {
-  EvalConfig c = small(ControllerKind::expert, 3);
+  EvalConfig c = small(ControllerKind::Expert, 3);
   c.max_time_s = 4.0;
   const std::string one = to_json(evaluate(c));
   c.threads = 2;
@@ -203,7 +203,7 @@ TEST(Evaluation, SameSeedGivesTheSameJsonWhateverTheThreadCount) {
 }
 
 TEST(EpisodeRunner, StartsComeFromTheGeneratorsSamplerOnAHeldOutStream) {
-  const EvalConfig c = small(ControllerKind::expert, 1);
+  const EvalConfig c = small(ControllerKind::Expert, 1);
   EXPECT_NE(start_stream_seed(c.seed), c.seed);
   expert::DemoGenerator sampler(sampling_config(c, 64));
   const expert::DemoStart held_out = sampler.sample_start(start_stream_seed(c.seed), 0);
@@ -229,19 +229,19 @@ TEST(EvalConfig, RejectsBadOptionsNamingTheField) {
   rejects([](EvalConfig& c) { c.episodes = 0; }, "episodes");
   rejects([](EvalConfig& c) { c.fov_deg = 180; }, "fov_deg");
   rejects([](EvalConfig& c) { c.tilt_deg = 85; }, "tilt_deg");
-  rejects([](EvalConfig& c) { c.scenario = Scenario::side; c.tilt_deg = 30; }, "tilt_deg");
+  rejects([](EvalConfig& c) { c.scenario = Scenario::Side; c.tilt_deg = 30; }, "tilt_deg");
   rejects([](EvalConfig& c) { c.target_speed = -0.01; }, "target_speed");
   rejects([](EvalConfig& c) { c.ball_radius_max = 0.01; }, "ball_radius_max");
-  rejects([](EvalConfig& c) { c.controller = ControllerKind::policy; }, "model");
+  rejects([](EvalConfig& c) { c.controller = ControllerKind::Policy; }, "model");
   rejects([](EvalConfig& c) { c.max_time_s = NAN; }, "max_time_s");
   rejects([](EvalConfig& c) { c.limits.max_speed = 0; }, "max_speed");
   EXPECT_THROW(parse_scenario("upside-down", "--scenario"), ConfigError);
   EXPECT_THROW(parse_controller("pid", "--controller"), ConfigError);
-  EXPECT_EQ(parse_scenario("static", "--scenario"), Scenario::static_table);
+  EXPECT_EQ(parse_scenario("static", "--scenario"), Scenario::StaticTable);
 }
 
 TEST(Figures, WritesReadablePngsAndCsvs) {
-  EvalConfig c = small(ControllerKind::expert, 2);
+  EvalConfig c = small(ControllerKind::Expert, 2);
   c.max_time_s = 4.0;
   EvaluateOptions options;
   options.keep_traces = true;
@@ -263,7 +263,7 @@ TEST(Figures, WritesReadablePngsAndCsvs) {
 }
 
 TEST(Video, WritesAnMp4OfOneEpisode) {
-  EvalConfig c = small(ControllerKind::expert, 1);
+  EvalConfig c = small(ControllerKind::Expert, 1);
   c.max_time_s = 0.6;  // 15 frames
   const fs::path path = scratch() / "episode.mp4";
   const EpisodeResult r = write_episode_video(c, 0, path);

@@ -127,7 +127,7 @@ TEST_F(DatasetGeneration, PaperLiteralLabelsViolateTheInvariant) {
   // The fixed-duration spline of the paper gives the same pose different labels depending on
   // where the demonstration started: the same measurement fails by far.
   GeneratorConfig c = test::vertical_config();
-  c.mode = ExpertMode::paper_literal;
+  c.mode = ExpertMode::PaperLiteral;
   const auto path = scratch_path("literal.h5");
   generate_dataset(path, c, options(1200, 2, 21));
   const Invariant inv = measure_invariant(path, c, 0.001);

@@ -361,7 +361,7 @@ TEST(DemoGenerator, RecoveryStartsLieNearTheGoalSomePastItAndTheirLabelsPointBac
 
 TEST(DemoGenerator, PaperLiteralDemonstrationsLastTheirFixedDuration) {
   GeneratorConfig c = small_config();
-  c.mode = ExpertMode::paper_literal;
+  c.mode = ExpertMode::PaperLiteral;
   c.paper_literal_duration = 1.6;
   DemoGenerator g(c, panda());
   const DemoResult r = g.generate(2, 1);

@@ -27,7 +27,7 @@ TEST(GeneratorConfig, DefaultsAreValidAndCoverTheFieldsSpeed) {
   const GeneratorConfig c;
   EXPECT_NO_THROW(c.validate());
   EXPECT_GE(c.velocity_limit, c.field.max_speed);
-  EXPECT_EQ(c.mode, ExpertMode::consistent);
+  EXPECT_EQ(c.mode, ExpertMode::Consistent);
   EXPECT_EQ(c.ball.radius_min, 0.025);
   EXPECT_EQ(c.ball.radius_max, 0.045);
   const auto lo = c.action_min(), hi = c.action_max();
@@ -75,10 +75,10 @@ TEST(GeneratorConfig, NamesTheNestedStructInMessages) {
 }
 
 TEST(GeneratorConfig, ModesHaveStableNames) {
-  EXPECT_EQ(expert_mode_name(ExpertMode::consistent), "consistent");
-  EXPECT_EQ(expert_mode_name(ExpertMode::paper_literal), "paper-literal");
-  EXPECT_EQ(parse_expert_mode("paper-literal", "--mode"), ExpertMode::paper_literal);
-  EXPECT_EQ(parse_expert_mode("consistent", "--mode"), ExpertMode::consistent);
+  EXPECT_EQ(expert_mode_name(ExpertMode::Consistent), "consistent");
+  EXPECT_EQ(expert_mode_name(ExpertMode::PaperLiteral), "paper-literal");
+  EXPECT_EQ(parse_expert_mode("paper-literal", "--mode"), ExpertMode::PaperLiteral);
+  EXPECT_EQ(parse_expert_mode("consistent", "--mode"), ExpertMode::Consistent);
   EXPECT_THROW(parse_expert_mode("literal", "--mode"), ConfigError);
 }
 
@@ -86,7 +86,7 @@ TEST(GeneratorConfig, JsonHoldsTheWholeConfigAndTheSeedDeterministically) {
   GeneratorConfig c;
   c.world.camera.fov_deg = 60;
   c.rings.radii = {0.05, 0.12};
-  c.mode = ExpertMode::paper_literal;
+  c.mode = ExpertMode::PaperLiteral;
   const std::string text = to_json(c, 1234);
   EXPECT_EQ(text, to_json(c, 1234));
   const nlohmann::json j = nlohmann::json::parse(text);

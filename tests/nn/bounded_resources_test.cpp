@@ -110,7 +110,7 @@ TEST_F(BoundedModelFiles, MetadataClaimingAHugeNetworkIsRefusedBeforeItsWeightsA
   // A valid small model whose metadata is edited to claim width x4 and a 16-layer head of 65536
   // units: about 7e10 parameters (280 GB as float32) from a file of a few hundred kilobytes.
   const Architecture small{.input_size = 64,
-                           .pixel_format = PixelFormat::gray,
+                           .pixel_format = PixelFormat::Gray,
                            .width_multiplier = 0.125,
                            .head_hidden = {16, 8}};
   const Model model = Model::random(small, 3);

@@ -96,8 +96,8 @@ Architecture small(PixelFormat format) {
 }
 
 TEST(InferenceSession, TickAllocatesNothingAfterConstruction) {
-  for (const auto precision : {HeadPrecision::f32, HeadPrecision::bf16}) {
-    const Model model = Model::random(small(PixelFormat::rgb), 1);
+  for (const auto precision : {HeadPrecision::F32, HeadPrecision::Bf16}) {
+    const Model model = Model::random(small(PixelFormat::Rgb), 1);
     const auto a = reference::random_image(72, 3, 2), b = reference::random_image(72, 3, 3);
     const ImageView current{a.data(), 72, 72, 3}, target{b.data(), 72, 72, 3};
     InferenceSession session(model, {.threads = 2, .head_precision = precision});
@@ -120,11 +120,11 @@ TEST(InferenceSession, TickAllocatesNothingAfterConstruction) {
 }
 
 TEST(InferenceSession, Bf16HeadStaysCloseToFloat32) {
-  const Model model = Model::random(small(PixelFormat::gray), 4);
+  const Model model = Model::random(small(PixelFormat::Gray), 4);
   const auto a = reference::random_image(72, 1, 5), b = reference::random_image(72, 1, 6);
   const ImageView current{a.data(), 72, 72, 1}, target{b.data(), 72, 72, 1};
   InferenceSession f32(model, {.threads = 1});
-  InferenceSession bf16(model, {.threads = 1, .head_precision = HeadPrecision::bf16});
+  InferenceSession bf16(model, {.threads = 1, .head_precision = HeadPrecision::Bf16});
   f32.set_target(target);
   bf16.set_target(target);
   const RawOutput x = f32.predict(current), y = bf16.predict(current);
@@ -137,7 +137,7 @@ TEST(InferenceSession, Bf16HeadStaysCloseToFloat32) {
 }
 
 TEST(InferenceSession, RefusesImagesOfTheWrongSizeOrFormat) {
-  const Model model = Model::random(small(PixelFormat::gray), 7);
+  const Model model = Model::random(small(PixelFormat::Gray), 7);
   InferenceSession session(model, {.threads = 1});
   const auto rgb = reference::random_image(72, 3, 8), big = reference::random_image(80, 1, 9);
   try {
@@ -153,7 +153,7 @@ TEST(InferenceSession, RefusesImagesOfTheWrongSizeOrFormat) {
 }
 
 TEST(InferenceSession, ModelWithoutInputSizeNeedsOne) {
-  Model model = Model::random(small(PixelFormat::gray), 10);
+  Model model = Model::random(small(PixelFormat::Gray), 10);
   model.architecture.input_size = 0;
   EXPECT_THROW(InferenceSession(model, {.threads = 1}), ConfigError);
   InferenceSession session(model, {.threads = 1, .input_size = 64});
@@ -161,7 +161,7 @@ TEST(InferenceSession, ModelWithoutInputSizeNeedsOne) {
 }
 
 TEST(InferenceSession, RowStrideIsHonoured) {
-  const Model model = Model::random(small(PixelFormat::rgb), 11);
+  const Model model = Model::random(small(PixelFormat::Rgb), 11);
   const auto a = reference::random_image(72, 3, 12), b = reference::random_image(72, 3, 13);
   // The same current image with 5 bytes of padding per row.
   std::vector<std::uint8_t> padded(72 * (72 * 3 + 5), 77);
@@ -173,7 +173,7 @@ TEST(InferenceSession, RowStrideIsHonoured) {
 }
 
 TEST(TrainingSession, SteadyStateStepAllocatesNothing) {
-  const Architecture arch = small(PixelFormat::gray);
+  const Architecture arch = small(PixelFormat::Gray);
   const Model model = Model::random(arch, 14);
   std::vector<std::vector<std::uint8_t>> data;
   std::vector<ImageView> current;

@@ -18,7 +18,7 @@ namespace fs = std::filesystem;
 
 Architecture small() {
   return Architecture{.input_size = 64,
-                      .pixel_format = PixelFormat::rgb,
+                      .pixel_format = PixelFormat::Rgb,
                       .width_multiplier = 0.125,
                       .head_hidden = {16, 8},
                       .dropout = 0.25};
@@ -65,7 +65,7 @@ TEST(Architecture, PresetsValidateAndPaperHasTheIssuesShape) {
   const Architecture paper = Architecture::paper();
   paper.validate();
   EXPECT_EQ(paper.input_size, 224);
-  EXPECT_EQ(paper.pixel_format, PixelFormat::rgb);
+  EXPECT_EQ(paper.pixel_format, PixelFormat::Rgb);
   EXPECT_EQ(paper.branch_channels(), (std::array<int, 5>{64, 192, 384, 256, 256}));
   EXPECT_EQ(paper.head_layers(), 6);
   EXPECT_EQ(paper.head_in(0), 18432);
@@ -168,11 +168,11 @@ TEST_F(ModelFile, TensorNamesAreTorchvisionsAndTheHeads) {
 
 TEST_F(ModelFile, FileWithoutMetadataGetsItsArchitectureFromTheShapes) {
   Architecture gray = small();
-  gray.pixel_format = PixelFormat::gray;
+  gray.pixel_format = PixelFormat::Gray;
   const Model model = Model::random(gray, 4);
   write_raw(path("torch.safetensors"), model, {{"format", "pt"}});
   const Model back = load_model(path("torch.safetensors"), {.input_size = 80});
-  EXPECT_EQ(back.architecture.pixel_format, PixelFormat::gray);
+  EXPECT_EQ(back.architecture.pixel_format, PixelFormat::Gray);
   EXPECT_EQ(back.architecture.width_multiplier, 0.125);
   EXPECT_EQ(back.architecture.head_hidden, (std::vector<int>{16, 8}));
   EXPECT_EQ(back.architecture.input_size, 80);
@@ -187,7 +187,7 @@ TEST_F(ModelFile, FileWithoutMetadataGetsItsArchitectureFromTheShapes) {
 TEST_F(ModelFile, RefusesAWrongShapeNamingFileTensorAndShapes) {
   const Model model = Model::random(small(), 5);
   Architecture gray = small();
-  gray.pixel_format = PixelFormat::gray;
+  gray.pixel_format = PixelFormat::Gray;
   const Model gray_model = Model::random(gray, 5);
   // RGB metadata over gray weights.
   auto meta = model_metadata(model);

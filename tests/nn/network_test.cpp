@@ -178,13 +178,13 @@ TEST_P(Network, GradientsMatchFiniteDifferencesWithPerSampleTargets) {
 }
 
 INSTANTIATE_TEST_SUITE_P(GrayAndRgb, Network,
-                         ::testing::Values(PixelFormat::gray, PixelFormat::rgb),
+                         ::testing::Values(PixelFormat::Gray, PixelFormat::Rgb),
                          [](const auto& info) {
                            return std::string(pixel_format_name(info.param));
                          });
 
 TEST(TrainingSession, SharedTargetGivesTheGradientOfTheRepeatedTarget) {
-  const Model model = Model::random(tiny(PixelFormat::rgb), 5);
+  const Model model = Model::random(tiny(PixelFormat::Rgb), 5);
   Images current(5, model.architecture, 700), one(1, model.architecture, 800);
   // The same image at five different addresses is the per-sample path.
   std::vector<std::vector<std::uint8_t>> copies(5, one.data[0]);
@@ -202,7 +202,7 @@ TEST(TrainingSession, SharedTargetGivesTheGradientOfTheRepeatedTarget) {
 }
 
 TEST(TrainingSession, StepIsBitIdenticalForAnyThreadCount) {
-  Architecture a = tiny(PixelFormat::gray);
+  Architecture a = tiny(PixelFormat::Gray);
   a.dropout = 0.3;
   const Model model = Model::random(a, 6);
   Images current(19, a, 900), target(1, a, 1000);
@@ -226,7 +226,7 @@ TEST(TrainingSession, StepIsBitIdenticalForAnyThreadCount) {
 }
 
 TEST(TrainingSession, DropoutIsSeededAndOffInEvaluation) {
-  Architecture a = tiny(PixelFormat::gray);
+  Architecture a = tiny(PixelFormat::Gray);
   a.dropout = 0.5;
   const Model model = Model::random(a, 7);
   Images current(4, a, 1100), target(1, a, 1200);
@@ -249,7 +249,7 @@ TEST(TrainingSession, DropoutIsSeededAndOffInEvaluation) {
 }
 
 TEST(TrainingSession, GradientsAccumulateAcrossCalls) {
-  const Model model = Model::random(tiny(PixelFormat::gray), 8);
+  const Model model = Model::random(tiny(PixelFormat::Gray), 8);
   Images current(3, model.architecture, 1300), target(1, model.architecture, 1400);
   const auto labels = random_labels(3, 12);
   TrainingSession training(model.architecture, {}, {.threads = 2});
@@ -262,10 +262,10 @@ TEST(TrainingSession, GradientsAccumulateAcrossCalls) {
 }
 
 TEST(TrainingSession, RefusesInconsistentBatches) {
-  const Architecture a = tiny(PixelFormat::gray);
+  const Architecture a = tiny(PixelFormat::Gray);
   const Model model = Model::random(a, 9);
   Images current(2, a, 1500), target(1, a, 1600);
-  Images rgb(1, tiny(PixelFormat::rgb), 1700);
+  Images rgb(1, tiny(PixelFormat::Rgb), 1700);
   const auto labels = random_labels(2, 13);
   TrainingSession training(a, {}, {.threads = 1});
   Gradients g(a);
@@ -281,7 +281,7 @@ TEST(TrainingSession, RefusesInconsistentBatches) {
     EXPECT_NE(std::string(e.what()).find("expected 64x64 with 1 channel"), std::string::npos)
         << e.what();
   }
-  Gradients wrong(tiny(PixelFormat::rgb));
+  Gradients wrong(tiny(PixelFormat::Rgb));
   EXPECT_THROW(
       training.forward_backward(model.weights, {current.views, target.views, labels}, wrong),
       ConfigError);

@@ -16,7 +16,7 @@ namespace {
 
 Architecture tiny() {
   return Architecture{.input_size = 64,
-                      .pixel_format = PixelFormat::gray,
+                      .pixel_format = PixelFormat::Gray,
                       .width_multiplier = 0.0625,
                       .head_hidden = {8},
                       .dropout = 0.0};

@@ -326,7 +326,7 @@ TEST(SafetensorsReader, AcceptsWhatTheReferenceAccepts) {
   EXPECT_EQ(header.tensors[1].name, "y");  // ties at [8, 8] ordered by name
   EXPECT_EQ(header.tensors[2].name, "z");
   EXPECT_EQ(header.tensors[3].name, "ñ");
-  EXPECT_EQ(header.tensors[3].dtype, st::DType::F8_E4M3);
+  EXPECT_EQ(header.tensors[3].dtype, st::DType::F8E4M3);
   EXPECT_EQ(header.metadata.at("format"), "pt");
   EXPECT_EQ(header.metadata.at(""), "");
   EXPECT_EQ(header.find("z"), &header.tensors[2]);
@@ -346,7 +346,7 @@ TEST(SafetensorsReader, ThrowsFormatErrorForEveryTruncationOfAValidFile) {
   const std::vector<float> w = {1, 2, 3, 4, 5, 6};
   const std::vector<st::TensorToWrite> tensors = {
       {.name = "w", .shape = {2, 3}, .data = w},
-      {.name = "b", .shape = {3}, .data = std::span(w).first(3), .dtype = st::DType::BF16}};
+      {.name = "b", .shape = {3}, .data = std::span(w).first(3), .dtype = st::DType::Bf16}};
   const std::string file = st::serialize(tensors, {{"k", "v"}});
   ASSERT_NO_THROW(parse_string(file));
   const fs::path dir = scratch_dir("truncated");
@@ -504,10 +504,10 @@ TEST(SafetensorsRoundTrip, WritesBf16RoundedAndReadsItBack) {
   values[0] = 1.0f + 0x1p-8f;
   values[1] = 1.0f + 3 * 0x1p-8f;
   const std::vector<st::TensorToWrite> tensors = {
-      {.name = "w", .shape = {10, 100}, .data = values, .dtype = st::DType::BF16}};
+      {.name = "w", .shape = {10, 100}, .data = values, .dtype = st::DType::Bf16}};
   const std::string file = st::serialize(tensors, {});
   const st::Header header = parse_string(file);
-  ASSERT_EQ(header.tensors.at(0).dtype, st::DType::BF16);
+  ASSERT_EQ(header.tensors.at(0).dtype, st::DType::Bf16);
   EXPECT_EQ(header.tensors.at(0).end, 2000u);
 
   const fs::path path = scratch_dir("bf16") / "w.safetensors";
@@ -802,7 +802,7 @@ TEST(SafetensorsInterop, AnIndependentPythonReaderReadsOurFiles) {
   bias[1] = -0.0f;
   const std::vector<st::TensorToWrite> tensors = {
       {.name = "features.0.weight", .shape = {2, 3, 5, 5}, .data = conv},
-      {.name = "head.5.bias", .shape = {7}, .data = bias, .dtype = st::DType::BF16},
+      {.name = "head.5.bias", .shape = {7}, .data = bias, .dtype = st::DType::Bf16},
       {.name = "ünï", .shape = {}, .data = std::span(bias).subspan(2, 1)}};
   const std::map<std::string, std::string> metadata = {{"arch", "{\"a\": [1, 2]}"},
                                                        {"pixel format", "rgb8 ✓"}};
@@ -838,7 +838,7 @@ TEST(SafetensorsInterop, AnIndependentPythonReaderReadsOurFiles) {
     ASSERT_EQ(values.size(), written.data.size());
     for (std::size_t i = 0; i < values.size(); ++i) {
       const std::uint32_t expected =
-          written.dtype == st::DType::BF16
+          written.dtype == st::DType::Bf16
               ? static_cast<std::uint32_t>(st::f32_to_bf16(written.data[i])) << 16
               : bits_of(written.data[i]);
       expect_same_float(values[i], expected, std::to_string(i));

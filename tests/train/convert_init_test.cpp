@@ -46,7 +46,7 @@ TEST(ConvertedAlexNet, GrayConversionSumsRgbFiltersAndTrains) {
   }
   ASSERT_EQ(std::system(("/usr/bin/python3 " + script.string() + " > /dev/null").c_str()), 0);
   const nn::Model m_rgb = nn::load_model(rgb), m_gray = nn::load_model(gray);
-  EXPECT_EQ(m_gray.architecture.pixel_format, nn::PixelFormat::gray);
+  EXPECT_EQ(m_gray.architecture.pixel_format, nn::PixelFormat::Gray);
   EXPECT_EQ(m_gray.architecture.width_multiplier, 1.0);
   EXPECT_EQ(m_gray.architecture.head_hidden, std::vector<int>{16});
   // conv 1 of the gray model is the sum of the RGB filters (the response to R = G = B).

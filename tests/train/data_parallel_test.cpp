@@ -51,7 +51,7 @@ TEST(DataParallel, TwoRanksInOneProcessMatchOneRank) {
   testing::write_tiny_dataset(dir / "tiny.h5");
   testing::write_tiny_model(dir / "init.safetensors");
   TrainerConfig c = testing::tiny_config(dir / "tiny.h5", dir / "init.safetensors", dir / "one");
-  c.optimizer = OptimizerKind::sgd;
+  c.optimizer = OptimizerKind::Sgd;
   c.learning_rate = 0.05;
   c.batch_size = 7;  // odd: the halves differ in size, and the epoch's last batch is short
   TrainerHooks quiet;

@@ -77,8 +77,8 @@ inline void write_tiny_dataset(const std::filesystem::path& path, const TinyData
 }
 
 // A network of a few tens of thousands of weights: width x0.125, one hidden layer of 16.
-inline nn::Architecture tiny_architecture(int side = 64, nn::PixelFormat format =
-                                                               nn::PixelFormat::gray) {
+inline nn::Architecture tiny_architecture(int side = 64,
+                                          nn::PixelFormat format = nn::PixelFormat::Gray) {
   return nn::Architecture{.input_size = side,
                           .pixel_format = format,
                           .width_multiplier = 0.125,

@@ -37,7 +37,7 @@ TEST(TrainerConfig, PresetsValidate) {
   paper.run_dir = "RUN";
   EXPECT_NO_THROW(paper.validate());
   // The paper's recipe (§4.4): Adam, 1e-4, halved, batch 256.
-  EXPECT_EQ(paper.optimizer, OptimizerKind::adam);
+  EXPECT_EQ(paper.optimizer, OptimizerKind::Adam);
   EXPECT_DOUBLE_EQ(paper.learning_rate, 1e-4);
   EXPECT_DOUBLE_EQ(paper.lr_gamma, 0.5);
   EXPECT_EQ(paper.batch_size, 256);
@@ -75,7 +75,7 @@ TEST(TrainerConfig, StepsReplaceEpochs) {
 TEST(TrainerConfig, JsonRoundTrips) {
   TrainerConfig c = valid();
   c.init = "weights/alexnet.safetensors";
-  c.optimizer = OptimizerKind::sgd;
+  c.optimizer = OptimizerKind::Sgd;
   c.learning_rate = 0.1 + 1e-17;
   c.seed = 0xfedcba9876543210ULL;
   c.shuffle = false;

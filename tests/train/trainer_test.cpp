@@ -289,7 +289,7 @@ TEST_F(TrainerTest, RefusesARunFolderOfAnotherRunOrWithoutResume) {
 
 TEST_F(TrainerTest, NonFiniteLossStopsTheRunAndKeepsTheLastGoodCheckpoint) {
   TrainerConfig c = tiny_config(dataset_, init_, dir_ / "run");
-  c.optimizer = OptimizerKind::sgd;
+  c.optimizer = OptimizerKind::Sgd;
   c.learning_rate = 1e30;  // the first step throws the weights far out; the next overflows
   c.checkpoint_every_steps = 1;
   std::string checkpoint_before;
@@ -322,7 +322,7 @@ TEST_F(TrainerTest, NonFiniteLossStopsTheRunAndKeepsTheLastGoodCheckpoint) {
 TEST_F(TrainerTest, RefusesADatasetTheNetworkCannotTakeBeforeTraining) {
   // An RGB network on gray images.
   const fs::path rgb = dir_ / "rgb.safetensors";
-  testing::write_tiny_model(rgb, testing::tiny_architecture(64, nn::PixelFormat::rgb));
+  testing::write_tiny_model(rgb, testing::tiny_architecture(64, nn::PixelFormat::Rgb));
   TrainerConfig c = tiny_config(dataset_, rgb, dir_ / "run");
   try {
     Trainer(c, quiet());
@@ -356,7 +356,7 @@ TEST_F(TrainerTest, TheInputFollowsTheDataset) {
   c.preset = "quick";
   const Trainer quick(c, quiet());
   EXPECT_EQ(quick.model().architecture.input_size, 72);
-  EXPECT_EQ(quick.model().architecture.pixel_format, nn::PixelFormat::rgb);
+  EXPECT_EQ(quick.model().architecture.pixel_format, nn::PixelFormat::Rgb);
   EXPECT_EQ(quick.model().architecture.head_hidden, nn::Architecture::quick().head_hidden);
   c = tiny_config(dataset_, init_, dir_ / "run");
   const Trainer tiny(c, quiet());

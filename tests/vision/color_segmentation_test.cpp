@@ -41,10 +41,10 @@ TEST(ColorSegmentation, KeepsTheLargestBlobOfTheColour) {
   EXPECT_GT(s.area_px, 4500);
 }
 
-TEST(ColorSegmentation, HonoursThePixelFormat) {
+TEST(ColorSegmentation, HonoursTheChannelOrder) {
   cv::Mat rgb;
   cv::cvtColor(scene(), rgb, cv::COLOR_BGR2RGB);
-  const Segmentation s = segment_color(rgb, {.range = kOrange, .format = PixelFormat::RGB});
+  const Segmentation s = segment_color(rgb, {.range = kOrange, .channel_order = ChannelOrder::Rgb});
   ASSERT_TRUE(s.found);
   EXPECT_NEAR(s.box.x + s.box.width / 2.0, 200.5, 1.0);
 }

@@ -37,14 +37,14 @@ struct TickRecord {
 
 // How an episode ended.
 enum class Outcome : std::uint8_t {
-  grasped,             // the success rule held at convergence (success_criteria.hpp)
-  grasped_tracking,    // dynamic scenario: it held while following the ball, not converged
-  table_collision,     // the grasp held but the fingertips were in the table
-  converged_off_target,  // converged and closed with the ball outside the tolerance
-  lost_target,         // no detection for SuccessCriteria::lost_target_s
-  timeout,             // max_time_s ran out (precision mode: no standstill in time)
-  standstill,          // precision mode: the arm came to rest; success says where
-  start_failed,        // the start pose could not be reached (IK); not run
+  Grasped,             // the success rule held at convergence (success_criteria.hpp)
+  GraspedTracking,     // dynamic scenario: it held while following the ball, not converged
+  TableCollision,      // the grasp held but the fingertips were in the table
+  ConvergedOffTarget,  // converged and closed with the ball outside the tolerance
+  LostTarget,          // no detection for SuccessCriteria::lost_target_s
+  Timeout,             // max_time_s ran out (precision mode: no standstill in time)
+  Standstill,          // precision mode: the arm came to rest; success says where
+  StartFailed,         // the start pose could not be reached (IK); not run
 };
 const char* to_string(Outcome outcome);
 
@@ -61,7 +61,7 @@ struct EpisodeResult {
 
   // ---- outcome ----
   bool success = false;
-  Outcome outcome = Outcome::timeout;
+  Outcome outcome = Outcome::Timeout;
   double duration_s = 0.0;           // s simulated
   double time_to_converge_s = kNaN;  // s, first Converged status
   double time_to_grasp_s = kNaN;     // s, first tick of the held grasp (success only)

@@ -61,7 +61,7 @@ class EpisodeRunner {
  public:
   // Validates `config`, builds the sampler and the world. `model`: the policy's weights loaded
   // once (nn::load_model(config.model)), used to read the network's own output at the end of an
-  // episode for gamma and e_w; required for ControllerKind::policy, ignored otherwise (the
+  // episode for gamma and e_w; required for ControllerKind::Policy, ignored otherwise (the
   // Controller itself is made with Controller::load(config.model) per episode, as an integrator
   // makes one per object width). Throws ConfigError, FileError, FormatError.
   EpisodeRunner(const EvalConfig& config, const sim::RobotDescription& robot,

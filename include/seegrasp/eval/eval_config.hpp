@@ -3,7 +3,7 @@
 // controller (the learned policy or a baseline), the randomisation and the success rule.
 //
 //   eval::EvalConfig config;                       // defaults: static scenario, expert, 20 episodes
-//   config.controller = eval::ControllerKind::policy;
+//   config.controller = eval::ControllerKind::Policy;
 //   config.model = "runs/quick/model.safetensors";
 //   config.validate();
 //   eval::Evaluation result = eval::evaluate(config);   // evaluation.hpp
@@ -29,23 +29,23 @@ namespace seegrasp::eval {
 
 // Paper §5's experiments.
 enum class Scenario {
-  static_table,  // "static": up-down grasp of a ball resting on the table (§5.2.1)
-  side,          // "side": the camera looks horizontally at a ball held in the air (§5.2.2)
-  dynamic,       // "dynamic": the ball moves on the table on a line or circle (§5.3)
+  StaticTable,  // "static": up-down grasp of a ball resting on the table (§5.2.1)
+  Side,         // "side": the camera looks horizontally at a ball held in the air (§5.2.2)
+  Dynamic,      // "dynamic": the ball moves on the table on a line or circle (§5.3)
 };
 
 enum class ControllerKind {
-  policy,      // the trained network, control::Controller::load(model)
-  expert,      // the scripted expert's field on ground truth (expert_policy.hpp): an upper bound
-  sequential,  // the expert's arm motion with the gripper open until Converged, then closing
-  ibvs,        // classic IBVS on the disc's centre and radius (ibvs_policy.hpp), then closing
+  Policy,      // the trained network, control::Controller::load(model)
+  Expert,      // the scripted expert's field on ground truth (expert_policy.hpp): an upper bound
+  Sequential,  // the expert's arm motion with the gripper open until Converged, then closing
+  Ibvs,        // classic IBVS on the disc's centre and radius (ibvs_policy.hpp), then closing
 };
 
 // How the ball moves in the dynamic scenario.
 enum class Motion {
-  line,    // straight across the table at target_speed, direction drawn per episode
-  circle,  // a circle of circle_radius on the table at target_speed, phase drawn per episode
-  mixed,   // even episodes line, odd episodes circle
+  Line,    // straight across the table at target_speed, direction drawn per episode
+  Circle,  // a circle of circle_radius on the table at target_speed, phase drawn per episode
+  Mixed,   // even episodes line, odd episodes circle
 };
 
 // Names as on the command line: "static" | "side" | "dynamic", "policy" | "expert" | ...
@@ -58,8 +58,8 @@ ControllerKind parse_controller(std::string_view name, std::string_view where);
 Motion parse_motion(std::string_view name, std::string_view where);
 
 struct EvalConfig {
-  Scenario scenario = Scenario::static_table;
-  ControllerKind controller = ControllerKind::expert;
+  Scenario scenario = Scenario::StaticTable;
+  ControllerKind controller = ControllerKind::Expert;
   // Model file (seegrasp train's model.safetensors); required for `policy`, unused otherwise.
   std::filesystem::path model;
 
@@ -79,7 +79,7 @@ struct EvalConfig {
   // so on a random azimuth the fingers often close up and down the slope.
   bool align_fingers = false;
   double target_speed = 0.03;  // m/s, >= 0: the ball's speed in the dynamic scenario
-  Motion motion = Motion::mixed;
+  Motion motion = Motion::Mixed;
   double circle_radius = 0.05;  // m, > 0: radius of the circular motion
   double ball_radius_min = 0.025;  // m, > 0
   double ball_radius_max = 0.045;  // m, >= ball_radius_min

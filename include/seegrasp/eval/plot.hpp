@@ -22,7 +22,7 @@ struct Series {
   std::string label;        // "" = not in the legend
   std::vector<double> x, y;  // same size; non-finite points break the line
   cv::Scalar colour{0, 0, 0};  // BGR
-  enum class Style { line, points, dashed } style = Style::line;
+  enum class Style { Line, Points, Dashed } style = Style::Line;
   int thickness = 2;  // px (points: radius)
 };
 

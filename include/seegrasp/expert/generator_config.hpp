@@ -35,11 +35,11 @@ namespace seegrasp::expert {
 enum class ExpertMode {
   // The label is a function of the relative pose (expert_field.hpp): the same image always gets
   // the same label. The default.
-  consistent,
+  Consistent,
   // Eq. 2 with a fixed duration from each demonstration's start and Eq. 3 over that duration
   // (PaperLiteralExpert). Kept for comparison: it violates "same image, same label", because two
   // demonstrations pass the same pose at different speeds (tests/expert measures by how much).
-  paper_literal,
+  PaperLiteral,
 };
 
 // "consistent" | "paper-literal".
@@ -97,7 +97,7 @@ struct BallSamplingConfig {
 };
 
 struct GeneratorConfig {
-  ExpertMode mode = ExpertMode::consistent;
+  ExpertMode mode = ExpertMode::Consistent;
   ExpertFieldConfig field;             // the consistent expert (Eq. 2 / Eq. 3 as a field)
   double paper_literal_duration = 2.0;  // s, T of the paper-literal mode, > 0
 

@@ -23,12 +23,12 @@
 namespace seegrasp::nn {
 
 // Channel layout of the input image. Images are always given in RGB order (or gray).
-enum class PixelFormat { gray, rgb };
+enum class PixelFormat { Gray, Rgb };
 
 std::string_view pixel_format_name(PixelFormat format);  // "gray" | "rgb"
 // Throws ConfigError naming `where` for anything but "gray" or "rgb".
 PixelFormat parse_pixel_format(std::string_view name, std::string_view where);
-inline int channel_count(PixelFormat format) { return format == PixelFormat::gray ? 1 : 3; }
+inline int channel_count(PixelFormat format) { return format == PixelFormat::Gray ? 1 : 3; }
 
 // AlexNet's branch channels before scaling.
 inline constexpr std::array<int, 5> kAlexNetChannels = {64, 192, 384, 256, 256};
@@ -44,7 +44,7 @@ struct Architecture {
   // Side of the square input image, pixels. 0 means "not recorded" (a model file written by
   // PyTorch without metadata); a session then needs the size from elsewhere.
   int input_size = 224;
-  PixelFormat pixel_format = PixelFormat::rgb;
+  PixelFormat pixel_format = PixelFormat::Rgb;
   // Scales AlexNet's 64/192/384/256/256 branch channels: channel i = max(1, round(base_i * m)).
   double width_multiplier = 1.0;
   // Widths of the hidden fully connected layers; the output layer (4) follows them. The paper's

@@ -27,11 +27,11 @@ using RawOutput = std::array<float, 4>;
 // Storage of the head's weights inside the session. bf16 halves the memory traffic of the
 // memory-bound head (its accuracy cost is measured in docs/network.md); the branch, the cached
 // target half and all accumulation stay float32.
-enum class HeadPrecision { f32, bf16 };
+enum class HeadPrecision { F32, Bf16 };
 
 struct InferenceOptions {
   int threads = 0;  // OpenMP threads per call; 0 = omp_get_max_threads()
-  HeadPrecision head_precision = HeadPrecision::f32;
+  HeadPrecision head_precision = HeadPrecision::F32;
   // Input side when the model does not record one (Architecture::input_size == 0).
   int input_size = 0;
   // Throws ConfigError: threads in [0, 256], input_size 0 or in [63, 1024].

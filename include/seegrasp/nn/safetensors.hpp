@@ -35,21 +35,21 @@ namespace seegrasp::nn::safetensors {
 // The reference implementation's dtypes. F8_* are accepted in headers (the reference does) but
 // cannot be read as float32 here.
 enum class DType {
-  BOOL,
+  Bool,
   U8,
   I8,
   I16,
   U16,
   F16,
-  BF16,
+  Bf16,
   I32,
   U32,
   F32,
   F64,
   I64,
   U64,
-  F8_E5M2,
-  F8_E4M3
+  F8E5M2,
+  F8E4M3
 };
 
 std::string_view dtype_name(DType dtype);  // "F32", ...

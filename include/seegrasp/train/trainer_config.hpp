@@ -25,7 +25,7 @@
 
 namespace seegrasp::train {
 
-enum class OptimizerKind { adam, sgd };
+enum class OptimizerKind { Adam, Sgd };
 
 std::string_view optimizer_name(OptimizerKind kind);  // "adam" | "sgd"
 // Throws ConfigError naming `where` for anything but "adam" or "sgd".
@@ -41,7 +41,7 @@ struct TrainerConfig {
   // names, e.g. converted ImageNet AlexNet). The architecture then comes from the file, except
   // the input size, which follows the dataset; its pixel format must match the dataset's.
   std::filesystem::path init;
-  OptimizerKind optimizer = OptimizerKind::adam;
+  OptimizerKind optimizer = OptimizerKind::Adam;
   double learning_rate = 1e-4;  // initial rate (Adam: torch.optim.Adam's lr)
   int lr_step_epochs = 10;      // the rate is multiplied by lr_gamma every lr_step_epochs epochs
   double lr_gamma = 0.5;        // (0, 1]; 1 = constant rate

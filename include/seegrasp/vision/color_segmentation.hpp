@@ -10,7 +10,7 @@
 namespace seegrasp::vision {
 
 // Channel order of a colour image: OpenCV's imread gives BGR, most other libraries RGB.
-enum class PixelFormat { BGR, RGB };
+enum class ChannelOrder { Bgr, Rgb };
 
 // An HSV box in OpenCV's 8-bit HSV scale: hue 0..179 (degrees / 2), saturation and value 0..255.
 // If hue_min > hue_max the hue range wraps around 180 (red: hue_min = 170, hue_max = 10).
@@ -22,7 +22,7 @@ struct HsvRange {
 
 struct ColorSegmentationConfig {
   HsvRange range{};
-  PixelFormat format = PixelFormat::BGR;
+  ChannelOrder channel_order = ChannelOrder::Bgr;
   int open_kernel_px = 3;  // elliptic opening kernel diameter (px) to drop speckle; 0 = none
   int min_area_px = 20;    // blobs with fewer pixels count as no object, >= 1
   // Throws ConfigError naming the field (hue in [0, 179], S/V in [0, 255], min <= max for S/V,

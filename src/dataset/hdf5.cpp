@@ -76,7 +76,7 @@ void throw_hdf5(Fault fault, std::string_view file, std::string_view object,
   message += std::string(": ") + std::string(what);
   const std::string why = take_hdf5_errors();
   if (!why.empty()) message += " (HDF5: " + why + ")";
-  if (fault == Fault::kFile) throw FileError(message);
+  if (fault == Fault::File) throw FileError(message);
   throw FormatError(message);
 }
 
@@ -134,10 +134,10 @@ std::vector<hsize_t> dataspace_dims(hid_t space, const Where& where) {
   if (cls != H5S_SIMPLE) {
     throw_format(where, "expected an array, found an empty (null) dataspace");
   }
-  const int rank = check_rc(H5Sget_simple_extent_ndims(space), Fault::kFormat, where,
+  const int rank = check_rc(H5Sget_simple_extent_ndims(space), Fault::Format, where,
                             "cannot read the dataspace");
   std::vector<hsize_t> dims(static_cast<std::size_t>(rank));
-  check_rc(H5Sget_simple_extent_dims(space, dims.data(), nullptr), Fault::kFormat, where,
+  check_rc(H5Sget_simple_extent_dims(space, dims.data(), nullptr), Fault::Format, where,
            "cannot read the dataspace");
   return dims;
 }

@@ -50,7 +50,7 @@ class Hid {
 
 // Which exception an HDF5 failure becomes: FileError (I/O: create, write, flush) or FormatError
 // (the file's contents cannot be read as expected).
-enum class Fault { kFile, kFormat };
+enum class Fault { File, Format };
 
 // Takes HDF5's error stack as text (the most specific messages, innermost last; empty if none)
 // and clears it.

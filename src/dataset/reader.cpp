@@ -60,15 +60,15 @@ std::uint64_t element_count(const std::vector<hsize_t>& dims, const Where& where
 Hid open_attribute(hid_t object, const char* name, const Where& where) {
   const htri_t exists = H5Aexists(object, name);
   if (exists < 0)
-    detail::throw_hdf5(Fault::kFormat, where.file, where.object, "cannot list attributes");
+    detail::throw_hdf5(Fault::Format, where.file, where.object, "cannot list attributes");
   if (exists == 0) throw_format(where, std::string("has no attribute ") + name);
-  return Hid(check_id(H5Aopen(object, name, H5P_DEFAULT), Fault::kFormat, where,
+  return Hid(check_id(H5Aopen(object, name, H5P_DEFAULT), Fault::Format, where,
                       std::string("cannot open attribute ") + name));
 }
 
 // Element count of an attribute, requiring a scalar or a 1-D array.
 std::uint64_t attribute_count(hid_t attr, const char* name, const Where& where) {
-  Hid space(check_id(H5Aget_space(attr), Fault::kFormat, where, "cannot read an attribute"));
+  Hid space(check_id(H5Aget_space(attr), Fault::Format, where, "cannot read an attribute"));
   const std::vector<hsize_t> dims = detail::dataspace_dims(space.get(), where);
   if (dims.size() > 1) {
     throw_format(where, std::string("attribute ") + name + " has shape " + describe_dims(dims) +
@@ -78,7 +78,7 @@ std::uint64_t attribute_count(hid_t attr, const char* name, const Where& where) 
 }
 
 H5T_class_t attribute_class(hid_t attr, const Where& where, std::string* description) {
-  Hid type(check_id(H5Aget_type(attr), Fault::kFormat, where, "cannot read an attribute type"));
+  Hid type(check_id(H5Aget_type(attr), Fault::Format, where, "cannot read an attribute type"));
   if (description != nullptr) *description = describe_type(type.get());
   return H5Tget_class(type.get());
 }
@@ -96,7 +96,7 @@ std::int64_t read_int_attribute(hid_t object, const char* name, const Where& whe
                             " values, expected 1");
   }
   std::int64_t value = 0;
-  check_rc(H5Aread(attr.get(), H5T_NATIVE_INT64, &value), Fault::kFormat, where,
+  check_rc(H5Aread(attr.get(), H5T_NATIVE_INT64, &value), Fault::Format, where,
            std::string("cannot read attribute ") + name);
   return value;
 }
@@ -115,7 +115,7 @@ std::vector<double> read_float_attribute(hid_t object, const char* name, std::si
                             " values, expected " + std::to_string(count));
   }
   std::vector<double> values(count);
-  check_rc(H5Aread(attr.get(), H5T_NATIVE_DOUBLE, values.data()), Fault::kFormat, where,
+  check_rc(H5Aread(attr.get(), H5T_NATIVE_DOUBLE, values.data()), Fault::Format, where,
            std::string("cannot read attribute ") + name);
   for (std::size_t i = 0; i < count; ++i) {
     if (!std::isfinite(values[i])) {
@@ -137,7 +137,7 @@ template <typename ReadFn>
 std::vector<std::string> read_strings(hid_t file_type, std::uint64_t count, std::size_t max_bytes,
                                       const Where& where, std::string_view what, ReadFn read) {
   const htri_t variable = H5Tis_variable_str(file_type);
-  check_rc(variable, Fault::kFormat, where, "cannot read a string type");
+  check_rc(variable, Fault::Format, where, "cannot read a string type");
   if (variable > 0) {
     throw_format(where, std::string(what) +
                             " is a variable-length string, expected fixed-length strings (from "
@@ -150,13 +150,13 @@ std::vector<std::string> read_strings(hid_t file_type, std::uint64_t count, std:
                             std::to_string(width) + " bytes exceed the limit of " +
                             std::to_string(max_bytes) + " bytes");
   }
-  Hid mem(check_id(H5Tcopy(H5T_C_S1), Fault::kFormat, where, "cannot make a string type"));
-  check_rc(H5Tset_cset(mem.get(), H5Tget_cset(file_type)), Fault::kFormat, where, "string type");
-  check_rc(H5Tset_size(mem.get(), width), Fault::kFormat, where, "string type");
+  Hid mem(check_id(H5Tcopy(H5T_C_S1), Fault::Format, where, "cannot make a string type"));
+  check_rc(H5Tset_cset(mem.get(), H5Tget_cset(file_type)), Fault::Format, where, "string type");
+  check_rc(H5Tset_size(mem.get(), width), Fault::Format, where, "string type");
   const H5T_str_t pad = H5Tget_strpad(file_type);
-  check_rc(H5Tset_strpad(mem.get(), pad), Fault::kFormat, where, "string type");
+  check_rc(H5Tset_strpad(mem.get(), pad), Fault::Format, where, "string type");
   std::vector<char> buffer(static_cast<std::size_t>(bytes));
-  check_rc(read(mem.get(), buffer.data()), Fault::kFormat, where,
+  check_rc(read(mem.get(), buffer.data()), Fault::Format, where,
            std::string("cannot read ") + std::string(what));
   std::vector<std::string> out;
   for (std::uint64_t i = 0; i < count; ++i) {
@@ -174,7 +174,7 @@ std::vector<std::string> read_strings(hid_t file_type, std::uint64_t count, std:
 std::vector<std::string> read_string_attribute(hid_t object, const char* name,
                                                std::size_t max_bytes, const Where& where) {
   Hid attr = open_attribute(object, name, where);
-  Hid type(check_id(H5Aget_type(attr.get()), Fault::kFormat, where, "cannot read an attribute"));
+  Hid type(check_id(H5Aget_type(attr.get()), Fault::Format, where, "cannot read an attribute"));
   if (H5Tget_class(type.get()) != H5T_STRING) {
     throw_format(where, std::string("attribute ") + name + " is " + describe_type(type.get()) +
                             ", expected a string");
@@ -208,7 +208,7 @@ herr_t collect_link(hid_t /*group*/, const char* name, const H5L_info_t* /*info*
 
 std::vector<std::string> list_links(hid_t group, std::uint64_t max_links, const Where& where) {
   H5G_info_t info{};
-  check_rc(H5Gget_info(group, &info), Fault::kFormat, where, "cannot list the group");
+  check_rc(H5Gget_info(group, &info), Fault::Format, where, "cannot list the group");
   if (info.nlinks > max_links) {
     throw_format(where, "holds " + std::to_string(info.nlinks) +
                             " objects, more than the limit of " + std::to_string(max_links));
@@ -217,7 +217,7 @@ std::vector<std::string> list_links(hid_t group, std::uint64_t max_links, const 
   names.reserve(static_cast<std::size_t>(info.nlinks));
   hsize_t position = 0;
   check_rc(H5Literate(group, H5_INDEX_NAME, H5_ITER_INC, &position, collect_link, &names),
-           Fault::kFormat, where, "cannot list the group");
+           Fault::Format, where, "cannot list the group");
   return names;
 }
 
@@ -229,7 +229,7 @@ bool link_exists(hid_t group, std::string_view relative, const Where& where) {
     slash = relative.find('/', slash);
     const std::string prefix(relative.substr(0, slash));
     const htri_t exists = H5Lexists(group, prefix.c_str(), H5P_DEFAULT);
-    if (exists < 0) detail::throw_hdf5(Fault::kFormat, where.file, where.object, "cannot look up");
+    if (exists < 0) detail::throw_hdf5(Fault::Format, where.file, where.object, "cannot look up");
     if (exists == 0) return false;
     if (slash == std::string_view::npos) return true;
     ++slash;
@@ -238,15 +238,15 @@ bool link_exists(hid_t group, std::string_view relative, const Where& where) {
 
 // ---- datasets ------------------------------------------------------------------------------
 
-enum class Kind { kUint8, kFloat32, kFloat64 };
+enum class Kind { Uint8, Float32, Float64 };
 
 const char* kind_name(Kind kind) {
   switch (kind) {
-    case Kind::kUint8:
+    case Kind::Uint8:
       return "uint8";
-    case Kind::kFloat32:
+    case Kind::Float32:
       return "float32";
-    case Kind::kFloat64:
+    case Kind::Float64:
       return "float64";
   }
   return "?";
@@ -256,11 +256,11 @@ bool type_is(hid_t type, Kind kind) {
   const H5T_class_t cls = H5Tget_class(type);
   const std::size_t size = H5Tget_size(type);
   switch (kind) {
-    case Kind::kUint8:
+    case Kind::Uint8:
       return cls == H5T_INTEGER && size == 1 && H5Tget_sign(type) == H5T_SGN_NONE;
-    case Kind::kFloat32:
+    case Kind::Float32:
       return cls == H5T_FLOAT && size == 4;
-    case Kind::kFloat64:
+    case Kind::Float64:
       return cls == H5T_FLOAT && size == 8;
   }
   return false;
@@ -297,13 +297,13 @@ class DatasetChecker {
     if (!link_exists(group, relative, where))
       throw_format(where, "missing (expected " + expected + ")");
     Hid ds(H5Dopen2(group, std::string(relative).c_str(), H5P_DEFAULT));
-    if (!ds) detail::throw_hdf5(Fault::kFormat, file_, object, "expected a dataset " + expected);
-    Hid type(check_id(H5Dget_type(ds.get()), Fault::kFormat, where, "cannot read the dtype"));
+    if (!ds) detail::throw_hdf5(Fault::Format, file_, object, "expected a dataset " + expected);
+    Hid type(check_id(H5Dget_type(ds.get()), Fault::Format, where, "cannot read the dtype"));
     if (!type_is(type.get(), kind)) {
       throw_format(where,
                    "has dtype " + describe_type(type.get()) + ", expected " + kind_name(kind));
     }
-    Hid space(check_id(H5Dget_space(ds.get()), Fault::kFormat, where, "cannot read the shape"));
+    Hid space(check_id(H5Dget_space(ds.get()), Fault::Format, where, "cannot read the shape"));
     dims = detail::dataspace_dims(space.get(), where);
     bool match = dims.size() == rule.dims.size();
     for (std::size_t i = 0; match && i < dims.size(); ++i) {
@@ -317,7 +317,7 @@ class DatasetChecker {
   // The storage must account for the data the shape claims, so that a small file cannot make
   // the reader believe in (and later allocate for) gigabytes that are not there.
   Storage check_storage(hid_t ds, const std::vector<hsize_t>& dims, const Where& where) const {
-    Hid type(check_id(H5Dget_type(ds), Fault::kFormat, where, "cannot read the dtype"));
+    Hid type(check_id(H5Dget_type(ds), Fault::Format, where, "cannot read the dtype"));
     return check_storage(ds, dims, H5Tget_size(type.get()), where);
   }
 
@@ -325,7 +325,7 @@ class DatasetChecker {
   Storage check_storage(hid_t ds, const std::vector<hsize_t>& dims, std::size_t element_size,
                         const Where& where) const {
     Storage s;
-    Hid dcpl(check_id(H5Dget_create_plist(ds), Fault::kFormat, where, "cannot read the layout"));
+    Hid dcpl(check_id(H5Dget_create_plist(ds), Fault::Format, where, "cannot read the layout"));
     s.layout = H5Pget_layout(dcpl.get());
     std::uint64_t bytes = 0;
     if (mul_overflows(element_count(dims, where), element_size, bytes)) {
@@ -365,15 +365,15 @@ class DatasetChecker {
                                   describe_dims(dims));
         }
         s.chunk.resize(dims.size());
-        check_rc(H5Pget_chunk(dcpl.get(), rank, s.chunk.data()), Fault::kFormat, where,
+        check_rc(H5Pget_chunk(dcpl.get(), rank, s.chunk.data()), Fault::Format, where,
                  "cannot read the chunk shape");
         // Chunks may outgrow an extendible axis, never a fixed one: libhdf5 1.10 trusts that and
         // copies out of bounds otherwise (a fuzzed file with a (32, 8224, 3) chunk for a
         // (32, 32, 3) image made it crash).
         std::vector<hsize_t> max_dims(dims.size());
         {
-          Hid space(check_id(H5Dget_space(ds), Fault::kFormat, where, "cannot read the shape"));
-          check_rc(H5Sget_simple_extent_dims(space.get(), nullptr, max_dims.data()), Fault::kFormat,
+          Hid space(check_id(H5Dget_space(ds), Fault::Format, where, "cannot read the shape"));
+          check_rc(H5Sget_simple_extent_dims(space.get(), nullptr, max_dims.data()), Fault::Format,
                    where, "cannot read the shape");
         }
         for (std::size_t i = 0; i < dims.size(); ++i) {
@@ -396,15 +396,15 @@ class DatasetChecker {
         }
         hsize_t written = 0;
         // HDF5 1.10 needs the dataset's own dataspace here (H5S_ALL is refused).
-        Hid space(check_id(H5Dget_space(ds), Fault::kFormat, where, "cannot read the shape"));
-        check_rc(H5Dget_num_chunks(ds, space.get(), &written), Fault::kFormat, where,
+        Hid space(check_id(H5Dget_space(ds), Fault::Format, where, "cannot read the shape"));
+        check_rc(H5Dget_num_chunks(ds, space.get(), &written), Fault::Format, where,
                  "cannot count the chunks");
         if (written != chunks) {
           throw_format(where, "has " + std::to_string(written) + " of its " +
                                   std::to_string(chunks) + " chunks written (incomplete file)");
         }
         s.filters = H5Pget_nfilters(dcpl.get());
-        check_rc(s.filters, Fault::kFormat, where, "cannot read the filters");
+        check_rc(s.filters, Fault::Format, where, "cannot read the filters");
         for (int i = 0; i < s.filters; ++i) {
           unsigned flags = 0;
           unsigned config = 0;
@@ -415,7 +415,7 @@ class DatasetChecker {
               H5Pget_filter2(dcpl.get(), static_cast<unsigned>(i), &flags, &cd_count, cd,
                              sizeof filter_name, filter_name, &config);
           if (id < 0)
-            detail::throw_hdf5(Fault::kFormat, file_, where.object, "cannot read a filter");
+            detail::throw_hdf5(Fault::Format, file_, where.object, "cannot read a filter");
           if (H5Zfilter_avail(id) <= 0) {
             throw_format(where, "is compressed with filter " + std::to_string(id) + " (" +
                                     filter_name + "), which this HDF5 build does not have");
@@ -572,7 +572,7 @@ void Reader::Impl::validate_file() {
   }
   const Where wdata = where("/data");
   Hid data(H5Gopen2(file.get(), "data", H5P_DEFAULT));
-  if (!data) detail::throw_hdf5(Fault::kFormat, name, "/data", "expected a group");
+  if (!data) detail::throw_hdf5(Fault::Format, name, "/data", "expected a group");
 
   if (H5Aexists(data.get(), "format") <= 0) {
     H5Eclear2(H5E_DEFAULT);
@@ -649,7 +649,7 @@ void Reader::Impl::validate_demo(hid_t data, std::uint32_t index, const DatasetC
   entry.group_path = "/data/" + entry.info.name;
   const Where wg = where(entry.group_path);
   Hid group(H5Gopen2(data, entry.info.name.c_str(), H5P_DEFAULT));
-  if (!group) detail::throw_hdf5(Fault::kFormat, name, entry.group_path, "expected a group");
+  if (!group) detail::throw_hdf5(Fault::Format, name, entry.group_path, "expected a group");
 
   const std::int64_t n = read_int_attribute(group.get(), "num_samples", wg);
   if (n < 1 || static_cast<std::uint64_t>(n) > options.max_samples_per_demo) {
@@ -670,7 +670,7 @@ void Reader::Impl::validate_demo(hid_t data, std::uint32_t index, const DatasetC
   Storage s;
   {
     Hid ds =
-        checker.open(group.get(), entry.group_path, kCurrentImage, Kind::kUint8,
+        checker.open(group.get(), entry.group_path, kCurrentImage, Kind::Uint8,
                      {{n, -1, -1, -1}, "(" + ns + ", H, W, C) with N = num_samples"}, dims, &s);
     const std::string object = entry.group_path + "/" + std::string(kCurrentImage);
     const Where w = where(object);
@@ -706,22 +706,22 @@ void Reader::Impl::validate_demo(hid_t data, std::uint32_t index, const DatasetC
   const std::vector<std::int64_t> hwc = {image.height, image.width, image.channels};
   const std::string hwc_text =
       describe_dims({hsize_t(image.height), hsize_t(image.width), hsize_t(image.channels)});
-  checker.open(group.get(), entry.group_path, kTargetImage, Kind::kUint8, {hwc, hwc_text}, dims);
+  checker.open(group.get(), entry.group_path, kTargetImage, Kind::Uint8, {hwc, hwc_text}, dims);
 
   const auto rows = [&](std::size_t width) {
     return ShapeRule{{n, static_cast<std::int64_t>(width)},
                      "(" + ns + ", " + std::to_string(width) + ")"};
   };
   Hid actions =
-      checker.open(group.get(), entry.group_path, kActions, Kind::kFloat32, rows(kActionDim), dims);
-  checker.open(group.get(), entry.group_path, kJointPositions, Kind::kFloat64, rows(kJointDim),
+      checker.open(group.get(), entry.group_path, kActions, Kind::Float32, rows(kActionDim), dims);
+  checker.open(group.get(), entry.group_path, kJointPositions, Kind::Float64, rows(kJointDim),
                dims);
-  checker.open(group.get(), entry.group_path, kTcpPose, Kind::kFloat64, rows(kPoseDim), dims);
-  checker.open(group.get(), entry.group_path, kCameraPose, Kind::kFloat64, rows(kPoseDim), dims);
-  checker.open(group.get(), entry.group_path, kBallPosition, Kind::kFloat64, rows(kBallPositionDim),
+  checker.open(group.get(), entry.group_path, kTcpPose, Kind::Float64, rows(kPoseDim), dims);
+  checker.open(group.get(), entry.group_path, kCameraPose, Kind::Float64, rows(kPoseDim), dims);
+  checker.open(group.get(), entry.group_path, kBallPosition, Kind::Float64, rows(kBallPositionDim),
                dims);
-  checker.open(group.get(), entry.group_path, kCommand, Kind::kFloat64, rows(kCommandDim), dims);
-  checker.open(group.get(), entry.group_path, kTime, Kind::kFloat64, {{n}, "(" + ns + ",)"}, dims);
+  checker.open(group.get(), entry.group_path, kCommand, Kind::Float64, rows(kCommandDim), dims);
+  checker.open(group.get(), entry.group_path, kTime, Kind::Float64, {{n}, "(" + ns + ",)"}, dims);
 
   // The labels: small, needed for every batch, and worth checking before any training starts.
   const std::string object = entry.group_path + "/" + std::string(kActions);
@@ -729,7 +729,7 @@ void Reader::Impl::validate_demo(hid_t data, std::uint32_t index, const DatasetC
   entry.actions.resize(static_cast<std::size_t>(n) * kActionDim);
   check_rc(
       H5Dread(actions.get(), H5T_NATIVE_FLOAT, H5S_ALL, H5S_ALL, H5P_DEFAULT, entry.actions.data()),
-      Fault::kFormat, wa, "cannot read the labels");
+      Fault::Format, wa, "cannot read the labels");
   for (std::size_t i = 0; i < entry.actions.size(); ++i) {
     const float v = entry.actions[i];
     if (!(v >= 0.0f && v <= 1.0f)) {
@@ -748,7 +748,7 @@ void Reader::Impl::validate_masks() {
     throw_format(wmask, "missing (expected mask/train and mask/valid)");
   }
   Hid mask(H5Gopen2(file.get(), "mask", H5P_DEFAULT));
-  if (!mask) detail::throw_hdf5(Fault::kFormat, name, "/mask", "expected a group");
+  if (!mask) detail::throw_hdf5(Fault::Format, name, "/mask", "expected a group");
   std::vector<std::string> names = list_links(mask.get(), kMaxMaskEntries, wmask);
   for (const std::string_view required : {kTrainSplit, kValidSplit}) {
     if (std::find(names.begin(), names.end(), required) == names.end()) {
@@ -766,12 +766,12 @@ void Reader::Impl::validate_masks() {
     const std::string object = "/mask/" + split;
     const Where w = where(object);
     Hid ds(H5Dopen2(mask.get(), split.c_str(), H5P_DEFAULT));
-    if (!ds) detail::throw_hdf5(Fault::kFormat, name, object, "expected a dataset of demo names");
-    Hid type(check_id(H5Dget_type(ds.get()), Fault::kFormat, w, "cannot read the dtype"));
+    if (!ds) detail::throw_hdf5(Fault::Format, name, object, "expected a dataset of demo names");
+    Hid type(check_id(H5Dget_type(ds.get()), Fault::Format, w, "cannot read the dtype"));
     if (H5Tget_class(type.get()) != H5T_STRING) {
       throw_format(w, "has dtype " + describe_type(type.get()) + ", expected strings (demo names)");
     }
-    Hid space(check_id(H5Dget_space(ds.get()), Fault::kFormat, w, "cannot read the shape"));
+    Hid space(check_id(H5Dget_space(ds.get()), Fault::Format, w, "cannot read the shape"));
     const std::vector<hsize_t> dims = detail::dataspace_dims(space.get(), w);
     if (dims.size() != 1) throw_format(w, "has shape " + describe_dims(dims) + ", expected (n,)");
     if (dims[0] > demos.size()) {
@@ -838,12 +838,12 @@ hid_t Reader::Impl::image_dataset(std::size_t pos) const {
   }
   const DemoEntry& d = demos[pos];
   const std::string object = d.group_path + "/" + std::string(kCurrentImage);
-  Hid dapl(check_id(H5Pcreate(H5P_DATASET_ACCESS), Fault::kFormat, where(object), "property list"));
+  Hid dapl(check_id(H5Pcreate(H5P_DATASET_ACCESS), Fault::Format, where(object), "property list"));
   if (d.direct) {
     // Raw chunk reads bypass HDF5's chunk cache; don't let it hold memory for nothing.
     H5Pset_chunk_cache(dapl.get(), 0, 0, 1.0);
   }
-  Hid ds(check_id(H5Dopen2(file.get(), object.c_str(), dapl.get()), Fault::kFormat, where(object),
+  Hid ds(check_id(H5Dopen2(file.get(), object.c_str(), dapl.get()), Fault::Format, where(object),
                   "cannot open the images"));
   if (static_cast<int>(open_images.size()) >= options.open_datasets) {
     auto oldest =
@@ -903,7 +903,7 @@ void Reader::Impl::load_chunk(std::size_t pos, std::uint64_t chunk, std::uint64_
       const hid_t ds = image_dataset(pos);
       const hsize_t offset[4] = {first, 0, 0, 0};
       hsize_t stored = 0;
-      check_rc(H5Dget_chunk_storage_size(ds, offset, &stored), Fault::kFormat, w,
+      check_rc(H5Dget_chunk_storage_size(ds, offset, &stored), Fault::Format, w,
                what + ": cannot locate its chunk");
       // Deflate expands incompressible data by a few bytes per 16 KB block at most; anything
       // larger is a damaged index, refused before allocating for it.
@@ -914,7 +914,7 @@ void Reader::Impl::load_chunk(std::size_t pos, std::uint64_t chunk, std::uint64_
                             " bytes of images (damaged file)");
       }
       raw.resize(static_cast<std::size_t>(stored));
-      check_rc(H5Dread_chunk(ds, H5P_DEFAULT, offset, &filters, raw.data()), Fault::kFormat, w,
+      check_rc(H5Dread_chunk(ds, H5P_DEFAULT, offset, &filters, raw.data()), Fault::Format, w,
                what + ": cannot read its chunk");
     }
     // Bit 0 of the filter mask set: HDF5 stored this chunk without deflate.
@@ -935,16 +935,16 @@ void Reader::Impl::load_chunk(std::size_t pos, std::uint64_t chunk, std::uint64_
   const hsize_t count_images = std::min<hsize_t>(d.chunk_images, d.info.num_samples - first);
   auto lock = detail::lock_hdf5();
   const hid_t ds = image_dataset(pos);
-  Hid file_space(check_id(H5Dget_space(ds), Fault::kFormat, w, what + ": cannot read"));
+  Hid file_space(check_id(H5Dget_space(ds), Fault::Format, w, what + ": cannot read"));
   const hsize_t start[4] = {first, 0, 0, 0};
   const hsize_t count[4] = {count_images, hsize_t(image.height), hsize_t(image.width),
                             hsize_t(image.channels)};
   check_rc(H5Sselect_hyperslab(file_space.get(), H5S_SELECT_SET, start, nullptr, count, nullptr),
-           Fault::kFormat, w, what + ": cannot select");
-  Hid mem_space(check_id(H5Screate_simple(4, count, nullptr), Fault::kFormat, w, what));
+           Fault::Format, w, what + ": cannot select");
+  Hid mem_space(check_id(H5Screate_simple(4, count, nullptr), Fault::Format, w, what));
   check_rc(
       H5Dread(ds, H5T_NATIVE_UINT8, mem_space.get(), file_space.get(), H5P_DEFAULT, out.data()),
-      Fault::kFormat, w, what + ": cannot read (corrupt chunk?)");
+      Fault::Format, w, what + ": cannot read (corrupt chunk?)");
 }
 
 void Reader::Impl::read_image(std::size_t pos, std::uint64_t index, std::uint8_t* dst) const {
@@ -982,23 +982,23 @@ std::unique_ptr<Reader::Impl> Reader::Impl::open(std::string name, ReaderOptions
   }
 
   auto lock = detail::lock_hdf5();
-  Hid fapl(check_id(H5Pcreate(H5P_FILE_ACCESS), Fault::kFile, impl->where(), "property list"));
+  Hid fapl(check_id(H5Pcreate(H5P_FILE_ACCESS), Fault::File, impl->where(), "property list"));
   H5Pset_fclose_degree(fapl.get(), H5F_CLOSE_STRONG);
   if (path != nullptr) {
     const htri_t is_hdf5 = H5Fis_hdf5(path->c_str());
     if (is_hdf5 == 0) throw FormatError(impl->name + ": not an HDF5 file");
-    if (is_hdf5 < 0) detail::throw_hdf5(Fault::kFormat, impl->name, {}, "not an HDF5 file");
+    if (is_hdf5 < 0) detail::throw_hdf5(Fault::Format, impl->name, {}, "not an HDF5 file");
   } else {
-    check_rc(H5Pset_fapl_core(fapl.get(), 1 << 16, false), Fault::kFile, impl->where(),
+    check_rc(H5Pset_fapl_core(fapl.get(), 1 << 16, false), Fault::File, impl->where(),
              "core driver");
     // HDF5 copies the image; it needs a non-const pointer but does not write through it.
     check_rc(H5Pset_file_image(fapl.get(), const_cast<char*>(bytes.data()), bytes.size()),
-             Fault::kFile, impl->where(), "file image");
+             Fault::File, impl->where(), "file image");
   }
   impl->file = Hid(
       H5Fopen(path != nullptr ? path->c_str() : impl->name.c_str(), H5F_ACC_RDONLY, fapl.get()));
   if (!impl->file) {
-    detail::throw_hdf5(Fault::kFormat, impl->name, {},
+    detail::throw_hdf5(Fault::Format, impl->name, {},
                        "cannot open as HDF5 (truncated, damaged or not an HDF5 file)");
   }
   impl->validate_file();
@@ -1088,10 +1088,10 @@ void Reader::read_target_image(std::uint32_t demo, std::span<std::uint8_t> out) 
   {
     auto lock = detail::lock_hdf5();
     const Where w = m.where(object);
-    Hid ds(check_id(H5Dopen2(m.file.get(), object.c_str(), H5P_DEFAULT), Fault::kFormat, w,
+    Hid ds(check_id(H5Dopen2(m.file.get(), object.c_str(), H5P_DEFAULT), Fault::Format, w,
                     "cannot open"));
     check_rc(H5Dread(ds.get(), H5T_NATIVE_UINT8, H5S_ALL, H5S_ALL, H5P_DEFAULT, out.data()),
-             Fault::kFormat, w, "cannot read the target image (corrupt chunk?)");
+             Fault::Format, w, "cannot read the target image (corrupt chunk?)");
   }
   m.to_cache(key, std::vector<std::uint8_t>(out.begin(), out.end()));
 }
@@ -1106,10 +1106,10 @@ DemoStates Reader::read_states(std::uint32_t demo) const {
     const std::string object = d.group_path + "/" + std::string(relative);
     const Where w = m.where(object);
     out.resize(n * width);
-    Hid ds(check_id(H5Dopen2(m.file.get(), object.c_str(), H5P_DEFAULT), Fault::kFormat, w,
+    Hid ds(check_id(H5Dopen2(m.file.get(), object.c_str(), H5P_DEFAULT), Fault::Format, w,
                     "cannot open"));
     check_rc(H5Dread(ds.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, out.data()),
-             Fault::kFormat, w, "cannot read");
+             Fault::Format, w, "cannot read");
   };
   read(kJointPositions, kJointDim, s.joint_positions);
   read(kTcpPose, kPoseDim, s.tcp_pose);

@@ -18,7 +18,7 @@
 #include "deflate.hpp"
 #include "hdf5.hpp"
 #include "seegrasp/core/atomic_file.hpp"
-#include "seegrasp/core/check.hpp"
+#include "seegrasp/core/config_check.hpp"
 #include "seegrasp/core/error.hpp"
 #include "seegrasp/core/rng.hpp"
 
@@ -68,22 +68,22 @@ void remove_stale_temporaries(const fs::path& path) {
 }
 
 Hid create_plist(hid_t cls, const Where& where) {
-  return Hid(check_id(H5Pcreate(cls), Fault::kFile, where, "cannot create a property list"));
+  return Hid(check_id(H5Pcreate(cls), Fault::File, where, "cannot create a property list"));
 }
 
 Hid simple_space(const std::vector<hsize_t>& dims, const Where& where) {
   return Hid(check_id(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr),
-                      Fault::kFile, where, "cannot create a dataspace"));
+                      Fault::File, where, "cannot create a dataspace"));
 }
 
 void write_attribute(hid_t object, const char* name, hid_t file_type, hid_t mem_type,
                      const std::vector<hsize_t>& dims, const void* data, const Where& where) {
   const std::string what = std::string("cannot write attribute ") + name;
-  Hid space = dims.empty() ? Hid(check_id(H5Screate(H5S_SCALAR), Fault::kFile, where, what))
+  Hid space = dims.empty() ? Hid(check_id(H5Screate(H5S_SCALAR), Fault::File, where, what))
                            : simple_space(dims, where);
   Hid attr(check_id(H5Acreate2(object, name, file_type, space.get(), H5P_DEFAULT, H5P_DEFAULT),
-                    Fault::kFile, where, what));
-  check_rc(H5Awrite(attr.get(), mem_type, data), Fault::kFile, where, what);
+                    Fault::File, where, what));
+  check_rc(H5Awrite(attr.get(), mem_type, data), Fault::File, where, what);
 }
 
 void write_attribute_i64(hid_t object, const char* name, std::int64_t value, const Where& where) {
@@ -110,10 +110,10 @@ void write_attribute_strings(hid_t object, const char* name, const std::vector<s
   for (std::size_t i = 0; i < values.size(); ++i) {
     std::copy(values[i].begin(), values[i].end(), buffer.begin() + static_cast<long>(i * width));
   }
-  Hid type(check_id(H5Tcopy(H5T_C_S1), Fault::kFile, where, what));
-  check_rc(H5Tset_size(type.get(), width), Fault::kFile, where, what);
-  check_rc(H5Tset_strpad(type.get(), H5T_STR_NULLPAD), Fault::kFile, where, what);
-  check_rc(H5Tset_cset(type.get(), H5T_CSET_UTF8), Fault::kFile, where, what);
+  Hid type(check_id(H5Tcopy(H5T_C_S1), Fault::File, where, what));
+  check_rc(H5Tset_size(type.get(), width), Fault::File, where, what);
+  check_rc(H5Tset_strpad(type.get(), H5T_STR_NULLPAD), Fault::File, where, what);
+  check_rc(H5Tset_cset(type.get(), H5T_CSET_UTF8), Fault::File, where, what);
   write_attribute(object, name, type.get(), type.get(),
                   scalar ? std::vector<hsize_t>{} : std::vector<hsize_t>{values.size()},
                   buffer.data(), where);
@@ -241,14 +241,14 @@ void Writer::Impl::open_file() {
   const Where w = where();
   file = Hid(H5Fcreate(temporary.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT));
   if (!file) {
-    detail::throw_hdf5(Fault::kFile, name, {},
+    detail::throw_hdf5(Fault::File, name, {},
                        "cannot create the temporary file " + temporary.string());
   }
   // Modification times would make two runs with the same inputs differ in their bytes.
   gcpl = create_plist(H5P_GROUP_CREATE, w);
-  check_rc(H5Pset_obj_track_times(gcpl.get(), false), Fault::kFile, w, "property list");
+  check_rc(H5Pset_obj_track_times(gcpl.get(), false), Fault::File, w, "property list");
   plain_dcpl = create_plist(H5P_DATASET_CREATE, w);
-  check_rc(H5Pset_obj_track_times(plain_dcpl.get(), false), Fault::kFile, w, "property list");
+  check_rc(H5Pset_obj_track_times(plain_dcpl.get(), false), Fault::File, w, "property list");
 
   const auto h = static_cast<hsize_t>(config.image.height);
   const auto wd = static_cast<hsize_t>(config.image.width);
@@ -256,20 +256,20 @@ void Writer::Impl::open_file() {
   // One image per chunk: a trainer reading shuffled samples decompresses only what it uses.
   image_dcpl = create_plist(H5P_DATASET_CREATE, w);
   const hsize_t image_chunk[4] = {1, h, wd, c};
-  check_rc(H5Pset_chunk(image_dcpl.get(), 4, image_chunk), Fault::kFile, w, "property list");
+  check_rc(H5Pset_chunk(image_dcpl.get(), 4, image_chunk), Fault::File, w, "property list");
   check_rc(H5Pset_deflate(image_dcpl.get(), static_cast<unsigned>(config.compression_level)),
-           Fault::kFile, w, "property list");
-  check_rc(H5Pset_obj_track_times(image_dcpl.get(), false), Fault::kFile, w, "property list");
+           Fault::File, w, "property list");
+  check_rc(H5Pset_obj_track_times(image_dcpl.get(), false), Fault::File, w, "property list");
   target_dcpl = create_plist(H5P_DATASET_CREATE, w);
   const hsize_t target_chunk[3] = {h, wd, c};
-  check_rc(H5Pset_chunk(target_dcpl.get(), 3, target_chunk), Fault::kFile, w, "property list");
+  check_rc(H5Pset_chunk(target_dcpl.get(), 3, target_chunk), Fault::File, w, "property list");
   check_rc(H5Pset_deflate(target_dcpl.get(), static_cast<unsigned>(config.compression_level)),
-           Fault::kFile, w, "property list");
-  check_rc(H5Pset_obj_track_times(target_dcpl.get(), false), Fault::kFile, w, "property list");
+           Fault::File, w, "property list");
+  check_rc(H5Pset_obj_track_times(target_dcpl.get(), false), Fault::File, w, "property list");
 
   const Where wdata = where("/data");
   data = Hid(check_id(H5Gcreate2(file.get(), "data", H5P_DEFAULT, gcpl.get(), H5P_DEFAULT),
-                      Fault::kFile, wdata, "cannot create the group"));
+                      Fault::File, wdata, "cannot create the group"));
   write_attribute_strings(data.get(), "format", {std::string(kFormat)}, true, wdata);
   write_attribute_i64(data.get(), "version", kVersion, wdata);
   write_attribute_strings(data.get(), "env_args", {config.env_args}, true, wdata);
@@ -313,11 +313,11 @@ void Writer::Impl::write_demo(EncodedDemo& e) {
   const Where wg = where(group_path);
   Hid group(
       check_id(H5Gcreate2(data.get(), group_name.c_str(), H5P_DEFAULT, gcpl.get(), H5P_DEFAULT),
-               Fault::kFile, wg, "cannot create the group"));
+               Fault::File, wg, "cannot create the group"));
   write_attribute_i64(group.get(), "num_samples", static_cast<std::int64_t>(n), wg);
   write_attribute_f64(group.get(), "ball_radius", {d.ball_radius}, true, wg);
   for (const char* sub : {"obs", "states"}) {
-    Hid g(check_id(H5Gcreate2(group.get(), sub, H5P_DEFAULT, gcpl.get(), H5P_DEFAULT), Fault::kFile,
+    Hid g(check_id(H5Gcreate2(group.get(), sub, H5P_DEFAULT, gcpl.get(), H5P_DEFAULT), Fault::File,
                    wg, std::string("cannot create the group ") + sub));
   }
 
@@ -327,14 +327,14 @@ void Writer::Impl::write_demo(EncodedDemo& e) {
     Hid space = simple_space({n, h, wd, c}, w);
     Hid images(check_id(H5Dcreate2(group.get(), std::string(kCurrentImage).c_str(), H5T_STD_U8LE,
                                    space.get(), H5P_DEFAULT, image_dcpl.get(), H5P_DEFAULT),
-                        Fault::kFile, w, "cannot create the dataset"));
+                        Fault::File, w, "cannot create the dataset"));
     for (hsize_t i = 0; i < n; ++i) {
       const std::size_t begin = i == 0 ? 0 : e.ends[i - 1];
       const hsize_t offset[4] = {i, 0, 0, 0};
       if (H5Dwrite_chunk(images.get(), H5P_DEFAULT, 0, offset, e.ends[i] - begin,
                          e.blob.data() + begin) < 0) {
         detail::throw_hdf5(
-            Fault::kFile, name, object,
+            Fault::File, name, object,
             "cannot write the chunk of sample " + std::to_string(i) + " (disk full?)");
       }
     }
@@ -345,12 +345,12 @@ void Writer::Impl::write_demo(EncodedDemo& e) {
     Hid space = simple_space({h, wd, c}, w);
     Hid target(check_id(H5Dcreate2(group.get(), std::string(kTargetImage).c_str(), H5T_STD_U8LE,
                                    space.get(), H5P_DEFAULT, target_dcpl.get(), H5P_DEFAULT),
-                        Fault::kFile, w, "cannot create the dataset"));
+                        Fault::File, w, "cannot create the dataset"));
     const std::size_t begin = e.ends[n - 1];
     const hsize_t offset[3] = {0, 0, 0};
     check_rc(H5Dwrite_chunk(target.get(), H5P_DEFAULT, 0, offset, e.ends[n] - begin,
                             e.blob.data() + begin),
-             Fault::kFile, w, "cannot write the chunk (disk full?)");
+             Fault::File, w, "cannot write the chunk (disk full?)");
   }
 
   // Labels and states are small (248 bytes a sample): contiguous, uncompressed, any tool reads
@@ -362,8 +362,8 @@ void Writer::Impl::write_demo(EncodedDemo& e) {
     Hid space = simple_space(dims, w);
     Hid ds(check_id(H5Dcreate2(group.get(), std::string(rel).c_str(), file_type, space.get(),
                                H5P_DEFAULT, plain_dcpl.get(), H5P_DEFAULT),
-                    Fault::kFile, w, "cannot create the dataset"));
-    check_rc(H5Dwrite(ds.get(), mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, values), Fault::kFile, w,
+                    Fault::File, w, "cannot create the dataset"));
+    check_rc(H5Dwrite(ds.get(), mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, values), Fault::File, w,
              "cannot write (disk full?)");
   };
   write_plain(kActions, H5T_IEEE_F32LE, H5T_NATIVE_FLOAT, {n, kActionDim}, d.actions.data());
@@ -400,7 +400,7 @@ void Writer::Impl::write_masks_and_totals() {
 
   const Where wmask = where("/mask");
   Hid mask(check_id(H5Gcreate2(file.get(), "mask", H5P_DEFAULT, gcpl.get(), H5P_DEFAULT),
-                    Fault::kFile, wmask, "cannot create the group"));
+                    Fault::File, wmask, "cannot create the group"));
   // Fixed-length, NUL-padded byte strings: what robomimic writes (np.array(names, dtype="S"))
   // and decodes with .decode("utf-8").
   const auto write_names = [&](std::string_view split, const std::vector<std::string>& names) {
@@ -408,9 +408,9 @@ void Writer::Impl::write_masks_and_totals() {
     const Where w = where(object);
     std::size_t width = 1;
     for (const auto& s : names) width = std::max(width, s.size());
-    Hid type(check_id(H5Tcopy(H5T_C_S1), Fault::kFile, w, "cannot create the string type"));
-    check_rc(H5Tset_size(type.get(), width), Fault::kFile, w, "string type");
-    check_rc(H5Tset_strpad(type.get(), H5T_STR_NULLPAD), Fault::kFile, w, "string type");
+    Hid type(check_id(H5Tcopy(H5T_C_S1), Fault::File, w, "cannot create the string type"));
+    check_rc(H5Tset_size(type.get(), width), Fault::File, w, "string type");
+    check_rc(H5Tset_strpad(type.get(), H5T_STR_NULLPAD), Fault::File, w, "string type");
     std::vector<char> buffer(names.size() * width, '\0');
     for (std::size_t i = 0; i < names.size(); ++i) {
       std::copy(names[i].begin(), names[i].end(), buffer.begin() + static_cast<long>(i * width));
@@ -418,10 +418,10 @@ void Writer::Impl::write_masks_and_totals() {
     Hid space = simple_space({names.size()}, w);
     Hid ds(check_id(H5Dcreate2(mask.get(), std::string(split).c_str(), type.get(), space.get(),
                                H5P_DEFAULT, plain_dcpl.get(), H5P_DEFAULT),
-                    Fault::kFile, w, "cannot create the dataset"));
+                    Fault::File, w, "cannot create the dataset"));
     if (!names.empty()) {
       check_rc(H5Dwrite(ds.get(), type.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, buffer.data()),
-               Fault::kFile, w, "cannot write (disk full?)");
+               Fault::File, w, "cannot write (disk full?)");
     }
   };
   write_names(kTrainSplit, train_names);
@@ -607,7 +607,7 @@ void Writer::finish() {
       m.plain_dcpl.reset();
       m.gcpl.reset();
       if (m.file.close_file() < 0) {
-        detail::throw_hdf5(Fault::kFile, m.name, {},
+        detail::throw_hdf5(Fault::File, m.name, {},
                            "cannot flush and close " + m.temporary.string() + " (disk full?)");
       }
     }

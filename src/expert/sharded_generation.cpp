@@ -9,7 +9,7 @@
 #include <thread>
 
 #include "dataset_writer_config.hpp"
-#include "seegrasp/core/check.hpp"
+#include "seegrasp/core/config_check.hpp"
 #include "seegrasp/core/error.hpp"
 #include "seegrasp/dataset/reader.hpp"
 #include "seegrasp/dataset/writer.hpp"
@@ -42,7 +42,7 @@ namespace {
 using Clock = std::chrono::steady_clock;
 
 // What the exchange carries first: this rank's state.
-enum Status : std::uint64_t { kRunning = 0, kCancelled = 1, kFailed = 2 };
+enum Status : std::uint64_t { Running = 0, Cancelled = 1, Failed = 2 };
 
 // One finished local demo, kept for the statistics of the demos that end up below K.
 struct Finished {
@@ -112,23 +112,23 @@ ShardResult generate_shard(const std::filesystem::path& out, const GeneratorConf
 
   // The meetings: every rank sends [status, samples of its finished prefix j = 0, 1, ...].
   std::uint64_t needed = 0;  // K once known
-  Status verdict = kRunning;
+  Status verdict = Running;
   const auto interval = std::chrono::duration<double>(options.progress_interval_s);
   while (true) {
     std::this_thread::sleep_for(interval);
-    std::vector<std::uint64_t> mine{kRunning};
+    std::vector<std::uint64_t> mine{Running};
     {
       std::lock_guard lock(mutex);
-      if (error) mine[0] = kFailed;
+      if (error) mine[0] = Failed;
       for (const Finished& f : finished) {
         if (!f.done) break;
         mine.push_back(f.samples);
       }
     }
-    if (mine[0] == kRunning && cancel != nullptr && cancel->load()) mine[0] = kCancelled;
+    if (mine[0] == Running && cancel != nullptr && cancel->load()) mine[0] = Cancelled;
     const auto all = exchange.allgather(mine);
-    for (const auto& v : all) verdict = std::max(verdict, Status(v.empty() ? kFailed : v[0]));
-    if (verdict != kRunning) break;
+    for (const auto& v : all) verdict = std::max(verdict, Status(v.empty() ? Failed : v[0]));
+    if (verdict != Running) break;
     // Walk the dataset's indices while every demo is known: demo i is rank i % R's (i / R)-th.
     std::uint64_t pairs = 0, i = 0;
     for (;; ++i) {
@@ -150,14 +150,14 @@ ShardResult generate_shard(const std::filesystem::path& out, const GeneratorConf
   stop.store(true);
   for (std::thread& w : workers) w.join();
   if (error) std::rethrow_exception(error);  // the writer's destructor removes the temporary
-  if (verdict == kFailed) {
+  if (verdict == Failed) {
     throw Error("seegrasp generate: another rank failed (its message is in the job's output); "
                 "nothing was written to " + out.string());
   }
 
   result.local_demos = next_local.load();
   result.stats.threads = threads;
-  if (verdict == kCancelled) {
+  if (verdict == Cancelled) {
     result.stats.cancelled = true;
     return result;  // the writer is destroyed unfinished: its temporary is removed
   }

@@ -202,19 +202,19 @@ class HeaderParser final : public nlohmann::json_sax<nlohmann::json> {
   }
   bool string(string_t& value) override {
     switch (state_) {
-      case State::kMetadataValue:
+      case State::MetadataValue:
         header_.metadata.emplace(pending_key_, std::move(value));
-        state_ = State::kMetadata;
+        state_ = State::Metadata;
         return true;
-      case State::kTensorValue:
-        if (field_ == Field::kDtype) {
+      case State::TensorValue:
+        if (field_ == Field::Dtype) {
           const auto dtype = dtype_from_name(value);
           if (!dtype) {
             tensor_fail("unknown dtype " + shown(value) + " (expected one of " + all_dtype_names() +
                         ")");
           }
           tensor_.dtype = *dtype;
-          state_ = State::kTensor;
+          state_ = State::Tensor;
           return true;
         }
         break;
@@ -227,17 +227,17 @@ class HeaderParser final : public nlohmann::json_sax<nlohmann::json> {
 
   bool start_object(std::size_t) override {
     switch (state_) {
-      case State::kStart:
-        state_ = State::kRoot;
+      case State::Start:
+        state_ = State::Root;
         return true;
-      case State::kRootValue:
+      case State::RootValue:
         if (pending_is_metadata_) {
-          state_ = State::kMetadata;
+          state_ = State::Metadata;
         } else {
           tensor_ = TensorInfo{};
           tensor_.name = std::move(pending_key_);
           seen_dtype_ = seen_shape_ = seen_offsets_ = false;
-          state_ = State::kTensor;
+          state_ = State::Tensor;
         }
         return true;
       default:
@@ -246,13 +246,13 @@ class HeaderParser final : public nlohmann::json_sax<nlohmann::json> {
   }
 
   bool start_array(std::size_t) override {
-    if (state_ == State::kTensorValue && field_ == Field::kShape) {
-      state_ = State::kShape;
+    if (state_ == State::TensorValue && field_ == Field::Shape) {
+      state_ = State::Shape;
       return true;
     }
-    if (state_ == State::kTensorValue && field_ == Field::kOffsets) {
+    if (state_ == State::TensorValue && field_ == Field::Offsets) {
       offsets_count_ = 0;
-      state_ = State::kOffsets;
+      state_ = State::Offsets;
       return true;
     }
     return scalar("an array");
@@ -260,32 +260,32 @@ class HeaderParser final : public nlohmann::json_sax<nlohmann::json> {
 
   bool key(string_t& key) override {
     switch (state_) {
-      case State::kRoot:
+      case State::Root:
         if (!root_keys_.insert(key).second) {
           if (key == "__metadata__") fail(source_, "\"__metadata__\" is defined twice");
           fail(source_, tensor_label(key) + " is defined twice");
         }
         pending_is_metadata_ = key == "__metadata__";
         pending_key_ = std::move(key);
-        state_ = State::kRootValue;
+        state_ = State::RootValue;
         return true;
-      case State::kMetadata:
+      case State::Metadata:
         if (header_.metadata.count(key) != 0) {
           fail(source_, "__metadata__ key " + shown(key) + " is defined twice");
         }
         pending_key_ = std::move(key);
-        state_ = State::kMetadataValue;
+        state_ = State::MetadataValue;
         return true;
-      case State::kTensor: {
+      case State::Tensor: {
         bool* seen = nullptr;
         if (key == "dtype") {
-          field_ = Field::kDtype;
+          field_ = Field::Dtype;
           seen = &seen_dtype_;
         } else if (key == "shape") {
-          field_ = Field::kShape;
+          field_ = Field::Shape;
           seen = &seen_shape_;
         } else if (key == "data_offsets") {
-          field_ = Field::kOffsets;
+          field_ = Field::Offsets;
           seen = &seen_offsets_;
         } else {
           tensor_fail("unknown field " + shown(key) +
@@ -293,7 +293,7 @@ class HeaderParser final : public nlohmann::json_sax<nlohmann::json> {
         }
         if (*seen) tensor_fail("field " + shown(key) + " is given twice");
         *seen = true;
-        state_ = State::kTensorValue;
+        state_ = State::TensorValue;
         return true;
       }
       default:
@@ -304,15 +304,15 @@ class HeaderParser final : public nlohmann::json_sax<nlohmann::json> {
 
   bool end_object() override {
     switch (state_) {
-      case State::kRoot:
-        state_ = State::kDone;
+      case State::Root:
+        state_ = State::Done;
         return true;
-      case State::kMetadata:
-        state_ = State::kRoot;
+      case State::Metadata:
+        state_ = State::Root;
         return true;
-      case State::kTensor:
+      case State::Tensor:
         finish_tensor();
-        state_ = State::kRoot;
+        state_ = State::Root;
         return true;
       default:
         fail(source_, "internal error: unexpected end of JSON object");
@@ -320,16 +320,16 @@ class HeaderParser final : public nlohmann::json_sax<nlohmann::json> {
   }
 
   bool end_array() override {
-    if (state_ == State::kShape) {
-      state_ = State::kTensor;
+    if (state_ == State::Shape) {
+      state_ = State::Tensor;
       return true;
     }
-    if (state_ == State::kOffsets) {
+    if (state_ == State::Offsets) {
       if (offsets_count_ != 2) {
         tensor_fail("data_offsets must have 2 entries [begin, end], found " +
                     std::to_string(offsets_count_));
       }
-      state_ = State::kTensor;
+      state_ = State::Tensor;
       return true;
     }
     fail(source_, "internal error: unexpected end of JSON array");
@@ -356,29 +356,29 @@ class HeaderParser final : public nlohmann::json_sax<nlohmann::json> {
 
  private:
   enum class State {
-    kStart,          // before the root object
-    kRoot,           // inside the root object, expecting a key
-    kRootValue,      // after a root key
-    kMetadata,       // inside "__metadata__", expecting a key
-    kMetadataValue,  // after a metadata key
-    kTensor,         // inside a tensor entry, expecting a field name
-    kTensorValue,    // after a field name
-    kShape,          // inside "shape"
-    kOffsets,        // inside "data_offsets"
-    kDone,
+    Start,          // before the root object
+    Root,           // inside the root object, expecting a key
+    RootValue,      // after a root key
+    Metadata,       // inside "__metadata__", expecting a key
+    MetadataValue,  // after a metadata key
+    Tensor,         // inside a tensor entry, expecting a field name
+    TensorValue,    // after a field name
+    Shape,          // inside "shape"
+    Offsets,        // inside "data_offsets"
+    Done,
   };
-  enum class Field { kDtype, kShape, kOffsets };
+  enum class Field { Dtype, Shape, Offsets };
 
   [[noreturn]] void tensor_fail(const std::string& message) const {
     fail(source_, tensor_label(tensor_.name) + ": " + message);
   }
 
   bool unsigned_value(std::uint64_t value) {
-    if (state_ == State::kShape) {
+    if (state_ == State::Shape) {
       tensor_.shape.push_back(value);
       return true;
     }
-    if (state_ == State::kOffsets) {
+    if (state_ == State::Offsets) {
       if (offsets_count_ >= 2) {
         tensor_fail("data_offsets must have 2 entries [begin, end], found more");
       }
@@ -392,10 +392,10 @@ class HeaderParser final : public nlohmann::json_sax<nlohmann::json> {
   // A value of the wrong kind where `state_` expects something else: say what was expected.
   [[noreturn]] bool scalar(const std::string& found) {
     switch (state_) {
-      case State::kStart:
+      case State::Start:
         // Unreachable: parse_header() checks the first byte is '{'.
         fail(source_, "header must be a JSON object, found " + found);
-      case State::kRootValue:
+      case State::RootValue:
         if (pending_is_metadata_) {
           fail(source_, "__metadata__ must be an object of string values, found " + found);
         }
@@ -403,23 +403,23 @@ class HeaderParser final : public nlohmann::json_sax<nlohmann::json> {
                           ": entry must be an object {\"dtype\", \"shape\", \"data_offsets\"}, "
                           "found " +
                           found);
-      case State::kMetadataValue:
+      case State::MetadataValue:
         fail(source_, "__metadata__ value for key " + shown(pending_key_) +
                           " must be a string, found " + found);
-      case State::kTensorValue:
+      case State::TensorValue:
         switch (field_) {
-          case Field::kDtype:
+          case Field::Dtype:
             tensor_fail("dtype must be a string, found " + found);
-          case Field::kShape:
+          case Field::Shape:
             tensor_fail("shape must be an array of non-negative integers, found " + found);
-          case Field::kOffsets:
+          case Field::Offsets:
             tensor_fail("data_offsets must be an array [begin, end], found " + found);
         }
         break;
-      case State::kShape:
+      case State::Shape:
         tensor_fail("shape[" + std::to_string(tensor_.shape.size()) +
                     "] must be a non-negative integer below 2^64, found " + found);
-      case State::kOffsets:
+      case State::Offsets:
         if (offsets_count_ >= 2) {
           tensor_fail("data_offsets must have 2 entries [begin, end], found more");
         }
@@ -462,12 +462,12 @@ class HeaderParser final : public nlohmann::json_sax<nlohmann::json> {
 
   std::string_view source_;
   Header header_;
-  State state_ = State::kStart;
+  State state_ = State::Start;
   std::set<std::string, std::less<>> root_keys_;
   std::string pending_key_;
   bool pending_is_metadata_ = false;
   TensorInfo tensor_;
-  Field field_ = Field::kDtype;
+  Field field_ = Field::Dtype;
   bool seen_dtype_ = false, seen_shape_ = false, seen_offsets_ = false;
   int offsets_count_ = 0;
 };

@@ -9,7 +9,7 @@
 
 #include "inspect.hpp"
 #include "seegrasp/core/progress.hpp"
-#include "seegrasp/dataset/check.hpp"
+#include "seegrasp/dataset/audit.hpp"
 #include "seegrasp/dataset/contact_sheet.hpp"
 #include "seegrasp/dataset/reader.hpp"
 
@@ -22,7 +22,7 @@ namespace {
 const char* action_unit(std::size_t a) { return a < 3 ? "m/s" : "(fraction)"; }
 
 // What env_args says about itself: its seed and top-level keys, if it is a JSON object.
-nlohmann::json env_args_summary(const std::string& env_args, const dataset::DatasetReport& r) {
+nlohmann::json env_args_summary(const std::string& env_args, const dataset::DatasetAudit& r) {
   nlohmann::json out = {{"bytes", r.env_args_bytes}, {"fnv1a64", r.env_args_digest}};
   const nlohmann::json parsed = nlohmann::json::parse(env_args, nullptr, false);
   if (parsed.is_discarded()) {
@@ -40,7 +40,7 @@ nlohmann::json env_args_summary(const std::string& env_args, const dataset::Data
 }
 
 nlohmann::json to_json(const InspectOptions& options, const dataset::Reader& reader,
-                       const dataset::DatasetReport& r, double seconds) {
+                       const dataset::DatasetAudit& r, double seconds) {
   nlohmann::json splits = nlohmann::json::object();
   for (const auto& s : r.splits) splits[s.name] = {{"demos", s.demos}, {"samples", s.samples}};
   nlohmann::json actions = nlohmann::json::array();
@@ -76,7 +76,7 @@ nlohmann::json to_json(const InspectOptions& options, const dataset::Reader& rea
 }
 
 void print_text(const InspectOptions& options, const dataset::Reader& reader,
-                const dataset::DatasetReport& r, double seconds) {
+                const dataset::DatasetAudit& r, double seconds) {
   std::printf("%s: seegrasp dataset v1, OK (every sample decompressed and checked in %.1f s)\n",
               options.file.c_str(), seconds);
   std::printf("  demos        %llu (%llu .. %llu samples each)\n",
@@ -130,11 +130,11 @@ void print_text(const InspectOptions& options, const dataset::Reader& reader,
 void inspect_dataset(const InspectOptions& options) {
   const dataset::Reader reader(options.file);
   const auto start = std::chrono::steady_clock::now();
-  dataset::DatasetReport report;
+  dataset::DatasetAudit report;
   {
     Progress progress("checking " + options.file.filename().string(), reader.total_samples(),
                       "samples");
-    report = dataset::check_dataset(
+    report = dataset::audit_dataset(
         reader, {.threads = 0,
                  .progress = [&](std::uint64_t done, std::uint64_t) { progress.update(done); }});
     progress.finish();

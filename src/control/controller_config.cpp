@@ -2,7 +2,7 @@
 
 #include <sstream>
 
-#include "seegrasp/core/check.hpp"
+#include "seegrasp/core/config_check.hpp"
 
 namespace seegrasp::control {
 

@@ -6,7 +6,7 @@ if(NOT HDF5_FOUND OR NOT ZLIB_FOUND)
 endif()
 seegrasp_add_module(dataset
   SOURCES
-    check.cpp
+    audit.cpp
     contact_sheet.cpp
     deflate.cpp
     demo.cpp

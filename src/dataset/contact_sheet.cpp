@@ -10,7 +10,7 @@
 #include <vector>
 
 #include "seegrasp/core/atomic_file.hpp"
-#include "seegrasp/core/check.hpp"
+#include "seegrasp/core/config_check.hpp"
 #include "seegrasp/core/error.hpp"
 #include "seegrasp/dataset/sample_index.hpp"
 

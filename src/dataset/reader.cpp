@@ -11,7 +11,7 @@
 
 #include "deflate.hpp"
 #include "hdf5.hpp"
-#include "seegrasp/core/check.hpp"
+#include "seegrasp/core/config_check.hpp"
 #include "seegrasp/core/error.hpp"
 
 namespace seegrasp::dataset {

@@ -2,7 +2,7 @@
 
 #include <algorithm>
 
-#include "seegrasp/core/check.hpp"
+#include "seegrasp/core/config_check.hpp"
 
 namespace seegrasp::eval {
 

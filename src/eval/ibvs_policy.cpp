@@ -3,7 +3,7 @@
 #include <cmath>
 #include <numbers>
 
-#include "seegrasp/core/check.hpp"
+#include "seegrasp/core/config_check.hpp"
 #include "seegrasp/vision/circle.hpp"
 
 namespace seegrasp::eval {

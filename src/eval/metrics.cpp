@@ -5,7 +5,7 @@
 #include <numeric>
 #include <sstream>
 
-#include "seegrasp/core/check.hpp"
+#include "seegrasp/core/config_check.hpp"
 
 namespace seegrasp::eval {
 

@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <limits>
 
-#include "seegrasp/core/check.hpp"
+#include "seegrasp/core/config_check.hpp"
 
 namespace seegrasp::eval {
 

@@ -10,7 +10,7 @@
 #include <vector>
 
 #include "dataset_writer_config.hpp"
-#include "seegrasp/core/check.hpp"
+#include "seegrasp/core/config_check.hpp"
 #include "seegrasp/core/error.hpp"
 #include "seegrasp/core/rng.hpp"
 #include "seegrasp/dataset/writer.hpp"

@@ -4,7 +4,7 @@
 #include <cmath>
 #include <cstring>
 
-#include "seegrasp/core/check.hpp"
+#include "seegrasp/core/config_check.hpp"
 #include "seegrasp/core/error.hpp"
 
 namespace seegrasp::expert {

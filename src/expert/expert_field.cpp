@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "seegrasp/core/check.hpp"
+#include "seegrasp/core/config_check.hpp"
 
 namespace seegrasp::expert {
 

@@ -3,7 +3,7 @@
 #include <cmath>
 #include <string>
 
-#include "seegrasp/core/check.hpp"
+#include "seegrasp/core/config_check.hpp"
 
 namespace seegrasp::nn {
 

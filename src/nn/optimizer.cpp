@@ -6,7 +6,7 @@
 #include <cstdio>
 #include <string>
 
-#include "seegrasp/core/check.hpp"
+#include "seegrasp/core/config_check.hpp"
 #include "seegrasp/core/error.hpp"
 
 namespace seegrasp::nn {

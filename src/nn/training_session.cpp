@@ -8,7 +8,7 @@
 #include <vector>
 
 #include "branch.hpp"
-#include "seegrasp/core/check.hpp"
+#include "seegrasp/core/config_check.hpp"
 #include "seegrasp/core/error.hpp"
 #include "seegrasp/core/rng.hpp"
 

@@ -4,7 +4,7 @@
 #include <chrono>
 #include <cstring>
 
-#include "seegrasp/core/check.hpp"
+#include "seegrasp/core/config_check.hpp"
 
 namespace seegrasp::parallel {
 

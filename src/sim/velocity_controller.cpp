@@ -6,7 +6,7 @@
 #include <cmath>
 #include <sstream>
 
-#include "seegrasp/core/check.hpp"
+#include "seegrasp/core/config_check.hpp"
 #include "seegrasp/core/error.hpp"
 
 namespace seegrasp::sim {

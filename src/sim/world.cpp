@@ -13,7 +13,7 @@
 #include <cmath>
 #include <sstream>
 
-#include "seegrasp/core/check.hpp"
+#include "seegrasp/core/config_check.hpp"
 #include "seegrasp/core/error.hpp"
 
 // Mixing float headers with double libraries links silently and breaks (reference notes §2.4.7).

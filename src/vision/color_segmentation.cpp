@@ -3,7 +3,7 @@
 #include <opencv2/imgproc.hpp>
 #include <sstream>
 
-#include "seegrasp/core/check.hpp"
+#include "seegrasp/core/config_check.hpp"
 #include "seegrasp/core/error.hpp"
 
 namespace seegrasp::vision {

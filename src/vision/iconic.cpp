@@ -5,7 +5,7 @@
 #include <cstring>
 #include <sstream>
 
-#include "seegrasp/core/check.hpp"
+#include "seegrasp/core/config_check.hpp"
 #include "seegrasp/core/error.hpp"
 
 namespace seegrasp::vision {

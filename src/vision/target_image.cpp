@@ -1,6 +1,6 @@
 #include "seegrasp/vision/target_image.hpp"
 
-#include "seegrasp/core/check.hpp"
+#include "seegrasp/core/config_check.hpp"
 
 namespace seegrasp::vision {
 

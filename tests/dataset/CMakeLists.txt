@@ -16,8 +16,8 @@ seegrasp_add_test(dataset_reader_test
 seegrasp_add_test(dataset_layout_test
   SOURCES layout_test.cpp
   LIBS seegrasp::dataset HDF5::HDF5 ZLIB::ZLIB nlohmann_json::nlohmann_json)
-seegrasp_add_test(dataset_check_test
-  SOURCES check_test.cpp
+seegrasp_add_test(dataset_audit_test
+  SOURCES audit_test.cpp
   LIBS seegrasp::dataset HDF5::HDF5 opencv_imgcodecs)
 
 # Writer throughput (pairs/s, peak RSS) at 224x224x3 and 96x96x1: a measurement, not a test.

@@ -8,7 +8,7 @@
 #include <string_view>
 
 #include "seegrasp/core/error.hpp"
-#include "seegrasp/dataset/check.hpp"
+#include "seegrasp/dataset/audit.hpp"
 #include "seegrasp/dataset/reader.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
@@ -24,7 +24,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   try {
     const Reader reader = Reader::from_memory(
         std::string_view(reinterpret_cast<const char*>(data), size), "fuzz.h5", options);
-    check_dataset(reader, {.threads = 1});  // every image, target, label and state
+    audit_dataset(reader, {.threads = 1});  // every image, target, label and state
   } catch (const seegrasp::Error&) {
   } catch (const seegrasp::ConfigError&) {
   }

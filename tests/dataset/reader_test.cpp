@@ -14,7 +14,7 @@
 #include "hdf5_edit.hpp"
 #include "seegrasp/core/error.hpp"
 #include "seegrasp/core/rng.hpp"
-#include "seegrasp/dataset/check.hpp"
+#include "seegrasp/dataset/audit.hpp"
 #include "seegrasp/dataset/sample_index.hpp"
 #include "synthetic.hpp"
 
@@ -308,8 +308,8 @@ TEST_F(DatasetReader, ReportsACorruptChunkNamingTheDemo) {
     EXPECT_NE(message.find("sample 3"), std::string::npos) << message;
   }
   try {
-    check_dataset(reader);
-    FAIL() << "check_dataset accepted the corrupt chunk";
+    audit_dataset(reader);
+    FAIL() << "audit_dataset accepted the corrupt chunk";
   } catch (const FormatError& e) {
     EXPECT_NE(std::string(e.what()).find("demo_2"), std::string::npos) << e.what();
   }
@@ -321,7 +321,7 @@ TEST_F(DatasetReader, ChecksReportTheFirstCorruptDemoWhateverTheThreadCount) {
   const Reader reader(path_);
   for (const int threads : {1, 2, 3, 5}) {
     try {
-      check_dataset(reader, {.threads = threads});
+      audit_dataset(reader, {.threads = threads});
       ADD_FAILURE() << "accepted with " << threads << " threads";
     } catch (const FormatError& e) {
       EXPECT_NE(std::string(e.what()).find("/data/demo_1/obs/current_image: sample 7"),
@@ -344,14 +344,14 @@ TEST(DatasetReaderFuzzFindings, AreRefusedCleanly) {
     EXPECT_THROW(
         {
           const Reader reader = Reader::from_memory(bytes, entry.path().filename().string());
-          check_dataset(reader, {.threads = 1});
+          audit_dataset(reader, {.threads = 1});
         },
         Error)
         << entry.path();
     EXPECT_THROW(
         {
           const Reader reader(entry.path());
-          check_dataset(reader, {.threads = 1});
+          audit_dataset(reader, {.threads = 1});
         },
         Error)
         << entry.path();

@@ -26,7 +26,7 @@
 //   - total = the sum of N; mask/train and mask/valid exist, name existing demos, no demo twice;
 //   - the labels (read at open, 16 bytes a sample) finite and in [0, 1].
 // Image data and states are checked when read (a corrupt chunk throws FormatError naming the demo
-// and sample); check_dataset() (check.hpp) reads everything.
+// and sample); audit_dataset() (audit.hpp) reads everything.
 //
 // Threading: every const member function is thread-safe, so a loader may run several prefetch
 // threads on one Reader. HDF5 calls are serialised by the module's process-wide lock, but

@@ -1,5 +1,5 @@
 #pragma once
-// A full check of a dataset, for `seegrasp inspect` and for anyone who wants to know a file is
+// A full audit of a dataset, for `seegrasp inspect` and for anyone who wants to know a file is
 // sound before hours of training: every chunk decompressed, every value looked at.
 #include <array>
 #include <cstdint>
@@ -24,7 +24,7 @@ struct SplitStats {
   std::uint64_t samples = 0;
 };
 
-struct DatasetReport {
+struct DatasetAudit {
   std::uint64_t demos = 0;
   std::uint64_t samples = 0;
   ImageFormat image;
@@ -37,7 +37,7 @@ struct DatasetReport {
   std::string env_args_digest;  // FNV-1a 64 of env_args, 16 hex digits
 };
 
-struct CheckOptions {
+struct AuditOptions {
   // Threads decompressing demos in parallel (the Reader is thread-safe); 0: one per core.
   int threads = 0;
   // If set, gets (samples checked, total samples); called from the worker threads, one call at
@@ -49,7 +49,7 @@ struct CheckOptions {
 // FormatError naming the file and the first demo (in index order, whatever the thread count)
 // with a problem: a corrupt chunk, a NaN/inf, a decreasing time; the Reader has checked the
 // layout and the labels' range already.
-DatasetReport check_dataset(const Reader& reader, const CheckOptions& options = {});
+DatasetAudit audit_dataset(const Reader& reader, const AuditOptions& options = {});
 
 // FNV-1a, 64-bit, as 16 lowercase hex digits: a short fingerprint of env_args.
 std::string fnv1a64_hex(std::string_view bytes);

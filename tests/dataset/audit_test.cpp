@@ -1,5 +1,5 @@
-// check_dataset (what `seegrasp inspect` prints) and the contact sheet.
-#include "seegrasp/dataset/check.hpp"
+// audit_dataset (what `seegrasp inspect` prints) and the contact sheet.
+#include "seegrasp/dataset/audit.hpp"
 
 #include <gtest/gtest.h>
 #include <hdf5.h>
@@ -22,13 +22,13 @@ using testing::write_dataset;
 constexpr std::size_t kDemos = 5;
 constexpr std::size_t kBase = 10;
 
-TEST(DatasetCheck, SummarisesEveryDemoAndLabel) {
+TEST(DatasetAudit, SummarisesEveryDemoAndLabel) {
   TempDir dir;
   const WriterConfig config = small_config(32, 3);
   write_dataset(dir / "d.h5", config, kDemos, kBase);
   const Reader reader(dir / "d.h5");
   std::uint64_t last_progress = 0;
-  const DatasetReport r = check_dataset(
+  const DatasetAudit r = audit_dataset(
       reader, {.threads = 2, .progress = [&](std::uint64_t done, std::uint64_t total) {
                  EXPECT_GE(done, last_progress);
                  EXPECT_LE(done, total);
@@ -75,7 +75,7 @@ TEST(DatasetCheck, SummarisesEveryDemoAndLabel) {
   EXPECT_EQ(r.splits[0].samples + r.splits[1].samples, n);
 }
 
-TEST(DatasetCheck, FindsNonFiniteStatesAndNamesTheDemo) {
+TEST(DatasetAudit, FindsNonFiniteStatesAndNamesTheDemo) {
   TempDir dir;
   const WriterConfig config = small_config(16, 1);
   write_dataset(dir / "d.h5", config, 3, 4);
@@ -88,7 +88,7 @@ TEST(DatasetCheck, FindsNonFiniteStatesAndNamesTheDemo) {
   });
   const Reader reader(dir / "d.h5");
   try {
-    check_dataset(reader);
+    audit_dataset(reader);
     FAIL() << "NaN accepted";
   } catch (const FormatError& e) {
     EXPECT_NE(std::string(e.what()).find("/data/demo_1: states/tcp_pose[1][2]"), std::string::npos)

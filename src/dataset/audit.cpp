@@ -1,4 +1,4 @@
-#include "seegrasp/dataset/check.hpp"
+#include "seegrasp/dataset/audit.hpp"
 
 #include <algorithm>
 #include <atomic>
@@ -81,9 +81,9 @@ void check_demo(const Reader& reader, const DemoInfo& demo, std::vector<std::uin
 
 }  // namespace
 
-DatasetReport check_dataset(const Reader& reader, const CheckOptions& options) {
+DatasetAudit audit_dataset(const Reader& reader, const AuditOptions& options) {
   if (options.threads < 0) {
-    throw ConfigError("CheckOptions.threads = " + std::to_string(options.threads) +
+    throw ConfigError("AuditOptions.threads = " + std::to_string(options.threads) +
                       ": expected >= 0");
   }
   const std::vector<DemoInfo>& demos = reader.demos();
@@ -129,7 +129,7 @@ DatasetReport check_dataset(const Reader& reader, const CheckOptions& options) {
   for (auto& t : pool) t.join();
   if (!failures.empty()) std::rethrow_exception(failures.begin()->second);
 
-  DatasetReport report;
+  DatasetAudit report;
   report.demos = demos.size();
   report.samples = total;
   report.image = reader.image_format();

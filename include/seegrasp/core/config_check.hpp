@@ -1,6 +1,6 @@
 #pragma once
-// Small validation helpers for config structs' validate(): each throws ConfigError with a message
-// "<where>.<field> = <value>: expected <rule>".
+// Requirements on configuration fields, for config structs' validate(): each helper throws
+// ConfigError with a message "<where>.<field> = <value>: expected <rule>".
 #include <cmath>
 #include <sstream>
 #include <string_view>

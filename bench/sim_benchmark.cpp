@@ -34,7 +34,7 @@ Eigen::Vector3d circling_velocity(long k) {
 SceneConfig bench_scene(const World& probe) {
   SceneConfig scene;
   scene.ball_radius = 0.04;
-  scene.ball = BallTrajectory::fixed(probe.camera_pose() * Eigen::Vector3d(0.02, -0.01, 0.25));
+  scene.ball = BallTrajectory::fixed(probe.base_T_camera() * Eigen::Vector3d(0.02, -0.01, 0.25));
   return scene;
 }
 
@@ -69,7 +69,7 @@ void BM_ForwardKinematics(benchmark::State& state) {
   for (auto _ : state) {
     q[0] += 1e-9;
     kin.forward(q, s);
-    benchmark::DoNotOptimize(s.link_poses.back());
+    benchmark::DoNotOptimize(s.base_T_link.back());
   }
 }
 BENCHMARK(BM_ForwardKinematics);
@@ -91,7 +91,7 @@ void BM_CartesianController(benchmark::State& state) {
   KinematicState s = kin.make_state();
   kin.forward(panda::start_configuration(), s);
   const CartesianVelocityController c(kin, kin.tip_link());
-  const Eigen::Matrix3d hold = kin.pose(s, kin.tip_link()).linear();
+  const Eigen::Matrix3d hold = kin.base_T_link(s, kin.tip_link()).linear();
   for (auto _ : state) benchmark::DoNotOptimize(c.solve(s, {0.1, 0.05, -0.08}, &hold, 0.004));
 }
 BENCHMARK(BM_CartesianController);

@@ -58,9 +58,9 @@ class ExpertStandIn final : public control::Policy {
                training_.velocity_limit, &local_) {
     shared_.ball_radius = local_.ball_radius = radius;
   }
-  void publish(const Eigen::Vector3d& to_grasp) {
+  void publish(const Eigen::Vector3d& camera_p_goal) {
     std::lock_guard<std::mutex> lock(mutex_);
-    shared_.to_grasp = to_grasp;
+    shared_.camera_p_goal = camera_p_goal;
   }
   vision::IconicConfig input() const override { return inner_.input(); }
   nn::LabelNormalization label_normalization() const override {
@@ -163,7 +163,7 @@ int main(int argc, char** argv) {
     long moves = 0;
     while (world.time() < max_seconds) {
       // Camera: a frame now; the network thread takes it from here.
-      if (stand_in) stand_in->publish(world.ball_in_camera() - reach * Eigen::Vector3d::UnitZ());
+      if (stand_in) stand_in->publish(world.camera_p_ball() - reach * Eigen::Vector3d::UnitZ());
       world.render_ball_mask(mask);
       const std::uint64_t before = async.latest().sequence;
       async.submit(control::Observation::from_mask(mask, vision::MaskEncoding::Coverage),
@@ -177,7 +177,7 @@ int main(int argc, char** argv) {
       Eigen::Vector3d sum = Eigen::Vector3d::Zero();
       for (int m = 0; m < ms_per_tick; ++m) {
         // The camera's rotation in the base frame, as the robot reports it every cycle.
-        out = filter.update(async.latest(), world.camera_pose().linear(), 1e-3);
+        out = filter.update(async.latest(), world.base_T_camera().linear(), 1e-3);
         sum += out.linear_velocity;
         const double now = tick_start + (m + 1) * 1e-3;
         if (auto w = streamer.update(out.gripper_width, now)) {
@@ -196,7 +196,7 @@ int main(int argc, char** argv) {
     }
     async.stop();
 
-    const Eigen::Vector3d error = world.ball_position() - world.grasp_point();
+    const Eigen::Vector3d error = world.base_p_ball() - world.base_p_grasp();
     std::printf("sim_grasp (%s): %s after %.2f s, ball %.1f mm from the grasp point, width "
                 "%.1f mm (object %.1f mm), %ld gripper moves, %llu network ticks\n",
                 use_expert ? "expert stand-in" : model.c_str(), control::to_string(out.status),

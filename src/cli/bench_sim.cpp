@@ -17,7 +17,8 @@ nlohmann::json bench_sim(const BenchOptions& options) {
   sim::SceneConfig scene;
   scene.ball_radius = 0.03;
   // The ball 0.25 m ahead of the camera at the start pose: a disc of ~20 px radius at 224.
-  scene.ball = sim::BallTrajectory::fixed(probe.camera_pose() * Eigen::Vector3d(0.02, -0.01, 0.25));
+  scene.ball =
+      sim::BallTrajectory::fixed(probe.base_T_camera() * Eigen::Vector3d(0.02, -0.01, 0.25));
   sim::World world(robot, {}, scene);
   const vision::IconicConfig iconic_config{.size = 224, .channels = 3};
   cv::Mat mask, iconic;

@@ -90,7 +90,7 @@ void run_render(const RenderOptions& o) {
   }
   const std::vector<double> bv = parse_number_list(o.ball, "--ball");
   if (bv.size() != 3) throw ConfigError("--ball needs x,y,z (m, base frame), got " + o.ball);
-  const Eigen::Vector3d ball(bv[0], bv[1], bv[2]);
+  const Eigen::Vector3d base_p_ball(bv[0], bv[1], bv[2]);
   const vision::TargetImageConfig target{.radius_fraction = o.target_fraction};
   target.validate();
   const sim::PinholeCamera camera(
@@ -101,12 +101,12 @@ void run_render(const RenderOptions& o) {
 
   sim::KinematicState state = kin.make_state();
   kin.forward(q, state);
-  const Eigen::Isometry3d camera_pose = kin.pose(state, kin.tip_link());
-  const Eigen::Isometry3d tcp_pose = kin.pose(state, robot.link_index(o.tcp_link));
-  const Eigen::Vector3d ball_camera = camera_pose.inverse() * ball;
+  const Eigen::Isometry3d base_T_camera = kin.base_T_link(state, kin.tip_link());
+  const Eigen::Isometry3d base_T_tcp = kin.base_T_link(state, robot.link_index(o.tcp_link));
+  const Eigen::Vector3d camera_p_ball = base_T_camera.inverse() * base_p_ball;
 
   cv::Mat mask, iconic, target_img;
-  const sim::SphereProjection p = sim::render_sphere_mask(camera, ball_camera, o.radius, mask);
+  const sim::SphereProjection p = sim::render_sphere_mask(camera, camera_p_ball, o.radius, mask);
   const vision::Detection det = vision::render_iconic_from_mask(mask, icfg, iconic);
   vision::render_target_image(icfg, target, target_img);
 
@@ -117,18 +117,18 @@ void run_render(const RenderOptions& o) {
   vision::write_png(iconic_path, iconic);
   vision::write_png(target_path, target_img);
 
-  const Eigen::Vector3d grasp_point =
-      camera_pose.translation() + grasp * camera_pose.linear().col(2);
+  const Eigen::Vector3d base_p_grasp =
+      base_T_camera.translation() + grasp * base_T_camera.linear().col(2);
   nlohmann::json out;
   out["q"] = qv;
-  out["tcp_pose"] = pose_json(tcp_pose);
-  out["camera_pose"] = pose_json(camera_pose);
+  out["tcp_pose"] = pose_json(base_T_tcp);
+  out["camera_pose"] = pose_json(base_T_camera);
   out["camera"] = {
       {"fov_deg", o.fov_deg}, {"resolution", camera.resolution()}, {"focal_px", camera.focal_px()}};
   out["ball"] = {{"radius", o.radius},
-                 {"position_base", {ball.x(), ball.y(), ball.z()}},
-                 {"position_camera", {ball_camera.x(), ball_camera.y(), ball_camera.z()}},
-                 {"distance", ball_camera.norm()}};
+                 {"position_base", {base_p_ball.x(), base_p_ball.y(), base_p_ball.z()}},
+                 {"position_camera", {camera_p_ball.x(), camera_p_ball.y(), camera_p_ball.z()}},
+                 {"distance", camera_p_ball.norm()}};
   nlohmann::json proj = {{"kind", kind_name(p.kind)}, {"in_view", p.in_view}};
   if (p.kind == sim::SilhouetteKind::Ellipse) {
     proj["centre"] = {p.centre.x, p.centre.y};
@@ -149,8 +149,8 @@ void run_render(const RenderOptions& o) {
   out["detection"] = d;
   out["target_circle"] = circle_json(vision::target_circle(o.size, target));
   out["grasp"] = {{"distance", grasp},
-                  {"point_base", {grasp_point.x(), grasp_point.y(), grasp_point.z()}},
-                  {"ball_offset_m", (ball - grasp_point).norm()}};
+                  {"point_base", {base_p_grasp.x(), base_p_grasp.y(), base_p_grasp.z()}},
+                  {"ball_offset_m", (base_p_ball - base_p_grasp).norm()}};
   out["files"] = {{"mask", mask_path.string()},
                   {"iconic", iconic_path.string()},
                   {"target", target_path.string()}};

@@ -50,7 +50,7 @@ FilteredCommand CommandFilter::update(const Command& latest, const Eigen::Matrix
   now_ += h;
 
   const bool rotation_ok = is_rotation(base_R_tool);
-  if (rotation_ok) last_rotation_ = base_R_tool;
+  if (rotation_ok) last_base_R_tool_ = base_R_tool;
   const bool command_ok = latest.linear_velocity.allFinite() && std::isfinite(latest.gripper_width);
 
   if (latest.sequence != 0 && latest.sequence != sequence_ && command_ok) {
@@ -58,7 +58,7 @@ FilteredCommand CommandFilter::update(const Command& latest, const Eigen::Matrix
     // command nor a resumed one makes the target jump.
     sequence_ = latest.sequence;
     received_at_ = now_;
-    ramp_from_ = last_rotation_.transpose() * limiter_.velocity();
+    ramp_from_ = last_base_R_tool_.transpose() * limiter_.velocity();
     ramp_to_ = latest.linear_velocity;
     ramp_elapsed_ = 0.0;
   }

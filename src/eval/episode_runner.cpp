@@ -50,9 +50,9 @@ constexpr double kFilterDt = 1e-3;  // s: the 1 kHz stage's cycle (libfranka's)
 // The camera's rotation turned about its optical axis (by at most 90 deg) so that its y axis, the
 // fingers' closing direction, lies along the table's level line: perpendicular to both the
 // optical axis and the table's normal. Unchanged when the two are parallel (no tilt to follow).
-Eigen::Matrix3d fingers_along_level_line(const Eigen::Isometry3d& camera,
+Eigen::Matrix3d fingers_along_level_line(const Eigen::Isometry3d& base_T_camera,
                                          const sim::TableConfig& table) {
-  const Eigen::Matrix3d r = camera.linear();
+  const Eigen::Matrix3d r = base_T_camera.linear();
   const Eigen::Vector3d axis = r.col(2);
   const Eigen::Vector3d level = axis.cross(table.normal());
   if (level.norm() < 1e-9) return r;
@@ -202,40 +202,41 @@ struct EpisodeRunner::Impl {
     r.ball_radius = radius;
     r.object_width = 2.0 * radius;
     r.ring = start.ring;
-    r.start_distance = start.to_grasp.norm();
-    r.ball_start = start.ball_position;
+    r.start_distance = start.camera_p_goal.norm();
+    r.base_p_ball_start = start.base_p_ball;
 
     Rng rng = Rng::for_item(extra_stream_seed(config.seed), index);
     sim::SceneConfig scene;
     scene.ball_radius = radius;
     scene.table = sampling.ball.table;
     const double azimuth = rng.uniform(0.0, 360.0);
-    Eigen::Isometry3d camera_start = start.camera_pose;
+    Eigen::Isometry3d base_T_start = start.base_T_camera;
     if (on_table(config.scenario) && config.tilt_deg > 0.0) {
       // The table leans about the ball's contact point, so the ball stays where it was drawn
       // (the start pose is still valid).
       scene.table.tilt_deg = config.tilt_deg;
       scene.table.tilt_azimuth_deg = azimuth;
-      scene.table.pivot = start.ball_position - radius * scene.table.normal();
+      scene.table.pivot = start.base_p_ball - radius * scene.table.normal();
       r.tilt_azimuth_deg = azimuth;
-      if (config.align_fingers) camera_start.linear() = fingers_along_level_line(camera_start, scene.table);
+      if (config.align_fingers) {
+        base_T_start.linear() = fingers_along_level_line(base_T_start, scene.table);
+      }
     }
 
     // The same IK call the generator makes for this start (its seed and defaults).
-    const sim::IkResult ik =
-        sim::solve_ik(world.kinematics(), world.camera_link(), camera_start,
-                      sim::panda::start_configuration(), {}, &ik_workspace);
+    const sim::IkResult ik = sim::solve_ik(world.kinematics(), world.camera_link(), base_T_start,
+                                           sim::panda::start_configuration(), {}, &ik_workspace);
     if (!ik.success) {
       r.outcome = Outcome::StartFailed;
       return r;
     }
-    scene.ball = trajectory(start.ball_position, scene.table, index, rng);
+    scene.ball = trajectory(start.base_p_ball, scene.table, index, rng);
     scene.start_q = Eigen::VectorXd(ik.q);
     world.set_scene(scene);
     const control::ControllerConfig cc = controller_config(radius);
     world.set_finger_width(cc.max_width);
     world.reset(ik.q, 0.0);
-    world.set_held_orientation(camera_start.linear());
+    world.set_held_orientation(base_T_start.linear());
     r.grasp_distance = world.grasp_distance();
 
     GroundTruth truth;
@@ -268,10 +269,11 @@ struct EpisodeRunner::Impl {
     TickRecord last;
 
     for (int k = 0; k < max_ticks && !ended; ++k) {
-      const Eigen::Isometry3d camera = world.camera_pose();
-      const Eigen::Vector3d ball_in_camera = world.ball_in_camera();
-      const Eigen::Vector3d to_grasp = ball_in_camera - r.grasp_distance * Eigen::Vector3d::UnitZ();
-      truth.to_grasp = to_grasp;
+      const Eigen::Isometry3d base_T_camera = world.base_T_camera();
+      // The goal (the camera at its grasp pose) is where the ball centre - grasp point puts it.
+      const Eigen::Vector3d camera_p_goal =
+          world.camera_p_ball() - r.grasp_distance * Eigen::Vector3d::UnitZ();
+      truth.camera_p_goal = camera_p_goal;
 
       // The camera frame and the network thread's tick.
       world.render_ball_mask(mask);
@@ -293,21 +295,21 @@ struct EpisodeRunner::Impl {
       t.width = command.gripper_width;
       t.status = command.status;
       t.detected = observation.has_detection();
-      t.camera_position = camera.translation();
-      t.grasp_point = world.grasp_point();
-      t.ball_position = world.ball_position();
-      t.error = to_grasp;  // ball centre - grasp point, camera frame
-      positions.push_back(t.camera_position);
+      t.base_p_camera = base_T_camera.translation();
+      t.base_p_grasp = world.base_p_grasp();
+      t.base_p_ball = world.base_p_ball();
+      t.camera_error = camera_p_goal;  // ball centre - grasp point
+      positions.push_back(t.base_p_camera);
       times.push_back(t.time);
       commands.push_back(t.command);
       widths.push_back(t.width);
-      distances.push_back(to_grasp.norm());
+      distances.push_back(camera_p_goal.norm());
       if (std::isnan(r.time_to_converge_s) && command.status == control::Status::Converged) {
         r.time_to_converge_s = t.time;
       }
 
       // ---- the success rule on this frame (success_criteria.hpp) ----
-      const double error = to_grasp.norm();
+      const double error = camera_p_goal.norm();
       const bool position_ok = error <= tolerance;
       const bool width_ok = std::abs(command.gripper_width - r.object_width) <= rule.width_tolerance;
       undetected = command.status == control::Status::NoTarget ? undetected + 1 : 0;
@@ -357,7 +359,7 @@ struct EpisodeRunner::Impl {
         }
         // The rotation as the robot reports it now (libfranka: O_T_EE every millisecond).
         const control::FilteredCommand out =
-            filter.update(available, world.camera_pose().linear(), kFilterDt);
+            filter.update(available, world.base_T_camera().linear(), kFilterDt);
         command_peaks.add(out.linear_velocity, kFilterDt);
         tick_sum += out.linear_velocity;
         step_sum += out.linear_velocity;
@@ -369,20 +371,20 @@ struct EpisodeRunner::Impl {
         }
       }
       r.ticks.back().sent_mean = tick_sum / ms_per_tick;
-      const double moved = (world.camera_pose().translation() - camera.translation()).norm();
+      const double moved =
+          (world.base_T_camera().translation() - base_T_camera.translation()).norm();
       still = moved < rule.standstill_speed * period ? still + 1 : 0;
     }
     if (!ended) r.outcome = Outcome::Timeout;
 
     // ---- the end: where the ball is relative to the grasp point, and the width ----
     r.duration_s = last.time;
-    r.final_error = last.error.norm();
-    r.final_error_camera = last.error;
+    r.final_error = last.camera_error.norm();
+    r.camera_final_error = last.camera_error;
     r.final_width = last.width;
     if (on_table(config.scenario)) {
-      const Eigen::Isometry3d& camera = world.camera_pose();
-      r.table_clearance =
-          fingertip_table_clearance(rule, camera, last.grasp_point, last.width, scene.table);
+      r.table_clearance = fingertip_table_clearance(rule, world.base_T_camera(), last.base_p_grasp,
+                                                    last.width, scene.table);
     }
     if (config.precision) {
       const bool width_ok = std::abs(last.width - r.object_width) <= rule.width_tolerance;

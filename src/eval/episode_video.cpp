@@ -76,7 +76,7 @@ class VideoRecorder final : public TickObserver {
     };
     const auto& links = v.world.description().links();
     for (std::size_t i = 0; i < links.size(); ++i) {
-      grow(v.world.link_pose(static_cast<int>(i)).translation());
+      grow(v.world.base_T_link(static_cast<int>(i)).translation());
     }
     for (double t = 0; t <= config_.max_time_s; t += 0.5) {
       const Eigen::Vector3d b = v.world.scene().ball.position(t);
@@ -92,7 +92,7 @@ class VideoRecorder final : public TickObserver {
   std::vector<Eigen::Vector3d> table_corners(const TickView& v) const {
     const sim::TableConfig& table = v.world.scene().table;
     const Eigen::Vector3d n = table.normal();
-    const Eigen::Vector3d ball = v.episode.ball_start;
+    const Eigen::Vector3d ball = v.episode.base_p_ball_start;
     const Eigen::Vector3d contact = ball - table.signed_distance(ball) * n;
     Eigen::Vector3d u = Eigen::Vector3d::UnitX() - n.x() * n;
     u.normalize();
@@ -132,23 +132,24 @@ class VideoRecorder final : public TickObserver {
           child.find("camera") != std::string::npos) {
         continue;
       }
-      const Eigen::Vector3d a = v.world.link_pose(j.parent_link).translation();
-      const Eigen::Vector3d b = v.world.link_pose(j.child_link).translation();
+      const Eigen::Vector3d a = v.world.base_T_link(j.parent_link).translation();
+      const Eigen::Vector3d b = v.world.base_T_link(j.child_link).translation();
       if ((a - b).norm() < 1e-4) continue;
       cv::line(img, px(a), px(b), kArmColour, thick, cv::LINE_AA);
       cv::circle(img, px(b), thick / 2 + 1, cv::Scalar(70, 65, 60), cv::FILLED, cv::LINE_AA);
     }
 
     // The ball.
-    const Eigen::Vector3d ball = v.world.ball_position();
+    const Eigen::Vector3d ball = v.world.base_p_ball();
     const int r = std::max(2, static_cast<int>(std::lround(v.world.ball_radius() * map_->scale)));
     cv::circle(img, px(ball), r, kBallColour, cv::FILLED, cv::LINE_AA);
     cv::circle(img, px(ball), r, cv::Scalar(0, 90, 180), 1, cv::LINE_AA);
 
     // The camera, its view cone, and the virtual fingers at the grasp distance.
-    const Eigen::Isometry3d& cam = v.world.camera_pose();
-    const Eigen::Vector3d c = cam.translation();
-    const Eigen::Vector3d x = cam.linear().col(0), y = cam.linear().col(1), z = cam.linear().col(2);
+    const Eigen::Isometry3d& base_T_camera = v.world.base_T_camera();
+    const Eigen::Vector3d c = base_T_camera.translation();
+    const Eigen::Matrix3d& axes = base_T_camera.linear();
+    const Eigen::Vector3d x = axes.col(0), y = axes.col(1), z = axes.col(2);
     const double reach = v.world.grasp_distance();
     const double half = 0.06 * std::tan(0.5 * config_.fov_deg * std::numbers::pi / 180.0);
     for (double sx : {-1.0, 1.0}) {
@@ -165,13 +166,13 @@ class VideoRecorder final : public TickObserver {
       cv::line(img, px(c), px(root), kFingerColour, 3, cv::LINE_AA);
       cv::line(img, px(root), px(end), kFingerColour, 3, cv::LINE_AA);
     }
-    cv::drawMarker(img, px(v.world.grasp_point()), cv::Scalar(0, 0, 200), cv::MARKER_CROSS, 10, 1);
+    cv::drawMarker(img, px(v.world.base_p_grasp()), cv::Scalar(0, 0, 200), cv::MARKER_CROSS, 10, 1);
     cv::putText(img, "external view (simplified: links as lines, virtual fingers)", {10, 20},
                 cv::FONT_HERSHEY_SIMPLEX, 0.45, kInk, 1, cv::LINE_AA);
   }
 
   void draw_camera(const TickView& v, cv::Mat& img) {
-    sim::render_sphere_mask(display_camera_, v.world.ball_in_camera(), v.world.ball_radius(),
+    sim::render_sphere_mask(display_camera_, v.world.camera_p_ball(), v.world.ball_radius(),
                             display_mask_);
     const cv::Vec3b background(60, 60, 60);
     for (int r = 0; r < kSide; ++r) {
@@ -214,8 +215,8 @@ class VideoRecorder final : public TickObserver {
                   control::to_string(v.command.status), v.command.reason);
     cv::putText(img, line, {10, 24}, cv::FONT_HERSHEY_SIMPLEX, 0.45, kInk, 1, cv::LINE_AA);
     const Eigen::Vector3d vel = v.command.linear_velocity * 1e3;
-    const Eigen::Vector3d error = v.world.ball_in_camera() -
-                                  v.world.grasp_distance() * Eigen::Vector3d::UnitZ();
+    const Eigen::Vector3d error =
+        v.world.camera_p_ball() - v.world.grasp_distance() * Eigen::Vector3d::UnitZ();
     std::snprintf(line, sizeof line,
                   "v = (%+6.1f, %+6.1f, %+6.1f) mm/s (camera frame)   width %5.1f mm "
                   "(object %4.1f)   to grasp %5.1f mm",

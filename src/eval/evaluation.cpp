@@ -90,15 +90,15 @@ Json episode_json(const EpisodeResult& e) {
   j["grasp_distance_mm"] = mm(e.grasp_distance);
   j["ring"] = e.ring;
   j["start_distance_m"] = number(e.start_distance);
-  j["ball_start_m"] = {number(e.ball_start.x()), number(e.ball_start.y()),
-                       number(e.ball_start.z())};
+  j["ball_start_m"] = {number(e.base_p_ball_start.x()), number(e.base_p_ball_start.y()),
+                       number(e.base_p_ball_start.z())};
   j["tilt_azimuth_deg"] = number(e.tilt_azimuth_deg);
   j["duration_s"] = number(e.duration_s);
   j["time_to_converge_s"] = number(e.time_to_converge_s);
   j["time_to_grasp_s"] = number(e.time_to_grasp_s);
   j["final_error_mm"] = mm(e.final_error);
-  j["final_error_camera_mm"] = {mm(e.final_error_camera.x()), mm(e.final_error_camera.y()),
-                                mm(e.final_error_camera.z())};
+  j["final_error_camera_mm"] = {mm(e.camera_final_error.x()), mm(e.camera_final_error.y()),
+                                mm(e.camera_final_error.z())};
   j["final_width_mm"] = mm(e.final_width);
   j["table_clearance_mm"] = mm(e.table_clearance);
   j["standstill"] = e.standstill;

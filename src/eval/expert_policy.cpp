@@ -23,7 +23,7 @@ nn::LabelNormalization ExpertPolicy::label_normalization() const {
 
 std::array<float, 4> ExpertPolicy::predict(const cv::Mat&) {
   const expert::ExpertCommand c =
-      expert::expert_command(field_, truth_->to_grasp, truth_->ball_radius);
+      expert::expert_command(field_, truth_->camera_p_goal, truth_->ball_radius);
   // Exactly what the generator records as the label: components clipped to the label range,
   // the width fraction clamped to [0, 1].
   std::array<double, 4> physical{};

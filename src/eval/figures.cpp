@@ -56,11 +56,11 @@ void draw_3d(const Evaluation& e, int max_paths, cv::Mat& img) {
   Eigen::Vector3d lo = Eigen::Vector3d::Constant(INFINITY), hi = -lo;
   for (const EpisodeResult* r : shown) {
     for (const TickRecord& t : r->ticks) {
-      for (const Eigen::Vector3d& p : {t.grasp_point, t.ball_position}) {
+      for (const Eigen::Vector3d& p : {t.base_p_grasp, t.base_p_ball}) {
         lo = lo.cwiseMin(p);
         hi = hi.cwiseMax(p);
       }
-      lo.z() = std::min(lo.z(), t.ball_position.z() - r->ball_radius);
+      lo.z() = std::min(lo.z(), t.base_p_ball.z() - r->ball_radius);
     }
   }
   if (!std::isfinite(lo.x())) return;
@@ -112,12 +112,12 @@ void draw_3d(const Evaluation& e, int max_paths, cv::Mat& img) {
   // moved; then the end-effector paths.
   for (const EpisodeResult* r : shown) {
     for (std::size_t k = 1; k < r->ticks.size(); ++k) {
-      if ((r->ticks[k].ball_position - r->ticks[k - 1].ball_position).norm() > 1e-9) {
-        cv::line(img, px(r->ticks[k - 1].ball_position), px(r->ticks[k].ball_position),
+      if ((r->ticks[k].base_p_ball - r->ticks[k - 1].base_p_ball).norm() > 1e-9) {
+        cv::line(img, px(r->ticks[k - 1].base_p_ball), px(r->ticks[k].base_p_ball),
                  cv::Scalar(160, 160, 160), 1, cv::LINE_AA);
       }
     }
-    const Eigen::Vector3d ball = r->ticks.back().ball_position;
+    const Eigen::Vector3d ball = r->ticks.back().base_p_ball;
     const int radius = std::max(2, static_cast<int>(r->ball_radius * map.scale));
     cv::Mat overlay = img.clone();
     cv::circle(overlay, px(ball), radius, cv::Scalar(200, 225, 250), cv::FILLED, cv::LINE_AA);
@@ -128,14 +128,15 @@ void draw_3d(const Evaluation& e, int max_paths, cv::Mat& img) {
     const EpisodeResult& r = *shown[i];
     const cv::Scalar c = palette(static_cast<int>(i));
     for (std::size_t k = 1; k < r.ticks.size(); ++k) {
-      cv::line(img, px(r.ticks[k - 1].grasp_point), px(r.ticks[k].grasp_point), c, 2, cv::LINE_AA);
+      cv::line(img, px(r.ticks[k - 1].base_p_grasp), px(r.ticks[k].base_p_grasp), c, 2,
+               cv::LINE_AA);
     }
-    cv::circle(img, px(r.ticks.front().grasp_point), 4, c, cv::FILLED, cv::LINE_AA);
+    cv::circle(img, px(r.ticks.front().base_p_grasp), 4, c, cv::FILLED, cv::LINE_AA);
   }
   // End markers last, so that no path hides a failure.
   for (std::size_t i = 0; i < shown.size(); ++i) {
     const EpisodeResult& r = *shown[i];
-    const cv::Point end = px(r.ticks.back().grasp_point);
+    const cv::Point end = px(r.ticks.back().base_p_grasp);
     if (r.success) {
       cv::drawMarker(img, end, palette(static_cast<int>(i)), cv::MARKER_TILTED_CROSS, 9, 2);
     } else {
@@ -169,10 +170,10 @@ std::vector<fs::path> write_episode_figures(const Evaluation& e, const fs::path&
     std::vector<std::vector<double>> rows;
     for (const EpisodeResult& r : e.episodes) {
       for (const TickRecord& t : r.ticks) {
-        rows.push_back({static_cast<double>(r.index), t.time, t.grasp_point.x(), t.grasp_point.y(),
-                        t.grasp_point.z(), t.camera_position.x(), t.camera_position.y(),
-                        t.camera_position.z(), t.ball_position.x(), t.ball_position.y(),
-                        t.ball_position.z(), r.success ? 1.0 : 0.0});
+        rows.push_back({static_cast<double>(r.index), t.time, t.base_p_grasp.x(),
+                        t.base_p_grasp.y(), t.base_p_grasp.z(), t.base_p_camera.x(),
+                        t.base_p_camera.y(), t.base_p_camera.z(), t.base_p_ball.x(),
+                        t.base_p_ball.y(), t.base_p_ball.z(), r.success ? 1.0 : 0.0});
       }
     }
     const fs::path csv = with_suffix(png, ".csv");
@@ -192,7 +193,7 @@ std::vector<fs::path> write_episode_figures(const Evaluation& e, const fs::path&
       vy.push_back(k.command.y() * 1e3);
       vz.push_back(k.command.z() * 1e3);
       w.push_back(k.width * 1e3);
-      dist.push_back(k.error.norm() * 1e3);
+      dist.push_back(k.camera_error.norm() * 1e3);
     }
     char title[160];
     std::snprintf(title, sizeof title, "Control signals, episode %llu (%s)",
@@ -218,7 +219,7 @@ std::vector<fs::path> write_episode_figures(const Evaluation& e, const fs::path&
     std::vector<std::vector<double>> rows;
     for (const TickRecord& k : r->ticks) {
       rows.push_back({k.time, k.command.x(), k.command.y(), k.command.z(), k.command.norm(),
-                      k.width, k.error.norm(), static_cast<double>(k.status),
+                      k.width, k.camera_error.norm(), static_cast<double>(k.status),
                       k.sent_mean.x(), k.sent_mean.y(), k.sent_mean.z()});
     }
     const fs::path csv = with_suffix(png, ".csv");

@@ -24,13 +24,13 @@ void SuccessCriteria::validate() const {
 }
 
 double fingertip_table_clearance(const SuccessCriteria& criteria,
-                                 const Eigen::Isometry3d& camera_pose,
-                                 const Eigen::Vector3d& grasp_point, double width,
+                                 const Eigen::Isometry3d& base_T_camera,
+                                 const Eigen::Vector3d& base_p_grasp, double width,
                                  const sim::TableConfig& table) {
-  const Eigen::Vector3d x = camera_pose.linear().col(0);  // across the closing direction
-  const Eigen::Vector3d y = camera_pose.linear().col(1);  // closing direction (hand y)
-  const Eigen::Vector3d z = camera_pose.linear().col(2);  // optical axis, toward the ball
-  const Eigen::Vector3d tips = grasp_point + criteria.finger_tip_depth * z;
+  const Eigen::Vector3d x = base_T_camera.linear().col(0);  // across the closing direction
+  const Eigen::Vector3d y = base_T_camera.linear().col(1);  // closing direction (hand y)
+  const Eigen::Vector3d z = base_T_camera.linear().col(2);  // optical axis, toward the ball
+  const Eigen::Vector3d tips = base_p_grasp + criteria.finger_tip_depth * z;
   const double inner = 0.5 * std::max(width, 0.0);
   const double outer = inner + criteria.finger_thickness;
   const double half_breadth = 0.5 * criteria.finger_breadth;

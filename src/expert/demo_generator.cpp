@@ -47,7 +47,7 @@ void append(std::vector<double>& out, const Eigen::Vector3d& v) {
 struct DemoGenerator::Impl {
   GeneratorConfig config;
   sim::World world;
-  Eigen::Matrix3d camera_rotation;  // base frame, the whole demonstration
+  Eigen::Matrix3d base_R_camera;    // the whole demonstration
   cv::Mat target;                   // the fixed target image
   cv::Mat mask;                     // scratch: the rendered ball mask
   sim::KinematicState ik_workspace;
@@ -56,7 +56,7 @@ struct DemoGenerator::Impl {
   Impl(const GeneratorConfig& c, const sim::RobotDescription& robot)
       : config(c),
         world(make_world(c, robot)),
-        camera_rotation(sim::camera_rotation_looking_along(c.approach_axis, c.image_down_hint)),
+        base_R_camera(sim::camera_rotation_looking_along(c.approach_axis, c.image_down_hint)),
         ik_workspace(world.kinematics().make_state()) {
     vision::render_target_image(config.image, config.world.target, target);
     // The dataset's layout stores the Panda's 7 joints (and IK starts from its start pose).
@@ -87,8 +87,8 @@ struct DemoGenerator::Impl {
     const auto n_angles = static_cast<std::uint64_t>(rings.angles);
     const int ring = static_cast<int>((index / n_angles) % n_rings);
     const double slot = static_cast<double>(index % n_angles);
-    const Eigen::Vector3d u = camera_rotation.col(0), v = camera_rotation.col(1);
-    const Eigen::Vector3d axis = camera_rotation.col(2);
+    const Eigen::Vector3d u = base_R_camera.col(0), v = base_R_camera.col(1);
+    const Eigen::Vector3d axis = base_R_camera.col(2);
     const sim::PinholeCamera& camera = world.camera();
     const double side = camera.resolution();
     const double margin = config.start_view_margin * side;
@@ -101,8 +101,8 @@ struct DemoGenerator::Impl {
       const double x = rng.uniform(ball.position_min.x(), ball.position_max.x());
       const double y = rng.uniform(ball.position_min.y(), ball.position_max.y());
       const double z = rng.uniform(ball.position_min.z(), ball.position_max.z());
-      s.ball_position = ball.on_table ? ball.table.ball_resting_at(x, y, s.ball_radius)
-                                      : Eigen::Vector3d(x, y, z);
+      s.base_p_ball = ball.on_table ? ball.table.ball_resting_at(x, y, s.ball_radius)
+                                    : Eigen::Vector3d(x, y, z);
       const double d = sim::grasp_distance(s.ball_radius, config.world.camera.fov_deg,
                                            config.world.target);
       if (recovery) {
@@ -118,17 +118,17 @@ struct DemoGenerator::Impl {
                   static_cast<double>(n_angles);
         s.height = rng.uniform(rings.height_min, rings.height_max);
       }
-      const Eigen::Vector3d grasp_position = s.ball_position - d * axis;
-      const Eigen::Vector3d start = grasp_position - s.height * axis +
+      const Eigen::Vector3d base_p_goal = s.base_p_ball - d * axis;
+      const Eigen::Vector3d start = base_p_goal - s.height * axis +
                                     s.ring_radius * (std::cos(s.angle) * u + std::sin(s.angle) * v);
-      s.camera_pose.linear() = camera_rotation;
-      s.camera_pose.translation() = start;
-      const Eigen::Vector3d ball_in_camera = s.camera_pose.inverse() * s.ball_position;
-      s.to_grasp = ball_in_camera - d * Eigen::Vector3d::UnitZ();
+      s.base_T_camera.linear() = base_R_camera;
+      s.base_T_camera.translation() = start;
+      const Eigen::Vector3d camera_p_ball = s.base_T_camera.inverse() * s.base_p_ball;
+      s.camera_p_goal = camera_p_ball - d * Eigen::Vector3d::UnitZ();
 
       // The whole silhouette in view (with the margin) at the start; after that the straight
       // approach only brings the ball closer to the image centre.
-      const sim::SphereProjection p = sim::project_sphere(camera, ball_in_camera, s.ball_radius);
+      const sim::SphereProjection p = sim::project_sphere(camera, camera_p_ball, s.ball_radius);
       if (p.kind != sim::SilhouetteKind::Ellipse) continue;
       const double lo = -0.5 + margin, hi = side - 0.5 - margin;
       if (p.bounds.x < lo || p.bounds.y < lo || p.bounds.x + p.bounds.width > hi ||
@@ -136,7 +136,7 @@ struct DemoGenerator::Impl {
         continue;
       }
       const sim::IkResult ik = sim::solve_ik(world.kinematics(), world.camera_link(),
-                                             s.camera_pose, ik_seed, {}, &ik_workspace);
+                                             s.base_T_camera, ik_seed, {}, &ik_workspace);
       if (!ik.success) continue;
       return {s, ik.q};
     }
@@ -165,7 +165,7 @@ struct DemoGenerator::Impl {
     sim::SceneConfig scene;
     scene.table = config.ball.table;
     scene.ball_radius = radius;
-    scene.ball = sim::BallTrajectory::fixed(start.ball_position);
+    scene.ball = sim::BallTrajectory::fixed(start.base_p_ball);
     scene.start_q = q0;
     world.set_scene(scene);
 
@@ -175,17 +175,17 @@ struct DemoGenerator::Impl {
     const bool literal = config.mode == ExpertMode::PaperLiteral;
     const std::optional<PaperLiteralExpert> paper =
         literal ? std::optional<PaperLiteralExpert>(
-                      PaperLiteralExpert(start.to_grasp, config.paper_literal_duration))
+                      PaperLiteralExpert(start.camera_p_goal, config.paper_literal_duration))
                 : std::nullopt;
-    auto command_at = [&](const Eigen::Vector3d& to_grasp, double t) {
-      return literal ? paper->command(t) : expert_command(config.field, to_grasp, radius);
+    auto command_at = [&](const Eigen::Vector3d& camera_p_goal, double t) {
+      return literal ? paper->command(t) : expert_command(config.field, camera_p_goal, radius);
     };
     // The fingers start where the expert's first command puts them: a state the label agrees with.
-    world.set_finger_width(object_width +
-                           command_at(start.to_grasp, 0.0).width_fraction * (open_width - object_width));
+    world.set_finger_width(object_width + command_at(start.camera_p_goal, 0.0).width_fraction *
+                                              (open_width - object_width));
     world.reset(q0, 0.0);
     // Hold the exact start orientation, not the one IK reached to within its tolerance.
-    world.set_held_orientation(camera_rotation);
+    world.set_held_orientation(base_R_camera);
 
     dataset::Demo& demo = result.demo;
     const dataset::ImageFormat image = format();
@@ -201,22 +201,24 @@ struct DemoGenerator::Impl {
         static_cast<int>(std::ceil(config.paper_literal_duration / world.control_period() - 1e-9));
     int at_goal = 0;
     for (int k = 0; k < config.max_ticks; ++k) {
-      const Eigen::Vector3d ball_in_camera = world.ball_in_camera();
-      const Eigen::Vector3d to_grasp = ball_in_camera - grasp_distance * Eigen::Vector3d::UnitZ();
+      const Eigen::Vector3d camera_p_ball = world.camera_p_ball();
+      const Eigen::Vector3d camera_p_goal =
+          camera_p_ball - grasp_distance * Eigen::Vector3d::UnitZ();
 
       // 1. The image, rendered straight into the demonstration's buffer.
       demo.current_images.resize((static_cast<std::size_t>(k) + 1) * bytes);
       cv::Mat out(image.height, image.width, CV_MAKETYPE(CV_8U, image.channels),
                   demo.current_images.data() + static_cast<std::size_t>(k) * bytes);
       AppliedNoise applied;
-      const vision::Detection detection = render_detection(
-          world.camera(), ball_in_camera, radius, config.noise, rng, config.image, mask, out, &applied);
+      const vision::Detection detection =
+          render_detection(world.camera(), camera_p_ball, radius, config.noise, rng, config.image,
+                           mask, out, &applied);
       if (applied.jitter || applied.occlusion || applied.box) ++result.noisy_frames;
       if (!detection.detected()) ++result.undetected_frames;
 
       // 2. The label from the ground truth.
       const double t = world.time();
-      ExpertCommand command = command_at(to_grasp, t);
+      ExpertCommand command = command_at(camera_p_goal, t);
       for (int i = 0; i < 3; ++i) {
         if (std::abs(command.velocity[i]) > limit) {
           command.velocity[i] = std::clamp(command.velocity[i], -limit, limit);
@@ -235,14 +237,14 @@ struct DemoGenerator::Impl {
       dataset::DemoStates& s = demo.states;
       const sim::JointVector q = world.q();
       s.joint_positions.insert(s.joint_positions.end(), q.data(), q.data() + q.size());
-      append(s.tcp_pose, pose_to_array(world.tcp_pose()));
-      append(s.camera_pose, pose_to_array(world.camera_pose()));
-      append(s.ball_position, world.ball_position());
+      append(s.tcp_pose, pose_to_array(world.base_T_tcp()));
+      append(s.camera_pose, pose_to_array(world.base_T_camera()));
+      append(s.ball_position, world.base_p_ball());
       append(s.command, std::array<double, 4>{command.velocity.x(), command.velocity.y(),
                                               command.velocity.z(), width});
       s.time.push_back(t);
       ++demo.num_samples;
-      result.final_error = to_grasp.norm();
+      result.final_error = camera_p_goal.norm();
 
       // The end: the goal held for goal_ticks samples (consistent), or the fixed duration plus
       // goal_ticks samples (paper-literal).
@@ -252,7 +254,7 @@ struct DemoGenerator::Impl {
           break;
         }
       } else {
-        at_goal = to_grasp.norm() < config.goal_tolerance ? at_goal + 1 : 0;
+        at_goal = camera_p_goal.norm() < config.goal_tolerance ? at_goal + 1 : 0;
         if (at_goal >= config.goal_ticks) {
           result.converged = true;
           break;

@@ -58,17 +58,17 @@ void clear_rows(cv::Mat& mask, double y_cut, bool top) {
 }  // namespace
 
 vision::Detection render_detection(const sim::PinholeCamera& camera,
-                                   const Eigen::Vector3d& ball_in_camera, double radius,
+                                   const Eigen::Vector3d& camera_p_ball, double radius,
                                    const DetectionNoiseConfig& noise, Rng& rng,
                                    const vision::IconicConfig& image, cv::Mat& mask, cv::Mat& out,
                                    AppliedNoise* applied) {
   noise.validate();
-  if (!ball_in_camera.allFinite()) {
-    throw ConfigError("render_detection: ball_in_camera is not finite: expected metres");
+  if (!camera_p_ball.allFinite()) {
+    throw ConfigError("render_detection: camera_p_ball is not finite: expected metres");
   }
   check::positive("render_detection", "radius", radius);
   AppliedNoise a;
-  Eigen::Vector3d centre = ball_in_camera;
+  Eigen::Vector3d centre = camera_p_ball;
   double r = radius;
   const double side = camera.resolution();
   if (noise.jitter_probability > 0 && rng.uniform() < noise.jitter_probability) {

@@ -39,24 +39,24 @@ double expert_width_fraction(const ExpertFieldConfig& config, double d_ref) {
   return std::clamp((t - end) / config.close_time, 0.0, 1.0);
 }
 
-ExpertCommand expert_command(const ExpertFieldConfig& config, const Eigen::Vector3d& to_grasp,
+ExpertCommand expert_command(const ExpertFieldConfig& config, const Eigen::Vector3d& camera_p_goal,
                              double radius) {
-  if (!to_grasp.allFinite()) {
-    throw ConfigError("expert_command: to_grasp is not finite: expected a finite displacement");
+  if (!camera_p_goal.allFinite()) {
+    throw ConfigError("expert_command: camera_p_goal is not finite: expected metres");
   }
   check::positive("expert_command", "radius", radius);
-  const double d = to_grasp.norm();
+  const double d = camera_p_goal.norm();
   const double d_ref = d * config.reference_radius / radius;
   ExpertCommand command;
   command.width_fraction = expert_width_fraction(config, d_ref);
-  if (d > 0.0) command.velocity = to_grasp * (expert_speed(config, d_ref) / d);
+  if (d > 0.0) command.velocity = camera_p_goal * (expert_speed(config, d_ref) / d);
   return command;
 }
 
-PaperLiteralExpert::PaperLiteralExpert(const Eigen::Vector3d& start_to_grasp, double duration)
-    : start_to_grasp_(start_to_grasp), duration_(duration) {
-  if (!start_to_grasp.allFinite()) {
-    throw ConfigError("PaperLiteralExpert: start_to_grasp is not finite");
+PaperLiteralExpert::PaperLiteralExpert(const Eigen::Vector3d& start_p_goal, double duration)
+    : start_p_goal_(start_p_goal), duration_(duration) {
+  if (!start_p_goal.allFinite()) {
+    throw ConfigError("PaperLiteralExpert: start_p_goal is not finite");
   }
   check::positive("PaperLiteralExpert", "duration", duration);
 }
@@ -66,7 +66,7 @@ ExpertCommand PaperLiteralExpert::command(double t) const {
   // the velocity is 2 (p* - p0)(1 - t/T) / T.
   ExpertCommand command;
   const double s = std::clamp(1.0 - t / duration_, 0.0, 1.0);
-  command.velocity = start_to_grasp_ * (2.0 * s / duration_);
+  command.velocity = start_p_goal_ * (2.0 * s / duration_);
   command.width_fraction = s;  // Eq. 3: linear in time over the whole demonstration
   return command;
 }

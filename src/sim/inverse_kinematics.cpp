@@ -64,7 +64,7 @@ Attempt descend(const Kinematics& kin, int link, const Eigen::Isometry3d& target
     for (int i = 0; i < n; ++i) v[i] = std::clamp(v[i], lo[i], hi[i]);
   };
   kin.forward(q, ws);
-  Vector6 e = pose_error(kin.pose(ws, link), target, config.orientation);
+  Vector6 e = pose_error(kin.base_T_link(ws, link), target, config.orientation);
   double f = merit(e);
   double lambda = config.damping;
   Jacobian j;
@@ -106,7 +106,7 @@ Attempt descend(const Kinematics& kin, int link, const Eigen::Isometry3d& target
       trial = q + dq;
       clamp(trial);
       kin.forward(trial, ws);
-      const Vector6 e_trial = pose_error(kin.pose(ws, link), target, config.orientation);
+      const Vector6 e_trial = pose_error(kin.base_T_link(ws, link), target, config.orientation);
       const double f_trial = merit(e_trial);
       if (f_trial < f) {
         q = trial;

@@ -92,7 +92,7 @@ Kinematics::Kinematics(std::shared_ptr<const RobotDescription> description,
 KinematicState Kinematics::make_state() const {
   const RobotDescription& d = *description_;
   KinematicState s;
-  s.link_poses.assign(d.links().size(), Eigen::Isometry3d::Identity());
+  s.base_T_link.assign(d.links().size(), Eigen::Isometry3d::Identity());
   s.joint_positions.assign(d.joints().size(), 0.0);
   for (std::size_t j = 0; j < d.joints().size(); ++j) {
     const Joint& joint = d.joints()[j];
@@ -121,7 +121,7 @@ void Kinematics::check_positions(const JointVectorRef& q, std::string_view what)
 void Kinematics::forward(const JointVectorRef& q, KinematicState& state) const {
   check_positions(q, "Kinematics::forward: q");
   const RobotDescription& d = *description_;
-  if (state.link_poses.size() != d.links().size() ||
+  if (state.base_T_link.size() != d.links().size() ||
       state.joint_positions.size() != d.joints().size()) {
     state = make_state();
   }
@@ -133,11 +133,11 @@ void Kinematics::forward(const JointVectorRef& q, KinematicState& state) const {
       state.joint_positions[j] = m.multiplier * state.joint_positions[m.joint] + m.offset;
     }
   }
-  state.link_poses[0].setIdentity();
+  state.base_T_link[0].setIdentity();
   for (std::size_t j = 0; j < joints.size(); ++j) {
     const Joint& joint = joints[j];
-    Eigen::Isometry3d& t = state.link_poses[joint.child_link];
-    t = state.link_poses[joint.parent_link] * joint.origin;
+    Eigen::Isometry3d& t = state.base_T_link[joint.child_link];
+    t = state.base_T_link[joint.parent_link] * joint.origin;
     apply_motion(joint, axis_is_z_[j], state.joint_positions[j], t);
   }
 }
@@ -168,16 +168,17 @@ JointVector Kinematics::positions(const KinematicState& state) const {
   return q;
 }
 
-const Eigen::Isometry3d& Kinematics::pose(const KinematicState& state, int link) const {
-  if (link < 0 || link >= static_cast<int>(state.link_poses.size())) {
-    throw ConfigError("Kinematics::pose: link index " + std::to_string(link) + " out of range");
+const Eigen::Isometry3d& Kinematics::base_T_link(const KinematicState& state, int link) const {
+  if (link < 0 || link >= static_cast<int>(state.base_T_link.size())) {
+    throw ConfigError("Kinematics::base_T_link: link index " + std::to_string(link) +
+                      " out of range");
   }
-  return state.link_poses[link];
+  return state.base_T_link[link];
 }
 
 void Kinematics::jacobian(const KinematicState& state, int link,
-                          const Eigen::Vector3d& point_in_link, Jacobian& out) const {
-  const Eigen::Vector3d p = pose(state, link) * point_in_link;
+                          const Eigen::Vector3d& link_p_point, Jacobian& out) const {
+  const Eigen::Vector3d p = base_T_link(state, link) * link_p_point;
   const std::uint32_t mask = link_dof_mask_[link];
   out.setZero(6, dof());
   const RobotDescription& d = *description_;
@@ -186,7 +187,7 @@ void Kinematics::jacobian(const KinematicState& state, int link,
     const Joint& joint = d.joints()[dof_joints_[i]];
     // The joint frame is the child link's frame: its origin is on the axis, and the rotation
     // about the axis leaves the axis fixed.
-    const Eigen::Isometry3d& t = state.link_poses[joint.child_link];
+    const Eigen::Isometry3d& t = state.base_T_link[joint.child_link];
     const Eigen::Vector3d z = t.linear() * joint.axis;
     if (joint.type == JointType::Prismatic) {
       out.col(i).head<3>() = z;
@@ -198,9 +199,9 @@ void Kinematics::jacobian(const KinematicState& state, int link,
 }
 
 Jacobian Kinematics::jacobian(const KinematicState& state, int link,
-                              const Eigen::Vector3d& point_in_link) const {
+                              const Eigen::Vector3d& link_p_point) const {
   Jacobian j;
-  jacobian(state, link, point_in_link, j);
+  jacobian(state, link, link_p_point, j);
   return j;
 }
 

@@ -87,7 +87,7 @@ JointVector dls(const Jacobian& j, const Vector6& x, const VelocityControllerCon
 
 VelocityCommand CartesianVelocityController::solve(const KinematicState& state,
                                                    const Eigen::Vector3d& tool_velocity,
-                                                   const Eigen::Matrix3d* hold_orientation,
+                                                   const Eigen::Matrix3d* base_R_hold,
                                                    double horizon) const {
   if (!tool_velocity.allFinite()) {
     std::ostringstream out;
@@ -101,20 +101,19 @@ VelocityCommand CartesianVelocityController::solve(const KinematicState& state,
   VelocityCommand cmd;
   cmd.joint_velocities.setZero(n);
 
-  const Eigen::Isometry3d& tool = kin.pose(state, tool_link_);
-  const Eigen::Matrix3d rt = tool.linear().transpose();
+  const Eigen::Matrix3d tool_R_base = kin.base_T_link(state, tool_link_).linear().transpose();
   Jacobian j;
   kin.jacobian(state, tool_link_, Eigen::Vector3d::Zero(), j);
   // Tool-frame Jacobian: both the linear and the angular rows rotated into the tool frame.
-  j.topRows<3>() = rt * j.topRows<3>();
-  j.bottomRows<3>() = rt * j.bottomRows<3>();
+  j.topRows<3>() = tool_R_base * j.topRows<3>();
+  j.bottomRows<3>() = tool_R_base * j.bottomRows<3>();
 
   Vector6 x;
   x.head<3>() = tool_velocity;
   x.tail<3>().setZero();
-  if (hold_orientation && config_.orientation_gain > 0) {
+  if (base_R_hold && config_.orientation_gain > 0) {
     // Body-frame rotation from the current to the held orientation.
-    const Eigen::AngleAxisd err(rt * (*hold_orientation));
+    const Eigen::AngleAxisd err(tool_R_base * (*base_R_hold));
     x.tail<3>() = config_.orientation_gain * err.angle() * err.axis();
   }
 

@@ -402,7 +402,7 @@ struct World::Impl {
     sync_bullet();
     read_state();
     update_limits(kin.positions(state));
-    held = state.link_poses[camera_link].linear();
+    held = state.base_T_link[camera_link].linear();
     time = t;
     ticks = 0;
     physics_steps = 0;
@@ -467,13 +467,13 @@ void World::set_finger_width(double width) {
   impl_->sync_bullet();
 }
 
-void World::set_held_orientation(const Eigen::Matrix3d& rotation) {
-  if (!rotation.allFinite() ||
-      !(rotation.transpose() * rotation).isApprox(Eigen::Matrix3d::Identity(), 1e-6) ||
-      rotation.determinant() < 0) {
+void World::set_held_orientation(const Eigen::Matrix3d& base_R_camera) {
+  if (!base_R_camera.allFinite() ||
+      !(base_R_camera.transpose() * base_R_camera).isApprox(Eigen::Matrix3d::Identity(), 1e-6) ||
+      base_R_camera.determinant() < 0) {
     throw ConfigError("World::set_held_orientation: expected a finite rotation matrix");
   }
-  impl_->held = rotation;
+  impl_->held = base_R_camera;
 }
 
 StepReport World::step(const Eigen::Vector3d& tool_velocity) {
@@ -505,7 +505,7 @@ StepReport World::substep(const Eigen::Vector3d& linear_velocity, Frame frame) {
   const Eigen::Vector3d v_tool =
       frame == Frame::Tool
           ? linear_velocity
-          : Eigen::Vector3d(w.state.link_poses[w.camera_link].linear().transpose() *
+          : Eigen::Vector3d(w.state.base_T_link[w.camera_link].linear().transpose() *
                             linear_velocity);
   StepReport report;
   report.command = w.controller.solve(w.state, v_tool, &w.held, w.dt);
@@ -536,17 +536,17 @@ JointVector World::q() const { return impl_->kin.positions(impl_->state); }
 JointVector World::qd() const { return impl_->read_qd(); }
 double World::finger_width() const { return impl_->finger_width; }
 const KinematicState& World::kinematic_state() const { return impl_->state; }
-const Eigen::Isometry3d& World::link_pose(int link) const {
-  return impl_->kin.pose(impl_->state, link);
+const Eigen::Isometry3d& World::base_T_link(int link) const {
+  return impl_->kin.base_T_link(impl_->state, link);
 }
-const Eigen::Isometry3d& World::camera_pose() const {
-  return impl_->state.link_poses[impl_->camera_link];
+const Eigen::Isometry3d& World::base_T_camera() const {
+  return impl_->state.base_T_link[impl_->camera_link];
 }
-const Eigen::Isometry3d& World::tcp_pose() const {
-  return impl_->state.link_poses[impl_->tcp_link];
+const Eigen::Isometry3d& World::base_T_tcp() const {
+  return impl_->state.base_T_link[impl_->tcp_link];
 }
-Eigen::Vector3d World::ball_position() const { return impl_->scene.ball.position(impl_->time); }
-Eigen::Vector3d World::ball_in_camera() const { return camera_pose().inverse() * ball_position(); }
+Eigen::Vector3d World::base_p_ball() const { return impl_->scene.ball.position(impl_->time); }
+Eigen::Vector3d World::camera_p_ball() const { return base_T_camera().inverse() * base_p_ball(); }
 double World::ball_radius() const { return impl_->scene.ball_radius; }
 
 double World::grasp_distance() const {
@@ -554,19 +554,19 @@ double World::grasp_distance() const {
                              impl_->config.target);
 }
 
-Eigen::Vector3d World::grasp_point() const {
-  const Eigen::Isometry3d& c = camera_pose();
+Eigen::Vector3d World::base_p_grasp() const {
+  const Eigen::Isometry3d& c = base_T_camera();
   return c.translation() + grasp_distance() * c.linear().col(2);
 }
 
 const PinholeCamera& World::camera() const { return impl_->camera; }
 
 SphereProjection World::render_ball_mask(cv::Mat& mask) const {
-  return render_sphere_mask(impl_->camera, ball_in_camera(), impl_->scene.ball_radius, mask);
+  return render_sphere_mask(impl_->camera, camera_p_ball(), impl_->scene.ball_radius, mask);
 }
 
 SphereProjection World::project_ball() const {
-  return project_sphere(impl_->camera, ball_in_camera(), impl_->scene.ball_radius);
+  return project_sphere(impl_->camera, camera_p_ball(), impl_->scene.ball_radius);
 }
 
 const Kinematics& World::kinematics() const { return impl_->kin; }
@@ -576,11 +576,11 @@ const SceneConfig& World::scene() const { return impl_->scene; }
 int World::camera_link() const { return impl_->camera_link; }
 int World::tcp_link() const { return impl_->tcp_link; }
 
-Eigen::Isometry3d World::bullet_link_pose(int link) const {
+Eigen::Isometry3d World::bullet_base_T_link(int link) const {
   Impl& w = *impl_;
   if (link < 0 || link >= static_cast<int>(w.bullet_of_link.size()) ||
       w.bullet_of_link[link] == -2) {
-    throw ConfigError("World::bullet_link_pose: link index " + std::to_string(link) +
+    throw ConfigError("World::bullet_base_T_link: link index " + std::to_string(link) +
                       " has no Bullet body");
   }
   // The cached transforms are one step stale after stepSimulation (reference notes §2.4.3).

@@ -168,8 +168,8 @@ TEST(ClosedLoop, SideScenarioLooksHorizontallyAtABallInTheAir) {
   EXPECT_TRUE(std::isnan(r.table_clearance)) << "no table under a ball held in the air";
   ASSERT_FALSE(r.ticks.empty());
   // The camera moved along base +y toward the ball (its optical axis), at a height.
-  const Eigen::Vector3d travel = r.ticks.back().camera_position - r.ticks.front().camera_position;
-  EXPECT_GT(r.ticks.front().ball_position.z(), 0.25);
+  const Eigen::Vector3d travel = r.ticks.back().base_p_camera - r.ticks.front().base_p_camera;
+  EXPECT_GT(r.ticks.front().base_p_ball.z(), 0.25);
   EXPECT_GT(travel.y(), 0.5 * travel.norm());
 }
 
@@ -211,8 +211,8 @@ TEST(EpisodeRunner, StartsComeFromTheGeneratorsSamplerOnAHeldOutStream) {
   EpisodeRunner runner(c, sim::panda::load());
   const EpisodeResult r = runner.run(0);
   EXPECT_EQ(r.ball_radius, held_out.ball_radius);
-  EXPECT_EQ(r.ball_start, held_out.ball_position);
-  EXPECT_NE(r.ball_start, training.ball_position);
+  EXPECT_EQ(r.base_p_ball_start, held_out.base_p_ball);
+  EXPECT_NE(r.base_p_ball_start, training.base_p_ball);
 }
 
 TEST(EvalConfig, RejectsBadOptionsNamingTheField) {

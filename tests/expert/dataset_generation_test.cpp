@@ -63,9 +63,8 @@ Invariant measure_invariant(const std::filesystem::path& path, const GeneratorCo
     const std::span<const float> a = reader.actions(info.demo);
     const double scale = c.field.reference_radius / info.ball_radius;
     for (std::size_t k = 0; k < info.num_samples; ++k) {
-      const Eigen::Vector3d p = test::to_grasp_from_states(c, &s.camera_pose[7 * k],
-                                                           &s.ball_position[3 * k],
-                                                           info.ball_radius);
+      const Eigen::Vector3d p = test::camera_p_goal_from_states(
+          c, &s.camera_pose[7 * k], &s.ball_position[3 * k], info.ball_radius);
       samples.push_back({scale * p, {a[4 * k], a[4 * k + 1], a[4 * k + 2], a[4 * k + 3]},
                          info.demo});
     }

@@ -56,9 +56,9 @@ TEST_F(Rollouts, EveryDemonstrationConvergesAndEndsWithSamplesAtTheGoal) {
     const dataset::Demo& d = r.demo;
     ASSERT_GT(d.num_samples, static_cast<std::size_t>(c.goal_ticks));
     for (std::size_t k = d.num_samples - c.goal_ticks; k < d.num_samples; ++k) {
-      const Eigen::Vector3d to_grasp = test::to_grasp_from_states(
+      const Eigen::Vector3d camera_p_goal = test::camera_p_goal_from_states(
           c, &d.states.camera_pose[7 * k], &d.states.ball_position[3 * k], d.ball_radius);
-      EXPECT_LT(to_grasp.norm(), c.goal_tolerance) << "sample " << k;
+      EXPECT_LT(camera_p_goal.norm(), c.goal_tolerance) << "sample " << k;
     }
   }
 }
@@ -115,10 +115,10 @@ TEST_F(Rollouts, PositionFollowsTheQuadraticOfEq2) {
     const double expected = std::sqrt(c.field.deceleration * scale / 2.0);
     std::vector<double> t, s;
     for (std::size_t k = 3; k < d.num_samples; ++k) {
-      const double dref = scale * test::to_grasp_from_states(c, &d.states.camera_pose[7 * k],
-                                                             &d.states.ball_position[3 * k],
-                                                             d.ball_radius)
-                                      .norm();
+      const double dref =
+          scale * test::camera_p_goal_from_states(c, &d.states.camera_pose[7 * k],
+                                                  &d.states.ball_position[3 * k], d.ball_radius)
+                      .norm();
       if (dref < 4 * c.field.tail_distance()) break;
       t.push_back(d.states.time[k]);
       s.push_back(std::sqrt(dref / scale));
@@ -228,9 +228,9 @@ TEST_F(Rollouts, LabelsAreTheCommandNormalisedByTheConfiguredLimits) {
         EXPECT_NEAR(d.actions[4 * k + i], (v - lo[i]) / (hi[i] - lo[i]), 1e-6);
       }
       // The field's command itself, from the recorded pose.
-      const Eigen::Vector3d to_grasp = test::to_grasp_from_states(
+      const Eigen::Vector3d camera_p_goal = test::camera_p_goal_from_states(
           c, &d.states.camera_pose[7 * k], &d.states.ball_position[3 * k], d.ball_radius);
-      const ExpertCommand e = expert_command(c.field, to_grasp, d.ball_radius);
+      const ExpertCommand e = expert_command(c.field, camera_p_goal, d.ball_radius);
       EXPECT_NEAR((command_velocity(d, k) - e.velocity).norm(), 0.0, 1e-9);
       EXPECT_NEAR(d.actions[4 * k + 3], e.width_fraction, 1e-6);
     }
@@ -267,12 +267,12 @@ TEST(DemoGenerator, StartPointsLieOnTheRingsWithTheBallInView) {
     ++per_ring[s.ring];
     EXPECT_GE(s.ball_radius, c.ball.radius_min);
     EXPECT_LE(s.ball_radius, c.ball.radius_max);
-    EXPECT_NEAR(s.ball_position.z(), s.ball_radius, 1e-12);  // resting on the table at z = 0
+    EXPECT_NEAR(s.base_p_ball.z(), s.ball_radius, 1e-12);  // resting on the table at z = 0
     // The camera's offset from the grasp position: `height` back along the axis, the ring radius
     // across it, in the angle's slot.
     const double d = sim::grasp_distance(s.ball_radius, c.world.camera.fov_deg);
-    const Eigen::Vector3d grasp = s.ball_position + Eigen::Vector3d(0, 0, d);
-    const Eigen::Vector3d offset = s.camera_pose.translation() - grasp;
+    const Eigen::Vector3d grasp = s.base_p_ball + Eigen::Vector3d(0, 0, d);
+    const Eigen::Vector3d offset = s.base_T_camera.translation() - grasp;
     EXPECT_NEAR(offset.z(), s.height, 1e-9);
     EXPECT_NEAR(offset.head<2>().norm(), s.ring_radius, 1e-9);
     EXPECT_NEAR(s.ring_radius, c.rings.radii[s.ring], c.rings.radius_jitter + 1e-12);
@@ -283,9 +283,9 @@ TEST(DemoGenerator, StartPointsLieOnTheRingsWithTheBallInView) {
     EXPECT_LE(std::abs(std::remainder(s.angle - centre, 2 * std::numbers::pi)),
               0.5 * c.rings.angle_jitter * slot + 1e-12);
     // Looking straight down, with the whole ball in the image.
-    EXPECT_NEAR(s.camera_pose.linear().col(2).z(), -1.0, 1e-12);
+    EXPECT_NEAR(s.base_T_camera.linear().col(2).z(), -1.0, 1e-12);
     const sim::SphereProjection p =
-        sim::project_sphere(camera, s.camera_pose.inverse() * s.ball_position, s.ball_radius);
+        sim::project_sphere(camera, s.base_T_camera.inverse() * s.base_p_ball, s.ball_radius);
     EXPECT_TRUE(p.fully_in_view);
   }
   for (int ring = 0; ring < n_rings; ++ring) EXPECT_EQ(per_ring[ring], 64 / n_rings);
@@ -324,7 +324,7 @@ TEST(DemoGenerator, RecoveryStartsLieNearTheGoalSomePastItAndTheirLabelsPointBac
     EXPECT_GE(s.height, c.recovery.height_min * d - 1e-12);
     EXPECT_LE(s.height, c.recovery.height_max * d + 1e-12);
     EXPECT_LE(s.ring_radius, c.recovery.radius_max * d + 1e-12);
-    EXPECT_TRUE(sim::project_sphere(camera, s.camera_pose.inverse() * s.ball_position,
+    EXPECT_TRUE(sim::project_sphere(camera, s.base_T_camera.inverse() * s.base_p_ball,
                                     s.ball_radius)
                     .fully_in_view);
     if (s.height < 0) ++past;
@@ -340,7 +340,7 @@ TEST(DemoGenerator, RecoveryStartsLieNearTheGoalSomePastItAndTheirLabelsPointBac
   DemoGenerator h(rings_only, panda());
   for (std::uint64_t i = 0; i < 16; ++i) {
     const DemoStart a = g.sample_start(5, i), b = h.sample_start(5, i);
-    if (!a.recovery) EXPECT_EQ(a.camera_pose.matrix(), b.camera_pose.matrix());
+    if (!a.recovery) EXPECT_EQ(a.base_T_camera.matrix(), b.base_T_camera.matrix());
   }
 
   // A start past the goal: the first command moves the camera back (+z is toward the ball).

@@ -15,14 +15,14 @@ struct Sample {
 };
 
 // Integrates the field with a fine step (1 ms) from a start displacement, at radius R.
-std::vector<Sample> integrate(const ExpertFieldConfig& config, Eigen::Vector3d to_grasp,
+std::vector<Sample> integrate(const ExpertFieldConfig& config, Eigen::Vector3d camera_p_goal,
                               double radius, double duration) {
   const double dt = 1e-3;
   std::vector<Sample> samples;
   for (double t = 0; t < duration; t += dt) {
-    const ExpertCommand c = expert_command(config, to_grasp, radius);
-    samples.push_back({t, to_grasp.norm(), c.velocity.norm(), c.width_fraction});
-    to_grasp -= c.velocity * dt;
+    const ExpertCommand c = expert_command(config, camera_p_goal, radius);
+    samples.push_back({t, camera_p_goal.norm(), c.velocity.norm(), c.width_fraction});
+    camera_p_goal -= c.velocity * dt;
   }
   return samples;
 }
@@ -49,9 +49,9 @@ TEST(ExpertField, TheSpeedProfileIsContinuousWhereTheTailBegins) {
 
 TEST(ExpertField, VelocityPointsAtTheGraspPose) {
   const ExpertFieldConfig config;
-  const Eigen::Vector3d to_grasp(0.05, -0.02, 0.2);
-  const ExpertCommand c = expert_command(config, to_grasp, 0.03);
-  EXPECT_NEAR(c.velocity.normalized().dot(to_grasp.normalized()), 1.0, 1e-12);
+  const Eigen::Vector3d camera_p_goal(0.05, -0.02, 0.2);
+  const ExpertCommand c = expert_command(config, camera_p_goal, 0.03);
+  EXPECT_NEAR(c.velocity.normalized().dot(camera_p_goal.normalized()), 1.0, 1e-12);
 }
 
 TEST(ExpertField, PositionIsQuadraticInTimeAndArrivesAtRest) {
@@ -102,10 +102,10 @@ TEST(ExpertField, TheGripperIsClosedInsideTheTail) {
 
 TEST(ExpertField, ABallTwiceAsLargeAtTwiceTheDistanceGetsTheSameLabel) {
   const ExpertFieldConfig config;
-  const Eigen::Vector3d to_grasp(0.03, -0.01, 0.12);
+  const Eigen::Vector3d camera_p_goal(0.03, -0.01, 0.12);
   for (double scale : {0.5, 1.5, 2.0}) {
-    const ExpertCommand a = expert_command(config, to_grasp, 0.025);
-    const ExpertCommand b = expert_command(config, to_grasp * scale, 0.025 * scale);
+    const ExpertCommand a = expert_command(config, camera_p_goal, 0.025);
+    const ExpertCommand b = expert_command(config, camera_p_goal * scale, 0.025 * scale);
     EXPECT_NEAR((a.velocity - b.velocity).norm(), 0.0, 1e-12);
     EXPECT_NEAR(a.width_fraction, b.width_fraction, 1e-12);
   }

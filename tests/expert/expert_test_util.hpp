@@ -67,13 +67,15 @@ inline Eigen::Isometry3d pose_from(const double* p) {
   return pose;
 }
 
-// The displacement from the camera to its grasp position (camera frame, m) of a recorded sample.
-inline Eigen::Vector3d to_grasp_from_states(const GeneratorConfig& c, const double* camera_pose,
-                                            const double* ball_position, double radius) {
-  const Eigen::Vector3d ball(ball_position[0], ball_position[1], ball_position[2]);
-  const Eigen::Vector3d in_camera = pose_from(camera_pose).inverse() * ball;
+// Where the camera sits at its grasp pose (the goal), in the camera frame (m), for a recorded
+// sample: its states/camera_pose row (base_T_camera) and states/ball_position row (base_p_ball).
+inline Eigen::Vector3d camera_p_goal_from_states(const GeneratorConfig& c,
+                                                 const double* base_T_camera,
+                                                 const double* base_p_ball, double radius) {
+  const Eigen::Vector3d ball(base_p_ball[0], base_p_ball[1], base_p_ball[2]);
+  const Eigen::Vector3d camera_p_ball = pose_from(base_T_camera).inverse() * ball;
   const double d = sim::grasp_distance(radius, c.world.camera.fov_deg, c.world.target);
-  return in_camera - d * Eigen::Vector3d::UnitZ();
+  return camera_p_ball - d * Eigen::Vector3d::UnitZ();
 }
 
 }  // namespace seegrasp::expert::test

@@ -215,7 +215,7 @@ void exercise_kinematics(const RobotDescription& d, Bytes& b) {
         FUZZ_CHECK(k.lower()[i] <= k.upper()[i] && k.max_velocity()[i] > 0);
       }
       k.forward(q, state);
-      FUZZ_CHECK(k.pose(state, 0).matrix() == Eigen::Matrix4d::Identity());
+      FUZZ_CHECK(k.base_T_link(state, 0).matrix() == Eigen::Matrix4d::Identity());
       FUZZ_CHECK(k.positions(state) == q);
       const JointVector clamped = k.clamp_to_limits(q);
       FUZZ_CHECK(k.within_limits(clamped));
@@ -234,7 +234,7 @@ void exercise_kinematics(const RobotDescription& d, Bytes& b) {
         config.max_iterations = 8;
         config.restarts = 1;
         config.orientation = b.chance(128);
-        const Eigen::Isometry3d target = k.pose(state, static_cast<int>(tip));
+        const Eigen::Isometry3d target = k.base_T_link(state, static_cast<int>(tip));
         const IkResult r = solve_ik(k, static_cast<int>(tip), target, clamped, config, &state);
         FUZZ_CHECK(r.q.size() == k.dof());
         if (r.success) FUZZ_CHECK(k.within_limits(r.q, 1e-9));

@@ -24,7 +24,7 @@ TEST_F(PandaIk, ReachesPosesOfRandomConfigurationsFromANearbySeed) {
   for (int trial = 0; trial < 30; ++trial) {
     const Eigen::VectorXd q_true = test::random_q(kin, rng, 0.3);
     kin.forward(q_true, state);
-    const Eigen::Isometry3d target = kin.pose(state, camera);
+    const Eigen::Isometry3d target = kin.base_T_link(state, camera);
     Eigen::VectorXd seed = q_true;
     for (int i = 0; i < 7; ++i) seed[i] += rng.uniform(-0.3, 0.3);
     const IkResult r = solve_ik(kin, camera, target, seed, {}, &state);
@@ -32,7 +32,7 @@ TEST_F(PandaIk, ReachesPosesOfRandomConfigurationsFromANearbySeed) {
     ++solved;
     EXPECT_TRUE(kin.within_limits(r.q));
     kin.forward(r.q, state);
-    EXPECT_LT((kin.pose(state, camera).translation() - target.translation()).norm(), 1e-6);
+    EXPECT_LT((kin.base_T_link(state, camera).translation() - target.translation()).norm(), 1e-6);
     EXPECT_LT(r.orientation_error, 1e-5);
   }
   EXPECT_GE(solved, 28);  // a nearby seed almost always converges
@@ -52,7 +52,8 @@ TEST_F(PandaIk, PlacesTheCameraLookingDownOnARingAroundTheBall) {
     ASSERT_TRUE(r.success) << "ring point " << k << ": " << r.position_error << " m, "
                            << r.orientation_error << " rad";
     kin.forward(r.q, state);
-    EXPECT_LT((kin.pose(state, camera).linear().col(2) + Eigen::Vector3d::UnitZ()).norm(), 1e-5);
+    EXPECT_LT((kin.base_T_link(state, camera).linear().col(2) + Eigen::Vector3d::UnitZ()).norm(),
+              1e-5);
     seed = r.q;  // the next ring point starts from here, as the expert would
   }
 }
@@ -68,7 +69,8 @@ TEST_F(PandaIk, PlacesTheCameraLookingHorizontallyForASideGrasp) {
   const IkResult r = solve_ik(kin, camera, target, panda::start_configuration());
   ASSERT_TRUE(r.success) << r.position_error << " m, " << r.orientation_error << " rad";
   kin.forward(r.q, state);
-  EXPECT_LT((kin.pose(state, camera).linear().col(2) - Eigen::Vector3d::UnitX()).norm(), 1e-5);
+  EXPECT_LT((kin.base_T_link(state, camera).linear().col(2) - Eigen::Vector3d::UnitX()).norm(),
+            1e-5);
 }
 
 TEST_F(PandaIk, UnreachableTargetFailsWithinTheLimits) {

@@ -36,29 +36,34 @@ TEST_F(PandaKinematics, ChainIsTheSevenArmJoints) {
 TEST_F(PandaKinematics, MatchesTheReferencePoses) {
   // Values from the reference file (4 decimals).
   kin.forward(Eigen::VectorXd::Zero(7), state);
-  EXPECT_NEAR((kin.pose(state, flange).translation() - Eigen::Vector3d(0.088, 0, 0.926)).norm(), 0,
-              1e-4);
-  EXPECT_NEAR((kin.pose(state, tcp).translation() - Eigen::Vector3d(0.088, 0, 0.8226)).norm(), 0,
-              1e-4);
+  EXPECT_NEAR(
+      (kin.base_T_link(state, flange).translation() - Eigen::Vector3d(0.088, 0, 0.926)).norm(), 0,
+      1e-4);
+  EXPECT_NEAR(
+      (kin.base_T_link(state, tcp).translation() - Eigen::Vector3d(0.088, 0, 0.8226)).norm(), 0,
+      1e-4);
   Eigen::Matrix3d r0;
   r0 << 0.7071, 0.7071, 0, 0.7071, -0.7071, 0, 0, 0, -1;
-  EXPECT_LT((kin.pose(state, tcp).linear() - r0).cwiseAbs().maxCoeff(), 1e-4);
+  EXPECT_LT((kin.base_T_link(state, tcp).linear() - r0).cwiseAbs().maxCoeff(), 1e-4);
 
   kin.forward(panda::start_configuration(), state);
-  EXPECT_NEAR((kin.pose(state, flange).translation() - Eigen::Vector3d(0.3069, 0, 0.5903)).norm(),
-              0, 1e-4);
-  EXPECT_NEAR((kin.pose(state, tcp).translation() - Eigen::Vector3d(0.3069, 0, 0.4869)).norm(), 0,
-              1e-4);
-  EXPECT_LT(
-      (kin.pose(state, tcp).linear() - Eigen::Vector3d(1, -1, -1).asDiagonal().toDenseMatrix())
-          .cwiseAbs()
-          .maxCoeff(),
-      1e-12);
+  EXPECT_NEAR(
+      (kin.base_T_link(state, flange).translation() - Eigen::Vector3d(0.3069, 0, 0.5903)).norm(), 0,
+      1e-4);
+  EXPECT_NEAR(
+      (kin.base_T_link(state, tcp).translation() - Eigen::Vector3d(0.3069, 0, 0.4869)).norm(), 0,
+      1e-4);
+  EXPECT_LT((kin.base_T_link(state, tcp).linear() -
+             Eigen::Vector3d(1, -1, -1).asDiagonal().toDenseMatrix())
+                .cwiseAbs()
+                .maxCoeff(),
+            1e-12);
   // ... and exactly (1e-9) against the independent DH model at both poses.
   for (const Eigen::VectorXd& q :
        {Eigen::VectorXd(Eigen::VectorXd::Zero(7)), panda::start_configuration()}) {
     kin.forward(q, state);
-    EXPECT_LT((kin.pose(state, tcp).matrix() - test::panda_tcp_mdh(q)).cwiseAbs().maxCoeff(), 1e-9);
+    EXPECT_LT((kin.base_T_link(state, tcp).matrix() - test::panda_tcp_mdh(q)).cwiseAbs().maxCoeff(),
+              1e-9);
   }
 }
 
@@ -70,7 +75,7 @@ TEST_F(PandaKinematics, AgreesWithAnIndependentDhModelAtRandomPoses) {
     kin.forward(q, state);
     for (const auto& [link, expected] :
          {std::pair{flange, test::panda_flange_mdh(q)}, std::pair{tcp, test::panda_tcp_mdh(q)}}) {
-      const Eigen::Matrix4d got = kin.pose(state, link).matrix();
+      const Eigen::Matrix4d got = kin.base_T_link(state, link).matrix();
       worst_position = std::max(
           worst_position, (got.topRightCorner<3, 1>() - expected.topRightCorner<3, 1>()).norm());
       worst_rotation = std::max(
@@ -89,8 +94,8 @@ TEST_F(PandaKinematics, CameraSitsOnTheHandAxisWithTheToolOrientation) {
   Rng rng(3);
   for (int trial = 0; trial < 20; ++trial) {
     kin.forward(test::random_q(kin, rng), state);
-    const Eigen::Isometry3d& c = kin.pose(state, camera);
-    const Eigen::Isometry3d& t = kin.pose(state, tcp);
+    const Eigen::Isometry3d& c = kin.base_T_link(state, camera);
+    const Eigen::Isometry3d& t = kin.base_T_link(state, tcp);
     EXPECT_LT((c.linear() - t.linear()).norm(), 1e-12);  // image axes = tool axes
     // The TCP is on the optical axis, 0.1034 - 0.0584 m ahead of the camera.
     EXPECT_LT((c.inverse() * t.translation() - Eigen::Vector3d(0, 0, 0.045)).norm(), 1e-12);
@@ -112,9 +117,9 @@ TEST_F(PandaKinematics, JacobianMatchesFiniteDifferences) {
       qp[i] += h;
       qm[i] -= h;
       kin.forward(qp, state);
-      const Eigen::Isometry3d tp = kin.pose(state, camera);
+      const Eigen::Isometry3d tp = kin.base_T_link(state, camera);
       kin.forward(qm, state);
-      const Eigen::Isometry3d tm = kin.pose(state, camera);
+      const Eigen::Isometry3d tm = kin.base_T_link(state, camera);
       const Eigen::Vector3d v = (tp * point - tm * point) / (2 * h);
       const Eigen::AngleAxisd w(tp.linear() * tm.linear().transpose());
       const Eigen::Vector3d omega = w.angle() * w.axis() / (2 * h);
@@ -145,15 +150,15 @@ TEST_F(PandaKinematics, FingersFollowTheirOffChainPosition) {
   const int right = description.link_index("panda_rightfinger");
   kin.set_off_chain_position(state, finger, 0.03);
   kin.forward(panda::start_configuration(), state);
-  const Eigen::Isometry3d hand = kin.pose(state, description.link_index(panda::kHandLink));
-  EXPECT_NEAR(
-      (hand.inverse() * kin.pose(state, left).translation() - Eigen::Vector3d(0, 0.03, 0.0584))
-          .norm(),
-      0, 1e-12);
-  EXPECT_NEAR(
-      (hand.inverse() * kin.pose(state, right).translation() - Eigen::Vector3d(0, -0.03, 0.0584))
-          .norm(),
-      0, 1e-12);  // the mimic finger
+  const Eigen::Isometry3d hand = kin.base_T_link(state, description.link_index(panda::kHandLink));
+  EXPECT_NEAR((hand.inverse() * kin.base_T_link(state, left).translation() -
+               Eigen::Vector3d(0, 0.03, 0.0584))
+                  .norm(),
+              0, 1e-12);
+  EXPECT_NEAR((hand.inverse() * kin.base_T_link(state, right).translation() -
+               Eigen::Vector3d(0, -0.03, 0.0584))
+                  .norm(),
+              0, 1e-12);  // the mimic finger
   EXPECT_THROW(kin.set_off_chain_position(state, kin.dof_joint(0), 0.1), ConfigError);
   EXPECT_THROW(kin.set_off_chain_position(state, finger, std::nan("")), ConfigError);
 }
@@ -176,7 +181,7 @@ TEST_F(PandaKinematics, RejectsBadJointVectors) {
         << e.what();
   }
   EXPECT_THROW(Kinematics(description, "no_such_link"), ConfigError);
-  EXPECT_THROW(kin.pose(state, 99), ConfigError);
+  EXPECT_THROW(kin.base_T_link(state, 99), ConfigError);
 }
 
 TEST(Kinematics, HandlesPrismaticAndOffAxisJoints) {
@@ -197,7 +202,8 @@ TEST(Kinematics, HandlesPrismaticAndOffAxisJoints) {
   q << 0.3, pi / 2;
   kin.forward(q, s);
   // Slide 0.3 along x, up 0.1, then turning +90 deg about y sends the 0.2 m arm to -z.
-  EXPECT_LT((kin.pose(s, 3).translation() - Eigen::Vector3d(0.3, 0, 0.1 - 0.2)).norm(), 1e-12);
+  EXPECT_LT((kin.base_T_link(s, 3).translation() - Eigen::Vector3d(0.3, 0, 0.1 - 0.2)).norm(),
+            1e-12);
   const Jacobian j = kin.jacobian(s, 3);
   EXPECT_LT((j.col(0) - (Eigen::Matrix<double, 6, 1>() << 1, 0, 0, 0, 0, 0).finished()).norm(),
             1e-12);

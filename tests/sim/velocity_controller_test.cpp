@@ -23,7 +23,7 @@ class PandaVelocityController : public ::testing::Test {
   // The tool-frame twist that joint velocities produce at the current state.
   Vector6 tool_twist(const JointVector& qd) {
     const Jacobian j = kin.jacobian(state, camera);
-    const Eigen::Matrix3d rt = kin.pose(state, camera).linear().transpose();
+    const Eigen::Matrix3d rt = kin.base_T_link(state, camera).linear().transpose();
     Vector6 t;
     t.head<3>() = rt * (j.topRows<3>() * qd);
     t.tail<3>() = rt * (j.bottomRows<3>() * qd);
@@ -84,7 +84,7 @@ TEST_F(PandaVelocityController, StaysFiniteAtAndNearSingularPoses) {
     kin.forward(qe, state);
     for (const Eigen::Vector3d& v : {Eigen::Vector3d(0, 0, 0.2), Eigen::Vector3d(0.1, 0.1, 0),
                                      Eigen::Vector3d(0, 0, -0.2), Eigen::Vector3d(0, 0, 0)}) {
-      const Eigen::Matrix3d hold = kin.pose(state, camera).linear();
+      const Eigen::Matrix3d hold = kin.base_T_link(state, camera).linear();
       const VelocityCommand cmd = controller.solve(state, v, &hold, 0.004);
       EXPECT_TRUE(cmd.joint_velocities.allFinite()) << "eps " << eps;
       EXPECT_FALSE(cmd.fault);
@@ -101,7 +101,7 @@ TEST_F(PandaVelocityController, StaysFiniteAtAndNearSingularPoses) {
 TEST_F(PandaVelocityController, HoldsTheOrientationAgainstDrift) {
   kin.forward(panda::start_configuration(), state);
   const Eigen::Matrix3d hold =
-      kin.pose(state, camera).linear() *
+      kin.base_T_link(state, camera).linear() *
       Eigen::AngleAxisd(0.01, Eigen::Vector3d(1, 2, 3).normalized()).toRotationMatrix();
   const VelocityCommand cmd = controller.solve(state, Eigen::Vector3d::Zero(), &hold, 0.004);
   const Vector6 t = tool_twist(cmd.joint_velocities);
@@ -112,7 +112,7 @@ TEST_F(PandaVelocityController, HoldsTheOrientationAgainstDrift) {
 TEST_F(PandaVelocityController, AllocatesNothing) {
   if (!seegrasp::test::alloc_counting_available()) GTEST_SKIP() << "sanitizer build";
   kin.forward(panda::start_configuration(), state);
-  const Eigen::Matrix3d hold = kin.pose(state, camera).linear();
+  const Eigen::Matrix3d hold = kin.base_T_link(state, camera).linear();
   VelocityCommand cmd = controller.solve(state, {0.1, 0, 0}, &hold, 0.004);
   const seegrasp::test::AllocationScope scope;
   for (int i = 0; i < 50; ++i) cmd = controller.solve(state, {0.1, 0.01 * i, 0}, &hold, 0.004);

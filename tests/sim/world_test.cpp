@@ -46,14 +46,14 @@ TEST(World, BulletAgreesWithOurKinematics) {
     for (int link = 0; link < 14; ++link) {
       const std::string& name = panda_description().links()[link].name;
       if (name == "panda_link8" || name == "panda_hand_tcp" || name == "panda_camera") continue;
-      worst =
-          std::max(worst, (world.bullet_link_pose(link).matrix() - world.link_pose(link).matrix())
-                              .cwiseAbs()
-                              .maxCoeff());
+      worst = std::max(worst,
+                       (world.bullet_base_T_link(link).matrix() - world.base_T_link(link).matrix())
+                           .cwiseAbs()
+                           .maxCoeff());
     }
   }
   EXPECT_LT(worst, 1e-9);  // every body, fingers (pinned) included
-  EXPECT_THROW(world.bullet_link_pose(world.tcp_link()), ConfigError);  // massless: no body
+  EXPECT_THROW(world.bullet_base_T_link(world.tcp_link()), ConfigError);  // massless: no body
 }
 
 TEST(World, ControlTickIsExactlyTenPhysicsSteps) {
@@ -76,9 +76,9 @@ TEST(World, SubstepsAddUpToATickAndAcceptBaseFrameVelocities) {
   EXPECT_EQ(b.ticks(), 0);
   // A base-frame velocity moves the camera along that base-frame direction.
   const Eigen::Vector3d v_base(0.0, 0.1, 0.0);
-  const Eigen::Vector3d before = b.camera_pose().translation();
+  const Eigen::Vector3d before = b.base_T_camera().translation();
   for (int i = 0; i < 40; ++i) b.substep(v_base, World::Frame::Base);
-  const Eigen::Vector3d moved = (b.camera_pose().translation() - before) / (40 * 0.004);
+  const Eigen::Vector3d moved = (b.base_T_camera().translation() - before) / (40 * 0.004);
   EXPECT_LT((moved - v_base).norm(), 0.01 * v_base.norm());
   EXPECT_THROW(b.substep({std::nan(""), 0, 0}, World::Frame::Base), ConfigError);
 }
@@ -94,19 +94,19 @@ TEST(World, TracksTheCommandedToolVelocityWithinTwoPercentOverATick) {
     // Tick 0 starts from rest: the torque-limited motors need a few milliseconds to reach the
     // joint speeds, so it is reported, not held to 2%. Ticks 1-3 are at speed.
     for (int tick = 0; tick < 4; ++tick) {
-      const Eigen::Isometry3d before = world.camera_pose();
+      const Eigen::Isometry3d before = world.base_T_camera();
       const StepReport r = world.step(v);
       ASSERT_DOUBLE_EQ(r.command.scale, 1.0);
-      const Eigen::Vector3d achieved = before.linear().transpose() *
-                                       (world.camera_pose().translation() - before.translation()) /
-                                       world.control_period();
+      const Eigen::Vector3d achieved =
+          before.linear().transpose() *
+          (world.base_T_camera().translation() - before.translation()) / world.control_period();
       const double error = (achieved - v).norm() / v.norm();
       double& slot = tick == 0 ? worst_from_rest : worst;
       slot = std::max(slot, error);
       if (tick > 0) {
-        worst_rotation = std::max(
-            worst_rotation,
-            Eigen::AngleAxisd(before.linear().transpose() * world.camera_pose().linear()).angle());
+        worst_rotation = std::max(worst_rotation, Eigen::AngleAxisd(before.linear().transpose() *
+                                                                    world.base_T_camera().linear())
+                                                      .angle());
       }
     }
   }
@@ -209,8 +209,8 @@ TEST(World, TheBallFollowsItsTrajectoryInWorldTime) {
   scene.ball = BallTrajectory::line({0.4, 0.0, 0.05}, {0.0, 0.03, 0.0});
   World world(panda_description(), {}, scene);
   for (int i = 0; i < 25; ++i) world.step(Eigen::Vector3d::Zero());
-  EXPECT_LT((world.ball_position() - Eigen::Vector3d(0.4, 0.03, 0.05)).norm(), 1e-12);
-  EXPECT_LT((world.camera_pose() * world.ball_in_camera() - world.ball_position()).norm(), 1e-12);
+  EXPECT_LT((world.base_p_ball() - Eigen::Vector3d(0.4, 0.03, 0.05)).norm(), 1e-12);
+  EXPECT_LT((world.base_T_camera() * world.camera_p_ball() - world.base_p_ball()).norm(), 1e-12);
 }
 
 TEST(World, AtTheGraspPointTheCameraSeesTheTargetImage) {
@@ -229,7 +229,7 @@ TEST(World, AtTheGraspPointTheCameraSeesTheTargetImage) {
         solve_ik(world.kinematics(), world.camera_link(), target, panda::start_configuration());
     ASSERT_TRUE(ik.success) << fov;
     world.reset(ik.q);
-    EXPECT_LT((world.grasp_point() - ball).norm(), 1e-5);
+    EXPECT_LT((world.base_p_grasp() - ball).norm(), 1e-5);
     cv::Mat mask, iconic;
     world.render_ball_mask(mask);
     const vision::Detection det = vision::render_iconic_from_mask(mask, {.size = 224}, iconic);
@@ -264,15 +264,15 @@ TEST(World, FingersOpenKinematically) {
   world.set_finger_width(0.06);
   EXPECT_DOUBLE_EQ(world.finger_width(), 0.06);
   const RobotDescription& d = panda_description();
-  const Eigen::Isometry3d hand = world.link_pose(d.link_index("panda_hand"));
+  const Eigen::Isometry3d hand = world.base_T_link(d.link_index("panda_hand"));
   const Eigen::Vector3d left =
-      hand.inverse() * world.link_pose(d.link_index("panda_leftfinger")).translation();
+      hand.inverse() * world.base_T_link(d.link_index("panda_leftfinger")).translation();
   EXPECT_NEAR(left.y(), 0.03, 1e-12);
   world.set_finger_width(1.0);  // clamped to the hand's 8 cm
   EXPECT_DOUBLE_EQ(world.finger_width(), 0.08);
   for (int i = 0; i < 25; ++i) world.step(Eigen::Vector3d(0.05, 0, 0));
-  EXPECT_NEAR((world.bullet_link_pose(d.link_index("panda_leftfinger")).translation() -
-               world.link_pose(d.link_index("panda_leftfinger")).translation())
+  EXPECT_NEAR((world.bullet_base_T_link(d.link_index("panda_leftfinger")).translation() -
+               world.base_T_link(d.link_index("panda_leftfinger")).translation())
                   .norm(),
               0, 1e-3);
 }

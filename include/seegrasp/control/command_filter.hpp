@@ -75,7 +75,7 @@ class CommandFilter {
   Eigen::Vector3d ramp_from_ = Eigen::Vector3d::Zero();  // m/s, tool frame
   Eigen::Vector3d ramp_to_ = Eigen::Vector3d::Zero();    // m/s, tool frame
   double ramp_elapsed_ = 0.0;                            // s since the ramp began
-  Eigen::Matrix3d last_rotation_ = Eigen::Matrix3d::Identity();
+  Eigen::Matrix3d last_base_R_tool_ = Eigen::Matrix3d::Identity();
   double width_;  // m, last finite width
 };
 

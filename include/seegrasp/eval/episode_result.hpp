@@ -29,10 +29,10 @@ struct TickRecord {
   double width = 0.0;                                      // m, commanded gripper width
   control::Status status = control::Status::NoTarget;
   bool detected = false;                                   // the mask had the ball
-  Eigen::Vector3d camera_position = Eigen::Vector3d::Zero();  // m, base frame
-  Eigen::Vector3d grasp_point = Eigen::Vector3d::Zero();      // m, base frame
-  Eigen::Vector3d ball_position = Eigen::Vector3d::Zero();    // m, base frame
-  Eigen::Vector3d error = Eigen::Vector3d::Zero();  // m, camera frame: ball centre - grasp point
+  Eigen::Vector3d base_p_camera = Eigen::Vector3d::Zero();  // m, the camera's origin
+  Eigen::Vector3d base_p_grasp = Eigen::Vector3d::Zero();   // m, the grasp point
+  Eigen::Vector3d base_p_ball = Eigen::Vector3d::Zero();    // m, the ball's centre
+  Eigen::Vector3d camera_error = Eigen::Vector3d::Zero();   // m, ball centre - grasp point
 };
 
 // How an episode ended.
@@ -56,7 +56,7 @@ struct EpisodeResult {
   double grasp_distance = 0.0;    // m, camera to ball centre at the grasp (the stopping distance)
   int ring = 0;
   double start_distance = 0.0;    // m, |camera - its grasp pose| at the start
-  Eigen::Vector3d ball_start = Eigen::Vector3d::Zero();  // m, base frame
+  Eigen::Vector3d base_p_ball_start = Eigen::Vector3d::Zero();  // m, the ball at the start
   double tilt_azimuth_deg = kNaN;  // deg, the table's lean direction (tilt > 0)
 
   // ---- outcome ----
@@ -66,7 +66,7 @@ struct EpisodeResult {
   double time_to_converge_s = kNaN;  // s, first Converged status
   double time_to_grasp_s = kNaN;     // s, first tick of the held grasp (success only)
   double final_error = kNaN;         // m, |ball centre - grasp point| at the end
-  Eigen::Vector3d final_error_camera = Eigen::Vector3d::Constant(kNaN);  // m, camera frame
+  Eigen::Vector3d camera_final_error = Eigen::Vector3d::Constant(kNaN);  // m, camera axes
   double final_width = kNaN;         // m, commanded at the end
   double table_clearance = kNaN;     // m, fingertips above the table at the grasp (table only)
   bool standstill = false;           // precision mode: the arm came to rest

@@ -22,8 +22,9 @@ namespace seegrasp::eval {
 
 // What the camera frame being ticked shows, from the simulator.
 struct GroundTruth {
-  Eigen::Vector3d to_grasp = Eigen::Vector3d::Zero();  // m, camera frame: camera -> its grasp pose
-  double ball_radius = 0.04;                           // m
+  // m, where the camera sits at its grasp pose ("goal"), in the current camera frame
+  Eigen::Vector3d camera_p_goal = Eigen::Vector3d::Zero();
+  double ball_radius = 0.04;  // m
 };
 
 class ExpertPolicy final : public control::Policy, public RecordsOutput {

@@ -50,13 +50,13 @@ struct SuccessCriteria {
 };
 
 // The smallest signed distance (m, positive above the surface) of the virtual fingertips' corners
-// to `table`, for a camera at `camera_pose` (base frame; fingers close along its y axis, optical
-// axis z), the grasp point `grasp_point` (base frame) and the finger opening `width` (m). Only the
+// to `table`, for the camera at `base_T_camera` (fingers close along its y axis, optical axis z),
+// the grasp point `base_p_grasp` and the finger opening `width` (m). Only the
 // tip corners are tested: the fingers run back toward the camera from them, which rises away
 // from any table the camera looks down at (normal . -z_camera >= 0).
 double fingertip_table_clearance(const SuccessCriteria& criteria,
-                                 const Eigen::Isometry3d& camera_pose,
-                                 const Eigen::Vector3d& grasp_point, double width,
+                                 const Eigen::Isometry3d& base_T_camera,
+                                 const Eigen::Vector3d& base_p_grasp, double width,
                                  const sim::TableConfig& table);
 
 }  // namespace seegrasp::eval

@@ -5,8 +5,8 @@
 // One tick k (docs/expert.md):
 //   1. the camera's view now -- after the arm moved during tick k-1 -- is rendered (ball mask,
 //      detection noise) and made into the iconic image by seegrasp::vision;
-//   2. the label comes from the ground truth: the displacement from the camera to its grasp
-//      position in the camera frame, to_grasp = ball_in_camera - D z (D = World::grasp_distance),
+//   2. the label comes from the ground truth: where the camera sits at its grasp pose (the goal)
+//      in the camera frame, camera_p_goal = camera_p_ball - D z (D = World::grasp_distance),
 //      fed to the expert field (or to the paper-literal spline, by time);
 //   3. image, label and states (joints, TCP and camera pose, ball, command in physical units, time)
 //      are appended to the demonstration;
@@ -35,14 +35,15 @@ namespace seegrasp::expert {
 // What was drawn for a demonstration.
 struct DemoStart {
   double ball_radius = 0.0;                                // m
-  Eigen::Vector3d ball_position = Eigen::Vector3d::Zero(); // m, base frame
+  Eigen::Vector3d base_p_ball = Eigen::Vector3d::Zero();   // m, the ball centre
   bool recovery = false;       // a recovery start (RecoveryStartsConfig), not on a ring
   int ring = 0;                // index into StartRingsConfig::radii; -1 for a recovery start
   double ring_radius = 0.0;    // m, after jitter
   double angle = 0.0;          // rad, around the approach axis from the camera's x axis
   double height = 0.0;         // m, back along the approach axis (negative: past the goal)
-  Eigen::Isometry3d camera_pose = Eigen::Isometry3d::Identity();  // base frame, at the start
-  Eigen::Vector3d to_grasp = Eigen::Vector3d::Zero();  // m, camera frame, at the first sample
+  Eigen::Isometry3d base_T_camera = Eigen::Isometry3d::Identity();  // the camera at the start
+  // m, where the camera sits at the grasp pose ("goal"), in the start camera frame
+  Eigen::Vector3d camera_p_goal = Eigen::Vector3d::Zero();
   int attempts = 1;            // draws until the start was in view and reachable
 };
 
@@ -51,7 +52,7 @@ struct DemoResult {
   DemoStart start;
   // Consistent mode: the goal was held for goal_ticks samples; paper-literal: the duration ran out.
   bool converged = false;
-  double final_error = 0.0;    // m, |to_grasp| at the last sample
+  double final_error = 0.0;    // m, |camera_p_goal| at the last sample
   int clipped_labels = 0;      // velocity components cut to +-velocity_limit (paper-literal only)
   int noisy_frames = 0;        // frames with any detection noise
   int undetected_frames = 0;   // frames whose iconic image is black (no detection)

@@ -49,14 +49,14 @@ struct AppliedNoise {
   bool box = false;
 };
 
-// Renders what the camera detects of a ball of `radius` (m) at `ball_in_camera` (m, camera frame)
+// Renders what the camera detects of a ball of `radius` (m) at `camera_p_ball` (m, camera frame)
 // into `mask` (the camera's resolution, CV_8UC1; scratch, allocation-free once sized) and the
 // iconic image into `out` (see vision::render_iconic_from_mask: `out` is reused when it already has
 // the right size and type, e.g. a header over the caller's buffer). Draws from `rng` only for noise
 // that is enabled. Without noise the result equals render_iconic_from_mask of the exact mask.
 // Throws ConfigError for an invalid config, a non-finite position or radius <= 0.
 vision::Detection render_detection(const sim::PinholeCamera& camera,
-                                   const Eigen::Vector3d& ball_in_camera, double radius,
+                                   const Eigen::Vector3d& camera_p_ball, double radius,
                                    const DetectionNoiseConfig& noise, Rng& rng,
                                    const vision::IconicConfig& image, cv::Mat& mask, cv::Mat& out,
                                    AppliedNoise* applied = nullptr);

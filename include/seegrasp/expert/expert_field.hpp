@@ -63,10 +63,10 @@ struct ExpertCommand {
   double width_fraction = 1.0;  // 1 = fully open (w_max), 0 = closed to the object (w_s)
 };
 
-// The expert's command for a camera that must move by `to_grasp` (camera frame, m: from the
-// camera's position to where the camera sits at the grasp pose) to grasp a ball of `radius` m.
+// The expert's command for a camera that must move to `camera_p_goal` (m, in the camera frame:
+// where the camera sits at the grasp pose, the "goal") to grasp a ball of `radius` m.
 // Pure and deterministic. Throws ConfigError on a non-finite displacement or radius <= 0.
-ExpertCommand expert_command(const ExpertFieldConfig& config, const Eigen::Vector3d& to_grasp,
+ExpertCommand expert_command(const ExpertFieldConfig& config, const Eigen::Vector3d& camera_p_goal,
                              double radius);
 
 // Speed of the field at scaled distance `d_ref` (m at the reference radius), m/s.
@@ -83,14 +83,14 @@ double expert_width_fraction(const ExpertFieldConfig& config, double d_ref);
 // passing the same pose at different times get different velocities. Stateful, by design.
 class PaperLiteralExpert {
  public:
-  // `start_to_grasp`: displacement at t = 0 (camera frame, m); `duration`: T in s (> 0).
-  PaperLiteralExpert(const Eigen::Vector3d& start_to_grasp, double duration);
+  // `start_p_goal`: the goal in the camera frame at t = 0 ("start"), m; `duration`: T in s (> 0).
+  PaperLiteralExpert(const Eigen::Vector3d& start_p_goal, double duration);
   // Velocity and width at time t (s since the start); zero velocity, closed gripper after T.
   ExpertCommand command(double t) const;
   double duration() const { return duration_; }
 
  private:
-  Eigen::Vector3d start_to_grasp_;
+  Eigen::Vector3d start_p_goal_;
   double duration_;
 };
 

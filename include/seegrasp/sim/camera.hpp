@@ -45,9 +45,9 @@ class PinholeCamera {
   cv::Point2d principal_point() const;           // px
   cv::Size image_size() const { return {config_.resolution, config_.resolution}; }
 
-  // Pixel of a point in the camera frame (m); nullopt if it is not in front (z <= 0) or not
-  // finite. The pixel may lie outside the image.
-  std::optional<cv::Point2d> project(const Eigen::Vector3d& point_camera) const;
+  // Pixel of a point given in the camera frame (m); nullopt if it is not in front (z <= 0) or
+  // not finite. The pixel may lie outside the image.
+  std::optional<cv::Point2d> project(const Eigen::Vector3d& camera_p_point) const;
   // Unit direction (camera frame) of the ray through a pixel.
   Eigen::Vector3d ray(cv::Point2d pixel) const;
 
@@ -66,15 +66,15 @@ double grasp_distance(double ball_radius, double fov_deg,
 // (m, > ball_radius): f tan(asin(R / D)). Throws ConfigError for bad arguments.
 double on_axis_silhouette_radius(const PinholeCamera& camera, double ball_radius, double distance);
 
-// A camera rotation (columns = camera x, y, z in the base frame) whose optical axis is
-// `optical_axis` and whose image "down" (y) is as close as possible to `image_down_hint`.
+// A camera rotation base_R_camera (columns = camera x, y, z in the base frame) whose optical axis
+// is `optical_axis` and whose image "down" (y) is as close as possible to `image_down_hint`.
 // Up-down grasp of the Panda at its start pose: axis (0, 0, -1), hint (0, -1, 0) gives
 // diag(1, -1, -1). Side grasp along +x with the image upright: axis (1, 0, 0), hint (0, 0, -1).
 // Throws ConfigError if either vector is zero or non-finite or they are parallel.
 Eigen::Matrix3d camera_rotation_looking_along(const Eigen::Vector3d& optical_axis,
                                               const Eigen::Vector3d& image_down_hint);
 
-// The same with a position: the pose of the camera frame in the base frame.
+// The same with a position (base_p_camera): the pose base_T_camera.
 Eigen::Isometry3d camera_pose_looking_along(const Eigen::Vector3d& position,
                                             const Eigen::Vector3d& optical_axis,
                                             const Eigen::Vector3d& image_down_hint);

@@ -34,8 +34,8 @@ using JointVectorRef = Eigen::Ref<const Eigen::VectorXd>;  // accepts VectorXd a
 
 // Per-thread data of forward kinematics.
 struct KinematicState {
-  std::vector<Eigen::Isometry3d> link_poses;  // base frame, index = link index
-  std::vector<double> joint_positions;        // rad or m, index = joint index (fixed: 0)
+  std::vector<Eigen::Isometry3d> base_T_link;  // index = link index
+  std::vector<double> joint_positions;         // rad or m, index = joint index (fixed: 0)
 };
 
 class Kinematics {
@@ -71,16 +71,17 @@ class Kinematics {
   // The DOF positions held in `state` (those of the last forward()).
   JointVector positions(const KinematicState& state) const;
 
-  // Pose of a link in the base frame, from the last forward(). Throws ConfigError for a bad index.
-  const Eigen::Isometry3d& pose(const KinematicState& state, int link) const;
+  // base_T_link: the pose of a link in the base frame, from the last forward(). Throws
+  // ConfigError for a bad index.
+  const Eigen::Isometry3d& base_T_link(const KinematicState& state, int link) const;
 
-  // Geometric Jacobian (6 x dof, base frame, rows [v; w]) of the point `point_in_link` (m, link
+  // Geometric Jacobian (6 x dof, base frame, rows [v; w]) of the point `link_p_point` (m, link
   // frame) of `link`, at the state of the last forward(). Columns of DOFs that do not move the
   // link are zero. Allocates nothing. Throws ConfigError for a bad link index.
-  void jacobian(const KinematicState& state, int link, const Eigen::Vector3d& point_in_link,
+  void jacobian(const KinematicState& state, int link, const Eigen::Vector3d& link_p_point,
                 Jacobian& out) const;
   Jacobian jacobian(const KinematicState& state, int link,
-                    const Eigen::Vector3d& point_in_link = Eigen::Vector3d::Zero()) const;
+                    const Eigen::Vector3d& link_p_point = Eigen::Vector3d::Zero()) const;
 
   // q clamped into [lower, upper]; true if q lies within the limits grown by `tolerance`.
   JointVector clamp_to_limits(const JointVectorRef& q) const;

@@ -54,15 +54,15 @@ struct SphereProjection {
   bool fully_in_view = false;
 };
 
-// The analytic silhouette of a sphere of `radius` (m, > 0) centred at `centre_camera` (m, camera
+// The analytic silhouette of a sphere of `radius` (m, > 0) centred at `camera_p_centre` (m, camera
 // frame). Throws ConfigError for a non-finite centre or a radius that is not > 0.
-SphereProjection project_sphere(const PinholeCamera& camera, const Eigen::Vector3d& centre_camera,
+SphereProjection project_sphere(const PinholeCamera& camera, const Eigen::Vector3d& camera_p_centre,
                                 double radius);
 
 // Renders the silhouette into `mask` (created as resolution^2 CV_8UC1 if it is not already that;
 // no allocation afterwards) and returns its projection. Same throws as project_sphere.
 SphereProjection render_sphere_mask(const PinholeCamera& camera,
-                                    const Eigen::Vector3d& centre_camera, double radius,
+                                    const Eigen::Vector3d& camera_p_centre, double radius,
                                     cv::Mat& mask);
 
 }  // namespace seegrasp::sim

@@ -64,11 +64,11 @@ class CartesianVelocityController {
                               const VelocityControllerConfig& config = {});
 
   // `state` must hold forward(q) for the current q. `tool_velocity`: m/s, tool frame.
-  // `hold_orientation`: base-frame rotation to keep (nullptr: feed-forward w = 0 only).
+  // `base_R_hold`: the tool rotation to keep (nullptr: feed-forward w = 0 only).
   // `horizon`: s, how long the result will be applied (for the position-limit braking), > 0.
   // Throws ConfigError for a non-finite tool_velocity or a bad horizon; never for singular poses.
   VelocityCommand solve(const KinematicState& state, const Eigen::Vector3d& tool_velocity,
-                        const Eigen::Matrix3d* hold_orientation, double horizon) const;
+                        const Eigen::Matrix3d* base_R_hold, double horizon) const;
 
   const VelocityControllerConfig& config() const { return config_; }
   int tool_link() const { return tool_link_; }

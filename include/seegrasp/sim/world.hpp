@@ -78,8 +78,8 @@ class World {
   // Opens the virtual gripper to `width` (m, clamped to [0, 2 * finger upper limit]): the finger
   // joints are set kinematically. No-op without fingers. Throws ConfigError if not finite.
   void set_finger_width(double width);
-  // The orientation the Cartesian controller holds (base frame). Set by reset().
-  void set_held_orientation(const Eigen::Matrix3d& rotation);
+  // The orientation the Cartesian controller holds for the camera. Set by reset().
+  void set_held_orientation(const Eigen::Matrix3d& base_R_camera);
 
   // One control tick with a commanded tool-frame linear velocity (m/s) and zero angular
   // velocity. Throws ConfigError for a non-finite velocity (nothing is stepped then).
@@ -105,16 +105,16 @@ class World {
   JointVector qd() const;                              // rad/s
   double finger_width() const;                         // m
   const KinematicState& kinematic_state() const;       // forward kinematics at q()
-  const Eigen::Isometry3d& link_pose(int link) const;  // base frame
-  const Eigen::Isometry3d& camera_pose() const;        // base frame
-  const Eigen::Isometry3d& tcp_pose() const;           // base frame
-  Eigen::Vector3d ball_position() const;               // m, base frame, at time()
-  Eigen::Vector3d ball_in_camera() const;              // m, camera frame, at time()
+  const Eigen::Isometry3d& base_T_link(int link) const;  // a URDF link frame
+  const Eigen::Isometry3d& base_T_camera() const;        // the camera (= tool) frame
+  const Eigen::Isometry3d& base_T_tcp() const;           // the TCP between the fingertips
+  Eigen::Vector3d base_p_ball() const;                   // m, the ball's centre at time()
+  Eigen::Vector3d camera_p_ball() const;                 // m, the same in the camera frame
   double ball_radius() const;                          // m
-  // The virtual gripper: reach D = grasp_distance(ball radius, FOV, target), grasp point =
-  // camera origin + D * optical axis (base frame).
+  // The virtual gripper: reach D = grasp_distance(ball radius, FOV, target); base_p_grasp() is
+  // the grasp point, camera origin + D * optical axis, in the base frame.
   double grasp_distance() const;
-  Eigen::Vector3d grasp_point() const;
+  Eigen::Vector3d base_p_grasp() const;
 
   // ---- Camera ----
   const PinholeCamera& camera() const;
@@ -133,8 +133,8 @@ class World {
 
   // Bullet's own pose of a URDF link frame (base frame), refreshed for the current state; for
   // tests that check Bullet against our kinematics. Throws ConfigError for a link that has no
-  // Bullet body (massless leaves such as the TCP): use link_pose for those.
-  Eigen::Isometry3d bullet_link_pose(int link) const;
+  // Bullet body (massless leaves such as the TCP): use base_T_link for those.
+  Eigen::Isometry3d bullet_base_T_link(int link) const;
 
  private:
   struct Impl;

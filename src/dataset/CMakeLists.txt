@@ -7,12 +7,16 @@ endif()
 seegrasp_add_module(dataset
   SOURCES
     audit.cpp
+    chunk_cache.cpp
     contact_sheet.cpp
+    dataset_checker.cpp
     deflate.cpp
     demo.cpp
     hdf5.cpp
+    hdf5_attributes.cpp
     layout.cpp
     reader.cpp
+    reader_validation.cpp
     sample_index.cpp
     writer.cpp
   PUBLIC seegrasp::core

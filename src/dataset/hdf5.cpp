@@ -1,5 +1,6 @@
 #include "hdf5.hpp"
 
+#include <limits>
 #include <sstream>
 
 #include "seegrasp/core/error.hpp"
@@ -18,6 +19,16 @@ herr_t collect_error(unsigned /*n*/, const H5E_error2_t* err, void* data) {
     if (err->desc != nullptr && err->desc[0] != '\0') messages->emplace_back(err->desc);
   } catch (...) {
     return -1;  // never let an exception cross HDF5's C frames
+  }
+  return 0;
+}
+
+herr_t collect_link(hid_t /*group*/, const char* name, const H5L_info_t* /*info*/, void* data) {
+  auto* names = static_cast<std::vector<std::string>*>(data);
+  try {
+    names->emplace_back(name);
+  } catch (...) {
+    return -1;  // no exception may cross HDF5's C frames
   }
   return 0;
 }
@@ -140,6 +151,55 @@ std::vector<hsize_t> dataspace_dims(hid_t space, const Where& where) {
   check_rc(H5Sget_simple_extent_dims(space, dims.data(), nullptr), Fault::Format, where,
            "cannot read the dataspace");
   return dims;
+}
+
+bool mul_overflows(std::uint64_t a, std::uint64_t b, std::uint64_t& out) {
+  if (a != 0 && b > std::numeric_limits<std::uint64_t>::max() / a) return true;
+  out = a * b;
+  return false;
+}
+
+std::uint64_t element_count(const std::vector<hsize_t>& dims, const Where& where) {
+  std::uint64_t n = 1;
+  for (const hsize_t d : dims) {
+    if (mul_overflows(n, d, n)) throw_format(where, "claims " + describe_dims(dims) + " elements");
+  }
+  return n;
+}
+
+Hid simple_space(const std::vector<hsize_t>& dims, const Where& where) {
+  return Hid(check_id(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr),
+                      Fault::File, where, "cannot create a dataspace"));
+}
+
+std::vector<std::string> list_links(hid_t group, std::uint64_t max_links, const Where& where) {
+  H5G_info_t info{};
+  check_rc(H5Gget_info(group, &info), Fault::Format, where, "cannot list the group");
+  if (info.nlinks > max_links) {
+    throw_format(where, "holds " + std::to_string(info.nlinks) +
+                            " objects, more than the limit of " + std::to_string(max_links));
+  }
+  std::vector<std::string> names;
+  names.reserve(static_cast<std::size_t>(info.nlinks));
+  hsize_t position = 0;
+  check_rc(H5Literate(group, H5_INDEX_NAME, H5_ITER_INC, &position, collect_link, &names),
+           Fault::Format, where, "cannot list the group");
+  return names;
+}
+
+bool link_exists(hid_t group, std::string_view relative, const Where& where) {
+  // H5Lexists fails (rather than answering no) when an intermediate group is missing, so test
+  // the path one component at a time.
+  std::size_t slash = 0;
+  while (true) {
+    slash = relative.find('/', slash);
+    const std::string prefix(relative.substr(0, slash));
+    const htri_t exists = H5Lexists(group, prefix.c_str(), H5P_DEFAULT);
+    if (exists < 0) throw_hdf5(Fault::Format, where.file, where.object, "cannot look up");
+    if (exists == 0) return false;
+    if (slash == std::string_view::npos) return true;
+    ++slash;
+  }
 }
 
 }  // namespace seegrasp::dataset::detail

@@ -87,4 +87,19 @@ std::string describe_dims(const std::vector<hsize_t>& dims);
 // The dimensions of a dataspace; throws FormatError for a null dataspace.
 std::vector<hsize_t> dataspace_dims(hid_t space, const Where& where);
 
+// a * b into `out`; true (and `out` unspecified) if it overflows. For sizes computed from a
+// file's claims.
+bool mul_overflows(std::uint64_t a, std::uint64_t b, std::uint64_t& out);
+// The number of elements of `dims`; throws FormatError if it overflows 64 bits.
+std::uint64_t element_count(const std::vector<hsize_t>& dims, const Where& where);
+
+// A simple dataspace of `dims` (a FileError if HDF5 refuses it: the writer's call).
+Hid simple_space(const std::vector<hsize_t>& dims, const Where& where);
+
+// The names of a group's links in name order; throws FormatError if there are more than
+// `max_links` (a file cannot make us list millions of names).
+std::vector<std::string> list_links(hid_t group, std::uint64_t max_links, const Where& where);
+// Whether the path `relative` (a/b/c) exists below `group`, tested one component at a time.
+bool link_exists(hid_t group, std::string_view relative, const Where& where);
+
 }  // namespace seegrasp::dataset::detail

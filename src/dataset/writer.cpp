@@ -17,6 +17,7 @@
 
 #include "deflate.hpp"
 #include "hdf5.hpp"
+#include "hdf5_attributes.hpp"
 #include "seegrasp/core/atomic_file.hpp"
 #include "seegrasp/core/config_check.hpp"
 #include "seegrasp/core/error.hpp"
@@ -28,7 +29,11 @@ using detail::check_id;
 using detail::check_rc;
 using detail::Fault;
 using detail::Hid;
+using detail::simple_space;
 using detail::Where;
+using detail::write_attribute_f64;
+using detail::write_attribute_i64;
+using detail::write_attribute_strings;
 
 namespace {
 
@@ -69,54 +74,6 @@ void remove_stale_temporaries(const fs::path& path) {
 
 Hid create_plist(hid_t cls, const Where& where) {
   return Hid(check_id(H5Pcreate(cls), Fault::File, where, "cannot create a property list"));
-}
-
-Hid simple_space(const std::vector<hsize_t>& dims, const Where& where) {
-  return Hid(check_id(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr),
-                      Fault::File, where, "cannot create a dataspace"));
-}
-
-void write_attribute(hid_t object, const char* name, hid_t file_type, hid_t mem_type,
-                     const std::vector<hsize_t>& dims, const void* data, const Where& where) {
-  const std::string what = std::string("cannot write attribute ") + name;
-  Hid space = dims.empty() ? Hid(check_id(H5Screate(H5S_SCALAR), Fault::File, where, what))
-                           : simple_space(dims, where);
-  Hid attr(check_id(H5Acreate2(object, name, file_type, space.get(), H5P_DEFAULT, H5P_DEFAULT),
-                    Fault::File, where, what));
-  check_rc(H5Awrite(attr.get(), mem_type, data), Fault::File, where, what);
-}
-
-void write_attribute_i64(hid_t object, const char* name, std::int64_t value, const Where& where) {
-  write_attribute(object, name, H5T_STD_I64LE, H5T_NATIVE_INT64, {}, &value, where);
-}
-
-void write_attribute_f64(hid_t object, const char* name, const std::vector<double>& values,
-                         bool scalar, const Where& where) {
-  write_attribute(object, name, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE,
-                  scalar ? std::vector<hsize_t>{} : std::vector<hsize_t>{values.size()},
-                  values.data(), where);
-}
-
-// Fixed-length, NUL-padded UTF-8 strings. Not variable-length ones (what h5py writes for a str):
-// those live in HDF5's global heap, whose parser in libhdf5 1.10 crashes and hangs on corrupt
-// files (found by fuzzing), so the reader refuses them and never parses a global heap. h5py
-// reads these as bytes (numpy.bytes_); .decode() gives the str.
-void write_attribute_strings(hid_t object, const char* name, const std::vector<std::string>& values,
-                             bool scalar, const Where& where) {
-  const std::string what = std::string("cannot write attribute ") + name;
-  std::size_t width = 1;
-  for (const auto& v : values) width = std::max(width, v.size());
-  std::vector<char> buffer(values.size() * width, '\0');
-  for (std::size_t i = 0; i < values.size(); ++i) {
-    std::copy(values[i].begin(), values[i].end(), buffer.begin() + static_cast<long>(i * width));
-  }
-  Hid type(check_id(H5Tcopy(H5T_C_S1), Fault::File, where, what));
-  check_rc(H5Tset_size(type.get(), width), Fault::File, where, what);
-  check_rc(H5Tset_strpad(type.get(), H5T_STR_NULLPAD), Fault::File, where, what);
-  check_rc(H5Tset_cset(type.get(), H5T_CSET_UTF8), Fault::File, where, what);
-  write_attribute(object, name, type.get(), type.get(),
-                  scalar ? std::vector<hsize_t>{} : std::vector<hsize_t>{values.size()},
-                  buffer.data(), where);
 }
 
 }  // namespace

@@ -1,0 +1,96 @@
+#pragma once
+// Internal: the state of an open Reader, shared by reader.cpp (opening, reading samples) and
+// reader_validation.cpp (the checks made once, at open). Not installed.
+#include <array>
+#include <cstdint>
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <string_view>
+#include <utility>
+#include <vector>
+
+#include "chunk_cache.hpp"
+#include "dataset_checker.hpp"
+#include "hdf5.hpp"
+#include "seegrasp/dataset/reader.hpp"
+
+namespace seegrasp::dataset {
+
+namespace detail {
+
+inline std::string in_quotes(std::string_view s) {
+  std::string out;
+  out.reserve(s.size() + 2);
+  out.push_back('"');
+  out.append(s);
+  out.push_back('"');
+  return out;
+}
+
+// What the reader keeps of one demonstration after validating it.
+struct DemoEntry {
+  DemoInfo info;
+  std::string group_path;      // "/data/demo_<i>"
+  std::vector<float> actions;  // N × 4
+  bool direct = false;         // chunks (k, H, W, C), deflate or no filter: read and inflate here
+  bool deflated = false;
+  hsize_t chunk_images = 1;  // images per chunk (1 when chunks do not hold whole images)
+};
+
+}  // namespace detail
+
+struct Reader::Impl {
+  std::string name;
+  ReaderOptions options;
+  std::uint64_t file_bytes = 0;
+  detail::Hid file;
+
+  ImageFormat image;
+  std::uint64_t total = 0;
+  std::string env_args;
+  std::vector<std::string> action_names;
+  std::array<double, kActionDim> action_min{};
+  std::array<double, kActionDim> action_max{};
+  std::vector<detail::DemoEntry> demos;  // sorted by demo index
+  std::vector<DemoInfo> infos;
+  std::vector<std::pair<std::string, std::vector<std::uint32_t>>> splits;
+  std::string storage;
+
+  // Open image datasets, least recently used evicted first. Guarded by the HDF5 lock.
+  struct OpenImages {
+    std::size_t pos;
+    detail::Hid dataset;
+    std::uint64_t used;
+  };
+  mutable std::vector<OpenImages> open_images;
+  mutable std::uint64_t clock = 0;
+
+  mutable detail::ChunkCache cache;  // decompressed chunks (and target images)
+
+  Impl(std::string name, ReaderOptions options)
+      : name(std::move(name)), options(std::move(options)), cache(this->options.cache_bytes) {}
+  ~Impl() {
+    auto lock = detail::lock_hdf5();
+    open_images.clear();
+    file.reset();
+  }
+
+  detail::Where where(std::string_view object = {}) const { return {name, object}; }
+
+  // Opens a file (`path`) or a file image (`bytes`) and validates it.
+  static std::unique_ptr<Impl> open(std::string name, ReaderOptions options,
+                                    const std::filesystem::path* path, std::string_view bytes);
+  void validate_file();
+  void validate_demo(hid_t data, std::uint32_t index, const detail::DatasetChecker& checker,
+                     detail::DemoEntry& entry);
+  void validate_masks();
+
+  std::size_t position(std::uint32_t demo) const;
+  hid_t image_dataset(std::size_t pos) const;  // HDF5 lock held
+  void read_image(std::size_t pos, std::uint64_t index, std::uint8_t* dst) const;
+  void load_chunk(std::size_t pos, std::uint64_t chunk, std::uint64_t sample,
+                  std::vector<std::uint8_t>& out) const;
+};
+
+}  // namespace seegrasp::dataset

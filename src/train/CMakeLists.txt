@@ -5,6 +5,7 @@ seegrasp_add_module(train
     batch_loader.cpp
     checkpoint.cpp
     sample_order.cpp
+    run_folder.cpp
     trainer.cpp
     trainer_config.cpp
     training_log.cpp

@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "exact_number.hpp"
 #include "seegrasp/core/error.hpp"
 #include "seegrasp/nn/safetensors.hpp"
 
@@ -13,15 +14,9 @@ namespace seegrasp::train {
 
 namespace {
 namespace st = nn::safetensors;
+using detail::exact_number;
 
 constexpr const char* kMarker = "seegrasp_checkpoint";
-
-// 17 significant digits read back exactly; "inf" and "nan" go through strtod as well.
-std::string number(double v) {
-  char buffer[40];
-  std::snprintf(buffer, sizeof buffer, "%.17g", v);
-  return buffer;
-}
 
 const std::string& key(const std::map<std::string, std::string>& meta, const std::string& file,
                        const std::string& name) {
@@ -71,13 +66,13 @@ void write_checkpoint(const std::filesystem::path& path, const nn::Parameters& w
   }
   meta[kMarker] = "1";
   meta["trainer.step"] = std::to_string(s.step);
-  meta["trainer.best_valid_loss"] = number(s.best_valid_loss);
+  meta["trainer.best_valid_loss"] = exact_number(s.best_valid_loss);
   meta["trainer.best_step"] = std::to_string(s.best_step);
   meta["trainer.last_valid_step"] = std::to_string(s.last_valid_step);
-  meta["trainer.last_valid_loss"] = number(s.last_valid_loss);
-  meta["trainer.log_loss_sum"] = number(s.log_loss_sum);
+  meta["trainer.last_valid_loss"] = exact_number(s.last_valid_loss);
+  meta["trainer.log_loss_sum"] = exact_number(s.log_loss_sum);
   meta["trainer.log_loss_count"] = std::to_string(s.log_loss_count);
-  meta["trainer.elapsed_s"] = number(s.elapsed_s);
+  meta["trainer.elapsed_s"] = exact_number(s.elapsed_s);
   meta["trainer.run_hash"] = s.run_hash;
   st::write(path, tensors, meta);
 }

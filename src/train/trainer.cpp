@@ -5,11 +5,10 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
-#include <fstream>
-#include <nlohmann/json.hpp>
 #include <optional>
-#include <sstream>
 
+#include "exact_number.hpp"
+#include "run_folder.hpp"
 #include "seegrasp/core/atomic_file.hpp"
 #include "seegrasp/core/progress.hpp"
 #include "seegrasp/core/rng.hpp"
@@ -23,39 +22,13 @@ namespace seegrasp::train {
 
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
-using Json = nlohmann::ordered_json;
+using detail::exact_number;
+using detail::Json;
 
 namespace {
 
 double seconds_since(Clock::time_point start) {
   return std::chrono::duration<double>(Clock::now() - start).count();
-}
-
-// FNV-1a, 64 bits: a fingerprint for "is this the same file / the same run", not security.
-struct Fnv {
-  std::uint64_t h = 0xcbf29ce484222325ULL;
-  void add(const void* data, std::size_t n) {
-    const auto* p = static_cast<const unsigned char*>(data);
-    for (std::size_t i = 0; i < n; ++i) h = (h ^ p[i]) * 0x100000001b3ULL;
-  }
-  void add(std::string_view s) { add(s.data(), s.size()); }
-  std::string hex() const {
-    char buffer[20];
-    std::snprintf(buffer, sizeof buffer, "%016llx", static_cast<unsigned long long>(h));
-    return buffer;
-  }
-};
-
-std::string hash_file(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw FileError(path.string() + ": cannot open for reading");
-  Fnv f;
-  std::vector<char> buffer(1 << 20);
-  while (in) {
-    in.read(buffer.data(), static_cast<std::streamsize>(buffer.size()));
-    f.add(buffer.data(), static_cast<std::size_t>(in.gcount()));
-  }
-  return f.hex();
 }
 
 // True when no value is NaN or infinite. On the bits (exponent all ones), as an integer OR that
@@ -79,58 +52,6 @@ std::uint64_t stream_seed(std::uint64_t seed, std::uint64_t stream) {
 constexpr std::uint64_t kWeightsStream = 1;
 constexpr std::uint64_t kDropoutStream = 2;
 
-std::string number(double v) {
-  char buffer[40];
-  std::snprintf(buffer, sizeof buffer, "%.17g", v);
-  return buffer;
-}
-
-// What identifies the dataset's contents without reading every image: its shape, its splits and
-// its labels (16 bytes a sample), and the generator's configuration.
-Json dataset_fingerprint(const dataset::Reader& reader) {
-  Fnv labels, demos;
-  for (const auto& d : reader.demos()) {
-    demos.add(&d.demo, sizeof d.demo);
-    demos.add(&d.num_samples, sizeof d.num_samples);
-    const auto a = reader.actions(d.demo);
-    labels.add(a.data(), a.size_bytes());
-  }
-  Fnv splits;
-  for (const auto& name : {"train", "valid"}) {
-    const auto& s = reader.split(name);
-    splits.add(name);
-    splits.add(s.data(), s.size() * sizeof(std::uint32_t));
-  }
-  Fnv env;
-  env.add(reader.env_args());
-  const auto f = reader.image_format();
-  Json j;
-  j["file"] = fs::path(reader.name()).filename().string();
-  j["samples"] = reader.total_samples();
-  j["demos"] = reader.demos().size();
-  j["image"] = {f.height, f.width, f.channels};
-  j["train_demos"] = reader.split("train").size();
-  j["valid_demos"] = reader.split("valid").size();
-  j["action_min"] = reader.action_min();
-  j["action_max"] = reader.action_max();
-  j["demos_hash"] = demos.hex();
-  j["labels_hash"] = labels.hex();
-  j["splits_hash"] = splits.hex();
-  j["env_args_hash"] = env.hex();
-  return j;
-}
-
-Json architecture_json(const nn::Architecture& a) {
-  Json j;
-  j["input_size"] = a.input_size;
-  j["pixel_format"] = std::string(nn::pixel_format_name(a.pixel_format));
-  j["width_multiplier"] = a.width_multiplier;
-  j["head_hidden"] = a.head_hidden;
-  j["dropout"] = a.dropout;
-  j["parameters"] = a.parameter_count();
-  return j;
-}
-
 }  // namespace
 
 // ---------------------------------------------------------------------------------------------
@@ -151,19 +72,18 @@ struct Trainer::Impl {
   std::unique_ptr<nn::Sgd> sgd;
   nn::StepLrSchedule schedule;
   TrainerState state;
-  Json fingerprint;
-  std::string init_hash;
+  detail::RunIdentity identity;
+  detail::RunFolder folder;
   bool resumed = false;
   std::vector<std::uint64_t> positions;  // scratch of the loader thread's plan
-
-  fs::path config_path, log_path, checkpoint_path, model_path, last_path;
 
   Impl(TrainerConfig c, TrainerHooks h)
       : config(checked(std::move(c))),
         hooks(std::move(h)),
         reader(config.dataset, reader_options()),
         train_index(reader, "train"),
-        valid_index(reader, "valid") {}
+        valid_index(reader, "valid"),
+        folder(config.run_dir) {}
 
   // Training reads each image once an epoch in a new order: the reader's chunk cache would only
   // copy every image once more.
@@ -231,7 +151,7 @@ struct Trainer::Impl {
             std::to_string(f.height) + "-pixel images");
         model.architecture.input_size = f.height;
       }
-      init_hash = hash_file(config.init);
+      identity.init_hash = detail::hash_file(config.init);
     } else {
       nn::Architecture a = nn::Architecture::preset(config.preset);
       a.input_size = f.height;
@@ -246,24 +166,17 @@ struct Trainer::Impl {
     labels.validate();
     model.label_normalization = labels;
     model.extra_metadata["trainer_config"] = result_fields_json(config);
-    model.extra_metadata["trainer_dataset"] = fingerprint.dump();
+    model.extra_metadata["trainer_dataset"] = identity.dataset.dump();
   }
 
-  std::string run_hash() const {
-    Fnv f;
-    f.add(result_fields_json(config));
-    f.add(fingerprint.dump());
-    f.add(init_hash);
-    f.add(architecture_json(model.architecture).dump());
-    return f.hex();
-  }
+  std::string run_hash() const { return identity.run_hash(config, model.architecture); }
 
   Json run_json() const {
     Json j;
     j["config"] = Json::parse(config_to_json(config));
-    j["architecture"] = architecture_json(model.architecture);
-    j["dataset"] = fingerprint;
-    j["init_hash"] = init_hash;
+    j["architecture"] = detail::architecture_json(model.architecture);
+    j["dataset"] = identity.dataset;
+    j["init_hash"] = identity.init_hash;
     j["steps_per_epoch"] = order->steps_per_epoch();
     j["total_steps"] = total_steps;
     j["train_samples"] = train_index.size();
@@ -272,64 +185,9 @@ struct Trainer::Impl {
     return j;
   }
 
-  void inspect_run_folder() {
-    const bool has_config = fs::exists(config_path);
-    const bool has_checkpoint = fs::exists(checkpoint_path);
-    const std::string folder = config.run_dir.string();
-    if (!has_config) {
-      if (has_checkpoint) {
-        throw FormatError(checkpoint_path.string() +
-                          ": a checkpoint without config.json beside it: not a run folder this "
-                          "trainer wrote; choose another --out");
-      }
-      if (config.resume) say("no run in " + folder + " yet: starting from the beginning");
-      return;
-    }
-    if (!config.resume) {
-      throw ConfigError(folder + " already holds a training run (config.json): pass --resume to "
-                        "continue it, or choose another --out");
-    }
-    const Json saved = Json::parse(read_file(config_path, 16 << 20), nullptr, false);
-    if (!saved.is_object() || !saved.contains("config") || !saved.contains("dataset")) {
-      throw FormatError(config_path.string() + ": not a run configuration written by the trainer");
-    }
-    const TrainerConfig before = config_from_json(saved["config"].dump(), config_path.string());
-    std::vector<std::string> problems = result_differences(before, config);
-    if (saved["dataset"] != fingerprint) {
-      problems.push_back("dataset: " + config.dataset.string() +
-                         " has other contents than the dataset the run was started on (" +
-                         saved["dataset"].value("file", std::string("?")) + ")");
-    }
-    if (saved.value("init_hash", std::string()) != init_hash && !config.init.empty() &&
-        !before.init.empty()) {
-      problems.push_back("init: " + config.init.string() +
-                         " has other contents than when the run started");
-    }
-    if (!problems.empty()) {
-      std::string text = folder + " was started with another configuration; --resume needs the "
-                         "same (or choose another --out):";
-      for (const auto& p : problems) text += "\n  " + p;
-      throw ConfigError(text);
-    }
-    if (!has_checkpoint) {
-      say("no checkpoint in " + folder + " yet: starting from the beginning");
-      return;
-    }
-    state = read_checkpoint(checkpoint_path, model.weights, adam.get());
-    if (state.run_hash != run_hash()) {
-      throw FormatError(checkpoint_path.string() +
-                        ": the checkpoint belongs to another run than config.json describes");
-    }
-    resumed = true;
-    std::ostringstream note;
-    note << "resuming " << folder << " from its checkpoint at step " << state.step << " (epoch "
-         << static_cast<double>(state.step) / double(order->steps_per_epoch()) << ")";
-    say(note.str());
-  }
-
   void setup() {
     check_dataset();
-    fingerprint = dataset_fingerprint(reader);
+    identity.dataset = detail::dataset_fingerprint(reader);
     build_model();
     std::vector<std::uint32_t> demos = train_index.demos();
     demos.insert(demos.end(), valid_index.demos().begin(), valid_index.demos().end());
@@ -351,13 +209,9 @@ struct Trainer::Impl {
     } else {
       sgd = std::make_unique<nn::Sgd>(config.learning_rate);
     }
-    config_path = config.run_dir / "config.json";
-    log_path = config.run_dir / "log.csv";
-    checkpoint_path = config.run_dir / "checkpoint.safetensors";
-    model_path = config.run_dir / "model.safetensors";
-    last_path = config.run_dir / "last.safetensors";
     state.run_hash = run_hash();
-    inspect_run_folder();
+    resumed = folder.inspect(config, identity, run_hash(), order->steps_per_epoch(), model.weights,
+                             adam.get(), state, [this](const std::string& text) { say(text); });
   }
 
   // ---- one step --------------------------------------------------------------------------------
@@ -384,8 +238,9 @@ struct Trainer::Impl {
   std::string divergence_note() const {
     std::string where = "step " + std::to_string(state.step + 1) + " (epoch " +
                         std::to_string(order->epoch_of(std::uint64_t(state.step)) + 1) + ")";
-    std::string keep = fs::exists(checkpoint_path)
-                           ? " The last good checkpoint stays in " + checkpoint_path.string() + "."
+    const fs::path& checkpoint = folder.checkpoint_path();
+    std::string keep = fs::exists(checkpoint)
+                           ? " The last good checkpoint stays in " + checkpoint.string() + "."
                            : " No checkpoint had been written yet.";
     return where + keep + " Lower --lr, or check the dataset's labels and images.";
   }
@@ -478,201 +333,235 @@ struct Trainer::Impl {
   // ---- files -----------------------------------------------------------------------------------
   void save(const fs::path& path, double valid_loss) {
     model.extra_metadata["trainer_step"] = std::to_string(state.step);
-    model.extra_metadata["trainer_valid_loss"] = number(valid_loss);
+    model.extra_metadata["trainer_valid_loss"] = exact_number(valid_loss);
     nn::save_model(model, path);
   }
 
-  TrainingSummary run();
-};
+  // ---- one session of run() --------------------------------------------------------------------
+  // What run() measures between its steps.
+  struct Session {
+    Clock::time_point start = Clock::now();
+    double elapsed_base = 0.0;  // state.elapsed_s when the session started
+    TrainingSummary summary;
+    std::optional<TrainingLog> log;
+    double step_s = 0.0, row_step_s = 0.0, loader_wait_s = 0.0;
+    std::vector<double> step_times;  // 8 bytes a step, for the median
+    std::uint64_t pairs = 0, row_pairs = 0;
+    double last_logged_train = std::numeric_limits<double>::quiet_NaN();
+    std::string status;
+  };
 
-TrainingSummary Trainer::Impl::run() {
-  const auto session_start = Clock::now();
-  const double elapsed_base = state.elapsed_s;
-  const std::int64_t start_step = state.step;
-  TrainingSummary summary;
-  summary.start_step = start_step;
-
-  std::optional<TrainingLog> log;
-  if (writer()) {
-    fs::create_directories(config.run_dir);
-    write_file_atomically(config_path, run_json().dump(2) + "\n");
-    log.emplace(log_path, resumed ? state.step : 0);
+  // Writes config.json and opens log.csv (rank 0).
+  void start_session(Session& s) {
+    s.elapsed_base = state.elapsed_s;
+    s.summary.start_step = state.step;
+    if (writer()) {
+      fs::create_directories(config.run_dir);
+      write_file_atomically(folder.config_path(), run_json().dump(2) + "\n");
+      s.log.emplace(folder.log_path(), resumed ? state.step : 0);
+    }
+    s.step_times.reserve(std::size_t(std::max<std::int64_t>(0, total_steps - state.step)));
   }
 
-  const std::uint64_t spe = order->steps_per_epoch();
-  const std::uint64_t remaining_pairs =
-      order->pairs_before(std::uint64_t(total_steps)) -
-      order->pairs_before(std::uint64_t(std::min(state.step, total_steps)));
-  Progress progress("train", remaining_pairs, "pairs", writer() ? hooks.progress : nullptr);
+  // The loader's plan for steps [first_step, first_step + k): each rank's share of each batch.
+  BatchLoader::Plan training_plan(std::uint64_t first_step) {
+    return [this, first_step](std::uint64_t k, LoadedBatch& batch) {
+      const std::uint64_t step = first_step + k;
+      const std::uint64_t size = std::uint64_t(order->batch_size_at(step));
+      const auto [lo, hi] = share(size);
+      batch.step = step;
+      batch.first = lo;
+      batch.global_size = size;
+      order->batch_positions(step, lo, hi - lo, positions);
+      batch.refs.resize(positions.size());
+      for (std::size_t i = 0; i < positions.size(); ++i) {
+        batch.refs[i] = train_index[positions[i]];
+      }
+    };
+  }
 
-  double step_s = 0.0, row_step_s = 0.0, loader_wait_s = 0.0;
-  std::vector<double> step_times;  // 8 bytes a step, for the median
-  step_times.reserve(std::size_t(std::max<std::int64_t>(0, total_steps - state.step)));
-  std::uint64_t pairs = 0, row_pairs = 0;
-  double last_logged_train = std::numeric_limits<double>::quiet_NaN();
-  std::string status;
+  // One optimiser step on the loader's next batch (its wait counts in the step's time).
+  void train_step(Session& s, BatchLoader& loader) {
+    const auto t0 = Clock::now();
+    const LoadedBatch& batch = loader.next();
+    if (hooks.on_batch) hooks.on_batch(batch);
+    double loss = compute_gradient(batch, gradients);
+    // Data parallel: every rank ends up with the same summed gradient and loss, so every rank
+    // takes the same optimiser step (and the same decision on a non-finite value).
+    if (hooks.parallel.sum_gradients) hooks.parallel.sum_gradients(gradients);
+    if (hooks.parallel.sum_values) {
+      double l[1] = {loss};
+      hooks.parallel.sum_values(l);
+      loss = l[0];
+    }
+    apply_step(gradients, loss);
+    const double dt = seconds_since(t0);
+    s.step_times.push_back(dt);
+    s.step_s += dt;
+    s.row_step_s += dt;
+    const auto global = std::uint64_t(batch.global_size);
+    s.pairs += global;
+    s.row_pairs += global;
+    state.log_loss_sum += loss;
+    state.log_loss_count += 1;
+  }
 
-  const auto checkpoint = [&] {
+  void checkpoint(Session& s) {
     if (!writer()) return;
     const auto t = Clock::now();
-    state.elapsed_s = elapsed_base + seconds_since(session_start);
-    write_checkpoint(checkpoint_path, model.weights, adam.get(), state);
-    summary.checkpoint_s += seconds_since(t);
-  };
-  const auto run_validation = [&] {
+    state.elapsed_s = s.elapsed_base + seconds_since(s.start);
+    write_checkpoint(folder.checkpoint_path(), model.weights, adam.get(), state);
+    s.summary.checkpoint_s += seconds_since(t);
+  }
+
+  // Validates; a new best validation loss writes model.safetensors.
+  ValidationResult run_validation(Session& s) {
     const auto t = Clock::now();
     const ValidationResult v = validate();
-    summary.validation_s += seconds_since(t);
+    s.summary.validation_s += seconds_since(t);
     if (!std::isfinite(v.loss)) {
       throw DivergedError("training stopped: the validation loss is not finite after step " +
                           std::to_string(state.step) + "." + divergence_note());
     }
     state.last_valid_step = state.step;
     state.last_valid_loss = v.loss;
-    summary.final_validation = v;
+    s.summary.final_validation = v;
     if (v.loss < state.best_valid_loss) {
       state.best_valid_loss = v.loss;
       state.best_step = state.step;
       if (writer()) {
         const auto t2 = Clock::now();
-        save(model_path, v.loss);
-        summary.checkpoint_s += seconds_since(t2);
+        save(folder.model_path(), v.loss);
+        s.summary.checkpoint_s += seconds_since(t2);
       }
     }
     return v;
-  };
+  }
+
+  // A row of log.csv (and the progress line) with the mean training loss since the last row.
+  void log_row(Session& s, double lr, const std::optional<ValidationResult>& v) {
+    const auto step = std::uint64_t(state.step);
+    const double spe = double(order->steps_per_epoch());
+    LogRow row;
+    row.step = state.step;
+    row.epoch = double(step) / spe;
+    row.learning_rate = lr;
+    if (state.log_loss_count > 0) {
+      row.train_loss = state.log_loss_sum / double(state.log_loss_count);
+      s.last_logged_train = row.train_loss;
+    }
+    if (v) {
+      row.valid_loss = v->loss;
+      row.valid_loss_final = v->loss_final;
+      row.valid_mse = v->mse;
+    }
+    row.pairs_per_s = s.row_step_s > 0 ? double(s.row_pairs) / s.row_step_s : 0.0;
+    row.elapsed_s = s.elapsed_base + seconds_since(s.start);
+    if (s.log) s.log->append(row);
+    state.log_loss_sum = 0.0;
+    state.log_loss_count = 0;
+    s.row_pairs = 0;
+    s.row_step_s = 0.0;
+    char text[160];
+    std::snprintf(text, sizeof text, "epoch %.2f  loss %.5f%s", row.epoch, row.train_loss,
+                  v ? ("  valid " + exact_number(v->loss).substr(0, 8)).c_str() : "");
+    s.status = text;
+  }
+
+  // After step state.step: validate, log and checkpoint when they are due.
+  void after_step(Session& s, double lr) {
+    const auto step = std::uint64_t(state.step);
+    const std::uint64_t spe = order->steps_per_epoch();
+    const bool epoch_end = step % spe == 0;
+    const bool last = state.step == total_steps;
+    const bool validate_now =
+        epoch_end || last ||
+        (config.validate_every_steps > 0 && step % std::uint64_t(config.validate_every_steps) == 0);
+    std::optional<ValidationResult> v;
+    if (validate_now) v = run_validation(s);
+    if (validate_now || step % std::uint64_t(config.log_every_steps) == 0) log_row(s, lr, v);
+    const bool periodic = config.checkpoint_every_steps > 0 &&
+                          step % std::uint64_t(config.checkpoint_every_steps) == 0;
+    if (validate_now || epoch_end || last || periodic) checkpoint(s);
+  }
+
+  // The end of a run that reached its last step: the final validation (a run resumed after its
+  // last step still gets one) and last.safetensors.
+  void finish(Session& s) {
+    if (state.last_valid_step != state.step) {
+      run_validation(s);
+      checkpoint(s);
+    }
+    if (writer()) {
+      const auto t = Clock::now();
+      save(folder.last_path(), state.last_valid_loss);
+      s.summary.checkpoint_s += seconds_since(t);
+    }
+  }
+
+  TrainingSummary summarise(Session& s) {
+    TrainingSummary& summary = s.summary;
+    summary.weight_bytes = std::size_t(model.weights.element_count()) * sizeof(float);
+    summary.workspace_bytes = session->workspace_bytes();
+    summary.steps = state.step;
+    summary.epochs = double(state.step) / double(order->steps_per_epoch());
+    summary.best_valid_loss = state.best_valid_loss;
+    summary.best_step = state.best_step;
+    summary.final_train_loss = s.last_logged_train;
+    summary.wall_s = seconds_since(s.start);
+    summary.loader_wait_s = s.loader_wait_s;
+    summary.train_pairs_per_s = s.step_s > 0 ? double(s.pairs) / s.step_s : 0.0;
+    summary.overall_pairs_per_s = summary.wall_s > 0 ? double(s.pairs) / summary.wall_s : 0.0;
+    if (!s.step_times.empty()) {
+      std::nth_element(s.step_times.begin(), s.step_times.begin() + s.step_times.size() / 2,
+                       s.step_times.end());
+      summary.step_s_median = s.step_times[s.step_times.size() / 2];
+      summary.steady_pairs_per_s = double(config.batch_size) / summary.step_s_median;
+    }
+    if (!std::isfinite(summary.final_validation.loss) || summary.final_validation.samples == 0) {
+      summary.final_validation.loss = state.last_valid_loss;
+    }
+    return summary;
+  }
+
+  TrainingSummary run();
+};
+
+TrainingSummary Trainer::Impl::run() {
+  Session s;
+  start_session(s);
+  const std::uint64_t spe = order->steps_per_epoch();
+  const std::uint64_t remaining_pairs =
+      order->pairs_before(std::uint64_t(total_steps)) -
+      order->pairs_before(std::uint64_t(std::min(state.step, total_steps)));
+  Progress progress("train", remaining_pairs, "pairs", writer() ? hooks.progress : nullptr);
 
   while (state.step < total_steps) {
     // One loader per epoch (or the rest of one): its thread reads ahead while steps compute.
     const std::uint64_t epoch = order->epoch_of(std::uint64_t(state.step));
     const std::uint64_t end = std::min<std::uint64_t>((epoch + 1) * spe, std::uint64_t(total_steps));
     const std::uint64_t first_step = std::uint64_t(state.step);
-    BatchLoader loader(
-        reader, *targets, end - first_step,
-        [&, first_step](std::uint64_t k, LoadedBatch& batch) {
-          const std::uint64_t step = first_step + k;
-          const std::uint64_t size = std::uint64_t(order->batch_size_at(step));
-          const auto [lo, hi] = share(size);
-          batch.step = step;
-          batch.first = lo;
-          batch.global_size = size;
-          order->batch_positions(step, lo, hi - lo, positions);
-          batch.refs.resize(positions.size());
-          for (std::size_t i = 0; i < positions.size(); ++i) {
-            batch.refs[i] = train_index[positions[i]];
-          }
-        },
-        config.prefetch_batches + 1);
-
-    for (std::uint64_t s = first_step; s < end; ++s) {
-      const auto t0 = Clock::now();
-      const LoadedBatch& batch = loader.next();
-      if (hooks.on_batch) hooks.on_batch(batch);
+    BatchLoader loader(reader, *targets, end - first_step, training_plan(first_step),
+                       config.prefetch_batches + 1);
+    for (std::uint64_t step = first_step; step < end; ++step) {
       const double lr = schedule.at_epoch(int(epoch));
-      double loss = compute_gradient(batch, gradients);
-      // Data parallel: every rank ends up with the same summed gradient and loss, so every
-      // rank takes the same optimiser step (and the same decision on a non-finite value).
-      if (hooks.parallel.sum_gradients) hooks.parallel.sum_gradients(gradients);
-      if (hooks.parallel.sum_values) {
-        double l[1] = {loss};
-        hooks.parallel.sum_values(l);
-        loss = l[0];
-      }
-      apply_step(gradients, loss);
-      const double dt = seconds_since(t0);
-      step_times.push_back(dt);
-      step_s += dt;
-      row_step_s += dt;
-      const auto global = std::uint64_t(batch.global_size);
-      pairs += global;
-      row_pairs += global;
-      state.log_loss_sum += loss;
-      state.log_loss_count += 1;
-
+      train_step(s, loader);
       if (config.stop_after_steps > 0 && state.step == config.stop_after_steps) {
         // As a kill would: nothing after this step reaches the disk.
-        summary.stopped_early = true;
+        s.summary.stopped_early = true;
         break;
       }
-
-      const auto step = std::uint64_t(state.step);
-      const bool epoch_end = step % spe == 0;
-      const bool last = state.step == total_steps;
-      const bool validate_now = epoch_end || last ||
-                                (config.validate_every_steps > 0 &&
-                                 step % std::uint64_t(config.validate_every_steps) == 0);
-      std::optional<ValidationResult> v;
-      if (validate_now) v = run_validation();
-      if (validate_now || step % std::uint64_t(config.log_every_steps) == 0) {
-        LogRow row;
-        row.step = state.step;
-        row.epoch = double(step) / double(spe);
-        row.learning_rate = lr;
-        if (state.log_loss_count > 0) {
-          row.train_loss = state.log_loss_sum / double(state.log_loss_count);
-          last_logged_train = row.train_loss;
-        }
-        if (v) {
-          row.valid_loss = v->loss;
-          row.valid_loss_final = v->loss_final;
-          row.valid_mse = v->mse;
-        }
-        row.pairs_per_s = row_step_s > 0 ? double(row_pairs) / row_step_s : 0.0;
-        row.elapsed_s = elapsed_base + seconds_since(session_start);
-        if (log) log->append(row);
-        state.log_loss_sum = 0.0;
-        state.log_loss_count = 0;
-        row_pairs = 0;
-        row_step_s = 0.0;
-        char text[160];
-        std::snprintf(text, sizeof text, "epoch %.2f  loss %.5f%s", row.epoch, row.train_loss,
-                      v ? ("  valid " + number(v->loss).substr(0, 8)).c_str() : "");
-        status = text;
-      }
-      const bool periodic = config.checkpoint_every_steps > 0 &&
-                            step % std::uint64_t(config.checkpoint_every_steps) == 0;
-      if (validate_now || epoch_end || last || periodic) checkpoint();
-      progress.update(pairs, status);
+      after_step(s, lr);
+      progress.update(s.pairs, s.status);
     }
-    loader_wait_s += loader.wait_seconds();
-    if (summary.stopped_early) break;
+    s.loader_wait_s += loader.wait_seconds();
+    if (s.summary.stopped_early) break;
   }
-
-  if (!summary.stopped_early) {
-    // A run resumed after its last step still ends with its final validation and files.
-    if (state.last_valid_step != state.step) {
-      run_validation();
-      checkpoint();
-    }
-    if (writer()) {
-      const auto t = Clock::now();
-      save(last_path, state.last_valid_loss);
-      summary.checkpoint_s += seconds_since(t);
-    }
-    progress.finish(status);
+  if (!s.summary.stopped_early) {
+    finish(s);
+    progress.finish(s.status);
   }
-
-  summary.weight_bytes = std::size_t(model.weights.element_count()) * sizeof(float);
-  summary.workspace_bytes = session->workspace_bytes();
-  summary.steps = state.step;
-  summary.epochs = double(state.step) / double(spe);
-  summary.best_valid_loss = state.best_valid_loss;
-  summary.best_step = state.best_step;
-  summary.final_train_loss = last_logged_train;
-  summary.wall_s = seconds_since(session_start);
-  summary.loader_wait_s = loader_wait_s;
-  summary.train_pairs_per_s = step_s > 0 ? double(pairs) / step_s : 0.0;
-  summary.overall_pairs_per_s = summary.wall_s > 0 ? double(pairs) / summary.wall_s : 0.0;
-  if (!step_times.empty()) {
-    std::nth_element(step_times.begin(), step_times.begin() + step_times.size() / 2,
-                     step_times.end());
-    summary.step_s_median = step_times[step_times.size() / 2];
-    summary.steady_pairs_per_s = double(config.batch_size) / summary.step_s_median;
-  }
-  if (!std::isfinite(summary.final_validation.loss) || summary.final_validation.samples == 0) {
-    summary.final_validation.loss = state.last_valid_loss;
-  }
-  return summary;
+  return summarise(s);
 }
 
 // ---- Trainer ------------------------------------------------------------------------------------

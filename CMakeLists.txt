@@ -67,7 +67,9 @@ include(cmake/SeegraspModule.cmake)
 #   dataset  -> core              robomimic-layout HDF5 reader/writer
 #   train    -> nn, dataset       the trainer
 #   control  -> nn, vision        the integrator-facing controller (no Bullet, no HDF5)
-#   eval     -> control, expert, sim  closed-loop evaluation, metrics, plots
+#   eval     -> control, expert, sim  closed-loop evaluation, baselines, metrics (no codecs)
+#   report   -> eval, dataset, vision_io  plots, figures, episode video, contact sheet, the
+#                                         demo's report (OpenCV imgcodecs + videoio)
 #   parallel -> nn, core (+ MPI, private)  mpirun for train and generate; only with
 #                                          SEEGRASP_WITH_MPI (cmake/Dependencies.cmake)
 set(SEEGRASP_ALL_MODULES core nn vision sim expert dataset train control eval)
@@ -81,6 +83,10 @@ endforeach()
 # Not in SEEGRASP_MODULES: whether it exists follows SEEGRASP_WITH_MPI alone.
 if(SEEGRASP_WITH_MPI AND TARGET seegrasp::nn)
   add_subdirectory(src/parallel)
+endif()
+# Not in SEEGRASP_MODULES either: the drawing side of eval and dataset, built with both.
+if(TARGET seegrasp::eval AND TARGET seegrasp::dataset)
+  add_subdirectory(src/report)
 endif()
 
 if(SEEGRASP_BUILD_CLI)

@@ -11,7 +11,7 @@ set(seegrasp_cli_commands
   "dataset:inspect_dataset.cpp"
   "train:train.cpp"
   "control:bench_control.cpp"
-  "eval:eval.cpp,demo.cpp"
+  "report:eval.cpp,demo.cpp"
   "bench:bench.cpp")
 foreach(entry ${seegrasp_cli_commands})
   string(REPLACE ":" ";" parts "${entry}")

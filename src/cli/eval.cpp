@@ -14,9 +14,9 @@
 #include "number_list.hpp"
 #include "seegrasp/core/error.hpp"
 #include "seegrasp/core/progress.hpp"
-#include "seegrasp/eval/episode_video.hpp"
 #include "seegrasp/eval/evaluation.hpp"
-#include "seegrasp/eval/figures.hpp"
+#include "seegrasp/report/episode_video.hpp"
+#include "seegrasp/report/figures.hpp"
 
 namespace seegrasp::cli {
 namespace {
@@ -179,25 +179,25 @@ void run_eval(const EvalOptions& o, bool speed_given, bool tilt_given) {
     std::vector<fs::path> files;
     for (std::size_t i = 0; i < results.size(); ++i) {
       const std::string prefix = results.size() > 1 ? "point" + std::to_string(i) + "_" : "";
-      auto f = eval::write_episode_figures(results[i], o.plots, prefix);
+      auto f = report::write_episode_figures(results[i], o.plots, prefix);
       files.insert(files.end(), f.begin(), f.end());
     }
     std::vector<std::pair<std::string, const eval::Evaluation*>> runs;
     runs.emplace_back(std::string(eval::controller_name(base.controller)), &results.front());
-    auto f = eval::write_synergy_figure(runs, o.plots / "synergy.png");
+    auto f = report::write_synergy_figure(runs, o.plots / "synergy.png");
     files.insert(files.end(), f.begin(), f.end());
     if (results.size() > 1) {
       std::vector<const eval::Evaluation*> sweep;
       for (const eval::Evaluation& e : results) sweep.push_back(&e);
-      auto g = eval::write_sweep_figure(
-          {{std::string(eval::controller_name(base.controller)), sweep}}, parameter,
-          o.plots / ("success_vs_" + parameter + ".png"));
+      auto g =
+          report::write_sweep_figure({{std::string(eval::controller_name(base.controller)), sweep}},
+                                     parameter, o.plots / ("success_vs_" + parameter + ".png"));
       files.insert(files.end(), g.begin(), g.end());
     }
     std::printf("figures: %zu files in %s\n", files.size(), o.plots.c_str());
   }
   if (!o.video.empty()) {
-    const eval::EpisodeResult r = eval::write_episode_video(points.front(), 0, o.video);
+    const eval::EpisodeResult r = report::write_episode_video(points.front(), 0, o.video);
     std::printf("video: %s (episode 0, %zu frames, %s)\n", o.video.c_str(), r.ticks.size(),
                 eval::to_string(r.outcome));
   }

@@ -8,10 +8,13 @@
 #include <string>
 
 #include "inspect.hpp"
+#include "seegrasp/core/error.hpp"
 #include "seegrasp/core/progress.hpp"
 #include "seegrasp/dataset/audit.hpp"
-#include "seegrasp/dataset/contact_sheet.hpp"
 #include "seegrasp/dataset/reader.hpp"
+#if defined(SEEGRASP_HAVE_REPORT)
+#include "seegrasp/report/contact_sheet.hpp"
+#endif
 
 namespace seegrasp::cli {
 namespace {
@@ -142,8 +145,12 @@ void inspect_dataset(const InspectOptions& options) {
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   if (!options.contact_sheet.empty()) {
-    dataset::write_contact_sheet(reader, options.contact_sheet,
-                                 {.samples = options.contact_sheet_samples});
+#if defined(SEEGRASP_HAVE_REPORT)
+    report::write_contact_sheet(reader, options.contact_sheet,
+                                {.samples = options.contact_sheet_samples});
+#else
+    throw Error("--contact-sheet needs the report module, not built (SEEGRASP_MODULES)");
+#endif
   }
   if (options.json) {
     std::printf("%s\n", to_json(options, reader, report, seconds).dump(2).c_str());

@@ -1,5 +1,5 @@
-# HDF5, zlib and OpenCV stay PRIVATE: no HDF5 or OpenCV type appears in a public header, and a
-# program linking seegrasp::dataset does not see them.
+# HDF5 and zlib stay PRIVATE: no HDF5 type appears in a public header, and a program linking
+# seegrasp::dataset does not see them. No OpenCV: the contact sheet is drawn by seegrasp::report.
 if(NOT HDF5_FOUND OR NOT ZLIB_FOUND)
   message(WARNING "seegrasp: HDF5 or zlib not found (libhdf5-dev, zlib1g-dev): dataset module skipped")
   return()
@@ -8,7 +8,6 @@ seegrasp_add_module(dataset
   SOURCES
     audit.cpp
     chunk_cache.cpp
-    contact_sheet.cpp
     dataset_checker.cpp
     deflate.cpp
     demo.cpp
@@ -20,4 +19,4 @@ seegrasp_add_module(dataset
     sample_index.cpp
     writer.cpp
   PUBLIC seegrasp::core
-  PRIVATE HDF5::HDF5 ZLIB::ZLIB Threads::Threads opencv_core opencv_imgproc opencv_imgcodecs)
+  PRIVATE HDF5::HDF5 ZLIB::ZLIB Threads::Threads)

@@ -1,9 +1,8 @@
 # seegrasp::eval: closed-loop evaluation of the controller on the simulated Panda (docs/
 # evaluation.md): episodes through the public control API (1 kHz stage included), the baselines
-# (expert, sequential, IBVS), the paper's metrics, figures (drawn with OpenCV) and videos.
-# Public headers name control, sim, expert and nn types; JSON, video I/O and threads are private.
-# videoio (OpenCV's FFmpeg backend, Debian's libopencv-dev) writes the MP4s.
-find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs videoio)
+# (expert, sequential, IBVS) and the paper's metrics, as plain result structs and JSON. Figures
+# and videos are drawn from those by seegrasp::report; eval links no image or video codec.
+# Public headers name control, sim, expert and nn types; JSON and threads are private.
 seegrasp_add_module(eval
   SOURCES
     eval_config.cpp
@@ -14,10 +13,6 @@ seegrasp_add_module(eval
     ibvs_policy.cpp
     episode_runner.cpp
     evaluation.cpp
-    plot.cpp
-    figures.cpp
-    episode_video.cpp
   PUBLIC seegrasp::control seegrasp::sim seegrasp::expert seegrasp::nn seegrasp::core
          Eigen3::Eigen opencv_core
-  PRIVATE seegrasp::vision_io nlohmann_json::nlohmann_json Threads::Threads opencv_imgproc opencv_imgcodecs
-          opencv_videoio)
+  PRIVATE nlohmann_json::nlohmann_json Threads::Threads)

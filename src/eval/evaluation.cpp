@@ -12,6 +12,7 @@
 #include <thread>
 
 #include "seegrasp/core/atomic_file.hpp"
+#include "seegrasp/core/error.hpp"
 #include "seegrasp/eval/episode_runner.hpp"
 #include "seegrasp/nn/model.hpp"
 #include "seegrasp/sim/panda.hpp"
@@ -344,6 +345,62 @@ std::string sweep_to_json(const std::vector<Evaluation>& points, const std::stri
 
 void write_json(const std::filesystem::path& path, const std::string& text) {
   write_file_atomically(path, text);
+}
+
+Aggregate aggregate_from_json(std::string_view text, std::string_view source) {
+  const Json j = Json::parse(text, nullptr, false);
+  const std::string where(source);
+  if (!j.is_object() || j.value("format", std::string()) != "seegrasp-eval") {
+    throw FormatError(where +
+                      ": not an evaluation written by seegrasp eval (format "
+                      "\"seegrasp-eval\")");
+  }
+  const auto real = [&](const char* key) {
+    if (!j.contains(key) || j[key].is_null()) return kNaN;
+    if (!j[key].is_number()) {
+      throw FormatError(where + ": " + key + " = " + j[key].dump() + ": expected a number");
+    }
+    return j[key].get<double>();
+  };
+  const auto count = [&](const char* key) {
+    if (!j.contains(key) || !j[key].is_number_integer()) {
+      throw FormatError(where + ": " + key + ": expected an integer");
+    }
+    return j[key].get<int>();
+  };
+  Aggregate a;
+  a.episodes = count("episodes");
+  a.successes = count("successes");
+  a.success_rate = real("success_rate");
+  a.gamma_mean = real("gamma_mean");
+  a.gamma_median = real("gamma_median");
+  a.ew_mean = real("ew_mean");
+  a.ew_abs_mean = real("ew_abs_mean");
+  a.final_error_mm_median = real("final_error_mm_median");
+  a.final_error_mm_mean = real("final_error_mm_mean");
+  a.final_error_mm_p90 = real("final_error_mm_p90");
+  a.time_to_converge_s_median = real("time_to_converge_s_median");
+  a.time_to_grasp_s_median = real("time_to_grasp_s_median");
+  a.grasp_distance_mm_mean = real("grasp_distance_mm_mean");
+  a.path_length_m_mean = real("path_length_m_mean");
+  a.peak_accel_command_max = real("peak_accel_command_m_s2_max");
+  a.peak_jerk_command_max = real("peak_jerk_command_m_s3_max");
+  a.peak_accel_arm_median = real("peak_accel_arm_m_s2_median");
+  a.peak_jerk_arm_median = real("peak_jerk_arm_m_s3_median");
+  a.synergy_rank_correlation_mean = real("synergy_rank_correlation_mean");
+  a.synergy_rank_correlation_pooled = real("synergy_rank_correlation_pooled");
+  a.synergy_max_far = real("synergy_max_far");
+  a.synergy_mean_near = real("synergy_mean_near");
+  if (j.contains("outcomes")) {
+    if (!j["outcomes"].is_object()) throw FormatError(where + ": outcomes: expected an object");
+    for (const auto& [name, n] : j["outcomes"].items()) {
+      if (!n.is_number_integer()) {
+        throw FormatError(where + ": outcomes." + name + ": expected an integer");
+      }
+      a.outcomes.emplace_back(name, n.get<int>());
+    }
+  }
+  return a;
 }
 
 }  // namespace seegrasp::eval

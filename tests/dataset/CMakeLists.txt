@@ -18,7 +18,7 @@ seegrasp_add_test(dataset_layout_test
   LIBS seegrasp::dataset HDF5::HDF5 ZLIB::ZLIB nlohmann_json::nlohmann_json)
 seegrasp_add_test(dataset_audit_test
   SOURCES audit_test.cpp
-  LIBS seegrasp::dataset HDF5::HDF5 opencv_imgcodecs)
+  LIBS seegrasp::dataset HDF5::HDF5)
 
 # Writer throughput (pairs/s, peak RSS) at 224x224x3 and 96x96x1: a measurement, not a test.
 add_executable(dataset_writer_bench writer_bench.cpp)

@@ -6,13 +6,10 @@
 
 #include <cmath>
 #include <filesystem>
-#include <opencv2/imgcodecs.hpp>
 
 #include "seegrasp/core/error.hpp"
 #include "seegrasp/eval/episode_runner.hpp"
-#include "seegrasp/eval/episode_video.hpp"
 #include "seegrasp/eval/evaluation.hpp"
-#include "seegrasp/eval/figures.hpp"
 #include "seegrasp/expert/demo_generator.hpp"
 #include "seegrasp/nn/model.hpp"
 #include "seegrasp/sim/panda.hpp"
@@ -238,42 +235,6 @@ TEST(EvalConfig, RejectsBadOptionsNamingTheField) {
   EXPECT_THROW(parse_scenario("upside-down", "--scenario"), ConfigError);
   EXPECT_THROW(parse_controller("pid", "--controller"), ConfigError);
   EXPECT_EQ(parse_scenario("static", "--scenario"), Scenario::StaticTable);
-}
-
-TEST(Figures, WritesReadablePngsAndCsvs) {
-  EvalConfig c = small(ControllerKind::Expert, 2);
-  c.max_time_s = 4.0;
-  EvaluateOptions options;
-  options.keep_traces = true;
-  const Evaluation e = evaluate(c, options);
-  const fs::path dir = scratch() / "figures";
-  std::vector<fs::path> files = write_episode_figures(e, dir);
-  const auto synergy = write_synergy_figure({{"expert", &e}}, dir / "synergy.png");
-  files.insert(files.end(), synergy.begin(), synergy.end());
-  ASSERT_GE(files.size(), 6u);
-  for (const fs::path& f : files) {
-    ASSERT_TRUE(fs::exists(f)) << f;
-    EXPECT_GT(fs::file_size(f), 10u) << f;
-    if (f.extension() == ".png") {
-      const cv::Mat img = cv::imread(f.string());
-      EXPECT_FALSE(img.empty()) << f;
-    }
-  }
-  fs::remove_all(dir);
-}
-
-TEST(Video, WritesAnMp4OfOneEpisode) {
-  EvalConfig c = small(ControllerKind::Expert, 1);
-  c.max_time_s = 0.6;  // 15 frames
-  const fs::path path = scratch() / "episode.mp4";
-  const EpisodeResult r = write_episode_video(c, 0, path);
-  ASSERT_TRUE(fs::exists(path));
-  EXPECT_GT(fs::file_size(path), 1000u);
-  EXPECT_EQ(r.ticks.size(), 15u);
-  for (const auto& entry : fs::directory_iterator(path.parent_path())) {
-    EXPECT_EQ(entry.path().string().find(".tmp-"), std::string::npos) << "temporary left behind";
-  }
-  fs::remove(path);
 }
 
 }  // namespace

@@ -13,6 +13,7 @@
 #include <filesystem>
 #include <functional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "seegrasp/eval/episode_result.hpp"
@@ -78,5 +79,10 @@ std::string sweep_to_json(const std::vector<Evaluation>& points, const std::stri
 
 // Writes text atomically. Throws FileError naming the path.
 void write_json(const std::filesystem::path& path, const std::string& text);
+
+// The aggregate back from to_json()'s text (its top-level fields; null = NaN), e.g. to report on
+// evaluations run earlier. Outcomes in name order. Throws FormatError naming `source` for text
+// that is not an evaluation or a field of the wrong type.
+Aggregate aggregate_from_json(std::string_view text, std::string_view source);
 
 }  // namespace seegrasp::eval

@@ -5,7 +5,7 @@
 
 #include "seegrasp/dataset/reader.hpp"
 
-namespace seegrasp::dataset {
+namespace seegrasp::report {
 
 struct ContactSheetOptions {
   int samples = 48;    // tiles after the first (which shows demo 0's target image), >= 1
@@ -19,7 +19,7 @@ struct ContactSheetOptions {
 // sample index and normalised label [vx, vy, vz, width], and writes the PNG atomically. Throws
 // ConfigError for bad options, FormatError for a corrupt sample, FileError if the PNG cannot be
 // written.
-void write_contact_sheet(const Reader& reader, const std::filesystem::path& png,
+void write_contact_sheet(const dataset::Reader& reader, const std::filesystem::path& png,
                          const ContactSheetOptions& options = {});
 
-}  // namespace seegrasp::dataset
+}  // namespace seegrasp::report

@@ -1,26 +1,26 @@
 #pragma once
 // A small line/scatter plot drawn with OpenCV (cv::line, cv::putText), enough for the paper's
 // figures without a plotting dependency: axes with "nice" ticks, a grid, a legend, several
-// series. Plus PNG and CSV writers (atomic) and an orthographic 3D projection for trajectory
-// figures and the video's external view.
+// series. Plus a CSV writer (atomic; PNGs go through vision::write_png) and an orthographic 3D
+// projection for trajectory figures and the video's external view.
 //
-//   eval::Plot p("Synergy", "distance to grasp (cm)", "s = v_g / v_a");
-//   p.add({.label = "policy", .x = d, .y = s, .colour = eval::palette(0)});
-//   eval::write_png("synergy.png", p.render());
+//   report::Plot p("Synergy", "distance to grasp (cm)", "s = v_g / v_a");
+//   p.add({.label = "policy", .x = d, .y = s, .colour = report::palette(0)});
+//   vision::write_png("synergy.png", p.render());
 //
 // Threading: values; render() is const.
 #include <Eigen/Core>
 #include <filesystem>
+#include <opencv2/core.hpp>
 #include <optional>
 #include <string>
-#include <opencv2/core.hpp>
 #include <vector>
 
-namespace seegrasp::eval {
+namespace seegrasp::report {
 
 struct Series {
-  std::string label;        // "" = not in the legend
-  std::vector<double> x, y;  // same size; non-finite points break the line
+  std::string label;           // "" = not in the legend
+  std::vector<double> x, y;    // same size; non-finite points break the line
   cv::Scalar colour{0, 0, 0};  // BGR
   enum class Style { Line, Points, Dashed } style = Style::Line;
   int thickness = 2;  // px (points: radius)
@@ -53,9 +53,6 @@ class Plot {
 cv::Mat hstack(const std::vector<cv::Mat>& panels);
 cv::Mat vstack(const std::vector<cv::Mat>& panels);
 
-// Encodes PNG and writes it atomically. Throws FileError naming the path.
-void write_png(const std::filesystem::path& path, const cv::Mat& image);
-
 // A CSV with a header row; numbers with up to 9 significant digits, non-finite as empty fields.
 // Written atomically. Throws FileError naming the path, ConfigError if a row has the wrong size.
 void write_csv(const std::filesystem::path& path, const std::vector<std::string>& header,
@@ -84,4 +81,4 @@ struct ViewportMap {
   cv::Point2d origin;
 };
 
-}  // namespace seegrasp::eval
+}  // namespace seegrasp::report

@@ -1,18 +1,17 @@
-#include "seegrasp/eval/plot.hpp"
+#include "seegrasp/report/plot.hpp"
 
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <numbers>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <sstream>
 
 #include "seegrasp/core/atomic_file.hpp"
 #include "seegrasp/core/error.hpp"
 
-namespace seegrasp::eval {
+namespace seegrasp::report {
 
 namespace {
 
@@ -79,7 +78,7 @@ std::pair<double, double> data_range(const std::vector<Series>& series, bool x_a
 
 cv::Scalar palette(int index) {
   // Okabe-Ito, BGR: blue, orange, bluish green, vermillion, reddish purple, sky blue, yellow.
-  static const cv::Scalar colours[] = {{178, 114, 0},  {0, 159, 230},  {115, 158, 0},
+  static const cv::Scalar colours[] = {{178, 114, 0},  {0, 159, 230},   {115, 158, 0},
                                        {0, 94, 213},   {167, 121, 204}, {233, 180, 86},
                                        {66, 228, 240}, {0, 0, 0}};
   const int n = static_cast<int>(std::size(colours));
@@ -177,8 +176,7 @@ cv::Mat Plot::render(cv::Size size) const {
     if (x < x0 || x > x1) continue;
     dashed_line(clip, px(x, y0) + shift, px(x, y1) + shift, kReference, 1);
     if (!label.empty()) {
-      text(img, label, cv::Point(static_cast<int>(px(x, y1).x) + 4, area.y + 14), 0.4,
-           kReference);
+      text(img, label, cv::Point(static_cast<int>(px(x, y1).x) + 4, area.y + 14), 0.4, kReference);
     }
   }
 
@@ -279,15 +277,6 @@ cv::Mat vstack(const std::vector<cv::Mat>& panels) {
   return out;
 }
 
-void write_png(const std::filesystem::path& path, const cv::Mat& image) {
-  std::vector<unsigned char> bytes;
-  if (!cv::imencode(".png", image, bytes)) {
-    throw FileError(path.string() + ": could not encode the figure as PNG");
-  }
-  write_file_atomically(path, std::string_view(reinterpret_cast<const char*>(bytes.data()),
-                                               bytes.size()));
-}
-
 void write_csv(const std::filesystem::path& path, const std::vector<std::string>& header,
                const std::vector<std::vector<double>>& rows) {
   std::ostringstream out;
@@ -332,12 +321,12 @@ ViewportMap::ViewportMap(const Eigen::Vector2d& low, const Eigen::Vector2d& high
   const Eigen::Vector2d span = (high - low).cwiseMax(1e-9);
   scale = std::min((size.width - 2.0 * margin) / span.x(), (size.height - 2.0 * margin) / span.y());
   // Centred in the image.
-  origin = cv::Point2d(0.5 * (size.width - scale * span.x()),
-                       0.5 * (size.height + scale * span.y()));
+  origin =
+      cv::Point2d(0.5 * (size.width - scale * span.x()), 0.5 * (size.height + scale * span.y()));
 }
 
 cv::Point2d ViewportMap::operator()(const Eigen::Vector2d& v) const {
   return {origin.x + scale * (v.x() - lo.x()), origin.y - scale * (v.y() - lo.y())};
 }
 
-}  // namespace seegrasp::eval
+}  // namespace seegrasp::report

@@ -1,17 +1,25 @@
-#include "seegrasp/eval/figures.hpp"
+#include "seegrasp/report/figures.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <opencv2/imgproc.hpp>
 
 #include "seegrasp/core/atomic_file.hpp"
-#include "seegrasp/eval/plot.hpp"
+#include "seegrasp/report/plot.hpp"
+#include "seegrasp/vision/image_io.hpp"
 
-namespace seegrasp::eval {
+namespace seegrasp::report {
 
 namespace {
 
 namespace fs = std::filesystem;
+using eval::EpisodeResult;
+using eval::EvalConfig;
+using eval::Evaluation;
+using eval::Scenario;
+using eval::SynergySample;
+using eval::TickRecord;
+using vision::write_png;
 
 const cv::Scalar kInk(40, 40, 40);
 const cv::Scalar kFloor(215, 215, 215);
@@ -34,8 +42,8 @@ const EpisodeResult* traced(const Evaluation& e, int preferred) {
 }
 
 std::string describe(const EvalConfig& c) {
-  std::string s = std::string(controller_name(c.controller)) + ", " +
-                  std::string(scenario_name(c.scenario));
+  std::string s =
+      std::string(controller_name(c.controller)) + ", " + std::string(scenario_name(c.scenario));
   if (c.scenario == Scenario::Dynamic) {
     char b[48];
     std::snprintf(b, sizeof b, " %.0f mm/s", c.target_speed * 1e3);
@@ -98,12 +106,15 @@ void draw_3d(const Evaluation& e, int max_paths, cv::Mat& img) {
     cv::putText(img, label, cv::Point(px(at)) + offset, cv::FONT_HERSHEY_SIMPLEX, 0.36, kInk, 1,
                 cv::LINE_AA);
   };
-  for (double x = lo.x(); x <= hi.x() + 1e-9; x += 2 * step) tick({x, lo.y(), lo.z()}, x, {-14, 16});
+  for (double x = lo.x(); x <= hi.x() + 1e-9; x += 2 * step)
+    tick({x, lo.y(), lo.z()}, x, {-14, 16});
   for (double y = lo.y(); y <= hi.y() + 1e-9; y += 2 * step) tick({hi.x(), y, lo.z()}, y, {6, 12});
   for (double z = lo.z(); z <= hi.z() + 1e-9; z += 2 * step) tick({lo.x(), hi.y(), z}, z, {-40, 4});
-  cv::putText(img, "x (m)", cv::Point(px({0.5 * (lo.x() + hi.x()), lo.y(), lo.z()})) + cv::Point(-30, 44),
+  cv::putText(img, "x (m)",
+              cv::Point(px({0.5 * (lo.x() + hi.x()), lo.y(), lo.z()})) + cv::Point(-30, 44),
               cv::FONT_HERSHEY_SIMPLEX, 0.45, kInk, 1, cv::LINE_AA);
-  cv::putText(img, "y (m)", cv::Point(px({hi.x(), 0.5 * (lo.y() + hi.y()), lo.z()})) + cv::Point(30, 24),
+  cv::putText(img, "y (m)",
+              cv::Point(px({hi.x(), 0.5 * (lo.y() + hi.y()), lo.z()})) + cv::Point(30, 24),
               cv::FONT_HERSHEY_SIMPLEX, 0.45, kInk, 1, cv::LINE_AA);
   cv::putText(img, "z (m)", cv::Point(px({lo.x(), hi.y(), hi.z()})) + cv::Point(-48, 18),
               cv::FONT_HERSHEY_SIMPLEX, 0.45, kInk, 1, cv::LINE_AA);
@@ -152,8 +163,7 @@ void draw_3d(const Evaluation& e, int max_paths, cv::Mat& img) {
 }  // namespace
 
 std::vector<fs::path> write_episode_figures(const Evaluation& e, const fs::path& dir,
-                                            const std::string& prefix, int max_paths,
-                                            int episode) {
+                                            const std::string& prefix, int max_paths, int episode) {
   fs::create_directories(dir);
   std::vector<fs::path> written;
   const std::string what = describe(e.config);
@@ -178,8 +188,8 @@ std::vector<fs::path> write_episode_figures(const Evaluation& e, const fs::path&
     }
     const fs::path csv = with_suffix(png, ".csv");
     write_csv(csv,
-              {"episode", "t_s", "grasp_x_m", "grasp_y_m", "grasp_z_m", "camera_x_m",
-               "camera_y_m", "camera_z_m", "ball_x_m", "ball_y_m", "ball_z_m", "success"},
+              {"episode", "t_s", "grasp_x_m", "grasp_y_m", "grasp_z_m", "camera_x_m", "camera_y_m",
+               "camera_z_m", "ball_x_m", "ball_y_m", "ball_z_m", "success"},
               rows);
     written.insert(written.end(), {png, csv});
   }
@@ -236,8 +246,8 @@ std::vector<fs::path> write_episode_figures(const Evaluation& e, const fs::path&
 std::vector<fs::path> write_synergy_figure(
     const std::vector<std::pair<std::string, const Evaluation*>>& runs, const fs::path& png) {
   if (!png.parent_path().empty()) fs::create_directories(png.parent_path());
-  Plot plot("Arm-gripper synergy s = v_g / v_a (paper Fig. 11)",
-            "distance to the grasp pose (cm)", "synergy s");
+  Plot plot("Arm-gripper synergy s = v_g / v_a (paper Fig. 11)", "distance to the grasp pose (cm)",
+            "synergy s");
   std::vector<std::vector<double>> rows;
   double top = 1.0;
   // Log-spaced bins from 2 mm to 32 cm for the mean curve.
@@ -272,11 +282,18 @@ std::vector<fs::path> write_synergy_figure(
     const cv::Scalar c = palette(static_cast<int>(i));
     // Samples in a light tint (every run's drawn before any mean), means in full colour on top.
     const cv::Scalar light = 0.35 * c + 0.65 * cv::Scalar(255, 255, 255);
-    plot.add({.label = "", .x = x, .y = y, .colour = light, .style = Series::Style::Points,
+    plot.add({.label = "",
+              .x = x,
+              .y = y,
+              .colour = light,
+              .style = Series::Style::Points,
               .thickness = 2});
     // Alternate solid and dashed, thinning, so that coinciding curves (two baselines at 0)
     // stay visible.
-    means.push_back({.label = label + " (binned mean)", .x = mx, .y = my, .colour = c,
+    means.push_back({.label = label + " (binned mean)",
+                     .x = mx,
+                     .y = my,
+                     .colour = c,
                      .style = i % 2 == 1 ? Series::Style::Dashed : Series::Style::Line,
                      .thickness = std::max(2, 4 - static_cast<int>(i))});
   }
@@ -316,15 +333,14 @@ std::vector<fs::path> write_sweep_figure(
     }
     const cv::Scalar c = palette(static_cast<int>(i));
     plot.add({.label = sweeps[i].first, .x = x, .y = y, .colour = c, .thickness = 2});
-    plot.add({.label = "", .x = x, .y = y, .colour = c, .style = Series::Style::Points,
-              .thickness = 5});
+    plot.add(
+        {.label = "", .x = x, .y = y, .colour = c, .style = Series::Style::Points, .thickness = 5});
   }
   plot.y_range(0.0, 105.0);
   write_png(png, plot.render({720, 420}));
   const fs::path csv = with_suffix(png, ".csv");
-  write_csv(csv, {"run", tilt ? "tilt_deg" : "target_speed_m_s", "success_rate", "episodes"},
-            rows);
+  write_csv(csv, {"run", tilt ? "tilt_deg" : "target_speed_m_s", "success_rate", "episodes"}, rows);
   return {png, csv};
 }
 
-}  // namespace seegrasp::eval
+}  // namespace seegrasp::report

@@ -1,4 +1,4 @@
-#include "seegrasp/eval/episode_video.hpp"
+#include "seegrasp/report/episode_video.hpp"
 
 #include <unistd.h>
 
@@ -7,25 +7,33 @@
 #include <cmath>
 #include <cstdio>
 #include <numbers>
-#include <optional>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
+#include <optional>
 #include <string>
 
 #include "seegrasp/core/atomic_file.hpp"
 #include "seegrasp/core/error.hpp"
 #include "seegrasp/eval/episode_runner.hpp"
-#include "seegrasp/eval/plot.hpp"
 #include "seegrasp/nn/model.hpp"
+#include "seegrasp/report/plot.hpp"
 #include "seegrasp/sim/panda.hpp"
 #include "seegrasp/sim/sphere_renderer.hpp"
 #include "seegrasp/vision/target_image.hpp"
 
-namespace seegrasp::eval {
+namespace seegrasp::report {
 
 namespace {
 
 namespace fs = std::filesystem;
+using eval::ControllerKind;
+using eval::EpisodeOptions;
+using eval::EpisodeResult;
+using eval::EpisodeRunner;
+using eval::EvalConfig;
+using eval::Scenario;
+using eval::TickObserver;
+using eval::TickView;
 
 constexpr int kExternal = 576;  // px, the external view's side
 constexpr int kSide = 288;      // px, the camera and iconic panels' side
@@ -35,13 +43,16 @@ const cv::Scalar kBallColour(0, 140, 255);  // BGR orange
 const cv::Scalar kArmColour(110, 100, 95);
 const cv::Scalar kFingerColour(150, 70, 20);
 
-cv::Point pt(const cv::Point2d& p) { return {static_cast<int>(std::lround(p.x)),
-                                              static_cast<int>(std::lround(p.y))}; }
+cv::Point pt(const cv::Point2d& p) {
+  return {static_cast<int>(std::lround(p.x)), static_cast<int>(std::lround(p.y))};
+}
 
 class VideoRecorder final : public TickObserver {
  public:
   VideoRecorder(const EvalConfig& config, cv::VideoWriter& writer)
-      : config_(config), writer_(writer), view_(-50.0, 18.0),
+      : config_(config),
+        writer_(writer),
+        view_(-50.0, 18.0),
         display_camera_(sim::CameraConfig{.fov_deg = config.fov_deg, .resolution = kSide}),
         frame_(kExternal + kBar, kExternal + kSide, CV_8UC3) {}
 
@@ -154,8 +165,8 @@ class VideoRecorder final : public TickObserver {
     const double half = 0.06 * std::tan(0.5 * config_.fov_deg * std::numbers::pi / 180.0);
     for (double sx : {-1.0, 1.0}) {
       for (double sy : {-1.0, 1.0}) {
-        cv::line(img, px(c), px(c + 0.06 * z + half * (sx * x + sy * y)),
-                 cv::Scalar(120, 180, 120), 1, cv::LINE_AA);
+        cv::line(img, px(c), px(c + 0.06 * z + half * (sx * x + sy * y)), cv::Scalar(120, 180, 120),
+                 1, cv::LINE_AA);
       }
     }
     const double w = 0.5 * v.command.gripper_width + 0.5 * config_.success.finger_thickness;
@@ -209,9 +220,10 @@ class VideoRecorder final : public TickObserver {
   void draw_bar(const TickView& v, cv::Mat& img) const {
     img.setTo(cv::Scalar(245, 245, 245));
     char line[256];
-    std::snprintf(line, sizeof line, "t %5.2f s   %s   status: %s (%s)",
-                  v.world.time(), (std::string(controller_name(config_.controller)) + ", " +
-                                   std::string(scenario_name(config_.scenario))).c_str(),
+    std::snprintf(line, sizeof line, "t %5.2f s   %s   status: %s (%s)", v.world.time(),
+                  (std::string(controller_name(config_.controller)) + ", " +
+                   std::string(scenario_name(config_.scenario)))
+                      .c_str(),
                   control::to_string(v.command.status), v.command.reason);
     cv::putText(img, line, {10, 24}, cv::FONT_HERSHEY_SIMPLEX, 0.45, kInk, 1, cv::LINE_AA);
     const Eigen::Vector3d vel = v.command.linear_velocity * 1e3;
@@ -267,7 +279,8 @@ EpisodeResult write_episode_video(const EvalConfig& config, std::uint64_t index,
     fs::remove(temporary, ec);
     throw FileError(path.string() +
                     ": could not open a video writer (OpenCV's FFmpeg backend, codec avc1 or "
-                    "mp4v) for " + temporary.string());
+                    "mp4v) for " +
+                    temporary.string());
   }
   EpisodeResult result;
   try {
@@ -288,4 +301,4 @@ EpisodeResult write_episode_video(const EvalConfig& config, std::uint64_t index,
   return result;
 }
 
-}  // namespace seegrasp::eval
+}  // namespace seegrasp::report

@@ -1,21 +1,28 @@
-#include "seegrasp/dataset/contact_sheet.hpp"
+#include "seegrasp/report/contact_sheet.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <opencv2/core.hpp>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <string>
 #include <vector>
 
-#include "seegrasp/core/atomic_file.hpp"
 #include "seegrasp/core/config_check.hpp"
 #include "seegrasp/core/error.hpp"
 #include "seegrasp/dataset/sample_index.hpp"
+#include "seegrasp/vision/image_io.hpp"
 
-namespace seegrasp::dataset {
+namespace seegrasp::report {
 namespace {
+
+using dataset::demo_name;
+using dataset::DemoInfo;
+using dataset::ImageFormat;
+using dataset::kActionDim;
+using dataset::Reader;
+using dataset::SampleIndex;
+using dataset::SampleRef;
 
 constexpr int kLineHeight = 14;  // pixels per text line at kFontScale
 constexpr double kFontScale = 0.38;
@@ -107,14 +114,7 @@ void write_contact_sheet(const Reader& reader, const std::filesystem::path& png,
     const int y = gap + (i / columns) * (th + gap);
     tiles[static_cast<std::size_t>(i)].copyTo(sheet(cv::Rect(x, y, tw, th)));
   }
-  // Encode in memory: imwrite picks its encoder from the extension, and the temporary name
-  // ("out.png.tmp-<pid>") has none.
-  std::vector<unsigned char> bytes;
-  if (!cv::imencode(".png", sheet, bytes)) {
-    throw FileError(png.string() + ": cannot encode the contact sheet as PNG");
-  }
-  write_file_atomically(
-      png, std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
+  vision::write_png(png, sheet);
 }
 
-}  // namespace seegrasp::dataset
+}  // namespace seegrasp::report

@@ -19,12 +19,12 @@
 #include "seegrasp/eval/episode_result.hpp"
 #include "seegrasp/eval/eval_config.hpp"
 
-namespace seegrasp::eval {
+namespace seegrasp::report {
 
 // Runs episode `index` of `config` (as evaluate() would: same result) and writes its video to
 // `path`. Throws ConfigError, FileError (cannot open a video writer or write the file),
 // FormatError (model), Error (no start). Returns the episode (with its trace).
-EpisodeResult write_episode_video(const EvalConfig& config, std::uint64_t index,
-                                  const std::filesystem::path& path);
+eval::EpisodeResult write_episode_video(const eval::EvalConfig& config, std::uint64_t index,
+                                        const std::filesystem::path& path);
 
-}  // namespace seegrasp::eval
+}  // namespace seegrasp::report

@@ -18,25 +18,25 @@
 
 #include "seegrasp/eval/evaluation.hpp"
 
-namespace seegrasp::eval {
+namespace seegrasp::report {
 
 // trajectories_3d.{png,csv} and control_signals.{png,csv} (episode `episode` of the evaluation,
 // or the first with a trace) into `dir` (created if missing), names prefixed with `prefix`.
 // At most `max_paths` trajectories are drawn (all are in the CSV). Returns the files written.
-std::vector<std::filesystem::path> write_episode_figures(const Evaluation& evaluation,
+std::vector<std::filesystem::path> write_episode_figures(const eval::Evaluation& evaluation,
                                                          const std::filesystem::path& dir,
                                                          const std::string& prefix = "",
                                                          int max_paths = 16, int episode = 0);
 
 // synergy.{png,csv} for one or more labelled evaluations (e.g. policy and sequential).
 std::vector<std::filesystem::path> write_synergy_figure(
-    const std::vector<std::pair<std::string, const Evaluation*>>& runs,
+    const std::vector<std::pair<std::string, const eval::Evaluation*>>& runs,
     const std::filesystem::path& png);
 
 // success_vs_<parameter>.{png,csv}: one line per labelled sweep. `parameter` is "tilt_deg" or
 // "target_speed"; each sweep's points must be in increasing order of it.
 std::vector<std::filesystem::path> write_sweep_figure(
-    const std::vector<std::pair<std::string, std::vector<const Evaluation*>>>& sweeps,
+    const std::vector<std::pair<std::string, std::vector<const eval::Evaluation*>>>& sweeps,
     const std::string& parameter, const std::filesystem::path& png);
 
-}  // namespace seegrasp::eval
+}  // namespace seegrasp::report

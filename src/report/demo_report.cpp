@@ -1,0 +1,169 @@
+#include "seegrasp/report/demo_report.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <sstream>
+
+namespace seegrasp::report {
+
+namespace {
+
+namespace fs = std::filesystem;
+
+// A value with `format`, or "-" when it is not a number (not applicable, not measured).
+std::string cell(double value, const char* format, double scale = 1.0) {
+  if (!std::isfinite(value)) return "-";
+  char b[64];
+  std::snprintf(b, sizeof b, format, value * scale);
+  return b;
+}
+
+const EvaluationRow* find(const DemoReport& report, const std::string& name) {
+  for (const EvaluationRow& row : report.evaluations) {
+    if (row.name == name) return &row;
+  }
+  return nullptr;
+}
+
+void write_steps(const DemoReport& report, std::ostringstream& r) {
+  r << "## Steps\n\n| step | wall time |\n|---|---|\n";
+  for (const StepTime& s : report.steps) {
+    char b[32];
+    std::snprintf(b, sizeof b, "%.1f s", s.seconds);
+    r << "| " << s.step << " | "
+      << (s.seconds < 0 ? std::string("reused (--reuse)") : std::string(b)) << " |\n";
+  }
+  r << "\nModel: `model.safetensors` (quick preset). Dataset: `dataset.h5`. Each evaluation's "
+       "full report: `eval/<name>.json`.\n\n";
+}
+
+void write_results(const DemoReport& report, std::ostringstream& r) {
+  r << "## Results (" << report.episodes << " episodes each, held-out seed " << report.seed
+    << ")\n\n"
+    << "| evaluation | success | final error median (mm) | time to converge (s) | time to grasp "
+       "(s) | gamma mean (mm/s) | e_w mean | synergy rank corr. | synergy far max | outcomes |\n"
+    << "|---|---|---|---|---|---|---|---|---|---|\n";
+  for (const EvaluationRow& row : report.evaluations) {
+    const eval::Aggregate& a = row.aggregate;
+    r << "| " << row.title << " | " << cell(a.success_rate, "%.0f%%", 100.0) << " (" << a.successes
+      << "/" << a.episodes << ") | " << cell(a.final_error_mm_median, "%.2f") << " | "
+      << cell(a.time_to_converge_s_median, "%.2f") << " | "
+      << cell(a.time_to_grasp_s_median, "%.2f") << " | " << cell(a.gamma_mean, "%.2f", 1e3) << " | "
+      << cell(a.ew_mean, "%+.4f") << " | " << cell(a.synergy_rank_correlation_mean, "%+.2f")
+      << " | " << cell(a.synergy_max_far, "%.2f") << " | ";
+    std::vector<std::pair<std::string, int>> outcomes = a.outcomes;
+    std::sort(outcomes.begin(), outcomes.end());
+    std::string text;
+    for (const auto& [name, count] : outcomes) {
+      text += (text.empty() ? "" : ", ") + name + " " + std::to_string(count);
+    }
+    r << text << " |\n";
+  }
+  r << "\ngamma and e_w are the policy's own output at its last evaluation: at the convergence "
+       "tick in the normal runs (so gamma < the 25 mm/s stop speed by construction, and e_w is "
+       "how far the gripper still had to close: 1 for the sequential and IBVS baselines, whose "
+       "gripper is open until then), at standstill in the precision runs (paper 5.5, Table 1). "
+       "Synergy rank correlation: Spearman between s = v_g / v_a and the distance to the grasp "
+       "pose, per episode, averaged (negative = the synergy grows as the distance shrinks); "
+       "\"far max\": the largest s farther than 2 cm (0 = no closing before arrival).\n\n";
+}
+
+void write_targets(const DemoReport& report, std::ostringstream& r) {
+  const QuickModelTargets& t = report.targets;
+  auto value = [&](const std::string& name, double eval::Aggregate::*field) {
+    const EvaluationRow* row = find(report, name);
+    return row != nullptr ? row->aggregate.*field : NAN;
+  };
+  auto line = [&](const std::string& target, const std::string& goal, double measured,
+                  const char* format, bool met) {
+    char b[64];
+    if (std::isnan(measured)) {
+      std::snprintf(b, sizeof b, "-");
+    } else {
+      std::snprintf(b, sizeof b, format, measured);
+    }
+    r << "| " << target << " | " << goal << " | " << b << " | "
+      << (std::isnan(measured) ? "not run"
+          : met                ? "met"
+                               : "**missed**")
+      << " |\n";
+  };
+  auto goal = [](const char* format, double v) {
+    char b[64];
+    std::snprintf(b, sizeof b, format, v);
+    return std::string(b);
+  };
+  r << "## Targets for the quick model\n\n"
+    << "The targets are stated for " << t.episodes << " episodes each; these use the demo's "
+    << report.episodes << " (`seegrasp eval --episodes " << t.episodes << "` for the full count). "
+    << "In the precision runs the policy's gamma and e_w are read at standstill, or at the end "
+       "of the 12 s if the arm never came to rest (the outcomes column says which).\n\n"
+    << "| target | goal | measured | |\n|---|---|---|---|\n";
+  using A = eval::Aggregate;
+  const double static_success = value("policy_static", &A::success_rate);
+  line("static success", goal(">= %.0f%%", 100 * t.static_success), 100 * static_success, "%.1f%%",
+       static_success >= t.static_success);
+  const double error = value("policy_static", &A::final_error_mm_median);
+  line("final position error, median", goal("<= %g mm", t.final_error_mm), error, "%.2f mm",
+       error <= t.final_error_mm);
+  const double gamma = value("policy_precision", &A::gamma_mean);
+  line("precision: gamma mean", goal("<= %g mm/s", t.precision_gamma * 1e3), gamma * 1e3,
+       "%.2f mm/s", gamma <= t.precision_gamma);
+  const double ew = value("policy_precision", &A::ew_abs_mean);
+  line("precision: \\|e_w\\| mean", goal("<= %g", t.precision_ew), ew, "%.4f",
+       ew <= t.precision_ew);
+  const double dynamic = value("policy_dynamic", &A::success_rate);
+  line("dynamic 3 cm/s success", goal(">= %.0f%%", 100 * t.dynamic_success), 100 * dynamic,
+       "%.1f%%", dynamic >= t.dynamic_success);
+  const double rank = value("policy_static", &A::synergy_rank_correlation_mean);
+  line("synergy grows as distance shrinks (Spearman)", "< 0", rank, "%+.2f", rank < 0);
+  const double far = value("sequential_static", &A::synergy_max_far);
+  line("sequential: synergy before arrival (> 2 cm)", "0", far, "%.3f", far == 0.0);
+  r << "\nThe tilt target (30 deg, >= 90%) is not part of the demo: `seegrasp eval --model "
+       "model.safetensors --tilt 0,15,30,45,60 --plots DIR` sweeps it with the Panda's fixed "
+       "hand yaw, `--align-fingers` with the fingers closing along the slope's level line "
+       "(docs/evaluation.md).\n\n";
+}
+
+void write_media(const fs::path& dir, std::ostringstream& r) {
+  r << "## Figures\n\n";
+  const std::pair<const char*, const char*> figures[] = {
+      {"figures/synergy.png", "Synergy against distance, policy and sequential (paper Fig. 11)"},
+      {"figures/policy_static_trajectories_3d.png", "End-effector trajectories, static (Fig. 5)"},
+      {"figures/policy_static_control_signals.png", "Control signals, static (Fig. 7)"},
+      {"figures/policy_dynamic_trajectories_3d.png", "Trajectories, dynamic (Fig. 6)"},
+      {"figures/policy_dynamic_control_signals.png", "Control signals, dynamic (Fig. 8)"},
+      {"figures/ibvs_static_trajectories_3d.png", "IBVS trajectories, static"},
+  };
+  for (const auto& [file, caption] : figures) {
+    if (fs::exists(dir / file)) {
+      r << "### " << caption << "\n\n![" << caption << "](" << file << ")\n\n";
+    }
+  }
+  r << "Each PNG has the CSV of its series beside it.\n\n## Video\n\n";
+  if (fs::exists(dir / "episode.mp4")) {
+    r << "[episode.mp4](episode.mp4): policy, static scenario, episode 0. Left: an external view "
+         "(simplified: the arm's links as lines, the virtual fingers at the grasp distance); "
+         "right: what the camera sees (the ball mask, target disc outlined) and the iconic image "
+         "the controller fed the network; bottom: the command.\n";
+  }
+}
+
+}  // namespace
+
+std::string demo_report_markdown(const DemoReport& report, const fs::path& dir) {
+  std::ostringstream r;
+  r << "# seegrasp demo\n\n"
+    << "Everything below was produced by `" << report.command
+    << "` on this machine: expert demonstrations in simulation, the quick network trained on "
+       "them, and closed-loop evaluations in the simulated Panda through the public controller "
+       "API (25 Hz `Controller`, 1 kHz `CommandFilter`). Definitions: docs/evaluation.md.\n\n";
+  write_steps(report, r);
+  write_results(report, r);
+  write_targets(report, r);
+  write_media(dir, r);
+  return r.str();
+}
+
+}  // namespace seegrasp::report

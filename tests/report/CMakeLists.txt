@@ -1,0 +1,8 @@
+seegrasp_add_test(report_figures_test SOURCES figures_test.cpp
+  LIBS seegrasp::report seegrasp::eval opencv_imgcodecs)
+seegrasp_add_test(report_demo_report_test SOURCES demo_report_test.cpp LIBS seegrasp::report)
+if(TARGET seegrasp::dataset)
+  seegrasp_add_test(report_contact_sheet_test SOURCES contact_sheet_test.cpp
+    LIBS seegrasp::report seegrasp::dataset opencv_imgcodecs)
+  target_include_directories(report_contact_sheet_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/dataset)
+endif()

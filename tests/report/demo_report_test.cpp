@@ -1,0 +1,91 @@
+// The demo's markdown report from plain aggregates: the table's cells, the targets' verdicts, no
+// tracker references.
+#include "seegrasp/report/demo_report.hpp"
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <fstream>
+#include <regex>
+
+namespace seegrasp::report {
+namespace {
+
+namespace fs = std::filesystem;
+
+eval::Aggregate aggregate(int successes, int episodes, double error_mm) {
+  eval::Aggregate a;
+  a.episodes = episodes;
+  a.successes = successes;
+  a.success_rate = double(successes) / episodes;
+  a.final_error_mm_median = error_mm;
+  a.time_to_converge_s_median = 1.234;
+  a.gamma_mean = 0.0125;  // m/s: 12.50 mm/s in the table
+  a.ew_mean = -0.25;
+  a.synergy_rank_correlation_mean = -0.5;
+  a.outcomes = {{"timeout", 2}, {"grasped", successes}};
+  return a;
+}
+
+DemoReport example() {
+  DemoReport r;
+  r.command = "seegrasp demo --out somewhere";
+  r.episodes = 40;
+  r.seed = 1000;
+  r.steps = {{"generate dataset.h5", 12.34}, {"train model.safetensors", -1}};
+  r.evaluations.push_back({"policy_static", "policy, static", aggregate(38, 40, 2.5)});
+  eval::Aggregate precision = aggregate(40, 40, 1.0);
+  precision.gamma_mean = 0.003;  // misses <= 2 mm/s
+  precision.ew_abs_mean = 0.001;
+  r.evaluations.push_back({"policy_precision", "policy, precision protocol", precision});
+  return r;
+}
+
+TEST(DemoReport, WritesTheTableFromTheAggregates) {
+  const std::string md = demo_report_markdown(example(), fs::temp_directory_path());
+  EXPECT_NE(md.find("`seegrasp demo --out somewhere`"), std::string::npos);
+  EXPECT_NE(md.find("| generate dataset.h5 | 12.3 s |"), std::string::npos);
+  EXPECT_NE(md.find("| train model.safetensors | reused (--reuse) |"), std::string::npos);
+  EXPECT_NE(md.find("## Results (40 episodes each, held-out seed 1000)"), std::string::npos);
+  // Not measured (NaN) cells are "-"; outcomes in name order.
+  EXPECT_NE(md.find("| policy, static | 95% (38/40) | 2.50 | 1.23 | - | 12.50 | -0.2500 | -0.50 "
+                    "| - | grasped 38, timeout 2 |"),
+            std::string::npos)
+      << md;
+}
+
+TEST(DemoReport, JudgesEachTargetOrSaysItWasNotRun) {
+  const std::string md = demo_report_markdown(example(), fs::temp_directory_path());
+  EXPECT_NE(md.find("| static success | >= 95% | 95.0% | met |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| final position error, median | <= 3 mm | 2.50 mm | met |"),
+            std::string::npos);
+  EXPECT_NE(md.find("| precision: gamma mean | <= 2 mm/s | 3.00 mm/s | **missed** |"),
+            std::string::npos);
+  EXPECT_NE(md.find("| dynamic 3 cm/s success | >= 90% | - | not run |"), std::string::npos);
+  DemoReport stricter = example();
+  stricter.targets.final_error_mm = 2.0;
+  EXPECT_NE(demo_report_markdown(stricter, fs::temp_directory_path())
+                .find("| final position error, median | <= 2 mm | 2.50 mm | **missed** |"),
+            std::string::npos);
+}
+
+TEST(DemoReport, NamesItsOwnGoalsNotATrackersNumbers) {
+  const std::string md = demo_report_markdown(example(), fs::temp_directory_path());
+  EXPECT_FALSE(std::regex_search(md, std::regex("[Ii]ssue|#[0-9]"))) << md;
+}
+
+TEST(DemoReport, LinksOnlyTheFiguresThatExist) {
+  const fs::path dir =
+      fs::temp_directory_path() / ("seegrasp_demo_report_" + std::to_string(::getpid()));
+  fs::create_directories(dir / "figures");
+  std::string md = demo_report_markdown(example(), dir);
+  EXPECT_EQ(md.find("figures/synergy.png"), std::string::npos);
+  EXPECT_EQ(md.find("[episode.mp4]"), std::string::npos);
+  { std::ofstream(dir / "figures" / "synergy.png") << "x"; }
+  md = demo_report_markdown(example(), dir);
+  EXPECT_NE(md.find("](figures/synergy.png)"), std::string::npos);
+  fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace seegrasp::report

@@ -62,6 +62,8 @@ include(cmake/SeegraspModule.cmake)
 #   nn       -> core              the Siamese AlexNet, forward/backward, optimisers, safetensors
 #   vision   -> core              iconic images, detections, colour segmentation (OpenCV)
 #   vision_io -> vision           image files (OpenCV imgcodecs; kept out of the controller)
+#   vision_dnn -> vision          a user's YOLO ONNX detector (OpenCV dnn, private; kept out of
+#                                 the controller: control never links it)
 #   sim      -> core, vision      Panda URDF, Bullet world, kinematics, eye-in-hand camera
 #   expert   -> sim, vision, dataset  Eq. 2 / Eq. 3 demonstrations, seegrasp generate
 #   dataset  -> core              robomimic-layout HDF5 reader/writer
@@ -78,6 +80,11 @@ set(SEEGRASP_MODULES "${SEEGRASP_ALL_MODULES}" CACHE STRING
 foreach(module ${SEEGRASP_MODULES})
   if(EXISTS ${PROJECT_SOURCE_DIR}/src/${module}/CMakeLists.txt)
     add_subdirectory(src/${module})
+  endif()
+  # vision_dnn follows vision (as vision_io does), so a build folder configured before it existed
+  # picks it up too; it skips itself without OpenCV's dnn.
+  if(module STREQUAL "vision")
+    add_subdirectory(src/vision_dnn)
   endif()
 endforeach()
 # Not in SEEGRASP_MODULES: whether it exists follows SEEGRASP_WITH_MPI alone.

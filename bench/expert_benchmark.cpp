@@ -9,10 +9,12 @@
 
 #include "seegrasp/core/rng.hpp"
 #include "seegrasp/expert/demo_generator.hpp"
-#include "seegrasp/expert/detection_noise.hpp"
 #include "seegrasp/expert/expert_field.hpp"
 #include "seegrasp/sim/panda.hpp"
 #include "seegrasp/sim/robot_description.hpp"
+#include "seegrasp/sim/sphere_renderer.hpp"
+#include "seegrasp/vision/detection_noise.hpp"
+#include "seegrasp/vision/iconic.hpp"
 
 namespace {
 
@@ -48,15 +50,17 @@ void BM_RenderDetection(benchmark::State& state) {
   const int size = static_cast<int>(state.range(0));
   const sim::PinholeCamera camera({.fov_deg = 70.0, .resolution = size});
   const vision::IconicConfig image{.size = size, .channels = 3};
-  const DetectionNoiseConfig noise = state.range(1) != 0 ? DetectionNoiseConfig{}
-                                                         : DetectionNoiseConfig::none();
+  vision::DetectionNoise noise(state.range(1) != 0 ? vision::DetectionNoiseConfig::training_default()
+                                                    : vision::DetectionNoiseConfig::none());
   Rng rng(1);
   cv::Mat mask, out;
   int i = 0;
   for (auto _ : state) {
     const Eigen::Vector3d ball(0.01 * (i % 5), -0.005 * (i % 3), 0.2 + 0.001 * (i % 7));
+    sim::render_sphere_mask(camera, ball, 0.03, mask);
+    const auto seen = noise.apply(vision::circle_from_mask(mask), mask.size(), rng);
     benchmark::DoNotOptimize(
-        render_detection(camera, ball, 0.03, noise, rng, image, mask, out).iconic.radius);
+        vision::render_iconic_from_detection(seen, mask.size(), image, out).iconic.radius);
     ++i;
   }
 }

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Installs seegrasp's Debian 12 packages. Usage: tools/install_deps.sh [build|ci|full]
 #   build  what compiling the library, the CLI (with MPI) and the tests needs
-#   ci     build + what the test suite's extra checks need (h5py, clang fuzzers, ffmpeg)
+#   ci     build + what the test suite's extra checks need (h5py, clang fuzzers, ffmpeg, and
+#          opencv-doc's sample photos: real images for the detector and servo tests)
 #   full   ci + PyTorch and OpenCV for Python (golden files, the LibTorch peer benchmark)
 # Packages already installed are skipped, so a second run costs a few seconds.
 set -euo pipefail
@@ -13,7 +14,7 @@ level=${1:-full}
 build=(build-essential cmake pkg-config git libeigen3-dev libopencv-dev libbullet-dev
        liburdfdom-dev libhdf5-dev libcli11-dev nlohmann-json3-dev libgtest-dev libgmock-dev
        libbenchmark-dev zlib1g-dev openmpi-bin libopenmpi-dev)
-ci=(python3 python3-numpy python3-h5py clang libclang-rt-14-dev ffmpeg)
+ci=(python3 python3-numpy python3-h5py clang libclang-rt-14-dev ffmpeg opencv-doc)
 full=(python3-torch python3-opencv)
 
 case "$level" in

@@ -151,7 +151,7 @@ expert::GeneratorConfig make_config(const GenerateOptions& o) {
     if (!(config.gripper_max_width > 2.0 * hi)) config.gripper_max_width = 2.0 * hi + 0.01;
   }
   config.mode = expert::parse_expert_mode(o.mode, "--mode");
-  if (o.no_noise) config.noise = expert::DetectionNoiseConfig::none();
+  if (o.no_noise) config.noise = vision::DetectionNoiseConfig::none();
   if (o.recovery_fraction >= 0.0) config.recovery.fraction = o.recovery_fraction;
   config.validate();
   return config;

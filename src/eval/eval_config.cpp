@@ -127,7 +127,7 @@ expert::GeneratorConfig sampling_config(const EvalConfig& config, int image_size
   g.image = {.size = side, .channels = 1};
   g.world.camera.resolution = side;
   g.world.camera.fov_deg = config.fov_deg;
-  g.noise = expert::DetectionNoiseConfig::none();
+  g.noise = vision::DetectionNoiseConfig::none();
   g.recovery.fraction = 0.0;  // episodes start on the rings, as the paper's experiments do
   g.ball.radius_min = config.ball_radius_min;
   g.ball.radius_max = config.ball_radius_max;

@@ -13,6 +13,9 @@
 #include "seegrasp/sim/inverse_kinematics.hpp"
 #include "seegrasp/sim/panda.hpp"
 #include "seegrasp/sim/sphere_renderer.hpp"
+#include "seegrasp/vision/circle.hpp"
+#include "seegrasp/vision/detection_noise.hpp"
+#include "seegrasp/vision/iconic.hpp"
 #include "seegrasp/vision/target_image.hpp"
 
 namespace seegrasp::expert {
@@ -50,6 +53,7 @@ struct DemoGenerator::Impl {
   Eigen::Matrix3d base_R_camera;    // the whole demonstration
   cv::Mat target;                   // the fixed target image
   cv::Mat mask;                     // scratch: the rendered ball mask
+  vision::DetectionNoise noise;     // its latency line is emptied per demonstration
   sim::KinematicState ik_workspace;
   Eigen::VectorXd ik_seed = sim::panda::start_configuration();
 
@@ -57,6 +61,7 @@ struct DemoGenerator::Impl {
       : config(c),
         world(make_world(c, robot)),
         base_R_camera(sim::camera_rotation_looking_along(c.approach_axis, c.image_down_hint)),
+        noise(c.noise),
         ik_workspace(world.kinematics().make_state()) {
     vision::render_target_image(config.image, config.world.target, target);
     // The dataset's layout stores the Panda's 7 joints (and IK starts from its start pose).
@@ -184,6 +189,7 @@ struct DemoGenerator::Impl {
     world.set_finger_width(object_width + command_at(start.camera_p_goal, 0.0).width_fraction *
                                               (open_width - object_width));
     world.reset(q0, 0.0);
+    noise.reset();
     // Hold the exact start orientation, not the one IK reached to within its tolerance.
     world.set_held_orientation(base_R_camera);
 
@@ -209,11 +215,17 @@ struct DemoGenerator::Impl {
       demo.current_images.resize((static_cast<std::size_t>(k) + 1) * bytes);
       cv::Mat out(image.height, image.width, CV_MAKETYPE(CV_8U, image.channels),
                   demo.current_images.data() + static_cast<std::size_t>(k) * bytes);
-      AppliedNoise applied;
+      // The exact silhouette's circle, then what a detector would have reported of it.
+      sim::render_sphere_mask(world.camera(), camera_p_ball, radius, mask);
+      vision::AppliedNoise applied;
+      const std::optional<vision::Circle> seen = noise.apply(
+          vision::circle_from_mask(mask, vision::MaskEncoding::Coverage), mask.size(), rng, &applied);
       const vision::Detection detection =
-          render_detection(world.camera(), camera_p_ball, radius, config.noise, rng, config.image,
-                           mask, out, &applied);
-      if (applied.jitter || applied.occlusion || applied.box) ++result.noisy_frames;
+          vision::render_iconic_from_detection(seen, mask.size(), config.image, out);
+      if (applied.jitter || applied.occlusion || applied.box || applied.dropout ||
+          applied.false_detection) {
+        ++result.noisy_frames;
+      }
       if (!detection.detected()) ++result.undetected_frames;
 
       // 2. The label from the ground truth.

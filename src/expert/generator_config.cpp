@@ -212,13 +212,8 @@ std::string to_json(const GeneratorConfig& c, std::uint64_t seed) {
   out["image"] = {{"size_px", c.image.size},
                   {"channels", c.image.channels},
                   {"min_radius_px", c.image.min_radius_px}};
-  out["noise"] = {{"jitter_probability", c.noise.jitter_probability},
-                  {"jitter_centre", c.noise.jitter_centre},
-                  {"jitter_radius", c.noise.jitter_radius},
-                  {"occlusion_probability", c.noise.occlusion_probability},
-                  {"occlusion_max_fraction", c.noise.occlusion_max_fraction},
-                  {"box_probability", c.noise.box_probability},
-                  {"box_jitter", c.noise.box_jitter}};
+  out["noise"] = nlohmann::json::object();
+  for (const auto& [name, value] : vision::noise_fields(c.noise)) out["noise"][name] = value;
   const auto lo = c.action_min(), hi = c.action_max();
   out["labels"] = {
       {"names", {"vx", "vy", "vz", "width"}},

@@ -2,6 +2,7 @@
 
 #include <opencv2/imgproc.hpp>
 #include <sstream>
+#include <vector>
 
 #include "seegrasp/core/config_check.hpp"
 #include "seegrasp/core/error.hpp"
@@ -27,7 +28,8 @@ void ColorSegmentationConfig::validate() const {
   if (min_area_px < 1) check::fail(where, "min_area_px", min_area_px, "an integer >= 1");
 }
 
-Segmentation segment_color(const cv::Mat& image, const ColorSegmentationConfig& config) {
+Segmentation segment_color(const cv::Mat& image, const ColorSegmentationConfig& config,
+                           const std::optional<cv::Point2d>& near) {
   config.validate();
   if (image.empty() || image.type() != CV_8UC3) {
     std::ostringstream out;
@@ -62,12 +64,34 @@ Segmentation segment_color(const cv::Mat& image, const ColorSegmentationConfig& 
   Segmentation result;
   result.mask = cv::Mat::zeros(image.size(), CV_8UC1);
   int best = 0, best_area = 0;
+  double best_distance = 0.0;
   for (int label = 1; label < n; ++label) {  // label 0 is the background
     const int area = stats.at<int>(label, cv::CC_STAT_AREA);
-    if (area > best_area) best = label, best_area = area;  // ties: the first label wins
+    if (area < config.min_area_px) continue;
+    ++result.blobs;
+    if (near) {
+      const cv::Point2d c(centroids.at<double>(label, 0), centroids.at<double>(label, 1));
+      const double distance = cv::norm(c - *near);
+      if (best == 0 || distance < best_distance) best = label, best_distance = distance;
+    } else if (area > best_area) {
+      best = label;  // ties: the first label wins
+    }
+    if (best == label) best_area = area;
   }
-  if (best == 0 || best_area < config.min_area_px) return result;
+  if (best == 0) return result;
   result.mask.setTo(255, labels == best);
+  if (config.fill_holes || config.convex_hull) {
+    std::vector<std::vector<cv::Point>> contours;
+    cv::findContours(result.mask, contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_SIMPLE);
+    if (config.convex_hull) {
+      std::vector<cv::Point> points, hull;
+      for (const auto& c : contours) points.insert(points.end(), c.begin(), c.end());
+      cv::convexHull(points, hull);
+      cv::fillConvexPoly(result.mask, hull, cv::Scalar(255));
+    } else {
+      cv::drawContours(result.mask, contours, -1, cv::Scalar(255), cv::FILLED);
+    }
+  }
   result.found = true;
   result.area_px = best_area;
   result.box =

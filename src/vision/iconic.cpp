@@ -174,6 +174,16 @@ Detection render_iconic_from_circle(const Circle& circle, cv::Size source,
   return finish(circle, source, config, out);
 }
 
+Detection render_iconic_from_detection(const std::optional<Circle>& circle, cv::Size source,
+                                       const IconicConfig& config, cv::Mat& out) {
+  prepare(config, out);
+  if (!circle) {
+    clear(out);
+    return Detection{};  // Empty
+  }
+  return finish(*circle, source, config, out);
+}
+
 Detection render_iconic_from_mask(const cv::Mat& mask, const IconicConfig& config, cv::Mat& out,
                                   MaskEncoding encoding) {
   prepare(config, out);

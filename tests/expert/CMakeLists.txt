@@ -1,8 +1,6 @@
 seegrasp_add_test(expert_field_test SOURCES expert_field_test.cpp LIBS seegrasp::expert)
 seegrasp_add_test(expert_generator_config_test SOURCES generator_config_test.cpp
   LIBS seegrasp::expert nlohmann_json::nlohmann_json)
-seegrasp_add_test(expert_detection_noise_test SOURCES detection_noise_test.cpp
-  LIBS seegrasp::expert)
 seegrasp_add_test(expert_demo_generator_test SOURCES demo_generator_test.cpp
   LIBS seegrasp::expert)
 seegrasp_add_test(expert_dataset_generation_test SOURCES dataset_generation_test.cpp

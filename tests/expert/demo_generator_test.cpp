@@ -391,8 +391,7 @@ TEST(DemoGenerator, RecordsRgbImagesWithThreeEqualChannels) {
 TEST(DemoGenerator, NoisyDetectionsChangeImagesButNeverLabels) {
   GeneratorConfig c = small_config();
   const DemoResult exact = DemoGenerator(c, panda()).generate(4, 2);
-  c.noise = DetectionNoiseConfig{};
-  c.noise.jitter_probability = 1.0;
+  c.noise = vision::DetectionNoiseConfig{.centre_jitter_px = 0.5, .size_jitter = 0.02};
   const DemoResult noisy = DemoGenerator(c, panda()).generate(4, 2);
   EXPECT_EQ(noisy.noisy_frames, static_cast<int>(noisy.demo.num_samples));
   EXPECT_NE(exact.demo.current_images, noisy.demo.current_images);

@@ -25,7 +25,7 @@ inline GeneratorConfig small_config() {
   GeneratorConfig c;
   c.image = {.size = 64, .channels = 1};
   c.world.camera.resolution = 64;
-  c.noise = DetectionNoiseConfig::none();
+  c.noise = vision::DetectionNoiseConfig::none();
   c.recovery.fraction = 0.0;  // ring starts only; the recovery tests turn them on
   return c;
 }

@@ -23,10 +23,10 @@
 #include <string_view>
 #include <vector>
 
-#include "seegrasp/expert/detection_noise.hpp"
 #include "seegrasp/expert/expert_field.hpp"
 #include "seegrasp/sim/scene.hpp"
 #include "seegrasp/sim/world.hpp"
+#include "seegrasp/vision/detection_noise.hpp"
 #include "seegrasp/vision/iconic.hpp"
 
 namespace seegrasp::expert {
@@ -118,8 +118,10 @@ struct GeneratorConfig {
   sim::WorldConfig world;
   // The recorded images: size and channels (1 gray, 3 RGB with equal channels).
   vision::IconicConfig image{.size = 224, .channels = 3};
-  // Detection noise (sim-to-real); DetectionNoiseConfig::none() for exact geometry.
-  DetectionNoiseConfig noise;
+  // Detection noise on the recorded images (sim-to-real; vision/detection_noise.hpp), lengths in
+  // pixels of the camera (world.camera.resolution); DetectionNoiseConfig::none() for exact
+  // geometry. Labels never see it.
+  vision::DetectionNoiseConfig noise = vision::DetectionNoiseConfig::training_default();
 
   double velocity_limit = 0.5;      // m/s per component: the velocity labels' range, >= field.max_speed
   double gripper_max_width = 0.10;  // m, w_max, > 2 * ball.radius_max (the paper's adjustable

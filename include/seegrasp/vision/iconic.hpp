@@ -23,6 +23,7 @@
 // Threading: pure functions; concurrent calls with different output buffers are safe.
 #include <cstdint>
 #include <opencv2/core.hpp>
+#include <optional>
 
 #include "seegrasp/vision/circle.hpp"
 
@@ -78,6 +79,10 @@ struct SourceCrop {
 // From a circle in the pixel coordinates of a source image of size `source`.
 Detection render_iconic_from_circle(const Circle& circle, cv::Size source,
                                     const IconicConfig& config, cv::Mat& out);
+
+// From a detection that may be absent: std::nullopt gives status Empty and a black image.
+Detection render_iconic_from_detection(const std::optional<Circle>& circle, cv::Size source,
+                                       const IconicConfig& config, cv::Mat& out);
 
 // From a segmentation mask (CV_8UC1, the source image's size): centroid and equal-area radius
 // weighted by coverage (see circle_from_mask). Throws ConfigError if the mask is empty or not

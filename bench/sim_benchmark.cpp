@@ -3,15 +3,21 @@
 //   BM_ControlTick   what the expert/evaluation pays per 25 Hz tick: 10 physics substeps, each
 //                    with forward kinematics + the Cartesian DLS controller, then the camera mask
 //                    and the iconic image at 224 px. Target: <= 0.5 ms.
+//   BM_ColorCamera   the colour camera's frame (resolution, distractors); BM_HsvDetector the
+//                    HSV detector on it.
 #include <benchmark/benchmark.h>
 
 #include <cmath>
 
+#include "seegrasp/core/rng.hpp"
+#include "seegrasp/sim/appearance.hpp"
+#include "seegrasp/sim/color_camera.hpp"
 #include "seegrasp/sim/inverse_kinematics.hpp"
 #include "seegrasp/sim/panda.hpp"
 #include "seegrasp/sim/sphere_renderer.hpp"
 #include "seegrasp/sim/velocity_controller.hpp"
 #include "seegrasp/sim/world.hpp"
+#include "seegrasp/vision/hsv_detector.hpp"
 #include "seegrasp/vision/iconic.hpp"
 
 namespace {
@@ -127,6 +133,48 @@ void BM_IconicFromMask(benchmark::State& state) {
     benchmark::DoNotOptimize(vision::render_iconic_from_mask(mask, icfg, iconic));
 }
 BENCHMARK(BM_IconicFromMask)->Arg(1)->Arg(3);
+
+// The colour camera and the HSV detector on its frame (what `eval --camera rgb --detector hsv`
+// adds per tick): camera resolution, distractors; the ball ~0.2 m below the camera.
+ColorScene colour_bench_scene(int distractors, const Eigen::Vector3d& ball) {
+  AppearanceConfig look;
+  look.distractors_min = look.distractors_max = distractors;
+  Rng rng(1);
+  return draw_appearance(look, TableConfig{}, ball, 0.03, rng);
+}
+
+void BM_ColorCamera(benchmark::State& state) {
+  const PinholeCamera cam({.fov_deg = 70, .resolution = static_cast<int>(state.range(0))});
+  const Eigen::Vector3d ball(0.45, 0.0, 0.03);
+  const ColorScene scene = colour_bench_scene(static_cast<int>(state.range(1)), ball);
+  const Eigen::Isometry3d pose = camera_pose_looking_along(ball + Eigen::Vector3d(0.02, -0.01, 0.2),
+                                                           {0, 0, -1}, {0, -1, 0});
+  ColorRenderer renderer;
+  Rng rng(2);
+  cv::Mat image;
+  for (auto _ : state) {
+    renderer.render(cam, pose, scene, rng, image);
+    benchmark::DoNotOptimize(image.data);
+  }
+}
+BENCHMARK(BM_ColorCamera)->Args({96, 0})->Args({96, 3})->Args({224, 3})
+    ->Unit(benchmark::kMicrosecond);
+
+void BM_HsvDetector(benchmark::State& state) {
+  const PinholeCamera cam({.fov_deg = 70, .resolution = static_cast<int>(state.range(0))});
+  const Eigen::Vector3d ball(0.45, 0.0, 0.03);
+  const ColorScene scene = colour_bench_scene(3, ball);
+  ColorRenderer renderer;
+  Rng rng(2);
+  cv::Mat image;
+  renderer.render(cam, camera_pose_looking_along(ball + Eigen::Vector3d(0.02, -0.01, 0.2),
+                                                 {0, 0, -1}, {0, -1, 0}),
+                  scene, rng, image);
+  vision::HsvDetector detector({.segmentation = {.range = target_hsv_range({}),
+                                                 .convex_hull = true}});
+  for (auto _ : state) benchmark::DoNotOptimize(detector.detect({.image = image}).circle());
+}
+BENCHMARK(BM_HsvDetector)->Arg(96)->Arg(224)->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 

@@ -13,11 +13,15 @@
 #include "command.hpp"
 #include "number_list.hpp"
 #include "seegrasp/core/error.hpp"
+#include "seegrasp/core/rng.hpp"
+#include "seegrasp/sim/appearance.hpp"
 #include "seegrasp/sim/camera.hpp"
+#include "seegrasp/sim/color_camera.hpp"
 #include "seegrasp/sim/kinematics.hpp"
 #include "seegrasp/sim/panda.hpp"
 #include "seegrasp/sim/robot_description.hpp"
 #include "seegrasp/sim/sphere_renderer.hpp"
+#include "seegrasp/vision/hsv_detector.hpp"
 #include "seegrasp/vision/iconic.hpp"
 #include "seegrasp/vision/image_io.hpp"
 #include "seegrasp/vision/target_image.hpp"
@@ -38,6 +42,10 @@ struct RenderOptions {
   std::string camera_link = sim::panda::kCameraLink;
   std::string tcp_link = sim::panda::kTcpLink;
   std::filesystem::path out;
+  bool color = false;
+  std::uint64_t look_seed = 0;
+  int distractors = 0;
+  bool vary_lighting = false;
 };
 
 nlohmann::json pose_json(const Eigen::Isometry3d& pose) {
@@ -154,6 +162,30 @@ void run_render(const RenderOptions& o) {
   out["files"] = {{"mask", mask_path.string()},
                   {"iconic", iconic_path.string()},
                   {"target", target_path.string()}};
+  if (o.color) {
+    // The colour camera's view of the same scene, and what the HSV detector finds in it.
+    sim::AppearanceConfig look;
+    look.distractors_min = look.distractors_max = o.distractors;
+    look.vary_lighting = o.vary_lighting;
+    Rng rng = Rng::for_item(o.look_seed, 0);
+    const sim::ColorScene scene = sim::draw_appearance(look, sim::TableConfig{}, ball, o.radius, rng);
+    sim::ColorRenderer renderer;
+    cv::Mat color;
+    renderer.render(camera, camera_pose, scene, rng, color);
+    const vision::HsvRange range = sim::target_hsv_range(look);
+    vision::HsvDetector detector({.segmentation = {.range = range, .fill_holes = true,
+                                                   .convex_hull = true}});
+    const vision::DetectorResult found = detector.detect({.image = color});
+    const std::filesystem::path color_path = o.out / "color.png", hsv_path = o.out / "hsv_mask.png";
+    vision::write_png(color_path, color);
+    vision::write_png(hsv_path, found.mask);
+    nlohmann::json h = {{"range", vision::format_hsv_range(range)}, {"reason", found.reason},
+                        {"distractors", scene.bodies.size() - 1}};
+    if (const auto c = found.circle()) h["circle"] = circle_json(*c);
+    out["hsv_detection"] = h;
+    out["files"]["color"] = color_path.string();
+    out["files"]["hsv_mask"] = hsv_path.string();
+  }
   std::printf("%s\n", out.dump(2).c_str());
 }
 
@@ -191,6 +223,17 @@ void add_render(CLI::App& app) {
   cmd->add_option("--tcp-link", o->tcp_link, "URDF link reported as the TCP")
       ->default_val(std::string(sim::panda::kTcpLink));
   cmd->add_option("--out", o->out, "Output folder (created if missing)")->required();
+  cmd->add_flag("--color", o->color,
+                "Also render the colour camera (DIR/color.png: table, lit ball, distractors, "
+                "sensor noise) and the HSV detector's mask on it (DIR/hsv_mask.png), with the "
+                "range evaluation uses for the simulated ball");
+  cmd->add_option("--look-seed", o->look_seed,
+                  "Seed of the colour scene's look (colours, table, light, noise); default 0");
+  cmd->add_option("--distractors", o->distractors,
+                  "Distractor objects on the table around the ball, for --color (default 0)")
+      ->check(CLI::Range(0, 8));
+  cmd->add_flag("--vary-lighting", o->vary_lighting,
+                "Draw the light's direction and strength and the exposure from --look-seed");
   cmd->callback([o] { run_render(*o); });
 }
 

@@ -9,7 +9,7 @@ if(NOT TARGET urdfdom::urdfdom_model)
 endif()
 seegrasp_add_module(sim
   SOURCES robot_description.cpp kinematics.cpp inverse_kinematics.cpp velocity_controller.cpp
-          camera.cpp sphere_renderer.cpp color_camera.cpp scene.cpp panda.cpp world.cpp
+          camera.cpp sphere_renderer.cpp color_camera.cpp appearance.cpp scene.cpp panda.cpp world.cpp
   PUBLIC seegrasp::core seegrasp::vision Eigen3::Eigen
   PRIVATE PkgConfig::BULLET urdfdom::urdfdom_model)
 # Where panda::urdf_path() looks for data/franka_panda.urdf: the install tree, then the source.

@@ -124,11 +124,16 @@ using Vec3 = Eigen::Vector3d;
 // ---- procedural noise (hashes, not a random stream: a texture is a function of place) ----
 
 std::uint64_t hash3(std::int64_t x, std::int64_t y, std::int64_t z, std::uint64_t seed) {
-  std::uint64_t h = seed ^ 0x9e3779b97f4a7c15ULL;
-  for (std::int64_t v : {x, y, z}) {
-    h ^= static_cast<std::uint64_t>(v) + 0x9e3779b97f4a7c15ULL + (h << 6) + (h >> 2);
-    h = splitmix64(h);
-  }
+  // One multiply-xorshift mix of the three coordinates (a texture needs decorrelated lattice
+  // values, not a random stream).
+  std::uint64_t h = seed ^ (static_cast<std::uint64_t>(x) * 0x9e3779b97f4a7c15ULL) ^
+                    (static_cast<std::uint64_t>(y) * 0xc2b2ae3d27d4eb4fULL) ^
+                    (static_cast<std::uint64_t>(z) * 0x165667b19e3779f9ULL);
+  h ^= h >> 31;
+  h *= 0xbf58476d1ce4e5b9ULL;
+  h ^= h >> 29;
+  h *= 0x94d049bb133111ebULL;
+  h ^= h >> 32;
   return h;
 }
 
@@ -369,13 +374,15 @@ void screen_box(const PinholeCamera& camera, Body& b) {
   b.row1 = std::min(n - 1, clamp_px(std::ceil(v1 + 1)));
 }
 
-// A standard normal pair from two uniforms (Box-Muller), for the sensor noise.
-void normal_pair(Rng& rng, double& a, double& b) {
-  const double u = 1.0 - rng.uniform();  // (0, 1]
-  const double v = rng.uniform();
-  const double r = std::sqrt(-2.0 * std::log(u));
-  a = r * std::cos(2.0 * std::numbers::pi * v);
-  b = r * std::sin(2.0 * std::numbers::pi * v);
+// Sensor noise needs many normal draws per frame, not exact tails: the sum of four 16-bit
+// uniforms (one 64-bit draw), centred and scaled to unit variance (Irwin-Hall; bounded at
+// +-3.46 sigma).
+double approx_normal(Rng& rng) {
+  const std::uint64_t r = rng.next_u64();
+  const double sum = static_cast<double>((r & 0xffff) + ((r >> 16) & 0xffff) +
+                                         ((r >> 32) & 0xffff) + (r >> 48)) /
+                     65536.0;
+  return (sum - 2.0) * 1.7320508075688772;  // variance of the sum: 4/12
 }
 
 // The linear motion blur's point spread: a segment of `length` px at `angle`, rasterised by
@@ -405,6 +412,7 @@ cv::Mat motion_kernel(double length, double angle_deg) {
 struct ColorRenderer::Impl {
   cv::Mat linear;  // CV_32FC3, RGB, the image before the sensor
   cv::Mat blurred;
+  cv::Mat ids;  // CV_32S: what each pixel centre's ray saw (edge detection for supersampling)
   std::vector<Body> bodies;
   // The table pattern, regenerated only when the scene's pattern or seed changes.
   cv::Mat pattern;
@@ -481,6 +489,9 @@ struct ColorRenderer::Impl {
     const cv::Vec3d bg = scene.background;
 
     // Colour of the surface hit by the ray `d` (camera frame).
+    // What a ray saw, for finding edges: -1 the room, 0 the table, 1 + i body i; times two, plus
+    // one when the direct light reached it.
+    int seen = 0;
     const auto shade = [&](const Vec3& d, int row, int col) -> cv::Vec3d {
       double best = 1e300;
       int which = -1;
@@ -496,7 +507,10 @@ struct ColorRenderer::Impl {
         if (den < -1e-12) t_table = table_n.dot(table_p) / den;
       }
       const bool on_table = t_table > kEps && t_table < best;
-      if (which < 0 && !on_table) return bg;
+      if (which < 0 && !on_table) {
+        seen = -2;
+        return bg;
+      }
       Vec3 p, normal;
       cv::Vec3d albedo;
       const Material* m;
@@ -526,24 +540,49 @@ struct ColorRenderer::Impl {
         lit = lambert;
         if (m->specular > 0) {
           const Vec3 half_vector = (light - d.normalized()).normalized();
-          highlight = m->specular * std::pow(std::max(0.0, normal.dot(half_vector)), m->shininess);
+          // Schlick's rational stand-in for x^n (no pow per sample): the same peak, a similar
+          // falloff.
+          const double x = std::max(0.0, normal.dot(half_vector));
+          highlight = m->specular * x / (m->shininess - m->shininess * x + x);
         }
       }
+      seen = 2 * (on_table ? 0 : 1 + which) + (lit > 0 ? 1 : 0);
       return albedo * (ambient + direct * lit) + cv::Vec3d::all(direct * highlight);
     };
 
+    // One ray through each pixel centre; then the pixels on an edge (a neighbour saw another
+    // surface, or light where this one saw shadow) again with ss x ss rays. Inside a surface the
+    // shading varies slowly, so one sample is its mean to well within the sensor noise.
     linear.create(n, n, CV_32FC3);
+    ids.create(n, n, CV_32S);
+    const auto ray = [&](double u, double v) { return Vec3((u - pp.x) / f, (v - pp.y) / f, 1.0); };
     for (int row = 0; row < n; ++row) {
       cv::Vec3f* out = linear.ptr<cv::Vec3f>(row);
+      int* id = ids.ptr<int>(row);
       for (int col = 0; col < n; ++col) {
-        cv::Vec3d sum(0, 0, 0);
-        for (int sy = 0; sy < ss; ++sy) {
-          for (int sx = 0; sx < ss; ++sx) {
-            const double u = col + (sx + 0.5) / ss - 0.5, v = row + (sy + 0.5) / ss - 0.5;
-            sum += shade(Vec3((u - pp.x) / f, (v - pp.y) / f, 1.0), row, col);
+        out[col] = cv::Vec3f(shade(ray(col, row), row, col));
+        id[col] = seen;
+      }
+    }
+    if (ss > 1) {
+      for (int row = 0; row < n; ++row) {
+        const int* up = ids.ptr<int>(std::max(0, row - 1));
+        const int* id = ids.ptr<int>(row);
+        const int* down = ids.ptr<int>(std::min(n - 1, row + 1));
+        cv::Vec3f* out = linear.ptr<cv::Vec3f>(row);
+        for (int col = 0; col < n; ++col) {
+          const int c = id[col];
+          const bool edge = up[col] != c || down[col] != c || id[std::max(0, col - 1)] != c ||
+                            id[std::min(n - 1, col + 1)] != c;
+          if (!edge) continue;
+          cv::Vec3d sum(0, 0, 0);
+          for (int sy = 0; sy < ss; ++sy) {
+            for (int sx = 0; sx < ss; ++sx) {
+              sum += shade(ray(col + (sx + 0.5) / ss - 0.5, row + (sy + 0.5) / ss - 0.5), row, col);
+            }
           }
+          out[col] = cv::Vec3f(sum * weight);
         }
-        out[col] = cv::Vec3f(sum * weight);
       }
     }
 
@@ -567,11 +606,8 @@ struct ColorRenderer::Impl {
       for (int col = 0; col < n; ++col) {
         double rgb[3] = {in[col][0] * gain, in[col][1] * gain, in[col][2] * gain};
         if (noisy) {
-          double z[4];
-          normal_pair(rng, z[0], z[1]);
-          normal_pair(rng, z[2], z[3]);
           for (int k = 0; k < 3; ++k) {
-            rgb[k] += std::sqrt(s.shot_noise * std::max(rgb[k], 0.0) + read2) * z[k];
+            rgb[k] += std::sqrt(s.shot_noise * std::max(rgb[k], 0.0) + read2) * approx_normal(rng);
           }
         }
         for (int k = 0; k < 3; ++k) {

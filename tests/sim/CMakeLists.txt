@@ -8,6 +8,9 @@ seegrasp_add_test(sim_kinematics_test
 seegrasp_add_test(sim_camera_test
   SOURCES camera_test.cpp sphere_renderer_test.cpp scene_test.cpp ../vision/alloc_counter.cpp
   LIBS seegrasp::sim)
+seegrasp_add_test(sim_color_camera_test
+  SOURCES color_camera_test.cpp
+  LIBS seegrasp::sim)
 seegrasp_add_test(sim_world_test
   SOURCES world_test.cpp ../vision/alloc_counter.cpp
   LIBS seegrasp::sim Threads::Threads)

@@ -2,18 +2,21 @@
 // The eye-in-hand camera as a colour camera: an RGB image of the scene, for detectors that work
 // on pixels (vision/detector.hpp). A small ray caster of our own, one primary ray per sample:
 //
-//   per sample (supersampling x supersampling per pixel, pixel-centre convention of
-//   vision/circle.hpp)
-//     ray from the camera centre -> nearest hit among the bodies (sphere, ellipsoid, cylinder,
-//     box: exact ray intersections) and the table plane; a ray that hits nothing sees the room
+//   per ray (pixel-centre convention of vision/circle.hpp)
+//     from the camera centre -> nearest hit among the bodies (sphere, ellipsoid, cylinder, box:
+//     exact ray intersections) and the table plane; a ray that hits nothing sees the room
 //     (background colour)
 //     shading in linear light: albedo (with the table's texture or the body's mottling)
-//       x (ambient + direct x max(0, n.l) x unshadowed) + specular x direct x max(0, n.h)^shininess
-//       for a directional light l; a shadow ray toward the light tests every body
+//       x (ambient + direct x max(0, n.l) x unshadowed) + specular x direct x s(n.h) for a
+//       directional light l, s(x) = x / (k - k x + x) (Schlick's stand-in for x^k, k the
+//       shininess); a shadow ray toward the light tests every body
+//   per pixel: one ray through its centre; a pixel on an edge (a 4-neighbour saw another surface,
+//     or shadow where it saw light) is redone as the mean of supersampling^2 rays
 //   per image (SensorConfig)
 //     mean of the samples -> defocus (Gaussian) and linear motion blur -> exposure 2^EV ->
 //     sensor noise (signal-dependent shot noise + read noise, variance shot y + read^2, from the
-//     caller's Rng) -> clipped to [0, 1] -> sRGB-encoded 8-bit BGR
+//     caller's Rng; each draw a sum of four uniforms, a normal to within its +-3.5 sigma tails) ->
+//     clipped to [0, 1] -> sRGB-encoded 8-bit BGR
 //
 // The exact silhouette masks stay with sphere_renderer.hpp: this image is for detectors, the
 // masks for labels and comparisons. Not drawn: the robot (its fingers enter the view only near
@@ -92,7 +95,7 @@ struct Lighting {
 };
 
 struct SensorConfig {
-  int supersampling = 2;        // samples per pixel side, in [1, 4]
+  int supersampling = 2;        // rays per pixel side on edges (anti-aliasing), in [1, 4]
   double exposure_ev = 0.0;     // stops: linear light x 2^EV, in [-6, 6]
   double shot_noise = 0.0;      // variance per unit of linear signal, in [0, 0.1]
   double read_noise = 0.0;      // standard deviation (linear units), in [0, 0.2]

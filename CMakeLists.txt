@@ -68,16 +68,31 @@ include(cmake/SeegraspModule.cmake)
 #   expert   -> sim, vision, dataset  Eq. 2 / Eq. 3 demonstrations, seegrasp generate
 #   dataset  -> core              robomimic-layout HDF5 reader/writer
 #   train    -> nn, dataset       the trainer
-#   control  -> nn, vision        the integrator-facing controller (no Bullet, no HDF5)
-#   eval     -> control, expert, sim  closed-loop evaluation, baselines, metrics (no codecs)
+#   control  -> nn, vision        the integrator-facing controller (no Bullet, no HDF5, no
+#                                 OpenCV dnn)
+#   servo    -> control, vision   the bench test on real images behind `seegrasp servo`
+#                                 (its CLI adds vision_dnn for ONNX detectors)
+#   eval     -> control, expert, sim, vision_dnn  closed-loop evaluation, baselines, metrics
+#                                                 (no codecs)
 #   report   -> eval, dataset, vision_io  plots, figures, episode video, contact sheet, the
 #                                         demo's report (OpenCV imgcodecs + videoio)
 #   parallel -> nn, core (+ MPI, private)  mpirun for train and generate; only with
 #                                          SEEGRASP_WITH_MPI (cmake/Dependencies.cmake)
-set(SEEGRASP_ALL_MODULES core nn vision sim expert dataset train control eval)
-set(SEEGRASP_MODULES "${SEEGRASP_ALL_MODULES}" CACHE STRING
-    "Modules to build (a subset is handy while working on one; dependencies must be included)")
-foreach(module ${SEEGRASP_MODULES})
+set(SEEGRASP_ALL_MODULES core nn vision sim expert dataset train control servo eval)
+set(SEEGRASP_MODULES "all" CACHE STRING
+    "Modules to build: all, or a subset (handy while working on one; dependencies must be included)")
+if(SEEGRASP_MODULES STREQUAL "all")
+  set(seegrasp_modules ${SEEGRASP_ALL_MODULES})
+else()
+  set(seegrasp_modules ${SEEGRASP_MODULES})
+  set(left_out ${SEEGRASP_ALL_MODULES})
+  list(REMOVE_ITEM left_out ${seegrasp_modules})
+  if(left_out)
+    message(WARNING "seegrasp: SEEGRASP_MODULES leaves out ${left_out}; configure with "
+                    "-DSEEGRASP_MODULES=all to build every module")
+  endif()
+endif()
+foreach(module ${seegrasp_modules})
   if(EXISTS ${PROJECT_SOURCE_DIR}/src/${module}/CMakeLists.txt)
     add_subdirectory(src/${module})
   endif()

@@ -11,6 +11,7 @@ set(seegrasp_cli_commands
   "dataset:inspect_dataset.cpp"
   "train:train.cpp"
   "control:bench_control.cpp"
+  "servo:servo.cpp"
   "report:eval.cpp,demo.cpp"
   "bench:bench.cpp")
 foreach(entry ${seegrasp_cli_commands})
@@ -33,6 +34,12 @@ endforeach()
 if(TARGET seegrasp::parallel)
   target_link_libraries(seegrasp PRIVATE seegrasp::parallel)
   target_compile_definitions(seegrasp PRIVATE SEEGRASP_HAVE_PARALLEL=1)
+endif()
+# servo: ONNX detectors (vision_dnn), photos in and annotated PNGs out (vision_io), videos and
+# cameras (videoio).
+if(TARGET seegrasp::servo)
+  find_package(OpenCV 4 REQUIRED COMPONENTS videoio)
+  target_link_libraries(seegrasp PRIVATE seegrasp::vision_dnn seegrasp::vision_io opencv_videoio)
 endif()
 # predict, render and the figures read and write image files.
 if(TARGET seegrasp::vision_io)

@@ -2,7 +2,7 @@
 # (cv::Mat in headers).
 seegrasp_add_module(vision
   SOURCES circle.cpp iconic.cpp target_image.cpp color_segmentation.cpp detection_noise.cpp
-          detector.cpp hsv_detector.cpp
+          detector.cpp detector_spec.cpp hsv_detector.cpp
   PUBLIC seegrasp::core opencv_core opencv_imgproc)
 
 # seegrasp::vision_io: image files (PNG out, any format in). Kept apart from vision because

@@ -7,6 +7,6 @@ if(NOT OpenCV_FOUND)
   return()
 endif()
 seegrasp_add_module(vision_dnn
-  SOURCES onnx_detector.cpp
+  SOURCES onnx_detector.cpp make_detector.cpp
   PUBLIC seegrasp::vision opencv_core
   PRIVATE opencv_imgproc opencv_dnn)

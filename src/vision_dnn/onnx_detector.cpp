@@ -224,6 +224,7 @@ vision::DetectorResult OnnxDetector::detect(const vision::CameraFrame& frame) {
 }
 
 void OnnxDetector::reset() { impl_->previous.reset(); }
+void OnnxDetector::track_from(cv::Point2d point) { impl_->previous = point; }
 
 std::string OnnxDetector::describe() const { return "onnx:" + impl_->config.model.string(); }
 

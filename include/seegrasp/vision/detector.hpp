@@ -65,6 +65,9 @@ class Detector {
   virtual DetectorResult detect(const CameraFrame& frame) = 0;
   // Forgets what the previous frames showed (a new episode, another video).
   virtual void reset() {}
+  // Starts the track at a point (px), as if the previous frame's detection had been there: a
+  // user pointing at the object among look-alikes. No effect on detectors that do not track.
+  virtual void track_from(cv::Point2d /*point*/) {}
   // A short description for logs and reports, e.g. "hsv:5,25,120,60".
   virtual std::string describe() const = 0;
 };

@@ -35,6 +35,7 @@ class HsvDetector final : public Detector {
   // is used (CameraFrame::order), not the config's.
   DetectorResult detect(const CameraFrame& frame) override;
   void reset() override { previous_.reset(); }
+  void track_from(cv::Point2d point) override { previous_ = point; }
   std::string describe() const override;
   const HsvDetectorConfig& config() const { return config_; }
 

@@ -37,7 +37,7 @@
 namespace seegrasp::vision_dnn {
 
 struct OnnxDetectorConfig {
-  std::filesystem::path model;   // .onnx file
+  std::filesystem::path model{};  // .onnx file
   int input_size = 640;          // px, the model's square input side (static), in [8, 4096]
   double score_threshold = 0.25;  // in [0, 1]
   double nms_threshold = 0.45;    // IoU above which the lower-scoring box is dropped, in [0, 1]
@@ -65,6 +65,7 @@ class OnnxDetector final : public vision::Detector {
 
   vision::DetectorResult detect(const vision::CameraFrame& frame) override;
   void reset() override;
+  void track_from(cv::Point2d point) override;
   std::string describe() const override;
 
   // Every box kept after the threshold, the class filter and NMS, best first.

@@ -50,8 +50,9 @@ void BM_RenderDetection(benchmark::State& state) {
   const int size = static_cast<int>(state.range(0));
   const sim::PinholeCamera camera({.fov_deg = 70.0, .resolution = size});
   const vision::IconicConfig image{.size = size, .channels = 3};
-  vision::DetectionNoise noise(state.range(1) != 0 ? vision::DetectionNoiseConfig::training_default()
-                                                    : vision::DetectionNoiseConfig::none());
+  vision::DetectionNoise noise(state.range(1) != 0
+                                   ? vision::DetectionNoiseConfig::training_default()
+                                   : vision::DetectionNoiseConfig::none());
   Rng rng(1);
   cv::Mat mask, out;
   int i = 0;

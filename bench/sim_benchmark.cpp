@@ -147,8 +147,8 @@ void BM_ColorCamera(benchmark::State& state) {
   const PinholeCamera cam({.fov_deg = 70, .resolution = static_cast<int>(state.range(0))});
   const Eigen::Vector3d ball(0.45, 0.0, 0.03);
   const ColorScene scene = colour_bench_scene(static_cast<int>(state.range(1)), ball);
-  const Eigen::Isometry3d pose = camera_pose_looking_along(ball + Eigen::Vector3d(0.02, -0.01, 0.2),
-                                                           {0, 0, -1}, {0, -1, 0});
+  const Eigen::Isometry3d pose =
+      camera_pose_looking_along(ball + Eigen::Vector3d(0.02, -0.01, 0.2), {0, 0, -1}, {0, -1, 0});
   ColorRenderer renderer;
   Rng rng(2);
   cv::Mat image;
@@ -157,7 +157,10 @@ void BM_ColorCamera(benchmark::State& state) {
     benchmark::DoNotOptimize(image.data);
   }
 }
-BENCHMARK(BM_ColorCamera)->Args({96, 0})->Args({96, 3})->Args({224, 3})
+BENCHMARK(BM_ColorCamera)
+    ->Args({96, 0})
+    ->Args({96, 3})
+    ->Args({224, 3})
     ->Unit(benchmark::kMicrosecond);
 
 void BM_HsvDetector(benchmark::State& state) {
@@ -167,11 +170,12 @@ void BM_HsvDetector(benchmark::State& state) {
   ColorRenderer renderer;
   Rng rng(2);
   cv::Mat image;
-  renderer.render(cam, camera_pose_looking_along(ball + Eigen::Vector3d(0.02, -0.01, 0.2),
-                                                 {0, 0, -1}, {0, -1, 0}),
-                  scene, rng, image);
-  vision::HsvDetector detector({.segmentation = {.range = target_hsv_range({}),
-                                                 .convex_hull = true}});
+  renderer.render(
+      cam,
+      camera_pose_looking_along(ball + Eigen::Vector3d(0.02, -0.01, 0.2), {0, 0, -1}, {0, -1, 0}),
+      scene, rng, image);
+  vision::HsvDetector detector(
+      {.segmentation = {.range = target_hsv_range({}), .convex_hull = true}});
   for (auto _ : state) benchmark::DoNotOptimize(detector.detect({.image = image}).circle());
 }
 BENCHMARK(BM_HsvDetector)->Arg(96)->Arg(224)->Unit(benchmark::kMicrosecond);

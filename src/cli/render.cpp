@@ -168,18 +168,20 @@ void run_render(const RenderOptions& o) {
     look.distractors_min = look.distractors_max = o.distractors;
     look.vary_lighting = o.vary_lighting;
     Rng rng = Rng::for_item(o.look_seed, 0);
-    const sim::ColorScene scene = sim::draw_appearance(look, sim::TableConfig{}, ball, o.radius, rng);
+    const sim::ColorScene scene =
+        sim::draw_appearance(look, sim::TableConfig{}, base_p_ball, o.radius, rng);
     sim::ColorRenderer renderer;
     cv::Mat color;
-    renderer.render(camera, camera_pose, scene, rng, color);
+    renderer.render(camera, base_T_camera, scene, rng, color);
     const vision::HsvRange range = sim::target_hsv_range(look);
-    vision::HsvDetector detector({.segmentation = {.range = range, .fill_holes = true,
-                                                   .convex_hull = true}});
+    vision::HsvDetector detector(
+        {.segmentation = {.range = range, .fill_holes = true, .convex_hull = true}});
     const vision::DetectorResult found = detector.detect({.image = color});
     const std::filesystem::path color_path = o.out / "color.png", hsv_path = o.out / "hsv_mask.png";
     vision::write_png(color_path, color);
     vision::write_png(hsv_path, found.mask);
-    nlohmann::json h = {{"range", vision::format_hsv_range(range)}, {"reason", found.reason},
+    nlohmann::json h = {{"range", vision::format_hsv_range(range)},
+                        {"reason", found.reason},
                         {"distractors", scene.bodies.size() - 1}};
     if (const auto c = found.circle()) h["circle"] = circle_json(*c);
     out["hsv_detection"] = h;

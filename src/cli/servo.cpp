@@ -74,7 +74,8 @@ Json frame_json(const servo::ServoFrame& f) {
             {"kind", kind_name(f.kind)},
             {"reason", f.detection_reason}};
   if (f.circle) {
-    d["circle"] = {{"centre", {f.circle->centre.x, f.circle->centre.y}}, {"radius", f.circle->radius}};
+    d["circle"] = {{"centre", {f.circle->centre.x, f.circle->centre.y}},
+                   {"radius", f.circle->radius}};
   }
   if (f.kind != vision::DetectionKind::None) {
     d["box"] = {f.box.x, f.box.y, f.box.width, f.box.height};
@@ -102,7 +103,8 @@ class Mp4Output {
  public:
   explicit Mp4Output(fs::path path, double fps) : path_(std::move(path)), fps_(fps) {
     const fs::path folder = path_.parent_path().empty() ? fs::path(".") : path_.parent_path();
-    temporary_ = folder / ("." + path_.stem().string() + ".tmp-" + std::to_string(::getpid()) + ".mp4");
+    temporary_ =
+        folder / ("." + path_.stem().string() + ".tmp-" + std::to_string(::getpid()) + ".mp4");
   }
   ~Mp4Output() {
     if (writer_.isOpened()) writer_.release();
@@ -120,7 +122,8 @@ class Mp4Output {
         if (writer_.isOpened()) break;
       }
       if (!writer_.isOpened()) {
-        throw FileError(path_.string() + ": could not open a video writer (OpenCV's FFmpeg "
+        throw FileError(path_.string() +
+                        ": could not open a video writer (OpenCV's FFmpeg "
                         "backend, codec avc1 or mp4v)");
       }
       size_ = frame.size();
@@ -173,7 +176,8 @@ void run_servo(const ServoOptions& o) {
       throw ConfigError("--out = " + o.out.string() + ": for --image expected a .png file");
     }
     if (!still && ext != ".mp4") {
-      throw ConfigError("--out = " + o.out.string() + ": for --video or --camera expected an .mp4 file");
+      throw ConfigError("--out = " + o.out.string() +
+                        ": for --video or --camera expected an .mp4 file");
     }
   }
   if (!o.pick_hsv.empty() && !still) throw ConfigError("--pick-hsv needs --image");
@@ -187,20 +191,24 @@ void run_servo(const ServoOptions& o) {
     std::printf("picked HSV range: hsv:%s\n", vision::format_hsv_range(*picked).c_str());
   }
   if (o.detector.empty() && !picked) {
-    throw ConfigError("--detector is required (hsv:H1,H2,S,V or onnx:PATH), or --pick-hsv with "
-                      "--image to take the range from the image");
+    throw ConfigError(
+        "--detector is required (hsv:H1,H2,S,V or onnx:PATH), or --pick-hsv with "
+        "--image to take the range from the image");
   }
-  const vision::DetectorSpec spec = o.detector.empty()
-                                        ? vision::DetectorSpec{.kind = vision::DetectorSpec::Kind::Hsv}
-                                        : vision::parse_detector_spec(o.detector, "--detector");
+  const vision::DetectorSpec spec =
+      o.detector.empty() ? vision::DetectorSpec{.kind = vision::DetectorSpec::Kind::Hsv}
+                         : vision::parse_detector_spec(o.detector, "--detector");
   if (spec.kind == vision::DetectorSpec::Kind::Exact) {
-    throw ConfigError("--detector exact is the simulator's silhouette: on real images use "
-                      "hsv:H1,H2,S,V or onnx:PATH");
+    throw ConfigError(
+        "--detector exact is the simulator's silhouette: on real images use "
+        "hsv:H1,H2,S,V or onnx:PATH");
   }
   vision_dnn::DetectorOptions options;
   options.default_hsv = picked;
-  options.onnx = {.input_size = o.detector_input, .score_threshold = o.detector_score,
-                  .nms_threshold = o.detector_nms, .class_id = o.detector_class};
+  options.onnx = {.input_size = o.detector_input,
+                  .score_threshold = o.detector_score,
+                  .nms_threshold = o.detector_nms,
+                  .class_id = o.detector_class};
   std::unique_ptr<vision::Detector> detector = vision_dnn::make_detector(spec, options);
 
   control::ControllerConfig cc;
@@ -227,11 +235,12 @@ void run_servo(const ServoOptions& o) {
     report["source"] = {{"image", o.image.string()}, {"width", photo.cols}, {"height", photo.rows}};
     report["frames"].push_back(frame_json(f));
     const control::Command& s = *f.steady;
-    std::printf("frame 0: detection %s; first tick %s; settled after %d ticks: v = (%+.3f, %+.3f, "
-                "%+.3f) m/s, width %.4f m, %s (%s)\n",
-                f.detection_reason, control::to_string(f.command.status), f.settle_ticks,
-                s.linear_velocity.x(), s.linear_velocity.y(), s.linear_velocity.z(),
-                s.gripper_width, control::to_string(s.status), s.reason);
+    std::printf(
+        "frame 0: detection %s; first tick %s; settled after %d ticks: v = (%+.3f, %+.3f, "
+        "%+.3f) m/s, width %.4f m, %s (%s)\n",
+        f.detection_reason, control::to_string(f.command.status), f.settle_ticks,
+        s.linear_velocity.x(), s.linear_velocity.y(), s.linear_velocity.z(), s.gripper_width,
+        control::to_string(s.status), s.reason);
     if (!o.out.empty()) {
       vision::write_png(o.out, servo::annotate(photo, f, target, max_speed));
       std::printf("annotated: %s\n", o.out.c_str());
@@ -244,7 +253,8 @@ void run_servo(const ServoOptions& o) {
     } else {
       capture.open(o.camera, cv::CAP_V4L2);
     }
-    const std::string name = o.video.empty() ? "camera " + std::to_string(o.camera) : o.video.string();
+    const std::string name =
+        o.video.empty() ? "camera " + std::to_string(o.camera) : o.video.string();
     if (!capture.isOpened()) throw FileError(name + ": OpenCV could not open it for reading");
     double fps = o.fps;
     if (fps <= 0) fps = o.video.empty() ? 25.0 : capture.get(cv::CAP_PROP_FPS);
@@ -264,8 +274,8 @@ void run_servo(const ServoOptions& o) {
       }
       // A file's frames are 1 / fps apart; a live camera's as they arrive.
       const auto now = std::chrono::steady_clock::now();
-      const double dt = o.video.empty() && n > 0 ? std::chrono::duration<double>(now - last).count()
-                                                 : 1.0 / fps;
+      const double dt =
+          o.video.empty() && n > 0 ? std::chrono::duration<double>(now - last).count() : 1.0 / fps;
       last = now;
       const servo::ServoFrame f = session.process(frame, dt);
       detected += f.circle.has_value();
@@ -327,13 +337,14 @@ void add_servo(CLI::App& app) {
   cmd->add_option("--detector-input", o->detector_input,
                   "ONNX model's square input side, px (default 640)")
       ->check(CLI::Range(8, 4096));
-  cmd->add_option("--detector-score", o->detector_score,
-                  "ONNX score threshold (default 0.25)")->check(CLI::Range(0.0, 1.0));
+  cmd->add_option("--detector-score", o->detector_score, "ONNX score threshold (default 0.25)")
+      ->check(CLI::Range(0.0, 1.0));
   cmd->add_option("--detector-nms", o->detector_nms,
                   "ONNX non-maximum suppression IoU threshold (default 0.45)")
       ->check(CLI::Range(0.0, 1.0));
   cmd->add_option("--detector-class", o->detector_class,
-                  "ONNX class to keep (default -1: any class)")->check(CLI::Range(-1, 100000));
+                  "ONNX class to keep (default -1: any class)")
+      ->check(CLI::Range(-1, 100000));
   cmd->callback([o] { run_servo(*o); });
 }
 

@@ -218,8 +218,9 @@ struct DemoGenerator::Impl {
       // The exact silhouette's circle, then what a detector would have reported of it.
       sim::render_sphere_mask(world.camera(), camera_p_ball, radius, mask);
       vision::AppliedNoise applied;
-      const std::optional<vision::Circle> seen = noise.apply(
-          vision::circle_from_mask(mask, vision::MaskEncoding::Coverage), mask.size(), rng, &applied);
+      const std::optional<vision::Circle> seen =
+          noise.apply(vision::circle_from_mask(mask, vision::MaskEncoding::Coverage), mask.size(),
+                      rng, &applied);
       const vision::Detection detection =
           vision::render_iconic_from_detection(seen, mask.size(), config.image, out);
       if (applied.jitter || applied.occlusion || applied.box || applied.dropout ||

@@ -28,7 +28,8 @@ cv::Mat as_bgr(const cv::Mat& m) {
 // Text with a dark outline, readable on any background.
 void label(cv::Mat& img, const std::string& text, cv::Point at, double scale, const cv::Scalar& c) {
   const int t = std::max(1, static_cast<int>(std::lround(scale * 2)));
-  cv::putText(img, text, at, cv::FONT_HERSHEY_SIMPLEX, scale, cv::Scalar(0, 0, 0), t + 2, cv::LINE_AA);
+  cv::putText(img, text, at, cv::FONT_HERSHEY_SIMPLEX, scale, cv::Scalar(0, 0, 0), t + 2,
+              cv::LINE_AA);
   cv::putText(img, text, at, cv::FONT_HERSHEY_SIMPLEX, scale, c, t, cv::LINE_AA);
 }
 
@@ -79,7 +80,8 @@ cv::Mat annotate(const cv::Mat& image, const ServoFrame& frame, const cv::Mat& t
     cv::circle(view, px(centre), 2 * thick, kCyan, cv::FILLED, cv::LINE_AA);
   }
   const int bar_x = std::max(4, s / 40), bar_w = std::max(4, s / 40), mid = h / 2;
-  const int bar_len = static_cast<int>(std::lround(std::clamp(v.z() / max_speed, -1.0, 1.0) * 0.45 * h));
+  const int bar_len =
+      static_cast<int>(std::lround(std::clamp(v.z() / max_speed, -1.0, 1.0) * 0.45 * h));
   cv::rectangle(view, cv::Rect(bar_x, static_cast<int>(0.05 * h), bar_w, static_cast<int>(0.9 * h)),
                 kGrey, 1);
   if (bar_len != 0) {

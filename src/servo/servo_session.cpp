@@ -6,12 +6,13 @@
 
 namespace seegrasp::servo {
 
-ServoSession::ServoSession(control::Controller controller, std::unique_ptr<vision::Detector> detector)
+ServoSession::ServoSession(control::Controller controller,
+                           std::unique_ptr<vision::Detector> detector)
     : controller_(std::move(controller)), detector_(std::move(detector)) {
   if (!detector_) throw ConfigError("ServoSession: the detector is null");
 }
 
-ServoFrame ServoSession::process(const cv::Mat& image, double dt, vision::PixelFormat order) {
+ServoFrame ServoSession::process(const cv::Mat& image, double dt, vision::ChannelOrder order) {
   ServoFrame f;
   f.index = frames_++;
   if (f.index > 0 && std::isfinite(dt)) time_ += dt;
@@ -24,8 +25,9 @@ ServoFrame ServoSession::process(const cv::Mat& image, double dt, vision::PixelF
   f.class_id = d.class_id;
   f.circle = d.circle();
   if (d.kind == vision::DetectionKind::Mask) f.mask = d.mask.clone();
-  last_ = f.circle ? control::Observation::from_circle(f.circle->centre, f.circle->radius, image.size())
-                   : control::Observation::none();
+  last_ = f.circle
+              ? control::Observation::from_circle(f.circle->centre, f.circle->radius, image.size())
+              : control::Observation::none();
   f.command = controller_.tick(last_, dt);
   f.input = controller_.last_input().clone();
   return f;

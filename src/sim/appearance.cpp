@@ -7,7 +7,7 @@
 #include <opencv2/imgproc.hpp>
 #include <vector>
 
-#include "seegrasp/core/check.hpp"
+#include "seegrasp/core/config_check.hpp"
 #include "seegrasp/core/error.hpp"
 
 namespace seegrasp::sim {
@@ -19,7 +19,8 @@ void AppearanceConfig::validate() const {
   }
   check::in_range(where, "target_hue_jitter_deg", target_hue_jitter_deg, 0.0, 30.0);
   check::in_range(where, "target_saturation_min", target_saturation_min, 1e-3, 1.0);
-  check::in_range(where, "target_saturation_max", target_saturation_max, target_saturation_min, 1.0);
+  check::in_range(where, "target_saturation_max", target_saturation_max, target_saturation_min,
+                  1.0);
   check::in_range(where, "target_value_min", target_value_min, 1e-3, 1.0);
   check::in_range(where, "target_value_max", target_value_max, target_value_min, 1.0);
   check::in_range(where, "target_specular_max", target_specular_max, 0.0, 1.0);
@@ -48,12 +49,24 @@ cv::Vec3d albedo_from_hsv(double hue_deg, double saturation, double value) {
   const double x = c * (1.0 - std::abs(std::fmod(h, 2.0) - 1.0));
   double r = 0, g = 0, b = 0;
   switch (static_cast<int>(h) % 6) {
-    case 0: r = c, g = x; break;
-    case 1: r = x, g = c; break;
-    case 2: g = c, b = x; break;
-    case 3: g = x, b = c; break;
-    case 4: r = x, b = c; break;
-    default: r = c, b = x; break;
+    case 0:
+      r = c, g = x;
+      break;
+    case 1:
+      r = x, g = c;
+      break;
+    case 2:
+      g = c, b = x;
+      break;
+    case 3:
+      g = x, b = c;
+      break;
+    case 4:
+      r = x, b = c;
+      break;
+    default:
+      r = c, b = x;
+      break;
   }
   const double m = value - c;
   return {srgb_decode(r + m), srgb_decode(g + m), srgb_decode(b + m)};
@@ -70,10 +83,10 @@ struct Surface {
 // Tables people put things on: woods, laminates, stone, cloth; all far less saturated than the
 // target, so that an HSV range for the target leaves them out.
 constexpr std::array<Surface, 7> kTables = {{
-    {32, 0.30, 0.72, TableLook::Pattern::Grain, 0.012, 0.22, 0.05},  // light wood (the default)
-    {24, 0.35, 0.42, TableLook::Pattern::Grain, 0.010, 0.25, 0.08},  // dark wood
-    {0, 0.02, 0.62, TableLook::Pattern::Noise, 0.008, 0.10, 0.10},   // grey laminate
-    {40, 0.05, 0.88, TableLook::Pattern::Noise, 0.020, 0.06, 0.15},  // white stone
+    {32, 0.30, 0.72, TableLook::Pattern::Grain, 0.012, 0.22, 0.05},   // light wood (the default)
+    {24, 0.35, 0.42, TableLook::Pattern::Grain, 0.010, 0.25, 0.08},   // dark wood
+    {0, 0.02, 0.62, TableLook::Pattern::Noise, 0.008, 0.10, 0.10},    // grey laminate
+    {40, 0.05, 0.88, TableLook::Pattern::Noise, 0.020, 0.06, 0.15},   // white stone
     {210, 0.15, 0.50, TableLook::Pattern::Noise, 0.004, 0.15, 0.02},  // blue-grey cloth
     {140, 0.30, 0.36, TableLook::Pattern::Noise, 0.003, 0.12, 0.0},   // green felt
     {0, 0.0, 0.55, TableLook::Pattern::Checker, 0.05, 0.45, 0.05},    // tiles
@@ -83,7 +96,8 @@ constexpr std::array<Surface, 7> kTables = {{
 constexpr double kLightElevationDeg = 60.0, kLightAzimuthDeg = 150.0;
 
 Eigen::Vector3d light_direction(double elevation_deg, double azimuth_deg) {
-  const double e = elevation_deg * std::numbers::pi / 180.0, a = azimuth_deg * std::numbers::pi / 180.0;
+  const double e = elevation_deg * std::numbers::pi / 180.0,
+               a = azimuth_deg * std::numbers::pi / 180.0;
   return {std::cos(e) * std::cos(a), std::cos(e) * std::sin(a), std::sin(e)};
 }
 
@@ -110,14 +124,15 @@ ColorScene draw_appearance(const AppearanceConfig& c, const TableConfig& table,
   scene.texture_seed = rng.next_u64();
 
   // Target.
-  const double hue = c.target_hue_deg + rng.uniform(-c.target_hue_jitter_deg, c.target_hue_jitter_deg);
+  const double hue =
+      c.target_hue_deg + rng.uniform(-c.target_hue_jitter_deg, c.target_hue_jitter_deg);
   VisibleBody target;
   target.shape = VisibleBody::Shape::Sphere;
   target.half_extents.setConstant(target_radius);
   target.base_T_body.translation() = target_position;
-  target.material.albedo = albedo_from_hsv(
-      hue, rng.uniform(c.target_saturation_min, c.target_saturation_max),
-      rng.uniform(c.target_value_min, c.target_value_max));
+  target.material.albedo =
+      albedo_from_hsv(hue, rng.uniform(c.target_saturation_min, c.target_saturation_max),
+                      rng.uniform(c.target_value_min, c.target_value_max));
   target.material.specular = rng.uniform(0.0, c.target_specular_max);
   target.material.shininess = rng.uniform(20.0, 80.0);
   target.material.mottle = rng.uniform(0.0, c.target_mottle_max);
@@ -151,9 +166,8 @@ ColorScene draw_appearance(const AppearanceConfig& c, const TableConfig& table,
   }
 
   // Distractors on the table around the target, not overlapping it or each other.
-  const int count = c.distractors_min +
-                    static_cast<int>(rng.below(static_cast<std::uint64_t>(
-                        c.distractors_max - c.distractors_min + 1)));
+  const int count = c.distractors_min + static_cast<int>(rng.below(static_cast<std::uint64_t>(
+                                            c.distractors_max - c.distractors_min + 1)));
   const Eigen::Vector3d n = table.normal();
   Eigen::Vector3d u = n.cross(Eigen::Vector3d::UnitY());
   if (u.norm() < 1e-6) u = n.cross(Eigen::Vector3d::UnitX());
@@ -184,11 +198,11 @@ ColorScene draw_appearance(const AppearanceConfig& c, const TableConfig& table,
     bool placed = false;
     for (int attempt = 0; attempt < 30 && !placed; ++attempt) {
       const double angle = rng.uniform(0.0, 2.0 * std::numbers::pi);
-      const double distance = std::max(
-          rng.uniform(c.distractor_distance_min, c.distractor_distance_max),
-          target_radius + reach + 0.01);
-      const Eigen::Vector3d at = contact + distance * (std::cos(angle) * u + std::sin(angle) * v) +
-                                 d.half_extents.z() * n;
+      const double distance =
+          std::max(rng.uniform(c.distractor_distance_min, c.distractor_distance_max),
+                   target_radius + reach + 0.01);
+      const Eigen::Vector3d at =
+          contact + distance * (std::cos(angle) * u + std::sin(angle) * v) + d.half_extents.z() * n;
       placed = true;
       for (std::size_t k = 1; k < scene.bodies.size(); ++k) {
         const VisibleBody& o = scene.bodies[k];
@@ -220,7 +234,8 @@ vision::HsvRange target_hsv_range(const AppearanceConfig& c) {
           const double gain = lo * std::pow(hi / lo, b / 8.0);
           cv::Vec3b px;
           for (int k = 0; k < 3; ++k) {
-            px[2 - k] = static_cast<std::uint8_t>(std::lround(255.0 * srgb_encode(albedo[k] * gain)));
+            px[2 - k] =
+                static_cast<std::uint8_t>(std::lround(255.0 * srgb_encode(albedo[k] * gain)));
           }
           samples.push_back(px);
         }

@@ -4,8 +4,8 @@
 #include <array>
 #include <cmath>
 #include <numbers>
-#include <optional>
 #include <opencv2/imgproc.hpp>
+#include <optional>
 #include <sstream>
 #include <string>
 
@@ -201,7 +201,8 @@ cv::Mat make_pattern(TableLook::Pattern pattern, std::uint64_t seed) {
           break;
         }
         case TableLook::Pattern::Checker: {
-          const int parity = (static_cast<int>(std::floor(x)) + static_cast<int>(std::floor(y))) & 1;
+          const int parity =
+              (static_cast<int>(std::floor(x)) + static_cast<int>(std::floor(y))) & 1;
           v = (parity ? 0.85 : -0.85) + 0.15 * fbm(x, y, seed, kUnits);
           break;
         }
@@ -379,9 +380,9 @@ void screen_box(const PinholeCamera& camera, Body& b) {
 // +-3.46 sigma).
 double approx_normal(Rng& rng) {
   const std::uint64_t r = rng.next_u64();
-  const double sum = static_cast<double>((r & 0xffff) + ((r >> 16) & 0xffff) +
-                                         ((r >> 32) & 0xffff) + (r >> 48)) /
-                     65536.0;
+  const double sum =
+      static_cast<double>((r & 0xffff) + ((r >> 16) & 0xffff) + ((r >> 32) & 0xffff) + (r >> 48)) /
+      65536.0;
   return (sum - 2.0) * 1.7320508075688772;  // variance of the sum: 4/12
 }
 

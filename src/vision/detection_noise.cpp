@@ -1,8 +1,8 @@
 #include "seegrasp/vision/detection_noise.hpp"
 
 #include <algorithm>
-#include <cmath>
 #include <charconv>
+#include <cmath>
 #include <numbers>
 #include <sstream>
 #include <type_traits>
@@ -62,8 +62,7 @@ void DetectionNoiseConfig::validate() const {
   }
   if (!(std::isfinite(false_radius_max) && false_radius_max >= false_radius_min &&
         false_radius_max <= 1)) {
-    check::fail(where, "false_radius_max", false_radius_max,
-                "a fraction in [false_radius_min, 1]");
+    check::fail(where, "false_radius_max", false_radius_max, "a fraction in [false_radius_min, 1]");
   }
   if (latency_frames < 0 || latency_frames > 100) {
     check::fail(where, "latency_frames", latency_frames, "an integer in [0, 100]");
@@ -148,7 +147,8 @@ DetectionNoiseConfig parse_detection_noise(std::string_view text, std::string_vi
       T parsed{};
       const auto [end, ec] = std::from_chars(value.data(), value.data() + value.size(), parsed);
       if (ec != std::errc() || end != value.data() + value.size() || value.empty()) {
-        fail(item, std::is_integral_v<T> ? "does not have an integer value" : "does not have a number");
+        fail(item,
+             std::is_integral_v<T> ? "does not have an integer value" : "does not have a number");
       }
       target = parsed;
     });
@@ -176,9 +176,8 @@ std::optional<Circle> occlude_circle(const Circle& circle, double fraction, bool
   const double full = std::numbers::pi * r * r;
   const double left = full - removed;
   if (!(left > 0)) return std::nullopt;
-  const double removed_arm = removed > 0 ? 2.0 * half_chord * half_chord * half_chord /
-                                               (3.0 * removed)
-                                         : 0.0;
+  const double removed_arm =
+      removed > 0 ? 2.0 * half_chord * half_chord * half_chord / (3.0 * removed) : 0.0;
   // The visible part's centroid moves away from the cut.
   const double shift = removed * removed_arm / left;
   const double sign = top ? 1.0 : -1.0;
@@ -203,8 +202,8 @@ void DetectionNoise::reset() {
   for (auto& slot : line_) slot.reset();
 }
 
-std::optional<Circle> DetectionNoise::apply(const std::optional<Circle>& detection,
-                                            cv::Size image, Rng& rng, AppliedNoise* applied) {
+std::optional<Circle> DetectionNoise::apply(const std::optional<Circle>& detection, cv::Size image,
+                                            Rng& rng, AppliedNoise* applied) {
   const DetectionNoiseConfig& c = config_;
   AppliedNoise a;
   std::optional<Circle> out = detection;

@@ -106,8 +106,8 @@ HsvRange hsv_range_from_sample(const cv::Mat& image, const cv::Rect& roi, Channe
     throw ConfigError("hsv_range_from_sample: only " + std::to_string(hue.size()) + " of the " +
                       std::to_string(r.area()) +
                       " pixels in the region are coloured (saturation >= 60, value >= 40), "
-                      "expected at least " + std::to_string(needed) +
-                      ": put the region on the object");
+                      "expected at least " +
+                      std::to_string(needed) + ": put the region on the object");
   }
   double mean = std::atan2(sy, sx) * 90.0 / std::numbers::pi;  // hue units
   if (mean < 0) mean += 180.0;

@@ -39,7 +39,7 @@ std::string shape_text(const cv::Mat& m) {
 
 // Where the image sits on the network's square input.
 struct Letterbox {
-  int left = 0, top = 0;               // px of padding
+  int left = 0, top = 0;                // px of padding
   double scale_x = 1.0, scale_y = 1.0;  // input px per image px, per axis (after rounding)
 };
 
@@ -71,8 +71,8 @@ struct OnnxDetector::Impl {
 
   void learn_layout() {
     const cv::Mat grey(config.input_size, config.input_size, CV_8UC3, cv::Scalar::all(114));
-    const cv::Mat out = run(cv::dnn::blobFromImage(grey, 1.0 / 255.0, grey.size(), cv::Scalar(),
-                                                   true, false, CV_32F));
+    const cv::Mat out = run(
+        cv::dnn::blobFromImage(grey, 1.0 / 255.0, grey.size(), cv::Scalar(), true, false, CV_32F));
     const auto refuse = [&](const std::string& why) {
       throw FormatError(name() + ": output has shape " + shape_text(out) + ": " + why +
                         "; expected YOLOv5's 1 x N x (5 + classes) or YOLOv8's 1 x (4 + classes) "
@@ -98,7 +98,8 @@ struct OnnxDetector::Impl {
 
   Letterbox prepare(const cv::Mat& image, vision::ChannelOrder order) {
     const int s = config.input_size;
-    const double r = std::min(static_cast<double>(s) / image.cols, static_cast<double>(s) / image.rows);
+    const double r =
+        std::min(static_cast<double>(s) / image.cols, static_cast<double>(s) / image.rows);
     const int w = std::clamp(static_cast<int>(std::lround(image.cols * r)), 1, s);
     const int h = std::clamp(static_cast<int>(std::lround(image.rows * r)), 1, s);
     Letterbox box;
@@ -149,7 +150,8 @@ struct OnnxDetector::Impl {
       const double y0 = (cy - 0.5 * h - lb.top) / lb.scale_y - 0.5;
       const cv::Rect2d box(x0, y0, w / lb.scale_x, h / lb.scale_y);
       boxes.push_back(box);
-      offset.push_back(box + cv::Point2d(best * iou_free_offset(config.input_size) / lb.scale_x, 0));
+      offset.push_back(box +
+                       cv::Point2d(best * iou_free_offset(config.input_size) / lb.scale_x, 0));
       scores.push_back(score);
       ids.push_back(best);
     }
@@ -158,8 +160,9 @@ struct OnnxDetector::Impl {
                       static_cast<float>(config.nms_threshold), keep);
     std::vector<BoxDetection> result;
     for (int k : keep) result.push_back({boxes[k], scores[k], ids[k]});
-    std::stable_sort(result.begin(), result.end(),
-                     [](const BoxDetection& a, const BoxDetection& b) { return a.score > b.score; });
+    std::stable_sort(
+        result.begin(), result.end(),
+        [](const BoxDetection& a, const BoxDetection& b) { return a.score > b.score; });
     return result;
   }
 };
@@ -172,7 +175,8 @@ OnnxDetector::OnnxDetector(const OnnxDetectorConfig& config) : impl_(std::make_u
     impl_->net = cv::dnn::readNetFromONNX(bytes.data(), bytes.size());
   } catch (const cv::Exception& e) {
     throw FormatError(config.model.string() + ": OpenCV 4.6 could not import it as ONNX (" +
-                      e.what() + "); export at opset 12 with a static input shape "
+                      e.what() +
+                      "); export at opset 12 with a static input shape "
                       "(docs/perception.md)");
   }
   if (impl_->net.empty()) {
@@ -209,7 +213,8 @@ vision::DetectorResult OnnxDetector::detect(const vision::CameraFrame& frame) {
     double best = 0.0;
     for (std::size_t i = 0; i < all.size(); ++i) {
       const cv::Rect2d& b = all[i].box;
-      const double d = cv::norm(cv::Point2d(b.x + b.width / 2, b.y + b.height / 2) - *impl_->previous);
+      const double d =
+          cv::norm(cv::Point2d(b.x + b.width / 2, b.y + b.height / 2) - *impl_->previous);
       if (i == 0 || d < best) best = d, pick = i;
     }
   }

@@ -2,9 +2,8 @@
 // made from one: the JSON report's shape, the annotated outputs, and the messages for bad
 // options. The network is an untrained model here: what it commands is not checked (the
 // session test does that with a known policy), only what the tool writes.
-#include <sys/wait.h>
-
 #include <gtest/gtest.h>
+#include <sys/wait.h>
 
 #include <cstdlib>
 #include <filesystem>
@@ -50,7 +49,8 @@ CliRun run(const std::string& args) {
 // An untrained quick-preset model with a trained model's label ranges.
 const fs::path& model() {
   static const fs::path path = [] {
-    seegrasp::nn::Model m = seegrasp::nn::Model::random(seegrasp::nn::Architecture::preset("quick"), 3);
+    seegrasp::nn::Model m =
+        seegrasp::nn::Model::random(seegrasp::nn::Architecture::preset("quick"), 3);
     seegrasp::nn::LabelNormalization n;
     n.action_min = {-0.5, -0.5, -0.5, 0.0};
     n.action_max = {0.5, 0.5, 0.5, 1.0};
@@ -84,9 +84,10 @@ void expect_command(const Json& c) {
 TEST(ServoCli, APhotoGivesOneFrameWithItsSteadyCommandAndAnAnnotatedPng) {
   if (!ready()) GTEST_SKIP();
   const fs::path json = scratch("photo.json"), png = scratch("photo.png");
-  const CliRun r = run("--model " + model().string() + " --image " + (kPhotos / "smarties.png").string() +
-                    " --pick-hsv 339,226,20,20 --object-width 0.03 --json " + json.string() +
-                    " --out " + png.string());
+  const CliRun r =
+      run("--model " + model().string() + " --image " + (kPhotos / "smarties.png").string() +
+          " --pick-hsv 339,226,20,20 --object-width 0.03 --json " + json.string() + " --out " +
+          png.string());
   ASSERT_EQ(r.code, 0) << r.output;
   EXPECT_NE(r.output.find("picked HSV range: hsv:"), std::string::npos) << r.output;
   const Json j = Json::parse(seegrasp::read_file(json, 1 << 20));
@@ -120,9 +121,9 @@ TEST(ServoCli, AVideoGivesAFramePerFrameAndAnAnnotatedMp4) {
     for (int k = 0; k < 20; ++k) w.write(photo(cv::Rect(120 + 2 * k, 100, 240, 240)).clone());
   }
   const fs::path json = scratch("video.json"), out = scratch("annotated.mp4");
-  const CliRun r = run("--model " + model().string() + " --video " + video.string() +
-                    " --detector hsv:100,122,92,121 --json " + json.string() + " --out " +
-                    out.string());
+  const CliRun r =
+      run("--model " + model().string() + " --video " + video.string() +
+          " --detector hsv:100,122,92,121 --json " + json.string() + " --out " + out.string());
   ASSERT_EQ(r.code, 0) << r.output;
   const Json j = Json::parse(seegrasp::read_file(json, 1 << 22));
   ASSERT_EQ(j["frames"].size(), 20u);

@@ -76,7 +76,8 @@ TEST(ServoSession, TheSettledCommandPointsAtTheTrackedSweet) {
   ASSERT_TRUE(f.steady);
   EXPECT_LT(f.settle_ticks, 500);
   const Eigen::Vector3d v = f.steady->linear_velocity;
-  const cv::Point2d offset = f.circle->centre - cv::Point2d((image.cols - 1) / 2.0, (image.rows - 1) / 2.0);
+  const cv::Point2d offset =
+      f.circle->centre - cv::Point2d((image.cols - 1) / 2.0, (image.rows - 1) / 2.0);
   const double angle = std::acos((v.x() * offset.x + v.y() * offset.y) /
                                  (std::hypot(v.x(), v.y()) * cv::norm(offset)));
   EXPECT_LT(angle * 180 / std::numbers::pi, 5.0);  // toward the sweet in the image plane

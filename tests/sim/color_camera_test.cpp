@@ -85,7 +85,8 @@ TEST(ColorCamera, TheBallCastsAShadowAwayFromTheLight) {
   const auto px = [&](double dx) {
     const auto p = camera().project(pose.inverse() * Eigen::Vector3d(ball.x() + dx, 0.0, 0.0));
     EXPECT_TRUE(p);
-    return image.at<cv::Vec3b>(static_cast<int>(std::lround(p->y)), static_cast<int>(std::lround(p->x)));
+    return image.at<cv::Vec3b>(static_cast<int>(std::lround(p->y)),
+                               static_cast<int>(std::lround(p->x)));
   };
   const cv::Vec3b shadow = px(-1.5 * r), lit = px(1.5 * r);
   EXPECT_LT(shadow[1] + 40, lit[1]);
@@ -105,7 +106,10 @@ TEST(ColorCamera, EachShapeCoversItsProjectedArea) {
   };
   const Case cases[] = {
       {VisibleBody::Shape::Box, {0.03, 0.02, 0.01}, 0.06 * 0.04, z - 0.01},
-      {VisibleBody::Shape::Cylinder, {0.025, 0.025, 0.02}, std::numbers::pi * 0.025 * 0.025, z - 0.02},
+      {VisibleBody::Shape::Cylinder,
+       {0.025, 0.025, 0.02},
+       std::numbers::pi * 0.025 * 0.025,
+       z - 0.02},
       {VisibleBody::Shape::Ellipsoid, {0.035, 0.02, 0.015}, std::numbers::pi * 0.035 * 0.02, z},
   };
   for (const Case& c : cases) {
@@ -129,7 +133,8 @@ TEST(ColorCamera, EachShapeCoversItsProjectedArea) {
     double covered = 0;
     const double full = srgb_decode(grey.at<std::uint8_t>(48, 48) / 255.0);
     for (int y = 0; y < 96; ++y)
-      for (int x = 0; x < 96; ++x) covered += srgb_decode(grey.at<std::uint8_t>(y, x) / 255.0) / full;
+      for (int x = 0; x < 96; ++x)
+        covered += srgb_decode(grey.at<std::uint8_t>(y, x) / 255.0) / full;
     // The ellipsoid's widest section is at its centre; box and cylinder: the top face, nearer.
     const double expected = c.area_m2 * f * f / (c.depth * c.depth);
     EXPECT_NEAR(covered, expected, 0.03 * expected) << static_cast<int>(c.shape);
@@ -167,7 +172,8 @@ TEST(ColorCamera, ExposureAndNoiseActOnTheSignal) {
   scene.sensor.exposure_ev = 1.0;
   renderer.render(camera(), pose, scene, rng, bright);
   // One stop doubles the linear signal.
-  const double l0 = srgb_decode(cv::mean(base)[1] / 255.0), l1 = srgb_decode(cv::mean(bright)[1] / 255.0);
+  const double l0 = srgb_decode(cv::mean(base)[1] / 255.0),
+               l1 = srgb_decode(cv::mean(bright)[1] / 255.0);
   EXPECT_NEAR(l1 / l0, 2.0, 0.05);
   scene.sensor.exposure_ev = 0.0;
   scene.sensor.read_noise = 0.01;
@@ -214,7 +220,7 @@ TEST(ColorCamera, SrgbEncodingRoundTrips) {
     EXPECT_NEAR(srgb_decode(srgb_encode(v)), v, 1e-12);
   }
   EXPECT_NEAR(srgb_encode(0.18), 0.4614, 1e-3);  // mid grey
-  EXPECT_NEAR(srgb_encode(2.0), 1.0, 1e-12);  // clipped
+  EXPECT_NEAR(srgb_encode(2.0), 1.0, 1e-12);     // clipped
 }
 
 // ---- appearance ----
@@ -242,11 +248,14 @@ TEST(Appearance, DistractorsRestOnTheTableApartFromTheTargetInOtherColours) {
       EXPECT_GE((p - ball).norm(), r + d.bounding_radius());
       // Another hue than the target's (or no hue at all).
       cv::Mat px(1, 1, CV_8UC3), hsv;
-      for (int k = 0; k < 3; ++k) px.at<cv::Vec3b>(0, 0)[2 - k] = static_cast<std::uint8_t>(255 * srgb_encode(d.material.albedo[k]));
+      for (int k = 0; k < 3; ++k)
+        px.at<cv::Vec3b>(0, 0)[2 - k] =
+            static_cast<std::uint8_t>(255 * srgb_encode(d.material.albedo[k]));
       cv::cvtColor(px, hsv, cv::COLOR_BGR2HSV);
       const cv::Vec3b h = hsv.at<cv::Vec3b>(0, 0);
       const double gap = std::min(std::abs(h[0] * 2.0 - 8.0), 360.0 - std::abs(h[0] * 2.0 - 8.0));
-      EXPECT_TRUE(h[1] < 60 || gap >= 60.0 - 6.0 - 3.0) << "hue " << h[0] * 2 << " sat " << int(h[1]);
+      EXPECT_TRUE(h[1] < 60 || gap >= 60.0 - 6.0 - 3.0)
+          << "hue " << h[0] * 2 << " sat " << int(h[1]);
     }
   }
   EXPECT_GT(total, 80);  // about 3 on average
@@ -271,8 +280,8 @@ TEST(Appearance, TheTargetsHsvRangeFindsTheRenderedBallAmongDistractors) {
     const double r = 0.025 + 0.0005 * i;
     const Eigen::Vector3d ball(0.4 + 0.003 * i, -0.05 + 0.0025 * i, r);
     const ColorScene s = draw_appearance(c, TableConfig{}, ball, r, rng);
-    const Eigen::Isometry3d pose =
-        looking_down(ball + Eigen::Vector3d(0.02 * std::cos(i), 0.02 * std::sin(i), 0), 0.15 + 0.004 * i);
+    const Eigen::Isometry3d pose = looking_down(
+        ball + Eigen::Vector3d(0.02 * std::cos(i), 0.02 * std::sin(i), 0), 0.15 + 0.004 * i);
     cv::Mat image, exact;
     renderer.render(camera(), pose, s, rng, image);
     render_sphere_mask(camera(), pose.inverse() * ball, r, exact);
@@ -283,7 +292,8 @@ TEST(Appearance, TheTargetsHsvRangeFindsTheRenderedBallAmongDistractors) {
     if (!seen) continue;
     ++found;
     // Shading, highlights and blur move a real segmentation's circle by a pixel or so.
-    if (cv::norm(seen->centre - truth->centre) < 1.5 && std::abs(seen->radius - truth->radius) < 1.5) {
+    if (cv::norm(seen->centre - truth->centre) < 1.5 &&
+        std::abs(seen->radius - truth->radius) < 1.5) {
       ++close;
     }
   }

@@ -56,7 +56,8 @@ TEST(HsvDetector, TracksTheSweetNearestThePreviousDetection) {
   const cv::Mat image = photo("smarties.png");
   ASSERT_FALSE(image.empty());
   HsvDetector detector({.segmentation = {.range = parse_hsv_range("100,125,120,60", "t"),
-                                         .fill_holes = true, .convex_hull = true}});
+                                         .fill_holes = true,
+                                         .convex_hull = true}});
   // The first frame: the largest blue blob. Then a frame in which only the lower-left blue
   // sweet is visible moves the track there, and it stays there when all three are back.
   const DetectorResult first = detector.detect({.image = image});
@@ -121,7 +122,8 @@ TEST(HsvRangeText, ParsesFormatsAndRejects) {
   EXPECT_EQ(r.value_min, 50);
   EXPECT_EQ(r.saturation_max, 255);
   EXPECT_EQ(format_hsv_range(r), "170,10,100,50");
-  for (const char* bad : {"", "1,2,3", "1,2,3,4,5", "180,10,1,1", "1,2,300,1", "a,2,3,4", "1,,3,4"}) {
+  for (const char* bad :
+       {"", "1,2,3", "1,2,3,4,5", "180,10,1,1", "1,2,300,1", "a,2,3,4", "1,,3,4"}) {
     try {
       parse_hsv_range(bad, "--detector");
       ADD_FAILURE() << bad << " accepted";

@@ -23,7 +23,8 @@ fs::path fixture(const std::string& name) {
 
 // Score threshold 0.3: above the fixture's weak boxes on a blob's rim.
 OnnxDetectorConfig config_for(const char* layout) {
-  return {.model = fixture(std::string("tiny_") + layout + ".onnx"), .input_size = 64,
+  return {.model = fixture(std::string("tiny_") + layout + ".onnx"),
+          .input_size = 64,
           .score_threshold = 0.3};
 }
 
@@ -48,7 +49,9 @@ cv::Mat picture() {
 
 cv::Point2d centre(const cv::Rect2d& b) { return {b.x + b.width / 2, b.y + b.height / 2}; }
 // A box covering pixels x..x+w-1 spans [x - 0.5, x + w - 0.5] (vision/circle.hpp).
-cv::Point2d centre(const cv::Rect& b) { return {b.x - 0.5 + b.width / 2.0, b.y - 0.5 + b.height / 2.0}; }
+cv::Point2d centre(const cv::Rect& b) {
+  return {b.x - 0.5 + b.width / 2.0, b.y - 0.5 + b.height / 2.0};
+}
 
 class OnnxDetectorLayout : public ::testing::TestWithParam<const char*> {};
 
@@ -59,7 +62,8 @@ TEST_P(OnnxDetectorLayout, OutputMatchesTorchOnTheExportersInput) {
   EXPECT_EQ(d.classes(), 2);
   const cv::Mat input = read_floats(fixture("tiny_input.f32"), {1, 3, 64, 64});
   const std::vector<int> shape = v5 ? std::vector<int>{1, 64, 7} : std::vector<int>{1, 6, 64};
-  const cv::Mat expected = read_floats(fixture(std::string("tiny_") + GetParam() + "_output.f32"), shape);
+  const cv::Mat expected =
+      read_floats(fixture(std::string("tiny_") + GetParam() + "_output.f32"), shape);
   const cv::Mat out = d.forward(input);
   ASSERT_EQ(out.total(), expected.total());
   const cv::Mat a(1, static_cast<int>(out.total()), CV_32F, out.data);
@@ -147,11 +151,13 @@ TEST(OnnxDetector, RefusesMissingCorruptAndUnknownModels) {
   EXPECT_THROW(OnnxDetector({.model = cut, .input_size = 64}), FormatError);
   // The wrong input size for a static model.
   EXPECT_THROW(OnnxDetector({.model = fixture("tiny_yolov5.onnx"), .input_size = 96}), FormatError);
-  EXPECT_THROW(OnnxDetector({.model = fixture("tiny_yolov5.onnx"), .input_size = 64, .class_id = 2}),
-               ConfigError);
-  EXPECT_THROW(OnnxDetector({.model = fixture("tiny_yolov5.onnx"), .input_size = 64,
-                             .score_threshold = 2.0}),
-               ConfigError);
+  EXPECT_THROW(
+      OnnxDetector({.model = fixture("tiny_yolov5.onnx"), .input_size = 64, .class_id = 2}),
+      ConfigError);
+  EXPECT_THROW(
+      OnnxDetector(
+          {.model = fixture("tiny_yolov5.onnx"), .input_size = 64, .score_threshold = 2.0}),
+      ConfigError);
   OnnxDetector d(config_for("yolov8"));
   EXPECT_THROW(d.detect({.image = cv::Mat()}), ConfigError);
   EXPECT_THROW(d.detect({.image = cv::Mat(10, 10, CV_8UC1)}), ConfigError);

@@ -34,7 +34,7 @@ struct ServoFrame {
   cv::Rect2d box{};                      // px (Box: the detector's; Mask: the blob's)
   double score = 0.0;
   int class_id = -1;
-  cv::Mat mask{};    // Mask: a copy of the detector's mask (CV_8UC1); empty otherwise
+  cv::Mat mask{};            // Mask: a copy of the detector's mask (CV_8UC1); empty otherwise
   control::Command command;  // what the controller commanded for this frame
   cv::Mat input{};           // the controller's input (iconic image) for this frame, a copy
   std::optional<control::Command> steady;  // settle()'s result, when it was asked for
@@ -50,7 +50,7 @@ class ServoSession {
   // One frame (CV_8UC3 in `order`), `dt` s after the previous one (the first: the controller's
   // period is a good value). Throws ConfigError for an image the detector cannot read.
   ServoFrame process(const cv::Mat& image, double dt,
-                     vision::PixelFormat order = vision::PixelFormat::BGR);
+                     vision::ChannelOrder order = vision::ChannelOrder::Bgr);
 
   // Ticks on the last frame's observation every controller period until two consecutive
   // commands agree (velocity within 1e-6 m/s, width within 1e-7 m) or `max_ticks`; stores the

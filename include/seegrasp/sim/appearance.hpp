@@ -34,10 +34,10 @@ struct AppearanceConfig {
   // Distractors: how many (uniform in [min, max]), at least this far in hue from the target (a
   // quarter of them achromatic: white, grey, black), resting on the table at this distance from
   // the target's centre (m, along the table).
-  int distractors_min = 0, distractors_max = 0;  // in [0, 8]
-  double distractor_hue_gap_deg = 60.0;          // in [0, 150]
-  double distractor_distance_min = 0.08;         // m, > 0
-  double distractor_distance_max = 0.20;         // m, >= min
+  int distractors_min = 0, distractors_max = 0;                     // in [0, 8]
+  double distractor_hue_gap_deg = 60.0;                             // in [0, 150]
+  double distractor_distance_min = 0.08;                            // m, > 0
+  double distractor_distance_max = 0.20;                            // m, >= min
   double distractor_size_min = 0.015, distractor_size_max = 0.045;  // m, half extents
 
   // Lighting variation: off, the default light (elevation 60 deg, intensity 0.9, ambient 0.3);

@@ -43,10 +43,10 @@ namespace seegrasp::sim {
 // optional mottling of the albedo (value noise over `mottle_scale`-sized cells).
 struct Material {
   cv::Vec3d albedo{0.5, 0.5, 0.5};  // linear RGB reflectance, each in [0, 1]
-  double specular = 0.0;             // highlight weight, in [0, 1]
-  double shininess = 32.0;           // Blinn-Phong exponent, in [1, 10000]
-  double mottle = 0.0;               // relative albedo variation, in [0, 1)
-  double mottle_scale = 0.01;        // m, > 0
+  double specular = 0.0;            // highlight weight, in [0, 1]
+  double shininess = 32.0;          // Blinn-Phong exponent, in [1, 10000]
+  double mottle = 0.0;              // relative albedo variation, in [0, 1)
+  double mottle_scale = 0.01;       // m, > 0
   // Throws ConfigError naming `where`.field.
   void validate(const char* where) const;
 };
@@ -60,7 +60,7 @@ struct VisibleBody {
     Box,        // half sides
   };
   Shape shape = Shape::Sphere;
-  Eigen::Vector3d half_extents{0.03, 0.03, 0.03};         // m, each > 0
+  Eigen::Vector3d half_extents{0.03, 0.03, 0.03};                 // m, each > 0
   Eigen::Isometry3d base_T_body = Eigen::Isometry3d::Identity();  // m, base frame
   Material material;
   // Throws ConfigError naming `where`.field.
@@ -87,27 +87,27 @@ struct TableLook {
 // A directional light (a window, a lamp far away) and ambient light.
 struct Lighting {
   Eigen::Vector3d base_to_light{0.3, -0.2, 1.0};  // base frame, toward the light (any length > 0)
-  double intensity = 0.9;                          // direct irradiance, >= 0
-  double ambient = 0.3;                            // >= 0
+  double intensity = 0.9;                         // direct irradiance, >= 0
+  double ambient = 0.3;                           // >= 0
   bool shadows = true;
   // Throws ConfigError naming the field.
   void validate() const;
 };
 
 struct SensorConfig {
-  int supersampling = 2;        // rays per pixel side on edges (anti-aliasing), in [1, 4]
-  double exposure_ev = 0.0;     // stops: linear light x 2^EV, in [-6, 6]
-  double shot_noise = 0.0;      // variance per unit of linear signal, in [0, 0.1]
-  double read_noise = 0.0;      // standard deviation (linear units), in [0, 0.2]
-  double blur_px = 0.0;         // defocus: Gaussian sigma (px), in [0, 10]
-  double motion_blur_px = 0.0;  // length of a linear motion blur (px), in [0, 30]
+  int supersampling = 2;               // rays per pixel side on edges (anti-aliasing), in [1, 4]
+  double exposure_ev = 0.0;            // stops: linear light x 2^EV, in [-6, 6]
+  double shot_noise = 0.0;             // variance per unit of linear signal, in [0, 0.1]
+  double read_noise = 0.0;             // standard deviation (linear units), in [0, 0.2]
+  double blur_px = 0.0;                // defocus: Gaussian sigma (px), in [0, 10]
+  double motion_blur_px = 0.0;         // length of a linear motion blur (px), in [0, 30]
   double motion_blur_angle_deg = 0.0;  // its direction in the image, from +x toward +y
   // Throws ConfigError naming the field.
   void validate() const;
 };
 
 struct ColorScene {
-  TableConfig table;   // the plane (base frame)
+  TableConfig table;  // the plane (base frame)
   bool has_table = true;
   TableLook table_look;
   cv::Vec3d background{0.55, 0.57, 0.6};  // linear RGB of the room beyond the table

@@ -30,7 +30,7 @@ struct ColorSegmentationConfig {
   ChannelOrder channel_order = ChannelOrder::Bgr;
   int open_kernel_px = 3;  // elliptic opening kernel diameter (px) to drop speckle; 0 = none
   int min_area_px = 20;    // blobs with fewer pixels count as no object, >= 1
-  bool fill_holes = true;   // fill the holes the kept blob encloses
+  bool fill_holes = true;  // fill the holes the kept blob encloses
   bool convex_hull = false;  // replace the kept blob by its convex hull
   // Throws ConfigError naming the field (hue in [0, 179], S/V in [0, 255], min <= max for S/V,
   // kernel >= 0, area >= 1).

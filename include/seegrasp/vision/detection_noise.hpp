@@ -47,7 +47,7 @@ struct DetectionNoiseConfig {
   double occlusion_max_fraction = 0.3;  // in [0, 1)
   // A box detector's output instead of a segmentation: the box around the visible part, each of
   // its four edges moved by a normal draw of box_edge_jitter_px.
-  double box_probability = 0.0;    // per frame, in [0, 1]
+  double box_probability = 0.0;     // per frame, in [0, 1]
   double box_edge_jitter_px = 0.0;  // px, >= 0
   // Frame failures.
   double dropout_rate = 0.0;          // per frame, in [0, 1]: no detection

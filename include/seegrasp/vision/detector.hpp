@@ -23,7 +23,7 @@
 namespace seegrasp::vision {
 
 struct CameraFrame {
-  cv::Mat image{};                       // CV_8UC3 in `order`; may be empty for ExactMaskDetector
+  cv::Mat image{};                         // CV_8UC3 in `order`; may be empty for ExactMaskDetector
   ChannelOrder order = ChannelOrder::Bgr;  // channel order of `image`
   // Simulation only: the object's exact silhouette, CV_8UC1 coverage 0..255 at the image's size
   // (sim's renderers). Empty on a robot.

@@ -20,7 +20,7 @@ struct DetectorSpec {
   enum class Kind { Exact, Hsv, Onnx };
   Kind kind = Kind::Exact;
   std::optional<HsvRange> hsv{};  // Hsv: the range; std::nullopt = the caller's default
-  std::filesystem::path onnx{};  // Onnx: the model file
+  std::filesystem::path onnx{};   // Onnx: the model file
 };
 
 // Throws ConfigError naming `where` (e.g. "--detector"), the text and the accepted forms.

@@ -38,7 +38,7 @@ namespace seegrasp::vision_dnn {
 
 struct OnnxDetectorConfig {
   std::filesystem::path model{};  // .onnx file
-  int input_size = 640;          // px, the model's square input side (static), in [8, 4096]
+  int input_size = 640;           // px, the model's square input side (static), in [8, 4096]
   double score_threshold = 0.25;  // in [0, 1]
   double nms_threshold = 0.45;    // IoU above which the lower-scoring box is dropped, in [0, 1]
   int class_id = -1;              // keep only this class; -1: every class

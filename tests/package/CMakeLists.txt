@@ -33,10 +33,11 @@ set_tests_properties(package_consumer_runs PROPERTIES FIXTURES_REQUIRED package_
   PASS_REGULAR_EXPRESSION "rng [0-9]+")
 
 # Linking the controller must not drag Bullet, urdfdom or HDF5 into the program, not even
-# indirectly at run time (Debian's OpenCV imgcodecs loads GDAL, which loads HDF5).
+# indirectly at run time (Debian's OpenCV imgcodecs loads GDAL, which loads HDF5), nor OpenCV's
+# dnn module (the ONNX detector lives in seegrasp::vision_dnn for that reason).
 if(TARGET seegrasp::control)
   add_test(NAME package_controller_pulls_in_no_bullet_urdfdom_or_hdf5
-    COMMAND sh -c "ldd '${app_build}/consumer' | grep -iE 'bullet|urdf|hdf5' && exit 1 || exit 0")
+    COMMAND sh -c "ldd '${app_build}/consumer' | grep -iE 'bullet|urdf|hdf5|opencv_dnn' && exit 1 || exit 0")
   set_tests_properties(package_controller_pulls_in_no_bullet_urdfdom_or_hdf5 PROPERTIES
     FIXTURES_REQUIRED package_built)
 endif()

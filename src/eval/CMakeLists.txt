@@ -2,7 +2,8 @@
 # evaluation.md): episodes through the public control API (1 kHz stage included), the baselines
 # (expert, sequential, IBVS) and the paper's metrics, as plain result structs and JSON. Figures
 # and videos are drawn from those by seegrasp::report; eval links no image or video codec.
-# Public headers name control, sim, expert and nn types; JSON and threads are private.
+# Public headers name control, sim, expert, nn and vision_dnn types (the perception stage between
+# the scene and the observation: perception.hpp); JSON and threads are private.
 seegrasp_add_module(eval
   SOURCES
     eval_config.cpp
@@ -13,6 +14,7 @@ seegrasp_add_module(eval
     ibvs_policy.cpp
     episode_runner.cpp
     evaluation.cpp
+    perception.cpp
   PUBLIC seegrasp::control seegrasp::sim seegrasp::expert seegrasp::nn seegrasp::core
-         Eigen3::Eigen opencv_core
+         seegrasp::vision_dnn Eigen3::Eigen opencv_core
   PRIVATE nlohmann_json::nlohmann_json Threads::Threads)

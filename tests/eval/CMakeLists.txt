@@ -2,6 +2,7 @@ seegrasp_add_test(eval_metrics_test SOURCES metrics_test.cpp LIBS seegrasp::eval
 seegrasp_add_test(eval_evaluation_json_test SOURCES evaluation_json_test.cpp LIBS seegrasp::eval)
 seegrasp_add_test(eval_closed_loop_test SOURCES closed_loop_test.cpp
   LIBS seegrasp::eval)
+seegrasp_add_test(eval_perception_test SOURCES perception_test.cpp LIBS seegrasp::eval)
 
 # The CLI refuses bad options with a message that names them.
 if(TARGET seegrasp)

@@ -1,0 +1,135 @@
+#include "seegrasp/eval/perception.hpp"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+#include "seegrasp/core/error.hpp"
+#include "seegrasp/sim/sphere_renderer.hpp"
+
+// The perception stage alone, on poses given directly (no simulated arm): the exact path is
+// the old one, the colour camera with the HSV detector finds the ball where its silhouette is,
+// noise acts, and everything follows from (configuration, seed, index).
+namespace seegrasp::eval {
+namespace {
+
+const sim::PinholeCamera& camera() {
+  static const sim::PinholeCamera c({.fov_deg = 70.0, .resolution = 96});
+  return c;
+}
+
+constexpr double kRadius = 0.03;
+const Eigen::Vector3d kBall(0.45, 0.02, kRadius);
+
+sim::VisibleBody ball_at(const Eigen::Vector3d& p) {
+  sim::VisibleBody b;
+  b.half_extents.setConstant(kRadius);
+  b.base_T_body.translation() = p;
+  return b;
+}
+
+Eigen::Isometry3d camera_at(double dx, double dy, double height) {
+  return sim::camera_pose_looking_along(kBall + Eigen::Vector3d(dx, dy, height), {0, 0, -1},
+                                        {0, -1, 0});
+}
+
+cv::Mat exact_mask(const Eigen::Isometry3d& base_T_camera) {
+  cv::Mat mask;
+  sim::render_sphere_mask(camera(), base_T_camera.inverse() * kBall, kRadius, mask);
+  return mask;
+}
+
+TEST(Perception, TheExactPathIsTheMasksObservation) {
+  Perception p({}, 1);
+  p.begin_episode(0, {}, ball_at(kBall));
+  const Eigen::Isometry3d pose = camera_at(0.02, -0.01, 0.2);
+  const cv::Mat mask = exact_mask(pose);
+  const control::Observation o =
+      p.observe(camera(), pose, Eigen::Isometry3d(Eigen::Translation3d(kBall)), mask);
+  const control::Observation old = control::Observation::from_mask(mask, vision::MaskEncoding::Coverage);
+  ASSERT_EQ(o.kind(), control::Observation::Kind::Circle);
+  EXPECT_EQ(o.circle().centre, old.circle().centre);
+  EXPECT_EQ(o.circle().radius, old.circle().radius);
+  EXPECT_EQ(o.source_size(), old.source_size());
+  EXPECT_EQ(p.last_image().data, mask.data);
+  // Out of view: no detection.
+  const Eigen::Isometry3d away = camera_at(0.5, 0.0, 0.2);
+  EXPECT_EQ(p.observe(camera(), away, Eigen::Isometry3d(Eigen::Translation3d(kBall)),
+                      exact_mask(away)).kind(),
+            control::Observation::Kind::None);
+}
+
+TEST(Perception, TheColourCameraAndHsvFindTheBallWhereItsSilhouetteIs) {
+  PerceptionConfig c;
+  c.camera = CameraKind::Rgb;
+  c.detector = vision::parse_detector_spec("hsv", "t");
+  c.appearance.distractors_min = 2;
+  c.appearance.distractors_max = 4;
+  c.appearance.vary_lighting = true;
+  Perception p(c, 7);
+  int close = 0;
+  for (std::uint64_t i = 0; i < 10; ++i) {
+    p.begin_episode(i, {}, ball_at(kBall));
+    EXPECT_GE(p.scene().bodies.size(), 3u);
+    const Eigen::Isometry3d pose = camera_at(0.01 * static_cast<double>(i % 3), -0.01, 0.15 + 0.01 * i);
+    const cv::Mat mask = exact_mask(pose);
+    const control::Observation o =
+        p.observe(camera(), pose, Eigen::Isometry3d(Eigen::Translation3d(kBall)), mask);
+    ASSERT_EQ(o.kind(), control::Observation::Kind::Circle) << i;
+    EXPECT_EQ(p.last_image().type(), CV_8UC3);
+    const auto truth = vision::circle_from_mask(mask);
+    ASSERT_TRUE(truth);
+    close += cv::norm(o.circle().centre - truth->centre) < 1.5 &&
+             std::abs(o.circle().radius - truth->radius) < 1.5;
+  }
+  EXPECT_GE(close, 9);
+}
+
+TEST(Perception, NoiseActsAndEveryThingFollowsFromSeedAndIndex) {
+  PerceptionConfig c;
+  c.camera = CameraKind::Rgb;
+  c.detector = vision::parse_detector_spec("hsv", "t");
+  c.appearance.sensor.read_noise = 0.01;
+  c.noise = vision::parse_detection_noise("centre_jitter_px=2,dropout_rate=0.3", "t");
+  const Eigen::Isometry3d pose = camera_at(0.01, 0.0, 0.18);
+  const cv::Mat mask = exact_mask(pose);
+  const Eigen::Isometry3d target{Eigen::Translation3d(kBall)};
+  const auto run = [&](std::uint64_t seed, std::uint64_t index) {
+    Perception p(c, seed);
+    p.begin_episode(index, {}, ball_at(kBall));
+    std::vector<double> xs;
+    int dropped = 0;
+    for (int k = 0; k < 40; ++k) {
+      const control::Observation o = p.observe(camera(), pose, target, mask);
+      if (o.kind() == control::Observation::Kind::Circle) {
+        xs.push_back(o.circle().centre.x);
+      } else {
+        ++dropped;
+      }
+    }
+    return std::pair{xs, dropped};
+  };
+  const auto a = run(3, 5), b = run(3, 5), other = run(3, 6);
+  EXPECT_EQ(a, b);
+  EXPECT_NE(a, other);
+  EXPECT_GT(a.second, 4);   // ~12 of 40 dropped
+  EXPECT_LT(a.second, 22);
+  double sum = 0, sq = 0;
+  for (double x : a.first) sum += x, sq += x * x;
+  const double mean = sum / a.first.size();
+  EXPECT_GT(std::sqrt(sq / a.first.size() - mean * mean), 1.0);  // the 2 px jitter
+}
+
+TEST(Perception, RefusesAnImageDetectorOnTheExactCamera) {
+  PerceptionConfig c;
+  c.detector = vision::parse_detector_spec("hsv:1,2,3,4", "t");
+  EXPECT_THROW(Perception(c, 1), ConfigError);
+  c.camera = CameraKind::Rgb;
+  c.detector = vision::parse_detector_spec("onnx:/nonexistent.onnx", "t");
+  EXPECT_THROW(Perception(c, 1), FileError);
+  EXPECT_THROW(parse_camera("infrared", "--camera"), ConfigError);
+  EXPECT_EQ(camera_name(parse_camera("rgb", "--camera")), "rgb");
+}
+
+}  // namespace
+}  // namespace seegrasp::eval

@@ -41,10 +41,24 @@ cv::Point px(cv::Point2d p) {  // pixel-centre coordinates -> the drawing's inte
 
 cv::Mat annotate(const cv::Mat& image, const ServoFrame& frame, const cv::Mat& target,
                  double max_speed) {
-  const int w = image.cols, h = image.rows, side = h / 2;
+  // Small frames are drawn enlarged (to at least kMinHeight rows) so the text stays readable;
+  // every coordinate of the frame's detection is scaled with them.
+  constexpr int kMinHeight = 480;
+  const double k =
+      image.rows < kMinHeight ? std::ceil(static_cast<double>(kMinHeight) / image.rows) : 1.0;
+  const int w = static_cast<int>(image.cols * k), h = static_cast<int>(image.rows * k),
+            side = h / 2;
   cv::Mat canvas(h, w + side, CV_8UC3, cv::Scalar(30, 30, 30));
   cv::Mat view = canvas(cv::Rect(0, 0, w, h));
-  image.copyTo(view);
+  if (k == 1.0) {
+    image.copyTo(view);
+  } else {
+    cv::resize(image, view, view.size(), 0, 0, cv::INTER_NEAREST);
+  }
+  // Pixel-centre coordinates scale about the first pixel's corner: x' = (x + 0.5) k - 0.5.
+  const auto at = [k](cv::Point2d p) {
+    return cv::Point2d((p.x + 0.5) * k - 0.5, (p.y + 0.5) * k - 0.5);
+  };
   const int s = std::min(w, h);
   const double font = std::max(0.3, s / 900.0);
   const int thick = std::max(1, s / 250);
@@ -53,18 +67,22 @@ cv::Mat annotate(const cv::Mat& image, const ServoFrame& frame, const cv::Mat& t
   cv::rectangle(view, cv::Rect((w - s) / 2, (h - s) / 2, s, s), kGrey, thick, cv::LINE_AA);
   // The detection.
   if (frame.kind == vision::DetectionKind::Mask && !frame.mask.empty()) {
+    cv::Mat mask = frame.mask;
+    if (k != 1.0) cv::resize(frame.mask, mask, view.size(), 0, 0, cv::INTER_NEAREST);
     std::vector<std::vector<cv::Point>> contours;
-    cv::findContours(frame.mask, contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_SIMPLE);
+    cv::findContours(mask, contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_SIMPLE);
     cv::drawContours(view, contours, -1, kGreen, thick, cv::LINE_AA);
   } else if (frame.kind == vision::DetectionKind::Box) {
-    cv::rectangle(view, px({frame.box.x, frame.box.y}),
-                  px({frame.box.x + frame.box.width, frame.box.y + frame.box.height}), kGreen,
+    // Box corners are edges (x - 0.5 for the first pixel), not pixel centres.
+    cv::rectangle(view, px(at({frame.box.x, frame.box.y})),
+                  px(at({frame.box.x + frame.box.width, frame.box.y + frame.box.height})), kGreen,
                   thick, cv::LINE_AA);
   }
   if (frame.circle) {
-    cv::circle(view, px(frame.circle->centre), std::max(1, static_cast<int>(frame.circle->radius)),
-               kYellow, thick, cv::LINE_AA);
-    cv::drawMarker(view, px(frame.circle->centre), kYellow, cv::MARKER_CROSS, 4 * thick + 6, thick);
+    const cv::Point c = px(at(frame.circle->centre));
+    cv::circle(view, c, std::max(1, static_cast<int>(frame.circle->radius * k)), kYellow, thick,
+               cv::LINE_AA);
+    cv::drawMarker(view, c, kYellow, cv::MARKER_CROSS, 4 * thick + 6, thick);
   }
 
   // The command: the in-plane velocity as an arrow from the image centre, the forward (z)

@@ -124,8 +124,9 @@ HsvRange hsv_range_from_sample(const cv::Mat& image, const cv::Rect& roi, Channe
     std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(k), v.end());
     return v[k];
   };
-  const double lo = std::max(-30.0, quantile(diff, 0.02) - 4.0);
-  const double hi = std::min(30.0, quantile(diff, 0.98) + 4.0);
+  // The sample's spread widened by 6 (12 deg), at least 10 (20 deg) and at most 30 each side.
+  const double lo = std::clamp(quantile(diff, 0.02) - 6.0, -30.0, -10.0);
+  const double hi = std::clamp(quantile(diff, 0.98) + 6.0, 10.0, 30.0);
   const auto wrap = [](double h) {
     int v = static_cast<int>(std::lround(h));
     return ((v % 180) + 180) % 180;
@@ -134,7 +135,7 @@ HsvRange hsv_range_from_sample(const cv::Mat& image, const cv::Rect& roi, Channe
   out.hue_min = wrap(mean + lo);
   out.hue_max = wrap(mean + hi);
   out.saturation_min = std::max(40, static_cast<int>(0.5 * quantile(sat, 0.05)));
-  out.value_min = std::max(30, static_cast<int>(0.5 * quantile(val, 0.05)));
+  out.value_min = std::max(30, static_cast<int>(0.3 * quantile(val, 0.05)));
   return out;
 }
 

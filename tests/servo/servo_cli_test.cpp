@@ -105,8 +105,9 @@ TEST(ServoCli, APhotoGivesOneFrameWithItsSteadyCommandAndAnAnnotatedPng) {
   EXPECT_TRUE(f["reason"].is_string());
   EXPECT_TRUE(f["steady_status"].is_string());
   const cv::Mat picture = seegrasp::vision::read_image_bgr(png);
-  EXPECT_EQ(picture.rows, 356);
-  EXPECT_EQ(picture.cols, 413 + 356 / 2);
+  // Frames under 480 rows are drawn enlarged (x2 here) beside the input and target panels.
+  EXPECT_EQ(picture.rows, 2 * 356);
+  EXPECT_EQ(picture.cols, 2 * 413 + 356);
 }
 
 TEST(ServoCli, AVideoGivesAFramePerFrameAndAnAnnotatedMp4) {

@@ -54,9 +54,11 @@ std::string format_hsv_range(const HsvRange& range);
 // The HSV range of an object from a sample image: the pixels inside `roi` (px, clipped to the
 // image) that are coloured at all (saturation >= 60, value >= 40; grey background, black shadows
 // and white highlights are not) give the object's hue as the circular mean of their hues; the
-// range spans the 2nd to the 98th percentile of their hue around it, widened by 4 (8 degrees) on
-// each side and at most 30 (60 degrees) from the mean; saturation and value minima are half the
-// 5th percentiles of those pixels (shading and shadows darken an object), at least 40 and 30.
+// range spans the 2nd to the 98th percentile of their hue around it, widened by 6 (12 degrees) on
+// each side, at least 10 (20 degrees) and at most 30 (60 degrees) from the mean; the saturation minimum is half the 5th
+// percentile of those pixels' saturation (at least 40), the value minimum 0.3 times that of their
+// value (at least 30): the side of a round object away from the light is several times darker
+// than a patch picked where it is well lit, and keeps its hue and saturation.
 // Throws ConfigError if the image is not CV_8UC3, the ROI misses it, or fewer than
 // max(20, 5 % of the ROI's pixels) are coloured.
 HsvRange hsv_range_from_sample(const cv::Mat& image, const cv::Rect& roi,

@@ -39,8 +39,8 @@ Eigen::Vector3d circling_velocity(long k) {
 // The ball 0.25 m below the camera at the start pose: a disc of ~25 px radius at 224.
 SceneConfig bench_scene(const World& probe) {
   SceneConfig scene;
-  scene.ball_radius = 0.04;
-  scene.ball = BallTrajectory::fixed(probe.base_T_camera() * Eigen::Vector3d(0.02, -0.01, 0.25));
+  scene.object = sim::ObjectShape::sphere(0.04);
+  scene.path = ObjectPath::fixed(probe.base_T_camera() * Eigen::Vector3d(0.02, -0.01, 0.25));
   return scene;
 }
 
@@ -52,7 +52,7 @@ void BM_ControlTick(benchmark::State& state) {
   long k = 0;
   for (auto _ : state) {
     world.step(circling_velocity(k++));
-    world.render_ball_mask(mask);
+    world.render_object_mask(mask);
     const vision::Detection d = vision::render_iconic_from_mask(mask, icfg, iconic);
     benchmark::DoNotOptimize(d);
   }

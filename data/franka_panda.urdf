@@ -10,17 +10,19 @@
     * joint damping 0.003 and friction 0 (franka_ros).
   Collision geometry is deliberately simple: URDF has no capsule, so each capsule is a cylinder
   with a sphere at each end; the hand and fingers are boxes. Sizes are rough envelopes, not
-  Franka's meshes. No visual elements: seegrasp renders only the ball.
+  Franka's meshes; each finger reaches 9 mm past the TCP and its 18 mm pad is centred on it.
+  No visual elements: seegrasp renders only the grasped object.
 
   Frames beyond the arm:
     panda_link8      flange, 0.107 m along link7 z (massless frame)
     panda_hand       the hand, turned -45 deg about the flange z
-    panda_hand_tcp   between the fingertips, 0.1034 m along the hand z (massless frame)
+    panda_hand_tcp   between the finger pads' centres, 0.1034 m along the hand z (massless frame)
     panda_camera     the eye-in-hand camera's optical frame: on the hand axis at the palm
                      (0.0584 m along the hand z, where the fingers are mounted), with the hand's
                      orientation: image x = hand x, image y = hand y, optical axis = hand z.
-                     Move it by editing panda_camera_joint; keep its rpy zero so that the
-                     image axes stay aligned with the tool frame.
+                     The simulator moves it along the axis per object (World::set_camera_reach,
+                     the adjustable mount); keep its rpy zero so that the image axes stay
+                     aligned with the tool frame.
 -->
 <robot name="franka_panda">
 
@@ -312,9 +314,15 @@
       <mass value="0.015"/>
       <inertia ixx="2.375e-6" ixy="0" ixz="0" iyy="2.375e-6" iyz="0" izz="7.5e-7"/>
     </inertial>
+    <!-- The finger: its body, set back 3 mm from the inner face, and the pad at the tip
+         (18 mm long, centred on the hand's TCP, 0.1034 m along the hand). -->
     <collision>
-      <origin xyz="0 0.01 0.0225" rpy="0 0 0"/>
-      <geometry><box size="0.02 0.02 0.045"/></geometry>
+      <origin xyz="0 0.0115 0.018" rpy="0 0 0"/>
+      <geometry><box size="0.02 0.017 0.036"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="0 0.01 0.045" rpy="0 0 0"/>
+      <geometry><box size="0.02 0.02 0.018"/></geometry>
     </collision>
   </link>
 
@@ -334,9 +342,15 @@
       <mass value="0.015"/>
       <inertia ixx="2.375e-6" ixy="0" ixz="0" iyy="2.375e-6" iyz="0" izz="7.5e-7"/>
     </inertial>
+    <!-- The finger: its body, set back 3 mm from the inner face, and the pad at the tip
+         (18 mm long, centred on the hand's TCP, 0.1034 m along the hand). -->
     <collision>
-      <origin xyz="0 -0.01 0.0225" rpy="0 0 0"/>
-      <geometry><box size="0.02 0.02 0.045"/></geometry>
+      <origin xyz="0 -0.0115 0.018" rpy="0 0 0"/>
+      <geometry><box size="0.02 0.017 0.036"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="0 -0.01 0.045" rpy="0 0 0"/>
+      <geometry><box size="0.02 0.02 0.018"/></geometry>
     </collision>
   </link>
 

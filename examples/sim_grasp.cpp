@@ -117,8 +117,8 @@ int main(int argc, char** argv) {
     sim::WorldConfig world_config;
     world_config.camera.resolution = 96;  // the quick network's input (a model's is set below)
     sim::SceneConfig scene;
-    scene.ball_radius = radius;
-    scene.ball = sim::BallTrajectory::fixed({0.45, 0.05, radius});
+    scene.object = sim::ObjectShape::sphere(radius);
+    scene.path = sim::ObjectPath::fixed({0.45, 0.05, radius});
     const sim::RobotDescription robot = sim::panda::load();
 
     // ---- the controller, as an integrator makes it ----
@@ -139,7 +139,7 @@ int main(int argc, char** argv) {
 
     // Start 0.25 m above and 0.08 m beside the grasp position, looking straight down.
     const double reach = world.grasp_distance();
-    const Eigen::Vector3d ball = scene.ball.position(0.0);
+    const Eigen::Vector3d ball = scene.path.position(0.0);
     const Eigen::Isometry3d start = sim::camera_pose_looking_along(
         ball + Eigen::Vector3d(0.08, 0.0, reach + 0.25), Eigen::Vector3d(0, 0, -1),
         Eigen::Vector3d(0, -1, 0));
@@ -163,8 +163,8 @@ int main(int argc, char** argv) {
     long moves = 0;
     while (world.time() < max_seconds) {
       // Camera: a frame now; the network thread takes it from here.
-      if (stand_in) stand_in->publish(world.camera_p_ball() - reach * Eigen::Vector3d::UnitZ());
-      world.render_ball_mask(mask);
+      if (stand_in) stand_in->publish(world.camera_p_object() - reach * Eigen::Vector3d::UnitZ());
+      world.render_object_mask(mask);
       const std::uint64_t before = async.latest().sequence;
       async.submit(control::Observation::from_mask(mask, vision::MaskEncoding::Coverage),
                    world.time());
@@ -196,7 +196,7 @@ int main(int argc, char** argv) {
     }
     async.stop();
 
-    const Eigen::Vector3d error = world.base_p_ball() - world.base_p_grasp();
+    const Eigen::Vector3d error = world.base_p_object() - world.base_p_grasp();
     std::printf("sim_grasp (%s): %s after %.2f s, ball %.1f mm from the grasp point, width "
                 "%.1f mm (object %.1f mm), %ld gripper moves, %llu network ticks\n",
                 use_expert ? "expert stand-in" : model.c_str(), control::to_string(out.status),

@@ -15,10 +15,10 @@ nlohmann::json bench_sim(const BenchOptions& options) {
   const sim::RobotDescription robot = sim::panda::load();
   const sim::World probe(robot);
   sim::SceneConfig scene;
-  scene.ball_radius = 0.03;
+  scene.object = sim::ObjectShape::sphere(0.03);
   // The ball 0.25 m ahead of the camera at the start pose: a disc of ~20 px radius at 224.
-  scene.ball =
-      sim::BallTrajectory::fixed(probe.base_T_camera() * Eigen::Vector3d(0.02, -0.01, 0.25));
+  scene.path =
+      sim::ObjectPath::fixed(probe.base_T_camera() * Eigen::Vector3d(0.02, -0.01, 0.25));
   sim::World world(robot, {}, scene);
   const vision::IconicConfig iconic_config{.size = 224, .channels = 3};
   cv::Mat mask, iconic;
@@ -33,7 +33,7 @@ nlohmann::json bench_sim(const BenchOptions& options) {
     const auto start = std::chrono::steady_clock::now();
     const double cpu0 = thread_cpu_s();
     world.step(v);
-    world.render_ball_mask(mask);
+    world.render_object_mask(mask);
     (void)vision::render_iconic_from_mask(mask, iconic_config, iconic);
     const double cpu = thread_cpu_s() - cpu0;
     const double wall =

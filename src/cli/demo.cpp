@@ -58,8 +58,11 @@ struct Run {
 };
 
 std::vector<Run> demo_runs(const fs::path& model, int episodes, int threads) {
-  auto make = [&](eval::ControllerKind kind, eval::Scenario scenario, bool precision) {
+  // Physical grasps (the Franka Hand grasps, lifts and holds) unless stated otherwise.
+  auto make = [&](eval::ControllerKind kind, eval::Scenario scenario, bool precision,
+                  sim::ObjectShape::Kind object = sim::ObjectShape::Kind::Sphere) {
     eval::EvalConfig c;
+    c.objects = {object};
     c.controller = kind;
     c.scenario = scenario;
     c.precision = precision;
@@ -82,6 +85,10 @@ std::vector<Run> demo_runs(const fs::path& model, int episodes, int threads) {
       {"ibvs_static", "IBVS, static", make(ControllerKind::Ibvs, Scenario::StaticTable, false)},
       {"expert_static", "expert (upper bound), static",
        make(ControllerKind::Expert, Scenario::StaticTable, false)},
+      {"policy_side", "policy, side (pedestal)",
+       make(ControllerKind::Policy, Scenario::Side, false)},
+      {"policy_apple", "policy, static, apple-like body",
+       make(ControllerKind::Policy, Scenario::StaticTable, false, sim::ObjectShape::Kind::Apple)},
       {"policy_dynamic", "policy, dynamic 3 cm/s",
        make(ControllerKind::Policy, Scenario::Dynamic, false)},
       {"sequential_dynamic", "sequential, dynamic 3 cm/s",
@@ -173,7 +180,7 @@ std::vector<std::pair<std::string, eval::Evaluation>> evaluate_step(const DemoOp
     eval::Evaluation e = eval::evaluate(run.config, options);
     char b[96];
     std::snprintf(b, sizeof b, "%d/%d", e.aggregate.successes, e.aggregate.episodes);
-    progress.finish(std::string(b) + " grasped");
+    progress.finish(std::string(b) + (run.config.gripper == sim::WorldConfig::Gripper::Physical ? " lifted" : " grasped"));
     eval::write_json(json, eval::to_json(e));
     fresh.emplace_back(run.name, std::move(e));
   }

@@ -34,6 +34,11 @@ struct EvalOptions {
   std::string target_speed = "0.03";
   std::string motion = "mixed";
   std::string ball_radius;
+  std::string object = "sphere";
+  std::string gripper = "physical";
+  double grasp_force = 20.0;
+  bool sequential_open = false;
+  bool ibvs_close_on_converge = false;
   bool precision = false;
   bool align_fingers = false;
   fs::path json, plots, video;
@@ -63,6 +68,23 @@ std::string summary(const eval::Evaluation& e) {
   for (const auto& [name, count] : a.outcomes) {
     outcomes += (outcomes.empty() ? "" : ", ") + name + " " + std::to_string(count);
   }
+  std::string physical;
+  if (a.physical) {
+    char line[512];
+    std::snprintf(line, sizeof line,
+                  "  physical: lifted %.1f%%   knocked %.1f%%   time to lift %.2f s (p10 %.2f, "
+                  "p90 %.2f)   push before the grasp %.2f mm (p90 %.2f)   pad force %.1f N\n",
+                  100.0 * a.lift_success_rate, 100.0 * a.knocked_rate, a.time_to_lift_s_median,
+                  a.time_to_lift_s_p10, a.time_to_lift_s_p90,
+                  a.displacement_before_grasp_mm_median, a.displacement_before_grasp_mm_p90,
+                  a.grasp_force_n_median);
+    physical = line;
+    for (const eval::Aggregate::PerObject& po : a.per_object) {
+      std::snprintf(line, sizeof line, "    %-8s %d/%d lifted\n", po.shape.c_str(),
+                    po.successes, po.episodes);
+      physical += line;
+    }
+  }
   std::snprintf(
       out, sizeof out,
       "  success %d/%d (%.1f%%)   final error median %.2f mm (p90 %.2f)   time to converge "
@@ -72,13 +94,13 @@ std::string summary(const eval::Evaluation& e) {
       "(> 2 cm) %.2f, mean near %.2f\n"
       "  1 kHz command peaks: accel %.2f m/s^2, jerk %.1f m/s^3; arm (25 Hz) median peaks "
       "%.2f m/s^2, %.1f m/s^3; path %.3f m\n"
-      "  outcomes: %s\n",
+      "  outcomes: %s\n%s",
       a.successes, a.episodes, 100.0 * a.success_rate, a.final_error_mm_median,
       a.final_error_mm_p90, a.time_to_converge_s_median, a.time_to_grasp_s_median, a.gamma_mean,
       a.ew_mean, a.ew_abs_mean, a.grasp_distance_mm_mean, a.synergy_rank_correlation_mean,
       a.synergy_rank_correlation_pooled, a.synergy_max_far, a.synergy_mean_near,
       a.peak_accel_command_max, a.peak_jerk_command_max, a.peak_accel_arm_median,
-      a.peak_jerk_arm_median, a.path_length_m_mean, outcomes.c_str());
+      a.peak_jerk_arm_median, a.path_length_m_mean, outcomes.c_str(), physical.c_str());
   return out;
 }
 
@@ -100,13 +122,24 @@ void run_eval(const EvalOptions& o, bool speed_given, bool tilt_given) {
   base.threads = o.threads;
   base.latency_s = o.latency;
   base.image_size = o.image_size;
+  if (o.gripper == "physical") {
+    base.gripper = sim::WorldConfig::Gripper::Physical;
+  } else if (o.gripper == "virtual") {
+    base.gripper = sim::WorldConfig::Gripper::Virtual;
+  } else {
+    throw ConfigError("--gripper = \"" + o.gripper + "\": expected physical or virtual");
+  }
+  base.objects = sim::parse_shape_list(o.object, "--object");
+  base.program.grasp_force = o.grasp_force;
+  base.sequential_open = o.sequential_open;
+  base.ibvs_close_on_converge = o.ibvs_close_on_converge;
   base.max_time_s = o.max_time > 0 ? o.max_time : (o.precision ? 12.0 : 8.0);
   if (base.scenario == eval::Scenario::Dynamic && o.max_time <= 0) base.max_time_s = 10.0;
   if (!o.ball_radius.empty()) {
     const std::vector<double> r = parse_number_list(o.ball_radius, "--ball-radius");
     if (r.size() != 2) {
       throw ConfigError("--ball-radius = \"" + o.ball_radius +
-                        "\": expected MIN,MAX in metres, e.g. 0.025,0.045");
+                        "\": expected MIN,MAX in metres, e.g. 0.025,0.035");
     }
     base.ball_radius_min = r[0];
     base.ball_radius_max = r[1];
@@ -227,8 +260,26 @@ void add_eval(CLI::App& app) {
                   "horizontally at a ball in the air) or dynamic (ball moving on the table)");
   cmd->add_option("--controller", o->controller,
                   "policy (the trained network; default), expert (ground-truth field, an upper "
-                  "bound), sequential (expert motion, gripper open until converged), ibvs "
-                  "(classic IBVS with known intrinsics and ball size)");
+                  "bound), sequential (expert motion, gripper pre-shaped to the object's width "
+                  "+ 10 mm, closing after it stops), ibvs (classic IBVS with known intrinsics "
+                  "and object size, pre-shaped, closing once its feature error is small)");
+  cmd->add_option("--gripper", o->gripper,
+                  "physical (default: the Franka Hand in Bullet grasps with force, lifts 10 cm "
+                  "at 5 cm/s and holds 2 s; success = lifted) or virtual (the paper's geometric "
+                  "success at convergence, no contacts)");
+  cmd->add_option("--object", o->object,
+                  "Object shape: sphere (default, what the policy is trained on), apple, "
+                  "cylinder, box, or mix (all four, drawn per episode, reported per shape)");
+  cmd->add_option("--grasp-force", o->grasp_force,
+                  "Physical grasp: each pad's squeeze, N (default 20; the Franka Hand's "
+                  "continuous maximum is 70)")
+      ->check(CLI::Range(0.1, 70.0));
+  cmd->add_flag("--sequential-open", o->sequential_open,
+                "Sequential baseline with the gripper fully open until it stops (paper Fig. 11's "
+                "traditional method) instead of pre-shaped");
+  cmd->add_flag("--ibvs-close-on-converge", o->ibvs_close_on_converge,
+                "IBVS baseline with the gripper fully open until it stops instead of pre-shaped "
+                "and closing inside its feature-error tolerance");
   cmd->add_option("--fov", o->fov, "Camera field of view, deg (default 70; the paper also 135)");
   auto* tilt = cmd->add_option(
       "--tilt", o->tilt,
@@ -242,7 +293,9 @@ void add_eval(CLI::App& app) {
                   "Ball motion in the dynamic scenario: line, circle (radius 5 cm) or mixed "
                   "(alternating; default)");
   cmd->add_option("--ball-radius", o->ball_radius,
-                  "Ball radius range MIN,MAX in m (default 0.025,0.045, the training range)");
+                  "Object size range MIN,MAX in m: the ball's radius, the size the other shapes "
+                  "are scaled by (default 0.025,0.035, the training range; the widest object "
+                  "must fit the Franka Hand's 80 mm with 5 mm to spare on each side)");
   cmd->add_flag("--align-fingers", o->align_fingers,
                 "On a tilted table: turn the hand about its approach axis at the start so the "
                 "fingers close along the slope's level line (a grasp-planning choice; the iconic "
@@ -261,7 +314,8 @@ void add_eval(CLI::App& app) {
                   "all cores); results do not depend on it")
       ->check(CLI::Range(0, 1024));
   cmd->add_option("--max-time", o->max_time,
-                  "Simulated seconds per episode (default 8; dynamic 10; precision 12)")
+                  "Simulated seconds for the approach (default 8; dynamic 10; precision 12); the "
+                  "physical grasp, lift and hold come after it")
       ->check(CLI::PositiveNumber);
   cmd->add_option("--latency", o->latency,
                   "Seconds from a camera frame to its command at the 1 kHz stage (default 0)")

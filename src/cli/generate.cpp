@@ -41,7 +41,8 @@ struct GenerateOptions {
   int image_size = 0;  // 0: the preset's
   int channels = 0;    // 0: the preset's
   double fov_deg = 70.0;
-  std::string ball_radius;  // "MIN,MAX" in m; empty: the default 0.025,0.045
+  std::string ball_radius;  // "MIN,MAX" in m; empty: the default 0.025,0.035
+  std::string objects = "sphere";
   std::string mode = "consistent";
   bool no_noise = false;
   double recovery_fraction = -1.0;  // < 0: the default (RecoveryStartsConfig)
@@ -104,7 +105,7 @@ std::pair<double, double> parse_radius_range(const std::string& text) {
   const std::size_t comma = text.find(',');
   auto fail = [&](const std::string& why) -> std::pair<double, double> {
     throw ConfigError("--ball-radius = \"" + text + "\": " + why +
-                      " (expected MIN,MAX in metres, e.g. 0.025,0.045)");
+                      " (expected MIN,MAX in metres, e.g. 0.025,0.035)");
   };
   if (comma == std::string::npos) return fail("no comma");
   double lo = 0, hi = 0;
@@ -145,11 +146,11 @@ expert::GeneratorConfig make_config(const GenerateOptions& o) {
   config.world.camera.fov_deg = o.fov_deg;
   if (!o.ball_radius.empty()) {
     const auto [lo, hi] = parse_radius_range(o.ball_radius);
-    config.ball.radius_min = lo;
-    config.ball.radius_max = hi;
-    // The gripper must open wider than the largest ball; keep the default unless it cannot.
-    if (!(config.gripper_max_width > 2.0 * hi)) config.gripper_max_width = 2.0 * hi + 0.01;
+    // Refused by validate() below if the widest object would not fit the Franka Hand's 80 mm.
+    config.object.radius_min = lo;
+    config.object.radius_max = hi;
   }
+  config.object.shapes = sim::parse_shape_list(o.objects, "--objects");
   config.mode = expert::parse_expert_mode(o.mode, "--mode");
   if (o.no_noise) config.noise = vision::DetectionNoiseConfig::none();
   if (o.recovery_fraction >= 0.0) config.recovery.fraction = o.recovery_fraction;
@@ -325,7 +326,7 @@ void run_generate(const GenerateOptions& o) {
       stats.pairs_per_s, stats.threads, config.image.size, config.image.size,
       config.image.channels, std::string(expert::expert_mode_name(config.mode)).c_str(),
       static_cast<unsigned long long>(o.seed), config.world.camera.fov_deg,
-      config.ball.radius_min, config.ball.radius_max,
+      config.object.radius_min, config.object.radius_max,
       static_cast<unsigned long long>(stats.start_attempts),
       static_cast<unsigned long long>(stats.unconverged_demos),
       static_cast<unsigned long long>(stats.noisy_frames),
@@ -345,7 +346,8 @@ void run_generate(const GenerateOptions& o) {
         {"image",
          {{"size", config.image.size}, {"channels", config.image.channels}}},
         {"fov_deg", config.world.camera.fov_deg},
-        {"ball_radius_m", {config.ball.radius_min, config.ball.radius_max}},
+        {"ball_radius_m", {config.object.radius_min, config.object.radius_max}},
+        {"objects", o.objects},
         {"samples_per_demo", {{"min", stats.min_samples_per_demo},
                               {"max", stats.max_samples_per_demo}}},
         {"start_attempts", stats.start_attempts},
@@ -382,7 +384,12 @@ void add_generate(CLI::App& app) {
   cmd->add_option("--channels", o->channels, "1 (gray) or 3 (RGB), overrides the preset");
   cmd->add_option("--fov", o->fov_deg, "Camera field of view across the image, deg (default 70)");
   cmd->add_option("--ball-radius", o->ball_radius,
-                  "Ball radius range MIN,MAX in m (default 0.025,0.045)");
+                  "Object size range MIN,MAX in m: the ball's radius, the size the other shapes "
+                  "are scaled by (default 0.025,0.035: the widest object, 70 mm, leaves 5 mm on "
+                  "each side of the Franka Hand's 80 mm; wider is refused)");
+  cmd->add_option("--objects", o->objects,
+                  "Shapes of the demonstrations' objects, drawn per demonstration: a comma list "
+                  "of sphere, apple, cylinder, box, or mix = all four (default sphere)");
   cmd->add_option("--mode", o->mode,
                   "consistent (labels a function of the relative pose; default) or "
                   "paper-literal (fixed-duration Eq. 2; violates same image -> same label)");
@@ -390,7 +397,7 @@ void add_generate(CLI::App& app) {
                 "Exact detections: no mask jitter, finger occlusion or detector boxes");
   cmd->add_option("--recovery-fraction", o->recovery_fraction,
                   "Fraction of demonstrations that start near the grasp pose, some past it, so "
-                  "the policy learns to come back (default 0.25; 0 = ring starts only)")
+                  "the policy learns to come back (default 0.4; 0 = ring starts only)")
       ->check(CLI::Range(0.0, 1.0));
   cmd->add_option("--threads", o->threads,
                   "Worker threads, each with its own simulator (default 0 = all cores; under "

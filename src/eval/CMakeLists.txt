@@ -12,6 +12,11 @@ seegrasp_add_module(eval
     expert_policy.cpp
     sequential_policy.cpp
     ibvs_policy.cpp
+    episode_result.cpp
+    observation_source.cpp
+    grasp_judge.cpp
+    episode_metrics.cpp
+    arm_driver.cpp
     episode_runner.cpp
     evaluation.cpp
     perception.cpp

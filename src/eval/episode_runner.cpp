@@ -2,16 +2,19 @@
 
 #include <algorithm>
 #include <cmath>
-#include <deque>
+#include <limits>
 #include <numbers>
 #include <optional>
 
-#include "seegrasp/control/command_filter.hpp"
+#include "arm_driver.hpp"
 #include "seegrasp/control/observation.hpp"
 #include "seegrasp/core/error.hpp"
 #include "seegrasp/core/rng.hpp"
+#include "seegrasp/eval/episode_metrics.hpp"
 #include "seegrasp/eval/expert_policy.hpp"
+#include "seegrasp/eval/grasp_judge.hpp"
 #include "seegrasp/eval/ibvs_policy.hpp"
+#include "seegrasp/eval/observation_source.hpp"
 #include "seegrasp/eval/sequential_policy.hpp"
 #include "seegrasp/expert/demo_generator.hpp"
 #include "seegrasp/nn/inference_session.hpp"
@@ -21,31 +24,7 @@
 
 namespace seegrasp::eval {
 
-const char* to_string(Outcome outcome) {
-  switch (outcome) {
-    case Outcome::Grasped:
-      return "grasped";
-    case Outcome::GraspedTracking:
-      return "grasped while tracking";
-    case Outcome::TableCollision:
-      return "fingers in the table";
-    case Outcome::ConvergedOffTarget:
-      return "converged off target";
-    case Outcome::LostTarget:
-      return "lost the target";
-    case Outcome::Timeout:
-      return "timeout";
-    case Outcome::Standstill:
-      return "standstill";
-    case Outcome::StartFailed:
-      return "start unreachable";
-  }
-  return "?";
-}
-
 namespace {
-
-constexpr double kFilterDt = 1e-3;  // s: the 1 kHz stage's cycle (libfranka's)
 
 // The camera's rotation turned about its optical axis (by at most 90 deg) so that its y axis, the
 // fingers' closing direction, lies along the table's level line: perpendicular to both the
@@ -99,12 +78,18 @@ struct EpisodeRunner::Impl {
   expert::GeneratorConfig sampling;
   expert::DemoGenerator sampler;
   sim::World world;
-  cv::Mat mask;
+  std::unique_ptr<ObservationSource> source;
   sim::KinematicState ik_workspace;
   // The network's own output at the end of an episode (gamma, e_w), from the image it last saw.
   std::optional<nn::InferenceSession> probe;
   cv::Mat target;      // the fixed target image at the input size
   cv::Mat last_input;  // copy of the Controller's input on the last tick that ran the policy
+
+  static sim::WorldConfig world_config(const EvalConfig& c, const expert::GeneratorConfig& g) {
+    sim::WorldConfig w = g.world;
+    w.gripper = c.gripper;
+    return w;
+  }
 
   Impl(const EvalConfig& c, const sim::RobotDescription& robot,
        std::shared_ptr<const nn::Model> m)
@@ -113,16 +98,9 @@ struct EpisodeRunner::Impl {
         input(input_for(c, model.get())),
         sampling(sampling_config(c, input.size)),
         sampler(sampling, robot),
-        world(robot, sampling.world, sim::SceneConfig{.table = sampling.ball.table}),
+        world(robot, world_config(c, sampling), sim::SceneConfig{.table = sampling.object.table}),
+        source(make_observation_source(c)),
         ik_workspace(world.kinematics().make_state()) {
-    // The 1 kHz stage drives the arm one physics step at a time: each step must span whole
-    // milliseconds (250 Hz: 4 ms).
-    const double ms_per_step = 1000.0 / sampling.world.physics_rate_hz;
-    if (std::abs(ms_per_step - std::round(ms_per_step)) > 1e-9 || ms_per_step < 1.0) {
-      throw ConfigError("EpisodeRunner: physics_rate_hz = " +
-                        std::to_string(sampling.world.physics_rate_hz) +
-                        ": expected a rate that divides 1000 Hz (the 1 kHz command filter)");
-    }
     vision::render_target_image(input, sampling.world.target, target);
     if (config.controller == ControllerKind::Policy) {
       probe.emplace(*model, nn::InferenceOptions{.threads = 1});
@@ -134,10 +112,14 @@ struct EpisodeRunner::Impl {
     return nn::ImageView{m.data, m.rows, m.cols, m.channels(), static_cast<std::ptrdiff_t>(m.step)};
   }
 
-  control::ControllerConfig controller_config(double radius) const {
+  bool physical() const { return config.gripper == sim::WorldConfig::Gripper::Physical; }
+
+  // The integrator's settings for this object: w_s its width across the fingers (physical: plus
+  // the closing clearance; a wider object than the hand opens is refused here, never clamped),
+  // w_max the hand's opening (the width label's n = 1).
+  control::ControllerConfig controller_config(double object_width) const {
     control::ControllerConfig cc = config.limits;
-    cc.object_width = 2.0 * radius;
-    // The width label's normalisation: n = 1 is the generator's fully open gripper.
+    cc.object_width = object_width;
     cc.max_width = sampling.gripper_max_width;
     cc.period = world.control_period();
     cc.inference_threads = 1;
@@ -147,7 +129,11 @@ struct EpisodeRunner::Impl {
   }
 
   control::Controller make_controller(const control::ControllerConfig& cc, double radius,
-                                      GroundTruth* truth) const {
+                                      double object_width, GroundTruth* truth) const {
+    // A practitioner's pre-shaped hand: the object's width plus the margin, as a width fraction.
+    const double preshaped = std::clamp((object_width + config.preshape_margin - cc.object_width) /
+                                            (cc.max_width - cc.object_width),
+                                        0.0, 1.0);
     switch (config.controller) {
       case ControllerKind::Policy:
         return control::Controller::load(config.model.string(), cc);
@@ -157,24 +143,31 @@ struct EpisodeRunner::Impl {
             cc);
       case ControllerKind::Sequential:
         return control::Controller(
-            std::make_unique<SequentialPolicy>(std::make_unique<ExpertPolicy>(
-                input, sampling.field, sampling.velocity_limit, truth)),
+            std::make_unique<SequentialPolicy>(
+                std::make_unique<ExpertPolicy>(input, sampling.field, sampling.velocity_limit,
+                                               truth),
+                config.sequential_open ? 1.0 : preshaped),
             cc);
-      case ControllerKind::Ibvs:
+      case ControllerKind::Ibvs: {
+        IbvsConfig ibvs = config.ibvs;
+        if (config.ibvs_close_on_converge) ibvs.close_tolerance = 0.0;
         return control::Controller(
-            std::make_unique<IbvsPolicy>(input, config.fov_deg, radius, config.ibvs,
-                                         sampling.world.target),
+            std::make_unique<IbvsPolicy>(input, config.fov_deg, radius, ibvs,
+                                         sampling.world.target,
+                                         config.ibvs_close_on_converge ? 1.0 : preshaped),
             cc);
+      }
     }
     throw ConfigError("EpisodeRunner: unknown controller");
   }
 
-  // The ball's path for this episode, starting at `start` on `table`.
-  sim::BallTrajectory trajectory(const Eigen::Vector3d& start, const sim::TableConfig& table,
-                                 std::uint64_t index, Rng& rng) const {
+  // The object's path for this episode (the plate's, with the physical gripper), starting at
+  // `start` on `table`.
+  sim::ObjectPath trajectory(const Eigen::Vector3d& start, const sim::TableConfig& table,
+                             std::uint64_t index, Rng& rng) const {
     const double direction = rng.uniform(0.0, 2.0 * std::numbers::pi);
     if (config.scenario != Scenario::Dynamic || config.target_speed == 0.0) {
-      return sim::BallTrajectory::fixed(start);
+      return sim::ObjectPath::fixed(start);
     }
     const bool circle =
         config.motion == Motion::Circle || (config.motion == Motion::Mixed && index % 2 == 1);
@@ -184,275 +177,317 @@ struct EpisodeRunner::Impl {
       Eigen::Vector3d d(std::cos(direction), std::sin(direction), 0.0);
       d -= d.dot(n) * n;
       d.normalize();
-      return sim::BallTrajectory::line(start, config.target_speed * d);
+      return sim::ObjectPath::line(start, config.target_speed * d);
     }
     // Alternate the sense of rotation; place the centre so that the circle starts at `start`.
     const double speed = (index / 2) % 2 == 0 ? config.target_speed : -config.target_speed;
-    const sim::BallTrajectory probe_circle = sim::BallTrajectory::circle(
-        start, config.circle_radius, speed, n, direction);
+    const sim::ObjectPath probe_circle =
+        sim::ObjectPath::circle(start, config.circle_radius, speed, n, direction);
     const Eigen::Vector3d offset = probe_circle.position(0.0) - start;
-    return sim::BallTrajectory::circle(start - offset, config.circle_radius, speed, n, direction);
+    return sim::ObjectPath::circle(start - offset, config.circle_radius, speed, n, direction);
   }
 
-  EpisodeResult run(std::uint64_t index, const EpisodeOptions& options) {
-    EpisodeResult r;
-    r.index = index;
-    const expert::DemoStart start = sampler.sample_start(start_stream_seed(config.seed), index);
-    const double radius = start.ball_radius;
-    r.ball_radius = radius;
-    r.object_width = 2.0 * radius;
-    r.ring = start.ring;
-    r.start_distance = start.camera_p_goal.norm();
-    r.base_p_ball_start = start.base_p_ball;
-
-    Rng rng = Rng::for_item(extra_stream_seed(config.seed), index);
-    sim::SceneConfig scene;
-    scene.ball_radius = radius;
-    scene.table = sampling.ball.table;
-    const double azimuth = rng.uniform(0.0, 360.0);
-    Eigen::Isometry3d base_T_start = start.base_T_camera;
-    if (on_table(config.scenario) && config.tilt_deg > 0.0) {
-      // The table leans about the ball's contact point, so the ball stays where it was drawn
-      // (the start pose is still valid).
-      scene.table.tilt_deg = config.tilt_deg;
-      scene.table.tilt_azimuth_deg = azimuth;
-      scene.table.pivot = start.base_p_ball - radius * scene.table.normal();
-      r.tilt_azimuth_deg = azimuth;
-      if (config.align_fingers) {
-        base_T_start.linear() = fingers_along_level_line(base_T_start, scene.table);
-      }
+  sim::SupportConfig::Kind support() const {
+    if (config.scenario == Scenario::Side) return sim::SupportConfig::Kind::Pedestal;
+    if (config.scenario == Scenario::Dynamic && config.target_speed > 0) {
+      return sim::SupportConfig::Kind::Plate;
     }
+    return sim::SupportConfig::Kind::Table;
+  }
 
-    // The same IK call the generator makes for this start (its seed and defaults).
-    const sim::IkResult ik = sim::solve_ik(world.kinematics(), world.camera_link(), base_T_start,
-                                           sim::panda::start_configuration(), {}, &ik_workspace);
-    if (!ik.success) {
-      r.outcome = Outcome::StartFailed;
-      return r;
+  // What one physics step did to the object and the hand.
+  StepFacts facts(double rest_z) const {
+    StepFacts f;
+    f.time = world.time();
+    const Eigen::Vector3d p = world.base_p_object();
+    f.displacement = (p - world.base_p_object_undisturbed()).norm();
+    const sim::ContactReport& c = world.contacts();
+    f.robot_support_force = c.robot_support_force;
+    f.left_pad_force = c.left_pad_force;
+    f.right_pad_force = c.right_pad_force;
+    f.rise = p.z() - rest_z;
+    return f;
+  }
+
+  TickRecord record(const control::Command& command, bool detected, double grasp_distance,
+                    EpisodePhase phase) const {
+    TickRecord t;
+    const Eigen::Isometry3d& camera = world.base_T_camera();
+    t.time = world.time();
+    t.command = command.linear_velocity;
+    t.width = command.gripper_width;
+    t.status = command.status;
+    t.detected = detected;
+    t.base_p_camera = camera.translation();
+    t.base_p_grasp = world.base_p_grasp();
+    t.base_p_ball = world.base_p_object();
+    t.camera_error = world.camera_p_object() - grasp_distance * Eigen::Vector3d::UnitZ();
+    t.phase = phase;
+    t.finger_width = world.finger_width();
+    t.grasp_force = world.contacts().grasp_force();
+    return t;
+  }
+
+  EpisodeResult run(std::uint64_t index, const EpisodeOptions& options);
+  void grasp_and_lift(EpisodeResult& r, GraspJudge& judge, detail::ArmDriver& driver,
+                      control::Command last, double rest_z, const EpisodeOptions& options,
+                      control::Controller& controller, GroundTruth& truth);
+};
+
+EpisodeResult EpisodeRunner::Impl::run(std::uint64_t index, const EpisodeOptions& options) {
+  EpisodeResult r;
+  r.index = index;
+  const expert::DemoStart start = sampler.sample_start(start_stream_seed(config.seed), index);
+  const double radius = start.ball_radius;
+  r.object = start.object.kind;
+  r.ball_radius = radius;
+  r.object_width = start.object_width;
+  r.ring = start.ring;
+  r.start_distance = start.camera_p_goal.norm();
+  r.base_p_ball_start = start.base_p_ball;
+
+  Rng rng = Rng::for_item(extra_stream_seed(config.seed), index);
+  sim::SceneConfig scene;
+  scene.object = start.object;
+  scene.base_R_object = start.base_R_object;
+  scene.table = sampling.object.table;
+  scene.support.kind = support();
+  const double azimuth = rng.uniform(0.0, 360.0);
+  Eigen::Isometry3d base_T_start = start.base_T_camera;
+  if (on_table(config.scenario) && config.tilt_deg > 0.0) {
+    // The table leans about the object's contact point, so the object stays where it was drawn
+    // (the start pose is still valid).
+    scene.table.tilt_deg = config.tilt_deg;
+    scene.table.tilt_azimuth_deg = azimuth;
+    scene.table.pivot = start.base_p_ball - radius * scene.table.normal();
+    r.tilt_azimuth_deg = azimuth;
+    if (config.align_fingers) {
+      base_T_start.linear() = fingers_along_level_line(base_T_start, scene.table);
     }
-    scene.ball = trajectory(start.base_p_ball, scene.table, index, rng);
-    scene.start_q = Eigen::VectorXd(ik.q);
-    world.set_scene(scene);
-    const control::ControllerConfig cc = controller_config(radius);
-    world.set_finger_width(cc.max_width);
-    world.reset(ik.q, 0.0);
-    world.set_held_orientation(base_T_start.linear());
-    r.grasp_distance = world.grasp_distance();
+  }
+  // The material, drawn after everything the virtual episodes drew before it existed.
+  scene.material.mass = rng.uniform(config.mass_min, config.mass_max);
+  scene.material.friction = rng.uniform(config.friction_min, config.friction_max);
+  if (physical()) {
+    r.mass = scene.material.mass;
+    r.friction = scene.material.friction;
+  }
 
-    GroundTruth truth;
-    truth.ball_radius = radius;
-    control::Controller controller = make_controller(cc, radius, &truth);
-    control::CommandFilter filter(cc);
-
-    const double period = world.control_period();
-    const int ms_per_tick = static_cast<int>(std::lround(period / kFilterDt));
-    const int ms_per_substep = ms_per_tick / world.config().substeps_per_tick;
-    const long latency_ms = std::lround(config.latency_s / kFilterDt);
-    const int max_ticks = static_cast<int>(std::ceil(config.max_time_s / period - 1e-9));
-    const SuccessCriteria& rule = config.success;
-    const double tolerance = rule.position_tolerance(radius);
-    const int lost_ticks = std::max(1, static_cast<int>(std::ceil(rule.lost_target_s / period)));
-
-    std::deque<std::pair<long, control::Command>> in_flight;  // (ready at ms, command)
-    control::Command available;                                // what the 1 kHz loop has
-    MotionPeaks command_peaks, arm_peaks;
-    std::vector<Eigen::Vector3d> positions;
-    std::vector<double> times, widths, distances;
-    std::vector<Eigen::Vector3d> commands;
-    positions.reserve(static_cast<std::size_t>(max_ticks) + 1);
-    r.ticks.reserve(static_cast<std::size_t>(max_ticks));
-    const bool has_probe = probe.has_value();
-    bool policy_ran = false;
-    int hold = 0, off_target = 0, undetected = 0, still = 0;
-    double hold_start = kNaN;
-    bool ended = false;
-    TickRecord last;
-
-    for (int k = 0; k < max_ticks && !ended; ++k) {
-      const Eigen::Isometry3d base_T_camera = world.base_T_camera();
-      // The goal (the camera at its grasp pose) is where the ball centre - grasp point puts it.
-      const Eigen::Vector3d camera_p_goal =
-          world.camera_p_ball() - r.grasp_distance * Eigen::Vector3d::UnitZ();
-      truth.camera_p_goal = camera_p_goal;
-
-      // The camera frame and the network thread's tick.
-      world.render_ball_mask(mask);
-      const control::Observation observation =
-          control::Observation::from_mask(mask, vision::MaskEncoding::Coverage);
-      const bool was_converged = controller.converged();
-      const control::Command command = controller.tick(observation, period);
-      // The policy ran this tick if the controller followed it or latched on its output now.
-      const bool evaluated = command.status == control::Status::Approaching ||
-                             (!was_converged && controller.converged());
-      if (evaluated) {
-        policy_ran = true;
-        if (has_probe) controller.last_input().copyTo(last_input);
-      }
-
-      TickRecord t;
-      t.time = world.time();
-      t.command = command.linear_velocity;
-      t.width = command.gripper_width;
-      t.status = command.status;
-      t.detected = observation.has_detection();
-      t.base_p_camera = base_T_camera.translation();
-      t.base_p_grasp = world.base_p_grasp();
-      t.base_p_ball = world.base_p_ball();
-      t.camera_error = camera_p_goal;  // ball centre - grasp point
-      positions.push_back(t.base_p_camera);
-      times.push_back(t.time);
-      commands.push_back(t.command);
-      widths.push_back(t.width);
-      distances.push_back(camera_p_goal.norm());
-      if (std::isnan(r.time_to_converge_s) && command.status == control::Status::Converged) {
-        r.time_to_converge_s = t.time;
-      }
-
-      // ---- the success rule on this frame (success_criteria.hpp) ----
-      const double error = camera_p_goal.norm();
-      const bool position_ok = error <= tolerance;
-      const bool width_ok = std::abs(command.gripper_width - r.object_width) <= rule.width_tolerance;
-      undetected = command.status == control::Status::NoTarget ? undetected + 1 : 0;
-      if (!config.precision) {
-        // Static and side: the grasp is judged at convergence (the arm stopping, the gripper
-        // closed). Dynamic: also while tracking -- a ball that keeps moving faster than
-        // stop_speed never lets the stop rule latch, but fingers closed at the object's width
-        // around it hold it all the same.
-        const bool judged = controller.converged() || config.scenario == Scenario::Dynamic;
-        hold = judged && position_ok && width_ok ? hold + 1 : 0;
-        if (hold == 1) hold_start = t.time;
-        off_target = controller.converged() && width_ok && !position_ok ? off_target + 1 : 0;
-        if (hold >= rule.hold_ticks) {
-          r.time_to_grasp_s = hold_start;
-          r.outcome = controller.converged() ? Outcome::Grasped : Outcome::GraspedTracking;
-          ended = true;
-        } else if (off_target >= rule.hold_ticks) {
-          r.outcome = Outcome::ConvergedOffTarget;
-          ended = true;
-        }
-      }
-      if (!ended && undetected >= lost_ticks) {
-        r.outcome = Outcome::LostTarget;
-        ended = true;
-      }
-      // Standing still with the ball in view (a lost target also stops the arm: not the same).
-      if (!ended && config.precision && still >= rule.standstill_ticks && undetected == 0) {
-        r.outcome = Outcome::Standstill;
-        r.standstill = true;
-        ended = true;
-      }
-      r.ticks.push_back(t);
-      last = t;
-      if (options.observer) {
-        options.observer->on_tick(TickView{world, controller, command, mask, r});
-      }
-      if (ended) break;
-
-      // ---- the 1 kHz loop for one period, the arm one physics step per ms_per_substep ----
-      in_flight.emplace_back(static_cast<long>(k) * ms_per_tick + latency_ms, command);
-      Eigen::Vector3d tick_sum = Eigen::Vector3d::Zero(), step_sum = Eigen::Vector3d::Zero();
-      for (int m = 0; m < ms_per_tick; ++m) {
-        const long now = static_cast<long>(k) * ms_per_tick + m;
-        while (!in_flight.empty() && in_flight.front().first <= now) {
-          available = in_flight.front().second;
-          in_flight.pop_front();
-        }
-        // The rotation as the robot reports it now (libfranka: O_T_EE every millisecond).
-        const control::FilteredCommand out =
-            filter.update(available, world.base_T_camera().linear(), kFilterDt);
-        command_peaks.add(out.linear_velocity, kFilterDt);
-        tick_sum += out.linear_velocity;
-        step_sum += out.linear_velocity;
-        world.set_finger_width(out.gripper_width);
-        if ((m + 1) % ms_per_substep == 0) {
-          // One physics step holds the mean of its milliseconds' outputs (base frame).
-          world.substep(step_sum / ms_per_substep, sim::World::Frame::Base);
-          step_sum.setZero();
-        }
-      }
-      r.ticks.back().sent_mean = tick_sum / ms_per_tick;
-      const double moved =
-          (world.base_T_camera().translation() - base_T_camera.translation()).norm();
-      still = moved < rule.standstill_speed * period ? still + 1 : 0;
-    }
-    if (!ended) r.outcome = Outcome::Timeout;
-
-    // ---- the end: where the ball is relative to the grasp point, and the width ----
-    r.duration_s = last.time;
-    r.final_error = last.camera_error.norm();
-    r.camera_final_error = last.camera_error;
-    r.final_width = last.width;
-    if (on_table(config.scenario)) {
-      r.table_clearance = fingertip_table_clearance(rule, world.base_T_camera(), last.base_p_grasp,
-                                                    last.width, scene.table);
-    }
-    if (config.precision) {
-      const bool width_ok = std::abs(last.width - r.object_width) <= rule.width_tolerance;
-      r.success = r.standstill && r.final_error <= tolerance && width_ok;
-    } else {
-      r.success = r.outcome == Outcome::Grasped || r.outcome == Outcome::GraspedTracking;
-    }
-    if (r.success && on_table(config.scenario) && r.table_clearance < rule.table_clearance) {
-      r.success = false;
-      r.outcome = Outcome::TableCollision;
-    }
-
-    // ---- the paper's metrics on the policy's own last output ----
-    if (policy_ran) {
-      std::array<float, 4> raw{};
-      nn::LabelNormalization normalization = controller.policy().label_normalization();
-      bool have = false;
-      if (has_probe) {
-        raw = probe->predict(view(last_input));
-        have = true;
-      } else if (const auto* recorder = dynamic_cast<const RecordsOutput*>(&controller.policy())) {
-        raw = recorder->last_output();
-        have = true;
-      }
-      if (have) {
-        const std::array<double, 4> physical = normalization.to_physical(raw);
-        r.gamma = gamma_metric(Eigen::Vector3d(physical[0], physical[1], physical[2]));
-        // The width output is already the normalised opening n = (w - w_s) / (w_max - w_s).
-        r.ew = physical[3];
-      }
-    }
-
-    // ---- synergy and motion ----
-    const SynergyNormalization sn{.max_speed = cc.max_speed,
-                                  .max_width_speed = cc.max_width_speed};
-    r.synergy = synergy_curve(times, commands, widths, distances, sn);
-    std::vector<double> s, d;
-    double far_max = kNaN, near_sum = 0;
-    int near_count = 0;
-    for (const SynergySample& x : r.synergy) {
-      s.push_back(x.synergy);
-      d.push_back(x.distance);
-      if (x.distance > kSynergyNearDistance) {
-        far_max = std::isnan(far_max) ? x.synergy : std::max(far_max, x.synergy);
-      } else {
-        near_sum += x.synergy;
-        ++near_count;
-      }
-    }
-    r.synergy_rank_correlation = spearman(s, d);
-    r.synergy_max_far = far_max;
-    r.synergy_mean_near = near_count > 0 ? near_sum / near_count : kNaN;
-    r.path_length = path_length(positions);
-    r.peak_accel_command = command_peaks.peak_acceleration();
-    r.peak_jerk_command = command_peaks.peak_jerk();
-    r.peak_speed_command = command_peaks.peak_speed();
-    for (std::size_t k = 1; k < positions.size(); ++k) {
-      arm_peaks.add((positions[k] - positions[k - 1]) / period, period);
-    }
-    r.peak_accel_arm = arm_peaks.peak_acceleration();
-    r.peak_jerk_arm = arm_peaks.peak_jerk();
-    if (!options.keep_trace) {
-      r.ticks.clear();
-      r.ticks.shrink_to_fit();
-    }
+  // The camera mounted its stopping distance behind the pads (the adjustable mount, set per
+  // object as the generator set it), then the same IK call the generator makes for this start.
+  world.set_camera_reach(start.grasp_distance);
+  const sim::IkResult ik = sim::solve_ik(world.kinematics(), world.camera_link(), base_T_start,
+                                         sim::panda::start_configuration(), {}, &ik_workspace);
+  if (!ik.success) {
+    r.outcome = Outcome::StartFailed;
     return r;
   }
-};
+  scene.path = trajectory(start.base_p_ball, scene.table, index, rng);
+  scene.start_q = Eigen::VectorXd(ik.q);
+  world.set_scene(scene);
+  const double closing_width =
+      start.object_width + (physical() && !config.precision ? config.closing_clearance : 0.0);
+  const control::ControllerConfig cc = controller_config(closing_width);
+  world.set_finger_width(cc.max_width);
+  world.reset(ik.q, 0.0);
+  world.set_held_orientation(base_T_start.linear());
+  const double grasp_distance = start.grasp_distance;
+  r.grasp_distance = grasp_distance;
+  const double rest_z = world.base_p_object().z();
+
+  GroundTruth truth;
+  truth.ball_radius = radius;
+  control::Controller controller = make_controller(cc, radius, start.object_width, &truth);
+  detail::ArmDriver driver(world, cc, config.latency_s);
+  source->begin_episode(index);
+
+  const double period = world.control_period();
+  const int max_ticks = static_cast<int>(std::ceil(config.max_time_s / period - 1e-9));
+  GraspJudge judge(JudgeSetup{.physical = physical(),
+                              .precision = config.precision,
+                              .judge_while_tracking = config.scenario == Scenario::Dynamic,
+                              .period = period,
+                              .object_width = closing_width,
+                              .position_tolerance = config.success.position_tolerance(radius),
+                              .rule = config.success,
+                              .program = config.program});
+  const auto after_step = [&] { return physical() && judge.on_step(facts(rest_z)); };
+
+  ApproachTrace trace;
+  trace.reserve(static_cast<std::size_t>(max_ticks) + 1);
+  r.ticks.reserve(static_cast<std::size_t>(max_ticks));
+  const bool has_probe = probe.has_value();
+  bool policy_ran = false;
+  double camera_moved = std::numeric_limits<double>::infinity();
+  control::Command command;
+  TickRecord last;
+
+  for (int k = 0; k < max_ticks; ++k) {
+    const Eigen::Vector3d camera_p_goal =
+        world.camera_p_object() - grasp_distance * Eigen::Vector3d::UnitZ();
+    truth.camera_p_goal = camera_p_goal;
+
+    // The camera frame, seen through the observation source, and the network thread's tick.
+    const control::Observation observation = source->observe(world);
+    const bool was_converged = controller.converged();
+    command = controller.tick(observation, period);
+    // The policy ran this tick if the controller followed it or latched on its output now.
+    const bool evaluated = command.status == control::Status::Approaching ||
+                           (!was_converged && controller.converged());
+    if (evaluated) {
+      policy_ran = true;
+      if (has_probe) controller.last_input().copyTo(last_input);
+    }
+
+    const TickRecord t =
+        record(command, observation.has_detection(), grasp_distance, EpisodePhase::Approach);
+    trace.add(t.time, t.base_p_camera, t.command, t.width, camera_p_goal.norm());
+    if (std::isnan(r.time_to_converge_s) && command.status == control::Status::Converged) {
+      r.time_to_converge_s = t.time;
+    }
+    const bool over = judge.on_tick(ApproachTick{.time = t.time,
+                                                 .status = command.status,
+                                                 .converged = controller.converged(),
+                                                 .position_error = camera_p_goal.norm(),
+                                                 .width = command.gripper_width,
+                                                 .camera_moved = camera_moved});
+    r.ticks.push_back(t);
+    last = t;
+    if (options.observer) {
+      options.observer->on_tick(
+          TickView{world, controller, command, source->last_image(), r});
+    }
+    if (over) break;
+
+    // The 1 kHz loop for one period, the arm one physics step per 4 ms.
+    const Eigen::Vector3d before = world.base_T_camera().translation();
+    const detail::ArmDriver::Period p = driver.run(command, detail::ArmDriver::Fingers::Follow,
+                                                   after_step);
+    r.ticks.back().sent_mean = p.mean_velocity;
+    camera_moved = (world.base_T_camera().translation() - before).norm();
+    if (p.stopped) break;  // the hand pressed on a support
+  }
+  if (!judge.ended() && !judge.grasp_triggered()) judge.on_timeout();
+
+  // ---- where the approach ended ----
+  r.final_error = last.camera_error.norm();
+  r.camera_final_error = last.camera_error;
+  r.final_width = last.width;
+  if (on_table(config.scenario) && !physical()) {
+    r.table_clearance = fingertip_table_clearance(config.success, world.base_T_camera(),
+                                                  last.base_p_grasp, last.width, scene.table);
+    judge.apply_table_clearance(r.table_clearance);
+  }
+  // ---- the integrator's grasp program ----
+  if (judge.grasp_triggered() && !judge.ended()) {
+    grasp_and_lift(r, judge, driver, command, rest_z, options, controller, truth);
+  }
+  r.outcome = judge.outcome();
+  r.success = judge.success();
+  r.standstill = judge.standstill();
+  r.time_to_grasp_s = r.success ? judge.time_to_grasp() : kNaN;
+  if (physical()) {
+    r.time_to_lift_s = judge.time_to_lift();
+    r.displacement_before_grasp = judge.max_displacement_before_grasp();
+    r.knocked = judge.knocked();
+    r.grasp_force = judge.holding() ? judge.grasp_force() : kNaN;
+    r.lift_height = world.base_p_object().z() - rest_z;
+  }
+  r.duration_s = world.time();
+
+  // ---- the paper's metrics on the policy's own last output ----
+  if (policy_ran) {
+    std::array<float, 4> raw{};
+    nn::LabelNormalization normalization = controller.policy().label_normalization();
+    bool have = false;
+    if (has_probe) {
+      raw = probe->predict(view(last_input));
+      have = true;
+    } else if (const auto* recorder = dynamic_cast<const RecordsOutput*>(&controller.policy())) {
+      raw = recorder->last_output();
+      have = true;
+    }
+    if (have) {
+      const std::array<double, 4> physical_out = normalization.to_physical(raw);
+      r.gamma = gamma_metric(Eigen::Vector3d(physical_out[0], physical_out[1], physical_out[2]));
+      // The width output is already the normalised opening n = (w - w_s) / (w_max - w_s).
+      r.ew = physical_out[3];
+    }
+  }
+  compute_trace_metrics(trace,
+                        SynergyNormalization{.max_speed = cc.max_speed,
+                                             .max_width_speed = cc.max_width_speed},
+                        period, driver.command_peaks(), r);
+  if (!options.keep_trace) {
+    r.ticks.clear();
+    r.ticks.shrink_to_fit();
+  }
+  return r;
+}
+
+// The program after the trigger (grasp_program.hpp): grasp with force while the servo keeps
+// the hand with the object (a converged controller holds still; one tracking a moving object
+// keeps tracking), wait for the fingers to stop, lift straight up, hold still. The lift's
+// commands go through the same 1 kHz filter as the servo's, numbered after the controller's.
+void EpisodeRunner::Impl::grasp_and_lift(EpisodeResult& r, GraspJudge& judge,
+                                         detail::ArmDriver& driver, control::Command last,
+                                         double rest_z, const EpisodeOptions& options,
+                                         control::Controller& controller, GroundTruth& truth) {
+  const GraspProgram& program = config.program;
+  const double period = world.control_period();
+  const auto after_step = [&] { return judge.on_step(facts(rest_z)); };
+  std::uint64_t sequence = last.sequence;
+  // One tick of the program: `c` through the 1 kHz loop with the fingers left to the grasp.
+  auto run = [&](const control::Command& c, EpisodePhase phase, bool observed) {
+    const detail::ArmDriver::Period p = driver.run(c, detail::ArmDriver::Fingers::Leave, after_step);
+    if (options.keep_trace || options.observer) {
+      TickRecord t = record(c, true, r.grasp_distance, phase);
+      t.sent_mean = p.mean_velocity;
+      r.ticks.push_back(t);
+      if (options.observer) {
+        if (!observed) (void)source->observe(world);  // the frame, for the video
+        options.observer->on_tick(TickView{world, controller, c, source->last_image(), r});
+      }
+    }
+    return !p.stopped && !judge.ended();
+  };
+
+  world.grasp(r.object_width, program.grasp_speed, program.grasp_force);
+  const int grasp_ticks = static_cast<int>(std::ceil(program.grasp_timeout_s / period));
+  bool stopped = false;
+  for (int i = 0; i < grasp_ticks && !stopped; ++i) {
+    truth.camera_p_goal =
+        world.camera_p_object() - r.grasp_distance * Eigen::Vector3d::UnitZ();
+    const control::Command c = controller.tick(source->observe(world), period);
+    sequence = c.sequence;
+    if (!run(c, EpisodePhase::Grasp, true)) return;
+    stopped = world.gripper().stopped;
+  }
+  judge.on_grasp_closed(facts(rest_z), stopped);
+  if (!judge.holding()) return;
+
+  control::Command stop;
+  stop.status = control::Status::Converged;
+  stop.reason = "grasp program: hold still";
+  control::Command lift = stop;
+  lift.status = control::Status::Approaching;
+  lift.reason = "grasp program: lift";
+  const int lift_ticks =
+      static_cast<int>(std::lround(program.lift_height / program.lift_speed / period));
+  for (int i = 0; i < lift_ticks; ++i) {
+    // Straight up in the base frame, expressed in the camera frame the command speaks.
+    lift.linear_velocity = world.base_T_camera().linear().transpose() *
+                           Eigen::Vector3d(0.0, 0.0, program.lift_speed);
+    lift.sequence = ++sequence;
+    if (!run(lift, EpisodePhase::Lift, false)) return;
+  }
+  const int hold_ticks = static_cast<int>(std::lround(program.hold_s / period));
+  for (int i = 0; i < hold_ticks; ++i) {
+    stop.sequence = ++sequence;
+    if (!run(stop, EpisodePhase::Hold, false)) return;
+  }
+  judge.on_hold_end(facts(rest_z));
+}
 
 EpisodeRunner::EpisodeRunner(const EvalConfig& config, const sim::RobotDescription& robot,
                              std::shared_ptr<const nn::Model> model)

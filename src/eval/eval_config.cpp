@@ -103,6 +103,24 @@ void EvalConfig::validate() const {
     check::fail(kWhere, "ball_radius_max", ball_radius_max,
                 ">= ball_radius_min = " + std::to_string(ball_radius_min));
   }
+  if (objects.empty()) check::fail(kWhere, "objects", "{}", "at least one shape");
+  program.validate();
+  check::positive(kWhere, "mass_min", mass_min);
+  if (!(std::isfinite(mass_max) && mass_max >= mass_min)) {
+    check::fail(kWhere, "mass_max", mass_max, ">= mass_min = " + std::to_string(mass_min));
+  }
+  check::positive(kWhere, "friction_min", friction_min);
+  if (!(std::isfinite(friction_max) && friction_max >= friction_min)) {
+    check::fail(kWhere, "friction_max", friction_max,
+                ">= friction_min = " + std::to_string(friction_min));
+  }
+  check::non_negative(kWhere, "preshape_margin", preshape_margin);
+  check::non_negative(kWhere, "closing_clearance", closing_clearance);
+  if (gripper == sim::WorldConfig::Gripper::Physical && tilt_deg > 0) {
+    check::fail(kWhere, "tilt_deg", tilt_deg,
+                "0 with the physical gripper (a ball on a slope rolls away: tilt is a geometric "
+                "experiment of the virtual gripper, docs/evaluation.md)");
+  }
   if (controller == ControllerKind::Policy && model.empty()) {
     check::fail(kWhere, "model", "\"\"", "a model file for the policy controller");
   }
@@ -129,25 +147,39 @@ expert::GeneratorConfig sampling_config(const EvalConfig& config, int image_size
   g.world.camera.fov_deg = config.fov_deg;
   g.noise = vision::DetectionNoiseConfig::none();
   g.recovery.fraction = 0.0;  // episodes start on the rings, as the paper's experiments do
-  g.ball.radius_min = config.ball_radius_min;
-  g.ball.radius_max = config.ball_radius_max;
-  // The gripper must open wider than the largest ball (as `seegrasp generate --ball-radius`).
-  if (!(g.gripper_max_width > 2.0 * config.ball_radius_max)) {
-    g.gripper_max_width = 2.0 * config.ball_radius_max + 0.01;
-  }
+  g.object.shapes = config.objects;
+  // Refused by g.validate() below if the widest object would not fit the hand (never clamped).
+  g.object.radius_min = config.ball_radius_min;
+  g.object.radius_max = config.ball_radius_max;
   if (config.scenario == Scenario::Side) {
-    // Paper §5.2.2: the hand looks horizontally (along base +y, image upright) at a ball held in
-    // the air to the robot's left. Looking forward (+x) instead, the Panda with a horizontal hand
-    // reaches the start poses but often meets its joint limits on the way in (the generator's
-    // own expert ended within R / 4 in about half of 32 tries, against 32 of 32 sideways).
+    // Paper §5.2.2: the hand looks horizontally (along base +y) at an object held in the air to
+    // the robot's left, on a pedestal. Looking forward (+x) instead, the Panda with a horizontal
+    // hand reaches the start poses but often meets its joint limits on the way in (the
+    // generator's own expert ended within R / 4 in about half of 32 tries, against 32 of 32
+    // sideways). The fingers close horizontally (image down = base +x), so the lower one does not
+    // meet the pedestal.
     g.approach_axis = Eigen::Vector3d(0.0, 1.0, 0.0);
-    g.image_down_hint = Eigen::Vector3d(0.0, 0.0, -1.0);
-    g.ball.on_table = false;
-    g.ball.position_min = Eigen::Vector3d(0.35, 0.45, 0.30);
-    g.ball.position_max = Eigen::Vector3d(0.50, 0.60, 0.45);
+    g.image_down_hint = Eigen::Vector3d(1.0, 0.0, 0.0);
+    g.object.on_table = false;
+    g.object.position_min = Eigen::Vector3d(0.35, 0.45, 0.30);
+    g.object.position_max = Eigen::Vector3d(0.50, 0.60, 0.45);
   }
   g.validate();
   return g;
+}
+
+void GraspProgram::validate() const {
+  constexpr const char* where = "GraspProgram";
+  check::positive(where, "grasp_force", grasp_force);
+  check::positive(where, "grasp_speed", grasp_speed);
+  check::positive(where, "grasp_timeout_s", grasp_timeout_s);
+  check::positive(where, "lift_height", lift_height);
+  check::positive(where, "lift_speed", lift_speed);
+  check::non_negative(where, "hold_s", hold_s);
+  check::in_range(where, "lifted_height", lifted_height, 1e-6, lift_height);
+  check::positive(where, "knock_distance", knock_distance);
+  check::positive(where, "support_touch_force", support_touch_force);
+  check::positive(where, "pad_touch_force", pad_touch_force);
 }
 
 std::uint64_t start_stream_seed(std::uint64_t seed) {

@@ -55,6 +55,30 @@ Json config_json(const EvalConfig& c) {
       c.scenario == Scenario::Dynamic ? Json(std::string(motion_name(c.motion))) : Json(nullptr);
   j["circle_radius_m"] = c.circle_radius;
   j["ball_radius_m"] = {c.ball_radius_min, c.ball_radius_max};
+  Json shapes = Json::array();
+  for (const sim::ObjectShape::Kind k : c.objects) shapes.push_back(std::string(sim::shape_name(k)));
+  j["objects"] = shapes;
+  const bool physical = c.gripper == sim::WorldConfig::Gripper::Physical;
+  j["gripper"] = physical ? "physical" : "virtual";
+  if (physical) {
+    const GraspProgram& p = c.program;
+    j["grasp_program"] = {{"grasp_force_n", p.grasp_force},
+                          {"grasp_speed_m_s", p.grasp_speed},
+                          {"grasp_timeout_s", p.grasp_timeout_s},
+                          {"lift_height_m", p.lift_height},
+                          {"lift_speed_m_s", p.lift_speed},
+                          {"hold_s", p.hold_s},
+                          {"lifted_height_m", p.lifted_height},
+                          {"knock_distance_m", p.knock_distance},
+                          {"support_touch_force_n", p.support_touch_force},
+                          {"pad_touch_force_n", p.pad_touch_force}};
+    j["object_mass_kg"] = {c.mass_min, c.mass_max};
+    j["object_friction"] = {c.friction_min, c.friction_max};
+  }
+  if (c.controller == ControllerKind::Sequential) {
+    j["sequential_gripper"] = c.sequential_open ? "open until converged" : "pre-shaped";
+    j["preshape_margin_m"] = c.preshape_margin;
+  }
   j["precision"] = c.precision;
   j["image_size"] = c.image_size;
   j["max_time_s"] = c.max_time_s;
@@ -74,7 +98,11 @@ Json config_json(const EvalConfig& c) {
     j["ibvs"] = {{"gain_at_zero", c.ibvs.gain_at_zero},
                  {"gain_at_infinity", c.ibvs.gain_at_infinity},
                  {"gain_slope", c.ibvs.gain_slope},
-                 {"max_speed", c.ibvs.max_speed}};
+                 {"max_speed", c.ibvs.max_speed},
+                 {"close_tolerance", c.ibvs_close_on_converge ? 0.0 : c.ibvs.close_tolerance},
+                 {"gripper", c.ibvs_close_on_converge ? "open until converged"
+                                                      : "pre-shaped, closes inside tolerance"},
+                 {"preshape_margin_m", c.preshape_margin}};
   }
   j["arm_stepping"] = "World::substep per physics step (4 ms) with the mean of its 1 kHz "
                       "CommandFilter outputs, base frame";
@@ -86,6 +114,7 @@ Json episode_json(const EpisodeResult& e) {
   j["index"] = e.index;
   j["success"] = e.success;
   j["outcome"] = to_string(e.outcome);
+  j["object"] = std::string(sim::shape_name(e.object));
   j["ball_radius_m"] = e.ball_radius;
   j["object_width_m"] = e.object_width;
   j["grasp_distance_mm"] = mm(e.grasp_distance);
@@ -103,6 +132,13 @@ Json episode_json(const EpisodeResult& e) {
   j["final_width_mm"] = mm(e.final_width);
   j["table_clearance_mm"] = mm(e.table_clearance);
   j["standstill"] = e.standstill;
+  j["mass_kg"] = number(e.mass);
+  j["friction"] = number(e.friction);
+  j["time_to_lift_s"] = number(e.time_to_lift_s);
+  j["displacement_before_grasp_mm"] = mm(e.displacement_before_grasp);
+  j["knocked"] = e.knocked;
+  j["grasp_force_n"] = number(e.grasp_force);
+  j["lift_height_mm"] = mm(e.lift_height);
   j["gamma"] = number(e.gamma);
   j["ew"] = number(e.ew);
   j["synergy_rank_correlation"] = number(e.synergy_rank_correlation);
@@ -130,6 +166,28 @@ void put_aggregate(Json& j, const Aggregate& a, const std::vector<EpisodeResult>
   j["final_error_mm_p90"] = number(a.final_error_mm_p90);
   j["time_to_converge_s_median"] = number(a.time_to_converge_s_median);
   j["time_to_grasp_s_median"] = number(a.time_to_grasp_s_median);
+  j["time_to_grasp_s_p10"] = number(a.time_to_grasp_s_p10);
+  j["time_to_grasp_s_p90"] = number(a.time_to_grasp_s_p90);
+  j["physical"] = a.physical;
+  j["lift_success_rate"] = number(a.lift_success_rate);
+  j["knocked_rate"] = number(a.knocked_rate);
+  j["time_to_lift_s_median"] = number(a.time_to_lift_s_median);
+  j["time_to_lift_s_p10"] = number(a.time_to_lift_s_p10);
+  j["time_to_lift_s_p90"] = number(a.time_to_lift_s_p90);
+  j["displacement_before_grasp_mm_median"] = number(a.displacement_before_grasp_mm_median);
+  j["displacement_before_grasp_mm_p90"] = number(a.displacement_before_grasp_mm_p90);
+  j["grasp_force_n_median"] = number(a.grasp_force_n_median);
+  if (!a.per_object.empty()) {
+    Json per = Json::object();
+    for (const Aggregate::PerObject& o : a.per_object) {
+      per[o.shape] = {{"episodes", o.episodes},
+                      {"successes", o.successes},
+                      {"success_rate", o.episodes > 0 ? Json(static_cast<double>(o.successes) /
+                                                             o.episodes)
+                                                      : Json(nullptr)}};
+    }
+    j["per_object"] = per;
+  }
   j["grasp_distance_mm_mean"] = number(a.grasp_distance_mm_mean);
   j["path_length_m_mean"] = number(a.path_length_m_mean);
   j["peak_accel_command_m_s2_max"] = number(a.peak_accel_command_max);
@@ -175,12 +233,24 @@ Aggregate aggregate(const std::vector<EpisodeResult>& episodes) {
       arm_j, rank;
   std::vector<double> pooled_s, pooled_d, near;
   std::map<std::string, int> outcomes;
+  std::vector<double> lift, displacement, force;
+  std::map<sim::ObjectShape::Kind, Aggregate::PerObject> per_object;
+  int knocked = 0;
+  a.physical = !episodes.empty() && std::isfinite(episodes.front().mass);
   a.peak_accel_command_max = 0.0;
   a.peak_jerk_command_max = 0.0;
   for (const EpisodeResult& e : episodes) {
     if (e.success) ++a.successes;
     ++outcomes[to_string(e.outcome)];
+    Aggregate::PerObject& o = per_object[e.object];
+    o.shape = sim::shape_name(e.object);
+    ++o.episodes;
+    if (e.success) ++o.successes;
+    if (e.knocked) ++knocked;
     if (e.outcome == Outcome::StartFailed) continue;
+    lift.push_back(e.time_to_lift_s);
+    displacement.push_back(e.displacement_before_grasp * 1e3);
+    force.push_back(e.grasp_force);
     gamma.push_back(e.gamma);
     ew.push_back(e.ew);
     ew_abs.push_back(std::abs(e.ew));
@@ -215,6 +285,21 @@ Aggregate aggregate(const std::vector<EpisodeResult>& episodes) {
   a.final_error_mm_p90 = percentile(error_mm, 0.9);
   a.time_to_converge_s_median = median(converge);
   a.time_to_grasp_s_median = median(grasp);
+  a.time_to_grasp_s_p10 = percentile(grasp, 0.1);
+  a.time_to_grasp_s_p90 = percentile(grasp, 0.9);
+  if (a.physical) {
+    a.lift_success_rate = a.success_rate;
+    a.knocked_rate = a.episodes > 0 ? static_cast<double>(knocked) / a.episodes : 0.0;
+    a.time_to_lift_s_median = median(lift);
+    a.time_to_lift_s_p10 = percentile(lift, 0.1);
+    a.time_to_lift_s_p90 = percentile(lift, 0.9);
+    a.displacement_before_grasp_mm_median = median(displacement);
+    a.displacement_before_grasp_mm_p90 = percentile(displacement, 0.9);
+    a.grasp_force_n_median = median(force);
+  }
+  if (per_object.size() > 1) {
+    for (const auto& [kind, o] : per_object) a.per_object.push_back(o);
+  }
   a.grasp_distance_mm_mean = mean(distance_mm);
   a.path_length_m_mean = mean(path);
   a.peak_accel_arm_median = median(arm_a);
@@ -391,6 +476,29 @@ Aggregate aggregate_from_json(std::string_view text, std::string_view source) {
   a.synergy_rank_correlation_pooled = real("synergy_rank_correlation_pooled");
   a.synergy_max_far = real("synergy_max_far");
   a.synergy_mean_near = real("synergy_mean_near");
+  a.time_to_grasp_s_p10 = real("time_to_grasp_s_p10");
+  a.time_to_grasp_s_p90 = real("time_to_grasp_s_p90");
+  a.physical = j.value("physical", false);
+  a.lift_success_rate = real("lift_success_rate");
+  a.knocked_rate = real("knocked_rate");
+  a.time_to_lift_s_median = real("time_to_lift_s_median");
+  a.time_to_lift_s_p10 = real("time_to_lift_s_p10");
+  a.time_to_lift_s_p90 = real("time_to_lift_s_p90");
+  a.displacement_before_grasp_mm_median = real("displacement_before_grasp_mm_median");
+  a.displacement_before_grasp_mm_p90 = real("displacement_before_grasp_mm_p90");
+  a.grasp_force_n_median = real("grasp_force_n_median");
+  if (j.contains("per_object")) {
+    if (!j["per_object"].is_object()) throw FormatError(where + ": per_object: expected an object");
+    for (const auto& [shape, o] : j["per_object"].items()) {
+      if (!o.is_object() || !o.contains("episodes") || !o["episodes"].is_number_integer() ||
+          !o.contains("successes") || !o["successes"].is_number_integer()) {
+        throw FormatError(where + ": per_object." + shape +
+                          ": expected {episodes, successes} integers");
+      }
+      a.per_object.push_back(
+          {shape, o["episodes"].get<int>(), o["successes"].get<int>()});
+    }
+  }
   if (j.contains("outcomes")) {
     if (!j["outcomes"].is_object()) throw FormatError(where + ": outcomes: expected an object");
     for (const auto& [name, n] : j["outcomes"].items()) {

@@ -18,6 +18,7 @@ void IbvsConfig::validate() const {
   }
   check::positive(where, "gain_slope", gain_slope);
   check::positive(where, "max_speed", max_speed);
+  check::non_negative(where, "close_tolerance", close_tolerance);
 }
 
 double IbvsConfig::gain(double error_norm) const {
@@ -27,8 +28,10 @@ double IbvsConfig::gain(double error_norm) const {
 }
 
 IbvsPolicy::IbvsPolicy(const vision::IconicConfig& input, double fov_deg, double ball_radius,
-                       const IbvsConfig& config, const vision::TargetImageConfig& target)
-    : input_(input), config_(config), ball_radius_(ball_radius) {
+                       const IbvsConfig& config, const vision::TargetImageConfig& target,
+                       double open_fraction)
+    : input_(input), config_(config), ball_radius_(ball_radius), open_fraction_(open_fraction) {
+  check::in_range("IbvsPolicy", "open_fraction", open_fraction, 0.0, 1.0);
   input_.validate();
   config_.validate();
   target.validate();
@@ -59,6 +62,19 @@ void IbvsPolicy::set_target(const cv::Mat& target) {
   // s* is the fixed target disc's (0, 0, rho*), set at construction from the same config.
 }
 
+Eigen::Matrix3d ibvs_interaction_matrix(const Eigen::Vector3d& s, double z) {
+  Eigen::Matrix3d l;
+  l << -1.0 / z, 0.0, s.x() / z,  //
+      0.0, -1.0 / z, s.y() / z,   //
+      0.0, 0.0, s.z() / z;
+  return l;
+}
+
+double ibvs_depth(double radius, double rho) {
+  // rho = tan(asin(R / Z)) for a sphere on the optical axis.
+  return radius * std::sqrt(1.0 + rho * rho) / rho;
+}
+
 std::array<float, 4> IbvsPolicy::predict(const cv::Mat& current) {
   velocity_.setZero();
   error_.setZero();
@@ -68,8 +84,7 @@ std::array<float, 4> IbvsPolicy::predict(const cv::Mat& current) {
     const double x = (circle->centre.x - centre_px_) / focal_px_;
     const double y = (circle->centre.y - centre_px_) / focal_px_;
     const double rho = circle->radius / focal_px_;
-    // Depth from the known radius: rho = tan(asin(R / Z)) on the optical axis.
-    const double z = ball_radius_ * std::sqrt(1.0 + rho * rho) / rho;
+    const double z = ibvs_depth(ball_radius_, rho);
     error_ = Eigen::Vector3d(x, y, rho - desired_rho_);
     const double lambda = config_.gain(error_.norm());
     // v = -lambda L^-1 e with L upper triangular (see the header): back substitution.
@@ -80,9 +95,14 @@ std::array<float, 4> IbvsPolicy::predict(const cv::Mat& current) {
     const double speed = velocity_.norm();
     if (speed > config_.max_speed) velocity_ *= config_.max_speed / speed;
   }
-  // The gripper stays open: the Controller closes it once the speed falls below stop_speed.
+  // Held open (or pre-shaped) until the error first comes inside the tolerance; without one the
+  // Controller closes it once the speed falls below stop_speed.
+  if (config_.close_tolerance > 0 && circle && circle->radius > 0 &&
+      error_.norm() < config_.close_tolerance) {
+    closing_ = true;
+  }
   last_ = label_normalization().to_normalized(
-      {velocity_.x(), velocity_.y(), velocity_.z(), 1.0});
+      {velocity_.x(), velocity_.y(), velocity_.z(), closing_ ? 0.0 : open_fraction_});
   return last_;
 }
 

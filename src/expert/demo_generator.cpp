@@ -12,7 +12,8 @@
 #include "seegrasp/sim/camera.hpp"
 #include "seegrasp/sim/inverse_kinematics.hpp"
 #include "seegrasp/sim/panda.hpp"
-#include "seegrasp/sim/sphere_renderer.hpp"
+#include "seegrasp/expert/object_sampling.hpp"
+#include "seegrasp/sim/object_renderer.hpp"
 #include "seegrasp/vision/circle.hpp"
 #include "seegrasp/vision/detection_noise.hpp"
 #include "seegrasp/vision/iconic.hpp"
@@ -33,7 +34,7 @@ namespace {
 
 sim::World make_world(const GeneratorConfig& config, const sim::RobotDescription& robot) {
   config.validate();
-  return sim::World(robot, config.world, sim::SceneConfig{.table = config.ball.table});
+  return sim::World(robot, config.world, sim::SceneConfig{.table = config.object.table});
 }
 
 template <std::size_t N>
@@ -84,10 +85,21 @@ struct DemoGenerator::Impl {
     return Rng::for_item(splitmix64(mix), index).uniform() < config.recovery.fraction;
   }
 
+  // Which shape demonstration `index` uses: one draw from a stream of its own (so a sphere-only
+  // configuration draws exactly what it drew before shapes existed).
+  sim::ObjectShape::Kind shape_kind(std::uint64_t seed, std::uint64_t index) const {
+    const auto& shapes = config.object.shapes;
+    if (shapes.size() == 1) return shapes[0];
+    std::uint64_t mix = seed ^ 0x6f626a6563742d6bULL;  // "object-k"
+    const double u = Rng::for_item(splitmix64(mix), index).uniform();
+    const auto k = std::min(shapes.size() - 1, static_cast<std::size_t>(u * shapes.size()));
+    return shapes[k];
+  }
+
   std::pair<DemoStart, sim::JointVector> sample_start(Rng& rng, std::uint64_t index,
-                                                      bool recovery) {
+                                                      bool recovery, sim::ObjectShape::Kind kind) {
     const StartRingsConfig& rings = config.rings;
-    const BallSamplingConfig& ball = config.ball;
+    const ObjectSamplingConfig& ball = config.object;
     const auto n_rings = static_cast<std::uint64_t>(rings.radii.size());
     const auto n_angles = static_cast<std::uint64_t>(rings.angles);
     const int ring = static_cast<int>((index / n_angles) % n_rings);
@@ -102,14 +114,29 @@ struct DemoGenerator::Impl {
       s.attempts = attempt;
       s.ring = recovery ? -1 : ring;
       s.recovery = recovery;
-      s.ball_radius = rng.uniform(ball.radius_min, ball.radius_max);
+      const double size = rng.uniform(ball.radius_min, ball.radius_max);
       const double x = rng.uniform(ball.position_min.x(), ball.position_max.x());
       const double y = rng.uniform(ball.position_min.y(), ball.position_max.y());
       const double z = rng.uniform(ball.position_min.z(), ball.position_max.z());
-      s.base_p_ball = ball.on_table ? ball.table.ball_resting_at(x, y, s.ball_radius)
+      s.object = draw_shape(kind, size, rng);
+      const double yaw =
+          kind == sim::ObjectShape::Kind::Sphere ? 0.0 : rng.uniform(0.0, 2.0 * std::numbers::pi);
+      const sim::TableConfig upright =
+          ball.on_table ? ball.table : sim::TableConfig{};  // in the air: standing up along z
+      s.base_R_object = upright_on(upright, yaw);
+      // Resting on the table: the centre its lowest point's depth above the surface.
+      const double rest = s.object.support(s.base_R_object.transpose() * -upright.normal());
+      s.base_p_ball = ball.on_table ? ball.table.ball_resting_at(x, y, rest)
                                     : Eigen::Vector3d(x, y, z);
-      const double d = sim::grasp_distance(s.ball_radius, config.world.camera.fov_deg,
-                                           config.world.target);
+      const Eigen::Matrix3d camera_R_object = base_R_camera.transpose() * s.base_R_object;
+      const double d = sim::object_grasp_distance(s.object, camera_R_object,
+                                                  config.world.camera.fov_deg, config.world.target);
+      s.grasp_distance = d;
+      s.ball_radius = kind == sim::ObjectShape::Kind::Sphere
+                          ? size
+                          : equivalent_radius(d, config.world.camera.fov_deg, config.world.target);
+      // The fingers close along the camera's y axis.
+      s.object_width = 2.0 * s.object.support(camera_R_object.transpose() * Eigen::Vector3d::UnitY());
       if (recovery) {
         // Uniform in the disc of radius radius_max * D, and in the height interval.
         const RecoveryStartsConfig& r = config.recovery;
@@ -132,14 +159,19 @@ struct DemoGenerator::Impl {
       s.camera_p_goal = camera_p_ball - d * Eigen::Vector3d::UnitZ();
 
       // The whole silhouette in view (with the margin) at the start; after that the straight
-      // approach only brings the ball closer to the image centre.
-      const sim::SphereProjection p = sim::project_sphere(camera, camera_p_ball, s.ball_radius);
-      if (p.kind != sim::SilhouetteKind::Ellipse) continue;
+      // approach only brings the object closer to the image centre.
+      Eigen::Isometry3d camera_T_object = Eigen::Isometry3d::Identity();
+      camera_T_object.linear() = camera_R_object;
+      camera_T_object.translation() = camera_p_ball;
+      const sim::ObjectSilhouette p = sim::project_object(camera, s.object, camera_T_object);
+      if (!p.bounded) continue;
       const double lo = -0.5 + margin, hi = side - 0.5 - margin;
       if (p.bounds.x < lo || p.bounds.y < lo || p.bounds.x + p.bounds.width > hi ||
           p.bounds.y + p.bounds.height > hi) {
         continue;
       }
+      // The camera mounted its stopping distance behind the pads, as for the grasp itself.
+      world.set_camera_reach(d);
       const sim::IkResult ik = sim::solve_ik(world.kinematics(), world.camera_link(),
                                              s.base_T_camera, ik_seed, {}, &ik_workspace);
       if (!ik.success) continue;
@@ -156,27 +188,31 @@ struct DemoGenerator::Impl {
         << rings.radii[ring] << " m) had the ball in view and the pose reachable in "
         << config.max_start_attempts
         << " draws: widen GeneratorConfig.rings.height_min/height_max, shrink the ring radii or "
-           "move GeneratorConfig.ball.position_min/max toward the robot";
+           "move GeneratorConfig.object.position_min/max toward the robot";
     throw Error(out.str());
   }
 
   DemoResult generate(std::uint64_t seed, std::uint64_t index) {
     Rng rng = Rng::for_item(seed, index);
-    auto [start, q0] = sample_start(rng, index, is_recovery(seed, index));
+    auto [start, q0] =
+        sample_start(rng, index, is_recovery(seed, index), shape_kind(seed, index));
     DemoResult result;
     result.start = start;
+    // The expert's field scales with the object's (equivalent) radius; the width label's zero is
+    // the object's width across the fingers.
     const double radius = start.ball_radius;
 
     sim::SceneConfig scene;
-    scene.table = config.ball.table;
-    scene.ball_radius = radius;
-    scene.ball = sim::BallTrajectory::fixed(start.base_p_ball);
+    scene.table = config.object.table;
+    scene.object = start.object;
+    scene.base_R_object = start.base_R_object;
+    scene.path = sim::ObjectPath::fixed(start.base_p_ball);
     scene.start_q = q0;
     world.set_scene(scene);
 
-    const double object_width = 2.0 * radius;  // w_s
+    const double object_width = start.object_width;  // w_s
     const double open_width = config.gripper_max_width;
-    const double grasp_distance = world.grasp_distance();
+    const double grasp_distance = start.grasp_distance;
     const bool literal = config.mode == ExpertMode::PaperLiteral;
     const std::optional<PaperLiteralExpert> paper =
         literal ? std::optional<PaperLiteralExpert>(
@@ -207,16 +243,16 @@ struct DemoGenerator::Impl {
         static_cast<int>(std::ceil(config.paper_literal_duration / world.control_period() - 1e-9));
     int at_goal = 0;
     for (int k = 0; k < config.max_ticks; ++k) {
-      const Eigen::Vector3d camera_p_ball = world.camera_p_ball();
+      const Eigen::Isometry3d camera_T_object = world.camera_T_object();
       const Eigen::Vector3d camera_p_goal =
-          camera_p_ball - grasp_distance * Eigen::Vector3d::UnitZ();
+          camera_T_object.translation() - grasp_distance * Eigen::Vector3d::UnitZ();
 
       // 1. The image, rendered straight into the demonstration's buffer.
       demo.current_images.resize((static_cast<std::size_t>(k) + 1) * bytes);
       cv::Mat out(image.height, image.width, CV_MAKETYPE(CV_8U, image.channels),
                   demo.current_images.data() + static_cast<std::size_t>(k) * bytes);
       // The exact silhouette's circle, then what a detector would have reported of it.
-      sim::render_sphere_mask(world.camera(), camera_p_ball, radius, mask);
+      sim::render_object_mask(world.camera(), start.object, camera_T_object, mask);
       vision::AppliedNoise applied;
       const std::optional<vision::Circle> seen =
           noise.apply(vision::circle_from_mask(mask, vision::MaskEncoding::Coverage), mask.size(),
@@ -252,7 +288,7 @@ struct DemoGenerator::Impl {
       s.joint_positions.insert(s.joint_positions.end(), q.data(), q.data() + q.size());
       append(s.tcp_pose, pose_to_array(world.base_T_tcp()));
       append(s.camera_pose, pose_to_array(world.base_T_camera()));
-      append(s.ball_position, world.base_p_ball());
+      append(s.ball_position, world.base_p_object());
       append(s.command, std::array<double, 4>{command.velocity.x(), command.velocity.y(),
                                               command.velocity.z(), width});
       s.time.push_back(t);
@@ -298,7 +334,9 @@ DemoResult DemoGenerator::generate(std::uint64_t seed, std::uint64_t index) {
 
 DemoStart DemoGenerator::sample_start(std::uint64_t seed, std::uint64_t index) {
   Rng rng = Rng::for_item(seed, index);
-  return impl_->sample_start(rng, index, impl_->is_recovery(seed, index)).first;
+  return impl_->sample_start(rng, index, impl_->is_recovery(seed, index),
+                             impl_->shape_kind(seed, index))
+      .first;
 }
 
 const GeneratorConfig& DemoGenerator::config() const { return impl_->config; }

@@ -79,8 +79,9 @@ void RecoveryStartsConfig::validate() const {
   check::non_negative(where, "radius_max", radius_max);
 }
 
-void BallSamplingConfig::validate() const {
-  constexpr const char* where = "BallSamplingConfig";
+void ObjectSamplingConfig::validate() const {
+  constexpr const char* where = "ObjectSamplingConfig";
+  if (shapes.empty()) check::fail(where, "shapes", "{}", "at least one shape");
   check::positive(where, "radius_min", radius_min);
   check::positive(where, "radius_max", radius_max);
   if (radius_max < radius_min) {
@@ -97,7 +98,7 @@ void BallSamplingConfig::validate() const {
                       std::to_string(position_min[k]) + " m");
     }
   }
-  nested("BallSamplingConfig.table", [&] { table.validate(); });
+  nested("ObjectSamplingConfig.table", [&] { table.validate(); });
 }
 
 void GeneratorConfig::validate() const {
@@ -106,7 +107,7 @@ void GeneratorConfig::validate() const {
   check::positive(where, "paper_literal_duration", paper_literal_duration);
   nested("GeneratorConfig.rings", [&] { rings.validate(); });
   nested("GeneratorConfig.recovery", [&] { recovery.validate(); });
-  nested("GeneratorConfig.ball", [&] { ball.validate(); });
+  nested("GeneratorConfig.object", [&] { object.validate(); });
   check_direction(where, "approach_axis", approach_axis);
   check_direction(where, "image_down_hint", image_down_hint);
   if (approach_axis.normalized().cross(image_down_hint.normalized()).norm() < 1e-6) {
@@ -124,10 +125,14 @@ void GeneratorConfig::validate() const {
                 ">= field.max_speed = " + std::to_string(field.max_speed) + " m/s");
   }
   check::positive(where, "gripper_max_width", gripper_max_width);
-  if (!(gripper_max_width > 2.0 * ball.radius_max)) {
-    check::fail(where, "gripper_max_width", gripper_max_width,
-                "> 2 * ball.radius_max = " + std::to_string(2.0 * ball.radius_max) +
-                    " m (the gripper must open wider than the largest ball)");
+  check::non_negative(where, "grasp_margin", grasp_margin);
+  if (2.0 * object.radius_max + 2.0 * grasp_margin > gripper_max_width + 1e-12) {
+    std::ostringstream rule;
+    rule << ">= 2 * (object.radius_max + grasp_margin) = "
+         << 2.0 * (object.radius_max + grasp_margin)
+         << " m: the widest object must fit between the open pads with the margin (lower "
+            "object.radius_max; it is never clamped)";
+    check::fail(where, "gripper_max_width", gripper_max_width, rule.str());
   }
   check::positive(where, "goal_tolerance", goal_tolerance);
   if (goal_ticks < 1) check::fail(where, "goal_ticks", goal_ticks, "an integer >= 1");
@@ -180,15 +185,18 @@ std::string to_json(const GeneratorConfig& c, std::uint64_t seed) {
                      {"height_min_grasp_distances", c.recovery.height_min},
                      {"height_max_grasp_distances", c.recovery.height_max},
                      {"radius_max_grasp_distances", c.recovery.radius_max}};
-  out["ball"] = {{"radius_min_m", c.ball.radius_min},
-                 {"radius_max_m", c.ball.radius_max},
-                 {"position_min_m", vec(c.ball.position_min)},
-                 {"position_max_m", vec(c.ball.position_max)},
-                 {"on_table", c.ball.on_table},
-                 {"table",
-                  {{"pivot_m", vec(c.ball.table.pivot)},
-                   {"tilt_deg", c.ball.table.tilt_deg},
-                   {"tilt_azimuth_deg", c.ball.table.tilt_azimuth_deg}}}};
+  std::vector<std::string> shapes;
+  for (const sim::ObjectShape::Kind k : c.object.shapes) shapes.emplace_back(sim::shape_name(k));
+  out["object"] = {{"shapes", shapes},
+                   {"radius_min_m", c.object.radius_min},
+                   {"radius_max_m", c.object.radius_max},
+                   {"position_min_m", vec(c.object.position_min)},
+                   {"position_max_m", vec(c.object.position_max)},
+                   {"on_table", c.object.on_table},
+                   {"table",
+                    {{"pivot_m", vec(c.object.table.pivot)},
+                     {"tilt_deg", c.object.table.tilt_deg},
+                     {"tilt_azimuth_deg", c.object.table.tilt_azimuth_deg}}}};
   out["approach_axis"] = vec(c.approach_axis);
   out["image_down_hint"] = vec(c.image_down_hint);
   const sim::WorldConfig& w = c.world;
@@ -224,6 +232,7 @@ std::string to_json(const GeneratorConfig& c, std::uint64_t seed) {
        "normalised opening n: 1 = open at gripper_max_width, 0 = closed to the object width "
        "2 * ball_radius; width_m = 2 R + n (gripper_max_width - 2 R)"}};
   out["gripper_max_width_m"] = c.gripper_max_width;
+  out["grasp_margin_m"] = c.grasp_margin;
   out["goal_tolerance_m"] = c.goal_tolerance;
   out["goal_ticks"] = c.goal_ticks;
   out["max_ticks"] = c.max_ticks;

@@ -41,17 +41,29 @@ void write_steps(const DemoReport& report, std::ostringstream& r) {
 void write_results(const DemoReport& report, std::ostringstream& r) {
   r << "## Results (" << report.episodes << " episodes each, held-out seed " << report.seed
     << ")\n\n"
-    << "| evaluation | success | final error median (mm) | time to converge (s) | time to grasp "
-       "(s) | gamma mean (mm/s) | e_w mean | synergy rank corr. | synergy far max | outcomes |\n"
-    << "|---|---|---|---|---|---|---|---|---|---|\n";
+    << "Physical grasps: the Franka Hand's fingers in Bullet grasp with 20 N, the arm lifts 10 cm "
+       "at 5 cm/s and holds 2 s; success = lifted (the object 8 cm up, in both pads). Knocked: "
+       "pushed more than 1 cm before the grasp closed, lifted or not. Time to lift: from the "
+       "start until the object is 8 cm up (median, p10-p90 of the lifted episodes).\n\n"
+    << "| evaluation | success | knocked | time to lift (s) | push before grasp, median (mm) | "
+       "pad force (N) | final error median (mm) | time to converge (s) | gamma mean (mm/s) | "
+       "e_w mean | synergy rank corr. | synergy far max | outcomes |\n"
+    << "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (const EvaluationRow& row : report.evaluations) {
     const eval::Aggregate& a = row.aggregate;
+    std::string lift = cell(a.time_to_lift_s_median, "%.2f");
+    if (std::isfinite(a.time_to_lift_s_p10)) {
+      lift += " (" + cell(a.time_to_lift_s_p10, "%.2f") + "-" + cell(a.time_to_lift_s_p90, "%.2f") +
+              ")";
+    }
     r << "| " << row.title << " | " << cell(a.success_rate, "%.0f%%", 100.0) << " (" << a.successes
-      << "/" << a.episodes << ") | " << cell(a.final_error_mm_median, "%.2f") << " | "
-      << cell(a.time_to_converge_s_median, "%.2f") << " | "
-      << cell(a.time_to_grasp_s_median, "%.2f") << " | " << cell(a.gamma_mean, "%.2f", 1e3) << " | "
-      << cell(a.ew_mean, "%+.4f") << " | " << cell(a.synergy_rank_correlation_mean, "%+.2f")
-      << " | " << cell(a.synergy_max_far, "%.2f") << " | ";
+      << "/" << a.episodes << ") | " << cell(a.knocked_rate, "%.0f%%", 100.0) << " | " << lift
+      << " | " << cell(a.displacement_before_grasp_mm_median, "%.2f") << " | "
+      << cell(a.grasp_force_n_median, "%.1f") << " | " << cell(a.final_error_mm_median, "%.2f")
+      << " | " << cell(a.time_to_converge_s_median, "%.2f") << " | "
+      << cell(a.gamma_mean, "%.2f", 1e3) << " | " << cell(a.ew_mean, "%+.4f") << " | "
+      << cell(a.synergy_rank_correlation_mean, "%+.2f") << " | " << cell(a.synergy_max_far, "%.2f")
+      << " | ";
     std::vector<std::pair<std::string, int>> outcomes = a.outcomes;
     std::sort(outcomes.begin(), outcomes.end());
     std::string text;
@@ -62,11 +74,12 @@ void write_results(const DemoReport& report, std::ostringstream& r) {
   }
   r << "\ngamma and e_w are the policy's own output at its last evaluation: at the convergence "
        "tick in the normal runs (so gamma < the 25 mm/s stop speed by construction, and e_w is "
-       "how far the gripper still had to close: 1 for the sequential and IBVS baselines, whose "
-       "gripper is open until then), at standstill in the precision runs (paper 5.5, Table 1). "
-       "Synergy rank correlation: Spearman between s = v_g / v_a and the distance to the grasp "
-       "pose, per episode, averaged (negative = the synergy grows as the distance shrinks); "
-       "\"far max\": the largest s farther than 2 cm (0 = no closing before arrival).\n\n";
+       "how far the gripper still had to close: the sequential and IBVS baselines hold it "
+       "pre-shaped, 10 mm wider than the object, until then), at standstill in the precision "
+       "runs (paper 5.5, Table 1). Synergy rank correlation: Spearman between s = v_g / v_a and "
+       "the distance to the grasp pose, per episode, averaged (negative = the synergy grows as "
+       "the distance shrinks); \"far max\": the largest s farther than 2 cm (the pre-shaped "
+       "baselines close from 80 mm to their pre-shape at the start, far away).\n\n";
 }
 
 void write_targets(const DemoReport& report, std::ostringstream& r) {
@@ -102,8 +115,17 @@ void write_targets(const DemoReport& report, std::ostringstream& r) {
     << "| target | goal | measured | |\n|---|---|---|---|\n";
   using A = eval::Aggregate;
   const double static_success = value("policy_static", &A::success_rate);
-  line("static success", goal(">= %.0f%%", 100 * t.static_success), 100 * static_success, "%.1f%%",
-       static_success >= t.static_success);
+  line("static, sphere: lifted", goal(">= %.0f%%", 100 * t.static_success), 100 * static_success,
+       "%.1f%%", static_success >= t.static_success);
+  const double knocked = value("policy_static", &A::knocked_rate);
+  line("static: knocked before the grasp", goal("<= %.0f%%", 100 * t.static_knocked),
+       100 * knocked, "%.1f%%", knocked <= t.static_knocked);
+  const double side = value("policy_side", &A::success_rate);
+  line("side scenario: lifted", goal(">= %.0f%%", 100 * t.side_success), 100 * side, "%.1f%%",
+       side >= t.side_success);
+  const double apple = value("policy_apple", &A::success_rate);
+  line("apple-like body: lifted", goal(">= %.0f%%", 100 * t.apple_success), 100 * apple, "%.1f%%",
+       apple >= t.apple_success);
   const double error = value("policy_static", &A::final_error_mm_median);
   line("final position error, median", goal("<= %g mm", t.final_error_mm), error, "%.2f mm",
        error <= t.final_error_mm);
@@ -114,16 +136,21 @@ void write_targets(const DemoReport& report, std::ostringstream& r) {
   line("precision: \\|e_w\\| mean", goal("<= %g", t.precision_ew), ew, "%.4f",
        ew <= t.precision_ew);
   const double dynamic = value("policy_dynamic", &A::success_rate);
-  line("dynamic 3 cm/s success", goal(">= %.0f%%", 100 * t.dynamic_success), 100 * dynamic,
+  line("dynamic 3 cm/s: lifted", goal(">= %.0f%%", 100 * t.dynamic_success), 100 * dynamic,
        "%.1f%%", dynamic >= t.dynamic_success);
   const double rank = value("policy_static", &A::synergy_rank_correlation_mean);
   line("synergy grows as distance shrinks (Spearman)", "< 0", rank, "%+.2f", rank < 0);
-  const double far = value("sequential_static", &A::synergy_max_far);
-  line("sequential: synergy before arrival (> 2 cm)", "0", far, "%.3f", far == 0.0);
-  r << "\nThe tilt target (30 deg, >= 90%) is not part of the demo: `seegrasp eval --model "
-       "model.safetensors --tilt 0,15,30,45,60 --plots DIR` sweeps it with the Panda's fixed "
-       "hand yaw, `--align-fingers` with the fingers closing along the slope's level line "
-       "(docs/evaluation.md).\n\n";
+  const double policy_lift = value("policy_static", &A::time_to_lift_s_median);
+  const double sequential_lift = value("sequential_static", &A::time_to_lift_s_median);
+  char b[160];
+  std::snprintf(b, sizeof b, "%.2f s vs %.2f s", policy_lift, sequential_lift);
+  r << "| time to lift, policy vs pre-shaped sequential (medians) | measured | "
+    << (std::isnan(policy_lift) || std::isnan(sequential_lift) ? std::string("-") : std::string(b))
+    << " | |\n";
+  r << "\nThe tilt experiment (paper 5.6) is a geometric one of the virtual gripper: `seegrasp "
+       "eval --model model.safetensors --gripper virtual --tilt 0,15,30,45,60 --plots DIR` "
+       "(docs/evaluation.md). The cylinder and the box: `--object cylinder` / `box` (not trained "
+       "on).\n\n";
 }
 
 void write_media(const fs::path& dir, std::ostringstream& r) {
@@ -143,10 +170,12 @@ void write_media(const fs::path& dir, std::ostringstream& r) {
   }
   r << "Each PNG has the CSV of its series beside it.\n\n## Video\n\n";
   if (fs::exists(dir / "episode.mp4")) {
-    r << "[episode.mp4](episode.mp4): policy, static scenario, episode 0. Left: an external view "
-         "(simplified: the arm's links as lines, the virtual fingers at the grasp distance); "
-         "right: what the camera sees (the ball mask, target disc outlined) and the iconic image "
-         "the controller fed the network; bottom: the command.\n";
+    r << "[episode.mp4](episode.mp4): policy, static scenario, episode 0: the approach, the "
+         "grasp, the lift and the hold. Left: an external view (simplified: the arm's links as "
+         "lines, the fingers at their opening around the TCP, the object as its bounding "
+         "circle); right: what the camera sees (the object mask, target disc outlined) and the "
+         "iconic image the controller fed the network; bottom: the command, the fingers' width "
+         "and the pad force.\n";
   }
 }
 

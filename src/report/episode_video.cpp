@@ -90,9 +90,10 @@ class VideoRecorder final : public TickObserver {
       grow(v.world.base_T_link(static_cast<int>(i)).translation());
     }
     for (double t = 0; t <= config_.max_time_s; t += 0.5) {
-      const Eigen::Vector3d b = v.world.scene().ball.position(t);
+      const Eigen::Vector3d b = v.world.scene().path.position(t);
       grow(b + Eigen::Vector3d::Constant(0.08));
       grow(b - Eigen::Vector3d::Constant(0.08));
+      grow(b + Eigen::Vector3d(0, 0, config_.program.lift_height + 0.08));  // the lift
     }
     for (const Eigen::Vector3d& c : table_corners(v)) grow(c);
     grow(Eigen::Vector3d(0, 0, 0));
@@ -138,7 +139,7 @@ class VideoRecorder final : public TickObserver {
     const int thick = std::max(3, static_cast<int>(0.07 * map_->scale));
     for (const sim::Joint& j : robot.joints()) {
       const std::string& child = robot.links()[static_cast<std::size_t>(j.child_link)].name;
-      // The real fingers, TCP and camera frames: the virtual gripper is drawn below instead.
+      // The fingers, TCP and camera frames: the fingers are drawn below at their opening.
       if (child.find("finger") != std::string::npos || child.find("tcp") != std::string::npos ||
           child.find("camera") != std::string::npos) {
         continue;
@@ -151,17 +152,19 @@ class VideoRecorder final : public TickObserver {
     }
 
     // The ball.
-    const Eigen::Vector3d ball = v.world.base_p_ball();
-    const int r = std::max(2, static_cast<int>(std::lround(v.world.ball_radius() * map_->scale)));
+    const Eigen::Vector3d ball = v.world.base_p_object();
+    const int r = std::max(2, static_cast<int>(std::lround(v.world.object().bounding_radius() * map_->scale)));
     cv::circle(img, px(ball), r, kBallColour, cv::FILLED, cv::LINE_AA);
     cv::circle(img, px(ball), r, cv::Scalar(0, 90, 180), 1, cv::LINE_AA);
 
-    // The camera, its view cone, and the virtual fingers at the grasp distance.
+    // The camera, its view cone, and the fingers around the TCP (the pads' centre, where the
+    // camera mount puts the object at the goal): from their roots 45 mm behind it to their tips
+    // 9 mm past it, at the fingers' actual opening.
     const Eigen::Isometry3d& base_T_camera = v.world.base_T_camera();
     const Eigen::Vector3d c = base_T_camera.translation();
     const Eigen::Matrix3d& axes = base_T_camera.linear();
     const Eigen::Vector3d x = axes.col(0), y = axes.col(1), z = axes.col(2);
-    const double reach = v.world.grasp_distance();
+    const Eigen::Vector3d tcp = v.world.base_T_tcp().translation();
     const double half = 0.06 * std::tan(0.5 * config_.fov_deg * std::numbers::pi / 180.0);
     for (double sx : {-1.0, 1.0}) {
       for (double sy : {-1.0, 1.0}) {
@@ -169,21 +172,26 @@ class VideoRecorder final : public TickObserver {
                  1, cv::LINE_AA);
       }
     }
-    const double w = 0.5 * v.command.gripper_width + 0.5 * config_.success.finger_thickness;
-    const double tip = config_.success.finger_tip_depth;
+    const double w = 0.5 * v.world.finger_width() + 0.5 * config_.success.finger_thickness;
+    const Eigen::Vector3d palm = tcp - 0.045 * z;
+    cv::line(img, px(c), px(palm), kFingerColour, 2, cv::LINE_AA);  // the camera's mount
     for (double side : {-1.0, 1.0}) {
-      const Eigen::Vector3d root = c + side * w * y;
-      const Eigen::Vector3d end = c + (reach + tip) * z + side * w * y;
-      cv::line(img, px(c), px(root), kFingerColour, 3, cv::LINE_AA);
+      const Eigen::Vector3d root = palm + side * w * y;
+      const Eigen::Vector3d end = tcp + 0.009 * z + side * w * y;
+      cv::line(img, px(palm), px(root), kFingerColour, 3, cv::LINE_AA);
       cv::line(img, px(root), px(end), kFingerColour, 3, cv::LINE_AA);
     }
     cv::drawMarker(img, px(v.world.base_p_grasp()), cv::Scalar(0, 0, 200), cv::MARKER_CROSS, 10, 1);
-    cv::putText(img, "external view (simplified: links as lines, virtual fingers)", {10, 20},
-                cv::FONT_HERSHEY_SIMPLEX, 0.45, kInk, 1, cv::LINE_AA);
+    const bool physical = config_.gripper == sim::WorldConfig::Gripper::Physical;
+    cv::putText(img,
+                physical ? "external view (simplified: links as lines, object as its bounding "
+                           "circle)"
+                         : "external view (simplified: links as lines, virtual fingers)",
+                {10, 20}, cv::FONT_HERSHEY_SIMPLEX, 0.45, kInk, 1, cv::LINE_AA);
   }
 
   void draw_camera(const TickView& v, cv::Mat& img) {
-    sim::render_sphere_mask(display_camera_, v.world.camera_p_ball(), v.world.ball_radius(),
+    sim::render_object_mask(display_camera_, v.world.object(), v.world.camera_T_object(),
                             display_mask_);
     const cv::Vec3b background(60, 60, 60);
     for (int r = 0; r < kSide; ++r) {
@@ -201,7 +209,7 @@ class VideoRecorder final : public TickObserver {
     cv::circle(img, pt({centre, centre}), static_cast<int>(std::lround(radius)),
                cv::Scalar(90, 220, 90), 1, cv::LINE_AA);
     cv::drawMarker(img, pt({centre, centre}), cv::Scalar(90, 220, 90), cv::MARKER_CROSS, 12, 1);
-    cv::putText(img, "camera (ball mask), target disc", {6, 18}, cv::FONT_HERSHEY_SIMPLEX, 0.42,
+    cv::putText(img, "camera (object mask), target disc", {6, 18}, cv::FONT_HERSHEY_SIMPLEX, 0.42,
                 cv::Scalar(235, 235, 235), 1, cv::LINE_AA);
   }
 
@@ -220,20 +228,23 @@ class VideoRecorder final : public TickObserver {
   void draw_bar(const TickView& v, cv::Mat& img) const {
     img.setTo(cv::Scalar(245, 245, 245));
     char line[256];
-    std::snprintf(line, sizeof line, "t %5.2f s   %s   status: %s (%s)", v.world.time(),
-                  (std::string(controller_name(config_.controller)) + ", " +
-                   std::string(scenario_name(config_.scenario)))
-                      .c_str(),
+    const eval::EpisodePhase phase =
+        v.episode.ticks.empty() ? eval::EpisodePhase::Approach : v.episode.ticks.back().phase;
+    std::snprintf(line, sizeof line, "t %5.2f s   %s, %s, %s   %s   status: %s (%s)",
+                  v.world.time(), std::string(controller_name(config_.controller)).c_str(),
+                  std::string(scenario_name(config_.scenario)).c_str(),
+                  std::string(sim::shape_name(v.world.object().kind)).c_str(), eval::to_string(phase),
                   control::to_string(v.command.status), v.command.reason);
     cv::putText(img, line, {10, 24}, cv::FONT_HERSHEY_SIMPLEX, 0.45, kInk, 1, cv::LINE_AA);
     const Eigen::Vector3d vel = v.command.linear_velocity * 1e3;
     const Eigen::Vector3d error =
-        v.world.camera_p_ball() - v.world.grasp_distance() * Eigen::Vector3d::UnitZ();
+        v.world.camera_p_object() - v.world.grasp_distance() * Eigen::Vector3d::UnitZ();
     std::snprintf(line, sizeof line,
                   "v = (%+6.1f, %+6.1f, %+6.1f) mm/s (camera frame)   width %5.1f mm "
-                  "(object %4.1f)   to grasp %5.1f mm",
+                  "(fingers %4.1f, object %4.1f)   to grasp %5.1f mm   pads %4.1f N",
                   vel.x(), vel.y(), vel.z(), v.command.gripper_width * 1e3,
-                  v.episode.object_width * 1e3, error.norm() * 1e3);
+                  v.world.finger_width() * 1e3, v.episode.object_width * 1e3, error.norm() * 1e3,
+                  v.world.contacts().grasp_force());
     cv::putText(img, line, {10, 50}, cv::FONT_HERSHEY_SIMPLEX, 0.43, kInk, 1, cv::LINE_AA);
   }
 

@@ -9,7 +9,9 @@ if(NOT TARGET urdfdom::urdfdom_model)
 endif()
 seegrasp_add_module(sim
   SOURCES robot_description.cpp kinematics.cpp inverse_kinematics.cpp velocity_controller.cpp
-          camera.cpp sphere_renderer.cpp color_camera.cpp appearance.cpp scene.cpp panda.cpp world.cpp
+          camera.cpp conic_raster.cpp polygon_raster.cpp sphere_renderer.cpp object_shape.cpp
+          object_renderer.cpp bullet_shapes.cpp franka_hand.cpp physical_scene.cpp physics_config.cpp
+          color_camera.cpp appearance.cpp scene.cpp panda.cpp world.cpp
   PUBLIC seegrasp::core seegrasp::vision Eigen3::Eigen
   PRIVATE PkgConfig::BULLET urdfdom::urdfdom_model)
 # Where panda::urdf_path() looks for data/franka_panda.urdf: the install tree, then the source.
@@ -18,5 +20,5 @@ target_compile_definitions(seegrasp_sim PRIVATE
   SEEGRASP_SOURCE_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
 # GCC 12 reports false "may be used uninitialized" warnings inside Eigen's AVX-512 kernels
 # (GEBP, reductions) instantiated by the 6x6 solvers and dynamic-size reductions in these files.
-set_source_files_properties(inverse_kinematics.cpp velocity_controller.cpp world.cpp
+set_source_files_properties(inverse_kinematics.cpp velocity_controller.cpp world.cpp physical_scene.cpp
   PROPERTIES COMPILE_OPTIONS -Wno-maybe-uninitialized)

@@ -387,6 +387,26 @@ int RobotDescription::joint_index(std::string_view name) const {
                     "'");
 }
 
+RobotDescription RobotDescription::with_fixed_joint_origin(int joint,
+                                                           const Eigen::Isometry3d& origin) const {
+  if (joint < 0 || joint >= static_cast<int>(joints_.size())) {
+    throw ConfigError("RobotDescription::with_fixed_joint_origin: joint index " +
+                      std::to_string(joint) + " out of range for robot '" + name_ + "'");
+  }
+  if (joints_[joint].movable()) {
+    throw ConfigError("RobotDescription::with_fixed_joint_origin: joint '" + joints_[joint].name +
+                      "' is movable: expected a fixed joint");
+  }
+  const Eigen::Matrix3d r = origin.linear();
+  if (!origin.matrix().allFinite() || !(r.transpose() * r).isApprox(Eigen::Matrix3d::Identity(), 1e-9)) {
+    throw ConfigError("RobotDescription::with_fixed_joint_origin: the origin of '" +
+                      joints_[joint].name + "' is not a finite rigid transform");
+  }
+  RobotDescription copy = *this;
+  copy.joints_[joint].origin = origin;
+  return copy;
+}
+
 double RobotDescription::total_mass() const {
   double m = 0;
   for (const Link& l : links_)

@@ -47,32 +47,32 @@ Eigen::Vector3d TableConfig::ball_resting_at(double x, double y, double radius) 
   return Eigen::Vector3d(x, y, z) + radius * n;
 }
 
-BallTrajectory BallTrajectory::fixed(const Eigen::Vector3d& position) {
-  check_vector("BallTrajectory::fixed", "position", position);
-  BallTrajectory t(Kind::Fixed);
+ObjectPath ObjectPath::fixed(const Eigen::Vector3d& position) {
+  check_vector("ObjectPath::fixed", "position", position);
+  ObjectPath t(Kind::Fixed);
   t.origin_ = position;
   return t;
 }
 
-BallTrajectory BallTrajectory::line(const Eigen::Vector3d& start, const Eigen::Vector3d& velocity) {
-  check_vector("BallTrajectory::line", "start", start);
-  check_vector("BallTrajectory::line", "velocity", velocity);
-  BallTrajectory t(Kind::Line);
+ObjectPath ObjectPath::line(const Eigen::Vector3d& start, const Eigen::Vector3d& velocity) {
+  check_vector("ObjectPath::line", "start", start);
+  check_vector("ObjectPath::line", "velocity", velocity);
+  ObjectPath t(Kind::Line);
   t.origin_ = start;
   t.velocity_ = velocity;
   return t;
 }
 
-BallTrajectory BallTrajectory::circle(const Eigen::Vector3d& centre, double radius, double speed,
+ObjectPath ObjectPath::circle(const Eigen::Vector3d& centre, double radius, double speed,
                                       const Eigen::Vector3d& normal, double phase) {
-  check_vector("BallTrajectory::circle", "centre", centre);
-  check_vector("BallTrajectory::circle", "normal", normal);
-  check::positive("BallTrajectory::circle", "radius", radius);
-  check::finite("BallTrajectory::circle", "speed", speed);
-  check::finite("BallTrajectory::circle", "phase", phase);
+  check_vector("ObjectPath::circle", "centre", centre);
+  check_vector("ObjectPath::circle", "normal", normal);
+  check::positive("ObjectPath::circle", "radius", radius);
+  check::finite("ObjectPath::circle", "speed", speed);
+  check::finite("ObjectPath::circle", "phase", phase);
   if (normal.norm() < 1e-12)
-    check::fail("BallTrajectory::circle", "normal", 0, "a non-zero vector");
-  BallTrajectory t(Kind::Circle);
+    check::fail("ObjectPath::circle", "normal", 0, "a non-zero vector");
+  ObjectPath t(Kind::Circle);
   const Eigen::Vector3d n = normal.normalized();
   Eigen::Vector3d u = Eigen::Vector3d::UnitX() - n.x() * n;
   if (u.norm() < 1e-6) u = Eigen::Vector3d::UnitY() - n.y() * n;
@@ -85,14 +85,14 @@ BallTrajectory BallTrajectory::circle(const Eigen::Vector3d& centre, double radi
   return t;
 }
 
-BallTrajectory BallTrajectory::custom(std::function<Eigen::Vector3d(double)> position) {
-  if (!position) throw ConfigError("BallTrajectory::custom: the callable is empty");
-  BallTrajectory t(Kind::Custom);
+ObjectPath ObjectPath::custom(std::function<Eigen::Vector3d(double)> position) {
+  if (!position) throw ConfigError("ObjectPath::custom: the callable is empty");
+  ObjectPath t(Kind::Custom);
   t.custom_ = std::move(position);
   return t;
 }
 
-Eigen::Vector3d BallTrajectory::position(double t) const {
+Eigen::Vector3d ObjectPath::position(double t) const {
   switch (kind_) {
     case Kind::Fixed:
       return origin_;
@@ -106,7 +106,7 @@ Eigen::Vector3d BallTrajectory::position(double t) const {
       const Eigen::Vector3d p = custom_(t);
       if (!p.allFinite()) {
         std::ostringstream out;
-        out << "BallTrajectory: the custom trajectory returned (" << p.transpose()
+        out << "ObjectPath: the custom trajectory returned (" << p.transpose()
             << ") at t = " << t << " s";
         throw FormatError(out.str());
       }
@@ -118,7 +118,14 @@ Eigen::Vector3d BallTrajectory::position(double t) const {
 
 void SceneConfig::validate() const {
   table.validate();
-  check::positive("SceneConfig", "ball_radius", ball_radius);
+  object.validate();
+  if (!base_R_object.allFinite() ||
+      !(base_R_object.transpose() * base_R_object).isApprox(Eigen::Matrix3d::Identity(), 1e-6) ||
+      base_R_object.determinant() < 0) {
+    check::fail("SceneConfig", "base_R_object", "(not a rotation)", "a rotation matrix");
+  }
+  material.validate();
+  support.validate();
   if (!start_q.allFinite()) check::fail("SceneConfig", "start_q", "non-finite", "finite angles");
 }
 

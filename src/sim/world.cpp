@@ -13,6 +13,8 @@
 #include <cmath>
 #include <sstream>
 
+#include "franka_hand.hpp"
+#include "physical_scene.hpp"
 #include "seegrasp/core/config_check.hpp"
 #include "seegrasp/core/error.hpp"
 
@@ -37,6 +39,8 @@ void WorldConfig::validate() const {
   camera.validate();
   controller.validate();
   target.validate();
+  hand.validate();
+  contact.validate();
 }
 
 namespace {
@@ -99,6 +103,8 @@ struct World::Impl {
   PinholeCamera camera;
   int camera_link = 0, tcp_link = 0;
   int finger_joint = -1;  // the finger leader joint or -1
+  // The links the physical gripper's contacts are reported for (-1: none).
+  int left_finger_link = -1, right_finger_link = -1, hand_link = -1;
   double dt = 0.004;      // s, one physics step
   double time = 0.0;
   long ticks = 0;
@@ -106,6 +112,15 @@ struct World::Impl {
   double finger_width = 0.0;
   KinematicState state;
   Eigen::Matrix3d held = Eigen::Matrix3d::Identity();
+  double camera_reach = 0.0;  // m, camera to TCP along the hand's axis
+  // The stopping distance for the current object and held orientation, computed when first asked
+  // (a hull shape's takes a root search).
+  mutable double grasp_distance = -1.0;
+  // Physical gripper: the hand, the object and its support (null with the virtual gripper).
+  std::unique_ptr<detail::FrankaHand> hand;
+  std::unique_ptr<detail::PhysicalScene> objects;
+  GripperState virtual_gripper;
+  ContactReport no_contacts;
   JointVector qd_command;
   Jacobian jacobian_scratch;
 
@@ -150,6 +165,8 @@ struct World::Impl {
     camera_link = kin.tip_link();
     tcp_link = description->link_index(config.tcp_link);
     if (!config.finger_joint.empty()) finger_joint = description->joint_index(config.finger_joint);
+    find_hand();
+    camera_reach = initial_camera_reach();
     dt = 1.0 / config.physics_rate_hz;
     state = kin.make_state();
     check_start(scene.start_q);
@@ -158,6 +175,8 @@ struct World::Impl {
   }
 
   ~Impl() {
+    hand.reset();
+    objects.reset();
     if (world) {
       for (std::size_t i = 0; i < limits.size(); ++i)
         if (limits[i] && limit_active[i]) world->removeMultiBodyConstraint(limits[i].get());
@@ -283,10 +302,82 @@ struct World::Impl {
                                                                       joint.upper);
       }
     }
+    const bool physical = config.gripper == WorldConfig::Gripper::Physical;
     for (int i = 0; i < count; ++i) {
       const int j = joint_of_bullet[i];
-      if (d.joints()[j].movable() && kin.joint_dof(j) < 0) pinned.push_back(Pinned{i, j});
+      const bool finger = physical && (d.joints()[j].child_link == left_finger_link ||
+                                       d.joints()[j].child_link == right_finger_link);
+      if (d.joints()[j].movable() && kin.joint_dof(j) < 0 && !finger) {
+        pinned.push_back(Pinned{i, j});
+      }
     }
+    if (physical) {
+      const Joint& leader = d.joints()[finger_joint];
+      hand = std::make_unique<detail::FrankaHand>(
+          *world, *body, bullet_of_link[left_finger_link], bullet_of_link[right_finger_link],
+          leader.lower, leader.upper, config.hand, dt);
+      objects = std::make_unique<detail::PhysicalScene>(*world, config.contact, dt);
+    }
+  }
+
+  // The fingers (the leader finger joint's child and its mimic's) and the hand they hang on.
+  void find_hand() {
+    if (finger_joint < 0) {
+      if (config.gripper == WorldConfig::Gripper::Physical) {
+        throw ConfigError("WorldConfig.gripper = physical: expected a finger_joint");
+      }
+      return;
+    }
+    const auto& joints = description->joints();
+    left_finger_link = joints[finger_joint].child_link;
+    hand_link = joints[finger_joint].parent_link;
+    for (const Joint& j : joints) {
+      if (j.mimic && j.mimic->joint == finger_joint) right_finger_link = j.child_link;
+    }
+    if (right_finger_link < 0 && config.gripper == WorldConfig::Gripper::Physical) {
+      throw ConfigError("WorldConfig.gripper = physical: finger joint '" + config.finger_joint +
+                        "' has no mimicking second finger");
+    }
+  }
+
+  // The fixed joints carrying the camera and the TCP, which must hang on the same link.
+  std::pair<int, int> mount_joints() const {
+    const auto& links = description->links();
+    const int cam = links[camera_link].parent_joint, tcp = links[tcp_link].parent_joint;
+    const auto& joints = description->joints();
+    if (cam < 0 || tcp < 0 || joints[cam].movable() || joints[tcp].movable() ||
+        joints[cam].parent_link != joints[tcp].parent_link) {
+      return {-1, -1};
+    }
+    return {cam, tcp};
+  }
+
+  double initial_camera_reach() const {
+    const auto [cam, tcp] = mount_joints();
+    if (cam < 0) return 0.0;
+    const auto& joints = description->joints();
+    return (joints[tcp].origin.translation() - joints[cam].origin.translation()).norm();
+  }
+
+  void set_camera_reach(double reach) {
+    check::positive("World::set_camera_reach", "reach", reach);
+    const auto [cam, tcp] = mount_joints();
+    if (cam < 0) {
+      throw ConfigError("World::set_camera_reach: the camera link '" + config.camera_link +
+                        "' and the TCP link '" + config.tcp_link +
+                        "' are not fixed to the same link: the mount cannot be moved");
+    }
+    // The camera on the TCP's axis (its z), `reach` behind it, with the camera's own rotation.
+    Eigen::Isometry3d origin = description->joints()[cam].origin;
+    const Eigen::Isometry3d& tcp_origin = description->joints()[tcp].origin;
+    origin.translation() = tcp_origin.translation() - reach * tcp_origin.linear().col(2);
+    description = std::make_shared<const RobotDescription>(
+        description->with_fixed_joint_origin(cam, origin));
+    const JointVector q = kin.positions(state);
+    kin = Kinematics(description, config.camera_link);
+    controller = CartesianVelocityController(kin, kin.tip_link(), config.controller);
+    kin.forward(q, state);
+    camera_reach = reach;
   }
 
   // Puts each limit constraint into the world when its joint nears a limit, and out again.
@@ -353,7 +444,29 @@ struct World::Impl {
     auto collider = std::make_unique<btMultiBodyLinkCollider>(body.get(), bullet_index);
     collider->setCollisionShape(compound.get());
     shapes.push_back(std::move(compound));
-    world->addCollisionObject(collider.get(), btBroadphaseProxy::DefaultFilter, 0);
+    const bool finger = link == left_finger_link || link == right_finger_link;
+    const bool touches = config.gripper == WorldConfig::Gripper::Physical &&
+                         (finger || link == hand_link);
+    if (touches) {
+      // The hand and its fingers meet the object and what it rests on; the rest of the arm
+      // collides with nothing.
+      collider->setUserIndex(link == left_finger_link    ? detail::kLeftFinger
+                             : link == right_finger_link ? detail::kRightFinger
+                                                         : detail::kHandBody);
+      const ContactConfig& c = config.contact;
+      collider->setFriction(finger ? c.pad_friction : c.hand_friction);
+      if (finger) {
+        collider->setSpinningFriction(c.pad_spinning_friction);
+        if (c.friction_anchors) {
+          collider->setCollisionFlags(collider->getCollisionFlags() |
+                                      btCollisionObject::CF_HAS_FRICTION_ANCHOR);
+        }
+      }
+      world->addCollisionObject(collider.get(), detail::kRobotGroup,
+                                detail::kObjectGroup | detail::kSupportGroup);
+    } else {
+      world->addCollisionObject(collider.get(), btBroadphaseProxy::DefaultFilter, 0);
+    }
     if (bullet_index < 0) {
       body->setBaseCollider(collider.get());
     } else {
@@ -372,6 +485,13 @@ struct World::Impl {
   void read_state() {
     JointVector q(kin.dof());
     for (int i = 0; i < kin.dof(); ++i) q[i] = body->getJointPos(dof_bullet[i]);
+    if (hand) {
+      // The fingers are simulated: our kinematics takes their positions from Bullet.
+      finger_width = hand->width();
+      const Joint& leader = description->joints()[finger_joint];
+      kin.set_off_chain_position(state, finger_joint,
+                                 std::clamp(0.5 * finger_width, leader.lower, leader.upper));
+    }
     kin.forward(q, state);
   }
 
@@ -388,6 +508,7 @@ struct World::Impl {
     const double each = std::clamp(0.5 * width, leader.lower, leader.upper);
     finger_width = 2.0 * each;
     kin.set_off_chain_position(state, finger_joint, each);
+    if (hand) hand->reset(finger_width);
   }
 
   void reset(const JointVectorRef& q_in, double t) {
@@ -401,6 +522,18 @@ struct World::Impl {
     pin_off_chain_joints();
     sync_bullet();
     read_state();
+    if (objects) {
+      detail::PhysicalPlacement p;
+      p.shape = scene.object;
+      p.material = scene.material;
+      p.base_T_object.linear() = scene.base_R_object;
+      p.base_T_object.translation() = scene.path.position(t);
+      p.support = scene.support;
+      p.table = scene.table;
+      p.path = scene.path;
+      objects->reset(p, t);
+    }
+    grasp_distance = -1.0;
     update_limits(kin.positions(state));
     held = state.base_T_link[camera_link].linear();
     time = t;
@@ -425,9 +558,17 @@ struct World::Impl {
     for (int i = 0; i < kin.dof(); ++i) motors[i]->setVelocityTarget(qd[i], 1.0);
     update_limits(kin.positions(state));
     pin_off_chain_joints();
+    if (hand) {
+      hand->before_step();
+      objects->before_step(time + dt);
+    }
     apply_gravity_compensation();      // Bullet clears applied torques after every step
     world->stepSimulation(dt, 0, dt);  // exactly one step of dt (reference notes §2.4.6)
     pin_off_chain_joints();
+    if (hand) {
+      hand->after_step();
+      objects->after_step();
+    }
     time += dt;
     ++physics_steps;
     read_state();
@@ -457,7 +598,48 @@ void World::set_scene(const SceneConfig& scene) {
   scene.validate();
   impl_->check_start(scene.start_q);
   impl_->scene = scene;
+  impl_->grasp_distance = -1.0;
 }
+
+void World::set_camera_reach(double reach) { impl_->set_camera_reach(reach); }
+double World::camera_reach() const { return impl_->camera_reach; }
+
+namespace {
+void require_physical(const World& world, const char* what) {
+  if (!world.physical()) {
+    throw ConfigError(std::string("World::") + what +
+                      ": needs WorldConfig.gripper = physical (the virtual gripper's fingers are "
+                      "set with set_finger_width)");
+  }
+}
+}  // namespace
+
+void World::move_gripper(double width, double speed) {
+  require_physical(*this, "move_gripper");
+  check::finite("World::move_gripper", "width", width);
+  check::non_negative("World::move_gripper", "speed", speed);
+  impl_->hand->move(width, speed);
+}
+
+void World::grasp(double width, double speed, double force) {
+  require_physical(*this, "grasp");
+  check::finite("World::grasp", "width", width);
+  check::non_negative("World::grasp", "speed", speed);
+  check::non_negative("World::grasp", "force", force);
+  impl_->hand->grasp(width, speed, force);
+}
+
+const GripperState& World::gripper() const {
+  if (impl_->hand) return impl_->hand->state();
+  impl_->virtual_gripper.width = impl_->virtual_gripper.target_width = impl_->finger_width;
+  return impl_->virtual_gripper;
+}
+
+const ContactReport& World::contacts() const {
+  return impl_->objects ? impl_->objects->contacts() : impl_->no_contacts;
+}
+
+bool World::physical() const { return impl_->hand != nullptr; }
 
 void World::set_finger_width(double width) {
   check::finite("World::set_finger_width", "width", width);
@@ -474,6 +656,7 @@ void World::set_held_orientation(const Eigen::Matrix3d& base_R_camera) {
     throw ConfigError("World::set_held_orientation: expected a finite rotation matrix");
   }
   impl_->held = base_R_camera;
+  impl_->grasp_distance = -1.0;
 }
 
 StepReport World::step(const Eigen::Vector3d& tool_velocity) {
@@ -545,13 +728,37 @@ const Eigen::Isometry3d& World::base_T_camera() const {
 const Eigen::Isometry3d& World::base_T_tcp() const {
   return impl_->state.base_T_link[impl_->tcp_link];
 }
-Eigen::Vector3d World::base_p_ball() const { return impl_->scene.ball.position(impl_->time); }
-Eigen::Vector3d World::camera_p_ball() const { return base_T_camera().inverse() * base_p_ball(); }
-double World::ball_radius() const { return impl_->scene.ball_radius; }
+const ObjectShape& World::object() const { return impl_->scene.object; }
+
+Eigen::Isometry3d World::base_T_object() const {
+  if (impl_->objects) return impl_->objects->base_T_object();
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+  pose.linear() = impl_->scene.base_R_object;
+  pose.translation() = impl_->scene.path.position(impl_->time);
+  return pose;
+}
+
+Eigen::Isometry3d World::camera_T_object() const { return base_T_camera().inverse() * base_T_object(); }
+Eigen::Vector3d World::base_p_object() const { return base_T_object().translation(); }
+Eigen::Vector3d World::camera_p_object() const { return base_T_camera().inverse() * base_p_object(); }
+
+Eigen::Vector3d World::base_v_object() const {
+  return impl_->objects ? impl_->objects->object_velocity() : Eigen::Vector3d::Zero();
+}
+
+Eigen::Vector3d World::base_p_object_undisturbed() const {
+  if (impl_->objects) return impl_->objects->carried_start(impl_->time);
+  return impl_->scene.path.position(impl_->time);
+}
 
 double World::grasp_distance() const {
-  return sim::grasp_distance(impl_->scene.ball_radius, impl_->config.camera.fov_deg,
-                             impl_->config.target);
+  Impl& w = *impl_;
+  if (w.grasp_distance < 0) {
+    // Seen along the held approach axis: the orientation the controller keeps all the way in.
+    w.grasp_distance = object_grasp_distance(w.scene.object, w.held.transpose() * w.scene.base_R_object,
+                                             w.config.camera.fov_deg, w.config.target);
+  }
+  return w.grasp_distance;
 }
 
 Eigen::Vector3d World::base_p_grasp() const {
@@ -561,12 +768,12 @@ Eigen::Vector3d World::base_p_grasp() const {
 
 const PinholeCamera& World::camera() const { return impl_->camera; }
 
-SphereProjection World::render_ball_mask(cv::Mat& mask) const {
-  return render_sphere_mask(impl_->camera, camera_p_ball(), impl_->scene.ball_radius, mask);
+ObjectSilhouette World::render_object_mask(cv::Mat& mask) const {
+  return sim::render_object_mask(impl_->camera, impl_->scene.object, camera_T_object(), mask);
 }
 
-SphereProjection World::project_ball() const {
-  return project_sphere(impl_->camera, camera_p_ball(), impl_->scene.ball_radius);
+ObjectSilhouette World::project_object() const {
+  return sim::project_object(impl_->camera, impl_->scene.object, camera_T_object());
 }
 
 const Kinematics& World::kinematics() const { return impl_->kin; }

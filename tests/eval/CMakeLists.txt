@@ -1,4 +1,6 @@
 seegrasp_add_test(eval_metrics_test SOURCES metrics_test.cpp LIBS seegrasp::eval)
+seegrasp_add_test(eval_grasp_judge_test SOURCES grasp_judge_test.cpp LIBS seegrasp::eval)
+seegrasp_add_test(eval_baselines_test SOURCES baselines_test.cpp LIBS seegrasp::eval)
 seegrasp_add_test(eval_evaluation_json_test SOURCES evaluation_json_test.cpp LIBS seegrasp::eval)
 seegrasp_add_test(eval_closed_loop_test SOURCES closed_loop_test.cpp
   LIBS seegrasp::eval)

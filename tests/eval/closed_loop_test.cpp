@@ -1,6 +1,7 @@
 // Short closed-loop episodes on the simulated Panda through the public controller API: the expert
-// (ground truth, through the same Controller and 1 kHz CommandFilter as the network) must reach
-// the grasp; the baselines must behave as documented; results must not depend on threads.
+// (ground truth, through the same Controller and 1 kHz CommandFilter as the network) must grasp
+// and lift the object with the physical hand (and reach the virtual gripper's grasp); the
+// baselines must behave as documented; results must not depend on threads.
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -37,6 +38,23 @@ EvalConfig small(ControllerKind kind, int episodes = 2) {
   return c;
 }
 
+// The paper's geometric success rule, no contacts.
+EvalConfig virtual_gripper(ControllerKind kind, int episodes = 2) {
+  EvalConfig c = small(kind, episodes);
+  c.gripper = sim::WorldConfig::Gripper::Virtual;
+  return c;
+}
+
+void expect_lifted(const EpisodeResult& r, const EvalConfig& c) {
+  EXPECT_TRUE(r.success) << to_string(r.outcome);
+  EXPECT_EQ(r.outcome, Outcome::Lifted);
+  EXPECT_GE(r.lift_height, c.program.lifted_height);
+  EXPECT_LE(r.lift_height, c.program.lift_height + 0.005);
+  EXPECT_NEAR(r.grasp_force, c.program.grasp_force, 1.0) << "both pads press with the force";
+  EXPECT_GT(r.time_to_lift_s, r.time_to_grasp_s);
+  EXPECT_GE(r.displacement_before_grasp, 0.0);
+}
+
 void expect_within_limits(const EpisodeResult& r, const control::ControllerConfig& limits) {
   // The 1 kHz output obeys the controller's limits (the limiter's guarantee, measured here on the
   // signal the arm received).
@@ -45,8 +63,30 @@ void expect_within_limits(const EpisodeResult& r, const control::ControllerConfi
   EXPECT_LE(r.peak_jerk_command, limits.max_jerk * (1 + 1e-6));
 }
 
-TEST(ClosedLoop, ExpertReachesTheGraspThroughThePublicApi) {
+TEST(ClosedLoop, ExpertGraspsAndLiftsTheBallWithThePhysicalHand) {
   const EvalConfig c = small(ControllerKind::Expert, 3);
+  const Evaluation e = evaluate(c);
+  ASSERT_EQ(e.episodes.size(), 3u);
+  for (const EpisodeResult& r : e.episodes) {
+    SCOPED_TRACE(::testing::Message() << "episode " << r.index << ": " << to_string(r.outcome)
+                                      << ", error " << r.final_error * 1e3 << " mm");
+    expect_lifted(r, c);
+    EXPECT_TRUE(std::isfinite(r.mass));
+    EXPECT_GE(r.mass, c.mass_min);
+    EXPECT_LE(r.mass, c.mass_max);
+    // Converged on the expert's speed falling below stop_speed, closing during the approach.
+    EXPECT_TRUE(std::isfinite(r.time_to_converge_s));
+    EXPECT_LT(r.gamma, c.limits.stop_speed);
+    EXPECT_GT(r.synergy_max_far, 0.0);
+    EXPECT_LT(r.synergy_rank_correlation, 0.0);
+    expect_within_limits(r, c.limits);
+  }
+  EXPECT_DOUBLE_EQ(e.aggregate.lift_success_rate, 1.0);
+  EXPECT_TRUE(e.aggregate.physical);
+}
+
+TEST(VirtualGripper, ExpertReachesTheGraspThroughThePublicApi) {
+  const EvalConfig c = virtual_gripper(ControllerKind::Expert, 3);
   const Evaluation e = evaluate(c);
   ASSERT_EQ(e.episodes.size(), 3u);
   for (const EpisodeResult& r : e.episodes) {
@@ -54,24 +94,24 @@ TEST(ClosedLoop, ExpertReachesTheGraspThroughThePublicApi) {
                                       << ", error " << r.final_error * 1e3 << " mm");
     EXPECT_TRUE(r.success);
     EXPECT_EQ(r.outcome, Outcome::Grasped);
-    EXPECT_LT(r.final_error, 0.003);  // issue 7: median <= 3 mm
+    EXPECT_LT(r.final_error, 0.003);  // median <= 3 mm, the virtual gripper's target
     EXPECT_LE(r.final_error, c.success.position_tolerance(r.ball_radius));
     EXPECT_TRUE(std::isfinite(r.time_to_converge_s));
     EXPECT_NEAR(r.final_width, r.object_width, c.success.width_tolerance);
-    // Converged on the network's (here: the expert's) speed falling below stop_speed.
     EXPECT_LT(r.gamma, c.limits.stop_speed);
-    // The expert closes during the approach: synergy before arrival, growing toward the goal.
     EXPECT_GT(r.synergy_max_far, 0.0);
     EXPECT_LT(r.synergy_rank_correlation, 0.0);
     EXPECT_GT(r.table_clearance, 0.0);
     EXPECT_GT(r.path_length, 0.1 * r.start_distance);
+    EXPECT_TRUE(std::isnan(r.mass)) << "no material without physics";
     expect_within_limits(r, c.limits);
   }
   EXPECT_DOUBLE_EQ(e.aggregate.success_rate, 1.0);
+  EXPECT_FALSE(e.aggregate.physical);
 }
 
 TEST(SuccessRule, AConvergedGraspOutsideTheToleranceFails) {
-  EvalConfig c = small(ControllerKind::Expert, 1);
+  EvalConfig c = virtual_gripper(ControllerKind::Expert, 1);
   c.success.position_tolerance_fraction = 0.001;  // 0.03-0.05 mm: tighter than the stop rule
   const EpisodeResult r = evaluate(c).episodes.front();
   EXPECT_FALSE(r.success);
@@ -81,7 +121,7 @@ TEST(SuccessRule, AConvergedGraspOutsideTheToleranceFails) {
 
 TEST(SuccessRule, FingersInASteepTableFailTheGrasp) {
   // Same approach and error as on a flat table; only the slope under the ball changes.
-  EvalConfig c = small(ControllerKind::Expert, 6);
+  EvalConfig c = virtual_gripper(ControllerKind::Expert, 6);
   c.tilt_deg = 60.0;
   const Evaluation e = evaluate(c);
   int collisions = 0;
@@ -101,7 +141,7 @@ TEST(SuccessRule, FingersInASteepTableFailTheGrasp) {
 TEST(SuccessRule, FingersTurnedAlongTheLevelLineClearTheSameSlope) {
   // The same episodes as above with the hand turned at the start so the fingers close along the
   // slope's level line: every grasp clears the table.
-  EvalConfig c = small(ControllerKind::Expert, 6);
+  EvalConfig c = virtual_gripper(ControllerKind::Expert, 6);
   c.tilt_deg = 60.0;
   c.align_fingers = true;
   const Evaluation e = evaluate(c);
@@ -112,22 +152,54 @@ TEST(SuccessRule, FingersTurnedAlongTheLevelLineClearTheSameSlope) {
   EXPECT_EQ(e.aggregate.successes, e.aggregate.episodes);
 }
 
-TEST(ClosedLoop, SequentialKeepsTheGripperOpenUntilItConverges) {
-  const Evaluation e = evaluate(small(ControllerKind::Sequential, 1));
-  const EpisodeResult& r = e.episodes.front();
-  EXPECT_TRUE(r.success) << to_string(r.outcome);
+TEST(ClosedLoop, SequentialOpenKeepsTheGripperOpenUntilItConverges) {
+  EvalConfig c = small(ControllerKind::Sequential, 1);
+  c.sequential_open = true;
+  const EpisodeResult r = evaluate(c).episodes.front();
+  expect_lifted(r, c);
   EXPECT_EQ(r.synergy_max_far, 0.0) << "no closing before arrival";
   EXPECT_NEAR(r.ew, 1.0, 1e-6) << "fully open when it converged";
-  // Closing only after stopping takes longer than the expert's synergy.
+  // Closing only after stopping lifts later than the expert's synergy.
   const Evaluation expert = evaluate(small(ControllerKind::Expert, 1));
-  EXPECT_GT(r.time_to_grasp_s, expert.episodes.front().time_to_grasp_s);
+  EXPECT_GT(r.time_to_lift_s, expert.episodes.front().time_to_lift_s);
 }
 
-TEST(ClosedLoop, IbvsConvergesWithKnownIntrinsicsAndBallSize) {
-  const Evaluation e = evaluate(small(ControllerKind::Ibvs, 2));
+TEST(ClosedLoop, SequentialPreShapesTheHandToTheObjectPlusTheMargin) {
+  const EvalConfig c = small(ControllerKind::Sequential, 1);
+  EpisodeRunner runner(c, sim::panda::load());
+  const EpisodeResult r = runner.run(0, {.keep_trace = true});
+  expect_lifted(r, c);
+  // From the second half of the approach until it stops: the object's width plus the margin.
+  int approach = 0, preshaped = 0;
+  for (const TickRecord& t : r.ticks) {
+    if (t.phase != EpisodePhase::Approach || t.status != control::Status::Approaching) continue;
+    ++approach;
+    if (t.time > 0.5 * r.time_to_converge_s) {
+      ++preshaped;
+      EXPECT_NEAR(t.width, r.object_width + c.preshape_margin, 1e-6) << "t " << t.time;
+    }
+  }
+  EXPECT_GT(preshaped, 5);
+  EXPECT_GT(approach, preshaped);
+}
+
+TEST(ClosedLoop, IbvsGraspsWithKnownIntrinsicsAndBallSize) {
+  const EvalConfig c = small(ControllerKind::Ibvs, 2);
+  const Evaluation e = evaluate(c);
   for (const EpisodeResult& r : e.episodes) {
-    EXPECT_TRUE(r.success) << to_string(r.outcome) << ", error " << r.final_error * 1e3 << " mm";
-    EXPECT_EQ(r.synergy_max_far, 0.0);
+    SCOPED_TRACE(::testing::Message() << "error " << r.final_error * 1e3 << " mm");
+    expect_lifted(r, c);
+  }
+}
+
+TEST(ClosedLoop, AnObjectWiderThanTheHandIsRefusedNotClamped) {
+  EvalConfig c = small(ControllerKind::Expert, 1);
+  c.ball_radius_max = 0.045;  // 90 mm: the Franka Hand opens to 80
+  try {
+    evaluate(c);
+    ADD_FAILURE() << "accepted a ball wider than the hand";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("gripper_max_width"), std::string::npos) << e.what();
   }
 }
 
@@ -152,7 +224,8 @@ TEST(ClosedLoop, ExpertGraspsABallMovingAtThreeCentimetresPerSecond) {
   c.max_time_s = 10.0;
   const Evaluation e = evaluate(c);
   for (const EpisodeResult& r : e.episodes) {
-    EXPECT_TRUE(r.success) << to_string(r.outcome) << ", error " << r.final_error * 1e3 << " mm";
+    SCOPED_TRACE(::testing::Message() << "error " << r.final_error * 1e3 << " mm");
+    expect_lifted(r, c);
   }
 }
 
@@ -161,11 +234,14 @@ TEST(ClosedLoop, SideScenarioLooksHorizontallyAtABallInTheAir) {
   c.scenario = Scenario::Side;
   EpisodeRunner runner(c, sim::panda::load());
   const EpisodeResult r = runner.run(0, {.keep_trace = true});
-  EXPECT_TRUE(r.success) << to_string(r.outcome);
+  expect_lifted(r, c);
   EXPECT_TRUE(std::isnan(r.table_clearance)) << "no table under a ball held in the air";
   ASSERT_FALSE(r.ticks.empty());
   // The camera moved along base +y toward the ball (its optical axis), at a height.
-  const Eigen::Vector3d travel = r.ticks.back().base_p_camera - r.ticks.front().base_p_camera;
+  Eigen::Vector3d travel = Eigen::Vector3d::Zero();
+  for (const TickRecord& t : r.ticks) {
+    if (t.phase == EpisodePhase::Approach) travel = t.base_p_camera - r.ticks.front().base_p_camera;
+  }
   EXPECT_GT(r.ticks.front().base_p_ball.z(), 0.25);
   EXPECT_GT(travel.y(), 0.5 * travel.norm());
 }
@@ -229,6 +305,10 @@ TEST(EvalConfig, RejectsBadOptionsNamingTheField) {
   rejects([](EvalConfig& c) { c.scenario = Scenario::Side; c.tilt_deg = 30; }, "tilt_deg");
   rejects([](EvalConfig& c) { c.target_speed = -0.01; }, "target_speed");
   rejects([](EvalConfig& c) { c.ball_radius_max = 0.01; }, "ball_radius_max");
+  rejects([](EvalConfig& c) { c.objects.clear(); }, "objects");
+  rejects([](EvalConfig& c) { c.mass_max = 0.01; }, "mass_max");
+  rejects([](EvalConfig& c) { c.program.lifted_height = 0.2; }, "lifted_height");
+  rejects([](EvalConfig& c) { c.tilt_deg = 30; }, "tilt_deg");  // physical: no slope
   rejects([](EvalConfig& c) { c.controller = ControllerKind::Policy; }, "model");
   rejects([](EvalConfig& c) { c.max_time_s = NAN; }, "max_time_s");
   rejects([](EvalConfig& c) { c.limits.max_speed = 0; }, "max_speed");

@@ -197,8 +197,8 @@ TEST_F(DatasetGeneration, TheLayoutIsTheDocumentedOne) {
   DemoGenerator generator(c, panda());
   std::vector<std::uint8_t> target(reader.image_format().bytes());
   for (const dataset::DemoInfo& info : reader.demos()) {
-    EXPECT_GE(info.ball_radius, c.ball.radius_min);
-    EXPECT_LE(info.ball_radius, c.ball.radius_max);
+    EXPECT_GE(info.ball_radius, c.object.radius_min);
+    EXPECT_LE(info.ball_radius, c.object.radius_max);
     reader.read_target_image(info.demo, target);
     EXPECT_EQ(0, std::memcmp(target.data(), generator.target_image().data, target.size()));
     const dataset::DemoStates s = reader.read_states(info.demo);
@@ -251,8 +251,8 @@ TEST_F(DatasetGeneration, RejectsBadOptionsBeforeWriting) {
   o = options(10, -1);
   EXPECT_THROW(generate_dataset(path, test::small_config(), o), ConfigError);
   GeneratorConfig c = test::small_config();
-  c.ball.radius_min = 0.05;
-  c.ball.radius_max = 0.02;
+  c.object.radius_min = 0.05;
+  c.object.radius_max = 0.02;
   EXPECT_THROW(generate_dataset(path, c, options(10, 1)), ConfigError);
   EXPECT_FALSE(std::filesystem::exists(path));
 }

@@ -265,8 +265,8 @@ TEST(DemoGenerator, StartPointsLieOnTheRingsWithTheBallInView) {
     const DemoStart s = g.sample_start(3, i);
     EXPECT_EQ(s.ring, static_cast<int>((i / c.rings.angles) % n_rings));
     ++per_ring[s.ring];
-    EXPECT_GE(s.ball_radius, c.ball.radius_min);
-    EXPECT_LE(s.ball_radius, c.ball.radius_max);
+    EXPECT_GE(s.ball_radius, c.object.radius_min);
+    EXPECT_LE(s.ball_radius, c.object.radius_max);
     EXPECT_NEAR(s.base_p_ball.z(), s.ball_radius, 1e-12);  // resting on the table at z = 0
     // The camera's offset from the grasp position: `height` back along the axis, the ring radius
     // across it, in the angle's slot.
@@ -402,8 +402,8 @@ TEST(DemoGenerator, NoisyDetectionsChangeImagesButNeverLabels) {
 
 TEST(DemoGenerator, RejectsABadConfiguration) {
   GeneratorConfig c = small_config();
-  c.ball.radius_min = 0.05;
-  c.ball.radius_max = 0.02;
+  c.object.radius_min = 0.05;
+  c.object.radius_max = 0.02;
   EXPECT_THROW(DemoGenerator(c, panda()), ConfigError);
 }
 

@@ -28,8 +28,9 @@ TEST(GeneratorConfig, DefaultsAreValidAndCoverTheFieldsSpeed) {
   EXPECT_NO_THROW(c.validate());
   EXPECT_GE(c.velocity_limit, c.field.max_speed);
   EXPECT_EQ(c.mode, ExpertMode::Consistent);
-  EXPECT_EQ(c.ball.radius_min, 0.025);
-  EXPECT_EQ(c.ball.radius_max, 0.045);
+  EXPECT_EQ(c.object.radius_min, 0.025);
+  EXPECT_EQ(c.object.radius_max, 0.035);
+  EXPECT_EQ(c.gripper_max_width, 0.08);  // the Franka Hand
   const auto lo = c.action_min(), hi = c.action_max();
   for (int i = 0; i < 3; ++i) {
     EXPECT_EQ(lo[i], -0.5);
@@ -40,20 +41,23 @@ TEST(GeneratorConfig, DefaultsAreValidAndCoverTheFieldsSpeed) {
 }
 
 TEST(GeneratorConfig, RejectsContradictoryFieldsByName) {
-  expect_rejected([](auto& c) { c.ball.radius_min = 0.05, c.ball.radius_max = 0.02; },
+  expect_rejected([](auto& c) { c.object.radius_min = 0.05, c.object.radius_max = 0.02; },
                   "radius_max");
-  expect_rejected([](auto& c) { c.ball.radius_min = 0.0; }, "radius_min");
+  expect_rejected([](auto& c) { c.object.radius_min = 0.0; }, "radius_min");
   expect_rejected([](auto& c) { c.image.channels = 2; }, "channels");
   expect_rejected([](auto& c) { c.image.size = 4; }, "size");
   expect_rejected([](auto& c) { c.world.camera.fov_deg = 180; }, "fov_deg");
   expect_rejected([](auto& c) { c.velocity_limit = 0.3; }, "velocity_limit");
-  expect_rejected([](auto& c) { c.gripper_max_width = 0.08; }, "gripper_max_width");
+  // The widest object must fit the hand with the margin: refused, never clamped.
+  expect_rejected([](auto& c) { c.gripper_max_width = 0.075; }, "gripper_max_width");
+  expect_rejected([](auto& c) { c.object.radius_max = 0.04; }, "gripper_max_width");
+  expect_rejected([](auto& c) { c.object.shapes.clear(); }, "shapes");
   expect_rejected([](auto& c) { c.rings.radii.clear(); }, "radii");
   expect_rejected([](auto& c) { c.rings.radii = {0.1, -0.01}; }, "radii[1]");
   expect_rejected([](auto& c) { c.rings.height_min = 0.3, c.rings.height_max = 0.2; },
                   "height_max");
   expect_rejected([](auto& c) { c.rings.angles = 0; }, "angles");
-  expect_rejected([](auto& c) { c.ball.position_max.x() = 0.1; }, "position_max.x");
+  expect_rejected([](auto& c) { c.object.position_max.x() = 0.1; }, "position_max.x");
   expect_rejected([](auto& c) { c.approach_axis = Eigen::Vector3d::Zero(); }, "approach_axis");
   expect_rejected([](auto& c) { c.image_down_hint = Eigen::Vector3d(0, 0, 2); }, "image_down_hint");
   expect_rejected([](auto& c) { c.field.final_gain = 80; }, "final_gain");
@@ -96,7 +100,9 @@ TEST(GeneratorConfig, JsonHoldsTheWholeConfigAndTheSeedDeterministically) {
   EXPECT_EQ(j["rings"]["radii_m"], nlohmann::json({0.05, 0.12}));
   EXPECT_EQ(j["image"]["size_px"], 224);
   EXPECT_EQ(j["labels"]["action_min"], nlohmann::json({-0.5, -0.5, -0.5, 0.0}));
-  EXPECT_EQ(j["ball"]["radius_max_m"], 0.045);
+  EXPECT_EQ(j["object"]["radius_max_m"], 0.035);
+  EXPECT_EQ(j["object"]["shapes"], nlohmann::json({"sphere"}));
+  EXPECT_EQ(j["gripper_max_width_m"], 0.08);
   EXPECT_EQ(j["field"]["final_gain_1_s"], c.field.final_gain);
   EXPECT_EQ(j["world"]["gravity_compensation"], true);
   EXPECT_NE(to_json(c, 1235), text);

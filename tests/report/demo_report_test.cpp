@@ -23,7 +23,15 @@ eval::Aggregate aggregate(int successes, int episodes, double error_mm) {
   a.gamma_mean = 0.0125;  // m/s: 12.50 mm/s in the table
   a.ew_mean = -0.25;
   a.synergy_rank_correlation_mean = -0.5;
-  a.outcomes = {{"timeout", 2}, {"grasped", successes}};
+  a.outcomes = {{"timeout", 2}, {"lifted", successes}};
+  a.physical = true;
+  a.lift_success_rate = a.success_rate;
+  a.knocked_rate = 0.025;
+  a.time_to_lift_s_median = 3.2;
+  a.time_to_lift_s_p10 = 2.9;
+  a.time_to_lift_s_p90 = 3.5;
+  a.displacement_before_grasp_mm_median = 0.42;
+  a.grasp_force_n_median = 20.0;
   return a;
 }
 
@@ -48,20 +56,23 @@ TEST(DemoReport, WritesTheTableFromTheAggregates) {
   EXPECT_NE(md.find("| train model.safetensors | reused (--reuse) |"), std::string::npos);
   EXPECT_NE(md.find("## Results (40 episodes each, held-out seed 1000)"), std::string::npos);
   // Not measured (NaN) cells are "-"; outcomes in name order.
-  EXPECT_NE(md.find("| policy, static | 95% (38/40) | 2.50 | 1.23 | - | 12.50 | -0.2500 | -0.50 "
-                    "| - | grasped 38, timeout 2 |"),
+  EXPECT_NE(md.find("| policy, static | 95% (38/40) | 2% | 3.20 (2.90-3.50) | 0.42 | 20.0 | 2.50 | "
+                    "1.23 | 12.50 | -0.2500 | -0.50 | - | lifted 38, timeout 2 |"),
             std::string::npos)
       << md;
 }
 
 TEST(DemoReport, JudgesEachTargetOrSaysItWasNotRun) {
   const std::string md = demo_report_markdown(example(), fs::temp_directory_path());
-  EXPECT_NE(md.find("| static success | >= 95% | 95.0% | met |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| static, sphere: lifted | >= 95% | 95.0% | met |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| static: knocked before the grasp | <= 2% | 2.5% | **missed** |"),
+            std::string::npos);
+  EXPECT_NE(md.find("| apple-like body: lifted | >= 90% | - | not run |"), std::string::npos);
   EXPECT_NE(md.find("| final position error, median | <= 3 mm | 2.50 mm | met |"),
             std::string::npos);
   EXPECT_NE(md.find("| precision: gamma mean | <= 2 mm/s | 3.00 mm/s | **missed** |"),
             std::string::npos);
-  EXPECT_NE(md.find("| dynamic 3 cm/s success | >= 90% | - | not run |"), std::string::npos);
+  EXPECT_NE(md.find("| dynamic 3 cm/s: lifted | >= 90% | - | not run |"), std::string::npos);
   DemoReport stricter = example();
   stricter.targets.final_error_mm = 2.0;
   EXPECT_NE(demo_report_markdown(stricter, fs::temp_directory_path())

@@ -11,6 +11,12 @@ seegrasp_add_test(sim_camera_test
 seegrasp_add_test(sim_color_camera_test
   SOURCES color_camera_test.cpp
   LIBS seegrasp::sim)
+seegrasp_add_test(sim_object_renderer_test
+  SOURCES object_renderer_test.cpp
+  LIBS seegrasp::sim)
+seegrasp_add_test(sim_physical_grasp_test
+  SOURCES physical_grasp_test.cpp
+  LIBS seegrasp::sim)
 seegrasp_add_test(sim_world_test
   SOURCES world_test.cpp ../vision/alloc_counter.cpp
   LIBS seegrasp::sim Threads::Threads)

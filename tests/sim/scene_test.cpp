@@ -9,16 +9,16 @@
 namespace seegrasp::sim {
 namespace {
 
-TEST(BallTrajectory, FixedAndLine) {
-  EXPECT_EQ(BallTrajectory::fixed({1, 2, 3}).position(5.0), Eigen::Vector3d(1, 2, 3));
-  const BallTrajectory line = BallTrajectory::line({0, 0, 0.1}, {0.03, 0, 0});
+TEST(ObjectPath, FixedAndLine) {
+  EXPECT_EQ(ObjectPath::fixed({1, 2, 3}).position(5.0), Eigen::Vector3d(1, 2, 3));
+  const ObjectPath line = ObjectPath::line({0, 0, 0.1}, {0.03, 0, 0});
   EXPECT_LT((line.position(2.0) - Eigen::Vector3d(0.06, 0, 0.1)).norm(), 1e-15);
-  EXPECT_EQ(line.kind(), BallTrajectory::Kind::Line);
+  EXPECT_EQ(line.kind(), ObjectPath::Kind::Line);
 }
 
-TEST(BallTrajectory, CircleKeepsItsRadiusPlaneAndSpeed) {
+TEST(ObjectPath, CircleKeepsItsRadiusPlaneAndSpeed) {
   const Eigen::Vector3d centre(0.5, 0.1, 0.2), normal(0, 0.6, 0.8);
-  const BallTrajectory c = BallTrajectory::circle(centre, 0.1, 0.03, normal);
+  const ObjectPath c = ObjectPath::circle(centre, 0.1, 0.03, normal);
   const double dt = 1e-4;
   for (double t : {0.0, 1.0, 7.3}) {
     const Eigen::Vector3d p = c.position(t);
@@ -31,17 +31,17 @@ TEST(BallTrajectory, CircleKeepsItsRadiusPlaneAndSpeed) {
   EXPECT_GT(a.cross(b).dot(normal), 0);
 }
 
-TEST(BallTrajectory, CustomCallableAndBadValues) {
-  const BallTrajectory c =
-      BallTrajectory::custom([](double t) { return Eigen::Vector3d(t, 0, 0); });
+TEST(ObjectPath, CustomCallableAndBadValues) {
+  const ObjectPath c =
+      ObjectPath::custom([](double t) { return Eigen::Vector3d(t, 0, 0); });
   EXPECT_DOUBLE_EQ(c.position(0.5).x(), 0.5);
-  const BallTrajectory bad =
-      BallTrajectory::custom([](double) { return Eigen::Vector3d(std::nan(""), 0, 0); });
+  const ObjectPath bad =
+      ObjectPath::custom([](double) { return Eigen::Vector3d(std::nan(""), 0, 0); });
   EXPECT_THROW(bad.position(0), FormatError);
-  EXPECT_THROW(BallTrajectory::circle({0, 0, 0}, -0.1, 0.03), ConfigError);
-  EXPECT_THROW(BallTrajectory::circle({0, 0, 0}, 0.1, 0.03, Eigen::Vector3d::Zero()), ConfigError);
-  EXPECT_THROW(BallTrajectory::line({0, 0, 0}, {std::nan(""), 0, 0}), ConfigError);
-  EXPECT_THROW(BallTrajectory::custom(nullptr), ConfigError);
+  EXPECT_THROW(ObjectPath::circle({0, 0, 0}, -0.1, 0.03), ConfigError);
+  EXPECT_THROW(ObjectPath::circle({0, 0, 0}, 0.1, 0.03, Eigen::Vector3d::Zero()), ConfigError);
+  EXPECT_THROW(ObjectPath::line({0, 0, 0}, {std::nan(""), 0, 0}), ConfigError);
+  EXPECT_THROW(ObjectPath::custom(nullptr), ConfigError);
 }
 
 TEST(Table, TiltedSurfaceCarriesTheBall) {
@@ -58,11 +58,17 @@ TEST(Table, TiltedSurfaceCarriesTheBall) {
   EXPECT_THROW(tilted.validate(), ConfigError);
 }
 
-TEST(SceneConfig, ValidatesTheBallRadius) {
+TEST(SceneConfig, ValidatesTheObjectAndItsOrientation) {
   SceneConfig scene;
   EXPECT_NO_THROW(scene.validate());
   EXPECT_EQ(scene.start_q.size(), 7);
-  scene.ball_radius = 0;
+  scene.object = ObjectShape::sphere(0.0);
+  EXPECT_THROW(scene.validate(), ConfigError);
+  scene.object = ObjectShape::box({0.02, 0.02, 0.03});
+  scene.base_R_object = 2.0 * Eigen::Matrix3d::Identity();
+  EXPECT_THROW(scene.validate(), ConfigError);
+  scene.base_R_object.setIdentity();
+  scene.material.mass = -1;
   EXPECT_THROW(scene.validate(), ConfigError);
 }
 

@@ -173,7 +173,7 @@ TEST(World, SameInputsGiveBitIdenticalRuns) {
       const Eigen::Vector3d v(rng.uniform(-0.2, 0.2), rng.uniform(-0.2, 0.2),
                               rng.uniform(-0.1, 0.1));
       world.step(v);
-      world.render_ball_mask(mask);
+      world.render_object_mask(mask);
       masks.insert(masks.end(), mask.data, mask.data + mask.total());
     }
     return world.q();
@@ -206,11 +206,11 @@ TEST(World, WorldsOnSeparateThreadsGiveTheSameResults) {
 
 TEST(World, TheBallFollowsItsTrajectoryInWorldTime) {
   SceneConfig scene;
-  scene.ball = BallTrajectory::line({0.4, 0.0, 0.05}, {0.0, 0.03, 0.0});
+  scene.path = ObjectPath::line({0.4, 0.0, 0.05}, {0.0, 0.03, 0.0});
   World world(panda_description(), {}, scene);
   for (int i = 0; i < 25; ++i) world.step(Eigen::Vector3d::Zero());
-  EXPECT_LT((world.base_p_ball() - Eigen::Vector3d(0.4, 0.03, 0.05)).norm(), 1e-12);
-  EXPECT_LT((world.base_T_camera() * world.camera_p_ball() - world.base_p_ball()).norm(), 1e-12);
+  EXPECT_LT((world.base_p_object() - Eigen::Vector3d(0.4, 0.03, 0.05)).norm(), 1e-12);
+  EXPECT_LT((world.base_T_camera() * world.camera_p_object() - world.base_p_object()).norm(), 1e-12);
 }
 
 TEST(World, AtTheGraspPointTheCameraSeesTheTargetImage) {
@@ -218,9 +218,9 @@ TEST(World, AtTheGraspPointTheCameraSeesTheTargetImage) {
   // the rendered iconic image must then be the target image.
   for (double fov : {60.0, 70.0, 135.0}) {
     SceneConfig scene;
-    scene.ball_radius = 0.035;
+    scene.object = sim::ObjectShape::sphere(0.035);
     const Eigen::Vector3d ball(0.45, 0.05, 0.035);
-    scene.ball = BallTrajectory::fixed(ball);
+    scene.path = ObjectPath::fixed(ball);
     World world(panda_description(), {.camera = {.fov_deg = fov, .resolution = 224}}, scene);
     const double d = world.grasp_distance();
     const Eigen::Isometry3d target = camera_pose_looking_along(
@@ -231,7 +231,7 @@ TEST(World, AtTheGraspPointTheCameraSeesTheTargetImage) {
     world.reset(ik.q);
     EXPECT_LT((world.base_p_grasp() - ball).norm(), 1e-5);
     cv::Mat mask, iconic;
-    world.render_ball_mask(mask);
+    world.render_object_mask(mask);
     const vision::Detection det = vision::render_iconic_from_mask(mask, {.size = 224}, iconic);
     ASSERT_TRUE(det.detected());
     cv::Mat diff;
@@ -248,12 +248,12 @@ TEST(World, ControlTickAllocatesNothingAfterWarmUp) {
   cv::Mat mask, iconic;
   const vision::IconicConfig icfg{.size = 224};
   world.step(Eigen::Vector3d(0.01, 0, 0));
-  world.render_ball_mask(mask);
+  world.render_object_mask(mask);
   vision::render_iconic_from_mask(mask, icfg, iconic);
   const seegrasp::test::AllocationScope scope;
   for (int i = 0; i < 10; ++i) {
     world.step(Eigen::Vector3d(0.01, 0.002 * i, -0.01));
-    world.render_ball_mask(mask);
+    world.render_object_mask(mask);
     vision::render_iconic_from_mask(mask, icfg, iconic);
   }
   EXPECT_EQ(scope.count(), 0u);
@@ -299,7 +299,7 @@ TEST(World, RejectsBadInputs) {
   EXPECT_THROW(World(panda_description(), {.camera = {.fov_deg = 0}}), ConfigError);
   EXPECT_THROW(World(panda_description(), {.substeps_per_tick = 0}), ConfigError);
   SceneConfig bad_scene;
-  bad_scene.ball_radius = -0.04;
+  bad_scene.object = sim::ObjectShape::sphere(-0.04);
   EXPECT_THROW(World(panda_description(), {}, bad_scene), ConfigError);
   bad_scene = SceneConfig{};
   bad_scene.start_q = Eigen::VectorXd::Zero(6);

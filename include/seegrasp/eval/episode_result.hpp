@@ -13,6 +13,7 @@
 
 #include "seegrasp/control/command.hpp"
 #include "seegrasp/eval/metrics.hpp"
+#include "seegrasp/sim/object_shape.hpp"
 
 namespace seegrasp::eval {
 
@@ -21,6 +22,11 @@ inline constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 // and the success tolerance (R / 4 <= 11 mm).
 inline constexpr double kSynergyNearDistance = 0.02;
 
+// What the episode was doing at a tick: servoing, then (physical gripper) the integrator's grasp
+// program.
+enum class EpisodePhase : std::uint8_t { Approach, Grasp, Lift, Hold };
+const char* to_string(EpisodePhase phase);
+
 // One control tick (the frame is captured at `time`, then the command runs for one period).
 struct TickRecord {
   double time = 0.0;                                       // s since the episode's start
@@ -28,19 +34,30 @@ struct TickRecord {
   Eigen::Vector3d sent_mean = Eigen::Vector3d::Zero();     // m/s, base frame: mean 1 kHz output
   double width = 0.0;                                      // m, commanded gripper width
   control::Status status = control::Status::NoTarget;
-  bool detected = false;                                   // the mask had the ball
+  bool detected = false;                                   // the mask had the object
   Eigen::Vector3d base_p_camera = Eigen::Vector3d::Zero();  // m, the camera's origin
   Eigen::Vector3d base_p_grasp = Eigen::Vector3d::Zero();   // m, the grasp point
-  Eigen::Vector3d base_p_ball = Eigen::Vector3d::Zero();    // m, the ball's centre
-  Eigen::Vector3d camera_error = Eigen::Vector3d::Zero();   // m, ball centre - grasp point
+  Eigen::Vector3d base_p_ball = Eigen::Vector3d::Zero();    // m, the object's centre
+  Eigen::Vector3d camera_error = Eigen::Vector3d::Zero();   // m, object centre - grasp point
+  EpisodePhase phase = EpisodePhase::Approach;
+  double finger_width = 0.0;  // m, the fingers' actual opening
+  double grasp_force = 0.0;   // N, the smaller pad force (physical gripper)
 };
 
 // How an episode ended.
 enum class Outcome : std::uint8_t {
-  Grasped,             // the success rule held at convergence (success_criteria.hpp)
-  GraspedTracking,     // dynamic scenario: it held while following the ball, not converged
-  TableCollision,      // the grasp held but the fingertips were in the table
-  ConvergedOffTarget,  // converged and closed with the ball outside the tolerance
+  // Physical gripper (grasp_program.hpp).
+  Lifted,              // held by both pads at lifted_height at the end of the hold: success
+  Knocked,             // pushed more than knock_distance before the grasp closed, not lifted
+  Slipped,             // held when the fingers stopped, dropped during the lift or hold
+  Missed,              // the fingers closed on air (not both pads on the object)
+  // Virtual gripper (success_criteria.hpp).
+  Grasped,             // the success rule held at convergence
+  GraspedTracking,     // dynamic scenario: it held while following the object, not converged
+  ConvergedOffTarget,  // converged and closed with the object outside the tolerance
+  // Both.
+  TableCollision,      // "fingers in table": pressed on a support (physical), or the virtual
+                       // fingertips were in the table at the grasp
   LostTarget,          // no detection for SuccessCriteria::lost_target_s
   Timeout,             // max_time_s ran out (precision mode: no standstill in time)
   Standstill,          // precision mode: the arm came to rest; success says where
@@ -51,8 +68,11 @@ const char* to_string(Outcome outcome);
 struct EpisodeResult {
   std::uint64_t index = 0;
   // ---- the draw ----
-  double ball_radius = 0.0;       // m
-  double object_width = 0.0;      // m, w_s = 2 R
+  sim::ObjectShape::Kind object = sim::ObjectShape::Kind::Sphere;
+  double ball_radius = 0.0;       // m, the size (a sphere's radius; others: equivalent radius)
+  double object_width = 0.0;      // m, w_s: across the fingers at the goal
+  double mass = kNaN;             // kg (physical)
+  double friction = kNaN;         // the object's friction coefficient (physical)
   double grasp_distance = 0.0;    // m, camera to ball centre at the grasp (the stopping distance)
   int ring = 0;
   double start_distance = 0.0;    // m, |camera - its grasp pose| at the start
@@ -70,6 +90,12 @@ struct EpisodeResult {
   double final_width = kNaN;         // m, commanded at the end
   double table_clearance = kNaN;     // m, fingertips above the table at the grasp (table only)
   bool standstill = false;           // precision mode: the arm came to rest
+  // ---- the physical grasp ----
+  double time_to_lift_s = kNaN;      // s, the object's centre first lifted_height above rest
+  double displacement_before_grasp = kNaN;  // m, the largest push before the grasp closed
+  bool knocked = false;              // that push exceeded knock_distance (lifted or not)
+  double grasp_force = kNaN;         // N, the smaller pad force at the end of the hold
+  double lift_height = kNaN;         // m, the object's rise at the end
 
   // ---- the paper's metrics at the policy's last evaluation (convergence or standstill) ----
   double gamma = kNaN;   // m/s, Eq. 5 on the policy's de-normalised output

@@ -2,14 +2,19 @@
 // One closed-loop episode, driven exactly as an integrator drives a robot through the public
 // controller API (docs/integration.md), with the simulated Panda as the robot:
 //
-//   every 25 Hz tick (40 ms):
-//     camera: World::render_ball_mask -> control::Observation::from_mask (Coverage: the
-//             simulator's anti-aliased mask)
+//   every 25 Hz tick (40 ms), the approach:
+//     camera: ObservationSource::observe(world) -> control::Observation (observation_source.hpp:
+//             today the object's exact silhouette as a coverage mask)
 //     network thread: Controller::tick(observation, period) -> Command (tool frame)
 //     1 kHz loop: every ms CommandFilter::update(latest command, base_R_camera now, 1 ms) ->
-//             base-frame velocity; the fingers follow the command's width (set kinematically)
+//             base-frame velocity; the fingers follow the command's width (virtual gripper: set
+//             kinematically; physical: move(width, max_width_speed))
 //     arm:    every physics step (4 ms at 250 Hz), World::substep(mean of its four 1 kHz
 //             outputs, base frame)
+//   the judge (grasp_judge.hpp) watches every tick and, physical, every physics step;
+//   physical gripper, once the grasp is triggered: the integrator's program (grasp_program.hpp)
+//     grasp with force, lift 10 cm at 5 cm/s, hold 2 s, through the same 1 kHz filter;
+//   then the metrics post-processing (episode_metrics.hpp).
 //
 // The command reaches the 1 kHz loop EvalConfig::latency_s after its frame (0: at once). The arm
 // follows the filter at the physics rate (4 ms), not at 1 kHz: within a step the Cartesian
@@ -17,10 +22,12 @@
 // own output (what a Franka would receive) is measured exactly: peak_*_command.
 //
 // Starts: expert::DemoGenerator::sample_start on start_stream_seed(config.seed), episode `index`
-// (its ring and angle slot follow from the index); the joint configuration is solved with the
-// same IK call and seed the generator uses. Everything else drawn per episode (tilt azimuth,
-// motion direction) comes from Rng::for_item of another fixed mix of the seed. An episode's
-// result therefore depends on (config, index) only, not on the thread or the episodes before.
+// (its ring and angle slot follow from the index, its object from a stream of its own); the
+// camera is mounted the object's stopping distance behind the pads (World::set_camera_reach) and
+// the joint configuration solved with the same IK call and seed the generator uses. Everything
+// else drawn per episode (tilt azimuth, motion direction, the object's mass and friction) comes
+// from Rng::for_item of another fixed mix of the seed. An episode's result therefore depends on
+// (config, index) only, not on the thread or the episodes before.
 //
 // Threading: a runner owns its World and sampler: one per thread.
 #include <cstdint>
@@ -42,7 +49,7 @@ struct TickView {
   const sim::World& world;
   const control::Controller& controller;
   const control::Command& command;
-  const cv::Mat& mask;           // the camera's mask this tick (resolution^2, CV_8UC1)
+  const cv::Mat& mask;  // the camera image this tick (ObservationSource::last_image)
   const EpisodeResult& episode;  // the draw and the trace so far
 };
 

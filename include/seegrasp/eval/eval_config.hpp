@@ -19,8 +19,10 @@
 #include <filesystem>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "seegrasp/control/controller_config.hpp"
+#include "seegrasp/eval/grasp_program.hpp"
 #include "seegrasp/eval/ibvs_policy.hpp"
 #include "seegrasp/eval/success_criteria.hpp"
 #include "seegrasp/expert/generator_config.hpp"
@@ -81,8 +83,33 @@ struct EvalConfig {
   double target_speed = 0.03;  // m/s, >= 0: the ball's speed in the dynamic scenario
   Motion motion = Motion::Mixed;
   double circle_radius = 0.05;  // m, > 0: radius of the circular motion
+  // The objects: shapes drawn per episode (one: every episode; several: a mix, reported per
+  // shape), of size (the sphere's radius) in [ball_radius_min, ball_radius_max].
+  std::vector<sim::ObjectShape::Kind> objects = {sim::ObjectShape::Kind::Sphere};
   double ball_radius_min = 0.025;  // m, > 0
-  double ball_radius_max = 0.045;  // m, >= ball_radius_min
+  double ball_radius_max = 0.035;  // m, >= ball_radius_min; the widest object must fit the hand
+
+  // Physical (the default): the Franka Hand's fingers in Bullet, the object a rigid body, an
+  // episode ending in a grasp, a lift and a hold (grasp_program.hpp). Virtual: the paper's
+  // geometric success at convergence (success_criteria.hpp), kept to compare with it.
+  sim::WorldConfig::Gripper gripper = sim::WorldConfig::Gripper::Physical;
+  GraspProgram program;
+  // The object's material, drawn per episode (physical only): kg and friction coefficient.
+  double mass_min = 0.05, mass_max = 0.4;
+  double friction_min = 0.5, friction_max = 1.0;
+  // The baselines' gripper (controller_policies.hpp). Sequential: pre-shaped to the object's width
+  // plus preshape_margin during the approach, closing after it stops (what a practitioner does),
+  // or `sequential_open`: fully open until it stops (paper Fig. 11's "traditional method"). IBVS:
+  // pre-shaped, closing once its feature error is inside IbvsConfig::close_tolerance (it can grasp
+  // a moving object on the fly), or `ibvs_close_on_converge`: open, closing once it stops.
+  double preshape_margin = 0.01;  // m, >= 0: on the width, so 5 mm per side
+  // m, >= 0, physical gripper: what the integrator adds to the object's width for the controller's
+  // w_s (ControllerConfig::object_width), so fingers closing during the approach stop this much
+  // wider than the object (half on each side) and grasp() squeezes the rest. Closing to the
+  // object's exact width while still moving pushes it whenever the hand is a millimetre off.
+  double closing_clearance = 0.004;
+  bool sequential_open = false;
+  bool ibvs_close_on_converge = false;
 
   // Paper §5.5's precision protocol: stop_speed 0 (never latch Converged), run until the arm
   // stands still (or max_time_s), then report gamma and e_w at the end.

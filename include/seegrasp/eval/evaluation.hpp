@@ -34,6 +34,23 @@ struct Aggregate {
   double final_error_mm_p90 = kNaN;
   double time_to_converge_s_median = kNaN;   // s, episodes that converged
   double time_to_grasp_s_median = kNaN;      // s, successful episodes
+  double time_to_grasp_s_p10 = kNaN, time_to_grasp_s_p90 = kNaN;
+  // ---- the physical grasp (NaN with the virtual gripper) ----
+  bool physical = false;
+  double lift_success_rate = kNaN;             // lifted / episodes (= success_rate)
+  double knocked_rate = kNaN;                  // pushed > knock_distance before the grasp closed
+  double time_to_lift_s_median = kNaN;         // s, lifted episodes
+  double time_to_lift_s_p10 = kNaN, time_to_lift_s_p90 = kNaN;
+  double displacement_before_grasp_mm_median = kNaN;  // mm, episodes that ran
+  double displacement_before_grasp_mm_p90 = kNaN;
+  double grasp_force_n_median = kNaN;          // N, smaller pad force at the hold's end (held)
+  // Per object shape (when the episodes have several): shape -> (episodes, successes).
+  struct PerObject {
+    std::string shape;
+    int episodes = 0;
+    int successes = 0;
+  };
+  std::vector<PerObject> per_object;
   double grasp_distance_mm_mean = kNaN;      // mm: the stopping distance (FOV experiment)
   double path_length_m_mean = kNaN;
   double peak_accel_command_max = kNaN;      // m/s^2 over all episodes

@@ -17,8 +17,11 @@
 // Control law: v = -lambda L^-1 (s - s*), L^-1 in closed form (L is upper triangular), with
 // ViSP's adaptive gain lambda(|e|) = (l0 - linf) exp(-slope |e| / (l0 - linf)) + linf: high gain
 // near the goal (a short stop at the paper's 1 mm per tick rule), low far away (no saturation).
-// The gripper stays open (normalised width 1) until the Controller converges, then closes: the
-// textbook servo has no arm-gripper synergy.
+// The gripper: held at the width fraction `open_fraction` (1 = fully open; a practitioner
+// pre-shapes it to the object's width plus a margin) until the feature error |s - s*| first falls
+// inside close_tolerance, then closed (fraction 0), so the hand can close on a moving object on
+// the fly; with close_tolerance 0 it closes only when the Controller converges (the textbook
+// servo, no arm-gripper synergy).
 //
 // Threading: one instance per Controller. predict() allocates nothing.
 #include <Eigen/Core>
@@ -37,19 +40,32 @@ struct IbvsConfig {
   double gain_at_infinity = 2.0;   // 1/s, lambda for large errors, > 0
   double gain_slope = 60.0;        // 1/s per unit of normalised error: lambda'(0) = -slope, > 0
   double max_speed = 1.0;          // m/s, > 0: whole-vector cap before encoding the output
+  // Normalised feature error below which the gripper closes (latched), >= 0; 0 = never (close at
+  // convergence). 0.02: about 2 mm across the view or 6 mm along it at the stopping distance.
+  double close_tolerance = 0.02;
   // Throws ConfigError naming the field.
   void validate() const;
   // lambda(|e|), 1/s.
   double gain(double error_norm) const;
 };
 
+// The interaction matrix L of the translation above for features s = (x, y, rho) at depth
+// `depth` (m): ds/dt = L v, v the camera's translation velocity (m/s, camera frame).
+Eigen::Matrix3d ibvs_interaction_matrix(const Eigen::Vector3d& features, double depth);
+
+// Depth (m) of a sphere of `radius` whose silhouette has normalised equal-area radius `rho`, seen
+// on the optical axis: R sqrt(1 + rho^2) / rho.
+double ibvs_depth(double radius, double rho);
+
 class IbvsPolicy final : public control::Policy, public RecordsOutput {
  public:
   // `input`: the iconic image (CV_8UC1 only: channels must be 1). `fov_deg`: the camera's FOV
   // across the square image. `ball_radius`: m, the known object size. Throws ConfigError for
   // bad arguments.
+  // `open_fraction`: the width fraction held until closing, in [0, 1].
   IbvsPolicy(const vision::IconicConfig& input, double fov_deg, double ball_radius,
-             const IbvsConfig& config = {}, const vision::TargetImageConfig& target = {});
+             const IbvsConfig& config = {}, const vision::TargetImageConfig& target = {},
+             double open_fraction = 1.0);
 
   vision::IconicConfig input() const override { return input_; }
   // [-max_speed, max_speed] m/s for the velocity, [0, 1] for the width fraction.
@@ -71,6 +87,8 @@ class IbvsPolicy final : public control::Policy, public RecordsOutput {
   double focal_px_;      // px, at the iconic size
   double centre_px_;     // px, principal point (both axes)
   double desired_rho_;   // normalised target radius
+  double open_fraction_;
+  bool closing_ = false;  // the error came inside close_tolerance
   Eigen::Vector3d velocity_ = Eigen::Vector3d::Zero();
   Eigen::Vector3d error_ = Eigen::Vector3d::Zero();
   std::array<float, 4> last_{};

@@ -34,8 +34,14 @@ namespace seegrasp::expert {
 
 // What was drawn for a demonstration.
 struct DemoStart {
-  double ball_radius = 0.0;                                // m
-  Eigen::Vector3d base_p_ball = Eigen::Vector3d::Zero();   // m, the ball centre
+  sim::ObjectShape object;                                  // the shape and its size
+  Eigen::Matrix3d base_R_object = Eigen::Matrix3d::Identity();  // its orientation
+  // m: the sphere's radius; for another shape the radius of the sphere with the same grasp
+  // distance (object_sampling.hpp: what the expert's field is scaled by).
+  double ball_radius = 0.0;
+  double grasp_distance = 0.0;  // m, camera to object centre at the goal
+  double object_width = 0.0;    // m, w_s: the object's width across the fingers at the goal
+  Eigen::Vector3d base_p_ball = Eigen::Vector3d::Zero();   // m, the object's centre
   bool recovery = false;       // a recovery start (RecoveryStartsConfig), not on a ring
   int ring = 0;                // index into StartRingsConfig::radii; -1 for a recovery start
   double ring_radius = 0.0;    // m, after jitter

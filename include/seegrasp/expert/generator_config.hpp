@@ -82,12 +82,19 @@ struct RecoveryStartsConfig {
   void validate() const;
 };
 
-// The object: a ball of uniform random radius at a uniform random position.
-struct BallSamplingConfig {
-  double radius_min = 0.025;  // m, > 0 (the paper's objects: 2.5-4.5 cm)
-  double radius_max = 0.045;  // m, >= radius_min
-  // Uniform box of ball centres (base frame, m). With on_table, only x and y are drawn and the
-  // ball rests on `table` (its z follows from the table and the radius).
+// The object: a shape drawn from `shapes` per demonstration (sim/object_shape.hpp), of size s
+// uniform in [radius_min, radius_max], turned about its upright axis by a uniform yaw, at a
+// uniform random position (object_sampling.hpp has the proportions of each shape). Every shape is
+// at most 2 s wide across its upright axis, so 2 radius_max bounds the width the hand must span.
+struct ObjectSamplingConfig {
+  std::vector<sim::ObjectShape::Kind> shapes = {sim::ObjectShape::Kind::Sphere};  // >= 1
+  // m, > 0: the sphere's radius, the size every other shape is scaled by. 25-35 mm: the paper's
+  // objects are 2.5-4.5 cm, but the Franka Hand opens to 80 mm, which must leave a margin
+  // (GeneratorConfig::grasp_margin) on each side of the widest object.
+  double radius_min = 0.025;
+  double radius_max = 0.035;  // m, >= radius_min
+  // Uniform box of object centres (base frame, m). With on_table, only x and y are drawn and the
+  // object rests upright on `table` (its centre's height follows from the table and its shape).
   Eigen::Vector3d position_min{0.35, -0.15, 0.0};
   Eigen::Vector3d position_max{0.55, 0.15, 0.0};
   bool on_table = true;
@@ -103,7 +110,7 @@ struct GeneratorConfig {
 
   StartRingsConfig rings;
   RecoveryStartsConfig recovery;
-  BallSamplingConfig ball;
+  ObjectSamplingConfig object;
   // The camera's optical axis during the demonstration (base frame; the ball lies ahead along
   // it at the grasp pose) and the direction that appears as "down" in the image. Up-down grasp:
   // looking straight down, image down = base -y (the Panda's start pose).
@@ -124,8 +131,11 @@ struct GeneratorConfig {
   vision::DetectionNoiseConfig noise = vision::DetectionNoiseConfig::training_default();
 
   double velocity_limit = 0.5;      // m/s per component: the velocity labels' range, >= field.max_speed
-  double gripper_max_width = 0.10;  // m, w_max, > 2 * ball.radius_max (the paper's adjustable
-                                    // gripper; the Franka Hand's 0.08 m holds balls up to 4 cm)
+  // m, w_max: the Franka Hand's full opening. The widest object plus grasp_margin on each side must
+  // fit: 2 object.radius_max + 2 grasp_margin <= gripper_max_width (refused otherwise, never
+  // clamped).
+  double gripper_max_width = 0.08;
+  double grasp_margin = 0.005;  // m, >= 0: free space between an open pad and the widest object
 
   // End of a demonstration: converged once the remaining displacement to the grasp pose is below
   // goal_tolerance for goal_ticks samples in a row (so every demonstration ends with a few

@@ -24,7 +24,7 @@ struct StepTime {
 };
 
 // One evaluation of the demo. The names the targets look up are "policy_static",
-// "policy_dynamic", "policy_precision" and "sequential_static".
+// "policy_dynamic", "policy_side", "policy_apple", "policy_precision" and "sequential_static".
 struct EvaluationRow {
   std::string name;   // file stem of eval/<name>.json
   std::string title;  // "policy, static"
@@ -35,7 +35,11 @@ struct EvaluationRow {
 // report when the measurement does not meet it and "not run" when its evaluation is absent.
 struct QuickModelTargets {
   int episodes = 200;              // the episode count the targets are stated for
-  double static_success = 0.95;    // policy, static: success rate >=
+  // Success = lifted with the physical hand (grasp_program.hpp).
+  double static_success = 0.95;    // policy, static sphere: success rate >=
+  double static_knocked = 0.02;    // policy, static: knocked rate <=
+  double side_success = 0.95;      // policy, side scenario: success rate >=
+  double apple_success = 0.90;     // policy, static apple-like body: success rate >=
   double final_error_mm = 3.0;     // policy, static: final position error median <= (mm)
   double precision_gamma = 0.002;  // policy, precision protocol: gamma mean <= (m/s)
   double precision_ew = 0.005;     // policy, precision protocol: |e_w| mean <=

@@ -112,6 +112,11 @@ class RobotDescription {
   // Total mass of all links, kg.
   double total_mass() const;
 
+  // A copy with the origin (child frame in the parent frame) of the fixed joint `joint` replaced,
+  // e.g. a camera mount moved along the hand. Throws ConfigError for a bad index, a movable joint
+  // or a non-finite or non-rigid origin.
+  RobotDescription with_fixed_joint_origin(int joint, const Eigen::Isometry3d& origin) const;
+
  private:
   std::string name_;
   std::string source_;

@@ -1,16 +1,22 @@
 #pragma once
-// The scene around the robot: a table plane (tilt configurable), one ball following a trajectory
-// in time, and the robot's start configuration. The ball is kinematic: its position is a function
-// of time, not simulated physically, and nothing collides with it (the gripper is virtual).
+// The scene around the robot: a table plane (tilt configurable), one object (object_shape.hpp) and
+// its path in time, and the robot's start configuration.
+//
+// With the virtual gripper (WorldConfig::gripper) the object is kinematic: its centre follows the
+// path, nothing collides with it. With the physical gripper it is a dynamic rigid body of the
+// given material: it starts at path(t0) with the orientation base_R_object, resting on its support
+// (table, pedestal, or a plate that the path moves), and from then on only contacts move it.
 //
 // Frame: the robot's base frame (z up, m). Time: s since World::reset.
-// Threading: values; BallTrajectory::position is const and reentrant (a custom callable must be
+// Threading: values; ObjectPath::position is const and reentrant (a custom callable must be
 // too if shared between threads).
 #include <Eigen/Core>
 #include <functional>
 
 #include "seegrasp/sim/kinematics.hpp"
+#include "seegrasp/sim/object_shape.hpp"
 #include "seegrasp/sim/panda.hpp"
+#include "seegrasp/sim/physics_config.hpp"
 
 namespace seegrasp::sim {
 
@@ -32,33 +38,34 @@ struct TableConfig {
   Eigen::Vector3d ball_resting_at(double x, double y, double radius) const;
 };
 
-// Where the ball is at time t.
-class BallTrajectory {
+// Where the object's centre is at time t (virtual gripper), or where its plate carries it
+// (physical gripper).
+class ObjectPath {
  public:
   enum class Kind { Fixed, Line, Circle, Custom };
 
   // Throws ConfigError for non-finite values.
-  static BallTrajectory fixed(const Eigen::Vector3d& position);
+  static ObjectPath fixed(const Eigen::Vector3d& position);
   // position(t) = start + velocity * t (m, m/s).
-  static BallTrajectory line(const Eigen::Vector3d& start, const Eigen::Vector3d& velocity);
+  static ObjectPath line(const Eigen::Vector3d& start, const Eigen::Vector3d& velocity);
   // A circle of `radius` (m, > 0) around `centre` in the plane normal to `normal`, travelled at
   // `speed` (m/s along the circle; sign = direction, right-handed about the normal), starting at
   // `phase` (rad) from a fixed in-plane direction (base x projected onto the plane, or base y if
   // the normal is along x).
-  static BallTrajectory circle(const Eigen::Vector3d& centre, double radius, double speed,
+  static ObjectPath circle(const Eigen::Vector3d& centre, double radius, double speed,
                                const Eigen::Vector3d& normal = Eigen::Vector3d::UnitZ(),
                                double phase = 0.0);
   // Any callable t -> position (m, base frame); it must be deterministic.
-  static BallTrajectory custom(std::function<Eigen::Vector3d(double)> position);
+  static ObjectPath custom(std::function<Eigen::Vector3d(double)> position);
 
-  BallTrajectory() : BallTrajectory(fixed(Eigen::Vector3d(0.35, 0.05, 0.04))) {}
+  ObjectPath() : ObjectPath(fixed(Eigen::Vector3d(0.35, 0.05, 0.04))) {}
 
   // Base frame, m. Throws FormatError if a custom callable returns a non-finite position.
   Eigen::Vector3d position(double t) const;
   Kind kind() const { return kind_; }
 
  private:
-  explicit BallTrajectory(Kind kind) : kind_(kind) {}
+  explicit ObjectPath(Kind kind) : kind_(kind) {}
   Kind kind_ = Kind::Fixed;
   Eigen::Vector3d origin_ = Eigen::Vector3d::Zero();    // fixed/start/centre
   Eigen::Vector3d velocity_ = Eigen::Vector3d::Zero();  // line
@@ -70,8 +77,12 @@ class BallTrajectory {
 
 struct SceneConfig {
   TableConfig table{};
-  double ball_radius = 0.04;  // m, > 0 (the paper's objects: 2.5-4.5 cm)
-  BallTrajectory ball{};      // default: fixed at (0.35, 0.05, 0.04), on the default table
+  ObjectShape object = ObjectShape::sphere(0.04);
+  Eigen::Matrix3d base_R_object = Eigen::Matrix3d::Identity();  // the object's orientation
+  ObjectPath path{};  // default: fixed at (0.35, 0.05, 0.04), a 4 cm ball on the default table
+  // Physical gripper only: the object's material and what it rests on.
+  ObjectMaterial material{};
+  SupportConfig support{};
   // The robot's configuration at World construction and reset() without arguments (rad, DOF
   // order; its size must be the robot's DOF). Default: the Panda's start pose of the libfranka
   // examples, camera looking straight down.

@@ -1,6 +1,6 @@
 #pragma once
 // The simulated world: the robot as a Bullet btMultiBody (double precision) driven by joint
-// velocity motors, the kinematic ball, and the eye-in-hand camera.
+// velocity motors, the object, and the eye-in-hand camera.
 //
 // Time: physics runs at physics_rate_hz (250 Hz); one control tick (step) is exactly
 // substeps_per_tick physics steps (10, so 25 Hz as in the paper). The Cartesian controller is
@@ -8,13 +8,26 @@
 // Cartesian-velocity interface does, so the camera moves in a straight line within a tick.
 //
 // Frames: base frame = the URDF root link (z up); tool frame = camera frame (see camera.hpp).
-// Units: m, rad, s, m/s, rad/s.
+// Units: m, rad, s, m/s, rad/s, N.
 //
-// What is simulated: rigid-body dynamics of the arm under gravity (compensated by joint torques,
-// as a real Franka does), velocity motors with the URDF effort limits, joint-limit constraints
-// (in the solver while a joint is within 0.15 rad of a limit). Not simulated: contacts (every
-// collider is in the world only to make Bullet solve the motors; it collides with nothing), the
-// gripper's action (the fingers are set kinematically by set_finger_width), the ball's dynamics.
+// Two gripper models (WorldConfig::gripper):
+//   Virtual   the paper's (§4.2.1): the fingers are set kinematically (set_finger_width), the
+//             object follows its path, nothing touches anything; every collider is in the world
+//             only to make Bullet solve the motors.
+//   Physical  the Franka Hand: the two finger joints are motor-driven (move_gripper, grasp:
+//             force-limited, franka_hand.hpp); the object is a dynamic rigid body on its support
+//             (table, pedestal, moving plate), under gravity; the hand's and fingers' colliders
+//             touch the object and the supports, with the contact parameters of ContactConfig;
+//             contacts() reports the pad forces of each physics step.
+// Both: rigid-body dynamics of the arm under gravity (compensated by joint torques, as a real
+// Franka does), velocity motors with the URDF effort limits, joint-limit constraints (in the
+// solver while a joint is within 0.15 rad of a limit).
+//
+// The camera mount (set_camera_reach): the camera sits on the hand's approach axis, `reach`
+// behind the TCP (the pads' centre). The image-based controller stops where the object's image
+// equals the target, i.e. with the object grasp_distance() ahead of the camera; an integrator
+// sets the mount to that distance per object, as the paper's adjustable gripper is set, so the
+// object ends between the pads.
 //
 // Determinism: the same description, configs and calls give bit-identical states.
 // Threading: a World is not thread-safe; separate Worlds may run on separate threads.
@@ -25,10 +38,12 @@
 #include <string>
 
 #include "seegrasp/sim/camera.hpp"
+#include "seegrasp/sim/grasp_state.hpp"
 #include "seegrasp/sim/kinematics.hpp"
+#include "seegrasp/sim/object_renderer.hpp"
+#include "seegrasp/sim/physics_config.hpp"
 #include "seegrasp/sim/robot_description.hpp"
 #include "seegrasp/sim/scene.hpp"
-#include "seegrasp/sim/sphere_renderer.hpp"
 #include "seegrasp/sim/velocity_controller.hpp"
 
 namespace seegrasp::sim {
@@ -46,7 +61,11 @@ struct WorldConfig {
   bool gravity_compensation = true;
   CameraConfig camera{};
   VelocityControllerConfig controller{};
-  vision::TargetImageConfig target{};  // sets the virtual gripper's reach (grasp_distance)
+  vision::TargetImageConfig target{};  // sets the stopping distance (grasp_distance)
+  enum class Gripper { Virtual, Physical };
+  Gripper gripper = Gripper::Virtual;
+  HandConfig hand{};        // physical gripper only
+  ContactConfig contact{};  // physical gripper only
   // Throws ConfigError naming the field.
   void validate() const;
 };
@@ -73,13 +92,34 @@ class World {
   // orientation becomes the one at q. Throws ConfigError for a wrong size or non-finite q.
   void reset(const JointVectorRef& q, double time = 0.0);
   void reset();  // to scene().start_q at time 0
-  // Replaces the scene (ball, radius, table); keeps the robot's state. Throws ConfigError.
+  // Replaces the scene (object, path, table, support); keeps the robot's state; the object takes
+  // its place at the next reset(). Throws ConfigError.
   void set_scene(const SceneConfig& scene);
-  // Opens the virtual gripper to `width` (m, clamped to [0, 2 * finger upper limit]): the finger
-  // joints are set kinematically. No-op without fingers. Throws ConfigError if not finite.
+  // Virtual gripper: opens the fingers to `width` (m, clamped to [0, 2 * finger upper limit]),
+  // set kinematically. Physical gripper: puts the fingers at `width` at rest (a start state, not
+  // a motion: use move_gripper while running). No-op without fingers. Throws ConfigError if not
+  // finite.
   void set_finger_width(double width);
   // The orientation the Cartesian controller holds for the camera. Set by reset().
   void set_held_orientation(const Eigen::Matrix3d& base_R_camera);
+  // Mounts the camera `reach` m (> 0) behind the TCP on the hand's approach axis (see the file
+  // comment); the joint positions are kept, so the camera moves. Throws ConfigError for a robot
+  // whose camera and TCP are not fixed to the same link, or a bad reach.
+  void set_camera_reach(double reach);
+  double camera_reach() const;  // m, the current distance from the camera to the TCP
+
+  // Physical gripper (throw ConfigError with the virtual one, or for non-finite arguments):
+  // move(width, speed): the fingers servo to `width` (m) at up to `speed` (m/s of width);
+  // grasp(width, speed, force): they close at `speed` until they stop, then each presses with
+  // `force` (N, up to HandConfig::max_force) for as long as the grasp lasts. The commands take
+  // effect from the next physics step.
+  void move_gripper(double width, double speed);
+  void grasp(double width, double speed, double force);
+  // The hand's state after the last physics step (virtual gripper: Idle at finger_width()).
+  const GripperState& gripper() const;
+  // The contacts of the last physics step (virtual gripper: all zero).
+  const ContactReport& contacts() const;
+  bool physical() const;
 
   // One control tick with a commanded tool-frame linear velocity (m/s) and zero angular
   // velocity. Throws ConfigError for a non-finite velocity (nothing is stepped then).
@@ -108,20 +148,30 @@ class World {
   const Eigen::Isometry3d& base_T_link(int link) const;  // a URDF link frame
   const Eigen::Isometry3d& base_T_camera() const;        // the camera (= tool) frame
   const Eigen::Isometry3d& base_T_tcp() const;           // the TCP between the fingertips
-  Eigen::Vector3d base_p_ball() const;                   // m, the ball's centre at time()
-  Eigen::Vector3d camera_p_ball() const;                 // m, the same in the camera frame
-  double ball_radius() const;                          // m
-  // The virtual gripper: reach D = grasp_distance(ball radius, FOV, target); base_p_grasp() is
-  // the grasp point, camera origin + D * optical axis, in the base frame.
+  // The object: its pose at time() (virtual: the path's point, base_R_object; physical: the
+  // rigid body's), base frame and camera frame.
+  const ObjectShape& object() const;
+  Eigen::Isometry3d base_T_object() const;
+  Eigen::Isometry3d camera_T_object() const;
+  Eigen::Vector3d base_p_object() const;    // m, the object's centre
+  Eigen::Vector3d camera_p_object() const;  // m, the same in the camera frame
+  Eigen::Vector3d base_v_object() const;    // m/s, the centre's velocity (virtual: 0)
+  // Where the object's centre would be had nothing touched it (a fixed support: its start; a
+  // plate: carried along). The object's displacement is base_p_object() - this.
+  Eigen::Vector3d base_p_object_undisturbed() const;
+  // The stopping distance D: camera to object centre when the object, seen along the held
+  // approach axis, makes the target image (object_grasp_distance; for a sphere
+  // grasp_distance(R, FOV, target)). base_p_grasp() = camera origin + D * optical axis: where the
+  // object's centre is at the goal; with set_camera_reach(D) it is the TCP.
   double grasp_distance() const;
   Eigen::Vector3d base_p_grasp() const;
 
   // ---- Camera ----
   const PinholeCamera& camera() const;
-  // Renders what the camera sees now into `mask` (resolution^2 CV_8UC1; allocation-free once
-  // sized) and returns the analytic projection of the ball.
-  SphereProjection render_ball_mask(cv::Mat& mask) const;
-  SphereProjection project_ball() const;
+  // Renders the object's exact silhouette as the camera sees it now into `mask` (resolution^2
+  // CV_8UC1; allocation-free once sized) and returns its analytic projection.
+  ObjectSilhouette render_object_mask(cv::Mat& mask) const;
+  ObjectSilhouette project_object() const;
 
   // ---- Models ----
   const Kinematics& kinematics() const;

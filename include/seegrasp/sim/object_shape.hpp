@@ -1,0 +1,54 @@
+#pragma once
+// The objects the hand grasps: rigid convex bodies of uniform density.
+//
+//   Sphere    a ball of radius R (what the policy is trained on);
+//   Apple     an ellipsoid, slightly flattened and slightly asymmetric: semi-axes a > b across and
+//             c < b along its axis (a fruit is wider than tall and rarely round in plan view);
+//   Cylinder  an upright can: radius r, height h, axis along the object's z;
+//   Box       a cuboid.
+//
+// Object frame: origin at the centre, which is also the centre of mass; z is the axis that points
+// up when the object rests upright. half_extents are the semi-axes along the object's x, y, z:
+// (R, R, R), (a, b, c), (r, r, h / 2) or the box's half sides.
+//
+// Units: m, kg. Threading: plain values and pure functions.
+#include <Eigen/Core>
+#include <string_view>
+#include <vector>
+
+namespace seegrasp::sim {
+
+struct ObjectShape {
+  enum class Kind { Sphere, Apple, Cylinder, Box };
+  Kind kind = Kind::Sphere;
+  Eigen::Vector3d half_extents{0.03, 0.03, 0.03};  // m, each > 0 (see the file comment)
+
+  static ObjectShape sphere(double radius);
+  static ObjectShape apple(double a, double b, double c);
+  static ObjectShape cylinder(double radius, double height);
+  static ObjectShape box(const Eigen::Vector3d& half_sides);
+
+  // Throws ConfigError naming the field: non-finite or non-positive sizes, a sphere whose three
+  // radii differ, a cylinder whose x and y radii differ.
+  void validate() const;
+
+  double volume() const;  // m^3
+  // Principal moments of inertia about the centre, object axes, per kg of mass (m^2).
+  Eigen::Vector3d inertia_per_kg() const;
+  // Radius of the smallest sphere about the centre that holds the object (m).
+  double bounding_radius() const;
+  // The support function: the largest extent of the object along `direction` (object frame,
+  // any non-zero vector; it is normalised) from its centre (m). For a symmetric convex body the
+  // object's width along a direction is twice this.
+  double support(const Eigen::Vector3d& direction) const;
+};
+
+// "sphere" | "apple" | "cylinder" | "box".
+std::string_view shape_name(ObjectShape::Kind kind);
+// Throws ConfigError naming `where` and the allowed names.
+ObjectShape::Kind parse_shape(std::string_view name, std::string_view where);
+// A comma-separated list of names ("sphere,apple"); "mix" stands for all four. Throws ConfigError
+// naming `where` for an unknown or empty name.
+std::vector<ObjectShape::Kind> parse_shape_list(std::string_view text, std::string_view where);
+
+}  // namespace seegrasp::sim

@@ -1,0 +1,83 @@
+#pragma once
+// The grasped object as a dynamic rigid body, what it rests on, and the contacts between them and
+// the hand (private to seegrasp::sim; World owns one in physical mode).
+//
+// Collision groups: the hand and finger colliders (kRobotGroup) touch the object and the
+// supports; the object touches the hand and the supports; the supports touch the hand and the
+// object; the rest of the arm touches nothing. Colliders are told apart in the contact report by
+// their user index (ColliderRole).
+#include <BulletDynamics/Featherstone/btMultiBodyDynamicsWorld.h>
+#include <btBulletDynamicsCommon.h>
+
+#include <Eigen/Geometry>
+#include <memory>
+#include <vector>
+
+#include "seegrasp/sim/grasp_state.hpp"
+#include "seegrasp/sim/object_shape.hpp"
+#include "seegrasp/sim/physics_config.hpp"
+#include "seegrasp/sim/scene.hpp"
+
+namespace seegrasp::sim::detail {
+
+inline constexpr int kRobotGroup = 1 << 6;
+inline constexpr int kObjectGroup = 1 << 7;
+inline constexpr int kSupportGroup = 1 << 8;
+
+// btCollisionObject::getUserIndex() of every collider the contact report looks at.
+enum ColliderRole : int { kOtherRole = -1, kLeftFinger = 1, kRightFinger, kHandBody, kObject, kSupport };
+
+// Where everything starts: the object's pose and velocity, what carries it.
+struct PhysicalPlacement {
+  ObjectShape shape;
+  ObjectMaterial material;
+  Eigen::Isometry3d base_T_object = Eigen::Isometry3d::Identity();
+  SupportConfig support;
+  TableConfig table;
+  ObjectPath path;  // the plate's motion (its displacement from path(time) at reset)
+};
+
+class PhysicalScene {
+ public:
+  PhysicalScene(btMultiBodyDynamicsWorld& world, const ContactConfig& contact, double dt);
+  ~PhysicalScene();
+  PhysicalScene(const PhysicalScene&) = delete;
+  PhysicalScene& operator=(const PhysicalScene&) = delete;
+
+  // Replaces the object and supports and puts them at rest (the object moving with its plate)
+  // at world time `time`.
+  void reset(const PhysicalPlacement& placement, double time);
+  // Before the physics step that ends at `time_after`: moves the plate to its pose then (Bullet
+  // derives the plate's velocity from the change, so friction carries the object along).
+  void before_step(double time_after);
+  // After the step: the contact report.
+  void after_step();
+
+  Eigen::Isometry3d base_T_object() const;
+  Eigen::Vector3d object_velocity() const;  // m/s, base frame
+  // Where the support carries the object's start point at time t (the plate's displacement; a
+  // fixed support: the start), base frame.
+  Eigen::Vector3d carried_start(double time) const;
+  const ContactReport& contacts() const { return report_; }
+  bool has_object() const { return object_ != nullptr; }
+
+ private:
+  void remove_bodies();
+  btRigidBody* add_static(std::unique_ptr<btCollisionShape> shape, const btTransform& pose,
+                          bool kinematic);
+
+  btMultiBodyDynamicsWorld& world_;
+  ContactConfig contact_;
+  double dt_;
+  PhysicalPlacement placement_;
+  Eigen::Vector3d object_start_ = Eigen::Vector3d::Zero();
+  std::vector<std::unique_ptr<btCollisionShape>> shapes_;
+  std::vector<std::unique_ptr<btRigidBody>> supports_;
+  std::unique_ptr<btRigidBody> object_;
+  btRigidBody* plate_ = nullptr;
+  Eigen::Isometry3d plate_start_ = Eigen::Isometry3d::Identity();
+  double time_zero_ = 0.0;
+  ContactReport report_;
+};
+
+}  // namespace seegrasp::sim::detail

@@ -3,7 +3,7 @@ project(seegrasp VERSION 0.1.0 LANGUAGES C CXX
         DESCRIPTION "Learned image-based visual servoing for arm-gripper synergy grasping")
 
 # Options are prefixed with the project name; tests, tools and benchmarks only when top-level.
-option(SEEGRASP_NATIVE "Compile for this machine's CPU (-march=native)" ON)
+option(SEEGRASP_NATIVE "Compile everything for this machine's CPU (-march=native); the default build runs on any x86-64 and picks its vector kernels at run time" OFF)
 option(SEEGRASP_BUILD_TESTS "Build the unit tests" ${PROJECT_IS_TOP_LEVEL})
 option(SEEGRASP_BUILD_BENCH "Build the Google Benchmark programs" ${PROJECT_IS_TOP_LEVEL})
 option(SEEGRASP_BUILD_CLI "Build the seegrasp command-line tool" ${PROJECT_IS_TOP_LEVEL})

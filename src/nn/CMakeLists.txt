@@ -1,14 +1,25 @@
+# The vector kernels exist once per instruction set (src/nn/isa/): each copy is its own file
+# compiled with its own -m flags, and kernels.cpp picks one at run time from CPUID. So a portable
+# build (the default) runs on any x86-64 and still uses AVX-512 where the CPU has it.
+set(SEEGRASP_NN_KERNELS isa/kernels_baseline.cpp)
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
+  list(APPEND SEEGRASP_NN_KERNELS isa/kernels_avx2.cpp isa/kernels_avx512.cpp)
+  # -Wno-maybe-uninitialized: GCC 12 false positives inside its own AVX-512 intrinsics.
+  set_source_files_properties(isa/kernels_avx2.cpp PROPERTIES COMPILE_OPTIONS "-mavx2;-mfma")
+  set_source_files_properties(isa/kernels_avx512.cpp PROPERTIES COMPILE_OPTIONS
+    "-mavx2;-mfma;-mavx512f;-mavx512bw;-mavx512vl;-mavx512dq;-Wno-maybe-uninitialized")
+endif()
+if(SEEGRASP_NATIVE)
+  set_source_files_properties(kernels.cpp PROPERTIES COMPILE_DEFINITIONS SEEGRASP_NATIVE_BUILD)
+endif()
+
 seegrasp_add_module(nn
   SOURCES safetensors.cpp
           architecture.cpp tensor.cpp image.cpp label_normalization.cpp parameters.cpp model.cpp
-          gemm.cpp conv.cpp pool.cpp dense.cpp branch.cpp
+          kernels.cpp ${SEEGRASP_NN_KERNELS} winograd.cpp profiler.cpp
+          gemm.cpp conv.cpp pool.cpp dense.cpp branch.cpp branch_plan.cpp
           inference_session.cpp training_session.cpp optimizer.cpp
   PUBLIC seegrasp::core
-  # Eigen stays private: the public headers use plain spans, so consumers need neither Eigen nor
-  # its alignment flags to match ours.
-  PRIVATE nlohmann_json::nlohmann_json Eigen3::Eigen OpenMP::OpenMP_CXX)
-# GCC 12 false positives at -O3 -march=native: "may be used uninitialized" inside its own
-# AVX-512 intrinsics (as inlined into Eigen's kernels and our matrix-vector kernels) and
-# -Wrestrict inside std::string concatenation (GCC bug 105329).
-set_source_files_properties(gemm.cpp dense.cpp PROPERTIES COMPILE_OPTIONS -Wno-maybe-uninitialized)
+  PRIVATE nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX)
+# GCC 12 false positive: -Wrestrict inside std::string concatenation (GCC bug 105329).
 set_source_files_properties(image.cpp label_normalization.cpp PROPERTIES COMPILE_OPTIONS -Wno-restrict)

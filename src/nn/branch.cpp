@@ -52,7 +52,7 @@ void BranchRecord::bind(const BranchLayout& layout, float* floats, std::int32_t*
       pool[pool_index] = floats;
       argmax[pool_index] = indices;
       floats += layout.pool[pool_index].output_size();
-      indices += layout.pool[pool_index].output_size();
+      if (indices != nullptr) indices += layout.pool[pool_index].output_size();
       ++pool_index;
     }
   }

@@ -33,8 +33,9 @@ struct BranchRecord {
   std::int32_t* argmax[3] = {};
   float* features = nullptr;
 
-  // Carves the record out of `floats` (record_floats) and `indices` (record_indices); features
-  // are stored separately (feature_size floats), usually a row of the head's input matrix.
+  // Carves the record out of `floats` (record_floats) and `indices` (record_indices; nullptr:
+  // no argmax, for inference); features are stored separately (feature_size floats), usually a
+  // row of the head's input matrix.
   void bind(const BranchLayout& layout, float* floats, std::int32_t* indices, float* features);
 };
 

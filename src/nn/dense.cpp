@@ -1,14 +1,9 @@
 // Fully connected kernels, element-wise layers and the loss.
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 
-#if defined(__AVX512F__) && defined(__AVX512BW__) && defined(__AVX512VL__)
-#define SEEGRASP_AVX512 1
-#include <immintrin.h>
-#else
-#define SEEGRASP_AVX512 0
-#endif
-
+#include "kernel_table.hpp"
 #include "seegrasp/nn/layers.hpp"
 
 namespace seegrasp::nn::layers {
@@ -30,104 +25,35 @@ float from_bf16(std::uint16_t bits) {
   return value;
 }
 
-namespace {
-
-#if SEEGRASP_AVX512
-// Four rows share each load of x; four independent accumulators hide the FMA latency. The head
-// is memory-bound at batch 1, so this only has to keep the loads streaming.
-inline __m512 load_weights(const float* p) { return _mm512_loadu_ps(p); }
-inline __m512 load_weights_masked(const float* p, __mmask16 m) {
-  return _mm512_maskz_loadu_ps(m, p);
-}
-inline __m512 load_weights(const std::uint16_t* p) {
-  const __m256i raw = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(p));
-  return _mm512_castsi512_ps(_mm512_slli_epi32(_mm512_cvtepu16_epi32(raw), 16));
-}
-inline __m512 load_weights_masked(const std::uint16_t* p, __mmask16 m) {
-  const __m256i raw = _mm256_maskz_loadu_epi16(m, p);
-  return _mm512_castsi512_ps(_mm512_slli_epi32(_mm512_cvtepu16_epi32(raw), 16));
-}
-
-template <typename W>
-void gemv_avx512(int rows, int cols, const W* w, std::ptrdiff_t ldw, const float* x, float* y,
-                 bool accumulate) {
-  const int full = cols / 16 * 16;
-  const __mmask16 tail = static_cast<__mmask16>((1u << (cols - full)) - 1u);
-  int r = 0;
-  for (; r + 4 <= rows; r += 4) {
-    const W* w0 = w + ldw * r;
-    const W* w1 = w0 + ldw;
-    const W* w2 = w1 + ldw;
-    const W* w3 = w2 + ldw;
-    __m512 a0 = _mm512_setzero_ps(), a1 = a0, a2 = a0, a3 = a0;
-    for (int j = 0; j < full; j += 16) {
-      const __m512 xv = _mm512_loadu_ps(x + j);
-      a0 = _mm512_fmadd_ps(load_weights(w0 + j), xv, a0);
-      a1 = _mm512_fmadd_ps(load_weights(w1 + j), xv, a1);
-      a2 = _mm512_fmadd_ps(load_weights(w2 + j), xv, a2);
-      a3 = _mm512_fmadd_ps(load_weights(w3 + j), xv, a3);
-    }
-    if (tail) {
-      const __m512 xv = _mm512_maskz_loadu_ps(tail, x + full);
-      a0 = _mm512_fmadd_ps(load_weights_masked(w0 + full, tail), xv, a0);
-      a1 = _mm512_fmadd_ps(load_weights_masked(w1 + full, tail), xv, a1);
-      a2 = _mm512_fmadd_ps(load_weights_masked(w2 + full, tail), xv, a2);
-      a3 = _mm512_fmadd_ps(load_weights_masked(w3 + full, tail), xv, a3);
-    }
-    const float base[4] = {accumulate ? y[r] : 0.0f, accumulate ? y[r + 1] : 0.0f,
-                           accumulate ? y[r + 2] : 0.0f, accumulate ? y[r + 3] : 0.0f};
-    y[r] = base[0] + _mm512_reduce_add_ps(a0);
-    y[r + 1] = base[1] + _mm512_reduce_add_ps(a1);
-    y[r + 2] = base[2] + _mm512_reduce_add_ps(a2);
-    y[r + 3] = base[3] + _mm512_reduce_add_ps(a3);
-  }
-  for (; r < rows; ++r) {
-    const W* w0 = w + ldw * r;
-    __m512 a0 = _mm512_setzero_ps();
-    for (int j = 0; j < full; j += 16) {
-      a0 = _mm512_fmadd_ps(load_weights(w0 + j), _mm512_loadu_ps(x + j), a0);
-    }
-    if (tail) {
-      a0 = _mm512_fmadd_ps(load_weights_masked(w0 + full, tail),
-                           _mm512_maskz_loadu_ps(tail, x + full), a0);
-    }
-    y[r] = (accumulate ? y[r] : 0.0f) + _mm512_reduce_add_ps(a0);
-  }
-}
-#else
-inline float widen(float v) { return v; }
-inline float widen(std::uint16_t v) { return from_bf16(v); }
-
-template <typename W>
-void gemv_portable(int rows, int cols, const W* w, std::ptrdiff_t ldw, const float* x, float* y,
-                   bool accumulate) {
-  for (int r = 0; r < rows; ++r) {
-    const W* row = w + ldw * r;
-    float sum = 0.0f;
-    for (int j = 0; j < cols; ++j) sum += widen(row[j]) * x[j];
-    y[r] = (accumulate ? y[r] : 0.0f) + sum;
-  }
-}
-#endif
-
-}  // namespace
-
 void gemv(int rows, int cols, const float* w, std::ptrdiff_t ldw, const float* x, float* y,
           bool accumulate) {
-#if SEEGRASP_AVX512
-  gemv_avx512(rows, cols, w, ldw, x, y, accumulate);
-#else
-  gemv_portable(rows, cols, w, ldw, x, y, accumulate);
-#endif
+  detail::active_kernels().gemv_f32(rows, cols, w, ldw, x, y, accumulate);
 }
 
 void gemv_bf16(int rows, int cols, const std::uint16_t* w, std::ptrdiff_t ldw, const float* x,
                float* y, bool accumulate) {
-#if SEEGRASP_AVX512
-  gemv_avx512(rows, cols, w, ldw, x, y, accumulate);
-#else
-  gemv_portable(rows, cols, w, ldw, x, y, accumulate);
-#endif
+  detail::active_kernels().gemv_bf16(rows, cols, w, ldw, x, y, accumulate);
+}
+
+void gemv_int8(int rows, int cols, const std::int8_t* w, std::ptrdiff_t ldw, const float* scale,
+               const float* x, float* y, bool accumulate) {
+  detail::active_kernels().gemv_s8(rows, cols, w, ldw, scale, x, y, accumulate);
+}
+
+void quantize_rows_int8(int rows, int cols, const float* w, std::ptrdiff_t ldw, std::int8_t* q,
+                        float* scale) {
+  for (int r = 0; r < rows; ++r) {
+    const float* row = w + ldw * r;
+    float largest = 0.0f;
+    for (int j = 0; j < cols; ++j) largest = std::max(largest, std::abs(row[j]));
+    const float s = largest > 0.0f ? largest / 127.0f : 1.0f;
+    scale[r] = s;
+    std::int8_t* out = q + std::ptrdiff_t(cols) * r;
+    for (int j = 0; j < cols; ++j) {
+      const float v = std::round(row[j] / s);
+      out[j] = static_cast<std::int8_t>(std::clamp(v, -127.0f, 127.0f));
+    }
+  }
 }
 
 void linear_forward(int batch, int in, int out, const float* x, int ldx, const float* weight,

@@ -15,23 +15,38 @@
 #include <cstdint>
 #include <memory>
 #include <span>
+#include <string_view>
 
 #include "seegrasp/nn/image.hpp"
+#include "seegrasp/nn/kernels.hpp"
 #include "seegrasp/nn/model.hpp"
+#include "seegrasp/nn/profile.hpp"
 
 namespace seegrasp::nn {
 
 // The 4 raw network outputs [vx, vy, vz, width], normalised (see LabelNormalization).
 using RawOutput = std::array<float, 4>;
 
-// Storage of the head's weights inside the session. bf16 halves the memory traffic of the
-// memory-bound head (its accuracy cost is measured in docs/network.md); the branch, the cached
-// target half and all accumulation stay float32.
-enum class HeadPrecision { F32, Bf16 };
+// Storage of the head's weights inside the session (the model itself stays float32). bf16 halves
+// the memory traffic of the memory-bound head, int8 (one float scale per output row, weights
+// rounded to the nearest of 255 levels) quarters it; their accuracy cost on a trained model is
+// measured in docs/network.md. The branch, the cached target half, the activations and all
+// accumulation stay float32 whatever the precision.
+enum class HeadPrecision { F32, Bf16, Int8 };
+
+// "f32", "bf16", "int8".
+std::string_view head_precision_name(HeadPrecision precision);
+// The inverse; throws ConfigError naming `what` and the accepted names.
+HeadPrecision parse_head_precision(std::string_view name, std::string_view what);
 
 struct InferenceOptions {
   int threads = 0;  // OpenMP threads per call; 0 = omp_get_max_threads()
   HeadPrecision head_precision = HeadPrecision::F32;
+  // Winograd convolutions (fewer multiplications, float32 results within ~1e-6 relative of the
+  // direct ones) for the 3x3 and 5x5 layers where they save arithmetic; false: all direct.
+  bool winograd = true;
+  // Time every stage of predict() per thread (profile()); off in control loops.
+  bool profile = false;
   // Input side when the model does not record one (Architecture::input_size == 0).
   int input_size = 0;
   // Throws ConfigError: threads in [0, 256], input_size 0 or in [63, 1024].
@@ -66,8 +81,17 @@ class InferenceSession {
   int threads() const;
   // The cached target features (feature_size() floats; empty before set_target()).
   std::span<const float> target_features() const;
-  // Bytes of scratch memory the session holds (the bf16 head copy included).
+  // Bytes of scratch memory the session holds (prepared weights and the bf16/int8 head copy
+  // included).
   std::size_t workspace_bytes() const;
+  // The vector kernels the session runs on (kernel_isa() when it was built) and, per
+  // convolution, "direct" or "winograd F(m,r)".
+  KernelIsa kernel_isa() const;
+  std::string convolution_method(int layer) const;
+  // With InferenceOptions::profile: the stages of predict() since construction or the last
+  // reset_profile() (empty otherwise).
+  SessionProfile profile() const;
+  void reset_profile();
 
  private:
   struct Impl;

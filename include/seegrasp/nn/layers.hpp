@@ -43,8 +43,8 @@ class Scratch {
 // ---- GEMM -----------------------------------------------------------------------------------
 // C = beta * C + alpha * op(A) * op(B), all row-major. op(A) is m x k: A is m x k (lda >= k), or
 // with trans_a, A is k x m (lda >= m). op(B) is k x n likewise. C is m x n (ldc >= n).
-// beta = 0 ignores C's old contents (NaN included). Eigen's blocked kernel (single-threaded) with
-// packing buffers from `scratch`.
+// beta = 0 ignores C's old contents (NaN included). A blocked, packed kernel (single-threaded, the
+// run-time chosen copy: kernels.hpp) with packing buffers from `scratch`.
 void gemm(bool trans_a, bool trans_b, int m, int n, int k, float alpha, const float* a, int lda,
           const float* b, int ldb, float beta, float* c, int ldc, Scratch& scratch);
 // The packing floats gemm() takes from Scratch::packing for an m x n x k product (either
@@ -60,6 +60,14 @@ void gemv(int rows, int cols, const float* w, std::ptrdiff_t ldw, const float* x
 // x and the accumulation stay float32, so only the weights lose precision (8 mantissa bits).
 void gemv_bf16(int rows, int cols, const std::uint16_t* w, std::ptrdiff_t ldw, const float* x,
                float* y, bool accumulate);
+// The same with int8 weights and one float scale per row: the weight is scale[r] * w[r * ldw + j].
+// x and the accumulation stay float32.
+void gemv_int8(int rows, int cols, const std::int8_t* w, std::ptrdiff_t ldw, const float* scale,
+               const float* x, float* y, bool accumulate);
+// Symmetric per-row int8 quantisation: scale[r] = max_j |w[r][j]| / 127 (1 for an all-zero row),
+// q[r * cols + j] = round(w[r][j] / scale[r]) (ties away from zero), in [-127, 127].
+void quantize_rows_int8(int rows, int cols, const float* w, std::ptrdiff_t ldw, std::int8_t* q,
+                        float* scale);
 // float32 -> bfloat16 bits, round to nearest even (NaN stays NaN).
 std::uint16_t to_bf16(float value);
 float from_bf16(std::uint16_t bits);

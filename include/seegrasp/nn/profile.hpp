@@ -1,0 +1,26 @@
+#pragma once
+// Where a session's time goes, stage by stage (InferenceOptions::profile,
+// TrainingOptions::profile). For benchmarks and tuning, not for control loops: profiling reads
+// two clocks per stage and thread.
+#include <string>
+#include <vector>
+
+namespace seegrasp::nn {
+
+struct StageTime {
+  std::string stage;    // "conv2 multiply", "conv2 wait", "head layer 0", ...
+  double wall_ms = 0;   // per call: wall time, mean over the threads
+  double cpu_ms = 0;    // per call: this thread's CPU time, mean over the threads
+  double wall_max_ms = 0;  // per call: the slowest thread's wall time
+};
+
+struct SessionProfile {
+  long calls = 0;  // predict() calls, or training steps, since the last reset
+  int threads = 0;
+  // In pass order. "... wait" stages are time at a barrier: waiting for the slowest thread
+  // (load imbalance, or a thread the operating system did not run) plus the barrier itself.
+  std::vector<StageTime> stages;
+  double wall_ms = 0;  // per call, the whole call
+};
+
+}  // namespace seegrasp::nn

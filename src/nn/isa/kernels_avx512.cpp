@@ -1,0 +1,23 @@
+// The kernels for CPUs with AVX-512 F/BW/VL/DQ (Skylake-SP and later, Zen 4 and later). This file
+// alone is compiled with those instruction sets enabled (src/nn/CMakeLists.txt).
+#define SEEGRASP_ISA isa_avx512
+#include "simd_avx512.hpp"
+
+namespace seegrasp::nn::isa_avx512 {
+// 8 rows x 3 vectors = 24 accumulators of the 32 registers; blocks sized for a 1 MB L2.
+inline constexpr int kMR = 8, kNV = 3, kKC = 256, kMC = 128, kNC = 2016;
+// Convolutions: 6 positions x 4 vectors (64 output channels: conv 1 in one tile), a k block of
+// the packed weights (128 x 64 floats) staying in the 48 KB L1.
+inline constexpr int kConvMR = 6, kConvNV = 4, kConvKC = 128;
+// Winograd: 8 tiles x 2 vectors (13 x 13 maps have 16 tiles of 4 x 4).
+inline constexpr int kWinoMR = 8, kWinoNV = 2;
+}  // namespace seegrasp::nn::isa_avx512
+
+#include "kernels_impl.hpp"
+
+namespace seegrasp::nn::detail {
+const KernelTable& avx512_kernels() {
+  static const KernelTable table = isa_avx512::make_table(KernelIsa::Avx512);
+  return table;
+}
+}  // namespace seegrasp::nn::detail

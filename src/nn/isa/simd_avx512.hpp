@@ -1,0 +1,64 @@
+#pragma once
+// 16-float vectors on AVX-512 (F, BW, VL, DQ). Included only by kernels_avx512.cpp, which is
+// compiled with those instruction sets enabled; see kernels_impl.hpp for the contract.
+#include <immintrin.h>
+
+#include <cstdint>
+
+namespace seegrasp::nn::SEEGRASP_ISA {
+
+inline constexpr int kW = 16;  // floats per vector
+using vf = __m512;
+using vi = __m512i;
+
+inline __mmask16 first_n(int n) { return static_cast<__mmask16>((1u << n) - 1u); }
+
+inline vf vzero() { return _mm512_setzero_ps(); }
+inline vf vset1(float x) { return _mm512_set1_ps(x); }
+inline vf vload(const float* p) { return _mm512_loadu_ps(p); }
+inline void vstore(float* p, vf v) { _mm512_storeu_ps(p, v); }
+// The first n (0..kW) lanes; the others read as 0 and are not written.
+inline vf vload_n(const float* p, int n) { return _mm512_maskz_loadu_ps(first_n(n), p); }
+inline void vstore_n(float* p, vf v, int n) { _mm512_mask_storeu_ps(p, first_n(n), v); }
+inline vf vadd(vf a, vf b) { return _mm512_add_ps(a, b); }
+inline vf vsub(vf a, vf b) { return _mm512_sub_ps(a, b); }
+inline vf vmul(vf a, vf b) { return _mm512_mul_ps(a, b); }
+inline vf vfma(vf a, vf b, vf c) { return _mm512_fmadd_ps(a, b, c); }  // a * b + c
+inline vf vmax(vf a, vf b) { return _mm512_max_ps(a, b); }
+// r where x is a number, x (NaN) where it is not.
+inline vf vblend_nan(vf r, vf x) {
+  return _mm512_mask_mov_ps(r, _mm512_cmp_ps_mask(x, x, _CMP_UNORD_Q), x);
+}
+inline float vsum(vf v) { return _mm512_reduce_add_ps(v); }
+
+// 32-bit lane indices, for gathers.
+inline vi vload_index(const std::int32_t* p) {
+  return _mm512_loadu_si512(reinterpret_cast<const void*>(p));
+}
+inline vf vgather(const float* base, vi index) { return _mm512_i32gather_ps(index, base, 4); }
+inline vf vgather_n(const float* base, vi index, int n) {
+  return _mm512_mask_i32gather_ps(_mm512_setzero_ps(), first_n(n), index, base, 4);
+}
+inline void vscatter_n(float* base, vi index, vf v, int n) {
+  _mm512_mask_i32scatter_ps(base, first_n(n), index, v, 4);
+}
+
+// Weights stored narrower than float32, widened in registers.
+inline vf vload_bf16(const std::uint16_t* p) {
+  const __m256i raw = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(p));
+  return _mm512_castsi512_ps(_mm512_slli_epi32(_mm512_cvtepu16_epi32(raw), 16));
+}
+inline vf vload_bf16_n(const std::uint16_t* p, int n) {
+  const __m256i raw = _mm256_maskz_loadu_epi16(first_n(n), p);
+  return _mm512_castsi512_ps(_mm512_slli_epi32(_mm512_cvtepu16_epi32(raw), 16));
+}
+inline vf vload_s8(const std::int8_t* p) {
+  const __m128i raw = _mm_loadu_si128(reinterpret_cast<const __m128i*>(p));
+  return _mm512_cvtepi32_ps(_mm512_cvtepi8_epi32(raw));
+}
+inline vf vload_s8_n(const std::int8_t* p, int n) {
+  const __m128i raw = _mm_maskz_loadu_epi8(first_n(n), p);
+  return _mm512_cvtepi32_ps(_mm512_cvtepi8_epi32(raw));
+}
+
+}  // namespace seegrasp::nn::SEEGRASP_ISA

@@ -12,6 +12,9 @@ endif()
 
 # The network (issue 2): kernels, whole network, model files, inference, optimisers, parity.
 seegrasp_add_test(nn_layers_test SOURCES layers_test.cpp LIBS seegrasp::nn)
+# The per-instruction-set kernel copies behind the layers and sessions (internal headers).
+seegrasp_add_test(nn_kernels_test SOURCES kernels_test.cpp LIBS seegrasp::nn)
+target_include_directories(nn_kernels_test PRIVATE ${PROJECT_SOURCE_DIR}/src/nn)
 seegrasp_add_test(nn_network_test SOURCES network_test.cpp LIBS seegrasp::nn)
 seegrasp_add_test(nn_model_test SOURCES model_test.cpp LIBS seegrasp::nn)
 seegrasp_add_test(nn_inference_test SOURCES inference_test.cpp LIBS seegrasp::nn)

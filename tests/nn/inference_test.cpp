@@ -96,7 +96,7 @@ Architecture small(PixelFormat format) {
 }
 
 TEST(InferenceSession, TickAllocatesNothingAfterConstruction) {
-  for (const auto precision : {HeadPrecision::F32, HeadPrecision::Bf16}) {
+  for (const auto precision : {HeadPrecision::F32, HeadPrecision::Bf16, HeadPrecision::Int8}) {
     const Model model = Model::random(small(PixelFormat::Rgb), 1);
     const auto a = reference::random_image(72, 3, 2), b = reference::random_image(72, 3, 3);
     const ImageView current{a.data(), 72, 72, 3}, target{b.data(), 72, 72, 3};
@@ -134,6 +134,38 @@ TEST(InferenceSession, Bf16HeadStaysCloseToFloat32) {
     EXPECT_NEAR(x[k], y[k], 2e-2 * scale);  // 8 mantissa bits in the weights
   }
   EXPECT_NE(x, y);  // the bf16 path is really taken
+}
+
+TEST(InferenceSession, Int8HeadStaysCloseToFloat32) {
+  const Model model = Model::random(small(PixelFormat::Rgb), 15);
+  const auto a = reference::random_image(72, 3, 16), b = reference::random_image(72, 3, 17);
+  const ImageView current{a.data(), 72, 72, 3}, target{b.data(), 72, 72, 3};
+  InferenceSession f32(model, {.threads = 2});
+  InferenceSession int8(model, {.threads = 2, .head_precision = HeadPrecision::Int8});
+  f32.set_target(target);
+  int8.set_target(target);
+  const RawOutput x = f32.predict(current), y = int8.predict(current);
+  double scale = 0;
+  for (int k = 0; k < 4; ++k) scale = std::max(scale, double(std::abs(x[k])));
+  for (int k = 0; k < 4; ++k) {
+    EXPECT_NEAR(x[k], y[k], 3e-2 * scale);  // 255 levels per weight row
+  }
+  EXPECT_NE(x, y);  // the int8 path is really taken
+  // predict_pair stays float32 whatever the head's precision.
+  EXPECT_EQ(int8.predict_pair(current, target), f32.predict_pair(current, target));
+}
+
+TEST(HeadPrecision, NamesRoundTripAndUnknownNamesAreRefused) {
+  for (const auto p : {HeadPrecision::F32, HeadPrecision::Bf16, HeadPrecision::Int8}) {
+    EXPECT_EQ(parse_head_precision(head_precision_name(p), "x"), p);
+  }
+  try {
+    parse_head_precision("fp16", "ControllerConfig.head_precision");
+    FAIL();
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(std::string(e.what()),
+              "ControllerConfig.head_precision = \"fp16\": expected f32, bf16 or int8");
+  }
 }
 
 TEST(InferenceSession, RefusesImagesOfTheWrongSizeOrFormat) {

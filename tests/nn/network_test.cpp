@@ -7,6 +7,7 @@
 #include "reference.hpp"
 #include "seegrasp/core/error.hpp"
 #include "seegrasp/nn/inference_session.hpp"
+#include "seegrasp/nn/kernels.hpp"
 #include "seegrasp/nn/model.hpp"
 #include "seegrasp/nn/training_session.hpp"
 
@@ -182,6 +183,72 @@ INSTANTIATE_TEST_SUITE_P(GrayAndRgb, Network,
                          [](const auto& info) {
                            return std::string(pixel_format_name(info.param));
                          });
+
+// The inference branch's kernels on the input sizes they were built for (224: Winograd F(3,5)
+// for conv 2 and F(4,3) for conv 3-5; 128: smaller tiles), narrow enough for the double
+// reference: every kernel copy the CPU runs, Winograd and direct, against the reference, the
+// cached tick against the pair forward, and the tick bit-identical for any thread count.
+class InferenceKernels : public ::testing::TestWithParam<int> {};
+
+TEST_P(InferenceKernels, EveryCopyAndMethodMatchesTheNaiveReferenceAndIgnoresThreadCount) {
+  const Architecture a{.input_size = GetParam(),
+                       .pixel_format = PixelFormat::Rgb,
+                       .width_multiplier = 0.125,
+                       .head_hidden = {16, 8},
+                       .dropout = 0.0};
+  Model model = Model::random(a, 9);
+  model.input_normalization = {{0.4f, 0.5f, 0.3f}, {0.25f, 0.2f, 0.3f}};
+  const reference::Weights w(model.weights);
+  Images images(3, a, 900);
+  std::vector<Vec> expected;
+  for (int i = 0; i < 2; ++i) {
+    expected.push_back(reference::network(
+        a, w, reference::preprocess(images.views[i], model.input_normalization),
+        reference::preprocess(images.views[2], model.input_normalization)));
+  }
+  const KernelIsa before = kernel_isa();
+  for (const KernelIsa isa : supported_kernel_isas()) {
+    set_kernel_isa(isa);
+    for (const bool winograd : {true, false}) {
+      const std::string what = std::string(kernel_isa_name(isa)) +
+                               (winograd ? " winograd" : " direct") + " at " +
+                               std::to_string(a.input_size);
+      std::vector<RawOutput> ticks;
+      for (const int threads : {1, 2, 3}) {
+        InferenceSession session(model, {.threads = threads, .winograd = winograd});
+        EXPECT_EQ(session.kernel_isa(), isa);
+        int winograd_layers = 0;
+        for (int l = 0; l < kConvLayers; ++l) {
+          winograd_layers += session.convolution_method(l).starts_with("winograd") ? 1 : 0;
+        }
+        if (winograd) {
+          EXPECT_GE(winograd_layers, 3) << what;
+        } else {
+          EXPECT_EQ(winograd_layers, 0) << what;
+        }
+        session.set_target(images.views[2]);
+        for (int i = 0; i < 2; ++i) {
+          const RawOutput pair = session.predict_pair(images.views[i], images.views[2]);
+          const RawOutput tick = session.predict(images.views[i]);
+          double scale = 0;
+          for (double v : expected[i]) scale = std::max(scale, std::abs(v));
+          for (int k = 0; k < 4; ++k) {
+            EXPECT_NEAR(pair[k], expected[i][k], 1e-5 * scale) << what << " output " << k;
+            EXPECT_NEAR(tick[k], pair[k], 1e-6 + 1e-5 * std::abs(pair[k])) << what;
+          }
+          if (threads == 1) {
+            ticks.push_back(tick);
+          } else {
+            EXPECT_EQ(tick, ticks[i]) << what << ": " << threads << " threads";
+          }
+        }
+      }
+    }
+  }
+  set_kernel_isa(before);
+}
+
+INSTANTIATE_TEST_SUITE_P(PaperAndSmallInputs, InferenceKernels, ::testing::Values(224, 128));
 
 TEST(TrainingSession, SharedTargetGivesTheGradientOfTheRepeatedTarget) {
   const Model model = Model::random(tiny(PixelFormat::Rgb), 5);

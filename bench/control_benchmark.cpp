@@ -67,7 +67,7 @@ void BM_ControllerTick(benchmark::State& state, const char* preset, bool bf16_he
   model.label_normalization = labels();
   ControllerConfig config;
   config.inference_threads = 1;
-  config.bf16_head = bf16_head;
+  config.head_precision = bf16_head ? nn::HeadPrecision::Bf16 : nn::HeadPrecision::F32;
   config.stop_speed = 0.0;  // keep running the network: never latch Converged
   Controller controller = Controller::from_model(std::move(model), config, preset);
   for (int i = 0; i < 3; ++i) controller.tick(frame(i), 0.04);  // warm-up

@@ -10,6 +10,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cmath>
 #include <chrono>
 #include <cstdio>
 #include <ctime>
@@ -24,6 +25,7 @@
 #ifdef SEEGRASP_HAVE_NN
 #include "seegrasp/core/rng.hpp"
 #include "seegrasp/nn/inference_session.hpp"
+#include "seegrasp/nn/kernels.hpp"
 #include "seegrasp/nn/model.hpp"
 #include "seegrasp/nn/optimizer.hpp"
 #include "seegrasp/nn/threads.hpp"
@@ -127,6 +129,41 @@ TickTimes time_ticks(nn::InferenceSession& session, const Images& images, int ti
   return {percentile(ms, 0.5), percentile(ms, 0.99), (process_cpu_s() - cpu0) * 1e3 / ticks};
 }
 
+nlohmann::json stages_json(const nn::SessionProfile& p) {
+  nlohmann::json out;
+  out["calls"] = p.calls;
+  out["threads"] = p.threads;
+  out["call_wall_ms"] = p.wall_ms;
+  for (const auto& s : p.stages) {
+    if (s.wall_max_ms == 0 && s.cpu_ms == 0) continue;  // a stage this network does not have
+    out["stages"].push_back({{"stage", s.stage},
+                             {"wall_ms", s.wall_ms},
+                             {"wall_max_ms", s.wall_max_ms},
+                             {"cpu_ms", s.cpu_ms}});
+  }
+  return out;
+}
+
+// Every stage of a tick (float32 head), per thread, and a table of it on stderr.
+nlohmann::json profile_preset(const nn::Model& model, const Images& images, int threads,
+                              int ticks) {
+  nn::InferenceSession session(model, {.threads = threads, .profile = true});
+  session.set_target(images.views[0]);
+  for (int i = 0; i < 5; ++i) (void)session.predict(images.views[1 + i % 7]);
+  session.reset_profile();
+  for (int i = 0; i < ticks; ++i) (void)session.predict(images.views[1 + i % 7]);
+  const nn::SessionProfile p = session.profile();
+  std::cerr << "  tick profile (" << threads << " threads, ms per tick; wall: mean over threads, "
+            << "max: slowest thread):\n";
+  for (const auto& s : p.stages) {
+    if (s.wall_max_ms == 0 && s.cpu_ms == 0) continue;
+    std::fprintf(stderr, "    %-22s wall %7.3f  max %7.3f  cpu %7.3f\n", s.stage.c_str(),
+                 s.wall_ms, s.wall_max_ms, s.cpu_ms);
+  }
+  std::fprintf(stderr, "    %-22s wall %7.3f\n", "whole tick", p.wall_ms);
+  return {{"tick", stages_json(p)}};
+}
+
 nlohmann::json bench_preset(const std::string& name, const BenchOptions& options) {
   const nn::Architecture a = preset_architecture(name);
   const int threads = options.threads > 0 ? options.threads : nn::default_threads();
@@ -143,6 +180,10 @@ nlohmann::json bench_preset(const std::string& name, const BenchOptions& options
 
   {
     nn::InferenceSession session(model, {.threads = threads});
+    out["kernels"] = std::string(nn::kernel_isa_name(session.kernel_isa()));
+    for (int l = 0; l < nn::kConvLayers; ++l) {
+      out["convolutions"].push_back(session.convolution_method(l));
+    }
     session.set_target(images.views[0]);
     const auto [median, p99, cpu] = time_ticks(session, images, ticks);
     out["tick_ms_median"] = median;
@@ -158,26 +199,41 @@ nlohmann::json bench_preset(const std::string& name, const BenchOptions& options
     std::cerr << "  tick " << median << " ms (p99 " << p99 << "), pair " << out["pair_ms_median"]
               << " ms\n";
   }
-  {
-    // The same ticks with the head stored as bfloat16, and what that costs in accuracy: the
-    // largest output difference from the float32 pair forward over the sample images.
-    nn::InferenceSession session(model,
-                                 {.threads = threads, .head_precision = nn::HeadPrecision::Bf16});
+  for (const nn::HeadPrecision precision : {nn::HeadPrecision::Bf16, nn::HeadPrecision::Int8}) {
+    // The same ticks with the head stored narrower, and what that costs in accuracy: the largest
+    // output difference from the float32 pair forward over the sample images (random weights:
+    // docs/network.md has the same figure for a trained model).
+    const std::string name(nn::head_precision_name(precision));
+    nn::InferenceSession session(model, {.threads = threads, .head_precision = precision});
     session.set_target(images.views[0]);
     const auto [median, p99, cpu] = time_ticks(session, images, ticks);
     double worst = 0;
     for (int i = 1; i < 8; ++i) {
-      const auto y16 = session.predict(images.views[i]);
-      const auto y32 = session.predict_pair(images.views[i], images.views[0]);
-      for (int k = 0; k < 4; ++k) worst = std::max(worst, double(std::abs(y16[k] - y32[k])));
+      const auto narrow = session.predict(images.views[i]);
+      const auto exact = session.predict_pair(images.views[i], images.views[0]);
+      for (int k = 0; k < 4; ++k) worst = std::max(worst, double(std::abs(narrow[k] - exact[k])));
     }
-    out["tick_bf16_ms_median"] = median;
-    out["tick_bf16_ms_p99"] = p99;
-    out["tick_bf16_cpu_ms"] = cpu;
-    out["bf16_max_abs_output_error"] = worst;
-    std::cerr << "  bf16 head: tick " << median << " ms (p99 " << p99 << "), max |error| " << worst
-              << "\n";
+    out["tick_" + name + "_ms_median"] = median;
+    out["tick_" + name + "_ms_p99"] = p99;
+    out["tick_" + name + "_cpu_ms"] = cpu;
+    out[name + "_max_abs_output_error"] = worst;
+    std::cerr << "  " << name << " head: tick " << median << " ms (p99 " << p99
+              << "), max |error| " << worst << "\n";
   }
+  if (threads > 1) {
+    // One core, as a robot PC beside its real-time loop has: float32 and the int8 head.
+    for (const nn::HeadPrecision precision : {nn::HeadPrecision::F32, nn::HeadPrecision::Int8}) {
+      const std::string name(nn::head_precision_name(precision));
+      nn::InferenceSession session(model, {.threads = 1, .head_precision = precision});
+      session.set_target(images.views[0]);
+      const auto [median, p99, cpu] = time_ticks(session, images, ticks);
+      out["tick_1thread_" + name + "_ms_median"] = median;
+      out["tick_1thread_" + name + "_ms_p99"] = p99;
+      std::cerr << "  one thread, " << name << " head: tick " << median << " ms (p99 " << p99
+                << ")\n";
+    }
+  }
+  if (options.profile) out["profile"] = profile_preset(model, images, threads, ticks);
   {
     // A training step as the trainer runs it: zero the gradients, forward + backward on a batch
     // of 256 pairs sharing the target image, one Adam update.
@@ -185,13 +241,16 @@ nlohmann::json bench_preset(const std::string& name, const BenchOptions& options
     Images current(batch, a, 3);
     std::vector<std::array<float, 4>> labels(batch, {0.5f, 0.5f, 0.5f, 0.5f});
     const nn::ImageView target[1] = {images.views[0]};
-    nn::TrainingSession session(a, {}, {.threads = threads});
+    nn::TrainingSession session(a, {}, {.threads = threads, .profile = options.profile});
     nn::Gradients gradients(a);
     nn::Adam adam(trained.weights);
     std::vector<double> ms;
     double cpu0 = 0;
     for (int step = 0; step < train_steps + 1; ++step) {
-      if (step == 1) cpu0 = process_cpu_s();
+      if (step == 1) {
+        cpu0 = process_cpu_s();
+        session.reset_profile();  // the first step sized the workspace
+      }
       const auto start = Clock::now();
       gradients.set_zero();
       session.forward_backward(trained.weights, {current.views, target, labels}, gradients, step);
@@ -203,6 +262,18 @@ nlohmann::json bench_preset(const std::string& name, const BenchOptions& options
     out["train_step_ms_median"] = step_ms;
     out["train_pairs_per_s"] = batch / (step_ms / 1000.0);
     out["train_batch"] = batch;
+    if (options.profile) {
+      const nn::SessionProfile p = session.profile();
+      out["profile"]["training"] = stages_json(p);
+      std::cerr << "  training step profile (" << threads << " threads, ms per step, the "
+                << "optimiser excluded):\n";
+      for (const auto& s : p.stages) {
+        if (s.wall_max_ms == 0 && s.cpu_ms == 0) continue;
+        std::fprintf(stderr, "    %-26s wall %8.1f  max %8.1f  cpu %8.1f\n", s.stage.c_str(),
+                     s.wall_ms, s.wall_max_ms, s.cpu_ms);
+      }
+      std::fprintf(stderr, "    %-26s wall %8.1f\n", "forward_backward", p.wall_ms);
+    }
     std::cerr << "  training: " << step_ms << " ms per step of " << batch
               << " pairs = " << out["train_pairs_per_s"] << " pairs/s\n";
   }
@@ -225,6 +296,7 @@ nlohmann::json bench_preset_in_child(const std::string& name, const BenchOptions
                                    "--threads",      std::to_string(options.threads),
                                    "--json",         json.string()};
   if (options.quick) args.push_back("--quick");
+  if (options.profile) args.push_back("--profile");
   std::vector<char*> argv;
   for (auto& s : args) argv.push_back(s.data());
   argv.push_back(nullptr);
@@ -267,6 +339,10 @@ void run_bench(const BenchOptions& options) {
   report["threads"] = options.threads;
 #endif
   report["load_average_1min_at_start"] = load_average();
+#ifdef SEEGRASP_HAVE_NN
+  report["kernels"] = nn::kernel_report();
+  std::cerr << "kernels: " << nn::kernel_report() << "\n";
+#endif
   for (const auto& wanted : options.sections) {
     const bool known = std::any_of(bench_sections().begin(), bench_sections().end(),
                                    [&](const auto& entry) { return entry.first == wanted; });
@@ -288,7 +364,8 @@ void add_bench(CLI::App& app) {
   auto* cmd = app.add_subcommand(
       "bench",
       "Measure speed and print a JSON report. Sections: presets (the network presets with random "
-      "weights: control tick median/p99 in float32 and with a bfloat16 head, full pair forward, "
+      "weights: control tick median/p99 in float32 and with bfloat16 and int8 heads, on the given "
+      "threads and on one, full pair forward, "
       "training throughput at batch 256 with Adam, peak memory), sim (one simulated control "
       "tick: 10 physics substeps + kinematics + controller + mask + iconic image, one core), "
       "generate (expert demonstrations written to a scratch HDF5 file, pairs/s), control (the "
@@ -308,6 +385,10 @@ void add_bench(CLI::App& app) {
       ->delimiter(',');
   cmd->add_flag("--quick", options->quick,
                 "Fewer repetitions (50 ticks, 1 training step): a smoke test");
+  cmd->add_flag("--profile", options->profile,
+                "Also time every stage of a tick (each convolution's input transform, products, "
+                "output transform and barrier wait, the pools, each head layer) and print the "
+                "table; the presets section's \"profile\" object holds it");
   cmd->callback([options] { run_bench(*options); });
 }
 

@@ -18,6 +18,7 @@ struct BenchOptions {
   std::string preset = "all";  // network presets to time: paper, paper_128, quick or all
   int threads = 0;             // OpenMP threads; 0 = all cores
   bool quick = false;          // fewer repetitions (a smoke test, not for quoting)
+  bool profile = false;        // also time every stage of a tick and of a training step
   std::filesystem::path json;  // also write the report here
   std::vector<std::string> sections;  // report sections to run ("presets", "sim", ...); empty = all
 };

@@ -30,7 +30,7 @@ nlohmann::json time_controller(const char* preset, bool bf16_head, int ticks) {
   model.label_normalization = labels;
   control::ControllerConfig config;
   config.inference_threads = 1;
-  config.bf16_head = bf16_head;
+  config.head_precision = bf16_head ? nn::HeadPrecision::Bf16 : nn::HeadPrecision::F32;
   config.stop_speed = 0.0;  // random weights: never latch Converged, keep running the network
   control::Controller controller = control::Controller::from_model(std::move(model), config);
   for (int i = 0; i < 3; ++i) controller.tick(frame(i), 0.04);

@@ -41,6 +41,7 @@ struct EvalOptions {
   double max_time = 0.0;  // 0: the default for the mode
   double latency = 0.0;
   int image_size = 0;
+  std::string head_precision = "f32";
 };
 
 void check_folder_of(const fs::path& file, const char* option) {
@@ -100,6 +101,7 @@ void run_eval(const EvalOptions& o, bool speed_given, bool tilt_given) {
   base.threads = o.threads;
   base.latency_s = o.latency;
   base.image_size = o.image_size;
+  base.limits.head_precision = nn::parse_head_precision(o.head_precision, "--head-precision");
   base.max_time_s = o.max_time > 0 ? o.max_time : (o.precision ? 12.0 : 8.0);
   if (base.scenario == eval::Scenario::Dynamic && o.max_time <= 0) base.max_time_s = 10.0;
   if (!o.ball_radius.empty()) {
@@ -270,6 +272,10 @@ void add_eval(CLI::App& app) {
                   "Camera and iconic image side for the baselines, px (default 96; the policy "
                   "uses its model's input)")
       ->check(CLI::Range(8, 4096));
+  cmd->add_option("--head-precision", o->head_precision,
+                  "How the policy's inference session stores the network head: f32 (default), "
+                  "bf16 or int8 (faster ticks; the accuracy cost is in docs/network.md)")
+      ->check(CLI::IsMember({"f32", "bf16", "int8"}));
   cmd->callback([o, tilt, speed] { run_eval(*o, speed->count() > 0, tilt->count() > 0); });
 }
 

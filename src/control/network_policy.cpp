@@ -58,7 +58,7 @@ Controller Controller::from_model(nn::Model model, const ControllerConfig& confi
   config.validate();
   const nn::InferenceOptions options{
       .threads = config.inference_threads,
-      .head_precision = config.bf16_head ? nn::HeadPrecision::Bf16 : nn::HeadPrecision::F32};
+      .head_precision = config.head_precision};
   return Controller(std::make_unique<NetworkPolicy>(std::move(model), options, name), config);
 }
 

@@ -4,10 +4,11 @@
 set(SEEGRASP_NN_KERNELS isa/kernels_baseline.cpp)
 if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
   list(APPEND SEEGRASP_NN_KERNELS isa/kernels_avx2.cpp isa/kernels_avx512.cpp)
-  # -Wno-maybe-uninitialized: GCC 12 false positives inside its own AVX-512 intrinsics.
+  # -Wno-(maybe-)uninitialized: GCC 12 false positives inside its own AVX-512 intrinsics
+  # (_mm512_undefined_ps and friends).
   set_source_files_properties(isa/kernels_avx2.cpp PROPERTIES COMPILE_OPTIONS "-mavx2;-mfma")
   set_source_files_properties(isa/kernels_avx512.cpp PROPERTIES COMPILE_OPTIONS
-    "-mavx2;-mfma;-mavx512f;-mavx512bw;-mavx512vl;-mavx512dq;-Wno-maybe-uninitialized")
+    "-mavx2;-mfma;-mavx512f;-mavx512bw;-mavx512vl;-mavx512dq;-Wno-maybe-uninitialized;-Wno-uninitialized")
 endif()
 if(SEEGRASP_NATIVE)
   set_source_files_properties(kernels.cpp PROPERTIES COMPILE_DEFINITIONS SEEGRASP_NATIVE_BUILD)

@@ -90,75 +90,8 @@ Range split(int n, int count, int index, int align) {
   return {begin, end};
 }
 
-void branch_forward(const BranchLayout& l, const Parameters& w, const BranchRecord& r,
-                    layers::Scratch& scratch) {
-  int pool_index = 0;
-  for (int i = 0; i < kConvLayers; ++i) {
-    layers::conv2d_forward(l.conv[i], conv_input(r, i), weight(w, i), bias(w, i), r.conv[i],
-                           scratch, /*relu=*/true);
-    if (i == 0 || i == 1 || i == 4) {
-      layers::maxpool_forward(l.pool[pool_index], r.conv[i], r.pool[pool_index],
-                              r.argmax[pool_index]);
-      ++pool_index;
-    }
-  }
-  layers::adaptive_avgpool_forward(l.average, r.pool[2], r.features);
-}
-
-void branch_forward_team(const BranchLayout& l, const Parameters& w, const BranchRecord& r,
-                         layers::Scratch& scratch, int thread, int threads) {
-  int pool_index = 0;
-  for (int i = 0; i < kConvLayers; ++i) {
-    // Each thread unfolds and multiplies its own run of output positions.
-    const Range p = split(l.conv[i].positions(), threads, thread, 16);
-    layers::conv2d_forward(l.conv[i], conv_input(r, i), weight(w, i), bias(w, i), r.conv[i],
-                           scratch, /*relu=*/true, p.begin, p.end);
-#pragma omp barrier
-    if (i == 0 || i == 1 || i == 4) {
-      const Range c = split(l.pool[pool_index].channels, threads, thread);
-      layers::maxpool_forward(l.pool[pool_index], r.conv[i], r.pool[pool_index],
-                              r.argmax[pool_index], c.begin, c.end);
-      if (pool_index == 2) {
-        // Same channels, same thread: no barrier needed between the two pools.
-        layers::adaptive_avgpool_forward(l.average, r.pool[2], r.features, c.begin, c.end);
-      }
-#pragma omp barrier
-      ++pool_index;
-    }
-  }
-}
-
-void branch_backward(const BranchLayout& l, const Parameters& w, const BranchRecord& r,
-                     const float* d_features, const BranchGradients& g, float* a, float* b,
-                     layers::Scratch& scratch) {
-  // a <- d pool3 output, b <- d conv5 output.
-  layers::adaptive_avgpool_backward(l.average, d_features, a);
-  layers::maxpool_backward(l.pool[2], a, r.argmax[2], b);
-  layers::relu_backward({r.conv[4], l.conv[4].output_size()}, {b, l.conv[4].output_size()});
-  // conv5, conv4, conv3: dy in b, dx into a, then swap.
-  for (int i = 4; i >= 2; --i) {
-    layers::conv2d_backward(l.conv[i], conv_input(r, i), weight(w, i), b, g.weight[i], g.bias[i], a,
-                            scratch);
-    if (i > 2) {
-      layers::relu_backward({r.conv[i - 1], l.conv[i - 1].output_size()},
-                            {a, l.conv[i - 1].output_size()});
-    }
-    std::swap(a, b);
-  }
-  // b holds d pool2 output.
-  layers::maxpool_backward(l.pool[1], b, r.argmax[1], a);
-  layers::relu_backward({r.conv[1], l.conv[1].output_size()}, {a, l.conv[1].output_size()});
-  layers::conv2d_backward(l.conv[1], conv_input(r, 1), weight(w, 1), a, g.weight[1], g.bias[1], b,
-                          scratch);
-  layers::maxpool_backward(l.pool[0], b, r.argmax[0], a);
-  layers::relu_backward({r.conv[0], l.conv[0].output_size()}, {a, l.conv[0].output_size()});
-  // The image needs no gradient.
-  layers::conv2d_backward(l.conv[0], conv_input(r, 0), weight(w, 0), a, g.weight[0], g.bias[0],
-                          nullptr, scratch);
-}
-
 int images_per_gemm(const layers::ConvShape& shape) {
-  // About 256 GEMM columns keep Eigen's micro-kernel busy; beyond that grouping only costs memory.
+  // About 256 GEMM columns keep the micro-kernel busy; beyond that grouping only costs memory.
   constexpr int kColumns = 256;
   return std::clamp((kColumns + shape.positions() - 1) / shape.positions(), 1, kGroup);
 }
@@ -174,7 +107,8 @@ void in_groups(int images, int per, F&& f) {
 }  // namespace
 
 void branch_forward_images(const BranchLayout& l, const Parameters& w,
-                           std::span<const BranchRecord> records, layers::Scratch& scratch) {
+                           std::span<const BranchRecord> records, layers::Scratch& scratch,
+                           Profiler::Clock& clock, int first_stage) {
   const int n = static_cast<int>(records.size());
   const float* x[kGroup];
   float* y[kGroup];
@@ -188,6 +122,7 @@ void branch_forward_images(const BranchLayout& l, const Parameters& w,
       layers::conv2d_forward_images(l.conv[i], count, x + first, weight(w, i), bias(w, i),
                                     y + first, scratch, /*relu=*/true);
     });
+    clock.lap(first_stage + i);
     if (i == 0 || i == 1 || i == 4) {
       for (const auto& r : records) {
         layers::maxpool_forward(l.pool[pool_index], r.conv[i], r.pool[pool_index],
@@ -195,14 +130,17 @@ void branch_forward_images(const BranchLayout& l, const Parameters& w,
       }
       ++pool_index;
     }
+    clock.lap(first_stage + kConvLayers);
   }
   for (const auto& r : records) layers::adaptive_avgpool_forward(l.average, r.pool[2], r.features);
+  clock.lap(first_stage + kConvLayers);
 }
 
 void branch_backward_images(const BranchLayout& l, const Parameters& w,
                             std::span<const BranchRecord> records,
                             std::span<const float* const> d_features, const BranchGradients& gr,
-                            float* work_a, float* work_b, layers::Scratch& scratch) {
+                            float* work_a, float* work_b, layers::Scratch& scratch,
+                            Profiler::Clock& clock, int first_stage) {
   const int n = static_cast<int>(records.size());
   float* a[kGroup];
   float* b[kGroup];
@@ -219,11 +157,13 @@ void branch_backward_images(const BranchLayout& l, const Parameters& w,
   };
   // conv i's backward for the group: dy in dy[], input gradients (if any) into dx[].
   const auto conv_backward = [&](int i, float* const* dy, float* const* dx) {
+    clock.lap(first_stage + kConvLayers);  // the pools and ReLU masks before it
     for (int g = 0; g < n; ++g) x[g] = conv_input(records[g], i);
     in_groups(n, images_per_gemm(l.conv[i]), [&](int first, int count) {
       layers::conv2d_backward_images(l.conv[i], count, x + first, weight(w, i), dy + first,
                                      gr.weight[i], gr.bias[i], dx ? dx + first : nullptr, scratch);
     });
+    clock.lap(first_stage + i);
   };
   for (int g = 0; g < n; ++g) {
     layers::adaptive_avgpool_backward(l.average, d_features[g], a[g]);

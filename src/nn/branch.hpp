@@ -1,6 +1,8 @@
 #pragma once
-// One AlexNet branch (torchvision `features` + adaptive pool + flatten) as a sequence of layer
-// kernels over buffers owned by a session. Internal to the nn module.
+// One AlexNet branch (torchvision `features` + adaptive pool + flatten) as a sequence of planar
+// (CHW) layer kernels over buffers owned by the training session, which keeps every activation
+// and argmax for the backward pass (inference runs branch_plan.hpp instead). Internal to the nn
+// module.
 #include <cstddef>
 #include <cstdint>
 #include <span>
@@ -8,6 +10,7 @@
 #include "seegrasp/nn/architecture.hpp"
 #include "seegrasp/nn/layers.hpp"
 #include "seegrasp/nn/parameters.hpp"
+#include "profiler.hpp"
 
 namespace seegrasp::nn::detail {
 
@@ -44,39 +47,24 @@ struct BranchGradients {
   float* bias[kConvLayers] = {};
 };
 
-// The branch on one image, one thread: record.input must hold the preprocessed image.
-void branch_forward(const BranchLayout& layout, const Parameters& weights,
-                    const BranchRecord& record, layers::Scratch& scratch);
-
-// The same, cut across the threads of the enclosing OpenMP parallel region (each calls it with
-// its own id and scratch); synchronises with barriers, ends after one.
-void branch_forward_team(const BranchLayout& layout, const Parameters& weights,
-                         const BranchRecord& record, layers::Scratch& scratch, int thread,
-                         int threads);
-
-// Backward from d_features; adds the convolutions' weight and bias gradients to `gradients`.
-// work_a and work_b hold max_activation floats each.
-void branch_backward(const BranchLayout& layout, const Parameters& weights,
-                     const BranchRecord& record, const float* d_features,
-                     const BranchGradients& gradients, float* work_a, float* work_b,
-                     layers::Scratch& scratch);
-
 // Training runs the branch on groups of up to kGroup images, layer by layer: a layer whose maps
 // are small multiplies several images in one GEMM (images_per_gemm), which amortises packing its
 // weights. Results depend on the grouping, which the caller fixes (not on the thread count).
 inline constexpr int kGroup = 8;
 int images_per_gemm(const layers::ConvShape& shape);
 
-// Forward of records.size() <= kGroup images, one thread.
+// Forward of records.size() <= kGroup images, one thread. `clock` laps stage first_stage + i
+// after conv i and first_stage + kConvLayers after the pools (training_session.cpp's stages).
 void branch_forward_images(const BranchLayout& layout, const Parameters& weights,
-                           std::span<const BranchRecord> records, layers::Scratch& scratch);
+                           std::span<const BranchRecord> records, layers::Scratch& scratch,
+                           Profiler::Clock& clock, int first_stage);
 // Backward of the same group; d_features[g] is image g's feature gradient. work_a and work_b
-// hold records.size() * max_activation floats each.
+// hold records.size() * max_activation floats each. Laps like the forward pass.
 void branch_backward_images(const BranchLayout& layout, const Parameters& weights,
                             std::span<const BranchRecord> records,
                             std::span<const float* const> d_features,
                             const BranchGradients& gradients, float* work_a, float* work_b,
-                            layers::Scratch& scratch);
+                            layers::Scratch& scratch, Profiler::Clock& clock, int first_stage);
 
 // [begin, end) of part `index` of `count` near-equal parts of [0, n), boundaries rounded to a
 // multiple of `align` (the last part takes the rest).

@@ -37,6 +37,18 @@ void Profiler::Clock::lap(int stage) {
   cpu_ = cpu;
 }
 
+void Profiler::Clock::lap_team(int stage) {
+  if (profiler_ == nullptr) return;
+  const double wall = seconds(CLOCK_MONOTONIC), cpu = seconds(CLOCK_THREAD_CPUTIME_ID);
+  const std::size_t stages = profiler_->stages_.size();
+  for (int t = 0; t < profiler_->threads_; ++t) {
+    profiler_->wall_[std::size_t(t) * stages + stage] += wall - wall_;
+    profiler_->cpu_[std::size_t(t) * stages + stage] += cpu - cpu_;
+  }
+  wall_ = wall;
+  cpu_ = cpu;
+}
+
 void Profiler::begin_call() { call_start_ = seconds(CLOCK_MONOTONIC); }
 
 void Profiler::end_call() {

@@ -18,6 +18,9 @@ class Profiler {
    public:
     Clock(Profiler* profiler, int thread);
     void lap(int stage);
+    // The same, but the time counts for every thread of the team: for a stage the calling
+    // thread times around a whole parallel loop (its CPU time stands for each thread's).
+    void lap_team(int stage);
 
    private:
     Profiler* profiler_;

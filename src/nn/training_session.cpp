@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "branch.hpp"
+#include "profiler.hpp"
 #include "seegrasp/core/config_check.hpp"
 #include "seegrasp/core/error.hpp"
 #include "seegrasp/core/rng.hpp"
@@ -23,9 +24,9 @@ namespace {
 // Branch gradients are accumulated in this many lanes (image i goes to lane i % kLanes, images in
 // increasing order) and the lanes are summed in order: the same arithmetic for any thread count.
 constexpr int kLanes = 8;
-// Column blocks of the head's GEMMs: fixed, so each output element is computed the same way
-// whatever the thread count (Eigen's micro-kernel order depends on an element's place in its
-// block).
+// Column blocks of the head's GEMMs, the unit of work the threads share. (Each output element
+// is a sum over k in a fixed order wherever its block falls, so results do not depend on how the
+// blocks are dealt out.)
 constexpr int kHeadBlock = 128;
 // Element-wise reductions work in chunks of this many floats.
 constexpr std::size_t kChunk = 1 << 14;
@@ -53,7 +54,37 @@ struct TrainingSession::Impl {
     shared_gradient = FloatBuffer(feature_size);
     target_half = FloatBuffer(architecture.head_out(0));
     column_sum = FloatBuffer(architecture.head_out(0));
+    if (options.profile) {
+      std::vector<std::string> stages;
+      for (int i = 1; i <= kConvLayers; ++i) stages.push_back("forward conv" + std::to_string(i));
+      stages.push_back("forward pools");
+      stages.push_back("forward load images");
+      stages.push_back("forward wait");
+      stages.push_back("target half");
+      for (int l = 0; l < head_layers; ++l) stages.push_back("head forward layer " + std::to_string(l));
+      stages.push_back("loss");
+      for (int l = head_layers - 1; l >= 0; --l) {
+        stages.push_back("head backward layer " + std::to_string(l));
+      }
+      for (int i = 1; i <= kConvLayers; ++i) stages.push_back("backward conv" + std::to_string(i));
+      stages.push_back("backward pools and relu");
+      stages.push_back("backward wait");
+      stages.push_back("gradient lanes");
+      profiler = std::make_unique<detail::Profiler>(threads, std::move(stages));
+    }
   }
+
+  // Stage numbers (the order above).
+  int stage_forward() const { return 0; }
+  int stage_forward_load() const { return kConvLayers + 1; }
+  int stage_forward_wait() const { return kConvLayers + 2; }
+  int stage_target_half() const { return kConvLayers + 3; }
+  int stage_head_forward(int l) const { return kConvLayers + 4 + l; }
+  int stage_loss() const { return kConvLayers + 4 + head_layers; }
+  int stage_head_backward(int l) const { return kConvLayers + 5 + head_layers + (head_layers - 1 - l); }
+  int stage_backward() const { return kConvLayers + 5 + 2 * head_layers; }
+  int stage_backward_wait() const { return stage_backward() + kConvLayers + 1; }
+  int stage_lanes() const { return stage_backward_wait() + 1; }
 
   static const Architecture& checked(const Architecture& a, const InputNormalization& n,
                                      const TrainingOptions& options) {
@@ -203,20 +234,29 @@ struct TrainingSession::Impl {
 
     // Groups of kGroup consecutive items, each run layer by layer by one thread.
     const int groups = (items + detail::kGroup - 1) / detail::kGroup;
-#pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
-    for (int group = 0; group < groups; ++group) {
-      const int first = group * detail::kGroup, count = std::min(detail::kGroup, items - first);
-      detail::BranchRecord records[detail::kGroup];
-      for (int g = 0; g < count; ++g) {
-        const int item = first + g;
-        records[g] = record(item, b, shared);
-        const ImageView& image = item < b ? batch.current[item] : batch.target[item - b];
-        image_to_input(image, architecture.input_size, architecture.pixel_format, normalization,
-                       {records[g].input, layout.input_floats});
+    detail::Profiler* prof = train ? profiler.get() : nullptr;
+#pragma omp parallel num_threads(threads)
+    {
+      detail::Profiler::Clock clock(prof, omp_get_thread_num());
+#pragma omp for schedule(dynamic, 1) nowait
+      for (int group = 0; group < groups; ++group) {
+        const int first = group * detail::kGroup, count = std::min(detail::kGroup, items - first);
+        detail::BranchRecord records[detail::kGroup];
+        for (int g = 0; g < count; ++g) {
+          const int item = first + g;
+          records[g] = record(item, b, shared);
+          const ImageView& image = item < b ? batch.current[item] : batch.target[item - b];
+          image_to_input(image, architecture.input_size, architecture.pixel_format, normalization,
+                         {records[g].input, layout.input_floats});
+        }
+        clock.lap(stage_forward_load());
+        detail::branch_forward_images(layout, w, {records, std::size_t(count)},
+                                      scratch[omp_get_thread_num()], clock, stage_forward());
       }
-      detail::branch_forward_images(layout, w, {records, std::size_t(count)},
-                                    scratch[omp_get_thread_num()]);
+#pragma omp barrier
+      clock.lap(stage_forward_wait());
     }
+    detail::Profiler::Clock team_clock(prof, 0);
 
     const int out0 = architecture.head_out(0);
     const float* w0 = w.head_weight(0).data();
@@ -231,6 +271,7 @@ struct TrainingSession::Impl {
                      target_half.data() + o0, true);
       }
     }
+    team_clock.lap_team(stage_target_half());
     for (int l = 0; l < head_layers; ++l) {
       const int in = architecture.head_in(l), out = architecture.head_out(l);
       // Layer 0 reads the [current | target] rows of head_input (only the current half when the
@@ -266,6 +307,7 @@ struct TrainingSession::Impl {
           }
         }
       }
+      team_clock.lap_team(stage_head_forward(l));
     }
   }
 
@@ -287,7 +329,9 @@ struct TrainingSession::Impl {
     const bool drop = architecture.dropout > 0.0;
     float* dz = gradient_a.data();  // gradient at the current layer's output (pre-activation)
     float* da = gradient_b.data();  // gradient at its input
+    detail::Profiler::Clock team_clock(profiler.get(), 0);
     loss_gradient_into(dz, batch);
+    team_clock.lap_team(stage_loss());
 
     for (int l = head_layers - 1; l >= 0; --l) {
       const int in = architecture.head_in(l), out = architecture.head_out(l);
@@ -361,6 +405,7 @@ struct TrainingSession::Impl {
         }
         std::swap(dz, da);
       }
+      team_clock.lap_team(stage_head_backward(l));
     }
 
     branches_backward(w, b, shared, g);
@@ -371,7 +416,10 @@ struct TrainingSession::Impl {
   void branches_backward(const Parameters& w, int b, bool shared, Gradients& g) {
     const int items = b + (shared ? 1 : b);
     const int f = feature_size;
-#pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
+#pragma omp parallel num_threads(threads)
+    {
+    detail::Profiler::Clock clock(profiler.get(), omp_get_thread_num());
+#pragma omp for schedule(dynamic, 1) nowait
     for (int lane = 0; lane < kLanes; ++lane) {
       FloatBuffer& lane_g = lane_gradients[lane];
       std::fill(lane_g.begin(), lane_g.end(), 0.0f);
@@ -402,9 +450,14 @@ struct TrainingSession::Impl {
         }
         detail::branch_backward_images(
             layout, w, {records, std::size_t(count)}, {d_features, std::size_t(count)}, bg,
-            lane_work_a[lane].data(), lane_work_b[lane].data(), lane_scratch[lane]);
+            lane_work_a[lane].data(), lane_work_b[lane].data(), lane_scratch[lane], clock,
+            stage_backward());
       }
     }
+#pragma omp barrier
+    clock.lap(stage_backward_wait());
+    }
+    detail::Profiler::Clock team_clock(profiler.get(), 0);
     // Lane sums in lane order, added to the caller's gradients tensor by tensor.
     std::size_t offset = 0;
     for (int i = 0; i < kConvLayers; ++i) {
@@ -424,6 +477,7 @@ struct TrainingSession::Impl {
         offset += n;
       }
     }
+    team_clock.lap_team(stage_lanes());
   }
 
   std::size_t bytes() const {
@@ -466,6 +520,7 @@ struct TrainingSession::Impl {
   std::vector<layers::Scratch> scratch;  // per thread
   std::vector<FloatBuffer> lane_gradients, lane_work_a, lane_work_b;
   std::vector<layers::Scratch> lane_scratch;
+  std::unique_ptr<detail::Profiler> profiler;  // with TrainingOptions::profile
 };
 
 TrainingSession::TrainingSession(const Architecture& architecture,
@@ -481,8 +536,10 @@ double TrainingSession::forward_backward(const Parameters& weights, const Traini
   impl_->check_weights(weights);
   impl_->check_weights(gradients);
   const bool shared = impl_->check_batch(batch, /*need_labels=*/true);
+  if (impl_->profiler) impl_->profiler->begin_call();
   impl_->forward(weights, batch, shared, /*train=*/true, dropout_seed);
   impl_->backward(weights, batch, shared, gradients);
+  if (impl_->profiler) impl_->profiler->end_call();
   return impl_->last_loss;
 }
 
@@ -500,6 +557,14 @@ double TrainingSession::evaluate(const Parameters& weights, const TrainingBatch&
     for (int k = 0; k < kOutputs; ++k) outputs[n][k] = y[n * kOutputs + k];
   }
   return batch.labels.empty() ? 0.0 : impl_->loss(batch, nullptr);
+}
+
+SessionProfile TrainingSession::profile() const {
+  return impl_->profiler ? impl_->profiler->report() : SessionProfile{};
+}
+
+void TrainingSession::reset_profile() {
+  if (impl_->profiler) impl_->profiler->reset();
 }
 
 const Architecture& TrainingSession::architecture() const { return impl_->architecture; }

@@ -137,7 +137,7 @@ TEST_F(ControllerLoad, Bf16HeadGivesNearlyTheSameCommand) {
   const ControllerConfig wide{
       .max_speed = 100, .max_accel = 1e9, .max_jerk = 1e12, .stop_speed = 0.0};
   ControllerConfig bf16 = wide;
-  bf16.bf16_head = true;
+  bf16.head_precision = nn::HeadPrecision::Bf16;
   Controller f32_controller = Controller::from_model(model_with_labels(), wide);
   Controller bf16_controller = Controller::from_model(model_with_labels(), bf16);
   const Observation current = Observation::from_circle({300, 260}, 45, {640, 480});

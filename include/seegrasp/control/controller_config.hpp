@@ -23,6 +23,8 @@
 //   object_width 0.05 m  the 50 mm reference ball; set it for each object (docs/integration.md).
 #include <string>
 
+#include "seegrasp/nn/head_precision.hpp"
+
 namespace seegrasp::control {
 
 struct ControllerConfig {
@@ -45,10 +47,10 @@ struct ControllerConfig {
   // OpenMP threads for the network's forward pass, in [1, 256]: 1 leaves the other cores to the
   // robot's real-time loop.
   int inference_threads = 1;
-  // Keep the network head's weights as bfloat16 inside the inference session: halves the memory
-  // traffic of the memory-bound head (the paper preset's tick drops from ~35 to ~26 ms of CPU on
-  // the build machine) at a small accuracy cost (nn/inference_session.hpp). Off: float32.
-  bool bf16_head = false;
+  // How the inference session stores the network head's weights: F32 (the model's own), Bf16
+  // (half the memory traffic of the memory-bound head) or Int8 (a quarter), at an accuracy cost
+  // measured on a trained model in docs/network.md (nn/head_precision.hpp).
+  nn::HeadPrecision head_precision = nn::HeadPrecision::F32;
 
   // Throws ConfigError (a std::invalid_argument) naming the field, its value and the allowed
   // range: "ControllerConfig.max_speed = nan: expected a finite number > 0". Catches the classic

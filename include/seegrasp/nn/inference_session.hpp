@@ -17,6 +17,7 @@
 #include <span>
 #include <string_view>
 
+#include "seegrasp/nn/head_precision.hpp"
 #include "seegrasp/nn/image.hpp"
 #include "seegrasp/nn/kernels.hpp"
 #include "seegrasp/nn/model.hpp"
@@ -26,18 +27,6 @@ namespace seegrasp::nn {
 
 // The 4 raw network outputs [vx, vy, vz, width], normalised (see LabelNormalization).
 using RawOutput = std::array<float, 4>;
-
-// Storage of the head's weights inside the session (the model itself stays float32). bf16 halves
-// the memory traffic of the memory-bound head, int8 (one float scale per output row, weights
-// rounded to the nearest of 255 levels) quarters it; their accuracy cost on a trained model is
-// measured in docs/network.md. The branch, the cached target half, the activations and all
-// accumulation stay float32 whatever the precision.
-enum class HeadPrecision { F32, Bf16, Int8 };
-
-// "f32", "bf16", "int8".
-std::string_view head_precision_name(HeadPrecision precision);
-// The inverse; throws ConfigError naming `what` and the accepted names.
-HeadPrecision parse_head_precision(std::string_view name, std::string_view what);
 
 struct InferenceOptions {
   int threads = 0;  // OpenMP threads per call; 0 = omp_get_max_threads()

@@ -29,11 +29,14 @@
 #include "seegrasp/nn/architecture.hpp"
 #include "seegrasp/nn/image.hpp"
 #include "seegrasp/nn/parameters.hpp"
+#include "seegrasp/nn/profile.hpp"
 
 namespace seegrasp::nn {
 
 struct TrainingOptions {
   int threads = 0;  // OpenMP threads per call; 0 = omp_get_max_threads()
+  // Time every stage of forward_backward() (profile()); for benchmarks.
+  bool profile = false;
   // Throws ConfigError: threads in [0, 256].
   void validate() const;
 };
@@ -73,6 +76,11 @@ class TrainingSession {
   int threads() const;
   // Bytes of workspace held now.
   std::size_t workspace_bytes() const;
+  // With TrainingOptions::profile: the stages of forward_backward() since construction or the
+  // last reset_profile() (empty otherwise). Stages timed around a whole parallel loop ("head
+  // ...", "target half", "loss", "gradient lanes") count the same time for every thread.
+  SessionProfile profile() const;
+  void reset_profile();
 
  private:
   struct Impl;

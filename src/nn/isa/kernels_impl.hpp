@@ -146,12 +146,21 @@ void pack_b(bool trans, const float* b, int ldb, int pc, int kcb, int jc, int nc
     for (int k = 0; k < kcb; ++k) {
       float* d = dst + k * kNR;
       if (trans) {
+        // Whole kW x kW blocks go through a register transpose (below).
         const float* src = b + std::ptrdiff_t(jc + j0) * ldb + pc + k;
-        for (int j = 0; j < cols; ++j) d[j] = src[std::ptrdiff_t(j) * ldb];
+        const int done = (k < kcb / kW * kW) ? cols / kW * kW : 0;
+        for (int j = done; j < cols; ++j) d[j] = src[std::ptrdiff_t(j) * ldb];
       } else {
         std::memcpy(d, b + std::ptrdiff_t(pc + k) * ldb + jc + j0, sizeof(float) * cols);
       }
       for (int j = cols; j < kNR; ++j) d[j] = 0.0f;
+    }
+    if (trans) {
+      for (int k = 0; k + kW <= kcb; k += kW) {
+        for (int j = 0; j + kW <= cols; j += kW) {
+          vtranspose(b + std::ptrdiff_t(jc + j0 + j) * ldb + pc + k, ldb, dst + k * kNR + j, kNR);
+        }
+      }
     }
     dst += std::ptrdiff_t(kcb) * kNR;
   }

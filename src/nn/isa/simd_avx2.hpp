@@ -2,6 +2,7 @@
 // 8-float vectors on AVX2 + FMA. Included only by kernels_avx2.cpp, compiled with -mavx2 -mfma.
 #include <immintrin.h>
 
+#include <cstddef>
 #include <cstdint>
 
 namespace seegrasp::nn::SEEGRASP_ISA {
@@ -33,6 +34,26 @@ inline float vsum(vf v) {
   const __m128 s = _mm_add_ps(_mm256_castps256_ps128(v), _mm256_extractf128_ps(v, 1));
   const __m128 t = _mm_add_ps(s, _mm_movehl_ps(s, s));
   return _mm_cvtss_f32(_mm_add_ss(t, _mm_movehdup_ps(t)));
+}
+
+// dst[c * ds + r] = src[r * ss + c] for r, c < kW: an 8 x 8 transpose in registers.
+inline void vtranspose(const float* src, std::ptrdiff_t ss, float* dst, std::ptrdiff_t ds) {
+  __m256 r[8], a[8], b[8];
+  for (int i = 0; i < 8; ++i) r[i] = _mm256_loadu_ps(src + i * ss);
+  for (int i = 0; i < 4; ++i) {
+    a[2 * i] = _mm256_unpacklo_ps(r[2 * i], r[2 * i + 1]);
+    a[2 * i + 1] = _mm256_unpackhi_ps(r[2 * i], r[2 * i + 1]);
+  }
+  for (int i = 0; i < 2; ++i) {
+    b[4 * i] = _mm256_shuffle_ps(a[4 * i], a[4 * i + 2], 0x44);
+    b[4 * i + 1] = _mm256_shuffle_ps(a[4 * i], a[4 * i + 2], 0xee);
+    b[4 * i + 2] = _mm256_shuffle_ps(a[4 * i + 1], a[4 * i + 3], 0x44);
+    b[4 * i + 3] = _mm256_shuffle_ps(a[4 * i + 1], a[4 * i + 3], 0xee);
+  }
+  for (int c = 0; c < 4; ++c) {
+    _mm256_storeu_ps(dst + c * ds, _mm256_permute2f128_ps(b[c], b[4 + c], 0x20));
+    _mm256_storeu_ps(dst + (4 + c) * ds, _mm256_permute2f128_ps(b[c], b[4 + c], 0x31));
+  }
 }
 
 inline vi vload_index(const std::int32_t* p) {

@@ -3,6 +3,7 @@
 // compiled with those instruction sets enabled; see kernels_impl.hpp for the contract.
 #include <immintrin.h>
 
+#include <cstddef>
 #include <cstdint>
 
 namespace seegrasp::nn::SEEGRASP_ISA {
@@ -30,6 +31,33 @@ inline vf vblend_nan(vf r, vf x) {
   return _mm512_mask_mov_ps(r, _mm512_cmp_ps_mask(x, x, _CMP_UNORD_Q), x);
 }
 inline float vsum(vf v) { return _mm512_reduce_add_ps(v); }
+
+// dst[c * ds + r] = src[r * ss + c] for r, c < kW: a 16 x 16 transpose in registers.
+inline void vtranspose(const float* src, std::ptrdiff_t ss, float* dst, std::ptrdiff_t ds) {
+  __m512 r[16], a[16], b[16];
+  for (int i = 0; i < 16; ++i) r[i] = _mm512_loadu_ps(src + i * ss);
+  for (int i = 0; i < 8; ++i) {
+    a[2 * i] = _mm512_unpacklo_ps(r[2 * i], r[2 * i + 1]);
+    a[2 * i + 1] = _mm512_unpackhi_ps(r[2 * i], r[2 * i + 1]);
+  }
+  // b[4i + c] holds, in 128-bit lane L, column 4L + c of rows 4i..4i+3.
+  for (int i = 0; i < 4; ++i) {
+    b[4 * i] = _mm512_shuffle_ps(a[4 * i], a[4 * i + 2], 0x44);
+    b[4 * i + 1] = _mm512_shuffle_ps(a[4 * i], a[4 * i + 2], 0xee);
+    b[4 * i + 2] = _mm512_shuffle_ps(a[4 * i + 1], a[4 * i + 3], 0x44);
+    b[4 * i + 3] = _mm512_shuffle_ps(a[4 * i + 1], a[4 * i + 3], 0xee);
+  }
+  for (int c = 0; c < 4; ++c) {
+    const __m512 c0 = _mm512_shuffle_f32x4(b[c], b[4 + c], 0x88);
+    const __m512 c1 = _mm512_shuffle_f32x4(b[c], b[4 + c], 0xdd);
+    const __m512 d0 = _mm512_shuffle_f32x4(b[8 + c], b[12 + c], 0x88);
+    const __m512 d1 = _mm512_shuffle_f32x4(b[8 + c], b[12 + c], 0xdd);
+    _mm512_storeu_ps(dst + c * ds, _mm512_shuffle_f32x4(c0, d0, 0x88));
+    _mm512_storeu_ps(dst + (8 + c) * ds, _mm512_shuffle_f32x4(c0, d0, 0xdd));
+    _mm512_storeu_ps(dst + (4 + c) * ds, _mm512_shuffle_f32x4(c1, d1, 0x88));
+    _mm512_storeu_ps(dst + (12 + c) * ds, _mm512_shuffle_f32x4(c1, d1, 0xdd));
+  }
+}
 
 // 32-bit lane indices, for gathers.
 inline vi vload_index(const std::int32_t* p) {

@@ -2,6 +2,7 @@
 // 4-float vectors in portable GCC/Clang vector extensions: SSE2 on any x86-64 (no FMA: vfma is a
 // multiply then an add), whatever the target offers elsewhere. Included only by
 // kernels_baseline.cpp, compiled with no instruction-set flags.
+#include <cstddef>
 #include <cstdint>
 #include <cstring>
 
@@ -53,6 +54,13 @@ inline vf vblend_nan(vf r, vf x) {
   return r;
 }
 inline float vsum(vf v) { return (v[0] + v[2]) + (v[1] + v[3]); }
+
+// dst[c * ds + r] = src[r * ss + c] for r, c < kW.
+inline void vtranspose(const float* src, std::ptrdiff_t ss, float* dst, std::ptrdiff_t ds) {
+  for (int r = 0; r < kW; ++r) {
+    for (int c = 0; c < kW; ++c) dst[c * ds + r] = src[r * ss + c];
+  }
+}
 
 inline vi vload_index(const std::int32_t* p) { return *reinterpret_cast<const vi_unaligned*>(p); }
 inline vf vgather(const float* base, vi index) {

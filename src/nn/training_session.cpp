@@ -24,14 +24,18 @@ namespace {
 // Branch gradients are accumulated in this many lanes (image i goes to lane i % kLanes, images in
 // increasing order) and the lanes are summed in order: the same arithmetic for any thread count.
 constexpr int kLanes = 8;
-// Column blocks of the head's GEMMs, the unit of work the threads share. (Each output element
-// is a sum over k in a fixed order wherever its block falls, so results do not depend on how the
-// blocks are dealt out.)
-constexpr int kHeadBlock = 128;
+// The head's GEMMs are cut into column blocks that the threads share, about two per thread: each
+// block packs the whole left operand again, so fewer, wider blocks pack less. (Every output
+// element is a sum over k in a fixed order wherever its block falls, so results do not depend
+// on the blocks, and the block width may follow the thread count.)
+int head_block(int n, int threads) {
+  const int per = (n + 2 * threads - 1) / (2 * threads);
+  return std::max(64, (per + 63) / 64 * 64);
+}
 // Element-wise reductions work in chunks of this many floats.
 constexpr std::size_t kChunk = 1 << 14;
 
-int block_count(int n) { return (n + kHeadBlock - 1) / kHeadBlock; }
+int block_count(int n, int block) { return (n + block - 1) / block; }
 
 }  // namespace
 
@@ -142,21 +146,9 @@ struct TrainingSession::Impl {
         staging = std::max(staging, std::size_t(cout) * p);
       }
     }
-    for (int l = 0; l < head_layers; ++l) {
-      const int in = architecture.head_in(l), out = architecture.head_out(l);
-      for (int width : {std::min(out, kHeadBlock), out % kHeadBlock}) {
-        if (width == 0) continue;
-        gemm(batch, width, in);  // forward block (depth <= in)
-        gemm(batch, width, in / 2);
-        gemm(width, in, batch);  // weight gradient block
-        gemm(width, in / 2, batch);
-      }
-      for (int width : {std::min(in, kHeadBlock), in % kHeadBlock, (in / 2) % kHeadBlock}) {
-        if (width == 0) continue;
-        gemm(batch, width, out);  // input gradient block
-        gemm(1, width, out);      // shared target's feature gradient
-      }
-    }
+    // The head's blocks: the GEMM's own packing blocks bound what any of them takes.
+    (void)batch;
+    gemm(1 << 20, 1 << 20, 1 << 20);
     for (auto* set : {&scratch, &lane_scratch}) {
       for (auto& s : *set) {
         s.packing(packing);
@@ -263,9 +255,10 @@ struct TrainingSession::Impl {
     const float* b0 = w.head_bias(0).data();
     if (shared) {
       // The target's share of layer 0, once: b0 + W0[:, F:2F] f_target.
+      const int blk_w = head_block(out0, threads);
 #pragma omp parallel for schedule(static) num_threads(threads)
-      for (int blk = 0; blk < block_count(out0); ++blk) {
-        const int o0 = blk * kHeadBlock, o1 = std::min(out0, o0 + kHeadBlock);
+      for (int blk = 0; blk < block_count(out0, blk_w); ++blk) {
+        const int o0 = blk * blk_w, o1 = std::min(out0, o0 + blk_w);
         std::memcpy(target_half.data() + o0, b0 + o0, sizeof(float) * (o1 - o0));
         layers::gemv(o1 - o0, f, w0 + std::size_t(o0) * 2 * f + f, 2 * f, shared_features.data(),
                      target_half.data() + o0, true);
@@ -282,9 +275,10 @@ struct TrainingSession::Impl {
       const float* start = (l == 0 && shared) ? target_half.data() : w.head_bias(l).data();
       const float* weight = w.head_weight(l).data();
       float* y = outputs[l].data();
+      const int blk_w = head_block(out, threads);
 #pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
-      for (int blk = 0; blk < block_count(out); ++blk) {
-        const int o0 = blk * kHeadBlock, o1 = std::min(out, o0 + kHeadBlock);
+      for (int blk = 0; blk < block_count(out, blk_w); ++blk) {
+        const int o0 = blk * blk_w, o1 = std::min(out, o0 + blk_w);
         for (int n = 0; n < b; ++n) {
           std::memcpy(y + std::size_t(n) * out + o0, start + o0, sizeof(float) * (o1 - o0));
         }
@@ -349,16 +343,18 @@ struct TrainingSession::Impl {
       {
         layers::Scratch& s = scratch[omp_get_thread_num()];
         // dW[o0:o1, :width] += dz[:, o0:o1]^T x
+        const int out_w = head_block(out, threads);
 #pragma omp for schedule(dynamic, 1) nowait
-        for (int blk = 0; blk < block_count(out); ++blk) {
-          const int o0 = blk * kHeadBlock, o1 = std::min(out, o0 + kHeadBlock);
+        for (int blk = 0; blk < block_count(out, out_w); ++blk) {
+          const int o0 = blk * out_w, o1 = std::min(out, o0 + out_w);
           layers::gemm(true, false, o1 - o0, width, b, 1.0f, dz + o0, out, x, ldx, 1.0f,
                        dweight + std::size_t(o0) * in, in, s);
         }
         // dx[:, i0:i1] = dz W[:, i0:i1]
+        const int in_w = head_block(width, threads);
 #pragma omp for schedule(dynamic, 1) nowait
-        for (int blk = 0; blk < block_count(width); ++blk) {
-          const int i0 = blk * kHeadBlock, i1 = std::min(width, i0 + kHeadBlock);
+        for (int blk = 0; blk < block_count(width, in_w); ++blk) {
+          const int i0 = blk * in_w, i1 = std::min(width, i0 + in_w);
           layers::gemm(false, false, b, i1 - i0, out, 1.0f, dz, out, weight + i0, in, 0.0f, dx + i0,
                        lddx, s);
         }
@@ -384,9 +380,10 @@ struct TrainingSession::Impl {
             const float so = s[o];
             for (int j = 0; j < f; ++j) row[j] += so * shared_features[j];
           }
+          const int f_w = head_block(f, threads);
 #pragma omp for schedule(dynamic, 1)
-          for (int blk = 0; blk < block_count(f); ++blk) {
-            const int j0 = blk * kHeadBlock, j1 = std::min(f, j0 + kHeadBlock);
+          for (int blk = 0; blk < block_count(f, f_w); ++blk) {
+            const int j0 = blk * f_w, j1 = std::min(f, j0 + f_w);
             layers::gemm(false, false, 1, j1 - j0, out, 1.0f, s, out, weight + f + j0, in, 0.0f,
                          shared_gradient.data() + j0, f, scratch[omp_get_thread_num()]);
           }

@@ -31,8 +31,9 @@ std::vector<KernelIsa> supported_kernel_isas();
 // The copy in use: SEEGRASP_KERNELS if set, else the widest supported. Throws ConfigError (on
 // the first call) if SEEGRASP_KERNELS names an unknown or unsupported copy.
 KernelIsa kernel_isa();
-// Switches the copy in use for everything started afterwards (sessions keep the one they were
-// built with). For tests and benchmarks. Throws ConfigError if `isa` is not supported.
+// Switches the copy in use: for layers.hpp's kernels and training steps from the next call on,
+// for inference sessions built afterwards (a session keeps the copy it prepared its weights
+// for). For tests and benchmarks. Throws ConfigError if `isa` is not supported.
 void set_kernel_isa(KernelIsa isa);
 
 // "baseline", "avx2", "avx512".

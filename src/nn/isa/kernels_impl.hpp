@@ -119,12 +119,35 @@ inline void tile_nv(int nv, int kc, const float* a, std::ptrdiff_t a_step, std::
 }
 
 // ---- general GEMM ----------------------------------------------------------------------------
-// op(A) block [ic, ic + mcb) x [pc, pc + kcb) into panels [kcb][kMR], scaled by alpha.
+// op(A) block [ic, ic + mcb) x [pc, pc + kcb) into panels [kcb][kMR], scaled by alpha. A
+// non-transposed A is read across its rows: whole kW x kW blocks go through a register
+// transpose when panels tile a vector (kW a multiple of kMR), the rest element by element.
 void pack_a(bool trans, const float* a, int lda, int ic, int mcb, int pc, int kcb, float alpha,
             float* dst) {
+  constexpr bool kTransposeBlocks = kW % kMR == 0;
+  const int rows_fast = (!trans && kTransposeBlocks) ? mcb / kW * kW : 0;
+  const int k_fast = (!trans && kTransposeBlocks) ? kcb / kW * kW : 0;
+  if (rows_fast > 0 && k_fast > 0) {
+    alignas(64) float block[kW * kW];
+    const vf scale = vset1(alpha);
+    for (int i0 = 0; i0 < rows_fast; i0 += kW) {
+      for (int k = 0; k < k_fast; k += kW) {
+        vtranspose(a + std::ptrdiff_t(ic + i0) * lda + pc + k, lda, block, kW);
+        for (int kk = 0; kk < kW; ++kk) {
+          const vf v = vmul(vload(block + kk * kW), scale);
+          vstore(block + kk * kW, v);
+          for (int c = 0; c < kW; c += kMR) {
+            float* d = dst + std::ptrdiff_t((i0 + c) / kMR) * kcb * kMR + (k + kk) * kMR;
+            std::memcpy(d, block + kk * kW + c, sizeof(float) * kMR);
+          }
+        }
+      }
+    }
+  }
   for (int i0 = 0; i0 < mcb; i0 += kMR) {
     const int rows = imin(kMR, mcb - i0);
     for (int k = 0; k < kcb; ++k) {
+      if (i0 < rows_fast && k < k_fast) continue;  // done above
       float* d = dst + k * kMR;
       if (trans) {
         const float* src = a + std::ptrdiff_t(pc + k) * lda + ic + i0;

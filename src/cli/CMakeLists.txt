@@ -9,7 +9,7 @@ set(seegrasp_cli_commands
   "sim:render.cpp,bench_sim.cpp"
   "expert:generate.cpp,bench_generate.cpp"
   "dataset:inspect_dataset.cpp"
-  "train:train.cpp"
+  "train:train.cpp,bench_precision.cpp"
   "control:bench_control.cpp"
   "servo:servo.cpp"
   "report:eval.cpp,demo.cpp"

@@ -369,8 +369,10 @@ void add_bench(CLI::App& app) {
       "training throughput at batch 256 with Adam, peak memory), sim (one simulated control "
       "tick: 10 physics substeps + kinematics + controller + mask + iconic image, one core), "
       "generate (expert demonstrations written to a scratch HDF5 file, pairs/s), control (the "
-      "controller's tick with the paper network on one core, and the 1 kHz filter). Run on an "
-      "idle machine; all sections take several minutes.");
+      "controller's tick with the paper network on one core, and the 1 kHz filter), precision "
+      "(with --model and --dataset: what the bf16 and int8 heads change in a trained model's "
+      "outputs on held-out images). --profile adds every stage of a tick and of a training "
+      "step. Run on an idle machine; all sections take several minutes.");
   cmd->add_option("--json", options->json, "Also write the JSON report to this file");
   cmd->add_option("--preset", options->preset,
                   "paper (224 RGB), paper_128 (the paper network at 128x128), quick, or all "
@@ -381,10 +383,17 @@ void add_bench(CLI::App& app) {
       ->default_val(0)
       ->check(CLI::Range(0, 256));
   cmd->add_option("--sections", options->sections,
-                  "Only these sections (comma-separated): presets, sim, generate, control")
+                  "Only these sections (comma-separated): presets, sim, generate, control, "
+                  "precision")
       ->delimiter(',');
   cmd->add_flag("--quick", options->quick,
                 "Fewer repetitions (50 ticks, 1 training step): a smoke test");
+  cmd->add_option("--model", options->model,
+                  "precision section: a trained model; with --dataset, the bf16 and int8 heads' "
+                  "output differences from float32 on its held-out images (mask/valid)")
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--dataset", options->dataset, "precision section: the model's dataset (.h5)")
+      ->check(CLI::ExistingFile);
   cmd->add_flag("--profile", options->profile,
                 "Also time every stage of a tick (each convolution's input transform, products, "
                 "output transform and barrier wait, the pools, each head layer) and print the "

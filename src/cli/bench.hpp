@@ -19,6 +19,7 @@ struct BenchOptions {
   int threads = 0;             // OpenMP threads; 0 = all cores
   bool quick = false;          // fewer repetitions (a smoke test, not for quoting)
   bool profile = false;        // also time every stage of a tick and of a training step
+  std::filesystem::path model, dataset;  // a trained model and its dataset (precision section)
   std::filesystem::path json;  // also write the report here
   std::vector<std::string> sections;  // report sections to run ("presets", "sim", ...); empty = all
 };

@@ -13,6 +13,7 @@
 #include <cstdint>
 
 #include "seegrasp/nn/kernels.hpp"
+#include "seegrasp/nn/layers.hpp"
 
 namespace seegrasp::nn::detail {
 
@@ -88,6 +89,9 @@ struct KernelTable {
   // their (0, 0) pixel.
   void (*maxpool_hwc)(const PoolHwc& p, const float* x, float* y, int c_begin,
                       int c_end) = nullptr;
+  // layers::maxpool_forward's contract (planar maps, argmax optional).
+  void (*maxpool_chw)(const layers::PoolShape& s, const float* x, float* y, std::int32_t* argmax,
+                      int c_begin, int c_end) = nullptr;
 
   // ---- Winograd convolution ----
   int wino_rows = 4, wino_cols = 8;  // its register tile (tiles x output channels)

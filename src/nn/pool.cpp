@@ -1,41 +1,14 @@
 #include <cmath>
 #include <cstring>
 
+#include "kernel_table.hpp"
 #include "seegrasp/nn/layers.hpp"
 
 namespace seegrasp::nn::layers {
 
 void maxpool_forward(const PoolShape& s, const float* x, float* y, std::int32_t* argmax,
                      int c_begin, int c_end) {
-  if (c_end < 0) c_end = s.channels;
-  const int oh = s.out_height(), ow = s.out_width();
-  const std::size_t in_plane = std::size_t(s.in_height) * s.in_width;
-  const std::size_t out_plane = std::size_t(oh) * ow;
-  for (int c = c_begin; c < c_end; ++c) {
-    const float* plane = x + in_plane * c;
-    float* out = y + out_plane * c;
-    std::int32_t* arg = argmax ? argmax + out_plane * c : nullptr;
-    for (int oy = 0; oy < oh; ++oy) {
-      for (int ox = 0; ox < ow; ++ox) {
-        const int y0 = oy * s.stride, x0 = ox * s.stride;
-        int best_index = y0 * s.in_width + x0;
-        float best = plane[best_index];
-        for (int ky = 0; ky < s.kernel; ++ky) {
-          for (int kx = 0; kx < s.kernel; ++kx) {
-            const int index = (y0 + ky) * s.in_width + x0 + kx;
-            const float v = plane[index];
-            // PyTorch's rule: strictly greater wins (first max kept), NaN always wins.
-            if (v > best || std::isnan(v)) {
-              best = v;
-              best_index = index;
-            }
-          }
-        }
-        out[oy * ow + ox] = best;
-        if (arg) arg[oy * ow + ox] = best_index;
-      }
-    }
-  }
+  detail::active_kernels().maxpool_chw(s, x, y, argmax, c_begin, c_end < 0 ? s.channels : c_end);
 }
 
 void maxpool_backward(const PoolShape& s, const float* dy, const std::int32_t* argmax, float* dx) {

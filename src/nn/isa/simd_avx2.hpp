@@ -73,6 +73,22 @@ inline void vscatter_n(float* base, vi index, vf v, int n) {
   for (int i = 0; i < n; ++i) base[where[i]] = values[i];
 }
 
+// Lane masks (all-ones lanes), for compares and selects.
+using vm = __m256;
+inline vm vgt(vf a, vf b) { return _mm256_cmp_ps(a, b, _CMP_GT_OQ); }
+inline vm visnan(vf a) { return _mm256_cmp_ps(a, a, _CMP_UNORD_Q); }
+inline vm vor_mask(vm a, vm b) { return _mm256_or_ps(a, b); }
+inline vf vselect(vm m, vf x, vf y) { return _mm256_blendv_ps(y, x, m); }  // m ? x : y
+inline vi vselect_index(vm m, vi x, vi y) {
+  return _mm256_castps_si256(
+      _mm256_blendv_ps(_mm256_castsi256_ps(y), _mm256_castsi256_ps(x), m));
+}
+inline vi vset1_index(std::int32_t x) { return _mm256_set1_epi32(x); }
+inline vi vadd_index(vi a, vi b) { return _mm256_add_epi32(a, b); }
+inline void vstore_index_n(std::int32_t* p, vi v, int n) {
+  _mm256_maskstore_epi32(p, first_n(n), v);
+}
+
 inline vf vload_bf16(const std::uint16_t* p) {
   const __m128i raw = _mm_loadu_si128(reinterpret_cast<const __m128i*>(p));
   return _mm256_castsi256_ps(_mm256_slli_epi32(_mm256_cvtepu16_epi32(raw), 16));

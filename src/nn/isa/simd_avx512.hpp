@@ -71,6 +71,19 @@ inline void vscatter_n(float* base, vi index, vf v, int n) {
   _mm512_mask_i32scatter_ps(base, first_n(n), index, v, 4);
 }
 
+// Lane masks, for compares and selects.
+using vm = __mmask16;
+inline vm vgt(vf a, vf b) { return _mm512_cmp_ps_mask(a, b, _CMP_GT_OQ); }
+inline vm visnan(vf a) { return _mm512_cmp_ps_mask(a, a, _CMP_UNORD_Q); }
+inline vm vor_mask(vm a, vm b) { return static_cast<vm>(a | b); }
+inline vf vselect(vm m, vf x, vf y) { return _mm512_mask_blend_ps(m, y, x); }  // m ? x : y
+inline vi vselect_index(vm m, vi x, vi y) { return _mm512_mask_blend_epi32(m, y, x); }
+inline vi vset1_index(std::int32_t x) { return _mm512_set1_epi32(x); }
+inline vi vadd_index(vi a, vi b) { return _mm512_add_epi32(a, b); }
+inline void vstore_index_n(std::int32_t* p, vi v, int n) {
+  _mm512_mask_storeu_epi32(p, first_n(n), v);
+}
+
 // Weights stored narrower than float32, widened in registers.
 inline vf vload_bf16(const std::uint16_t* p) {
   const __m256i raw = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(p));

@@ -75,6 +75,33 @@ inline void vscatter_n(float* base, vi index, vf v, int n) {
   for (int i = 0; i < n; ++i) base[index[i]] = v[i];
 }
 
+// Lane masks (-1 / 0 per lane), for compares and selects.
+using vm = vi;
+inline vm vgt(vf a, vf b) {
+  vm m;
+  for (int i = 0; i < kW; ++i) m[i] = a[i] > b[i] ? -1 : 0;
+  return m;
+}
+inline vm visnan(vf a) {
+  vm m;
+  for (int i = 0; i < kW; ++i) m[i] = a[i] != a[i] ? -1 : 0;
+  return m;
+}
+inline vm vor_mask(vm a, vm b) { return a | b; }
+inline vf vselect(vm m, vf x, vf y) {
+  for (int i = 0; i < kW; ++i) y[i] = m[i] ? x[i] : y[i];
+  return y;
+}
+inline vi vselect_index(vm m, vi x, vi y) {
+  for (int i = 0; i < kW; ++i) y[i] = m[i] ? x[i] : y[i];
+  return y;
+}
+inline vi vset1_index(std::int32_t x) { return vi{x, x, x, x}; }
+inline vi vadd_index(vi a, vi b) { return a + b; }
+inline void vstore_index_n(std::int32_t* p, vi v, int n) {
+  for (int i = 0; i < n && i < kW; ++i) p[i] = v[i];
+}
+
 inline float widen_bf16(std::uint16_t bits) {
   const std::uint32_t wide = std::uint32_t{bits} << 16;
   float value;

@@ -46,6 +46,7 @@ struct EvalOptions {
   double max_time = 0.0;  // 0: the default for the mode
   double latency = 0.0;
   int image_size = 0;
+  std::string head_precision = "f32";
 };
 
 void check_folder_of(const fs::path& file, const char* option) {
@@ -133,6 +134,7 @@ void run_eval(const EvalOptions& o, bool speed_given, bool tilt_given) {
   base.program.grasp_force = o.grasp_force;
   base.sequential_open = o.sequential_open;
   base.ibvs_close_on_converge = o.ibvs_close_on_converge;
+  base.limits.head_precision = nn::parse_head_precision(o.head_precision, "--head-precision");
   base.max_time_s = o.max_time > 0 ? o.max_time : (o.precision ? 12.0 : 8.0);
   if (base.scenario == eval::Scenario::Dynamic && o.max_time <= 0) base.max_time_s = 10.0;
   if (!o.ball_radius.empty()) {
@@ -324,6 +326,10 @@ void add_eval(CLI::App& app) {
                   "Camera and iconic image side for the baselines, px (default 96; the policy "
                   "uses its model's input)")
       ->check(CLI::Range(8, 4096));
+  cmd->add_option("--head-precision", o->head_precision,
+                  "How the policy's inference session stores the network head: f32 (default), "
+                  "bf16 or int8 (faster ticks; the accuracy cost is in docs/network.md)")
+      ->check(CLI::IsMember({"f32", "bf16", "int8"}));
   cmd->callback([o, tilt, speed] { run_eval(*o, speed->count() > 0, tilt->count() > 0); });
 }
 

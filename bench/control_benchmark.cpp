@@ -65,6 +65,7 @@ void report_percentiles(benchmark::State& state, std::vector<double>& ms, const 
 void BM_ControllerTick(benchmark::State& state, const char* preset, bool bf16_head) {
   nn::Model model = nn::Model::random(nn::Architecture::preset(preset), 1);
   model.label_normalization = labels();
+  model.setup = nn::ModelSetup{};  // random weights, but a setup so that nothing is assumed
   ControllerConfig config;
   config.inference_threads = 1;
   config.bf16_head = bf16_head;
@@ -109,14 +110,15 @@ class NullPolicy : public Policy {
 };
 
 void BM_ControllerTickOverhead(benchmark::State& state) {
-  Controller controller(std::make_unique<NullPolicy>(), ControllerConfig{.stop_speed = 0.0});
+  Controller controller(std::make_unique<NullPolicy>(),
+                        ControllerConfig{.stop_speed = 0.0, .max_width = 0.08});
   int i = 0;
   for (auto _ : state) benchmark::DoNotOptimize(controller.tick(frame(i++), 0.04));
 }
 BENCHMARK(BM_ControllerTickOverhead)->Unit(benchmark::kMicrosecond);
 
 void BM_CommandFilterUpdate(benchmark::State& state) {
-  CommandFilter filter;
+  CommandFilter filter(ControllerConfig{.max_width = 0.08});
   Command command;
   command.status = Status::Approaching;
   Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();

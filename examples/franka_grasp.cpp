@@ -56,6 +56,7 @@ Controller make_controller(const std::string& model, const ControllerConfig& con
   seegrasp::nn::Model m = seegrasp::nn::Model::random(seegrasp::nn::Architecture::quick(), 1);
   m.label_normalization =
       seegrasp::nn::LabelNormalization{{-0.3, -0.3, -0.3, 0}, {0.3, 0.3, 0.3, 1}};
+  m.setup = seegrasp::nn::ModelSetup{.gripper_max_width = 0.08};  // as if trained for the Hand
   return Controller::from_model(std::move(m), config, "random quick model");
 }
 
@@ -82,14 +83,14 @@ int main(int argc, char** argv) {
     ControllerConfig config;
     config.object_width = 0.07;  // m: an apple, measured across where the fingers close
     AsyncController async(make_controller(model, config));
-    CommandFilter filter(config);
+    CommandFilter filter(async.config());  // max_width: the opening the model was trained for
     franka::Robot robot(robot_ip);
     franka::Gripper gripper(robot_ip);
     // Hand-eye calibration: the camera frame's rotation in the end-effector frame.
     const Eigen::Matrix3d EE_R_camera = Eigen::Matrix3d::Identity();
 
     std::atomic<bool> running{true};
-    std::atomic<double> wanted_width{config.max_width};
+    std::atomic<double> wanted_width{async.config().max_width};
     std::thread camera([&] {
       const double t0 = seconds_now();
       while (running) {

@@ -123,18 +123,24 @@ int main(int argc, char** argv) {
 
     // ---- the controller, as an integrator makes it ----
     control::ControllerConfig config;
-    config.object_width = 2.0 * radius;              // w_s: this object's width
-    config.max_width = training.gripper_max_width;   // n = 1 means this opening
-    ExpertStandIn* stand_in = nullptr;  // owned by the controller
+    config.object_width = 2.0 * radius;  // w_s: this object's width
+    ExpertStandIn* stand_in = nullptr;   // owned by the controller
     std::unique_ptr<control::Controller> controller;
     if (use_expert) {
+      config.max_width = training.gripper_max_width;  // n = 1 means this opening
       auto policy = std::make_unique<ExpertStandIn>(radius);
       stand_in = policy.get();
       controller = std::make_unique<control::Controller>(std::move(policy), config);
     } else {
+      // max_width 0: the model's own; the camera and target disc it was trained with go into
+      // the simulated cell.
       controller = std::make_unique<control::Controller>(control::Controller::load(model, config));
+      const nn::ModelSetup& setup = controller->setup();
       world_config.camera.resolution = controller->iconic_config().size;
+      world_config.camera.fov_deg = 0.5 * (setup.camera_fov_deg_min + setup.camera_fov_deg_max);
+      world_config.target.radius_fraction = setup.target_radius_fraction;
     }
+    config = controller->config();  // max_width resolved
     sim::World world(robot, world_config, scene);
 
     // Start 0.25 m above and 0.08 m beside the grasp position, looking straight down.

@@ -28,6 +28,7 @@ nlohmann::json time_controller(const char* preset, bool bf16_head, int ticks) {
   labels.action_min = {-0.5, -0.5, -0.5, 0.0};
   labels.action_max = {0.5, 0.5, 0.5, 1.0};
   model.label_normalization = labels;
+  model.setup = nn::ModelSetup{};  // random weights, but a setup so that nothing is assumed
   control::ControllerConfig config;
   config.inference_threads = 1;
   config.bf16_head = bf16_head;
@@ -53,7 +54,7 @@ nlohmann::json time_controller(const char* preset, bool bf16_head, int ticks) {
 }
 
 nlohmann::json time_filter(int steps) {
-  control::CommandFilter filter;
+  control::CommandFilter filter(control::ControllerConfig{.max_width = 0.08});
   control::Command command{};
   command.status = control::Status::Approaching;
   command.reason = "bench";

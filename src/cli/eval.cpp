@@ -29,7 +29,7 @@ struct EvalOptions {
   std::uint64_t seed = 1;
   std::string scenario = "static";
   std::string controller = "policy";
-  double fov = 70.0;
+  double fov = 0.0;  // 0: the model's (policy) or 70
   std::string tilt = "0";
   std::string target_speed = "0.03";
   std::string motion = "mixed";
@@ -229,7 +229,10 @@ void add_eval(CLI::App& app) {
                   "policy (the trained network; default), expert (ground-truth field, an upper "
                   "bound), sequential (expert motion, gripper open until converged), ibvs "
                   "(classic IBVS with known intrinsics and ball size)");
-  cmd->add_option("--fov", o->fov, "Camera field of view, deg (default 70; the paper also 135)");
+  cmd->add_option("--fov", o->fov,
+                  "Camera field of view, deg (default: the FOV the policy's model was trained "
+                  "with, 70 for the baselines; the paper also evaluates 135)")
+      ->check(CLI::Range(0.0, 179.999));
   auto* tilt = cmd->add_option(
       "--tilt", o->tilt,
       "Table tilt under the ball, deg in [0, 80), or a comma-separated list to sweep "

@@ -34,6 +34,16 @@ void inspect_model(const InspectOptions& options) {
     summary["action_min"] = model.label_normalization->action_min;
     summary["action_max"] = model.label_normalization->action_max;
   }
+  if (model.setup) {
+    const nn::ModelSetup& s = *model.setup;
+    summary["setup"] = {{"gripper_max_width_m", s.gripper_max_width},
+                        {"width_label", std::string(nn::width_label_name(s.width_label))},
+                        {"object_width", std::string(nn::object_width_name(s.object_width))},
+                        {"camera_fov_deg", {s.camera_fov_deg_min, s.camera_fov_deg_max}},
+                        {"target_radius_fraction", s.target_radius_fraction}};
+  } else {
+    summary["setup"] = nullptr;  // not recorded (an older file, or PyTorch-written)
+  }
   summary["metadata"] = nn::model_metadata(model);
   if (options.json) {
     std::cout << summary.dump(2) << "\n";
@@ -58,6 +68,13 @@ void inspect_model(const InspectOptions& options) {
               << " ([vx, vy, vz] m/s camera frame, width)\n";
   } else {
     std::cout << "  labels       no label normalisation recorded (raw outputs only)\n";
+  }
+  if (model.setup) {
+    std::cout << "  setup        " << model.setup->to_string() << "\n";
+  } else {
+    std::cout << "  setup        not recorded (written before models carried it, or by "
+                 "PyTorch): a controller assumes "
+              << nn::ModelSetup{}.to_string() << " (docs/model_format.md)\n";
   }
   for (const auto& [key, value] : model.extra_metadata) {
     std::cout << "  metadata     " << key << " = " << value << "\n";

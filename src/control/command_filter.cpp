@@ -4,6 +4,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "seegrasp/core/config_check.hpp"
+
 namespace seegrasp::control {
 
 namespace {
@@ -28,6 +30,13 @@ bool is_rotation(const Eigen::Matrix3d& r) {
 
 CommandFilter::CommandFilter(const ControllerConfig& config)
     : config_(config), limiter_(limits_of(config)), width_(config.max_width) {
+  if (!(config.max_width > 0.0)) {
+    // It reports the open width before the first command; 0 there would close the gripper.
+    check::fail("ControllerConfig", "max_width", config.max_width,
+                "the gripper's opening in m (> 0) for the CommandFilter: 0 means \"the "
+                "model's\", which only the Controller knows; build the filter from "
+                "Controller::config()");
+  }
   output_.gripper_width = width_;
 }
 

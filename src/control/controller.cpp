@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <sstream>
 
 #include "seegrasp/control/motion_limiter.hpp"
@@ -55,10 +56,57 @@ void copy_iconic(const cv::Mat& from, cv::Mat& to) {
   }
 }
 
+// The config with max_width resolved against what the policy was trained for, and that setup.
+struct Resolved {
+  ControllerConfig config;
+  nn::ModelSetup setup;
+  bool recorded = false;
+};
+
+Resolved resolve(const ControllerConfig& given, const std::optional<nn::ModelSetup>& recorded,
+                 const std::string& name) {
+  Resolved r;
+  r.config = given;
+  if (recorded) {
+    recorded->validate();
+    r.setup = *recorded;
+    r.recorded = true;
+    const double trained = recorded->gripper_max_width;
+    if (given.max_width == 0.0) {
+      r.config.max_width = trained;
+    } else if (std::abs(given.max_width - trained) > 1e-9 * std::max(1.0, trained)) {
+      std::ostringstream out;
+      out << "ControllerConfig.max_width = " << given.max_width << " m contradicts " << name
+          << ", which was trained for gripper_max_width = " << trained
+          << " m (its width output n = 1 stands for that opening): leave max_width at 0 to take "
+             "the model's value, or use a model trained for "
+          << given.max_width << " m";
+      throw ConfigError(out.str());
+    }
+  } else {
+    if (!(given.max_width > 0.0)) {
+      throw ConfigError("ControllerConfig.max_width = 0: expected the gripper's opening in m (> 0), "
+                        "since " + name + " records no setup to take it from");
+    }
+    r.setup.gripper_max_width = given.max_width;
+  }
+  if (r.config.object_width > r.config.max_width) {
+    std::ostringstream out;
+    out << "ControllerConfig.object_width = " << r.config.object_width
+        << " m is wider than the gripper opening " << name << " works with (max_width = "
+        << r.config.max_width << " m): expected an object the gripper can hold";
+    throw ConfigError(out.str());
+  }
+  r.config.validate();
+  return r;
+}
+
 }  // namespace
 
 struct Controller::Impl {
   ControllerConfig config;
+  nn::ModelSetup setup;
+  bool setup_recorded = false;
   std::unique_ptr<Policy> policy;
   vision::IconicConfig iconic;
   nn::LabelNormalization normalization;
@@ -143,7 +191,10 @@ struct Controller::Impl {
 Controller::Controller(std::unique_ptr<Policy> policy, const ControllerConfig& config) {
   config.validate();
   if (!policy) throw ConfigError("Controller: policy is null: expected a policy");
-  impl_ = std::make_unique<Impl>(std::move(policy), config);
+  const Resolved resolved = resolve(config, policy->setup(), policy->describe());
+  impl_ = std::make_unique<Impl>(std::move(policy), resolved.config);
+  impl_->setup = resolved.setup;
+  impl_->setup_recorded = resolved.recorded;
   impl_->iconic = impl_->policy->input();
   impl_->iconic.validate();
   impl_->normalization = impl_->policy->label_normalization();
@@ -152,7 +203,10 @@ Controller::Controller(std::unique_ptr<Policy> policy, const ControllerConfig& c
   impl_->input = cv::Mat::zeros(impl_->iconic.size, impl_->iconic.size,
                                 CV_MAKETYPE(CV_8U, impl_->iconic.channels));
   cv::Mat target;
-  vision::render_target_image(impl_->iconic, vision::TargetImageConfig{}, target);
+  // The disc the network was trained to drive toward, not a default that may differ from it.
+  vision::render_target_image(
+      impl_->iconic, vision::TargetImageConfig{.radius_fraction = impl_->setup.target_radius_fraction},
+      target);
   impl_->policy->set_target(target);
 }
 
@@ -236,6 +290,8 @@ void Controller::reset() {
 }
 
 const ControllerConfig& Controller::config() const { return impl_->config; }
+const nn::ModelSetup& Controller::setup() const { return impl_->setup; }
+bool Controller::setup_recorded() const { return impl_->setup_recorded; }
 vision::IconicConfig Controller::iconic_config() const { return impl_->iconic; }
 const Policy& Controller::policy() const { return *impl_->policy; }
 const cv::Mat& Controller::last_input() const { return impl_->input; }

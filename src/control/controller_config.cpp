@@ -16,8 +16,13 @@ void ControllerConfig::validate() const {
   if (!(stop_speed < max_speed)) {
     check::fail(where, "stop_speed", stop_speed, "a number < max_speed");
   }
-  check::positive(where, "max_width", max_width);
-  check::in_range(where, "object_width", object_width, 0.0, max_width);
+  // 0: the model's value, resolved by the Controller (which then checks object_width again).
+  if (max_width != 0.0) check::positive(where, "max_width", max_width);
+  if (max_width > 0.0) {
+    check::in_range(where, "object_width", object_width, 0.0, max_width);
+  } else {
+    check::non_negative(where, "object_width", object_width);
+  }
   check::positive(where, "max_width_speed", max_width_speed);
   check::positive(where, "period", period);
   check::non_negative(where, "stale_after", stale_after);

@@ -1,27 +1,32 @@
 #include "network_policy.hpp"
 
+#include <sstream>
+
 #include "seegrasp/control/controller.hpp"
 #include "seegrasp/core/error.hpp"
+#include "seegrasp/core/warning.hpp"
 
 namespace seegrasp::control {
 
 namespace {
 
 // Refused before the session is built, so the message says what the controller needs and why.
-std::unique_ptr<const nn::Model> checked(nn::Model model, const std::string& name) {
-  if (model.architecture.input_size == 0) {
+std::shared_ptr<const nn::Model> checked(std::shared_ptr<const nn::Model> model,
+                                         const std::string& name) {
+  if (!model) throw ConfigError(name + ": the model is null: expected a model");
+  if (model->architecture.input_size == 0) {
     throw FormatError(name +
                       ": no architecture metadata (input size, pixel format): the controller "
                       "cannot tell which images the network takes; use a model written by "
                       "seegrasp train");
   }
-  if (!model.label_normalization) {
+  if (!model->label_normalization) {
     throw FormatError(name +
                       ": no label normalisation metadata (action_min, action_max): the "
                       "controller cannot map the network's outputs to m/s and a width; use a "
                       "model written by seegrasp train");
   }
-  return std::make_unique<const nn::Model>(std::move(model));
+  return model;
 }
 
 nn::ImageView view_of(const cv::Mat& image) {
@@ -31,7 +36,8 @@ nn::ImageView view_of(const cv::Mat& image) {
 
 }  // namespace
 
-NetworkPolicy::NetworkPolicy(nn::Model model, const nn::InferenceOptions& options, std::string name)
+NetworkPolicy::NetworkPolicy(std::shared_ptr<const nn::Model> model,
+                             const nn::InferenceOptions& options, std::string name)
     : model_(checked(std::move(model), name)), session_(*model_, options), name_(std::move(name)) {}
 
 vision::IconicConfig NetworkPolicy::input() const {
@@ -53,13 +59,38 @@ std::array<float, 4> NetworkPolicy::predict(const cv::Mat& current) {
   return session_.predict(view_of(current));
 }
 
+Controller Controller::from_model(std::shared_ptr<const nn::Model> model,
+                                  const ControllerConfig& config, const std::string& name) {
+  config.validate();
+  model = checked(std::move(model), name);
+  ControllerConfig used = config;
+  if (!model->setup) {
+    // A file from before models recorded their setup: go on with what they were all trained
+    // with then (ModelSetup's defaults), and say so.
+    const nn::ModelSetup assumed;
+    std::ostringstream out;
+    out << name << ": the model does not record what it was trained for (written before model "
+        << "files carried their setup): ";
+    if (config.max_width > 0.0) {
+      out << "using ControllerConfig.max_width = " << config.max_width << " m";
+    } else {
+      used.max_width = assumed.gripper_max_width;
+      out << "assuming gripper_max_width = " << assumed.gripper_max_width << " m";
+    }
+    out << ", a target disc of radius " << assumed.target_radius_fraction
+        << " x the image side and a camera FOV of " << assumed.camera_fov_deg_min
+        << " deg, the defaults of that time (docs/model_format.md); retrain to record them";
+    warn(out.str());
+  }
+  const nn::InferenceOptions options{
+      .threads = used.inference_threads,
+      .head_precision = used.bf16_head ? nn::HeadPrecision::Bf16 : nn::HeadPrecision::F32};
+  return Controller(std::make_unique<NetworkPolicy>(std::move(model), options, name), used);
+}
+
 Controller Controller::from_model(nn::Model model, const ControllerConfig& config,
                                   const std::string& name) {
-  config.validate();
-  const nn::InferenceOptions options{
-      .threads = config.inference_threads,
-      .head_precision = config.bf16_head ? nn::HeadPrecision::Bf16 : nn::HeadPrecision::F32};
-  return Controller(std::make_unique<NetworkPolicy>(std::move(model), options, name), config);
+  return from_model(std::make_shared<const nn::Model>(std::move(model)), config, name);
 }
 
 Controller Controller::load(const std::string& model_path, const ControllerConfig& config) {

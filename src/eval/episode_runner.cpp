@@ -10,6 +10,7 @@
 #include "seegrasp/control/observation.hpp"
 #include "seegrasp/core/error.hpp"
 #include "seegrasp/core/rng.hpp"
+#include "seegrasp/core/warning.hpp"
 #include "seegrasp/eval/expert_policy.hpp"
 #include "seegrasp/eval/ibvs_policy.hpp"
 #include "seegrasp/eval/sequential_policy.hpp"
@@ -90,11 +91,32 @@ vision::IconicConfig input_for(const EvalConfig& config, const nn::Model* model)
 
 bool on_table(Scenario scenario) { return scenario != Scenario::Side; }
 
+// The model with a setup: its own, or the documented defaults for an older file (said once).
+std::shared_ptr<const nn::Model> with_setup(std::shared_ptr<const nn::Model> model,
+                                            const EvalConfig& config) {
+  if (!model || model->setup) return model;
+  auto filled = std::make_shared<nn::Model>(*model);
+  filled->setup = nn::ModelSetup{};
+  warn(config.model.string() + ": the model does not record what it was trained for (written "
+       "before model files carried their setup): evaluating it with " +
+       filled->setup->to_string() + ", the defaults of that time (docs/model_format.md)");
+  return filled;
+}
+
+const nn::ModelSetup* setup_of(const std::shared_ptr<const nn::Model>& model) {
+  return model && model->setup ? &*model->setup : nullptr;
+}
+
 }  // namespace
 
+std::shared_ptr<const nn::Model> load_policy_model(const EvalConfig& config) {
+  if (config.controller != ControllerKind::Policy) return nullptr;
+  return with_setup(std::make_shared<const nn::Model>(nn::load_model(config.model)), config);
+}
+
 struct EpisodeRunner::Impl {
-  EvalConfig config;
   std::shared_ptr<const nn::Model> model;
+  EvalConfig config;
   vision::IconicConfig input;
   expert::GeneratorConfig sampling;
   expert::DemoGenerator sampler;
@@ -108,10 +130,10 @@ struct EpisodeRunner::Impl {
 
   Impl(const EvalConfig& c, const sim::RobotDescription& robot,
        std::shared_ptr<const nn::Model> m)
-      : config(c),
-        model(std::move(m)),
-        input(input_for(c, model.get())),
-        sampling(sampling_config(c, input.size)),
+      : model(c.controller == ControllerKind::Policy ? with_setup(std::move(m), c) : nullptr),
+        config(resolve_fov(c, setup_of(model))),
+        input(input_for(config, model.get())),
+        sampling(sampling_config(config, input.size, setup_of(model))),
         sampler(sampling, robot),
         world(robot, sampling.world, sim::SceneConfig{.table = sampling.ball.table}),
         ik_workspace(world.kinematics().make_state()) {
@@ -150,7 +172,7 @@ struct EpisodeRunner::Impl {
                                       GroundTruth* truth) const {
     switch (config.controller) {
       case ControllerKind::Policy:
-        return control::Controller::load(config.model.string(), cc);
+        return control::Controller::from_model(model, cc, config.model.string());
       case ControllerKind::Expert:
         return control::Controller(
             std::make_unique<ExpertPolicy>(input, sampling.field, sampling.velocity_limit, truth),

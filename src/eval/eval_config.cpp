@@ -1,6 +1,7 @@
 #include "seegrasp/eval/eval_config.hpp"
 
 #include <cmath>
+#include <sstream>
 #include <string>
 
 #include "seegrasp/core/config_check.hpp"
@@ -85,8 +86,8 @@ Motion parse_motion(std::string_view name, std::string_view where) {
 
 void EvalConfig::validate() const {
   if (episodes < 1) check::fail(kWhere, "episodes", episodes, "an integer >= 1");
-  if (!(std::isfinite(fov_deg) && fov_deg > 0 && fov_deg < 180)) {
-    check::fail(kWhere, "fov_deg", fov_deg, "degrees in (0, 180)");
+  if (!(std::isfinite(fov_deg) && fov_deg >= 0 && fov_deg < 180)) {
+    check::fail(kWhere, "fov_deg", fov_deg, "0 (the model's) or degrees in (0, 180)");
   }
   if (!(std::isfinite(tilt_deg) && tilt_deg >= 0 && tilt_deg < 80)) {
     check::fail(kWhere, "tilt_deg", tilt_deg, "degrees in [0, 80)");
@@ -120,19 +121,43 @@ void EvalConfig::validate() const {
   if (threads < 0) check::fail(kWhere, "threads", threads, "an integer >= 0 (0 = all cores)");
 }
 
-expert::GeneratorConfig sampling_config(const EvalConfig& config, int image_size) {
+EvalConfig resolve_fov(const EvalConfig& config, const nn::ModelSetup* setup) {
   config.validate();
+  EvalConfig out = config;
+  if (out.fov_deg == 0.0) {
+    out.fov_deg =
+        setup ? 0.5 * (setup->camera_fov_deg_min + setup->camera_fov_deg_max)
+              : expert::GeneratorConfig{}.world.camera.fov_deg;  // the generator's camera
+  }
+  return out;
+}
+
+expert::GeneratorConfig sampling_config(const EvalConfig& config, int image_size,
+                                        const nn::ModelSetup* setup) {
+  const EvalConfig resolved = resolve_fov(config, setup);
   expert::GeneratorConfig g;  // the training defaults: rings, heights, ball box, label limits
   const int side = image_size > 0 ? image_size : kDefaultImageSize;
   g.image = {.size = side, .channels = 1};
   g.world.camera.resolution = side;
-  g.world.camera.fov_deg = config.fov_deg;
+  g.world.camera.fov_deg = resolved.fov_deg;
   g.noise = vision::DetectionNoiseConfig::none();
   g.recovery.fraction = 0.0;  // episodes start on the rings, as the paper's experiments do
   g.ball.radius_min = config.ball_radius_min;
   g.ball.radius_max = config.ball_radius_max;
-  // The gripper must open wider than the largest ball (as `seegrasp generate --ball-radius`).
-  if (!(g.gripper_max_width > 2.0 * config.ball_radius_max)) {
+  if (setup) {
+    // What the model was trained for: its width output's opening and its target disc.
+    setup->validate();
+    g.gripper_max_width = setup->gripper_max_width;
+    g.world.target.radius_fraction = setup->target_radius_fraction;
+    if (!(g.gripper_max_width > 2.0 * config.ball_radius_max)) {
+      std::ostringstream rule;
+      rule << "a radius below " << 0.5 * g.gripper_max_width
+           << " m: balls must fit between the fingers of the model's gripper_max_width = "
+           << g.gripper_max_width << " m";
+      check::fail(kWhere, "ball_radius_max", config.ball_radius_max, rule.str());
+    }
+  } else if (!(g.gripper_max_width > 2.0 * config.ball_radius_max)) {
+    // The gripper must open wider than the largest ball (as `seegrasp generate --ball-radius`).
     g.gripper_max_width = 2.0 * config.ball_radius_max + 0.01;
   }
   if (config.scenario == Scenario::Side) {

@@ -9,10 +9,12 @@
 #include <map>
 #include <mutex>
 #include <nlohmann/json.hpp>
+#include <sstream>
 #include <thread>
 
 #include "seegrasp/core/atomic_file.hpp"
 #include "seegrasp/core/error.hpp"
+#include "seegrasp/core/warning.hpp"
 #include "seegrasp/eval/episode_runner.hpp"
 #include "seegrasp/nn/model.hpp"
 #include "seegrasp/sim/panda.hpp"
@@ -230,15 +232,25 @@ Evaluation evaluate(const EvalConfig& config, const EvaluateOptions& options) {
   config.validate();
   const auto started = std::chrono::steady_clock::now();
   const sim::RobotDescription robot = sim::panda::load();
-  std::shared_ptr<const nn::Model> model;
-  if (config.controller == ControllerKind::Policy) {
-    model = std::make_shared<const nn::Model>(nn::load_model(config.model));
-  }
+  // Read once for the whole run; every episode's controller shares it.
+  const std::shared_ptr<const nn::Model> model = load_policy_model(config);
   // Fail here, in the calling thread, with the config's own message if it cannot run.
   EpisodeRunner first(config, robot, model);
+  if (model && config.fov_deg > 0) {
+    const nn::ModelSetup& s = *model->setup;
+    if (config.fov_deg < s.camera_fov_deg_min - 1e-9 ||
+        config.fov_deg > s.camera_fov_deg_max + 1e-9) {
+      std::ostringstream out;
+      out << config.model.string() << ": evaluating at a camera FOV of " << config.fov_deg
+          << " deg, outside the " << s.camera_fov_deg_min;
+      if (s.camera_fov_deg_max != s.camera_fov_deg_min) out << "-" << s.camera_fov_deg_max;
+      out << " deg the model was trained with: the hand stops at another distance";
+      warn(out.str());
+    }
+  }
 
   Evaluation result;
-  result.config = config;
+  result.config = first.config();
   result.episodes.resize(static_cast<std::size_t>(config.episodes));
   int threads = config.threads > 0 ? config.threads
                                    : static_cast<int>(std::thread::hardware_concurrency());

@@ -19,10 +19,16 @@ constexpr const char* kFormatVersion = "1";
 
 const std::set<std::string>& owned_keys() {
   static const std::set<std::string> keys = {
-      kFormatKey, "input_size", "pixel_format", "width_multiplier", "head_hidden",
-      "dropout",  "input_mean", "input_std",    "action_min",       "action_max"};
+      kFormatKey,          "input_size",  "pixel_format",   "width_multiplier",
+      "head_hidden",       "dropout",     "input_mean",     "input_std",
+      "action_min",        "action_max",  "gripper_max_width", "width_label",
+      "object_width",      "camera_fov_deg", "target_radius_fraction"};
   return keys;
 }
+
+// The setup's keys: all of them or none (a file written before the setup was recorded).
+constexpr const char* kSetupKeys[] = {"gripper_max_width", "width_label", "object_width",
+                                      "camera_fov_deg", "target_radius_fraction"};
 
 std::string number(double value) {
   char buffer[40];
@@ -123,6 +129,40 @@ Architecture architecture_from_metadata(const std::map<std::string, std::string>
   return a;
 }
 
+std::optional<ModelSetup> setup_from_metadata(const std::map<std::string, std::string>& meta,
+                                              const std::filesystem::path& path) {
+  int present = 0;
+  for (const char* key : kSetupKeys) present += meta.count(key) ? 1 : 0;
+  if (present == 0) return std::nullopt;
+  for (const char* key : kSetupKeys) {
+    if (!meta.count(key)) {
+      throw FormatError(path.string() + ": metadata key " + key +
+                        " missing (the setup keys gripper_max_width, width_label, object_width, "
+                        "camera_fov_deg, target_radius_fraction come together)");
+    }
+  }
+  ModelSetup s;
+  s.gripper_max_width =
+      parse_double(path, "gripper_max_width", meta.at("gripper_max_width"));
+  try {
+    s.width_label = parse_width_label(meta.at("width_label"), "width_label");
+    s.object_width = parse_object_width(meta.at("object_width"), "object_width");
+  } catch (const ConfigError& e) {
+    throw FormatError(path.string() + ": metadata " + e.what());
+  }
+  const auto fov = parse_list(path, "camera_fov_deg", meta.at("camera_fov_deg"), 2, 2);
+  s.camera_fov_deg_min = fov[0];
+  s.camera_fov_deg_max = fov[1];
+  s.target_radius_fraction =
+      parse_double(path, "target_radius_fraction", meta.at("target_radius_fraction"));
+  try {
+    s.validate();
+  } catch (const ConfigError& e) {
+    throw FormatError(path.string() + ": metadata describes an invalid setup: " + e.what());
+  }
+  return s;
+}
+
 // A PyTorch-written file: the architecture follows from the tensor shapes.
 Architecture architecture_from_shapes(const safetensors::Header& header,
                                       const std::filesystem::path& path, int input_size) {
@@ -202,6 +242,7 @@ void Model::validate() const {
   architecture.validate();
   input_normalization.validate();
   if (label_normalization) label_normalization->validate();
+  if (setup) setup->validate();
   if (!weights.matches(architecture)) {
     throw ConfigError("model: the weights' tensors do not match the architecture");
   }
@@ -230,6 +271,15 @@ std::map<std::string, std::string> model_metadata(const Model& model) {
   if (model.label_normalization) {
     meta["action_min"] = number_list(model.label_normalization->action_min.data(), 4, 17);
     meta["action_max"] = number_list(model.label_normalization->action_max.data(), 4, 17);
+  }
+  if (model.setup) {
+    const ModelSetup& s = *model.setup;
+    meta["gripper_max_width"] = number(s.gripper_max_width);
+    meta["width_label"] = std::string(width_label_name(s.width_label));
+    meta["object_width"] = std::string(object_width_name(s.object_width));
+    const double fov[2] = {s.camera_fov_deg_min, s.camera_fov_deg_max};
+    meta["camera_fov_deg"] = number_list(fov, 2, 17);
+    meta["target_radius_fraction"] = number(s.target_radius_fraction);
   }
   return meta;
 }
@@ -319,6 +369,7 @@ Model load_model(const std::filesystem::path& path, const LoadOptions& options) 
       }
       model.label_normalization = labels;
     }
+    model.setup = setup_from_metadata(meta, path);
     for (const auto& [key, value] : meta) {
       if (!owned_keys().count(key)) model.extra_metadata[key] = value;
     }

@@ -253,11 +253,7 @@ EpisodeResult write_episode_video(const EvalConfig& config, std::uint64_t index,
                                   const fs::path& path) {
   config.validate();
   const sim::RobotDescription robot = sim::panda::load();
-  std::shared_ptr<const nn::Model> model;
-  if (config.controller == ControllerKind::Policy) {
-    model = std::make_shared<const nn::Model>(nn::load_model(config.model));
-  }
-  EpisodeRunner runner(config, robot, model);
+  EpisodeRunner runner(config, robot, load_policy_model(config));
 
   // VideoWriter picks the container from the extension: the temporary keeps ".mp4".
   const fs::path folder = path.parent_path().empty() ? fs::path(".") : path.parent_path();
@@ -284,7 +280,7 @@ EpisodeResult write_episode_video(const EvalConfig& config, std::uint64_t index,
   }
   EpisodeResult result;
   try {
-    VideoRecorder recorder(config, writer);
+    VideoRecorder recorder(runner.config(), writer);
     result = runner.run(index, EpisodeOptions{.keep_trace = true, .observer = &recorder});
     writer.release();
     std::error_code ec;

@@ -192,6 +192,7 @@ nn::Model tiny_model() {
                               .dropout = 0.0};
   nn::Model model = nn::Model::random(tiny, 3);
   model.label_normalization = testing::test_normalization();
+  model.setup = nn::ModelSetup{};
   return model;
 }
 
@@ -248,7 +249,7 @@ TEST(Allocation, ObservationsFromDetectionsAllocateNothing) {
 }
 
 TEST(Allocation, FilterMailboxAndStreamerAllocateNothing) {
-  CommandFilter filter;
+  CommandFilter filter(ControllerConfig{.max_width = 0.08});
   LatestValue<Command> mailbox;
   WidthStreamer streamer;
   Command c;

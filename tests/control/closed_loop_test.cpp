@@ -43,12 +43,13 @@ std::array<float, 4> field(const Eigen::Vector3d& to_goal) {
 }
 
 Result run(const Eigen::Vector3d& start, double latency) {
-  const ControllerConfig config;     // the defaults
+  const ControllerConfig given;      // the defaults; max_width from the policy's setup
   Eigen::Vector3d position = start;  // m, camera relative to its grasp pose (base frame)
   Eigen::Vector3d seen = start;      // what the last frame showed
   auto policy = std::make_unique<testing::FakePolicy>(
       32, 1, [&seen](const cv::Mat&) { return field(-seen); });
-  Controller controller(std::move(policy), config);
+  Controller controller(std::move(policy), given);
+  const ControllerConfig& config = controller.config();
   CommandFilter filter(config);
   testing::LimitChecker check(config.max_speed, config.max_accel, config.max_jerk);
   const Eigen::Matrix3d base_R_tool = Eigen::Matrix3d::Identity();
@@ -102,7 +103,9 @@ TEST(ClosedLoop, ConvergesToTheGraspAndClosesOnTheWayWithTheDefaultLimits) {
       EXPECT_TRUE(r.at_rest);
       EXPECT_EQ(r.final_width, ControllerConfig{}.object_width);
       // The synergy: the gripper was already closing before the arm arrived.
-      if (start.norm() > 0.1) EXPECT_LT(r.width_at_converge, ControllerConfig{}.max_width);
+      if (start.norm() > 0.1) {
+        EXPECT_LT(r.width_at_converge, 0.08);  // FakePolicy's setup
+      }
       EXPECT_EQ(r.violations, 0u);
       std::printf(
           "[ closed loop ] start (%.2f, %.2f, %.2f) latency %2.0f ms: converged at %.2f s, "

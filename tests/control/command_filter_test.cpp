@@ -22,6 +22,8 @@ using testing::LimitChecker;
 
 constexpr double kNan = std::numeric_limits<double>::quiet_NaN();
 const Eigen::Matrix3d kIdentity = Eigen::Matrix3d::Identity();
+// The defaults with a resolved gripper opening, as Controller::config() hands them on.
+const ControllerConfig kConfig{.max_width = 0.08};
 
 int scale() {
   const char* s = std::getenv("SEEGRASP_PROPERTY_SCALE");
@@ -49,11 +51,25 @@ Eigen::Matrix3d random_rotation(Rng& rng) {
 }
 
 TEST(CommandFilter, RefusesAnInvalidConfig) {
-  EXPECT_THROW(CommandFilter(ControllerConfig{.max_jerk = 0}), ConfigError);
+  EXPECT_THROW(CommandFilter(ControllerConfig{.max_jerk = 0, .max_width = 0.08}), ConfigError);
+}
+
+// 0 means "the model's opening", which only the Controller knows; the filter would otherwise
+// report a closed gripper before the first command.
+TEST(CommandFilter, RefusesAnUnresolvedMaxWidthPointingToTheControllersConfig) {
+  try {
+    CommandFilter filter(ControllerConfig{});
+    ADD_FAILURE() << "accepted max_width = 0";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("max_width"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("Controller::config()"), std::string::npos) << e.what();
+  }
+  const CommandFilter filter(kConfig);
+  EXPECT_EQ(filter.last().gripper_width, 0.08);
 }
 
 TEST(CommandFilter, HoldsOnLibfrankasZeroFirstPeriodAndWaitsForACommand) {
-  CommandFilter filter;
+  CommandFilter filter(kConfig);
   FilteredCommand out = filter.update(Command{}, kIdentity, 0.0);
   EXPECT_TRUE(out.linear_velocity.isZero(0.0));
   EXPECT_TRUE(out.at_rest);
@@ -64,7 +80,7 @@ TEST(CommandFilter, HoldsOnLibfrankasZeroFirstPeriodAndWaitsForACommand) {
 }
 
 TEST(CommandFilter, ReachesTheCommandRotatedIntoTheBaseFrame) {
-  CommandFilter filter;
+  CommandFilter filter(kConfig);
   // Tool x is base y, tool y is base -x (a 90 degree turn about z).
   Eigen::Matrix3d base_R_tool;
   base_R_tool << 0, -1, 0, 1, 0, 0, 0, 0, 1;
@@ -77,7 +93,7 @@ TEST(CommandFilter, ReachesTheCommandRotatedIntoTheBaseFrame) {
 }
 
 TEST(CommandFilter, InterpolatesA25HzStepIntoARampOverOnePeriod) {
-  CommandFilter filter;
+  CommandFilter filter(kConfig);
   FilteredCommand out;
   for (int i = 0; i < 160; ++i) out = filter.update(command(0.05, 0, 0, 1), kIdentity, 1e-3);
   ASSERT_NEAR(out.linear_velocity.x(), 0.05, 1e-12);
@@ -96,7 +112,7 @@ TEST(CommandFilter, InterpolatesA25HzStepIntoARampOverOnePeriod) {
 }
 
 TEST(CommandFilter, DecaysAStaleCommandToZeroAndResumesWithANewOne) {
-  CommandFilter filter(ControllerConfig{.stale_after = 0.1});
+  CommandFilter filter(ControllerConfig{.max_width = 0.08, .stale_after = 0.1});
   FilteredCommand out;
   for (int i = 0; i < 100; ++i) out = filter.update(command(0.1, 0, 0, 1), kIdentity, 1e-3);
   EXPECT_EQ(out.status, Status::Approaching);
@@ -117,7 +133,7 @@ TEST(CommandFilter, DecaysAStaleCommandToZeroAndResumesWithANewOne) {
 }
 
 TEST(CommandFilter, NeverGoesStaleWhenStaleAfterIsZero) {
-  CommandFilter filter(ControllerConfig{.stale_after = 0.0});
+  CommandFilter filter(ControllerConfig{.max_width = 0.08, .stale_after = 0.0});
   FilteredCommand out;
   for (int i = 0; i < 3000; ++i) out = filter.update(command(0.1, 0, 0, 1), kIdentity, 1e-3);
   EXPECT_EQ(out.status, Status::Approaching);
@@ -145,7 +161,7 @@ TEST(CommandFilter, RampsDownOnBadRotationsCommandsAndTimeSteps) {
       {command(0.1, 0, 0, 1), kIdentity, kNan, "time step not finite or negative"},
   };
   for (const Case& bad : cases) {
-    CommandFilter filter;
+    CommandFilter filter(kConfig);
     FilteredCommand out;
     for (int i = 0; i < 150; ++i) out = filter.update(command(0.1, 0, 0, 1), kIdentity, 1e-3);
     const double before = out.linear_velocity.norm();
@@ -168,7 +184,7 @@ TEST(CommandFilterProperty, NeverJumpsOnRandomCommandsRotationsAndTimeSteps) {
   const int sequences = 100 * scale();
   for (int s = 0; s < sequences; ++s) {
     Rng rng = Rng::for_item(31, s);
-    ControllerConfig config;
+    ControllerConfig config = kConfig;
     config.max_speed = std::exp(rng.uniform(std::log(0.05), std::log(1.5)));
     config.max_accel = std::exp(rng.uniform(std::log(0.2), std::log(12.0)));
     config.max_jerk = std::exp(rng.uniform(std::log(5.0), std::log(6000.0)));
@@ -242,7 +258,7 @@ TEST(CommandFilterProperty, FedByARandomControllerNeverJumps) {
       return out;
     });
     Controller controller(std::move(policy), config);
-    CommandFilter filter(config);
+    CommandFilter filter(controller.config());
     LimitChecker check(config.max_speed, config.max_accel, config.max_jerk);
     Command latest;
     double until_tick = 0.0;

@@ -9,6 +9,7 @@
 #include "fake_policy.hpp"
 #include "seegrasp/control/controller.hpp"
 #include "seegrasp/core/error.hpp"
+#include "seegrasp/core/warning.hpp"
 #include "seegrasp/nn/inference_session.hpp"
 #include "seegrasp/nn/model.hpp"
 #include "seegrasp/nn/safetensors.hpp"
@@ -37,6 +38,8 @@ class ControllerLoad : public ::testing::Test {
   static nn::Model model_with_labels() {
     nn::Model m = nn::Model::random(kTiny, 9);
     m.label_normalization = testing::test_normalization();
+    m.setup = nn::ModelSetup{};
+    m.setup->gripper_max_width = 0.08;
     return m;
   }
 
@@ -144,6 +147,141 @@ TEST_F(ControllerLoad, Bf16HeadGivesNearlyTheSameCommand) {
   const Command a = f32_controller.tick(current, 0.04);
   const Command b = bf16_controller.tick(current, 0.04);
   EXPECT_LT((a.linear_velocity - b.linear_velocity).norm(), 0.01);  // m/s, of a +-0.5 range
+}
+
+// Warnings given while it lives (core/warning.hpp), instead of stderr.
+class WarningCapture {
+ public:
+  WarningCapture() {
+    previous_ = set_warning_handler([this](const std::string& m) { messages.push_back(m); });
+  }
+  ~WarningCapture() { set_warning_handler(previous_); }
+  std::vector<std::string> messages;
+
+ private:
+  WarningHandler previous_;
+};
+
+// The command of the first tick on one detection, with limits too wide to bind.
+Command first_command(Controller& controller) {
+  return controller.tick(Observation::from_circle({300, 260}, 45, {640, 480}), 0.04);
+}
+
+const ControllerConfig kWide{
+    .max_speed = 100, .max_accel = 1e9, .max_jerk = 1e12, .stop_speed = 0.0, .object_width = 0.02};
+
+// What the network says for that detection against a target disc of `fraction`.
+std::array<float, 4> network_output(const nn::Model& m, double fraction) {
+  nn::InferenceSession session(m, nn::InferenceOptions{.threads = 1});
+  const vision::IconicConfig input{.size = 64};
+  const cv::Mat target = vision::target_image(input, {.radius_fraction = fraction});
+  const cv::Mat image = vision::iconic_from_circle({{300, 260}, 45}, {640, 480}, input).image;
+  const auto view = [](const cv::Mat& i) {
+    return nn::ImageView{i.data, i.rows, i.cols, 1, static_cast<std::ptrdiff_t>(i.step)};
+  };
+  session.set_target(view(target));
+  return session.predict(view(image));
+}
+
+TEST_F(ControllerLoad, TakesMaxWidthAndTheTargetDiscFromTheModel) {
+  nn::Model m = model_with_labels();
+  m.setup->gripper_max_width = 0.1;
+  m.setup->target_radius_fraction = 0.3;
+  nn::save_model(m, path("setup.safetensors"));
+  WarningCapture warnings;
+  Controller controller = Controller::load(path("setup.safetensors"), kWide);
+  EXPECT_TRUE(warnings.messages.empty());
+  EXPECT_TRUE(controller.setup_recorded());
+  EXPECT_EQ(controller.setup(), *m.setup);
+  EXPECT_EQ(controller.config().max_width, 0.1);
+
+  const Command c = first_command(controller);
+  const auto with_models_disc = m.label_normalization->to_physical(network_output(m, 0.3));
+  const auto with_default_disc =
+      m.label_normalization->to_physical(network_output(m, vision::TargetImageConfig{}.radius_fraction));
+  EXPECT_NEAR(c.linear_velocity.x(), with_models_disc[0], 1e-12);
+  EXPECT_NEAR(c.linear_velocity.z(), with_models_disc[2], 1e-12);
+  // The test would not tell the discs apart if the network ignored the target.
+  EXPECT_GT(std::abs(with_models_disc[2] - with_default_disc[2]), 1e-6);
+  // The opening starts at the model's 0.1 m, not at a default.
+  EXPECT_NEAR(c.gripper_width, std::max(0.02 + std::clamp(with_models_disc[3], 0.0, 1.0) * 0.08,
+                                        0.1 - 0.1 * 0.04),
+              1e-12);
+}
+
+TEST_F(ControllerLoad, RefusesAConfigThatContradictsTheModelNamingBothValues) {
+  nn::Model m = model_with_labels();
+  m.setup->gripper_max_width = 0.1;
+  nn::save_model(m, path("setup.safetensors"));
+  try {
+    Controller::load(path("setup.safetensors"), ControllerConfig{.max_width = 0.08});
+    ADD_FAILURE() << "accepted max_width 0.08 for a model trained for 0.1";
+  } catch (const ConfigError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("max_width = 0.08"), std::string::npos) << what;
+    EXPECT_NE(what.find("gripper_max_width = 0.1 m"), std::string::npos) << what;
+    EXPECT_NE(what.find(path("setup.safetensors")), std::string::npos) << what;
+  }
+  EXPECT_EQ(Controller::load(path("setup.safetensors"), ControllerConfig{.max_width = 0.1})
+                .config()
+                .max_width,
+            0.1);
+}
+
+TEST_F(ControllerLoad, RefusesAnObjectWiderThanTheModelsGripper) {
+  nn::save_model(model_with_labels(), path("setup.safetensors"));  // 0.08 m
+  try {
+    Controller::load(path("setup.safetensors"), ControllerConfig{.object_width = 0.09});
+    ADD_FAILURE() << "accepted a 0.09 m object for a 0.08 m gripper";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("object_width = 0.09"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("0.08"), std::string::npos) << e.what();
+  }
+}
+
+TEST_F(ControllerLoad, LoadsAnOlderFileWithAWarningAndTheDocumentedDefaults) {
+  nn::Model m = model_with_labels();
+  m.setup.reset();  // as every file written before models carried their setup
+  nn::save_model(m, path("old.safetensors"));
+  {
+    WarningCapture warnings;
+    Controller controller = Controller::load(path("old.safetensors"), kWide);
+    ASSERT_EQ(warnings.messages.size(), 1u);
+    const std::string& w = warnings.messages[0];
+    EXPECT_NE(w.find(path("old.safetensors")), std::string::npos) << w;
+    EXPECT_NE(w.find("gripper_max_width = 0.1 m"), std::string::npos) << w;
+    EXPECT_NE(w.find("docs/model_format.md"), std::string::npos) << w;
+    EXPECT_FALSE(controller.setup_recorded());
+    EXPECT_EQ(controller.setup(), nn::ModelSetup{});
+    EXPECT_EQ(controller.config().max_width, 0.10);
+    const auto expected = m.label_normalization->to_physical(
+        network_output(m, vision::TargetImageConfig{}.radius_fraction));
+    EXPECT_NEAR(first_command(controller).linear_velocity.z(), expected[2], 1e-12);
+  }
+  {
+    // The integrator who knows the opening says so; the warning still tells what was assumed.
+    WarningCapture warnings;
+    ControllerConfig given = kWide;
+    given.max_width = 0.08;
+    Controller controller = Controller::load(path("old.safetensors"), given);
+    ASSERT_EQ(warnings.messages.size(), 1u);
+    EXPECT_NE(warnings.messages[0].find("using ControllerConfig.max_width = 0.08 m"),
+              std::string::npos)
+        << warnings.messages[0];
+    EXPECT_EQ(controller.config().max_width, 0.08);
+    EXPECT_EQ(controller.setup().gripper_max_width, 0.08);
+  }
+}
+
+TEST_F(ControllerLoad, ControllersShareOneModelInMemory) {
+  const auto model = std::make_shared<const nn::Model>(model_with_labels());
+  Controller a = Controller::from_model(model, kWide, "shared");
+  Controller b = Controller::from_model(model, ControllerConfig{.object_width = 0.06}, "shared");
+  EXPECT_EQ(model.use_count(), 3);
+  const Command ca = first_command(a);
+  Controller c = Controller::from_model(model, kWide, "shared");
+  EXPECT_EQ(first_command(c).linear_velocity, ca.linear_velocity);
+  EXPECT_EQ(b.config().object_width, 0.06);
 }
 
 }  // namespace

@@ -135,6 +135,7 @@ void run_sequence(int index, const Library& library, Totals& totals) {
   Network network{static_cast<Network::Mode>(rng.below(3)), {}, Rng::for_item(99, index)};
   auto policy = std::make_unique<FakePolicy>(kSize, 1 + 2 * static_cast<int>(rng.below(2)),
                                              [&network](const cv::Mat&) { return network.next(); });
+  policy->trained_for.reset();  // the random max_width decides
   Controller controller(std::move(policy), config);
   LimitChecker check(config.max_speed, config.max_accel, config.max_jerk);
 

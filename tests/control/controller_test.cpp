@@ -62,7 +62,7 @@ TEST(ControllerConfig, DefaultsValidateAndStayWellInsideThePandaLimits) {
   EXPECT_LE(c.max_accel, 0.25 * 13.0);
   EXPECT_LE(c.max_jerk, 0.01 * 6500.0);
   EXPECT_EQ(c.stop_speed, 0.025);
-  EXPECT_EQ(c.max_width, 0.08);
+  EXPECT_EQ(c.max_width, 0.0);  // taken from the model
   EXPECT_EQ(c.max_width_speed, 0.1);
 }
 
@@ -74,7 +74,6 @@ TEST(ControllerConfig, ValidateRejectsNanNegativeAndZeroLimitsNamingTheField) {
   const Field limits[] = {{"max_speed", &ControllerConfig::max_speed},
                           {"max_accel", &ControllerConfig::max_accel},
                           {"max_jerk", &ControllerConfig::max_jerk},
-                          {"max_width", &ControllerConfig::max_width},
                           {"max_width_speed", &ControllerConfig::max_width_speed},
                           {"period", &ControllerConfig::period}};
   for (const Field& f : limits) {
@@ -97,7 +96,11 @@ TEST(ControllerConfig, ValidateRejectsNanNegativeAndZeroLimitsNamingTheField) {
     c = ControllerConfig{};
     c.object_width = bad;
     EXPECT_NE(message_of(c).find("ControllerConfig.object_width"), std::string::npos) << bad;
+    c = ControllerConfig{};
+    c.max_width = bad;  // 0 is "the model's"; anything else must be an opening
+    EXPECT_NE(message_of(c).find("ControllerConfig.max_width"), std::string::npos) << bad;
   }
+  EXPECT_NO_THROW((ControllerConfig{.max_width = 0.0}.validate()));
   EXPECT_NO_THROW((ControllerConfig{.stop_speed = 0.0}.validate()));
   EXPECT_NO_THROW((ControllerConfig{.stale_after = 0.0}.validate()));
   EXPECT_NO_THROW((ControllerConfig{.object_width = 0.0}.validate()));
@@ -106,7 +109,8 @@ TEST(ControllerConfig, ValidateRejectsNanNegativeAndZeroLimitsNamingTheField) {
 TEST(ControllerConfig, ValidateRejectsInconsistentFields) {
   EXPECT_NE(message_of({.max_speed = 0.2, .stop_speed = 0.2}).find("stop_speed"),
             std::string::npos);
-  EXPECT_NE(message_of({.object_width = 0.09}).find("object_width"), std::string::npos);
+  EXPECT_NE(message_of({.object_width = 0.09, .max_width = 0.08}).find("object_width"),
+            std::string::npos);
   EXPECT_NE(message_of({.stale_after = 0.03}).find("stale_after"), std::string::npos);
   EXPECT_NE(message_of({.inference_threads = 0}).find("inference_threads"), std::string::npos);
   EXPECT_THROW(ControllerConfig{.max_jerk = kNan}.validate(), ConfigError);
@@ -117,6 +121,36 @@ TEST(Controller, RefusesAnInvalidConfigOrANullPolicy) {
   auto p =
       std::make_unique<FakePolicy>(kSize, 1, [](const cv::Mat&) { return std::array<float, 4>{}; });
   EXPECT_THROW(Controller(std::move(p), ControllerConfig{.max_accel = -1}), ConfigError);
+}
+
+// The gripper opening comes from what the policy was trained for, unless it records nothing.
+TEST(Controller, TakesMaxWidthFromThePolicysSetupAndRefusesAContradiction) {
+  const auto zero = [](const cv::Mat&) { return std::array<float, 4>{}; };
+  Controller taken(std::make_unique<FakePolicy>(kSize, 1, zero), ControllerConfig{});
+  EXPECT_EQ(taken.config().max_width, 0.08);
+  EXPECT_TRUE(taken.setup_recorded());
+
+  try {
+    Controller(std::make_unique<FakePolicy>(kSize, 1, zero), ControllerConfig{.max_width = 0.1});
+    ADD_FAILURE() << "accepted max_width 0.1 against a policy trained for 0.08";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("max_width = 0.1 m contradicts fake policy"),
+              std::string::npos)
+        << e.what();
+    EXPECT_NE(std::string(e.what()).find("gripper_max_width = 0.08 m"), std::string::npos)
+        << e.what();
+  }
+
+  auto unknown = std::make_unique<FakePolicy>(kSize, 1, zero);
+  unknown->trained_for.reset();
+  EXPECT_THROW(Controller(std::move(unknown), ControllerConfig{}), ConfigError);
+  unknown = std::make_unique<FakePolicy>(kSize, 1, zero);
+  unknown->trained_for.reset();
+  Controller given(std::move(unknown), ControllerConfig{.max_width = 0.12});
+  EXPECT_EQ(given.config().max_width, 0.12);
+  EXPECT_FALSE(given.setup_recorded());
+  // Opens from 0.12 m and closes toward w_s at max_width_speed.
+  EXPECT_NEAR(given.tick(Rig::detection(), 0.04).gripper_width, 0.12 - 0.1 * 0.04, 1e-12);
 }
 
 TEST(Controller, SetsTheFixedTargetAtConstruction) {

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <functional>
 #include <limits>
+#include <optional>
 #include <opencv2/core.hpp>
 #include <stdexcept>
 #include <string>
@@ -22,6 +23,12 @@ inline nn::LabelNormalization test_normalization() {
   return n;
 }
 
+inline nn::ModelSetup franka_hand() {
+  nn::ModelSetup s;
+  s.gripper_max_width = 0.08;
+  return s;
+}
+
 // Raw outputs from a callback (scripted, random, or reading a simulated world).
 class FakePolicy : public Policy {
  public:
@@ -37,6 +44,7 @@ class FakePolicy : public Policy {
     return c;
   }
   nn::LabelNormalization label_normalization() const override { return test_normalization(); }
+  std::optional<nn::ModelSetup> setup() const override { return trained_for; }
   void set_target(const cv::Mat& target) override {
     if (target.rows != size_ || target.cols != size_ || target.channels() != channels_) {
       throw std::invalid_argument("FakePolicy::set_target: wrong image");
@@ -52,6 +60,9 @@ class FakePolicy : public Policy {
   }
   std::string describe() const override { return "fake policy"; }
 
+  // What it was "trained for": the Franka Hand's opening and the default target disc; reset it
+  // to give the ControllerConfig's max_width the say.
+  std::optional<nn::ModelSetup> trained_for = franka_hand();
   int targets_set = 0;
   long predictions = 0;
   double last_mean = 0.0;

@@ -12,6 +12,7 @@
 #include "seegrasp/eval/evaluation.hpp"
 #include "seegrasp/expert/demo_generator.hpp"
 #include "seegrasp/nn/model.hpp"
+#include "seegrasp/sim/camera.hpp"
 #include "seegrasp/sim/panda.hpp"
 
 namespace seegrasp::eval {
@@ -186,6 +187,55 @@ TEST(ClosedLoop, PolicyWithATinyRandomModelRunsThroughControllerLoad) {
   EXPECT_TRUE(std::isfinite(r.ew));
   expect_within_limits(r, c.limits);
   fs::remove(model);
+}
+
+// The model says what it was trained for; the evaluation builds its cell from that: the camera
+// FOV, the target disc (both set the grasp distance) and the gripper's opening.
+TEST(EpisodeRunner, UsesTheModelsSetupAndReadsTheModelFileOnce) {
+  nn::Model m = nn::Model::random(nn::Architecture::quick(), 3);
+  m.label_normalization = nn::LabelNormalization{{-0.5, -0.5, -0.5, 0.0}, {0.5, 0.5, 0.5, 1.0}};
+  m.setup = nn::ModelSetup{.gripper_max_width = 0.12,
+                           .camera_fov_deg_min = 90.0,
+                           .camera_fov_deg_max = 90.0,
+                           .target_radius_fraction = 0.3};
+  const fs::path model = scratch() / "setup_quick.safetensors";
+  nn::save_model(m, model);
+  EvalConfig c = small(ControllerKind::Policy, 2);
+  c.model = model;
+  c.max_time_s = 0.4;
+  c.threads = 1;
+  EpisodeRunner runner(c, sim::panda::load(), load_policy_model(c));
+  EXPECT_EQ(runner.config().fov_deg, 90.0);  // fov_deg 0: the model's
+  // Every episode's controller comes from the model read above, not from the file.
+  fs::remove(model);
+  const EpisodeResult r = runner.run(0, EpisodeOptions{.keep_trace = true});
+  EXPECT_NE(r.outcome, Outcome::StartFailed);
+  EXPECT_NEAR(r.grasp_distance, sim::grasp_distance(r.ball_radius, 90.0, {.radius_fraction = 0.3}),
+              1e-12);
+  ASSERT_FALSE(r.ticks.empty());
+  // The fingers start at the model's opening and close from there at max_width_speed.
+  EXPECT_NEAR(r.ticks.front().width, 0.12, c.limits.max_width_speed * 0.04 + 1e-9);
+  EXPECT_NO_THROW(runner.run(1));
+
+  // evaluate() reads it once too: deleting the file after the first episode changes nothing.
+  nn::save_model(m, model);
+  c.episodes = 3;
+  EvaluateOptions options;
+  options.on_progress = [&](int done, int) {
+    if (done == 1) fs::remove(model);
+  };
+  const Evaluation e = evaluate(c, options);
+  EXPECT_EQ(e.config.fov_deg, 90.0);
+  for (const EpisodeResult& episode : e.episodes) EXPECT_NE(episode.outcome, Outcome::StartFailed);
+  c.fov_deg = 70.0;  // the paper's FOV experiment: allowed, evaluated at the FOV asked for
+  EXPECT_EQ(EpisodeRunner(c, sim::panda::load(), std::make_shared<const nn::Model>(m))
+                .config()
+                .fov_deg,
+            70.0);
+  // A ball the model's gripper cannot hold is refused, naming the field.
+  c.ball_radius_max = 0.065;
+  EXPECT_THROW(EpisodeRunner(c, sim::panda::load(), std::make_shared<const nn::Model>(m)),
+               ConfigError);
 }
 
 TEST(Evaluation, SameSeedGivesTheSameJsonWhateverTheThreadCount) {

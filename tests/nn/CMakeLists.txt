@@ -14,6 +14,11 @@ endif()
 seegrasp_add_test(nn_layers_test SOURCES layers_test.cpp LIBS seegrasp::nn)
 seegrasp_add_test(nn_network_test SOURCES network_test.cpp LIBS seegrasp::nn)
 seegrasp_add_test(nn_model_test SOURCES model_test.cpp LIBS seegrasp::nn)
+if(TARGET seegrasp)
+  # `seegrasp inspect` on model files.
+  add_dependencies(nn_model_test seegrasp)
+  target_compile_definitions(nn_model_test PRIVATE SEEGRASP_CLI="$<TARGET_FILE:seegrasp>")
+endif()
 seegrasp_add_test(nn_inference_test SOURCES inference_test.cpp LIBS seegrasp::nn)
 seegrasp_add_test(nn_optimizer_test SOURCES optimizer_test.cpp LIBS seegrasp::nn)
 seegrasp_add_test(nn_golden_test SOURCES golden_test.cpp

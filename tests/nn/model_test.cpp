@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 
 #include "seegrasp/core/error.hpp"
@@ -280,6 +281,106 @@ TEST_F(ModelFile, ExtraMetadataCannotShadowTheFormatsKeys) {
   model.extra_metadata["pixel_format"] = "gray";
   EXPECT_THROW(save_model(model, path("x.safetensors")), ConfigError);
 }
+
+TEST_F(ModelFile, SetupRoundTripsAndAFileWithoutItHasNone) {
+  Model model = Model::random(small(), 3);
+  model.label_normalization = LabelNormalization{{-0.5, -0.5, -0.5, 0.0}, {0.5, 0.5, 0.5, 1.0}};
+  save_model(model, path("old.safetensors"));
+  EXPECT_FALSE(load_model(path("old.safetensors")).setup.has_value());
+
+  model.setup = ModelSetup{.gripper_max_width = 0.08,
+                           .camera_fov_deg_min = 60.0,
+                           .camera_fov_deg_max = 140.0,
+                           .target_radius_fraction = 0.25};
+  save_model(model, path("m.safetensors"));
+  const Model back = load_model(path("m.safetensors"));
+  ASSERT_TRUE(back.setup.has_value());
+  EXPECT_EQ(*back.setup, *model.setup);
+  EXPECT_TRUE(back.extra_metadata.empty());
+  const auto meta = safetensors::Reader::open(path("m.safetensors")).metadata();
+  EXPECT_EQ(meta.at("gripper_max_width"), "0.080000000000000002");
+  EXPECT_EQ(meta.at("width_label"), "opening_fraction");
+  EXPECT_EQ(meta.at("object_width"), "extent_between_pads");
+  EXPECT_EQ(meta.at("camera_fov_deg"), "[60,140]");
+  EXPECT_EQ(meta.at("target_radius_fraction"), "0.25");
+  // The format's own keys cannot be smuggled in as extra metadata.
+  model.extra_metadata["gripper_max_width"] = "0.1";
+  EXPECT_THROW(save_model(model, path("x.safetensors")), ConfigError);
+}
+
+TEST_F(ModelFile, RefusesAPartialOrInvalidSetupNamingTheKey) {
+  Model model = Model::random(small(), 3);
+  model.setup = ModelSetup{};
+  const auto good = model_metadata(model);
+  struct Case {
+    const char* key;
+    const char* value;  // nullptr: the key is left out
+    const char* expected;
+  };
+  const Case cases[] = {
+      {"gripper_max_width", nullptr, "metadata key gripper_max_width missing"},
+      {"camera_fov_deg", nullptr, "metadata key camera_fov_deg missing"},
+      {"gripper_max_width", "-0.1", "ModelSetup.gripper_max_width"},
+      {"gripper_max_width", "wide", "metadata gripper_max_width"},
+      {"width_label", "metres", "width_label = \"metres\""},
+      {"object_width", "radius", "object_width = \"radius\""},
+      {"camera_fov_deg", "[70]", "metadata camera_fov_deg"},
+      {"camera_fov_deg", "[140,60]", "ModelSetup.camera_fov_deg_max"},
+      {"camera_fov_deg", "[0,70]", "ModelSetup.camera_fov_deg_min"},
+      {"target_radius_fraction", "0.7", "ModelSetup.target_radius_fraction"},
+  };
+  for (const Case& c : cases) {
+    auto meta = good;
+    if (c.value) {
+      meta[c.key] = c.value;
+    } else {
+      meta.erase(c.key);
+    }
+    write_raw(path("bad.safetensors"), model, meta);
+    const std::string message = error_of([&] { load_model(path("bad.safetensors")); });
+    EXPECT_NE(message.find("bad.safetensors"), std::string::npos) << message;
+    EXPECT_NE(message.find(c.expected), std::string::npos) << c.key << ": " << message;
+  }
+}
+
+TEST(ModelSetup, ValidateNamesTheFieldAndToStringSaysTheRange) {
+  EXPECT_NO_THROW(ModelSetup{}.validate());
+  EXPECT_THROW((ModelSetup{.gripper_max_width = 0.0}.validate()), ConfigError);
+  const ModelSetup fixed;
+  EXPECT_NE(fixed.to_string().find("camera FOV 70 deg"), std::string::npos) << fixed.to_string();
+  const ModelSetup drawn{.camera_fov_deg_min = 60.0, .camera_fov_deg_max = 140.0};
+  EXPECT_NE(drawn.to_string().find("camera FOV 60-140 deg"), std::string::npos)
+      << drawn.to_string();
+  EXPECT_NE(fixed, drawn);
+}
+
+#ifdef SEEGRASP_CLI
+// `seegrasp inspect` shows what the model was trained for, or that it does not say.
+TEST_F(ModelFile, InspectPrintsTheSetup) {
+  const auto inspect = [](const std::string& file, const char* extra) {
+    const std::string command = std::string(SEEGRASP_CLI) + " inspect " + extra + " " + file + " 2>&1";
+    std::string out;
+    FILE* pipe = popen(command.c_str(), "r");
+    char buffer[4096];
+    while (pipe && fgets(buffer, sizeof buffer, pipe)) out += buffer;
+    if (pipe) {
+      EXPECT_EQ(pclose(pipe), 0) << out;
+    }
+    return out;
+  };
+  Model model = Model::random(small(), 3);
+  model.label_normalization = LabelNormalization{{-0.5, -0.5, -0.5, 0.0}, {0.5, 0.5, 0.5, 1.0}};
+  save_model(model, path("old.safetensors"));
+  EXPECT_NE(inspect(path("old.safetensors").string(), "").find("setup        not recorded"),
+            std::string::npos);
+  model.setup = ModelSetup{.gripper_max_width = 0.08};
+  save_model(model, path("m.safetensors"));
+  const std::string text = inspect(path("m.safetensors").string(), "");
+  EXPECT_NE(text.find("setup        gripper_max_width 0.08 m"), std::string::npos) << text;
+  const std::string json = inspect(path("m.safetensors").string(), "--json");
+  EXPECT_NE(json.find("\"gripper_max_width_m\": 0.08"), std::string::npos) << json;
+}
+#endif
 
 TEST(Model, RandomInitialisationIsPyTorchsUniformAndSeeded) {
   const Model a = Model::random(small(), 11), b = Model::random(small(), 11),

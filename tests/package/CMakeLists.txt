@@ -29,8 +29,19 @@ set_tests_properties(package_find_package_consumer_builds PROPERTIES
   FIXTURES_REQUIRED package_prefix FIXTURES_SETUP package_configured)
 set_tests_properties(package_consumer_compiles PROPERTIES
   FIXTURES_REQUIRED package_configured FIXTURES_SETUP package_built)
+# The consumer is C++17 (tests/package/app/CMakeLists.txt) and must stay so: nothing the
+# installed package exports may raise it to C++20.
+set(consumer_output "standard 201703L?\nrng [0-9]+")
+if(TARGET seegrasp::control)
+  string(APPEND consumer_output ".*load refused: no-such-model.safetensors")
+endif()
 set_tests_properties(package_consumer_runs PROPERTIES FIXTURES_REQUIRED package_built
-  PASS_REGULAR_EXPRESSION "rng [0-9]+")
+  PASS_REGULAR_EXPRESSION "${consumer_output}")
+if(TARGET seegrasp::nn)
+  add_test(NAME package_nn_consumer_runs COMMAND ${app_build}/consumer_nn)
+  set_tests_properties(package_nn_consumer_runs PROPERTIES FIXTURES_REQUIRED package_built
+    PASS_REGULAR_EXPRESSION "dtype F32")
+endif()
 
 # Linking the controller must not drag Bullet, urdfdom or HDF5 into the program, not even
 # indirectly at run time (Debian's OpenCV imgcodecs loads GDAL, which loads HDF5), nor OpenCV's

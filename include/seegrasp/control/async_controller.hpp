@@ -55,6 +55,10 @@ class AsyncController {
   // submit() does nothing afterwards.
   void stop();
 
+  // The controller's configuration (Controller::config(): max_width resolved from the model),
+  // e.g. for the CommandFilter. Fixed at construction, so safe to read from any thread.
+  const ControllerConfig& config() const { return controller_.config(); }
+
   std::uint64_t ticks() const { return ticks_.load(std::memory_order_relaxed); }
   std::uint64_t dropped() const { return dropped_.load(std::memory_order_relaxed); }
   // Duration of the last tick and the longest one, s (the network's latency as run here).

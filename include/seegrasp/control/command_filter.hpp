@@ -49,8 +49,9 @@ struct FilteredCommand {
 class CommandFilter {
  public:
   // Uses max_speed, max_accel, max_jerk, stale_after, period and max_width (the width reported
-  // before the first command). Throws ConfigError if `config` does not validate.
-  explicit CommandFilter(const ControllerConfig& config = {});
+  // before the first command): pass Controller::config(), whose max_width is the model's.
+  // Throws ConfigError if `config` does not validate or its max_width is 0 (unresolved).
+  explicit CommandFilter(const ControllerConfig& config);
 
   // One 1 kHz step. `latest`: the newest 25 Hz command (tool-frame velocity), e.g.
   // AsyncController::latest(). `base_R_tool`: rotation of the tool (camera) frame in the base

@@ -28,6 +28,16 @@
 // own). Frames: velocities are in the tool (camera) frame, the frame the model's velocity labels
 // were recorded in (the eye-in-hand camera's); rotate them into the robot's base frame with the
 // CommandFilter.
+//
+// The model's setup (nn/model_setup.hpp): a model written by `seegrasp train` records the
+// gripper opening its width output stands for, the target disc and the camera FOV it was trained
+// with. load() takes max_width and the target disc from there (ControllerConfig::max_width 0, the
+// default) and refuses a config whose max_width contradicts it. A model file written before the
+// setup was recorded loads with a warning (core/warning.hpp) and the documented defaults of
+// nn::ModelSetup (docs/model_format.md), or with the max_width the config gives.
+//
+// C++17: this header and everything it includes compile as C++17 (ROS 2 Humble's and libfranka's
+// standard). Building a model in memory for from_model needs nn/model.hpp, which is C++20.
 #include <memory>
 #include <opencv2/core.hpp>
 #include <string>
@@ -36,8 +46,12 @@
 #include "seegrasp/control/controller_config.hpp"
 #include "seegrasp/control/observation.hpp"
 #include "seegrasp/control/policy.hpp"
-#include "seegrasp/nn/model.hpp"
+#include "seegrasp/nn/model_setup.hpp"
 #include "seegrasp/vision/iconic.hpp"
+
+namespace seegrasp::nn {
+struct Model;
+}
 
 namespace seegrasp::control {
 
@@ -45,16 +59,23 @@ class Controller {
  public:
   // Loads a model written by `seegrasp train` (nn::save_model) and runs it with an inference
   // session (config.inference_threads threads) whose target is the fixed target image
-  // (vision/target_image.hpp). Refuses a model file without its architecture or label
-  // normalisation metadata (a bare PyTorch state_dict): the controller could not tell the input
-  // size, pixel format or the output's units. Throws FileError or FormatError naming the file,
-  // ConfigError if `config` does not validate.
+  // (vision/target_image.hpp) drawn with the model's target disc. Refuses a model file without
+  // its architecture or label normalisation metadata (a bare PyTorch state_dict): the controller
+  // could not tell the input size, pixel format or the output's units. Throws FileError or
+  // FormatError naming the file; ConfigError if `config` does not validate or contradicts the
+  // model's setup (the message names both values), or object_width exceeds the model's
+  // gripper_max_width. Reads the file once.
   static Controller load(const std::string& model_path, const ControllerConfig& config = {});
 
   // The same from a model in memory (e.g. nn::Model::random for benchmarks). `name` is used in
-  // messages. Throws FormatError if the model has no label normalisation, ConfigError if the
-  // model or `config` does not validate.
+  // messages. Throws FormatError if the model has no label normalisation, ConfigError as load().
   static Controller from_model(nn::Model model, const ControllerConfig& config = {},
+                               const std::string& name = "model");
+  // The same with a model shared with others (one model file read once, one controller per
+  // object width, as the evaluation does). The model is only read, never changed; it may be
+  // shared between controllers on different threads.
+  static Controller from_model(std::shared_ptr<const nn::Model> model,
+                               const ControllerConfig& config = {},
                                const std::string& name = "model");
 
   // Any policy (tests, baselines). Sets the policy's target to the fixed target image. Throws
@@ -79,7 +100,15 @@ class Controller {
   // width back to max_width (gripper open). Call it with the arm at rest and the gripper open.
   void reset();
 
+  // The configuration in use: the one given, with max_width resolved (the model's when the
+  // given one was 0). Build the CommandFilter from this one.
   const ControllerConfig& config() const;
+  // What the policy was trained for: the model's recorded setup, or for an older file or a
+  // policy without one, what the controller assumed (nn::ModelSetup's defaults with the
+  // config's max_width).
+  const nn::ModelSetup& setup() const;
+  // false when setup() is an assumption (a model file that does not record it).
+  bool setup_recorded() const;
   // The iconic image the policy takes (input size and channels), for Observation::from_iconic.
   vision::IconicConfig iconic_config() const;
   const Policy& policy() const;

@@ -18,7 +18,9 @@
 //   max_jerk 50 m/s^3    <1% of 6500; reaches max_accel in 0.04 s, one 25 Hz period, so the
 //                        1 kHz stage can smooth every 25 Hz step within one period.
 //   stop_speed 0.025 m/s paper §5.5: 1 mm per 25 Hz period.
-//   max_width 0.08 m     the Franka Hand's opening; max_width_speed 0.1 m/s its usual speed.
+//   max_width 0          taken from the model (the gripper opening its width output was trained
+//                        for, nn/model_setup.hpp); a value given here must agree with it.
+//                        The Franka Hand opens 0.08 m; max_width_speed 0.1 m/s is its usual speed.
 //   stale_after 0.2 s    five 25 Hz periods: a camera frame or two may be late, not five.
 //   object_width 0.05 m  the 50 mm reference ball; set it for each object (docs/integration.md).
 #include <string>
@@ -33,8 +35,12 @@ struct ControllerConfig {
   // 0.025 = 1 mm per 25 Hz tick). 0 disables convergence (run to standstill, the paper's
   // precision protocol).
   double stop_speed = 0.025;
-  double object_width = 0.05;    // m, w_s in [0, max_width]: what the gripper closes to
-  double max_width = 0.08;       // m, > 0: the gripper's full opening (Franka Hand 0.08)
+  double object_width = 0.05;  // m, w_s in [0, max_width]: what the gripper closes to
+  // m, 0 or > 0: the opening the width output's n = 1 stands for. 0 (the default): the model's
+  // recorded gripper_max_width (Controller::load); a value > 0 must equal it, or the controller
+  // is refused naming both. Required (> 0) for a policy that records no setup and for the
+  // CommandFilter, which takes it from Controller::config().
+  double max_width = 0.0;
   double max_width_speed = 0.1;  // m/s, > 0: rate limit of the commanded width
   // s, 0 (disabled) or > period: a command older than this ramps to zero in the CommandFilter
   // and the AsyncController; they resume when a new command arrives.

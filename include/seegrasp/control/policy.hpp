@@ -4,9 +4,11 @@
 // baselines and other learned models run through the same limiter chain and status logic.
 #include <array>
 #include <opencv2/core.hpp>
+#include <optional>
 #include <string>
 
 #include "seegrasp/nn/label_normalization.hpp"
+#include "seegrasp/nn/model_setup.hpp"
 #include "seegrasp/vision/iconic.hpp"
 
 namespace seegrasp::control {
@@ -21,6 +23,12 @@ class Policy {
   // How raw outputs map back to [vx, vy, vz] in m/s (tool frame) and the normalised width
   // (1 = open at max_width, 0 = closed to object_width). Constant.
   virtual nn::LabelNormalization label_normalization() const = 0;
+
+  // What the policy was trained for (gripper_max_width, target disc, camera FOV), when it knows:
+  // the Controller then takes max_width and the target disc from it and refuses a config that
+  // contradicts it. nullopt (the default): ControllerConfig::max_width must be set, and the
+  // target disc is vision::TargetImageConfig's default. Constant.
+  virtual std::optional<nn::ModelSetup> setup() const { return std::nullopt; }
 
   // Sets the target image: CV_8UC(input().channels), input().size square, 0 = black, 255 =
   // white. May allocate. Throws ConfigError for an image of the wrong type or size.

@@ -57,13 +57,20 @@ struct EpisodeOptions {
   TickObserver* observer = nullptr;   // called every tick (e.g. the video writer)
 };
 
+// The policy's model for an evaluation, read once from config.model: nn::load_model, and for a
+// file that does not record its setup, nn::ModelSetup's documented defaults filled in with a
+// warning (core/warning.hpp). nullptr for the baselines. Throws FileError, FormatError.
+std::shared_ptr<const nn::Model> load_policy_model(const EvalConfig& config);
+
 class EpisodeRunner {
  public:
-  // Validates `config`, builds the sampler and the world. `model`: the policy's weights loaded
-  // once (nn::load_model(config.model)), used to read the network's own output at the end of an
-  // episode for gamma and e_w; required for ControllerKind::Policy, ignored otherwise (the
-  // Controller itself is made with Controller::load(config.model) per episode, as an integrator
-  // makes one per object width). Throws ConfigError, FileError, FormatError.
+  // Validates `config`, builds the sampler and the world. `model`: the policy's model read once
+  // (load_policy_model), required for ControllerKind::Policy, ignored otherwise. Each episode
+  // makes its Controller from it (Controller::from_model, one per object width as an
+  // integrator makes them) and reads the network's own output at the end for gamma and e_w.
+  // The model's setup decides what config leaves open: the FOV (fov_deg 0), the gripper
+  // opening and the target disc (see sampling_config). A model without a recorded setup gets
+  // nn::ModelSetup's defaults, with a warning. Throws ConfigError, FileError, FormatError.
   EpisodeRunner(const EvalConfig& config, const sim::RobotDescription& robot,
                 std::shared_ptr<const nn::Model> model = nullptr);
   ~EpisodeRunner();
@@ -75,6 +82,7 @@ class EpisodeRunner {
   // FormatError if the model cannot be loaded.
   EpisodeResult run(std::uint64_t index, const EpisodeOptions& options = {});
 
+  // The configuration in use (fov_deg resolved, see resolve_fov).
   const EvalConfig& config() const;
   // The iconic input the controllers take (size, channels).
   vision::IconicConfig input() const;

@@ -24,6 +24,7 @@
 #include "seegrasp/eval/ibvs_policy.hpp"
 #include "seegrasp/eval/success_criteria.hpp"
 #include "seegrasp/expert/generator_config.hpp"
+#include "seegrasp/nn/model_setup.hpp"
 
 namespace seegrasp::eval {
 
@@ -66,7 +67,10 @@ struct EvalConfig {
   int episodes = 20;       // >= 1
   std::uint64_t seed = 1;  // the evaluation stream (held out from `generate --seed`, see above)
 
-  double fov_deg = 70.0;   // camera FOV, deg, in (0, 180); sets the grasp distance (paper §5.4)
+  // Camera FOV, deg, in (0, 180), or 0 (the default): the FOV the policy's model was trained
+  // with (the middle of its range if it was drawn from one), 70 for the baselines. Sets the grasp
+  // distance (paper §5.4); evaluating a model at another FOV is the paper's FOV experiment.
+  double fov_deg = 0.0;
   // Object plane tilt (paper §5.6), deg in [0, 80): the table under the ball leans by this much
   // toward an azimuth drawn per episode; the camera keeps its up-down approach, so the ball's
   // image is unchanged and the success rule's finger-table clearance decides (docs/evaluation.md).
@@ -97,8 +101,9 @@ struct EvalConfig {
   double latency_s = 0.0;
 
   // Limits of the controller chain (the control module's defaults). object_width and max_width
-  // are set per episode: w_s = 2 R, w_max = the generator's gripper_max_width (the width label's
-  // normalisation); stop_speed becomes 0 under `precision`.
+  // are set per episode: w_s = 2 R, w_max = the policy's model's gripper_max_width (the width
+  // label's normalisation; for the baselines the generator's); stop_speed becomes 0 under
+  // `precision`.
   control::ControllerConfig limits;
   IbvsConfig ibvs;
   SuccessCriteria success;
@@ -111,11 +116,19 @@ struct EvalConfig {
   void validate() const;
 };
 
+// `config` with fov_deg 0 resolved: the model's FOV (`setup`, the policy's model's; the middle
+// of its range) or, without a setup (the baselines), 70 deg. Throws ConfigError if `config`
+// does not validate.
+EvalConfig resolve_fov(const EvalConfig& config, const nn::ModelSetup* setup);
+
 // The generator configuration whose sampler draws this evaluation's starts and balls: the
-// training defaults (rings, heights, ball box, gripper width, label limits) with the scenario's
-// approach axis and ball placement, the FOV, the radii and the camera resolution `image_size`.
-// Throws ConfigError if `config` does not validate.
-expert::GeneratorConfig sampling_config(const EvalConfig& config, int image_size);
+// training defaults (rings, heights, ball box, label limits) with the scenario's approach axis
+// and ball placement, the FOV (resolve_fov), the radii and the camera resolution `image_size`.
+// With `setup` (the policy's model) the gripper opening and the target disc are the model's;
+// without, the generator's, the opening widened past the largest ball. Throws ConfigError if
+// `config` does not validate or a ball of ball_radius_max does not fit the model's gripper.
+expert::GeneratorConfig sampling_config(const EvalConfig& config, int image_size,
+                                        const nn::ModelSetup* setup = nullptr);
 
 // The seed of the start-pose stream for evaluation seed `seed` (a fixed mix, so that evaluation
 // seed S and dataset seed S draw different starts).

@@ -8,6 +8,8 @@
 // normalised opening 1 = open, 0 = at the object's setting, see paper NOTES).
 // The trainer fills it from the dataset; it is stored in the model file (metadata "action_min",
 // "action_max") so that the controller needs nothing else.
+//
+// C++17 (reachable from the controller's headers).
 #include <array>
 
 namespace seegrasp::nn {
@@ -24,7 +26,10 @@ struct LabelNormalization {
   // Physical command -> normalised label (what the network is trained to output).
   std::array<float, 4> to_normalized(const std::array<double, 4>& physical) const;
 
-  bool operator==(const LabelNormalization&) const = default;
+  bool operator==(const LabelNormalization& other) const {
+    return action_min == other.action_min && action_max == other.action_max;
+  }
+  bool operator!=(const LabelNormalization& other) const { return !(*this == other); }
 };
 
 }  // namespace seegrasp::nn

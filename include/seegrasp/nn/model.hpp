@@ -14,7 +14,12 @@
 #include "seegrasp/nn/architecture.hpp"
 #include "seegrasp/nn/image.hpp"
 #include "seegrasp/nn/label_normalization.hpp"
+#include "seegrasp/nn/model_setup.hpp"
 #include "seegrasp/nn/parameters.hpp"
+
+#if __cplusplus < 202002L
+#error "seegrasp/nn/model.hpp needs C++20 (std::span); the control module's headers need only C++17 (docs/integration.md)"
+#endif
 
 namespace seegrasp::nn {
 
@@ -23,6 +28,9 @@ struct Model {
   InputNormalization input_normalization;
   // Present when the trainer recorded it; absent in files written by PyTorch.
   std::optional<LabelNormalization> label_normalization;
+  // What it was trained for (model_setup.hpp). Written by the trainer from the dataset's
+  // env_args; absent in files written before models recorded it and in PyTorch-written files.
+  std::optional<ModelSetup> setup;
   Parameters weights;
   // Metadata keys this library does not interpret (the trainer's config, the dataset's id, ...):
   // kept on load and written back on save. Keys owned by the format are refused here on save.

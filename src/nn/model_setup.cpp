@@ -1,0 +1,94 @@
+#include "seegrasp/nn/model_setup.hpp"
+
+#include <cmath>
+#include <sstream>
+
+#include "seegrasp/core/config_check.hpp"
+#include "seegrasp/core/error.hpp"
+
+namespace seegrasp::nn {
+namespace {
+
+constexpr const char* kWhere = "ModelSetup";
+
+void fov(const char* field, double value) {
+  if (!(std::isfinite(value) && value > 0 && value < 180)) {
+    check::fail(kWhere, field, value, "degrees in (0, 180)");
+  }
+}
+
+}  // namespace
+
+void ModelSetup::validate() const {
+  check::positive(kWhere, "gripper_max_width", gripper_max_width);
+  fov("camera_fov_deg_min", camera_fov_deg_min);
+  fov("camera_fov_deg_max", camera_fov_deg_max);
+  if (camera_fov_deg_max < camera_fov_deg_min) {
+    std::ostringstream rule;
+    rule << ">= camera_fov_deg_min = " << camera_fov_deg_min;
+    check::fail(kWhere, "camera_fov_deg_max", camera_fov_deg_max, rule.str());
+  }
+  if (!(std::isfinite(target_radius_fraction) && target_radius_fraction > 0 &&
+        target_radius_fraction <= 0.5)) {
+    check::fail(kWhere, "target_radius_fraction", target_radius_fraction, "a number in (0, 0.5]");
+  }
+  if (width_label != WidthLabel::opening_fraction) {
+    check::fail(kWhere, "width_label", static_cast<int>(width_label), "opening_fraction");
+  }
+  if (object_width != ObjectWidth::extent_between_pads) {
+    check::fail(kWhere, "object_width", static_cast<int>(object_width), "extent_between_pads");
+  }
+}
+
+std::string ModelSetup::to_string() const {
+  std::ostringstream out;
+  out << "gripper_max_width " << gripper_max_width << " m (n = 1), width label "
+      << width_label_name(width_label) << ", object width " << object_width_name(object_width)
+      << ", camera FOV ";
+  if (camera_fov_deg_min == camera_fov_deg_max) {
+    out << camera_fov_deg_min << " deg";
+  } else {
+    out << camera_fov_deg_min << "-" << camera_fov_deg_max << " deg";
+  }
+  out << ", target disc radius " << target_radius_fraction << " x image side";
+  return out.str();
+}
+
+bool ModelSetup::operator==(const ModelSetup& o) const {
+  return gripper_max_width == o.gripper_max_width && width_label == o.width_label &&
+         object_width == o.object_width && camera_fov_deg_min == o.camera_fov_deg_min &&
+         camera_fov_deg_max == o.camera_fov_deg_max &&
+         target_radius_fraction == o.target_radius_fraction;
+}
+
+std::string_view width_label_name(WidthLabel label) {
+  switch (label) {
+    case WidthLabel::opening_fraction:
+      return "opening_fraction";
+  }
+  return "?";
+}
+
+std::string_view object_width_name(ObjectWidth width) {
+  switch (width) {
+    case ObjectWidth::extent_between_pads:
+      return "extent_between_pads";
+  }
+  return "?";
+}
+
+WidthLabel parse_width_label(std::string_view name, std::string_view where) {
+  if (name == width_label_name(WidthLabel::opening_fraction)) return WidthLabel::opening_fraction;
+  throw ConfigError(std::string(where) + " = \"" + std::string(name) +
+                    "\": expected opening_fraction");
+}
+
+ObjectWidth parse_object_width(std::string_view name, std::string_view where) {
+  if (name == object_width_name(ObjectWidth::extent_between_pads)) {
+    return ObjectWidth::extent_between_pads;
+  }
+  throw ConfigError(std::string(where) + " = \"" + std::string(name) +
+                    "\": expected extent_between_pads");
+}
+
+}  // namespace seegrasp::nn

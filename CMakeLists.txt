@@ -9,6 +9,9 @@ option(SEEGRASP_BUILD_BENCH "Build the Google Benchmark programs" ${PROJECT_IS_T
 option(SEEGRASP_BUILD_CLI "Build the seegrasp command-line tool" ${PROJECT_IS_TOP_LEVEL})
 option(SEEGRASP_BUILD_EXAMPLES "Build the examples" ${PROJECT_IS_TOP_LEVEL})
 option(SEEGRASP_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+# ThreadSanitizer: tools/test.sh --tsan builds the tests labelled "threads" (target
+# threaded_tests) with it and runs them. Not together with SEEGRASP_SANITIZE.
+option(SEEGRASP_TSAN "Build with ThreadSanitizer" OFF)
 # The libFuzzer targets tests/*/fuzz_*.cpp (issue 8, docs/security.md). Needs clang; the
 # libraries are then static and coverage-instrumented. tools/fuzz.sh configures and runs them.
 option(SEEGRASP_FUZZ "Build the libFuzzer targets fuzz_* (needs clang; see tools/fuzz.sh)" OFF)
@@ -42,6 +45,13 @@ endif()
 if(SEEGRASP_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
+endif()
+if(SEEGRASP_TSAN)
+  if(SEEGRASP_SANITIZE)
+    message(FATAL_ERROR "SEEGRASP_TSAN and SEEGRASP_SANITIZE cannot be combined")
+  endif()
+  add_compile_options(-fsanitize=thread -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=thread)
 endif()
 # Fuzzing: every library carries libFuzzer's coverage instrumentation, so the fuzz targets are
 # guided by the code they call, not only by their own file. Static libraries, because a shared one

@@ -24,7 +24,9 @@ function(seegrasp_add_module name)
 endfunction()
 
 # seegrasp_add_test(<name> SOURCES ... LIBS ... [LABELS ...] [ENVIRONMENT VAR=value ...])
-# One GoogleTest executable per unit; tests are discovered into ctest individually.
+# One GoogleTest executable per unit; tests are discovered into ctest individually. The label
+# "threads" marks a test whose code runs several threads of ours (no OpenMP teams): the target
+# threaded_tests builds those, and tools/test.sh --tsan runs them under ThreadSanitizer.
 function(seegrasp_add_test name)
   cmake_parse_arguments(arg "" "TIMEOUT" "SOURCES;LIBS;LABELS;ENVIRONMENT" ${ARGN})
   add_executable(${name} ${arg_SOURCES})
@@ -33,6 +35,9 @@ function(seegrasp_add_test name)
     SEEGRASP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     SEEGRASP_BINARY_DIR="${PROJECT_BINARY_DIR}")
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/tests)
+  if("threads" IN_LIST arg_LABELS)
+    set_property(GLOBAL APPEND PROPERTY SEEGRASP_THREADED_TESTS ${name})
+  endif()
   if(NOT arg_TIMEOUT)
     set(arg_TIMEOUT 300)
   endif()

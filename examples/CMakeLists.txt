@@ -18,8 +18,12 @@ if(TARGET seegrasp::control)
     # A smoke run: the whole threading and 1 kHz path with an untrained network, on the stub
     # robot that throws if a command breaks the Panda's limits.
     add_test(NAME example_franka_grasp_smoke COMMAND franka_grasp --random-model --seconds 1)
-    set_tests_properties(example_franka_grasp_smoke PROPERTIES TIMEOUT 60
+    # Camera, gripper, network and 1 kHz threads: one of the ThreadSanitizer runs.
+    set_tests_properties(example_franka_grasp_smoke PROPERTIES TIMEOUT 60 LABELS threads
       PASS_REGULAR_EXPRESSION "converged|stopped after")
+    if(TARGET threaded_tests)
+      add_dependencies(threaded_tests franka_grasp)
+    endif()
   endif()
 endif()
 

@@ -6,3 +6,10 @@ foreach(module core nn vision vision_dnn sim expert dataset train control servo 
     add_subdirectory(${module})
   endif()
 endforeach()
+
+# Everything labelled "threads" (seegrasp_add_test), for tools/test.sh --tsan.
+get_property(threaded GLOBAL PROPERTY SEEGRASP_THREADED_TESTS)
+add_custom_target(threaded_tests)
+if(threaded)
+  add_dependencies(threaded_tests ${threaded})
+endif()

@@ -2,12 +2,16 @@
 # Configure, build and run the test suite.
 #   tools/test.sh              Release build in build/, then ctest
 #   tools/test.sh --sanitize   ASan + UBSan build in build-sanitize/, then ctest
+#   tools/test.sh --tsan       ThreadSanitizer build in build-tsan/ of the tests labelled
+#                              "threads" only (target threaded_tests), then ctest -L threads
 # Extra arguments after -- go to ctest (e.g. tools/test.sh -- -R nn_).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 build=build
 cmake_args=(-DCMAKE_BUILD_TYPE=Release)
 ctest_args=()
+build_args=()
+select_args=()
 while [ $# -gt 0 ]; do
   case "$1" in
     # -O1 with line tables only: readable sanitizer stack traces, cheaper to compile than
@@ -17,8 +21,18 @@ while [ $# -gt 0 ]; do
                             "-DCMAKE_CXX_FLAGS_SANITIZE=-O1 -g1 -DNDEBUG"
                             "-DCMAKE_C_FLAGS_SANITIZE=-O1 -g1 -DNDEBUG"
                             -DSEEGRASP_BUILD_BENCH=OFF -DSEEGRASP_BUILD_EXAMPLES=ON) ;;
+    # Only what runs threads of ours: the modules those tests need, no CLI or benchmarks.
+    --tsan) build=build-tsan
+            cmake_args=(-DCMAKE_BUILD_TYPE=Tsan -DSEEGRASP_TSAN=ON
+                        "-DCMAKE_CXX_FLAGS_TSAN=-O1 -g1 -DNDEBUG"
+                        "-DCMAKE_C_FLAGS_TSAN=-O1 -g1 -DNDEBUG"
+                        "-DSEEGRASP_MODULES=core;nn;vision;dataset;train;control"
+                        -DSEEGRASP_BUILD_CLI=OFF -DSEEGRASP_BUILD_BENCH=OFF
+                        -DSEEGRASP_BUILD_EXAMPLES=ON)
+            build_args=(--target threaded_tests)
+            select_args=(-L threads) ;;
     --) shift; ctest_args=("$@"); break ;;
-    -h|--help) sed -n '2,6p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,7p' "$0"; exit 0 ;;
     *) echo "test.sh: unknown argument $1" >&2; exit 2 ;;
   esac
   shift
@@ -26,6 +40,10 @@ done
 if [ "$build" = build-sanitize ]; then
   export LSAN_OPTIONS="suppressions=$PWD/tools/sanitizer/lsan.supp${LSAN_OPTIONS:+:$LSAN_OPTIONS}"
 fi
+if [ "$build" = build-tsan ]; then
+  # A report fails the test (exit code 66) and stops it at the first race.
+  export TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1 suppressions=$PWD/tools/sanitizer/tsan.supp${TSAN_OPTIONS:+ $TSAN_OPTIONS}"
+fi
 cmake -S . -B "$build" "${cmake_args[@]}"
-cmake --build "$build" -j"$(nproc)"
-ctest --test-dir "$build" --output-on-failure -j"$(nproc)" "${ctest_args[@]}"
+cmake --build "$build" -j"$(nproc)" "${build_args[@]}"
+ctest --test-dir "$build" --output-on-failure -j"$(nproc)" "${select_args[@]}" "${ctest_args[@]}"

@@ -23,6 +23,7 @@ void AsyncController::submit(Observation observation, double capture_time_s) {
 void AsyncController::reset() {
   std::lock_guard<std::mutex> lock(mutex_);
   reset_requested_ = true;
+  if (has_pending_) dropped_.fetch_add(1, std::memory_order_relaxed);
   has_pending_ = false;
   wake_.notify_one();
 }
@@ -30,6 +31,8 @@ void AsyncController::reset() {
 void AsyncController::stop() {
   {
     std::lock_guard<std::mutex> lock(mutex_);
+    if (!stopping_ && has_pending_) dropped_.fetch_add(1, std::memory_order_relaxed);
+    has_pending_ = false;
     stopping_ = true;
     wake_.notify_one();
   }
@@ -90,12 +93,14 @@ void AsyncController::run() {
         have_time = true;
       }
       starved = false;
+      frame_ticks_.fetch_add(1, std::memory_order_relaxed);
     } else {
       // Stale: tick without a frame so that the published command ramps to zero one period at
       // a time, as smoothly as it would with frames.
       command = controller_.tick(Observation::invalid("no camera frame"), config.period);
       have_time = false;
       starved = true;
+      stale_ticks_.fetch_add(1, std::memory_order_relaxed);
     }
     ticked = true;
     mailbox_.publish(command);

@@ -1,11 +1,16 @@
 #include "seegrasp/core/warning.hpp"
 
+#include <atomic>
 #include <cstdio>
 #include <mutex>
 #include <utility>
 
+#include "discard_warnings.hpp"
+
 namespace seegrasp {
 namespace {
+
+std::atomic<bool> discarding{false};
 
 std::mutex& warning_mutex() {
   static std::mutex mutex;
@@ -25,6 +30,7 @@ WarningHandler set_warning_handler(WarningHandler handler) {
 }
 
 void warn(const std::string& message) noexcept {
+  if (discarding.load(std::memory_order_relaxed)) return;
   std::lock_guard<std::mutex> lock(warning_mutex());
   try {
     if (installed()) {
@@ -44,5 +50,9 @@ void warn(const std::string& message) noexcept {
   }
   std::fputs(line.c_str(), stderr);
 }
+
+namespace detail {
+void discard_warnings_in_this_process() noexcept { discarding.store(true); }
+}  // namespace detail
 
 }  // namespace seegrasp

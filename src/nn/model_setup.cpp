@@ -32,10 +32,10 @@ void ModelSetup::validate() const {
         target_radius_fraction <= 0.5)) {
     check::fail(kWhere, "target_radius_fraction", target_radius_fraction, "a number in (0, 0.5]");
   }
-  if (width_label != WidthLabel::opening_fraction) {
+  if (width_label != WidthLabel::OpeningFraction) {
     check::fail(kWhere, "width_label", static_cast<int>(width_label), "opening_fraction");
   }
-  if (object_width != ObjectWidth::extent_between_pads) {
+  if (object_width != ObjectWidth::ExtentBetweenPads) {
     check::fail(kWhere, "object_width", static_cast<int>(object_width), "extent_between_pads");
   }
 }
@@ -63,7 +63,7 @@ bool ModelSetup::operator==(const ModelSetup& o) const {
 
 std::string_view width_label_name(WidthLabel label) {
   switch (label) {
-    case WidthLabel::opening_fraction:
+    case WidthLabel::OpeningFraction:
       return "opening_fraction";
   }
   return "?";
@@ -71,21 +71,21 @@ std::string_view width_label_name(WidthLabel label) {
 
 std::string_view object_width_name(ObjectWidth width) {
   switch (width) {
-    case ObjectWidth::extent_between_pads:
+    case ObjectWidth::ExtentBetweenPads:
       return "extent_between_pads";
   }
   return "?";
 }
 
 WidthLabel parse_width_label(std::string_view name, std::string_view where) {
-  if (name == width_label_name(WidthLabel::opening_fraction)) return WidthLabel::opening_fraction;
+  if (name == width_label_name(WidthLabel::OpeningFraction)) return WidthLabel::OpeningFraction;
   throw ConfigError(std::string(where) + " = \"" + std::string(name) +
                     "\": expected opening_fraction");
 }
 
 ObjectWidth parse_object_width(std::string_view name, std::string_view where) {
-  if (name == object_width_name(ObjectWidth::extent_between_pads)) {
-    return ObjectWidth::extent_between_pads;
+  if (name == object_width_name(ObjectWidth::ExtentBetweenPads)) {
+    return ObjectWidth::ExtentBetweenPads;
   }
   throw ConfigError(std::string(where) + " = \"" + std::string(name) +
                     "\": expected extent_between_pads");

@@ -11,7 +11,11 @@ seegrasp_add_test(control_controller_load_test SOURCES controller_load_test.cpp
 seegrasp_add_test(control_width_streamer_test SOURCES width_streamer_test.cpp
   LIBS seegrasp::control)
 seegrasp_add_test(control_async_controller_test SOURCES async_controller_test.cpp
-  LIBS seegrasp::control Threads::Threads)
+  LIBS seegrasp::control Threads::Threads LABELS threads)
+# A million 1 kHz steps against a camera thread and a network of varying latency (simulated
+# time, real threads).
+seegrasp_add_test(control_soak_test SOURCES soak_test.cpp
+  LIBS seegrasp::control Threads::Threads LABELS threads)
 seegrasp_add_test(control_closed_loop_test SOURCES closed_loop_test.cpp LIBS seegrasp::control)
 
 # libFuzzer target for the observation -> command path (issue 8); needs -DSEEGRASP_FUZZ=ON and

@@ -7,18 +7,20 @@ seegrasp_add_test(dataset_deflate_test
   SOURCES deflate_test.cpp ${PROJECT_SOURCE_DIR}/src/dataset/deflate.cpp
   LIBS seegrasp::core ZLIB::ZLIB)
 target_include_directories(dataset_deflate_test PRIVATE ${PROJECT_SOURCE_DIR}/src/dataset)
+# "threads": the writer's compression threads, concurrent reads and the checker's threads also
+# run under ThreadSanitizer (tools/test.sh --tsan).
 seegrasp_add_test(dataset_writer_test
   SOURCES writer_test.cpp
-  LIBS seegrasp::dataset Threads::Threads)
+  LIBS seegrasp::dataset Threads::Threads LABELS threads)
 seegrasp_add_test(dataset_reader_test
   SOURCES reader_test.cpp
-  LIBS seegrasp::dataset HDF5::HDF5 Threads::Threads)
+  LIBS seegrasp::dataset HDF5::HDF5 Threads::Threads LABELS threads)
 seegrasp_add_test(dataset_layout_test
   SOURCES layout_test.cpp
   LIBS seegrasp::dataset HDF5::HDF5 ZLIB::ZLIB nlohmann_json::nlohmann_json)
 seegrasp_add_test(dataset_audit_test
   SOURCES audit_test.cpp
-  LIBS seegrasp::dataset HDF5::HDF5)
+  LIBS seegrasp::dataset HDF5::HDF5 LABELS threads)
 
 # Writer throughput (pairs/s, peak RSS) at 224x224x3 and 96x96x1: a measurement, not a test.
 add_executable(dataset_writer_bench writer_bench.cpp)

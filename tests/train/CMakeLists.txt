@@ -1,6 +1,9 @@
 # The trainer (issue 5). Tiny datasets and networks: the whole suite runs in seconds.
 seegrasp_add_test(train_trainer_config_test SOURCES trainer_config_test.cpp LIBS seegrasp::train)
 seegrasp_add_test(train_sample_order_test SOURCES sample_order_test.cpp LIBS seegrasp::train)
+# The loader's background thread (also under ThreadSanitizer: the "threads" label).
+seegrasp_add_test(train_batch_loader_test SOURCES batch_loader_test.cpp LIBS seegrasp::train
+  LABELS threads)
 # HDF5 directly only to corrupt a chunk on purpose.
 seegrasp_add_test(train_trainer_test SOURCES trainer_test.cpp
   LIBS seegrasp::train HDF5::HDF5 nlohmann_json::nlohmann_json)

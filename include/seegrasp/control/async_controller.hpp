@@ -7,7 +7,9 @@
 //   1 kHz loop:      Command c = async.latest();   // wait-free: one atomic load, no lock
 //
 // Frames that arrive while a tick runs are not queued: the newest replaces the waiting one
-// (counted in dropped()), so latency never builds up. dt is the difference of the capture times
+// (counted in dropped()), so latency never builds up. Every frame submit() took is accounted
+// for: once stop() has returned, frames submitted = frame_ticks() + dropped() (a frame still
+// waiting at reset() or stop() counts as dropped). dt is the difference of the capture times
 // of the frames ticked (the first frame, and the first after a stale spell, use config.period);
 // a capture time that goes backwards is a Fault tick. When no frame arrives for stale_after
 // seconds (if > 0), the worker ticks without one every period (status Fault, "no camera frame"),
@@ -59,7 +61,11 @@ class AsyncController {
   // e.g. for the CommandFilter. Fixed at construction, so safe to read from any thread.
   const ControllerConfig& config() const { return controller_.config(); }
 
+  // Ticks run: on a frame, or without one when the camera went stale (stale_ticks()).
   std::uint64_t ticks() const { return ticks_.load(std::memory_order_relaxed); }
+  std::uint64_t stale_ticks() const { return stale_ticks_.load(std::memory_order_relaxed); }
+  std::uint64_t frame_ticks() const { return frame_ticks_.load(std::memory_order_relaxed); }
+  // Frames replaced by a newer one before a tick took them, or discarded by reset() or stop().
   std::uint64_t dropped() const { return dropped_.load(std::memory_order_relaxed); }
   // Duration of the last tick and the longest one, s (the network's latency as run here).
   double last_tick_seconds() const { return last_tick_s_.load(std::memory_order_relaxed); }
@@ -81,6 +87,8 @@ class AsyncController {
 
   std::atomic<std::uint64_t> ticks_{0};
   std::atomic<std::uint64_t> dropped_{0};
+  std::atomic<std::uint64_t> stale_ticks_{0};
+  std::atomic<std::uint64_t> frame_ticks_{0};
   std::atomic<double> last_tick_s_{0.0};
   std::atomic<double> max_tick_s_{0.0};
   std::thread worker_;  // last: starts after everything above exists

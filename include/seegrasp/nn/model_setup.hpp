@@ -30,18 +30,18 @@ namespace seegrasp::nn {
 // How the width output is defined. One definition so far; recorded so that a model trained on
 // another one is refused rather than misread.
 enum class WidthLabel {
-  opening_fraction,  // n = (w - w_s) / (w_max - w_s): 1 open at w_max, 0 closed to w_s
+  OpeningFraction,  // n = (w - w_s) / (w_max - w_s): 1 open at w_max, 0 closed to w_s
 };
 
 // What the object's width w_s (ControllerConfig::object_width) measures.
 enum class ObjectWidth {
-  extent_between_pads,  // the object's extent along the fingers' closing direction (2R for a ball)
+  ExtentBetweenPads,  // the object's extent along the fingers' closing direction (2R for a ball)
 };
 
 struct ModelSetup {
   double gripper_max_width = 0.10;  // m, > 0: the opening n = 1 stands for
-  WidthLabel width_label = WidthLabel::opening_fraction;
-  ObjectWidth object_width = ObjectWidth::extent_between_pads;
+  WidthLabel width_label = WidthLabel::OpeningFraction;
+  ObjectWidth object_width = ObjectWidth::ExtentBetweenPads;
   // deg, in (0, 180), min <= max: the camera FOV (full angle across the square image) of the
   // training images, or the range it was drawn from.
   double camera_fov_deg_min = 70.0;

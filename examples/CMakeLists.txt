@@ -1,10 +1,7 @@
 # Examples. franka_grasp is written against libfranka's API; libfranka is not in Debian, so unless
 # a real libfranka is found (find_package(Franka), target Franka::Franka) it compiles against the
 # clearly labelled stand-in headers in franka_stub/.
-#
-# TODO(eval): an example that drives the simulated Panda through this same API (AsyncController,
-# CommandFilter at 1 kHz, WidthStreamer) comes with the evaluation module, which owns the
-# simulator.
+# sim_grasp (below) drives the simulated Panda through the same API.
 if(TARGET seegrasp::control)
   add_executable(franka_grasp franka_grasp.cpp)
   find_package(Franka QUIET)

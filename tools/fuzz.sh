@@ -6,9 +6,11 @@
 # static coverage-instrumented libraries of the modules the targets need), builds fuzz_TARGET,
 # copies its seeds to build-fuzz/corpus/TARGET/ (emptied first) and runs it for SECONDS seconds
 # (each target in turn for `all`). Prints the executions, executions per second and crashes of
-# each run; exits 1 if any run crashed, leaked, timed out or ran out of memory in our code (a
-# crash inside Debian's libhdf5 is reported and kept but does not fail: docs/security.md). The input that did
-# it is kept in build-fuzz/findings/TARGET/ (reproduce: build-fuzz/fuzz_TARGET FILE).
+# each run; exits 1 if any run crashed, leaked, timed out or ran out of memory, inside Debian's
+# libraries (libhdf5) as much as in our code: the dataset target opens files the way the library
+# does, in a child process first, so a libhdf5 crash that gets past that is a failure of ours
+# (docs/security.md). The input that did it is kept in build-fuzz/findings/TARGET/ (reproduce:
+# build-fuzz/fuzz_TARGET FILE).
 # Needs clang and libclang-rt-14-dev (tools/install_deps.sh ci).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -88,26 +90,21 @@ run_one() {
   rate=$(sed -n 's/^stat::average_exec_per_sec: *//p' "$log" | tail -1)
   found=$(( $(count) - before ))
   if [ "$rc" -ne 0 ] && [ "$found" -eq 0 ]; then found=1; fi  # died without writing an input
-  # A crash whose innermost frame of real code lies in a library we trust but cannot fix (Debian's
-  # libhdf5, see docs/security.md) is reported and kept, but does not fail the run; libFuzzer
-  # stops at the first crash, so such a run ends early.
-  local trusted=""
+  # Where a crash happened: the innermost frame of real code, for the message (a crash inside
+  # libhdf5 fails the run like any other).
+  local inside=""
   if [ "$found" -ne 0 ]; then
-    trusted=$(grep -E '^ +#[0-9]+ 0x[0-9a-f]+ in ' "$log" |
+    inside=$(grep -E '^ +#[0-9]+ 0x[0-9a-f]+ in ' "$log" |
       grep -v -E '__interceptor_|__asan|__sanitizer|__ubsan|fuzzer::|sysdeps|libc\.so|/libc-' | head -1 |
-      grep -o -E 'libhdf5[a-z_]*\.so' || true)
+      grep -o -E '\(?/[^ )]*\.so[.0-9]*' | tr -d '(' || true)
   fi
   local what="$found crashes"
-  if [ -n "$trusted" ]; then what="0 crashes in our code, 1 inside $trusted"; fi
+  if [ -n "$inside" ]; then what="$found crashes (inside $(basename "$inside"))"; fi
   printf 'fuzz.sh: %-11s %10s executions in %s s, %s exec/s, %s\n' \
     "$name" "${runs:-?}" "$seconds" "${rate:-?}" "$what"
   summary+=("$(printf '%-11s %10s executions in %s s, %s exec/s, %s' \
     "$name" "${runs:-?}" "$seconds" "${rate:-?}" "$what")")
-  if [ "$found" -ne 0 ] && [ -n "$trusted" ]; then
-    echo "fuzz.sh: fuzz_$name stopped on a crash inside $trusted (trusted, not ours to fix;" \
-         "kept in $findings, docs/security.md); the stack:" >&2
-    grep -E '^ +#[0-9]+ ' "$log" | head -12 >&2
-  elif [ "$found" -ne 0 ]; then
+  if [ "$found" -ne 0 ]; then
     echo "fuzz.sh: fuzz_$name failed (exit $rc); the end of $log:" >&2
     tail -n 40 "$log" >&2
     failed=1

@@ -11,6 +11,7 @@ seegrasp_add_module(dataset
     dataset_checker.cpp
     deflate.cpp
     demo.cpp
+    fletcher32.cpp
     hdf5.cpp
     hdf5_attributes.cpp
     layout.cpp

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <sstream>
 
 namespace seegrasp::dataset::detail {
@@ -76,6 +77,67 @@ std::vector<double> read_float_attribute(hid_t object, const char* name, std::si
   return values;
 }
 
+std::vector<std::string> read_strings_impl(hid_t file_type, hid_t space, std::uint64_t count,
+                                           std::size_t max_bytes, const Where& where,
+                                           std::string_view what,
+                                           const std::function<herr_t(hid_t, void*)>& read) {
+  const htri_t variable = H5Tis_variable_str(file_type);
+  check_rc(variable, Fault::Format, where, "cannot read a string type");
+  Hid mem(check_id(H5Tcopy(H5T_C_S1), Fault::Format, where, "cannot make a string type"));
+  check_rc(H5Tset_cset(mem.get(), H5Tget_cset(file_type)), Fault::Format, where, "string type");
+  std::vector<std::string> out;
+  if (variable > 0) {
+    // One pointer per string, filled by libhdf5 and given back to it below.
+    std::uint64_t pointer_bytes = 0;
+    if (mul_overflows(count, sizeof(char*), pointer_bytes) || pointer_bytes > max_bytes) {
+      throw_format(where, std::string(what) + ": " + std::to_string(count) +
+                              " strings exceed the limit of " + std::to_string(max_bytes) +
+                              " bytes");
+    }
+    check_rc(H5Tset_size(mem.get(), H5T_VARIABLE), Fault::Format, where, "string type");
+    std::vector<char*> pointers(static_cast<std::size_t>(count), nullptr);
+    check_rc(read(mem.get(), pointers.data()), Fault::Format, where,
+             std::string("cannot read ") + std::string(what));
+    std::size_t total = 0;
+    bool too_long = false;
+    for (const char* p : pointers) {
+      total += p != nullptr ? std::strlen(p) : 0;
+      too_long = too_long || total > max_bytes;
+      if (!too_long) out.emplace_back(p != nullptr ? p : "");
+    }
+    H5Dvlen_reclaim(mem.get(), space, H5P_DEFAULT, pointers.data());
+    if (too_long) {
+      throw_format(where, std::string(what) + ": " + std::to_string(count) +
+                              " strings exceed the limit of " + std::to_string(max_bytes) +
+                              " bytes");
+    }
+    return out;
+  }
+  const std::size_t width = H5Tget_size(file_type);
+  std::uint64_t bytes = 0;
+  if (width == 0 || mul_overflows(count, width, bytes) || bytes > max_bytes) {
+    throw_format(where, std::string(what) + ": " + std::to_string(count) + " strings of " +
+                            std::to_string(width) + " bytes exceed the limit of " +
+                            std::to_string(max_bytes) + " bytes");
+  }
+  check_rc(H5Tset_size(mem.get(), width), Fault::Format, where, "string type");
+  const H5T_str_t pad = H5Tget_strpad(file_type);
+  check_rc(H5Tset_strpad(mem.get(), pad), Fault::Format, where, "string type");
+  std::vector<char> buffer(static_cast<std::size_t>(bytes));
+  check_rc(read(mem.get(), buffer.data()), Fault::Format, where,
+           std::string("cannot read ") + std::string(what));
+  for (std::uint64_t i = 0; i < count; ++i) {
+    const char* begin = buffer.data() + i * width;
+    std::size_t length = 0;
+    while (length < width && begin[length] != '\0') ++length;
+    if (pad == H5T_STR_SPACEPAD) {
+      while (length > 0 && begin[length - 1] == ' ') --length;
+    }
+    out.emplace_back(begin, length);
+  }
+  return out;
+}
+
 std::vector<std::string> read_string_attribute(hid_t object, const char* name,
                                                std::size_t max_bytes, const Where& where) {
   Hid attr = open_attribute(object, name, where);
@@ -85,7 +147,9 @@ std::vector<std::string> read_string_attribute(hid_t object, const char* name,
                             ", expected a string");
   }
   const std::uint64_t count = attribute_count(attr.get(), name, where);
-  return read_strings(type.get(), count, max_bytes, where, std::string("attribute ") + name,
+  Hid space(check_id(H5Aget_space(attr.get()), Fault::Format, where, "cannot read an attribute"));
+  return read_strings(type.get(), space.get(), count, max_bytes, where,
+                      std::string("attribute ") + name,
                       [&](hid_t mem, void* buffer) { return H5Aread(attr.get(), mem, buffer); });
 }
 
@@ -120,9 +184,9 @@ void write_attribute_f64(hid_t object, const char* name, const std::vector<doubl
                   values.data(), where);
 }
 
-// Fixed-length, NUL-padded UTF-8 strings. Not variable-length ones (what h5py writes for a str):
-// those live in HDF5's global heap, whose parser in libhdf5 1.10 crashes and hangs on corrupt
-// files (found by fuzzing), so the reader refuses them and never parses a global heap. h5py
+// Fixed-length, NUL-padded UTF-8 strings. Not variable-length ones (what h5py writes for a str),
+// although the reader takes both: those live in HDF5's global heap, whose parser in libhdf5 1.10
+// crashes and hangs on corrupt files (found by fuzzing), so our own files never need it. h5py
 // reads these as bytes (numpy.bytes_); .decode() gives the str.
 void write_attribute_strings(hid_t object, const char* name, const std::vector<std::string>& values,
                              bool scalar, const Where& where) {

@@ -7,6 +7,7 @@
 
 #include "deflate.hpp"
 #include "reader_impl.hpp"
+#include "seegrasp/core/child_process.hpp"
 #include "seegrasp/core/config_check.hpp"
 #include "seegrasp/core/error.hpp"
 
@@ -35,6 +36,7 @@ void ReaderOptions::validate() const {
   if (max_demos == 0) check::fail(where, "max_demos", 0, ">= 1");
   if (max_chunk_bytes == 0) check::fail(where, "max_chunk_bytes", 0, ">= 1");
   if (max_attribute_bytes == 0) check::fail(where, "max_attribute_bytes", 0, ">= 1");
+  check::positive(where, "isolation_timeout_s", isolation_timeout_s);
 }
 
 std::size_t Reader::Impl::position(std::uint32_t demo) const {
@@ -169,6 +171,24 @@ std::unique_ptr<Reader::Impl> Reader::Impl::open(std::string name, ReaderOptions
   }
 
   auto lock = detail::lock_hdf5();
+  if (impl->options.isolate) {
+    // Everything below, and the reads libhdf5 does for states and targets, first in a child
+    // (ReaderOptions::isolate). The lock is held across the fork, so the child's copy of
+    // libhdf5 is not half-way through another thread's call.
+    ReaderOptions inner = impl->options;
+    inner.isolate = false;
+    run_in_child(
+        [&] {
+          const Reader checked(open(impl->name, inner, path, bytes));
+          std::vector<std::uint8_t> target(checked.image_format().bytes());
+          for (const DemoInfo& d : checked.demos()) {
+            checked.read_states(d.demo);
+            checked.read_target_image(d.demo, target);
+          }
+        },
+        impl->name, {.timeout_s = impl->options.isolation_timeout_s}, &lock);
+    lock = detail::lock_hdf5();
+  }
   Hid fapl(check_id(H5Pcreate(H5P_FILE_ACCESS), Fault::File, impl->where(), "property list"));
   H5Pset_fclose_degree(fapl.get(), H5F_CLOSE_STRONG);
   if (path != nullptr) {

@@ -266,7 +266,8 @@ void Reader::Impl::validate_masks() {
     }
     std::vector<std::string> listed;
     if (dims[0] > 0) {
-      listed = read_strings(type.get(), dims[0], kMaxNameBytes * (dims[0] + 1), w, "the demo names",
+      listed = read_strings(type.get(), space.get(), dims[0], kMaxNameBytes * (dims[0] + 1), w,
+                            "the demo names",
                             [&](hid_t mem, void* buffer) {
                               return H5Dread(ds.get(), mem, H5S_ALL, H5S_ALL, H5P_DEFAULT, buffer);
                             });

@@ -4,6 +4,7 @@ seegrasp_add_module(train
   SOURCES
     batch_loader.cpp
     checkpoint.cpp
+    dataset_setup.cpp
     sample_order.cpp
     run_folder.cpp
     trainer.cpp

@@ -7,11 +7,13 @@
 #include <cstring>
 #include <optional>
 
+#include "dataset_setup.hpp"
 #include "exact_number.hpp"
 #include "run_folder.hpp"
 #include "seegrasp/core/atomic_file.hpp"
 #include "seegrasp/core/progress.hpp"
 #include "seegrasp/core/rng.hpp"
+#include "seegrasp/core/warning.hpp"
 #include "seegrasp/dataset/reader.hpp"
 #include "seegrasp/dataset/sample_index.hpp"
 #include "seegrasp/nn/optimizer.hpp"
@@ -165,6 +167,14 @@ struct Trainer::Impl {
     labels.action_max = reader.action_max();
     labels.validate();
     model.label_normalization = labels;
+    // What the labels mean on a robot, from how the dataset was made (an --init model's own
+    // setup does not carry over: the model learns this dataset's labels).
+    model.setup = detail::setup_from_env_args(reader.env_args(), reader.name());
+    if (!model.setup && writer()) {
+      warn(reader.name() + ": env_args records no setup (gripper_max_width_m, the camera FOV, "
+           "world.target.radius_fraction; docs/dataset.md): the model will not record what it "
+           "was trained for, and a controller will assume " + nn::ModelSetup{}.to_string());
+    }
     model.extra_metadata["trainer_config"] = result_fields_json(config);
     model.extra_metadata["trainer_dataset"] = identity.dataset.dump();
   }

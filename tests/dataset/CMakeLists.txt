@@ -7,6 +7,11 @@ seegrasp_add_test(dataset_deflate_test
   SOURCES deflate_test.cpp ${PROJECT_SOURCE_DIR}/src/dataset/deflate.cpp
   LIBS seegrasp::core ZLIB::ZLIB)
 target_include_directories(dataset_deflate_test PRIVATE ${PROJECT_SOURCE_DIR}/src/dataset)
+# The internal Fletcher-32, against chunks libhdf5's own filter writes.
+seegrasp_add_test(dataset_fletcher32_test
+  SOURCES fletcher32_test.cpp ${PROJECT_SOURCE_DIR}/src/dataset/fletcher32.cpp
+  LIBS seegrasp::core HDF5::HDF5)
+target_include_directories(dataset_fletcher32_test PRIVATE ${PROJECT_SOURCE_DIR}/src/dataset)
 # "threads": the writer's compression threads, concurrent reads and the checker's threads also
 # run under ThreadSanitizer (tools/test.sh --tsan).
 seegrasp_add_test(dataset_writer_test

@@ -66,7 +66,7 @@ inline void set_doubles_attribute(hid_t file, const std::string& object, const c
 }
 
 // A fixed-length string attribute, as the writer stores them; `variable` makes it a
-// variable-length one (what h5py writes for a str), which the reader refuses.
+// variable-length one (what h5py writes for a str).
 inline void set_string_attribute(hid_t file, const std::string& object, const char* name,
                                  const std::string& value, bool variable = false) {
   H5Adelete_by_name(file, object.c_str(), name, H5P_DEFAULT);
@@ -89,9 +89,19 @@ inline void set_string_attribute(hid_t file, const std::string& object, const ch
   H5Tclose(type);
 }
 
-// Writes fixed-length strings as dataset `name` (like robomimic's masks).
+// Writes fixed-length strings as dataset `name` (like robomimic's masks); `variable`:
+// variable-length ones (what h5py writes for a list of str).
 inline void replace_names(hid_t file, const std::string& name,
-                          const std::vector<std::string>& names) {
+                          const std::vector<std::string>& names, bool variable = false) {
+  if (variable) {
+    std::vector<const char*> pointers;
+    for (const auto& s : names) pointers.push_back(s.c_str());
+    const hid_t type = H5Tcopy(H5T_C_S1);
+    H5Tset_size(type, H5T_VARIABLE);
+    replace_dataset(file, name, type, {names.size()}, pointers.data());
+    H5Tclose(type);
+    return;
+  }
   std::size_t width = 1;
   for (const auto& s : names) width = std::max(width, s.size());
   std::vector<char> buffer(names.size() * width, '\0');

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 #include <hdf5.h>
 
+#include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
@@ -119,14 +120,26 @@ TEST_F(DatasetReader, RefusesAForeignHdf5File) {
   expect_refused(path_, {"format = \"robomimic\"", "expected \"seegrasp-dataset\""});
 }
 
-// Variable-length strings live in HDF5's global heap, where corrupt files crash libhdf5: the
-// reader refuses them before reading, with a hint for h5py users.
-TEST_F(DatasetReader, RefusesVariableLengthStrings) {
+// What h5py writes for a Python str: variable-length strings, in attributes and in the masks.
+// Their bytes live in HDF5's global heap, where corrupt files crash libhdf5: the child process
+// the reader opens the file in first (ReaderOptions::isolate) is what makes reading them safe.
+TEST_F(DatasetReader, ReadsVariableLengthStringsAsH5pyWritesThem) {
   edit_file(path_, [](hid_t f) {
     testing::set_string_attribute(f, "/data", "env_args", "{\"seed\": 1}", true);
+    testing::set_string_attribute(f, "/data", "format", "seegrasp-dataset", true);
+    std::vector<std::string> train;
+    for (std::size_t i = 1; i < kDemos; ++i) train.push_back("demo_" + std::to_string(i));
+    testing::replace_names(f, "/mask/train", train, true);
+    testing::replace_names(f, "/mask/valid", {"demo_0"}, true);
   });
-  expect_refused(path_,
-                 {"/data", "attribute env_args is a variable-length string", "numpy.bytes_"});
+  const Reader reader(path_);
+  EXPECT_EQ(reader.env_args(), "{\"seed\": 1}");
+  EXPECT_EQ(reader.split("valid"), (std::vector<std::uint32_t>{0}));
+  EXPECT_EQ(reader.split("train").size(), kDemos - 1);
+  // A string longer than the limit is refused all the same.
+  ReaderOptions small;
+  small.max_attribute_bytes = 4;
+  EXPECT_THROW(Reader(path_, small), FormatError);
 }
 
 TEST_F(DatasetReader, RefusesAnotherVersion) {
@@ -336,6 +349,9 @@ TEST_F(DatasetReader, ChecksReportTheFirstCorruptDemoWhateverTheThreadCount) {
 // Each must now be refused with an Error, quickly.
 TEST(DatasetReaderFuzzFindings, AreRefusedCleanly) {
   const fs::path folder = fs::path(SEEGRASP_SOURCE_DIR) / "tests/dataset/fuzz_findings";
+  // One of them makes libhdf5 loop forever: the child is given seconds, not the default minutes.
+  ReaderOptions options;
+  options.isolation_timeout_s = 5.0;
   int files = 0;
   for (const auto& entry : fs::directory_iterator(folder)) {
     if (entry.path().extension() != ".h5") continue;
@@ -343,20 +359,96 @@ TEST(DatasetReaderFuzzFindings, AreRefusedCleanly) {
     const std::string bytes = file_bytes(entry.path());
     EXPECT_THROW(
         {
-          const Reader reader = Reader::from_memory(bytes, entry.path().filename().string());
+          const Reader reader =
+              Reader::from_memory(bytes, entry.path().filename().string(), options);
           audit_dataset(reader, {.threads = 1});
         },
         Error)
         << entry.path();
     EXPECT_THROW(
         {
-          const Reader reader(entry.path());
+          const Reader reader(entry.path(), options);
           audit_dataset(reader, {.threads = 1});
         },
         Error)
         << entry.path();
   }
-  EXPECT_GE(files, 4);
+  EXPECT_GE(files, 5);
+}
+
+// libhdf5 1.10.8 copies from a NULL address (H5G__stab_lookup -> H5HL_protect) on an old-style
+// group whose local heap says its data segment lies at the undefined address: no check of ours
+// sees the heap before libhdf5 follows it. The reader opens the file in a child first
+// (ReaderOptions::isolate): the crash ends the child and comes back as an error.
+TEST(DatasetReaderIsolation, ACrashInsideLibhdf5IsAFormatErrorNamingTheSignal) {
+  const fs::path file =
+      fs::path(SEEGRASP_SOURCE_DIR) / "tests/dataset/fuzz_findings/hdf5-segv-local-heap.h5";
+  const auto message = [](auto&& open) {
+    try {
+      open();
+    } catch (const FormatError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no FormatError");
+  };
+  const std::string from_file = message([&] { Reader reader(file); });
+  EXPECT_NE(from_file.find(file.string() + ": the child process that checked it was killed by "
+                                           "signal 11 (SIGSEGV)"),
+            std::string::npos)
+      << from_file;
+  const std::string from_memory =
+      message([&] { Reader::from_memory(file_bytes(file), "heap.h5"); });
+  EXPECT_NE(from_memory.find("heap.h5: the child process"), std::string::npos) << from_memory;
+  // Without the child the same file takes the process down: the containment is what saves it.
+  ReaderOptions trusting;
+  trusting.isolate = false;
+  EXPECT_DEATH_IF_SUPPORTED({ Reader reader(file, trusting); }, "");
+}
+
+// libhdf5 1.10.8 loops forever in its global-heap code on this file's corrupt variable-length
+// string: the child is killed at the time limit and the file refused.
+TEST(DatasetReaderIsolation, AHangInsideLibhdf5EndsAtTheTimeLimit) {
+  const fs::path file =
+      fs::path(SEEGRASP_SOURCE_DIR) / "tests/dataset/fuzz_findings/hdf5-hang-global-heap.h5";
+  ReaderOptions options;
+  options.isolation_timeout_s = 2.0;
+  const auto start = std::chrono::steady_clock::now();
+  try {
+    Reader reader(file, options);
+    ADD_FAILURE() << "accepted";
+  } catch (const FormatError& e) {
+    EXPECT_NE(std::string(e.what()).find("took longer than 2 s"), std::string::npos) << e.what();
+  }
+  EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(30));
+}
+
+// What the child finds wrong comes back as the same error a reader in this process would give.
+TEST(DatasetReaderIsolation, RefusalsInTheChildKeepTheirTypeAndMessage) {
+  TempDir dir;
+  const fs::path path = dir.path() / "d.h5";
+  testing::write_dataset(path, small_config(8, 1), 2, 3);
+  ReaderOptions trusting;
+  trusting.isolate = false;
+  trusting.max_samples_per_demo = 2;
+  ReaderOptions isolated = trusting;
+  isolated.isolate = true;
+  std::string direct, through_child;
+  try {
+    Reader r(path, trusting);
+  } catch (const FormatError& e) {
+    direct = e.what();
+  }
+  try {
+    Reader r(path, isolated);
+  } catch (const FormatError& e) {
+    through_child = e.what();
+  }
+  EXPECT_FALSE(direct.empty());
+  EXPECT_EQ(through_child, direct);
+  EXPECT_THROW(Reader(dir.path() / "absent.h5"), FileError);
+  ReaderOptions bad;
+  bad.isolation_timeout_s = 0.0;
+  EXPECT_THROW(Reader(path, bad), ConfigError);
 }
 
 TEST_F(DatasetReader, OpensTheSameDataFromMemory) {

@@ -1,6 +1,9 @@
 # The trainer (issue 5). Tiny datasets and networks: the whole suite runs in seconds.
 seegrasp_add_test(train_trainer_config_test SOURCES trainer_config_test.cpp LIBS seegrasp::train)
 seegrasp_add_test(train_sample_order_test SOURCES sample_order_test.cpp LIBS seegrasp::train)
+# A dataset written by docs/dataset.md's Python snippet (h5py's defaults) trains (skipped
+# without /usr/bin/python3's h5py).
+seegrasp_add_test(train_h5py_dataset_test SOURCES h5py_dataset_test.cpp LIBS seegrasp::train)
 # The loader's background thread (also under ThreadSanitizer: the "threads" label).
 seegrasp_add_test(train_batch_loader_test SOURCES batch_loader_test.cpp LIBS seegrasp::train
   LABELS threads)

@@ -24,6 +24,9 @@ struct TinyDataset {
   int demos = 6;
   int samples = 7;         // demo i has samples + i % 3
   bool distinct_last_target = false;  // the last demo gets another target image
+  // What a dataset of the generator records about its setup (docs/dataset.md); "{}" for none.
+  std::string env_args = R"({"test": "tiny", "gripper_max_width_m": 0.08,
+    "world": {"camera": {"fov_deg": 70}, "target": {"radius_fraction": 0.25}}})";
 };
 
 inline void draw(std::uint8_t* out, int side, int channels, double cx, double cy, double r) {
@@ -44,7 +47,7 @@ inline void write_tiny_dataset(const std::filesystem::path& path, const TinyData
   config.image = {t.side, t.side, t.channels};
   config.action_min = {-0.2, -0.2, -0.3, 0.0};
   config.action_max = {0.2, 0.2, 0.3, 0.08};
-  config.env_args = R"({"test": "tiny"})";
+  config.env_args = t.env_args;
   config.valid_fraction = 0.34;
   config.split_seed = 3;
   dataset::Writer writer(path, config);

@@ -9,6 +9,8 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "seegrasp/core/error.hpp"
+#include "seegrasp/core/warning.hpp"
 #include "seegrasp/dataset/reader.hpp"
 #include "seegrasp/dataset/sample_index.hpp"
 #include "seegrasp/nn/model.hpp"
@@ -101,12 +103,57 @@ TEST_F(TrainerTest, WritesTheRunFolderWithModelsReadyForTheController) {
     EXPECT_EQ(m.label_normalization->action_min, reader.action_min());
     EXPECT_EQ(m.label_normalization->action_max, reader.action_max());
     EXPECT_EQ(m.extra_metadata.count("trainer_config"), 1u);
+    // What the dataset's env_args say it was made for.
+    ASSERT_TRUE(m.setup.has_value()) << name;
+    EXPECT_EQ(m.setup->gripper_max_width, 0.08);
+    EXPECT_EQ(m.setup->camera_fov_deg_min, 70.0);
+    EXPECT_EQ(m.setup->camera_fov_deg_max, 70.0);
+    EXPECT_EQ(m.setup->target_radius_fraction, 0.25);
   }
   const nn::Model last = nn::load_model(dir_ / "run/last.safetensors");
   EXPECT_EQ(last.extra_metadata.at("trainer_step"), std::to_string(2 * spe));
   const nn::Model best = nn::load_model(dir_ / "run/model.safetensors");
   EXPECT_EQ(best.extra_metadata.at("trainer_step"), std::to_string(s.best_step));
   EXPECT_TRUE(fs::exists(dir_ / "run/checkpoint.safetensors"));
+}
+
+// The setup comes from the dataset's env_args: a FOV range as drawn, none from another writer
+// (with a warning), and a partial or invalid one refused before training.
+TEST_F(TrainerTest, TheModelRecordsTheSetupTheDatasetsEnvArgsDescribe) {
+  const auto train_on = [&](const std::string& env_args, const std::string& tag) {
+    const fs::path data = dir_ / (tag + ".h5");
+    testing::write_tiny_dataset(data, {.env_args = env_args});
+    TrainerConfig c = tiny_config(data, init_, dir_ / tag);
+    c.steps = 1;
+    Trainer(c, quiet()).run();
+    return nn::load_model(dir_ / tag / "model.safetensors");
+  };
+  const nn::Model drawn = train_on(
+      R"({"gripper_max_width_m": 0.1, "fov_range_deg": [60, 140],
+          "world": {"camera": {"fov_deg": 70}, "target": {"radius_fraction": 0.2}}})", "range");
+  ASSERT_TRUE(drawn.setup.has_value());
+  EXPECT_EQ(drawn.setup->camera_fov_deg_min, 60.0);
+  EXPECT_EQ(drawn.setup->camera_fov_deg_max, 140.0);
+  EXPECT_EQ(drawn.setup->gripper_max_width, 0.1);
+
+  std::vector<std::string> warnings;
+  const WarningHandler previous =
+      set_warning_handler([&](const std::string& m) { warnings.push_back(m); });
+  const nn::Model foreign = train_on(R"({"robomimic": true})", "foreign");
+  set_warning_handler(previous);
+  EXPECT_FALSE(foreign.setup.has_value());
+  ASSERT_EQ(warnings.size(), 1u);
+  EXPECT_NE(warnings[0].find("records no setup"), std::string::npos) << warnings[0];
+
+  for (const char* bad : {R"({"gripper_max_width_m": 0.08})",
+                          R"({"gripper_max_width_m": -1, "world": {"camera": {"fov_deg": 70},
+                              "target": {"radius_fraction": 0.2}}})"}) {
+    const fs::path data = dir_ / "bad.h5";
+    testing::write_tiny_dataset(data, {.env_args = bad});
+    fs::remove_all(dir_ / "bad");
+    EXPECT_THROW(Trainer(tiny_config(data, init_, dir_ / "bad"), quiet()).run(), FormatError)
+        << bad;
+  }
 }
 
 TEST_F(TrainerTest, NoShuffleTakesBatchesInSampleIndexOrder) {

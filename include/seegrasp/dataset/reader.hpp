@@ -59,6 +59,14 @@ struct ReaderOptions {
   std::size_t max_chunk_bytes = std::size_t{64} << 20;      // one decompressed chunk
   std::size_t max_attribute_bytes = std::size_t{16} << 20;  // env_args and other strings
 
+  // Containment (core/child_process.hpp): before libhdf5 opens the file in this process, a
+  // forked child opens it with the same checks and reads every demo's states and target image.
+  // A crash or a hang of libhdf5 on a corrupt file then ends the child, and the constructor
+  // throws FormatError naming the signal, instead of taking this process down. Costs one more
+  // open of the file (docs/dataset.md measures it); turn it off only for files you trust.
+  bool isolate = true;
+  double isolation_timeout_s = 120.0;  // s, > 0: how long the child may take
+
   // Throws ConfigError naming the field.
   void validate() const;
 };

@@ -1,10 +1,7 @@
 # Examples. franka_grasp is written against libfranka's API; libfranka is not in Debian, so unless
 # a real libfranka is found (find_package(Franka), target Franka::Franka) it compiles against the
 # clearly labelled stand-in headers in franka_stub/.
-#
-# TODO(eval): an example that drives the simulated Panda through this same API (AsyncController,
-# CommandFilter at 1 kHz, WidthStreamer) comes with the evaluation module, which owns the
-# simulator.
+# sim_grasp (below) drives the simulated Panda through the same API.
 if(TARGET seegrasp::control)
   add_executable(franka_grasp franka_grasp.cpp)
   find_package(Franka QUIET)
@@ -18,8 +15,12 @@ if(TARGET seegrasp::control)
     # A smoke run: the whole threading and 1 kHz path with an untrained network, on the stub
     # robot that throws if a command breaks the Panda's limits.
     add_test(NAME example_franka_grasp_smoke COMMAND franka_grasp --random-model --seconds 1)
-    set_tests_properties(example_franka_grasp_smoke PROPERTIES TIMEOUT 60
+    # Camera, gripper, network and 1 kHz threads: one of the ThreadSanitizer runs.
+    set_tests_properties(example_franka_grasp_smoke PROPERTIES TIMEOUT 60 LABELS threads
       PASS_REGULAR_EXPRESSION "converged|stopped after")
+    if(TARGET threaded_tests)
+      add_dependencies(threaded_tests franka_grasp)
+    endif()
   endif()
 endif()
 

@@ -17,10 +17,11 @@ endif()
 seegrasp_add_module(nn
   SOURCES safetensors.cpp
           architecture.cpp tensor.cpp image.cpp label_normalization.cpp parameters.cpp model.cpp
+          model_setup.cpp
           kernels.cpp ${SEEGRASP_NN_KERNELS} winograd.cpp profiler.cpp
           gemm.cpp conv.cpp pool.cpp dense.cpp branch.cpp branch_plan.cpp
           inference_session.cpp training_session.cpp optimizer.cpp
   PUBLIC seegrasp::core
   PRIVATE nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX)
 # GCC 12 false positive: -Wrestrict inside std::string concatenation (GCC bug 105329).
-set_source_files_properties(image.cpp label_normalization.cpp PROPERTIES COMPILE_OPTIONS -Wno-restrict)
+set_source_files_properties(image.cpp label_normalization.cpp model_setup.cpp PROPERTIES COMPILE_OPTIONS -Wno-restrict)

@@ -17,6 +17,11 @@ seegrasp_add_test(nn_kernels_test SOURCES kernels_test.cpp LIBS seegrasp::nn)
 target_include_directories(nn_kernels_test PRIVATE ${PROJECT_SOURCE_DIR}/src/nn)
 seegrasp_add_test(nn_network_test SOURCES network_test.cpp LIBS seegrasp::nn)
 seegrasp_add_test(nn_model_test SOURCES model_test.cpp LIBS seegrasp::nn)
+if(TARGET seegrasp)
+  # `seegrasp inspect` on model files.
+  add_dependencies(nn_model_test seegrasp)
+  target_compile_definitions(nn_model_test PRIVATE SEEGRASP_CLI="$<TARGET_FILE:seegrasp>")
+endif()
 seegrasp_add_test(nn_inference_test SOURCES inference_test.cpp LIBS seegrasp::nn)
 seegrasp_add_test(nn_optimizer_test SOURCES optimizer_test.cpp LIBS seegrasp::nn)
 seegrasp_add_test(nn_golden_test SOURCES golden_test.cpp

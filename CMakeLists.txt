@@ -76,6 +76,8 @@ include(cmake/SeegraspModule.cmake)
 #                                                 (no codecs)
 #   report   -> eval, dataset, vision_io  plots, figures, episode video, contact sheet, the
 #                                         demo's report (OpenCV imgcodecs + videoio)
+#   dagger   -> eval, train, report  on-policy data (DAgger): rollouts, rounds, resume (built
+#                                    with report, not listed in SEEGRASP_MODULES)
 #   parallel -> nn, core (+ MPI, private)  mpirun for train and generate; only with
 #                                          SEEGRASP_WITH_MPI (cmake/Dependencies.cmake)
 set(SEEGRASP_ALL_MODULES core nn vision sim expert dataset train control servo eval)
@@ -109,6 +111,10 @@ endif()
 # Not in SEEGRASP_MODULES either: the drawing side of eval and dataset, built with both.
 if(TARGET seegrasp::eval AND TARGET seegrasp::dataset)
   add_subdirectory(src/report)
+endif()
+# On-policy data (DAgger), built whenever what it drives is: evaluation, training, the report.
+if(TARGET seegrasp::report AND TARGET seegrasp::train)
+  add_subdirectory(src/dagger)
 endif()
 
 if(SEEGRASP_BUILD_CLI)

@@ -1,6 +1,6 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
-foreach(module core nn vision vision_dnn sim expert dataset train control servo eval report parallel cli package)
+foreach(module core nn vision vision_dnn sim expert dataset train control servo eval report dagger parallel cli package)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt AND
      (TARGET seegrasp::${module} OR module STREQUAL "cli" OR module STREQUAL "package"))
     add_subdirectory(${module})

@@ -13,6 +13,7 @@ set(seegrasp_cli_commands
   "control:bench_control.cpp"
   "servo:servo.cpp"
   "report:eval.cpp,demo.cpp"
+  "dagger:dagger.cpp"
   "bench:bench.cpp")
 foreach(entry ${seegrasp_cli_commands})
   string(REPLACE ":" ";" parts "${entry}")

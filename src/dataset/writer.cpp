@@ -11,6 +11,8 @@
 #include <deque>
 #include <exception>
 #include <map>
+#include <mutex>
+#include <optional>
 #include <set>
 #include <sstream>
 #include <thread>
@@ -175,6 +177,9 @@ struct Writer::Impl {
   std::deque<std::pair<std::size_t, Demo>> jobs;
   std::vector<std::thread> pool;
   bool stopping = false;
+
+  // finish(valid_demos)'s split; nullopt: drawn from valid_fraction and split_seed.
+  std::optional<std::vector<std::size_t>> explicit_valid;
 
   std::atomic<std::size_t> demos_written{0};
   std::atomic<std::uint64_t> samples_written{0};
@@ -342,7 +347,13 @@ void Writer::Impl::write_masks_and_totals() {
   write_attribute_i64(data.get(), "total", static_cast<std::int64_t>(total), where("/data"));
 
   const std::vector<std::size_t> valid =
-      choose_valid_demos(num_demos, config.valid_fraction, config.split_seed);
+      explicit_valid ? *explicit_valid
+                     : choose_valid_demos(num_demos, config.valid_fraction, config.split_seed);
+  if (!valid.empty() && valid.back() >= num_demos) {
+    throw ConfigError(name + ": Writer.finish: valid_demos names demo " +
+                      std::to_string(valid.back()) + ", expected indices below the " +
+                      std::to_string(num_demos) + " demos added");
+  }
   std::vector<std::string> valid_names;
   std::vector<std::string> train_names;
   std::size_t v = 0;
@@ -534,6 +545,19 @@ void Writer::add_demo(std::size_t index, Demo demo) {
   m.deliver(std::move(encoded));
   std::lock_guard<std::mutex> lock(m.mutex);
   if (m.error) std::rethrow_exception(m.error);
+}
+
+void Writer::finish(const std::vector<std::size_t>& valid_demos) {
+  for (std::size_t i = 1; i < valid_demos.size(); ++i) {
+    if (valid_demos[i] <= valid_demos[i - 1]) {
+      throw ConfigError(impl_->name + ": Writer.finish: valid_demos[" + std::to_string(i) +
+                        "] = " + std::to_string(valid_demos[i]) +
+                        ": expected strictly ascending demo indices (the one before is " +
+                        std::to_string(valid_demos[i - 1]) + ")");
+    }
+  }
+  impl_->explicit_valid = valid_demos;
+  finish();
 }
 
 void Writer::finish() {

@@ -90,6 +90,16 @@ vision::IconicConfig input_for(const EvalConfig& config, const nn::Model* model)
 
 bool on_table(Scenario scenario) { return scenario != Scenario::Side; }
 
+// The ball's velocity on its path now (m/s, base frame): a central difference over 1 ms, exact
+// for a line, within 1e-7 relative on the evaluation's circles.
+Eigen::Vector3d ball_velocity(const sim::World& world) {
+  const sim::BallTrajectory& path = world.scene().ball;
+  if (path.kind() == sim::BallTrajectory::Kind::Fixed) return Eigen::Vector3d::Zero();
+  constexpr double h = 5e-4;  // s
+  const double t = world.time();
+  return (path.position(t + h) - path.position(t - h)) / (2.0 * h);
+}
+
 }  // namespace
 
 struct EpisodeRunner::Impl {
@@ -241,7 +251,13 @@ struct EpisodeRunner::Impl {
 
     GroundTruth truth;
     truth.ball_radius = radius;
-    control::Controller controller = make_controller(cc, radius, &truth);
+    control::Controller controller =
+        options.make_policy
+            ? control::Controller(options.make_policy(PolicyRequest{
+                                      .index = index, .input = input, .truth = &truth,
+                                      .ball_radius = radius}),
+                                  cc)
+            : make_controller(cc, radius, &truth);
     control::CommandFilter filter(cc);
 
     const double period = world.control_period();
@@ -274,6 +290,7 @@ struct EpisodeRunner::Impl {
       const Eigen::Vector3d camera_p_goal =
           world.camera_p_ball() - r.grasp_distance * Eigen::Vector3d::UnitZ();
       truth.camera_p_goal = camera_p_goal;
+      truth.camera_v_ball = base_T_camera.linear().transpose() * ball_velocity(world);
 
       // The camera frame and the network thread's tick.
       world.render_ball_mask(mask);

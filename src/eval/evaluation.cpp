@@ -255,6 +255,9 @@ Evaluation evaluate(const EvalConfig& config, const EvaluateOptions& options) {
       for (int i = next++; i < config.episodes && !stop; i = next++) {
         EpisodeOptions episode_options;
         episode_options.keep_trace = options.keep_traces;
+        if (options.prepare_episode) {
+          options.prepare_episode(static_cast<std::uint64_t>(i), episode_options);
+        }
         EpisodeResult r = runner.run(static_cast<std::uint64_t>(i), episode_options);
         std::lock_guard<std::mutex> lock(mutex);
         result.episodes[static_cast<std::size_t>(i)] = std::move(r);

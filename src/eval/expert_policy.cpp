@@ -1,15 +1,18 @@
 #include "seegrasp/eval/expert_policy.hpp"
 
-#include <algorithm>
-
 #include "seegrasp/core/config_check.hpp"
+#include "seegrasp/expert/expert_label.hpp"
 
 namespace seegrasp::eval {
 
 ExpertPolicy::ExpertPolicy(const vision::IconicConfig& input,
                            const expert::ExpertFieldConfig& field, double velocity_limit,
-                           const GroundTruth* truth)
-    : input_(input), field_(field), limit_(velocity_limit), truth_(truth) {
+                           const GroundTruth* truth, bool feed_forward)
+    : input_(input),
+      field_(field),
+      limit_(velocity_limit),
+      truth_(truth),
+      feed_forward_(feed_forward) {
   input_.validate();
   field_.validate();
   check::positive("ExpertPolicy", "velocity_limit", velocity_limit);
@@ -22,14 +25,14 @@ nn::LabelNormalization ExpertPolicy::label_normalization() const {
 }
 
 std::array<float, 4> ExpertPolicy::predict(const cv::Mat&) {
-  const expert::ExpertCommand c =
-      expert::expert_command(field_, truth_->camera_p_goal, truth_->ball_radius);
-  // Exactly what the generator records as the label: components clipped to the label range,
-  // the width fraction clamped to [0, 1].
-  std::array<double, 4> physical{};
-  for (int i = 0; i < 3; ++i) physical[i] = std::clamp(c.velocity[i], -limit_, limit_);
-  physical[3] = std::clamp(c.width_fraction, 0.0, 1.0);
-  last_ = label_normalization().to_normalized(physical);
+  // Exactly what the generator records as the label (the same normalisation as
+  // label_normalization()).
+  last_ = expert::expert_label(field_, limit_,
+                               {.camera_p_goal = truth_->camera_p_goal,
+                                .object_radius = truth_->ball_radius,
+                                .camera_v_object = truth_->camera_v_ball},
+                               feed_forward_)
+              .normalized;
   return last_;
 }
 

@@ -11,5 +11,6 @@ seegrasp_add_module(report
     episode_video.cpp
     contact_sheet.cpp
     demo_report.cpp
+    round_figure.cpp
   PUBLIC seegrasp::eval seegrasp::dataset seegrasp::core Eigen3::Eigen opencv_core
   PRIVATE seegrasp::vision_io opencv_imgproc opencv_videoio)

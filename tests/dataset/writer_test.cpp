@@ -369,5 +369,47 @@ TEST(DatasetWriter, SplitsByDemonstrationWithBothSplitsNonEmpty) {
   EXPECT_NE(a, choose_valid_demos(100, 0.1, 6));
 }
 
+TEST(DatasetWriter, KeepsAnExplicitValidationSplit) {
+  TempDir dir;
+  const fs::path path = dir / "d.h5";
+  const WriterConfig config = small_config(16, 1);
+  {
+    Writer writer(path, config);
+    for (std::size_t i = 0; i < 5; ++i) writer.add_demo(i, make_demo(i, 3, config.image));
+    writer.finish({1, 4});
+  }
+  const Reader reader(path);
+  EXPECT_EQ(reader.split("valid"), (std::vector<std::uint32_t>{1, 4}));
+  EXPECT_EQ(reader.split("train"), (std::vector<std::uint32_t>{0, 2, 3}));
+}
+
+TEST(DatasetWriter, RefusesAnExplicitSplitOutOfOrderOrNamingAMissingDemo) {
+  TempDir dir;
+  const fs::path path = dir / "d.h5";
+  const WriterConfig config = small_config(16, 1);
+  {
+    Writer writer(path, config);
+    for (std::size_t i = 0; i < 3; ++i) writer.add_demo(i, make_demo(i, 3, config.image));
+    try {
+      writer.finish({2, 1});
+      FAIL() << "a descending split was accepted";
+    } catch (const ConfigError& e) {
+      EXPECT_NE(std::string(e.what()).find("valid_demos[1] = 1"), std::string::npos) << e.what();
+    }
+  }
+  {
+    Writer writer(path, config);
+    for (std::size_t i = 0; i < 3; ++i) writer.add_demo(i, make_demo(i, 3, config.image));
+    try {
+      writer.finish({0, 3});
+      FAIL() << "a split naming demo 3 of 3 was accepted";
+    } catch (const ConfigError& e) {
+      EXPECT_NE(std::string(e.what()).find("names demo 3"), std::string::npos) << e.what();
+    }
+  }
+  EXPECT_FALSE(fs::exists(path));
+  EXPECT_TRUE(temporaries_of(path).empty());
+}
+
 }  // namespace
 }  // namespace seegrasp::dataset

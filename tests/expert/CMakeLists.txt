@@ -15,3 +15,4 @@ endif()
 # one-process file. Runs with or without MPI.
 seegrasp_add_test(expert_sharded_generation_test SOURCES sharded_generation_test.cpp
   LIBS seegrasp::expert)
+seegrasp_add_test(expert_label_test SOURCES expert_label_test.cpp LIBS seegrasp::expert)

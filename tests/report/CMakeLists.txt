@@ -6,3 +6,5 @@ if(TARGET seegrasp::dataset)
     LIBS seegrasp::report seegrasp::dataset opencv_imgcodecs)
   target_include_directories(report_contact_sheet_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/dataset)
 endif()
+seegrasp_add_test(report_round_figure_test SOURCES round_figure_test.cpp
+  LIBS seegrasp::report opencv_imgcodecs)

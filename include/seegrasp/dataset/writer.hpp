@@ -96,6 +96,11 @@ class Writer {
   // below the highest added is missing or no demo was added, FileError if writing or renaming
   // failed; the temporary is removed and an older file under `path` stays.
   void finish();
+  // The same with the validation split given instead of drawn (valid_fraction and split_seed
+  // unused): `valid_demos` strictly ascending, each below the number of demos added; mask/train
+  // holds the rest. For a file that extends another and keeps its split. Throws ConfigError for a
+  // list that is not ascending or names a demo that was not added, and as finish().
+  void finish(const std::vector<std::size_t>& valid_demos);
 
   // Progress, safe to call from any thread.
   std::size_t demos_written() const;

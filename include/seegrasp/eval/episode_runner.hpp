@@ -24,6 +24,7 @@
 //
 // Threading: a runner owns its World and sampler: one per thread.
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <opencv2/core.hpp>
 
@@ -31,6 +32,7 @@
 #include "seegrasp/control/controller.hpp"
 #include "seegrasp/eval/episode_result.hpp"
 #include "seegrasp/eval/eval_config.hpp"
+#include "seegrasp/eval/expert_policy.hpp"
 #include "seegrasp/nn/model.hpp"
 #include "seegrasp/sim/robot_description.hpp"
 #include "seegrasp/sim/world.hpp"
@@ -52,9 +54,24 @@ class TickObserver {
   virtual void on_tick(const TickView& view) = 0;
 };
 
+// What a policy factory is given for one episode (EpisodeOptions::make_policy).
+struct PolicyRequest {
+  std::uint64_t index = 0;     // the episode
+  vision::IconicConfig input;  // the iconic image the controller draws (EpisodeRunner::input())
+  // The runner's ground truth for the frame being ticked, written before every tick; valid for
+  // the whole episode (the policy lives no longer than the episode's Controller).
+  const GroundTruth* truth = nullptr;
+  double ball_radius = 0.0;  // m
+};
+using PolicyFactory = std::function<std::unique_ptr<control::Policy>(const PolicyRequest&)>;
+
 struct EpisodeOptions {
   bool keep_trace = false;            // fill EpisodeResult::ticks and ::synergy
   TickObserver* observer = nullptr;   // called every tick (e.g. the video writer)
+  // When set, the episode's Controller runs this policy instead of the configured controller's
+  // (e.g. a learner mixed with the expert); the same limits, 1 kHz filter, success rule and
+  // starts apply. Under ControllerKind::Policy gamma and e_w still read the model's own output.
+  PolicyFactory make_policy;
 };
 
 class EpisodeRunner {

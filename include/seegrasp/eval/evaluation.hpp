@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "seegrasp/eval/episode_result.hpp"
+#include "seegrasp/eval/episode_runner.hpp"
 #include "seegrasp/eval/eval_config.hpp"
 
 namespace seegrasp::eval {
@@ -60,6 +61,10 @@ struct EvaluateOptions {
   bool keep_traces = false;
   // Called from the calling thread after each finished episode (done, total).
   std::function<void(int done, int total)> on_progress;
+  // Called in the worker thread before episode `index` runs, with the options it will run with
+  // (keep_trace already set): to attach an observer or a policy of one's own to that episode.
+  // Must be thread-safe across different indices.
+  std::function<void(std::uint64_t index, EpisodeOptions& options)> prepare_episode;
 };
 
 // Runs config.episodes episodes. Throws ConfigError (bad config), FileError/FormatError (model),

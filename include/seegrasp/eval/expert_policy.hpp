@@ -25,14 +25,18 @@ struct GroundTruth {
   // m, where the camera sits at its grasp pose ("goal"), in the current camera frame
   Eigen::Vector3d camera_p_goal = Eigen::Vector3d::Zero();
   double ball_radius = 0.04;  // m
+  // m/s, the ball's velocity (its motion in the base frame) in the current camera axes
+  Eigen::Vector3d camera_v_ball = Eigen::Vector3d::Zero();
 };
 
 class ExpertPolicy final : public control::Policy, public RecordsOutput {
  public:
   // `truth` must outlive the policy. `velocity_limit`: m/s, the label range per component (the
-  // generator clips labels there too). Throws ConfigError for a bad field or limit.
+  // generator clips labels there too). `feed_forward`: add the ball's velocity to the field's
+  // (expert/expert_label.hpp); off, the expert the network imitates from the generator's data.
+  // Throws ConfigError for a bad field or limit.
   ExpertPolicy(const vision::IconicConfig& input, const expert::ExpertFieldConfig& field,
-               double velocity_limit, const GroundTruth* truth);
+               double velocity_limit, const GroundTruth* truth, bool feed_forward = false);
 
   vision::IconicConfig input() const override { return input_; }
   nn::LabelNormalization label_normalization() const override;
@@ -46,6 +50,7 @@ class ExpertPolicy final : public control::Policy, public RecordsOutput {
   expert::ExpertFieldConfig field_;
   double limit_;
   const GroundTruth* truth_;
+  bool feed_forward_;
   std::array<float, 4> last_{};
 };
 

@@ -1,0 +1,183 @@
+#include "seegrasp/dagger/rollouts.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "seegrasp/core/error.hpp"
+#include "seegrasp/core/rng.hpp"
+#include "seegrasp/eval/episode_runner.hpp"
+#include "seegrasp/eval/evaluation.hpp"
+#include "seegrasp/expert/demo_generator.hpp"
+#include "seegrasp/vision/target_image.hpp"
+
+namespace seegrasp::dagger {
+
+namespace {
+
+std::uint64_t coin_seed(std::uint64_t stream, std::size_t index) {
+  std::uint64_t state = stream ^ 0x6461676765722d63ULL;  // "dagger-c"
+  state = splitmix64(state) + index;
+  return splitmix64(state);
+}
+
+template <std::size_t N>
+void append(std::vector<double>& out, const std::array<double, N>& values) {
+  out.insert(out.end(), values.begin(), values.end());
+}
+
+void append(std::vector<double>& out, const Eigen::Vector3d& v) {
+  out.insert(out.end(), {v.x(), v.y(), v.z()});
+}
+
+// One episode's samples, filled tick by tick from the mixture's latest call.
+class EpisodeRecording final : public eval::TickObserver {
+ public:
+  explicit EpisodeRecording(double max_width) : max_width_(max_width) {}
+
+  void start(const MixturePolicy* policy, double radius) {
+    policy_ = policy;
+    demo.ball_radius = radius;
+  }
+
+  void on_tick(const eval::TickView& view) override {
+    if (policy_ == nullptr) return;
+    const MixtureCall& call = policy_->last_call();
+    if (call.calls == seen_) return;  // the network did not run this tick
+    seen_ = call.calls;
+    const cv::Mat& image = policy_->last_image();
+    const std::size_t bytes = image.total() * image.elemSize();
+    demo.current_images.insert(demo.current_images.end(), image.data, image.data + bytes);
+    demo.actions.insert(demo.actions.end(), call.label.normalized.begin(),
+                        call.label.normalized.end());
+    for (std::size_t i = 0; i < 4; ++i) {
+      const double e = double(call.network[i]) - double(call.label.normalized[i]);
+      squared_error[i] += e * e;
+    }
+    if (call.expert_acted) ++expert_ticks;
+
+    const sim::World& world = view.world;
+    dataset::DemoStates& s = demo.states;
+    const sim::JointVector q = world.q();
+    s.joint_positions.insert(s.joint_positions.end(), q.data(), q.data() + q.size());
+    append(s.tcp_pose, expert::pose_to_array(world.base_T_tcp()));
+    append(s.camera_pose, expert::pose_to_array(world.base_T_camera()));
+    append(s.ball_position, world.base_p_ball());
+    // The label in physical units, as the generator stores it: the width at this object's
+    // w_s = 2 R and the dataset's fully open w_max.
+    const double object_width = 2.0 * demo.ball_radius;
+    const double width = object_width + call.label.width_fraction * (max_width_ - object_width);
+    append(s.command, std::array<double, 4>{call.label.velocity.x(), call.label.velocity.y(),
+                                            call.label.velocity.z(), width});
+    s.time.push_back(world.time());
+    ++demo.num_samples;
+  }
+
+  dataset::Demo demo;
+  std::array<double, 4> squared_error{};
+  std::uint64_t expert_ticks = 0;
+
+ private:
+  double max_width_;
+  const MixturePolicy* policy_ = nullptr;
+  std::uint64_t seen_ = 0;
+};
+
+}  // namespace
+
+std::uint64_t rollout_eval_seed(std::uint64_t stream, std::size_t index,
+                                std::uint64_t held_out_seed) {
+  std::uint64_t state = stream ^ 0x6461676765722d72ULL;  // "dagger-r"
+  state = splitmix64(state) + index;
+  std::uint64_t seed = splitmix64(state);
+  if (seed == held_out_seed) ++seed;
+  return seed;
+}
+
+RolloutSummary roll_out(const RolloutRequest& request,
+                        const std::function<void(dataset::Demo&&)>& sink) {
+  if (!request.model) throw ConfigError("roll_out: model is null: expected the learner");
+  request.mixture.validate();
+  const std::size_t n_scenarios = request.scenarios.size();
+  if (n_scenarios == 0) throw ConfigError("roll_out: no scenarios: expected at least one");
+  if (request.episodes < static_cast<int>(n_scenarios)) {
+    throw ConfigError("roll_out: episodes = " + std::to_string(request.episodes) +
+                      ": expected at least one per scenario (" + std::to_string(n_scenarios) +
+                      ")");
+  }
+  const nn::Architecture& a = request.model->architecture;
+  const vision::IconicConfig input{.size = a.input_size, .channels = a.input_channels()};
+  cv::Mat target;
+  vision::render_target_image(input, vision::TargetImageConfig{}, target);
+  const std::vector<std::uint8_t> target_bytes(target.data,
+                                               target.data + target.total() * target.elemSize());
+
+  RolloutSummary summary;
+  std::array<double, 4> squared_error{};
+  int done_before = 0;
+  for (std::size_t j = 0; j < n_scenarios; ++j) {
+    const int per = request.episodes / static_cast<int>(n_scenarios);
+    const int count = per + (static_cast<int>(j) < request.episodes % static_cast<int>(n_scenarios));
+    eval::EvalConfig config = request.scenarios[j].apply(request.episode, request.max_time_s);
+    config.controller = eval::ControllerKind::Policy;
+    config.model = request.model_path;
+    config.episodes = count;
+    config.seed = rollout_eval_seed(request.stream, j, request.held_out_seed);
+    const double max_width = eval::sampling_config(config, input.size).gripper_max_width;
+    const std::uint64_t coins = coin_seed(request.stream, j);
+
+    std::vector<std::unique_ptr<EpisodeRecording>> recordings;
+    recordings.reserve(static_cast<std::size_t>(count));
+    for (int i = 0; i < count; ++i) recordings.push_back(std::make_unique<EpisodeRecording>(max_width));
+
+    eval::EvaluateOptions options;
+    options.prepare_episode = [&](std::uint64_t index, eval::EpisodeOptions& episode) {
+      EpisodeRecording* recording = recordings[static_cast<std::size_t>(index)].get();
+      episode.observer = recording;
+      episode.make_policy = [&request, recording, coins](const eval::PolicyRequest& r) {
+        auto policy = std::make_unique<MixturePolicy>(request.model, request.mixture, r.truth,
+                                                      Rng::for_item(coins, r.index));
+        recording->start(policy.get(), r.ball_radius);
+        return std::unique_ptr<control::Policy>(std::move(policy));
+      };
+    };
+    if (request.on_progress) {
+      options.on_progress = [&](int done, int) {
+        request.on_progress(done_before + done, request.episodes);
+      };
+    }
+    const eval::Evaluation evaluation = eval::evaluate(config, options);
+    done_before += count;
+
+    ScenarioRollouts stats;
+    stats.scenario = request.scenarios[j].name();
+    stats.eval_seed = config.seed;
+    stats.episodes = count;
+    stats.successes = evaluation.aggregate.successes;
+    stats.aggregate = evaluation.aggregate;
+    for (std::unique_ptr<EpisodeRecording>& recording : recordings) {
+      if (recording->demo.num_samples == 0) continue;
+      for (std::size_t i = 0; i < 4; ++i) squared_error[i] += recording->squared_error[i];
+      stats.pairs += recording->demo.num_samples;
+      stats.expert_ticks += recording->expert_ticks;
+      ++stats.demos;
+      recording->demo.target_image = target_bytes;
+      sink(std::move(recording->demo));
+      recording.reset();
+    }
+    summary.demos += stats.demos;
+    summary.pairs += stats.pairs;
+    summary.expert_ticks += stats.expert_ticks;
+    summary.scenarios.push_back(stats);
+  }
+  double total = 0.0;
+  for (std::size_t i = 0; i < 4; ++i) {
+    summary.learner_mse[i] = summary.pairs > 0 ? squared_error[i] / double(summary.pairs)
+                                               : std::numeric_limits<double>::quiet_NaN();
+    total += summary.learner_mse[i];
+  }
+  summary.learner_loss = total / 4.0;
+  return summary;
+}
+
+}  // namespace seegrasp::dagger

@@ -1,0 +1,97 @@
+#pragma once
+// Shared pieces of the DAgger tests: a small expert dataset (64 px gray, exact detections), a
+// random network of a few thousand weights that speaks its labels, scratch folders.
+#include <unistd.h>
+
+#include <filesystem>
+#include <string>
+
+#include "seegrasp/core/atomic_file.hpp"
+#include "seegrasp/dagger/dagger_config.hpp"
+#include "seegrasp/dataset/reader.hpp"
+#include "seegrasp/expert/dataset_generation.hpp"
+#include "seegrasp/expert/generator_config.hpp"
+#include "seegrasp/nn/model.hpp"
+
+namespace seegrasp::dagger::testing {
+
+class TempDir {
+ public:
+  explicit TempDir(const std::string& tag) {
+    static int counter = 0;
+    path_ = std::filesystem::temp_directory_path() /
+            ("seegrasp-dagger-" + tag + "-" + std::to_string(::getpid()) + "-" +
+             std::to_string(counter++));
+    std::filesystem::remove_all(path_);
+    std::filesystem::create_directories(path_);
+  }
+  ~TempDir() {
+    std::error_code ec;
+    std::filesystem::remove_all(path_, ec);
+  }
+  std::filesystem::path operator/(const std::string& name) const { return path_ / name; }
+
+ private:
+  std::filesystem::path path_;
+};
+
+inline expert::GeneratorConfig small_generator() {
+  expert::GeneratorConfig g;
+  g.image = {.size = 64, .channels = 1};
+  g.world.camera.resolution = 64;
+  g.noise = vision::DetectionNoiseConfig::none();
+  return g;
+}
+
+// About 150 pairs of expert demonstrations (seed 0), one thread.
+inline void write_small_dataset(const std::filesystem::path& path) {
+  expert::GenerationOptions options;
+  options.pairs = 150;
+  options.threads = 1;
+  options.valid_fraction = 0.25;
+  expert::generate_dataset(path, small_generator(), options);
+}
+
+// A random network (width x0.125, one hidden layer of 16) with the dataset's label ranges.
+inline void write_small_model(const std::filesystem::path& path,
+                              const std::filesystem::path& dataset, std::uint64_t seed = 5) {
+  const dataset::Reader reader(dataset);
+  nn::Model m = nn::Model::random(nn::Architecture{.input_size = 64,
+                                                   .pixel_format = nn::PixelFormat::Gray,
+                                                   .width_multiplier = 0.125,
+                                                   .head_hidden = {16},
+                                                   .dropout = 0.0},
+                                  seed);
+  m.label_normalization = nn::LabelNormalization{reader.action_min(), reader.action_max()};
+  nn::save_model(m, path);
+}
+
+// One small round: 4 one-second rollouts (static, a ball moving on lines at 40 mm/s), one epoch
+// of batch 8, 2 held-out static episodes. One thread.
+inline DaggerConfig small_config(const std::filesystem::path& model,
+                                 const std::filesystem::path& dataset,
+                                 const std::filesystem::path& run) {
+  DaggerConfig c;
+  c.model = model;
+  c.dataset = dataset;
+  c.run_dir = run;
+  c.rounds = 1;
+  c.episodes_per_round = 4;
+  c.beta = 0.5;
+  c.seed = 3;
+  c.rollouts = parse_scenario_list("static,dynamic:40", "test");
+  c.episode.motion = eval::Motion::Line;
+  c.evaluation = parse_scenario_list("static", "test");
+  c.eval_episodes = 2;
+  c.max_time_s = 1.0;
+  c.retrain = {.epochs = 1, .learning_rate = 1e-3, .lr_step_epochs = 1, .lr_gamma = 0.5,
+               .batch_size = 8};
+  c.threads = 1;
+  return c;
+}
+
+inline std::string bytes_of(const std::filesystem::path& path) {
+  return read_file(path, std::uintmax_t{1} << 30);
+}
+
+}  // namespace seegrasp::dagger::testing

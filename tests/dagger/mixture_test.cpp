@@ -1,0 +1,141 @@
+// The learner mixed with the expert: beta 0 is the network, beta 1 the expert's label, in
+// between one coin per call; both outputs are kept for the recorder.
+#include "seegrasp/dagger/mixture_policy.hpp"
+
+#include <gtest/gtest.h>
+
+#include "seegrasp/core/error.hpp"
+#include "seegrasp/dagger/dagger_config.hpp"
+#include "seegrasp/vision/target_image.hpp"
+
+namespace seegrasp::dagger {
+namespace {
+
+std::shared_ptr<const nn::Model> small_model() {
+  nn::Model m = nn::Model::random(nn::Architecture{.input_size = 64,
+                                                   .pixel_format = nn::PixelFormat::Gray,
+                                                   .width_multiplier = 0.125,
+                                                   .head_hidden = {16},
+                                                   .dropout = 0.0},
+                                  11);
+  m.label_normalization = nn::LabelNormalization{{-0.5, -0.5, -0.5, 0.0}, {0.5, 0.5, 0.5, 1.0}};
+  return std::make_shared<const nn::Model>(std::move(m));
+}
+
+cv::Mat disc(double cx, double cy, double r) {
+  cv::Mat m(64, 64, CV_8UC1, cv::Scalar(0));
+  for (int y = 0; y < 64; ++y) {
+    for (int x = 0; x < 64; ++x) {
+      if (std::hypot(x + 0.5 - cx, y + 0.5 - cy) < r) m.at<std::uint8_t>(y, x) = 255;
+    }
+  }
+  return m;
+}
+
+struct Fixture {
+  std::shared_ptr<const nn::Model> model = small_model();
+  eval::GroundTruth truth{.camera_p_goal = {0.02, -0.01, 0.15},
+                          .ball_radius = 0.03,
+                          .camera_v_ball = {0.01, 0.0, 0.0}};
+  cv::Mat target, current = disc(40, 30, 9);
+  Fixture() {
+    vision::render_target_image({.size = 64, .channels = 1}, vision::TargetImageConfig{}, target);
+  }
+  MixturePolicy make(double beta, std::uint64_t seed = 1) {
+    MixtureConfig config;
+    config.beta = beta;
+    MixturePolicy p(model, config, &truth, Rng(seed));
+    p.set_target(target);
+    return p;
+  }
+};
+
+TEST(MixturePolicy, BetaZeroIsTheLearnerAndBetaOneTheExpert) {
+  Fixture f;
+  nn::InferenceSession session(*f.model, {.threads = 1});
+  session.set_target({f.target.data, 64, 64, 1, 64});
+  const nn::RawOutput network = session.predict({f.current.data, 64, 64, 1, 64});
+
+  MixturePolicy learner = f.make(0.0);
+  const std::array<float, 4> out = learner.predict(f.current);
+  EXPECT_EQ(out, network);
+  EXPECT_FALSE(learner.last_call().expert_acted);
+  EXPECT_EQ(learner.last_call().network, network);
+
+  MixturePolicy expert = f.make(1.0);
+  const std::array<float, 4> e = expert.predict(f.current);
+  const expert::ExpertLabel label =
+      expert::expert_label(expert::ExpertFieldConfig{}, 0.5,
+                           {.camera_p_goal = f.truth.camera_p_goal,
+                            .object_radius = f.truth.ball_radius,
+                            .camera_v_object = f.truth.camera_v_ball},
+                           true);
+  EXPECT_EQ(e, label.normalized);
+  EXPECT_TRUE(expert.last_call().expert_acted);
+  EXPECT_EQ(expert.last_call().label.normalized, label.normalized);
+  // The learner's output is computed (for the recorder) even when the expert acts.
+  EXPECT_EQ(expert.last_call().network, network);
+  EXPECT_NE(label.normalized, network);
+  // The image the network saw is kept.
+  EXPECT_EQ(cv::norm(expert.last_image(), f.current, cv::NORM_INF), 0.0);
+  EXPECT_EQ(expert.last_call().calls, 1u);
+}
+
+TEST(MixturePolicy, LetsTheExpertActOnAboutBetaOfTheTicksFromItsOwnStream) {
+  Fixture f;
+  MixturePolicy a = f.make(0.3, 7), b = f.make(0.3, 7);
+  int acted = 0;
+  constexpr int kCalls = 600;
+  for (int i = 0; i < kCalls; ++i) {
+    a.predict(f.current);
+    b.predict(f.current);
+    EXPECT_EQ(a.last_call().expert_acted, b.last_call().expert_acted);
+    acted += a.last_call().expert_acted;
+  }
+  // Binomial(600, 0.3): mean 180, sd 11.2; five sd either side.
+  EXPECT_GT(acted, 124);
+  EXPECT_LT(acted, 236);
+  EXPECT_EQ(a.last_call().calls, std::uint64_t{kCalls});
+}
+
+TEST(MixturePolicy, RefusesWhatItCannotRun) {
+  Fixture f;
+  MixtureConfig bad;
+  bad.beta = 1.5;
+  EXPECT_THROW(MixturePolicy(f.model, bad, &f.truth, Rng(1)), ConfigError);
+  EXPECT_THROW(MixturePolicy(f.model, MixtureConfig{}, nullptr, Rng(1)), ConfigError);
+  nn::Model bare = *f.model;
+  bare.label_normalization.reset();
+  EXPECT_THROW(MixturePolicy(std::make_shared<const nn::Model>(bare), MixtureConfig{}, &f.truth,
+                             Rng(1)),
+               ConfigError);
+}
+
+TEST(ScenarioSpec, ReadsAndWritesEveryForm) {
+  for (const char* text : {"static", "side", "precision", "dynamic:50", "dynamic:12.5", "fov:135"}) {
+    EXPECT_EQ(parse_scenario_spec(text, "--rollouts").name(), text);
+  }
+  const ScenarioSpec d = parse_scenario_spec("dynamic:80", "--rollouts");
+  const eval::EvalConfig c = d.apply(eval::EvalConfig{});
+  EXPECT_EQ(c.scenario, eval::Scenario::Dynamic);
+  EXPECT_DOUBLE_EQ(c.target_speed, 0.08);
+  EXPECT_EQ(c.max_time_s, 10.0);  // seegrasp eval's default for a moving ball
+  EXPECT_EQ(parse_scenario_spec("precision", "x").apply(eval::EvalConfig{}).max_time_s, 12.0);
+  EXPECT_EQ(parse_scenario_spec("fov:135", "x").apply(eval::EvalConfig{}, 3.0).fov_deg, 135.0);
+  EXPECT_EQ(scenario_list_name(parse_scenario_list("static,fov:100", "x")), "static,fov:100");
+}
+
+TEST(ScenarioSpec, RefusesBadFormsNamingTheOption) {
+  for (const char* text : {"", "dynamic", "dynamic:", "dynamic:-3", "dynamic:fast", "fov:190",
+                           "tilt:30", "static,static"}) {
+    try {
+      parse_scenario_list(text, "--rollouts");
+      FAIL() << "accepted \"" << text << "\"";
+    } catch (const ConfigError& e) {
+      EXPECT_NE(std::string(e.what()).find("--rollouts"), std::string::npos) << e.what();
+    }
+  }
+}
+
+}  // namespace
+}  // namespace seegrasp::dagger

@@ -70,10 +70,10 @@ enum class Phase { Rollouts, Training, Evaluation, Round };
 struct DaggerHooks {
   std::FILE* progress = stderr;  // progress lines (nullptr: none)
   // Notes for the user ("round 2: resuming training"). Empty: a line on `progress`.
-  std::function<void(const std::string&)> message;
+  std::function<void(const std::string&)> message{};
   // For tests: called after a phase of a round has committed its files; an exception thrown
   // from it leaves the folder as a kill at that moment would.
-  std::function<void(int round, Phase phase)> after_phase;
+  std::function<void(int round, Phase phase)> after_phase{};
   // For tests: stop a round's training after this many steps as a kill would (0: never).
   std::int64_t stop_training_after_steps = 0;
 };

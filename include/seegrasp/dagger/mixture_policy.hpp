@@ -31,7 +31,7 @@ namespace seegrasp::dagger {
 
 struct MixtureConfig {
   double beta = 0.5;             // probability that the expert acts on a tick, in [0, 1]
-  expert::ExpertFieldConfig field;
+  expert::ExpertFieldConfig field{};
   double velocity_limit = 0.5;   // m/s, the label range per component (the dataset's)
   bool feed_forward = true;      // the expert's label includes the object's velocity
   // Throws ConfigError naming the field.

@@ -46,7 +46,7 @@ struct RolloutRequest {
   eval::EvalConfig episode;                // shared episode settings and threads
   double max_time_s = 0.0;                 // s; 0 = the scenario's default (ScenarioSpec::apply)
   // Called from the calling thread (episodes done, in all).
-  std::function<void(int done, int total)> on_progress;
+  std::function<void(int done, int total)> on_progress{};
 };
 
 struct ScenarioRollouts {

@@ -71,7 +71,7 @@ struct EpisodeOptions {
   // When set, the episode's Controller runs this policy instead of the configured controller's
   // (e.g. a learner mixed with the expert); the same limits, 1 kHz filter, success rule and
   // starts apply. Under ControllerKind::Policy gamma and e_w still read the model's own output.
-  PolicyFactory make_policy;
+  PolicyFactory make_policy{};
 };
 
 class EpisodeRunner {

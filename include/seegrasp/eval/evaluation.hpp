@@ -64,7 +64,7 @@ struct EvaluateOptions {
   // Called in the worker thread before episode `index` runs, with the options it will run with
   // (keep_trace already set): to attach an observer or a policy of one's own to that episode.
   // Must be thread-safe across different indices.
-  std::function<void(std::uint64_t index, EpisodeOptions& options)> prepare_episode;
+  std::function<void(std::uint64_t index, EpisodeOptions& options)> prepare_episode{};
 };
 
 // Runs config.episodes episodes. Throws ConfigError (bad config), FileError/FormatError (model),

@@ -10,7 +10,7 @@ namespace seegrasp::report {
 
 struct RoundSeries {
   std::string label;             // the scenario, e.g. "dynamic:50"
-  std::vector<double> success;   // success rate after each round (index = round), in [0, 1]
+  std::vector<double> success{};  // success rate after each round (index = round), in [0, 1]
 };
 
 // success_vs_round.{png,csv} (the PNG's name is `png`, the CSV beside it). `rounds` are the

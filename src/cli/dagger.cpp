@@ -27,6 +27,7 @@ struct DaggerOptions {
   int eval_episodes = 100;
   std::uint64_t eval_seed = 1;
   bool no_feed_forward = false;
+  int max_samples = 100;
   double valid_fraction = 0.1;
   int epochs = 2;
   double lr = 5e-4;
@@ -52,6 +53,7 @@ void run_dagger(const DaggerOptions& o) {
   c.eval_episodes = o.eval_episodes;
   c.eval_seed = o.eval_seed;
   c.feed_forward = !o.no_feed_forward;
+  c.max_samples_per_episode = o.max_samples;
   c.valid_fraction = o.valid_fraction;
   c.retrain = {.epochs = o.epochs,
                .learning_rate = o.lr,
@@ -116,6 +118,10 @@ void add_dagger(CLI::App& app) {
   cmd->add_flag("--no-feed-forward", o->no_feed_forward,
                 "Label a moving object's states with the field alone (default: the field plus "
                 "the object's velocity)");
+  cmd->add_option("--max-samples", o->max_samples,
+                  "Recorded samples per rollout at most: a longer one keeps every k-th tick, "
+                  "evenly spread (default 100; 0 = all)")
+      ->check(CLI::Range(0, 1 << 24));
   cmd->add_option("--valid-fraction", o->valid_fraction,
                   "Of each round's new demonstrations, the fraction put in mask/valid (default "
                   "0.1); the starting split is kept")

@@ -36,6 +36,7 @@ struct EvalOptions {
   std::string ball_radius;
   bool precision = false;
   bool align_fingers = false;
+  bool feed_forward = false;
   fs::path json, plots, video;
   int threads = 0;
   double max_time = 0.0;  // 0: the default for the mode
@@ -97,6 +98,12 @@ void run_eval(const EvalOptions& o, bool speed_given, bool tilt_given) {
   base.motion = eval::parse_motion(o.motion, "--motion");
   base.precision = o.precision;
   base.align_fingers = o.align_fingers;
+  base.expert_feed_forward = o.feed_forward;
+  if (o.feed_forward && base.controller != eval::ControllerKind::Expert &&
+      base.controller != eval::ControllerKind::Sequential) {
+    throw ConfigError("--feed-forward applies to --controller expert or sequential (the "
+                      "controller is " + o.controller + ")");
+  }
   base.threads = o.threads;
   base.latency_s = o.latency;
   base.image_size = o.image_size;
@@ -247,6 +254,9 @@ void add_eval(CLI::App& app) {
                 "On a tilted table: turn the hand about its approach axis at the start so the "
                 "fingers close along the slope's level line (a grasp-planning choice; the iconic "
                 "input and the camera-frame output turn with it)");
+  cmd->add_flag("--feed-forward", o->feed_forward,
+                "Expert and sequential: add the ball's velocity to the field's command (the "
+                "expert seegrasp dagger labels moving states with; default off: the field alone)");
   cmd->add_flag("--precision", o->precision,
                 "Paper 5.5's protocol: stop threshold 0, run to standstill, report gamma and "
                 "e_w at the end");

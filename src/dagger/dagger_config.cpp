@@ -156,6 +156,7 @@ void DaggerConfig::validate() const {
                 "at least one episode per rollout scenario (" + std::to_string(rollouts.size()) +
                     ")");
   }
+  check::in_range(kWhere, "max_samples_per_episode", max_samples_per_episode, 0, 1 << 24);
   if (!(valid_fraction >= 0.0 && valid_fraction < 1.0)) {
     check::fail(kWhere, "valid_fraction", valid_fraction, "a fraction in [0, 1)");
   }
@@ -183,6 +184,7 @@ std::string result_fields_json(const DaggerConfig& c) {
   j["seed"] = c.seed;
   j["rollouts"] = scenario_list_name(c.rollouts);
   j["feed_forward"] = c.feed_forward;
+  j["max_samples_per_episode"] = c.max_samples_per_episode;
   j["valid_fraction"] = c.valid_fraction;
   j["retrain"] = {{"epochs", c.retrain.epochs},
                   {"learning_rate", c.retrain.learning_rate},

@@ -443,6 +443,7 @@ struct DaggerRun::Impl {
     record["episodes"] = config.episodes_per_round;
     record["scenarios"] = scenario_list_name(config.rollouts);
     record["feed_forward"] = config.feed_forward;
+    record["max_samples_per_episode"] = config.max_samples_per_episode;
     record["learner"] = learner_path.filename().string();
     record["learner_fnv1a64"] = dataset::fnv1a64_hex(read_file(learner_path, kMaxModelBytes));
     record["seed"] = config.seed;
@@ -485,8 +486,11 @@ struct DaggerRun::Impl {
     request.episode = config.episode;
     request.episode.threads = config.threads;
     request.max_time_s = config.max_time_s;
+    request.max_samples_per_episode = config.max_samples_per_episode;
+    std::ostringstream beta_text;
+    beta_text << beta;
     say("round " + std::to_string(k) + ": rolling out " + learner_path.string() + " with beta " +
-        std::to_string(beta) + " (" + std::to_string(config.episodes_per_round) +
+        beta_text.str() + " (" + std::to_string(config.episodes_per_round) +
         " episodes over " + scenario_list_name(config.rollouts) + ")");
     Progress progress("round " + std::to_string(k) + " rollouts",
                       static_cast<std::uint64_t>(config.episodes_per_round), "episodes",

@@ -50,11 +50,13 @@ class EpisodeRecording final : public eval::TickObserver {
     demo.current_images.insert(demo.current_images.end(), image.data, image.data + bytes);
     demo.actions.insert(demo.actions.end(), call.label.normalized.begin(),
                         call.label.normalized.end());
+    std::array<double, 4> e2{};
     for (std::size_t i = 0; i < 4; ++i) {
       const double e = double(call.network[i]) - double(call.label.normalized[i]);
-      squared_error[i] += e * e;
+      e2[i] = e * e;
     }
-    if (call.expert_acted) ++expert_ticks;
+    squared_errors.push_back(e2);
+    expert_acted.push_back(call.expert_acted);
 
     const sim::World& world = view.world;
     dataset::DemoStates& s = demo.states;
@@ -73,9 +75,40 @@ class EpisodeRecording final : public eval::TickObserver {
     ++demo.num_samples;
   }
 
+  // Keeps every k-th sample (k = ceil(n / max_samples)) of an episode longer than max_samples:
+  // spread over the episode, the approach and what came after both stay.
+  void decimate(std::size_t max_samples) {
+    const std::size_t n = demo.num_samples;
+    if (max_samples == 0 || n <= max_samples) return;
+    const std::size_t k = (n + max_samples - 1) / max_samples;
+    const std::size_t bytes = demo.current_images.size() / n;
+    auto thin = [&](auto& rows, std::size_t width) {
+      std::size_t out = 0;
+      for (std::size_t i = 0; i < n; i += k, ++out) {
+        std::copy_n(rows.begin() + static_cast<std::ptrdiff_t>(i * width), width,
+                    rows.begin() + static_cast<std::ptrdiff_t>(out * width));
+      }
+      rows.resize(out * width);
+      return out;
+    };
+    demo.num_samples = thin(demo.current_images, bytes);
+    thin(demo.actions, dataset::kActionDim);
+    dataset::DemoStates& s = demo.states;
+    thin(s.joint_positions, dataset::kJointDim);
+    thin(s.tcp_pose, dataset::kPoseDim);
+    thin(s.camera_pose, dataset::kPoseDim);
+    thin(s.ball_position, dataset::kBallPositionDim);
+    thin(s.command, dataset::kCommandDim);
+    thin(s.time, 1);
+    thin(squared_errors, 1);
+    std::vector<char> acted(expert_acted.begin(), expert_acted.end());
+    thin(acted, 1);
+    expert_acted.assign(acted.begin(), acted.end());
+  }
+
   dataset::Demo demo;
-  std::array<double, 4> squared_error{};
-  std::uint64_t expert_ticks = 0;
+  std::vector<std::array<double, 4>> squared_errors;  // per sample: (network - label)^2
+  std::vector<bool> expert_acted;                     // per sample
 
  private:
   double max_width_;
@@ -157,9 +190,12 @@ RolloutSummary roll_out(const RolloutRequest& request,
     stats.aggregate = evaluation.aggregate;
     for (std::unique_ptr<EpisodeRecording>& recording : recordings) {
       if (recording->demo.num_samples == 0) continue;
-      for (std::size_t i = 0; i < 4; ++i) squared_error[i] += recording->squared_error[i];
+      recording->decimate(static_cast<std::size_t>(request.max_samples_per_episode));
+      for (const std::array<double, 4>& e2 : recording->squared_errors) {
+        for (std::size_t i = 0; i < 4; ++i) squared_error[i] += e2[i];
+      }
+      for (bool acted : recording->expert_acted) stats.expert_ticks += acted;
       stats.pairs += recording->demo.num_samples;
-      stats.expert_ticks += recording->expert_ticks;
       ++stats.demos;
       recording->demo.target_image = target_bytes;
       sink(std::move(recording->demo));

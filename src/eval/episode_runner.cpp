@@ -163,12 +163,13 @@ struct EpisodeRunner::Impl {
         return control::Controller::load(config.model.string(), cc);
       case ControllerKind::Expert:
         return control::Controller(
-            std::make_unique<ExpertPolicy>(input, sampling.field, sampling.velocity_limit, truth),
+            std::make_unique<ExpertPolicy>(input, sampling.field, sampling.velocity_limit, truth,
+                                           config.expert_feed_forward),
             cc);
       case ControllerKind::Sequential:
         return control::Controller(
             std::make_unique<SequentialPolicy>(std::make_unique<ExpertPolicy>(
-                input, sampling.field, sampling.velocity_limit, truth)),
+                input, sampling.field, sampling.velocity_limit, truth, config.expert_feed_forward)),
             cc);
       case ControllerKind::Ibvs:
         return control::Controller(

@@ -66,7 +66,8 @@ inline void write_small_model(const std::filesystem::path& path,
   nn::save_model(m, path);
 }
 
-// One small round: 4 one-second rollouts (static, a ball moving on lines at 40 mm/s), one epoch
+// One small round: 4 one-second rollouts (static, a ball moving on lines at 40 mm/s) of at most
+// 12 recorded samples each, one epoch
 // of batch 8, 2 held-out static episodes. One thread.
 inline DaggerConfig small_config(const std::filesystem::path& model,
                                  const std::filesystem::path& dataset,
@@ -84,6 +85,7 @@ inline DaggerConfig small_config(const std::filesystem::path& model,
   c.evaluation = parse_scenario_list("static", "test");
   c.eval_episodes = 2;
   c.max_time_s = 1.0;
+  c.max_samples_per_episode = 12;  // 1 s = 25 ticks: long rollouts are thinned
   c.retrain = {.epochs = 1, .learning_rate = 1e-3, .lr_step_epochs = 1, .lr_gamma = 0.5,
                .batch_size = 8};
   c.threads = 1;

@@ -109,6 +109,7 @@ TEST(DaggerRound, OneTinyRoundAppendsTheExpertsLabelsOfTheLearnersStatesAndRetra
     const dataset::DemoStates st = after.read_states(demo);
     const auto labels = after.actions(demo);
     const std::size_t n = info.num_samples;
+    EXPECT_LE(n, 12u) << "demo " << d << " was not thinned to max_samples_per_episode";
     Eigen::Vector3d base_v_ball = Eigen::Vector3d::Zero();
     const Eigen::Vector3d p0(st.ball_position[0], st.ball_position[1], st.ball_position[2]);
     const Eigen::Vector3d p1(st.ball_position[3 * (n - 1)], st.ball_position[3 * (n - 1) + 1],

@@ -30,3 +30,9 @@ if(TARGET seegrasp)
   set_tests_properties(eval_cli_rejects_bad_ball_radius PROPERTIES
     PASS_REGULAR_EXPRESSION "ball_radius_max")
 endif()
+if(TARGET seegrasp)
+  add_test(NAME eval_cli_rejects_feed_forward_for_the_policy
+           COMMAND seegrasp eval --controller ibvs --feed-forward --episodes 1)
+  set_tests_properties(eval_cli_rejects_feed_forward_for_the_policy PROPERTIES
+    PASS_REGULAR_EXPRESSION "--feed-forward applies to --controller expert or sequential")
+endif()

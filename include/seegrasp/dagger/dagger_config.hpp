@@ -76,6 +76,10 @@ struct DaggerConfig {
   std::vector<ScenarioSpec> rollouts = default_rollouts();
   // The expert's labels include the object's velocity (expert/expert_label.hpp).
   bool feed_forward = true;
+  // A rollout with more recorded ticks keeps an evenly spaced subset of this many (every k-th,
+  // k = ceil(n / max)): without it a precision rollout that never comes to rest records 300
+  // near-identical frames at the goal and dominates the round. 0 = keep all.
+  int max_samples_per_episode = 100;
   // Of each round's new demonstrations, this fraction joins mask/valid (the rest mask/train);
   // the starting dataset's split is kept as it is. In [0, 1).
   double valid_fraction = 0.1;

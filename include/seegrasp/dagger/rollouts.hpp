@@ -6,7 +6,8 @@
 // (expert/expert_label.hpp), and the states in the dataset's layout. One episode = one
 // demonstration.
 //
-// Which ticks are recorded: those on which the controller called its policy. A frame without a
+// Which ticks are recorded: those on which the controller called its policy (an episode longer
+// than max_samples_per_episode keeps an evenly spaced subset). A frame without a
 // detection (the ball out of view, or too small) gives the controller nothing to draw: it ramps
 // to zero velocity as "no target" and never calls the network, so there is no input to label
 // and nothing is recorded (the episode ends as "lost the target" after a second of that). A ball
@@ -45,6 +46,10 @@ struct RolloutRequest {
   std::uint64_t held_out_seed = 1;         // the evaluation seed rollouts must never use
   eval::EvalConfig episode;                // shared episode settings and threads
   double max_time_s = 0.0;                 // s; 0 = the scenario's default (ScenarioSpec::apply)
+  // An episode with more recorded samples keeps every k-th, k = ceil(n / max): a precision
+  // rollout that never comes to rest would fill a round with 300 near-identical frames at the
+  // goal. 0 = keep all.
+  int max_samples_per_episode = 0;
   // Called from the calling thread (episodes done, in all).
   std::function<void(int done, int total)> on_progress{};
 };

@@ -78,6 +78,10 @@ struct EvalConfig {
   // camera frame, so a turn about the optical axis turns both. Off: the Panda's fixed hand yaw,
   // so on a random azimuth the fingers often close up and down the slope.
   bool align_fingers = false;
+  // The expert and sequential baselines add the ball's velocity to the field's command (a
+  // feed-forward, expert/expert_label.hpp): the expert DAgger labels moving states with. Off:
+  // the field alone, the expert the generator's demonstrations show.
+  bool expert_feed_forward = false;
   double target_speed = 0.03;  // m/s, >= 0: the ball's speed in the dynamic scenario
   Motion motion = Motion::Mixed;
   double circle_radius = 0.05;  // m, > 0: radius of the circular motion

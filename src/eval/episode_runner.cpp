@@ -86,6 +86,18 @@ const nn::ModelSetup* setup_of(const std::shared_ptr<const nn::Model>& model) {
   return model && model->setup ? &*model->setup : nullptr;
 }
 
+// The object's velocity now (m/s, base frame). A physical object's is the engine's; a virtual
+// one rides its path kinematically, so a central difference over 1 ms (exact for a line, within
+// 1e-7 relative on the evaluation's circles).
+Eigen::Vector3d object_velocity(const sim::World& world) {
+  if (world.config().gripper == sim::WorldConfig::Gripper::Physical) return world.base_v_object();
+  const sim::ObjectPath& path = world.scene().path;
+  if (path.kind() == sim::ObjectPath::Kind::Fixed) return Eigen::Vector3d::Zero();
+  constexpr double h = 5e-4;  // s
+  const double t = world.time();
+  return (path.position(t + h) - path.position(t - h)) / (2.0 * h);
+}
+
 }  // namespace
 
 std::shared_ptr<const nn::Model> load_policy_model(const EvalConfig& config) {
@@ -161,13 +173,14 @@ struct EpisodeRunner::Impl {
         return control::Controller::from_model(model, cc, config.model.string());
       case ControllerKind::Expert:
         return control::Controller(
-            std::make_unique<ExpertPolicy>(input, sampling.field, sampling.velocity_limit, truth),
+            std::make_unique<ExpertPolicy>(input, sampling.field, sampling.velocity_limit, truth,
+                                           config.expert_feed_forward),
             cc);
       case ControllerKind::Sequential:
         return control::Controller(
             std::make_unique<SequentialPolicy>(
                 std::make_unique<ExpertPolicy>(input, sampling.field, sampling.velocity_limit,
-                                               truth),
+                                               truth, config.expert_feed_forward),
                 config.sequential_open ? 1.0 : preshaped),
             cc);
       case ControllerKind::Ibvs: {
@@ -319,7 +332,13 @@ EpisodeResult EpisodeRunner::Impl::run(std::uint64_t index, const EpisodeOptions
 
   GroundTruth truth;
   truth.ball_radius = radius;
-  control::Controller controller = make_controller(cc, radius, start.object_width, &truth);
+  control::Controller controller =
+      options.make_policy
+          ? control::Controller(options.make_policy(PolicyRequest{
+                                    .index = index, .input = input, .truth = &truth,
+                                    .ball_radius = radius}),
+                                cc)
+          : make_controller(cc, radius, start.object_width, &truth);
   detail::ArmDriver driver(world, cc, config.latency_s);
   source->begin_episode(index);
 
@@ -348,6 +367,7 @@ EpisodeResult EpisodeRunner::Impl::run(std::uint64_t index, const EpisodeOptions
     const Eigen::Vector3d camera_p_goal =
         world.camera_p_object() - grasp_distance * Eigen::Vector3d::UnitZ();
     truth.camera_p_goal = camera_p_goal;
+    truth.camera_v_ball = world.base_T_camera().linear().transpose() * object_velocity(world);
 
     // The camera frame, seen through the observation source, and the network thread's tick.
     const control::Observation observation = source->observe(world);
@@ -480,6 +500,7 @@ void EpisodeRunner::Impl::grasp_and_lift(EpisodeResult& r, GraspJudge& judge,
   for (int i = 0; i < grasp_ticks && !stopped; ++i) {
     truth.camera_p_goal =
         world.camera_p_object() - r.grasp_distance * Eigen::Vector3d::UnitZ();
+    truth.camera_v_ball = world.base_T_camera().linear().transpose() * object_velocity(world);
     const control::Command c = controller.tick(source->observe(world), period);
     sequence = c.sequence;
     if (!run(c, EpisodePhase::Grasp, true)) return;

@@ -52,6 +52,7 @@ Json config_json(const EvalConfig& c) {
   j["fov_deg"] = c.fov_deg;
   j["tilt_deg"] = c.tilt_deg;
   j["align_fingers"] = c.align_fingers;
+  if (c.expert_feed_forward) j["expert_feed_forward"] = true;
   j["target_speed_m_s"] = c.scenario == Scenario::Dynamic ? Json(c.target_speed) : Json(nullptr);
   j["motion"] =
       c.scenario == Scenario::Dynamic ? Json(std::string(motion_name(c.motion))) : Json(nullptr);
@@ -352,6 +353,9 @@ Evaluation evaluate(const EvalConfig& config, const EvaluateOptions& options) {
       for (int i = next++; i < config.episodes && !stop; i = next++) {
         EpisodeOptions episode_options;
         episode_options.keep_trace = options.keep_traces;
+        if (options.prepare_episode) {
+          options.prepare_episode(static_cast<std::uint64_t>(i), episode_options);
+        }
         EpisodeResult r = runner.run(static_cast<std::uint64_t>(i), episode_options);
         std::lock_guard<std::mutex> lock(mutex);
         result.episodes[static_cast<std::size_t>(i)] = std::move(r);

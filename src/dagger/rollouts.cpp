@@ -64,7 +64,7 @@ class EpisodeRecording final : public eval::TickObserver {
     s.joint_positions.insert(s.joint_positions.end(), q.data(), q.data() + q.size());
     append(s.tcp_pose, expert::pose_to_array(world.base_T_tcp()));
     append(s.camera_pose, expert::pose_to_array(world.base_T_camera()));
-    append(s.ball_position, world.base_p_ball());
+    append(s.ball_position, world.base_p_object());
     // The label in physical units, as the generator stores it: the width at this object's
     // w_s = 2 R and the dataset's fully open w_max.
     const double object_width = 2.0 * demo.ball_radius;

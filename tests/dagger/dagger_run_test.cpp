@@ -18,6 +18,7 @@
 #include "seegrasp/dataset/reader.hpp"
 #include "seegrasp/eval/evaluation.hpp"
 #include "seegrasp/expert/expert_label.hpp"
+#include "seegrasp/expert/generator_config.hpp"
 #include "seegrasp/sim/camera.hpp"
 
 namespace seegrasp::dagger {
@@ -136,8 +137,10 @@ TEST(DaggerRound, OneTinyRoundAppendsTheExpertsLabelsOfTheLearnersStatesAndRetra
         EXPECT_NEAR(labels[4 * k + i], want.normalized[i], 2e-6)
             << "demo " << d << " sample " << k << " output " << i;
       }
-      EXPECT_NEAR(st.command[4 * k + 3], 2 * radius + want.width_fraction * (0.10 - 2 * radius),
-                  1e-9);
+      // The width in metres at the generator's fully open hand (the dataset's w_max).
+      const double max_width = expert::GeneratorConfig{}.gripper_max_width;
+      EXPECT_NEAR(st.command[4 * k + 3],
+                  2 * radius + want.width_fraction * (max_width - 2 * radius), 1e-9);
       const expert::ExpertLabel field_only = expert::expert_label(field, 0.5, state, false);
       if (std::abs(field_only.normalized[0] - want.normalized[0]) +
               std::abs(field_only.normalized[1] - want.normalized[1]) >

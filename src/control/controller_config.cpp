@@ -41,7 +41,8 @@ std::string ControllerConfig::to_string() const {
       << " stop_speed=" << stop_speed << " object_width=" << object_width
       << " max_width=" << max_width << " max_width_speed=" << max_width_speed
       << " stale_after=" << stale_after << " period=" << period
-      << " inference_threads=" << inference_threads << " head_precision=" << nn::head_precision_name(head_precision);
+      << " inference_threads=" << inference_threads
+      << " head_precision=" << nn::head_precision_name(head_precision);
   return out.str();
 }
 

@@ -252,7 +252,7 @@ TEST_P(Kernels, WinogradMatchesNaiveConvolutionForEveryTileSize) {
     k().winograd_input(g, input.data(), t_cut, g.tile_stride, v.data());
     const int o_cut = std::min(c.cout, k().wino_cols);
     float* origin = out.data() + g.out_row + c.cout;
-    for (const auto [o0, o1] : {std::pair{0, o_cut}, std::pair{o_cut, c.cout}}) {
+    for (const auto& [o0, o1] : {std::pair{0, o_cut}, std::pair{o_cut, c.cout}}) {
       if (o0 >= o1) continue;
       k().winograd_multiply(g, v.data(), u.data(), m.data(), o0, o1);
       k().winograd_output(g, m.data(), bf.data(), origin, o0, o1, true);
@@ -322,7 +322,9 @@ TEST_P(Kernels, PlanarMaxPoolWithArgmaxMatchesNaiveAndPyTorchsTieAndNaNRules) {
       } else {
         ASSERT_EQ(chosen, y[at]) << "channel " << c << " output " << i;
       }
-      if (c != 1) EXPECT_EQ(y[at], static_cast<float>(expected[at])) << c << " " << i;
+      if (c != 1) {
+        EXPECT_EQ(y[at], static_cast<float>(expected[at])) << c << " " << i;
+      }
     }
   }
   const int ow = s.out_width();
@@ -343,7 +345,9 @@ TEST(KernelIsa, TheWidestSupportedCopyIsUsedAndNamed) {
   const auto isas = supported_kernel_isas();
   ASSERT_FALSE(isas.empty());
   EXPECT_EQ(isas.front(), KernelIsa::Baseline);
-  if (std::getenv("SEEGRASP_KERNELS") == nullptr) EXPECT_EQ(kernel_isa(), isas.back());
+  if (std::getenv("SEEGRASP_KERNELS") == nullptr) {
+    EXPECT_EQ(kernel_isa(), isas.back());
+  }
   EXPECT_EQ(kernel_isa_supported(KernelIsa::Avx512), cpu_features().avx512);
   EXPECT_NE(kernel_report().find(std::string(kernel_isa_name(kernel_isa()))), std::string::npos);
   const KernelIsa before = kernel_isa();

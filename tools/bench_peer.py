@@ -1,27 +1,35 @@
 #!/usr/bin/python3
-"""The peer benchmark: the same Siamese AlexNet in LibTorch (Debian's python3-torch on OpenBLAS),
-doing the same work as ours, timed the way `seegrasp bench` times ours, in the same run, with the
-our/peer ratios.
+"""The speed figures of docs/network.md in one run: seegrasp's network beside the same Siamese
+AlexNet in LibTorch (Debian's python3-torch on OpenBLAS), doing the same work, timed the same
+way, with the ratios, the goals and (with --native) a -march=native build of seegrasp.
 
   /usr/bin/python3 tools/bench_peer.py [--seegrasp build/seegrasp] [--native build-native/seegrasp]
-                                       [--threads 2] [--quick] [--ours-json F] [--json OUT]
+                                       [--threads 2] [--presets paper,quick] [--quick]
+                                       [--profile] [--json OUT] [--markdown OUT]
 
-Peer figures (torch.set_num_threads(threads), random weights, random images):
-  pair_ms_median      both branches + head, batch 1, torch.inference_mode()
-  tick_ms_median/p99  LibTorch's best tick: one branch + head, with the target's features and its
-                      half of the first layer (W_tgt f_tgt + b) cached, as ours does
-  train_pairs_per_s   one Adam step on a batch of 256 pairs sharing one target image (MSE loss),
-                      the target branch run once per batch and its features expanded to the
-                      batch, as ours does; at 224 and at 128
-Ours comes from `seegrasp bench --json` (run here unless --ours-json is given). With --native, a
-second build (configured with -DSEEGRASP_NATIVE=ON) runs the same benchmark in the same run and
-its figures are compared with the portable build's. Ratios are ours / peer for speeds and
-peer / ours for latencies, so > 1 means we are faster.
+Ours: `seegrasp bench --sections presets --preset P --json F` for each preset in --presets, each
+in its own process: the control tick (median, p99, process CPU time) with the float32, bf16 and
+int8 heads on --threads threads and with the float32 and int8 heads on one thread, the full pair
+forward, and a training step on 256 pairs (zero gradients + forward/backward + Adam).
+
+The peer (torch.set_num_threads, random weights, random images), at its best:
+  tick            one branch + head at batch 1 under torch.inference_mode(), the target's
+                  features and its half of the first layer (W_tgt f_tgt + b) cached, as ours
+                  does; on --threads threads and on one
+  pair            both branches + head, batch 1
+  training        one Adam step on 256 pairs sharing one target image (MSE loss), the target
+                  branch run once per batch and its features expanded to the batch, as ours does
+With --profile, a last `seegrasp bench --preset paper --profile` times every stage of our tick and
+of our training step (per layer: input transform, products, output transform, barrier wait) and
+the tables of it close the report.
+Each peer figure is taken in every memory format of --peer-formats (NCHW "contiguous" and
+"channels_last", which oneDNN may prefer) and the best one is kept (the report says which).
 
 LibTorch must run on OpenBLAS: without libopenblas0-pthread, Debian's torch falls back to the
 reference BLAS, 3-4x slower, which is no fair peer. The script refuses to run then unless
---allow-reference-blas is given (and then says so in the report).
-Run on an idle machine: both sides share the same cores.
+--allow-reference-blas is given (and then says so in the report). Run on an idle machine: both
+sides share the same cores; the 1-minute load average is printed at the start and the end, and
+the ratios (both sides in the same run) are the figures that survive load.
 """
 import argparse
 import json
@@ -78,8 +86,9 @@ def timed(fn, repeats, warmup=2):
     return out, (time.process_time() - cpu0) * 1000.0 / repeats
 
 
-def images(n, side, channels=3):
-    return torch.randint(0, 256, (n, channels, side, side), dtype=torch.uint8).float() / 255.0
+def images(n, side, fmt, channels=3):
+    x = torch.randint(0, 256, (n, channels, side, side), dtype=torch.uint8).float() / 255.0
+    return x.contiguous(memory_format=fmt)
 
 
 def head(net, x, first=0):
@@ -90,11 +99,16 @@ def head(net, x, first=0):
     return x
 
 
-def bench_inference(side, ticks, pairs):
-    net = Siamese(3, 1.0, PAPER_HEAD).eval()
-    cur, tgt = images(1, side), images(1, side)
+def memory_format(name):
+    return {"contiguous": torch.contiguous_format, "channels_last": torch.channels_last}[name]
+
+
+def bench_inference(side, threads, ticks, pairs, fmt_name):
+    fmt = memory_format(fmt_name)
+    net = Siamese(3, 1.0, PAPER_HEAD).eval().to(memory_format=fmt)
+    cur, tgt = images(1, side, fmt), images(1, side, fmt)
+    out = {"format": fmt_name}
     with torch.inference_mode():
-        pair, _ = timed(lambda: net(cur, tgt), pairs)
         # Cached target: its features and its half of the first layer, computed once.
         f = net.branch(tgt).shape[1]
         w0, b0 = net.head[0].weight, net.head[0].bias
@@ -104,18 +118,25 @@ def bench_inference(side, ticks, pairs):
         def tick():
             return head(net, torch.relu(F.linear(net.branch(cur), w_cur) + cached), first=1)
 
-        ticks_ms, tick_cpu = timed(tick, ticks, warmup=5)
-    return {"pair_ms_median": statistics.median(pair),
-            "tick_ms_median": statistics.median(ticks_ms),
-            "tick_ms_p99": percentile(ticks_ms, 0.99),
-            "tick_cpu_ms": tick_cpu}
+        for n in sorted({threads, 1}, reverse=True):
+            torch.set_num_threads(n)
+            ms, cpu = timed(tick, ticks, warmup=5)
+            key = "tick" if n == threads else "tick_1thread"
+            out[key + "_ms_median"] = statistics.median(ms)
+            out[key + "_ms_p99"] = percentile(ms, 0.99)
+            out[key + "_cpu_ms"] = cpu
+        torch.set_num_threads(threads)
+        pair, _ = timed(lambda: net(cur, tgt), pairs)
+        out["pair_ms_median"] = statistics.median(pair)
+    return out
 
 
-def bench_training(side, steps, batch=256):
-    net = Siamese(3, 1.0, PAPER_HEAD).train()
+def bench_training(side, steps, fmt_name, batch=256):
+    fmt = memory_format(fmt_name)
+    net = Siamese(3, 1.0, PAPER_HEAD).train().to(memory_format=fmt)
     optimiser = torch.optim.Adam(net.parameters(), lr=1e-4)
-    cur = images(batch, side)
-    tgt = images(1, side)
+    cur = images(batch, side, fmt)
+    tgt = images(1, side, fmt)
     labels = torch.rand(batch, 4)
     loss_fn = torch.nn.MSELoss()
 
@@ -130,27 +151,82 @@ def bench_training(side, steps, batch=256):
         optimiser.step()
 
     ms, cpu = timed(step, steps, warmup=1)
-    return {"train_step_ms_median": statistics.median(ms),
+    return {"format": fmt_name, "train_step_ms_median": statistics.median(ms),
             "train_pairs_per_s": batch / (statistics.median(ms) / 1000.0),
             "train_cpu_ms_per_pair": cpu / batch}
 
 
-def run_ours(binary, threads, quick, what):
+def best_of(runs, key, higher_is_better=False):
+    pick = max if higher_is_better else min
+    return pick(runs, key=lambda r: r[key])
+
+
+def run_ours(binary, threads, presets, quick, what):
+    """`seegrasp bench --sections presets` for each preset, each in its own process."""
+    report = {"presets": {}}
     with tempfile.TemporaryDirectory() as tmp:
-        out = os.path.join(tmp, "ours.json")
-        command = [binary, "bench", "--sections", "presets", "--threads", str(threads),
-                   "--json", out]
-        if quick:
-            command.append("--quick")
-        print(f"running ({what})", " ".join(command), file=sys.stderr)
+        for preset in presets:
+            out = os.path.join(tmp, preset + ".json")
+            command = [binary, "bench", "--sections", "presets", "--preset", preset,
+                       "--threads", str(threads), "--json", out]
+            if quick:
+                command.append("--quick")
+            print(f"running ({what})", " ".join(command), file=sys.stderr)
+            subprocess.run(command, check=True, stdout=subprocess.DEVNULL)
+            with open(out) as f:
+                one = json.load(f)
+            report["presets"][preset] = one["presets"][preset]
+            report["kernels"] = one.get("kernels")
+    return report
+
+
+# Multiply-adds of the five convolutions at 224 px computed directly (out positions x out
+# channels x in channels x kernel area): the work the issue counts GFLOP/s against.
+CONV_MACS_224 = (55 * 55 * 64 * 3 * 121 + 27 * 27 * 192 * 64 * 25 + 13 * 13 * 384 * 192 * 9
+                 + 13 * 13 * 256 * 384 * 9 + 13 * 13 * 256 * 256 * 9)
+
+
+def profile_tables(binary, threads):
+    """Our stage profile of the paper preset (tick and training step) as markdown."""
+    with tempfile.TemporaryDirectory() as tmp:
+        out = os.path.join(tmp, "profile.json")
+        command = [binary, "bench", "--sections", "presets", "--preset", "paper", "--threads",
+                   str(threads), "--profile", "--quick", "--json", out]
+        print("running (profile)", " ".join(command), file=sys.stderr)
         subprocess.run(command, check=True, stdout=subprocess.DEVNULL)
         with open(out) as f:
-            return json.load(f)
+            profile = json.load(f)["presets"]["paper"]["profile"]
+    lines = []
+    for key, title in (("tick", "tick (batch 1), ms per tick"),
+                       ("training", "training step (batch 256, the optimiser excluded), ms per step")):
+        p = profile[key]
+        total = p["call_wall_ms"]
+        lines += ["", f"Profile of the paper preset's {title}, {p['threads']} threads, mean of "
+                  f"{p['calls']} call(s): wall = mean over the threads, slowest = the slowest "
+                  "thread, CPU = the threads' CPU time summed; a 'wait' is time at the barrier "
+                  "after the stage.", "",
+                  "| stage | wall | slowest | CPU | share |", "|---|---|---|---|---|"]
+        for st in p["stages"]:
+            lines.append(f"| {st['stage']} | {st['wall_ms']:.3f} | {st['wall_max_ms']:.3f} | "
+                         f"{st['cpu_ms']:.3f} | {100 * st['wall_ms'] / total:.1f}% |")
+        lines.append(f"| whole call | {total:.3f} | | | |")
+        if key == "tick":
+            branch = sum(st["wall_ms"] for st in p["stages"]
+                         if not st["stage"].startswith("head"))
+            lines += ["", f"Branch (everything before the head): {branch:.2f} ms, "
+                      f"{2 * CONV_MACS_224 / branch / 1e6:.0f} GFLOP/s counted as direct "
+                      f"convolution ({2 * CONV_MACS_224 / 1e9:.3f} GFLOP); head "
+                      f"{total - branch:.2f} ms."]
+    return profile, lines
 
 
 def load_average():
     with open("/proc/loadavg") as f:
         return float(f.read().split()[0])
+
+
+def fmt(value, digits=2):
+    return "–" if value is None else f"{value:.{digits}f}"
 
 
 def main():
@@ -160,12 +236,28 @@ def main():
     parser.add_argument("--native", help="a -DSEEGRASP_NATIVE=ON build's seegrasp, compared with "
                         "--seegrasp in the same run")
     parser.add_argument("--threads", type=int, default=2)
+    parser.add_argument("--presets", default="paper,quick",
+                        help="our presets to run (comma-separated: paper, paper_128, quick); the "
+                        "peer runs the paper network at 224 (and at 128 with paper_128)")
+    parser.add_argument("--peer-formats", default="contiguous,channels_last",
+                        help="LibTorch memory formats to try; the best of each figure is kept")
     parser.add_argument("--quick", action="store_true", help="fewer repetitions (smoke test)")
     parser.add_argument("--ours-json", help="use this `seegrasp bench --json` report instead")
+    parser.add_argument("--profile", action="store_true",
+                        help="finally profile our paper preset's tick and training step per stage")
     parser.add_argument("--json", help="write the combined report here")
+    parser.add_argument("--markdown", help="write the figures table (markdown) here")
     parser.add_argument("--allow-reference-blas", action="store_true",
                         help="run even when torch is not on OpenBLAS (the report says so)")
     args = parser.parse_args()
+    presets = [p for p in args.presets.split(",") if p]
+    for p in presets:
+        if p not in ("paper", "paper_128", "quick"):
+            parser.error(f"--presets: unknown preset {p!r} (paper, paper_128, quick)")
+    formats = [f for f in args.peer_formats.split(",") if f]
+    for f in formats:
+        if f not in ("contiguous", "channels_last"):
+            parser.error(f"--peer-formats: unknown format {f!r} (contiguous, channels_last)")
     torch.set_num_threads(args.threads)
     torch.manual_seed(0)
 
@@ -180,87 +272,145 @@ def main():
             sys.exit("bench_peer.py: " + message + " Refusing (--allow-reference-blas overrides).")
         print("WARNING: " + message + " The ratios below flatter us.", file=sys.stderr)
 
+    started = time.strftime("%Y-%m-%d %H:%M:%S")
     load_start = load_average()
     if args.ours_json:
         with open(args.ours_json) as f:
             ours = json.load(f)
     else:
-        ours = run_ours(args.seegrasp, args.threads, args.quick, "portable build")
-    native = run_ours(args.native, args.threads, args.quick, "native build") if args.native else None
+        ours = run_ours(args.seegrasp, args.threads, presets, args.quick, "portable build")
+    native = (run_ours(args.native, args.threads, presets, args.quick, "native build")
+              if args.native else None)
 
-    ticks, pairs, steps = (50, 10, 1) if args.quick else (200, 30, 2)
-    peer = {"paper": bench_inference(224, ticks, pairs)}
-    print("peer inference 224:", peer["paper"], file=sys.stderr)
-    peer["paper"].update(bench_training(224, steps))
-    print("peer training 224:", peer["paper"], file=sys.stderr)
-    peer["paper_128"] = bench_training(128, steps)
-    print("peer training 128:", peer["paper_128"], file=sys.stderr)
+    ticks, pairs, steps = (50, 10, 1) if args.quick else (200, 30, 3)
+    peer = {}
+    if "paper" in presets:
+        runs = [bench_inference(224, args.threads, ticks, pairs, f) for f in formats]
+        for r in runs:
+            print("peer inference 224:", r, file=sys.stderr)
+        best = {}
+        for key in ("tick", "tick_1thread", "pair"):
+            r = best_of(runs, key + "_ms_median")
+            best.update({k: v for k, v in r.items() if k.startswith(key + "_")})
+            best[key + "_format"] = r["format"]
+        runs = [bench_training(224, steps, f) for f in formats]
+        for r in runs:
+            print("peer training 224:", r, file=sys.stderr)
+        r = best_of(runs, "train_pairs_per_s", higher_is_better=True)
+        best.update({k: v for k, v in r.items() if k != "format"})
+        best["train_format"] = r["format"]
+        peer["paper"] = best
+    if "paper_128" in presets:
+        runs = [bench_training(128, steps, f) for f in formats]
+        for r in runs:
+            print("peer training 128:", r, file=sys.stderr)
+        r = best_of(runs, "train_pairs_per_s", higher_is_better=True)
+        peer["paper_128"] = dict(r, train_format=r.pop("format"))
+    torch.set_num_threads(args.threads)
+    profile, profile_lines = (profile_tables(args.seegrasp, args.threads) if args.profile
+                              else (None, []))
     load_end = load_average()
+    finished = time.strftime("%H:%M:%S")
 
     o = ours["presets"]
-    p = peer["paper"]
-    rows = [("tick 224 f32, median (ms)", o["paper"]["tick_ms_median"], p["tick_ms_median"]),
-            ("tick 224 f32, p99 (ms)", o["paper"]["tick_ms_p99"], p["tick_ms_p99"]),
-            ("tick 224 bf16 head, median (ms)", o["paper"]["tick_bf16_ms_median"],
-             p["tick_ms_median"]),
-            ("tick 224 int8 head, median (ms)", o["paper"].get("tick_int8_ms_median"),
-             p["tick_ms_median"]),
-            ("pair forward 224 (ms)", o["paper"]["pair_ms_median"], p["pair_ms_median"]),
-            ("training 224 (pairs/s)", o["paper"]["train_pairs_per_s"], p["train_pairs_per_s"]),
-            ("training 128 (pairs/s)", o["paper_128"]["train_pairs_per_s"],
-             peer["paper_128"]["train_pairs_per_s"])]
-    ratios = {}
-    print(f"\n{'':36}{'seegrasp':>12}{'LibTorch':>12}{'ratio':>9}")
-    for name, a, b in rows:
+    op = o.get("paper", {})
+    pp = peer.get("paper", {})
+    one = "one thread" if args.threads != 1 else "the same"
+    # (figure, preset, our key, peer key, higher is better, goal text, goal test)
+    rows = [
+        ("paper tick f32, median (ms)", "paper", "tick_ms_median", "tick_ms_median", False,
+         "≤ 9 ms and ≤ 0.5× LibTorch", lambda a, r: a <= 9 and r is not None and r >= 2),
+        ("paper tick f32, p99 (ms)", "paper", "tick_ms_p99", "tick_ms_p99", False, "", None),
+        ("paper tick bf16 head, median (ms)", "paper", "tick_bf16_ms_median", "tick_ms_median",
+         False, "≤ 6.5 ms", lambda a, r: a <= 6.5),
+        ("paper tick int8 head, median (ms)", "paper", "tick_int8_ms_median", "tick_ms_median",
+         False, "≤ 5 ms", lambda a, r: a <= 5),
+        (f"paper tick f32, {one}, p99 (ms)", "paper", "tick_1thread_f32_ms_p99",
+         "tick_1thread_ms_p99", False, "≤ 15 ms", lambda a, r: a <= 15),
+        (f"paper tick f32, {one}, median (ms)", "paper", "tick_1thread_f32_ms_median",
+         "tick_1thread_ms_median", False, "", None),
+        (f"paper tick int8 head, {one}, p99 (ms)", "paper", "tick_1thread_int8_ms_p99",
+         "tick_1thread_ms_p99", False, "≤ 10 ms", lambda a, r: a <= 10),
+        ("paper pair forward, median (ms)", "paper", "pair_ms_median", "pair_ms_median", False,
+         "", None),
+        ("paper training, batch 256 (pairs/s)", "paper", "train_pairs_per_s", "train_pairs_per_s",
+         True, "≥ 52 pairs/s and ≥ 2.7× LibTorch",
+         lambda a, r: a >= 52 and r is not None and r >= 2.7),
+        ("paper at 128, training (pairs/s)", "paper_128", "train_pairs_per_s",
+         "train_pairs_per_s", True, "", None),
+        ("quick preset tick, median (ms)", "quick", "tick_ms_median", None, False, "≤ 0.25 ms",
+         lambda a, r: a <= 0.25),
+    ]
+    if args.threads == 1:
+        rows = [r for r in rows if "one thread" not in r[0] and ", the same," not in r[0]]
+    table = []
+    for name, preset, key, peer_key, higher, goal, test in rows:
+        a = o.get(preset, {}).get(key)
         if a is None:
             continue
-        ratio = a / b if "pairs/s" in name else b / a
-        ratios[name] = ratio
-        print(f"{name:36}{a:12.2f}{b:12.2f}{ratio:8.2f}x")
-    only_ours = [("tick 224, one thread, f32 median / p99 (ms)", "tick_1thread_f32"),
-                 ("tick 224, one thread, int8 median / p99 (ms)", "tick_1thread_int8")]
-    for name, key in only_ours:
-        if key + "_ms_median" in o["paper"]:
-            print(f"{name:46}{o['paper'][key + '_ms_median']:8.2f} / "
-                  f"{o['paper'][key + '_ms_p99']:.2f}")
-    if "quick" in o:
-        print(f"{'quick preset tick, median (ms)':46}{o['quick']['tick_ms_median']:8.3f}")
-    print(f"(ratio > 1: seegrasp faster; {args.threads} threads; kernels "
-          f"{o['paper'].get('kernels')}; 1-minute load average {load_start:.2f} at the start, "
-          f"{load_end:.2f} at the end)")
-    # Process CPU time per unit of work: steadier than wall time on a shared machine (with
-    # --threads 1 it is the work itself; with more threads both sides also count spinning).
-    cpu_rows = [("tick 224, CPU ms", o["paper"].get("tick_cpu_ms"), p["tick_cpu_ms"]),
-                ("training 224, CPU ms per pair", o["paper"].get("train_cpu_ms_per_pair"),
-                 p["train_cpu_ms_per_pair"]),
-                ("training 128, CPU ms per pair", o["paper_128"].get("train_cpu_ms_per_pair"),
-                 peer["paper_128"]["train_cpu_ms_per_pair"])]
-    for name, a, b in cpu_rows:
+        b = peer.get(preset, {}).get(peer_key) if peer_key else None
+        ratio = None if b is None else (a / b if higher else b / a)
+        met = "" if test is None else ("met" if test(a, ratio) else "**missed**")
+        table.append({"figure": name, "seegrasp": a, "libtorch": b, "ratio": ratio,
+                      "goal": goal, "met": met})
+    cpu_rows = [("paper tick f32, CPU ms per tick", "paper", "tick_cpu_ms", "tick_cpu_ms"),
+                ("paper training, CPU ms per pair", "paper", "train_cpu_ms_per_pair",
+                 "train_cpu_ms_per_pair")]
+    for name, preset, key, peer_key in cpu_rows:
+        a, b = o.get(preset, {}).get(key), peer.get(preset, {}).get(peer_key)
         if a:
-            print(f"{name:36}{a:12.2f}{b:12.2f}{b / a:8.2f}x")
-    comparison = {}
+            table.append({"figure": name, "seegrasp": a, "libtorch": b,
+                          "ratio": None if b is None else b / a, "goal": "", "met": ""})
+
+    comparison = []
     if native:
-        print(f"\n{'portable vs native build':36}{'portable':>12}{'native':>12}{'ratio':>9}")
-        keys = ["tick_ms_median", "tick_ms_p99", "tick_bf16_ms_median", "tick_int8_ms_median",
-                "tick_1thread_f32_ms_p99", "tick_1thread_int8_ms_p99", "pair_ms_median",
-                "train_pairs_per_s"]
-        for preset in ("paper", "paper_128", "quick"):
-            for key in keys:
-                a = o.get(preset, {}).get(key)
-                b = native["presets"].get(preset, {}).get(key)
-                if a is None or b is None:
-                    continue
-                # > 1: the portable build is faster.
-                ratio = a / b if key == "train_pairs_per_s" else b / a
-                comparison[f"{preset} {key}"] = ratio
-                print(f"{preset + ' ' + key:36}{a:12.2f}{b:12.2f}{ratio:8.2f}x")
+        n = native["presets"]
+        for name, preset, key, _, higher, _, _ in rows:
+            a, b = o.get(preset, {}).get(key), n.get(preset, {}).get(key)
+            if a is None or b is None:
+                continue
+            ratio = a / b if higher else b / a  # > 1: the portable build is faster
+            comparison.append({"figure": name, "portable": a, "native": b, "ratio": ratio,
+                               "met": "met" if ratio >= 0.95 else "**missed**"})
+
+    kernels = op.get("kernels") or o.get("quick", {}).get("kernels")
+    convolutions = ", ".join(op.get("convolutions", []))
+    lines = [f"`tools/bench_peer.py` {' '.join(sys.argv[1:])}: {started}–{finished}, "
+             f"{args.threads} threads, 1-minute load average {load_start:.2f} at the start and "
+             f"{load_end:.2f} at the end; seegrasp kernels {kernels}"
+             + (f" (convolutions: {convolutions})" if convolutions else "")
+             + f"; LibTorch {torch.__version__} on {blas} ({os.path.basename(blas_path)}), "
+             f"best of {', '.join(formats)} (tick: {pp.get('tick_format', '–')}, training: "
+             f"{pp.get('train_format', '–')}). Ratio > 1: seegrasp faster.", "",
+             "| figure | seegrasp | LibTorch | ratio | goal | |", "|---|---|---|---|---|---|"]
+    for t in table:
+        digits = 3 if t["seegrasp"] < 1 else 2
+        lines.append(f"| {t['figure']} | {fmt(t['seegrasp'], digits)} | {fmt(t['libtorch'])} | "
+                     + ("–" if t["ratio"] is None else f"{t['ratio']:.2f}×")
+                     + f" | {t['goal']} | {t['met']} |")
+    if comparison:
+        lines += ["", "Portable (kernels chosen at run time) against native (-march=native) build, "
+                  "same run; ratio > 1: the portable build is faster; goal: within 5%.", "",
+                  "| figure | portable | native | ratio | within 5% |", "|---|---|---|---|---|"]
+        for c in comparison:
+            digits = 3 if c["portable"] < 1 else 2
+            lines.append(f"| {c['figure']} | {fmt(c['portable'], digits)} | "
+                         f"{fmt(c['native'], digits)} | {c['ratio']:.3f}× | {c['met']} |")
+    lines += profile_lines
+    markdown = "\n".join(lines) + "\n"
+    print("\n" + markdown, file=sys.stderr)
+
     report = {"threads": args.threads, "torch_version": torch.__version__, "blas": blas,
-              "blas_library": blas_path, "load_average_1min": [load_start, load_end],
-              "ours": ours, "native": native, "peer": peer, "ratios": ratios,
-              "portable_vs_native": comparison}
+              "blas_library": blas_path, "started": started, "finished": finished,
+              "load_average_1min": [load_start, load_end], "ours": ours, "native": native,
+              "peer": peer, "table": table, "portable_vs_native": comparison,
+              "profile": profile}
     if args.json:
         with open(args.json, "w") as f:
             json.dump(report, f, indent=2)
+    if args.markdown:
+        with open(args.markdown, "w") as f:
+            f.write(markdown)
     json.dump(report, sys.stdout, indent=2)
     print()
 

@@ -170,7 +170,12 @@ std::string kernel_report() {
   const int isa = chosen.load();
   std::string in_use;
   if (isa < 0) {
-    in_use = "not chosen yet";
+    // Not used yet: say what the first use will pick, without choosing (a bad SEEGRASP_KERNELS
+    // throws there, and its message calls this function).
+    const char* wanted = std::getenv("SEEGRASP_KERNELS");
+    in_use = wanted != nullptr && *wanted != '\0'
+                 ? "SEEGRASP_KERNELS=" + std::string(wanted) + " (at first use)"
+                 : std::string(kernel_isa_name(widest())) + " (widest the CPU supports)";
   } else {
     in_use = std::string(kernel_isa_name(static_cast<KernelIsa>(isa))) +
              (from_env.load() ? " (SEEGRASP_KERNELS)"

@@ -11,7 +11,7 @@ seegrasp_add_module(sim
   SOURCES robot_description.cpp kinematics.cpp inverse_kinematics.cpp velocity_controller.cpp
           camera.cpp conic_raster.cpp polygon_raster.cpp sphere_renderer.cpp object_shape.cpp
           object_renderer.cpp bullet_shapes.cpp franka_hand.cpp physical_scene.cpp physics_config.cpp
-          color_camera.cpp appearance.cpp scene.cpp panda.cpp world.cpp
+          color_camera.cpp appearance.cpp scene.cpp panda.cpp world.cpp world_impl.cpp
   PUBLIC seegrasp::core seegrasp::vision Eigen3::Eigen
   PRIVATE PkgConfig::BULLET urdfdom::urdfdom_model)
 # Where panda::urdf_path() looks for data/franka_panda.urdf: the install tree, then the source.
@@ -20,5 +20,6 @@ target_compile_definitions(seegrasp_sim PRIVATE
   SEEGRASP_SOURCE_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
 # GCC 12 reports false "may be used uninitialized" warnings inside Eigen's AVX-512 kernels
 # (GEBP, reductions) instantiated by the 6x6 solvers and dynamic-size reductions in these files.
-set_source_files_properties(inverse_kinematics.cpp velocity_controller.cpp world.cpp physical_scene.cpp
+set_source_files_properties(inverse_kinematics.cpp velocity_controller.cpp world.cpp world_impl.cpp
+  physical_scene.cpp
   PROPERTIES COMPILE_OPTIONS -Wno-maybe-uninitialized)

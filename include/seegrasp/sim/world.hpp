@@ -155,7 +155,7 @@ class World {
   Eigen::Isometry3d camera_T_object() const;
   Eigen::Vector3d base_p_object() const;    // m, the object's centre
   Eigen::Vector3d camera_p_object() const;  // m, the same in the camera frame
-  Eigen::Vector3d base_v_object() const;    // m/s, the centre's velocity (virtual: 0)
+  Eigen::Vector3d base_v_object() const;    // m/s, the centre's velocity (virtual: the path's)
   // Where the object's centre would be had nothing touched it (a fixed support: its start; a
   // plate: carried along). The object's displacement is base_p_object() - this.
   Eigen::Vector3d base_p_object_undisturbed() const;

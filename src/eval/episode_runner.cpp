@@ -10,8 +10,8 @@
 #include "seegrasp/control/observation.hpp"
 #include "seegrasp/core/error.hpp"
 #include "seegrasp/core/rng.hpp"
-#include "seegrasp/eval/episode_metrics.hpp"
 #include "seegrasp/core/warning.hpp"
+#include "seegrasp/eval/episode_metrics.hpp"
 #include "seegrasp/eval/expert_policy.hpp"
 #include "seegrasp/eval/grasp_judge.hpp"
 #include "seegrasp/eval/ibvs_policy.hpp"
@@ -76,7 +76,8 @@ std::shared_ptr<const nn::Model> with_setup(std::shared_ptr<const nn::Model> mod
   if (!model || model->setup) return model;
   auto filled = std::make_shared<nn::Model>(*model);
   filled->setup = nn::ModelSetup{};
-  warn(config.model.string() + ": the model does not record what it was trained for (written "
+  warn(config.model.string() +
+       ": the model does not record what it was trained for (written "
        "before model files carried their setup): evaluating it with " +
        filled->setup->to_string() + ", the defaults of that time (docs/model_format.md)");
   return filled;
@@ -84,18 +85,6 @@ std::shared_ptr<const nn::Model> with_setup(std::shared_ptr<const nn::Model> mod
 
 const nn::ModelSetup* setup_of(const std::shared_ptr<const nn::Model>& model) {
   return model && model->setup ? &*model->setup : nullptr;
-}
-
-// The object's velocity now (m/s, base frame). A physical object's is the engine's; a virtual
-// one rides its path kinematically, so a central difference over 1 ms (exact for a line, within
-// 1e-7 relative on the evaluation's circles).
-Eigen::Vector3d object_velocity(const sim::World& world) {
-  if (world.config().gripper == sim::WorldConfig::Gripper::Physical) return world.base_v_object();
-  const sim::ObjectPath& path = world.scene().path;
-  if (path.kind() == sim::ObjectPath::Kind::Fixed) return Eigen::Vector3d::Zero();
-  constexpr double h = 5e-4;  // s
-  const double t = world.time();
-  return (path.position(t + h) - path.position(t - h)) / (2.0 * h);
 }
 
 }  // namespace
@@ -125,8 +114,7 @@ struct EpisodeRunner::Impl {
     return w;
   }
 
-  Impl(const EvalConfig& c, const sim::RobotDescription& robot,
-       std::shared_ptr<const nn::Model> m)
+  Impl(const EvalConfig& c, const sim::RobotDescription& robot, std::shared_ptr<const nn::Model> m)
       : model(c.controller == ControllerKind::Policy ? with_setup(std::move(m), c) : nullptr),
         config(resolve_fov(c, setup_of(model))),
         input(input_for(config, model.get())),
@@ -187,8 +175,7 @@ struct EpisodeRunner::Impl {
         IbvsConfig ibvs = config.ibvs;
         if (config.ibvs_close_on_converge) ibvs.close_tolerance = 0.0;
         return control::Controller(
-            std::make_unique<IbvsPolicy>(input, config.fov_deg, radius, ibvs,
-                                         sampling.world.target,
+            std::make_unique<IbvsPolicy>(input, config.fov_deg, radius, ibvs, sampling.world.target,
                                          config.ibvs_close_on_converge ? 1.0 : preshaped),
             cc);
       }
@@ -334,10 +321,10 @@ EpisodeResult EpisodeRunner::Impl::run(std::uint64_t index, const EpisodeOptions
   truth.ball_radius = radius;
   control::Controller controller =
       options.make_policy
-          ? control::Controller(options.make_policy(PolicyRequest{
-                                    .index = index, .input = input, .truth = &truth,
-                                    .ball_radius = radius}),
-                                cc)
+          ? control::Controller(
+                options.make_policy(PolicyRequest{
+                    .index = index, .input = input, .truth = &truth, .ball_radius = radius}),
+                cc)
           : make_controller(cc, radius, start.object_width, &truth);
   detail::ArmDriver driver(world, cc, config.latency_s);
   source->begin_episode(index);
@@ -367,7 +354,7 @@ EpisodeResult EpisodeRunner::Impl::run(std::uint64_t index, const EpisodeOptions
     const Eigen::Vector3d camera_p_goal =
         world.camera_p_object() - grasp_distance * Eigen::Vector3d::UnitZ();
     truth.camera_p_goal = camera_p_goal;
-    truth.camera_v_ball = world.base_T_camera().linear().transpose() * object_velocity(world);
+    truth.camera_v_ball = world.base_T_camera().linear().transpose() * world.base_v_object();
 
     // The camera frame, seen through the observation source, and the network thread's tick.
     const control::Observation observation = source->observe(world);
@@ -396,15 +383,14 @@ EpisodeResult EpisodeRunner::Impl::run(std::uint64_t index, const EpisodeOptions
     r.ticks.push_back(t);
     last = t;
     if (options.observer) {
-      options.observer->on_tick(
-          TickView{world, controller, command, source->last_image(), r});
+      options.observer->on_tick(TickView{world, controller, command, source->last_image(), r});
     }
     if (over) break;
 
     // The 1 kHz loop for one period, the arm one physics step per 4 ms.
     const Eigen::Vector3d before = world.base_T_camera().translation();
-    const detail::ArmDriver::Period p = driver.run(command, detail::ArmDriver::Fingers::Follow,
-                                                   after_step);
+    const detail::ArmDriver::Period p =
+        driver.run(command, detail::ArmDriver::Fingers::Follow, after_step);
     r.ticks.back().sent_mean = p.mean_velocity;
     camera_moved = (world.base_T_camera().translation() - before).norm();
     if (p.stopped) break;  // the hand pressed on a support
@@ -456,10 +442,9 @@ EpisodeResult EpisodeRunner::Impl::run(std::uint64_t index, const EpisodeOptions
       r.ew = physical_out[3];
     }
   }
-  compute_trace_metrics(trace,
-                        SynergyNormalization{.max_speed = cc.max_speed,
-                                             .max_width_speed = cc.max_width_speed},
-                        period, driver.command_peaks(), r);
+  compute_trace_metrics(
+      trace, SynergyNormalization{.max_speed = cc.max_speed, .max_width_speed = cc.max_width_speed},
+      period, driver.command_peaks(), r);
   if (!options.keep_trace) {
     r.ticks.clear();
     r.ticks.shrink_to_fit();
@@ -481,7 +466,8 @@ void EpisodeRunner::Impl::grasp_and_lift(EpisodeResult& r, GraspJudge& judge,
   std::uint64_t sequence = last.sequence;
   // One tick of the program: `c` through the 1 kHz loop with the fingers left to the grasp.
   auto run = [&](const control::Command& c, EpisodePhase phase, bool observed) {
-    const detail::ArmDriver::Period p = driver.run(c, detail::ArmDriver::Fingers::Leave, after_step);
+    const detail::ArmDriver::Period p =
+        driver.run(c, detail::ArmDriver::Fingers::Leave, after_step);
     if (options.keep_trace || options.observer) {
       TickRecord t = record(c, true, r.grasp_distance, phase);
       t.sent_mean = p.mean_velocity;
@@ -498,9 +484,8 @@ void EpisodeRunner::Impl::grasp_and_lift(EpisodeResult& r, GraspJudge& judge,
   const int grasp_ticks = static_cast<int>(std::ceil(program.grasp_timeout_s / period));
   bool stopped = false;
   for (int i = 0; i < grasp_ticks && !stopped; ++i) {
-    truth.camera_p_goal =
-        world.camera_p_object() - r.grasp_distance * Eigen::Vector3d::UnitZ();
-    truth.camera_v_ball = world.base_T_camera().linear().transpose() * object_velocity(world);
+    truth.camera_p_goal = world.camera_p_object() - r.grasp_distance * Eigen::Vector3d::UnitZ();
+    truth.camera_v_ball = world.base_T_camera().linear().transpose() * world.base_v_object();
     const control::Command c = controller.tick(source->observe(world), period);
     sequence = c.sequence;
     if (!run(c, EpisodePhase::Grasp, true)) return;
@@ -519,8 +504,8 @@ void EpisodeRunner::Impl::grasp_and_lift(EpisodeResult& r, GraspJudge& judge,
       static_cast<int>(std::lround(program.lift_height / program.lift_speed / period));
   for (int i = 0; i < lift_ticks; ++i) {
     // Straight up in the base frame, expressed in the camera frame the command speaks.
-    lift.linear_velocity = world.base_T_camera().linear().transpose() *
-                           Eigen::Vector3d(0.0, 0.0, program.lift_speed);
+    lift.linear_velocity =
+        world.base_T_camera().linear().transpose() * Eigen::Vector3d(0.0, 0.0, program.lift_speed);
     lift.sequence = ++sequence;
     if (!run(lift, EpisodePhase::Lift, false)) return;
   }

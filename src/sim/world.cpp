@@ -29,8 +29,6 @@ void WorldConfig::validate() const {
   contact.validate();
 }
 
-
-
 World::World(const RobotDescription& robot, const WorldConfig& config, const SceneConfig& scene)
     : impl_(std::make_unique<Impl>(robot, config, scene)) {
   impl_->reset(impl_->scene.start_q, 0.0);
@@ -187,9 +185,13 @@ Eigen::Isometry3d World::base_T_object() const {
   return pose;
 }
 
-Eigen::Isometry3d World::camera_T_object() const { return base_T_camera().inverse() * base_T_object(); }
+Eigen::Isometry3d World::camera_T_object() const {
+  return base_T_camera().inverse() * base_T_object();
+}
 Eigen::Vector3d World::base_p_object() const { return base_T_object().translation(); }
-Eigen::Vector3d World::camera_p_object() const { return base_T_camera().inverse() * base_p_object(); }
+Eigen::Vector3d World::camera_p_object() const {
+  return base_T_camera().inverse() * base_p_object();
+}
 
 Eigen::Vector3d World::base_v_object() const {
   if (impl_->objects) return impl_->objects->object_velocity();
@@ -207,8 +209,9 @@ double World::grasp_distance() const {
   Impl& w = *impl_;
   if (w.grasp_distance < 0) {
     // Seen along the held approach axis: the orientation the controller keeps all the way in.
-    w.grasp_distance = object_grasp_distance(w.scene.object, w.held.transpose() * w.scene.base_R_object,
-                                             w.config.camera.fov_deg, w.config.target);
+    w.grasp_distance =
+        object_grasp_distance(w.scene.object, w.held.transpose() * w.scene.base_R_object,
+                              w.config.camera.fov_deg, w.config.target);
   }
   return w.grasp_distance;
 }

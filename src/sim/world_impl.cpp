@@ -30,8 +30,6 @@ btTransform to_bt(const Eigen::Isometry3d& t) {
   return btTransform(bt(Eigen::Matrix3d(t.linear())), bt(Eigen::Vector3d(t.translation())));
 }
 
-
-
 BodyFrame body_frame_of(const Link& link, bool movable) {
   BodyFrame b;
   if (link.inertial) {
@@ -53,8 +51,8 @@ BodyFrame body_frame_of(const Link& link, bool movable) {
 
 }  // namespace detail
 
-using detail::bt;
 using detail::body_frame_of;
+using detail::bt;
 using detail::to_bt;
 
 World::Impl::~Impl() {
@@ -115,20 +113,20 @@ void World::Impl::build_bullet() {
     // this body frame, and the axis in this body frame.
     const btQuaternion rot_parent_to_this =
         bt(Eigen::Matrix3d(pc.transpose() * r_bk.transpose() * pp));
-    const btVector3 parent_com_to_pivot = bt(Eigen::Vector3d(
-        pp.transpose() * (from_body[k].translation() - pf.in_link.translation())));
+    const btVector3 parent_com_to_pivot = bt(
+        Eigen::Vector3d(pp.transpose() * (from_body[k].translation() - pf.in_link.translation())));
     const btVector3 pivot_to_com = bt(Eigen::Vector3d(pc.transpose() * cf.in_link.translation()));
     const btVector3 axis = bt(Eigen::Vector3d(pc.transpose() * joint.axis));
     const int parent_index = bullet_of_link[pb];
     switch (joint.type) {
       case JointType::Revolute:
       case JointType::Continuous:
-        body->setupRevolute(i, cf.mass, bt(cf.principal_inertia), parent_index,
-                            rot_parent_to_this, axis, parent_com_to_pivot, pivot_to_com, true);
+        body->setupRevolute(i, cf.mass, bt(cf.principal_inertia), parent_index, rot_parent_to_this,
+                            axis, parent_com_to_pivot, pivot_to_com, true);
         break;
       case JointType::Prismatic:
-        body->setupPrismatic(i, cf.mass, bt(cf.principal_inertia), parent_index,
-                             rot_parent_to_this, axis, parent_com_to_pivot, pivot_to_com, true);
+        body->setupPrismatic(i, cf.mass, bt(cf.principal_inertia), parent_index, rot_parent_to_this,
+                             axis, parent_com_to_pivot, pivot_to_com, true);
         break;
       case JointType::Fixed:
         body->setupFixed(i, cf.mass, bt(cf.principal_inertia), parent_index, rot_parent_to_this,
@@ -187,9 +185,9 @@ void World::Impl::build_bullet() {
   }
   if (physical) {
     const Joint& leader = d.joints()[finger_joint];
-    hand = std::make_unique<detail::FrankaHand>(
-        *world, *body, bullet_of_link[left_finger_link], bullet_of_link[right_finger_link],
-        leader.lower, leader.upper, config.hand, dt);
+    hand = std::make_unique<detail::FrankaHand>(*world, *body, bullet_of_link[left_finger_link],
+                                                bullet_of_link[right_finger_link], leader.lower,
+                                                leader.upper, config.hand, dt);
     objects = std::make_unique<detail::PhysicalScene>(*world, config.contact, dt);
   }
 }
@@ -243,8 +241,8 @@ void World::Impl::set_camera_reach(double reach) {
   Eigen::Isometry3d origin = description->joints()[cam].origin;
   const Eigen::Isometry3d& tcp_origin = description->joints()[tcp].origin;
   origin.translation() = tcp_origin.translation() - reach * tcp_origin.linear().col(2);
-  description = std::make_shared<const RobotDescription>(
-      description->with_fixed_joint_origin(cam, origin));
+  description =
+      std::make_shared<const RobotDescription>(description->with_fixed_joint_origin(cam, origin));
   const JointVector q = kin.positions(state);
   kin = Kinematics(description, config.camera_link);
   controller = CartesianVelocityController(kin, kin.tip_link(), config.controller);
@@ -283,8 +281,8 @@ void World::Impl::add_collider(int link, int bullet_index) {
   collider->setCollisionShape(compound.get());
   shapes.push_back(std::move(compound));
   const bool finger = link == left_finger_link || link == right_finger_link;
-  const bool touches = config.gripper == WorldConfig::Gripper::Physical &&
-                       (finger || link == hand_link);
+  const bool touches =
+      config.gripper == WorldConfig::Gripper::Physical && (finger || link == hand_link);
   if (touches) {
     // The hand and its fingers meet the object and what it rests on; the rest of the arm
     // collides with nothing.

@@ -55,7 +55,7 @@ struct World::Impl {
   int finger_joint = -1;  // the finger leader joint or -1
   // The links the physical gripper's contacts are reported for (-1: none).
   int left_finger_link = -1, right_finger_link = -1, hand_link = -1;
-  double dt = 0.004;      // s, one physics step
+  double dt = 0.004;  // s, one physics step
   double time = 0.0;
   long ticks = 0;
   long physics_steps = 0;

@@ -210,7 +210,10 @@ TEST(World, TheBallFollowsItsTrajectoryInWorldTime) {
   World world(panda_description(), {}, scene);
   for (int i = 0; i < 25; ++i) world.step(Eigen::Vector3d::Zero());
   EXPECT_LT((world.base_p_object() - Eigen::Vector3d(0.4, 0.03, 0.05)).norm(), 1e-12);
-  EXPECT_LT((world.base_T_camera() * world.camera_p_object() - world.base_p_object()).norm(), 1e-12);
+  EXPECT_LT((world.base_T_camera() * world.camera_p_object() - world.base_p_object()).norm(),
+            1e-12);
+  // The virtual object's velocity is its path's (what a velocity feed-forward reads).
+  EXPECT_LT((world.base_v_object() - Eigen::Vector3d(0.0, 0.03, 0.0)).norm(), 1e-9);
 }
 
 TEST(World, AtTheGraspPointTheCameraSeesTheTargetImage) {

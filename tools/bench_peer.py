@@ -32,6 +32,7 @@ sides share the same cores; the 1-minute load average is printed at the start an
 the ratios (both sides in the same run) are the figures that survive load.
 """
 import argparse
+import ctypes
 import json
 import os
 import statistics
@@ -63,6 +64,25 @@ def blas_library():
         if name.startswith("libblas") or name.startswith("libmkl"):
             return ("mkl" if "mkl" in name else "reference"), lib
     return "unknown", ""
+
+
+def set_blas_threads(path, n):
+    """OpenBLAS's pthread build keeps its own thread pool, which torch.set_num_threads does not
+    size: set it too, so that a one-thread peer really runs on one thread."""
+    if not path or "openblas" not in os.path.basename(path):
+        return
+    try:
+        ctypes.CDLL(path).openblas_set_num_threads(ctypes.c_int(n))
+    except (OSError, AttributeError) as error:
+        print(f"WARNING: cannot set OpenBLAS's thread count ({error})", file=sys.stderr)
+
+
+def set_threads(n):
+    torch.set_num_threads(n)
+    set_blas_threads(BLAS_PATH, n)
+
+
+BLAS_PATH = ""
 
 
 def percentile(values, q):
@@ -119,13 +139,13 @@ def bench_inference(side, threads, ticks, pairs, fmt_name):
             return head(net, torch.relu(F.linear(net.branch(cur), w_cur) + cached), first=1)
 
         for n in sorted({threads, 1}, reverse=True):
-            torch.set_num_threads(n)
+            set_threads(n)
             ms, cpu = timed(tick, ticks, warmup=5)
             key = "tick" if n == threads else "tick_1thread"
             out[key + "_ms_median"] = statistics.median(ms)
             out[key + "_ms_p99"] = percentile(ms, 0.99)
             out[key + "_cpu_ms"] = cpu
-        torch.set_num_threads(threads)
+        set_threads(threads)
         pair, _ = timed(lambda: net(cur, tgt), pairs)
         out["pair_ms_median"] = statistics.median(pair)
     return out
@@ -262,6 +282,9 @@ def main():
     torch.manual_seed(0)
 
     blas, blas_path = blas_library()
+    global BLAS_PATH
+    BLAS_PATH = blas_path
+    set_threads(args.threads)
     print(f"peer: LibTorch {torch.__version__}, {torch.get_num_threads()} threads, BLAS {blas} "
           f"({blas_path})", file=sys.stderr)
     if blas != "openblas":

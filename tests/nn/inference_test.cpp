@@ -119,40 +119,36 @@ TEST(InferenceSession, TickAllocatesNothingAfterConstruction) {
   }
 }
 
-TEST(InferenceSession, Bf16HeadStaysCloseToFloat32) {
-  const Model model = Model::random(small(PixelFormat::Gray), 4);
-  const auto a = reference::random_image(72, 1, 5), b = reference::random_image(72, 1, 6);
-  const ImageView current{a.data(), 72, 72, 1}, target{b.data(), 72, 72, 1};
-  InferenceSession f32(model, {.threads = 1});
-  InferenceSession bf16(model, {.threads = 1, .head_precision = HeadPrecision::Bf16});
+// A narrower head's tick against the float32 one on the same random model: close (within
+// `relative` of the outputs' scale) but not equal (the narrow path is really taken), and
+// predict_pair stays float32 whatever the head's precision.
+void expect_head_close_to_float32(PixelFormat format, std::uint64_t seed, int threads,
+                                  HeadPrecision precision, double relative) {
+  const Model model = Model::random(small(format), seed);
+  const int c = format == PixelFormat::Rgb ? 3 : 1;
+  const auto a = reference::random_image(72, c, seed + 1);
+  const auto b = reference::random_image(72, c, seed + 2);
+  const ImageView current{a.data(), 72, 72, c}, target{b.data(), 72, 72, c};
+  InferenceSession f32(model, {.threads = threads});
+  InferenceSession narrow(model, {.threads = threads, .head_precision = precision});
   f32.set_target(target);
-  bf16.set_target(target);
-  const RawOutput x = f32.predict(current), y = bf16.predict(current);
+  narrow.set_target(target);
+  const RawOutput x = f32.predict(current), y = narrow.predict(current);
   double scale = 0;
   for (int k = 0; k < 4; ++k) scale = std::max(scale, double(std::abs(x[k])));
-  for (int k = 0; k < 4; ++k) {
-    EXPECT_NEAR(x[k], y[k], 2e-2 * scale);  // 8 mantissa bits in the weights
-  }
-  EXPECT_NE(x, y);  // the bf16 path is really taken
+  for (int k = 0; k < 4; ++k) EXPECT_NEAR(x[k], y[k], relative * scale);
+  EXPECT_NE(x, y);
+  EXPECT_EQ(narrow.predict_pair(current, target), f32.predict_pair(current, target));
+}
+
+TEST(InferenceSession, Bf16HeadStaysCloseToFloat32) {
+  // 8 mantissa bits in the weights.
+  expect_head_close_to_float32(PixelFormat::Gray, 4, 1, HeadPrecision::Bf16, 2e-2);
 }
 
 TEST(InferenceSession, Int8HeadStaysCloseToFloat32) {
-  const Model model = Model::random(small(PixelFormat::Rgb), 15);
-  const auto a = reference::random_image(72, 3, 16), b = reference::random_image(72, 3, 17);
-  const ImageView current{a.data(), 72, 72, 3}, target{b.data(), 72, 72, 3};
-  InferenceSession f32(model, {.threads = 2});
-  InferenceSession int8(model, {.threads = 2, .head_precision = HeadPrecision::Int8});
-  f32.set_target(target);
-  int8.set_target(target);
-  const RawOutput x = f32.predict(current), y = int8.predict(current);
-  double scale = 0;
-  for (int k = 0; k < 4; ++k) scale = std::max(scale, double(std::abs(x[k])));
-  for (int k = 0; k < 4; ++k) {
-    EXPECT_NEAR(x[k], y[k], 3e-2 * scale);  // 255 levels per weight row
-  }
-  EXPECT_NE(x, y);  // the int8 path is really taken
-  // predict_pair stays float32 whatever the head's precision.
-  EXPECT_EQ(int8.predict_pair(current, target), f32.predict_pair(current, target));
+  // 255 levels per weight row.
+  expect_head_close_to_float32(PixelFormat::Rgb, 15, 2, HeadPrecision::Int8, 3e-2);
 }
 
 TEST(HeadPrecision, NamesRoundTripAndUnknownNamesAreRefused) {

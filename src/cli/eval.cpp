@@ -8,6 +8,8 @@
 #include <filesystem>
 #include <sstream>
 #include <string>
+#include <nlohmann/json.hpp>
+#include <utility>
 #include <vector>
 
 #include "command.hpp"
@@ -15,6 +17,7 @@
 #include "seegrasp/core/error.hpp"
 #include "seegrasp/core/progress.hpp"
 #include "seegrasp/eval/evaluation.hpp"
+#include "seegrasp/report/camera_frames.hpp"
 #include "seegrasp/report/episode_video.hpp"
 #include "seegrasp/report/figures.hpp"
 
@@ -48,7 +51,55 @@ struct EvalOptions {
   double latency = 0.0;
   int image_size = 0;
   std::string head_precision = "f32";
+  // Perception (docs/perception.md).
+  std::string camera = "exact";
+  std::string detector;  // empty: exact for the exact camera, hsv for rgb
+  std::string detection_noise;
+  std::string noise_scale = "1";
+  std::string distractors = "0";
+  bool vary_lighting = false, vary_sensor = false;
+  int detector_input = 640;
+  double detector_score = 0.25, detector_nms = 0.45;
+  int detector_class = -1;
+  fs::path camera_frames;
 };
+
+// "N" or "MIN,MAX" distractors.
+std::pair<int, int> parse_distractors(const std::string& text) {
+  const std::vector<double> v = parse_number_list(text, "--distractors");
+  const auto whole = [&](double x) {
+    if (!(x >= 0 && x <= 8 && x == std::floor(x))) {
+      throw ConfigError("--distractors = \"" + text +
+                        "\": expected N or MIN,MAX, whole numbers in [0, 8]");
+    }
+    return static_cast<int>(x);
+  };
+  if (v.size() == 1) return {whole(v[0]), whole(v[0])};
+  if (v.size() == 2 && v[0] <= v[1]) return {whole(v[0]), whole(v[1])};
+  throw ConfigError("--distractors = \"" + text + "\": expected N or MIN,MAX with MIN <= MAX");
+}
+
+eval::PerceptionConfig perception_from(const EvalOptions& o) {
+  eval::PerceptionConfig p;
+  p.camera = eval::parse_camera(o.camera, "--camera");
+  p.detector = vision::parse_detector_spec(
+      !o.detector.empty() ? o.detector : (p.camera == eval::CameraKind::Rgb ? "hsv" : "exact"),
+      "--detector");
+  p.onnx = {.input_size = o.detector_input, .score_threshold = o.detector_score,
+            .nms_threshold = o.detector_nms, .class_id = o.detector_class};
+  p.noise = vision::parse_detection_noise(o.detection_noise, "--detection-noise");
+  const auto [lo, hi] = parse_distractors(o.distractors);
+  p.appearance.distractors_min = lo;
+  p.appearance.distractors_max = hi;
+  p.appearance.vary_lighting = o.vary_lighting;
+  p.appearance.vary_sensor = o.vary_sensor;
+  const bool rgb_only = lo > 0 || hi > 0 || o.vary_lighting || o.vary_sensor;
+  if (rgb_only && p.camera != eval::CameraKind::Rgb) {
+    throw ConfigError("--distractors, --vary-lighting and --vary-sensor change the colour "
+                      "camera's scene: add --camera rgb");
+  }
+  return p;
+}
 
 void check_folder_of(const fs::path& file, const char* option) {
   const fs::path folder = file.parent_path().empty() ? fs::path(".") : file.parent_path();
@@ -109,11 +160,29 @@ std::string summary(const eval::Evaluation& e) {
 void run_eval(const EvalOptions& o, bool speed_given, bool tilt_given) {
   eval::EvalConfig base;
   base.scenario = eval::parse_scenario(o.scenario, "--scenario");
-  base.controller = eval::parse_controller(o.controller, "--controller");
-  if (base.controller == eval::ControllerKind::Policy && o.model.empty()) {
-    throw ConfigError("--model is required for --controller policy (or choose --controller "
-                      "expert|sequential|ibvs)");
+  // One controller, or several compared on the same episodes.
+  std::vector<eval::ControllerKind> controllers;
+  {
+    std::size_t begin = 0;
+    while (begin <= o.controller.size()) {
+      const std::size_t comma = std::min(o.controller.find(',', begin), o.controller.size());
+      const eval::ControllerKind k =
+          eval::parse_controller(o.controller.substr(begin, comma - begin), "--controller");
+      if (std::find(controllers.begin(), controllers.end(), k) != controllers.end()) {
+        throw ConfigError("--controller = \"" + o.controller + "\": a controller is named twice");
+      }
+      controllers.push_back(k);
+      begin = comma + 1;
+    }
   }
+  base.controller = controllers.front();
+  for (const eval::ControllerKind k : controllers) {
+    if (k == eval::ControllerKind::Policy && o.model.empty()) {
+      throw ConfigError("--model is required for --controller policy (or choose --controller "
+                        "expert|sequential|ibvs)");
+    }
+  }
+  base.perception = perception_from(o);
   base.model = o.model;
   base.episodes = o.episodes;
   base.seed = o.seed;
@@ -122,8 +191,11 @@ void run_eval(const EvalOptions& o, bool speed_given, bool tilt_given) {
   base.precision = o.precision;
   base.align_fingers = o.align_fingers;
   base.expert_feed_forward = o.feed_forward;
-  if (o.feed_forward && base.controller != eval::ControllerKind::Expert &&
-      base.controller != eval::ControllerKind::Sequential) {
+  const bool feed_forward_applies = std::all_of(
+      controllers.begin(), controllers.end(), [](eval::ControllerKind k) {
+        return k == eval::ControllerKind::Expert || k == eval::ControllerKind::Sequential;
+      });
+  if (o.feed_forward && !feed_forward_applies) {
     throw ConfigError("--feed-forward applies to --controller expert or sequential (the "
                       "controller is " + o.controller + ")");
   }
@@ -155,6 +227,7 @@ void run_eval(const EvalOptions& o, bool speed_given, bool tilt_given) {
   }
   const std::vector<double> tilts = parse_number_list(o.tilt, "--tilt");
   const std::vector<double> speeds = parse_number_list(o.target_speed, "--target-speed");
+  const std::vector<double> scales = parse_number_list(o.noise_scale, "--noise-scale");
   if (speed_given && base.scenario != eval::Scenario::Dynamic) {
     throw ConfigError("--target-speed applies to --scenario dynamic only (the scenario is " +
                       o.scenario + ")");
@@ -163,8 +236,12 @@ void run_eval(const EvalOptions& o, bool speed_given, bool tilt_given) {
     throw ConfigError("--tilt applies to the table scenarios (static, dynamic): in the side "
                       "scenario the ball is held in the air");
   }
-  if (tilts.size() > 1 && speeds.size() > 1) {
-    throw ConfigError("--tilt and --target-speed are both lists: sweep one at a time");
+  if ((tilts.size() > 1) + (speeds.size() > 1) + (scales.size() > 1) > 1) {
+    throw ConfigError("--tilt, --target-speed and --noise-scale: sweep one at a time");
+  }
+  if (scales.size() > 1 && !base.perception.noise.any()) {
+    throw ConfigError("--noise-scale sweeps the --detection-noise given: give one, e.g. "
+                      "--detection-noise centre_jitter_px=2,size_jitter=0.05,dropout_rate=0.1");
   }
   if (!o.video.empty() && o.video.extension() != ".mp4") {
     throw ConfigError("--video = " + o.video.string() + ": expected a file name ending in .mp4");
@@ -172,37 +249,59 @@ void run_eval(const EvalOptions& o, bool speed_given, bool tilt_given) {
   if (!o.json.empty()) check_folder_of(o.json, "--json");
   if (!o.video.empty()) check_folder_of(o.video, "--video");
 
-  std::vector<eval::EvalConfig> points;
-  const std::string parameter = speeds.size() > 1 ? "target_speed" : "tilt_deg";
-  for (double t : tilts) {
-    for (double s : speeds) {
-      eval::EvalConfig c = base;
-      c.tilt_deg = t;
-      c.target_speed = s;
-      c.validate();  // every point, before any work
-      points.push_back(c);
-    }
+  if (!o.camera_frames.empty() && base.perception.camera != eval::CameraKind::Rgb) {
+    throw ConfigError("--camera-frames writes the colour camera's frames: add --camera rgb");
   }
 
-  std::vector<eval::Evaluation> results;
-  for (const eval::EvalConfig& c : points) {
-    std::string label = "eval " + std::string(eval::controller_name(c.controller)) + "/" +
-                        std::string(eval::scenario_name(c.scenario));
-    if (points.size() > 1) {
-      char b[64];
-      std::snprintf(b, sizeof b, parameter == "tilt_deg" ? " tilt %g" : " speed %g", 
-                    parameter == "tilt_deg" ? c.tilt_deg : c.target_speed);
-      label += b;
+  const std::string parameter = speeds.size() > 1   ? "target_speed"
+                                : scales.size() > 1 ? "noise_scale"
+                                                    : "tilt_deg";
+  // points[controller][sweep point]
+  std::vector<std::vector<eval::EvalConfig>> points(controllers.size());
+  for (std::size_t k = 0; k < controllers.size(); ++k) {
+    for (double t : tilts) {
+      for (double s : speeds) {
+        for (double n : scales) {
+          eval::EvalConfig c = base;
+          c.controller = controllers[k];
+          c.tilt_deg = t;
+          c.target_speed = s;
+          c.perception.noise_scale = n;
+          c.validate();  // every point, before any work
+          points[k].push_back(c);
+        }
+      }
     }
-    Progress progress(label, static_cast<std::uint64_t>(c.episodes), "episodes");
-    eval::EvaluateOptions options;
-    options.keep_traces = !o.plots.empty();
-    options.on_progress = [&](int done, int) { progress.update(static_cast<std::uint64_t>(done)); };
-    results.push_back(eval::evaluate(c, options));
-    progress.finish();
+  }
+  const bool sweep = points.front().size() > 1;
+
+  std::vector<std::vector<eval::Evaluation>> results(controllers.size());
+  std::vector<const eval::Evaluation*> all;
+  for (std::size_t k = 0; k < controllers.size(); ++k) {
+    for (const eval::EvalConfig& c : points[k]) {
+      std::string label = "eval " + std::string(eval::controller_name(c.controller)) + "/" +
+                          std::string(eval::scenario_name(c.scenario));
+      if (sweep) {
+        char b[64];
+        std::snprintf(b, sizeof b, " %s %g", parameter.c_str(), eval::sweep_value(c, parameter));
+        label += b;
+      }
+      Progress progress(label, static_cast<std::uint64_t>(c.episodes), "episodes");
+      eval::EvaluateOptions options;
+      options.keep_traces = !o.plots.empty();
+      options.on_progress = [&](int done, int) {
+        progress.update(static_cast<std::uint64_t>(done));
+      };
+      results[k].push_back(eval::evaluate(c, options));
+      progress.finish();
+    }
+  }
+  for (const auto& per_controller : results) {
+    for (const eval::Evaluation& e : per_controller) all.push_back(&e);
   }
 
-  for (const eval::Evaluation& e : results) {
+  for (const eval::Evaluation* ep : all) {
+    const eval::Evaluation& e = *ep;
     const eval::EvalConfig& c = e.config;
     std::printf("seegrasp eval: %s on %s%s, %d episodes (seed %llu), fov %.0f deg", 
                 std::string(eval::controller_name(c.controller)).c_str(),
@@ -214,38 +313,65 @@ void run_eval(const EvalOptions& o, bool speed_given, bool tilt_given) {
       std::printf(", ball %s at %.3f m/s", std::string(eval::motion_name(c.motion)).c_str(),
                   c.target_speed);
     }
+    if (c.perception.camera != eval::CameraKind::Exact ||
+        c.perception.detector.kind != vision::DetectorSpec::Kind::Exact ||
+        vision::scaled(c.perception.noise, c.perception.noise_scale).any()) {
+      std::printf(", %s", c.perception.describe().c_str());
+    }
     std::printf(", %.1f s wall\n%s", e.wall_s, summary(e).c_str());
   }
 
+  const auto name_of = [&](std::size_t k) { return std::string(eval::controller_name(controllers[k])); };
   if (!o.plots.empty()) {
     std::vector<fs::path> files;
-    for (std::size_t i = 0; i < results.size(); ++i) {
-      const std::string prefix = results.size() > 1 ? "point" + std::to_string(i) + "_" : "";
-      auto f = report::write_episode_figures(results[i], o.plots, prefix);
-      files.insert(files.end(), f.begin(), f.end());
-    }
     std::vector<std::pair<std::string, const eval::Evaluation*>> runs;
-    runs.emplace_back(std::string(eval::controller_name(base.controller)), &results.front());
+    std::vector<std::pair<std::string, std::vector<const eval::Evaluation*>>> sweeps;
+    for (std::size_t k = 0; k < controllers.size(); ++k) {
+      std::vector<const eval::Evaluation*> series;
+      for (std::size_t i = 0; i < results[k].size(); ++i) {
+        std::string prefix = controllers.size() > 1 ? name_of(k) + "_" : "";
+        if (sweep) prefix += "point" + std::to_string(i) + "_";
+        auto f = report::write_episode_figures(results[k][i], o.plots, prefix);
+        files.insert(files.end(), f.begin(), f.end());
+        series.push_back(&results[k][i]);
+      }
+      runs.emplace_back(name_of(k), &results[k].front());
+      sweeps.emplace_back(name_of(k), series);
+    }
     auto f = report::write_synergy_figure(runs, o.plots / "synergy.png");
     files.insert(files.end(), f.begin(), f.end());
-    if (results.size() > 1) {
-      std::vector<const eval::Evaluation*> sweep;
-      for (const eval::Evaluation& e : results) sweep.push_back(&e);
-      auto g =
-          report::write_sweep_figure({{std::string(eval::controller_name(base.controller)), sweep}},
-                                     parameter, o.plots / ("success_vs_" + parameter + ".png"));
+    if (sweep) {
+      auto g = report::write_sweep_figure(sweeps, parameter,
+                                          o.plots / ("success_vs_" + parameter + ".png"));
       files.insert(files.end(), g.begin(), g.end());
     }
     std::printf("figures: %zu files in %s\n", files.size(), o.plots.c_str());
   }
   if (!o.video.empty()) {
-    const eval::EpisodeResult r = report::write_episode_video(points.front(), 0, o.video);
+    const eval::EpisodeResult r = report::write_episode_video(points.front().front(), 0, o.video);
     std::printf("video: %s (episode 0, %zu frames, %s)\n", o.video.c_str(), r.ticks.size(),
                 eval::to_string(r.outcome));
   }
+  if (!o.camera_frames.empty()) {
+    const std::size_t n = report::write_camera_frames(points.front().front(), 0, o.camera_frames);
+    std::printf("camera frames: %zu PNGs of episode 0 in %s\n", n, o.camera_frames.c_str());
+  }
   if (!o.json.empty()) {
-    eval::write_json(o.json, results.size() == 1 ? eval::to_json(results.front())
-                                                 : eval::sweep_to_json(results, parameter));
+    const auto one = [&](std::size_t k) {
+      return sweep ? eval::sweep_to_json(results[k], parameter) : eval::to_json(results[k].front());
+    };
+    if (controllers.size() == 1) {
+      eval::write_json(o.json, one(0));
+    } else {
+      // Each controller's report as it would be alone.
+      nlohmann::json j = {{"format", "seegrasp-eval-comparison"},
+                          {"version", 1},
+                          {"runs", nlohmann::json::array()}};
+      for (std::size_t k = 0; k < controllers.size(); ++k) {
+        j["runs"].push_back({{"controller", name_of(k)}, {"report", nlohmann::json::parse(one(k))}});
+      }
+      eval::write_json(o.json, j.dump(2) + "\n");
+    }
     std::printf("json: %s\n", o.json.c_str());
   }
 }
@@ -271,7 +397,8 @@ void add_eval(CLI::App& app) {
                   "policy (the trained network; default), expert (ground-truth field, an upper "
                   "bound), sequential (expert motion, gripper pre-shaped to the object's width "
                   "+ 10 mm, closing after it stops), ibvs (classic IBVS with known intrinsics "
-                  "and object size, pre-shaped, closing once its feature error is small)");
+                  "and object size, pre-shaped, closing once its feature error is small); or a "
+                  "comma-separated list to compare them on the same episodes (policy,ibvs)");
   cmd->add_option("--gripper", o->gripper,
                   "physical (default: the Franka Hand in Bullet grasps with force, lifts 10 cm "
                   "at 5 cm/s and holds 2 s; success = lifted) or virtual (the paper's geometric "
@@ -343,6 +470,42 @@ void add_eval(CLI::App& app) {
                   "How the policy's inference session stores the network head: f32 (default), "
                   "bf16 or int8 (faster ticks; the accuracy cost is in docs/network.md)")
       ->check(CLI::IsMember({"f32", "bf16", "int8"}));
+  // Perception (docs/perception.md).
+  cmd->add_option("--camera", o->camera,
+                  "exact (the object's exact silhouette; default) or rgb (the colour camera: "
+                  "textured table, lit object, shadows, sensor noise)");
+  cmd->add_option("--detector", o->detector,
+                  "exact (the silhouette), hsv (in simulation: the rendered object's range), "
+                  "hsv:H1,H2,S,V or onnx:PATH (a YOLOv5/v8 model); default exact, hsv with "
+                  "--camera rgb");
+  cmd->add_option("--detection-noise", o->detection_noise,
+                  "Noise on every controller's detection: comma-separated NAME=VALUE of "
+                  "centre_jitter_px, size_bias, size_jitter, jitter_probability, "
+                  "occlusion_probability, occlusion_max_fraction, box_probability, "
+                  "box_edge_jitter_px, dropout_rate, false_detection_rate, false_radius_min, "
+                  "false_radius_max, latency_frames, or a base none|training (default none)");
+  cmd->add_option("--noise-scale", o->noise_scale,
+                  "Multiply the detection noise's magnitudes and rates by this, or sweep a "
+                  "comma-separated list (default 1)");
+  cmd->add_option("--distractors", o->distractors,
+                  "Distractor objects around the target, N or MIN,MAX per episode (--camera rgb; "
+                  "default 0)");
+  cmd->add_flag("--vary-lighting", o->vary_lighting,
+                "Light direction, strength and exposure drawn per episode (--camera rgb)");
+  cmd->add_flag("--vary-sensor", o->vary_sensor,
+                "Sensor noise, blur and motion blur drawn per episode (--camera rgb)");
+  cmd->add_option("--detector-input", o->detector_input,
+                  "ONNX model's square input side, px (default 640)")
+      ->check(CLI::Range(8, 4096));
+  cmd->add_option("--detector-score", o->detector_score, "ONNX score threshold (default 0.25)")
+      ->check(CLI::Range(0.0, 1.0));
+  cmd->add_option("--detector-nms", o->detector_nms, "ONNX NMS IoU threshold (default 0.45)")
+      ->check(CLI::Range(0.0, 1.0));
+  cmd->add_option("--detector-class", o->detector_class, "ONNX class to keep (default -1: any)")
+      ->check(CLI::Range(-1, 100000));
+  cmd->add_option("--camera-frames", o->camera_frames,
+                  "Write episode 0's colour camera frames (every 5th tick) beside the exact "
+                  "silhouette and the controller's input, as PNGs into this folder (created)");
   cmd->callback([o, tilt, speed] { run_eval(*o, speed->count() > 0, tilt->count() > 0); });
 }
 

@@ -20,6 +20,7 @@ seegrasp_add_module(eval
     episode_runner.cpp
     evaluation.cpp
     perception.cpp
+    camera_source.cpp
   PUBLIC seegrasp::control seegrasp::sim seegrasp::expert seegrasp::nn seegrasp::core
          seegrasp::vision_dnn Eigen3::Eigen opencv_core
   PRIVATE nlohmann_json::nlohmann_json Threads::Threads)

@@ -125,6 +125,11 @@ void EvalConfig::validate() const {
   if (controller == ControllerKind::Policy && model.empty()) {
     check::fail(kWhere, "model", "\"\"", "a model file for the policy controller");
   }
+  try {
+    perception.validate();
+  } catch (const ConfigError& e) {
+    throw ConfigError(std::string("EvalConfig.") + e.what());
+  }
   if (image_size != 0 && (image_size < 8 || image_size > 4096)) {
     check::fail(kWhere, "image_size", image_size, "0 (the default) or a side in [8, 4096] px");
   }

@@ -50,6 +50,7 @@ Json config_json(const EvalConfig& c) {
   j["episodes"] = c.episodes;
   j["seed"] = c.seed;
   j["fov_deg"] = c.fov_deg;
+  j["perception"] = c.perception.describe();
   j["tilt_deg"] = c.tilt_deg;
   j["align_fingers"] = c.align_fingers;
   if (c.expert_feed_forward) j["expert_feed_forward"] = true;
@@ -420,6 +421,14 @@ std::string to_json(const Evaluation& e) {
   return j.dump(2) + "\n";
 }
 
+double sweep_value(const EvalConfig& config, const std::string& parameter) {
+  if (parameter == "tilt_deg") return config.tilt_deg;
+  if (parameter == "target_speed") return config.target_speed;
+  if (parameter == "noise_scale") return config.perception.noise_scale;
+  throw ConfigError("sweep_value: unknown sweep parameter \"" + parameter +
+                    "\": expected tilt_deg, target_speed or noise_scale");
+}
+
 std::string sweep_to_json(const std::vector<Evaluation>& points, const std::string& parameter) {
   Json j;
   j["format"] = "seegrasp-eval";
@@ -429,7 +438,7 @@ std::string sweep_to_json(const std::vector<Evaluation>& points, const std::stri
   Json sweep = Json::array();
   for (const Evaluation& e : points) {
     Json p;
-    p["value"] = parameter == "tilt_deg" ? e.config.tilt_deg : e.config.target_speed;
+    p["value"] = sweep_value(e.config, parameter);
     p["config"] = config_json(e.config);
     put_aggregate(p, e.aggregate, e.episodes);
     Json rows = Json::array();

@@ -1,5 +1,6 @@
 #include "seegrasp/eval/observation_source.hpp"
 
+#include "seegrasp/eval/camera_source.hpp"
 #include "seegrasp/eval/eval_config.hpp"
 
 namespace seegrasp::eval {
@@ -10,8 +11,12 @@ control::Observation ExactMaskSource::observe(const sim::World& world) {
 }
 
 std::unique_ptr<ObservationSource> make_observation_source(const EvalConfig& config) {
-  (void)config;
-  return std::make_unique<ExactMaskSource>();
+  const PerceptionConfig& p = config.perception;
+  if (p.camera == CameraKind::Exact && p.detector.kind == vision::DetectorSpec::Kind::Exact &&
+      !vision::scaled(p.noise, p.noise_scale).any()) {
+    return std::make_unique<ExactMaskSource>();
+  }
+  return std::make_unique<CameraSource>(p, config.seed);
 }
 
 }  // namespace seegrasp::eval

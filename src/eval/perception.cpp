@@ -1,5 +1,6 @@
 #include "seegrasp/eval/perception.hpp"
 
+#include <cmath>
 #include <sstream>
 
 #include "seegrasp/core/error.hpp"
@@ -26,6 +27,10 @@ void PerceptionConfig::validate() const {
   }
   appearance.validate();
   noise.validate();
+  if (!(std::isfinite(noise_scale) && noise_scale >= 0)) {
+    throw ConfigError("PerceptionConfig.noise_scale = " + std::to_string(noise_scale) +
+                      ": expected a finite number >= 0");
+  }
 }
 
 std::string PerceptionConfig::describe() const {
@@ -41,12 +46,13 @@ std::string PerceptionConfig::describe() const {
         << (appearance.vary_sensor ? ", sensor varied" : "");
   }
   out << ", noise ";
-  if (!noise.any()) {
+  const vision::DetectionNoiseConfig applied = vision::scaled(noise, noise_scale);
+  if (!applied.any()) {
     out << "none";
   } else {
     const vision::DetectionNoiseConfig off;
     bool first = true;
-    for (const auto& [name, value] : vision::noise_fields(noise)) {
+    for (const auto& [name, value] : vision::noise_fields(applied)) {
       for (const auto& [n0, v0] : vision::noise_fields(off)) {
         if (n0 == name && v0 != value) {
           out << (first ? "" : ",") << name << "=" << value;
@@ -87,7 +93,7 @@ struct Perception::Impl {
       : config(c),
         look_seed(stream(seed, kLookSalt)),
         noise_seed(stream(seed, kNoiseSalt)),
-        noise(c.noise) {
+        noise(vision::scaled(c.noise, c.noise_scale)) {
     config.validate();
     vision_dnn::DetectorOptions options;
     options.default_hsv = sim::target_hsv_range(config.appearance);
@@ -103,7 +109,8 @@ Perception::Perception(Perception&&) noexcept = default;
 Perception& Perception::operator=(Perception&&) noexcept = default;
 
 void Perception::begin_episode(std::uint64_t index, const sim::TableConfig& table,
-                               const sim::VisibleBody& target) {
+                               const sim::VisibleBody& target,
+                               const std::vector<sim::VisibleBody>& scenery) {
   Impl& m = *impl_;
   m.look_rng = Rng::for_item(m.look_seed, index);
   m.noise_rng = Rng::for_item(m.noise_seed, index);
@@ -117,6 +124,11 @@ void Perception::begin_episode(std::uint64_t index, const sim::TableConfig& tabl
     const sim::Material look = m.scene.bodies[0].material;
     m.scene.bodies[0] = target;
     m.scene.bodies[0].material = look;
+    for (sim::VisibleBody b : scenery) {
+      b.material = {.albedo = {0.35, 0.35, 0.36}, .specular = 0.1};
+      m.scene.bodies.push_back(b);
+    }
+    m.scene.validate();
   }
 }
 

@@ -9,6 +9,7 @@ seegrasp_add_module(report
     plot.cpp
     figures.cpp
     episode_video.cpp
+    camera_frames.cpp
     contact_sheet.cpp
     demo_report.cpp
     round_figure.cpp

@@ -191,6 +191,23 @@ class VideoRecorder final : public TickObserver {
   }
 
   void draw_camera(const TickView& v, cv::Mat& img) {
+    const bool colour = v.mask.type() == CV_8UC3;
+    if (colour) {
+      // The colour camera's own frame, enlarged.
+      cv::resize(v.mask, img, img.size(), 0, 0, cv::INTER_NEAREST);
+    } else {
+      draw_mask(v, img);
+    }
+    const double centre = 0.5 * (kSide - 1);
+    const double radius = vision::TargetImageConfig{}.radius_fraction * kSide;
+    cv::circle(img, pt({centre, centre}), static_cast<int>(std::lround(radius)),
+               cv::Scalar(90, 220, 90), 1, cv::LINE_AA);
+    cv::drawMarker(img, pt({centre, centre}), cv::Scalar(90, 220, 90), cv::MARKER_CROSS, 12, 1);
+    cv::putText(img, colour ? "colour camera, target disc" : "camera (object mask), target disc",
+                {6, 18}, cv::FONT_HERSHEY_SIMPLEX, 0.42, cv::Scalar(235, 235, 235), 1, cv::LINE_AA);
+  }
+
+  void draw_mask(const TickView& v, cv::Mat& img) {
     sim::render_object_mask(display_camera_, v.world.object(), v.world.camera_T_object(),
                             display_mask_);
     const cv::Vec3b background(60, 60, 60);
@@ -204,13 +221,6 @@ class VideoRecorder final : public TickObserver {
         }
       }
     }
-    const double centre = 0.5 * (kSide - 1);
-    const double radius = vision::TargetImageConfig{}.radius_fraction * kSide;
-    cv::circle(img, pt({centre, centre}), static_cast<int>(std::lround(radius)),
-               cv::Scalar(90, 220, 90), 1, cv::LINE_AA);
-    cv::drawMarker(img, pt({centre, centre}), cv::Scalar(90, 220, 90), cv::MARKER_CROSS, 12, 1);
-    cv::putText(img, "camera (object mask), target disc", {6, 18}, cv::FONT_HERSHEY_SIMPLEX, 0.42,
-                cv::Scalar(235, 235, 235), 1, cv::LINE_AA);
   }
 
   void draw_iconic(const TickView& v, cv::Mat& img) {

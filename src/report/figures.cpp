@@ -317,19 +317,23 @@ std::vector<fs::path> write_sweep_figure(
     const std::vector<std::pair<std::string, std::vector<const Evaluation*>>>& sweeps,
     const std::string& parameter, const fs::path& png) {
   if (!png.parent_path().empty()) fs::create_directories(png.parent_path());
-  const bool tilt = parameter == "tilt_deg";
-  Plot plot(tilt ? "Success against object-plane tilt (paper 5.6)"
-                 : "Success against target speed (dynamic)",
-            tilt ? "tilt (deg)" : "target speed (mm/s)", "success rate (%)");
+  const bool tilt = parameter == "tilt_deg", noise = parameter == "noise_scale";
+  // Speeds are drawn in mm/s, written in m/s.
+  const double shown = parameter == "target_speed" ? 1e3 : 1.0;
+  Plot plot(tilt    ? "Success against object-plane tilt (paper 5.6)"
+            : noise ? "Success against detection noise"
+                    : "Success against target speed (dynamic)",
+            tilt ? "tilt (deg)" : noise ? "noise scale (x the configured noise)" : "target speed (mm/s)",
+            "success rate (%)");
   std::vector<std::vector<double>> rows;
   for (std::size_t i = 0; i < sweeps.size(); ++i) {
     std::vector<double> x, y;
     for (const Evaluation* e : sweeps[i].second) {
-      const double value = tilt ? e->config.tilt_deg : e->config.target_speed * 1e3;
-      x.push_back(value);
+      const double value = eval::sweep_value(e->config, parameter);
+      x.push_back(value * shown);
       y.push_back(100.0 * e->aggregate.success_rate);
-      rows.push_back({static_cast<double>(i), tilt ? value : value * 1e-3,
-                      e->aggregate.success_rate, static_cast<double>(e->aggregate.episodes)});
+      rows.push_back({static_cast<double>(i), value, e->aggregate.success_rate,
+                      static_cast<double>(e->aggregate.episodes)});
     }
     const cv::Scalar c = palette(static_cast<int>(i));
     plot.add({.label = sweeps[i].first, .x = x, .y = y, .colour = c, .thickness = 2});
@@ -339,7 +343,10 @@ std::vector<fs::path> write_sweep_figure(
   plot.y_range(0.0, 105.0);
   write_png(png, plot.render({720, 420}));
   const fs::path csv = with_suffix(png, ".csv");
-  write_csv(csv, {"run", tilt ? "tilt_deg" : "target_speed_m_s", "success_rate", "episodes"}, rows);
+  write_csv(csv,
+            {"run", tilt ? "tilt_deg" : noise ? "noise_scale" : "target_speed_m_s", "success_rate",
+             "episodes"},
+            rows);
   return {png, csv};
 }
 

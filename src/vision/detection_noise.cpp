@@ -162,6 +162,19 @@ DetectionNoiseConfig parse_detection_noise(std::string_view text, std::string_vi
   return c;
 }
 
+DetectionNoiseConfig scaled(const DetectionNoiseConfig& config, double scale) {
+  check::non_negative("scaled", "scale", scale);
+  DetectionNoiseConfig c = config;
+  c.centre_jitter_px *= scale;
+  c.size_bias = std::clamp(c.size_bias * scale, -0.5, 0.5);
+  c.size_jitter = std::min(0.5, c.size_jitter * scale);
+  c.box_edge_jitter_px *= scale;
+  c.occlusion_probability = std::min(1.0, c.occlusion_probability * scale);
+  c.dropout_rate = std::min(1.0, c.dropout_rate * scale);
+  c.false_detection_rate = std::min(1.0, c.false_detection_rate * scale);
+  return c;
+}
+
 std::optional<Circle> occlude_circle(const Circle& circle, double fraction, bool top,
                                      cv::Rect2d* visible_box) {
   const double r = circle.radius;

@@ -24,6 +24,7 @@
 #include "seegrasp/control/controller_config.hpp"
 #include "seegrasp/eval/grasp_program.hpp"
 #include "seegrasp/eval/ibvs_policy.hpp"
+#include "seegrasp/eval/perception.hpp"
 #include "seegrasp/eval/success_criteria.hpp"
 #include "seegrasp/expert/generator_config.hpp"
 #include "seegrasp/nn/model_setup.hpp"
@@ -122,6 +123,11 @@ struct EvalConfig {
   // Paper §5.5's precision protocol: stop_speed 0 (never latch Converged), run until the arm
   // stands still (or max_time_s), then report gamma and e_w at the end.
   bool precision = false;
+
+  // What stands between the scene and every controller's observation (perception.hpp): the
+  // camera (exact silhouette or the colour camera), the detector and detection noise. Default:
+  // the exact silhouette, no noise.
+  PerceptionConfig perception;
 
   // Iconic input and camera resolution for the baselines (px, 0 = 96, the quick preset's); the
   // policy always uses its model's input size and pixel format.

@@ -95,8 +95,13 @@ Aggregate aggregate(const std::vector<EpisodeResult>& episodes);
 // gamma_mean (m/s), ew_mean, final_error_mm_median, time_to_converge_s_median, ...) and
 // "per_episode" rows. Deterministic. NaN values are null.
 std::string to_json(const Evaluation& evaluation);
-// Several evaluations of a sweep (tilt or target speed): {"sweep_parameter", "sweep": [...]}
-// with each point's aggregate and episodes, plus the pooled aggregate at the top level.
+// The value of a sweep's parameter in `config`: "tilt_deg", "target_speed" (m/s) or
+// "noise_scale" (PerceptionConfig::noise_scale). Throws ConfigError for another name.
+double sweep_value(const EvalConfig& config, const std::string& parameter);
+
+// Several evaluations of a sweep (tilt, target speed or noise scale): {"sweep_parameter",
+// "sweep": [...]} with each point's aggregate and episodes, plus the pooled aggregate at the top
+// level.
 std::string sweep_to_json(const std::vector<Evaluation>& points, const std::string& parameter);
 
 // Writes text atomically. Throws FileError naming the path.

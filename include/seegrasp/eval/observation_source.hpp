@@ -4,9 +4,9 @@
 // control tick, after the arm moved during the previous tick, and hands the result to
 // Controller::tick; nothing else of the scene reaches the controller.
 //
-// ExactMaskSource is the first implementation: the object's exact anti-aliased silhouette
-// (World::render_object_mask) read as a coverage mask, i.e. a perfect segmentation. A rendered
-// colour camera with a real detector and detection noise plugs in here as another source.
+// ExactMaskSource: the object's exact anti-aliased silhouette (World::render_object_mask) read as
+// a coverage mask, i.e. a perfect segmentation. CameraSource (camera_source.hpp): the rendered
+// colour camera and a real detector, or the exact mask, with detection noise.
 //
 // Threading: one source per EpisodeRunner (per thread).
 #include <cstdint>
@@ -44,7 +44,8 @@ class ExactMaskSource final : public ObservationSource {
   cv::Mat mask_;
 };
 
-// The source an evaluation uses (today: ExactMaskSource for every configuration).
+// The source an evaluation uses: ExactMaskSource for the exact camera and detector without noise,
+// CameraSource (camera_source.hpp) otherwise. Throws what CameraSource's constructor throws.
 std::unique_ptr<ObservationSource> make_observation_source(const EvalConfig& config);
 
 }  // namespace seegrasp::eval

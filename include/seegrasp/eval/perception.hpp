@@ -22,6 +22,7 @@
 #include <opencv2/core.hpp>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "seegrasp/control/observation.hpp"
 #include "seegrasp/sim/appearance.hpp"
@@ -47,6 +48,8 @@ struct PerceptionConfig {
   // The colour camera's look (rgb): distractors, lighting and sensor variation.
   sim::AppearanceConfig appearance{};
   vision::DetectionNoiseConfig noise{};
+  // The noise applied is vision::scaled(noise, noise_scale): a sweep's axis (>= 0, 1 = as given).
+  double noise_scale = 1.0;
   // Throws ConfigError naming the field: an image detector (hsv, onnx) on the exact camera,
   // invalid appearance or noise.
   void validate() const;
@@ -64,10 +67,12 @@ class Perception {
   Perception& operator=(Perception&&) noexcept;
 
   // A new episode: its look from (seed, index) around `target` (bodies[0] of the scene; its pose
-  // is moved by observe()) on `table`; the detector's track and the noise's latency line are
-  // cleared. Throws ConfigError for an invalid target or table.
+  // is moved by observe()) on `table`, with `scenery` (static bodies such as a pedestal, drawn
+  // in grey) after it; the detector's track and the noise's latency line are cleared. Throws
+  // ConfigError for an invalid target, scenery or table.
   void begin_episode(std::uint64_t index, const sim::TableConfig& table,
-                     const sim::VisibleBody& target);
+                     const sim::VisibleBody& target,
+                     const std::vector<sim::VisibleBody>& scenery = {});
 
   // One camera frame: the camera at base_T_camera, the target at base_T_target (base frame),
   // `exact_mask` the target's exact silhouette at the camera's resolution (CV_8UC1 coverage).

@@ -3,12 +3,13 @@
 //
 //   +---------------------------+--------------+
 //   | external view (simplified)| camera view  |   external: the arm as thick lines between its
-//   | arm, virtual fingers,     | (ball mask)  |   link frames, the ball, the table, the virtual
-//   | ball, table               +--------------+   fingers at the grasp distance, from a fixed
-//   |                           | iconic input |   orthographic viewpoint (not a rendering of the
-//   |                           | (network)    |   Panda's meshes); camera: the simulator's ball
-//   +---------------------------+--------------+   mask with the target disc outlined; iconic:
-//   | t, status, command (mm/s), width, error  |   what the controller fed its policy
+//   | arm, virtual fingers,     | (mask, or the|   link frames, the ball, the table, the virtual
+//   | ball, table               | colour frame)|   fingers at the grasp distance, from a fixed
+//   |                           +--------------+   orthographic viewpoint (not a rendering of the
+//   |                           | iconic input |   Panda's meshes); camera: the simulator's object
+//   |                           | (network)    |   mask, or with the colour camera its frame, the
+//   +---------------------------+--------------+   target disc outlined; iconic: what the
+//   | t, status, command (mm/s), width, error  |   controller fed its policy
 //   +------------------------------------------+
 //
 // Written with OpenCV's VideoWriter (FFmpeg backend: H.264 "avc1" when available, else MPEG-4

@@ -70,6 +70,12 @@ struct DetectionNoiseConfig {
 // reports and dataset attributes; integers and probabilities as doubles).
 std::vector<std::pair<std::string, double>> noise_fields(const DetectionNoiseConfig& config);
 
+// `config` with its errors `scale` times as large (>= 0): the jitter, size bias and box-edge
+// lengths and the occlusion, dropout and false-detection rates (rates capped at 1); the
+// probabilities of jitter and box, the sizes of occlusion and false detections and the latency
+// unchanged. For sweeps over a noise level.
+DetectionNoiseConfig scaled(const DetectionNoiseConfig& config, double scale);
+
 // A configuration from text: comma-separated items, each a base ("none", the default, or
 // "training", DetectionNoiseConfig::training_default()) or NAME=VALUE with NAME a field above,
 // applied left to right: "centre_jitter_px=2,size_jitter=0.05,dropout_rate=0.1",

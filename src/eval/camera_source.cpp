@@ -1,0 +1,67 @@
+#include "seegrasp/eval/camera_source.hpp"
+
+#include "seegrasp/core/error.hpp"
+
+namespace seegrasp::eval {
+
+sim::VisibleBody visible_body(const sim::ObjectShape& shape, const Eigen::Isometry3d& base_T_object) {
+  sim::VisibleBody b;
+  switch (shape.kind) {
+    case sim::ObjectShape::Kind::Sphere:
+      b.shape = sim::VisibleBody::Shape::Sphere;
+      break;
+    case sim::ObjectShape::Kind::Apple:
+      b.shape = sim::VisibleBody::Shape::Ellipsoid;
+      break;
+    case sim::ObjectShape::Kind::Cylinder:
+      b.shape = sim::VisibleBody::Shape::Cylinder;
+      break;
+    case sim::ObjectShape::Kind::Box:
+      b.shape = sim::VisibleBody::Shape::Box;
+      break;
+  }
+  // Both use the object frame's semi-axes (object_shape.hpp): (R, R, R), (a, b, c), (r, r, h/2),
+  // the half sides.
+  b.half_extents = shape.half_extents;
+  b.base_T_body = base_T_object;
+  return b;
+}
+
+CameraSource::CameraSource(const PerceptionConfig& config, std::uint64_t seed)
+    : perception_(config, seed) {}
+
+void CameraSource::begin_episode(std::uint64_t index) {
+  index_ = index;
+  new_episode_ = true;
+}
+
+control::Observation CameraSource::observe(const sim::World& world) {
+  const Eigen::Isometry3d base_T_object = world.base_T_object();
+  if (new_episode_) {
+    const sim::SceneConfig& scene = world.scene();
+    std::vector<sim::VisibleBody> scenery;
+    if (scene.support.kind == sim::SupportConfig::Kind::Pedestal) {
+      // The column from the table up to the object's underside.
+      const Eigen::Vector3d p = base_T_object.translation();
+      const double bottom = p.z() - scene.object.support(base_T_object.linear().transpose() *
+                                                         -Eigen::Vector3d::UnitZ());
+      if (bottom > 1e-3) {
+        sim::VisibleBody column;
+        column.shape = sim::VisibleBody::Shape::Cylinder;
+        column.half_extents = {scene.support.pedestal_radius, scene.support.pedestal_radius,
+                               bottom / 2};
+        column.base_T_body.translation() = Eigen::Vector3d(p.x(), p.y(), bottom / 2);
+        scenery.push_back(column);
+      }
+    }
+    perception_.begin_episode(index_, scene.table, visible_body(scene.object, base_T_object),
+                              scenery);
+    new_episode_ = false;
+  }
+  world.render_object_mask(mask_);
+  return perception_.observe(world.camera(), world.base_T_camera(), base_T_object, mask_);
+}
+
+const cv::Mat& CameraSource::last_image() const { return perception_.last_image(); }
+
+}  // namespace seegrasp::eval

@@ -128,7 +128,11 @@ void EvalConfig::validate() const {
   try {
     perception.validate();
   } catch (const ConfigError& e) {
-    throw ConfigError(std::string("EvalConfig.") + e.what());
+    // Named as the field of this struct: EvalConfig.perception.detector = ...
+    const std::string what = e.what();
+    const std::string own = "PerceptionConfig.";
+    throw ConfigError(what.rfind(own, 0) == 0 ? "EvalConfig.perception." + what.substr(own.size())
+                                              : "EvalConfig.perception: " + what);
   }
   if (image_size != 0 && (image_size < 8 || image_size > 4096)) {
     check::fail(kWhere, "image_size", image_size, "0 (the default) or a side in [8, 4096] px");

@@ -39,3 +39,23 @@ if(TARGET seegrasp)
   set_tests_properties(eval_cli_rejects_feed_forward_for_the_policy PROPERTIES
     PASS_REGULAR_EXPRESSION "--feed-forward applies to --controller expert or sequential")
 endif()
+
+# The perception options refuse combinations that would do nothing.
+if(TARGET seegrasp)
+  add_test(NAME eval_cli_rejects_image_detector_on_exact_camera
+           COMMAND seegrasp eval --controller ibvs --detector hsv --episodes 1)
+  set_tests_properties(eval_cli_rejects_image_detector_on_exact_camera PROPERTIES
+    PASS_REGULAR_EXPRESSION "perception.detector = hsv.*needs the colour camera")
+  add_test(NAME eval_cli_rejects_scene_options_without_colour_camera
+           COMMAND seegrasp eval --controller ibvs --distractors 2 --episodes 1)
+  set_tests_properties(eval_cli_rejects_scene_options_without_colour_camera PROPERTIES
+    PASS_REGULAR_EXPRESSION "add --camera rgb")
+  add_test(NAME eval_cli_rejects_noise_sweep_without_noise
+           COMMAND seegrasp eval --controller ibvs --noise-scale 0,1 --episodes 1)
+  set_tests_properties(eval_cli_rejects_noise_sweep_without_noise PROPERTIES
+    PASS_REGULAR_EXPRESSION "--noise-scale sweeps the --detection-noise given")
+  add_test(NAME eval_cli_rejects_a_controller_named_twice
+           COMMAND seegrasp eval --controller ibvs,ibvs --episodes 1)
+  set_tests_properties(eval_cli_rejects_a_controller_named_twice PROPERTIES
+    PASS_REGULAR_EXPRESSION "a controller is named twice")
+endif()

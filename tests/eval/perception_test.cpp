@@ -5,11 +5,16 @@
 #include <filesystem>
 
 #include "seegrasp/core/error.hpp"
+#include "seegrasp/eval/camera_source.hpp"
+#include "seegrasp/eval/evaluation.hpp"
+#include "seegrasp/sim/panda.hpp"
 #include "seegrasp/sim/sphere_renderer.hpp"
+#include "seegrasp/sim/world.hpp"
 
 // The perception stage alone, on poses given directly (no simulated arm): the exact path is
 // the old one, the colour camera with the HSV detector finds the ball where its silhouette is,
-// noise acts, and everything follows from (configuration, seed, index).
+// noise acts, and everything follows from (configuration, seed, index). Then the stage as the
+// episode runner's observation source, in short closed-loop episodes.
 namespace seegrasp::eval {
 namespace {
 
@@ -129,6 +134,78 @@ TEST(Perception, RefusesAnImageDetectorOnTheExactCamera) {
   EXPECT_THROW(Perception(c, 1), FileError);
   EXPECT_THROW(parse_camera("infrared", "--camera"), ConfigError);
   EXPECT_EQ(camera_name(parse_camera("rgb", "--camera")), "rgb");
+}
+
+// The closed loop through the stage: IBVS (which sees only its observation) must grasp through
+// the colour camera and the HSV detector among distractors, and fail when every detection drops.
+EvalConfig ibvs_episodes(int episodes) {
+  EvalConfig c;
+  c.controller = ControllerKind::Ibvs;
+  c.episodes = episodes;
+  c.seed = 11;
+  c.threads = 1;
+  c.image_size = 64;
+  c.max_time_s = 6.0;
+  return c;
+}
+
+TEST(CameraSource, WithoutNoiseTheExactDetectorSeesTheExactMasksObservation) {
+  const sim::RobotDescription robot = sim::panda::load();
+  const sim::World world(robot, {.camera = {.fov_deg = 70.0, .resolution = 64}});
+  ExactMaskSource exact;
+  CameraSource staged({}, 3);
+  exact.begin_episode(0);
+  staged.begin_episode(0);
+  const control::Observation a = exact.observe(world), b = staged.observe(world);
+  ASSERT_EQ(a.kind(), control::Observation::Kind::Circle) << "the default ball is in view";
+  ASSERT_EQ(b.kind(), a.kind());
+  EXPECT_EQ(b.circle().centre, a.circle().centre);
+  EXPECT_EQ(b.circle().radius, a.circle().radius);
+  // The colour camera draws the world's object where its silhouette is.
+  PerceptionConfig rgb;
+  rgb.camera = CameraKind::Rgb;
+  rgb.detector = vision::parse_detector_spec("hsv", "t");
+  CameraSource colour(rgb, 3);
+  colour.begin_episode(0);
+  const control::Observation c = colour.observe(world);
+  ASSERT_EQ(c.kind(), control::Observation::Kind::Circle);
+  EXPECT_EQ(colour.last_image().type(), CV_8UC3);
+  EXPECT_EQ(colour.last_image().rows, 64);
+  EXPECT_LT(cv::norm(c.circle().centre - a.circle().centre), 1.0);
+  EXPECT_NEAR(c.circle().radius, a.circle().radius, 1.0);
+}
+
+TEST(CameraSource, IbvsGraspsThroughTheColourCameraAmongDistractors) {
+  EvalConfig c = ibvs_episodes(2);
+  c.perception.camera = CameraKind::Rgb;
+  c.perception.detector = vision::parse_detector_spec("hsv", "t");
+  c.perception.appearance.distractors_min = 2;
+  c.perception.appearance.distractors_max = 4;
+  c.perception.appearance.vary_lighting = true;
+  const Evaluation e = evaluate(c);
+  for (const EpisodeResult& r : e.episodes) {
+    EXPECT_EQ(r.outcome, Outcome::Lifted) << to_string(r.outcome);
+  }
+  // Per-episode streams: the same episodes whatever the thread count.
+  c.threads = 2;
+  const Evaluation twice = evaluate(c);
+  ASSERT_EQ(twice.episodes.size(), e.episodes.size());
+  for (std::size_t i = 0; i < e.episodes.size(); ++i) {
+    EXPECT_EQ(twice.episodes[i].outcome, e.episodes[i].outcome);
+    EXPECT_EQ(twice.episodes[i].camera_final_error, e.episodes[i].camera_final_error);
+  }
+}
+
+TEST(CameraSource, NoiseReachesTheBaselines) {
+  EvalConfig c = ibvs_episodes(1);
+  c.max_time_s = 3.0;
+  c.perception.noise = vision::parse_detection_noise("dropout_rate=1", "t");
+  const Evaluation blind = evaluate(c);
+  EXPECT_FALSE(blind.episodes[0].success) << to_string(blind.episodes[0].outcome);
+  c.perception.noise_scale = 0.0;  // the sweep's zero point: no noise left
+  EXPECT_TRUE(evaluate(c).episodes[0].success);
+  EXPECT_EQ(sweep_value(c, "noise_scale"), 0.0);
+  EXPECT_THROW(sweep_value(c, "humidity"), ConfigError);
 }
 
 }  // namespace

@@ -7,7 +7,12 @@
 #include <filesystem>
 #include <opencv2/imgcodecs.hpp>
 
+#include <fstream>
+#include <sstream>
+
+#include "seegrasp/core/error.hpp"
 #include "seegrasp/eval/evaluation.hpp"
+#include "seegrasp/report/camera_frames.hpp"
 #include "seegrasp/report/episode_video.hpp"
 
 namespace seegrasp::report {
@@ -72,6 +77,45 @@ TEST(ReportVideo, WritesAnMp4OfOneEpisode) {
     EXPECT_EQ(entry.path().string().find(".tmp-"), std::string::npos) << "temporary left behind";
   }
   fs::remove(path);
+}
+
+TEST(ReportFigures, SuccessAgainstNoiseHasOneSeriesPerControllerAndItsCsv) {
+  std::vector<Evaluation> policy(2), ibvs(2);
+  for (int i = 0; i < 2; ++i) {
+    policy[i].config.perception.noise_scale = ibvs[i].config.perception.noise_scale = 0.5 * i;
+    policy[i].aggregate.success_rate = 1.0 - 0.1 * i;
+    ibvs[i].aggregate.success_rate = 1.0 - 0.4 * i;
+    policy[i].aggregate.episodes = ibvs[i].aggregate.episodes = 10;
+  }
+  const fs::path png = scratch() / "noise" / "success_vs_noise_scale.png";
+  const auto files = write_sweep_figure({{"policy", {&policy[0], &policy[1]}},
+                                         {"ibvs", {&ibvs[0], &ibvs[1]}}},
+                                        "noise_scale", png);
+  ASSERT_EQ(files.size(), 2u);
+  EXPECT_FALSE(cv::imread(files[0].string()).empty());
+  std::ifstream csv(files[1]);
+  std::stringstream text;
+  text << csv.rdbuf();
+  EXPECT_EQ(text.str().substr(0, text.str().find('\n')), "run,noise_scale,success_rate,episodes");
+  EXPECT_NE(text.str().find("1,0.5,0.6"), std::string::npos) << text.str();
+  fs::remove_all(png.parent_path());
+}
+
+TEST(ReportCameraFrames, WritesTheColourFramesBesideTheControllersInput) {
+  EvalConfig c = small(ControllerKind::Ibvs, 1);
+  c.max_time_s = 0.6;  // 15 ticks: frames 0, 5, 10
+  EXPECT_THROW(write_camera_frames(c, 0, scratch() / "none"), ConfigError);  // exact camera
+  c.perception.camera = eval::CameraKind::Rgb;
+  c.perception.detector = vision::parse_detector_spec("hsv", "t");
+  const fs::path dir = scratch() / "frames";
+  EXPECT_EQ(write_camera_frames(c, 0, dir), 3u);
+  for (const char* name : {"frame_0000.png", "frame_0005.png", "frame_0010.png"}) {
+    const cv::Mat img = cv::imread((dir / name).string());
+    ASSERT_FALSE(img.empty()) << name;
+    EXPECT_EQ(img.cols, 2 * img.rows) << "the frame beside the controller's input";
+    EXPECT_EQ(img.rows, 4 * 64);
+  }
+  fs::remove_all(dir);
 }
 
 }  // namespace

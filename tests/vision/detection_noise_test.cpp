@@ -242,5 +242,27 @@ TEST(DetectionNoise, ParsesTextAndNamesWhatIsWrong) {
   }
 }
 
+TEST(DetectionNoise, ScalingMultipliesMagnitudesAndRatesAndCapsRates) {
+  const DetectionNoiseConfig c =
+      parse_detection_noise("centre_jitter_px=2,size_jitter=0.05,dropout_rate=0.4,"
+                            "false_detection_rate=0.1,latency_frames=2", "t");
+  // A delay is not a magnitude: scale 0 leaves the latency alone.
+  EXPECT_TRUE(scaled(c, 0.0).any());
+  DetectionNoiseConfig no_delay = c;
+  no_delay.latency_frames = 0;
+  EXPECT_FALSE(scaled(no_delay, 0.0).any());
+  const DetectionNoiseConfig d = scaled(c, 2.0);
+  EXPECT_EQ(d.centre_jitter_px, 4.0);
+  EXPECT_EQ(d.size_jitter, 0.1);
+  EXPECT_EQ(d.dropout_rate, 0.8);
+  EXPECT_EQ(d.false_detection_rate, 0.2);
+  EXPECT_EQ(d.latency_frames, 2);
+  EXPECT_NO_THROW(d.validate());
+  const DetectionNoiseConfig big = scaled(c, 10.0);
+  EXPECT_EQ(big.dropout_rate, 1.0);
+  EXPECT_NO_THROW(big.validate());
+  EXPECT_THROW(scaled(c, -1.0), ConfigError);
+}
+
 }  // namespace
 }  // namespace seegrasp::vision

@@ -45,6 +45,9 @@ struct GenerateOptions {
   std::string objects = "sphere";
   std::string mode = "consistent";
   bool no_noise = false;
+  std::string detection_noise;  // empty: the default (training), or --no-noise
+  std::string fov_range;        // "MIN,MAX" deg; empty: --fov for every demonstration
+  bool robust = false;
   double recovery_fraction = -1.0;  // < 0: the default (RecoveryStartsConfig)
   int threads = 0;
   std::filesystem::path json;
@@ -152,7 +155,40 @@ expert::GeneratorConfig make_config(const GenerateOptions& o) {
   }
   config.object.shapes = sim::parse_shape_list(o.objects, "--objects");
   config.mode = expert::parse_expert_mode(o.mode, "--mode");
+  if (o.robust) {
+    // The robust-training recipe (docs/perception.md): the camera's FOV drawn per demonstration
+    // and the detector-like noise; the explicit options below still override it.
+    config.fov_range_deg = {60.0, 140.0};
+    config.noise = vision::DetectionNoiseConfig::robust_training();
+  }
+  if (o.no_noise && !o.detection_noise.empty()) {
+    throw ConfigError("--no-noise and --detection-noise: give one");
+  }
   if (o.no_noise) config.noise = vision::DetectionNoiseConfig::none();
+  if (!o.detection_noise.empty()) {
+    config.noise = vision::parse_detection_noise(o.detection_noise, "--detection-noise");
+  }
+  if (!o.fov_range.empty()) {
+    const std::size_t comma = o.fov_range.find(',');
+    double lo = 0, hi = 0;
+    bool ok = comma != std::string::npos;
+    if (ok) {
+      try {
+        std::size_t a = 0, b = 0;
+        const std::string x = o.fov_range.substr(0, comma), y = o.fov_range.substr(comma + 1);
+        lo = std::stod(x, &a);
+        hi = std::stod(y, &b);
+        ok = a == x.size() && b == y.size();
+      } catch (const std::logic_error&) {
+        ok = false;
+      }
+    }
+    if (!ok || !(lo >= 20 && lo <= hi && hi <= 170)) {
+      throw ConfigError("--fov-range = \"" + o.fov_range +
+                        "\": expected MIN,MAX in degrees, 20 <= MIN <= MAX <= 170, e.g. 60,140");
+    }
+    config.fov_range_deg = {lo, hi};
+  }
   if (o.recovery_fraction >= 0.0) config.recovery.fraction = o.recovery_fraction;
   config.validate();
   return config;
@@ -314,9 +350,16 @@ void run_generate(const GenerateOptions& o) {
   }
 
   const long rss = peak_rss_kib();
+  char fov_text[64];
+  if (config.fov_drawn()) {
+    std::snprintf(fov_text, sizeof fov_text, "%.1f-%.1f (drawn per demonstration)",
+                  config.fov_range_deg[0], config.fov_range_deg[1]);
+  } else {
+    std::snprintf(fov_text, sizeof fov_text, "%.1f", config.world.camera.fov_deg);
+  }
   std::printf(
       "%s: %llu pairs in %llu demos (%llu..%llu samples each), %.1f s, %.0f pairs/s, %d threads\n"
-      "  image %dx%dx%d, mode %s, seed %llu, fov %.1f deg, ball radius %.3f..%.3f m\n"
+      "  image %dx%dx%d, mode %s, seed %llu, fov %s deg, ball radius %.3f..%.3f m\n"
       "  start draws %llu, unconverged %llu, noisy frames %llu, labels clipped %llu, "
       "peak RSS %.0f MiB\n",
       o.out.c_str(), static_cast<unsigned long long>(stats.pairs),
@@ -325,7 +368,7 @@ void run_generate(const GenerateOptions& o) {
       static_cast<unsigned long long>(stats.max_samples_per_demo), stats.seconds,
       stats.pairs_per_s, stats.threads, config.image.size, config.image.size,
       config.image.channels, std::string(expert::expert_mode_name(config.mode)).c_str(),
-      static_cast<unsigned long long>(o.seed), config.world.camera.fov_deg,
+      static_cast<unsigned long long>(o.seed), fov_text,
       config.object.radius_min, config.object.radius_max,
       static_cast<unsigned long long>(stats.start_attempts),
       static_cast<unsigned long long>(stats.unconverged_demos),
@@ -346,6 +389,9 @@ void run_generate(const GenerateOptions& o) {
         {"image",
          {{"size", config.image.size}, {"channels", config.image.channels}}},
         {"fov_deg", config.world.camera.fov_deg},
+        {"fov_range_deg", config.fov_drawn() ? nlohmann::json::array({config.fov_range_deg[0],
+                                                                      config.fov_range_deg[1]})
+                                             : nlohmann::json(nullptr)},
         {"ball_radius_m", {config.object.radius_min, config.object.radius_max}},
         {"objects", o.objects},
         {"samples_per_demo", {{"min", stats.min_samples_per_demo},
@@ -395,6 +441,17 @@ void add_generate(CLI::App& app) {
                   "paper-literal (fixed-duration Eq. 2; violates same image -> same label)");
   cmd->add_flag("--no-noise", o->no_noise,
                 "Exact detections: no mask jitter, finger occlusion or detector boxes");
+  cmd->add_option("--detection-noise", o->detection_noise,
+                  "Detection noise on the recorded images, as seegrasp eval's option: "
+                  "comma-separated NAME=VALUE and bases none|training|robust (default training)");
+  cmd->add_option("--fov-range", o->fov_range,
+                  "Draw each demonstration's camera FOV uniformly in MIN,MAX deg (its grasp "
+                  "distance and images follow), so one model serves several cameras; recorded "
+                  "as env_args fov_range_deg (default: --fov for all)");
+  cmd->add_flag("--robust", o->robust,
+                "The robust-training recipe: --fov-range 60,140 and --detection-noise robust "
+                "(every frame jittered 2 px, size 5 %, plus the training noise's boxes and "
+                "finger bands); explicit options override it");
   cmd->add_option("--recovery-fraction", o->recovery_fraction,
                   "Fraction of demonstrations that start near the grasp pose, some past it, so "
                   "the policy learns to come back (default 0.4; 0 = ring starts only)")

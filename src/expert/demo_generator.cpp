@@ -96,8 +96,20 @@ struct DemoGenerator::Impl {
     return shapes[k];
   }
 
+  // The camera of demonstration `index`: world.camera() or, with a FOV range, its FOV drawn from
+  // a stream of its own (so a fixed-FOV configuration draws exactly what it drew before).
+  sim::PinholeCamera camera_for(std::uint64_t seed, std::uint64_t index) const {
+    if (!config.fov_drawn()) return world.camera();
+    std::uint64_t mix = seed ^ 0x666f762d64726177ULL;  // "fov-draw"
+    const double u = Rng::for_item(splitmix64(mix), index).uniform();
+    sim::CameraConfig c = config.world.camera;
+    c.fov_deg = config.fov_range_deg[0] + u * (config.fov_range_deg[1] - config.fov_range_deg[0]);
+    return sim::PinholeCamera(c);
+  }
+
   std::pair<DemoStart, sim::JointVector> sample_start(Rng& rng, std::uint64_t index,
-                                                      bool recovery, sim::ObjectShape::Kind kind) {
+                                                      bool recovery, sim::ObjectShape::Kind kind,
+                                                      const sim::PinholeCamera& camera) {
     const StartRingsConfig& rings = config.rings;
     const ObjectSamplingConfig& ball = config.object;
     const auto n_rings = static_cast<std::uint64_t>(rings.radii.size());
@@ -106,7 +118,7 @@ struct DemoGenerator::Impl {
     const double slot = static_cast<double>(index % n_angles);
     const Eigen::Vector3d u = base_R_camera.col(0), v = base_R_camera.col(1);
     const Eigen::Vector3d axis = base_R_camera.col(2);
-    const sim::PinholeCamera& camera = world.camera();
+    const double fov_deg = camera.config().fov_deg;
     const double side = camera.resolution();
     const double margin = config.start_view_margin * side;
     for (int attempt = 1; attempt <= config.max_start_attempts; ++attempt) {
@@ -129,12 +141,13 @@ struct DemoGenerator::Impl {
       s.base_p_ball = ball.on_table ? ball.table.ball_resting_at(x, y, rest)
                                     : Eigen::Vector3d(x, y, z);
       const Eigen::Matrix3d camera_R_object = base_R_camera.transpose() * s.base_R_object;
-      const double d = sim::object_grasp_distance(s.object, camera_R_object,
-                                                  config.world.camera.fov_deg, config.world.target);
+      const double d =
+          sim::object_grasp_distance(s.object, camera_R_object, fov_deg, config.world.target);
       s.grasp_distance = d;
+      s.fov_deg = fov_deg;
       s.ball_radius = kind == sim::ObjectShape::Kind::Sphere
                           ? size
-                          : equivalent_radius(d, config.world.camera.fov_deg, config.world.target);
+                          : equivalent_radius(d, fov_deg, config.world.target);
       // The fingers close along the camera's y axis.
       s.object_width = 2.0 * s.object.support(camera_R_object.transpose() * Eigen::Vector3d::UnitY());
       if (recovery) {
@@ -194,8 +207,9 @@ struct DemoGenerator::Impl {
 
   DemoResult generate(std::uint64_t seed, std::uint64_t index) {
     Rng rng = Rng::for_item(seed, index);
+    const sim::PinholeCamera camera = camera_for(seed, index);
     auto [start, q0] =
-        sample_start(rng, index, is_recovery(seed, index), shape_kind(seed, index));
+        sample_start(rng, index, is_recovery(seed, index), shape_kind(seed, index), camera);
     DemoResult result;
     result.start = start;
     // The expert's field scales with the object's (equivalent) radius; the width label's zero is
@@ -252,7 +266,7 @@ struct DemoGenerator::Impl {
       cv::Mat out(image.height, image.width, CV_MAKETYPE(CV_8U, image.channels),
                   demo.current_images.data() + static_cast<std::size_t>(k) * bytes);
       // The exact silhouette's circle, then what a detector would have reported of it.
-      sim::render_object_mask(world.camera(), start.object, camera_T_object, mask);
+      sim::render_object_mask(camera, start.object, camera_T_object, mask);
       vision::AppliedNoise applied;
       const std::optional<vision::Circle> seen =
           noise.apply(vision::circle_from_mask(mask, vision::MaskEncoding::Coverage), mask.size(),
@@ -335,7 +349,7 @@ DemoResult DemoGenerator::generate(std::uint64_t seed, std::uint64_t index) {
 DemoStart DemoGenerator::sample_start(std::uint64_t seed, std::uint64_t index) {
   Rng rng = Rng::for_item(seed, index);
   return impl_->sample_start(rng, index, impl_->is_recovery(seed, index),
-                             impl_->shape_kind(seed, index))
+                             impl_->shape_kind(seed, index), impl_->camera_for(seed, index))
       .first;
 }
 

@@ -115,6 +115,16 @@ void GeneratorConfig::validate() const {
                 "a direction across the approach axis");
   }
   nested("GeneratorConfig.world", [&] { world.validate(); });
+  if (fov_drawn()) {
+    const double lo = fov_range_deg[0], hi = fov_range_deg[1];
+    if (!(std::isfinite(lo) && lo >= 20.0 && lo <= 170.0)) {
+      check::fail(where, "fov_range_deg[0]", lo, "{0, 0} (fixed) or degrees in [20, 170]");
+    }
+    if (!(std::isfinite(hi) && hi >= lo && hi <= 170.0)) {
+      check::fail(where, "fov_range_deg[1]", hi,
+                  "degrees in [fov_range_deg[0] = " + std::to_string(lo) + ", 170]");
+    }
+  }
   nested("GeneratorConfig.image", [&] { image.validate(); });
   nested("GeneratorConfig.noise", [&] { noise.validate(); });
   check::positive(where, "velocity_limit", velocity_limit);
@@ -231,6 +241,7 @@ std::string to_json(const GeneratorConfig& c, std::uint64_t seed) {
       {"width",
        "normalised opening n: 1 = open at gripper_max_width, 0 = closed to the object width "
        "2 * ball_radius; width_m = 2 R + n (gripper_max_width - 2 R)"}};
+  if (c.fov_drawn()) out["fov_range_deg"] = {c.fov_range_deg[0], c.fov_range_deg[1]};
   out["gripper_max_width_m"] = c.gripper_max_width;
   out["grasp_margin_m"] = c.grasp_margin;
   out["goal_tolerance_m"] = c.goal_tolerance;

@@ -25,6 +25,14 @@ DetectionNoiseConfig DetectionNoiseConfig::training_default() {
   return c;
 }
 
+DetectionNoiseConfig DetectionNoiseConfig::robust_training() {
+  DetectionNoiseConfig c = training_default();
+  c.jitter_probability = 1.0;
+  c.centre_jitter_px = 2.0;
+  c.size_jitter = 0.05;
+  return c;
+}
+
 namespace {
 
 bool jitter_enabled(const DetectionNoiseConfig& c) {
@@ -116,7 +124,7 @@ DetectionNoiseConfig parse_detection_noise(std::string_view text, std::string_vi
   const auto fail = [&](std::string_view item, std::string_view why) {
     std::ostringstream out;
     out << where << " = \"" << text << "\": item \"" << item << "\" " << why
-        << " (expected \"none\", \"training\" or NAME=VALUE with NAME one of " << names << ")";
+        << " (expected \"none\", \"training\", \"robust\" or NAME=VALUE with NAME one of " << names << ")";
     throw ConfigError(out.str());
   };
   std::size_t begin = 0;
@@ -134,6 +142,10 @@ DetectionNoiseConfig parse_detection_noise(std::string_view text, std::string_vi
     }
     if (item == "training") {
       c = DetectionNoiseConfig::training_default();
+      continue;
+    }
+    if (item == "robust") {
+      c = DetectionNoiseConfig::robust_training();
       continue;
     }
     const std::size_t eq = item.find('=');

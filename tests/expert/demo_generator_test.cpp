@@ -400,6 +400,41 @@ TEST(DemoGenerator, NoisyDetectionsChangeImagesButNeverLabels) {
   EXPECT_EQ(exact.demo.states.camera_pose, noisy.demo.states.camera_pose);
 }
 
+TEST(DemoGenerator, AFovRangeDrawsEachDemonstrationsCameraAndEndsAtItsTargetDisc) {
+  GeneratorConfig c = small_config();
+  const DemoStart fixed = DemoGenerator(c, panda()).sample_start(5, 3);
+  EXPECT_EQ(fixed.fov_deg, 70.0);
+  c.fov_range_deg = {60.0, 140.0};
+  DemoGenerator generator(c, panda());
+  // The FOV comes from a stream of its own: the object and the ring are those of the fixed run.
+  const DemoStart drawn = generator.sample_start(5, 3);
+  EXPECT_EQ(drawn.base_p_ball, fixed.base_p_ball);
+  EXPECT_EQ(drawn.ring, fixed.ring);
+  double lo = 180, hi = 0;
+  const dataset::ImageFormat f = generator.image_format();
+  const vision::Circle target = vision::target_circle(f.width, c.world.target);
+  for (std::uint64_t i = 0; i < 6; ++i) {
+    const DemoResult r = generator.generate(5, i);
+    const double fov = r.start.fov_deg;
+    EXPECT_GE(fov, 60.0);
+    EXPECT_LE(fov, 140.0);
+    lo = std::min(lo, fov);
+    hi = std::max(hi, fov);
+    // The stopping distance belongs to the drawn camera: a wider FOV stops closer.
+    EXPECT_NEAR(r.start.grasp_distance,
+                sim::grasp_distance(r.start.ball_radius, fov, c.world.target), 1e-9);
+    ASSERT_TRUE(r.converged) << i;
+    const auto last = vision::circle_from_mask(image_of(r.demo, f, r.demo.num_samples - 1));
+    ASSERT_TRUE(last.has_value());
+    EXPECT_NEAR(last->radius, target.radius, 0.15) << "fov " << fov;
+  }
+  EXPECT_GT(hi - lo, 20.0) << "the FOV varies between demonstrations";
+  c.fov_range_deg = {10.0, 50.0};
+  EXPECT_THROW(c.validate(), ConfigError);
+  c.fov_range_deg = {100.0, 60.0};
+  EXPECT_THROW(c.validate(), ConfigError);
+}
+
 TEST(DemoGenerator, RejectsABadConfiguration) {
   GeneratorConfig c = small_config();
   c.object.radius_min = 0.05;

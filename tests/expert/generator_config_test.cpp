@@ -65,6 +65,8 @@ TEST(GeneratorConfig, RejectsContradictoryFieldsByName) {
   expect_rejected([](auto& c) { c.max_ticks = 2; }, "max_ticks");
   expect_rejected([](auto& c) { c.goal_tolerance = 0; }, "goal_tolerance");
   expect_rejected([](auto& c) { c.paper_literal_duration = 0; }, "paper_literal_duration");
+  expect_rejected([](auto& c) { c.fov_range_deg = {10, 90}; }, "fov_range_deg[0]");
+  expect_rejected([](auto& c) { c.fov_range_deg = {90, 60}; }, "fov_range_deg[1]");
 }
 
 TEST(GeneratorConfig, NamesTheNestedStructInMessages) {
@@ -106,6 +108,10 @@ TEST(GeneratorConfig, JsonHoldsTheWholeConfigAndTheSeedDeterministically) {
   EXPECT_EQ(j["field"]["final_gain_1_s"], c.field.final_gain);
   EXPECT_EQ(j["world"]["gravity_compensation"], true);
   EXPECT_NE(to_json(c, 1235), text);
+  // A fixed FOV has no range; a drawn one is recorded where the trainer reads the model's setup.
+  EXPECT_FALSE(j.contains("fov_range_deg"));
+  c.fov_range_deg = {60, 140};
+  EXPECT_EQ(nlohmann::json::parse(to_json(c, 1234))["fov_range_deg"], nlohmann::json({60.0, 140.0}));
 }
 
 }  // namespace

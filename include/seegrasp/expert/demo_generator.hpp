@@ -40,6 +40,7 @@ struct DemoStart {
   // distance (object_sampling.hpp: what the expert's field is scaled by).
   double ball_radius = 0.0;
   double grasp_distance = 0.0;  // m, camera to object centre at the goal
+  double fov_deg = 0.0;         // deg, the camera's FOV in this demonstration
   double object_width = 0.0;    // m, w_s: the object's width across the fingers at the goal
   Eigen::Vector3d base_p_ball = Eigen::Vector3d::Zero();   // m, the object's centre
   bool recovery = false;       // a recovery start (RecoveryStartsConfig), not on a ring

@@ -123,6 +123,13 @@ struct GeneratorConfig {
   // steady ~7e-3 rad/s at the Panda's load, which the expert's proportional tail turns into a
   // standing offset of about 0.5 mm at the goal (demonstrations would end short of the target).
   sim::WorldConfig world;
+  // The camera's FOV per demonstration (deg): {0, 0} (the default) = world.camera.fov_deg for
+  // every one; otherwise each demonstration draws its FOV uniformly in [min, max] from a stream
+  // of its own (seed, index), with its grasp distance, camera mount and images at that FOV, so
+  // one model learns several cameras (the robust-training recipe, docs/perception.md). Each in
+  // [20, 170], min <= max. The dataset's env_args then carry "fov_range_deg": [min, max].
+  std::array<double, 2> fov_range_deg{0.0, 0.0};
+  bool fov_drawn() const { return fov_range_deg[0] != 0.0 || fov_range_deg[1] != 0.0; }
   // The recorded images: size and channels (1 gray, 3 RGB with equal channels).
   vision::IconicConfig image{.size = 224, .channels = 3};
   // Detection noise on the recorded images (sim-to-real; vision/detection_noise.hpp), lengths in

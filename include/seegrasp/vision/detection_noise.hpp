@@ -61,6 +61,11 @@ struct DetectionNoiseConfig {
   // The generator's default for training data, at the quick preset's 96 px camera: a jittered
   // half of the frames (0.3 px, 2 % radius), a finger band on one in ten, a box on one in five.
   static DetectionNoiseConfig training_default();
+  // The robust-training recipe's noise: training_default() with every frame jittered, 2 px of
+  // centre jitter and 5 % size jitter (what a real detector's box does at 96 px). No dropouts
+  // or latency: the controller brakes on a missing detection instead of seeing a black image,
+  // so those are an evaluation's business, not the training images'.
+  static DetectionNoiseConfig robust_training();
   bool any() const;
   // Throws ConfigError naming the field ("DetectionNoiseConfig.dropout_rate = 2: expected ...").
   void validate() const;
@@ -76,8 +81,8 @@ std::vector<std::pair<std::string, double>> noise_fields(const DetectionNoiseCon
 // unchanged. For sweeps over a noise level.
 DetectionNoiseConfig scaled(const DetectionNoiseConfig& config, double scale);
 
-// A configuration from text: comma-separated items, each a base ("none", the default, or
-// "training", DetectionNoiseConfig::training_default()) or NAME=VALUE with NAME a field above,
+// A configuration from text: comma-separated items, each a base ("none", the default,
+// "training", DetectionNoiseConfig::training_default(), or "robust", robust_training()) or NAME=VALUE with NAME a field above,
 // applied left to right: "centre_jitter_px=2,size_jitter=0.05,dropout_rate=0.1",
 // "training,latency_frames=2". Throws ConfigError naming `where` (e.g. "--detection-noise"), the
 // item and the known names; the result is validated.

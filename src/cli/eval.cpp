@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "command.hpp"
+#include "detector_options.hpp"
 #include "number_list.hpp"
 #include "seegrasp/core/error.hpp"
 #include "seegrasp/core/progress.hpp"
@@ -58,9 +59,7 @@ struct EvalOptions {
   std::string noise_scale = "1";
   std::string distractors = "0";
   bool vary_lighting = false, vary_sensor = false;
-  int detector_input = 640;
-  double detector_score = 0.25, detector_nms = 0.45;
-  int detector_class = -1;
+  vision_dnn::OnnxDetectorConfig onnx;  // --detector-input, -score, -nms, -class
   fs::path camera_frames;
 };
 
@@ -85,8 +84,7 @@ eval::PerceptionConfig perception_from(const EvalOptions& o) {
   p.detector = vision::parse_detector_spec(
       !o.detector.empty() ? o.detector : (p.camera == eval::CameraKind::Rgb ? "hsv" : "exact"),
       "--detector");
-  p.onnx = {.input_size = o.detector_input, .score_threshold = o.detector_score,
-            .nms_threshold = o.detector_nms, .class_id = o.detector_class};
+  p.onnx = o.onnx;
   p.noise = vision::parse_detection_noise(o.detection_noise, "--detection-noise");
   const auto [lo, hi] = parse_distractors(o.distractors);
   p.appearance.distractors_min = lo;
@@ -494,15 +492,7 @@ void add_eval(CLI::App& app) {
                 "Light direction, strength and exposure drawn per episode (--camera rgb)");
   cmd->add_flag("--vary-sensor", o->vary_sensor,
                 "Sensor noise, blur and motion blur drawn per episode (--camera rgb)");
-  cmd->add_option("--detector-input", o->detector_input,
-                  "ONNX model's square input side, px (default 640)")
-      ->check(CLI::Range(8, 4096));
-  cmd->add_option("--detector-score", o->detector_score, "ONNX score threshold (default 0.25)")
-      ->check(CLI::Range(0.0, 1.0));
-  cmd->add_option("--detector-nms", o->detector_nms, "ONNX NMS IoU threshold (default 0.45)")
-      ->check(CLI::Range(0.0, 1.0));
-  cmd->add_option("--detector-class", o->detector_class, "ONNX class to keep (default -1: any)")
-      ->check(CLI::Range(-1, 100000));
+  add_onnx_detector_options(cmd, o->onnx);
   cmd->add_option("--camera-frames", o->camera_frames,
                   "Write episode 0's colour camera frames (every 5th tick) beside the exact "
                   "silhouette and the controller's input, as PNGs into this folder (created)");

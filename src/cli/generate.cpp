@@ -17,6 +17,7 @@
 
 #include "command.hpp"
 #include "mpi_launch.hpp"
+#include "number_list.hpp"
 #include "seegrasp/core/atomic_file.hpp"
 #include "seegrasp/core/error.hpp"
 #include "seegrasp/core/progress.hpp"
@@ -169,25 +170,12 @@ expert::GeneratorConfig make_config(const GenerateOptions& o) {
     config.noise = vision::parse_detection_noise(o.detection_noise, "--detection-noise");
   }
   if (!o.fov_range.empty()) {
-    const std::size_t comma = o.fov_range.find(',');
-    double lo = 0, hi = 0;
-    bool ok = comma != std::string::npos;
-    if (ok) {
-      try {
-        std::size_t a = 0, b = 0;
-        const std::string x = o.fov_range.substr(0, comma), y = o.fov_range.substr(comma + 1);
-        lo = std::stod(x, &a);
-        hi = std::stod(y, &b);
-        ok = a == x.size() && b == y.size();
-      } catch (const std::logic_error&) {
-        ok = false;
-      }
-    }
-    if (!ok || !(lo >= 20 && lo <= hi && hi <= 170)) {
+    const std::vector<double> v = parse_number_list(o.fov_range, "--fov-range");
+    if (v.size() != 2 || !(v[0] >= 20 && v[0] <= v[1] && v[1] <= 170)) {
       throw ConfigError("--fov-range = \"" + o.fov_range +
                         "\": expected MIN,MAX in degrees, 20 <= MIN <= MAX <= 170, e.g. 60,140");
     }
-    config.fov_range_deg = {lo, hi};
+    config.fov_range_deg = {v[0], v[1]};
   }
   if (o.recovery_fraction >= 0.0) config.recovery.fraction = o.recovery_fraction;
   config.validate();

@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "command.hpp"
+#include "detector_options.hpp"
 #include "number_list.hpp"
 #include "seegrasp/control/controller.hpp"
 #include "seegrasp/core/atomic_file.hpp"
@@ -42,10 +43,7 @@ struct ServoOptions {
   double object_width = 0.05;
   int frames = 0;  // 0: every frame of a video; the camera's default below
   double fps = 0;  // 0: the video's own, 25 for a camera
-  int detector_input = 640;
-  double detector_score = 0.25;
-  double detector_nms = 0.45;
-  int detector_class = -1;
+  vision_dnn::OnnxDetectorConfig onnx;  // --detector-input, -score, -nms, -class
 };
 
 constexpr int kCameraFrames = 250;  // 10 s at 25 Hz
@@ -205,10 +203,7 @@ void run_servo(const ServoOptions& o) {
   }
   vision_dnn::DetectorOptions options;
   options.default_hsv = picked;
-  options.onnx = {.input_size = o.detector_input,
-                  .score_threshold = o.detector_score,
-                  .nms_threshold = o.detector_nms,
-                  .class_id = o.detector_class};
+  options.onnx = o.onnx;
   std::unique_ptr<vision::Detector> detector = vision_dnn::make_detector(spec, options);
 
   control::ControllerConfig cc;
@@ -334,17 +329,7 @@ void add_servo(CLI::App& app) {
                   "Frame rate for the controller's time step (default: the video's, 25 for a "
                   "camera; a camera's frames are timed as they arrive)")
       ->check(CLI::NonNegativeNumber);
-  cmd->add_option("--detector-input", o->detector_input,
-                  "ONNX model's square input side, px (default 640)")
-      ->check(CLI::Range(8, 4096));
-  cmd->add_option("--detector-score", o->detector_score, "ONNX score threshold (default 0.25)")
-      ->check(CLI::Range(0.0, 1.0));
-  cmd->add_option("--detector-nms", o->detector_nms,
-                  "ONNX non-maximum suppression IoU threshold (default 0.45)")
-      ->check(CLI::Range(0.0, 1.0));
-  cmd->add_option("--detector-class", o->detector_class,
-                  "ONNX class to keep (default -1: any class)")
-      ->check(CLI::Range(-1, 100000));
+  add_onnx_detector_options(cmd, o->onnx);
   cmd->callback([o] { run_servo(*o); });
 }
 

@@ -223,6 +223,12 @@ TEST(DetectionNoise, ParsesTextAndNamesWhatIsWrong) {
   const DetectionNoiseConfig t = parse_detection_noise("training,latency_frames=2", "--noise");
   EXPECT_EQ(t.box_probability, DetectionNoiseConfig::training_default().box_probability);
   EXPECT_EQ(t.latency_frames, 2);
+  const DetectionNoiseConfig r = parse_detection_noise("robust", "--noise");
+  EXPECT_EQ(r.centre_jitter_px, 2.0);
+  EXPECT_EQ(r.size_jitter, 0.05);
+  EXPECT_EQ(r.jitter_probability, 1.0);
+  EXPECT_EQ(r.dropout_rate, 0.0) << "the controller, not the training images, handles dropouts";
+  EXPECT_EQ(r.box_probability, DetectionNoiseConfig::training_default().box_probability);
   EXPECT_FALSE(parse_detection_noise("", "--noise").any());
   EXPECT_FALSE(parse_detection_noise("training,none", "--noise").any());
   for (const char* bad : {"centre=2", "dropout_rate", "dropout_rate=x", "latency_frames=1.5",

@@ -69,6 +69,8 @@ nlohmann::json to_json(const InspectOptions& options, const dataset::Reader& rea
       {"image",
        {{"height", r.image.height}, {"width", r.image.width}, {"channels", r.image.channels}}},
       {"storage", r.storage},
+      {"checksums",
+       {{"every_chunk", r.without_checksum.empty()}, {"datasets_without", r.without_checksum}}},
       {"ball_radius_m", {{"min", r.ball_radius_min}, {"max", r.ball_radius_max}}},
       {"splits", splits},
       {"env_args", env_args_summary(reader.env_args(), r)},
@@ -89,6 +91,13 @@ void print_text(const InspectOptions& options, const dataset::Reader& reader,
   std::printf("  samples      %llu image pairs\n", static_cast<unsigned long long>(r.samples));
   std::printf("  images       %d x %d x %d (%s), uint8; %s\n", r.image.height, r.image.width,
               r.image.channels, r.image.channels == 3 ? "RGB" : "gray", r.storage.c_str());
+  if (r.without_checksum.empty()) {
+    std::printf("  checksums    Fletcher-32 on every chunk, verified; checksummed metadata\n");
+  } else {
+    std::string list;
+    for (const auto& d : r.without_checksum) list += (list.empty() ? "" : ", ") + d;
+    std::printf("  checksums    none on %s (damage there cannot be detected)\n", list.c_str());
+  }
   std::printf("  ball radius  %.4f .. %.4f m\n", r.ball_radius_min, r.ball_radius_max);
   std::printf("  splits      ");
   for (std::size_t i = 0; i < r.splits.size(); ++i) {

@@ -8,6 +8,7 @@ seegrasp_add_module(dataset
   SOURCES
     audit.cpp
     chunk_cache.cpp
+    chunk_filters.cpp
     dataset_checker.cpp
     deflate.cpp
     demo.cpp

@@ -134,6 +134,7 @@ DatasetAudit audit_dataset(const Reader& reader, const AuditOptions& options) {
   report.samples = total;
   report.image = reader.image_format();
   report.storage = reader.storage_summary();
+  report.without_checksum = reader.datasets_without_checksum();
   report.env_args_bytes = reader.env_args().size();
   report.env_args_digest = fnv1a64_hex(reader.env_args());
   report.ball_radius_min = std::numeric_limits<double>::infinity();

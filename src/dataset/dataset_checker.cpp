@@ -58,7 +58,19 @@ Hid DatasetChecker::open(hid_t group, const std::string& group_path, std::string
 Storage DatasetChecker::check_storage(hid_t ds, const std::vector<hsize_t>& dims,
                                       const Where& where) const {
   Hid type(check_id(H5Dget_type(ds), Fault::Format, where, "cannot read the dtype"));
-  return check_storage(ds, dims, H5Tget_size(type.get()), where);
+  Storage s = check_storage(ds, dims, H5Tget_size(type.get()), where);
+  // (A virtual dataset's checksums are its sources', which libhdf5 verifies when it reads them.)
+  if (!s.fletcher32 && s.layout != H5D_VIRTUAL && !dims.empty() && element_count(dims, where) > 0) {
+    // "/data/demo_3/obs/current_image" -> "obs/current_image": one entry for all demos.
+    std::string_view object = where.object;
+    const std::string_view prefix = "/data/demo_";
+    if (object.substr(0, prefix.size()) == prefix) {
+      const std::size_t slash = object.find('/', prefix.size());
+      if (slash != std::string_view::npos) object.remove_prefix(slash + 1);
+    }
+    without_checksum_.emplace(object);
+  }
+  return s;
 }
 
 Storage DatasetChecker::check_storage(hid_t ds, const std::vector<hsize_t>& dims,
@@ -144,6 +156,7 @@ Storage DatasetChecker::check_storage(hid_t ds, const std::vector<hsize_t>& dims
       }
       s.filters = H5Pget_nfilters(dcpl.get());
       check_rc(s.filters, Fault::Format, where, "cannot read the filters");
+      std::vector<H5Z_filter_t> ids;
       for (int i = 0; i < s.filters; ++i) {
         unsigned flags = 0;
         unsigned config = 0;
@@ -158,14 +171,17 @@ Storage DatasetChecker::check_storage(hid_t ds, const std::vector<hsize_t>& dims
           throw_format(where, "is compressed with filter " + std::to_string(id) + " (" +
                                   filter_name + "), which this HDF5 build does not have");
         }
-        if (id == H5Z_FILTER_DEFLATE && s.filters == 1) {
-          s.deflate_only = true;
-          s.deflate_level = cd_count > 0 ? cd[0] : 0;
-        }
-        s.filter_names.emplace_back(id == H5Z_FILTER_DEFLATE   ? "deflate"
-                                    : id == H5Z_FILTER_SHUFFLE ? "shuffle"
-                                                               : filter_name);
+        ids.push_back(id);
+        if (id == H5Z_FILTER_DEFLATE) s.deflate_level = cd_count > 0 ? cd[0] : 0;
+        s.filter_names.emplace_back(id == H5Z_FILTER_DEFLATE      ? "deflate"
+                                    : id == H5Z_FILTER_SHUFFLE    ? "shuffle"
+                                    : id == H5Z_FILTER_FLETCHER32 ? "fletcher32"
+                                                                  : filter_name);
       }
+      s.fletcher32 = !ids.empty() && ids.back() == H5Z_FILTER_FLETCHER32;
+      const std::size_t before_checksum = ids.size() - (s.fletcher32 ? 1 : 0);
+      s.deflate = before_checksum == 1 && ids.front() == H5Z_FILTER_DEFLATE;
+      s.own_filters = before_checksum == 0 || s.deflate;
       break;
     }
     case H5D_VIRTUAL:
@@ -183,7 +199,7 @@ std::string describe_storage(const Storage& s, bool direct) {
     if (s.filters == 0) out << ", uncompressed";
     for (std::size_t i = 0; i < s.filter_names.size(); ++i) {
       out << (i ? " + " : ", ") << s.filter_names[i];
-      if (s.filter_names[i] == "deflate" && s.deflate_only) out << " level " << s.deflate_level;
+      if (s.filter_names[i] == "deflate") out << " level " << s.deflate_level;
     }
     out << (direct ? "; chunks read and inflated by seegrasp" : "; read through HDF5");
   } else if (s.layout == H5D_CONTIGUOUS) {

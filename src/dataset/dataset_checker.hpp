@@ -5,6 +5,7 @@
 // Every call needs the HDF5 lock held (hdf5.hpp). Failures are FormatErrors naming the file and
 // the object.
 #include <cstdint>
+#include <set>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -24,8 +25,14 @@ struct Storage {
   H5D_layout_t layout = H5D_CONTIGUOUS;
   std::vector<hsize_t> chunk;  // chunked only
   int filters = 0;
-  bool deflate_only = false;  // exactly one filter, deflate
+  // The filters the reader can undo itself on raw chunks: none, deflate, Fletcher-32, or deflate
+  // then Fletcher-32 (what the writer uses). `deflate`/`fletcher32` say which of them are there.
+  bool own_filters = false;
+  bool deflate = false;
   unsigned deflate_level = 0;
+  // Fletcher-32 is the last filter: every stored chunk ends with a checksum of the bytes before it
+  // (whatever other filters made them), which the reader can verify on raw chunks.
+  bool fletcher32 = false;
   std::vector<std::string> filter_names;
 };
 
@@ -49,6 +56,10 @@ class DatasetChecker {
   // the reader believe in (and later allocate for) gigabytes that are not there.
   Storage check_storage(hid_t ds, const std::vector<hsize_t>& dims, const Where& where) const;
 
+  // The datasets checked so far that hold data but no Fletcher-32 checksum, by their path below
+  // the demo group ("obs/current_image", "states/time"; the object path for others).
+  const std::set<std::string>& without_checksum() const { return without_checksum_; }
+
  private:
   Storage check_storage(hid_t ds, const std::vector<hsize_t>& dims, std::size_t element_size,
                         const Where& where) const;
@@ -56,6 +67,7 @@ class DatasetChecker {
   std::string_view file_;
   std::uint64_t file_bytes_;
   const ReaderOptions& options_;
+  mutable std::set<std::string> without_checksum_;
 };
 
 // "chunks (1, 96, 96, 3), deflate level 4; chunks read and inflated by seegrasp", for

@@ -5,11 +5,12 @@
 #include <fstream>
 #include <limits>
 
-#include "deflate.hpp"
+#include "chunk_filters.hpp"
 #include "reader_impl.hpp"
 #include "seegrasp/core/child_process.hpp"
 #include "seegrasp/core/config_check.hpp"
 #include "seegrasp/core/error.hpp"
+#include "seegrasp/core/warning.hpp"
 
 namespace seegrasp::dataset {
 namespace fs = std::filesystem;
@@ -93,32 +94,15 @@ void Reader::Impl::load_chunk(std::size_t pos, std::uint64_t chunk, std::uint64_
       auto lock = detail::lock_hdf5();
       const hid_t ds = image_dataset(pos);
       const hsize_t offset[4] = {first, 0, 0, 0};
-      hsize_t stored = 0;
-      check_rc(H5Dget_chunk_storage_size(ds, offset, &stored), Fault::Format, w,
-               what + ": cannot locate its chunk");
-      // Deflate expands incompressible data by a few bytes per 16 KB block at most; anything
-      // larger is a damaged index, refused before allocating for it.
+      // Deflate expands incompressible data by a few bytes per 16 KB block at most (plus 4 for
+      // the checksum); anything larger is a damaged index, refused before allocating for it.
       const std::uint64_t limit = chunk_bytes + chunk_bytes / 8 + 1024;
-      if (stored == 0 || stored > limit) {
-        throw_format(w, what + ": its chunk claims " + std::to_string(stored) +
-                            " stored bytes for " + std::to_string(chunk_bytes) +
-                            " bytes of images (damaged file)");
-      }
-      raw.resize(static_cast<std::size_t>(stored));
-      check_rc(H5Dread_chunk(ds, H5P_DEFAULT, offset, &filters, raw.data()), Fault::Format, w,
-               what + ": cannot read its chunk");
+      detail::read_raw_chunk(ds, offset, limit, raw, filters, w, what);
     }
-    // Bit 0 of the filter mask set: HDF5 stored this chunk without deflate.
-    if (d.deflated && (filters & 1u) == 0) {
-      const std::string why =
-          detail::inflate_exact(raw.data(), raw.size(), out.data(), chunk_bytes);
-      if (!why.empty()) throw_format(w, what + ": corrupt compressed chunk (" + why + ")");
-    } else {
-      if (raw.size() != chunk_bytes) {
-        throw_format(w, what + ": uncompressed chunk of " + std::to_string(raw.size()) +
-                            " bytes, expected " + std::to_string(chunk_bytes));
-      }
-      std::memcpy(out.data(), raw.data(), chunk_bytes);
+    const std::string why = detail::decode_chunk(d.storage, filters, raw, out.data(), chunk_bytes);
+    if (!why.empty()) {
+      throw_format(w, what + ": chunk " + std::to_string(chunk) + " at " +
+                          detail::describe_dims({first, 0, 0, 0}) + ": " + why);
     }
     return;
   }
@@ -209,6 +193,16 @@ std::unique_ptr<Reader::Impl> Reader::Impl::open(std::string name, ReaderOptions
                        "cannot open as HDF5 (truncated, damaged or not an HDF5 file)");
   }
   impl->validate_file();
+  if (!impl->without_checksum.empty() || !impl->metadata_checksummed) {
+    std::string list;
+    for (const std::string& d : impl->without_checksum) list += (list.empty() ? "" : ", ") + d;
+    if (!impl->metadata_checksummed) {
+      list += (list.empty() ? "" : ", ") + std::string(detail::kMetadataWithoutChecksum);
+    }
+    warn(impl->name + ": no Fletcher-32 checksums on " + list +
+         " (written by an older seegrasp or another tool): read as it is, but a damaged bit in "
+         "these datasets cannot be detected");
+  }
   return impl;
 }
 
@@ -235,6 +229,11 @@ const std::array<double, kActionDim>& Reader::action_min() const { return impl_-
 const std::array<double, kActionDim>& Reader::action_max() const { return impl_->action_max; }
 const std::string& Reader::env_args() const { return impl_->env_args; }
 std::string Reader::storage_summary() const { return impl_->storage; }
+std::vector<std::string> Reader::datasets_without_checksum() const {
+  std::vector<std::string> out(impl_->without_checksum.begin(), impl_->without_checksum.end());
+  if (!impl_->metadata_checksummed) out.emplace_back(detail::kMetadataWithoutChecksum);
+  return out;
+}
 
 const std::vector<std::uint32_t>& Reader::split(std::string_view split) const {
   for (const auto& [name, demos] : impl_->splits) {
@@ -297,8 +296,7 @@ void Reader::read_target_image(std::uint32_t demo, std::span<std::uint8_t> out) 
     const Where w = m.where(object);
     Hid ds(check_id(H5Dopen2(m.file.get(), object.c_str(), H5P_DEFAULT), Fault::Format, w,
                     "cannot open"));
-    check_rc(H5Dread(ds.get(), H5T_NATIVE_UINT8, H5S_ALL, H5S_ALL, H5P_DEFAULT, out.data()),
-             Fault::Format, w, "cannot read the target image (corrupt chunk?)");
+    detail::read_whole(ds.get(), H5T_NATIVE_UINT8, out.data(), w, "cannot read the target image");
   }
   m.cache.put(key, std::vector<std::uint8_t>(out.begin(), out.end()));
 }
@@ -315,8 +313,7 @@ DemoStates Reader::read_states(std::uint32_t demo) const {
     out.resize(n * width);
     Hid ds(check_id(H5Dopen2(m.file.get(), object.c_str(), H5P_DEFAULT), Fault::Format, w,
                     "cannot open"));
-    check_rc(H5Dread(ds.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, out.data()),
-             Fault::Format, w, "cannot read");
+    detail::read_whole(ds.get(), H5T_NATIVE_DOUBLE, out.data(), w, "cannot read");
   };
   read(kJointPositions, kJointDim, s.joint_positions);
   read(kTcpPose, kPoseDim, s.tcp_pose);

@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <memory>
+#include <set>
 #include <string>
 #include <string_view>
 #include <utility>
@@ -28,14 +29,17 @@ inline std::string in_quotes(std::string_view s) {
   return out;
 }
 
+// Reader::datasets_without_checksum()'s entry for a file in the HDF5 format before 1.8.
+inline constexpr std::string_view kMetadataWithoutChecksum = "metadata (HDF5 format before 1.8)";
+
 // What the reader keeps of one demonstration after validating it.
 struct DemoEntry {
   DemoInfo info;
   std::string group_path;      // "/data/demo_<i>"
   std::vector<float> actions;  // N × 4
-  bool direct = false;         // chunks (k, H, W, C), deflate or no filter: read and inflate here
-  bool deflated = false;
-  hsize_t chunk_images = 1;  // images per chunk (1 when chunks do not hold whole images)
+  bool direct = false;         // chunks (k, H, W, C), Storage::own_filters: read and undone here
+  Storage storage;             // of the images
+  hsize_t chunk_images = 1;    // images per chunk (1 when chunks do not hold whole images)
 };
 
 }  // namespace detail
@@ -56,6 +60,8 @@ struct Reader::Impl {
   std::vector<DemoInfo> infos;
   std::vector<std::pair<std::string, std::vector<std::uint32_t>>> splits;
   std::string storage;
+  std::set<std::string> without_checksum;  // DatasetChecker::without_checksum() and masks
+  bool metadata_checksummed = false;       // the file's format is 1.8 or later
 
   // Open image datasets, least recently used evicted first. Guarded by the HDF5 lock.
   struct OpenImages {

@@ -6,6 +6,7 @@
 #include <optional>
 #include <sstream>
 
+#include "chunk_filters.hpp"
 #include "hdf5_attributes.hpp"
 #include "reader_impl.hpp"
 #include "seegrasp/core/error.hpp"
@@ -43,6 +44,15 @@ constexpr std::size_t kMaxNameBytes = 256;     // one fixed-length demo name in 
 
 void Reader::Impl::validate_file() {
   const Where root = where("/");
+  {
+    // Superblock version 2 and later (the 1.8 format) come with checksummed metadata: object
+    // headers (attributes, links), heaps, the superblock itself.
+    Hid fcpl(check_id(H5Fget_create_plist(file.get()), Fault::Format, root, "cannot read"));
+    unsigned super = 0, freelist = 0, symbols = 0, shared = 0;
+    check_rc(H5Pget_version(fcpl.get(), &super, &freelist, &symbols, &shared), Fault::Format, root,
+             "cannot read the superblock version");
+    metadata_checksummed = super >= 2;
+  }
   if (H5Lexists(file.get(), "data", H5P_DEFAULT) <= 0) {
     H5Eclear2(H5E_DEFAULT);
     std::string found;
@@ -122,6 +132,7 @@ void Reader::Impl::validate_file() {
                             std::to_string(sum) + " samples");
   }
   total = sum;
+  without_checksum.insert(checker.without_checksum().begin(), checker.without_checksum().end());
   infos.reserve(demos.size());
   for (const auto& d : demos) infos.push_back(d.info);
 
@@ -185,9 +196,9 @@ void Reader::Impl::validate_demo(hid_t data, std::uint32_t index, const DatasetC
     const bool whole_images = s.layout == H5D_CHUNKED && s.chunk[1] == dims[1] &&
                               s.chunk[2] == dims[2] && s.chunk[3] == dims[3];
     entry.chunk_images = whole_images ? s.chunk[0] : 1;
-    entry.direct = whole_images && (s.filters == 0 || s.deflate_only);
-    entry.deflated = s.deflate_only;
+    entry.direct = whole_images && s.own_filters;
     if (storage.empty()) storage = describe_storage(s, entry.direct);  // as the first demo has it
+    entry.storage = s;
   }
   const std::vector<std::int64_t> hwc = {image.height, image.width, image.channels};
   const std::string hwc_text =
@@ -213,9 +224,8 @@ void Reader::Impl::validate_demo(hid_t data, std::uint32_t index, const DatasetC
   const std::string object = entry.group_path + "/" + std::string(kActions);
   const Where wa = where(object);
   entry.actions.resize(static_cast<std::size_t>(n) * kActionDim);
-  check_rc(
-      H5Dread(actions.get(), H5T_NATIVE_FLOAT, H5S_ALL, H5S_ALL, H5P_DEFAULT, entry.actions.data()),
-      Fault::Format, wa, "cannot read the labels");
+  detail::read_whole(actions.get(), H5T_NATIVE_FLOAT, entry.actions.data(), wa,
+                     "cannot read the labels");
   for (std::size_t i = 0; i < entry.actions.size(); ++i) {
     const float v = entry.actions[i];
     if (!(v >= 0.0f && v <= 1.0f)) {
@@ -266,11 +276,14 @@ void Reader::Impl::validate_masks() {
     }
     std::vector<std::string> listed;
     if (dims[0] > 0) {
-      listed = read_strings(type.get(), space.get(), dims[0], kMaxNameBytes * (dims[0] + 1), w,
-                            "the demo names",
-                            [&](hid_t mem, void* buffer) {
-                              return H5Dread(ds.get(), mem, H5S_ALL, H5S_ALL, H5P_DEFAULT, buffer);
-                            });
+      listed =
+          read_strings(type.get(), space.get(), dims[0], kMaxNameBytes * (dims[0] + 1), w,
+                       "the demo names", [&](hid_t mem, void* buffer) {
+                         detail::read_whole(ds.get(), mem, buffer, w, "cannot read the demo names");
+                         return herr_t{0};
+                       });
+      Hid dcpl(check_id(H5Dget_create_plist(ds.get()), Fault::Format, w, "cannot read the layout"));
+      if (!detail::last_filter_is_fletcher32(dcpl.get())) without_checksum.insert(object);
     }
     std::vector<std::uint32_t> indices;
     std::vector<bool> seen(demos.size(), false);

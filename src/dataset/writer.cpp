@@ -18,6 +18,7 @@
 #include <thread>
 
 #include "deflate.hpp"
+#include "fletcher32.hpp"
 #include "hdf5.hpp"
 #include "hdf5_attributes.hpp"
 #include "seegrasp/core/atomic_file.hpp"
@@ -77,6 +78,10 @@ void remove_stale_temporaries(const fs::path& path) {
 Hid create_plist(hid_t cls, const Where& where) {
   return Hid(check_id(H5Pcreate(cls), Fault::File, where, "cannot create a property list"));
 }
+
+// Rows of a label or state dataset per chunk: one chunk for any demo of ordinary length, and
+// chunks of at most 3.5 MB (a row is at most 7 doubles) for very long ones.
+constexpr hsize_t kRowsPerChunk = hsize_t{1} << 16;
 
 }  // namespace
 
@@ -187,6 +192,10 @@ struct Writer::Impl {
   Where where(std::string_view object = {}) const { return Where{name, object}; }
 
   void open_file();
+  // A creation property list for a small dataset of `dims`: chunked along the first axis with
+  // Fletcher-32 when `config.checksums`; an empty Hid (use plain_dcpl: contiguous) otherwise or
+  // for an empty dataset, which HDF5 cannot chunk.
+  Hid checksummed_dcpl(const std::vector<hsize_t>& dims, const Where& where) const;
   void write_demo(EncodedDemo& demo);
   void write_masks_and_totals();
   EncodedDemo encode(std::size_t index, Demo demo) const;
@@ -201,12 +210,23 @@ struct Writer::Impl {
 void Writer::Impl::open_file() {
   auto lock = detail::lock_hdf5();
   const Where w = where();
-  file = Hid(H5Fcreate(temporary.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT));
+  Hid fapl = create_plist(H5P_FILE_ACCESS, w);
+  if (config.checksums) {
+    // The 1.10 format (readable by any HDF5 since 1.10, 2016: h5py, robomimic): its metadata
+    // carry checksums, the chunk indexes included (a fixed array, or a single chunk, instead of
+    // 1.8's unchecked B-tree, in which a flipped address could point at another valid chunk).
+    check_rc(H5Pset_libver_bounds(fapl.get(), H5F_LIBVER_V110, H5F_LIBVER_V110), Fault::File, w,
+             "property list");
+  }
+  // No modification times, on the root group either: two runs with the same inputs write the
+  // same bytes.
+  Hid fcpl = create_plist(H5P_FILE_CREATE, w);
+  check_rc(H5Pset_obj_track_times(fcpl.get(), false), Fault::File, w, "property list");
+  file = Hid(H5Fcreate(temporary.c_str(), H5F_ACC_TRUNC, fcpl.get(), fapl.get()));
   if (!file) {
     detail::throw_hdf5(Fault::File, name, {},
                        "cannot create the temporary file " + temporary.string());
   }
-  // Modification times would make two runs with the same inputs differ in their bytes.
   gcpl = create_plist(H5P_GROUP_CREATE, w);
   check_rc(H5Pset_obj_track_times(gcpl.get(), false), Fault::File, w, "property list");
   plain_dcpl = create_plist(H5P_DATASET_CREATE, w);
@@ -221,12 +241,18 @@ void Writer::Impl::open_file() {
   check_rc(H5Pset_chunk(image_dcpl.get(), 4, image_chunk), Fault::File, w, "property list");
   check_rc(H5Pset_deflate(image_dcpl.get(), static_cast<unsigned>(config.compression_level)),
            Fault::File, w, "property list");
+  if (config.checksums) {
+    check_rc(H5Pset_fletcher32(image_dcpl.get()), Fault::File, w, "property list");
+  }
   check_rc(H5Pset_obj_track_times(image_dcpl.get(), false), Fault::File, w, "property list");
   target_dcpl = create_plist(H5P_DATASET_CREATE, w);
   const hsize_t target_chunk[3] = {h, wd, c};
   check_rc(H5Pset_chunk(target_dcpl.get(), 3, target_chunk), Fault::File, w, "property list");
   check_rc(H5Pset_deflate(target_dcpl.get(), static_cast<unsigned>(config.compression_level)),
            Fault::File, w, "property list");
+  if (config.checksums) {
+    check_rc(H5Pset_fletcher32(target_dcpl.get()), Fault::File, w, "property list");
+  }
   check_rc(H5Pset_obj_track_times(target_dcpl.get(), false), Fault::File, w, "property list");
 
   const Where wdata = where("/data");
@@ -240,6 +266,18 @@ void Writer::Impl::open_file() {
   write_attribute_f64(data.get(), "action_max", config.action_max, false, wdata);
 }
 
+Hid Writer::Impl::checksummed_dcpl(const std::vector<hsize_t>& dims, const Where& w) const {
+  if (!config.checksums || dims.empty() || dims[0] == 0) return {};
+  Hid dcpl = create_plist(H5P_DATASET_CREATE, w);
+  std::vector<hsize_t> chunk = dims;
+  chunk[0] = std::min(dims[0], kRowsPerChunk);
+  check_rc(H5Pset_chunk(dcpl.get(), static_cast<int>(chunk.size()), chunk.data()), Fault::File, w,
+           "property list");
+  check_rc(H5Pset_fletcher32(dcpl.get()), Fault::File, w, "property list");
+  check_rc(H5Pset_obj_track_times(dcpl.get(), false), Fault::File, w, "property list");
+  return dcpl;
+}
+
 EncodedDemo Writer::Impl::encode(std::size_t index, Demo demo) const {
   EncodedDemo out;
   out.index = index;
@@ -248,14 +286,21 @@ EncodedDemo Writer::Impl::encode(std::size_t index, Demo demo) const {
   out.ends.reserve(n + 1);
   // Iconic images shrink ~100x; start with a guess and let the vector grow.
   out.blob.reserve((n + 1) * (bytes / 64 + 64));
-  for (std::size_t i = 0; i < n; ++i) {
-    detail::deflate_append(demo.current_images.data() + i * bytes, bytes, config.compression_level,
-                           config.run_length_encoding, out.blob);
+  // Each chunk as HDF5's pipeline would store it: the deflate stream, then (checksums) the
+  // Fletcher-32 of the stream's bytes.
+  const auto append_chunk = [&](const std::uint8_t* image) {
+    const std::size_t begin = out.blob.size();
+    detail::deflate_append(image, bytes, config.compression_level, config.run_length_encoding,
+                           out.blob);
+    if (config.checksums) {
+      const std::uint32_t sum =
+          detail::fletcher32(out.blob.data() + begin, out.blob.size() - begin);
+      for (int k = 0; k < 4; ++k) out.blob.push_back(static_cast<std::uint8_t>(sum >> (8 * k)));
+    }
     out.ends.push_back(out.blob.size());
-  }
-  detail::deflate_append(demo.target_image.data(), bytes, config.compression_level,
-                         config.run_length_encoding, out.blob);
-  out.ends.push_back(out.blob.size());
+  };
+  for (std::size_t i = 0; i < n; ++i) append_chunk(demo.current_images.data() + i * bytes);
+  append_chunk(demo.target_image.data());
   demo.current_images = {};  // memory: keep only the compressed copy while waiting
   demo.target_image = {};
   out.demo = std::move(demo);
@@ -322,8 +367,9 @@ void Writer::Impl::write_demo(EncodedDemo& e) {
     const std::string object = group_path + "/" + std::string(rel);
     const Where w = where(object);
     Hid space = simple_space(dims, w);
+    Hid dcpl = checksummed_dcpl(dims, w);
     Hid ds(check_id(H5Dcreate2(group.get(), std::string(rel).c_str(), file_type, space.get(),
-                               H5P_DEFAULT, plain_dcpl.get(), H5P_DEFAULT),
+                               H5P_DEFAULT, dcpl ? dcpl.get() : plain_dcpl.get(), H5P_DEFAULT),
                     Fault::File, w, "cannot create the dataset"));
     check_rc(H5Dwrite(ds.get(), mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, values), Fault::File, w,
              "cannot write (disk full?)");
@@ -384,8 +430,9 @@ void Writer::Impl::write_masks_and_totals() {
       std::copy(names[i].begin(), names[i].end(), buffer.begin() + static_cast<long>(i * width));
     }
     Hid space = simple_space({names.size()}, w);
+    Hid dcpl = checksummed_dcpl({names.size()}, w);
     Hid ds(check_id(H5Dcreate2(mask.get(), std::string(split).c_str(), type.get(), space.get(),
-                               H5P_DEFAULT, plain_dcpl.get(), H5P_DEFAULT),
+                               H5P_DEFAULT, dcpl ? dcpl.get() : plain_dcpl.get(), H5P_DEFAULT),
                     Fault::File, w, "cannot create the dataset"));
     if (!names.empty()) {
       check_rc(H5Dwrite(ds.get(), type.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, buffer.data()),

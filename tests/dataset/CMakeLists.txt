@@ -23,6 +23,10 @@ seegrasp_add_test(dataset_reader_test
 seegrasp_add_test(dataset_layout_test
   SOURCES layout_test.cpp
   LIBS seegrasp::dataset HDF5::HDF5 ZLIB::ZLIB nlohmann_json::nlohmann_json)
+# Fletcher-32 on every chunk and checksummed metadata: single-bit flips refused or harmless.
+seegrasp_add_test(dataset_checksum_test
+  SOURCES checksum_test.cpp
+  LIBS seegrasp::dataset HDF5::HDF5)
 seegrasp_add_test(dataset_audit_test
   SOURCES audit_test.cpp
   LIBS seegrasp::dataset HDF5::HDF5 LABELS threads)
@@ -31,6 +35,11 @@ seegrasp_add_test(dataset_audit_test
 add_executable(dataset_writer_bench writer_bench.cpp)
 target_link_libraries(dataset_writer_bench PRIVATE seegrasp::dataset Threads::Threads)
 set_target_properties(dataset_writer_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/tests)
+
+# Opening a file with and without the child-process check: a measurement, not a test.
+add_executable(dataset_open_bench open_bench.cpp)
+target_link_libraries(dataset_open_bench PRIVATE seegrasp::dataset)
+set_target_properties(dataset_open_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/tests)
 
 # libFuzzer target for issue 8; needs clang (-fsanitize=fuzzer).
 if(SEEGRASP_FUZZ)

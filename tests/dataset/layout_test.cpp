@@ -76,6 +76,45 @@ std::string read_string_attribute(hid_t file, const std::string& object, const c
   return value;
 }
 
+// A chunked dataset's chunk shape, filters in pipeline order and number of chunks written.
+struct Storage {
+  std::vector<hsize_t> chunk;
+  std::vector<H5Z_filter_t> filters;
+  hsize_t chunks = 0;
+  bool operator==(const Storage&) const = default;
+};
+
+std::ostream& operator<<(std::ostream& out, const Storage& s) {
+  out << "chunk (";
+  for (const hsize_t c : s.chunk) out << c << ",";
+  out << ") filters [";
+  for (const H5Z_filter_t f : s.filters) out << f << ",";
+  return out << "] " << s.chunks << " chunks";
+}
+
+Storage storage_of(hid_t file, const std::string& path) {
+  Storage s;
+  const hid_t ds = H5Dopen2(file, path.c_str(), H5P_DEFAULT);
+  const hid_t dcpl = H5Dget_create_plist(ds);
+  EXPECT_EQ(H5Pget_layout(dcpl), H5D_CHUNKED) << path;
+  if (H5Pget_layout(dcpl) == H5D_CHUNKED) {
+    s.chunk.resize(static_cast<std::size_t>(H5Pget_chunk(dcpl, 0, nullptr)));
+    H5Pget_chunk(dcpl, static_cast<int>(s.chunk.size()), s.chunk.data());
+    for (int i = 0; i < H5Pget_nfilters(dcpl); ++i) {
+      unsigned flags = 0;
+      std::size_t nelements = 0;
+      s.filters.push_back(H5Pget_filter2(dcpl, static_cast<unsigned>(i), &flags, &nelements,
+                                         nullptr, 0, nullptr, nullptr));
+    }
+    const hid_t space = H5Dget_space(ds);
+    H5Dget_num_chunks(ds, space, &s.chunks);
+    H5Sclose(space);
+  }
+  H5Pclose(dcpl);
+  H5Dclose(ds);
+  return s;
+}
+
 class DatasetLayout : public ::testing::Test {
  protected:
   void SetUp() override {
@@ -168,28 +207,33 @@ TEST_F(DatasetLayout, HasExactlyTheDocumentedGroupsDatasetsAndTypes) {
     EXPECT_EQ(num_samples, static_cast<std::int64_t>(n));
     EXPECT_EQ(radius, make_demo(i, n, config_.image).ball_radius);
 
-    // Images: one chunk per image, deflate only (what h5py calls compression="gzip").
-    const hid_t ds = H5Dopen2(file, (demo + "/obs/current_image").c_str(), H5P_DEFAULT);
-    const hid_t dcpl = H5Dget_create_plist(ds);
-    EXPECT_EQ(H5Pget_layout(dcpl), H5D_CHUNKED);
-    hsize_t chunk[4] = {};
-    EXPECT_EQ(H5Pget_chunk(dcpl, 4, chunk), 4);
-    EXPECT_EQ(std::vector<hsize_t>(chunk, chunk + 4), (std::vector<hsize_t>{1, 32, 32, 3}));
-    ASSERT_EQ(H5Pget_nfilters(dcpl), 1);
-    unsigned flags = 0;
-    std::size_t nelements = 0;
-    EXPECT_EQ(H5Pget_filter2(dcpl, 0, &flags, &nelements, nullptr, 0, nullptr, nullptr),
-              H5Z_FILTER_DEFLATE);
-    hsize_t chunks = 0;
-    const hid_t space = H5Dget_space(ds);
-    H5Dget_num_chunks(ds, space, &chunks);
-    H5Sclose(space);
-    EXPECT_EQ(chunks, n);
-    H5Pclose(dcpl);
-    H5Dclose(ds);
+    // Images: one chunk per image, deflate then Fletcher-32 (h5py's compression="gzip",
+    // fletcher32=True); labels and states: one chunk each, Fletcher-32 only.
+    EXPECT_EQ(storage_of(file, demo + "/obs/current_image"),
+              (Storage{{1, 32, 32, 3}, {H5Z_FILTER_DEFLATE, H5Z_FILTER_FLETCHER32}, n}));
+    EXPECT_EQ(storage_of(file, demo + "/target_image"),
+              (Storage{{32, 32, 3}, {H5Z_FILTER_DEFLATE, H5Z_FILTER_FLETCHER32}, 1}));
+    for (const auto& [rel, want] : expected) {
+      if (rel == "obs/current_image" || rel == "target_image") continue;
+      EXPECT_EQ(storage_of(file, demo + "/" + rel),
+                (Storage{want.dims, {H5Z_FILTER_FLETCHER32}, 1}))
+          << demo << "/" << rel;
+    }
   }
 
   // Masks: fixed-length byte strings, as robomimic writes them.
+  for (const char* mask : {"/mask/train", "/mask/valid"}) {
+    const hsize_t entries = dataset_info(file, mask).dims.at(0);
+    EXPECT_EQ(storage_of(file, mask), (Storage{{entries}, {H5Z_FILTER_FLETCHER32}, 1})) << mask;
+  }
+  // The HDF5 1.10 format (superblock version 3): checksummed metadata and chunk indexes.
+  {
+    const hid_t fcpl = H5Fget_create_plist(file);
+    unsigned super = 0, freelist = 0, stab = 0, shhdr = 0;
+    H5Pget_version(fcpl, &super, &freelist, &stab, &shhdr);
+    EXPECT_EQ(super, 3u);
+    H5Pclose(fcpl);
+  }
   const hid_t train = H5Dopen2(file, "/mask/train", H5P_DEFAULT);
   const hid_t type = H5Dget_type(train);
   EXPECT_EQ(H5Tget_class(type), H5T_STRING);

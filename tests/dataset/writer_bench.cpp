@@ -2,6 +2,7 @@
 // anti-aliased disc on black, growing as the camera approaches), and optionally the reader's
 // shuffled read rate. Not a test; run by hand:
 //   build/tests/dataset_writer_bench --size 224 --channels 3 --pairs 20000 --producers 2
+// --no-checksums writes without Fletcher-32 (WriterConfig::checksums), for the checksums' cost.
 #include <sys/resource.h>
 
 #include <algorithm>
@@ -57,7 +58,7 @@ void draw(std::uint8_t* out, const ImageFormat& f, double cx, double cy, double 
 int main(int argc, char** argv) {
   int size = 224, channels = 3, producers = 2, compression_threads = 0, level = 1, length = 50;
   long pairs = 20000;
-  bool rle = true, read = false;
+  bool rle = true, read = false, checksums = true;
   std::string out = "/tmp/seegrasp-writer-bench.h5";
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -80,13 +81,15 @@ int main(int argc, char** argv) {
       rle = false;
     else if (a == "--read")
       read = true;
+    else if (a == "--no-checksums")
+      checksums = false;
     else if (a == "--out")
       out = next();
     else {
       std::fprintf(stderr,
                    "usage: %s [--size PX] [--channels 1|3] [--pairs N] [--demo-length N] "
                    "[--producers T] [--compression-threads T] [--level 0-9] [--no-rle] [--read] "
-                   "[--out FILE]\n",
+                   "[--no-checksums] [--out FILE]\n",
                    argv[0]);
       return 2;
     }
@@ -118,6 +121,7 @@ int main(int argc, char** argv) {
   config.compression_level = level;
   config.run_length_encoding = rle;
   config.compression_threads = compression_threads;
+  config.checksums = checksums;
 
   const auto start = std::chrono::steady_clock::now();
   const double cpu_start = cpu_seconds();
@@ -155,14 +159,18 @@ int main(int argc, char** argv) {
   const double mb = static_cast<double>(std::filesystem::file_size(out)) / 1e6;
   std::printf(
       "write %dx%dx%d: %ld pairs in %zu demos, %.2f s, %.0f pairs/s, file %.1f MB "
-      "(%.0f bytes/pair), level %d%s, %d producers, %d compression threads, "
+      "(%.0f bytes/pair), level %d%s%s, %d producers, %d compression threads, "
       "peak RSS %.0f MB (%.0f MB before writing); CPU %.2f s = %.0f pairs per CPU-second\n",
       size, size, channels, pairs, demos, seconds, pairs / seconds, mb, mb * 1e6 / pairs, level,
-      rle ? " RLE" : "", producers, compression_threads, peak_rss_mb(), rss_before, cpu,
-      pairs / cpu);
+      rle ? " RLE" : "", checksums ? ", Fletcher-32" : ", no checksums", producers,
+      compression_threads, peak_rss_mb(), rss_before, cpu, pairs / cpu);
 
   if (read) {
+    const auto open_start = std::chrono::steady_clock::now();
     const Reader reader(out);
+    std::printf(
+        "open (checks, child process included): %.3f s\n",
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - open_start).count());
     std::vector<std::uint32_t> all;
     for (const auto& d : reader.demos()) all.push_back(d.demo);
     const SampleIndex index(reader, all);

@@ -29,6 +29,8 @@ struct DatasetAudit {
   std::uint64_t samples = 0;
   ImageFormat image;
   std::string storage;  // Reader::storage_summary()
+  // Reader::datasets_without_checksum(): empty when every chunk carries a Fletcher-32 checksum.
+  std::vector<std::string> without_checksum;
   std::array<ActionStats, kActionDim> actions;
   std::vector<SplitStats> splits;                   // train, valid, then any others in the file
   double ball_radius_min = 0, ball_radius_max = 0;  // m

@@ -21,12 +21,15 @@
 //   - the storage accounts for the data: every chunk written, contiguous data inside the file,
 //     compact data of the claimed size, chunks no larger than a fixed shape nor than
 //     max_chunk_bytes decompressed, only filters this HDF5 build has;
-//   - strings (attributes, masks) fixed-length: variable-length strings are refused unread, as
-//     their bytes sit in HDF5's global heap, whose parser crashes on corrupt files;
+//   - strings (attributes, masks) fixed- or variable-length (h5py's str), within size limits;
+//     variable-length ones sit in HDF5's global heap, whose parser crashes on some corrupt
+//     files: the child process of ReaderOptions::isolate reads them first;
 //   - total = the sum of N; mask/train and mask/valid exist, name existing demos, no demo twice;
 //   - the labels (read at open, 16 bytes a sample) finite and in [0, 1].
 // Image data and states are checked when read (a corrupt chunk throws FormatError naming the demo
-// and sample); audit_dataset() (audit.hpp) reads everything.
+// and sample); audit_dataset() (audit.hpp) reads everything. Every chunk that carries HDF5's
+// Fletcher-32 checksum (all of those seegrasp writes) is verified when read: a mismatch is a
+// FormatError naming the dataset and the chunk.
 //
 // Threading: every const member function is thread-safe, so a loader may run several prefetch
 // threads on one Reader. HDF5 calls are serialised by the module's process-wide lock, but
@@ -135,6 +138,13 @@ class Reader {
 
   // How the images are stored, for `seegrasp inspect`: e.g. "deflate level 1, 1 image per chunk".
   std::string storage_summary() const;
+  // The datasets holding data without a Fletcher-32 checksum, by their path below the demo
+  // group ("obs/current_image", "states/time") or from the root ("/mask/train"), and
+  // "metadata (HDF5 format before 1.8)" when the file's attributes and links carry no checksums;
+  // empty when everything is checksummed, as in the files seegrasp writes. Older files and other
+  // writers' may have none: the constructor then warns once (core/warning.hpp) and reads them as
+  // before.
+  std::vector<std::string> datasets_without_checksum() const;
 
  private:
   struct Impl;

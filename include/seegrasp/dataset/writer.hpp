@@ -65,6 +65,14 @@ struct WriterConfig {
   // faster and smaller than the default strategy; set false for natural camera images.
   bool run_length_encoding = true;
 
+  // Integrity: HDF5's Fletcher-32 checksum filter on every dataset's chunks (images after
+  // deflate; labels, states and masks chunked for it) and the HDF5 1.10 file format, whose
+  // metadata (object headers with the attributes, group links, chunk indexes, the superblock)
+  // carry checksums too; the reader verifies both (libhdf5 the metadata). false writes the layout
+  // of files from before checksums (contiguous labels and states, no checksum anywhere): for
+  // comparisons and tests of how older files are read, never for data you keep.
+  bool checksums = true;
+
   // 0: compress in the threads that call add_demo; T >= 1: a pool of T threads owned by the writer.
   int compression_threads = 0;
   // Demos held (compressed or waiting to be) before add_demo() blocks, >= 1.

@@ -96,9 +96,30 @@ TEST_F(CorruptFiles, EveryDamagedDatasetIsAnErrorExitInInspectAndTrainNeverASign
     edit_file(p, edit);
     return p;
   };
+  // One bit flipped in the middle of the first chunk of a dataset: Fletcher-32 catches it.
+  const auto flipped_chunk = [&](const std::string& name, const std::string& dataset) {
+    haddr_t address = 0;
+    hsize_t size = 0;
+    const hid_t f = H5Fopen(good_.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+    const hid_t ds = H5Dopen2(f, dataset.c_str(), H5P_DEFAULT);
+    const hid_t space = H5Dget_space(ds);
+    hsize_t offset[4] = {};
+    unsigned mask = 0;
+    EXPECT_GE(H5Dget_chunk_info(ds, space, 0, offset, &mask, &address, &size), 0) << dataset;
+    H5Sclose(space);
+    H5Dclose(ds);
+    H5Fclose(f);
+    std::string b = good;
+    b[address + size / 2] = static_cast<char>(b[address + size / 2] ^ 0x10);
+    return with_bytes(name, b);
+  };
   std::vector<Case> cases = {
       {"missing file", [&] { return dir_ / "absent.h5"; }},
-      {"a folder", [&] { fs::create_directories(dir_ / "folder.h5"); return dir_ / "folder.h5"; }},
+      {"a folder",
+       [&] {
+         fs::create_directories(dir_ / "folder.h5");
+         return dir_ / "folder.h5";
+       }},
       {"empty file", [&] { return with_bytes("empty", ""); }},
       {"text, not HDF5", [&] { return with_bytes("text", "not an HDF5 file\n"); }},
       {"truncated to half", [&] { return with_bytes("half", good.substr(0, good.size() / 2)); }},
@@ -119,20 +140,47 @@ TEST_F(CorruptFiles, EveryDamagedDatasetIsAnErrorExitInInspectAndTrainNeverASign
          return p;
        }},
       {"another layout version",
-       [&] { return edited("version", [](hid_t f) {
-           dataset::testing::set_int_attribute(f, "/data", "version", 2); }); }},
+       [&] {
+         return edited("version", [](hid_t f) {
+           dataset::testing::set_int_attribute(f, "/data", "version", 2);
+         });
+       }},
       {"a dataset missing",
-       [&] { return edited("missing_ds", [](hid_t f) {
-           H5Ldelete(f, "/data/demo_1/states/time", H5P_DEFAULT); }); }},
+       [&] {
+         return edited("missing_ds",
+                       [](hid_t f) { H5Ldelete(f, "/data/demo_1/states/time", H5P_DEFAULT); });
+       }},
       {"NaN in action_min",
-       [&] { return edited("nan_bounds", [](hid_t f) {
-           dataset::testing::set_doubles_attribute(
-               f, "/data", "action_min", {std::nan(""), 0, 0, 0}); }); }},
+       [&] {
+         return edited("nan_bounds", [](hid_t f) {
+           dataset::testing::set_doubles_attribute(f, "/data", "action_min",
+                                                   {std::nan(""), 0, 0, 0});
+         });
+       }},
       {"mask naming a missing demo",
-       [&] { return edited("mask", [](hid_t f) {
-           dataset::testing::replace_names(f, "/mask/valid", {"demo_9"}); }); }},
-      {"libhdf5 SEGV: corrupt local heap",
-       [&] { return findings / "hdf5-segv-local-heap.h5"; }},
+       [&] {
+         return edited("mask", [](hid_t f) {
+           dataset::testing::replace_names(f, "/mask/valid", {"demo_9"});
+         });
+       }},
+      {"one bit flipped in the labels",
+       [&] { return flipped_chunk("flip_labels", "/data/demo_1/actions"); }},
+      {"one bit flipped in a state",
+       [&] { return flipped_chunk("flip_state", "/data/demo_2/states/tcp_pose"); }},
+      {"one bit flipped in an attribute (ball_radius)",
+       [&] {
+         // The radius's 8 bytes appear once in the file, in demo_1's object header.
+         const double radius =
+             dataset::testing::make_demo(1, dataset::testing::demo_length(1, 4), {64, 64, 1})
+                 .ball_radius;
+         const std::string pattern(reinterpret_cast<const char*>(&radius), sizeof radius);
+         std::string b = good;
+         const std::size_t at = b.find(pattern);
+         EXPECT_NE(at, std::string::npos);
+         if (at != std::string::npos) b[at + 6] = static_cast<char>(b[at + 6] ^ 0x01);
+         return with_bytes("flip_attribute", b);
+       }},
+      {"libhdf5 SEGV: corrupt local heap", [&] { return findings / "hdf5-segv-local-heap.h5"; }},
       {"libhdf5 SEGV: corrupt global heap (variable-length string)",
        [&] { return findings / "hdf5-segv-global-heap.h5"; }},
       {"libhdf5 SEGV: chunk larger than its dataset",
@@ -183,8 +231,8 @@ TEST_F(CorruptFiles, EveryDamagedModelIsAnErrorExitInEvalAndInspectNeverASignal)
   nan_model.weights.tensors()[0].values[3] = std::numeric_limits<float>::quiet_NaN();
   std::vector<nn::safetensors::TensorToWrite> tensors;
   for (const auto& t : nan_model.weights.tensors()) {
-    tensors.push_back({t.name, std::vector<std::uint64_t>(t.shape.begin(), t.shape.end()),
-                       t.span()});
+    tensors.push_back(
+        {t.name, std::vector<std::uint64_t>(t.shape.begin(), t.shape.end()), t.span()});
   }
   nn::safetensors::write(dir_ / "nan.safetensors", tensors, nn::model_metadata(m));
   std::map<std::string, std::string> bad_setup = nn::model_metadata(m);

@@ -26,7 +26,10 @@ endfunction()
 # seegrasp_add_test(<name> SOURCES ... LIBS ... [LABELS ...] [ENVIRONMENT VAR=value ...])
 # One GoogleTest executable per unit; tests are discovered into ctest individually. The label
 # "threads" marks a test whose code runs several threads of ours (no OpenMP teams): the target
-# threaded_tests builds those, and tools/test.sh --tsan runs them under ThreadSanitizer.
+# threaded_tests builds those, and tools/test.sh --tsan runs them under ThreadSanitizer. The label
+# "slow" marks the end-to-end tests that take longest (CLI runs killed at random moments, MPI
+# ranks, a converted AlexNet trained): the Release suite runs them, tools/test.sh --sanitize
+# leaves them out to keep CI within its budget (docs/development.md).
 function(seegrasp_add_test name)
   cmake_parse_arguments(arg "" "TIMEOUT" "SOURCES;LIBS;LABELS;ENVIRONMENT" ${ARGN})
   add_executable(${name} ${arg_SOURCES})

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Configure, build and run the test suite.
 #   tools/test.sh              Release build in build/, then ctest
-#   tools/test.sh --sanitize   ASan + UBSan build in build-sanitize/, then ctest
+#   tools/test.sh --sanitize   ASan + UBSan build in build-sanitize/, then ctest without the
+#                              tests labelled "slow" (the Release run has them)
 #   tools/test.sh --tsan       ThreadSanitizer build in build-tsan/ of the tests labelled
 #                              "threads" only (target threaded_tests), then ctest -L threads
 # Extra arguments after -- go to ctest (e.g. tools/test.sh -- -R nn_).
@@ -20,7 +21,8 @@ while [ $# -gt 0 ]; do
                 cmake_args=(-DCMAKE_BUILD_TYPE=Sanitize -DSEEGRASP_SANITIZE=ON
                             "-DCMAKE_CXX_FLAGS_SANITIZE=-O1 -g1 -DNDEBUG"
                             "-DCMAKE_C_FLAGS_SANITIZE=-O1 -g1 -DNDEBUG"
-                            -DSEEGRASP_BUILD_BENCH=OFF -DSEEGRASP_BUILD_EXAMPLES=ON) ;;
+                            -DSEEGRASP_BUILD_BENCH=OFF -DSEEGRASP_BUILD_EXAMPLES=ON)
+                select_args=(-LE slow) ;;
     # Only what runs threads of ours: the modules those tests need, no CLI or benchmarks.
     --tsan) build=build-tsan
             cmake_args=(-DCMAKE_BUILD_TYPE=Tsan -DSEEGRASP_TSAN=ON
@@ -32,7 +34,7 @@ while [ $# -gt 0 ]; do
             build_args=(--target threaded_tests)
             select_args=(-L threads) ;;
     --) shift; ctest_args=("$@"); break ;;
-    -h|--help) sed -n '2,7p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,8p' "$0"; exit 0 ;;
     *) echo "test.sh: unknown argument $1" >&2; exit 2 ;;
   esac
   shift

@@ -7,7 +7,7 @@ seegrasp_add_test(expert_dataset_generation_test SOURCES dataset_generation_test
   LIBS seegrasp::expert nlohmann_json::nlohmann_json)
 # Runs build/seegrasp: build it first (the tests skip themselves if the CLI is not configured).
 seegrasp_add_test(expert_generate_cli_test SOURCES generate_cli_test.cpp
-  LIBS seegrasp::expert nlohmann_json::nlohmann_json)
+  LIBS seegrasp::expert nlohmann_json::nlohmann_json LABELS slow)
 if(TARGET seegrasp)
   add_dependencies(expert_generate_cli_test seegrasp)
 endif()

@@ -12,7 +12,7 @@ if(SEEGRASP_SANITIZE)
 endif()
 foreach(unit mpi_train mpi_generate)
   seegrasp_add_test(parallel_${unit}_test SOURCES ${unit}_test.cpp
-    LIBS seegrasp::train seegrasp::dataset LABELS mpi ${mpi_environment})
+    LIBS seegrasp::train seegrasp::dataset LABELS mpi slow ${mpi_environment})
   add_dependencies(parallel_${unit}_test seegrasp)
   target_include_directories(parallel_${unit}_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/train)
   target_compile_definitions(parallel_${unit}_test PRIVATE

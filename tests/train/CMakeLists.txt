@@ -16,13 +16,14 @@ seegrasp_add_test(train_parity_test SOURCES parity_test.cpp
   LIBS seegrasp::train nlohmann_json::nlohmann_json)
 # SIGKILL the CLI at random moments and resume it (issue 8's promise for the trainer).
 if(TARGET seegrasp)
-  seegrasp_add_test(train_kill_resume_test SOURCES kill_resume_test.cpp LIBS seegrasp::train)
+  seegrasp_add_test(train_kill_resume_test SOURCES kill_resume_test.cpp LIBS seegrasp::train
+    LABELS slow)
   add_dependencies(train_kill_resume_test seegrasp)
   target_compile_definitions(train_kill_resume_test PRIVATE SEEGRASP_CLI="$<TARGET_FILE:seegrasp>")
 endif()
 # tools/convert_torchvision_alexnet.py into the trainer's --init (skipped without torch). Importing
 # torch dominates its time (15 s on a busy 2-core machine): `ctest -LE torch` leaves it out.
 seegrasp_add_test(train_convert_init_test SOURCES convert_init_test.cpp LIBS seegrasp::train
-  LABELS torch)
+  LABELS torch slow)
 # Two ranks in two threads with a stand-in for MPI_Allreduce: the data-parallel seam.
 seegrasp_add_test(train_data_parallel_test SOURCES data_parallel_test.cpp LIBS seegrasp::train)

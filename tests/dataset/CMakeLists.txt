@@ -23,10 +23,14 @@ seegrasp_add_test(dataset_reader_test
 seegrasp_add_test(dataset_layout_test
   SOURCES layout_test.cpp
   LIBS seegrasp::dataset HDF5::HDF5 ZLIB::ZLIB nlohmann_json::nlohmann_json)
-# Fletcher-32 on every chunk and checksummed metadata: single-bit flips refused or harmless.
+# Fletcher-32 on every chunk and checksummed metadata: damaged chunks and attributes refused;
+# single-bit flips all over a file refused or harmless (slow under the sanitizers: a fork each).
 seegrasp_add_test(dataset_checksum_test
   SOURCES checksum_test.cpp
   LIBS seegrasp::dataset HDF5::HDF5)
+seegrasp_add_test(dataset_bitflip_sweep_test
+  SOURCES bitflip_sweep_test.cpp
+  LIBS seegrasp::dataset LABELS slow)
 seegrasp_add_test(dataset_audit_test
   SOURCES audit_test.cpp
   LIBS seegrasp::dataset HDF5::HDF5 LABELS threads)

@@ -1,7 +1,7 @@
 // The file's checksums: a damaged bit in any chunk the writer stores (images, target, labels,
 // states, masks) or in the metadata (attributes) is refused, naming the dataset and the chunk;
-// a sweep of single-bit flips over a whole file changes nothing that the reader lets through;
 // files without checksums (older ones, other writers) are read as before, with a warning.
+// bitflip_sweep_test.cpp flips bits all over a file.
 #include <gtest/gtest.h>
 #include <hdf5.h>
 
@@ -12,6 +12,7 @@
 #include <iterator>
 #include <sstream>
 
+#include "read_everything.hpp"
 #include "seegrasp/core/error.hpp"
 #include "seegrasp/core/rng.hpp"
 #include "seegrasp/core/warning.hpp"
@@ -22,19 +23,13 @@
 namespace seegrasp::dataset {
 namespace {
 namespace fs = std::filesystem;
+using testing::everything;
+using testing::file_bytes;
 using testing::small_config;
 using testing::TempDir;
+using testing::WarningsCaught;
+using testing::write_bytes;
 using testing::write_dataset;
-
-std::string file_bytes(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-}
-
-void write_bytes(const fs::path& path, const std::string& bytes) {
-  std::ofstream out(path, std::ios::binary | std::ios::trunc);
-  out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
-}
 
 // Where chunk `index` of dataset `name` lies in the file.
 std::pair<haddr_t, hsize_t> chunk_location(const fs::path& path, const std::string& name,
@@ -61,53 +56,6 @@ void flip_bit(const fs::path& path, std::uint64_t byte, int bit) {
   bytes[byte] = static_cast<char>(bytes[byte] ^ (1 << bit));
   write_bytes(path, bytes);
 }
-
-// Everything a reader can give back of a file, as one text: attributes, masks, labels, every
-// image, target and state.
-std::string everything(const Reader& reader) {
-  std::ostringstream out;
-  out.precision(17);
-  out << reader.env_args() << "|" << reader.total_samples() << "|";
-  for (std::size_t a = 0; a < kActionDim; ++a) {
-    out << reader.action_names()[a] << reader.action_min()[a] << reader.action_max()[a];
-  }
-  for (const std::string& split : reader.split_names()) {
-    out << split << ":";
-    for (const std::uint32_t d : reader.split(split)) out << d << ",";
-  }
-  const std::size_t bytes = reader.image_format().bytes();
-  std::vector<std::uint8_t> image(bytes);
-  for (const DemoInfo& d : reader.demos()) {
-    out << d.name << d.num_samples << d.ball_radius;
-    for (const float v : reader.actions(d.demo)) out << v << ",";
-    reader.read_target_image(d.demo, image);
-    out.write(reinterpret_cast<const char*>(image.data()), static_cast<std::streamsize>(bytes));
-    for (std::uint32_t i = 0; i < d.num_samples; ++i) {
-      reader.read_samples(std::vector<SampleRef>{{d.demo, i}}, image, {});
-      out.write(reinterpret_cast<const char*>(image.data()), static_cast<std::streamsize>(bytes));
-    }
-    const DemoStates s = reader.read_states(d.demo);
-    for (const auto* v :
-         {&s.joint_positions, &s.tcp_pose, &s.camera_pose, &s.ball_position, &s.command, &s.time}) {
-      for (const double x : *v) out << x << ",";
-    }
-  }
-  return out.str();
-}
-
-// Collects warnings while alive.
-class WarningsCaught {
- public:
-  WarningsCaught() {
-    previous_ = set_warning_handler([this](const std::string& m) { messages_.push_back(m); });
-  }
-  ~WarningsCaught() { set_warning_handler(std::move(previous_)); }
-  const std::vector<std::string>& messages() const { return messages_; }
-
- private:
-  WarningHandler previous_;
-  std::vector<std::string> messages_;
-};
 
 class DatasetChecksums : public ::testing::Test {
  protected:
@@ -174,49 +122,6 @@ TEST_F(DatasetChecksums, AFlippedBitInAnAttributeIsRefused) {
   flip_bit(path_, at + 5, 0);
   const std::string message = refusal(path_);
   EXPECT_NE(message.find("checksum"), std::string::npos) << message;
-}
-
-// Single-bit flips spread over the whole file: each is either refused or changes nothing the
-// reader gives back. Without checksums the same sweep lets changed data through, so the sweep can
-// tell the two apart.
-TEST_F(DatasetChecksums, NoSingleBitFlipChangesWhatTheReaderGivesBack) {
-  const auto sweep = [&](const fs::path& clean, int flips) {
-    const std::string reference = everything(Reader(clean));
-    const std::string bytes = file_bytes(clean);
-    const fs::path damaged = dir_ / "flipped.h5";
-    Rng rng(2024);
-    const bool show = std::getenv("SEEGRASP_SHOW_MESSAGES") != nullptr;
-    const auto ull = [](std::uint64_t v) { return static_cast<unsigned long long>(v); };
-    int refused = 0, unchanged = 0, changed = 0;
-    for (int k = 0; k < flips; ++k) {
-      std::string copy = bytes;
-      const std::uint64_t byte = rng.below(copy.size());
-      copy[byte] = static_cast<char>(copy[byte] ^ (1 << rng.below(8)));
-      write_bytes(damaged, copy);
-      try {
-        const Reader reader(damaged, {.isolation_timeout_s = 20});
-        audit_dataset(reader, {.threads = 1});
-        const bool same = everything(reader) == reference;
-        (same ? unchanged : changed) += 1;
-        if (!same && show) std::printf("  changed, not refused: byte %llu\n", ull(byte));
-      } catch (const Error& e) {
-        if (show) std::printf("  refused: byte %llu: %s\n", ull(byte), e.what());
-        ++refused;
-      }
-    }
-    return std::array<int, 3>{refused, unchanged, changed};
-  };
-  const auto with = sweep(path_, 100);
-  EXPECT_EQ(with[2], 0) << with[0] << " refused, " << with[1] << " harmless";
-  EXPECT_GT(with[0], 0);
-
-  WarningsCaught quiet;  // the file without checksums warns at every open
-  WriterConfig old = config_;
-  old.checksums = false;
-  write_dataset(dir_ / "old.h5", old, 4, 6);
-  const auto without = sweep(dir_ / "old.h5", 60);
-  EXPECT_GT(without[2], 0) << "no flip went unnoticed without checksums either: the sweep "
-                              "cannot tell a checksummed file from one without";
 }
 
 TEST_F(DatasetChecksums, AFileWithoutChecksumsIsReadTheSameWithAWarning) {

@@ -56,7 +56,7 @@ bool GraspJudge::on_tick(const ApproachTick& t) {
     }
   }
   if (undetected_ >= lost_ticks_) {
-    end(Outcome::LostTarget);
+    end(pushed_away() ? Outcome::Knocked : Outcome::LostTarget);
     return true;
   }
   if (setup_.precision) {
@@ -106,7 +106,13 @@ void GraspJudge::on_hold_end(const StepFacts& f) {
   }
 }
 
-void GraspJudge::on_timeout() { end(Outcome::Timeout); }
+void GraspJudge::on_timeout() { end(pushed_away() ? Outcome::Knocked : Outcome::Timeout); }
+
+bool GraspJudge::pushed_away() const {
+  // A physical object pushed beyond the knock distance before any grasp closed: what follows (a
+  // can rolling out of view, a controller chasing it until the time is up) is the push's doing.
+  return setup_.physical && !setup_.precision && !closed_grasp_ && knocked();
+}
 
 void GraspJudge::apply_table_clearance(double clearance) {
   if (success() && !setup_.physical && clearance < setup_.rule.table_clearance) {

@@ -158,6 +158,28 @@ TEST(GraspJudge, NoTriggerInTimeIsATimeout) {
   EXPECT_FALSE(j.success());
 }
 
+TEST(GraspJudge, AnObjectPushedAwayBeforeAnyGraspIsKnockedNotATimeoutOrALoss) {
+  // A can knocked over rolls away: the controller chases it until the time is up, or loses it.
+  for (const bool lose : {false, true}) {
+    GraspJudge j(physical());
+    bool over = false;
+    for (int k = 0; k < 100 && !over; ++k) {
+      j.on_step(step(0.04 * k, 0.002 * k));
+      over = j.on_tick(tick(0.04 * k, false, 0.05, 0.08,
+                            lose ? control::Status::NoTarget : control::Status::Approaching));
+    }
+    if (!lose) j.on_timeout();
+    EXPECT_EQ(j.outcome(), Outcome::Knocked) << lose;
+    EXPECT_TRUE(j.knocked());
+    EXPECT_FALSE(j.success());
+  }
+  // Pushed less than the knock distance: still a timeout.
+  GraspJudge j(physical());
+  j.on_step(step(0.5, 0.009));
+  j.on_timeout();
+  EXPECT_EQ(j.outcome(), Outcome::Timeout);
+}
+
 TEST(GraspJudge, AMovingObjectIsGraspedOnceTheControllerHasClosedTheHand) {
   JudgeSetup s = physical();
   s.judge_while_tracking = true;

@@ -91,6 +91,7 @@ class GraspJudge {
 
  private:
   void end(Outcome outcome);
+  bool pushed_away() const;
   bool both_pads(const StepFacts& f) const;
 
   JudgeSetup setup_;

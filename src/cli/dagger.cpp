@@ -27,7 +27,7 @@ struct DaggerOptions {
   int eval_episodes = 100;
   std::uint64_t eval_seed = 1;
   bool no_feed_forward = false;
-  int max_samples = 100;
+  int max_samples = 0;
   double valid_fraction = 0.1;
   int epochs = 2;
   double lr = 5e-4;
@@ -120,7 +120,7 @@ void add_dagger(CLI::App& app) {
                 "the object's velocity)");
   cmd->add_option("--max-samples", o->max_samples,
                   "Recorded samples per rollout at most: a longer one keeps every k-th tick, "
-                  "evenly spread (default 100; 0 = all)")
+                  "evenly spread (default 0 = all)")
       ->check(CLI::Range(0, 1 << 24));
   cmd->add_option("--valid-fraction", o->valid_fraction,
                   "Of each round's new demonstrations, the fraction put in mask/valid (default "
@@ -137,7 +137,8 @@ void add_dagger(CLI::App& app) {
       ->check(CLI::Range(1, 1000000));
   cmd->add_option("--lr-gamma", o->lr_gamma, "Learning-rate factor (default 0.5)")
       ->check(CLI::Range(1e-9, 1.0));
-  cmd->add_option("--batch", o->batch, "Training batch (default 64)")->check(CLI::Range(1, 1 << 20));
+  cmd->add_option("--batch", o->batch, "Training batch (default 64)")
+      ->check(CLI::Range(1, 1 << 20));
   cmd->add_option("--max-time", o->max_time,
                   "Simulated seconds per episode (default: seegrasp eval's, 8; dynamic 10; "
                   "precision 12)")

@@ -121,12 +121,13 @@ void AggregateDataset::finish() {
   Impl& m = *impl_;
   const std::size_t added = m.next - m.first_new;
   if (added == 0) {
-    throw Error(m.writer->path().string() + ": this round recorded no demonstration: nothing to "
-                                            "append to the dataset");
+    throw Error(m.writer->path().string() +
+                ": this round recorded no demonstration: nothing to "
+                "append to the dataset");
   }
   std::vector<std::size_t> valid = m.previous_valid;
-  for (std::size_t v : dataset::choose_valid_demos(added, m.options.valid_fraction,
-                                                   m.options.split_seed)) {
+  for (std::size_t v :
+       dataset::choose_valid_demos(added, m.options.valid_fraction, m.options.split_seed)) {
     valid.push_back(m.first_new + v);
   }
   m.writer->finish(valid);

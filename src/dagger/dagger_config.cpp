@@ -57,8 +57,8 @@ eval::EvalConfig ScenarioSpec::apply(eval::EvalConfig base, double max_time_s) c
   if (fov_deg > 0.0) base.fov_deg = fov_deg;
   // seegrasp eval's defaults (src/cli/eval.cpp): the precision protocol waits for standstill,
   // a moving ball takes longer to catch.
-  base.max_time_s = max_time_s > 0.0 ? max_time_s
-                    : precision       ? 12.0
+  base.max_time_s = max_time_s > 0.0                      ? max_time_s
+                    : precision                           ? 12.0
                     : scenario == eval::Scenario::Dynamic ? 10.0
                                                           : 8.0;
   return base;
@@ -152,9 +152,9 @@ void DaggerConfig::validate() const {
   check::in_range(kWhere, "beta", beta, 0.0, 1.0);
   if (rollouts.empty()) check::fail(kWhere, "rollouts", "none", "at least one scenario");
   if (static_cast<int>(rollouts.size()) > episodes_per_round) {
-    check::fail(kWhere, "episodes_per_round", episodes_per_round,
-                "at least one episode per rollout scenario (" + std::to_string(rollouts.size()) +
-                    ")");
+    check::fail(
+        kWhere, "episodes_per_round", episodes_per_round,
+        "at least one episode per rollout scenario (" + std::to_string(rollouts.size()) + ")");
   }
   check::in_range(kWhere, "max_samples_per_episode", max_samples_per_episode, 0, 1 << 24);
   if (!(valid_fraction >= 0.0 && valid_fraction < 1.0)) {
@@ -196,8 +196,7 @@ std::string result_fields_json(const DaggerConfig& c) {
   j["eval_seed"] = c.eval_seed;
   const eval::EvalConfig& e = c.episode;
   j["max_time_s"] = c.max_time_s;
-  j["episode"] = {
-                  {"latency_s", e.latency_s},
+  j["episode"] = {{"latency_s", e.latency_s},
                   {"tilt_deg", e.tilt_deg},
                   {"align_fingers", e.align_fingers},
                   {"motion", std::string(eval::motion_name(e.motion))},

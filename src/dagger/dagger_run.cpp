@@ -51,7 +51,9 @@ Json read_json(const fs::path& path) {
   }
 }
 
-void write_json(const fs::path& path, const Json& j) { write_file_atomically(path, j.dump(2) + "\n"); }
+void write_json(const fs::path& path, const Json& j) {
+  write_file_atomically(path, j.dump(2) + "\n");
+}
 
 // Streams of round k, each a fixed mix of the seed (so that none coincides with another).
 std::uint64_t mix(std::uint64_t seed, std::uint64_t salt, int round) {
@@ -201,9 +203,9 @@ std::string csv_number(double v) {
 }  // namespace
 
 std::vector<std::string> rounds_csv_header(const std::vector<ScenarioSpec>& evaluation) {
-  std::vector<std::string> h = {"round",       "beta",        "episodes",     "demos_added",
-                                "pairs_added", "pairs_total", "expert_share", "learner_loss",
-                                "valid_loss",  "valid_loss_initial_split"};
+  std::vector<std::string> h = {
+      "round",       "beta",         "episodes",     "demos_added", "pairs_added",
+      "pairs_total", "expert_share", "learner_loss", "valid_loss",  "valid_loss_initial_split"};
   for (const ScenarioSpec& s : evaluation) h.push_back("success_" + file_name(s));
   for (const ScenarioSpec& s : evaluation) h.push_back("final_error_mm_" + file_name(s));
   for (const char* t : {"rollout_s", "train_s", "eval_s"}) h.push_back(t);
@@ -217,11 +219,12 @@ std::string rounds_csv(const std::vector<ScenarioSpec>& evaluation,
   for (std::size_t i = 0; i < header.size(); ++i) out += (i ? "," : "") + header[i];
   out += "\n";
   for (const RoundRow& r : rows) {
-    std::vector<std::string> f = {std::to_string(r.round),       csv_number(r.beta),
-                                  std::to_string(r.episodes),    std::to_string(r.demos_added),
-                                  std::to_string(r.pairs_added), std::to_string(r.pairs_total),
-                                  csv_number(r.expert_share),    csv_number(r.learner_loss),
-                                  csv_number(r.valid_loss),      csv_number(r.valid_loss_initial_split)};
+    std::vector<std::string> f = {
+        std::to_string(r.round),       csv_number(r.beta),
+        std::to_string(r.episodes),    std::to_string(r.demos_added),
+        std::to_string(r.pairs_added), std::to_string(r.pairs_total),
+        csv_number(r.expert_share),    csv_number(r.learner_loss),
+        csv_number(r.valid_loss),      csv_number(r.valid_loss_initial_split)};
     for (double v : r.success) f.push_back(csv_number(v));
     for (double v : r.final_error_mm) f.push_back(csv_number(v));
     for (double v : {r.rollout_s, r.train_s, r.eval_s}) {
@@ -296,8 +299,9 @@ struct DaggerRun::Impl {
                         "x" + std::to_string(f.width) + "x" + std::to_string(f.channels));
     }
     if (!model.label_normalization) {
-      throw FormatError(model_name + ": no label normalisation: expected a model written by "
-                                     "seegrasp train");
+      throw FormatError(model_name +
+                        ": no label normalisation: expected a model written by "
+                        "seegrasp train");
     }
     for (std::size_t i = 0; i < 4; ++i) {
       if (model.label_normalization->action_min[i] != reader.action_min()[i] ||
@@ -329,7 +333,8 @@ struct DaggerRun::Impl {
     const fs::path path = config.run_dir / "config.json";
     if (!fs::exists(path)) return;
     if (!config.resume) {
-      throw ConfigError(config.run_dir.string() + " already holds a DAgger run (config.json): "
+      throw ConfigError(config.run_dir.string() +
+                        " already holds a DAgger run (config.json): "
                         "pass --resume to continue it, or choose another --out");
     }
     const Json saved = read_json(path);
@@ -377,8 +382,8 @@ struct DaggerRun::Impl {
     const fs::path folder = round_dir(k) / "eval";
     fs::create_directories(folder);
     const int total = config.eval_episodes * static_cast<int>(config.evaluation.size());
-    Progress progress("round " + std::to_string(k) + " evaluation", static_cast<std::uint64_t>(total),
-                      "episodes", hooks.progress);
+    Progress progress("round " + std::to_string(k) + " evaluation",
+                      static_cast<std::uint64_t>(total), "episodes", hooks.progress);
     int before = 0;
     bool ran = false;
     for (const ScenarioSpec& s : config.evaluation) {
@@ -419,8 +424,7 @@ struct DaggerRun::Impl {
     say("round 0: the starting policy " + config.model.string() + " on the held-out set");
     const nn::Model model = nn::load_model(config.model);
     std::vector<std::uint32_t> valid = reader.split(dataset::kValidSplit);
-    row.valid_loss = row.valid_loss_initial_split =
-        validation_loss(model, reader, valid);
+    row.valid_loss = row.valid_loss_initial_split = validation_loss(model, reader, valid);
     evaluate_round(0, config.model, row);
     return row;
   }
@@ -462,7 +466,8 @@ struct DaggerRun::Impl {
     cv::Mat target;
     vision::render_target_image({.size = a.input_size, .channels = a.input_channels()},
                                 vision::TargetImageConfig{}, target);
-    const std::vector<std::uint8_t> bytes(target.data, target.data + target.total() * target.elemSize());
+    const std::vector<std::uint8_t> bytes(target.data,
+                                          target.data + target.total() * target.elemSize());
     if (aggregate.shared_target() != bytes) {
       throw ConfigError(dataset_of(k - 1).string() +
                         ": its demonstrations' target image is not the fixed target disc the "
@@ -475,8 +480,7 @@ struct DaggerRun::Impl {
     request.model_path = learner_path;
     request.mixture.beta = beta;
     request.mixture.feed_forward = config.feed_forward;
-    const expert::GeneratorConfig sampling =
-        eval::sampling_config(config.episode, a.input_size);
+    const expert::GeneratorConfig sampling = eval::sampling_config(config.episode, a.input_size);
     request.mixture.field = sampling.field;
     request.mixture.velocity_limit = sampling.velocity_limit;
     request.scenarios = config.rollouts;
@@ -490,15 +494,15 @@ struct DaggerRun::Impl {
     std::ostringstream beta_text;
     beta_text << beta;
     say("round " + std::to_string(k) + ": rolling out " + learner_path.string() + " with beta " +
-        beta_text.str() + " (" + std::to_string(config.episodes_per_round) +
-        " episodes over " + scenario_list_name(config.rollouts) + ")");
+        beta_text.str() + " (" + std::to_string(config.episodes_per_round) + " episodes over " +
+        scenario_list_name(config.rollouts) + ")");
     Progress progress("round " + std::to_string(k) + " rollouts",
                       static_cast<std::uint64_t>(config.episodes_per_round), "episodes",
                       hooks.progress);
     request.on_progress = [&](int done, int) {
-      progress.update(static_cast<std::uint64_t>(done),
-                      std::to_string(aggregate.next_index() - aggregate.first_new_demo()) +
-                          " demos");
+      progress.update(
+          static_cast<std::uint64_t>(done),
+          std::to_string(aggregate.next_index() - aggregate.first_new_demo()) + " demos");
     };
     const RolloutSummary summary =
         roll_out(request, [&](dataset::Demo&& demo) { aggregate.add(std::move(demo)); });
@@ -554,8 +558,8 @@ struct DaggerRun::Impl {
     t.resume = fs::exists(t.run_dir / "config.json");
     t.stop_after_steps = hooks.stop_training_after_steps;
     say("round " + std::to_string(k) + ": " + (t.resume ? "resuming training" : "training") +
-        " from " + t.init.string() + " on " + t.dataset.string() + " (" +
-        std::to_string(t.epochs) + " epochs)");
+        " from " + t.init.string() + " on " + t.dataset.string() + " (" + std::to_string(t.epochs) +
+        " epochs)");
     train::TrainerHooks th;
     th.progress = hooks.progress;
     th.message = hooks.message;
@@ -605,9 +609,9 @@ struct DaggerRun::Impl {
       row.episodes = r.at("episodes").get<int>();
       row.demos_added = r.at("demos").get<int>();
       row.pairs_added = r.at("pairs").get<std::uint64_t>();
-      row.expert_share = row.pairs_added > 0 ? r.at("expert_ticks").get<double>() /
-                                                   double(row.pairs_added)
-                                             : RoundRow::kNaN;
+      row.expert_share = row.pairs_added > 0
+                             ? r.at("expert_ticks").get<double>() / double(row.pairs_added)
+                             : RoundRow::kNaN;
       row.learner_loss = number_of(r.at("learner_loss"));
       row.rollout_s = r.at("rollout_s").get<double>();
 

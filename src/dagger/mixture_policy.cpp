@@ -16,12 +16,14 @@ nn::ImageView view(const cv::Mat& m) {
 const nn::Model& checked(const std::shared_ptr<const nn::Model>& model) {
   if (!model) throw ConfigError("MixturePolicy: model is null: expected a loaded model");
   if (!model->label_normalization) {
-    throw ConfigError("MixturePolicy: the model has no label normalisation: expected a model "
-                      "written by seegrasp train");
+    throw ConfigError(
+        "MixturePolicy: the model has no label normalisation: expected a model "
+        "written by seegrasp train");
   }
   if (model->architecture.input_size == 0) {
-    throw ConfigError("MixturePolicy: the model does not record its input size: expected a "
-                      "model written by seegrasp train");
+    throw ConfigError(
+        "MixturePolicy: the model does not record its input size: expected a "
+        "model written by seegrasp train");
   }
   return *model;
 }
@@ -64,8 +66,8 @@ std::array<float, 4> MixturePolicy::predict(const cv::Mat& current) {
   last_.expert_acted = coin_.uniform() < config_.beta;
   if (!last_.expert_acted) return last_.network;
   const expert::ExpertLabel& l = last_.label;
-  return normalization_.to_normalized({l.velocity.x(), l.velocity.y(), l.velocity.z(),
-                                       l.width_fraction});
+  return normalization_.to_normalized(
+      {l.velocity.x(), l.velocity.y(), l.velocity.z(), l.width_fraction});
 }
 
 std::string MixturePolicy::describe() const {

@@ -135,8 +135,7 @@ RolloutSummary roll_out(const RolloutRequest& request,
   if (n_scenarios == 0) throw ConfigError("roll_out: no scenarios: expected at least one");
   if (request.episodes < static_cast<int>(n_scenarios)) {
     throw ConfigError("roll_out: episodes = " + std::to_string(request.episodes) +
-                      ": expected at least one per scenario (" + std::to_string(n_scenarios) +
-                      ")");
+                      ": expected at least one per scenario (" + std::to_string(n_scenarios) + ")");
   }
   const nn::Architecture& a = request.model->architecture;
   const vision::IconicConfig input{.size = a.input_size, .channels = a.input_channels()};
@@ -150,7 +149,8 @@ RolloutSummary roll_out(const RolloutRequest& request,
   int done_before = 0;
   for (std::size_t j = 0; j < n_scenarios; ++j) {
     const int per = request.episodes / static_cast<int>(n_scenarios);
-    const int count = per + (static_cast<int>(j) < request.episodes % static_cast<int>(n_scenarios));
+    const int count =
+        per + (static_cast<int>(j) < request.episodes % static_cast<int>(n_scenarios));
     eval::EvalConfig config = request.scenarios[j].apply(request.episode, request.max_time_s);
     config.controller = eval::ControllerKind::Policy;
     config.model = request.model_path;
@@ -161,7 +161,8 @@ RolloutSummary roll_out(const RolloutRequest& request,
 
     std::vector<std::unique_ptr<EpisodeRecording>> recordings;
     recordings.reserve(static_cast<std::size_t>(count));
-    for (int i = 0; i < count; ++i) recordings.push_back(std::make_unique<EpisodeRecording>(max_width));
+    for (int i = 0; i < count; ++i)
+      recordings.push_back(std::make_unique<EpisodeRecording>(max_width));
 
     eval::EvaluateOptions options;
     options.prepare_episode = [&](std::uint64_t index, eval::EpisodeOptions& episode) {

@@ -35,8 +35,10 @@ std::vector<std::filesystem::path> write_round_figure(const std::vector<int>& ro
         {.label = "", .x = x, .y = y, .colour = c, .style = Series::Style::Points, .thickness = 5});
     header.push_back("success_rate_" + s.label);
   }
+  // Room on the right for the legend, which the plot puts in its top right corner, where the
+  // curves of a successful run end.
   const double last = rounds.empty() ? 1.0 : std::max(1.0, double(rounds.back()));
-  plot.x_range(0.0, last).y_range(0.0, 105.0);
+  plot.x_range(0.0, last + std::max(1.0, 0.4 * last)).y_range(0.0, 105.0);
   if (!png.parent_path().empty()) std::filesystem::create_directories(png.parent_path());
   vision::write_png(png, plot.render({720, 420}));
   std::filesystem::path csv = png;

@@ -1,13 +1,12 @@
 // The aggregate dataset: the previous file's demonstrations byte for byte with their split, the
 // round's demonstrations after them, the round recorded in env_args, written atomically.
-#include "seegrasp/dagger/aggregate_dataset.hpp"
-
 #include <gtest/gtest.h>
 
 #include <nlohmann/json.hpp>
 
 #include "dagger_fixture.hpp"
 #include "seegrasp/core/error.hpp"
+#include "seegrasp/dagger/aggregate_dataset.hpp"
 #include "seegrasp/dataset/reader.hpp"
 #include "seegrasp/dataset/writer.hpp"
 
@@ -55,9 +54,9 @@ TEST(AggregateDataset, KeepsThePreviousDemosAndSplitThenAppendsTheRound) {
   const std::size_t n = r0.demos().size();
   ASSERT_GE(n, 3u);
   {
-    AggregateDataset a(d0, d1, {.round_record = R"({"round": 1, "beta": 0.5})",
-                                .valid_fraction = 0.5,
-                                .split_seed = 9});
+    AggregateDataset a(
+        d0, d1,
+        {.round_record = R"({"round": 1, "beta": 0.5})", .valid_fraction = 0.5, .split_seed = 9});
     EXPECT_EQ(a.first_new_demo(), n);
     EXPECT_FALSE(a.shared_target().empty());
     // The round's demonstrations: copies of two old ones, labels changed so they can be told.

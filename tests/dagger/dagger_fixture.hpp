@@ -86,8 +86,8 @@ inline DaggerConfig small_config(const std::filesystem::path& model,
   c.eval_episodes = 2;
   c.max_time_s = 1.0;
   c.max_samples_per_episode = 12;  // 1 s = 25 ticks: long rollouts are thinned
-  c.retrain = {.epochs = 1, .learning_rate = 1e-3, .lr_step_epochs = 1, .lr_gamma = 0.5,
-               .batch_size = 8};
+  c.retrain = {
+      .epochs = 1, .learning_rate = 1e-3, .lr_step_epochs = 1, .lr_gamma = 0.5, .batch_size = 8};
   c.threads = 1;
   return c;
 }

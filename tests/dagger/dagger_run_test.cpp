@@ -128,10 +128,10 @@ TEST(DaggerRound, OneTinyRoundAppendsTheExpertsLabelsOfTheLearnersStatesAndRetra
                                         st.ball_position[3 * k + 2]);
       const Eigen::Vector3d camera_p_goal =
           base_T_camera.inverse() * base_p_ball - reach * Eigen::Vector3d::UnitZ();
-      const expert::LabelState state{.camera_p_goal = camera_p_goal,
-                                     .object_radius = radius,
-                                     .camera_v_object =
-                                         base_T_camera.linear().transpose() * base_v_ball};
+      const expert::LabelState state{
+          .camera_p_goal = camera_p_goal,
+          .object_radius = radius,
+          .camera_v_object = base_T_camera.linear().transpose() * base_v_ball};
       const expert::ExpertLabel want = expert::expert_label(field, 0.5, state, true);
       for (std::size_t i = 0; i < 4; ++i) {
         EXPECT_NEAR(labels[4 * k + i], want.normalized[i], 2e-6)
@@ -216,9 +216,9 @@ TEST(DaggerResume, ARoundKilledAfterAnyPhaseOrInTrainingEndsWithTheUninterrupted
   DaggerConfig config = testing::small_config(in.model, in.dataset, run);
   config.checkpoint_every_steps = 2;
   DaggerRun(config, quiet()).run();
-  const std::vector<std::string> compared = {"round_1/dataset.h5", "round_1/train/model.safetensors",
-                                             "round_1/train/last.safetensors",
-                                             "round_1/eval/static.json", "round_1/rollouts.json"};
+  const std::vector<std::string> compared = {
+      "round_1/dataset.h5", "round_1/train/model.safetensors", "round_1/train/last.safetensors",
+      "round_1/eval/static.json", "round_1/rollouts.json"};
   std::map<std::string, std::string> want;
   for (const std::string& f : compared) want[f] = bytes_of(run / f);
   const std::string want_rows = without_times(bytes_of(run / "rounds.csv"));
@@ -235,10 +235,10 @@ TEST(DaggerResume, ARoundKilledAfterAnyPhaseOrInTrainingEndsWithTheUninterrupted
     Phase phase;
     std::int64_t training_steps;  // > 0: stop the training instead
   };
-  for (const Stop stop : {Stop{"after rollouts", Phase::Rollouts, 0},
-                          Stop{"in training", Phase::Training, 5},
-                          Stop{"after training", Phase::Training, 0},
-                          Stop{"after evaluation", Phase::Evaluation, 0}}) {
+  for (const Stop stop :
+       {Stop{"after rollouts", Phase::Rollouts, 0}, Stop{"in training", Phase::Training, 5},
+        Stop{"after training", Phase::Training, 0},
+        Stop{"after evaluation", Phase::Evaluation, 0}}) {
     SCOPED_TRACE(stop.name);
     fs::remove_all(run);
     DaggerHooks hooks = quiet();

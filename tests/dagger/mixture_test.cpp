@@ -1,11 +1,10 @@
 // The learner mixed with the expert: beta 0 is the network, beta 1 the expert's label, in
 // between one coin per call; both outputs are kept for the recorder.
-#include "seegrasp/dagger/mixture_policy.hpp"
-
 #include <gtest/gtest.h>
 
 #include "seegrasp/core/error.hpp"
 #include "seegrasp/dagger/dagger_config.hpp"
+#include "seegrasp/dagger/mixture_policy.hpp"
 #include "seegrasp/vision/target_image.hpp"
 
 namespace seegrasp::dagger {
@@ -34,9 +33,8 @@ cv::Mat disc(double cx, double cy, double r) {
 
 struct Fixture {
   std::shared_ptr<const nn::Model> model = small_model();
-  eval::GroundTruth truth{.camera_p_goal = {0.02, -0.01, 0.15},
-                          .ball_radius = 0.03,
-                          .camera_v_ball = {0.01, 0.0, 0.0}};
+  eval::GroundTruth truth{
+      .camera_p_goal = {0.02, -0.01, 0.15}, .ball_radius = 0.03, .camera_v_ball = {0.01, 0.0, 0.0}};
   cv::Mat target, current = disc(40, 30, 9);
   Fixture() {
     vision::render_target_image({.size = 64, .channels = 1}, vision::TargetImageConfig{}, target);
@@ -64,12 +62,11 @@ TEST(MixturePolicy, BetaZeroIsTheLearnerAndBetaOneTheExpert) {
 
   MixturePolicy expert = f.make(1.0);
   const std::array<float, 4> e = expert.predict(f.current);
-  const expert::ExpertLabel label =
-      expert::expert_label(expert::ExpertFieldConfig{}, 0.5,
-                           {.camera_p_goal = f.truth.camera_p_goal,
-                            .object_radius = f.truth.ball_radius,
-                            .camera_v_object = f.truth.camera_v_ball},
-                           true);
+  const expert::ExpertLabel label = expert::expert_label(expert::ExpertFieldConfig{}, 0.5,
+                                                         {.camera_p_goal = f.truth.camera_p_goal,
+                                                          .object_radius = f.truth.ball_radius,
+                                                          .camera_v_object = f.truth.camera_v_ball},
+                                                         true);
   EXPECT_EQ(e, label.normalized);
   EXPECT_TRUE(expert.last_call().expert_acted);
   EXPECT_EQ(expert.last_call().label.normalized, label.normalized);
@@ -106,13 +103,14 @@ TEST(MixturePolicy, RefusesWhatItCannotRun) {
   EXPECT_THROW(MixturePolicy(f.model, MixtureConfig{}, nullptr, Rng(1)), ConfigError);
   nn::Model bare = *f.model;
   bare.label_normalization.reset();
-  EXPECT_THROW(MixturePolicy(std::make_shared<const nn::Model>(bare), MixtureConfig{}, &f.truth,
-                             Rng(1)),
-               ConfigError);
+  EXPECT_THROW(
+      MixturePolicy(std::make_shared<const nn::Model>(bare), MixtureConfig{}, &f.truth, Rng(1)),
+      ConfigError);
 }
 
 TEST(ScenarioSpec, ReadsAndWritesEveryForm) {
-  for (const char* text : {"static", "side", "precision", "dynamic:50", "dynamic:12.5", "fov:135"}) {
+  for (const char* text :
+       {"static", "side", "precision", "dynamic:50", "dynamic:12.5", "fov:135"}) {
     EXPECT_EQ(parse_scenario_spec(text, "--rollouts").name(), text);
   }
   const ScenarioSpec d = parse_scenario_spec("dynamic:80", "--rollouts");

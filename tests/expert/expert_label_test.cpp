@@ -20,8 +20,8 @@ TEST(ExpertLabel, IsTheFieldForAnObjectAtRest) {
         Eigen::Vector3d(0.01, 0.0, -0.02), Eigen::Vector3d(-0.08, 0.05, 0.0)}) {
     const ExpertCommand c = expert_command(field, goal, 0.035);
     for (bool feed_forward : {false, true}) {
-      const ExpertLabel l = expert_label(field, kLimit, {.camera_p_goal = goal, .object_radius = 0.035},
-                                         feed_forward);
+      const ExpertLabel l = expert_label(
+          field, kLimit, {.camera_p_goal = goal, .object_radius = 0.035}, feed_forward);
       EXPECT_EQ(l.velocity, c.velocity);
       EXPECT_EQ(l.width_fraction, c.width_fraction);
       for (int i = 0; i < 3; ++i) EXPECT_EQ(l.normalized[i], normalised(c.velocity[i]));
@@ -34,13 +34,13 @@ TEST(ExpertLabel, IsTheFieldForAnObjectAtRest) {
 TEST(ExpertLabel, PointsBackFromPastTheGoalAndSidewaysFromBesideIt) {
   const ExpertFieldConfig field;
   // Past the goal: the goal lies behind the camera (negative z), so the label backs away.
-  const ExpertLabel past =
-      expert_label(field, kLimit, {.camera_p_goal = {0.0, 0.0, -0.03}, .object_radius = 0.03}, true);
+  const ExpertLabel past = expert_label(
+      field, kLimit, {.camera_p_goal = {0.0, 0.0, -0.03}, .object_radius = 0.03}, true);
   EXPECT_LT(past.velocity.z(), 0.0);
   EXPECT_NEAR(past.velocity.x(), 0.0, 1e-15);
   // Beside it at the goal's depth: a pure sideways motion toward it.
-  const ExpertLabel beside =
-      expert_label(field, kLimit, {.camera_p_goal = {-0.05, 0.0, 0.0}, .object_radius = 0.03}, true);
+  const ExpertLabel beside = expert_label(
+      field, kLimit, {.camera_p_goal = {-0.05, 0.0, 0.0}, .object_radius = 0.03}, true);
   EXPECT_LT(beside.velocity.x(), 0.0);
   EXPECT_EQ(beside.velocity.z(), 0.0);
 }
@@ -74,16 +74,18 @@ TEST(ExpertLabel, ClipsEachComponentToTheLabelRangeAndCountsIt) {
 
 TEST(ExpertLabel, RefusesStatesItCannotLabel) {
   const ExpertFieldConfig field;
-  EXPECT_THROW(expert_label(field, kLimit, {.camera_p_goal = {0, 0, 0.1}, .object_radius = 0.0}, true),
-               ConfigError);
+  EXPECT_THROW(
+      expert_label(field, kLimit, {.camera_p_goal = {0, 0, 0.1}, .object_radius = 0.0}, true),
+      ConfigError);
   EXPECT_THROW(expert_label(field, kLimit,
                             {.camera_p_goal = {0, 0, 0.1},
                              .object_radius = 0.03,
                              .camera_v_object = {std::nan(""), 0, 0}},
                             true),
                ConfigError);
-  EXPECT_THROW(expert_label(field, 0.0, {.camera_p_goal = {0, 0, 0.1}, .object_radius = 0.03}, true),
-               ConfigError);
+  EXPECT_THROW(
+      expert_label(field, 0.0, {.camera_p_goal = {0, 0, 0.1}, .object_radius = 0.03}, true),
+      ConfigError);
 }
 
 }  // namespace

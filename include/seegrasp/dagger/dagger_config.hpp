@@ -37,7 +37,7 @@ struct ScenarioSpec {
   double target_speed_mm_s = 0.0;  // dynamic only, > 0
   double fov_deg = 0.0;            // 0 = the evaluation's default camera (70 deg)
 
-  std::string name() const;        // the text above, e.g. "dynamic:50"
+  std::string name() const;  // the text above, e.g. "dynamic:50"
   // `base` with this scenario's fields set (scenario, precision, target_speed, fov_deg) and its
   // episode length: `max_time_s` if > 0, else seegrasp eval's default for the scenario (8 s;
   // dynamic 10 s; precision 12 s), so that figures mean what `seegrasp eval` means.
@@ -67,19 +67,19 @@ struct DaggerConfig {
   std::filesystem::path model;    // the policy before round 1 (seegrasp train's model file)
   std::filesystem::path dataset;  // the demonstrations it was trained on; read, never written
 
-  int rounds = 3;                 // >= 1; a control field: a finished run may be extended
-  int episodes_per_round = 150;   // rollouts per round, spread evenly over `rollouts`, >= 1
+  int rounds = 3;                // >= 1; a control field: a finished run may be extended
+  int episodes_per_round = 150;  // rollouts per round, spread evenly over `rollouts`, >= 1
   // Round k (1, 2, ...) lets the expert act on a tick with probability beta^k (Ross et al.'s
   // beta_i = p^(i-1), with the initial dataset as their round 1), in [0, 1].
   double beta = 0.5;
-  std::uint64_t seed = 0;         // rollout streams, coins, splits and training seeds
+  std::uint64_t seed = 0;  // rollout streams, coins, splits and training seeds
   std::vector<ScenarioSpec> rollouts = default_rollouts();
   // The expert's labels include the object's velocity (expert/expert_label.hpp).
   bool feed_forward = true;
   // A rollout with more recorded ticks keeps an evenly spaced subset of this many (every k-th,
-  // k = ceil(n / max)): without it a precision rollout that never comes to rest records 300
-  // near-identical frames at the goal and dominates the round. 0 = keep all.
-  int max_samples_per_episode = 100;
+  // k = ceil(n / max)), or all of them (0). A mixed precision rollout rarely comes to rest and
+  // records all its 300 ticks, most of them at the goal (55% of a default round's pairs).
+  int max_samples_per_episode = 0;
   // Of each round's new demonstrations, this fraction joins mask/valid (the rest mask/train);
   // the starting dataset's split is kept as it is. In [0, 1).
   double valid_fraction = 0.1;
@@ -87,7 +87,7 @@ struct DaggerConfig {
 
   // The held-out evaluation, run on the starting policy (row 0) and after every round.
   std::vector<ScenarioSpec> evaluation = default_evaluation();
-  int eval_episodes = 100;        // per scenario, >= 1
+  int eval_episodes = 100;  // per scenario, >= 1
   // The evaluation stream (as `seegrasp eval --seed`); rollout streams are derived from `seed`
   // and are never equal to it, so the evaluation's starts are never rolled out.
   std::uint64_t eval_seed = 1;
@@ -102,7 +102,7 @@ struct DaggerConfig {
   int threads = 0;                // rollout, evaluation and training threads; 0 = all cores
   // Training also checkpoints every this many steps (and after every epoch), >= 0.
   std::int64_t checkpoint_every_steps = 200;
-  bool resume = false;            // continue the run in run_dir
+  bool resume = false;  // continue the run in run_dir
 
   static std::vector<ScenarioSpec> default_rollouts();
   static std::vector<ScenarioSpec> default_evaluation();

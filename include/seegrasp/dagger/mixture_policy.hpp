@@ -30,21 +30,21 @@
 namespace seegrasp::dagger {
 
 struct MixtureConfig {
-  double beta = 0.5;             // probability that the expert acts on a tick, in [0, 1]
+  double beta = 0.5;  // probability that the expert acts on a tick, in [0, 1]
   expert::ExpertFieldConfig field{};
-  double velocity_limit = 0.5;   // m/s, the label range per component (the dataset's)
-  bool feed_forward = true;      // the expert's label includes the object's velocity
+  double velocity_limit = 0.5;  // m/s, the label range per component (the dataset's)
+  bool feed_forward = true;     // the expert's label includes the object's velocity
   // Throws ConfigError naming the field.
   void validate() const;
 };
 
 // What the latest predict() call saw and did.
 struct MixtureCall {
-  std::uint64_t calls = 0;            // predict() calls so far
-  bool expert_acted = false;          // the controller got the expert's output this call
-  std::array<float, 4> network{};     // the learner's raw output (the model's normalisation)
-  expert::ExpertLabel label;          // the expert's label of this frame (dataset normalisation)
-  eval::GroundTruth truth;            // the ground truth it was computed from
+  std::uint64_t calls = 0;         // predict() calls so far
+  bool expert_acted = false;       // the controller got the expert's output this call
+  std::array<float, 4> network{};  // the learner's raw output (the model's normalisation)
+  expert::ExpertLabel label;       // the expert's label of this frame (dataset normalisation)
+  eval::GroundTruth truth;         // the ground truth it was computed from
 };
 
 class MixturePolicy final : public control::Policy {

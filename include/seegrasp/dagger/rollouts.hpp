@@ -42,10 +42,10 @@ struct RolloutRequest {
   // Episodes in all, spread over the scenarios in order: each gets episodes / S, the first
   // episodes % S one more. >= the number of scenarios.
   int episodes = 0;
-  std::uint64_t stream = 0;                // this round's stream
-  std::uint64_t held_out_seed = 1;         // the evaluation seed rollouts must never use
-  eval::EvalConfig episode;                // shared episode settings and threads
-  double max_time_s = 0.0;                 // s; 0 = the scenario's default (ScenarioSpec::apply)
+  std::uint64_t stream = 0;         // this round's stream
+  std::uint64_t held_out_seed = 1;  // the evaluation seed rollouts must never use
+  eval::EvalConfig episode;         // shared episode settings and threads
+  double max_time_s = 0.0;          // s; 0 = the scenario's default (ScenarioSpec::apply)
   // An episode with more recorded samples keeps every k-th, k = ceil(n / max): a precision
   // rollout that never comes to rest would fill a round with 300 near-identical frames at the
   // goal. 0 = keep all.
@@ -55,11 +55,11 @@ struct RolloutRequest {
 };
 
 struct ScenarioRollouts {
-  std::string scenario;        // ScenarioSpec::name()
-  std::uint64_t eval_seed = 0; // the evaluation stream its episodes used
+  std::string scenario;         // ScenarioSpec::name()
+  std::uint64_t eval_seed = 0;  // the evaluation stream its episodes used
   int episodes = 0;
-  int successes = 0;           // of the mixed policy, by evaluation's success rule
-  int demos = 0;               // episodes that recorded at least one sample
+  int successes = 0;  // of the mixed policy, by evaluation's success rule
+  int demos = 0;      // episodes that recorded at least one sample
   std::uint64_t pairs = 0;
   std::uint64_t expert_ticks = 0;  // recorded ticks on which the expert acted
   eval::Aggregate aggregate;       // evaluation's aggregate of the mixed policy's episodes

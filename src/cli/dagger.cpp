@@ -35,6 +35,7 @@ struct DaggerOptions {
   double lr_gamma = 0.5;
   int batch = 64;
   double max_time = 0.0;
+  std::string gripper = "physical";
   int threads = 0;
   bool resume = false;
 };
@@ -61,6 +62,13 @@ void run_dagger(const DaggerOptions& o) {
                .lr_gamma = o.lr_gamma,
                .batch_size = o.batch};
   c.max_time_s = o.max_time;
+  if (o.gripper == "physical") {
+    c.episode.gripper = sim::WorldConfig::Gripper::Physical;
+  } else if (o.gripper == "virtual") {
+    c.episode.gripper = sim::WorldConfig::Gripper::Virtual;
+  } else {
+    throw ConfigError("--gripper = \"" + o.gripper + "\": expected physical or virtual");
+  }
   c.threads = o.threads;
   c.resume = o.resume;
   dagger::DaggerRun run(c);
@@ -143,6 +151,10 @@ void add_dagger(CLI::App& app) {
                   "Simulated seconds per episode (default: seegrasp eval's, 8; dynamic 10; "
                   "precision 12)")
       ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--gripper", o->gripper,
+                  "Rollouts and evaluation with the physical Franka Hand (default: grasp, lift "
+                  "and hold decide success, as in seegrasp eval) or the paper's virtual gripper "
+                  "(success at convergence)");
   cmd->add_option("--threads", o->threads,
                   "Rollout, evaluation and training threads (default 0 = all cores); results do "
                   "not depend on it")

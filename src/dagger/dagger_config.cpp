@@ -195,18 +195,33 @@ std::string result_fields_json(const DaggerConfig& c) {
   j["eval_episodes"] = c.eval_episodes;
   j["eval_seed"] = c.eval_seed;
   const eval::EvalConfig& e = c.episode;
+  std::string objects;
+  for (sim::ObjectShape::Kind kind : e.objects) {
+    if (!objects.empty()) objects += ',';
+    objects += sim::shape_name(kind);
+  }
   j["max_time_s"] = c.max_time_s;
-  j["episode"] = {{"latency_s", e.latency_s},
-                  {"tilt_deg", e.tilt_deg},
-                  {"align_fingers", e.align_fingers},
-                  {"motion", std::string(eval::motion_name(e.motion))},
-                  {"circle_radius_m", e.circle_radius},
-                  {"ball_radius_m", {e.ball_radius_min, e.ball_radius_max}},
-                  {"limits", e.limits.to_string()},
-                  {"success_position_tolerance_fraction", e.success.position_tolerance_fraction},
-                  {"success_width_tolerance_m", e.success.width_tolerance},
-                  {"success_hold_ticks", e.success.hold_ticks},
-                  {"success_lost_target_s", e.success.lost_target_s}};
+  j["episode"] = {
+      {"latency_s", e.latency_s},
+      {"tilt_deg", e.tilt_deg},
+      {"align_fingers", e.align_fingers},
+      {"motion", std::string(eval::motion_name(e.motion))},
+      {"circle_radius_m", e.circle_radius},
+      {"ball_radius_m", {e.ball_radius_min, e.ball_radius_max}},
+      {"objects", objects},
+      {"gripper", e.gripper == sim::WorldConfig::Gripper::Physical ? "physical" : "virtual"},
+      {"grasp_program",
+       {e.program.grasp_force, e.program.grasp_speed, e.program.grasp_timeout_s,
+        e.program.lift_height, e.program.lift_speed, e.program.hold_s, e.program.lifted_height,
+        e.program.knock_distance, e.program.support_touch_force, e.program.pad_touch_force}},
+      {"mass_kg", {e.mass_min, e.mass_max}},
+      {"friction", {e.friction_min, e.friction_max}},
+      {"closing_clearance_m", e.closing_clearance},
+      {"limits", e.limits.to_string()},
+      {"success_position_tolerance_fraction", e.success.position_tolerance_fraction},
+      {"success_width_tolerance_m", e.success.width_tolerance},
+      {"success_hold_ticks", e.success.hold_ticks},
+      {"success_lost_target_s", e.success.lost_target_s}};
   return j.dump(2) + "\n";
 }
 

@@ -315,6 +315,21 @@ struct DaggerRun::Impl {
                           "]): expected the dataset the model was trained on");
       }
     }
+    // The width labels' scale: the rollouts record widths at the model's opening (what the
+    // controller commands), which must be the dataset's (what its labels mean).
+    const Json env = Json::parse(reader.env_args(), nullptr, false);
+    const auto recorded = env.is_object() ? env.find("gripper_max_width_m") : env.end();
+    if (env.is_object() && recorded != env.end() && recorded->is_number()) {
+      const double opening = model.setup.value_or(nn::ModelSetup{}).gripper_max_width;
+      if (recorded->get<double>() != opening) {
+        std::ostringstream m;
+        m << model_name << ": opens to gripper_max_width " << opening << " m"
+          << (model.setup ? "" : " (the defaults of a file that records no setup)") << ", but "
+          << reader.name() << " was made with " << recorded->get<double>()
+          << " m (env_args gripper_max_width_m): expected the dataset the model was trained on";
+        throw ConfigError(m.str());
+      }
+    }
   }
 
   Json identity() const {
@@ -480,7 +495,9 @@ struct DaggerRun::Impl {
     request.model_path = learner_path;
     request.mixture.beta = beta;
     request.mixture.feed_forward = config.feed_forward;
-    const expert::GeneratorConfig sampling = eval::sampling_config(config.episode, a.input_size);
+    const nn::ModelSetup setup = model->setup.value_or(nn::ModelSetup{});
+    const expert::GeneratorConfig sampling =
+        eval::sampling_config(config.episode, a.input_size, &setup);
     request.mixture.field = sampling.field;
     request.mixture.velocity_limit = sampling.velocity_limit;
     request.scenarios = config.rollouts;

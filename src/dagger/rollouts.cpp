@@ -35,9 +35,10 @@ class EpisodeRecording final : public eval::TickObserver {
  public:
   explicit EpisodeRecording(double max_width) : max_width_(max_width) {}
 
-  void start(const MixturePolicy* policy, double radius) {
+  void start(const MixturePolicy* policy, double radius, double object_width) {
     policy_ = policy;
     demo.ball_radius = radius;
+    object_width_ = object_width;
   }
 
   void on_tick(const eval::TickView& view) override {
@@ -65,10 +66,9 @@ class EpisodeRecording final : public eval::TickObserver {
     append(s.tcp_pose, expert::pose_to_array(world.base_T_tcp()));
     append(s.camera_pose, expert::pose_to_array(world.base_T_camera()));
     append(s.ball_position, world.base_p_object());
-    // The label in physical units, as the generator stores it: the width at this object's
-    // w_s = 2 R and the dataset's fully open w_max.
-    const double object_width = 2.0 * demo.ball_radius;
-    const double width = object_width + call.label.width_fraction * (max_width_ - object_width);
+    // The label in physical units, as the generator stores it: the width between this object's
+    // w_s (its width across the fingers; 2 R for a sphere) and the dataset's fully open w_max.
+    const double width = object_width_ + call.label.width_fraction * (max_width_ - object_width_);
     append(s.command, std::array<double, 4>{call.label.velocity.x(), call.label.velocity.y(),
                                             call.label.velocity.z(), width});
     s.time.push_back(world.time());
@@ -112,6 +112,7 @@ class EpisodeRecording final : public eval::TickObserver {
 
  private:
   double max_width_;
+  double object_width_ = 0.0;
   const MixturePolicy* policy_ = nullptr;
   std::uint64_t seen_ = 0;
 };
@@ -156,7 +157,10 @@ RolloutSummary roll_out(const RolloutRequest& request,
     config.model = request.model_path;
     config.episodes = count;
     config.seed = rollout_eval_seed(request.stream, j, request.held_out_seed);
-    const double max_width = eval::sampling_config(config, input.size).gripper_max_width;
+    // The opening the runner gives the controller and the dataset's width labels mean: the
+    // model's (as evaluation reads it; a model without a recorded setup gets the defaults).
+    const nn::ModelSetup setup = request.model->setup.value_or(nn::ModelSetup{});
+    const double max_width = eval::sampling_config(config, input.size, &setup).gripper_max_width;
     const std::uint64_t coins = coin_seed(request.stream, j);
 
     std::vector<std::unique_ptr<EpisodeRecording>> recordings;
@@ -171,7 +175,7 @@ RolloutSummary roll_out(const RolloutRequest& request,
       episode.make_policy = [&request, recording, coins](const eval::PolicyRequest& r) {
         auto policy = std::make_unique<MixturePolicy>(request.model, request.mixture, r.truth,
                                                       Rng::for_item(coins, r.index));
-        recording->start(policy.get(), r.ball_radius);
+        recording->start(policy.get(), r.ball_radius, r.object_width);
         return std::unique_ptr<control::Policy>(std::move(policy));
       };
     };

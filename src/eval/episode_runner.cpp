@@ -322,8 +322,11 @@ EpisodeResult EpisodeRunner::Impl::run(std::uint64_t index, const EpisodeOptions
   control::Controller controller =
       options.make_policy
           ? control::Controller(
-                options.make_policy(PolicyRequest{
-                    .index = index, .input = input, .truth = &truth, .ball_radius = radius}),
+                options.make_policy(PolicyRequest{.index = index,
+                                                  .input = input,
+                                                  .truth = &truth,
+                                                  .ball_radius = radius,
+                                                  .object_width = start.object_width}),
                 cc)
           : make_controller(cc, radius, start.object_width, &truth);
   detail::ArmDriver driver(world, cc, config.latency_s);

@@ -1,12 +1,10 @@
 #pragma once
 // Shared pieces of the DAgger tests: a small expert dataset (64 px gray, exact detections), a
-// random network of a few thousand weights that speaks its labels, scratch folders.
-#include <unistd.h>
-
+// random network of a few thousand weights that speaks its labels.
 #include <filesystem>
 #include <string>
 
-#include "seegrasp/core/atomic_file.hpp"
+#include "../train/train_fixture.hpp"
 #include "seegrasp/dagger/dagger_config.hpp"
 #include "seegrasp/dataset/reader.hpp"
 #include "seegrasp/expert/dataset_generation.hpp"
@@ -15,25 +13,9 @@
 
 namespace seegrasp::dagger::testing {
 
-class TempDir {
- public:
-  explicit TempDir(const std::string& tag) {
-    static int counter = 0;
-    path_ = std::filesystem::temp_directory_path() /
-            ("seegrasp-dagger-" + tag + "-" + std::to_string(::getpid()) + "-" +
-             std::to_string(counter++));
-    std::filesystem::remove_all(path_);
-    std::filesystem::create_directories(path_);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    std::filesystem::remove_all(path_, ec);
-  }
-  std::filesystem::path operator/(const std::string& name) const { return path_ / name; }
-
- private:
-  std::filesystem::path path_;
-};
+// Scratch folders and whole-file reads: the trainer tests' own.
+using train::testing::bytes_of;
+using train::testing::TempDir;
 
 inline expert::GeneratorConfig small_generator() {
   expert::GeneratorConfig g;
@@ -52,7 +34,8 @@ inline void write_small_dataset(const std::filesystem::path& path) {
   expert::generate_dataset(path, small_generator(), options);
 }
 
-// A random network (width x0.125, one hidden layer of 16) with the dataset's label ranges.
+// A random network (width x0.125, one hidden layer of 16) with the dataset's label ranges and
+// setup.
 inline void write_small_model(const std::filesystem::path& path,
                               const std::filesystem::path& dataset, std::uint64_t seed = 5) {
   const dataset::Reader reader(dataset);
@@ -63,6 +46,11 @@ inline void write_small_model(const std::filesystem::path& path,
                                                    .dropout = 0.0},
                                   seed);
   m.label_normalization = nn::LabelNormalization{reader.action_min(), reader.action_max()};
+  // What seegrasp train records from the dataset's env_args (the generator's opening and FOV).
+  nn::ModelSetup setup;
+  setup.gripper_max_width = small_generator().gripper_max_width;
+  setup.camera_fov_deg_min = setup.camera_fov_deg_max = small_generator().world.camera.fov_deg;
+  m.setup = setup;
   nn::save_model(m, path);
 }
 
@@ -90,10 +78,6 @@ inline DaggerConfig small_config(const std::filesystem::path& model,
       .epochs = 1, .learning_rate = 1e-3, .lr_step_epochs = 1, .lr_gamma = 0.5, .batch_size = 8};
   c.threads = 1;
   return c;
-}
-
-inline std::string bytes_of(const std::filesystem::path& path) {
-  return read_file(path, std::uintmax_t{1} << 30);
 }
 
 }  // namespace seegrasp::dagger::testing

@@ -315,5 +315,22 @@ TEST(DaggerResume, RefusesAFolderOfAnotherRunAndNeedsResumeToContinue) {
   }
 }
 
+TEST(DaggerRun, RefusesAModelThatOpensWiderThanItsDatasetsLabels) {
+  TempDir dir("opening");
+  const Files in = small_inputs(dir);
+  // A model without a recorded setup is read with the old default opening (0.10 m); the
+  // dataset's labels were made for the generator's 0.08 m.
+  nn::Model m = nn::load_model(in.model);
+  m.setup.reset();
+  nn::save_model(m, in.model);
+  try {
+    DaggerRun(testing::small_config(in.model, in.dataset, dir / "run"), quiet());
+    FAIL() << "a model of another opening was rolled out on this dataset";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("gripper_max_width 0.1 m"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("0.08 m"), std::string::npos) << e.what();
+  }
+}
+
 }  // namespace
 }  // namespace seegrasp::dagger

@@ -68,7 +68,8 @@ struct PolicyRequest {
   // The runner's ground truth for the frame being ticked, written before every tick; valid for
   // the whole episode (the policy lives no longer than the episode's Controller).
   const GroundTruth* truth = nullptr;
-  double ball_radius = 0.0;  // m
+  double ball_radius = 0.0;   // m, the expert field's scale (DemoStart::ball_radius)
+  double object_width = 0.0;  // m, w_s: the object's width across the fingers at the goal
 };
 using PolicyFactory = std::function<std::unique_ptr<control::Policy>(const PolicyRequest&)>;
 

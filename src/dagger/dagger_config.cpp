@@ -217,6 +217,7 @@ std::string result_fields_json(const DaggerConfig& c) {
       {"mass_kg", {e.mass_min, e.mass_max}},
       {"friction", {e.friction_min, e.friction_max}},
       {"closing_clearance_m", e.closing_clearance},
+      {"perception", e.perception.describe()},
       {"limits", e.limits.to_string()},
       {"success_position_tolerance_fraction", e.success.position_tolerance_fraction},
       {"success_width_tolerance_m", e.success.width_tolerance},

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "seegrasp/core/rng.hpp"
+#include "seegrasp/nn/half.hpp"
 #include "seegrasp/nn/layers.hpp"
 
 namespace seegrasp::nn {
@@ -102,7 +103,7 @@ void BM_GemvHead0Bf16(benchmark::State& state) {
   const int rows = 4096, cols = 9216;
   const auto wf = random(std::size_t(rows) * cols, 1), x = random(cols, 2);
   std::vector<std::uint16_t> w(wf.size());
-  for (std::size_t i = 0; i < w.size(); ++i) w[i] = layers::to_bf16(wf[i]);
+  for (std::size_t i = 0; i < w.size(); ++i) w[i] = f32_to_bf16(wf[i]);
   std::vector<float> y(rows);
   for (auto _ : state) {
     layers::gemv_bf16(rows, cols, w.data(), cols, x.data(), y.data(), false);

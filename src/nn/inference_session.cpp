@@ -13,6 +13,7 @@
 #include "profiler.hpp"
 #include "seegrasp/core/config_check.hpp"
 #include "seegrasp/core/error.hpp"
+#include "seegrasp/nn/half.hpp"
 #include "seegrasp/nn/threads.hpp"
 
 namespace seegrasp::nn {
@@ -104,8 +105,7 @@ struct InferenceSession::Impl {
           std::vector<std::uint16_t> packed(std::size_t(rows) * cols);
           for (int r = 0; r < rows; ++r) {
             for (int c = 0; c < cols; ++c) {
-              packed[std::size_t(r) * cols + c] =
-                  layers::to_bf16(w.values[std::size_t(r) * ld + c]);
+              packed[std::size_t(r) * cols + c] = f32_to_bf16(w.values[std::size_t(r) * ld + c]);
             }
           }
           head_bf16.push_back(std::move(packed));

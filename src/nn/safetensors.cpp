@@ -19,6 +19,7 @@
 
 #include "seegrasp/core/atomic_file.hpp"
 #include "seegrasp/core/error.hpp"
+#include "seegrasp/nn/half.hpp"
 
 // The format is little-endian; tensors are copied byte for byte into host floats.
 static_assert(std::endian::native == std::endian::little, "safetensors I/O assumes little-endian");
@@ -636,40 +637,6 @@ const TensorInfo* Header::find(std::string_view name) const {
     if (tensor.name == name) return &tensor;
   }
   return nullptr;
-}
-
-float f16_to_f32(std::uint16_t bits) {
-  const std::uint32_t sign = static_cast<std::uint32_t>(bits & 0x8000u) << 16;
-  const std::uint32_t exponent = (bits >> 10) & 0x1Fu;
-  const std::uint32_t mantissa = bits & 0x3FFu;
-  if (exponent == 0) {
-    // Zero or subnormal: mantissa x 2^-24, exact in float (11 significant bits at most).
-    const float magnitude = static_cast<float>(mantissa) * 0x1p-24f;
-    return sign ? -magnitude : magnitude;
-  }
-  std::uint32_t out;
-  if (exponent == 0x1F) {
-    out = sign | 0x7F800000u | (mantissa << 13);  // inf, or NaN with its payload kept
-  } else {
-    out = sign | ((exponent + (127 - 15)) << 23) | (mantissa << 13);
-  }
-  return std::bit_cast<float>(out);
-}
-
-float bf16_to_f32(std::uint16_t bits) {
-  return std::bit_cast<float>(static_cast<std::uint32_t>(bits) << 16);
-}
-
-std::uint16_t f32_to_bf16(float value) {
-  const std::uint32_t bits = std::bit_cast<std::uint32_t>(value);
-  if ((bits & 0x7FFFFFFFu) > 0x7F800000u) {
-    // NaN: keep sign and top payload bits, force the quiet bit so truncation cannot make an inf.
-    return static_cast<std::uint16_t>((bits >> 16) | 0x0040u);
-  }
-  // Round to nearest, ties to even: add 0x7FFF plus the lowest kept bit, then truncate. A finite
-  // value beyond bf16's range rounds to inf, as IEEE rounding does.
-  const std::uint32_t rounding = 0x7FFFu + ((bits >> 16) & 1u);
-  return static_cast<std::uint16_t>((bits + rounding) >> 16);
 }
 
 Header parse_header(std::string_view json, std::uint64_t buffer_bytes, std::string_view source) {

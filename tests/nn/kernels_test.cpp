@@ -9,6 +9,7 @@
 #include "kernel_table.hpp"
 #include "reference.hpp"
 #include "seegrasp/core/error.hpp"
+#include "seegrasp/nn/half.hpp"
 #include "seegrasp/nn/kernels.hpp"
 #include "winograd.hpp"
 
@@ -102,7 +103,7 @@ TEST_P(Kernels, GemvInEveryPrecisionMatchesNaiveProduct) {
     const auto wf = reference::to_float(reference::random_vector(std::size_t(rows) * ld, 4));
     const auto x = reference::to_float(reference::random_vector(cols, 5));
     std::vector<std::uint16_t> wb(wf.size());
-    for (std::size_t i = 0; i < wf.size(); ++i) wb[i] = layers::to_bf16(wf[i]);
+    for (std::size_t i = 0; i < wf.size(); ++i) wb[i] = f32_to_bf16(wf[i]);
     std::vector<std::int8_t> wq(std::size_t(rows) * cols);
     std::vector<float> scale(rows);
     layers::quantize_rows_int8(rows, cols, wf.data(), ld, wq.data(), scale.data());
@@ -114,7 +115,7 @@ TEST_P(Kernels, GemvInEveryPrecisionMatchesNaiveProduct) {
       double exact = 1.0, rounded = 0.0, quantised = 0.0, largest = 0.0;
       for (int j = 0; j < cols; ++j) {
         exact += double(wf[r * ld + j]) * x[j];
-        rounded += double(layers::from_bf16(wb[r * ld + j])) * x[j];
+        rounded += double(bf16_to_f32(wb[r * ld + j])) * x[j];
         quantised += double(wq[std::size_t(r) * cols + j]) * x[j];
         largest = std::max(largest, double(std::abs(wf[r * ld + j])));
       }

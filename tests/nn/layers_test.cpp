@@ -10,6 +10,7 @@
 #include <numeric>
 
 #include "reference.hpp"
+#include "seegrasp/nn/half.hpp"
 
 namespace seegrasp::nn {
 namespace {
@@ -92,7 +93,7 @@ TEST(Gemv, Float32AndBfloat16MatchNaiveProduct) {
     const auto x = reference::random_vector(cols, 5);
     const auto wf = reference::to_float(w), xf = reference::to_float(x);
     std::vector<std::uint16_t> wb(wf.size());
-    for (std::size_t i = 0; i < wf.size(); ++i) wb[i] = layers::to_bf16(wf[i]);
+    for (std::size_t i = 0; i < wf.size(); ++i) wb[i] = f32_to_bf16(wf[i]);
     std::vector<float> y(rows, 1.0f), yb(rows, 0.0f);
     layers::gemv(rows, cols, wf.data(), ld, xf.data(), y.data(), /*accumulate=*/true);
     layers::gemv_bf16(rows, cols, wb.data(), ld, xf.data(), yb.data(), /*accumulate=*/false);
@@ -100,7 +101,7 @@ TEST(Gemv, Float32AndBfloat16MatchNaiveProduct) {
       double exact = 1.0, rounded = 0.0;
       for (int j = 0; j < cols; ++j) {
         exact += double(wf[r * ld + j]) * xf[j];
-        rounded += double(layers::from_bf16(wb[r * ld + j])) * xf[j];
+        rounded += double(bf16_to_f32(wb[r * ld + j])) * xf[j];
       }
       EXPECT_NEAR(y[r], exact, 1e-5) << "cols " << cols;
       EXPECT_NEAR(yb[r], rounded, 1e-5) << "cols " << cols;
@@ -109,10 +110,10 @@ TEST(Gemv, Float32AndBfloat16MatchNaiveProduct) {
 }
 
 TEST(Bfloat16, RoundsToNearestEvenAndKeepsNaN) {
-  EXPECT_EQ(layers::to_bf16(1.0f), 0x3f80);
-  EXPECT_EQ(layers::from_bf16(layers::to_bf16(1.0f + 0x1p-8f)), 1.0f);  // tie -> even
-  EXPECT_EQ(layers::from_bf16(layers::to_bf16(1.0f + 0x1p-8f + 0x1p-20f)), 1.0f + 0x1p-7f);
-  EXPECT_TRUE(std::isnan(layers::from_bf16(layers::to_bf16(NAN))));
+  EXPECT_EQ(f32_to_bf16(1.0f), 0x3f80);
+  EXPECT_EQ(bf16_to_f32(f32_to_bf16(1.0f + 0x1p-8f)), 1.0f);  // tie -> even
+  EXPECT_EQ(bf16_to_f32(f32_to_bf16(1.0f + 0x1p-8f + 0x1p-20f)), 1.0f + 0x1p-7f);
+  EXPECT_TRUE(std::isnan(bf16_to_f32(f32_to_bf16(NAN))));
 }
 
 TEST(Conv2d, ForwardMatchesNaiveConvolutionOnEveryShape) {

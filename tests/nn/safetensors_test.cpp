@@ -25,6 +25,7 @@
 #include "seegrasp/core/atomic_file.hpp"
 #include "seegrasp/core/error.hpp"
 #include "seegrasp/core/rng.hpp"
+#include "seegrasp/nn/half.hpp"
 
 namespace st = seegrasp::nn::safetensors;
 namespace fs = std::filesystem;
@@ -390,7 +391,7 @@ TEST(SafetensorsReader, SurvivesEverySingleByteMutationOfAValidFile) {
 
 TEST(SafetensorsConversion, F16MatchesItsDefinitionForAllBitPatterns) {
   for (std::uint32_t h = 0; h < 0x10000; ++h) {
-    const float got = st::f16_to_f32(static_cast<std::uint16_t>(h));
+    const float got = seegrasp::nn::f16_to_f32(static_cast<std::uint16_t>(h));
     const int exponent = static_cast<int>((h >> 10) & 0x1F);
     const int mantissa = static_cast<int>(h & 0x3FF);
     const double sign = (h & 0x8000) ? -1.0 : 1.0;
@@ -435,18 +436,20 @@ TEST(SafetensorsConversion, Bf16RoundsToNearestEvenOnRandomAndSpecialValues) {
     patterns.push_back(static_cast<std::uint32_t>(rng.next_u64()));
   for (const std::uint32_t p : patterns) {
     const float value = std::bit_cast<float>(p);
-    const std::uint16_t got = st::f32_to_bf16(value);
+    const std::uint16_t got = seegrasp::nn::f32_to_bf16(value);
     if (std::isnan(value)) {
-      ASSERT_TRUE(std::isnan(st::bf16_to_f32(got))) << std::hex << p;
+      ASSERT_TRUE(std::isnan(seegrasp::nn::bf16_to_f32(got))) << std::hex << p;
       continue;
     }
     ASSERT_EQ(got, bf16_reference(value)) << std::hex << p;
-    ASSERT_EQ(bits_of(st::bf16_to_f32(got)), static_cast<std::uint32_t>(got) << 16);
+    ASSERT_EQ(bits_of(seegrasp::nn::bf16_to_f32(got)), static_cast<std::uint32_t>(got) << 16);
   }
-  EXPECT_EQ(st::f32_to_bf16(1.0f + 0x1p-8f), 0x3F80);                     // tie, even below
-  EXPECT_EQ(st::f32_to_bf16(1.0f + 3 * 0x1p-8f), 0x3F82);                 // tie, even above
-  EXPECT_EQ(st::f32_to_bf16(std::bit_cast<float>(0x7F7FFFFFu)), 0x7F80);  // FLT_MAX -> inf
-  EXPECT_EQ(st::f32_to_bf16(std::bit_cast<float>(0x7F800001u)) & 0x7FC0, 0x7FC0);  // quiet NaN
+  EXPECT_EQ(seegrasp::nn::f32_to_bf16(1.0f + 0x1p-8f), 0x3F80);      // tie, even below
+  EXPECT_EQ(seegrasp::nn::f32_to_bf16(1.0f + 3 * 0x1p-8f), 0x3F82);  // tie, even above
+  EXPECT_EQ(seegrasp::nn::f32_to_bf16(std::bit_cast<float>(0x7F7FFFFFu)),
+            0x7F80);  // FLT_MAX -> inf
+  EXPECT_EQ(seegrasp::nn::f32_to_bf16(std::bit_cast<float>(0x7F800001u)) & 0x7FC0,
+            0x7FC0);  // quiet NaN
 }
 
 // ------------------------------------------------------------------------------ round trips
@@ -784,7 +787,8 @@ TEST(SafetensorsTorchFixture, OurBf16RoundingMatchesTorchs) {
   ASSERT_EQ(source.size(), torch_bf16.size());
   ASSERT_GE(source.size(), 30u);
   for (std::size_t i = 0; i < source.size(); ++i) {
-    const std::uint32_t ours = static_cast<std::uint32_t>(st::f32_to_bf16(source[i])) << 16;
+    const std::uint32_t ours = static_cast<std::uint32_t>(seegrasp::nn::f32_to_bf16(source[i]))
+                               << 16;
     expect_same_float(ours, bits_of(torch_bf16[i]), "roundtrip[" + std::to_string(i) + "]");
   }
 }
@@ -839,7 +843,7 @@ TEST(SafetensorsInterop, AnIndependentPythonReaderReadsOurFiles) {
     for (std::size_t i = 0; i < values.size(); ++i) {
       const std::uint32_t expected =
           written.dtype == st::DType::Bf16
-              ? static_cast<std::uint32_t>(st::f32_to_bf16(written.data[i])) << 16
+              ? static_cast<std::uint32_t>(seegrasp::nn::f32_to_bf16(written.data[i])) << 16
               : bits_of(written.data[i]);
       expect_same_float(values[i], expected, std::to_string(i));
     }

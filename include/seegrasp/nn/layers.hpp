@@ -68,9 +68,7 @@ void gemv_int8(int rows, int cols, const std::int8_t* w, std::ptrdiff_t ldw, con
 // q[r * cols + j] = round(w[r][j] / scale[r]) (ties away from zero), in [-127, 127].
 void quantize_rows_int8(int rows, int cols, const float* w, std::ptrdiff_t ldw, std::int8_t* q,
                         float* scale);
-// float32 -> bfloat16 bits, round to nearest even (NaN stays NaN).
-std::uint16_t to_bf16(float value);
-float from_bf16(std::uint16_t bits);
+// (bfloat16 conversions: nn/half.hpp.)
 
 // ---- Conv2d ---------------------------------------------------------------------------------
 // One image: x [in_channels, in_height, in_width] -> y [out_channels, out_height, out_width];

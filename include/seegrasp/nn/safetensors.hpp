@@ -136,9 +136,4 @@ std::string serialize(std::span<const TensorToWrite> tensors,
 void write(const std::filesystem::path& path, std::span<const TensorToWrite> tensors,
            const std::map<std::string, std::string>& metadata);
 
-// Exact conversions used by the reader and writer (exposed for tests and other modules).
-float f16_to_f32(std::uint16_t bits);
-float bf16_to_f32(std::uint16_t bits);
-std::uint16_t f32_to_bf16(float value);  // round to nearest even; NaN -> quiet NaN
-
 }  // namespace seegrasp::nn::safetensors

@@ -6,6 +6,8 @@
 #include <cstdint>
 #include <cstring>
 
+#include "seegrasp/nn/half.hpp"
+
 namespace seegrasp::nn::SEEGRASP_ISA {
 
 inline constexpr int kW = 4;
@@ -102,18 +104,12 @@ inline void vstore_index_n(std::int32_t* p, vi v, int n) {
   for (int i = 0; i < n && i < kW; ++i) p[i] = v[i];
 }
 
-inline float widen_bf16(std::uint16_t bits) {
-  const std::uint32_t wide = std::uint32_t{bits} << 16;
-  float value;
-  std::memcpy(&value, &wide, sizeof value);
-  return value;
-}
 inline vf vload_bf16(const std::uint16_t* p) {
-  return vf{widen_bf16(p[0]), widen_bf16(p[1]), widen_bf16(p[2]), widen_bf16(p[3])};
+  return vf{bf16_to_f32(p[0]), bf16_to_f32(p[1]), bf16_to_f32(p[2]), bf16_to_f32(p[3])};
 }
 inline vf vload_bf16_n(const std::uint16_t* p, int n) {
   vf v = vzero();
-  for (int i = 0; i < n; ++i) v[i] = widen_bf16(p[i]);
+  for (int i = 0; i < n; ++i) v[i] = bf16_to_f32(p[i]);
   return v;
 }
 inline vf vload_s8(const std::int8_t* p) {

@@ -1,5 +1,6 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
+add_subdirectory(support)
 foreach(module core nn vision vision_dnn sim expert dataset train control servo eval report dagger parallel cli package)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt AND
      (TARGET seegrasp::${module} OR module STREQUAL "cli" OR module STREQUAL "package"))

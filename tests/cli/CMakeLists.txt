@@ -1,7 +1,7 @@
 # The command line against damaged files: error exits, never signals.
 if(TARGET seegrasp AND TARGET seegrasp::dataset AND TARGET seegrasp::nn)
   seegrasp_add_test(cli_corrupt_files_test SOURCES corrupt_files_test.cpp
-    LIBS seegrasp::dataset seegrasp::nn HDF5::HDF5 TIMEOUT 900)
+    LIBS seegrasp::dataset seegrasp::nn seegrasp_test_support HDF5::HDF5 TIMEOUT 900)
   add_dependencies(cli_corrupt_files_test seegrasp)
   target_compile_definitions(cli_corrupt_files_test PRIVATE SEEGRASP_CLI="$<TARGET_FILE:seegrasp>")
 endif()

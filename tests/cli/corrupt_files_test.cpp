@@ -18,10 +18,10 @@
 #include <string>
 #include <vector>
 
-#include "../dataset/hdf5_edit.hpp"
-#include "../dataset/synthetic.hpp"
+#include "hdf5_edit.hpp"
 #include "seegrasp/nn/model.hpp"
 #include "seegrasp/nn/safetensors.hpp"
+#include "synthetic_dataset.hpp"
 
 namespace seegrasp {
 namespace {

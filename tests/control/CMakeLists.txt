@@ -5,7 +5,8 @@ seegrasp_add_test(control_controller_property_test SOURCES controller_property_t
   LIBS seegrasp::control)
 seegrasp_add_test(control_command_filter_test SOURCES command_filter_test.cpp
   LIBS seegrasp::control)
-seegrasp_add_test(control_allocation_test SOURCES allocation_test.cpp LIBS seegrasp::control)
+seegrasp_add_test(control_allocation_test SOURCES allocation_test.cpp
+  LIBS seegrasp::control seegrasp_test_support)
 seegrasp_add_test(control_controller_load_test SOURCES controller_load_test.cpp
   LIBS seegrasp::control)
 seegrasp_add_test(control_width_streamer_test SOURCES width_streamer_test.cpp
@@ -27,4 +28,4 @@ if(SEEGRASP_FUZZ)
 endif()
 # Huge cv::Mat headers and source sizes on the observation path (issue 8).
 seegrasp_add_test(control_bounded_resources_test
-  SOURCES bounded_resources_test.cpp ../core/heap_peak.cpp LIBS seegrasp::control)
+  SOURCES bounded_resources_test.cpp LIBS seegrasp::control seegrasp_test_support)

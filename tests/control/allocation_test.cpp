@@ -1,8 +1,6 @@
-// "The tick allocates nothing after the first call", measured: this test binary replaces the
-// global allocation functions with counting ones. malloc and friends are counted too (OpenCV's
-// cv::Mat and Eigen's dynamic matrices allocate through them, not through operator new) by
-// forwarding to glibc's __libc_* entry points; under AddressSanitizer, which owns malloc, only
-// operator new is counted.
+// "The tick allocates nothing after the first call", measured with the suite's allocation tracker
+// (tests/support/allocation_tracker.hpp), which sees malloc and operator new in every library
+// (OpenCV's cv::Mat and Eigen's dynamic matrices allocate through malloc, not operator new).
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -12,6 +10,7 @@
 #include <opencv2/imgproc.hpp>
 #include <vector>
 
+#include "allocation_tracker.hpp"
 #include "fake_policy.hpp"
 #include "seegrasp/control/command_filter.hpp"
 #include "seegrasp/control/controller.hpp"
@@ -20,100 +19,6 @@
 #include "seegrasp/core/rng.hpp"
 #include "seegrasp/nn/inference_session.hpp"
 #include "seegrasp/nn/model.hpp"
-
-#if defined(__SANITIZE_ADDRESS__)
-#define SEEGRASP_COUNT_MALLOC 0
-#elif defined(__has_feature)
-#if __has_feature(address_sanitizer)
-#define SEEGRASP_COUNT_MALLOC 0
-#endif
-#endif
-#ifndef SEEGRASP_COUNT_MALLOC
-#define SEEGRASP_COUNT_MALLOC 1
-#endif
-
-namespace {
-std::atomic<bool> g_counting{false};
-std::atomic<long> g_allocations{0};
-inline void count() {
-  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1);
-}
-}  // namespace
-
-#if SEEGRASP_COUNT_MALLOC
-extern "C" {
-void* __libc_malloc(std::size_t);
-void* __libc_calloc(std::size_t, std::size_t);
-void* __libc_realloc(void*, std::size_t);
-void* __libc_memalign(std::size_t, std::size_t);
-void __libc_free(void*);
-
-void* malloc(std::size_t n) {
-  count();
-  return __libc_malloc(n);
-}
-void* calloc(std::size_t k, std::size_t n) {
-  count();
-  return __libc_calloc(k, n);
-}
-void* realloc(void* p, std::size_t n) {
-  count();
-  return __libc_realloc(p, n);
-}
-void free(void* p) { __libc_free(p); }
-int posix_memalign(void** out, std::size_t alignment, std::size_t n) {
-  count();
-  *out = __libc_memalign(alignment, n);
-  return *out ? 0 : ENOMEM;
-}
-void* aligned_alloc(std::size_t alignment, std::size_t n) {
-  count();
-  return __libc_memalign(alignment, n);
-}
-void* memalign(std::size_t alignment, std::size_t n) {
-  count();
-  return __libc_memalign(alignment, n);
-}
-}
-// operator new goes through the counted malloc.
-void* operator new(std::size_t n) {
-  if (void* p = std::malloc(n ? n : 1)) return p;
-  throw std::bad_alloc();
-}
-#else
-void* operator new(std::size_t n) {
-  count();
-  if (void* p = std::malloc(n ? n : 1)) return p;
-  throw std::bad_alloc();
-}
-#endif
-void* operator new[](std::size_t n) { return operator new(n); }
-void* operator new(std::size_t n, const std::nothrow_t&) noexcept {
-  try {
-    return operator new(n);
-  } catch (...) {
-    return nullptr;
-  }
-}
-void* operator new[](std::size_t n, const std::nothrow_t& t) noexcept { return operator new(n, t); }
-void* operator new(std::size_t n, std::align_val_t a) {
-#if !SEEGRASP_COUNT_MALLOC
-  count();
-#endif
-  void* p = nullptr;
-  const std::size_t al = std::max(static_cast<std::size_t>(a), sizeof(void*));
-  if (posix_memalign(&p, al, n ? n : 1) != 0) throw std::bad_alloc();
-  return p;
-}
-void* operator new[](std::size_t n, std::align_val_t a) { return operator new(n, a); }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
-void operator delete(void* p, std::align_val_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::align_val_t) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
 
 namespace seegrasp::control {
 namespace {
@@ -124,18 +29,19 @@ using testing::raw_for;
 // Counts the allocations made by `f` (in any thread).
 template <typename F>
 long allocations_in(F&& f) {
-  g_allocations = 0;
-  g_counting = true;
+  const seegrasp::test::AllocationScope scope;
   f();
-  g_counting = false;
-  return g_allocations.load();
+  return static_cast<long>(scope.count());
 }
 
 TEST(Allocation, TheCounterSeesAllocations) {
-  EXPECT_GE(allocations_in([] { delete new int(3); }), 1);
-#if SEEGRASP_COUNT_MALLOC
+  if (!seegrasp::test::allocation_tracking_available()) GTEST_SKIP() << "thread sanitizer build";
+  EXPECT_GE(allocations_in([] {
+              int* volatile p = new int(3);  // volatile: the pair cannot be optimised away
+              delete p;
+            }),
+            1);
   EXPECT_GE(allocations_in([] { cv::Mat m(10, 10, CV_8UC1); }), 1);
-#endif
 }
 
 // Every observation kind and every status, in a fixed mix.
@@ -169,6 +75,7 @@ void run_mix(Controller& controller, const std::vector<Observation>& observation
 }
 
 TEST(Allocation, TickAllocatesNothingAfterTheFirstCall) {
+  if (!seegrasp::test::allocation_tracking_available()) GTEST_SKIP() << "thread sanitizer build";
   std::array<float, 4> output = raw_for(0.1, 0, 0, 0.5);
   Rng outputs(5);
   auto policy = std::make_unique<FakePolicy>(48, 3, [&](const cv::Mat&) {
@@ -200,6 +107,7 @@ nn::Model tiny_model() {
 // predict()), with one inference thread (the default; nn then runs no OpenMP region, whose
 // one-thread teams libgomp re-allocates) and with two.
 TEST(Allocation, NetworkTickAllocatesNothingAfterTheFirstCall) {
+  if (!seegrasp::test::allocation_tracking_available()) GTEST_SKIP() << "thread sanitizer build";
   for (int threads : {1, 2}) {
     Controller controller = Controller::from_model(
         tiny_model(), ControllerConfig{.inference_threads = threads}, "tiny");
@@ -213,6 +121,7 @@ TEST(Allocation, NetworkTickAllocatesNothingAfterTheFirstCall) {
 // The controller's own share: a tick on a detection allocates no more than the session's
 // predict() alone does on the same image.
 TEST(Allocation, NetworkTickAddsNoAllocationToTheInferenceSession) {
+  if (!seegrasp::test::allocation_tracking_available()) GTEST_SKIP() << "thread sanitizer build";
   const nn::Model model = tiny_model();
   nn::InferenceSession session(model, nn::InferenceOptions{.threads = 1});
   Controller controller = Controller::from_model(tiny_model(), ControllerConfig{}, "tiny");
@@ -234,6 +143,7 @@ TEST(Allocation, NetworkTickAddsNoAllocationToTheInferenceSession) {
 }
 
 TEST(Allocation, ObservationsFromDetectionsAllocateNothing) {
+  if (!seegrasp::test::allocation_tracking_available()) GTEST_SKIP() << "thread sanitizer build";
   cv::Mat mask = cv::Mat::zeros(48, 64, CV_8UC1);
   cv::circle(mask, {30, 20}, 8, cv::Scalar(255), cv::FILLED);
   long n = allocations_in([&] {
@@ -249,6 +159,7 @@ TEST(Allocation, ObservationsFromDetectionsAllocateNothing) {
 }
 
 TEST(Allocation, FilterMailboxAndStreamerAllocateNothing) {
+  if (!seegrasp::test::allocation_tracking_available()) GTEST_SKIP() << "thread sanitizer build";
   CommandFilter filter(ControllerConfig{.max_width = 0.08});
   LatestValue<Command> mailbox;
   WidthStreamer streamer;

@@ -9,7 +9,7 @@
 #include <cmath>
 #include <memory>
 
-#include "../core/heap_peak.hpp"
+#include "allocation_tracker.hpp"
 #include "fake_policy.hpp"
 #include "seegrasp/control/controller.hpp"
 #include "seegrasp/core/error.hpp"

@@ -16,24 +16,24 @@ target_include_directories(dataset_fletcher32_test PRIVATE ${PROJECT_SOURCE_DIR}
 # run under ThreadSanitizer (tools/test.sh --tsan).
 seegrasp_add_test(dataset_writer_test
   SOURCES writer_test.cpp
-  LIBS seegrasp::dataset Threads::Threads LABELS threads)
+  LIBS seegrasp::dataset seegrasp_test_support Threads::Threads LABELS threads)
 seegrasp_add_test(dataset_reader_test
   SOURCES reader_test.cpp
-  LIBS seegrasp::dataset HDF5::HDF5 Threads::Threads LABELS threads)
+  LIBS seegrasp::dataset seegrasp_test_support HDF5::HDF5 Threads::Threads LABELS threads)
 seegrasp_add_test(dataset_layout_test
   SOURCES layout_test.cpp
-  LIBS seegrasp::dataset HDF5::HDF5 ZLIB::ZLIB nlohmann_json::nlohmann_json)
+  LIBS seegrasp::dataset seegrasp_test_support HDF5::HDF5 ZLIB::ZLIB nlohmann_json::nlohmann_json)
 # Fletcher-32 on every chunk and checksummed metadata: damaged chunks and attributes refused;
 # single-bit flips all over a file refused or harmless (slow under the sanitizers: a fork each).
 seegrasp_add_test(dataset_checksum_test
   SOURCES checksum_test.cpp
-  LIBS seegrasp::dataset HDF5::HDF5)
+  LIBS seegrasp::dataset seegrasp_test_support HDF5::HDF5)
 seegrasp_add_test(dataset_bitflip_sweep_test
   SOURCES bitflip_sweep_test.cpp
-  LIBS seegrasp::dataset LABELS slow)
+  LIBS seegrasp::dataset seegrasp_test_support LABELS slow)
 seegrasp_add_test(dataset_audit_test
   SOURCES audit_test.cpp
-  LIBS seegrasp::dataset HDF5::HDF5 LABELS threads)
+  LIBS seegrasp::dataset seegrasp_test_support HDF5::HDF5 LABELS threads)
 
 # Writer throughput (pairs/s, peak RSS) at 224x224x3 and 96x96x1: a measurement, not a test.
 add_executable(dataset_writer_bench writer_bench.cpp)
@@ -55,5 +55,5 @@ endif()
 
 # Files that claim more than they hold, refused before the claim is allocated (issue 8).
 seegrasp_add_test(dataset_bounded_resources_test
-  SOURCES bounded_resources_test.cpp ../core/heap_peak.cpp
-  LIBS seegrasp::dataset HDF5::HDF5)
+  SOURCES bounded_resources_test.cpp
+  LIBS seegrasp::dataset seegrasp_test_support HDF5::HDF5)

@@ -6,7 +6,7 @@
 
 #include "hdf5_edit.hpp"
 #include "seegrasp/core/error.hpp"
-#include "synthetic.hpp"
+#include "synthetic_dataset.hpp"
 
 namespace seegrasp::dataset {
 namespace {

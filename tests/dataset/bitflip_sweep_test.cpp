@@ -11,7 +11,7 @@
 #include "seegrasp/core/error.hpp"
 #include "seegrasp/core/rng.hpp"
 #include "seegrasp/dataset/audit.hpp"
-#include "synthetic.hpp"
+#include "synthetic_dataset.hpp"
 
 namespace seegrasp::dataset {
 namespace {

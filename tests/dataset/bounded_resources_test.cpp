@@ -1,8 +1,8 @@
 // Bounded resources for datasets (issue 8): files whose metadata claims far more data than they
 // hold are refused with a FormatError naming the object, and the heap does not grow by what they
-// claim first (tests/core/heap_peak.hpp measures the growth of the whole process, libhdf5
-// included). The labels (16 bytes a sample) are the one thing the reader keeps in memory, so a
-// demo claiming 2^24 samples is the case that matters most.
+// claim first (tests/support/allocation_tracker.hpp measures the growth of the whole process,
+// libhdf5 included). The labels (16 bytes a sample) are the one thing the reader keeps in memory,
+// so a demo claiming 2^24 samples is the case that matters most.
 #include <gtest/gtest.h>
 #include <hdf5.h>
 
@@ -11,11 +11,11 @@
 #include <string>
 #include <vector>
 
-#include "../core/heap_peak.hpp"
+#include "allocation_tracker.hpp"
 #include "hdf5_edit.hpp"
 #include "seegrasp/core/error.hpp"
 #include "seegrasp/dataset/reader.hpp"
-#include "synthetic.hpp"
+#include "synthetic_dataset.hpp"
 
 namespace seegrasp::dataset {
 namespace {
@@ -57,7 +57,7 @@ class BoundedDataset : public ::testing::Test {
 };
 
 TEST_F(BoundedDataset, TheTrackerSeesHdf5sAllocations) {
-  ASSERT_TRUE(test::heap_tracking_available());
+  ASSERT_TRUE(test::allocation_tracking_available());
   const test::HeapPeak peak;
   { const Reader reader(path_); }
   EXPECT_GT(peak.growth(), 0u);

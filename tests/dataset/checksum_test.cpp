@@ -18,7 +18,7 @@
 #include "seegrasp/core/warning.hpp"
 #include "seegrasp/dataset/audit.hpp"
 #include "seegrasp/dataset/reader.hpp"
-#include "synthetic.hpp"
+#include "synthetic_dataset.hpp"
 
 namespace seegrasp::dataset {
 namespace {

@@ -11,7 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "seegrasp/dataset/writer.hpp"
-#include "synthetic.hpp"
+#include "synthetic_dataset.hpp"
 
 namespace seegrasp::dataset {
 namespace {

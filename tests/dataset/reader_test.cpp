@@ -17,7 +17,7 @@
 #include "seegrasp/core/rng.hpp"
 #include "seegrasp/dataset/audit.hpp"
 #include "seegrasp/dataset/sample_index.hpp"
-#include "synthetic.hpp"
+#include "synthetic_dataset.hpp"
 
 namespace seegrasp::dataset {
 namespace {

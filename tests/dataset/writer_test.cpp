@@ -16,7 +16,7 @@
 #include "seegrasp/core/atomic_file.hpp"
 #include "seegrasp/core/error.hpp"
 #include "seegrasp/dataset/reader.hpp"
-#include "synthetic.hpp"
+#include "synthetic_dataset.hpp"
 
 namespace seegrasp::dataset {
 namespace {

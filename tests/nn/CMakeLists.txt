@@ -22,7 +22,8 @@ if(TARGET seegrasp)
   add_dependencies(nn_model_test seegrasp)
   target_compile_definitions(nn_model_test PRIVATE SEEGRASP_CLI="$<TARGET_FILE:seegrasp>")
 endif()
-seegrasp_add_test(nn_inference_test SOURCES inference_test.cpp LIBS seegrasp::nn)
+seegrasp_add_test(nn_inference_test SOURCES inference_test.cpp
+  LIBS seegrasp::nn seegrasp_test_support)
 seegrasp_add_test(nn_optimizer_test SOURCES optimizer_test.cpp LIBS seegrasp::nn)
 seegrasp_add_test(nn_golden_test SOURCES golden_test.cpp
   LIBS seegrasp::nn nlohmann_json::nlohmann_json)
@@ -34,7 +35,7 @@ endif()
 
 # Files that claim more memory than they hold, and predict's oversized image headers (issue 8).
 seegrasp_add_test(nn_bounded_resources_test SOURCES bounded_resources_test.cpp
-  ../core/heap_peak.cpp LIBS seegrasp::nn)
+  LIBS seegrasp::nn seegrasp_test_support)
 if(TARGET seegrasp)
   add_dependencies(nn_bounded_resources_test seegrasp)
   target_compile_definitions(nn_bounded_resources_test PRIVATE

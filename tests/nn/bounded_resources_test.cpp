@@ -1,6 +1,6 @@
 // Bounded resources for model files and the images `seegrasp predict` reads (issue 8): a file
 // that claims more memory than it holds is refused with a FormatError naming it, and the heap
-// does not grow by what it claims first (tests/core/heap_peak.hpp measures the growth).
+// does not grow by what it claims first (tests/support/allocation_tracker.hpp measures the growth).
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "../core/heap_peak.hpp"
+#include "allocation_tracker.hpp"
 #include "seegrasp/core/error.hpp"
 #include "seegrasp/nn/model.hpp"
 #include "seegrasp/nn/safetensors.hpp"
@@ -64,7 +64,7 @@ std::string prefixed(const std::string& json, const std::string& buffer = "") {
 }
 
 TEST_F(BoundedModelFiles, TheTrackerSeesAllocations) {
-  EXPECT_TRUE(test::heap_tracking_available());
+  EXPECT_TRUE(test::allocation_tracking_available());
   const test::HeapPeak peak;
   { std::vector<char> block(8u << 20, 1); }
   EXPECT_GE(peak.growth(), 8u << 20);

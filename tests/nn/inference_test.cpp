@@ -1,5 +1,5 @@
 // The control tick allocates nothing after construction: every allocation in the process is
-// counted (global operator new, and malloc itself, which also sees OpenMP's and Eigen's).
+// counted (tests/support/allocation_tracker.hpp: malloc, so OpenMP's, Eigen's and operator new's).
 #include <errno.h>
 #include <gtest/gtest.h>
 
@@ -7,82 +7,12 @@
 #include <cstdlib>
 #include <new>
 
+#include "allocation_tracker.hpp"
 #include "reference.hpp"
 #include "seegrasp/core/error.hpp"
 #include "seegrasp/nn/inference_session.hpp"
 #include "seegrasp/nn/model.hpp"
 #include "seegrasp/nn/training_session.hpp"
-
-namespace {
-std::atomic<bool> counting{false};
-std::atomic<long> allocations{0};
-void count() {
-  if (counting.load(std::memory_order_relaxed)) {
-    allocations.fetch_add(1, std::memory_order_relaxed);
-    // To find an allocation: NN_TRAP=1 gdb -ex run -ex bt --args <this test> (the probe's own
-    // allocations are the first four).
-    if (std::getenv("NN_TRAP") && allocations > 4) __builtin_trap();
-  }
-}
-}  // namespace
-
-void* operator new(std::size_t n) {
-  count();
-  if (void* p = std::malloc(n ? n : 1)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t n) { return operator new(n); }
-void* operator new(std::size_t n, std::align_val_t a) {
-  count();
-  const std::size_t align = static_cast<std::size_t>(a);
-  if (void* p = std::aligned_alloc(align, (n + align - 1) / align * align)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t n, std::align_val_t a) { return operator new(n, a); }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
-void operator delete(void* p, std::align_val_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::align_val_t) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
-
-// glibc's allocator under its internal names, so that C allocations are counted too. Sanitizer
-// builds bring their own malloc: there only operator new is counted.
-#if !defined(__SANITIZE_ADDRESS__) && !defined(__SANITIZE_THREAD__)
-extern "C" {
-void* __libc_malloc(std::size_t);
-void* __libc_calloc(std::size_t, std::size_t);
-void* __libc_realloc(void*, std::size_t);
-void* __libc_memalign(std::size_t, std::size_t);
-void* malloc(std::size_t n) {
-  count();
-  return __libc_malloc(n);
-}
-void* calloc(std::size_t n, std::size_t size) {
-  count();
-  return __libc_calloc(n, size);
-}
-void* realloc(void* p, std::size_t n) {
-  count();
-  return __libc_realloc(p, n);
-}
-void* aligned_alloc(std::size_t align, std::size_t n) {
-  count();
-  return __libc_memalign(align, n);
-}
-void* memalign(std::size_t align, std::size_t n) {
-  count();
-  return __libc_memalign(align, n);
-}
-int posix_memalign(void** out, std::size_t align, std::size_t n) {
-  count();
-  *out = __libc_memalign(align, n);
-  return *out ? 0 : ENOMEM;
-}
-}
-#endif
 
 namespace seegrasp::nn {
 namespace {
@@ -101,20 +31,21 @@ TEST(InferenceSession, TickAllocatesNothingAfterConstruction) {
     const auto a = reference::random_image(72, 3, 2), b = reference::random_image(72, 3, 3);
     const ImageView current{a.data(), 72, 72, 3}, target{b.data(), 72, 72, 3};
     InferenceSession session(model, {.threads = 2, .head_precision = precision});
+    if (!test::allocation_tracking_available()) GTEST_SKIP() << "thread sanitizer build";
     // Counting works: this allocation is seen.
-    counting = true;
-    auto* probe = new std::vector<int>(10);
-    counting = false;
-    delete probe;
-    ASSERT_GT(allocations.exchange(0), 0);
+    {
+      const test::AllocationScope probe_scope;
+      std::vector<int>* volatile probe = new std::vector<int>(10);
+      delete probe;
+      ASSERT_GT(probe_scope.count(), 0u);
+    }
 
-    counting = true;
+    const test::AllocationScope scope;
     session.set_target(target);
     RawOutput y{};
     for (int i = 0; i < 20; ++i) y = session.predict(i % 2 ? current : target);
     (void)session.predict_pair(current, target);
-    counting = false;
-    EXPECT_EQ(allocations.exchange(0), 0);
+    EXPECT_EQ(scope.count(), 0u);
     EXPECT_TRUE(std::isfinite(y[0]));
   }
 }
@@ -201,6 +132,7 @@ TEST(InferenceSession, RowStrideIsHonoured) {
 }
 
 TEST(TrainingSession, SteadyStateStepAllocatesNothing) {
+  if (!test::allocation_tracking_available()) GTEST_SKIP() << "thread sanitizer build";
   const Architecture arch = small(PixelFormat::Gray);
   const Model model = Model::random(arch, 14);
   std::vector<std::vector<std::uint8_t>> data;
@@ -212,10 +144,9 @@ TEST(TrainingSession, SteadyStateStepAllocatesNothing) {
   TrainingSession training(arch, {}, {.threads = 2});
   Gradients g(arch);
   training.forward_backward(model.weights, {current, target, labels}, g, 1);
-  counting = true;
+  const test::AllocationScope scope;
   training.forward_backward(model.weights, {current, target, labels}, g, 2);
-  counting = false;
-  EXPECT_EQ(allocations.exchange(0), 0);
+  EXPECT_EQ(scope.count(), 0u);
 }
 
 }  // namespace

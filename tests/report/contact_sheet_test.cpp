@@ -6,7 +6,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "seegrasp/core/error.hpp"
-#include "synthetic.hpp"
+#include "synthetic_dataset.hpp"
 
 namespace seegrasp::report {
 namespace {

@@ -3,11 +3,10 @@ seegrasp_add_test(sim_description_test
   LIBS seegrasp::sim)
 seegrasp_add_test(sim_kinematics_test
   SOURCES kinematics_test.cpp inverse_kinematics_test.cpp velocity_controller_test.cpp
-          ../vision/alloc_counter.cpp
-  LIBS seegrasp::sim)
+  LIBS seegrasp::sim seegrasp_test_support)
 seegrasp_add_test(sim_camera_test
-  SOURCES camera_test.cpp sphere_renderer_test.cpp scene_test.cpp ../vision/alloc_counter.cpp
-  LIBS seegrasp::sim)
+  SOURCES camera_test.cpp sphere_renderer_test.cpp scene_test.cpp
+  LIBS seegrasp::sim seegrasp_test_support)
 seegrasp_add_test(sim_color_camera_test
   SOURCES color_camera_test.cpp
   LIBS seegrasp::sim)
@@ -18,13 +17,13 @@ seegrasp_add_test(sim_physical_grasp_test
   SOURCES physical_grasp_test.cpp
   LIBS seegrasp::sim)
 seegrasp_add_test(sim_world_test
-  SOURCES world_test.cpp ../vision/alloc_counter.cpp
-  LIBS seegrasp::sim Threads::Threads)
+  SOURCES world_test.cpp
+  LIBS seegrasp::sim seegrasp_test_support Threads::Threads)
 
 # URDF text over the loader's limits (issue 8), and the fuzz seed corpus.
 seegrasp_add_test(sim_bounded_resources_test
-  SOURCES bounded_resources_test.cpp ../core/heap_peak.cpp
-  LIBS seegrasp::sim)
+  SOURCES bounded_resources_test.cpp
+  LIBS seegrasp::sim seegrasp_test_support)
 
 # libFuzzer target for the URDF loader and the kinematics built from it (issue 8); needs
 # -DSEEGRASP_FUZZ=ON and clang. tools/fuzz.sh urdf runs it on tests/sim/fuzz_corpus.

@@ -8,7 +8,7 @@
 #include <fstream>
 #include <string>
 
-#include "../core/heap_peak.hpp"
+#include "allocation_tracker.hpp"
 #include "seegrasp/core/error.hpp"
 #include "seegrasp/sim/kinematics.hpp"
 #include "seegrasp/sim/panda.hpp"
@@ -56,7 +56,7 @@ std::string nested(int depth, const std::string& open, const std::string& close)
   return xml + "</link></robot>";
 }
 
-TEST(UrdfLimits, TheTrackerSeesAllocations) { EXPECT_TRUE(test::heap_tracking_available()); }
+TEST(UrdfLimits, TheTrackerSeesAllocations) { EXPECT_TRUE(test::allocation_tracking_available()); }
 
 TEST(UrdfLimits, ThePandaIsFarInsideTheLimits) {
   const RobotDescription d = panda::load();

@@ -4,7 +4,7 @@
 
 #include <numbers>
 
-#include "../vision/alloc_counter.hpp"
+#include "allocation_tracker.hpp"
 #include "seegrasp/core/error.hpp"
 #include "seegrasp/sim/panda.hpp"
 #include "sim_test_util.hpp"
@@ -131,7 +131,7 @@ TEST_F(PandaKinematics, JacobianMatchesFiniteDifferences) {
 }
 
 TEST_F(PandaKinematics, ForwardAndJacobianAllocateNothing) {
-  if (!seegrasp::test::alloc_counting_available()) GTEST_SKIP() << "sanitizer build";
+  if (!seegrasp::test::allocation_tracking_available()) GTEST_SKIP() << "sanitizer build";
   const JointVector q = panda::start_configuration();
   Jacobian j;
   kin.forward(q, state);

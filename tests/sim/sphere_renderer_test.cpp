@@ -4,7 +4,7 @@
 
 #include <opencv2/imgproc.hpp>
 
-#include "../vision/alloc_counter.hpp"
+#include "allocation_tracker.hpp"
 #include "seegrasp/core/error.hpp"
 #include "seegrasp/core/rng.hpp"
 #include "seegrasp/vision/circle.hpp"
@@ -154,7 +154,7 @@ TEST(SphereMask, CameraInsideOrBesideTheBallStaysFinite) {
 }
 
 TEST(SphereMask, RendersIntoAPreparedMaskWithoutAllocating) {
-  if (!seegrasp::test::alloc_counting_available()) GTEST_SKIP() << "sanitizer build";
+  if (!seegrasp::test::allocation_tracking_available()) GTEST_SKIP() << "sanitizer build";
   const PinholeCamera cam;
   cv::Mat mask, iconic;
   render_sphere_mask(cam, {0.02, 0.01, 0.2}, 0.04, mask);

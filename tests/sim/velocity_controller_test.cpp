@@ -2,7 +2,7 @@
 
 #include <gtest/gtest.h>
 
-#include "../vision/alloc_counter.hpp"
+#include "allocation_tracker.hpp"
 #include "seegrasp/core/error.hpp"
 #include "seegrasp/sim/panda.hpp"
 #include "sim_test_util.hpp"
@@ -110,7 +110,7 @@ TEST_F(PandaVelocityController, HoldsTheOrientationAgainstDrift) {
 }
 
 TEST_F(PandaVelocityController, AllocatesNothing) {
-  if (!seegrasp::test::alloc_counting_available()) GTEST_SKIP() << "sanitizer build";
+  if (!seegrasp::test::allocation_tracking_available()) GTEST_SKIP() << "sanitizer build";
   kin.forward(panda::start_configuration(), state);
   const Eigen::Matrix3d hold = kin.base_T_link(state, camera).linear();
   VelocityCommand cmd = controller.solve(state, {0.1, 0, 0}, &hold, 0.004);

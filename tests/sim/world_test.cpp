@@ -5,7 +5,7 @@
 #include <cstring>
 #include <thread>
 
-#include "../vision/alloc_counter.hpp"
+#include "allocation_tracker.hpp"
 #include "seegrasp/core/error.hpp"
 #include "seegrasp/sim/inverse_kinematics.hpp"
 #include "seegrasp/sim/panda.hpp"
@@ -246,7 +246,7 @@ TEST(World, AtTheGraspPointTheCameraSeesTheTargetImage) {
 }
 
 TEST(World, ControlTickAllocatesNothingAfterWarmUp) {
-  if (!seegrasp::test::alloc_counting_available()) GTEST_SKIP() << "sanitizer build";
+  if (!seegrasp::test::allocation_tracking_available()) GTEST_SKIP() << "sanitizer build";
   World world(panda_description());
   cv::Mat mask, iconic;
   const vision::IconicConfig icfg{.size = 224};

@@ -8,7 +8,7 @@
 #include <numbers>
 #include <opencv2/imgproc.hpp>
 
-#include "alloc_counter.hpp"
+#include "allocation_tracker.hpp"
 #include "seegrasp/core/error.hpp"
 #include "seegrasp/vision/circle.hpp"
 
@@ -200,7 +200,7 @@ TEST(IconicImage, RejectsInvalidConfigAndMaskType) {
 }
 
 TEST(IconicImage, RenderingIntoAPreparedBufferAllocatesNothing) {
-  if (!test::alloc_counting_available()) GTEST_SKIP() << "allocation counting off (sanitizer)";
+  if (!test::allocation_tracking_available()) GTEST_SKIP() << "allocation counting off (sanitizer)";
   const IconicConfig config{.size = 224, .channels = 3};
   const cv::Mat mask = disc_mask({224, 224}, {100.5, 120.25}, 30.0);
   cv::Mat out;
@@ -232,7 +232,7 @@ namespace seegrasp::vision {
 namespace {
 // Guards the allocation test above: the counter must see what it is meant to catch.
 TEST(AllocationCounter, SeesMatAndOperatorNewAllocations) {
-  if (!test::alloc_counting_available()) GTEST_SKIP() << "allocation counting off (sanitizer)";
+  if (!test::allocation_tracking_available()) GTEST_SKIP() << "allocation counting off (sanitizer)";
   const test::AllocationScope scope;
   cv::Mat m(10, 10, CV_8UC1);
   auto p = std::make_unique<int>(3);

@@ -1,4 +1,4 @@
-#include "heap_peak.hpp"
+#include "allocation_tracker.hpp"
 
 #include <atomic>
 #include <cerrno>
@@ -6,19 +6,26 @@
 #include <cstdlib>
 
 #if defined(__SANITIZE_ADDRESS__)
-#define SEEGRASP_HEAP_VIA_ASAN 1
+#define SEEGRASP_TRACK_VIA_ASAN 1
+#elif defined(__SANITIZE_THREAD__)
+#define SEEGRASP_TRACK_NONE 1
 #elif defined(__has_feature)
 #if __has_feature(address_sanitizer)
-#define SEEGRASP_HEAP_VIA_ASAN 1
+#define SEEGRASP_TRACK_VIA_ASAN 1
+#elif __has_feature(thread_sanitizer)
+#define SEEGRASP_TRACK_NONE 1
 #endif
 #endif
-#ifndef SEEGRASP_HEAP_VIA_ASAN
-#define SEEGRASP_HEAP_VIA_ASAN 0
+#ifndef SEEGRASP_TRACK_VIA_ASAN
+#define SEEGRASP_TRACK_VIA_ASAN 0
+#endif
+#ifndef SEEGRASP_TRACK_NONE
+#define SEEGRASP_TRACK_NONE 0
 #endif
 
-#if SEEGRASP_HEAP_VIA_ASAN && __has_include(<sanitizer/allocator_interface.h>)
+#if SEEGRASP_TRACK_VIA_ASAN && __has_include(<sanitizer/allocator_interface.h>)
 #include <sanitizer/allocator_interface.h>
-#elif SEEGRASP_HEAP_VIA_ASAN
+#elif SEEGRASP_TRACK_VIA_ASAN
 // GCC's libasan exports the same interface but Debian ships its header only with clang.
 extern "C" {
 int __sanitizer_install_malloc_and_free_hooks(void (*malloc_hook)(const volatile void*,
@@ -26,32 +33,40 @@ int __sanitizer_install_malloc_and_free_hooks(void (*malloc_hook)(const volatile
                                               void (*free_hook)(const volatile void*));
 std::size_t __sanitizer_get_allocated_size(const volatile void* p);
 }
-#else
+#elif !SEEGRASP_TRACK_NONE
 #include <malloc.h>
 #endif
 
+// Not inlined and not static, so that a debugger can break on it.
+extern "C" __attribute__((noinline)) void seegrasp_test_allocation_seen() {
+  asm volatile("" ::: "memory");
+}
+
 namespace {
 
+std::atomic<std::uint64_t> g_allocations{0};
 // Signed: blocks allocated before the tracker started (by the loader, before the hooks were
 // installed) may be freed later and push the count below its start.
 std::atomic<std::int64_t> g_live{0};
 std::atomic<std::int64_t> g_peak{0};
 
-void note_allocated(std::size_t bytes) {
+[[maybe_unused]] void note_allocated(std::size_t bytes) {
+  g_allocations.fetch_add(1, std::memory_order_relaxed);
   const auto n = static_cast<std::int64_t>(bytes);
   const std::int64_t now = g_live.fetch_add(n, std::memory_order_relaxed) + n;
   std::int64_t peak = g_peak.load(std::memory_order_relaxed);
   while (now > peak && !g_peak.compare_exchange_weak(peak, now, std::memory_order_relaxed)) {
   }
+  seegrasp_test_allocation_seen();
 }
 
-void note_freed(std::size_t bytes) {
+[[maybe_unused]] void note_freed(std::size_t bytes) {
   g_live.fetch_sub(static_cast<std::int64_t>(bytes), std::memory_order_relaxed);
 }
 
 }  // namespace
 
-#if SEEGRASP_HEAP_VIA_ASAN
+#if SEEGRASP_TRACK_VIA_ASAN
 
 namespace {
 
@@ -61,19 +76,16 @@ void on_free(const volatile void* p) {
   if (p != nullptr) note_freed(__sanitizer_get_allocated_size(const_cast<const void*>(p)));
 }
 
-// Installed before main; the live count then includes only what was allocated after it, which is
-// all a HeapPeak compares.
+// Installed before main; the counts then include only what was allocated after it, which is all
+// a scope compares.
 const bool g_installed = __sanitizer_install_malloc_and_free_hooks(on_malloc, on_free) != 0;
 
 }  // namespace
 
-namespace seegrasp::test {
-bool heap_tracking_available() { return g_installed; }
-}  // namespace seegrasp::test
+#elif !SEEGRASP_TRACK_NONE
 
-#else
-
-// glibc's own entry points. Sizes are malloc_usable_size's, the same on allocation and release.
+// glibc's own entry points: interposing malloc in the executable catches the calls made by every
+// shared library too. Sizes are malloc_usable_size's, the same on allocation and release.
 extern "C" {
 void* __libc_malloc(std::size_t);
 void* __libc_calloc(std::size_t, std::size_t);
@@ -121,20 +133,27 @@ void free(void* p) {
 }
 }
 
-namespace seegrasp::test {
-bool heap_tracking_available() {
-  // A call through the interposed malloc must show up in the count.
-  const std::int64_t before = g_live.load();
-  void* volatile p = std::malloc(4096);
-  const bool seen = g_live.load() >= before + 4096 || g_peak.load() >= before + 4096;
-  std::free(p);
-  return seen;
-}
-}  // namespace seegrasp::test
-
 #endif
 
 namespace seegrasp::test {
+
+bool allocation_tracking_available() {
+#if SEEGRASP_TRACK_NONE
+  return false;
+#else
+#if SEEGRASP_TRACK_VIA_ASAN
+  if (!g_installed) return false;
+#endif
+  // A call through the tracked malloc must show up in the counts.
+  const std::uint64_t before = g_allocations.load();
+  void* volatile p = std::malloc(4096);
+  const bool seen = g_allocations.load() > before;
+  std::free(p);
+  return seen;
+#endif
+}
+
+std::uint64_t allocation_count() { return g_allocations.load(std::memory_order_relaxed); }
 
 std::int64_t live_heap_bytes() { return g_live.load(std::memory_order_relaxed); }
 

@@ -1,6 +1,6 @@
 #pragma once
-// Small synthetic datasets for the dataset tests: every value depends on (demo, sample, element)
-// only, so a test can recompute what it expects to read back.
+// Small synthetic datasets for the dataset and report tests: every value depends on (demo, sample,
+// element) only, so a test can recompute what it expects to read back.
 #include <unistd.h>
 
 #include <algorithm>

@@ -12,7 +12,7 @@ option(SEEGRASP_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanit
 # ThreadSanitizer: tools/test.sh --tsan builds the tests labelled "threads" (target
 # threaded_tests) with it and runs them. Not together with SEEGRASP_SANITIZE.
 option(SEEGRASP_TSAN "Build with ThreadSanitizer" OFF)
-# The libFuzzer targets tests/*/fuzz_*.cpp (issue 8, docs/security.md). Needs clang; the
+# The libFuzzer targets tests/*/fuzz_*.cpp (docs/security.md). Needs clang; the
 # libraries are then static and coverage-instrumented. tools/fuzz.sh configures and runs them.
 option(SEEGRASP_FUZZ "Build the libFuzzer targets fuzz_* (needs clang; see tools/fuzz.sh)" OFF)
 option(BUILD_SHARED_LIBS "Build shared libraries (keeps private dependencies private)" ON)
@@ -127,6 +127,10 @@ if(TARGET seegrasp::report AND TARGET seegrasp::train)
   add_subdirectory(src/dagger)
 endif()
 
+# bench/ holds seegrasp_bench (what `seegrasp bench` measures) and the benchmark programs.
+if(SEEGRASP_BUILD_CLI OR SEEGRASP_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()
 if(SEEGRASP_BUILD_CLI)
   add_subdirectory(src/cli)
 endif()
@@ -134,10 +138,6 @@ endif()
 if(SEEGRASP_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
-endif()
-
-if(SEEGRASP_BUILD_BENCH AND EXISTS ${PROJECT_SOURCE_DIR}/bench/CMakeLists.txt)
-  add_subdirectory(bench)
 endif()
 
 if(SEEGRASP_BUILD_EXAMPLES AND EXISTS ${PROJECT_SOURCE_DIR}/examples/CMakeLists.txt)

@@ -19,6 +19,8 @@
 #include <string>
 #include <vector>
 
+#include "control_workloads.hpp"
+#include "measure.hpp"
 #include "seegrasp/control/command_filter.hpp"
 #include "seegrasp/control/controller.hpp"
 #include "seegrasp/control/motion_limiter.hpp"
@@ -29,58 +31,28 @@ namespace {
 using namespace seegrasp;
 using namespace seegrasp::control;
 
-nn::LabelNormalization labels() {
-  nn::LabelNormalization n;
-  n.action_min = {-0.5, -0.5, -0.5, 0.0};
-  n.action_max = {0.5, 0.5, 0.5, 1.0};
-  return n;
-}
+using bench::bench_labels;
+using bench::moving_detection;
 
-// Detections that move a little every tick, as a real approach does.
-Observation frame(int i) {
-  return Observation::from_circle({320 + 40 * std::sin(0.05 * i), 240 + 30 * std::cos(0.07 * i)},
-                                  60 + 10 * std::sin(0.03 * i), {640, 480});
-}
-
-// This thread's CPU time, ms: on a shared machine it says what a dedicated core would take
-// better than the wall clock does (which also counts the time other processes ran).
-double thread_cpu_ms() {
-  timespec t{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
-  return t.tv_sec * 1e3 + t.tv_nsec * 1e-6;
-}
-
-void report_percentiles(benchmark::State& state, std::vector<double>& ms, const char* prefix) {
+void report_percentiles(benchmark::State& state, const std::vector<double>& ms,
+                        const char* prefix) {
   if (ms.empty()) return;
-  std::sort(ms.begin(), ms.end());
-  const auto at = [&](double q) {
-    return ms[std::min(ms.size() - 1, static_cast<std::size_t>(q * (ms.size() - 1) + 0.5))];
-  };
   const std::string p(prefix);
-  state.counters[p + "median_ms"] = at(0.5);
-  state.counters[p + "p99_ms"] = at(0.99);
-  state.counters[p + "max_ms"] = ms.back();
+  state.counters[p + "median_ms"] = bench::percentile(ms, 0.5);
+  state.counters[p + "p99_ms"] = bench::percentile(ms, 0.99);
+  state.counters[p + "max_ms"] = bench::percentile(ms, 1.0);
 }
 
 void BM_ControllerTick(benchmark::State& state, const char* preset, bool bf16_head) {
-  nn::Model model = nn::Model::random(nn::Architecture::preset(preset), 1);
-  model.label_normalization = labels();
-  model.setup = nn::ModelSetup{};  // random weights, but a setup so that nothing is assumed
-  ControllerConfig config;
-  config.inference_threads = 1;
-  config.head_precision = bf16_head ? nn::HeadPrecision::Bf16 : nn::HeadPrecision::F32;
-  config.stop_speed = 0.0;  // keep running the network: never latch Converged
-  Controller controller = Controller::from_model(std::move(model), config, preset);
-  for (int i = 0; i < 3; ++i) controller.tick(frame(i), 0.04);  // warm-up
+  bench::ControllerTick workload(preset, bf16_head);
   std::vector<double> ms, cpu;
   ms.reserve(10000);
   cpu.reserve(10000);
-  int i = 0;
   for (auto _ : state) {
     const auto start = std::chrono::steady_clock::now();
-    const double cpu_start = thread_cpu_ms();
-    const Command c = controller.tick(frame(i++), 0.04);
-    cpu.push_back(thread_cpu_ms() - cpu_start);
+    const double cpu_start = bench::thread_cpu_s();
+    const Command c = workload.tick();
+    cpu.push_back((bench::thread_cpu_s() - cpu_start) * 1e3);
     const auto stop = std::chrono::steady_clock::now();
     benchmark::DoNotOptimize(c);
     ms.push_back(std::chrono::duration<double, std::milli>(stop - start).count());
@@ -101,7 +73,7 @@ BENCHMARK_CAPTURE(BM_ControllerTick, quick, "quick", false)
 class NullPolicy : public Policy {
  public:
   vision::IconicConfig input() const override { return vision::IconicConfig{.size = 224}; }
-  nn::LabelNormalization label_normalization() const override { return labels(); }
+  nn::LabelNormalization label_normalization() const override { return bench_labels(); }
   void set_target(const cv::Mat&) override {}
   std::array<float, 4> predict(const cv::Mat& image) override {
     return {0.6f, 0.5f, 0.5f, image.data[0] / 255.0f};
@@ -113,25 +85,13 @@ void BM_ControllerTickOverhead(benchmark::State& state) {
   Controller controller(std::make_unique<NullPolicy>(),
                         ControllerConfig{.stop_speed = 0.0, .max_width = 0.08});
   int i = 0;
-  for (auto _ : state) benchmark::DoNotOptimize(controller.tick(frame(i++), 0.04));
+  for (auto _ : state) benchmark::DoNotOptimize(controller.tick(moving_detection(i++), 0.04));
 }
 BENCHMARK(BM_ControllerTickOverhead)->Unit(benchmark::kMicrosecond);
 
 void BM_CommandFilterUpdate(benchmark::State& state) {
-  CommandFilter filter(ControllerConfig{.max_width = 0.08});
-  Command command;
-  command.status = Status::Approaching;
-  Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();
-  int i = 0;
-  for (auto _ : state) {
-    if (i % 40 == 0) {  // a new 25 Hz command every 40 steps, with large changes
-      ++command.sequence;
-      command.linear_velocity = Eigen::Vector3d(0.3 * std::sin(0.01 * i), 0.2 * std::cos(0.013 * i),
-                                                (i / 40) % 2 ? 0.2 : -0.2);
-    }
-    ++i;
-    benchmark::DoNotOptimize(filter.update(command, rotation, 1e-3));
-  }
+  bench::FilterSteps workload;
+  for (auto _ : state) benchmark::DoNotOptimize(workload.step());
 }
 BENCHMARK(BM_CommandFilterUpdate)->Unit(benchmark::kNanosecond);
 

@@ -19,43 +19,19 @@
 #include "seegrasp/sim/world.hpp"
 #include "seegrasp/vision/hsv_detector.hpp"
 #include "seegrasp/vision/iconic.hpp"
+#include "sim_workloads.hpp"
 
 namespace {
 
 using namespace seegrasp;
 using namespace seegrasp::sim;
 
-const RobotDescription& panda_description() {
-  static const RobotDescription d = panda::load();
-  return d;
-}
-
-// A commanded velocity that circles, so the arm stays near its start however long the run.
-Eigen::Vector3d circling_velocity(long k) {
-  const double a = 0.1 * static_cast<double>(k);
-  return {0.08 * std::cos(a), 0.08 * std::sin(a), 0.02 * std::sin(0.3 * a)};
-}
-
-// The ball 0.25 m below the camera at the start pose: a disc of ~25 px radius at 224.
-SceneConfig bench_scene(const World& probe) {
-  SceneConfig scene;
-  scene.object = sim::ObjectShape::sphere(0.04);
-  scene.path = ObjectPath::fixed(probe.base_T_camera() * Eigen::Vector3d(0.02, -0.01, 0.25));
-  return scene;
-}
+using bench::circling_velocity;
+using bench::panda_description;
 
 void BM_ControlTick(benchmark::State& state) {
-  const World probe(panda_description());
-  World world(panda_description(), {}, bench_scene(probe));
-  const vision::IconicConfig icfg{.size = 224, .channels = 1};
-  cv::Mat mask, iconic;
-  long k = 0;
-  for (auto _ : state) {
-    world.step(circling_velocity(k++));
-    world.render_object_mask(mask);
-    const vision::Detection d = vision::render_iconic_from_mask(mask, icfg, iconic);
-    benchmark::DoNotOptimize(d);
-  }
+  bench::SimTick workload(/*iconic_channels=*/1, /*ball_radius=*/0.04);
+  for (auto _ : state) benchmark::DoNotOptimize(workload.tick());
   state.counters["ticks/s"] =
       benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
 }

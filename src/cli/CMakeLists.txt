@@ -4,17 +4,16 @@ target_compile_definitions(seegrasp PRIVATE SEEGRASP_VERSION="${PROJECT_VERSION}
 target_link_libraries(seegrasp PRIVATE CLI11::CLI11 nlohmann_json::nlohmann_json seegrasp::core)
 
 # <module>:<command files, comma-separated> (a ";" would split the entry itself: CMake lists)
+# The order in which they are offered is main.cpp's list.
 set(seegrasp_cli_commands
   "nn:predict.cpp,inspect_model.cpp"
-  "sim:render.cpp,bench_sim.cpp"
-  "expert:generate.cpp,bench_generate.cpp"
+  "sim:render.cpp"
+  "expert:generate.cpp"
   "dataset:inspect_dataset.cpp"
-  "train:train.cpp,bench_precision.cpp"
-  "control:bench_control.cpp"
+  "train:train.cpp"
   "servo:servo.cpp"
   "report:eval.cpp,demo.cpp"
-  "dagger:dagger.cpp"
-  "bench:bench.cpp")
+  "dagger:dagger.cpp")
 foreach(entry ${seegrasp_cli_commands})
   string(REPLACE ":" ";" parts "${entry}")
   string(REPLACE "," ";" parts "${parts}")
@@ -26,12 +25,15 @@ foreach(entry ${seegrasp_cli_commands})
     target_compile_definitions(seegrasp PRIVATE SEEGRASP_HAVE_${upper}=1)
   endif()
   foreach(file ${parts})
-    if((TARGET seegrasp::${module} OR module STREQUAL "bench") AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${file})
+    if(TARGET seegrasp::${module} AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${file})
       target_sources(seegrasp PRIVATE ${file})
     endif()
   endforeach()
 endforeach()
-# mpirun -np N seegrasp train/generate (issue 9): only with SEEGRASP_WITH_MPI.
+# `seegrasp bench`: its sections are bench/'s (seegrasp_bench), those of the modules built.
+target_sources(seegrasp PRIVATE bench.cpp)
+target_link_libraries(seegrasp PRIVATE seegrasp_bench)
+# mpirun -np N seegrasp train/generate: only with SEEGRASP_WITH_MPI.
 if(TARGET seegrasp::parallel)
   target_link_libraries(seegrasp PRIVATE seegrasp::parallel)
   target_compile_definitions(seegrasp PRIVATE SEEGRASP_HAVE_PARALLEL=1)

@@ -1,30 +1,30 @@
 #pragma once
-// Each subcommand lives in its own file and registers itself here, so adding a command never
-// touches main.cpp:
+// The subcommands of build/seegrasp. Each lives in its own file (src/cli/<name>.cpp) and adds
+// itself to the app with add_<name>_command; main.cpp calls them in one ordered list, which is
+// the order `seegrasp --help` shows. A command whose module is not built is left out of that list
+// (src/cli/CMakeLists.txt compiles its file only with the module).
 //
-//   static void add_predict(CLI::App& app) { auto* cmd = app.add_subcommand("predict", "..."); ... }
-//   SEEGRASP_COMMAND(add_predict)
+//   void add_predict_command(CLI::App& app) {
+//     auto* cmd = app.add_subcommand("predict", "...");
+//     ...
+//     cmd->callback([=] { ... });
+//   }
 //
 // A command's callback throws on failure; main() prints the message and exits with status 1.
 // Usage errors (unknown option, bad value) exit with CLI11's status (non-zero).
 #include <CLI/CLI.hpp>
-#include <functional>
-#include <vector>
 
 namespace seegrasp::cli {
 
-using CommandAdder = void (*)(CLI::App&);
-
-std::vector<CommandAdder>& command_registry();
-
-struct CommandRegistration {
-  explicit CommandRegistration(CommandAdder adder) { command_registry().push_back(adder); }
-};
+void add_demo_command(CLI::App& app);      // demo.cpp (report and train)
+void add_generate_command(CLI::App& app);  // generate.cpp (expert)
+void add_train_command(CLI::App& app);     // train.cpp (train)
+void add_dagger_command(CLI::App& app);    // dagger.cpp (dagger)
+void add_eval_command(CLI::App& app);      // eval.cpp (report)
+void add_servo_command(CLI::App& app);     // servo.cpp (servo)
+void add_predict_command(CLI::App& app);   // predict.cpp (nn)
+void add_render_command(CLI::App& app);    // render.cpp (sim)
+void add_inspect_command(CLI::App& app);   // inspect.cpp (always)
+void add_bench_command(CLI::App& app);     // bench.cpp (always)
 
 }  // namespace seegrasp::cli
-
-#define SEEGRASP_COMMAND_CONCAT2(a, b) a##b
-#define SEEGRASP_COMMAND_CONCAT(a, b) SEEGRASP_COMMAND_CONCAT2(a, b)
-#define SEEGRASP_COMMAND(adder)                                                             \
-  static const ::seegrasp::cli::CommandRegistration SEEGRASP_COMMAND_CONCAT(registration_, \
-                                                                            __LINE__)(adder);

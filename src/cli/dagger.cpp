@@ -80,7 +80,9 @@ void run_dagger(const DaggerOptions& o) {
               (o.out / "success_vs_round.png").c_str());
 }
 
-void add_dagger(CLI::App& app) {
+}  // namespace
+
+void add_dagger_command(CLI::App& app) {
   auto o = std::make_shared<DaggerOptions>();
   auto* cmd = app.add_subcommand(
       "dagger",
@@ -164,9 +166,5 @@ void add_dagger(CLI::App& app) {
                 "continues where it was killed");
   cmd->callback([o] { run_dagger(*o); });
 }
-
-}  // namespace
-
-SEEGRASP_COMMAND(add_dagger)
 
 }  // namespace seegrasp::cli

@@ -269,7 +269,9 @@ void run_demo(const DemoOptions& o) {
 #endif
 }
 
-void add_demo(CLI::App& app) {
+}  // namespace
+
+void add_demo_command(CLI::App& app) {
   auto o = std::make_shared<DemoOptions>();
   auto* cmd = app.add_subcommand(
       "demo",
@@ -291,9 +293,5 @@ void add_demo(CLI::App& app) {
       ->check(CLI::Range(0, 1024));
   cmd->callback([o] { run_demo(*o); });
 }
-
-}  // namespace
-
-SEEGRASP_COMMAND(add_demo)
 
 }  // namespace seegrasp::cli

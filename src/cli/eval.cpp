@@ -374,7 +374,9 @@ void run_eval(const EvalOptions& o, bool speed_given, bool tilt_given) {
   }
 }
 
-void add_eval(CLI::App& app) {
+}  // namespace
+
+void add_eval_command(CLI::App& app) {
   auto o = std::make_shared<EvalOptions>();
   auto* cmd = app.add_subcommand(
       "eval",
@@ -498,9 +500,5 @@ void add_eval(CLI::App& app) {
                   "silhouette and the controller's input, as PNGs into this folder (created)");
   cmd->callback([o, tilt, speed] { run_eval(*o, speed->count() > 0, tilt->count() > 0); });
 }
-
-}  // namespace
-
-SEEGRASP_COMMAND(add_eval)
 
 }  // namespace seegrasp::cli

@@ -1,7 +1,6 @@
 // `seegrasp generate`: expert demonstrations in simulation -> a seegrasp dataset (docs/expert.md,
 // docs/dataset.md). A thin shell over expert::generate_dataset: options -> GeneratorConfig, a
 // progress bar, SIGINT/SIGTERM turned into a clean stop, a summary and an optional JSON report.
-#include <sys/resource.h>
 #include <unistd.h>
 
 #include <atomic>
@@ -21,6 +20,7 @@
 #include "seegrasp/core/atomic_file.hpp"
 #include "seegrasp/core/error.hpp"
 #include "seegrasp/core/progress.hpp"
+#include "seegrasp/core/resource_usage.hpp"
 #include "seegrasp/expert/dataset_generation.hpp"
 #include "seegrasp/expert/generator_config.hpp"
 #include "seegrasp/expert/sharded_generation.hpp"
@@ -197,12 +197,6 @@ void check_writable_folder(const std::filesystem::path& file, const char* option
   }
 }
 
-long peak_rss_kib() {
-  struct rusage usage = {};
-  getrusage(RUSAGE_SELF, &usage);
-  return usage.ru_maxrss;  // KiB on Linux
-}
-
 // What the summary adds for a run over several ranks.
 struct RanksReport {
   int rank = 0;
@@ -337,7 +331,7 @@ void run_generate(const GenerateOptions& o) {
     throw Error("interrupted");  // not reached
   }
 
-  const long rss = peak_rss_kib();
+  const double rss_mib = peak_rss_mib();
   char fov_text[64];
   if (config.fov_drawn()) {
     std::snprintf(fov_text, sizeof fov_text, "%.1f-%.1f (drawn per demonstration)",
@@ -361,7 +355,7 @@ void run_generate(const GenerateOptions& o) {
       static_cast<unsigned long long>(stats.start_attempts),
       static_cast<unsigned long long>(stats.unconverged_demos),
       static_cast<unsigned long long>(stats.noisy_frames),
-      static_cast<unsigned long long>(stats.clipped_labels), rss / 1024.0);
+      static_cast<unsigned long long>(stats.clipped_labels), rss_mib);
 
   if (!o.json.empty()) {
     const nlohmann::json report = {
@@ -374,8 +368,7 @@ void run_generate(const GenerateOptions& o) {
         {"threads", stats.threads},
         {"seed", o.seed},
         {"mode", std::string(expert::expert_mode_name(config.mode))},
-        {"image",
-         {{"size", config.image.size}, {"channels", config.image.channels}}},
+        {"image", {{"size", config.image.size}, {"channels", config.image.channels}}},
         {"fov_deg", config.world.camera.fov_deg},
         {"fov_range_deg", config.fov_drawn() ? nlohmann::json::array({config.fov_range_deg[0],
                                                                       config.fov_range_deg[1]})
@@ -390,14 +383,16 @@ void run_generate(const GenerateOptions& o) {
         {"noisy_frames", stats.noisy_frames},
         {"undetected_frames", stats.undetected_frames},
         {"clipped_labels", stats.clipped_labels},
-        {"peak_rss_mib", rss / 1024.0},
+        {"peak_rss_mib", rss_mib},
         {"ranks", ranks.ranks},
         {"merge_seconds", ranks.merge_s}};
     write_file_atomically(o.json, report.dump(2) + "\n");
   }
 }
 
-void add_generate(CLI::App& app) {
+}  // namespace
+
+void add_generate_command(CLI::App& app) {
   auto o = std::make_shared<GenerateOptions>();
   auto* cmd = app.add_subcommand(
       "generate",
@@ -452,9 +447,5 @@ void add_generate(CLI::App& app) {
                   "Also write a JSON report {pairs, demos, seconds, pairs_per_s, ...} here");
   cmd->callback([o] { run_generate(*o); });
 }
-
-}  // namespace
-
-SEEGRASP_COMMAND(add_generate)
 
 }  // namespace seegrasp::cli

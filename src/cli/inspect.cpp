@@ -40,7 +40,9 @@ void run_inspect(const InspectOptions& options) {
   }
 }
 
-void add_inspect(CLI::App& app) {
+}  // namespace
+
+void add_inspect_command(CLI::App& app) {
   auto options = std::make_shared<InspectOptions>();
   auto* cmd = app.add_subcommand(
       "inspect",
@@ -58,7 +60,4 @@ void add_inspect(CLI::App& app) {
   cmd->callback([options] { run_inspect(*options); });
 }
 
-}  // namespace
 }  // namespace seegrasp::cli
-
-SEEGRASP_COMMAND(seegrasp::cli::add_inspect)

@@ -1,23 +1,43 @@
-// build/seegrasp: one binary, one subcommand per job (generate, train, eval, demo, bench, ...).
+// build/seegrasp: one binary, one subcommand per job, listed here in the order --help shows them:
+// the whole pipeline first, then its steps, then the tools.
 #include <cstdio>
 #include <exception>
 
 #include "command.hpp"
 
-namespace seegrasp::cli {
-std::vector<CommandAdder>& command_registry() {
-  static std::vector<CommandAdder> registry;
-  return registry;
-}
-}  // namespace seegrasp::cli
-
 int main(int argc, char** argv) {
+  namespace cli = seegrasp::cli;
   CLI::App app{
       "seegrasp: learned image-based visual servoing with arm-gripper synergy.\n"
       "One network maps (current image, target image) to [vx, vy, vz, gripper width]."};
   app.require_subcommand(1);
   app.set_version_flag("--version", "seegrasp " SEEGRASP_VERSION);
-  for (const auto add : seegrasp::cli::command_registry()) add(app);
+#if defined(SEEGRASP_HAVE_REPORT)
+  cli::add_demo_command(app);
+#endif
+#if defined(SEEGRASP_HAVE_EXPERT)
+  cli::add_generate_command(app);
+#endif
+#if defined(SEEGRASP_HAVE_TRAIN)
+  cli::add_train_command(app);
+#endif
+#if defined(SEEGRASP_HAVE_DAGGER)
+  cli::add_dagger_command(app);
+#endif
+#if defined(SEEGRASP_HAVE_REPORT)
+  cli::add_eval_command(app);
+#endif
+#if defined(SEEGRASP_HAVE_SERVO)
+  cli::add_servo_command(app);
+#endif
+#if defined(SEEGRASP_HAVE_NN)
+  cli::add_predict_command(app);
+#endif
+#if defined(SEEGRASP_HAVE_SIM)
+  cli::add_render_command(app);
+#endif
+  cli::add_inspect_command(app);
+  cli::add_bench_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -162,7 +162,9 @@ void run_predict(const PredictOptions& o) {
   std::cout << out.dump() << "\n";
 }
 
-void add_predict(CLI::App& app) {
+}  // namespace
+
+void add_predict_command(CLI::App& app) {
   auto options = std::make_shared<PredictOptions>();
   auto* cmd = app.add_subcommand(
       "predict",
@@ -182,7 +184,4 @@ void add_predict(CLI::App& app) {
   cmd->callback([options] { run_predict(*options); });
 }
 
-}  // namespace
 }  // namespace seegrasp::cli
-
-SEEGRASP_COMMAND(seegrasp::cli::add_predict)

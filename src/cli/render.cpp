@@ -191,7 +191,9 @@ void run_render(const RenderOptions& o) {
   std::printf("%s\n", out.dump(2).c_str());
 }
 
-void add_render(CLI::App& app) {
+}  // namespace
+
+void add_render_command(CLI::App& app) {
   auto o = std::make_shared<RenderOptions>();
   auto* cmd = app.add_subcommand(
       "render",
@@ -239,7 +241,4 @@ void add_render(CLI::App& app) {
   cmd->callback([o] { run_render(*o); });
 }
 
-}  // namespace
 }  // namespace seegrasp::cli
-
-SEEGRASP_COMMAND(seegrasp::cli::add_render)

@@ -291,7 +291,9 @@ void run_servo(const ServoOptions& o) {
   }
 }
 
-void add_servo(CLI::App& app) {
+}  // namespace
+
+void add_servo_command(CLI::App& app) {
   auto o = std::make_shared<ServoOptions>();
   auto* cmd = app.add_subcommand(
       "servo",
@@ -332,9 +334,5 @@ void add_servo(CLI::App& app) {
   add_onnx_detector_options(cmd, o->onnx);
   cmd->callback([o] { run_servo(*o); });
 }
-
-}  // namespace
-
-SEEGRASP_COMMAND(add_servo)
 
 }  // namespace seegrasp::cli

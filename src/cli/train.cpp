@@ -1,5 +1,4 @@
 // `seegrasp train`: the trainer (include/seegrasp/train/trainer.hpp, docs/training.md).
-#include <sys/resource.h>
 
 #include <algorithm>
 #include <cmath>
@@ -13,6 +12,7 @@
 #include "mpi_launch.hpp"
 #include "seegrasp/core/atomic_file.hpp"
 #include "seegrasp/core/error.hpp"
+#include "seegrasp/core/resource_usage.hpp"
 #include "seegrasp/train/trainer.hpp"
 #if defined(SEEGRASP_HAVE_PARALLEL)
 #include "seegrasp/parallel/communicator.hpp"
@@ -47,12 +47,6 @@ struct ParallelReport {
   double allreduce_wait_s = -1.0;  // waiting for the slowest rank (measured with a barrier), or -1
   std::uint64_t allreduce_steps = 0, allreduce_calls = 0, allreduce_bytes = 0;
 };
-
-double peak_rss_mb() {
-  rusage usage{};
-  getrusage(RUSAGE_SELF, &usage);
-  return double(usage.ru_maxrss) / 1024.0;  // KiB on Linux
-}
 
 nlohmann::json finite_or_null(double v) { return std::isfinite(v) ? nlohmann::json(v) : nullptr; }
 
@@ -114,7 +108,7 @@ void report(const TrainOptions& o, const train::TrainerConfig& c, const train::T
   out["checkpoint_s"] = s.checkpoint_s;
   out["weights_mb"] = double(s.weight_bytes) / (1 << 20);
   out["workspace_mb"] = double(s.workspace_bytes) / (1 << 20);
-  out["peak_rss_mb"] = peak_rss_mb();  // this process (rank 0)
+  out["peak_rss_mb"] = peak_rss_mib();  // this process (rank 0)
   out["ranks"] = p.ranks;
   if (p.ranks > 1) {
     const double steps = double(std::max<std::uint64_t>(1, p.allreduce_steps));
@@ -245,7 +239,9 @@ void run_train(const TrainOptions& o) {
   report(o, c, trainer.run(), {});
 }
 
-void add_train(CLI::App& app) {
+}  // namespace
+
+void add_train_command(CLI::App& app) {
   auto o = std::make_shared<TrainOptions>();
   auto* cmd = app.add_subcommand(
       "train",
@@ -321,7 +317,4 @@ void add_train(CLI::App& app) {
   cmd->callback([o] { run_train(*o); });
 }
 
-}  // namespace
 }  // namespace seegrasp::cli
-
-SEEGRASP_COMMAND(seegrasp::cli::add_train)

@@ -1,2 +1,2 @@
 seegrasp_add_module(core
-  SOURCES atomic_file.cpp child_process.cpp progress.cpp rng.cpp warning.cpp)
+  SOURCES atomic_file.cpp child_process.cpp progress.cpp resource_usage.cpp rng.cpp warning.cpp)

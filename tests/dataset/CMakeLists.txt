@@ -35,17 +35,7 @@ seegrasp_add_test(dataset_audit_test
   SOURCES audit_test.cpp
   LIBS seegrasp::dataset seegrasp_test_support HDF5::HDF5 LABELS threads)
 
-# Writer throughput (pairs/s, peak RSS) at 224x224x3 and 96x96x1: a measurement, not a test.
-add_executable(dataset_writer_bench writer_bench.cpp)
-target_link_libraries(dataset_writer_bench PRIVATE seegrasp::dataset Threads::Threads)
-set_target_properties(dataset_writer_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/tests)
-
-# Opening a file with and without the child-process check: a measurement, not a test.
-add_executable(dataset_open_bench open_bench.cpp)
-target_link_libraries(dataset_open_bench PRIVATE seegrasp::dataset)
-set_target_properties(dataset_open_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/tests)
-
-# libFuzzer target for issue 8; needs clang (-fsanitize=fuzzer).
+# libFuzzer target; needs clang (-fsanitize=fuzzer).
 if(SEEGRASP_FUZZ)
   add_executable(fuzz_dataset fuzz_dataset.cpp)
   target_link_libraries(fuzz_dataset PRIVATE seegrasp::dataset)
@@ -53,7 +43,7 @@ if(SEEGRASP_FUZZ)
   target_link_options(fuzz_dataset PRIVATE -fsanitize=fuzzer)
 endif()
 
-# Files that claim more than they hold, refused before the claim is allocated (issue 8).
+# Files that claim more than they hold, refused before the claim is allocated.
 seegrasp_add_test(dataset_bounded_resources_test
   SOURCES bounded_resources_test.cpp
   LIBS seegrasp::dataset seegrasp_test_support HDF5::HDF5)

@@ -1,13 +1,16 @@
-// `seegrasp bench` section "generate": expert demonstrations written to a scratch dataset, as
-// `seegrasp generate` does (issue 4's target: >= 1000 pairs/s at 224x224 RGB on 2 cores).
+// The "generate" section: expert demonstrations written to a scratch dataset, as `seegrasp
+// generate` does (target: >= 1000 pairs/s at 224x224 RGB on 2 cores).
 #include <unistd.h>
 
 #include <filesystem>
 
-#include "bench.hpp"
+#include "../measure.hpp"
+#include "../sections.hpp"
+#include "seegrasp/core/resource_usage.hpp"
 #include "seegrasp/expert/dataset_generation.hpp"
 
-namespace seegrasp::cli {
+namespace seegrasp::bench {
+
 namespace {
 
 nlohmann::json bench_one(int size, int channels, std::uint64_t pairs, int threads) {
@@ -38,18 +41,16 @@ nlohmann::json bench_one(int size, int channels, std::uint64_t pairs, int thread
   return out;
 }
 
-nlohmann::json bench_generate(const BenchOptions& options) {
+}  // namespace
+
+nlohmann::json generate_section(const Options& options) {
   const std::uint64_t pairs = options.quick ? 1000 : 10000;
   nlohmann::json out;
   out["paper"] = bench_one(224, 3, pairs, options.threads);
   out["quick"] = bench_one(96, 1, pairs, options.threads);
-  out["peak_rss_mb"] = peak_rss_mb();
+  out["peak_rss_mb"] = peak_rss_mib();
   out["load_average_1min"] = load_average();
   return out;
 }
 
-}  // namespace
-
-SEEGRASP_BENCH_SECTION("generate", bench_generate)
-
-}  // namespace seegrasp::cli
+}  // namespace seegrasp::bench

@@ -1,7 +1,7 @@
 // Measures what opening a dataset costs with and without the child-process check
 // (ReaderOptions::isolate), and a full read of every chunk (audit_dataset, one thread, the
 // checksums verified). Not a test; run by hand on a file, e.g. the demo's dataset:
-//   build/tests/dataset_open_bench demo/dataset.h5 [repeats]
+//   build/dataset_open_benchmark demo/dataset.h5 [repeats]
 // Prints the median of `repeats` (default 5) runs of each, alternated so that both see the same
 // load.
 #include <algorithm>

@@ -2,20 +2,20 @@
 // (bf16, int8) cost in accuracy on a trained model, measured on the dataset's held-out images:
 // the largest and mean output difference from the float32 head, raw and in physical units.
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <iostream>
 #include <vector>
 
-#include "bench.hpp"
+#include "../sections.hpp"
 #include "seegrasp/core/error.hpp"
 #include "seegrasp/dataset/reader.hpp"
 #include "seegrasp/nn/inference_session.hpp"
 #include "seegrasp/nn/model.hpp"
 
-namespace seegrasp::cli {
-namespace {
+namespace seegrasp::bench {
 
-nlohmann::json bench_precision(const BenchOptions& options) {
+nlohmann::json precision_section(const Options& options) {
   if (options.model.empty() || options.dataset.empty()) {
     return {{"skipped", "needs --model and --dataset (a trained model and its dataset)"}};
   }
@@ -116,8 +116,4 @@ nlohmann::json bench_precision(const BenchOptions& options) {
   return out;
 }
 
-}  // namespace
-
-SEEGRASP_BENCH_SECTION("precision", bench_precision)
-
-}  // namespace seegrasp::cli
+}  // namespace seegrasp::bench

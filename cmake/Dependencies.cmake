@@ -18,7 +18,7 @@ if(SEEGRASP_BUILD_CLI OR SEEGRASP_BUILD_TESTS)
   find_package(CLI11 2.1 REQUIRED)
 endif()
 
-# MPI (issue 9, docs/scaling.md): data-parallel `seegrasp train` and sharded `seegrasp generate`
+# MPI (docs/scaling.md): data-parallel `seegrasp train` and sharded `seegrasp generate`
 # under mpirun. Optional: on when Debian's OpenMPI (libopenmpi-dev) is found; without it the CLI
 # runs one process and refuses to be started as several ranks. Only seegrasp::parallel and the
 # CLI link it: no other module's headers name an MPI type.

@@ -1,6 +1,5 @@
 #pragma once
-// How `seegrasp train` and `seegrasp generate` learn that mpirun started them (issue 9,
-// docs/scaling.md). Compiled with or without MPI: a build without it must refuse to run as N
+// How `seegrasp train` and `seegrasp generate` learn that mpirun started them (docs/scaling.md). Compiled with or without MPI: a build without it must refuse to run as N
 // unrelated copies that would each write the same files.
 #include <sched.h>
 

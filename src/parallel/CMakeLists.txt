@@ -1,4 +1,4 @@
-# seegrasp::parallel (issue 9, docs/scaling.md): MPI behind a small interface for the CLI's
+# seegrasp::parallel (docs/scaling.md): MPI behind a small interface for the CLI's
 # data-parallel train and sharded generate. Built only with SEEGRASP_WITH_MPI; MPI stays private
 # (the public headers name no MPI type).
 seegrasp_add_module(parallel

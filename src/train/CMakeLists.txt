@@ -1,4 +1,4 @@
-# The trainer (issue 5): TrainerConfig, the sample order, the prefetching loader, checkpoints,
+# The trainer: TrainerConfig, the sample order, the prefetching loader, checkpoints,
 # the log and the Trainer itself. HDF5 stays inside seegrasp::dataset.
 seegrasp_add_module(train
   SOURCES

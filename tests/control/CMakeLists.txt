@@ -19,13 +19,13 @@ seegrasp_add_test(control_soak_test SOURCES soak_test.cpp
   LIBS seegrasp::control Threads::Threads LABELS threads)
 seegrasp_add_test(control_closed_loop_test SOURCES closed_loop_test.cpp LIBS seegrasp::control)
 
-# libFuzzer target for the observation -> command path (issue 8); needs -DSEEGRASP_FUZZ=ON and
+# libFuzzer target for the observation -> command path; needs -DSEEGRASP_FUZZ=ON and
 # clang. tools/fuzz.sh controller runs it on tests/control/fuzz_corpus.
 if(SEEGRASP_FUZZ)
   add_executable(fuzz_controller fuzz_controller.cpp)
   target_link_libraries(fuzz_controller PRIVATE seegrasp::control)
   target_link_options(fuzz_controller PRIVATE -fsanitize=fuzzer)
 endif()
-# Huge cv::Mat headers and source sizes on the observation path (issue 8).
+# Huge cv::Mat headers and source sizes on the observation path.
 seegrasp_add_test(control_bounded_resources_test
   SOURCES bounded_resources_test.cpp LIBS seegrasp::control seegrasp_test_support)

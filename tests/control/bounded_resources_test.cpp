@@ -1,4 +1,4 @@
-// Bounded resources on the controller's observation path (issue 8): cv::Mat headers of 50 000 x
+// Bounded resources on the controller's observation path: cv::Mat headers of 50 000 x
 // 50 000 pixels (backed by untouched virtual memory, so the test itself costs nothing) are refused
 // without being scanned or copied, and detections in huge source images give finite, limited
 // commands.

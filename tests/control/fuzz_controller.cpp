@@ -1,4 +1,4 @@
-// libFuzzer target for the controller's observation -> command path (issue 8). Build with clang
+// libFuzzer target for the controller's observation -> command path. Build with clang
 // and -DSEEGRASP_FUZZ=ON (tests/control/CMakeLists.txt); run it with tools/fuzz.sh controller N.
 //
 // The bytes choose a configuration (valid or not), a policy (input size and channels, label

@@ -1,4 +1,4 @@
-// Bounded resources for datasets (issue 8): files whose metadata claims far more data than they
+// Bounded resources for datasets: files whose metadata claims far more data than they
 // hold are refused with a FormatError naming the object, and the heap does not grow by what they
 // claim first (tests/support/allocation_tracker.hpp measures the growth of the whole process,
 // libhdf5 included). The labels (16 bytes a sample) are the one thing the reader keeps in memory,

@@ -11,7 +11,7 @@ seegrasp_add_test(expert_generate_cli_test SOURCES generate_cli_test.cpp
 if(TARGET seegrasp)
   add_dependencies(expert_generate_cli_test seegrasp)
 endif()
-# Sharded generation (issue 9) with threads standing in for MPI ranks: the merge equals the
+# Sharded generation with threads standing in for MPI ranks: the merge equals the
 # one-process file. Runs with or without MPI.
 seegrasp_add_test(expert_sharded_generation_test SOURCES sharded_generation_test.cpp
   LIBS seegrasp::expert)

@@ -91,7 +91,7 @@ Invariant measure_invariant(const std::filesystem::path& path, const GeneratorCo
 }
 
 TEST_F(DatasetGeneration, TheSameRelativePoseGetsTheSameLabelAcrossDemosAndRadii) {
-  // Issue 4's invariant, on a generated dataset with ball radii from 2.5 to 4.5 cm: samples of
+  // The label invariant, on a generated dataset with ball radii from 2.5 to 4.5 cm: samples of
   // different demonstrations whose radius-scaled relative poses agree within 1 mm have labels
   // within 2% of the label range. Every start lies on the same vertical line, so such pairs
   // exist all along the approach and not only at the goal.

@@ -112,7 +112,7 @@ TEST(ExpertField, ABallTwiceAsLargeAtTwiceTheDistanceGetsTheSameLabel) {
 }
 
 TEST(ExpertField, LabelsOneMillimetreApartDifferByLessThanTwoPercentOfTheRange) {
-  // The label invariant's tolerance (issue 4) holds for the field itself at the smallest radius,
+  // The label invariant's tolerance holds for the field itself at the smallest radius,
   // where its gain is highest, for a label range of +-0.5 m/s.
   const ExpertFieldConfig config;
   const double range = 2 * 0.5;

@@ -1,4 +1,4 @@
-// Sharded generation without MPI (issue 9): three "ranks" in three threads of one process, with a
+// Sharded generation without MPI: three "ranks" in three threads of one process, with a
 // shared-memory stand-in for MPI_Allgatherv, make their shards; the merge must be the file that
 // generate_dataset writes in one process, byte for byte. (tests/parallel runs the real mpirun.)
 #include <gtest/gtest.h>

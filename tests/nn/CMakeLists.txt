@@ -1,6 +1,6 @@
 seegrasp_add_test(nn_safetensors_test SOURCES safetensors_test.cpp LIBS seegrasp::nn)
 
-# libFuzzer target for the safetensors parser (issue 8; SEEGRASP_FUZZ is declared at the top
+# libFuzzer target for the safetensors parser (SEEGRASP_FUZZ is declared at the top
 # level, tools/fuzz.sh safetensors runs it). The parser's source is compiled into the target
 # itself, so the target needs only core.
 if(SEEGRASP_FUZZ)
@@ -10,7 +10,7 @@ if(SEEGRASP_FUZZ)
   target_link_libraries(fuzz_safetensors PRIVATE seegrasp::core nlohmann_json::nlohmann_json)
 endif()
 
-# The network (issue 2): kernels, whole network, model files, inference, optimisers, parity.
+# The network: kernels, whole network, model files, inference, optimisers, parity.
 seegrasp_add_test(nn_layers_test SOURCES layers_test.cpp LIBS seegrasp::nn)
 # The per-instruction-set kernel copies behind the layers and sessions (internal headers).
 seegrasp_add_test(nn_kernels_test SOURCES kernels_test.cpp LIBS seegrasp::nn)
@@ -33,7 +33,7 @@ if(TARGET seegrasp)
   target_compile_definitions(nn_golden_test PRIVATE SEEGRASP_CLI="$<TARGET_FILE:seegrasp>")
 endif()
 
-# Files that claim more memory than they hold, and predict's oversized image headers (issue 8).
+# Files that claim more memory than they hold, and predict's oversized image headers.
 seegrasp_add_test(nn_bounded_resources_test SOURCES bounded_resources_test.cpp
   LIBS seegrasp::nn seegrasp_test_support)
 if(TARGET seegrasp)

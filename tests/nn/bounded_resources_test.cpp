@@ -1,4 +1,4 @@
-// Bounded resources for model files and the images `seegrasp predict` reads (issue 8): a file
+// Bounded resources for model files and the images `seegrasp predict` reads: a file
 // that claims more memory than it holds is refused with a FormatError naming it, and the heap
 // does not grow by what it claims first (tests/support/allocation_tracker.hpp measures the growth).
 #include <gtest/gtest.h>

@@ -1,4 +1,4 @@
-// libFuzzer target for the safetensors parser (issue 8). Build with -DSEEGRASP_FUZZ=ON and clang
+// libFuzzer target for the safetensors parser. Build with -DSEEGRASP_FUZZ=ON and clang
 // (tests/nn/CMakeLists.txt), then run, e.g.:
 //   build-fuzz/fuzz_safetensors -max_total_time=60 tests/nn/fuzz_corpus
 // Any exception other than seegrasp::Error, any sanitizer report, or a header accepted in

@@ -1,4 +1,4 @@
-# MPI (issue 9): `mpirun -np 2 seegrasp train|generate` against one process. Only configured with
+# MPI: `mpirun -np 2 seegrasp train|generate` against one process. Only configured with
 # SEEGRASP_WITH_MPI (tests/CMakeLists.txt adds this folder when seegrasp::parallel exists), and
 # only with the CLI, which they run. Tiny datasets and networks: seconds each.
 if(NOT TARGET seegrasp OR NOT MPIEXEC_EXECUTABLE)

@@ -1,4 +1,4 @@
-// `mpirun -np 2 seegrasp generate` against one process (issue 9): each demonstration depends on
+// `mpirun -np 2 seegrasp generate` against one process: each demonstration depends on
 // (seed, its index) only, the shards are merged through the same writer, so the file is the
 // one-process file: the same bytes, and (checked apart, to say what differs if the bytes ever
 // do) the same demos, images, labels, states, masks and attributes. No shard is left behind.

@@ -1,6 +1,6 @@
 #pragma once
 // Runs build/seegrasp as a user would, once as one process and once under mpirun, for the MPI
-// tests (issue 9). Each run gets its own process group, so a test can SIGKILL a whole job (mpirun
+// tests. Each run gets its own process group, so a test can SIGKILL a whole job (mpirun
 // and its ranks) the way a crashed node would end it.
 #include <fcntl.h>
 #include <signal.h>

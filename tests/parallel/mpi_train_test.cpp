@@ -1,4 +1,4 @@
-// `mpirun -np 2 seegrasp train` against one process (issue 9): the same global batches, rate and
+// `mpirun -np 2 seegrasp train` against one process: the same global batches, rate and
 // order, so the final weights agree up to float32 summation order; and a 2-rank run killed with
 // SIGKILL resumes on 1 rank and finishes.
 #include <gtest/gtest.h>

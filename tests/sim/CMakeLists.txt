@@ -20,12 +20,12 @@ seegrasp_add_test(sim_world_test
   SOURCES world_test.cpp
   LIBS seegrasp::sim seegrasp_test_support Threads::Threads)
 
-# URDF text over the loader's limits (issue 8), and the fuzz seed corpus.
+# URDF text over the loader's limits, and the fuzz seed corpus.
 seegrasp_add_test(sim_bounded_resources_test
   SOURCES bounded_resources_test.cpp
   LIBS seegrasp::sim seegrasp_test_support)
 
-# libFuzzer target for the URDF loader and the kinematics built from it (issue 8); needs
+# libFuzzer target for the URDF loader and the kinematics built from it; needs
 # -DSEEGRASP_FUZZ=ON and clang. tools/fuzz.sh urdf runs it on tests/sim/fuzz_corpus.
 if(SEEGRASP_FUZZ)
   add_executable(fuzz_urdf fuzz_urdf.cpp)

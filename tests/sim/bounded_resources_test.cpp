@@ -1,4 +1,4 @@
-// Bounded resources for URDF text (issue 8): a robot with thousands of links, elements nested
+// Bounded resources for URDF text: a robot with thousands of links, elements nested
 // deep enough to overflow TinyXML's recursive parser, and oversized text are refused with a
 // FormatError naming the source before urdfdom allocates anything for them. Also checks the fuzz
 // seed corpus (tests/sim/fuzz_corpus): valid_* load, reject_* are refused.

@@ -1,4 +1,4 @@
-// libFuzzer target for the URDF loader (issue 8): RobotDescription::parse, then Kinematics,
+// libFuzzer target for the URDF loader: RobotDescription::parse, then Kinematics,
 // forward kinematics, Jacobians and a short IK solve on what it accepted. Build with clang and
 // -DSEEGRASP_FUZZ=ON (tests/sim/CMakeLists.txt) and run it with tools/fuzz.sh urdf SECONDS.
 //

@@ -1,4 +1,4 @@
-# The trainer (issue 5). Tiny datasets and networks: the whole suite runs in seconds.
+# The trainer. Tiny datasets and networks: the whole suite runs in seconds.
 seegrasp_add_test(train_trainer_config_test SOURCES trainer_config_test.cpp LIBS seegrasp::train)
 seegrasp_add_test(train_sample_order_test SOURCES sample_order_test.cpp LIBS seegrasp::train)
 # A dataset written by docs/dataset.md's Python snippet (h5py's defaults) trains (skipped
@@ -14,7 +14,7 @@ seegrasp_add_test(train_trainer_test SOURCES trainer_test.cpp
 # tools/train_parity.py golden tests/train/golden; torch is not needed here).
 seegrasp_add_test(train_parity_test SOURCES parity_test.cpp
   LIBS seegrasp::train nlohmann_json::nlohmann_json)
-# SIGKILL the CLI at random moments and resume it (issue 8's promise for the trainer).
+# SIGKILL the CLI at random moments and resume it (a killed run loses nothing).
 if(TARGET seegrasp)
   seegrasp_add_test(train_kill_resume_test SOURCES kill_resume_test.cpp LIBS seegrasp::train
     LABELS slow)

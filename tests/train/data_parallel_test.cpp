@@ -1,6 +1,6 @@
 // The data-parallel seam without MPI: two Trainers in two threads of one process, each a "rank"
 // loading its half of every global batch, with a shared-memory stand-in for MPI_Allreduce. The
-// result must match the one-rank run up to floating-point summation order (issue 9).
+// result must match the one-rank run up to floating-point summation order.
 #include <gtest/gtest.h>
 
 #include <barrier>

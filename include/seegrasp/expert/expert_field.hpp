@@ -29,7 +29,7 @@ namespace seegrasp::expert {
 
 struct ExpertFieldConfig {
   // The defaults keep three things at once (docs/expert.md):
-  //   - labels change slowly with the pose (issue 4: poses 1 mm apart, labels within 2% of the
+  //   - labels change slowly with the pose (the label invariant: poses 1 mm apart, labels within 2% of the
   //     range): the velocity's slope is at most k (1.6% per mm of a 1 m/s range with k = 16);
   //     the width's slope peaks where closing ends, 1 / (close_time * sqrt(2 a d_end)), 1.7% per
   //     mm with a = 0.4, close_time = 0.6 and d_end = close_end_distance = 12 mm;

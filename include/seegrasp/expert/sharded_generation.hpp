@@ -1,5 +1,5 @@
 #pragma once
-// Dataset generation split over processes (issue 9, docs/scaling.md): `mpirun -np R seegrasp
+// Dataset generation split over processes (docs/scaling.md): `mpirun -np R seegrasp
 // generate` runs this on every rank. The result is the file one process would have written,
 // byte for byte: demos 0..K-1, K the smallest count whose samples reach `pairs`, each demo made
 // from (seed, its index) only.

@@ -1,5 +1,5 @@
 #pragma once
-// MPI behind a small C++ interface (issue 9, docs/scaling.md): what `mpirun -np N seegrasp train`
+// MPI behind a small C++ interface (docs/scaling.md): what `mpirun -np N seegrasp train`
 // and `... generate` need and nothing else. No MPI type appears here, so code that includes this
 // header compiles without mpi.h; only seegrasp::parallel links MPI.
 //

@@ -22,7 +22,7 @@
 // config.resume ends with the same bytes in last.safetensors and model.safetensors as a run that
 // was never interrupted.
 //
-// Data parallelism (issue 9): a step is split into "this rank's share of the global batch's
+// Data parallelism (docs/scaling.md): a step is split into "this rank's share of the global batch's
 // gradient" (compute_gradient) and "the optimiser step on the summed gradient" (apply_step).
 // DataParallel says which slice of each global batch this process loads and how sums over
 // processes are taken; with its defaults (one rank) nothing is summed. The global batch and the
@@ -93,7 +93,7 @@ struct TrainingSummary {
   std::size_t workspace_bytes = 0;
 };
 
-// How a data-parallel driver plugs in (issue 9). One process: the defaults. Construct the
+// How a data-parallel driver plugs in (docs/scaling.md). One process: the defaults. Construct the
 // Trainer on every rank before any rank calls run() (a barrier): the constructor inspects the
 // run folder that rank 0's run() then writes into. Every rank reads the dataset and, on resume,
 // the checkpoint; rank 0 alone writes files.

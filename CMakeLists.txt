@@ -12,6 +12,10 @@ option(SEEGRASP_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanit
 # ThreadSanitizer: tools/test.sh --tsan builds the tests labelled "threads" (target
 # threaded_tests) with it and runs them. Not together with SEEGRASP_SANITIZE.
 option(SEEGRASP_TSAN "Build with ThreadSanitizer" OFF)
+# tools/test.sh (and so CI) turns it on: a warning in our code fails the build there, while a
+# plain build only prints it. Everything compiled in this tree is ours (dependencies come as
+# system packages, whose headers are -isystem).
+option(SEEGRASP_WERROR "Treat compiler warnings as errors" OFF)
 # The libFuzzer targets tests/*/fuzz_*.cpp (docs/security.md). Needs clang; the
 # libraries are then static and coverage-instrumented. tools/fuzz.sh configures and runs them.
 option(SEEGRASP_FUZZ "Build the libFuzzer targets fuzz_* (needs clang; see tools/fuzz.sh)" OFF)
@@ -36,6 +40,9 @@ set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
 set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/lib)
 
 add_compile_options(-Wall -Wextra -Wpedantic)
+if(SEEGRASP_WERROR)
+  add_compile_options(-Werror)
+endif()
 if(SEEGRASP_NATIVE)
   add_compile_options(-march=native)
 endif()

@@ -1,8 +1,10 @@
 #!/usr/bin/env bash
-# Installs seegrasp's Debian 12 packages. Usage: tools/install_deps.sh [build|ci|full]
-#   build  what compiling the library, the CLI (with MPI) and the tests needs
+# Installs seegrasp's Debian 12 packages. Usage: tools/install_deps.sh [main|build|ci|full]
+#   main   what the library and the CLI need (tools/setup.sh: the demo runs on this)
+#   build  main + GoogleTest and Google Benchmark (building the tests and the benchmarks)
 #   ci     build + what the test suite's extra checks need (h5py, clang fuzzers, ffmpeg, and
-#          opencv-doc's sample photos: real images for the detector and servo tests)
+#          opencv-doc's sample photos: real images for the detector and servo tests):
+#          tools/test.sh and .ci/run install this
 #   full   ci + PyTorch and OpenCV for Python (golden files, the LibTorch peer benchmark)
 # Packages already installed are skipped, so a second run costs a few seconds.
 set -euo pipefail
@@ -11,17 +13,19 @@ level=${1:-full}
 # openmpi-bin and libopenmpi-dev: `mpirun -np N seegrasp train|generate` (docs/scaling.md). The
 # build works without them (SEEGRASP_WITH_MPI follows whether CMake finds MPI), but then the CLI
 # runs one process only, so the default set has them.
-build=(build-essential cmake pkg-config git libeigen3-dev libopencv-dev libbullet-dev
-       liburdfdom-dev libhdf5-dev libcli11-dev nlohmann-json3-dev libgtest-dev libgmock-dev
-       libbenchmark-dev zlib1g-dev openmpi-bin libopenmpi-dev)
+main=(build-essential cmake pkg-config git libeigen3-dev libopencv-dev libbullet-dev
+      liburdfdom-dev libhdf5-dev libcli11-dev nlohmann-json3-dev zlib1g-dev openmpi-bin
+      libopenmpi-dev)
+build=(libgtest-dev libgmock-dev libbenchmark-dev)
 ci=(python3 python3-numpy python3-h5py clang libclang-rt-14-dev ffmpeg opencv-doc)
 full=(python3-torch python3-opencv)
 
 case "$level" in
-  build) packages=("${build[@]}") ;;
-  ci) packages=("${build[@]}" "${ci[@]}") ;;
-  full) packages=("${build[@]}" "${ci[@]}" "${full[@]}") ;;
-  *) echo "usage: $0 [build|ci|full]" >&2; exit 2 ;;
+  main) packages=("${main[@]}") ;;
+  build) packages=("${main[@]}" "${build[@]}") ;;
+  ci) packages=("${main[@]}" "${build[@]}" "${ci[@]}") ;;
+  full) packages=("${main[@]}" "${build[@]}" "${ci[@]}" "${full[@]}") ;;
+  *) echo "usage: $0 [main|build|ci|full]" >&2; exit 2 ;;
 esac
 
 missing=()

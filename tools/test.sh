@@ -1,15 +1,18 @@
 #!/usr/bin/env bash
-# Configure, build and run the test suite.
+# Install the test packages, configure, build and run the test suite.
 #   tools/test.sh              Release build in build/, then ctest
 #   tools/test.sh --sanitize   ASan + UBSan build in build-sanitize/, then ctest without the
 #                              tests labelled "slow" (the Release run has them)
 #   tools/test.sh --tsan       ThreadSanitizer build in build-tsan/ of the tests labelled
 #                              "threads" only (target threaded_tests), then ctest -L threads
 # Extra arguments after -- go to ctest (e.g. tools/test.sh -- -R nn_).
+# Installs tools/install_deps.sh ci (a few seconds when it is there) and builds every target
+# (tests, benchmarks, examples) with SEEGRASP_WERROR=ON: a compiler warning fails the run.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 build=build
-cmake_args=(-DCMAKE_BUILD_TYPE=Release)
+cmake_args=(-DCMAKE_BUILD_TYPE=Release -DSEEGRASP_BUILD_TESTS=ON -DSEEGRASP_BUILD_BENCH=ON
+            -DSEEGRASP_BUILD_EXAMPLES=ON)
 ctest_args=()
 build_args=()
 select_args=()
@@ -18,7 +21,7 @@ while [ $# -gt 0 ]; do
     # -O1 with line tables only: readable sanitizer stack traces, cheaper to compile than
     # RelWithDebInfo's -O2 -g (Eigen's templates make full debug info expensive).
     --sanitize) build=build-sanitize
-                cmake_args=(-DCMAKE_BUILD_TYPE=Sanitize -DSEEGRASP_SANITIZE=ON
+                cmake_args=(-DCMAKE_BUILD_TYPE=Sanitize -DSEEGRASP_SANITIZE=ON -DSEEGRASP_BUILD_TESTS=ON
                             "-DCMAKE_CXX_FLAGS_SANITIZE=-O1 -g1 -DNDEBUG"
                             "-DCMAKE_C_FLAGS_SANITIZE=-O1 -g1 -DNDEBUG"
                             -DSEEGRASP_BUILD_BENCH=OFF -DSEEGRASP_BUILD_EXAMPLES=ON)
@@ -34,7 +37,7 @@ while [ $# -gt 0 ]; do
             build_args=(--target threaded_tests)
             select_args=(-L threads) ;;
     --) shift; ctest_args=("$@"); break ;;
-    -h|--help) sed -n '2,8p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,10p' "$0"; exit 0 ;;
     *) echo "test.sh: unknown argument $1" >&2; exit 2 ;;
   esac
   shift
@@ -46,6 +49,7 @@ if [ "$build" = build-tsan ]; then
   # A report fails the test (exit code 66) and stops it at the first race.
   export TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1 suppressions=$PWD/tools/sanitizer/tsan.supp${TSAN_OPTIONS:+ $TSAN_OPTIONS}"
 fi
-cmake -S . -B "$build" "${cmake_args[@]}"
+tools/install_deps.sh ci
+cmake -S . -B "$build" "${cmake_args[@]}" -DSEEGRASP_WERROR=ON
 cmake --build "$build" -j"$(nproc)" "${build_args[@]}"
 ctest --test-dir "$build" --output-on-failure -j"$(nproc)" "${select_args[@]}" "${ctest_args[@]}"

@@ -15,7 +15,7 @@ if(SEEGRASP_NATIVE)
 endif()
 
 seegrasp_add_module(nn
-  SOURCES safetensors.cpp
+  SOURCES safetensors.cpp safetensors_format.cpp safetensors_header.cpp
           architecture.cpp tensor.cpp image.cpp label_normalization.cpp parameters.cpp model.cpp
           model_setup.cpp
           kernels.cpp ${SEEGRASP_NN_KERNELS} winograd.cpp profiler.cpp

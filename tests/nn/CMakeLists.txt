@@ -1,10 +1,13 @@
 seegrasp_add_test(nn_safetensors_test SOURCES safetensors_test.cpp LIBS seegrasp::nn)
 
 # libFuzzer target for the safetensors parser (SEEGRASP_FUZZ is declared at the top
-# level, tools/fuzz.sh safetensors runs it). The parser's source is compiled into the target
+# level, tools/fuzz.sh safetensors runs it). The parser's sources are compiled into the target
 # itself, so the target needs only core.
 if(SEEGRASP_FUZZ)
-  add_executable(fuzz_safetensors fuzz_safetensors.cpp ${PROJECT_SOURCE_DIR}/src/nn/safetensors.cpp)
+  add_executable(fuzz_safetensors fuzz_safetensors.cpp
+                 ${PROJECT_SOURCE_DIR}/src/nn/safetensors.cpp
+                 ${PROJECT_SOURCE_DIR}/src/nn/safetensors_format.cpp
+                 ${PROJECT_SOURCE_DIR}/src/nn/safetensors_header.cpp)
   target_compile_options(fuzz_safetensors PRIVATE -fsanitize=fuzzer,address,undefined)
   target_link_options(fuzz_safetensors PRIVATE -fsanitize=fuzzer,address,undefined)
   target_link_libraries(fuzz_safetensors PRIVATE seegrasp::core nlohmann_json::nlohmann_json)

@@ -12,9 +12,9 @@ option(SEEGRASP_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanit
 # ThreadSanitizer: tools/test.sh --tsan builds the tests labelled "threads" (target
 # threaded_tests) with it and runs them. Not together with SEEGRASP_SANITIZE.
 option(SEEGRASP_TSAN "Build with ThreadSanitizer" OFF)
-# tools/test.sh (and so CI) turns it on: a warning in our code fails the build there, while a
-# plain build only prints it. Everything compiled in this tree is ours (dependencies come as
-# system packages, whose headers are -isystem).
+# CI turns it on (.ci/run exports SEEGRASP_WERROR=ON for tools/test.sh's Release build): a
+# warning in our code fails the build there, while a plain build only prints it. Everything
+# compiled in this tree is ours (dependencies come as system packages, whose headers are -isystem).
 option(SEEGRASP_WERROR "Treat compiler warnings as errors" OFF)
 # The libFuzzer targets tests/*/fuzz_*.cpp (docs/security.md). Needs clang; the
 # libraries are then static and coverage-instrumented. tools/fuzz.sh configures and runs them.
@@ -42,6 +42,12 @@ set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/lib)
 add_compile_options(-Wall -Wextra -Wpedantic)
 if(SEEGRASP_WERROR)
   add_compile_options(-Werror)
+  # With -march=native Eigen vectorises with AVX-512 and GCC 12 reports "may be used
+  # uninitialized" inside its own intrinsics (avx512fintrin.h): still printed, not fatal. The
+  # portable build, which CI checks, keeps the warning as an error.
+  if(SEEGRASP_NATIVE)
+    add_compile_options(-Wno-error=maybe-uninitialized)
+  endif()
 endif()
 if(SEEGRASP_NATIVE)
   add_compile_options(-march=native)

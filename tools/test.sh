@@ -6,13 +6,17 @@
 #   tools/test.sh --tsan       ThreadSanitizer build in build-tsan/ of the tests labelled
 #                              "threads" only (target threaded_tests), then ctest -L threads
 # Extra arguments after -- go to ctest (e.g. tools/test.sh -- -R nn_).
-# Installs tools/install_deps.sh ci (a few seconds when it is there) and builds every target
-# (tests, benchmarks, examples) with SEEGRASP_WERROR=ON: a compiler warning fails the run.
+# Installs tools/install_deps.sh ci (a few seconds when it is there) and builds every module and
+# target (tests, benchmarks, examples). SEEGRASP_WERROR=ON in the environment (.ci/run sets it)
+# makes a compiler warning in the Release build fail the run.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 build=build
-cmake_args=(-DCMAKE_BUILD_TYPE=Release -DSEEGRASP_BUILD_TESTS=ON -DSEEGRASP_BUILD_BENCH=ON
-            -DSEEGRASP_BUILD_EXAMPLES=ON)
+cmake_args=(-DCMAKE_BUILD_TYPE=Release -DSEEGRASP_MODULES=all -DSEEGRASP_BUILD_TESTS=ON
+            -DSEEGRASP_BUILD_BENCH=ON -DSEEGRASP_BUILD_EXAMPLES=ON)
+# Only the Release build is held to no warnings: the same sources instrumented at -O1 draw GCC
+# false positives (-Wmaybe-uninitialized and friends) that say nothing about the code.
+werror=${SEEGRASP_WERROR:-OFF}
 ctest_args=()
 build_args=()
 select_args=()
@@ -20,14 +24,15 @@ while [ $# -gt 0 ]; do
   case "$1" in
     # -O1 with line tables only: readable sanitizer stack traces, cheaper to compile than
     # RelWithDebInfo's -O2 -g (Eigen's templates make full debug info expensive).
-    --sanitize) build=build-sanitize
-                cmake_args=(-DCMAKE_BUILD_TYPE=Sanitize -DSEEGRASP_SANITIZE=ON -DSEEGRASP_BUILD_TESTS=ON
+    --sanitize) build=build-sanitize werror=OFF
+                cmake_args=(-DCMAKE_BUILD_TYPE=Sanitize -DSEEGRASP_SANITIZE=ON -DSEEGRASP_MODULES=all
+                            -DSEEGRASP_BUILD_TESTS=ON
                             "-DCMAKE_CXX_FLAGS_SANITIZE=-O1 -g1 -DNDEBUG"
                             "-DCMAKE_C_FLAGS_SANITIZE=-O1 -g1 -DNDEBUG"
                             -DSEEGRASP_BUILD_BENCH=OFF -DSEEGRASP_BUILD_EXAMPLES=ON)
                 select_args=(-LE slow) ;;
     # Only what runs threads of ours: the modules those tests need, no CLI or benchmarks.
-    --tsan) build=build-tsan
+    --tsan) build=build-tsan werror=OFF
             cmake_args=(-DCMAKE_BUILD_TYPE=Tsan -DSEEGRASP_TSAN=ON
                         "-DCMAKE_CXX_FLAGS_TSAN=-O1 -g1 -DNDEBUG"
                         "-DCMAKE_C_FLAGS_TSAN=-O1 -g1 -DNDEBUG"
@@ -50,6 +55,6 @@ if [ "$build" = build-tsan ]; then
   export TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1 suppressions=$PWD/tools/sanitizer/tsan.supp${TSAN_OPTIONS:+ $TSAN_OPTIONS}"
 fi
 tools/install_deps.sh ci
-cmake -S . -B "$build" "${cmake_args[@]}" -DSEEGRASP_WERROR=ON
+cmake -S . -B "$build" "${cmake_args[@]}" -DSEEGRASP_WERROR="$werror"
 cmake --build "$build" -j"$(nproc)" "${build_args[@]}"
 ctest --test-dir "$build" --output-on-failure -j"$(nproc)" "${select_args[@]}" "${ctest_args[@]}"

@@ -56,7 +56,8 @@ HsvRange parse_hsv_range(std::string_view text, std::string_view where) {
     if (count == 4) fail("more than four numbers");
     const auto [end, ec] = std::from_chars(item.data(), item.data() + item.size(), v[count]);
     if (item.empty() || ec != std::errc() || end != item.data() + item.size()) {
-      fail("\"" + std::string(item) + "\" is not an integer");
+      // Appended, not "\"" + std::string: GCC 12 warns falsely (-Wrestrict, its bug 105329).
+      fail(std::string(1, '"').append(item).append("\" is not an integer"));
     }
     ++count;
     begin = comma + 1;

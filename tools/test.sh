@@ -42,7 +42,7 @@ while [ $# -gt 0 ]; do
             build_args=(--target threaded_tests)
             select_args=(-L threads) ;;
     --) shift; ctest_args=("$@"); break ;;
-    -h|--help) sed -n '2,10p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,11p' "$0"; exit 0 ;;
     *) echo "test.sh: unknown argument $1" >&2; exit 2 ;;
   esac
   shift

@@ -73,7 +73,7 @@ void Progress::print(bool final_line) {
     if (terminal_) {
       const int width = 24;
       const int filled = static_cast<int>(fraction * width);
-      line += " [" + std::string(filled, '#') + std::string(width - filled, '.') + "]";
+      line.append(" [").append(filled, '#').append(width - filled, '.').append("]");
     }
     char buffer[96];
     std::snprintf(buffer, sizeof buffer, " %5.1f%% %llu/%llu %s", 100.0 * fraction,
@@ -81,13 +81,15 @@ void Progress::print(bool final_line) {
                   unit_.c_str());
     line += buffer;
   } else {
-    line += " " + std::to_string(done_) + " " + unit_;
+    // append() rather than a chain of operator+: GCC 12 flags the chain with a -Wrestrict false
+    // positive at -O2.
+    line.append(" ").append(std::to_string(done_)).append(" ").append(unit_);
   }
   char rate_text[96];
   std::snprintf(rate_text, sizeof rate_text, "  %.1f %s/s  %s %s", r, unit_.c_str(),
                 final_line ? "took" : "eta", format_duration(final_line ? elapsed_s() : eta).c_str());
   line += rate_text;
-  if (!status_.empty()) line += "  " + status_;
+  if (!status_.empty()) line.append("  ").append(status_);
   if (terminal_) {
     std::fprintf(out_, "\r\033[K%s%s", line.c_str(), final_line ? "\n" : "");
   } else {

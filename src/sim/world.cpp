@@ -245,7 +245,7 @@ Eigen::Isometry3d World::bullet_base_T_link(int link) const {
     throw ConfigError("World::bullet_base_T_link: link index " + std::to_string(link) +
                       " has no Bullet body");
   }
-  // The cached transforms are one step stale after stepSimulation (reference notes §2.4.3).
+  // The cached transforms are one step stale after stepSimulation (docs/simulation.md, pitfall 3).
   w.body->forwardKinematics(w.scratch_q, w.scratch_m);
   const int b = w.bullet_of_link[link];
   const btTransform body_in_world =

@@ -3,7 +3,8 @@
 #include <Eigen/Eigenvalues>
 #include <cmath>
 
-// Mixing float headers with double libraries links silently and breaks (reference notes §2.4.7).
+// Mixing float headers with double libraries links silently and breaks (docs/simulation.md,
+// pitfall 7).
 static_assert(sizeof(btScalar) == 8,
               "seegrasp::sim needs Bullet built with BT_USE_DOUBLE_PRECISION");
 
@@ -136,7 +137,7 @@ void World::Impl::build_bullet() {
   }
   body->finalizeMultiDof();
   // Bullet's defaults damp every link (0.04) and clamp joint speeds at 100 rad/s: neither
-  // belongs in a velocity-tracking arm (reference notes §2.4.4).
+  // belongs in a velocity-tracking arm (docs/simulation.md, pitfall 4).
   body->setLinearDamping(0);
   body->setAngularDamping(0);
   body->setHasSelfCollision(false);
@@ -152,7 +153,8 @@ void World::Impl::build_bullet() {
   world->addMultiBody(body.get());
 
   // Every body needs a collider in the world, or its constraints get no island and the motors
-  // do nothing (reference notes §2.4.1). Filter mask 0: in the world, colliding with nothing.
+  // do nothing (docs/simulation.md, pitfall 1). Filter mask 0: in the world, colliding with
+  // nothing.
   add_collider(0, -1);
   for (std::size_t k = 1; k < nl; ++k)
     if (bullet_of_link[k] >= 0) add_collider(static_cast<int>(k), bullet_of_link[k]);

@@ -184,7 +184,7 @@ struct World::Impl {
   void add_collider(int link, int bullet_index);
 
   // After any direct change of joint positions: refresh the link transforms and move the
-  // colliders with them (reference notes §2.4.2).
+  // colliders with them (docs/simulation.md, pitfall 2).
   void sync_bullet() {
     body->forwardKinematics(scratch_q, scratch_m);
     body->updateCollisionObjectWorldTransforms(scratch_q, scratch_m);
@@ -271,7 +271,7 @@ struct World::Impl {
       objects->before_step(time + dt);
     }
     apply_gravity_compensation();      // Bullet clears applied torques after every step
-    world->stepSimulation(dt, 0, dt);  // exactly one step of dt (reference notes §2.4.6)
+    world->stepSimulation(dt, 0, dt);  // exactly one step of dt (docs/simulation.md, pitfall 6)
     pin_off_chain_joints();
     if (hand) {
       hand->after_step();

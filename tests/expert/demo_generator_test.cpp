@@ -340,7 +340,9 @@ TEST(DemoGenerator, RecoveryStartsLieNearTheGoalSomePastItAndTheirLabelsPointBac
   DemoGenerator h(rings_only, panda());
   for (std::uint64_t i = 0; i < 16; ++i) {
     const DemoStart a = g.sample_start(5, i), b = h.sample_start(5, i);
-    if (!a.recovery) EXPECT_EQ(a.base_T_camera.matrix(), b.base_T_camera.matrix());
+    if (!a.recovery) {
+      EXPECT_EQ(a.base_T_camera.matrix(), b.base_T_camera.matrix());
+    }
   }
 
   // A start past the goal: the first command moves the camera back (+z is toward the ball).

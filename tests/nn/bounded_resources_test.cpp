@@ -125,8 +125,11 @@ TEST_F(BoundedModelFiles, MetadataClaimingAHugeNetworkIsRefusedBeforeItsWeightsA
 
   metadata["width_multiplier"] = "4";
   std::string head;
-  for (int i = 0; i < 16; ++i) head += (i ? "," : "") + std::string("65536");
-  metadata["head_hidden"] = "[" + head + "]";
+  for (int i = 0; i < 16; ++i) head.append(i ? "," : "").append("65536");
+  // Built with append(): "[" + head + "]" draws a GCC 12 -Wrestrict false positive at -O2.
+  std::string list = "[";
+  list.append(head).append("]");
+  metadata["head_hidden"] = list;
   const fs::path liar = dir_ / "liar.safetensors";
   st::write(liar, tensors, metadata);
   const auto [message, growth] = refusal([&] { (void)load_model(liar); });

@@ -38,6 +38,13 @@ function(seegrasp_add_test name)
     SEEGRASP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     SEEGRASP_BINARY_DIR="${PROJECT_BINARY_DIR}")
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/tests)
+  # A test's own file is driver code: it compiles at -O1 in Release and -O0 in the ASan + UBSan
+  # build (a later -O wins), which takes minutes off CI; the libraries it calls keep their flags.
+  if(CMAKE_BUILD_TYPE STREQUAL "Release")
+    target_compile_options(${name} PRIVATE -O1)
+  elseif(SEEGRASP_SANITIZE)
+    target_compile_options(${name} PRIVATE -O0)
+  endif()
   if("threads" IN_LIST arg_LABELS)
     set_property(GLOBAL APPEND PROPERTY SEEGRASP_THREADED_TESTS ${name})
   endif()

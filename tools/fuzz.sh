@@ -34,10 +34,11 @@ if [ -f "$build/CMakeCache.txt" ] && ! grep -q '^CMAKE_CXX_COMPILER:.*clang' "$b
   echo "fuzz.sh: $build/ was configured without clang; remove it first" >&2
   exit 2
 fi
-# Debug keeps assertions (Eigen's bounds checks among them) on; -O2 keeps the runs fast and
-# line tables make the sanitizers' stack traces readable.
+# Debug keeps assertions (Eigen's bounds checks among them) on; -O1 keeps the runs fast at a
+# lower compile cost than -O2 (CI builds this tree from scratch) and line tables make the
+# sanitizers' stack traces readable.
 CC=clang CXX=clang++ cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=Debug \
-  -DCMAKE_C_FLAGS_DEBUG="-O2 -gline-tables-only" -DCMAKE_CXX_FLAGS_DEBUG="-O2 -gline-tables-only" \
+  -DCMAKE_C_FLAGS_DEBUG="-O1 -gline-tables-only" -DCMAKE_CXX_FLAGS_DEBUG="-O1 -gline-tables-only" \
   -DSEEGRASP_FUZZ=ON -DSEEGRASP_SANITIZE=ON "-DSEEGRASP_MODULES=core;nn;vision;sim;dataset;control" \
   -DSEEGRASP_BUILD_TESTS=ON -DSEEGRASP_BUILD_CLI=OFF -DSEEGRASP_BUILD_BENCH=OFF \
   -DSEEGRASP_BUILD_EXAMPLES=OFF >"$build.configure.log" 2>&1 ||

@@ -1,8 +1,10 @@
 #!/usr/bin/env bash
 # Install the test packages, configure, build and run the test suite.
 #   tools/test.sh              Release build in build/, then ctest
-#   tools/test.sh --sanitize   ASan + UBSan build in build-sanitize/, then ctest without the
-#                              tests labelled "slow" (the Release run has them)
+#   tools/test.sh --sanitize   ASan + UBSan build in build-sanitize/ of the modules a robot
+#                              program links and the data path under them (core nn vision sim
+#                              dataset train control; no CLI), then their ctest without the tests
+#                              labelled "slow" (the Release run has everything)
 #   tools/test.sh --tsan       ThreadSanitizer build in build-tsan/ of the tests labelled
 #                              "threads" only (target threaded_tests), then ctest -L threads
 # Extra arguments after -- go to ctest (e.g. tools/test.sh -- -R nn_).
@@ -23,10 +25,14 @@ select_args=()
 while [ $# -gt 0 ]; do
   case "$1" in
     # -O1 with line tables only: readable sanitizer stack traces, cheaper to compile than
-    # RelWithDebInfo's -O2 -g (Eigen's templates make full debug info expensive).
+    # RelWithDebInfo's -O2 -g (Eigen's templates make full debug info expensive). The modules
+    # whose code handles buffers, files, threads and the robot; the orchestration above them
+    # (expert, eval, report, dagger, the CLI) runs in the Release suite only, which keeps CI
+    # within its budget (docs/development.md).
     --sanitize) build=build-sanitize werror=OFF
-                cmake_args=(-DCMAKE_BUILD_TYPE=Sanitize -DSEEGRASP_SANITIZE=ON -DSEEGRASP_MODULES=all
-                            -DSEEGRASP_BUILD_TESTS=ON
+                cmake_args=(-DCMAKE_BUILD_TYPE=Sanitize -DSEEGRASP_SANITIZE=ON
+                            "-DSEEGRASP_MODULES=core;nn;vision;sim;dataset;train;control"
+                            -DSEEGRASP_BUILD_CLI=OFF -DSEEGRASP_BUILD_TESTS=ON
                             "-DCMAKE_CXX_FLAGS_SANITIZE=-O1 -g1 -DNDEBUG"
                             "-DCMAKE_C_FLAGS_SANITIZE=-O1 -g1 -DNDEBUG"
                             -DSEEGRASP_BUILD_BENCH=OFF -DSEEGRASP_BUILD_EXAMPLES=ON)
@@ -42,7 +48,7 @@ while [ $# -gt 0 ]; do
             build_args=(--target threaded_tests)
             select_args=(-L threads) ;;
     --) shift; ctest_args=("$@"); break ;;
-    -h|--help) sed -n '2,11p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,13p' "$0"; exit 0 ;;
     *) echo "test.sh: unknown argument $1" >&2; exit 2 ;;
   esac
   shift

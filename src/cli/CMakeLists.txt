@@ -2,6 +2,11 @@
 add_executable(seegrasp main.cpp inspect.cpp)
 target_compile_definitions(seegrasp PRIVATE SEEGRASP_VERSION="${PROJECT_VERSION}")
 target_link_libraries(seegrasp PRIVATE CLI11::CLI11 nlohmann_json::nlohmann_json seegrasp::core)
+# The CLI parses options and calls the libraries, where the work is done. Its files are heavy to
+# compile (header-only CLI11 and nlohmann-json in each) and gain nothing from -O3.
+if(CMAKE_BUILD_TYPE STREQUAL "Release")
+  target_compile_options(seegrasp PRIVATE -O1)
+endif()
 
 # <module>:<command files, comma-separated> (a ";" would split the entry itself: CMake lists)
 # The order in which they are offered is main.cpp's list.

@@ -13,6 +13,11 @@ seegrasp_add_test(sim_color_camera_test
 seegrasp_add_test(sim_object_renderer_test
   SOURCES object_renderer_test.cpp
   LIBS seegrasp::sim)
+# Its supersampled reference masks are computed in the test itself: at the sanitizer build's -O0
+# the three shapes took 90 s, the longest tests of that run.
+if(SEEGRASP_SANITIZE)
+  target_compile_options(sim_object_renderer_test PRIVATE -O1)
+endif()
 seegrasp_add_test(sim_physical_grasp_test
   SOURCES physical_grasp_test.cpp
   LIBS seegrasp::sim)

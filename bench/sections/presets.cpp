@@ -84,6 +84,16 @@ nlohmann::json stages_json(const nn::SessionProfile& p) {
   return out;
 }
 
+// A profile as a table on stderr, one row per stage this network has, then the whole call.
+void print_stages(const nn::SessionProfile& p, const char* whole) {
+  for (const auto& s : p.stages) {
+    if (s.wall_max_ms == 0 && s.cpu_ms == 0) continue;
+    std::fprintf(stderr, "    %-26s wall %8.3f  max %8.3f  cpu %8.3f\n", s.stage.c_str(),
+                 s.wall_ms, s.wall_max_ms, s.cpu_ms);
+  }
+  std::fprintf(stderr, "    %-26s wall %8.3f\n", whole, p.wall_ms);
+}
+
 // Every stage of a tick (float32 head), per thread, and a table of it on stderr.
 nlohmann::json profile_preset(const nn::Model& model, const Images& images, int threads,
                               int ticks) {
@@ -95,12 +105,7 @@ nlohmann::json profile_preset(const nn::Model& model, const Images& images, int 
   const nn::SessionProfile p = session.profile();
   std::cerr << "  tick profile (" << threads << " threads, ms per tick; wall: mean over threads, "
             << "max: slowest thread):\n";
-  for (const auto& s : p.stages) {
-    if (s.wall_max_ms == 0 && s.cpu_ms == 0) continue;
-    std::fprintf(stderr, "    %-22s wall %7.3f  max %7.3f  cpu %7.3f\n", s.stage.c_str(),
-                 s.wall_ms, s.wall_max_ms, s.cpu_ms);
-  }
-  std::fprintf(stderr, "    %-22s wall %7.3f\n", "whole tick", p.wall_ms);
+  print_stages(p, "whole tick");
   return {{"tick", stages_json(p)}};
 }
 
@@ -207,12 +212,7 @@ nlohmann::json bench_preset(const std::string& name, const Options& options) {
       out["profile"]["training"] = stages_json(p);
       std::cerr << "  training step profile (" << threads << " threads, ms per step, the "
                 << "optimiser excluded):\n";
-      for (const auto& s : p.stages) {
-        if (s.wall_max_ms == 0 && s.cpu_ms == 0) continue;
-        std::fprintf(stderr, "    %-26s wall %8.1f  max %8.1f  cpu %8.1f\n", s.stage.c_str(),
-                     s.wall_ms, s.wall_max_ms, s.cpu_ms);
-      }
-      std::fprintf(stderr, "    %-26s wall %8.1f\n", "forward_backward", p.wall_ms);
+      print_stages(p, "forward_backward");
     }
     std::cerr << "  training: " << step_ms << " ms per step of " << batch
               << " pairs = " << out["train_pairs_per_s"] << " pairs/s\n";

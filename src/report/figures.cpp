@@ -347,7 +347,14 @@ std::vector<fs::path> write_sweep_figure(
             {"run", tilt ? "tilt_deg" : noise ? "noise_scale" : "target_speed_m_s", "success_rate",
              "episodes"},
             rows);
-  return {png, csv};
+  // The sweeps' labels (controllers), in the order of the "run" column, as for the synergy.
+  std::string legend = "run,label\n";
+  for (std::size_t i = 0; i < sweeps.size(); ++i) {
+    legend += std::to_string(i) + "," + sweeps[i].first + "\n";
+  }
+  const fs::path labels = with_suffix(png, ".runs.csv");
+  write_file_atomically(labels, legend);
+  return {png, csv, labels};
 }
 
 }  // namespace seegrasp::report

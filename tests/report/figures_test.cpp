@@ -91,13 +91,17 @@ TEST(ReportFigures, SuccessAgainstNoiseHasOneSeriesPerControllerAndItsCsv) {
   const auto files = write_sweep_figure({{"policy", {&policy[0], &policy[1]}},
                                          {"ibvs", {&ibvs[0], &ibvs[1]}}},
                                         "noise_scale", png);
-  ASSERT_EQ(files.size(), 2u);
+  ASSERT_EQ(files.size(), 3u);
   EXPECT_FALSE(cv::imread(files[0].string()).empty());
   std::ifstream csv(files[1]);
   std::stringstream text;
   text << csv.rdbuf();
   EXPECT_EQ(text.str().substr(0, text.str().find('\n')), "run,noise_scale,success_rate,episodes");
   EXPECT_NE(text.str().find("1,0.5,0.6"), std::string::npos) << text.str();
+  std::ifstream runs(files[2]);
+  std::stringstream labels;
+  labels << runs.rdbuf();
+  EXPECT_EQ(labels.str(), "run,label\n0,policy\n1,ibvs\n");
   fs::remove_all(png.parent_path());
 }
 

@@ -33,7 +33,8 @@ std::vector<std::filesystem::path> write_synergy_figure(
     const std::vector<std::pair<std::string, const eval::Evaluation*>>& runs,
     const std::filesystem::path& png);
 
-// success_vs_<parameter>.{png,csv}: one line per labelled sweep. `parameter` is "tilt_deg" or
+// success_vs_<parameter>.{png,csv,runs.csv}: one line per labelled sweep; the CSV's "run" column
+// indexes the sweeps, whose labels runs.csv gives. `parameter` is "tilt_deg", "noise_scale" or
 // "target_speed"; each sweep's points must be in increasing order of it.
 std::vector<std::filesystem::path> write_sweep_figure(
     const std::vector<std::pair<std::string, std::vector<const eval::Evaluation*>>>& sweeps,

@@ -30,6 +30,18 @@ fs::path with_suffix(const fs::path& png, const char* extension) {
   return p;
 }
 
+// <png stem>.runs.csv: the label of each run, in the order of the figure CSV's "run" column.
+template <typename Labelled>
+fs::path write_run_labels(const fs::path& png, const std::vector<Labelled>& runs) {
+  std::string legend = "run,label\n";
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    legend.append(std::to_string(i)).append(",").append(runs[i].first).append("\n");
+  }
+  const fs::path labels = with_suffix(png, ".runs.csv");
+  write_file_atomically(labels, legend);
+  return labels;
+}
+
 const EpisodeResult* traced(const Evaluation& e, int preferred) {
   if (preferred >= 0 && preferred < static_cast<int>(e.episodes.size()) &&
       !e.episodes[static_cast<std::size_t>(preferred)].ticks.empty()) {
@@ -303,14 +315,7 @@ std::vector<fs::path> write_synergy_figure(
   const fs::path csv = with_suffix(png, ".csv");
   std::vector<std::string> header = {"run", "episode", "t_s", "distance_m", "v_a", "v_g", "s"};
   write_csv(csv, header, rows);
-  // The runs' labels, in the order of the "run" column.
-  std::string legend = "run,label\n";
-  for (std::size_t i = 0; i < runs.size(); ++i) {
-    legend += std::to_string(i) + "," + runs[i].first + "\n";
-  }
-  const fs::path labels = with_suffix(png, ".runs.csv");
-  write_file_atomically(labels, legend);
-  return {png, csv, labels};
+  return {png, csv, write_run_labels(png, runs)};
 }
 
 std::vector<fs::path> write_sweep_figure(
@@ -347,14 +352,7 @@ std::vector<fs::path> write_sweep_figure(
             {"run", tilt ? "tilt_deg" : noise ? "noise_scale" : "target_speed_m_s", "success_rate",
              "episodes"},
             rows);
-  // The sweeps' labels (controllers), in the order of the "run" column, as for the synergy.
-  std::string legend = "run,label\n";
-  for (std::size_t i = 0; i < sweeps.size(); ++i) {
-    legend += std::to_string(i) + "," + sweeps[i].first + "\n";
-  }
-  const fs::path labels = with_suffix(png, ".runs.csv");
-  write_file_atomically(labels, legend);
-  return {png, csv, labels};
+  return {png, csv, write_run_labels(png, sweeps)};  // the controllers' names
 }
 
 }  // namespace seegrasp::report

@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <exception>
 #include <string>
 #include <vector>
 
@@ -36,7 +37,13 @@ int main(int argc, char** argv) {
     return 2;
   }
   const std::string path = argv[1];
-  const int repeats = argc == 3 ? std::max(1, std::stoi(argv[2])) : 5;
+  int repeats = 5;
+  try {
+    if (argc == 3) repeats = std::max(1, std::stoi(argv[2]));
+  } catch (const std::exception&) {
+    std::fprintf(stderr, "usage: %s FILE.h5 [repeats]: repeats must be a whole number\n", argv[0]);
+    return 2;
+  }
   try {
     std::vector<double> isolated, direct, audit;
     for (int r = 0; r < repeats; ++r) {

@@ -10,6 +10,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <exception>
 #include <filesystem>
 #include <string>
 #include <thread>
@@ -45,39 +46,46 @@ int main(int argc, char** argv) {
   long pairs = 20000;
   bool rle = true, read = false, checksums = true;
   std::string out = "/tmp/seegrasp-writer-bench.h5";
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    const auto next = [&] { return std::string(i + 1 < argc ? argv[++i] : ""); };
-    if (a == "--size")
-      size = std::stoi(next());
-    else if (a == "--channels")
-      channels = std::stoi(next());
-    else if (a == "--pairs")
-      pairs = std::stol(next());
-    else if (a == "--demo-length")
-      length = std::stoi(next());
-    else if (a == "--producers")
-      producers = std::stoi(next());
-    else if (a == "--compression-threads")
-      compression_threads = std::stoi(next());
-    else if (a == "--level")
-      level = std::stoi(next());
-    else if (a == "--no-rle")
-      rle = false;
-    else if (a == "--read")
-      read = true;
-    else if (a == "--no-checksums")
-      checksums = false;
-    else if (a == "--out")
-      out = next();
-    else {
-      std::fprintf(stderr,
-                   "usage: %s [--size PX] [--channels 1|3] [--pairs N] [--demo-length N] "
-                   "[--producers T] [--compression-threads T] [--level 0-9] [--no-rle] [--read] "
-                   "[--no-checksums] [--out FILE]\n",
-                   argv[0]);
-      return 2;
+  const auto usage = [&] {
+    std::fprintf(stderr,
+                 "usage: %s [--size PX] [--channels 1|3] [--pairs N] [--demo-length N] "
+                 "[--producers T] [--compression-threads T] [--level 0-9] [--no-rle] [--read] "
+                 "[--no-checksums] [--out FILE]\n",
+                 argv[0]);
+    return 2;
+  };
+  // std::stoi throws on a value that is not a number: a usage error, not an abort.
+  try {
+    for (int i = 1; i < argc; ++i) {
+      const std::string a = argv[i];
+      const auto next = [&] { return std::string(i + 1 < argc ? argv[++i] : ""); };
+      if (a == "--size")
+        size = std::stoi(next());
+      else if (a == "--channels")
+        channels = std::stoi(next());
+      else if (a == "--pairs")
+        pairs = std::stol(next());
+      else if (a == "--demo-length")
+        length = std::stoi(next());
+      else if (a == "--producers")
+        producers = std::stoi(next());
+      else if (a == "--compression-threads")
+        compression_threads = std::stoi(next());
+      else if (a == "--level")
+        level = std::stoi(next());
+      else if (a == "--no-rle")
+        rle = false;
+      else if (a == "--read")
+        read = true;
+      else if (a == "--no-checksums")
+        checksums = false;
+      else if (a == "--out")
+        out = next();
+      else
+        return usage();
     }
+  } catch (const std::exception&) {
+    return usage();
   }
   const ImageFormat f{size, size, channels};
   const std::size_t demos = static_cast<std::size_t>((pairs + length - 1) / length);

@@ -15,6 +15,7 @@
 #include "command.hpp"
 #include "detector_options.hpp"
 #include "number_list.hpp"
+#include "seegrasp/core/comma_list.hpp"
 #include "seegrasp/core/error.hpp"
 #include "seegrasp/core/progress.hpp"
 #include "seegrasp/eval/evaluation.hpp"
@@ -160,18 +161,12 @@ void run_eval(const EvalOptions& o, bool speed_given, bool tilt_given) {
   base.scenario = eval::parse_scenario(o.scenario, "--scenario");
   // One controller, or several compared on the same episodes.
   std::vector<eval::ControllerKind> controllers;
-  {
-    std::size_t begin = 0;
-    while (begin <= o.controller.size()) {
-      const std::size_t comma = std::min(o.controller.find(',', begin), o.controller.size());
-      const eval::ControllerKind k =
-          eval::parse_controller(o.controller.substr(begin, comma - begin), "--controller");
-      if (std::find(controllers.begin(), controllers.end(), k) != controllers.end()) {
-        throw ConfigError("--controller = \"" + o.controller + "\": a controller is named twice");
-      }
-      controllers.push_back(k);
-      begin = comma + 1;
+  for (const std::string_view name : comma_list(o.controller)) {
+    const eval::ControllerKind k = eval::parse_controller(name, "--controller");
+    if (std::find(controllers.begin(), controllers.end(), k) != controllers.end()) {
+      throw ConfigError("--controller = \"" + o.controller + "\": a controller is named twice");
     }
+    controllers.push_back(k);
   }
   base.controller = controllers.front();
   for (const eval::ControllerKind k : controllers) {

@@ -5,6 +5,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "seegrasp/core/comma_list.hpp"
 #include "seegrasp/core/config_check.hpp"
 #include "seegrasp/core/error.hpp"
 
@@ -99,10 +100,8 @@ ScenarioSpec parse_scenario_spec(std::string_view text, std::string_view where) 
 
 std::vector<ScenarioSpec> parse_scenario_list(std::string_view text, std::string_view where) {
   std::vector<ScenarioSpec> specs;
-  std::size_t start = 0;
-  while (start <= text.size()) {
-    const std::size_t comma = std::min(text.find(',', start), text.size());
-    const ScenarioSpec s = parse_scenario_spec(text.substr(start, comma - start), where);
+  for (const std::string_view item : comma_list(text)) {
+    const ScenarioSpec s = parse_scenario_spec(item, where);
     for (const ScenarioSpec& other : specs) {
       if (other.name() == s.name()) {
         throw ConfigError(std::string(where) + " = \"" + std::string(text) + "\": \"" + s.name() +
@@ -110,7 +109,6 @@ std::vector<ScenarioSpec> parse_scenario_list(std::string_view text, std::string
       }
     }
     specs.push_back(s);
-    start = comma + 1;
   }
   return specs;
 }

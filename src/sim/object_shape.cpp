@@ -5,6 +5,7 @@
 #include <sstream>
 #include <string>
 
+#include "seegrasp/core/comma_list.hpp"
 #include "seegrasp/core/config_check.hpp"
 #include "seegrasp/core/error.hpp"
 
@@ -135,15 +136,7 @@ std::vector<ObjectShape::Kind> parse_shape_list(std::string_view text, std::stri
             ObjectShape::Kind::Box};
   }
   std::vector<ObjectShape::Kind> out;
-  std::size_t begin = 0;
-  while (true) {
-    const std::size_t comma = text.find(',', begin);
-    const std::string_view name =
-        text.substr(begin, comma == std::string_view::npos ? std::string_view::npos : comma - begin);
-    out.push_back(parse_shape(name, where));
-    if (comma == std::string_view::npos) break;
-    begin = comma + 1;
-  }
+  for (const std::string_view name : comma_list(text)) out.push_back(parse_shape(name, where));
   return out;
 }
 

@@ -8,6 +8,7 @@
 #include <sstream>
 #include <vector>
 
+#include "seegrasp/core/comma_list.hpp"
 #include "seegrasp/core/error.hpp"
 
 namespace seegrasp::vision {
@@ -43,16 +44,13 @@ std::string HsvDetector::describe() const {
 
 HsvRange parse_hsv_range(std::string_view text, std::string_view where) {
   int v[4];
-  std::size_t begin = 0;
   int count = 0;
   const auto fail = [&](const std::string& why) {
     throw ConfigError(std::string(where) + " = \"" + std::string(text) + "\": " + why +
                       " (expected H1,H2,S,V: hue from H1 to H2 in [0, 179], wrapping when H1 > "
                       "H2, saturation >= S and value >= V in [0, 255], e.g. 5,25,120,60)");
   };
-  while (begin <= text.size()) {
-    const std::size_t comma = std::min(text.find(',', begin), text.size());
-    const std::string_view item = text.substr(begin, comma - begin);
+  for (const std::string_view item : comma_list(text)) {
     if (count == 4) fail("more than four numbers");
     const auto [end, ec] = std::from_chars(item.data(), item.data() + item.size(), v[count]);
     if (item.empty() || ec != std::errc() || end != item.data() + item.size()) {
@@ -60,7 +58,6 @@ HsvRange parse_hsv_range(std::string_view text, std::string_view where) {
       fail(std::string(1, '"').append(item).append("\" is not an integer"));
     }
     ++count;
-    begin = comma + 1;
   }
   if (count != 4) fail("fewer than four numbers");
   if (v[0] < 0 || v[0] > 179 || v[1] < 0 || v[1] > 179) fail("a hue is outside [0, 179]");

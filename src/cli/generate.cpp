@@ -49,6 +49,7 @@ struct GenerateOptions {
   std::string detection_noise;  // empty: the default (training), or --no-noise
   std::string fov_range;        // "MIN,MAX" deg; empty: --fov for every demonstration
   bool robust = false;
+  bool per_camera_target = false;
   double recovery_fraction = -1.0;  // < 0: the default (RecoveryStartsConfig)
   int threads = 0;
   std::filesystem::path json;
@@ -157,10 +158,11 @@ expert::GeneratorConfig make_config(const GenerateOptions& o) {
   config.object.shapes = sim::parse_shape_list(o.objects, "--objects");
   config.mode = expert::parse_expert_mode(o.mode, "--mode");
   if (o.robust) {
-    // The robust-training recipe (docs/perception.md): the camera's FOV drawn per demonstration
-    // and the detector-like noise; the explicit options below still override it.
+    // The robust-training recipe (docs/perception.md): the camera's FOV drawn per demonstration,
+    // each with its own camera's target, and the training noise; explicit options still
+    // override it. (The heavier "robust" noise base trained worse models: docs/perception.md.)
     config.fov_range_deg = {60.0, 140.0};
-    config.noise = vision::DetectionNoiseConfig::robust_training();
+    config.per_camera_target = true;
   }
   if (o.no_noise && !o.detection_noise.empty()) {
     throw ConfigError("--no-noise and --detection-noise: give one");
@@ -177,6 +179,7 @@ expert::GeneratorConfig make_config(const GenerateOptions& o) {
     }
     config.fov_range_deg = {v[0], v[1]};
   }
+  if (o.per_camera_target) config.per_camera_target = true;
   if (o.recovery_fraction >= 0.0) config.recovery.fraction = o.recovery_fraction;
   config.validate();
   return config;
@@ -431,10 +434,14 @@ void add_generate_command(CLI::App& app) {
                   "Draw each demonstration's camera FOV uniformly in MIN,MAX deg (its grasp "
                   "distance and images follow), so one model serves several cameras; recorded "
                   "as env_args fov_range_deg (default: --fov for all)");
+  cmd->add_flag("--per-camera-target", o->per_camera_target,
+                "With --fov-range: each demonstration's target is its own camera's image of the "
+                "object at the --fov camera's grasp distance (one camera mount for every lens; "
+                "the disc shrinks as the FOV widens); recorded as env_args per_camera_target");
   cmd->add_flag("--robust", o->robust,
-                "The robust-training recipe: --fov-range 60,140 and --detection-noise robust "
-                "(every frame jittered 2 px, size 5 %, plus the training noise's boxes and "
-                "finger bands); explicit options override it");
+                "The robust-training recipe: --fov-range 60,140 --per-camera-target with the "
+                "training noise, so one model serves cameras of 60-140 deg; explicit options "
+                "override it");
   cmd->add_option("--recovery-fraction", o->recovery_fraction,
                   "Fraction of demonstrations that start near the grasp pose, some past it, so "
                   "the policy learns to come back (default 0.4; 0 = ring starts only)")

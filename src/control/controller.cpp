@@ -101,6 +101,20 @@ Resolved resolve(const ControllerConfig& given, const std::optional<nn::ModelSet
   return r;
 }
 
+// The model's target disc, or for a per-camera-target model the disc of the configured camera.
+vision::TargetImageConfig target_disc(const nn::ModelSetup& setup, const ControllerConfig& config) {
+  const vision::TargetImageConfig trained{.radius_fraction = setup.target_radius_fraction};
+  if (!setup.per_camera_target()) return trained;
+  const double fov = config.camera_fov_deg > 0.0
+                         ? config.camera_fov_deg
+                         : 0.5 * (setup.camera_fov_deg_min + setup.camera_fov_deg_max);
+  try {
+    return vision::target_for_camera(trained, setup.target_reference_fov_deg, fov);
+  } catch (const ConfigError& e) {
+    throw ConfigError(std::string("ControllerConfig.camera_fov_deg: ") + e.what());
+  }
+}
+
 }  // namespace
 
 struct Controller::Impl {
@@ -204,9 +218,7 @@ Controller::Controller(std::unique_ptr<Policy> policy, const ControllerConfig& c
                                 CV_MAKETYPE(CV_8U, impl_->iconic.channels));
   cv::Mat target;
   // The disc the network was trained to drive toward, not a default that may differ from it.
-  vision::render_target_image(
-      impl_->iconic, vision::TargetImageConfig{.radius_fraction = impl_->setup.target_radius_fraction},
-      target);
+  vision::render_target_image(impl_->iconic, target_disc(impl_->setup, impl_->config), target);
   impl_->policy->set_target(target);
 }
 

@@ -1,5 +1,6 @@
 #include "seegrasp/control/controller_config.hpp"
 
+#include <cmath>
 #include <sstream>
 
 #include "seegrasp/core/config_check.hpp"
@@ -30,6 +31,10 @@ void ControllerConfig::validate() const {
   if (stale_after != 0.0 && !(stale_after > period)) {
     check::fail(where, "stale_after", stale_after, "0 (disabled) or a number > period");
   }
+  if (camera_fov_deg != 0.0 && !(std::isfinite(camera_fov_deg) && camera_fov_deg > 0.0 &&
+                                 camera_fov_deg < 180.0)) {
+    check::fail(where, "camera_fov_deg", camera_fov_deg, "0 (the model's) or degrees in (0, 180)");
+  }
   if (inference_threads < 1 || inference_threads > 256) {
     check::fail(where, "inference_threads", inference_threads, "an integer in [1, 256]");
   }
@@ -41,6 +46,7 @@ std::string ControllerConfig::to_string() const {
       << " stop_speed=" << stop_speed << " object_width=" << object_width
       << " max_width=" << max_width << " max_width_speed=" << max_width_speed
       << " stale_after=" << stale_after << " period=" << period
+      << " camera_fov_deg=" << camera_fov_deg
       << " inference_threads=" << inference_threads
       << " head_precision=" << nn::head_precision_name(head_precision);
   return out.str();

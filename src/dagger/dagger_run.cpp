@@ -315,6 +315,15 @@ struct DaggerRun::Impl {
                           "]): expected the dataset the model was trained on");
       }
     }
+    // The rollouts and the aggregate assume the fixed target disc (checked again per round).
+    if (model.setup && model.setup->per_camera_target()) {
+      std::ostringstream m;
+      m << model_name << ": trained with per-camera targets (target_reference_fov_deg "
+        << model.setup->target_reference_fov_deg
+        << "): dagger labels rollouts against the fixed target disc only; expected a model "
+           "trained without --per-camera-target";
+      throw ConfigError(m.str());
+    }
     // The width labels' scale: the rollouts record widths at the model's opening (what the
     // controller commands), which must be the dataset's (what its labels mean).
     const Json env = Json::parse(reader.env_args(), nullptr, false);

@@ -143,6 +143,7 @@ struct EpisodeRunner::Impl {
     control::ControllerConfig cc = config.limits;
     cc.object_width = object_width;
     cc.max_width = sampling.gripper_max_width;
+    cc.camera_fov_deg = sampling.world.camera.fov_deg;  // a per-camera-target model's disc
     cc.period = world.control_period();
     cc.inference_threads = 1;
     if (config.precision) cc.stop_speed = 0.0;

@@ -6,6 +6,7 @@
 
 #include "seegrasp/core/config_check.hpp"
 #include "seegrasp/core/rng.hpp"
+#include "seegrasp/vision/target_image.hpp"
 
 namespace seegrasp::eval {
 
@@ -177,6 +178,11 @@ expert::GeneratorConfig sampling_config(const EvalConfig& config, int image_size
     setup->validate();
     g.gripper_max_width = setup->gripper_max_width;
     g.world.target.radius_fraction = setup->target_radius_fraction;
+    if (setup->per_camera_target()) {
+      // The disc this camera sees of the object at the model's one grasp distance.
+      g.world.target = vision::target_for_camera(g.world.target, setup->target_reference_fov_deg,
+                                                 resolved.fov_deg);
+    }
     if (!(g.gripper_max_width > 2.0 * config.ball_radius_max)) {
       std::ostringstream rule;
       rule << "a radius below " << 0.5 * g.gripper_max_width

@@ -53,6 +53,7 @@ struct DemoGenerator::Impl {
   sim::World world;
   Eigen::Matrix3d base_R_camera;    // the whole demonstration
   cv::Mat target;                   // the fixed target image
+  cv::Mat camera_target;            // scratch: a per-camera target (GeneratorConfig::target_at)
   cv::Mat mask;                     // scratch: the rendered ball mask
   vision::DetectionNoise noise;     // its latency line is emptied per demonstration
   sim::KinematicState ik_workspace;
@@ -141,13 +142,13 @@ struct DemoGenerator::Impl {
       s.base_p_ball = ball.on_table ? ball.table.ball_resting_at(x, y, rest)
                                     : Eigen::Vector3d(x, y, z);
       const Eigen::Matrix3d camera_R_object = base_R_camera.transpose() * s.base_R_object;
-      const double d =
-          sim::object_grasp_distance(s.object, camera_R_object, fov_deg, config.world.target);
+      const vision::TargetImageConfig target = config.target_at(fov_deg);
+      const double d = sim::object_grasp_distance(s.object, camera_R_object, fov_deg, target);
       s.grasp_distance = d;
       s.fov_deg = fov_deg;
       s.ball_radius = kind == sim::ObjectShape::Kind::Sphere
                           ? size
-                          : equivalent_radius(d, fov_deg, config.world.target);
+                          : equivalent_radius(d, fov_deg, target);
       // The fingers close along the camera's y axis.
       s.object_width = 2.0 * s.object.support(camera_R_object.transpose() * Eigen::Vector3d::UnitY());
       if (recovery) {
@@ -247,7 +248,12 @@ struct DemoGenerator::Impl {
     const dataset::ImageFormat image = format();
     const std::size_t bytes = image.bytes();
     demo.ball_radius = radius;
-    demo.target_image.assign(target.data, target.data + bytes);
+    if (config.per_camera_target) {
+      vision::render_target_image(config.image, config.target_at(start.fov_deg), camera_target);
+      demo.target_image.assign(camera_target.data, camera_target.data + bytes);
+    } else {
+      demo.target_image.assign(target.data, target.data + bytes);
+    }
     const std::size_t expected = 64;  // typical length: avoids most regrowth
     demo.current_images.reserve(expected * bytes);
     demo.actions.reserve(expected * dataset::kActionDim);

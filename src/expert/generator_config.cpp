@@ -125,6 +125,12 @@ void GeneratorConfig::validate() const {
                   "degrees in [fov_range_deg[0] = " + std::to_string(lo) + ", 170]");
     }
   }
+  if (per_camera_target) {
+    for (const double fov : {fov_drawn() ? fov_range_deg[0] : world.camera.fov_deg,
+                             fov_drawn() ? fov_range_deg[1] : world.camera.fov_deg}) {
+      nested("GeneratorConfig.per_camera_target", [&] { (void)target_at(fov); });
+    }
+  }
   nested("GeneratorConfig.image", [&] { image.validate(); });
   nested("GeneratorConfig.noise", [&] { noise.validate(); });
   check::positive(where, "velocity_limit", velocity_limit);
@@ -155,6 +161,11 @@ void GeneratorConfig::validate() const {
   if (max_start_attempts < 1) {
     check::fail(where, "max_start_attempts", max_start_attempts, "an integer >= 1");
   }
+}
+
+vision::TargetImageConfig GeneratorConfig::target_at(double fov_deg) const {
+  if (!per_camera_target) return world.target;
+  return vision::target_for_camera(world.target, world.camera.fov_deg, fov_deg);
 }
 
 std::array<double, 4> GeneratorConfig::action_min() const {
@@ -242,6 +253,7 @@ std::string to_json(const GeneratorConfig& c, std::uint64_t seed) {
        "normalised opening n: 1 = open at gripper_max_width, 0 = closed to the object width "
        "2 * ball_radius; width_m = 2 R + n (gripper_max_width - 2 R)"}};
   if (c.fov_drawn()) out["fov_range_deg"] = {c.fov_range_deg[0], c.fov_range_deg[1]};
+  if (c.per_camera_target) out["per_camera_target"] = true;
   out["gripper_max_width_m"] = c.gripper_max_width;
   out["grasp_margin_m"] = c.grasp_margin;
   out["goal_tolerance_m"] = c.goal_tolerance;

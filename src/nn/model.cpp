@@ -22,7 +22,8 @@ const std::set<std::string>& owned_keys() {
       kFormatKey,          "input_size",  "pixel_format",   "width_multiplier",
       "head_hidden",       "dropout",     "input_mean",     "input_std",
       "action_min",        "action_max",  "gripper_max_width", "width_label",
-      "object_width",      "camera_fov_deg", "target_radius_fraction"};
+      "object_width",      "camera_fov_deg", "target_radius_fraction",
+      "target_reference_fov_deg"};
   return keys;
 }
 
@@ -133,7 +134,14 @@ std::optional<ModelSetup> setup_from_metadata(const std::map<std::string, std::s
                                               const std::filesystem::path& path) {
   int present = 0;
   for (const char* key : kSetupKeys) present += meta.count(key) ? 1 : 0;
-  if (present == 0) return std::nullopt;
+  if (present == 0) {
+    if (meta.count("target_reference_fov_deg")) {
+      throw FormatError(path.string() + ": metadata key target_reference_fov_deg without the setup "
+                        "(gripper_max_width, width_label, object_width, camera_fov_deg, "
+                        "target_radius_fraction)");
+    }
+    return std::nullopt;
+  }
   for (const char* key : kSetupKeys) {
     if (!meta.count(key)) {
       throw FormatError(path.string() + ": metadata key " + key +
@@ -155,6 +163,10 @@ std::optional<ModelSetup> setup_from_metadata(const std::map<std::string, std::s
   s.camera_fov_deg_max = fov[1];
   s.target_radius_fraction =
       parse_double(path, "target_radius_fraction", meta.at("target_radius_fraction"));
+  // Optional: absent in files written before per-camera targets existed (a fixed target).
+  if (const auto it = meta.find("target_reference_fov_deg"); it != meta.end()) {
+    s.target_reference_fov_deg = parse_double(path, "target_reference_fov_deg", it->second);
+  }
   try {
     s.validate();
   } catch (const ConfigError& e) {
@@ -280,6 +292,7 @@ std::map<std::string, std::string> model_metadata(const Model& model) {
     const double fov[2] = {s.camera_fov_deg_min, s.camera_fov_deg_max};
     meta["camera_fov_deg"] = number_list(fov, 2, 17);
     meta["target_radius_fraction"] = number(s.target_radius_fraction);
+    if (s.per_camera_target()) meta["target_reference_fov_deg"] = number(s.target_reference_fov_deg);
   }
   return meta;
 }

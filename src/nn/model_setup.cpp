@@ -32,6 +32,12 @@ void ModelSetup::validate() const {
         target_radius_fraction <= 0.5)) {
     check::fail(kWhere, "target_radius_fraction", target_radius_fraction, "a number in (0, 0.5]");
   }
+  if (!(target_reference_fov_deg == 0.0 ||
+        (std::isfinite(target_reference_fov_deg) && target_reference_fov_deg > 0 &&
+         target_reference_fov_deg < 180))) {
+    check::fail(kWhere, "target_reference_fov_deg", target_reference_fov_deg,
+                "0 (a fixed target) or degrees in (0, 180)");
+  }
   if (width_label != WidthLabel::OpeningFraction) {
     check::fail(kWhere, "width_label", static_cast<int>(width_label), "opening_fraction");
   }
@@ -51,6 +57,7 @@ std::string ModelSetup::to_string() const {
     out << camera_fov_deg_min << "-" << camera_fov_deg_max << " deg";
   }
   out << ", target disc radius " << target_radius_fraction << " x image side";
+  if (per_camera_target()) out << ", per camera: at " << target_reference_fov_deg << " deg";
   return out.str();
 }
 
@@ -58,7 +65,8 @@ bool ModelSetup::operator==(const ModelSetup& o) const {
   return gripper_max_width == o.gripper_max_width && width_label == o.width_label &&
          object_width == o.object_width && camera_fov_deg_min == o.camera_fov_deg_min &&
          camera_fov_deg_max == o.camera_fov_deg_max &&
-         target_radius_fraction == o.target_radius_fraction;
+         target_radius_fraction == o.target_radius_fraction &&
+         target_reference_fov_deg == o.target_reference_fov_deg;
 }
 
 std::string_view width_label_name(WidthLabel label) {

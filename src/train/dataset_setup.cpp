@@ -63,6 +63,16 @@ std::optional<nn::ModelSetup> setup_from_env_args(const std::string& env_args,
     s.camera_fov_deg_min = s.camera_fov_deg_max = number_at(root, "world.camera.fov_deg", name);
   }
   s.target_radius_fraction = number_at(root, "world.target.radius_fraction", name);
+  if (const Json* per_camera = at_path(root, "per_camera_target")) {
+    if (!per_camera->is_boolean()) {
+      throw FormatError(name + ": env_args per_camera_target = " + per_camera->dump() +
+                        ": expected true or false");
+    }
+    // The disc world.target.radius_fraction is the one seen through world.camera.fov_deg.
+    if (per_camera->get<bool>()) {
+      s.target_reference_fov_deg = number_at(root, "world.camera.fov_deg", name);
+    }
+  }
   try {
     s.validate();
   } catch (const ConfigError& e) {

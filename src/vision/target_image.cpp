@@ -1,5 +1,8 @@
 #include "seegrasp/vision/target_image.hpp"
 
+#include <cmath>
+#include <sstream>
+
 #include "seegrasp/core/config_check.hpp"
 
 namespace seegrasp::vision {
@@ -25,6 +28,30 @@ void render_target_image(const IconicConfig& config, const TargetImageConfig& ta
 cv::Mat target_image(const IconicConfig& config, const TargetImageConfig& target) {
   cv::Mat out;
   render_target_image(config, target, out);
+  return out;
+}
+
+TargetImageConfig target_for_camera(const TargetImageConfig& reference, double reference_fov_deg,
+                                    double fov_deg) {
+  constexpr const char* where = "target_for_camera";
+  reference.validate();
+  for (const auto& [field, value] : {std::pair{"reference_fov_deg", reference_fov_deg},
+                                     std::pair{"fov_deg", fov_deg}}) {
+    if (!(std::isfinite(value) && value > 0 && value < 180)) {
+      check::fail(where, field, value, "degrees in (0, 180)");
+    }
+  }
+  constexpr double kHalfDegToRad = 0.5 * 3.14159265358979323846 / 180.0;
+  const TargetImageConfig out{.radius_fraction = reference.radius_fraction *
+                                                 std::tan(reference_fov_deg * kHalfDegToRad) /
+                                                 std::tan(fov_deg * kHalfDegToRad)};
+  if (!(out.radius_fraction > 1e-6 && out.radius_fraction <= 0.5)) {
+    std::ostringstream rule;
+    rule << "a FOV at which the target disc fits the image (radius fraction " << out.radius_fraction
+         << " from " << reference.radius_fraction << " at " << reference_fov_deg
+         << " deg; expected <= 0.5)";
+    check::fail(where, "fov_deg", fov_deg, rule.str());
+  }
   return out;
 }
 

@@ -209,6 +209,45 @@ TEST_F(ControllerLoad, TakesMaxWidthAndTheTargetDiscFromTheModel) {
               1e-12);
 }
 
+// A model trained with per-camera targets drives toward the disc of the camera it is told of
+// (ControllerConfig::camera_fov_deg), the middle of its FOV range when told nothing.
+TEST_F(ControllerLoad, APerCameraTargetModelUsesTheConfiguredCamerasDisc) {
+  nn::Model m = model_with_labels();
+  m.setup->camera_fov_deg_min = 60.0;
+  m.setup->camera_fov_deg_max = 140.0;
+  m.setup->target_radius_fraction = 0.25;
+  m.setup->target_reference_fov_deg = 70.0;
+  nn::save_model(m, path("per_camera.safetensors"));
+  const auto command_at = [&](double fov) {
+    ControllerConfig config = kWide;
+    config.camera_fov_deg = fov;
+    Controller controller = Controller::load(path("per_camera.safetensors"), config);
+    return first_command(controller);
+  };
+  const auto expect_disc = [&](const Command& c, double fov) {
+    const double fraction = vision::target_for_camera({.radius_fraction = 0.25}, 70.0, fov).radius_fraction;
+    const auto expected = m.label_normalization->to_physical(network_output(m, fraction));
+    EXPECT_NEAR(c.linear_velocity.z(), expected[2], 1e-12) << "fov " << fov;
+  };
+  expect_disc(command_at(135.0), 135.0);
+  expect_disc(command_at(70.0), 70.0);
+  expect_disc(command_at(0.0), 100.0);  // the middle of 60-140
+  EXPECT_NE(command_at(135.0).linear_velocity.z(), command_at(70.0).linear_velocity.z());
+  // A fixed-target model ignores the camera.
+  m.setup->target_reference_fov_deg = 0.0;
+  nn::save_model(m, path("fixed.safetensors"));
+  ControllerConfig config = kWide;
+  config.camera_fov_deg = 135.0;
+  Controller fixed = Controller::load(path("fixed.safetensors"), config);
+  const auto trained = m.label_normalization->to_physical(network_output(m, 0.25));
+  EXPECT_NEAR(first_command(fixed).linear_velocity.z(), trained[2], 1e-12);
+  // A FOV whose disc would not fit the image, and one outside (0, 180).
+  config.camera_fov_deg = 20.0;
+  EXPECT_THROW(Controller::load(path("per_camera.safetensors"), config), ConfigError);
+  config.camera_fov_deg = 190.0;
+  EXPECT_THROW(config.validate(), ConfigError);
+}
+
 TEST_F(ControllerLoad, RefusesAConfigThatContradictsTheModelNamingBothValues) {
   nn::Model m = model_with_labels();
   m.setup->gripper_max_width = 0.1;

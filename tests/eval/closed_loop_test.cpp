@@ -15,6 +15,7 @@
 #include "seegrasp/nn/model.hpp"
 #include "seegrasp/sim/camera.hpp"
 #include "seegrasp/sim/panda.hpp"
+#include "seegrasp/vision/target_image.hpp"
 
 namespace seegrasp::eval {
 namespace {
@@ -312,6 +313,35 @@ TEST(EpisodeRunner, UsesTheModelsSetupAndReadsTheModelFileOnce) {
   c.ball_radius_max = 0.065;
   EXPECT_THROW(EpisodeRunner(c, sim::panda::load(), std::make_shared<const nn::Model>(m)),
                ConfigError);
+}
+
+// A model trained with per-camera targets keeps its one camera mount at any FOV: the episode's
+// target is the evaluated camera's image of the object at the reference camera's grasp distance.
+TEST(EpisodeRunner, APerCameraTargetModelStopsAtTheReferenceCamerasDistanceAtAnyFov) {
+  nn::Model m = nn::Model::random(nn::Architecture::quick(), 3);
+  m.label_normalization = nn::LabelNormalization{{-0.5, -0.5, -0.5, 0.0}, {0.5, 0.5, 0.5, 1.0}};
+  m.setup = nn::ModelSetup{.gripper_max_width = 0.08,
+                           .camera_fov_deg_min = 60.0,
+                           .camera_fov_deg_max = 140.0,
+                           .target_radius_fraction = 0.25,
+                           .target_reference_fov_deg = 70.0};
+  EvalConfig c = small(ControllerKind::Policy, 1);
+  c.model = "per_camera.safetensors";  // named only: the runner is handed the model itself
+  c.max_time_s = 0.2;
+  c.threads = 1;
+  for (const double fov : {135.0, 70.0}) {
+    c.fov_deg = fov;
+    const expert::GeneratorConfig g = sampling_config(c, 96, &*m.setup);
+    EXPECT_NEAR(g.world.target.radius_fraction,
+                vision::target_for_camera({.radius_fraction = 0.25}, 70.0, fov).radius_fraction,
+                1e-15);
+    EpisodeRunner runner(c, sim::panda::load(), std::make_shared<const nn::Model>(m));
+    const EpisodeResult r = runner.run(0);
+    EXPECT_NE(r.outcome, Outcome::StartFailed);
+    EXPECT_NEAR(r.grasp_distance,
+                sim::grasp_distance(r.ball_radius, 70.0, {.radius_fraction = 0.25}), 1e-9)
+        << "fov " << fov;
+  }
 }
 
 TEST(Evaluation, SameSeedGivesTheSameJsonWhateverTheThreadCount) {

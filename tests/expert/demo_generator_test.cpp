@@ -437,6 +437,45 @@ TEST(DemoGenerator, AFovRangeDrawsEachDemonstrationsCameraAndEndsAtItsTargetDisc
   EXPECT_THROW(c.validate(), ConfigError);
 }
 
+// Per-camera targets: one camera mount for every lens. The stopping distance is the reference
+// camera's whatever FOV was drawn, and each demonstration records (and ends at) its own camera's
+// image of the object there, a disc that shrinks as the FOV widens.
+TEST(DemoGenerator, PerCameraTargetsKeepOneStoppingDistanceAndEndAtEachCamerasDisc) {
+  GeneratorConfig c = small_config();
+  c.fov_range_deg = {60.0, 140.0};
+  c.per_camera_target = true;
+  DemoGenerator generator(c, panda());
+  const dataset::ImageFormat f = generator.image_format();
+  double smallest = 1.0, largest = 0.0;
+  for (std::uint64_t i = 0; i < 6; ++i) {
+    const DemoResult r = generator.generate(5, i);
+    const double fov = r.start.fov_deg;
+    const vision::TargetImageConfig own = vision::target_for_camera(c.world.target, 70.0, fov);
+    EXPECT_EQ(c.target_at(fov).radius_fraction, own.radius_fraction);
+    EXPECT_NEAR(r.start.grasp_distance,
+                sim::grasp_distance(r.start.ball_radius, 70.0, c.world.target), 1e-9)
+        << "fov " << fov << ": the mount of the 70 deg camera";
+    const cv::Mat expected = vision::target_image(c.image, own);
+    EXPECT_EQ(r.demo.target_image,
+              std::vector<std::uint8_t>(expected.data, expected.data + f.bytes()));
+    ASSERT_TRUE(r.converged) << i;
+    const auto last = vision::circle_from_mask(image_of(r.demo, f, r.demo.num_samples - 1));
+    ASSERT_TRUE(last.has_value());
+    EXPECT_NEAR(last->radius, own.radius_fraction * f.width, 0.2) << "fov " << fov;
+    smallest = std::min(smallest, own.radius_fraction);
+    largest = std::max(largest, own.radius_fraction);
+  }
+  EXPECT_GT(largest / smallest, 1.5) << "the targets differ between demonstrations";
+  // A range whose narrow end would need a disc larger than the image.
+  c.fov_range_deg = {20.0, 60.0};
+  try {
+    c.validate();
+    ADD_FAILURE() << "a 20 deg per-camera target accepted";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("per_camera_target"), std::string::npos) << e.what();
+  }
+}
+
 TEST(DemoGenerator, RejectsABadConfiguration) {
   GeneratorConfig c = small_config();
   c.object.radius_min = 0.05;

@@ -112,6 +112,9 @@ TEST(GeneratorConfig, JsonHoldsTheWholeConfigAndTheSeedDeterministically) {
   EXPECT_FALSE(j.contains("fov_range_deg"));
   c.fov_range_deg = {60, 140};
   EXPECT_EQ(nlohmann::json::parse(to_json(c, 1234))["fov_range_deg"], nlohmann::json({60.0, 140.0}));
+  EXPECT_FALSE(nlohmann::json::parse(to_json(c, 1234)).contains("per_camera_target"));
+  c.per_camera_target = true;
+  EXPECT_EQ(nlohmann::json::parse(to_json(c, 1234))["per_camera_target"], true);
 }
 
 }  // namespace

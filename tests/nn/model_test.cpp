@@ -303,6 +303,20 @@ TEST_F(ModelFile, SetupRoundTripsAndAFileWithoutItHasNone) {
   EXPECT_EQ(meta.at("object_width"), "extent_between_pads");
   EXPECT_EQ(meta.at("camera_fov_deg"), "[60,140]");
   EXPECT_EQ(meta.at("target_radius_fraction"), "0.25");
+  EXPECT_FALSE(meta.count("target_reference_fov_deg")) << "a fixed target writes no reference";
+  EXPECT_FALSE(back.setup->per_camera_target());
+  // Per-camera targets: the optional key round-trips.
+  model.setup->target_reference_fov_deg = 70.0;
+  save_model(model, path("per_camera.safetensors"));
+  const Model per_camera = load_model(path("per_camera.safetensors"));
+  ASSERT_TRUE(per_camera.setup.has_value());
+  EXPECT_EQ(*per_camera.setup, *model.setup);
+  EXPECT_TRUE(per_camera.setup->per_camera_target());
+  EXPECT_EQ(safetensors::Reader::open(path("per_camera.safetensors"))
+                .metadata()
+                .at("target_reference_fov_deg"),
+            "70");
+  model.setup->target_reference_fov_deg = 0.0;
   // The format's own keys cannot be smuggled in as extra metadata.
   model.extra_metadata["gripper_max_width"] = "0.1";
   EXPECT_THROW(save_model(model, path("x.safetensors")), ConfigError);
@@ -328,6 +342,9 @@ TEST_F(ModelFile, RefusesAPartialOrInvalidSetupNamingTheKey) {
       {"camera_fov_deg", "[140,60]", "ModelSetup.camera_fov_deg_max"},
       {"camera_fov_deg", "[0,70]", "ModelSetup.camera_fov_deg_min"},
       {"target_radius_fraction", "0.7", "ModelSetup.target_radius_fraction"},
+      {"target_reference_fov_deg", "200", "ModelSetup.target_reference_fov_deg"},
+      {"target_reference_fov_deg", "-70", "ModelSetup.target_reference_fov_deg"},
+      {"target_reference_fov_deg", "wide", "metadata target_reference_fov_deg"},
   };
   for (const Case& c : cases) {
     auto meta = good;
@@ -340,7 +357,14 @@ TEST_F(ModelFile, RefusesAPartialOrInvalidSetupNamingTheKey) {
     const std::string message = error_of([&] { load_model(path("bad.safetensors")); });
     EXPECT_NE(message.find("bad.safetensors"), std::string::npos) << message;
     EXPECT_NE(message.find(c.expected), std::string::npos) << c.key << ": " << message;
-  }
+  }  // The optional key alone, without the setup it belongs to.
+  Model bare = Model::random(small(), 3);
+  auto meta = model_metadata(bare);
+  meta["target_reference_fov_deg"] = "70";
+  write_raw(path("bare.safetensors"), bare, meta);
+  const std::string message = error_of([&] { load_model(path("bare.safetensors")); });
+  EXPECT_NE(message.find("target_reference_fov_deg without the setup"), std::string::npos)
+      << message;
 }
 
 TEST(ModelSetup, ValidateNamesTheFieldAndToStringSaysTheRange) {
@@ -352,6 +376,13 @@ TEST(ModelSetup, ValidateNamesTheFieldAndToStringSaysTheRange) {
   EXPECT_NE(drawn.to_string().find("camera FOV 60-140 deg"), std::string::npos)
       << drawn.to_string();
   EXPECT_NE(fixed, drawn);
+  const ModelSetup per_camera{.camera_fov_deg_min = 60.0,
+                              .camera_fov_deg_max = 140.0,
+                              .target_reference_fov_deg = 70.0};
+  EXPECT_NE(per_camera.to_string().find("per camera: at 70 deg"), std::string::npos)
+      << per_camera.to_string();
+  EXPECT_NE(per_camera, drawn);
+  EXPECT_THROW((ModelSetup{.target_reference_fov_deg = 180.0}.validate()), ConfigError);
 }
 
 #ifdef SEEGRASP_CLI

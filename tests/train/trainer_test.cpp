@@ -135,6 +135,12 @@ TEST_F(TrainerTest, TheModelRecordsTheSetupTheDatasetsEnvArgsDescribe) {
   EXPECT_EQ(drawn.setup->camera_fov_deg_min, 60.0);
   EXPECT_EQ(drawn.setup->camera_fov_deg_max, 140.0);
   EXPECT_EQ(drawn.setup->gripper_max_width, 0.1);
+  EXPECT_FALSE(drawn.setup->per_camera_target());
+  const nn::Model per_camera = train_on(
+      R"({"gripper_max_width_m": 0.1, "fov_range_deg": [60, 140], "per_camera_target": true,
+          "world": {"camera": {"fov_deg": 75}, "target": {"radius_fraction": 0.2}}})", "camera");
+  ASSERT_TRUE(per_camera.setup.has_value());
+  EXPECT_EQ(per_camera.setup->target_reference_fov_deg, 75.0) << "the disc's own camera";
 
   std::vector<std::string> warnings;
   const WarningHandler previous =
@@ -146,6 +152,9 @@ TEST_F(TrainerTest, TheModelRecordsTheSetupTheDatasetsEnvArgsDescribe) {
   EXPECT_NE(warnings[0].find("records no setup"), std::string::npos) << warnings[0];
 
   for (const char* bad : {R"({"gripper_max_width_m": 0.08})",
+                          R"({"gripper_max_width_m": 0.1, "per_camera_target": "yes",
+                              "world": {"camera": {"fov_deg": 70},
+                              "target": {"radius_fraction": 0.2}}})",
                           R"({"gripper_max_width_m": -1, "world": {"camera": {"fov_deg": 70},
                               "target": {"radius_fraction": 0.2}}})"}) {
     const fs::path data = dir_ / "bad.h5";

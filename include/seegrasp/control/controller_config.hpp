@@ -50,6 +50,12 @@ struct ControllerConfig {
   // s, > 0: the nominal control period (25 Hz). The CommandFilter interpolates over it; a tick
   // whose dt is unusable (<= 0, NaN, inf) integrates its ramp to zero with it instead.
   double period = 0.04;
+  // deg, 0 or in (0, 180): the FOV across your camera's square crop. Read only for a model trained
+  // with per-camera targets (nn::ModelSetup::per_camera_target): it picks the target disc the
+  // network drives toward (vision::target_for_camera); 0 = the middle of the model's FOV range.
+  // Without knowing the FOV, take a target observation at the grasp pose and pass it to
+  // Controller::set_target instead. A fixed-target model ignores it.
+  double camera_fov_deg = 0.0;
   // OpenMP threads for the network's forward pass, in [1, 256]: 1 leaves the other cores to the
   // robot's real-time loop.
   int inference_threads = 1;

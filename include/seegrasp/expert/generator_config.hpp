@@ -28,6 +28,7 @@
 #include "seegrasp/sim/world.hpp"
 #include "seegrasp/vision/detection_noise.hpp"
 #include "seegrasp/vision/iconic.hpp"
+#include "seegrasp/vision/target_image.hpp"
 
 namespace seegrasp::expert {
 
@@ -130,6 +131,15 @@ struct GeneratorConfig {
   // [20, 170], min <= max. The dataset's env_args then carry "fov_range_deg": [min, max].
   std::array<double, 2> fov_range_deg{0.0, 0.0};
   bool fov_drawn() const { return fov_range_deg[0] != 0.0 || fov_range_deg[1] != 0.0; }
+  // false (the default): every demonstration's target is world.target, so the grasp distance and
+  // the camera mount change with the FOV. true: per-camera targets: world.target is the disc at
+  // world.camera.fov_deg, and a demonstration at another FOV gets that camera's image of the
+  // object at the same grasp distance (vision::target_for_camera): one mount for every lens, and
+  // a target image that tells the network which lens it looks through. Recorded in env_args as
+  // "per_camera_target": true; the disc must fit the image at both ends of fov_range_deg.
+  bool per_camera_target = false;
+  // The target of a demonstration whose camera has `fov_deg`.
+  vision::TargetImageConfig target_at(double fov_deg) const;
   // The recorded images: size and channels (1 gray, 3 RGB with equal channels).
   vision::IconicConfig image{.size = 224, .channels = 3};
   // Detection noise on the recorded images (sim-to-real; vision/detection_noise.hpp), lengths in

@@ -15,6 +15,12 @@
 //     fills the target (sim::grasp_distance), i.e. where the hand stops. A camera with another
 //     FOV stops at another distance. A range when the training data drew the FOV per
 //     demonstration (min = max for a fixed camera).
+//   - whether the target follows the camera: by default the target disc is one image for every
+//     camera, so the stopping distance changes with the FOV. A model trained with per-camera
+//     targets (target_reference_fov_deg > 0) saw each camera's own image of the object at one
+//     fixed mount: the disc scales with the focal length, and the hand stops where a camera of
+//     the reference FOV with target_radius_fraction would. Its controller needs the disc of the
+//     camera it runs on (vision::target_for_camera, or a target observation taken at the grasp).
 // The input size, pixel format and label normalisation are recorded too, by Architecture and
 // LabelNormalization.
 //
@@ -49,13 +55,19 @@ struct ModelSetup {
   // The target disc's radius as a fraction of the image side, in (0, 0.5]
   // (vision::TargetImageConfig::radius_fraction).
   double target_radius_fraction = 113.0 / 480.0;
+  // deg, 0 or in (0, 180): 0 = the target disc above for every camera (the paper's fixed target);
+  // > 0 = per-camera targets, target_radius_fraction being the disc at this FOV.
+  double target_reference_fov_deg = 0.0;
+
+  // (vision::target_for_camera gives the disc of another camera.)
+  bool per_camera_target() const { return target_reference_fov_deg > 0.0; }
 
   // Throws ConfigError naming the field: "ModelSetup.gripper_max_width = -1: expected ...".
   void validate() const;
 
   // One line for logs and `seegrasp inspect`: "gripper_max_width 0.1 m (n = 1), width label
   // opening_fraction, object width extent_between_pads, camera FOV 70 deg, target disc radius
-  // 0.2354 x image side".
+  // 0.2354 x image side" (", per camera: at 70 deg" when the target follows the camera).
   std::string to_string() const;
 
   bool operator==(const ModelSetup& other) const;

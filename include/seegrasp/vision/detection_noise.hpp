@@ -61,10 +61,12 @@ struct DetectionNoiseConfig {
   // The generator's default for training data, at the quick preset's 96 px camera: a jittered
   // half of the frames (0.3 px, 2 % radius), a finger band on one in ten, a box on one in five.
   static DetectionNoiseConfig training_default();
-  // The robust-training recipe's noise: training_default() with every frame jittered, 2 px of
-  // centre jitter and 5 % size jitter (what a real detector's box does at 96 px). No dropouts
-  // or latency: the controller brakes on a missing detection instead of seeing a black image,
-  // so those are an evaluation's business, not the training images'.
+  // Heavier training noise: training_default() with every frame jittered, 2 px of centre jitter
+  // and 5 % size jitter (what a real detector's box does at 96 px). No dropouts or latency: the
+  // controller brakes on a missing detection instead of seeing a black image, so those are an
+  // evaluation's business, not the training images'. The robust-training recipe used it once
+  // and dropped it: the quick model trained on it grasped 18-26 points less often at every FOV,
+  // and training_default() already survives the evaluation's detector noise (docs/perception.md).
   static DetectionNoiseConfig robust_training();
   bool any() const;
   // Throws ConfigError naming the field ("DetectionNoiseConfig.dropout_rate = 2: expected ...").

@@ -32,4 +32,13 @@ void render_target_image(const IconicConfig& config, const TargetImageConfig& ta
 // The same, allocating.
 cv::Mat target_image(const IconicConfig& config = {}, const TargetImageConfig& target = {});
 
+// Per-camera targets: the disc `reference` is at a camera of `reference_fov_deg`, seen instead
+// through a camera of `fov_deg` with the object at the same distance. A pinhole image scales with
+// the focal length, so the radius becomes radius_fraction * tan(reference / 2) / tan(fov / 2) and
+// the grasp distance stays that of the reference camera (a camera mount that does not change with
+// the lens). Throws ConfigError naming the FOV for a FOV outside (0, 180) or a disc that would
+// not fit the image (radius fraction > 0.5, e.g. 20 deg from 70 deg).
+TargetImageConfig target_for_camera(const TargetImageConfig& reference, double reference_fov_deg,
+                                    double fov_deg);
+
 }  // namespace seegrasp::vision

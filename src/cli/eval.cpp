@@ -52,6 +52,7 @@ struct EvalOptions {
   double max_time = 0.0;  // 0: the default for the mode
   double latency = 0.0;
   int image_size = 0;
+  int camera_resolution = 0;
   std::string head_precision = "f32";
   // Perception (docs/perception.md).
   std::string camera = "exact";
@@ -195,6 +196,7 @@ void run_eval(const EvalOptions& o, bool speed_given, bool tilt_given) {
   base.threads = o.threads;
   base.latency_s = o.latency;
   base.image_size = o.image_size;
+  base.camera_resolution = o.camera_resolution;
   if (o.gripper == "physical") {
     base.gripper = sim::WorldConfig::Gripper::Physical;
   } else if (o.gripper == "virtual") {
@@ -460,6 +462,11 @@ void add_eval_command(CLI::App& app) {
   cmd->add_option("--image-size", o->image_size,
                   "Camera and iconic image side for the baselines, px (default 96; the policy "
                   "uses its model's input)")
+      ->check(CLI::Range(8, 4096));
+  cmd->add_option("--camera-resolution", o->camera_resolution,
+                  "The camera's image side, px (default: the iconic input's, 96 for the quick "
+                  "model); detections are cropped and scaled to the input, and noise lengths in px "
+                  "are the camera's")
       ->check(CLI::Range(8, 4096));
   cmd->add_option("--head-precision", o->head_precision,
                   "How the policy's inference session stores the network head: f32 (default), "

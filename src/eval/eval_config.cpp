@@ -138,6 +138,10 @@ void EvalConfig::validate() const {
   if (image_size != 0 && (image_size < 8 || image_size > 4096)) {
     check::fail(kWhere, "image_size", image_size, "0 (the default) or a side in [8, 4096] px");
   }
+  if (camera_resolution != 0 && (camera_resolution < 8 || camera_resolution > 4096)) {
+    check::fail(kWhere, "camera_resolution", camera_resolution,
+                "0 (the input's size) or a side in [8, 4096] px");
+  }
   check::positive(kWhere, "max_time_s", max_time_s);
   check::non_negative(kWhere, "latency_s", latency_s);
   if (latency_s >= max_time_s) {
@@ -166,7 +170,7 @@ expert::GeneratorConfig sampling_config(const EvalConfig& config, int image_size
   expert::GeneratorConfig g;  // the training defaults: rings, heights, ball box, label limits
   const int side = image_size > 0 ? image_size : kDefaultImageSize;
   g.image = {.size = side, .channels = 1};
-  g.world.camera.resolution = side;
+  g.world.camera.resolution = config.camera_resolution > 0 ? config.camera_resolution : side;
   g.world.camera.fov_deg = resolved.fov_deg;
   g.noise = vision::DetectionNoiseConfig::none();
   g.recovery.fraction = 0.0;  // episodes start on the rings, as the paper's experiments do

@@ -85,6 +85,7 @@ Json config_json(const EvalConfig& c) {
   }
   j["precision"] = c.precision;
   j["image_size"] = c.image_size;
+  j["camera_resolution"] = c.camera_resolution;
   j["max_time_s"] = c.max_time_s;
   j["latency_s"] = c.latency_s;
   j["limits"] = c.limits.to_string();

@@ -196,6 +196,27 @@ TEST(CameraSource, IbvsGraspsThroughTheColourCameraAmongDistractors) {
   }
 }
 
+// At a wide FOV a camera as small as the network's input sees a distant ball as a pixel or two,
+// which the HSV detector does not find; a larger camera is detected at its own resolution and the
+// detection cropped and scaled to the input, as on a robot.
+TEST(CameraSource, AWideCameraNeedsItsOwnResolutionToFindADistantBall) {
+  EvalConfig c = ibvs_episodes(1);
+  c.fov_deg = 135.0;
+  c.perception.camera = CameraKind::Rgb;
+  c.perception.detector = vision::parse_detector_spec("hsv", "t");
+  const Evaluation small = evaluate(c);
+  EXPECT_EQ(small.episodes[0].outcome, Outcome::LostTarget) << to_string(small.episodes[0].outcome);
+  c.camera_resolution = 256;
+  const expert::GeneratorConfig g = sampling_config(c, 64);
+  EXPECT_EQ(g.world.camera.resolution, 256);
+  EXPECT_EQ(g.image.size, 64);
+  const Evaluation large = evaluate(c);
+  EXPECT_EQ(large.episodes[0].outcome, Outcome::Lifted) << to_string(large.episodes[0].outcome);
+  EXPECT_NE(to_json(large).find("\"camera_resolution\": 256"), std::string::npos);
+  c.camera_resolution = 4;
+  EXPECT_THROW(c.validate(), ConfigError);
+}
+
 TEST(CameraSource, NoiseReachesTheBaselines) {
   EvalConfig c = ibvs_episodes(1);
   c.max_time_s = 3.0;

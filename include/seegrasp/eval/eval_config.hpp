@@ -132,6 +132,11 @@ struct EvalConfig {
   // Iconic input and camera resolution for the baselines (px, 0 = 96, the quick preset's); the
   // policy always uses its model's input size and pixel format.
   int image_size = 0;
+  // The camera's side, px, 0 or in [8, 4096]: 0 = the iconic input's size (no resampling). A
+  // larger camera is detected at its own resolution and cropped and scaled to the input
+  // (Observation::from_circle), as on a robot; at a wide FOV a 96 px camera sees a distant ball as
+  // a pixel or two. Pixel lengths in the detection noise are the camera's.
+  int camera_resolution = 0;
   double max_time_s = 8.0;  // s per episode, > 0 (precision: at least the standstill wait)
   // s, >= 0: time from a camera frame to its command reaching the 1 kHz stage (the network's
   // latency on a robot), rounded to whole milliseconds; 0 = the command is there at once.
@@ -160,7 +165,8 @@ EvalConfig resolve_fov(const EvalConfig& config, const nn::ModelSetup* setup);
 
 // The generator configuration whose sampler draws this evaluation's starts and balls: the
 // training defaults (rings, heights, ball box, label limits) with the scenario's approach axis
-// and ball placement, the FOV (resolve_fov), the radii and the camera resolution `image_size`.
+// and ball placement, the FOV (resolve_fov), the radii and the image size `image_size` (the camera's
+// too unless config.camera_resolution says otherwise).
 // With `setup` (the policy's model) the gripper opening and the target disc are the model's;
 // without, the generator's, the opening widened past the largest ball. Throws ConfigError if
 // `config` does not validate or a ball of ball_radius_max does not fit the model's gripper.

@@ -137,6 +137,7 @@ BENCHMARK(BM_ColorCamera)
     ->Args({96, 0})
     ->Args({96, 3})
     ->Args({224, 3})
+    ->Args({384, 3})
     ->Unit(benchmark::kMicrosecond);
 
 void BM_HsvDetector(benchmark::State& state) {
@@ -154,7 +155,7 @@ void BM_HsvDetector(benchmark::State& state) {
       {.segmentation = {.range = target_hsv_range({}), .convex_hull = true}});
   for (auto _ : state) benchmark::DoNotOptimize(detector.detect({.image = image}).circle());
 }
-BENCHMARK(BM_HsvDetector)->Arg(96)->Arg(224)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_HsvDetector)->Arg(96)->Arg(224)->Arg(384)->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 

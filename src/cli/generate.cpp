@@ -431,9 +431,9 @@ void add_generate_command(CLI::App& app) {
                   "Detection noise on the recorded images, as seegrasp eval's option: "
                   "comma-separated NAME=VALUE and bases none|training|robust (default training)");
   cmd->add_option("--fov-range", o->fov_range,
-                  "Draw each demonstration's camera FOV uniformly in MIN,MAX deg (its grasp "
-                  "distance and images follow), so one model serves several cameras; recorded "
-                  "as env_args fov_range_deg (default: --fov for all)");
+                  "Draw each demonstration's camera FOV uniformly in MIN,MAX deg (its images "
+                  "follow, and with a fixed target its grasp distance too), so one model serves "
+                  "several cameras; recorded as env_args fov_range_deg (default: --fov for all)");
   cmd->add_flag("--per-camera-target", o->per_camera_target,
                 "With --fov-range: each demonstration's target is its own camera's image of the "
                 "object at the --fov camera's grasp distance (one camera mount for every lens; "

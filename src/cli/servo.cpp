@@ -26,7 +26,6 @@
 #include "seegrasp/vision/detector_spec.hpp"
 #include "seegrasp/vision/hsv_detector.hpp"
 #include "seegrasp/vision/image_io.hpp"
-#include "seegrasp/vision/target_image.hpp"
 #include "seegrasp/vision_dnn/make_detector.hpp"
 
 namespace seegrasp::cli {
@@ -41,6 +40,7 @@ struct ServoOptions {
   std::string detector;
   std::string pick_hsv;
   double object_width = 0.05;
+  double fov = 0.0;  // 0: the model's (the middle of its range for a per-camera-target model)
   int frames = 0;  // 0: every frame of a video; the camera's default below
   double fps = 0;  // 0: the video's own, 25 for a camera
   vision_dnn::OnnxDetectorConfig onnx;  // --detector-input, -score, -nms, -class
@@ -208,9 +208,10 @@ void run_servo(const ServoOptions& o) {
 
   control::ControllerConfig cc;
   cc.object_width = o.object_width;
+  cc.camera_fov_deg = o.fov;
   control::Controller controller = control::Controller::load(o.model.string(), cc);
   const double max_speed = controller.config().max_speed;
-  const cv::Mat target = vision::target_image(controller.iconic_config());
+  const cv::Mat target = controller.target_image().clone();
   servo::ServoSession session(std::move(controller), std::move(detector));
   // A picked region also says which object: the track starts there.
   if (!o.pick_hsv.empty()) {
@@ -320,6 +321,11 @@ void add_servo_command(CLI::App& app) {
   cmd->add_option("--object-width", o->object_width,
                   "Width of the object (m) the gripper closes to on convergence (default 0.05)")
       ->check(CLI::PositiveNumber);
+  cmd->add_option("--fov", o->fov,
+                  "Your camera's FOV across the square crop, deg: picks the target disc of a "
+                  "model trained with per-camera targets (seegrasp generate --robust; default the "
+                  "middle of its FOV range); a fixed-target model ignores it")
+      ->check(CLI::Range(1.0, 179.0));
   cmd->add_option("--out", o->out,
                   "Annotated output: .png for --image, .mp4 for --video/--camera (written "
                   "atomically)");

@@ -126,6 +126,7 @@ struct Controller::Impl {
   nn::LabelNormalization normalization;
   MotionLimiter limiter;
   cv::Mat input;  // the policy's current image, drawn into in place
+  cv::Mat target;  // the policy's target image, as last set
   double width = 0.0;
   bool converged = false;
   std::uint64_t sequence = 0;
@@ -216,10 +217,10 @@ Controller::Controller(std::unique_ptr<Policy> policy, const ControllerConfig& c
   // The buffers are made here, at their final size, so that no tick has to.
   impl_->input = cv::Mat::zeros(impl_->iconic.size, impl_->iconic.size,
                                 CV_MAKETYPE(CV_8U, impl_->iconic.channels));
-  cv::Mat target;
   // The disc the network was trained to drive toward, not a default that may differ from it.
-  vision::render_target_image(impl_->iconic, target_disc(impl_->setup, impl_->config), target);
-  impl_->policy->set_target(target);
+  vision::render_target_image(impl_->iconic, target_disc(impl_->setup, impl_->config),
+                              impl_->target);
+  impl_->policy->set_target(impl_->target);
 }
 
 Controller::~Controller() = default;
@@ -240,6 +241,7 @@ void Controller::set_target(const Observation& target) {
     throw ConfigError(out.str());
   }
   impl_->policy->set_target(image);
+  impl_->target = std::move(image);
 }
 
 Command Controller::tick(const Observation& current, double dt) {
@@ -307,6 +309,7 @@ bool Controller::setup_recorded() const { return impl_->setup_recorded; }
 vision::IconicConfig Controller::iconic_config() const { return impl_->iconic; }
 const Policy& Controller::policy() const { return *impl_->policy; }
 const cv::Mat& Controller::last_input() const { return impl_->input; }
+const cv::Mat& Controller::target_image() const { return impl_->target; }
 bool Controller::converged() const { return impl_ && impl_->converged; }
 
 }  // namespace seegrasp::control

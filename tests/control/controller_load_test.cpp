@@ -232,6 +232,14 @@ TEST_F(ControllerLoad, APerCameraTargetModelUsesTheConfiguredCamerasDisc) {
   expect_disc(command_at(135.0), 135.0);
   expect_disc(command_at(70.0), 70.0);
   expect_disc(command_at(0.0), 100.0);  // the middle of 60-140
+  {
+    ControllerConfig config = kWide;
+    config.camera_fov_deg = 135.0;
+    const Controller controller = Controller::load(path("per_camera.safetensors"), config);
+    const cv::Mat own = vision::target_image(
+        controller.iconic_config(), vision::target_for_camera({.radius_fraction = 0.25}, 70.0, 135.0));
+    EXPECT_EQ(cv::norm(controller.target_image(), own, cv::NORM_INF), 0.0);
+  }
   EXPECT_NE(command_at(135.0).linear_velocity.z(), command_at(70.0).linear_velocity.z());
   // A fixed-target model ignores the camera.
   m.setup->target_reference_fov_deg = 0.0;

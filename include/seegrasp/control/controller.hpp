@@ -114,6 +114,9 @@ class Controller {
   const Policy& policy() const;
   // The last image drawn for the policy (for logs and videos); black before the first tick.
   const cv::Mat& last_input() const;
+  // The target image the policy drives toward: the model's disc (for a per-camera-target model,
+  // that of ControllerConfig::camera_fov_deg) or the one set_target drew. For displays and logs.
+  const cv::Mat& target_image() const;
   bool converged() const;
 
  private:

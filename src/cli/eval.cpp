@@ -47,6 +47,7 @@ struct EvalOptions {
   bool precision = false;
   bool align_fingers = false;
   bool feed_forward = false;
+  double funnel = expert::ExpertFieldConfig{}.funnel_slope;
   fs::path json, plots, video;
   int threads = 0;
   double max_time = 0.0;  // 0: the default for the mode
@@ -185,6 +186,7 @@ void run_eval(const EvalOptions& o, bool speed_given, bool tilt_given) {
   base.precision = o.precision;
   base.align_fingers = o.align_fingers;
   base.expert_feed_forward = o.feed_forward;
+  base.funnel_slope = o.funnel;
   const bool feed_forward_applies = std::all_of(
       controllers.begin(), controllers.end(), [](eval::ControllerKind k) {
         return k == eval::ControllerKind::Expert || k == eval::ControllerKind::Sequential;
@@ -436,6 +438,10 @@ void add_eval_command(CLI::App& app) {
                 "On a tilted table: turn the hand about its approach axis at the start so the "
                 "fingers close along the slope's level line (a grasp-planning choice; the iconic "
                 "input and the camera-frame output turn with it)");
+  cmd->add_option("--funnel", o->funnel,
+                  "Expert and sequential: the expert field's funnel slope (default 1, the "
+                  "generator's; 0 = the straight approach; docs/expert.md)")
+      ->check(CLI::NonNegativeNumber);
   cmd->add_flag("--feed-forward", o->feed_forward,
                 "Expert and sequential: add the ball's velocity to the field's command (the "
                 "expert seegrasp dagger labels moving states with; default off: the field alone)");

@@ -51,6 +51,7 @@ struct GenerateOptions {
   bool robust = false;
   bool per_camera_target = false;
   double recovery_fraction = -1.0;  // < 0: the default (RecoveryStartsConfig)
+  double funnel = expert::ExpertFieldConfig{}.funnel_slope;
   int threads = 0;
   std::filesystem::path json;
 };
@@ -181,6 +182,7 @@ expert::GeneratorConfig make_config(const GenerateOptions& o) {
   }
   if (o.per_camera_target) config.per_camera_target = true;
   if (o.recovery_fraction >= 0.0) config.recovery.fraction = o.recovery_fraction;
+  config.field.funnel_slope = o.funnel;
   config.validate();
   return config;
 }
@@ -442,6 +444,11 @@ void add_generate_command(CLI::App& app) {
                 "The robust-training recipe: --fov-range 60,140 --per-camera-target with the "
                 "training noise, so one model serves cameras of 60-140 deg; explicit options "
                 "override it");
+  cmd->add_option("--funnel", o->funnel,
+                  "The expert's funnel slope: it aims SLOPE x the lateral error short of the goal "
+                  "along the optical axis, so the last part of each approach is along the axis "
+                  "(default 1; 0 = the straight line of datasets made before it; docs/expert.md)")
+      ->check(CLI::NonNegativeNumber);
   cmd->add_option("--recovery-fraction", o->recovery_fraction,
                   "Fraction of demonstrations that start near the grasp pose, some past it, so "
                   "the policy learns to come back (default 0.4; 0 = ring starts only)")

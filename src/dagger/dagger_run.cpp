@@ -276,6 +276,8 @@ struct DaggerRun::Impl {
     dataset_hash = dataset_fingerprint(reader);
     check_pair(model, reader, config.model.string());
     initial_demos = reader.demos().size();
+    // Label the rollouts with the field the dataset's labels came from.
+    config.episode.funnel_slope = funnel_slope_of(reader.env_args(), reader.name());
     // The aggregate renumbers demos in file order (aggregate_dataset.hpp).
     const auto& demos = reader.demos();
     for (std::uint32_t v : reader.split(dataset::kValidSplit)) {
@@ -285,6 +287,22 @@ struct DaggerRun::Impl {
     }
     std::sort(initial_valid.begin(), initial_valid.end());
     inspect_folder();
+  }
+
+  // The expert field's funnel recorded in env_args (field.funnel_slope); 0, the straight field,
+  // for a dataset made before the funnel existed.
+  static double funnel_slope_of(const std::string& env_args, const std::string& name) {
+    const Json env = Json::parse(env_args, nullptr, false);
+    if (!env.is_object()) return 0.0;
+    const auto field = env.find("field");
+    if (field == env.end() || !field->is_object()) return 0.0;
+    const auto slope = field->find("funnel_slope");
+    if (slope == field->end()) return 0.0;
+    if (!slope->is_number() || !(slope->get<double>() >= 0.0)) {
+      throw FormatError(name + ": env_args field.funnel_slope = " + slope->dump() +
+                        ": expected a number >= 0");
+    }
+    return slope->get<double>();
   }
 
   // The model must speak the dataset's language: its images and its labels.

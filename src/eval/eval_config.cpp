@@ -174,6 +174,7 @@ expert::GeneratorConfig sampling_config(const EvalConfig& config, int image_size
   g.world.camera.fov_deg = resolved.fov_deg;
   g.noise = vision::DetectionNoiseConfig::none();
   g.recovery.fraction = 0.0;  // episodes start on the rings, as the paper's experiments do
+  g.field.funnel_slope = config.funnel_slope;
   g.object.shapes = config.objects;
   g.object.radius_min = config.ball_radius_min;
   g.object.radius_max = config.ball_radius_max;

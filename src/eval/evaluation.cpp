@@ -54,6 +54,7 @@ Json config_json(const EvalConfig& c) {
   j["tilt_deg"] = c.tilt_deg;
   j["align_fingers"] = c.align_fingers;
   if (c.expert_feed_forward) j["expert_feed_forward"] = true;
+  j["funnel_slope"] = c.funnel_slope;
   j["target_speed_m_s"] = c.scenario == Scenario::Dynamic ? Json(c.target_speed) : Json(nullptr);
   j["motion"] =
       c.scenario == Scenario::Dynamic ? Json(std::string(motion_name(c.motion))) : Json(nullptr);

@@ -17,6 +17,10 @@ void ExpertFieldConfig::validate() const {
   check::non_negative(where, "close_end_distance", close_end_distance);
   // Beyond 2/period a sampled proportional loop diverges; 50/s is that bound at 25 Hz.
   if (final_gain >= 50.0) check::fail(where, "final_gain", final_gain, "< 50 1/s (2 / 0.04 s)");
+  // At 2 and above the aim can turn away from the goal (below the cone, beside it).
+  if (!(std::isfinite(funnel_slope) && funnel_slope >= 0.0 && funnel_slope < 2.0)) {
+    check::fail(where, "funnel_slope", funnel_slope, "a number in [0, 2)");
+  }
 }
 
 double ExpertFieldConfig::closed_distance() const {
@@ -49,7 +53,23 @@ ExpertCommand expert_command(const ExpertFieldConfig& config, const Eigen::Vecto
   const double d_ref = d * config.reference_radius / radius;
   ExpertCommand command;
   command.width_fraction = expert_width_fraction(config, d_ref);
-  if (d > 0.0) command.velocity = camera_p_goal * (expert_speed(config, d_ref) / d);
+  if (d > 0.0 && config.funnel_slope == 0.0) {
+    command.velocity = camera_p_goal * (expert_speed(config, d_ref) / d);
+  } else if (d > 0.0) {
+    Eigen::Vector3d aim = camera_p_goal;
+    aim.z() -= config.funnel_slope * camera_p_goal.head<2>().norm();
+    const Eigen::Vector3d direction = aim.normalized();
+    // The speed along the bent path is raised by 1 / cos(angle to the goal), so the distance to
+    // the goal still falls as Eq. 2 says (its rate is the straight field's speed) and the width
+    // stays linear in time (Eq. 3); the cap still holds. cos > 0 for any slope < 2: even below
+    // the cone the field closes in on the goal.
+    const double cos_to_goal = direction.dot(camera_p_goal) / d;
+    const double speed = std::min(
+        config.max_speed,
+        std::min(std::sqrt(2.0 * config.deceleration * d_ref), config.final_gain * d_ref) /
+            std::max(cos_to_goal, 0.25));
+    command.velocity = direction * speed;
+  }
   return command;
 }
 

@@ -194,7 +194,8 @@ std::string to_json(const GeneratorConfig& c, std::uint64_t seed) {
                   {"final_gain_1_s", c.field.final_gain},
                   {"max_speed_m_s", c.field.max_speed},
                   {"close_time_s", c.field.close_time},
-                  {"close_end_distance_m", c.field.close_end_distance}};
+                  {"close_end_distance_m", c.field.close_end_distance},
+                  {"funnel_slope", c.field.funnel_slope}};
   out["paper_literal_duration_s"] = c.paper_literal_duration;
   out["rings"] = {{"radii_m", c.rings.radii},
                   {"angles", c.rings.angles},

@@ -47,11 +47,60 @@ TEST(ExpertField, TheSpeedProfileIsContinuousWhereTheTailBegins) {
   EXPECT_NEAR(expert_speed(config, dc), std::sqrt(2 * config.deceleration * dc), 1e-12);
 }
 
-TEST(ExpertField, VelocityPointsAtTheGraspPose) {
-  const ExpertFieldConfig config;
+TEST(ExpertField, WithoutTheFunnelVelocityPointsAtTheGraspPose) {
+  ExpertFieldConfig config;
+  config.funnel_slope = 0.0;
   const Eigen::Vector3d camera_p_goal(0.05, -0.02, 0.2);
   const ExpertCommand c = expert_command(config, camera_p_goal, 0.03);
   EXPECT_NEAR(c.velocity.normalized().dot(camera_p_goal.normalized()), 1.0, 1e-12);
+}
+
+// The funnel aims c |lateral error| short of the goal along the optical axis, and raises the
+// speed so that the distance to the goal falls at the straight field's rate.
+TEST(ExpertField, TheFunnelAimsShortOfTheGoalAndKeepsTheDistancesRate) {
+  const ExpertFieldConfig config;  // funnel_slope 0.5
+  ASSERT_GT(config.funnel_slope, 0.0);
+  const Eigen::Vector3d camera_p_goal(0.03, -0.04, 0.1);
+  const Eigen::Vector3d aim(0.03, -0.04, 0.1 - config.funnel_slope * 0.05);
+  const ExpertCommand c = expert_command(config, camera_p_goal, 0.03);
+  EXPECT_NEAR(c.velocity.normalized().dot(aim.normalized()), 1.0, 1e-12);
+  ExpertFieldConfig straight = config;
+  straight.funnel_slope = 0.0;
+  const ExpertCommand s = expert_command(straight, camera_p_goal, 0.03);
+  EXPECT_NEAR(c.velocity.dot(camera_p_goal.normalized()), s.velocity.norm(), 1e-12);
+  EXPECT_EQ(c.width_fraction, s.width_fraction);
+  // On the axis it is the straight field.
+  const ExpertCommand on_axis = expert_command(config, {0, 0, 0.1}, 0.03);
+  EXPECT_NEAR((on_axis.velocity - expert_command(straight, {0, 0, 0.1}, 0.03).velocity).norm(), 0.0,
+              1e-15);
+  // Below the cone (close along the axis, far to the side) it backs off along the axis while
+  // still closing in on the goal.
+  const Eigen::Vector3d low(0.04, 0.0, 0.005);
+  const ExpertCommand back = expert_command(config, low, 0.03);
+  EXPECT_LT(back.velocity.z(), 0.0);
+  EXPECT_GT(back.velocity.dot(low), 0.0);
+  straight.funnel_slope = 2.0;
+  EXPECT_THROW(straight.validate(), ConfigError);
+}
+
+// From an oblique start the straight field keeps the ratio of lateral to axial error; the funnel
+// shrinks the lateral error first, so the last part of the approach runs along the axis (the
+// fingers come down around the object).
+TEST(ExpertField, TheFunnelEndsTheApproachAlongTheAxis) {
+  const auto lateral_over_axial_at = [](double funnel, double distance) {
+    ExpertFieldConfig config;
+    config.funnel_slope = funnel;
+    Eigen::Vector3d p(0.12, 0.05, 0.2);
+    while (p.norm() > distance) p -= expert_command(config, p, 0.03).velocity * 1e-3;
+    return p.head<2>().norm() / p.z();
+  };
+  const double start = std::hypot(0.12, 0.05) / 0.2;
+  EXPECT_NEAR(lateral_over_axial_at(0.0, 0.03), start, 1e-3);
+  EXPECT_NEAR(lateral_over_axial_at(0.0, 0.005), start, 1e-3);
+  const double funnel_far = lateral_over_axial_at(0.5, 0.03);
+  const double funnel_near = lateral_over_axial_at(0.5, 0.005);
+  EXPECT_LT(funnel_far, 0.6 * start);
+  EXPECT_LT(funnel_near, 0.8 * funnel_far) << "and it keeps narrowing toward the goal";
 }
 
 TEST(ExpertField, PositionIsQuadraticInTimeAndArrivesAtRest) {

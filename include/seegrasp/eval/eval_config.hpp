@@ -89,6 +89,10 @@ struct EvalConfig {
   // feed-forward, expert/expert_label.hpp): the expert DAgger labels moving states with. Off:
   // the field alone, the expert the generator's demonstrations show.
   bool expert_feed_forward = false;
+  // The expert field's funnel (ExpertFieldConfig::funnel_slope) for the expert and sequential
+  // baselines (and DAgger's labels), >= 0; the generator's by default, 0 = the straight approach
+  // of datasets made before the funnel.
+  double funnel_slope = expert::ExpertFieldConfig{}.funnel_slope;
   double target_speed = 0.03;  // m/s, >= 0: the ball's speed in the dynamic scenario
   Motion motion = Motion::Mixed;
   double circle_radius = 0.05;  // m, > 0: radius of the circular motion

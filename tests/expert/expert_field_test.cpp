@@ -48,8 +48,7 @@ TEST(ExpertField, TheSpeedProfileIsContinuousWhereTheTailBegins) {
 }
 
 TEST(ExpertField, WithoutTheFunnelVelocityPointsAtTheGraspPose) {
-  ExpertFieldConfig config;
-  config.funnel_slope = 0.0;
+  const ExpertFieldConfig config;
   const Eigen::Vector3d camera_p_goal(0.05, -0.02, 0.2);
   const ExpertCommand c = expert_command(config, camera_p_goal, 0.03);
   EXPECT_NEAR(c.velocity.normalized().dot(camera_p_goal.normalized()), 1.0, 1e-12);
@@ -58,8 +57,9 @@ TEST(ExpertField, WithoutTheFunnelVelocityPointsAtTheGraspPose) {
 // The funnel aims c |lateral error| short of the goal along the optical axis, and raises the
 // speed so that the distance to the goal falls at the straight field's rate.
 TEST(ExpertField, TheFunnelAimsShortOfTheGoalAndKeepsTheDistancesRate) {
-  const ExpertFieldConfig config;  // funnel_slope 0.5
-  ASSERT_GT(config.funnel_slope, 0.0);
+  ExpertFieldConfig config;
+  EXPECT_EQ(config.funnel_slope, 0.0) << "opt-in";
+  config.funnel_slope = 0.5;
   const Eigen::Vector3d camera_p_goal(0.03, -0.04, 0.1);
   const Eigen::Vector3d aim(0.03, -0.04, 0.1 - config.funnel_slope * 0.05);
   const ExpertCommand c = expert_command(config, camera_p_goal, 0.03);
@@ -105,18 +105,22 @@ TEST(ExpertField, TheFunnelEndsTheApproachAlongTheAxis) {
 
 TEST(ExpertField, PositionIsQuadraticInTimeAndArrivesAtRest) {
   // Eq. 2: in the deceleration phase d(t) = a (T - t)^2 / 2, so sqrt(d) falls linearly in time.
-  ExpertFieldConfig config;
-  config.max_speed = 10.0;  // no cap: the whole approach is the quadratic phase plus the tail
-  const double radius = config.reference_radius;
-  const auto samples = integrate(config, Eigen::Vector3d(0.1, 0.05, 0.25), radius, 4.0);
-  const double T = quadratic_time_to_go(config, samples.front().d);
-  for (const auto& s : samples) {
-    if (s.d < 3 * config.tail_distance()) break;
-    const double expected = 0.5 * config.deceleration * (T - s.t) * (T - s.t);
-    EXPECT_NEAR(s.d, expected, 2e-3 * samples.front().d) << "t=" << s.t;
+  // The funnel bends the path but keeps the distance's profile.
+  for (const double funnel : {0.0, 0.5}) {
+    ExpertFieldConfig config;
+    config.max_speed = 10.0;  // no cap: the whole approach is the quadratic phase plus the tail
+    config.funnel_slope = funnel;
+    const double radius = config.reference_radius;
+    const auto samples = integrate(config, Eigen::Vector3d(0.1, 0.05, 0.25), radius, 4.0);
+    const double T = quadratic_time_to_go(config, samples.front().d);
+    for (const auto& s : samples) {
+      if (s.d < 3 * config.tail_distance()) break;
+      const double expected = 0.5 * config.deceleration * (T - s.t) * (T - s.t);
+      EXPECT_NEAR(s.d, expected, 2e-3 * samples.front().d) << "funnel " << funnel << " t=" << s.t;
+    }
+    EXPECT_LT(samples.back().d, 1e-6);
+    EXPECT_LT(samples.back().speed, 1e-5);
   }
-  EXPECT_LT(samples.back().d, 1e-6);
-  EXPECT_LT(samples.back().speed, 1e-5);
 }
 
 TEST(ExpertField, WidthClosesLinearlyInTimeToTheObjectWidth) {
@@ -162,18 +166,23 @@ TEST(ExpertField, ABallTwiceAsLargeAtTwiceTheDistanceGetsTheSameLabel) {
 
 TEST(ExpertField, LabelsOneMillimetreApartDifferByLessThanTwoPercentOfTheRange) {
   // The label invariant's tolerance holds for the field itself at the smallest radius,
-  // where its gain is highest, for a label range of +-0.5 m/s.
-  const ExpertFieldConfig config;
+  // where its gain is highest, for a label range of +-0.5 m/s; with the straight field and with
+  // the funnel at 0.5 (the largest slope that keeps it: 0.75 gives 2.03%).
+  ExpertFieldConfig config;
   const double range = 2 * 0.5;
-  Eigen::Vector3d worst = Eigen::Vector3d::Zero();
-  for (double x = -0.004; x <= 0.004; x += 0.0005) {
-    const Eigen::Vector3d p(x, 0.0, 0.0);
-    const Eigen::Vector3d q = p + Eigen::Vector3d(0.0, 0.0, 0.001);
-    const auto a = expert_command(config, p, config.reference_radius);
-    const auto b = expert_command(config, q, config.reference_radius);
-    worst = worst.cwiseMax((a.velocity - b.velocity).cwiseAbs());
+  for (const double funnel : {0.0, 0.5}) {
+    config.funnel_slope = funnel;
+    Eigen::Vector3d worst = Eigen::Vector3d::Zero();
+    for (double x = -0.004; x <= 0.004; x += 0.0005) {
+      const Eigen::Vector3d p(x, 0.0, 0.0);
+      const Eigen::Vector3d q = p + Eigen::Vector3d(0.0, 0.0, 0.001);
+      const auto a = expert_command(config, p, config.reference_radius);
+      const auto b = expert_command(config, q, config.reference_radius);
+      worst = worst.cwiseMax((a.velocity - b.velocity).cwiseAbs());
+    }
+    EXPECT_LT(worst.maxCoeff(), 0.02 * range) << "funnel " << funnel;
   }
-  EXPECT_LT(worst.maxCoeff(), 0.02 * range);
+  config.funnel_slope = 0.0;
   // The width label (range 1) along the approach axis, densely around where closing ends.
   double worst_width = 0.0;
   for (double d = 0.0; d < 0.3; d += 1e-4) {

@@ -38,19 +38,19 @@ TEST(ExpertLabel, PointsBackFromPastTheGoalAndSidewaysFromBesideIt) {
       field, kLimit, {.camera_p_goal = {0.0, 0.0, -0.03}, .object_radius = 0.03}, true);
   EXPECT_LT(past.velocity.z(), 0.0);
   EXPECT_NEAR(past.velocity.x(), 0.0, 1e-15);
-  // Beside it at the goal's depth: toward it sideways, and, with the funnel, backing off along
-  // the axis (the fingers would otherwise sweep into the object's side); the straight field
-  // moves purely sideways.
-  const ExpertLabel beside = expert_label(
-      field, kLimit, {.camera_p_goal = {-0.05, 0.0, 0.0}, .object_radius = 0.03}, true);
-  EXPECT_LT(beside.velocity.x(), 0.0);
-  EXPECT_LT(beside.velocity.z(), 0.0);
-  ExpertFieldConfig straight = field;
-  straight.funnel_slope = 0.0;
+  // Beside it at the goal's depth: the straight field moves purely sideways toward it; with the
+  // funnel it also backs off along the axis (the fingers would otherwise sweep into the object's
+  // side).
   const ExpertLabel sideways = expert_label(
-      straight, kLimit, {.camera_p_goal = {-0.05, 0.0, 0.0}, .object_radius = 0.03}, true);
+      field, kLimit, {.camera_p_goal = {-0.05, 0.0, 0.0}, .object_radius = 0.03}, true);
   EXPECT_LT(sideways.velocity.x(), 0.0);
   EXPECT_EQ(sideways.velocity.z(), 0.0);
+  ExpertFieldConfig funnel = field;
+  funnel.funnel_slope = 0.5;
+  const ExpertLabel beside = expert_label(
+      funnel, kLimit, {.camera_p_goal = {-0.05, 0.0, 0.0}, .object_radius = 0.03}, true);
+  EXPECT_LT(beside.velocity.x(), 0.0);
+  EXPECT_LT(beside.velocity.z(), 0.0);
 }
 
 TEST(ExpertLabel, AddsTheObjectsVelocityOnlyWhenAsked) {

@@ -46,15 +46,16 @@ struct ExpertFieldConfig {
   double max_speed = 0.5;           // m/s: cap on the speed far from the goal
   double close_time = 0.6;          // s: the gripper closes over this much time-to-go
   double close_end_distance = 0.012;  // m (reference radius): closing ends here, >= tail_distance
-  // In [0, 2): the funnel. The field aims at the point c |lateral error| short of the goal along
-  // the optical axis, so the lateral error shrinks faster than the distance along the axis and
-  // the last part of the approach runs along it: the fingers come down around the object instead
-  // of sweeping into its side from an oblique start (with the straight line, c = 0, the expert
-  // pushed 8% of the balls more than 1 cm before its grasp closed; with c = 1, none:
-  // docs/expert.md). Below that cone the field backs off along the axis. The speed along the
-  // bent path is raised so that the distance to the goal still falls as Eq. 2 says and the width
-  // closes linearly in time (Eq. 3).
-  double funnel_slope = 0.5;
+  // The funnel, in [0, 2); 0 (the default) is the straight line. With c > 0 the field aims at the
+  // point c |lateral error| short of the goal along the optical axis. The lateral error then
+  // shrinks faster than the distance along the axis, and the last part of the approach runs along
+  // it: the fingers come down around the object instead of sweeping into its side from an
+  // oblique start. With the straight line the expert pushed 8% of the balls more than 1 cm
+  // before its grasp closed; with c = 0.5, 0.5%. Below that cone the field backs off along the
+  // axis. The speed along the bent path is raised so that the distance to the goal still falls
+  // as Eq. 2 says and the width closes linearly in time (Eq. 3). Opt-in for now:
+  // docs/expert.md says why it is not the default.
+  double funnel_slope = 0.0;
 
   // Throws ConfigError naming the field.
   void validate() const;

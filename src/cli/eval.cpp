@@ -439,8 +439,8 @@ void add_eval_command(CLI::App& app) {
                 "fingers close along the slope's level line (a grasp-planning choice; the iconic "
                 "input and the camera-frame output turn with it)");
   cmd->add_option("--funnel", o->funnel,
-                  "Expert and sequential: the expert field's funnel slope (default 0.5, the "
-                  "generator's; 0 = the straight approach; docs/expert.md)")
+                  "Expert and sequential: the expert field's funnel slope (default 0, the "
+                  "straight approach; match the policy's data, e.g. 0.5; docs/expert.md)")
       ->check(CLI::NonNegativeNumber);
   cmd->add_flag("--feed-forward", o->feed_forward,
                 "Expert and sequential: add the ball's velocity to the field's command (the "

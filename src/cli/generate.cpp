@@ -447,7 +447,7 @@ void add_generate_command(CLI::App& app) {
   cmd->add_option("--funnel", o->funnel,
                   "The expert's funnel slope: it aims SLOPE x the lateral error short of the goal "
                   "along the optical axis, so the last part of each approach is along the axis "
-                  "(default 0.5; 0 = the straight line of datasets made before it; docs/expert.md)")
+                  "(default 0: the straight line; 0.5 is the measured choice, docs/expert.md)")
       ->check(CLI::NonNegativeNumber);
   cmd->add_option("--recovery-fraction", o->recovery_fraction,
                   "Fraction of demonstrations that start near the grasp pose, some past it, so "

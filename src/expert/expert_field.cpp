@@ -27,10 +27,18 @@ double ExpertFieldConfig::closed_distance() const {
   return std::max(close_end_distance, tail_distance());
 }
 
-double expert_speed(const ExpertFieldConfig& config, double d_ref) {
+namespace {
+
+// The speed profile before the cap: Eq. 2's sqrt(2 a d), the proportional tail below d_c.
+double uncapped_speed(const ExpertFieldConfig& config, double d_ref) {
   const double d = std::max(d_ref, 0.0);
-  return std::min({config.max_speed, std::sqrt(2.0 * config.deceleration * d),
-                   config.final_gain * d});
+  return std::min(std::sqrt(2.0 * config.deceleration * d), config.final_gain * d);
+}
+
+}  // namespace
+
+double expert_speed(const ExpertFieldConfig& config, double d_ref) {
+  return std::min(config.max_speed, uncapped_speed(config, d_ref));
 }
 
 double quadratic_time_to_go(const ExpertFieldConfig& config, double d_ref) {
@@ -64,10 +72,8 @@ ExpertCommand expert_command(const ExpertFieldConfig& config, const Eigen::Vecto
     // stays linear in time (Eq. 3); the cap still holds. cos > 0 for any slope < 2: even below
     // the cone the field closes in on the goal.
     const double cos_to_goal = direction.dot(camera_p_goal) / d;
-    const double speed = std::min(
-        config.max_speed,
-        std::min(std::sqrt(2.0 * config.deceleration * d_ref), config.final_gain * d_ref) /
-            std::max(cos_to_goal, 0.25));
+    const double speed =
+        std::min(config.max_speed, uncapped_speed(config, d_ref) / std::max(cos_to_goal, 0.25));
     command.velocity = direction * speed;
   }
   return command;

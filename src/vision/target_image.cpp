@@ -1,6 +1,7 @@
 #include "seegrasp/vision/target_image.hpp"
 
 #include <cmath>
+#include <numbers>
 #include <sstream>
 
 #include "seegrasp/core/config_check.hpp"
@@ -41,7 +42,7 @@ TargetImageConfig target_for_camera(const TargetImageConfig& reference, double r
       check::fail(where, field, value, "degrees in (0, 180)");
     }
   }
-  constexpr double kHalfDegToRad = 0.5 * 3.14159265358979323846 / 180.0;
+  constexpr double kHalfDegToRad = 0.5 * std::numbers::pi / 180.0;
   const TargetImageConfig out{.radius_fraction = reference.radius_fraction *
                                                  std::tan(reference_fov_deg * kHalfDegToRad) /
                                                  std::tan(fov_deg * kHalfDegToRad)};

@@ -1,4 +1,4 @@
-// Measures what opening a dataset costs with and without the child-process check
+// Measures what opening a dataset costs with and without the checker process
 // (ReaderOptions::isolate), and a full read of every chunk (audit_dataset, one thread, the
 // checksums verified). Not a test; run by hand on a file, e.g. the demo's dataset:
 //   build/dataset_open_benchmark demo/dataset.h5 [repeats]
@@ -58,7 +58,7 @@ int main(int argc, char** argv) {
       audit.push_back(seconds_since(t));
     }
     std::printf(
-        "%s: open %.3f s with the child-process check, %.3f s without (the check adds %.3f s); "
+        "%s: open %.3f s with the checker process, %.3f s without (the check adds %.3f s); "
         "reading every chunk on one thread %.3f s (median of %d)\n",
         path.c_str(), median(isolated), median(direct), median(isolated) - median(direct),
         median(audit), repeats);

@@ -8,6 +8,7 @@
 #include <string>
 
 #include "command.hpp"
+#include "whole_number.hpp"
 #include "seegrasp/core/error.hpp"
 #include "seegrasp/dagger/dagger_run.hpp"
 
@@ -110,7 +111,8 @@ void add_dagger_command(CLI::App& app) {
                   "0 = the learner alone)")
       ->check(CLI::Range(0.0, 1.0));
   cmd->add_option("--seed", o->seed,
-                  "Rollout streams, mixing coins, splits and training seeds (default 0)");
+                  "Rollout streams, mixing coins, splits and training seeds (default 0)")
+      ->check(seed_number());
   cmd->add_option("--rollouts", o->rollouts,
                   "Scenarios to roll out in, comma-separated: static, side, precision, "
                   "dynamic:<mm/s>, fov:<deg> (default " +
@@ -124,7 +126,8 @@ void add_dagger_command(CLI::App& app) {
       ->check(CLI::Range(1, 1 << 24));
   cmd->add_option("--eval-seed", o->eval_seed,
                   "Held-out evaluation seed, as seegrasp eval --seed (default 1); rollouts "
-                  "never use its starts");
+                  "never use its starts")
+      ->check(seed_number());
   cmd->add_flag("--no-feed-forward", o->no_feed_forward,
                 "Label a moving object's states with the field alone (default: the field plus "
                 "the object's velocity)");

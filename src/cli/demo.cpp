@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "command.hpp"
+#include "whole_number.hpp"
 #include "seegrasp/core/atomic_file.hpp"
 #include "seegrasp/core/error.hpp"
 #include "seegrasp/core/progress.hpp"
@@ -288,7 +289,8 @@ void add_demo_command(CLI::App& app) {
       ->check(CLI::Range(0, 1000));
   cmd->add_option("--episodes", o->episodes, "Episodes per evaluation (default 40)")
       ->check(CLI::Range(1, 100000));
-  cmd->add_option("--seed", o->seed, "Seed of the dataset and the training (default 0)");
+  cmd->add_option("--seed", o->seed, "Seed of the dataset and the training (default 0)")
+      ->check(seed_number());
   cmd->add_option("--threads", o->threads, "Threads for every step (default 0 = all cores)")
       ->check(CLI::Range(0, 1024));
   cmd->callback([o] { run_demo(*o); });

@@ -13,8 +13,10 @@
 #include <vector>
 
 #include "command.hpp"
+#include "whole_number.hpp"
 #include "detector_options.hpp"
 #include "number_list.hpp"
+#include "seegrasp/core/atomic_file.hpp"
 #include "seegrasp/core/comma_list.hpp"
 #include "seegrasp/core/error.hpp"
 #include "seegrasp/core/progress.hpp"
@@ -100,19 +102,6 @@ eval::PerceptionConfig perception_from(const EvalOptions& o) {
                       "camera's scene: add --camera rgb");
   }
   return p;
-}
-
-void check_folder_of(const fs::path& file, const char* option) {
-  const fs::path folder = file.parent_path().empty() ? fs::path(".") : file.parent_path();
-  std::error_code ec;
-  if (!fs::is_directory(folder, ec)) {
-    throw FileError(file.string() + ": " + option + " folder " + folder.string() +
-                    " does not exist");
-  }
-  if (::access(folder.c_str(), W_OK) != 0) {
-    throw FileError(file.string() + ": " + option + " folder " + folder.string() +
-                    " is not writable");
-  }
 }
 
 std::string summary(const eval::Evaluation& e) {
@@ -243,8 +232,8 @@ void run_eval(const EvalOptions& o, bool speed_given, bool tilt_given) {
   if (!o.video.empty() && o.video.extension() != ".mp4") {
     throw ConfigError("--video = " + o.video.string() + ": expected a file name ending in .mp4");
   }
-  if (!o.json.empty()) check_folder_of(o.json, "--json");
-  if (!o.video.empty()) check_folder_of(o.video, "--video");
+  if (!o.json.empty()) check_output_path(o.json, "--json");
+  if (!o.video.empty()) check_output_path(o.video, "--video");
 
   if (!o.camera_frames.empty() && base.perception.camera != eval::CameraKind::Rgb) {
     throw ConfigError("--camera-frames writes the colour camera's frames: add --camera rgb");
@@ -388,7 +377,8 @@ void add_eval_command(CLI::App& app) {
   cmd->add_option("--episodes", o->episodes, "Episodes (default 20)")->check(CLI::Range(1, 1000000));
   cmd->add_option("--seed", o->seed,
                   "Evaluation seed (default 1); its start poses never coincide with "
-                  "`seegrasp generate --seed` of the same number");
+                  "`seegrasp generate --seed` of the same number")
+      ->check(seed_number());
   cmd->add_option("--scenario", o->scenario,
                   "static (up-down grasp, ball on the table; default), side (camera looking "
                   "horizontally at a ball in the air) or dynamic (ball moving on the table)");

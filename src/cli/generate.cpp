@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "command.hpp"
+#include "whole_number.hpp"
 #include "mpi_launch.hpp"
 #include "number_list.hpp"
 #include "seegrasp/core/atomic_file.hpp"
@@ -187,21 +188,6 @@ expert::GeneratorConfig make_config(const GenerateOptions& o) {
   return config;
 }
 
-// Fails before any work if the report could not be written at the end.
-void check_writable_folder(const std::filesystem::path& file, const char* option) {
-  const std::filesystem::path folder =
-      file.parent_path().empty() ? std::filesystem::path(".") : file.parent_path();
-  std::error_code ec;
-  if (!std::filesystem::is_directory(folder, ec)) {
-    throw FileError(file.string() + ": " + option + " folder " + folder.string() +
-                    " does not exist");
-  }
-  if (::access(folder.c_str(), W_OK) != 0) {
-    throw FileError(file.string() + ": " + option + " folder " + folder.string() +
-                    " is not writable");
-  }
-}
-
 // What the summary adds for a run over several ranks.
 struct RanksReport {
   int rank = 0;
@@ -295,8 +281,8 @@ void run_generate(const GenerateOptions& o) {
   refuse_mpi_launch("generate");
 #endif
   const expert::GeneratorConfig config = make_config(o);
-  check_writable_folder(o.out, "--out");
-  if (!o.json.empty()) check_writable_folder(o.json, "--json");
+  check_output_path(o.out, "--out");
+  if (!o.json.empty()) check_output_path(o.json, "--json");
 
   g_signal.store(0);
   g_cancel.store(false);
@@ -408,8 +394,9 @@ void add_generate_command(CLI::App& app) {
   cmd->add_option("--out", o->out, "Dataset file to write (replaced atomically)")->required();
   cmd->add_option("--pairs", o->pairs,
                   "At least this many (image, label) samples; whole demonstrations")
-      ->required();
-  cmd->add_option("--seed", o->seed, "Seed of every random draw (default 0)");
+      ->required()
+      ->check(whole_number(1, expert::kMaxPairs));
+  cmd->add_option("--seed", o->seed, "Seed of every random draw (default 0)")->check(seed_number());
   cmd->add_option("--preset", o->preset,
                   "Image format of a network preset: quick = 96 px gray, paper = 224 px RGB "
                   "(default quick)");

@@ -4,6 +4,7 @@
 #include <fstream>
 
 #include "command.hpp"
+#include "seegrasp/core/atomic_file.hpp"
 #include "seegrasp/core/error.hpp"
 
 namespace seegrasp::cli {
@@ -18,9 +19,7 @@ bool starts_with_hdf5_signature(const std::filesystem::path& path) {
 }
 
 void run_inspect(const InspectOptions& options) {
-  if (!std::filesystem::exists(options.file)) {
-    throw FileError(options.file.string() + ": no such file");
-  }
+  regular_file_size(options.file);  // missing, a FIFO, a device or a directory: refused here
   if (starts_with_hdf5_signature(options.file)) {
 #ifdef SEEGRASP_HAVE_DATASET
     inspect_dataset(options);

@@ -9,6 +9,7 @@
 #include <optional>
 
 #include "command.hpp"
+#include "whole_number.hpp"
 #include "mpi_launch.hpp"
 #include "seegrasp/core/atomic_file.hpp"
 #include "seegrasp/core/error.hpp"
@@ -287,7 +288,8 @@ void add_train_command(CLI::App& app) {
                 "Batches in file order (mask/train's demos, samples in order) instead of a "
                 "seeded permutation per epoch");
   cmd->add_option("--seed", o->seed, "Seeds the initial weights, the order and dropout")
-      ->default_val(0);
+      ->default_val(0)
+      ->check(seed_number());
   cmd->add_option("--threads", o->threads,
                   "Compute threads (of each rank under mpirun); 0 = all cores (OMP_NUM_THREADS "
                   "if set; under mpirun the rank's cores, shared with the machine's other "

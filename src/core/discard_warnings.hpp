@@ -1,6 +1,6 @@
 #pragma once
-// Internal to core: the checking child of run_in_child() drops warnings. It must not take the
-// warning lock, which another thread of the parent may have held at the moment of the fork.
+// Internal to core: a checking helper (run_as_helper) drops warnings; what it found comes back
+// as its report, and its warnings would repeat the caller's own on the same input.
 namespace seegrasp::detail {
 
 void discard_warnings_in_this_process() noexcept;

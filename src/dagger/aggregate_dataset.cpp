@@ -1,3 +1,4 @@
+#include "seegrasp/core/untrusted_text.hpp"
 #include "seegrasp/dagger/aggregate_dataset.hpp"
 
 #include <nlohmann/json.hpp>
@@ -13,6 +14,7 @@ namespace {
 using Json = nlohmann::ordered_json;
 
 Json parse_object(const std::string& text, const std::string& name, const char* what) {
+  check_json_nesting(text, name + ": " + what);
   Json j;
   try {
     j = Json::parse(text);

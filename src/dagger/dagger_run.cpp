@@ -1,3 +1,4 @@
+#include "seegrasp/core/untrusted_text.hpp"
 #include "seegrasp/dagger/dagger_run.hpp"
 
 #include <algorithm>
@@ -44,6 +45,7 @@ double number_of(const Json& j) {
 
 Json read_json(const fs::path& path) {
   const std::string text = read_file(path, kMaxJsonBytes);
+  check_json_nesting(text, path.string());
   try {
     return Json::parse(text);
   } catch (const Json::exception& e) {

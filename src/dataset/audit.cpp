@@ -2,37 +2,15 @@
 
 #include <algorithm>
 #include <atomic>
-#include <cmath>
 #include <cstdio>
 #include <limits>
 #include <map>
 #include <mutex>
-#include <sstream>
 #include <thread>
 
 #include "seegrasp/core/error.hpp"
 
 namespace seegrasp::dataset {
-namespace {
-
-[[noreturn]] void problem(const Reader& reader, const DemoInfo& demo, const std::string& what) {
-  throw FormatError(reader.name() + ": /data/" + demo.name + ": " + what);
-}
-
-void expect_finite(const Reader& reader, const DemoInfo& demo, std::string_view field,
-                   const std::vector<double>& values, std::size_t width) {
-  for (std::size_t i = 0; i < values.size(); ++i) {
-    if (!std::isfinite(values[i])) {
-      std::ostringstream out;
-      out << field << "[" << i / width << "][" << i % width << "] = " << values[i]
-          << ", expected a finite number";
-      problem(reader, demo, out.str());
-    }
-  }
-}
-
-}  // namespace
-
 std::string fnv1a64_hex(std::string_view bytes) {
   std::uint64_t hash = 0xcbf29ce484222325ULL;
   for (const char c : bytes) {
@@ -62,21 +40,7 @@ void check_demo(const Reader& reader, const DemoInfo& demo, std::vector<std::uin
     reader.read_samples(refs, std::span(images.data(), count * image_bytes), {});
     advance(count);
   }
-  const DemoStates states = reader.read_states(demo.demo);
-  expect_finite(reader, demo, "states/joint_positions", states.joint_positions, kJointDim);
-  expect_finite(reader, demo, "states/tcp_pose", states.tcp_pose, kPoseDim);
-  expect_finite(reader, demo, "states/camera_pose", states.camera_pose, kPoseDim);
-  expect_finite(reader, demo, "states/ball_position", states.ball_position, kBallPositionDim);
-  expect_finite(reader, demo, "states/command", states.command, kCommandDim);
-  expect_finite(reader, demo, "states/time", states.time, 1);
-  for (std::size_t i = 1; i < states.time.size(); ++i) {
-    if (states.time[i] < states.time[i - 1]) {
-      std::ostringstream out;
-      out << "states/time decreases at sample " << i << " (" << states.time[i - 1] << " s, then "
-          << states.time[i] << " s)";
-      problem(reader, demo, out.str());
-    }
-  }
+  reader.read_states(demo.demo);  // checked as it is read: finite, time not decreasing
 }
 
 }  // namespace

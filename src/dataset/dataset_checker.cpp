@@ -40,6 +40,7 @@ Hid DatasetChecker::open(hid_t group, const std::string& group_path, std::string
     throw_format(where, "missing (expected " + expected + ")");
   Hid ds(H5Dopen2(group, std::string(relative).c_str(), H5P_DEFAULT));
   if (!ds) throw_hdf5(Fault::Format, file_, object, "expected a dataset " + expected);
+  add_object(ds.get(), where);
   Hid type(check_id(H5Dget_type(ds.get()), Fault::Format, where, "cannot read the dtype"));
   if (!type_is(type.get(), kind)) {
     throw_format(where, "has dtype " + describe_type(type.get()) + ", expected " + kind_name(kind));
@@ -59,8 +60,7 @@ Storage DatasetChecker::check_storage(hid_t ds, const std::vector<hsize_t>& dims
                                       const Where& where) const {
   Hid type(check_id(H5Dget_type(ds), Fault::Format, where, "cannot read the dtype"));
   Storage s = check_storage(ds, dims, H5Tget_size(type.get()), where);
-  // (A virtual dataset's checksums are its sources', which libhdf5 verifies when it reads them.)
-  if (!s.fletcher32 && s.layout != H5D_VIRTUAL && !dims.empty() && element_count(dims, where) > 0) {
+  if (!s.fletcher32 && !dims.empty() && element_count(dims, where) > 0) {
     // "/data/demo_3/obs/current_image" -> "obs/current_image": one entry for all demos.
     std::string_view object = where.object;
     const std::string_view prefix = "/data/demo_";
@@ -84,6 +84,14 @@ Storage DatasetChecker::check_storage(hid_t ds, const std::vector<hsize_t>& dims
   }
   switch (s.layout) {
     case H5D_CONTIGUOUS: {
+      // Raw data in files beside this one (H5Pset_external): not data of this file, and read
+      // as zeros where those files are missing.
+      const int external = H5Pget_external_count(dcpl.get());
+      if (external != 0) {
+        throw_format(where, "keeps its data in " + std::to_string(external) +
+                                " external raw file(s), not in this file: refused (a dataset "
+                                "must hold its own data)");
+      }
       const hsize_t stored = H5Dget_storage_size(ds);
       if (stored != bytes) {
         throw_format(where, "stores " + std::to_string(stored) + " bytes, expected " +
@@ -185,7 +193,11 @@ Storage DatasetChecker::check_storage(hid_t ds, const std::vector<hsize_t>& dims
       break;
     }
     case H5D_VIRTUAL:
-      break;  // a view onto other files (sharded datasets); bounded by the reader's limits
+      // A view onto other datasets, in this file or others: where a source is missing libhdf5
+      // reads the fill value without a word, so a label would read 0.25 and an image black.
+      throw_format(where, "is a virtual dataset (a view onto other datasets, read as fill values "
+                          "where a source is missing): refused (a dataset must hold its own "
+                          "data)");
     default:
       throw_format(where, "has an unknown storage layout");
   }

@@ -56,6 +56,10 @@ class DatasetChecker {
   // the reader believe in (and later allocate for) gigabytes that are not there.
   Storage check_storage(hid_t ds, const std::vector<hsize_t>& dims, const Where& where) const;
 
+  // Every group and dataset the reader uses goes through here (open() adds its datasets):
+  // refuses an object met under a second name (ObjectRegistry).
+  void add_object(hid_t object, const Where& where) const { objects_.add(object, where); }
+
   // The datasets checked so far that hold data but no Fletcher-32 checksum, by their path below
   // the demo group ("obs/current_image", "states/time"; the object path for others).
   const std::set<std::string>& without_checksum() const { return without_checksum_; }
@@ -68,6 +72,7 @@ class DatasetChecker {
   std::uint64_t file_bytes_;
   const ReaderOptions& options_;
   mutable std::set<std::string> without_checksum_;
+  mutable ObjectRegistry objects_;
 };
 
 // "chunks (1, 96, 96, 3), deflate level 4; chunks read and inflated by seegrasp", for

@@ -30,7 +30,42 @@ void expect_finite(std::string_view where, std::string_view field, const std::ve
   }
 }
 
+// "<prefix><field>[row][column] = v: expected a finite number" for the first non-finite value.
+std::string first_non_finite(std::string_view prefix, std::string_view field,
+                             const std::vector<double>& values, std::size_t width) {
+  for (std::size_t i = 0; i < values.size(); ++i) {
+    if (!std::isfinite(values[i])) {
+      std::ostringstream out;
+      out << prefix << field << "[" << i / width << "][" << i % width << "] = " << values[i]
+          << ": expected a finite number";
+      return out.str();
+    }
+  }
+  return {};
+}
+
 }  // namespace
+
+std::string DemoStates::first_problem(std::string_view prefix) const {
+  for (std::string problem :
+       {first_non_finite(prefix, "joint_positions", joint_positions, kJointDim),
+        first_non_finite(prefix, "tcp_pose", tcp_pose, kPoseDim),
+        first_non_finite(prefix, "camera_pose", camera_pose, kPoseDim),
+        first_non_finite(prefix, "ball_position", ball_position, kBallPositionDim),
+        first_non_finite(prefix, "command", command, kCommandDim),
+        first_non_finite(prefix, "time", time, 1)}) {
+    if (!problem.empty()) return problem;
+  }
+  for (std::size_t i = 1; i < time.size(); ++i) {
+    if (time[i] < time[i - 1]) {
+      std::ostringstream out;
+      out << prefix << "time decreases at sample " << i << " (" << time[i - 1] << " s, then "
+          << time[i] << " s)";
+      return out.str();
+    }
+  }
+  return {};
+}
 
 void Demo::validate(const ImageFormat& image, std::string_view where) const {
   if (num_samples == 0) throw ConfigError(std::string(where) + ".num_samples = 0: expected >= 1");
@@ -63,12 +98,8 @@ void Demo::validate(const ImageFormat& image, std::string_view where) const {
       throw ConfigError(out.str());
     }
   }
-  expect_finite(where, "states.joint_positions", states.joint_positions, kJointDim);
-  expect_finite(where, "states.tcp_pose", states.tcp_pose, kPoseDim);
-  expect_finite(where, "states.camera_pose", states.camera_pose, kPoseDim);
-  expect_finite(where, "states.ball_position", states.ball_position, kBallPositionDim);
-  expect_finite(where, "states.command", states.command, kCommandDim);
-  expect_finite(where, "states.time", states.time, 1);
+  const std::string problem = states.first_problem("states.");
+  if (!problem.empty()) throw ConfigError(std::string(where) + "." + problem);
 }
 
 }  // namespace seegrasp::dataset

@@ -4,6 +4,7 @@
 #include <sstream>
 
 #include "seegrasp/core/error.hpp"
+#include "seegrasp/core/untrusted_text.hpp"
 
 namespace seegrasp::dataset::detail {
 namespace {
@@ -197,9 +198,75 @@ bool link_exists(hid_t group, std::string_view relative, const Where& where) {
     const htri_t exists = H5Lexists(group, prefix.c_str(), H5P_DEFAULT);
     if (exists < 0) throw_hdf5(Fault::Format, where.file, where.object, "cannot look up");
     if (exists == 0) return false;
+    require_hard_link(group, prefix, where);
     if (slash == std::string_view::npos) return true;
     ++slash;
   }
+}
+
+namespace {
+
+// What a soft or external link points at, for the message (bounded: a hostile file may claim a
+// long value).
+std::string link_target(hid_t loc, const std::string& name, const H5L_info_t& info) {
+  constexpr std::size_t kMaxValue = 4096;
+  if (info.u.val_size == 0 || info.u.val_size > kMaxValue) return "?";
+  std::vector<char> value(info.u.val_size + 1, 0);
+  if (H5Lget_val(loc, name.c_str(), value.data(), value.size(), H5P_DEFAULT) < 0) {
+    H5Eclear2(H5E_DEFAULT);
+    return "?";
+  }
+  if (info.type == H5L_TYPE_EXTERNAL) {
+    unsigned flags = 0;
+    const char* file = nullptr;
+    const char* object = nullptr;
+    if (H5Lunpack_elink_val(value.data(), info.u.val_size, &flags, &file, &object) < 0) {
+      H5Eclear2(H5E_DEFAULT);
+      return "?";
+    }
+    return quoted_for_message(std::string(file != nullptr ? file : "") + ":" +
+                              (object != nullptr ? object : ""));
+  }
+  return quoted_for_message(std::string_view(value.data(), info.u.val_size - 1));
+}
+
+}  // namespace
+
+void require_hard_link(hid_t loc, const std::string& name, const Where& where) {
+  H5L_info_t info{};
+  if (H5Lget_info(loc, name.c_str(), &info, H5P_DEFAULT) < 0) {
+    throw_hdf5(Fault::Format, where.file, where.object, "cannot read the link " + name);
+  }
+  if (info.type == H5L_TYPE_HARD) return;
+  const std::string kind = info.type == H5L_TYPE_SOFT       ? "a soft link to "
+                           : info.type == H5L_TYPE_EXTERNAL ? "an external link to "
+                                                            : "a user-defined link";
+  const std::string target =
+      info.type == H5L_TYPE_SOFT || info.type == H5L_TYPE_EXTERNAL ? link_target(loc, name, info)
+                                                                   : "";
+  throw_format(where, quoted_for_message(name) + " is " + kind + target +
+                          ", not data of this file: refused (a dataset must hold its own data; "
+                          "copy the linked objects into the file)");
+}
+
+void ObjectRegistry::add(hid_t object, const Where& where) {
+  H5O_info_t info{};
+  if (H5Oget_info2(object, &info, H5O_INFO_BASIC) < 0) {
+    throw_hdf5(Fault::Format, where.file, where.object, "cannot read the object header");
+  }
+  if (info.rc != 1) {
+    throw_format(where, "is one object under " + std::to_string(info.rc) +
+                            " names (hard links): refused (every demonstration and dataset must "
+                            "hold data of its own)");
+  }
+  for (const auto& [address, path] : seen_) {
+    if (address == info.addr) {
+      throw_format(where, "is the same object as " + path +
+                              ": refused (every demonstration and dataset must hold data of its "
+                              "own)");
+    }
+  }
+  seen_.emplace_back(info.addr, std::string(where.object));
 }
 
 }  // namespace seegrasp::dataset::detail

@@ -100,6 +100,22 @@ Hid simple_space(const std::vector<hsize_t>& dims, const Where& where);
 // `max_links` (a file cannot make us list millions of names).
 std::vector<std::string> list_links(hid_t group, std::uint64_t max_links, const Where& where);
 // Whether the path `relative` (a/b/c) exists below `group`, tested one component at a time.
+// Every component that exists must be a hard link (require_hard_link).
 bool link_exists(hid_t group, std::string_view relative, const Where& where);
+// Throws FormatError naming the link unless `name` (one component) below `loc` is a hard link:
+// a soft link, an external link (into another file) or a user-defined link would make data
+// appear under a name that does not hold it.
+void require_hard_link(hid_t loc, const std::string& name, const Where& where);
+
+// The objects (groups, datasets) a reader has met, by their address in the file: an object
+// reached under a second name, or one with more than one hard link, is refused, so that every
+// demonstration, dataset and mask holds data of its own.
+class ObjectRegistry {
+ public:
+  void add(hid_t object, const Where& where);
+
+ private:
+  std::vector<std::pair<haddr_t, std::string>> seen_;  // address, object path
+};
 
 }  // namespace seegrasp::dataset::detail

@@ -39,7 +39,7 @@ std::string read_one_string_attribute(hid_t object, const char* name, std::size_
 // Fixed-length strings (what the writer stores, as robomimic does for its masks) and
 // variable-length ones (what h5py writes for a Python str) alike. A variable-length string's
 // bytes live in HDF5's global heap, whose parser in libhdf5 1.10 crashes and hangs on corrupt
-// files: the Reader opens an untrusted file in a child process first (ReaderOptions::isolate),
+// files: the Reader opens an untrusted file in a checker process first (ReaderOptions::isolate),
 // which is what makes reading them safe.
 std::vector<std::string> read_strings_impl(hid_t file_type, hid_t space, std::uint64_t count,
                                            std::size_t max_bytes, const Where& where,

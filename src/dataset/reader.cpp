@@ -6,8 +6,9 @@
 #include <limits>
 
 #include "chunk_filters.hpp"
+#include "isolation.hpp"
 #include "reader_impl.hpp"
-#include "seegrasp/core/child_process.hpp"
+#include "seegrasp/core/atomic_file.hpp"
 #include "seegrasp/core/config_check.hpp"
 #include "seegrasp/core/error.hpp"
 #include "seegrasp/core/warning.hpp"
@@ -144,9 +145,8 @@ std::unique_ptr<Reader::Impl> Reader::Impl::open(std::string name, ReaderOptions
   options.validate();
   auto impl = std::make_unique<Impl>(std::move(name), std::move(options));
   if (path != nullptr) {
-    std::error_code ec;
-    const auto size = fs::file_size(*path, ec);
-    if (ec) throw FileError(impl->name + ": cannot read: " + ec.message());
+    // A FIFO or a device would block the open below (and libhdf5's) forever.
+    const auto size = regular_file_size(*path);
     std::ifstream probe(*path, std::ios::binary);
     if (!probe) throw FileError(impl->name + ": cannot open for reading");
     impl->file_bytes = size;
@@ -154,25 +154,12 @@ std::unique_ptr<Reader::Impl> Reader::Impl::open(std::string name, ReaderOptions
     impl->file_bytes = bytes.size();
   }
 
-  auto lock = detail::lock_hdf5();
   if (impl->options.isolate) {
-    // Everything below, and the reads libhdf5 does for states and targets, first in a child
-    // (ReaderOptions::isolate). The lock is held across the fork, so the child's copy of
-    // libhdf5 is not half-way through another thread's call.
-    ReaderOptions inner = impl->options;
-    inner.isolate = false;
-    run_in_child(
-        [&] {
-          const Reader checked(open(impl->name, inner, path, bytes));
-          std::vector<std::uint8_t> target(checked.image_format().bytes());
-          for (const DemoInfo& d : checked.demos()) {
-            checked.read_states(d.demo);
-            checked.read_target_image(d.demo, target);
-          }
-        },
-        impl->name, {.timeout_s = impl->options.isolation_timeout_s}, &lock);
-    lock = detail::lock_hdf5();
+    // Everything below, and the reads libhdf5 does for states and targets, first in the checker
+    // program (ReaderOptions::isolate, isolation.hpp).
+    detail::check_in_helper(impl->name, impl->options, path, bytes);
   }
+  auto lock = detail::lock_hdf5();
   Hid fapl(check_id(H5Pcreate(H5P_FILE_ACCESS), Fault::File, impl->where(), "property list"));
   H5Pset_fclose_degree(fapl.get(), H5F_CLOSE_STRONG);
   if (path != nullptr) {
@@ -193,6 +180,9 @@ std::unique_ptr<Reader::Impl> Reader::Impl::open(std::string name, ReaderOptions
                        "cannot open as HDF5 (truncated, damaged or not an HDF5 file)");
   }
   impl->validate_file();
+  // Every demo's states, read and checked here for every caller (trainer, DAgger, evaluation,
+  // inspect alike): they are small, and a NaN or a time running backwards is a file to refuse.
+  for (std::size_t pos = 0; pos < impl->demos.size(); ++pos) impl->read_states(pos);
   if (!impl->without_checksum.empty() || !impl->metadata_checksummed) {
     std::string list;
     for (const std::string& d : impl->without_checksum) list += (list.empty() ? "" : ", ") + d;
@@ -302,16 +292,20 @@ void Reader::read_target_image(std::uint32_t demo, std::span<std::uint8_t> out) 
 }
 
 DemoStates Reader::read_states(std::uint32_t demo) const {
-  const Impl& m = *impl_;
-  const DemoEntry& d = m.demos[m.position(demo)];
+  const std::size_t pos = impl_->position(demo);
+  auto lock = detail::lock_hdf5();
+  return impl_->read_states(pos);
+}
+
+DemoStates Reader::Impl::read_states(std::size_t pos) const {
+  const DemoEntry& d = demos[pos];
   const std::size_t n = static_cast<std::size_t>(d.info.num_samples);
   DemoStates s;
-  auto lock = detail::lock_hdf5();
   const auto read = [&](std::string_view relative, std::size_t width, std::vector<double>& out) {
     const std::string object = d.group_path + "/" + std::string(relative);
-    const Where w = m.where(object);
+    const Where w = where(object);
     out.resize(n * width);
-    Hid ds(check_id(H5Dopen2(m.file.get(), object.c_str(), H5P_DEFAULT), Fault::Format, w,
+    Hid ds(check_id(H5Dopen2(file.get(), object.c_str(), H5P_DEFAULT), Fault::Format, w,
                     "cannot open"));
     detail::read_whole(ds.get(), H5T_NATIVE_DOUBLE, out.data(), w, "cannot read");
   };
@@ -321,6 +315,7 @@ DemoStates Reader::read_states(std::uint32_t demo) const {
   read(kBallPosition, kBallPositionDim, s.ball_position);
   read(kCommand, kCommandDim, s.command);
   read(kTime, 1, s.time);
+  validate_states(d, s);
   return s;
 }
 

@@ -90,7 +90,10 @@ struct Reader::Impl {
   void validate_file();
   void validate_demo(hid_t data, std::uint32_t index, const detail::DatasetChecker& checker,
                      detail::DemoEntry& entry);
-  void validate_masks();
+  void validate_masks(const detail::DatasetChecker& checker);
+  // Every state finite, the time never decreasing; throws FormatError naming the demo.
+  void validate_states(const detail::DemoEntry& entry, const DemoStates& states) const;
+  DemoStates read_states(std::size_t pos) const;  // HDF5 lock held; checked
 
   std::size_t position(std::uint32_t demo) const;
   hid_t image_dataset(std::size_t pos) const;  // HDF5 lock held

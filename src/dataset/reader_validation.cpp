@@ -2,6 +2,7 @@
 // demonstration's datasets (dtype, shape, storage) and labels, and the train/valid masks. After
 // them the reader trusts the file's structure; what it reads later is bounded by what was checked.
 #include <algorithm>
+#include <cmath>
 #include <iterator>
 #include <optional>
 #include <sstream>
@@ -9,6 +10,7 @@
 #include "chunk_filters.hpp"
 #include "hdf5_attributes.hpp"
 #include "reader_impl.hpp"
+#include "seegrasp/core/untrusted_text.hpp"
 #include "seegrasp/core/error.hpp"
 #include "seegrasp/dataset/layout.hpp"
 
@@ -67,8 +69,11 @@ void Reader::Impl::validate_file() {
                       (found.empty() ? std::string("nothing") : found) + ")");
   }
   const Where wdata = where("/data");
+  DatasetChecker checker(name, file_bytes, options);
+  detail::require_hard_link(file.get(), "data", wdata);
   Hid data(H5Gopen2(file.get(), "data", H5P_DEFAULT));
   if (!data) detail::throw_hdf5(Fault::Format, name, "/data", "expected a group");
+  checker.add_object(data.get(), wdata);
 
   if (H5Aexists(data.get(), "format") <= 0) {
     H5Eclear2(H5E_DEFAULT);
@@ -90,6 +95,9 @@ void Reader::Impl::validate_file() {
   if (claimed_total < 0)
     throw_format(wdata, "total = " + std::to_string(claimed_total) + ", expected >= 0");
   env_args = read_one_string_attribute(data.get(), "env_args", options.max_attribute_bytes, wdata);
+  // Every reader of env_args copies, prints or walks it: a value nested 10^5 deep would
+  // overflow the stack there, so the depth is bounded here, once, for all of them.
+  check_json_nesting(env_args, name + ": /data attribute env_args");
   action_names =
       read_string_attribute(data.get(), "action_names", kMaxNameBytes * kActionDim, wdata);
   if (action_names.size() != kActionDim) {
@@ -120,7 +128,6 @@ void Reader::Impl::validate_file() {
   }
   if (found.empty()) throw_format(wdata, "holds no demonstrations");
   std::sort(found.begin(), found.end());
-  DatasetChecker checker(name, file_bytes, options);
   demos.resize(found.size());
   std::uint64_t sum = 0;
   for (std::size_t i = 0; i < found.size(); ++i) {
@@ -136,7 +143,7 @@ void Reader::Impl::validate_file() {
   infos.reserve(demos.size());
   for (const auto& d : demos) infos.push_back(d.info);
 
-  validate_masks();
+  validate_masks(checker);
 }
 
 void Reader::Impl::validate_demo(hid_t data, std::uint32_t index, const DatasetChecker& checker,
@@ -145,8 +152,10 @@ void Reader::Impl::validate_demo(hid_t data, std::uint32_t index, const DatasetC
   entry.info.name = demo_name(index);
   entry.group_path = "/data/" + entry.info.name;
   const Where wg = where(entry.group_path);
+  detail::require_hard_link(data, entry.info.name, wg);
   Hid group(H5Gopen2(data, entry.info.name.c_str(), H5P_DEFAULT));
   if (!group) detail::throw_hdf5(Fault::Format, name, entry.group_path, "expected a group");
+  checker.add_object(group.get(), wg);
 
   const std::int64_t n = read_int_attribute(group.get(), "num_samples", wg);
   if (n < 1 || static_cast<std::uint64_t>(n) > options.max_samples_per_demo) {
@@ -237,14 +246,21 @@ void Reader::Impl::validate_demo(hid_t data, std::uint32_t index, const DatasetC
   }
 }
 
-void Reader::Impl::validate_masks() {
+void Reader::Impl::validate_states(const DemoEntry& entry, const DemoStates& states) const {
+  const std::string problem = states.first_problem("states/");
+  if (!problem.empty()) throw_format(where(entry.group_path), problem);
+}
+
+void Reader::Impl::validate_masks(const DatasetChecker& checker) {
   const Where wmask = where("/mask");
   if (H5Lexists(file.get(), "mask", H5P_DEFAULT) <= 0) {
     H5Eclear2(H5E_DEFAULT);
     throw_format(wmask, "missing (expected mask/train and mask/valid)");
   }
+  detail::require_hard_link(file.get(), "mask", wmask);
   Hid mask(H5Gopen2(file.get(), "mask", H5P_DEFAULT));
   if (!mask) detail::throw_hdf5(Fault::Format, name, "/mask", "expected a group");
+  checker.add_object(mask.get(), wmask);
   std::vector<std::string> names = list_links(mask.get(), kMaxMaskEntries, wmask);
   for (const std::string_view required : {kTrainSplit, kValidSplit}) {
     if (std::find(names.begin(), names.end(), required) == names.end()) {
@@ -261,8 +277,10 @@ void Reader::Impl::validate_masks() {
   for (const std::string& split : names) {
     const std::string object = "/mask/" + split;
     const Where w = where(object);
+    detail::require_hard_link(mask.get(), split, w);
     Hid ds(H5Dopen2(mask.get(), split.c_str(), H5P_DEFAULT));
     if (!ds) detail::throw_hdf5(Fault::Format, name, object, "expected a dataset of demo names");
+    checker.add_object(ds.get(), w);
     Hid type(check_id(H5Dget_type(ds.get()), Fault::Format, w, "cannot read the dtype"));
     if (H5Tget_class(type.get()) != H5T_STRING) {
       throw_format(w, "has dtype " + describe_type(type.get()) + ", expected strings (demo names)");

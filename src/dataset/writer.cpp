@@ -535,6 +535,7 @@ void Writer::Impl::abandon() {
 
 Writer::Writer(fs::path path, WriterConfig config) : impl_(std::make_unique<Impl>()) {
   config.validate();
+  check_replaceable(path);  // before any work: a directory or a device is never written over
   impl_->path = std::move(path);
   impl_->temporary = temporary_path_for(impl_->path);
   impl_->name = impl_->path.string();

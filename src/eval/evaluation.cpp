@@ -1,3 +1,4 @@
+#include "seegrasp/core/untrusted_text.hpp"
 #include "seegrasp/eval/evaluation.hpp"
 
 #include <algorithm>
@@ -460,6 +461,7 @@ void write_json(const std::filesystem::path& path, const std::string& text) {
 }
 
 Aggregate aggregate_from_json(std::string_view text, std::string_view source) {
+  check_json_nesting(text, source);
   const Json j = Json::parse(text, nullptr, false);
   const std::string where(source);
   if (!j.is_object() || j.value("format", std::string()) != "seegrasp-eval") {

@@ -22,7 +22,8 @@ namespace seegrasp::expert {
 
 void GenerationOptions::validate() const {
   constexpr const char* where = "GenerationOptions";
-  if (pairs < 1) check::fail(where, "pairs", pairs, "an integer >= 1");
+  // A billion pairs is some 10 TB of images; more is a typo (or "-1" read as 2^64 - 1).
+  if (pairs < 1 || pairs > kMaxPairs) check::fail(where, "pairs", pairs, "an integer in [1, 1e9]");
   if (threads < 0 || threads > 1024) check::fail(where, "threads", threads, "0 (all) .. 1024");
   check::in_range(where, "valid_fraction", valid_fraction, 0.0, 1.0);
   if (compression_level < 0 || compression_level > 9) {

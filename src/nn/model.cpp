@@ -1,3 +1,4 @@
+#include "seegrasp/core/untrusted_text.hpp"
 #include "seegrasp/nn/model.hpp"
 
 #include <cmath>
@@ -79,6 +80,7 @@ double parse_double(const std::filesystem::path& path, const std::string& key,
 std::vector<double> parse_list(const std::filesystem::path& path, const std::string& key,
                                const std::string& text, std::size_t count_min,
                                std::size_t count_max) {
+  check_json_nesting(text, path.string() + ": metadata " + key);
   const auto json = nlohmann::json::parse(text, nullptr, /*allow_exceptions=*/false);
   const std::string expected = count_min == count_max
                                    ? "a JSON list of " + std::to_string(count_min) + " numbers"

@@ -182,13 +182,15 @@ bool read_at(int fd, std::uint64_t offset, void* out, std::size_t size,
 
 Reader Reader::open(const std::filesystem::path& path) {
   const std::string source = path.string();
-  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  regular_file_size(path);  // a FIFO would block the open below forever
+  // O_NONBLOCK as well: should a FIFO replace the file after the check, open() still returns.
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK);
   if (fd < 0) throw FileError(source + ": cannot open: " + errno_text());
   auto file = std::make_shared<const OpenFile>(fd);
 
   struct stat info {};
   if (::fstat(fd, &info) != 0) throw FileError(source + ": cannot stat: " + errno_text());
-  if (!S_ISREG(info.st_mode)) throw FileError(source + ": not a regular file");
+  if (!S_ISREG(info.st_mode)) throw FileError(source + ": not a regular file: refused");
   const auto file_bytes = static_cast<std::uint64_t>(info.st_size);
 
   check_file_size(file_bytes, source);

@@ -6,6 +6,7 @@
 #include <cstring>
 
 #include "seegrasp/core/error.hpp"
+#include "seegrasp/core/untrusted_text.hpp"
 
 namespace seegrasp::nn::safetensors {
 namespace {
@@ -101,30 +102,8 @@ std::size_t first_invalid_utf8(std::string_view text) {
 }
 
 std::string shown(std::string_view text) {
-  constexpr std::size_t kMaxShown = 120;
-  std::string out = "\"";
-  std::size_t shown = 0;
-  for (std::size_t i = 0; i < text.size(); ++i) {
-    const auto c = static_cast<unsigned char>(text[i]);
-    if (shown >= kMaxShown && (c & 0xC0) != 0x80) {
-      out += "...(" + std::to_string(text.size()) + " bytes)";
-      break;
-    }
-    if (c == '"' || c == '\\') {
-      out += '\\';
-      out += static_cast<char>(c);
-    } else if (c < 0x20 || c == 0x7F) {
-      static constexpr char kHex[] = "0123456789abcdef";
-      out += "\\u00";
-      out += kHex[c >> 4];
-      out += kHex[c & 15];
-    } else {
-      out += static_cast<char>(c);
-    }
-    ++shown;
-  }
-  out += '"';
-  return out;
+  // Names are cut shorter than other values: a message may quote several.
+  return quoted_for_message(text, 120);
 }
 
 std::string shape_text(const std::vector<std::uint64_t>& shape) {

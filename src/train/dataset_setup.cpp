@@ -2,6 +2,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "seegrasp/core/untrusted_text.hpp"
 #include "seegrasp/core/error.hpp"
 
 namespace seegrasp::train::detail {
@@ -43,6 +44,7 @@ double number_at(const Json& root, const std::string& path, const std::string& n
 
 std::optional<nn::ModelSetup> setup_from_env_args(const std::string& env_args,
                                                   const std::string& name) {
+  check_json_nesting(env_args, name + ": env_args");  // the Reader bounds it too
   const Json root = Json::parse(env_args, nullptr, /*allow_exceptions=*/false);
   if (!root.is_object()) return std::nullopt;
   const bool any = at_path(root, "gripper_max_width_m") || at_path(root, "fov_range_deg") ||

@@ -5,6 +5,7 @@
 #include <sstream>
 #include <vector>
 
+#include "seegrasp/core/untrusted_text.hpp"
 #include "seegrasp/core/atomic_file.hpp"
 #include "seegrasp/core/error.hpp"
 
@@ -125,7 +126,9 @@ bool RunFolder::inspect(const TrainerConfig& config, const RunIdentity& identity
                       " already holds a training run (config.json): pass --resume to "
                       "continue it, or choose another --out");
   }
-  const Json saved = Json::parse(read_file(config_, 16 << 20), nullptr, false);
+  const std::string saved_text = read_file(config_, 16 << 20);
+  check_json_nesting(saved_text, config_.string());
+  const Json saved = Json::parse(saved_text, nullptr, false);
   if (!saved.is_object() || !saved.contains("config") || !saved.contains("dataset")) {
     throw FormatError(config_.string() + ": not a run configuration written by the trainer");
   }

@@ -1,3 +1,4 @@
+#include "seegrasp/core/untrusted_text.hpp"
 #include "seegrasp/train/trainer_config.hpp"
 
 #include <cmath>
@@ -150,6 +151,7 @@ std::string config_to_json(const TrainerConfig& c) {
 }
 
 TrainerConfig config_from_json(std::string_view text, std::string_view source) {
+  check_json_nesting(text, source);
   const Json j = Json::parse(text, nullptr, /*allow_exceptions=*/false);
   if (!j.is_object()) throw FormatError(std::string(source) + ": not a JSON object");
   TrainerConfig c;

@@ -2,7 +2,7 @@
 // given to `seegrasp inspect` and `seegrasp train`, and of damaged model given to `seegrasp eval`
 // and `seegrasp inspect`, must end with an error message and a non-zero exit status, never a
 // signal. The classes include the inputs on which libhdf5 1.10.8 itself crashes
-// (tests/dataset/fuzz_findings/): the reader's child process contains those.
+// (tests/dataset/fuzz_findings/): the reader's checker process contains those.
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 #include <unistd.h>

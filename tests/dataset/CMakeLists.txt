@@ -47,3 +47,11 @@ endif()
 seegrasp_add_test(dataset_bounded_resources_test
   SOURCES bounded_resources_test.cpp
   LIBS seegrasp::dataset seegrasp_test_support HDF5::HDF5)
+# The containment started from many threads at once (under ASan and TSan too: threads).
+seegrasp_add_test(dataset_isolation_stress_test
+  SOURCES isolation_stress_test.cpp
+  LIBS seegrasp::dataset seegrasp_test_support Threads::Threads LABELS threads)
+# Links, virtual datasets, external storage, bad states, deep JSON, non-regular paths.
+seegrasp_add_test(dataset_hostile_structure_test
+  SOURCES hostile_structure_test.cpp
+  LIBS seegrasp::dataset seegrasp_test_support HDF5::HDF5)

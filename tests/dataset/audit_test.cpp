@@ -72,7 +72,8 @@ TEST(DatasetAudit, SummarisesEveryDemoAndLabel) {
   EXPECT_EQ(r.splits[0].samples + r.splits[1].samples, n);
 }
 
-TEST(DatasetAudit, FindsNonFiniteStatesAndNamesTheDemo) {
+// The Reader itself refuses such a file when it opens it (every caller, not the audit only).
+TEST(DatasetAudit, NonFiniteStatesAreRefusedAtOpenNamingTheDemo) {
   TempDir dir;
   const WriterConfig config = small_config(16, 1);
   write_dataset(dir / "d.h5", config, 3, 4);
@@ -83,8 +84,8 @@ TEST(DatasetAudit, FindsNonFiniteStatesAndNamesTheDemo) {
     testing::replace_dataset(f, "/data/demo_1/states/tcp_pose", H5T_NATIVE_DOUBLE, {n, 7},
                              pose.data());
   });
-  const Reader reader(dir / "d.h5");
   try {
+    const Reader reader(dir / "d.h5");
     audit_dataset(reader);
     FAIL() << "NaN accepted";
   } catch (const FormatError& e) {

@@ -1,6 +1,6 @@
 // Single-bit flips spread over a whole dataset file, with and without checksums. Labelled slow:
-// each flip opens the damaged file in a child process, which under the sanitizers costs seconds
-// (tools/test.sh --sanitize leaves it out; the fuzzer drives the reader on damaged files there).
+// each flip opens the damaged file in the checker process, which under the sanitizers costs
+// time (tools/test.sh --sanitize leaves it out; the fuzzer drives the reader on damaged files).
 #include <gtest/gtest.h>
 
 #include <array>

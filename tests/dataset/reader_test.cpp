@@ -121,7 +121,7 @@ TEST_F(DatasetReader, RefusesAForeignHdf5File) {
 }
 
 // What h5py writes for a Python str: variable-length strings, in attributes and in the masks.
-// Their bytes live in HDF5's global heap, where corrupt files crash libhdf5: the child process
+// Their bytes live in HDF5's global heap, where corrupt files crash libhdf5: the checker process
 // the reader opens the file in first (ReaderOptions::isolate) is what makes reading them safe.
 TEST_F(DatasetReader, ReadsVariableLengthStringsAsH5pyWritesThem) {
   edit_file(path_, [](hid_t f) {
@@ -349,7 +349,7 @@ TEST_F(DatasetReader, ChecksReportTheFirstCorruptDemoWhateverTheThreadCount) {
 // Each must now be refused with an Error, quickly.
 TEST(DatasetReaderFuzzFindings, AreRefusedCleanly) {
   const fs::path folder = fs::path(SEEGRASP_SOURCE_DIR) / "tests/dataset/fuzz_findings";
-  // One of them makes libhdf5 loop forever: the child is given seconds, not the default minutes.
+  // One of them makes libhdf5 loop forever: the checker is given seconds, not the default minutes.
   ReaderOptions options;
   options.isolation_timeout_s = 5.0;
   int files = 0;
@@ -378,8 +378,8 @@ TEST(DatasetReaderFuzzFindings, AreRefusedCleanly) {
 
 // libhdf5 1.10.8 copies from a NULL address (H5G__stab_lookup -> H5HL_protect) on an old-style
 // group whose local heap says its data segment lies at the undefined address: no check of ours
-// sees the heap before libhdf5 follows it. The reader opens the file in a child first
-// (ReaderOptions::isolate): the crash ends the child and comes back as an error.
+// sees the heap before libhdf5 follows it. The reader opens the file in its checker process
+// first (ReaderOptions::isolate): the crash ends the checker and comes back as an error.
 TEST(DatasetReaderIsolation, ACrashInsideLibhdf5IsAFormatErrorNamingTheSignal) {
   const fs::path file =
       fs::path(SEEGRASP_SOURCE_DIR) / "tests/dataset/fuzz_findings/hdf5-segv-local-heap.h5";
@@ -392,21 +392,28 @@ TEST(DatasetReaderIsolation, ACrashInsideLibhdf5IsAFormatErrorNamingTheSignal) {
     return std::string("no FormatError");
   };
   const std::string from_file = message([&] { Reader reader(file); });
-  EXPECT_NE(from_file.find(file.string() + ": the child process that checked it was killed by "
+  // Under AddressSanitizer the checker's crash is ASan's report and exit status instead.
+#if defined(__SANITIZE_ADDRESS__)
+  EXPECT_NE(from_file.find(file.string() + ": the process that checked it "), std::string::npos)
+      << from_file;
+#else
+  EXPECT_NE(from_file.find(file.string() + ": the process that checked it was killed by "
                                            "signal 11 (SIGSEGV)"),
             std::string::npos)
       << from_file;
+#endif
   const std::string from_memory =
       message([&] { Reader::from_memory(file_bytes(file), "heap.h5"); });
-  EXPECT_NE(from_memory.find("heap.h5: the child process"), std::string::npos) << from_memory;
-  // Without the child the same file takes the process down: the containment is what saves it.
+  EXPECT_NE(from_memory.find("heap.h5: the process that checked it"), std::string::npos)
+      << from_memory;
+  // Without the checker the same file takes the process down: the containment is what saves it.
   ReaderOptions trusting;
   trusting.isolate = false;
   EXPECT_DEATH_IF_SUPPORTED({ Reader reader(file, trusting); }, "");
 }
 
 // libhdf5 1.10.8 loops forever in its global-heap code on this file's corrupt variable-length
-// string: the child is killed at the time limit and the file refused.
+// string: the checker is killed at the time limit and the file refused.
 TEST(DatasetReaderIsolation, AHangInsideLibhdf5EndsAtTheTimeLimit) {
   const fs::path file =
       fs::path(SEEGRASP_SOURCE_DIR) / "tests/dataset/fuzz_findings/hdf5-hang-global-heap.h5";
@@ -422,8 +429,8 @@ TEST(DatasetReaderIsolation, AHangInsideLibhdf5EndsAtTheTimeLimit) {
   EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(30));
 }
 
-// What the child finds wrong comes back as the same error a reader in this process would give.
-TEST(DatasetReaderIsolation, RefusalsInTheChildKeepTheirTypeAndMessage) {
+// What the checker finds wrong comes back as the same error a reader in this process would give.
+TEST(DatasetReaderIsolation, RefusalsInTheCheckerKeepTheirTypeAndMessage) {
   TempDir dir;
   const fs::path path = dir.path() / "d.h5";
   testing::write_dataset(path, small_config(8, 1), 2, 3);
@@ -432,7 +439,7 @@ TEST(DatasetReaderIsolation, RefusalsInTheChildKeepTheirTypeAndMessage) {
   trusting.max_samples_per_demo = 2;
   ReaderOptions isolated = trusting;
   isolated.isolate = true;
-  std::string direct, through_child;
+  std::string direct, through_checker;
   try {
     Reader r(path, trusting);
   } catch (const FormatError& e) {
@@ -441,10 +448,10 @@ TEST(DatasetReaderIsolation, RefusalsInTheChildKeepTheirTypeAndMessage) {
   try {
     Reader r(path, isolated);
   } catch (const FormatError& e) {
-    through_child = e.what();
+    through_checker = e.what();
   }
   EXPECT_FALSE(direct.empty());
-  EXPECT_EQ(through_child, direct);
+  EXPECT_EQ(through_checker, direct);
   EXPECT_THROW(Reader(dir.path() / "absent.h5"), FileError);
   ReaderOptions bad;
   bad.isolation_timeout_s = 0.0;

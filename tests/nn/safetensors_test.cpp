@@ -600,9 +600,18 @@ TEST(SafetensorsReader, ThrowsFileErrorForMissingFilesAndFolders) {
     st::Reader::open(dir / "absent.safetensors");
     FAIL();
   } catch (const FileError& error) {
-    EXPECT_NE(std::string(error.what()).find("absent.safetensors: cannot open"), std::string::npos);
+    EXPECT_NE(std::string(error.what()).find("absent.safetensors: cannot read: No such file"),
+              std::string::npos)
+        << error.what();
   }
-  EXPECT_THROW(st::Reader::open(dir), FileError);
+  try {
+    st::Reader::open(dir);
+    FAIL();
+  } catch (const FileError& error) {
+    EXPECT_NE(std::string(error.what()).find("is a directory, not a regular file: refused"),
+              std::string::npos)
+        << error.what();
+  }
   const st::Reader never_opened;
   std::vector<float> out;
   EXPECT_THROW(never_opened.read_f32(st::TensorInfo{}, out), FileError);

@@ -6,6 +6,7 @@
 // agree with `num_samples` (Writer::add_demo checks and says which field is wrong).
 #include <cstddef>
 #include <cstdint>
+#include <string>
 #include <string_view>
 #include <vector>
 
@@ -21,6 +22,12 @@ struct DemoStates {
   std::vector<double> ball_position;    // N × 3, base frame, m
   std::vector<double> command;          // N × 4, [vx, vy, vz] m/s tool (camera) frame, width m
   std::vector<double> time;             // N, s since the start of the demonstration
+
+  // The first value that no demonstration can hold, described for a message whose fields are
+  // prefixed with `prefix` ("states." or "states/"): "tcp_pose[1][2] = nan: expected a finite
+  // number", "time decreases at sample 5 (0.2 s, then 0.16 s)"; empty if there is none. The
+  // writer (Demo::validate) and the reader refuse the same states with it.
+  std::string first_problem(std::string_view prefix) const;
 };
 
 struct Demo {

@@ -23,7 +23,7 @@
 //     max_chunk_bytes decompressed, only filters this HDF5 build has;
 //   - strings (attributes, masks) fixed- or variable-length (h5py's str), within size limits;
 //     variable-length ones sit in HDF5's global heap, whose parser crashes on some corrupt
-//     files: the child process of ReaderOptions::isolate reads them first;
+//     files: the checker process of ReaderOptions::isolate reads them first;
 //   - total = the sum of N; mask/train and mask/valid exist, name existing demos, no demo twice;
 //   - the labels (read at open, 16 bytes a sample) finite and in [0, 1].
 // Image data and states are checked when read (a corrupt chunk throws FormatError naming the demo
@@ -62,13 +62,19 @@ struct ReaderOptions {
   std::size_t max_chunk_bytes = std::size_t{64} << 20;      // one decompressed chunk
   std::size_t max_attribute_bytes = std::size_t{16} << 20;  // env_args and other strings
 
-  // Containment (core/child_process.hpp): before libhdf5 opens the file in this process, a
-  // forked child opens it with the same checks and reads every demo's states and target image.
-  // A crash or a hang of libhdf5 on a corrupt file then ends the child, and the constructor
-  // throws FormatError naming the signal, instead of taking this process down. Costs one more
-  // open of the file (docs/dataset.md measures it); turn it off only for files you trust.
+  // Containment (core/helper_process.hpp): before libhdf5 opens the file in this process, the
+  // checker program seegrasp-dataset-check opens it with the same options and checks and reads
+  // every demo's states and target image. A crash or a hang of libhdf5 on a corrupt file then
+  // ends that process, and the constructor throws FormatError naming the signal, instead of
+  // taking this one down. The checker is started with posix_spawn (a fresh program, never a
+  // fork of this threaded process), so it is safe from any thread. Costs one more open of the
+  // file (docs/dataset.md measures it); turn it off only for files you trust.
   bool isolate = true;
-  double isolation_timeout_s = 120.0;  // s, > 0: how long the child may take
+  double isolation_timeout_s = 120.0;  // s, > 0: how long the checker may take
+  // The checker's path; empty: $SEEGRASP_DATASET_CHECKER, else where this build tree or an
+  // installation puts it (libexec/seegrasp/, found relative to the library). A new option
+  // above must also reach the checker (src/dataset/isolation.cpp).
+  std::filesystem::path checker{};
 
   // Throws ConfigError naming the field.
   void validate() const;

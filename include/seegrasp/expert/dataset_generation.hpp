@@ -34,8 +34,10 @@ struct GenerationProgress {
   double seconds = 0.0;     // since the start
 };
 
+inline constexpr std::uint64_t kMaxPairs = 1'000'000'000;
+
 struct GenerationOptions {
-  std::uint64_t pairs = 1000;  // at least this many samples (whole demonstrations), >= 1
+  std::uint64_t pairs = 1000;  // at least this many samples (whole demonstrations), 1 .. kMaxPairs
   std::uint64_t seed = 0;
   int threads = 0;             // worker threads (each with its own World); 0 = hardware threads
   double valid_fraction = 0.1;  // demonstrations in mask/valid (WriterConfig::valid_fraction)

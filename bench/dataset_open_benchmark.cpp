@@ -1,6 +1,6 @@
 // Measures what opening a dataset costs with and without the checker process
-// (ReaderOptions::isolate), and a full read of every chunk (audit_dataset, one thread, the
-// checksums verified). Not a test; run by hand on a file, e.g. the demo's dataset:
+// (ReaderOptions::isolate), a full read of every chunk (audit_dataset, one thread, the
+// checksums verified) and the content digest a resumed training compares. Not a test; run by hand on a file, e.g. the demo's dataset:
 //   build/dataset_open_benchmark demo/dataset.h5 [repeats]
 // Prints the median of `repeats` (default 5) runs of each, alternated so that both see the same
 // load.
@@ -45,7 +45,7 @@ int main(int argc, char** argv) {
     return 2;
   }
   try {
-    std::vector<double> isolated, direct, audit;
+    std::vector<double> isolated, direct, audit, digest;
     for (int r = 0; r < repeats; ++r) {
       auto t = std::chrono::steady_clock::now();
       { const Reader reader(path, {.isolate = true}); }
@@ -56,12 +56,16 @@ int main(int argc, char** argv) {
       t = std::chrono::steady_clock::now();
       audit_dataset(reader, {.threads = 1});
       audit.push_back(seconds_since(t));
+      t = std::chrono::steady_clock::now();
+      (void)reader.content_digest();
+      digest.push_back(seconds_since(t));
     }
     std::printf(
         "%s: open %.3f s with the checker process, %.3f s without (the check adds %.3f s); "
-        "reading every chunk on one thread %.3f s (median of %d)\n",
+        "reading every chunk on one thread %.3f s; its content digest (resume check) %.3f s "
+        "(median of %d)\n",
         path.c_str(), median(isolated), median(direct), median(isolated) - median(direct),
-        median(audit), repeats);
+        median(audit), median(digest), repeats);
   } catch (const Error& e) {
     std::fprintf(stderr, "%s\n", e.what());
     return 1;

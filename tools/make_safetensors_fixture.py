@@ -235,6 +235,16 @@ def no_duplicates(pairs):
     return seen
 
 
+def crc32c(data, crc=0):
+    """CRC-32C (Castagnoli, reflected), bit by bit: an independent check of seegrasp's."""
+    crc ^= 0xFFFFFFFF
+    for byte in data:
+        crc ^= byte
+        for _ in range(8):
+            crc = (crc >> 1) ^ 0x82F63B78 if crc & 1 else crc >> 1
+    return crc ^ 0xFFFFFFFF
+
+
 def read(path):
     import numpy as np
 
@@ -255,6 +265,8 @@ def read(path):
     metadata = header.pop("__metadata__", {})
     if not all(isinstance(k, str) and isinstance(v, str) for k, v in metadata.items()):
         raise FormatError("metadata must map strings to strings")
+    # seegrasp's writer records each tensor's CRC-32C; when present it must match every tensor.
+    checksums = json.loads(metadata.pop("seegrasp.crc32c", "null"))
     lines = ["meta %s %s" % (json.dumps(k, ensure_ascii=False), json.dumps(v, ensure_ascii=False))
              for k, v in sorted(metadata.items())]
     end = 0
@@ -269,6 +281,10 @@ def read(path):
             raise FormatError("tensor %r: bad data_offsets %r" % (name, info["data_offsets"]))
         end = stop
         raw = buffer[begin:stop]
+        if checksums is not None:
+            if checksums.get(name) != "%08x" % crc32c(raw):
+                raise FormatError("tensor %r: CRC-32C %08x, the file records %r"
+                                  % (name, crc32c(raw), checksums.get(name)))
         dtype = info["dtype"]
         if dtype == "F32":
             values = np.frombuffer(raw, dtype="<f4")
@@ -286,6 +302,8 @@ def read(path):
         lines.append("tensor %s %s %s %s" % (name, dtype, shape, hexbits))
     if end != len(buffer):
         raise FormatError("buffer has %d bytes, tensors cover %d" % (len(buffer), end))
+    if checksums is not None:
+        lines.append("checksums verified %d" % len(checksums))
     return lines
 
 

@@ -1,9 +1,9 @@
-#include "seegrasp/core/untrusted_text.hpp"
 #include "seegrasp/dagger/aggregate_dataset.hpp"
 
 #include <nlohmann/json.hpp>
 
 #include "seegrasp/core/error.hpp"
+#include "seegrasp/core/untrusted_text.hpp"
 #include "seegrasp/dataset/reader.hpp"
 #include "seegrasp/dataset/writer.hpp"
 

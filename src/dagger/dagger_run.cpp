@@ -1,4 +1,3 @@
-#include "seegrasp/core/untrusted_text.hpp"
 #include "seegrasp/dagger/dagger_run.hpp"
 
 #include <algorithm>
@@ -12,6 +11,7 @@
 #include "seegrasp/core/error.hpp"
 #include "seegrasp/core/progress.hpp"
 #include "seegrasp/core/rng.hpp"
+#include "seegrasp/core/untrusted_text.hpp"
 #include "seegrasp/dagger/aggregate_dataset.hpp"
 #include "seegrasp/dagger/rollouts.hpp"
 #include "seegrasp/dataset/audit.hpp"
@@ -247,6 +247,7 @@ struct DaggerRun::Impl {
   DaggerHooks hooks;
   std::string model_hash;
   std::string dataset_hash;
+  std::string dataset_digest;  // Reader::content_digest() of the starting dataset
   std::size_t initial_demos = 0;
   std::vector<std::uint32_t> initial_valid;  // the starting dataset's mask/valid, renumbered
 
@@ -276,6 +277,7 @@ struct DaggerRun::Impl {
     const nn::Model model = nn::load_model(config.model);
     const dataset::Reader reader(config.dataset);
     dataset_hash = dataset_fingerprint(reader);
+    dataset_digest = reader.content_digest();
     check_pair(model, reader, config.model.string());
     initial_demos = reader.demos().size();
     // Label the rollouts with the field the dataset's labels came from.
@@ -370,6 +372,7 @@ struct DaggerRun::Impl {
     j["model_fnv1a64"] = model_hash;
     j["dataset"] = config.dataset.string();
     j["dataset_fingerprint"] = dataset_hash;
+    j["dataset_content_digest"] = dataset_digest;
     return j;
   }
 
@@ -399,7 +402,10 @@ struct DaggerRun::Impl {
       differences.push_back("model: " + config.model.string() +
                             " has other contents than the run's starting model");
     }
-    if (saved.value("dataset_fingerprint", "") != dataset_hash) {
+    // Runs started by an older seegrasp recorded no content digest: those compare without it.
+    if (saved.value("dataset_fingerprint", "") != dataset_hash ||
+        (saved.contains("dataset_content_digest") &&
+         saved.value("dataset_content_digest", "") != dataset_digest)) {
       differences.push_back("dataset: " + config.dataset.string() +
                             " has other contents than the run's starting dataset");
     }

@@ -9,6 +9,7 @@ add_library(seegrasp_dataset_objects OBJECT
   audit.cpp
   chunk_cache.cpp
   chunk_filters.cpp
+  content_digest.cpp
   dataset_checker.cpp
   deflate.cpp
   demo.cpp

@@ -147,6 +147,7 @@ std::unique_ptr<Reader::Impl> Reader::Impl::open(std::string name, ReaderOptions
   if (path != nullptr) {
     // A FIFO or a device would block the open below (and libhdf5's) forever.
     const auto size = regular_file_size(*path);
+    impl->path = *path;
     std::ifstream probe(*path, std::ios::binary);
     if (!probe) throw FileError(impl->name + ": cannot open for reading");
     impl->file_bytes = size;

@@ -47,6 +47,7 @@ struct DemoEntry {
 struct Reader::Impl {
   std::string name;
   ReaderOptions options;
+  std::filesystem::path path;  // empty for a file image (Reader::from_memory)
   std::uint64_t file_bytes = 0;
   detail::Hid file;
 

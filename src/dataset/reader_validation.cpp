@@ -10,8 +10,8 @@
 #include "chunk_filters.hpp"
 #include "hdf5_attributes.hpp"
 #include "reader_impl.hpp"
-#include "seegrasp/core/untrusted_text.hpp"
 #include "seegrasp/core/error.hpp"
+#include "seegrasp/core/untrusted_text.hpp"
 #include "seegrasp/dataset/layout.hpp"
 
 namespace seegrasp::dataset {

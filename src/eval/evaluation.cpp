@@ -1,4 +1,3 @@
-#include "seegrasp/core/untrusted_text.hpp"
 #include "seegrasp/eval/evaluation.hpp"
 
 #include <algorithm>
@@ -15,6 +14,7 @@
 
 #include "seegrasp/core/atomic_file.hpp"
 #include "seegrasp/core/error.hpp"
+#include "seegrasp/core/untrusted_text.hpp"
 #include "seegrasp/core/warning.hpp"
 #include "seegrasp/eval/episode_runner.hpp"
 #include "seegrasp/nn/model.hpp"

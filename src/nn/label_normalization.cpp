@@ -12,6 +12,13 @@ void LabelNormalization::validate() const {
     const std::string index = "[" + std::to_string(i) + "]";
     check::finite("label_normalization", "action_min" + index, action_min[i]);
     check::finite("label_normalization", "action_max" + index, action_max[i]);
+    const double limit = i < 3 ? kMaxSpeed : kMaxWidth;
+    for (const auto& [name, v] : {std::pair{"action_min", action_min[i]}, {"action_max", action_max[i]}}) {
+      if (std::fabs(v) > limit) {
+        check::fail("label_normalization", name + index, v,
+                    i < 3 ? "a velocity bound within +-10 m/s" : "a width bound within +-1");
+      }
+    }
     if (!(action_max[i] > action_min[i])) {
       check::fail("label_normalization", "action_max" + index, action_max[i],
                   "a bound > action_min" + index + " = " + std::to_string(action_min[i]));

@@ -1,4 +1,3 @@
-#include "seegrasp/core/untrusted_text.hpp"
 #include "seegrasp/nn/model.hpp"
 
 #include <cmath>
@@ -8,6 +7,8 @@
 
 #include "seegrasp/core/error.hpp"
 #include "seegrasp/core/rng.hpp"
+#include "seegrasp/core/untrusted_text.hpp"
+#include "seegrasp/core/warning.hpp"
 #include "seegrasp/nn/safetensors.hpp"
 
 namespace seegrasp::nn {
@@ -52,8 +53,8 @@ std::string number_list(const T* values, std::size_t n, int digits) {
 
 [[noreturn]] void bad_metadata(const std::filesystem::path& path, std::string_view key,
                                std::string_view value, std::string_view expected) {
-  throw FormatError(path.string() + ": metadata " + std::string(key) + " = \"" +
-                    std::string(value) + "\": expected " + std::string(expected));
+  throw FormatError(path.string() + ": metadata " + std::string(key) + " = " +
+                    quoted_for_message(value) + ": expected " + std::string(expected));
 }
 
 const std::string& required(const std::map<std::string, std::string>& meta,
@@ -314,6 +315,10 @@ Model load_model(const std::filesystem::path& path, const LoadOptions& options) 
   const auto& header = reader.header();
   const auto& meta = reader.metadata();
   const bool ours = meta.count(kFormatKey) != 0;
+  if (!reader.has_checksums()) {
+    warn(path.string() + ": no tensor checksums (written by an older seegrasp or another tool): "
+                         "read as it is, but a changed weight cannot be detected");
+  }
 
   Model model;
   model.architecture = ours ? architecture_from_metadata(meta, path)
@@ -380,6 +385,16 @@ Model load_model(const std::filesystem::path& path, const LoadOptions& options) 
         if (!(hi[i] > lo[i])) {
           bad_metadata(path, "action_max", meta.at("action_max"),
                        "every action_max[i] > action_min[i]");
+        }
+      }
+      // Bounds a controller could mean: a file claiming 1e308 m/s would have every command
+      // clipped by the safety limits at best.
+      for (int i = 0; i < 4; ++i) {
+        const double limit = i < 3 ? LabelNormalization::kMaxSpeed : LabelNormalization::kMaxWidth;
+        const char* key = std::fabs(labels.action_min[i]) > limit ? "action_min" : "action_max";
+        if (std::fabs(labels.action_min[i]) > limit || std::fabs(labels.action_max[i]) > limit) {
+          bad_metadata(path, key, meta.at(key),
+                       i < 3 ? "velocity bounds within +-10 m/s" : "width bounds within +-1");
         }
       }
       model.label_normalization = labels;

@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <bit>
 #include <cerrno>
+#include <cstdio>
 #include <cstring>
 #include <fstream>
 #include <functional>
@@ -18,7 +19,9 @@
 
 #include "safetensors_format.hpp"
 #include "seegrasp/core/atomic_file.hpp"
+#include "seegrasp/core/crc32c.hpp"
 #include "seegrasp/core/error.hpp"
+#include "seegrasp/core/untrusted_text.hpp"
 #include "seegrasp/nn/half.hpp"
 
 // The format is little-endian; tensors are copied byte for byte into host floats.
@@ -71,21 +74,38 @@ bool readable_as_f32(DType dtype) {
 }
 
 // Validates the tensors and returns the padded JSON header (not the prefix).
-std::string make_header(std::span<const TensorToWrite> tensors,
-                        const std::map<std::string, std::string>& metadata) {
-  nlohmann::ordered_json root = nlohmann::ordered_json::object();
-  if (!metadata.empty()) {
-    auto& meta = root["__metadata__"] = nlohmann::ordered_json::object();
-    for (const auto& [key, value] : metadata) {
-      if (first_invalid_utf8(key) != std::string_view::npos) {
-        config_fail("metadata key " + shown(key) + " is not valid UTF-8");
-      }
-      if (first_invalid_utf8(value) != std::string_view::npos) {
-        config_fail("metadata value for key " + shown(key) + " is not valid UTF-8");
-      }
-      meta[key] = value;
-    }
+// The CRC-32C of a tensor's bytes as emit() writes them.
+std::uint32_t stored_crc(const TensorToWrite& tensor) {
+  if (tensor.dtype == DType::F32) return crc32c(0, tensor.data.data(), tensor.data.size_bytes());
+  std::uint32_t crc = 0;
+  std::vector<std::uint16_t> chunk;
+  constexpr std::size_t kChunk = 1 << 16;
+  for (std::size_t start = 0; start < tensor.data.size(); start += kChunk) {
+    const std::size_t count = std::min(kChunk, tensor.data.size() - start);
+    chunk.resize(count);
+    for (std::size_t i = 0; i < count; ++i) chunk[i] = f32_to_bf16(tensor.data[start + i]);
+    crc = crc32c(crc, chunk.data(), count * 2);
   }
+  return crc;
+}
+
+std::string hex8(std::uint32_t v) {
+  char text[9];
+  std::snprintf(text, sizeof text, "%08x", v);
+  return text;
+}
+
+// {"<tensor>": "<crc>", ...} for kChecksumKey, in the tensors' order.
+std::string checksum_json(std::span<const TensorToWrite> tensors) {
+  nlohmann::ordered_json sums = nlohmann::ordered_json::object();
+  for (const auto& tensor : tensors) sums[tensor.name] = hex8(stored_crc(tensor));
+  return sums.dump();
+}
+
+std::string make_header(std::span<const TensorToWrite> tensors,
+                        const std::map<std::string, std::string>& caller_metadata) {
+  // The tensors first: their names must be valid before the checksums are keyed by them.
+  nlohmann::ordered_json entries = nlohmann::ordered_json::object();
   std::set<std::string_view> names;
   std::uint64_t offset = 0;
   for (const auto& tensor : tensors) {
@@ -108,12 +128,26 @@ std::string make_header(std::span<const TensorToWrite> tensors,
                   shape_text(tensor.shape) + " needs " + std::to_string(*count));
     }
     const std::uint64_t bytes = *count * dtype_size(tensor.dtype);  // <= data.size() * 4
-    auto& entry = root[tensor.name] = nlohmann::ordered_json::object();
+    auto& entry = entries[tensor.name] = nlohmann::ordered_json::object();
     entry["dtype"] = dtype_name(tensor.dtype);
     entry["shape"] = tensor.shape;
     entry["data_offsets"] = nlohmann::ordered_json::array({offset, offset + bytes});
     offset += bytes;
   }
+  std::map<std::string, std::string> metadata = caller_metadata;
+  metadata[std::string(kChecksumKey)] = checksum_json(tensors);
+  nlohmann::ordered_json root = nlohmann::ordered_json::object();
+  auto& meta = root["__metadata__"] = nlohmann::ordered_json::object();
+  for (const auto& [key, value] : metadata) {
+    if (first_invalid_utf8(key) != std::string_view::npos) {
+      config_fail("metadata key " + shown(key) + " is not valid UTF-8");
+    }
+    if (first_invalid_utf8(value) != std::string_view::npos) {
+      config_fail("metadata value for key " + shown(key) + " is not valid UTF-8");
+    }
+    meta[key] = value;
+  }
+  for (auto& [name, entry] : entries.items()) root[name] = std::move(entry);
   std::string json = root.dump();
   json.append((8 - json.size() % 8) % 8, ' ');  // buffer starts 8-byte aligned, as the reference
   return json;
@@ -178,6 +212,34 @@ bool read_at(int fd, std::uint64_t offset, void* out, std::size_t size,
   return true;
 }
 
+// Takes kChecksumKey out of the metadata: one 8-hex-digit CRC for each tensor, no more, no less.
+std::map<std::string, std::uint32_t, std::less<>> take_checksums(Header& header,
+                                                                std::string_view source) {
+  std::map<std::string, std::uint32_t, std::less<>> sums;
+  const auto it = header.metadata.find(std::string(kChecksumKey));
+  if (it == header.metadata.end()) return sums;
+  const std::string where = "metadata " + std::string(kChecksumKey);
+  check_json_nesting(it->second, std::string(source) + ": " + where, 2);
+  const auto json = nlohmann::json::parse(it->second, nullptr, /*allow_exceptions=*/false);
+  if (!json.is_object()) fail(source, where + " is not a JSON object of tensor checksums");
+  for (const auto& [name, value] : json.items()) {
+    const std::string text = value.is_string() ? value.get<std::string>() : std::string();
+    std::uint32_t crc = 0;
+    const bool hex = text.size() == 8 && text.find_first_not_of("0123456789abcdef") == text.npos;
+    if (!hex || header.find(name) == nullptr) {
+      fail(source, where + ": entry " + shown(name) +
+                       (hex ? " names no tensor of the file" : " is not 8 hex digits"));
+    }
+    crc = static_cast<std::uint32_t>(std::stoul(text, nullptr, 16));
+    sums.emplace(name, crc);
+  }
+  for (const TensorInfo& t : header.tensors) {
+    if (sums.find(t.name) == sums.end()) fail(source, where + " has no entry for " + tensor_label(t.name));
+  }
+  header.metadata.erase(it);
+  return sums;
+}
+
 }  // namespace
 
 Reader Reader::open(const std::filesystem::path& path) {
@@ -208,6 +270,7 @@ Reader Reader::open(const std::filesystem::path& path) {
 
   Reader reader;
   reader.header_ = parse_header(json, buffer_bytes, source);
+  reader.checksums_ = take_checksums(reader.header_, source);
   reader.path_ = path;
   reader.buffer_start_ = kPrefixBytes + n;
   reader.buffer_bytes_ = buffer_bytes;
@@ -242,16 +305,28 @@ void Reader::read_f32(const TensorInfo& tensor, std::span<float> out) const {
       throw FileError(source + ": " + label + ": file is shorter than when it was opened");
     }
   };
+  std::uint32_t crc = 0;
   if (tensor.dtype == DType::F32) {
     read_or_fail(tensor.begin, out.data(), out.size_bytes());
-    return;
+    if (!checksums_.empty()) crc = crc32c(0, out.data(), out.size_bytes());
+  } else {
+    constexpr std::size_t kChunkElements = 1 << 15;
+    std::vector<unsigned char> chunk(std::min<std::uint64_t>(count, kChunkElements) *
+                                     element_bytes);
+    for (std::size_t start = 0; start < count; start += kChunkElements) {
+      const std::size_t n = std::min<std::size_t>(kChunkElements, count - start);
+      read_or_fail(tensor.begin + start * element_bytes, chunk.data(), n * element_bytes);
+      if (!checksums_.empty()) crc = crc32c(crc, chunk.data(), n * element_bytes);
+      convert_to_f32(tensor.dtype, chunk.data(), n, out.data() + start);
+    }
   }
-  constexpr std::size_t kChunkElements = 1 << 15;
-  std::vector<unsigned char> chunk(std::min<std::uint64_t>(count, kChunkElements) * element_bytes);
-  for (std::size_t start = 0; start < count; start += kChunkElements) {
-    const std::size_t n = std::min<std::size_t>(kChunkElements, count - start);
-    read_or_fail(tensor.begin + start * element_bytes, chunk.data(), n * element_bytes);
-    convert_to_f32(tensor.dtype, chunk.data(), n, out.data() + start);
+  if (checksums_.empty()) return;
+  const auto expected = checksums_.find(tensor.name);
+  if (expected != checksums_.end() && expected->second != crc) {
+    fail(source, label + ": its bytes have CRC-32C " + hex8(crc) + ", the file records " +
+                     hex8(expected->second) +
+                     ": the weights changed after they were written (a damaged or edited "
+                     "file): refused");
   }
 }
 

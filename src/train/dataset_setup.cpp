@@ -2,8 +2,8 @@
 
 #include <nlohmann/json.hpp>
 
-#include "seegrasp/core/untrusted_text.hpp"
 #include "seegrasp/core/error.hpp"
+#include "seegrasp/core/untrusted_text.hpp"
 
 namespace seegrasp::train::detail {
 namespace {

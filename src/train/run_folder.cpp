@@ -5,9 +5,9 @@
 #include <sstream>
 #include <vector>
 
-#include "seegrasp/core/untrusted_text.hpp"
 #include "seegrasp/core/atomic_file.hpp"
 #include "seegrasp/core/error.hpp"
+#include "seegrasp/core/untrusted_text.hpp"
 
 namespace seegrasp::train::detail {
 
@@ -74,6 +74,8 @@ Json dataset_fingerprint(const dataset::Reader& reader) {
   j["labels_hash"] = labels.hex();
   j["splits_hash"] = splits.hex();
   j["env_args_hash"] = env.hex();
+  // The images, labels and states themselves, from the checksums the file stores.
+  j["content_digest"] = reader.content_digest();
   return j;
 }
 
@@ -134,10 +136,20 @@ bool RunFolder::inspect(const TrainerConfig& config, const RunIdentity& identity
   }
   const TrainerConfig before = config_from_json(saved["config"].dump(), config_.string());
   std::vector<std::string> problems = result_differences(before, config);
-  if (saved["dataset"] != identity.dataset) {
+  Json now = identity.dataset;
+  if (saved["dataset"].is_object() && !saved["dataset"].contains("content_digest")) {
+    now.erase("content_digest");
+    say("the run in " + folder + " was started by an older seegrasp that recorded no digest of "
+        "the dataset's images: only its labels, splits and configuration are compared");
+  }
+  if (saved["dataset"] != now) {
+    const bool data_only = saved["dataset"].is_object() &&
+                           saved["dataset"].value("labels_hash", "") == now.value("labels_hash", "") &&
+                           saved["dataset"].value("content_digest", "") != now.value("content_digest", "");
     problems.push_back("dataset: " + config.dataset.string() +
                        " has other contents than the dataset the run was started on (" +
-                       saved["dataset"].value("file", std::string("?")) + ")");
+                       saved["dataset"].value("file", std::string("?")) + ")" +
+                       (data_only ? ": the same labels, but other images or states" : ""));
   }
   if (saved.value("init_hash", std::string()) != identity.init_hash && !config.init.empty() &&
       !before.init.empty()) {

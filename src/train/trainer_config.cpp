@@ -1,4 +1,3 @@
-#include "seegrasp/core/untrusted_text.hpp"
 #include "seegrasp/train/trainer_config.hpp"
 
 #include <cmath>
@@ -7,6 +6,7 @@
 
 #include "seegrasp/core/config_check.hpp"
 #include "seegrasp/core/error.hpp"
+#include "seegrasp/core/untrusted_text.hpp"
 
 namespace seegrasp::train {
 

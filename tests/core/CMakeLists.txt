@@ -5,6 +5,6 @@ set_target_properties(core_test_helper PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PRO
 
 seegrasp_add_test(core_test
   SOURCES rng_test.cpp atomic_file_test.cpp warning_test.cpp helper_process_test.cpp
-    untrusted_text_test.cpp
+    untrusted_text_test.cpp crc32c_test.cpp
   LIBS seegrasp::core LABELS threads)
 add_dependencies(core_test core_test_helper)

@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <filesystem>
 
+#include "seegrasp/core/atomic_file.hpp"
 #include "seegrasp/core/error.hpp"
 #include "seegrasp/nn/safetensors.hpp"
 
@@ -274,6 +275,42 @@ TEST_F(ModelFile, RefusesBadMetadataNamingTheKey) {
               load_model(path("key.safetensors"));
             }).find("metadata key head_hidden missing"),
             std::string::npos);
+}
+
+// Bounds no controller could mean (a vx of 4e307 m/s) are refused, naming the key.
+TEST_F(ModelFile, RefusesLabelBoundsBeyondWhatAModelCanMean) {
+  const Model model = Model::random(small(), 8);
+  auto meta = model_metadata(model);
+  meta["action_min"] = "[-0.1,-0.1,-0.1,0]";
+  meta["action_max"] = "[1e308,0.1,0.1,1]";
+  write_raw(path("fast.safetensors"), model, meta);
+  EXPECT_NE(error_of([&] {
+              load_model(path("fast.safetensors"));
+            }).find("metadata action_max = \"[1e308,0.1,0.1,1]\": expected velocity bounds "
+                    "within +-10 m/s"),
+            std::string::npos);
+  meta["action_max"] = "[0.1,0.1,0.1,5]";
+  write_raw(path("wide.safetensors"), model, meta);
+  EXPECT_NE(error_of([&] { load_model(path("wide.safetensors")); }).find("width bounds within"),
+            std::string::npos);
+  EXPECT_THROW((LabelNormalization{{-11, 0, 0, 0}, {1, 1, 1, 1}}.validate()), ConfigError);
+}
+
+// Every file save_model writes carries each tensor's CRC-32C: a weight byte changed afterwards is
+// refused at load, naming the tensor (a changed byte used to load and predict differently).
+TEST_F(ModelFile, RefusesAWeightByteChangedAfterSaving) {
+  const Model model = Model::random(small(), 12);
+  save_model(model, path("m.safetensors"));
+  std::string bytes = read_file(path("m.safetensors"), 64 << 20);
+  const auto reader = safetensors::Reader::open(path("m.safetensors"));
+  const safetensors::TensorInfo* head = reader.header().find("head.1.weight");
+  ASSERT_NE(head, nullptr);
+  const std::uint64_t buffer_start = bytes.size() - reader.header().tensors.back().end;
+  bytes[buffer_start + head->begin + 5] ^= 0x40;
+  write_file_atomically(path("m.safetensors"), bytes);
+  const std::string message = error_of([&] { load_model(path("m.safetensors")); });
+  EXPECT_NE(message.find("tensor \"head.1.weight\": its bytes have CRC-32C"), std::string::npos)
+      << message;
 }
 
 TEST_F(ModelFile, ExtraMetadataCannotShadowTheFormatsKeys) {

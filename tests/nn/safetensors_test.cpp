@@ -23,6 +23,7 @@
 #include <vector>
 
 #include "seegrasp/core/atomic_file.hpp"
+#include "seegrasp/core/crc32c.hpp"
 #include "seegrasp/core/error.hpp"
 #include "seegrasp/core/rng.hpp"
 #include "seegrasp/nn/half.hpp"
@@ -526,19 +527,59 @@ TEST(SafetensorsRoundTrip, WritesBf16RoundedAndReadsItBack) {
   EXPECT_EQ(back[1], 1.0f + 4 * 0x1p-8f);
 }
 
+// The reference writer's output given the same tensors and metadata: our writer adds one
+// metadata key, each tensor's CRC-32C (kChecksumKey), and is otherwise byte for byte the same.
 TEST(SafetensorsRoundTrip, ProducesTheReferenceWritersBytes) {
-  // The reference writer's output for one F32 tensor "attn.0" [1,2,3] = 0..5 (its JSON is exactly
-  // 64 bytes, so no padding), and for an empty file ("{}" + 6 spaces).
   const std::vector<float> data = {0, 1, 2, 3, 4, 5};
   const std::vector<st::TensorToWrite> tensors = {
       {.name = "attn.0", .shape = {1, 2, 3}, .data = data}};
-  const std::string expected_json =
-      R"({"attn.0":{"dtype":"F32","shape":[1,2,3],"data_offsets":[0,24]}})";
-  ASSERT_EQ(expected_json.size(), 64u);
-  EXPECT_EQ(st::serialize(tensors, {}), make_file(expected_json, f32_bytes({0, 1, 2, 3, 4, 5})));
-  EXPECT_EQ(st::serialize({}, {}), make_file("{}      "));
+  const std::string buffer = f32_bytes({0, 1, 2, 3, 4, 5});
+  char crc[9];
+  std::snprintf(crc, sizeof crc, "%08x", seegrasp::crc32c(0, buffer.data(), buffer.size()));
+  const std::string sums = std::string(R"({\"attn.0\":\")") + crc + R"(\"})";
+  std::string expected_json = R"({"__metadata__":{"seegrasp.crc32c":")" + sums +
+                              R"("},"attn.0":{"dtype":"F32","shape":[1,2,3],"data_offsets":[0,24]}})";
+  expected_json.append((8 - expected_json.size() % 8) % 8, ' ');
+  EXPECT_EQ(st::serialize(tensors, {}), make_file(expected_json, buffer));
+  EXPECT_EQ(st::serialize({}, {}), make_file(R"({"__metadata__":{"seegrasp.crc32c":"{}"}}       )"));
   EXPECT_EQ(st::serialize({}, {{"framework", "pt"}}),
-            make_file(R"({"__metadata__":{"framework":"pt"}}     )"));
+            make_file(R"({"__metadata__":{"framework":"pt","seegrasp.crc32c":"{}"}}      )"));
+  // A checksum key handed in is replaced by the real one.
+  EXPECT_EQ(st::serialize(tensors, {{std::string(st::kChecksumKey), "forged"}}),
+            st::serialize(tensors, {}));
+}
+
+// A tensor byte changed after writing is refused when read, naming the tensor; a file without
+// checksums (another writer's) reads as before.
+TEST(SafetensorsReader, RefusesATensorWhoseBytesDoNotMatchItsChecksum) {
+  const fs::path dir = scratch_dir("crc");
+  const std::vector<float> a(100, 0.5f), b(50, -1.0f);
+  const std::vector<st::TensorToWrite> tensors = {{.name = "a", .shape = {100}, .data = a},
+                                                  {.name = "b", .shape = {50}, .data = b}};
+  const fs::path file = dir / "m.safetensors";
+  st::write(file, tensors, {{"k", "v"}});
+  {
+    const st::Reader reader = st::Reader::open(file);
+    EXPECT_TRUE(reader.has_checksums());
+    EXPECT_EQ(reader.metadata(), (std::map<std::string, std::string>{{"k", "v"}}));
+    EXPECT_EQ(reader.read_f32("b"), b);
+  }
+  std::string bytes = seegrasp::read_file(file, 1 << 20);
+  bytes[bytes.size() - 4 * 50 + 17] ^= 0x01;  // a bit of b's 5th value
+  write_bytes(file, bytes);
+  const st::Reader reader = st::Reader::open(file);
+  EXPECT_EQ(reader.read_f32("a"), a);
+  try {
+    reader.read_f32("b");
+    ADD_FAILURE() << "a changed weight was read";
+  } catch (const FormatError& e) {
+    EXPECT_NE(std::string(e.what()).find("tensor \"b\": its bytes have CRC-32C "),
+              std::string::npos)
+        << e.what();
+    EXPECT_NE(std::string(e.what()).find("the weights changed after they were written"),
+              std::string::npos)
+        << e.what();
+  }
 }
 
 TEST(SafetensorsSerialize, RefusesBadTensorsWithConfigError) {
@@ -702,8 +743,9 @@ struct ExpectedTensor {
 };
 
 // Parses tests/nn/fixtures/*.expected.txt or the Python reader's output (same line format).
+// `verified`: the tensors whose CRC-32C the Python reader checked (its "checksums verified N").
 void parse_listing(std::istream& in, std::map<std::string, std::string>& metadata,
-                   std::vector<ExpectedTensor>& tensors) {
+                   std::vector<ExpectedTensor>& tensors, int* verified = nullptr) {
   std::string line;
   while (std::getline(in, line)) {
     if (line.empty() || line[0] == '#') continue;
@@ -718,6 +760,9 @@ void parse_listing(std::istream& in, std::map<std::string, std::string>& metadat
       ExpectedTensor t;
       fields >> t.name >> t.dtype >> t.shape >> t.values;
       tensors.push_back(t);
+    } else if (kind == "checksums" && verified != nullptr) {
+      std::string word;
+      fields >> word >> *verified;
     } else {
       ADD_FAILURE() << "unexpected line: " << line;
     }
@@ -837,8 +882,11 @@ TEST(SafetensorsInterop, AnIndependentPythonReaderReadsOurFiles) {
   std::ifstream listing(out);
   std::map<std::string, std::string> read_metadata;
   std::vector<ExpectedTensor> read_tensors;
-  parse_listing(listing, read_metadata, read_tensors);
+  int verified = 0;
+  parse_listing(listing, read_metadata, read_tensors, &verified);
   EXPECT_EQ(read_metadata, metadata);
+  // The independent reader recomputed each tensor's CRC-32C and found the recorded one.
+  EXPECT_EQ(verified, 3);
   ASSERT_EQ(read_tensors.size(), tensors.size());
   for (std::size_t t = 0; t < tensors.size(); ++t) {
     const auto& written = tensors[t];

@@ -4,6 +4,7 @@
 #include <hdf5.h>
 
 #include <algorithm>
+#include <cstdint>
 #include <cmath>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -341,6 +342,36 @@ TEST_F(TrainerTest, RefusesARunFolderOfAnotherRunOrWithoutResume) {
   Trainer more(same, quiet());
   EXPECT_EQ(more.step(), more.total_steps() / 2);
   EXPECT_EQ(more.run().steps, more.total_steps());
+}
+
+// The same labels, splits and configuration but every image of a demo inverted: the run's
+// fingerprint used to leave images out, and --resume went on on other data.
+TEST_F(TrainerTest, ResumeRefusesADatasetWhoseImagesChanged) {
+  TrainerConfig c = tiny_config(dataset_, init_, dir_ / "run");
+  c.epochs = 1;
+  Trainer(c, quiet()).run();
+  {
+    const hid_t file = H5Fopen(dataset_.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+    ASSERT_GE(file, 0);
+    const hid_t ds = H5Dopen2(file, "/data/demo_0/obs/current_image", H5P_DEFAULT);
+    const hid_t space = H5Dget_space(ds);
+    std::vector<std::uint8_t> images(static_cast<std::size_t>(H5Sget_simple_extent_npoints(space)));
+    ASSERT_GE(H5Dread(ds, H5T_NATIVE_UINT8, H5S_ALL, H5S_ALL, H5P_DEFAULT, images.data()), 0);
+    for (std::uint8_t& v : images) v = static_cast<std::uint8_t>(255 - v);
+    ASSERT_GE(H5Dwrite(ds, H5T_NATIVE_UINT8, H5S_ALL, H5S_ALL, H5P_DEFAULT, images.data()), 0);
+    H5Sclose(space);
+    H5Dclose(ds);
+    H5Fclose(file);
+  }
+  c.resume = true;
+  try {
+    Trainer(c, quiet());
+    FAIL() << "resumed on a dataset whose images were inverted";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("the same labels, but other images or states"),
+              std::string::npos)
+        << e.what();
+  }
 }
 
 TEST_F(TrainerTest, NonFiniteLossStopsTheRunAndKeepsTheLastGoodCheckpoint) {

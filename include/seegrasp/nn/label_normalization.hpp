@@ -15,10 +15,16 @@
 namespace seegrasp::nn {
 
 struct LabelNormalization {
+  // What a bound can mean: a velocity within +-10 m/s (the Panda's Cartesian limit is 1.7 m/s),
+  // a width within +-1 (metres, or the opening fraction 0..1).
+  static constexpr double kMaxSpeed = 10.0;
+  static constexpr double kMaxWidth = 1.0;
+
   std::array<double, 4> action_min = {0.0, 0.0, 0.0, 0.0};
   std::array<double, 4> action_max = {1.0, 1.0, 1.0, 1.0};
 
-  // Throws ConfigError: every bound finite and action_max[i] > action_min[i].
+  // Throws ConfigError: every bound finite, within kMaxSpeed (velocities) or kMaxWidth (the
+  // width), and action_max[i] > action_min[i].
   void validate() const;
 
   // Raw network output (normalised) -> physical command [vx, vy, vz (m/s), width].

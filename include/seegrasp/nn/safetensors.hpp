@@ -72,6 +72,11 @@ struct Header {
   const TensorInfo* find(std::string_view name) const;  // nullptr if absent
 };
 
+// The metadata key under which our writer records each tensor's CRC-32C (core/crc32c.hpp) over
+// its stored bytes: a JSON object {"<tensor>": "<8 hex digits>", ...}. Reader::open takes it out
+// of metadata() and read_f32 verifies every tensor it reads against it.
+inline constexpr std::string_view kChecksumKey = "seegrasp.crc32c";
+
 // Limits applied before any large allocation.
 inline constexpr std::uint64_t kMaxHeaderBytes = 100'000'000;  // the reference's limit
 inline constexpr std::uint64_t kPrefixBytes = 8;               // the u64 header length
@@ -96,10 +101,14 @@ class Reader {
   const std::filesystem::path& path() const { return path_; }
   const Header& header() const { return header_; }
   const std::map<std::string, std::string>& metadata() const { return header_.metadata; }
+  // Whether the file carries kChecksumKey (every file our writer makes does; older files and
+  // other writers' do not: their tensors are read unverified).
+  bool has_checksums() const { return !checksums_.empty(); }
 
   // Reads a tensor converted to float32 (F32, F16, BF16 and F64 are converted exactly, F64 rounded
   // to nearest; other dtypes throw FormatError). `out.size()` must equal the element count (else
-  // FormatError). `tensor` must come from this reader's header(). Throws FileError on a read
+  // FormatError). `tensor` must come from this reader's header(). With checksums, a tensor whose
+  // bytes do not match its CRC-32C is a FormatError naming it. Throws FileError on a read
   // failure or a file that shrank since open(), FileError on a default-constructed Reader.
   void read_f32(const TensorInfo& tensor, std::span<float> out) const;
   std::vector<float> read_f32(std::string_view name) const;  // FormatError if absent
@@ -112,6 +121,7 @@ class Reader {
   std::uint64_t buffer_start_ = 0;  // file offset of the byte buffer
   std::uint64_t buffer_bytes_ = 0;  // size of the byte buffer
   std::shared_ptr<const OpenFile> file_;
+  std::map<std::string, std::uint32_t, std::less<>> checksums_;  // kChecksumKey, by tensor
 };
 
 // One tensor to write, float32 data in row-major (PyTorch) order.
@@ -122,8 +132,9 @@ struct TensorToWrite {
   DType dtype = DType::F32;  // F32 or BF16 (rounded to nearest even; NaN stays NaN)
 };
 
-// Serialises tensors (in the given order, contiguous from offset 0) and metadata (omitted when
-// empty) into safetensors bytes; the JSON header is padded with spaces to a multiple of 8 bytes,
+// Serialises tensors (in the given order, contiguous from offset 0) and metadata plus every
+// tensor's CRC-32C under kChecksumKey (a kChecksumKey in `metadata` is replaced) into
+// safetensors bytes; the JSON header is padded with spaces to a multiple of 8 bytes,
 // as the reference writer does. Throws ConfigError on duplicate names, a tensor named
 // "__metadata__", names or metadata that are not valid UTF-8, a dtype other than F32/BF16, or
 // data whose size does not match its shape.

@@ -21,6 +21,7 @@
 #include "seegrasp/control/controller.hpp"
 #include "seegrasp/core/atomic_file.hpp"
 #include "seegrasp/core/error.hpp"
+#include "seegrasp/core/warning.hpp"
 #include "seegrasp/servo/annotation.hpp"
 #include "seegrasp/servo/servo_session.hpp"
 #include "seegrasp/vision/detector_spec.hpp"
@@ -46,7 +47,8 @@ struct ServoOptions {
   vision_dnn::OnnxDetectorConfig onnx;  // --detector-input, -score, -nms, -class
 };
 
-constexpr int kCameraFrames = 250;  // 10 s at 25 Hz
+constexpr int kCameraFrames = 250;     // 10 s at 25 Hz
+constexpr int kMaxDroppedInARow = 25;  // 1 s of a 25 Hz stream
 
 Json command_json(const control::Command& c) {
   return {{"vx", c.linear_velocity.x()},
@@ -252,6 +254,16 @@ void run_servo(const ServoOptions& o) {
     const std::string name =
         o.video.empty() ? "camera " + std::to_string(o.camera) : o.video.string();
     if (!capture.isOpened()) throw FileError(name + ": OpenCV could not open it for reading");
+    // The size the stream declares, checked before its first frame is decoded: the same limit
+    // as every image file (vision/image_io.hpp).
+    const double declared_w = capture.get(cv::CAP_PROP_FRAME_WIDTH);
+    const double declared_h = capture.get(cv::CAP_PROP_FRAME_HEIGHT);
+    if (!(declared_w >= 1 && declared_h >= 1 && declared_w <= vision::kMaxImageSide &&
+          declared_h <= vision::kMaxImageSide)) {
+      throw FormatError(name + ": frames are " + std::to_string(declared_w) + "x" +
+                        std::to_string(declared_h) + " according to the stream, expected sides in " +
+                        "[1, " + std::to_string(vision::kMaxImageSide) + "]; refused before decoding");
+    }
     double fps = o.fps;
     if (fps <= 0) fps = o.video.empty() ? 25.0 : capture.get(cv::CAP_PROP_FPS);
     if (!(fps > 0 && fps < 1000)) fps = 25.0;
@@ -262,7 +274,31 @@ void run_servo(const ServoOptions& o) {
     cv::Mat frame;
     int n = 0, detected = 0;
     auto last = std::chrono::steady_clock::now();
-    while ((limit == 0 || n < limit) && capture.read(frame) && !frame.empty()) {
+    // A frame that cannot be decoded, or changes size, is dropped with a warning and the stream
+    // goes on; kMaxDroppedInARow in a row end it.
+    const cv::Size frame_size(static_cast<int>(declared_w), static_cast<int>(declared_h));
+    int dropped = 0, dropped_in_a_row = 0;
+    const auto next_frame = [&]() {
+      while (dropped_in_a_row < kMaxDroppedInARow) {
+        const bool got = capture.read(frame);
+        if (got && !frame.empty() && frame.size() == frame_size) {
+          dropped_in_a_row = 0;
+          return true;
+        }
+        const double position = capture.get(cv::CAP_PROP_POS_FRAMES);
+        const double count = capture.get(cv::CAP_PROP_FRAME_COUNT);
+        if (!got && (o.video.empty() || !(position < count))) return false;  // the end
+        ++dropped;
+        ++dropped_in_a_row;
+        warn(name + ": frame " + std::to_string(n + dropped) + (got && !frame.empty()
+                 ? " is " + std::to_string(frame.cols) + "x" + std::to_string(frame.rows) +
+                       ", not the stream's " + std::to_string(frame_size.width) + "x" +
+                       std::to_string(frame_size.height)
+                 : " could not be decoded") + ": dropped");
+      }
+      return false;
+    };
+    while ((limit == 0 || n < limit) && next_frame()) {
       if (frame.type() != CV_8UC3) {
         cv::Mat bgr;
         cv::cvtColor(frame, bgr, frame.channels() == 1 ? cv::COLOR_GRAY2BGR : cv::COLOR_BGRA2BGR);
@@ -284,7 +320,8 @@ void run_servo(const ServoOptions& o) {
       video->commit();
       std::printf("annotated: %s (%d frames)\n", o.out.c_str(), n);
     }
-    std::printf("%d frames, %d with a detection\n", n, detected);
+    std::printf("%d frames, %d with a detection, %d dropped\n", n, detected, dropped);
+    report["dropped_frames"] = dropped;
   }
   if (!o.json.empty()) {
     write_file_atomically(o.json, report.dump(1) + "\n");

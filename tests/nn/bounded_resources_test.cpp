@@ -209,9 +209,13 @@ TEST_F(PredictBounds, OtherFormatsAndTruncatedHeadersAreRefusedByName) {
   EXPECT_NE(predict(bmp, bmp).find("image.bmp: not a PNG or JPEG image"), std::string::npos);
   const fs::path cut = write("cut.png", png_header(96, 96).substr(0, 20));
   EXPECT_NE(predict(cut, cut).find("cut.png: not a PNG or JPEG image"), std::string::npos);
-  // A header of the right size with data OpenCV cannot decode.
+  // A header of the right size and nothing after it: refused as truncated before decoding.
   const fs::path fake = write("fake.png", png_header(96, 96));
-  EXPECT_NE(predict(fake, fake).find("fake.png: not an image OpenCV can decode"),
+  EXPECT_NE(predict(fake, fake).find("fake.png: the PNG file is truncated"), std::string::npos);
+  // ... and with an IEND chunk but no image data: OpenCV cannot decode it.
+  const std::string iend("\0\0\0\0IEND\xAE\x42\x60\x82", 12);
+  const fs::path hollow = write("hollow.png", png_header(96, 96) + iend);
+  EXPECT_NE(predict(hollow, hollow).find("hollow.png: not an image OpenCV can decode"),
             std::string::npos);
 }
 #endif

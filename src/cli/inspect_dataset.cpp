@@ -10,6 +10,7 @@
 #include "inspect.hpp"
 #include "seegrasp/core/error.hpp"
 #include "seegrasp/core/progress.hpp"
+#include "seegrasp/core/untrusted_text.hpp"
 #include "seegrasp/dataset/audit.hpp"
 #include "seegrasp/dataset/reader.hpp"
 #if defined(SEEGRASP_HAVE_REPORT)
@@ -101,7 +102,8 @@ void print_text(const InspectOptions& options, const dataset::Reader& reader,
   std::printf("  ball radius  %.4f .. %.4f m\n", r.ball_radius_min, r.ball_radius_max);
   std::printf("  splits      ");
   for (std::size_t i = 0; i < r.splits.size(); ++i) {
-    std::printf("%s %s %llu demo%s / %llu samples", i ? "," : "", r.splits[i].name.c_str(),
+    std::printf("%s %s %llu demo%s / %llu samples", i ? "," : "",
+                shown_in_listing(r.splits[i].name, 60).c_str(),
                 static_cast<unsigned long long>(r.splits[i].demos),
                 r.splits[i].demos == 1 ? "" : "s",
                 static_cast<unsigned long long>(r.splits[i].samples));
@@ -110,10 +112,19 @@ void print_text(const InspectOptions& options, const dataset::Reader& reader,
   const nlohmann::json env = env_args_summary(reader.env_args(), r);
   std::printf("  env_args     %llu bytes, fnv1a64 %s",
               static_cast<unsigned long long>(r.env_args_bytes), r.env_args_digest.c_str());
-  if (env.contains("seed")) std::printf(", seed %s", env["seed"].dump().c_str());
+  if (env.contains("seed")) {
+    std::printf(", seed %s", shown_in_listing(env["seed"].dump(), 60).c_str());
+  }
   if (env.contains("keys")) {
     std::string keys;
-    for (const auto& k : env["keys"]) keys += (keys.empty() ? "" : ", ") + k.get<std::string>();
+    std::size_t listed = 0;
+    for (const auto& k : env["keys"]) {
+      if (++listed > 24) {
+        keys += ", ... (" + std::to_string(env["keys"].size()) + " keys)";
+        break;
+      }
+      keys += (keys.empty() ? "" : ", ") + shown_in_listing(k.get<std::string>(), 60);
+    }
     std::printf(" (keys: %s)", keys.c_str());
   } else if (!env["json"].get<bool>()) {
     std::printf(" (not JSON)");
@@ -129,8 +140,8 @@ void print_text(const InspectOptions& options, const dataset::Reader& reader,
     char hi[32];
     std::snprintf(lo, sizeof lo, "%.4g %s", s.limit_min, action_unit(a));
     std::snprintf(hi, sizeof hi, "%.4g %s", s.limit_max, action_unit(a));
-    std::printf("    %-8s %12s %12s %10.4f %10.4f %10.4f\n", s.name.c_str(), lo, hi, s.min, s.max,
-                s.mean);
+    std::printf("    %-8s %12s %12s %10.4f %10.4f %10.4f\n", shown_in_listing(s.name, 40).c_str(),
+                lo, hi, s.min, s.max, s.mean);
   }
   if (!options.contact_sheet.empty()) {
     std::printf("  contact sheet written to %s\n", options.contact_sheet.c_str());

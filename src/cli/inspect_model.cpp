@@ -4,6 +4,7 @@
 #include <nlohmann/json.hpp>
 
 #include "inspect.hpp"
+#include "seegrasp/core/untrusted_text.hpp"
 #include "seegrasp/nn/model.hpp"
 
 namespace seegrasp::cli {
@@ -77,7 +78,9 @@ void inspect_model(const InspectOptions& options) {
               << nn::ModelSetup{}.to_string() << " (docs/model_format.md)\n";
   }
   for (const auto& [key, value] : model.extra_metadata) {
-    std::cout << "  metadata     " << key << " = " << value << "\n";
+    // Values from the file: cut and escaped, so a metadata string cannot write terminal codes.
+    std::cout << "  metadata     " << shown_in_listing(key, 60) << " = " << shown_in_listing(value)
+              << "\n";
   }
 }
 

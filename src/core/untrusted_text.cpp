@@ -111,4 +111,13 @@ std::string quoted_for_message(std::string_view text, std::size_t max_chars) {
   return out;
 }
 
+std::string shown_in_listing(std::string_view text, std::size_t max_chars) {
+  const std::string quoted = quoted_for_message(text, max_chars);
+  // Unchanged by quoting (only the two quotes added): plain text, shown as it is.
+  if (quoted.size() == text.size() + 2 && text.find('"') == std::string_view::npos) {
+    return std::string(text);
+  }
+  return quoted;
+}
+
 }  // namespace seegrasp

@@ -14,20 +14,15 @@
 #include "chunk_cache.hpp"
 #include "dataset_checker.hpp"
 #include "hdf5.hpp"
+#include "seegrasp/core/untrusted_text.hpp"
 #include "seegrasp/dataset/reader.hpp"
 
 namespace seegrasp::dataset {
 
 namespace detail {
 
-inline std::string in_quotes(std::string_view s) {
-  std::string out;
-  out.reserve(s.size() + 2);
-  out.push_back('"');
-  out.append(s);
-  out.push_back('"');
-  return out;
-}
+// A value from the file, quoted for a message: cut and escaped (core/untrusted_text.hpp).
+inline std::string in_quotes(std::string_view s) { return quoted_for_message(s); }
 
 // Reader::datasets_without_checksum()'s entry for a file in the HDF5 format before 1.8.
 inline constexpr std::string_view kMetadataWithoutChecksum = "metadata (HDF5 format before 1.8)";

@@ -356,7 +356,7 @@ Model load_model(const std::filesystem::path& path, const LoadOptions& options) 
   }
   for (const auto& info : header.tensors) {
     if (!expected.count(info.name)) {
-      throw FormatError(path.string() + ": unexpected tensor " + info.name + " (a " +
+      throw FormatError(path.string() + ": unexpected tensor " + quoted_for_message(info.name, 120) + " (a " +
                         std::to_string(a.head_layers()) + "-layer head has head.0 to head." +
                         std::to_string(a.head_layers() - 1) + ")");
     }

@@ -64,5 +64,13 @@ TEST(QuotedForMessage, CutsLongTextAtACharacterBoundary) {
   EXPECT_EQ(quoted_for_message(std::string(200, 'x')), "\"" + std::string(200, 'x') + "\"");
 }
 
+TEST(ShownInListing, KeepsPlainTextAndQuotesTheRest) {
+  EXPECT_EQ(shown_in_listing("gripper_max_width_m"), "gripper_max_width_m");
+  EXPECT_EQ(shown_in_listing("caf\xc3\xa9"), "caf\xc3\xa9");
+  EXPECT_EQ(shown_in_listing("\x1b]0;owned\x07"), "\"\\u001b]0;owned\\u0007\"");
+  EXPECT_EQ(shown_in_listing("say \"hi\""), "\"say \\\"hi\\\"\"");
+  EXPECT_EQ(shown_in_listing(std::string(300, 'a'), 10), "\"aaaaaaaaaa...(300 bytes)\"");
+}
+
 }  // namespace
 }  // namespace seegrasp

@@ -242,7 +242,7 @@ TEST_F(ModelFile, RefusesMissingAndUnexpectedTensors) {
   });
   EXPECT_NE(error_of([&] {
               load_model(path("extra.safetensors"));
-            }).find("unexpected tensor classifier.1.weight"),
+            }).find("unexpected tensor \"classifier.1.weight\""),
             std::string::npos);
 }
 

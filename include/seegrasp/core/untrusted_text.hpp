@@ -31,4 +31,8 @@ void check_json_nesting(std::string_view text, std::string_view where,
 // "... (N bytes in all)" after the closing quote.
 std::string quoted_for_message(std::string_view text, std::size_t max_chars = kMaxQuotedChars);
 
+// For listings (`seegrasp inspect`): `text` as it is when it is short printable text (no control
+// characters, no quotes, at most max_chars characters), else quoted_for_message(text, max_chars).
+std::string shown_in_listing(std::string_view text, std::size_t max_chars = kMaxQuotedChars);
+
 }  // namespace seegrasp

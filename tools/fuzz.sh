@@ -1,11 +1,12 @@
 #!/usr/bin/env bash
 # Builds one libFuzzer target and runs it for a while on a copy of its seed corpus.
-#   tools/fuzz.sh TARGET SECONDS     TARGET: safetensors | dataset | urdf | controller | all
+#   tools/fuzz.sh TARGET SECONDS     TARGET: safetensors | dataset | urdf | controller | all,
+#                                    or a comma list (safetensors,urdf)
 #   tools/fuzz.sh --help
 # Configures build-fuzz/ with clang (-DSEEGRASP_FUZZ=ON -DSEEGRASP_SANITIZE=ON: ASan + UBSan,
 # static coverage-instrumented libraries of the modules the targets need), builds fuzz_TARGET,
 # copies its seeds to build-fuzz/corpus/TARGET/ (emptied first) and runs it for SECONDS seconds
-# (each target in turn for `all`). Prints the executions, executions per second and crashes of
+# (each target in turn). Prints the executions, executions per second and crashes of
 # each run; exits 1 if any run crashed, leaked, timed out or ran out of memory in our code. The
 # dataset target explores in-process (no checker process, hundreds of inputs a second) in
 # libFuzzer's fork mode, which goes on after a crash; each crash is then replayed: one whose
@@ -18,18 +19,23 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-usage() { sed -n '2,16p' "$0" | sed 's/^# \{0,1\}//'; }
+usage() { sed -n '2,17p' "$0" | sed 's/^# \{0,1\}//'; }
 if [ "${1:-}" = "-h" ] || [ "${1:-}" = "--help" ]; then usage; exit 0; fi
 if [ $# -ne 2 ]; then usage >&2; exit 2; fi
 target=$1
 seconds=$2
 case "$seconds" in '' | *[!0-9]*) echo "fuzz.sh: SECONDS must be a whole number, got '$seconds'" >&2; exit 2 ;; esac
 all_targets=(safetensors dataset urdf controller)
-case "$target" in
-  all) targets=("${all_targets[@]}") ;;
-  safetensors | dataset | urdf | controller) targets=("$target") ;;
-  *) echo "fuzz.sh: unknown target '$target' (expected: ${all_targets[*]} or all)" >&2; exit 2 ;;
-esac
+targets=()
+IFS=, read -r -a requested <<<"$target"
+for t in "${requested[@]}"; do
+  case "$t" in
+    all) targets+=("${all_targets[@]}") ;;
+    safetensors | dataset | urdf | controller) targets+=("$t") ;;
+    *) echo "fuzz.sh: unknown target '$t' (expected: ${all_targets[*]}, all, or a comma list)" >&2
+       exit 2 ;;
+  esac
+done
 
 build=build-fuzz
 # A build tree configured with another compiler cannot be switched to clang in place.
@@ -61,7 +67,7 @@ run_one() {
       # explored in-process, where they would crash at once.
       seeds=(tests/dataset/fuzz_corpus)
       flags=(-max_len=100000 -rss_limit_mb=3072 -malloc_limit_mb=2048 -timeout=10
-             -fork=1 -ignore_crashes=1 -ignore_timeouts=1 -ignore_ooms=1)
+             "-fork=$(nproc)" -ignore_crashes=1 -ignore_timeouts=1 -ignore_ooms=1)
       # libhdf5 asks for huge blocks on corrupt sizes and copes with NULL; the suppressions cover
       # errors and leaks inside the uninstrumented libhdf5 only (docs/security.md).
       asan=$dataset_asan lsan=$dataset_lsan ;;
@@ -97,7 +103,7 @@ run_one() {
   rate=$(sed -n 's/^stat::average_exec_per_sec: *//p' "$log" | tail -1)
   if [ -z "$runs" ]; then  # fork mode: "#N: cov: ... exec/s: R ..." lines instead
     runs=$(sed -n 's/^#\([0-9]*\): cov:.*/\1/p' "$log" | tail -1)
-    rate=$(sed -n 's/^#[0-9]*: cov:.* exec\/s: \([0-9]*\).*/\1/p' "$log" | tail -1)
+    rate=$(sed -n 's/^#[0-9]*: cov:.* exec\/s:\{0,1\} \([0-9]*\).*/\1/p' "$log" | tail -1)
   fi
   local contained=0
   if [ "$name" = dataset ]; then

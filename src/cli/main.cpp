@@ -38,10 +38,12 @@ int main(int argc, char** argv) {
 #endif
   cli::add_inspect_command(app);
   cli::add_bench_command(app);
+  // Exit status: 0 done (and --help, --version), 2 the command line is wrong (CLI11's own codes,
+  // 105 and the like, say nothing to a script), 1 the work failed (a file refused, a run stopped).
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    return app.exit(e) == 0 ? 0 : 2;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "seegrasp: error: %s\n", e.what());
     return 1;

@@ -66,9 +66,13 @@ DatasetAudit audit_dataset(const Reader& reader, const AuditOptions& options) {
   std::map<std::size_t, std::exception_ptr> failures;
   std::uint64_t done = 0;
   const auto worker = [&] {
-    // About 8 MB of images at a time: every chunk decompressed, memory stays small.
-    std::vector<std::uint8_t> images(
-        std::max<std::size_t>(1, (std::size_t{8} << 20) / image_bytes) * image_bytes);
+    // About 8 MB of images at a time (fewer when no demo is that long): every chunk
+    // decompressed, memory stays small.
+    std::uint64_t longest = 1;
+    for (const DemoInfo& d : demos) longest = std::max(longest, d.num_samples);
+    const std::size_t batch = static_cast<std::size_t>(std::min<std::uint64_t>(
+        longest, std::max<std::size_t>(1, (std::size_t{8} << 20) / image_bytes)));
+    std::vector<std::uint8_t> images(batch * image_bytes);
     std::vector<SampleRef> refs;
     for (std::size_t d; (d = next.fetch_add(1)) < demos.size();) {
       if (d > first_failure.load()) break;

@@ -5,3 +5,11 @@ if(TARGET seegrasp AND TARGET seegrasp::dataset AND TARGET seegrasp::nn)
   add_dependencies(cli_corrupt_files_test seegrasp)
   target_compile_definitions(cli_corrupt_files_test PRIVATE SEEGRASP_CLI="$<TARGET_FILE:seegrasp>")
 endif()
+# Hostile inputs (tools/make_hostile_inputs.py) through every subcommand that reads them.
+if(TARGET seegrasp AND TARGET seegrasp::dataset AND TARGET seegrasp::nn)
+  seegrasp_add_test(cli_hostile_inputs_test SOURCES hostile_inputs_test.cpp
+    LIBS seegrasp::dataset seegrasp::nn seegrasp_test_support nlohmann_json::nlohmann_json
+    LABELS slow TIMEOUT 900)
+  add_dependencies(cli_hostile_inputs_test seegrasp)
+  target_compile_definitions(cli_hostile_inputs_test PRIVATE SEEGRASP_CLI="$<TARGET_FILE:seegrasp>")
+endif()

@@ -45,7 +45,7 @@ control::FilteredCommand FilterSteps::step() {
   if (i_ == 0) command_.status = control::Status::Approaching;
   if (i_ % 40 == 0) {
     ++command_.sequence;
-    command_.linear_velocity = Eigen::Vector3d(
+    command_.camera_linear_velocity = Eigen::Vector3d(
         0.3 * std::sin(0.01 * i_), 0.2 * std::cos(0.013 * i_), (i_ / 40) % 2 ? 0.2 : -0.2);
   }
   ++i_;

@@ -90,7 +90,7 @@ int main(int argc, char** argv) {
     const Eigen::Matrix3d EE_R_camera = Eigen::Matrix3d::Identity();
 
     std::atomic<bool> running{true};
-    std::atomic<double> wanted_width{async.config().max_width};
+    std::atomic<double> wanted_width{*async.config().max_width};
     std::thread camera([&] {
       const double t0 = seconds_now();
       while (running) {
@@ -124,8 +124,8 @@ int main(int argc, char** argv) {
       const FilteredCommand out = filter.update(latest, base_R_camera, period.toSec());
       wanted_width.store(out.gripper_width);
       if (!give_up) final_status = out.status;
-      const franka::CartesianVelocities v{{out.linear_velocity.x(), out.linear_velocity.y(),
-                                           out.linear_velocity.z(), 0.0, 0.0, 0.0}};
+      const franka::CartesianVelocities v{{out.base_linear_velocity.x(), out.base_linear_velocity.y(),
+                                           out.base_linear_velocity.z(), 0.0, 0.0, 0.0}};
       // End the motion once converged (or stopped) and at rest.
       if ((out.status == Status::Converged || give_up) && out.at_rest) {
         if (!give_up) final_status = Status::Converged;
@@ -146,7 +146,7 @@ int main(int argc, char** argv) {
           "stopped after %.1f s without converging (status %s); %llu ticks, %llu frames "
           "dropped, slowest tick %.1f ms\n",
           elapsed, to_string(final_status), static_cast<unsigned long long>(async.ticks()),
-          static_cast<unsigned long long>(async.dropped()), async.max_tick_seconds() * 1e3);
+          static_cast<unsigned long long>(async.dropped()), async.max_tick_s() * 1e3);
     }
     return 0;
   } catch (const franka::Exception& e) {

@@ -152,7 +152,7 @@ int main(int argc, char** argv) {
     const sim::IkResult ik = sim::solve_ik(world.kinematics(), world.camera_link(), start,
                                            sim::panda::start_configuration());
     if (!ik.success) throw std::runtime_error("the start pose is out of reach");
-    world.set_finger_width(config.max_width);
+    world.set_finger_width(*config.max_width);
     world.reset(ik.q);
     world.set_held_orientation(start.linear());
 
@@ -184,7 +184,7 @@ int main(int argc, char** argv) {
       for (int m = 0; m < ms_per_tick; ++m) {
         // The camera's rotation in the base frame, as the robot reports it every cycle.
         out = filter.update(async.latest(), world.base_T_camera().linear(), 1e-3);
-        sum += out.linear_velocity;
+        sum += out.base_linear_velocity;
         const double now = tick_start + (m + 1) * 1e-3;
         if (auto w = streamer.update(out.gripper_width, now)) {
           world.set_finger_width(*w);  // Gripper::move(*w, config.max_width_speed) on a Franka

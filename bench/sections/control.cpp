@@ -23,7 +23,7 @@ nlohmann::json time_controller(const char* preset, bool bf16_head, int ticks) {
     const control::Command c = workload.tick();
     cpu_ms.push_back((thread_cpu_s() - cpu0) * 1e3);
     wall_ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - start).count());
-    if (!c.linear_velocity.allFinite()) throw seegrasp::Error("bench: the controller returned NaN");
+    if (!c.camera_linear_velocity.allFinite()) throw seegrasp::Error("bench: the controller returned NaN");
   }
   nlohmann::json out;
   out["tick_ms_median"] = percentile(wall_ms, 0.5);
@@ -38,7 +38,7 @@ nlohmann::json time_filter(int steps) {
   FilterSteps workload;
   double sink = 0;
   const auto start = Clock::now();
-  for (int i = 0; i < steps; ++i) sink += workload.step().linear_velocity.x();
+  for (int i = 0; i < steps; ++i) sink += workload.step().base_linear_velocity.x();
   const double us = std::chrono::duration<double, std::micro>(Clock::now() - start).count() / steps;
   nlohmann::json out;
   out["update_us_mean"] = us;

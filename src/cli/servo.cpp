@@ -51,9 +51,9 @@ constexpr int kCameraFrames = 250;     // 10 s at 25 Hz
 constexpr int kMaxDroppedInARow = 25;  // 1 s of a 25 Hz stream
 
 Json command_json(const control::Command& c) {
-  return {{"vx", c.linear_velocity.x()},
-          {"vy", c.linear_velocity.y()},
-          {"vz", c.linear_velocity.z()},
+  return {{"vx", c.camera_linear_velocity.x()},
+          {"vy", c.camera_linear_velocity.y()},
+          {"vz", c.camera_linear_velocity.z()},
           {"width", c.gripper_width}};
 }
 
@@ -210,7 +210,7 @@ void run_servo(const ServoOptions& o) {
 
   control::ControllerConfig cc;
   cc.object_width = o.object_width;
-  cc.camera_fov_deg = o.fov;
+  if (o.fov > 0) cc.camera_fov_deg = o.fov;  // unset: the middle of the model's range
   control::Controller controller = control::Controller::load(o.model.string(), cc);
   const double max_speed = controller.config().max_speed;
   const cv::Mat target = controller.target_image().clone();
@@ -225,7 +225,7 @@ void run_servo(const ServoOptions& o) {
                  {"detector", session.detector().describe()},
                  {"object_width_m", o.object_width},
                  {"frames", Json::array()}};
-  const double period = session.controller().config().period;
+  const double period = session.controller().config().period_s;
 
   if (still) {
     servo::ServoFrame f = session.process(photo, period);
@@ -237,7 +237,7 @@ void run_servo(const ServoOptions& o) {
         "frame 0: detection %s; first tick %s; settled after %d ticks: v = (%+.3f, %+.3f, "
         "%+.3f) m/s, width %.4f m, %s (%s)\n",
         f.detection_reason, control::to_string(f.command.status), f.settle_ticks,
-        s.linear_velocity.x(), s.linear_velocity.y(), s.linear_velocity.z(), s.gripper_width,
+        s.camera_linear_velocity.x(), s.camera_linear_velocity.y(), s.camera_linear_velocity.z(), s.gripper_width,
         control::to_string(s.status), s.reason);
     if (!o.out.empty()) {
       vision::write_png(o.out, servo::annotate(photo, f, target, max_speed));

@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "seegrasp/core/config_check.hpp"
+#include "seegrasp/core/error.hpp"
 
 namespace seegrasp::control {
 
@@ -28,47 +29,56 @@ bool is_rotation(const Eigen::Matrix3d& r) {
 
 }  // namespace
 
-CommandFilter::CommandFilter(const ControllerConfig& config)
-    : config_(config), limiter_(limits_of(config)), width_(config.max_width) {
-  if (!(config.max_width > 0.0)) {
-    // It reports the open width before the first command; 0 there would close the gripper.
-    check::fail("ControllerConfig", "max_width", config.max_width,
-                "the gripper's opening in m (> 0) for the CommandFilter: 0 means \"the "
-                "model's\", which only the Controller knows; build the filter from "
-                "Controller::config()");
+namespace {
+
+double resolved_max_width(const ControllerConfig& config) {
+  // It reports the open width before the first command; guessing there would move the gripper.
+  if (!config.max_width) {
+    throw ConfigError(
+        "ControllerConfig.max_width is unset: the CommandFilter needs the gripper's opening in "
+        "m, and \"unset\" means \"the model's\", which only the Controller knows; build the "
+        "filter from Controller::config()");
   }
+  return *config.max_width;
+}
+
+}  // namespace
+
+CommandFilter::CommandFilter(const ControllerConfig& config)
+    : config_(config), limiter_(limits_of(config)), width_(resolved_max_width(config)) {
   output_.gripper_width = width_;
 }
 
-void CommandFilter::reset() {
+void CommandFilter::reset() noexcept {
   limiter_.reset();
   output_ = FilteredCommand{};
-  output_.gripper_width = width_ = config_.max_width;
+  output_.gripper_width = width_ = *config_.max_width;
   sequence_ = 0;
   now_ = received_at_ = ramp_elapsed_ = 0.0;
   ramp_from_.setZero();
   ramp_to_.setZero();
 }
 
-FilteredCommand CommandFilter::update(const Command& latest, const Eigen::Matrix3d& base_R_tool,
-                                      double dt) {
+FilteredCommand CommandFilter::update(const Command& latest, const Eigen::Matrix3d& base_R_camera,
+                                      double dt) noexcept {
   // libfranka's first call of a motion has a zero period: nothing has elapsed, hold.
   if (dt == 0.0) return output_;
   const bool dt_ok = dt > 0.0 && std::isfinite(dt);
   const double h = dt_ok ? dt : kFallbackDt;
   now_ += h;
 
-  const bool rotation_ok = is_rotation(base_R_tool);
-  if (rotation_ok) last_base_R_tool_ = base_R_tool;
-  const bool command_ok = latest.linear_velocity.allFinite() && std::isfinite(latest.gripper_width);
+  const bool rotation_ok = is_rotation(base_R_camera);
+  if (rotation_ok) last_base_R_camera_ = base_R_camera;
+  const bool command_ok =
+      latest.camera_linear_velocity.allFinite() && std::isfinite(latest.gripper_width);
 
   if (latest.sequence != 0 && latest.sequence != sequence_ && command_ok) {
-    // A new command: ramp from what is being sent (in the tool frame) to it, so neither a late
+    // A new command: ramp from what is being sent (in the camera frame) to it, so neither a late
     // command nor a resumed one makes the target jump.
     sequence_ = latest.sequence;
     received_at_ = now_;
-    ramp_from_ = last_base_R_tool_.transpose() * limiter_.velocity();
-    ramp_to_ = latest.linear_velocity;
+    ramp_from_ = last_base_R_camera_.transpose() * limiter_.velocity();
+    ramp_to_ = latest.camera_linear_velocity;
     ramp_elapsed_ = 0.0;
   }
   if (command_ok && latest.sequence != 0) width_ = latest.gripper_width;
@@ -85,7 +95,7 @@ FilteredCommand CommandFilter::update(const Command& latest, const Eigen::Matrix
   } else if (sequence_ == 0) {
     status = Status::NoTarget;
     reason = "no command yet";
-  } else if (config_.stale_after > 0.0 && now_ - received_at_ > config_.stale_after) {
+  } else if (config_.stale_after_s > 0.0 && now_ - received_at_ > config_.stale_after_s) {
     status = Status::Fault;
     reason = "stale command";
   } else if (!rotation_ok) {
@@ -97,12 +107,12 @@ FilteredCommand CommandFilter::update(const Command& latest, const Eigen::Matrix
     ramp_elapsed_ += h;
   } else {
     ramp_elapsed_ += h;
-    const double s = std::min(1.0, ramp_elapsed_ / config_.period);
-    target = base_R_tool * (ramp_from_ + s * (ramp_to_ - ramp_from_));
+    const double s = std::min(1.0, ramp_elapsed_ / config_.period_s);
+    target = base_R_camera * (ramp_from_ + s * (ramp_to_ - ramp_from_));
   }
 
   const LimitResult result = limiter_.step(target, h);
-  output_.linear_velocity = limiter_.velocity();
+  output_.base_linear_velocity = limiter_.velocity();
   output_.gripper_width = width_;
   output_.status = status;
   output_.reason = reason;

@@ -19,7 +19,7 @@ constexpr const char* kBadDt = "dt not finite or <= 0";
 struct Evaluation {
   Status status = Status::Fault;
   const char* reason = "";
-  Eigen::Vector3d velocity = Eigen::Vector3d::Zero();  // m/s, tool frame, unsaturated
+  Eigen::Vector3d velocity = Eigen::Vector3d::Zero();  // m/s, camera frame, unsaturated
   double width_fraction = 1.0;                         // n in [0, 1]
 };
 
@@ -72,29 +72,29 @@ Resolved resolve(const ControllerConfig& given, const std::optional<nn::ModelSet
     r.setup = *recorded;
     r.recorded = true;
     const double trained = recorded->gripper_max_width;
-    if (given.max_width == 0.0) {
+    if (!given.max_width) {
       r.config.max_width = trained;
-    } else if (std::abs(given.max_width - trained) > 1e-9 * std::max(1.0, trained)) {
+    } else if (std::abs(*given.max_width - trained) > 1e-9 * std::max(1.0, trained)) {
       std::ostringstream out;
-      out << "ControllerConfig.max_width = " << given.max_width << " m contradicts " << name
+      out << "ControllerConfig.max_width = " << *given.max_width << " m contradicts " << name
           << ", which was trained for gripper_max_width = " << trained
-          << " m (its width output n = 1 stands for that opening): leave max_width at 0 to take "
-             "the model's value, or use a model trained for "
-          << given.max_width << " m";
+          << " m (its width output n = 1 stands for that opening): leave max_width unset to "
+             "take the model's value, or use a model trained for "
+          << *given.max_width << " m";
       throw ConfigError(out.str());
     }
   } else {
-    if (!(given.max_width > 0.0)) {
-      throw ConfigError("ControllerConfig.max_width = 0: expected the gripper's opening in m (> 0), "
-                        "since " + name + " records no setup to take it from");
+    if (!given.max_width) {
+      throw ConfigError("ControllerConfig.max_width is unset: expected the gripper's opening in "
+                        "m (> 0), since " + name + " records no setup to take it from");
     }
-    r.setup.gripper_max_width = given.max_width;
+    r.setup.gripper_max_width = *given.max_width;
   }
-  if (r.config.object_width > r.config.max_width) {
+  if (r.config.object_width > *r.config.max_width) {
     std::ostringstream out;
     out << "ControllerConfig.object_width = " << r.config.object_width
         << " m is wider than the gripper opening " << name << " works with (max_width = "
-        << r.config.max_width << " m): expected an object the gripper can hold";
+        << *r.config.max_width << " m): expected an object the gripper can hold";
     throw ConfigError(out.str());
   }
   r.config.validate();
@@ -105,8 +105,8 @@ Resolved resolve(const ControllerConfig& given, const std::optional<nn::ModelSet
 vision::TargetImageConfig target_disc(const nn::ModelSetup& setup, const ControllerConfig& config) {
   const vision::TargetImageConfig trained{.radius_fraction = setup.target_radius_fraction};
   if (!setup.per_camera_target()) return trained;
-  const double fov = config.camera_fov_deg > 0.0
-                         ? config.camera_fov_deg
+  const double fov = config.camera_fov_deg
+                         ? *config.camera_fov_deg
                          : 0.5 * (setup.camera_fov_deg_min + setup.camera_fov_deg_max);
   try {
     return vision::target_for_camera(trained, setup.target_reference_fov_deg, fov);
@@ -118,7 +118,8 @@ vision::TargetImageConfig target_disc(const nn::ModelSetup& setup, const Control
 }  // namespace
 
 struct Controller::Impl {
-  ControllerConfig config;
+  ControllerConfig config;  // max_width resolved
+  double max_width = 0.0;   // m, *config.max_width
   nn::ModelSetup setup;
   bool setup_recorded = false;
   std::unique_ptr<Policy> policy;
@@ -133,9 +134,10 @@ struct Controller::Impl {
 
   Impl(std::unique_ptr<Policy> p, const ControllerConfig& c)
       : config(c),
+        max_width(*c.max_width),
         policy(std::move(p)),
         limiter(MotionLimits{c.max_speed, c.max_accel, c.max_jerk}),
-        width(c.max_width) {}
+        width(max_width) {}
 
   // Draws `observation` into `input`; returns the reason it could not (nullptr when it could) and
   // sets `fault` when that is bad data rather than no detection.
@@ -228,7 +230,8 @@ Controller::Controller(Controller&&) noexcept = default;
 Controller& Controller::operator=(Controller&&) noexcept = default;
 
 void Controller::set_target(const Observation& target) {
-  if (!impl_) throw ConfigError("Controller::set_target: controller moved from");
+  const Impl& checked = impl("set_target");
+  (void)checked;
   cv::Mat image = cv::Mat::zeros(impl_->input.size(), impl_->input.type());
   std::swap(image, impl_->input);  // render() draws into `input`; keep the tick's buffer intact
   bool fault = false;
@@ -244,7 +247,7 @@ void Controller::set_target(const Observation& target) {
   impl_->target = std::move(image);
 }
 
-Command Controller::tick(const Observation& current, double dt) {
+Command Controller::tick(const Observation& current, double dt) noexcept {
   Command command;
   if (!impl_) {
     command.status = Status::Fault;
@@ -254,7 +257,7 @@ Command Controller::tick(const Observation& current, double dt) {
   Impl& s = *impl_;
   const ControllerConfig& c = s.config;
   const bool dt_ok = dt > 0.0 && std::isfinite(dt);
-  const double h = dt_ok ? dt : c.period;
+  const double h = dt_ok ? dt : c.period_s;
 
   Eigen::Vector3d target = Eigen::Vector3d::Zero();
   double width_target = s.width;  // hold unless told otherwise
@@ -280,7 +283,7 @@ Command Controller::tick(const Observation& current, double dt) {
         width_target = c.object_width;
       } else {
         target = e.velocity;
-        width_target = c.object_width + e.width_fraction * (c.max_width - c.object_width);
+        width_target = c.object_width + e.width_fraction * (s.max_width - c.object_width);
       }
     }
   }
@@ -288,28 +291,36 @@ Command Controller::tick(const Observation& current, double dt) {
   s.limiter.step(target, h);
   const double max_step = c.max_width_speed * h;
   s.width += std::clamp(width_target - s.width, -max_step, max_step);
-  s.width = std::clamp(s.width, 0.0, c.max_width);
+  s.width = std::clamp(s.width, 0.0, s.max_width);
 
-  command.linear_velocity = s.limiter.velocity();
+  command.camera_linear_velocity = s.limiter.velocity();
   command.gripper_width = s.width;
   command.sequence = ++s.sequence;
   return command;
 }
 
-void Controller::reset() {
+void Controller::reset() noexcept {
   if (!impl_) return;
   impl_->limiter.reset();
-  impl_->width = impl_->config.max_width;
+  impl_->width = impl_->max_width;
   impl_->converged = false;
 }
 
-const ControllerConfig& Controller::config() const { return impl_->config; }
-const nn::ModelSetup& Controller::setup() const { return impl_->setup; }
-bool Controller::setup_recorded() const { return impl_->setup_recorded; }
-vision::IconicConfig Controller::iconic_config() const { return impl_->iconic; }
-const Policy& Controller::policy() const { return *impl_->policy; }
-const cv::Mat& Controller::last_input() const { return impl_->input; }
-const cv::Mat& Controller::target_image() const { return impl_->target; }
-bool Controller::converged() const { return impl_ && impl_->converged; }
+const Controller::Impl& Controller::impl(const char* what) const {
+  if (!impl_) {
+    throw Error(std::string("Controller::") + what +
+                ": this Controller was moved from; use the one it was moved to");
+  }
+  return *impl_;
+}
+
+const ControllerConfig& Controller::config() const { return impl("config").config; }
+const nn::ModelSetup& Controller::setup() const { return impl("setup").setup; }
+bool Controller::setup_recorded() const { return impl("setup_recorded").setup_recorded; }
+vision::IconicConfig Controller::iconic_config() const { return impl("iconic_config").iconic; }
+const Policy& Controller::policy() const { return *impl("policy").policy; }
+const cv::Mat& Controller::last_input() const { return impl("last_input").input; }
+const cv::Mat& Controller::target_image() const { return impl("target_image").target; }
+bool Controller::converged() const noexcept { return impl_ && impl_->converged; }
 
 }  // namespace seegrasp::control

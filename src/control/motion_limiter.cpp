@@ -14,7 +14,7 @@ void MotionLimits::validate() const {
   check::positive(where, "max_jerk", max_jerk);
 }
 
-bool saturate(Eigen::Vector3d& v, double max_norm) {
+bool saturate(Eigen::Vector3d& v, double max_norm) noexcept {
   const double n = v.norm();
   if (!(n > max_norm) || !std::isfinite(n)) return false;
   v *= max_norm / n;
@@ -38,9 +38,9 @@ constexpr int kBisectionSteps = 24;
 
 MotionLimiter::MotionLimiter(const MotionLimits& limits) : limits_(limits) { limits_.validate(); }
 
-bool MotionLimiter::at_rest() const { return velocity_.isZero(0.0) && acceleration_.isZero(0.0); }
+bool MotionLimiter::at_rest() const noexcept { return velocity_.isZero(0.0) && acceleration_.isZero(0.0); }
 
-void MotionLimiter::reset() {
+void MotionLimiter::reset() noexcept {
   velocity_.setZero();
   acceleration_.setZero();
 }
@@ -54,7 +54,7 @@ bool MotionLimiter::keeps_invariant(const Eigen::Vector3d& accel, double dt) con
   return braked.squaredNorm() <= s2;
 }
 
-LimitResult MotionLimiter::step(const Eigen::Vector3d& target_in, double dt) {
+LimitResult MotionLimiter::step(const Eigen::Vector3d& target_in, double dt) noexcept {
   if (!(dt > 0.0) || !std::isfinite(dt) || !target_in.allFinite()) return LimitResult::Refused;
   const double jerk = limits_.max_jerk;
   const double accel_max = limits_.max_accel;

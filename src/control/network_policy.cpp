@@ -71,8 +71,8 @@ Controller Controller::from_model(std::shared_ptr<const nn::Model> model,
     std::ostringstream out;
     out << name << ": the model does not record what it was trained for (written before model "
         << "files carried their setup): ";
-    if (config.max_width > 0.0) {
-      out << "using ControllerConfig.max_width = " << config.max_width << " m";
+    if (config.max_width) {
+      out << "using ControllerConfig.max_width = " << *config.max_width << " m";
     } else {
       used.max_width = assumed.gripper_max_width;
       out << "assuming gripper_max_width = " << assumed.gripper_max_width << " m";
@@ -93,9 +93,10 @@ Controller Controller::from_model(nn::Model model, const ControllerConfig& confi
   return from_model(std::make_shared<const nn::Model>(std::move(model)), config, name);
 }
 
-Controller Controller::load(const std::string& model_path, const ControllerConfig& config) {
+Controller Controller::load(const std::filesystem::path& model_path,
+                            const ControllerConfig& config) {
   config.validate();  // before reading a large file
-  return from_model(nn::load_model(model_path), config, model_path);
+  return from_model(nn::load_model(model_path), config, model_path.string());
 }
 
 }  // namespace seegrasp::control

@@ -40,9 +40,9 @@ ArmDriver::Period ArmDriver::run(const control::Command& command, Fingers finger
     // The rotation as the robot reports it now (libfranka: O_T_EE every millisecond).
     const control::FilteredCommand out =
         filter_.update(available_, world_.base_T_camera().linear(), kFilterDt);
-    peaks_.add(out.linear_velocity, kFilterDt);
-    tick_sum += out.linear_velocity;
-    step_sum += out.linear_velocity;
+    peaks_.add(out.base_linear_velocity, kFilterDt);
+    tick_sum += out.base_linear_velocity;
+    step_sum += out.base_linear_velocity;
     ++ms;
     if (fingers == Fingers::Follow) {
       if (world_.physical()) {

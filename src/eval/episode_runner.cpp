@@ -144,7 +144,7 @@ struct EpisodeRunner::Impl {
     cc.object_width = object_width;
     cc.max_width = sampling.gripper_max_width;
     cc.camera_fov_deg = sampling.world.camera.fov_deg;  // a per-camera-target model's disc
-    cc.period = world.control_period();
+    cc.period_s = world.control_period();
     cc.inference_threads = 1;
     if (config.precision) cc.stop_speed = 0.0;
     cc.validate();
@@ -155,7 +155,7 @@ struct EpisodeRunner::Impl {
                                       double object_width, GroundTruth* truth) const {
     // A practitioner's pre-shaped hand: the object's width plus the margin, as a width fraction.
     const double preshaped = std::clamp((object_width + config.preshape_margin - cc.object_width) /
-                                            (cc.max_width - cc.object_width),
+                                            (*cc.max_width - cc.object_width),
                                         0.0, 1.0);
     switch (config.controller) {
       case ControllerKind::Policy:
@@ -237,7 +237,7 @@ struct EpisodeRunner::Impl {
     TickRecord t;
     const Eigen::Isometry3d& camera = world.base_T_camera();
     t.time = world.time();
-    t.command = command.linear_velocity;
+    t.command = command.camera_linear_velocity;
     t.width = command.gripper_width;
     t.status = command.status;
     t.detected = detected;
@@ -311,7 +311,7 @@ EpisodeResult EpisodeRunner::Impl::run(std::uint64_t index, const EpisodeOptions
   const double closing_width =
       start.object_width + (physical() && !config.precision ? config.closing_clearance : 0.0);
   const control::ControllerConfig cc = controller_config(closing_width);
-  world.set_finger_width(cc.max_width);
+  world.set_finger_width(*cc.max_width);
   world.reset(ik.q, 0.0);
   world.set_held_orientation(base_T_start.linear());
   const double grasp_distance = start.grasp_distance;
@@ -508,7 +508,7 @@ void EpisodeRunner::Impl::grasp_and_lift(EpisodeResult& r, GraspJudge& judge,
       static_cast<int>(std::lround(program.lift_height / program.lift_speed / period));
   for (int i = 0; i < lift_ticks; ++i) {
     // Straight up in the base frame, expressed in the camera frame the command speaks.
-    lift.linear_velocity =
+    lift.camera_linear_velocity =
         world.base_T_camera().linear().transpose() * Eigen::Vector3d(0.0, 0.0, program.lift_speed);
     lift.sequence = ++sequence;
     if (!run(lift, EpisodePhase::Lift, false)) return;

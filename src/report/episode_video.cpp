@@ -246,7 +246,7 @@ class VideoRecorder final : public TickObserver {
                   std::string(sim::shape_name(v.world.object().kind)).c_str(), eval::to_string(phase),
                   control::to_string(v.command.status), v.command.reason);
     cv::putText(img, line, {10, 24}, cv::FONT_HERSHEY_SIMPLEX, 0.45, kInk, 1, cv::LINE_AA);
-    const Eigen::Vector3d vel = v.command.linear_velocity * 1e3;
+    const Eigen::Vector3d vel = v.command.camera_linear_velocity * 1e3;
     const Eigen::Vector3d error =
         v.world.camera_p_object() - v.world.grasp_distance() * Eigen::Vector3d::UnitZ();
     std::snprintf(line, sizeof line,

@@ -88,7 +88,7 @@ cv::Mat annotate(const cv::Mat& image, const ServoFrame& frame, const cv::Mat& t
   // The command: the in-plane velocity as an arrow from the image centre, the forward (z)
   // component as a bar at the left edge; full length = max_speed.
   const control::Command& c = frame.steady ? *frame.steady : frame.command;
-  const Eigen::Vector3d v = c.linear_velocity;
+  const Eigen::Vector3d v = c.camera_linear_velocity;
   const cv::Point2d centre((w - 1) / 2.0, (h - 1) / 2.0);
   const double reach = 0.45 * s / max_speed;
   const cv::Point2d tip = centre + cv::Point2d(v.x(), v.y()) * reach;

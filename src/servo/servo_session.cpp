@@ -34,13 +34,13 @@ ServoFrame ServoSession::process(const cv::Mat& image, double dt, vision::Channe
 }
 
 void ServoSession::settle(ServoFrame& frame, int max_ticks) {
-  const double period = controller_.config().period;
+  const double period = controller_.config().period_s;
   control::Command previous = frame.command, now = frame.command;
   int ticks = 0;
   while (ticks < max_ticks) {
     now = controller_.tick(last_, period);
     ++ticks;
-    const bool still = (now.linear_velocity - previous.linear_velocity).norm() < 1e-6 &&
+    const bool still = (now.camera_linear_velocity - previous.camera_linear_velocity).norm() < 1e-6 &&
                        std::abs(now.gripper_width - previous.gripper_width) < 1e-7 &&
                        now.status == previous.status;
     previous = now;

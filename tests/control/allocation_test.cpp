@@ -169,7 +169,7 @@ TEST(Allocation, FilterMailboxAndStreamerAllocateNothing) {
     for (int i = 0; i < 20000; ++i) {
       if (i % 40 == 0) {
         c.sequence++;
-        c.linear_velocity = Eigen::Vector3d(0.1 * std::sin(i * 1e-3), 0.05, 0);
+        c.camera_linear_velocity = Eigen::Vector3d(0.1 * std::sin(i * 1e-3), 0.05, 0);
         c.gripper_width = 0.08 - 1e-6 * i;
         mailbox.publish(c);
       }

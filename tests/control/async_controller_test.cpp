@@ -80,7 +80,7 @@ bool eventually(F&& done) {
 
 TEST(AsyncController, PublishesATickPerFrame) {
   AsyncRig rig;
-  AsyncController async(rig.make(ControllerConfig{.stale_after = 0}));
+  AsyncController async(rig.make(ControllerConfig{.stale_after_s = 0}));
   EXPECT_EQ(async.latest().sequence, 0u);
   EXPECT_EQ(async.latest().status, Status::NoTarget);
   for (int i = 0; i < 5; ++i) {
@@ -90,14 +90,14 @@ TEST(AsyncController, PublishesATickPerFrame) {
   const Command c = async.latest();
   EXPECT_EQ(c.sequence, 5u);
   EXPECT_EQ(c.status, Status::Approaching);
-  EXPECT_GT(c.linear_velocity.x(), 0.0);
-  EXPECT_GT(async.max_tick_seconds(), 0.0);
+  EXPECT_GT(c.camera_linear_velocity.x(), 0.0);
+  EXPECT_GT(async.max_tick_s(), 0.0);
 }
 
 TEST(AsyncController, DropsFramesThatArriveDuringATickInsteadOfQueueingThem) {
   AsyncRig rig;
   rig.sleep_ms = 30;
-  AsyncController async(rig.make(ControllerConfig{.stale_after = 0}));
+  AsyncController async(rig.make(ControllerConfig{.stale_after_s = 0}));
   for (int i = 0; i < 20; ++i) {
     async.submit(detection(), 0.005 * i);
     std::this_thread::sleep_for(5ms);
@@ -109,21 +109,21 @@ TEST(AsyncController, DropsFramesThatArriveDuringATickInsteadOfQueueingThem) {
 
 TEST(AsyncController, TicksWithoutFramesWhenStaleAndResumes) {
   AsyncRig rig;
-  AsyncController async(rig.make(ControllerConfig{.stale_after = 0.05, .period = 0.01}));
+  AsyncController async(rig.make(ControllerConfig{.stale_after_s = 0.05, .period_s = 0.01}));
   for (int i = 0; i < 10; ++i) {
     async.submit(detection(), 0.01 * i);
     std::this_thread::sleep_for(2ms);
   }
   ASSERT_TRUE(eventually([&] { return async.latest().status == Status::Fault; }));
   EXPECT_STREQ(async.latest().reason, "no camera frame");
-  ASSERT_TRUE(eventually([&] { return async.latest().linear_velocity.isZero(0.0); }));
+  ASSERT_TRUE(eventually([&] { return async.latest().camera_linear_velocity.isZero(0.0); }));
   async.submit(detection(), 10.0);
   ASSERT_TRUE(eventually([&] { return async.latest().status == Status::Approaching; }));
 }
 
 TEST(AsyncController, ResetAndStop) {
   AsyncRig rig;
-  AsyncController async(rig.make(ControllerConfig{.stale_after = 0}));
+  AsyncController async(rig.make(ControllerConfig{.stale_after_s = 0}));
   async.submit(detection(), 0.0);
   ASSERT_TRUE(eventually([&] { return async.ticks() == 1; }));
   async.reset();

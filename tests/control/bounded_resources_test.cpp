@@ -98,9 +98,9 @@ TEST(ObservationBounds, DetectionsInHugeSourceImagesGiveFiniteLimitedCommands) {
         {0.0, 0.0, static_cast<double>(size.width), static_cast<double>(size.height)}, size);
     for (const Observation& o : {circle, box}) {
       for (int k = 0; k < 5; ++k) {
-        const Command c = controller.tick(o, config.period);
-        ASSERT_TRUE(c.linear_velocity.allFinite());
-        EXPECT_LE(c.linear_velocity.norm(), config.max_speed * (1 + 1e-12));
+        const Command c = controller.tick(o, config.period_s);
+        ASSERT_TRUE(c.camera_linear_velocity.allFinite());
+        EXPECT_LE(c.camera_linear_velocity.norm(), config.max_speed * (1 + 1e-12));
         EXPECT_TRUE(std::isfinite(c.gripper_width));
         EXPECT_NE(c.status, Status::Fault) << c.reason << " for " << size;
       }

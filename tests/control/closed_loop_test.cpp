@@ -52,7 +52,7 @@ Result run(const Eigen::Vector3d& start, double latency) {
   const ControllerConfig& config = controller.config();
   CommandFilter filter(config);
   testing::LimitChecker check(config.max_speed, config.max_accel, config.max_jerk);
-  const Eigen::Matrix3d base_R_tool = Eigen::Matrix3d::Identity();
+  const Eigen::Matrix3d base_R_camera = Eigen::Matrix3d::Identity();
 
   Result r;
   Command available;
@@ -65,16 +65,16 @@ Result run(const Eigen::Vector3d& start, double latency) {
       seen = position;  // the frame's capture
       in_flight.emplace_back(
           t + latency,
-          controller.tick(Observation::from_circle({320, 240}, 60, {640, 480}), config.period));
-      next_frame += config.period;
+          controller.tick(Observation::from_circle({320, 240}, 60, {640, 480}), config.period_s));
+      next_frame += config.period_s;
     }
     while (!in_flight.empty() && in_flight.front().first <= t + 1e-9) {
       available = in_flight.front().second;
       in_flight.pop_front();
     }
-    const FilteredCommand out = filter.update(available, base_R_tool, dt);
-    if (!check.add(out.linear_velocity, dt).empty()) ++r.violations;
-    position += out.linear_velocity * dt;
+    const FilteredCommand out = filter.update(available, base_R_camera, dt);
+    if (!check.add(out.base_linear_velocity, dt).empty()) ++r.violations;
+    position += out.base_linear_velocity * dt;
     if (!r.converged && available.status == Status::Converged) {
       r.converged = true;
       r.converge_time = t;

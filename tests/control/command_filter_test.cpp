@@ -32,7 +32,7 @@ int scale() {
 
 Command command(double vx, double vy, double vz, std::uint64_t sequence) {
   Command c;
-  c.linear_velocity = Eigen::Vector3d(vx, vy, vz);
+  c.camera_linear_velocity = Eigen::Vector3d(vx, vy, vz);
   c.gripper_width = 0.07;
   c.status = Status::Approaching;
   c.reason = "following the network";
@@ -71,7 +71,7 @@ TEST(CommandFilter, RefusesAnUnresolvedMaxWidthPointingToTheControllersConfig) {
 TEST(CommandFilter, HoldsOnLibfrankasZeroFirstPeriodAndWaitsForACommand) {
   CommandFilter filter(kConfig);
   FilteredCommand out = filter.update(Command{}, kIdentity, 0.0);
-  EXPECT_TRUE(out.linear_velocity.isZero(0.0));
+  EXPECT_TRUE(out.base_linear_velocity.isZero(0.0));
   EXPECT_TRUE(out.at_rest);
   out = filter.update(Command{}, kIdentity, 1e-3);
   EXPECT_EQ(out.status, Status::NoTarget);
@@ -82,11 +82,11 @@ TEST(CommandFilter, HoldsOnLibfrankasZeroFirstPeriodAndWaitsForACommand) {
 TEST(CommandFilter, ReachesTheCommandRotatedIntoTheBaseFrame) {
   CommandFilter filter(kConfig);
   // Tool x is base y, tool y is base -x (a 90 degree turn about z).
-  Eigen::Matrix3d base_R_tool;
-  base_R_tool << 0, -1, 0, 1, 0, 0, 0, 0, 1;
+  Eigen::Matrix3d base_R_camera;
+  base_R_camera << 0, -1, 0, 1, 0, 0, 0, 0, 1;
   FilteredCommand out;
-  for (int i = 0; i < 1000; ++i) out = filter.update(stream(0.1, 0, 0.05, i), base_R_tool, 1e-3);
-  EXPECT_LT((out.linear_velocity - Eigen::Vector3d(0, 0.1, 0.05)).norm(), 1e-12);
+  for (int i = 0; i < 1000; ++i) out = filter.update(stream(0.1, 0, 0.05, i), base_R_camera, 1e-3);
+  EXPECT_LT((out.base_linear_velocity - Eigen::Vector3d(0, 0.1, 0.05)).norm(), 1e-12);
   EXPECT_EQ(out.status, Status::Approaching);
   EXPECT_EQ(out.gripper_width, 0.07);
   EXPECT_FALSE(out.limited);
@@ -96,27 +96,27 @@ TEST(CommandFilter, InterpolatesA25HzStepIntoARampOverOnePeriod) {
   CommandFilter filter(kConfig);
   FilteredCommand out;
   for (int i = 0; i < 160; ++i) out = filter.update(command(0.05, 0, 0, 1), kIdentity, 1e-3);
-  ASSERT_NEAR(out.linear_velocity.x(), 0.05, 1e-12);
+  ASSERT_NEAR(out.base_linear_velocity.x(), 0.05, 1e-12);
   // A new command 0.02 m/s higher: the output rises steadily, not in a step.
-  double previous = out.linear_velocity.x();
+  double previous = out.base_linear_velocity.x();
   for (int i = 0; i < 20; ++i) {
     out = filter.update(command(0.07, 0, 0, 2), kIdentity, 1e-3);
-    EXPECT_GE(out.linear_velocity.x(), previous);
-    EXPECT_LE(out.linear_velocity.x() - previous, 2.0 * 1e-3 + 1e-12);  // max_accel * dt
-    previous = out.linear_velocity.x();
+    EXPECT_GE(out.base_linear_velocity.x(), previous);
+    EXPECT_LE(out.base_linear_velocity.x() - previous, 2.0 * 1e-3 + 1e-12);  // max_accel * dt
+    previous = out.base_linear_velocity.x();
   }
   EXPECT_GT(previous, 0.05);
   EXPECT_LT(previous, 0.07);
   for (int i = 0; i < 180; ++i) out = filter.update(command(0.07, 0, 0, 2), kIdentity, 1e-3);
-  EXPECT_NEAR(out.linear_velocity.x(), 0.07, 1e-12);
+  EXPECT_NEAR(out.base_linear_velocity.x(), 0.07, 1e-12);
 }
 
 TEST(CommandFilter, DecaysAStaleCommandToZeroAndResumesWithANewOne) {
-  CommandFilter filter(ControllerConfig{.max_width = 0.08, .stale_after = 0.1});
+  CommandFilter filter(ControllerConfig{.max_width = 0.08, .stale_after_s = 0.1});
   FilteredCommand out;
   for (int i = 0; i < 100; ++i) out = filter.update(command(0.1, 0, 0, 1), kIdentity, 1e-3);
   EXPECT_EQ(out.status, Status::Approaching);
-  EXPECT_NEAR(out.linear_velocity.x(), 0.1, 1e-12);
+  EXPECT_NEAR(out.base_linear_velocity.x(), 0.1, 1e-12);
   // The same sequence number for longer than stale_after: stale.
   int steps = 0;
   while (!out.at_rest && steps < 2000) {
@@ -125,19 +125,19 @@ TEST(CommandFilter, DecaysAStaleCommandToZeroAndResumesWithANewOne) {
   }
   EXPECT_EQ(out.status, Status::Fault);
   EXPECT_STREQ(out.reason, "stale command");
-  EXPECT_TRUE(out.linear_velocity.isZero(0.0));
+  EXPECT_TRUE(out.base_linear_velocity.isZero(0.0));
   EXPECT_LT(steps, 400);
   for (int i = 0; i < 300; ++i) out = filter.update(stream(0.1, 0, 0, i, 2), kIdentity, 1e-3);
   EXPECT_EQ(out.status, Status::Approaching);
-  EXPECT_NEAR(out.linear_velocity.x(), 0.1, 1e-12);
+  EXPECT_NEAR(out.base_linear_velocity.x(), 0.1, 1e-12);
 }
 
 TEST(CommandFilter, NeverGoesStaleWhenStaleAfterIsZero) {
-  CommandFilter filter(ControllerConfig{.max_width = 0.08, .stale_after = 0.0});
+  CommandFilter filter(ControllerConfig{.max_width = 0.08, .stale_after_s = 0.0});
   FilteredCommand out;
   for (int i = 0; i < 3000; ++i) out = filter.update(command(0.1, 0, 0, 1), kIdentity, 1e-3);
   EXPECT_EQ(out.status, Status::Approaching);
-  EXPECT_NEAR(out.linear_velocity.x(), 0.1, 1e-12);
+  EXPECT_NEAR(out.base_linear_velocity.x(), 0.1, 1e-12);
 }
 
 TEST(CommandFilter, RampsDownOnBadRotationsCommandsAndTimeSteps) {
@@ -164,12 +164,12 @@ TEST(CommandFilter, RampsDownOnBadRotationsCommandsAndTimeSteps) {
     CommandFilter filter(kConfig);
     FilteredCommand out;
     for (int i = 0; i < 150; ++i) out = filter.update(command(0.1, 0, 0, 1), kIdentity, 1e-3);
-    const double before = out.linear_velocity.norm();
+    const double before = out.base_linear_velocity.norm();
     ASSERT_NEAR(before, 0.1, 1e-12);
     out = filter.update(bad.c, bad.r, bad.dt);
     EXPECT_EQ(out.status, Status::Fault);
     EXPECT_STREQ(out.reason, bad.reason);
-    EXPECT_GT(out.linear_velocity.norm(), before - 2.0 * 1e-3 - 1e-12) << bad.reason;
+    EXPECT_GT(out.base_linear_velocity.norm(), before - 2.0 * 1e-3 - 1e-12) << bad.reason;
     for (int i = 0; i < 500; ++i) out = filter.update(bad.c, bad.r, bad.dt);
     EXPECT_TRUE(out.at_rest) << bad.reason;
   }
@@ -188,7 +188,7 @@ TEST(CommandFilterProperty, NeverJumpsOnRandomCommandsRotationsAndTimeSteps) {
     config.max_speed = std::exp(rng.uniform(std::log(0.05), std::log(1.5)));
     config.max_accel = std::exp(rng.uniform(std::log(0.2), std::log(12.0)));
     config.max_jerk = std::exp(rng.uniform(std::log(5.0), std::log(6000.0)));
-    config.stale_after = rng.uniform() < 0.3 ? 0.0 : rng.uniform(0.05, 0.5);
+    config.stale_after_s = rng.uniform() < 0.3 ? 0.0 : rng.uniform(0.05, 0.5);
     CommandFilter filter(config);
     LimitChecker check(config.max_speed, config.max_accel, config.max_jerk);
     Command latest;
@@ -208,7 +208,7 @@ TEST(CommandFilterProperty, NeverJumpsOnRandomCommandsRotationsAndTimeSteps) {
           v = Eigen::Vector3d(rng.normal(), rng.normal(), rng.normal()).normalized() *
               config.max_speed * 2.0;
         } else if (u < 0.5) {
-          v = -latest.linear_velocity;
+          v = -latest.camera_linear_velocity;
         } else if (u < 0.52) {
           v = Eigen::Vector3d(kNan, 0, 0);
         } else {
@@ -226,7 +226,7 @@ TEST(CommandFilterProperty, NeverJumpsOnRandomCommandsRotationsAndTimeSteps) {
         rotation = rotation * Eigen::AngleAxisd(0.001, Eigen::Vector3d::UnitZ()).toRotationMatrix();
       }
       const FilteredCommand out = filter.update(latest, rotation, dt);
-      const std::string problem = check.add(out.linear_velocity, dt);
+      const std::string problem = check.add(out.base_linear_velocity, dt);
       ASSERT_TRUE(problem.empty()) << "sequence " << s << " step " << k << ": " << problem;
     }
     total += check.samples;
@@ -277,7 +277,7 @@ TEST(CommandFilterProperty, FedByARandomControllerNeverJumps) {
         ++ticks;
       }
       const FilteredCommand out = filter.update(latest, kIdentity, dt);
-      const std::string problem = check.add(out.linear_velocity, dt);
+      const std::string problem = check.add(out.base_linear_velocity, dt);
       ASSERT_TRUE(problem.empty()) << "sequence " << s << " step " << k << ": " << problem;
     }
     total += check.samples;

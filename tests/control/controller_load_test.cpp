@@ -63,7 +63,7 @@ TEST_F(ControllerLoad, LoadsAModelWrittenBySaveModel) {
   EXPECT_EQ(c.iconic_config().channels, 1);
   EXPECT_EQ(c.policy().describe(), path("good.safetensors"));
   const Command cmd = c.tick(Observation::from_circle({320, 240}, 60, {640, 480}), 0.04);
-  EXPECT_TRUE(cmd.linear_velocity.allFinite());
+  EXPECT_TRUE(cmd.camera_linear_velocity.allFinite());
   EXPECT_NE(cmd.status, Status::Fault) << cmd.reason;
 }
 
@@ -127,9 +127,9 @@ TEST_F(ControllerLoad, TheCommandIsTheNetworksOutputDenormalised) {
   const std::array<double, 4> expected =
       m.label_normalization->to_physical(session.predict(view(image)));
   EXPECT_EQ(c.status, Status::Approaching);
-  EXPECT_NEAR(c.linear_velocity.x(), expected[0], 1e-12);
-  EXPECT_NEAR(c.linear_velocity.y(), expected[1], 1e-12);
-  EXPECT_NEAR(c.linear_velocity.z(), expected[2], 1e-12);
+  EXPECT_NEAR(c.camera_linear_velocity.x(), expected[0], 1e-12);
+  EXPECT_NEAR(c.camera_linear_velocity.y(), expected[1], 1e-12);
+  EXPECT_NEAR(c.camera_linear_velocity.z(), expected[2], 1e-12);
   const double n = std::clamp(expected[3], 0.0, 1.0);
   // The width moves toward w_s + n (w_max - w_s) at max_width_speed from fully open.
   const double wanted = 0.02 + n * (0.08 - 0.02);
@@ -146,7 +146,7 @@ TEST_F(ControllerLoad, Bf16HeadGivesNearlyTheSameCommand) {
   const Observation current = Observation::from_circle({300, 260}, 45, {640, 480});
   const Command a = f32_controller.tick(current, 0.04);
   const Command b = bf16_controller.tick(current, 0.04);
-  EXPECT_LT((a.linear_velocity - b.linear_velocity).norm(), 0.01);  // m/s, of a +-0.5 range
+  EXPECT_LT((a.camera_linear_velocity - b.camera_linear_velocity).norm(), 0.01);  // m/s, of a +-0.5 range
 }
 
 // Warnings given while it lives (core/warning.hpp), instead of stderr.
@@ -199,8 +199,8 @@ TEST_F(ControllerLoad, TakesMaxWidthAndTheTargetDiscFromTheModel) {
   const auto with_models_disc = m.label_normalization->to_physical(network_output(m, 0.3));
   const auto with_default_disc =
       m.label_normalization->to_physical(network_output(m, vision::TargetImageConfig{}.radius_fraction));
-  EXPECT_NEAR(c.linear_velocity.x(), with_models_disc[0], 1e-12);
-  EXPECT_NEAR(c.linear_velocity.z(), with_models_disc[2], 1e-12);
+  EXPECT_NEAR(c.camera_linear_velocity.x(), with_models_disc[0], 1e-12);
+  EXPECT_NEAR(c.camera_linear_velocity.z(), with_models_disc[2], 1e-12);
   // The test would not tell the discs apart if the network ignored the target.
   EXPECT_GT(std::abs(with_models_disc[2] - with_default_disc[2]), 1e-6);
   // The opening starts at the model's 0.1 m, not at a default.
@@ -218,7 +218,7 @@ TEST_F(ControllerLoad, APerCameraTargetModelUsesTheConfiguredCamerasDisc) {
   m.setup->target_radius_fraction = 0.25;
   m.setup->target_reference_fov_deg = 70.0;
   nn::save_model(m, path("per_camera.safetensors"));
-  const auto command_at = [&](double fov) {
+  const auto command_at = [&](std::optional<double> fov) {
     ControllerConfig config = kWide;
     config.camera_fov_deg = fov;
     Controller controller = Controller::load(path("per_camera.safetensors"), config);
@@ -227,11 +227,11 @@ TEST_F(ControllerLoad, APerCameraTargetModelUsesTheConfiguredCamerasDisc) {
   const auto expect_disc = [&](const Command& c, double fov) {
     const double fraction = vision::target_for_camera({.radius_fraction = 0.25}, 70.0, fov).radius_fraction;
     const auto expected = m.label_normalization->to_physical(network_output(m, fraction));
-    EXPECT_NEAR(c.linear_velocity.z(), expected[2], 1e-12) << "fov " << fov;
+    EXPECT_NEAR(c.camera_linear_velocity.z(), expected[2], 1e-12) << "fov " << fov;
   };
   expect_disc(command_at(135.0), 135.0);
   expect_disc(command_at(70.0), 70.0);
-  expect_disc(command_at(0.0), 100.0);  // the middle of 60-140
+  expect_disc(command_at(std::nullopt), 100.0);  // the middle of 60-140
   {
     ControllerConfig config = kWide;
     config.camera_fov_deg = 135.0;
@@ -240,7 +240,7 @@ TEST_F(ControllerLoad, APerCameraTargetModelUsesTheConfiguredCamerasDisc) {
         controller.iconic_config(), vision::target_for_camera({.radius_fraction = 0.25}, 70.0, 135.0));
     EXPECT_EQ(cv::norm(controller.target_image(), own, cv::NORM_INF), 0.0);
   }
-  EXPECT_NE(command_at(135.0).linear_velocity.z(), command_at(70.0).linear_velocity.z());
+  EXPECT_NE(command_at(135.0).camera_linear_velocity.z(), command_at(70.0).camera_linear_velocity.z());
   // A fixed-target model ignores the camera.
   m.setup->target_reference_fov_deg = 0.0;
   nn::save_model(m, path("fixed.safetensors"));
@@ -248,7 +248,7 @@ TEST_F(ControllerLoad, APerCameraTargetModelUsesTheConfiguredCamerasDisc) {
   config.camera_fov_deg = 135.0;
   Controller fixed = Controller::load(path("fixed.safetensors"), config);
   const auto trained = m.label_normalization->to_physical(network_output(m, 0.25));
-  EXPECT_NEAR(first_command(fixed).linear_velocity.z(), trained[2], 1e-12);
+  EXPECT_NEAR(first_command(fixed).camera_linear_velocity.z(), trained[2], 1e-12);
   // A FOV whose disc would not fit the image, and one outside (0, 180).
   config.camera_fov_deg = 20.0;
   EXPECT_THROW(Controller::load(path("per_camera.safetensors"), config), ConfigError);
@@ -303,7 +303,7 @@ TEST_F(ControllerLoad, LoadsAnOlderFileWithAWarningAndTheDocumentedDefaults) {
     EXPECT_EQ(controller.config().max_width, 0.10);
     const auto expected = m.label_normalization->to_physical(
         network_output(m, vision::TargetImageConfig{}.radius_fraction));
-    EXPECT_NEAR(first_command(controller).linear_velocity.z(), expected[2], 1e-12);
+    EXPECT_NEAR(first_command(controller).camera_linear_velocity.z(), expected[2], 1e-12);
   }
   {
     // The integrator who knows the opening says so; the warning still tells what was assumed.
@@ -327,7 +327,7 @@ TEST_F(ControllerLoad, ControllersShareOneModelInMemory) {
   EXPECT_EQ(model.use_count(), 3);
   const Command ca = first_command(a);
   Controller c = Controller::from_model(model, kWide, "shared");
-  EXPECT_EQ(first_command(c).linear_velocity, ca.linear_velocity);
+  EXPECT_EQ(first_command(c).camera_linear_velocity, ca.camera_linear_velocity);
   EXPECT_EQ(b.config().object_width, 0.06);
 }
 

@@ -126,11 +126,12 @@ void run_sequence(int index, const Library& library, Totals& totals) {
   config.max_accel = log_uniform(rng, 0.2, 12.0);
   config.max_jerk = log_uniform(rng, 5.0, 6000.0);
   config.stop_speed = rng.uniform() < 0.2 ? 0.0 : rng.uniform(0.0, 0.5 * config.max_speed);
-  config.max_width = rng.uniform(0.02, 0.2);
-  config.object_width = rng.uniform(0.0, config.max_width);
+  const double max_width = rng.uniform(0.02, 0.2);
+  config.max_width = max_width;
+  config.object_width = rng.uniform(0.0, max_width);
   config.max_width_speed = log_uniform(rng, 0.01, 1.0);
-  config.period = rng.uniform(0.01, 0.1);
-  config.stale_after = rng.uniform() < 0.3 ? 0.0 : config.period * rng.uniform(1.5, 10.0);
+  config.period_s = rng.uniform(0.01, 0.1);
+  config.stale_after_s = rng.uniform() < 0.3 ? 0.0 : config.period_s * rng.uniform(1.5, 10.0);
 
   Network network{static_cast<Network::Mode>(rng.below(3)), {}, Rng::for_item(99, index)};
   auto policy = std::make_unique<FakePolicy>(kSize, 1 + 2 * static_cast<int>(rng.below(2)),
@@ -139,7 +140,7 @@ void run_sequence(int index, const Library& library, Totals& totals) {
   Controller controller(std::move(policy), config);
   LimitChecker check(config.max_speed, config.max_accel, config.max_jerk);
 
-  double width = config.max_width;
+  double width = max_width;
   bool latched = false;
   int gap = 0;  // ticks left in a no-detection gap
   const int ticks = 2500;
@@ -149,12 +150,12 @@ void run_sequence(int index, const Library& library, Totals& totals) {
     const Observation obs = gap > 0 ? Observation::none() : random_observation(rng, library);
     if (gap > 0) --gap;
     // Time step: jitter, unusable values, and long stalls.
-    double dt = config.period * rng.uniform(0.5, 1.5);
+    double dt = config.period_s * rng.uniform(0.5, 1.5);
     const double u = rng.uniform();
     if (u < 0.01)
       dt = 0.0;
     else if (u < 0.02)
-      dt = -config.period;
+      dt = -config.period_s;
     else if (u < 0.025)
       dt = kNan;
     else if (u < 0.03)
@@ -164,9 +165,9 @@ void run_sequence(int index, const Library& library, Totals& totals) {
     network.fail_next = rng.uniform() < 0.005;
 
     const Command c = controller.tick(obs, dt);
-    const double h = dt > 0 && std::isfinite(dt) ? dt : config.period;
+    const double h = dt > 0 && std::isfinite(dt) ? dt : config.period_s;
 
-    const std::string problem = check.add(c.linear_velocity, h);
+    const std::string problem = check.add(c.camera_linear_velocity, h);
     ASSERT_TRUE(problem.empty()) << "sequence " << index << " tick " << k << ": " << problem;
     ASSERT_TRUE(std::isfinite(c.gripper_width));
     ASSERT_GE(c.gripper_width, 0.0);
@@ -188,11 +189,11 @@ void run_sequence(int index, const Library& library, Totals& totals) {
     if (c.status == Status::NoTarget) ++totals.no_target;
     width = c.gripper_width;
     // A new approach, as an integrator starts one: after convergence, once at rest.
-    if (latched && c.linear_velocity.isZero(0.0) && rng.uniform() < 0.05) {
+    if (latched && c.camera_linear_velocity.isZero(0.0) && rng.uniform() < 0.05) {
       controller.reset();
       check.restart();
       latched = false;
-      width = config.max_width;
+      width = max_width;
     }
   }
   totals.ticks += check.samples;

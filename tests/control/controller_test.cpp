@@ -49,7 +49,7 @@ struct Rig {
 std::string message_of(const ControllerConfig& config) {
   try {
     config.validate();
-  } catch (const std::invalid_argument& e) {
+  } catch (const ConfigError& e) {
     return e.what();
   }
   return "";
@@ -62,7 +62,7 @@ TEST(ControllerConfig, DefaultsValidateAndStayWellInsideThePandaLimits) {
   EXPECT_LE(c.max_accel, 0.25 * 13.0);
   EXPECT_LE(c.max_jerk, 0.01 * 6500.0);
   EXPECT_EQ(c.stop_speed, 0.025);
-  EXPECT_EQ(c.max_width, 0.0);  // taken from the model
+  EXPECT_FALSE(c.max_width.has_value());  // taken from the model
   EXPECT_EQ(c.max_width_speed, 0.1);
 }
 
@@ -75,7 +75,7 @@ TEST(ControllerConfig, ValidateRejectsNanNegativeAndZeroLimitsNamingTheField) {
                           {"max_accel", &ControllerConfig::max_accel},
                           {"max_jerk", &ControllerConfig::max_jerk},
                           {"max_width_speed", &ControllerConfig::max_width_speed},
-                          {"period", &ControllerConfig::period}};
+                          {"period_s", &ControllerConfig::period_s}};
   for (const Field& f : limits) {
     for (double bad : {kNan, -1.0, 0.0, kInf, -kInf}) {
       ControllerConfig c;
@@ -91,18 +91,19 @@ TEST(ControllerConfig, ValidateRejectsNanNegativeAndZeroLimitsNamingTheField) {
     c.stop_speed = bad;
     EXPECT_NE(message_of(c).find("ControllerConfig.stop_speed"), std::string::npos) << bad;
     c = ControllerConfig{};
-    c.stale_after = bad;
-    EXPECT_NE(message_of(c).find("ControllerConfig.stale_after"), std::string::npos) << bad;
+    c.stale_after_s = bad;
+    EXPECT_NE(message_of(c).find("ControllerConfig.stale_after_s"), std::string::npos) << bad;
     c = ControllerConfig{};
     c.object_width = bad;
     EXPECT_NE(message_of(c).find("ControllerConfig.object_width"), std::string::npos) << bad;
     c = ControllerConfig{};
-    c.max_width = bad;  // 0 is "the model's"; anything else must be an opening
+    c.max_width = bad;  // unset is "the model's"; a value must be an opening
     EXPECT_NE(message_of(c).find("ControllerConfig.max_width"), std::string::npos) << bad;
   }
-  EXPECT_NO_THROW((ControllerConfig{.max_width = 0.0}.validate()));
+  EXPECT_NE(message_of({.max_width = 0.0}).find("ControllerConfig.max_width"), std::string::npos);
+  EXPECT_NO_THROW((ControllerConfig{.max_width = std::nullopt}.validate()));
   EXPECT_NO_THROW((ControllerConfig{.stop_speed = 0.0}.validate()));
-  EXPECT_NO_THROW((ControllerConfig{.stale_after = 0.0}.validate()));
+  EXPECT_NO_THROW((ControllerConfig{.stale_after_s = 0.0}.validate()));
   EXPECT_NO_THROW((ControllerConfig{.object_width = 0.0}.validate()));
 }
 
@@ -111,8 +112,10 @@ TEST(ControllerConfig, ValidateRejectsInconsistentFields) {
             std::string::npos);
   EXPECT_NE(message_of({.object_width = 0.09, .max_width = 0.08}).find("object_width"),
             std::string::npos);
-  EXPECT_NE(message_of({.stale_after = 0.03}).find("stale_after"), std::string::npos);
-  EXPECT_NE(message_of({.inference_threads = 0}).find("inference_threads"), std::string::npos);
+  EXPECT_NE(message_of({.stale_after_s = 0.03}).find("stale_after"), std::string::npos);
+  EXPECT_NE(message_of({.inference_threads = -1}).find("inference_threads"), std::string::npos);
+  EXPECT_NE(message_of({.inference_threads = 257}).find("inference_threads"), std::string::npos);
+  EXPECT_NO_THROW((ControllerConfig{.inference_threads = 0}.validate()));  // all cores
   EXPECT_THROW(ControllerConfig{.max_jerk = kNan}.validate(), ConfigError);
 }
 
@@ -166,7 +169,7 @@ TEST(Controller, FollowsTheNetworkAndMapsTheWidth) {
   for (int i = 0; i < 50; ++i) c = rig.tick();
   EXPECT_EQ(c.status, Status::Approaching);
   // Exactly what the network said (to float precision: raw outputs are float).
-  EXPECT_LT((c.linear_velocity - Eigen::Vector3d(0.1, -0.05, 0.02)).norm(), 1e-7);
+  EXPECT_LT((c.camera_linear_velocity - Eigen::Vector3d(0.1, -0.05, 0.02)).norm(), 1e-7);
   // w_s + n (w_max - w_s) = 0.04 + 0.5 * 0.04
   EXPECT_NEAR(c.gripper_width, 0.06, 1e-7);
   EXPECT_EQ(c.sequence, 50u);
@@ -177,8 +180,8 @@ TEST(Controller, SaturatesTheWholeVectorKeepingItsDirection) {
   rig.output = raw_for(0.5, 0.5, 0.0, 1.0);
   Command c;
   for (int i = 0; i < 50; ++i) c = rig.tick();
-  EXPECT_NEAR(c.linear_velocity.norm(), 0.25, 1e-9);
-  EXPECT_NEAR(c.linear_velocity.x(), c.linear_velocity.y(), 1e-12);
+  EXPECT_NEAR(c.camera_linear_velocity.norm(), 0.25, 1e-9);
+  EXPECT_NEAR(c.camera_linear_velocity.x(), c.camera_linear_velocity.y(), 1e-12);
 }
 
 TEST(Controller, TheFirstTickMovesOnlyAsFarAsTheLimitsAllow) {
@@ -186,8 +189,8 @@ TEST(Controller, TheFirstTickMovesOnlyAsFarAsTheLimitsAllow) {
   rig.output = raw_for(0.25, 0, 0, 1);
   const Command c = rig.tick(0.04);
   // From rest the acceleration can only have grown to max_jerk * dt in one step.
-  EXPECT_LE(c.linear_velocity.norm(), 50.0 * 0.04 * 0.04 + 1e-12);
-  EXPECT_GT(c.linear_velocity.norm(), 0.0);
+  EXPECT_LE(c.camera_linear_velocity.norm(), 50.0 * 0.04 * 0.04 + 1e-12);
+  EXPECT_GT(c.camera_linear_velocity.norm(), 0.0);
 }
 
 TEST(Controller, BelowStopSpeedItStopsAndClosesInTheSameTickAndLatches) {
@@ -203,7 +206,7 @@ TEST(Controller, BelowStopSpeedItStopsAndClosesInTheSameTickAndLatches) {
   EXPECT_EQ(c.status, Status::Converged);
   EXPECT_STREQ(c.reason, "speed below stop_speed");
   EXPECT_NEAR(c.gripper_width, 0.08 - 0.1 * 0.04, 1e-12);  // closing at its rate, this tick
-  EXPECT_GT(c.linear_velocity.norm(), 0.0);                // a ramp, not a jump to zero
+  EXPECT_GT(c.camera_linear_velocity.norm(), 0.0);                // a ramp, not a jump to zero
   // Latched whatever comes next: fast outputs, no detection, NaN output.
   rig.output = raw_for(0.2, 0, 0, 1);
   for (int i = 0; i < 10; ++i) EXPECT_EQ(rig.tick().status, Status::Converged);
@@ -213,7 +216,7 @@ TEST(Controller, BelowStopSpeedItStopsAndClosesInTheSameTickAndLatches) {
   rig.output[0] = std::nanf("");
   for (int i = 0; i < 30; ++i) c = rig.tick();
   EXPECT_EQ(c.status, Status::Converged);
-  EXPECT_TRUE(c.linear_velocity.isZero(0.0));
+  EXPECT_TRUE(c.camera_linear_velocity.isZero(0.0));
   EXPECT_EQ(c.gripper_width, 0.05);
   EXPECT_TRUE(rig.controller.converged());
   // A bad dt still reports itself, then Converged again.
@@ -242,17 +245,17 @@ void expect_ramp_and_hold(Rig& rig, const std::function<Command()>& bad, Status 
   Command c;
   for (int i = 0; i < 40; ++i) c = rig.tick();
   ASSERT_EQ(c.status, Status::Approaching);
-  const double speed = c.linear_velocity.norm();
+  const double speed = c.camera_linear_velocity.norm();
   const double width = c.gripper_width;
   ASSERT_GT(speed, 0.19);
   Command b = bad();
   EXPECT_EQ(b.status, status);
   EXPECT_STREQ(b.reason, reason);
-  EXPECT_GT(b.linear_velocity.norm(), 0.5 * speed) << "dropped too fast: a jump";
-  EXPECT_LT(b.linear_velocity.norm(), speed);
+  EXPECT_GT(b.camera_linear_velocity.norm(), 0.5 * speed) << "dropped too fast: a jump";
+  EXPECT_LT(b.camera_linear_velocity.norm(), speed);
   EXPECT_EQ(b.gripper_width, width);
   for (int i = 0; i < 40; ++i) b = bad();
-  EXPECT_TRUE(b.linear_velocity.isZero(0.0));
+  EXPECT_TRUE(b.camera_linear_velocity.isZero(0.0));
   EXPECT_EQ(b.gripper_width, width);
   // Recovers with the next good tick.
   rig.output = raw_for(0.2, 0, 0, 0.5);

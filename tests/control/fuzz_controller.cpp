@@ -292,10 +292,10 @@ ControllerConfig config_from(Bytes& b) {
   c.max_width = log_between(b, 1e-3, 1.0);
   c.object_width = b.unit() * c.max_width;
   c.max_width_speed = log_between(b, 1e-3, 10.0);
-  c.period = log_between(b, 1e-3, 0.5);
-  c.stale_after = b.chance(64) ? 0.0 : c.period * (1.0 + 10 * b.unit());
+  c.period_s = log_between(b, 1e-3, 0.5);
+  c.stale_after_s = b.chance(64) ? 0.0 : c.period_s * (1.0 + 10 * b.unit());
   if (b.chance(8)) {  // an invalid field: the constructor must refuse it with ConfigError
-    double* fields[] = {&c.max_speed, &c.max_accel, &c.max_jerk, &c.stop_speed, &c.period,
+    double* fields[] = {&c.max_speed, &c.max_accel, &c.max_jerk, &c.stop_speed, &c.period_s,
                         &c.object_width};
     *fields[b.below(std::size(fields))] = awkward(b, -1, 1);
   }
@@ -351,11 +351,11 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     }
 
     const Observation obs = observation(b, input.size, input.channels);
-    const double dt = time_step(b, config.period);
+    const double dt = time_step(b, config.period_s);
     const Command c = controller->tick(obs, dt);
     const bool dt_ok = dt > 0 && std::isfinite(dt);
-    const double h = dt_ok ? dt : config.period;
-    tick_limits.add(c.linear_velocity, h);
+    const double h = dt_ok ? dt : config.period_s;
+    tick_limits.add(c.camera_linear_velocity, h);
     FUZZ_CHECK(std::isfinite(c.gripper_width));
     FUZZ_CHECK(c.gripper_width >= 0 && c.gripper_width <= config.max_width);
     FUZZ_CHECK(std::abs(c.gripper_width - width) <=
@@ -365,7 +365,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     if (!dt_ok) FUZZ_CHECK(c.status == Status::Fault);
     width = c.gripper_width;
     // reset() is for an arm at rest: only then, and the measurements restart with it.
-    if (op == 1 && c.linear_velocity.isZero(0.0)) {
+    if (op == 1 && c.camera_linear_velocity.isZero(0.0)) {
       controller->reset();
       tick_limits.restart();
       width = config.max_width;
@@ -378,11 +378,11 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       FUZZ_CHECK(f.reason != nullptr && f.reason[0] != '\0');
       FUZZ_CHECK(std::isfinite(f.gripper_width));
       if (fdt == 0.0) {
-        FUZZ_CHECK(f.linear_velocity == filtered);  // dt == 0 holds the output
+        FUZZ_CHECK(f.camera_linear_velocity == filtered);  // dt == 0 holds the output
         continue;
       }
-      filter_limits.add(f.linear_velocity, fdt > 0 && std::isfinite(fdt) ? fdt : 0.001);
-      filtered = f.linear_velocity;
+      filter_limits.add(f.camera_linear_velocity, fdt > 0 && std::isfinite(fdt) ? fdt : 0.001);
+      filtered = f.camera_linear_velocity;
     }
   }
   return 0;

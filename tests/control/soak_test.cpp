@@ -136,7 +136,7 @@ TEST(Soak, AMillionFilterStepsAgainstAJitteryCameraAndAVaryingNetwork) {
   // The 1 kHz loop, with the tool frame turning slowly (a random walk of its rotation).
   testing::LimitChecker check(config.max_speed, config.max_accel, config.max_jerk);
   Rng rng(13);
-  Eigen::Matrix3d base_R_tool = Eigen::Matrix3d::Identity();
+  Eigen::Matrix3d base_R_camera = Eigen::Matrix3d::Identity();
   std::uint64_t last_sequence = 0, commands_seen = 0, stale_steps = 0, sequence_back = 0;
   std::uint64_t bad_widths = 0, moving_steps = 0, held_too_long = 0;
   for (std::int64_t k = 0; k < kSteps; ++k) {
@@ -156,9 +156,9 @@ TEST(Soak, AMillionFilterStepsAgainstAJitteryCameraAndAVaryingNetwork) {
     if (latest.sequence != last_sequence) ++commands_seen;
     last_sequence = latest.sequence;
     const Eigen::Vector3d turn(rng.normal(), rng.normal(), rng.normal());
-    base_R_tool = Eigen::AngleAxisd(2e-4, turn.normalized()).toRotationMatrix() * base_R_tool;
-    const FilteredCommand out = filter.update(latest, base_R_tool, 1e-3);
-    const std::string problem = check.add(out.linear_velocity, 1e-3);
+    base_R_camera = Eigen::AngleAxisd(2e-4, turn.normalized()).toRotationMatrix() * base_R_camera;
+    const FilteredCommand out = filter.update(latest, base_R_camera, 1e-3);
+    const std::string problem = check.add(out.base_linear_velocity, 1e-3);
     if (!problem.empty() && check.violations <= 3) ADD_FAILURE() << "step " << k << ": " << problem;
     if (!(std::isfinite(out.gripper_width) && out.gripper_width >= 0.0 &&
           out.gripper_width <= config.max_width)) {

@@ -17,7 +17,7 @@ TEST(WidthStreamer, RejectsAnInvalidConfigNamingTheField) {
   } catch (const ConfigError& e) {
     EXPECT_NE(std::string(e.what()).find("WidthStreamerConfig.min_change"), std::string::npos);
   }
-  EXPECT_THROW(WidthStreamer(WidthStreamerConfig{.min_interval = -1}), ConfigError);
+  EXPECT_THROW(WidthStreamer(WidthStreamerConfig{.min_interval_s = -1}), ConfigError);
   EXPECT_THROW(WidthStreamer(WidthStreamerConfig{.min_change = 0.001, .settle_tolerance = 0.002}),
                ConfigError);
 }
@@ -33,7 +33,7 @@ TEST(WidthStreamer, SendsTheFirstWidthThenOnlyChangesBeyondTheHysteresis) {
 }
 
 TEST(WidthStreamer, BoundsTheSendRate) {
-  WidthStreamer s(WidthStreamerConfig{.min_change = 0.001, .min_interval = 0.05});
+  WidthStreamer s(WidthStreamerConfig{.min_change = 0.001, .min_interval_s = 0.05});
   std::vector<double> times;
   // A fast close (1 m/s) sampled at 1 kHz would want a send every millisecond.
   for (int i = 0; i <= 60; ++i) {

@@ -71,11 +71,11 @@ TEST(ServoSession, TheSettledCommandPointsAtTheTrackedSweet) {
   ASSERT_TRUE(f.circle);
   EXPECT_LE(cv::norm(f.circle->centre - cv::Point2d(349, 236)), 4.0);
   EXPECT_EQ(f.command.status, control::Status::Approaching);
-  const double first = f.command.linear_velocity.norm();
+  const double first = f.command.camera_linear_velocity.norm();
   s.settle(f);
   ASSERT_TRUE(f.steady);
   EXPECT_LT(f.settle_ticks, 500);
-  const Eigen::Vector3d v = f.steady->linear_velocity;
+  const Eigen::Vector3d v = f.steady->camera_linear_velocity;
   const cv::Point2d offset =
       f.circle->centre - cv::Point2d((image.cols - 1) / 2.0, (image.rows - 1) / 2.0);
   const double angle = std::acos((v.x() * offset.x + v.y() * offset.y) /
@@ -113,7 +113,7 @@ TEST(ServoSession, ACropWithTheSweetAtTheTargetSizeStopsAndCloses) {
   s.settle(f);
   ASSERT_TRUE(f.steady);
   EXPECT_EQ(f.steady->status, control::Status::Converged) << f.steady->reason;
-  EXPECT_LT(f.steady->linear_velocity.norm(), 1e-9);
+  EXPECT_LT(f.steady->camera_linear_velocity.norm(), 1e-9);
   EXPECT_NEAR(f.steady->gripper_width, 0.02, 1e-9);  // closed to the object's width
   // Farther (the sweet smaller in a wider crop): forward; nearer: back.
   for (const auto& [scale, sign] : {std::pair{1.4, 1.0}, std::pair{0.75, -1.0}}) {
@@ -122,7 +122,7 @@ TEST(ServoSession, ACropWithTheSweetAtTheTargetSizeStopsAndCloses) {
     t.settle(g);
     ASSERT_TRUE(g.steady);
     EXPECT_EQ(g.steady->status, control::Status::Approaching) << scale;
-    EXPECT_GT(sign * g.steady->linear_velocity.z(), 0.02) << scale;
+    EXPECT_GT(sign * g.steady->camera_linear_velocity.z(), 0.02) << scale;
   }
 }
 
@@ -136,7 +136,7 @@ TEST(ServoSession, NoDetectionStopsAndTheAnnotationHasTheLayout) {
   EXPECT_EQ(f.command.status, control::Status::NoTarget);
   s.settle(f);
   EXPECT_EQ(f.steady->status, control::Status::NoTarget);
-  EXPECT_EQ(f.steady->linear_velocity.norm(), 0.0);
+  EXPECT_EQ(f.steady->camera_linear_velocity.norm(), 0.0);
   const cv::Mat target = vision::target_image({.size = kSize, .channels = 1});
   const cv::Mat picture = annotate(image, f, target, 0.25);
   EXPECT_EQ(picture.rows, image.rows);

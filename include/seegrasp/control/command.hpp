@@ -27,7 +27,9 @@ enum class Status : std::uint8_t {
 const char* to_string(Status status);
 
 struct Command {
-  Eigen::Vector3d linear_velocity = Eigen::Vector3d::Zero();  // m/s, tool (camera) frame
+  // m/s, in the camera frame (the eye-in-hand camera's, OpenCV's convention: x = image right,
+  // y = image down, z = optical axis), the frame the model's velocity labels were recorded in.
+  Eigen::Vector3d camera_linear_velocity = Eigen::Vector3d::Zero();
   double gripper_width = 0.0;                                 // m, 0..max_width
   Status status = Status::NoTarget;
   // Short static text saying why this status (never freed, safe to keep): "speed below

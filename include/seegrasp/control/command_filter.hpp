@@ -2,13 +2,13 @@
 // The 1 kHz stage for libfranka-style loops. The network runs at ~25 Hz in its own thread; the
 // robot wants a new Cartesian velocity every millisecond, continuous in velocity, acceleration
 // and jerk. Each millisecond this filter takes the latest 25 Hz Command and the current rotation
-// of the tool (camera) frame in the robot's base frame, and returns the base-frame velocity to
+// of the camera frame in the robot's base frame, and returns the base-frame velocity to
 // send:
 //
 //   new command (its sequence number changed)
-//     -> linear interpolation in the tool frame, from the velocity being sent to the command's,
-//        over one ControllerConfig::period (so the steps of a 25 Hz signal become ramps)
-//     -> rotated into the base frame with base_R_tool
+//     -> linear interpolation in the camera frame, from the velocity being sent to the command's,
+//        over one ControllerConfig::period_s (so the steps of a 25 Hz signal become ramps)
+//     -> rotated into the base frame with base_R_camera
 //     -> MotionLimiter: |v| <= max_speed, |a| <= max_accel, |jerk| <= max_jerk, measured on the
 //        1 kHz output itself (see motion_limiter.hpp for the exact definitions)
 //
@@ -20,7 +20,7 @@
 // max_accel / max_jerk at full acceleration: with the defaults 20 + 40 ms at most.
 //
 // Faults ramp to zero (never jump): no command yet (sequence 0, reported as NoTarget), a command
-// with non-finite values, a stale command (none new for stale_after > 0 seconds; the filter
+// with non-finite values, a stale command (none new for stale_after_s > 0 seconds; the filter
 // resumes when one arrives), a rotation that is not finite or not orthonormal (|R^T R - I| per
 // entry > 1e-3), and a time step that is negative or not finite (integrated with 1 ms then).
 // dt == 0, which libfranka passes on the first call of a motion, holds the current output.
@@ -38,7 +38,7 @@
 namespace seegrasp::control {
 
 struct FilteredCommand {
-  Eigen::Vector3d linear_velocity = Eigen::Vector3d::Zero();  // m/s, robot base frame (O)
+  Eigen::Vector3d base_linear_velocity = Eigen::Vector3d::Zero();  // m/s, robot base frame (O)
   double gripper_width = 0.0;             // m: the latest command's (already rate-limited at 25 Hz)
   Status status = Status::NoTarget;       // the command's, or Fault when the filter rejects it
   const char* reason = "no command yet";  // short static text
@@ -48,20 +48,21 @@ struct FilteredCommand {
 
 class CommandFilter {
  public:
-  // Uses max_speed, max_accel, max_jerk, stale_after, period and max_width (the width reported
-  // before the first command): pass Controller::config(), whose max_width is the model's.
-  // Throws ConfigError if `config` does not validate or its max_width is 0 (unresolved).
+  // Uses max_speed, max_accel, max_jerk, stale_after_s, period_s and max_width (the width
+  // reported before the first command): pass Controller::config(), whose max_width is the
+  // model's. Throws ConfigError if `config` does not validate or its max_width is unset.
   explicit CommandFilter(const ControllerConfig& config);
 
-  // One 1 kHz step. `latest`: the newest 25 Hz command (tool-frame velocity), e.g.
-  // AsyncController::latest(). `base_R_tool`: rotation of the tool (camera) frame in the base
-  // frame (columns are the tool axes in base coordinates), so v_base = base_R_tool * v_tool; with
-  // libfranka it is O_T_EE's rotation times the hand-eye rotation EE_R_camera. `dt`: seconds
-  // since the previous call (libfranka's period.toSec()). Never throws, allocates nothing.
-  FilteredCommand update(const Command& latest, const Eigen::Matrix3d& base_R_tool, double dt);
+  // One 1 kHz step. `latest`: the newest 25 Hz command (camera-frame velocity), e.g.
+  // AsyncController::latest(). `base_R_camera`: rotation of the camera frame in the base frame
+  // (columns are the camera axes in base coordinates), so v_base = base_R_camera * v_camera;
+  // with libfranka it is O_T_EE's rotation times the hand-eye rotation EE_R_camera. `dt`:
+  // seconds since the previous call (libfranka's period.toSec()). Allocates nothing.
+  FilteredCommand update(const Command& latest, const Eigen::Matrix3d& base_R_camera,
+                         double dt) noexcept;
 
   // Back to rest with no command (call with the arm at rest).
-  void reset();
+  void reset() noexcept;
 
   const FilteredCommand& last() const { return output_; }
   const ControllerConfig& config() const { return config_; }
@@ -73,10 +74,10 @@ class CommandFilter {
   std::uint64_t sequence_ = 0;                           // of the last command taken in
   double now_ = 0.0;                                     // s since construction (sum of dts)
   double received_at_ = 0.0;                             // s, when that command arrived
-  Eigen::Vector3d ramp_from_ = Eigen::Vector3d::Zero();  // m/s, tool frame
-  Eigen::Vector3d ramp_to_ = Eigen::Vector3d::Zero();    // m/s, tool frame
+  Eigen::Vector3d ramp_from_ = Eigen::Vector3d::Zero();  // m/s, camera frame
+  Eigen::Vector3d ramp_to_ = Eigen::Vector3d::Zero();    // m/s, camera frame
   double ramp_elapsed_ = 0.0;                            // s since the ramp began
-  Eigen::Matrix3d last_base_R_tool_ = Eigen::Matrix3d::Identity();
+  Eigen::Matrix3d last_base_R_camera_ = Eigen::Matrix3d::Identity();
   double width_;  // m, last finite width
 };
 

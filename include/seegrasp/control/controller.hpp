@@ -5,7 +5,7 @@
 //   tick(observation, dt):
 //     observation -> iconic image (vision's renderer, into the controller's own buffer)
 //       -> policy (the network, its target branch cached)      -> 4 raw outputs
-//       -> de-normalised with the model's stored label ranges   -> v (m/s, tool frame), n
+//       -> de-normalised with the model's stored label ranges   -> v (m/s, camera frame), n
 //       -> whole-vector saturation to max_speed
 //       -> |v| < stop_speed? latch Converged: v -> 0, width -> object_width
 //       -> MotionLimiter (speed, acceleration, jerk; motion_limiter.hpp)
@@ -20,24 +20,27 @@
 //
 // Time steps: dt is the time since the previous tick (s), ideally the difference of the frames'
 // capture times. dt <= 0 or not finite is a Fault; that tick integrates its ramp with
-// config.period instead. The limits hold for the time steps the controller integrated with.
+// config.period_s instead. The limits hold for the time steps the controller integrated with.
 //
-// Allocation and exceptions: tick() never throws (bad data becomes Fault, an exception from the
-// policy becomes Fault "policy failed") and allocates nothing after the first call.
+// Allocation and exceptions: tick() is noexcept (bad data becomes Fault, an exception from the
+// policy becomes Fault "policy failed") and allocates nothing after the first call. A
+// moved-from Controller ticks Fault "controller moved from", reset() does nothing, and the
+// accessors throw Error saying it was moved from.
 // Threading: one Controller is used by one thread at a time (AsyncController runs it on its
-// own). Frames: velocities are in the tool (camera) frame, the frame the model's velocity labels
+// own). Frames: velocities are in the camera frame, the frame the model's velocity labels
 // were recorded in (the eye-in-hand camera's); rotate them into the robot's base frame with the
 // CommandFilter.
 //
 // The model's setup (nn/model_setup.hpp): a model written by `seegrasp train` records the
 // gripper opening its width output stands for, the target disc and the camera FOV it was trained
-// with. load() takes max_width and the target disc from there (ControllerConfig::max_width 0, the
-// default) and refuses a config whose max_width contradicts it. A model file written before the
+// with. load() takes max_width and the target disc from there (ControllerConfig::max_width unset,
+// the default) and refuses a config whose max_width contradicts it. A model file written before the
 // setup was recorded loads with a warning (core/warning.hpp) and the documented defaults of
 // nn::ModelSetup (docs/model_format.md), or with the max_width the config gives.
 //
 // C++17: this header and everything it includes compile as C++17 (ROS 2 Humble's and libfranka's
 // standard). Building a model in memory for from_model needs nn/model.hpp, which is C++20.
+#include <filesystem>
 #include <memory>
 #include <opencv2/core.hpp>
 #include <string>
@@ -65,7 +68,8 @@ class Controller {
   // FormatError naming the file; ConfigError if `config` does not validate or contradicts the
   // model's setup (the message names both values), or object_width exceeds the model's
   // gripper_max_width. Reads the file once.
-  static Controller load(const std::string& model_path, const ControllerConfig& config = {});
+  static Controller load(const std::filesystem::path& model_path,
+                         const ControllerConfig& config = {});
 
   // The same from a model in memory (e.g. nn::Model::random for benchmarks). `name` is used in
   // messages. Throws FormatError if the model has no label normalisation, ConfigError as load().
@@ -92,16 +96,16 @@ class Controller {
   // detection (None, Invalid, out of view, too small) or the image does not fit the policy.
   void set_target(const Observation& target);
 
-  // One control tick; see the file comment. Never throws on data; allocates nothing after the
-  // first call. A moved-from Controller returns Fault "controller moved from".
-  Command tick(const Observation& current, double dt);
+  // One control tick; see the file comment. Allocates nothing after the first call. A moved-from
+  // Controller returns Fault "controller moved from".
+  Command tick(const Observation& current, double dt) noexcept;
 
   // Starts a new approach: clears the Converged latch, puts the velocity state at rest and the
   // width back to max_width (gripper open). Call it with the arm at rest and the gripper open.
-  void reset();
+  void reset() noexcept;
 
   // The configuration in use: the one given, with max_width resolved (the model's when the
-  // given one was 0). Build the CommandFilter from this one.
+  // given one was unset). Build the CommandFilter from this one.
   const ControllerConfig& config() const;
   // What the policy was trained for: the model's recorded setup, or for an older file or a
   // policy without one, what the controller assumed (nn::ModelSetup's defaults with the
@@ -117,10 +121,11 @@ class Controller {
   // The target image the policy drives toward: the model's disc (for a per-camera-target model,
   // that of ControllerConfig::camera_fov_deg) or the one set_target drew. For displays and logs.
   const cv::Mat& target_image() const;
-  bool converged() const;
+  bool converged() const noexcept;
 
  private:
   struct Impl;
+  const Impl& impl(const char* what) const;  // throws Error on a moved-from Controller
   std::unique_ptr<Impl> impl_;
 };
 

@@ -2,8 +2,8 @@
 // The limits and settings of the controller, shared by the 25 Hz Controller, the 1 kHz
 // CommandFilter and the AsyncController.
 //
-// Units: SI throughout (m, m/s, m/s^2, m/s^3, s). Velocities and accelerations are those of the
-// tool (camera) frame's origin; the limits are on the Euclidean norm of the 3-vector (whole-vector
+// Units: SI throughout (m, m/s, m/s^2, m/s^3, s); every duration's name ends in _s, angles in
+// _deg. Velocities and accelerations are those of the camera frame's origin; the limits are on the Euclidean norm of the 3-vector (whole-vector
 // saturation keeps the direction), so they hold in any frame.
 //
 // Why these defaults. The Franka Panda's Cartesian translation limits are 1.7 m/s, 13 m/s^2 and
@@ -18,11 +18,12 @@
 //   max_jerk 50 m/s^3    <1% of 6500; reaches max_accel in 0.04 s, one 25 Hz period, so the
 //                        1 kHz stage can smooth every 25 Hz step within one period.
 //   stop_speed 0.025 m/s paper §5.5: 1 mm per 25 Hz period.
-//   max_width 0          taken from the model (the gripper opening its width output was trained
+//   max_width unset      taken from the model (the gripper opening its width output was trained
 //                        for, nn/model_setup.hpp); a value given here must agree with it.
 //                        The Franka Hand opens 0.08 m; max_width_speed 0.1 m/s is its usual speed.
-//   stale_after 0.2 s    five 25 Hz periods: a camera frame or two may be late, not five.
+//   stale_after_s 0.2 s  five 25 Hz periods: a camera frame or two may be late, not five.
 //   object_width 0.05 m  the 50 mm reference ball; set it for each object (docs/integration.md).
+#include <optional>
 #include <string>
 
 #include "seegrasp/nn/head_precision.hpp"
@@ -38,38 +39,38 @@ struct ControllerConfig {
   // precision protocol).
   double stop_speed = 0.025;
   double object_width = 0.05;  // m, w_s in [0, max_width]: what the gripper closes to
-  // m, 0 or > 0: the opening the width output's n = 1 stands for. 0 (the default): the model's
-  // recorded gripper_max_width (Controller::load); a value > 0 must equal it, or the controller
-  // is refused naming both. Required (> 0) for a policy that records no setup and for the
-  // CommandFilter, which takes it from Controller::config().
-  double max_width = 0.0;
+  // m, > 0 if set: the opening the width output's n = 1 stands for. Unset (the default): the
+  // model's recorded gripper_max_width (Controller::load); a value given must equal it, or the
+  // controller is refused naming both. Required for a policy that records no setup. After
+  // construction Controller::config() always holds it, and the CommandFilter takes it from there.
+  std::optional<double> max_width;
   double max_width_speed = 0.1;  // m/s, > 0: rate limit of the commanded width
-  // s, 0 (disabled) or > period: a command older than this ramps to zero in the CommandFilter
+  // s, 0 (disabled) or > period_s: a command older than this ramps to zero in the CommandFilter
   // and the AsyncController; they resume when a new command arrives.
-  double stale_after = 0.2;
+  double stale_after_s = 0.2;
   // s, > 0: the nominal control period (25 Hz). The CommandFilter interpolates over it; a tick
   // whose dt is unusable (<= 0, NaN, inf) integrates its ramp to zero with it instead.
-  double period = 0.04;
-  // deg, 0 or in (0, 180): the FOV across your camera's square crop. Read only for a model trained
-  // with per-camera targets (nn::ModelSetup::per_camera_target): it picks the target disc the
-  // network drives toward (vision::target_for_camera); 0 = the middle of the model's FOV range.
-  // Without knowing the FOV, take a target observation at the grasp pose and pass it to
+  double period_s = 0.04;
+  // deg, in (0, 180) if set: the FOV across your camera's square crop. Read only for a model
+  // trained with per-camera targets (nn::ModelSetup::per_camera_target): it picks the target disc
+  // the network drives toward (vision::target_for_camera); unset = the middle of the model's FOV
+  // range. Without knowing the FOV, take a target observation at the grasp pose and pass it to
   // Controller::set_target instead. A fixed-target model ignores it.
-  double camera_fov_deg = 0.0;
-  // OpenMP threads for the network's forward pass, in [1, 256]: 1 leaves the other cores to the
-  // robot's real-time loop.
+  std::optional<double> camera_fov_deg;
+  // OpenMP threads for the network's forward pass, in [0, 256]; 0 = one per core, as everywhere
+  // in the library. The default 1 leaves the other cores to the robot's real-time loop.
   int inference_threads = 1;
   // How the inference session stores the network head's weights: F32 (the model's own), Bf16
   // (half the memory traffic of the memory-bound head) or Int8 (a quarter), at an accuracy cost
   // measured on a trained model in docs/network.md (nn/head_precision.hpp).
   nn::HeadPrecision head_precision = nn::HeadPrecision::F32;
 
-  // Throws ConfigError (a std::invalid_argument) naming the field, its value and the allowed
+  // Throws ConfigError (a seegrasp::Error) naming the field, its value and the allowed
   // range: "ControllerConfig.max_speed = nan: expected a finite number > 0". Catches the classic
   // mistake of a NaN limit that silently disables a clamp.
   void validate() const;
 
-  // One line "max_speed=0.25 max_accel=2 ..." for logs and saved run settings.
+  // One line "max_speed=0.25 max_accel=2 ... max_width=model" for logs and saved run settings.
   std::string to_string() const;
 };
 

@@ -42,23 +42,23 @@ enum class LimitResult : std::uint8_t {
 
 // Scales `v` down to norm `max_norm` if it is longer (direction kept). Returns whether it did.
 // A non-finite `v` is left as it is and false is returned; callers check finiteness first.
-bool saturate(Eigen::Vector3d& v, double max_norm);
+bool saturate(Eigen::Vector3d& v, double max_norm) noexcept;
 
 class MotionLimiter {
  public:
   // Starts at rest. Throws ConfigError if the limits do not validate.
   explicit MotionLimiter(const MotionLimits& limits = {});
 
-  // Advances by `dt` seconds toward `target` (m/s). Never throws, allocates nothing.
-  LimitResult step(const Eigen::Vector3d& target, double dt);
+  // Advances by `dt` seconds toward `target` (m/s). Allocates nothing.
+  LimitResult step(const Eigen::Vector3d& target, double dt) noexcept;
 
   const Eigen::Vector3d& velocity() const { return velocity_; }          // m/s
   const Eigen::Vector3d& acceleration() const { return acceleration_; }  // m/s^2, last step's mean
   // Velocity and acceleration both exactly zero (a ramp to zero ends here exactly, not
   // asymptotically).
-  bool at_rest() const;
+  bool at_rest() const noexcept;
   // Back to rest (v = a = 0). A reset while moving is a jump: call it when the arm is at rest.
-  void reset();
+  void reset() noexcept;
   const MotionLimits& limits() const { return limits_; }
 
  private:

@@ -20,7 +20,7 @@ class Policy {
   // The iconic image this policy takes (side in px, 1 or 3 equal channels). Constant.
   virtual vision::IconicConfig input() const = 0;
 
-  // How raw outputs map back to [vx, vy, vz] in m/s (tool frame) and the normalised width
+  // How raw outputs map back to [vx, vy, vz] in m/s (camera frame) and the normalised width
   // (1 = open at max_width, 0 = closed to object_width). Constant.
   virtual nn::LabelNormalization label_normalization() const = 0;
 

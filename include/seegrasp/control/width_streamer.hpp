@@ -9,8 +9,8 @@
 //   - then a width is sent when it differs from the last one sent by at least min_change
 //     (hysteresis: noise in the network's width output does not make the fingers chatter),
 //   - or, so that the final width is reached exactly, when it differs by more than
-//     settle_tolerance and has stayed within settle_tolerance of itself for settle_time;
-//   - never twice within min_interval (a bounded send rate).
+//     settle_tolerance and has stayed within settle_tolerance of itself for settle_time_s;
+//   - never twice within min_interval_s (a bounded send rate).
 // Between sends the fingers move at the speed passed to move() (use max_width_speed), so each
 // move of min_change blocks for about min_change / speed (50 ms with the defaults).
 //
@@ -32,9 +32,9 @@ namespace seegrasp::control {
 
 struct WidthStreamerConfig {
   double min_change = 0.005;         // m, > 0: hysteresis
-  double min_interval = 0.05;        // s, >= 0: at most one send per interval
+  double min_interval_s = 0.05;      // s, >= 0: at most one send per interval
   double settle_tolerance = 0.0005;  // m, > 0 and < min_change
-  double settle_time = 0.2;          // s, >= 0: steadiness before a small final correction
+  double settle_time_s = 0.2;        // s, >= 0: steadiness before a small final correction
   // Throws ConfigError naming the field.
   void validate() const;
 };
@@ -45,11 +45,11 @@ class WidthStreamer {
   explicit WidthStreamer(const WidthStreamerConfig& config = {});
 
   // `width`: the commanded width now (m). `now`: a monotonic clock (s). Returns the width to send
-  // now, or nothing. Non-finite inputs are ignored (nothing is sent). Never throws.
-  std::optional<double> update(double width, double now);
+  // now, or nothing. Non-finite inputs are ignored (nothing is sent).
+  std::optional<double> update(double width, double now) noexcept;
 
   // Forgets what was sent: the next update sends.
-  void reset();
+  void reset() noexcept;
 
   std::optional<double> last_sent() const { return last_sent_; }
   std::uint64_t sends() const { return sends_; }

@@ -1,13 +1,15 @@
 #pragma once
-// The library's exception tree. Every public function documents what it throws; messages name
-// the file, the field and the expected value, so a user can fix the input without a debugger.
+// The library's exception tree: one root, so that a caller needs one catch clause for anything
+// seegrasp refuses. Every public function documents what it throws; messages name the file, the
+// field and the expected value, so a user can fix the input without a debugger.
 //
 //   std::runtime_error
-//     seegrasp::Error          anything the library refuses at run time
+//     seegrasp::Error          anything the library refuses
 //       seegrasp::FileError    a file cannot be opened, read, written or renamed
 //       seegrasp::FormatError  a file's contents are malformed (truncated, wrong shape, NaN, ...)
-//   std::invalid_argument
-//     seegrasp::ConfigError    a configuration field or argument is out of its allowed range
+//       seegrasp::ConfigError  a configuration field or argument is out of its allowed range
+//
+// C++17.
 #include <stdexcept>
 #include <string>
 
@@ -28,9 +30,9 @@ class FormatError : public Error {
   using Error::Error;
 };
 
-class ConfigError : public std::invalid_argument {
+class ConfigError : public Error {
  public:
-  using std::invalid_argument::invalid_argument;
+  using Error::Error;
 };
 
 }  // namespace seegrasp

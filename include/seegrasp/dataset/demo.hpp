@@ -20,7 +20,7 @@ struct DemoStates {
   std::vector<double> tcp_pose;         // N × 7, base frame, [x, y, z (m), qx, qy, qz, qw]
   std::vector<double> camera_pose;      // N × 7, base frame, [x, y, z (m), qx, qy, qz, qw]
   std::vector<double> ball_position;    // N × 3, base frame, m
-  std::vector<double> command;          // N × 4, [vx, vy, vz] m/s tool (camera) frame, width m
+  std::vector<double> command;          // N × 4, [vx, vy, vz] m/s camera frame, width m
   std::vector<double> time;             // N, s since the start of the demonstration
 
   // The first value that no demonstration can hold, described for a message whose fields are

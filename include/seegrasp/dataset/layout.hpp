@@ -11,7 +11,7 @@
 //     states/tcp_pose          float64 (N, 7)   base frame, [x, y, z, qx, qy, qz, qw] (m)
 //     states/camera_pose       float64 (N, 7)   base frame, same convention
 //     states/ball_position     float64 (N, 3)   base frame (m)
-//     states/command           float64 (N, 4)   [vx, vy, vz] m/s tool frame, width m
+//     states/command           float64 (N, 4)   [vx, vy, vz] m/s camera frame, width m
 //     states/time              float64 (N,)     s
 //   /mask/train, /mask/valid   fixed-length strings: demo names, split by demonstration
 //

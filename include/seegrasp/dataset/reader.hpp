@@ -118,7 +118,7 @@ class Reader {
   const DemoInfo& demo(std::uint32_t demo) const;
 
   const std::vector<std::string>& action_names() const;
-  // Label limits: value = min + label * (max - min); [vx, vy, vz] m/s tool frame, width m.
+  // Label limits: value = min + label * (max - min); [vx, vy, vz] m/s camera frame, width m.
   const std::array<double, kActionDim>& action_min() const;
   const std::array<double, kActionDim>& action_max() const;
   // /data attr env_args, verbatim (the generator's configuration as JSON).

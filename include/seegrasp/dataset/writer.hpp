@@ -47,7 +47,7 @@ struct WriterConfig {
 
   // Label normalisation stored with the dataset: label = (value - min) / (max - min).
   std::vector<std::string> action_names = {"vx", "vy", "vz", "width"};
-  std::vector<double> action_min;  // 4 values: [vx, vy, vz] m/s (tool frame), width m
+  std::vector<double> action_min;  // 4 values: [vx, vy, vz] m/s (camera frame), width m
   std::vector<double> action_max;  // 4 values, each > its action_min
 
   // JSON of the full generator configuration and seed, stored verbatim as /data attr env_args

@@ -16,7 +16,7 @@ namespace seegrasp::eval {
 struct ApproachTrace {
   std::vector<double> times;                 // s, increasing
   std::vector<Eigen::Vector3d> positions;    // m, base frame: the camera's origin
-  std::vector<Eigen::Vector3d> commands;     // m/s, tool frame: the Controller's output
+  std::vector<Eigen::Vector3d> commands;     // m/s, camera frame: the Controller's output
   std::vector<double> widths;                // m, commanded
   std::vector<double> distances;             // m, to the grasp pose
   void reserve(std::size_t ticks);

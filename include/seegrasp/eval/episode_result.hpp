@@ -2,7 +2,7 @@
 // What one closed-loop episode did: its draw, its outcome, the metrics (docs/evaluation.md) and
 // the 25 Hz trace behind the figures.
 //
-// Frames: positions in the base frame; velocities of the command in the tool (camera) frame;
+// Frames: positions in the base frame; velocities of the command in the camera frame;
 // errors in the camera frame at that tick. Units: m, m/s, m/s^2, m/s^3, s. Non-applicable values
 // are NaN (written as null in JSON).
 // Threading: plain values.
@@ -30,7 +30,7 @@ const char* to_string(EpisodePhase phase);
 // One control tick (the frame is captured at `time`, then the command runs for one period).
 struct TickRecord {
   double time = 0.0;                                       // s since the episode's start
-  Eigen::Vector3d command = Eigen::Vector3d::Zero();       // m/s, tool frame: Controller output
+  Eigen::Vector3d command = Eigen::Vector3d::Zero();       // m/s, camera frame: Controller output
   Eigen::Vector3d sent_mean = Eigen::Vector3d::Zero();     // m/s, base frame: mean 1 kHz output
   double width = 0.0;                                      // m, commanded gripper width
   control::Status status = control::Status::NoTarget;

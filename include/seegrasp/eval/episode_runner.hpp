@@ -5,7 +5,7 @@
 //   every 25 Hz tick (40 ms), the approach:
 //     camera: ObservationSource::observe(world) -> control::Observation (observation_source.hpp:
 //             today the object's exact silhouette as a coverage mask)
-//     network thread: Controller::tick(observation, period) -> Command (tool frame)
+//     network thread: Controller::tick(observation, period) -> Command (camera frame)
 //     1 kHz loop: every ms CommandFilter::update(latest command, base_R_camera now, 1 ms) ->
 //             base-frame velocity; the fingers follow the command's width (virtual gripper: set
 //             kinematically; physical: move(width, max_width_speed))

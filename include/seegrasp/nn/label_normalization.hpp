@@ -3,7 +3,7 @@
 // [0, 1] (paper §3: "all data are normalized to 0-1"):
 //   normalised = (physical - action_min) / (action_max - action_min)
 // so a raw output maps back with physical = action_min + raw * (action_max - action_min).
-// Component order is the network's: [vx, vy, vz, width]. vx, vy, vz are the tool (camera) frame
+// Component order is the network's: [vx, vy, vz, width]. vx, vy, vz are the camera frame
 // linear velocity in m/s; width is the gripper command in the dataset's unit (metres, or the
 // normalised opening 1 = open, 0 = at the object's setting, see paper NOTES).
 // The trainer fills it from the dataset; it is stored in the model file (metadata "action_min",

@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.25)
-project(seegrasp VERSION 0.1.0 LANGUAGES C CXX
+project(seegrasp VERSION 1.0.0 LANGUAGES C CXX
         DESCRIPTION "Learned image-based visual servoing for arm-gripper synergy grasping")
 
 # Options are prefixed with the project name; tests, tools and benchmarks only when top-level.

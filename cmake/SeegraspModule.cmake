@@ -17,6 +17,13 @@ function(seegrasp_add_module name)
     $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
     $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
   target_link_libraries(seegrasp_${name} PUBLIC ${arg_PUBLIC} PRIVATE ${arg_PRIVATE})
+  # Shared libraries export their own namespace only (cmake/seegrasp_exports.map).
+  get_target_property(type seegrasp_${name} TYPE)
+  if(type STREQUAL "SHARED_LIBRARY")
+    set(map ${PROJECT_SOURCE_DIR}/cmake/seegrasp_exports.map)
+    target_link_options(seegrasp_${name} PRIVATE "LINKER:--version-script=${map}")
+    set_property(TARGET seegrasp_${name} APPEND PROPERTY LINK_DEPENDS ${map})
+  endif()
   install(TARGETS seegrasp_${name} EXPORT seegrasp-targets
     LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
     ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}

@@ -2,7 +2,7 @@
 set(prefix ${PROJECT_BINARY_DIR}/package-test/prefix)
 set(app_build ${PROJECT_BINARY_DIR}/package-test/app)
 set(consumer_modules core)
-foreach(m nn control)
+foreach(m nn control dataset)
   if(TARGET seegrasp::${m})
     list(APPEND consumer_modules ${m})
   endif()
@@ -41,6 +41,18 @@ if(TARGET seegrasp::nn)
   add_test(NAME package_nn_consumer_runs COMMAND ${app_build}/consumer_nn)
   set_tests_properties(package_nn_consumer_runs PROPERTIES FIXTURES_REQUIRED package_built
     PASS_REGULAR_EXPRESSION "dtype F32")
+endif()
+
+# The programs written against docs/api.md: the C++20 one leaves a model for the C++17 one.
+if(TARGET seegrasp::control AND TARGET seegrasp::dataset)
+  set(api_dir ${PROJECT_BINARY_DIR}/package-test/api)
+  add_test(NAME package_api_cpp20_runs COMMAND ${app_build}/api_cpp20 ${api_dir})
+  set_tests_properties(package_api_cpp20_runs PROPERTIES FIXTURES_REQUIRED package_built
+    FIXTURES_SETUP package_api_model
+    PASS_REGULAR_EXPRESSION "api20 dataset 3 samples.*api20 refused: .*missing.safetensors")
+  add_test(NAME package_api_cpp17_runs COMMAND ${app_build}/api_cpp17 ${api_dir}/model.safetensors)
+  set_tests_properties(package_api_cpp17_runs PROPERTIES FIXTURES_REQUIRED package_api_model
+    PASS_REGULAR_EXPRESSION "api17 ok: [1-9]")
 endif()
 
 # Linking the controller must not drag Bullet, urdfdom or HDF5 into the program, not even

@@ -22,3 +22,16 @@ if("nn" IN_LIST SEEGRASP_CONSUMER_MODULES)
   set_target_properties(consumer_nn PROPERTIES CXX_STANDARD 20)
   target_link_libraries(consumer_nn PRIVATE seegrasp::nn)
 endif()
+
+# Two programs written against docs/api.md only: C++20 (a model made, saved and run; a dataset
+# written and read through the installed checker) and C++17 (the control loop on that model).
+if("control" IN_LIST SEEGRASP_CONSUMER_MODULES AND "dataset" IN_LIST SEEGRASP_CONSUMER_MODULES)
+  add_executable(api_cpp20 api_cpp20.cpp)
+  set_target_properties(api_cpp20 PROPERTIES CXX_STANDARD 20)
+  target_compile_options(api_cpp20 PRIVATE -Wall -Wextra -pedantic-errors)
+  target_link_libraries(api_cpp20 PRIVATE seegrasp::nn seegrasp::dataset)
+  add_executable(api_cpp17 api_cpp17.cpp)
+  target_compile_options(api_cpp17 PRIVATE -Wall -Wextra -pedantic-errors)
+  find_package(Threads REQUIRED)
+  target_link_libraries(api_cpp17 PRIVATE seegrasp::control Threads::Threads)
+endif()

@@ -63,13 +63,7 @@ void run_dagger(const DaggerOptions& o) {
                .lr_gamma = o.lr_gamma,
                .batch_size = o.batch};
   c.max_time_s = o.max_time;
-  if (o.gripper == "physical") {
-    c.episode.gripper = sim::WorldConfig::Gripper::Physical;
-  } else if (o.gripper == "virtual") {
-    c.episode.gripper = sim::WorldConfig::Gripper::Virtual;
-  } else {
-    throw ConfigError("--gripper = \"" + o.gripper + "\": expected physical or virtual");
-  }
+  c.episode.gripper = sim::parse_gripper(o.gripper, "--gripper");
   c.threads = o.threads;
   c.resume = o.resume;
   dagger::DaggerRun run(c);

@@ -72,7 +72,6 @@ std::vector<Run> demo_runs(const fs::path& model, int episodes, int threads) {
     c.seed = 1000;  // held out: starts differ from the dataset's (eval_config.hpp)
     c.threads = threads;
     c.image_size = 96;  // the quick network's input, for the baselines too
-    c.max_time_s = precision ? 12.0 : scenario == eval::Scenario::Dynamic ? 10.0 : 8.0;
     c.target_speed = 0.03;
     return c;
   };

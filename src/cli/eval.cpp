@@ -13,13 +13,15 @@
 #include <vector>
 
 #include "command.hpp"
-#include "whole_number.hpp"
 #include "detector_options.hpp"
 #include "number_list.hpp"
+#include "vocabulary.hpp"
+#include "whole_number.hpp"
 #include "seegrasp/core/atomic_file.hpp"
 #include "seegrasp/core/comma_list.hpp"
 #include "seegrasp/core/error.hpp"
 #include "seegrasp/core/progress.hpp"
+#include "seegrasp/eval/eval_plan.hpp"
 #include "seegrasp/eval/evaluation.hpp"
 #include "seegrasp/report/camera_frames.hpp"
 #include "seegrasp/report/episode_video.hpp"
@@ -30,30 +32,31 @@ namespace {
 
 namespace fs = std::filesystem;
 
+// Defaults come from the configuration structs the options fill.
 struct EvalOptions {
   fs::path model;
-  int episodes = 20;
-  std::uint64_t seed = 1;
-  std::string scenario = "static";
+  int episodes = eval::EvalConfig{}.episodes;
+  std::uint64_t seed = eval::EvalConfig{}.seed;
+  std::string scenario{eval::scenario_name(eval::EvalConfig{}.scenario)};
   std::string controller = "policy";
   double fov = 0.0;  // 0: the model's (policy) or 70
   std::string tilt = "0";
-  std::string target_speed = "0.03";
-  std::string motion = "mixed";
+  std::string target_speed = std::to_string(eval::EvalConfig{}.target_speed);
+  std::string motion{eval::motion_name(eval::EvalConfig{}.motion)};
   std::string ball_radius;
   std::string object = "sphere";
   std::string gripper = "physical";
-  double grasp_force = 20.0;
+  double grasp_force = eval::GraspProgram{}.grasp_force;
   bool sequential_open = false;
   bool ibvs_close_on_converge = false;
   bool precision = false;
   bool align_fingers = false;
-  bool feed_forward = false;
-  double funnel = expert::ExpertFieldConfig{}.funnel_slope;
-  fs::path json, plots, video;
-  int threads = 0;
-  double max_time = 0.0;  // 0: the default for the mode
-  double latency = 0.0;
+  bool feed_forward = eval::EvalConfig{}.expert_feed_forward;
+  double funnel = eval::EvalConfig{}.funnel_slope;
+  fs::path json, plots, episode_video;
+  int threads = eval::EvalConfig{}.threads;
+  double max_time = 0.0;  // 0: the default for the mode (eval::default_max_time_s)
+  double latency = eval::EvalConfig{}.latency_s;
   int image_size = 0;
   int camera_resolution = 0;
   std::string head_precision = "f32";
@@ -66,6 +69,12 @@ struct EvalOptions {
   bool vary_lighting = false, vary_sensor = false;
   vision_dnn::OnnxDetectorConfig onnx;  // --detector-input, -score, -nms, -class
   fs::path camera_frames;
+};
+
+// Which options were given (rules about options that only apply to some scenarios).
+struct Given {
+  bool target_speed = false;
+  bool tilt = false;
 };
 
 // "N" or "MIN,MAX" distractors.
@@ -96,11 +105,6 @@ eval::PerceptionConfig perception_from(const EvalOptions& o) {
   p.appearance.distractors_max = hi;
   p.appearance.vary_lighting = o.vary_lighting;
   p.appearance.vary_sensor = o.vary_sensor;
-  const bool rgb_only = lo > 0 || hi > 0 || o.vary_lighting || o.vary_sensor;
-  if (rgb_only && p.camera != eval::CameraKind::Rgb) {
-    throw ConfigError("--distractors, --vary-lighting and --vary-sensor change the colour "
-                      "camera's scene: add --camera rgb");
-  }
   return p;
 }
 
@@ -147,134 +151,95 @@ std::string summary(const eval::Evaluation& e) {
   return out;
 }
 
-void run_eval(const EvalOptions& o, bool speed_given, bool tilt_given) {
-  eval::EvalConfig base;
-  base.scenario = eval::parse_scenario(o.scenario, "--scenario");
-  // One controller, or several compared on the same episodes.
-  std::vector<eval::ControllerKind> controllers;
-  for (const std::string_view name : comma_list(o.controller)) {
-    const eval::ControllerKind k = eval::parse_controller(name, "--controller");
-    if (std::find(controllers.begin(), controllers.end(), k) != controllers.end()) {
-      throw ConfigError("--controller = \"" + o.controller + "\": a controller is named twice");
-    }
-    controllers.push_back(k);
+std::vector<eval::ControllerKind> controllers_from(const std::string& list) {
+  std::vector<eval::ControllerKind> out;
+  for (const std::string_view name : comma_list(list)) {
+    out.push_back(eval::parse_controller(name, "--controller"));
   }
-  base.controller = controllers.front();
-  for (const eval::ControllerKind k : controllers) {
-    if (k == eval::ControllerKind::Policy && o.model.empty()) {
-      throw ConfigError("--model is required for --controller policy (or choose --controller "
-                        "expert|sequential|ibvs)");
-    }
-  }
-  base.perception = perception_from(o);
-  base.model = o.model;
-  base.episodes = o.episodes;
-  base.seed = o.seed;
-  base.fov_deg = o.fov;
-  base.motion = eval::parse_motion(o.motion, "--motion");
-  base.precision = o.precision;
-  base.align_fingers = o.align_fingers;
-  base.expert_feed_forward = o.feed_forward;
-  base.funnel_slope = o.funnel;
-  const bool feed_forward_applies = std::all_of(
-      controllers.begin(), controllers.end(), [](eval::ControllerKind k) {
-        return k == eval::ControllerKind::Expert || k == eval::ControllerKind::Sequential;
-      });
-  if (o.feed_forward && !feed_forward_applies) {
-    throw ConfigError("--feed-forward applies to --controller expert or sequential (the "
-                      "controller is " + o.controller + ")");
-  }
-  base.threads = o.threads;
-  base.latency_s = o.latency;
-  base.image_size = o.image_size;
-  base.camera_resolution = o.camera_resolution;
-  if (o.gripper == "physical") {
-    base.gripper = sim::WorldConfig::Gripper::Physical;
-  } else if (o.gripper == "virtual") {
-    base.gripper = sim::WorldConfig::Gripper::Virtual;
-  } else {
-    throw ConfigError("--gripper = \"" + o.gripper + "\": expected physical or virtual");
-  }
-  base.objects = sim::parse_shape_list(o.object, "--object");
-  base.program.grasp_force = o.grasp_force;
-  base.sequential_open = o.sequential_open;
-  base.ibvs_close_on_converge = o.ibvs_close_on_converge;
-  base.limits.head_precision = nn::parse_head_precision(o.head_precision, "--head-precision");
-  base.max_time_s = o.max_time > 0 ? o.max_time : (o.precision ? 12.0 : 8.0);
-  if (base.scenario == eval::Scenario::Dynamic && o.max_time <= 0) base.max_time_s = 10.0;
+  return out;
+}
+
+// The options as the library's request; the rules of combining them are the library's
+// (EvalConfig::validate, eval::plan_evaluation), those about options given are here.
+eval::EvalRequest request_from(const EvalOptions& o, const Given& given) {
+  eval::EvalRequest r;
+  eval::EvalConfig& c = r.base;
+  c.scenario = eval::parse_scenario(o.scenario, "--scenario");
+  r.controllers = controllers_from(o.controller);
+  c.controller = r.controllers.front();
+  c.perception = perception_from(o);
+  c.model = o.model;
+  c.episodes = o.episodes;
+  c.seed = o.seed;
+  c.fov_deg = o.fov;
+  c.motion = eval::parse_motion(o.motion, "--motion");
+  c.precision = o.precision;
+  c.align_fingers = o.align_fingers;
+  c.expert_feed_forward = o.feed_forward;
+  c.funnel_slope = o.funnel;
+  c.threads = o.threads;
+  c.latency_s = o.latency;
+  c.image_size = o.image_size;
+  c.camera_resolution = o.camera_resolution;
+  c.gripper = sim::parse_gripper(o.gripper, "--gripper");
+  c.objects = sim::parse_shape_list(o.object, "--object");
+  c.program.grasp_force = o.grasp_force;
+  c.sequential_open = o.sequential_open;
+  c.ibvs_close_on_converge = o.ibvs_close_on_converge;
+  c.limits.head_precision = nn::parse_head_precision(o.head_precision, "--head-precision");
+  if (o.max_time > 0) c.max_time_s = o.max_time;
   if (!o.ball_radius.empty()) {
-    const std::vector<double> r = parse_number_list(o.ball_radius, "--ball-radius");
-    if (r.size() != 2) {
+    const std::vector<double> radius = parse_number_list(o.ball_radius, "--ball-radius");
+    if (radius.size() != 2) {
       throw ConfigError("--ball-radius = \"" + o.ball_radius +
                         "\": expected MIN,MAX in metres, e.g. 0.025,0.035");
     }
-    base.ball_radius_min = r[0];
-    base.ball_radius_max = r[1];
+    c.ball_radius_min = radius[0];
+    c.ball_radius_max = radius[1];
   }
-  const std::vector<double> tilts = parse_number_list(o.tilt, "--tilt");
-  const std::vector<double> speeds = parse_number_list(o.target_speed, "--target-speed");
-  const std::vector<double> scales = parse_number_list(o.noise_scale, "--noise-scale");
-  if (speed_given && base.scenario != eval::Scenario::Dynamic) {
+  r.tilt_deg = parse_number_list(o.tilt, "--tilt");
+  r.target_speed = parse_number_list(o.target_speed, "--target-speed");
+  r.noise_scale = parse_number_list(o.noise_scale, "--noise-scale");
+  if (given.target_speed && c.scenario != eval::Scenario::Dynamic) {
     throw ConfigError("--target-speed applies to --scenario dynamic only (the scenario is " +
                       o.scenario + ")");
   }
-  if (tilt_given && base.scenario == eval::Scenario::Side) {
+  if (given.tilt && c.scenario == eval::Scenario::Side) {
     throw ConfigError("--tilt applies to the table scenarios (static, dynamic): in the side "
                       "scenario the ball is held in the air");
   }
-  if ((tilts.size() > 1) + (speeds.size() > 1) + (scales.size() > 1) > 1) {
-    throw ConfigError("--tilt, --target-speed and --noise-scale: sweep one at a time");
-  }
-  if (scales.size() > 1 && !base.perception.noise.any()) {
-    throw ConfigError("--noise-scale sweeps the --detection-noise given: give one, e.g. "
-                      "--detection-noise centre_jitter_px=2,size_jitter=0.05,dropout_rate=0.1");
-  }
-  if (!o.video.empty() && o.video.extension() != ".mp4") {
-    throw ConfigError("--video = " + o.video.string() + ": expected a file name ending in .mp4");
-  }
-  if (!o.json.empty()) check_output_path(o.json, "--json");
-  if (!o.video.empty()) check_output_path(o.video, "--video");
+  return r;
+}
 
+// Fails before any work if an output could not be written at the end.
+void check_outputs(const EvalOptions& o, const eval::EvalConfig& base) {
+  if (!o.episode_video.empty() && o.episode_video.extension() != ".mp4") {
+    throw ConfigError("--episode-video = " + o.episode_video.string() +
+                      ": expected a file name ending in .mp4");
+  }
+  if (!o.json.empty() && o.json != "-") check_output_path(o.json, "--json");
+  if (!o.episode_video.empty()) check_output_path(o.episode_video, "--episode-video");
   if (!o.camera_frames.empty() && base.perception.camera != eval::CameraKind::Rgb) {
     throw ConfigError("--camera-frames writes the colour camera's frames: add --camera rgb");
   }
+}
 
-  const std::string parameter = speeds.size() > 1   ? "target_speed"
-                                : scales.size() > 1 ? "noise_scale"
-                                                    : "tilt_deg";
-  // points[controller][sweep point]
-  std::vector<std::vector<eval::EvalConfig>> points(controllers.size());
-  for (std::size_t k = 0; k < controllers.size(); ++k) {
-    for (double t : tilts) {
-      for (double s : speeds) {
-        for (double n : scales) {
-          eval::EvalConfig c = base;
-          c.controller = controllers[k];
-          c.tilt_deg = t;
-          c.target_speed = s;
-          c.perception.noise_scale = n;
-          c.validate();  // every point, before any work
-          points[k].push_back(c);
-        }
-      }
-    }
-  }
-  const bool sweep = points.front().size() > 1;
-
-  std::vector<std::vector<eval::Evaluation>> results(controllers.size());
-  std::vector<const eval::Evaluation*> all;
-  for (std::size_t k = 0; k < controllers.size(); ++k) {
-    for (const eval::EvalConfig& c : points[k]) {
+// Every point of the plan, with a progress line each; results[controller][point].
+std::vector<std::vector<eval::Evaluation>> run_plan(const eval::EvalPlan& plan, bool keep_traces) {
+  std::vector<std::vector<eval::Evaluation>> results(plan.controllers.size());
+  for (std::size_t k = 0; k < plan.controllers.size(); ++k) {
+    for (const eval::EvalConfig& c : plan.points[k]) {
       std::string label = "eval " + std::string(eval::controller_name(c.controller)) + "/" +
                           std::string(eval::scenario_name(c.scenario));
-      if (sweep) {
+      if (plan.sweep()) {
         char b[64];
-        std::snprintf(b, sizeof b, " %s %g", parameter.c_str(), eval::sweep_value(c, parameter));
+        std::snprintf(b, sizeof b, " %s %g", plan.sweep_parameter.c_str(),
+                      eval::sweep_value(c, plan.sweep_parameter));
         label += b;
       }
       Progress progress(label, static_cast<std::uint64_t>(c.episodes), "episodes");
       eval::EvaluateOptions options;
-      options.keep_traces = !o.plots.empty();
+      options.keep_traces = keep_traces;
       options.on_progress = [&](int done, int) {
         progress.update(static_cast<std::uint64_t>(done));
       };
@@ -282,90 +247,102 @@ void run_eval(const EvalOptions& o, bool speed_given, bool tilt_given) {
       progress.finish();
     }
   }
+  return results;
+}
+
+void print_summary(const eval::Evaluation& e) {
+  const eval::EvalConfig& c = e.config;
+  std::printf("seegrasp eval: %s on %s%s, %d episodes (seed %llu), fov %.0f deg",
+              std::string(eval::controller_name(c.controller)).c_str(),
+              std::string(eval::scenario_name(c.scenario)).c_str(),
+              c.precision ? " (precision protocol)" : "", c.episodes,
+              static_cast<unsigned long long>(c.seed), c.fov_deg);
+  if (c.tilt_deg > 0) std::printf(", tilt %.0f deg", c.tilt_deg);
+  if (c.scenario == eval::Scenario::Dynamic) {
+    std::printf(", ball %s at %.3f m/s", std::string(eval::motion_name(c.motion)).c_str(),
+                c.target_speed);
+  }
+  if (c.perception.camera != eval::CameraKind::Exact ||
+      c.perception.detector.kind != vision::DetectorSpec::Kind::Exact ||
+      vision::scaled(c.perception.noise, c.perception.noise_scale).any()) {
+    std::printf(", %s", c.perception.describe().c_str());
+  }
+  std::printf(", %.1f s wall\n%s", e.wall_s, summary(e).c_str());
+}
+
+void write_figures(const fs::path& folder, const eval::EvalPlan& plan,
+                   const std::vector<std::vector<eval::Evaluation>>& results) {
+  std::vector<fs::path> files;
+  std::vector<std::pair<std::string, const eval::Evaluation*>> runs;
+  std::vector<std::pair<std::string, std::vector<const eval::Evaluation*>>> sweeps;
+  for (std::size_t k = 0; k < plan.controllers.size(); ++k) {
+    const std::string name(eval::controller_name(plan.controllers[k]));
+    std::vector<const eval::Evaluation*> series;
+    for (std::size_t i = 0; i < results[k].size(); ++i) {
+      std::string prefix = plan.controllers.size() > 1 ? name + "_" : "";
+      if (plan.sweep()) prefix += "point" + std::to_string(i) + "_";
+      auto f = report::write_episode_figures(results[k][i], folder, prefix);
+      files.insert(files.end(), f.begin(), f.end());
+      series.push_back(&results[k][i]);
+    }
+    runs.emplace_back(name, &results[k].front());
+    sweeps.emplace_back(name, series);
+  }
+  auto f = report::write_synergy_figure(runs, folder / "synergy.png");
+  files.insert(files.end(), f.begin(), f.end());
+  if (plan.sweep()) {
+    auto g = report::write_sweep_figure(sweeps, plan.sweep_parameter,
+                                        folder / ("success_vs_" + plan.sweep_parameter + ".png"));
+    files.insert(files.end(), g.begin(), g.end());
+  }
+  std::printf("figures: %zu files in %s\n", files.size(), folder.c_str());
+}
+
+// One controller: its report; several: each controller's report as it would be alone.
+std::string json_report(const eval::EvalPlan& plan,
+                        const std::vector<std::vector<eval::Evaluation>>& results) {
+  const auto one = [&](std::size_t k) {
+    return plan.sweep() ? eval::sweep_to_json(results[k], plan.sweep_parameter)
+                        : eval::to_json(results[k].front());
+  };
+  if (plan.controllers.size() == 1) return one(0);
+  nlohmann::json j = {{"format", "seegrasp-eval-comparison"},
+                      {"version", 1},
+                      {"runs", nlohmann::json::array()}};
+  for (std::size_t k = 0; k < plan.controllers.size(); ++k) {
+    j["runs"].push_back({{"controller", std::string(eval::controller_name(plan.controllers[k]))},
+                         {"report", nlohmann::json::parse(one(k))}});
+  }
+  return j.dump(2) + "\n";
+}
+
+void run_eval(const EvalOptions& o, const Given& given) {
+  const eval::EvalRequest request = request_from(o, given);
+  check_outputs(o, request.base);
+  const eval::EvalPlan plan = eval::plan_evaluation(request);
+  const auto results = run_plan(plan, !o.plots.empty());
   for (const auto& per_controller : results) {
-    for (const eval::Evaluation& e : per_controller) all.push_back(&e);
+    for (const eval::Evaluation& e : per_controller) print_summary(e);
   }
-
-  for (const eval::Evaluation* ep : all) {
-    const eval::Evaluation& e = *ep;
-    const eval::EvalConfig& c = e.config;
-    std::printf("seegrasp eval: %s on %s%s, %d episodes (seed %llu), fov %.0f deg", 
-                std::string(eval::controller_name(c.controller)).c_str(),
-                std::string(eval::scenario_name(c.scenario)).c_str(),
-                c.precision ? " (precision protocol)" : "", c.episodes,
-                static_cast<unsigned long long>(c.seed), c.fov_deg);
-    if (c.tilt_deg > 0) std::printf(", tilt %.0f deg", c.tilt_deg);
-    if (c.scenario == eval::Scenario::Dynamic) {
-      std::printf(", ball %s at %.3f m/s", std::string(eval::motion_name(c.motion)).c_str(),
-                  c.target_speed);
-    }
-    if (c.perception.camera != eval::CameraKind::Exact ||
-        c.perception.detector.kind != vision::DetectorSpec::Kind::Exact ||
-        vision::scaled(c.perception.noise, c.perception.noise_scale).any()) {
-      std::printf(", %s", c.perception.describe().c_str());
-    }
-    std::printf(", %.1f s wall\n%s", e.wall_s, summary(e).c_str());
-  }
-
-  const auto name_of = [&](std::size_t k) { return std::string(eval::controller_name(controllers[k])); };
-  if (!o.plots.empty()) {
-    std::vector<fs::path> files;
-    std::vector<std::pair<std::string, const eval::Evaluation*>> runs;
-    std::vector<std::pair<std::string, std::vector<const eval::Evaluation*>>> sweeps;
-    for (std::size_t k = 0; k < controllers.size(); ++k) {
-      std::vector<const eval::Evaluation*> series;
-      for (std::size_t i = 0; i < results[k].size(); ++i) {
-        std::string prefix = controllers.size() > 1 ? name_of(k) + "_" : "";
-        if (sweep) prefix += "point" + std::to_string(i) + "_";
-        auto f = report::write_episode_figures(results[k][i], o.plots, prefix);
-        files.insert(files.end(), f.begin(), f.end());
-        series.push_back(&results[k][i]);
-      }
-      runs.emplace_back(name_of(k), &results[k].front());
-      sweeps.emplace_back(name_of(k), series);
-    }
-    auto f = report::write_synergy_figure(runs, o.plots / "synergy.png");
-    files.insert(files.end(), f.begin(), f.end());
-    if (sweep) {
-      auto g = report::write_sweep_figure(sweeps, parameter,
-                                          o.plots / ("success_vs_" + parameter + ".png"));
-      files.insert(files.end(), g.begin(), g.end());
-    }
-    std::printf("figures: %zu files in %s\n", files.size(), o.plots.c_str());
-  }
-  if (!o.video.empty()) {
-    const eval::EpisodeResult r = report::write_episode_video(points.front().front(), 0, o.video);
-    std::printf("video: %s (episode 0, %zu frames, %s)\n", o.video.c_str(), r.ticks.size(),
-                eval::to_string(r.outcome));
+  if (!o.plots.empty()) write_figures(o.plots, plan, results);
+  const eval::EvalConfig& first = plan.points.front().front();
+  if (!o.episode_video.empty()) {
+    const eval::EpisodeResult r = report::write_episode_video(first, 0, o.episode_video);
+    std::printf("video: %s (episode 0, %zu frames, %s)\n", o.episode_video.c_str(),
+                r.ticks.size(), eval::to_string(r.outcome));
   }
   if (!o.camera_frames.empty()) {
-    const std::size_t n = report::write_camera_frames(points.front().front(), 0, o.camera_frames);
+    const std::size_t n = report::write_camera_frames(first, 0, o.camera_frames);
     std::printf("camera frames: %zu PNGs of episode 0 in %s\n", n, o.camera_frames.c_str());
   }
-  if (!o.json.empty()) {
-    const auto one = [&](std::size_t k) {
-      return sweep ? eval::sweep_to_json(results[k], parameter) : eval::to_json(results[k].front());
-    };
-    if (controllers.size() == 1) {
-      eval::write_json(o.json, one(0));
-    } else {
-      // Each controller's report as it would be alone.
-      nlohmann::json j = {{"format", "seegrasp-eval-comparison"},
-                          {"version", 1},
-                          {"runs", nlohmann::json::array()}};
-      for (std::size_t k = 0; k < controllers.size(); ++k) {
-        j["runs"].push_back({{"controller", name_of(k)}, {"report", nlohmann::json::parse(one(k))}});
-      }
-      eval::write_json(o.json, j.dump(2) + "\n");
-    }
-    std::printf("json: %s\n", o.json.c_str());
-  }
+  if (!o.json.empty()) write_json_output(o.json, json_report(plan, results));
 }
 
 }  // namespace
 
 void add_eval_command(CLI::App& app) {
   auto o = std::make_shared<EvalOptions>();
+  const eval::EvalConfig defaults;
   auto* cmd = app.add_subcommand(
       "eval",
       "Closed-loop evaluation on the simulated Panda through the public controller API (25 Hz "
@@ -374,30 +351,34 @@ void add_eval_command(CLI::App& app) {
   cmd->add_option("--model", o->model, "Model file (seegrasp train's model.safetensors); "
                                        "required for --controller policy")
       ->check(CLI::ExistingFile);
-  cmd->add_option("--episodes", o->episodes, "Episodes (default 20)")->check(CLI::Range(1, 1000000));
+  cmd->add_option("--episodes", o->episodes, "Episodes " + default_text(defaults.episodes))
+      ->check(CLI::Range(1, 1000000));
   cmd->add_option("--seed", o->seed,
-                  "Evaluation seed (default 1); its start poses never coincide with "
-                  "`seegrasp generate --seed` of the same number")
+                  "Evaluation seed; its start poses never coincide with `seegrasp generate "
+                  "--seed` of the same number " + default_text(defaults.seed))
       ->check(seed_number());
   cmd->add_option("--scenario", o->scenario,
-                  "static (up-down grasp, ball on the table; default), side (camera looking "
-                  "horizontally at a ball in the air) or dynamic (ball moving on the table)");
+                  "static (up-down grasp, ball on the table), side (camera looking horizontally "
+                  "at a ball in the air) or dynamic (ball moving on the table) " +
+                      default_text(o->scenario));
   cmd->add_option("--controller", o->controller,
-                  "policy (the trained network; default), expert (ground-truth field, an upper "
-                  "bound), sequential (expert motion, gripper pre-shaped to the object's width "
-                  "+ 10 mm, closing after it stops), ibvs (classic IBVS with known intrinsics "
-                  "and object size, pre-shaped, closing once its feature error is small); or a "
-                  "comma-separated list to compare them on the same episodes (policy,ibvs)");
+                  "policy (the trained network), expert (ground-truth field, an upper bound), "
+                  "sequential (expert motion, gripper pre-shaped to the object's width + 10 mm, "
+                  "closing after it stops), ibvs (classic IBVS with known intrinsics and object "
+                  "size, pre-shaped, closing once its feature error is small); or a "
+                  "comma-separated list to compare them on the same episodes (policy,ibvs) " +
+                      default_text(o->controller));
   cmd->add_option("--gripper", o->gripper,
-                  "physical (default: the Franka Hand in Bullet grasps with force, lifts 10 cm "
-                  "at 5 cm/s and holds 2 s; success = lifted) or virtual (the paper's geometric "
-                  "success at convergence, no contacts)");
+                  "physical (the Franka Hand in Bullet grasps with force, lifts 10 cm at 5 cm/s "
+                  "and holds 2 s; success = lifted) or virtual (the paper's geometric success at "
+                  "convergence, no contacts) " + default_text(o->gripper));
   cmd->add_option("--object", o->object,
-                  "Object shape: sphere (default, what the policy is trained on), apple, "
-                  "cylinder, box, or mix (all four, drawn per episode, reported per shape)");
+                  "Object shape: sphere (what the policy is trained on), apple, cylinder, box, "
+                  "or mix (all four, drawn per episode, reported per shape) " +
+                      default_text(o->object));
   cmd->add_option("--grasp-force", o->grasp_force,
-                  "Physical grasp: each pad's squeeze, N (default 20; the Franka Hand's "
-                  "continuous maximum is 70)")
+                  "Physical grasp: each pad's squeeze, N (the Franka Hand's continuous maximum is "
+                  "70) " + default_text(o->grasp_force))
       ->check(CLI::Range(0.1, 70.0));
   cmd->add_flag("--sequential-open", o->sequential_open,
                 "Sequential baseline with the gripper fully open until it stops (paper Fig. 11's "
@@ -411,49 +392,62 @@ void add_eval_command(CLI::App& app) {
       ->check(CLI::Range(0.0, 179.999));
   auto* tilt = cmd->add_option(
       "--tilt", o->tilt,
-      "Table tilt under the ball, deg in [0, 80), or a comma-separated list to sweep "
-      "(default 0); the camera keeps its up-down approach (docs/evaluation.md)");
+      "Table tilt under the ball, deg in [0, 80), or a comma-separated list to sweep; the camera "
+      "keeps its up-down approach (docs/evaluation.md) " + default_text(o->tilt));
   auto* speed = cmd->add_option(
       "--target-speed", o->target_speed,
-      "Ball speed in the dynamic scenario, m/s, or a comma-separated list to sweep "
-      "(default 0.03)");
+      "Ball speed in the dynamic scenario, m/s, or a comma-separated list to sweep " +
+          default_text(defaults.target_speed));
   cmd->add_option("--motion", o->motion,
                   "Ball motion in the dynamic scenario: line, circle (radius 5 cm) or mixed "
-                  "(alternating; default)");
+                  "(alternating) " + default_text(o->motion));
   cmd->add_option("--ball-radius", o->ball_radius,
                   "Object size range MIN,MAX in m: the ball's radius, the size the other shapes "
-                  "are scaled by (default 0.025,0.035, the training range; the widest object "
-                  "must fit the Franka Hand's 80 mm with 5 mm to spare on each side)");
+                  "are scaled by (the widest object must fit the Franka Hand's 80 mm with 5 mm to "
+                  "spare on each side) (default " + std::to_string(defaults.ball_radius_min) +
+                      "," + std::to_string(defaults.ball_radius_max) + ", the training range)");
   cmd->add_flag("--align-fingers", o->align_fingers,
                 "On a tilted table: turn the hand about its approach axis at the start so the "
                 "fingers close along the slope's level line (a grasp-planning choice; the iconic "
                 "input and the camera-frame output turn with it)");
   cmd->add_option("--funnel", o->funnel,
-                  "Expert and sequential: the expert field's funnel slope (default 0, the "
-                  "straight approach; match the policy's data, e.g. 0.5; docs/expert.md)")
+                  "Expert and sequential: the expert field's funnel slope (0: the straight "
+                  "approach; match the policy's data; docs/expert.md) " +
+                      default_text(defaults.funnel_slope))
       ->check(CLI::NonNegativeNumber);
-  cmd->add_flag("--feed-forward", o->feed_forward,
-                "Expert and sequential: add the ball's velocity to the field's command (the "
-                "expert seegrasp dagger labels moving states with; default off: the field alone)");
+  add_on_off(cmd, "--feed-forward", o->feed_forward,
+             "Expert and sequential: add the ball's velocity to the field's command (the expert "
+             "seegrasp dagger labels moving states with) (default off: the field alone)");
   cmd->add_flag("--precision", o->precision,
                 "Paper 5.5's protocol: stop threshold 0, run to standstill, report gamma and "
                 "e_w at the end");
-  cmd->add_option("--json", o->json, "Write the report (aggregate and per-episode rows) here, "
-                                     "atomically");
+  cmd->add_option("--json", o->json,
+                  "Write the report (aggregate and per-episode rows) to FILE, atomically; - "
+                  "prints it");
   cmd->add_option("--plots", o->plots,
                   "Write figures (PNG) and their series (CSV) into this folder (created)");
-  cmd->add_option("--video", o->video, "Write an MP4 of episode 0 (external view, camera view, "
-                                       "iconic input, command)");
+  cmd->add_option("--episode-video", o->episode_video,
+                  "Write an MP4 of episode 0 (external view, camera view, iconic input, command)");
   cmd->add_option("--threads", o->threads,
-                  "Episodes in parallel, each with its own simulator and controller (default 0 = "
-                  "all cores); results do not depend on it")
+                  "Episodes in parallel, each with its own simulator and controller; results do "
+                  "not depend on it (default 0 = all cores)")
       ->check(CLI::Range(0, 1024));
   cmd->add_option("--max-time", o->max_time,
-                  "Simulated seconds for the approach (default 8; dynamic 10; precision 12); the "
-                  "physical grasp, lift and hold come after it")
+                  "Simulated seconds for the approach; the physical grasp, lift and hold come "
+                  "after it (default " +
+                      std::to_string(static_cast<int>(
+                          eval::default_max_time_s(eval::Scenario::StaticTable, false))) +
+                      "; dynamic " +
+                      std::to_string(static_cast<int>(
+                          eval::default_max_time_s(eval::Scenario::Dynamic, false))) +
+                      "; precision " +
+                      std::to_string(static_cast<int>(
+                          eval::default_max_time_s(eval::Scenario::StaticTable, true))) +
+                      ")")
       ->check(CLI::PositiveNumber);
   cmd->add_option("--latency", o->latency,
-                  "Seconds from a camera frame to its command at the 1 kHz stage (default 0)")
+                  "Seconds from a camera frame to its command at the 1 kHz stage " +
+                      default_text(defaults.latency_s))
       ->check(CLI::NonNegativeNumber);
   cmd->add_option("--image-size", o->image_size,
                   "Camera and iconic image side for the baselines, px (default 96; the policy "
@@ -465,17 +459,18 @@ void add_eval_command(CLI::App& app) {
                   "are the camera's")
       ->check(CLI::Range(8, 4096));
   cmd->add_option("--head-precision", o->head_precision,
-                  "How the policy's inference session stores the network head: f32 (default), "
-                  "bf16 or int8 (faster ticks; the accuracy cost is in docs/network.md)")
+                  "How the policy's inference session stores the network head: f32, bf16 or int8 "
+                  "(faster ticks; the accuracy cost is in docs/network.md) " +
+                      default_text(o->head_precision))
       ->check(CLI::IsMember({"f32", "bf16", "int8"}));
   // Perception (docs/perception.md).
   cmd->add_option("--camera", o->camera,
-                  "exact (the object's exact silhouette; default) or rgb (the colour camera: "
-                  "textured table, lit object, shadows, sensor noise)");
+                  "exact (the object's exact silhouette) or rgb (the colour camera: textured "
+                  "table, lit object, shadows, sensor noise) " + default_text(o->camera));
   cmd->add_option("--detector", o->detector,
                   "exact (the silhouette), hsv (in simulation: the rendered object's range), "
-                  "hsv:H1,H2,S,V or onnx:PATH (a YOLOv5/v8 model); default exact, hsv with "
-                  "--camera rgb");
+                  "hsv:H1,H2,S,V or onnx:PATH (a YOLOv5/v8 model) (default exact, hsv with "
+                  "--camera rgb)");
   cmd->add_option("--detection-noise", o->detection_noise,
                   "Noise on every controller's detection: comma-separated NAME=VALUE of "
                   "centre_jitter_px, size_bias, size_jitter, jitter_probability, "
@@ -484,10 +479,10 @@ void add_eval_command(CLI::App& app) {
                   "false_radius_max, latency_frames, or a base none|training (default none)");
   cmd->add_option("--noise-scale", o->noise_scale,
                   "Multiply the detection noise's magnitudes and rates by this, or sweep a "
-                  "comma-separated list (default 1)");
+                  "comma-separated list " + default_text(o->noise_scale));
   cmd->add_option("--distractors", o->distractors,
-                  "Distractor objects around the target, N or MIN,MAX per episode (--camera rgb; "
-                  "default 0)");
+                  "Distractor objects around the target, N or MIN,MAX per episode (--camera rgb) " +
+                      default_text(o->distractors));
   cmd->add_flag("--vary-lighting", o->vary_lighting,
                 "Light direction, strength and exposure drawn per episode (--camera rgb)");
   cmd->add_flag("--vary-sensor", o->vary_sensor,
@@ -496,7 +491,12 @@ void add_eval_command(CLI::App& app) {
   cmd->add_option("--camera-frames", o->camera_frames,
                   "Write episode 0's colour camera frames (every 5th tick) beside the exact "
                   "silhouette and the controller's input, as PNGs into this folder (created)");
-  cmd->callback([o, tilt, speed] { run_eval(*o, speed->count() > 0, tilt->count() > 0); });
+  auto retired = std::make_shared<RetiredOptions>(cmd);
+  retired->add("--video", "use --episode-video FILE.mp4 (--video names an input video elsewhere)");
+  cmd->callback([o, tilt, speed, retired] {
+    retired->refuse_given();
+    run_eval(*o, Given{.target_speed = speed->count() > 0, .tilt = tilt->count() > 0});
+  });
 }
 
 }  // namespace seegrasp::cli

@@ -15,7 +15,11 @@ namespace {
 
 constexpr const char* kWhere = "DaggerConfig";
 constexpr const char* kForms =
-    "static, side, precision, dynamic:<speed mm/s> (e.g. dynamic:50) or fov:<deg> (e.g. fov:135)";
+    "static, side, precision, dynamic:<speed m/s> (e.g. dynamic:0.05) or fov:<deg> (e.g. "
+    "fov:135)";
+// The Panda's Cartesian speed limit: a faster ball could not be followed, and a number beyond it
+// is most likely a speed in mm/s, as they were written before version 1.
+constexpr double kMaxTargetSpeed = 1.7;  // m/s
 
 // Shortest text that reads back to the same double ("50", "12.5").
 std::string number_text(double v) {
@@ -44,7 +48,7 @@ std::string ScenarioSpec::name() const {
     case eval::Scenario::Side:
       return "side";
     case eval::Scenario::Dynamic:
-      return "dynamic:" + number_text(target_speed_mm_s);
+      return "dynamic:" + number_text(target_speed);
     case eval::Scenario::StaticTable:
       return fov_deg > 0.0 ? "fov:" + number_text(fov_deg) : "static";
   }
@@ -54,14 +58,14 @@ std::string ScenarioSpec::name() const {
 eval::EvalConfig ScenarioSpec::apply(eval::EvalConfig base, double max_time_s) const {
   base.scenario = scenario;
   base.precision = precision;
-  base.target_speed = scenario == eval::Scenario::Dynamic ? target_speed_mm_s * 1e-3 : 0.0;
+  base.target_speed = scenario == eval::Scenario::Dynamic ? target_speed : 0.0;
   if (fov_deg > 0.0) base.fov_deg = fov_deg;
-  // seegrasp eval's defaults (src/cli/eval.cpp): the precision protocol waits for standstill,
-  // a moving ball takes longer to catch.
-  base.max_time_s = max_time_s > 0.0                      ? max_time_s
-                    : precision                           ? 12.0
-                    : scenario == eval::Scenario::Dynamic ? 10.0
-                                                          : 8.0;
+  // Unset: eval's one rule for the scenario (eval::default_max_time_s).
+  if (max_time_s > 0.0) {
+    base.max_time_s = max_time_s;
+  } else {
+    base.max_time_s.reset();
+  }
   return base;
 }
 
@@ -80,10 +84,16 @@ ScenarioSpec parse_scenario_spec(std::string_view text, std::string_view where) 
   const std::string_view head = text.substr(0, colon);
   if (colon != std::string_view::npos && head == "dynamic") {
     s.scenario = eval::Scenario::Dynamic;
-    s.target_speed_mm_s = parse_number(text.substr(colon + 1), text, where);
-    if (!(s.target_speed_mm_s > 0.0 && s.target_speed_mm_s <= 1000.0)) {
-      throw ConfigError(std::string(where) + " = \"" + std::string(text) +
-                        "\": expected a speed in (0, 1000] mm/s");
+    s.target_speed = parse_number(text.substr(colon + 1), text, where);
+    if (!(s.target_speed > 0.0 && s.target_speed <= kMaxTargetSpeed)) {
+      std::ostringstream out;
+      out << where << " = \"" << text << "\": expected a speed in (0, " << kMaxTargetSpeed
+          << "] m/s";
+      if (s.target_speed > kMaxTargetSpeed) {
+        out << " (speeds are in m/s since seegrasp 1.0: dynamic:" << s.target_speed * 1e-3
+            << " for " << s.target_speed << " mm/s)";
+      }
+      throw ConfigError(out.str());
     }
     return s;
   }
@@ -132,12 +142,12 @@ void RetrainConfig::validate() const {
 }
 
 std::vector<ScenarioSpec> DaggerConfig::default_rollouts() {
-  return parse_scenario_list("static,precision,dynamic:30,dynamic:50,dynamic:80,fov:100,fov:135",
+  return parse_scenario_list("static,precision,dynamic:0.03,dynamic:0.05,dynamic:0.08,fov:100,fov:135",
                              "DaggerConfig.rollouts");
 }
 
 std::vector<ScenarioSpec> DaggerConfig::default_evaluation() {
-  return parse_scenario_list("static,side,precision,dynamic:50,dynamic:80,fov:135",
+  return parse_scenario_list("static,side,precision,dynamic:0.05,dynamic:0.08,fov:135",
                              "DaggerConfig.evaluation");
 }
 
@@ -207,7 +217,7 @@ std::string result_fields_json(const DaggerConfig& c) {
       {"circle_radius_m", e.circle_radius},
       {"ball_radius_m", {e.ball_radius_min, e.ball_radius_max}},
       {"objects", objects},
-      {"gripper", e.gripper == sim::WorldConfig::Gripper::Physical ? "physical" : "virtual"},
+      {"gripper", std::string(sim::gripper_name(e.gripper))},
       {"grasp_program",
        {e.program.grasp_force, e.program.grasp_speed, e.program.grasp_timeout_s,
         e.program.lift_height, e.program.lift_speed, e.program.hold_s, e.program.lifted_height,

@@ -121,10 +121,12 @@ double validation_loss(const nn::Model& model, const dataset::Reader& reader,
   return count > 0 ? sum / double(count * 4) : std::numeric_limits<double>::quiet_NaN();
 }
 
+// "dynamic:0.05" -> "dynamic_0p05": a column or file name without ':' or '.'.
 std::string file_name(const ScenarioSpec& s) {
   std::string name = s.name();
   for (char& c : name) {
     if (c == ':') c = '_';
+    if (c == '.') c = 'p';
   }
   return name;
 }

@@ -7,6 +7,7 @@
 seegrasp_add_module(eval
   SOURCES
     eval_config.cpp
+    eval_plan.cpp
     success_criteria.cpp
     metrics.cpp
     expert_policy.cpp

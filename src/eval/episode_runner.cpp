@@ -16,6 +16,7 @@
 #include "seegrasp/eval/grasp_judge.hpp"
 #include "seegrasp/eval/ibvs_policy.hpp"
 #include "seegrasp/eval/observation_source.hpp"
+#include "seegrasp/eval/records_output.hpp"
 #include "seegrasp/eval/sequential_policy.hpp"
 #include "seegrasp/expert/demo_generator.hpp"
 #include "seegrasp/nn/inference_session.hpp"
@@ -94,6 +95,35 @@ std::shared_ptr<const nn::Model> load_policy_model(const EvalConfig& config) {
   return with_setup(std::make_shared<const nn::Model>(nn::load_model(config.model)), config);
 }
 
+namespace {
+
+// What an episode's start put in place: the scene, the arm at its start pose, the settings of
+// the controller for this object.
+struct EpisodeSetup {
+  expert::DemoStart start;
+  sim::SceneConfig scene;
+  Eigen::Isometry3d base_T_start = Eigen::Isometry3d::Identity();
+  control::ControllerConfig cc;
+  double closing_width = 0.0;  // m, the controller's w_s
+  double rest_z = 0.0;         // m, the object's height at rest
+};
+
+// The controller of an episode and, for a baseline, its policy, which records its own output.
+struct EpisodeController {
+  control::Controller controller;
+  const RecordsOutput* recorder = nullptr;
+};
+
+// Where the approach loop ended.
+struct ApproachEnd {
+  control::Command command;
+  TickRecord last;
+  bool policy_ran = false;
+  ApproachTrace trace;
+};
+
+}  // namespace
+
 struct EpisodeRunner::Impl {
   std::shared_ptr<const nn::Model> model;
   EvalConfig config;
@@ -151,34 +181,35 @@ struct EpisodeRunner::Impl {
     return cc;
   }
 
-  control::Controller make_controller(const control::ControllerConfig& cc, double radius,
-                                      double object_width, GroundTruth* truth) const {
+  // The baselines' policies record their own last output; the network's is probed instead.
+  EpisodeController make_controller(const control::ControllerConfig& cc, double radius,
+                                    double object_width, GroundTruth* truth) const {
     // A practitioner's pre-shaped hand: the object's width plus the margin, as a width fraction.
     const double preshaped = std::clamp((object_width + config.preshape_margin - cc.object_width) /
                                             (*cc.max_width - cc.object_width),
                                         0.0, 1.0);
+    const auto baseline = [&](auto policy) {
+      const RecordsOutput* recorder = policy.get();
+      return EpisodeController{control::Controller(std::move(policy), cc), recorder};
+    };
+    const auto expert = [&] {
+      return std::make_unique<ExpertPolicy>(input, sampling.field, sampling.velocity_limit, truth,
+                                            config.expert_feed_forward);
+    };
     switch (config.controller) {
       case ControllerKind::Policy:
-        return control::Controller::from_model(model, cc, config.model.string());
+        return {control::Controller::from_model(model, cc, config.model.string()), nullptr};
       case ControllerKind::Expert:
-        return control::Controller(
-            std::make_unique<ExpertPolicy>(input, sampling.field, sampling.velocity_limit, truth,
-                                           config.expert_feed_forward),
-            cc);
+        return baseline(expert());
       case ControllerKind::Sequential:
-        return control::Controller(
-            std::make_unique<SequentialPolicy>(
-                std::make_unique<ExpertPolicy>(input, sampling.field, sampling.velocity_limit,
-                                               truth, config.expert_feed_forward),
-                config.sequential_open ? 1.0 : preshaped),
-            cc);
+        return baseline(std::make_unique<SequentialPolicy>(
+            expert(), config.sequential_open ? 1.0 : preshaped));
       case ControllerKind::Ibvs: {
         IbvsConfig ibvs = config.ibvs;
         if (config.ibvs_close_on_converge) ibvs.close_tolerance = 0.0;
-        return control::Controller(
-            std::make_unique<IbvsPolicy>(input, config.fov_deg, radius, ibvs, sampling.world.target,
-                                         config.ibvs_close_on_converge ? 1.0 : preshaped),
-            cc);
+        return baseline(std::make_unique<IbvsPolicy>(
+            input, config.fov_deg, radius, ibvs, sampling.world.target,
+            config.ibvs_close_on_converge ? 1.0 : preshaped));
       }
     }
     throw ConfigError("EpisodeRunner: unknown controller");
@@ -252,6 +283,18 @@ struct EpisodeRunner::Impl {
   }
 
   EpisodeResult run(std::uint64_t index, const EpisodeOptions& options);
+  std::optional<EpisodeSetup> set_up(std::uint64_t index, EpisodeResult& r);
+  sim::SceneConfig draw_scene(const expert::DemoStart& start, std::uint64_t index, Rng& rng,
+                              Eigen::Isometry3d& base_T_start, EpisodeResult& r) const;
+  EpisodeController controller_for(const EpisodeSetup& setup, std::uint64_t index,
+                                   const EpisodeOptions& options, GroundTruth& truth) const;
+  GraspJudge judge_for(const EpisodeSetup& setup) const;
+  ApproachEnd approach(const EpisodeSetup& setup, control::Controller& controller,
+                       detail::ArmDriver& driver, GraspJudge& judge, GroundTruth& truth,
+                       const EpisodeOptions& options, EpisodeResult& r);
+  void record_outcome(EpisodeResult& r, GraspJudge& judge, const EpisodeSetup& setup,
+                      const TickRecord& last);
+  void paper_metrics(EpisodeResult& r, const EpisodeController& ec, bool policy_ran);
   void grasp_and_lift(EpisodeResult& r, GraspJudge& judge, detail::ArmDriver& driver,
                       control::Command last, double rest_z, const EpisodeOptions& options,
                       control::Controller& controller, GroundTruth& truth);
@@ -260,29 +303,101 @@ struct EpisodeRunner::Impl {
 EpisodeResult EpisodeRunner::Impl::run(std::uint64_t index, const EpisodeOptions& options) {
   EpisodeResult r;
   r.index = index;
-  const expert::DemoStart start = sampler.sample_start(start_stream_seed(config.seed), index);
-  const double radius = start.ball_radius;
-  r.object = start.object.kind;
-  r.ball_radius = radius;
-  r.object_width = start.object_width;
-  r.ring = start.ring;
-  r.start_distance = start.camera_p_goal.norm();
-  r.base_p_ball_start = start.base_p_ball;
+  const std::optional<EpisodeSetup> setup = set_up(index, r);
+  if (!setup) {
+    r.outcome = Outcome::StartFailed;
+    return r;
+  }
+  GroundTruth truth;
+  truth.ball_radius = setup->start.ball_radius;
+  EpisodeController ec = controller_for(*setup, index, options, truth);
+  detail::ArmDriver driver(world, setup->cc, config.latency_s);
+  source->begin_episode(index);
+  GraspJudge judge = judge_for(*setup);
+
+  const ApproachEnd end = approach(*setup, ec.controller, driver, judge, truth, options, r);
+  record_outcome(r, judge, *setup, end.last);
+  // The integrator's grasp program, when the judge saw the moment for it.
+  if (judge.grasp_triggered() && !judge.ended()) {
+    grasp_and_lift(r, judge, driver, end.command, setup->rest_z, options, ec.controller, truth);
+  }
+  r.outcome = judge.outcome();
+  r.success = judge.success();
+  r.standstill = judge.standstill();
+  r.time_to_grasp_s = r.success ? judge.time_to_grasp() : kNaN;
+  if (physical()) {
+    r.time_to_lift_s = judge.time_to_lift();
+    r.displacement_before_grasp = judge.max_displacement_before_grasp();
+    r.knocked = judge.knocked();
+    r.grasp_force = judge.holding() ? judge.grasp_force() : kNaN;
+    r.lift_height = world.base_p_object().z() - setup->rest_z;
+  }
+  r.duration_s = world.time();
+  paper_metrics(r, ec, end.policy_ran);
+  compute_trace_metrics(end.trace,
+                        SynergyNormalization{.max_speed = setup->cc.max_speed,
+                                             .max_width_speed = setup->cc.max_width_speed},
+                        world.control_period(), driver.command_peaks(), r);
+  if (!options.keep_trace) {
+    r.ticks.clear();
+    r.ticks.shrink_to_fit();
+  }
+  return r;
+}
+
+// The start of episode `index`: its draws, the scene, the arm at its start pose (nullopt when the
+// start is out of reach), the controller's settings for this object.
+std::optional<EpisodeSetup> EpisodeRunner::Impl::set_up(std::uint64_t index, EpisodeResult& r) {
+  EpisodeSetup s;
+  s.start = sampler.sample_start(start_stream_seed(config.seed), index);
+  r.object = s.start.object.kind;
+  r.ball_radius = s.start.ball_radius;
+  r.object_width = s.start.object_width;
+  r.ring = s.start.ring;
+  r.start_distance = s.start.camera_p_goal.norm();
+  r.base_p_ball_start = s.start.base_p_ball;
 
   Rng rng = Rng::for_item(extra_stream_seed(config.seed), index);
+  s.base_T_start = s.start.base_T_camera;
+  s.scene = draw_scene(s.start, index, rng, s.base_T_start, r);
+  // The camera mounted its stopping distance behind the pads (the adjustable mount, set per
+  // object as the generator set it), then the same IK call the generator makes for this start.
+  world.set_camera_reach(s.start.grasp_distance);
+  const sim::IkResult ik = sim::solve_ik(world.kinematics(), world.camera_link(), s.base_T_start,
+                                         sim::panda::start_configuration(), {}, &ik_workspace);
+  if (!ik.success) return std::nullopt;
+  r.grasp_distance = s.start.grasp_distance;
+  s.scene.path = trajectory(s.start.base_p_ball, s.scene.table, index, rng);
+  s.scene.start_q = Eigen::VectorXd(ik.q);
+  world.set_scene(s.scene);
+  s.closing_width =
+      s.start.object_width + (physical() && !config.precision ? config.closing_clearance : 0.0);
+  s.cc = controller_config(s.closing_width);
+  world.set_finger_width(*s.cc.max_width);
+  world.reset(ik.q, 0.0);
+  world.set_held_orientation(s.base_T_start.linear());
+  s.rest_z = world.base_p_object().z();
+  return s;
+}
+
+// The scene of an episode: the object where the start drew it, the table (tilted when asked, the
+// start pose turned to follow its level line when asked), the object's material.
+sim::SceneConfig EpisodeRunner::Impl::draw_scene(const expert::DemoStart& start,
+                                                 std::uint64_t /*index*/, Rng& rng,
+                                                 Eigen::Isometry3d& base_T_start,
+                                                 EpisodeResult& r) const {
   sim::SceneConfig scene;
   scene.object = start.object;
   scene.base_R_object = start.base_R_object;
   scene.table = sampling.object.table;
   scene.support.kind = support();
   const double azimuth = rng.uniform(0.0, 360.0);
-  Eigen::Isometry3d base_T_start = start.base_T_camera;
   if (on_table(config.scenario) && config.tilt_deg > 0.0) {
     // The table leans about the object's contact point, so the object stays where it was drawn
     // (the start pose is still valid).
     scene.table.tilt_deg = config.tilt_deg;
     scene.table.tilt_azimuth_deg = azimuth;
-    scene.table.pivot = start.base_p_ball - radius * scene.table.normal();
+    scene.table.pivot = start.base_p_ball - start.ball_radius * scene.table.normal();
     r.tilt_azimuth_deg = azimuth;
     if (config.align_fingers) {
       base_T_start.linear() = fingers_along_level_line(base_T_start, scene.table);
@@ -295,165 +410,130 @@ EpisodeResult EpisodeRunner::Impl::run(std::uint64_t index, const EpisodeOptions
     r.mass = scene.material.mass;
     r.friction = scene.material.friction;
   }
+  return scene;
+}
 
-  // The camera mounted its stopping distance behind the pads (the adjustable mount, set per
-  // object as the generator set it), then the same IK call the generator makes for this start.
-  world.set_camera_reach(start.grasp_distance);
-  const sim::IkResult ik = sim::solve_ik(world.kinematics(), world.camera_link(), base_T_start,
-                                         sim::panda::start_configuration(), {}, &ik_workspace);
-  if (!ik.success) {
-    r.outcome = Outcome::StartFailed;
-    return r;
+EpisodeController EpisodeRunner::Impl::controller_for(const EpisodeSetup& setup,
+                                                      std::uint64_t index,
+                                                      const EpisodeOptions& options,
+                                                      GroundTruth& truth) const {
+  if (!options.make_policy) {
+    return make_controller(setup.cc, setup.start.ball_radius, setup.start.object_width, &truth);
   }
-  scene.path = trajectory(start.base_p_ball, scene.table, index, rng);
-  scene.start_q = Eigen::VectorXd(ik.q);
-  world.set_scene(scene);
-  const double closing_width =
-      start.object_width + (physical() && !config.precision ? config.closing_clearance : 0.0);
-  const control::ControllerConfig cc = controller_config(closing_width);
-  world.set_finger_width(*cc.max_width);
-  world.reset(ik.q, 0.0);
-  world.set_held_orientation(base_T_start.linear());
-  const double grasp_distance = start.grasp_distance;
-  r.grasp_distance = grasp_distance;
-  const double rest_z = world.base_p_object().z();
+  return {control::Controller(options.make_policy(PolicyRequest{.index = index,
+                                                                .input = input,
+                                                                .truth = &truth,
+                                                                .ball_radius =
+                                                                    setup.start.ball_radius,
+                                                                .object_width =
+                                                                    setup.start.object_width}),
+                              setup.cc),
+          nullptr};
+}
 
-  GroundTruth truth;
-  truth.ball_radius = radius;
-  control::Controller controller =
-      options.make_policy
-          ? control::Controller(
-                options.make_policy(PolicyRequest{.index = index,
-                                                  .input = input,
-                                                  .truth = &truth,
-                                                  .ball_radius = radius,
-                                                  .object_width = start.object_width}),
-                cc)
-          : make_controller(cc, radius, start.object_width, &truth);
-  detail::ArmDriver driver(world, cc, config.latency_s);
-  source->begin_episode(index);
+GraspJudge EpisodeRunner::Impl::judge_for(const EpisodeSetup& setup) const {
+  return GraspJudge(JudgeSetup{.physical = physical(),
+                               .precision = config.precision,
+                               .judge_while_tracking = config.scenario == Scenario::Dynamic,
+                               .period = world.control_period(),
+                               .object_width = setup.closing_width,
+                               .position_tolerance =
+                                   config.success.position_tolerance(setup.start.ball_radius),
+                               .rule = config.success,
+                               .program = config.program});
+}
 
+// The approach: each tick the camera frame through the observation source, the network thread's
+// tick, the judge; then the 1 kHz loop for one period (the arm one physics step per 4 ms).
+ApproachEnd EpisodeRunner::Impl::approach(const EpisodeSetup& setup,
+                                          control::Controller& controller,
+                                          detail::ArmDriver& driver, GraspJudge& judge,
+                                          GroundTruth& truth, const EpisodeOptions& options,
+                                          EpisodeResult& r) {
   const double period = world.control_period();
-  const int max_ticks = static_cast<int>(std::ceil(config.max_time_s / period - 1e-9));
-  GraspJudge judge(JudgeSetup{.physical = physical(),
-                              .precision = config.precision,
-                              .judge_while_tracking = config.scenario == Scenario::Dynamic,
-                              .period = period,
-                              .object_width = closing_width,
-                              .position_tolerance = config.success.position_tolerance(radius),
-                              .rule = config.success,
-                              .program = config.program});
-  const auto after_step = [&] { return physical() && judge.on_step(facts(rest_z)); };
-
-  ApproachTrace trace;
-  trace.reserve(static_cast<std::size_t>(max_ticks) + 1);
+  const double grasp_distance = setup.start.grasp_distance;
+  const int max_ticks = static_cast<int>(std::ceil(config.approach_time_s() / period - 1e-9));
+  const auto after_step = [&] { return physical() && judge.on_step(facts(setup.rest_z)); };
+  ApproachEnd end;
+  end.trace.reserve(static_cast<std::size_t>(max_ticks) + 1);
   r.ticks.reserve(static_cast<std::size_t>(max_ticks));
-  const bool has_probe = probe.has_value();
-  bool policy_ran = false;
   double camera_moved = std::numeric_limits<double>::infinity();
-  control::Command command;
-  TickRecord last;
-
   for (int k = 0; k < max_ticks; ++k) {
     const Eigen::Vector3d camera_p_goal =
         world.camera_p_object() - grasp_distance * Eigen::Vector3d::UnitZ();
     truth.camera_p_goal = camera_p_goal;
     truth.camera_v_ball = world.base_T_camera().linear().transpose() * world.base_v_object();
-
-    // The camera frame, seen through the observation source, and the network thread's tick.
     const control::Observation observation = source->observe(world);
     const bool was_converged = controller.converged();
-    command = controller.tick(observation, period);
+    end.command = controller.tick(observation, period);
     // The policy ran this tick if the controller followed it or latched on its output now.
-    const bool evaluated = command.status == control::Status::Approaching ||
-                           (!was_converged && controller.converged());
-    if (evaluated) {
-      policy_ran = true;
-      if (has_probe) controller.last_input().copyTo(last_input);
+    if (end.command.status == control::Status::Approaching ||
+        (!was_converged && controller.converged())) {
+      end.policy_ran = true;
+      if (probe) controller.last_input().copyTo(last_input);
     }
-
-    const TickRecord t =
-        record(command, observation.has_detection(), grasp_distance, EpisodePhase::Approach);
-    trace.add(t.time, t.base_p_camera, t.command, t.width, camera_p_goal.norm());
-    if (std::isnan(r.time_to_converge_s) && command.status == control::Status::Converged) {
+    const TickRecord t = record(end.command, observation.has_detection(), grasp_distance,
+                                EpisodePhase::Approach);
+    end.trace.add(t.time, t.base_p_camera, t.command, t.width, camera_p_goal.norm());
+    if (std::isnan(r.time_to_converge_s) && end.command.status == control::Status::Converged) {
       r.time_to_converge_s = t.time;
     }
     const bool over = judge.on_tick(ApproachTick{.time = t.time,
-                                                 .status = command.status,
+                                                 .status = end.command.status,
                                                  .converged = controller.converged(),
                                                  .position_error = camera_p_goal.norm(),
-                                                 .width = command.gripper_width,
+                                                 .width = end.command.gripper_width,
                                                  .camera_moved = camera_moved});
     r.ticks.push_back(t);
-    last = t;
+    end.last = t;
     if (options.observer) {
-      options.observer->on_tick(TickView{world, controller, command, source->last_image(), r});
+      options.observer->on_tick(TickView{world, controller, end.command, source->last_image(), r});
     }
     if (over) break;
-
-    // The 1 kHz loop for one period, the arm one physics step per 4 ms.
     const Eigen::Vector3d before = world.base_T_camera().translation();
     const detail::ArmDriver::Period p =
-        driver.run(command, detail::ArmDriver::Fingers::Follow, after_step);
+        driver.run(end.command, detail::ArmDriver::Fingers::Follow, after_step);
     r.ticks.back().sent_mean = p.mean_velocity;
     camera_moved = (world.base_T_camera().translation() - before).norm();
     if (p.stopped) break;  // the hand pressed on a support
   }
   if (!judge.ended() && !judge.grasp_triggered()) judge.on_timeout();
+  return end;
+}
 
-  // ---- where the approach ended ----
+// Where the approach ended: the errors and, for the virtual gripper on a table, the fingertips'
+// clearance above it.
+void EpisodeRunner::Impl::record_outcome(EpisodeResult& r, GraspJudge& judge,
+                                         const EpisodeSetup& setup, const TickRecord& last) {
   r.final_error = last.camera_error.norm();
   r.camera_final_error = last.camera_error;
   r.final_width = last.width;
   if (on_table(config.scenario) && !physical()) {
     r.table_clearance = fingertip_table_clearance(config.success, world.base_T_camera(),
-                                                  last.base_p_grasp, last.width, scene.table);
+                                                  last.base_p_grasp, last.width,
+                                                  setup.scene.table);
     judge.apply_table_clearance(r.table_clearance);
   }
-  // ---- the integrator's grasp program ----
-  if (judge.grasp_triggered() && !judge.ended()) {
-    grasp_and_lift(r, judge, driver, command, rest_z, options, controller, truth);
-  }
-  r.outcome = judge.outcome();
-  r.success = judge.success();
-  r.standstill = judge.standstill();
-  r.time_to_grasp_s = r.success ? judge.time_to_grasp() : kNaN;
-  if (physical()) {
-    r.time_to_lift_s = judge.time_to_lift();
-    r.displacement_before_grasp = judge.max_displacement_before_grasp();
-    r.knocked = judge.knocked();
-    r.grasp_force = judge.holding() ? judge.grasp_force() : kNaN;
-    r.lift_height = world.base_p_object().z() - rest_z;
-  }
-  r.duration_s = world.time();
+}
 
-  // ---- the paper's metrics on the policy's own last output ----
-  if (policy_ran) {
-    std::array<float, 4> raw{};
-    nn::LabelNormalization normalization = controller.policy().label_normalization();
-    bool have = false;
-    if (has_probe) {
-      raw = probe->predict(view(last_input));
-      have = true;
-    } else if (const auto* recorder = dynamic_cast<const RecordsOutput*>(&controller.policy())) {
-      raw = recorder->last_output();
-      have = true;
-    }
-    if (have) {
-      const std::array<double, 4> physical_out = normalization.to_physical(raw);
-      r.gamma = gamma_metric(Eigen::Vector3d(physical_out[0], physical_out[1], physical_out[2]));
-      // The width output is already the normalised opening n = (w - w_s) / (w_max - w_s).
-      r.ew = physical_out[3];
-    }
+// The paper's gamma and e_w on the policy's own last output: the network's re-run on the image it
+// last saw, or the baseline's recorded output.
+void EpisodeRunner::Impl::paper_metrics(EpisodeResult& r, const EpisodeController& ec,
+                                        bool policy_ran) {
+  if (!policy_ran) return;
+  std::array<float, 4> raw{};
+  if (probe) {
+    raw = probe->predict(view(last_input));
+  } else if (ec.recorder != nullptr) {
+    raw = ec.recorder->last_output();
+  } else {
+    return;
   }
-  compute_trace_metrics(
-      trace, SynergyNormalization{.max_speed = cc.max_speed, .max_width_speed = cc.max_width_speed},
-      period, driver.command_peaks(), r);
-  if (!options.keep_trace) {
-    r.ticks.clear();
-    r.ticks.shrink_to_fit();
-  }
-  return r;
+  const nn::LabelNormalization normalization = ec.controller.policy().label_normalization();
+  const std::array<double, 4> physical_out = normalization.to_physical(raw);
+  r.gamma = gamma_metric(Eigen::Vector3d(physical_out[0], physical_out[1], physical_out[2]));
+  // The width output is already the normalised opening n = (w - w_s) / (w_max - w_s).
+  r.ew = physical_out[3];
 }
 
 // The program after the trigger (grasp_program.hpp): grasp with force while the servo keeps

@@ -85,6 +85,15 @@ Motion parse_motion(std::string_view name, std::string_view where) {
   return parse_named(name, where, all, &motion_name);
 }
 
+double default_max_time_s(Scenario scenario, bool precision) {
+  if (precision) return 12.0;
+  return scenario == Scenario::Dynamic ? 10.0 : 8.0;
+}
+
+double EvalConfig::approach_time_s() const {
+  return max_time_s ? *max_time_s : default_max_time_s(scenario, precision);
+}
+
 void EvalConfig::validate() const {
   if (episodes < 1) check::fail(kWhere, "episodes", episodes, "an integer >= 1");
   if (!(std::isfinite(fov_deg) && fov_deg >= 0 && fov_deg < 180)) {
@@ -142,10 +151,18 @@ void EvalConfig::validate() const {
     check::fail(kWhere, "camera_resolution", camera_resolution,
                 "0 (the input's size) or a side in [8, 4096] px");
   }
-  check::positive(kWhere, "max_time_s", max_time_s);
+  if (max_time_s) check::positive(kWhere, "max_time_s", *max_time_s);
   check::non_negative(kWhere, "latency_s", latency_s);
-  if (latency_s >= max_time_s) {
+  if (latency_s >= approach_time_s()) {
     check::fail(kWhere, "latency_s", latency_s, "< max_time_s");
+  }
+  // The feed-forward adds the ball's velocity to the expert field's command: only the
+  // controllers driven by that field have one to add it to.
+  if (expert_feed_forward && controller != ControllerKind::Expert &&
+      controller != ControllerKind::Sequential) {
+    check::fail(kWhere, "expert_feed_forward", "true",
+                "false for the " + std::string(controller_name(controller)) +
+                    " controller (it applies to expert and sequential)");
   }
   limits.validate();
   ibvs.validate();

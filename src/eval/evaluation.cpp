@@ -65,7 +65,7 @@ Json config_json(const EvalConfig& c) {
   for (const sim::ObjectShape::Kind k : c.objects) shapes.push_back(std::string(sim::shape_name(k)));
   j["objects"] = shapes;
   const bool physical = c.gripper == sim::WorldConfig::Gripper::Physical;
-  j["gripper"] = physical ? "physical" : "virtual";
+  j["gripper"] = std::string(sim::gripper_name(c.gripper));
   if (physical) {
     const GraspProgram& p = c.program;
     j["grasp_program"] = {{"grasp_force_n", p.grasp_force},
@@ -88,7 +88,7 @@ Json config_json(const EvalConfig& c) {
   j["precision"] = c.precision;
   j["image_size"] = c.image_size;
   j["camera_resolution"] = c.camera_resolution;
-  j["max_time_s"] = c.max_time_s;
+  j["max_time_s"] = c.approach_time_s();
   j["latency_s"] = c.latency_s;
   j["limits"] = c.limits.to_string();
   j["success"] = {{"position_tolerance_fraction_of_radius", c.success.position_tolerance_fraction},

@@ -25,6 +25,12 @@ void PerceptionConfig::validate() const {
     throw ConfigError("PerceptionConfig.detector = " + vision::to_string(detector) +
                       ": an image detector needs the colour camera (camera = rgb)");
   }
+  const bool scene_varied = appearance.distractors_max > 0 || appearance.vary_lighting ||
+                            appearance.vary_sensor;
+  if (scene_varied && camera != CameraKind::Rgb) {
+    throw ConfigError("PerceptionConfig.appearance: distractors, varied lighting and sensor "
+                      "change the colour camera's scene: expected camera = rgb");
+  }
   appearance.validate();
   noise.validate();
   if (!(std::isfinite(noise_scale) && noise_scale >= 0)) {

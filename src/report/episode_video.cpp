@@ -89,7 +89,7 @@ class VideoRecorder final : public TickObserver {
     for (std::size_t i = 0; i < links.size(); ++i) {
       grow(v.world.base_T_link(static_cast<int>(i)).translation());
     }
-    for (double t = 0; t <= config_.max_time_s; t += 0.5) {
+    for (double t = 0; t <= config_.approach_time_s(); t += 0.5) {
       const Eigen::Vector3d b = v.world.scene().path.position(t);
       grow(b + Eigen::Vector3d::Constant(0.08));
       grow(b - Eigen::Vector3d::Constant(0.08));

@@ -4,11 +4,23 @@
 #include <cmath>
 #include <sstream>
 
+#include "seegrasp/core/error.hpp"
 #include "world_impl.hpp"
 
 namespace seegrasp::sim {
 
 using detail::to_eigen;
+
+std::string_view gripper_name(WorldConfig::Gripper gripper) {
+  return gripper == WorldConfig::Gripper::Physical ? "physical" : "virtual";
+}
+
+WorldConfig::Gripper parse_gripper(std::string_view name, std::string_view where) {
+  if (name == "physical") return WorldConfig::Gripper::Physical;
+  if (name == "virtual") return WorldConfig::Gripper::Virtual;
+  throw ConfigError(std::string(where) + " = \"" + std::string(name) +
+                    "\": expected physical or virtual");
+}
 
 void WorldConfig::validate() const {
   constexpr const char* where = "WorldConfig";

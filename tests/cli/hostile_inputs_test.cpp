@@ -13,6 +13,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdlib>
 #include <cstdio>
@@ -48,8 +49,19 @@ struct Outcome {
   std::string output;  // stdout and stderr
 };
 
-// Runs `argv` (the CLI's arguments), output to a file, killed after 30 s; the peak RSS comes
-// from wait4's resource usage of that one child.
+// The peak resident memory of process `pid` so far (kB, VmHWM), 0 if it cannot be read. The
+// child's own memory: wait4's ru_maxrss would also count the RSS of this test process, which a
+// spawned child inherits at exec.
+long peak_rss_kib(pid_t pid) {
+  std::ifstream status("/proc/" + std::to_string(pid) + "/status");
+  for (std::string line; std::getline(status, line);) {
+    if (line.rfind("VmHWM:", 0) == 0) return std::stol(line.substr(6));
+  }
+  return 0;
+}
+
+// Runs `argv` (the CLI's arguments), output to a file, killed after 30 s; its peak RSS sampled
+// every few milliseconds while it runs.
 Outcome run(const std::vector<std::string>& arguments, const fs::path& log) {
   // SEEGRASP_CLI_UNDER_TEST runs another build's binary through the same cases (how the
   // before/after table in docs/security.md was taken).
@@ -78,16 +90,17 @@ Outcome run(const std::vector<std::string>& arguments, const fs::path& log) {
   int status = 0;
   rusage usage{};
   for (;;) {
+    o.rss_kib = std::max(o.rss_kib, peak_rss_kib(pid));
     const pid_t done = ::wait4(pid, &status, WNOHANG, &usage);
     if (done == pid) break;
     if (std::chrono::steady_clock::now() - start > std::chrono::seconds(30) && !o.timed_out) {
       o.timed_out = true;
       ::kill(pid, SIGKILL);
     }
-    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
   }
   o.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  o.rss_kib = usage.ru_maxrss;
+  if (o.rss_kib == 0) o.rss_kib = usage.ru_maxrss;  // ended before the first sample
   o.signalled = WIFSIGNALED(status);
   o.code = o.signalled ? WTERMSIG(status) : WEXITSTATUS(status);
   std::ifstream in(log, std::ios::binary);

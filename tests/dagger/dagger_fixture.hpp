@@ -68,7 +68,7 @@ inline DaggerConfig small_config(const std::filesystem::path& model,
   c.episodes_per_round = 4;
   c.beta = 0.5;
   c.seed = 3;
-  c.rollouts = parse_scenario_list("static,dynamic:40", "test");
+  c.rollouts = parse_scenario_list("static,dynamic:0.04", "test");
   c.episode.motion = eval::Motion::Line;
   c.evaluation = parse_scenario_list("static", "test");
   c.eval_episodes = 2;

@@ -168,7 +168,7 @@ TEST(DaggerRollouts, TheLearnerAloneRunsEvaluationsOwnEpisodes) {
   request.model = std::make_shared<const nn::Model>(nn::load_model(in.model));
   request.model_path = in.model;
   request.mixture.beta = 0.0;
-  request.scenarios = parse_scenario_list("static,dynamic:40", "test");
+  request.scenarios = parse_scenario_list("static,dynamic:0.04", "test");
   request.episodes = 4;
   request.stream = 17;
   request.max_time_s = 1.0;

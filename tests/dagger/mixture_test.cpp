@@ -110,15 +110,26 @@ TEST(MixturePolicy, RefusesWhatItCannotRun) {
 
 TEST(ScenarioSpec, ReadsAndWritesEveryForm) {
   for (const char* text :
-       {"static", "side", "precision", "dynamic:50", "dynamic:12.5", "fov:135"}) {
+       {"static", "side", "precision", "dynamic:0.05", "dynamic:0.0125", "fov:135"}) {
     EXPECT_EQ(parse_scenario_spec(text, "--rollouts").name(), text);
   }
-  const ScenarioSpec d = parse_scenario_spec("dynamic:80", "--rollouts");
+  const ScenarioSpec d = parse_scenario_spec("dynamic:0.08", "--rollouts");
   const eval::EvalConfig c = d.apply(eval::EvalConfig{});
   EXPECT_EQ(c.scenario, eval::Scenario::Dynamic);
   EXPECT_DOUBLE_EQ(c.target_speed, 0.08);
-  EXPECT_EQ(c.max_time_s, 10.0);  // seegrasp eval's default for a moving ball
-  EXPECT_EQ(parse_scenario_spec("precision", "x").apply(eval::EvalConfig{}).max_time_s, 12.0);
+  EXPECT_EQ(c.approach_time_s(), 10.0);  // seegrasp eval's default for a moving ball
+  EXPECT_EQ(parse_scenario_spec("precision", "x").apply(eval::EvalConfig{}).approach_time_s(),
+            12.0);
+  // The one rule: a moving ball under the precision protocol waits for standstill too.
+  EXPECT_EQ(eval::default_max_time_s(eval::Scenario::Dynamic, true), 12.0);
+  // Speeds written in mm/s, as before version 1, are refused with the m/s spelling named.
+  try {
+    parse_scenario_spec("dynamic:50", "--rollouts");
+    ADD_FAILURE() << "50 m/s accepted";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("dynamic:0.05 for 50 mm/s"), std::string::npos)
+        << e.what();
+  }
   EXPECT_EQ(parse_scenario_spec("fov:135", "x").apply(eval::EvalConfig{}, 3.0).fov_deg, 135.0);
   EXPECT_EQ(scenario_list_name(parse_scenario_list("static,fov:100", "x")), "static,fov:100");
 }

@@ -30,14 +30,14 @@ namespace seegrasp::dagger {
 // (eval_config.hpp) with its parameter. Written and parsed as
 //   static | side | precision | dynamic:<speed in mm/s> | fov:<deg>
 // ("fov:135" is the static scenario with a 135 deg camera; "precision" the static scenario under
-// paper §5.5's protocol; "dynamic:50" the ball moving at 50 mm/s, lines and circles alternating).
+// paper §5.5's protocol; "dynamic:0.05" the ball moving at 0.05 m/s, lines and circles alternating).
 struct ScenarioSpec {
   eval::Scenario scenario = eval::Scenario::StaticTable;
   bool precision = false;
-  double target_speed_mm_s = 0.0;  // dynamic only, > 0
+  double target_speed = 0.0;  // m/s, dynamic only, in (0, 1.7]
   double fov_deg = 0.0;            // 0 = the evaluation's default camera (70 deg)
 
-  std::string name() const;  // the text above, e.g. "dynamic:50"
+  std::string name() const;  // the text above, e.g. "dynamic:0.05"
   // `base` with this scenario's fields set (scenario, precision, target_speed, fov_deg) and its
   // episode length: `max_time_s` if > 0, else seegrasp eval's default for the scenario (8 s;
   // dynamic 10 s; precision 12 s), so that figures mean what `seegrasp eval` means.
@@ -47,7 +47,7 @@ struct ScenarioSpec {
 
 // Throws ConfigError naming `where` and the accepted forms.
 ScenarioSpec parse_scenario_spec(std::string_view text, std::string_view where);
-// A comma-separated list of specs ("static,dynamic:50,fov:135"); at least one, none twice.
+// A comma-separated list of specs ("static,dynamic:0.05,fov:135"); at least one, none twice.
 std::vector<ScenarioSpec> parse_scenario_list(std::string_view text, std::string_view where);
 std::string scenario_list_name(const std::vector<ScenarioSpec>& specs);
 

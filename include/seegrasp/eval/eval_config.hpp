@@ -17,6 +17,7 @@
 // Threading: plain values.
 #include <cstdint>
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -141,7 +142,9 @@ struct EvalConfig {
   // (Observation::from_circle), as on a robot; at a wide FOV a 96 px camera sees a distant ball as
   // a pixel or two. Pixel lengths in the detection noise are the camera's.
   int camera_resolution = 0;
-  double max_time_s = 8.0;  // s per episode, > 0 (precision: at least the standstill wait)
+  // s, > 0 if set: how long the approach may take. Unset: default_max_time_s(scenario,
+  // precision), the one rule for every command that runs episodes (eval, demo, dagger).
+  std::optional<double> max_time_s;
   // s, >= 0: time from a camera frame to its command reaching the 1 kHz stage (the network's
   // latency on a robot), rounded to whole milliseconds; 0 = the command is there at once.
   double latency_s = 0.0;
@@ -158,9 +161,18 @@ struct EvalConfig {
   // depend on it.
   int threads = 0;
 
-  // Throws ConfigError naming the field ("EvalConfig.tilt_deg = 90: expected ...").
+  // Throws ConfigError naming the field ("EvalConfig.tilt_deg = 90: expected ...") or two
+  // fields that contradict each other (the feed-forward of a controller that has no field, the
+  // colour camera's scene options with the exact camera).
   void validate() const;
+
+  // max_time_s, or the scenario's default when it is unset.
+  double approach_time_s() const;
 };
+
+// How long an approach may take unless told otherwise: 8 s; a moving ball 10 s (it takes longer
+// to catch); the precision protocol 12 s (it waits for standstill), whatever the scenario.
+double default_max_time_s(Scenario scenario, bool precision);
 
 // `config` with fov_deg 0 resolved: the model's FOV (`setup`, the policy's model's; the middle
 // of its range) or, without a setup (the baselines), 70 deg. Throws ConfigError if `config`

@@ -9,7 +9,7 @@
 namespace seegrasp::report {
 
 struct RoundSeries {
-  std::string label;              // the scenario, e.g. "dynamic:50"
+  std::string label;              // the scenario, e.g. "dynamic:0.05"
   std::vector<double> success{};  // success rate after each round (index = round), in [0, 1]
 };
 

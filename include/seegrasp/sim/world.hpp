@@ -36,6 +36,7 @@
 #include <memory>
 #include <opencv2/core.hpp>
 #include <string>
+#include <string_view>
 
 #include "seegrasp/sim/camera.hpp"
 #include "seegrasp/sim/grasp_state.hpp"
@@ -69,6 +70,11 @@ struct WorldConfig {
   // Throws ConfigError naming the field.
   void validate() const;
 };
+
+// "virtual" | "physical", as on the command line and in reports.
+std::string_view gripper_name(WorldConfig::Gripper gripper);
+// Throws ConfigError naming `where` (e.g. "--gripper") and the names allowed.
+WorldConfig::Gripper parse_gripper(std::string_view name, std::string_view where);
 
 // What one tick did.
 struct StepReport {

@@ -277,11 +277,11 @@ def main():
     os.makedirs(directory, exist_ok=True)
     cases.append({"class": "paths", "name": "generate_pairs_negative",
                   "names": "expected a whole number", "usage": True,
-                  "runs": [["generate", "--pairs", "-1", "--out", os.path.join(d, "n.h5")]]})
+                  "runs": [["generate", "--pairs", "-1", "--dataset", os.path.join(d, "n.h5")]]})
     cases.append({"class": "paths", "name": "generate_out_dev_full", "names": "a character device",
-                  "runs": [["generate", "--pairs", "50", "--out", "/dev/full"]]})
+                  "runs": [["generate", "--pairs", "50", "--dataset", "/dev/full"]]})
     cases.append({"class": "paths", "name": "generate_out_directory", "names": "is a directory",
-                  "runs": [["generate", "--pairs", "50", "--out", directory]]})
+                  "runs": [["generate", "--pairs", "50", "--dataset", directory]]})
 
     with open(os.path.join(d, "manifest.json"), "w") as f:
         json.dump(cases, f, indent=1)

@@ -32,7 +32,7 @@ def servo(seegrasp, model, image, roi, out_dir, name):
     json_path = os.path.join(out_dir, name + ".json")
     subprocess.run([seegrasp, "servo", "--model", model, "--image", image, "--pick-hsv",
                     ",".join(str(int(v)) for v in roi), "--json", json_path,
-                    "--out", os.path.join(out_dir, name + ".png")],
+                    "--annotated", os.path.join(out_dir, name + ".png")],
                    check=True, stdout=subprocess.DEVNULL)
     with open(json_path) as f:
         return json.load(f)["frames"][0]

@@ -15,7 +15,7 @@ set(seegrasp_cli_commands
   "sim:render.cpp"
   "expert:generate.cpp"
   "dataset:inspect_dataset.cpp"
-  "train:train.cpp"
+  "train:train.cpp,inspect_checkpoint.cpp"
   "servo:servo.cpp"
   "report:eval.cpp,demo.cpp"
   "dagger:dagger.cpp")

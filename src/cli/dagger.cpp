@@ -8,6 +8,7 @@
 #include <string>
 
 #include "command.hpp"
+#include "vocabulary.hpp"
 #include "whole_number.hpp"
 #include "seegrasp/core/error.hpp"
 #include "seegrasp/dagger/dagger_run.hpp"
@@ -27,7 +28,7 @@ struct DaggerOptions {
   std::string evaluation = dagger::scenario_list_name(dagger::DaggerConfig::default_evaluation());
   int eval_episodes = 100;
   std::uint64_t eval_seed = 1;
-  bool no_feed_forward = false;
+  bool feed_forward = dagger::DaggerConfig{}.feed_forward;
   int max_samples = 0;
   double valid_fraction = 0.1;
   int epochs = 2;
@@ -54,7 +55,7 @@ void run_dagger(const DaggerOptions& o) {
   c.evaluation = dagger::parse_scenario_list(o.evaluation, "--evaluation");
   c.eval_episodes = o.eval_episodes;
   c.eval_seed = o.eval_seed;
-  c.feed_forward = !o.no_feed_forward;
+  c.feed_forward = o.feed_forward;
   c.max_samples_per_episode = o.max_samples;
   c.valid_fraction = o.valid_fraction;
   c.retrain = {.epochs = o.epochs,
@@ -122,9 +123,9 @@ void add_dagger_command(CLI::App& app) {
                   "Held-out evaluation seed, as seegrasp eval --seed (default 1); rollouts "
                   "never use its starts")
       ->check(seed_number());
-  cmd->add_flag("--no-feed-forward", o->no_feed_forward,
-                "Label a moving object's states with the field alone (default: the field plus "
-                "the object's velocity)");
+  add_on_off(cmd, "--feed-forward", o->feed_forward,
+             "Label a moving object's states with the field plus the object's velocity (on) or "
+             "the field alone (off) (default on)");
   cmd->add_option("--max-samples", o->max_samples,
                   "Recorded samples per rollout at most: a longer one keeps every k-th tick, "
                   "evenly spread (default 0 = all)")
@@ -161,7 +162,12 @@ void add_dagger_command(CLI::App& app) {
   cmd->add_flag("--resume", o->resume,
                 "Continue the run in --out: finished rounds are kept, an unfinished one "
                 "continues where it was killed");
-  cmd->callback([o] { run_dagger(*o); });
+  auto retired = std::make_shared<RetiredOptions>(cmd);
+  retired->add("--no-feed-forward", "use --feed-forward off");
+  cmd->callback([o, retired] {
+    retired->refuse_given();
+    run_dagger(*o);
+  });
 }
 
 }  // namespace seegrasp::cli

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "command.hpp"
+#include "vocabulary.hpp"
 #include "whole_number.hpp"
 #include "mpi_launch.hpp"
 #include "number_list.hpp"
@@ -36,7 +37,7 @@ namespace seegrasp::cli {
 namespace {
 
 struct GenerateOptions {
-  std::filesystem::path out;
+  std::filesystem::path dataset;  // the file to write
   std::uint64_t pairs = 0;
   std::uint64_t seed = 0;
   std::string preset = "quick";
@@ -214,13 +215,13 @@ expert::GenerationStats generate_mpi(const GenerateOptions& o,
       .allgather = [&](const std::vector<std::uint64_t>& mine) { return world.allgather(mine); }};
   expert::ShardResult shard;
   try {
-    shard = expert::generate_shard(o.out, config, go, exchange);
+    shard = expert::generate_shard(o.dataset, config, go, exchange);
   } catch (const std::exception& e) {
     // Failures seen by the exchange end every rank in step; one before it (a shard this rank
     // cannot create) would leave the others waiting: end the job.
     std::fprintf(stderr, "seegrasp: error (rank %d of %d): %s\n", rank, ranks, e.what());
     std::fflush(stderr);
-    expert::remove_shards(o.out, ranks);
+    expert::remove_shards(o.dataset, ranks);
     world.abort(1);
   }
   expert::GenerationStats stats = shard.stats;
@@ -240,15 +241,15 @@ expert::GenerationStats generate_mpi(const GenerateOptions& o,
   if (rank == 0) {
     std::fprintf(stderr, "generate: %d ranks x %d threads made %llu demos; merging into %s\n",
                  ranks, go.threads, static_cast<unsigned long long>(shard.demos_needed),
-                 o.out.c_str());
+                 o.dataset.c_str());
     std::vector<std::filesystem::path> paths;
-    for (int r = 0; r < ranks; ++r) paths.push_back(expert::shard_path(o.out, r, ranks));
+    for (int r = 0; r < ranks; ++r) paths.push_back(expert::shard_path(o.dataset, r, ranks));
     try {
-      report.merge_s = expert::merge_shards(o.out, config, go, paths, shard.demos_needed).seconds;
+      report.merge_s = expert::merge_shards(o.dataset, config, go, paths, shard.demos_needed).seconds;
     } catch (const std::exception& e) {
       merge_error = e.what();
     }
-    expert::remove_shards(o.out, ranks);
+    expert::remove_shards(o.dataset, ranks);
   }
   std::uint64_t failed[1] = {merge_error.empty() ? 0u : 1u};
   world.sum(failed);
@@ -281,7 +282,7 @@ void run_generate(const GenerateOptions& o) {
   refuse_mpi_launch("generate");
 #endif
   const expert::GeneratorConfig config = make_config(o);
-  check_output_path(o.out, "--out");
+  check_output_path(o.dataset, "--dataset");
   if (!o.json.empty()) check_output_path(o.json, "--json");
 
   g_signal.store(0);
@@ -304,7 +305,7 @@ void run_generate(const GenerateOptions& o) {
       stats = generate_mpi(o, config, go, ranks);
 #endif
     } else {
-      stats = expert::generate_dataset(o.out, config, go);
+      stats = expert::generate_dataset(o.dataset, config, go);
     }
     if (!stats.cancelled) progress.finish(std::to_string(stats.demos) + " demos");
   }
@@ -313,7 +314,7 @@ void run_generate(const GenerateOptions& o) {
     if (ranks.rank == 0) std::fprintf(stderr,
                  "\nseegrasp generate: interrupted after %llu pairs; nothing was written to %s "
                  "(run the command again to start over)\n",
-                 static_cast<unsigned long long>(stats.pairs), o.out.c_str());
+                 static_cast<unsigned long long>(stats.pairs), o.dataset.c_str());
     std::fflush(nullptr);
     // Die of the signal, as the shell expects (exit status 128 + signal).
     const int signal = g_signal.load() != 0 ? g_signal.load() : SIGINT;
@@ -335,7 +336,7 @@ void run_generate(const GenerateOptions& o) {
       "  image %dx%dx%d, mode %s, seed %llu, fov %s deg, ball radius %.3f..%.3f m\n"
       "  start draws %llu, unconverged %llu, noisy frames %llu, labels clipped %llu, "
       "peak RSS %.0f MiB\n",
-      o.out.c_str(), static_cast<unsigned long long>(stats.pairs),
+      o.dataset.c_str(), static_cast<unsigned long long>(stats.pairs),
       static_cast<unsigned long long>(stats.demos),
       static_cast<unsigned long long>(stats.min_samples_per_demo),
       static_cast<unsigned long long>(stats.max_samples_per_demo), stats.seconds,
@@ -350,7 +351,7 @@ void run_generate(const GenerateOptions& o) {
 
   if (!o.json.empty()) {
     const nlohmann::json report = {
-        {"out", o.out.string()},
+        {"dataset", o.dataset.string()},
         {"pairs", stats.pairs},
         {"pairs_requested", o.pairs},
         {"demos", stats.demos},
@@ -391,7 +392,8 @@ void add_generate_command(CLI::App& app) {
       "docs/dataset.md). Ctrl-C stops cleanly: nothing is left under --out. Under `mpirun -np "
       "N` (a build with MPI) each rank makes every N-th demonstration into a shard beside --out "
       "and rank 0 merges them into the file one process would write (docs/scaling.md)");
-  cmd->add_option("--out", o->out, "Dataset file to write (replaced atomically)")->required();
+  cmd->add_option("--dataset", o->dataset, "Dataset file to write (replaced atomically)")
+      ->required();
   cmd->add_option("--pairs", o->pairs,
                   "At least this many (image, label) samples; whole demonstrations")
       ->required()
@@ -446,7 +448,12 @@ void add_generate_command(CLI::App& app) {
       ->check(CLI::Range(0, 1024));
   cmd->add_option("--json", o->json,
                   "Also write a JSON report {pairs, demos, seconds, pairs_per_s, ...} here");
-  cmd->callback([o] { run_generate(*o); });
+  auto retired = std::make_shared<RetiredOptions>(cmd);
+  retired->add("--out", "use --dataset FILE (the dataset to write; --out names a run folder)");
+  cmd->callback([o, retired] {
+    retired->refuse_given();
+    run_generate(*o);
+  });
 }
 
 }  // namespace seegrasp::cli

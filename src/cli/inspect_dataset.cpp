@@ -172,11 +172,11 @@ void inspect_dataset(const InspectOptions& options) {
     throw Error("--contact-sheet needs the report module, not built (SEEGRASP_MODULES)");
 #endif
   }
-  if (options.json) {
-    std::printf("%s\n", to_json(options, reader, report, seconds).dump(2).c_str());
-  } else {
-    print_text(options, reader, report, seconds);
+  if (!options.json.empty() &&
+      write_inspect_json(options, to_json(options, reader, report, seconds).dump(2) + "\n")) {
+    return;
   }
+  print_text(options, reader, report, seconds);
 }
 
 }  // namespace seegrasp::cli

@@ -46,10 +46,7 @@ void inspect_model(const InspectOptions& options) {
     summary["setup"] = nullptr;  // not recorded (an older file, or PyTorch-written)
   }
   summary["metadata"] = nn::model_metadata(model);
-  if (options.json) {
-    std::cout << summary.dump(2) << "\n";
-    return;
-  }
+  if (!options.json.empty() && write_inspect_json(options, summary.dump(2) + "\n")) return;
   std::cout << options.file.string() << ": Siamese AlexNet, " << a.parameter_count()
             << " parameters\n";
   std::cout << "  input        "

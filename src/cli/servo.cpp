@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "command.hpp"
+#include "vocabulary.hpp"
 #include "detector_options.hpp"
 #include "number_list.hpp"
 #include "seegrasp/control/controller.hpp"
@@ -36,11 +37,11 @@ namespace fs = std::filesystem;
 using Json = nlohmann::json;
 
 struct ServoOptions {
-  fs::path model, image, video, out, json;
-  int camera = -1;
+  fs::path model, image, video, annotated, json;
+  int camera_device = -1;
   std::string detector;
   std::string pick_hsv;
-  double object_width = 0.05;
+  double object_width = control::ControllerConfig{}.object_width;
   double fov = 0.0;  // 0: the model's (the middle of its range for a per-camera-target model)
   int frames = 0;  // 0: every frame of a video; the camera's default below
   double fps = 0;  // 0: the video's own, 25 for a camera
@@ -164,20 +165,20 @@ cv::Rect parse_roi(const std::string& text) {
 }
 
 void run_servo(const ServoOptions& o) {
-  const int sources = !o.image.empty() + !o.video.empty() + (o.camera >= 0);
+  const int sources = !o.image.empty() + !o.video.empty() + (o.camera_device >= 0);
   if (sources != 1) {
-    throw ConfigError("give exactly one of --image, --video and --camera (got " +
+    throw ConfigError("give exactly one of --image, --video and --camera-device (got " +
                       std::to_string(sources) + ")");
   }
   const bool still = !o.image.empty();
-  if (!o.out.empty()) {
-    const std::string ext = o.out.extension().string();
+  if (!o.annotated.empty()) {
+    const std::string ext = o.annotated.extension().string();
     if (still && ext != ".png") {
-      throw ConfigError("--out = " + o.out.string() + ": for --image expected a .png file");
+      throw ConfigError("--annotated = " + o.annotated.string() + ": for --image expected a .png file");
     }
     if (!still && ext != ".mp4") {
-      throw ConfigError("--out = " + o.out.string() +
-                        ": for --video or --camera expected an .mp4 file");
+      throw ConfigError("--annotated = " + o.annotated.string() +
+                        ": for --video or --camera-device expected an .mp4 file");
     }
   }
   if (!o.pick_hsv.empty() && !still) throw ConfigError("--pick-hsv needs --image");
@@ -239,9 +240,9 @@ void run_servo(const ServoOptions& o) {
         f.detection_reason, control::to_string(f.command.status), f.settle_ticks,
         s.camera_linear_velocity.x(), s.camera_linear_velocity.y(), s.camera_linear_velocity.z(), s.gripper_width,
         control::to_string(s.status), s.reason);
-    if (!o.out.empty()) {
-      vision::write_png(o.out, servo::annotate(photo, f, target, max_speed));
-      std::printf("annotated: %s\n", o.out.c_str());
+    if (!o.annotated.empty()) {
+      vision::write_png(o.annotated, servo::annotate(photo, f, target, max_speed));
+      std::printf("annotated: %s\n", o.annotated.c_str());
     }
   } else {
     cv::VideoCapture capture;
@@ -249,10 +250,10 @@ void run_servo(const ServoOptions& o) {
       if (!fs::is_regular_file(o.video)) throw FileError(o.video.string() + ": no such file");
       capture.open(o.video.string(), cv::CAP_FFMPEG);
     } else {
-      capture.open(o.camera, cv::CAP_V4L2);
+      capture.open(o.camera_device, cv::CAP_V4L2);
     }
     const std::string name =
-        o.video.empty() ? "camera " + std::to_string(o.camera) : o.video.string();
+        o.video.empty() ? "camera " + std::to_string(o.camera_device) : o.video.string();
     if (!capture.isOpened()) throw FileError(name + ": OpenCV could not open it for reading");
     // The size the stream declares, checked before its first frame is decoded: the same limit
     // as every image file (vision/image_io.hpp).
@@ -269,7 +270,7 @@ void run_servo(const ServoOptions& o) {
     if (!(fps > 0 && fps < 1000)) fps = 25.0;
     const int limit = o.frames > 0 ? o.frames : (o.video.empty() ? kCameraFrames : 0);
     std::optional<Mp4Output> video;
-    if (!o.out.empty()) video.emplace(o.out, fps);
+    if (!o.annotated.empty()) video.emplace(o.annotated, fps);
     report["source"] = {{o.video.empty() ? "camera" : "video", name}, {"fps", fps}};
     cv::Mat frame;
     int n = 0, detected = 0;
@@ -318,14 +319,13 @@ void run_servo(const ServoOptions& o) {
     if (n == 0) throw FormatError(name + ": no frame could be read");
     if (video) {
       video->commit();
-      std::printf("annotated: %s (%d frames)\n", o.out.c_str(), n);
+      std::printf("annotated: %s (%d frames)\n", o.annotated.c_str(), n);
     }
     std::printf("%d frames, %d with a detection, %d dropped\n", n, detected, dropped);
     report["dropped_frames"] = dropped;
   }
   if (!o.json.empty()) {
-    write_file_atomically(o.json, report.dump(1) + "\n");
-    std::printf("json: %s\n", o.json.c_str());
+    write_json_output(o.json, report.dump(1) + "\n");
   }
 }
 
@@ -345,7 +345,8 @@ void add_servo_command(CLI::App& app) {
       ->check(CLI::ExistingFile);
   cmd->add_option("--image", o->image, "A photo (PNG or JPEG)")->check(CLI::ExistingFile);
   cmd->add_option("--video", o->video, "A video file (anything OpenCV's FFmpeg backend reads)");
-  cmd->add_option("--camera", o->camera, "A V4L2 camera by index (0 = /dev/video0)")
+  cmd->add_option("--camera-device", o->camera_device,
+                  "A V4L2 camera by index (0 = /dev/video0)")
       ->check(CLI::Range(0, 63));
   cmd->add_option("--detector", o->detector,
                   "hsv:H1,H2,S,V (OpenCV HSV: hue H1..H2 in 0-179, wrapping when H1 > H2 as for "
@@ -356,17 +357,19 @@ void add_servo_command(CLI::App& app) {
                   "and print it; used as the detector unless --detector is given, and the "
                   "object nearest the region is the one followed");
   cmd->add_option("--object-width", o->object_width,
-                  "Width of the object (m) the gripper closes to on convergence (default 0.05)")
+                  "Width of the object (m) the gripper closes to on convergence " +
+                      default_text(o->object_width))
       ->check(CLI::PositiveNumber);
   cmd->add_option("--fov", o->fov,
                   "Your camera's FOV across the square crop, deg: picks the target disc of a "
                   "model trained with per-camera targets (seegrasp generate --robust; default the "
                   "middle of its FOV range); a fixed-target model ignores it")
       ->check(CLI::Range(1.0, 179.0));
-  cmd->add_option("--out", o->out,
-                  "Annotated output: .png for --image, .mp4 for --video/--camera (written "
-                  "atomically)");
-  cmd->add_option("--json", o->json, "Per-frame JSON report (written atomically)");
+  cmd->add_option("--annotated", o->annotated,
+                  "The frames with what the controller saw and commanded: .png for --image, .mp4 "
+                  "for --video/--camera-device (written atomically)");
+  cmd->add_option("--json", o->json, "Per-frame JSON report to FILE (written atomically); - "
+                                     "prints it");
   cmd->add_option("--frames", o->frames,
                   "Frames to process (default: every frame of a video, 250 from a camera)")
       ->check(CLI::NonNegativeNumber);
@@ -375,7 +378,13 @@ void add_servo_command(CLI::App& app) {
                   "camera; a camera's frames are timed as they arrive)")
       ->check(CLI::NonNegativeNumber);
   add_onnx_detector_options(cmd, o->onnx);
-  cmd->callback([o] { run_servo(*o); });
+  auto retired = std::make_shared<RetiredOptions>(cmd);
+  retired->add("--out", "use --annotated FILE (.png or .mp4; --out names a run folder)");
+  retired->add("--camera", "use --camera-device N (--camera names the simulated camera's kind)");
+  cmd->callback([o, retired] {
+    retired->refuse_given();
+    run_servo(*o);
+  });
 }
 
 }  // namespace seegrasp::cli

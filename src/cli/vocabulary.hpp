@@ -53,14 +53,18 @@ class RetiredOptions {
     retired_.push_back({option, old_name, instead, value});
   }
 
-  // Throws ConfigError for the first retired option given. Call first in the callback.
+  // Throws a usage error (exit status 2) for the first retired option given. Call first in the
+  // callback.
   void refuse_given() const {
     for (const Retired& r : retired_) {
-      if (r.option->count() > 0) {
-        throw ConfigError(cmd_->get_name() + " " + r.old_name + " was renamed in seegrasp 1.0: " +
-                          r.instead);
-      }
+      if (r.option->count() > 0) refuse(cmd_->get_name() + " " + r.old_name +
+                                        " was renamed in seegrasp 1.0: " + r.instead);
     }
+  }
+
+  // A command line that no longer means what it did: a usage error, as CLI11's own are.
+  [[noreturn]] static void refuse(const std::string& message) {
+    throw CLI::ValidationError(message);
   }
 
  private:

@@ -77,20 +77,9 @@ void write_checkpoint(const std::filesystem::path& path, const nn::Parameters& w
   st::write(path, tensors, meta);
 }
 
-TrainerState read_checkpoint(const std::filesystem::path& path, nn::Parameters& weights,
-                             nn::Adam* adam) {
-  const st::Reader reader = st::Reader::open(path);
-  const std::string file = path.string();
-  const auto& meta = reader.metadata();
-  if (meta.count(kMarker) == 0 || meta.at(kMarker) != "1") {
-    throw FormatError(file + ": not a seegrasp checkpoint (metadata " + kMarker + " missing)");
-  }
-  const std::string& optimizer = key(meta, file, "optimizer");
-  const std::string expected = adam != nullptr ? "adam" : "sgd";
-  if (optimizer != expected) {
-    throw FormatError(file + ": checkpoint of a run with optimizer " + optimizer +
-                      ", this run uses " + expected);
-  }
+namespace {
+
+TrainerState state_from(const std::map<std::string, std::string>& meta, const std::string& file) {
   TrainerState s;
   s.step = parse_int(meta, file, "trainer.step", 0);
   s.best_valid_loss = parse_double(meta, file, "trainer.best_valid_loss", false);
@@ -101,6 +90,53 @@ TrainerState read_checkpoint(const std::filesystem::path& path, nn::Parameters& 
   s.log_loss_count = parse_int(meta, file, "trainer.log_loss_count", 0);
   s.elapsed_s = parse_double(meta, file, "trainer.elapsed_s", true);
   s.run_hash = key(meta, file, "trainer.run_hash");
+  return s;
+}
+
+void require_marker(const std::map<std::string, std::string>& meta, const std::string& file) {
+  if (!is_checkpoint_metadata(meta)) {
+    throw FormatError(file + ": not a seegrasp checkpoint (metadata " + kMarker + " missing)");
+  }
+}
+
+}  // namespace
+
+bool is_checkpoint_metadata(const std::map<std::string, std::string>& metadata) {
+  const auto it = metadata.find(kMarker);
+  return it != metadata.end() && it->second == "1";
+}
+
+CheckpointSummary read_checkpoint_summary(const std::filesystem::path& path) {
+  const st::Reader reader = st::Reader::open(path);
+  const std::string file = path.string();
+  const auto& meta = reader.metadata();
+  require_marker(meta, file);
+  CheckpointSummary c;
+  c.state = state_from(meta, file);
+  c.optimizer = key(meta, file, "optimizer");
+  c.learning_rate = c.optimizer == "adam" ? parse_double(meta, file, "learning_rate", false)
+                                          : std::numeric_limits<double>::quiet_NaN();
+  for (const st::TensorInfo& t : reader.header().tensors) {
+    const bool moment = t.name.rfind("exp_avg", 0) == 0;
+    (moment ? c.optimizer_tensors : c.weight_tensors) += 1;
+    if (!moment) c.parameters += t.element_count();
+  }
+  return c;
+}
+
+TrainerState read_checkpoint(const std::filesystem::path& path, nn::Parameters& weights,
+                             nn::Adam* adam) {
+  const st::Reader reader = st::Reader::open(path);
+  const std::string file = path.string();
+  const auto& meta = reader.metadata();
+  require_marker(meta, file);
+  const std::string& optimizer = key(meta, file, "optimizer");
+  const std::string expected = adam != nullptr ? "adam" : "sgd";
+  if (optimizer != expected) {
+    throw FormatError(file + ": checkpoint of a run with optimizer " + optimizer +
+                      ", this run uses " + expected);
+  }
+  TrainerState s = state_from(meta, file);
 
   // Straight into the caller's weights (no second copy of a 400 MB network): a bad file leaves
   // them partly overwritten, and the trainer gives up on such a file anyway.

@@ -168,6 +168,12 @@ class HostileInputs : public ::testing::Test {
 };
 
 TEST_F(HostileInputs, EveryClassIsRefusedByNameWithinBoundsNeverASignal) {
+  // A binary that replaces devices (as seegrasp before 1.0 did, run as root) leaves a regular
+  // file here; the case could not tell a refusal from a success then.
+  struct stat before {};
+  ASSERT_TRUE(::stat("/dev/full", &before) == 0 && S_ISCHR(before.st_mode))
+      << "/dev/full is not a character device on this machine (restore it: mknod -m 666 "
+         "/dev/full c 1 7)";
   std::printf("[ hostile inputs ] %-30s %-12s %-9s %s\n", "case", "class", "command", "outcome");
   int runs = 0;
   for (const auto& c : manifest_) {

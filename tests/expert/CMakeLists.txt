@@ -18,7 +18,7 @@ seegrasp_add_test(expert_sharded_generation_test SOURCES sharded_generation_test
 seegrasp_add_test(expert_label_test SOURCES expert_label_test.cpp LIBS seegrasp::expert)
 if(TARGET seegrasp)
   add_test(NAME generate_cli_rejects_a_bad_fov_range
-           COMMAND seegrasp generate --out never.h5 --pairs 10 --fov-range 10,50)
+           COMMAND seegrasp generate --dataset never.h5 --pairs 10 --fov-range 10,50)
   set_tests_properties(generate_cli_rejects_a_bad_fov_range PROPERTIES
     PASS_REGULAR_EXPRESSION "--fov-range = \"10,50\": expected MIN,MAX in degrees")
 endif()

@@ -67,7 +67,7 @@ CliRun run(const std::vector<std::string>& args) {
 
 std::vector<std::string> small(const fs::path& out, const std::string& pairs) {
   // The default preset (quick) at a smaller size.
-  return {"generate", "--out", out.string(), "--pairs", pairs, "--image-size", "64",
+  return {"generate", "--dataset", out.string(), "--pairs", pairs, "--image-size", "64",
           "--threads", "2"};
 }
 
@@ -123,7 +123,7 @@ TEST_F(GenerateCli, BadOptionsAreClearErrors) {
   const CliRun missing = run(small(scratch_path("nowhere") / "deeper" / "D.h5", "50"));
   EXPECT_NE(missing.exit_code(), 0);
   EXPECT_NE(missing.output.find("does not exist"), std::string::npos) << missing.output;
-  const CliRun no_pairs = run({"generate", "--out", out.string()});
+  const CliRun no_pairs = run({"generate", "--dataset", out.string()});
   EXPECT_NE(no_pairs.exit_code(), 0);
   EXPECT_NE(no_pairs.output.find("--pairs"), std::string::npos) << no_pairs.output;
 }

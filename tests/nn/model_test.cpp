@@ -445,7 +445,7 @@ TEST_F(ModelFile, InspectPrintsTheSetup) {
   save_model(model, path("m.safetensors"));
   const std::string text = inspect(path("m.safetensors").string(), "");
   EXPECT_NE(text.find("setup        gripper_max_width 0.08 m"), std::string::npos) << text;
-  const std::string json = inspect(path("m.safetensors").string(), "--json");
+  const std::string json = inspect(path("m.safetensors").string(), "--json -");
   EXPECT_NE(json.find("\"gripper_max_width_m\": 0.08"), std::string::npos) << json;
 }
 #endif

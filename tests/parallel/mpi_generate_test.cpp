@@ -15,7 +15,7 @@ namespace fs = std::filesystem;
 
 std::vector<std::string> generate_args(const fs::path& out) {
   // 32 px gray: a demonstration takes tens of milliseconds.
-  return {"generate", "--out", out.string(), "--pairs", "150", "--image-size", "32",
+  return {"generate", "--dataset", out.string(), "--pairs", "150", "--image-size", "32",
           "--seed", "11", "--threads", "1"};
 }
 

@@ -86,7 +86,7 @@ TEST(ServoCli, APhotoGivesOneFrameWithItsSteadyCommandAndAnAnnotatedPng) {
   const fs::path json = scratch("photo.json"), png = scratch("photo.png");
   const CliRun r =
       run("--model " + model().string() + " --image " + (kPhotos / "smarties.png").string() +
-          " --pick-hsv 339,226,20,20 --object-width 0.03 --json " + json.string() + " --out " +
+          " --pick-hsv 339,226,20,20 --object-width 0.03 --json " + json.string() + " --annotated " +
           png.string());
   ASSERT_EQ(r.code, 0) << r.output;
   EXPECT_NE(r.output.find("picked HSV range: hsv:"), std::string::npos) << r.output;
@@ -124,7 +124,7 @@ TEST(ServoCli, AVideoGivesAFramePerFrameAndAnAnnotatedMp4) {
   const fs::path json = scratch("video.json"), out = scratch("annotated.mp4");
   const CliRun r =
       run("--model " + model().string() + " --video " + video.string() +
-          " --detector hsv:100,122,92,121 --json " + json.string() + " --out " + out.string());
+          " --detector hsv:100,122,92,121 --json " + json.string() + " --annotated " + out.string());
   ASSERT_EQ(r.code, 0) << r.output;
   const Json j = Json::parse(seegrasp::read_file(json, 1 << 22));
   ASSERT_EQ(j["frames"].size(), 20u);
@@ -152,14 +152,14 @@ TEST(ServoCli, BadOptionsAreRefusedWithTheReason) {
   const struct {
     std::string args, says;
   } cases[] = {
-      {m + " --detector hsv:1,2,3,4", "exactly one of --image, --video and --camera"},
+      {m + " --detector hsv:1,2,3,4", "exactly one of --image, --video and --camera-device"},
       {m + img, "--detector is required"},
       {m + img + " --detector exact", "simulator's silhouette"},
       {m + img + " --detector hsv", "no HSV range given"},
       {m + img + " --detector yolo", "expected exact, hsv"},
       {m + img + " --detector hsv:200,10,1,1", "outside [0, 179]"},
       {m + img + " --detector onnx:/nonexistent.onnx", "/nonexistent.onnx"},
-      {m + img + " --detector hsv:1,2,3,4 --out x.mp4", "expected a .png"},
+      {m + img + " --detector hsv:1,2,3,4 --annotated x.mp4", "expected a .png"},
       {m + " --image " + (kPhotos / "smarties.png").string() + " --pick-hsv 40,40,40,40",
        "are coloured"},  // white paper
       {m + " --video /nonexistent.mp4 --detector hsv:1,2,3,4", "/nonexistent.mp4"},
@@ -168,6 +168,16 @@ TEST(ServoCli, BadOptionsAreRefusedWithTheReason) {
     const CliRun r = run(c.args);
     EXPECT_EQ(r.code, 1) << c.args << "\n" << r.output;
     EXPECT_NE(r.output.find(c.says), std::string::npos) << c.args << "\n" << r.output;
+  }
+  // Spellings retired in version 1: a usage error (exit 2) naming the successor.
+  for (const auto& [args, says] : {std::pair{m + img + " --detector hsv:1,2,3,4 --out a.png",
+                                             "servo --out was renamed in seegrasp 1.0: use "
+                                             "--annotated FILE"},
+                                   std::pair{m + " --camera 0 --detector hsv:1,2,3,4",
+                                             "use --camera-device N"}}) {
+    const CliRun r = run(args);
+    EXPECT_EQ(r.code, 2) << args << "\n" << r.output;
+    EXPECT_NE(r.output.find(says), std::string::npos) << args << "\n" << r.output;
   }
 }
 

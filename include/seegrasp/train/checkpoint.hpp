@@ -12,6 +12,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <limits>
+#include <map>
 #include <string>
 
 #include "seegrasp/nn/optimizer.hpp"
@@ -46,5 +47,22 @@ void write_checkpoint(const std::filesystem::path& path, const nn::Parameters& w
 // `weights` may be partly overwritten.
 TrainerState read_checkpoint(const std::filesystem::path& path, nn::Parameters& weights,
                              nn::Adam* adam);
+
+// What a checkpoint says about itself, read from its header and metadata alone (no tensor data),
+// for `seegrasp inspect`.
+struct CheckpointSummary {
+  TrainerState state;
+  std::string optimizer;              // "adam" or "sgd"
+  double learning_rate = 0.0;         // Adam's current rate (NaN for SGD: not recorded)
+  std::size_t weight_tensors = 0;     // the model's (features.*, head.*)
+  std::size_t optimizer_tensors = 0;  // Adam's moments
+  std::uint64_t parameters = 0;       // elements of the weight tensors
+};
+
+// Whether `metadata` (a safetensors file's) marks a trainer checkpoint.
+bool is_checkpoint_metadata(const std::map<std::string, std::string>& metadata);
+
+// Throws FileError, FormatError naming the file and the key (not a checkpoint, a malformed value).
+CheckpointSummary read_checkpoint_summary(const std::filesystem::path& path);
 
 }  // namespace seegrasp::train

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "command.hpp"
+#include "vocabulary.hpp"
 #include "measure.hpp"
 #include "sections.hpp"
 #include "seegrasp/core/atomic_file.hpp"
@@ -97,7 +98,7 @@ void run_bench(const BenchOptions& options) {
   }
   const std::string text = report.dump(2) + "\n";
   std::cout << text;
-  if (!options.json.empty()) write_file_atomically(options.json, text);
+  if (!options.json.empty()) write_json_output(options.json, text);
 }
 
 }  // namespace

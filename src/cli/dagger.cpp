@@ -18,27 +18,30 @@ namespace {
 
 namespace fs = std::filesystem;
 
+// Defaults come from DaggerConfig (and its RetrainConfig).
+const dagger::DaggerConfig kDefaults;
+
 struct DaggerOptions {
   fs::path model, dataset, out;
-  int rounds = 3;
-  int episodes_per_round = 150;
-  double beta = 0.5;
-  std::uint64_t seed = 0;
+  int rounds = kDefaults.rounds;
+  int episodes_per_round = kDefaults.episodes_per_round;
+  double beta = kDefaults.beta;
+  std::uint64_t seed = kDefaults.seed;
   std::string rollouts = dagger::scenario_list_name(dagger::DaggerConfig::default_rollouts());
   std::string evaluation = dagger::scenario_list_name(dagger::DaggerConfig::default_evaluation());
-  int eval_episodes = 100;
-  std::uint64_t eval_seed = 1;
-  bool feed_forward = dagger::DaggerConfig{}.feed_forward;
-  int max_samples = 0;
-  double valid_fraction = 0.1;
-  int epochs = 2;
-  double lr = 5e-4;
-  int lr_step = 1;
-  double lr_gamma = 0.5;
-  int batch = 64;
-  double max_time = 0.0;
+  int eval_episodes = kDefaults.eval_episodes;
+  std::uint64_t eval_seed = kDefaults.eval_seed;
+  bool feed_forward = kDefaults.feed_forward;
+  int max_samples = kDefaults.max_samples_per_episode;
+  double valid_fraction = kDefaults.valid_fraction;
+  int epochs = kDefaults.retrain.epochs;
+  double lr = kDefaults.retrain.learning_rate;
+  int lr_step = kDefaults.retrain.lr_step_epochs;
+  double lr_gamma = kDefaults.retrain.lr_gamma;
+  int batch = kDefaults.retrain.batch_size;
+  double max_time = kDefaults.max_time_s;
   std::string gripper = "physical";
-  int threads = 0;
+  int threads = kDefaults.threads;
   bool resume = false;
 };
 
@@ -95,57 +98,60 @@ void add_dagger_command(CLI::App& app) {
       ->check(CLI::ExistingFile);
   cmd->add_option("--out", o->out, "The run folder (created if missing)")->required();
   cmd->add_option("--rounds", o->rounds,
-                  "Rounds after the starting policy (default 3); a finished run can be "
-                  "extended with --resume and more rounds")
+                  "Rounds after the starting policy; a finished run can be extended with "
+                  "--resume and more rounds " + default_text(o->rounds))
       ->check(CLI::Range(1, 1000));
   cmd->add_option("--episodes-per-round", o->episodes_per_round,
-                  "Rollout episodes per round, spread evenly over --rollouts (default 150)")
+                  "Rollout episodes per round, spread evenly over --rollouts " +
+                      default_text(o->episodes_per_round))
       ->check(CLI::Range(1, 1 << 24));
   cmd->add_option("--beta", o->beta,
-                  "The expert acts on a tick with probability beta^k in round k (default 0.5; "
-                  "0 = the learner alone)")
+                  "The expert acts on a tick with probability beta^k in round k (0 = the "
+                  "learner alone) " + default_text(o->beta))
       ->check(CLI::Range(0.0, 1.0));
   cmd->add_option("--seed", o->seed,
-                  "Rollout streams, mixing coins, splits and training seeds (default 0)")
+                  "Rollout streams, mixing coins, splits and training seeds " +
+                      default_text(o->seed))
       ->check(seed_number());
   cmd->add_option("--rollouts", o->rollouts,
                   "Scenarios to roll out in, comma-separated: static, side, precision, "
-                  "dynamic:<mm/s>, fov:<deg> (default " +
+                  "dynamic:<m/s>, fov:<deg> (default " +
                       o->rollouts + ")");
   cmd->add_option("--evaluation", o->evaluation,
                   "Held-out scenarios evaluated on the starting policy and after every round, "
                   "same forms (default " +
                       o->evaluation + ")");
   cmd->add_option("--eval-episodes", o->eval_episodes,
-                  "Held-out episodes per scenario (default 100)")
+                  "Held-out episodes per scenario " + default_text(o->eval_episodes))
       ->check(CLI::Range(1, 1 << 24));
   cmd->add_option("--eval-seed", o->eval_seed,
-                  "Held-out evaluation seed, as seegrasp eval --seed (default 1); rollouts "
-                  "never use its starts")
+                  "Held-out evaluation seed, as seegrasp eval --seed; rollouts never use its "
+                  "starts " + default_text(o->eval_seed))
       ->check(seed_number());
   add_on_off(cmd, "--feed-forward", o->feed_forward,
              "Label a moving object's states with the field plus the object's velocity (on) or "
              "the field alone (off) (default on)");
   cmd->add_option("--max-samples", o->max_samples,
                   "Recorded samples per rollout at most: a longer one keeps every k-th tick, "
-                  "evenly spread (default 0 = all)")
+                  "evenly spread (0 = all) " + default_text(o->max_samples))
       ->check(CLI::Range(0, 1 << 24));
   cmd->add_option("--valid-fraction", o->valid_fraction,
-                  "Of each round's new demonstrations, the fraction put in mask/valid (default "
-                  "0.1); the starting split is kept")
+                  "Of each round's new demonstrations, the fraction put in mask/valid; the "
+                  "starting split is kept " + default_text(o->valid_fraction))
       ->check(CLI::Range(0.0, 0.99));
   cmd->add_option("--epochs", o->epochs,
                   "Training epochs per round over the whole aggregate, from the previous "
-                  "round's weights (default 2)")
+                  "round's weights " + default_text(o->epochs))
       ->check(CLI::Range(1, 1000));
-  cmd->add_option("--lr", o->lr, "Adam's initial learning rate of each round (default 5e-4)")
+  cmd->add_option("--lr", o->lr, "Adam's initial learning rate of each round " + default_text(o->lr))
       ->check(CLI::PositiveNumber);
   cmd->add_option("--lr-step", o->lr_step,
-                  "Multiply the rate by --lr-gamma every this many epochs (default 1)")
+                  "Multiply the rate by --lr-gamma every this many epochs " +
+                      default_text(o->lr_step))
       ->check(CLI::Range(1, 1000000));
-  cmd->add_option("--lr-gamma", o->lr_gamma, "Learning-rate factor (default 0.5)")
+  cmd->add_option("--lr-gamma", o->lr_gamma, "Learning-rate factor " + default_text(o->lr_gamma))
       ->check(CLI::Range(1e-9, 1.0));
-  cmd->add_option("--batch", o->batch, "Training batch (default 64)")
+  cmd->add_option("--batch", o->batch, "Training batch " + default_text(o->batch))
       ->check(CLI::Range(1, 1 << 20));
   cmd->add_option("--max-time", o->max_time,
                   "Simulated seconds per episode (default: seegrasp eval's, 8; dynamic 10; "

@@ -44,7 +44,7 @@ struct EvalOptions {
   std::string target_speed = std::to_string(eval::EvalConfig{}.target_speed);
   std::string motion{eval::motion_name(eval::EvalConfig{}.motion)};
   std::string ball_radius;
-  std::string object = "sphere";
+  std::string objects = "sphere";
   std::string gripper = "physical";
   double grasp_force = eval::GraspProgram{}.grasp_force;
   bool sequential_open = false;
@@ -182,7 +182,7 @@ eval::EvalRequest request_from(const EvalOptions& o, const Given& given) {
   c.image_size = o.image_size;
   c.camera_resolution = o.camera_resolution;
   c.gripper = sim::parse_gripper(o.gripper, "--gripper");
-  c.objects = sim::parse_shape_list(o.object, "--object");
+  c.objects = sim::parse_shape_list(o.objects, "--objects");
   c.program.grasp_force = o.grasp_force;
   c.sequential_open = o.sequential_open;
   c.ibvs_close_on_converge = o.ibvs_close_on_converge;
@@ -372,10 +372,10 @@ void add_eval_command(CLI::App& app) {
                   "physical (the Franka Hand in Bullet grasps with force, lifts 10 cm at 5 cm/s "
                   "and holds 2 s; success = lifted) or virtual (the paper's geometric success at "
                   "convergence, no contacts) " + default_text(o->gripper));
-  cmd->add_option("--object", o->object,
+  cmd->add_option("--objects", o->objects,
                   "Object shape: sphere (what the policy is trained on), apple, cylinder, box, "
                   "or mix (all four, drawn per episode, reported per shape) " +
-                      default_text(o->object));
+                      default_text(o->objects));
   cmd->add_option("--grasp-force", o->grasp_force,
                   "Physical grasp: each pad's squeeze, N (the Franka Hand's continuous maximum is "
                   "70) " + default_text(o->grasp_force))
@@ -493,6 +493,7 @@ void add_eval_command(CLI::App& app) {
                   "silhouette and the controller's input, as PNGs into this folder (created)");
   auto retired = std::make_shared<RetiredOptions>(cmd);
   retired->add("--video", "use --episode-video FILE.mp4 (--video names an input video elsewhere)");
+  retired->add("--object", "use --objects SHAPES (as seegrasp generate)");
   cmd->callback([o, tilt, speed, retired] {
     retired->refuse_given();
     run_eval(*o, Given{.target_speed = speed->count() > 0, .tilt = tilt->count() > 0});

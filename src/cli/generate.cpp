@@ -198,7 +198,7 @@ struct RanksReport {
 
 #if defined(SEEGRASP_HAVE_PARALLEL)
 // `mpirun -np N seegrasp generate`: every rank makes its shard (demos rank, rank + N, ...), rank 0
-// merges them into --out (expert/sharded_generation.hpp) and removes them.
+// merges them into --dataset (expert/sharded_generation.hpp) and removes them.
 expert::GenerationStats generate_mpi(const GenerateOptions& o,
                                      const expert::GeneratorConfig& config,
                                      expert::GenerationOptions go, RanksReport& report) {
@@ -378,7 +378,7 @@ void run_generate(const GenerateOptions& o) {
         {"peak_rss_mib", rss_mib},
         {"ranks", ranks.ranks},
         {"merge_seconds", ranks.merge_s}};
-    write_file_atomically(o.json, report.dump(2) + "\n");
+    write_json_output(o.json, report.dump(2) + "\n");
   }
 }
 
@@ -389,8 +389,8 @@ void add_generate_command(CLI::App& app) {
   auto* cmd = app.add_subcommand(
       "generate",
       "Make expert demonstrations in simulation and write them as a dataset (HDF5, "
-      "docs/dataset.md). Ctrl-C stops cleanly: nothing is left under --out. Under `mpirun -np "
-      "N` (a build with MPI) each rank makes every N-th demonstration into a shard beside --out "
+      "docs/dataset.md). Ctrl-C stops cleanly: nothing is left under --dataset. Under `mpirun -np "
+      "N` (a build with MPI) each rank makes every N-th demonstration into a shard beside --dataset "
       "and rank 0 merges them into the file one process would write (docs/scaling.md)");
   cmd->add_option("--dataset", o->dataset, "Dataset file to write (replaced atomically)")
       ->required();

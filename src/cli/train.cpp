@@ -9,6 +9,7 @@
 #include <optional>
 
 #include "command.hpp"
+#include "vocabulary.hpp"
 #include "whole_number.hpp"
 #include "mpi_launch.hpp"
 #include "seegrasp/core/atomic_file.hpp"
@@ -32,8 +33,8 @@ struct TrainOptions {
   std::optional<int> lr_step, batch, epochs;
   std::optional<std::int64_t> steps, checkpoint_every, validate_every, log_every;
   bool no_shuffle = false;
-  std::uint64_t seed = 0;
-  int threads = 0;
+  std::uint64_t seed = train::TrainerConfig{}.seed;
+  int threads = train::TrainerConfig{}.threads;
   bool resume = false;
   std::int64_t stop_after_steps = 0;
   double bucket_mb = 16.0;  // MPI: gradient allreduce bucket
@@ -121,7 +122,7 @@ void report(const TrainOptions& o, const train::TrainerConfig& c, const train::T
     if (p.allreduce_wait_s >= 0) out["allreduce_wait_ms_per_step"] = 1e3 * p.allreduce_wait_s / steps;
   }
   const std::string text = out.dump(2) + "\n";
-  if (!o.json.empty()) write_file_atomically(o.json, text);
+  if (!o.json.empty()) write_json_output(o.json, text);
   if (s.stopped_early) {
     std::cerr << "train: stopped after step " << s.steps << " (--stop-after-steps), as a kill "
               << "would: resume with --resume\n";
@@ -242,8 +243,19 @@ void run_train(const TrainOptions& o) {
 
 }  // namespace
 
+// "(default: 1e-4 paper, 0.001 quick)": a recipe field's value in both presets, read from them.
+template <typename T>
+std::string preset_default(T train::TrainerConfig::*field) {
+  const train::TrainerConfig paper = train::TrainerConfig::for_preset("paper");
+  const train::TrainerConfig quick = train::TrainerConfig::for_preset("quick");
+  std::ostringstream out;
+  out << "(default: " << paper.*field << " paper, " << quick.*field << " quick)";
+  return out.str();
+}
+
 void add_train_command(CLI::App& app) {
   auto o = std::make_shared<TrainOptions>();
+  const train::TrainerConfig defaults;
   auto* cmd = app.add_subcommand(
       "train",
       "Train the policy network on a dataset (supervised imitation, MSE loss). Writes "
@@ -270,46 +282,55 @@ void add_train_command(CLI::App& app) {
                   "from the file, the input size from the dataset. Default: random (PyTorch's "
                   "initialisation, from --seed)")
       ->check(CLI::ExistingFile);
-  cmd->add_option("--optimizer", o->optimizer, "adam or sgd (plain, no momentum) [adam]")
+  cmd->add_option("--optimizer", o->optimizer,
+                  "adam or sgd (plain, no momentum) (default " +
+                      std::string(train::optimizer_name(defaults.optimizer)) + ")")
       ->check(CLI::IsMember({"adam", "sgd"}));
-  cmd->add_option("--lr", o->lr, "Initial learning rate [preset: 1e-4 paper, 1e-3 quick]");
+  cmd->add_option("--lr", o->lr,
+                  "Initial learning rate " + preset_default(&train::TrainerConfig::learning_rate));
   cmd->add_option("--lr-step", o->lr_step,
-                  "Multiply the rate by --lr-gamma every this many epochs (stepped per epoch) "
-                  "[preset: 10 paper, 3 quick]");
-  cmd->add_option("--lr-gamma", o->lr_gamma, "Factor of each rate step, in (0, 1] [0.5]");
-  cmd->add_option("--batch", o->batch, "Pairs per optimiser step [preset: 256 paper, 64 quick]");
+                  "Multiply the rate by --lr-gamma every this many epochs (stepped per epoch) " +
+                      preset_default(&train::TrainerConfig::lr_step_epochs));
+  cmd->add_option("--lr-gamma", o->lr_gamma,
+                  "Factor of each rate step, in (0, 1] " + default_text(defaults.lr_gamma));
+  cmd->add_option("--batch", o->batch,
+                  "Pairs per optimiser step " + preset_default(&train::TrainerConfig::batch_size));
   auto* epochs = cmd->add_option("--epochs", o->epochs,
-                                 "Passes over mask/train [preset: 30 paper, 8 quick]");
+                                 "Passes over mask/train " +
+                                     preset_default(&train::TrainerConfig::epochs));
   cmd->add_option("--steps", o->steps, "Optimiser steps in all (instead of --epochs)")
       ->excludes(epochs);
   cmd->add_option("--dropout", o->dropout,
-                  "Dropout after each hidden layer's ReLU, in [0, 1) [the network's: 0]");
+                  "Dropout after each hidden layer's ReLU, in [0, 1) (default: the network's, 0 "
+                  "for both presets)");
   cmd->add_flag("--no-shuffle", o->no_shuffle,
                 "Batches in file order (mask/train's demos, samples in order) instead of a "
                 "seeded permutation per epoch");
-  cmd->add_option("--seed", o->seed, "Seeds the initial weights, the order and dropout")
-      ->default_val(0)
+  cmd->add_option("--seed", o->seed,
+                  "Seeds the initial weights, the order and dropout " + default_text(defaults.seed))
       ->check(seed_number());
   cmd->add_option("--threads", o->threads,
                   "Compute threads (of each rank under mpirun); 0 = all cores (OMP_NUM_THREADS "
                   "if set; under mpirun the rank's cores, shared with the machine's other "
-                  "ranks). The result does not depend on it")
-      ->default_val(0)
+                  "ranks). The result does not depend on it " + default_text(defaults.threads))
       ->check(CLI::Range(0, 256));
   cmd->add_flag("--resume", o->resume,
                 "Continue the run in --out from its checkpoint (or start it if it has none); "
                 "the configuration must be the one it was started with");
   cmd->add_option("--checkpoint-every", o->checkpoint_every,
                   "Also checkpoint every this many steps; 0 = only after each epoch and "
-                  "validation [preset: 500 paper, 200 quick]");
+                  "validation " + preset_default(&train::TrainerConfig::checkpoint_every_steps));
   cmd->add_option("--validate-every", o->validate_every,
-                  "Also validate every this many steps; 0 = after each epoch and at the end [0]");
+                  "Also validate every this many steps; 0 = after each epoch and at the end " +
+                      default_text(defaults.validate_every_steps));
   cmd->add_option("--log-every", o->log_every,
-                  "A row of log.csv every this many steps [preset: 50 paper, 25 quick]");
-  cmd->add_option("--json", o->json, "Also write a JSON summary (losses, pairs/s, peak RSS)");
+                  "A row of log.csv every this many steps " +
+                      preset_default(&train::TrainerConfig::log_every_steps));
+  cmd->add_option("--json", o->json,
+                  "Also write a JSON summary (losses, pairs/s, peak RSS) to FILE; - prints it");
   cmd->add_option("--bucket-mb", o->bucket_mb,
                   "Under mpirun: gradients are summed with MPI_Allreduce in buckets of this "
-                  "many MB (small tensors packed together, large ones in pieces) [16]")
+                  "many MB (small tensors packed together, large ones in pieces) (default 16)")
       ->check(CLI::Range(0.001, 4096.0));
   // For docs/scaling.md's measurement: a barrier before each allreduce, so its time is the
   // reduction alone (the wait for the slowest rank is reported apart).

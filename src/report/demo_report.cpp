@@ -149,7 +149,7 @@ void write_targets(const DemoReport& report, std::ostringstream& r) {
     << " | |\n";
   r << "\nThe tilt experiment (paper 5.6) is a geometric one of the virtual gripper: `seegrasp "
        "eval --model model.safetensors --gripper virtual --tilt 0,15,30,45,60 --plots DIR` "
-       "(docs/evaluation.md). The cylinder and the box: `--object cylinder` / `box` (not trained "
+       "(docs/evaluation.md). The cylinder and the box: `--objects cylinder` / `box` (not trained "
        "on).\n\n";
 }
 

@@ -13,3 +13,12 @@ if(TARGET seegrasp AND TARGET seegrasp::dataset AND TARGET seegrasp::nn)
   add_dependencies(cli_hostile_inputs_test seegrasp)
   target_compile_definitions(cli_hostile_inputs_test PRIVATE SEEGRASP_CLI="$<TARGET_FILE:seegrasp>")
 endif()
+# Every subcommand's --help against its table in docs/cli.md.
+if(TARGET seegrasp)
+  find_program(SEEGRASP_PYTHON3 NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+  if(SEEGRASP_PYTHON3)
+    add_test(NAME cli_help_matches_docs
+             COMMAND ${SEEGRASP_PYTHON3} ${PROJECT_SOURCE_DIR}/tools/check_cli_docs.py
+                     $<TARGET_FILE:seegrasp> ${PROJECT_SOURCE_DIR}/docs/cli.md)
+  endif()
+endif()

@@ -136,15 +136,18 @@ std::string summary(const eval::Evaluation& e) {
       out, sizeof out,
       "  success %d/%d (%.1f%%)   final error median %.2f mm (p90 %.2f)   time to converge "
       "%.2f s, to grasp %.2f s (medians)\n"
-      "  gamma mean %.4f m/s   e_w mean %+.4f (|e_w| %.4f)   grasp distance %.1f mm\n"
+      "  at the target (%d of %d; the others are failures): gamma median %.2f mm/s (p90 %.2f, "
+      "mean %.2f)   |e_w| median %.4f (p90 %.4f)   grasp distance %.1f mm\n"
       "  synergy: rank correlation with distance %+.2f per episode (pooled %+.2f), max far "
       "(> 2 cm) %.2f, mean near %.2f\n"
       "  1 kHz command peaks: accel %.2f m/s^2, jerk %.1f m/s^3; arm (25 Hz) median peaks "
       "%.2f m/s^2, %.1f m/s^3; path %.3f m\n"
       "  outcomes: %s\n%s",
       a.successes, a.episodes, 100.0 * a.success_rate, a.final_error_mm_median,
-      a.final_error_mm_p90, a.time_to_converge_s_median, a.time_to_grasp_s_median, a.gamma_mean,
-      a.ew_mean, a.ew_abs_mean, a.grasp_distance_mm_mean, a.synergy_rank_correlation_mean,
+      a.final_error_mm_p90, a.time_to_converge_s_median, a.time_to_grasp_s_median, a.at_target,
+      a.at_target + a.not_at_target, 1e3 * a.gamma_at_target_median, 1e3 * a.gamma_at_target_p90,
+      1e3 * a.gamma_at_target_mean, a.ew_abs_at_target_median, a.ew_abs_at_target_p90,
+      a.grasp_distance_mm_mean, a.synergy_rank_correlation_mean,
       a.synergy_rank_correlation_pooled, a.synergy_max_far, a.synergy_mean_near,
       a.peak_accel_command_max, a.peak_jerk_command_max, a.peak_accel_arm_median,
       a.peak_jerk_arm_median, a.path_length_m_mean, outcomes.c_str(), physical.c_str());

@@ -160,30 +160,68 @@ Json episode_json(const EpisodeResult& e) {
   return j;
 }
 
+// The aggregate's numbers as they appear in the report, in its order: one table for the writer
+// (put_aggregate) and the reader (aggregate_from_json), so that they cannot disagree. "physical"
+// and the per-object rows sit after kRealsBeforePhysical entries.
+struct RealField {
+  const char* key;
+  double Aggregate::*member;
+};
+constexpr RealField kRealFields[] = {
+    {"success_rate", &Aggregate::success_rate},
+    {"gamma_mean", &Aggregate::gamma_mean},
+    {"gamma_median", &Aggregate::gamma_median},
+    {"ew_mean", &Aggregate::ew_mean},
+    {"ew_abs_mean", &Aggregate::ew_abs_mean},
+    {"gamma_at_target_mean", &Aggregate::gamma_at_target_mean},
+    {"gamma_at_target_median", &Aggregate::gamma_at_target_median},
+    {"gamma_at_target_p90", &Aggregate::gamma_at_target_p90},
+    {"ew_abs_at_target_mean", &Aggregate::ew_abs_at_target_mean},
+    {"ew_abs_at_target_median", &Aggregate::ew_abs_at_target_median},
+    {"ew_abs_at_target_p90", &Aggregate::ew_abs_at_target_p90},
+    {"final_error_mm_median", &Aggregate::final_error_mm_median},
+    {"final_error_mm_mean", &Aggregate::final_error_mm_mean},
+    {"final_error_mm_p90", &Aggregate::final_error_mm_p90},
+    {"time_to_converge_s_median", &Aggregate::time_to_converge_s_median},
+    {"time_to_grasp_s_median", &Aggregate::time_to_grasp_s_median},
+    {"time_to_grasp_s_p10", &Aggregate::time_to_grasp_s_p10},
+    {"time_to_grasp_s_p90", &Aggregate::time_to_grasp_s_p90},
+    {"lift_success_rate", &Aggregate::lift_success_rate},
+    {"knocked_rate", &Aggregate::knocked_rate},
+    {"time_to_lift_s_median", &Aggregate::time_to_lift_s_median},
+    {"time_to_lift_s_p10", &Aggregate::time_to_lift_s_p10},
+    {"time_to_lift_s_p90", &Aggregate::time_to_lift_s_p90},
+    {"displacement_before_grasp_mm_median", &Aggregate::displacement_before_grasp_mm_median},
+    {"displacement_before_grasp_mm_p90", &Aggregate::displacement_before_grasp_mm_p90},
+    {"grasp_force_n_median", &Aggregate::grasp_force_n_median},
+    {"grasp_distance_mm_mean", &Aggregate::grasp_distance_mm_mean},
+    {"path_length_m_mean", &Aggregate::path_length_m_mean},
+    {"peak_accel_command_m_s2_max", &Aggregate::peak_accel_command_max},
+    {"peak_jerk_command_m_s3_max", &Aggregate::peak_jerk_command_max},
+    {"peak_accel_arm_m_s2_median", &Aggregate::peak_accel_arm_median},
+    {"peak_jerk_arm_m_s3_median", &Aggregate::peak_jerk_arm_median},
+    {"synergy_rank_correlation_mean", &Aggregate::synergy_rank_correlation_mean},
+    {"synergy_rank_correlation_pooled", &Aggregate::synergy_rank_correlation_pooled},
+    {"synergy_max_far", &Aggregate::synergy_max_far},
+    {"synergy_mean_near", &Aggregate::synergy_mean_near},
+};
+constexpr std::size_t kRealsBeforePhysical = 18;  // up to time_to_grasp_s_p90
+
+struct CountField {
+  const char* key;
+  int Aggregate::*member;
+};
+constexpr CountField kCountFields[] = {{"episodes", &Aggregate::episodes},
+                                       {"successes", &Aggregate::successes},
+                                       {"at_target", &Aggregate::at_target},
+                                       {"not_at_target", &Aggregate::not_at_target}};
+
 void put_aggregate(Json& j, const Aggregate& a, const std::vector<EpisodeResult>& episodes) {
-  j["episodes"] = a.episodes;
-  j["successes"] = a.successes;
-  j["success_rate"] = a.success_rate;
-  j["gamma_mean"] = number(a.gamma_mean);
-  j["gamma_median"] = number(a.gamma_median);
-  j["ew_mean"] = number(a.ew_mean);
-  j["ew_abs_mean"] = number(a.ew_abs_mean);
-  j["final_error_mm_median"] = number(a.final_error_mm_median);
-  j["final_error_mm_mean"] = number(a.final_error_mm_mean);
-  j["final_error_mm_p90"] = number(a.final_error_mm_p90);
-  j["time_to_converge_s_median"] = number(a.time_to_converge_s_median);
-  j["time_to_grasp_s_median"] = number(a.time_to_grasp_s_median);
-  j["time_to_grasp_s_p10"] = number(a.time_to_grasp_s_p10);
-  j["time_to_grasp_s_p90"] = number(a.time_to_grasp_s_p90);
-  j["physical"] = a.physical;
-  j["lift_success_rate"] = number(a.lift_success_rate);
-  j["knocked_rate"] = number(a.knocked_rate);
-  j["time_to_lift_s_median"] = number(a.time_to_lift_s_median);
-  j["time_to_lift_s_p10"] = number(a.time_to_lift_s_p10);
-  j["time_to_lift_s_p90"] = number(a.time_to_lift_s_p90);
-  j["displacement_before_grasp_mm_median"] = number(a.displacement_before_grasp_mm_median);
-  j["displacement_before_grasp_mm_p90"] = number(a.displacement_before_grasp_mm_p90);
-  j["grasp_force_n_median"] = number(a.grasp_force_n_median);
+  for (const CountField& f : kCountFields) j[f.key] = a.*f.member;
+  for (std::size_t i = 0; i < std::size(kRealFields); ++i) {
+    if (i == kRealsBeforePhysical) j["physical"] = a.physical;
+    j[kRealFields[i].key] = number(a.*kRealFields[i].member);
+  }
   if (!a.per_object.empty()) {
     Json per = Json::object();
     for (const Aggregate::PerObject& o : a.per_object) {
@@ -195,16 +233,6 @@ void put_aggregate(Json& j, const Aggregate& a, const std::vector<EpisodeResult>
     }
     j["per_object"] = per;
   }
-  j["grasp_distance_mm_mean"] = number(a.grasp_distance_mm_mean);
-  j["path_length_m_mean"] = number(a.path_length_m_mean);
-  j["peak_accel_command_m_s2_max"] = number(a.peak_accel_command_max);
-  j["peak_jerk_command_m_s3_max"] = number(a.peak_jerk_command_max);
-  j["peak_accel_arm_m_s2_median"] = number(a.peak_accel_arm_median);
-  j["peak_jerk_arm_m_s3_median"] = number(a.peak_jerk_arm_median);
-  j["synergy_rank_correlation_mean"] = number(a.synergy_rank_correlation_mean);
-  j["synergy_rank_correlation_pooled"] = number(a.synergy_rank_correlation_pooled);
-  j["synergy_max_far"] = number(a.synergy_max_far);
-  j["synergy_mean_near"] = number(a.synergy_mean_near);
   Json outcomes = Json::object();
   for (const auto& [name, count] : a.outcomes) outcomes[name] = count;
   j["outcomes"] = outcomes;
@@ -233,6 +261,10 @@ void put_aggregate(Json& j, const Aggregate& a, const std::vector<EpisodeResult>
 
 }  // namespace
 
+bool reached_target(const EpisodeResult& e) {
+  return e.standstill || std::isfinite(e.time_to_converge_s);
+}
+
 Aggregate aggregate(const std::vector<EpisodeResult>& episodes) {
   Aggregate a;
   a.episodes = static_cast<int>(episodes.size());
@@ -241,6 +273,7 @@ Aggregate aggregate(const std::vector<EpisodeResult>& episodes) {
   std::vector<double> pooled_s, pooled_d, near;
   std::map<std::string, int> outcomes;
   std::vector<double> lift, displacement, force;
+  std::vector<double> gamma_target, ew_target;
   std::map<sim::ObjectShape::Kind, Aggregate::PerObject> per_object;
   int knocked = 0;
   a.physical = !episodes.empty() && std::isfinite(episodes.front().mass);
@@ -260,6 +293,14 @@ Aggregate aggregate(const std::vector<EpisodeResult>& episodes) {
     force.push_back(e.grasp_force);
     gamma.push_back(e.gamma);
     ew.push_back(e.ew);
+    // At the target: the arm stopped there (the latch, or the precision protocol's standstill).
+    if (reached_target(e)) {
+      ++a.at_target;
+      gamma_target.push_back(e.gamma);
+      ew_target.push_back(std::abs(e.ew));
+    } else {
+      ++a.not_at_target;
+    }
     ew_abs.push_back(std::abs(e.ew));
     error_mm.push_back(e.final_error * 1e3);
     converge.push_back(e.time_to_converge_s);
@@ -287,6 +328,12 @@ Aggregate aggregate(const std::vector<EpisodeResult>& episodes) {
   a.gamma_median = median(gamma);
   a.ew_mean = mean(ew);
   a.ew_abs_mean = mean(ew_abs);
+  a.gamma_at_target_mean = mean(gamma_target);
+  a.gamma_at_target_median = median(gamma_target);
+  a.gamma_at_target_p90 = percentile(gamma_target, 0.9);
+  a.ew_abs_at_target_mean = mean(ew_target);
+  a.ew_abs_at_target_median = median(ew_target);
+  a.ew_abs_at_target_p90 = percentile(ew_target, 0.9);
   a.final_error_mm_median = median(error_mm);
   a.final_error_mm_mean = mean(error_mm);
   a.final_error_mm_p90 = percentile(error_mm, 0.9);
@@ -483,39 +530,13 @@ Aggregate aggregate_from_json(std::string_view text, std::string_view source) {
     return j[key].get<int>();
   };
   Aggregate a;
-  a.episodes = count("episodes");
-  a.successes = count("successes");
-  a.success_rate = real("success_rate");
-  a.gamma_mean = real("gamma_mean");
-  a.gamma_median = real("gamma_median");
-  a.ew_mean = real("ew_mean");
-  a.ew_abs_mean = real("ew_abs_mean");
-  a.final_error_mm_median = real("final_error_mm_median");
-  a.final_error_mm_mean = real("final_error_mm_mean");
-  a.final_error_mm_p90 = real("final_error_mm_p90");
-  a.time_to_converge_s_median = real("time_to_converge_s_median");
-  a.time_to_grasp_s_median = real("time_to_grasp_s_median");
-  a.grasp_distance_mm_mean = real("grasp_distance_mm_mean");
-  a.path_length_m_mean = real("path_length_m_mean");
-  a.peak_accel_command_max = real("peak_accel_command_m_s2_max");
-  a.peak_jerk_command_max = real("peak_jerk_command_m_s3_max");
-  a.peak_accel_arm_median = real("peak_accel_arm_m_s2_median");
-  a.peak_jerk_arm_median = real("peak_jerk_arm_m_s3_median");
-  a.synergy_rank_correlation_mean = real("synergy_rank_correlation_mean");
-  a.synergy_rank_correlation_pooled = real("synergy_rank_correlation_pooled");
-  a.synergy_max_far = real("synergy_max_far");
-  a.synergy_mean_near = real("synergy_mean_near");
-  a.time_to_grasp_s_p10 = real("time_to_grasp_s_p10");
-  a.time_to_grasp_s_p90 = real("time_to_grasp_s_p90");
+  for (const CountField& f : kCountFields) {
+    // at_target and not_at_target came with version 1.0's reports; older ones read as 0.
+    const bool optional = std::string_view(f.key).find("at_target") != std::string_view::npos;
+    a.*f.member = optional && !j.contains(f.key) ? 0 : count(f.key);
+  }
+  for (const RealField& f : kRealFields) a.*f.member = real(f.key);
   a.physical = j.value("physical", false);
-  a.lift_success_rate = real("lift_success_rate");
-  a.knocked_rate = real("knocked_rate");
-  a.time_to_lift_s_median = real("time_to_lift_s_median");
-  a.time_to_lift_s_p10 = real("time_to_lift_s_p10");
-  a.time_to_lift_s_p90 = real("time_to_lift_s_p90");
-  a.displacement_before_grasp_mm_median = real("displacement_before_grasp_mm_median");
-  a.displacement_before_grasp_mm_p90 = real("displacement_before_grasp_mm_p90");
-  a.grasp_force_n_median = real("grasp_force_n_median");
   if (j.contains("per_object")) {
     if (!j["per_object"].is_object()) throw FormatError(where + ": per_object: expected an object");
     for (const auto& [shape, o] : j["per_object"].items()) {

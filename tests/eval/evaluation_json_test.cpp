@@ -48,6 +48,33 @@ TEST(EvaluationJson, TheAggregateReadsBackExactly) {
   expect_same(a.time_to_converge_s_median, b.time_to_converge_s_median, "converge");
   expect_same(a.synergy_max_far, b.synergy_max_far, "synergy_max_far");  // NaN: no synergy
   EXPECT_EQ(b.outcomes, a.outcomes);
+  EXPECT_EQ(b.at_target, a.at_target);
+  expect_same(a.gamma_at_target_median, b.gamma_at_target_median, "gamma_at_target_median");
+  expect_same(a.ew_abs_at_target_p90, b.ew_abs_at_target_p90, "ew_abs_at_target_p90");
+}
+
+// The paper's gamma and e_w at the target: 39 episodes at standstill with a small gamma and one
+// that ended with the fingers in the table (no standstill, gamma 0.4 m/s). The mean over all is
+// the outlier's; the at-target figures are the 39's, and the one is counted beside them.
+TEST(EvaluationJson, GammaAndEwAreReadOverTheEpisodesThatReachedTheTarget) {
+  std::vector<EpisodeResult> episodes;
+  for (int i = 0; i < 40; ++i) {
+    EpisodeResult e = episode(static_cast<std::uint64_t>(i), i != 7, 0.001, 0.0003 + 1e-5 * i);
+    e.time_to_converge_s = kNaN;  // the precision protocol never latches
+    e.standstill = i != 7;
+    e.ew = i != 7 ? 0.0005 : 0.95;
+    if (i == 7) e.gamma = 0.403;
+    episodes.push_back(e);
+  }
+  const Aggregate a = aggregate(episodes);
+  EXPECT_EQ(a.at_target, 39);
+  EXPECT_EQ(a.not_at_target, 1);
+  EXPECT_GT(a.gamma_mean, 0.01);                // the one outlier's mean
+  EXPECT_LT(a.gamma_at_target_median, 0.0006);  // the 39's: about 0.5 mm/s
+  EXPECT_LT(a.gamma_at_target_p90, 0.0007);
+  EXPECT_DOUBLE_EQ(a.ew_abs_at_target_median, 0.0005);
+  EXPECT_TRUE(reached_target(episodes[0]));
+  EXPECT_FALSE(reached_target(episodes[7]));
 }
 
 TEST(EvaluationJson, RefusesWhatIsNotAnEvaluation) {

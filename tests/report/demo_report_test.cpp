@@ -20,8 +20,12 @@ eval::Aggregate aggregate(int successes, int episodes, double error_mm) {
   a.success_rate = double(successes) / episodes;
   a.final_error_mm_median = error_mm;
   a.time_to_converge_s_median = 1.234;
-  a.gamma_mean = 0.0125;  // m/s: 12.50 mm/s in the table
+  a.gamma_mean = 0.0125;
   a.ew_mean = -0.25;
+  a.at_target = successes;
+  a.not_at_target = episodes - successes;
+  a.gamma_at_target_median = 0.0125;  // m/s: 12.50 mm/s in the table
+  a.ew_abs_at_target_median = 0.25;
   a.synergy_rank_correlation_mean = -0.5;
   a.outcomes = {{"timeout", 2}, {"lifted", successes}};
   a.physical = true;
@@ -43,8 +47,10 @@ DemoReport example() {
   r.steps = {{"generate dataset.h5", 12.34}, {"train model.safetensors", -1}};
   r.evaluations.push_back({"policy_static", "policy, static", aggregate(38, 40, 2.5)});
   eval::Aggregate precision = aggregate(40, 40, 1.0);
-  precision.gamma_mean = 0.003;  // misses <= 2 mm/s
-  precision.ew_abs_mean = 0.001;
+  // One episode that ended in the table would make the mean; the median at the target is read.
+  precision.gamma_mean = 0.4;
+  precision.gamma_at_target_median = 0.003;  // misses <= 2 mm/s
+  precision.ew_abs_at_target_median = 0.001;
   r.evaluations.push_back({"policy_precision", "policy, precision protocol", precision});
   return r;
 }
@@ -57,7 +63,7 @@ TEST(DemoReport, WritesTheTableFromTheAggregates) {
   EXPECT_NE(md.find("## Results (40 episodes each, held-out seed 1000)"), std::string::npos);
   // Not measured (NaN) cells are "-"; outcomes in name order.
   EXPECT_NE(md.find("| policy, static | 95% (38/40) | 2% | 3.20 (2.90-3.50) | 0.42 | 20.0 | 2.50 | "
-                    "1.23 | 12.50 | -0.2500 | -0.50 | - | lifted 38, timeout 2 |"),
+                    "1.23 | 38/40 | 12.50 | 0.2500 | -0.50 | - | lifted 38, timeout 2 |"),
             std::string::npos)
       << md;
 }
@@ -70,8 +76,13 @@ TEST(DemoReport, JudgesEachTargetOrSaysItWasNotRun) {
   EXPECT_NE(md.find("| apple-like body: lifted | >= 90% | - | not run |"), std::string::npos);
   EXPECT_NE(md.find("| final position error, median | <= 3 mm | 2.50 mm | met |"),
             std::string::npos);
-  EXPECT_NE(md.find("| precision: gamma mean | <= 2 mm/s | 3.00 mm/s | **missed** |"),
-            std::string::npos);
+  EXPECT_NE(md.find("| precision: gamma median at the target | <= 2 mm/s | 3.00 mm/s | "
+                    "**missed** |"),
+            std::string::npos)
+      << md;
+  EXPECT_NE(md.find("| precision: \\|e_w\\| median at the target | <= 0.005 | 0.0010 | met |"),
+            std::string::npos)
+      << md;
   EXPECT_NE(md.find("| dynamic 3 cm/s: lifted | >= 90% | - | not run |"), std::string::npos);
   DemoReport stricter = example();
   stricter.targets.final_error_mm = 2.0;

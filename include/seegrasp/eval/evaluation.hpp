@@ -22,6 +22,10 @@
 
 namespace seegrasp::eval {
 
+// Whether an episode ended with the arm stopped at the target: Converged, or (precision
+// protocol) at standstill. The paper's gamma and e_w are read there.
+bool reached_target(const EpisodeResult& e);
+
 struct Aggregate {
   int episodes = 0;
   int successes = 0;
@@ -30,6 +34,18 @@ struct Aggregate {
   double gamma_median = kNaN;                // m/s
   double ew_mean = kNaN;                     // normalised, signed
   double ew_abs_mean = kNaN;                 // |e_w|
+  // The paper's gamma and e_w are defined at the target: over the episodes that reached it (the
+  // arm stopped there: Converged, or the precision protocol's standstill), with the others
+  // counted beside them as failures, so one episode that ended in the table does not make the
+  // mean of the other 39.
+  int at_target = 0;                       // episodes that reached the target
+  int not_at_target = 0;                   // episodes that ran but did not
+  double gamma_at_target_mean = kNaN;      // m/s
+  double gamma_at_target_median = kNaN;    // m/s
+  double gamma_at_target_p90 = kNaN;       // m/s
+  double ew_abs_at_target_mean = kNaN;     // |e_w|
+  double ew_abs_at_target_median = kNaN;
+  double ew_abs_at_target_p90 = kNaN;
   double final_error_mm_median = kNaN;       // mm, all episodes that ran
   double final_error_mm_mean = kNaN;
   double final_error_mm_p90 = kNaN;

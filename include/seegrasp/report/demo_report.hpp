@@ -41,8 +41,8 @@ struct QuickModelTargets {
   double side_success = 0.95;      // policy, side scenario: success rate >=
   double apple_success = 0.90;     // policy, static apple-like body: success rate >=
   double final_error_mm = 3.0;     // policy, static: final position error median <= (mm)
-  double precision_gamma = 0.002;  // policy, precision protocol: gamma mean <= (m/s)
-  double precision_ew = 0.005;     // policy, precision protocol: |e_w| mean <=
+  double precision_gamma = 0.002;  // policy, precision protocol: gamma median at the target <= (m/s)
+  double precision_ew = 0.005;     // policy, precision protocol: |e_w| median at the target <=
   double dynamic_success = 0.90;   // policy, dynamic 3 cm/s: success rate >=
   // Also: the synergy grows as the distance shrinks (Spearman < 0), and the sequential baseline
   // closes nothing before it arrives (synergy farther than 2 cm = 0).

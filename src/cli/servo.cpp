@@ -23,6 +23,7 @@
 #include "seegrasp/core/atomic_file.hpp"
 #include "seegrasp/core/error.hpp"
 #include "seegrasp/core/warning.hpp"
+#include "seegrasp/vision/mp4_writer.hpp"
 #include "seegrasp/servo/annotation.hpp"
 #include "seegrasp/servo/servo_session.hpp"
 #include "seegrasp/vision/detector_spec.hpp"
@@ -97,62 +98,6 @@ Json frame_json(const servo::ServoFrame& f) {
   }
   return j;
 }
-
-// An MP4 written to a temporary name beside the target (VideoWriter picks the container from the
-// extension, so it keeps ".mp4") and renamed onto it when complete.
-class Mp4Output {
- public:
-  explicit Mp4Output(fs::path path, double fps) : path_(std::move(path)), fps_(fps) {
-    const fs::path folder = path_.parent_path().empty() ? fs::path(".") : path_.parent_path();
-    temporary_ =
-        folder / ("." + path_.stem().string() + ".tmp-" + std::to_string(::getpid()) + ".mp4");
-  }
-  ~Mp4Output() {
-    if (writer_.isOpened()) writer_.release();
-    if (!committed_) {
-      std::error_code ec;
-      fs::remove(temporary_, ec);
-    }
-  }
-  void write(const cv::Mat& frame) {
-    if (!writer_.isOpened()) {
-      for (const char* codec : {"avc1", "mp4v"}) {
-        writer_.open(temporary_.string(), cv::CAP_FFMPEG,
-                     cv::VideoWriter::fourcc(codec[0], codec[1], codec[2], codec[3]), fps_,
-                     frame.size());
-        if (writer_.isOpened()) break;
-      }
-      if (!writer_.isOpened()) {
-        throw FileError(path_.string() +
-                        ": could not open a video writer (OpenCV's FFmpeg "
-                        "backend, codec avc1 or mp4v)");
-      }
-      size_ = frame.size();
-    }
-    if (frame.size() != size_) {
-      throw FormatError(path_.string() + ": frame size changed within the video");
-    }
-    writer_.write(frame);
-    ++frames_;
-  }
-  void commit() {
-    writer_.release();
-    std::error_code ec;
-    if (frames_ == 0 || fs::file_size(temporary_, ec) == 0 || ec) {
-      throw FileError(path_.string() + ": the video writer produced no data");
-    }
-    commit_file(temporary_, path_);
-    committed_ = true;
-  }
-
- private:
-  fs::path path_, temporary_;
-  double fps_;
-  cv::VideoWriter writer_;
-  cv::Size size_;
-  int frames_ = 0;
-  bool committed_ = false;
-};
 
 cv::Rect parse_roi(const std::string& text) {
   const std::vector<double> v = parse_number_list(text, "--pick-hsv");
@@ -269,7 +214,7 @@ void run_servo(const ServoOptions& o) {
     if (fps <= 0) fps = o.video.empty() ? 25.0 : capture.get(cv::CAP_PROP_FPS);
     if (!(fps > 0 && fps < 1000)) fps = 25.0;
     const int limit = o.frames > 0 ? o.frames : (o.video.empty() ? kCameraFrames : 0);
-    std::optional<Mp4Output> video;
+    std::optional<vision::Mp4Writer> video;
     if (!o.annotated.empty()) video.emplace(o.annotated, fps);
     report["source"] = {{o.video.empty() ? "camera" : "video", name}, {"fps", fps}};
     cv::Mat frame;

@@ -1,6 +1,7 @@
 #include "seegrasp/eval/camera_source.hpp"
 
 #include "seegrasp/core/error.hpp"
+#include "seegrasp/eval/eval_config.hpp"
 
 namespace seegrasp::eval {
 
@@ -63,5 +64,14 @@ control::Observation CameraSource::observe(const sim::World& world) {
 }
 
 const cv::Mat& CameraSource::last_image() const { return perception_.last_image(); }
+
+std::unique_ptr<ObservationSource> make_observation_source(const EvalConfig& config) {
+  const PerceptionConfig& p = config.perception;
+  if (p.camera == CameraKind::Exact && p.detector.kind == vision::DetectorSpec::Kind::Exact &&
+      !vision::scaled(p.noise, p.noise_scale).any()) {
+    return std::make_unique<ExactMaskSource>();
+  }
+  return std::make_unique<CameraSource>(p, config.seed);
+}
 
 }  // namespace seegrasp::eval

@@ -11,6 +11,7 @@
 #include "seegrasp/core/error.hpp"
 #include "seegrasp/core/rng.hpp"
 #include "seegrasp/core/warning.hpp"
+#include "seegrasp/eval/camera_source.hpp"
 #include "seegrasp/eval/episode_metrics.hpp"
 #include "seegrasp/eval/expert_policy.hpp"
 #include "seegrasp/eval/grasp_judge.hpp"

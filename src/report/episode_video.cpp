@@ -14,6 +14,7 @@
 
 #include "seegrasp/core/atomic_file.hpp"
 #include "seegrasp/core/error.hpp"
+#include "seegrasp/vision/mp4_writer.hpp"
 #include "seegrasp/eval/episode_runner.hpp"
 #include "seegrasp/nn/model.hpp"
 #include "seegrasp/report/plot.hpp"
@@ -49,7 +50,7 @@ cv::Point pt(const cv::Point2d& p) {
 
 class VideoRecorder final : public TickObserver {
  public:
-  VideoRecorder(const EvalConfig& config, cv::VideoWriter& writer)
+  VideoRecorder(const EvalConfig& config, vision::Mp4Writer& writer)
       : config_(config),
         writer_(writer),
         view_(-50.0, 18.0),
@@ -259,7 +260,7 @@ class VideoRecorder final : public TickObserver {
   }
 
   const EvalConfig& config_;
-  cv::VideoWriter& writer_;
+  vision::Mp4Writer& writer_;
   OrthographicView view_;
   std::optional<ViewportMap> map_;
   sim::PinholeCamera display_camera_;
@@ -276,45 +277,11 @@ EpisodeResult write_episode_video(const EvalConfig& config, std::uint64_t index,
   const sim::RobotDescription robot = sim::panda::load();
   EpisodeRunner runner(config, robot, load_policy_model(config));
 
-  // VideoWriter picks the container from the extension: the temporary keeps ".mp4".
-  const fs::path folder = path.parent_path().empty() ? fs::path(".") : path.parent_path();
-  std::string name = ".";
-  name += path.stem().string();
-  name += ".tmp-";
-  name += std::to_string(::getpid());
-  name += ".mp4";
-  const fs::path temporary = folder / name;
-  const cv::Size size(kExternal + kSide, kExternal + kBar);
-  cv::VideoWriter writer;
-  for (const char* codec : {"avc1", "mp4v"}) {
-    writer.open(temporary.string(), cv::CAP_FFMPEG,
-                cv::VideoWriter::fourcc(codec[0], codec[1], codec[2], codec[3]), 25.0, size);
-    if (writer.isOpened()) break;
-  }
-  if (!writer.isOpened()) {
-    std::error_code ec;
-    fs::remove(temporary, ec);
-    throw FileError(path.string() +
-                    ": could not open a video writer (OpenCV's FFmpeg backend, codec avc1 or "
-                    "mp4v) for " +
-                    temporary.string());
-  }
-  EpisodeResult result;
-  try {
-    VideoRecorder recorder(runner.config(), writer);
-    result = runner.run(index, EpisodeOptions{.keep_trace = true, .observer = &recorder});
-    writer.release();
-    std::error_code ec;
-    if (recorder.frames() == 0 || fs::file_size(temporary, ec) == 0 || ec) {
-      throw FileError(path.string() + ": the video writer produced no data");
-    }
-    commit_file(temporary, path);
-  } catch (...) {
-    writer.release();
-    std::error_code ec;
-    fs::remove(temporary, ec);
-    throw;
-  }
+  vision::Mp4Writer writer(path, 25.0);
+  VideoRecorder recorder(runner.config(), writer);
+  EpisodeResult result =
+      runner.run(index, EpisodeOptions{.keep_trace = true, .observer = &recorder});
+  writer.commit();
   return result;
 }
 

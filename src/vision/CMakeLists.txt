@@ -9,6 +9,6 @@ seegrasp_add_module(vision
 # Debian's imgcodecs loads GDAL and, through it, HDF5: a program that links only the controller
 # (control -> vision) must not carry them.
 seegrasp_add_module(vision_io
-  SOURCES image_io.cpp
+  SOURCES image_io.cpp mp4_writer.cpp
   PUBLIC seegrasp::vision
-  PRIVATE opencv_imgcodecs)
+  PRIVATE opencv_imgcodecs opencv_videoio)

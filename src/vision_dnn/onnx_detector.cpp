@@ -50,7 +50,7 @@ double iou_free_offset(int size) { return 4.0 * size; }  // separates the classe
 struct OnnxDetector::Impl {
   OnnxDetectorConfig config;
   cv::dnn::Net net;
-  YoloLayout layout = YoloLayout::v5;
+  YoloLayout layout = YoloLayout::V5;
   int classes = 0;
   int candidates = 0;
   std::optional<cv::Point2d> previous;
@@ -80,11 +80,11 @@ struct OnnxDetector::Impl {
     };
     if (out.dims != 3 || out.size[0] != 1) refuse("not a 3-D tensor of batch 1");
     if (out.size[2] > out.size[1]) {
-      layout = YoloLayout::v8;
+      layout = YoloLayout::V8;
       classes = out.size[1] - 4;
       candidates = out.size[2];
     } else {
-      layout = YoloLayout::v5;
+      layout = YoloLayout::V5;
       classes = out.size[2] - 5;
       candidates = out.size[1];
     }
@@ -120,12 +120,12 @@ struct OnnxDetector::Impl {
   std::vector<BoxDetection> decode(const cv::Mat& out, const Letterbox& lb) const {
     const float* data = out.ptr<float>();
     const int n = candidates;
-    const int stride = layout == YoloLayout::v5 ? classes + 5 : 1;
+    const int stride = layout == YoloLayout::V5 ? classes + 5 : 1;
     const auto at = [&](int row, int field) {
-      return layout == YoloLayout::v5 ? data[static_cast<std::size_t>(row) * stride + field]
+      return layout == YoloLayout::V5 ? data[static_cast<std::size_t>(row) * stride + field]
                                       : data[static_cast<std::size_t>(field) * n + row];
     };
-    const int first_class = layout == YoloLayout::v5 ? 5 : 4;
+    const int first_class = layout == YoloLayout::V5 ? 5 : 4;
     std::vector<cv::Rect2d> boxes, offset;
     std::vector<float> scores;
     std::vector<int> ids;
@@ -138,7 +138,7 @@ struct OnnxDetector::Impl {
         if (best < 0 || v > best_score) best = k, best_score = v;
       }
       float score = best_score;
-      if (layout == YoloLayout::v5) score *= at(i, 4);
+      if (layout == YoloLayout::V5) score *= at(i, 4);
       const float cx = at(i, 0), cy = at(i, 1), w = at(i, 2), h = at(i, 3);
       if (!(std::isfinite(score) && std::isfinite(cx) && std::isfinite(cy) && std::isfinite(w) &&
             std::isfinite(h) && w > 0 && h > 0) ||

@@ -58,7 +58,7 @@ class OnnxDetectorLayout : public ::testing::TestWithParam<const char*> {};
 TEST_P(OnnxDetectorLayout, OutputMatchesTorchOnTheExportersInput) {
   OnnxDetector d(config_for(GetParam()));
   const bool v5 = std::string(GetParam()) == "yolov5";
-  EXPECT_EQ(d.layout(), v5 ? YoloLayout::v5 : YoloLayout::v8);
+  EXPECT_EQ(d.layout(), v5 ? YoloLayout::V5 : YoloLayout::V8);
   EXPECT_EQ(d.classes(), 2);
   const cv::Mat input = read_floats(fixture("tiny_input.f32"), {1, 3, 64, 64});
   const std::vector<int> shape = v5 ? std::vector<int>{1, 64, 7} : std::vector<int>{1, 6, 64};

@@ -18,6 +18,8 @@
 
 namespace seegrasp::eval {
 
+struct EvalConfig;
+
 class CameraSource final : public ObservationSource {
  public:
   // Throws what Perception's constructor throws.
@@ -37,5 +39,9 @@ class CameraSource final : public ObservationSource {
 
 // What the colour camera draws of an object of `shape` at base_T_object.
 sim::VisibleBody visible_body(const sim::ObjectShape& shape, const Eigen::Isometry3d& base_T_object);
+
+// The source an evaluation uses: ExactMaskSource for the exact camera and detector without noise,
+// CameraSource (camera_source.hpp) otherwise. Throws what CameraSource's constructor throws.
+std::unique_ptr<ObservationSource> make_observation_source(const EvalConfig& config);
 
 }  // namespace seegrasp::eval

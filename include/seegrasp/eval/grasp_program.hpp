@@ -8,8 +8,9 @@
 //              stayed at the object's width (within SuccessCriteria::width_tolerance) for
 //              SuccessCriteria::hold_ticks ticks: the controller has closed the hand itself (an
 //              object faster than the stop speed never lets the stop rule latch);
-//   grasp      the servo stops (the 1 kHz filter ramps the arm to rest) and the hand grasps:
-//              grasp(object width, grasp_speed, grasp_force), until the fingers stop;
+//   grasp      the hand grasps: grasp(object width, grasp_speed, grasp_force), until the fingers
+//              stop, while the servo keeps ticking (a converged controller holds still; one
+//              tracking a moving object keeps the hand with it);
 //   lift       the arm rises lift_height straight up (base +z) at lift_speed through the same
 //              jerk-limited filter, then holds still for hold_s.
 // Outcomes (every episode gets one): lifted (the object's centre at least lifted_height above its

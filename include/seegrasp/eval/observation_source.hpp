@@ -18,7 +18,6 @@
 
 namespace seegrasp::eval {
 
-struct EvalConfig;
 
 class ObservationSource {
  public:
@@ -44,8 +43,5 @@ class ExactMaskSource final : public ObservationSource {
   cv::Mat mask_;
 };
 
-// The source an evaluation uses: ExactMaskSource for the exact camera and detector without noise,
-// CameraSource (camera_source.hpp) otherwise. Throws what CameraSource's constructor throws.
-std::unique_ptr<ObservationSource> make_observation_source(const EvalConfig& config);
 
 }  // namespace seegrasp::eval

@@ -47,7 +47,7 @@ struct OnnxDetectorConfig {
   void validate() const;
 };
 
-enum class YoloLayout { v5, v8 };
+enum class YoloLayout { V5, V8 };
 
 struct BoxDetection {
   cv::Rect2d box;  // px, in the input image

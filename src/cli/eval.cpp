@@ -75,6 +75,11 @@ struct EvalOptions {
 struct Given {
   bool target_speed = false;
   bool tilt = false;
+  // The options whose count() tells the above.
+  struct Options {
+    CLI::Option* target_speed = nullptr;
+    CLI::Option* tilt = nullptr;
+  };
 };
 
 // "N" or "MIN,MAX" distractors.
@@ -343,17 +348,9 @@ void run_eval(const EvalOptions& o, const Given& given) {
 
 }  // namespace
 
-void add_eval_command(CLI::App& app) {
-  auto o = std::make_shared<EvalOptions>();
-  const eval::EvalConfig defaults;
-  auto* cmd = app.add_subcommand(
-      "eval",
-      "Closed-loop evaluation on the simulated Panda through the public controller API (25 Hz "
-      "controller, 1 kHz command filter), from random start poses on the rings with held-out "
-      "seeds (docs/evaluation.md)");
-  cmd->add_option("--model", o->model, "Model file (seegrasp train's model.safetensors); "
-                                       "required for --controller policy")
-      ->check(CLI::ExistingFile);
+namespace {
+
+void add_episode_options(CLI::App* cmd, EvalOptions* o, const eval::EvalConfig& defaults) {
   cmd->add_option("--episodes", o->episodes, "Episodes " + default_text(defaults.episodes))
       ->check(CLI::Range(1, 1000000));
   cmd->add_option("--seed", o->seed,
@@ -371,6 +368,9 @@ void add_eval_command(CLI::App& app) {
                   "size, pre-shaped, closing once its feature error is small); or a "
                   "comma-separated list to compare them on the same episodes (policy,ibvs) " +
                       default_text(o->controller));
+}
+
+void add_grasp_options(CLI::App* cmd, EvalOptions* o) {
   cmd->add_option("--gripper", o->gripper,
                   "physical (the Franka Hand in Bullet grasps with force, lifts 10 cm at 5 cm/s "
                   "and holds 2 s; success = lifted) or virtual (the paper's geometric success at "
@@ -389,15 +389,20 @@ void add_eval_command(CLI::App& app) {
   cmd->add_flag("--ibvs-close-on-converge", o->ibvs_close_on_converge,
                 "IBVS baseline with the gripper fully open until it stops instead of pre-shaped "
                 "and closing inside its feature-error tolerance");
+}
+
+// The scene and what is swept in it; returns the options whose presence a rule checks.
+Given::Options add_scene_options(CLI::App* cmd, EvalOptions* o, const eval::EvalConfig& defaults) {
   cmd->add_option("--fov", o->fov,
                   "Camera field of view, deg (default: the FOV the policy's model was trained "
                   "with, 70 for the baselines; the paper also evaluates 135)")
       ->check(CLI::Range(0.0, 179.999));
-  auto* tilt = cmd->add_option(
+  Given::Options given;
+  given.tilt = cmd->add_option(
       "--tilt", o->tilt,
       "Table tilt under the ball, deg in [0, 80), or a comma-separated list to sweep; the camera "
       "keeps its up-down approach (docs/evaluation.md) " + default_text(o->tilt));
-  auto* speed = cmd->add_option(
+  given.target_speed = cmd->add_option(
       "--target-speed", o->target_speed,
       "Ball speed in the dynamic scenario, m/s, or a comma-separated list to sweep " +
           default_text(defaults.target_speed));
@@ -413,6 +418,10 @@ void add_eval_command(CLI::App& app) {
                 "On a tilted table: turn the hand about its approach axis at the start so the "
                 "fingers close along the slope's level line (a grasp-planning choice; the iconic "
                 "input and the camera-frame output turn with it)");
+  return given;
+}
+
+void add_expert_options(CLI::App* cmd, EvalOptions* o, const eval::EvalConfig& defaults) {
   cmd->add_option("--funnel", o->funnel,
                   "Expert and sequential: the expert field's funnel slope (0: the straight "
                   "approach; match the policy's data; docs/expert.md) " +
@@ -424,6 +433,9 @@ void add_eval_command(CLI::App& app) {
   cmd->add_flag("--precision", o->precision,
                 "Paper 5.5's protocol: stop threshold 0, run to standstill, report gamma and "
                 "e_w at the end");
+}
+
+void add_output_options(CLI::App* cmd, EvalOptions* o) {
   cmd->add_option("--json", o->json,
                   "Write the report (aggregate and per-episode rows) to FILE, atomically; - "
                   "prints it");
@@ -431,6 +443,9 @@ void add_eval_command(CLI::App& app) {
                   "Write figures (PNG) and their series (CSV) into this folder (created)");
   cmd->add_option("--episode-video", o->episode_video,
                   "Write an MP4 of episode 0 (external view, camera view, iconic input, command)");
+}
+
+void add_run_options(CLI::App* cmd, EvalOptions* o, const eval::EvalConfig& defaults) {
   cmd->add_option("--threads", o->threads,
                   "Episodes in parallel, each with its own simulator and controller; results do "
                   "not depend on it (default 0 = all cores)")
@@ -466,6 +481,9 @@ void add_eval_command(CLI::App& app) {
                   "(faster ticks; the accuracy cost is in docs/network.md) " +
                       default_text(o->head_precision))
       ->check(CLI::IsMember({"f32", "bf16", "int8"}));
+}
+
+void add_perception_options(CLI::App* cmd, EvalOptions* o) {
   // Perception (docs/perception.md).
   cmd->add_option("--camera", o->camera,
                   "exact (the object's exact silhouette) or rgb (the colour camera: textured "
@@ -494,12 +512,35 @@ void add_eval_command(CLI::App& app) {
   cmd->add_option("--camera-frames", o->camera_frames,
                   "Write episode 0's colour camera frames (every 5th tick) beside the exact "
                   "silhouette and the controller's input, as PNGs into this folder (created)");
+}
+
+}  // namespace
+
+void add_eval_command(CLI::App& app) {
+  auto o = std::make_shared<EvalOptions>();
+  const eval::EvalConfig defaults;
+  auto* cmd = app.add_subcommand(
+      "eval",
+      "Closed-loop evaluation on the simulated Panda through the public controller API (25 Hz "
+      "controller, 1 kHz command filter), from random start poses on the rings with held-out "
+      "seeds (docs/evaluation.md)");
+  cmd->add_option("--model", o->model, "Model file (seegrasp train's model.safetensors); "
+                                       "required for --controller policy")
+      ->check(CLI::ExistingFile);
+  add_episode_options(cmd, o.get(), defaults);
+  add_grasp_options(cmd, o.get());
+  const Given::Options given = add_scene_options(cmd, o.get(), defaults);
+  add_expert_options(cmd, o.get(), defaults);
+  add_output_options(cmd, o.get());
+  add_run_options(cmd, o.get(), defaults);
+  add_perception_options(cmd, o.get());
   auto retired = std::make_shared<RetiredOptions>(cmd);
   retired->add("--video", "use --episode-video FILE.mp4 (--video names an input video elsewhere)");
   retired->add("--object", "use --objects SHAPES (as seegrasp generate)");
-  cmd->callback([o, tilt, speed, retired] {
+  cmd->callback([o, given, retired] {
     retired->refuse_given();
-    run_eval(*o, Given{.target_speed = speed->count() > 0, .tilt = tilt->count() > 0});
+    run_eval(*o, Given{.target_speed = given.target_speed->count() > 0,
+                       .tilt = given.tilt->count() > 0});
   });
 }
 

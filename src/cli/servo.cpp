@@ -109,7 +109,8 @@ cv::Rect parse_roi(const std::string& text) {
                   static_cast<int>(v[3]));
 }
 
-void run_servo(const ServoOptions& o) {
+// Exactly one source, and outputs that fit it; returns whether it is a still photo.
+bool check_source(const ServoOptions& o) {
   const int sources = !o.image.empty() + !o.video.empty() + (o.camera_device >= 0);
   if (sources != 1) {
     throw ConfigError("give exactly one of --image, --video and --camera-device (got " +
@@ -119,7 +120,8 @@ void run_servo(const ServoOptions& o) {
   if (!o.annotated.empty()) {
     const std::string ext = o.annotated.extension().string();
     if (still && ext != ".png") {
-      throw ConfigError("--annotated = " + o.annotated.string() + ": for --image expected a .png file");
+      throw ConfigError("--annotated = " + o.annotated.string() +
+                        ": for --image expected a .png file");
     }
     if (!still && ext != ".mp4") {
       throw ConfigError("--annotated = " + o.annotated.string() +
@@ -127,10 +129,11 @@ void run_servo(const ServoOptions& o) {
     }
   }
   if (!o.pick_hsv.empty() && !still) throw ConfigError("--pick-hsv needs --image");
+  return still;
+}
 
-  // The detector: from --detector, or the range picked from the image.
-  cv::Mat photo;
-  if (still) photo = vision::read_image_bgr(o.image);
+// The detector: from --detector, or the range picked from the photo.
+std::unique_ptr<vision::Detector> detector_for(const ServoOptions& o, const cv::Mat& photo) {
   std::optional<vision::HsvRange> picked;
   if (!o.pick_hsv.empty()) {
     picked = vision::hsv_range_from_sample(photo, parse_roi(o.pick_hsv));
@@ -152,126 +155,161 @@ void run_servo(const ServoOptions& o) {
   vision_dnn::DetectorOptions options;
   options.default_hsv = picked;
   options.onnx = o.onnx;
-  std::unique_ptr<vision::Detector> detector = vision_dnn::make_detector(spec, options);
+  return vision_dnn::make_detector(spec, options);
+}
 
+servo::ServoSession session_for(const ServoOptions& o, std::unique_ptr<vision::Detector> detector) {
   control::ControllerConfig cc;
   cc.object_width = o.object_width;
   if (o.fov > 0) cc.camera_fov_deg = o.fov;  // unset: the middle of the model's range
-  control::Controller controller = control::Controller::load(o.model.string(), cc);
-  const double max_speed = controller.config().max_speed;
-  const cv::Mat target = controller.target_image().clone();
-  servo::ServoSession session(std::move(controller), std::move(detector));
+  servo::ServoSession session(control::Controller::load(o.model, cc), std::move(detector));
   // A picked region also says which object: the track starts there.
   if (!o.pick_hsv.empty()) {
     const cv::Rect roi = parse_roi(o.pick_hsv);
     session.detector().track_from({roi.x + (roi.width - 1) / 2.0, roi.y + (roi.height - 1) / 2.0});
   }
+  return session;
+}
 
+void serve_photo(const ServoOptions& o, servo::ServoSession& session, const cv::Mat& photo,
+                 Json& report) {
+  servo::ServoFrame f = session.process(photo, session.controller().config().period_s);
+  session.settle(f);
+  report["source"] = {{"image", o.image.string()}, {"width", photo.cols}, {"height", photo.rows}};
+  report["frames"].push_back(frame_json(f));
+  const control::Command& s = *f.steady;
+  std::printf(
+      "frame 0: detection %s; first tick %s; settled after %d ticks: v = (%+.3f, %+.3f, "
+      "%+.3f) m/s, width %.4f m, %s (%s)\n",
+      f.detection_reason, control::to_string(f.command.status), f.settle_ticks,
+      s.camera_linear_velocity.x(), s.camera_linear_velocity.y(), s.camera_linear_velocity.z(),
+      s.gripper_width, control::to_string(s.status), s.reason);
+  if (!o.annotated.empty()) {
+    vision::write_png(o.annotated,
+                      servo::annotate(photo, f, session.controller().target_image(),
+                                      session.controller().config().max_speed));
+    std::printf("annotated: %s\n", o.annotated.c_str());
+  }
+}
+
+// A video file or a camera, its declared frame size checked before its first frame is decoded
+// (the same limit as every image file, vision/image_io.hpp). A frame that cannot be decoded, or
+// changes size, is dropped with a warning and the stream goes on; kMaxDroppedInARow in a row
+// end it.
+class FrameStream {
+ public:
+  explicit FrameStream(const ServoOptions& o)
+      : live_(o.video.empty()),
+        name_(live_ ? "camera " + std::to_string(o.camera_device) : o.video.string()) {
+    if (live_) {
+      capture_.open(o.camera_device, cv::CAP_V4L2);
+    } else {
+      regular_file_size(o.video);
+      capture_.open(o.video.string(), cv::CAP_FFMPEG);
+    }
+    if (!capture_.isOpened()) throw FileError(name_ + ": OpenCV could not open it for reading");
+    const double w = capture_.get(cv::CAP_PROP_FRAME_WIDTH);
+    const double h = capture_.get(cv::CAP_PROP_FRAME_HEIGHT);
+    if (!(w >= 1 && h >= 1 && w <= vision::kMaxImageSide && h <= vision::kMaxImageSide)) {
+      throw FormatError(name_ + ": frames are " + std::to_string(w) + "x" + std::to_string(h) +
+                        " according to the stream, expected sides in [1, " +
+                        std::to_string(vision::kMaxImageSide) + "]; refused before decoding");
+    }
+    size_ = cv::Size(static_cast<int>(w), static_cast<int>(h));
+    fps_ = o.fps > 0 ? o.fps : live_ ? 25.0 : capture_.get(cv::CAP_PROP_FPS);
+    if (!(fps_ > 0 && fps_ < 1000)) fps_ = 25.0;
+  }
+
+  // The next frame as 8-bit BGR into `frame`; false at the end of the stream.
+  bool next(cv::Mat& frame) {
+    while (dropped_in_a_row_ < kMaxDroppedInARow) {
+      const bool got = capture_.read(frame);
+      if (got && !frame.empty() && frame.size() == size_) {
+        dropped_in_a_row_ = 0;
+        ++read_;
+        if (frame.type() != CV_8UC3) {
+          cv::Mat bgr;
+          cv::cvtColor(frame, bgr, frame.channels() == 1 ? cv::COLOR_GRAY2BGR : cv::COLOR_BGRA2BGR);
+          frame = bgr;
+        }
+        return true;
+      }
+      const bool more = capture_.get(cv::CAP_PROP_POS_FRAMES) < capture_.get(cv::CAP_PROP_FRAME_COUNT);
+      if (!got && (live_ || !more)) return false;  // the end
+      ++dropped_;
+      ++dropped_in_a_row_;
+      warn(name_ + ": frame " + std::to_string(read_ + dropped_) +
+           (got && !frame.empty() ? " is " + std::to_string(frame.cols) + "x" +
+                                        std::to_string(frame.rows) + ", not the stream's " +
+                                        std::to_string(size_.width) + "x" +
+                                        std::to_string(size_.height)
+                                  : std::string(" could not be decoded")) +
+           ": dropped");
+    }
+    return false;
+  }
+
+  bool live() const { return live_; }
+  const std::string& name() const { return name_; }
+  double fps() const { return fps_; }
+  int dropped() const { return dropped_; }
+
+ private:
+  cv::VideoCapture capture_;
+  bool live_;
+  std::string name_;
+  cv::Size size_;
+  double fps_ = 25.0;
+  int read_ = 0, dropped_ = 0, dropped_in_a_row_ = 0;
+};
+
+void serve_stream(const ServoOptions& o, servo::ServoSession& session, Json& report) {
+  FrameStream stream(o);
+  const int limit = o.frames > 0 ? o.frames : (stream.live() ? kCameraFrames : 0);
+  std::optional<vision::Mp4Writer> video;
+  if (!o.annotated.empty()) video.emplace(o.annotated, stream.fps());
+  report["source"] = {{stream.live() ? "camera" : "video", stream.name()}, {"fps", stream.fps()}};
+  const cv::Mat target = session.controller().target_image().clone();
+  const double max_speed = session.controller().config().max_speed;
+  cv::Mat frame;
+  int n = 0, detected = 0;
+  auto last = std::chrono::steady_clock::now();
+  while ((limit == 0 || n < limit) && stream.next(frame)) {
+    // A file's frames are 1 / fps apart; a live camera's as they arrive.
+    const auto now = std::chrono::steady_clock::now();
+    const double dt = stream.live() && n > 0 ? std::chrono::duration<double>(now - last).count()
+                                             : 1.0 / stream.fps();
+    last = now;
+    const servo::ServoFrame f = session.process(frame, dt);
+    detected += f.circle.has_value();
+    report["frames"].push_back(frame_json(f));
+    if (video) video->write(servo::annotate(frame, f, target, max_speed));
+    ++n;
+  }
+  if (n == 0) throw FormatError(stream.name() + ": no frame could be read");
+  if (video) {
+    video->commit();
+    std::printf("annotated: %s (%d frames)\n", o.annotated.c_str(), n);
+  }
+  std::printf("%d frames, %d with a detection, %d dropped\n", n, detected, stream.dropped());
+  report["dropped_frames"] = stream.dropped();
+}
+
+void run_servo(const ServoOptions& o) {
+  const bool still = check_source(o);
+  cv::Mat photo;
+  if (still) photo = vision::read_image_bgr(o.image);
+  servo::ServoSession session = session_for(o, detector_for(o, photo));
   Json report = {{"model", o.model.string()},
                  {"detector", session.detector().describe()},
                  {"object_width_m", o.object_width},
                  {"frames", Json::array()}};
-  const double period = session.controller().config().period_s;
-
   if (still) {
-    servo::ServoFrame f = session.process(photo, period);
-    session.settle(f);
-    report["source"] = {{"image", o.image.string()}, {"width", photo.cols}, {"height", photo.rows}};
-    report["frames"].push_back(frame_json(f));
-    const control::Command& s = *f.steady;
-    std::printf(
-        "frame 0: detection %s; first tick %s; settled after %d ticks: v = (%+.3f, %+.3f, "
-        "%+.3f) m/s, width %.4f m, %s (%s)\n",
-        f.detection_reason, control::to_string(f.command.status), f.settle_ticks,
-        s.camera_linear_velocity.x(), s.camera_linear_velocity.y(), s.camera_linear_velocity.z(), s.gripper_width,
-        control::to_string(s.status), s.reason);
-    if (!o.annotated.empty()) {
-      vision::write_png(o.annotated, servo::annotate(photo, f, target, max_speed));
-      std::printf("annotated: %s\n", o.annotated.c_str());
-    }
+    serve_photo(o, session, photo, report);
   } else {
-    cv::VideoCapture capture;
-    if (!o.video.empty()) {
-      if (!fs::is_regular_file(o.video)) throw FileError(o.video.string() + ": no such file");
-      capture.open(o.video.string(), cv::CAP_FFMPEG);
-    } else {
-      capture.open(o.camera_device, cv::CAP_V4L2);
-    }
-    const std::string name =
-        o.video.empty() ? "camera " + std::to_string(o.camera_device) : o.video.string();
-    if (!capture.isOpened()) throw FileError(name + ": OpenCV could not open it for reading");
-    // The size the stream declares, checked before its first frame is decoded: the same limit
-    // as every image file (vision/image_io.hpp).
-    const double declared_w = capture.get(cv::CAP_PROP_FRAME_WIDTH);
-    const double declared_h = capture.get(cv::CAP_PROP_FRAME_HEIGHT);
-    if (!(declared_w >= 1 && declared_h >= 1 && declared_w <= vision::kMaxImageSide &&
-          declared_h <= vision::kMaxImageSide)) {
-      throw FormatError(name + ": frames are " + std::to_string(declared_w) + "x" +
-                        std::to_string(declared_h) + " according to the stream, expected sides in " +
-                        "[1, " + std::to_string(vision::kMaxImageSide) + "]; refused before decoding");
-    }
-    double fps = o.fps;
-    if (fps <= 0) fps = o.video.empty() ? 25.0 : capture.get(cv::CAP_PROP_FPS);
-    if (!(fps > 0 && fps < 1000)) fps = 25.0;
-    const int limit = o.frames > 0 ? o.frames : (o.video.empty() ? kCameraFrames : 0);
-    std::optional<vision::Mp4Writer> video;
-    if (!o.annotated.empty()) video.emplace(o.annotated, fps);
-    report["source"] = {{o.video.empty() ? "camera" : "video", name}, {"fps", fps}};
-    cv::Mat frame;
-    int n = 0, detected = 0;
-    auto last = std::chrono::steady_clock::now();
-    // A frame that cannot be decoded, or changes size, is dropped with a warning and the stream
-    // goes on; kMaxDroppedInARow in a row end it.
-    const cv::Size frame_size(static_cast<int>(declared_w), static_cast<int>(declared_h));
-    int dropped = 0, dropped_in_a_row = 0;
-    const auto next_frame = [&]() {
-      while (dropped_in_a_row < kMaxDroppedInARow) {
-        const bool got = capture.read(frame);
-        if (got && !frame.empty() && frame.size() == frame_size) {
-          dropped_in_a_row = 0;
-          return true;
-        }
-        const double position = capture.get(cv::CAP_PROP_POS_FRAMES);
-        const double count = capture.get(cv::CAP_PROP_FRAME_COUNT);
-        if (!got && (o.video.empty() || !(position < count))) return false;  // the end
-        ++dropped;
-        ++dropped_in_a_row;
-        warn(name + ": frame " + std::to_string(n + dropped) + (got && !frame.empty()
-                 ? " is " + std::to_string(frame.cols) + "x" + std::to_string(frame.rows) +
-                       ", not the stream's " + std::to_string(frame_size.width) + "x" +
-                       std::to_string(frame_size.height)
-                 : " could not be decoded") + ": dropped");
-      }
-      return false;
-    };
-    while ((limit == 0 || n < limit) && next_frame()) {
-      if (frame.type() != CV_8UC3) {
-        cv::Mat bgr;
-        cv::cvtColor(frame, bgr, frame.channels() == 1 ? cv::COLOR_GRAY2BGR : cv::COLOR_BGRA2BGR);
-        frame = bgr;
-      }
-      // A file's frames are 1 / fps apart; a live camera's as they arrive.
-      const auto now = std::chrono::steady_clock::now();
-      const double dt =
-          o.video.empty() && n > 0 ? std::chrono::duration<double>(now - last).count() : 1.0 / fps;
-      last = now;
-      const servo::ServoFrame f = session.process(frame, dt);
-      detected += f.circle.has_value();
-      report["frames"].push_back(frame_json(f));
-      if (video) video->write(servo::annotate(frame, f, target, max_speed));
-      ++n;
-    }
-    if (n == 0) throw FormatError(name + ": no frame could be read");
-    if (video) {
-      video->commit();
-      std::printf("annotated: %s (%d frames)\n", o.annotated.c_str(), n);
-    }
-    std::printf("%d frames, %d with a detection, %d dropped\n", n, detected, dropped);
-    report["dropped_frames"] = dropped;
+    serve_stream(o, session, report);
   }
-  if (!o.json.empty()) {
-    write_json_output(o.json, report.dump(1) + "\n");
-  }
+  if (!o.json.empty()) write_json_output(o.json, report.dump(1) + "\n");
 }
 
 }  // namespace

@@ -79,15 +79,8 @@ void run_dagger(const DaggerOptions& o) {
               (o.out / "success_vs_round.png").c_str());
 }
 
-}  // namespace
-
-void add_dagger_command(CLI::App& app) {
-  auto o = std::make_shared<DaggerOptions>();
-  auto* cmd = app.add_subcommand(
-      "dagger",
-      "On-policy data (DAgger): roll the policy out mixed with the expert, label the states it "
-      "reaches with the expert, append them to the dataset, retrain, evaluate on held-out "
-      "episodes; round after round (docs/dagger.md)");
+// What the run starts from and where it goes.
+void add_input_options(CLI::App* cmd, DaggerOptions* o) {
   cmd->add_option("--model", o->model, "The starting policy (seegrasp train's model.safetensors)")
       ->required()
       ->check(CLI::ExistingFile);
@@ -97,6 +90,10 @@ void add_dagger_command(CLI::App& app) {
       ->required()
       ->check(CLI::ExistingFile);
   cmd->add_option("--out", o->out, "The run folder (created if missing)")->required();
+}
+
+// What a round rolls out, records and evaluates.
+void add_round_options(CLI::App* cmd, DaggerOptions* o) {
   cmd->add_option("--rounds", o->rounds,
                   "Rounds after the starting policy; a finished run can be extended with "
                   "--resume and more rounds " + default_text(o->rounds))
@@ -139,6 +136,10 @@ void add_dagger_command(CLI::App& app) {
                   "Of each round's new demonstrations, the fraction put in mask/valid; the "
                   "starting split is kept " + default_text(o->valid_fraction))
       ->check(CLI::Range(0.0, 0.99));
+}
+
+// Each round's training.
+void add_retrain_options(CLI::App* cmd, DaggerOptions* o) {
   cmd->add_option("--epochs", o->epochs,
                   "Training epochs per round over the whole aggregate, from the previous "
                   "round's weights " + default_text(o->epochs))
@@ -153,6 +154,10 @@ void add_dagger_command(CLI::App& app) {
       ->check(CLI::Range(1e-9, 1.0));
   cmd->add_option("--batch", o->batch, "Training batch " + default_text(o->batch))
       ->check(CLI::Range(1, 1 << 20));
+}
+
+// Episodes, gripper, threads and resuming.
+void add_run_options(CLI::App* cmd, DaggerOptions* o) {
   cmd->add_option("--max-time", o->max_time,
                   "Simulated seconds per episode (default: seegrasp eval's, 8; dynamic 10; "
                   "precision 12)")
@@ -168,6 +173,21 @@ void add_dagger_command(CLI::App& app) {
   cmd->add_flag("--resume", o->resume,
                 "Continue the run in --out: finished rounds are kept, an unfinished one "
                 "continues where it was killed");
+}
+
+}  // namespace
+
+void add_dagger_command(CLI::App& app) {
+  auto o = std::make_shared<DaggerOptions>();
+  auto* cmd = app.add_subcommand(
+      "dagger",
+      "On-policy data (DAgger): roll the policy out mixed with the expert, label the states it "
+      "reaches with the expert, append them to the dataset, retrain, evaluate on held-out "
+      "episodes; round after round (docs/dagger.md)");
+  add_input_options(cmd, o.get());
+  add_round_options(cmd, o.get());
+  add_retrain_options(cmd, o.get());
+  add_run_options(cmd, o.get());
   auto retired = std::make_shared<RetiredOptions>(cmd);
   retired->add("--no-feed-forward", "use --feed-forward off");
   cmd->callback([o, retired] {

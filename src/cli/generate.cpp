@@ -275,55 +275,53 @@ expert::GenerationStats generate_mpi(const GenerateOptions& o,
 }
 #endif
 
-void run_generate(const GenerateOptions& o) {
-  if (o.pairs < 1) throw ConfigError("--pairs = 0: expected at least 1 sample");
-  const bool mpi = launcher_ranks() > 1;
-#if !defined(SEEGRASP_HAVE_PARALLEL)
-  refuse_mpi_launch("generate");
-#endif
-  const expert::GeneratorConfig config = make_config(o);
-  check_output_path(o.dataset, "--dataset");
-  if (!o.json.empty()) check_output_path(o.json, "--json");
-
+expert::GenerationStats generate(const GenerateOptions& o, const expert::GeneratorConfig& config,
+                                 RanksReport& ranks) {
+  [[maybe_unused]] const bool mpi = launcher_ranks() > 1;
   g_signal.store(0);
   g_cancel.store(false);
+  Progress progress("generate", o.pairs, "pairs", launcher_rank() == 0 ? stderr : nullptr);
+  expert::GenerationOptions go;
+  go.pairs = o.pairs;
+  go.seed = o.seed;
+  go.threads = o.threads;
+  go.cancel = &g_cancel;
+  go.on_progress = [&](const expert::GenerationProgress& p) {
+    progress.update(p.pairs, std::to_string(p.demos) + " demos");
+  };
+  const StopSignals signals;
   expert::GenerationStats stats;
-  RanksReport ranks;
-  {
-    Progress progress("generate", o.pairs, "pairs", launcher_rank() == 0 ? stderr : nullptr);
-    expert::GenerationOptions go;
-    go.pairs = o.pairs;
-    go.seed = o.seed;
-    go.threads = o.threads;
-    go.cancel = &g_cancel;
-    go.on_progress = [&](const expert::GenerationProgress& p) {
-      progress.update(p.pairs, std::to_string(p.demos) + " demos");
-    };
-    const StopSignals signals;
-    if (mpi) {
 #if defined(SEEGRASP_HAVE_PARALLEL)
-      stats = generate_mpi(o, config, go, ranks);
-#endif
-    } else {
-      stats = expert::generate_dataset(o.dataset, config, go);
-    }
-    if (!stats.cancelled) progress.finish(std::to_string(stats.demos) + " demos");
+  if (mpi) {
+    stats = generate_mpi(o, config, go, ranks);
+  } else {
+    stats = expert::generate_dataset(o.dataset, config, go);
   }
-  if (ranks.rank != 0 && !stats.cancelled) return;  // rank 0 speaks for the job
-  if (stats.cancelled) {
-    if (ranks.rank == 0) std::fprintf(stderr,
+#else
+  stats = expert::generate_dataset(o.dataset, config, go);
+#endif
+  if (!stats.cancelled) progress.finish(std::to_string(stats.demos) + " demos");
+  return stats;
+}
+
+[[noreturn]] void die_of_the_signal(const GenerateOptions& o, const expert::GenerationStats& stats,
+                                    const RanksReport& ranks) {
+  if (ranks.rank == 0) {
+    std::fprintf(stderr,
                  "\nseegrasp generate: interrupted after %llu pairs; nothing was written to %s "
                  "(run the command again to start over)\n",
                  static_cast<unsigned long long>(stats.pairs), o.dataset.c_str());
-    std::fflush(nullptr);
-    // Die of the signal, as the shell expects (exit status 128 + signal).
-    const int signal = g_signal.load() != 0 ? g_signal.load() : SIGINT;
-    std::signal(signal, SIG_DFL);
-    std::raise(signal);
-    throw Error("interrupted");  // not reached
   }
+  std::fflush(nullptr);
+  // Die of the signal, as the shell expects (exit status 128 + signal).
+  const int signal = g_signal.load() != 0 ? g_signal.load() : SIGINT;
+  std::signal(signal, SIG_DFL);
+  std::raise(signal);
+  throw Error("interrupted");  // not reached
+}
 
-  const double rss_mib = peak_rss_mib();
+void print_summary(const GenerateOptions& o, const expert::GeneratorConfig& config,
+                   const expert::GenerationStats& stats, double rss_mib) {
   char fov_text[64];
   if (config.fov_drawn()) {
     std::snprintf(fov_text, sizeof fov_text, "%.1f-%.1f (drawn per demonstration)",
@@ -348,37 +346,59 @@ void run_generate(const GenerateOptions& o) {
       static_cast<unsigned long long>(stats.unconverged_demos),
       static_cast<unsigned long long>(stats.noisy_frames),
       static_cast<unsigned long long>(stats.clipped_labels), rss_mib);
+}
 
+nlohmann::json report_json(const GenerateOptions& o, const expert::GeneratorConfig& config,
+                           const expert::GenerationStats& stats, const RanksReport& ranks,
+                           double rss_mib) {
+  return {
+      {"dataset", o.dataset.string()},
+      {"pairs", stats.pairs},
+      {"pairs_requested", o.pairs},
+      {"demos", stats.demos},
+      {"seconds", stats.seconds},
+      {"pairs_per_s", stats.pairs_per_s},
+      {"threads", stats.threads},
+      {"seed", o.seed},
+      {"mode", std::string(expert::expert_mode_name(config.mode))},
+      {"image", {{"size", config.image.size}, {"channels", config.image.channels}}},
+      {"fov_deg", config.world.camera.fov_deg},
+      {"fov_range_deg",
+       config.fov_drawn()
+           ? nlohmann::json::array({config.fov_range_deg[0], config.fov_range_deg[1]})
+           : nlohmann::json(nullptr)},
+      {"ball_radius_m", {config.object.radius_min, config.object.radius_max}},
+      {"objects", o.objects},
+      {"samples_per_demo",
+       {{"min", stats.min_samples_per_demo}, {"max", stats.max_samples_per_demo}}},
+      {"start_attempts", stats.start_attempts},
+      {"unconverged_demos", stats.unconverged_demos},
+      {"discarded_demos", stats.discarded_demos},
+      {"noisy_frames", stats.noisy_frames},
+      {"undetected_frames", stats.undetected_frames},
+      {"clipped_labels", stats.clipped_labels},
+      {"peak_rss_mib", rss_mib},
+      {"ranks", ranks.ranks},
+      {"merge_seconds", ranks.merge_s}};
+}
+
+void run_generate(const GenerateOptions& o) {
+  if (o.pairs < 1) throw ConfigError("--pairs = 0: expected at least 1 sample");
+#if !defined(SEEGRASP_HAVE_PARALLEL)
+  refuse_mpi_launch("generate");
+#endif
+  const expert::GeneratorConfig config = make_config(o);
+  check_output_path(o.dataset, "--dataset");
+  if (!o.json.empty()) check_output_path(o.json, "--json");
+
+  RanksReport ranks;
+  const expert::GenerationStats stats = generate(o, config, ranks);
+  if (stats.cancelled) die_of_the_signal(o, stats, ranks);
+  if (ranks.rank != 0) return;  // rank 0 speaks for the job
+  const double rss_mib = peak_rss_mib();
+  print_summary(o, config, stats, rss_mib);
   if (!o.json.empty()) {
-    const nlohmann::json report = {
-        {"dataset", o.dataset.string()},
-        {"pairs", stats.pairs},
-        {"pairs_requested", o.pairs},
-        {"demos", stats.demos},
-        {"seconds", stats.seconds},
-        {"pairs_per_s", stats.pairs_per_s},
-        {"threads", stats.threads},
-        {"seed", o.seed},
-        {"mode", std::string(expert::expert_mode_name(config.mode))},
-        {"image", {{"size", config.image.size}, {"channels", config.image.channels}}},
-        {"fov_deg", config.world.camera.fov_deg},
-        {"fov_range_deg", config.fov_drawn() ? nlohmann::json::array({config.fov_range_deg[0],
-                                                                      config.fov_range_deg[1]})
-                                             : nlohmann::json(nullptr)},
-        {"ball_radius_m", {config.object.radius_min, config.object.radius_max}},
-        {"objects", o.objects},
-        {"samples_per_demo", {{"min", stats.min_samples_per_demo},
-                              {"max", stats.max_samples_per_demo}}},
-        {"start_attempts", stats.start_attempts},
-        {"unconverged_demos", stats.unconverged_demos},
-        {"discarded_demos", stats.discarded_demos},
-        {"noisy_frames", stats.noisy_frames},
-        {"undetected_frames", stats.undetected_frames},
-        {"clipped_labels", stats.clipped_labels},
-        {"peak_rss_mib", rss_mib},
-        {"ranks", ranks.ranks},
-        {"merge_seconds", ranks.merge_s}};
-    write_json_output(o.json, report.dump(2) + "\n");
+    write_json_output(o.json, report_json(o, config, stats, ranks, rss_mib).dump(2) + "\n");
   }
 }
 

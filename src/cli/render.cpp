@@ -72,10 +72,8 @@ const char* kind_name(sim::SilhouetteKind kind) {
   return "unknown";
 }
 
-void run_render(const RenderOptions& o) {
-  const sim::RobotDescription robot =
-      sim::RobotDescription::load_file(o.urdf.empty() ? sim::panda::urdf_path() : o.urdf);
-  const sim::Kinematics kin(robot, o.camera_link);
+Eigen::VectorXd joint_angles(const RenderOptions& o, const sim::RobotDescription& robot,
+                             const sim::Kinematics& kin) {
   const std::vector<double> qv = parse_number_list(o.q, "--q");
   if (static_cast<int>(qv.size()) != kin.dof()) {
     throw ConfigError("--q has " + std::to_string(qv.size()) + " values, expected " +
@@ -93,50 +91,56 @@ void run_render(const RenderOptions& o) {
       throw ConfigError(msg.str());
     }
   }
+  return q;
+}
+
+Eigen::Vector3d ball_position(const RenderOptions& o) {
   if (!(std::isfinite(o.radius) && o.radius > 0)) {
     throw ConfigError("--radius = " + std::to_string(o.radius) + ": expected a ball radius > 0 m");
   }
   const std::vector<double> bv = parse_number_list(o.ball, "--ball");
   if (bv.size() != 3) throw ConfigError("--ball needs x,y,z (m, base frame), got " + o.ball);
-  const Eigen::Vector3d base_p_ball(bv[0], bv[1], bv[2]);
-  const vision::TargetImageConfig target{.radius_fraction = o.target_fraction};
-  target.validate();
-  const sim::PinholeCamera camera(
-      {.fov_deg = o.fov_deg, .resolution = o.camera_size > 0 ? o.camera_size : o.size});
-  const vision::IconicConfig icfg{.size = o.size, .channels = o.channels};
-  icfg.validate();
-  const double grasp = sim::grasp_distance(o.radius, o.fov_deg, target);  // validates the radius
+  return {bv[0], bv[1], bv[2]};
+}
 
+// Everything one view is made of, checked before any file is written.
+struct View {
+  Eigen::VectorXd q;
+  Eigen::Isometry3d base_T_camera = Eigen::Isometry3d::Identity();
+  Eigen::Isometry3d base_T_tcp = Eigen::Isometry3d::Identity();
+  Eigen::Vector3d base_p_ball = Eigen::Vector3d::Zero();
+  Eigen::Vector3d camera_p_ball = Eigen::Vector3d::Zero();
+  vision::TargetImageConfig target;
+  vision::IconicConfig iconic;
+  sim::PinholeCamera camera;
+  double grasp_distance = 0;
+};
+
+View set_up_view(const RenderOptions& o) {
+  const sim::RobotDescription robot =
+      sim::RobotDescription::load_file(o.urdf.empty() ? sim::panda::urdf_path() : o.urdf);
+  const sim::Kinematics kin(robot, o.camera_link);
+  View v{.q = joint_angles(o, robot, kin),
+         .base_T_camera = Eigen::Isometry3d::Identity(),
+         .base_T_tcp = Eigen::Isometry3d::Identity(),
+         .base_p_ball = ball_position(o),
+         .camera_p_ball = Eigen::Vector3d::Zero(),
+         .target = {.radius_fraction = o.target_fraction},
+         .iconic = {.size = o.size, .channels = o.channels},
+         .camera = sim::PinholeCamera(
+             {.fov_deg = o.fov_deg, .resolution = o.camera_size > 0 ? o.camera_size : o.size})};
+  v.target.validate();
+  v.iconic.validate();
+  v.grasp_distance = sim::grasp_distance(o.radius, o.fov_deg, v.target);  // validates the radius
   sim::KinematicState state = kin.make_state();
-  kin.forward(q, state);
-  const Eigen::Isometry3d base_T_camera = kin.base_T_link(state, kin.tip_link());
-  const Eigen::Isometry3d base_T_tcp = kin.base_T_link(state, robot.link_index(o.tcp_link));
-  const Eigen::Vector3d camera_p_ball = base_T_camera.inverse() * base_p_ball;
+  kin.forward(v.q, state);
+  v.base_T_camera = kin.base_T_link(state, kin.tip_link());
+  v.base_T_tcp = kin.base_T_link(state, robot.link_index(o.tcp_link));
+  v.camera_p_ball = v.base_T_camera.inverse() * v.base_p_ball;
+  return v;
+}
 
-  cv::Mat mask, iconic, target_img;
-  const sim::SphereProjection p = sim::render_sphere_mask(camera, camera_p_ball, o.radius, mask);
-  const vision::Detection det = vision::render_iconic_from_mask(mask, icfg, iconic);
-  vision::render_target_image(icfg, target, target_img);
-
-  std::filesystem::create_directories(o.out);
-  const std::filesystem::path mask_path = o.out / "mask.png", iconic_path = o.out / "iconic.png",
-                              target_path = o.out / "target.png";
-  vision::write_png(mask_path, mask);
-  vision::write_png(iconic_path, iconic);
-  vision::write_png(target_path, target_img);
-
-  const Eigen::Vector3d base_p_grasp =
-      base_T_camera.translation() + grasp * base_T_camera.linear().col(2);
-  nlohmann::json out;
-  out["q"] = qv;
-  out["tcp_pose"] = pose_json(base_T_tcp);
-  out["camera_pose"] = pose_json(base_T_camera);
-  out["camera"] = {
-      {"fov_deg", o.fov_deg}, {"resolution", camera.resolution()}, {"focal_px", camera.focal_px()}};
-  out["ball"] = {{"radius", o.radius},
-                 {"position_base", {base_p_ball.x(), base_p_ball.y(), base_p_ball.z()}},
-                 {"position_camera", {camera_p_ball.x(), camera_p_ball.y(), camera_p_ball.z()}},
-                 {"distance", camera_p_ball.norm()}};
+nlohmann::json projection_json(const sim::SphereProjection& p) {
   nlohmann::json proj = {{"kind", kind_name(p.kind)}, {"in_view", p.in_view}};
   if (p.kind == sim::SilhouetteKind::Ellipse) {
     proj["centre"] = {p.centre.x, p.centre.y};
@@ -147,47 +151,91 @@ void run_render(const RenderOptions& o) {
     proj["centre_projection"] = {p.centre_projection.x, p.centre_projection.y};
     proj["fully_in_view"] = p.fully_in_view;
   }
-  out["projection"] = proj;
+  return proj;
+}
+
+nlohmann::json detection_json(const vision::Detection& det) {
   nlohmann::json d = {{"status", vision::to_string(det.status)}};
   if (det.status != vision::DetectionStatus::Empty &&
       det.status != vision::DetectionStatus::InvalidInput) {
     d["source_circle"] = circle_json(det.source);
     d["iconic_circle"] = circle_json(det.iconic);
   }
-  out["detection"] = d;
-  out["target_circle"] = circle_json(vision::target_circle(o.size, target));
-  out["grasp"] = {{"distance", grasp},
+  return d;
+}
+
+nlohmann::json geometry_json(const RenderOptions& o, const View& v) {
+  const Eigen::Vector3d base_p_grasp =
+      v.base_T_camera.translation() + v.grasp_distance * v.base_T_camera.linear().col(2);
+  nlohmann::json out;
+  out["q"] = std::vector<double>(v.q.data(), v.q.data() + v.q.size());
+  out["tcp_pose"] = pose_json(v.base_T_tcp);
+  out["camera_pose"] = pose_json(v.base_T_camera);
+  out["camera"] = {{"fov_deg", o.fov_deg},
+                   {"resolution", v.camera.resolution()},
+                   {"focal_px", v.camera.focal_px()}};
+  const Eigen::Vector3d& b = v.base_p_ball;
+  const Eigen::Vector3d& c = v.camera_p_ball;
+  out["ball"] = {{"radius", o.radius},
+                 {"position_base", {b.x(), b.y(), b.z()}},
+                 {"position_camera", {c.x(), c.y(), c.z()}},
+                 {"distance", c.norm()}};
+  out["target_circle"] = circle_json(vision::target_circle(o.size, v.target));
+  out["grasp"] = {{"distance", v.grasp_distance},
                   {"point_base", {base_p_grasp.x(), base_p_grasp.y(), base_p_grasp.z()}},
-                  {"ball_offset_m", (base_p_ball - base_p_grasp).norm()}};
+                  {"ball_offset_m", (b - base_p_grasp).norm()}};
+  return out;
+}
+
+// The colour camera's view of the same scene, and what the HSV detector finds in it.
+void render_colour(const RenderOptions& o, const View& v, nlohmann::json& out) {
+  sim::AppearanceConfig look;
+  look.distractors_min = look.distractors_max = o.distractors;
+  look.vary_lighting = o.vary_lighting;
+  Rng rng = Rng::for_item(o.look_seed, 0);
+  const sim::ColorScene scene =
+      sim::draw_appearance(look, sim::TableConfig{}, v.base_p_ball, o.radius, rng);
+  sim::ColorRenderer renderer;
+  cv::Mat color;
+  renderer.render(v.camera, v.base_T_camera, scene, rng, color);
+  const vision::HsvRange range = sim::target_hsv_range(look);
+  vision::HsvDetector detector(
+      {.segmentation = {.range = range, .fill_holes = true, .convex_hull = true}});
+  const vision::DetectorResult found = detector.detect({.image = color});
+  const std::filesystem::path color_path = o.out / "color.png", hsv_path = o.out / "hsv_mask.png";
+  vision::write_png(color_path, color);
+  vision::write_png(hsv_path, found.mask);
+  nlohmann::json h = {{"range", vision::format_hsv_range(range)},
+                      {"reason", found.reason},
+                      {"distractors", scene.bodies.size() - 1}};
+  if (const auto c = found.circle()) h["circle"] = circle_json(*c);
+  out["hsv_detection"] = h;
+  out["files"]["color"] = color_path.string();
+  out["files"]["hsv_mask"] = hsv_path.string();
+}
+
+void run_render(const RenderOptions& o) {
+  const View v = set_up_view(o);
+  cv::Mat mask, iconic, target_img;
+  const sim::SphereProjection p =
+      sim::render_sphere_mask(v.camera, v.camera_p_ball, o.radius, mask);
+  const vision::Detection det = vision::render_iconic_from_mask(mask, v.iconic, iconic);
+  vision::render_target_image(v.iconic, v.target, target_img);
+
+  std::filesystem::create_directories(o.out);
+  const std::filesystem::path mask_path = o.out / "mask.png", iconic_path = o.out / "iconic.png",
+                              target_path = o.out / "target.png";
+  vision::write_png(mask_path, mask);
+  vision::write_png(iconic_path, iconic);
+  vision::write_png(target_path, target_img);
+
+  nlohmann::json out = geometry_json(o, v);
+  out["projection"] = projection_json(p);
+  out["detection"] = detection_json(det);
   out["files"] = {{"mask", mask_path.string()},
                   {"iconic", iconic_path.string()},
                   {"target", target_path.string()}};
-  if (o.color) {
-    // The colour camera's view of the same scene, and what the HSV detector finds in it.
-    sim::AppearanceConfig look;
-    look.distractors_min = look.distractors_max = o.distractors;
-    look.vary_lighting = o.vary_lighting;
-    Rng rng = Rng::for_item(o.look_seed, 0);
-    const sim::ColorScene scene =
-        sim::draw_appearance(look, sim::TableConfig{}, base_p_ball, o.radius, rng);
-    sim::ColorRenderer renderer;
-    cv::Mat color;
-    renderer.render(camera, base_T_camera, scene, rng, color);
-    const vision::HsvRange range = sim::target_hsv_range(look);
-    vision::HsvDetector detector(
-        {.segmentation = {.range = range, .fill_holes = true, .convex_hull = true}});
-    const vision::DetectorResult found = detector.detect({.image = color});
-    const std::filesystem::path color_path = o.out / "color.png", hsv_path = o.out / "hsv_mask.png";
-    vision::write_png(color_path, color);
-    vision::write_png(hsv_path, found.mask);
-    nlohmann::json h = {{"range", vision::format_hsv_range(range)},
-                        {"reason", found.reason},
-                        {"distractors", scene.bodies.size() - 1}};
-    if (const auto c = found.circle()) h["circle"] = circle_json(*c);
-    out["hsv_detection"] = h;
-    out["files"]["color"] = color_path.string();
-    out["files"]["hsv_mask"] = hsv_path.string();
-  }
+  if (o.color) render_colour(o, v, out);
   std::printf("%s\n", out.dump(2).c_str());
 }
 

@@ -253,18 +253,10 @@ std::string preset_default(T train::TrainerConfig::*field) {
   return out.str();
 }
 
-void add_train_command(CLI::App& app) {
-  auto o = std::make_shared<TrainOptions>();
-  const train::TrainerConfig defaults;
-  auto* cmd = app.add_subcommand(
-      "train",
-      "Train the policy network on a dataset (supervised imitation, MSE loss). Writes "
-      "RUN/config.json, RUN/log.csv, RUN/checkpoint.safetensors, RUN/model.safetensors (best on "
-      "mask/valid) and RUN/last.safetensors. Killed runs continue with --resume and end "
-      "bit-identical to an uninterrupted run. Options left out take the preset's recipe. "
-      "Under `mpirun -np N` (a build with MPI): synchronous data-parallel training, each rank "
-      "computing its slice of every global batch; the same batch, rate and order as one "
-      "process, rank 0 writes the files, --resume works with another N (docs/scaling.md).");
+namespace {
+
+// What is trained on, from what, into which folder.
+void add_input_options(CLI::App* cmd, TrainOptions* o) {
   cmd->add_option("--dataset", o->dataset, "Dataset file (HDF5, from seegrasp generate)")
       ->required()
       ->check(CLI::ExistingFile);
@@ -282,6 +274,11 @@ void add_train_command(CLI::App& app) {
                   "from the file, the input size from the dataset. Default: random (PyTorch's "
                   "initialisation, from --seed)")
       ->check(CLI::ExistingFile);
+}
+
+// The optimiser's recipe; what a left-out option takes is the preset's.
+void add_recipe_options(CLI::App* cmd, TrainOptions* o) {
+  const train::TrainerConfig defaults;
   cmd->add_option("--optimizer", o->optimizer,
                   "adam or sgd (plain, no momentum) (default " +
                       std::string(train::optimizer_name(defaults.optimizer)) + ")")
@@ -309,6 +306,11 @@ void add_train_command(CLI::App& app) {
   cmd->add_option("--seed", o->seed,
                   "Seeds the initial weights, the order and dropout " + default_text(defaults.seed))
       ->check(seed_number());
+}
+
+// Threads, resuming, checkpoints, validation and logging.
+void add_run_options(CLI::App* cmd, TrainOptions* o) {
+  const train::TrainerConfig defaults;
   cmd->add_option("--threads", o->threads,
                   "Compute threads (of each rank under mpirun); 0 = all cores (OMP_NUM_THREADS "
                   "if set; under mpirun the rank's cores, shared with the machine's other "
@@ -328,6 +330,10 @@ void add_train_command(CLI::App& app) {
                       preset_default(&train::TrainerConfig::log_every_steps));
   cmd->add_option("--json", o->json,
                   "Also write a JSON summary (losses, pairs/s, peak RSS) to FILE; - prints it");
+}
+
+// Under mpirun.
+void add_mpi_options(CLI::App* cmd, TrainOptions* o) {
   cmd->add_option("--bucket-mb", o->bucket_mb,
                   "Under mpirun: gradients are summed with MPI_Allreduce in buckets of this "
                   "many MB (small tensors packed together, large ones in pieces) (default 16)")
@@ -337,6 +343,24 @@ void add_train_command(CLI::App& app) {
   cmd->add_flag("--allreduce-timing", o->allreduce_timing)->group("");
   // For the resume tests: stop after this many steps as a kill would (no checkpoint, no model).
   cmd->add_option("--stop-after-steps", o->stop_after_steps)->group("");
+}
+}  // namespace
+
+void add_train_command(CLI::App& app) {
+  auto o = std::make_shared<TrainOptions>();
+  auto* cmd = app.add_subcommand(
+      "train",
+      "Train the policy network on a dataset (supervised imitation, MSE loss). Writes "
+      "RUN/config.json, RUN/log.csv, RUN/checkpoint.safetensors, RUN/model.safetensors (best on "
+      "mask/valid) and RUN/last.safetensors. Killed runs continue with --resume and end "
+      "bit-identical to an uninterrupted run. Options left out take the preset's recipe. "
+      "Under `mpirun -np N` (a build with MPI): synchronous data-parallel training, each rank "
+      "computing its slice of every global batch; the same batch, rate and order as one "
+      "process, rank 0 writes the files, --resume works with another N (docs/scaling.md).");
+  add_input_options(cmd, o.get());
+  add_recipe_options(cmd, o.get());
+  add_run_options(cmd, o.get());
+  add_mpi_options(cmd, o.get());
   cmd->callback([o] { run_train(*o); });
 }
 

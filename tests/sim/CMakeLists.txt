@@ -37,3 +37,18 @@ if(SEEGRASP_FUZZ)
   target_link_libraries(fuzz_urdf PRIVATE seegrasp::sim)
   target_link_options(fuzz_urdf PRIVATE -fsanitize=fuzzer)
 endif()
+
+# seegrasp render: the ball in front of the home pose is seen and detected, and a joint outside
+# its limits is refused naming the joint.
+if(TARGET seegrasp)
+  add_test(NAME render_cli_sees_the_ball
+           COMMAND seegrasp render --q 0,-0.3,0,-2.2,0,1.9,0.785 --ball 0.5,0,0.04 --color
+                   --out ${CMAKE_CURRENT_BINARY_DIR}/render_cli)
+  set_tests_properties(render_cli_sees_the_ball PROPERTIES
+    PASS_REGULAR_EXPRESSION "\"status\": \"detected\".*\"fully_in_view\": true")
+  add_test(NAME render_cli_refuses_a_joint_outside_its_limits
+           COMMAND seegrasp render --q 0,-0.3,0,-2.2,0,5,0.785 --ball 0.5,0,0.04
+                   --out ${CMAKE_CURRENT_BINARY_DIR}/render_cli_refused)
+  set_tests_properties(render_cli_refuses_a_joint_outside_its_limits PROPERTIES
+    PASS_REGULAR_EXPRESSION "--q\\[5\\] = 5 rad is outside the limits of joint 'panda_joint6'")
+endif()

@@ -8,6 +8,7 @@ option(SEEGRASP_BUILD_TESTS "Build the unit tests" ${PROJECT_IS_TOP_LEVEL})
 option(SEEGRASP_BUILD_BENCH "Build the Google Benchmark programs" ${PROJECT_IS_TOP_LEVEL})
 option(SEEGRASP_BUILD_CLI "Build the seegrasp command-line tool" ${PROJECT_IS_TOP_LEVEL})
 option(SEEGRASP_BUILD_EXAMPLES "Build the examples" ${PROJECT_IS_TOP_LEVEL})
+option(SEEGRASP_BUILD_PYTHON "Build the Python package seegrasp when pybind11 and python3-dev are found (src/python, docs/python.md)" ${PROJECT_IS_TOP_LEVEL})
 option(SEEGRASP_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 # ThreadSanitizer: tools/test.sh --tsan builds the tests labelled "threads" (target
 # threaded_tests) with it and runs them. Not together with SEEGRASP_SANITIZE.
@@ -103,7 +104,10 @@ include(cmake/SeegraspModule.cmake)
 #                                    with report, not listed in SEEGRASP_MODULES)
 #   parallel -> nn, core (+ MPI, private)  mpirun for train and generate; only with
 #                                          SEEGRASP_WITH_MPI (cmake/Dependencies.cmake)
-set(SEEGRASP_ALL_MODULES core nn vision sim expert dataset train control servo eval)
+#   onnx_export -> nn (+ libonnx's protobuf classes, private)  the network as an ONNX file;
+#                                          skipped when libonnx-dev is not found
+# The Python package (src/python, SEEGRASP_BUILD_PYTHON) sits above every module, as the CLI does.
+set(SEEGRASP_ALL_MODULES core nn vision sim expert dataset train control servo eval onnx_export)
 set(SEEGRASP_MODULES "all" CACHE STRING
     "Modules to build: all, or a subset (handy while working on one; dependencies must be included)")
 if(SEEGRASP_MODULES STREQUAL "all")
@@ -146,6 +150,10 @@ if(SEEGRASP_BUILD_CLI OR SEEGRASP_BUILD_BENCH)
 endif()
 if(SEEGRASP_BUILD_CLI)
   add_subdirectory(src/cli)
+endif()
+# The Python package, above every module as the CLI is (its pipeline runs the CLI's commands).
+if(SEEGRASP_BUILD_PYTHON)
+  add_subdirectory(src/python)
 endif()
 
 if(SEEGRASP_BUILD_TESTS)

@@ -29,3 +29,10 @@ if(SEEGRASP_WITH_MPI AND NOT MPI_C_FOUND)
   message(FATAL_ERROR "SEEGRASP_WITH_MPI=ON but no MPI C library was found: install "
                       "libopenmpi-dev (tools/install_deps.sh build) or pass -DSEEGRASP_WITH_MPI=OFF")
 endif()
+
+# ONNX export (seegrasp::onnx_export, `seegrasp export`): the ONNX project's protobuf classes from
+# Debian's libonnx-dev, and libprotobuf-dev. Optional: without them the module is skipped.
+find_package(Protobuf QUIET)
+if(Protobuf_FOUND)
+  find_package(ONNX QUIET CONFIG)
+endif()

@@ -1,12 +1,16 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 add_subdirectory(support)
-foreach(module core nn vision vision_dnn sim expert dataset train control servo eval report dagger parallel cli package)
+foreach(module core nn vision vision_dnn sim expert dataset train control servo eval report dagger parallel onnx_export cli package)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt AND
      (TARGET seegrasp::${module} OR module STREQUAL "cli" OR module STREQUAL "package"))
     add_subdirectory(${module})
   endif()
 endforeach()
+# The Python package's pytest suite (src/python), when it is built.
+if(TARGET seegrasp_python)
+  add_subdirectory(python)
+endif()
 
 # Everything labelled "threads" (seegrasp_add_test), for tools/test.sh --tsan.
 get_property(threaded GLOBAL PROPERTY SEEGRASP_THREADED_TESTS)

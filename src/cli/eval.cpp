@@ -15,6 +15,7 @@
 #include "command.hpp"
 #include "detector_options.hpp"
 #include "number_list.hpp"
+#include "stop_request.hpp"
 #include "seegrasp/core/comma_list.hpp"
 #include "seegrasp/core/error.hpp"
 #include "seegrasp/core/progress.hpp"
@@ -289,7 +290,9 @@ void run_eval(const EvalOptions& o, bool speed_given, bool tilt_given) {
       options.on_progress = [&](int done, int) {
         progress.update(static_cast<std::uint64_t>(done));
       };
+      options.cancel = &stop_requested();  // set by an embedding program (stop_request.hpp)
       results[k].push_back(eval::evaluate(c, options));
+      if (results[k].back().cancelled) throw_interrupted("eval: interrupted, nothing written");
       progress.finish();
     }
   }

@@ -3,10 +3,8 @@
 // progress bar, SIGINT/SIGTERM turned into a clean stop, a summary and an optional JSON report.
 #include <unistd.h>
 
-#include <atomic>
 #include <chrono>
 #include <cmath>
-#include <csignal>
 #include <cstdio>
 #include <filesystem>
 #include <nlohmann/json.hpp>
@@ -17,6 +15,7 @@
 #include "command.hpp"
 #include "mpi_launch.hpp"
 #include "number_list.hpp"
+#include "stop_request.hpp"
 #include "seegrasp/core/atomic_file.hpp"
 #include "seegrasp/core/error.hpp"
 #include "seegrasp/core/progress.hpp"
@@ -54,37 +53,6 @@ struct GenerateOptions {
   double funnel = expert::ExpertFieldConfig{}.funnel_slope;
   int threads = 0;
   std::filesystem::path json;
-};
-
-// The signal that asked us to stop (0: none). Lock-free atomics are safe in a signal handler.
-std::atomic<int> g_signal{0};
-std::atomic<bool> g_cancel{false};
-static_assert(std::atomic<bool>::is_always_lock_free && std::atomic<int>::is_always_lock_free);
-
-extern "C" void on_stop_signal(int signal) {
-  g_signal.store(signal);
-  g_cancel.store(true);
-}
-
-// Installs the handlers for the lifetime of the object and restores the old ones after.
-class StopSignals {
- public:
-  StopSignals() {
-    struct sigaction action = {};
-    action.sa_handler = on_stop_signal;
-    sigemptyset(&action.sa_mask);
-    sigaction(SIGINT, &action, &old_int_);
-    sigaction(SIGTERM, &action, &old_term_);
-  }
-  ~StopSignals() {
-    sigaction(SIGINT, &old_int_, nullptr);
-    sigaction(SIGTERM, &old_term_, nullptr);
-  }
-  StopSignals(const StopSignals&) = delete;
-  StopSignals& operator=(const StopSignals&) = delete;
-
- private:
-  struct sigaction old_int_ = {}, old_term_ = {};
 };
 
 struct Preset {
@@ -298,8 +266,6 @@ void run_generate(const GenerateOptions& o) {
   check_writable_folder(o.out, "--out");
   if (!o.json.empty()) check_writable_folder(o.json, "--json");
 
-  g_signal.store(0);
-  g_cancel.store(false);
   expert::GenerationStats stats;
   RanksReport ranks;
   {
@@ -308,7 +274,7 @@ void run_generate(const GenerateOptions& o) {
     go.pairs = o.pairs;
     go.seed = o.seed;
     go.threads = o.threads;
-    go.cancel = &g_cancel;
+    go.cancel = &stop_requested();
     go.on_progress = [&](const expert::GenerationProgress& p) {
       progress.update(p.pairs, std::to_string(p.demos) + " demos");
     };
@@ -329,11 +295,7 @@ void run_generate(const GenerateOptions& o) {
                  "(run the command again to start over)\n",
                  static_cast<unsigned long long>(stats.pairs), o.out.c_str());
     std::fflush(nullptr);
-    // Die of the signal, as the shell expects (exit status 128 + signal).
-    const int signal = g_signal.load() != 0 ? g_signal.load() : SIGINT;
-    std::signal(signal, SIG_DFL);
-    std::raise(signal);
-    throw Error("interrupted");  // not reached
+    throw_interrupted("generate: interrupted, nothing written");
   }
 
   const double rss_mib = peak_rss_mib();

@@ -1,9 +1,10 @@
-// build/seegrasp: one binary, one subcommand per job, listed here in the order --help shows them:
-// the whole pipeline first, then its steps, then the tools.
+// build/seegrasp: one binary, one subcommand per job (commands.cpp lists them in --help's order).
+#include <csignal>
 #include <cstdio>
 #include <exception>
 
 #include "command.hpp"
+#include "stop_request.hpp"
 
 int main(int argc, char** argv) {
   namespace cli = seegrasp::cli;
@@ -12,36 +13,16 @@ int main(int argc, char** argv) {
       "One network maps (current image, target image) to [vx, vy, vz, gripper width]."};
   app.require_subcommand(1);
   app.set_version_flag("--version", "seegrasp " SEEGRASP_VERSION);
-#if defined(SEEGRASP_HAVE_REPORT)
-  cli::add_demo_command(app);
-#endif
-#if defined(SEEGRASP_HAVE_EXPERT)
-  cli::add_generate_command(app);
-#endif
-#if defined(SEEGRASP_HAVE_TRAIN)
-  cli::add_train_command(app);
-#endif
-#if defined(SEEGRASP_HAVE_DAGGER)
-  cli::add_dagger_command(app);
-#endif
-#if defined(SEEGRASP_HAVE_REPORT)
-  cli::add_eval_command(app);
-#endif
-#if defined(SEEGRASP_HAVE_SERVO)
-  cli::add_servo_command(app);
-#endif
-#if defined(SEEGRASP_HAVE_NN)
-  cli::add_predict_command(app);
-#endif
-#if defined(SEEGRASP_HAVE_SIM)
-  cli::add_render_command(app);
-#endif
-  cli::add_inspect_command(app);
-  cli::add_bench_command(app);
+  cli::add_commands(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
+  } catch (const cli::Interrupted& e) {
+    // Die of the signal, as the shell expects (exit status 128 + signal).
+    std::signal(e.signal(), SIG_DFL);
+    std::raise(e.signal());
+    return 128 + e.signal();  // not reached
   } catch (const std::exception& e) {
     std::fprintf(stderr, "seegrasp: error: %s\n", e.what());
     return 1;

@@ -10,6 +10,7 @@
 
 #include "command.hpp"
 #include "mpi_launch.hpp"
+#include "stop_request.hpp"
 #include "seegrasp/core/atomic_file.hpp"
 #include "seegrasp/core/error.hpp"
 #include "seegrasp/core/resource_usage.hpp"
@@ -234,9 +235,18 @@ void run_train(const TrainOptions& o) {
 #endif
   }
   const train::TrainerConfig c = make_config(o);
-  train::Trainer trainer(c);
+  // Nothing sets the request in `seegrasp train` itself (SIGINT ends it as a kill does); a
+  // program running the command in its own process does (stop_request.hpp).
+  train::TrainerHooks hooks;
+  hooks.cancel = &stop_requested();
+  train::Trainer trainer(c, hooks);
   describe(trainer, c);
-  report(o, c, trainer.run(), {});
+  const train::TrainingSummary s = trainer.run();
+  if (s.cancelled) {
+    throw_interrupted("train: interrupted after step " + std::to_string(s.steps) + "; " +
+                      c.run_dir.string() + " keeps its last checkpoint: continue with --resume");
+  }
+  report(o, c, s, {});
 }
 
 }  // namespace

@@ -4,10 +4,27 @@
 
 #include <algorithm>
 #include <cmath>
+#include <memory>
+#include <mutex>
 
 namespace seegrasp {
 
 namespace {
+
+struct Observer {
+  ProgressObserver call;
+  bool replace_output = false;
+};
+
+std::mutex g_observer_mutex;
+std::shared_ptr<const Observer> g_observer;
+
+// A copy, so the observer may be replaced while another thread calls this one.
+std::shared_ptr<const Observer> current_observer() {
+  std::lock_guard<std::mutex> lock(g_observer_mutex);
+  return g_observer;
+}
+
 std::string format_duration(double seconds) {
   if (!std::isfinite(seconds) || seconds < 0) return "--:--";
   const long s = std::lround(seconds);
@@ -21,6 +38,14 @@ std::string format_duration(double seconds) {
 }
 }  // namespace
 
+void set_progress_observer(ProgressObserver observer, bool replace_output) {
+  auto next = observer ? std::make_shared<const Observer>(Observer{std::move(observer),
+                                                                   replace_output})
+                       : nullptr;
+  std::lock_guard<std::mutex> lock(g_observer_mutex);
+  g_observer = std::move(next);
+}
+
 Progress::Progress(std::string label, std::uint64_t total, std::string unit, std::FILE* out,
                    double plain_interval_s)
     : label_(std::move(label)),
@@ -33,7 +58,7 @@ Progress::Progress(std::string label, std::uint64_t total, std::string unit, std
       last_print_(start_) {}
 
 Progress::~Progress() {
-  if (!finished_ && terminal_ && out_ != nullptr) std::fputc('\n', out_);
+  if (!finished_ && terminal_ && printed_) std::fputc('\n', out_);
 }
 
 double Progress::elapsed_s() const {
@@ -45,9 +70,22 @@ double Progress::rate() const {
   return t > 0 ? static_cast<double>(done_) / t : 0.0;
 }
 
+void Progress::notify(bool final_line) {
+  const std::shared_ptr<const Observer> observer = current_observer();
+  if (!observer) return;
+  observer->call(ProgressEvent{.label = label_,
+                               .unit = unit_,
+                               .status = status_,
+                               .done = done_,
+                               .total = total_,
+                               .elapsed_s = elapsed_s(),
+                               .final = final_line});
+}
+
 void Progress::update(std::uint64_t done, const std::string& status) {
   done_ = done;
   if (!status.empty()) status_ = status;
+  notify(false);
   const auto now = std::chrono::steady_clock::now();
   const double since = std::chrono::duration<double>(now - last_print_).count();
   if (since >= (terminal_ ? 0.2 : plain_interval_s_)) {
@@ -58,12 +96,14 @@ void Progress::update(std::uint64_t done, const std::string& status) {
 
 void Progress::finish(const std::string& status) {
   if (!status.empty()) status_ = status;
-  print(true);
   finished_ = true;
+  notify(true);
+  print(true);
 }
 
 void Progress::print(bool final_line) {
   if (out_ == nullptr) return;
+  if (const auto observer = current_observer(); observer && observer->replace_output) return;
   const double r = rate();
   const double eta = (total_ > 0 && r > 0) ? static_cast<double>(total_ - std::min(done_, total_)) / r
                                            : NAN;
@@ -90,6 +130,7 @@ void Progress::print(bool final_line) {
                 final_line ? "took" : "eta", format_duration(final_line ? elapsed_s() : eta).c_str());
   line += rate_text;
   if (!status_.empty()) line.append("  ").append(status_);
+  printed_ = true;
   if (terminal_) {
     std::fprintf(out_, "\r\033[K%s%s", line.c_str(), final_line ? "\n" : "");
   } else {

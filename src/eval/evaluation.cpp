@@ -347,13 +347,14 @@ Evaluation evaluate(const EvalConfig& config, const EvaluateOptions& options) {
 
   std::atomic<int> next{0};
   std::atomic<bool> stop{false};
+  const auto cancelled = [&] { return options.cancel != nullptr && options.cancel->load(); };
   std::mutex mutex;
   std::condition_variable changed;
   int done = 0;
   std::exception_ptr failure;
   auto work = [&](EpisodeRunner& runner) {
     try {
-      for (int i = next++; i < config.episodes && !stop; i = next++) {
+      for (int i = next++; i < config.episodes && !stop && !cancelled(); i = next++) {
         EpisodeOptions episode_options;
         episode_options.keep_trace = options.keep_traces;
         if (options.prepare_episode) {
@@ -393,7 +394,8 @@ Evaluation evaluate(const EvalConfig& config, const EvaluateOptions& options) {
     int reported = -1;
     while (true) {
       changed.wait_for(lock, std::chrono::milliseconds(200));
-      const bool finished = done >= config.episodes || stop;
+      // On cancel the workers leave after their current episode; the join below waits for them.
+      const bool finished = done >= config.episodes || stop || cancelled();
       if (options.on_progress && done != reported) {
         reported = done;
         const int d = done;
@@ -406,6 +408,10 @@ Evaluation evaluate(const EvalConfig& config, const EvaluateOptions& options) {
   }
   for (std::thread& t : workers) t.join();
   if (failure) std::rethrow_exception(failure);
+  if (cancelled() && done < config.episodes) {
+    result.cancelled = true;
+    return result;
+  }
   result.aggregate = aggregate(result.episodes);
   result.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
   return result;

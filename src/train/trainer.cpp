@@ -554,6 +554,10 @@ TrainingSummary Trainer::Impl::run() {
     BatchLoader loader(reader, *targets, end - first_step, training_plan(first_step),
                        config.prefetch_batches + 1);
     for (std::uint64_t step = first_step; step < end; ++step) {
+      if (hooks.cancel != nullptr && hooks.cancel->load()) {
+        s.summary.stopped_early = s.summary.cancelled = true;
+        break;
+      }
       const double lr = schedule.at_epoch(int(epoch));
       train_step(s, loader);
       if (config.stop_after_steps > 0 && state.step == config.stop_after_steps) {

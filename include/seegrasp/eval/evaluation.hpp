@@ -9,6 +9,7 @@
 // times in it -- does not depend on the thread count.
 //
 // Threading: call from one thread; it starts and joins its own workers.
+#include <atomic>
 #include <cstdint>
 #include <filesystem>
 #include <functional>
@@ -71,6 +72,9 @@ struct Evaluation {
   std::vector<EpisodeResult> episodes;  // by index
   Aggregate aggregate;
   double wall_s = 0.0;  // not part of the JSON (it would make reruns differ)
+  // EvaluateOptions::cancel stopped the run before every episode had run: the episodes not run
+  // are default values and the aggregate is empty; nothing to report.
+  bool cancelled = false;
 };
 
 struct EvaluateOptions {
@@ -82,6 +86,9 @@ struct EvaluateOptions {
   // (keep_trace already set): to attach an observer or a policy of one's own to that episode.
   // Must be thread-safe across different indices.
   std::function<void(std::uint64_t index, EpisodeOptions& options)> prepare_episode{};
+  // When it becomes true (set from a signal handler, say), no further episode starts; evaluate()
+  // returns once the running ones have finished, with Evaluation::cancelled.
+  const std::atomic<bool>* cancel = nullptr;
 };
 
 // Runs config.episodes episodes. Throws ConfigError (bad config), FileError/FormatError (model),

@@ -30,6 +30,7 @@
 //
 // Threading: a Trainer is used from one thread; it runs its own loader thread and OpenMP teams.
 #include <array>
+#include <atomic>
 #include <cstdint>
 #include <cstdio>
 #include <filesystem>
@@ -86,7 +87,8 @@ struct TrainingSummary {
   double loader_wait_s = 0.0;    // time steps waited for the loader (this session)
   double checkpoint_s = 0.0;     // time spent writing checkpoints and models
   double validation_s = 0.0;     // time spent validating
-  bool stopped_early = false;    // stop_after_steps hit: no final files written
+  bool stopped_early = false;    // stop_after_steps hit or cancelled: no final files written
+  bool cancelled = false;        // TrainerHooks::cancel stopped the run (stopped_early too)
   // Memory: the network's weights (each of weights, gradients and Adam's two moments is this
   // big) and the training session's workspace (activations of a batch and scratch), bytes.
   std::size_t weight_bytes = 0;
@@ -114,6 +116,10 @@ struct TrainerHooks {
   std::function<void(const std::string&)> message;
   // Called with every training batch before its step (tests check the order with it).
   std::function<void(const LoadedBatch&)> on_batch;
+  // When it becomes true (set from a signal handler, say), run() stops before its next step as a
+  // kill would: the checkpoint on disk stays the last one written, nothing else is written, and
+  // the summary says cancelled. One process only (a data-parallel run's ranks must stop in step).
+  const std::atomic<bool>* cancel = nullptr;
   DataParallel parallel;
 };
 

@@ -1,0 +1,72 @@
+"""Writes seegrasp/_pipeline_api.pyi from the CLI's own options (run by the build).
+
+Each command's options become keyword arguments with the option's help text in the docstring,
+so the stubs of generate/train/evaluate list what the commands take, with the CLI's words.
+Usage: make_stubs.py OUT.pyi (with the built package on PYTHONPATH).
+"""
+
+import sys
+import textwrap
+
+from seegrasp import _pipeline
+from seegrasp._pipeline_api import _COMMANDS
+
+# CLI11's type names -> the Python types the keyword accepts (_pipeline_api._argument).
+PATH = "str | os.PathLike[str]"
+TYPES = {"INT": "int", "UINT": "int", "FLOAT": "float", "NUMBER": "float",
+         "TEXT": "str | float | Sequence[str | float]", "FILE": PATH, "DIR": PATH,
+         "PATH(existing)": PATH, "PATH(non-existing)": PATH}
+
+SUMMARY = {
+    "generate": "Expert demonstrations in simulation -> a dataset (``seegrasp generate``).",
+    "train": "Trains the network on a dataset (``seegrasp train``).",
+    "evaluate": "Closed-loop evaluation on the simulated Panda (``seegrasp eval``).",
+}
+
+
+def python_type(option):
+    if option["flag"]:
+        return "bool"
+    name = option["type"].split(":")[0].strip()
+    if name not in TYPES:
+        raise SystemExit(f"make_stubs.py: option --{option['name']} has CLI11 type "
+                         f"{option['type']!r}: add it to TYPES")
+    return TYPES[name]
+
+
+def function_stub(function):
+    command = _COMMANDS[function]
+    options = [o for o in _pipeline.command_options(command) if not o["hidden"]]
+    lines = [f"def {function}(", "    *,", "    progress: ProgressCallback | None = None,"]
+    for o in options:
+        key = o["name"].replace("-", "_")
+        lines.append(f"    {key}: {python_type(o)} | None = None,")
+    lines.append(") -> dict[str, Any]:")
+    doc = [SUMMARY[function], "",
+           "Keyword arguments are the command's options; left out (None), an option keeps the "
+           "CLI's default. Returns the command's JSON report as a dict.", ""]
+    for o in options:
+        required = " (required)" if o["required"] else ""
+        doc.append(f"{o['name'].replace('-', '_')}{required}: {o['help']}")
+    body = "\n".join(textwrap.fill(d, 92, subsequent_indent="    ") if d else "" for d in doc)
+    lines.append(textwrap.indent(f'"""{body}\n"""', "    "))
+    lines.append("    ...")
+    return "\n".join(lines)
+
+
+def main():
+    out = ["# Written by src/python/make_stubs.py from the CLI's options: do not edit.",
+           "import os", "from typing import Any, Callable, Sequence, TypedDict", "",
+           "class ProgressEvent(TypedDict):",
+           "    label: str", "    done: int", "    total: int", "    unit: str",
+           "    status: str", "    elapsed_s: float", "    final: bool", "",
+           "ProgressCallback = Callable[[ProgressEvent], object]", "",
+           "def command_line(function: str, options: dict[str, Any]) -> list[str]: ...", ""]
+    for function in _COMMANDS:
+        out += [function_stub(function), ""]
+    with open(sys.argv[1], "w", encoding="utf-8") as f:
+        f.write("\n".join(out))
+
+
+if __name__ == "__main__":
+    main()

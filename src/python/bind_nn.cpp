@@ -96,6 +96,25 @@ nn::LabelNormalization labels_from_dict(const py::dict& d) {
   return n;
 }
 
+// {"mean": [...], "std": [...]}, one value per input channel.
+nn::InputNormalization input_normalization_from_dict(const py::dict& d, int channels) {
+  nn::InputNormalization n;
+  for (const auto& [key_object, value] : d) {
+    const std::string key = py::cast<std::string>(key_object);
+    if (key != "mean" && key != "std") {
+      throw_config_error("input_normalization: unknown field \"" + key + "\" (fields: mean, std)");
+    }
+    const auto values = py::cast<std::vector<float>>(value);
+    if (static_cast<int>(values.size()) != channels) {
+      throw_config_error("input_normalization." + key + " has " + std::to_string(values.size()) +
+                         " values: expected " + std::to_string(channels) + ", one per channel");
+    }
+    std::copy(values.begin(), values.end(), (key == "mean" ? n.mean : n.std).begin());
+  }
+  n.validate();
+  return n;
+}
+
 nn::Architecture architecture_from(const std::string& preset, std::optional<int> input_size,
                                    std::optional<std::string> pixel_format,
                                    std::optional<double> width_multiplier,
@@ -215,16 +234,23 @@ void bind_nn(py::module_& m) {
       py::arg("path"));
   model.def_property_readonly(
       "architecture", [](const PyModel& self) { return architecture_dict(self.get().architecture); });
-  model.def_property_readonly("input_normalization", [](const PyModel& self) {
-    const nn::Model& mo = self.get();
-    const auto c = static_cast<std::size_t>(mo.architecture.input_channels());
-    py::dict d;
-    d["mean"] = std::vector<float>(mo.input_normalization.mean.begin(),
-                                   mo.input_normalization.mean.begin() + c);
-    d["std"] = std::vector<float>(mo.input_normalization.std.begin(),
-                                  mo.input_normalization.std.begin() + c);
-    return d;
-  });
+  model.def_property(
+      "input_normalization",
+      [](const PyModel& self) {
+        const nn::Model& mo = self.get();
+        const auto c = static_cast<std::size_t>(mo.architecture.input_channels());
+        py::dict d;
+        d["mean"] = std::vector<float>(mo.input_normalization.mean.begin(),
+                                       mo.input_normalization.mean.begin() + c);
+        d["std"] = std::vector<float>(mo.input_normalization.std.begin(),
+                                      mo.input_normalization.std.begin() + c);
+        return d;
+      },
+      [](PyModel& self, const py::dict& d) {
+        const nn::InputNormalization n =
+            input_normalization_from_dict(d, self.get().architecture.input_channels());
+        self.edit([&](nn::Model& mo) { mo.input_normalization = n; });
+      });
   model.def_property(
       "label_normalization",
       [](const PyModel& self) -> py::object {

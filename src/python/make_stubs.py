@@ -8,8 +8,11 @@ Usage: make_stubs.py OUT.pyi (with the built package on PYTHONPATH).
 import sys
 import textwrap
 
-from seegrasp import _pipeline
-from seegrasp._pipeline_api import _COMMANDS
+# This script's folder holds the package's sources, not the built package: import from PYTHONPATH.
+sys.path.pop(0)
+
+from seegrasp import _pipeline  # noqa: E402
+from seegrasp._pipeline_api import _COMMANDS  # noqa: E402
 
 # CLI11's type names -> the Python types the keyword accepts (_pipeline_api._argument).
 PATH = "str | os.PathLike[str]"
@@ -24,9 +27,16 @@ SUMMARY = {
 }
 
 
+# Options that name a file or folder (CLI11 calls a std::filesystem::path TEXT).
+PATH_OPTIONS = {"out", "json", "model", "dataset", "init", "plots", "video", "camera-frames",
+                "onnx"}
+
+
 def python_type(option):
     if option["flag"]:
         return "bool"
+    if option["name"] in PATH_OPTIONS:
+        return PATH
     name = option["type"].split(":")[0].strip()
     if name not in TYPES:
         raise SystemExit(f"make_stubs.py: option --{option['name']} has CLI11 type "
@@ -38,17 +48,23 @@ def function_stub(function):
     command = _COMMANDS[function]
     options = [o for o in _pipeline.command_options(command) if not o["hidden"]]
     lines = [f"def {function}(", "    *,", "    progress: ProgressCallback | None = None,"]
-    for o in options:
+    for o in sorted(options, key=lambda o: not o["required"]):
         key = o["name"].replace("-", "_")
-        lines.append(f"    {key}: {python_type(o)} | None = None,")
+        if o["required"]:
+            lines.append(f"    {key}: {python_type(o)},")
+        else:
+            lines.append(f"    {key}: {python_type(o)} | None = None,")
     lines.append(") -> dict[str, Any]:")
-    doc = [SUMMARY[function], "",
-           "Keyword arguments are the command's options; left out (None), an option keeps the "
-           "CLI's default. Returns the command's JSON report as a dict.", ""]
+    intro = textwrap.fill(
+        "Keyword arguments are the command's options; left out (None), an option keeps the "
+        "CLI's default. ``progress`` receives ProgressEvent dicts. Returns the command's JSON "
+        "report as a dict.", 92)
+    doc = [SUMMARY[function], "", intro, ""]
     for o in options:
         required = " (required)" if o["required"] else ""
-        doc.append(f"{o['name'].replace('-', '_')}{required}: {o['help']}")
-    body = "\n".join(textwrap.fill(d, 92, subsequent_indent="    ") if d else "" for d in doc)
+        entry = f"{o['name'].replace('-', '_')}{required}: {o['help']}"
+        doc.append(textwrap.fill(entry, 92, subsequent_indent="    "))
+    body = "\n".join(doc)
     lines.append(textwrap.indent(f'"""{body}\n"""', "    "))
     lines.append("    ...")
     return "\n".join(lines)

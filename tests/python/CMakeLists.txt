@@ -1,8 +1,8 @@
 # The Python package's tests (pytest, Debian's python3-pytest), one ctest test per file so that
 # ctest runs them in parallel. They import the package from the build tree (build/python) and
 # run build/seegrasp where they compare with the CLI.
-set(python_tests test_errors test_model test_onnx_export test_dataset test_pipeline
-                 test_controller)
+set(python_tests test_errors test_model test_onnx_export test_onnx_paper test_dataset
+                 test_pipeline test_controller)
 set(cli_path "")
 if(TARGET seegrasp)
   set(cli_path $<TARGET_FILE:seegrasp>)
@@ -19,6 +19,9 @@ foreach(test ${python_tests})
     TIMEOUT 300
     ENVIRONMENT "PYTHONPATH=${SEEGRASP_PYTHON_PACKAGE_DIR};SEEGRASP_CLI=${cli_path};SEEGRASP_BINARY_DIR=${PROJECT_BINARY_DIR};SEEGRASP_PYTHON_SITE=${SEEGRASP_PYTHON_SITE};OMP_NUM_THREADS=2")
 endforeach()
+if(TEST python_test_onnx_paper)
+  set_tests_properties(python_test_onnx_paper PROPERTIES LABELS "python;slow")
+endif()
 # After `cmake --install` into the package tests' prefix (tests/package): the package imports
 # from the prefix's site folder, with the build tree nowhere on its path.
 add_test(NAME python_test_install

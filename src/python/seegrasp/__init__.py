@@ -15,7 +15,7 @@ import importlib as _importlib
 from ._errors import ConfigError, Error, FileError, FormatError
 from ._seegrasp import *  # noqa: F401,F403  (the names are listed in _seegrasp.__all__)
 from ._seegrasp import __version__
-from ._pipeline_api import evaluate, generate, train
+from ._pipeline_api import command_line, evaluate, generate, train
 
 
 def __getattr__(name):

@@ -41,7 +41,7 @@ CC=clang CXX=clang++ cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=Debug \
   -DCMAKE_C_FLAGS_DEBUG="-O1 -gline-tables-only" -DCMAKE_CXX_FLAGS_DEBUG="-O1 -gline-tables-only" \
   -DSEEGRASP_FUZZ=ON -DSEEGRASP_SANITIZE=ON "-DSEEGRASP_MODULES=core;nn;vision;sim;dataset;control" \
   -DSEEGRASP_BUILD_TESTS=ON -DSEEGRASP_BUILD_CLI=OFF -DSEEGRASP_BUILD_BENCH=OFF \
-  -DSEEGRASP_BUILD_EXAMPLES=OFF >"$build.configure.log" 2>&1 ||
+  -DSEEGRASP_BUILD_EXAMPLES=OFF -DSEEGRASP_BUILD_PYTHON=OFF >"$build.configure.log" 2>&1 ||
   { cat "$build.configure.log" >&2; exit 1; }
 cmake --build "$build" -j"$(nproc)" --target "${targets[@]/#/fuzz_}"
 

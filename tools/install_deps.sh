@@ -1,11 +1,14 @@
 #!/usr/bin/env bash
 # Installs seegrasp's Debian 12 packages. Usage: tools/install_deps.sh [main|build|ci|full]
-#   main   what the library and the CLI need (tools/setup.sh: the demo runs on this)
-#   build  main + GoogleTest and Google Benchmark (building the tests and the benchmarks)
-#   ci     build + what the test suite's extra checks need (h5py, clang fuzzers, ffmpeg, and
-#          opencv-doc's sample photos: real images for the detector and servo tests):
+#   main   what the library and the CLI need (tools/setup.sh: the demo runs on this), with the
+#          ONNX library's protobuf classes for `seegrasp export`
+#   build  main + GoogleTest, Google Benchmark, pybind11 and Python's headers (building the
+#          tests, the benchmarks and the Python package)
+#   ci     build + what the test suite's extra checks need (h5py, clang fuzzers, ffmpeg,
+#          opencv-doc's sample photos: real images for the detector and servo tests; pytest,
+#          python3-onnx's checker and OpenCV for Python: the Python package's tests):
 #          tools/test.sh and .ci/run install this
-#   full   ci + PyTorch and OpenCV for Python (golden files, the LibTorch peer benchmark)
+#   full   ci + PyTorch (golden files, the LibTorch peer benchmark)
 # Packages already installed are skipped, so a second run costs a few seconds.
 set -euo pipefail
 level=${1:-full}
@@ -15,10 +18,11 @@ level=${1:-full}
 # runs one process only, so the default set has them.
 main=(build-essential cmake pkg-config git libeigen3-dev libopencv-dev libbullet-dev
       liburdfdom-dev libhdf5-dev libcli11-dev nlohmann-json3-dev zlib1g-dev openmpi-bin
-      libopenmpi-dev)
-build=(libgtest-dev libgmock-dev libbenchmark-dev)
-ci=(python3 python3-numpy python3-h5py clang libclang-rt-14-dev ffmpeg opencv-doc)
-full=(python3-torch python3-opencv)
+      libopenmpi-dev libonnx-dev libprotobuf-dev protobuf-compiler)
+build=(libgtest-dev libgmock-dev libbenchmark-dev pybind11-dev python3-dev python3-numpy)
+ci=(python3 python3-numpy python3-h5py clang libclang-rt-14-dev ffmpeg opencv-doc python3-pytest
+    python3-onnx python3-opencv)
+full=(python3-torch)
 
 case "$level" in
   main) packages=("${main[@]}") ;;

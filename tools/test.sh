@@ -35,7 +35,8 @@ while [ $# -gt 0 ]; do
                             -DSEEGRASP_BUILD_CLI=OFF -DSEEGRASP_BUILD_TESTS=ON
                             "-DCMAKE_CXX_FLAGS_SANITIZE=-O1 -g1 -DNDEBUG"
                             "-DCMAKE_C_FLAGS_SANITIZE=-O1 -g1 -DNDEBUG"
-                            -DSEEGRASP_BUILD_BENCH=OFF -DSEEGRASP_BUILD_EXAMPLES=ON)
+                            -DSEEGRASP_BUILD_BENCH=OFF -DSEEGRASP_BUILD_EXAMPLES=ON
+                            -DSEEGRASP_BUILD_PYTHON=OFF)
                 select_args=(-LE slow) ;;
     # Only what runs threads of ours: the modules those tests need, no CLI or benchmarks.
     --tsan) build=build-tsan werror=OFF
@@ -44,7 +45,7 @@ while [ $# -gt 0 ]; do
                         "-DCMAKE_C_FLAGS_TSAN=-O1 -g1 -DNDEBUG"
                         "-DSEEGRASP_MODULES=core;nn;vision;dataset;train;control"
                         -DSEEGRASP_BUILD_CLI=OFF -DSEEGRASP_BUILD_BENCH=OFF
-                        -DSEEGRASP_BUILD_EXAMPLES=ON)
+                        -DSEEGRASP_BUILD_EXAMPLES=ON -DSEEGRASP_BUILD_PYTHON=OFF)
             build_args=(--target threaded_tests)
             select_args=(-L threads) ;;
     --) shift; ctest_args=("$@"); break ;;

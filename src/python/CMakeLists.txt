@@ -2,7 +2,8 @@
 # files beside them, laid out in build/python/seegrasp so that PYTHONPATH=build/python imports it
 # from the build tree, and installed into the interpreter's site directory by cmake --install.
 #
-#   seegrasp._seegrasp   model, controller, ONNX export (control, nn, vision, onnx_export)
+#   seegrasp._seegrasp   model, controller, detectors, ONNX export (control, nn, vision,
+#                        vision_dnn, onnx_export)
 #   seegrasp._dataset    the dataset reader (dataset: HDF5)
 #   seegrasp._pipeline   the CLI's commands in this process (generate, train, eval: everything)
 # Three modules so that `import seegrasp` for a controller loads neither Bullet nor HDF5.
@@ -22,8 +23,10 @@ if(Python3_FOUND)
   find_package(pybind11 2.6 CONFIG QUIET)
 endif()
 if(NOT Python3_FOUND OR NOT pybind11_FOUND OR NOT TARGET seegrasp::control)
-  message(WARNING "seegrasp: the Python package needs python3-dev, pybind11-dev and the control "
-                  "module: skipped (tools/install_deps.sh build installs them)")
+  # A status line, not a warning: the package is optional (tools/setup.sh builds the CLI only).
+  # A test build without it has a failing test instead (tests/CMakeLists.txt).
+  message(STATUS "seegrasp: the Python package needs python3-dev, pybind11-dev and the control "
+                 "module: skipped (tools/install_deps.sh build installs them)")
   return()
 endif()
 
@@ -75,9 +78,13 @@ add_custom_target(seegrasp_python ALL)
 
 seegrasp_python_module(_seegrasp SOURCES module_seegrasp.cpp bind_nn.cpp
                        LIBS seegrasp::nn seegrasp::control seegrasp::vision)
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bind_control.cpp)
-  target_sources(_seegrasp PRIVATE bind_control.cpp bind_control_configs.cpp)
-  target_compile_definitions(_seegrasp PRIVATE SEEGRASP_HAVE_CONTROL_BINDINGS=1)
+target_sources(_seegrasp PRIVATE bind_control.cpp bind_control_configs.cpp)
+target_compile_definitions(_seegrasp PRIVATE SEEGRASP_HAVE_CONTROL_BINDINGS=1)
+# Detectors for camera frames: the HSV segmenter and ONNX models (vision_dnn, OpenCV's dnn).
+if(TARGET seegrasp::vision_dnn)
+  target_sources(_seegrasp PRIVATE bind_vision.cpp)
+  target_link_libraries(_seegrasp PRIVATE seegrasp::vision_dnn)
+  target_compile_definitions(_seegrasp PRIVATE SEEGRASP_HAVE_VISION_BINDINGS=1)
 endif()
 if(TARGET seegrasp::onnx_export)
   target_link_libraries(_seegrasp PRIVATE seegrasp::onnx_export)
@@ -96,7 +103,7 @@ endif()
 
 # The pure-Python files, copied into the package folder (again when they change).
 set(python_files __init__.py _errors.py _pipeline_api.py dataset.py __init__.pyi dataset.pyi
-                 _errors.pyi py.typed)
+                 py.typed)
 foreach(file ${python_files})
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/seegrasp/${file})
     configure_file(seegrasp/${file} ${package_dir}/${file} COPYONLY)

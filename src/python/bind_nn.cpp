@@ -38,18 +38,6 @@ py::dict architecture_dict(const nn::Architecture& a) {
   return d;
 }
 
-py::dict setup_dict(const nn::ModelSetup& s) {
-  py::dict d;
-  d["gripper_max_width"] = s.gripper_max_width;
-  d["width_label"] = std::string(nn::width_label_name(s.width_label));
-  d["object_width"] = std::string(nn::object_width_name(s.object_width));
-  d["camera_fov_deg_min"] = s.camera_fov_deg_min;
-  d["camera_fov_deg_max"] = s.camera_fov_deg_max;
-  d["target_radius_fraction"] = s.target_radius_fraction;
-  d["target_reference_fov_deg"] = s.target_reference_fov_deg;
-  return d;
-}
-
 // Unknown keys are refused, so that a misspelt field is not silently ignored.
 nn::ModelSetup setup_from_dict(const py::dict& d) {
   nn::ModelSetup s;
@@ -166,6 +154,18 @@ onnx_export::OnnxExportOptions onnx_options(int opset, int batch) {
 #endif
 
 }  // namespace
+
+py::dict setup_dict(const nn::ModelSetup& s) {
+  py::dict d;
+  d["gripper_max_width"] = s.gripper_max_width;
+  d["width_label"] = std::string(nn::width_label_name(s.width_label));
+  d["object_width"] = std::string(nn::object_width_name(s.object_width));
+  d["camera_fov_deg_min"] = s.camera_fov_deg_min;
+  d["camera_fov_deg_max"] = s.camera_fov_deg_max;
+  d["target_radius_fraction"] = s.target_radius_fraction;
+  d["target_reference_fov_deg"] = s.target_reference_fov_deg;
+  return d;
+}
 
 // ---- PyModel -----------------------------------------------------------------------------------
 

@@ -15,6 +15,9 @@ PYBIND11_MODULE(_seegrasp, m) {
   python::bind_control_configs(m);
   python::bind_control(m);
 #endif
+#if defined(SEEGRASP_HAVE_VISION_BINDINGS)
+  python::bind_vision(m);
+#endif
   pybind11::list names;
   for (const auto& item : m.attr("__dict__").cast<pybind11::dict>()) {
     const std::string name = pybind11::str(item.first);

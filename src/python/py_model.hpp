@@ -5,6 +5,8 @@
 // Threading: predict() may run without the GIL while other threads call the others; the mutex
 // keeps the session to one caller at a time. An edit (Model.setup = ...) replaces the model by a
 // copy when a controller shares it, so a running controller never sees its model change.
+#include <pybind11/pybind11.h>
+
 #include <functional>
 #include <memory>
 #include <mutex>
@@ -33,5 +35,8 @@ class PyModel {
   std::unique_ptr<nn::InferenceSession> session_;
   int session_threads_ = 0;
 };
+
+// The setup as Model.setup and Controller.setup show it (bind_nn.cpp).
+pybind11::dict setup_dict(const nn::ModelSetup& setup);
 
 }  // namespace seegrasp::python

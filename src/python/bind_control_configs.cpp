@@ -1,0 +1,48 @@
+// The control module's configuration as Python classes (config_class.hpp): one attribute per
+// field, with the field's unit and range as its docstring.
+#include <pybind11/pybind11.h>
+
+#include "bindings.hpp"
+#include "config_class.hpp"
+#include "seegrasp/control/controller_config.hpp"
+#include "seegrasp/nn/head_precision.hpp"
+
+namespace py = pybind11;
+
+namespace seegrasp::python {
+
+void bind_control_configs(py::module_& m) {
+  using control::ControllerConfig;
+  ConfigClass<ControllerConfig>(
+      m, "ControllerConfig",
+      "The limits and settings of the Controller, the CommandFilter and the AsyncController "
+      "(SI units: m, m/s, m/s^2, m/s^3, s); keyword construction, e.g. "
+      "ControllerConfig(max_speed=0.1, object_width=0.06). docs/integration.md explains the "
+      "defaults.")
+      .field("max_speed", &ControllerConfig::max_speed,
+             "m/s, > 0: whole-vector saturation of the velocity (direction kept)")
+      .field("max_accel", &ControllerConfig::max_accel, "m/s^2, > 0: on the acceleration's norm")
+      .field("max_jerk", &ControllerConfig::max_jerk, "m/s^3, > 0: on the jerk's norm")
+      .field("stop_speed", &ControllerConfig::stop_speed,
+             "m/s, >= 0 and < max_speed: a network speed below it latches Converged; 0 never")
+      .field("object_width", &ControllerConfig::object_width,
+             "m, in [0, max_width]: what the gripper closes to (the object's width)")
+      .field("max_width", &ControllerConfig::max_width,
+             "m, 0 or > 0: the opening the width output's 1 stands for; 0 = the model's")
+      .field("max_width_speed", &ControllerConfig::max_width_speed,
+             "m/s, > 0: rate limit of the commanded width")
+      .field("stale_after", &ControllerConfig::stale_after,
+             "s, 0 (off) or > period: an older command ramps to zero (CommandFilter, "
+             "AsyncController)")
+      .field("period", &ControllerConfig::period, "s, > 0: the nominal control period (25 Hz)")
+      .field("camera_fov_deg", &ControllerConfig::camera_fov_deg,
+             "deg, 0 or in (0, 180): your camera's FOV, read for per-camera-target models only")
+      .field("inference_threads", &ControllerConfig::inference_threads,
+             "in [1, 256]: threads of the network's forward pass")
+      .enum_field("head_precision", &ControllerConfig::head_precision, nn::head_precision_name,
+                  nn::parse_head_precision,
+                  "\"f32\", \"bf16\" or \"int8\": how the network head's weights are stored")
+      .finish();
+}
+
+}  // namespace seegrasp::python

@@ -8,6 +8,7 @@
 #include <pybind11/stl.h>
 #include <pybind11/stl/filesystem.h>
 
+#include <chrono>
 #include <cstring>
 #include <memory>
 #include <optional>
@@ -299,9 +300,32 @@ void bind_async(py::module_& m) {
   });
 }
 
+// The C++ side of the tick-overhead benchmark (bench/python_benchmark.py): `count` ticks of what
+// a Python loop does per frame (a circle observation, the tick, the velocity read), timed here.
+double tick_loop(PyController& self, std::array<double, 2> centre, double radius,
+                 std::array<int, 2> image_size, double dt, int count) {
+  control::Controller& controller = self.get();
+  py::gil_scoped_release release;
+  double sink = 0.0;
+  const auto start = std::chrono::steady_clock::now();
+  for (int i = 0; i < count; ++i) {
+    const Observation o = Observation::from_circle({centre[0], centre[1]}, radius,
+                                                   {image_size[0], image_size[1]});
+    sink += controller.tick(o, dt).linear_velocity.x();
+  }
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  volatile double keep = sink;  // the velocities are read, as the Python loop reads them
+  (void)keep;
+  return seconds;
+}
+
 }  // namespace
 
 void bind_control(py::module_& m) {
+  m.def("_tick_loop", &tick_loop, py::arg("controller"), py::arg("centre"), py::arg("radius"),
+        py::arg("image_size"), py::arg("dt"), py::arg("count"),
+        "For bench/python_benchmark.py: seconds for `count` C++ ticks on from_circle observations.");
   bind_observation(m);
   bind_commands(m);
   bind_controller(m);

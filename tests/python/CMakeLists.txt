@@ -2,7 +2,7 @@
 # ctest runs them in parallel. They import the package from the build tree (build/python) and
 # run build/seegrasp where they compare with the CLI.
 set(python_tests test_errors test_model test_onnx_export test_onnx_paper test_dataset
-                 test_pipeline test_controller test_stubs)
+                 test_pipeline test_controller test_stubs test_examples)
 set(cli_path "")
 if(TARGET seegrasp)
   set(cli_path $<TARGET_FILE:seegrasp>)

@@ -20,13 +20,14 @@ void run_export(const ExportOptions& o) {
   const nn::Model model = nn::load_model(o.model);
   onnx_export::export_onnx(model, o.onnx, o.onnx_options);
   const nn::Architecture& a = model.architecture;
-  std::printf("%s: ONNX opset %d, inputs current and target [%s, %d, %d, %d] float32 (NCHW, "
-              "normalised), output raw [%s, 4]; %lld parameters\n",
-              o.onnx.c_str(), o.onnx_options.opset,
-              o.onnx_options.batch > 0 ? std::to_string(o.onnx_options.batch).c_str() : "batch",
-              a.input_channels(), a.input_size, a.input_size,
-              o.onnx_options.batch > 0 ? std::to_string(o.onnx_options.batch).c_str() : "batch",
-              static_cast<long long>(a.parameter_count()));
+  std::printf(
+      "%s: ONNX opset %d, inputs current and target [%s, %d, %d, %d] float32 (NCHW, "
+      "normalised), output raw [%s, 4]; %lld parameters\n",
+      o.onnx.c_str(), o.onnx_options.opset,
+      o.onnx_options.batch > 0 ? std::to_string(o.onnx_options.batch).c_str() : "batch",
+      a.input_channels(), a.input_size, a.input_size,
+      o.onnx_options.batch > 0 ? std::to_string(o.onnx_options.batch).c_str() : "batch",
+      static_cast<long long>(a.parameter_count()));
 }
 
 }  // namespace

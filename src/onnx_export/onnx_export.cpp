@@ -55,8 +55,8 @@ class GraphWriter {
     for (std::int64_t v : values) t.add_int64_data(v);
   }
 
-  void value(bool input, const std::string& name, const std::vector<std::int64_t>& dims,
-             int batch, const std::string& doc) {
+  void value(bool input, const std::string& name, const std::vector<std::int64_t>& dims, int batch,
+             const std::string& doc) {
     onnx::ValueInfoProto& v = input ? *graph_.add_input() : *graph_.add_output();
     v.set_name(name);
     v.set_doc_string(doc);
@@ -236,8 +236,9 @@ std::string onnx_model_bytes(const nn::Model& model, const OnnxExportOptions& op
   model.validate();
   const nn::Architecture& a = model.architecture;
   if (a.input_size == 0) {
-    throw ConfigError("ONNX export: the model records no input size (a file written without "
-                      "metadata): load it with LoadOptions::input_size");
+    throw ConfigError(
+        "ONNX export: the model records no input size (a file written without "
+        "metadata): load it with LoadOptions::input_size");
   }
   onnx::ModelProto proto;
   proto.set_ir_version(ir_version_for_opset(options.opset));
@@ -250,8 +251,7 @@ std::string onnx_model_bytes(const nn::Model& model, const OnnxExportOptions& op
 
   onnx::GraphProto& graph = *proto.mutable_graph();
   graph.set_name("seegrasp_siamese_alexnet");
-  const std::string input_doc =
-      layout_text(a) + "; normalised: " + std::string(kNormalizationText);
+  const std::string input_doc = layout_text(a) + "; normalised: " + std::string(kNormalizationText);
   graph.set_doc_string("inputs current and target: " + input_doc + ". output " +
                        std::string(kOutputText) + ".");
   GraphWriter g(graph);

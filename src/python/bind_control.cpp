@@ -71,10 +71,14 @@ Observation observation_from(const py::handle& value) {
 
 std::string kind_name(Observation::Kind kind) {
   switch (kind) {
-    case Observation::Kind::None: return "none";
-    case Observation::Kind::Circle: return "circle";
-    case Observation::Kind::Iconic: return "iconic";
-    case Observation::Kind::Invalid: return "invalid";
+    case Observation::Kind::None:
+      return "none";
+    case Observation::Kind::Circle:
+      return "circle";
+    case Observation::Kind::Iconic:
+      return "iconic";
+    case Observation::Kind::Invalid:
+      return "invalid";
   }
   return "?";
 }
@@ -89,9 +93,9 @@ std::string command_repr(const Command& c) {
   std::ostringstream out;
   out << "seegrasp.Command(linear_velocity=[" << c.linear_velocity.x() << ", "
       << c.linear_velocity.y() << ", " << c.linear_velocity.z()
-      << "] m/s camera frame, gripper_width=" << c.gripper_width << " m, status="
-      << control::to_string(c.status) << ", reason=\"" << c.reason << "\", sequence="
-      << c.sequence << ")";
+      << "] m/s camera frame, gripper_width=" << c.gripper_width
+      << " m, status=" << control::to_string(c.status) << ", reason=\"" << c.reason
+      << "\", sequence=" << c.sequence << ")";
   return out.str();
 }
 
@@ -140,11 +144,14 @@ void bind_observation(py::module_& m) {
   o.def_property_readonly("kind", [](const Observation& ob) { return kind_name(ob.kind()); });
   o.def_property_readonly("has_detection", &Observation::has_detection);
   o.def_property_readonly("reason", [](const Observation& ob) { return std::string(ob.reason()); });
-  o.def_property_readonly("circle", [](const Observation& ob) -> py::object {
-    if (ob.kind() != Observation::Kind::Circle) return py::none();
-    const vision::Circle& c = ob.circle();
-    return py::make_tuple(py::make_tuple(c.centre.x, c.centre.y), c.radius);
-  }, "((x, y), radius) in px for a circle; None otherwise.");
+  o.def_property_readonly(
+      "circle",
+      [](const Observation& ob) -> py::object {
+        if (ob.kind() != Observation::Kind::Circle) return py::none();
+        const vision::Circle& c = ob.circle();
+        return py::make_tuple(py::make_tuple(c.centre.x, c.centre.y), c.radius);
+      },
+      "((x, y), radius) in px for a circle; None otherwise.");
   o.def_property_readonly("source_size", [](const Observation& ob) {
     return py::make_tuple(ob.source_size().width, ob.source_size().height);
   });
@@ -176,8 +183,8 @@ void bind_commands(py::module_& m) {
       "m/s, robot base frame, shape (3,)");
   f.def_readonly("gripper_width", &control::FilteredCommand::gripper_width, "m");
   f.def_readonly("status", &control::FilteredCommand::status);
-  f.def_property_readonly("reason",
-                          [](const control::FilteredCommand& fc) { return std::string(fc.reason); });
+  f.def_property_readonly(
+      "reason", [](const control::FilteredCommand& fc) { return std::string(fc.reason); });
   f.def_readonly("limited", &control::FilteredCommand::limited);
   f.def_readonly("at_rest", &control::FilteredCommand::at_rest);
 }
@@ -191,8 +198,8 @@ void bind_controller(py::module_& m) {
       "load",
       [](const std::filesystem::path& path, std::optional<control::ControllerConfig> config) {
         py::gil_scoped_release release;
-        return PyController{control::Controller::load(path.string(), config.value_or(
-                                                                         control::ControllerConfig{}))};
+        return PyController{
+            control::Controller::load(path.string(), config.value_or(control::ControllerConfig{}))};
       },
       py::arg("path"), py::arg("config") = py::none());
   c.def_static(
@@ -226,15 +233,20 @@ void bind_controller(py::module_& m) {
       },
       py::arg("observation"));
   c.def_property_readonly("config", [](PyController& self) { return self.get().config(); });
-  c.def_property_readonly("setup", [](PyController& self) { return setup_dict(self.get().setup()); });
+  c.def_property_readonly("setup",
+                          [](PyController& self) { return setup_dict(self.get().setup()); });
   c.def_property_readonly("setup_recorded",
                           [](PyController& self) { return self.get().setup_recorded(); });
-  c.def_property_readonly("iconic_shape", [](PyController& self) {
-    const vision::IconicConfig i = self.get().iconic_config();
-    return i.channels == 1 ? py::make_tuple(i.size, i.size) : py::make_tuple(i.size, i.size, i.channels);
-  }, "The shape of the iconic image the policy takes, for Observation.from_iconic.");
-  c.def_property_readonly("last_input",
-                          [](PyController& self) { return numpy_from_mat(self.get().last_input()); });
+  c.def_property_readonly(
+      "iconic_shape",
+      [](PyController& self) {
+        const vision::IconicConfig i = self.get().iconic_config();
+        return i.channels == 1 ? py::make_tuple(i.size, i.size)
+                               : py::make_tuple(i.size, i.size, i.channels);
+      },
+      "The shape of the iconic image the policy takes, for Observation.from_iconic.");
+  c.def_property_readonly(
+      "last_input", [](PyController& self) { return numpy_from_mat(self.get().last_input()); });
   c.def_property_readonly(
       "target_image", [](PyController& self) { return numpy_from_mat(self.get().target_image()); });
   c.def_property_readonly("converged", [](PyController& self) { return self.get().converged(); });
@@ -273,8 +285,9 @@ void bind_async(py::module_& m) {
       },
       py::arg("observation"), py::arg("capture_time_s"),
       "The newest observation and its frame's capture time (s, a monotonic clock).");
-  a.def("latest", [](PyAsyncController& self) { return self.async->latest(); },
-        "The newest command (sequence 0 before the first tick).");
+  a.def(
+      "latest", [](PyAsyncController& self) { return self.async->latest(); },
+      "The newest command (sequence 0 before the first tick).");
   a.def("reset", [](PyAsyncController& self) { self.async->reset(); });
   a.def("stop", [](PyAsyncController& self) {
     py::gil_scoped_release release;
@@ -309,8 +322,8 @@ double tick_loop(PyController& self, std::array<double, 2> centre, double radius
   double sink = 0.0;
   const auto start = std::chrono::steady_clock::now();
   for (int i = 0; i < count; ++i) {
-    const Observation o = Observation::from_circle({centre[0], centre[1]}, radius,
-                                                   {image_size[0], image_size[1]});
+    const Observation o =
+        Observation::from_circle({centre[0], centre[1]}, radius, {image_size[0], image_size[1]});
     sink += controller.tick(o, dt).linear_velocity.x();
   }
   const double seconds =
@@ -323,9 +336,10 @@ double tick_loop(PyController& self, std::array<double, 2> centre, double radius
 }  // namespace
 
 void bind_control(py::module_& m) {
-  m.def("_tick_loop", &tick_loop, py::arg("controller"), py::arg("centre"), py::arg("radius"),
-        py::arg("image_size"), py::arg("dt"), py::arg("count"),
-        "For bench/python_benchmark.py: seconds for `count` C++ ticks on from_circle observations.");
+  m.def(
+      "_tick_loop", &tick_loop, py::arg("controller"), py::arg("centre"), py::arg("radius"),
+      py::arg("image_size"), py::arg("dt"), py::arg("count"),
+      "For bench/python_benchmark.py: seconds for `count` C++ ticks on from_circle observations.");
   bind_observation(m);
   bind_commands(m);
   bind_controller(m);

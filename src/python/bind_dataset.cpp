@@ -27,8 +27,7 @@ using ReaderPtr = std::shared_ptr<const Reader>;
 
 // A capsule that keeps `reader` alive as long as an array over its memory lives.
 py::capsule keep_alive(const ReaderPtr& reader) {
-  return py::capsule(new ReaderPtr(reader),
-                     [](void* p) { delete static_cast<ReaderPtr*>(p); });
+  return py::capsule(new ReaderPtr(reader), [](void* p) { delete static_cast<ReaderPtr*>(p); });
 }
 
 void make_read_only(py::array& a) {
@@ -94,21 +93,22 @@ py::array_t<float> actions_view(const PyDataset& self, std::uint32_t demo) {
   return view;
 }
 
-py::array_t<std::uint8_t> read_images(const PyDataset& self, std::uint32_t demo,
-                                      std::int64_t start, std::optional<std::int64_t> stop,
+py::array_t<std::uint8_t> read_images(const PyDataset& self, std::uint32_t demo, std::int64_t start,
+                                      std::optional<std::int64_t> stop,
                                       std::optional<py::array> out) {
   const Reader& r = self.reader();
   const auto n = static_cast<std::int64_t>(r.demo(demo).num_samples);
   const std::int64_t end = stop.value_or(n);
   if (start < 0 || end > n || start > end) {
     throw_config_error(r.demo(demo).name + ": samples [" + std::to_string(start) + ", " +
-                       std::to_string(end) + "): expected 0 <= start <= stop <= " +
-                       std::to_string(n));
+                       std::to_string(end) +
+                       "): expected 0 <= start <= stop <= " + std::to_string(n));
   }
   std::vector<dataset::SampleRef> refs;
   for (std::int64_t i = start; i < end; ++i) refs.push_back({demo, static_cast<std::uint32_t>(i)});
   py::array_t<std::uint8_t> images = image_buffer(out, self.image_shape(end - start));
-  const std::span<std::uint8_t> bytes(images.mutable_data(), static_cast<std::size_t>(images.size()));
+  const std::span<std::uint8_t> bytes(images.mutable_data(),
+                                      static_cast<std::size_t>(images.size()));
   {
     py::gil_scoped_release release;
     r.read_samples(refs, bytes, {});
@@ -133,7 +133,8 @@ py::dict read_states(const PyDataset& self, std::uint32_t demo) {
   return d;
 }
 
-std::vector<dataset::SampleRef> refs_from(const py::array_t<std::uint32_t, py::array::forcecast>& a) {
+std::vector<dataset::SampleRef> refs_from(
+    const py::array_t<std::uint32_t, py::array::forcecast>& a) {
   if (a.ndim() != 2 || a.shape(1) != 2) {
     throw_config_error("samples: expected an array of shape (M, 2) of [demo, index] rows");
   }
@@ -144,8 +145,8 @@ std::vector<dataset::SampleRef> refs_from(const py::array_t<std::uint32_t, py::a
 }
 
 py::tuple read_samples(const PyDataset& self,
-                       const py::array_t<std::uint32_t, py::array::forcecast>& samples,
-                       bool images, bool actions) {
+                       const py::array_t<std::uint32_t, py::array::forcecast>& samples, bool images,
+                       bool actions) {
   const std::vector<dataset::SampleRef> refs = refs_from(samples);
   const auto m = static_cast<py::ssize_t>(refs.size());
   py::object image_out = py::none(), action_out = py::none();
@@ -182,10 +183,12 @@ py::array_t<std::uint32_t> split_samples(const PyDataset& self, const std::strin
 
 }  // namespace
 
-void bind_dataset(py::module_& m) {
-  py::class_<PyDataset> ds(m, "Dataset",
-                           "An open seegrasp dataset (HDF5, docs/dataset.md), read through the "
-                           "C++ reader with all of its checks.");
+namespace {
+
+using DatasetClass = py::class_<PyDataset>;
+
+// open() and what the file says about itself.
+void bind_dataset_info(py::module_& m, DatasetClass& ds) {
   m.def(
       "open",
       [](const std::filesystem::path& path, double cache_mb, bool isolate) {
@@ -208,15 +211,18 @@ void bind_dataset(py::module_& m) {
     for (const dataset::DemoInfo& d : s.reader().demos()) ids.push_back(d.demo);
     return ids;
   });
-  ds.def("demo_info", [](const PyDataset& s, std::uint32_t demo) {
-    const dataset::DemoInfo& d = s.reader().demo(demo);
-    py::dict out;
-    out["demo"] = d.demo;
-    out["name"] = d.name;
-    out["num_samples"] = d.num_samples;
-    out["ball_radius"] = d.ball_radius;
-    return out;
-  }, py::arg("demo"));
+  ds.def(
+      "demo_info",
+      [](const PyDataset& s, std::uint32_t demo) {
+        const dataset::DemoInfo& d = s.reader().demo(demo);
+        py::dict out;
+        out["demo"] = d.demo;
+        out["name"] = d.name;
+        out["num_samples"] = d.num_samples;
+        out["ball_radius"] = d.ball_radius;
+        return out;
+      },
+      py::arg("demo"));
   ds.def_property_readonly("action_names",
                            [](const PyDataset& s) { return s.reader().action_names(); });
   ds.def_property_readonly("action_min",
@@ -227,9 +233,13 @@ void bind_dataset(py::module_& m) {
                            [](const PyDataset& s) { return s.reader().env_args(); });
   ds.def_property_readonly("split_names",
                            [](const PyDataset& s) { return s.reader().split_names(); });
-  ds.def("split", [](const PyDataset& s, const std::string& name) {
-    return s.reader().split(name);
-  }, py::arg("name"));
+  ds.def(
+      "split", [](const PyDataset& s, const std::string& name) { return s.reader().split(name); },
+      py::arg("name"));
+}
+
+// The arrays.
+void bind_dataset_reads(DatasetClass& ds) {
   ds.def("actions", &actions_view, py::arg("demo"));
   ds.def("images", &read_images, py::arg("demo"), py::arg("start") = 0,
          py::arg("stop") = py::none(), py::kw_only(), py::arg("out") = py::none());
@@ -249,10 +259,20 @@ void bind_dataset(py::module_& m) {
       py::arg("demo"), py::kw_only(), py::arg("out") = py::none());
   ds.def("states", &read_states, py::arg("demo"));
   ds.def("samples", &split_samples, py::arg("split"));
-  ds.def("read_samples", &read_samples, py::arg("samples"), py::kw_only(),
-         py::arg("images") = true, py::arg("actions") = true);
+  ds.def("read_samples", &read_samples, py::arg("samples"), py::kw_only(), py::arg("images") = true,
+         py::arg("actions") = true);
   ds.def("storage_summary", [](const PyDataset& s) { return s.reader().storage_summary(); });
   ds.def("close", &PyDataset::close);
+}
+
+}  // namespace
+
+void bind_dataset(py::module_& m) {
+  DatasetClass ds(m, "Dataset",
+                  "An open seegrasp dataset (HDF5, docs/dataset.md), read through the "
+                  "C++ reader with all of its checks.");
+  bind_dataset_info(m, ds);
+  bind_dataset_reads(ds);
 }
 
 }  // namespace seegrasp::python

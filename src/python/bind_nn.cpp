@@ -58,7 +58,8 @@ nn::ModelSetup setup_from_dict(const py::dict& d) {
     } else if (key == "target_reference_fov_deg") {
       s.target_reference_fov_deg = py::cast<double>(value);
     } else {
-      throw_config_error("setup: unknown field \"" + key + "\" (fields: gripper_max_width, "
+      throw_config_error("setup: unknown field \"" + key +
+                         "\" (fields: gripper_max_width, "
                          "width_label, object_width, camera_fov_deg_min, camera_fov_deg_max, "
                          "target_radius_fraction, target_reference_fov_deg)");
     }
@@ -122,9 +123,8 @@ nn::Architecture architecture_from(const std::string& preset, std::optional<int>
 py::dict weight_views(const std::shared_ptr<const nn::Model>& model) {
   py::dict out;
   const auto owner = new std::shared_ptr<const nn::Model>(model);
-  const py::capsule keep(owner, [](void* p) {
-    delete static_cast<std::shared_ptr<const nn::Model>*>(p);
-  });
+  const py::capsule keep(owner,
+                         [](void* p) { delete static_cast<std::shared_ptr<const nn::Model>*>(p); });
   for (const nn::Tensor& t : model->weights.tensors()) {
     std::vector<py::ssize_t> shape(t.shape.begin(), t.shape.end());
     py::array_t<float> view(shape, t.data(), keep);
@@ -140,8 +140,7 @@ std::string model_repr(const nn::Model& m) {
   out << "seegrasp.Model(" << a.input_size << "x" << a.input_size << " "
       << nn::pixel_format_name(a.pixel_format) << ", width x" << a.width_multiplier << ", head "
       << a.head_layers() << " layers, " << a.parameter_count() << " parameters"
-      << (m.setup ? "" : ", no setup") << (m.label_normalization ? "" : ", no label ranges")
-      << ")";
+      << (m.setup ? "" : ", no setup") << (m.label_normalization ? "" : ", no label ranges") << ")";
   return out.str();
 }
 
@@ -189,8 +188,8 @@ nn::RawOutput PyModel::predict(const nn::ImageView& current, const nn::ImageView
   std::lock_guard<std::mutex> lock(mutex_);
   if (!session_ || session_threads_ != threads) {
     session_.reset();
-    session_ = std::make_unique<nn::InferenceSession>(*model_,
-                                                      nn::InferenceOptions{.threads = threads});
+    session_ =
+        std::make_unique<nn::InferenceSession>(*model_, nn::InferenceOptions{.threads = threads});
     session_threads_ = threads;
   }
   return session_->predict_pair(current, target);
@@ -198,11 +197,12 @@ nn::RawOutput PyModel::predict(const nn::ImageView& current, const nn::ImageView
 
 // ---- the bindings ------------------------------------------------------------------------------
 
-void bind_nn(py::module_& m) {
-  py::class_<PyModel, std::shared_ptr<PyModel>> model(
-      m, "Model",
-      "A seegrasp model: the Siamese AlexNet's architecture, weights and normalisations, and "
-      "what it was trained for (its setup). Load one with Model.load(path).");
+namespace {
+
+using ModelClass = py::class_<PyModel, std::shared_ptr<PyModel>>;
+
+// Model.load, random, save.
+void bind_model_files(ModelClass& model) {
   model.def_static(
       "load",
       [](const std::filesystem::path& path, int input_size) {
@@ -232,8 +232,13 @@ void bind_nn(py::module_& m) {
         nn::save_model(*shared, path);
       },
       py::arg("path"));
-  model.def_property_readonly(
-      "architecture", [](const PyModel& self) { return architecture_dict(self.get().architecture); });
+}
+
+// The architecture, normalisations, setup, metadata and weights.
+void bind_model_fields(ModelClass& model) {
+  model.def_property_readonly("architecture", [](const PyModel& self) {
+    return architecture_dict(self.get().architecture);
+  });
   model.def_property(
       "input_normalization",
       [](const PyModel& self) {
@@ -280,6 +285,10 @@ void bind_nn(py::module_& m) {
   model.def_property_readonly("metadata",
                               [](const PyModel& self) { return nn::model_metadata(self.get()); });
   model.def("weights", [](const PyModel& self) { return weight_views(self.shared()); });
+}
+
+// The network on images, and the ONNX export.
+void bind_model_compute(ModelClass& model) {
   model.def(
       "predict",
       [](PyModel& self, const py::array& current, const py::array& target,
@@ -338,6 +347,18 @@ void bind_nn(py::module_& m) {
       },
       py::kw_only(), py::arg("opset") = 13, py::arg("batch") = 0);
 #endif
+}
+
+}  // namespace
+
+void bind_nn(py::module_& m) {
+  ModelClass model(
+      m, "Model",
+      "A seegrasp model: the Siamese AlexNet's architecture, weights and normalisations, and "
+      "what it was trained for (its setup). Load one with Model.load(path).");
+  bind_model_files(model);
+  bind_model_fields(model);
+  bind_model_compute(model);
   model.def("__repr__", [](const PyModel& self) { return model_repr(self.get()); });
 }
 

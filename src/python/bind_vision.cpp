@@ -28,9 +28,12 @@ vision::ChannelOrder vision_order(const std::string& channels) {
 
 const char* kind_name(vision::DetectionKind kind) {
   switch (kind) {
-    case vision::DetectionKind::None: return "none";
-    case vision::DetectionKind::Mask: return "mask";
-    case vision::DetectionKind::Box: return "box";
+    case vision::DetectionKind::None:
+      return "none";
+    case vision::DetectionKind::Mask:
+      return "mask";
+    case vision::DetectionKind::Box:
+      return "box";
   }
   return "?";
 }
@@ -58,10 +61,10 @@ class PyDetector {
     out["box"] = d.found() ? py::object(py::make_tuple(d.box.x, d.box.y, d.box.width, d.box.height))
                            : py::object(py::none());
     const auto circle = d.circle();
-    out["circle"] = circle ? py::object(py::make_tuple(py::make_tuple(circle->centre.x,
-                                                                      circle->centre.y),
-                                                       circle->radius))
-                           : py::object(py::none());
+    out["circle"] = circle
+                        ? py::object(py::make_tuple(
+                              py::make_tuple(circle->centre.x, circle->centre.y), circle->radius))
+                        : py::object(py::none());
     return out;
   }
 
@@ -88,16 +91,16 @@ void bind_vision(py::module_& m) {
       "Finds the object in camera frames: Detector(\"hsv:H1,H2,S,V\") (OpenCV's 8-bit HSV: hue "
       "0..179) or Detector(\"onnx:model.onnx\") (a YOLOv5/v8 model). It tracks one stream: one "
       "detector per camera.");
-  d.def(py::init([](const std::string& spec, int onnx_input_size, double score_threshold,
-                    int class_id) {
-          vision_dnn::DetectorOptions options;
-          options.onnx.input_size = onnx_input_size;
-          options.onnx.score_threshold = score_threshold;
-          options.onnx.class_id = class_id;
-          const vision::DetectorSpec parsed = vision::parse_detector_spec(spec, "spec");
-          py::gil_scoped_release release;
-          return PyDetector(vision_dnn::make_detector(parsed, options));
-        }),
+  d.def(py::init(
+            [](const std::string& spec, int onnx_input_size, double score_threshold, int class_id) {
+              vision_dnn::DetectorOptions options;
+              options.onnx.input_size = onnx_input_size;
+              options.onnx.score_threshold = score_threshold;
+              options.onnx.class_id = class_id;
+              const vision::DetectorSpec parsed = vision::parse_detector_spec(spec, "spec");
+              py::gil_scoped_release release;
+              return PyDetector(vision_dnn::make_detector(parsed, options));
+            }),
         py::arg("spec"), py::kw_only(), py::arg("onnx_input_size") = 640,
         py::arg("score_threshold") = 0.25, py::arg("class_id") = -1);
   d.def("detect", &PyDetector::detection, py::arg("image"), py::arg("channels") = "bgr",
@@ -106,14 +109,17 @@ void bind_vision(py::module_& m) {
   d.def("observe", &PyDetector::observe, py::arg("image"), py::arg("channels") = "bgr",
         "The frame's detection as the controller's Observation (its circle; none when nothing "
         "was found).");
-  d.def("reset", [](PyDetector& self) { self.get().reset(); },
-        "Forgets the track (a new video or episode).");
-  d.def("track_from", [](PyDetector& self, std::array<double, 2> point) {
-    self.get().track_from({point[0], point[1]});
-  }, py::arg("point"), "Starts the track at (x, y) px, among look-alikes.");
-  d.def("__repr__", [](PyDetector& self) {
-    return "seegrasp.Detector(\"" + self.get().describe() + "\")";
-  });
+  d.def(
+      "reset", [](PyDetector& self) { self.get().reset(); },
+      "Forgets the track (a new video or episode).");
+  d.def(
+      "track_from",
+      [](PyDetector& self, std::array<double, 2> point) {
+        self.get().track_from({point[0], point[1]});
+      },
+      py::arg("point"), "Starts the track at (x, y) px, among look-alikes.");
+  d.def("__repr__",
+        [](PyDetector& self) { return "seegrasp.Detector(\"" + self.get().describe() + "\")"; });
   m.def(
       "hsv_range_from_sample",
       [](const py::array& image, std::array<int, 4> roi, const std::string& channels) {

@@ -30,9 +30,8 @@ class ConfigClass {
   // A plain field (a number or a bool).
   template <typename V>
   ConfigClass& field(const char* name, V T::*member, const char* doc) {
-    fields_->push_back(
-        {name, [member](const T& t) { return pybind11::cast(t.*member); },
-         [member](T& t, pybind11::handle v) { t.*member = v.cast<V>(); }});
+    fields_->push_back({name, [member](const T& t) { return pybind11::cast(t.*member); },
+                        [member](T& t, pybind11::handle v) { t.*member = v.cast<V>(); }});
     cls_.def_readwrite(name, member, doc);
     return *this;
   }
@@ -46,9 +45,8 @@ class ConfigClass {
     auto set = [member, parse, where](T& t, const std::string& text) {
       t.*member = parse(text, where);
     };
-    fields_->push_back(
-        {name, [get](const T& t) { return pybind11::cast(get(t)); },
-         [set](T& t, pybind11::handle v) { set(t, v.cast<std::string>()); }});
+    fields_->push_back({name, [get](const T& t) { return pybind11::cast(get(t)); },
+                        [set](T& t, pybind11::handle v) { set(t, v.cast<std::string>()); }});
     cls_.def_property(name, get, set, doc);
     return *this;
   }
@@ -72,11 +70,14 @@ class ConfigClass {
       apply(t, kwargs);
       return t;
     }));
-    cls_.def("replace", [apply](const T& self, const pybind11::kwargs& kwargs) {
-      T t = self;
-      apply(t, kwargs);
-      return t;
-    }, "A copy with the given fields changed.");
+    cls_.def(
+        "replace",
+        [apply](const T& self, const pybind11::kwargs& kwargs) {
+          T t = self;
+          apply(t, kwargs);
+          return t;
+        },
+        "A copy with the given fields changed.");
     cls_.def("validate", &T::validate,
              "Raises seegrasp.ConfigError (a ValueError) naming the field, its value and the "
              "allowed range.");
@@ -95,8 +96,7 @@ class ConfigClass {
       std::string out = cls_name + "(";
       for (std::size_t i = 0; i < fields->size(); ++i) {
         const Field& f = (*fields)[i];
-        out += (i ? ", " : "") + std::string(f.name) + "=" +
-               std::string(pybind11::repr(f.get(t)));
+        out += (i ? ", " : "") + std::string(f.name) + "=" + std::string(pybind11::repr(f.get(t)));
       }
       return out + ")";
     });

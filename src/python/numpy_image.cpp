@@ -27,8 +27,8 @@ Shape checked_shape(const py::array& a, std::string_view what) {
                        ": expected uint8 (8-bit pixels)");
   }
   const bool three = a.ndim() == 3;
-  if (!(a.ndim() == 2 || (three && (a.shape(2) == 1 || a.shape(2) == 3))) ||
-      a.shape(0) < 1 || a.shape(1) < 1) {
+  if (!(a.ndim() == 2 || (three && (a.shape(2) == 1 || a.shape(2) == 3))) || a.shape(0) < 1 ||
+      a.shape(1) < 1) {
     throw_config_error(std::string(what) + " has shape " + shape_text(a) +
                        ": expected (H, W) or (H, W, C) with C = 1 or 3, H and W >= 1");
   }

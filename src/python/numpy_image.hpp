@@ -24,7 +24,7 @@ enum class ChannelOrder { Rgb, Bgr };
 ChannelOrder parse_channel_order(std::string_view name, std::string_view where);
 
 struct NumpyImage {
-  nn::ImageView view;              // into the array, or into `packed`
+  nn::ImageView view;                // into the array, or into `packed`
   std::vector<std::uint8_t> packed;  // the copy, when one was needed
   bool copied() const { return !packed.empty(); }
 };

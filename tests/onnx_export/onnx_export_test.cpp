@@ -126,8 +126,7 @@ TEST(OnnxExport, MetadataHoldsTheModelFilesKeysAndTheInputLayout) {
 }
 
 TEST(OnnxExport, AFixedBatchAndANewerOpsetAreWrittenAsAsked) {
-  const onnx::ModelProto proto =
-      parsed(onnx_model_bytes(quick_model(), {.opset = 17, .batch = 3}));
+  const onnx::ModelProto proto = parsed(onnx_model_bytes(quick_model(), {.opset = 17, .batch = 3}));
   EXPECT_EQ(proto.opset_import(0).version(), 17);
   EXPECT_EQ(proto.ir_version(), 8);
   expect_checked_with_output_shape(proto, 3);
@@ -166,7 +165,8 @@ TEST(OnnxExport, RefusesAModelWithoutInputSizeOrWithANonFiniteWeight) {
 }
 
 TEST(OnnxExport, WritesTheFileAtomicallyAndNamesAFolderItCannotWrite) {
-  const fs::path dir = fs::temp_directory_path() / ("seegrasp-onnx-test-" + std::to_string(getpid()));
+  const fs::path dir =
+      fs::temp_directory_path() / ("seegrasp-onnx-test-" + std::to_string(getpid()));
   fs::create_directories(dir);
   const nn::Model model = quick_model();
   export_onnx(model, dir / "m.onnx");

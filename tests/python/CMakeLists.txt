@@ -24,8 +24,9 @@ if(TEST python_test_onnx_paper)
 endif()
 # After `cmake --install` into the package tests' prefix (tests/package): the package imports
 # from the prefix's site folder, with the build tree nowhere on its path.
+# (--noconftest: conftest.py imports the package from the build tree.)
 add_test(NAME python_test_install
-  COMMAND ${SEEGRASP_PYTHON_EXECUTABLE} -m pytest -q -p no:cacheprovider
+  COMMAND ${SEEGRASP_PYTHON_EXECUTABLE} -m pytest -q -p no:cacheprovider --noconftest
           ${CMAKE_CURRENT_SOURCE_DIR}/test_install.py)
 set_tests_properties(python_test_install PROPERTIES
   LABELS python

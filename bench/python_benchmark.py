@@ -23,7 +23,7 @@ import seegrasp
 from seegrasp import _seegrasp
 
 # (preset, ticks per round): about a second of ticking per round on the development machine.
-PRESETS = (("quick", 1000), ("paper", 20))
+PRESETS = (("quick", 2000), ("paper", 20))
 
 
 def controller_for(preset, folder):
@@ -37,8 +37,9 @@ def controller_for(preset, folder):
     return seegrasp.Controller.load(path, seegrasp.ControllerConfig(stop_speed=0.0))
 
 
-def python_loop(controller, side, count):
-    centre, radius, size, dt = (side * 0.5, side * 0.45), side * 0.2, (side, side), 0.04
+def python_loop(controller, side, count, radius_fraction=0.2):
+    centre, size, dt = (side * 0.5, side * 0.45), (side, side), 0.04
+    radius = side * radius_fraction
     from_circle, tick = seegrasp.Observation.from_circle, controller.tick
     start = time.perf_counter()
     for _ in range(count):
@@ -47,45 +48,69 @@ def python_loop(controller, side, count):
     return time.perf_counter() - start
 
 
-def cpp_loop(controller, side, count):
-    return _seegrasp._tick_loop(controller, (side * 0.5, side * 0.45), side * 0.2, (side, side),
-                                0.04, count)
+def cpp_loop(controller, side, count, radius_fraction=0.2):
+    return _seegrasp._tick_loop(controller, (side * 0.5, side * 0.45), side * radius_fraction,
+                                (side, side), 0.04, count)
+
+
+def interleaved(controller, side, count, rounds, radius_fraction):
+    """Median C++ and Python s/tick over rounds, and the median per-round difference."""
+    cpp, py = [], []
+    for k in range(rounds):
+        # Which loop runs first alternates, so that a drift of the load does not favour one.
+        if k % 2:
+            py.append(python_loop(controller, side, count, radius_fraction) / count)
+        cpp.append(cpp_loop(controller, side, count, radius_fraction) / count)
+        if not k % 2:
+            py.append(python_loop(controller, side, count, radius_fraction) / count)
+    return (statistics.median(cpp), statistics.median(py),
+            statistics.median(b - a for a, b in zip(cpp, py)))
 
 
 def tick_section(rounds):
     print("tick: Python loop vs the same loop in C++, same controller, "
-          f"{rounds} interleaved rounds (medians)")
+          f"{rounds} interleaved rounds (medians; the difference is the median of the rounds')")
     print(f"  {'preset':8} {'C++ us/tick':>12} {'Python us/tick':>15} {'overhead':>9}")
     with tempfile.TemporaryDirectory() as folder:
+        binding = None
         for preset, count in PRESETS:
             controller = controller_for(preset, folder)
             side = controller.iconic_shape[0]
             python_loop(controller, side, max(1, count // 10))  # warm-up
-            cpp, py = [], []
-            for _ in range(rounds):
-                cpp.append(cpp_loop(controller, side, count) / count)
-                py.append(python_loop(controller, side, count) / count)
-            c, p = statistics.median(cpp), statistics.median(py)
-            # The per-round differences, as the rounds ran under the same load.
-            diff = statistics.median(b - a for a, b in zip(cpp, py))
+            c, p, diff = interleaved(controller, side, count, rounds, 0.2)
             print(f"  {preset:8} {c * 1e6:12.1f} {p * 1e6:15.1f} {100 * diff / c:8.2f}%"
                   f"   ({1e6 * diff:+.2f} us/tick)")
+            if binding is None:
+                # The binding alone: a radius-0 circle is "too small", NoTarget, no network.
+                bc, bp, binding = interleaved(controller, side, 20000, rounds, 0.0)
+                print(f"  binding: {bc * 1e6:.2f} us/tick in C++ without the network, "
+                      f"{bp * 1e6:.2f} us in Python: {binding * 1e6:+.2f} us per tick")
+            print(f"    the binding's {binding * 1e6:.2f} us are {100 * binding / c:.2f}% of "
+                  f"this preset's C++ tick")
 
 
 def evaluate_section(cli, episodes):
-    print(f"evaluate: seegrasp.evaluate() vs `seegrasp eval`, expert controller, {episodes} "
-          "episodes, 2 threads")
-    options = ["--controller", "expert", "--episodes", str(episodes), "--threads", "2"]
+    print(f"evaluate: seegrasp.evaluate() vs `seegrasp eval` on the same {episodes} episodes, "
+          "2 threads (the CLI's time includes its process start)")
     with tempfile.TemporaryDirectory() as folder:
-        start = time.perf_counter()
-        subprocess.run([cli, "eval", *options, "--json", os.path.join(folder, "cli.json")],
-                       check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-        cli_s = time.perf_counter() - start
-        start = time.perf_counter()
-        report = seegrasp.evaluate(controller="expert", episodes=episodes, threads=2)
-        py_s = time.perf_counter() - start
-    print(f"  CLI {cli_s:.2f} s (process start included), Python {py_s:.2f} s; "
-          f"success {report['success_rate']:.3f}")
+        model = seegrasp.Model.random("quick", seed=1)
+        model.label_normalization = {"action_min": [-0.3, -0.3, -0.3, 0.0],
+                                     "action_max": [0.3, 0.3, 0.3, 1.0]}
+        model.setup = {"gripper_max_width": 0.08}
+        model.save(os.path.join(folder, "m.safetensors"))
+        for controller, extra in (("expert", {}),
+                                  ("policy", {"model": os.path.join(folder, "m.safetensors")})):
+            options = dict(controller=controller, episodes=episodes, threads=2, **extra)
+            argv = seegrasp.command_line("evaluate", options)
+            start = time.perf_counter()
+            subprocess.run([cli, *argv, "--json", os.path.join(folder, "cli.json")], check=True,
+                           stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+            cli_s = time.perf_counter() - start
+            start = time.perf_counter()
+            seegrasp.evaluate(progress=lambda e: None, **options)
+            py_s = time.perf_counter() - start
+            print(f"  {controller:7} CLI {cli_s:6.2f} s   Python {py_s:6.2f} s   "
+                  f"({100 * (py_s - cli_s) / cli_s:+.1f}%)")
 
 
 def main():

@@ -3,6 +3,7 @@
 #include <nlohmann/json.hpp>
 
 #include "seegrasp/core/error.hpp"
+#include "seegrasp/core/untrusted_text.hpp"
 #include "seegrasp/dataset/reader.hpp"
 #include "seegrasp/dataset/writer.hpp"
 
@@ -13,6 +14,7 @@ namespace {
 using Json = nlohmann::ordered_json;
 
 Json parse_object(const std::string& text, const std::string& name, const char* what) {
+  check_json_nesting(text, name + ": " + what);
   Json j;
   try {
     j = Json::parse(text);

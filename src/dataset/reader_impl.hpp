@@ -14,20 +14,15 @@
 #include "chunk_cache.hpp"
 #include "dataset_checker.hpp"
 #include "hdf5.hpp"
+#include "seegrasp/core/untrusted_text.hpp"
 #include "seegrasp/dataset/reader.hpp"
 
 namespace seegrasp::dataset {
 
 namespace detail {
 
-inline std::string in_quotes(std::string_view s) {
-  std::string out;
-  out.reserve(s.size() + 2);
-  out.push_back('"');
-  out.append(s);
-  out.push_back('"');
-  return out;
-}
+// A value from the file, quoted for a message: cut and escaped (core/untrusted_text.hpp).
+inline std::string in_quotes(std::string_view s) { return quoted_for_message(s); }
 
 // Reader::datasets_without_checksum()'s entry for a file in the HDF5 format before 1.8.
 inline constexpr std::string_view kMetadataWithoutChecksum = "metadata (HDF5 format before 1.8)";
@@ -47,6 +42,7 @@ struct DemoEntry {
 struct Reader::Impl {
   std::string name;
   ReaderOptions options;
+  std::filesystem::path path;  // empty for a file image (Reader::from_memory)
   std::uint64_t file_bytes = 0;
   detail::Hid file;
 
@@ -90,7 +86,10 @@ struct Reader::Impl {
   void validate_file();
   void validate_demo(hid_t data, std::uint32_t index, const detail::DatasetChecker& checker,
                      detail::DemoEntry& entry);
-  void validate_masks();
+  void validate_masks(const detail::DatasetChecker& checker);
+  // Every state finite, the time never decreasing; throws FormatError naming the demo.
+  void validate_states(const detail::DemoEntry& entry, const DemoStates& states) const;
+  DemoStates read_states(std::size_t pos) const;  // HDF5 lock held; checked
 
   std::size_t position(std::uint32_t demo) const;
   hid_t image_dataset(std::size_t pos) const;  // HDF5 lock held

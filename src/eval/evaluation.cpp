@@ -14,6 +14,7 @@
 
 #include "seegrasp/core/atomic_file.hpp"
 #include "seegrasp/core/error.hpp"
+#include "seegrasp/core/untrusted_text.hpp"
 #include "seegrasp/core/warning.hpp"
 #include "seegrasp/eval/episode_runner.hpp"
 #include "seegrasp/nn/model.hpp"
@@ -466,6 +467,7 @@ void write_json(const std::filesystem::path& path, const std::string& text) {
 }
 
 Aggregate aggregate_from_json(std::string_view text, std::string_view source) {
+  check_json_nesting(text, source);
   const Json j = Json::parse(text, nullptr, false);
   const std::string where(source);
   if (!j.is_object() || j.value("format", std::string()) != "seegrasp-eval") {

@@ -7,6 +7,7 @@
 
 #include "seegrasp/core/atomic_file.hpp"
 #include "seegrasp/core/error.hpp"
+#include "seegrasp/core/untrusted_text.hpp"
 
 namespace seegrasp::train::detail {
 
@@ -73,6 +74,8 @@ Json dataset_fingerprint(const dataset::Reader& reader) {
   j["labels_hash"] = labels.hex();
   j["splits_hash"] = splits.hex();
   j["env_args_hash"] = env.hex();
+  // The images, labels and states themselves, from the checksums the file stores.
+  j["content_digest"] = reader.content_digest();
   return j;
 }
 
@@ -125,16 +128,28 @@ bool RunFolder::inspect(const TrainerConfig& config, const RunIdentity& identity
                       " already holds a training run (config.json): pass --resume to "
                       "continue it, or choose another --out");
   }
-  const Json saved = Json::parse(read_file(config_, 16 << 20), nullptr, false);
+  const std::string saved_text = read_file(config_, 16 << 20);
+  check_json_nesting(saved_text, config_.string());
+  const Json saved = Json::parse(saved_text, nullptr, false);
   if (!saved.is_object() || !saved.contains("config") || !saved.contains("dataset")) {
     throw FormatError(config_.string() + ": not a run configuration written by the trainer");
   }
   const TrainerConfig before = config_from_json(saved["config"].dump(), config_.string());
   std::vector<std::string> problems = result_differences(before, config);
-  if (saved["dataset"] != identity.dataset) {
+  Json now = identity.dataset;
+  if (saved["dataset"].is_object() && !saved["dataset"].contains("content_digest")) {
+    now.erase("content_digest");
+    say("the run in " + folder + " was started by an older seegrasp that recorded no digest of "
+        "the dataset's images: only its labels, splits and configuration are compared");
+  }
+  if (saved["dataset"] != now) {
+    const bool data_only = saved["dataset"].is_object() &&
+                           saved["dataset"].value("labels_hash", "") == now.value("labels_hash", "") &&
+                           saved["dataset"].value("content_digest", "") != now.value("content_digest", "");
     problems.push_back("dataset: " + config.dataset.string() +
                        " has other contents than the dataset the run was started on (" +
-                       saved["dataset"].value("file", std::string("?")) + ")");
+                       saved["dataset"].value("file", std::string("?")) + ")" +
+                       (data_only ? ": the same labels, but other images or states" : ""));
   }
   if (saved.value("init_hash", std::string()) != identity.init_hash && !config.init.empty() &&
       !before.init.empty()) {

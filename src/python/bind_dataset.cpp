@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "bindings.hpp"
+#include "config_class.hpp"
 #include "errors.hpp"
 #include "seegrasp/dataset/reader.hpp"
 #include "seegrasp/dataset/sample_index.hpp"
@@ -190,15 +191,12 @@ using DatasetClass = py::class_<PyDataset>;
 // open() and what the file says about itself.
 void bind_dataset_info(py::module_& m, DatasetClass& ds) {
   m.def(
-      "open",
-      [](const std::filesystem::path& path, double cache_mb, bool isolate) {
-        dataset::ReaderOptions options;
-        options.cache_bytes = static_cast<std::size_t>(std::max(0.0, cache_mb) * (1 << 20));
-        options.isolate = isolate;
+      "open_with",
+      [](const std::filesystem::path& path, const dataset::ReaderOptions& options) {
         py::gil_scoped_release release;
         return PyDataset(std::make_shared<const Reader>(path, options));
       },
-      py::arg("path"), py::kw_only(), py::arg("cache_mb") = 32.0, py::arg("isolate") = true);
+      py::arg("path"), py::arg("options"));
   ds.def_property_readonly("name", [](const PyDataset& s) { return s.reader().name(); });
   ds.def_property_readonly("image_shape", [](const PyDataset& s) {
     const dataset::ImageFormat f = s.reader().image_format();
@@ -267,7 +265,34 @@ void bind_dataset_reads(DatasetClass& ds) {
 
 }  // namespace
 
+void bind_reader_options(py::module_& m) {
+  using dataset::ReaderOptions;
+  ConfigClass<ReaderOptions>(m, "ReaderOptions",
+                             "How the dataset reader opens a file and the limits it checks "
+                             "before allocating (dataset/reader.hpp); keyword construction.")
+      .field("cache_bytes", &ReaderOptions::cache_bytes,
+             "bytes of decompressed image chunks kept for reuse; 0 = no cache")
+      .field("open_datasets", &ReaderOptions::open_datasets,
+             ">= 1: open image datasets kept between reads")
+      .field("max_image_side", &ReaderOptions::max_image_side, "px: larger images are refused")
+      .field("max_samples_per_demo", &ReaderOptions::max_samples_per_demo, "N at most")
+      .field("max_demos", &ReaderOptions::max_demos, "demonstrations at most")
+      .field("max_chunk_bytes", &ReaderOptions::max_chunk_bytes,
+             "bytes of one decompressed chunk at most")
+      .field("max_attribute_bytes", &ReaderOptions::max_attribute_bytes,
+             "bytes of env_args and other strings at most")
+      .field("isolate", &ReaderOptions::isolate,
+             "open the file in the checker program first, so that a crash of libhdf5 on a "
+             "corrupt file cannot end this process (turn off only for files you trust)")
+      .field("isolation_timeout_s", &ReaderOptions::isolation_timeout_s,
+             "s, > 0: how long the checker may take")
+      .field("checker", &ReaderOptions::checker,
+             "the checker's path; empty: $SEEGRASP_DATASET_CHECKER or the installed one")
+      .finish();
+}
+
 void bind_dataset(py::module_& m) {
+  bind_reader_options(m);
   DatasetClass ds(m, "Dataset",
                   "An open seegrasp dataset (HDF5, docs/dataset.md), read through the "
                   "C++ reader with all of its checks.");

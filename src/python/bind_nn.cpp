@@ -11,6 +11,7 @@
 #include <string>
 
 #include "bindings.hpp"
+#include "config_class.hpp"
 #include "errors.hpp"
 #include "numpy_image.hpp"
 #include "py_model.hpp"
@@ -145,10 +146,14 @@ std::string model_repr(const nn::Model& m) {
 }
 
 #if defined(SEEGRASP_HAVE_ONNX_EXPORT)
-onnx_export::OnnxExportOptions onnx_options(int opset, int batch) {
-  onnx_export::OnnxExportOptions o{.opset = opset, .batch = batch};
-  o.validate();
-  return o;
+// `options` (OnnxExportOptions() when None) with the keyword arguments' fields set, validated.
+onnx_export::OnnxExportOptions onnx_options(const std::optional<py::object>& options,
+                                            const py::kwargs& fields) {
+  py::object o = options ? *options : py::cast(onnx_export::OnnxExportOptions{});
+  if (fields.size() > 0) o = o.attr("replace")(**fields);
+  const auto result = o.cast<onnx_export::OnnxExportOptions>();
+  result.validate();
+  return result;
 }
 #endif
 
@@ -326,32 +331,42 @@ void bind_model_compute(ModelClass& model) {
 #if defined(SEEGRASP_HAVE_ONNX_EXPORT)
   model.def(
       "export_onnx",
-      [](const PyModel& self, const std::filesystem::path& path, int opset, int batch) {
-        const auto options = onnx_options(opset, batch);
+      [](const PyModel& self, const std::filesystem::path& path, std::optional<py::object> options,
+         const py::kwargs& fields) {
+        const auto o = onnx_options(options, fields);
         const auto shared = self.shared();
         py::gil_scoped_release release;
-        onnx_export::export_onnx(*shared, path, options);
+        onnx_export::export_onnx(*shared, path, o);
       },
-      py::arg("path"), py::kw_only(), py::arg("opset") = 13, py::arg("batch") = 0);
+      py::arg("path"), py::arg("options") = py::none());
   model.def(
       "onnx_bytes",
-      [](const PyModel& self, int opset, int batch) {
-        const auto options = onnx_options(opset, batch);
+      [](const PyModel& self, std::optional<py::object> options, const py::kwargs& fields) {
+        const auto o = onnx_options(options, fields);
         const auto shared = self.shared();
         std::string bytes;
         {
           py::gil_scoped_release release;
-          bytes = onnx_export::onnx_model_bytes(*shared, options);
+          bytes = onnx_export::onnx_model_bytes(*shared, o);
         }
         return py::bytes(bytes);
       },
-      py::kw_only(), py::arg("opset") = 13, py::arg("batch") = 0);
+      py::arg("options") = py::none());
 #endif
 }
 
 }  // namespace
 
 void bind_nn(py::module_& m) {
+#if defined(SEEGRASP_HAVE_ONNX_EXPORT)
+  using onnx_export::OnnxExportOptions;
+  ConfigClass<OnnxExportOptions>(m, "OnnxExportOptions",
+                                 "How Model.export_onnx writes the graph (onnx_export.hpp).")
+      .field("opset", &OnnxExportOptions::opset, "ONNX operator set, in [13, 17]")
+      .field("batch", &OnnxExportOptions::batch,
+             "the inputs' batch size: 0 = symbolic (any at run time), or in [1, 65536]")
+      .finish();
+#endif
   ModelClass model(
       m, "Model",
       "A seegrasp model: the Siamese AlexNet's architecture, weights and normalisations, and "

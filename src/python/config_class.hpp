@@ -12,11 +12,13 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <filesystem>
 #include <functional>
 #include <memory>
 #include <sstream>
 #include <string>
 #include <string_view>
+#include <type_traits>
 #include <vector>
 
 namespace seegrasp::python {
@@ -27,12 +29,23 @@ class ConfigClass {
   ConfigClass(pybind11::module_& m, const char* name, const char* doc)
       : name_(name), cls_(m, name, doc), fields_(std::make_shared<std::vector<Field>>()) {}
 
-  // A plain field (a number or a bool).
+  // A plain field (a number, a bool, a path). A path is a str in Python (an empty path stays "",
+  // where pathlib would make it "."), set from a str or any os.PathLike.
   template <typename V>
   ConfigClass& field(const char* name, V T::*member, const char* doc) {
-    fields_->push_back({name, [member](const T& t) { return pybind11::cast(t.*member); },
-                        [member](T& t, pybind11::handle v) { t.*member = v.cast<V>(); }});
-    cls_.def_readwrite(name, member, doc);
+    if constexpr (std::is_same_v<V, std::filesystem::path>) {
+      auto get = [member](const T& t) { return (t.*member).string(); };
+      auto set = [member](T& t, pybind11::handle v) {
+        t.*member = pybind11::module_::import("os").attr("fspath")(v).template cast<std::string>();
+      };
+      fields_->push_back({name, [get](const T& t) { return pybind11::cast(get(t)); }, set});
+      cls_.def_property(
+          name, get, [set](T& t, const pybind11::object& v) { set(t, v); }, doc);
+    } else {
+      fields_->push_back({name, [member](const T& t) { return pybind11::cast(t.*member); },
+                          [member](T& t, pybind11::handle v) { t.*member = v.cast<V>(); }});
+      cls_.def_readwrite(name, member, doc);
+    }
     return *this;
   }
 

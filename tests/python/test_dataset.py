@@ -102,3 +102,17 @@ def test_a_closed_dataset_says_so(small_dataset):
         ds.actions(0)
     with pytest.raises(seegrasp.ConfigError, match="closed"):
         ds.images(0)
+
+
+def test_reader_options_are_the_cpp_limits(small_dataset):
+    options = seegrasp.dataset.ReaderOptions(max_image_side=32)
+    assert options.isolate and options.cache_bytes == 32 << 20 and options.checker == ""
+    assert seegrasp.dataset.ReaderOptions(**options.to_dict()) == options
+    with pytest.raises(seegrasp.FormatError, match="32"):
+        seegrasp.dataset.open(small_dataset, options)
+    with pytest.raises(seegrasp.FormatError, match="32"):
+        seegrasp.dataset.open(small_dataset, max_image_side=32, isolate=False)
+    with pytest.raises(seegrasp.ConfigError) as caught:
+        seegrasp.dataset.ReaderOptions(open_datasets=0).validate()
+    assert str(caught.value).startswith("ReaderOptions.open_datasets = 0: expected")
+    assert seegrasp.dataset.open(small_dataset, cache_bytes=0).total_samples > 0

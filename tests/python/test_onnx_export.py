@@ -62,8 +62,9 @@ def test_the_metadata_holds_the_model_files_keys_and_the_layout(tmp_path):
     model = seegrasp.Model.random("quick", seed=2)
     model.setup = {"gripper_max_width": 0.08}
     model.label_normalization = {"action_min": [-1, -1, -1, 0], "action_max": [1, 1, 1, 1]}
-    model.export_onnx(tmp_path / "m.onnx", opset=17)
+    model.export_onnx(tmp_path / "m.onnx", seegrasp.OnnxExportOptions(batch=2), opset=17)
     proto = onnx.load(str(tmp_path / "m.onnx"))
+    assert proto.graph.input[0].type.tensor_type.shape.dim[0].dim_value == 2
     props = {p.key: p.value for p in proto.metadata_props}
     for key, value in model.metadata.items():
         assert props[key] == value, key

@@ -73,10 +73,22 @@ class Model:
         pixel format; channels says the order of 3-channel images. Releases the GIL."""
     def to_physical(self, raw: npt.ArrayLike) -> npt.NDArray[np.float64]:
         """Raw outputs -> [vx, vy, vz (m/s, camera frame), width] with the label ranges."""
-    def export_onnx(self, path: PathLike, *, opset: int = 13, batch: int = 0) -> None:
-        """Writes the network as ONNX (docs/python.md, "ONNX export"); batch 0 = symbolic."""
-    def onnx_bytes(self, *, opset: int = 13, batch: int = 0) -> bytes:
+    def export_onnx(self, path: PathLike, options: OnnxExportOptions | None = None,
+                    **fields: int) -> None:
+        """Writes the network as ONNX (docs/python.md, "ONNX export"); keyword arguments set
+        the options' fields (opset=17, batch=1). Raises ConfigError, FileError."""
+    def onnx_bytes(self, options: OnnxExportOptions | None = None, **fields: int) -> bytes:
         """The ONNX file's bytes."""
+
+class OnnxExportOptions:
+    """How Model.export_onnx writes the graph; keyword construction, validate()."""
+
+    opset: int
+    batch: int
+    def __init__(self, *, opset: int = 13, batch: int = 0) -> None: ...
+    def validate(self) -> None: ...
+    def replace(self, **changes: Any) -> OnnxExportOptions: ...
+    def to_dict(self) -> dict[str, Any]: ...
 
 class ControllerConfig:
     """The limits and settings of the Controller, CommandFilter and AsyncController (SI units);

@@ -10,20 +10,22 @@ corrupt file raises seegrasp.FormatError with the reader's message.
 
 import json as _json
 
-from ._dataset import Dataset
-from ._dataset import open as _open
+from ._dataset import Dataset, ReaderOptions
+from ._dataset import open_with as _open_with
 
-__all__ = ["Dataset", "open"]
+__all__ = ["Dataset", "ReaderOptions", "open"]
 
 
-def open(path, *, cache_mb=32.0, isolate=True):  # noqa: A001  (the module's verb, as in io.open)
+def open(path, options=None, **fields):  # noqa: A001  (the module's verb, as in io.open)
     """Opens and checks the dataset at ``path``; see Dataset for what it reads.
 
-    cache_mb: decompressed image chunks kept for reuse (MiB). isolate: let a child process open
-    the file first, so that a crash of libhdf5 on a corrupt file cannot end this process
-    (ReaderOptions::isolate; turn off only for files you trust).
+    options: a ReaderOptions; keyword arguments set its fields (``isolate=False``,
+    ``cache_bytes=0``). Raises seegrasp.FileError or seegrasp.FormatError with the reader's message.
     """
-    return _open(path, cache_mb=cache_mb, isolate=isolate)
+    options = ReaderOptions() if options is None else options
+    if fields:
+        options = options.replace(**fields)
+    return _open_with(path, options)
 
 
 def _env_args(self):

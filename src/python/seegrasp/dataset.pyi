@@ -69,7 +69,32 @@ class Dataset:
     def __enter__(self) -> "Dataset": ...
     def __exit__(self, *exc: object) -> bool: ...
 
-def open(path: str | os.PathLike[str], *, cache_mb: float = 32.0,
-         isolate: bool = True) -> Dataset:
-    """Opens and checks the dataset. Raises seegrasp.FileError (cannot read) or
-    seegrasp.FormatError (not a valid seegrasp dataset), with the reader's message."""
+class ReaderOptions:
+    """How the reader opens a file and the limits it checks before allocating
+    (dataset/reader.hpp); keyword construction, repr, validate()."""
+
+    cache_bytes: int
+    open_datasets: int
+    max_image_side: int
+    max_samples_per_demo: int
+    max_demos: int
+    max_chunk_bytes: int
+    max_attribute_bytes: int
+    isolate: bool
+    isolation_timeout_s: float
+    checker: str
+    def __init__(self, *, cache_bytes: int = 33554432, open_datasets: int = 64,
+                 max_image_side: int = 4096, max_samples_per_demo: int = 16777216,
+                 max_demos: int = 16777216, max_chunk_bytes: int = 67108864,
+                 max_attribute_bytes: int = 16777216, isolate: bool = True,
+                 isolation_timeout_s: float = 120.0,
+                 checker: str | os.PathLike[str] = "") -> None: ...
+    def validate(self) -> None: ...
+    def replace(self, **changes: Any) -> ReaderOptions: ...
+    def to_dict(self) -> dict[str, Any]: ...
+
+def open(path: str | os.PathLike[str], options: ReaderOptions | None = None,
+         **fields: Any) -> Dataset:
+    """Opens and checks the dataset; keyword arguments set the options' fields
+    (isolate=False). Raises seegrasp.FileError (cannot read) or seegrasp.FormatError (not a
+    valid seegrasp dataset), with the reader's message."""

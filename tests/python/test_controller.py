@@ -4,6 +4,8 @@ controller and the detectors."""
 
 import math
 import pickle
+import subprocess
+import sys
 import time
 
 import numpy as np
@@ -196,3 +198,12 @@ def test_detectors_find_a_coloured_ball_and_make_its_observation():
     assert detector.observe(np.full((240, 320, 3), 90, np.uint8)).kind == "none"
     with pytest.raises(seegrasp.ConfigError, match="spec"):
         seegrasp.Detector("magic")
+
+
+def test_importing_the_package_loads_neither_the_simulator_nor_hdf5_nor_mpi():
+    program = ("import re, seegrasp; c = seegrasp.ControllerConfig(); "
+               "print(sorted(set(re.findall(r'lib(bullet|urdf|hdf5|mpi)', "
+               "open('/proc/self/maps').read(), re.I))))")
+    done = subprocess.run([sys.executable, "-c", program], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip() == "[]"

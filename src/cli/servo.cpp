@@ -57,21 +57,9 @@ Json command_json(const control::Command& c) {
           {"width", c.gripper_width}};
 }
 
-const char* kind_name(vision::DetectionKind k) {
-  switch (k) {
-    case vision::DetectionKind::None:
-      return "none";
-    case vision::DetectionKind::Mask:
-      return "mask";
-    case vision::DetectionKind::Box:
-      return "box";
-  }
-  return "?";
-}
-
 Json frame_json(const servo::ServoFrame& f) {
   Json d = {{"found", f.kind != vision::DetectionKind::None},
-            {"kind", kind_name(f.kind)},
+            {"kind", vision::detection_kind_name(f.kind)},
             {"reason", f.detection_reason}};
   if (f.circle) {
     d["circle"] = {{"centre", {f.circle->centre.x, f.circle->centre.y}},

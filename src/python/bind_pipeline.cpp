@@ -13,6 +13,7 @@
 
 #include <CLI/CLI.hpp>
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <csignal>
 #include <mutex>
@@ -23,6 +24,7 @@
 #include "bindings.hpp"
 #include "command.hpp"
 #include "errors.hpp"
+#include "seegrasp/core/error.hpp"
 #include "seegrasp/core/progress.hpp"
 #include "stop_request.hpp"
 
@@ -108,7 +110,28 @@ class ProgressForwarder {
   std::optional<py::error_already_set> error_;
 };
 
+// The stop request and the progress observer are the process's: one command at a time.
+class OneCommandAtATime {
+ public:
+  OneCommandAtATime() {
+    if (running().exchange(true)) {
+      throw Error("seegrasp: another generate/train/evaluate is running in this process (one at "
+                  "a time: Ctrl-C and progress reports are the process's)");
+    }
+  }
+  ~OneCommandAtATime() { running().store(false); }
+  OneCommandAtATime(const OneCommandAtATime&) = delete;
+  OneCommandAtATime& operator=(const OneCommandAtATime&) = delete;
+
+ private:
+  static std::atomic<bool>& running() {
+    static std::atomic<bool> flag{false};
+    return flag;
+  }
+};
+
 void run_command(const std::vector<std::string>& argv, py::object progress) {
+  const OneCommandAtATime one;
   CLI::App app{"seegrasp"};
   app.require_subcommand(1);
   cli::add_commands(app);

@@ -26,18 +26,6 @@ vision::ChannelOrder vision_order(const std::string& channels) {
                                                                         : vision::ChannelOrder::Rgb;
 }
 
-const char* kind_name(vision::DetectionKind kind) {
-  switch (kind) {
-    case vision::DetectionKind::None:
-      return "none";
-    case vision::DetectionKind::Mask:
-      return "mask";
-    case vision::DetectionKind::Box:
-      return "box";
-  }
-  return "?";
-}
-
 class PyDetector {
  public:
   explicit PyDetector(std::unique_ptr<vision::Detector> d) : detector_(std::move(d)) {}
@@ -54,7 +42,7 @@ class PyDetector {
     std::vector<std::uint8_t> storage;
     const vision::DetectorResult d = detect(image, channels, storage);
     py::dict out;
-    out["kind"] = kind_name(d.kind);
+    out["kind"] = vision::detection_kind_name(d.kind);
     out["reason"] = std::string(d.reason);
     out["score"] = d.score;
     out["class_id"] = d.class_id;

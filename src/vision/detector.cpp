@@ -38,4 +38,16 @@ DetectorResult ExactMaskDetector::detect(const CameraFrame& frame) {
   return r;
 }
 
+const char* detection_kind_name(DetectionKind kind) {
+  switch (kind) {
+    case DetectionKind::None:
+      return "none";
+    case DetectionKind::Mask:
+      return "mask";
+    case DetectionKind::Box:
+      return "box";
+  }
+  return "?";
+}
+
 }  // namespace seegrasp::vision

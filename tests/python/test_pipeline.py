@@ -134,3 +134,23 @@ def test_ctrl_c_stops_generation_and_evaluation_writing_nothing(tmp_path):
     with pytest.raises(KeyboardInterrupt):
         os.kill(os.getpid(), signal.SIGINT)
         time.sleep(5)
+
+
+def test_a_second_call_while_one_runs_is_refused(tmp_path):
+    import threading
+    started, results = threading.Event(), []
+
+    def first():
+        def hold(event):
+            started.set()
+            time.sleep(0.5)
+        results.append(seegrasp.evaluate(controller="expert", episodes=2, threads=1,
+                                         progress=hold))
+
+    worker = threading.Thread(target=first)
+    worker.start()
+    assert started.wait(30)
+    with pytest.raises(seegrasp.Error, match="another generate/train/evaluate is running"):
+        seegrasp.evaluate(controller="expert", episodes=1)
+    worker.join()
+    assert results[0]["episodes"] == 2

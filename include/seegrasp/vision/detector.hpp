@@ -57,6 +57,9 @@ struct DetectorResult {
   std::optional<Circle> circle() const;
 };
 
+// "none", "mask", "box" (for reports and the Python package).
+const char* detection_kind_name(DetectionKind kind);
+
 class Detector {
  public:
   virtual ~Detector() = default;

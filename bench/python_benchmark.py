@@ -44,7 +44,7 @@ def python_loop(controller, side, count, radius_fraction=0.2):
     start = time.perf_counter()
     for _ in range(count):
         command = tick(from_circle(centre, radius, size), dt)
-        command.linear_velocity
+        command.camera_linear_velocity
     return time.perf_counter() - start
 
 

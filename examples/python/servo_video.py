@@ -3,7 +3,7 @@
 
 Every frame: the detector finds the object, its circle becomes the controller's Observation, the
 controller ticks with the time since the previous frame, and the command is printed (and drawn
-when --out is given). No robot moves: on a robot, send command.linear_velocity (m/s, camera
+when --out is given). No robot moves: on a robot, send command.camera_linear_velocity (m/s, camera
 frame) through seegrasp.CommandFilter at 1 kHz (docs/integration.md).
 
     PYTHONPATH=build/python /usr/bin/python3 examples/python/servo_video.py \\
@@ -38,7 +38,7 @@ def draw(frame, observation, command):
     if observation.circle:
         (x, y), r = observation.circle
         cv2.circle(frame, (round(x), round(y)), round(r), (0, 255, 0), 2)
-    vx, vy, vz = command.linear_velocity
+    vx, vy, vz = command.camera_linear_velocity
     text = (f"{command.status.name} v=({vx:+.3f},{vy:+.3f},{vz:+.3f}) m/s "
             f"w={1000 * command.gripper_width:.1f} mm")
     cv2.putText(frame, text, (8, 20), cv2.FONT_HERSHEY_SIMPLEX, 0.5, (255, 255, 255), 1)
@@ -80,7 +80,7 @@ def main():
         observation = detector.observe(frame)
         command = controller.tick(observation, dt)
         print(f"{count:5d} {command.status.name:11s} {observation.reason:24s} "
-              f"v={command.linear_velocity.round(4)} w={command.gripper_width:.4f}")
+              f"v={command.camera_linear_velocity.round(4)} w={command.gripper_width:.4f}")
         if writer is not None:
             draw(frame, observation, command)
             writer.write(frame)

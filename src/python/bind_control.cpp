@@ -91,8 +91,8 @@ vision::MaskEncoding parse_encoding(const std::string& name) {
 
 std::string command_repr(const Command& c) {
   std::ostringstream out;
-  out << "seegrasp.Command(linear_velocity=[" << c.linear_velocity.x() << ", "
-      << c.linear_velocity.y() << ", " << c.linear_velocity.z()
+  out << "seegrasp.Command(camera_linear_velocity=[" << c.camera_linear_velocity.x() << ", "
+      << c.camera_linear_velocity.y() << ", " << c.camera_linear_velocity.z()
       << "] m/s camera frame, gripper_width=" << c.gripper_width
       << " m, status=" << control::to_string(c.status) << ", reason=\"" << c.reason
       << "\", sequence=" << c.sequence << ")";
@@ -168,8 +168,8 @@ void bind_commands(py::module_& m) {
       .value("Fault", control::Status::Fault);
   py::class_<Command> c(m, "Command", "What the controller returns every tick.");
   c.def_property_readonly(
-      "linear_velocity", [](const Command& cmd) { return cmd.linear_velocity; },
-      "m/s, tool (camera) frame, shape (3,)");
+      "camera_linear_velocity", [](const Command& cmd) { return cmd.camera_linear_velocity; },
+      "m/s, camera frame (x right, y down, z the optical axis), shape (3,)");
   c.def_readonly("gripper_width", &Command::gripper_width, "m, in [0, max_width]");
   c.def_readonly("status", &Command::status);
   c.def_property_readonly("reason", [](const Command& cmd) { return std::string(cmd.reason); });
@@ -179,7 +179,8 @@ void bind_commands(py::module_& m) {
   py::class_<control::FilteredCommand> f(m, "FilteredCommand",
                                          "The 1 kHz stage's output (CommandFilter.update).");
   f.def_property_readonly(
-      "linear_velocity", [](const control::FilteredCommand& fc) { return fc.linear_velocity; },
+      "base_linear_velocity",
+      [](const control::FilteredCommand& fc) { return fc.base_linear_velocity; },
       "m/s, robot base frame, shape (3,)");
   f.def_readonly("gripper_width", &control::FilteredCommand::gripper_width, "m");
   f.def_readonly("status", &control::FilteredCommand::status);
@@ -199,7 +200,7 @@ void bind_controller(py::module_& m) {
       [](const std::filesystem::path& path, std::optional<control::ControllerConfig> config) {
         py::gil_scoped_release release;
         return PyController{
-            control::Controller::load(path.string(), config.value_or(control::ControllerConfig{}))};
+            control::Controller::load(path, config.value_or(control::ControllerConfig{}))};
       },
       py::arg("path"), py::arg("config") = py::none());
   c.def_static(
@@ -258,9 +259,9 @@ void bind_filter(py::module_& m) {
       "The 1 kHz stage: interpolates the latest 25 Hz command, rotates it into the base frame and "
       "limits speed, acceleration and jerk. Build it from Controller.config.");
   f.def(py::init<const control::ControllerConfig&>(), py::arg("config"));
-  f.def("update", &control::CommandFilter::update, py::arg("latest"), py::arg("base_R_tool"),
+  f.def("update", &control::CommandFilter::update, py::arg("latest"), py::arg("base_R_camera"),
         py::arg("dt"),
-        "One step: base_R_tool is the (3, 3) rotation of the camera frame in the base frame, dt "
+        "One step: base_R_camera is the (3, 3) rotation of the camera frame in the base frame, dt "
         "in s. Never raises.");
   f.def("reset", &control::CommandFilter::reset);
   f.def_property_readonly("last", &control::CommandFilter::last);
@@ -301,10 +302,10 @@ void bind_async(py::module_& m) {
   a.def_property_readonly("stale_ticks",
                           [](const PyAsyncController& s) { return s.async->stale_ticks(); });
   a.def_property_readonly("dropped", [](const PyAsyncController& s) { return s.async->dropped(); });
-  a.def_property_readonly("last_tick_seconds",
-                          [](const PyAsyncController& s) { return s.async->last_tick_seconds(); });
-  a.def_property_readonly("max_tick_seconds",
-                          [](const PyAsyncController& s) { return s.async->max_tick_seconds(); });
+  a.def_property_readonly("last_tick_s",
+                          [](const PyAsyncController& s) { return s.async->last_tick_s(); });
+  a.def_property_readonly("max_tick_s",
+                          [](const PyAsyncController& s) { return s.async->max_tick_s(); });
   a.def("__enter__", [](py::object self) { return self; });
   a.def("__exit__", [](PyAsyncController& self, py::args) {
     py::gil_scoped_release release;
@@ -324,7 +325,7 @@ double tick_loop(PyController& self, std::array<double, 2> centre, double radius
   for (int i = 0; i < count; ++i) {
     const Observation o =
         Observation::from_circle({centre[0], centre[1]}, radius, {image_size[0], image_size[1]});
-    sink += controller.tick(o, dt).linear_velocity.x();
+    sink += controller.tick(o, dt).camera_linear_velocity.x();
   }
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

@@ -28,17 +28,18 @@ void bind_control_configs(py::module_& m) {
       .field("object_width", &ControllerConfig::object_width,
              "m, in [0, max_width]: what the gripper closes to (the object's width)")
       .field("max_width", &ControllerConfig::max_width,
-             "m, 0 or > 0: the opening the width output's 1 stands for; 0 = the model's")
+             "m, > 0 or None: the opening the width output's 1 stands for; None = the model's")
       .field("max_width_speed", &ControllerConfig::max_width_speed,
              "m/s, > 0: rate limit of the commanded width")
-      .field("stale_after", &ControllerConfig::stale_after,
-             "s, 0 (off) or > period: an older command ramps to zero (CommandFilter, "
+      .field("stale_after_s", &ControllerConfig::stale_after_s,
+             "s, 0 (off) or > period_s: an older command ramps to zero (CommandFilter, "
              "AsyncController)")
-      .field("period", &ControllerConfig::period, "s, > 0: the nominal control period (25 Hz)")
+      .field("period_s", &ControllerConfig::period_s, "s, > 0: the nominal control period (25 Hz)")
       .field("camera_fov_deg", &ControllerConfig::camera_fov_deg,
-             "deg, 0 or in (0, 180): your camera's FOV, read for per-camera-target models only")
+             "deg, in (0, 180) or None: your camera's FOV, read for per-camera-target models "
+             "only (None: the middle of the model's range)")
       .field("inference_threads", &ControllerConfig::inference_threads,
-             "in [1, 256]: threads of the network's forward pass")
+             "in [0, 256]: threads of the network's forward pass; 0 = one per core")
       .enum_field("head_precision", &ControllerConfig::head_precision, nn::head_precision_name,
                   nn::parse_head_precision,
                   "\"f32\", \"bf16\" or \"int8\": how the network head's weights are stored")

@@ -81,7 +81,7 @@ def project(camera_p_ball):
 def test_a_python_tick_loop_through_a_simulated_episode_keeps_every_limit(model_file):
     config = seegrasp.ControllerConfig(max_speed=0.15, max_accel=1.5, object_width=0.06)
     controller = seegrasp.Controller.load(model_file, config)
-    dt = config.period
+    dt = config.period_s
     camera_p_ball = np.array([0.02, -0.01, 0.35])
     previous, statuses = np.zeros(3), []
     for tick in range(150):
@@ -89,7 +89,7 @@ def test_a_python_tick_loop_through_a_simulated_episode_keeps_every_limit(model_
         observation = (seegrasp.Observation.from_circle(seen[0], seen[1], (SIDE, SIDE))
                        if seen else seegrasp.Observation.none())
         command = controller.tick(observation, dt)
-        v = command.linear_velocity
+        v = command.camera_linear_velocity
         assert v.shape == (3,) and np.isfinite(v).all()
         assert np.linalg.norm(v) <= config.max_speed + 1e-9
         assert np.linalg.norm(v - previous) <= config.max_accel * dt + 1e-9
@@ -145,20 +145,20 @@ def test_observations_from_masks_boxes_and_iconic_images(model_file):
 def test_the_filter_rotates_into_the_base_frame_within_its_limits(model_file):
     controller = seegrasp.Controller.load(model_file)
     rate = seegrasp.CommandFilter(controller.config)
-    base_R_tool = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
+    base_R_camera = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
     command = controller.tick(seegrasp.Observation.from_circle((40, 50), 12, (SIDE, SIDE)), 0.04)
     previous, outputs = np.zeros(3), []
     for _ in range(400):
-        out = rate.update(command, base_R_tool, 0.001)
-        assert np.linalg.norm(out.linear_velocity) <= controller.config.max_speed + 1e-9
-        assert np.linalg.norm(out.linear_velocity - previous) <= \
+        out = rate.update(command, base_R_camera, 0.001)
+        assert np.linalg.norm(out.base_linear_velocity) <= controller.config.max_speed + 1e-9
+        assert np.linalg.norm(out.base_linear_velocity - previous) <= \
             controller.config.max_accel * 0.001 + 1e-9
-        previous = out.linear_velocity
+        previous = out.base_linear_velocity
         outputs.append(out)
     # At 150 ms the output has reached the command; at 400 ms the command is older than
-    # stale_after (0.2 s) and the output has ramped back to rest.
-    np.testing.assert_allclose(outputs[149].linear_velocity,
-                               base_R_tool @ command.linear_velocity, atol=1e-9)
+    # stale_after_s (0.2 s) and the output has ramped back to rest.
+    np.testing.assert_allclose(outputs[149].base_linear_velocity,
+                               base_R_camera @ command.camera_linear_velocity, atol=1e-9)
     assert outputs[-1].at_rest and outputs[-1].status == seegrasp.Status.Fault
     bad = rate.update(command, np.full((3, 3), math.nan), 0.001)
     assert bad.status == seegrasp.Status.Fault

@@ -99,17 +99,18 @@ class ControllerConfig:
     max_jerk: float
     stop_speed: float
     object_width: float
-    max_width: float
+    max_width: float | None
     max_width_speed: float
-    stale_after: float
-    period: float
-    camera_fov_deg: float
+    stale_after_s: float
+    period_s: float
+    camera_fov_deg: float | None
     inference_threads: int
     head_precision: Literal["f32", "bf16", "int8"]
     def __init__(self, *, max_speed: float = 0.25, max_accel: float = 2.0,
                  max_jerk: float = 50.0, stop_speed: float = 0.025, object_width: float = 0.05,
-                 max_width: float = 0.0, max_width_speed: float = 0.1, stale_after: float = 0.2,
-                 period: float = 0.04, camera_fov_deg: float = 0.0, inference_threads: int = 1,
+                 max_width: float | None = None, max_width_speed: float = 0.1,
+                 stale_after_s: float = 0.2, period_s: float = 0.04,
+                 camera_fov_deg: float | None = None, inference_threads: int = 1,
                  head_precision: Literal["f32", "bf16", "int8"] = "f32") -> None: ...
     def validate(self) -> None:
         """Raises ConfigError (a ValueError) naming the field, its value and the allowed range."""
@@ -159,8 +160,8 @@ class Command:
     """What the controller returns every tick."""
 
     @property
-    def linear_velocity(self) -> npt.NDArray[np.float64]:
-        """m/s, tool (camera) frame, shape (3,)."""
+    def camera_linear_velocity(self) -> npt.NDArray[np.float64]:
+        """m/s, camera frame (x right, y down, z the optical axis), shape (3,)."""
     @property
     def gripper_width(self) -> float:
         """m, in [0, max_width]."""
@@ -176,7 +177,7 @@ class FilteredCommand:
     """The 1 kHz stage's output."""
 
     @property
-    def linear_velocity(self) -> npt.NDArray[np.float64]:
+    def base_linear_velocity(self) -> npt.NDArray[np.float64]:
         """m/s, robot base frame, shape (3,)."""
     @property
     def gripper_width(self) -> float: ...
@@ -230,8 +231,9 @@ class CommandFilter:
     """The 1 kHz stage: interpolation, rotation into the base frame, speed/accel/jerk limits."""
 
     def __init__(self, config: ControllerConfig) -> None: ...
-    def update(self, latest: Command, base_R_tool: npt.ArrayLike, dt: float) -> FilteredCommand:
-        """One step; base_R_tool: (3, 3) rotation of the camera frame in the base frame, dt in s.
+    def update(self, latest: Command, base_R_camera: npt.ArrayLike,
+               dt: float) -> FilteredCommand:
+        """One step; base_R_camera: (3, 3) rotation of the camera frame in the base frame, dt in s.
         Never raises."""
     def reset(self) -> None: ...
     @property
@@ -261,9 +263,9 @@ class AsyncController:
     @property
     def dropped(self) -> int: ...
     @property
-    def last_tick_seconds(self) -> float: ...
+    def last_tick_s(self) -> float: ...
     @property
-    def max_tick_seconds(self) -> float: ...
+    def max_tick_s(self) -> float: ...
     def __enter__(self) -> AsyncController: ...
     def __exit__(self, *exc: object) -> bool: ...
 

@@ -29,7 +29,7 @@ SUMMARY = {
 
 # Options that name a file or folder (CLI11 calls a std::filesystem::path TEXT).
 PATH_OPTIONS = {"out", "json", "model", "dataset", "init", "plots", "video", "camera-frames",
-                "onnx"}
+                "onnx", "episode-video"}
 
 
 def python_type(option):

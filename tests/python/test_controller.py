@@ -41,8 +41,9 @@ def test_configs_take_keywords_and_validate_with_the_cpp_messages():
     with pytest.raises(seegrasp.ConfigError) as caught:
         seegrasp.ControllerConfig(max_speed=math.nan).validate()
     assert str(caught.value) == "ControllerConfig.max_speed = nan: expected a finite number > 0"
-    with pytest.raises(ValueError, match="ControllerConfig.inference_threads = 0"):
-        seegrasp.ControllerConfig(inference_threads=0).validate()
+    with pytest.raises(ValueError, match="ControllerConfig.inference_threads = -1"):
+        seegrasp.ControllerConfig(inference_threads=-1).validate()
+    seegrasp.ControllerConfig(inference_threads=0, max_width=None).validate()  # 0: every core
     with pytest.raises(seegrasp.ConfigError, match="expected f32, bf16 or int8"):
         seegrasp.ControllerConfig(head_precision="fp16")
     with pytest.raises(TypeError, match="unexpected keyword argument 'max_sped'"):

@@ -43,7 +43,7 @@ struct ControllerConfig {
   // model's recorded gripper_max_width (Controller::load); a value given must equal it, or the
   // controller is refused naming both. Required for a policy that records no setup. After
   // construction Controller::config() always holds it, and the CommandFilter takes it from there.
-  std::optional<double> max_width;
+  std::optional<double> max_width{};
   double max_width_speed = 0.1;  // m/s, > 0: rate limit of the commanded width
   // s, 0 (disabled) or > period_s: a command older than this ramps to zero in the CommandFilter
   // and the AsyncController; they resume when a new command arrives.
@@ -56,7 +56,7 @@ struct ControllerConfig {
   // the network drives toward (vision::target_for_camera); unset = the middle of the model's FOV
   // range. Without knowing the FOV, take a target observation at the grasp pose and pass it to
   // Controller::set_target instead. A fixed-target model ignores it.
-  std::optional<double> camera_fov_deg;
+  std::optional<double> camera_fov_deg{};
   // OpenMP threads for the network's forward pass, in [0, 256]; 0 = one per core, as everywhere
   // in the library. The default 1 leaves the other cores to the robot's real-time loop.
   int inference_threads = 1;

@@ -45,7 +45,7 @@ struct EvalOptions {
   std::string target_speed = std::to_string(eval::EvalConfig{}.target_speed);
   std::string motion{eval::motion_name(eval::EvalConfig{}.motion)};
   std::string ball_radius;
-  std::string object = "sphere";
+  std::string objects = "sphere";
   std::string gripper = "physical";
   double grasp_force = eval::GraspProgram{}.grasp_force;
   bool sequential_open = false;
@@ -137,15 +137,18 @@ std::string summary(const eval::Evaluation& e) {
       out, sizeof out,
       "  success %d/%d (%.1f%%)   final error median %.2f mm (p90 %.2f)   time to converge "
       "%.2f s, to grasp %.2f s (medians)\n"
-      "  gamma mean %.4f m/s   e_w mean %+.4f (|e_w| %.4f)   grasp distance %.1f mm\n"
+      "  at the target (%d of %d; the others are failures): gamma median %.2f mm/s (p90 %.2f, "
+      "mean %.2f)   |e_w| median %.4f (p90 %.4f)   grasp distance %.1f mm\n"
       "  synergy: rank correlation with distance %+.2f per episode (pooled %+.2f), max far "
       "(> 2 cm) %.2f, mean near %.2f\n"
       "  1 kHz command peaks: accel %.2f m/s^2, jerk %.1f m/s^3; arm (25 Hz) median peaks "
       "%.2f m/s^2, %.1f m/s^3; path %.3f m\n"
       "  outcomes: %s\n%s",
       a.successes, a.episodes, 100.0 * a.success_rate, a.final_error_mm_median,
-      a.final_error_mm_p90, a.time_to_converge_s_median, a.time_to_grasp_s_median, a.gamma_mean,
-      a.ew_mean, a.ew_abs_mean, a.grasp_distance_mm_mean, a.synergy_rank_correlation_mean,
+      a.final_error_mm_p90, a.time_to_converge_s_median, a.time_to_grasp_s_median, a.at_target,
+      a.at_target + a.not_at_target, 1e3 * a.gamma_at_target_median, 1e3 * a.gamma_at_target_p90,
+      1e3 * a.gamma_at_target_mean, a.ew_abs_at_target_median, a.ew_abs_at_target_p90,
+      a.grasp_distance_mm_mean, a.synergy_rank_correlation_mean,
       a.synergy_rank_correlation_pooled, a.synergy_max_far, a.synergy_mean_near,
       a.peak_accel_command_max, a.peak_jerk_command_max, a.peak_accel_arm_median,
       a.peak_jerk_arm_median, a.path_length_m_mean, outcomes.c_str(), physical.c_str());
@@ -183,7 +186,7 @@ eval::EvalRequest request_from(const EvalOptions& o, const Given& given) {
   c.image_size = o.image_size;
   c.camera_resolution = o.camera_resolution;
   c.gripper = sim::parse_gripper(o.gripper, "--gripper");
-  c.objects = sim::parse_shape_list(o.object, "--object");
+  c.objects = sim::parse_shape_list(o.objects, "--objects");
   c.program.grasp_force = o.grasp_force;
   c.sequential_open = o.sequential_open;
   c.ibvs_close_on_converge = o.ibvs_close_on_converge;
@@ -375,10 +378,10 @@ void add_eval_command(CLI::App& app) {
                   "physical (the Franka Hand in Bullet grasps with force, lifts 10 cm at 5 cm/s "
                   "and holds 2 s; success = lifted) or virtual (the paper's geometric success at "
                   "convergence, no contacts) " + default_text(o->gripper));
-  cmd->add_option("--object", o->object,
+  cmd->add_option("--objects", o->objects,
                   "Object shape: sphere (what the policy is trained on), apple, cylinder, box, "
                   "or mix (all four, drawn per episode, reported per shape) " +
-                      default_text(o->object));
+                      default_text(o->objects));
   cmd->add_option("--grasp-force", o->grasp_force,
                   "Physical grasp: each pad's squeeze, N (the Franka Hand's continuous maximum is "
                   "70) " + default_text(o->grasp_force))
@@ -496,6 +499,7 @@ void add_eval_command(CLI::App& app) {
                   "silhouette and the controller's input, as PNGs into this folder (created)");
   auto retired = std::make_shared<RetiredOptions>(cmd);
   retired->add("--video", "use --episode-video FILE.mp4 (--video names an input video elsewhere)");
+  retired->add("--object", "use --objects SHAPES (as seegrasp generate)");
   cmd->callback([o, tilt, speed, retired] {
     retired->refuse_given();
     run_eval(*o, Given{.target_speed = speed->count() > 0, .tilt = tilt->count() > 0});

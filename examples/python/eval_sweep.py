@@ -3,7 +3,7 @@
 when it is installed (a table and a CSV otherwise).
 
     PYTHONPATH=build/python /usr/bin/python3 examples/python/eval_sweep.py \\
-        --model run/model.safetensors --fov 50,70,90,110 --episodes 50 --out fov.png
+        --model run/model.safetensors --fov 50,70,90,110 --episodes 50 --figure fov.png
     ... --controller expert --tilt 0,10,20 --gripper virtual       # a baseline, another sweep
 
 Each point is one seegrasp.evaluate() call (the `seegrasp eval` command in this process), so
@@ -26,7 +26,7 @@ def parse_args():
     sweep = p.add_mutually_exclusive_group(required=True)
     sweep.add_argument("--fov", help="camera FOVs, deg, comma-separated")
     sweep.add_argument("--tilt", help="table tilts, deg, comma-separated")
-    p.add_argument("--out", default="sweep.png", help="the figure (and OUT.csv beside it)")
+    p.add_argument("--figure", default="sweep.png", help="the figure (and FIGURE.csv beside it)")
     return p.parse_args()
 
 
@@ -42,7 +42,7 @@ def main():
         rows.append((value, report["success_rate"], report["final_error_mm_median"]))
         print(f"{parameter} {value:6.1f}: success {100 * report['success_rate']:5.1f}%  "
               f"final error {report['final_error_mm_median']} mm")
-    csv_path = a.out.rsplit(".", 1)[0] + ".csv"
+    csv_path = a.figure.rsplit(".", 1)[0] + ".csv"
     with open(csv_path, "w", newline="", encoding="utf-8") as f:
         csv.writer(f).writerows([(parameter, "success_rate", "final_error_mm_median"), *rows])
     try:
@@ -59,8 +59,8 @@ def main():
     ax.set_ylim(0, 105)
     ax.set_title(f"{a.controller}, {a.episodes} episodes per point")
     fig.tight_layout()
-    fig.savefig(a.out, dpi=120)
-    print(f"eval_sweep: {a.out} and {csv_path}")
+    fig.savefig(a.figure, dpi=120)
+    print(f"eval_sweep: {a.figure} and {csv_path}")
 
 
 if __name__ == "__main__":

@@ -3,12 +3,12 @@
 
 Every frame: the detector finds the object, its circle becomes the controller's Observation, the
 controller ticks with the time since the previous frame, and the command is printed (and drawn
-when --out is given). No robot moves: on a robot, send command.camera_linear_velocity (m/s, camera
+with --annotated). No robot moves: on a robot, send command.camera_linear_velocity (m/s, camera
 frame) through seegrasp.CommandFilter at 1 kHz (docs/integration.md).
 
     PYTHONPATH=build/python /usr/bin/python3 examples/python/servo_video.py \\
-        --model run/model.safetensors --video clip.mp4 --pick 300,200,40,40 --out annotated.mp4
-    ... --camera 0 --detector hsv:5,25,120,60          # a webcam, a known colour range
+        --model run/model.safetensors --video clip.mp4 --pick 300,200,40,40 --annotated a.mp4
+    ... --camera-device 0 --detector hsv:5,25,120,60          # a webcam, a known colour range
 """
 
 import argparse
@@ -25,12 +25,14 @@ def parse_args():
     p.add_argument("--model", required=True, help="model file from seegrasp train")
     source = p.add_mutually_exclusive_group(required=True)
     source.add_argument("--video", help="a video file")
-    source.add_argument("--camera", type=int, help="a camera's index (OpenCV VideoCapture)")
+    source.add_argument("--camera-device", type=int,
+                        help="a camera's index (OpenCV VideoCapture)")
     p.add_argument("--detector", help="hsv:H1,H2,S,V or onnx:PATH (seegrasp.Detector)")
     p.add_argument("--pick", help="X,Y,W,H: the object's box in the first frame, for its HSV range")
     p.add_argument("--object-width", type=float, default=0.05, help="m, what the gripper closes to")
     p.add_argument("--frames", type=int, default=0, help="stop after this many frames (0: all)")
-    p.add_argument("--out", help="write the frames with the command drawn (.mp4, or .avi: MJPEG)")
+    p.add_argument("--annotated",
+                   help="write the frames with the command drawn (.mp4, or .avi: MJPEG)")
     return p.parse_args()
 
 
@@ -46,10 +48,10 @@ def draw(frame, observation, command):
 
 def main():
     a = parse_args()
-    capture = cv2.VideoCapture(a.video if a.video is not None else a.camera)
+    capture = cv2.VideoCapture(a.video if a.video is not None else a.camera_device)
     ok, frame = capture.read()
     if not ok:
-        sys.exit(f"servo_video: cannot read a frame from {a.video or a.camera}")
+        sys.exit(f"servo_video: cannot read a frame from {a.video or a.camera_device}")
     if a.pick:
         roi = [int(v) for v in a.pick.split(",")]
         spec = "hsv:" + seegrasp.hsv_range_from_sample(frame, roi)
@@ -66,9 +68,9 @@ def main():
         detector.track_from((x + w / 2, y + h / 2))
     fps = capture.get(cv2.CAP_PROP_FPS) or 25.0
     writer = None
-    if a.out:
-        codec = "MJPG" if a.out.endswith(".avi") else "mp4v"
-        writer = cv2.VideoWriter(a.out, cv2.VideoWriter_fourcc(*codec), fps,
+    if a.annotated:
+        codec = "MJPG" if a.annotated.endswith(".avi") else "mp4v"
+        writer = cv2.VideoWriter(a.annotated, cv2.VideoWriter_fourcc(*codec), fps,
                                  (frame.shape[1], frame.shape[0]))
     # Video files: the frames' own spacing; a camera: the time between reads.
     previous = time.monotonic()

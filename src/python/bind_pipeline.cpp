@@ -174,7 +174,9 @@ py::list command_options(const std::string& command) {
     if (o->get_lnames().empty() || o->get_lnames().front() == "help") continue;
     py::dict d;
     d["name"] = o->get_lnames().front();
-    d["flag"] = o->get_expected_min() == 0;
+    // A flag takes no value; an on/off setting (vocabulary.hpp) takes one or none.
+    d["flag"] = o->get_expected_max() == 0;
+    d["on_off"] = o->get_expected_min() == 0 && o->get_expected_max() == 1;
     d["required"] = o->get_required();
     d["type"] = o->get_type_name();
     d["help"] = o->get_description();

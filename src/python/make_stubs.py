@@ -33,6 +33,8 @@ PATH_OPTIONS = {"out", "json", "model", "dataset", "init", "plots", "video", "ca
 
 
 def python_type(option):
+    if option["on_off"]:
+        return 'bool | Literal["on", "off"]'
     if option["flag"]:
         return "bool"
     if option["name"] in PATH_OPTIONS:
@@ -72,7 +74,7 @@ def function_stub(function):
 
 def main():
     out = ["# Written by src/python/make_stubs.py from the CLI's options: do not edit.",
-           "import os", "from typing import Any, Callable, Sequence, TypedDict", "",
+           "import os", "from typing import Any, Callable, Literal, Sequence, TypedDict", "",
            "class ProgressEvent(TypedDict):",
            "    label: str", "    done: int", "    total: int", "    unit: str",
            "    status: str", "    elapsed_s: float", "    final: bool", "",

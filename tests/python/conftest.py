@@ -49,7 +49,7 @@ def paper_shaped(seed=0):
 def small_dataset(tmp_path_factory):
     """A few demonstrations of 64 px gray images, made with seegrasp.generate."""
     path = tmp_path_factory.mktemp("data") / "D.h5"
-    seegrasp.generate(out=path, pairs=120, image_size=64, threads=2)
+    seegrasp.generate(dataset=path, pairs=120, image_size=64, threads=2)
     return path
 
 

@@ -35,7 +35,7 @@ def test_servo_video_ticks_on_every_frame_of_a_video(tmp_path):
     model.setup = {"gripper_max_width": 0.08}
     model.save(tmp_path / "m.safetensors")
     out = run("servo_video.py", "--model", tmp_path / "m.safetensors", "--video", video,
-              "--pick", "105,95,30,30", "--out", tmp_path / "annotated.avi")
+              "--pick", "105,95,30,30", "--annotated", tmp_path / "annotated.avi")
     lines = [l for l in out.splitlines() if l[:5].strip().isdigit()]
     assert len(lines) == 12 and all("Approaching" in l for l in lines), out
     assert "servo_video: 12 frames" in out
@@ -44,7 +44,7 @@ def test_servo_video_ticks_on_every_frame_of_a_video(tmp_path):
 
 def test_eval_sweep_writes_one_row_per_point(tmp_path):
     out = run("eval_sweep.py", "--controller", "expert", "--tilt", "0,10", "--gripper", "virtual",
-              "--episodes", 1, "--threads", 2, "--out", tmp_path / "sweep.png")
+              "--episodes", 1, "--threads", 2, "--figure", tmp_path / "sweep.png")
     with open(tmp_path / "sweep.csv", encoding="utf-8") as f:
         rows = list(csv.reader(f))
     assert rows[0] == ["tilt", "success_rate", "final_error_mm_median"]

@@ -13,7 +13,7 @@ from conftest import cli_error, read_json, run_cli, small_dataset  # noqa: F401 
 
 # What differs between two runs of the same command: clocks, memory, the output's name, and
 # the demonstrations a worker finished past the needed ones (discarded, timing-dependent).
-VARYING = {"discarded_demos", "seconds", "pairs_per_s", "peak_rss_mib", "out", "merge_seconds", "run", "model",
+VARYING = {"discarded_demos", "seconds", "pairs_per_s", "peak_rss_mib", "dataset", "merge_seconds", "run", "model",
            "last", "train_pairs_per_s", "overall_pairs_per_s", "step_s_median",
            "steady_pairs_per_s", "wall_s", "loader_wait_s", "validation_s", "checkpoint_s",
            "peak_rss_mb"}
@@ -25,12 +25,12 @@ def steady(report):
 
 def test_generate_reports_what_the_cli_reports(tmp_path):
     events = []
-    ours = seegrasp.generate(out=tmp_path / "py.h5", pairs=60, image_size=64, seed=3,
+    ours = seegrasp.generate(dataset=tmp_path / "py.h5", pairs=60, image_size=64, seed=3,
                              threads=2, progress=events.append)
-    run_cli("generate", "--out", tmp_path / "cli.h5", "--pairs", 60, "--image-size", 64,
+    run_cli("generate", "--dataset", tmp_path / "cli.h5", "--pairs", 60, "--image-size", 64,
             "--seed", 3, "--threads", 2, "--json", tmp_path / "cli.json")
     assert steady(ours) == steady(read_json(tmp_path / "cli.json"))
-    assert ours["out"] == str(tmp_path / "py.h5")
+    assert ours["dataset"] == str(tmp_path / "py.h5")
     py, cli = seegrasp.dataset.open(tmp_path / "py.h5"), seegrasp.dataset.open(tmp_path / "cli.h5")
     np.testing.assert_array_equal(py.images(0), cli.images(0))
     assert events[-1]["final"] and events[-1]["label"] == "generate"
@@ -70,6 +70,8 @@ def test_a_list_argument_is_the_clis_comma_list(tmp_path):
     assert [p["config"]["tilt_deg"] for p in report["sweep"]] == [0, 10]
     assert seegrasp.command_line("evaluate", {"tilt": [0, 10.5], "precision": True}) == [
         "eval", "--tilt", "0,10.5", "--precision"]
+    assert seegrasp.command_line("evaluate", {"feed_forward": False, "align_fingers": False}) == [
+        "eval", "--feed-forward", "off"]
 
 
 def test_unknown_or_malformed_arguments_are_refused_as_the_cli_refuses_them():
@@ -88,7 +90,7 @@ def test_an_exception_in_the_progress_callback_stops_the_run_and_is_raised(tmp_p
         raise ZeroDivisionError("from the callback")
 
     with pytest.raises(ZeroDivisionError, match="from the callback"):
-        seegrasp.generate(out=tmp_path / "D.h5", pairs=5000, image_size=64, threads=2,
+        seegrasp.generate(dataset=tmp_path / "D.h5", pairs=5000, image_size=64, threads=2,
                           progress=fail)
     assert not (tmp_path / "D.h5").exists()
 
@@ -123,7 +125,7 @@ def test_ctrl_c_stops_training_keeping_its_checkpoint_and_resume_ends_as_an_unin
 
 def test_ctrl_c_stops_generation_and_evaluation_writing_nothing(tmp_path):
     with pytest.raises(KeyboardInterrupt, match="nothing written"):
-        seegrasp.generate(out=tmp_path / "D.h5", pairs=200000, image_size=64, threads=2,
+        seegrasp.generate(dataset=tmp_path / "D.h5", pairs=200000, image_size=64, threads=2,
                           progress=interrupt_at(1))
     assert not (tmp_path / "D.h5").exists()
     with pytest.raises(KeyboardInterrupt, match="nothing written"):

@@ -1,8 +1,8 @@
 """generate(), train() and evaluate(): the CLI's commands from Python (docs/python.md).
 
 Each keyword argument is the command's option of the same name (``lr_step`` is ``--lr-step``);
-left out, an option keeps the CLI's default. ``True`` gives a flag, a list or tuple a comma list,
-a path a path. The result is the JSON report the command writes (``--json``), as a dict. The
+left out, an option keeps the CLI's default. ``True`` gives a flag, ``True``/``False`` an on/off
+setting's ``on``/``off``, a list or tuple a comma list, a path a path. The result is the JSON report the command writes (``--json``), as a dict. The
 commands run in this process with the GIL released; Ctrl-C stops them as SIGINT stops the CLI
 (a dataset is not written, a training run keeps its last checkpoint) and raises
 KeyboardInterrupt. ``progress`` is called with a dict (label, done, total, unit, status,
@@ -48,13 +48,17 @@ def command_line(function, options):
         if key not in known:
             raise TypeError(f"{function}() got an unexpected keyword argument '{key}' "
                             f"(options: {', '.join(sorted(known))})")
-        if value is None or value is False:
+        option = known[key]
+        flag = "--" + option["name"]
+        if value is None:
             continue
-        flag = "--" + known[key]["name"]
-        if known[key]["flag"]:
-            if value is not True:
+        if option["on_off"] and isinstance(value, bool):
+            argv += [flag, "on" if value else "off"]  # False turns it off, as `--name off`
+        elif option["flag"]:
+            if not isinstance(value, bool):
                 raise TypeError(f"{function}(): {key} is a flag: pass True or False")
-            argv.append(flag)
+            if value:
+                argv.append(flag)
         else:
             argv += [flag, _argument(value)]
     return argv
@@ -63,7 +67,8 @@ def command_line(function, options):
 def _run(function, progress, options):
     report = options.get("json")
     with tempfile.TemporaryDirectory(prefix="seegrasp-") as scratch:
-        if report is None:
+        # The result is the report itself: a report on stdout ("-") is read from a file instead.
+        if report is None or report == "-":
             options = dict(options, json=os.path.join(scratch, "report.json"))
         argv = command_line(function, options)
         _pipeline().run_command(argv, progress)

@@ -18,6 +18,7 @@
 #include "vocabulary.hpp"
 #include "whole_number.hpp"
 #include "seegrasp/core/atomic_file.hpp"
+#include "stop_request.hpp"
 #include "seegrasp/core/comma_list.hpp"
 #include "seegrasp/core/error.hpp"
 #include "seegrasp/core/progress.hpp"
@@ -251,7 +252,9 @@ std::vector<std::vector<eval::Evaluation>> run_plan(const eval::EvalPlan& plan, 
       options.on_progress = [&](int done, int) {
         progress.update(static_cast<std::uint64_t>(done));
       };
+      options.cancel = &stop_requested();  // set by an embedding program (stop_request.hpp)
       results[k].push_back(eval::evaluate(c, options));
+      if (results[k].back().cancelled) throw_interrupted("eval: interrupted, nothing written");
       progress.finish();
     }
   }

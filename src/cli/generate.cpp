@@ -3,10 +3,8 @@
 // progress bar, SIGINT/SIGTERM turned into a clean stop, a summary and an optional JSON report.
 #include <unistd.h>
 
-#include <atomic>
 #include <chrono>
 #include <cmath>
-#include <csignal>
 #include <cstdio>
 #include <filesystem>
 #include <nlohmann/json.hpp>
@@ -19,6 +17,7 @@
 #include "whole_number.hpp"
 #include "mpi_launch.hpp"
 #include "number_list.hpp"
+#include "stop_request.hpp"
 #include "seegrasp/core/atomic_file.hpp"
 #include "seegrasp/core/error.hpp"
 #include "seegrasp/core/progress.hpp"
@@ -56,37 +55,6 @@ struct GenerateOptions {
   double funnel = expert::ExpertFieldConfig{}.funnel_slope;
   int threads = 0;
   std::filesystem::path json;
-};
-
-// The signal that asked us to stop (0: none). Lock-free atomics are safe in a signal handler.
-std::atomic<int> g_signal{0};
-std::atomic<bool> g_cancel{false};
-static_assert(std::atomic<bool>::is_always_lock_free && std::atomic<int>::is_always_lock_free);
-
-extern "C" void on_stop_signal(int signal) {
-  g_signal.store(signal);
-  g_cancel.store(true);
-}
-
-// Installs the handlers for the lifetime of the object and restores the old ones after.
-class StopSignals {
- public:
-  StopSignals() {
-    struct sigaction action = {};
-    action.sa_handler = on_stop_signal;
-    sigemptyset(&action.sa_mask);
-    sigaction(SIGINT, &action, &old_int_);
-    sigaction(SIGTERM, &action, &old_term_);
-  }
-  ~StopSignals() {
-    sigaction(SIGINT, &old_int_, nullptr);
-    sigaction(SIGTERM, &old_term_, nullptr);
-  }
-  StopSignals(const StopSignals&) = delete;
-  StopSignals& operator=(const StopSignals&) = delete;
-
- private:
-  struct sigaction old_int_ = {}, old_term_ = {};
 };
 
 struct Preset {
@@ -278,14 +246,12 @@ expert::GenerationStats generate_mpi(const GenerateOptions& o,
 expert::GenerationStats generate(const GenerateOptions& o, const expert::GeneratorConfig& config,
                                  RanksReport& ranks) {
   [[maybe_unused]] const bool mpi = launcher_ranks() > 1;
-  g_signal.store(0);
-  g_cancel.store(false);
   Progress progress("generate", o.pairs, "pairs", launcher_rank() == 0 ? stderr : nullptr);
   expert::GenerationOptions go;
   go.pairs = o.pairs;
   go.seed = o.seed;
   go.threads = o.threads;
-  go.cancel = &g_cancel;
+  go.cancel = &stop_requested();
   go.on_progress = [&](const expert::GenerationProgress& p) {
     progress.update(p.pairs, std::to_string(p.demos) + " demos");
   };
@@ -304,8 +270,10 @@ expert::GenerationStats generate(const GenerateOptions& o, const expert::Generat
   return stats;
 }
 
-[[noreturn]] void die_of_the_signal(const GenerateOptions& o, const expert::GenerationStats& stats,
-                                    const RanksReport& ranks) {
+// Nothing was written; main() (or the embedding program) then stops as the request asks.
+[[noreturn]] void report_the_interruption(const GenerateOptions& o,
+                                          const expert::GenerationStats& stats,
+                                          const RanksReport& ranks) {
   if (ranks.rank == 0) {
     std::fprintf(stderr,
                  "\nseegrasp generate: interrupted after %llu pairs; nothing was written to %s "
@@ -313,11 +281,7 @@ expert::GenerationStats generate(const GenerateOptions& o, const expert::Generat
                  static_cast<unsigned long long>(stats.pairs), o.dataset.c_str());
   }
   std::fflush(nullptr);
-  // Die of the signal, as the shell expects (exit status 128 + signal).
-  const int signal = g_signal.load() != 0 ? g_signal.load() : SIGINT;
-  std::signal(signal, SIG_DFL);
-  std::raise(signal);
-  throw Error("interrupted");  // not reached
+  throw_interrupted("generate: interrupted, nothing written");
 }
 
 void print_summary(const GenerateOptions& o, const expert::GeneratorConfig& config,
@@ -393,7 +357,7 @@ void run_generate(const GenerateOptions& o) {
 
   RanksReport ranks;
   const expert::GenerationStats stats = generate(o, config, ranks);
-  if (stats.cancelled) die_of_the_signal(o, stats, ranks);
+  if (stats.cancelled) report_the_interruption(o, stats, ranks);
   if (ranks.rank != 0) return;  // rank 0 speaks for the job
   const double rss_mib = peak_rss_mib();
   print_summary(o, config, stats, rss_mib);

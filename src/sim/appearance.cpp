@@ -109,27 +109,13 @@ cv::Vec3d distractor_albedo(const AppearanceConfig& c, double target_hue, Rng& r
   return albedo_from_hsv(hue, rng.uniform(0.45, 0.95), rng.uniform(0.35, 0.9));
 }
 
-}  // namespace
-
-ColorScene draw_appearance(const AppearanceConfig& c, const TableConfig& table,
-                           const Eigen::Vector3d& target_position, double target_radius, Rng& rng) {
-  c.validate();
-  table.validate();
-  check::positive("draw_appearance", "target_radius", target_radius);
-  if (!target_position.allFinite()) {
-    throw ConfigError("draw_appearance: target_position is not finite: expected metres");
-  }
-  ColorScene scene;
-  scene.table = table;
-  scene.texture_seed = rng.next_u64();
-
-  // Target.
-  const double hue =
-      c.target_hue_deg + rng.uniform(-c.target_hue_jitter_deg, c.target_hue_jitter_deg);
+// The target ball: its colour around the configured hue, its gloss and mottling drawn.
+VisibleBody draw_target(const AppearanceConfig& c, double hue, const Eigen::Vector3d& position,
+                        double radius, Rng& rng) {
   VisibleBody target;
   target.shape = VisibleBody::Shape::Sphere;
-  target.half_extents.setConstant(target_radius);
-  target.base_T_body.translation() = target_position;
+  target.half_extents.setConstant(radius);
+  target.base_T_body.translation() = position;
   target.material.albedo =
       albedo_from_hsv(hue, rng.uniform(c.target_saturation_min, c.target_saturation_max),
                       rng.uniform(c.target_value_min, c.target_value_max));
@@ -137,17 +123,21 @@ ColorScene draw_appearance(const AppearanceConfig& c, const TableConfig& table,
   target.material.shininess = rng.uniform(20.0, 80.0);
   target.material.mottle = rng.uniform(0.0, c.target_mottle_max);
   target.material.mottle_scale = rng.uniform(0.004, 0.012);
-  scene.bodies.push_back(target);
+  return target;
+}
 
-  // Table.
+TableLook draw_table_look(const AppearanceConfig& c, Rng& rng) {
   const Surface& s = c.vary_table ? kTables[rng.below(kTables.size())] : kTables[0];
-  scene.table_look.material.albedo = albedo_from_hsv(s.hue, s.saturation, s.value);
-  scene.table_look.material.specular = s.specular;
-  scene.table_look.pattern = s.pattern;
-  scene.table_look.pattern_scale = s.scale;
-  scene.table_look.pattern_contrast = s.contrast;
+  TableLook look;
+  look.material.albedo = albedo_from_hsv(s.hue, s.saturation, s.value);
+  look.material.specular = s.specular;
+  look.pattern = s.pattern;
+  look.pattern_scale = s.scale;
+  look.pattern_contrast = s.contrast;
+  return look;
+}
 
-  // Light and sensor.
+void draw_light_and_sensor(const AppearanceConfig& c, Rng& rng, ColorScene& scene) {
   scene.light.base_to_light = light_direction(kLightElevationDeg, kLightAzimuthDeg);
   scene.sensor = c.sensor;
   if (c.vary_lighting) {
@@ -164,56 +154,109 @@ ColorScene draw_appearance(const AppearanceConfig& c, const TableConfig& table,
     scene.sensor.motion_blur_px = rng.uniform(0.0, 1.5);
     scene.sensor.motion_blur_angle_deg = rng.uniform(0.0, 180.0);
   }
+}
 
-  // Distractors on the table around the target, not overlapping it or each other.
+// The table's unit normal n and tangents u, v (u x v = n), for placing things on it.
+struct TableAxes {
+  Eigen::Vector3d n, u, v;
+};
+
+TableAxes table_axes(const TableConfig& table) {
+  TableAxes a;
+  a.n = table.normal();
+  a.u = a.n.cross(Eigen::Vector3d::UnitY());
+  if (a.u.norm() < 1e-6) a.u = a.n.cross(Eigen::Vector3d::UnitX());
+  a.u.normalize();
+  a.v = a.n.cross(a.u);
+  return a;
+}
+
+// A distractor's shape, size, colour and turn about the table's normal (not yet placed).
+VisibleBody draw_distractor(const AppearanceConfig& c, double target_hue, const TableAxes& t,
+                            Rng& rng) {
+  VisibleBody d;
+  d.shape = static_cast<VisibleBody::Shape>(rng.below(4));
+  d.half_extents = Eigen::Vector3d(rng.uniform(c.distractor_size_min, c.distractor_size_max),
+                                   rng.uniform(c.distractor_size_min, c.distractor_size_max),
+                                   rng.uniform(c.distractor_size_min, c.distractor_size_max));
+  if (d.shape == VisibleBody::Shape::Sphere) d.half_extents.setConstant(d.half_extents.x());
+  if (d.shape == VisibleBody::Shape::Cylinder) d.half_extents.y() = d.half_extents.x();
+  d.material.albedo = distractor_albedo(c, target_hue, rng);
+  d.material.specular = rng.uniform(0.0, 0.4);
+  d.material.shininess = rng.uniform(10.0, 60.0);
+  d.material.mottle = rng.uniform(0.0, 0.1);
+  // Upright on the table (its z along the normal), turned about it.
+  const double yaw = rng.uniform(0.0, 2.0 * std::numbers::pi);
+  Eigen::Matrix3d r;
+  r.col(2) = t.n;
+  r.col(0) = std::cos(yaw) * t.u + std::sin(yaw) * t.v;
+  r.col(1) = t.n.cross(r.col(0));
+  d.base_T_body.linear() = r;
+  return d;
+}
+
+// Up to 30 draws of a spot around the target's contact point clear of the target and of the
+// distractors placed so far; false if none was clear.
+bool place_distractor(const AppearanceConfig& c, const ColorScene& scene, const TableAxes& t,
+                      const Eigen::Vector3d& contact, double target_radius, Rng& rng,
+                      VisibleBody& d) {
+  const double reach = d.bounding_radius();
+  bool placed = false;
+  for (int attempt = 0; attempt < 30 && !placed; ++attempt) {
+    const double angle = rng.uniform(0.0, 2.0 * std::numbers::pi);
+    const double distance =
+        std::max(rng.uniform(c.distractor_distance_min, c.distractor_distance_max),
+                 target_radius + reach + 0.01);
+    const Eigen::Vector3d at = contact +
+                               distance * (std::cos(angle) * t.u + std::sin(angle) * t.v) +
+                               d.half_extents.z() * t.n;
+    placed = true;
+    for (std::size_t k = 1; k < scene.bodies.size(); ++k) {
+      const VisibleBody& o = scene.bodies[k];
+      if ((o.base_T_body.translation() - at).norm() < o.bounding_radius() + reach + 0.005) {
+        placed = false;
+      }
+    }
+    if (placed) d.base_T_body.translation() = at;
+  }
+  return placed;
+}
+
+// Distractors on the table around the target, not overlapping it or each other.
+void add_distractors(const AppearanceConfig& c, const TableConfig& table, double target_hue,
+                     const Eigen::Vector3d& target_position, double target_radius, Rng& rng,
+                     ColorScene& scene) {
   const int count = c.distractors_min + static_cast<int>(rng.below(static_cast<std::uint64_t>(
                                             c.distractors_max - c.distractors_min + 1)));
-  const Eigen::Vector3d n = table.normal();
-  Eigen::Vector3d u = n.cross(Eigen::Vector3d::UnitY());
-  if (u.norm() < 1e-6) u = n.cross(Eigen::Vector3d::UnitX());
-  u.normalize();
-  const Eigen::Vector3d v = n.cross(u);
+  const TableAxes t = table_axes(table);
   // The target's contact point with the table.
-  const Eigen::Vector3d contact = target_position - n * table.signed_distance(target_position);
+  const Eigen::Vector3d contact = target_position - t.n * table.signed_distance(target_position);
   for (int i = 0; i < count; ++i) {
-    VisibleBody d;
-    d.shape = static_cast<VisibleBody::Shape>(rng.below(4));
-    d.half_extents = Eigen::Vector3d(rng.uniform(c.distractor_size_min, c.distractor_size_max),
-                                     rng.uniform(c.distractor_size_min, c.distractor_size_max),
-                                     rng.uniform(c.distractor_size_min, c.distractor_size_max));
-    if (d.shape == VisibleBody::Shape::Sphere) d.half_extents.setConstant(d.half_extents.x());
-    if (d.shape == VisibleBody::Shape::Cylinder) d.half_extents.y() = d.half_extents.x();
-    d.material.albedo = distractor_albedo(c, hue, rng);
-    d.material.specular = rng.uniform(0.0, 0.4);
-    d.material.shininess = rng.uniform(10.0, 60.0);
-    d.material.mottle = rng.uniform(0.0, 0.1);
-    // Upright on the table (its z along the normal), turned about it.
-    const double yaw = rng.uniform(0.0, 2.0 * std::numbers::pi);
-    Eigen::Matrix3d r;
-    r.col(2) = n;
-    r.col(0) = std::cos(yaw) * u + std::sin(yaw) * v;
-    r.col(1) = n.cross(r.col(0));
-    d.base_T_body.linear() = r;
-    const double reach = d.bounding_radius();
-    bool placed = false;
-    for (int attempt = 0; attempt < 30 && !placed; ++attempt) {
-      const double angle = rng.uniform(0.0, 2.0 * std::numbers::pi);
-      const double distance =
-          std::max(rng.uniform(c.distractor_distance_min, c.distractor_distance_max),
-                   target_radius + reach + 0.01);
-      const Eigen::Vector3d at =
-          contact + distance * (std::cos(angle) * u + std::sin(angle) * v) + d.half_extents.z() * n;
-      placed = true;
-      for (std::size_t k = 1; k < scene.bodies.size(); ++k) {
-        const VisibleBody& o = scene.bodies[k];
-        if ((o.base_T_body.translation() - at).norm() < o.bounding_radius() + reach + 0.005) {
-          placed = false;
-        }
-      }
-      if (placed) d.base_T_body.translation() = at;
-    }
-    if (placed) scene.bodies.push_back(d);
+    VisibleBody d = draw_distractor(c, target_hue, t, rng);
+    if (place_distractor(c, scene, t, contact, target_radius, rng, d)) scene.bodies.push_back(d);
   }
+}
+
+}  // namespace
+
+ColorScene draw_appearance(const AppearanceConfig& c, const TableConfig& table,
+                           const Eigen::Vector3d& target_position, double target_radius, Rng& rng) {
+  c.validate();
+  table.validate();
+  check::positive("draw_appearance", "target_radius", target_radius);
+  if (!target_position.allFinite()) {
+    throw ConfigError("draw_appearance: target_position is not finite: expected metres");
+  }
+  // The draws' order is part of every seeded scene: keep it.
+  ColorScene scene;
+  scene.table = table;
+  scene.texture_seed = rng.next_u64();
+  const double hue =
+      c.target_hue_deg + rng.uniform(-c.target_hue_jitter_deg, c.target_hue_jitter_deg);
+  scene.bodies.push_back(draw_target(c, hue, target_position, target_radius, rng));
+  scene.table_look = draw_table_look(c, rng);
+  draw_light_and_sensor(c, rng, scene);
+  add_distractors(c, table, hue, target_position, target_radius, rng, scene);
   scene.validate();
   return scene;
 }

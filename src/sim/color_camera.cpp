@@ -9,6 +9,7 @@
 #include <sstream>
 #include <string>
 
+#include "procedural_texture.hpp"
 #include "seegrasp/core/config_check.hpp"
 #include "seegrasp/core/error.hpp"
 
@@ -120,110 +121,11 @@ double srgb_decode(double e) {
 namespace {
 
 using Vec3 = Eigen::Vector3d;
-
-// ---- procedural noise (hashes, not a random stream: a texture is a function of place) ----
-
-std::uint64_t hash3(std::int64_t x, std::int64_t y, std::int64_t z, std::uint64_t seed) {
-  // One multiply-xorshift mix of the three coordinates (a texture needs decorrelated lattice
-  // values, not a random stream).
-  std::uint64_t h = seed ^ (static_cast<std::uint64_t>(x) * 0x9e3779b97f4a7c15ULL) ^
-                    (static_cast<std::uint64_t>(y) * 0xc2b2ae3d27d4eb4fULL) ^
-                    (static_cast<std::uint64_t>(z) * 0x165667b19e3779f9ULL);
-  h ^= h >> 31;
-  h *= 0xbf58476d1ce4e5b9ULL;
-  h ^= h >> 29;
-  h *= 0x94d049bb133111ebULL;
-  h ^= h >> 32;
-  return h;
-}
-
-double lattice(std::int64_t x, std::int64_t y, std::int64_t z, std::uint64_t seed) {
-  return static_cast<double>(hash3(x, y, z, seed) >> 11) * 0x1.0p-53;  // [0, 1)
-}
-
-double smooth(double t) { return t * t * (3.0 - 2.0 * t); }
-
-// Value noise in [0, 1); `period` > 0 wraps the lattice in x and y (tileable textures).
-double value_noise(double x, double y, double z, std::uint64_t seed, std::int64_t period = 0) {
-  const double fx = std::floor(x), fy = std::floor(y), fz = std::floor(z);
-  const auto ix = static_cast<std::int64_t>(fx), iy = static_cast<std::int64_t>(fy);
-  const auto iz = static_cast<std::int64_t>(fz);
-  const double tx = smooth(x - fx), ty = smooth(y - fy), tz = smooth(z - fz);
-  const auto wrap = [&](std::int64_t v) {
-    return period > 0 ? ((v % period) + period) % period : v;
-  };
-  double c[2][2][2];
-  for (int a = 0; a < 2; ++a)
-    for (int b = 0; b < 2; ++b)
-      for (int d = 0; d < 2; ++d) c[a][b][d] = lattice(wrap(ix + a), wrap(iy + b), iz + d, seed);
-  const auto lerp = [](double p, double q, double t) { return p + (q - p) * t; };
-  const double x00 = lerp(c[0][0][0], c[1][0][0], tx), x10 = lerp(c[0][1][0], c[1][1][0], tx);
-  const double x01 = lerp(c[0][0][1], c[1][0][1], tx), x11 = lerp(c[0][1][1], c[1][1][1], tx);
-  return lerp(lerp(x00, x10, ty), lerp(x01, x11, ty), tz);
-}
-
-// Three octaves, in [-1, 1].
-double fbm(double x, double y, std::uint64_t seed, std::int64_t period) {
-  double sum = 0, norm = 0, amp = 1;
-  for (int o = 0; o < 3; ++o) {
-    sum += amp * (2.0 * value_noise(x, y, 0.0, seed + o, period) - 1.0);
-    norm += amp;
-    x *= 2, y *= 2, period *= 2, amp *= 0.5;
-  }
-  return sum / norm;
-}
-
-// The table's pattern as a tileable texture of relative albedo changes in [-1, 1]: kTexels
-// texels per side, kUnits pattern cells per side.
-constexpr int kTexels = 256;
-constexpr int kUnits = 16;
-
-cv::Mat make_pattern(TableLook::Pattern pattern, std::uint64_t seed) {
-  cv::Mat tex(kTexels, kTexels, CV_32F, cv::Scalar(0));
-  if (pattern == TableLook::Pattern::Plain) return tex;
-  for (int j = 0; j < kTexels; ++j) {
-    float* row = tex.ptr<float>(j);
-    for (int i = 0; i < kTexels; ++i) {
-      const double x = static_cast<double>(i) * kUnits / kTexels;
-      const double y = static_cast<double>(j) * kUnits / kTexels;
-      double v = 0;
-      switch (pattern) {
-        case TableLook::Pattern::Plain:
-          break;
-        case TableLook::Pattern::Noise:
-          v = fbm(x, y, seed, kUnits);
-          break;
-        case TableLook::Pattern::Grain: {
-          // Stripes along y, their phase bent by slow noise, plus fine fibres.
-          const double bend = 1.2 * fbm(0.25 * x, 0.125 * y, seed, kUnits / 4);
-          v = 0.75 * std::sin(2.0 * std::numbers::pi * (x + bend)) +
-              0.25 * fbm(2.0 * x, 0.25 * y, seed + 7, kUnits * 2 / 4);
-          break;
-        }
-        case TableLook::Pattern::Checker: {
-          const int parity =
-              (static_cast<int>(std::floor(x)) + static_cast<int>(std::floor(y))) & 1;
-          v = (parity ? 0.85 : -0.85) + 0.15 * fbm(x, y, seed, kUnits);
-          break;
-        }
-      }
-      row[i] = static_cast<float>(std::clamp(v, -1.0, 1.0));
-    }
-  }
-  return tex;
-}
-
-double sample_pattern(const cv::Mat& tex, double u, double v) {
-  // u, v in texels; bilinear with wrap-around.
-  const double fu = std::floor(u), fv = std::floor(v);
-  const int i0 = static_cast<int>(static_cast<std::int64_t>(fu) & (kTexels - 1));
-  const int j0 = static_cast<int>(static_cast<std::int64_t>(fv) & (kTexels - 1));
-  const int i1 = (i0 + 1) & (kTexels - 1), j1 = (j0 + 1) & (kTexels - 1);
-  const double a = u - fu, b = v - fv;
-  const float* r0 = tex.ptr<float>(j0);
-  const float* r1 = tex.ptr<float>(j1);
-  return (1 - b) * ((1 - a) * r0[i0] + a * r0[i1]) + b * ((1 - a) * r1[i0] + a * r1[i1]);
-}
+using detail::kTexels;
+using detail::kUnits;
+using detail::make_pattern;
+using detail::sample_pattern;
+using detail::value_noise;
 
 // ---- bodies in the camera frame ----
 
@@ -246,87 +148,111 @@ struct Hit {
 
 constexpr double kEps = 1e-9;
 
+// The intersections below take the ray in the body frame (ob + t db) and find its nearest hit
+// with t in (kEps, t_max); the body-frame normal (not unit) is written only where asked for, so
+// that a shadow ray pays for none.
+
+bool hit_ellipsoid(const Body& b, const Vec3& ob, const Vec3& db, double t_max, double& t,
+                   Vec3* nb) {
+  const Vec3 os = ob.cwiseProduct(b.inv_half), ds = db.cwiseProduct(b.inv_half);
+  const double a = ds.squaredNorm(), h = os.dot(ds), c = os.squaredNorm() - 1.0;
+  const double disc = h * h - a * c;
+  if (disc < 0) return false;
+  const double s = std::sqrt(disc);
+  t = (-h - s) / a;
+  if (t <= kEps) t = (-h + s) / a;
+  if (t <= kEps || t >= t_max) return false;
+  if (nb != nullptr) {
+    const Vec3 p = ob + t * db;
+    *nb = p.cwiseProduct(b.inv_half).cwiseProduct(b.inv_half);
+  }
+  return true;
+}
+
+bool hit_box(const Body& b, const Vec3& ob, const Vec3& db, double t_max, double& t, Vec3* nb) {
+  double t0 = -1e300, t1 = 1e300;
+  int axis = 0;
+  double sign = 1;
+  for (int i = 0; i < 3; ++i) {
+    if (std::abs(db[i]) < 1e-15) {
+      if (std::abs(ob[i]) > b.half[i]) return false;
+      continue;
+    }
+    double ta = (-b.half[i] - ob[i]) / db[i], tb = (b.half[i] - ob[i]) / db[i];
+    const double s = db[i] > 0 ? -1.0 : 1.0;  // the face entered first faces the ray
+    if (ta > tb) std::swap(ta, tb);
+    if (ta > t0) t0 = ta, axis = i, sign = s;
+    t1 = std::min(t1, tb);
+  }
+  if (t0 > t1 || t1 <= kEps) return false;
+  t = t0 > kEps ? t0 : t1;
+  if (t >= t_max) return false;
+  if (nb != nullptr) {
+    *nb = Vec3::Zero();
+    (*nb)[axis] = sign;
+  }
+  return true;
+}
+
+bool hit_cylinder(const Body& b, const Vec3& ob, const Vec3& db, double t_max, double& t,
+                  Vec3* nb) {
+  const double r = b.half.x(), hz = b.half.z();
+  double best = t_max;
+  bool found = false;
+  Vec3 n = Vec3::Zero();
+  const double a = db.x() * db.x() + db.y() * db.y();
+  if (a > 1e-18) {
+    const double h = ob.x() * db.x() + ob.y() * db.y();
+    const double c = ob.x() * ob.x() + ob.y() * ob.y() - r * r;
+    const double disc = h * h - a * c;
+    if (disc >= 0) {
+      const double s = std::sqrt(disc);
+      for (double tc : {(-h - s) / a, (-h + s) / a}) {
+        if (tc > kEps && tc < best && std::abs(ob.z() + tc * db.z()) <= hz) {
+          best = tc, found = true;
+          n = Vec3(ob.x() + tc * db.x(), ob.y() + tc * db.y(), 0.0);
+          break;
+        }
+      }
+    }
+  }
+  if (std::abs(db.z()) > 1e-15) {
+    for (double cap : {-hz, hz}) {
+      const double tc = (cap - ob.z()) / db.z();
+      const double x = ob.x() + tc * db.x(), y = ob.y() + tc * db.y();
+      if (tc > kEps && tc < best && x * x + y * y <= r * r) {
+        best = tc, found = true;
+        n = Vec3(0, 0, cap > 0 ? 1.0 : -1.0);
+      }
+    }
+  }
+  if (!found) return false;
+  t = best;
+  if (nb != nullptr) *nb = n;
+  return true;
+}
+
 // Nearest hit with t in (kEps, t_max) of the ray o + t d (camera frame); false if none.
 bool intersect(const Body& b, const Vec3& o, const Vec3& d, double t_max, Hit* hit) {
   const Vec3 ob = b.camera_R_body.transpose() * (o - b.camera_p_body);
   const Vec3 db = b.camera_R_body.transpose() * d;
   double t = 0;
   Vec3 nb = Vec3::Zero();
+  Vec3* wanted = hit != nullptr ? &nb : nullptr;
+  bool found = false;
   switch (b.shape) {
     case VisibleBody::Shape::Sphere:
-    case VisibleBody::Shape::Ellipsoid: {
-      const Vec3 os = ob.cwiseProduct(b.inv_half), ds = db.cwiseProduct(b.inv_half);
-      const double a = ds.squaredNorm(), h = os.dot(ds), c = os.squaredNorm() - 1.0;
-      const double disc = h * h - a * c;
-      if (disc < 0) return false;
-      const double s = std::sqrt(disc);
-      t = (-h - s) / a;
-      if (t <= kEps) t = (-h + s) / a;
-      if (t <= kEps || t >= t_max) return false;
-      if (hit == nullptr) return true;
-      const Vec3 p = ob + t * db;
-      nb = p.cwiseProduct(b.inv_half).cwiseProduct(b.inv_half);
+    case VisibleBody::Shape::Ellipsoid:
+      found = hit_ellipsoid(b, ob, db, t_max, t, wanted);
       break;
-    }
-    case VisibleBody::Shape::Box: {
-      double t0 = -1e300, t1 = 1e300;
-      int axis = 0;
-      double sign = 1;
-      for (int i = 0; i < 3; ++i) {
-        if (std::abs(db[i]) < 1e-15) {
-          if (std::abs(ob[i]) > b.half[i]) return false;
-          continue;
-        }
-        double ta = (-b.half[i] - ob[i]) / db[i], tb = (b.half[i] - ob[i]) / db[i];
-        const double s = db[i] > 0 ? -1.0 : 1.0;  // the face entered first faces the ray
-        if (ta > tb) std::swap(ta, tb);
-        if (ta > t0) t0 = ta, axis = i, sign = s;
-        t1 = std::min(t1, tb);
-      }
-      if (t0 > t1 || t1 <= kEps) return false;
-      t = t0 > kEps ? t0 : t1;
-      if (t >= t_max) return false;
-      if (hit == nullptr) return true;
-      nb = Vec3::Zero();
-      nb[axis] = sign;
+    case VisibleBody::Shape::Box:
+      found = hit_box(b, ob, db, t_max, t, wanted);
       break;
-    }
-    case VisibleBody::Shape::Cylinder: {
-      const double r = b.half.x(), hz = b.half.z();
-      double best = t_max;
-      bool found = false;
-      const double a = db.x() * db.x() + db.y() * db.y();
-      if (a > 1e-18) {
-        const double h = ob.x() * db.x() + ob.y() * db.y();
-        const double c = ob.x() * ob.x() + ob.y() * ob.y() - r * r;
-        const double disc = h * h - a * c;
-        if (disc >= 0) {
-          const double s = std::sqrt(disc);
-          for (double tc : {(-h - s) / a, (-h + s) / a}) {
-            if (tc > kEps && tc < best && std::abs(ob.z() + tc * db.z()) <= hz) {
-              best = tc, found = true;
-              nb = Vec3(ob.x() + tc * db.x(), ob.y() + tc * db.y(), 0.0);
-              break;
-            }
-          }
-        }
-      }
-      if (std::abs(db.z()) > 1e-15) {
-        for (double cap : {-hz, hz}) {
-          const double tc = (cap - ob.z()) / db.z();
-          const double x = ob.x() + tc * db.x(), y = ob.y() + tc * db.y();
-          if (tc > kEps && tc < best && x * x + y * y <= r * r) {
-            best = tc, found = true;
-            nb = Vec3(0, 0, cap > 0 ? 1.0 : -1.0);
-          }
-        }
-      }
-      if (!found) return false;
-      t = best;
-      if (hit == nullptr) return true;
+    case VisibleBody::Shape::Cylinder:
+      found = hit_cylinder(b, ob, db, t_max, t, wanted);
       break;
-    }
   }
+  if (!found || hit == nullptr) return found;
   hit->t = t;
   Vec3 n = (b.camera_R_body * nb).normalized();
   if (n.dot(d) > 0) n = -n;  // seen from inside: light the side facing the camera
@@ -408,6 +334,158 @@ cv::Mat motion_kernel(double length, double angle_deg) {
   return k;
 }
 
+// The body as the renderer needs it: in the camera frame, with its screen box.
+Body place_body(const PinholeCamera& camera, const Eigen::Isometry3d& camera_T_base,
+                const VisibleBody& v, std::uint64_t seed) {
+  Body b;
+  b.shape = v.shape;
+  const Eigen::Isometry3d camera_T_body = camera_T_base * v.base_T_body;
+  b.camera_R_body = camera_T_body.linear();
+  b.camera_p_body = camera_T_body.translation();
+  b.half = v.half_extents;
+  if (v.shape == VisibleBody::Shape::Sphere) b.half.setConstant(v.half_extents.x());
+  if (v.shape == VisibleBody::Shape::Cylinder) b.half.y() = b.half.x();
+  b.inv_half = b.half.cwiseInverse();
+  b.bound = bounding_radius_of(v.shape, b.half);
+  b.material = &v.material;
+  b.seed = seed;
+  screen_box(camera, b);
+  return b;
+}
+
+// The table in the camera frame: a point, the normal toward the camera's side, a tangent basis
+// in texels.
+struct TablePlane {
+  bool present = false;
+  Vec3 p, n, u, v;
+};
+
+TablePlane place_table(const Eigen::Isometry3d& camera_T_base, const ColorScene& scene) {
+  TablePlane t;
+  t.present = scene.has_table;
+  if (!t.present) return t;
+  const Eigen::Matrix3d camera_R_base = camera_T_base.linear();
+  const Vec3 n_base = scene.table.normal();
+  Vec3 u_base = n_base.cross(Vec3::UnitY());
+  if (u_base.norm() < 1e-6) u_base = n_base.cross(Vec3::UnitX());
+  u_base.normalize();
+  const Vec3 v_base = n_base.cross(u_base);
+  t.p = camera_T_base * scene.table.pivot;
+  t.n = camera_R_base * n_base;
+  const double texels_per_m = kTexels / (kUnits * scene.table_look.pattern_scale);
+  t.u = camera_R_base * u_base * texels_per_m;
+  t.v = camera_R_base * v_base * texels_per_m;
+  return t;
+}
+
+// Colour of the surface hit by a ray (camera frame), and what the ray saw.
+class Shader {
+ public:
+  Shader(const std::vector<Body>& bodies, const TablePlane& table, const cv::Mat& pattern,
+         const ColorScene& scene, const Eigen::Matrix3d& camera_R_base)
+      : bodies_(bodies),
+        table_(table),
+        pattern_(pattern),
+        scene_(scene),
+        light_((camera_R_base * scene.light.base_to_light).normalized()),
+        direct_(scene.light.intensity),
+        ambient_(scene.light.ambient) {}
+
+  // The ray `d` through pixel (row, col): only bodies whose screen box holds the pixel count.
+  cv::Vec3d operator()(const Vec3& d, int row, int col) {
+    double best = 1e300;
+    Hit hit;
+    const int which = nearest_body(d, row, col, best, hit);
+    double t_table = -1;
+    if (table_.present) {
+      const double den = table_.n.dot(d);
+      if (den < -1e-12) t_table = table_.n.dot(table_.p) / den;
+    }
+    const bool on_table = t_table > kEps && t_table < best;
+    if (which < 0 && !on_table) {
+      seen = -2;
+      return scene_.background;
+    }
+    Surface s = on_table ? table_surface(t_table * d) : body_surface(hit.t * d, hit, which);
+    const auto [lit, highlight] = light_at(s, d);
+    seen = 2 * (on_table ? 0 : 1 + which) + (lit > 0 ? 1 : 0);
+    return s.albedo * (ambient_ + direct_ * lit) + cv::Vec3d::all(direct_ * highlight);
+  }
+
+  // What the last ray saw, for finding edges: -1 the room, 0 the table, 1 + i body i; times two,
+  // plus one when the direct light reached it.
+  int seen = 0;
+
+ private:
+  struct Surface {
+    Vec3 p, normal;
+    cv::Vec3d albedo;
+    const Material* m;
+  };
+
+  int nearest_body(const Vec3& d, int row, int col, double& best, Hit& hit) const {
+    int which = -1;
+    Hit h;
+    for (int i = 0; i < static_cast<int>(bodies_.size()); ++i) {
+      const Body& b = bodies_[i];
+      if (col < b.col0 || col > b.col1 || row < b.row0 || row > b.row1) continue;
+      if (intersect(b, Vec3::Zero(), d, best, &h)) best = h.t, hit = h, which = i;
+    }
+    return which;
+  }
+
+  Surface table_surface(const Vec3& p) const {
+    const Material* m = &scene_.table_look.material;
+    const Vec3 q = p - table_.p;
+    const double mod = sample_pattern(pattern_, q.dot(table_.u), q.dot(table_.v));
+    return {p, table_.n, m->albedo * (1.0 + scene_.table_look.pattern_contrast * mod), m};
+  }
+
+  Surface body_surface(const Vec3& p, const Hit& hit, int which) const {
+    const Body& b = bodies_[which];
+    const Material* m = b.material;
+    cv::Vec3d albedo = m->albedo;
+    if (m->mottle > 0) {
+      const Vec3 s = hit.local / m->mottle_scale;
+      const double noise = 2.0 * value_noise(s.x(), s.y(), s.z(), b.seed) - 1.0;
+      albedo *= 1.0 + m->mottle * noise;
+    }
+    return {p, hit.normal, albedo, m};
+  }
+
+  // The direct light's Lambert factor and the specular highlight at a surface seen along `d`.
+  std::pair<double, double> light_at(const Surface& s, const Vec3& d) const {
+    const double lambert = s.normal.dot(light_);
+    double lit = 0.0, highlight = 0.0;
+    if (lambert > 0 && direct_ > 0 &&
+        !(scene_.light.shadows && occluded(bodies_, s.p + 1e-6 * s.normal, light_))) {
+      lit = lambert;
+      if (s.m->specular > 0) {
+        const Vec3 half_vector = (light_ - d.normalized()).normalized();
+        // Schlick's rational stand-in for x^n (no pow per sample): the same peak, a similar
+        // falloff.
+        const double x = std::max(0.0, s.normal.dot(half_vector));
+        highlight = s.m->specular * x / (s.m->shininess - s.m->shininess * x + x);
+      }
+    }
+    return {lit, highlight};
+  }
+
+  const std::vector<Body>& bodies_;
+  const TablePlane& table_;
+  const cv::Mat& pattern_;
+  const ColorScene& scene_;
+  const Vec3 light_;
+  const double direct_, ambient_;
+};
+
+// The ray through image point (u, v) in pixel-centre coordinates (camera frame, z = 1).
+struct PixelRays {
+  double f;
+  cv::Point2d pp;
+  Vec3 operator()(double u, double v) const { return Vec3((u - pp.x) / f, (v - pp.y) / f, 1.0); }
+};
+
 }  // namespace
 
 struct ColorRenderer::Impl {
@@ -434,160 +512,75 @@ struct ColorRenderer::Impl {
     if (!base_T_camera.matrix().allFinite()) {
       throw ConfigError("ColorRenderer::render: base_T_camera is not finite");
     }
-    const int n = camera.resolution();
     const Eigen::Isometry3d camera_T_base = base_T_camera.inverse();
-    const Eigen::Matrix3d camera_R_base = camera_T_base.linear();
-
     bodies.clear();
     for (std::size_t i = 0; i < scene.bodies.size(); ++i) {
-      const VisibleBody& v = scene.bodies[i];
-      Body b;
-      b.shape = v.shape;
-      const Eigen::Isometry3d camera_T_body = camera_T_base * v.base_T_body;
-      b.camera_R_body = camera_T_body.linear();
-      b.camera_p_body = camera_T_body.translation();
-      b.half = v.half_extents;
-      if (v.shape == VisibleBody::Shape::Sphere) b.half.setConstant(v.half_extents.x());
-      if (v.shape == VisibleBody::Shape::Cylinder) b.half.y() = b.half.x();
-      b.inv_half = b.half.cwiseInverse();
-      b.bound = bounding_radius_of(v.shape, b.half);
-      b.material = &v.material;
-      b.seed = scene.texture_seed + 0x1000 * (i + 1);
-      screen_box(camera, b);
-      bodies.push_back(b);
+      bodies.push_back(place_body(camera, camera_T_base, scene.bodies[i],
+                                  scene.texture_seed + 0x1000 * (i + 1)));
     }
-
-    // The table in the camera frame: a point, the normal toward the camera's side, a tangent
-    // basis in texels.
-    const bool table = scene.has_table;
-    Vec3 table_p, table_n, table_u, table_v;
-    if (table) {
-      const Vec3 n_base = scene.table.normal();
-      Vec3 u_base = n_base.cross(Vec3::UnitY());
-      if (u_base.norm() < 1e-6) u_base = n_base.cross(Vec3::UnitX());
-      u_base.normalize();
-      const Vec3 v_base = n_base.cross(u_base);
-      table_p = camera_T_base * scene.table.pivot;
-      table_n = camera_R_base * n_base;
-      const double texels_per_m = kTexels / (kUnits * scene.table_look.pattern_scale);
-      table_u = camera_R_base * u_base * texels_per_m;
-      table_v = camera_R_base * v_base * texels_per_m;
-      if (!pattern_valid || pattern_kind != scene.table_look.pattern ||
-          pattern_seed != scene.texture_seed) {
-        pattern = make_pattern(scene.table_look.pattern, scene.texture_seed);
-        pattern_kind = scene.table_look.pattern;
-        pattern_seed = scene.texture_seed;
-        pattern_valid = true;
-      }
+    const TablePlane table = place_table(camera_T_base, scene);
+    if (table.present) refresh_pattern(scene);
+    Shader shade(bodies, table, pattern, scene, camera_T_base.linear());
+    const PixelRays rays{camera.focal_px(), camera.principal_point()};
+    trace_pixel_centres(camera.resolution(), rays, shade);
+    if (scene.sensor.supersampling > 1) {
+      resample_edges(camera.resolution(), scene.sensor.supersampling, rays, shade);
     }
+    blur(scene.sensor);
+    expose(scene.sensor, rng, bgr);
+  }
 
-    const Vec3 light = (camera_R_base * scene.light.base_to_light).normalized();
-    const double direct = scene.light.intensity, ambient = scene.light.ambient;
-    const int ss = scene.sensor.supersampling;
-    const double f = camera.focal_px();
-    const cv::Point2d pp = camera.principal_point();
-    const double weight = 1.0 / (ss * ss);
-    const cv::Vec3d bg = scene.background;
+  void refresh_pattern(const ColorScene& scene) {
+    if (!pattern_valid || pattern_kind != scene.table_look.pattern ||
+        pattern_seed != scene.texture_seed) {
+      pattern = make_pattern(scene.table_look.pattern, scene.texture_seed);
+      pattern_kind = scene.table_look.pattern;
+      pattern_seed = scene.texture_seed;
+      pattern_valid = true;
+    }
+  }
 
-    // Colour of the surface hit by the ray `d` (camera frame).
-    // What a ray saw, for finding edges: -1 the room, 0 the table, 1 + i body i; times two, plus
-    // one when the direct light reached it.
-    int seen = 0;
-    const auto shade = [&](const Vec3& d, int row, int col) -> cv::Vec3d {
-      double best = 1e300;
-      int which = -1;
-      Hit hit, h;
-      for (int i = 0; i < static_cast<int>(bodies.size()); ++i) {
-        const Body& b = bodies[i];
-        if (col < b.col0 || col > b.col1 || row < b.row0 || row > b.row1) continue;
-        if (intersect(b, Vec3::Zero(), d, best, &h)) best = h.t, hit = h, which = i;
-      }
-      double t_table = -1;
-      if (table) {
-        const double den = table_n.dot(d);
-        if (den < -1e-12) t_table = table_n.dot(table_p) / den;
-      }
-      const bool on_table = t_table > kEps && t_table < best;
-      if (which < 0 && !on_table) {
-        seen = -2;
-        return bg;
-      }
-      Vec3 p, normal;
-      cv::Vec3d albedo;
-      const Material* m;
-      if (on_table) {
-        p = t_table * d;
-        normal = table_n;
-        m = &scene.table_look.material;
-        const Vec3 q = p - table_p;
-        const double mod = sample_pattern(pattern, q.dot(table_u), q.dot(table_v));
-        albedo = m->albedo * (1.0 + scene.table_look.pattern_contrast * mod);
-      } else {
-        p = hit.t * d;
-        normal = hit.normal;
-        const Body& b = bodies[which];
-        m = b.material;
-        albedo = m->albedo;
-        if (m->mottle > 0) {
-          const Vec3 s = hit.local / m->mottle_scale;
-          const double noise = 2.0 * value_noise(s.x(), s.y(), s.z(), b.seed) - 1.0;
-          albedo *= 1.0 + m->mottle * noise;
-        }
-      }
-      const double lambert = normal.dot(light);
-      double lit = 0.0, highlight = 0.0;
-      if (lambert > 0 && direct > 0 &&
-          !(scene.light.shadows && occluded(bodies, p + 1e-6 * normal, light))) {
-        lit = lambert;
-        if (m->specular > 0) {
-          const Vec3 half_vector = (light - d.normalized()).normalized();
-          // Schlick's rational stand-in for x^n (no pow per sample): the same peak, a similar
-          // falloff.
-          const double x = std::max(0.0, normal.dot(half_vector));
-          highlight = m->specular * x / (m->shininess - m->shininess * x + x);
-        }
-      }
-      seen = 2 * (on_table ? 0 : 1 + which) + (lit > 0 ? 1 : 0);
-      return albedo * (ambient + direct * lit) + cv::Vec3d::all(direct * highlight);
-    };
-
-    // One ray through each pixel centre; then the pixels on an edge (a neighbour saw another
-    // surface, or light where this one saw shadow) again with ss x ss rays. Inside a surface the
-    // shading varies slowly, so one sample is its mean to well within the sensor noise.
+  // One ray through each pixel centre; resample_edges then casts ss x ss rays for the pixels on
+  // an edge (a neighbour saw another surface, or light where this one saw shadow). Inside a
+  // surface the shading varies slowly, so one sample is its mean to well within the sensor noise.
+  void trace_pixel_centres(int n, const PixelRays& ray, Shader& shade) {
     linear.create(n, n, CV_32FC3);
     ids.create(n, n, CV_32S);
-    const auto ray = [&](double u, double v) { return Vec3((u - pp.x) / f, (v - pp.y) / f, 1.0); };
     for (int row = 0; row < n; ++row) {
       cv::Vec3f* out = linear.ptr<cv::Vec3f>(row);
       int* id = ids.ptr<int>(row);
       for (int col = 0; col < n; ++col) {
         out[col] = cv::Vec3f(shade(ray(col, row), row, col));
-        id[col] = seen;
+        id[col] = shade.seen;
       }
     }
-    if (ss > 1) {
-      for (int row = 0; row < n; ++row) {
-        const int* up = ids.ptr<int>(std::max(0, row - 1));
-        const int* id = ids.ptr<int>(row);
-        const int* down = ids.ptr<int>(std::min(n - 1, row + 1));
-        cv::Vec3f* out = linear.ptr<cv::Vec3f>(row);
-        for (int col = 0; col < n; ++col) {
-          const int c = id[col];
-          const bool edge = up[col] != c || down[col] != c || id[std::max(0, col - 1)] != c ||
-                            id[std::min(n - 1, col + 1)] != c;
-          if (!edge) continue;
-          cv::Vec3d sum(0, 0, 0);
-          for (int sy = 0; sy < ss; ++sy) {
-            for (int sx = 0; sx < ss; ++sx) {
-              sum += shade(ray(col + (sx + 0.5) / ss - 0.5, row + (sy + 0.5) / ss - 0.5), row, col);
-            }
-          }
-          out[col] = cv::Vec3f(sum * weight);
-        }
-      }
-    }
+  }
 
-    const SensorConfig& s = scene.sensor;
+  void resample_edges(int n, int ss, const PixelRays& ray, Shader& shade) {
+    const double weight = 1.0 / (ss * ss);
+    for (int row = 0; row < n; ++row) {
+      const int* up = ids.ptr<int>(std::max(0, row - 1));
+      const int* id = ids.ptr<int>(row);
+      const int* down = ids.ptr<int>(std::min(n - 1, row + 1));
+      cv::Vec3f* out = linear.ptr<cv::Vec3f>(row);
+      for (int col = 0; col < n; ++col) {
+        const int c = id[col];
+        const bool edge = up[col] != c || down[col] != c || id[std::max(0, col - 1)] != c ||
+                          id[std::min(n - 1, col + 1)] != c;
+        if (!edge) continue;
+        cv::Vec3d sum(0, 0, 0);
+        for (int sy = 0; sy < ss; ++sy) {
+          for (int sx = 0; sx < ss; ++sx) {
+            sum += shade(ray(col + (sx + 0.5) / ss - 0.5, row + (sy + 0.5) / ss - 0.5), row, col);
+          }
+        }
+        out[col] = cv::Vec3f(sum * weight);
+      }
+    }
+  }
+
+  // The lens's blur, then the motion blur, on the linear image.
+  void blur(const SensorConfig& s) {
     if (s.blur_px > 0.05) {
       cv::GaussianBlur(linear, blurred, cv::Size(0, 0), s.blur_px, s.blur_px, cv::BORDER_REPLICATE);
       std::swap(linear, blurred);
@@ -597,6 +590,11 @@ struct ColorRenderer::Impl {
                    cv::Point(-1, -1), 0.0, cv::BORDER_REPLICATE);
       std::swap(linear, blurred);
     }
+  }
+
+  // Exposure, shot and read noise, then 8-bit sRGB in BGR order.
+  void expose(const SensorConfig& s, Rng& rng, cv::Mat& bgr) const {
+    const int n = linear.rows;
     const double gain = std::exp2(s.exposure_ev);
     const bool noisy = s.shot_noise > 0 || s.read_noise > 0;
     const double read2 = s.read_noise * s.read_noise;

@@ -83,12 +83,7 @@ JointVector dls(const Jacobian& j, const Vector6& x, const VelocityControllerCon
   return j.transpose() * (eig.eigenvectors() * y);
 }
 
-}  // namespace
-
-VelocityCommand CartesianVelocityController::solve(const KinematicState& state,
-                                                   const Eigen::Vector3d& tool_velocity,
-                                                   const Eigen::Matrix3d* base_R_hold,
-                                                   double horizon) const {
+void check_solve_input(const Eigen::Vector3d& tool_velocity, double horizon) {
   if (!tool_velocity.allFinite()) {
     std::ostringstream out;
     out << "CartesianVelocityController::solve: tool_velocity = (" << tool_velocity.transpose()
@@ -96,6 +91,85 @@ VelocityCommand CartesianVelocityController::solve(const KinematicState& state,
     throw ConfigError(out.str());
   }
   check::positive("CartesianVelocityController::solve", "horizon", horizon);
+}
+
+// The wanted tool twist: the commanded linear velocity, and an angular velocity that turns the
+// tool back to the held orientation (none without one).
+Vector6 task_twist(const Eigen::Vector3d& tool_velocity, const Eigen::Matrix3d& tool_R_base,
+                   const Eigen::Matrix3d* base_R_hold, double orientation_gain) {
+  Vector6 x;
+  x.head<3>() = tool_velocity;
+  x.tail<3>().setZero();
+  if (base_R_hold && orientation_gain > 0) {
+    // Body-frame rotation from the current to the held orientation.
+    const Eigen::AngleAxisd err(tool_R_base * (*base_R_hold));
+    x.tail<3>() = orientation_gain * err.angle() * err.axis();
+  }
+  return x;
+}
+
+// The unfrozen joint that leaves its position bounds by the most (relative to its velocity
+// limit), or -1 if none does.
+int worst_offender(const JointVector& qd, const JointVector& lo, const JointVector& hi,
+                   const JointVector& vmax, std::uint32_t frozen) {
+  int worst = -1;
+  double worst_excess = 0.0;
+  for (int i = 0; i < qd.size(); ++i) {
+    if (frozen & (1u << i)) continue;
+    // Excess relative to the velocity limit, so joints compare fairly.
+    const double excess = std::max(qd[i] - hi[i], lo[i] - qd[i]) / vmax[i];
+    // Velocity-limit excess alone is handled by the uniform scaling below; only position
+    // bounds (tighter than the velocity limit) freeze a joint.
+    const bool position_bound =
+        (qd[i] > hi[i] && hi[i] < vmax[i]) || (qd[i] < lo[i] && lo[i] > -vmax[i]);
+    if (position_bound && excess > worst_excess) worst = i, worst_excess = excess;
+  }
+  return worst;
+}
+
+// Saturation in the null space, simplified: freeze the worst offender at its bound, subtract
+// its motion from the task and re-solve with the rest, until no joint leaves its interval.
+JointVector saturate_in_null_space(const Jacobian& j, const Vector6& x, const JointVector& lo,
+                                   const JointVector& hi, const JointVector& vmax,
+                                   const VelocityControllerConfig& config, VelocityCommand& cmd) {
+  const int n = static_cast<int>(lo.size());
+  JointVector frozen_velocity = JointVector::Zero(n);
+  std::uint32_t frozen = 0;
+  Jacobian active = j;
+  JointVector qd(n);
+  for (int round = 0; round <= n; ++round) {
+    const Vector6 task = x - j * frozen_velocity;
+    double* s_min = round == 0 ? &cmd.min_singular_value : nullptr;
+    bool* damped = round == 0 ? &cmd.damped : nullptr;
+    qd = dls(active, task, config, s_min, damped) + frozen_velocity;
+    const int worst = worst_offender(qd, lo, hi, vmax, frozen);
+    if (worst < 0) break;
+    frozen |= 1u << worst;
+    frozen_velocity[worst] = std::clamp(qd[worst], lo[worst], hi[worst]);
+    active.col(worst).setZero();
+    ++cmd.frozen_joints;
+  }
+  return qd;
+}
+
+// One factor for the velocity limits keeps the Cartesian direction; returns it.
+double scale_to_velocity_limits(const JointVector& vmax, JointVector& qd) {
+  double scale = 1.0;
+  for (int i = 0; i < qd.size(); ++i) {
+    const double a = std::abs(qd[i]);
+    if (a > vmax[i]) scale = std::min(scale, vmax[i] / a);
+  }
+  qd *= scale;
+  return scale;
+}
+
+}  // namespace
+
+VelocityCommand CartesianVelocityController::solve(const KinematicState& state,
+                                                   const Eigen::Vector3d& tool_velocity,
+                                                   const Eigen::Matrix3d* base_R_hold,
+                                                   double horizon) const {
+  check_solve_input(tool_velocity, horizon);
   const Kinematics& kin = kinematics_;
   const int n = kin.dof();
   VelocityCommand cmd;
@@ -107,58 +181,15 @@ VelocityCommand CartesianVelocityController::solve(const KinematicState& state,
   // Tool-frame Jacobian: both the linear and the angular rows rotated into the tool frame.
   j.topRows<3>() = tool_R_base * j.topRows<3>();
   j.bottomRows<3>() = tool_R_base * j.bottomRows<3>();
-
-  Vector6 x;
-  x.head<3>() = tool_velocity;
-  x.tail<3>().setZero();
-  if (base_R_hold && config_.orientation_gain > 0) {
-    // Body-frame rotation from the current to the held orientation.
-    const Eigen::AngleAxisd err(tool_R_base * (*base_R_hold));
-    x.tail<3>() = config_.orientation_gain * err.angle() * err.axis();
-  }
+  const Vector6 x = task_twist(tool_velocity, tool_R_base, base_R_hold, config_.orientation_gain);
 
   const JointVector q = kin.positions(state);
   const JointVector vmax = kin.max_velocity() * config_.velocity_limit_scale;
   JointVector lo, hi;
   joint_velocity_bounds(kin, q, config_, horizon, lo, hi);
 
-  // Saturation in the null space, simplified: freeze the worst offender at its bound, subtract
-  // its motion from the task and re-solve with the rest, until no joint leaves its interval.
-  JointVector frozen_velocity = JointVector::Zero(n);
-  std::uint32_t frozen = 0;
-  Jacobian active = j;
-  JointVector qd(n);
-  for (int round = 0; round <= n; ++round) {
-    const Vector6 task = x - j * frozen_velocity;
-    double* s_min = round == 0 ? &cmd.min_singular_value : nullptr;
-    bool* damped = round == 0 ? &cmd.damped : nullptr;
-    qd = dls(active, task, config_, s_min, damped) + frozen_velocity;
-    int worst = -1;
-    double worst_excess = 0.0;
-    for (int i = 0; i < n; ++i) {
-      if (frozen & (1u << i)) continue;
-      // Excess relative to the velocity limit, so joints compare fairly.
-      const double excess = std::max(qd[i] - hi[i], lo[i] - qd[i]) / vmax[i];
-      // Velocity-limit excess alone is handled by the uniform scaling below; only position
-      // bounds (tighter than the velocity limit) freeze a joint.
-      const bool position_bound =
-          (qd[i] > hi[i] && hi[i] < vmax[i]) || (qd[i] < lo[i] && lo[i] > -vmax[i]);
-      if (position_bound && excess > worst_excess) worst = i, worst_excess = excess;
-    }
-    if (worst < 0) break;
-    frozen |= 1u << worst;
-    frozen_velocity[worst] = std::clamp(qd[worst], lo[worst], hi[worst]);
-    active.col(worst).setZero();
-    ++cmd.frozen_joints;
-  }
-
-  // One factor for the velocity limits keeps the Cartesian direction.
-  double scale = 1.0;
-  for (int i = 0; i < n; ++i) {
-    const double a = std::abs(qd[i]);
-    if (a > vmax[i]) scale = std::min(scale, vmax[i] / a);
-  }
-  qd *= scale;
+  JointVector qd = saturate_in_null_space(j, x, lo, hi, vmax, config_, cmd);
+  const double scale = scale_to_velocity_limits(vmax, qd);
   // Safety net for the position bounds after scaling (scaling towards zero keeps a joint inside
   // an interval that contains zero; one past its margin may need the clamp).
   for (int i = 0; i < n; ++i) qd[i] = std::clamp(qd[i], std::min(lo[i], 0.0), std::max(hi[i], 0.0));

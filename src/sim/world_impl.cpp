@@ -69,71 +69,63 @@ World::Impl::~Impl() {
 }
 
 void World::Impl::build_bullet() {
+  const detail::BodyTree tree = choose_bodies();
+  make_multibody(tree);
+  make_dynamics_world();
+  // Every body needs a collider in the world, or its constraints get no island and the motors
+  // do nothing (docs/simulation.md, pitfall 1). Filter mask 0: in the world, colliding with
+  // nothing.
+  add_collider(0, -1);
+  const std::size_t nl = description->links().size();
+  for (std::size_t k = 1; k < nl; ++k)
+    if (bullet_of_link[k] >= 0) add_collider(static_cast<int>(k), bullet_of_link[k]);
+  add_motors_and_limits();
+  find_pinned_joints(tree.count);
+  if (config.gripper == WorldConfig::Gripper::Physical) {
+    const Joint& leader = description->joints()[finger_joint];
+    hand = std::make_unique<detail::FrankaHand>(*world, *body, bullet_of_link[left_finger_link],
+                                                bullet_of_link[right_finger_link], leader.lower,
+                                                leader.upper, config.hand, dt);
+    objects = std::make_unique<detail::PhysicalScene>(*world, config.contact, dt);
+  }
+}
+
+detail::BodyTree World::Impl::choose_bodies() {
   const RobotDescription& d = *description;
   const std::size_t nl = d.links().size();
   bullet_of_link.assign(nl, -2);
   frames.resize(nl);
   // Which URDF links become Bullet bodies: the root, links with mass, and children of movable
   // joints. Massless frames on fixed joints (flange, TCP, camera) are folded into the parent.
-  std::vector<int> body_parent(nl, -1);  // nearest bodied ancestor
-  std::vector<Eigen::Isometry3d> from_body(
-      nl, Eigen::Isometry3d::Identity());  // its URDF frame -> this
-  int count = 0;
+  detail::BodyTree tree;
+  tree.body_parent.assign(nl, -1);
+  tree.from_body.assign(nl, Eigen::Isometry3d::Identity());
   bullet_of_link[0] = -1;
   frames[0] = body_frame_of(d.links()[0], false);
   for (std::size_t k = 1; k < nl; ++k) {
     const Joint& joint = d.joints()[d.links()[k].parent_joint];
     const int parent = joint.parent_link;
     const bool parent_has_body = bullet_of_link[parent] != -2;
-    body_parent[k] = parent_has_body ? parent : body_parent[parent];
-    from_body[k] =
-        (parent_has_body ? Eigen::Isometry3d::Identity() : from_body[parent]) * joint.origin;
+    tree.body_parent[k] = parent_has_body ? parent : tree.body_parent[parent];
+    tree.from_body[k] =
+        (parent_has_body ? Eigen::Isometry3d::Identity() : tree.from_body[parent]) * joint.origin;
     if (d.links()[k].inertial || joint.movable()) {
-      if (!joint.movable() || true) bullet_of_link[k] = count++;
+      bullet_of_link[k] = tree.count++;
       frames[k] = body_frame_of(d.links()[k], joint.movable());
     }
   }
+  return tree;
+}
+
+void World::Impl::make_multibody(const detail::BodyTree& tree) {
   const BodyFrame& base = frames[0];
-  body = std::make_unique<btMultiBody>(count, base.mass, bt(base.principal_inertia),
+  body = std::make_unique<btMultiBody>(tree.count, base.mass, bt(base.principal_inertia),
                                        /*fixedBase=*/true, /*canSleep=*/false);
   body->setBaseWorldTransform(to_bt(base.in_link));
-  joint_of_bullet.assign(count, -1);
+  joint_of_bullet.assign(tree.count, -1);
+  const std::size_t nl = description->links().size();
   for (std::size_t k = 1; k < nl; ++k) {
-    const int i = bullet_of_link[k];
-    if (i < 0) continue;
-    const int jidx = d.links()[k].parent_joint;
-    const Joint& joint = d.joints()[jidx];
-    joint_of_bullet[i] = jidx;
-    const int pb = body_parent[k];
-    const BodyFrame& pf = frames[pb];
-    const BodyFrame& cf = frames[k];
-    const Eigen::Matrix3d pp = pf.in_link.linear(), pc = cf.in_link.linear();
-    const Eigen::Matrix3d r_bk = from_body[k].linear();  // child URDF frame in parent URDF frame
-    // Bullet's conventions (btMultiBody::setup*): rotation taking parent-body vectors to
-    // this body's frame at q = 0, the pivot offset in the parent body frame, the COM offset in
-    // this body frame, and the axis in this body frame.
-    const btQuaternion rot_parent_to_this =
-        bt(Eigen::Matrix3d(pc.transpose() * r_bk.transpose() * pp));
-    const btVector3 parent_com_to_pivot = bt(
-        Eigen::Vector3d(pp.transpose() * (from_body[k].translation() - pf.in_link.translation())));
-    const btVector3 pivot_to_com = bt(Eigen::Vector3d(pc.transpose() * cf.in_link.translation()));
-    const btVector3 axis = bt(Eigen::Vector3d(pc.transpose() * joint.axis));
-    const int parent_index = bullet_of_link[pb];
-    switch (joint.type) {
-      case JointType::Revolute:
-      case JointType::Continuous:
-        body->setupRevolute(i, cf.mass, bt(cf.principal_inertia), parent_index, rot_parent_to_this,
-                            axis, parent_com_to_pivot, pivot_to_com, true);
-        break;
-      case JointType::Prismatic:
-        body->setupPrismatic(i, cf.mass, bt(cf.principal_inertia), parent_index, rot_parent_to_this,
-                             axis, parent_com_to_pivot, pivot_to_com, true);
-        break;
-      case JointType::Fixed:
-        body->setupFixed(i, cf.mass, bt(cf.principal_inertia), parent_index, rot_parent_to_this,
-                         parent_com_to_pivot, pivot_to_com, true);
-        break;
-    }
+    if (bullet_of_link[k] >= 0) setup_link(k, tree);
   }
   body->finalizeMultiDof();
   // Bullet's defaults damp every link (0.04) and clamp joint speeds at 100 rad/s: neither
@@ -141,7 +133,47 @@ void World::Impl::build_bullet() {
   body->setLinearDamping(0);
   body->setAngularDamping(0);
   body->setHasSelfCollision(false);
+}
 
+void World::Impl::setup_link(std::size_t k, const detail::BodyTree& tree) {
+  const RobotDescription& d = *description;
+  const int i = bullet_of_link[k];
+  const int jidx = d.links()[k].parent_joint;
+  const Joint& joint = d.joints()[jidx];
+  joint_of_bullet[i] = jidx;
+  const int pb = tree.body_parent[k];
+  const BodyFrame& pf = frames[pb];
+  const BodyFrame& cf = frames[k];
+  const Eigen::Matrix3d pp = pf.in_link.linear(), pc = cf.in_link.linear();
+  const Eigen::Matrix3d r_bk = tree.from_body[k].linear();  // child URDF frame in parent's
+  // Bullet's conventions (btMultiBody::setup*): rotation taking parent-body vectors to
+  // this body's frame at q = 0, the pivot offset in the parent body frame, the COM offset in
+  // this body frame, and the axis in this body frame.
+  const btQuaternion rot_parent_to_this =
+      bt(Eigen::Matrix3d(pc.transpose() * r_bk.transpose() * pp));
+  const btVector3 parent_com_to_pivot = bt(Eigen::Vector3d(
+      pp.transpose() * (tree.from_body[k].translation() - pf.in_link.translation())));
+  const btVector3 pivot_to_com = bt(Eigen::Vector3d(pc.transpose() * cf.in_link.translation()));
+  const btVector3 axis = bt(Eigen::Vector3d(pc.transpose() * joint.axis));
+  const int parent_index = bullet_of_link[pb];
+  switch (joint.type) {
+    case JointType::Revolute:
+    case JointType::Continuous:
+      body->setupRevolute(i, cf.mass, bt(cf.principal_inertia), parent_index, rot_parent_to_this,
+                          axis, parent_com_to_pivot, pivot_to_com, true);
+      break;
+    case JointType::Prismatic:
+      body->setupPrismatic(i, cf.mass, bt(cf.principal_inertia), parent_index, rot_parent_to_this,
+                           axis, parent_com_to_pivot, pivot_to_com, true);
+      break;
+    case JointType::Fixed:
+      body->setupFixed(i, cf.mass, bt(cf.principal_inertia), parent_index, rot_parent_to_this,
+                       parent_com_to_pivot, pivot_to_com, true);
+      break;
+  }
+}
+
+void World::Impl::make_dynamics_world() {
   collision_config = std::make_unique<btDefaultCollisionConfiguration>();
   dispatcher = std::make_unique<btCollisionDispatcher>(collision_config.get());
   broadphase = std::make_unique<btDbvtBroadphase>();
@@ -151,14 +183,10 @@ void World::Impl::build_bullet() {
   world->setGravity(btVector3(0, 0, -config.gravity));
   world->getSolverInfo().m_numIterations = config.solver_iterations;
   world->addMultiBody(body.get());
+}
 
-  // Every body needs a collider in the world, or its constraints get no island and the motors
-  // do nothing (docs/simulation.md, pitfall 1). Filter mask 0: in the world, colliding with
-  // nothing.
-  add_collider(0, -1);
-  for (std::size_t k = 1; k < nl; ++k)
-    if (bullet_of_link[k] >= 0) add_collider(static_cast<int>(k), bullet_of_link[k]);
-
+void World::Impl::add_motors_and_limits() {
+  const RobotDescription& d = *description;
   dof_bullet.resize(kin.dof());
   motors.resize(kin.dof());
   limits.resize(kin.dof());
@@ -176,21 +204,18 @@ void World::Impl::build_bullet() {
                                                                     joint.upper);
     }
   }
+}
+
+void World::Impl::find_pinned_joints(int bodies) {
+  const RobotDescription& d = *description;
   const bool physical = config.gripper == WorldConfig::Gripper::Physical;
-  for (int i = 0; i < count; ++i) {
+  for (int i = 0; i < bodies; ++i) {
     const int j = joint_of_bullet[i];
     const bool finger = physical && (d.joints()[j].child_link == left_finger_link ||
                                      d.joints()[j].child_link == right_finger_link);
     if (d.joints()[j].movable() && kin.joint_dof(j) < 0 && !finger) {
       pinned.push_back(Pinned{i, j});
     }
-  }
-  if (physical) {
-    const Joint& leader = d.joints()[finger_joint];
-    hand = std::make_unique<detail::FrankaHand>(*world, *body, bullet_of_link[left_finger_link],
-                                                bullet_of_link[right_finger_link], leader.lower,
-                                                leader.upper, config.hand, dt);
-    objects = std::make_unique<detail::PhysicalScene>(*world, config.contact, dt);
   }
 }
 

@@ -40,6 +40,14 @@ struct BodyFrame {
 
 BodyFrame body_frame_of(const Link& link, bool movable);
 
+// The URDF links' nearest ancestors that have a Bullet body, and each link's URDF frame in that
+// ancestor's URDF frame (by URDF link); `count` bodies besides the base.
+struct BodyTree {
+  std::vector<int> body_parent;
+  std::vector<Eigen::Isometry3d> from_body;
+  int count = 0;
+};
+
 }  // namespace detail
 
 using detail::BodyFrame;
@@ -136,6 +144,13 @@ struct World::Impl {
   }
 
   void build_bullet();
+  // build_bullet's steps, in this order.
+  detail::BodyTree choose_bodies();  // fills bullet_of_link and frames
+  void make_multibody(const detail::BodyTree& tree);
+  void setup_link(std::size_t link, const detail::BodyTree& tree);
+  void make_dynamics_world();
+  void add_motors_and_limits();
+  void find_pinned_joints(int bodies);
 
   // The fingers (the leader finger joint's child and its mimic's) and the hand they hang on.
   void find_hand();

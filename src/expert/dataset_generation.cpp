@@ -1,6 +1,7 @@
 #include "seegrasp/expert/dataset_generation.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <condition_variable>
 #include <exception>
@@ -10,6 +11,7 @@
 #include <vector>
 
 #include "dataset_writer_config.hpp"
+#include "generation_tally.hpp"
 #include "seegrasp/core/config_check.hpp"
 #include "seegrasp/core/error.hpp"
 #include "seegrasp/core/rng.hpp"
@@ -90,10 +92,100 @@ class Ledger {
   bool failed_ = false;
 };
 
-struct WorkerStats {
-  std::uint64_t discarded = 0, unconverged = 0, attempts = 0, clipped = 0, noisy = 0,
-                undetected = 0;
-  std::uint64_t min_samples = ~std::uint64_t{0}, max_samples = 0;
+bool cancelled(const GenerationOptions& options) {
+  return options.cancel != nullptr && options.cancel->load();
+}
+
+double seconds_since(Clock::time_point start) {
+  return std::chrono::duration<double>(Clock::now() - start).count();
+}
+
+// The workers: each takes the next index, makes that demonstration, and writes it if the ledger
+// keeps it; they leave once the ledger stops, on cancel, or when one fails.
+class DemoWorkers {
+ public:
+  DemoWorkers(std::vector<DemoGenerator>& generators, const GenerationOptions& options,
+              Ledger& ledger, dataset::Writer& writer, const dataset::ImageFormat& format)
+      : generators_(generators),
+        options_(options),
+        ledger_(ledger),
+        writer_(writer),
+        format_(format),
+        tallies_(generators.size()) {}
+
+  // Runs one worker per generator; the calling thread only reports progress, then joins them.
+  void run(Clock::time_point start) {
+    const int threads = static_cast<int>(generators_.size());
+    std::atomic<int> finished{0};
+    std::vector<std::thread> workers;
+    workers.reserve(static_cast<std::size_t>(threads));
+    for (int t = 0; t < threads; ++t) {
+      workers.emplace_back([&, t] {
+        work(t);
+        finished.fetch_add(1);
+      });
+    }
+    Clock::time_point last = Clock::now();
+    while (finished.load() < threads) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      if (options_.on_progress &&
+          Clock::now() - last >= std::chrono::duration<double>(options_.progress_interval_s)) {
+        last = Clock::now();
+        options_.on_progress(ledger_.progress(seconds_since(start)));
+      }
+    }
+    for (std::thread& w : workers) w.join();
+  }
+
+  // After run(): a worker's exception, if one failed.
+  void rethrow_failure() const {
+    if (error_) std::rethrow_exception(error_);
+  }
+
+  detail::GenerationTally tally() const {
+    detail::GenerationTally total;
+    for (const detail::GenerationTally& t : tallies_) total.add(t);
+    return total;
+  }
+
+ private:
+  void work(int t) {
+    detail::GenerationTally& tally = tallies_[static_cast<std::size_t>(t)];
+    try {
+      while (!ledger_.stopped() && !cancelled(options_)) {
+        const std::uint64_t index = next_index_.fetch_add(1);
+        DemoResult r = generators_[static_cast<std::size_t>(t)].generate(options_.seed, index);
+        const std::uint64_t n = r.demo.num_samples;
+        // Checked before the ledger: a demo the writer would refuse must not leave a gap that
+        // later demos wait on.
+        r.demo.validate(format_, "demo " + std::to_string(index));
+        const std::optional<bool> keep = ledger_.decide(index, n, options_.cancel);
+        if (!keep.has_value()) return;
+        if (!*keep) {
+          tally.discard();
+          return;
+        }
+        tally.keep(r, n);
+        writer_.add_demo(index, std::move(r.demo));
+      }
+    } catch (...) {
+      {
+        std::lock_guard lock(error_mutex_);
+        if (!error_) error_ = std::current_exception();
+      }
+      ledger_.fail();
+    }
+  }
+
+  std::vector<DemoGenerator>& generators_;
+  const GenerationOptions& options_;
+  Ledger& ledger_;
+  dataset::Writer& writer_;
+  const dataset::ImageFormat format_;
+  std::atomic<std::uint64_t> next_index_{0};
+  std::mutex error_mutex_;
+  std::exception_ptr error_;
+  std::vector<detail::GenerationTally> tallies_;  // by worker
 };
 
 }  // namespace
@@ -111,101 +203,25 @@ GenerationStats generate_dataset(const std::filesystem::path& path, const Genera
   wc.compression_threads = 0;  // the workers compress their own demos: no extra threads
   wc.max_pending_demos = 2 * threads + 2;
   dataset::Writer writer(path, wc);
-  const dataset::ImageFormat format = wc.image;
 
   Ledger ledger(options.pairs);
-  std::atomic<std::uint64_t> next_index{0};
-  std::mutex error_mutex;
-  std::exception_ptr error;
-  std::vector<WorkerStats> stats(static_cast<std::size_t>(threads));
-  const std::atomic<bool>* cancel = options.cancel;
-  auto cancelled = [cancel] { return cancel != nullptr && cancel->load(); };
-
-  auto work = [&](int t) {
-    WorkerStats& ws = stats[static_cast<std::size_t>(t)];
-    try {
-      while (!ledger.stopped() && !cancelled()) {
-        const std::uint64_t index = next_index.fetch_add(1);
-        DemoResult r = generators[static_cast<std::size_t>(t)].generate(options.seed, index);
-        const std::uint64_t n = r.demo.num_samples;
-        // Checked before the ledger: a demo the writer would refuse must not leave a gap that
-        // later demos wait on.
-        r.demo.validate(format, "demo " + std::to_string(index));
-        const std::optional<bool> keep = ledger.decide(index, n, cancel);
-        if (!keep.has_value()) return;
-        if (!*keep) {
-          ++ws.discarded;
-          return;
-        }
-        ws.unconverged += r.converged ? 0 : 1;
-        ws.attempts += static_cast<std::uint64_t>(r.start.attempts);
-        ws.clipped += static_cast<std::uint64_t>(r.clipped_labels);
-        ws.noisy += static_cast<std::uint64_t>(r.noisy_frames);
-        ws.undetected += static_cast<std::uint64_t>(r.undetected_frames);
-        ws.min_samples = std::min(ws.min_samples, n);
-        ws.max_samples = std::max(ws.max_samples, n);
-        writer.add_demo(index, std::move(r.demo));
-      }
-    } catch (...) {
-      {
-        std::lock_guard lock(error_mutex);
-        if (!error) error = std::current_exception();
-      }
-      ledger.fail();
-    }
-  };
-
-  std::atomic<int> finished{0};
-  std::vector<std::thread> workers;
-  workers.reserve(static_cast<std::size_t>(threads));
-  for (int t = 0; t < threads; ++t) {
-    workers.emplace_back([&, t] {
-      work(t);
-      finished.fetch_add(1);
-    });
-  }
-  auto seconds = [&] { return std::chrono::duration<double>(Clock::now() - start).count(); };
-  // The calling thread only reports progress; workers leave once the ledger stops or on cancel.
-  Clock::time_point last = Clock::now();
-  while (finished.load() < threads) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-    if (options.on_progress &&
-        Clock::now() - last >= std::chrono::duration<double>(options.progress_interval_s)) {
-      last = Clock::now();
-      options.on_progress(ledger.progress(seconds()));
-    }
-  }
-  for (std::thread& w : workers) w.join();
-  if (error) std::rethrow_exception(error);  // the writer's destructor removes the temporary
+  DemoWorkers workers(generators, options, ledger, writer, wc.image);
+  workers.run(start);
+  workers.rethrow_failure();  // the writer's destructor removes the temporary
 
   GenerationStats out;
   out.threads = threads;
-  if (cancelled()) {
+  if (cancelled(options)) {
     out.cancelled = true;
-    const GenerationProgress p = ledger.progress(seconds());
+    const GenerationProgress p = ledger.progress(seconds_since(start));
     out.pairs = p.pairs;
     out.demos = p.demos;
     out.seconds = p.seconds;
     return out;  // the writer is destroyed unfinished: its temporary is removed
   }
   writer.finish();
-  for (const WorkerStats& ws : stats) {
-    out.discarded_demos += ws.discarded;
-    out.unconverged_demos += ws.unconverged;
-    out.start_attempts += ws.attempts;
-    out.clipped_labels += ws.clipped;
-    out.noisy_frames += ws.noisy;
-    out.undetected_frames += ws.undetected;
-    if (ws.max_samples > 0) {
-      out.min_samples_per_demo = out.min_samples_per_demo == 0
-                                     ? ws.min_samples
-                                     : std::min(out.min_samples_per_demo, ws.min_samples);
-      out.max_samples_per_demo = std::max(out.max_samples_per_demo, ws.max_samples);
-    }
-  }
-  out.pairs = writer.samples_written();
-  out.demos = writer.demos_written();
-  out.seconds = seconds();
+  workers.tally().write_to(out);
+  out.seconds = seconds_since(start);
   out.pairs_per_s = out.seconds > 0 ? static_cast<double>(out.pairs) / out.seconds : 0.0;
   if (options.on_progress) options.on_progress({out.pairs, out.demos, out.seconds});
   return out;

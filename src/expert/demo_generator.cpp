@@ -78,7 +78,6 @@ struct DemoGenerator::Impl {
     return {config.image.size, config.image.size, config.image.channels};
   }
 
-  // The ball and the camera's start pose; draws from `rng` in a fixed order per attempt.
   // Whether demonstration `index` starts near the goal: one draw from a stream of its own.
   bool is_recovery(std::uint64_t seed, std::uint64_t index) const {
     if (config.recovery.fraction <= 0.0) return false;
@@ -108,103 +107,155 @@ struct DemoGenerator::Impl {
     return sim::PinholeCamera(c);
   }
 
-  std::pair<DemoStart, sim::JointVector> sample_start(Rng& rng, std::uint64_t index,
-                                                      bool recovery, sim::ObjectShape::Kind kind,
+  // The ball and the camera's start pose; draws from `rng` in a fixed order per attempt, until
+  // the object is in view and the pose reachable.
+  std::pair<DemoStart, sim::JointVector> sample_start(Rng& rng, std::uint64_t index, bool recovery,
+                                                      sim::ObjectShape::Kind kind,
                                                       const sim::PinholeCamera& camera) {
-    const StartRingsConfig& rings = config.rings;
-    const ObjectSamplingConfig& ball = config.object;
-    const auto n_rings = static_cast<std::uint64_t>(rings.radii.size());
-    const auto n_angles = static_cast<std::uint64_t>(rings.angles);
-    const int ring = static_cast<int>((index / n_angles) % n_rings);
-    const double slot = static_cast<double>(index % n_angles);
-    const Eigen::Vector3d u = base_R_camera.col(0), v = base_R_camera.col(1);
-    const Eigen::Vector3d axis = base_R_camera.col(2);
-    const double fov_deg = camera.config().fov_deg;
-    const double side = camera.resolution();
-    const double margin = config.start_view_margin * side;
     for (int attempt = 1; attempt <= config.max_start_attempts; ++attempt) {
-      DemoStart s;
+      Eigen::Isometry3d camera_T_object;
+      DemoStart s =
+          draw_start(rng, index, recovery, kind, camera.config().fov_deg, camera_T_object);
       s.attempts = attempt;
-      s.ring = recovery ? -1 : ring;
-      s.recovery = recovery;
-      const double size = rng.uniform(ball.radius_min, ball.radius_max);
-      const double x = rng.uniform(ball.position_min.x(), ball.position_max.x());
-      const double y = rng.uniform(ball.position_min.y(), ball.position_max.y());
-      const double z = rng.uniform(ball.position_min.z(), ball.position_max.z());
-      s.object = draw_shape(kind, size, rng);
-      const double yaw =
-          kind == sim::ObjectShape::Kind::Sphere ? 0.0 : rng.uniform(0.0, 2.0 * std::numbers::pi);
-      const sim::TableConfig upright =
-          ball.on_table ? ball.table : sim::TableConfig{};  // in the air: standing up along z
-      s.base_R_object = upright_on(upright, yaw);
-      // Resting on the table: the centre its lowest point's depth above the surface.
-      const double rest = s.object.support(s.base_R_object.transpose() * -upright.normal());
-      s.base_p_ball = ball.on_table ? ball.table.ball_resting_at(x, y, rest)
-                                    : Eigen::Vector3d(x, y, z);
-      const Eigen::Matrix3d camera_R_object = base_R_camera.transpose() * s.base_R_object;
-      const vision::TargetImageConfig target = config.target_at(fov_deg);
-      const double d = sim::object_grasp_distance(s.object, camera_R_object, fov_deg, target);
-      s.grasp_distance = d;
-      s.fov_deg = fov_deg;
-      s.ball_radius = kind == sim::ObjectShape::Kind::Sphere
-                          ? size
-                          : equivalent_radius(d, fov_deg, target);
-      // The fingers close along the camera's y axis.
-      s.object_width = 2.0 * s.object.support(camera_R_object.transpose() * Eigen::Vector3d::UnitY());
-      if (recovery) {
-        // Uniform in the disc of radius radius_max * D, and in the height interval.
-        const RecoveryStartsConfig& r = config.recovery;
-        s.ring_radius = r.radius_max * d * std::sqrt(rng.uniform());
-        s.angle = 2.0 * std::numbers::pi * rng.uniform();
-        s.height = d * rng.uniform(r.height_min, r.height_max);
-      } else {
-        s.ring_radius = std::max(
-            0.0, rings.radii[ring] + rng.uniform(-rings.radius_jitter, rings.radius_jitter));
-        s.angle = 2.0 * std::numbers::pi * (slot + rings.angle_jitter * rng.uniform(-0.5, 0.5)) /
-                  static_cast<double>(n_angles);
-        s.height = rng.uniform(rings.height_min, rings.height_max);
-      }
-      const Eigen::Vector3d base_p_goal = s.base_p_ball - d * axis;
-      const Eigen::Vector3d start = base_p_goal - s.height * axis +
-                                    s.ring_radius * (std::cos(s.angle) * u + std::sin(s.angle) * v);
-      s.base_T_camera.linear() = base_R_camera;
-      s.base_T_camera.translation() = start;
-      const Eigen::Vector3d camera_p_ball = s.base_T_camera.inverse() * s.base_p_ball;
-      s.camera_p_goal = camera_p_ball - d * Eigen::Vector3d::UnitZ();
-
-      // The whole silhouette in view (with the margin) at the start; after that the straight
-      // approach only brings the object closer to the image centre.
-      Eigen::Isometry3d camera_T_object = Eigen::Isometry3d::Identity();
-      camera_T_object.linear() = camera_R_object;
-      camera_T_object.translation() = camera_p_ball;
-      const sim::ObjectSilhouette p = sim::project_object(camera, s.object, camera_T_object);
-      if (!p.bounded) continue;
-      const double lo = -0.5 + margin, hi = side - 0.5 - margin;
-      if (p.bounds.x < lo || p.bounds.y < lo || p.bounds.x + p.bounds.width > hi ||
-          p.bounds.y + p.bounds.height > hi) {
-        continue;
-      }
+      if (!in_view(camera, s.object, camera_T_object)) continue;
       // The camera mounted its stopping distance behind the pads, as for the grasp itself.
-      world.set_camera_reach(d);
+      world.set_camera_reach(s.grasp_distance);
       const sim::IkResult ik = sim::solve_ik(world.kinematics(), world.camera_link(),
                                              s.base_T_camera, ik_seed, {}, &ik_workspace);
       if (!ik.success) continue;
       return {s, ik.q};
     }
+    throw no_start(index, recovery);
+  }
+
+  // Demonstration `index`'s ring (its slot on the ring: index % angles).
+  int ring_of(std::uint64_t index) const {
+    const auto n_rings = static_cast<std::uint64_t>(config.rings.radii.size());
+    const auto n_angles = static_cast<std::uint64_t>(config.rings.angles);
+    return static_cast<int>((index / n_angles) % n_rings);
+  }
+
+  // One attempt's draws: the object, its grasp geometry, the start's offset from the goal and
+  // the camera there; `camera_T_object` is the object seen from that start.
+  DemoStart draw_start(Rng& rng, std::uint64_t index, bool recovery, sim::ObjectShape::Kind kind,
+                       double fov_deg, Eigen::Isometry3d& camera_T_object) {
+    DemoStart s;
+    s.ring = recovery ? -1 : ring_of(index);
+    s.recovery = recovery;
+    const double size = draw_object(rng, kind, s);
+    const Eigen::Matrix3d camera_R_object = base_R_camera.transpose() * s.base_R_object;
+    const vision::TargetImageConfig target = config.target_at(fov_deg);
+    const double d = sim::object_grasp_distance(s.object, camera_R_object, fov_deg, target);
+    s.grasp_distance = d;
+    s.fov_deg = fov_deg;
+    s.ball_radius =
+        kind == sim::ObjectShape::Kind::Sphere ? size : equivalent_radius(d, fov_deg, target);
+    // The fingers close along the camera's y axis.
+    s.object_width = 2.0 * s.object.support(camera_R_object.transpose() * Eigen::Vector3d::UnitY());
+    draw_offset(rng, index, s);
+    camera_T_object = Eigen::Isometry3d::Identity();
+    camera_T_object.linear() = camera_R_object;
+    camera_T_object.translation() = place_camera(s);
+    return s;
+  }
+
+  // The object's size, position and turn about the vertical; returns the size drawn.
+  double draw_object(Rng& rng, sim::ObjectShape::Kind kind, DemoStart& s) const {
+    const ObjectSamplingConfig& ball = config.object;
+    const double size = rng.uniform(ball.radius_min, ball.radius_max);
+    const double x = rng.uniform(ball.position_min.x(), ball.position_max.x());
+    const double y = rng.uniform(ball.position_min.y(), ball.position_max.y());
+    const double z = rng.uniform(ball.position_min.z(), ball.position_max.z());
+    s.object = draw_shape(kind, size, rng);
+    const double yaw =
+        kind == sim::ObjectShape::Kind::Sphere ? 0.0 : rng.uniform(0.0, 2.0 * std::numbers::pi);
+    const sim::TableConfig upright =
+        ball.on_table ? ball.table : sim::TableConfig{};  // in the air: standing up along z
+    s.base_R_object = upright_on(upright, yaw);
+    // Resting on the table: the centre its lowest point's depth above the surface.
+    const double rest = s.object.support(s.base_R_object.transpose() * -upright.normal());
+    s.base_p_ball =
+        ball.on_table ? ball.table.ball_resting_at(x, y, rest) : Eigen::Vector3d(x, y, z);
+    return size;
+  }
+
+  // Where the start sits around the goal: on the ring's slot, or anywhere near the goal for a
+  // recovery start.
+  void draw_offset(Rng& rng, std::uint64_t index, DemoStart& s) const {
+    const double d = s.grasp_distance;
+    if (s.recovery) {
+      // Uniform in the disc of radius radius_max * D, and in the height interval.
+      const RecoveryStartsConfig& r = config.recovery;
+      s.ring_radius = r.radius_max * d * std::sqrt(rng.uniform());
+      s.angle = 2.0 * std::numbers::pi * rng.uniform();
+      s.height = d * rng.uniform(r.height_min, r.height_max);
+      return;
+    }
+    const StartRingsConfig& rings = config.rings;
+    const auto n_angles = static_cast<std::uint64_t>(rings.angles);
+    const double slot = static_cast<double>(index % n_angles);
+    s.ring_radius =
+        std::max(0.0, rings.radii[s.ring] + rng.uniform(-rings.radius_jitter, rings.radius_jitter));
+    s.angle = 2.0 * std::numbers::pi * (slot + rings.angle_jitter * rng.uniform(-0.5, 0.5)) /
+              static_cast<double>(n_angles);
+    s.height = rng.uniform(rings.height_min, rings.height_max);
+  }
+
+  // The start camera from the goal and the drawn offset; returns camera_p_ball there.
+  Eigen::Vector3d place_camera(DemoStart& s) const {
+    const double d = s.grasp_distance;
+    const Eigen::Vector3d u = base_R_camera.col(0), v = base_R_camera.col(1);
+    const Eigen::Vector3d axis = base_R_camera.col(2);
+    const Eigen::Vector3d base_p_goal = s.base_p_ball - d * axis;
+    const Eigen::Vector3d start = base_p_goal - s.height * axis +
+                                  s.ring_radius * (std::cos(s.angle) * u + std::sin(s.angle) * v);
+    s.base_T_camera.linear() = base_R_camera;
+    s.base_T_camera.translation() = start;
+    const Eigen::Vector3d camera_p_ball = s.base_T_camera.inverse() * s.base_p_ball;
+    s.camera_p_goal = camera_p_ball - d * Eigen::Vector3d::UnitZ();
+    return camera_p_ball;
+  }
+
+  // The whole silhouette in view (with the margin) at the start; after that the straight
+  // approach only brings the object closer to the image centre.
+  bool in_view(const sim::PinholeCamera& camera, const sim::ObjectShape& object,
+               const Eigen::Isometry3d& camera_T_object) const {
+    const double side = camera.resolution();
+    const double margin = config.start_view_margin * side;
+    const sim::ObjectSilhouette p = sim::project_object(camera, object, camera_T_object);
+    if (!p.bounded) return false;
+    const double lo = -0.5 + margin, hi = side - 0.5 - margin;
+    return !(p.bounds.x < lo || p.bounds.y < lo || p.bounds.x + p.bounds.width > hi ||
+             p.bounds.y + p.bounds.height > hi);
+  }
+
+  Error no_start(std::uint64_t index, bool recovery) const {
     std::ostringstream out;
     if (recovery) {
       out << "demonstration " << index << ": no recovery start had the ball in view and the pose "
           << "reachable in " << config.max_start_attempts
           << " draws: narrow GeneratorConfig.recovery.radius_max or raise recovery.height_min";
-      throw Error(out.str());
+      return Error(out.str());
     }
+    const int ring = ring_of(index);
     out << "demonstration " << index << ": no start point on ring " << ring << " (radius "
-        << rings.radii[ring] << " m) had the ball in view and the pose reachable in "
+        << config.rings.radii[ring] << " m) had the ball in view and the pose reachable in "
         << config.max_start_attempts
         << " draws: widen GeneratorConfig.rings.height_min/height_max, shrink the ring radii or "
            "move GeneratorConfig.object.position_min/max toward the robot";
-    throw Error(out.str());
+    return Error(out.str());
   }
+
+  // The expert's command at the goal offset `camera_p_goal` and time t (paper-literal: by time
+  // alone).
+  struct Expert {
+    const GeneratorConfig& config;
+    std::optional<PaperLiteralExpert> paper;
+    double radius;
+    ExpertCommand operator()(const Eigen::Vector3d& camera_p_goal, double t) const {
+      return paper ? paper->command(t) : expert_command(config.field, camera_p_goal, radius);
+    }
+  };
 
   DemoResult generate(std::uint64_t seed, std::uint64_t index) {
     Rng rng = Rng::for_item(seed, index);
@@ -215,8 +266,45 @@ struct DemoGenerator::Impl {
     result.start = start;
     // The expert's field scales with the object's (equivalent) radius; the width label's zero is
     // the object's width across the fingers.
-    const double radius = start.ball_radius;
+    const bool literal = config.mode == ExpertMode::PaperLiteral;
+    const Expert expert{config,
+                        literal ? std::optional<PaperLiteralExpert>(PaperLiteralExpert(
+                                      start.camera_p_goal, config.paper_literal_duration))
+                                : std::nullopt,
+                        start.ball_radius};
+    reset_world(start, q0, expert);
+    begin_demo(start, result.demo);
+    const int literal_ticks =
+        static_cast<int>(std::ceil(config.paper_literal_duration / world.control_period() - 1e-9));
+    int at_goal = 0;
+    for (int k = 0; k < config.max_ticks; ++k) {
+      const Eigen::Isometry3d camera_T_object = world.camera_T_object();
+      const Eigen::Vector3d camera_p_goal =
+          camera_T_object.translation() - start.grasp_distance * Eigen::Vector3d::UnitZ();
+      record_image(k, camera, start, camera_T_object, rng, result);
+      const double t = world.time();
+      const ExpertCommand command = clip_label(expert(camera_p_goal, t), result);
+      const double n = std::clamp(command.width_fraction, 0.0, 1.0);
+      const double width = start.object_width + n * (config.gripper_max_width - start.object_width);
+      record_sample(command, n, width, t, result.demo);
+      result.final_error = camera_p_goal.norm();
+      // The end: the goal held for goal_ticks samples (consistent), or the fixed duration plus
+      // goal_ticks samples (paper-literal).
+      at_goal = camera_p_goal.norm() < config.goal_tolerance ? at_goal + 1 : 0;
+      if (literal ? k + 1 >= literal_ticks + config.goal_ticks : at_goal >= config.goal_ticks) {
+        result.converged = true;
+        break;
+      }
+      // 4. Act.
+      world.set_finger_width(width);
+      world.step(command.velocity);
+    }
+    return result;
+  }
 
+  // The scene of the start, the arm at q0 and the fingers where the expert's first command puts
+  // them: a state the label agrees with.
+  void reset_world(const DemoStart& start, const sim::JointVector& q0, const Expert& expert) {
     sim::SceneConfig scene;
     scene.table = config.object.table;
     scene.object = start.object;
@@ -224,30 +312,19 @@ struct DemoGenerator::Impl {
     scene.path = sim::ObjectPath::fixed(start.base_p_ball);
     scene.start_q = q0;
     world.set_scene(scene);
-
     const double object_width = start.object_width;  // w_s
     const double open_width = config.gripper_max_width;
-    const double grasp_distance = start.grasp_distance;
-    const bool literal = config.mode == ExpertMode::PaperLiteral;
-    const std::optional<PaperLiteralExpert> paper =
-        literal ? std::optional<PaperLiteralExpert>(
-                      PaperLiteralExpert(start.camera_p_goal, config.paper_literal_duration))
-                : std::nullopt;
-    auto command_at = [&](const Eigen::Vector3d& camera_p_goal, double t) {
-      return literal ? paper->command(t) : expert_command(config.field, camera_p_goal, radius);
-    };
-    // The fingers start where the expert's first command puts them: a state the label agrees with.
-    world.set_finger_width(object_width + command_at(start.camera_p_goal, 0.0).width_fraction *
+    world.set_finger_width(object_width + expert(start.camera_p_goal, 0.0).width_fraction *
                                               (open_width - object_width));
     world.reset(q0, 0.0);
     noise.reset();
     // Hold the exact start orientation, not the one IK reached to within its tolerance.
     world.set_held_orientation(base_R_camera);
+  }
 
-    dataset::Demo& demo = result.demo;
-    const dataset::ImageFormat image = format();
-    const std::size_t bytes = image.bytes();
-    demo.ball_radius = radius;
+  void begin_demo(const DemoStart& start, dataset::Demo& demo) {
+    const std::size_t bytes = format().bytes();
+    demo.ball_radius = start.ball_radius;
     if (config.per_camera_target) {
       vision::render_target_image(config.image, config.target_at(start.fov_deg), camera_target);
       demo.target_image.assign(camera_target.data, camera_target.data + bytes);
@@ -257,84 +334,62 @@ struct DemoGenerator::Impl {
     const std::size_t expected = 64;  // typical length: avoids most regrowth
     demo.current_images.reserve(expected * bytes);
     demo.actions.reserve(expected * dataset::kActionDim);
+  }
 
-    const double limit = config.velocity_limit;
-    const int literal_ticks =
-        static_cast<int>(std::ceil(config.paper_literal_duration / world.control_period() - 1e-9));
-    int at_goal = 0;
-    for (int k = 0; k < config.max_ticks; ++k) {
-      const Eigen::Isometry3d camera_T_object = world.camera_T_object();
-      const Eigen::Vector3d camera_p_goal =
-          camera_T_object.translation() - grasp_distance * Eigen::Vector3d::UnitZ();
-
-      // 1. The image, rendered straight into the demonstration's buffer.
-      demo.current_images.resize((static_cast<std::size_t>(k) + 1) * bytes);
-      cv::Mat out(image.height, image.width, CV_MAKETYPE(CV_8U, image.channels),
-                  demo.current_images.data() + static_cast<std::size_t>(k) * bytes);
-      // The exact silhouette's circle, then what a detector would have reported of it.
-      sim::render_object_mask(camera, start.object, camera_T_object, mask);
-      vision::AppliedNoise applied;
-      const std::optional<vision::Circle> seen =
-          noise.apply(vision::circle_from_mask(mask, vision::MaskEncoding::Coverage), mask.size(),
-                      rng, &applied);
-      const vision::Detection detection =
-          vision::render_iconic_from_detection(seen, mask.size(), config.image, out);
-      if (applied.jitter || applied.occlusion || applied.box || applied.dropout ||
-          applied.false_detection) {
-        ++result.noisy_frames;
-      }
-      if (!detection.detected()) ++result.undetected_frames;
-
-      // 2. The label from the ground truth.
-      const double t = world.time();
-      ExpertCommand command = command_at(camera_p_goal, t);
-      for (int i = 0; i < 3; ++i) {
-        if (std::abs(command.velocity[i]) > limit) {
-          command.velocity[i] = std::clamp(command.velocity[i], -limit, limit);
-          ++result.clipped_labels;
-        }
-      }
-      const double n = std::clamp(command.width_fraction, 0.0, 1.0);
-      const double width = object_width + n * (open_width - object_width);
-
-      // 3. Record.
-      for (int i = 0; i < 3; ++i) {
-        const float label = static_cast<float>((command.velocity[i] + limit) / (2.0 * limit));
-        demo.actions.push_back(std::clamp(label, 0.0f, 1.0f));
-      }
-      demo.actions.push_back(static_cast<float>(n));
-      dataset::DemoStates& s = demo.states;
-      const sim::JointVector q = world.q();
-      s.joint_positions.insert(s.joint_positions.end(), q.data(), q.data() + q.size());
-      append(s.tcp_pose, pose_to_array(world.base_T_tcp()));
-      append(s.camera_pose, pose_to_array(world.base_T_camera()));
-      append(s.ball_position, world.base_p_object());
-      append(s.command, std::array<double, 4>{command.velocity.x(), command.velocity.y(),
-                                              command.velocity.z(), width});
-      s.time.push_back(t);
-      ++demo.num_samples;
-      result.final_error = camera_p_goal.norm();
-
-      // The end: the goal held for goal_ticks samples (consistent), or the fixed duration plus
-      // goal_ticks samples (paper-literal).
-      if (literal) {
-        if (k + 1 >= literal_ticks + config.goal_ticks) {
-          result.converged = true;
-          break;
-        }
-      } else {
-        at_goal = camera_p_goal.norm() < config.goal_tolerance ? at_goal + 1 : 0;
-        if (at_goal >= config.goal_ticks) {
-          result.converged = true;
-          break;
-        }
-      }
-
-      // 4. Act.
-      world.set_finger_width(width);
-      world.step(command.velocity);
+  // 1. Sample k's image, rendered straight into the demonstration's buffer: the exact
+  // silhouette's circle, then what a detector would have reported of it.
+  void record_image(int k, const sim::PinholeCamera& camera, const DemoStart& start,
+                    const Eigen::Isometry3d& camera_T_object, Rng& rng, DemoResult& result) {
+    const dataset::ImageFormat image = format();
+    const std::size_t bytes = image.bytes();
+    dataset::Demo& demo = result.demo;
+    demo.current_images.resize((static_cast<std::size_t>(k) + 1) * bytes);
+    cv::Mat out(image.height, image.width, CV_MAKETYPE(CV_8U, image.channels),
+                demo.current_images.data() + static_cast<std::size_t>(k) * bytes);
+    sim::render_object_mask(camera, start.object, camera_T_object, mask);
+    vision::AppliedNoise applied;
+    const std::optional<vision::Circle> seen = noise.apply(
+        vision::circle_from_mask(mask, vision::MaskEncoding::Coverage), mask.size(), rng, &applied);
+    const vision::Detection detection =
+        vision::render_iconic_from_detection(seen, mask.size(), config.image, out);
+    if (applied.jitter || applied.occlusion || applied.box || applied.dropout ||
+        applied.false_detection) {
+      ++result.noisy_frames;
     }
-    return result;
+    if (!detection.detected()) ++result.undetected_frames;
+  }
+
+  // 2. The label from the ground truth, each velocity component cut to the limit.
+  ExpertCommand clip_label(ExpertCommand command, DemoResult& result) const {
+    const double limit = config.velocity_limit;
+    for (int i = 0; i < 3; ++i) {
+      if (std::abs(command.velocity[i]) > limit) {
+        command.velocity[i] = std::clamp(command.velocity[i], -limit, limit);
+        ++result.clipped_labels;
+      }
+    }
+    return command;
+  }
+
+  // 3. The sample: the normalised label (opening n), the states and the command with its width.
+  void record_sample(const ExpertCommand& command, double n, double width, double t,
+                     dataset::Demo& demo) const {
+    const double limit = config.velocity_limit;
+    for (int i = 0; i < 3; ++i) {
+      const float label = static_cast<float>((command.velocity[i] + limit) / (2.0 * limit));
+      demo.actions.push_back(std::clamp(label, 0.0f, 1.0f));
+    }
+    demo.actions.push_back(static_cast<float>(n));
+    dataset::DemoStates& s = demo.states;
+    const sim::JointVector q = world.q();
+    s.joint_positions.insert(s.joint_positions.end(), q.data(), q.data() + q.size());
+    append(s.tcp_pose, pose_to_array(world.base_T_tcp()));
+    append(s.camera_pose, pose_to_array(world.base_T_camera()));
+    append(s.ball_position, world.base_p_object());
+    append(s.command, std::array<double, 4>{command.velocity.x(), command.velocity.y(),
+                                            command.velocity.z(), width});
+    s.time.push_back(t);
+    ++demo.num_samples;
   }
 };
 

@@ -180,6 +180,80 @@ namespace {
 
 nlohmann::json vec(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
 
+// The parts of env_args, one per configuration struct, each with its units in the keys.
+
+nlohmann::json field_json(const ExpertFieldConfig& f) {
+  return {{"reference_radius_m", f.reference_radius},
+          {"deceleration_m_s2", f.deceleration},
+          {"final_gain_1_s", f.final_gain},
+          {"max_speed_m_s", f.max_speed},
+          {"close_time_s", f.close_time},
+          {"close_end_distance_m", f.close_end_distance},
+          {"funnel_slope", f.funnel_slope}};
+}
+
+nlohmann::json rings_json(const StartRingsConfig& r) {
+  return {{"radii_m", r.radii},
+          {"angles", r.angles},
+          {"angle_jitter", r.angle_jitter},
+          {"radius_jitter_m", r.radius_jitter},
+          {"height_min_m", r.height_min},
+          {"height_max_m", r.height_max}};
+}
+
+nlohmann::json recovery_json(const RecoveryStartsConfig& r) {
+  return {{"fraction", r.fraction},
+          {"height_min_grasp_distances", r.height_min},
+          {"height_max_grasp_distances", r.height_max},
+          {"radius_max_grasp_distances", r.radius_max}};
+}
+
+nlohmann::json object_json(const ObjectSamplingConfig& o) {
+  std::vector<std::string> shapes;
+  for (const sim::ObjectShape::Kind k : o.shapes) shapes.emplace_back(sim::shape_name(k));
+  return {{"shapes", shapes},
+          {"radius_min_m", o.radius_min},
+          {"radius_max_m", o.radius_max},
+          {"position_min_m", vec(o.position_min)},
+          {"position_max_m", vec(o.position_max)},
+          {"on_table", o.on_table},
+          {"table",
+           {{"pivot_m", vec(o.table.pivot)},
+            {"tilt_deg", o.table.tilt_deg},
+            {"tilt_azimuth_deg", o.table.tilt_azimuth_deg}}}};
+}
+
+nlohmann::json world_json(const sim::WorldConfig& w) {
+  return {{"camera_link", w.camera_link},
+          {"tcp_link", w.tcp_link},
+          {"finger_joint", w.finger_joint},
+          {"physics_rate_hz", w.physics_rate_hz},
+          {"substeps_per_tick", w.substeps_per_tick},
+          {"control_period_s", w.substeps_per_tick / w.physics_rate_hz},
+          {"solver_iterations", w.solver_iterations},
+          {"gravity_m_s2", w.gravity},
+          {"gravity_compensation", w.gravity_compensation},
+          {"camera", {{"fov_deg", w.camera.fov_deg}, {"resolution_px", w.camera.resolution}}},
+          {"controller",
+           {{"singular_value_threshold", w.controller.singular_value_threshold},
+            {"max_damping", w.controller.max_damping},
+            {"velocity_limit_scale", w.controller.velocity_limit_scale},
+            {"position_margin", w.controller.position_margin},
+            {"orientation_gain", w.controller.orientation_gain}}},
+          {"target", {{"radius_fraction", w.target.radius_fraction}}}};
+}
+
+nlohmann::json labels_json(const GeneratorConfig& c) {
+  const auto lo = c.action_min(), hi = c.action_max();
+  return {{"names", {"vx", "vy", "vz", "width"}},
+          {"action_min", lo},
+          {"action_max", hi},
+          {"velocity_limit_m_s", c.velocity_limit},
+          {"width",
+           "normalised opening n: 1 = open at gripper_max_width, 0 = closed to the object width "
+           "2 * ball_radius; width_m = 2 R + n (gripper_max_width - 2 R)"}};
+}
+
 }  // namespace
 
 std::string to_json(const GeneratorConfig& c, std::uint64_t seed) {
@@ -189,70 +263,20 @@ std::string to_json(const GeneratorConfig& c, std::uint64_t seed) {
   out["generator"] = "seegrasp expert";
   out["seed"] = seed;
   out["mode"] = std::string(expert_mode_name(c.mode));
-  out["field"] = {{"reference_radius_m", c.field.reference_radius},
-                  {"deceleration_m_s2", c.field.deceleration},
-                  {"final_gain_1_s", c.field.final_gain},
-                  {"max_speed_m_s", c.field.max_speed},
-                  {"close_time_s", c.field.close_time},
-                  {"close_end_distance_m", c.field.close_end_distance},
-                  {"funnel_slope", c.field.funnel_slope}};
+  out["field"] = field_json(c.field);
   out["paper_literal_duration_s"] = c.paper_literal_duration;
-  out["rings"] = {{"radii_m", c.rings.radii},
-                  {"angles", c.rings.angles},
-                  {"angle_jitter", c.rings.angle_jitter},
-                  {"radius_jitter_m", c.rings.radius_jitter},
-                  {"height_min_m", c.rings.height_min},
-                  {"height_max_m", c.rings.height_max}};
-  out["recovery"] = {{"fraction", c.recovery.fraction},
-                     {"height_min_grasp_distances", c.recovery.height_min},
-                     {"height_max_grasp_distances", c.recovery.height_max},
-                     {"radius_max_grasp_distances", c.recovery.radius_max}};
-  std::vector<std::string> shapes;
-  for (const sim::ObjectShape::Kind k : c.object.shapes) shapes.emplace_back(sim::shape_name(k));
-  out["object"] = {{"shapes", shapes},
-                   {"radius_min_m", c.object.radius_min},
-                   {"radius_max_m", c.object.radius_max},
-                   {"position_min_m", vec(c.object.position_min)},
-                   {"position_max_m", vec(c.object.position_max)},
-                   {"on_table", c.object.on_table},
-                   {"table",
-                    {{"pivot_m", vec(c.object.table.pivot)},
-                     {"tilt_deg", c.object.table.tilt_deg},
-                     {"tilt_azimuth_deg", c.object.table.tilt_azimuth_deg}}}};
+  out["rings"] = rings_json(c.rings);
+  out["recovery"] = recovery_json(c.recovery);
+  out["object"] = object_json(c.object);
   out["approach_axis"] = vec(c.approach_axis);
   out["image_down_hint"] = vec(c.image_down_hint);
-  const sim::WorldConfig& w = c.world;
-  out["world"] = {{"camera_link", w.camera_link},
-                  {"tcp_link", w.tcp_link},
-                  {"finger_joint", w.finger_joint},
-                  {"physics_rate_hz", w.physics_rate_hz},
-                  {"substeps_per_tick", w.substeps_per_tick},
-                  {"control_period_s", w.substeps_per_tick / w.physics_rate_hz},
-                  {"solver_iterations", w.solver_iterations},
-                  {"gravity_m_s2", w.gravity},
-                  {"gravity_compensation", w.gravity_compensation},
-                  {"camera", {{"fov_deg", w.camera.fov_deg}, {"resolution_px", w.camera.resolution}}},
-                  {"controller",
-                   {{"singular_value_threshold", w.controller.singular_value_threshold},
-                    {"max_damping", w.controller.max_damping},
-                    {"velocity_limit_scale", w.controller.velocity_limit_scale},
-                    {"position_margin", w.controller.position_margin},
-                    {"orientation_gain", w.controller.orientation_gain}}},
-                  {"target", {{"radius_fraction", w.target.radius_fraction}}}};
+  out["world"] = world_json(c.world);
   out["image"] = {{"size_px", c.image.size},
                   {"channels", c.image.channels},
                   {"min_radius_px", c.image.min_radius_px}};
   out["noise"] = nlohmann::json::object();
   for (const auto& [name, value] : vision::noise_fields(c.noise)) out["noise"][name] = value;
-  const auto lo = c.action_min(), hi = c.action_max();
-  out["labels"] = {
-      {"names", {"vx", "vy", "vz", "width"}},
-      {"action_min", lo},
-      {"action_max", hi},
-      {"velocity_limit_m_s", c.velocity_limit},
-      {"width",
-       "normalised opening n: 1 = open at gripper_max_width, 0 = closed to the object width "
-       "2 * ball_radius; width_m = 2 R + n (gripper_max_width - 2 R)"}};
+  out["labels"] = labels_json(c);
   if (c.fov_drawn()) out["fov_range_deg"] = {c.fov_range_deg[0], c.fov_range_deg[1]};
   if (c.per_camera_target) out["per_camera_target"] = true;
   out["gripper_max_width_m"] = c.gripper_max_width;

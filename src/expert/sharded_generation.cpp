@@ -9,6 +9,7 @@
 #include <thread>
 
 #include "dataset_writer_config.hpp"
+#include "generation_tally.hpp"
 #include "seegrasp/core/config_check.hpp"
 #include "seegrasp/core/error.hpp"
 #include "seegrasp/dataset/reader.hpp"
@@ -51,6 +52,161 @@ struct Finished {
   DemoResult summary;  // without the images (moved into the writer)
 };
 
+// This rank's worker threads: each takes the next local index j (demo rank + j R of the
+// dataset), makes it and hands it to the shard's writer, until stopped.
+class ShardWorkers {
+ public:
+  ShardWorkers(std::vector<DemoGenerator>& generators, const GenerationOptions& options,
+               const ShardExchange& exchange, dataset::Writer& writer,
+               const dataset::ImageFormat& format)
+      : generators_(generators),
+        options_(options),
+        rank_(std::uint64_t(exchange.rank)),
+        ranks_(std::uint64_t(exchange.ranks)),
+        writer_(writer),
+        format_(format) {}
+
+  void start(int threads) {
+    for (int t = 0; t < threads; ++t) threads_.emplace_back([this, t] { work(t); });
+  }
+
+  // Lets the workers finish the demos they are making (so the shard has no gaps), then joins.
+  void stop_and_join() {
+    stop_.store(true);
+    for (std::thread& w : threads_) w.join();
+  }
+
+  // What this rank sends to a meeting: [status, samples of its finished prefix j = 0, 1, ...].
+  std::vector<std::uint64_t> report() const {
+    std::vector<std::uint64_t> mine{Running};
+    {
+      std::lock_guard lock(mutex_);
+      if (error_) mine[0] = Failed;
+      for (const Finished& f : finished_) {
+        if (!f.done) break;
+        mine.push_back(f.samples);
+      }
+    }
+    const std::atomic<bool>* cancel = options_.cancel;
+    if (mine[0] == Running && cancel != nullptr && cancel->load()) mine[0] = Cancelled;
+    return mine;
+  }
+
+  // After stop_and_join(): a worker's exception, if one failed.
+  void rethrow_failure() const {
+    if (error_) std::rethrow_exception(error_);
+  }
+
+  std::uint64_t taken() const { return next_local_.load(); }
+
+  // Only its demos below K count toward this rank's share of the statistics.
+  detail::GenerationTally tally(std::uint64_t needed) const {
+    detail::GenerationTally tally;
+    for (std::uint64_t j = 0; j < finished_.size(); ++j) {
+      if (rank_ + j * ranks_ >= needed) {
+        tally.discard();
+      } else {
+        tally.keep(finished_[j].summary, finished_[j].samples);
+      }
+    }
+    return tally;
+  }
+
+ private:
+  void work(int t) {
+    try {
+      while (!stop_.load()) {
+        const std::uint64_t j = next_local_.fetch_add(1);
+        const std::uint64_t index = rank_ + j * ranks_;
+        DemoResult r = generators_[std::size_t(t)].generate(options_.seed, index);
+        r.demo.validate(format_, "demo " + std::to_string(index));
+        record(j, r);
+        // Every local index taken is finished and added, so the shard has no gaps.
+        writer_.add_demo(std::size_t(j), std::move(r.demo));
+      }
+    } catch (...) {
+      std::lock_guard lock(mutex_);
+      if (!error_) error_ = std::current_exception();
+      stop_.store(true);
+    }
+  }
+
+  void record(std::uint64_t j, const DemoResult& r) {
+    std::lock_guard lock(mutex_);
+    if (finished_.size() <= j) finished_.resize(j + 1);
+    Finished& f = finished_[j];
+    f.done = true;
+    f.samples = r.demo.num_samples;
+    f.summary.start = r.start;
+    f.summary.converged = r.converged;
+    f.summary.clipped_labels = r.clipped_labels;
+    f.summary.noisy_frames = r.noisy_frames;
+    f.summary.undetected_frames = r.undetected_frames;
+  }
+
+  std::vector<DemoGenerator>& generators_;
+  const GenerationOptions& options_;
+  const std::uint64_t rank_, ranks_;
+  dataset::Writer& writer_;
+  const dataset::ImageFormat format_;
+  std::atomic<bool> stop_{false};
+  std::atomic<std::uint64_t> next_local_{0};
+  mutable std::mutex mutex_;  // guards finished_, error_
+  std::vector<Finished> finished_;
+  std::exception_ptr error_;
+  std::vector<std::thread> threads_;
+};
+
+// Walks the dataset's indices while every demo is known (demo i is rank i % R's (i / R)-th):
+// the pairs of the known demos, how many are known, and K (0 until they reach `target`).
+struct Known {
+  std::uint64_t pairs = 0, demos = 0, needed = 0;
+};
+
+Known count_known(const std::vector<std::vector<std::uint64_t>>& all, std::uint64_t R,
+                  std::uint64_t target) {
+  Known k;
+  for (;; ++k.demos) {
+    const auto& v = all[std::size_t(k.demos % R)];
+    const std::uint64_t j = k.demos / R;
+    if (j + 1 >= v.size()) break;
+    k.pairs += v[j + 1];
+    if (k.pairs >= target) {
+      k.needed = k.demos + 1;
+      break;
+    }
+  }
+  return k;
+}
+
+struct Verdict {
+  Status status = Running;
+  std::uint64_t needed = 0;  // K once known
+};
+
+// The meetings, every progress_interval_s, until every rank knows K, or one cancelled or failed.
+Verdict meet(const ShardWorkers& workers, const GenerationOptions& options,
+             const ShardExchange& exchange, Clock::time_point start) {
+  Verdict verdict;
+  const auto interval = std::chrono::duration<double>(options.progress_interval_s);
+  while (true) {
+    std::this_thread::sleep_for(interval);
+    const auto all = exchange.allgather(workers.report());
+    for (const auto& v : all) {
+      verdict.status = std::max(verdict.status, Status(v.empty() ? Failed : v[0]));
+    }
+    if (verdict.status != Running) return verdict;
+    const Known known = count_known(all, std::uint64_t(exchange.ranks), options.pairs);
+    verdict.needed = known.needed;
+    if (options.on_progress) {
+      options.on_progress({std::min(known.pairs, options.pairs),
+                           known.needed > 0 ? known.needed : known.demos,
+                           std::chrono::duration<double>(Clock::now() - start).count()});
+    }
+    if (verdict.needed > 0) return verdict;
+  }
+}
+
 }  // namespace
 
 ShardResult generate_shard(const std::filesystem::path& out, const GeneratorConfig& config,
@@ -59,7 +215,6 @@ ShardResult generate_shard(const std::filesystem::path& out, const GeneratorConf
   options.validate();
   exchange.validate();
   const Clock::time_point start = Clock::now();
-  const auto R = std::uint64_t(exchange.ranks), rank = std::uint64_t(exchange.rank);
   const int threads = detail::worker_threads(options);
   std::vector<DemoGenerator> generators = detail::make_generators(config, options, threads);
 
@@ -69,122 +224,32 @@ ShardResult generate_shard(const std::filesystem::path& out, const GeneratorConf
       detail::dataset_writer_config(config, options, generators.front().image_format());
   wc.compression_threads = 0;
   wc.max_pending_demos = 2 * threads + 2;
-  const dataset::ImageFormat format = wc.image;
   std::optional<dataset::Writer> writer(std::in_place, result.path, wc);
 
-  std::atomic<bool> stop{false};
-  std::atomic<std::uint64_t> next_local{0};
-  std::mutex mutex;  // guards finished, error
-  std::vector<Finished> finished;
-  std::exception_ptr error;
-  const std::atomic<bool>* cancel = options.cancel;
-
-  auto work = [&](int t) {
-    try {
-      while (!stop.load()) {
-        const std::uint64_t j = next_local.fetch_add(1);
-        const std::uint64_t index = rank + j * R;
-        DemoResult r = generators[std::size_t(t)].generate(options.seed, index);
-        r.demo.validate(format, "demo " + std::to_string(index));
-        {
-          std::lock_guard lock(mutex);
-          if (finished.size() <= j) finished.resize(j + 1);
-          Finished& f = finished[j];
-          f.done = true;
-          f.samples = r.demo.num_samples;
-          f.summary.start = r.start;
-          f.summary.converged = r.converged;
-          f.summary.clipped_labels = r.clipped_labels;
-          f.summary.noisy_frames = r.noisy_frames;
-          f.summary.undetected_frames = r.undetected_frames;
-        }
-        // Every local index taken is finished and added, so the shard has no gaps.
-        writer->add_demo(std::size_t(j), std::move(r.demo));
-      }
-    } catch (...) {
-      std::lock_guard lock(mutex);
-      if (!error) error = std::current_exception();
-      stop.store(true);
-    }
-  };
-  std::vector<std::thread> workers;
-  for (int t = 0; t < threads; ++t) workers.emplace_back(work, t);
-
-  // The meetings: every rank sends [status, samples of its finished prefix j = 0, 1, ...].
-  std::uint64_t needed = 0;  // K once known
-  Status verdict = Running;
-  const auto interval = std::chrono::duration<double>(options.progress_interval_s);
-  while (true) {
-    std::this_thread::sleep_for(interval);
-    std::vector<std::uint64_t> mine{Running};
-    {
-      std::lock_guard lock(mutex);
-      if (error) mine[0] = Failed;
-      for (const Finished& f : finished) {
-        if (!f.done) break;
-        mine.push_back(f.samples);
-      }
-    }
-    if (mine[0] == Running && cancel != nullptr && cancel->load()) mine[0] = Cancelled;
-    const auto all = exchange.allgather(mine);
-    for (const auto& v : all) verdict = std::max(verdict, Status(v.empty() ? Failed : v[0]));
-    if (verdict != Running) break;
-    // Walk the dataset's indices while every demo is known: demo i is rank i % R's (i / R)-th.
-    std::uint64_t pairs = 0, i = 0;
-    for (;; ++i) {
-      const auto& v = all[std::size_t(i % R)];
-      const std::uint64_t j = i / R;
-      if (j + 1 >= v.size()) break;
-      pairs += v[j + 1];
-      if (pairs >= options.pairs) {
-        needed = i + 1;
-        break;
-      }
-    }
-    if (options.on_progress) {
-      options.on_progress({std::min(pairs, options.pairs), needed > 0 ? needed : i,
-                           std::chrono::duration<double>(Clock::now() - start).count()});
-    }
-    if (needed > 0) break;
-  }
-  stop.store(true);
-  for (std::thread& w : workers) w.join();
-  if (error) std::rethrow_exception(error);  // the writer's destructor removes the temporary
-  if (verdict == Failed) {
+  ShardWorkers workers(generators, options, exchange, *writer, wc.image);
+  workers.start(threads);
+  const Verdict verdict = meet(workers, options, exchange, start);
+  workers.stop_and_join();
+  workers.rethrow_failure();  // the writer's destructor removes the temporary
+  if (verdict.status == Failed) {
     throw Error("seegrasp generate: another rank failed (its message is in the job's output); "
                 "nothing was written to " + out.string());
   }
 
-  result.local_demos = next_local.load();
+  result.local_demos = workers.taken();
   result.stats.threads = threads;
-  if (verdict == Cancelled) {
+  if (verdict.status == Cancelled) {
     result.stats.cancelled = true;
     return result;  // the writer is destroyed unfinished: its temporary is removed
   }
-  result.demos_needed = needed;
+  result.demos_needed = verdict.needed;
   if (result.local_demos > 0) {
     writer->finish();
   } else {
     writer.reset();
   }
   GenerationStats& s = result.stats;
-  for (std::uint64_t j = 0; j < finished.size(); ++j) {
-    const Finished& f = finished[j];
-    if (rank + j * R >= needed) {
-      ++s.discarded_demos;
-      continue;
-    }
-    s.pairs += f.samples;
-    ++s.demos;
-    s.unconverged_demos += f.summary.converged ? 0 : 1;
-    s.start_attempts += std::uint64_t(f.summary.start.attempts);
-    s.clipped_labels += std::uint64_t(f.summary.clipped_labels);
-    s.noisy_frames += std::uint64_t(f.summary.noisy_frames);
-    s.undetected_frames += std::uint64_t(f.summary.undetected_frames);
-    s.min_samples_per_demo =
-        s.min_samples_per_demo == 0 ? f.samples : std::min(s.min_samples_per_demo, f.samples);
-    s.max_samples_per_demo = std::max(s.max_samples_per_demo, f.samples);
-  }
+  workers.tally(verdict.needed).write_to(s);
   s.seconds = std::chrono::duration<double>(Clock::now() - start).count();
   s.pairs_per_s = s.seconds > 0 ? double(s.pairs) / s.seconds : 0.0;
   return result;

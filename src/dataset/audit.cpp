@@ -43,68 +43,65 @@ void check_demo(const Reader& reader, const DemoInfo& demo, std::vector<std::uin
   reader.read_states(demo.demo);  // checked as it is read: finite, time not decreasing
 }
 
-}  // namespace
+// Images and states, in parallel: workers take demos in index order; after a failure no demo
+// beyond the failing one is started, and the lowest failing demo is reported, so the error does
+// not depend on the thread count.
+class DemoChecks {
+ public:
+  DemoChecks(const Reader& reader, const AuditOptions& options)
+      : reader_(reader), options_(options), demos_(reader.demos()), first_failure_(demos_.size()) {}
 
-DatasetAudit audit_dataset(const Reader& reader, const AuditOptions& options) {
-  if (options.threads < 0) {
-    throw ConfigError("AuditOptions.threads = " + std::to_string(options.threads) +
-                      ": expected >= 0");
+  // Throws the lowest failing demo's error.
+  void run(std::size_t threads) {
+    std::vector<std::thread> pool;
+    for (std::size_t t = 1; t < threads; ++t) pool.emplace_back([this] { work(); });
+    work();
+    for (auto& t : pool) t.join();
+    if (!failures_.empty()) std::rethrow_exception(failures_.begin()->second);
   }
-  const std::vector<DemoInfo>& demos = reader.demos();
-  const std::size_t image_bytes = reader.image_format().bytes();
-  const std::uint64_t total = reader.total_samples();
 
-  // Images and states, in parallel: workers take demos in index order; after a failure no demo
-  // beyond the failing one is started, and the lowest failing demo is reported, so the error
-  // does not depend on the thread count.
-  std::size_t threads = options.threads > 0 ? static_cast<std::size_t>(options.threads)
-                                            : std::max(1u, std::thread::hardware_concurrency());
-  threads = std::min(threads, demos.size());
-  std::atomic<std::size_t> next{0};
-  std::atomic<std::size_t> first_failure{demos.size()};
-  std::mutex mutex;  // guards failures, done and the progress callback
-  std::map<std::size_t, std::exception_ptr> failures;
-  std::uint64_t done = 0;
-  const auto worker = [&] {
+ private:
+  void work() {
     // About 8 MB of images at a time (fewer when no demo is that long): every chunk
     // decompressed, memory stays small.
+    const std::size_t image_bytes = reader_.image_format().bytes();
     std::uint64_t longest = 1;
-    for (const DemoInfo& d : demos) longest = std::max(longest, d.num_samples);
+    for (const DemoInfo& d : demos_) longest = std::max(longest, d.num_samples);
     const std::size_t batch = static_cast<std::size_t>(std::min<std::uint64_t>(
         longest, std::max<std::size_t>(1, (std::size_t{8} << 20) / image_bytes)));
     std::vector<std::uint8_t> images(batch * image_bytes);
     std::vector<SampleRef> refs;
-    for (std::size_t d; (d = next.fetch_add(1)) < demos.size();) {
-      if (d > first_failure.load()) break;
+    const std::uint64_t total = reader_.total_samples();
+    for (std::size_t d; (d = next_.fetch_add(1)) < demos_.size();) {
+      if (d > first_failure_.load()) break;
       try {
-        check_demo(reader, demos[d], images, refs, [&](std::uint64_t count) {
-          std::lock_guard<std::mutex> lock(mutex);
-          done += count;
-          if (options.progress) options.progress(done, total);
+        check_demo(reader_, demos_[d], images, refs, [&](std::uint64_t count) {
+          std::lock_guard<std::mutex> lock(mutex_);
+          done_ += count;
+          if (options_.progress) options_.progress(done_, total);
         });
       } catch (...) {
-        std::lock_guard<std::mutex> lock(mutex);
-        failures.emplace(d, std::current_exception());
-        std::size_t seen = first_failure.load();
-        while (d < seen && !first_failure.compare_exchange_weak(seen, d)) {
+        std::lock_guard<std::mutex> lock(mutex_);
+        failures_.emplace(d, std::current_exception());
+        std::size_t seen = first_failure_.load();
+        while (d < seen && !first_failure_.compare_exchange_weak(seen, d)) {
         }
       }
     }
-  };
-  std::vector<std::thread> pool;
-  for (std::size_t t = 1; t < threads; ++t) pool.emplace_back(worker);
-  worker();
-  for (auto& t : pool) t.join();
-  if (!failures.empty()) std::rethrow_exception(failures.begin()->second);
+  }
 
-  DatasetAudit report;
-  report.demos = demos.size();
-  report.samples = total;
-  report.image = reader.image_format();
-  report.storage = reader.storage_summary();
-  report.without_checksum = reader.datasets_without_checksum();
-  report.env_args_bytes = reader.env_args().size();
-  report.env_args_digest = fnv1a64_hex(reader.env_args());
+  const Reader& reader_;
+  const AuditOptions& options_;
+  const std::vector<DemoInfo>& demos_;
+  std::atomic<std::size_t> next_{0};
+  std::atomic<std::size_t> first_failure_;
+  std::mutex mutex_;  // guards failures_, done_ and the progress callback
+  std::map<std::size_t, std::exception_ptr> failures_;
+  std::uint64_t done_ = 0;
+};
+
+// Label statistics, serially in file order so the mean's rounding is always the same.
+void add_label_statistics(const Reader& reader, DatasetAudit& report) {
   report.ball_radius_min = std::numeric_limits<double>::infinity();
   report.samples_per_demo_min = std::numeric_limits<std::uint64_t>::max();
   std::array<double, kActionDim> sum{};
@@ -115,8 +112,7 @@ DatasetAudit audit_dataset(const Reader& reader, const AuditOptions& options) {
     report.actions[a].limit_min = reader.action_min()[a];
     report.actions[a].limit_max = reader.action_max()[a];
   }
-  // Label statistics, serially in file order so the mean's rounding is always the same.
-  for (const DemoInfo& demo : demos) {
+  for (const DemoInfo& demo : reader.demos()) {
     report.ball_radius_min = std::min(report.ball_radius_min, demo.ball_radius);
     report.ball_radius_max = std::max(report.ball_radius_max, demo.ball_radius);
     report.samples_per_demo_min = std::min(report.samples_per_demo_min, demo.num_samples);
@@ -129,9 +125,33 @@ DatasetAudit audit_dataset(const Reader& reader, const AuditOptions& options) {
       sum[i % kActionDim] += labels[i];
     }
   }
+  const std::uint64_t total = reader.total_samples();
   for (std::size_t a = 0; a < kActionDim; ++a) {
     report.actions[a].mean = total > 0 ? sum[a] / static_cast<double>(total) : 0.0;
   }
+}
+
+}  // namespace
+
+DatasetAudit audit_dataset(const Reader& reader, const AuditOptions& options) {
+  if (options.threads < 0) {
+    throw ConfigError("AuditOptions.threads = " + std::to_string(options.threads) +
+                      ": expected >= 0");
+  }
+  std::size_t threads = options.threads > 0 ? static_cast<std::size_t>(options.threads)
+                                            : std::max(1u, std::thread::hardware_concurrency());
+  threads = std::min(threads, reader.demos().size());
+  DemoChecks(reader, options).run(threads);
+
+  DatasetAudit report;
+  report.demos = reader.demos().size();
+  report.samples = reader.total_samples();
+  report.image = reader.image_format();
+  report.storage = reader.storage_summary();
+  report.without_checksum = reader.datasets_without_checksum();
+  report.env_args_bytes = reader.env_args().size();
+  report.env_args_digest = fnv1a64_hex(reader.env_args());
+  add_label_statistics(reader, report);
   for (const std::string& name : reader.split_names()) {
     SplitStats s;
     s.name = name;

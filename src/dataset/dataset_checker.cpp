@@ -83,29 +83,9 @@ Storage DatasetChecker::check_storage(hid_t ds, const std::vector<hsize_t>& dims
     throw_format(where, "claims more than 2^64 bytes");
   }
   switch (s.layout) {
-    case H5D_CONTIGUOUS: {
-      // Raw data in files beside this one (H5Pset_external): not data of this file, and read
-      // as zeros where those files are missing.
-      const int external = H5Pget_external_count(dcpl.get());
-      if (external != 0) {
-        throw_format(where, "keeps its data in " + std::to_string(external) +
-                                " external raw file(s), not in this file: refused (a dataset "
-                                "must hold its own data)");
-      }
-      const hsize_t stored = H5Dget_storage_size(ds);
-      if (stored != bytes) {
-        throw_format(where, "stores " + std::to_string(stored) + " bytes, expected " +
-                                std::to_string(bytes) + " for shape " + describe_dims(dims) +
-                                " (never written or truncated)");
-      }
-      const haddr_t offset = H5Dget_offset(ds);
-      if (bytes > 0 &&
-          (offset == HADDR_UNDEF || offset > file_bytes_ || bytes > file_bytes_ - offset)) {
-        throw_format(where, "its " + std::to_string(bytes) +
-                                " bytes lie beyond the end of the file (truncated?)");
-      }
+    case H5D_CONTIGUOUS:
+      check_contiguous(ds, dcpl.get(), dims, bytes, where);
       break;
-    }
     case H5D_COMPACT: {
       // The data sit in the object header; libhdf5 1.10 copies `bytes` out of it without
       // checking that the header holds that many (a fuzzed file made it read out of bounds).
@@ -117,81 +97,9 @@ Storage DatasetChecker::check_storage(hid_t ds, const std::vector<hsize_t>& dims
       }
       break;
     }
-    case H5D_CHUNKED: {
-      const int rank = H5Pget_chunk(dcpl.get(), 0, nullptr);
-      if (rank != static_cast<int>(dims.size())) {
-        throw_format(where, "has chunks of rank " + std::to_string(rank) + " for shape " +
-                                describe_dims(dims));
-      }
-      s.chunk.resize(dims.size());
-      check_rc(H5Pget_chunk(dcpl.get(), rank, s.chunk.data()), Fault::Format, where,
-               "cannot read the chunk shape");
-      // Chunks may outgrow an extendible axis, never a fixed one: libhdf5 1.10 trusts that and
-      // copies out of bounds otherwise (a fuzzed file with a (32, 8224, 3) chunk for a
-      // (32, 32, 3) image made it crash).
-      std::vector<hsize_t> max_dims(dims.size());
-      {
-        Hid space(check_id(H5Dget_space(ds), Fault::Format, where, "cannot read the shape"));
-        check_rc(H5Sget_simple_extent_dims(space.get(), nullptr, max_dims.data()), Fault::Format,
-                 where, "cannot read the shape");
-      }
-      for (std::size_t i = 0; i < dims.size(); ++i) {
-        if (max_dims[i] != H5S_UNLIMITED && (max_dims[i] < dims[i] || s.chunk[i] > max_dims[i])) {
-          throw_format(where, "has chunks " + describe_dims(s.chunk) +
-                                  " larger than its fixed shape " + describe_dims(max_dims));
-        }
-      }
-      std::uint64_t chunk_bytes = element_size;
-      std::uint64_t chunks = 1;
-      for (std::size_t i = 0; i < dims.size(); ++i) {
-        if (s.chunk[i] == 0) throw_format(where, "has a chunk dimension of 0");
-        if (mul_overflows(chunk_bytes, s.chunk[i], chunk_bytes) ||
-            chunk_bytes > options_.max_chunk_bytes) {
-          throw_format(where, "has chunks " + describe_dims(s.chunk) + " of more than " +
-                                  std::to_string(options_.max_chunk_bytes) + " bytes");
-        }
-        const std::uint64_t along = dims[i] / s.chunk[i] + (dims[i] % s.chunk[i] != 0);
-        if (mul_overflows(chunks, along, chunks)) throw_format(where, "claims too many chunks");
-      }
-      hsize_t written = 0;
-      // HDF5 1.10 needs the dataset's own dataspace here (H5S_ALL is refused).
-      Hid space(check_id(H5Dget_space(ds), Fault::Format, where, "cannot read the shape"));
-      check_rc(H5Dget_num_chunks(ds, space.get(), &written), Fault::Format, where,
-               "cannot count the chunks");
-      if (written != chunks) {
-        throw_format(where, "has " + std::to_string(written) + " of its " + std::to_string(chunks) +
-                                " chunks written (incomplete file)");
-      }
-      s.filters = H5Pget_nfilters(dcpl.get());
-      check_rc(s.filters, Fault::Format, where, "cannot read the filters");
-      std::vector<H5Z_filter_t> ids;
-      for (int i = 0; i < s.filters; ++i) {
-        unsigned flags = 0;
-        unsigned config = 0;
-        std::size_t cd_count = 8;
-        unsigned cd[8] = {};
-        char filter_name[64] = {};
-        const H5Z_filter_t id =
-            H5Pget_filter2(dcpl.get(), static_cast<unsigned>(i), &flags, &cd_count, cd,
-                           sizeof filter_name, filter_name, &config);
-        if (id < 0) throw_hdf5(Fault::Format, file_, where.object, "cannot read a filter");
-        if (H5Zfilter_avail(id) <= 0) {
-          throw_format(where, "is compressed with filter " + std::to_string(id) + " (" +
-                                  filter_name + "), which this HDF5 build does not have");
-        }
-        ids.push_back(id);
-        if (id == H5Z_FILTER_DEFLATE) s.deflate_level = cd_count > 0 ? cd[0] : 0;
-        s.filter_names.emplace_back(id == H5Z_FILTER_DEFLATE      ? "deflate"
-                                    : id == H5Z_FILTER_SHUFFLE    ? "shuffle"
-                                    : id == H5Z_FILTER_FLETCHER32 ? "fletcher32"
-                                                                  : filter_name);
-      }
-      s.fletcher32 = !ids.empty() && ids.back() == H5Z_FILTER_FLETCHER32;
-      const std::size_t before_checksum = ids.size() - (s.fletcher32 ? 1 : 0);
-      s.deflate = before_checksum == 1 && ids.front() == H5Z_FILTER_DEFLATE;
-      s.own_filters = before_checksum == 0 || s.deflate;
+    case H5D_CHUNKED:
+      check_chunked(ds, dcpl.get(), dims, element_size, where, s);
       break;
-    }
     case H5D_VIRTUAL:
       // A view onto other datasets, in this file or others: where a source is missing libhdf5
       // reads the fill value without a word, so a label would read 0.25 and an image black.
@@ -202,6 +110,121 @@ Storage DatasetChecker::check_storage(hid_t ds, const std::vector<hsize_t>& dims
       throw_format(where, "has an unknown storage layout");
   }
   return s;
+}
+
+void DatasetChecker::check_contiguous(hid_t ds, hid_t dcpl, const std::vector<hsize_t>& dims,
+                                      std::uint64_t bytes, const Where& where) const {
+  // Raw data in files beside this one (H5Pset_external): not data of this file, and read as
+  // zeros where those files are missing.
+  const int external = H5Pget_external_count(dcpl);
+  if (external != 0) {
+    throw_format(where, "keeps its data in " + std::to_string(external) +
+                            " external raw file(s), not in this file: refused (a dataset "
+                            "must hold its own data)");
+  }
+  const hsize_t stored = H5Dget_storage_size(ds);
+  if (stored != bytes) {
+    throw_format(where, "stores " + std::to_string(stored) + " bytes, expected " +
+                            std::to_string(bytes) + " for shape " + describe_dims(dims) +
+                            " (never written or truncated)");
+  }
+  const haddr_t offset = H5Dget_offset(ds);
+  if (bytes > 0 &&
+      (offset == HADDR_UNDEF || offset > file_bytes_ || bytes > file_bytes_ - offset)) {
+    throw_format(where, "its " + std::to_string(bytes) +
+                            " bytes lie beyond the end of the file (truncated?)");
+  }
+}
+
+void DatasetChecker::check_chunked(hid_t ds, hid_t dcpl, const std::vector<hsize_t>& dims,
+                                   std::size_t element_size, const Where& where, Storage& s) const {
+  const int rank = H5Pget_chunk(dcpl, 0, nullptr);
+  if (rank != static_cast<int>(dims.size())) {
+    throw_format(
+        where, "has chunks of rank " + std::to_string(rank) + " for shape " + describe_dims(dims));
+  }
+  s.chunk.resize(dims.size());
+  check_rc(H5Pget_chunk(dcpl, rank, s.chunk.data()), Fault::Format, where,
+           "cannot read the chunk shape");
+  check_chunks_fit(ds, dims, s.chunk, where);
+  const std::uint64_t chunks = count_chunks(dims, s.chunk, element_size, where);
+  hsize_t written = 0;
+  // HDF5 1.10 needs the dataset's own dataspace here (H5S_ALL is refused).
+  Hid space(check_id(H5Dget_space(ds), Fault::Format, where, "cannot read the shape"));
+  check_rc(H5Dget_num_chunks(ds, space.get(), &written), Fault::Format, where,
+           "cannot count the chunks");
+  if (written != chunks) {
+    throw_format(where, "has " + std::to_string(written) + " of its " + std::to_string(chunks) +
+                            " chunks written (incomplete file)");
+  }
+  read_filters(dcpl, where, s);
+}
+
+void DatasetChecker::check_chunks_fit(hid_t ds, const std::vector<hsize_t>& dims,
+                                      const std::vector<hsize_t>& chunk, const Where& where) const {
+  // Chunks may outgrow an extendible axis, never a fixed one: libhdf5 1.10 trusts that and
+  // copies out of bounds otherwise (a fuzzed file with a (32, 8224, 3) chunk for a (32, 32, 3)
+  // image made it crash).
+  std::vector<hsize_t> max_dims(dims.size());
+  {
+    Hid space(check_id(H5Dget_space(ds), Fault::Format, where, "cannot read the shape"));
+    check_rc(H5Sget_simple_extent_dims(space.get(), nullptr, max_dims.data()), Fault::Format, where,
+             "cannot read the shape");
+  }
+  for (std::size_t i = 0; i < dims.size(); ++i) {
+    if (max_dims[i] != H5S_UNLIMITED && (max_dims[i] < dims[i] || chunk[i] > max_dims[i])) {
+      throw_format(where, "has chunks " + describe_dims(chunk) + " larger than its fixed shape " +
+                              describe_dims(max_dims));
+    }
+  }
+}
+
+std::uint64_t DatasetChecker::count_chunks(const std::vector<hsize_t>& dims,
+                                           const std::vector<hsize_t>& chunk,
+                                           std::size_t element_size, const Where& where) const {
+  std::uint64_t chunk_bytes = element_size;
+  std::uint64_t chunks = 1;
+  for (std::size_t i = 0; i < dims.size(); ++i) {
+    if (chunk[i] == 0) throw_format(where, "has a chunk dimension of 0");
+    if (mul_overflows(chunk_bytes, chunk[i], chunk_bytes) ||
+        chunk_bytes > options_.max_chunk_bytes) {
+      throw_format(where, "has chunks " + describe_dims(chunk) + " of more than " +
+                              std::to_string(options_.max_chunk_bytes) + " bytes");
+    }
+    const std::uint64_t along = dims[i] / chunk[i] + (dims[i] % chunk[i] != 0);
+    if (mul_overflows(chunks, along, chunks)) throw_format(where, "claims too many chunks");
+  }
+  return chunks;
+}
+
+void DatasetChecker::read_filters(hid_t dcpl, const Where& where, Storage& s) const {
+  s.filters = H5Pget_nfilters(dcpl);
+  check_rc(s.filters, Fault::Format, where, "cannot read the filters");
+  std::vector<H5Z_filter_t> ids;
+  for (int i = 0; i < s.filters; ++i) {
+    unsigned flags = 0;
+    unsigned config = 0;
+    std::size_t cd_count = 8;
+    unsigned cd[8] = {};
+    char filter_name[64] = {};
+    const H5Z_filter_t id = H5Pget_filter2(dcpl, static_cast<unsigned>(i), &flags, &cd_count, cd,
+                                           sizeof filter_name, filter_name, &config);
+    if (id < 0) throw_hdf5(Fault::Format, file_, where.object, "cannot read a filter");
+    if (H5Zfilter_avail(id) <= 0) {
+      throw_format(where, "is compressed with filter " + std::to_string(id) + " (" + filter_name +
+                              "), which this HDF5 build does not have");
+    }
+    ids.push_back(id);
+    if (id == H5Z_FILTER_DEFLATE) s.deflate_level = cd_count > 0 ? cd[0] : 0;
+    s.filter_names.emplace_back(id == H5Z_FILTER_DEFLATE      ? "deflate"
+                                : id == H5Z_FILTER_SHUFFLE    ? "shuffle"
+                                : id == H5Z_FILTER_FLETCHER32 ? "fletcher32"
+                                                              : filter_name);
+  }
+  s.fletcher32 = !ids.empty() && ids.back() == H5Z_FILTER_FLETCHER32;
+  const std::size_t before_checksum = ids.size() - (s.fletcher32 ? 1 : 0);
+  s.deflate = before_checksum == 1 && ids.front() == H5Z_FILTER_DEFLATE;
+  s.own_filters = before_checksum == 0 || s.deflate;
 }
 
 std::string describe_storage(const Storage& s, bool direct) {

@@ -67,6 +67,16 @@ class DatasetChecker {
  private:
   Storage check_storage(hid_t ds, const std::vector<hsize_t>& dims, std::size_t element_size,
                         const Where& where) const;
+  // check_storage's steps for contiguous and chunked layouts.
+  void check_contiguous(hid_t ds, hid_t dcpl, const std::vector<hsize_t>& dims, std::uint64_t bytes,
+                        const Where& where) const;
+  void check_chunked(hid_t ds, hid_t dcpl, const std::vector<hsize_t>& dims,
+                     std::size_t element_size, const Where& where, Storage& s) const;
+  void check_chunks_fit(hid_t ds, const std::vector<hsize_t>& dims,
+                        const std::vector<hsize_t>& chunk, const Where& where) const;
+  std::uint64_t count_chunks(const std::vector<hsize_t>& dims, const std::vector<hsize_t>& chunk,
+                             std::size_t element_size, const Where& where) const;
+  void read_filters(hid_t dcpl, const Where& where, Storage& s) const;
 
   std::string_view file_;
   std::uint64_t file_bytes_;

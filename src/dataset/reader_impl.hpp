@@ -83,10 +83,28 @@ struct Reader::Impl {
   // Opens a file (`path`) or a file image (`bytes`) and validates it.
   static std::unique_ptr<Impl> open(std::string name, ReaderOptions options,
                                     const std::filesystem::path* path, std::string_view bytes);
+  // The checks at open (reader_validation.cpp), in the order validate_file() makes them.
   void validate_file();
+  void read_superblock_version();
+  detail::Hid open_data_group(const detail::DatasetChecker& checker) const;
+  std::int64_t read_root_attributes(hid_t data);  // returns the attribute total
+  void read_action_attributes(hid_t data);
+  void validate_demos(hid_t data, std::int64_t claimed_total,
+                      const detail::DatasetChecker& checker);
   void validate_demo(hid_t data, std::uint32_t index, const detail::DatasetChecker& checker,
                      detail::DemoEntry& entry);
+  void validate_images(hid_t group, const detail::DatasetChecker& checker,
+                       detail::DemoEntry& entry);
+  void check_image_shape(const std::vector<hsize_t>& dims, const detail::Where& w);
+  // Opens every per-sample dataset of the demo; returns the actions.
+  detail::Hid open_sample_datasets(hid_t group, const detail::DatasetChecker& checker,
+                                   const detail::DemoEntry& entry) const;
+  void validate_labels(hid_t actions, detail::DemoEntry& entry) const;
   void validate_masks(const detail::DatasetChecker& checker);
+  std::vector<std::uint32_t> read_split(hid_t mask, const std::string& split,
+                                        const detail::DatasetChecker& checker);
+  std::vector<std::uint32_t> split_indices(const std::vector<std::string>& listed,
+                                           const detail::Where& w) const;
   // Every state finite, the time never decreasing; throws FormatError naming the demo.
   void validate_states(const detail::DemoEntry& entry, const DemoStates& states) const;
   DemoStates read_states(std::size_t pos) const;  // HDF5 lock held; checked

@@ -66,13 +66,18 @@ std::string describe(const EvalConfig& c) {
   return s;
 }
 
-void draw_3d(const Evaluation& e, int max_paths, cv::Mat& img) {
-  const OrthographicView view(-58.0, 24.0);
-  std::vector<const EpisodeResult*> shown;
-  for (const EpisodeResult& r : e.episodes) {
-    if (!r.ticks.empty() && static_cast<int>(shown.size()) < max_paths) shown.push_back(&r);
-  }
-  // The floor box: every point's x, y; z from the lowest ball bottom.
+// The episodes' box (whole 5 cm steps), seen from one fixed direction, fitted to the image.
+struct Scene3d {
+  static constexpr double kStep = 0.05;  // m, the grid
+  OrthographicView view;
+  Eigen::Vector3d lo, hi;
+  ViewportMap map;
+  cv::Point2d px(const Eigen::Vector3d& p) const { return map(view.project(p)); }
+};
+
+// The floor box: every point's x, y; z from the lowest ball bottom. Not finite if no ticks.
+std::pair<Eigen::Vector3d, Eigen::Vector3d> path_box(
+    const std::vector<const EpisodeResult*>& shown) {
   Eigen::Vector3d lo = Eigen::Vector3d::Constant(INFINITY), hi = -lo;
   for (const EpisodeResult* r : shown) {
     for (const TickRecord& t : r->ticks) {
@@ -83,13 +88,17 @@ void draw_3d(const Evaluation& e, int max_paths, cv::Mat& img) {
       lo.z() = std::min(lo.z(), t.base_p_ball.z() - r->ball_radius);
     }
   }
-  if (!std::isfinite(lo.x())) return;
-  const double step = 0.05;
+  return {lo, hi};
+}
+
+Scene3d fit_scene(Eigen::Vector3d lo, Eigen::Vector3d hi, cv::Size size) {
+  const double step = Scene3d::kStep;
   for (int k = 0; k < 3; ++k) {
     lo[k] = std::floor(lo[k] / step) * step;
     hi[k] = std::ceil(hi[k] / step) * step;
     if (hi[k] - lo[k] < step) hi[k] = lo[k] + step;
   }
+  const OrthographicView view(-58.0, 24.0);
   Eigen::Vector2d plo = Eigen::Vector2d::Constant(INFINITY), phi = -plo;
   for (int corner = 0; corner < 8; ++corner) {
     const Eigen::Vector3d p((corner & 1) ? hi.x() : lo.x(), (corner & 2) ? hi.y() : lo.y(),
@@ -98,24 +107,28 @@ void draw_3d(const Evaluation& e, int max_paths, cv::Mat& img) {
     plo = plo.cwiseMin(q);
     phi = phi.cwiseMax(q);
   }
-  const ViewportMap map(plo, phi, img.size(), 48);
-  auto px = [&](const Eigen::Vector3d& p) { return map(view.project(p)); };
+  return Scene3d{view, lo, hi, ViewportMap(plo, phi, size, 48)};
+}
 
-  // Floor grid and the box's vertical edges, then the axes' ticks.
+// Floor grid and the box's vertical edges, then the axes' ticks and names.
+void draw_box(const Scene3d& s, cv::Mat& img) {
+  const Eigen::Vector3d& lo = s.lo;
+  const Eigen::Vector3d& hi = s.hi;
+  const double step = Scene3d::kStep;
   for (double x = lo.x(); x <= hi.x() + 1e-9; x += step) {
-    cv::line(img, px({x, lo.y(), lo.z()}), px({x, hi.y(), lo.z()}), kFloor, 1, cv::LINE_AA);
+    cv::line(img, s.px({x, lo.y(), lo.z()}), s.px({x, hi.y(), lo.z()}), kFloor, 1, cv::LINE_AA);
   }
   for (double y = lo.y(); y <= hi.y() + 1e-9; y += step) {
-    cv::line(img, px({lo.x(), y, lo.z()}), px({hi.x(), y, lo.z()}), kFloor, 1, cv::LINE_AA);
+    cv::line(img, s.px({lo.x(), y, lo.z()}), s.px({hi.x(), y, lo.z()}), kFloor, 1, cv::LINE_AA);
   }
   for (double z = lo.z(); z <= hi.z() + 1e-9; z += step) {
-    cv::line(img, px({lo.x(), hi.y(), z}), px({hi.x(), hi.y(), z}), kFloor, 1, cv::LINE_AA);
-    cv::line(img, px({lo.x(), lo.y(), z}), px({lo.x(), hi.y(), z}), kFloor, 1, cv::LINE_AA);
+    cv::line(img, s.px({lo.x(), hi.y(), z}), s.px({hi.x(), hi.y(), z}), kFloor, 1, cv::LINE_AA);
+    cv::line(img, s.px({lo.x(), lo.y(), z}), s.px({lo.x(), hi.y(), z}), kFloor, 1, cv::LINE_AA);
   }
   char label[96];
   auto tick = [&](const Eigen::Vector3d& at, double value, cv::Point offset) {
     std::snprintf(label, sizeof label, "%.2f", value);
-    cv::putText(img, label, cv::Point(px(at)) + offset, cv::FONT_HERSHEY_SIMPLEX, 0.36, kInk, 1,
+    cv::putText(img, label, cv::Point(s.px(at)) + offset, cv::FONT_HERSHEY_SIMPLEX, 0.36, kInk, 1,
                 cv::LINE_AA);
   };
   for (double x = lo.x(); x <= hi.x() + 1e-9; x += 2 * step)
@@ -123,43 +136,48 @@ void draw_3d(const Evaluation& e, int max_paths, cv::Mat& img) {
   for (double y = lo.y(); y <= hi.y() + 1e-9; y += 2 * step) tick({hi.x(), y, lo.z()}, y, {6, 12});
   for (double z = lo.z(); z <= hi.z() + 1e-9; z += 2 * step) tick({lo.x(), hi.y(), z}, z, {-40, 4});
   cv::putText(img, "x (m)",
-              cv::Point(px({0.5 * (lo.x() + hi.x()), lo.y(), lo.z()})) + cv::Point(-30, 44),
+              cv::Point(s.px({0.5 * (lo.x() + hi.x()), lo.y(), lo.z()})) + cv::Point(-30, 44),
               cv::FONT_HERSHEY_SIMPLEX, 0.45, kInk, 1, cv::LINE_AA);
   cv::putText(img, "y (m)",
-              cv::Point(px({hi.x(), 0.5 * (lo.y() + hi.y()), lo.z()})) + cv::Point(30, 24),
+              cv::Point(s.px({hi.x(), 0.5 * (lo.y() + hi.y()), lo.z()})) + cv::Point(30, 24),
               cv::FONT_HERSHEY_SIMPLEX, 0.45, kInk, 1, cv::LINE_AA);
-  cv::putText(img, "z (m)", cv::Point(px({lo.x(), hi.y(), hi.z()})) + cv::Point(-48, 18),
+  cv::putText(img, "z (m)", cv::Point(s.px({lo.x(), hi.y(), hi.z()})) + cv::Point(-48, 18),
               cv::FONT_HERSHEY_SIMPLEX, 0.45, kInk, 1, cv::LINE_AA);
+}
 
-  // Balls first (behind every path), as outlines over a light fill, with their paths if they
-  // moved; then the end-effector paths.
+// Balls first (behind every path), as outlines over a light fill, with their paths if they
+// moved.
+void draw_balls(const Scene3d& s, const std::vector<const EpisodeResult*>& shown, cv::Mat& img) {
   for (const EpisodeResult* r : shown) {
     for (std::size_t k = 1; k < r->ticks.size(); ++k) {
       if ((r->ticks[k].base_p_ball - r->ticks[k - 1].base_p_ball).norm() > 1e-9) {
-        cv::line(img, px(r->ticks[k - 1].base_p_ball), px(r->ticks[k].base_p_ball),
+        cv::line(img, s.px(r->ticks[k - 1].base_p_ball), s.px(r->ticks[k].base_p_ball),
                  cv::Scalar(160, 160, 160), 1, cv::LINE_AA);
       }
     }
     const Eigen::Vector3d ball = r->ticks.back().base_p_ball;
-    const int radius = std::max(2, static_cast<int>(r->ball_radius * map.scale));
+    const int radius = std::max(2, static_cast<int>(r->ball_radius * s.map.scale));
     cv::Mat overlay = img.clone();
-    cv::circle(overlay, px(ball), radius, cv::Scalar(200, 225, 250), cv::FILLED, cv::LINE_AA);
+    cv::circle(overlay, s.px(ball), radius, cv::Scalar(200, 225, 250), cv::FILLED, cv::LINE_AA);
     cv::addWeighted(overlay, 0.5, img, 0.5, 0.0, img);
-    cv::circle(img, px(ball), radius, cv::Scalar(110, 160, 220), 1, cv::LINE_AA);
+    cv::circle(img, s.px(ball), radius, cv::Scalar(110, 160, 220), 1, cv::LINE_AA);
   }
+}
+
+// The end-effector paths, then their end markers last, so that no path hides a failure.
+void draw_paths(const Scene3d& s, const std::vector<const EpisodeResult*>& shown, cv::Mat& img) {
   for (std::size_t i = 0; i < shown.size(); ++i) {
     const EpisodeResult& r = *shown[i];
     const cv::Scalar c = palette(static_cast<int>(i));
     for (std::size_t k = 1; k < r.ticks.size(); ++k) {
-      cv::line(img, px(r.ticks[k - 1].base_p_grasp), px(r.ticks[k].base_p_grasp), c, 2,
+      cv::line(img, s.px(r.ticks[k - 1].base_p_grasp), s.px(r.ticks[k].base_p_grasp), c, 2,
                cv::LINE_AA);
     }
-    cv::circle(img, px(r.ticks.front().base_p_grasp), 4, c, cv::FILLED, cv::LINE_AA);
+    cv::circle(img, s.px(r.ticks.front().base_p_grasp), 4, c, cv::FILLED, cv::LINE_AA);
   }
-  // End markers last, so that no path hides a failure.
   for (std::size_t i = 0; i < shown.size(); ++i) {
     const EpisodeResult& r = *shown[i];
-    const cv::Point end = px(r.ticks.back().base_p_grasp);
+    const cv::Point end = s.px(r.ticks.back().base_p_grasp);
     if (r.success) {
       cv::drawMarker(img, end, palette(static_cast<int>(i)), cv::MARKER_TILTED_CROSS, 9, 2);
     } else {
@@ -167,6 +185,20 @@ void draw_3d(const Evaluation& e, int max_paths, cv::Mat& img) {
       cv::drawMarker(img, end, cv::Scalar(0, 0, 220), cv::MARKER_TILTED_CROSS, 13, 2);
     }
   }
+}
+
+void draw_3d(const Evaluation& e, int max_paths, cv::Mat& img) {
+  std::vector<const EpisodeResult*> shown;
+  for (const EpisodeResult& r : e.episodes) {
+    if (!r.ticks.empty() && static_cast<int>(shown.size()) < max_paths) shown.push_back(&r);
+  }
+  const auto [lo, hi] = path_box(shown);
+  if (!std::isfinite(lo.x())) return;
+  const Scene3d scene = fit_scene(lo, hi, img.size());
+  draw_box(scene, img);
+  draw_balls(scene, shown, img);
+  draw_paths(scene, shown, img);
+  char label[96];
   std::snprintf(label, sizeof label, "%zu of %zu episodes", shown.size(), e.episodes.size());
   cv::putText(img, std::string(label) + ": dot = start, x = end (red x = failed)",
               {12, img.rows - 12}, cv::FONT_HERSHEY_SIMPLEX, 0.42, kInk, 1, cv::LINE_AA);

@@ -74,6 +74,149 @@ std::pair<double, double> data_range(const std::vector<Series>& series, bool x_a
   return {lo, hi};
 }
 
+using Lines = std::vector<std::pair<double, std::string>>;
+
+// The axis's fixed range, or the data's and the reference lines' widened to whole ticks.
+std::pair<double, double> axis_range(const std::optional<std::pair<double, double>>& fixed,
+                                     const std::vector<Series>& series, const Lines& lines,
+                                     bool x_axis) {
+  if (fixed) return *fixed;
+  std::pair<double, double> r = data_range(series, x_axis);
+  for (const auto& [v, label] : lines) {
+    r.first = std::min(r.first, v);
+    r.second = std::max(r.second, v);
+  }
+  const double step = nice_step(r.second - r.first, 5);
+  return std::pair<double, double>{std::floor(r.first / step) * step,
+                                   std::ceil(r.second / step) * step};
+}
+
+// The plot area in the image and the data ranges it shows.
+struct Axes {
+  cv::Rect area;
+  double x0, x1, y0, y1;
+  cv::Point2d px(double x, double y) const {
+    return cv::Point2d(area.x + (x - x0) / (x1 - x0) * area.width,
+                       area.y + area.height - (y - y0) / (y1 - y0) * area.height);
+  }
+};
+
+void draw_grid(cv::Mat& img, const Axes& a) {
+  const cv::Rect& area = a.area;
+  const double xs = nice_step(a.x1 - a.x0, 6), ys = nice_step(a.y1 - a.y0, 5);
+  for (double x = std::ceil(a.x0 / xs - 1e-9) * xs; x <= a.x1 + xs * 1e-9; x += xs) {
+    const cv::Point2d p = a.px(x, a.y0);
+    cv::line(img, {static_cast<int>(p.x), area.y}, {static_cast<int>(p.x), area.y + area.height},
+             kGrid, 1);
+    const std::string label = tick_label(x, xs);
+    const cv::Size ts = text_size(label, 0.42);
+    text(img, label, {static_cast<int>(p.x) - ts.width / 2, area.y + area.height + 18}, 0.42, kInk);
+  }
+  for (double y = std::ceil(a.y0 / ys - 1e-9) * ys; y <= a.y1 + ys * 1e-9; y += ys) {
+    const cv::Point2d p = a.px(a.x0, y);
+    cv::line(img, {area.x, static_cast<int>(p.y)}, {area.x + area.width, static_cast<int>(p.y)},
+             kGrid, 1);
+    const std::string label = tick_label(y, ys);
+    const cv::Size ts = text_size(label, 0.42);
+    text(img, label, {area.x - ts.width - 6, static_cast<int>(p.y) + ts.height / 2}, 0.42, kInk);
+  }
+  cv::rectangle(img, area, kInk, 1);
+}
+
+void draw_reference_lines(cv::Mat& img, const Axes& a, const Lines& h_lines, const Lines& v_lines) {
+  cv::Mat clip = img(a.area);
+  const cv::Point2d shift(-a.area.x, -a.area.y);
+  for (const auto& [y, label] : h_lines) {
+    if (y < a.y0 || y > a.y1) continue;
+    dashed_line(clip, a.px(a.x0, y) + shift, a.px(a.x1, y) + shift, kReference, 1);
+    if (!label.empty()) {
+      text(img, label, cv::Point(a.area.x + 6, static_cast<int>(a.px(a.x0, y).y) - 5), 0.4,
+           kReference);
+    }
+  }
+  for (const auto& [x, label] : v_lines) {
+    if (x < a.x0 || x > a.x1) continue;
+    dashed_line(clip, a.px(x, a.y0) + shift, a.px(x, a.y1) + shift, kReference, 1);
+    if (!label.empty()) {
+      text(img, label, cv::Point(static_cast<int>(a.px(x, a.y1).x) + 4, a.area.y + 14), 0.4,
+           kReference);
+    }
+  }
+}
+
+// The data, clipped to the plot area; a non-finite point breaks a line.
+void draw_series(cv::Mat& img, const Axes& a, const std::vector<Series>& series) {
+  cv::Mat clip = img(a.area);
+  const cv::Point2d shift(-a.area.x, -a.area.y);
+  for (const Series& s : series) {
+    std::optional<cv::Point2d> previous;
+    for (std::size_t i = 0; i < s.x.size(); ++i) {
+      if (!std::isfinite(s.x[i]) || !std::isfinite(s.y[i])) {
+        previous.reset();
+        continue;
+      }
+      const cv::Point2d p = a.px(s.x[i], s.y[i]) + shift;
+      if (s.style == Series::Style::Points) {
+        cv::circle(clip, p, s.thickness, s.colour, cv::FILLED, cv::LINE_AA);
+      } else if (previous) {
+        if (s.style == Series::Style::Dashed) {
+          dashed_line(clip, *previous, p, s.colour, s.thickness);
+        } else {
+          cv::line(clip, *previous, p, s.colour, s.thickness, cv::LINE_AA);
+        }
+      }
+      previous = p;
+    }
+  }
+}
+
+// The title, the x label and the y label written sideways.
+void draw_titles(cv::Mat& img, const cv::Rect& area, const std::string& title,
+                 const std::string& x_label, const std::string& y_label) {
+  const cv::Size size = img.size();
+  const cv::Size title_size = text_size(title, 0.6, 1);
+  text(img, title, {(size.width - title_size.width) / 2, 26}, 0.6, kInk, 1);
+  const cv::Size xl = text_size(x_label, 0.48);
+  text(img, x_label, {area.x + (area.width - xl.width) / 2, size.height - 12}, 0.48, kInk);
+  if (y_label.empty()) return;
+  const cv::Size yl = text_size(y_label, 0.48);
+  cv::Mat label(yl.height + 10, yl.width + 4, CV_8UC3, cv::Scalar(255, 255, 255));
+  text(label, y_label, {2, yl.height + 3}, 0.48, kInk);
+  cv::Mat turned;
+  cv::rotate(label, turned, cv::ROTATE_90_COUNTERCLOCKWISE);
+  const int yx = 6, yy = std::max(0, area.y + (area.height - turned.rows) / 2);
+  if (yy + turned.rows <= img.rows && yx + turned.cols <= img.cols) {
+    turned.copyTo(img(cv::Rect(yx, yy, turned.cols, turned.rows)));
+  }
+}
+
+// The legend of the labelled series, top right inside the area.
+void draw_legend(cv::Mat& img, const cv::Rect& area, const std::vector<Series>& series) {
+  int rows = 0, widest = 0;
+  for (const Series& s : series) {
+    if (s.label.empty()) continue;
+    ++rows;
+    widest = std::max(widest, text_size(s.label, 0.42).width);
+  }
+  if (rows == 0) return;
+  const int w = widest + 42, h = rows * 18 + 8;
+  const cv::Rect box(area.x + area.width - w - 8, area.y + 8, w, h);
+  cv::rectangle(img, box, cv::Scalar(255, 255, 255), cv::FILLED);
+  cv::rectangle(img, box, kGrid, 1);
+  int row = 0;
+  for (const Series& s : series) {
+    if (s.label.empty()) continue;
+    const int y = box.y + 14 + row * 18;
+    if (s.style == Series::Style::Points) {
+      cv::circle(img, {box.x + 16, y - 4}, 4, s.colour, cv::FILLED, cv::LINE_AA);
+    } else {
+      cv::line(img, {box.x + 6, y - 4}, {box.x + 28, y - 4}, s.colour, 2, cv::LINE_AA);
+    }
+    text(img, s.label, {box.x + 34, y}, 0.42, kInk);
+    ++row;
+  }
+}
+
 }  // namespace
 
 cv::Scalar palette(int index) {
@@ -122,128 +265,14 @@ cv::Mat Plot::render(cv::Size size) const {
   cv::Mat img(size, CV_8UC3, cv::Scalar(255, 255, 255));
   const int left = 78, right = 18, top = 40, bottom = 52;
   const cv::Rect area(left, top, size.width - left - right, size.height - top - bottom);
-
-  auto range = [&](bool x_axis) {
-    const auto& fixed = x_axis ? x_range_ : y_range_;
-    if (fixed) return *fixed;
-    std::pair<double, double> r = data_range(series_, x_axis);
-    for (const auto& [v, label] : x_axis ? v_lines_ : h_lines_) {
-      r.first = std::min(r.first, v);
-      r.second = std::max(r.second, v);
-    }
-    const double step = nice_step(r.second - r.first, 5);
-    return std::pair<double, double>{std::floor(r.first / step) * step,
-                                     std::ceil(r.second / step) * step};
-  };
-  const auto [x0, x1] = range(true);
-  const auto [y0, y1] = range(false);
-  auto px = [&](double x, double y) {
-    return cv::Point2d(area.x + (x - x0) / (x1 - x0) * area.width,
-                       area.y + area.height - (y - y0) / (y1 - y0) * area.height);
-  };
-
-  // Grid and ticks.
-  const double xs = nice_step(x1 - x0, 6), ys = nice_step(y1 - y0, 5);
-  for (double x = std::ceil(x0 / xs - 1e-9) * xs; x <= x1 + xs * 1e-9; x += xs) {
-    const cv::Point2d p = px(x, y0);
-    cv::line(img, {static_cast<int>(p.x), area.y}, {static_cast<int>(p.x), area.y + area.height},
-             kGrid, 1);
-    const std::string label = tick_label(x, xs);
-    const cv::Size ts = text_size(label, 0.42);
-    text(img, label, {static_cast<int>(p.x) - ts.width / 2, area.y + area.height + 18}, 0.42, kInk);
-  }
-  for (double y = std::ceil(y0 / ys - 1e-9) * ys; y <= y1 + ys * 1e-9; y += ys) {
-    const cv::Point2d p = px(x0, y);
-    cv::line(img, {area.x, static_cast<int>(p.y)}, {area.x + area.width, static_cast<int>(p.y)},
-             kGrid, 1);
-    const std::string label = tick_label(y, ys);
-    const cv::Size ts = text_size(label, 0.42);
-    text(img, label, {area.x - ts.width - 6, static_cast<int>(p.y) + ts.height / 2}, 0.42, kInk);
-  }
-  cv::rectangle(img, area, kInk, 1);
-
-  // Reference lines.
-  cv::Mat clip = img(area);
-  const cv::Point2d shift(-area.x, -area.y);
-  for (const auto& [y, label] : h_lines_) {
-    if (y < y0 || y > y1) continue;
-    dashed_line(clip, px(x0, y) + shift, px(x1, y) + shift, kReference, 1);
-    if (!label.empty()) {
-      text(img, label, cv::Point(area.x + 6, static_cast<int>(px(x0, y).y) - 5), 0.4, kReference);
-    }
-  }
-  for (const auto& [x, label] : v_lines_) {
-    if (x < x0 || x > x1) continue;
-    dashed_line(clip, px(x, y0) + shift, px(x, y1) + shift, kReference, 1);
-    if (!label.empty()) {
-      text(img, label, cv::Point(static_cast<int>(px(x, y1).x) + 4, area.y + 14), 0.4, kReference);
-    }
-  }
-
-  // Data, clipped to the plot area.
-  for (const Series& s : series_) {
-    std::optional<cv::Point2d> previous;
-    for (std::size_t i = 0; i < s.x.size(); ++i) {
-      if (!std::isfinite(s.x[i]) || !std::isfinite(s.y[i])) {
-        previous.reset();
-        continue;
-      }
-      const cv::Point2d p = px(s.x[i], s.y[i]) + shift;
-      if (s.style == Series::Style::Points) {
-        cv::circle(clip, p, s.thickness, s.colour, cv::FILLED, cv::LINE_AA);
-      } else if (previous) {
-        if (s.style == Series::Style::Dashed) {
-          dashed_line(clip, *previous, p, s.colour, s.thickness);
-        } else {
-          cv::line(clip, *previous, p, s.colour, s.thickness, cv::LINE_AA);
-        }
-      }
-      previous = p;
-    }
-  }
-
-  // Title, axis labels (the y label written sideways).
-  const cv::Size title_size = text_size(title_, 0.6, 1);
-  text(img, title_, {(size.width - title_size.width) / 2, 26}, 0.6, kInk, 1);
-  const cv::Size xl = text_size(x_label_, 0.48);
-  text(img, x_label_, {area.x + (area.width - xl.width) / 2, size.height - 12}, 0.48, kInk);
-  if (!y_label_.empty()) {
-    const cv::Size yl = text_size(y_label_, 0.48);
-    cv::Mat label(yl.height + 10, yl.width + 4, CV_8UC3, cv::Scalar(255, 255, 255));
-    text(label, y_label_, {2, yl.height + 3}, 0.48, kInk);
-    cv::Mat turned;
-    cv::rotate(label, turned, cv::ROTATE_90_COUNTERCLOCKWISE);
-    const int yx = 6, yy = std::max(0, area.y + (area.height - turned.rows) / 2);
-    if (yy + turned.rows <= img.rows && yx + turned.cols <= img.cols) {
-      turned.copyTo(img(cv::Rect(yx, yy, turned.cols, turned.rows)));
-    }
-  }
-
-  // Legend, top right inside the area.
-  int rows = 0, widest = 0;
-  for (const Series& s : series_) {
-    if (s.label.empty()) continue;
-    ++rows;
-    widest = std::max(widest, text_size(s.label, 0.42).width);
-  }
-  if (rows > 0) {
-    const int w = widest + 42, h = rows * 18 + 8;
-    const cv::Rect box(area.x + area.width - w - 8, area.y + 8, w, h);
-    cv::rectangle(img, box, cv::Scalar(255, 255, 255), cv::FILLED);
-    cv::rectangle(img, box, kGrid, 1);
-    int row = 0;
-    for (const Series& s : series_) {
-      if (s.label.empty()) continue;
-      const int y = box.y + 14 + row * 18;
-      if (s.style == Series::Style::Points) {
-        cv::circle(img, {box.x + 16, y - 4}, 4, s.colour, cv::FILLED, cv::LINE_AA);
-      } else {
-        cv::line(img, {box.x + 6, y - 4}, {box.x + 28, y - 4}, s.colour, 2, cv::LINE_AA);
-      }
-      text(img, s.label, {box.x + 34, y}, 0.42, kInk);
-      ++row;
-    }
-  }
+  const auto [x0, x1] = axis_range(x_range_, series_, v_lines_, true);
+  const auto [y0, y1] = axis_range(y_range_, series_, h_lines_, false);
+  const Axes axes{area, x0, x1, y0, y1};
+  draw_grid(img, axes);
+  draw_reference_lines(img, axes, h_lines_, v_lines_);
+  draw_series(img, axes, series_);
+  draw_titles(img, axes.area, title_, x_label_, y_label_);
+  draw_legend(img, axes.area, series_);
   return img;
 }
 

@@ -8,6 +8,12 @@ seegrasp_add_module(dagger
     mixture_policy.cpp
     rollouts.cpp
     aggregate_dataset.cpp
+    run_files.cpp
+    rounds_table.cpp
+    run_identity.cpp
+    round_rollouts.cpp
+    round_training.cpp
+    round_evaluation.cpp
     dagger_run.cpp
   PUBLIC seegrasp::eval seegrasp::train seegrasp::expert seegrasp::dataset seegrasp::nn
          seegrasp::control seegrasp::core opencv_core

@@ -128,8 +128,9 @@ std::uint64_t rollout_eval_seed(std::uint64_t stream, std::size_t index,
   return seed;
 }
 
-RolloutSummary roll_out(const RolloutRequest& request,
-                        const std::function<void(dataset::Demo&&)>& sink) {
+namespace {
+
+void check_request(const RolloutRequest& request) {
   if (!request.model) throw ConfigError("roll_out: model is null: expected the learner");
   request.mixture.validate();
   const std::size_t n_scenarios = request.scenarios.size();
@@ -138,6 +139,95 @@ RolloutSummary roll_out(const RolloutRequest& request,
     throw ConfigError("roll_out: episodes = " + std::to_string(request.episodes) +
                       ": expected at least one per scenario (" + std::to_string(n_scenarios) + ")");
   }
+}
+
+// One scenario's share of the rollouts: evaluation's runner drives the mixed policy, every
+// episode recorded by its own observer.
+class ScenarioRollout {
+ public:
+  ScenarioRollout(const RolloutRequest& request, std::size_t j, int count, int done_before)
+      : request_(request), j_(j), count_(count), done_before_(done_before) {
+    config_ = request.scenarios[j].apply(request.episode, request.max_time_s);
+    config_.controller = eval::ControllerKind::Policy;
+    config_.model = request.model_path;
+    config_.episodes = count;
+    config_.seed = rollout_eval_seed(request.stream, j, request.held_out_seed);
+  }
+
+  // Runs the episodes and hands each recorded demo (decimated, with `target`) to `sink`; adds
+  // every sample's squared errors to `squared_error`.
+  ScenarioRollouts run(const std::vector<std::uint8_t>& target,
+                       const std::function<void(dataset::Demo&&)>& sink,
+                       std::array<double, 4>& squared_error) {
+    // The opening the runner gives the controller and the dataset's width labels mean: the
+    // model's (as evaluation reads it; a model without a recorded setup gets the defaults).
+    const nn::ModelSetup setup = request_.model->setup.value_or(nn::ModelSetup{});
+    const double max_width =
+        eval::sampling_config(config_, request_.model->architecture.input_size, &setup)
+            .gripper_max_width;
+    recordings_.reserve(static_cast<std::size_t>(count_));
+    for (int i = 0; i < count_; ++i)
+      recordings_.push_back(std::make_unique<EpisodeRecording>(max_width));
+    const eval::Evaluation evaluation = eval::evaluate(config_, options());
+    ScenarioRollouts stats;
+    stats.scenario = request_.scenarios[j_].name();
+    stats.eval_seed = config_.seed;
+    stats.episodes = count_;
+    stats.successes = evaluation.aggregate.successes;
+    stats.aggregate = evaluation.aggregate;
+    for (std::unique_ptr<EpisodeRecording>& recording : recordings_) {
+      if (recording->demo.num_samples == 0) continue;
+      recording->decimate(static_cast<std::size_t>(request_.max_samples_per_episode));
+      for (const std::array<double, 4>& e2 : recording->squared_errors) {
+        for (std::size_t i = 0; i < 4; ++i) squared_error[i] += e2[i];
+      }
+      for (bool acted : recording->expert_acted) stats.expert_ticks += acted;
+      stats.pairs += recording->demo.num_samples;
+      ++stats.demos;
+      recording->demo.target_image = target;
+      sink(std::move(recording->demo));
+      recording.reset();
+    }
+    return stats;
+  }
+
+ private:
+  // Each episode's policy is the learner mixed with the expert, its coins drawn from a stream
+  // of the scenario's, and its recording observes every tick.
+  eval::EvaluateOptions options() {
+    const std::uint64_t coins = coin_seed(request_.stream, j_);
+    eval::EvaluateOptions options;
+    options.prepare_episode = [this, coins](std::uint64_t index, eval::EpisodeOptions& episode) {
+      EpisodeRecording* recording = recordings_[static_cast<std::size_t>(index)].get();
+      episode.observer = recording;
+      episode.make_policy = [this, recording, coins](const eval::PolicyRequest& r) {
+        auto policy = std::make_unique<MixturePolicy>(request_.model, request_.mixture, r.truth,
+                                                      Rng::for_item(coins, r.index));
+        recording->start(policy.get(), r.ball_radius, r.object_width);
+        return std::unique_ptr<control::Policy>(std::move(policy));
+      };
+    };
+    if (request_.on_progress) {
+      options.on_progress = [this](int done, int) {
+        request_.on_progress(done_before_ + done, request_.episodes);
+      };
+    }
+    return options;
+  }
+
+  const RolloutRequest& request_;
+  const std::size_t j_;
+  const int count_, done_before_;
+  eval::EvalConfig config_;
+  std::vector<std::unique_ptr<EpisodeRecording>> recordings_;
+};
+
+}  // namespace
+
+RolloutSummary roll_out(const RolloutRequest& request,
+                        const std::function<void(dataset::Demo&&)>& sink) {
+  check_request(request);
+  const std::size_t n_scenarios = request.scenarios.size();
   const nn::Architecture& a = request.model->architecture;
   const vision::IconicConfig input{.size = a.input_size, .channels = a.input_channels()};
   cv::Mat target;
@@ -152,60 +242,9 @@ RolloutSummary roll_out(const RolloutRequest& request,
     const int per = request.episodes / static_cast<int>(n_scenarios);
     const int count =
         per + (static_cast<int>(j) < request.episodes % static_cast<int>(n_scenarios));
-    eval::EvalConfig config = request.scenarios[j].apply(request.episode, request.max_time_s);
-    config.controller = eval::ControllerKind::Policy;
-    config.model = request.model_path;
-    config.episodes = count;
-    config.seed = rollout_eval_seed(request.stream, j, request.held_out_seed);
-    // The opening the runner gives the controller and the dataset's width labels mean: the
-    // model's (as evaluation reads it; a model without a recorded setup gets the defaults).
-    const nn::ModelSetup setup = request.model->setup.value_or(nn::ModelSetup{});
-    const double max_width = eval::sampling_config(config, input.size, &setup).gripper_max_width;
-    const std::uint64_t coins = coin_seed(request.stream, j);
-
-    std::vector<std::unique_ptr<EpisodeRecording>> recordings;
-    recordings.reserve(static_cast<std::size_t>(count));
-    for (int i = 0; i < count; ++i)
-      recordings.push_back(std::make_unique<EpisodeRecording>(max_width));
-
-    eval::EvaluateOptions options;
-    options.prepare_episode = [&](std::uint64_t index, eval::EpisodeOptions& episode) {
-      EpisodeRecording* recording = recordings[static_cast<std::size_t>(index)].get();
-      episode.observer = recording;
-      episode.make_policy = [&request, recording, coins](const eval::PolicyRequest& r) {
-        auto policy = std::make_unique<MixturePolicy>(request.model, request.mixture, r.truth,
-                                                      Rng::for_item(coins, r.index));
-        recording->start(policy.get(), r.ball_radius, r.object_width);
-        return std::unique_ptr<control::Policy>(std::move(policy));
-      };
-    };
-    if (request.on_progress) {
-      options.on_progress = [&](int done, int) {
-        request.on_progress(done_before + done, request.episodes);
-      };
-    }
-    const eval::Evaluation evaluation = eval::evaluate(config, options);
+    const ScenarioRollouts stats =
+        ScenarioRollout(request, j, count, done_before).run(target_bytes, sink, squared_error);
     done_before += count;
-
-    ScenarioRollouts stats;
-    stats.scenario = request.scenarios[j].name();
-    stats.eval_seed = config.seed;
-    stats.episodes = count;
-    stats.successes = evaluation.aggregate.successes;
-    stats.aggregate = evaluation.aggregate;
-    for (std::unique_ptr<EpisodeRecording>& recording : recordings) {
-      if (recording->demo.num_samples == 0) continue;
-      recording->decimate(static_cast<std::size_t>(request.max_samples_per_episode));
-      for (const std::array<double, 4>& e2 : recording->squared_errors) {
-        for (std::size_t i = 0; i < 4; ++i) squared_error[i] += e2[i];
-      }
-      for (bool acted : recording->expert_acted) stats.expert_ticks += acted;
-      stats.pairs += recording->demo.num_samples;
-      ++stats.demos;
-      recording->demo.target_image = target_bytes;
-      sink(std::move(recording->demo));
-      recording.reset();
-    }
     summary.demos += stats.demos;
     summary.pairs += stats.pairs;
     summary.expert_ticks += stats.expert_ticks;

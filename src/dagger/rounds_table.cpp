@@ -16,6 +16,7 @@ std::string file_name(const ScenarioSpec& s) {
   std::string name = s.name();
   for (char& c : name) {
     if (c == ':') c = '_';
+    if (c == '.') c = 'p';
   }
   return name;
 }

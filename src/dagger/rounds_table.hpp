@@ -10,7 +10,7 @@
 
 namespace seegrasp::dagger::detail {
 
-// The scenario's name as a file name part ("dynamic:50" -> "dynamic_50").
+// "dynamic:0.05" -> "dynamic_0p05": a column or file name without ':' or '.'.
 std::string file_name(const ScenarioSpec& s);
 
 Json row_json(const RoundRow& r, const std::vector<ScenarioSpec>& evaluation);

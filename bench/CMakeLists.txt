@@ -35,6 +35,10 @@ foreach(module control nn sim expert)
     target_link_libraries(${module}_benchmark PRIVATE seegrasp_bench benchmark::benchmark)
   endif()
 endforeach()
+# The kernel benchmarks time the nn module's internal kernels (src/nn/layers.hpp).
+if(TARGET nn_benchmark)
+  target_include_directories(nn_benchmark PRIVATE ${PROJECT_SOURCE_DIR}/src/nn)
+endif()
 # The dataset writer's throughput and peak memory (its own main: options for image size,
 # producers, compression): build/dataset_writer_benchmark --help.
 if(TARGET seegrasp::dataset)

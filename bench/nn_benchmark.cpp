@@ -8,7 +8,8 @@
 
 #include "seegrasp/core/rng.hpp"
 #include "seegrasp/nn/half.hpp"
-#include "seegrasp/nn/layers.hpp"
+#include "layers.hpp"
+#include "seegrasp/nn/kernels.hpp"
 
 namespace seegrasp::nn {
 namespace {
@@ -113,32 +114,46 @@ void BM_GemvHead0Bf16(benchmark::State& state) {
 }
 BENCHMARK(BM_GemvHead0Bf16)->Unit(benchmark::kMillisecond);
 
-// Training's head GEMMs at batch 256: forward block (256 x 128 x 9216) and weight gradient.
-void BM_GemmHeadForwardBlock(benchmark::State& state) {
-  const int m = 256, n = 128, k = 9216;
+// Training's head GEMMs at batch 256: forward block (256 x 128 x 9216), weight gradient and
+// input gradient blocks; argument 0 float32 products, 1 bf16 (AVX-512 BF16 only).
+layers::Products products(benchmark::State& state) {
+  return state.range(0) == 1 ? layers::Products::Bf16 : layers::Products::F32;
+}
+bool skip_bf16(benchmark::State& state) {
+  if (products(state) == layers::Products::Bf16 && !bf16_products_available()) {
+    state.SkipWithError("no AVX-512 BF16 on this CPU");
+    return true;
+  }
+  return false;
+}
+
+void time_gemm(benchmark::State& state, bool ta, bool tb, int m, int n, int k) {
+  if (skip_bf16(state)) return;
   const auto a = random(std::size_t(m) * k, 1), b = random(std::size_t(n) * k, 2);
   std::vector<float> c(std::size_t(m) * n);
   layers::Scratch scratch;
   for (auto _ : state) {
-    layers::gemm(false, true, m, n, k, 1.0f, a.data(), k, b.data(), k, 0.0f, c.data(), n, scratch);
+    layers::gemm(ta, tb, m, n, k, 1.0f, a.data(), ta ? m : k, b.data(), tb ? k : n, 1.0f,
+                 c.data(), n, scratch, products(state));
     benchmark::DoNotOptimize(c.data());
   }
   set_flops(state, 2.0 * m * n * k);
 }
-BENCHMARK(BM_GemmHeadForwardBlock)->Unit(benchmark::kMillisecond);
-
+void BM_GemmHeadForwardBlock(benchmark::State& state) {
+  time_gemm(state, false, true, 256, 128, 9216);
+}
+BENCHMARK(BM_GemmHeadForwardBlock)->DenseRange(0, 1)->Unit(benchmark::kMillisecond);
 void BM_GemmHeadWeightGradientBlock(benchmark::State& state) {
-  const int m = 128, n = 9216, k = 256;
-  const auto a = random(std::size_t(k) * m, 1), b = random(std::size_t(k) * n, 2);
-  std::vector<float> c(std::size_t(m) * n);
-  layers::Scratch scratch;
-  for (auto _ : state) {
-    layers::gemm(true, false, m, n, k, 1.0f, a.data(), m, b.data(), n, 1.0f, c.data(), n, scratch);
-    benchmark::DoNotOptimize(c.data());
-  }
-  set_flops(state, 2.0 * m * n * k);
+  time_gemm(state, true, false, 128, 9216, 256);
 }
-BENCHMARK(BM_GemmHeadWeightGradientBlock)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_GemmHeadWeightGradientBlock)->DenseRange(0, 1)->Unit(benchmark::kMillisecond);
+void BM_GemmHeadInputGradientBlock(benchmark::State& state) {
+  time_gemm(state, false, false, 256, 1152, 4096);
+}
+BENCHMARK(BM_GemmHeadInputGradientBlock)->DenseRange(0, 1)->Unit(benchmark::kMillisecond);
+// A square product whose operands stay in cache: what the register tile gives.
+void BM_GemmSquare(benchmark::State& state) { time_gemm(state, false, false, 512, 480, 512); }
+BENCHMARK(BM_GemmSquare)->DenseRange(0, 1)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace seegrasp::nn

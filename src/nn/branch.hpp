@@ -8,7 +8,7 @@
 #include <span>
 
 #include "seegrasp/nn/architecture.hpp"
-#include "seegrasp/nn/layers.hpp"
+#include "layers.hpp"
 #include "seegrasp/nn/parameters.hpp"
 #include "profiler.hpp"
 

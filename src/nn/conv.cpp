@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cstring>
 
-#include "seegrasp/nn/layers.hpp"
+#include "layers.hpp"
 
 namespace seegrasp::nn::layers {
 

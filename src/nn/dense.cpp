@@ -4,7 +4,7 @@
 #include <cstring>
 
 #include "kernel_table.hpp"
-#include "seegrasp/nn/layers.hpp"
+#include "layers.hpp"
 
 namespace seegrasp::nn::layers {
 

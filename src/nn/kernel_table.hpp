@@ -1,7 +1,8 @@
 #pragma once
 // The vector kernels behind layers.hpp and the sessions: one table of functions per instruction
 // set (src/nn/isa/kernels_*.cpp, each compiled with its own -m flags), the one in use picked at
-// run time from the CPU's features (kernels.cpp). Internal to the nn module.
+// run time from the CPU's features (kernels.cpp). Internal to the nn module (the tests include
+// it through a private include path).
 //
 // Layouts the kernels share with their callers:
 // - GEMM tiles: a register tile is mr rows x nr columns of C; nr is a whole number of vectors
@@ -11,11 +12,22 @@
 //   (the padding written once, never touched again) and write into the next layer's padded map.
 #include <cstddef>
 #include <cstdint>
+#include <vector>
 
+#include "layers.hpp"
 #include "seegrasp/nn/kernels.hpp"
-#include "seegrasp/nn/layers.hpp"
 
 namespace seegrasp::nn::detail {
+
+// Whether this CPU can run `isa`'s kernels and this build has them.
+bool kernel_isa_supported(KernelIsa isa);
+// Every supported copy, narrowest first (for tests that run each).
+std::vector<KernelIsa> supported_kernel_isas();
+// Switches the copy in use, for the whole process: for layers.hpp's kernels and training steps
+// from the next call on, for inference sessions built afterwards (a session keeps the copy it
+// prepared its weights for). For tests and benchmarks that compare copies; not thread-safe
+// against kernels running meanwhile. Throws ConfigError if `isa` is not supported.
+void set_kernel_isa(KernelIsa isa);
 
 // A convolution as an implicit GEMM: rows are output positions, columns output channels, depth
 // k = (ky, kx, c). Row p's depth k reads input[p_in[p] + k_offset[k]] (the input zero-padded so
@@ -65,6 +77,21 @@ struct KernelTable {
   void (*gemm)(bool trans_a, bool trans_b, int m, int n, int k, float alpha, const float* a,
                int lda, const float* b, int ldb, float beta, float* c, int ldc,
                float* workspace) = nullptr;
+  // The same contract with op(A) and op(B) rounded to bfloat16 (nearest even) as they are
+  // packed: products of bf16 values are exact in float32 and summed in float32 (vdpbf16ps,
+  // pairs of k at a time). Null where the CPU has no AVX-512 BF16. Its workspace is in floats.
+  std::size_t (*gemm_bf16_workspace)(int m, int n, int k) = nullptr;
+  void (*gemm_bf16)(bool trans_a, bool trans_b, int m, int n, int k, float alpha, const float* a,
+                    int lda, const float* b, int ldb, float beta, float* c, int ldc,
+                    float* workspace) = nullptr;
+
+  // ---- the multiply-add peak (measure_peak_flops) ----
+  // `iterations` rounds of peak_chains independent vector FMAs: iterations * peak_chains *
+  // lanes * 2 flops. bf16_peak: the same count of bf16 dot-product instructions, each 2 * lanes
+  // products (4 flops per lane); null where absent.
+  int peak_chains = 0;
+  float (*fma_peak)(long iterations) = nullptr;
+  float (*bf16_peak)(long iterations) = nullptr;
 
   // ---- matrix-vector (layers::gemv's contract; int8 rows scaled by scale[r]) ----
   void (*gemv_f32)(int rows, int cols, const float* w, std::ptrdiff_t ldw, const float* x,

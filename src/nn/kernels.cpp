@@ -6,6 +6,7 @@
 #include <atomic>
 #include <cstdlib>
 #include <string>
+#include <vector>
 
 #include "kernel_table.hpp"
 #include "seegrasp/core/error.hpp"
@@ -51,6 +52,8 @@ CpuFeatures detect() {
   const bool avx512f = (b >> 16) & 1u, avx512dq = (b >> 17) & 1u, avx512bw = (b >> 30) & 1u,
              avx512vl = (b >> 31) & 1u;
   const bool vnni = (c >> 11) & 1u;
+  // AMX: the CPU's AMX-BF16 bit and the operating system saving the tile state (XCR0 17, 18).
+  f.amx_bf16 = ((d >> 22) & 1u) && (xcr0 & 0x60000u) == 0x60000u;
   f.avx2_fma = ymm_saved && avx2 && fma;
   f.avx512 = f.avx2_fma && zmm_saved && avx512f && avx512dq && avx512bw && avx512vl;
   f.avx512_vnni = f.avx512 && vnni;
@@ -77,7 +80,7 @@ const detail::KernelTable* table_of(KernelIsa isa) {
 
 KernelIsa widest() {
   for (KernelIsa isa : {KernelIsa::Avx512, KernelIsa::Avx2}) {
-    if (kernel_isa_supported(isa)) return isa;
+    if (detail::kernel_isa_supported(isa)) return isa;
   }
   return KernelIsa::Baseline;
 }
@@ -88,7 +91,7 @@ KernelIsa from_environment() {
   if (wanted == nullptr || *wanted == '\0') return widest();
   for (KernelIsa isa : {KernelIsa::Baseline, KernelIsa::Avx2, KernelIsa::Avx512}) {
     if (kernel_isa_name(isa) != wanted) continue;
-    if (!kernel_isa_supported(isa)) {
+    if (!detail::kernel_isa_supported(isa)) {
       throw ConfigError("SEEGRASP_KERNELS=" + std::string(wanted) +
                         ": this CPU or build cannot run these kernels (" + kernel_report() + ")");
     }
@@ -109,16 +112,6 @@ CpuFeatures cpu_features() {
   return features;
 }
 
-bool kernel_isa_supported(KernelIsa isa) { return table_of(isa) != nullptr; }
-
-std::vector<KernelIsa> supported_kernel_isas() {
-  std::vector<KernelIsa> out;
-  for (KernelIsa isa : {KernelIsa::Baseline, KernelIsa::Avx2, KernelIsa::Avx512}) {
-    if (kernel_isa_supported(isa)) out.push_back(isa);
-  }
-  return out;
-}
-
 KernelIsa kernel_isa() {
   int isa = chosen.load(std::memory_order_acquire);
   if (isa < 0) {
@@ -132,14 +125,7 @@ KernelIsa kernel_isa() {
   return static_cast<KernelIsa>(isa);
 }
 
-void set_kernel_isa(KernelIsa isa) {
-  if (!kernel_isa_supported(isa)) {
-    throw ConfigError("kernel isa " + std::string(kernel_isa_name(isa)) +
-                      ": this CPU or build cannot run these kernels (" + kernel_report() + ")");
-  }
-  from_env.store(false);
-  chosen.store(static_cast<int>(isa), std::memory_order_release);
-}
+bool bf16_products_available() { return detail::active_kernels().gemm_bf16 != nullptr; }
 
 std::string_view kernel_isa_name(KernelIsa isa) {
   switch (isa) {
@@ -159,6 +145,7 @@ std::string kernel_report() {
   if (f.avx512) cpu += " avx512";
   if (f.avx512_vnni) cpu += " vnni";
   if (f.avx512_bf16) cpu += " bf16";
+  if (f.amx_bf16) cpu += " amx-bf16 (unused)";
   if (cpu.empty()) cpu = " baseline only";
 #ifdef SEEGRASP_NATIVE_BUILD
   const char* build = "-march=native (runs only on CPUs like the one that built it)";
@@ -186,6 +173,25 @@ std::string kernel_report() {
 }
 
 namespace detail {
+
+bool kernel_isa_supported(KernelIsa isa) { return table_of(isa) != nullptr; }
+
+std::vector<KernelIsa> supported_kernel_isas() {
+  std::vector<KernelIsa> out;
+  for (KernelIsa isa : {KernelIsa::Baseline, KernelIsa::Avx2, KernelIsa::Avx512}) {
+    if (kernel_isa_supported(isa)) out.push_back(isa);
+  }
+  return out;
+}
+
+void set_kernel_isa(KernelIsa isa) {
+  if (!kernel_isa_supported(isa)) {
+    throw ConfigError("kernel isa " + std::string(kernel_isa_name(isa)) +
+                      ": this CPU or build cannot run these kernels (" + kernel_report() + ")");
+  }
+  from_env.store(false);
+  chosen.store(static_cast<int>(isa), std::memory_order_release);
+}
 
 const KernelTable* kernel_table(KernelIsa isa) { return table_of(isa); }
 

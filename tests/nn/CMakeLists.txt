@@ -13,11 +13,14 @@ if(SEEGRASP_FUZZ)
   target_link_libraries(fuzz_safetensors PRIVATE seegrasp::core nlohmann_json::nlohmann_json)
 endif()
 
-# The network: kernels, whole network, model files, inference, optimisers, parity.
+# The network: kernels, whole network, model files, inference, optimisers, parity. The kernel
+# tests and the naive references (reference.hpp) use the module's internal headers (layers.hpp,
+# kernel_table.hpp), through a private include path.
 seegrasp_add_test(nn_layers_test SOURCES layers_test.cpp LIBS seegrasp::nn)
-# The per-instruction-set kernel copies behind the layers and sessions (internal headers).
+# The per-instruction-set kernel copies behind the layers and sessions.
 seegrasp_add_test(nn_kernels_test SOURCES kernels_test.cpp LIBS seegrasp::nn)
-target_include_directories(nn_kernels_test PRIVATE ${PROJECT_SOURCE_DIR}/src/nn)
+# The bfloat16 products of mixed-precision training (skipped on CPUs without AVX-512 BF16).
+seegrasp_add_test(nn_bf16_kernels_test SOURCES bf16_kernels_test.cpp LIBS seegrasp::nn)
 seegrasp_add_test(nn_network_test SOURCES network_test.cpp LIBS seegrasp::nn)
 seegrasp_add_test(nn_model_test SOURCES model_test.cpp LIBS seegrasp::nn)
 if(TARGET seegrasp)
@@ -27,6 +30,9 @@ if(TARGET seegrasp)
 endif()
 seegrasp_add_test(nn_inference_test SOURCES inference_test.cpp
   LIBS seegrasp::nn seegrasp_test_support)
+foreach(test nn_layers_test nn_kernels_test nn_bf16_kernels_test nn_network_test nn_inference_test)
+  target_include_directories(${test} PRIVATE ${PROJECT_SOURCE_DIR}/src/nn)
+endforeach()
 seegrasp_add_test(nn_optimizer_test SOURCES optimizer_test.cpp LIBS seegrasp::nn)
 seegrasp_add_test(nn_golden_test SOURCES golden_test.cpp
   LIBS seegrasp::nn nlohmann_json::nlohmann_json)

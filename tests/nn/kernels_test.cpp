@@ -340,24 +340,24 @@ std::string isa_name(const ::testing::TestParamInfo<KernelIsa>& info) {
 }
 
 INSTANTIATE_TEST_SUITE_P(EverySupportedCopy, Kernels,
-                         ::testing::ValuesIn(supported_kernel_isas()), isa_name);
+                         ::testing::ValuesIn(detail::supported_kernel_isas()), isa_name);
 
 TEST(KernelIsa, TheWidestSupportedCopyIsUsedAndNamed) {
-  const auto isas = supported_kernel_isas();
+  const auto isas = detail::supported_kernel_isas();
   ASSERT_FALSE(isas.empty());
   EXPECT_EQ(isas.front(), KernelIsa::Baseline);
   if (std::getenv("SEEGRASP_KERNELS") == nullptr) {
     EXPECT_EQ(kernel_isa(), isas.back());
   }
-  EXPECT_EQ(kernel_isa_supported(KernelIsa::Avx512), cpu_features().avx512);
+  EXPECT_EQ(detail::kernel_isa_supported(KernelIsa::Avx512), cpu_features().avx512);
   EXPECT_NE(kernel_report().find(std::string(kernel_isa_name(kernel_isa()))), std::string::npos);
   const KernelIsa before = kernel_isa();
-  set_kernel_isa(KernelIsa::Baseline);
+  detail::set_kernel_isa(KernelIsa::Baseline);
   EXPECT_EQ(kernel_isa(), KernelIsa::Baseline);
   EXPECT_EQ(detail::active_kernels().isa, KernelIsa::Baseline);
-  set_kernel_isa(before);
-  if (!kernel_isa_supported(KernelIsa::Avx512)) {
-    EXPECT_THROW(set_kernel_isa(KernelIsa::Avx512), ConfigError);
+  detail::set_kernel_isa(before);
+  if (!detail::kernel_isa_supported(KernelIsa::Avx512)) {
+    EXPECT_THROW(detail::set_kernel_isa(KernelIsa::Avx512), ConfigError);
   }
 }
 

@@ -1,7 +1,7 @@
 // Each optimised kernel against its naive double reference on random input, and each backward
 // pass against central finite differences of the reference forward (in double, so the only
 // float error is the kernel's own).
-#include "seegrasp/nn/layers.hpp"
+#include "layers.hpp"
 
 #include <gtest/gtest.h>
 

@@ -4,6 +4,7 @@
 
 #include <cmath>
 
+#include "kernel_table.hpp"
 #include "reference.hpp"
 #include "seegrasp/core/error.hpp"
 #include "seegrasp/nn/inference_session.hpp"
@@ -207,8 +208,8 @@ TEST_P(InferenceKernels, EveryCopyAndMethodMatchesTheNaiveReferenceAndIgnoresThr
         reference::preprocess(images.views[2], model.input_normalization)));
   }
   const KernelIsa before = kernel_isa();
-  for (const KernelIsa isa : supported_kernel_isas()) {
-    set_kernel_isa(isa);
+  for (const KernelIsa isa : detail::supported_kernel_isas()) {
+    detail::set_kernel_isa(isa);
     for (const bool winograd : {true, false}) {
       const std::string what = std::string(kernel_isa_name(isa)) +
                                (winograd ? " winograd" : " direct") + " at " +
@@ -246,7 +247,7 @@ TEST_P(InferenceKernels, EveryCopyAndMethodMatchesTheNaiveReferenceAndIgnoresThr
       }
     }
   }
-  set_kernel_isa(before);
+  detail::set_kernel_isa(before);
 }
 
 INSTANTIATE_TEST_SUITE_P(PaperAndSmallInputs, InferenceKernels, ::testing::Values(224, 128));

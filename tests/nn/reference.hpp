@@ -8,7 +8,7 @@
 #include "seegrasp/core/rng.hpp"
 #include "seegrasp/nn/architecture.hpp"
 #include "seegrasp/nn/image.hpp"
-#include "seegrasp/nn/layers.hpp"
+#include "layers.hpp"
 #include "seegrasp/nn/parameters.hpp"
 
 namespace seegrasp::nn::reference {

@@ -1,7 +1,8 @@
 #pragma once
 // The network's layer kernels, one image (CHW) or one batch (row-major [batch, features]) at a
-// time, float32. They are what the sessions (InferenceSession, TrainingSession) are built from;
-// they are public so that tests compare them with naive references and benchmarks time them.
+// time, float32. They are what the sessions (InferenceSession, TrainingSession) are built from.
+// Internal to the nn module: the tests (which compare them with naive references) and the
+// benchmarks include this header through a private include path.
 //
 // Threading: every kernel is single-threaded and reentrant; run several at once on disjoint
 // outputs, each thread with its own Scratch. Results do not depend on which thread runs them.
@@ -41,15 +42,24 @@ class Scratch {
 };
 
 // ---- GEMM -----------------------------------------------------------------------------------
+// What the products of a GEMM (and of the convolutions and linear layers built on it) multiply:
+// float32 operands, or both operands rounded to bfloat16 (nearest even; float32 subnormals to
+// zero) with the products summed in float32 (AVX-512 BF16 only: kernels.hpp's
+// bf16_products_available(); asking for it elsewhere is the caller's error). Operands, results
+// and every other step stay float32 either way.
+enum class Products { F32, Bf16 };
+
 // C = beta * C + alpha * op(A) * op(B), all row-major. op(A) is m x k: A is m x k (lda >= k), or
 // with trans_a, A is k x m (lda >= m). op(B) is k x n likewise. C is m x n (ldc >= n).
 // beta = 0 ignores C's old contents (NaN included). A blocked, packed kernel (single-threaded, the
-// run-time chosen copy: kernels.hpp) with packing buffers from `scratch`.
+// run-time chosen copy: kernels.hpp) with packing buffers from `scratch`. With Products::Bf16,
+// alpha scales op(A) before it is rounded.
 void gemm(bool trans_a, bool trans_b, int m, int n, int k, float alpha, const float* a, int lda,
-          const float* b, int ldb, float beta, float* c, int ldc, Scratch& scratch);
+          const float* b, int ldb, float beta, float* c, int ldc, Scratch& scratch,
+          Products products = Products::F32);
 // The packing floats gemm() takes from Scratch::packing for an m x n x k product (either
 // transposition), so that callers can size a Scratch before a hot loop.
-std::size_t gemm_packing_floats(int m, int n, int k);
+std::size_t gemm_packing_floats(int m, int n, int k, Products products = Products::F32);
 
 // ---- matrix-vector (batch-1 fully connected layers) ----------------------------------------
 // y[r] = (accumulate ? y[r] : 0) + sum_j w[r * ldw + j] * x[j] for r in [0, rows), j in [0, cols).

@@ -1,0 +1,70 @@
+// Max pools: channels last (the tick) and planar with argmax (training).
+// A part of kernels_impl.hpp (see there), which includes it once per instruction set after the
+// vector vocabulary (simd_*.hpp), its blocking constants and the earlier parts.
+
+namespace seegrasp::nn::SEEGRASP_ISA {
+
+// ---- max pool, channels last -----------------------------------------------------------------
+// PyTorch's NaN rule (a NaN in the window wins): max, then x where x is NaN.
+inline vf max_keep_nan(vf acc, vf x) { return vblend_nan(vmax(x, acc), x); }
+
+void maxpool_hwc(const detail::PoolHwc& p, const float* x, float* y, int c_begin, int c_end) {
+  for (int oy = 0; oy < p.out_height; ++oy) {
+    for (int ox = 0; ox < p.out_width; ++ox) {
+      const float* window = x + std::ptrdiff_t(oy * p.stride) * p.in_row +
+                            std::ptrdiff_t(ox * p.stride) * p.channels;
+      float* out = y + std::ptrdiff_t(oy) * p.out_row + std::ptrdiff_t(ox) * p.channels;
+      for (int c = c_begin; c < c_end; c += kW) {
+        const int n = imin(kW, c_end - c);
+        vf acc = vload_n(window + c, n);
+        for (int ky = 0; ky < p.kernel; ++ky) {
+          for (int kx = 0; kx < p.kernel; ++kx) {
+            acc = max_keep_nan(acc, vload_n(window + std::ptrdiff_t(ky) * p.in_row +
+                                                std::ptrdiff_t(kx) * p.channels + c,
+                                            n));
+          }
+        }
+        vstore_n(out + c, acc, n);
+      }
+    }
+  }
+}
+
+// ---- max pool, planar (the training branch), with argmax ----------------------------------------
+// Output pixels of a row in vectors; each window offset is one gather of the lanes' inputs.
+// PyTorch's rule, as layers::maxpool_forward states it: strictly greater wins (the first maximum
+// in row-major window order is kept) and a NaN always wins.
+void maxpool_chw(const layers::PoolShape& s, const float* x, float* y, std::int32_t* argmax,
+                 int c_begin, int c_end) {
+  const int w = s.in_width, oh = s.out_height(), ow = s.out_width();
+  std::int32_t lane_offset[kW];
+  for (int l = 0; l < kW; ++l) lane_offset[l] = l * s.stride;
+  const vi lanes = vload_index(lane_offset);
+  for (int c = c_begin; c < c_end; ++c) {
+    const float* plane = x + std::size_t(c) * s.in_height * w;
+    float* out = y + std::size_t(c) * oh * ow;
+    std::int32_t* arg = argmax ? argmax + std::size_t(c) * oh * ow : nullptr;
+    for (int oy = 0; oy < oh; ++oy) {
+      for (int ox = 0; ox < ow; ox += kW) {
+        const int n = imin(kW, ow - ox);
+        const int base = oy * s.stride * w + ox * s.stride;
+        vf best = vgather_n(plane + base, lanes, n);
+        vi where = vadd_index(vset1_index(base), lanes);
+        for (int ky = 0; ky < s.kernel; ++ky) {
+          for (int kx = 0; kx < s.kernel; ++kx) {
+            if (ky == 0 && kx == 0) continue;
+            const int at = base + ky * w + kx;
+            const vf v = vgather_n(plane + at, lanes, n);
+            const vm better = vor_mask(vgt(v, best), visnan(v));
+            best = vselect(better, v, best);
+            where = vselect_index(better, vadd_index(vset1_index(at), lanes), where);
+          }
+        }
+        vstore_n(out + oy * ow + ox, best, n);
+        if (arg) vstore_index_n(arg + oy * ow + ox, where, n);
+      }
+    }
+  }
+}
+
+}  // namespace seegrasp::nn::SEEGRASP_ISA

@@ -7,7 +7,7 @@ target_include_directories(seegrasp_bench PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(seegrasp_bench PUBLIC seegrasp::core nlohmann_json::nlohmann_json)
 # <module>:<sources> as in src/cli/CMakeLists.txt; a module's part is built when it exists.
 foreach(entry
-    "nn:sections/presets.cpp"
+    "nn:sections/presets.cpp,sections/training.cpp"
     "sim:sim_workloads.cpp,sections/sim.cpp"
     "expert:sections/generate.cpp"
     "control:control_workloads.cpp,sections/control.cpp"

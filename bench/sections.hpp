@@ -16,6 +16,7 @@ struct Options {
   int threads = 0;             // OpenMP threads; 0 = all cores
   bool quick = false;          // fewer repetitions (a smoke test, not for quoting)
   bool profile = false;        // also time every stage of a tick and of a training step
+  bool training_only = false;  // presets: only the training figures (no ticks)
   std::filesystem::path model, dataset;  // a trained model and its dataset (precision section)
   // Runs the presets section for one preset in a fresh process and returns its entry, so that
   // each preset's peak_rss_mb is its own (the CLI re-runs itself). Empty: all in this process.

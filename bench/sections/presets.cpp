@@ -1,8 +1,10 @@
 // The "presets" section: the speed figures of each network preset with random weights (tick
 // latency in float32 and with bfloat16 and int8 heads, on the given threads and on one, pair
-// forward, training throughput, peak memory, the kernels chosen; with --profile every stage).
+// forward, training throughput in each precision (training.cpp), peak memory, the kernels chosen
+// and the measured multiply-add peak; with --profile every stage). Every figure is repeated
+// until enough samples ran without another process holding a core, and says how many did
+// (measure.hpp).
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <iostream>
@@ -14,18 +16,11 @@
 #include "seegrasp/nn/inference_session.hpp"
 #include "seegrasp/nn/kernels.hpp"
 #include "seegrasp/nn/model.hpp"
-#include "seegrasp/nn/optimizer.hpp"
 #include "seegrasp/nn/threads.hpp"
-#include "seegrasp/nn/training_session.hpp"
+#include "training.hpp"
 
 namespace seegrasp::bench {
 namespace {
-
-using Clock = std::chrono::steady_clock;
-
-double ms_since(Clock::time_point start) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
-}
 
 const std::vector<std::string> kPresets = {"quick", "paper_128", "paper"};
 
@@ -53,50 +48,26 @@ struct Images {
   }
 };
 
-struct TickTimes {
-  double median_ms, p99_ms, cpu_ms;  // cpu_ms: process CPU time per tick (all threads)
-};
-
-TickTimes time_ticks(nn::InferenceSession& session, const Images& images, int ticks) {
+// `ticks` uncontended ticks (at most 5 x ticks in all) after 5 warm-up ones, into out[key_*]:
+// median, p99, CPU time per tick (all threads) and how many were contended.
+void time_ticks(nn::InferenceSession& session, const Images& images, int ticks,
+                nlohmann::json& out, const std::string& key) {
   for (int i = 0; i < 5; ++i) (void)session.predict(images.views[i % images.views.size()]);
-  std::vector<double> ms;
-  const double cpu0 = process_cpu_s();
-  for (int i = 0; i < ticks; ++i) {
-    const auto start = Clock::now();
-    (void)session.predict(images.views[i % images.views.size()]);
-    ms.push_back(ms_since(start));
-  }
-  return {percentile(ms, 0.5), percentile(ms, 0.99), (process_cpu_s() - cpu0) * 1e3 / ticks};
-}
-
-nlohmann::json stages_json(const nn::SessionProfile& p) {
-  nlohmann::json out;
-  out["calls"] = p.calls;
-  out["threads"] = p.threads;
-  out["call_wall_ms"] = p.wall_ms;
-  for (const auto& s : p.stages) {
-    if (s.wall_max_ms == 0 && s.cpu_ms == 0) continue;  // a stage this network does not have
-    out["stages"].push_back({{"stage", s.stage},
-                             {"wall_ms", s.wall_ms},
-                             {"wall_max_ms", s.wall_max_ms},
-                             {"cpu_ms", s.cpu_ms}});
-  }
-  return out;
-}
-
-// A profile as a table on stderr, one row per stage this network has, then the whole call.
-void print_stages(const nn::SessionProfile& p, const char* whole) {
-  for (const auto& s : p.stages) {
-    if (s.wall_max_ms == 0 && s.cpu_ms == 0) continue;
-    std::fprintf(stderr, "    %-26s wall %8.3f  max %8.3f  cpu %8.3f\n", s.stage.c_str(),
-                 s.wall_ms, s.wall_max_ms, s.cpu_ms);
-  }
-  std::fprintf(stderr, "    %-26s wall %8.3f\n", whole, p.wall_ms);
+  std::size_t i = 0;
+  const Samples s = repeat_until_clean(
+      [&] { (void)session.predict(images.views[i++ % images.views.size()]); }, ticks, 5 * ticks);
+  out[key + "_ms_median"] = percentile(s.figure_ms(), 0.5);
+  out[key + "_ms_p99"] = percentile(s.figure_ms(), 0.99);
+  out[key + "_cpu_ms"] = percentile(s.cpu_ms, 0.5);
+  out[key + "_contention"] = s.describe();
+  std::cerr << "  " << key << ": " << out[key + "_ms_median"] << " ms (p99 "
+            << out[key + "_ms_p99"] << "; " << s.clean_ms.size() << " of " << s.all_ms.size()
+            << " uncontended" << (s.contended() ? ": CONTENDED" : "") << ")\n";
 }
 
 // Every stage of a tick (float32 head), per thread, and a table of it on stderr.
-nlohmann::json profile_preset(const nn::Model& model, const Images& images, int threads,
-                              int ticks) {
+nlohmann::json profile_ticks(const nn::Model& model, const Images& images, int threads,
+                             int ticks) {
   nn::InferenceSession session(model, {.threads = threads, .profile = true});
   session.set_target(images.views[0]);
   for (int i = 0; i < 5; ++i) (void)session.predict(images.views[1 + i % 7]);
@@ -105,24 +76,13 @@ nlohmann::json profile_preset(const nn::Model& model, const Images& images, int 
   const nn::SessionProfile p = session.profile();
   std::cerr << "  tick profile (" << threads << " threads, ms per tick; wall: mean over threads, "
             << "max: slowest thread):\n";
-  print_stages(p, "whole tick");
-  return {{"tick", stages_json(p)}};
+  print_stages(p, "whole tick", 0);
+  return stages_json(p, 0);
 }
 
-nlohmann::json bench_preset(const std::string& name, const Options& options) {
-  const nn::Architecture a = preset_architecture(name);
-  const int threads = options.threads > 0 ? options.threads : nn::default_threads();
-  const int ticks = options.quick ? 50 : 200;
-  const int pairs = options.quick ? 10 : 30;
-  const int train_steps = options.quick ? 1 : 3;
-  const int batch = 256;
-  std::cerr << "bench " << name << ": " << a.input_size << "x" << a.input_size << " "
-            << nn::pixel_format_name(a.pixel_format) << ", width x" << a.width_multiplier << ", "
-            << a.parameter_count() << " parameters, " << threads << " threads\n";
-  const nn::Model model = nn::Model::random(a, 1);
-  Images images(8, a, 2);
-  nlohmann::json out;
-
+// The tick in float32 and with the narrower heads, on `threads` and on one, and the pair forward.
+void time_inference(const nn::Model& model, const Images& images, int threads, int ticks,
+                    int pairs, nlohmann::json& out) {
   {
     nn::InferenceSession session(model, {.threads = threads});
     out["kernels"] = std::string(nn::kernel_isa_name(session.kernel_isa()));
@@ -130,19 +90,13 @@ nlohmann::json bench_preset(const std::string& name, const Options& options) {
       out["convolutions"].push_back(session.convolution_method(l));
     }
     session.set_target(images.views[0]);
-    const auto [median, p99, cpu] = time_ticks(session, images, ticks);
-    out["tick_ms_median"] = median;
-    out["tick_ms_p99"] = p99;
-    out["tick_cpu_ms"] = cpu;
-    std::vector<double> ms;
-    for (int i = 0; i < pairs + 2; ++i) {
-      const auto start = Clock::now();
-      (void)session.predict_pair(images.views[(i + 1) % 8], images.views[0]);
-      if (i >= 2) ms.push_back(ms_since(start));
-    }
-    out["pair_ms_median"] = percentile(ms, 0.5);
-    std::cerr << "  tick " << median << " ms (p99 " << p99 << "), pair " << out["pair_ms_median"]
-              << " ms\n";
+    time_ticks(session, images, ticks, out, "tick");
+    int i = 0;
+    const Samples s = repeat_until_clean(
+        [&] { (void)session.predict_pair(images.views[(++i) % 8], images.views[0]); }, pairs,
+        4 * pairs);
+    out["pair_ms_median"] = percentile(s.figure_ms(), 0.5);
+    out["pair_contention"] = s.describe();
   }
   for (const nn::HeadPrecision precision : {nn::HeadPrecision::Bf16, nn::HeadPrecision::Int8}) {
     // The same ticks with the head stored narrower, and what that costs in accuracy: the largest
@@ -151,19 +105,14 @@ nlohmann::json bench_preset(const std::string& name, const Options& options) {
     const std::string name(nn::head_precision_name(precision));
     nn::InferenceSession session(model, {.threads = threads, .head_precision = precision});
     session.set_target(images.views[0]);
-    const auto [median, p99, cpu] = time_ticks(session, images, ticks);
+    time_ticks(session, images, ticks, out, "tick_" + name);
     double worst = 0;
     for (int i = 1; i < 8; ++i) {
       const auto narrow = session.predict(images.views[i]);
       const auto exact = session.predict_pair(images.views[i], images.views[0]);
       for (int k = 0; k < 4; ++k) worst = std::max(worst, double(std::abs(narrow[k] - exact[k])));
     }
-    out["tick_" + name + "_ms_median"] = median;
-    out["tick_" + name + "_ms_p99"] = p99;
-    out["tick_" + name + "_cpu_ms"] = cpu;
     out[name + "_max_abs_output_error"] = worst;
-    std::cerr << "  " << name << " head: tick " << median << " ms (p99 " << p99
-              << "), max |error| " << worst << "\n";
   }
   if (threads > 1) {
     // One core, as a robot PC beside its real-time loop has: float32 and the int8 head.
@@ -171,57 +120,51 @@ nlohmann::json bench_preset(const std::string& name, const Options& options) {
       const std::string name(nn::head_precision_name(precision));
       nn::InferenceSession session(model, {.threads = 1, .head_precision = precision});
       session.set_target(images.views[0]);
-      const auto [median, p99, cpu] = time_ticks(session, images, ticks);
-      out["tick_1thread_" + name + "_ms_median"] = median;
-      out["tick_1thread_" + name + "_ms_p99"] = p99;
-      std::cerr << "  one thread, " << name << " head: tick " << median << " ms (p99 " << p99
-                << ")\n";
+      time_ticks(session, images, ticks, out, "tick_1thread_" + name);
     }
   }
-  if (options.profile) out["profile"] = profile_preset(model, images, threads, ticks);
-  {
-    // A training step as the trainer runs it: zero the gradients, forward + backward on a batch
-    // of 256 pairs sharing the target image, one Adam update.
-    nn::Model trained = model;
-    Images current(batch, a, 3);
-    std::vector<std::array<float, 4>> labels(batch, {0.5f, 0.5f, 0.5f, 0.5f});
-    const nn::ImageView target[1] = {images.views[0]};
-    nn::TrainingSession session(a, {}, {.threads = threads, .profile = options.profile});
-    nn::Gradients gradients(a);
-    nn::Adam adam(trained.weights);
-    std::vector<double> ms;
-    double cpu0 = 0;
-    for (int step = 0; step < train_steps + 1; ++step) {
-      if (step == 1) {
-        cpu0 = process_cpu_s();
-        session.reset_profile();  // the first step sized the workspace
-      }
-      const auto start = Clock::now();
-      gradients.set_zero();
-      session.forward_backward(trained.weights, {current.views, target, labels}, gradients, step);
-      adam.step(trained.weights, gradients, threads);
-      if (step > 0) ms.push_back(ms_since(start));  // the first step sizes the workspace
-    }
-    const double step_ms = percentile(ms, 0.5);
-    out["train_cpu_ms_per_pair"] = (process_cpu_s() - cpu0) * 1e3 / (double(train_steps) * batch);
-    out["train_step_ms_median"] = step_ms;
-    out["train_pairs_per_s"] = batch / (step_ms / 1000.0);
-    out["train_batch"] = batch;
-    if (options.profile) {
-      const nn::SessionProfile p = session.profile();
-      out["profile"]["training"] = stages_json(p);
-      std::cerr << "  training step profile (" << threads << " threads, ms per step, the "
-                << "optimiser excluded):\n";
-      print_stages(p, "forward_backward");
-    }
-    std::cerr << "  training: " << step_ms << " ms per step of " << batch
-              << " pairs = " << out["train_pairs_per_s"] << " pairs/s\n";
+}
+
+nlohmann::json bench_preset(const std::string& name, const Options& options) {
+  const nn::Architecture a = preset_architecture(name);
+  const int threads = options.threads > 0 ? options.threads : nn::default_threads();
+  const int ticks = options.quick ? 50 : 200;
+  const int pairs = options.quick ? 10 : 30;
+  const int train_steps = options.quick ? 1 : 3;
+  std::cerr << "bench " << name << ": " << a.input_size << "x" << a.input_size << " "
+            << nn::pixel_format_name(a.pixel_format) << ", width x" << a.width_multiplier << ", "
+            << a.parameter_count() << " parameters, " << threads << " threads\n";
+  const nn::Model model = nn::Model::random(a, 1);
+  Images images(8, a, 2);
+  nlohmann::json out;
+  const nn::PeakFlops peak = nn::measure_peak_flops(threads);
+  out["peak"] = {{"threads", peak.threads},
+                 {"fp32_gflops", peak.fp32_gflops},
+                 {"fp32_wall_gflops", peak.fp32_wall_gflops},
+                 {"bf16_gflops", peak.bf16_gflops},
+                 {"bf16_wall_gflops", peak.bf16_wall_gflops},
+                 {"contended", peak.contended}};
+  std::cerr << "  measured peak (" << threads << " threads, CPU time): " << peak.fp32_gflops
+            << " GFLOP/s fp32, " << peak.bf16_gflops << " bf16" << (peak.contended ? " (wall "
+            + std::to_string(peak.fp32_wall_gflops) + ": contended)" : "") << "\n";
+  if (!options.training_only) {
+    time_inference(model, images, threads, ticks, pairs, out);
+    if (options.profile) out["profile"]["tick"] = profile_ticks(model, images, threads, ticks);
+  }
+  // The trainer's step at the paper's batch, and for the quick preset also at its recipe's
+  // batch (64: `seegrasp demo`'s training).
+  out["train"] = training_figures(model, threads, 256, train_steps, options, peak);
+  if (name == "quick") {
+    Options plain = options;
+    plain.profile = false;
+    out["train_batch64"] = training_figures(model, threads, 64, 4 * train_steps, plain, peak);
   }
   out["input_size"] = a.input_size;
   out["pixel_format"] = std::string(nn::pixel_format_name(a.pixel_format));
   out["width_multiplier"] = a.width_multiplier;
   out["parameters"] = a.parameter_count();
   out["ticks"] = ticks;
+  out["load_average_1min_at_end"] = load_average();
   out["peak_rss_mb"] = peak_rss_mib();
   return out;
 }

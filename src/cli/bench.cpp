@@ -46,6 +46,7 @@ nlohmann::json bench_preset_in_child(const std::string& name, const bench::Optio
                                    "--json",         json.string()};
   if (options.quick) args.push_back("--quick");
   if (options.profile) args.push_back("--profile");
+  if (options.training_only) args.push_back("--training-only");
   std::vector<char*> argv;
   for (auto& s : args) argv.push_back(s.data());
   argv.push_back(nullptr);
@@ -108,14 +109,18 @@ void add_bench_command(CLI::App& app) {
       "bench",
       "Measure speed and print a JSON report. Sections: presets (the network presets with random "
       "weights: control tick median/p99 in float32 and with bfloat16 and int8 heads, on the given "
-      "threads and on one, full pair forward, "
-      "training throughput at batch 256 with Adam, peak memory), sim (one simulated control "
+      "threads and on one, full pair forward, training throughput at batch 256 with Adam in "
+      "fp32 and, where the CPU has AVX-512 BF16, in bf16 mixed precision, the measured "
+      "multiply-add peak, peak memory), sim (one simulated control "
       "tick: 10 physics substeps + kinematics + controller + mask + iconic image, one core), "
       "generate (expert demonstrations written to a scratch HDF5 file, pairs/s), control (the "
       "controller's tick with the paper network on one core, and the 1 kHz filter), precision "
       "(with --model and --dataset: what the bf16 and int8 heads change in a trained model's "
       "outputs on held-out images). --profile adds every stage of a tick and of a training "
-      "step. Run on an idle machine; all sections take several minutes.");
+      "step. Each presets figure is repeated until enough samples ran while no other process "
+      "held a core (the kernel's run-queue wait per thread); the report's *_contention objects "
+      "say how many did, and \"contended\": true marks a figure that had too few. Run on an "
+      "idle machine; all sections take several minutes.");
   cmd->add_option("--json", options->json, "Also write the JSON report to this file");
   cmd->add_option("--preset", options->measure.preset,
                   "paper (224 RGB), paper_128 (the paper network at 128x128), quick, or all "
@@ -131,6 +136,9 @@ void add_bench_command(CLI::App& app) {
       ->delimiter(',');
   cmd->add_flag("--quick", options->measure.quick,
                 "Fewer repetitions (50 ticks, 1 training step): a smoke test");
+  cmd->add_flag("--training-only", options->measure.training_only,
+                "presets section: only the training steps (fp32, and bf16 where the CPU has "
+                "AVX-512 BF16), no ticks");
   cmd->add_option("--model", options->measure.model,
                   "precision section: a trained model; with --dataset, the bf16 and int8 heads' "
                   "output differences from float32 on its held-out images (mask/valid)")
@@ -140,8 +148,9 @@ void add_bench_command(CLI::App& app) {
       ->check(CLI::ExistingFile);
   cmd->add_flag("--profile", options->measure.profile,
                 "Also time every stage of a tick (each convolution's input transform, products, "
-                "output transform and barrier wait, the pools, each head layer) and print the "
-                "table; the presets section's \"profile\" object holds it");
+                "output transform and barrier wait, the pools, each head layer) and of a "
+                "training step (with each stage's GFLOP/s against the measured peak) and print "
+                "the tables; the presets section's \"profile\" objects hold them");
   cmd->callback([options] { run_bench(*options); });
 }
 

@@ -1,6 +1,10 @@
 #include "branch.hpp"
 
 #include <algorithm>
+#include <cstring>
+#include <string>
+
+#include "seegrasp/core/error.hpp"
 
 namespace seegrasp::nn::detail {
 
@@ -10,10 +14,6 @@ BranchLayout::BranchLayout(const Architecture& a) {
   static constexpr int kPadding[kConvLayers] = {2, 2, 1, 1, 1};
   const auto channels = a.branch_channels();
   int c = a.input_channels(), side = a.input_size;
-  input_floats = std::size_t(c) * side * side;
-  record_floats = input_floats;
-  std::size_t largest = input_floats;
-  int pool_index = 0;
   for (int i = 0; i < kConvLayers; ++i) {
     conv[i] = layers::ConvShape{.in_channels = c,
                                 .in_height = side,
@@ -24,61 +24,86 @@ BranchLayout::BranchLayout(const Architecture& a) {
                                 .padding = kPadding[i]};
     c = channels[i];
     side = conv[i].out_height();
-    record_floats += conv[i].output_size();
-    largest = std::max(largest, conv[i].output_size());
-    // torchvision places a max-pool after conv 1, conv 2 and conv 5.
-    if (i == 0 || i == 1 || i == 4) {
-      pool[pool_index] = layers::PoolShape{.channels = c, .in_height = side, .in_width = side};
-      side = pool[pool_index].out_height();
-      record_floats += pool[pool_index].output_size();
-      record_indices += pool[pool_index].output_size();
-      ++pool_index;
+    if (pool_after(i)) {
+      pool[pool_index(i)] = layers::PoolShape{.channels = c, .in_height = side, .in_width = side};
+      side = pool[pool_index(i)].out_height();
     }
   }
   average = layers::AdaptivePoolShape{.channels = c, .in_height = side, .in_width = side};
   feature_size = static_cast<int>(average.output_size());
-  max_activation = largest;
 }
 
-void BranchRecord::bind(const BranchLayout& layout, float* floats, std::int32_t* indices,
-                        float* feature_row) {
-  input = floats;
-  floats += layout.input_floats;
-  int pool_index = 0;
-  for (int i = 0; i < kConvLayers; ++i) {
-    conv[i] = floats;
-    floats += layout.conv[i].output_size();
-    if (i == 0 || i == 1 || i == 4) {
-      pool[pool_index] = floats;
-      argmax[pool_index] = indices;
-      floats += layout.pool[pool_index].output_size();
-      if (indices != nullptr) indices += layout.pool[pool_index].output_size();
-      ++pool_index;
+void load_image_hwc(const ImageView& image, int input_size, PixelFormat format,
+                    const InputNormalization& normalization, const HwcMap& map, float* buffer,
+                    std::string_view what) {
+  if (const std::string problem = check_image(image, input_size, format); !problem.empty()) {
+    throw ConfigError(std::string(what) + ": " + problem);
+  }
+  const int channels = map.channels;
+  // The same per-pixel arithmetic as image_to_input(): (v / 255 - mean) / std as one
+  // multiply-add with constants computed in double.
+  float scale[3], offset[3];
+  for (int c = 0; c < channels; ++c) {
+    const double s = normalization.std[c];
+    scale[c] = static_cast<float>(1.0 / (255.0 * s));
+    offset[c] = static_cast<float>(-normalization.mean[c] / s);
+  }
+  float* origin = buffer + map.origin();
+  for (int y = 0; y < input_size; ++y) {
+    const std::uint8_t* src = image.data + image.stride() * y;
+    float* dst = origin + std::size_t(y) * map.row_floats();
+    for (int x = 0; x < input_size; ++x) {
+      for (int c = 0; c < channels; ++c) {
+        dst[x * channels + c] = static_cast<float>(src[x * channels + c]) * scale[c] + offset[c];
+      }
     }
   }
-  features = feature_row;
 }
 
-namespace {
-
-// Input of conv i: the image, a pool's output or the previous ReLU's.
-const float* conv_input(const BranchRecord& r, int i) {
-  switch (i) {
-    case 0:
-      return r.input;
-    case 1:
-      return r.pool[0];
-    case 2:
-      return r.pool[1];
-    default:
-      return r.conv[i - 1];
+void adaptive_average_hwc(const layers::AdaptivePoolShape& a, const float* src, int src_row,
+                          float* features, int c_begin, int c_end) {
+  for (int ch = c_begin; ch < c_end; ++ch) {
+    float* out = features + std::size_t(ch) * a.out_height * a.out_width;
+    for (int oy = 0; oy < a.out_height; ++oy) {
+      const int y0 = layers::adaptive_bin_begin(oy, a.in_height, a.out_height);
+      const int y1 = layers::adaptive_bin_end(oy, a.in_height, a.out_height);
+      for (int ox = 0; ox < a.out_width; ++ox) {
+        const int x0 = layers::adaptive_bin_begin(ox, a.in_width, a.out_width);
+        const int x1 = layers::adaptive_bin_end(ox, a.in_width, a.out_width);
+        float sum = 0.0f;
+        for (int iy = y0; iy < y1; ++iy) {
+          for (int ix = x0; ix < x1; ++ix) {
+            sum += src[std::size_t(iy) * src_row + std::size_t(ix) * a.channels + ch];
+          }
+        }
+        out[oy * a.out_width + ox] = sum / static_cast<float>((y1 - y0) * (x1 - x0));
+      }
+    }
   }
 }
 
-const float* weight(const Parameters& p, int i) { return p.conv_weight(i).data(); }
-const float* bias(const Parameters& p, int i) { return p.conv_bias(i).data(); }
-
-}  // namespace
+void adaptive_average_hwc_backward(const layers::AdaptivePoolShape& a, const float* d_features,
+                                   float* dx) {
+  std::memset(dx, 0, sizeof(float) * a.input_size());
+  for (int oy = 0; oy < a.out_height; ++oy) {
+    const int y0 = layers::adaptive_bin_begin(oy, a.in_height, a.out_height);
+    const int y1 = layers::adaptive_bin_end(oy, a.in_height, a.out_height);
+    for (int ox = 0; ox < a.out_width; ++ox) {
+      const int x0 = layers::adaptive_bin_begin(ox, a.in_width, a.out_width);
+      const int x1 = layers::adaptive_bin_end(ox, a.in_width, a.out_width);
+      const float count = static_cast<float>((y1 - y0) * (x1 - x0));
+      for (int iy = y0; iy < y1; ++iy) {
+        for (int ix = x0; ix < x1; ++ix) {
+          float* pixel = dx + (std::size_t(iy) * a.in_width + ix) * a.channels;
+          for (int ch = 0; ch < a.channels; ++ch) {
+            pixel[ch] += d_features[(std::size_t(ch) * a.out_height + oy) * a.out_width + ox] /
+                         count;
+          }
+        }
+      }
+    }
+  }
+}
 
 Range split(int n, int count, int index, int align) {
   const int units = (n + align - 1) / align;
@@ -91,96 +116,10 @@ Range split(int n, int count, int index, int align) {
 }
 
 int images_per_gemm(const layers::ConvShape& shape) {
-  // About 256 GEMM columns keep the micro-kernel busy; beyond that grouping only costs memory.
-  constexpr int kColumns = 256;
-  return std::clamp((kColumns + shape.positions() - 1) / shape.positions(), 1, kGroup);
-}
-
-namespace {
-
-// Runs `f(first, count)` over consecutive sub-groups of `images` images of size `per`.
-template <typename F>
-void in_groups(int images, int per, F&& f) {
-  for (int first = 0; first < images; first += per) f(first, std::min(per, images - first));
-}
-
-}  // namespace
-
-void branch_forward_images(const BranchLayout& l, const Parameters& w,
-                           std::span<const BranchRecord> records, layers::Scratch& scratch,
-                           Profiler::Clock& clock, int first_stage) {
-  const int n = static_cast<int>(records.size());
-  const float* x[kGroup];
-  float* y[kGroup];
-  int pool_index = 0;
-  for (int i = 0; i < kConvLayers; ++i) {
-    for (int g = 0; g < n; ++g) {
-      x[g] = conv_input(records[g], i);
-      y[g] = records[g].conv[i];
-    }
-    in_groups(n, images_per_gemm(l.conv[i]), [&](int first, int count) {
-      layers::conv2d_forward_images(l.conv[i], count, x + first, weight(w, i), bias(w, i),
-                                    y + first, scratch, /*relu=*/true);
-    });
-    clock.lap(first_stage + i);
-    if (i == 0 || i == 1 || i == 4) {
-      for (const auto& r : records) {
-        layers::maxpool_forward(l.pool[pool_index], r.conv[i], r.pool[pool_index],
-                                r.argmax[pool_index]);
-      }
-      ++pool_index;
-    }
-    clock.lap(first_stage + kConvLayers);
-  }
-  for (const auto& r : records) layers::adaptive_avgpool_forward(l.average, r.pool[2], r.features);
-  clock.lap(first_stage + kConvLayers);
-}
-
-void branch_backward_images(const BranchLayout& l, const Parameters& w,
-                            std::span<const BranchRecord> records,
-                            std::span<const float* const> d_features, const BranchGradients& gr,
-                            float* work_a, float* work_b, layers::Scratch& scratch,
-                            Profiler::Clock& clock, int first_stage) {
-  const int n = static_cast<int>(records.size());
-  float* a[kGroup];
-  float* b[kGroup];
-  const float* x[kGroup];
-  for (int g = 0; g < n; ++g) {
-    a[g] = work_a + l.max_activation * g;
-    b[g] = work_b + l.max_activation * g;
-  }
-  const auto relu_mask = [&](int conv, float* const* grads) {
-    for (int g = 0; g < n; ++g) {
-      layers::relu_backward({records[g].conv[conv], l.conv[conv].output_size()},
-                            {grads[g], l.conv[conv].output_size()});
-    }
-  };
-  // conv i's backward for the group: dy in dy[], input gradients (if any) into dx[].
-  const auto conv_backward = [&](int i, float* const* dy, float* const* dx) {
-    clock.lap(first_stage + kConvLayers);  // the pools and ReLU masks before it
-    for (int g = 0; g < n; ++g) x[g] = conv_input(records[g], i);
-    in_groups(n, images_per_gemm(l.conv[i]), [&](int first, int count) {
-      layers::conv2d_backward_images(l.conv[i], count, x + first, weight(w, i), dy + first,
-                                     gr.weight[i], gr.bias[i], dx ? dx + first : nullptr, scratch);
-    });
-    clock.lap(first_stage + i);
-  };
-  for (int g = 0; g < n; ++g) {
-    layers::adaptive_avgpool_backward(l.average, d_features[g], a[g]);
-    layers::maxpool_backward(l.pool[2], a[g], records[g].argmax[2], b[g]);
-  }
-  relu_mask(4, b);
-  conv_backward(4, b, a);
-  relu_mask(3, a);
-  conv_backward(3, a, b);
-  relu_mask(2, b);
-  conv_backward(2, b, a);  // a: d pool2 output
-  for (int g = 0; g < n; ++g) layers::maxpool_backward(l.pool[1], a[g], records[g].argmax[1], b[g]);
-  relu_mask(1, b);
-  conv_backward(1, b, a);  // a: d pool1 output
-  for (int g = 0; g < n; ++g) layers::maxpool_backward(l.pool[0], a[g], records[g].argmax[0], b[g]);
-  relu_mask(0, b);
-  conv_backward(0, b, nullptr);  // the images need no gradient
+  // About 256 positions keep the register tiles busy; beyond that more images only spread the
+  // maps a pass reads over more memory.
+  constexpr int kPositions = 256;
+  return std::clamp((kPositions + shape.positions() - 1) / shape.positions(), 1, kGroup);
 }
 
 }  // namespace seegrasp::nn::detail

@@ -154,29 +154,7 @@ BranchPlan::BranchPlan(const BranchLayout& layout, const Parameters& weights,
 void BranchPlan::load(const ImageView& image, PixelFormat format,
                       const InputNormalization& normalization, float* arena,
                       std::string_view what) const {
-  if (const std::string problem = check_image(image, input_size_, format); !problem.empty()) {
-    throw ConfigError(std::string(what) + ": " + problem);
-  }
-  const HwcMap& map = conv_[0].input;
-  const int channels = map.channels;
-  // The same per-pixel arithmetic as image_to_input(): (v / 255 - mean) / std as one
-  // multiply-add with constants computed in double.
-  float scale[3], offset[3];
-  for (int c = 0; c < channels; ++c) {
-    const double s = normalization.std[c];
-    scale[c] = static_cast<float>(1.0 / (255.0 * s));
-    offset[c] = static_cast<float>(-normalization.mean[c] / s);
-  }
-  float* origin = arena + map.origin();
-  for (int y = 0; y < input_size_; ++y) {
-    const std::uint8_t* src = image.data + image.stride() * y;
-    float* dst = origin + std::size_t(y) * map.row_floats();
-    for (int x = 0; x < input_size_; ++x) {
-      for (int c = 0; c < channels; ++c) {
-        dst[x * channels + c] = static_cast<float>(src[x * channels + c]) * scale[c] + offset[c];
-      }
-    }
-  }
+  load_image_hwc(image, input_size_, format, normalization, conv_[0].input, arena, what);
 }
 
 std::vector<std::string> BranchPlan::stage_names() {
@@ -257,28 +235,9 @@ void BranchPlan::forward(float* arena, float* shared, float* features, int threa
         k.maxpool_hwc(pool, y, arena + dest.origin(), c.begin, c.end);
       }
       if (pool_index == 2) {
-        // Same channels, same thread: no barrier between the two pools. The adaptive average
-        // sums in the planar kernel's order, and flattens (C, H, W) for the head.
-        const layers::AdaptivePoolShape& a = layout_->average;
-        const float* src = arena + dest.origin();
-        for (int ch = c.begin; ch < c.end; ++ch) {
-          float* out = features + std::size_t(ch) * a.out_height * a.out_width;
-          for (int oy = 0; oy < a.out_height; ++oy) {
-            const int y0 = layers::adaptive_bin_begin(oy, a.in_height, a.out_height);
-            const int y1 = layers::adaptive_bin_end(oy, a.in_height, a.out_height);
-            for (int ox = 0; ox < a.out_width; ++ox) {
-              const int x0 = layers::adaptive_bin_begin(ox, a.in_width, a.out_width);
-              const int x1 = layers::adaptive_bin_end(ox, a.in_width, a.out_width);
-              float sum = 0.0f;
-              for (int iy = y0; iy < y1; ++iy) {
-                for (int ix = x0; ix < x1; ++ix) {
-                  sum += src[std::size_t(iy) * dest.row_floats() + std::size_t(ix) * a.channels + ch];
-                }
-              }
-              out[oy * a.out_width + ox] = sum / static_cast<float>((y1 - y0) * (x1 - x0));
-            }
-          }
-        }
+        // Same channels, same thread: no barrier between the two pools.
+        adaptive_average_hwc(layout_->average, arena + dest.origin(), dest.row_floats(), features,
+                             c.begin, c.end);
       }
       const int pool_stage = 4 * kConvLayers + 2 * pool_index;
       clock.lap(pool_stage);

@@ -4,8 +4,8 @@
 // method (direct: an implicit GEMM of the packed weights and the padded input, no unfolded copy;
 // or Winograd) and its weights prepared once at construction. Internal to the nn module.
 //
-// The training session keeps its own planar (CHW) path (branch.hpp): it needs every activation
-// and the pool's argmax for the backward pass; inference needs only the features.
+// The training session runs its own channels-last path (training_branch.hpp): it keeps every
+// activation and the pools' argmax for the backward pass; inference needs only the features.
 #include <cstddef>
 #include <cstdint>
 #include <string>
@@ -21,17 +21,6 @@
 namespace seegrasp::nn::detail {
 
 enum class ConvMethod { Direct, Winograd };
-
-// A channels-last map inside the arena: rows x cols pixels of `channels` floats, the first
-// `pad` rows and columns (and any beyond the data) zero.
-struct HwcMap {
-  std::size_t offset = 0;  // in the arena, of padded pixel (0, 0)
-  int rows = 0, cols = 0, channels = 0, pad = 0;
-  int row_floats() const { return cols * channels; }
-  std::size_t floats() const { return std::size_t(rows) * row_floats(); }
-  // Offset of data pixel (0, 0) (inside the padding).
-  std::size_t origin() const { return offset + std::size_t(pad) * row_floats() + std::size_t(pad) * channels; }
-};
 
 struct ConvPlan {
   ConvMethod method = ConvMethod::Direct;

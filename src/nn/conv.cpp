@@ -130,7 +130,7 @@ namespace seegrasp::nn::layers {
 
 void conv2d_forward_images(const ConvShape& s, int count, const float* const* x,
                            const float* weight, const float* bias, float* const* y,
-                           Scratch& scratch, bool relu) {
+                           Scratch& scratch, bool relu, Products products) {
   const int p = s.positions(), k = s.patch_size(), width = count * p;
   float* col = scratch.columns(std::size_t(k) * width);
   float* out = scratch.staging(std::size_t(s.out_channels) * width);
@@ -139,7 +139,7 @@ void conv2d_forward_images(const ConvShape& s, int count, const float* const* x,
     std::fill(out + std::size_t(co) * width, out + std::size_t(co + 1) * width, bias[co]);
   }
   gemm(false, false, s.out_channels, width, k, 1.0f, weight, k, col, width, 1.0f, out, width,
-       scratch);
+       scratch, products);
   for (int g = 0; g < count; ++g) {
     for (int co = 0; co < s.out_channels; ++co) {
       const float* src = out + std::size_t(co) * width + std::size_t(g) * p;
@@ -153,33 +153,52 @@ void conv2d_forward_images(const ConvShape& s, int count, const float* const* x,
   }
 }
 
-void conv2d_backward_images(const ConvShape& s, int count, const float* const* x,
-                            const float* weight, const float* const* dy, float* dweight,
-                            float* dbias, float* const* dx, Scratch& scratch) {
-  const int p = s.positions(), k = s.patch_size(), width = count * p;
-  float* col = scratch.columns(std::size_t(k) * width);
+const float* stage_output_gradients(const ConvShape& s, int count, const float* const* dy,
+                                    Scratch& scratch) {
+  if (count == 1) return dy[0];
+  const int p = s.positions(), width = count * p;
   float* grad = scratch.staging(std::size_t(s.out_channels) * width);
   for (int g = 0; g < count; ++g) {
-    im2col(s, x[g], col + std::size_t(g) * p, 0, p, width);
     for (int co = 0; co < s.out_channels; ++co) {
       std::copy(dy[g] + std::size_t(co) * p, dy[g] + std::size_t(co + 1) * p,
                 grad + std::size_t(co) * width + std::size_t(g) * p);
     }
   }
+  return grad;
+}
+
+void conv2d_weight_gradient_images(const ConvShape& s, int count, const float* const* x,
+                                   const float* grad, float* dweight, float* dbias,
+                                   Scratch& scratch, Products products) {
+  const int p = s.positions(), k = s.patch_size(), width = count * p;
+  float* col = scratch.columns(std::size_t(k) * width);
+  for (int g = 0; g < count; ++g) im2col(s, x[g], col + std::size_t(g) * p, 0, p, width);
   gemm(false, true, s.out_channels, k, width, 1.0f, grad, width, col, width, 1.0f, dweight, k,
-       scratch);
+       scratch, products);
   for (int co = 0; co < s.out_channels; ++co) {
     const float* row = grad + std::size_t(co) * width;
     double sum = 0.0;
     for (int i = 0; i < width; ++i) sum += row[i];
     dbias[co] += static_cast<float>(sum);
   }
-  if (dx != nullptr) {
-    float* dcol = scratch.column_gradients(std::size_t(k) * width);
-    gemm(true, false, k, width, s.out_channels, 1.0f, weight, k, grad, width, 0.0f, dcol, width,
-         scratch);
-    for (int g = 0; g < count; ++g) col2im(s, dcol + std::size_t(g) * p, dx[g], width);
-  }
+}
+
+void conv2d_input_gradient_images(const ConvShape& s, int count, const float* weight,
+                                  const float* grad, float* const* dx, Scratch& scratch,
+                                  Products products) {
+  const int p = s.positions(), k = s.patch_size(), width = count * p;
+  float* dcol = scratch.column_gradients(std::size_t(k) * width);
+  gemm(true, false, k, width, s.out_channels, 1.0f, weight, k, grad, width, 0.0f, dcol, width,
+       scratch, products);
+  for (int g = 0; g < count; ++g) col2im(s, dcol + std::size_t(g) * p, dx[g], width);
+}
+
+void conv2d_backward_images(const ConvShape& s, int count, const float* const* x,
+                            const float* weight, const float* const* dy, float* dweight,
+                            float* dbias, float* const* dx, Scratch& scratch, Products products) {
+  const float* grad = stage_output_gradients(s, count, dy, scratch);
+  conv2d_weight_gradient_images(s, count, x, grad, dweight, dbias, scratch, products);
+  if (dx != nullptr) conv2d_input_gradient_images(s, count, weight, grad, dx, scratch, products);
 }
 
 }  // namespace seegrasp::nn::layers

@@ -39,6 +39,16 @@ struct DirectConv {
   const std::int32_t* p_out = nullptr;
 };
 
+// The weight gradient of a convolution, channels last: dW^T[k][o] += sum over positions p of
+// x[p_in[p] + k_offset[k]] dy[p_dy[p] + o] (the sum in increasing p). Positions may run over
+// several images (their offsets then lie in different images' maps).
+struct WeightGradient {
+  int depth = 0, positions = 0, out_channels = 0;
+  const std::int32_t* k_offset = nullptr;
+  const std::int32_t* p_in = nullptr;
+  const std::int32_t* p_dy = nullptr;
+};
+
 // Max pool over channels-last maps: window kernel x kernel, stride; in_row / out_row are the
 // maps' row strides in floats (pixel stride: channels).
 struct PoolHwc {
@@ -119,6 +129,14 @@ struct KernelTable {
   // layers::maxpool_forward's contract (planar maps, argmax optional).
   void (*maxpool_chw)(const layers::PoolShape& s, const float* x, float* y, std::int32_t* argmax,
                       int c_begin, int c_end) = nullptr;
+  // maxpool_hwc for every channel, and argmax[(oy * out_width + ox) * channels + c] = the
+  // winning input pixel iy * in_width + ix (PyTorch's rule: the first maximum in row-major
+  // window order, a NaN wins).
+  void (*maxpool_hwc_argmax)(const PoolHwc& p, int in_width, const float* x, float* y,
+                             std::int32_t* argmax) = nullptr;
+  // dW^T rows [k_begin, k_end), every output channel (WeightGradient); rows ld floats apart.
+  void (*conv_weight_gradient)(const WeightGradient& d, const float* x, const float* dy,
+                               float* dw, int ld, int k_begin, int k_end) = nullptr;
 
   // ---- Winograd convolution ----
   int wino_rows = 4, wino_cols = 8;  // its register tile (tiles x output channels)

@@ -121,12 +121,26 @@ void conv2d_backward(const ConvShape& shape, const float* x, const float* weight
 // packing the weights when each image has few positions (the small maps of the later layers).
 // x[g], y[g], dy[g], dx[g] are image g's buffers; dx may be null (no input gradient). The
 // weight and bias gradients are summed over the images.
+// `products`: what the GEMMs multiply (Products::Bf16: see gemm()).
 void conv2d_forward_images(const ConvShape& shape, int count, const float* const* x,
                            const float* weight, const float* bias, float* const* y,
-                           Scratch& scratch, bool relu);
+                           Scratch& scratch, bool relu, Products products = Products::F32);
 void conv2d_backward_images(const ConvShape& shape, int count, const float* const* x,
                             const float* weight, const float* const* dy, float* dweight,
-                            float* dbias, float* const* dx, Scratch& scratch);
+                            float* dbias, float* const* dx, Scratch& scratch,
+                            Products products = Products::F32);
+// conv2d_backward_images in its two halves, so that each can be timed: the images' output
+// gradients side by side, [out_channels][count * positions] (dy[0] itself when count is 1, else
+// a copy in scratch.staging()), then the weight and bias gradients from it (im2col of x in
+// scratch.columns()), and the input gradients (scratch.column_gradients()).
+const float* stage_output_gradients(const ConvShape& shape, int count, const float* const* dy,
+                                    Scratch& scratch);
+void conv2d_weight_gradient_images(const ConvShape& shape, int count, const float* const* x,
+                                   const float* staged_dy, float* dweight, float* dbias,
+                                   Scratch& scratch, Products products = Products::F32);
+void conv2d_input_gradient_images(const ConvShape& shape, int count, const float* weight,
+                                  const float* staged_dy, float* const* dx, Scratch& scratch,
+                                  Products products = Products::F32);
 
 // ---- ReLU -----------------------------------------------------------------------------------
 // y = max(x, 0); x and y may be the same buffer.

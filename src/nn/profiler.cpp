@@ -19,7 +19,8 @@ Profiler::Profiler(int threads, std::vector<std::string> stages)
     : threads_(threads),
       stages_(std::move(stages)),
       wall_(std::size_t(threads) * stages_.size(), 0.0),
-      cpu_(std::size_t(threads) * stages_.size(), 0.0) {}
+      cpu_(std::size_t(threads) * stages_.size(), 0.0),
+      flops_(stages_.size(), 0.0) {}
 
 Profiler::Clock::Clock(Profiler* profiler, int thread) : profiler_(profiler), thread_(thread) {
   if (profiler_ == nullptr) return;
@@ -49,6 +50,8 @@ void Profiler::Clock::lap_team(int stage) {
   cpu_ = cpu;
 }
 
+void Profiler::add_flops(int stage, double flops) { flops_[stage] += flops; }
+
 void Profiler::begin_call() { call_start_ = seconds(CLOCK_MONOTONIC); }
 
 void Profiler::end_call() {
@@ -59,6 +62,7 @@ void Profiler::end_call() {
 void Profiler::reset() {
   std::fill(wall_.begin(), wall_.end(), 0.0);
   std::fill(cpu_.begin(), cpu_.end(), 0.0);
+  std::fill(flops_.begin(), flops_.end(), 0.0);
   calls_ = 0;
   call_wall_ = 0;
 }
@@ -72,11 +76,14 @@ SessionProfile Profiler::report() const {
   for (std::size_t s = 0; s < stages_.size(); ++s) {
     StageTime row;
     row.stage = stages_[s];
+    row.flops = flops_[s] * per_call * 1e-3;
     for (int t = 0; t < threads_; ++t) {
       const std::size_t at = std::size_t(t) * stages_.size() + s;
       row.wall_ms += wall_[at] * per_call / threads_;
       row.cpu_ms += cpu_[at] * per_call / threads_;
       row.wall_max_ms = std::max(row.wall_max_ms, wall_[at] * per_call);
+      row.thread_wall_ms.push_back(wall_[at] * per_call);
+      row.thread_cpu_ms.push_back(cpu_[at] * per_call);
     }
     p.stages.push_back(row);
   }

@@ -28,6 +28,8 @@ class Profiler {
     double wall_ = 0, cpu_ = 0;
   };
 
+  // Adds `flops` to the stage's count for this call, by the calling thread outside the team.
+  void add_flops(int stage, double flops);
   // Whole-call timing, by the calling thread outside the team.
   void begin_call();
   void end_call();
@@ -39,6 +41,7 @@ class Profiler {
   int threads_;
   std::vector<std::string> stages_;
   std::vector<double> wall_, cpu_;  // [thread][stage]
+  std::vector<double> flops_;       // [stage]
   long calls_ = 0;
   double call_wall_ = 0, call_start_ = 0;
 };

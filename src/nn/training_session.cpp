@@ -8,15 +8,24 @@
 #include <vector>
 
 #include "branch.hpp"
+#include "kernel_table.hpp"
+#include "training_branch.hpp"
 #include "profiler.hpp"
 #include "seegrasp/core/config_check.hpp"
 #include "seegrasp/core/error.hpp"
 #include "seegrasp/core/rng.hpp"
+#include "seegrasp/nn/kernels.hpp"
 
 namespace seegrasp::nn {
 
 void TrainingOptions::validate() const {
   check::in_range("training_options", "threads", threads, 0, 256);
+  if (!training_precision_supported(precision)) {
+    throw ConfigError("training_options.precision = " +
+                      std::string(training_precision_name(precision)) +
+                      ": this CPU has no bf16 products (AVX-512 BF16); expected fp32 here (" +
+                      kernel_report() + ")");
+  }
 }
 
 namespace {
@@ -32,28 +41,23 @@ int head_block(int n, int threads) {
   const int per = (n + 2 * threads - 1) / (2 * threads);
   return std::max(64, (per + 63) / 64 * 64);
 }
-// Element-wise reductions work in chunks of this many floats.
-constexpr std::size_t kChunk = 1 << 14;
-
 int block_count(int n, int block) { return (n + block - 1) / block; }
 
 }  // namespace
 
 struct TrainingSession::Impl {
   Impl(const Architecture& a, const InputNormalization& n, const TrainingOptions& options)
-      : architecture(a), normalization(n), layout(checked(a, n, options)) {
+      : architecture(a),
+        normalization(n),
+        layout(checked(a, n, options)),
+        branch(layout, detail::active_kernels()) {
     threads = options.threads > 0 ? options.threads : omp_get_max_threads();
+    precision = options.precision;
     feature_size = layout.feature_size;
     head_layers = architecture.head_layers();
     scratch.resize(threads);
-    std::size_t branch_params = 0;
-    for (int i = 0; i < kConvLayers; ++i) {
-      branch_params += layout.conv[i].weight_size() + std::size_t(layout.conv[i].out_channels);
-    }
-    lane_gradients.assign(kLanes, FloatBuffer(branch_params));
-    lane_work_a.assign(kLanes, FloatBuffer(layout.max_activation * detail::kGroup));
-    lane_work_b.assign(kLanes, FloatBuffer(layout.max_activation * detail::kGroup));
-    lane_scratch.resize(kLanes);
+    thread_work.assign(threads, FloatBuffer(branch.work_floats()));
+    lane_gradients.assign(kLanes, FloatBuffer(branch.gradient_floats()));
     shared_features = FloatBuffer(feature_size);
     shared_gradient = FloatBuffer(feature_size);
     target_half = FloatBuffer(architecture.head_out(0));
@@ -70,12 +74,19 @@ struct TrainingSession::Impl {
       for (int l = head_layers - 1; l >= 0; --l) {
         stages.push_back("head backward layer " + std::to_string(l));
       }
-      for (int i = 1; i <= kConvLayers; ++i) stages.push_back("backward conv" + std::to_string(i));
+      for (int i = 1; i <= kConvLayers; ++i) {
+        stages.push_back("backward conv" + std::to_string(i) + " weights");
+        stages.push_back("backward conv" + std::to_string(i) + " inputs");
+      }
       stages.push_back("backward pools and relu");
       stages.push_back("backward wait");
       stages.push_back("gradient lanes");
       profiler = std::make_unique<detail::Profiler>(threads, std::move(stages));
     }
+  }
+
+  layers::Products training_products() const {
+    return precision == TrainingPrecision::Bf16 ? layers::Products::Bf16 : layers::Products::F32;
   }
 
   // Stage numbers (the order above).
@@ -87,7 +98,7 @@ struct TrainingSession::Impl {
   int stage_loss() const { return kConvLayers + 4 + head_layers; }
   int stage_head_backward(int l) const { return kConvLayers + 5 + head_layers + (head_layers - 1 - l); }
   int stage_backward() const { return kConvLayers + 5 + 2 * head_layers; }
-  int stage_backward_wait() const { return stage_backward() + kConvLayers + 1; }
+  int stage_backward_wait() const { return stage_backward() + 2 * kConvLayers + 1; }
   int stage_lanes() const { return stage_backward_wait() + 1; }
 
   static const Architecture& checked(const Architecture& a, const InputNormalization& n,
@@ -101,12 +112,37 @@ struct TrainingSession::Impl {
     return a;
   }
 
+  // The profile's operation counts for one step (2 per multiply-add, convolutions counted as
+  // direct ones): what each stage's GFLOP/s are computed from.
+  void count_flops(int b, bool shared) {
+    const double items = b + (shared ? 1 : b), f = feature_size;
+    for (int i = 0; i < kConvLayers; ++i) {
+      const double macs = double(layout.conv[i].weight_size()) * layout.conv[i].positions();
+      profiler->add_flops(stage_forward() + i, 2 * items * macs);
+      // Weight gradient, and the input gradient except for the images themselves.
+      profiler->add_flops(stage_backward() + 2 * i, 2 * items * macs);
+      if (i > 0) profiler->add_flops(stage_backward() + 2 * i + 1, 2 * items * macs);
+    }
+    const double out0 = architecture.head_out(0);
+    if (shared) profiler->add_flops(stage_target_half(), 2 * f * out0);
+    for (int l = 0; l < head_layers; ++l) {
+      const double out = architecture.head_out(l);
+      const double depth = (l == 0 && shared) ? f : architecture.head_in(l);
+      profiler->add_flops(stage_head_forward(l), 2 * double(b) * depth * out);
+      // Weight and input gradients of the per-sample columns (+ the shared target's share).
+      double backward = 4 * double(b) * depth * out;
+      if (l == 0 && shared) backward += 4 * f * out;
+      profiler->add_flops(stage_head_backward(l), backward);
+    }
+  }
+
   // ---- workspace ----------------------------------------------------------------------------
   void reserve(int batch, int items) {
     const int f = feature_size;
     if (items > item_capacity) {
-      record_floats = FloatBuffer(layout.record_floats * std::size_t(items));
-      record_indices.assign(layout.record_indices * std::size_t(items), 0);
+      // Zeroed: the maps' padding is never written again.
+      record_floats = FloatBuffer(branch.record_floats() * std::size_t(items));
+      record_indices.assign(branch.record_indices() * std::size_t(items), 0);
       item_capacity = items;
     }
     if (batch > batch_capacity) {
@@ -128,54 +164,33 @@ struct TrainingSession::Impl {
     }
   }
 
-  // Any thread may run any image or head block, so every scratch is sized for the largest
-  // request of the step up front: steady-state steps then never allocate.
+  // Any thread may run any head block, so every scratch is sized for the largest request of
+  // the step up front (the GEMM's own packing blocks bound what any block takes): steady-state
+  // steps then never allocate.
   void size_scratch(int batch) {
-    std::size_t packing = 0, columns = 0, staging = 0;
-    const auto gemm = [&](int m, int n, int k) {
-      packing = std::max(packing, layers::gemm_packing_floats(m, n, k));
-    };
-    for (const auto& c : layout.conv) {
-      const int cout = c.out_channels, k = c.patch_size();
-      for (int images = 1; images <= detail::images_per_gemm(c); ++images) {
-        const int p = images * c.positions();
-        gemm(cout, p, k);  // forward
-        gemm(cout, k, p);  // weight gradient
-        gemm(k, p, cout);  // input gradient
-        columns = std::max(columns, std::size_t(k) * p);
-        staging = std::max(staging, std::size_t(cout) * p);
-      }
-    }
-    // The head's blocks: the GEMM's own packing blocks bound what any of them takes.
     (void)batch;
-    gemm(1 << 20, 1 << 20, 1 << 20);
-    for (auto* set : {&scratch, &lane_scratch}) {
-      for (auto& s : *set) {
-        s.packing(packing);
-        s.columns(columns);
-        s.column_gradients(columns);
-        s.staging(staging);
-      }
+    std::size_t packing = layers::gemm_packing_floats(1 << 20, 1 << 20, 1 << 20);
+    if (precision == TrainingPrecision::Bf16) {
+      packing = std::max(packing, layers::gemm_packing_floats(1 << 20, 1 << 20, 1 << 20,
+                                                              layers::Products::Bf16));
     }
+    for (auto& s : scratch) s.packing(packing);
   }
 
-  // Binds item i's record: currents are items 0..B-1 (features in head_input row i, first half);
-  // targets follow (shared: one item whose features go to shared_features; per-sample: row i,
-  // second half).
-  detail::BranchRecord record(int item, int batch, bool shared) {
-    detail::BranchRecord r;
+  // Item i's features: currents are items 0..B-1 (head_input row i, first half); targets follow
+  // (shared: one item whose features go to shared_features; per-sample: row i, second half).
+  float* features_of(int item, int batch, bool shared) {
     const int f = feature_size;
-    float* features;
-    if (item < batch) {
-      features = head_input.data() + std::size_t(item) * 2 * f;
-    } else if (shared) {
-      features = shared_features.data();
-    } else {
-      features = head_input.data() + std::size_t(item - batch) * 2 * f + f;
-    }
-    r.bind(layout, record_floats.data() + layout.record_floats * std::size_t(item),
-           record_indices.data() + layout.record_indices * std::size_t(item), features);
-    return r;
+    if (item < batch) return head_input.data() + std::size_t(item) * 2 * f;
+    if (shared) return shared_features.data();
+    return head_input.data() + std::size_t(item - batch) * 2 * f + f;
+  }
+  // The same for the features' gradients.
+  const float* feature_gradient_of(int item, int batch, bool shared) const {
+    const int f = feature_size;
+    if (item < batch) return head_input_gradient.data() + std::size_t(item) * 2 * f;
+    if (shared) return shared_gradient.data();
+    return head_input_gradient.data() + std::size_t(item - batch) * 2 * f + f;
   }
 
   // ---- checks ---------------------------------------------------------------------------------
@@ -220,6 +235,7 @@ struct TrainingSession::Impl {
   void forward(const Parameters& w, const TrainingBatch& batch, bool shared, bool train,
                std::uint64_t dropout_seed) {
     const int b = static_cast<int>(batch.current.size());
+    const layers::Products products = train ? training_products() : layers::Products::F32;
     const int items = b + (shared ? 1 : b);
     const int f = feature_size;
     reserve(b, items);
@@ -227,23 +243,24 @@ struct TrainingSession::Impl {
     // Groups of kGroup consecutive items, each run layer by layer by one thread.
     const int groups = (items + detail::kGroup - 1) / detail::kGroup;
     detail::Profiler* prof = train ? profiler.get() : nullptr;
+    branch.prepare(w);
 #pragma omp parallel num_threads(threads)
     {
       detail::Profiler::Clock clock(prof, omp_get_thread_num());
 #pragma omp for schedule(dynamic, 1) nowait
       for (int group = 0; group < groups; ++group) {
         const int first = group * detail::kGroup, count = std::min(detail::kGroup, items - first);
-        detail::BranchRecord records[detail::kGroup];
+        float* features[detail::kGroup];
         for (int g = 0; g < count; ++g) {
           const int item = first + g;
-          records[g] = record(item, b, shared);
+          features[g] = features_of(item, b, shared);
           const ImageView& image = item < b ? batch.current[item] : batch.target[item - b];
-          image_to_input(image, architecture.input_size, architecture.pixel_format, normalization,
-                         {records[g].input, layout.input_floats});
+          branch.load(image, architecture.pixel_format, normalization, record_at(item),
+                      "training batch image");
         }
         clock.lap(stage_forward_load());
-        detail::branch_forward_images(layout, w, {records, std::size_t(count)},
-                                      scratch[omp_get_thread_num()], clock, stage_forward());
+        branch.forward(w, record_at(first), indices_at(first), count, features, clock,
+                       stage_forward());
       }
 #pragma omp barrier
       clock.lap(stage_forward_wait());
@@ -283,7 +300,7 @@ struct TrainingSession::Impl {
           std::memcpy(y + std::size_t(n) * out + o0, start + o0, sizeof(float) * (o1 - o0));
         }
         layers::gemm(false, true, b, o1 - o0, depth, 1.0f, x, ldx, weight + std::size_t(o0) * in,
-                     in, 1.0f, y + o0, out, scratch[omp_get_thread_num()]);
+                     in, 1.0f, y + o0, out, scratch[omp_get_thread_num()], products);
       }
       if (l + 1 < head_layers) {
         const float p = static_cast<float>(architecture.dropout);
@@ -319,6 +336,7 @@ struct TrainingSession::Impl {
   // ---- backward ---------------------------------------------------------------------------------
   void backward(const Parameters& w, const TrainingBatch& batch, bool shared, Gradients& g) {
     const int b = static_cast<int>(batch.current.size());
+    const layers::Products products = training_products();
     const int f = feature_size;
     const bool drop = architecture.dropout > 0.0;
     float* dz = gradient_a.data();  // gradient at the current layer's output (pre-activation)
@@ -348,7 +366,7 @@ struct TrainingSession::Impl {
         for (int blk = 0; blk < block_count(out, out_w); ++blk) {
           const int o0 = blk * out_w, o1 = std::min(out, o0 + out_w);
           layers::gemm(true, false, o1 - o0, width, b, 1.0f, dz + o0, out, x, ldx, 1.0f,
-                       dweight + std::size_t(o0) * in, in, s);
+                       dweight + std::size_t(o0) * in, in, s, products);
         }
         // dx[:, i0:i1] = dz W[:, i0:i1]
         const int in_w = head_block(width, threads);
@@ -356,7 +374,7 @@ struct TrainingSession::Impl {
         for (int blk = 0; blk < block_count(width, in_w); ++blk) {
           const int i0 = blk * in_w, i1 = std::min(width, i0 + in_w);
           layers::gemm(false, false, b, i1 - i0, out, 1.0f, dz, out, weight + i0, in, 0.0f, dx + i0,
-                       lddx, s);
+                       lddx, s, products);
         }
         // Bias (and, for a shared target, the batch sum the target's share needs).
 #pragma omp for schedule(static)
@@ -385,7 +403,7 @@ struct TrainingSession::Impl {
           for (int blk = 0; blk < block_count(f, f_w); ++blk) {
             const int j0 = blk * f_w, j1 = std::min(f, j0 + f_w);
             layers::gemm(false, false, 1, j1 - j0, out, 1.0f, s, out, weight + f + j0, in, 0.0f,
-                         shared_gradient.data() + j0, f, scratch[omp_get_thread_num()]);
+                         shared_gradient.data() + j0, f, scratch[omp_get_thread_num()], products);
           }
         }
       }
@@ -405,76 +423,62 @@ struct TrainingSession::Impl {
       team_clock.lap_team(stage_head_backward(l));
     }
 
-    branches_backward(w, b, shared, g);
+    branches_backward(b, shared, g);
   }
 
   void loss_gradient_into(float* dz, const TrainingBatch& batch) { last_loss = loss(batch, dz); }
 
-  void branches_backward(const Parameters& w, int b, bool shared, Gradients& g) {
+  void branches_backward(int b, bool shared, Gradients& g) {
     const int items = b + (shared ? 1 : b);
-    const int f = feature_size;
 #pragma omp parallel num_threads(threads)
     {
-    detail::Profiler::Clock clock(profiler.get(), omp_get_thread_num());
+      detail::Profiler::Clock clock(profiler.get(), omp_get_thread_num());
+      float* work = thread_work[omp_get_thread_num()].data();
 #pragma omp for schedule(dynamic, 1) nowait
-    for (int lane = 0; lane < kLanes; ++lane) {
-      FloatBuffer& lane_g = lane_gradients[lane];
-      std::fill(lane_g.begin(), lane_g.end(), 0.0f);
-      detail::BranchGradients bg;
-      float* p = lane_g.data();
-      for (int i = 0; i < kConvLayers; ++i) {
-        bg.weight[i] = p;
-        p += layout.conv[i].weight_size();
-        bg.bias[i] = p;
-        p += layout.conv[i].out_channels;
-      }
-      // Group j of kGroup consecutive items goes to lane j % kLanes, in increasing j.
-      const int groups = (items + detail::kGroup - 1) / detail::kGroup;
-      for (int group = lane; group < groups; group += kLanes) {
-        const int first = group * detail::kGroup, count = std::min(detail::kGroup, items - first);
-        detail::BranchRecord records[detail::kGroup];
-        const float* d_features[detail::kGroup];
-        for (int g = 0; g < count; ++g) {
-          const int item = first + g;
-          records[g] = record(item, b, shared);
-          if (item < b) {
-            d_features[g] = head_input_gradient.data() + std::size_t(item) * 2 * f;
-          } else if (shared) {
-            d_features[g] = shared_gradient.data();
-          } else {
-            d_features[g] = head_input_gradient.data() + std::size_t(item - b) * 2 * f + f;
-          }
+      for (int lane = 0; lane < kLanes; ++lane) {
+        FloatBuffer& lane_g = lane_gradients[lane];
+        std::fill(lane_g.begin(), lane_g.end(), 0.0f);
+        // Group j of kGroup consecutive items goes to lane j % kLanes, in increasing j.
+        const int groups = (items + detail::kGroup - 1) / detail::kGroup;
+        for (int group = lane; group < groups; group += kLanes) {
+          const int first = group * detail::kGroup,
+                    count = std::min(detail::kGroup, items - first);
+          const float* d_features[detail::kGroup];
+          for (int i = 0; i < count; ++i) d_features[i] = feature_gradient_of(first + i, b, shared);
+          branch.backward(record_at(first), indices_at(first), count, d_features, work,
+                          lane_g.data(), clock, stage_backward());
         }
-        detail::branch_backward_images(
-            layout, w, {records, std::size_t(count)}, {d_features, std::size_t(count)}, bg,
-            lane_work_a[lane].data(), lane_work_b[lane].data(), lane_scratch[lane], clock,
-            stage_backward());
       }
-    }
 #pragma omp barrier
-    clock.lap(stage_backward_wait());
+      clock.lap(stage_backward_wait());
     }
     detail::Profiler::Clock team_clock(profiler.get(), 0);
-    // Lane sums in lane order, added to the caller's gradients tensor by tensor.
-    std::size_t offset = 0;
+    // Lane sums in lane order, into the caller's gradients in PyTorch's layout: blocks of output
+    // channels per conv, shared by the threads.
+    const float* lanes[kLanes];
+    for (int lane = 0; lane < kLanes; ++lane) lanes[lane] = lane_gradients[lane].data();
+    constexpr int kBlock = 16;
+    int blocks[kConvLayers + 1] = {0};
     for (int i = 0; i < kConvLayers; ++i) {
-      for (Tensor* t : {&g.conv_weight(i), &g.conv_bias(i)}) {
-        const std::size_t n = t->size();
-        float* dst = t->data();
-        const std::size_t chunks = (n + kChunk - 1) / kChunk;
-#pragma omp parallel for schedule(static) num_threads(threads)
-        for (std::size_t c = 0; c < chunks; ++c) {
-          const std::size_t j0 = c * kChunk, j1 = std::min(n, j0 + kChunk);
-          for (std::size_t j = j0; j < j1; ++j) {
-            float sum = lane_gradients[0][offset + j];
-            for (int lane = 1; lane < kLanes; ++lane) sum += lane_gradients[lane][offset + j];
-            dst[j] += sum;
-          }
-        }
-        offset += n;
-      }
+      blocks[i + 1] = blocks[i] + block_count(layout.conv[i].out_channels, kBlock);
+    }
+#pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
+    for (int blk = 0; blk < blocks[kConvLayers]; ++blk) {
+      int i = 0;
+      while (blk >= blocks[i + 1]) ++i;
+      const int o0 = (blk - blocks[i]) * kBlock;
+      const int o1 = std::min(layout.conv[i].out_channels, o0 + kBlock);
+      branch.add_lane_sums(lanes, kLanes, i, o0, o1, g.conv_weight(i).data(),
+                           g.conv_bias(i).data());
     }
     team_clock.lap_team(stage_lanes());
+  }
+
+  float* record_at(int item) {
+    return record_floats.data() + branch.record_floats() * std::size_t(item);
+  }
+  std::int32_t* indices_at(int item) {
+    return record_indices.data() + branch.record_indices() * std::size_t(item);
   }
 
   std::size_t bytes() const {
@@ -486,11 +490,8 @@ struct TrainingSession::Impl {
         record_indices.size() * sizeof(std::int32_t);
     for (const auto& v : outputs) n += v.size() * sizeof(float);
     for (const auto& v : masks) n += v.size() * sizeof(float);
-    for (int lane = 0; lane < kLanes; ++lane) {
-      n += (lane_gradients[lane].size() + lane_work_a[lane].size() + lane_work_b[lane].size()) *
-               sizeof(float) +
-           lane_scratch[lane].bytes();
-    }
+    for (const auto& lane : lane_gradients) n += lane.size() * sizeof(float);
+    for (const auto& work : thread_work) n += work.size() * sizeof(float);
     for (const auto& s : scratch) n += s.bytes();
     return n;
   }
@@ -498,7 +499,9 @@ struct TrainingSession::Impl {
   Architecture architecture;
   InputNormalization normalization;
   detail::BranchLayout layout;
+  detail::TrainingBranch branch;  // the kernels chosen when the session was built
   int threads = 1;
+  TrainingPrecision precision = TrainingPrecision::F32;
   int feature_size = 0;
   int head_layers = 0;
   double last_loss = 0.0;
@@ -514,9 +517,9 @@ struct TrainingSession::Impl {
   std::vector<FloatBuffer> masks;                // [B, out_l] dropout multipliers (hidden layers)
   FloatBuffer gradient_a, gradient_b;
   FloatBuffer labels;
-  std::vector<layers::Scratch> scratch;  // per thread
-  std::vector<FloatBuffer> lane_gradients, lane_work_a, lane_work_b;
-  std::vector<layers::Scratch> lane_scratch;
+  std::vector<layers::Scratch> scratch;  // per thread, the head's GEMMs
+  std::vector<FloatBuffer> thread_work;  // per thread, the branch's backward maps
+  std::vector<FloatBuffer> lane_gradients;  // per lane: conv weight (dW^T) and bias gradients
   std::unique_ptr<detail::Profiler> profiler;  // with TrainingOptions::profile
 };
 
@@ -536,7 +539,10 @@ double TrainingSession::forward_backward(const Parameters& weights, const Traini
   if (impl_->profiler) impl_->profiler->begin_call();
   impl_->forward(weights, batch, shared, /*train=*/true, dropout_seed);
   impl_->backward(weights, batch, shared, gradients);
-  if (impl_->profiler) impl_->profiler->end_call();
+  if (impl_->profiler) {
+    impl_->count_flops(static_cast<int>(batch.current.size()), shared);
+    impl_->profiler->end_call();
+  }
   return impl_->last_loss;
 }
 
@@ -566,6 +572,7 @@ void TrainingSession::reset_profile() {
 
 const Architecture& TrainingSession::architecture() const { return impl_->architecture; }
 int TrainingSession::threads() const { return impl_->threads; }
+TrainingPrecision TrainingSession::precision() const { return impl_->precision; }
 std::size_t TrainingSession::workspace_bytes() const { return impl_->bytes(); }
 
 }  // namespace seegrasp::nn

@@ -12,6 +12,12 @@ struct StageTime {
   double wall_ms = 0;   // per call: wall time, mean over the threads
   double cpu_ms = 0;    // per call: this thread's CPU time, mean over the threads
   double wall_max_ms = 0;  // per call: the slowest thread's wall time
+  // Per call and thread (index = OpenMP thread number): wall and CPU time. A thread whose wall
+  // time exceeds its CPU time in a stage that does not wait was held off its core.
+  std::vector<double> thread_wall_ms, thread_cpu_ms;
+  // Per call: the floating-point operations of the stage's products, counted as direct
+  // convolutions and dense products (2 per multiply-add); 0 where not counted (training only).
+  double flops = 0;
 };
 
 struct SessionProfile {

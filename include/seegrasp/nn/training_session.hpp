@@ -11,8 +11,8 @@
 // sample and its backward pass gets the sum of the samples' gradients, which is exactly the
 // gradient of the batch with the target repeated. Per-sample targets run B target branches.
 //
-// Determinism: for the same weights, batch and dropout seed the loss and the gradients are
-// bit-identical whatever the thread count. Work is cut into pieces that do not depend on the
+// Determinism: for the same weights, batch, dropout seed and precision the loss and the gradients
+// are bit-identical whatever the thread count. Work is cut into pieces that do not depend on the
 // thread count (groups of 8 consecutive images per branch task, fixed column blocks for the
 // head's GEMMs, 8 fixed gradient lanes summed in lane order), and every reduction runs in a
 // fixed order.
@@ -30,14 +30,18 @@
 #include "seegrasp/nn/image.hpp"
 #include "seegrasp/nn/parameters.hpp"
 #include "seegrasp/nn/profile.hpp"
+#include "seegrasp/nn/training_precision.hpp"
 
 namespace seegrasp::nn {
 
 struct TrainingOptions {
   int threads = 0;  // OpenMP threads per call; 0 = omp_get_max_threads()
+  // What forward_backward()'s matrix products multiply in (training_precision.hpp); evaluate()
+  // always multiplies in float32, as inference does.
+  TrainingPrecision precision = TrainingPrecision::F32;
   // Time every stage of forward_backward() (profile()); for benchmarks.
   bool profile = false;
-  // Throws ConfigError: threads in [0, 256].
+  // Throws ConfigError: threads in [0, 256]; precision bf16 on a CPU without AVX-512 BF16.
   void validate() const;
 };
 
@@ -74,6 +78,7 @@ class TrainingSession {
 
   const Architecture& architecture() const;
   int threads() const;
+  TrainingPrecision precision() const;
   // Bytes of workspace held now.
   std::size_t workspace_bytes() const;
   // With TrainingOptions::profile: the stages of forward_backward() since construction or the

@@ -10,11 +10,13 @@ namespace seegrasp::nn::SEEGRASP_ISA {
 // vector of the packed W^T; no unfolded copy of the input is ever made.
 
 // C[rows x cols] (rows <= MR, cols <= NV * kW; row i at crow[i]) = init + sum_k
-// arow[i][k_offset[k]] B[k][j], B[k][j] = b[k * kW + (j / kW) * b_vec + j % kW].
-template <int MR, int NV>
+// arow[i][k_offset[k]] B[k][j], B[k][j] = b[brow(k) + (j / kW) * b_vec + j % kW], where brow(k)
+// is k * kW, or b_rows[k] with kRowTable (the weight gradient's rows of dy).
+template <int MR, int NV, bool kRowTable = false>
 inline void conv_tile(int kc, const std::int32_t* k_offset, const float* const* arow,
                       const float* b, std::ptrdiff_t b_vec, float* const* crow, int rows,
-                      int cols, Init init, const float* col_bias, bool relu) {
+                      int cols, Init init, const float* col_bias, bool relu,
+                      const std::int32_t* b_rows = nullptr) {
   vf acc[MR][NV];
   const bool full = cols == NV * kW;
 #pragma GCC unroll 4
@@ -38,8 +40,9 @@ inline void conv_tile(int kc, const std::int32_t* k_offset, const float* const* 
   for (int k = 0; k < kc; ++k) {
     const std::int32_t off = k_offset[k];
     vf bv[NV];
+    const float* bk = kRowTable ? b + b_rows[k] : b + k * kW;
 #pragma GCC unroll 4
-    for (int j = 0; j < NV; ++j) bv[j] = vload(b + k * kW + j * b_vec);
+    for (int j = 0; j < NV; ++j) bv[j] = vload(bk + j * b_vec);
 #pragma GCC unroll 16
     for (int i = 0; i < MR; ++i) {
       const vf ai = vset1(rows_at[i][off]);
@@ -132,6 +135,54 @@ void conv_direct(const detail::DirectConv& d, const float* packed, const float* 
                                        std::ptrdiff_t(kcb) * kW, crow, rows, cols, init, bias + o,
                                        relu && last);
       }
+    }
+  }
+}
+
+// ---- weight gradient, channels last ------------------------------------------------------------
+// The same implicit GEMM with the roles turned: rows are depths k, columns output channels, and
+// the sum runs over positions: dW^T[k][o] += sum_p x[p_in[p] + k_offset[k]] dy[p_dy[p] + o].
+// Register tiles as wide as the channels allow, with more rows where they are few
+// (kWgradRows[nv]).
+template <int NV>
+void wgrad_block(const detail::WeightGradient& d, const float* x, const float* dy, float* dw,
+                 int ld, int k_begin, int k_end, int o, int cols, int p0, int pc) {
+  constexpr int MR = kWgradRows[NV];
+  const float* arow[MR];
+  float* crow[MR];
+  for (int k0 = k_begin; k0 < k_end; k0 += MR) {
+    const int rows = imin(MR, k_end - k0);
+    for (int i = 0; i < MR; ++i) {
+      const int k = k0 + imin(i, rows - 1);  // past the end: repeat the last row, unused
+      arow[i] = x + d.k_offset[k];
+      crow[i] = dw + std::ptrdiff_t(k) * ld + o;
+    }
+    conv_tile<MR, NV, true>(pc, d.p_in + p0, arow, dy + o, kW, crow, rows, cols, Init::Load,
+                            nullptr, false, d.p_dy + p0);
+  }
+}
+
+// wgrad_block<nv> for nv in [1, NV].
+template <int NV>
+void wgrad_nv(int nv, const detail::WeightGradient& d, const float* x, const float* dy, float* dw,
+              int ld, int k_begin, int k_end, int o, int cols, int p0, int pc) {
+  if constexpr (NV > 1) {
+    if (nv < NV) {
+      wgrad_nv<NV - 1>(nv, d, x, dy, dw, ld, k_begin, k_end, o, cols, p0, pc);
+      return;
+    }
+  }
+  wgrad_block<NV>(d, x, dy, dw, ld, k_begin, k_end, o, cols, p0, pc);
+}
+
+void conv_weight_gradient(const detail::WeightGradient& d, const float* x, const float* dy,
+                          float* dw, int ld, int k_begin, int k_end) {
+  constexpr int kCols = kConvNV * kW;
+  for (int p0 = 0; p0 < d.positions; p0 += kWgradPositions) {
+    const int pc = imin(kWgradPositions, d.positions - p0);
+    for (int o = 0; o < d.out_channels; o += kCols) {
+      const int cols = imin(kCols, d.out_channels - o);
+      wgrad_nv<kConvNV>(ceil_div(cols, kW), d, x, dy, dw, ld, k_begin, k_end, o, cols, p0, pc);
     }
   }
 }

@@ -9,6 +9,10 @@ inline constexpr int kMR = 8, kNV = 3, kKC = 256, kMC = 128, kNC = 2016;
 // Convolutions: 6 positions x 4 vectors (64 output channels: conv 1 in one tile), a k block of
 // the packed weights (128 x 64 floats) staying in the 48 KB L1.
 inline constexpr int kConvMR = 6, kConvNV = 4, kConvKC = 128;
+// The weight gradient's tile rows per width in vectors (more rows where the channels are few),
+// and its positions per pass (the dy rows of a pass stay in L1/L2).
+inline constexpr int kWgradRows[] = {0, 12, 12, 8, 6};
+inline constexpr int kWgradPositions = 128;
 // Winograd: 8 tiles x 2 vectors (13 x 13 maps have 16 tiles of 4 x 4).
 inline constexpr int kWinoMR = 8, kWinoNV = 2;
 }  // namespace seegrasp::nn::isa_avx512

@@ -7,6 +7,10 @@ namespace seegrasp::nn::isa_baseline {
 // 4 rows x 2 vectors = 8 accumulators (of 16 SSE registers, leaving room for products: no FMA).
 inline constexpr int kMR = 4, kNV = 2, kKC = 256, kMC = 128, kNC = 2048;
 inline constexpr int kConvMR = 4, kConvNV = 2, kConvKC = 128;
+// The weight gradient's tile rows per width in vectors (more rows where the channels are few),
+// and its positions per pass (the dy rows of a pass stay in L1/L2).
+inline constexpr int kWgradRows[] = {0, 8, 4};
+inline constexpr int kWgradPositions = 128;
 inline constexpr int kWinoMR = 4, kWinoNV = 2;
 }  // namespace seegrasp::nn::isa_baseline
 

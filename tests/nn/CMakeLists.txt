@@ -19,6 +19,8 @@ endif()
 seegrasp_add_test(nn_layers_test SOURCES layers_test.cpp LIBS seegrasp::nn)
 # The per-instruction-set kernel copies behind the layers and sessions.
 seegrasp_add_test(nn_kernels_test SOURCES kernels_test.cpp LIBS seegrasp::nn)
+# The channels-last kernels of the training branch, every copy.
+seegrasp_add_test(nn_training_kernels_test SOURCES training_kernels_test.cpp LIBS seegrasp::nn)
 # The bfloat16 products of mixed-precision training (skipped on CPUs without AVX-512 BF16).
 seegrasp_add_test(nn_bf16_kernels_test SOURCES bf16_kernels_test.cpp LIBS seegrasp::nn)
 seegrasp_add_test(nn_network_test SOURCES network_test.cpp LIBS seegrasp::nn)
@@ -30,7 +32,7 @@ if(TARGET seegrasp)
 endif()
 seegrasp_add_test(nn_inference_test SOURCES inference_test.cpp
   LIBS seegrasp::nn seegrasp_test_support)
-foreach(test nn_layers_test nn_kernels_test nn_bf16_kernels_test nn_network_test nn_inference_test)
+foreach(test nn_layers_test nn_kernels_test nn_training_kernels_test nn_bf16_kernels_test nn_network_test nn_inference_test)
   target_include_directories(${test} PRIVATE ${PROJECT_SOURCE_DIR}/src/nn)
 endforeach()
 seegrasp_add_test(nn_optimizer_test SOURCES optimizer_test.cpp LIBS seegrasp::nn)

@@ -16,40 +16,10 @@
 namespace seegrasp::nn {
 namespace {
 
+using reference::relative_error;
+using reference::to_chw;
+using reference::to_padded_hwc;
 using reference::Vec;
-
-double relative_error(const std::vector<float>& a, const Vec& b) {
-  double err = 0, scale = 1e-12;
-  for (std::size_t i = 0; i < b.size(); ++i) {
-    err = std::max(err, std::abs(double(a[i]) - b[i]));
-    scale = std::max(scale, std::abs(b[i]));
-  }
-  return err / scale;
-}
-
-// CHW values -> a zero-padded HWC map of rows x cols pixels, data starting at (pad, pad).
-std::vector<float> to_padded_hwc(const Vec& chw, int channels, int height, int width, int pad,
-                                 int rows, int cols) {
-  std::vector<float> out(std::size_t(rows) * cols * channels, 0.0f);
-  for (int c = 0; c < channels; ++c)
-    for (int y = 0; y < height; ++y)
-      for (int x = 0; x < width; ++x)
-        out[(std::size_t(y + pad) * cols + x + pad) * channels + c] =
-            static_cast<float>(chw[(std::size_t(c) * height + y) * width + x]);
-  return out;
-}
-
-// HWC (row stride `row` floats) -> CHW.
-std::vector<float> to_chw(const std::vector<float>& hwc, int channels, int height, int width,
-                          int row) {
-  std::vector<float> out(std::size_t(channels) * height * width);
-  for (int c = 0; c < channels; ++c)
-    for (int y = 0; y < height; ++y)
-      for (int x = 0; x < width; ++x)
-        out[(std::size_t(c) * height + y) * width + x] =
-            hwc[std::size_t(y) * row + std::size_t(x) * channels + c];
-  return out;
-}
 
 class Kernels : public ::testing::TestWithParam<KernelIsa> {
  protected:

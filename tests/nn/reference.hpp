@@ -1,6 +1,7 @@
 #pragma once
 // Naive double-precision references for the nn tests: direct loops, no im2col, no blocking, the
 // textbook definitions (PyTorch's) written as plainly as possible.
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <vector>
@@ -153,6 +154,40 @@ inline std::vector<std::uint8_t> random_image(int side, int channels, std::uint6
   std::vector<std::uint8_t> data(std::size_t(side) * side * channels);
   for (auto& v : data) v = static_cast<std::uint8_t>(rng.below(256));
   return data;
+}
+
+// Largest |a - b| over the largest |b|.
+inline double relative_error(const std::vector<float>& a, const Vec& b) {
+  double err = 0, scale = 1e-12;
+  for (std::size_t i = 0; i < b.size(); ++i) {
+    err = std::max(err, std::abs(double(a[i]) - b[i]));
+    scale = std::max(scale, std::abs(b[i]));
+  }
+  return err / scale;
+}
+
+// CHW values -> a zero-padded HWC map of rows x cols pixels, data starting at (pad, pad).
+inline std::vector<float> to_padded_hwc(const Vec& chw, int channels, int height, int width, int pad,
+                                 int rows, int cols) {
+  std::vector<float> out(std::size_t(rows) * cols * channels, 0.0f);
+  for (int c = 0; c < channels; ++c)
+    for (int y = 0; y < height; ++y)
+      for (int x = 0; x < width; ++x)
+        out[(std::size_t(y + pad) * cols + x + pad) * channels + c] =
+            static_cast<float>(chw[(std::size_t(c) * height + y) * width + x]);
+  return out;
+}
+
+// HWC (row stride `row` floats) -> CHW.
+inline std::vector<float> to_chw(const std::vector<float>& hwc, int channels, int height, int width,
+                          int row) {
+  std::vector<float> out(std::size_t(channels) * height * width);
+  for (int c = 0; c < channels; ++c)
+    for (int y = 0; y < height; ++y)
+      for (int x = 0; x < width; ++x)
+        out[(std::size_t(c) * height + y) * width + x] =
+            hwc[std::size_t(y) * row + std::size_t(x) * channels + c];
+  return out;
 }
 
 }  // namespace seegrasp::nn::reference

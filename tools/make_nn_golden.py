@@ -9,8 +9,11 @@ writes into tests/nn/golden/:
   torch_model_<v>.safetensors   the state_dict, torchvision names, no metadata (as a PyTorch user
                                 would save it): `seegrasp predict` must read it as it is
   golden_<v>.safetensors        inputs (uint8 values stored as BF16, exact), labels, outputs,
-                                loss, gradients (grad.<name>), weights after one SGD step
-                                (sgd.<name>) and after one Adam step (adam.<name>)
+                                loss, gradients (grad.<name>), the gradients under
+                                torch.autocast("cpu", dtype=torch.bfloat16) (bf16grad.<name>:
+                                how far torch's own bf16 training is from float32 here),
+                                weights after one SGD step (sgd.<name>) and after one Adam step
+                                (adam.<name>)
   <v>_current0.png, <v>_target.png   the first pair as images, for the CLI test
 
 Debian 12 has no `safetensors` package: files are laid out by hand (8-byte little-endian header
@@ -133,6 +136,15 @@ def make(variant, out):
     loss.backward()
     names = [n for n, _ in net.named_parameters()]
     params = dict(net.named_parameters())
+    fp32_grads = {n: params[n].grad.clone() for n in names}
+    # The same step under bf16 autocast (its products in bf16, float32 master weights).
+    net.zero_grad()
+    with torch.autocast("cpu", dtype=torch.bfloat16):
+        autocast_output = net(x_cur, x_tgt)
+    nn.MSELoss()(autocast_output.float(), labels).backward()
+    bf16_grads = {n: params[n].grad.clone() for n in names}
+    for n in names:
+        params[n].grad = fp32_grads[n]
 
     sgd_net = Siamese(channels, multiplier, hidden)
     sgd_net.load_state_dict(net.state_dict())
@@ -150,6 +162,7 @@ def make(variant, out):
                ("target", "BF16", target.shape, bf16_bytes(target)),
                f32("labels", labels), f32("output", output), f32("loss", loss.reshape(1))]
     tensors += [f32("grad." + n, params[n].grad) for n in names]
+    tensors += [f32("bf16grad." + n, bf16_grads[n]) for n in names]
     tensors += [f32("sgd." + n, p) for n, p in sgd_net.named_parameters()]
     tensors += [f32("adam." + n, p) for n, p in adam_net.named_parameters()]
     metadata = {"input_mean": json.dumps(mean), "input_std": json.dumps(std),

@@ -4,7 +4,7 @@
 set(SEEGRASP_NN_KERNELS isa/kernels_baseline.cpp)
 if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
   list(APPEND SEEGRASP_NN_KERNELS isa/kernels_avx2.cpp isa/kernels_avx512.cpp
-       isa/kernels_avx512_bf16.cpp)
+       isa/kernels_avx512_bf16.cpp isa/conv_avx512_bf16.cpp)
   # -Wno-(maybe-)uninitialized: GCC 12 false positives inside its own AVX-512 intrinsics
   # (_mm512_undefined_ps and friends).
   set_source_files_properties(isa/kernels_avx2.cpp PROPERTIES COMPILE_OPTIONS "-mavx2;-mfma")
@@ -12,7 +12,8 @@ if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
     "-mavx2;-mfma;-mavx512f;-mavx512bw;-mavx512vl;-mavx512dq;-Wno-maybe-uninitialized;-Wno-uninitialized")
   # The bf16 products: AVX-512 BF16 on top (vdpbf16ps, vcvtne2ps2bf16); used only where CPUID
   # reports it (kernels_avx512.cpp).
-  set_source_files_properties(isa/kernels_avx512_bf16.cpp PROPERTIES COMPILE_OPTIONS
+  set_source_files_properties(isa/kernels_avx512_bf16.cpp isa/conv_avx512_bf16.cpp
+    PROPERTIES COMPILE_OPTIONS
     "-mavx2;-mfma;-mavx512f;-mavx512bw;-mavx512vl;-mavx512dq;-mavx512bf16;-Wno-maybe-uninitialized;-Wno-uninitialized")
 endif()
 if(SEEGRASP_NATIVE)

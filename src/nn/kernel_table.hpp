@@ -49,6 +49,24 @@ struct WeightGradient {
   const std::int32_t* p_dy = nullptr;
 };
 
+// The bf16 forms (conv_avx512_bf16.cpp). DirectConvBf16: conv_direct over a bf16 copy of the
+// map (element offsets as the float map's), depth in pairs: pair j is the 32-bit word at
+// input + p_in[p] + pair_offset[j]. WeightGradientBf16: the sum runs over pairs of positions;
+// pair j's x values are the word at x_pairs + pair_in[j] + k_offset[k] of a pair map, its dy
+// vector at dy_pairs + pair_dy[j] (words).
+struct DirectConvBf16 {
+  int pairs = 0, positions = 0, out_channels = 0;
+  const std::int32_t* pair_offset = nullptr;
+  const std::int32_t* p_in = nullptr;
+  const std::int32_t* p_out = nullptr;
+};
+struct WeightGradientBf16 {
+  int depth = 0, pairs = 0, out_channels = 0;
+  const std::int32_t* k_offset = nullptr;
+  const std::int32_t* pair_in = nullptr;
+  const std::int32_t* pair_dy = nullptr;
+};
+
 // Max pool over channels-last maps: window kernel x kernel, stride; in_row / out_row are the
 // maps' row strides in floats (pixel stride: channels).
 struct PoolHwc {
@@ -94,6 +112,30 @@ struct KernelTable {
   void (*gemm_bf16)(bool trans_a, bool trans_b, int m, int n, int k, float alpha, const float* a,
                     int lda, const float* b, int ldb, float beta, float* c, int ldc,
                     float* workspace) = nullptr;
+
+  // ---- bf16 convolutions of mixed-precision training (null without AVX-512 BF16) ----
+  // y[i] = bf16(x[i]) (nearest even, float32 subnormals to zero).
+  void (*to_bf16)(const float* x, std::uint16_t* y, std::size_t n) = nullptr;
+  // The pair map: y[e] = (bf16(x[e]), bf16(x[e + partner])), the partner 0 at e + partner >= n.
+  void (*pair_bf16)(const float* x, std::size_t n, std::ptrdiff_t partner,
+                    std::uint32_t* y) = nullptr;
+  // out[c] = (bf16(a[c]), bf16(b[c])) for c < n; b null: (bf16(a[c]), 0).
+  void (*interleave_bf16)(const float* a, const float* b, int n, std::uint32_t* out) = nullptr;
+  // Depth pairs of a kernel (per ky, the (kx, c) row rounded up to even), the packed weights'
+  // size in words, and their packing from [out][in][kernel][kernel].
+  int (*conv_bf16_pairs)(int in_channels, int kernel) = nullptr;
+  std::size_t (*conv_bf16_weights_words)(int out_channels, int in_channels, int kernel) = nullptr;
+  void (*conv_pack_weights_bf16)(int out_channels, int in_channels, int kernel,
+                                 const float* weight, std::uint32_t* packed) = nullptr;
+  // conv_direct's contract over a bf16 map.
+  void (*conv_direct_bf16)(const DirectConvBf16& d, const std::uint32_t* packed,
+                           const float* bias, const std::uint16_t* input, float* output,
+                           int p_begin, int p_end, int o_begin, int o_end,
+                           bool relu) = nullptr;
+  // conv_weight_gradient's contract over a pair map and interleaved dy.
+  void (*conv_weight_gradient_bf16)(const WeightGradientBf16& d, const std::uint32_t* x_pairs,
+                                    const std::uint32_t* dy_pairs, float* dw, int ld,
+                                    int k_begin, int k_end) = nullptr;
 
   // ---- the multiply-add peak (measure_peak_flops) ----
   // `iterations` rounds of peak_chains independent vector FMAs: iterations * peak_chains *

@@ -57,8 +57,42 @@ TrainingBranch::TrainingBranch(const BranchLayout& layout, const KernelTable& ke
   da_slot_ = line(pre_pool);
   work_floats_ = std::size_t(kGroup) * (dy_slot_ + dx_slot_ + da_slot_) + 2 * line(widest);
   zero_bias_ = FloatBuffer(line(widest));
-  // The offset tables span kGroup records and work slots: now that their sizes are known.
-  for (int i = 0; i < kConvLayers; ++i) plan_tables(conv_[i], layout.conv[i]);
+  // The offset tables span kGroup records and work slots: now that their sizes are known. A
+  // bf16 map's last depth pair may read one element past its map: slack at the end.
+  bf16_map_words_ = std::size_t(kGroup) * std::max(record_floats_, dy_slot_) + 32;
+  for (int i = 0; i < kConvLayers; ++i) {
+    plan_tables(conv_[i], layout.conv[i]);
+    plan_pairs(conv_[i], layout.conv[i]);
+    dy_pair_words_ = std::max(dy_pair_words_, std::size_t(kGroup) * conv_[i].pairs_per_image *
+                                                  layout.conv[i].out_channels);
+  }
+}
+
+void TrainingBranch::plan_pairs(Conv& c, const layers::ConvShape& s) const {
+  const int kk = s.kernel, cin = s.in_channels, cout = s.out_channels;
+  // Depth pairs: per ky, the (kx, c) row of the window, two elements a pair.
+  const int row_pairs = (kk * cin + 1) / 2, drow_pairs = (kk * cout + 1) / 2;
+  for (int ky = 0; ky < kk; ++ky) {
+    for (int t = 0; t < row_pairs; ++t) c.pair_offset.push_back(ky * c.in.row_floats() + 2 * t);
+    if (c.dy.pad == 0) continue;
+    for (int t = 0; t < drow_pairs; ++t) c.dpair_offset.push_back(ky * c.dy.row_floats() + 2 * t);
+  }
+  // Position pairs of the weight gradient: neighbours within an output row, an odd last one
+  // alone.
+  const int ow = s.out_width(), half = (ow + 1) / 2;
+  c.pairs_per_image = s.out_height() * half;
+  for (int g = 0; g < kGroup; ++g) {
+    for (int oy = 0; oy < s.out_height(); ++oy) {
+      for (int j = 0; j < half; ++j) {
+        const std::size_t q = std::size_t(g) * s.positions() + oy * ow + 2 * j;
+        c.pair_in.push_back(c.p_in[q]);
+        c.pair_first.push_back(c.p_dy[q]);
+        c.pair_second.push_back(2 * j + 1 < ow ? c.p_dy[q + 1] : -1);
+        c.pair_dy.push_back(static_cast<std::int32_t>(
+            (std::size_t(g) * c.pairs_per_image + std::size_t(oy) * half + j) * cout));
+      }
+    }
+  }
 }
 
 void TrainingBranch::plan_tables(Conv& c, const layers::ConvShape& s) const {
@@ -109,12 +143,16 @@ void TrainingBranch::plan_tables(Conv& c, const layers::ConvShape& s) const {
   }
 }
 
-void TrainingBranch::prepare(const Parameters& weights) {
+void TrainingBranch::prepare(const Parameters& weights, layers::Products products) {
   const KernelTable& k = *kernels_;
   for (int i = 0; i < kConvLayers; ++i) {
     const layers::ConvShape& s = layout_->conv[i];
     Conv& c = conv_[i];
     const float* w = weights.conv_weight(i).data();
+    if (products == layers::Products::Bf16) {
+      pack_bf16(i, w);
+      continue;
+    }
     const std::size_t forward = k.conv_weights_floats(s.out_channels, s.patch_size());
     if (c.packed.size() != forward) c.packed = FloatBuffer(forward);
     k.conv_pack_weights(s.out_channels, s.in_channels, s.kernel, w, c.packed.data());
@@ -136,6 +174,28 @@ void TrainingBranch::prepare(const Parameters& weights) {
   }
 }
 
+// The bf16 weights of conv i: forward, and turned for the input gradient.
+void TrainingBranch::pack_bf16(int i, const float* w) {
+  const KernelTable& k = *kernels_;
+  const layers::ConvShape& s = layout_->conv[i];
+  Conv& c = conv_[i];
+  const int kk = s.kernel, cin = s.in_channels, cout = s.out_channels;
+  c.packed16.resize(k.conv_bf16_weights_words(cout, cin, kk));
+  k.conv_pack_weights_bf16(cout, cin, kk, w, c.packed16.data());
+  if (c.dy.pad == 0) return;
+  if (turned_.size() < s.weight_size()) turned_ = FloatBuffer(s.weight_size());
+  for (int co = 0; co < cout; ++co) {
+    for (int ci = 0; ci < cin; ++ci) {
+      for (int t = 0; t < kk * kk; ++t) {
+        turned_[(std::size_t(ci) * cout + co) * kk * kk + t] =
+            w[(std::size_t(co) * cin + ci) * kk * kk + (kk * kk - 1 - t)];
+      }
+    }
+  }
+  c.packed16_turned.resize(k.conv_bf16_weights_words(cin, cout, kk));
+  k.conv_pack_weights_bf16(cin, cout, kk, turned_.data(), c.packed16_turned.data());
+}
+
 void TrainingBranch::load(const ImageView& image, PixelFormat format,
                           const InputNormalization& normalization, float* record,
                           std::string_view what) const {
@@ -143,21 +203,45 @@ void TrainingBranch::load(const ImageView& image, PixelFormat format,
                  what);
 }
 
+// Conv i on a group: bias + W x input, then ReLU, into each record's output map.
+void TrainingBranch::forward_conv(int i, const Parameters& weights, float* records, int count,
+                                  const Bf16Work* bf16) const {
+  const KernelTable& k = *kernels_;
+  const layers::ConvShape& s = layout_->conv[i];
+  const Conv& c = conv_[i];
+  const float* bias = weights.conv_bias(i).data();
+  if (bf16 != nullptr) {
+    for (int g = 0; g < count; ++g) {
+      const std::size_t at = std::size_t(g) * record_floats_ + c.in.offset;
+      k.to_bf16(records + at, bf16->maps + at, c.in.floats());
+    }
+  }
+  for (int first = 0; first < count; first += c.per_gemm) {
+    const int n = std::min(c.per_gemm, count - first);
+    const std::size_t base = std::size_t(first) * record_floats_;
+    if (bf16 != nullptr) {
+      const DirectConvBf16 d{static_cast<int>(c.pair_offset.size()), n * s.positions(),
+                             s.out_channels, c.pair_offset.data(), c.p_in.data(), c.p_out.data()};
+      k.conv_direct_bf16(d, c.packed16.data(), bias, bf16->maps + base + c.in.offset,
+                         records + base + c.out.origin(), 0, d.positions, 0, s.out_channels,
+                         /*relu=*/true);
+      continue;
+    }
+    const DirectConv d{s.patch_size(), n * s.positions(), s.out_channels, c.k_offset.data(),
+                       c.p_in.data(), c.p_out.data()};
+    k.conv_direct(d, c.packed.data(), bias, records + base + c.in.offset,
+                  records + base + c.out.origin(), 0, d.positions, 0, s.out_channels,
+                  /*relu=*/true);
+  }
+}
+
 void TrainingBranch::forward(const Parameters& weights, float* records, std::int32_t* indices,
-                             int count, float* const* features, Profiler::Clock& clock,
-                             int first_stage) const {
+                             int count, float* const* features, const Bf16Work* bf16,
+                             Profiler::Clock& clock, int first_stage) const {
   const KernelTable& k = *kernels_;
   for (int i = 0; i < kConvLayers; ++i) {
-    const layers::ConvShape& s = layout_->conv[i];
     const Conv& c = conv_[i];
-    for (int first = 0; first < count; first += c.per_gemm) {
-      const int n = std::min(c.per_gemm, count - first);
-      const DirectConv d{s.patch_size(), n * s.positions(), s.out_channels, c.k_offset.data(),
-                         c.p_in.data(), c.p_out.data()};
-      float* base = records + std::size_t(first) * record_floats_;
-      k.conv_direct(d, c.packed.data(), weights.conv_bias(i).data(), base + c.in.offset,
-                    base + c.out.origin(), 0, d.positions, 0, s.out_channels, /*relu=*/true);
-    }
+    forward_conv(i, weights, records, count, bf16);
     clock.lap(first_stage + i);
     if (!pool_after(i)) continue;
     const int j = pool_index(i);
@@ -217,14 +301,36 @@ void TrainingBranch::mask_into_dy(int conv, const float* record, const float* gr
 }
 
 void TrainingBranch::weight_gradient(int conv, const float* records, int count, const float* dy,
-                                     float* gradients, double* bias_sums) const {
+                                     float* gradients, double* bias_sums,
+                                     const Bf16Work* bf16) const {
+  const KernelTable& k = *kernels_;
   const layers::ConvShape& s = layout_->conv[conv];
   const Conv& c = conv_[conv];
   const int cout = s.out_channels, positions = s.positions();
   float* dw = gradients + c.gradient_offset;
-  const WeightGradient d{s.patch_size(), count * positions, cout, c.k_offset.data(),
-                         c.p_in.data(), c.p_dy.data()};
-  kernels_->conv_weight_gradient(d, records + c.in.offset, dy, dw, cout, 0, s.patch_size());
+  if (bf16 != nullptr) {
+    // The inputs' pair maps (each value beside its right-hand neighbour's window value) and the
+    // output gradient interleaved by neighbouring positions.
+    const std::ptrdiff_t partner = std::ptrdiff_t(s.stride) * s.in_channels;
+    for (int g = 0; g < count; ++g) {
+      const std::size_t at = std::size_t(g) * record_floats_ + c.in.offset;
+      k.pair_bf16(records + at, c.in.floats(), partner, bf16->pairs + at);
+    }
+    const int pairs = count * c.pairs_per_image;
+    for (int j = 0; j < pairs; ++j) {
+      k.interleave_bf16(dy + c.pair_first[j],
+                        c.pair_second[j] >= 0 ? dy + c.pair_second[j] : nullptr, cout,
+                        bf16->dy_pairs + c.pair_dy[j]);
+    }
+    const WeightGradientBf16 d{s.patch_size(), pairs, cout, c.k_offset.data(), c.pair_in.data(),
+                               c.pair_dy.data()};
+    k.conv_weight_gradient_bf16(d, bf16->pairs + c.in.offset, bf16->dy_pairs, dw, cout, 0,
+                                s.patch_size());
+  } else {
+    const WeightGradient d{s.patch_size(), count * positions, cout, c.k_offset.data(),
+                           c.p_in.data(), c.p_dy.data()};
+    k.conv_weight_gradient(d, records + c.in.offset, dy, dw, cout, 0, s.patch_size());
+  }
   // Bias: per channel, in position order, in double.
   std::fill(bias_sums, bias_sums + cout, 0.0);
   for (int q = 0; q < count * positions; ++q) {
@@ -235,23 +341,41 @@ void TrainingBranch::weight_gradient(int conv, const float* records, int count, 
   for (int co = 0; co < cout; ++co) db[co] += static_cast<float>(bias_sums[co]);
 }
 
-void TrainingBranch::input_gradient(int conv, int count, const float* dy, float* dx) const {
+void TrainingBranch::input_gradient(int conv, int count, const float* dy, float* dx,
+                                    const Bf16Work* bf16) const {
+  const KernelTable& k = *kernels_;
   const layers::ConvShape& s = layout_->conv[conv];
   const Conv& c = conv_[conv];
   const int in_positions = s.in_height * s.in_width;
+  if (bf16 != nullptr) {
+    for (int g = 0; g < count; ++g) {
+      k.to_bf16(dy + std::size_t(g) * dy_slot_, bf16->maps + std::size_t(g) * dy_slot_,
+                c.dy.floats());
+    }
+  }
   for (int first = 0; first < count; first += c.per_gemm) {
     const int n = std::min(c.per_gemm, count - first);
+    float* out = dx + std::size_t(first) * dx_slot_;
+    if (bf16 != nullptr) {
+      const DirectConvBf16 d{static_cast<int>(c.dpair_offset.size()), n * in_positions,
+                             s.in_channels, c.dpair_offset.data(), c.dp_in.data(),
+                             c.dp_out.data()};
+      k.conv_direct_bf16(d, c.packed16_turned.data(), zero_bias_.data(),
+                         bf16->maps + std::size_t(first) * dy_slot_, out, 0, d.positions, 0,
+                         s.in_channels, /*relu=*/false);
+      continue;
+    }
     const DirectConv d{s.kernel * s.kernel * s.out_channels, n * in_positions, s.in_channels,
                        c.dk_offset.data(), c.dp_in.data(), c.dp_out.data()};
-    kernels_->conv_direct(d, c.packed_turned.data(), zero_bias_.data(),
-                          dy + std::size_t(first) * dy_slot_, dx + std::size_t(first) * dx_slot_,
-                          0, d.positions, 0, s.in_channels, /*relu=*/false);
+    k.conv_direct(d, c.packed_turned.data(), zero_bias_.data(), dy + std::size_t(first) * dy_slot_,
+                  out, 0, d.positions, 0, s.in_channels, /*relu=*/false);
   }
 }
 
 void TrainingBranch::backward(const float* records, const std::int32_t* indices, int count,
                               const float* const* d_features, float* work, float* gradients,
-                              Profiler::Clock& clock, int first_stage) const {
+                              const Bf16Work* bf16, Profiler::Clock& clock,
+                              int first_stage) const {
   float* dy = work;
   float* dx = dy + std::size_t(kGroup) * dy_slot_;
   float* da = dx + std::size_t(kGroup) * dx_slot_;
@@ -271,10 +395,10 @@ void TrainingBranch::backward(const float* records, const std::int32_t* indices,
       mask_into_dy(i, record(g), grad, dy + g * dy_slot_);
     }
     clock.lap(first_stage + 2 * kConvLayers);
-    weight_gradient(i, records, count, dy, gradients, bias_sums);
+    weight_gradient(i, records, count, dy, gradients, bias_sums, bf16);
     clock.lap(first_stage + 2 * i);
     if (i == 0) break;  // the images need no gradient
-    input_gradient(i, count, dy, dx);
+    input_gradient(i, count, dy, dx, bf16);
     clock.lap(first_stage + 2 * i + 1);
   }
 }

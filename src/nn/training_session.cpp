@@ -57,6 +57,13 @@ struct TrainingSession::Impl {
     head_layers = architecture.head_layers();
     scratch.resize(threads);
     thread_work.assign(threads, FloatBuffer(branch.work_floats()));
+    if (precision == TrainingPrecision::Bf16) {
+      for (int t = 0; t < threads; ++t) {
+        bf16_maps.emplace_back(branch.bf16_map_words());
+        bf16_pairs.emplace_back(branch.pair_words());
+        bf16_dy_pairs.emplace_back(branch.dy_pair_words());
+      }
+    }
     lane_gradients.assign(kLanes, FloatBuffer(branch.gradient_floats()));
     shared_features = FloatBuffer(feature_size);
     shared_gradient = FloatBuffer(feature_size);
@@ -243,10 +250,12 @@ struct TrainingSession::Impl {
     // Groups of kGroup consecutive items, each run layer by layer by one thread.
     const int groups = (items + detail::kGroup - 1) / detail::kGroup;
     detail::Profiler* prof = train ? profiler.get() : nullptr;
-    branch.prepare(w);
+    branch.prepare(w, products);
 #pragma omp parallel num_threads(threads)
     {
       detail::Profiler::Clock clock(prof, omp_get_thread_num());
+      const detail::Bf16Work work = bf16_work(omp_get_thread_num());
+      const detail::Bf16Work* bf16 = products == layers::Products::Bf16 ? &work : nullptr;
 #pragma omp for schedule(dynamic, 1) nowait
       for (int group = 0; group < groups; ++group) {
         const int first = group * detail::kGroup, count = std::min(detail::kGroup, items - first);
@@ -259,7 +268,7 @@ struct TrainingSession::Impl {
                       "training batch image");
         }
         clock.lap(stage_forward_load());
-        branch.forward(w, record_at(first), indices_at(first), count, features, clock,
+        branch.forward(w, record_at(first), indices_at(first), count, features, bf16, clock,
                        stage_forward());
       }
 #pragma omp barrier
@@ -434,6 +443,9 @@ struct TrainingSession::Impl {
     {
       detail::Profiler::Clock clock(profiler.get(), omp_get_thread_num());
       float* work = thread_work[omp_get_thread_num()].data();
+      const detail::Bf16Work bf16_buffers = bf16_work(omp_get_thread_num());
+      const detail::Bf16Work* bf16 =
+          precision == TrainingPrecision::Bf16 ? &bf16_buffers : nullptr;
 #pragma omp for schedule(dynamic, 1) nowait
       for (int lane = 0; lane < kLanes; ++lane) {
         FloatBuffer& lane_g = lane_gradients[lane];
@@ -446,7 +458,7 @@ struct TrainingSession::Impl {
           const float* d_features[detail::kGroup];
           for (int i = 0; i < count; ++i) d_features[i] = feature_gradient_of(first + i, b, shared);
           branch.backward(record_at(first), indices_at(first), count, d_features, work,
-                          lane_g.data(), clock, stage_backward());
+                          lane_g.data(), bf16, clock, stage_backward());
         }
       }
 #pragma omp barrier
@@ -474,6 +486,11 @@ struct TrainingSession::Impl {
     team_clock.lap_team(stage_lanes());
   }
 
+  detail::Bf16Work bf16_work(int thread) {
+    if (precision != TrainingPrecision::Bf16) return {};
+    return {bf16_maps[thread].data(), bf16_pairs[thread].data(), bf16_dy_pairs[thread].data()};
+  }
+
   float* record_at(int item) {
     return record_floats.data() + branch.record_floats() * std::size_t(item);
   }
@@ -492,6 +509,9 @@ struct TrainingSession::Impl {
     for (const auto& v : masks) n += v.size() * sizeof(float);
     for (const auto& lane : lane_gradients) n += lane.size() * sizeof(float);
     for (const auto& work : thread_work) n += work.size() * sizeof(float);
+    for (const auto& v : bf16_maps) n += v.size() * sizeof(std::uint16_t);
+    for (const auto& v : bf16_pairs) n += v.size() * sizeof(std::uint32_t);
+    for (const auto& v : bf16_dy_pairs) n += v.size() * sizeof(std::uint32_t);
     for (const auto& s : scratch) n += s.bytes();
     return n;
   }
@@ -519,6 +539,10 @@ struct TrainingSession::Impl {
   FloatBuffer labels;
   std::vector<layers::Scratch> scratch;  // per thread, the head's GEMMs
   std::vector<FloatBuffer> thread_work;  // per thread, the branch's backward maps
+  // Per thread with bf16 products: the branch's bf16 copies (detail::Bf16Work).
+  std::vector<std::vector<std::uint16_t, AlignedAllocator<std::uint16_t>>> bf16_maps;
+  std::vector<std::vector<std::uint32_t, AlignedAllocator<std::uint32_t>>> bf16_pairs,
+      bf16_dy_pairs;
   std::vector<FloatBuffer> lane_gradients;  // per lane: conv weight (dW^T) and bias gradients
   std::unique_ptr<detail::Profiler> profiler;  // with TrainingOptions::profile
 };

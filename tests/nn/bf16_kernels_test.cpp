@@ -12,6 +12,7 @@
 #include "layers.hpp"
 #include "reference.hpp"
 #include "seegrasp/nn/half.hpp"
+#include "seegrasp/core/rng.hpp"
 #include "seegrasp/nn/kernels.hpp"
 
 namespace seegrasp::nn {
@@ -151,6 +152,164 @@ TEST_F(Bf16Products, LayersGemmRoutesBf16ProductsToTheBf16Kernel) {
                layers::Products::Bf16);
   EXPECT_EQ(c[0], 4.0f * (1.0f + 0x1p-10f));
   EXPECT_EQ(d[0], 4.0f);
+}
+
+// Convolution shapes at tile edges: odd (kx, c) rows (a last pair with the next pixel's value,
+// weighted 0), channels below, at and past one vector, stride 4, kernels past a small map.
+const layers::ConvShape kConvShapes[] = {
+    {3, 27, 27, 19, 11, 4, 2}, {1, 23, 23, 16, 11, 4, 2}, {5, 11, 11, 37, 5, 1, 2},
+    {7, 6, 6, 70, 3, 1, 1},    {16, 5, 5, 48, 3, 1, 1},   {1, 4, 4, 2, 5, 1, 2},
+};
+
+std::vector<double> rounded(const reference::Vec& v) {
+  std::vector<double> out(v.size());
+  for (std::size_t i = 0; i < v.size(); ++i) out[i] = round_like_hardware(float(v[i]));
+  return out;
+}
+
+TEST_F(Bf16Products, DirectConvolutionMatchesTheDoubleReferenceOnRoundedOperands) {
+  for (const auto& s : kConvShapes) {
+    const auto x = reference::random_vector(s.input_size(), 81);
+    const auto w = reference::random_vector(s.weight_size(), 82);
+    const auto b = reference::random_vector(s.out_channels, 83);
+    const int rows = s.in_height + 2 * s.padding, cols = s.in_width + 2 * s.padding;
+    const int row = cols * s.in_channels, cout = s.out_channels, kk = s.kernel;
+    auto padded = reference::to_padded_hwc(x, s.in_channels, s.in_height, s.in_width, s.padding,
+                                           rows, cols);
+    padded.resize(padded.size() + 1, 0.0f);  // a last pair may read one element past the map
+    std::vector<std::uint16_t> xb(padded.size());
+    k().to_bf16(padded.data(), xb.data(), padded.size());
+    const auto wf = reference::to_float(w), bf = reference::to_float(b);
+    std::vector<std::uint32_t> packed(k().conv_bf16_weights_words(cout, s.in_channels, kk));
+    k().conv_pack_weights_bf16(cout, s.in_channels, kk, wf.data(), packed.data());
+    std::vector<std::int32_t> pair_offset, p_in(s.positions()), p_out(s.positions());
+    const int row_pairs = (kk * s.in_channels + 1) / 2;
+    for (int ky = 0; ky < kk; ++ky)
+      for (int t = 0; t < row_pairs; ++t) pair_offset.push_back(ky * row + 2 * t);
+    ASSERT_EQ(int(pair_offset.size()), k().conv_bf16_pairs(s.in_channels, kk));
+    for (int p = 0; p < s.positions(); ++p) {
+      p_in[p] = (p / s.out_width()) * s.stride * row + (p % s.out_width()) * s.stride * s.in_channels;
+      p_out[p] = p * cout;
+    }
+    const detail::DirectConvBf16 d{int(pair_offset.size()), s.positions(), cout,
+                                   pair_offset.data(), p_in.data(), p_out.data()};
+    std::vector<float> y(s.output_size(), NAN);
+    const int cut = s.positions() / 3 + 1;  // split by positions, as threads may
+    k().conv_direct_bf16(d, packed.data(), bf.data(), xb.data(), y.data(), 0, cut, 0, cout, true);
+    k().conv_direct_bf16(d, packed.data(), bf.data(), xb.data(), y.data(), cut, s.positions(), 0,
+                         cout, true);
+    // relu(b + sum of rounded x times rounded w), and its terms' magnitude for the bound.
+    const auto xr = rounded(x), wr = rounded(w);
+    double worst = 0;
+    for (int co = 0; co < cout; ++co)
+      for (int p = 0; p < s.positions(); ++p) {
+        const int oy = p / s.out_width(), ox = p % s.out_width();
+        double sum = bf[co], magnitude = std::abs(bf[co]);
+        for (int ci = 0; ci < s.in_channels; ++ci)
+          for (int ky = 0; ky < kk; ++ky)
+            for (int kx = 0; kx < kk; ++kx) {
+              const int iy = oy * s.stride - s.padding + ky, ix = ox * s.stride - s.padding + kx;
+              if (iy < 0 || iy >= s.in_height || ix < 0 || ix >= s.in_width) continue;
+              const double t = xr[(ci * s.in_height + iy) * s.in_width + ix] *
+                               wr[((co * s.in_channels + ci) * kk + ky) * kk + kx];
+              sum += t;
+              magnitude += std::abs(t);
+            }
+        const double bound = (s.patch_size() + 2) * kUnitF32 * magnitude + 1e-30;
+        worst = std::max(worst, std::abs(double(y[p * cout + co]) - std::max(sum, 0.0)) / bound);
+      }
+    EXPECT_LE(worst, 1.0) << "in " << s.in_channels << "x" << s.in_height << " kernel " << kk;
+  }
+}
+
+TEST_F(Bf16Products, WeightGradientPairsNeighbouringPositionsOfEveryImage) {
+  for (const auto& s : kConvShapes) {
+    const int images = 2, cout = s.out_channels, depth = s.patch_size(), ow = s.out_width();
+    const int rows = s.in_height + 2 * s.padding, cols = s.in_width + 2 * s.padding;
+    const int row = cols * s.in_channels, half = (ow + 1) / 2;
+    const std::size_t map = std::size_t(rows) * row + 3, grads = std::size_t(s.positions()) * cout;
+    std::vector<reference::Vec> x(images), dy(images);
+    std::vector<float> xs(images * map), dys(images * grads);
+    std::vector<std::uint32_t> xp(xs.size()), dyp(std::size_t(images) * s.out_height() * half * cout);
+    std::vector<std::int32_t> pair_in, pair_dy;
+    for (int g = 0; g < images; ++g) {
+      x[g] = reference::random_vector(s.input_size(), 90 + g);
+      dy[g] = reference::random_vector(s.output_size(), 95 + g);  // CHW
+      const auto padded = reference::to_padded_hwc(x[g], s.in_channels, s.in_height, s.in_width,
+                                                   s.padding, rows, cols);
+      std::copy(padded.begin(), padded.end(), xs.begin() + g * map);
+      k().pair_bf16(xs.data() + g * map, map, s.stride * s.in_channels, xp.data() + g * map);
+      for (int q = 0; q < s.positions(); ++q)
+        for (int co = 0; co < cout; ++co) dys[g * grads + q * cout + co] = float(dy[g][co * s.positions() + q]);
+      for (int oy = 0; oy < s.out_height(); ++oy)
+        for (int j = 0; j < half; ++j) {
+          const int q = oy * ow + 2 * j;
+          pair_in.push_back(int(g * map) + oy * s.stride * row + 2 * j * s.stride * s.in_channels);
+          pair_dy.push_back(int(pair_dy.size()) * cout);
+          const float* second = 2 * j + 1 < ow ? dys.data() + g * grads + (q + 1) * cout : nullptr;
+          k().interleave_bf16(dys.data() + g * grads + q * cout, second, cout, dyp.data() + pair_dy.back());
+        }
+    }
+    std::vector<std::int32_t> k_offset;
+    for (int ky = 0; ky < s.kernel; ++ky)
+      for (int kx = 0; kx < s.kernel; ++kx)
+        for (int c = 0; c < s.in_channels; ++c) k_offset.push_back(ky * row + kx * s.in_channels + c);
+    const detail::WeightGradientBf16 d{depth, int(pair_in.size()), cout, k_offset.data(),
+                                       pair_in.data(), pair_dy.data()};
+    const int ld = cout + 1;
+    std::vector<float> dw(std::size_t(depth) * ld, 0.5f);
+    k().conv_weight_gradient_bf16(d, xp.data(), dyp.data(), dw.data(), ld, 0, depth);
+    double worst = 0;
+    for (int ky = 0; ky < s.kernel; ++ky)
+      for (int kx = 0; kx < s.kernel; ++kx)
+        for (int ci = 0; ci < s.in_channels; ++ci)
+          for (int co = 0; co < cout; ++co) {
+            double sum = 0.5, magnitude = 0.5;
+            for (int g = 0; g < images; ++g)
+              for (int p = 0; p < s.positions(); ++p) {
+                const int iy = (p / ow) * s.stride - s.padding + ky, ix = (p % ow) * s.stride - s.padding + kx;
+                if (iy < 0 || iy >= s.in_height || ix < 0 || ix >= s.in_width) continue;
+                const double t = round_like_hardware(float(x[g][(ci * s.in_height + iy) * s.in_width + ix])) *
+                                 round_like_hardware(float(dy[g][co * s.positions() + p]));
+                sum += t;
+                magnitude += std::abs(t);
+              }
+            const double got = dw[std::size_t((ky * s.kernel + kx) * s.in_channels + ci) * ld + co];
+            worst = std::max(worst, std::abs(got - sum) /
+                                        ((images * s.positions() + 2) * kUnitF32 * magnitude));
+          }
+    EXPECT_LE(worst, 1.0) << "in " << s.in_channels << "x" << s.in_height << " kernel " << s.kernel;
+    // And against central differences of the float32-operand loss sum(dy * conv(x, W)) in double,
+    // within bf16's bound: (2 u_b + u_b^2 + (n + 2) u) times the terms' magnitude.
+    const auto loss = [&](int k, int co, double delta) {
+      const int ky = k / (s.kernel * s.in_channels), kx = (k / s.in_channels) % s.kernel;
+      const int ci = k % s.in_channels;
+      double sum = 0, magnitude = 0;
+      for (int g = 0; g < images; ++g)
+        for (int p = 0; p < s.positions(); ++p) {
+          const int iy = (p / ow) * s.stride - s.padding + ky, ix = (p % ow) * s.stride - s.padding + kx;
+          if (iy < 0 || iy >= s.in_height || ix < 0 || ix >= s.in_width) continue;
+          const double t = double(float(x[g][(ci * s.in_height + iy) * s.in_width + ix])) *
+                           double(float(dy[g][co * s.positions() + p]));
+          sum += t * delta;  // the one weight's share of the loss, moved by delta
+          magnitude += std::abs(t);
+        }
+      return std::pair{sum, magnitude};
+    };
+    Rng pick(99);
+    for (int sample = 0; sample < 12; ++sample) {
+      const int k = int(pick.below(depth)), co = int(pick.below(cout));
+      const double h = 1e-3;
+      const double numeric = (loss(k, co, h).first - loss(k, co, -h).first) / (2 * h);
+      const double magnitude = loss(k, co, 1).second;
+      const double got = dw[std::size_t(k) * ld + co] - 0.5;
+      // (+ the float32 rounding of the stored start value 0.5 plus the sum)
+      const double bound = (2 * kUnitBf16 + kUnitBf16 * kUnitBf16 +
+                            (images * s.positions() + 2) * kUnitF32) * magnitude +
+                           2 * kUnitF32 * (0.5 + std::abs(got));
+      EXPECT_LE(std::abs(got - numeric), bound) << "k " << k << " co " << co;
+    }
+  }
 }
 
 TEST(PeakFlops, MeasuresTheMultiplyAddLoopOnEveryThread) {

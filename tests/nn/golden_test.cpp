@@ -14,6 +14,7 @@
 #include "seegrasp/nn/model.hpp"
 #include "seegrasp/nn/optimizer.hpp"
 #include "seegrasp/nn/safetensors.hpp"
+#include "seegrasp/nn/training_precision.hpp"
 #include "seegrasp/nn/training_session.hpp"
 
 namespace seegrasp::nn {
@@ -116,6 +117,41 @@ TEST_P(Golden_, GradientsMatchPyTorchWithSharedAndPerSampleTargets) {
                 GetParam().c_str(), targets.size() == 1 ? "shared target" : "per-sample targets",
                 worst);
   }
+}
+
+// bf16 products against torch's float32 gradients. The tolerance derived from bf16: every
+// weighted layer on a gradient's path rounds both operands of its products to bfloat16 (2 u_b,
+// u_b = 2^-8, relative to the terms' magnitude, for which the tensor's largest gradient stands
+// in). Where rounding flips the forward pass's max-pool and ReLU decisions, gradients move by
+// more than that: the gray variant's inputs are not centred (mean 0, std 1), so conv 1's outputs
+// share a large offset and nearly tie in the pools' windows. There, torch's own bf16 autocast
+// (bf16grad.*) is the yardstick: ours must stay as close to float32 as it is.
+TEST_P(Golden_, Bf16GradientsMatchPyTorchWithinBf16PrecisionOrTorchsOwnBf16) {
+  if (!training_precision_supported(TrainingPrecision::Bf16)) GTEST_SKIP() << "no AVX-512 BF16";
+  const Golden g(GetParam());
+  const double bound = 2 * 0x1p-8 * (kConvLayers + g.model.architecture.head_layers());
+  TrainingSession training(g.model.architecture, g.model.input_normalization,
+                           {.threads = 2, .precision = TrainingPrecision::Bf16});
+  Gradients grads(g.model.architecture);
+  const double loss =
+      training.forward_backward(g.model.weights, {g.current(), g.target(), g.labels}, grads);
+  EXPECT_NEAR(loss, g.tensor("loss")[0], bound * g.tensor("loss")[0]);
+  double worst = 0, torch_worst = 0;
+  for (const auto& t : grads.tensors()) {
+    const auto exact = g.tensor("grad." + t.name);
+    const double ours = relative(t.span(), exact);
+    const double torch = relative(g.tensor("bf16grad." + t.name), exact);
+    worst = std::max(worst, ours);
+    torch_worst = std::max(torch_worst, torch);
+    std::printf("[ golden   ] %s bf16 %-18s ours %.2e, torch autocast %.2e\n", GetParam().c_str(),
+                t.name.c_str(), ours, torch);
+  }
+  EXPECT_LE(worst, std::max(bound, torch_worst));
+  if (GetParam() == "rgb") {
+    EXPECT_LE(worst, bound);  // centred inputs: within bf16's own bound
+  }
+  std::printf("[ golden   ] %s bf16 gradients: worst tensor %.2e (bound %.2e, torch's bf16 %.2e)\n",
+              GetParam().c_str(), worst, bound, torch_worst);
 }
 
 // The optimisers on torch's gradients: only the update formulas are compared.

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 
 #include "kernel_table.hpp"
 #include "reference.hpp"
@@ -47,14 +48,15 @@ std::vector<std::array<float, 4>> random_labels(int count, std::uint64_t seed) {
 }
 
 double reference_loss(const Model& m, const reference::Weights& w, const Images& current,
-                      const Images& target, const std::vector<std::array<float, 4>>& labels) {
+                      const Images& target, const std::vector<std::array<float, 4>>& labels,
+                      reference::Rounding round = nullptr) {
   double sum = 0;
   const int b = static_cast<int>(current.views.size());
   for (int n = 0; n < b; ++n) {
     const auto& t = target.views[target.views.size() == 1 ? 0 : n];
     const Vec y = reference::network(m.architecture, w,
                                      reference::preprocess(current.views[n], m.input_normalization),
-                                     reference::preprocess(t, m.input_normalization));
+                                     reference::preprocess(t, m.input_normalization), round);
     for (int k = 0; k < 4; ++k) sum += (y[k] - labels[n][k]) * (y[k] - labels[n][k]);
   }
   return sum / (4.0 * b);
@@ -179,6 +181,30 @@ TEST_P(Network, GradientsMatchFiniteDifferencesWithPerSampleTargets) {
   check_gradients_by_finite_differences(GetParam(), /*shared=*/false);
 }
 
+// The bf16 forward pass against the reference with every product's operands rounded as the
+// kernels round them: only float32 summation differs (and, rarely, an activation whose float32
+// and double values round to different bf16 neighbours), while bf16 itself moves the loss far
+// more (checked too), so the tolerance tells a right rounding from a wrong one.
+TEST_P(Network, Bf16ForwardMatchesTheReferenceWithRoundedOperands) {
+  if (!training_precision_supported(TrainingPrecision::Bf16)) GTEST_SKIP() << "no AVX-512 BF16";
+  Model model = Model::random(tiny(GetParam()), 4);
+  Images current(3, model.architecture, 500), target(3, model.architecture, 600);
+  const auto labels = random_labels(3, 7);
+  TrainingSession training(model.architecture, model.input_normalization,
+                           {.threads = 2, .precision = TrainingPrecision::Bf16});
+  Gradients g(model.architecture);
+  const double loss =
+      training.forward_backward(model.weights, {current.views, target.views, labels}, g);
+  const reference::Weights w(model.weights);
+  const double rounded = reference_loss(model, w, current, target, labels, reference::bf16_round);
+  const double exact = reference_loss(model, w, current, target, labels);
+  std::printf("[ bf16     ] loss %.9g, reference with rounded operands %.9g, exact %.9g\n", loss,
+              rounded, exact);
+  EXPECT_NEAR(loss, rounded, 1e-5 * rounded);
+  EXPECT_GT(std::abs(loss - exact), 10 * std::abs(loss - rounded));
+}
+
+
 INSTANTIATE_TEST_SUITE_P(GrayAndRgb, Network,
                          ::testing::Values(PixelFormat::Gray, PixelFormat::Rgb),
                          [](const auto& info) {
@@ -276,20 +302,24 @@ TEST(TrainingSession, StepIsBitIdenticalForAnyThreadCount) {
   const Model model = Model::random(a, 6);
   Images current(19, a, 900), target(1, a, 1000);
   const auto labels = random_labels(19, 10);
-  std::vector<Gradients> results;
-  std::vector<double> losses;
-  for (const int threads : {1, 2, 3, 5}) {
-    TrainingSession training(a, {}, {.threads = threads});
-    Gradients g(a);
-    losses.push_back(
-        training.forward_backward(model.weights, {current.views, target.views, labels}, g, 77));
-    results.push_back(std::move(g));
-  }
-  for (std::size_t r = 1; r < results.size(); ++r) {
-    EXPECT_EQ(losses[r], losses[0]);
-    for (std::size_t t = 0; t < results[0].tensor_count(); ++t) {
-      EXPECT_EQ(results[r].tensors()[t].values, results[0].tensors()[t].values)
-          << results[0].tensors()[t].name << " differs with thread count #" << r;
+  for (const TrainingPrecision precision : {TrainingPrecision::F32, TrainingPrecision::Bf16}) {
+    if (!training_precision_supported(precision)) continue;
+    std::vector<Gradients> results;
+    std::vector<double> losses;
+    for (const int threads : {1, 2, 3, 5}) {
+      TrainingSession training(a, {}, {.threads = threads, .precision = precision});
+      Gradients g(a);
+      losses.push_back(
+          training.forward_backward(model.weights, {current.views, target.views, labels}, g, 77));
+      results.push_back(std::move(g));
+    }
+    for (std::size_t r = 1; r < results.size(); ++r) {
+      EXPECT_EQ(losses[r], losses[0]) << training_precision_name(precision);
+      for (std::size_t t = 0; t < results[0].tensor_count(); ++t) {
+        EXPECT_EQ(results[r].tensors()[t].values, results[0].tensors()[t].values)
+            << results[0].tensors()[t].name << " differs with thread count #" << r << " in "
+            << training_precision_name(precision);
+      }
     }
   }
 }

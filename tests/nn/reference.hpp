@@ -8,6 +8,7 @@
 
 #include "seegrasp/core/rng.hpp"
 #include "seegrasp/nn/architecture.hpp"
+#include "seegrasp/nn/half.hpp"
 #include "seegrasp/nn/image.hpp"
 #include "layers.hpp"
 #include "seegrasp/nn/parameters.hpp"
@@ -97,6 +98,22 @@ inline Vec linear(int batch, int in, int out, const Vec& x, const Vec& w, const 
   return y;
 }
 
+// What bf16 products multiply: x as float32, rounded to bfloat16 (nearest even, float32
+// subnormals to zero, as the kernels' conversion instruction does).
+inline double bf16_round(double x) {
+  const float f = static_cast<float>(x);
+  if (std::fpclassify(f) == FP_SUBNORMAL) return 0.0;
+  return bf16_to_f32(f32_to_bf16(f));
+}
+// Applied to every operand of a product when the references model bf16 products; null: none.
+using Rounding = double (*)(double);
+inline Vec rounded(Vec v, Rounding round) {
+  if (round != nullptr) {
+    for (auto& x : v) x = round(x);
+  }
+  return v;
+}
+
 // Double copies of a parameter set, in tensor order.
 struct Weights {
   std::vector<Vec> tensors;
@@ -116,15 +133,15 @@ inline Vec preprocess(const ImageView& image, const InputNormalization& n) {
   return x;
 }
 
-// The branch of `a` on one preprocessed image.
-inline Vec branch(const Architecture& a, const Weights& w, Vec x) {
+// The branch of `a` on one preprocessed image (`round`: applied to the convolutions' operands).
+inline Vec branch(const Architecture& a, const Weights& w, Vec x, Rounding round = nullptr) {
   static constexpr int kKernel[5] = {11, 5, 3, 3, 3}, kStride[5] = {4, 1, 1, 1, 1},
                        kPad[5] = {2, 2, 1, 1, 1};
   const auto ch = a.branch_channels();
   int c = a.input_channels(), side = a.input_size;
   for (int i = 0; i < 5; ++i) {
     const layers::ConvShape s{c, side, side, ch[i], kKernel[i], kStride[i], kPad[i]};
-    x = relu(conv2d(s, x, w.tensors[2 * i], w.tensors[2 * i + 1]));
+    x = relu(conv2d(s, rounded(x, round), rounded(w.tensors[2 * i], round), w.tensors[2 * i + 1]));
     c = ch[i];
     side = s.out_height();
     if (i == 0 || i == 1 || i == 4) {
@@ -137,12 +154,15 @@ inline Vec branch(const Architecture& a, const Weights& w, Vec x) {
 }
 
 // The whole Siamese network: features concatenated [current, target], then the head.
-inline Vec network(const Architecture& a, const Weights& w, const Vec& current, const Vec& target) {
-  Vec x = branch(a, w, current);
-  const Vec t = branch(a, w, target);
+// `round`: applied to every product's operands (convolutions and the head's layers).
+inline Vec network(const Architecture& a, const Weights& w, const Vec& current, const Vec& target,
+                   Rounding round = nullptr) {
+  Vec x = branch(a, w, current, round);
+  const Vec t = branch(a, w, target, round);
   x.insert(x.end(), t.begin(), t.end());
   for (int l = 0; l < a.head_layers(); ++l) {
-    x = linear(1, a.head_in(l), a.head_out(l), x, w.tensors[10 + 2 * l], w.tensors[10 + 2 * l + 1]);
+    x = linear(1, a.head_in(l), a.head_out(l), rounded(x, round),
+               rounded(w.tensors[10 + 2 * l], round), w.tensors[10 + 2 * l + 1]);
     if (l + 1 < a.head_layers()) x = relu(x);
   }
   return x;

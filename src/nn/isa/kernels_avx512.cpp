@@ -20,12 +20,16 @@ inline constexpr int kWinoMR = 8, kWinoNV = 2;
 #include "kernels_impl.hpp"
 
 namespace seegrasp::nn::detail {
-void add_avx512_bf16_kernels(KernelTable& table);  // kernels_avx512_bf16.cpp
+void add_avx512_bf16_kernels(KernelTable& table);       // kernels_avx512_bf16.cpp
+void add_avx512_bf16_conv_kernels(KernelTable& table);  // conv_avx512_bf16.cpp
 
 const KernelTable& avx512_kernels() {
   static const KernelTable table = [] {
     KernelTable t = isa_avx512::make_table(KernelIsa::Avx512);
-    if (cpu_features().avx512_bf16) add_avx512_bf16_kernels(t);
+    if (cpu_features().avx512_bf16) {
+      add_avx512_bf16_kernels(t);
+      add_avx512_bf16_conv_kernels(t);
+    }
     return t;
   }();
   return table;

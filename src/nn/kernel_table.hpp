@@ -95,6 +95,14 @@ struct WinogradGeometry {
   int out_channels_padded() const { return (out_channels + lanes - 1) / lanes * lanes; }
 };
 
+// One Adam step's scalars (torch.optim.Adam's, rounded to float32 as it does).
+struct AdamStep {
+  float beta1 = 0, beta2 = 0, one_minus_beta1 = 0, one_minus_beta2 = 0;
+  float step_size = 0;   // learning rate / (1 - beta1^t)
+  float bias2_sqrt = 0;  // sqrt(1 - beta2^t)
+  float epsilon = 0;
+};
+
 struct KernelTable {
   KernelIsa isa = KernelIsa::Baseline;
   int lanes = 4;  // floats per vector
@@ -136,6 +144,13 @@ struct KernelTable {
   void (*conv_weight_gradient_bf16)(const WeightGradientBf16& d, const std::uint32_t* x_pairs,
                                     const std::uint32_t* dy_pairs, float* dw, int ld,
                                     int k_begin, int k_end) = nullptr;
+
+  // ---- element-wise (impl_elementwise.hpp) ----
+  // out[i] = a[i] > 0 ? g[i] : 0.
+  void (*relu_mask)(const float* a, const float* g, float* out, int n) = nullptr;
+  // The Adam update of n parameters (w, its gradient g, the moments m and v).
+  void (*adam)(const AdamStep& s, std::size_t n, float* w, const float* g, float* m,
+               float* v) = nullptr;
 
   // ---- the multiply-add peak (measure_peak_flops) ----
   // `iterations` rounds of peak_chains independent vector FMAs: iterations * peak_chains *

@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <string>
 
+#include "kernel_table.hpp"
 #include "seegrasp/core/config_check.hpp"
 #include "seegrasp/core/error.hpp"
 
@@ -90,26 +91,24 @@ void Adam::step(Parameters& weights, const Gradients& gradients, int threads) {
   // torch.optim.Adam's single-tensor path: scalars in double, tensors in float32.
   const double bias1 = 1.0 - std::pow(config_.beta1, static_cast<double>(steps_));
   const double bias2 = 1.0 - std::pow(config_.beta2, static_cast<double>(steps_));
-  const float step_size = static_cast<float>(config_.learning_rate / bias1);
-  const float bias2_sqrt = static_cast<float>(std::sqrt(bias2));
-  const float beta1 = static_cast<float>(config_.beta1);
-  const float beta2 = static_cast<float>(config_.beta2);
-  const float one_minus_beta1 = static_cast<float>(1.0 - config_.beta1);
-  const float one_minus_beta2 = static_cast<float>(1.0 - config_.beta2);
-  const float epsilon = static_cast<float>(config_.epsilon);
+  detail::AdamStep s;
+  s.step_size = static_cast<float>(config_.learning_rate / bias1);
+  s.bias2_sqrt = static_cast<float>(std::sqrt(bias2));
+  s.beta1 = static_cast<float>(config_.beta1);
+  s.beta2 = static_cast<float>(config_.beta2);
+  s.one_minus_beta1 = static_cast<float>(1.0 - config_.beta1);
+  s.one_minus_beta2 = static_cast<float>(1.0 - config_.beta2);
+  s.epsilon = static_cast<float>(config_.epsilon);
+  // Operand order as in PyTorch's mul_/add_/addcmul_/addcdiv_ kernels (impl_elementwise.hpp);
+  // every kernel copy gives the same bits.
+  const detail::KernelTable& kernels = detail::active_kernels();
   for (std::size_t i = 0; i < exp_avg_.size(); ++i) {
     float* w = weights.tensors()[i].data();
     const float* g = gradients.tensors()[i].data();
     float* m = exp_avg_[i].data();
     float* v = exp_avg_sq_[i].data();
     for_chunks(exp_avg_[i].size(), threads, [&](std::size_t j0, std::size_t j1) {
-      for (std::size_t j = j0; j < j1; ++j) {
-        // Operand order as in PyTorch's mul_/add_/addcmul_/addcdiv_ kernels.
-        m[j] = m[j] * beta1 + one_minus_beta1 * g[j];
-        v[j] = v[j] * beta2 + (one_minus_beta2 * g[j]) * g[j];
-        const float denom = std::sqrt(v[j]) / bias2_sqrt + epsilon;
-        w[j] = w[j] + (-step_size * m[j]) / denom;
-      }
+      kernels.adam(s, j1 - j0, w + j0, g + j0, m + j0, v + j0);
     });
   }
 }

@@ -291,10 +291,9 @@ void TrainingBranch::mask_into_dy(int conv, const float* record, const float* gr
   for (int y = 0; y < oh; ++y) {
     float* out = dy + (std::size_t(y) + pad) * row;
     std::memset(out, 0, sizeof(float) * pad * cout);
-    const float* a = act + std::size_t(y) * c.out.row_floats();
-    const float* g = grad + std::size_t(y) * ow * cout;
     float* o = out + std::size_t(pad) * cout;
-    for (int i = 0; i < ow * cout; ++i) o[i] = a[i] > 0.0f ? g[i] : 0.0f;
+    kernels_->relu_mask(act + std::size_t(y) * c.out.row_floats(), grad + std::size_t(y) * ow * cout,
+                        o, ow * cout);
     std::memset(o + std::size_t(ow) * cout, 0, sizeof(float) * pad * cout);
   }
   std::memset(dy + (std::size_t(oh) + pad) * row, 0, sizeof(float) * row * pad);  // bottom ring

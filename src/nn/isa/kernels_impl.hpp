@@ -43,6 +43,7 @@ enum class Init { Zero, Load, RowBias };
 #include "impl_conv_hwc.hpp"
 #include "impl_pool.hpp"
 #include "impl_winograd.hpp"
+#include "impl_elementwise.hpp"
 #include "impl_peak.hpp"
 
 namespace seegrasp::nn::SEEGRASP_ISA {
@@ -76,6 +77,8 @@ detail::KernelTable make_table(KernelIsa isa) {
   t.winograd_input = winograd_input;
   t.winograd_multiply = winograd_multiply;
   t.winograd_output = winograd_output;
+  t.relu_mask = relu_mask;
+  t.adam = adam;
   t.peak_chains = kPeakChains;
   t.fma_peak = fma_peak;
   return t;

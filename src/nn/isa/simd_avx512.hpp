@@ -24,6 +24,8 @@ inline void vstore_n(float* p, vf v, int n) { _mm512_mask_storeu_ps(p, first_n(n
 inline vf vadd(vf a, vf b) { return _mm512_add_ps(a, b); }
 inline vf vsub(vf a, vf b) { return _mm512_sub_ps(a, b); }
 inline vf vmul(vf a, vf b) { return _mm512_mul_ps(a, b); }
+inline vf vdiv(vf a, vf b) { return _mm512_div_ps(a, b); }
+inline vf vsqrt(vf a) { return _mm512_sqrt_ps(a); }
 inline vf vfma(vf a, vf b, vf c) { return _mm512_fmadd_ps(a, b, c); }  // a * b + c
 inline vf vmax(vf a, vf b) { return _mm512_max_ps(a, b); }
 // r where x is a number, x (NaN) where it is not.

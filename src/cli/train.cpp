@@ -32,6 +32,7 @@ struct TrainOptions {
   std::optional<std::int64_t> steps, checkpoint_every, validate_every, log_every;
   bool no_shuffle = false;
   std::uint64_t seed = 0;
+  std::optional<std::string> precision;
   int threads = 0;
   bool resume = false;
   std::int64_t stop_after_steps = 0;
@@ -68,6 +69,7 @@ train::TrainerConfig make_config(const TrainOptions& o) {
   if (o.log_every) c.log_every_steps = *o.log_every;
   c.shuffle = !o.no_shuffle;
   c.seed = o.seed;
+  if (o.precision) c.precision = nn::parse_training_precision(*o.precision, "--precision");
   c.threads = o.threads;
   c.resume = o.resume;
   c.stop_after_steps = o.stop_after_steps;
@@ -80,7 +82,8 @@ void describe(const train::Trainer& trainer, const train::TrainerConfig& c) {
             << nn::pixel_format_name(a.pixel_format) << ", width x" << a.width_multiplier << ", "
             << a.parameter_count() << " parameters; " << trainer.order().samples()
             << " training pairs, " << trainer.order().steps_per_epoch() << " steps of "
-            << c.batch_size << " an epoch, " << trainer.total_steps() << " steps\n";
+            << c.batch_size << " an epoch, " << trainer.total_steps() << " steps, "
+            << nn::training_precision_name(c.precision) << " products\n";
 }
 
 void report(const TrainOptions& o, const train::TrainerConfig& c, const train::TrainingSummary& s,
@@ -98,6 +101,7 @@ void report(const TrainOptions& o, const train::TrainerConfig& c, const train::T
   out["final_valid_loss"] = finite_or_null(s.final_validation.loss);
   out["final_valid_loss_final_quarter"] = finite_or_null(s.final_validation.loss_final);
   out["final_train_loss"] = finite_or_null(s.final_train_loss);
+  out["precision"] = std::string(nn::training_precision_name(c.precision));
   out["train_pairs_per_s"] = s.train_pairs_per_s;
   out["overall_pairs_per_s"] = s.overall_pairs_per_s;
   out["step_s_median"] = s.step_s_median;
@@ -288,6 +292,15 @@ void add_train_command(CLI::App& app) {
                 "seeded permutation per epoch");
   cmd->add_option("--seed", o->seed, "Seeds the initial weights, the order and dropout")
       ->default_val(0);
+  cmd->add_option("--precision", o->precision,
+                  "What the training steps multiply in: fp32, or bf16 (mixed precision: the "
+                  "convolutions' and the head's products on bfloat16 operands with float32 sums, "
+                  "float32 weights, optimiser state and loss; CPUs with AVX-512 BF16 only). "
+                  "Recorded in RUN/config.json and the model's metadata; validation and the "
+                  "model stay float32 [the fastest this CPU supports: " +
+                      std::string(nn::training_precision_name(nn::fastest_training_precision())) +
+                      " here]")
+      ->check(CLI::IsMember({"fp32", "bf16"}));
   cmd->add_option("--threads", o->threads,
                   "Compute threads (of each rank under mpirun); 0 = all cores (OMP_NUM_THREADS "
                   "if set; under mpirun the rank's cores, shared with the machine's other "

@@ -24,7 +24,12 @@ bool training_precision_supported(TrainingPrecision precision) {
 }
 
 TrainingPrecision fastest_training_precision() {
-  return bf16_products_available() ? TrainingPrecision::Bf16 : TrainingPrecision::F32;
+  try {
+    return bf16_products_available() ? TrainingPrecision::Bf16 : TrainingPrecision::F32;
+  } catch (const ConfigError&) {
+    // A bad SEEGRASP_KERNELS: the first kernel call reports it; fp32 runs on every copy.
+    return TrainingPrecision::F32;
+  }
 }
 
 }  // namespace seegrasp::nn

@@ -176,6 +176,8 @@ struct Trainer::Impl {
            "was trained for, and a controller will assume " + nn::ModelSetup{}.to_string());
     }
     model.extra_metadata["trainer_config"] = result_fields_json(config);
+    model.extra_metadata["trainer_precision"] =
+        std::string(nn::training_precision_name(config.precision));
     model.extra_metadata["trainer_dataset"] = identity.dataset.dump();
   }
 
@@ -207,7 +209,7 @@ struct Trainer::Impl {
                       ? config.steps
                       : std::int64_t(config.epochs) * std::int64_t(order->steps_per_epoch());
     session.emplace(model.architecture, model.input_normalization,
-                    nn::TrainingOptions{.threads = config.threads});
+                    nn::TrainingOptions{.threads = config.threads, .precision = config.precision});
     gradients = nn::Gradients(model.architecture);
     schedule = {.initial_lr = config.learning_rate,
                 .gamma = config.lr_gamma,

@@ -26,6 +26,7 @@ Json result_json(const TrainerConfig& c) {
   j["dropout"] = c.dropout;
   j["shuffle"] = c.shuffle;
   j["seed"] = c.seed;
+  j["precision"] = std::string(nn::training_precision_name(c.precision));
   // Which steps are validated decides which weights become model.safetensors.
   j["validate_every_steps"] = c.validate_every_steps;
   return j;
@@ -123,6 +124,10 @@ void TrainerConfig::validate() const {
     check::fail(kWhere, "prefetch_batches", prefetch_batches, "batches in [1, 64]");
   }
   if (stop_after_steps < 0) check::fail(kWhere, "stop_after_steps", stop_after_steps, ">= 0");
+  if (!nn::training_precision_supported(precision)) {
+    check::fail(kWhere, "precision", std::string(nn::training_precision_name(precision)),
+                "fp32 on this CPU (bf16 needs AVX-512 BF16)");
+  }
 }
 
 std::string config_to_json(const TrainerConfig& c) {
@@ -139,6 +144,7 @@ std::string config_to_json(const TrainerConfig& c) {
   j["dropout"] = c.dropout;
   j["shuffle"] = c.shuffle;
   j["seed"] = c.seed;
+  j["precision"] = std::string(nn::training_precision_name(c.precision));
   j["epochs"] = c.epochs;
   j["steps"] = c.steps;
   j["threads"] = c.threads;
@@ -169,6 +175,14 @@ TrainerConfig config_from_json(std::string_view text, std::string_view source) {
   c.dropout = field<double>(j, "dropout", source);
   c.shuffle = field<bool>(j, "shuffle", source);
   c.seed = field<std::uint64_t>(j, "seed", source);
+  // Run folders from before the precision option trained in float32.
+  const std::string precision =
+      j.contains("precision") ? field<std::string>(j, "precision", source) : std::string("fp32");
+  try {
+    c.precision = nn::parse_training_precision(precision, "precision");
+  } catch (const ConfigError& e) {
+    throw FormatError(std::string(source) + ": " + e.what());
+  }
   c.epochs = field<int>(j, "epochs", source);
   c.steps = field<std::int64_t>(j, "steps", source);
   c.threads = field<int>(j, "threads", source);

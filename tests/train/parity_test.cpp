@@ -55,6 +55,7 @@ TEST_P(Parity, WeightUpdatesMatchPyTorch) {
   c.shuffle = false;
   c.log_every_steps = 1;
   c.threads = 1;
+  c.precision = nn::TrainingPrecision::F32;  // PyTorch's float32 arithmetic
   TrainerHooks hooks;
   hooks.progress = nullptr;
   hooks.message = [](const std::string&) {};

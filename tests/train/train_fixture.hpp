@@ -110,6 +110,9 @@ inline TrainerConfig tiny_config(const std::filesystem::path& dataset,
   c.checkpoint_every_steps = 3;
   c.log_every_steps = 1;
   c.threads = 1;
+  // Float32 products: these tests compare with float32 arithmetic (PyTorch, sums of batch
+  // slices, resumed runs); bf16 runs have tests of their own.
+  c.precision = nn::TrainingPrecision::F32;
   return c;
 }
 

@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <functional>
+#include <nlohmann/json.hpp>
 #include <string>
 
 #include "seegrasp/core/error.hpp"
@@ -87,6 +88,28 @@ TEST(TrainerConfig, JsonRoundTrips) {
   EXPECT_TRUE(result_differences(c, back).empty());
   EXPECT_THROW(config_from_json("{\"dataset\": 3}", "config.json"), FormatError);
   EXPECT_THROW(config_from_json("not json", "config.json"), FormatError);
+}
+
+TEST(TrainerConfig, PrecisionIsAResultFieldAndRunFoldersWithoutItTrainedInFp32) {
+  TrainerConfig a = valid();
+  a.precision = nn::TrainingPrecision::F32;
+  EXPECT_EQ(TrainerConfig{}.precision, nn::fastest_training_precision());
+  TrainerConfig b = a;
+  b.precision = nn::TrainingPrecision::Bf16;
+  const auto d = result_differences(a, b);
+  ASSERT_EQ(d.size(), 1u);
+  EXPECT_NE(d[0].find("precision: fp32 in the run folder, bf16 now"), std::string::npos) << d[0];
+  EXPECT_EQ(config_from_json(config_to_json(b), "config.json").precision,
+            nn::TrainingPrecision::Bf16);
+  // A config.json from before the option: fp32, as every run then was.
+  auto old = nlohmann::json::parse(config_to_json(b));
+  old.erase("precision");
+  EXPECT_EQ(config_from_json(old.dump(), "config.json").precision, nn::TrainingPrecision::F32);
+  old["precision"] = "fp16";
+  EXPECT_THROW(config_from_json(old.dump(), "config.json"), FormatError);
+  if (!nn::training_precision_supported(nn::TrainingPrecision::Bf16)) {
+    EXPECT_THROW(b.validate(), ConfigError);
+  }
 }
 
 TEST(TrainerConfig, ResultDifferencesNameTheFieldsAndIgnoreControlFields) {

@@ -271,6 +271,47 @@ TEST_F(TrainerTest, TheThreadCountDoesNotChangeTheResult) {
               bytes_of(two.run_dir / "last.safetensors"));
 }
 
+// bf16 mixed precision through the trainer: the run records it (config.json, the models'
+// metadata), learns, gives the same bits for any thread count, and validates in float32.
+TEST_F(TrainerTest, Bf16RunRecordsItsPrecisionLearnsAndIgnoresTheThreadCount) {
+  if (!nn::training_precision_supported(nn::TrainingPrecision::Bf16)) {
+    GTEST_SKIP() << "no AVX-512 BF16";
+  }
+  TrainerConfig one = tiny_config(dataset_, init_, dir_ / "bf16_one");
+  one.precision = nn::TrainingPrecision::Bf16;
+  one.steps = 6;
+  one.validate_every_steps = 1;
+  TrainerConfig two = one;
+  two.run_dir = dir_ / "bf16_two";
+  two.threads = 2;
+  const TrainingSummary s = Trainer(one, quiet()).run();
+  Trainer(two, quiet()).run();
+  EXPECT_TRUE(bytes_of(one.run_dir / "last.safetensors") ==
+              bytes_of(two.run_dir / "last.safetensors"));
+  const auto config = nlohmann::json::parse(bytes_of(one.run_dir / "config.json"));
+  EXPECT_EQ(config["config"]["precision"], "bf16");
+  const nn::Model m = nn::load_model(one.run_dir / "last.safetensors");
+  EXPECT_EQ(m.extra_metadata.at("trainer_precision"), "bf16");
+  EXPECT_NE(m.extra_metadata.at("trainer_config").find("\"precision\":\"bf16\""),
+            std::string::npos);
+  // Learning: the best validation loss is below the first step's (log.csv's valid_loss column).
+  const auto log = lines_of(one.run_dir / "log.csv");
+  std::stringstream row(log[1]);
+  std::string cell;
+  for (int column = 0; column <= 4; ++column) std::getline(row, cell, ',');
+  EXPECT_LT(s.best_valid_loss, std::stod(cell)) << log[1];
+  // Resuming it in fp32 is another run: refused, naming the field.
+  TrainerConfig other = one;
+  other.precision = nn::TrainingPrecision::F32;
+  other.resume = true;
+  try {
+    Trainer(other, quiet()).run();
+    ADD_FAILURE() << "resumed a bf16 run in fp32";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("precision"), std::string::npos) << e.what();
+  }
+}
+
 TEST_F(TrainerTest, ResumeWithoutACheckpointStartsFromTheBeginningAndSaysSo) {
   TrainerConfig straight = tiny_config(dataset_, init_, dir_ / "straight");
   Trainer(straight, quiet()).run();

@@ -23,6 +23,8 @@
 #include <string_view>
 #include <vector>
 
+#include "seegrasp/nn/training_precision.hpp"
+
 namespace seegrasp::train {
 
 enum class OptimizerKind { Adam, Sgd };
@@ -54,6 +56,10 @@ struct TrainerConfig {
   bool shuffle = true;
   // Seeds the initial weights (without init), the epoch permutations and the dropout masks.
   std::uint64_t seed = 0;
+  // What the training steps multiply in (nn/training_precision.hpp): bf16 mixed precision where
+  // the CPU has AVX-512 BF16 (the default there: the fastest), fp32 everywhere. Validation and
+  // the saved model stay float32 either way.
+  nn::TrainingPrecision precision = nn::fastest_training_precision();
 
   // ---- control fields -----------------------------------------------------------------------
   std::filesystem::path run_dir;  // the run folder (created if missing); required

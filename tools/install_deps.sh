@@ -5,7 +5,8 @@
 #   ci     build + what the test suite's extra checks need (h5py, clang fuzzers, ffmpeg, and
 #          opencv-doc's sample photos: real images for the detector and servo tests):
 #          tools/test.sh and .ci/run install this
-#   full   ci + PyTorch and OpenCV for Python (golden files, the LibTorch peer benchmark)
+#   full   ci + PyTorch and OpenCV for Python and OpenBLAS (golden files, the LibTorch peer
+#          benchmark)
 # Packages already installed are skipped, so a second run costs a few seconds.
 set -euo pipefail
 level=${1:-full}
@@ -18,7 +19,9 @@ main=(build-essential cmake pkg-config git libeigen3-dev libopencv-dev libbullet
       libopenmpi-dev)
 build=(libgtest-dev libgmock-dev libbenchmark-dev)
 ci=(python3 python3-numpy python3-h5py clang libclang-rt-14-dev ffmpeg opencv-doc)
-full=(python3-torch python3-opencv)
+# libopenblas0-pthread: without it Debian's torch runs its matrix products on the reference BLAS,
+# 3-4x slower, no fair peer for tools/bench_peer.py (which refuses then).
+full=(python3-torch python3-opencv libopenblas0-pthread)
 
 case "$level" in
   main) packages=("${main[@]}") ;;

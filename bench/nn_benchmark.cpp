@@ -1,13 +1,14 @@
 // Layer-level kernels of the network at the paper preset's shapes (224x224 RGB, full width), one
 // thread: where a tick's and a training step's time goes. The end-to-end figures are
 // `seegrasp bench`'s.
-//   build/nn_benchmark --benchmark_filter=Conv
+//   build/nn_benchmark --benchmark_filter=TrainingConv
 #include <benchmark/benchmark.h>
 
 #include <vector>
 
 #include "seegrasp/core/rng.hpp"
 #include "seegrasp/nn/half.hpp"
+#include "kernel_table.hpp"
 #include "layers.hpp"
 #include "seegrasp/nn/kernels.hpp"
 
@@ -33,59 +34,121 @@ void set_flops(benchmark::State& state, double flops) {
       benchmark::Counter(flops * double(state.iterations()) / 1e9, benchmark::Counter::kIsRate);
 }
 
-void BM_ConvForward(benchmark::State& state) {
-  const auto& s = kConv[state.range(0)];
-  const auto x = random(s.input_size(), 1), w = random(s.weight_size(), 2),
-             b = random(s.out_channels, 3);
-  std::vector<float> y(s.output_size());
-  layers::Scratch scratch;
-  for (auto _ : state) {
-    layers::conv2d_forward(s, x.data(), w.data(), b.data(), y.data(), scratch, true);
-    benchmark::DoNotOptimize(y.data());
+// The training branch's convolutions at the paper preset's shapes, one image, channels last:
+// the forward (conv_direct, bias and ReLU fused) and the weight gradient, float32 (argument 1:
+// 0) or bf16 (1; AVX-512 BF16 only). Operations counted as direct convolutions.
+struct HwcConv {
+  layers::ConvShape s;
+  int rows, cols, row;
+  std::vector<float> x, dy, bias;
+  std::vector<std::int32_t> k_offset, p_in, p_out, pair_offset;
+  explicit HwcConv(const layers::ConvShape& shape)
+      : s(shape),
+        rows(s.in_height + 2 * s.padding),
+        cols(s.in_width + 2 * s.padding),
+        row(cols * s.in_channels),
+        x(random(std::size_t(rows) * row + 16, 1)),
+        dy(random(s.output_size(), 2)),
+        bias(random(s.out_channels + 16, 3)) {
+    for (int ky = 0; ky < s.kernel; ++ky) {
+      for (int kx = 0; kx < s.kernel; ++kx) {
+        for (int c = 0; c < s.in_channels; ++c) k_offset.push_back(ky * row + kx * s.in_channels + c);
+      }
+      for (int t = 0; t < (s.kernel * s.in_channels + 1) / 2; ++t) pair_offset.push_back(ky * row + 2 * t);
+    }
+    for (int p = 0; p < s.positions(); ++p) {
+      p_in.push_back((p / s.out_width()) * s.stride * row + (p % s.out_width()) * s.stride * s.in_channels);
+      p_out.push_back(p * s.out_channels);
+    }
   }
-  set_flops(state, 2.0 * double(s.weight_size()) * s.positions());
-}
-BENCHMARK(BM_ConvForward)->DenseRange(0, 4)->Unit(benchmark::kMillisecond);
+};
 
-void BM_ConvBackward(benchmark::State& state) {
-  const auto& s = kConv[state.range(0)];
-  const auto x = random(s.input_size(), 1), w = random(s.weight_size(), 2),
-             dy = random(s.output_size(), 3);
-  std::vector<float> dw(s.weight_size()), db(s.out_channels), dx(s.input_size());
-  layers::Scratch scratch;
-  const bool first = state.range(0) == 0;  // the image needs no gradient
+void BM_TrainingConvForward(benchmark::State& state) {
+  const detail::KernelTable& k = detail::active_kernels();
+  const bool bf16 = state.range(1) == 1;
+  if (bf16 && k.conv_direct_bf16 == nullptr) return state.SkipWithError("no AVX-512 BF16");
+  HwcConv c(kConv[state.range(0)]);
+  const auto w = random(c.s.weight_size(), 4);
+  std::vector<float> y(c.s.output_size());
+  if (bf16) {
+    std::vector<std::uint32_t> packed(k.conv_bf16_weights_words(c.s.out_channels, c.s.in_channels, c.s.kernel));
+    k.conv_pack_weights_bf16(c.s.out_channels, c.s.in_channels, c.s.kernel, w.data(), packed.data());
+    std::vector<std::uint16_t> xb(c.x.size());
+    const detail::DirectConvBf16 d{int(c.pair_offset.size()), c.s.positions(), c.s.out_channels,
+                                   c.pair_offset.data(), c.p_in.data(), c.p_out.data()};
+    for (auto _ : state) {
+      k.to_bf16(c.x.data(), xb.data(), c.x.size());  // as training converts each input map
+      k.conv_direct_bf16(d, packed.data(), c.bias.data(), xb.data(), y.data(), 0, d.positions, 0,
+                         c.s.out_channels, true);
+      benchmark::DoNotOptimize(y.data());
+    }
+  } else {
+    std::vector<float> packed(k.conv_weights_floats(c.s.out_channels, c.s.patch_size()));
+    k.conv_pack_weights(c.s.out_channels, c.s.in_channels, c.s.kernel, w.data(), packed.data());
+    const detail::DirectConv d{c.s.patch_size(), c.s.positions(), c.s.out_channels,
+                               c.k_offset.data(), c.p_in.data(), c.p_out.data()};
+    for (auto _ : state) {
+      k.conv_direct(d, packed.data(), c.bias.data(), c.x.data(), y.data(), 0, d.positions, 0,
+                    c.s.out_channels, true);
+      benchmark::DoNotOptimize(y.data());
+    }
+  }
+  set_flops(state, 2.0 * double(c.s.weight_size()) * c.s.positions());
+}
+BENCHMARK(BM_TrainingConvForward)->ArgsProduct({{0, 1, 2, 3, 4}, {0, 1}})->Unit(benchmark::kMillisecond);
+
+void BM_TrainingConvWeightGradient(benchmark::State& state) {
+  const detail::KernelTable& k = detail::active_kernels();
+  const bool bf16 = state.range(1) == 1;
+  if (bf16 && k.conv_weight_gradient_bf16 == nullptr) return state.SkipWithError("no AVX-512 BF16");
+  HwcConv c(kConv[state.range(0)]);
+  const int cout = c.s.out_channels, ow = c.s.out_width(), half = (ow + 1) / 2;
+  std::vector<float> dw(std::size_t(c.s.patch_size()) * cout);
+  std::vector<std::int32_t> p_dy(c.s.positions()), pair_in, pair_dy;
+  for (int p = 0; p < c.s.positions(); ++p) p_dy[p] = p * cout;
+  for (int oy = 0; oy < c.s.out_height(); ++oy) {
+    for (int j = 0; j < half; ++j) {
+      pair_in.push_back(c.p_in[oy * ow + 2 * j]);
+      pair_dy.push_back(int(pair_dy.size()) * cout);
+    }
+  }
+  std::vector<std::uint32_t> xp(c.x.size()), dyp(pair_dy.size() * cout);
   for (auto _ : state) {
-    layers::conv2d_backward(s, x.data(), w.data(), dy.data(), dw.data(), db.data(),
-                            first ? nullptr : dx.data(), scratch);
+    if (bf16) {
+      // As training does per image: the pair map and the interleaved dy, then the products.
+      k.pair_bf16(c.x.data(), c.x.size(), c.s.stride * c.s.in_channels, xp.data());
+      for (std::size_t j = 0; j < pair_dy.size(); ++j) {
+        const int q = int(j / half) * ow + 2 * int(j % half);
+        k.interleave_bf16(c.dy.data() + q * cout, 2 * int(j % half) + 1 < ow ? c.dy.data() + (q + 1) * cout : nullptr,
+                          cout, dyp.data() + pair_dy[j]);
+      }
+      const detail::WeightGradientBf16 d{c.s.patch_size(), int(pair_in.size()), cout,
+                                         c.k_offset.data(), pair_in.data(), pair_dy.data()};
+      k.conv_weight_gradient_bf16(d, xp.data(), dyp.data(), dw.data(), cout, 0, c.s.patch_size());
+    } else {
+      const detail::WeightGradient d{c.s.patch_size(), c.s.positions(), cout, c.k_offset.data(),
+                                     c.p_in.data(), p_dy.data()};
+      k.conv_weight_gradient(d, c.x.data(), c.dy.data(), dw.data(), cout, 0, c.s.patch_size());
+    }
     benchmark::DoNotOptimize(dw.data());
   }
-  set_flops(state, (first ? 2.0 : 4.0) * double(s.weight_size()) * s.positions());
+  set_flops(state, 2.0 * double(c.s.weight_size()) * c.s.positions());
 }
-BENCHMARK(BM_ConvBackward)->DenseRange(0, 4)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_TrainingConvWeightGradient)->ArgsProduct({{0, 1, 2, 3, 4}, {0, 1}})->Unit(benchmark::kMillisecond);
 
-void BM_Im2col(benchmark::State& state) {
-  const auto& s = kConv[state.range(0)];
-  const auto x = random(s.input_size(), 1);
-  std::vector<float> col(std::size_t(s.patch_size()) * s.positions());
+void BM_MaxPoolArgmax(benchmark::State& state) {
+  const detail::KernelTable& k = detail::active_kernels();
+  const int c = 64, side = 55, out = 27;
+  const auto x = random(std::size_t(side) * side * c, 1);
+  std::vector<float> y(std::size_t(out) * out * c);
+  std::vector<std::int32_t> arg(y.size());
+  const detail::PoolHwc p{c, 3, 2, out, out, side * c, out * c};
   for (auto _ : state) {
-    layers::im2col(s, x.data(), col.data(), 0, s.positions());
-    benchmark::DoNotOptimize(col.data());
-  }
-  state.SetBytesProcessed(std::int64_t(state.iterations()) * col.size() * sizeof(float));
-}
-BENCHMARK(BM_Im2col)->DenseRange(0, 4)->Unit(benchmark::kMicrosecond);
-
-void BM_MaxPool(benchmark::State& state) {
-  const layers::PoolShape s{64, 55, 55};
-  const auto x = random(s.input_size(), 1);
-  std::vector<float> y(s.output_size());
-  std::vector<std::int32_t> arg(s.output_size());
-  for (auto _ : state) {
-    layers::maxpool_forward(s, x.data(), y.data(), arg.data());
+    k.maxpool_hwc_argmax(p, side, x.data(), y.data(), arg.data());
     benchmark::DoNotOptimize(y.data());
   }
 }
-BENCHMARK(BM_MaxPool)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_MaxPoolArgmax)->Unit(benchmark::kMicrosecond);
 
 // The head's first layer at batch 1: the current half of 4096 x 18432 (what a tick reads).
 void BM_GemvHead0(benchmark::State& state) {

@@ -25,7 +25,7 @@ seegrasp_add_module(nn
           architecture.cpp tensor.cpp image.cpp label_normalization.cpp parameters.cpp model.cpp
           model_setup.cpp
           kernels.cpp peak.cpp ${SEEGRASP_NN_KERNELS} winograd.cpp profiler.cpp
-          gemm.cpp conv.cpp pool.cpp dense.cpp branch.cpp branch_plan.cpp training_branch.cpp
+          gemm.cpp dense.cpp branch.cpp branch_plan.cpp training_branch.cpp
           inference_session.cpp training_session.cpp training_precision.cpp optimizer.cpp
   PUBLIC seegrasp::core
   PRIVATE nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX)

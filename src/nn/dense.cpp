@@ -1,4 +1,4 @@
-// Fully connected kernels, element-wise layers and the loss.
+// Matrix-vector products, int8 quantisation, dropout masks and the loss.
 #include <algorithm>
 #include <cmath>
 #include <cstring>
@@ -37,34 +37,6 @@ void quantize_rows_int8(int rows, int cols, const float* w, std::ptrdiff_t ldw, 
       out[j] = static_cast<std::int8_t>(std::clamp(v, -127.0f, 127.0f));
     }
   }
-}
-
-void linear_forward(int batch, int in, int out, const float* x, int ldx, const float* weight,
-                    int ldw, const float* bias, float* y, int ldy, Scratch& scratch) {
-  for (int n = 0; n < batch; ++n) std::memcpy(y + std::size_t(n) * ldy, bias, sizeof(float) * out);
-  gemm(false, true, batch, out, in, 1.0f, x, ldx, weight, ldw, 1.0f, y, ldy, scratch);
-}
-
-void linear_backward(int batch, int in, int out, const float* x, int ldx, const float* weight,
-                     int ldw, const float* dy, int lddy, float* dweight, int lddw, float* dbias,
-                     float* dx, int lddx, Scratch& scratch) {
-  gemm(true, false, out, in, batch, 1.0f, dy, lddy, x, ldx, 1.0f, dweight, lddw, scratch);
-  for (int o = 0; o < out; ++o) {
-    double sum = 0.0;
-    for (int n = 0; n < batch; ++n) sum += dy[std::size_t(n) * lddy + o];
-    dbias[o] += static_cast<float>(sum);
-  }
-  if (dx != nullptr) {
-    gemm(false, false, batch, in, out, 1.0f, dy, lddy, weight, ldw, 0.0f, dx, lddx, scratch);
-  }
-}
-
-void relu_forward(std::span<const float> x, std::span<float> y) {
-  for (std::size_t i = 0; i < x.size(); ++i) y[i] = x[i] > 0.0f ? x[i] : 0.0f;
-}
-
-void relu_backward(std::span<const float> y, std::span<float> dy) {
-  for (std::size_t i = 0; i < y.size(); ++i) dy[i] = y[i] > 0.0f ? dy[i] : 0.0f;
 }
 
 void dropout_mask(float p, Rng& rng, std::span<float> mask) {

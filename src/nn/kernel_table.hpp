@@ -183,9 +183,6 @@ struct KernelTable {
   // their (0, 0) pixel.
   void (*maxpool_hwc)(const PoolHwc& p, const float* x, float* y, int c_begin,
                       int c_end) = nullptr;
-  // layers::maxpool_forward's contract (planar maps, argmax optional).
-  void (*maxpool_chw)(const layers::PoolShape& s, const float* x, float* y, std::int32_t* argmax,
-                      int c_begin, int c_end) = nullptr;
   // maxpool_hwc for every channel, and argmax[(oy * out_width + ox) * channels + c] = the
   // winning input pixel iy * in_width + ix (PyTorch's rule: the first maximum in row-major
   // window order, a NaN wins).

@@ -1,6 +1,8 @@
 #pragma once
-// The network's layer kernels, one image (CHW) or one batch (row-major [batch, features]) at a
-// time, float32. They are what the sessions (InferenceSession, TrainingSession) are built from.
+// The network's layer kernels that work on whole matrices and vectors (row-major [batch,
+// features]): the GEMM of the head's training products, the head's matrix-vector products, the
+// int8 quantisation, dropout and the loss; and the layer shapes. The convolutions and pools run
+// on channels-last maps through kernel_table.hpp (training_branch.hpp, branch_plan.hpp).
 // Internal to the nn module: the tests (which compare them with naive references) and the
 // benchmarks include this header through a private include path.
 //
@@ -18,31 +20,24 @@
 
 namespace seegrasp::nn::layers {
 
-// Reusable scratch memory for the kernels (im2col columns, their gradient, GEMM packing).
+// Reusable scratch memory for the kernels (GEMM packing).
 class Scratch {
  public:
-  // Each returns at least `n` floats, 64-byte aligned, contents undefined; the same memory each
-  // call unless `n` exceeds every earlier request (then it reallocates).
-  float* columns(std::size_t n) { return grow(columns_, n); }
-  float* column_gradients(std::size_t n) { return grow(column_gradients_, n); }
-  float* packing(std::size_t n) { return grow(packing_, n); }
-  float* staging(std::size_t n) { return grow(staging_, n); }
-  // Bytes held, for memory reports.
-  std::size_t bytes() const {
-    return (columns_.size() + column_gradients_.size() + packing_.size() + staging_.size()) *
-           sizeof(float);
+  // At least `n` floats, 64-byte aligned, contents undefined; the same memory each call unless
+  // `n` exceeds every earlier request (then it reallocates).
+  float* packing(std::size_t n) {
+    if (packing_.size() < n) packing_ = FloatBuffer(n);
+    return packing_.data();
   }
+  // Bytes held, for memory reports.
+  std::size_t bytes() const { return packing_.size() * sizeof(float); }
 
  private:
-  static float* grow(FloatBuffer& buffer, std::size_t n) {
-    if (buffer.size() < n) buffer = FloatBuffer(n);
-    return buffer.data();
-  }
-  FloatBuffer columns_, column_gradients_, packing_, staging_;
+  FloatBuffer packing_;
 };
 
 // ---- GEMM -----------------------------------------------------------------------------------
-// What the products of a GEMM (and of the convolutions and linear layers built on it) multiply:
+// What the products of a GEMM (and of the training branch's convolutions) multiply:
 // float32 operands, or both operands rounded to bfloat16 (nearest even; float32 subnormals to
 // zero) with the products summed in float32 (AVX-512 BF16 only: kernels.hpp's
 // bf16_products_available(); asking for it elsewhere is the caller's error). Operands, results
@@ -80,8 +75,8 @@ void quantize_rows_int8(int rows, int cols, const float* w, std::ptrdiff_t ldw, 
                         float* scale);
 // (bfloat16 conversions: nn/half.hpp.)
 
-// ---- Conv2d ---------------------------------------------------------------------------------
-// One image: x [in_channels, in_height, in_width] -> y [out_channels, out_height, out_width];
+// ---- shapes -----------------------------------------------------------------------------------
+// Conv2d: x [in_channels, in_height, in_width] -> y [out_channels, out_height, out_width];
 // weight [out_channels, in_channels, kernel, kernel], bias [out_channels]. Square kernel, the
 // same stride and zero padding on both axes, as torch.nn.Conv2d(in, out, kernel, stride, padding).
 struct ConvShape {
@@ -90,65 +85,14 @@ struct ConvShape {
 
   int out_height() const { return (in_height + 2 * padding - kernel) / stride + 1; }
   int out_width() const { return (in_width + 2 * padding - kernel) / stride + 1; }
-  int positions() const { return out_height() * out_width(); }      // GEMM n
-  int patch_size() const { return in_channels * kernel * kernel; }  // GEMM k
+  int positions() const { return out_height() * out_width(); }      // implicit GEMM rows
+  int patch_size() const { return in_channels * kernel * kernel; }  // implicit GEMM depth
   std::size_t input_size() const { return std::size_t(in_channels) * in_height * in_width; }
   std::size_t output_size() const { return std::size_t(out_channels) * positions(); }
   std::size_t weight_size() const { return std::size_t(out_channels) * patch_size(); }
 };
 
-// Unfolds the receptive fields of output positions [p_begin, p_end) (p = oy * out_width + ox)
-// into col [patch_size, p_end - p_begin] (row r = (c * kernel + ky) * kernel + kx), zeros where
-// the window overlaps the padding. Rows are `ld` floats apart (0: p_end - p_begin).
-void im2col(const ConvShape& shape, const float* x, float* col, int p_begin, int p_end, int ld = 0);
-// The adjoint of im2col over all positions: dx = sum of col's entries at their source pixels
-// (dx is overwritten). col's rows are `ld` floats apart (0: positions()).
-void col2im(const ConvShape& shape, const float* col, float* dx, int ld = 0);
-
-// y[:, p] = bias + weight * patch(p) for p in [p_begin, p_end) (p_end < 0: all positions), then
-// max(., 0) when `relu`. Only those columns of y are written (y is the whole output, row stride
-// positions()), so threads can split the positions.
-void conv2d_forward(const ConvShape& shape, const float* x, const float* weight, const float* bias,
-                    float* y, Scratch& scratch, bool relu = false, int p_begin = 0, int p_end = -1);
-
-// Gradients of one image: dweight += dy * col(x)^T, dbias += row sums of dy, and, when dx is not
-// null, dx = col2im(weight^T * dy) (overwritten). dy is the gradient at the output (already
-// through any ReLU).
-void conv2d_backward(const ConvShape& shape, const float* x, const float* weight, const float* dy,
-                     float* dweight, float* dbias, float* dx, Scratch& scratch);
-
-// The same on `count` images at once: one GEMM over all their positions, which amortises
-// packing the weights when each image has few positions (the small maps of the later layers).
-// x[g], y[g], dy[g], dx[g] are image g's buffers; dx may be null (no input gradient). The
-// weight and bias gradients are summed over the images.
-// `products`: what the GEMMs multiply (Products::Bf16: see gemm()).
-void conv2d_forward_images(const ConvShape& shape, int count, const float* const* x,
-                           const float* weight, const float* bias, float* const* y,
-                           Scratch& scratch, bool relu, Products products = Products::F32);
-void conv2d_backward_images(const ConvShape& shape, int count, const float* const* x,
-                            const float* weight, const float* const* dy, float* dweight,
-                            float* dbias, float* const* dx, Scratch& scratch,
-                            Products products = Products::F32);
-// conv2d_backward_images in its two halves, so that each can be timed: the images' output
-// gradients side by side, [out_channels][count * positions] (dy[0] itself when count is 1, else
-// a copy in scratch.staging()), then the weight and bias gradients from it (im2col of x in
-// scratch.columns()), and the input gradients (scratch.column_gradients()).
-const float* stage_output_gradients(const ConvShape& shape, int count, const float* const* dy,
-                                    Scratch& scratch);
-void conv2d_weight_gradient_images(const ConvShape& shape, int count, const float* const* x,
-                                   const float* staged_dy, float* dweight, float* dbias,
-                                   Scratch& scratch, Products products = Products::F32);
-void conv2d_input_gradient_images(const ConvShape& shape, int count, const float* weight,
-                                  const float* staged_dy, float* const* dx, Scratch& scratch,
-                                  Products products = Products::F32);
-
-// ---- ReLU -----------------------------------------------------------------------------------
-// y = max(x, 0); x and y may be the same buffer.
-void relu_forward(std::span<const float> x, std::span<float> y);
-// dy *= (y > 0), in place; y is the ReLU's output.
-void relu_backward(std::span<const float> y, std::span<float> dy);
-
-// ---- MaxPool2d (kernel 3, stride 2, no padding, floor mode: torch.nn.MaxPool2d(3, 2)) ---------
+// MaxPool2d (kernel 3, stride 2, no padding, floor mode: torch.nn.MaxPool2d(3, 2)).
 struct PoolShape {
   int channels = 0, in_height = 0, in_width = 0, kernel = 3, stride = 2;
   int out_height() const { return (in_height - kernel) / stride + 1; }
@@ -156,14 +100,6 @@ struct PoolShape {
   std::size_t input_size() const { return std::size_t(channels) * in_height * in_width; }
   std::size_t output_size() const { return std::size_t(channels) * out_height() * out_width(); }
 };
-// Channels [c_begin, c_end) (c_end < 0: all). argmax (optional) receives, per output, the index
-// of the winning input within its channel plane (iy * in_width + ix); ties go to the first in
-// row-major window order and NaN wins, as in PyTorch.
-void maxpool_forward(const PoolShape& shape, const float* x, float* y, std::int32_t* argmax,
-                     int c_begin = 0, int c_end = -1);
-// dx = 0, then dx[argmax] += dy (overlapping windows accumulate).
-void maxpool_backward(const PoolShape& shape, const float* dy, const std::int32_t* argmax,
-                      float* dx);
 
 // ---- AdaptiveAvgPool2d ----------------------------------------------------------------------
 // PyTorch's bins: output i averages inputs [floor(i * in / out), ceil((i + 1) * in / out)), so an
@@ -175,21 +111,6 @@ struct AdaptivePoolShape {
 };
 inline int adaptive_bin_begin(int i, int in, int out) { return (i * in) / out; }
 inline int adaptive_bin_end(int i, int in, int out) { return ((i + 1) * in + out - 1) / out; }
-void adaptive_avgpool_forward(const AdaptivePoolShape& shape, const float* x, float* y,
-                              int c_begin = 0, int c_end = -1);
-// dx overwritten.
-void adaptive_avgpool_backward(const AdaptivePoolShape& shape, const float* dy, float* dx);
-
-// ---- Linear (batched, torch.nn.Linear) -------------------------------------------------------
-// y [batch, out] = x [batch, in] * weight^T + bias; weight [out, in] (row stride ldw >= in);
-// x row stride ldx, y row stride ldy.
-void linear_forward(int batch, int in, int out, const float* x, int ldx, const float* weight,
-                    int ldw, const float* bias, float* y, int ldy, Scratch& scratch);
-// dweight += dy^T x, dbias += column sums of dy (in batch order), dx = dy * weight (overwritten,
-// skipped when null).
-void linear_backward(int batch, int in, int out, const float* x, int ldx, const float* weight,
-                     int ldw, const float* dy, int lddy, float* dweight, int lddw, float* dbias,
-                     float* dx, int lddx, Scratch& scratch);
 
 // ---- Dropout --------------------------------------------------------------------------------
 // Fills mask with 0 (probability p) or 1 / (1 - p), one rng.uniform() per entry, so that

@@ -242,7 +242,7 @@ TEST_P(Kernels, WinogradMatchesNaiveConvolutionForEveryTileSize) {
   }
 }
 
-TEST_P(Kernels, ChannelsLastMaxPoolMatchesPlanarAndNaNWins) {
+TEST_P(Kernels, ChannelsLastMaxPoolMatchesNaiveAndNaNWins) {
   const int channels = 37, height = 13, width = 11;
   const layers::PoolShape s{channels, height, width};
   auto x = reference::random_vector(s.input_size(), 12);
@@ -268,41 +268,6 @@ TEST_P(Kernels, ChannelsLastMaxPoolMatchesPlanarAndNaNWins) {
     }
   }
   EXPECT_EQ(nans, 2);
-}
-
-TEST_P(Kernels, PlanarMaxPoolWithArgmaxMatchesNaiveAndPyTorchsTieAndNaNRules) {
-  const int channels = 5, height = 27, width = 40;  // rows of 19 outputs: whole and part vectors
-  const layers::PoolShape s{channels, height, width};
-  auto x = reference::to_float(reference::random_vector(s.input_size(), 13));
-  const auto expected = reference::maxpool(s, reference::to_double(x.data(), x.size()));
-  // Channel 1: a tie (the first in window order wins) and a NaN (it wins).
-  float* p1 = x.data() + height * width;
-  p1[0] = p1[1] = 7.0f;
-  p1[5 * width + 6] = NAN;
-  std::vector<float> y(s.output_size());
-  std::vector<std::int32_t> arg(s.output_size(), -1);
-  k().maxpool_chw(s, x.data(), y.data(), arg.data(), 0, 2);
-  k().maxpool_chw(s, x.data(), y.data(), arg.data(), 2, channels);
-  const int plane = s.out_height() * s.out_width();
-  for (int c = 0; c < channels; ++c) {
-    for (int i = 0; i < plane; ++i) {
-      const int at = c * plane + i;
-      const float chosen = x[c * height * width + arg[at]];
-      if (std::isnan(y[at])) {
-        ASSERT_TRUE(std::isnan(chosen)) << "channel " << c << " output " << i;
-      } else {
-        ASSERT_EQ(chosen, y[at]) << "channel " << c << " output " << i;
-      }
-      if (c != 1) {
-        EXPECT_EQ(y[at], static_cast<float>(expected[at])) << c << " " << i;
-      }
-    }
-  }
-  const int ow = s.out_width();
-  EXPECT_EQ(y[plane], 7.0f);
-  EXPECT_EQ(arg[plane], 0);                    // the tie: the first
-  EXPECT_TRUE(std::isnan(y[plane + 2 * ow + 2]));  // output (2, 2)'s window holds (5, 6)
-  EXPECT_EQ(arg[plane + 2 * ow + 2], 5 * width + 6);
 }
 
 std::string isa_name(const ::testing::TestParamInfo<KernelIsa>& info) {

@@ -1,6 +1,7 @@
-// Each optimised kernel against its naive double reference on random input, and each backward
-// pass against central finite differences of the reference forward (in double, so the only
-// float error is the kernel's own).
+// The matrix kernels (GEMM, GEMV), bfloat16 rounding, the adaptive average, the loss and dropout
+// against naive double references on random input, and each backward pass against central
+// finite differences of the reference forward (in double, so the only float error is the
+// kernel's own).
 #include "layers.hpp"
 
 #include <gtest/gtest.h>
@@ -9,26 +10,15 @@
 #include <cmath>
 #include <numeric>
 
+#include "branch.hpp"
 #include "reference.hpp"
 #include "seegrasp/nn/half.hpp"
 
 namespace seegrasp::nn {
 namespace {
 
+using reference::relative_error;
 using reference::Vec;
-
-// max |a - b| / max(max |b|, tiny): a scale-free error.
-double relative_error(const float* a, const Vec& b) {
-  double err = 0, scale = 1e-12;
-  for (std::size_t i = 0; i < b.size(); ++i) {
-    err = std::max(err, std::abs(double(a[i]) - b[i]));
-    scale = std::max(scale, std::abs(b[i]));
-  }
-  return err / scale;
-}
-double relative_error(const std::vector<float>& a, const Vec& b) {
-  return relative_error(a.data(), b);
-}
 
 double dot(const Vec& a, const Vec& b) {
   return std::inner_product(a.begin(), a.end(), b.begin(), 0.0);
@@ -44,14 +34,6 @@ double numeric_derivative(F&& f, Vec x, std::size_t i, double eps) {
   const double down = f(x);
   return (up - down) / (2 * eps);
 }
-
-const layers::ConvShape kConvShapes[] = {
-    {3, 23, 23, 5, 11, 4, 2},  // AlexNet conv1 (stride 4, padding 2)
-    {4, 9, 9, 6, 5, 1, 2},     // conv2
-    {6, 5, 5, 7, 3, 1, 1},     // conv3..5
-    {2, 7, 6, 3, 3, 2, 0},     // non-square, stride 2, no padding
-    {1, 4, 4, 2, 5, 1, 2},     // kernel larger than the image
-};
 
 TEST(Gemm, MatchesNaiveProductForEveryTransposition) {
   layers::Scratch scratch;
@@ -116,160 +98,6 @@ TEST(Bfloat16, RoundsToNearestEvenAndKeepsNaN) {
   EXPECT_TRUE(std::isnan(bf16_to_f32(f32_to_bf16(NAN))));
 }
 
-TEST(Conv2d, ForwardMatchesNaiveConvolutionOnEveryShape) {
-  layers::Scratch scratch;
-  for (const auto& s : kConvShapes) {
-    const auto x = reference::random_vector(s.input_size(), 6);
-    const auto w = reference::random_vector(s.weight_size(), 7);
-    const auto b = reference::random_vector(s.out_channels, 8);
-    const auto expected = reference::conv2d(s, x, w, b);
-    const auto xf = reference::to_float(x), wf = reference::to_float(w),
-               bf = reference::to_float(b);
-    std::vector<float> y(s.output_size(), NAN);
-    layers::conv2d_forward(s, xf.data(), wf.data(), bf.data(), y.data(), scratch);
-    EXPECT_LT(relative_error(y, expected), 1e-5) << "in " << s.in_channels << "x" << s.in_height;
-    // Split positions (as the tick's threads do) give the same result; with ReLU.
-    std::vector<float> split(s.output_size(), NAN);
-    const int p = s.positions();
-    for (const int cut : {0, p / 3, p / 2 + 1, p}) {
-      layers::conv2d_forward(s, xf.data(), wf.data(), bf.data(), split.data(), scratch, true, 0,
-                             cut);
-      layers::conv2d_forward(s, xf.data(), wf.data(), bf.data(), split.data(), scratch, true, cut,
-                             p);
-      EXPECT_LT(relative_error(split, reference::relu(expected)), 1e-5);
-    }
-  }
-}
-
-TEST(Conv2d, Im2colAndCol2imAreAdjoint) {
-  for (const auto& s : kConvShapes) {
-    const auto x = reference::random_vector(s.input_size(), 9);
-    const auto c = reference::random_vector(std::size_t(s.patch_size()) * s.positions(), 10);
-    const auto xf = reference::to_float(x), cf = reference::to_float(c);
-    std::vector<float> col(c.size()), back(x.size());
-    layers::im2col(s, xf.data(), col.data(), 0, s.positions());
-    layers::col2im(s, cf.data(), back.data());
-    double lhs = 0, rhs = 0;
-    for (std::size_t i = 0; i < c.size(); ++i) lhs += double(col[i]) * cf[i];
-    for (std::size_t i = 0; i < x.size(); ++i) rhs += double(back[i]) * xf[i];
-    EXPECT_NEAR(lhs, rhs, 1e-4 * (1 + std::abs(lhs)));
-  }
-}
-
-TEST(Conv2d, BackwardMatchesFiniteDifferences) {
-  layers::Scratch scratch;
-  for (const auto& s : kConvShapes) {
-    const auto x = reference::random_vector(s.input_size(), 11);
-    const auto w = reference::random_vector(s.weight_size(), 12);
-    const auto b = reference::random_vector(s.out_channels, 13);
-    const auto r = reference::random_vector(s.output_size(), 14);  // L = <r, y>
-    const auto xf = reference::to_float(x), wf = reference::to_float(w),
-               rf = reference::to_float(r);
-    std::vector<float> dw(w.size(), 0.5f), db(b.size(), 0.25f), dx(x.size(), NAN);
-    layers::conv2d_backward(s, xf.data(), wf.data(), rf.data(), dw.data(), db.data(), dx.data(),
-                            scratch);
-    // Gradients accumulate into dw/db: subtract the starting values.
-    for (auto& v : dw) v -= 0.5f;
-    for (auto& v : db) v -= 0.25f;
-    const auto wd = reference::to_double(wf.data(), wf.size());
-    const auto xd = reference::to_double(xf.data(), xf.size());
-    Vec nx(x.size()), nw(w.size()), nb(b.size());
-    for (std::size_t i = 0; i < x.size(); ++i)
-      nx[i] = numeric_derivative(
-          [&](const Vec& v) { return dot(r, reference::conv2d(s, v, wd, b)); }, xd, i, 1e-4);
-    for (std::size_t i = 0; i < w.size(); ++i)
-      nw[i] = numeric_derivative(
-          [&](const Vec& v) { return dot(r, reference::conv2d(s, xd, v, b)); }, wd, i, 1e-4);
-    for (std::size_t i = 0; i < b.size(); ++i)
-      nb[i] = numeric_derivative(
-          [&](const Vec& v) { return dot(r, reference::conv2d(s, xd, wd, v)); }, b, i, 1e-4);
-    EXPECT_LT(relative_error(dx, nx), 1e-5);
-    EXPECT_LT(relative_error(dw, nw), 1e-5);
-    EXPECT_LT(relative_error(db, nb), 1e-5);
-  }
-}
-
-TEST(Conv2d, SeveralImagesInOneGemmMatchOneAtATime) {
-  layers::Scratch scratch;
-  for (const auto& s : kConvShapes) {
-    constexpr int kImages = 3;
-    std::vector<std::vector<float>> x, dy, y(kImages, std::vector<float>(s.output_size())),
-        dx(kImages, std::vector<float>(s.input_size()));
-    for (int g = 0; g < kImages; ++g) {
-      x.push_back(reference::to_float(reference::random_vector(s.input_size(), 30 + g)));
-      dy.push_back(reference::to_float(reference::random_vector(s.output_size(), 40 + g)));
-    }
-    const auto w = reference::to_float(reference::random_vector(s.weight_size(), 50));
-    const auto b = reference::to_float(reference::random_vector(s.out_channels, 51));
-    const float* xs[kImages] = {x[0].data(), x[1].data(), x[2].data()};
-    const float* dys[kImages] = {dy[0].data(), dy[1].data(), dy[2].data()};
-    float* ys[kImages] = {y[0].data(), y[1].data(), y[2].data()};
-    float* dxs[kImages] = {dx[0].data(), dx[1].data(), dx[2].data()};
-    layers::conv2d_forward_images(s, kImages, xs, w.data(), b.data(), ys, scratch, true);
-    std::vector<float> dw(w.size(), 0.0f), db(b.size(), 0.0f), dw1(w.size(), 0.0f),
-        db1(b.size(), 0.0f), one(s.output_size()), dx1(s.input_size());
-    layers::conv2d_backward_images(s, kImages, xs, w.data(), dys, dw.data(), db.data(), dxs,
-                                   scratch);
-    for (int g = 0; g < kImages; ++g) {
-      layers::conv2d_forward(s, xs[g], w.data(), b.data(), one.data(), scratch, true);
-      EXPECT_LT(relative_error(y[g], reference::to_double(one.data(), one.size())), 1e-6);
-      layers::conv2d_backward(s, xs[g], w.data(), dys[g], dw1.data(), db1.data(), dx1.data(),
-                              scratch);
-      EXPECT_LT(relative_error(dx[g], reference::to_double(dx1.data(), dx1.size())), 1e-6);
-    }
-    EXPECT_LT(relative_error(dw, reference::to_double(dw1.data(), dw1.size())), 1e-5);
-    EXPECT_LT(relative_error(db, reference::to_double(db1.data(), db1.size())), 1e-5);
-  }
-}
-
-TEST(MaxPool2d, ForwardMatchesNaiveAndSplitsByChannel) {
-  const layers::PoolShape s{4, 13, 11};
-  const auto x = reference::random_vector(s.input_size(), 15);
-  const auto xf = reference::to_float(x);
-  std::vector<float> y(s.output_size());
-  std::vector<std::int32_t> arg(s.output_size());
-  layers::maxpool_forward(s, xf.data(), y.data(), arg.data(), 0, 1);
-  layers::maxpool_forward(s, xf.data(), y.data(), arg.data(), 1, -1);
-  EXPECT_EQ(s.out_height(), 6);  // floor mode: (13 - 3) / 2 + 1
-  EXPECT_EQ(s.out_width(), 5);
-  EXPECT_LT(relative_error(y, reference::maxpool(s, reference::to_double(xf.data(), xf.size()))),
-            1e-7);
-}
-
-TEST(MaxPool2d, TiesGoToTheFirstWindowElementAndNaNWins) {
-  const layers::PoolShape s{1, 3, 3};
-  float x[9] = {1, 5, 5, 0, 5, 2, 0, 0, 0};
-  float y;
-  std::int32_t arg;
-  layers::maxpool_forward(s, x, &y, &arg);
-  EXPECT_EQ(y, 5.0f);
-  EXPECT_EQ(arg, 1);
-  x[7] = NAN;
-  layers::maxpool_forward(s, x, &y, &arg);
-  EXPECT_TRUE(std::isnan(y));
-  EXPECT_EQ(arg, 7);
-}
-
-TEST(MaxPool2d, BackwardMatchesFiniteDifferencesAwayFromTies) {
-  const layers::PoolShape s{2, 9, 8};
-  // Distinct values 0.01 apart, shuffled: a 1e-4 step never changes a window's winner.
-  Vec x(s.input_size());
-  for (std::size_t i = 0; i < x.size(); ++i) x[i] = 0.01 * double(i);
-  Rng rng(16);
-  for (std::size_t i = x.size() - 1; i > 0; --i) std::swap(x[i], x[rng.below(i + 1)]);
-  const auto r = reference::random_vector(s.output_size(), 17);
-  const auto xf = reference::to_float(x), rf = reference::to_float(r);
-  std::vector<float> y(s.output_size()), dx(x.size());
-  std::vector<std::int32_t> arg(s.output_size());
-  layers::maxpool_forward(s, xf.data(), y.data(), arg.data());
-  layers::maxpool_backward(s, rf.data(), arg.data(), dx.data());
-  Vec n(x.size());
-  for (std::size_t i = 0; i < x.size(); ++i)
-    n[i] = numeric_derivative([&](const Vec& v) { return dot(r, reference::maxpool(s, v)); }, x, i,
-                              1e-4);
-  EXPECT_LT(relative_error(dx, n), 1e-6);
-}
-
 TEST(AdaptiveAvgPool2d, BinsFollowPyTorchIncludingUpsampling) {
   // in 13 -> out 6: [0,3) [2,5) [4,7) [6,9) [8,11) [10,13)
   const int begin13[6] = {0, 2, 4, 6, 8, 10}, end13[6] = {3, 5, 7, 9, 11, 13};
@@ -285,75 +113,31 @@ TEST(AdaptiveAvgPool2d, BinsFollowPyTorchIncludingUpsampling) {
   }
 }
 
+// The branch's adaptive average (channels-last input, planar features) and its adjoint.
 TEST(AdaptiveAvgPool2d, ForwardAndBackwardMatchReferenceForSmallAndLargeMaps) {
   for (const int side : {1, 2, 5, 6, 13}) {
     const layers::AdaptivePoolShape s{3, side, side + 1};
-    const auto x = reference::random_vector(s.input_size(), 18);
+    const auto x = reference::random_vector(s.input_size(), 18);  // CHW
     const auto r = reference::random_vector(s.output_size(), 19);
     const auto xf = reference::to_float(x), rf = reference::to_float(r);
+    const int row = s.in_width * s.channels;
+    const auto hwc = reference::to_padded_hwc(reference::to_double(xf.data(), xf.size()),
+                                              s.channels, s.in_height, s.in_width, 0,
+                                              s.in_height, s.in_width);
     std::vector<float> y(s.output_size()), dx(x.size());
-    layers::adaptive_avgpool_forward(s, xf.data(), y.data());
+    detail::adaptive_average_hwc(s, hwc.data(), row, y.data(), 0, s.channels);
     EXPECT_LT(relative_error(
                   y, reference::adaptive_avgpool(s, reference::to_double(xf.data(), xf.size()))),
               1e-6);
-    layers::adaptive_avgpool_backward(s, rf.data(), dx.data());
+    detail::adaptive_average_hwc_backward(s, rf.data(), dx.data());
     Vec n(x.size());
     for (std::size_t i = 0; i < x.size(); ++i)
       n[i] = numeric_derivative(
           [&](const Vec& v) { return dot(r, reference::adaptive_avgpool(s, v)); }, x, i, 1e-4);
-    EXPECT_LT(relative_error(dx, n), 1e-6) << "side " << side;
+    EXPECT_LT(relative_error(reference::to_chw(dx, s.channels, s.in_height, s.in_width, row), n),
+              1e-6)
+        << "side " << side;
   }
-}
-
-TEST(Relu, BackwardMatchesFiniteDifferencesAwayFromZero) {
-  // Inputs at least 0.05 from the kink; the step is 1e-4.
-  auto x = reference::random_vector(200, 20);
-  for (auto& v : x) v = v >= 0 ? v + 0.05 : v - 0.05;
-  const auto r = reference::random_vector(x.size(), 21);
-  const auto xf = reference::to_float(x);
-  std::vector<float> y(x.size()), dy = reference::to_float(r);
-  layers::relu_forward(xf, y);
-  layers::relu_backward(y, dy);
-  Vec n(x.size());
-  for (std::size_t i = 0; i < x.size(); ++i)
-    n[i] = numeric_derivative([&](const Vec& v) { return dot(r, reference::relu(v)); }, x, i, 1e-4);
-  EXPECT_LT(relative_error(dy, n), 1e-6);
-}
-
-TEST(Linear, ForwardAndBackwardMatchReferenceAndFiniteDifferences) {
-  layers::Scratch scratch;
-  const int batch = 5, in = 23, out = 9;
-  const auto x = reference::random_vector(std::size_t(batch) * in, 22);
-  const auto w = reference::random_vector(std::size_t(out) * in, 23);
-  const auto b = reference::random_vector(out, 24);
-  const auto r = reference::random_vector(std::size_t(batch) * out, 25);
-  const auto xf = reference::to_float(x), wf = reference::to_float(w), bf = reference::to_float(b),
-             rf = reference::to_float(r);
-  const auto xd = reference::to_double(xf.data(), xf.size()),
-             wd = reference::to_double(wf.data(), wf.size());
-  std::vector<float> y(std::size_t(batch) * out);
-  layers::linear_forward(batch, in, out, xf.data(), in, wf.data(), in, bf.data(), y.data(), out,
-                         scratch);
-  EXPECT_LT(relative_error(y, reference::linear(batch, in, out, xd, wd, b)), 1e-6);
-  std::vector<float> dw(w.size(), 0.0f), db(out, 0.0f), dx(x.size(), NAN);
-  layers::linear_backward(batch, in, out, xf.data(), in, wf.data(), in, rf.data(), out, dw.data(),
-                          in, db.data(), dx.data(), in, scratch);
-  Vec nx(x.size()), nw(w.size()), nb(out);
-  const auto loss_x = [&](const Vec& v) {
-    return dot(r, reference::linear(batch, in, out, v, wd, b));
-  };
-  const auto loss_w = [&](const Vec& v) {
-    return dot(r, reference::linear(batch, in, out, xd, v, b));
-  };
-  const auto loss_b = [&](const Vec& v) {
-    return dot(r, reference::linear(batch, in, out, xd, wd, v));
-  };
-  for (std::size_t i = 0; i < x.size(); ++i) nx[i] = numeric_derivative(loss_x, xd, i, 1e-4);
-  for (std::size_t i = 0; i < w.size(); ++i) nw[i] = numeric_derivative(loss_w, wd, i, 1e-4);
-  for (int i = 0; i < out; ++i) nb[i] = numeric_derivative(loss_b, b, i, 1e-4);
-  EXPECT_LT(relative_error(dx, nx), 1e-5);
-  EXPECT_LT(relative_error(dw, nw), 1e-5);
-  EXPECT_LT(relative_error(db, nb), 1e-5);
 }
 
 TEST(MseLoss, MatchesMeanSquaredErrorAndItsDerivative) {

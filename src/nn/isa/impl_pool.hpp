@@ -1,4 +1,4 @@
-// Max pools: channels last (the tick) and planar with argmax (training).
+// Max pools over channels-last maps: without argmax (the tick) and with it (training).
 // A part of kernels_impl.hpp (see there), which includes it once per instruction set after the
 // vector vocabulary (simd_*.hpp), its blocking constants and the earlier parts.
 
@@ -56,43 +56,6 @@ void maxpool_hwc_argmax(const detail::PoolHwc& p, int in_width, const float* x, 
         }
         vstore_n(out + c, best, n);
         vstore_index_n(arg + c, where, n);
-      }
-    }
-  }
-}
-
-// ---- max pool, planar (the training branch), with argmax ----------------------------------------
-// Output pixels of a row in vectors; each window offset is one gather of the lanes' inputs.
-// PyTorch's rule, as layers::maxpool_forward states it: strictly greater wins (the first maximum
-// in row-major window order is kept) and a NaN always wins.
-void maxpool_chw(const layers::PoolShape& s, const float* x, float* y, std::int32_t* argmax,
-                 int c_begin, int c_end) {
-  const int w = s.in_width, oh = s.out_height(), ow = s.out_width();
-  std::int32_t lane_offset[kW];
-  for (int l = 0; l < kW; ++l) lane_offset[l] = l * s.stride;
-  const vi lanes = vload_index(lane_offset);
-  for (int c = c_begin; c < c_end; ++c) {
-    const float* plane = x + std::size_t(c) * s.in_height * w;
-    float* out = y + std::size_t(c) * oh * ow;
-    std::int32_t* arg = argmax ? argmax + std::size_t(c) * oh * ow : nullptr;
-    for (int oy = 0; oy < oh; ++oy) {
-      for (int ox = 0; ox < ow; ox += kW) {
-        const int n = imin(kW, ow - ox);
-        const int base = oy * s.stride * w + ox * s.stride;
-        vf best = vgather_n(plane + base, lanes, n);
-        vi where = vadd_index(vset1_index(base), lanes);
-        for (int ky = 0; ky < s.kernel; ++ky) {
-          for (int kx = 0; kx < s.kernel; ++kx) {
-            if (ky == 0 && kx == 0) continue;
-            const int at = base + ky * w + kx;
-            const vf v = vgather_n(plane + at, lanes, n);
-            const vm better = vor_mask(vgt(v, best), visnan(v));
-            best = vselect(better, v, best);
-            where = vselect_index(better, vadd_index(vset1_index(at), lanes), where);
-          }
-        }
-        vstore_n(out + oy * ow + ox, best, n);
-        if (arg) vstore_index_n(arg + oy * ow + ox, where, n);
       }
     }
   }

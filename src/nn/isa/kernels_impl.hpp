@@ -69,7 +69,6 @@ detail::KernelTable make_table(KernelIsa isa) {
   t.conv_pack_weights = conv_pack_weights;
   t.conv_direct = conv_direct;
   t.maxpool_hwc = maxpool_hwc;
-  t.maxpool_chw = maxpool_chw;
   t.maxpool_hwc_argmax = maxpool_hwc_argmax;
   t.conv_weight_gradient = conv_weight_gradient;
   t.winograd_weights_floats = winograd_weights_floats;

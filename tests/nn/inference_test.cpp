@@ -141,12 +141,15 @@ TEST(TrainingSession, SteadyStateStepAllocatesNothing) {
   for (auto& d : data) current.push_back({d.data(), 72, 72, 1});
   const ImageView target[1] = {current[0]};
   const std::vector<std::array<float, 4>> labels(6, {0.5f, 0.5f, 0.5f, 0.5f});
-  TrainingSession training(arch, {}, {.threads = 2});
-  Gradients g(arch);
-  training.forward_backward(model.weights, {current, target, labels}, g, 1);
-  const test::AllocationScope scope;
-  training.forward_backward(model.weights, {current, target, labels}, g, 2);
-  EXPECT_EQ(scope.count(), 0u);
+  for (const TrainingPrecision precision : {TrainingPrecision::F32, TrainingPrecision::Bf16}) {
+    if (!training_precision_supported(precision)) continue;
+    TrainingSession training(arch, {}, {.threads = 2, .precision = precision});
+    Gradients g(arch);
+    training.forward_backward(model.weights, {current, target, labels}, g, 1);
+    const test::AllocationScope scope;
+    training.forward_backward(model.weights, {current, target, labels}, g, 2);
+    EXPECT_EQ(scope.count(), 0u) << training_precision_name(precision);
+  }
 }
 
 }  // namespace

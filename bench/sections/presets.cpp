@@ -10,6 +10,7 @@
 #include <iostream>
 
 #include "../measure.hpp"
+#include "random_images.hpp"
 #include "../sections.hpp"
 #include "seegrasp/core/resource_usage.hpp"
 #include "seegrasp/core/rng.hpp"
@@ -33,24 +34,10 @@ nn::Architecture preset_architecture(const std::string& name) {
   return nn::Architecture::preset(name);
 }
 
-struct Images {
-  std::vector<std::vector<std::uint8_t>> data;
-  std::vector<nn::ImageView> views;
-  Images(int count, const nn::Architecture& a, std::uint64_t seed) {
-    const int side = a.input_size, channels = a.input_channels();
-    for (int i = 0; i < count; ++i) {
-      Rng rng = Rng::for_item(seed, i);
-      std::vector<std::uint8_t> image(std::size_t(side) * side * channels);
-      for (auto& v : image) v = static_cast<std::uint8_t>(rng.below(256));
-      data.push_back(std::move(image));
-    }
-    for (auto& d : data) views.push_back({d.data(), side, side, channels});
-  }
-};
 
 // `ticks` uncontended ticks (at most 5 x ticks in all) after 5 warm-up ones, into out[key_*]:
 // median, p99, CPU time per tick (all threads) and how many were contended.
-void time_ticks(nn::InferenceSession& session, const Images& images, int ticks,
+void time_ticks(nn::InferenceSession& session, const RandomImages& images, int ticks,
                 nlohmann::json& out, const std::string& key) {
   for (int i = 0; i < 5; ++i) (void)session.predict(images.views[i % images.views.size()]);
   std::size_t i = 0;
@@ -66,7 +53,7 @@ void time_ticks(nn::InferenceSession& session, const Images& images, int ticks,
 }
 
 // Every stage of a tick (float32 head), per thread, and a table of it on stderr.
-nlohmann::json profile_ticks(const nn::Model& model, const Images& images, int threads,
+nlohmann::json profile_ticks(const nn::Model& model, const RandomImages& images, int threads,
                              int ticks) {
   nn::InferenceSession session(model, {.threads = threads, .profile = true});
   session.set_target(images.views[0]);
@@ -81,7 +68,7 @@ nlohmann::json profile_ticks(const nn::Model& model, const Images& images, int t
 }
 
 // The tick in float32 and with the narrower heads, on `threads` and on one, and the pair forward.
-void time_inference(const nn::Model& model, const Images& images, int threads, int ticks,
+void time_inference(const nn::Model& model, const RandomImages& images, int threads, int ticks,
                     int pairs, nlohmann::json& out) {
   {
     nn::InferenceSession session(model, {.threads = threads});
@@ -135,7 +122,7 @@ nlohmann::json bench_preset(const std::string& name, const Options& options) {
             << nn::pixel_format_name(a.pixel_format) << ", width x" << a.width_multiplier << ", "
             << a.parameter_count() << " parameters, " << threads << " threads\n";
   const nn::Model model = nn::Model::random(a, 1);
-  Images images(8, a, 2);
+  RandomImages images(8, a, 2);
   nlohmann::json out;
   const nn::PeakFlops peak = nn::measure_peak_flops(threads);
   out["peak"] = {{"threads", peak.threads},

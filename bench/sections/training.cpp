@@ -11,6 +11,7 @@
 #include <iostream>
 
 #include "../measure.hpp"
+#include "random_images.hpp"
 #include "seegrasp/core/rng.hpp"
 #include "seegrasp/nn/optimizer.hpp"
 #include "seegrasp/nn/training_precision.hpp"
@@ -19,20 +20,6 @@
 namespace seegrasp::bench {
 namespace {
 
-struct Pairs {
-  std::vector<std::vector<std::uint8_t>> data;
-  std::vector<nn::ImageView> views;
-  Pairs(int count, const nn::Architecture& a, std::uint64_t seed) {
-    const int side = a.input_size, channels = a.input_channels();
-    for (int i = 0; i < count; ++i) {
-      Rng rng = Rng::for_item(seed, i);
-      std::vector<std::uint8_t> image(std::size_t(side) * side * channels);
-      for (auto& v : image) v = static_cast<std::uint8_t>(rng.below(256));
-      data.push_back(std::move(image));
-    }
-    for (auto& d : data) views.push_back({d.data(), side, side, channels});
-  }
-};
 
 // A thread whose wall time in a computing stage exceeds its CPU time by more than 10% (and
 // 0.05 ms) was held off its core; waits at barriers are expected to exceed it.
@@ -56,7 +43,7 @@ nlohmann::json one_precision(const nn::Model& model, int threads, int batch, int
                              const nn::PeakFlops& peak) {
   const nn::Architecture& a = model.architecture;
   nn::Model trained = model;
-  const Pairs current(batch, a, 3), target(1, a, 2);
+  const RandomImages current(batch, a, 3), target(1, a, 2);
   const std::vector<std::array<float, 4>> labels(batch, {0.5f, 0.5f, 0.5f, 0.5f});
   nn::TrainingSession session(
       a, {}, {.threads = threads, .precision = precision, .profile = options.profile});

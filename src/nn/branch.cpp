@@ -60,49 +60,53 @@ void load_image_hwc(const ImageView& image, int input_size, PixelFormat format,
   }
 }
 
+namespace {
+
+// f(oy, ox, y0, y1, x0, x1) for every output bin of the adaptive average, in row-major order.
+template <typename F>
+void for_each_bin(const layers::AdaptivePoolShape& a, F&& f) {
+  for (int oy = 0; oy < a.out_height; ++oy) {
+    const int y0 = layers::adaptive_bin_begin(oy, a.in_height, a.out_height);
+    const int y1 = layers::adaptive_bin_end(oy, a.in_height, a.out_height);
+    for (int ox = 0; ox < a.out_width; ++ox) {
+      f(oy, ox, y0, y1, layers::adaptive_bin_begin(ox, a.in_width, a.out_width),
+        layers::adaptive_bin_end(ox, a.in_width, a.out_width));
+    }
+  }
+}
+
+}  // namespace
+
 void adaptive_average_hwc(const layers::AdaptivePoolShape& a, const float* src, int src_row,
                           float* features, int c_begin, int c_end) {
   for (int ch = c_begin; ch < c_end; ++ch) {
     float* out = features + std::size_t(ch) * a.out_height * a.out_width;
-    for (int oy = 0; oy < a.out_height; ++oy) {
-      const int y0 = layers::adaptive_bin_begin(oy, a.in_height, a.out_height);
-      const int y1 = layers::adaptive_bin_end(oy, a.in_height, a.out_height);
-      for (int ox = 0; ox < a.out_width; ++ox) {
-        const int x0 = layers::adaptive_bin_begin(ox, a.in_width, a.out_width);
-        const int x1 = layers::adaptive_bin_end(ox, a.in_width, a.out_width);
-        float sum = 0.0f;
-        for (int iy = y0; iy < y1; ++iy) {
-          for (int ix = x0; ix < x1; ++ix) {
-            sum += src[std::size_t(iy) * src_row + std::size_t(ix) * a.channels + ch];
-          }
+    for_each_bin(a, [&](int oy, int ox, int y0, int y1, int x0, int x1) {
+      float sum = 0.0f;
+      for (int iy = y0; iy < y1; ++iy) {
+        for (int ix = x0; ix < x1; ++ix) {
+          sum += src[std::size_t(iy) * src_row + std::size_t(ix) * a.channels + ch];
         }
-        out[oy * a.out_width + ox] = sum / static_cast<float>((y1 - y0) * (x1 - x0));
       }
-    }
+      out[oy * a.out_width + ox] = sum / static_cast<float>((y1 - y0) * (x1 - x0));
+    });
   }
 }
 
 void adaptive_average_hwc_backward(const layers::AdaptivePoolShape& a, const float* d_features,
                                    float* dx) {
   std::memset(dx, 0, sizeof(float) * a.input_size());
-  for (int oy = 0; oy < a.out_height; ++oy) {
-    const int y0 = layers::adaptive_bin_begin(oy, a.in_height, a.out_height);
-    const int y1 = layers::adaptive_bin_end(oy, a.in_height, a.out_height);
-    for (int ox = 0; ox < a.out_width; ++ox) {
-      const int x0 = layers::adaptive_bin_begin(ox, a.in_width, a.out_width);
-      const int x1 = layers::adaptive_bin_end(ox, a.in_width, a.out_width);
-      const float count = static_cast<float>((y1 - y0) * (x1 - x0));
-      for (int iy = y0; iy < y1; ++iy) {
-        for (int ix = x0; ix < x1; ++ix) {
-          float* pixel = dx + (std::size_t(iy) * a.in_width + ix) * a.channels;
-          for (int ch = 0; ch < a.channels; ++ch) {
-            pixel[ch] += d_features[(std::size_t(ch) * a.out_height + oy) * a.out_width + ox] /
-                         count;
-          }
+  for_each_bin(a, [&](int oy, int ox, int y0, int y1, int x0, int x1) {
+    const float count = static_cast<float>((y1 - y0) * (x1 - x0));
+    for (int iy = y0; iy < y1; ++iy) {
+      for (int ix = x0; ix < x1; ++ix) {
+        float* pixel = dx + (std::size_t(iy) * a.in_width + ix) * a.channels;
+        for (int ch = 0; ch < a.channels; ++ch) {
+          pixel[ch] += d_features[(std::size_t(ch) * a.out_height + oy) * a.out_width + ox] / count;
         }
       }
     }
-  }
+  });
 }
 
 Range split(int n, int count, int index, int align) {

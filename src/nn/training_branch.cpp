@@ -157,20 +157,27 @@ void TrainingBranch::prepare(const Parameters& weights, layers::Products product
     if (c.packed.size() != forward) c.packed = FloatBuffer(forward);
     k.conv_pack_weights(s.out_channels, s.in_channels, s.kernel, w, c.packed.data());
     if (c.dy.pad == 0) continue;
-    // Turned: [in][out][kernel][kernel], each filter rotated by 180 degrees.
+    turn(i, w);
     const int kk = s.kernel, cin = s.in_channels, cout = s.out_channels;
-    if (turned_.size() < s.weight_size()) turned_ = FloatBuffer(s.weight_size());
-    for (int co = 0; co < cout; ++co) {
-      for (int ci = 0; ci < cin; ++ci) {
-        for (int t = 0; t < kk * kk; ++t) {
-          turned_[(std::size_t(ci) * cout + co) * kk * kk + t] =
-              w[(std::size_t(co) * cin + ci) * kk * kk + (kk * kk - 1 - t)];
-        }
-      }
-    }
     const std::size_t turned = k.conv_weights_floats(cin, kk * kk * cout);
     if (c.packed_turned.size() != turned) c.packed_turned = FloatBuffer(turned);
     k.conv_pack_weights(cin, cout, kk, turned_.data(), c.packed_turned.data());
+  }
+}
+
+// Conv i's weights turned into turned_: [in][out][kernel][kernel], each filter rotated by 180
+// degrees (the input gradient's convolution).
+void TrainingBranch::turn(int i, const float* w) {
+  const layers::ConvShape& s = layout_->conv[i];
+  const int kk = s.kernel, cin = s.in_channels, cout = s.out_channels;
+  if (turned_.size() < s.weight_size()) turned_ = FloatBuffer(s.weight_size());
+  for (int co = 0; co < cout; ++co) {
+    for (int ci = 0; ci < cin; ++ci) {
+      for (int t = 0; t < kk * kk; ++t) {
+        turned_[(std::size_t(ci) * cout + co) * kk * kk + t] =
+            w[(std::size_t(co) * cin + ci) * kk * kk + (kk * kk - 1 - t)];
+      }
+    }
   }
 }
 
@@ -183,15 +190,7 @@ void TrainingBranch::pack_bf16(int i, const float* w) {
   c.packed16.resize(k.conv_bf16_weights_words(cout, cin, kk));
   k.conv_pack_weights_bf16(cout, cin, kk, w, c.packed16.data());
   if (c.dy.pad == 0) return;
-  if (turned_.size() < s.weight_size()) turned_ = FloatBuffer(s.weight_size());
-  for (int co = 0; co < cout; ++co) {
-    for (int ci = 0; ci < cin; ++ci) {
-      for (int t = 0; t < kk * kk; ++t) {
-        turned_[(std::size_t(ci) * cout + co) * kk * kk + t] =
-            w[(std::size_t(co) * cin + ci) * kk * kk + (kk * kk - 1 - t)];
-      }
-    }
-  }
+  turn(i, w);
   c.packed16_turned.resize(k.conv_bf16_weights_words(cin, cout, kk));
   k.conv_pack_weights_bf16(cin, cout, kk, turned_.data(), c.packed16_turned.data());
 }

@@ -97,6 +97,7 @@ class TrainingBranch {
   void plan_tables(Conv& c, const layers::ConvShape& s) const;
   void plan_pairs(Conv& c, const layers::ConvShape& s) const;
   void pack_bf16(int conv, const float* weight);
+  void turn(int conv, const float* weight);
   void forward_conv(int conv, const Parameters& weights, float* records, int count,
                     const Bf16Work* bf16) const;
   void pool_backward(int conv, const float* record, const std::int32_t* index, const float* dpool,

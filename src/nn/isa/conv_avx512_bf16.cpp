@@ -20,11 +20,11 @@
 #include <cstring>
 
 #include "../kernel_table.hpp"
+#include "simd_avx512_bf16.hpp"
 
 namespace seegrasp::nn::isa_avx512_bf16 {
 namespace {
 
-constexpr int kW = 16;
 // The direct tile: 6 positions x 4 vectors of output channels (as the float32 copy); blocks of
 // 64 depth pairs (a 64-channel strip of a block is 16 KB). The weight gradient: rows of depth x
 // vectors of channels, more rows where the channels are few; 64 position pairs per pass.
@@ -33,26 +33,10 @@ constexpr int kGradRows[] = {0, 12, 12, 8, 6};
 
 enum class Init { Load, Bias };
 
-inline int imin(int a, int b) { return a < b ? a : b; }
-inline int imax(int a, int b) { return a > b ? a : b; }
-inline int ceil_div(int a, int b) { return (a + b - 1) / b; }
-inline __mmask16 first_n(int n) {
-  return n >= kW ? __mmask16(0xFFFF) : n <= 0 ? __mmask16(0) : __mmask16((1u << n) - 1u);
-}
-inline __m512 load_n(const float* p, int n) { return _mm512_maskz_loadu_ps(first_n(n), p); }
 inline std::uint32_t load32(const void* p) {
   std::uint32_t v;
   std::memcpy(&v, p, 4);
   return v;
-}
-
-// 16 (lo[l], hi[l]) bf16 pairs, lo in the low half of each 32-bit lane.
-inline __m512i interleave_pairs(__m512 lo, __m512 hi) {
-  alignas(64) static constexpr std::uint16_t kOrder[32] = {
-      0, 16, 1, 17, 2, 18, 3, 19, 4, 20, 5, 21, 6, 22, 7, 23,
-      8, 24, 9, 25, 10, 26, 11, 27, 12, 28, 13, 29, 14, 30, 15, 31};
-  const __m512i both = (__m512i)_mm512_cvtne2ps_pbh(hi, lo);
-  return _mm512_permutexvar_epi16(_mm512_load_si512(kOrder), both);
 }
 
 // ---- conversions ------------------------------------------------------------------------------
@@ -64,7 +48,7 @@ void to_bf16(const float* x, std::uint16_t* y, std::size_t n) {
   }
   if (i < n) {
     const int rest = int(n - i);
-    _mm256_mask_storeu_epi16(y + i, first_n(rest),
+    _mm256_mask_storeu_epi16(y + i, lanes_mask(rest),
                              (__m256i)_mm512_cvtneps_pbh(load_n(x + i, rest)));
   }
 }
@@ -74,7 +58,7 @@ void pair_bf16(const float* x, std::size_t n, std::ptrdiff_t partner, std::uint3
     const int count = int(n - i < std::size_t(kW) ? n - i : kW);
     const std::ptrdiff_t beyond = std::ptrdiff_t(n) - std::ptrdiff_t(i) - partner;
     const __m512 hi = load_n(x + i + partner, imin(count, int(imax(0, int(beyond)))));
-    _mm512_mask_storeu_epi32(y + i, first_n(count), interleave_pairs(load_n(x + i, count), hi));
+    _mm512_mask_storeu_epi32(y + i, lanes_mask(count), interleave_pairs(load_n(x + i, count), hi));
   }
 }
 
@@ -82,7 +66,7 @@ void interleave_bf16(const float* a, const float* b, int n, std::uint32_t* out) 
   for (int c = 0; c < n; c += kW) {
     const int count = imin(kW, n - c);
     const __m512 hi = b != nullptr ? load_n(b + c, count) : _mm512_setzero_ps();
-    _mm512_mask_storeu_epi32(out + c, first_n(count), interleave_pairs(load_n(a + c, count), hi));
+    _mm512_mask_storeu_epi32(out + c, lanes_mask(count), interleave_pairs(load_n(a + c, count), hi));
   }
 }
 
@@ -164,7 +148,7 @@ inline void tile(int count, const std::int32_t* a_off, const A* const* arow,
 #pragma GCC unroll 4
     for (int j = 0; j < NV; ++j) {
       const __m512 v = relu ? _mm512_max_ps(acc[i][j], _mm512_setzero_ps()) : acc[i][j];
-      _mm512_mask_storeu_ps(crow[i] + j * kW, first_n(cols - j * kW), v);
+      _mm512_mask_storeu_ps(crow[i] + j * kW, lanes_mask(cols - j * kW), v);
     }
   }
 }

@@ -17,33 +17,19 @@
 #include <cstring>
 
 #include "../kernel_table.hpp"
+#include "simd_avx512_bf16.hpp"
 
 namespace seegrasp::nn::isa_avx512_bf16 {
 namespace {
 
 // Register tile 8 rows x 3 vectors (24 float32 accumulators); k blocks of 256 values (128 pairs:
 // a 48-column panel of B is 24 KB, in L1 beside A's 4 KB panel), 128 rows of A per block.
-constexpr int kW = 16, kMR = 8, kNV = 3, kNR = kNV * kW;
+constexpr int kMR = 8, kNV = 3, kNR = kNV * kW;
 constexpr int kKC = 256, kMC = 128, kNC = 2016;
 static_assert(kKC % 2 == 0 && kMC % (2 * kMR) == 0 && kNC % kNR == 0, "blocks hold whole tiles");
 
-inline int imin(int a, int b) { return a < b ? a : b; }
-inline int imax(int a, int b) { return a > b ? a : b; }
 inline int round_up(int a, int b) { return (a + b - 1) / b * b; }
-inline __mmask16 first_n(int n) {
-  return n >= kW ? __mmask16(0xFFFF) : n <= 0 ? __mmask16(0) : __mmask16((1u << n) - 1u);
-}
-inline __m512 load_n(const float* p, int n) { return _mm512_maskz_loadu_ps(first_n(n), p); }
 
-// 16 pairs (lo[l], hi[l]) as bf16, lo in the low half of each 32-bit lane: the layout vdpbf16ps
-// multiplies pairwise.
-inline __m512i interleave_pairs(__m512 lo, __m512 hi) {
-  alignas(64) static constexpr std::uint16_t kOrder[32] = {
-      0, 16, 1, 17, 2, 18, 3, 19, 4, 20, 5, 21, 6, 22, 7, 23,
-      8, 24, 9, 25, 10, 26, 11, 27, 12, 28, 13, 29, 14, 30, 15, 31};
-  const __m512i both = (__m512i)_mm512_cvtne2ps_pbh(hi, lo);  // lo's 16, then hi's 16
-  return _mm512_permutexvar_epi16(_mm512_load_si512(kOrder), both);
-}
 // 32 consecutive floats (n of them valid, the rest 0) as 16 pairs in their own order.
 inline __m512i consecutive_pairs(const float* p, int n, __m512 scale) {
   const __m512 lo = _mm512_mul_ps(load_n(p, n), scale);
@@ -51,32 +37,10 @@ inline __m512i consecutive_pairs(const float* p, int n, __m512 scale) {
   return (__m512i)_mm512_cvtne2ps_pbh(hi, lo);
 }
 
-// dst[c * ds + r] = src[r * 16 + c] for 16 x 16 32-bit words (a register transpose: bits move,
-// nothing is converted).
-void transpose16(const std::uint32_t* src, std::uint32_t* dst, std::ptrdiff_t ds) {
-  __m512i r[16], a[16], b[16];
-  for (int i = 0; i < 16; ++i) r[i] = _mm512_loadu_si512(src + i * 16);
-  for (int i = 0; i < 8; ++i) {
-    a[2 * i] = _mm512_unpacklo_epi32(r[2 * i], r[2 * i + 1]);
-    a[2 * i + 1] = _mm512_unpackhi_epi32(r[2 * i], r[2 * i + 1]);
-  }
-  for (int i = 0; i < 4; ++i) {
-    b[4 * i] = _mm512_unpacklo_epi64(a[4 * i], a[4 * i + 2]);
-    b[4 * i + 1] = _mm512_unpackhi_epi64(a[4 * i], a[4 * i + 2]);
-    b[4 * i + 2] = _mm512_unpacklo_epi64(a[4 * i + 1], a[4 * i + 3]);
-    b[4 * i + 3] = _mm512_unpackhi_epi64(a[4 * i + 1], a[4 * i + 3]);
-  }
-  // b[4i + c] holds, in 128-bit lane L, column 4L + c of rows 4i..4i+3.
-  for (int c = 0; c < 4; ++c) {
-    const __m512i c0 = _mm512_shuffle_i32x4(b[c], b[4 + c], 0x88);
-    const __m512i c1 = _mm512_shuffle_i32x4(b[c], b[4 + c], 0xdd);
-    const __m512i d0 = _mm512_shuffle_i32x4(b[8 + c], b[12 + c], 0x88);
-    const __m512i d1 = _mm512_shuffle_i32x4(b[8 + c], b[12 + c], 0xdd);
-    _mm512_storeu_si512(dst + c * ds, _mm512_shuffle_i32x4(c0, d0, 0x88));
-    _mm512_storeu_si512(dst + (8 + c) * ds, _mm512_shuffle_i32x4(c0, d0, 0xdd));
-    _mm512_storeu_si512(dst + (4 + c) * ds, _mm512_shuffle_i32x4(c1, d1, 0x88));
-    _mm512_storeu_si512(dst + (12 + c) * ds, _mm512_shuffle_i32x4(c1, d1, 0xdd));
-  }
+// dst[c * ds + r] = src[r * 16 + c] for 16 x 16 32-bit words: the float register transpose
+// (its shuffles move bits, they convert nothing).
+inline void transpose16(const std::uint32_t* src, std::uint32_t* dst, std::ptrdiff_t ds) {
+  vtranspose(reinterpret_cast<const float*>(src), 16, reinterpret_cast<float*>(dst), ds);
 }
 
 // ---- packing: panels of k pairs --------------------------------------------------------------
@@ -200,7 +164,7 @@ inline void tile(int pairs, const std::uint32_t* a, const std::uint32_t* b, floa
       if (full) {
         _mm512_storeu_ps(c + i * ldc + j * kW, acc[i][j]);
       } else {
-        _mm512_mask_storeu_ps(c + i * ldc + j * kW, first_n(cols - j * kW), acc[i][j]);
+        _mm512_mask_storeu_ps(c + i * ldc + j * kW, lanes_mask(cols - j * kW), acc[i][j]);
       }
     }
   }

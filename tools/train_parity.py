@@ -237,7 +237,9 @@ def run_seegrasp(binary, dataset, init, run, settings, optimizer):
            "--optimizer", optimizer, "--lr", repr(settings["lr"]),
            "--lr-step", str(settings["lr_step"]), "--lr-gamma", repr(settings["lr_gamma"]),
            "--batch", str(settings["batch"]), "--steps", str(settings["steps"]),
-           "--dropout", "0", "--no-shuffle", "--log-every", "1", "--threads", "1"]
+           "--dropout", "0", "--no-shuffle", "--log-every", "1", "--threads", "1",
+           # PyTorch's float32 arithmetic (bf16 would be the default on AVX-512 BF16 CPUs)
+           "--precision", "fp32"]
     subprocess.run(cmd, check=True, stderr=subprocess.DEVNULL)
     return read_safetensors(os.path.join(run, "last.safetensors"))
 

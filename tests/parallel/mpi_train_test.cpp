@@ -25,6 +25,9 @@ std::vector<std::string> train_args(const train::testing::TempDir& dir, const st
                                 (dir / "init.safetensors").string(), "--steps", steps,
                                 "--batch", "7", "--lr", "0.002", "--lr-step", "2", "--seed", "3",
                                 "--checkpoint-every", "4", "--log-every", "2", "--threads", "1",
+                                // float32 products: the ranks' sums are compared with one
+                                // process's at float32 rounding
+                                "--precision", "fp32",
                                 // 40 kB buckets: the head's weight is reduced in pieces and the
                                 // convolutions packed together, both paths of the reducer.
                                 "--bucket-mb", "0.04"};

@@ -345,84 +345,21 @@ struct TrainingSession::Impl {
   // ---- backward ---------------------------------------------------------------------------------
   void backward(const Parameters& w, const TrainingBatch& batch, bool shared, Gradients& g) {
     const int b = static_cast<int>(batch.current.size());
-    const layers::Products products = training_products();
-    const int f = feature_size;
     const bool drop = architecture.dropout > 0.0;
     float* dz = gradient_a.data();  // gradient at the current layer's output (pre-activation)
     float* da = gradient_b.data();  // gradient at its input
     detail::Profiler::Clock team_clock(profiler.get(), 0);
     loss_gradient_into(dz, batch);
     team_clock.lap_team(stage_loss());
-
     for (int l = head_layers - 1; l >= 0; --l) {
-      const int in = architecture.head_in(l), out = architecture.head_out(l);
-      const bool first = l == 0;
-      const float* x = first ? head_input.data() : outputs[l - 1].data();
-      const int ldx = first ? 2 * f : in;
-      const int width = (first && shared) ? f : in;  // columns of W that saw per-sample inputs
-      const float* weight = w.head_weight(l).data();
-      float* dweight = g.head_weight(l).data();
-      float* dbias = g.head_bias(l).data();
-      float* dx = first ? head_input_gradient.data() : da;
-      const int lddx = first ? 2 * f : in;
-
-#pragma omp parallel num_threads(threads)
-      {
-        layers::Scratch& s = scratch[omp_get_thread_num()];
-        // dW[o0:o1, :width] += dz[:, o0:o1]^T x
-        const int out_w = head_block(out, threads);
-#pragma omp for schedule(dynamic, 1) nowait
-        for (int blk = 0; blk < block_count(out, out_w); ++blk) {
-          const int o0 = blk * out_w, o1 = std::min(out, o0 + out_w);
-          layers::gemm(true, false, o1 - o0, width, b, 1.0f, dz + o0, out, x, ldx, 1.0f,
-                       dweight + std::size_t(o0) * in, in, s, products);
-        }
-        // dx[:, i0:i1] = dz W[:, i0:i1]
-        const int in_w = head_block(width, threads);
-#pragma omp for schedule(dynamic, 1) nowait
-        for (int blk = 0; blk < block_count(width, in_w); ++blk) {
-          const int i0 = blk * in_w, i1 = std::min(width, i0 + in_w);
-          layers::gemm(false, false, b, i1 - i0, out, 1.0f, dz, out, weight + i0, in, 0.0f, dx + i0,
-                       lddx, s, products);
-        }
-        // Bias (and, for a shared target, the batch sum the target's share needs).
-#pragma omp for schedule(static)
-        for (int o = 0; o < out; ++o) {
-          double sum = 0.0;
-          for (int n = 0; n < b; ++n) sum += dz[std::size_t(n) * out + o];
-          if (first) column_sum[o] = static_cast<float>(sum);
-          dbias[o] += static_cast<float>(sum);
-        }
-      }
-
-      if (first && shared) {
-        // The target's share is W0[:, F:2F] f_t for every sample: dW0[:, F:] += s f_t^T and
-        // d f_t = W0[:, F:]^T s, with s the batch sum of dz.
-        const float* s = column_sum.data();
-#pragma omp parallel num_threads(threads)
-        {
-#pragma omp for schedule(static) nowait
-          for (int o = 0; o < out; ++o) {
-            float* row = dweight + std::size_t(o) * in + f;
-            const float so = s[o];
-            for (int j = 0; j < f; ++j) row[j] += so * shared_features[j];
-          }
-          const int f_w = head_block(f, threads);
-#pragma omp for schedule(dynamic, 1)
-          for (int blk = 0; blk < block_count(f, f_w); ++blk) {
-            const int j0 = blk * f_w, j1 = std::min(f, j0 + f_w);
-            layers::gemm(false, false, 1, j1 - j0, out, 1.0f, s, out, weight + f + j0, in, 0.0f,
-                         shared_gradient.data() + j0, f, scratch[omp_get_thread_num()], products);
-          }
-        }
-      }
-
-      if (!first) {
+      head_layer_backward(w, g, l, b, shared, dz, da);
+      if (l == 0 && shared) shared_target_backward(w, g);
+      if (l > 0) {
         // Through the previous layer's dropout and ReLU: its output is > 0 exactly where the
         // ReLU passed and the mask kept.
         const float* a = outputs[l - 1].data();
         const float* mask = drop ? masks[l - 1].data() : nullptr;
-        const std::size_t count = std::size_t(b) * in;
+        const std::size_t count = std::size_t(b) * architecture.head_in(l);
 #pragma omp parallel for schedule(static) num_threads(threads)
         for (std::size_t i = 0; i < count; ++i) {
           da[i] = a[i] > 0.0f ? (mask ? da[i] * mask[i] : da[i]) : 0.0f;
@@ -431,8 +368,78 @@ struct TrainingSession::Impl {
       }
       team_clock.lap_team(stage_head_backward(l));
     }
-
     branches_backward(b, shared, g);
+  }
+
+  // Head layer l's weight, bias and input gradients from dz (its output's gradient): dW += dz^T x,
+  // db += column sums of dz, dx = dz W (into da, or the features' gradient for layer 0; with a
+  // shared target only the per-sample columns, and column_sum keeps layer 0's bias sums).
+  void head_layer_backward(const Parameters& w, Gradients& g, int l, int b, bool shared,
+                           const float* dz, float* da) {
+    const layers::Products products = training_products();
+    const int f = feature_size, in = architecture.head_in(l), out = architecture.head_out(l);
+    const bool first = l == 0;
+    const float* x = first ? head_input.data() : outputs[l - 1].data();
+    const int ldx = first ? 2 * f : in;
+    const int width = (first && shared) ? f : in;  // columns of W that saw per-sample inputs
+    const float* weight = w.head_weight(l).data();
+    float* dweight = g.head_weight(l).data();
+    float* dbias = g.head_bias(l).data();
+    float* dx = first ? head_input_gradient.data() : da;
+    const int lddx = first ? 2 * f : in;
+#pragma omp parallel num_threads(threads)
+    {
+      layers::Scratch& s = scratch[omp_get_thread_num()];
+      // dW[o0:o1, :width] += dz[:, o0:o1]^T x
+      const int out_w = head_block(out, threads);
+#pragma omp for schedule(dynamic, 1) nowait
+      for (int blk = 0; blk < block_count(out, out_w); ++blk) {
+        const int o0 = blk * out_w, o1 = std::min(out, o0 + out_w);
+        layers::gemm(true, false, o1 - o0, width, b, 1.0f, dz + o0, out, x, ldx, 1.0f,
+                     dweight + std::size_t(o0) * in, in, s, products);
+      }
+      // dx[:, i0:i1] = dz W[:, i0:i1]
+      const int in_w = head_block(width, threads);
+#pragma omp for schedule(dynamic, 1) nowait
+      for (int blk = 0; blk < block_count(width, in_w); ++blk) {
+        const int i0 = blk * in_w, i1 = std::min(width, i0 + in_w);
+        layers::gemm(false, false, b, i1 - i0, out, 1.0f, dz, out, weight + i0, in, 0.0f, dx + i0,
+                     lddx, s, products);
+      }
+#pragma omp for schedule(static)
+      for (int o = 0; o < out; ++o) {
+        double sum = 0.0;
+        for (int n = 0; n < b; ++n) sum += dz[std::size_t(n) * out + o];
+        if (first) column_sum[o] = static_cast<float>(sum);
+        dbias[o] += static_cast<float>(sum);
+      }
+    }
+  }
+
+  // The shared target's share of layer 0 is W0[:, F:2F] f_t for every sample: dW0[:, F:] +=
+  // s f_t^T and d f_t = W0[:, F:]^T s, with s the batch sum of dz (column_sum).
+  void shared_target_backward(const Parameters& w, Gradients& g) {
+    const int f = feature_size, in = architecture.head_in(0), out = architecture.head_out(0);
+    const float* weight = w.head_weight(0).data();
+    float* dweight = g.head_weight(0).data();
+    const float* s = column_sum.data();
+#pragma omp parallel num_threads(threads)
+    {
+#pragma omp for schedule(static) nowait
+      for (int o = 0; o < out; ++o) {
+        float* row = dweight + std::size_t(o) * in + f;
+        const float so = s[o];
+        for (int j = 0; j < f; ++j) row[j] += so * shared_features[j];
+      }
+      const int f_w = head_block(f, threads);
+#pragma omp for schedule(dynamic, 1)
+      for (int blk = 0; blk < block_count(f, f_w); ++blk) {
+        const int j0 = blk * f_w, j1 = std::min(f, j0 + f_w);
+        layers::gemm(false, false, 1, j1 - j0, out, 1.0f, s, out, weight + f + j0, in, 0.0f,
+                     shared_gradient.data() + j0, f, scratch[omp_get_thread_num()],
+                     training_products());
+      }
+    }
   }
 
   void loss_gradient_into(float* dz, const TrainingBatch& batch) { last_loss = loss(batch, dz); }

@@ -222,6 +222,44 @@ TEST_F(Bf16Products, DirectConvolutionMatchesTheDoubleReferenceOnRoundedOperands
   }
 }
 
+// dW[k][co] - 0.5 (the start value) against central differences of the float32-operand loss
+// sum(dy * conv(x, W)) in double, on sampled coordinates, within bf16's bound:
+// (2 u_b + u_b^2 + (n + 2) u) times the terms' magnitude.
+void expect_central_differences(const layers::ConvShape& s, const std::vector<reference::Vec>& x,
+                                const std::vector<reference::Vec>& dy,
+                                const std::vector<float>& dw, int ld) {
+  const int images = static_cast<int>(x.size()), ow = s.out_width(), depth = s.patch_size();
+  const int cout = s.out_channels;
+  const auto loss = [&](int k, int co, double delta) {
+    const int ky = k / (s.kernel * s.in_channels), kx = (k / s.in_channels) % s.kernel;
+    const int ci = k % s.in_channels;
+    double sum = 0, magnitude = 0;
+    for (int g = 0; g < images; ++g)
+      for (int p = 0; p < s.positions(); ++p) {
+        const int iy = (p / ow) * s.stride - s.padding + ky, ix = (p % ow) * s.stride - s.padding + kx;
+        if (iy < 0 || iy >= s.in_height || ix < 0 || ix >= s.in_width) continue;
+        const double t = double(float(x[g][(ci * s.in_height + iy) * s.in_width + ix])) *
+                         double(float(dy[g][co * s.positions() + p]));
+        sum += t * delta;  // the one weight's share of the loss, moved by delta
+        magnitude += std::abs(t);
+      }
+    return std::pair{sum, magnitude};
+  };
+  Rng pick(99);
+  for (int sample = 0; sample < 12; ++sample) {
+    const int k = int(pick.below(depth)), co = int(pick.below(cout));
+    const double h = 1e-3;
+    const double numeric = (loss(k, co, h).first - loss(k, co, -h).first) / (2 * h);
+    const double magnitude = loss(k, co, 1).second;
+    const double got = dw[std::size_t(k) * ld + co] - 0.5;
+    // (+ the float32 rounding of the stored start value 0.5 plus the sum)
+    const double bound = (2 * kUnitBf16 + kUnitBf16 * kUnitBf16 +
+                          (images * s.positions() + 2) * kUnitF32) * magnitude +
+                         2 * kUnitF32 * (0.5 + std::abs(got));
+    EXPECT_LE(std::abs(got - numeric), bound) << "k " << k << " co " << co;
+  }
+}
+
 TEST_F(Bf16Products, WeightGradientPairsNeighbouringPositionsOfEveryImage) {
   for (const auto& s : kConvShapes) {
     const int images = 2, cout = s.out_channels, depth = s.patch_size(), ow = s.out_width();
@@ -279,36 +317,7 @@ TEST_F(Bf16Products, WeightGradientPairsNeighbouringPositionsOfEveryImage) {
                                         ((images * s.positions() + 2) * kUnitF32 * magnitude));
           }
     EXPECT_LE(worst, 1.0) << "in " << s.in_channels << "x" << s.in_height << " kernel " << s.kernel;
-    // And against central differences of the float32-operand loss sum(dy * conv(x, W)) in double,
-    // within bf16's bound: (2 u_b + u_b^2 + (n + 2) u) times the terms' magnitude.
-    const auto loss = [&](int k, int co, double delta) {
-      const int ky = k / (s.kernel * s.in_channels), kx = (k / s.in_channels) % s.kernel;
-      const int ci = k % s.in_channels;
-      double sum = 0, magnitude = 0;
-      for (int g = 0; g < images; ++g)
-        for (int p = 0; p < s.positions(); ++p) {
-          const int iy = (p / ow) * s.stride - s.padding + ky, ix = (p % ow) * s.stride - s.padding + kx;
-          if (iy < 0 || iy >= s.in_height || ix < 0 || ix >= s.in_width) continue;
-          const double t = double(float(x[g][(ci * s.in_height + iy) * s.in_width + ix])) *
-                           double(float(dy[g][co * s.positions() + p]));
-          sum += t * delta;  // the one weight's share of the loss, moved by delta
-          magnitude += std::abs(t);
-        }
-      return std::pair{sum, magnitude};
-    };
-    Rng pick(99);
-    for (int sample = 0; sample < 12; ++sample) {
-      const int k = int(pick.below(depth)), co = int(pick.below(cout));
-      const double h = 1e-3;
-      const double numeric = (loss(k, co, h).first - loss(k, co, -h).first) / (2 * h);
-      const double magnitude = loss(k, co, 1).second;
-      const double got = dw[std::size_t(k) * ld + co] - 0.5;
-      // (+ the float32 rounding of the stored start value 0.5 plus the sum)
-      const double bound = (2 * kUnitBf16 + kUnitBf16 * kUnitBf16 +
-                            (images * s.positions() + 2) * kUnitF32) * magnitude +
-                           2 * kUnitF32 * (0.5 + std::abs(got));
-      EXPECT_LE(std::abs(got - numeric), bound) << "k " << k << " co " << co;
-    }
+    expect_central_differences(s, x, dy, dw, ld);
   }
 }
 

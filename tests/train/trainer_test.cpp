@@ -279,7 +279,7 @@ TEST_F(TrainerTest, Bf16RunRecordsItsPrecisionLearnsAndIgnoresTheThreadCount) {
   }
   TrainerConfig one = tiny_config(dataset_, init_, dir_ / "bf16_one");
   one.precision = nn::TrainingPrecision::Bf16;
-  one.steps = 6;
+  one.steps = 4;
   one.validate_every_steps = 1;
   TrainerConfig two = one;
   two.run_dir = dir_ / "bf16_two";

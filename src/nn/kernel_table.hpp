@@ -23,10 +23,12 @@ namespace seegrasp::nn::detail {
 bool kernel_isa_supported(KernelIsa isa);
 // Every supported copy, narrowest first (for tests that run each).
 std::vector<KernelIsa> supported_kernel_isas();
-// Switches the copy in use, for the whole process: for layers.hpp's kernels and training steps
-// from the next call on, for inference sessions built afterwards (a session keeps the copy it
-// prepared its weights for). For tests and benchmarks that compare copies; not thread-safe
-// against kernels running meanwhile. Throws ConfigError if `isa` is not supported.
+// Switches the copy in use, for the whole process: for layers.hpp's kernels (the training head's
+// GEMMs among them) from the next call on, for sessions built afterwards (an inference session
+// and a training session's branch keep the copy they were built with). For tests and benchmarks
+// that compare copies; not thread-safe against kernels running meanwhile, and a bf16 training
+// session must not outlive a switch to a copy without bf16 products. Throws ConfigError if `isa`
+// is not supported.
 void set_kernel_isa(KernelIsa isa);
 
 // A convolution as an implicit GEMM: rows are output positions, columns output channels, depth

@@ -290,6 +290,10 @@ def training_rows(o, p):
             rows.append((f"{preset} training, ours {mine} vs LibTorch {theirs} (pairs/s)",
                          a["pairs_per_s"], b["pairs_per_s"], True, contended,
                          f"≥ {goal}× LibTorch {theirs}", lambda x, r, g=goal: r >= g))
+            # The same work in CPU time (all threads, spinning at barriers included): steadier
+            # than wall time where another process takes cores.
+            rows.append((f"{preset} training, ours {mine} vs LibTorch {theirs}, CPU ms per pair",
+                         a["cpu_ms_per_pair"], b["cpu_ms_per_pair"], False, False, "", None))
     return rows
 
 
@@ -410,6 +414,7 @@ def parse_args():
                         help="finally profile our paper training step per stage")
     parser.add_argument("--json", help="write the combined report here")
     parser.add_argument("--markdown", help="write the figures table (markdown) here")
+    parser.add_argument("--report-from", help="only print the tables of an earlier run's --json")
     parser.add_argument("--allow-reference-blas", action="store_true",
                         help="run even when torch is not on OpenBLAS (the report says so)")
     args = parser.parse_args()
@@ -429,9 +434,23 @@ def load_average():
         return float(f.read().split()[0])
 
 
+def report_from(args):
+    """The tables of an earlier run, from its --json."""
+    with open(args.report_from) as f:
+        old = json.load(f)
+    args.threads = old["threads"]
+    args.rounds = len(next(iter(old["ours_rounds"].values())))
+    ours, peer = old["ours"], old["peer"]
+    rows = table(training_rows(ours, peer) + tick_rows(ours, peer, args.threads))
+    sys.stdout.write(markdown(args, old["meta"], rows, old.get("profile")) +
+                     native_table(ours, old.get("native") or {}))
+
+
 def main():
     global BLAS_PATH
     args = parse_args()
+    if args.report_from:
+        return report_from(args)
     torch.manual_seed(0)
     blas, BLAS_PATH = blas_library()
     set_threads(args.threads)

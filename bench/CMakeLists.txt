@@ -7,7 +7,7 @@ target_include_directories(seegrasp_bench PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(seegrasp_bench PUBLIC seegrasp::core nlohmann_json::nlohmann_json)
 # <module>:<sources> as in src/cli/CMakeLists.txt; a module's part is built when it exists.
 foreach(entry
-    "nn:sections/presets.cpp"
+    "nn:sections/presets.cpp,sections/training.cpp"
     "sim:sim_workloads.cpp,sections/sim.cpp"
     "expert:sections/generate.cpp"
     "control:control_workloads.cpp,sections/control.cpp"
@@ -35,6 +35,10 @@ foreach(module control nn sim expert)
     target_link_libraries(${module}_benchmark PRIVATE seegrasp_bench benchmark::benchmark)
   endif()
 endforeach()
+# The kernel benchmarks time the nn module's internal kernels (src/nn/layers.hpp).
+if(TARGET nn_benchmark)
+  target_include_directories(nn_benchmark PRIVATE ${PROJECT_SOURCE_DIR}/src/nn)
+endif()
 # The dataset writer's throughput and peak memory (its own main: options for image size,
 # producers, compression): build/dataset_writer_benchmark --help.
 if(TARGET seegrasp::dataset)

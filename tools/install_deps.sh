@@ -8,7 +8,7 @@
 #          opencv-doc's sample photos: real images for the detector and servo tests; pytest,
 #          python3-onnx's checker and OpenCV for Python: the Python package's tests):
 #          tools/test.sh and .ci/run install this
-#   full   ci + PyTorch (golden files, the LibTorch peer benchmark)
+#   full   ci + PyTorch and OpenBLAS (golden files, the LibTorch peer benchmark)
 # Packages already installed are skipped, so a second run costs a few seconds.
 set -euo pipefail
 level=${1:-full}
@@ -22,7 +22,9 @@ main=(build-essential cmake pkg-config git libeigen3-dev libopencv-dev libbullet
 build=(libgtest-dev libgmock-dev libbenchmark-dev pybind11-dev python3-dev python3-numpy)
 ci=(python3 python3-numpy python3-h5py clang libclang-rt-14-dev ffmpeg opencv-doc python3-pytest
     python3-onnx python3-opencv)
-full=(python3-torch)
+# libopenblas0-pthread: without it Debian's torch runs its matrix products on the reference BLAS,
+# 3-4x slower, no fair peer for tools/bench_peer.py (which refuses then).
+full=(python3-torch libopenblas0-pthread)
 
 case "$level" in
   main) packages=("${main[@]}") ;;

@@ -16,40 +16,10 @@
 namespace seegrasp::nn {
 namespace {
 
+using reference::relative_error;
+using reference::to_chw;
+using reference::to_padded_hwc;
 using reference::Vec;
-
-double relative_error(const std::vector<float>& a, const Vec& b) {
-  double err = 0, scale = 1e-12;
-  for (std::size_t i = 0; i < b.size(); ++i) {
-    err = std::max(err, std::abs(double(a[i]) - b[i]));
-    scale = std::max(scale, std::abs(b[i]));
-  }
-  return err / scale;
-}
-
-// CHW values -> a zero-padded HWC map of rows x cols pixels, data starting at (pad, pad).
-std::vector<float> to_padded_hwc(const Vec& chw, int channels, int height, int width, int pad,
-                                 int rows, int cols) {
-  std::vector<float> out(std::size_t(rows) * cols * channels, 0.0f);
-  for (int c = 0; c < channels; ++c)
-    for (int y = 0; y < height; ++y)
-      for (int x = 0; x < width; ++x)
-        out[(std::size_t(y + pad) * cols + x + pad) * channels + c] =
-            static_cast<float>(chw[(std::size_t(c) * height + y) * width + x]);
-  return out;
-}
-
-// HWC (row stride `row` floats) -> CHW.
-std::vector<float> to_chw(const std::vector<float>& hwc, int channels, int height, int width,
-                          int row) {
-  std::vector<float> out(std::size_t(channels) * height * width);
-  for (int c = 0; c < channels; ++c)
-    for (int y = 0; y < height; ++y)
-      for (int x = 0; x < width; ++x)
-        out[(std::size_t(c) * height + y) * width + x] =
-            hwc[std::size_t(y) * row + std::size_t(x) * channels + c];
-  return out;
-}
 
 class Kernels : public ::testing::TestWithParam<KernelIsa> {
  protected:
@@ -272,7 +242,7 @@ TEST_P(Kernels, WinogradMatchesNaiveConvolutionForEveryTileSize) {
   }
 }
 
-TEST_P(Kernels, ChannelsLastMaxPoolMatchesPlanarAndNaNWins) {
+TEST_P(Kernels, ChannelsLastMaxPoolMatchesNaiveAndNaNWins) {
   const int channels = 37, height = 13, width = 11;
   const layers::PoolShape s{channels, height, width};
   auto x = reference::random_vector(s.input_size(), 12);
@@ -300,64 +270,29 @@ TEST_P(Kernels, ChannelsLastMaxPoolMatchesPlanarAndNaNWins) {
   EXPECT_EQ(nans, 2);
 }
 
-TEST_P(Kernels, PlanarMaxPoolWithArgmaxMatchesNaiveAndPyTorchsTieAndNaNRules) {
-  const int channels = 5, height = 27, width = 40;  // rows of 19 outputs: whole and part vectors
-  const layers::PoolShape s{channels, height, width};
-  auto x = reference::to_float(reference::random_vector(s.input_size(), 13));
-  const auto expected = reference::maxpool(s, reference::to_double(x.data(), x.size()));
-  // Channel 1: a tie (the first in window order wins) and a NaN (it wins).
-  float* p1 = x.data() + height * width;
-  p1[0] = p1[1] = 7.0f;
-  p1[5 * width + 6] = NAN;
-  std::vector<float> y(s.output_size());
-  std::vector<std::int32_t> arg(s.output_size(), -1);
-  k().maxpool_chw(s, x.data(), y.data(), arg.data(), 0, 2);
-  k().maxpool_chw(s, x.data(), y.data(), arg.data(), 2, channels);
-  const int plane = s.out_height() * s.out_width();
-  for (int c = 0; c < channels; ++c) {
-    for (int i = 0; i < plane; ++i) {
-      const int at = c * plane + i;
-      const float chosen = x[c * height * width + arg[at]];
-      if (std::isnan(y[at])) {
-        ASSERT_TRUE(std::isnan(chosen)) << "channel " << c << " output " << i;
-      } else {
-        ASSERT_EQ(chosen, y[at]) << "channel " << c << " output " << i;
-      }
-      if (c != 1) {
-        EXPECT_EQ(y[at], static_cast<float>(expected[at])) << c << " " << i;
-      }
-    }
-  }
-  const int ow = s.out_width();
-  EXPECT_EQ(y[plane], 7.0f);
-  EXPECT_EQ(arg[plane], 0);                    // the tie: the first
-  EXPECT_TRUE(std::isnan(y[plane + 2 * ow + 2]));  // output (2, 2)'s window holds (5, 6)
-  EXPECT_EQ(arg[plane + 2 * ow + 2], 5 * width + 6);
-}
-
 std::string isa_name(const ::testing::TestParamInfo<KernelIsa>& info) {
   return std::string(kernel_isa_name(info.param));
 }
 
 INSTANTIATE_TEST_SUITE_P(EverySupportedCopy, Kernels,
-                         ::testing::ValuesIn(supported_kernel_isas()), isa_name);
+                         ::testing::ValuesIn(detail::supported_kernel_isas()), isa_name);
 
 TEST(KernelIsa, TheWidestSupportedCopyIsUsedAndNamed) {
-  const auto isas = supported_kernel_isas();
+  const auto isas = detail::supported_kernel_isas();
   ASSERT_FALSE(isas.empty());
   EXPECT_EQ(isas.front(), KernelIsa::Baseline);
   if (std::getenv("SEEGRASP_KERNELS") == nullptr) {
     EXPECT_EQ(kernel_isa(), isas.back());
   }
-  EXPECT_EQ(kernel_isa_supported(KernelIsa::Avx512), cpu_features().avx512);
+  EXPECT_EQ(detail::kernel_isa_supported(KernelIsa::Avx512), cpu_features().avx512);
   EXPECT_NE(kernel_report().find(std::string(kernel_isa_name(kernel_isa()))), std::string::npos);
   const KernelIsa before = kernel_isa();
-  set_kernel_isa(KernelIsa::Baseline);
+  detail::set_kernel_isa(KernelIsa::Baseline);
   EXPECT_EQ(kernel_isa(), KernelIsa::Baseline);
   EXPECT_EQ(detail::active_kernels().isa, KernelIsa::Baseline);
-  set_kernel_isa(before);
-  if (!kernel_isa_supported(KernelIsa::Avx512)) {
-    EXPECT_THROW(set_kernel_isa(KernelIsa::Avx512), ConfigError);
+  detail::set_kernel_isa(before);
+  if (!detail::kernel_isa_supported(KernelIsa::Avx512)) {
+    EXPECT_THROW(detail::set_kernel_isa(KernelIsa::Avx512), ConfigError);
   }
 }
 

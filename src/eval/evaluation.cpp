@@ -265,105 +265,230 @@ bool reached_target(const EpisodeResult& e) {
   return e.standstill || std::isfinite(e.time_to_converge_s);
 }
 
+namespace {
+
+// Every episode's figures, one vector per field (those that did not start left out).
+struct EpisodeSamples {
+  std::vector<double> gamma, ew, ew_abs, error_mm, converge, grasp, distance_mm, path, arm_a,
+      arm_j, rank, near;
+  std::vector<double> pooled_synergy, pooled_distance;  // every tick of every episode
+  std::vector<double> lift, displacement_mm, force;
+  std::vector<double> gamma_at_target, ew_abs_at_target;
+  std::map<std::string, int> outcomes;
+  std::map<sim::ObjectShape::Kind, Aggregate::PerObject> per_object;
+  int knocked = 0;
+};
+
+// Counts and maxima go straight into the aggregate; the rest is gathered for the statistics.
+void collect(const EpisodeResult& e, Aggregate& a, EpisodeSamples& s) {
+  if (e.success) ++a.successes;
+  ++s.outcomes[to_string(e.outcome)];
+  Aggregate::PerObject& o = s.per_object[e.object];
+  o.shape = sim::shape_name(e.object);
+  ++o.episodes;
+  if (e.success) ++o.successes;
+  if (e.knocked) ++s.knocked;
+  if (e.outcome == Outcome::StartFailed) return;
+  s.lift.push_back(e.time_to_lift_s);
+  s.displacement_mm.push_back(e.displacement_before_grasp * 1e3);
+  s.force.push_back(e.grasp_force);
+  s.gamma.push_back(e.gamma);
+  s.ew.push_back(e.ew);
+  // At the target: the arm stopped there (the latch, or the precision protocol's standstill).
+  if (reached_target(e)) {
+    ++a.at_target;
+    s.gamma_at_target.push_back(e.gamma);
+    s.ew_abs_at_target.push_back(std::abs(e.ew));
+  } else {
+    ++a.not_at_target;
+  }
+  s.ew_abs.push_back(std::abs(e.ew));
+  s.error_mm.push_back(e.final_error * 1e3);
+  s.converge.push_back(e.time_to_converge_s);
+  s.grasp.push_back(e.time_to_grasp_s);
+  s.distance_mm.push_back(e.grasp_distance * 1e3);
+  s.path.push_back(e.path_length);
+  s.arm_a.push_back(e.peak_accel_arm);
+  s.arm_j.push_back(e.peak_jerk_arm);
+  s.rank.push_back(e.synergy_rank_correlation);
+  s.near.push_back(e.synergy_mean_near);
+  a.peak_accel_command_max = std::max(a.peak_accel_command_max, e.peak_accel_command);
+  a.peak_jerk_command_max = std::max(a.peak_jerk_command_max, e.peak_jerk_command);
+  if (std::isfinite(e.synergy_max_far)) {
+    a.synergy_max_far = std::isnan(a.synergy_max_far)
+                            ? e.synergy_max_far
+                            : std::max(a.synergy_max_far, e.synergy_max_far);
+  }
+  for (const SynergySample& sample : e.synergy) {
+    s.pooled_synergy.push_back(sample.synergy);
+    s.pooled_distance.push_back(sample.distance);
+  }
+}
+
+// The paper's precision figures (gamma, e_w) over every episode and over those at the target.
+void summarise_precision(const EpisodeSamples& s, Aggregate& a) {
+  a.gamma_mean = mean(s.gamma);
+  a.gamma_median = median(s.gamma);
+  a.ew_mean = mean(s.ew);
+  a.ew_abs_mean = mean(s.ew_abs);
+  a.gamma_at_target_mean = mean(s.gamma_at_target);
+  a.gamma_at_target_median = median(s.gamma_at_target);
+  a.gamma_at_target_p90 = percentile(s.gamma_at_target, 0.9);
+  a.ew_abs_at_target_mean = mean(s.ew_abs_at_target);
+  a.ew_abs_at_target_median = median(s.ew_abs_at_target);
+  a.ew_abs_at_target_p90 = percentile(s.ew_abs_at_target, 0.9);
+  a.final_error_mm_median = median(s.error_mm);
+  a.final_error_mm_mean = mean(s.error_mm);
+  a.final_error_mm_p90 = percentile(s.error_mm, 0.9);
+}
+
+// Lift, knock and force figures: only where the episodes ran the physical grasp.
+void summarise_physical(const EpisodeSamples& s, Aggregate& a) {
+  a.lift_success_rate = a.success_rate;
+  a.knocked_rate = a.episodes > 0 ? static_cast<double>(s.knocked) / a.episodes : 0.0;
+  a.time_to_lift_s_median = median(s.lift);
+  a.time_to_lift_s_p10 = percentile(s.lift, 0.1);
+  a.time_to_lift_s_p90 = percentile(s.lift, 0.9);
+  a.displacement_before_grasp_mm_median = median(s.displacement_mm);
+  a.displacement_before_grasp_mm_p90 = percentile(s.displacement_mm, 0.9);
+  a.grasp_force_n_median = median(s.force);
+}
+
+}  // namespace
+
 Aggregate aggregate(const std::vector<EpisodeResult>& episodes) {
   Aggregate a;
   a.episodes = static_cast<int>(episodes.size());
-  std::vector<double> gamma, ew, ew_abs, error_mm, converge, grasp, distance_mm, path, arm_a,
-      arm_j, rank;
-  std::vector<double> pooled_s, pooled_d, near;
-  std::map<std::string, int> outcomes;
-  std::vector<double> lift, displacement, force;
-  std::vector<double> gamma_target, ew_target;
-  std::map<sim::ObjectShape::Kind, Aggregate::PerObject> per_object;
-  int knocked = 0;
   a.physical = !episodes.empty() && std::isfinite(episodes.front().mass);
   a.peak_accel_command_max = 0.0;
   a.peak_jerk_command_max = 0.0;
-  for (const EpisodeResult& e : episodes) {
-    if (e.success) ++a.successes;
-    ++outcomes[to_string(e.outcome)];
-    Aggregate::PerObject& o = per_object[e.object];
-    o.shape = sim::shape_name(e.object);
-    ++o.episodes;
-    if (e.success) ++o.successes;
-    if (e.knocked) ++knocked;
-    if (e.outcome == Outcome::StartFailed) continue;
-    lift.push_back(e.time_to_lift_s);
-    displacement.push_back(e.displacement_before_grasp * 1e3);
-    force.push_back(e.grasp_force);
-    gamma.push_back(e.gamma);
-    ew.push_back(e.ew);
-    // At the target: the arm stopped there (the latch, or the precision protocol's standstill).
-    if (reached_target(e)) {
-      ++a.at_target;
-      gamma_target.push_back(e.gamma);
-      ew_target.push_back(std::abs(e.ew));
-    } else {
-      ++a.not_at_target;
-    }
-    ew_abs.push_back(std::abs(e.ew));
-    error_mm.push_back(e.final_error * 1e3);
-    converge.push_back(e.time_to_converge_s);
-    grasp.push_back(e.time_to_grasp_s);
-    distance_mm.push_back(e.grasp_distance * 1e3);
-    path.push_back(e.path_length);
-    arm_a.push_back(e.peak_accel_arm);
-    arm_j.push_back(e.peak_jerk_arm);
-    rank.push_back(e.synergy_rank_correlation);
-    near.push_back(e.synergy_mean_near);
-    a.peak_accel_command_max = std::max(a.peak_accel_command_max, e.peak_accel_command);
-    a.peak_jerk_command_max = std::max(a.peak_jerk_command_max, e.peak_jerk_command);
-    if (std::isfinite(e.synergy_max_far)) {
-      a.synergy_max_far = std::isnan(a.synergy_max_far) ? e.synergy_max_far
-                                                        : std::max(a.synergy_max_far,
-                                                                   e.synergy_max_far);
-    }
-    for (const SynergySample& s : e.synergy) {
-      pooled_s.push_back(s.synergy);
-      pooled_d.push_back(s.distance);
-    }
-  }
+  EpisodeSamples s;
+  for (const EpisodeResult& e : episodes) collect(e, a, s);
   a.success_rate = a.episodes > 0 ? static_cast<double>(a.successes) / a.episodes : 0.0;
-  a.gamma_mean = mean(gamma);
-  a.gamma_median = median(gamma);
-  a.ew_mean = mean(ew);
-  a.ew_abs_mean = mean(ew_abs);
-  a.gamma_at_target_mean = mean(gamma_target);
-  a.gamma_at_target_median = median(gamma_target);
-  a.gamma_at_target_p90 = percentile(gamma_target, 0.9);
-  a.ew_abs_at_target_mean = mean(ew_target);
-  a.ew_abs_at_target_median = median(ew_target);
-  a.ew_abs_at_target_p90 = percentile(ew_target, 0.9);
-  a.final_error_mm_median = median(error_mm);
-  a.final_error_mm_mean = mean(error_mm);
-  a.final_error_mm_p90 = percentile(error_mm, 0.9);
-  a.time_to_converge_s_median = median(converge);
-  a.time_to_grasp_s_median = median(grasp);
-  a.time_to_grasp_s_p10 = percentile(grasp, 0.1);
-  a.time_to_grasp_s_p90 = percentile(grasp, 0.9);
-  if (a.physical) {
-    a.lift_success_rate = a.success_rate;
-    a.knocked_rate = a.episodes > 0 ? static_cast<double>(knocked) / a.episodes : 0.0;
-    a.time_to_lift_s_median = median(lift);
-    a.time_to_lift_s_p10 = percentile(lift, 0.1);
-    a.time_to_lift_s_p90 = percentile(lift, 0.9);
-    a.displacement_before_grasp_mm_median = median(displacement);
-    a.displacement_before_grasp_mm_p90 = percentile(displacement, 0.9);
-    a.grasp_force_n_median = median(force);
+  summarise_precision(s, a);
+  a.time_to_converge_s_median = median(s.converge);
+  a.time_to_grasp_s_median = median(s.grasp);
+  a.time_to_grasp_s_p10 = percentile(s.grasp, 0.1);
+  a.time_to_grasp_s_p90 = percentile(s.grasp, 0.9);
+  if (a.physical) summarise_physical(s, a);
+  if (s.per_object.size() > 1) {
+    for (const auto& [kind, o] : s.per_object) a.per_object.push_back(o);
   }
-  if (per_object.size() > 1) {
-    for (const auto& [kind, o] : per_object) a.per_object.push_back(o);
-  }
-  a.grasp_distance_mm_mean = mean(distance_mm);
-  a.path_length_m_mean = mean(path);
-  a.peak_accel_arm_median = median(arm_a);
-  a.peak_jerk_arm_median = median(arm_j);
-  a.synergy_rank_correlation_mean = mean(rank);
-  a.synergy_rank_correlation_pooled = spearman(pooled_s, pooled_d);
-  a.synergy_mean_near = mean(near);
-  a.outcomes.assign(outcomes.begin(), outcomes.end());
+  a.grasp_distance_mm_mean = mean(s.distance_mm);
+  a.path_length_m_mean = mean(s.path);
+  a.peak_accel_arm_median = median(s.arm_a);
+  a.peak_jerk_arm_median = median(s.arm_j);
+  a.synergy_rank_correlation_mean = mean(s.rank);
+  a.synergy_rank_correlation_pooled = spearman(s.pooled_synergy, s.pooled_distance);
+  a.synergy_mean_near = mean(s.near);
+  a.outcomes.assign(s.outcomes.begin(), s.outcomes.end());
   return a;
 }
+
+namespace {
+
+void warn_outside_the_trained_fov(const EvalConfig& config, const nn::Model& model) {
+  const nn::ModelSetup& s = *model.setup;
+  if (config.fov_deg < s.camera_fov_deg_min - 1e-9 || config.fov_deg > s.camera_fov_deg_max + 1e-9) {
+    std::ostringstream out;
+    out << config.model.string() << ": evaluating at a camera FOV of " << config.fov_deg
+        << " deg, outside the " << s.camera_fov_deg_min;
+    if (s.camera_fov_deg_max != s.camera_fov_deg_min) out << "-" << s.camera_fov_deg_max;
+    out << " deg the model was trained with: the hand stops at another distance";
+    warn(out.str());
+  }
+}
+
+// Episodes handed out to worker threads, one EpisodeRunner each, results stored by index. The
+// calling thread waits, reports progress and watches the cancel flag; the first exception of any
+// worker stops the others and is rethrown.
+class EpisodePool {
+ public:
+  EpisodePool(const EvalConfig& config, const EvaluateOptions& options,
+              std::vector<EpisodeResult>& results)
+      : config_(config), options_(options), results_(results) {}
+
+  // Runs every episode; false when cancelled before all were done.
+  bool run(EpisodeRunner& first, int threads, const sim::RobotDescription& robot,
+           const std::shared_ptr<const nn::Model>& model) {
+    std::vector<std::thread> workers;
+    workers.reserve(static_cast<std::size_t>(threads));
+    workers.emplace_back([&] { work(first); });
+    for (int t = 1; t < threads; ++t) {
+      workers.emplace_back([&] {
+        try {
+          EpisodeRunner runner(config_, robot, model);
+          work(runner);
+        } catch (...) {
+          fail();
+        }
+      });
+    }
+    wait_and_report();
+    for (std::thread& t : workers) t.join();
+    if (failure_) std::rethrow_exception(failure_);
+    return !(cancelled() && done_ < config_.episodes);
+  }
+
+ private:
+  bool cancelled() const { return options_.cancel != nullptr && options_.cancel->load(); }
+
+  void fail() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (!failure_) failure_ = std::current_exception();
+    stop_ = true;
+    changed_.notify_all();
+  }
+
+  void work(EpisodeRunner& runner) {
+    try {
+      for (int i = next_++; i < config_.episodes && !stop_ && !cancelled(); i = next_++) {
+        EpisodeOptions episode_options;
+        episode_options.keep_trace = options_.keep_traces;
+        if (options_.prepare_episode) {
+          options_.prepare_episode(static_cast<std::uint64_t>(i), episode_options);
+        }
+        EpisodeResult r = runner.run(static_cast<std::uint64_t>(i), episode_options);
+        std::lock_guard<std::mutex> lock(mutex_);
+        results_[static_cast<std::size_t>(i)] = std::move(r);
+        ++done_;
+        changed_.notify_all();
+      }
+    } catch (...) {
+      fail();
+    }
+  }
+
+  void wait_and_report() {
+    std::unique_lock<std::mutex> lock(mutex_);
+    int reported = -1;
+    while (true) {
+      changed_.wait_for(lock, std::chrono::milliseconds(200));
+      // On cancel the workers leave after their current episode; run() joins them.
+      const bool finished = done_ >= config_.episodes || stop_ || cancelled();
+      if (options_.on_progress && done_ != reported) {
+        reported = done_;
+        const int d = done_;
+        lock.unlock();
+        options_.on_progress(d, config_.episodes);
+        lock.lock();
+      }
+      if (finished) break;
+    }
+  }
+
+  const EvalConfig& config_;
+  const EvaluateOptions& options_;
+  std::vector<EpisodeResult>& results_;
+  std::atomic<int> next_{0};
+  std::atomic<bool> stop_{false};
+  std::mutex mutex_;
+  std::condition_variable changed_;
+  int done_ = 0;
+  std::exception_ptr failure_;
+};
+
+}  // namespace
 
 Evaluation evaluate(const EvalConfig& config, const EvaluateOptions& options) {
   config.validate();
@@ -373,18 +498,7 @@ Evaluation evaluate(const EvalConfig& config, const EvaluateOptions& options) {
   const std::shared_ptr<const nn::Model> model = load_policy_model(config);
   // Fail here, in the calling thread, with the config's own message if it cannot run.
   EpisodeRunner first(config, robot, model);
-  if (model && config.fov_deg > 0) {
-    const nn::ModelSetup& s = *model->setup;
-    if (config.fov_deg < s.camera_fov_deg_min - 1e-9 ||
-        config.fov_deg > s.camera_fov_deg_max + 1e-9) {
-      std::ostringstream out;
-      out << config.model.string() << ": evaluating at a camera FOV of " << config.fov_deg
-          << " deg, outside the " << s.camera_fov_deg_min;
-      if (s.camera_fov_deg_max != s.camera_fov_deg_min) out << "-" << s.camera_fov_deg_max;
-      out << " deg the model was trained with: the hand stops at another distance";
-      warn(out.str());
-    }
-  }
+  if (model && config.fov_deg > 0) warn_outside_the_trained_fov(config, *model);
 
   Evaluation result;
   result.config = first.config();
@@ -392,71 +506,8 @@ Evaluation evaluate(const EvalConfig& config, const EvaluateOptions& options) {
   int threads = config.threads > 0 ? config.threads
                                    : static_cast<int>(std::thread::hardware_concurrency());
   threads = std::clamp(threads, 1, config.episodes);
-
-  std::atomic<int> next{0};
-  std::atomic<bool> stop{false};
-  const auto cancelled = [&] { return options.cancel != nullptr && options.cancel->load(); };
-  std::mutex mutex;
-  std::condition_variable changed;
-  int done = 0;
-  std::exception_ptr failure;
-  auto work = [&](EpisodeRunner& runner) {
-    try {
-      for (int i = next++; i < config.episodes && !stop && !cancelled(); i = next++) {
-        EpisodeOptions episode_options;
-        episode_options.keep_trace = options.keep_traces;
-        if (options.prepare_episode) {
-          options.prepare_episode(static_cast<std::uint64_t>(i), episode_options);
-        }
-        EpisodeResult r = runner.run(static_cast<std::uint64_t>(i), episode_options);
-        std::lock_guard<std::mutex> lock(mutex);
-        result.episodes[static_cast<std::size_t>(i)] = std::move(r);
-        ++done;
-        changed.notify_all();
-      }
-    } catch (...) {
-      std::lock_guard<std::mutex> lock(mutex);
-      if (!failure) failure = std::current_exception();
-      stop = true;
-      changed.notify_all();
-    }
-  };
-  std::vector<std::thread> workers;
-  workers.reserve(static_cast<std::size_t>(threads));
-  workers.emplace_back([&] { work(first); });
-  for (int t = 1; t < threads; ++t) {
-    workers.emplace_back([&] {
-      try {
-        EpisodeRunner runner(config, robot, model);
-        work(runner);
-      } catch (...) {
-        std::lock_guard<std::mutex> lock(mutex);
-        if (!failure) failure = std::current_exception();
-        stop = true;
-        changed.notify_all();
-      }
-    });
-  }
-  {
-    std::unique_lock<std::mutex> lock(mutex);
-    int reported = -1;
-    while (true) {
-      changed.wait_for(lock, std::chrono::milliseconds(200));
-      // On cancel the workers leave after their current episode; the join below waits for them.
-      const bool finished = done >= config.episodes || stop || cancelled();
-      if (options.on_progress && done != reported) {
-        reported = done;
-        const int d = done;
-        lock.unlock();
-        options.on_progress(d, config.episodes);
-        lock.lock();
-      }
-      if (finished) break;
-    }
-  }
-  for (std::thread& t : workers) t.join();
-  if (failure) std::rethrow_exception(failure);
-  if (cancelled() && done < config.episodes) {
+  EpisodePool pool(config, options, result.episodes);
+  if (!pool.run(first, threads, robot, model)) {
     result.cancelled = true;
     return result;
   }

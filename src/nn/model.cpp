@@ -310,6 +310,96 @@ void save_model(const Model& model, const std::filesystem::path& path) {
   safetensors::write(path, tensors, model_metadata(model));
 }
 
+namespace {
+
+// The architecture decides what is allocated (4 bytes a parameter): a small file whose metadata
+// claims a huge network is refused here, before that allocation, if its tensor data could not
+// hold the parameters even in the smallest dtype read (2 bytes, F16/BF16). So loading never
+// allocates more than twice the file's size for the weights.
+void check_the_file_can_hold(const Architecture& a, const safetensors::Header& header,
+                             const std::filesystem::path& path, const std::string& reason) {
+  std::uint64_t data_bytes = 0;
+  for (const auto& info : header.tensors) data_bytes += info.end - info.begin;
+  const auto parameters = static_cast<std::uint64_t>(a.parameter_count());
+  if (parameters > data_bytes / 2) {
+    throw FormatError(path.string() + ": " + std::to_string(parameters) + " parameters " + reason +
+                      " need at least " + std::to_string(2 * parameters) +
+                      " bytes of tensor data, but the file holds " + std::to_string(data_bytes));
+  }
+}
+
+// Every tensor the architecture has, in its shape, finite; none besides.
+Parameters read_weights(const Architecture& a, const safetensors::Reader& reader,
+                        const std::filesystem::path& path, const std::string& reason) {
+  const auto& header = reader.header();
+  Parameters weights(a);
+  std::set<std::string> expected;
+  for (auto& t : weights.tensors()) {
+    expected.insert(t.name);
+    const auto* info = header.find(t.name);
+    if (info == nullptr) throw FormatError(path.string() + ": tensor " + t.name + " missing");
+    const std::vector<std::int64_t> shape(info->shape.begin(), info->shape.end());
+    if (shape != t.shape) {
+      throw FormatError(path.string() + ": tensor " + t.name + " has shape " + shape_string(shape) +
+                        ", expected " + t.shape_string() + " " + reason);
+    }
+    reader.read_f32(*info, t.span());
+    check_finite(t, path);
+  }
+  for (const auto& info : header.tensors) {
+    if (!expected.count(info.name)) {
+      throw FormatError(path.string() + ": unexpected tensor " + quoted_for_message(info.name, 120) +
+                        " (a " + std::to_string(a.head_layers()) + "-layer head has head.0 to head." +
+                        std::to_string(a.head_layers() - 1) + ")");
+    }
+  }
+  return weights;
+}
+
+void read_input_normalization(const std::map<std::string, std::string>& meta,
+                              const std::filesystem::path& path, std::size_t channels,
+                              InputNormalization& normalization) {
+  if (!meta.count("input_mean") && !meta.count("input_std")) return;
+  const auto mean =
+      parse_list(path, "input_mean", required(meta, path, "input_mean"), channels, channels);
+  const auto std =
+      parse_list(path, "input_std", required(meta, path, "input_std"), channels, channels);
+  for (std::size_t c = 0; c < channels; ++c) {
+    if (!(std[c] > 0)) bad_metadata(path, "input_std", meta.at("input_std"), "values > 0");
+    normalization.mean[c] = static_cast<float>(mean[c]);
+    normalization.std[c] = static_cast<float>(std[c]);
+  }
+}
+
+std::optional<LabelNormalization> read_label_normalization(
+    const std::map<std::string, std::string>& meta, const std::filesystem::path& path) {
+  if (!meta.count("action_min") && !meta.count("action_max")) return std::nullopt;
+  const auto lo = parse_list(path, "action_min", required(meta, path, "action_min"), 4, 4);
+  const auto hi = parse_list(path, "action_max", required(meta, path, "action_max"), 4, 4);
+  LabelNormalization labels;
+  for (int i = 0; i < 4; ++i) {
+    labels.action_min[i] = lo[i];
+    labels.action_max[i] = hi[i];
+    if (!(hi[i] > lo[i])) {
+      bad_metadata(path, "action_max", meta.at("action_max"),
+                   "every action_max[i] > action_min[i]");
+    }
+  }
+  // Bounds a controller could mean: a file claiming 1e308 m/s would have every command clipped
+  // by the safety limits at best.
+  for (int i = 0; i < 4; ++i) {
+    const double limit = i < 3 ? LabelNormalization::kMaxSpeed : LabelNormalization::kMaxWidth;
+    const char* key = std::fabs(labels.action_min[i]) > limit ? "action_min" : "action_max";
+    if (std::fabs(labels.action_min[i]) > limit || std::fabs(labels.action_max[i]) > limit) {
+      bad_metadata(path, key, meta.at(key),
+                   i < 3 ? "velocity bounds within +-10 m/s" : "width bounds within +-1");
+    }
+  }
+  return labels;
+}
+
+}  // namespace
+
 Model load_model(const std::filesystem::path& path, const LoadOptions& options) {
   const auto reader = safetensors::Reader::open(path);
   const auto& header = reader.header();
@@ -328,83 +418,17 @@ Model load_model(const std::filesystem::path& path, const LoadOptions& options) 
                                   : "for a " + std::to_string(a.input_channels()) +
                                         "-channel model of width x" + number(a.width_multiplier) +
                                         " (from features.0.weight)";
-  // The architecture decides what is allocated (4 bytes a parameter): a small file whose metadata
-  // claims a huge network is refused here, before that allocation, if its tensor data could not
-  // hold the parameters even in the smallest dtype read (2 bytes, F16/BF16). So loading never
-  // allocates more than twice the file's size for the weights.
-  std::uint64_t data_bytes = 0;
-  for (const auto& info : header.tensors) data_bytes += info.end - info.begin;
-  const auto parameters = static_cast<std::uint64_t>(a.parameter_count());
-  if (parameters > data_bytes / 2) {
-    throw FormatError(path.string() + ": " + std::to_string(parameters) + " parameters " + reason +
-                      " need at least " + std::to_string(2 * parameters) +
-                      " bytes of tensor data, but the file holds " + std::to_string(data_bytes));
-  }
-  model.weights = Parameters(a);
-  std::set<std::string> expected;
-  for (auto& t : model.weights.tensors()) {
-    expected.insert(t.name);
-    const auto* info = header.find(t.name);
-    if (info == nullptr) throw FormatError(path.string() + ": tensor " + t.name + " missing");
-    const std::vector<std::int64_t> shape(info->shape.begin(), info->shape.end());
-    if (shape != t.shape) {
-      throw FormatError(path.string() + ": tensor " + t.name + " has shape " + shape_string(shape) +
-                        ", expected " + t.shape_string() + " " + reason);
-    }
-    reader.read_f32(*info, t.span());
-    check_finite(t, path);
-  }
-  for (const auto& info : header.tensors) {
-    if (!expected.count(info.name)) {
-      throw FormatError(path.string() + ": unexpected tensor " + quoted_for_message(info.name, 120) + " (a " +
-                        std::to_string(a.head_layers()) + "-layer head has head.0 to head." +
-                        std::to_string(a.head_layers() - 1) + ")");
-    }
-  }
-
-  if (ours) {
-    const std::size_t channels = a.input_channels();
-    if (meta.count("input_mean") || meta.count("input_std")) {
-      const auto mean =
-          parse_list(path, "input_mean", required(meta, path, "input_mean"), channels, channels);
-      const auto std =
-          parse_list(path, "input_std", required(meta, path, "input_std"), channels, channels);
-      for (std::size_t c = 0; c < channels; ++c) {
-        if (!(std[c] > 0)) bad_metadata(path, "input_std", meta.at("input_std"), "values > 0");
-        model.input_normalization.mean[c] = static_cast<float>(mean[c]);
-        model.input_normalization.std[c] = static_cast<float>(std[c]);
-      }
-    }
-    if (meta.count("action_min") || meta.count("action_max")) {
-      const auto lo = parse_list(path, "action_min", required(meta, path, "action_min"), 4, 4);
-      const auto hi = parse_list(path, "action_max", required(meta, path, "action_max"), 4, 4);
-      LabelNormalization labels;
-      for (int i = 0; i < 4; ++i) {
-        labels.action_min[i] = lo[i];
-        labels.action_max[i] = hi[i];
-        if (!(hi[i] > lo[i])) {
-          bad_metadata(path, "action_max", meta.at("action_max"),
-                       "every action_max[i] > action_min[i]");
-        }
-      }
-      // Bounds a controller could mean: a file claiming 1e308 m/s would have every command
-      // clipped by the safety limits at best.
-      for (int i = 0; i < 4; ++i) {
-        const double limit = i < 3 ? LabelNormalization::kMaxSpeed : LabelNormalization::kMaxWidth;
-        const char* key = std::fabs(labels.action_min[i]) > limit ? "action_min" : "action_max";
-        if (std::fabs(labels.action_min[i]) > limit || std::fabs(labels.action_max[i]) > limit) {
-          bad_metadata(path, key, meta.at(key),
-                       i < 3 ? "velocity bounds within +-10 m/s" : "width bounds within +-1");
-        }
-      }
-      model.label_normalization = labels;
-    }
-    model.setup = setup_from_metadata(meta, path);
-    for (const auto& [key, value] : meta) {
-      if (!owned_keys().count(key)) model.extra_metadata[key] = value;
-    }
-  } else {
+  check_the_file_can_hold(a, header, path, reason);
+  model.weights = read_weights(a, reader, path, reason);
+  if (!ours) {
     model.extra_metadata = meta;
+    return model;
+  }
+  read_input_normalization(meta, path, a.input_channels(), model.input_normalization);
+  model.label_normalization = read_label_normalization(meta, path);
+  model.setup = setup_from_metadata(meta, path);
+  for (const auto& [key, value] : meta) {
+    if (!owned_keys().count(key)) model.extra_metadata[key] = value;
   }
   return model;
 }

@@ -244,12 +244,26 @@ struct TrainingSession::Impl {
     const int b = static_cast<int>(batch.current.size());
     const layers::Products products = train ? training_products() : layers::Products::F32;
     const int items = b + (shared ? 1 : b);
-    const int f = feature_size;
     reserve(b, items);
-
-    // Groups of kGroup consecutive items, each run layer by layer by one thread.
-    const int groups = (items + detail::kGroup - 1) / detail::kGroup;
     detail::Profiler* prof = train ? profiler.get() : nullptr;
+    forward_branches(w, batch, shared, products, prof);
+    detail::Profiler::Clock team_clock(prof, 0);
+    if (shared) forward_target_share(w);
+    team_clock.lap_team(stage_target_half());
+    for (int l = 0; l < head_layers; ++l) {
+      forward_head_layer(w, l, b, shared, products);
+      if (l + 1 < head_layers) relu_and_dropout(l, b, train, dropout_seed);
+      team_clock.lap_team(stage_head_forward(l));
+    }
+  }
+
+  // Groups of kGroup consecutive items (the current images, then the target or targets), each
+  // run layer by layer by one thread; the features land in head_input / shared_features.
+  void forward_branches(const Parameters& w, const TrainingBatch& batch, bool shared,
+                        layers::Products products, detail::Profiler* prof) {
+    const int b = static_cast<int>(batch.current.size());
+    const int items = b + (shared ? 1 : b);
+    const int groups = (items + detail::kGroup - 1) / detail::kGroup;
     branch.prepare(w, products);
 #pragma omp parallel num_threads(threads)
     {
@@ -274,60 +288,66 @@ struct TrainingSession::Impl {
 #pragma omp barrier
       clock.lap(stage_forward_wait());
     }
-    detail::Profiler::Clock team_clock(prof, 0);
+  }
 
+  // The target's share of head layer 0, once for the batch: b0 + W0[:, F:2F] f_target.
+  void forward_target_share(const Parameters& w) {
+    const int f = feature_size;
     const int out0 = architecture.head_out(0);
     const float* w0 = w.head_weight(0).data();
     const float* b0 = w.head_bias(0).data();
-    if (shared) {
-      // The target's share of layer 0, once: b0 + W0[:, F:2F] f_target.
-      const int blk_w = head_block(out0, threads);
+    const int blk_w = head_block(out0, threads);
 #pragma omp parallel for schedule(static) num_threads(threads)
-      for (int blk = 0; blk < block_count(out0, blk_w); ++blk) {
-        const int o0 = blk * blk_w, o1 = std::min(out0, o0 + blk_w);
-        std::memcpy(target_half.data() + o0, b0 + o0, sizeof(float) * (o1 - o0));
-        layers::gemv(o1 - o0, f, w0 + std::size_t(o0) * 2 * f + f, 2 * f, shared_features.data(),
-                     target_half.data() + o0, true);
-      }
+    for (int blk = 0; blk < block_count(out0, blk_w); ++blk) {
+      const int o0 = blk * blk_w, o1 = std::min(out0, o0 + blk_w);
+      std::memcpy(target_half.data() + o0, b0 + o0, sizeof(float) * (o1 - o0));
+      layers::gemv(o1 - o0, f, w0 + std::size_t(o0) * 2 * f + f, 2 * f, shared_features.data(),
+                   target_half.data() + o0, true);
     }
-    team_clock.lap_team(stage_target_half());
-    for (int l = 0; l < head_layers; ++l) {
-      const int in = architecture.head_in(l), out = architecture.head_out(l);
-      // Layer 0 reads the [current | target] rows of head_input (only the current half when the
-      // target is shared); later layers the previous output.
-      const float* x = l == 0 ? head_input.data() : outputs[l - 1].data();
-      const int ldx = l == 0 ? 2 * f : in;
-      const int depth = (l == 0 && shared) ? f : in;
-      const float* start = (l == 0 && shared) ? target_half.data() : w.head_bias(l).data();
-      const float* weight = w.head_weight(l).data();
-      float* y = outputs[l].data();
-      const int blk_w = head_block(out, threads);
+  }
+
+  // outputs[l] = bias (or the target's share) + x W_l^T, in column blocks over the threads.
+  void forward_head_layer(const Parameters& w, int l, int b, bool shared,
+                          layers::Products products) {
+    const int f = feature_size;
+    const int in = architecture.head_in(l), out = architecture.head_out(l);
+    // Layer 0 reads the [current | target] rows of head_input (only the current half when the
+    // target is shared); later layers the previous output.
+    const float* x = l == 0 ? head_input.data() : outputs[l - 1].data();
+    const int ldx = l == 0 ? 2 * f : in;
+    const int depth = (l == 0 && shared) ? f : in;
+    const float* start = (l == 0 && shared) ? target_half.data() : w.head_bias(l).data();
+    const float* weight = w.head_weight(l).data();
+    float* y = outputs[l].data();
+    const int blk_w = head_block(out, threads);
 #pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
-      for (int blk = 0; blk < block_count(out, blk_w); ++blk) {
-        const int o0 = blk * blk_w, o1 = std::min(out, o0 + blk_w);
-        for (int n = 0; n < b; ++n) {
-          std::memcpy(y + std::size_t(n) * out + o0, start + o0, sizeof(float) * (o1 - o0));
-        }
-        layers::gemm(false, true, b, o1 - o0, depth, 1.0f, x, ldx, weight + std::size_t(o0) * in,
-                     in, 1.0f, y + o0, out, scratch[omp_get_thread_num()], products);
+    for (int blk = 0; blk < block_count(out, blk_w); ++blk) {
+      const int o0 = blk * blk_w, o1 = std::min(out, o0 + blk_w);
+      for (int n = 0; n < b; ++n) {
+        std::memcpy(y + std::size_t(n) * out + o0, start + o0, sizeof(float) * (o1 - o0));
       }
-      if (l + 1 < head_layers) {
-        const float p = static_cast<float>(architecture.dropout);
-        const bool drop = train && p > 0.0f;
-        float* mask = masks[l].data();
+      layers::gemm(false, true, b, o1 - o0, depth, 1.0f, x, ldx, weight + std::size_t(o0) * in,
+                   in, 1.0f, y + o0, out, scratch[omp_get_thread_num()], products);
+    }
+  }
+
+  // A hidden layer's ReLU, then (training only) its dropout with a mask seeded per item and layer.
+  void relu_and_dropout(int l, int b, bool train, std::uint64_t dropout_seed) {
+    const int out = architecture.head_out(l);
+    float* y = outputs[l].data();
+    const float p = static_cast<float>(architecture.dropout);
+    const bool drop = train && p > 0.0f;
+    float* mask = masks[l].data();
 #pragma omp parallel for schedule(static) num_threads(threads)
-        for (int n = 0; n < b; ++n) {
-          float* row = y + std::size_t(n) * out;
-          for (int o = 0; o < out; ++o) row[o] = row[o] > 0.0f ? row[o] : 0.0f;
-          if (drop) {
-            Rng rng = Rng::for_item(dropout_seed, std::uint64_t(n) * head_layers + l);
-            float* m = mask + std::size_t(n) * out;
-            layers::dropout_mask(p, rng, {m, std::size_t(out)});
-            for (int o = 0; o < out; ++o) row[o] *= m[o];
-          }
-        }
+    for (int n = 0; n < b; ++n) {
+      float* row = y + std::size_t(n) * out;
+      for (int o = 0; o < out; ++o) row[o] = row[o] > 0.0f ? row[o] : 0.0f;
+      if (drop) {
+        Rng rng = Rng::for_item(dropout_seed, std::uint64_t(n) * head_layers + l);
+        float* m = mask + std::size_t(n) * out;
+        layers::dropout_mask(p, rng, {m, std::size_t(out)});
+        for (int o = 0; o < out; ++o) row[o] *= m[o];
       }
-      team_clock.lap_team(stage_head_forward(l));
     }
   }
 

@@ -62,7 +62,7 @@ btRigidBody* PhysicalScene::add_static(std::unique_ptr<btCollisionShape> shape,
   info.m_startWorldTransform = pose;
   info.m_friction = contact_.table_friction;
   auto body = std::make_unique<btRigidBody>(info);
-  body->setUserIndex(kSupport);
+  set_role(*body, ColliderRole::Support);
   if (kinematic) {
     body->setCollisionFlags(body->getCollisionFlags() | btCollisionObject::CF_KINEMATIC_OBJECT);
     // A sleeping kinematic body is skipped when Bullet derives its velocity: it would then slide
@@ -141,7 +141,7 @@ void PhysicalScene::reset(const PhysicalPlacement& p, double time) {
   info.m_linearDamping = 0.0;
   info.m_angularDamping = 0.0;
   object_ = std::make_unique<btRigidBody>(info);
-  object_->setUserIndex(kObject);
+  set_role(*object_, ColliderRole::Object);
   object_->setActivationState(DISABLE_DEACTIVATION);
   // Moving with its plate from the first step, not slipping to catch up.
   Eigen::Vector3d v0 = Eigen::Vector3d::Zero();
@@ -171,7 +171,7 @@ void PhysicalScene::after_step() {
   const int manifolds = dispatcher->getNumManifolds();
   for (int i = 0; i < manifolds; ++i) {
     const btPersistentManifold* m = dispatcher->getManifoldByIndexInternal(i);
-    int a = m->getBody0()->getUserIndex(), b = m->getBody1()->getUserIndex();
+    ColliderRole a = role_of(*m->getBody0()), b = role_of(*m->getBody1());
     if (a > b) std::swap(a, b);
     double force = 0.0;
     for (int k = 0; k < m->getNumContacts(); ++k) {
@@ -181,15 +181,16 @@ void PhysicalScene::after_step() {
       }
     }
     if (force == 0.0) continue;
-    if (b == kObject) {
-      if (a == kLeftFinger) report_.left_pad_force += force;
-      if (a == kRightFinger) report_.right_pad_force += force;
-      if (a == kHandBody) report_.hand_object_force += force;
-    } else if (b == kSupport) {
-      if (a == kLeftFinger || a == kRightFinger || a == kHandBody) {
+    if (b == ColliderRole::Object) {
+      if (a == ColliderRole::LeftFinger) report_.left_pad_force += force;
+      if (a == ColliderRole::RightFinger) report_.right_pad_force += force;
+      if (a == ColliderRole::HandBody) report_.hand_object_force += force;
+    } else if (b == ColliderRole::Support) {
+      if (a == ColliderRole::LeftFinger || a == ColliderRole::RightFinger ||
+          a == ColliderRole::HandBody) {
         report_.robot_support_force += force;
       }
-      if (a == kObject) report_.object_support_force += force;
+      if (a == ColliderRole::Object) report_.object_support_force += force;
     }
   }
 }

@@ -24,8 +24,16 @@ inline constexpr int kRobotGroup = 1 << 6;
 inline constexpr int kObjectGroup = 1 << 7;
 inline constexpr int kSupportGroup = 1 << 8;
 
-// btCollisionObject::getUserIndex() of every collider the contact report looks at.
-enum ColliderRole : int { kOtherRole = -1, kLeftFinger = 1, kRightFinger, kHandBody, kObject, kSupport };
+// What a collider is to the contact report, kept in btCollisionObject's user index (Bullet's -1,
+// the default, is Other).
+enum class ColliderRole : int { Other = -1, LeftFinger = 1, RightFinger, HandBody, Object, Support };
+
+inline void set_role(btCollisionObject& collider, ColliderRole role) {
+  collider.setUserIndex(static_cast<int>(role));
+}
+inline ColliderRole role_of(const btCollisionObject& collider) {
+  return static_cast<ColliderRole>(collider.getUserIndex());
+}
 
 // Where everything starts: the object's pose and velocity, what carries it.
 struct PhysicalPlacement {

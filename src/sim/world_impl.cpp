@@ -313,9 +313,9 @@ void World::Impl::add_collider(int link, int bullet_index) {
   if (touches) {
     // The hand and its fingers meet the object and what it rests on; the rest of the arm
     // collides with nothing.
-    collider->setUserIndex(link == left_finger_link    ? detail::kLeftFinger
-                           : link == right_finger_link ? detail::kRightFinger
-                                                       : detail::kHandBody);
+    detail::set_role(*collider, link == left_finger_link    ? detail::ColliderRole::LeftFinger
+                                : link == right_finger_link ? detail::ColliderRole::RightFinger
+                                                            : detail::ColliderRole::HandBody);
     const ContactConfig& c = config.contact;
     collider->setFriction(finger ? c.pad_friction : c.hand_friction);
     if (finger) {

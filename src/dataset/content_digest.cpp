@@ -58,6 +58,23 @@ class RawFile {
   int fd_;
 };
 
+// Variable-length strings (h5py writes masks' demo names so): their characters, each with its
+// length. The stored bytes are heap references, and reading them allocates; both are released.
+void digest_strings(hid_t ds, hid_t space, std::size_t n, const Where& w, Fnv64& f) {
+  Hid text(check_id(H5Tcopy(H5T_C_S1), Fault::Format, w, "cannot make a string type"));
+  check_rc(H5Tset_size(text.get(), H5T_VARIABLE), Fault::Format, w, "cannot make a string type");
+  std::vector<char*> strings(n, nullptr);
+  if (n == 0) return;
+  check_rc(H5Dread(ds, text.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, strings.data()), Fault::Format,
+           w, "cannot read");
+  for (const char* s : strings) {
+    const std::size_t length = s ? std::strlen(s) : 0;
+    f.add_value(length);
+    if (s) f.add(s, length);
+  }
+  H5Dvlen_reclaim(text.get(), space, H5P_DEFAULT, strings.data());
+}
+
 void digest_dataset(hid_t ds, const RawFile& raw, const Where& w, Fnv64& f) {
   Hid dcpl(check_id(H5Dget_create_plist(ds), Fault::Format, w, "cannot read the layout"));
   if (H5Pget_layout(dcpl.get()) != H5D_CHUNKED) {
@@ -65,6 +82,10 @@ void digest_dataset(hid_t ds, const RawFile& raw, const Where& w, Fnv64& f) {
     Hid type(check_id(H5Dget_type(ds), Fault::Format, w, "cannot read the dtype"));
     Hid space(check_id(H5Dget_space(ds), Fault::Format, w, "cannot read the shape"));
     const auto n = static_cast<std::size_t>(H5Sget_simple_extent_npoints(space.get()));
+    if (H5Tis_variable_str(type.get()) > 0) {
+      digest_strings(ds, space.get(), n, w, f);
+      return;
+    }
     std::vector<unsigned char> bytes(n * H5Tget_size(type.get()));
     if (!bytes.empty()) {
       check_rc(H5Dread(ds, type.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, bytes.data()),

@@ -27,6 +27,13 @@ std::string read_standard_input() {
 
 }  // namespace
 
+// Under LeakSanitizer (the sanitizer builds): libhdf5 1.10.8 leaks some of its blocks while it
+// refuses certain corrupt object headers, and refusing them is this program's job; it ends right
+// after, so they cost the caller nothing. Allocations of our own stay checked.
+extern "C" __attribute__((used)) const char* __lsan_default_suppressions() {
+  return "leak:libhdf5_serial.so\n";
+}
+
 int main(int argc, char** argv) {
   using namespace seegrasp::dataset;
   const std::vector<std::string> args(argv + 1, argv + argc);

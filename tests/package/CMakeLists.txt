@@ -1,12 +1,18 @@
 # Installs the build tree into a scratch prefix and builds tests/package/app against it.
 set(prefix ${PROJECT_BINARY_DIR}/package-test/prefix)
 set(app_build ${PROJECT_BINARY_DIR}/package-test/app)
+# The consumer links the controller and what it needs, never the dataset module (which brings
+# HDF5: the test at the end); the docs/api.md programs link their own modules.
 set(consumer_modules core)
-foreach(m nn control dataset)
+foreach(m nn control)
   if(TARGET seegrasp::${m})
     list(APPEND consumer_modules ${m})
   endif()
 endforeach()
+set(consumer_api OFF)
+if(TARGET seegrasp::control AND TARGET seegrasp::dataset)
+  set(consumer_api ON)
+endif()
 string(REPLACE ";" "\\;" consumer_modules_arg "${consumer_modules}")
 # A sanitized library needs the sanitizer runtime first in the program that loads it.
 set(consumer_flags)
@@ -20,6 +26,7 @@ add_test(NAME package_find_package_consumer_builds
   COMMAND ${CMAKE_COMMAND} -E env --unset=CMAKE_PREFIX_PATH
           ${CMAKE_COMMAND} -S ${CMAKE_CURRENT_SOURCE_DIR}/app -B ${app_build}
           -DCMAKE_PREFIX_PATH=${prefix} -DSEEGRASP_CONSUMER_MODULES=${consumer_modules_arg}
+          -DSEEGRASP_CONSUMER_API=${consumer_api}
           ${consumer_flags})
 add_test(NAME package_consumer_compiles
   COMMAND ${CMAKE_COMMAND} --build ${app_build})

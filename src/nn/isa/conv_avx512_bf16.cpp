@@ -119,6 +119,10 @@ inline void tile(int count, const std::int32_t* a_off, const A* const* arow,
                  float* const* crow, int rows, int cols, Init init, const float* bias,
                  bool relu) {
   __m512 acc[MR][NV];
+  // Only the last vector can be partial (NV = ceil(cols / kW)). The packed weights are padded to
+  // whole vectors; the pair rows of dy (kRowTable) are not, so there it loads only its columns.
+  const bool full = cols == NV * kW;
+  const __mmask16 tail = lanes_mask(cols - (NV - 1) * kW);
 #pragma GCC unroll 4
   for (int j = 0; j < NV; ++j) {
     const int n = imin(kW, cols - j * kW);
@@ -136,7 +140,10 @@ inline void tile(int count, const std::int32_t* a_off, const A* const* arow,
     const std::uint32_t* bp = kRowTable ? b + b_rows[p] : b + std::ptrdiff_t(p) * kW;
     __m512bh bv[NV];
 #pragma GCC unroll 4
-    for (int j = 0; j < NV; ++j) bv[j] = (__m512bh)_mm512_loadu_si512(bp + j * b_vec);
+    for (int j = 0; j < NV - 1; ++j) bv[j] = (__m512bh)_mm512_loadu_si512(bp + j * b_vec);
+    bv[NV - 1] = (__m512bh)(!kRowTable || full
+                                ? _mm512_loadu_si512(bp + (NV - 1) * b_vec)
+                                : _mm512_maskz_loadu_epi32(tail, bp + (NV - 1) * b_vec));
 #pragma GCC unroll 12
     for (int i = 0; i < MR; ++i) {
       const __m512bh ai = (__m512bh)_mm512_set1_epi32(int(load32(at[i] + off)));

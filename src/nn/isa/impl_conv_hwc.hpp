@@ -19,6 +19,9 @@ inline void conv_tile(int kc, const std::int32_t* k_offset, const float* const* 
                       const std::int32_t* b_rows = nullptr) {
   vf acc[MR][NV];
   const bool full = cols == NV * kW;
+  // Only the last vector can be partial (NV = ceil(cols / kW)). The packed weights are padded to
+  // whole vectors; the rows of dy (kRowTable) are not, so there it loads only its columns.
+  const int tail = cols - (NV - 1) * kW;
 #pragma GCC unroll 4
   for (int j = 0; j < NV; ++j) {
     const int n = imax(0, imin(kW, cols - j * kW));
@@ -42,7 +45,9 @@ inline void conv_tile(int kc, const std::int32_t* k_offset, const float* const* 
     vf bv[NV];
     const float* bk = kRowTable ? b + b_rows[k] : b + k * kW;
 #pragma GCC unroll 4
-    for (int j = 0; j < NV; ++j) bv[j] = vload(bk + j * b_vec);
+    for (int j = 0; j < NV - 1; ++j) bv[j] = vload(bk + j * b_vec);
+    bv[NV - 1] = !kRowTable || full ? vload(bk + (NV - 1) * b_vec)
+                                    : vload_n(bk + (NV - 1) * b_vec, tail);
 #pragma GCC unroll 16
     for (int i = 0; i < MR; ++i) {
       const vf ai = vset1(rows_at[i][off]);

@@ -25,7 +25,8 @@ endif()
 
 # Two programs written against docs/api.md only: C++20 (a model made, saved and run; a dataset
 # written and read through the installed checker) and C++17 (the control loop on that model).
-if("control" IN_LIST SEEGRASP_CONSUMER_MODULES AND "dataset" IN_LIST SEEGRASP_CONSUMER_MODULES)
+option(SEEGRASP_CONSUMER_API "build the docs/api.md programs (control and dataset)" OFF)
+if(SEEGRASP_CONSUMER_API)
   add_executable(api_cpp20 api_cpp20.cpp)
   set_target_properties(api_cpp20 PROPERTIES CXX_STANDARD 20)
   target_compile_options(api_cpp20 PRIVATE -Wall -Wextra -pedantic-errors)

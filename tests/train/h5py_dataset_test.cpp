@@ -9,6 +9,7 @@
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include "seegrasp/dataset/reader.hpp"
 #include "seegrasp/nn/model.hpp"
@@ -48,6 +49,14 @@ TEST(H5pyDataset, TheDocsPythonWriterMakesADatasetThatTrains) {
   EXPECT_EQ(reader.demos().size(), 5u);
   EXPECT_EQ(reader.split("valid"), (std::vector<std::uint32_t>{4}));
   EXPECT_EQ(reader.action_names(), (std::vector<std::string>{"vx", "vy", "vz", "width"}));
+  // The run's fingerprint covers the masks' variable-length strings by their characters: the
+  // same file read again, with other allocations between, has the same digest.
+  const std::string digest = reader.content_digest();
+  {
+    const std::vector<std::string> elsewhere(64, std::string(40, 'x'));
+    const dataset::Reader again(data);
+    EXPECT_EQ(again.content_digest(), digest);
+  }
 
   TrainerConfig c;
   c.dataset = data;

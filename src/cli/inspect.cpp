@@ -75,10 +75,11 @@ void add_inspect_command(CLI::App& app) {
   auto options = std::make_shared<InspectOptions>();
   auto* cmd = app.add_subcommand(
       "inspect",
-      "Check a model (.safetensors) or dataset (.h5) file and print its summary: architecture, "
-      "parameter count and metadata for a model; demos, samples, image format, label limits and "
-      "splits for a dataset. Exits non-zero if the file fails a check.");
-  cmd->add_option("file", options->file, "Model or dataset file")->required();
+      "Check a model or a training checkpoint (.safetensors) or a dataset (.h5) and print its "
+      "summary: architecture, parameter count and metadata for a model; step, epoch, validation "
+      "and optimiser for a checkpoint; demos, samples, image format, label limits and splits for "
+      "a dataset. Exits non-zero if the file fails a check.");
+  cmd->add_option("file", options->file, "Model, checkpoint or dataset file")->required();
   cmd->add_option("--contact-sheet", options->contact_sheet,
                   "Datasets: write a PNG grid of sample images with their labels");
   cmd->add_option("--samples", options->contact_sheet_samples,

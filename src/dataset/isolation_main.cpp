@@ -34,6 +34,12 @@ extern "C" __attribute__((used)) const char* __lsan_default_suppressions() {
   return "leak:libhdf5_serial.so\n";
 }
 
+// Under ThreadSanitizer (the tsan build) a crash must end this program by its signal, as it does
+// without the sanitizer, so that the caller can name it: TSan's own SEGV handler would exit 66.
+extern "C" __attribute__((used)) const char* __tsan_default_options() {
+  return "handle_segv=0 handle_sigbus=0 handle_sigfpe=0";
+}
+
 int main(int argc, char** argv) {
   using namespace seegrasp::dataset;
   const std::vector<std::string> args(argv + 1, argv + argc);

@@ -284,13 +284,17 @@ Eigen::Matrix3d rotation(Bytes& b) {
 
 ControllerConfig config_from(Bytes& b) {
   ControllerConfig c;
-  if (b.chance(64)) return c;  // the defaults
+  if (b.chance(64)) {  // the defaults, with the opening a policy without a setup needs
+    c.max_width = 0.08;
+    return c;
+  }
   c.max_speed = log_between(b, 1e-3, 10.0);
   c.max_accel = log_between(b, 1e-2, 1e3);
   c.max_jerk = log_between(b, 1e-1, 1e5);
   c.stop_speed = b.chance(48) ? 0.0 : b.unit() * c.max_speed;
-  c.max_width = log_between(b, 1e-3, 1.0);
-  c.object_width = b.unit() * c.max_width;
+  const double max_width = log_between(b, 1e-3, 1.0);
+  c.max_width = max_width;
+  c.object_width = b.unit() * max_width;
   c.max_width_speed = log_between(b, 1e-3, 10.0);
   c.period_s = log_between(b, 1e-3, 0.5);
   c.stale_after_s = b.chance(64) ? 0.0 : c.period_s * (1.0 + 10 * b.unit());
@@ -321,14 +325,15 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   std::optional<CommandFilter> filter;
   try {
     controller.emplace(std::make_unique<FuzzPolicy>(b, input, normalization), config);
-    filter.emplace(config);
+    filter.emplace(controller->config());
   } catch (const seegrasp::ConfigError&) {
     return 0;  // refused at construction, as documented
   }
 
   Limits tick_limits(config.max_speed, config.max_accel, config.max_jerk);
   Limits filter_limits(config.max_speed, config.max_accel, config.max_jerk);
-  double width = config.max_width;
+  const double max_width = *controller->config().max_width;
+  double width = max_width;
   std::uint64_t sequence = 0;
   Eigen::Vector3d filtered = Eigen::Vector3d::Zero();
 
@@ -357,7 +362,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     const double h = dt_ok ? dt : config.period_s;
     tick_limits.add(c.camera_linear_velocity, h);
     FUZZ_CHECK(std::isfinite(c.gripper_width));
-    FUZZ_CHECK(c.gripper_width >= 0 && c.gripper_width <= config.max_width);
+    FUZZ_CHECK(c.gripper_width >= 0 && c.gripper_width <= max_width);
     FUZZ_CHECK(std::abs(c.gripper_width - width) <=
                config.max_width_speed * h * (1 + 1e-9) + 1e-15);
     FUZZ_CHECK(c.reason != nullptr && c.reason[0] != '\0');
@@ -368,7 +373,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     if (op == 1 && c.camera_linear_velocity.isZero(0.0)) {
       controller->reset();
       tick_limits.restart();
-      width = config.max_width;
+      width = max_width;
     }
 
     // The 1 kHz stage after it.
@@ -378,11 +383,11 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       FUZZ_CHECK(f.reason != nullptr && f.reason[0] != '\0');
       FUZZ_CHECK(std::isfinite(f.gripper_width));
       if (fdt == 0.0) {
-        FUZZ_CHECK(f.camera_linear_velocity == filtered);  // dt == 0 holds the output
+        FUZZ_CHECK(f.base_linear_velocity == filtered);  // dt == 0 holds the output
         continue;
       }
-      filter_limits.add(f.camera_linear_velocity, fdt > 0 && std::isfinite(fdt) ? fdt : 0.001);
-      filtered = f.camera_linear_velocity;
+      filter_limits.add(f.base_linear_velocity, fdt > 0 && std::isfinite(fdt) ? fdt : 0.001);
+      filtered = f.base_linear_velocity;
     }
   }
   return 0;

@@ -15,6 +15,12 @@
 #include "seegrasp/core/helper_process.hpp"
 #include "seegrasp/core/warning.hpp"
 
+// Under ThreadSanitizer (the tsan build) a crash must end this program by its signal, as it does
+// without the sanitizer, so that the caller can name it: TSan's own SEGV handler would exit 66.
+extern "C" __attribute__((used)) const char* __tsan_default_options() {
+  return "handle_segv=0 handle_sigbus=0 handle_sigfpe=0";
+}
+
 int main(int argc, char** argv) {
   const std::string mode = argc > 1 ? argv[1] : "";
   if (mode == "exit3") ::_exit(3);  // ends without a report, as a library calling exit() would

@@ -3,6 +3,7 @@ simulated episode (a pinhole camera closing on a ball), the 1 kHz filter, the as
 controller and the detectors."""
 
 import math
+import pathlib
 import pickle
 import subprocess
 import sys
@@ -199,6 +200,31 @@ def test_detectors_find_a_coloured_ball_and_make_its_observation():
     assert detector.observe(np.full((240, 320, 3), 90, np.uint8)).kind == "none"
     with pytest.raises(seegrasp.ConfigError, match="spec"):
         seegrasp.Detector("magic")
+
+
+ONNX_FIXTURE = (pathlib.Path(__file__).resolve().parents[1] / "vision_dnn" / "fixtures"
+                / "tiny_yolov5.onnx")  # tools/make_onnx_fixture.py: finds red and blue patches
+
+
+def test_an_onnx_detector_finds_the_red_square_and_can_be_told_the_class():
+    frame = np.full((120, 200, 3), 115, np.uint8)
+    frame[22:87, 20:85] = (25, 25, 230)  # a red square, BGR (the C++ test's picture)
+    frame[30:80, 118:178] = (230, 40, 25)  # a blue rectangle
+    red = seegrasp.Detector("onnx:" + str(ONNX_FIXTURE), onnx_input_size=64,
+                            score_threshold=0.3, class_id=0)
+    assert "onnx:" in repr(red)
+    found = red.detect(frame)
+    assert found["kind"] == "box" and found["class_id"] == 0
+    x, y, w, h = found["box"]
+    assert abs(x + w / 2 - 52) < 4 and abs(y + h / 2 - 54) < 4  # the square's centre, px
+    blue = seegrasp.Detector("onnx:" + str(ONNX_FIXTURE), onnx_input_size=64,
+                             score_threshold=0.3, class_id=1)
+    bx, by, bw, bh = blue.detect(frame)["box"]
+    assert abs(bx + bw / 2 - 147.5) < 4 and abs(by + bh / 2 - 54.5) < 4
+    assert red.observe(frame).kind == "circle"
+    assert red.detect(np.full((120, 200, 3), 115, np.uint8))["kind"] == "none"
+    with pytest.raises(seegrasp.FileError):
+        seegrasp.Detector("onnx:" + str(ONNX_FIXTURE.with_name("missing.onnx")))
 
 
 def test_importing_the_package_loads_neither_the_simulator_nor_hdf5_nor_mpi():

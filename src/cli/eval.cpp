@@ -126,11 +126,13 @@ std::string summary(const eval::Evaluation& e) {
     char line[512];
     std::snprintf(line, sizeof line,
                   "  physical: lifted %.1f%%   knocked %.1f%%   time to lift %.2f s (p10 %.2f, "
-                  "p90 %.2f)   push before the grasp %.2f mm (p90 %.2f)   pad force %.1f N\n",
+                  "p90 %.2f)   push before the grasp %.2f mm (p90 %.2f)   pad force %.1f N\n"
+                  "  contact before the grasp: %.1f N median, %.1f N p90, %.1f N max\n",
                   100.0 * a.lift_success_rate, 100.0 * a.knocked_rate, a.time_to_lift_s_median,
                   a.time_to_lift_s_p10, a.time_to_lift_s_p90,
                   a.displacement_before_grasp_mm_median, a.displacement_before_grasp_mm_p90,
-                  a.grasp_force_n_median);
+                  a.grasp_force_n_median, a.contact_force_before_grasp_n_median,
+                  a.contact_force_before_grasp_n_p90, a.contact_force_before_grasp_n_max);
     physical = line;
     for (const eval::Aggregate::PerObject& po : a.per_object) {
       std::snprintf(line, sizeof line, "    %-8s %d/%d lifted\n", po.shape.c_str(),

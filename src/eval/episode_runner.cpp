@@ -258,6 +258,7 @@ struct EpisodeRunner::Impl {
     f.displacement = (p - world.base_p_object_undisturbed()).norm();
     const sim::ContactReport& c = world.contacts();
     f.robot_support_force = c.robot_support_force;
+    f.hand_object_force = c.hand_object_force;
     f.left_pad_force = c.left_pad_force;
     f.right_pad_force = c.right_pad_force;
     f.rise = p.z() - rest_z;
@@ -330,6 +331,7 @@ EpisodeResult EpisodeRunner::Impl::run(std::uint64_t index, const EpisodeOptions
     r.time_to_lift_s = judge.time_to_lift();
     r.displacement_before_grasp = judge.max_displacement_before_grasp();
     r.knocked = judge.knocked();
+    r.peak_contact_force_before_grasp = judge.peak_contact_force_before_grasp();
     r.grasp_force = judge.holding() ? judge.grasp_force() : kNaN;
     r.lift_height = world.base_p_object().z() - setup->rest_z;
   }

@@ -144,6 +144,7 @@ Json episode_json(const EpisodeResult& e) {
   j["time_to_lift_s"] = number(e.time_to_lift_s);
   j["displacement_before_grasp_mm"] = mm(e.displacement_before_grasp);
   j["knocked"] = e.knocked;
+  j["contact_force_before_grasp_n"] = number(e.peak_contact_force_before_grasp);
   j["grasp_force_n"] = number(e.grasp_force);
   j["lift_height_mm"] = mm(e.lift_height);
   j["gamma"] = number(e.gamma);
@@ -194,6 +195,9 @@ constexpr RealField kRealFields[] = {
     {"displacement_before_grasp_mm_median", &Aggregate::displacement_before_grasp_mm_median},
     {"displacement_before_grasp_mm_p90", &Aggregate::displacement_before_grasp_mm_p90},
     {"grasp_force_n_median", &Aggregate::grasp_force_n_median},
+    {"contact_force_before_grasp_n_median", &Aggregate::contact_force_before_grasp_n_median},
+    {"contact_force_before_grasp_n_p90", &Aggregate::contact_force_before_grasp_n_p90},
+    {"contact_force_before_grasp_n_max", &Aggregate::contact_force_before_grasp_n_max},
     {"grasp_distance_mm_mean", &Aggregate::grasp_distance_mm_mean},
     {"path_length_m_mean", &Aggregate::path_length_m_mean},
     {"peak_accel_command_m_s2_max", &Aggregate::peak_accel_command_max},
@@ -272,7 +276,7 @@ struct EpisodeSamples {
   std::vector<double> gamma, ew, ew_abs, error_mm, converge, grasp, distance_mm, path, arm_a,
       arm_j, rank, near;
   std::vector<double> pooled_synergy, pooled_distance;  // every tick of every episode
-  std::vector<double> lift, displacement_mm, force;
+  std::vector<double> lift, displacement_mm, force, contact_force;
   std::vector<double> gamma_at_target, ew_abs_at_target;
   std::map<std::string, int> outcomes;
   std::map<sim::ObjectShape::Kind, Aggregate::PerObject> per_object;
@@ -292,6 +296,7 @@ void collect(const EpisodeResult& e, Aggregate& a, EpisodeSamples& s) {
   s.lift.push_back(e.time_to_lift_s);
   s.displacement_mm.push_back(e.displacement_before_grasp * 1e3);
   s.force.push_back(e.grasp_force);
+  s.contact_force.push_back(e.peak_contact_force_before_grasp);
   s.gamma.push_back(e.gamma);
   s.ew.push_back(e.ew);
   // At the target: the arm stopped there (the latch, or the precision protocol's standstill).
@@ -352,6 +357,9 @@ void summarise_physical(const EpisodeSamples& s, Aggregate& a) {
   a.displacement_before_grasp_mm_median = median(s.displacement_mm);
   a.displacement_before_grasp_mm_p90 = percentile(s.displacement_mm, 0.9);
   a.grasp_force_n_median = median(s.force);
+  a.contact_force_before_grasp_n_median = median(s.contact_force);
+  a.contact_force_before_grasp_n_p90 = percentile(s.contact_force, 0.9);
+  a.contact_force_before_grasp_n_max = percentile(s.contact_force, 1.0);
 }
 
 }  // namespace

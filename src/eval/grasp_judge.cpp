@@ -73,6 +73,10 @@ bool GraspJudge::on_tick(const ApproachTick& t) {
 
 bool GraspJudge::on_step(const StepFacts& f) {
   if (ended_) return true;
+  if (!triggered_) {
+    peak_contact_force_ = std::max({peak_contact_force_, f.left_pad_force, f.right_pad_force,
+                                    f.hand_object_force, f.robot_support_force});
+  }
   if (!closed_grasp_) {
     max_displacement_ = std::max(max_displacement_, f.displacement);
     if (f.robot_support_force > setup_.program.support_touch_force) {

@@ -44,12 +44,14 @@ void write_results(const DemoReport& report, std::ostringstream& r) {
     << "Physical grasps: the Franka Hand's fingers in Bullet grasp with 20 N, the arm lifts 10 cm "
        "at 5 cm/s and holds 2 s; success = lifted (the object 8 cm up, in both pads). Knocked: "
        "pushed more than 1 cm before the grasp closed, lifted or not. Time to lift: from the "
-       "start until the object is 8 cm up (median, p10-p90 of the lifted episodes).\n\n"
+       "start until the object is 8 cm up (median, p10-p90 of the lifted episodes). Contact before "
+       "grasp: each episode's largest contact force (a pad or the hand on the object, the hand on "
+       "the table) before the grasp was triggered.\n\n"
     << "| evaluation | success | knocked | time to lift (s) | push before grasp, median (mm) | "
-       "pad force (N) | final error median (mm) | time to converge (s) | at target | "
+       "pad force (N) | contact before grasp, p90 / max (N) | final error median (mm) | time to converge (s) | at target | "
        "gamma median at target (mm/s) | \\|e_w\\| median at target | synergy rank corr. | "
        "synergy far max | outcomes |\n"
-    << "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+    << "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (const EvaluationRow& row : report.evaluations) {
     const eval::Aggregate& a = row.aggregate;
     std::string lift = cell(a.time_to_lift_s_median, "%.2f");
@@ -60,7 +62,10 @@ void write_results(const DemoReport& report, std::ostringstream& r) {
     r << "| " << row.title << " | " << cell(a.success_rate, "%.0f%%", 100.0) << " (" << a.successes
       << "/" << a.episodes << ") | " << cell(a.knocked_rate, "%.0f%%", 100.0) << " | " << lift
       << " | " << cell(a.displacement_before_grasp_mm_median, "%.2f") << " | "
-      << cell(a.grasp_force_n_median, "%.1f") << " | " << cell(a.final_error_mm_median, "%.2f")
+      << cell(a.grasp_force_n_median, "%.1f") << " | "
+      << cell(a.contact_force_before_grasp_n_p90, "%.0f") << " / "
+      << cell(a.contact_force_before_grasp_n_max, "%.0f") << " | "
+      << cell(a.final_error_mm_median, "%.2f")
       << " | " << cell(a.time_to_converge_s_median, "%.2f") << " | "
       << a.at_target << "/" << a.at_target + a.not_at_target << " | "
       << cell(a.gamma_at_target_median, "%.2f", 1e3) << " | "

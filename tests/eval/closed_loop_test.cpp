@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 
@@ -55,6 +56,9 @@ void expect_lifted(const EpisodeResult& r, const EvalConfig& c) {
   EXPECT_NEAR(r.grasp_force, c.program.grasp_force, 1.0) << "both pads press with the force";
   EXPECT_GT(r.time_to_lift_s, r.time_to_grasp_s);
   EXPECT_GE(r.displacement_before_grasp, 0.0);
+  // The engine's contacts before the grasp (a synergy grasp's pads may touch the object then).
+  EXPECT_TRUE(std::isfinite(r.peak_contact_force_before_grasp));
+  EXPECT_GE(r.peak_contact_force_before_grasp, 0.0);
 }
 
 void expect_within_limits(const EpisodeResult& r, const control::ControllerConfig& limits) {
@@ -85,6 +89,13 @@ TEST(ClosedLoop, ExpertGraspsAndLiftsTheBallWithThePhysicalHand) {
   }
   EXPECT_DOUBLE_EQ(e.aggregate.lift_success_rate, 1.0);
   EXPECT_TRUE(e.aggregate.physical);
+  double largest = 0.0;
+  for (const EpisodeResult& r : e.episodes) {
+    largest = std::max(largest, r.peak_contact_force_before_grasp);
+  }
+  EXPECT_DOUBLE_EQ(e.aggregate.contact_force_before_grasp_n_max, largest);
+  EXPECT_LE(e.aggregate.contact_force_before_grasp_n_median,
+            e.aggregate.contact_force_before_grasp_n_p90);
 }
 
 TEST(VirtualGripper, ExpertReachesTheGraspThroughThePublicApi) {
@@ -106,6 +117,7 @@ TEST(VirtualGripper, ExpertReachesTheGraspThroughThePublicApi) {
     EXPECT_GT(r.table_clearance, 0.0);
     EXPECT_GT(r.path_length, 0.1 * r.start_distance);
     EXPECT_TRUE(std::isnan(r.mass)) << "no material without physics";
+    EXPECT_TRUE(std::isnan(r.peak_contact_force_before_grasp)) << "no contacts without physics";
     expect_within_limits(r, c.limits);
   }
   EXPECT_DOUBLE_EQ(e.aggregate.success_rate, 1.0);

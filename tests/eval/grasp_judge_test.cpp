@@ -78,6 +78,25 @@ TEST(GraspJudge, AGraspHeldThroughTheLiftIsLifted) {
   EXPECT_NEAR(j.max_displacement_before_grasp(), 0.0005, 1e-12);
 }
 
+TEST(GraspJudge, ThePeakContactForceCountsTheApproachOnly) {
+  GraspJudge j(physical());
+  EXPECT_EQ(j.peak_contact_force_before_grasp(), 0.0);
+  ASSERT_FALSE(j.on_tick(tick(0.0, false, 0.05, 0.08)));
+  ASSERT_FALSE(j.on_step(step(0.001, 0, 12.0, 3.0)));  // a pad brushes the object
+  StepFacts palm = step(0.002);
+  palm.hand_object_force = 75.0;  // the palm presses on a tall can's top
+  ASSERT_FALSE(j.on_step(palm));
+  // A finger grazes the table below the touch that ends the episode.
+  ASSERT_FALSE(j.on_step(step(0.003, 0, 0, 0, 0, 0.4)));
+  EXPECT_DOUBLE_EQ(j.peak_contact_force_before_grasp(), 75.0);
+  ASSERT_TRUE(j.on_tick(tick(1.0, true, 0.002, 0.07)));
+  ASSERT_TRUE(j.grasp_triggered());
+  // The grasp's own squeeze is not a collision.
+  j.on_step(step(1.1, 0, 140, 140));
+  j.on_grasp_closed(step(1.1, 0, 140, 140), true);
+  EXPECT_DOUBLE_EQ(j.peak_contact_force_before_grasp(), 75.0);
+}
+
 TEST(GraspJudge, APushBeyondTheKnockDistanceCountsEvenWhenLifted) {
   GraspJudge j(physical());
   approach(j, 0.015);

@@ -36,6 +36,8 @@ eval::Aggregate aggregate(int successes, int episodes, double error_mm) {
   a.time_to_lift_s_p90 = 3.5;
   a.displacement_before_grasp_mm_median = 0.42;
   a.grasp_force_n_median = 20.0;
+  a.contact_force_before_grasp_n_p90 = 14.4;
+  a.contact_force_before_grasp_n_max = 161.6;
   return a;
 }
 
@@ -62,8 +64,8 @@ TEST(DemoReport, WritesTheTableFromTheAggregates) {
   EXPECT_NE(md.find("| train model.safetensors | reused (--reuse) |"), std::string::npos);
   EXPECT_NE(md.find("## Results (40 episodes each, held-out seed 1000)"), std::string::npos);
   // Not measured (NaN) cells are "-"; outcomes in name order.
-  EXPECT_NE(md.find("| policy, static | 95% (38/40) | 2% | 3.20 (2.90-3.50) | 0.42 | 20.0 | 2.50 | "
-                    "1.23 | 38/40 | 12.50 | 0.2500 | -0.50 | - | lifted 38, timeout 2 |"),
+  EXPECT_NE(md.find("| policy, static | 95% (38/40) | 2% | 3.20 (2.90-3.50) | 0.42 | 20.0 | 14 / 162 | "
+                    "2.50 | 1.23 | 38/40 | 12.50 | 0.2500 | -0.50 | - | lifted 38, timeout 2 |"),
             std::string::npos)
       << md;
 }

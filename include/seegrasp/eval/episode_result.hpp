@@ -94,6 +94,9 @@ struct EpisodeResult {
   double time_to_lift_s = kNaN;      // s, the object's centre first lifted_height above rest
   double displacement_before_grasp = kNaN;  // m, the largest push before the grasp closed
   bool knocked = false;              // that push exceeded knock_distance (lifted or not)
+  // N, the largest contact force before the grasp was triggered: a pad or the hand on the object,
+  // the hand on a support (GraspJudge::peak_contact_force_before_grasp).
+  double peak_contact_force_before_grasp = kNaN;
   double grasp_force = kNaN;         // N, the smaller pad force at the end of the hold
   double lift_height = kNaN;         // m, the object's rise at the end
 

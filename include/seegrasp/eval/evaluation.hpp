@@ -62,6 +62,10 @@ struct Aggregate {
   double displacement_before_grasp_mm_median = kNaN;  // mm, episodes that ran
   double displacement_before_grasp_mm_p90 = kNaN;
   double grasp_force_n_median = kNaN;          // N, smaller pad force at the hold's end (held)
+  // N, each episode's largest contact force before the grasp was triggered (episodes that ran).
+  double contact_force_before_grasp_n_median = kNaN;
+  double contact_force_before_grasp_n_p90 = kNaN;
+  double contact_force_before_grasp_n_max = kNaN;
   // Per object shape (when the episodes have several): shape -> (episodes, successes).
   struct PerObject {
     std::string shape;

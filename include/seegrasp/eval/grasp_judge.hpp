@@ -34,6 +34,7 @@ struct StepFacts {
   double time = 0.0;                   // s
   double displacement = 0.0;           // m, |object centre - where it would be untouched|
   double robot_support_force = 0.0;    // N, hand or fingers on table / plate / pedestal
+  double hand_object_force = 0.0;      // N, the hand's body (not the pads) on the object
   double left_pad_force = 0.0;         // N
   double right_pad_force = 0.0;        // N
   double rise = 0.0;                   // m, object centre above its resting height
@@ -85,6 +86,10 @@ class GraspJudge {
   double time_to_grasp() const { return time_to_grasp_; }
   double time_to_lift() const { return time_to_lift_; }  // s, the object reached lifted_height
   double max_displacement_before_grasp() const { return max_displacement_; }  // m
+  // N: the largest contact force of any physics step before the grasp was triggered (a pad or
+  // the hand's body on the object, the hand or fingers on a support): what a real arm's
+  // collision detection would have felt while the hand was still approaching.
+  double peak_contact_force_before_grasp() const { return peak_contact_force_; }
   bool knocked() const { return max_displacement_ > setup_.program.knock_distance; }
   double grasp_force() const { return grasp_force_; }  // N, smaller pad force at the hold's end
   bool standstill() const { return standstill_; }
@@ -105,6 +110,7 @@ class GraspJudge {
   Outcome outcome_ = Outcome::Timeout;
   double time_to_grasp_ = kNaN, time_to_lift_ = kNaN;
   double max_displacement_ = 0.0;
+  double peak_contact_force_ = 0.0;
   double grasp_force_ = 0.0;
 };
 

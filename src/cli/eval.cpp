@@ -48,6 +48,7 @@ struct EvalOptions {
   std::string objects = "sphere";
   std::string gripper = "physical";
   double grasp_force = eval::GraspProgram{}.grasp_force;
+  std::optional<double> collision_reflex = eval::GraspProgram{}.collision_reflex_force;
   bool sequential_open = false;
   bool ibvs_close_on_converge = false;
   bool precision = false;
@@ -195,6 +196,7 @@ eval::EvalRequest request_from(const EvalOptions& o, const Given& given) {
   c.gripper = sim::parse_gripper(o.gripper, "--gripper");
   c.objects = sim::parse_shape_list(o.objects, "--objects");
   c.program.grasp_force = o.grasp_force;
+  c.program.collision_reflex_force = o.collision_reflex;
   c.sequential_open = o.sequential_open;
   c.ibvs_close_on_converge = o.ibvs_close_on_converge;
   c.limits.head_precision = nn::parse_head_precision(o.head_precision, "--head-precision");
@@ -388,6 +390,11 @@ void add_grasp_options(CLI::App* cmd, EvalOptions* o) {
                   "Physical grasp: each pad's squeeze, N (the Franka Hand's continuous maximum is "
                   "70) " + default_text(o->grasp_force))
       ->check(CLI::Range(0.1, 70.0));
+  cmd->add_option("--collision-reflex", o->collision_reflex,
+                  "Physical grasp: stop the arm when a pad or the hand pushes the object harder "
+                  "than N newtons before the grasp (outcome 'collision reflex'; libfranka's "
+                  "examples use 20) (default: no reflex)")
+      ->check(CLI::Range(0.1, 1000.0));
   cmd->add_flag("--sequential-open", o->sequential_open,
                 "Sequential baseline with the gripper fully open until it stops (paper Fig. 11's "
                 "traditional method) instead of pre-shaped");

@@ -18,6 +18,8 @@ const char* to_string(Outcome outcome) {
       return "grasped while tracking";
     case Outcome::TableCollision:
       return "fingers in table";
+    case Outcome::CollisionReflex:
+      return "collision reflex";
     case Outcome::ConvergedOffTarget:
       return "converged off target";
     case Outcome::LostTarget:

@@ -244,6 +244,9 @@ void GraspProgram::validate() const {
   check::positive(where, "knock_distance", knock_distance);
   check::positive(where, "support_touch_force", support_touch_force);
   check::positive(where, "pad_touch_force", pad_touch_force);
+  if (collision_reflex_force) {
+    check::positive(where, "collision_reflex_force", *collision_reflex_force);
+  }
 }
 
 std::uint64_t start_stream_seed(std::uint64_t seed) {

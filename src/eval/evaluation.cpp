@@ -77,7 +77,10 @@ Json config_json(const EvalConfig& c) {
                           {"lifted_height_m", p.lifted_height},
                           {"knock_distance_m", p.knock_distance},
                           {"support_touch_force_n", p.support_touch_force},
-                          {"pad_touch_force_n", p.pad_touch_force}};
+                          {"pad_touch_force_n", p.pad_touch_force},
+                          {"collision_reflex_force_n", p.collision_reflex_force
+                                                           ? Json(*p.collision_reflex_force)
+                                                           : Json(nullptr)}};
     j["object_mass_kg"] = {c.mass_min, c.mass_max};
     j["object_friction"] = {c.friction_min, c.friction_max};
   }

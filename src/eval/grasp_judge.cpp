@@ -1,6 +1,7 @@
 #include "seegrasp/eval/grasp_judge.hpp"
 
 #include <algorithm>
+#include <optional>
 #include <cmath>
 
 namespace seegrasp::eval {
@@ -83,6 +84,12 @@ bool GraspJudge::on_step(const StepFacts& f) {
       end(Outcome::TableCollision);
       return true;
     }
+  }
+  const std::optional<double>& reflex = setup_.program.collision_reflex_force;
+  if (!triggered_ && reflex &&
+      std::max({f.left_pad_force, f.right_pad_force, f.hand_object_force}) > *reflex) {
+    end(Outcome::CollisionReflex);
+    return true;
   }
   if (holding_ && std::isnan(time_to_lift_) && f.rise >= setup_.program.lifted_height) {
     time_to_lift_ = f.time;

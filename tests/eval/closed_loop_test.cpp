@@ -400,6 +400,8 @@ TEST(EvalConfig, RejectsBadOptionsNamingTheField) {
   rejects([](EvalConfig& c) { c.objects.clear(); }, "objects");
   rejects([](EvalConfig& c) { c.mass_max = 0.01; }, "mass_max");
   rejects([](EvalConfig& c) { c.program.lifted_height = 0.2; }, "lifted_height");
+  rejects([](EvalConfig& c) { c.program.collision_reflex_force = 0.0; }, "collision_reflex_force");
+  rejects([](EvalConfig& c) { c.program.collision_reflex_force = NAN; }, "collision_reflex_force");
   rejects([](EvalConfig& c) { c.tilt_deg = 30; }, "tilt_deg");  // physical: no slope
   rejects([](EvalConfig& c) { c.controller = ControllerKind::Policy; }, "model");
   rejects([](EvalConfig& c) { c.max_time_s = NAN; }, "max_time_s");

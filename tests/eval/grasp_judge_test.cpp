@@ -97,6 +97,33 @@ TEST(GraspJudge, ThePeakContactForceCountsTheApproachOnly) {
   EXPECT_DOUBLE_EQ(j.peak_contact_force_before_grasp(), 75.0);
 }
 
+TEST(GraspJudge, TheCollisionReflexStopsAHardPushBeforeTheGraspOnly) {
+  JudgeSetup s = physical();
+  s.program.collision_reflex_force = 20.0;
+  GraspJudge j(s);
+  ASSERT_FALSE(j.on_tick(tick(0.0, false, 0.05, 0.08)));
+  EXPECT_FALSE(j.on_step(step(0.001, 0, 19.0, 5.0)));  // under the threshold: goes on
+  StepFacts palm = step(0.002);
+  palm.hand_object_force = 21.0;
+  EXPECT_TRUE(j.on_step(palm));  // the arm stops here
+  EXPECT_TRUE(j.ended());
+  EXPECT_EQ(j.outcome(), Outcome::CollisionReflex);
+  EXPECT_FALSE(j.success());
+  EXPECT_STREQ(to_string(Outcome::CollisionReflex), "collision reflex");
+
+  GraspJudge grasping(s);
+  approach(grasping);  // triggered
+  EXPECT_FALSE(grasping.on_step(step(1.1, 0, 40, 40)));  // the grasp's own squeeze
+  grasping.on_grasp_closed(step(1.1, 0, 40, 40), true);
+  EXPECT_TRUE(grasping.holding());
+
+  GraspJudge off(physical());  // no reflex: the push is only measured
+  ASSERT_FALSE(off.on_tick(tick(0.0, false, 0.05, 0.08)));
+  EXPECT_FALSE(off.on_step(palm));
+  EXPECT_FALSE(off.ended());
+  EXPECT_DOUBLE_EQ(off.peak_contact_force_before_grasp(), 21.0);
+}
+
 TEST(GraspJudge, APushBeyondTheKnockDistanceCountsEvenWhenLifted) {
   GraspJudge j(physical());
   approach(j, 0.015);

@@ -58,6 +58,8 @@ enum class Outcome : std::uint8_t {
   // Both.
   TableCollision,      // "fingers in table": pressed on a support (physical), or the virtual
                        // fingertips were in the table at the grasp
+  CollisionReflex,     // physical: the hand pushed the object harder than the program's
+                       // collision_reflex_force before the grasp, and the arm stopped
   LostTarget,          // no detection for SuccessCriteria::lost_target_s
   Timeout,             // max_time_s ran out (precision mode: no standstill in time)
   Standstill,          // precision mode: the arm came to rest; success says where

@@ -49,6 +49,7 @@ struct EvalOptions {
   std::string gripper = "physical";
   double grasp_force = eval::GraspProgram{}.grasp_force;
   std::optional<double> collision_reflex = eval::GraspProgram{}.collision_reflex_force;
+  std::string mass{eval::mass_model_name(eval::EvalConfig{}.mass_model)};
   bool sequential_open = false;
   bool ibvs_close_on_converge = false;
   bool precision = false;
@@ -197,6 +198,7 @@ eval::EvalRequest request_from(const EvalOptions& o, const Given& given) {
   c.objects = sim::parse_shape_list(o.objects, "--objects");
   c.program.grasp_force = o.grasp_force;
   c.program.collision_reflex_force = o.collision_reflex;
+  c.mass_model = eval::parse_mass_model(o.mass, "--mass");
   c.sequential_open = o.sequential_open;
   c.ibvs_close_on_converge = o.ibvs_close_on_converge;
   c.limits.head_precision = nn::parse_head_precision(o.head_precision, "--head-precision");
@@ -395,6 +397,10 @@ void add_grasp_options(CLI::App* cmd, EvalOptions* o) {
                   "than N newtons before the grasp (outcome 'collision reflex'; libfranka's "
                   "examples use 20) (default: no reflex)")
       ->check(CLI::Range(0.1, 1000.0));
+  cmd->add_option("--mass", o->mass,
+                  "Physical grasp: the object's mass, uniform (0.05-0.4 kg whatever its size) or "
+                  "density (each shape's typical density times its volume: docs/simulation.md) " +
+                      default_text(o->mass));
   cmd->add_flag("--sequential-open", o->sequential_open,
                 "Sequential baseline with the gripper fully open until it stops (paper Fig. 11's "
                 "traditional method) instead of pre-shaped");

@@ -22,6 +22,7 @@
 #include "seegrasp/expert/demo_generator.hpp"
 #include "seegrasp/nn/inference_session.hpp"
 #include "seegrasp/sim/inverse_kinematics.hpp"
+#include "seegrasp/sim/object_shape.hpp"
 #include "seegrasp/sim/panda.hpp"
 #include "seegrasp/vision/target_image.hpp"
 
@@ -407,7 +408,12 @@ sim::SceneConfig EpisodeRunner::Impl::draw_scene(const expert::DemoStart& start,
     }
   }
   // The material, drawn after everything the virtual episodes drew before it existed.
-  scene.material.mass = rng.uniform(config.mass_min, config.mass_max);
+  if (config.mass_model == MassModel::Density) {
+    const sim::DensityRange density = sim::typical_density(scene.object.kind);
+    scene.material.mass = rng.uniform(density.min, density.max) * scene.object.volume();
+  } else {
+    scene.material.mass = rng.uniform(config.mass_min, config.mass_max);
+  }
   scene.material.friction = rng.uniform(config.friction_min, config.friction_max);
   if (physical()) {
     r.mass = scene.material.mass;

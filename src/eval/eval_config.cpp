@@ -69,6 +69,16 @@ std::string_view motion_name(Motion motion) {
   return "?";
 }
 
+std::string_view mass_model_name(MassModel model) {
+  switch (model) {
+    case MassModel::Uniform:
+      return "uniform";
+    case MassModel::Density:
+      return "density";
+  }
+  return "?";
+}
+
 Scenario parse_scenario(std::string_view name, std::string_view where) {
   constexpr Scenario all[] = {Scenario::StaticTable, Scenario::Side, Scenario::Dynamic};
   return parse_named(name, where, all, &scenario_name);
@@ -83,6 +93,11 @@ ControllerKind parse_controller(std::string_view name, std::string_view where) {
 Motion parse_motion(std::string_view name, std::string_view where) {
   constexpr Motion all[] = {Motion::Line, Motion::Circle, Motion::Mixed};
   return parse_named(name, where, all, &motion_name);
+}
+
+MassModel parse_mass_model(std::string_view name, std::string_view where) {
+  constexpr MassModel all[] = {MassModel::Uniform, MassModel::Density};
+  return parse_named(name, where, all, &mass_model_name);
 }
 
 double default_max_time_s(Scenario scenario, bool precision) {

@@ -81,7 +81,10 @@ Json config_json(const EvalConfig& c) {
                           {"collision_reflex_force_n", p.collision_reflex_force
                                                            ? Json(*p.collision_reflex_force)
                                                            : Json(nullptr)}};
-    j["object_mass_kg"] = {c.mass_min, c.mass_max};
+    j["mass_model"] = std::string(mass_model_name(c.mass_model));
+    if (c.mass_model == MassModel::Uniform) {
+      j["object_mass_kg"] = {c.mass_min, c.mass_max};
+    }
     j["object_friction"] = {c.friction_min, c.friction_max};
   }
   if (c.controller == ControllerKind::Sequential) {

@@ -107,6 +107,20 @@ double ObjectShape::support(const Eigen::Vector3d& direction) const {
   return 0.0;
 }
 
+DensityRange typical_density(ObjectShape::Kind kind) {
+  switch (kind) {
+    case ObjectShape::Kind::Sphere:
+      return {350.0, 1100.0};  // tennis ball (hollow) .. lacrosse ball (solid rubber)
+    case ObjectShape::Kind::Apple:
+      return {800.0, 950.0};  // apples float
+    case ObjectShape::Kind::Cylinder:
+      return {35.0, 920.0};  // an empty aluminium can .. a full one (its envelope's volume)
+    case ObjectShape::Kind::Box:
+      return {90.0, 970.0};  // a cereal box .. a full juice carton
+  }
+  return {};
+}
+
 std::string_view shape_name(ObjectShape::Kind kind) {
   switch (kind) {
     case ObjectShape::Kind::Sphere:

@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <numbers>
 
 #include "seegrasp/core/error.hpp"
 #include "seegrasp/eval/episode_runner.hpp"
@@ -15,6 +16,7 @@
 #include "seegrasp/expert/demo_generator.hpp"
 #include "seegrasp/nn/model.hpp"
 #include "seegrasp/sim/camera.hpp"
+#include "seegrasp/sim/object_shape.hpp"
 #include "seegrasp/sim/panda.hpp"
 #include "seegrasp/vision/target_image.hpp"
 
@@ -122,6 +124,34 @@ TEST(VirtualGripper, ExpertReachesTheGraspThroughThePublicApi) {
   }
   EXPECT_DOUBLE_EQ(e.aggregate.success_rate, 1.0);
   EXPECT_FALSE(e.aggregate.physical);
+}
+
+TEST(ClosedLoop, DensityMassesFollowTheObjectsVolume) {
+  EvalConfig c = small(ControllerKind::Expert, 3);
+  c.mass_model = MassModel::Density;
+  c.mass_min = c.mass_max = 5.0;  // ignored by the density model
+  const Evaluation e = evaluate(c);
+  const sim::DensityRange range = sim::typical_density(sim::ObjectShape::Kind::Sphere);
+  for (const EpisodeResult& r : e.episodes) {
+    const double volume = 4.0 / 3.0 * std::numbers::pi * std::pow(r.ball_radius, 3);
+    EXPECT_GE(r.mass / volume, range.min * (1 - 1e-12)) << "episode " << r.index;
+    EXPECT_LE(r.mass / volume, range.max * (1 + 1e-12)) << "episode " << r.index;
+  }
+}
+
+TEST(ClosedLoop, AHeavyObjectInAWeakGraspSlips) {
+  // 2 kg (19.6 N) against at most 2 pads x 2 N x the friction: the grasp closes on both pads and
+  // the lift leaves the object behind.
+  EvalConfig c = small(ControllerKind::Expert, 1);
+  c.mass_min = c.mass_max = 2.0;
+  c.friction_min = c.friction_max = 0.5;
+  c.program.grasp_force = 2.0;
+  const Evaluation e = evaluate(c);
+  ASSERT_EQ(e.episodes.size(), 1u);
+  const EpisodeResult& r = e.episodes.front();
+  EXPECT_EQ(r.outcome, Outcome::Slipped) << to_string(r.outcome);
+  EXPECT_FALSE(r.success);
+  EXPECT_LT(r.lift_height, c.program.lifted_height);
 }
 
 TEST(SuccessRule, AConvergedGraspOutsideTheToleranceFails) {

@@ -53,14 +53,22 @@ enum class Motion {
   Mixed,   // even episodes line, odd episodes circle
 };
 
+// How an episode's object mass is drawn (physical gripper).
+enum class MassModel {
+  Uniform,  // "uniform": a mass in [mass_min, mass_max], independent of the object's size
+  Density,  // "density": sim::typical_density(shape) x the object's volume
+};
+
 // Names as on the command line: "static" | "side" | "dynamic", "policy" | "expert" | ...
 std::string_view scenario_name(Scenario scenario);
 std::string_view controller_name(ControllerKind kind);
 std::string_view motion_name(Motion motion);
+std::string_view mass_model_name(MassModel model);
 // Throw ConfigError naming `where` (e.g. "--scenario") and the allowed names.
 Scenario parse_scenario(std::string_view name, std::string_view where);
 ControllerKind parse_controller(std::string_view name, std::string_view where);
 Motion parse_motion(std::string_view name, std::string_view where);
+MassModel parse_mass_model(std::string_view name, std::string_view where);
 
 struct EvalConfig {
   Scenario scenario = Scenario::StaticTable;
@@ -109,6 +117,9 @@ struct EvalConfig {
   sim::WorldConfig::Gripper gripper = sim::WorldConfig::Gripper::Physical;
   GraspProgram program;
   // The object's material, drawn per episode (physical only): kg and friction coefficient.
+  // Uniform (the default, the figures so far): a mass in [mass_min, mass_max] whatever the size.
+  // Density: a density in sim::typical_density(shape) times the object's volume.
+  MassModel mass_model = MassModel::Uniform;
   double mass_min = 0.05, mass_max = 0.4;
   double friction_min = 0.5, friction_max = 1.0;
   // The baselines' gripper (controller_policies.hpp). Sequential: pre-shaped to the object's width

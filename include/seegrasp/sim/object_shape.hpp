@@ -43,6 +43,16 @@ struct ObjectShape {
   double support(const Eigen::Vector3d& direction) const;
 };
 
+// What such an object weighs per volume, kg/m^3, as the range a table's objects span
+// (docs/simulation.md, "Masses", gives the sources): a ball from a hollow tennis ball to a solid
+// rubber one, an apple, a drink can from empty to full, a carton from a cereal box to a full
+// juice carton. Mass = density x ObjectShape::volume().
+struct DensityRange {
+  double min = 0.0;
+  double max = 0.0;
+};
+DensityRange typical_density(ObjectShape::Kind kind);
+
 // "sphere" | "apple" | "cylinder" | "box".
 std::string_view shape_name(ObjectShape::Kind kind);
 // Throws ConfigError naming `where` and the allowed names.

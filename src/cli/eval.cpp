@@ -397,10 +397,13 @@ void add_grasp_options(CLI::App* cmd, EvalOptions* o) {
                   "than N newtons before the grasp (outcome 'collision reflex'; libfranka's "
                   "examples use 20) (default: no reflex)")
       ->check(CLI::Range(0.1, 1000.0));
+  const eval::EvalConfig defaults;
+  char uniform[64];
+  std::snprintf(uniform, sizeof uniform, "%g-%g kg", defaults.mass_min, defaults.mass_max);
   cmd->add_option("--mass", o->mass,
-                  "Physical grasp: the object's mass, uniform (0.05-0.4 kg whatever its size) or "
-                  "density (each shape's typical density times its volume: docs/simulation.md) " +
-                      default_text(o->mass));
+                  "Physical grasp: the object's mass, uniform (" + std::string(uniform) +
+                      " whatever its size) or density (each shape's typical density times its "
+                      "volume: docs/simulation.md) " + default_text(o->mass));
   cmd->add_flag("--sequential-open", o->sequential_open,
                 "Sequential baseline with the gripper fully open until it stops (paper Fig. 11's "
                 "traditional method) instead of pre-shaped");

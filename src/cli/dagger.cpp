@@ -40,6 +40,7 @@ struct DaggerOptions {
   double lr_gamma = kDefaults.retrain.lr_gamma;
   int batch = kDefaults.retrain.batch_size;
   double max_time = kDefaults.max_time_s;
+  double latency = kDefaults.episode.latency_s;
   std::string gripper = "physical";
   int threads = kDefaults.threads;
   bool resume = false;
@@ -68,6 +69,7 @@ void run_dagger(const DaggerOptions& o) {
                .batch_size = o.batch};
   c.max_time_s = o.max_time;
   c.episode.gripper = sim::parse_gripper(o.gripper, "--gripper");
+  c.episode.latency_s = o.latency;
   c.threads = o.threads;
   c.resume = o.resume;
   dagger::DaggerRun run(c);
@@ -111,8 +113,8 @@ void add_round_options(CLI::App* cmd, DaggerOptions* o) {
                       default_text(o->seed))
       ->check(seed_number());
   cmd->add_option("--rollouts", o->rollouts,
-                  "Scenarios to roll out in, comma-separated: static, side, precision, "
-                  "dynamic:<m/s>, fov:<deg> (default " +
+                  "Scenarios to roll out in, comma-separated: static, side, clutter, "
+                  "precision, dynamic:<m/s>, fov:<deg> (default " +
                       o->rollouts + ")");
   cmd->add_option("--evaluation", o->evaluation,
                   "Held-out scenarios evaluated on the starting policy and after every round, "
@@ -162,6 +164,10 @@ void add_run_options(CLI::App* cmd, DaggerOptions* o) {
                   "Simulated seconds per episode (default: seegrasp eval's, 8; dynamic 10; "
                   "precision 12)")
       ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--latency", o->latency,
+                  "Seconds from a camera frame to its command at the 1 kHz stage, in rollouts "
+                  "and evaluation " + default_text(o->latency))
+      ->check(CLI::Range(0.0, 1.0));
   cmd->add_option("--gripper", o->gripper,
                   "Rollouts and evaluation with the physical Franka Hand (default: grasp, lift "
                   "and hold decide success, as in seegrasp eval) or the paper's virtual gripper "

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "command.hpp"
+#include "vocabulary.hpp"
 #include "whole_number.hpp"
 #include "seegrasp/core/atomic_file.hpp"
 #include "seegrasp/core/error.hpp"
@@ -40,6 +41,7 @@ struct DemoOptions {
   std::uint64_t pairs = 16000;
   int epochs = 0;  // 0: the quick recipe's
   int episodes = 40;
+  double latency = eval::kDefaultLatency;
   std::uint64_t seed = 0;
   int threads = 0;
 };
@@ -58,7 +60,7 @@ struct Run {
   eval::EvalConfig config;
 };
 
-std::vector<Run> demo_runs(const fs::path& model, int episodes, int threads) {
+std::vector<Run> demo_runs(const fs::path& model, int episodes, double latency, int threads) {
   // Physical grasps (the Franka Hand grasps, lifts and holds) unless stated otherwise.
   auto make = [&](eval::ControllerKind kind, eval::Scenario scenario, bool precision,
                   sim::ObjectShape::Kind object = sim::ObjectShape::Kind::Sphere) {
@@ -69,6 +71,7 @@ std::vector<Run> demo_runs(const fs::path& model, int episodes, int threads) {
     c.precision = precision;
     c.model = model;
     c.episodes = episodes;
+    c.latency_s = latency;
     c.seed = 1000;  // held out: starts differ from the dataset's (eval_config.hpp)
     c.threads = threads;
     c.image_size = 96;  // the quick network's input, for the baselines too
@@ -255,7 +258,7 @@ void run_demo(const DemoOptions& o) {
   };
   timed("generate dataset.h5", f.dataset, [&] { generate_step(o, f); });
   timed("train model.safetensors", f.model, [&] { train_step(o, f); });
-  const std::vector<Run> runs = demo_runs(f.model, o.episodes, o.threads);
+  const std::vector<Run> runs = demo_runs(f.model, o.episodes, o.latency, o.threads);
   auto t = Clock::now();
   const auto fresh = evaluate_step(o, f, runs);
   steps.push_back({"evaluate (" + std::to_string(runs.size()) + " runs)", since(t)});
@@ -288,6 +291,10 @@ void add_demo_command(CLI::App& app) {
       ->check(CLI::Range(0, 1000));
   cmd->add_option("--episodes", o->episodes, "Episodes per evaluation (default 40)")
       ->check(CLI::Range(1, 100000));
+  cmd->add_option("--latency", o->latency,
+                  "Seconds from a camera frame to its command at the 1 kHz stage in every "
+                  "evaluation " + default_text(eval::kDefaultLatency))
+      ->check(CLI::Range(0.0, 1.0));
   cmd->add_option("--seed", o->seed, "Seed of the dataset and the training (default 0)")
       ->check(seed_number());
   cmd->add_option("--threads", o->threads, "Threads for every step (default 0 = all cores)")

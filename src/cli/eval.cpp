@@ -52,6 +52,10 @@ struct EvalOptions {
   std::string mass{eval::mass_model_name(eval::EvalConfig{}.mass_model)};
   bool sequential_open = false;
   bool ibvs_close_on_converge = false;
+  std::string ibvs_gain;  // "L0,LINF"; empty: IbvsConfig's
+  double ibvs_close_tolerance = eval::IbvsConfig{}.close_tolerance;
+  double sequential_close_error = 0.0;  // 0: at convergence
+  int sequential_steady_ticks = eval::ImageCloseTrigger{}.steady_ticks;
   bool precision = false;
   bool align_fingers = false;
   bool feed_forward = eval::EvalConfig{}.expert_feed_forward;
@@ -136,6 +140,12 @@ std::string summary(const eval::Evaluation& e) {
                   a.grasp_force_n_median, a.contact_force_before_grasp_n_median,
                   a.contact_force_before_grasp_n_p90, a.contact_force_before_grasp_n_max);
     physical = line;
+    if (std::isfinite(a.neighbour_disturbed_rate)) {
+      std::snprintf(line, sizeof line,
+                    "  clutter: a neighbour disturbed (moved > %.0f mm) in %.1f%% of the episodes\n",
+                    1e3 * e.config.clutter.disturbed_distance, 100.0 * a.neighbour_disturbed_rate);
+      physical += line;
+    }
     for (const eval::Aggregate::PerObject& po : a.per_object) {
       std::snprintf(line, sizeof line, "    %-8s %d/%d lifted\n", po.shape.c_str(),
                     po.successes, po.episodes);
@@ -201,6 +211,20 @@ eval::EvalRequest request_from(const EvalOptions& o, const Given& given) {
   c.mass_model = eval::parse_mass_model(o.mass, "--mass");
   c.sequential_open = o.sequential_open;
   c.ibvs_close_on_converge = o.ibvs_close_on_converge;
+  c.ibvs.close_tolerance = o.ibvs_close_tolerance;
+  if (!o.ibvs_gain.empty()) {
+    const std::vector<double> gain = parse_number_list(o.ibvs_gain, "--ibvs-gain");
+    if (gain.size() != 2) {
+      throw ConfigError("--ibvs-gain = \"" + o.ibvs_gain +
+                        "\": expected L0,LINF in 1/s, the gain at zero error and far away");
+    }
+    c.ibvs.gain_at_zero = gain[0];
+    c.ibvs.gain_at_infinity = gain[1];
+  }
+  if (o.sequential_close_error > 0) {
+    c.sequential_trigger = eval::ImageCloseTrigger{.close_error = o.sequential_close_error,
+                                                   .steady_ticks = o.sequential_steady_ticks};
+  }
   c.limits.head_precision = nn::parse_head_precision(o.head_precision, "--head-precision");
   if (o.max_time > 0) c.max_time_s = o.max_time;
   if (!o.ball_radius.empty()) {
@@ -220,8 +244,8 @@ eval::EvalRequest request_from(const EvalOptions& o, const Given& given) {
                       o.scenario + ")");
   }
   if (given.tilt && c.scenario == eval::Scenario::Side) {
-    throw ConfigError("--tilt applies to the table scenarios (static, dynamic): in the side "
-                      "scenario the ball is held in the air");
+    throw ConfigError("--tilt applies to the table scenarios (static, dynamic, clutter): in the "
+                      "side scenario the ball is held in the air");
   }
   return r;
 }
@@ -368,7 +392,9 @@ void add_episode_options(CLI::App* cmd, EvalOptions* o, const eval::EvalConfig& 
       ->check(seed_number());
   cmd->add_option("--scenario", o->scenario,
                   "static (up-down grasp, ball on the table), side (camera looking horizontally "
-                  "at a ball in the air) or dynamic (ball moving on the table) " +
+                  "at a ball in the air), dynamic (ball moving on the table) or clutter (static "
+                  "with 2-4 rigid neighbours 6-12 cm away, that the fingers can push; the colour "
+                  "camera draws them) " +
                       default_text(o->scenario));
   cmd->add_option("--controller", o->controller,
                   "policy (the trained network), expert (ground-truth field, an upper bound), "
@@ -410,6 +436,25 @@ void add_grasp_options(CLI::App* cmd, EvalOptions* o) {
   cmd->add_flag("--ibvs-close-on-converge", o->ibvs_close_on_converge,
                 "IBVS baseline with the gripper fully open until it stops instead of pre-shaped "
                 "and closing inside its feature-error tolerance");
+  char gain[64];
+  std::snprintf(gain, sizeof gain, "%g,%g", defaults.ibvs.gain_at_zero,
+                defaults.ibvs.gain_at_infinity);
+  cmd->add_option("--ibvs-gain", o->ibvs_gain,
+                  "IBVS's adaptive gain L0,LINF in 1/s: at zero feature error and far away "
+                  "(default " + std::string(gain) + ")");
+  cmd->add_option("--ibvs-close-tolerance", o->ibvs_close_tolerance,
+                  "IBVS closes the pre-shaped hand once its normalised feature error is below "
+                  "this " + default_text(o->ibvs_close_tolerance))
+      ->check(CLI::Range(0.0, 1.0));
+  cmd->add_option("--sequential-close-error", o->sequential_close_error,
+                  "Sequential closes once the disc's normalised feature error has stayed below "
+                  "this for --sequential-steady-ticks frames, while the arm may still move; 0 = "
+                  "when it converges (default 0)")
+      ->check(CLI::Range(0.0, 1.0));
+  cmd->add_option("--sequential-steady-ticks", o->sequential_steady_ticks,
+                  "Frames in a row for --sequential-close-error " +
+                      default_text(o->sequential_steady_ticks))
+      ->check(CLI::Range(1, 1000));
 }
 
 // The scene and what is swept in it; returns the options whose presence a rule checks.

@@ -15,8 +15,8 @@ namespace {
 
 constexpr const char* kWhere = "DaggerConfig";
 constexpr const char* kForms =
-    "static, side, precision, dynamic:<speed m/s> (e.g. dynamic:0.05) or fov:<deg> (e.g. "
-    "fov:135)";
+    "static, side, clutter, precision, dynamic:<speed m/s> (e.g. dynamic:0.05) or fov:<deg> "
+    "(e.g. fov:135)";
 // The Panda's Cartesian speed limit: a faster ball could not be followed, and a number beyond it
 // is most likely a speed in mm/s, as they were written before version 1.
 constexpr double kMaxTargetSpeed = 1.7;  // m/s
@@ -51,6 +51,8 @@ std::string ScenarioSpec::name() const {
       return "dynamic:" + number_text(target_speed);
     case eval::Scenario::StaticTable:
       return fov_deg > 0.0 ? "fov:" + number_text(fov_deg) : "static";
+    case eval::Scenario::Clutter:
+      return "clutter";
   }
   return "?";
 }
@@ -74,6 +76,10 @@ ScenarioSpec parse_scenario_spec(std::string_view text, std::string_view where) 
   if (text == "static") return s;
   if (text == "side") {
     s.scenario = eval::Scenario::Side;
+    return s;
+  }
+  if (text == "clutter") {
+    s.scenario = eval::Scenario::Clutter;
     return s;
   }
   if (text == "precision") {

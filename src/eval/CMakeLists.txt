@@ -12,12 +12,14 @@ seegrasp_add_module(eval
     metrics.cpp
     expert_policy.cpp
     sequential_policy.cpp
+    disc_features.cpp
     ibvs_policy.cpp
     episode_result.cpp
     observation_source.cpp
     grasp_judge.cpp
     episode_metrics.cpp
     arm_driver.cpp
+    clutter.cpp
     episode_runner.cpp
     evaluation.cpp
     perception.cpp

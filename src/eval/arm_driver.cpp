@@ -26,9 +26,14 @@ ArmDriver::ArmDriver(sim::World& world, const control::ControllerConfig& config,
 }
 
 ArmDriver::Period ArmDriver::run(const control::Command& command, Fingers fingers,
-                                 const std::function<bool()>& after_step) {
+                                 const std::function<bool()>& after_step, Origin origin) {
   Period period;
-  in_flight_.emplace_back(tick_ * ms_per_tick_ + latency_ms_, command);
+  if (origin == Origin::Program) {
+    in_flight_.clear();
+    in_flight_.emplace_back(tick_ * ms_per_tick_, command);
+  } else {
+    in_flight_.emplace_back(tick_ * ms_per_tick_ + latency_ms_, command);
+  }
   Eigen::Vector3d tick_sum = Eigen::Vector3d::Zero(), step_sum = Eigen::Vector3d::Zero();
   int ms = 0;
   for (int m = 0; m < ms_per_tick_; ++m) {

@@ -22,6 +22,10 @@ class ArmDriver {
   ArmDriver(sim::World& world, const control::ControllerConfig& config, double latency_s);
 
   enum class Fingers { Follow, Leave };
+  // Where a command comes from: a camera frame (the controller's output: it reaches the 1 kHz loop
+  // after the latency) or the integrator's own program (the lift and the hold: no camera in its
+  // path, so it takes over at once and what was still in flight is dropped).
+  enum class Origin { Camera, Program };
   // Runs the period that follows `command` (the controller's output for this tick). `after_step`
   // runs after every physics step; it returns true to stop the period early. Returns the mean of
   // the period's 1 kHz outputs (m/s, base frame) and whether it was stopped.
@@ -30,7 +34,7 @@ class ArmDriver {
     bool stopped = false;
   };
   Period run(const control::Command& command, Fingers fingers,
-             const std::function<bool()>& after_step);
+             const std::function<bool()>& after_step, Origin origin = Origin::Camera);
 
   const MotionPeaks& command_peaks() const { return peaks_; }
 

@@ -57,8 +57,14 @@ control::Observation CameraSource::observe(const sim::World& world) {
     }
     perception_.begin_episode(index_, scene.table, visible_body(scene.object, base_T_object),
                               scenery);
+    std::vector<sim::VisibleBody> neighbours;
+    for (const sim::Neighbour& n : scene.neighbours) {
+      neighbours.push_back(visible_body(n.shape, n.base_T_neighbour));
+    }
+    perception_.add_neighbours(neighbours);
     new_episode_ = false;
   }
+  if (!world.scene().neighbours.empty()) perception_.move_neighbours(world.base_T_neighbours());
   world.render_object_mask(mask_);
   return perception_.observe(world.camera(), world.base_T_camera(), base_T_object, mask_);
 }

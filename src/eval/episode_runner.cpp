@@ -7,6 +7,7 @@
 #include <optional>
 
 #include "arm_driver.hpp"
+#include "clutter.hpp"
 #include "seegrasp/control/observation.hpp"
 #include "seegrasp/core/error.hpp"
 #include "seegrasp/core/rng.hpp"
@@ -46,6 +47,12 @@ Eigen::Matrix3d fingers_along_level_line(const Eigen::Isometry3d& base_T_camera,
   if (angle > std::numbers::pi / 2) angle -= std::numbers::pi;
   if (angle < -std::numbers::pi / 2) angle += std::numbers::pi;
   return Eigen::AngleAxisd(angle, axis).toRotationMatrix() * r;
+}
+
+// The clutter scenario's neighbours, on a stream of their own.
+std::uint64_t clutter_stream_seed(std::uint64_t seed) {
+  std::uint64_t state = seed ^ 0x636c75747465722dULL;  // "clutter-"
+  return splitmix64(state);
 }
 
 // Per-episode draws other than the start (tilt azimuth, motion), on their own stream.
@@ -203,9 +210,15 @@ struct EpisodeRunner::Impl {
         return {control::Controller::from_model(model, cc, config.model.string()), nullptr};
       case ControllerKind::Expert:
         return baseline(expert());
-      case ControllerKind::Sequential:
+      case ControllerKind::Sequential: {
+        const double held = config.sequential_open ? 1.0 : preshaped;
+        if (!config.sequential_trigger) {
+          return baseline(std::make_unique<SequentialPolicy>(expert(), held));
+        }
         return baseline(std::make_unique<SequentialPolicy>(
-            expert(), config.sequential_open ? 1.0 : preshaped));
+            expert(), held, *config.sequential_trigger,
+            DiscFeatures(input.size, config.fov_deg, sampling.world.target)));
+      }
       case ControllerKind::Ibvs: {
         IbvsConfig ibvs = config.ibvs;
         if (config.ibvs_close_on_converge) ibvs.close_tolerance = 0.0;
@@ -262,6 +275,7 @@ struct EpisodeRunner::Impl {
     f.hand_object_force = c.hand_object_force;
     f.left_pad_force = c.left_pad_force;
     f.right_pad_force = c.right_pad_force;
+    f.neighbour_force = c.robot_neighbour_force;
     f.rise = p.z() - rest_z;
     return f;
   }
@@ -336,6 +350,11 @@ EpisodeResult EpisodeRunner::Impl::run(std::uint64_t index, const EpisodeOptions
     r.grasp_force = judge.holding() ? judge.grasp_force() : kNaN;
     r.lift_height = world.base_p_object().z() - setup->rest_z;
   }
+  if (!setup->scene.neighbours.empty()) {
+    r.neighbour_displacement =
+        detail::largest_neighbour_displacement(setup->scene.neighbours, world.base_T_neighbours());
+    r.neighbour_disturbed = r.neighbour_displacement > config.clutter.disturbed_distance;
+  }
   r.duration_s = world.time();
   paper_metrics(r, ec, end.policy_ran);
   compute_trace_metrics(end.trace,
@@ -372,6 +391,17 @@ std::optional<EpisodeSetup> EpisodeRunner::Impl::set_up(std::uint64_t index, Epi
   if (!ik.success) return std::nullopt;
   r.grasp_distance = s.start.grasp_distance;
   s.scene.path = trajectory(s.start.base_p_ball, s.scene.table, index, rng);
+  if (config.scenario == Scenario::Clutter) {
+    // On their own stream: the other draws stay those of the static scenario.
+    Rng clutter_rng = Rng::for_item(clutter_stream_seed(config.seed), index);
+    Eigen::Isometry3d base_T_object = Eigen::Isometry3d::Identity();
+    base_T_object.linear() = s.scene.base_R_object;
+    base_T_object.translation() = s.start.base_p_ball;
+    s.scene.neighbours =
+        detail::draw_neighbours(config.clutter, s.scene, base_T_object, config.friction_min,
+                                config.friction_max, clutter_rng);
+    r.neighbours = static_cast<int>(s.scene.neighbours.size());
+  }
   s.scene.start_q = Eigen::VectorXd(ik.q);
   world.set_scene(s.scene);
   s.closing_width =
@@ -559,8 +589,12 @@ void EpisodeRunner::Impl::grasp_and_lift(EpisodeResult& r, GraspJudge& judge,
   std::uint64_t sequence = last.sequence;
   // One tick of the program: `c` through the 1 kHz loop with the fingers left to the grasp.
   auto run = [&](const control::Command& c, EpisodePhase phase, bool observed) {
+    // The servo's commands during the grasp come from camera frames; the lift and the hold are
+    // the integrator's program.
+    const auto origin = phase == EpisodePhase::Grasp ? detail::ArmDriver::Origin::Camera
+                                                     : detail::ArmDriver::Origin::Program;
     const detail::ArmDriver::Period p =
-        driver.run(c, detail::ArmDriver::Fingers::Leave, after_step);
+        driver.run(c, detail::ArmDriver::Fingers::Leave, after_step, origin);
     if (options.keep_trace || options.observer) {
       TickRecord t = record(c, true, r.grasp_distance, phase);
       t.sent_mean = p.mean_velocity;

@@ -39,6 +39,8 @@ std::string_view scenario_name(Scenario scenario) {
       return "side";
     case Scenario::Dynamic:
       return "dynamic";
+    case Scenario::Clutter:
+      return "clutter";
   }
   return "?";
 }
@@ -80,7 +82,8 @@ std::string_view mass_model_name(MassModel model) {
 }
 
 Scenario parse_scenario(std::string_view name, std::string_view where) {
-  constexpr Scenario all[] = {Scenario::StaticTable, Scenario::Side, Scenario::Dynamic};
+  constexpr Scenario all[] = {Scenario::StaticTable, Scenario::Side, Scenario::Dynamic,
+                              Scenario::Clutter};
   return parse_named(name, where, all, &scenario_name);
 }
 
@@ -98,6 +101,26 @@ Motion parse_motion(std::string_view name, std::string_view where) {
 MassModel parse_mass_model(std::string_view name, std::string_view where) {
   constexpr MassModel all[] = {MassModel::Uniform, MassModel::Density};
   return parse_named(name, where, all, &mass_model_name);
+}
+
+void ClutterConfig::validate(const char* where) const {
+  if (neighbours_min < 0 || neighbours_min > 8) {
+    check::fail(where, "neighbours_min", neighbours_min, "an integer in [0, 8]");
+  }
+  if (neighbours_max < neighbours_min || neighbours_max > 8) {
+    check::fail(where, "neighbours_max", neighbours_max, "an integer in [neighbours_min, 8]");
+  }
+  check::positive(where, "distance_min", distance_min);
+  check::in_range(where, "distance_max", distance_max, distance_min, 1.0);
+  check::in_range(where, "gap_min", gap_min, 0.0, 0.5);
+  check::positive(where, "size_min", size_min);
+  check::in_range(where, "size_max", size_max, size_min, 0.2);
+  check::positive(where, "can_height_min", can_height_min);
+  check::in_range(where, "can_height_max", can_height_max, can_height_min, 0.5);
+  check::positive(where, "carton_half_height_min", carton_half_height_min);
+  check::in_range(where, "carton_half_height_max", carton_half_height_max, carton_half_height_min,
+                  0.25);
+  check::positive(where, "disturbed_distance", disturbed_distance);
 }
 
 double default_max_time_s(Scenario scenario, bool precision) {
@@ -123,6 +146,14 @@ void EvalConfig::validate() const {
   }
   check::non_negative(kWhere, "target_speed", target_speed);
   check::positive(kWhere, "circle_radius", circle_radius);
+  clutter.validate("EvalConfig.clutter");
+  if (sequential_trigger) {
+    if (sequential_open) {
+      check::fail(kWhere, "sequential_trigger", "(set)",
+                  "unset with sequential_open (the paper's baseline closes at convergence)");
+    }
+    sequential_trigger->validate();
+  }
   check::positive(kWhere, "ball_radius_min", ball_radius_min);
   check::positive(kWhere, "ball_radius_max", ball_radius_max);
   if (ball_radius_max < ball_radius_min) {

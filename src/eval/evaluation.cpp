@@ -43,6 +43,73 @@ double percentile(std::vector<double> values, double p) {
 // Upper edges (m) of the distance bins of the synergy table.
 constexpr double kSynergyBins[] = {0.005, 0.01, 0.02, 0.04, 0.08, 0.16, 0.32};
 
+// The physical grasp's program and the object's material.
+Json grasp_program_json(const EvalConfig& c) {
+  const GraspProgram& p = c.program;
+  return {{"grasp_force_n", p.grasp_force},
+          {"grasp_speed_m_s", p.grasp_speed},
+          {"grasp_timeout_s", p.grasp_timeout_s},
+          {"lift_height_m", p.lift_height},
+          {"lift_speed_m_s", p.lift_speed},
+          {"hold_s", p.hold_s},
+          {"lifted_height_m", p.lifted_height},
+          {"knock_distance_m", p.knock_distance},
+          {"support_touch_force_n", p.support_touch_force},
+          {"pad_touch_force_n", p.pad_touch_force},
+          {"collision_reflex_force_n",
+           p.collision_reflex_force ? Json(*p.collision_reflex_force) : Json(nullptr)}};
+}
+
+Json success_json(const SuccessCriteria& s) {
+  return {{"position_tolerance_fraction_of_radius", s.position_tolerance_fraction},
+          {"width_tolerance_m", s.width_tolerance},
+          {"hold_ticks", s.hold_ticks},
+          {"finger_tip_depth_m", s.finger_tip_depth},
+          {"finger_thickness_m", s.finger_thickness},
+          {"finger_breadth_m", s.finger_breadth},
+          {"table_clearance_m", s.table_clearance},
+          {"lost_target_s", s.lost_target_s},
+          {"standstill_speed_m_s", s.standstill_speed},
+          {"standstill_ticks", s.standstill_ticks}};
+}
+
+Json ibvs_json(const EvalConfig& c) {
+  return {{"gain_at_zero", c.ibvs.gain_at_zero},
+          {"gain_at_infinity", c.ibvs.gain_at_infinity},
+          {"gain_slope", c.ibvs.gain_slope},
+          {"max_speed", c.ibvs.max_speed},
+          {"close_tolerance", c.ibvs_close_on_converge ? 0.0 : c.ibvs.close_tolerance},
+          {"gripper", c.ibvs_close_on_converge ? "open until converged"
+                                               : "pre-shaped, closes inside tolerance"},
+          {"preshape_margin_m", c.preshape_margin}};
+}
+
+Json clutter_json(const ClutterConfig& c) {
+  return {{"neighbours", {c.neighbours_min, c.neighbours_max}},
+          {"distance_m", {c.distance_min, c.distance_max}},
+          {"gap_min_m", c.gap_min},
+          {"size_m", {c.size_min, c.size_max}},
+          {"can_height_m", {c.can_height_min, c.can_height_max}},
+          {"carton_half_height_m", {c.carton_half_height_min, c.carton_half_height_max}},
+          {"disturbed_distance_m", c.disturbed_distance},
+          {"bodies", "rigid (physical gripper), drawn by the colour camera"}};
+}
+
+// The scene: where the object is and how it moves.
+void put_scene(Json& j, const EvalConfig& c) {
+  j["tilt_deg"] = c.tilt_deg;
+  j["align_fingers"] = c.align_fingers;
+  j["target_speed_m_s"] = c.scenario == Scenario::Dynamic ? Json(c.target_speed) : Json(nullptr);
+  j["motion"] =
+      c.scenario == Scenario::Dynamic ? Json(std::string(motion_name(c.motion))) : Json(nullptr);
+  j["circle_radius_m"] = c.circle_radius;
+  j["clutter"] = c.scenario == Scenario::Clutter ? clutter_json(c.clutter) : Json(nullptr);
+  j["ball_radius_m"] = {c.ball_radius_min, c.ball_radius_max};
+  Json shapes = Json::array();
+  for (const sim::ObjectShape::Kind k : c.objects) shapes.push_back(std::string(sim::shape_name(k)));
+  j["objects"] = shapes;
+}
+
 Json config_json(const EvalConfig& c) {
   Json j;
   j["scenario"] = std::string(scenario_name(c.scenario));
@@ -52,44 +119,24 @@ Json config_json(const EvalConfig& c) {
   j["seed"] = c.seed;
   j["fov_deg"] = c.fov_deg;
   j["perception"] = c.perception.describe();
-  j["tilt_deg"] = c.tilt_deg;
-  j["align_fingers"] = c.align_fingers;
+  put_scene(j, c);
   if (c.expert_feed_forward) j["expert_feed_forward"] = true;
   j["funnel_slope"] = c.funnel_slope;
-  j["target_speed_m_s"] = c.scenario == Scenario::Dynamic ? Json(c.target_speed) : Json(nullptr);
-  j["motion"] =
-      c.scenario == Scenario::Dynamic ? Json(std::string(motion_name(c.motion))) : Json(nullptr);
-  j["circle_radius_m"] = c.circle_radius;
-  j["ball_radius_m"] = {c.ball_radius_min, c.ball_radius_max};
-  Json shapes = Json::array();
-  for (const sim::ObjectShape::Kind k : c.objects) shapes.push_back(std::string(sim::shape_name(k)));
-  j["objects"] = shapes;
-  const bool physical = c.gripper == sim::WorldConfig::Gripper::Physical;
   j["gripper"] = std::string(sim::gripper_name(c.gripper));
-  if (physical) {
-    const GraspProgram& p = c.program;
-    j["grasp_program"] = {{"grasp_force_n", p.grasp_force},
-                          {"grasp_speed_m_s", p.grasp_speed},
-                          {"grasp_timeout_s", p.grasp_timeout_s},
-                          {"lift_height_m", p.lift_height},
-                          {"lift_speed_m_s", p.lift_speed},
-                          {"hold_s", p.hold_s},
-                          {"lifted_height_m", p.lifted_height},
-                          {"knock_distance_m", p.knock_distance},
-                          {"support_touch_force_n", p.support_touch_force},
-                          {"pad_touch_force_n", p.pad_touch_force},
-                          {"collision_reflex_force_n", p.collision_reflex_force
-                                                           ? Json(*p.collision_reflex_force)
-                                                           : Json(nullptr)}};
+  if (c.gripper == sim::WorldConfig::Gripper::Physical) {
+    j["grasp_program"] = grasp_program_json(c);
     j["mass_model"] = std::string(mass_model_name(c.mass_model));
-    if (c.mass_model == MassModel::Uniform) {
-      j["object_mass_kg"] = {c.mass_min, c.mass_max};
-    }
+    if (c.mass_model == MassModel::Uniform) j["object_mass_kg"] = {c.mass_min, c.mass_max};
     j["object_friction"] = {c.friction_min, c.friction_max};
   }
   if (c.controller == ControllerKind::Sequential) {
     j["sequential_gripper"] = c.sequential_open ? "open until converged" : "pre-shaped";
     j["preshape_margin_m"] = c.preshape_margin;
+    j["sequential_close"] =
+        c.sequential_trigger
+            ? Json{{"feature_error", c.sequential_trigger->close_error},
+                   {"steady_ticks", c.sequential_trigger->steady_ticks}}
+            : Json("at convergence");
   }
   j["precision"] = c.precision;
   j["image_size"] = c.image_size;
@@ -97,26 +144,8 @@ Json config_json(const EvalConfig& c) {
   j["max_time_s"] = c.approach_time_s();
   j["latency_s"] = c.latency_s;
   j["limits"] = c.limits.to_string();
-  j["success"] = {{"position_tolerance_fraction_of_radius", c.success.position_tolerance_fraction},
-                  {"width_tolerance_m", c.success.width_tolerance},
-                  {"hold_ticks", c.success.hold_ticks},
-                  {"finger_tip_depth_m", c.success.finger_tip_depth},
-                  {"finger_thickness_m", c.success.finger_thickness},
-                  {"finger_breadth_m", c.success.finger_breadth},
-                  {"table_clearance_m", c.success.table_clearance},
-                  {"lost_target_s", c.success.lost_target_s},
-                  {"standstill_speed_m_s", c.success.standstill_speed},
-                  {"standstill_ticks", c.success.standstill_ticks}};
-  if (c.controller == ControllerKind::Ibvs) {
-    j["ibvs"] = {{"gain_at_zero", c.ibvs.gain_at_zero},
-                 {"gain_at_infinity", c.ibvs.gain_at_infinity},
-                 {"gain_slope", c.ibvs.gain_slope},
-                 {"max_speed", c.ibvs.max_speed},
-                 {"close_tolerance", c.ibvs_close_on_converge ? 0.0 : c.ibvs.close_tolerance},
-                 {"gripper", c.ibvs_close_on_converge ? "open until converged"
-                                                      : "pre-shaped, closes inside tolerance"},
-                 {"preshape_margin_m", c.preshape_margin}};
-  }
+  j["success"] = success_json(c.success);
+  if (c.controller == ControllerKind::Ibvs) j["ibvs"] = ibvs_json(c);
   j["arm_stepping"] = "World::substep per physics step (4 ms) with the mean of its 1 kHz "
                       "CommandFilter outputs, base frame";
   return j;
@@ -152,6 +181,9 @@ Json episode_json(const EpisodeResult& e) {
   j["knocked"] = e.knocked;
   j["contact_force_before_grasp_n"] = number(e.peak_contact_force_before_grasp);
   j["grasp_force_n"] = number(e.grasp_force);
+  j["neighbours"] = e.neighbours;
+  j["neighbour_displacement_mm"] = mm(e.neighbour_displacement);
+  j["neighbour_disturbed"] = e.neighbour_disturbed;
   j["lift_height_mm"] = mm(e.lift_height);
   j["gamma"] = number(e.gamma);
   j["ew"] = number(e.ew);
@@ -204,6 +236,7 @@ constexpr RealField kRealFields[] = {
     {"contact_force_before_grasp_n_median", &Aggregate::contact_force_before_grasp_n_median},
     {"contact_force_before_grasp_n_p90", &Aggregate::contact_force_before_grasp_n_p90},
     {"contact_force_before_grasp_n_max", &Aggregate::contact_force_before_grasp_n_max},
+    {"neighbour_disturbed_rate", &Aggregate::neighbour_disturbed_rate},
     {"grasp_distance_mm_mean", &Aggregate::grasp_distance_mm_mean},
     {"path_length_m_mean", &Aggregate::path_length_m_mean},
     {"peak_accel_command_m_s2_max", &Aggregate::peak_accel_command_max},
@@ -287,6 +320,7 @@ struct EpisodeSamples {
   std::map<std::string, int> outcomes;
   std::map<sim::ObjectShape::Kind, Aggregate::PerObject> per_object;
   int knocked = 0;
+  int with_neighbours = 0, neighbour_disturbed = 0;
 };
 
 // Counts and maxima go straight into the aggregate; the rest is gathered for the statistics.
@@ -298,6 +332,8 @@ void collect(const EpisodeResult& e, Aggregate& a, EpisodeSamples& s) {
   ++o.episodes;
   if (e.success) ++o.successes;
   if (e.knocked) ++s.knocked;
+  if (e.neighbours > 0) ++s.with_neighbours;
+  if (e.neighbour_disturbed) ++s.neighbour_disturbed;
   if (e.outcome == Outcome::StartFailed) return;
   s.lift.push_back(e.time_to_lift_s);
   s.displacement_mm.push_back(e.displacement_before_grasp * 1e3);
@@ -366,6 +402,9 @@ void summarise_physical(const EpisodeSamples& s, Aggregate& a) {
   a.contact_force_before_grasp_n_median = median(s.contact_force);
   a.contact_force_before_grasp_n_p90 = percentile(s.contact_force, 0.9);
   a.contact_force_before_grasp_n_max = percentile(s.contact_force, 1.0);
+  if (s.with_neighbours > 0) {
+    a.neighbour_disturbed_rate = static_cast<double>(s.neighbour_disturbed) / s.with_neighbours;
+  }
 }
 
 }  // namespace

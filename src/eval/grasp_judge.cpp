@@ -76,7 +76,8 @@ bool GraspJudge::on_step(const StepFacts& f) {
   if (ended_) return true;
   if (!triggered_) {
     peak_contact_force_ = std::max({peak_contact_force_, f.left_pad_force, f.right_pad_force,
-                                    f.hand_object_force, f.robot_support_force});
+                                    f.hand_object_force, f.robot_support_force,
+                                    f.neighbour_force});
   }
   if (!closed_grasp_) {
     max_displacement_ = std::max(max_displacement_, f.displacement);
@@ -87,7 +88,8 @@ bool GraspJudge::on_step(const StepFacts& f) {
   }
   const std::optional<double>& reflex = setup_.program.collision_reflex_force;
   if (!triggered_ && reflex &&
-      std::max({f.left_pad_force, f.right_pad_force, f.hand_object_force}) > *reflex) {
+      std::max({f.left_pad_force, f.right_pad_force, f.hand_object_force, f.neighbour_force}) >
+          *reflex) {
     end(Outcome::CollisionReflex);
     return true;
   }

@@ -1,10 +1,8 @@
 #include "seegrasp/eval/ibvs_policy.hpp"
 
 #include <cmath>
-#include <numbers>
 
 #include "seegrasp/core/config_check.hpp"
-#include "seegrasp/vision/circle.hpp"
 
 namespace seegrasp::eval {
 
@@ -30,7 +28,11 @@ double IbvsConfig::gain(double error_norm) const {
 IbvsPolicy::IbvsPolicy(const vision::IconicConfig& input, double fov_deg, double ball_radius,
                        const IbvsConfig& config, const vision::TargetImageConfig& target,
                        double open_fraction)
-    : input_(input), config_(config), ball_radius_(ball_radius), open_fraction_(open_fraction) {
+    : input_(input),
+      config_(config),
+      ball_radius_(ball_radius),
+      features_(input.size, fov_deg, target),
+      open_fraction_(open_fraction) {
   check::in_range("IbvsPolicy", "open_fraction", open_fraction, 0.0, 1.0);
   input_.validate();
   config_.validate();
@@ -38,15 +40,8 @@ IbvsPolicy::IbvsPolicy(const vision::IconicConfig& input, double fov_deg, double
   if (input_.channels != 1) {
     check::fail("IbvsPolicy", "input.channels", input_.channels, "1 (a gray iconic image)");
   }
-  if (!(std::isfinite(fov_deg) && fov_deg > 0 && fov_deg < 180)) {
-    check::fail("IbvsPolicy", "fov_deg", fov_deg, "degrees in (0, 180)");
-  }
+  // fov_deg was checked by features_ (DiscFeatures).
   check::positive("IbvsPolicy", "ball_radius", ball_radius);
-  const double side = input_.size;
-  // The intrinsics at the iconic size: the camera image is square and only scaled to it.
-  focal_px_ = 0.5 * side / std::tan(0.5 * fov_deg * std::numbers::pi / 180.0);
-  centre_px_ = 0.5 * (side - 1.0);
-  desired_rho_ = target.radius_fraction * side / focal_px_;
 }
 
 nn::LabelNormalization IbvsPolicy::label_normalization() const {
@@ -78,14 +73,11 @@ double ibvs_depth(double radius, double rho) {
 std::array<float, 4> IbvsPolicy::predict(const cv::Mat& current) {
   velocity_.setZero();
   error_.setZero();
-  const std::optional<vision::Circle> circle =
-      vision::circle_from_mask(current, vision::MaskEncoding::Coverage);
-  if (circle && circle->radius > 0) {
-    const double x = (circle->centre.x - centre_px_) / focal_px_;
-    const double y = (circle->centre.y - centre_px_) / focal_px_;
-    const double rho = circle->radius / focal_px_;
+  const std::optional<Eigen::Vector3d> s = features_.features(current);
+  if (s) {
+    const double x = s->x(), y = s->y(), rho = s->z();
     const double z = ibvs_depth(ball_radius_, rho);
-    error_ = Eigen::Vector3d(x, y, rho - desired_rho_);
+    error_ = features_.error(*s);
     const double lambda = config_.gain(error_.norm());
     // v = -lambda L^-1 e with L upper triangular (see the header): back substitution.
     const double vz = -lambda * z * error_.z() / rho;
@@ -97,8 +89,7 @@ std::array<float, 4> IbvsPolicy::predict(const cv::Mat& current) {
   }
   // Held open (or pre-shaped) until the error first comes inside the tolerance; without one the
   // Controller closes it once the speed falls below stop_speed.
-  if (config_.close_tolerance > 0 && circle && circle->radius > 0 &&
-      error_.norm() < config_.close_tolerance) {
+  if (config_.close_tolerance > 0 && s && error_.norm() < config_.close_tolerance) {
     closing_ = true;
   }
   last_ = label_normalization().to_normalized(

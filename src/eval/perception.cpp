@@ -89,6 +89,8 @@ struct Perception::Impl {
   vision::DetectionNoise noise;
   sim::ColorRenderer renderer;
   sim::ColorScene scene;
+  // The simulated neighbours: scene.bodies[first_neighbour, + neighbours) with the colour camera.
+  std::size_t first_neighbour = 0, neighbours = 0;
   Rng look_rng{0}, noise_rng{0};
   cv::Mat frame;
   cv::Mat image;  // header of the last frame: `frame` or the caller's exact mask
@@ -123,6 +125,7 @@ void Perception::begin_episode(std::uint64_t index, const sim::TableConfig& tabl
   m.detector->reset();
   m.noise.reset();
   m.scene = {};
+  m.neighbours = 0;
   if (m.config.camera == CameraKind::Rgb) {
     m.scene = sim::draw_appearance(m.config.appearance, table, target.base_T_body.translation(),
                                    target.bounding_radius(), m.look_rng);
@@ -135,6 +138,31 @@ void Perception::begin_episode(std::uint64_t index, const sim::TableConfig& tabl
       m.scene.bodies.push_back(b);
     }
     m.scene.validate();
+  }
+}
+
+void Perception::add_neighbours(const std::vector<sim::VisibleBody>& neighbours) {
+  Impl& m = *impl_;
+  m.first_neighbour = m.scene.bodies.size();
+  m.neighbours = neighbours.size();
+  if (m.config.camera != CameraKind::Rgb) return;
+  for (sim::VisibleBody b : neighbours) {
+    b.material = sim::draw_neighbour_material(m.config.appearance, m.look_rng);
+    m.scene.bodies.push_back(b);
+  }
+  m.scene.validate();
+}
+
+void Perception::move_neighbours(const std::vector<Eigen::Isometry3d>& base_T_neighbours) {
+  Impl& m = *impl_;
+  if (base_T_neighbours.size() != m.neighbours) {
+    throw ConfigError("Perception::move_neighbours: " + std::to_string(base_T_neighbours.size()) +
+                      " poses: expected " + std::to_string(m.neighbours) +
+                      ", one per neighbour given to add_neighbours");
+  }
+  if (m.config.camera != CameraKind::Rgb) return;
+  for (std::size_t i = 0; i < m.neighbours; ++i) {
+    m.scene.bodies[m.first_neighbour + i].base_T_body = base_T_neighbours[i];
   }
 }
 

@@ -109,6 +109,16 @@ cv::Vec3d distractor_albedo(const AppearanceConfig& c, double target_hue, Rng& r
   return albedo_from_hsv(hue, rng.uniform(0.45, 0.95), rng.uniform(0.35, 0.9));
 }
 
+// A distractor's colour, gloss and mottling.
+Material distractor_material(const AppearanceConfig& c, double target_hue, Rng& rng) {
+  Material m;
+  m.albedo = distractor_albedo(c, target_hue, rng);
+  m.specular = rng.uniform(0.0, 0.4);
+  m.shininess = rng.uniform(10.0, 60.0);
+  m.mottle = rng.uniform(0.0, 0.1);
+  return m;
+}
+
 // The target ball: its colour around the configured hue, its gloss and mottling drawn.
 VisibleBody draw_target(const AppearanceConfig& c, double hue, const Eigen::Vector3d& position,
                         double radius, Rng& rng) {
@@ -181,10 +191,7 @@ VisibleBody draw_distractor(const AppearanceConfig& c, double target_hue, const 
                                    rng.uniform(c.distractor_size_min, c.distractor_size_max));
   if (d.shape == VisibleBody::Shape::Sphere) d.half_extents.setConstant(d.half_extents.x());
   if (d.shape == VisibleBody::Shape::Cylinder) d.half_extents.y() = d.half_extents.x();
-  d.material.albedo = distractor_albedo(c, target_hue, rng);
-  d.material.specular = rng.uniform(0.0, 0.4);
-  d.material.shininess = rng.uniform(10.0, 60.0);
-  d.material.mottle = rng.uniform(0.0, 0.1);
+  d.material = distractor_material(c, target_hue, rng);
   // Upright on the table (its z along the normal), turned about it.
   const double yaw = rng.uniform(0.0, 2.0 * std::numbers::pi);
   Eigen::Matrix3d r;
@@ -308,6 +315,11 @@ vision::HsvRange target_hsv_range(const AppearanceConfig& c) {
   r.saturation_min = std::max(40, static_cast<int>(0.7 * smin));
   r.value_min = std::max(20, static_cast<int>(0.6 * vmin));
   return r;
+}
+
+Material draw_neighbour_material(const AppearanceConfig& config, Rng& rng) {
+  config.validate();
+  return distractor_material(config, config.target_hue_deg, rng);
 }
 
 }  // namespace seegrasp::sim

@@ -50,7 +50,9 @@ PhysicalScene::~PhysicalScene() { remove_bodies(); }
 void PhysicalScene::remove_bodies() {
   if (object_) world_.removeRigidBody(object_.get());
   for (auto& s : supports_) world_.removeRigidBody(s.get());
+  for (auto& n : neighbours_) world_.removeRigidBody(n.get());
   object_.reset();
+  neighbours_.clear();
   supports_.clear();
   shapes_.clear();
   plate_ = nullptr;
@@ -70,7 +72,7 @@ btRigidBody* PhysicalScene::add_static(std::unique_ptr<btCollisionShape> shape,
     body->setActivationState(DISABLE_DEACTIVATION);
     body->setInterpolationWorldTransform(pose);
   }
-  world_.addRigidBody(body.get(), kSupportGroup, kRobotGroup | kObjectGroup);
+  world_.addRigidBody(body.get(), kSupportGroup, kRobotGroup | kObjectGroup | kNeighbourGroup);
   shapes_.push_back(std::move(shape));
   supports_.push_back(std::move(body));
   return supports_.back().get();
@@ -128,29 +130,50 @@ void PhysicalScene::reset(const PhysicalPlacement& p, double time) {
     }
   }
 
-  // The object: exact inertia of its uniform solid (Bullet estimates it from the bounding box).
-  std::unique_ptr<btConvexShape> shape = make_collision_shape(p.shape, contact_.collision_margin);
-  const double mass = p.material.mass;
-  btRigidBody::btRigidBodyConstructionInfo info(mass, nullptr, shape.get(),
-                                                bt(Eigen::Vector3d(mass * p.shape.inertia_per_kg())));
-  info.m_startWorldTransform = bt(p.base_T_object);
-  info.m_friction = p.material.friction;
-  info.m_rollingFriction = p.material.rolling_friction;
-  info.m_spinningFriction = p.material.spinning_friction;
-  info.m_restitution = 0.0;
-  info.m_linearDamping = 0.0;
-  info.m_angularDamping = 0.0;
-  object_ = std::make_unique<btRigidBody>(info);
-  set_role(*object_, ColliderRole::Object);
-  object_->setActivationState(DISABLE_DEACTIVATION);
+  object_ = make_dynamic(p.shape, p.material, p.base_T_object, ColliderRole::Object);
   // Moving with its plate from the first step, not slipping to catch up.
   Eigen::Vector3d v0 = Eigen::Vector3d::Zero();
   if (plate_) v0 = (carried_start(time + 1e-3) - carried_start(time - 1e-3)) / 2e-3;
   object_->setLinearVelocity(bt(v0));
   if (plate_) plate_->setLinearVelocity(bt(v0));
-  shapes_.push_back(std::move(shape));
-  world_.addRigidBody(object_.get(), kObjectGroup, kRobotGroup | kSupportGroup);
+  constexpr int kTouchesObjects = kRobotGroup | kSupportGroup | kObjectGroup | kNeighbourGroup;
+  world_.addRigidBody(object_.get(), kObjectGroup, kTouchesObjects);
+  for (const Neighbour& n : p.neighbours) {
+    neighbours_.push_back(
+        make_dynamic(n.shape, n.material, n.base_T_neighbour, ColliderRole::Neighbour));
+    world_.addRigidBody(neighbours_.back().get(), kNeighbourGroup, kTouchesObjects);
+  }
   report_ = ContactReport{};
+}
+
+std::unique_ptr<btRigidBody> PhysicalScene::make_dynamic(const ObjectShape& shape,
+                                                         const ObjectMaterial& material,
+                                                         const Eigen::Isometry3d& pose,
+                                                         ColliderRole role) {
+  // Exact inertia of the uniform solid (Bullet would estimate it from the bounding box).
+  std::unique_ptr<btConvexShape> collider = make_collision_shape(shape, contact_.collision_margin);
+  const double mass = material.mass;
+  btRigidBody::btRigidBodyConstructionInfo info(mass, nullptr, collider.get(),
+                                                bt(Eigen::Vector3d(mass * shape.inertia_per_kg())));
+  info.m_startWorldTransform = bt(pose);
+  info.m_friction = material.friction;
+  info.m_rollingFriction = material.rolling_friction;
+  info.m_spinningFriction = material.spinning_friction;
+  info.m_restitution = 0.0;
+  info.m_linearDamping = 0.0;
+  info.m_angularDamping = 0.0;
+  auto body = std::make_unique<btRigidBody>(info);
+  set_role(*body, role);
+  body->setActivationState(DISABLE_DEACTIVATION);
+  shapes_.push_back(std::move(collider));
+  return body;
+}
+
+std::vector<Eigen::Isometry3d> PhysicalScene::base_T_neighbours() const {
+  std::vector<Eigen::Isometry3d> poses;
+  poses.reserve(neighbours_.size());
+  for (const auto& n : neighbours_) poses.push_back(eigen(n->getWorldTransform()));
+  return poses;
 }
 
 Eigen::Vector3d PhysicalScene::carried_start(double time) const {
@@ -181,15 +204,15 @@ void PhysicalScene::after_step() {
       }
     }
     if (force == 0.0) continue;
+    const bool robot = a == ColliderRole::LeftFinger || a == ColliderRole::RightFinger ||
+                       a == ColliderRole::HandBody;
+    if (b == ColliderRole::Neighbour && robot) report_.robot_neighbour_force += force;
     if (b == ColliderRole::Object) {
       if (a == ColliderRole::LeftFinger) report_.left_pad_force += force;
       if (a == ColliderRole::RightFinger) report_.right_pad_force += force;
       if (a == ColliderRole::HandBody) report_.hand_object_force += force;
     } else if (b == ColliderRole::Support) {
-      if (a == ColliderRole::LeftFinger || a == ColliderRole::RightFinger ||
-          a == ColliderRole::HandBody) {
-        report_.robot_support_force += force;
-      }
+      if (robot) report_.robot_support_force += force;
       if (a == ColliderRole::Object) report_.object_support_force += force;
     }
   }

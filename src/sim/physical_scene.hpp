@@ -2,9 +2,10 @@
 // The grasped object as a dynamic rigid body, what it rests on, and the contacts between them and
 // the hand (private to seegrasp::sim; World owns one in physical mode).
 //
-// Collision groups: the hand and finger colliders (kRobotGroup) touch the object and the
-// supports; the object touches the hand and the supports; the supports touch the hand and the
-// object; the rest of the arm touches nothing. Colliders are told apart in the contact report by
+// Collision groups: the hand and finger colliders (kRobotGroup) touch the object, the
+// neighbours and the supports; the object and the neighbours touch the hand, the supports and one
+// another; the supports touch the hand, the object and the neighbours; the rest of the arm touches
+// nothing. Colliders are told apart in the contact report by
 // their user index (ColliderRole).
 #include <BulletDynamics/Featherstone/btMultiBodyDynamicsWorld.h>
 #include <btBulletDynamicsCommon.h>
@@ -23,10 +24,12 @@ namespace seegrasp::sim::detail {
 inline constexpr int kRobotGroup = 1 << 6;
 inline constexpr int kObjectGroup = 1 << 7;
 inline constexpr int kSupportGroup = 1 << 8;
+inline constexpr int kNeighbourGroup = 1 << 9;
 
 // What a collider is to the contact report, kept in btCollisionObject's user index (Bullet's -1,
 // the default, is Other).
-enum class ColliderRole : int { Other = -1, LeftFinger = 1, RightFinger, HandBody, Object, Support };
+enum class ColliderRole : int { Other = -1, LeftFinger = 1, RightFinger, HandBody, Object, Support,
+                               Neighbour };
 
 inline void set_role(btCollisionObject& collider, ColliderRole role) {
   collider.setUserIndex(static_cast<int>(role));
@@ -43,6 +46,7 @@ struct PhysicalPlacement {
   SupportConfig support;
   TableConfig table;
   ObjectPath path;  // the plate's motion (its displacement from path(time) at reset)
+  std::vector<Neighbour> neighbours{};
 };
 
 class PhysicalScene {
@@ -68,11 +72,17 @@ class PhysicalScene {
   Eigen::Vector3d carried_start(double time) const;
   const ContactReport& contacts() const { return report_; }
   bool has_object() const { return object_ != nullptr; }
+  // The neighbours' poses now, in the order of PhysicalPlacement::neighbours (base frame).
+  std::vector<Eigen::Isometry3d> base_T_neighbours() const;
 
  private:
   void remove_bodies();
   btRigidBody* add_static(std::unique_ptr<btCollisionShape> shape, const btTransform& pose,
                           bool kinematic);
+  // A dynamic body of `shape` and `material` (exact inertia of its uniform solid) at `pose`.
+  std::unique_ptr<btRigidBody> make_dynamic(const ObjectShape& shape,
+                                            const ObjectMaterial& material,
+                                            const Eigen::Isometry3d& pose, ColliderRole role);
 
   btMultiBodyDynamicsWorld& world_;
   ContactConfig contact_;
@@ -82,6 +92,7 @@ class PhysicalScene {
   std::vector<std::unique_ptr<btCollisionShape>> shapes_;
   std::vector<std::unique_ptr<btRigidBody>> supports_;
   std::unique_ptr<btRigidBody> object_;
+  std::vector<std::unique_ptr<btRigidBody>> neighbours_;
   btRigidBody* plate_ = nullptr;
   Eigen::Isometry3d plate_start_ = Eigen::Isometry3d::Identity();
   double time_zero_ = 0.0;

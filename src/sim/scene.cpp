@@ -126,6 +126,17 @@ void SceneConfig::validate() const {
   }
   material.validate();
   support.validate();
+  for (const Neighbour& n : neighbours) {
+    n.shape.validate();
+    n.material.validate();
+    const Eigen::Isometry3d& t = n.base_T_neighbour;
+    if (!t.matrix().allFinite() ||
+        !(t.linear().transpose() * t.linear()).isApprox(Eigen::Matrix3d::Identity(), 1e-6) ||
+        t.linear().determinant() < 0) {
+      check::fail("SceneConfig", "neighbours[].base_T_neighbour", "(not a rigid transform)",
+                  "a finite rotation and translation");
+    }
+  }
   if (!start_q.allFinite()) check::fail("SceneConfig", "start_q", "non-finite", "finite angles");
 }
 

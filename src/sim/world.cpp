@@ -197,6 +197,13 @@ Eigen::Isometry3d World::base_T_object() const {
   return pose;
 }
 
+std::vector<Eigen::Isometry3d> World::base_T_neighbours() const {
+  if (impl_->objects) return impl_->objects->base_T_neighbours();
+  std::vector<Eigen::Isometry3d> poses;
+  for (const Neighbour& n : impl_->scene.neighbours) poses.push_back(n.base_T_neighbour);
+  return poses;
+}
+
 Eigen::Isometry3d World::camera_T_object() const {
   return base_T_camera().inverse() * base_T_object();
 }

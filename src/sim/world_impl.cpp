@@ -326,7 +326,8 @@ void World::Impl::add_collider(int link, int bullet_index) {
       }
     }
     world->addCollisionObject(collider.get(), detail::kRobotGroup,
-                              detail::kObjectGroup | detail::kSupportGroup);
+                              detail::kObjectGroup | detail::kSupportGroup |
+                                  detail::kNeighbourGroup);
   } else {
     world->addCollisionObject(collider.get(), btBroadphaseProxy::DefaultFilter, 0);
   }

@@ -254,6 +254,7 @@ struct World::Impl {
       p.support = scene.support;
       p.table = scene.table;
       p.path = scene.path;
+      p.neighbours = scene.neighbours;
       objects->reset(p, t);
     }
     grasp_distance = -1.0;

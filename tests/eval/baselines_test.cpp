@@ -135,5 +135,44 @@ TEST(SequentialPolicy, HoldsItsOpeningWhateverTheInnerWidthAndKeepsTheVelocity) 
   EXPECT_THROW(SequentialPolicy(nullptr), ConfigError);
 }
 
+TEST(SequentialPolicy, AnImageTriggerClosesOnASteadyImageOnlyAfterItsFrames) {
+  const double d = sim::grasp_distance(kRadius, kFov);
+  const DiscFeatures features(kSize, kFov, {});
+  const ImageCloseTrigger trigger{.close_error = 0.02, .steady_ticks = 3};
+  SequentialPolicy policy(std::make_unique<Constant>(), 0.5, trigger, features);
+  const auto width = [&](const cv::Mat& image) {
+    return policy.label_normalization().to_physical(policy.predict(image))[3];
+  };
+  const cv::Mat at_goal = disc_image({0.0, 0.0, d});
+  const cv::Mat off = disc_image({0.02, 0.0, d + 0.04});
+  ASSERT_LT(features.error(*features.features(at_goal)).norm(), trigger.close_error);
+  ASSERT_GT(features.error(*features.features(off)).norm(), trigger.close_error);
+  // Two steady frames, then one off: the count starts again.
+  EXPECT_NEAR(width(at_goal), 0.5, 1e-6);
+  EXPECT_NEAR(width(at_goal), 0.5, 1e-6);
+  EXPECT_NEAR(width(off), 0.5, 1e-6);
+  EXPECT_NEAR(width(at_goal), 0.5, 1e-6);
+  EXPECT_NEAR(width(at_goal), 0.5, 1e-6);
+  // The third frame in a row closes the hand, and it stays closing.
+  EXPECT_NEAR(width(at_goal), 0.0, 1e-6);
+  EXPECT_NEAR(width(off), 0.0, 1e-6);
+  EXPECT_NEAR(width(cv::Mat::zeros(kSize, kSize, CV_8UC1)), 0.0, 1e-6);
+  EXPECT_THROW(SequentialPolicy(std::make_unique<Constant>(), 0.5,
+                                ImageCloseTrigger{.close_error = 0.0}, features),
+               ConfigError);
+}
+
+TEST(DiscFeatures, AreTheNormalisedCentroidAndRadiusAgainstTheTarget) {
+  const DiscFeatures features(kSize, kFov, {});
+  const Eigen::Vector3d c(0.01, -0.005, 0.25);
+  const std::optional<Eigen::Vector3d> s = features.features(disc_image(c));
+  ASSERT_TRUE(s);
+  // The rendered disc's features against the exact projection, to a tenth of a pixel.
+  const double f = 0.5 * kSize / std::tan(0.5 * kFov * std::numbers::pi / 180.0);
+  EXPECT_LT((*s - exact_features(c)).norm() * f, 0.1);
+  EXPECT_NEAR(features.error(*s).z(), s->z() - features.desired_rho(), 1e-15);
+  EXPECT_FALSE(features.features(cv::Mat::zeros(kSize, kSize, CV_8UC1)));
+}
+
 }  // namespace
 }  // namespace seegrasp::eval

@@ -47,6 +47,9 @@ EvalConfig small(ControllerKind kind, int episodes = 2) {
 EvalConfig virtual_gripper(ControllerKind kind, int episodes = 2) {
   EvalConfig c = small(kind, episodes);
   c.gripper = sim::WorldConfig::Gripper::Virtual;
+  // The paper's setting, no latency: its geometric rule judges where the arm is when the
+  // controller latches, and 60 ms late the arm has run ~5 mm past it (docs/evaluation.md).
+  c.latency_s = 0.0;
   return c;
 }
 
@@ -152,6 +155,89 @@ TEST(ClosedLoop, AHeavyObjectInAWeakGraspSlips) {
   EXPECT_EQ(r.outcome, Outcome::Slipped) << to_string(r.outcome);
   EXPECT_FALSE(r.success);
   EXPECT_LT(r.lift_height, c.program.lifted_height);
+}
+
+// Records the episode's neighbours as the world had them at the first tick.
+struct NeighbourProbe : TickObserver {
+  std::vector<sim::Neighbour> placed;
+  Eigen::Vector3d object = Eigen::Vector3d::Zero();
+  bool seen = false;
+  void on_tick(const TickView& view) override {
+    if (seen) return;
+    placed = view.world.scene().neighbours;
+    object = view.world.base_p_object();
+    seen = true;
+  }
+};
+
+TEST(Clutter, NeighboursStandAroundTheObjectAsConfigured) {
+  EvalConfig c = small(ControllerKind::Expert, 6);
+  c.scenario = Scenario::Clutter;
+  EpisodeRunner runner(c, sim::panda::load());
+  for (std::uint64_t i = 0; i < 6; ++i) {
+    NeighbourProbe probe;
+    const EpisodeResult r = runner.run(i, EpisodeOptions{.observer = &probe});
+    ASSERT_TRUE(probe.seen);
+    EXPECT_EQ(r.neighbours, static_cast<int>(probe.placed.size()));
+    EXPECT_GE(r.neighbours, c.clutter.neighbours_min);
+    EXPECT_LE(r.neighbours, c.clutter.neighbours_max);
+    for (const sim::Neighbour& n : probe.placed) {
+      const Eigen::Vector3d d = n.base_T_neighbour.translation() - probe.object;
+      const double along_table = std::hypot(d.x(), d.y());
+      EXPECT_GE(along_table, c.clutter.distance_min - 1e-3) << "episode " << i;
+      EXPECT_LE(along_table, c.clutter.distance_max + 1e-3) << "episode " << i;
+      // Resting on the table: its lowest point at the table's height.
+      const double bottom = n.base_T_neighbour.translation().z() -
+                            n.shape.support(n.base_T_neighbour.linear().transpose() *
+                                            -Eigen::Vector3d::UnitZ());
+      EXPECT_NEAR(bottom, 0.0, 1e-9) << "episode " << i;
+    }
+    EXPECT_TRUE(std::isfinite(r.neighbour_displacement));
+    EXPECT_EQ(r.neighbour_disturbed, r.neighbour_displacement > c.clutter.disturbed_distance);
+  }
+}
+
+TEST(Clutter, ANeighbourInTheFingersWayIsCountedAsDisturbed) {
+  // Neighbours touching the ball all round: the closing fingers cannot miss them.
+  EvalConfig c = small(ControllerKind::Expert, 3);
+  c.scenario = Scenario::Clutter;
+  c.clutter.neighbours_min = c.clutter.neighbours_max = 6;
+  c.clutter.distance_min = 0.05;
+  c.clutter.distance_max = 0.07;
+  c.clutter.gap_min = 0.0;
+  c.clutter.size_min = c.clutter.size_max = 0.02;
+  const Evaluation e = evaluate(c);
+  int disturbed = 0;
+  for (const EpisodeResult& r : e.episodes) disturbed += r.neighbour_disturbed ? 1 : 0;
+  EXPECT_GE(disturbed, 1);
+  EXPECT_DOUBLE_EQ(e.aggregate.neighbour_disturbed_rate, disturbed / 3.0);
+
+  // The static scenario has no neighbours: the rate is not a number there, not 0.
+  EvalConfig plain = small(ControllerKind::Expert, 1);
+  const Evaluation s = evaluate(plain);
+  EXPECT_EQ(s.episodes.front().neighbours, 0);
+  EXPECT_TRUE(std::isnan(s.aggregate.neighbour_disturbed_rate));
+}
+
+TEST(Latency, EveryCommandReachesTheArmSixtyMillisecondsAfterItsFrameByDefault) {
+  EXPECT_DOUBLE_EQ(EvalConfig{}.latency_s, 0.06);
+  for (const double latency : {0.0, 0.06}) {
+    EvalConfig c = small(ControllerKind::Expert, 1);
+    c.latency_s = latency;
+    EpisodeRunner runner(c, sim::panda::load());
+    const EpisodeResult r = runner.run(0, EpisodeOptions{.keep_trace = true});
+    ASSERT_GE(r.ticks.size(), 3u);
+    // The first frame's command, sent at 0, reaches the 1 kHz loop at 60 ms: the first period
+    // (0-40 ms) runs on nothing, the second (40-80 ms) on it from 20 ms in.
+    if (latency == 0.0) {
+      EXPECT_GT(r.ticks[0].sent_mean.norm(), 0.0);
+    } else {
+      EXPECT_EQ(r.ticks[0].sent_mean.norm(), 0.0);
+      EXPECT_GT(r.ticks[1].sent_mean.norm(), 0.0);
+    }
+    // The expert still grasps and lifts with the late commands.
+    expect_lifted(r, c);
+  }
 }
 
 TEST(SuccessRule, AConvergedGraspOutsideTheToleranceFails) {

@@ -90,6 +90,41 @@ TEST(Perception, TheColourCameraAndHsvFindTheBallWhereItsSilhouetteIs) {
   EXPECT_GE(close, 9);
 }
 
+TEST(Perception, TheColourCameraDrawsNeighboursWherePhysicsPutsThem) {
+  PerceptionConfig c;
+  c.camera = CameraKind::Rgb;
+  c.detector = vision::parse_detector_spec("hsv", "t");
+  Perception p(c, 3);
+  p.begin_episode(0, {}, ball_at(kBall));
+  sim::VisibleBody box;
+  box.shape = sim::VisibleBody::Shape::Box;
+  box.half_extents = {0.02, 0.02, 0.02};
+  box.base_T_body.translation() = kBall + Eigen::Vector3d(0.07, 0, -0.01);
+  p.add_neighbours({box});
+  ASSERT_EQ(p.scene().bodies.size(), 2u);
+  const Eigen::Isometry3d pose = camera_at(0.0, 0.0, 0.25);
+  const cv::Mat mask = exact_mask(pose);
+  const Eigen::Isometry3d target{Eigen::Translation3d(kBall)};
+  const auto pixel_of = [&](const Eigen::Vector3d& base_p) {
+    const std::optional<cv::Point2d> uv = camera().project(pose.inverse() * base_p);
+    EXPECT_TRUE(uv.has_value());
+    return uv ? cv::Point(static_cast<int>(uv->x), static_cast<int>(uv->y)) : cv::Point(0, 0);
+  };
+  const Eigen::Vector3d box_top = box.base_T_body.translation() + Eigen::Vector3d(0, 0, 0.02);
+  (void)p.observe(camera(), pose, target, mask);
+  const cv::Vec3b on_box = p.last_image().at<cv::Vec3b>(pixel_of(box_top));
+  // Pushed 4 cm away: the pixel that showed it shows the table now.
+  Eigen::Isometry3d moved = box.base_T_body;
+  moved.translation() += Eigen::Vector3d(0.0, 0.04, 0.0);
+  p.move_neighbours({moved});
+  (void)p.observe(camera(), pose, target, mask);
+  const cv::Vec3b after = p.last_image().at<cv::Vec3b>(pixel_of(box_top));
+  EXPECT_GT(cv::norm(cv::Vec3d(on_box) - cv::Vec3d(after)), 20.0);
+  EXPECT_EQ(p.scene().bodies[1].base_T_body.translation(), moved.translation());
+  // One pose per neighbour.
+  EXPECT_THROW(p.move_neighbours({}), ConfigError);
+}
+
 TEST(Perception, NoiseActsAndEveryThingFollowsFromSeedAndIndex) {
   PerceptionConfig c;
   c.camera = CameraKind::Rgb;

@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <vector>
 
 #include "seegrasp/core/error.hpp"
 #include "seegrasp/sim/inverse_kinematics.hpp"
@@ -25,9 +26,11 @@ struct Rig {
   Eigen::Matrix3d base_R_camera = camera_rotation_looking_along({0, 0, -1}, {0, -1, 0});
 
   Rig(const ObjectShape& shape, const ObjectMaterial& material, double above,
-      SupportConfig support = {}, ObjectPath path = ObjectPath::fixed({0, 0, 0}))
+      SupportConfig support = {}, ObjectPath path = ObjectPath::fixed({0, 0, 0}),
+      std::vector<Neighbour> neighbours = {})
       : world(panda_description(), config()) {
     SceneConfig scene;
+    scene.neighbours = std::move(neighbours);
     scene.object = shape;
     scene.material = material;
     scene.support = support;
@@ -137,6 +140,48 @@ INSTANTIATE_TEST_SUITE_P(Shapes, PhysicalHold,
                                            Shape{"cylinder", ObjectShape::cylinder(0.03, 0.09)},
                                            Shape{"box", ObjectShape::box({0.025, 0.02, 0.03})}),
                          [](const auto& info) { return std::string(info.param.name); });
+
+// A can standing on the table `along` m from the object's centre (base frame offset), at rest.
+Neighbour can_beside(const Eigen::Vector3d& along, double height) {
+  Neighbour n;
+  n.shape = ObjectShape::cylinder(0.03, height);
+  n.material = {.mass = 0.2, .friction = 0.6};
+  n.base_T_neighbour.translation() =
+      Eigen::Vector3d(0.45, 0.05, 0.0) + along + Eigen::Vector3d(0, 0, height / 2);
+  return n;
+}
+
+TEST(Neighbours, RestOnTheTableUntilTouched) {
+  Rig rig(ObjectShape::sphere(0.03), {}, 0.0, {}, ObjectPath::fixed({0, 0, 0}),
+          {can_beside({0.09, 0, 0}, 0.08), can_beside({0, 0.1, 0}, 0.06)});
+  World& w = rig.world;
+  const std::vector<Eigen::Isometry3d> start = w.base_T_neighbours();
+  ASSERT_EQ(start.size(), 2u);
+  rig.run(Eigen::Vector3d::Zero(), 1.0);
+  const std::vector<Eigen::Isometry3d> now = w.base_T_neighbours();
+  for (std::size_t i = 0; i < start.size(); ++i) {
+    EXPECT_LT((now[i].translation() - start[i].translation()).norm(), 5e-4)
+        << "neighbour " << i << " sank, slid or jumped at rest";
+  }
+  EXPECT_EQ(w.contacts().robot_neighbour_force, 0.0);
+}
+
+TEST(Neighbours, TheHandPushesOneItRunsInto) {
+  // The pads 10 cm above the ball; a tall can 9 cm beside it in the hand's path.
+  Rig rig(ObjectShape::sphere(0.03), {}, 0.10, {}, ObjectPath::fixed({0, 0, 0}),
+          {can_beside({0.09, 0, 0}, 0.2)});
+  World& w = rig.world;
+  const Eigen::Vector3d start = w.base_T_neighbours().at(0).translation();
+  double force = 0.0;
+  for (int i = 0; i < 2 * 250; ++i) {
+    w.substep(Eigen::Vector3d(0.05, 0, 0), World::Frame::Base);
+    force = std::max(force, w.contacts().robot_neighbour_force);
+  }
+  const double moved = (w.base_T_neighbours().at(0).translation() - start).norm();
+  std::printf("can pushed %.1f mm, largest hand-neighbour force %.1f N\n", 1e3 * moved, force);
+  EXPECT_GT(moved, 0.01);
+  EXPECT_GT(force, 0.5);  // sliding a 0.2 kg can at friction 0.6 takes 1.2 N
+}
 
 }  // namespace
 }  // namespace seegrasp::sim

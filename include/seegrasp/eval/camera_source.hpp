@@ -6,7 +6,8 @@
 // What the camera sees of the world: the table plane (a plate in it is flush with its surface and
 // drawn as table), the object as its shape (sphere, ellipsoid for the apple, cylinder, box) at its
 // current pose, a pedestal under an object held in the air (a grey column from the table up to
-// the object's underside), and the episode's distractors. Not the robot (docs/perception.md).
+// the object's underside), the episode's distractors (scenery) and its neighbours (clutter:
+// simulated bodies, drawn where physics has them). Not the robot (docs/perception.md).
 //
 // Threading: one source per EpisodeRunner (per thread).
 #include <cstdint>

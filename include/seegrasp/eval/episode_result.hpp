@@ -97,9 +97,13 @@ struct EpisodeResult {
   double displacement_before_grasp = kNaN;  // m, the largest push before the grasp closed
   bool knocked = false;              // that push exceeded knock_distance (lifted or not)
   // N, the largest contact force before the grasp was triggered: a pad or the hand on the object,
-  // the hand on a support (GraspJudge::peak_contact_force_before_grasp).
+  // the hand on a support or a neighbour (GraspJudge::peak_contact_force_before_grasp).
   double peak_contact_force_before_grasp = kNaN;
   double grasp_force = kNaN;         // N, the smaller pad force at the end of the hold
+  // ---- clutter (the clutter scenario's neighbours; 0 / NaN / false elsewhere) ----
+  int neighbours = 0;                      // placed around the object
+  double neighbour_displacement = kNaN;    // m, the farthest any of them ended from its start
+  bool neighbour_disturbed = false;        // that exceeded ClutterConfig::disturbed_distance
   double lift_height = kNaN;         // m, the object's rise at the end
 
   // ---- the paper's metrics at the policy's last evaluation (convergence or standstill) ----

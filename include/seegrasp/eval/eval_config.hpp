@@ -26,6 +26,7 @@
 #include "seegrasp/eval/grasp_program.hpp"
 #include "seegrasp/eval/ibvs_policy.hpp"
 #include "seegrasp/eval/perception.hpp"
+#include "seegrasp/eval/sequential_policy.hpp"
 #include "seegrasp/eval/success_criteria.hpp"
 #include "seegrasp/expert/generator_config.hpp"
 #include "seegrasp/nn/model_setup.hpp"
@@ -37,6 +38,7 @@ enum class Scenario {
   StaticTable,  // "static": up-down grasp of a ball resting on the table (§5.2.1)
   Side,         // "side": the camera looks horizontally at a ball held in the air (§5.2.2)
   Dynamic,      // "dynamic": the ball moves on the table on a line or circle (§5.3)
+  Clutter,      // "clutter": static, with rigid neighbours on the table around it (ClutterConfig)
 };
 
 enum class ControllerKind {
@@ -59,7 +61,27 @@ enum class MassModel {
   Density,  // "density": sim::typical_density(shape) x the object's volume
 };
 
-// Names as on the command line: "static" | "side" | "dynamic", "policy" | "expert" | ...
+// The clutter scenario's neighbours (sim::Neighbour): rigid bodies on the table around the object
+// that the fingers can hit and push, with the physical gripper. Each is a ball, an upright can or
+// a carton (drawn evenly), its size drawn per episode, its mass from sim::typical_density x its
+// volume, its friction from EvalConfig's range; placed at a random bearing, its centre
+// [distance_min, distance_max] from the object's along the table, with at least `gap_min` between
+// its footprint's circle and the object's and every other neighbour's (a neighbour that finds no
+// clear place in 64 tries is left out; EpisodeResult::neighbours counts those placed).
+struct ClutterConfig {
+  int neighbours_min = 2, neighbours_max = 4;        // in [0, 8]
+  double distance_min = 0.06, distance_max = 0.12;   // m, centre to centre, > 0
+  double gap_min = 0.01;                             // m, >= 0
+  double size_min = 0.02, size_max = 0.035;          // m: radius (ball, can), half side (carton)
+  double can_height_min = 0.05, can_height_max = 0.11;  // m
+  double carton_half_height_min = 0.015, carton_half_height_max = 0.04;  // m
+  // m, > 0: a neighbour whose centre ends farther than this from its start was disturbed.
+  double disturbed_distance = 0.01;
+  // Throws ConfigError naming `where`.field.
+  void validate(const char* where) const;
+};
+
+// Names as on the command line: "static" | "side" | "dynamic" | "clutter", "policy" | ...
 std::string_view scenario_name(Scenario scenario);
 std::string_view controller_name(ControllerKind kind);
 std::string_view motion_name(Motion motion);
@@ -69,6 +91,9 @@ Scenario parse_scenario(std::string_view name, std::string_view where);
 ControllerKind parse_controller(std::string_view name, std::string_view where);
 Motion parse_motion(std::string_view name, std::string_view where);
 MassModel parse_mass_model(std::string_view name, std::string_view where);
+
+// s: EvalConfig::latency_s's default, camera exposure to command (see there).
+inline constexpr double kDefaultLatency = 0.06;
 
 struct EvalConfig {
   Scenario scenario = Scenario::StaticTable;
@@ -105,6 +130,7 @@ struct EvalConfig {
   double target_speed = 0.03;  // m/s, >= 0: the ball's speed in the dynamic scenario
   Motion motion = Motion::Mixed;
   double circle_radius = 0.05;  // m, > 0: radius of the circular motion
+  ClutterConfig clutter{};      // the clutter scenario's neighbours
   // The objects: shapes drawn per episode (one: every episode; several: a mix, reported per
   // shape), of size (the sphere's radius) in [ball_radius_min, ball_radius_max].
   std::vector<sim::ObjectShape::Kind> objects = {sim::ObjectShape::Kind::Sphere};
@@ -135,6 +161,11 @@ struct EvalConfig {
   double closing_clearance = 0.004;
   bool sequential_open = false;
   bool ibvs_close_on_converge = false;
+  // Sequential's closing trigger: unset (the default), when the Controller converges (the arm has
+  // stopped); set, on a steady image (ImageCloseTrigger, sequential_policy.hpp): the hand closes
+  // while the arm still moves. Chosen per scenario by tools/tune_baselines.py on development
+  // seeds (docs/evaluation.md, "Tuned baselines"). The other controllers ignore it.
+  std::optional<ImageCloseTrigger> sequential_trigger{};
 
   // Paper §5.5's precision protocol: stop_speed 0 (never latch Converged), run until the arm
   // stands still (or max_time_s), then report gamma and e_w at the end.
@@ -156,9 +187,11 @@ struct EvalConfig {
   // s, > 0 if set: how long the approach may take. Unset: default_max_time_s(scenario,
   // precision), the one rule for every command that runs episodes (eval, demo, dagger).
   std::optional<double> max_time_s;
-  // s, >= 0: time from a camera frame to its command reaching the 1 kHz stage (the network's
-  // latency on a robot), rounded to whole milliseconds; 0 = the command is there at once.
-  double latency_s = 0.0;
+  // s, >= 0: time from a camera frame to its command reaching the 1 kHz stage, rounded to whole
+  // milliseconds. 60 ms by default: an eye-in-hand colour camera's frame reaches a real controller
+  // 30-100 ms after its exposure once transfer, decoding, the detector and the network are
+  // counted (docs/evaluation.md). 0 = the command is there at once (the figures before it).
+  double latency_s = kDefaultLatency;
 
   // Limits of the controller chain (the control module's defaults). object_width and max_width
   // are set per episode: w_s = 2 R, w_max = the policy's model's gripper_max_width (the width

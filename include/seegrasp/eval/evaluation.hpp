@@ -66,6 +66,9 @@ struct Aggregate {
   double contact_force_before_grasp_n_median = kNaN;
   double contact_force_before_grasp_n_p90 = kNaN;
   double contact_force_before_grasp_n_max = kNaN;
+  // Clutter: episodes with a neighbour moved > ClutterConfig::disturbed_distance, over the
+  // episodes that had neighbours (NaN without any).
+  double neighbour_disturbed_rate = kNaN;
   // Per object shape (when the episodes have several): shape -> (episodes, successes).
   struct PerObject {
     std::string shape;

@@ -37,6 +37,7 @@ struct StepFacts {
   double hand_object_force = 0.0;      // N, the hand's body (not the pads) on the object
   double left_pad_force = 0.0;         // N
   double right_pad_force = 0.0;        // N
+  double neighbour_force = 0.0;        // N, hand or fingers on a neighbour (clutter)
   double rise = 0.0;                   // m, object centre above its resting height
 };
 
@@ -87,7 +88,7 @@ class GraspJudge {
   double time_to_lift() const { return time_to_lift_; }  // s, the object reached lifted_height
   double max_displacement_before_grasp() const { return max_displacement_; }  // m
   // N: the largest contact force of any physics step before the grasp was triggered (a pad or
-  // the hand's body on the object, the hand or fingers on a support): what a real arm's
+  // the hand's body on the object, the hand or fingers on a support or a neighbour): what a real arm's
   // collision detection would have felt while the hand was still approaching.
   double peak_contact_force_before_grasp() const { return peak_contact_force_; }
   bool knocked() const { return max_displacement_ > setup_.program.knock_distance; }

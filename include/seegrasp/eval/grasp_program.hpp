@@ -20,9 +20,9 @@
 // without both pads on the object: closed on air); slipped (held when the fingers stopped, not at
 // the end); knocked (the object was pushed more than knock_distance from where it would have been
 // before the grasp closed, and was not lifted); collision reflex (with collision_reflex_force set:
-// a pad or the hand's body pushed the object harder than that before the grasp was triggered, and
-// the arm stopped, as a Franka's collision detection stops it); lost target; timeout (no trigger
-// in max_time_s).
+// a pad or the hand's body pushed the object or a neighbour harder than that before the grasp was
+// triggered, and the arm stopped, as a Franka's collision detection stops it); lost target;
+// timeout (no trigger in max_time_s).
 // Whether or not it was lifted, an episode that pushed the object that far counts in knocked_rate.
 //
 // Units: m, m/s, N, s. Threading: plain values.
@@ -44,9 +44,9 @@ struct GraspProgram {
   double support_touch_force = 0.5;
   // N: a pad "touches" the object above this normal force.
   double pad_touch_force = 0.5;
-  // N: a pad or the hand's body pressing on the object harder than this before the grasp is
-  // triggered stops the arm ("collision reflex"). Unset: no reflex (the default until the
-  // approach suits cans and boxes: at 20 N it would stop most of their episodes).
+  // N: a pad or the hand's body pressing on the object or a neighbour harder than this before the
+  // grasp is triggered stops the arm ("collision reflex"). Unset: no reflex (the default until
+  // the approach suits cans and boxes: at 20 N it would stop most of their episodes).
   std::optional<double> collision_reflex_force{};
   // Throws ConfigError naming the field.
   void validate() const;

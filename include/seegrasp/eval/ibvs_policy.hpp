@@ -30,6 +30,7 @@
 #include <string>
 
 #include "seegrasp/control/policy.hpp"
+#include "seegrasp/eval/disc_features.hpp"
 #include "seegrasp/eval/records_output.hpp"
 #include "seegrasp/vision/target_image.hpp"
 
@@ -84,9 +85,7 @@ class IbvsPolicy final : public control::Policy, public RecordsOutput {
   vision::IconicConfig input_;
   IbvsConfig config_;
   double ball_radius_;
-  double focal_px_;      // px, at the iconic size
-  double centre_px_;     // px, principal point (both axes)
-  double desired_rho_;   // normalised target radius
+  DiscFeatures features_;  // s and s* (the FOV and the target disc)
   double open_fraction_;
   bool closing_ = false;  // the error came inside close_tolerance
   Eigen::Vector3d velocity_ = Eigen::Vector3d::Zero();

@@ -74,6 +74,14 @@ class Perception {
                      const sim::VisibleBody& target,
                      const std::vector<sim::VisibleBody>& scenery = {});
 
+  // The episode's simulated neighbours (sim::Neighbour, clutter), after begin_episode: the colour
+  // camera draws them with a look from sim::draw_neighbour_material at the poses move_neighbours
+  // gives; the exact camera does not see them (its mask is the target's). Throws ConfigError for
+  // an invalid body.
+  void add_neighbours(const std::vector<sim::VisibleBody>& neighbours);
+  // Their poses now (base frame), in add_neighbours' order; a count other than theirs throws
+  // ConfigError.
+  void move_neighbours(const std::vector<Eigen::Isometry3d>& base_T_neighbours);
   // One camera frame: the camera at base_T_camera, the target at base_T_target (base frame),
   // `exact_mask` the target's exact silhouette at the camera's resolution (CV_8UC1 coverage).
   // "Nothing found" is Observation::none(); throws only what the detector throws for a frame it

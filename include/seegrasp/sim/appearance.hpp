@@ -4,7 +4,8 @@
 // the table around the target, the light and the sensor. The bodies' places follow the
 // simulation: the target is ColorScene::bodies[0], moved by the caller every frame; the
 // distractors stay where they were drawn (they are scenery for the camera, not simulated bodies:
-// nothing collides with them).
+// nothing collides with them). Bodies that are simulated, the clutter scenario's neighbours
+// (sim::Neighbour), take their look from draw_neighbour_material and their place from physics.
 //
 // Colours are chosen in sRGB HSV terms (what an HSV detector sees; hue in degrees, saturation and
 // value in [0, 1]) and stored as linear albedo for the renderer. target_hsv_range gives the HSV
@@ -61,6 +62,11 @@ struct AppearanceConfig {
 // Throws ConfigError for an invalid config or radius.
 ColorScene draw_appearance(const AppearanceConfig& config, const TableConfig& table,
                            const Eigen::Vector3d& target_position, double target_radius, Rng& rng);
+
+// The look of a body the simulation places itself (a clutter neighbour, sim::Neighbour): a
+// distractor's colour (at least distractor_hue_gap_deg from the configured target hue, or
+// achromatic), gloss and mottling. Throws ConfigError for an invalid config.
+Material draw_neighbour_material(const AppearanceConfig& config, Rng& rng);
 
 // The HSV detector's range for this configuration's target (see the file comment).
 vision::HsvRange target_hsv_range(const AppearanceConfig& config);

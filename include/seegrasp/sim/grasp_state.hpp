@@ -31,6 +31,7 @@ struct ContactReport {
   double hand_object_force = 0.0;     // N, the hand's body (not the fingers) on the object
   double robot_support_force = 0.0;   // N, hand or fingers on the table, plate or pedestal
   double object_support_force = 0.0;  // N, the object on what it rests on
+  double robot_neighbour_force = 0.0;  // N, hand or fingers on a neighbour (SceneConfig::neighbours)
   // The smaller of the two pad forces: the grasp force, 0 unless both pads touch.
   double grasp_force() const {
     return left_pad_force < right_pad_force ? left_pad_force : right_pad_force;

@@ -10,8 +10,9 @@
 // Frame: the robot's base frame (z up, m). Time: s since World::reset.
 // Threading: values; ObjectPath::position is const and reentrant (a custom callable must be
 // too if shared between threads).
-#include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <functional>
+#include <vector>
 
 #include "seegrasp/sim/kinematics.hpp"
 #include "seegrasp/sim/object_shape.hpp"
@@ -75,6 +76,18 @@ class ObjectPath {
   std::function<Eigen::Vector3d(double)> custom_;
 };
 
+// A body on the table beside the object (clutter). Physical gripper: a dynamic rigid body resting
+// on the table, under gravity, that the hand, the fingers and the object can push (and it them);
+// virtual gripper: it stays where it was put (nothing collides in that mode). Either way the colour
+// camera draws it (eval's perception), the exact silhouette camera does not: that one sees the
+// target only.
+struct Neighbour {
+  ObjectShape shape = ObjectShape::box(Eigen::Vector3d(0.02, 0.02, 0.02));
+  // Its pose at reset (base frame): the caller puts it at rest on the table.
+  Eigen::Isometry3d base_T_neighbour = Eigen::Isometry3d::Identity();
+  ObjectMaterial material{};
+};
+
 struct SceneConfig {
   TableConfig table{};
   ObjectShape object = ObjectShape::sphere(0.04);
@@ -83,6 +96,8 @@ struct SceneConfig {
   // Physical gripper only: the object's material and what it rests on.
   ObjectMaterial material{};
   SupportConfig support{};
+  // Bodies on the table around the object (physical: rigid bodies; see Neighbour).
+  std::vector<Neighbour> neighbours{};
   // The robot's configuration at World construction and reset() without arguments (rad, DOF
   // order; its size must be the robot's DOF). Default: the Panda's start pose of the libfranka
   // examples, camera looking straight down.

@@ -16,8 +16,9 @@
 //             only to make Bullet solve the motors.
 //   Physical  the Franka Hand: the two finger joints are motor-driven (move_gripper, grasp:
 //             force-limited, franka_hand.hpp); the object is a dynamic rigid body on its support
-//             (table, pedestal, moving plate), under gravity; the hand's and fingers' colliders
-//             touch the object and the supports, with the contact parameters of ContactConfig;
+//             (table, pedestal, moving plate), under gravity, and so are the scene's neighbours
+//             (clutter, on the table); the hand's and fingers' colliders touch the object, the
+//             neighbours and the supports, with the contact parameters of ContactConfig;
 //             contacts() reports the pad forces of each physics step.
 // Both: rigid-body dynamics of the arm under gravity (compensated by joint torques, as a real
 // Franka does), velocity motors with the URDF effort limits, joint-limit constraints (in the
@@ -37,6 +38,7 @@
 #include <opencv2/core.hpp>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "seegrasp/sim/camera.hpp"
 #include "seegrasp/sim/grasp_state.hpp"
@@ -162,6 +164,8 @@ class World {
   Eigen::Vector3d base_p_object() const;    // m, the object's centre
   Eigen::Vector3d camera_p_object() const;  // m, the same in the camera frame
   Eigen::Vector3d base_v_object() const;    // m/s, the centre's velocity (virtual: the path's)
+  // The scene's neighbours now, in SceneConfig::neighbours' order (virtual: where they were put).
+  std::vector<Eigen::Isometry3d> base_T_neighbours() const;
   // Where the object's centre would be had nothing touched it (a fixed support: its start; a
   // plate: carried along). The object's displacement is base_p_object() - this.
   Eigen::Vector3d base_p_object_undisturbed() const;

@@ -55,6 +55,8 @@ struct EvalOptions {
   std::string ibvs_gain;  // "L0,LINF"; empty: IbvsConfig's
   double ibvs_close_tolerance = eval::IbvsConfig{}.close_tolerance;
   double sequential_close_error = 0.0;  // 0: at convergence
+  double bracket = eval::EvalConfig{}.bracket_reach;
+  int size_classes = eval::EvalConfig{}.size_classes;
   int sequential_steady_ticks = eval::ImageCloseTrigger{}.steady_ticks;
   bool precision = false;
   bool align_fingers = false;
@@ -146,6 +148,13 @@ std::string summary(const eval::Evaluation& e) {
                     1e3 * e.config.clutter.disturbed_distance, 100.0 * a.neighbour_disturbed_rate);
       physical += line;
     }
+    std::string by_size;
+    for (const eval::Aggregate::PerSize& b : a.per_size) {
+      std::snprintf(line, sizeof line, "%s%.1f-%.1f mm %d/%d", by_size.empty() ? "" : ", ",
+                    1e3 * b.size_min, 1e3 * b.size_max, b.successes, b.episodes);
+      by_size += line;
+    }
+    if (a.per_size.size() > 1) physical += "  lifted by object size: " + by_size + "\n";
     for (const eval::Aggregate::PerObject& po : a.per_object) {
       std::snprintf(line, sizeof line, "    %-8s %d/%d lifted\n", po.shape.c_str(),
                     po.successes, po.episodes);
@@ -211,6 +220,8 @@ eval::EvalRequest request_from(const EvalOptions& o, const Given& given) {
   c.mass_model = eval::parse_mass_model(o.mass, "--mass");
   c.sequential_open = o.sequential_open;
   c.ibvs_close_on_converge = o.ibvs_close_on_converge;
+  c.bracket_reach = o.bracket;
+  c.size_classes = o.size_classes;
   c.ibvs.close_tolerance = o.ibvs_close_tolerance;
   if (!o.ibvs_gain.empty()) {
     const std::vector<double> gain = parse_number_list(o.ibvs_gain, "--ibvs-gain");
@@ -446,6 +457,15 @@ void add_grasp_options(CLI::App* cmd, EvalOptions* o) {
                   "IBVS closes the pre-shaped hand once its normalised feature error is below "
                   "this " + default_text(o->ibvs_close_tolerance))
       ->check(CLI::Range(0.0, 1.0));
+  cmd->add_option("--bracket", o->bracket,
+                  "Camera mount for every episode, m behind the TCP, each object given its size "
+                  "class's target; 0 = set per object to its stopping distance " +
+                      default_text(o->bracket))
+      ->check(CLI::Range(0.0, 0.3));
+  cmd->add_option("--size-classes", o->size_classes,
+                  "With --bracket: the size range in this many classes " +
+                      default_text(o->size_classes))
+      ->check(CLI::Range(1, 100));
   cmd->add_option("--sequential-close-error", o->sequential_close_error,
                   "Sequential closes once the disc's normalised feature error has stayed below "
                   "this for --sequential-steady-ticks frames, while the arm may still move; 0 = "

@@ -51,6 +51,8 @@ struct GenerateOptions {
   std::string fov_range;        // "MIN,MAX" deg; empty: --fov for every demonstration
   bool robust = false;
   bool per_camera_target = false;
+  double bracket = expert::GeneratorConfig{}.bracket_reach;
+  int size_classes = expert::GeneratorConfig{}.size_classes;
   double recovery_fraction = -1.0;  // < 0: the default (RecoveryStartsConfig)
   double funnel = expert::ExpertFieldConfig{}.funnel_slope;
   int threads = 0;
@@ -151,6 +153,8 @@ expert::GeneratorConfig make_config(const GenerateOptions& o) {
     config.fov_range_deg = {v[0], v[1]};
   }
   if (o.per_camera_target) config.per_camera_target = true;
+  config.bracket_reach = o.bracket;
+  config.size_classes = o.size_classes;
   if (o.recovery_fraction >= 0.0) config.recovery.fraction = o.recovery_fraction;
   config.field.funnel_slope = o.funnel;
   config.validate();
@@ -413,6 +417,15 @@ void add_generate_command(CLI::App& app) {
                 "With --fov-range: each demonstration's target is its own camera's image of the "
                 "object at the --fov camera's grasp distance (one camera mount for every lens; "
                 "the disc shrinks as the FOV widens); recorded as env_args per_camera_target");
+  cmd->add_option("--bracket", o->bracket,
+                  "Camera mount for every demonstration, m behind the TCP (one bracket, as on a "
+                  "robot); each demonstration's target is then its size class's disc; 0 = set "
+                  "per object to its stopping distance " + default_text(o->bracket))
+      ->check(CLI::Range(0.0, 0.3));
+  cmd->add_option("--size-classes", o->size_classes,
+                  "With --bracket: the size range in this many classes, each with its target "
+                  "disc " + default_text(o->size_classes))
+      ->check(CLI::Range(1, 100));
   cmd->add_flag("--robust", o->robust,
                 "The robust-training recipe: --fov-range 60,140 --per-camera-target with the "
                 "training noise, so one model serves cameras of 60-140 deg; explicit options "

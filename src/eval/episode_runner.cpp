@@ -80,6 +80,21 @@ vision::IconicConfig input_for(const EvalConfig& config, const nn::Model* model)
 
 bool on_table(Scenario scenario) { return scenario != Scenario::Side; }
 
+// The size bins success is reported in: each size class's smaller and larger half.
+struct ObjectSamplingBins {
+  double min, max;
+  int count;
+  int of(double size) const {
+    const int b = static_cast<int>(std::floor((size - min) / (max - min) * count));
+    return max > min ? std::clamp(b, 0, count - 1) : 0;
+  }
+  double lower(int bin) const { return min + (max - min) * bin / count; }
+};
+
+ObjectSamplingBins size_bins(const expert::GeneratorConfig& g) {
+  return {g.object.radius_min, g.object.radius_max, 2 * g.size_classes};
+}
+
 // The model with a setup: its own, or the documented defaults for an older file (said once).
 std::shared_ptr<const nn::Model> with_setup(std::shared_ptr<const nn::Model> model,
                                             const EvalConfig& config) {
@@ -192,7 +207,8 @@ struct EpisodeRunner::Impl {
 
   // The baselines' policies record their own last output; the network's is probed instead.
   EpisodeController make_controller(const control::ControllerConfig& cc, double radius,
-                                    double object_width, GroundTruth* truth) const {
+                                    double object_width, const vision::TargetImageConfig& target_disc,
+                                    GroundTruth* truth) const {
     // A practitioner's pre-shaped hand: the object's width plus the margin, as a width fraction.
     const double preshaped = std::clamp((object_width + config.preshape_margin - cc.object_width) /
                                             (*cc.max_width - cc.object_width),
@@ -217,13 +233,13 @@ struct EpisodeRunner::Impl {
         }
         return baseline(std::make_unique<SequentialPolicy>(
             expert(), held, *config.sequential_trigger,
-            DiscFeatures(input.size, config.fov_deg, sampling.world.target)));
+            DiscFeatures(input.size, config.fov_deg, target_disc)));
       }
       case ControllerKind::Ibvs: {
         IbvsConfig ibvs = config.ibvs;
         if (config.ibvs_close_on_converge) ibvs.close_tolerance = 0.0;
         return baseline(std::make_unique<IbvsPolicy>(
-            input, config.fov_deg, radius, ibvs, sampling.world.target,
+            input, config.fov_deg, radius, ibvs, target_disc,
             config.ibvs_close_on_converge ? 1.0 : preshaped));
       }
     }
@@ -328,6 +344,7 @@ EpisodeResult EpisodeRunner::Impl::run(std::uint64_t index, const EpisodeOptions
   GroundTruth truth;
   truth.ball_radius = setup->start.ball_radius;
   EpisodeController ec = controller_for(*setup, index, options, truth);
+  if (probe && sampling.bracket()) probe->set_target(view(ec.controller.target_image()));
   detail::ArmDriver driver(world, setup->cc, config.latency_s);
   source->begin_episode(index);
   GraspJudge judge = judge_for(*setup);
@@ -378,14 +395,23 @@ std::optional<EpisodeSetup> EpisodeRunner::Impl::set_up(std::uint64_t index, Epi
   r.object_width = s.start.object_width;
   r.ring = s.start.ring;
   r.start_distance = s.start.camera_p_goal.norm();
+  r.object_size = s.start.size;
+  r.size_class = s.start.size_class;
+  {
+    const ObjectSamplingBins bins = size_bins(sampling);
+    r.size_bin = bins.of(s.start.size);
+    r.size_bin_min = bins.lower(r.size_bin);
+    r.size_bin_max = bins.lower(r.size_bin + 1);
+  }
   r.base_p_ball_start = s.start.base_p_ball;
 
   Rng rng = Rng::for_item(extra_stream_seed(config.seed), index);
   s.base_T_start = s.start.base_T_camera;
   s.scene = draw_scene(s.start, index, rng, s.base_T_start, r);
-  // The camera mounted its stopping distance behind the pads (the adjustable mount, set per
-  // object as the generator set it), then the same IK call the generator makes for this start.
-  world.set_camera_reach(s.start.grasp_distance);
+  // The camera on the cell's bracket, or mounted its stopping distance behind the pads (the
+  // adjustable mount, set per object as the generator set it), then the same IK call the
+  // generator makes for this start.
+  world.set_camera_reach(s.start.camera_reach);
   const sim::IkResult ik = sim::solve_ik(world.kinematics(), world.camera_link(), s.base_T_start,
                                          sim::panda::start_configuration(), {}, &ik_workspace);
   if (!ik.success) return std::nullopt;
@@ -456,18 +482,25 @@ EpisodeController EpisodeRunner::Impl::controller_for(const EpisodeSetup& setup,
                                                       std::uint64_t index,
                                                       const EpisodeOptions& options,
                                                       GroundTruth& truth) const {
-  if (!options.make_policy) {
-    return make_controller(setup.cc, setup.start.ball_radius, setup.start.object_width, &truth);
-  }
-  return {control::Controller(options.make_policy(PolicyRequest{.index = index,
-                                                                .input = input,
-                                                                .truth = &truth,
-                                                                .ball_radius =
-                                                                    setup.start.ball_radius,
-                                                                .object_width =
-                                                                    setup.start.object_width}),
+  EpisodeController ec =
+      options.make_policy
+          ? EpisodeController{control::Controller(options.make_policy(PolicyRequest{
+                                  .index = index,
+                                  .input = input,
+                                  .truth = &truth,
+                                  .ball_radius = setup.start.ball_radius,
+                                  .object_width = setup.start.object_width}),
                               setup.cc),
-          nullptr};
+                              nullptr}
+          : make_controller(setup.cc, setup.start.ball_radius, setup.start.object_width,
+                            setup.start.target, &truth);
+  if (sampling.bracket()) {
+    // The integrator's target for this object's size class, drawn as the frames are.
+    const vision::Circle disc = vision::target_circle(input.size, setup.start.target);
+    ec.controller.set_target(
+        control::Observation::from_circle(disc.centre, disc.radius, cv::Size(input.size, input.size)));
+  }
+  return ec;
 }
 
 GraspJudge EpisodeRunner::Impl::judge_for(const EpisodeSetup& setup) const {

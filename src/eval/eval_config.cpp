@@ -147,6 +147,10 @@ void EvalConfig::validate() const {
   check::non_negative(kWhere, "target_speed", target_speed);
   check::positive(kWhere, "circle_radius", circle_radius);
   clutter.validate("EvalConfig.clutter");
+  if (!(std::isfinite(bracket_reach) && bracket_reach >= 0.0 && bracket_reach <= 0.3)) {
+    check::fail(kWhere, "bracket_reach", bracket_reach, "0 (per-object mount) or m in (0, 0.3]");
+  }
+  if (size_classes < 1) check::fail(kWhere, "size_classes", size_classes, "an integer >= 1");
   if (sequential_trigger) {
     if (sequential_open) {
       check::fail(kWhere, "sequential_trigger", "(set)",
@@ -241,6 +245,8 @@ expert::GeneratorConfig sampling_config(const EvalConfig& config, int image_size
   g.object.shapes = config.objects;
   g.object.radius_min = config.ball_radius_min;
   g.object.radius_max = config.ball_radius_max;
+  g.bracket_reach = config.bracket_reach;
+  g.size_classes = config.size_classes;
   if (setup) {
     // What the model was trained for: its width output's opening and its target disc.
     setup->validate();

@@ -105,6 +105,10 @@ void put_scene(Json& j, const EvalConfig& c) {
   j["circle_radius_m"] = c.circle_radius;
   j["clutter"] = c.scenario == Scenario::Clutter ? clutter_json(c.clutter) : Json(nullptr);
   j["ball_radius_m"] = {c.ball_radius_min, c.ball_radius_max};
+  j["camera_mount"] = c.bracket_reach > 0
+                          ? Json{{"bracket_reach_m", c.bracket_reach},
+                                 {"size_classes", c.size_classes}}
+                          : Json("adjustable: each object's stopping distance behind the TCP");
   Json shapes = Json::array();
   for (const sim::ObjectShape::Kind k : c.objects) shapes.push_back(std::string(sim::shape_name(k)));
   j["objects"] = shapes;
@@ -158,6 +162,8 @@ Json episode_json(const EpisodeResult& e) {
   j["outcome"] = to_string(e.outcome);
   j["object"] = std::string(sim::shape_name(e.object));
   j["ball_radius_m"] = e.ball_radius;
+  j["object_size_m"] = e.object_size;
+  j["size_class"] = e.size_class >= 0 ? Json(e.size_class) : Json(nullptr);
   j["object_width_m"] = e.object_width;
   j["grasp_distance_mm"] = mm(e.grasp_distance);
   j["ring"] = e.ring;
@@ -276,6 +282,16 @@ void put_aggregate(Json& j, const Aggregate& a, const std::vector<EpisodeResult>
     }
     j["per_object"] = per;
   }
+  Json sizes = Json::array();
+  for (const Aggregate::PerSize& b : a.per_size) {
+    sizes.push_back({{"size_mm", {1e3 * b.size_min, 1e3 * b.size_max}},
+                     {"episodes", b.episodes},
+                     {"successes", b.successes},
+                     {"success_rate", b.episodes > 0 ? Json(static_cast<double>(b.successes) /
+                                                            b.episodes)
+                                                     : Json(nullptr)}});
+  }
+  j["per_size_bin"] = sizes;
   Json outcomes = Json::object();
   for (const auto& [name, count] : a.outcomes) outcomes[name] = count;
   j["outcomes"] = outcomes;
@@ -319,6 +335,7 @@ struct EpisodeSamples {
   std::vector<double> gamma_at_target, ew_abs_at_target;
   std::map<std::string, int> outcomes;
   std::map<sim::ObjectShape::Kind, Aggregate::PerObject> per_object;
+  std::map<int, Aggregate::PerSize> per_size;
   int knocked = 0;
   int with_neighbours = 0, neighbour_disturbed = 0;
 };
@@ -332,6 +349,11 @@ void collect(const EpisodeResult& e, Aggregate& a, EpisodeSamples& s) {
   ++o.episodes;
   if (e.success) ++o.successes;
   if (e.knocked) ++s.knocked;
+  Aggregate::PerSize& bin = s.per_size[e.size_bin];
+  bin.size_min = e.size_bin_min;
+  bin.size_max = e.size_bin_max;
+  ++bin.episodes;
+  if (e.success) ++bin.successes;
   if (e.neighbours > 0) ++s.with_neighbours;
   if (e.neighbour_disturbed) ++s.neighbour_disturbed;
   if (e.outcome == Outcome::StartFailed) return;
@@ -424,6 +446,7 @@ Aggregate aggregate(const std::vector<EpisodeResult>& episodes) {
   a.time_to_grasp_s_p10 = percentile(s.grasp, 0.1);
   a.time_to_grasp_s_p90 = percentile(s.grasp, 0.9);
   if (a.physical) summarise_physical(s, a);
+  for (const auto& [bin, o] : s.per_size) a.per_size.push_back(o);
   if (s.per_object.size() > 1) {
     for (const auto& [kind, o] : s.per_object) a.per_object.push_back(o);
   }

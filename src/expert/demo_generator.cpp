@@ -118,8 +118,8 @@ struct DemoGenerator::Impl {
           draw_start(rng, index, recovery, kind, camera.config().fov_deg, camera_T_object);
       s.attempts = attempt;
       if (!in_view(camera, s.object, camera_T_object)) continue;
-      // The camera mounted its stopping distance behind the pads, as for the grasp itself.
-      world.set_camera_reach(s.grasp_distance);
+      // The camera on its bracket, or mounted its stopping distance behind the pads.
+      world.set_camera_reach(s.camera_reach);
       const sim::IkResult ik = sim::solve_ik(world.kinematics(), world.camera_link(),
                                              s.base_T_camera, ik_seed, {}, &ik_workspace);
       if (!ik.success) continue;
@@ -143,10 +143,15 @@ struct DemoGenerator::Impl {
     s.ring = recovery ? -1 : ring_of(index);
     s.recovery = recovery;
     const double size = draw_object(rng, kind, s);
+    s.size = size;
     const Eigen::Matrix3d camera_R_object = base_R_camera.transpose() * s.base_R_object;
-    const vision::TargetImageConfig target = config.target_at(fov_deg);
+    const vision::TargetImageConfig target =
+        config.target_for(s.object, size, camera_R_object, fov_deg);
     const double d = sim::object_grasp_distance(s.object, camera_R_object, fov_deg, target);
     s.grasp_distance = d;
+    s.target = target;
+    s.size_class = config.bracket() ? config.size_class(size) : -1;
+    s.camera_reach = config.bracket() ? config.bracket_reach : d;
     s.fov_deg = fov_deg;
     s.ball_radius =
         kind == sim::ObjectShape::Kind::Sphere ? size : equivalent_radius(d, fov_deg, target);
@@ -325,8 +330,8 @@ struct DemoGenerator::Impl {
   void begin_demo(const DemoStart& start, dataset::Demo& demo) {
     const std::size_t bytes = format().bytes();
     demo.ball_radius = start.ball_radius;
-    if (config.per_camera_target) {
-      vision::render_target_image(config.image, config.target_at(start.fov_deg), camera_target);
+    if (config.per_camera_target || config.bracket()) {
+      vision::render_target_image(config.image, start.target, camera_target);
       demo.target_image.assign(camera_target.data, camera_target.data + bytes);
     } else {
       demo.target_image.assign(target.data, target.data + bytes);

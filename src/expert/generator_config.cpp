@@ -1,11 +1,13 @@
 #include "seegrasp/expert/generator_config.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
 #include "seegrasp/core/config_check.hpp"
 #include "seegrasp/core/error.hpp"
+#include "seegrasp/sim/object_renderer.hpp"
 
 namespace seegrasp::expert {
 
@@ -131,6 +133,14 @@ void GeneratorConfig::validate() const {
       nested("GeneratorConfig.per_camera_target", [&] { (void)target_at(fov); });
     }
   }
+  if (!(std::isfinite(bracket_reach) && bracket_reach >= 0.0 && bracket_reach <= 0.3)) {
+    check::fail(where, "bracket_reach", bracket_reach, "0 (adjustable mount) or m in (0, 0.3]");
+  }
+  if (bracket() && per_camera_target) {
+    check::fail(where, "bracket_reach", bracket_reach,
+                "0 with per_camera_target (its targets keep one distance per lens already)");
+  }
+  if (size_classes < 1) check::fail(where, "size_classes", size_classes, "an integer >= 1");
   nested("GeneratorConfig.image", [&] { image.validate(); });
   nested("GeneratorConfig.noise", [&] { noise.validate(); });
   check::positive(where, "velocity_limit", velocity_limit);
@@ -166,6 +176,27 @@ void GeneratorConfig::validate() const {
 vision::TargetImageConfig GeneratorConfig::target_at(double fov_deg) const {
   if (!per_camera_target) return world.target;
   return vision::target_for_camera(world.target, world.camera.fov_deg, fov_deg);
+}
+
+int GeneratorConfig::size_class(double size) const {
+  const double span = object.radius_max - object.radius_min;
+  if (!(span > 0.0)) return 0;
+  const int c = static_cast<int>(std::floor((size - object.radius_min) / span * size_classes));
+  return std::clamp(c, 0, size_classes - 1);
+}
+
+double GeneratorConfig::class_middle(int size_class) const {
+  const double width = (object.radius_max - object.radius_min) / size_classes;
+  return object.radius_min + (size_class + 0.5) * width;
+}
+
+vision::TargetImageConfig GeneratorConfig::target_for(const sim::ObjectShape& shape, double size,
+                                                      const Eigen::Matrix3d& camera_R_object,
+                                                      double fov_deg) const {
+  if (!bracket()) return target_at(fov_deg);
+  sim::ObjectShape nominal = shape;
+  nominal.half_extents *= class_middle(size_class(size)) / size;
+  return sim::target_at_distance(nominal, camera_R_object, fov_deg, bracket_reach);
 }
 
 std::array<double, 4> GeneratorConfig::action_min() const {
@@ -279,6 +310,10 @@ std::string to_json(const GeneratorConfig& c, std::uint64_t seed) {
   out["labels"] = labels_json(c);
   if (c.fov_drawn()) out["fov_range_deg"] = {c.fov_range_deg[0], c.fov_range_deg[1]};
   if (c.per_camera_target) out["per_camera_target"] = true;
+  if (c.bracket()) {
+    out["bracket_reach_m"] = c.bracket_reach;
+    out["size_classes"] = c.size_classes;
+  }
   out["gripper_max_width_m"] = c.gripper_max_width;
   out["grasp_margin_m"] = c.grasp_margin;
   out["goal_tolerance_m"] = c.goal_tolerance;

@@ -289,4 +289,35 @@ double object_grasp_distance(const ObjectShape& shape, const Eigen::Matrix3d& ca
   return 0.5 * (near + far);
 }
 
+vision::TargetImageConfig target_at_distance(const ObjectShape& shape,
+                                             const Eigen::Matrix3d& camera_R_object, double fov_deg,
+                                             double distance) {
+  shape.validate();
+  if (!(std::isfinite(distance) && distance > shape.bounding_radius() + kNearPlane)) {
+    throw ConfigError("target_at_distance: distance = " + std::to_string(distance) +
+                      " m: expected more than the object's bounding radius " +
+                      std::to_string(shape.bounding_radius()) + " m (the camera outside it)");
+  }
+  if (!camera_R_object.allFinite() ||
+      !(camera_R_object.transpose() * camera_R_object).isApprox(Eigen::Matrix3d::Identity(), 1e-6)) {
+    throw ConfigError("target_at_distance: camera_R_object is not a rotation matrix");
+  }
+  // The resolution only sets the units (radii scale with it), as in object_grasp_distance.
+  const PinholeCamera camera({.fov_deg = fov_deg, .resolution = 512});  // checks the FOV
+  vision::TargetImageConfig target;
+  if (shape.kind == ObjectShape::Kind::Sphere) {
+    // The inverse of grasp_distance's D = R sqrt(1 + t^2) / t, t = 2 radius_fraction tan(FOV/2).
+    const double k = distance / shape.half_extents.x();
+    const double t = 1.0 / std::sqrt(k * k - 1.0);
+    target.radius_fraction = t / (2.0 * std::tan(0.5 * fov_deg * std::numbers::pi / 180.0));
+  } else {
+    Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+    pose.linear() = camera_R_object;
+    pose.translation() = Eigen::Vector3d(0, 0, distance);
+    target.radius_fraction = project_object(camera, shape, pose).equal_area_radius / 512.0;
+  }
+  target.validate();
+  return target;
+}
+
 }  // namespace seegrasp::sim

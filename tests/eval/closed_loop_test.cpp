@@ -18,6 +18,7 @@
 #include "seegrasp/sim/camera.hpp"
 #include "seegrasp/sim/object_shape.hpp"
 #include "seegrasp/sim/panda.hpp"
+#include "seegrasp/vision/circle.hpp"
 #include "seegrasp/vision/target_image.hpp"
 
 namespace seegrasp::eval {
@@ -238,6 +239,71 @@ TEST(Latency, EveryCommandReachesTheArmSixtyMillisecondsAfterItsFrameByDefault) 
     // The expert still grasps and lifts with the late commands.
     expect_lifted(r, c);
   }
+}
+
+// What the cell looked like at an episode's first tick.
+struct MountProbe : TickObserver {
+  double reach = 0.0;
+  double target_radius = 0.0;  // px, the controller's target disc
+  bool seen = false;
+  void on_tick(const TickView& view) override {
+    if (seen) return;
+    reach = view.world.camera_reach();
+    const auto disc = vision::circle_from_mask(view.controller.target_image(),
+                                               vision::MaskEncoding::Coverage);
+    target_radius = disc ? disc->radius : 0.0;
+    seen = true;
+  }
+};
+
+TEST(Bracket, OneMountForEveryObjectAndEachSizeClassItsOwnTarget) {
+  EvalConfig c = small(ControllerKind::Expert, 8);
+  c.bracket_reach = 0.095;
+  c.size_classes = 2;
+  EpisodeRunner runner(c, sim::panda::load());
+  double small_class_disc = 0.0, large_class_disc = 0.0;
+  for (std::uint64_t i = 0; i < 8; ++i) {
+    MountProbe probe;
+    const EpisodeResult r = runner.run(i, EpisodeOptions{.observer = &probe});
+    ASSERT_TRUE(probe.seen);
+    EXPECT_NEAR(probe.reach, 0.095, 1e-9) << "episode " << i;
+    const int expected_class = r.object_size < 0.5 * (c.ball_radius_min + c.ball_radius_max) ? 0 : 1;
+    EXPECT_EQ(r.size_class, expected_class) << "episode " << i << ", size " << r.object_size;
+    (r.size_class == 0 ? small_class_disc : large_class_disc) = probe.target_radius;
+    EXPECT_GE(r.object_size, r.size_bin_min);
+    EXPECT_LE(r.object_size, r.size_bin_max);
+    expect_lifted(r, c);
+  }
+  // A larger nominal object makes a larger disc at the same distance.
+  ASSERT_GT(small_class_disc, 0.0);
+  ASSERT_GT(large_class_disc, 0.0);
+  EXPECT_GT(large_class_disc, small_class_disc + 0.5);
+
+  // Without a bracket the mount follows each object's stopping distance.
+  EvalConfig adjustable = small(ControllerKind::Expert, 2);
+  EpisodeRunner per_object(adjustable, sim::panda::load());
+  for (std::uint64_t i = 0; i < 2; ++i) {
+    MountProbe probe;
+    const EpisodeResult r = per_object.run(i, EpisodeOptions{.observer = &probe});
+    EXPECT_NEAR(probe.reach, r.grasp_distance, 1e-9);
+    EXPECT_EQ(r.size_class, -1);
+  }
+}
+
+TEST(Bracket, SuccessIsReportedPerSizeBin) {
+  EvalConfig c = small(ControllerKind::Expert, 6);
+  const Evaluation e = evaluate(c);
+  ASSERT_FALSE(e.aggregate.per_size.empty());
+  int episodes = 0, successes = 0;
+  double last_max = c.ball_radius_min;
+  for (const Aggregate::PerSize& b : e.aggregate.per_size) {
+    EXPECT_GE(b.size_min, last_max - 1e-12);
+    last_max = b.size_max;
+    episodes += b.episodes;
+    successes += b.successes;
+  }
+  EXPECT_EQ(episodes, e.aggregate.episodes);
+  EXPECT_EQ(successes, e.aggregate.successes);
 }
 
 TEST(SuccessRule, AConvergedGraspOutsideTheToleranceFails) {

@@ -225,6 +225,27 @@ TEST(ObjectGraspDistance, MakesTheTargetDiscForEveryShape) {
                    grasp_distance(0.03, 70));
 }
 
+TEST(TargetAtDistance, IsTheInverseOfTheGraspDistance) {
+  for (double fov : {70.0, 135.0}) {
+    for (const ObjectShape& shape :
+         {ObjectShape::sphere(0.03), ObjectShape::apple(0.033, 0.03, 0.027),
+          ObjectShape::cylinder(0.03, 0.09), ObjectShape::box({0.02, 0.025, 0.03})}) {
+      const Eigen::Matrix3d r = Eigen::AngleAxisd(0.4, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+      for (double k : {1.8, 2.5, 3.5}) {
+        const double distance = k * shape.bounding_radius();
+        const vision::TargetImageConfig t = target_at_distance(shape, r, fov, distance);
+        EXPECT_NEAR(object_grasp_distance(shape, r, fov, t), distance, 1e-6)
+            << shape_name(shape.kind) << " fov " << fov << " at " << distance;
+      }
+    }
+  }
+  // Nearer than the object's surface, or a disc larger than the image: refused.
+  EXPECT_THROW(target_at_distance(ObjectShape::sphere(0.03), Eigen::Matrix3d::Identity(), 70, 0.02),
+               ConfigError);
+  EXPECT_THROW(target_at_distance(ObjectShape::sphere(0.03), Eigen::Matrix3d::Identity(), 20, 0.031),
+               ConfigError);
+}
+
 TEST(ObjectShape, RejectsBadSizesNamingTheField) {
   EXPECT_THROW(ObjectShape::sphere(-0.01).validate(), ConfigError);
   EXPECT_THROW(ObjectShape::box({0.02, std::nan(""), 0.02}).validate(), ConfigError);

@@ -78,6 +78,12 @@ struct EpisodeResult {
   double grasp_distance = 0.0;    // m, camera to ball centre at the grasp (the stopping distance)
   int ring = 0;
   double start_distance = 0.0;    // m, |camera - its grasp pose| at the start
+  double object_size = 0.0;       // m, the size drawn (a sphere's radius; DemoStart::size)
+  int size_class = -1;            // with a bracket: the object's size class; -1 without
+  // The size bin the object falls in: [ball_radius_min, ball_radius_max] in 2 x size_classes
+  // equal bins (each class's smaller and larger half), m.
+  int size_bin = 0;
+  double size_bin_min = 0.0, size_bin_max = 0.0;
   Eigen::Vector3d base_p_ball_start = Eigen::Vector3d::Zero();  // m, the ball at the start
   double tilt_azimuth_deg = kNaN;  // deg, the table's lean direction (tilt > 0)
 

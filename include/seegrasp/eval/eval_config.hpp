@@ -136,6 +136,13 @@ struct EvalConfig {
   std::vector<sim::ObjectShape::Kind> objects = {sim::ObjectShape::Kind::Sphere};
   double ball_radius_min = 0.025;  // m, > 0
   double ball_radius_max = 0.035;  // m, >= ball_radius_min; the widest object must fit the hand
+  // The camera mount (expert::GeneratorConfig::bracket_reach): 0 (the default), set per object to
+  // its stopping distance; > 0, one bracket this far behind the TCP (m) for every episode, and the
+  // controller given its object's size class's target (Controller::set_target: the class's
+  // nominal object at the TCP, what an integrator who knows the class can draw), size_classes
+  // classes over [ball_radius_min, ball_radius_max]. Success is reported per size bin either way.
+  double bracket_reach = 0.0;
+  int size_classes = 2;  // >= 1
 
   // Physical (the default): the Franka Hand's fingers in Bullet, the object a rigid body, an
   // episode ending in a grasp, a lift and a hold (grasp_program.hpp). Virtual: the paper's

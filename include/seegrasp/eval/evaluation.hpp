@@ -76,6 +76,13 @@ struct Aggregate {
     int successes = 0;
   };
   std::vector<PerObject> per_object;
+  // Per size bin (EpisodeResult::size_bin), in size order: success by object size.
+  struct PerSize {
+    double size_min = 0.0, size_max = 0.0;  // m
+    int episodes = 0;
+    int successes = 0;
+  };
+  std::vector<PerSize> per_size;
   double grasp_distance_mm_mean = kNaN;      // mm: the stopping distance (FOV experiment)
   double path_length_m_mean = kNaN;
   double peak_accel_command_max = kNaN;      // m/s^2 over all episodes

@@ -35,11 +35,17 @@ namespace seegrasp::expert {
 // What was drawn for a demonstration.
 struct DemoStart {
   sim::ObjectShape object;                                  // the shape and its size
+  double size = 0.0;  // m, the size drawn in [radius_min, radius_max] (a sphere's radius)
   Eigen::Matrix3d base_R_object = Eigen::Matrix3d::Identity();  // its orientation
   // m: the sphere's radius; for another shape the radius of the sphere with the same grasp
   // distance (object_sampling.hpp: what the expert's field is scaled by).
   double ball_radius = 0.0;
   double grasp_distance = 0.0;  // m, camera to object centre at the goal
+  // The target disc of this demonstration (GeneratorConfig::target_for) and, with a bracket, the
+  // object's size class (-1 without).
+  vision::TargetImageConfig target{};
+  int size_class = -1;
+  double camera_reach = 0.0;    // m, the camera mount: the bracket, or grasp_distance without one
   double fov_deg = 0.0;         // deg, the camera's FOV in this demonstration
   double object_width = 0.0;    // m, w_s: the object's width across the fingers at the goal
   Eigen::Vector3d base_p_ball = Eigen::Vector3d::Zero();   // m, the object's centre

@@ -24,6 +24,7 @@
 #include <vector>
 
 #include "seegrasp/expert/expert_field.hpp"
+#include "seegrasp/sim/object_shape.hpp"
 #include "seegrasp/sim/scene.hpp"
 #include "seegrasp/sim/world.hpp"
 #include "seegrasp/vision/detection_noise.hpp"
@@ -138,8 +139,30 @@ struct GeneratorConfig {
   // a target image that tells the network which lens it looks through. Recorded in env_args as
   // "per_camera_target": true; the disc must fit the image at both ends of fov_range_deg.
   bool per_camera_target = false;
-  // The target of a demonstration whose camera has `fov_deg`.
+  // The target of a demonstration whose camera has `fov_deg` (without a bracket).
   vision::TargetImageConfig target_at(double fov_deg) const;
+  // The camera mount (docs/simulation.md, "The camera mount"). 0 (the default): adjustable, set
+  // per demonstration to its object's stopping distance, so every object ends between the pads
+  // (the paper's adjustable gripper). > 0: one bracket for the whole dataset, the camera this far
+  // behind the TCP (m, in (0, 0.3]); each demonstration's target disc is then its size class's:
+  // the disc the class's nominal object (the drawn one scaled to the class's middle size) makes
+  // with its centre at the TCP (sim::target_at_distance). An object larger than its class's
+  // middle stops a little before the pads' centre, a smaller one a little past it. Not with
+  // per_camera_target. Recorded in env_args (bracket_reach_m, size_classes).
+  double bracket_reach = 0.0;
+  // With a bracket: [object.radius_min, object.radius_max] cut into this many equal classes
+  // (>= 1), as an integrator sorts objects by their nominal size.
+  int size_classes = 2;
+  bool bracket() const { return bracket_reach > 0.0; }
+  // The class of an object of size `size` (0-based, by object.radius_* bins) and its middle size.
+  int size_class(double size) const;
+  double class_middle(int size_class) const;
+  // A demonstration's target: target_at(fov_deg) without a bracket; with one, the class's disc
+  // for `object` (of size `size`) seen with orientation camera_R_object. Throws ConfigError for a
+  // disc that does not fit the image.
+  vision::TargetImageConfig target_for(const sim::ObjectShape& object, double size,
+                                       const Eigen::Matrix3d& camera_R_object,
+                                       double fov_deg) const;
   // The recorded images: size and channels (1 gray, 3 RGB with equal channels).
   vision::IconicConfig image{.size = 224, .channels = 3};
   // Detection noise on the recorded images (sim-to-real; vision/detection_noise.hpp), lengths in

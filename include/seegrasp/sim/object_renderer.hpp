@@ -57,4 +57,13 @@ ObjectSilhouette render_object_mask(const PinholeCamera& camera, const ObjectSha
 double object_grasp_distance(const ObjectShape& shape, const Eigen::Matrix3d& camera_R_object,
                              double fov_deg, const vision::TargetImageConfig& target = {});
 
+// Its inverse: the target disc the object makes with its centre `distance` m ahead of the camera
+// on the optical axis (orientation camera_R_object, a camera of `fov_deg`): the disc a camera on a
+// fixed bracket `distance` behind the pads asks for, so that this object stops between them.
+// Throws ConfigError for a bad shape, rotation, FOV or distance (> the object's bounding radius),
+// or a disc too large for the image (radius fraction > 0.5).
+vision::TargetImageConfig target_at_distance(const ObjectShape& shape,
+                                             const Eigen::Matrix3d& camera_R_object, double fov_deg,
+                                             double distance);
+
 }  // namespace seegrasp::sim

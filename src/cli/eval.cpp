@@ -55,10 +55,11 @@ struct EvalOptions {
   std::string ibvs_gain;  // "L0,LINF"; empty: IbvsConfig's
   double ibvs_close_tolerance = eval::IbvsConfig{}.close_tolerance;
   double sequential_close_error = 0.0;  // 0: at convergence
-  double bracket = eval::EvalConfig{}.bracket_reach;
+  double bracket = -1.0;  // < 0: the model's (eval::EvalConfig::bracket_reach unset)
   int size_classes = eval::EvalConfig{}.size_classes;
   int sequential_steady_ticks = eval::ImageCloseTrigger{}.steady_ticks;
   bool precision = false;
+  bool hand_in_view = false;
   bool align_fingers = false;
   bool feed_forward = eval::EvalConfig{}.expert_feed_forward;
   double funnel = eval::EvalConfig{}.funnel_slope;
@@ -220,8 +221,9 @@ eval::EvalRequest request_from(const EvalOptions& o, const Given& given) {
   c.mass_model = eval::parse_mass_model(o.mass, "--mass");
   c.sequential_open = o.sequential_open;
   c.ibvs_close_on_converge = o.ibvs_close_on_converge;
-  c.bracket_reach = o.bracket;
+  if (o.bracket >= 0) c.bracket_reach = o.bracket;
   c.size_classes = o.size_classes;
+  c.hand_in_view = o.hand_in_view;
   c.ibvs.close_tolerance = o.ibvs_close_tolerance;
   if (!o.ibvs_gain.empty()) {
     const std::vector<double> gain = parse_number_list(o.ibvs_gain, "--ibvs-gain");
@@ -441,6 +443,9 @@ void add_grasp_options(CLI::App* cmd, EvalOptions* o) {
                   "Physical grasp: the object's mass, uniform (" + std::string(uniform) +
                       " whatever its size) or density (each shape's typical density times its "
                       "volume: docs/simulation.md) " + default_text(o->mass));
+  cmd->add_flag("--hand-in-view", o->hand_in_view,
+                "The fingers in the camera's view: drawn by the colour camera, taken out of the "
+                "exact silhouette where they hide the object (default off)");
   cmd->add_flag("--sequential-open", o->sequential_open,
                 "Sequential baseline with the gripper fully open until it stops (paper Fig. 11's "
                 "traditional method) instead of pre-shaped");
@@ -459,8 +464,8 @@ void add_grasp_options(CLI::App* cmd, EvalOptions* o) {
       ->check(CLI::Range(0.0, 1.0));
   cmd->add_option("--bracket", o->bracket,
                   "Camera mount for every episode, m behind the TCP, each object given its size "
-                  "class's target; 0 = set per object to its stopping distance " +
-                      default_text(o->bracket))
+                  "class's target; 0 = set per object to its stopping distance (default: the "
+                  "policy's model's mount, per object for the baselines)")
       ->check(CLI::Range(0.0, 0.3));
   cmd->add_option("--size-classes", o->size_classes,
                   "With --bracket: the size range in this many classes " +

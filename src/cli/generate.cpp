@@ -52,6 +52,7 @@ struct GenerateOptions {
   bool robust = false;
   bool per_camera_target = false;
   double bracket = expert::GeneratorConfig{}.bracket_reach;
+  bool hand_in_view = false;
   int size_classes = expert::GeneratorConfig{}.size_classes;
   double recovery_fraction = -1.0;  // < 0: the default (RecoveryStartsConfig)
   double funnel = expert::ExpertFieldConfig{}.funnel_slope;
@@ -154,6 +155,7 @@ expert::GeneratorConfig make_config(const GenerateOptions& o) {
   }
   if (o.per_camera_target) config.per_camera_target = true;
   config.bracket_reach = o.bracket;
+  if (o.hand_in_view) config.world.hand_in_view = true;
   config.size_classes = o.size_classes;
   if (o.recovery_fraction >= 0.0) config.recovery.fraction = o.recovery_fraction;
   config.field.funnel_slope = o.funnel;
@@ -426,6 +428,9 @@ void add_generate_command(CLI::App& app) {
                   "With --bracket: the size range in this many classes, each with its target "
                   "disc " + default_text(o->size_classes))
       ->check(CLI::Range(1, 100));
+  cmd->add_flag("--hand-in-view", o->hand_in_view,
+                "The fingers in the camera's view: the images lose what they hide of the object; "
+                "recorded as env_args world.hand_in_view (default off)");
   cmd->add_flag("--robust", o->robust,
                 "The robust-training recipe: --fov-range 60,140 --per-camera-target with the "
                 "training noise, so one model serves cameras of 60-140 deg; explicit options "

@@ -2,31 +2,9 @@
 
 #include "seegrasp/core/error.hpp"
 #include "seegrasp/eval/eval_config.hpp"
+#include "seegrasp/sim/hand_view.hpp"
 
 namespace seegrasp::eval {
-
-sim::VisibleBody visible_body(const sim::ObjectShape& shape, const Eigen::Isometry3d& base_T_object) {
-  sim::VisibleBody b;
-  switch (shape.kind) {
-    case sim::ObjectShape::Kind::Sphere:
-      b.shape = sim::VisibleBody::Shape::Sphere;
-      break;
-    case sim::ObjectShape::Kind::Apple:
-      b.shape = sim::VisibleBody::Shape::Ellipsoid;
-      break;
-    case sim::ObjectShape::Kind::Cylinder:
-      b.shape = sim::VisibleBody::Shape::Cylinder;
-      break;
-    case sim::ObjectShape::Kind::Box:
-      b.shape = sim::VisibleBody::Shape::Box;
-      break;
-  }
-  // Both use the object frame's semi-axes (object_shape.hpp): (R, R, R), (a, b, c), (r, r, h/2),
-  // the half sides.
-  b.half_extents = shape.half_extents;
-  b.base_T_body = base_T_object;
-  return b;
-}
 
 CameraSource::CameraSource(const PerceptionConfig& config, std::uint64_t seed)
     : perception_(config, seed) {}
@@ -55,16 +33,17 @@ control::Observation CameraSource::observe(const sim::World& world) {
         scenery.push_back(column);
       }
     }
-    perception_.begin_episode(index_, scene.table, visible_body(scene.object, base_T_object),
+    perception_.begin_episode(index_, scene.table, sim::visible_body(scene.object, base_T_object),
                               scenery);
     std::vector<sim::VisibleBody> neighbours;
     for (const sim::Neighbour& n : scene.neighbours) {
-      neighbours.push_back(visible_body(n.shape, n.base_T_neighbour));
+      neighbours.push_back(sim::visible_body(n.shape, n.base_T_neighbour));
     }
     perception_.add_neighbours(neighbours);
     new_episode_ = false;
   }
   if (!world.scene().neighbours.empty()) perception_.move_neighbours(world.base_T_neighbours());
+  if (world.config().hand_in_view) perception_.set_hand(world.visible_hand());
   world.render_object_mask(mask_);
   return perception_.observe(world.camera(), world.base_T_camera(), base_T_object, mask_);
 }

@@ -170,7 +170,7 @@ struct EpisodeRunner::Impl {
 
   Impl(const EvalConfig& c, const sim::RobotDescription& robot, std::shared_ptr<const nn::Model> m)
       : model(c.controller == ControllerKind::Policy ? with_setup(std::move(m), c) : nullptr),
-        config(resolve_fov(c, setup_of(model))),
+        config(resolve_model_cell(c, setup_of(model))),
         input(input_for(config, model.get())),
         sampling(sampling_config(config, input.size, setup_of(model))),
         sampler(sampling, robot),

@@ -147,8 +147,10 @@ void EvalConfig::validate() const {
   check::non_negative(kWhere, "target_speed", target_speed);
   check::positive(kWhere, "circle_radius", circle_radius);
   clutter.validate("EvalConfig.clutter");
-  if (!(std::isfinite(bracket_reach) && bracket_reach >= 0.0 && bracket_reach <= 0.3)) {
-    check::fail(kWhere, "bracket_reach", bracket_reach, "0 (per-object mount) or m in (0, 0.3]");
+  if (bracket_reach &&
+      !(std::isfinite(*bracket_reach) && *bracket_reach >= 0.0 && *bracket_reach <= 0.3)) {
+    check::fail(kWhere, "bracket_reach", *bracket_reach,
+                "unset (the model's), 0 (per-object mount) or m in (0, 0.3]");
   }
   if (size_classes < 1) check::fail(kWhere, "size_classes", size_classes, "an integer >= 1");
   if (sequential_trigger) {
@@ -231,22 +233,38 @@ EvalConfig resolve_fov(const EvalConfig& config, const nn::ModelSetup* setup) {
   return out;
 }
 
+EvalConfig resolve_model_cell(const EvalConfig& config, const nn::ModelSetup* setup) {
+  EvalConfig out = resolve_fov(config, setup);
+  if (!out.bracket_reach) {
+    if (setup && setup->bracket()) {
+      out.bracket_reach = setup->bracket_reach;
+      out.size_classes = setup->size_classes;
+      out.size_class_range = {setup->size_min, setup->size_max};
+    } else {
+      out.bracket_reach = 0.0;
+    }
+  }
+  return out;
+}
+
 expert::GeneratorConfig sampling_config(const EvalConfig& config, int image_size,
                                         const nn::ModelSetup* setup) {
-  const EvalConfig resolved = resolve_fov(config, setup);
+  const EvalConfig resolved = resolve_model_cell(config, setup);
   expert::GeneratorConfig g;  // the training defaults: rings, heights, ball box, label limits
   const int side = image_size > 0 ? image_size : kDefaultImageSize;
   g.image = {.size = side, .channels = 1};
   g.world.camera.resolution = config.camera_resolution > 0 ? config.camera_resolution : side;
   g.world.camera.fov_deg = resolved.fov_deg;
+  g.world.hand_in_view = config.hand_in_view;
   g.noise = vision::DetectionNoiseConfig::none();
   g.recovery.fraction = 0.0;  // episodes start on the rings, as the paper's experiments do
   g.field.funnel_slope = config.funnel_slope;
   g.object.shapes = config.objects;
   g.object.radius_min = config.ball_radius_min;
   g.object.radius_max = config.ball_radius_max;
-  g.bracket_reach = config.bracket_reach;
-  g.size_classes = config.size_classes;
+  g.bracket_reach = *resolved.bracket_reach;
+  g.size_classes = resolved.size_classes;
+  g.size_class_range = resolved.size_class_range;
   if (setup) {
     // What the model was trained for: its width output's opening and its target disc.
     setup->validate();

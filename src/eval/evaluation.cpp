@@ -105,10 +105,12 @@ void put_scene(Json& j, const EvalConfig& c) {
   j["circle_radius_m"] = c.circle_radius;
   j["clutter"] = c.scenario == Scenario::Clutter ? clutter_json(c.clutter) : Json(nullptr);
   j["ball_radius_m"] = {c.ball_radius_min, c.ball_radius_max};
-  j["camera_mount"] = c.bracket_reach > 0
-                          ? Json{{"bracket_reach_m", c.bracket_reach},
-                                 {"size_classes", c.size_classes}}
-                          : Json("adjustable: each object's stopping distance behind the TCP");
+  const double bracket = c.bracket_reach.value_or(0.0);
+  j["camera_mount"] =
+      bracket > 0 ? Json{{"bracket_reach_m", bracket},
+                         {"size_classes", c.size_classes},
+                         {"size_class_range_m", {c.size_class_range[0], c.size_class_range[1]}}}
+                  : Json("adjustable: each object's stopping distance behind the TCP");
   Json shapes = Json::array();
   for (const sim::ObjectShape::Kind k : c.objects) shapes.push_back(std::string(sim::shape_name(k)));
   j["objects"] = shapes;
@@ -147,6 +149,7 @@ Json config_json(const EvalConfig& c) {
   j["camera_resolution"] = c.camera_resolution;
   j["max_time_s"] = c.approach_time_s();
   j["latency_s"] = c.latency_s;
+  j["hand_in_view"] = c.hand_in_view;
   j["limits"] = c.limits.to_string();
   j["success"] = success_json(c.success);
   if (c.controller == ControllerKind::Ibvs) j["ibvs"] = ibvs_json(c);

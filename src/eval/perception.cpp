@@ -91,6 +91,9 @@ struct Perception::Impl {
   sim::ColorScene scene;
   // The simulated neighbours: scene.bodies[first_neighbour, + neighbours) with the colour camera.
   std::size_t first_neighbour = 0, neighbours = 0;
+  // The fingers: scene.bodies[first_hand, end) once set_hand gave them.
+  std::size_t first_hand = 0;
+  bool hand = false;
   Rng look_rng{0}, noise_rng{0};
   cv::Mat frame;
   cv::Mat image;  // header of the last frame: `frame` or the caller's exact mask
@@ -126,6 +129,7 @@ void Perception::begin_episode(std::uint64_t index, const sim::TableConfig& tabl
   m.noise.reset();
   m.scene = {};
   m.neighbours = 0;
+  m.hand = false;
   if (m.config.camera == CameraKind::Rgb) {
     m.scene = sim::draw_appearance(m.config.appearance, table, target.base_T_body.translation(),
                                    target.bounding_radius(), m.look_rng);
@@ -143,6 +147,10 @@ void Perception::begin_episode(std::uint64_t index, const sim::TableConfig& tabl
 
 void Perception::add_neighbours(const std::vector<sim::VisibleBody>& neighbours) {
   Impl& m = *impl_;
+  if (m.hand) {
+    throw ConfigError("Perception::add_neighbours: called after set_hand; expected the "
+                      "neighbours first, once per episode");
+  }
   m.first_neighbour = m.scene.bodies.size();
   m.neighbours = neighbours.size();
   if (m.config.camera != CameraKind::Rgb) return;
@@ -163,6 +171,18 @@ void Perception::move_neighbours(const std::vector<Eigen::Isometry3d>& base_T_ne
   if (m.config.camera != CameraKind::Rgb) return;
   for (std::size_t i = 0; i < m.neighbours; ++i) {
     m.scene.bodies[m.first_neighbour + i].base_T_body = base_T_neighbours[i];
+  }
+}
+
+void Perception::set_hand(const std::vector<sim::VisibleBody>& hand) {
+  Impl& m = *impl_;
+  if (m.config.camera != CameraKind::Rgb) return;
+  if (!m.hand) m.first_hand = m.scene.bodies.size();
+  m.hand = true;
+  m.scene.bodies.resize(m.first_hand);
+  m.scene.bodies.insert(m.scene.bodies.end(), hand.begin(), hand.end());
+  for (std::size_t i = m.first_hand; i < m.scene.bodies.size(); ++i) {
+    m.scene.bodies[i].validate("Perception::set_hand");
   }
 }
 

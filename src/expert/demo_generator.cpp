@@ -10,6 +10,7 @@
 #include "seegrasp/core/error.hpp"
 #include "seegrasp/core/rng.hpp"
 #include "seegrasp/sim/camera.hpp"
+#include "seegrasp/sim/hand_view.hpp"
 #include "seegrasp/sim/inverse_kinematics.hpp"
 #include "seegrasp/sim/panda.hpp"
 #include "seegrasp/expert/object_sampling.hpp"
@@ -352,6 +353,12 @@ struct DemoGenerator::Impl {
     cv::Mat out(image.height, image.width, CV_MAKETYPE(CV_8U, image.channels),
                 demo.current_images.data() + static_cast<std::size_t>(k) * bytes);
     sim::render_object_mask(camera, start.object, camera_T_object, mask);
+    if (config.world.hand_in_view) {
+      // What the fingers hide, as the cell's camera would see it (hand_view.hpp).
+      sim::occlude_mask(camera, world.base_T_camera(),
+                        sim::visible_body(start.object, world.base_T_object()),
+                        world.visible_hand(), mask);
+    }
     vision::AppliedNoise applied;
     const std::optional<vision::Circle> seen = noise.apply(
         vision::circle_from_mask(mask, vision::MaskEncoding::Coverage), mask.size(), rng, &applied);

@@ -141,6 +141,13 @@ void GeneratorConfig::validate() const {
                 "0 with per_camera_target (its targets keep one distance per lens already)");
   }
   if (size_classes < 1) check::fail(where, "size_classes", size_classes, "an integer >= 1");
+  if (!(size_class_range[0] == 0.0 && size_class_range[1] == 0.0)) {
+    check::positive(where, "size_class_range[0]", size_class_range[0]);
+    if (!(std::isfinite(size_class_range[1]) && size_class_range[1] >= size_class_range[0])) {
+      check::fail(where, "size_class_range[1]", size_class_range[1],
+                  ">= size_class_range[0] = " + std::to_string(size_class_range[0]) + " m");
+    }
+  }
   nested("GeneratorConfig.image", [&] { image.validate(); });
   nested("GeneratorConfig.noise", [&] { noise.validate(); });
   check::positive(where, "velocity_limit", velocity_limit);
@@ -178,16 +185,27 @@ vision::TargetImageConfig GeneratorConfig::target_at(double fov_deg) const {
   return vision::target_for_camera(world.target, world.camera.fov_deg, fov_deg);
 }
 
+namespace {
+
+std::array<double, 2> class_range(const GeneratorConfig& g) {
+  if (g.size_class_range[0] == 0.0 && g.size_class_range[1] == 0.0) {
+    return {g.object.radius_min, g.object.radius_max};
+  }
+  return g.size_class_range;
+}
+
+}  // namespace
+
 int GeneratorConfig::size_class(double size) const {
-  const double span = object.radius_max - object.radius_min;
-  if (!(span > 0.0)) return 0;
-  const int c = static_cast<int>(std::floor((size - object.radius_min) / span * size_classes));
+  const auto [lo, hi] = class_range(*this);
+  if (!(hi > lo)) return 0;
+  const int c = static_cast<int>(std::floor((size - lo) / (hi - lo) * size_classes));
   return std::clamp(c, 0, size_classes - 1);
 }
 
 double GeneratorConfig::class_middle(int size_class) const {
-  const double width = (object.radius_max - object.radius_min) / size_classes;
-  return object.radius_min + (size_class + 0.5) * width;
+  const auto [lo, hi] = class_range(*this);
+  return lo + (size_class + 0.5) * (hi - lo) / size_classes;
 }
 
 vision::TargetImageConfig GeneratorConfig::target_for(const sim::ObjectShape& shape, double size,
@@ -271,7 +289,8 @@ nlohmann::json world_json(const sim::WorldConfig& w) {
             {"velocity_limit_scale", w.controller.velocity_limit_scale},
             {"position_margin", w.controller.position_margin},
             {"orientation_gain", w.controller.orientation_gain}}},
-          {"target", {{"radius_fraction", w.target.radius_fraction}}}};
+          {"target", {{"radius_fraction", w.target.radius_fraction}}},
+          {"hand_in_view", w.hand_in_view}};
 }
 
 nlohmann::json labels_json(const GeneratorConfig& c) {

@@ -25,7 +25,7 @@ const std::set<std::string>& owned_keys() {
       "head_hidden",       "dropout",     "input_mean",     "input_std",
       "action_min",        "action_max",  "gripper_max_width", "width_label",
       "object_width",      "camera_fov_deg", "target_radius_fraction",
-      "target_reference_fov_deg"};
+      "target_reference_fov_deg", "bracket_reach", "size_classes", "size_range"};
   return keys;
 }
 
@@ -170,6 +170,24 @@ std::optional<ModelSetup> setup_from_metadata(const std::map<std::string, std::s
   if (const auto it = meta.find("target_reference_fov_deg"); it != meta.end()) {
     s.target_reference_fov_deg = parse_double(path, "target_reference_fov_deg", it->second);
   }
+  // Optional: absent in files written before the bracket (a per-object mount); together.
+  const int mount = static_cast<int>(meta.count("bracket_reach") + meta.count("size_classes") +
+                                     meta.count("size_range"));
+  if (mount != 0 && mount != 3) {
+    throw FormatError(path.string() +
+                      ": metadata keys bracket_reach, size_classes and size_range come together");
+  }
+  if (mount == 3) {
+    s.bracket_reach = parse_double(path, "bracket_reach", meta.at("bracket_reach"));
+    const double classes = parse_double(path, "size_classes", meta.at("size_classes"));
+    if (!(classes >= 1 && classes <= 1000 && classes == std::floor(classes))) {
+      bad_metadata(path, "size_classes", meta.at("size_classes"), "a whole number in [1, 1000]");
+    }
+    s.size_classes = static_cast<int>(classes);
+    const auto range = parse_list(path, "size_range", meta.at("size_range"), 2, 2);
+    s.size_min = range[0];
+    s.size_max = range[1];
+  }
   try {
     s.validate();
   } catch (const ConfigError& e) {
@@ -296,6 +314,12 @@ std::map<std::string, std::string> model_metadata(const Model& model) {
     meta["camera_fov_deg"] = number_list(fov, 2, 17);
     meta["target_radius_fraction"] = number(s.target_radius_fraction);
     if (s.per_camera_target()) meta["target_reference_fov_deg"] = number(s.target_reference_fov_deg);
+    if (s.bracket()) {
+      meta["bracket_reach"] = number(s.bracket_reach);
+      meta["size_classes"] = std::to_string(s.size_classes);
+      const double range[2] = {s.size_min, s.size_max};
+      meta["size_range"] = number_list(range, 2, 17);
+    }
   }
   return meta;
 }

@@ -38,6 +38,16 @@ void ModelSetup::validate() const {
     check::fail(kWhere, "target_reference_fov_deg", target_reference_fov_deg,
                 "0 (a fixed target) or degrees in (0, 180)");
   }
+  if (!(std::isfinite(bracket_reach) && bracket_reach >= 0.0 && bracket_reach <= 0.3)) {
+    check::fail(kWhere, "bracket_reach", bracket_reach, "0 (per-object mount) or m in (0, 0.3]");
+  }
+  if (bracket()) {
+    if (size_classes < 1) check::fail(kWhere, "size_classes", size_classes, "an integer >= 1");
+    check::positive(kWhere, "size_min", size_min);
+    if (!(std::isfinite(size_max) && size_max >= size_min)) {
+      check::fail(kWhere, "size_max", size_max, ">= size_min = " + std::to_string(size_min));
+    }
+  }
   if (width_label != WidthLabel::OpeningFraction) {
     check::fail(kWhere, "width_label", static_cast<int>(width_label), "opening_fraction");
   }
@@ -58,6 +68,10 @@ std::string ModelSetup::to_string() const {
   }
   out << ", target disc radius " << target_radius_fraction << " x image side";
   if (per_camera_target()) out << ", per camera: at " << target_reference_fov_deg << " deg";
+  if (bracket()) {
+    out << ", camera bracket " << bracket_reach << " m, " << size_classes << " size classes over "
+        << 1e3 * size_min << "-" << 1e3 * size_max << " mm";
+  }
   return out.str();
 }
 
@@ -66,7 +80,10 @@ bool ModelSetup::operator==(const ModelSetup& o) const {
          object_width == o.object_width && camera_fov_deg_min == o.camera_fov_deg_min &&
          camera_fov_deg_max == o.camera_fov_deg_max &&
          target_radius_fraction == o.target_radius_fraction &&
-         target_reference_fov_deg == o.target_reference_fov_deg;
+         target_reference_fov_deg == o.target_reference_fov_deg &&
+         bracket_reach == o.bracket_reach &&
+         (!bracket() || (size_classes == o.size_classes && size_min == o.size_min &&
+                         size_max == o.size_max));
 }
 
 std::string_view width_label_name(WidthLabel label) {

@@ -58,11 +58,20 @@ nn::ModelSetup setup_from_dict(const py::dict& d) {
       s.target_radius_fraction = py::cast<double>(value);
     } else if (key == "target_reference_fov_deg") {
       s.target_reference_fov_deg = py::cast<double>(value);
+    } else if (key == "bracket_reach") {
+      s.bracket_reach = py::cast<double>(value);
+    } else if (key == "size_classes") {
+      s.size_classes = py::cast<int>(value);
+    } else if (key == "size_min") {
+      s.size_min = py::cast<double>(value);
+    } else if (key == "size_max") {
+      s.size_max = py::cast<double>(value);
     } else {
       throw_config_error("setup: unknown field \"" + key +
                          "\" (fields: gripper_max_width, "
                          "width_label, object_width, camera_fov_deg_min, camera_fov_deg_max, "
-                         "target_radius_fraction, target_reference_fov_deg)");
+                         "target_radius_fraction, target_reference_fov_deg, bracket_reach, "
+                         "size_classes, size_min, size_max)");
     }
   }
   s.validate();
@@ -168,6 +177,10 @@ py::dict setup_dict(const nn::ModelSetup& s) {
   d["camera_fov_deg_max"] = s.camera_fov_deg_max;
   d["target_radius_fraction"] = s.target_radius_fraction;
   d["target_reference_fov_deg"] = s.target_reference_fov_deg;
+  d["bracket_reach"] = s.bracket_reach;
+  d["size_classes"] = s.size_classes;
+  d["size_min"] = s.size_min;
+  d["size_max"] = s.size_max;
   return d;
 }
 

@@ -11,7 +11,7 @@ seegrasp_add_module(sim
   SOURCES robot_description.cpp kinematics.cpp inverse_kinematics.cpp velocity_controller.cpp
           camera.cpp conic_raster.cpp polygon_raster.cpp sphere_renderer.cpp object_shape.cpp
           object_renderer.cpp bullet_shapes.cpp franka_hand.cpp physical_scene.cpp physics_config.cpp
-          color_camera.cpp procedural_texture.cpp appearance.cpp scene.cpp panda.cpp world.cpp
+          color_camera.cpp ray_bodies.cpp hand_view.cpp procedural_texture.cpp appearance.cpp scene.cpp panda.cpp world.cpp
           world_impl.cpp
   PUBLIC seegrasp::core seegrasp::vision Eigen3::Eigen
   PRIVATE PkgConfig::BULLET urdfdom::urdfdom_model)

@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "seegrasp/core/error.hpp"
+#include "seegrasp/sim/hand_view.hpp"
 #include "world_impl.hpp"
 
 namespace seegrasp::sim {
@@ -243,7 +244,21 @@ Eigen::Vector3d World::base_p_grasp() const {
 const PinholeCamera& World::camera() const { return impl_->camera; }
 
 ObjectSilhouette World::render_object_mask(cv::Mat& mask) const {
-  return sim::render_object_mask(impl_->camera, impl_->scene.object, camera_T_object(), mask);
+  const ObjectSilhouette s =
+      sim::render_object_mask(impl_->camera, impl_->scene.object, camera_T_object(), mask);
+  if (impl_->config.hand_in_view) {
+    occlude_mask(impl_->camera, base_T_camera(), visible_body(impl_->scene.object, base_T_object()),
+                 visible_hand(), mask);
+  }
+  return s;
+}
+
+std::vector<VisibleBody> World::visible_hand() const {
+  std::vector<int> fingers;
+  for (const int link : {impl_->left_finger_link, impl_->right_finger_link}) {
+    if (link >= 0) fingers.push_back(link);
+  }
+  return link_bodies(*impl_->description, kinematic_state(), fingers);
 }
 
 ObjectSilhouette World::project_object() const {

@@ -75,6 +75,12 @@ std::optional<nn::ModelSetup> setup_from_env_args(const std::string& env_args,
       s.target_reference_fov_deg = number_at(root, "world.camera.fov_deg", name);
     }
   }
+  if (at_path(root, "bracket_reach_m")) {
+    s.bracket_reach = number_at(root, "bracket_reach_m", name);
+    s.size_classes = static_cast<int>(number_at(root, "size_classes", name));
+    s.size_min = number_at(root, "object.radius_min_m", name);
+    s.size_max = number_at(root, "object.radius_max_m", name);
+  }
   try {
     s.validate();
   } catch (const ConfigError& e) {

@@ -354,6 +354,24 @@ TEST_F(ModelFile, SetupRoundTripsAndAFileWithoutItHasNone) {
                 .at("target_reference_fov_deg"),
             "70");
   model.setup->target_reference_fov_deg = 0.0;
+  EXPECT_FALSE(meta.count("bracket_reach")) << "a per-object mount writes no bracket";
+  // A bracket and its size classes round-trip; a partial set is refused.
+  model.setup->bracket_reach = 0.095;
+  model.setup->size_classes = 2;
+  model.setup->size_min = 0.025;
+  model.setup->size_max = 0.035;
+  save_model(model, path("bracket.safetensors"));
+  const Model bracket = load_model(path("bracket.safetensors"));
+  ASSERT_TRUE(bracket.setup.has_value());
+  EXPECT_EQ(*bracket.setup, *model.setup);
+  const auto bracket_meta = safetensors::Reader::open(path("bracket.safetensors")).metadata();
+  EXPECT_EQ(bracket_meta.at("bracket_reach"), "0.095000000000000001");
+  EXPECT_EQ(bracket_meta.at("size_classes"), "2");
+  EXPECT_EQ(bracket_meta.at("size_range"), "[0.025000000000000001,0.035000000000000003]");
+  model.setup = ModelSetup{.gripper_max_width = 0.08,
+                           .camera_fov_deg_min = 60.0,
+                           .camera_fov_deg_max = 140.0,
+                           .target_radius_fraction = 0.25};
   // The format's own keys cannot be smuggled in as extra metadata.
   model.extra_metadata["gripper_max_width"] = "0.1";
   EXPECT_THROW(save_model(model, path("x.safetensors")), ConfigError);
@@ -382,6 +400,7 @@ TEST_F(ModelFile, RefusesAPartialOrInvalidSetupNamingTheKey) {
       {"target_reference_fov_deg", "200", "ModelSetup.target_reference_fov_deg"},
       {"target_reference_fov_deg", "-70", "ModelSetup.target_reference_fov_deg"},
       {"target_reference_fov_deg", "wide", "metadata target_reference_fov_deg"},
+      {"bracket_reach", "0.095", "bracket_reach, size_classes and size_range come together"},
   };
   for (const Case& c : cases) {
     auto meta = good;

@@ -10,6 +10,9 @@ seegrasp_add_test(sim_camera_test
 seegrasp_add_test(sim_color_camera_test
   SOURCES color_camera_test.cpp
   LIBS seegrasp::sim)
+seegrasp_add_test(sim_hand_view_test
+  SOURCES hand_view_test.cpp
+  LIBS seegrasp::sim)
 seegrasp_add_test(sim_object_renderer_test
   SOURCES object_renderer_test.cpp
   LIBS seegrasp::sim)

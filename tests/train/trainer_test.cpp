@@ -142,6 +142,16 @@ TEST_F(TrainerTest, TheModelRecordsTheSetupTheDatasetsEnvArgsDescribe) {
           "world": {"camera": {"fov_deg": 75}, "target": {"radius_fraction": 0.2}}})", "camera");
   ASSERT_TRUE(per_camera.setup.has_value());
   EXPECT_EQ(per_camera.setup->target_reference_fov_deg, 75.0) << "the disc's own camera";
+  const nn::Model bracket = train_on(
+      R"({"gripper_max_width_m": 0.08, "bracket_reach_m": 0.095, "size_classes": 2,
+          "object": {"radius_min_m": 0.025, "radius_max_m": 0.035},
+          "world": {"camera": {"fov_deg": 70}, "target": {"radius_fraction": 0.2}}})", "bracket");
+  ASSERT_TRUE(bracket.setup.has_value());
+  EXPECT_EQ(bracket.setup->bracket_reach, 0.095);
+  EXPECT_EQ(bracket.setup->size_classes, 2);
+  EXPECT_EQ(bracket.setup->size_min, 0.025);
+  EXPECT_EQ(bracket.setup->size_max, 0.035);
+  EXPECT_FALSE(drawn.setup->bracket()) << "a dataset without a bracket: a per-object mount";
 
   std::vector<std::string> warnings;
   const WarningHandler previous =

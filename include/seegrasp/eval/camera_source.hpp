@@ -38,9 +38,6 @@ class CameraSource final : public ObservationSource {
   bool new_episode_ = true;
 };
 
-// What the colour camera draws of an object of `shape` at base_T_object.
-sim::VisibleBody visible_body(const sim::ObjectShape& shape, const Eigen::Isometry3d& base_T_object);
-
 // The source an evaluation uses: ExactMaskSource for the exact camera and detector without noise,
 // CameraSource (camera_source.hpp) otherwise. Throws what CameraSource's constructor throws.
 std::unique_ptr<ObservationSource> make_observation_source(const EvalConfig& config);

@@ -15,6 +15,7 @@
 //
 // Frames and units: base frame (z up), m, m/s, s, degrees where the name says _deg.
 // Threading: plain values.
+#include <array>
 #include <cstdint>
 #include <filesystem>
 #include <optional>
@@ -136,13 +137,21 @@ struct EvalConfig {
   std::vector<sim::ObjectShape::Kind> objects = {sim::ObjectShape::Kind::Sphere};
   double ball_radius_min = 0.025;  // m, > 0
   double ball_radius_max = 0.035;  // m, >= ball_radius_min; the widest object must fit the hand
-  // The camera mount (expert::GeneratorConfig::bracket_reach): 0 (the default), set per object to
-  // its stopping distance; > 0, one bracket this far behind the TCP (m) for every episode, and the
-  // controller given its object's size class's target (Controller::set_target: the class's
-  // nominal object at the TCP, what an integrator who knows the class can draw), size_classes
-  // classes over [ball_radius_min, ball_radius_max]. Success is reported per size bin either way.
-  double bracket_reach = 0.0;
+  // The camera mount (expert::GeneratorConfig::bracket_reach). Unset (the default): the policy's
+  // model's (its setup's bracket and size classes; a model without one: per object), per object
+  // for the baselines. 0: set per object to its stopping distance. > 0: one bracket this far
+  // behind the TCP (m) for every episode, size_classes classes over size_class_range, and the
+  // controller given its object's class's target (Controller::set_target: the class's nominal
+  // object at the TCP, what an integrator who knows the class can draw). resolve_model_cell puts
+  // the mount in use here. Success is reported per size bin either way.
+  std::optional<double> bracket_reach{};
   int size_classes = 2;  // >= 1
+  // m: {0, 0} = [ball_radius_min, ball_radius_max]; a bracket model's own range when it is its
+  // mount that is used.
+  std::array<double, 2> size_class_range{0.0, 0.0};
+  // The fingers in the camera's view (sim::WorldConfig::hand_in_view): drawn by the colour
+  // camera, taken out of the exact silhouette where they hide the object.
+  bool hand_in_view = false;
 
   // Physical (the default): the Franka Hand's fingers in Bullet, the object a rigid body, an
   // episode ending in a grasp, a lift and a hold (grasp_program.hpp). Virtual: the paper's
@@ -224,6 +233,11 @@ struct EvalConfig {
 // How long an approach may take unless told otherwise: 8 s; a moving ball 10 s (it takes longer
 // to catch); the precision protocol 12 s (it waits for standstill), whatever the scenario.
 double default_max_time_s(Scenario scenario, bool precision);
+
+// `config` with what the policy's model decides unless it is given: the FOV (resolve_fov) and the
+// camera mount (bracket_reach: the model's, or 0 for a model without one and the baselines).
+// Throws ConfigError if `config` does not validate.
+EvalConfig resolve_model_cell(const EvalConfig& config, const nn::ModelSetup* setup);
 
 // `config` with fov_deg 0 resolved: the model's FOV (`setup`, the policy's model's; the middle
 // of its range) or, without a setup (the baselines), 70 deg. Throws ConfigError if `config`

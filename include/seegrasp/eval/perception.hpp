@@ -82,6 +82,11 @@ class Perception {
   // Their poses now (base frame), in add_neighbours' order; a count other than theirs throws
   // ConfigError.
   void move_neighbours(const std::vector<Eigen::Isometry3d>& base_T_neighbours);
+  // The hand's fingers as they are now (sim::World::visible_hand, base frame, their own
+  // materials), for the colour camera: drawn in front of everything they hide, each frame where
+  // the last call put them, until the next begin_episode. The exact camera's mask carries their
+  // occlusion already (sim::WorldConfig::hand_in_view). Throws ConfigError for an invalid body.
+  void set_hand(const std::vector<sim::VisibleBody>& hand);
   // One camera frame: the camera at base_T_camera, the target at base_T_target (base frame),
   // `exact_mask` the target's exact silhouette at the camera's resolution (CV_8UC1 coverage).
   // "Nothing found" is Observation::none(); throws only what the detector throws for a frame it

@@ -150,9 +150,12 @@ struct GeneratorConfig {
   // middle stops a little before the pads' centre, a smaller one a little past it. Not with
   // per_camera_target. Recorded in env_args (bracket_reach_m, size_classes).
   double bracket_reach = 0.0;
-  // With a bracket: [object.radius_min, object.radius_max] cut into this many equal classes
-  // (>= 1), as an integrator sorts objects by their nominal size.
+  // With a bracket: the size range (size_class_range) cut into this many equal classes (>= 1), as
+  // an integrator sorts objects by their nominal size.
   int size_classes = 2;
+  // m, the classes' range: {0, 0} (the default) = [object.radius_min, object.radius_max]; an
+  // evaluation sets a model's own so that its classes stay those it was trained with.
+  std::array<double, 2> size_class_range{0.0, 0.0};
   bool bracket() const { return bracket_reach > 0.0; }
   // The class of an object of size `size` (0-based, by object.radius_* bins) and its middle size.
   int size_class(double size) const;

@@ -62,6 +62,16 @@ struct ModelSetup {
   // (vision::target_for_camera gives the disc of another camera.)
   bool per_camera_target() const { return target_reference_fov_deg > 0.0; }
 
+  // The camera mount of the training data: 0 = set per object to its stopping distance (every
+  // model before the bracket; the target above for every object); > 0 = one bracket this far
+  // behind the TCP (m, at most 0.3), each demonstration's target the disc of its object's size
+  // class: size_classes (>= 1) equal classes over [size_min, size_max] (m, 0 < min <= max). A
+  // controller then draws the class's disc (sim::target_at_distance) and sets it as the target.
+  double bracket_reach = 0.0;
+  int size_classes = 1;
+  double size_min = 0.0, size_max = 0.0;
+  bool bracket() const { return bracket_reach > 0.0; }
+
   // Throws ConfigError naming the field: "ModelSetup.gripper_max_width = -1: expected ...".
   void validate() const;
 

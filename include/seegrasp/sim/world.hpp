@@ -41,6 +41,7 @@
 #include <vector>
 
 #include "seegrasp/sim/camera.hpp"
+#include "seegrasp/sim/color_camera.hpp"
 #include "seegrasp/sim/grasp_state.hpp"
 #include "seegrasp/sim/kinematics.hpp"
 #include "seegrasp/sim/object_renderer.hpp"
@@ -69,6 +70,9 @@ struct WorldConfig {
   Gripper gripper = Gripper::Virtual;
   HandConfig hand{};        // physical gripper only
   ContactConfig contact{};  // physical gripper only
+  // The fingers in the camera's view (hand_view.hpp): render_object_mask loses what they hide
+  // of the object, and visible_hand() gives them to the colour camera. Either gripper.
+  bool hand_in_view = false;
   // Throws ConfigError naming the field.
   void validate() const;
 };
@@ -179,8 +183,12 @@ class World {
   // ---- Camera ----
   const PinholeCamera& camera() const;
   // Renders the object's exact silhouette as the camera sees it now into `mask` (resolution^2
-  // CV_8UC1; allocation-free once sized) and returns its analytic projection.
+  // CV_8UC1; allocation-free once sized), less what the fingers hide with hand_in_view, and
+  // returns the whole object's analytic projection.
   ObjectSilhouette render_object_mask(cv::Mat& mask) const;
+  // The fingers' boxes (body and pad of each) at the current opening, base frame, as the colour
+  // camera draws them (hand_view.hpp); empty for a robot without fingers.
+  std::vector<VisibleBody> visible_hand() const;
   ObjectSilhouette project_object() const;
 
   // ---- Models ----

@@ -123,9 +123,12 @@ def main():
         results[scenario] = rows
         chosen[scenario] = {c: min((p for p in rows if p["controller"] == c), key=rank)
                             for c in ("ibvs", "sequential")}
+    def no_nan(point):
+        return {k: (None if isinstance(v, float) and v != v else v) for k, v in point.items()}
     with open(os.path.join(a.out, "sweep.json"), "w") as f:
         json.dump({"format": "seegrasp-baseline-sweep", "seed": a.seed, "episodes": a.episodes,
-                   "extra_args": a.extra, "points": results,
+                   "extra_args": a.extra,
+                   "points": {s: [no_nan(p) for p in rows] for s, rows in results.items()},
                    "chosen": {s: {c: p["flags"] for c, p in v.items()}
                               for s, v in chosen.items()}}, f, indent=1, allow_nan=False,
                   default=str)

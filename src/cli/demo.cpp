@@ -9,6 +9,7 @@
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -19,6 +20,7 @@
 #include "seegrasp/core/error.hpp"
 #include "seegrasp/core/progress.hpp"
 #include "seegrasp/eval/evaluation.hpp"
+#include "seegrasp/eval/sequential_policy.hpp"
 #include "seegrasp/expert/dataset_generation.hpp"
 #include "seegrasp/expert/generator_config.hpp"
 #include "seegrasp/nn/architecture.hpp"
@@ -44,9 +46,20 @@ struct DemoOptions {
   double latency = eval::kDefaultLatency;
   std::uint64_t seed = 0;
   int threads = 0;
+  // realistic: one camera bracket, the fingers in view, the colour camera and the HSV detector
+  // (a lab's cell); paper: the camera mount set per object, the exact silhouette, no hand.
+  std::string cell = "realistic";
+  bool realistic() const { return cell == "realistic"; }
 };
 
 double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+// 0.095, 0.06: a figure as a person writes it.
+std::string short_number(double v) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%g", v);
+  return b;
+}
 
 void say(const std::string& text) {
   std::fprintf(stderr, "demo: %s\n", text.c_str());
@@ -60,7 +73,29 @@ struct Run {
   eval::EvalConfig config;
 };
 
-std::vector<Run> demo_runs(const fs::path& model, int episodes, double latency, int threads) {
+// The baselines as a practitioner would set them for the realistic cell: the settings
+// tools/tune_baselines.py chose per scenario on the development seed 500 (never the demo's 1000;
+// docs/evaluation.md, "Tuned baselines", gives the sweep and its table).
+struct TunedBaselines {
+  eval::Scenario scenario;
+  double target_speed;  // m/s, dynamic only
+  double ibvs_gain_at_zero, ibvs_gain_at_infinity, ibvs_close_tolerance;
+  std::optional<eval::ImageCloseTrigger> sequential;  // unset: closes at convergence
+};
+
+const std::vector<TunedBaselines>& tuned_baselines() {
+  using eval::Scenario;
+  static const std::vector<TunedBaselines> tuned = {
+      // IBVS gain L0, Linf, close tolerance; sequential: close below this error for N frames.
+      {Scenario::StaticTable, 0.0, 5.0, 1.0, 0.12, eval::ImageCloseTrigger{0.02, 1}},
+      {Scenario::Dynamic, 0.03, 10.0, 2.0, 0.12, eval::ImageCloseTrigger{0.1, 1}},
+      {Scenario::Dynamic, 0.06, 10.0, 2.0, 0.12, eval::ImageCloseTrigger{0.1, 3}},
+      {Scenario::Clutter, 0.0, 5.0, 1.0, 0.12, eval::ImageCloseTrigger{0.06, 1}},
+  };
+  return tuned;
+}
+
+std::vector<Run> demo_runs(const fs::path& model, const DemoOptions& o) {
   // Physical grasps (the Franka Hand grasps, lifts and holds) unless stated otherwise.
   auto make = [&](eval::ControllerKind kind, eval::Scenario scenario, bool precision,
                   sim::ObjectShape::Kind object = sim::ObjectShape::Kind::Sphere) {
@@ -70,17 +105,29 @@ std::vector<Run> demo_runs(const fs::path& model, int episodes, double latency, 
     c.scenario = scenario;
     c.precision = precision;
     c.model = model;
-    c.episodes = episodes;
-    c.latency_s = latency;
+    c.episodes = o.episodes;
+    c.latency_s = o.latency;
     c.seed = 1000;  // held out: starts differ from the dataset's (eval_config.hpp)
-    c.threads = threads;
+    c.threads = o.threads;
     c.image_size = 96;  // the quick network's input, for the baselines too
     c.target_speed = 0.03;
+    if (o.realistic()) {
+      // The baselines on the cell's bracket too (the policy takes its model's).
+      c.bracket_reach = expert::GeneratorConfig::kCellBracket;
+      c.size_classes = expert::GeneratorConfig::kCellSizeClasses;
+      c.hand_in_view = true;
+      c.perception.camera = eval::CameraKind::Rgb;
+      c.perception.detector.kind = vision::DetectorSpec::Kind::Hsv;
+    }
+    return c;
+  };
+  auto faster = [](eval::EvalConfig c) {
+    c.target_speed = 0.06;
     return c;
   };
   using eval::ControllerKind;
   using eval::Scenario;
-  return {
+  std::vector<Run> runs = {
       {"policy_static", "policy, static",
        make(ControllerKind::Policy, Scenario::StaticTable, false)},
       {"sequential_static", "sequential, static",
@@ -98,11 +145,44 @@ std::vector<Run> demo_runs(const fs::path& model, int episodes, double latency, 
        make(ControllerKind::Sequential, Scenario::Dynamic, false)},
       {"ibvs_dynamic", "IBVS, dynamic 3 cm/s",
        make(ControllerKind::Ibvs, Scenario::Dynamic, false)},
+      {"policy_dynamic_fast", "policy, dynamic 6 cm/s",
+       faster(make(ControllerKind::Policy, Scenario::Dynamic, false))},
+      {"sequential_dynamic_fast", "sequential, dynamic 6 cm/s",
+       faster(make(ControllerKind::Sequential, Scenario::Dynamic, false))},
+      {"ibvs_dynamic_fast", "IBVS, dynamic 6 cm/s",
+       faster(make(ControllerKind::Ibvs, Scenario::Dynamic, false))},
+      {"policy_clutter", "policy, clutter (2-4 solid neighbours)",
+       make(ControllerKind::Policy, Scenario::Clutter, false)},
+      {"sequential_clutter", "sequential, clutter",
+       make(ControllerKind::Sequential, Scenario::Clutter, false)},
+      {"ibvs_clutter", "IBVS, clutter", make(ControllerKind::Ibvs, Scenario::Clutter, false)},
       {"policy_precision", "policy, precision protocol",
        make(ControllerKind::Policy, Scenario::StaticTable, true)},
       {"expert_precision", "expert, precision protocol",
        make(ControllerKind::Expert, Scenario::StaticTable, true)},
   };
+  if (!o.realistic()) return runs;
+  for (const TunedBaselines& t : tuned_baselines()) {
+    const std::string where = t.scenario == Scenario::StaticTable ? "static"
+                              : t.scenario == Scenario::Clutter   ? "clutter"
+                              : t.target_speed > 0.045            ? "dynamic_fast"
+                                                                  : "dynamic";
+    const std::string title = t.scenario == Scenario::StaticTable ? "static"
+                              : t.scenario == Scenario::Clutter   ? "clutter"
+                                                                  : "dynamic " +
+                                    short_number(100 * t.target_speed) + " cm/s";
+    eval::EvalConfig ibvs = make(ControllerKind::Ibvs, t.scenario, false);
+    ibvs.target_speed = t.scenario == Scenario::Dynamic ? t.target_speed : ibvs.target_speed;
+    ibvs.ibvs.gain_at_zero = t.ibvs_gain_at_zero;
+    ibvs.ibvs.gain_at_infinity = t.ibvs_gain_at_infinity;
+    ibvs.ibvs.close_tolerance = t.ibvs_close_tolerance;
+    runs.push_back({"ibvs_tuned_" + where, "IBVS tuned, " + title, ibvs});
+    eval::EvalConfig sequential = make(ControllerKind::Sequential, t.scenario, false);
+    sequential.target_speed = ibvs.target_speed;
+    sequential.sequential_trigger = t.sequential;
+    runs.push_back({"sequential_tuned_" + where, "sequential tuned, " + title, sequential});
+  }
+  return runs;
 }
 
 // Where the steps put their outputs.
@@ -124,6 +204,11 @@ void generate_step(const DemoOptions& o, const DemoFiles& f) {
   const nn::Architecture quick = nn::Architecture::quick();
   g.image = {.size = quick.input_size, .channels = quick.input_channels()};
   g.world.camera.resolution = quick.input_size;
+  if (o.realistic()) {
+    g.bracket_reach = expert::GeneratorConfig::kCellBracket;
+    g.size_classes = expert::GeneratorConfig::kCellSizeClasses;
+    g.world.hand_in_view = true;
+  }
   g.validate();
   say("1/4 generating " + std::to_string(o.pairs) + " expert pairs -> " + f.dataset.string());
   Progress progress("generate", o.pairs, "pairs");
@@ -222,7 +307,15 @@ void figures_step(const DemoOptions& o, const DemoFiles& f, const std::vector<Ru
 void report_step(const DemoOptions& o, const DemoFiles& f, const std::vector<Run>& runs,
                  std::vector<report::StepTime> steps) {
   report::DemoReport r;
-  r.command = "seegrasp demo --out " + o.out.string();
+  r.command = "seegrasp demo --out " + o.out.string() + (o.realistic() ? "" : " --cell paper");
+  r.cell = o.realistic() ? "realistic: one camera bracket " +
+                               short_number(expert::GeneratorConfig::kCellBracket) +
+                               " m behind the TCP (" + std::to_string(expert::GeneratorConfig::kCellSizeClasses) +
+                               " size classes), the fingers in view, the "
+                               "colour camera with the HSV detector, " +
+                               short_number(o.latency) + " s latency"
+                         : "paper: the camera mount set per object, the exact silhouette, no "
+                           "hand in view, " + short_number(o.latency) + " s latency";
   r.episodes = runs.front().config.episodes;
   r.seed = runs.front().config.seed;
   r.steps = std::move(steps);
@@ -258,7 +351,7 @@ void run_demo(const DemoOptions& o) {
   };
   timed("generate dataset.h5", f.dataset, [&] { generate_step(o, f); });
   timed("train model.safetensors", f.model, [&] { train_step(o, f); });
-  const std::vector<Run> runs = demo_runs(f.model, o.episodes, o.latency, o.threads);
+  const std::vector<Run> runs = demo_runs(f.model, o);
   auto t = Clock::now();
   const auto fresh = evaluate_step(o, f, runs);
   steps.push_back({"evaluate (" + std::to_string(runs.size()) + " runs)", since(t)});
@@ -295,6 +388,11 @@ void add_demo_command(CLI::App& app) {
                   "Seconds from a camera frame to its command at the 1 kHz stage in every "
                   "evaluation " + default_text(eval::kDefaultLatency))
       ->check(CLI::Range(0.0, 1.0));
+  cmd->add_option("--cell", o->cell,
+                  "realistic (one camera bracket, the fingers in view, the colour camera with "
+                  "the HSV detector) or paper (the mount set per object, the exact silhouette, "
+                  "no hand) (default realistic)")
+      ->check(CLI::IsMember({"realistic", "paper"}));
   cmd->add_option("--seed", o->seed, "Seed of the dataset and the training (default 0)")
       ->check(seed_number());
   cmd->add_option("--threads", o->threads, "Threads for every step (default 0 = all cores)")

@@ -121,6 +121,7 @@ struct DemoGenerator::Impl {
       if (!in_view(camera, s.object, camera_T_object)) continue;
       // The camera on its bracket, or mounted its stopping distance behind the pads.
       world.set_camera_reach(s.camera_reach);
+      if (config.world.hand_in_view && hidden_at_start(camera, s, camera_T_object)) continue;
       const sim::IkResult ik = sim::solve_ik(world.kinematics(), world.camera_link(),
                                              s.base_T_camera, ik_seed, {}, &ik_workspace);
       if (!ik.success) continue;
@@ -233,6 +234,23 @@ struct DemoGenerator::Impl {
     const double lo = -0.5 + margin, hi = side - 0.5 - margin;
     return !(p.bounds.x < lo || p.bounds.y < lo || p.bounds.x + p.bounds.width > hi ||
              p.bounds.y + p.bounds.height > hi);
+  }
+
+  // Whether the open fingers hide more of the object at the start than start_visible_min allows
+  // (the hand in view): a cell's operator starts where the camera sees the object. The fingers stand rigidly on the camera's mount, so their boxes in the camera frame come from the
+  // world at any pose once the mount and the opening are set.
+  bool hidden_at_start(const sim::PinholeCamera& camera, const DemoStart& s,
+                       const Eigen::Isometry3d& camera_T_object) {
+    world.set_finger_width(config.gripper_max_width);
+    const Eigen::Isometry3d start_T_now = s.base_T_camera * world.base_T_camera().inverse();
+    std::vector<sim::VisibleBody> fingers = world.visible_hand();
+    for (sim::VisibleBody& b : fingers) b.base_T_body = start_T_now * b.base_T_body;
+    sim::render_object_mask(camera, s.object, camera_T_object, mask);
+    const double whole = cv::sum(mask)[0];
+    sim::occlude_mask(camera, s.base_T_camera,
+                      sim::visible_body(s.object, s.base_T_camera * camera_T_object), fingers,
+                      mask);
+    return cv::sum(mask)[0] < config.start_visible_min * whole;
   }
 
   Error no_start(std::uint64_t index, bool recovery) const {

@@ -175,6 +175,9 @@ void GeneratorConfig::validate() const {
   if (!(std::isfinite(start_view_margin) && start_view_margin >= 0 && start_view_margin < 0.25)) {
     check::fail(where, "start_view_margin", start_view_margin, "a fraction in [0, 0.25)");
   }
+  if (!(std::isfinite(start_visible_min) && start_visible_min >= 0 && start_visible_min <= 1)) {
+    check::fail(where, "start_visible_min", start_visible_min, "a fraction in [0, 1]");
+  }
   if (max_start_attempts < 1) {
     check::fail(where, "max_start_attempts", max_start_attempts, "an integer >= 1");
   }
@@ -339,6 +342,7 @@ std::string to_json(const GeneratorConfig& c, std::uint64_t seed) {
   out["goal_ticks"] = c.goal_ticks;
   out["max_ticks"] = c.max_ticks;
   out["start_view_margin"] = c.start_view_margin;
+  if (c.world.hand_in_view) out["start_visible_min"] = c.start_visible_min;
   out["max_start_attempts"] = c.max_start_attempts;
   return out.dump();
 }

@@ -98,18 +98,22 @@ void write_targets(const DemoReport& report, std::ostringstream& r) {
     const EvaluationRow* row = find(report, name);
     return row != nullptr ? row->aggregate.*field : NAN;
   };
+  // `row`: the evaluation the figure comes from; run but without the figure (no episode reached
+  // the target) is a miss, not "not run".
   auto line = [&](const std::string& target, const std::string& goal, double measured,
-                  const char* format, bool met) {
+                  const char* format, bool met, const std::string& row) {
     char b[64];
     if (std::isnan(measured)) {
       std::snprintf(b, sizeof b, "-");
     } else {
       std::snprintf(b, sizeof b, format, measured);
     }
+    const bool ran = find(report, row) != nullptr;
     r << "| " << target << " | " << goal << " | " << b << " | "
-      << (std::isnan(measured) ? "not run"
-          : met                ? "met"
-                               : "**missed**")
+      << (!ran                     ? "not run"
+          : std::isnan(measured)   ? "**missed** (no episode reached it)"
+          : met                    ? "met"
+                                   : "**missed**")
       << " |\n";
   };
   auto goal = [](const char* format, double v) {
@@ -127,30 +131,40 @@ void write_targets(const DemoReport& report, std::ostringstream& r) {
   using A = eval::Aggregate;
   const double static_success = value("policy_static", &A::success_rate);
   line("static, sphere: lifted", goal(">= %.0f%%", 100 * t.static_success), 100 * static_success,
-       "%.1f%%", static_success >= t.static_success);
+       "%.1f%%", static_success >= t.static_success, "policy_static");
   const double knocked = value("policy_static", &A::knocked_rate);
   line("static: knocked before the grasp", goal("<= %.0f%%", 100 * t.static_knocked),
-       100 * knocked, "%.1f%%", knocked <= t.static_knocked);
+       100 * knocked, "%.1f%%", knocked <= t.static_knocked, "policy_static");
   const double side = value("policy_side", &A::success_rate);
   line("side scenario: lifted", goal(">= %.0f%%", 100 * t.side_success), 100 * side, "%.1f%%",
-       side >= t.side_success);
+       side >= t.side_success, "policy_side");
   const double apple = value("policy_apple", &A::success_rate);
   line("apple-like body: lifted", goal(">= %.0f%%", 100 * t.apple_success), 100 * apple, "%.1f%%",
-       apple >= t.apple_success);
+       apple >= t.apple_success, "policy_apple");
   const double error = value("policy_static", &A::final_error_mm_median);
   line("final position error, median", goal("<= %g mm", t.final_error_mm), error, "%.2f mm",
-       error <= t.final_error_mm);
+       error <= t.final_error_mm, "policy_static");
   const double gamma = value("policy_precision", &A::gamma_at_target_median);
   line("precision: gamma median at the target", goal("<= %g mm/s", t.precision_gamma * 1e3),
-       gamma * 1e3, "%.2f mm/s", gamma <= t.precision_gamma);
+       gamma * 1e3, "%.2f mm/s", gamma <= t.precision_gamma, "policy_precision");
   const double ew = value("policy_precision", &A::ew_abs_at_target_median);
   line("precision: \\|e_w\\| median at the target", goal("<= %g", t.precision_ew), ew, "%.4f",
-       ew <= t.precision_ew);
+       ew <= t.precision_ew, "policy_precision");
   const double dynamic = value("policy_dynamic", &A::success_rate);
   line("dynamic 3 cm/s: lifted", goal(">= %.0f%%", 100 * t.dynamic_success), 100 * dynamic,
-       "%.1f%%", dynamic >= t.dynamic_success);
+       "%.1f%%", dynamic >= t.dynamic_success, "policy_dynamic");
+  const double fast = value("policy_dynamic_fast", &A::success_rate);
+  line("dynamic 6 cm/s: lifted", goal(">= %.0f%%", 100 * t.dynamic_fast_success), 100 * fast,
+       "%.1f%%", fast >= t.dynamic_fast_success, "policy_dynamic_fast");
+  const double clutter = value("policy_clutter", &A::success_rate);
+  line("clutter: lifted", goal(">= %.0f%%", 100 * t.clutter_success), 100 * clutter, "%.1f%%",
+       clutter >= t.clutter_success, "policy_clutter");
+  const double disturbed = value("policy_clutter", &A::neighbour_disturbed_rate);
+  line("clutter: neighbour disturbed", goal("<= %.0f%%", 100 * t.clutter_disturbed),
+       100 * disturbed, "%.1f%%", disturbed <= t.clutter_disturbed, "policy_clutter");
   const double rank = value("policy_static", &A::synergy_rank_correlation_mean);
-  line("synergy grows as distance shrinks (Spearman)", "< 0", rank, "%+.2f", rank < 0);
+  line("synergy grows as distance shrinks (Spearman)", "< 0", rank, "%+.2f", rank < 0,
+       "policy_static");
   const double policy_lift = value("policy_static", &A::time_to_lift_s_median);
   const double sequential_lift = value("sequential_static", &A::time_to_lift_s_median);
   char b[160];
@@ -199,6 +213,7 @@ std::string demo_report_markdown(const DemoReport& report, const fs::path& dir) 
     << "` on this machine: expert demonstrations in simulation, the quick network trained on "
        "them, and closed-loop evaluations in the simulated Panda through the public controller "
        "API (25 Hz `Controller`, 1 kHz `CommandFilter`). Definitions: docs/evaluation.md.\n\n";
+  if (!report.cell.empty()) r << "The cell: " << report.cell << ".\n\n";
   write_steps(report, r);
   write_results(report, r);
   write_targets(report, r);

@@ -9,6 +9,7 @@
 #include "expert_test_util.hpp"
 #include "seegrasp/core/error.hpp"
 #include "seegrasp/sim/sphere_renderer.hpp"
+#include "seegrasp/sim/world.hpp"
 #include "seegrasp/vision/circle.hpp"
 #include "seegrasp/vision/iconic.hpp"
 #include "seegrasp/vision/target_image.hpp"
@@ -289,6 +290,52 @@ TEST(DemoGenerator, StartPointsLieOnTheRingsWithTheBallInView) {
     EXPECT_TRUE(p.fully_in_view);
   }
   for (int ring = 0; ring < n_rings; ++ring) EXPECT_EQ(per_ring[ring], 64 / n_rings);
+}
+
+// The share of the object the open fingers hide at a demonstration's start: from the coverage of
+// the world's mask without the hand and with it, the arm at the recorded first joint positions.
+double hidden_at_start(const GeneratorConfig& c, const DemoResult& r) {
+  double covered[2] = {0, 0};
+  for (const bool hand : {false, true}) {
+    sim::WorldConfig w = c.world;
+    w.hand_in_view = hand;
+    sim::SceneConfig scene;
+    scene.object = r.start.object;
+    scene.base_R_object = r.start.base_R_object;
+    scene.path = sim::ObjectPath::fixed(r.start.base_p_ball);
+    sim::World world(panda(), w, scene);
+    world.set_camera_reach(r.start.camera_reach);
+    world.set_finger_width(c.gripper_max_width);
+    const std::vector<double>& q = r.demo.states.joint_positions;
+    world.reset(Eigen::Map<const Eigen::VectorXd>(q.data(), 7));
+    cv::Mat mask;
+    world.render_object_mask(mask);
+    covered[hand ? 1 : 0] = cv::sum(mask)[0];
+  }
+  return 1.0 - covered[1] / covered[0];
+}
+
+TEST(DemoGenerator, WithTheHandInViewEveryStartSeesMostOfTheObject) {
+  GeneratorConfig c = small_config();
+  c.bracket_reach = GeneratorConfig::kCellBracket;
+  c.world.camera.resolution = 96;
+  c.image.size = 96;
+  int hidden_without = 0;
+  for (const bool hand : {false, true}) {
+    c.world.hand_in_view = hand;
+    DemoGenerator g(c, panda());
+    for (std::uint64_t i = 0; i < 48; ++i) {
+      const DemoResult r = g.generate(5, i);
+      const double hidden = hidden_at_start(c, r);
+      if (hand) {
+        EXPECT_LE(hidden, 1.0 - c.start_visible_min + 1e-9) << "demonstration " << i;
+      } else if (hidden > 1.0 - c.start_visible_min) {
+        ++hidden_without;
+      }
+    }
+  }
+  // Without the rule some starts on the outer rings have the object behind a finger.
+  EXPECT_GT(hidden_without, 0);
 }
 
 TEST(DemoGenerator, ResamplesStartsThatWouldLoseTheBallAndRefusesImpossibleRings) {

@@ -3,6 +3,8 @@
 #include "seegrasp/report/demo_report.hpp"
 
 #include <gtest/gtest.h>
+
+#include <cmath>
 #include <unistd.h>
 
 #include <fstream>
@@ -75,7 +77,7 @@ TEST(DemoReport, JudgesEachTargetOrSaysItWasNotRun) {
   EXPECT_NE(md.find("| static, sphere: lifted | >= 95% | 95.0% | met |"), std::string::npos) << md;
   EXPECT_NE(md.find("| static: knocked before the grasp | <= 2% | 2.5% | **missed** |"),
             std::string::npos);
-  EXPECT_NE(md.find("| apple-like body: lifted | >= 90% | - | not run |"), std::string::npos);
+  EXPECT_NE(md.find("| apple-like body: lifted | >= 95% | - | not run |"), std::string::npos);
   EXPECT_NE(md.find("| final position error, median | <= 3 mm | 2.50 mm | met |"),
             std::string::npos);
   EXPECT_NE(md.find("| precision: gamma median at the target | <= 2 mm/s | 3.00 mm/s | "
@@ -91,6 +93,18 @@ TEST(DemoReport, JudgesEachTargetOrSaysItWasNotRun) {
   EXPECT_NE(demo_report_markdown(stricter, fs::temp_directory_path())
                 .find("| final position error, median | <= 2 mm | 2.50 mm | **missed** |"),
             std::string::npos);
+}
+
+TEST(DemoReport, AFigureNoEpisodeReachedIsAMissNotARunLeftOut) {
+  DemoReport r = example();
+  for (EvaluationRow& row : r.evaluations) {
+    if (row.name == "policy_precision") row.aggregate.gamma_at_target_median = NAN;
+  }
+  const std::string md = demo_report_markdown(r, fs::temp_directory_path());
+  EXPECT_NE(md.find("| precision: gamma median at the target | <= 2 mm/s | - | **missed** (no "
+                    "episode reached it) |"),
+            std::string::npos)
+      << md;
 }
 
 TEST(DemoReport, NamesItsOwnGoalsNotATrackersNumbers) {

@@ -150,6 +150,12 @@ struct GeneratorConfig {
   // middle stops a little before the pads' centre, a smaller one a little past it. Not with
   // per_camera_target. Recorded in env_args (bracket_reach_m, size_classes).
   double bracket_reach = 0.0;
+  // The cell's bracket and size classes (seegrasp demo's, and the ones documented for the default
+  // object range): the middle of the 25-35 mm balls' stopping distances at 70 deg (3.16 R: 79-111
+  // mm), and four classes of 2.5 mm, so every object stops within 4 mm of the pads' centre (with
+  // two classes, 8 mm: an apple's fingertips reached the table in 19 of 200 expert episodes).
+  static constexpr double kCellBracket = 0.095;  // m behind the TCP
+  static constexpr int kCellSizeClasses = 4;
   // With a bracket: the size range (size_class_range) cut into this many equal classes (>= 1), as
   // an integrator sorts objects by their nominal size.
   int size_classes = 2;
@@ -191,6 +197,10 @@ struct GeneratorConfig {
   // the image side) and the inverse kinematics must succeed; otherwise the height, jitter and ball
   // are drawn again, at most max_start_attempts times (then the configuration is refused).
   double start_view_margin = 0.02;  // in [0, 0.25)
+  // With the hand in view (world.hand_in_view): the share of the object's silhouette the open
+  // fingers must leave visible at the start, in [0, 1]. An operator starts where the camera sees
+  // the object; 1 would forbid the outer rings' starts across the fingers' direction.
+  double start_visible_min = 0.75;
   int max_start_attempts = 200;     // >= 1
 
   // Throws ConfigError naming the field (nested fields as "GeneratorConfig.rings.height_max").

@@ -24,7 +24,8 @@ struct StepTime {
 };
 
 // One evaluation of the demo. The names the targets look up are "policy_static",
-// "policy_dynamic", "policy_side", "policy_apple", "policy_precision" and "sequential_static".
+// "policy_dynamic", "policy_dynamic_fast", "policy_clutter", "policy_side", "policy_apple",
+// "policy_precision" and "sequential_static".
 struct EvaluationRow {
   std::string name;   // file stem of eval/<name>.json
   std::string title;  // "policy, static"
@@ -39,17 +40,21 @@ struct QuickModelTargets {
   double static_success = 0.95;    // policy, static sphere: success rate >=
   double static_knocked = 0.02;    // policy, static: knocked rate <=
   double side_success = 0.95;      // policy, side scenario: success rate >=
-  double apple_success = 0.90;     // policy, static apple-like body: success rate >=
+  double apple_success = 0.95;     // policy, static apple-like body: success rate >=
   double final_error_mm = 3.0;     // policy, static: final position error median <= (mm)
   double precision_gamma = 0.002;  // policy, precision protocol: gamma median at the target <= (m/s)
   double precision_ew = 0.005;     // policy, precision protocol: |e_w| median at the target <=
   double dynamic_success = 0.90;   // policy, dynamic 3 cm/s: success rate >=
+  double dynamic_fast_success = 0.80;  // policy, dynamic 6 cm/s: success rate >=
+  double clutter_success = 0.90;       // policy, clutter: success rate >=
+  double clutter_disturbed = 0.05;     // policy, clutter: neighbour disturbed rate <=
   // Also: the synergy grows as the distance shrinks (Spearman < 0), and the sequential baseline
   // closes nothing before it arrives (synergy farther than 2 cm = 0).
 };
 
 struct DemoReport {
   std::string command;     // the command line that produced it, e.g. "seegrasp demo --out demo"
+  std::string cell;        // the cell the evaluations ran in, in words ("" = not stated)
   int episodes = 0;        // per evaluation
   std::uint64_t seed = 0;  // the evaluations' (held-out) seed
   std::vector<StepTime> steps;

@@ -19,9 +19,9 @@
 //     clipped to [0, 1] -> sRGB-encoded 8-bit BGR
 //
 // The exact silhouette masks stay with sphere_renderer.hpp: this image is for detectors, the
-// masks for labels and comparisons. Not drawn: the robot (its fingers enter the view only near
-// the edges; the detection noise's occlusion stands in for them), inter-reflections, soft
-// shadows, lens distortion.
+// masks for labels and comparisons. The fingers are bodies like any other when the caller adds
+// them (hand_view.hpp). Not drawn: the rest of the robot, inter-reflections, soft shadows, lens
+// distortion.
 //
 // Frames: bodies and the table in the base frame, the camera's pose base_T_camera (camera frame
 // of camera.hpp: x right, y down, z along the optical axis). Units: m; colours linear RGB in

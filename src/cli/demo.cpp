@@ -46,8 +46,9 @@ struct DemoOptions {
   double latency = eval::kDefaultLatency;
   std::uint64_t seed = 0;
   int threads = 0;
-  // realistic: one camera bracket, the fingers in view, the colour camera and the HSV detector
-  // (a lab's cell); paper: the camera mount set per object, the exact silhouette, no hand.
+  // realistic: one camera bracket, the fingers in view, the colour camera and the HSV detector,
+  // masses from density x volume (a lab's cell); paper: the camera mount set per object, the
+  // exact silhouette, no hand, the uniform masses.
   std::string cell = "realistic";
   bool realistic() const { return cell == "realistic"; }
 };
@@ -87,10 +88,10 @@ const std::vector<TunedBaselines>& tuned_baselines() {
   using eval::Scenario;
   static const std::vector<TunedBaselines> tuned = {
       // IBVS gain L0, Linf, close tolerance; sequential: close below this error for N frames.
-      {Scenario::StaticTable, 0.0, 5.0, 1.0, 0.12, eval::ImageCloseTrigger{0.02, 1}},
-      {Scenario::Dynamic, 0.03, 10.0, 2.0, 0.12, eval::ImageCloseTrigger{0.1, 1}},
+      {Scenario::StaticTable, 0.0, 5.0, 1.0, 0.08, eval::ImageCloseTrigger{0.1, 1}},
+      {Scenario::Dynamic, 0.03, 10.0, 2.0, 0.12, eval::ImageCloseTrigger{0.06, 3}},
       {Scenario::Dynamic, 0.06, 10.0, 2.0, 0.12, eval::ImageCloseTrigger{0.1, 3}},
-      {Scenario::Clutter, 0.0, 5.0, 1.0, 0.12, eval::ImageCloseTrigger{0.06, 1}},
+      {Scenario::Clutter, 0.0, 5.0, 1.0, 0.12, eval::ImageCloseTrigger{0.1, 1}},
   };
   return tuned;
 }
@@ -116,6 +117,7 @@ std::vector<Run> demo_runs(const fs::path& model, const DemoOptions& o) {
       c.bracket_reach = expert::GeneratorConfig::kCellBracket;
       c.size_classes = expert::GeneratorConfig::kCellSizeClasses;
       c.hand_in_view = true;
+      c.mass_model = eval::MassModel::Density;
       c.perception.camera = eval::CameraKind::Rgb;
       c.perception.detector.kind = vision::DetectorSpec::Kind::Hsv;
     }
@@ -312,7 +314,8 @@ void report_step(const DemoOptions& o, const DemoFiles& f, const std::vector<Run
                                short_number(expert::GeneratorConfig::kCellBracket) +
                                " m behind the TCP (" + std::to_string(expert::GeneratorConfig::kCellSizeClasses) +
                                " size classes), the fingers in view, the "
-                               "colour camera with the HSV detector, " +
+                               "colour camera with the HSV detector, masses from density x "
+                               "volume, " +
                                short_number(o.latency) + " s latency"
                          : "paper: the camera mount set per object, the exact silhouette, no "
                            "hand in view, " + short_number(o.latency) + " s latency";
@@ -390,8 +393,8 @@ void add_demo_command(CLI::App& app) {
       ->check(CLI::Range(0.0, 1.0));
   cmd->add_option("--cell", o->cell,
                   "realistic (one camera bracket, the fingers in view, the colour camera with "
-                  "the HSV detector) or paper (the mount set per object, the exact silhouette, "
-                  "no hand) (default realistic)")
+                  "the HSV detector, masses from density x volume) or paper (the mount set per "
+                  "object, the exact silhouette, no hand, uniform masses) (default realistic)")
       ->check(CLI::IsMember({"realistic", "paper"}));
   cmd->add_option("--seed", o->seed, "Seed of the dataset and the training (default 0)")
       ->check(seed_number());

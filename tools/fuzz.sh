@@ -130,10 +130,13 @@ run_one() {
   fi
 }
 
-# The innermost frame of real code in a sanitizer or libFuzzer report: the library it is in.
+# The innermost frame of real code in a sanitizer or libFuzzer report: the library it is in. An
+# out-of-memory report's stack is the allocation's: its malloc frame is skipped, and the frames
+# of an uninstrumented library have no symbol ("#1 0x... (/lib/...so+0x...)"), so they count too.
 innermost_library() {
-  grep -E '^ +#[0-9]+ 0x[0-9a-f]+ in ' "$1" |
-    grep -v -E '__interceptor_|__asan|__sanitizer|__ubsan|fuzzer::|sysdeps|libc\.so|/libc-' | head -1 |
+  grep -E '^ +#[0-9]+ 0x[0-9a-f]+ ' "$1" |
+    grep -v -E '__interceptor_|__asan|__sanitizer|__ubsan|fuzzer::|sysdeps|libc\.so|/libc-' |
+    grep -v -E ' in (malloc|calloc|realloc|free|posix_memalign|aligned_alloc|operator new|operator delete)' | head -1 |
     grep -o -E '\(?/[^ )]*\.so[.0-9]*' | tr -d '(' || true
 }
 

@@ -11,26 +11,11 @@ namespace {
 constexpr int kPlacementTries = 64;
 constexpr int kFootprintDirections = 16;
 
-// The table's unit normal n and tangents u, v (u x v = n).
-struct TableAxes {
-  Eigen::Vector3d n, u, v;
-};
-
-TableAxes table_axes(const sim::TableConfig& table) {
-  TableAxes a;
-  a.n = table.normal();
-  a.u = a.n.cross(Eigen::Vector3d::UnitY());
-  if (a.u.norm() < 1e-6) a.u = a.n.cross(Eigen::Vector3d::UnitX());
-  a.u.normalize();
-  a.v = a.n.cross(a.u);
-  return a;
-}
-
 // The radius of the circle on the table that holds the shape's outline (its support along
 // directions in the table plane; a box's corners fall between the sampled directions by at most
 // 1 - cos(pi / 16), 2%).
 double footprint_radius(const sim::ObjectShape& shape, const Eigen::Matrix3d& base_R_body,
-                        const TableAxes& t) {
+                        const sim::TableAxes& t) {
   double r = 0.0;
   for (int k = 0; k < kFootprintDirections; ++k) {
     const double a = 2.0 * std::numbers::pi * k / kFootprintDirections;
@@ -69,7 +54,7 @@ std::vector<sim::Neighbour> draw_neighbours(const ClutterConfig& clutter,
                                             const sim::SceneConfig& scene,
                                             const Eigen::Isometry3d& base_T_object,
                                             double friction_min, double friction_max, Rng& rng) {
-  const TableAxes t = table_axes(scene.table);
+  const sim::TableAxes t = sim::table_axes(scene.table);
   const Eigen::Vector3d p = base_T_object.translation();
   std::vector<Footprint> taken = {
       {p - t.n.dot(p - scene.table.pivot) * t.n,

@@ -166,21 +166,6 @@ void draw_light_and_sensor(const AppearanceConfig& c, Rng& rng, ColorScene& scen
   }
 }
 
-// The table's unit normal n and tangents u, v (u x v = n), for placing things on it.
-struct TableAxes {
-  Eigen::Vector3d n, u, v;
-};
-
-TableAxes table_axes(const TableConfig& table) {
-  TableAxes a;
-  a.n = table.normal();
-  a.u = a.n.cross(Eigen::Vector3d::UnitY());
-  if (a.u.norm() < 1e-6) a.u = a.n.cross(Eigen::Vector3d::UnitX());
-  a.u.normalize();
-  a.v = a.n.cross(a.u);
-  return a;
-}
-
 // A distractor's shape, size, colour and turn about the table's normal (not yet placed).
 VisibleBody draw_distractor(const AppearanceConfig& c, double target_hue, const TableAxes& t,
                             Rng& rng) {

@@ -36,6 +36,16 @@ Eigen::Vector3d TableConfig::normal() const {
   return Eigen::Vector3d(std::sin(t) * std::cos(a), std::sin(t) * std::sin(a), std::cos(t));
 }
 
+TableAxes table_axes(const TableConfig& table) {
+  TableAxes a;
+  a.n = table.normal();
+  a.u = a.n.cross(Eigen::Vector3d::UnitY());
+  if (a.u.norm() < 1e-6) a.u = a.n.cross(Eigen::Vector3d::UnitX());
+  a.u.normalize();
+  a.v = a.n.cross(a.u);
+  return a;
+}
+
 double TableConfig::signed_distance(const Eigen::Vector3d& point) const {
   return normal().dot(point - pivot);
 }

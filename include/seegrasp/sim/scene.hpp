@@ -39,6 +39,13 @@ struct TableConfig {
   Eigen::Vector3d ball_resting_at(double x, double y, double radius) const;
 };
 
+// The table's unit normal n and tangents u, v (u x v = n), for placing things on it: u is
+// n x base y (n x base x when the normal lies along y).
+struct TableAxes {
+  Eigen::Vector3d n, u, v;
+};
+TableAxes table_axes(const TableConfig& table);
+
 // Where the object's centre is at time t (virtual gripper), or where its plate carries it
 // (physical gripper).
 class ObjectPath {

@@ -12,6 +12,9 @@
 #include "whole_number.hpp"
 #include "seegrasp/core/error.hpp"
 #include "seegrasp/dagger/dagger_run.hpp"
+#include "seegrasp/eval/eval_config.hpp"
+#include "seegrasp/eval/perception.hpp"
+#include "seegrasp/vision/detector_spec.hpp"
 
 namespace seegrasp::cli {
 namespace {
@@ -42,6 +45,11 @@ struct DaggerOptions {
   double max_time = kDefaults.max_time_s;
   double latency = kDefaults.episode.latency_s;
   std::string gripper = "physical";
+  // The cell the rollouts and evaluations run in (a bracket model's mount comes from the model).
+  bool hand_in_view = kDefaults.episode.hand_in_view;
+  std::string camera{eval::camera_name(kDefaults.episode.perception.camera)};
+  std::string detector;  // empty: exact, or hsv with --camera rgb (as seegrasp eval)
+  std::string mass{eval::mass_model_name(kDefaults.episode.mass_model)};
   int threads = kDefaults.threads;
   bool resume = false;
 };
@@ -70,6 +78,13 @@ void run_dagger(const DaggerOptions& o) {
   c.max_time_s = o.max_time;
   c.episode.gripper = sim::parse_gripper(o.gripper, "--gripper");
   c.episode.latency_s = o.latency;
+  c.episode.hand_in_view = o.hand_in_view;
+  c.episode.mass_model = eval::parse_mass_model(o.mass, "--mass");
+  c.episode.perception.camera = eval::parse_camera(o.camera, "--camera");
+  c.episode.perception.detector = vision::parse_detector_spec(
+      !o.detector.empty() ? o.detector
+                          : (c.episode.perception.camera == eval::CameraKind::Rgb ? "hsv" : "exact"),
+      "--detector");
   c.threads = o.threads;
   c.resume = o.resume;
   dagger::DaggerRun run(c);
@@ -172,6 +187,18 @@ void add_run_options(CLI::App* cmd, DaggerOptions* o) {
                   "Rollouts and evaluation with the physical Franka Hand (default: grasp, lift "
                   "and hold decide success, as in seegrasp eval) or the paper's virtual gripper "
                   "(success at convergence)");
+  cmd->add_flag("--hand-in-view", o->hand_in_view,
+                "The fingers in the camera's view in rollouts and evaluation (as seegrasp eval; "
+                "for a model trained on such data) (default off)");
+  cmd->add_option("--camera", o->camera,
+                  "exact (the object's exact silhouette) or rgb (the colour camera), in rollouts "
+                  "and evaluation " + default_text(o->camera));
+  cmd->add_option("--detector", o->detector,
+                  "exact, hsv, hsv:H1,H2,S,V or onnx:PATH (with the ONNX detector's default "
+                  "settings), as seegrasp eval (default exact, hsv with --camera rgb)");
+  cmd->add_option("--mass", o->mass,
+                  "The objects' masses: uniform or density (as seegrasp eval) " +
+                      default_text(o->mass));
   cmd->add_option("--threads", o->threads,
                   "Rollout, evaluation and training threads (default 0 = all cores); results do "
                   "not depend on it")

@@ -1,10 +1,11 @@
 // `seegrasp demo --out DIR`: the whole pipeline in one command, on a laptop-sized budget:
-// expert demonstrations (quick preset images) -> the quick network trained on them -> closed-loop
-// evaluations of the policy beside the sequential and IBVS baselines (static and dynamic, plus
+// expert demonstrations (quick preset images) -> the quick network trained on them -> a round of
+// on-policy data (DAgger) and retraining -> closed-loop evaluations of the policy beside the sequential and IBVS baselines (static and dynamic, plus
 // the precision protocol) -> figures, a video and DIR/report.md (seegrasp::report).
 //
-// It calls the same library entry points as `seegrasp generate`, `seegrasp train` and
-// `seegrasp eval` (expert::generate_dataset, train::Trainer, eval::evaluate), so each step's
+// It calls the same library entry points as `seegrasp generate`, `seegrasp train`,
+// `seegrasp dagger` and `seegrasp eval` (expert::generate_dataset, train::Trainer,
+// dagger::DaggerRun, eval::evaluate), so each step's
 // output is what those commands would write. `--reuse` skips the steps whose outputs exist.
 #include <chrono>
 #include <cstdio>
@@ -30,6 +31,9 @@
 #if defined(SEEGRASP_HAVE_TRAIN)
 #include "seegrasp/train/trainer.hpp"
 #endif
+#if defined(SEEGRASP_HAVE_DAGGER)
+#include "seegrasp/dagger/dagger_run.hpp"
+#endif
 
 namespace seegrasp::cli {
 namespace {
@@ -42,6 +46,7 @@ struct DemoOptions {
   bool reuse = false;
   std::uint64_t pairs = 16000;
   int epochs = 0;  // 0: the quick recipe's
+  int dagger_rounds = 1;  // 0: the model evaluated is the one trained on the demonstrations
   int episodes = 40;
   double latency = eval::kDefaultLatency;
   std::uint64_t seed = 0;
@@ -66,6 +71,25 @@ void say(const std::string& text) {
   std::fprintf(stderr, "demo: %s\n", text.c_str());
   std::fflush(stderr);
 }
+
+// The cell's episode settings, for every evaluation and the DAgger rollouts: the fingers in view,
+// density masses and the colour camera with the HSV detector (realistic), or none of them (paper).
+// The camera mount is the model's for the policy (eval::resolve_model_cell).
+void apply_cell(const DemoOptions& o, eval::EvalConfig& c) {
+  c.latency_s = o.latency;
+  if (!o.realistic()) return;
+  c.hand_in_view = true;
+  c.mass_model = eval::MassModel::Density;
+  c.perception.camera = eval::CameraKind::Rgb;
+  c.perception.detector.kind = vision::DetectorSpec::Kind::Hsv;
+}
+
+// What the DAgger rounds roll out. Trained on the expert's approaches alone, the network never
+// saw the states it reaches when it lags behind a moving object or brushes a neighbour, and that
+// is where it failed (fingers in the table while chasing a ball at 6 cm/s); the scenarios are the
+// evaluation's, on rollout seeds that are never the reporting seed.
+constexpr const char* kDemoRollouts = "static,side,clutter,dynamic:0.03,dynamic:0.06";
+constexpr int kDemoRolloutsPerRound = 250;
 
 // One evaluation of the demo.
 struct Run {
@@ -107,19 +131,15 @@ std::vector<Run> demo_runs(const fs::path& model, const DemoOptions& o) {
     c.precision = precision;
     c.model = model;
     c.episodes = o.episodes;
-    c.latency_s = o.latency;
     c.seed = 1000;  // held out: starts differ from the dataset's (eval_config.hpp)
     c.threads = o.threads;
     c.image_size = 96;  // the quick network's input, for the baselines too
     c.target_speed = 0.03;
+    apply_cell(o, c);
     if (o.realistic()) {
       // The baselines on the cell's bracket too (the policy takes its model's).
       c.bracket_reach = expert::GeneratorConfig::kCellBracket;
       c.size_classes = expert::GeneratorConfig::kCellSizeClasses;
-      c.hand_in_view = true;
-      c.mass_model = eval::MassModel::Density;
-      c.perception.camera = eval::CameraKind::Rgb;
-      c.perception.detector.kind = vision::DetectorSpec::Kind::Hsv;
     }
     return c;
   };
@@ -192,7 +212,9 @@ struct DemoFiles {
   explicit DemoFiles(const fs::path& dir) : dir(dir) {}
   fs::path dir;
   fs::path dataset = dir / "dataset.h5";
-  fs::path model = dir / "model.safetensors";
+  fs::path demos_model = dir / "model_demos.safetensors";  // trained on dataset.h5 alone
+  fs::path dagger = dir / "dagger";                         // seegrasp dagger's run folder
+  fs::path model = dir / "model.safetensors";               // the one evaluated
   fs::path evaluations = dir / "eval";
   fs::path figures = dir / "figures";
   fs::path video = dir / "episode.mp4";
@@ -212,7 +234,7 @@ void generate_step(const DemoOptions& o, const DemoFiles& f) {
     g.world.hand_in_view = true;
   }
   g.validate();
-  say("1/4 generating " + std::to_string(o.pairs) + " expert pairs -> " + f.dataset.string());
+  say("1/5 generating " + std::to_string(o.pairs) + " expert pairs -> " + f.dataset.string());
   Progress progress("generate", o.pairs, "pairs");
   expert::GenerationOptions go;
   go.pairs = o.pairs;
@@ -235,11 +257,11 @@ void train_step(const DemoOptions& o, const DemoFiles& f) {
   if (o.epochs > 0) c.epochs = o.epochs;
   // A run folder left by an interrupted demo continues where it stopped.
   c.resume = true;
-  say("2/4 training the quick network (" + std::to_string(c.epochs) + " epochs) in " +
+  say("2/5 training the quick network (" + std::to_string(c.epochs) + " epochs) in " +
       c.run_dir.string());
   train::Trainer trainer(c);
   const train::TrainingSummary s = trainer.run();
-  write_file_atomically(f.model, read_file(c.run_dir / "model.safetensors", 4ull << 30));
+  write_file_atomically(f.demos_model, read_file(c.run_dir / "model.safetensors", 4ull << 30));
   char b[128];
   std::snprintf(b, sizeof b, "trained %lld steps, best validation MSE %.5f",
                 static_cast<long long>(s.steps), s.best_valid_loss);
@@ -247,7 +269,42 @@ void train_step(const DemoOptions& o, const DemoFiles& f) {
 }
 #endif
 
-// 3. the evaluations (seegrasp eval); returns those run now, with their traces.
+#if defined(SEEGRASP_HAVE_DAGGER)
+
+// 3. on-policy data (seegrasp dagger --rounds N): model_demos -> model.safetensors
+void dagger_step(const DemoOptions& o, const DemoFiles& f) {
+  if (o.dagger_rounds == 0) {
+    write_file_atomically(f.model, read_file(f.demos_model, 4ull << 30));
+    return;
+  }
+  dagger::DaggerConfig c;
+  c.model = f.demos_model;
+  c.dataset = f.dataset;
+  c.run_dir = f.dagger;
+  c.rounds = o.dagger_rounds;
+  c.episodes_per_round = kDemoRolloutsPerRound;
+  c.seed = o.seed;
+  c.rollouts = dagger::parse_scenario_list(kDemoRollouts, "demo rollouts");
+  // A check of each round on the development seed (where the baselines were tuned), not the
+  // reporting seed 1000.
+  c.evaluation = dagger::parse_scenario_list("dynamic:0.06", "demo evaluation");
+  c.eval_episodes = 50;
+  c.eval_seed = 500;
+  apply_cell(o, c.episode);
+  c.threads = o.threads;
+  c.resume = true;  // a folder left by an interrupted demo continues where it stopped
+  c.validate();
+  say("3/5 " + std::to_string(c.rounds) + " DAgger round(s) of " +
+      std::to_string(c.episodes_per_round) + " rollouts (" + kDemoRollouts + ") in " +
+      f.dagger.string());
+  dagger::DaggerRun(c).run();
+  const fs::path last = f.dagger / ("round_" + std::to_string(c.rounds)) / "train" /
+                        "model.safetensors";
+  write_file_atomically(f.model, read_file(last, 4ull << 30));
+}
+#endif
+
+// 4. the evaluations (seegrasp eval); returns those run now, with their traces.
 std::vector<std::pair<std::string, eval::Evaluation>> evaluate_step(const DemoOptions& o,
                                                                     const DemoFiles& f,
                                                                     const std::vector<Run>& runs) {
@@ -260,7 +317,7 @@ std::vector<std::pair<std::string, eval::Evaluation>> evaluate_step(const DemoOp
       say("reusing " + json.string());
       continue;
     }
-    say("3/4 evaluation " + std::to_string(i) + "/" + std::to_string(runs.size()) + ": " +
+    say("4/5 evaluation " + std::to_string(i) + "/" + std::to_string(runs.size()) + ": " +
         run.title);
     Progress progress("eval " + run.name, static_cast<std::uint64_t>(run.config.episodes),
                       "episodes");
@@ -277,10 +334,10 @@ std::vector<std::pair<std::string, eval::Evaluation>> evaluate_step(const DemoOp
   return fresh;
 }
 
-// 4. figures of the evaluations run now, and the video (policy, static, episode 0).
+// 5. figures of the evaluations run now, and the video (policy, static, episode 0).
 void figures_step(const DemoOptions& o, const DemoFiles& f, const std::vector<Run>& runs,
                   const std::vector<std::pair<std::string, eval::Evaluation>>& fresh) {
-  say("4/4 figures, video and report");
+  say("5/5 figures, video and report");
   auto find = [&](const std::string& name) -> const eval::Evaluation* {
     for (const auto& [n, e] : fresh) {
       if (n == name) return &e;
@@ -305,7 +362,7 @@ void figures_step(const DemoOptions& o, const DemoFiles& f, const std::vector<Ru
     report::write_episode_video(runs.front().config, 0, f.video);
 }
 
-// 5. report.md, from every evaluation's JSON in DIR/eval (this run's and reused ones).
+// 6. report.md, from every evaluation's JSON in DIR/eval (this run's and reused ones).
 void report_step(const DemoOptions& o, const DemoFiles& f, const std::vector<Run>& runs,
                  std::vector<report::StepTime> steps) {
   report::DemoReport r;
@@ -319,6 +376,11 @@ void report_step(const DemoOptions& o, const DemoFiles& f, const std::vector<Run
                                short_number(o.latency) + " s latency"
                          : "paper: the camera mount set per object, the exact silhouette, no "
                            "hand in view, " + short_number(o.latency) + " s latency";
+  if (o.dagger_rounds > 0) {
+    r.model = "the quick network trained on `dataset.h5` (`model_demos.safetensors`), then " +
+              std::to_string(o.dagger_rounds) + " DAgger round(s) of " + std::to_string(kDemoRolloutsPerRound) + " rollouts in " +
+              kDemoRollouts + " (`dagger/`, `seegrasp dagger`)";
+  }
   r.episodes = runs.front().config.episodes;
   r.seed = runs.front().config.seed;
   r.steps = std::move(steps);
@@ -332,9 +394,10 @@ void report_step(const DemoOptions& o, const DemoFiles& f, const std::vector<Run
 }
 
 void run_demo(const DemoOptions& o) {
-#if !defined(SEEGRASP_HAVE_TRAIN)
+#if !defined(SEEGRASP_HAVE_TRAIN) || !defined(SEEGRASP_HAVE_DAGGER)
   (void)o;
-  throw Error("seegrasp demo needs the train module: configure with it in SEEGRASP_MODULES");
+  throw Error("seegrasp demo needs the train and dagger modules: configure with them in "
+              "SEEGRASP_MODULES");
 #else
   const auto started = Clock::now();
   const DemoFiles f(o.out);
@@ -353,7 +416,9 @@ void run_demo(const DemoOptions& o) {
     steps.push_back({name, since(t)});
   };
   timed("generate dataset.h5", f.dataset, [&] { generate_step(o, f); });
-  timed("train model.safetensors", f.model, [&] { train_step(o, f); });
+  timed("train model_demos.safetensors", f.demos_model, [&] { train_step(o, f); });
+  timed(o.dagger_rounds > 0 ? "DAgger -> model.safetensors" : "model.safetensors", f.model,
+        [&] { dagger_step(o, f); });
   const std::vector<Run> runs = demo_runs(f.model, o);
   auto t = Clock::now();
   const auto fresh = evaluate_step(o, f, runs);
@@ -385,6 +450,13 @@ void add_demo_command(CLI::App& app) {
       ->check(CLI::Range(100, 100000000));
   cmd->add_option("--epochs", o->epochs, "Training epochs (default 0 = the quick recipe's)")
       ->check(CLI::Range(0, 1000));
+  cmd->add_option("--dagger-rounds", o->dagger_rounds,
+                  "DAgger rounds after training, each " + std::to_string(kDemoRolloutsPerRound) +
+                      " rollouts in " +
+                      std::string(kDemoRollouts) +
+                      " (0 = evaluate the model trained on the demonstrations alone) " +
+                      default_text(o->dagger_rounds))
+      ->check(CLI::Range(0, 20));
   cmd->add_option("--episodes", o->episodes, "Episodes per evaluation (default 40)")
       ->check(CLI::Range(1, 100000));
   cmd->add_option("--latency", o->latency,

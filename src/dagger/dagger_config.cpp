@@ -231,6 +231,8 @@ std::string result_fields_json(const DaggerConfig& c) {
       {"mass_kg", {e.mass_min, e.mass_max}},
       {"friction", {e.friction_min, e.friction_max}},
       {"closing_clearance_m", e.closing_clearance},
+      {"hand_in_view", e.hand_in_view},
+      {"mass_model", std::string(eval::mass_model_name(e.mass_model))},
       {"perception", e.perception.describe()},
       {"limits", e.limits.to_string()},
       {"success_position_tolerance_fraction", e.success.position_tolerance_fraction},

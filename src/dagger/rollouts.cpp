@@ -9,7 +9,6 @@
 #include "seegrasp/eval/episode_runner.hpp"
 #include "seegrasp/eval/evaluation.hpp"
 #include "seegrasp/expert/demo_generator.hpp"
-#include "seegrasp/vision/target_image.hpp"
 
 namespace seegrasp::dagger {
 
@@ -46,6 +45,13 @@ class EpisodeRecording final : public eval::TickObserver {
     const MixtureCall& call = policy_->last_call();
     if (call.calls == seen_) return;  // the network did not run this tick
     seen_ = call.calls;
+    if (demo.target_image.empty()) {
+      // The target this episode's controller was given: the default disc, or on one bracket
+      // the object's size-class disc (EpisodeRunner sets it before the first tick).
+      cv::Mat target = view.controller.target_image();
+      if (!target.isContinuous()) target = target.clone();
+      demo.target_image.assign(target.data, target.data + target.total() * target.elemSize());
+    }
     const cv::Mat& image = policy_->last_image();
     const std::size_t bytes = image.total() * image.elemSize();
     demo.current_images.insert(demo.current_images.end(), image.data, image.data + bytes);
@@ -154,10 +160,9 @@ class ScenarioRollout {
     config_.seed = rollout_eval_seed(request.stream, j, request.held_out_seed);
   }
 
-  // Runs the episodes and hands each recorded demo (decimated, with `target`) to `sink`; adds
-  // every sample's squared errors to `squared_error`.
-  ScenarioRollouts run(const std::vector<std::uint8_t>& target,
-                       const std::function<void(dataset::Demo&&)>& sink,
+  // Runs the episodes and hands each recorded demo (decimated, with the target its controller
+  // had) to `sink`; adds every sample's squared errors to `squared_error`.
+  ScenarioRollouts run(const std::function<void(dataset::Demo&&)>& sink,
                        std::array<double, 4>& squared_error) {
     // The opening the runner gives the controller and the dataset's width labels mean: the
     // model's (as evaluation reads it; a model without a recorded setup gets the defaults).
@@ -184,7 +189,6 @@ class ScenarioRollout {
       for (bool acted : recording->expert_acted) stats.expert_ticks += acted;
       stats.pairs += recording->demo.num_samples;
       ++stats.demos;
-      recording->demo.target_image = target;
       sink(std::move(recording->demo));
       recording.reset();
     }
@@ -228,13 +232,6 @@ RolloutSummary roll_out(const RolloutRequest& request,
                         const std::function<void(dataset::Demo&&)>& sink) {
   check_request(request);
   const std::size_t n_scenarios = request.scenarios.size();
-  const nn::Architecture& a = request.model->architecture;
-  const vision::IconicConfig input{.size = a.input_size, .channels = a.input_channels()};
-  cv::Mat target;
-  vision::render_target_image(input, vision::TargetImageConfig{}, target);
-  const std::vector<std::uint8_t> target_bytes(target.data,
-                                               target.data + target.total() * target.elemSize());
-
   RolloutSummary summary;
   std::array<double, 4> squared_error{};
   int done_before = 0;
@@ -243,7 +240,7 @@ RolloutSummary roll_out(const RolloutRequest& request,
     const int count =
         per + (static_cast<int>(j) < request.episodes % static_cast<int>(n_scenarios));
     const ScenarioRollouts stats =
-        ScenarioRollout(request, j, count, done_before).run(target_bytes, sink, squared_error);
+        ScenarioRollout(request, j, count, done_before).run(sink, squared_error);
     done_before += count;
     summary.demos += stats.demos;
     summary.pairs += stats.pairs;

@@ -82,9 +82,12 @@ Json DaggerRun::Impl::rollout_record(int k, double beta, const fs::path& learner
   return record;
 }
 
-// The rollouts' target image is the one evaluation draws; the dataset's must be the same.
+// The rollouts' target image is the one evaluation draws; the dataset's must be the same. On one
+// camera bracket each size class has its own disc (the dataset's demos differ by design), and the
+// rollouts record the disc their controller was given, so there is no single image to compare.
 void DaggerRun::Impl::check_fixed_target(const nn::Model& model, const AggregateDataset& aggregate,
                                          int k) const {
+  if (model.setup && model.setup->bracket()) return;
   const nn::Architecture& a = model.architecture;
   cv::Mat target;
   vision::render_target_image({.size = a.input_size, .channels = a.input_channels()},

@@ -34,8 +34,10 @@ void write_steps(const DemoReport& report, std::ostringstream& r) {
     r << "| " << s.step << " | "
       << (s.seconds < 0 ? std::string("reused (--reuse)") : std::string(b)) << " |\n";
   }
-  r << "\nModel: `model.safetensors` (quick preset). Dataset: `dataset.h5`. Each evaluation's "
-       "full report: `eval/<name>.json`.\n\n";
+  r << "\nModel: `model.safetensors`, "
+    << (report.model.empty() ? std::string("the quick network trained on `dataset.h5`")
+                             : report.model)
+    << ". Dataset: `dataset.h5`. Each evaluation's full report: `eval/<name>.json`.\n\n";
 }
 
 void write_results(const DemoReport& report, std::ostringstream& r) {

@@ -9,6 +9,7 @@
 
 #include <Eigen/Geometry>
 #include <nlohmann/json.hpp>
+#include <set>
 #include <sstream>
 
 #include "dagger_fixture.hpp"
@@ -194,6 +195,52 @@ TEST(DaggerRollouts, TheLearnerAloneRunsEvaluationsOwnEpisodes) {
   }
   EXPECT_NE(rollout_eval_seed(17, 0, 1), 1u);
   EXPECT_NE(rollout_eval_seed(17, 0, 1), rollout_eval_seed(17, 1, 1));
+}
+
+TEST(DaggerRound, OnOneBracketEachRolloutRecordsItsSizeClassesTarget) {
+  // On one camera bracket every demonstration's target is its object's size-class disc; a
+  // rollout must record the disc its controller was given, which is one of those, never the
+  // default disc of the adjustable mount.
+  TempDir dir("bracket");
+  const fs::path data = dir / "d0.h5", model = dir / "start.safetensors";
+  expert::GeneratorConfig g = testing::small_generator();
+  g.bracket_reach = expert::GeneratorConfig::kCellBracket;
+  g.size_classes = 2;
+  expert::GenerationOptions options;
+  options.pairs = 150;
+  options.threads = 1;
+  options.valid_fraction = 0.25;
+  expert::generate_dataset(data, g, options);
+  testing::write_small_model(model, data);
+  {
+    nn::Model m = nn::load_model(model);
+    m.setup->bracket_reach = g.bracket_reach;
+    m.setup->size_classes = g.size_classes;
+    m.setup->size_min = g.object.radius_min;
+    m.setup->size_max = g.object.radius_max;
+    nn::save_model(m, model);
+  }
+  const dataset::Reader before(data);
+  const std::size_t bytes = before.image_format().bytes();
+  auto target_of = [&](const dataset::Reader& r, std::uint32_t demo) {
+    std::vector<std::uint8_t> t(bytes);
+    r.read_target_image(demo, t);
+    return t;
+  };
+  std::set<std::vector<std::uint8_t>> class_targets;
+  for (const dataset::DemoInfo& d : before.demos()) class_targets.insert(target_of(before, d.demo));
+  ASSERT_GE(class_targets.size(), 2u) << "the dataset should hold both classes' discs";
+
+  DaggerConfig config = testing::small_config(model, data, dir / "run");
+  config.episodes_per_round = 6;
+  config.rollouts = parse_scenario_list("static", "test");
+  DaggerRun(config, quiet()).run();
+  const dataset::Reader after(dir / "run/round_1/dataset.h5");
+  ASSERT_GT(after.demos().size(), before.demos().size());
+  for (std::size_t i = before.demos().size(); i < after.demos().size(); ++i) {
+    EXPECT_EQ(class_targets.count(target_of(after, after.demos()[i].demo)), 1u)
+        << "rollout demo " << i << "'s target is none of the size classes' discs";
+  }
 }
 
 // rounds.csv without its wall-time columns (the last three).

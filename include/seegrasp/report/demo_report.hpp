@@ -55,6 +55,8 @@ struct QuickModelTargets {
 struct DemoReport {
   std::string command;     // the command line that produced it, e.g. "seegrasp demo --out demo"
   std::string cell;        // the cell the evaluations ran in, in words ("" = not stated)
+  // How model.safetensors was made, in words ("" = the quick network trained on dataset.h5).
+  std::string model;
   int episodes = 0;        // per evaluation
   std::uint64_t seed = 0;  // the evaluations' (held-out) seed
   std::vector<StepTime> steps;

@@ -19,6 +19,7 @@
 #include <franka/robot.h>
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -86,8 +87,10 @@ int main(int argc, char** argv) {
     CommandFilter filter(async.config());  // max_width: the opening the model was trained for
     franka::Robot robot(robot_ip);
     franka::Gripper gripper(robot_ip);
-    // Hand-eye calibration: the camera frame's rotation in the end-effector frame.
+    // Hand-eye calibration: the camera frame's rotation in the end-effector frame, and where the
+    // camera sits in it (only needed once the model turns the hand: docs/integration.md).
     const Eigen::Matrix3d EE_R_camera = Eigen::Matrix3d::Identity();
+    const Eigen::Vector3d EE_p_camera(0.0, 0.0, -0.095);
 
     std::atomic<bool> running{true};
     std::atomic<double> wanted_width{*async.config().max_width};
@@ -124,8 +127,12 @@ int main(int argc, char** argv) {
       const FilteredCommand out = filter.update(latest, base_R_camera, period.toSec());
       wanted_width.store(out.gripper_width);
       if (!give_up) final_status = out.status;
-      const franka::CartesianVelocities v{{out.base_linear_velocity.x(), out.base_linear_velocity.y(),
-                                           out.base_linear_velocity.z(), 0.0, 0.0, 0.0}};
+      // The filter's velocities are the camera's; libfranka wants the end effector's twist. The
+      // angular velocity is the same for the whole hand; the linear one gains w x (EE - camera).
+      const Eigen::Vector3d& w = out.base_angular_velocity;
+      const Eigen::Vector3d O_from_camera_to_EE = -(O_T_EE.topLeftCorner<3, 3>() * EE_p_camera);
+      const Eigen::Vector3d v_EE = out.base_linear_velocity + w.cross(O_from_camera_to_EE);
+      const franka::CartesianVelocities v{{v_EE.x(), v_EE.y(), v_EE.z(), w.x(), w.y(), w.z()}};
       // End the motion once converged (or stopped) and at rest.
       if ((out.status == Status::Converged || give_up) && out.at_rest) {
         if (!give_up) final_status = Status::Converged;

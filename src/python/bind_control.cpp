@@ -93,7 +93,8 @@ std::string command_repr(const Command& c) {
   std::ostringstream out;
   out << "seegrasp.Command(camera_linear_velocity=[" << c.camera_linear_velocity.x() << ", "
       << c.camera_linear_velocity.y() << ", " << c.camera_linear_velocity.z()
-      << "] m/s camera frame, gripper_width=" << c.gripper_width
+      << "] m/s camera frame, camera_yaw_rate=" << c.camera_yaw_rate
+      << " rad/s, gripper_width=" << c.gripper_width
       << " m, status=" << control::to_string(c.status) << ", reason=\"" << c.reason
       << "\", sequence=" << c.sequence << ")";
   return out.str();
@@ -170,6 +171,9 @@ void bind_commands(py::module_& m) {
   c.def_property_readonly(
       "camera_linear_velocity", [](const Command& cmd) { return cmd.camera_linear_velocity; },
       "m/s, camera frame (x right, y down, z the optical axis), shape (3,)");
+  c.def_readonly("camera_yaw_rate", &Command::camera_yaw_rate,
+                 "rad/s about the optical axis (right-handed); 0 from a model without a yaw "
+                 "output");
   c.def_readonly("gripper_width", &Command::gripper_width, "m, in [0, max_width]");
   c.def_readonly("status", &Command::status);
   c.def_property_readonly("reason", [](const Command& cmd) { return std::string(cmd.reason); });
@@ -182,6 +186,10 @@ void bind_commands(py::module_& m) {
       "base_linear_velocity",
       [](const control::FilteredCommand& fc) { return fc.base_linear_velocity; },
       "m/s, robot base frame, shape (3,)");
+  f.def_property_readonly(
+      "base_angular_velocity",
+      [](const control::FilteredCommand& fc) { return fc.base_angular_velocity; },
+      "rad/s, robot base frame, shape (3,): the yaw rate about the optical axis, limited");
   f.def_readonly("gripper_width", &control::FilteredCommand::gripper_width, "m");
   f.def_readonly("status", &control::FilteredCommand::status);
   f.def_property_readonly(

@@ -23,6 +23,10 @@ void bind_control_configs(py::module_& m) {
              "m/s, > 0: whole-vector saturation of the velocity (direction kept)")
       .field("max_accel", &ControllerConfig::max_accel, "m/s^2, > 0: on the acceleration's norm")
       .field("max_jerk", &ControllerConfig::max_jerk, "m/s^3, > 0: on the jerk's norm")
+      .field("max_yaw_rate", &ControllerConfig::max_yaw_rate,
+             "rad/s, > 0: the yaw rate about the optical axis")
+      .field("max_yaw_accel", &ControllerConfig::max_yaw_accel, "rad/s^2, > 0")
+      .field("max_yaw_jerk", &ControllerConfig::max_yaw_jerk, "rad/s^3, > 0")
       .field("stop_speed", &ControllerConfig::stop_speed,
              "m/s, >= 0 and < max_speed: a network speed below it latches Converged; 0 never")
       .field("object_width", &ControllerConfig::object_width,

@@ -30,9 +30,10 @@ int scale() {
   return s ? std::max(1, std::atoi(s)) : 1;
 }
 
-Command command(double vx, double vy, double vz, std::uint64_t sequence) {
+Command command(double vx, double vy, double vz, std::uint64_t sequence, double yaw_rate = 0.0) {
   Command c;
   c.camera_linear_velocity = Eigen::Vector3d(vx, vy, vz);
+  c.camera_yaw_rate = yaw_rate;
   c.gripper_width = 0.07;
   c.status = Status::Approaching;
   c.reason = "following the network";
@@ -175,12 +176,52 @@ TEST(CommandFilter, RampsDownOnBadRotationsCommandsAndTimeSteps) {
   }
 }
 
+TEST(CommandFilter, TurnsTheYawRateAboutTheOpticalAxisIntoTheBaseFrame) {
+  Rng rng(8);
+  const Eigen::Matrix3d base_R_camera = random_rotation(rng);
+  CommandFilter filter(kConfig);
+  FilteredCommand out;
+  for (int i = 0; i < 1000; ++i)
+    out = filter.update(command(0.05, 0, 0, 1 + i / 40, -0.5), base_R_camera, 1e-3);
+  EXPECT_EQ(out.status, Status::Approaching);
+  EXPECT_LT((out.base_angular_velocity - base_R_camera.col(2) * -0.5).norm(), 1e-12);
+  EXPECT_LT((out.base_linear_velocity - base_R_camera.col(0) * 0.05).norm(), 1e-12);
+  // Above max_yaw_rate it saturates, the sign kept.
+  for (int i = 1000; i < 2000; ++i)
+    out = filter.update(command(0.05, 0, 0, 1 + i / 40, 5.0), base_R_camera, 1e-3);
+  EXPECT_NEAR(out.base_angular_velocity.dot(base_R_camera.col(2)), kConfig.max_yaw_rate, 1e-12);
+  EXPECT_TRUE(out.limited);
+  // A stop (any status but Approaching) brakes the rotation to rest as it does the translation.
+  Command stop = command(0.05, 0, 0, 100, 5.0);
+  stop.status = Status::NoTarget;
+  for (int i = 0; i < 1000 && !out.at_rest; ++i) out = filter.update(stop, base_R_camera, 1e-3);
+  EXPECT_TRUE(out.at_rest);
+  EXPECT_EQ(out.base_angular_velocity.norm(), 0.0);
+}
+
+TEST(CommandFilter, ANonFiniteYawRateIsAFaultThatRampsTheRotationDown) {
+  CommandFilter filter(kConfig);
+  FilteredCommand out;
+  for (int i = 0; i < 300; ++i)
+    out = filter.update(command(0, 0, 0, 1 + i / 40, 0.4), kIdentity, 1e-3);
+  ASSERT_NEAR(out.base_angular_velocity.z(), 0.4, 1e-12);
+  out = filter.update(command(0, 0, 0, 100, kNan), kIdentity, 1e-3);
+  EXPECT_EQ(out.status, Status::Fault);
+  EXPECT_STREQ(out.reason, "command not finite");
+  EXPECT_TRUE(out.base_angular_velocity.allFinite());
+  // No jump: one step changes the rate by at most max_yaw_accel * dt.
+  EXPECT_GT(out.base_angular_velocity.z(), 0.4 - kConfig.max_yaw_accel * 1e-3 - 1e-12);
+  for (int i = 0; i < 1000; ++i) out = filter.update(command(0, 0, 0, 100, kNan), kIdentity, 1e-3);
+  EXPECT_TRUE(out.at_rest);
+  EXPECT_EQ(out.base_angular_velocity.norm(), 0.0);
+}
+
 // Random 25 Hz commands (reversals at full speed, NaN commands, silent stale spells), random and
 // jumping rotations, 1 kHz time steps with jitter and lost cycles: the base-frame output obeys
 // the limits on every step.
 TEST(CommandFilterProperty, NeverJumpsOnRandomCommandsRotationsAndTimeSteps) {
   std::uint64_t total = 0;
-  double speed = 0, accel = 0, jerk = 0;
+  double speed = 0, accel = 0, jerk = 0, yaw_rate = 0, yaw_accel = 0, yaw_jerk = 0;
   const int sequences = 100 * scale();
   for (int s = 0; s < sequences; ++s) {
     Rng rng = Rng::for_item(31, s);
@@ -188,9 +229,13 @@ TEST(CommandFilterProperty, NeverJumpsOnRandomCommandsRotationsAndTimeSteps) {
     config.max_speed = std::exp(rng.uniform(std::log(0.05), std::log(1.5)));
     config.max_accel = std::exp(rng.uniform(std::log(0.2), std::log(12.0)));
     config.max_jerk = std::exp(rng.uniform(std::log(5.0), std::log(6000.0)));
+    config.max_yaw_rate = std::exp(rng.uniform(std::log(0.1), std::log(2.5)));
+    config.max_yaw_accel = std::exp(rng.uniform(std::log(0.5), std::log(25.0)));
+    config.max_yaw_jerk = std::exp(rng.uniform(std::log(10.0), std::log(12500.0)));
     config.stale_after_s = rng.uniform() < 0.3 ? 0.0 : rng.uniform(0.05, 0.5);
     CommandFilter filter(config);
     LimitChecker check(config.max_speed, config.max_accel, config.max_jerk);
+    LimitChecker yaw_check(config.max_yaw_rate, config.max_yaw_accel, config.max_yaw_jerk);
     Command latest;
     std::uint64_t sequence = 0;
     double next_command = 0.0, now = 0.0, silent_until = 0.0;
@@ -214,7 +259,12 @@ TEST(CommandFilterProperty, NeverJumpsOnRandomCommandsRotationsAndTimeSteps) {
         } else {
           v = Eigen::Vector3d(rng.normal(), rng.normal(), rng.normal()) * 0.3 * config.max_speed;
         }
-        latest = command(v.x(), v.y(), v.z(), ++sequence);
+        const double w = rng.uniform();
+        const double yaw = w < 0.3    ? (rng.uniform() < 0.5 ? -2.0 : 2.0) * config.max_yaw_rate
+                           : w < 0.5  ? -latest.camera_yaw_rate
+                           : w < 0.52 ? kNan
+                                      : rng.normal() * 0.3 * config.max_yaw_rate;
+        latest = command(v.x(), v.y(), v.z(), ++sequence, yaw);
       }
       const double r = rng.uniform();
       if (r < 0.001)
@@ -228,19 +278,24 @@ TEST(CommandFilterProperty, NeverJumpsOnRandomCommandsRotationsAndTimeSteps) {
       const FilteredCommand out = filter.update(latest, rotation, dt);
       const std::string problem = check.add(out.base_linear_velocity, dt);
       ASSERT_TRUE(problem.empty()) << "sequence " << s << " step " << k << ": " << problem;
+      const std::string yaw_problem = yaw_check.add(out.base_angular_velocity, dt);
+      ASSERT_TRUE(yaw_problem.empty())
+          << "sequence " << s << " step " << k << ": rotation " << yaw_problem;
     }
     total += check.samples;
     speed = std::max(speed, check.max_speed_ratio);
     accel = std::max(accel, check.max_accel_ratio);
     jerk = std::max(jerk, check.max_jerk_ratio);
+    yaw_rate = std::max(yaw_rate, yaw_check.max_speed_ratio);
+    yaw_accel = std::max(yaw_accel, yaw_check.max_accel_ratio);
+    yaw_jerk = std::max(yaw_jerk, yaw_check.max_jerk_ratio);
   }
   std::printf(
       "[ filter ] %llu 1 kHz steps, 0 limit violations (peak speed %.9f, accel %.9f, "
-      "jerk %.9f of the limits)\n",
-      static_cast<unsigned long long>(total), speed, accel, jerk);
-  EXPECT_GT(speed, 0.99);
-  EXPECT_GT(accel, 0.99);
-  EXPECT_GT(jerk, 0.99);
+      "jerk %.9f of the limits; rotation %.9f, %.9f, %.9f)\n",
+      static_cast<unsigned long long>(total), speed, accel, jerk, yaw_rate, yaw_accel, yaw_jerk);
+  // The random commands reach every limit, so the bounds are tested where they bind.
+  for (double peak : {speed, accel, jerk, yaw_rate, yaw_accel, yaw_jerk}) EXPECT_GT(peak, 0.99);
 }
 
 // The whole chain as an integrator runs it: a Controller on random observations at ~25 Hz, the

@@ -61,6 +61,10 @@ TEST(ControllerConfig, DefaultsValidateAndStayWellInsideThePandaLimits) {
   EXPECT_LE(c.max_speed, 0.25 * 1.7);
   EXPECT_LE(c.max_accel, 0.25 * 13.0);
   EXPECT_LE(c.max_jerk, 0.01 * 6500.0);
+  // The Panda's Cartesian rotation limits: 2.5 rad/s, 25 rad/s^2, 12500 rad/s^3.
+  EXPECT_LE(c.max_yaw_rate, 0.35 * 2.5);
+  EXPECT_LE(c.max_yaw_accel, 0.2 * 25.0);
+  EXPECT_LE(c.max_yaw_jerk, 0.01 * 12500.0);
   EXPECT_EQ(c.stop_speed, 0.025);
   EXPECT_FALSE(c.max_width.has_value());  // taken from the model
   EXPECT_EQ(c.max_width_speed, 0.1);
@@ -74,6 +78,9 @@ TEST(ControllerConfig, ValidateRejectsNanNegativeAndZeroLimitsNamingTheField) {
   const Field limits[] = {{"max_speed", &ControllerConfig::max_speed},
                           {"max_accel", &ControllerConfig::max_accel},
                           {"max_jerk", &ControllerConfig::max_jerk},
+                          {"max_yaw_rate", &ControllerConfig::max_yaw_rate},
+                          {"max_yaw_accel", &ControllerConfig::max_yaw_accel},
+                          {"max_yaw_jerk", &ControllerConfig::max_yaw_jerk},
                           {"max_width_speed", &ControllerConfig::max_width_speed},
                           {"period_s", &ControllerConfig::period_s}};
   for (const Field& f : limits) {

@@ -30,6 +30,11 @@ struct Command {
   // m/s, in the camera frame (the eye-in-hand camera's, OpenCV's convention: x = image right,
   // y = image down, z = optical axis), the frame the model's velocity labels were recorded in.
   Eigen::Vector3d camera_linear_velocity = Eigen::Vector3d::Zero();
+  // rad/s, the camera's rotation rate about its own optical axis z (right-handed: positive turns
+  // x toward y, the camera clockwise as seen from behind it, so the image's content turns
+  // counter-clockwise on screen). The hand turns with it, and with the hand the fingers' closing
+  // direction. 0 from a policy without a yaw output (every model so far).
+  double camera_yaw_rate = 0.0;
   double gripper_width = 0.0;                                 // m, 0..max_width
   Status status = Status::NoTarget;
   // Short static text saying why this status (never freed, safe to keep): "speed below

@@ -12,6 +12,11 @@
 //     -> MotionLimiter: |v| <= max_speed, |a| <= max_accel, |jerk| <= max_jerk, measured on the
 //        1 kHz output itself (see motion_limiter.hpp for the exact definitions)
 //
+// The yaw rate goes the same way beside it: interpolated over a period, turned into the base
+// frame's angular velocity base_R_camera * (0, 0, yaw rate), and limited by a second limiter with
+// max_yaw_rate, max_yaw_accel and max_yaw_jerk. Together they are the twist to send
+// (docs/integration.md: with libfranka, O_T_EE's rotation times EE_R_camera).
+//
 // A command whose status is not Approaching (Converged, NoTarget, Fault) means "stop": the filter
 // brakes toward zero at once, with its own limits, instead of interpolating the controller's
 // 25 Hz ramp (which would add a period to the stopping distance).
@@ -19,7 +24,7 @@
 // Lag: about half a period on average (the interpolation) plus the limiter's own, up to
 // max_accel / max_jerk at full acceleration: with the defaults 20 + 40 ms at most.
 //
-// Faults ramp to zero (never jump): no command yet (sequence 0, reported as NoTarget), a command
+// Faults ramp both to zero (never jump): no command yet (sequence 0, reported as NoTarget), a command
 // with non-finite values, a stale command (none new for stale_after_s > 0 seconds; the filter
 // resumes when one arrives), a rotation that is not finite or not orthonormal (|R^T R - I| per
 // entry > 1e-3), and a time step that is negative or not finite (integrated with 1 ms then).
@@ -39,11 +44,15 @@ namespace seegrasp::control {
 
 struct FilteredCommand {
   Eigen::Vector3d base_linear_velocity = Eigen::Vector3d::Zero();  // m/s, robot base frame (O)
+  // rad/s, robot base frame: the camera's yaw rate about its optical axis, as a rotation vector
+  // rate (base_R_camera's z column times the yaw rate, limited).
+  Eigen::Vector3d base_angular_velocity = Eigen::Vector3d::Zero();
   double gripper_width = 0.0;             // m: the latest command's (already rate-limited at 25 Hz)
   Status status = Status::NoTarget;       // the command's, or Fault when the filter rejects it
   const char* reason = "no command yet";  // short static text
-  bool limited = false;                   // the limits changed the interpolated target this step
-  bool at_rest = true;  // velocity and acceleration exactly zero (e.g. to end a motion)
+  bool limited = false;  // the limits changed the interpolated target this step (either channel)
+  // Linear and angular velocity and acceleration exactly zero (e.g. to end a motion).
+  bool at_rest = true;
 };
 
 class CommandFilter {
@@ -70,12 +79,14 @@ class CommandFilter {
  private:
   ControllerConfig config_;
   MotionLimiter limiter_;
+  MotionLimiter yaw_limiter_;  // on the base-frame angular velocity
   FilteredCommand output_;
   std::uint64_t sequence_ = 0;                           // of the last command taken in
   double now_ = 0.0;                                     // s since construction (sum of dts)
   double received_at_ = 0.0;                             // s, when that command arrived
   Eigen::Vector3d ramp_from_ = Eigen::Vector3d::Zero();  // m/s, camera frame
   Eigen::Vector3d ramp_to_ = Eigen::Vector3d::Zero();    // m/s, camera frame
+  double yaw_from_ = 0.0, yaw_to_ = 0.0;                 // rad/s, about the optical axis
   double ramp_elapsed_ = 0.0;                            // s since the ramp began
   Eigen::Matrix3d last_base_R_camera_ = Eigen::Matrix3d::Identity();
   double width_;  // m, last finite width

@@ -23,6 +23,14 @@
 //                        The Franka Hand opens 0.08 m; max_width_speed 0.1 m/s is its usual speed.
 //   stale_after_s 0.2 s  five 25 Hz periods: a camera frame or two may be late, not five.
 //   object_width 0.05 m  the 50 mm reference ball; set it for each object (docs/integration.md).
+// The yaw rate (the camera's rotation about its optical axis) has its own limits, against the
+// Panda's Cartesian rotation limits of 2.5 rad/s, 25 rad/s^2 and 12500 rad/s^3:
+//   max_yaw_rate 0.8 rad/s    ~30% of 2.5: a box's worst case, a quarter turn (its symmetry
+//                             wraps anything more), takes ~2 s, inside an approach of ~3 s; a
+//                             fingertip 40 mm off the axis then moves at 3 cm/s.
+//   max_yaw_accel 4 rad/s^2   16% of 25: full rate in 0.2 s.
+//   max_yaw_jerk 100 rad/s^3  <1% of 12500: max_yaw_accel in 0.04 s, one 25 Hz period, as for
+//                             the translation.
 #include <optional>
 #include <string>
 
@@ -34,6 +42,9 @@ struct ControllerConfig {
   double max_speed = 0.25;  // m/s, > 0: whole-vector saturation (direction kept)
   double max_accel = 2.0;   // m/s^2, > 0: on the norm of the acceleration vector
   double max_jerk = 50.0;   // m/s^3, > 0: on the norm of the jerk vector
+  double max_yaw_rate = 0.8;    // rad/s, > 0: the yaw rate's magnitude
+  double max_yaw_accel = 4.0;   // rad/s^2, > 0
+  double max_yaw_jerk = 100.0;  // rad/s^3, > 0
   // m/s, >= 0 and < max_speed: a network speed below this latches Converged (paper §5.5,
   // 0.025 = 1 mm per 25 Hz tick). 0 disables convergence (run to standstill, the paper's
   // precision protocol).

@@ -97,6 +97,9 @@ class ControllerConfig:
     max_speed: float
     max_accel: float
     max_jerk: float
+    max_yaw_rate: float
+    max_yaw_accel: float
+    max_yaw_jerk: float
     stop_speed: float
     object_width: float
     max_width: float | None
@@ -107,7 +110,9 @@ class ControllerConfig:
     inference_threads: int
     head_precision: Literal["f32", "bf16", "int8"]
     def __init__(self, *, max_speed: float = 0.25, max_accel: float = 2.0,
-                 max_jerk: float = 50.0, stop_speed: float = 0.025, object_width: float = 0.05,
+                 max_jerk: float = 50.0, max_yaw_rate: float = 0.8, max_yaw_accel: float = 4.0,
+                 max_yaw_jerk: float = 100.0, stop_speed: float = 0.025,
+                 object_width: float = 0.05,
                  max_width: float | None = None, max_width_speed: float = 0.1,
                  stale_after_s: float = 0.2, period_s: float = 0.04,
                  camera_fov_deg: float | None = None, inference_threads: int = 1,
@@ -163,6 +168,9 @@ class Command:
     def camera_linear_velocity(self) -> npt.NDArray[np.float64]:
         """m/s, camera frame (x right, y down, z the optical axis), shape (3,)."""
     @property
+    def camera_yaw_rate(self) -> float:
+        """rad/s about the optical axis; 0 from a model without a yaw output."""
+    @property
     def gripper_width(self) -> float:
         """m, in [0, max_width]."""
     @property
@@ -179,6 +187,9 @@ class FilteredCommand:
     @property
     def base_linear_velocity(self) -> npt.NDArray[np.float64]:
         """m/s, robot base frame, shape (3,)."""
+    @property
+    def base_angular_velocity(self) -> npt.NDArray[np.float64]:
+        """rad/s, robot base frame, shape (3,): the limited yaw rate about the optical axis."""
     @property
     def gripper_width(self) -> float: ...
     @property

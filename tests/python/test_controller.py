@@ -34,6 +34,9 @@ def model_file(tmp_path_factory):
 def test_configs_take_keywords_and_validate_with_the_cpp_messages():
     c = seegrasp.ControllerConfig(max_speed=0.1, object_width=0.06, head_precision="bf16")
     assert c.max_speed == 0.1 and c.object_width == 0.06 and c.max_accel == 2.0
+    assert (c.max_yaw_rate, c.max_yaw_accel, c.max_yaw_jerk) == (0.8, 4.0, 100.0)
+    with pytest.raises(seegrasp.ConfigError, match="ControllerConfig.max_yaw_rate = -1"):
+        seegrasp.ControllerConfig(max_yaw_rate=-1).validate()
     assert seegrasp.ControllerConfig(**c.to_dict()) == c
     assert pickle.loads(pickle.dumps(c)) == c
     assert c.replace(max_speed=0.2).max_speed == 0.2 and c.max_speed == 0.1
@@ -162,6 +165,10 @@ def test_the_filter_rotates_into_the_base_frame_within_its_limits(model_file):
     np.testing.assert_allclose(outputs[149].base_linear_velocity,
                                base_R_camera @ command.camera_linear_velocity, atol=1e-9)
     assert outputs[-1].at_rest and outputs[-1].status == seegrasp.Status.Fault
+    # A model without a yaw output commands no rotation, and the filter sends none.
+    assert command.camera_yaw_rate == 0.0
+    assert all(np.array_equal(o.base_angular_velocity, np.zeros(3)) for o in outputs)
+    assert "camera_yaw_rate=0 rad/s" in repr(command)
     bad = rate.update(command, np.full((3, 3), math.nan), 0.001)
     assert bad.status == seegrasp.Status.Fault
 

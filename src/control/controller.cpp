@@ -20,6 +20,7 @@ struct Evaluation {
   Status status = Status::Fault;
   const char* reason = "";
   Eigen::Vector3d velocity = Eigen::Vector3d::Zero();  // m/s, camera frame, unsaturated
+  double yaw_rate = 0.0;                               // rad/s, unsaturated
   double width_fraction = 1.0;                         // n in [0, 1]
 };
 
@@ -126,6 +127,8 @@ struct Controller::Impl {
   vision::IconicConfig iconic;
   nn::LabelNormalization normalization;
   MotionLimiter limiter;
+  // The yaw rate as a vector along the optical axis (z), so the same limiter bounds it.
+  MotionLimiter yaw_limiter;
   cv::Mat input;  // the policy's current image, drawn into in place
   cv::Mat target;  // the policy's target image, as last set
   double width = 0.0;
@@ -137,6 +140,7 @@ struct Controller::Impl {
         max_width(*c.max_width),
         policy(std::move(p)),
         limiter(MotionLimits{c.max_speed, c.max_accel, c.max_jerk}),
+        yaw_limiter(MotionLimits{c.max_yaw_rate, c.max_yaw_accel, c.max_yaw_jerk}),
         width(max_width) {}
 
   // Draws `observation` into `input`; returns the reason it could not (nullptr when it could) and
@@ -179,13 +183,19 @@ struct Controller::Impl {
         e.reason = why;
         return e;
       }
-      const std::array<float, 4> raw = policy->predict(input);
+      const PolicyOutput out = policy->act(input);
+      const std::array<float, 4>& raw = out.raw;
       for (float x : raw) {
         if (!std::isfinite(x)) {
           e.reason = "non-finite network output";
           return e;
         }
       }
+      if (!std::isfinite(out.yaw_rate)) {
+        e.reason = "non-finite network output";
+        return e;
+      }
+      e.yaw_rate = out.yaw_rate;
       const std::array<double, 4> physical = normalization.to_physical(raw);
       e.velocity = Eigen::Vector3d(physical[0], physical[1], physical[2]);
       if (!e.velocity.allFinite() || !std::isfinite(physical[3])) {
@@ -260,6 +270,7 @@ Command Controller::tick(const Observation& current, double dt) noexcept {
   const double h = dt_ok ? dt : c.period_s;
 
   Eigen::Vector3d target = Eigen::Vector3d::Zero();
+  double yaw_target = 0.0;        // every status but Approaching stops the turn too
   double width_target = s.width;  // hold unless told otherwise
   if (s.converged) {
     // Latched: the observation no longer matters, the network is not even run.
@@ -275,25 +286,30 @@ Command Controller::tick(const Observation& current, double dt) noexcept {
     command.reason = e.reason;
     if (e.status == Status::Approaching) {
       saturate(e.velocity, c.max_speed);
-      // Paper §5.5: below 1 mm per tick the arm stops and the gripper closes, in this tick.
-      if (c.stop_speed > 0.0 && e.velocity.norm() < c.stop_speed) {
+      // Paper §5.5: below 1 mm per tick the arm stops and the gripper closes, in this tick; a
+      // hand still turning toward the grasp axis waits.
+      if (c.stop_speed > 0.0 && e.velocity.norm() < c.stop_speed &&
+          std::abs(e.yaw_rate) <= c.stop_yaw_rate) {
         s.converged = true;
         command.status = Status::Converged;
         command.reason = "speed below stop_speed";
         width_target = c.object_width;
       } else {
         target = e.velocity;
+        yaw_target = e.yaw_rate;
         width_target = c.object_width + e.width_fraction * (s.max_width - c.object_width);
       }
     }
   }
 
   s.limiter.step(target, h);
+  s.yaw_limiter.step(Eigen::Vector3d(0.0, 0.0, yaw_target), h);
   const double max_step = c.max_width_speed * h;
   s.width += std::clamp(width_target - s.width, -max_step, max_step);
   s.width = std::clamp(s.width, 0.0, s.max_width);
 
   command.camera_linear_velocity = s.limiter.velocity();
+  command.camera_yaw_rate = s.yaw_limiter.velocity().z();
   command.gripper_width = s.width;
   command.sequence = ++s.sequence;
   return command;
@@ -302,6 +318,7 @@ Command Controller::tick(const Observation& current, double dt) noexcept {
 void Controller::reset() noexcept {
   if (!impl_) return;
   impl_->limiter.reset();
+  impl_->yaw_limiter.reset();
   impl_->width = impl_->max_width;
   impl_->converged = false;
 }

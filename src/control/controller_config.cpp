@@ -15,6 +15,10 @@ void ControllerConfig::validate() const {
   check::positive(where, "max_yaw_rate", max_yaw_rate);
   check::positive(where, "max_yaw_accel", max_yaw_accel);
   check::positive(where, "max_yaw_jerk", max_yaw_jerk);
+  check::non_negative(where, "stop_yaw_rate", stop_yaw_rate);
+  if (!(stop_yaw_rate < max_yaw_rate)) {
+    check::fail(where, "stop_yaw_rate", stop_yaw_rate, "a number < max_yaw_rate");
+  }
   check::non_negative(where, "stop_speed", stop_speed);
   // A threshold at or above the speed limit would declare convergence on the first tick.
   if (!(stop_speed < max_speed)) {
@@ -54,7 +58,7 @@ std::string ControllerConfig::to_string() const {
   };
   out << "max_speed=" << max_speed << " max_accel=" << max_accel << " max_jerk=" << max_jerk
       << " max_yaw_rate=" << max_yaw_rate << " max_yaw_accel=" << max_yaw_accel
-      << " max_yaw_jerk=" << max_yaw_jerk
+      << " max_yaw_jerk=" << max_yaw_jerk << " stop_yaw_rate=" << stop_yaw_rate
       << " stop_speed=" << stop_speed << " object_width=" << object_width << " max_width=";
   optional(max_width, "model");
   out << " max_width_speed=" << max_width_speed << " stale_after_s=" << stale_after_s

@@ -35,6 +35,7 @@ ArmDriver::Period ArmDriver::run(const control::Command& command, Fingers finger
     in_flight_.emplace_back(tick_ * ms_per_tick_ + latency_ms_, command);
   }
   Eigen::Vector3d tick_sum = Eigen::Vector3d::Zero(), step_sum = Eigen::Vector3d::Zero();
+  double yaw_sum = 0.0;  // rad/s, the step's milliseconds' yaw rates about the optical axis
   int ms = 0;
   for (int m = 0; m < ms_per_tick_; ++m) {
     const long now = tick_ * ms_per_tick_ + m;
@@ -43,11 +44,12 @@ ArmDriver::Period ArmDriver::run(const control::Command& command, Fingers finger
       in_flight_.pop_front();
     }
     // The rotation as the robot reports it now (libfranka: O_T_EE every millisecond).
-    const control::FilteredCommand out =
-        filter_.update(available_, world_.base_T_camera().linear(), kFilterDt);
+    const Eigen::Matrix3d base_R_camera = world_.base_T_camera().linear();
+    const control::FilteredCommand out = filter_.update(available_, base_R_camera, kFilterDt);
     peaks_.add(out.base_linear_velocity, kFilterDt);
     tick_sum += out.base_linear_velocity;
     step_sum += out.base_linear_velocity;
+    yaw_sum += base_R_camera.col(2).dot(out.base_angular_velocity);
     ++ms;
     if (fingers == Fingers::Follow) {
       if (world_.physical()) {
@@ -58,8 +60,10 @@ ArmDriver::Period ArmDriver::run(const control::Command& command, Fingers finger
     }
     if ((m + 1) % ms_per_substep_ == 0) {
       // One physics step holds the mean of its milliseconds' outputs (base frame).
-      world_.substep(step_sum / ms_per_substep_, sim::World::Frame::Base);
+      world_.substep(step_sum / ms_per_substep_, sim::World::Frame::Base,
+                     yaw_sum / ms_per_substep_);
       step_sum.setZero();
+      yaw_sum = 0.0;
       if (after_step && after_step()) {
         period.stopped = true;
         break;

@@ -27,6 +27,8 @@ void bind_control_configs(py::module_& m) {
              "rad/s, > 0: the yaw rate about the optical axis")
       .field("max_yaw_accel", &ControllerConfig::max_yaw_accel, "rad/s^2, > 0")
       .field("max_yaw_jerk", &ControllerConfig::max_yaw_jerk, "rad/s^3, > 0")
+      .field("stop_yaw_rate", &ControllerConfig::stop_yaw_rate,
+             "rad/s, >= 0 and < max_yaw_rate: convergence waits for the yaw rate to be at most this")
       .field("stop_speed", &ControllerConfig::stop_speed,
              "m/s, >= 0 and < max_speed: a network speed below it latches Converged; 0 never")
       .field("object_width", &ControllerConfig::object_width,

@@ -95,15 +95,16 @@ void check_solve_input(const Eigen::Vector3d& tool_velocity, double horizon) {
 
 // The wanted tool twist: the commanded linear velocity, and an angular velocity that turns the
 // tool back to the held orientation (none without one).
-Vector6 task_twist(const Eigen::Vector3d& tool_velocity, const Eigen::Matrix3d& tool_R_base,
-                   const Eigen::Matrix3d* base_R_hold, double orientation_gain) {
+Vector6 task_twist(const Eigen::Vector3d& tool_velocity, const Eigen::Vector3d& tool_angular,
+                   const Eigen::Matrix3d& tool_R_base, const Eigen::Matrix3d* base_R_hold,
+                   double orientation_gain) {
   Vector6 x;
   x.head<3>() = tool_velocity;
-  x.tail<3>().setZero();
+  x.tail<3>() = tool_angular;
   if (base_R_hold && orientation_gain > 0) {
     // Body-frame rotation from the current to the held orientation.
     const Eigen::AngleAxisd err(tool_R_base * (*base_R_hold));
-    x.tail<3>() = orientation_gain * err.angle() * err.axis();
+    x.tail<3>() += orientation_gain * err.angle() * err.axis();
   }
   return x;
 }
@@ -168,8 +169,15 @@ double scale_to_velocity_limits(const JointVector& vmax, JointVector& qd) {
 VelocityCommand CartesianVelocityController::solve(const KinematicState& state,
                                                    const Eigen::Vector3d& tool_velocity,
                                                    const Eigen::Matrix3d* base_R_hold,
-                                                   double horizon) const {
+                                                   double horizon,
+                                                   const Eigen::Vector3d& tool_angular_velocity) const {
   check_solve_input(tool_velocity, horizon);
+  if (!tool_angular_velocity.allFinite()) {
+    std::ostringstream out;
+    out << "CartesianVelocityController::solve: tool_angular_velocity = ("
+        << tool_angular_velocity.transpose() << ") rad/s: expected finite values";
+    throw ConfigError(out.str());
+  }
   const Kinematics& kin = kinematics_;
   const int n = kin.dof();
   VelocityCommand cmd;
@@ -181,7 +189,8 @@ VelocityCommand CartesianVelocityController::solve(const KinematicState& state,
   // Tool-frame Jacobian: both the linear and the angular rows rotated into the tool frame.
   j.topRows<3>() = tool_R_base * j.topRows<3>();
   j.bottomRows<3>() = tool_R_base * j.bottomRows<3>();
-  const Vector6 x = task_twist(tool_velocity, tool_R_base, base_R_hold, config_.orientation_gain);
+  const Vector6 x = task_twist(tool_velocity, tool_angular_velocity, tool_R_base, base_R_hold,
+                               config_.orientation_gain);
 
   const JointVector q = kin.positions(state);
   const JointVector vmax = kin.max_velocity() * config_.velocity_limit_scale;

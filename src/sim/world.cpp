@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <Eigen/Geometry>
 #include <sstream>
 
 #include "seegrasp/core/error.hpp"
@@ -137,21 +138,31 @@ StepReport World::step(const Eigen::Vector3d& tool_velocity) {
   return report;
 }
 
-StepReport World::substep(const Eigen::Vector3d& linear_velocity, Frame frame) {
+StepReport World::substep(const Eigen::Vector3d& linear_velocity, Frame frame, double yaw_rate) {
   if (!linear_velocity.allFinite()) {
     std::ostringstream out;
     out << "World::substep: linear_velocity = (" << linear_velocity.transpose()
         << ") m/s: expected finite values";
     throw ConfigError(out.str());
   }
+  if (!std::isfinite(yaw_rate)) {
+    throw ConfigError("World::substep: yaw_rate = " + std::to_string(yaw_rate) +
+                      " rad/s: expected a finite number");
+  }
   Impl& w = *impl_;
+  Eigen::Vector3d w_tool = Eigen::Vector3d::Zero();
+  if (yaw_rate != 0.0) {
+    // The held orientation turns about the camera's own optical axis; the rate is fed forward.
+    w.held = w.held * Eigen::AngleAxisd(yaw_rate * w.dt, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    w_tool.z() = yaw_rate;
+  }
   const Eigen::Vector3d v_tool =
       frame == Frame::Tool
           ? linear_velocity
           : Eigen::Vector3d(w.state.base_T_link[w.camera_link].linear().transpose() *
                             linear_velocity);
   StepReport report;
-  report.command = w.controller.solve(w.state, v_tool, &w.held, w.dt);
+  report.command = w.controller.solve(w.state, v_tool, &w.held, w.dt, w_tool);
   w.physics_step(report.command.joint_velocities);
   report.max_tracking_error = w.tracking_error();
   return report;

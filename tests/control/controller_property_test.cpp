@@ -116,7 +116,7 @@ struct Network {
 
 struct Totals {
   std::uint64_t ticks = 0, violations = 0, converged = 0, faults = 0, no_target = 0;
-  double speed = 0, accel = 0, jerk = 0;
+  double speed = 0, accel = 0, jerk = 0, yaw_rate = 0, yaw_accel = 0, yaw_jerk = 0;
 };
 
 void run_sequence(int index, const Library& library, Totals& totals) {
@@ -132,13 +132,29 @@ void run_sequence(int index, const Library& library, Totals& totals) {
   config.max_width_speed = log_uniform(rng, 0.01, 1.0);
   config.period_s = rng.uniform(0.01, 0.1);
   config.stale_after_s = rng.uniform() < 0.3 ? 0.0 : config.period_s * rng.uniform(1.5, 10.0);
+  config.max_yaw_rate = log_uniform(rng, 0.1, 2.5);
+  config.max_yaw_accel = log_uniform(rng, 0.5, 25.0);
+  config.max_yaw_jerk = log_uniform(rng, 10.0, 12500.0);
+  config.stop_yaw_rate = rng.uniform(0.0, 0.5 * config.max_yaw_rate);
 
   Network network{static_cast<Network::Mode>(rng.below(3)), {}, Rng::for_item(99, index)};
   auto policy = std::make_unique<FakePolicy>(kSize, 1 + 2 * static_cast<int>(rng.below(2)),
                                              [&network](const cv::Mat&) { return network.next(); });
   policy->trained_for.reset();  // the random max_width decides
+  // Half the sequences turn the hand: rates beyond the limit, reversals, near zero, NaN.
+  Rng yaw_rng = Rng::for_item(98, index);
+  if (rng.uniform() < 0.5) {
+    policy->yaw = [&yaw_rng, &config] {
+      const double u = yaw_rng.uniform();
+      if (u < 0.01) return kNan;
+      if (u < 0.3) return (yaw_rng.uniform() < 0.5 ? -3.0 : 3.0) * config.max_yaw_rate;
+      if (u < 0.5) return 0.5 * config.stop_yaw_rate * yaw_rng.normal();
+      return yaw_rng.normal() * config.max_yaw_rate;
+    };
+  }
   Controller controller(std::move(policy), config);
   LimitChecker check(config.max_speed, config.max_accel, config.max_jerk);
+  LimitChecker yaw_check(config.max_yaw_rate, config.max_yaw_accel, config.max_yaw_jerk);
 
   double width = max_width;
   bool latched = false;
@@ -169,6 +185,9 @@ void run_sequence(int index, const Library& library, Totals& totals) {
 
     const std::string problem = check.add(c.camera_linear_velocity, h);
     ASSERT_TRUE(problem.empty()) << "sequence " << index << " tick " << k << ": " << problem;
+    const std::string yaw_problem = yaw_check.add(Eigen::Vector3d(0, 0, c.camera_yaw_rate), h);
+    ASSERT_TRUE(yaw_problem.empty())
+        << "sequence " << index << " tick " << k << ": yaw " << yaw_problem;
     ASSERT_TRUE(std::isfinite(c.gripper_width));
     ASSERT_GE(c.gripper_width, 0.0);
     ASSERT_LE(c.gripper_width, config.max_width);
@@ -189,9 +208,11 @@ void run_sequence(int index, const Library& library, Totals& totals) {
     if (c.status == Status::NoTarget) ++totals.no_target;
     width = c.gripper_width;
     // A new approach, as an integrator starts one: after convergence, once at rest.
-    if (latched && c.camera_linear_velocity.isZero(0.0) && rng.uniform() < 0.05) {
+    if (latched && c.camera_linear_velocity.isZero(0.0) && c.camera_yaw_rate == 0.0 &&
+        rng.uniform() < 0.05) {
       controller.reset();
       check.restart();
+      yaw_check.restart();
       latched = false;
       width = max_width;
     }
@@ -201,6 +222,10 @@ void run_sequence(int index, const Library& library, Totals& totals) {
   totals.speed = std::max(totals.speed, check.max_speed_ratio);
   totals.accel = std::max(totals.accel, check.max_accel_ratio);
   totals.jerk = std::max(totals.jerk, check.max_jerk_ratio);
+  totals.yaw_rate = std::max(totals.yaw_rate, yaw_check.max_speed_ratio);
+  totals.yaw_accel = std::max(totals.yaw_accel, yaw_check.max_accel_ratio);
+  totals.yaw_jerk = std::max(totals.yaw_jerk, yaw_check.max_jerk_ratio);
+  totals.violations += yaw_check.violations;
 }
 
 TEST(ControllerProperty, LimitsHoldAndOutputStaysFiniteOverLongRandomSequences) {
@@ -226,6 +251,11 @@ TEST(ControllerProperty, LimitsHoldAndOutputStaysFiniteOverLongRandomSequences) 
   EXPECT_GT(totals.speed, 0.99);
   EXPECT_GT(totals.accel, 0.99);
   EXPECT_GT(totals.jerk, 0.99);
+  std::printf("[ controller ] yaw: peak rate %.9f, accel %.9f, jerk %.9f of the limits\n",
+              totals.yaw_rate, totals.yaw_accel, totals.yaw_jerk);
+  EXPECT_GT(totals.yaw_rate, 0.99);
+  EXPECT_GT(totals.yaw_accel, 0.99);
+  EXPECT_GT(totals.yaw_jerk, 0.99);
 }
 
 }  // namespace

@@ -124,6 +124,9 @@ TEST(ControllerConfig, ValidateRejectsInconsistentFields) {
   EXPECT_NE(message_of({.inference_threads = 257}).find("inference_threads"), std::string::npos);
   EXPECT_NO_THROW((ControllerConfig{.inference_threads = 0}.validate()));  // all cores
   EXPECT_THROW(ControllerConfig{.max_jerk = kNan}.validate(), ConfigError);
+  EXPECT_NE(message_of({.max_yaw_rate = 0.5, .stop_yaw_rate = 0.5}).find("stop_yaw_rate"),
+            std::string::npos);
+  EXPECT_NE(message_of({.stop_yaw_rate = -0.1}).find("stop_yaw_rate"), std::string::npos);
 }
 
 TEST(Controller, RefusesAnInvalidConfigOrANullPolicy) {
@@ -235,6 +238,45 @@ TEST(Controller, BelowStopSpeedItStopsAndClosesInTheSameTickAndLatches) {
   c = rig.tick();
   EXPECT_EQ(c.status, Status::Approaching);
   EXPECT_EQ(c.gripper_width, 0.08);
+}
+
+TEST(Controller, APolicysYawRateIsLimitedAndEveryStopRampsItToZero) {
+  Rig rig;
+  double yaw = 5.0;  // rad/s, past max_yaw_rate
+  rig.policy->yaw = [&yaw] { return yaw; };
+  const ControllerConfig& c = rig.controller.config();
+  Command cmd = rig.tick();
+  // The first tick turns only as fast as the acceleration and jerk allow.
+  EXPECT_GT(cmd.camera_yaw_rate, 0.0);
+  EXPECT_LE(cmd.camera_yaw_rate, c.max_yaw_jerk * 0.04 * 0.04 + 1e-12);
+  for (int i = 0; i < 50; ++i) cmd = rig.tick();
+  EXPECT_NEAR(cmd.camera_yaw_rate, c.max_yaw_rate, 1e-12);
+  // No detection: the turn ramps to zero, as the translation does.
+  for (int i = 0; i < 50; ++i) cmd = rig.controller.tick(Observation::none(), 0.04);
+  EXPECT_EQ(cmd.status, Status::NoTarget);
+  EXPECT_EQ(cmd.camera_yaw_rate, 0.0);
+  // A non-finite rate is bad data.
+  yaw = kNan;
+  cmd = rig.tick();
+  EXPECT_EQ(cmd.status, Status::Fault);
+  EXPECT_STREQ(cmd.reason, "non-finite network output");
+  EXPECT_TRUE(std::isfinite(cmd.camera_yaw_rate));
+}
+
+TEST(Controller, ConvergenceWaitsForTheHandToStopTurning) {
+  Rig rig;
+  double yaw = 0.3;
+  rig.policy->yaw = [&yaw] { return yaw; };
+  rig.output = raw_for(0.01, 0, 0, 1);  // below stop_speed from the start
+  Command c;
+  for (int i = 0; i < 20; ++i) c = rig.tick();
+  EXPECT_EQ(c.status, Status::Approaching) << "closed while still turning";
+  EXPECT_NEAR(c.camera_yaw_rate, 0.3, 1e-12);
+  yaw = 0.5 * rig.controller.config().stop_yaw_rate;  // lined up: only a residual turn
+  c = rig.tick();
+  EXPECT_EQ(c.status, Status::Converged);
+  for (int i = 0; i < 50; ++i) c = rig.tick();
+  EXPECT_EQ(c.camera_yaw_rate, 0.0);
 }
 
 TEST(Controller, StopSpeedZeroNeverConverges) {

@@ -58,7 +58,13 @@ class FakePolicy : public Policy {
     for (int r = 0; r < current.rows; r += 7) last_mean += current.ptr<std::uint8_t>(r)[0];
     return output_(current);
   }
+  // With `yaw` set, a policy that turns the hand: act() adds its rate (rad/s).
+  PolicyOutput act(const cv::Mat& current) override {
+    std::array<float, 4> raw = predict(current);
+    return PolicyOutput{raw, yaw ? yaw() : 0.0};
+  }
   std::string describe() const override { return "fake policy"; }
+  std::function<double()> yaw{};
 
   // What it was "trained for": the Franka Hand's opening and the default target disc; reset it
   // to give the ControllerConfig's max_width the say.

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstring>
 #include <thread>
 
@@ -81,6 +83,32 @@ TEST(World, SubstepsAddUpToATickAndAcceptBaseFrameVelocities) {
   const Eigen::Vector3d moved = (b.base_T_camera().translation() - before) / (40 * 0.004);
   EXPECT_LT((moved - v_base).norm(), 0.01 * v_base.norm());
   EXPECT_THROW(b.substep({std::nan(""), 0, 0}, World::Frame::Base), ConfigError);
+}
+
+TEST(World, AYawRateTurnsTheCameraAboutItsOpticalAxisAndNothingElse) {
+  World world(panda_description());
+  Rng rng(6);
+  double worst_rate = 0, worst_axis = 0, worst_drift = 0;
+  for (int trial = 0; trial < 10; ++trial) {
+    world.reset(good_configuration(world, rng));
+    const double yaw = rng.uniform(-0.8, 0.8);
+    for (int i = 0; i < 25; ++i) world.substep(Eigen::Vector3d::Zero(), World::Frame::Base, yaw);
+    // At speed (after 0.1 s): 0.2 s of turning.
+    const Eigen::Isometry3d before = world.base_T_camera();
+    for (int i = 0; i < 50; ++i) world.substep(Eigen::Vector3d::Zero(), World::Frame::Base, yaw);
+    const Eigen::Isometry3d after = world.base_T_camera();
+    const Eigen::Matrix3d turn = before.linear().transpose() * after.linear();  // camera frame
+    const double angle = std::atan2(turn(1, 0), turn(0, 0));  // about the camera's z
+    worst_rate = std::max(worst_rate, std::abs(angle / 0.2 - yaw));
+    worst_axis = std::max(worst_axis, std::acos(std::clamp(
+                                          before.linear().col(2).dot(after.linear().col(2)), -1.0, 1.0)));
+    worst_drift = std::max(worst_drift, (after.translation() - before.translation()).norm());
+  }
+  EXPECT_LT(worst_rate, 0.01);    // rad/s
+  EXPECT_LT(worst_axis, 1e-3);    // rad: the optical axis keeps its direction
+  EXPECT_LT(worst_drift, 5e-4);   // m: the camera turns in place
+  World w(panda_description());
+  EXPECT_THROW(w.substep(Eigen::Vector3d::Zero(), World::Frame::Base, std::nan("")), ConfigError);
 }
 
 TEST(World, TracksTheCommandedToolVelocityWithinTwoPercentOverATick) {

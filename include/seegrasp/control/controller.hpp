@@ -4,11 +4,13 @@
 //
 //   tick(observation, dt):
 //     observation -> iconic image (vision's renderer, into the controller's own buffer)
-//       -> policy (the network, its target branch cached)      -> 4 raw outputs
+//       -> policy (the network, its target branch cached)      -> 4 raw outputs (+ a yaw rate)
 //       -> de-normalised with the model's stored label ranges   -> v (m/s, camera frame), n
 //       -> whole-vector saturation to max_speed
-//       -> |v| < stop_speed? latch Converged: v -> 0, width -> object_width
-//       -> MotionLimiter (speed, acceleration, jerk; motion_limiter.hpp)
+//       -> |v| < stop_speed and |yaw rate| <= stop_yaw_rate? latch Converged: v, yaw -> 0,
+//          width -> object_width
+//       -> MotionLimiter (speed, acceleration, jerk; motion_limiter.hpp); the yaw rate through
+//          its own, with the max_yaw_* limits (every status but Approaching ramps it to zero)
 //       -> width w_s + clamp(n, 0, 1) (w_max - w_s), rate-limited to max_width_speed
 //
 // Status (command.hpp): Approaching follows the network. Converged (latched until reset()) ramps

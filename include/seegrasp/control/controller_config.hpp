@@ -45,6 +45,10 @@ struct ControllerConfig {
   double max_yaw_rate = 0.8;    // rad/s, > 0: the yaw rate's magnitude
   double max_yaw_accel = 4.0;   // rad/s^2, > 0
   double max_yaw_jerk = 100.0;  // rad/s^3, > 0
+  // rad/s, >= 0 and < max_yaw_rate: convergence also waits for the policy's yaw rate to be at
+  // most this (0.05: 2 mrad per tick), so the hand does not close while still turning. A policy
+  // without a yaw output (rate 0) always meets it.
+  double stop_yaw_rate = 0.05;
   // m/s, >= 0 and < max_speed: a network speed below this latches Converged (paper §5.5,
   // 0.025 = 1 mm per 25 Hz tick). 0 disables convergence (run to standstill, the paper's
   // precision protocol).

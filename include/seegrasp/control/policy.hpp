@@ -13,6 +13,14 @@
 
 namespace seegrasp::control {
 
+// What a policy gives for one image (Policy::act).
+struct PolicyOutput {
+  std::array<float, 4> raw{};  // [vx, vy, vz, width], normalised as predict()'s
+  // rad/s, the camera's rotation about its optical axis (command.hpp's sign), in physical units;
+  // 0 for a policy that does not turn the hand.
+  double yaw_rate = 0.0;
+};
+
 class Policy {
  public:
   virtual ~Policy() = default;
@@ -38,6 +46,11 @@ class Policy {
   // the same type as the target's. Called from the control tick: must allocate nothing after
   // the first call. May throw; the Controller reports that as a Fault and never rethrows.
   virtual std::array<float, 4> predict(const cv::Mat& current) = 0;
+
+  // What the Controller calls each tick: predict()'s outputs and, for a policy that turns the
+  // hand (overrides this), a yaw rate. The default: predict() with no rotation. Same rules as
+  // predict(): no allocation after the first call; may throw (a Fault).
+  virtual PolicyOutput act(const cv::Mat& current) { return PolicyOutput{predict(current), 0.0}; }
 
   // A short description for logs, e.g. the model file's name.
   virtual std::string describe() const = 0;

@@ -4,7 +4,8 @@
 // into joint velocities. This is what a real Franka's Cartesian-velocity interface does for the
 // policy's [vx, vy, vz] output.
 //
-//   twist in tool frame x = [v_tool; w], w = orientation_gain * log(R^T R_hold) (0 if no hold)
+//   twist in tool frame x = [v_tool; w], w = w_ff + orientation_gain * log(R^T R_hold) (the
+//   second term 0 if no hold; w_ff the commanded angular velocity, 0 unless the tool turns)
 //   J_tool = blockdiag(R^T, R^T) J_base
 //   qd = J^T (J J^T + lambda^2 I)^-1 x   (damped least squares; lambda > 0 only near singularity:
 //        lambda^2 = max_damping^2 (1 - (s_min / singular_value_threshold)^2) when s_min is below
@@ -66,9 +67,12 @@ class CartesianVelocityController {
   // `state` must hold forward(q) for the current q. `tool_velocity`: m/s, tool frame.
   // `base_R_hold`: the tool rotation to keep (nullptr: feed-forward w = 0 only).
   // `horizon`: s, how long the result will be applied (for the position-limit braking), > 0.
-  // Throws ConfigError for a non-finite tool_velocity or a bad horizon; never for singular poses.
+  // `tool_angular_velocity`: rad/s, tool frame, fed forward on top of the pull to base_R_hold
+  // (a caller turning the tool turns base_R_hold with it).
+  // Throws ConfigError for a non-finite velocity or a bad horizon; never for singular poses.
   VelocityCommand solve(const KinematicState& state, const Eigen::Vector3d& tool_velocity,
-                        const Eigen::Matrix3d* base_R_hold, double horizon) const;
+                        const Eigen::Matrix3d* base_R_hold, double horizon,
+                        const Eigen::Vector3d& tool_angular_velocity = Eigen::Vector3d::Zero()) const;
 
   const VelocityControllerConfig& config() const { return config_; }
   int tool_link() const { return tool_link_; }

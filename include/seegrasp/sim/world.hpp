@@ -141,12 +141,15 @@ class World {
   StepReport step_joint_velocities(const JointVectorRef& joint_velocities);
 
   // One physics step (1 / physics_rate_hz s) with a commanded linear velocity of the camera frame
-  // (m/s) expressed in `frame`, and zero angular velocity. For drivers faster than the control
-  // tick, e.g. a 1 kHz command filter that outputs base-frame velocities: substeps_per_tick calls
-  // with the tool-frame velocity v are bit-identical to step(v). Does not count as a tick.
-  // Throws ConfigError for a non-finite velocity.
+  // (m/s) expressed in `frame`, and a yaw rate (rad/s) about the camera's optical axis: the held
+  // orientation (set_held_orientation) turns by yaw_rate / physics_rate_hz about its own z, and
+  // the arm follows it. For drivers faster than the control tick, e.g. a 1 kHz command filter
+  // that outputs base-frame velocities: substeps_per_tick calls with the tool-frame velocity v and
+  // no yaw are bit-identical to step(v). Does not count as a tick.
+  // Throws ConfigError for a non-finite velocity or yaw rate.
   enum class Frame { Tool, Base };
-  StepReport substep(const Eigen::Vector3d& linear_velocity, Frame frame = Frame::Tool);
+  StepReport substep(const Eigen::Vector3d& linear_velocity, Frame frame = Frame::Tool,
+                     double yaw_rate = 0.0);
 
   // ---- State (after the last reset/step) ----
   double time() const;                                 // s

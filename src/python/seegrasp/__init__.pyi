@@ -100,6 +100,7 @@ class ControllerConfig:
     max_yaw_rate: float
     max_yaw_accel: float
     max_yaw_jerk: float
+    stop_yaw_rate: float
     stop_speed: float
     object_width: float
     max_width: float | None
@@ -111,7 +112,8 @@ class ControllerConfig:
     head_precision: Literal["f32", "bf16", "int8"]
     def __init__(self, *, max_speed: float = 0.25, max_accel: float = 2.0,
                  max_jerk: float = 50.0, max_yaw_rate: float = 0.8, max_yaw_accel: float = 4.0,
-                 max_yaw_jerk: float = 100.0, stop_speed: float = 0.025,
+                 max_yaw_jerk: float = 100.0, stop_yaw_rate: float = 0.05,
+                 stop_speed: float = 0.025,
                  object_width: float = 0.05,
                  max_width: float | None = None, max_width_speed: float = 0.1,
                  stale_after_s: float = 0.2, period_s: float = 0.04,

@@ -61,6 +61,7 @@ struct EvalOptions {
   bool precision = false;
   bool hand_in_view = false;
   bool align_fingers = false;
+  bool turn_hand = false;
   bool feed_forward = eval::EvalConfig{}.expert_feed_forward;
   double funnel = eval::EvalConfig{}.funnel_slope;
   fs::path json, plots, episode_video;
@@ -208,6 +209,7 @@ eval::EvalRequest request_from(const EvalOptions& o, const Given& given) {
   c.motion = eval::parse_motion(o.motion, "--motion");
   c.precision = o.precision;
   c.align_fingers = o.align_fingers;
+  c.turn_hand = o.turn_hand;
   c.expert_feed_forward = o.feed_forward;
   c.funnel_slope = o.funnel;
   c.threads = o.threads;
@@ -505,6 +507,10 @@ Given::Options add_scene_options(CLI::App* cmd, EvalOptions* o, const eval::Eval
                   "are scaled by (the widest object must fit the Franka Hand's 80 mm with 5 mm to "
                   "spare on each side) (default " + std::to_string(defaults.ball_radius_min) +
                       "," + std::to_string(defaults.ball_radius_max) + ", the training range)");
+  cmd->add_flag("--turn-hand", o->turn_hand,
+                "Expert only: turn the hand about the optical axis while approaching so the "
+                "fingers close along the object's grasp axis (a box across its narrower side), at "
+                "a yaw rate read from that axis's angle in the image (default off)");
   cmd->add_flag("--align-fingers", o->align_fingers,
                 "On a tilted table: turn the hand about its approach axis at the start so the "
                 "fingers close along the slope's level line (a grasp-planning choice; the iconic "

@@ -22,6 +22,7 @@
 #include "seegrasp/eval/sequential_policy.hpp"
 #include "seegrasp/expert/demo_generator.hpp"
 #include "seegrasp/nn/inference_session.hpp"
+#include "seegrasp/sim/grasp_axis.hpp"
 #include "seegrasp/sim/inverse_kinematics.hpp"
 #include "seegrasp/sim/object_shape.hpp"
 #include "seegrasp/sim/panda.hpp"
@@ -218,8 +219,10 @@ struct EpisodeRunner::Impl {
       return EpisodeController{control::Controller(std::move(policy), cc), recorder};
     };
     const auto expert = [&] {
-      return std::make_unique<ExpertPolicy>(input, sampling.field, sampling.velocity_limit, truth,
-                                            config.expert_feed_forward);
+      auto p = std::make_unique<ExpertPolicy>(input, sampling.field, sampling.velocity_limit, truth,
+                                              config.expert_feed_forward);
+      p->turn_hand = config.turn_hand;
+      return p;
     };
     switch (config.controller) {
       case ControllerKind::Policy:
@@ -430,6 +433,12 @@ std::optional<EpisodeSetup> EpisodeRunner::Impl::set_up(std::uint64_t index, Epi
   }
   s.scene.start_q = Eigen::VectorXd(ik.q);
   world.set_scene(s.scene);
+  if (config.turn_hand) {
+    // The fingers will close along the grasp axis: w_s is the object's width there.
+    s.start.object_width = sim::grasp_axis_width(
+        s.start.object, s.base_T_start.linear().transpose() * s.scene.base_R_object);
+    r.object_width = s.start.object_width;
+  }
   s.closing_width =
       s.start.object_width + (physical() && !config.precision ? config.closing_clearance : 0.0);
   s.cc = controller_config(s.closing_width);
@@ -535,6 +544,12 @@ ApproachEnd EpisodeRunner::Impl::approach(const EpisodeSetup& setup,
         world.camera_p_object() - grasp_distance * Eigen::Vector3d::UnitZ();
     truth.camera_p_goal = camera_p_goal;
     truth.camera_v_ball = world.base_T_camera().linear().transpose() * world.base_v_object();
+    if (config.turn_hand) {
+      truth.grasp_axis_angle =
+          sim::grasp_axis_angle(world.object(), world.base_T_camera().linear().transpose() *
+                                                    world.base_T_object().linear())
+              .value_or(0.0);
+    }
     const control::Observation observation = source->observe(world);
     const bool was_converged = controller.converged();
     end.command = controller.tick(observation, period);

@@ -216,6 +216,12 @@ void EvalConfig::validate() const {
                 "false for the " + std::string(controller_name(controller)) +
                     " controller (it applies to expert and sequential)");
   }
+  // Only the expert has a yaw to command (no model has a yaw output, nor do the baselines).
+  if (turn_hand && controller != ControllerKind::Expert) {
+    check::fail(kWhere, "turn_hand", "true",
+                "false for the " + std::string(controller_name(controller)) +
+                    " controller (only the expert turns the hand)");
+  }
   limits.validate();
   ibvs.validate();
   success.validate();

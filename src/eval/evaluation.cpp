@@ -99,6 +99,7 @@ Json clutter_json(const ClutterConfig& c) {
 void put_scene(Json& j, const EvalConfig& c) {
   j["tilt_deg"] = c.tilt_deg;
   j["align_fingers"] = c.align_fingers;
+  j["turn_hand"] = c.turn_hand;
   j["target_speed_m_s"] = c.scenario == Scenario::Dynamic ? Json(c.target_speed) : Json(nullptr);
   j["motion"] =
       c.scenario == Scenario::Dynamic ? Json(std::string(motion_name(c.motion))) : Json(nullptr);

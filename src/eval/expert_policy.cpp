@@ -1,5 +1,8 @@
 #include "seegrasp/eval/expert_policy.hpp"
 
+#include <algorithm>
+#include <cmath>
+
 #include "seegrasp/core/config_check.hpp"
 #include "seegrasp/expert/expert_label.hpp"
 
@@ -34,6 +37,29 @@ std::array<float, 4> ExpertPolicy::predict(const cv::Mat&) {
                                feed_forward_)
               .normalized;
   return last_;
+}
+
+control::PolicyOutput ExpertPolicy::act(const cv::Mat& current) {
+  constexpr double kAligned = 0.1;       // rad
+  constexpr double kTurnAbove = 0.04;    // m before the goal along the optical axis
+  std::array<float, 4> raw = predict(current);
+  if (!turn_hand) return {raw, 0.0};
+  const double angle = truth_->grasp_axis_angle;
+  if (std::abs(angle) > kAligned && truth_->camera_p_goal.z() < kTurnAbove) {
+    const nn::LabelNormalization n = label_normalization();
+    std::array<double, 4> physical = n.to_physical(raw);
+    physical[2] = std::min(physical[2], 0.0);  // no nearer along the axis until lined up
+    raw = n.to_normalized(physical);
+  }
+  // The closing schedule is keyed to the width across the grasp axis; until the fingers face
+  // it the object is wider across them, so the hand stays open.
+  if (std::abs(angle) > kAligned) raw[3] = 1.0f;
+  last_ = raw;
+  return {raw, expert_yaw_rate(angle)};
+}
+
+double expert_yaw_rate(double angle, double max_rate, double knee) {
+  return max_rate * angle / std::sqrt(angle * angle + knee * knee);
 }
 
 }  // namespace seegrasp::eval

@@ -9,7 +9,7 @@ if(NOT TARGET urdfdom::urdfdom_model)
 endif()
 seegrasp_add_module(sim
   SOURCES robot_description.cpp kinematics.cpp inverse_kinematics.cpp velocity_controller.cpp
-          camera.cpp conic_raster.cpp polygon_raster.cpp sphere_renderer.cpp object_shape.cpp
+          camera.cpp conic_raster.cpp polygon_raster.cpp sphere_renderer.cpp object_shape.cpp grasp_axis.cpp
           object_renderer.cpp bullet_shapes.cpp franka_hand.cpp physical_scene.cpp physics_config.cpp
           color_camera.cpp ray_bodies.cpp hand_view.cpp procedural_texture.cpp appearance.cpp scene.cpp panda.cpp world.cpp
           world_impl.cpp

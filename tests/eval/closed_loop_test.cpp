@@ -16,6 +16,7 @@
 #include "seegrasp/expert/demo_generator.hpp"
 #include "seegrasp/nn/model.hpp"
 #include "seegrasp/sim/camera.hpp"
+#include "seegrasp/sim/grasp_axis.hpp"
 #include "seegrasp/sim/object_shape.hpp"
 #include "seegrasp/sim/panda.hpp"
 #include "seegrasp/vision/circle.hpp"
@@ -128,6 +129,54 @@ TEST(VirtualGripper, ExpertReachesTheGraspThroughThePublicApi) {
   }
   EXPECT_DOUBLE_EQ(e.aggregate.success_rate, 1.0);
   EXPECT_FALSE(e.aggregate.physical);
+}
+
+// Records, every approach tick, the box's grasp axis in the image (sim/grasp_axis.hpp).
+class GraspAxisLog final : public TickObserver {
+ public:
+  void on_tick(const TickView& view) override {
+    if (view.controller.converged()) return;  // the approach only
+    const sim::World& w = view.world;
+    last = sim::grasp_axis_angle(w.object(), w.base_T_camera().linear().transpose() *
+                                                 w.base_T_object().linear())
+               .value_or(0.0);
+    if (first_tick) first = last, first_tick = false;
+    narrow_side = 2.0 * std::min(w.object().half_extents.x(), w.object().half_extents.y());
+  }
+  double first = 0.0, last = 0.0, narrow_side = 0.0;
+  bool first_tick = true;
+};
+
+TEST(TurnHand, TheExpertLinesTheFingersUpWithABoxsNarrowSideAndLiftsIt) {
+  EvalConfig c = small(ControllerKind::Expert, 4);
+  c.objects = {sim::ObjectShape::Kind::Box};
+  c.funnel_slope = 0.5;
+  c.turn_hand = true;
+  std::vector<GraspAxisLog> logs(4);
+  EvaluateOptions options;
+  options.prepare_episode = [&](std::uint64_t i, EpisodeOptions& e) { e.observer = &logs[i]; };
+  const Evaluation turned = evaluate(c, options);
+  double largest_start = 0.0;
+  for (std::size_t i = 0; i < logs.size(); ++i) {
+    EXPECT_LT(std::abs(logs[i].last), 0.1) << "episode " << i << " started at " << logs[i].first;
+    largest_start = std::max(largest_start, std::abs(logs[i].first));
+    EXPECT_TRUE(turned.episodes[i].success) << to_string(turned.episodes[i].outcome);
+    // w_s is the box's narrower side, what the fingers now face.
+    EXPECT_NEAR(turned.episodes[i].object_width, logs[i].narrow_side, 1e-9);
+  }
+  EXPECT_GT(largest_start, 0.3) << "the draws should need a turn";
+  // Without the turn the hand keeps the yaw it started with.
+  c.turn_hand = false;
+  std::vector<GraspAxisLog> kept(4);
+  options.prepare_episode = [&](std::uint64_t i, EpisodeOptions& e) { e.observer = &kept[i]; };
+  evaluate(c, options);
+  for (std::size_t i = 0; i < kept.size(); ++i) {
+    EXPECT_NEAR(kept[i].last, kept[i].first, 0.05) << "episode " << i;
+  }
+  // Only the expert has a yaw to command.
+  c.turn_hand = true;
+  c.controller = ControllerKind::Sequential;
+  EXPECT_THROW(c.validate(), ConfigError);
 }
 
 TEST(ClosedLoop, DensityMassesFollowTheObjectsVolume) {

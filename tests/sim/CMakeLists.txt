@@ -5,7 +5,7 @@ seegrasp_add_test(sim_kinematics_test
   SOURCES kinematics_test.cpp inverse_kinematics_test.cpp velocity_controller_test.cpp
   LIBS seegrasp::sim seegrasp_test_support)
 seegrasp_add_test(sim_camera_test
-  SOURCES camera_test.cpp sphere_renderer_test.cpp scene_test.cpp
+  SOURCES camera_test.cpp sphere_renderer_test.cpp scene_test.cpp grasp_axis_test.cpp
   LIBS seegrasp::sim seegrasp_test_support)
 seegrasp_add_test(sim_color_camera_test
   SOURCES color_camera_test.cpp

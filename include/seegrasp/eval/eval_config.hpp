@@ -120,6 +120,11 @@ struct EvalConfig {
   // camera frame, so a turn about the optical axis turns both. Off: the Panda's fixed hand yaw,
   // so on a random azimuth the fingers often close up and down the slope.
   bool align_fingers = false;
+  // The expert turns the hand about its optical axis while it approaches, so that the fingers
+  // close along the object's grasp axis (a box across its narrower side; sim/grasp_axis.hpp), at
+  // a yaw rate read from the grasp axis's angle in the image; each object's w_s is then its width
+  // across that axis. Expert only: no model has a yaw output yet. Off: the hand keeps its yaw.
+  bool turn_hand = false;
   // The expert and sequential baselines add the ball's velocity to the field's command (a
   // feed-forward, expert/expert_label.hpp): the expert DAgger labels moving states with. Off:
   // the field alone, the expert the generator's demonstrations show.

@@ -27,7 +27,16 @@ struct GroundTruth {
   double ball_radius = 0.04;  // m
   // m/s, the ball's velocity (its motion in the base frame) in the current camera axes
   Eigen::Vector3d camera_v_ball = Eigen::Vector3d::Zero();
+  // rad, the object's grasp axis in the image from the fingers' closing direction
+  // (sim::grasp_axis_angle); 0 for a round object, or when the hand is not to turn.
+  double grasp_axis_angle = 0.0;
 };
+
+// The expert's yaw rate for a grasp-axis angle `angle` (rad): proportional near zero (gain
+// max_rate / knee, 1/s) and bending smoothly into max_rate (rad/s) far from it,
+//   rate = max_rate * angle / sqrt(angle^2 + knee^2),
+// so the command is smooth in the angle (the Controller's limiter then shapes it in time).
+double expert_yaw_rate(double angle, double max_rate = 0.75, double knee = 0.15);
 
 class ExpertPolicy final : public control::Policy, public RecordsOutput {
  public:
@@ -42,6 +51,11 @@ class ExpertPolicy final : public control::Policy, public RecordsOutput {
   nn::LabelNormalization label_normalization() const override;
   void set_target(const cv::Mat&) override {}
   std::array<float, 4> predict(const cv::Mat& current) override;
+  // predict() and, with turn_hand, expert_yaw_rate of the truth's grasp-axis angle; while the
+  // hand is still more than 0.1 rad off the grasp axis, the last 4 cm of the approach along the
+  // optical axis wait (the open fingers would sweep into the object's sides turning there).
+  control::PolicyOutput act(const cv::Mat& current) override;
+  bool turn_hand = false;
   std::string describe() const override { return "expert"; }
   const std::array<float, 4>& last_output() const override { return last_; }
 

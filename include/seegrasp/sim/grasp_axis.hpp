@@ -1,0 +1,36 @@
+#pragma once
+// Which way the fingers should close on an object, as the camera sees it: the angle in the image
+// from the fingers' closing direction (the camera's y axis: the Franka Hand's fingers move along
+// the hand's y, and the camera is mounted with its y along them) to the object's grasp axis,
+// wrapped to the object's symmetry about its upright axis.
+//
+// The grasp axis of a box is across its narrower horizontal side (the fingers squeeze the thin
+// dimension); a box whose two horizontal sides are within 5% of each other is square for this
+// purpose (symmetry a quarter turn). Spheres, apples and upright cylinders are round seen from
+// above: any closing direction is as good, so there is no angle (std::nullopt).
+//
+// The angle is what the image shows: the grasp axis projected into the image plane, its image
+// angle (atan2(y, x) in the image's own axes, x right, y down) minus the closing direction's
+// (pi/2), wrapped into (-pi/2, pi/2] (box) or (-pi/4, pi/4] (square box). Turning the camera by
+// +psi about its optical axis (command.hpp's sign) turns the image's content by -psi, so a yaw
+// rate of the angle's sign reduces it.
+//
+// Units: rad. Threading: pure function.
+#include <Eigen/Core>
+#include <optional>
+
+#include "seegrasp/sim/object_shape.hpp"
+
+namespace seegrasp::sim {
+
+// `camera_R_object`: the object's axes in the camera frame (z of the object up, as it rests).
+// nullopt for a round object, or for a grasp axis seen end-on (within 0.1 rad of the optical
+// axis, where the image shows no direction).
+std::optional<double> grasp_axis_angle(const ObjectShape& shape,
+                                       const Eigen::Matrix3d& camera_R_object);
+
+// The object's width across the fingers once they close along its grasp axis (m): a box's
+// narrower horizontal side; for a round object its width across the camera's y.
+double grasp_axis_width(const ObjectShape& shape, const Eigen::Matrix3d& camera_R_object);
+
+}  // namespace seegrasp::sim

@@ -1,0 +1,56 @@
+#include "seegrasp/sim/grasp_axis.hpp"
+
+#include <cmath>
+#include <numbers>
+
+namespace seegrasp::sim {
+
+namespace {
+
+// Sides within this fraction of each other make a square box (a quarter-turn symmetry).
+constexpr double kSquareTolerance = 0.05;
+// A grasp axis closer than this to the optical axis has no usable direction in the image.
+constexpr double kEndOn = 0.1;  // rad
+
+bool square(const ObjectShape& shape) {
+  const double a = shape.half_extents.x(), b = shape.half_extents.y();
+  return std::abs(a - b) <= kSquareTolerance * std::max(a, b);
+}
+
+// The object-frame direction the fingers should close along, or none for a round object.
+std::optional<Eigen::Vector3d> grasp_axis(const ObjectShape& shape) {
+  if (shape.kind != ObjectShape::Kind::Box) return std::nullopt;
+  return shape.half_extents.x() <= shape.half_extents.y() ? Eigen::Vector3d::UnitX()
+                                                          : Eigen::Vector3d::UnitY();
+}
+
+double wrap(double angle, double period) {
+  // Into (-period/2, period/2].
+  angle = std::fmod(angle, period);
+  if (angle <= -0.5 * period) angle += period;
+  if (angle > 0.5 * period) angle -= period;
+  return angle;
+}
+
+}  // namespace
+
+std::optional<double> grasp_axis_angle(const ObjectShape& shape,
+                                       const Eigen::Matrix3d& camera_R_object) {
+  const std::optional<Eigen::Vector3d> axis = grasp_axis(shape);
+  if (!axis) return std::nullopt;
+  const Eigen::Vector3d seen = camera_R_object * *axis;
+  const double in_plane = std::hypot(seen.x(), seen.y());
+  if (in_plane < std::sin(kEndOn)) return std::nullopt;
+  // Both directions as image angles (from x toward y); the fingers close along y: pi/2.
+  const double angle = std::atan2(seen.y(), seen.x()) - 0.5 * std::numbers::pi;
+  return wrap(angle, square(shape) ? 0.5 * std::numbers::pi : std::numbers::pi);
+}
+
+double grasp_axis_width(const ObjectShape& shape, const Eigen::Matrix3d& camera_R_object) {
+  if (const std::optional<Eigen::Vector3d> axis = grasp_axis(shape)) {
+    return 2.0 * shape.support(*axis);
+  }
+  return 2.0 * shape.support(camera_R_object.transpose() * Eigen::Vector3d::UnitY());
+}
+
+}  // namespace seegrasp::sim

@@ -427,7 +427,8 @@ void add_grasp_options(CLI::App* cmd, EvalOptions* o) {
                   "convergence, no contacts) " + default_text(o->gripper));
   cmd->add_option("--objects", o->objects,
                   "Object shape: sphere (what the policy is trained on), apple, cylinder, box, "
-                  "or mix (all four, drawn per episode, reported per shape) " +
+                  "lying-cylinder (a can on its side), or mix (sphere, apple, cylinder and box, "
+                  "drawn per episode, reported per shape) " +
                       default_text(o->objects));
   cmd->add_option("--grasp-force", o->grasp_force,
                   "Physical grasp: each pad's squeeze, N (the Franka Hand's continuous maximum is "

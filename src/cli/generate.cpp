@@ -402,7 +402,8 @@ void add_generate_command(CLI::App& app) {
                   "each side of the Franka Hand's 80 mm; wider is refused)");
   cmd->add_option("--objects", o->objects,
                   "Shapes of the demonstrations' objects, drawn per demonstration: a comma list "
-                  "of sphere, apple, cylinder, box, or mix = all four (default sphere)");
+                  "of sphere, apple, cylinder, box, lying-cylinder, or mix = the first four (default "
+                  "sphere)");
   cmd->add_option("--mode", o->mode,
                   "consistent (labels a function of the relative pose; default) or "
                   "paper-literal (fixed-duration Eq. 2; violates same image -> same label)");

@@ -1,6 +1,7 @@
 #include "seegrasp/eval/episode_runner.hpp"
 
 #include <algorithm>
+#include <cstdio>
 #include <cmath>
 #include <limits>
 #include <numbers>
@@ -441,6 +442,17 @@ std::optional<EpisodeSetup> EpisodeRunner::Impl::set_up(std::uint64_t index, Epi
   }
   s.closing_width =
       s.start.object_width + (physical() && !config.precision ? config.closing_clearance : 0.0);
+  if (s.closing_width > sampling.gripper_max_width) {
+    char b[320];
+    std::snprintf(b, sizeof b,
+                  "episode %llu: the %s is %.1f mm wide across the fingers at the hand's yaw, "
+                  "more than the hand's %.1f mm opening: expected objects that fit (a lying "
+                  "cylinder fits across its axis: evaluate it with --turn-hand)",
+                  static_cast<unsigned long long>(index),
+                  std::string(sim::shape_name(s.start.object.kind)).c_str(),
+                  1000.0 * s.closing_width, 1000.0 * sampling.gripper_max_width);
+    throw ConfigError(b);
+  }
   s.cc = controller_config(s.closing_width);
   world.set_finger_width(*s.cc.max_width);
   world.reset(ik.q, 0.0);

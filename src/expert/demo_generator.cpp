@@ -178,7 +178,7 @@ struct DemoGenerator::Impl {
         kind == sim::ObjectShape::Kind::Sphere ? 0.0 : rng.uniform(0.0, 2.0 * std::numbers::pi);
     const sim::TableConfig upright =
         ball.on_table ? ball.table : sim::TableConfig{};  // in the air: standing up along z
-    s.base_R_object = upright_on(upright, yaw);
+    s.base_R_object = rest_orientation(kind, upright, yaw);
     // Resting on the table: the centre its lowest point's depth above the surface.
     const double rest = s.object.support(s.base_R_object.transpose() * -upright.normal());
     s.base_p_ball =

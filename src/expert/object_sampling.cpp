@@ -20,6 +20,8 @@ sim::ObjectShape draw_shape(sim::ObjectShape::Kind kind, double size, Rng& rng) 
     }
     case sim::ObjectShape::Kind::Cylinder:
       return sim::ObjectShape::cylinder(size, rng.uniform(2.0, 3.0) * size);
+    case sim::ObjectShape::Kind::LyingCylinder:
+      return sim::ObjectShape::lying_cylinder(size, rng.uniform(2.0, 3.0) * size);
     case sim::ObjectShape::Kind::Box: {
       const double x = rng.uniform(0.55, 0.70), y = rng.uniform(0.55, 0.70);
       const double z = rng.uniform(0.8, 1.3);
@@ -34,6 +36,14 @@ Eigen::Matrix3d upright_on(const sim::TableConfig& table, double yaw) {
       Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitZ(), table.normal())
           .toRotationMatrix();
   return tilt * Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+}
+
+Eigen::Matrix3d rest_orientation(sim::ObjectShape::Kind kind, const sim::TableConfig& table,
+                                 double yaw) {
+  const Eigen::Matrix3d upright = upright_on(table, yaw);
+  if (kind != sim::ObjectShape::Kind::LyingCylinder) return upright;
+  // On its side: the axis (object z) turned a quarter about the object's x, which stays level.
+  return upright * Eigen::AngleAxisd(0.5 * std::numbers::pi, Eigen::Vector3d::UnitX()).toRotationMatrix();
 }
 
 double equivalent_radius(double grasp_distance, double fov_deg,

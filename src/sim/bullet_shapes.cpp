@@ -45,6 +45,7 @@ std::unique_ptr<btConvexShape> make_collision_shape(const ObjectShape& shape, do
       return std::make_unique<EllipsoidShape>(half, std::min(m, 0.5 * curvature));
     }
     case ObjectShape::Kind::Cylinder:
+    case ObjectShape::Kind::LyingCylinder:
       out = std::make_unique<btCylinderShapeZ>(half);
       break;
     case ObjectShape::Kind::Box:

@@ -13,12 +13,15 @@ constexpr double kSquareTolerance = 0.05;
 constexpr double kEndOn = 0.1;  // rad
 
 bool square(const ObjectShape& shape) {
+  if (shape.kind != ObjectShape::Kind::Box) return false;
   const double a = shape.half_extents.x(), b = shape.half_extents.y();
   return std::abs(a - b) <= kSquareTolerance * std::max(a, b);
 }
 
 // The object-frame direction the fingers should close along, or none for a round object.
 std::optional<Eigen::Vector3d> grasp_axis(const ObjectShape& shape) {
+  // A lying cylinder is squeezed across its axis: along its x, level as it rests.
+  if (shape.kind == ObjectShape::Kind::LyingCylinder) return Eigen::Vector3d::UnitX();
   if (shape.kind != ObjectShape::Kind::Box) return std::nullopt;
   return shape.half_extents.x() <= shape.half_extents.y() ? Eigen::Vector3d::UnitX()
                                                           : Eigen::Vector3d::UnitY();

@@ -18,6 +18,7 @@ VisibleBody visible_body(const ObjectShape& shape, const Eigen::Isometry3d& base
       b.shape = VisibleBody::Shape::Ellipsoid;
       break;
     case ObjectShape::Kind::Cylinder:
+    case ObjectShape::Kind::LyingCylinder:
       b.shape = VisibleBody::Shape::Cylinder;
       break;
     case ObjectShape::Kind::Box:

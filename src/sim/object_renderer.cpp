@@ -38,6 +38,7 @@ bool camera_inside(const ObjectShape& shape, const Eigen::Isometry3d& camera_T_o
     case ObjectShape::Kind::Apple:
       return p.cwiseQuotient(h).squaredNorm() <= 1.0;
     case ObjectShape::Kind::Cylinder:
+    case ObjectShape::Kind::LyingCylinder:
       return std::hypot(p.x(), p.y()) <= h.x() && std::abs(p.z()) <= h.z();
     case ObjectShape::Kind::Box:
       return (p.cwiseAbs() - h).maxCoeff() <= 0.0;

@@ -27,11 +27,15 @@ ObjectShape ObjectShape::box(const Eigen::Vector3d& half_sides) {
   return ObjectShape{Kind::Box, half_sides};
 }
 
+ObjectShape ObjectShape::lying_cylinder(double radius, double length) {
+  return ObjectShape{Kind::LyingCylinder, Eigen::Vector3d(radius, radius, 0.5 * length)};
+}
+
 void ObjectShape::validate() const {
   const Eigen::Vector3d& h = half_extents;
   const bool sizes_ok = h.allFinite() && h.minCoeff() > 0;
   const bool sphere_ok = kind != Kind::Sphere || (h.x() == h.y() && h.x() == h.z());
-  const bool cylinder_ok = kind != Kind::Cylinder || h.x() == h.y();
+  const bool cylinder_ok = !cylindrical() || h.x() == h.y();
   if (sizes_ok && sphere_ok && cylinder_ok) return;  // the hot path builds no message
   const std::string where = "ObjectShape(" + std::string(shape_name(kind)) + ")";
   check::positive(where, "half_extents.x", h.x());
@@ -50,6 +54,7 @@ double ObjectShape::volume() const {
     case Kind::Apple:
       return 4.0 / 3.0 * std::numbers::pi * h.x() * h.y() * h.z();
     case Kind::Cylinder:
+    case Kind::LyingCylinder:
       return std::numbers::pi * h.x() * h.x() * 2.0 * h.z();
     case Kind::Box:
       return 8.0 * h.x() * h.y() * h.z();
@@ -63,7 +68,8 @@ Eigen::Vector3d ObjectShape::inertia_per_kg() const {
     case Kind::Sphere:
     case Kind::Apple:  // solid ellipsoid: (b^2 + c^2) / 5, ...
       return Eigen::Vector3d(s.y() + s.z(), s.x() + s.z(), s.x() + s.y()) / 5.0;
-    case Kind::Cylinder: {  // (3 r^2 + h^2) / 12 across, r^2 / 2 about the axis
+    case Kind::Cylinder:
+    case Kind::LyingCylinder: {  // (3 r^2 + h^2) / 12 across, r^2 / 2 about the axis
       const double across = s.x() / 4.0 + s.z() / 3.0;
       return Eigen::Vector3d(across, across, s.x() / 2.0);
     }
@@ -80,6 +86,7 @@ double ObjectShape::bounding_radius() const {
     case Kind::Apple:
       return h.maxCoeff();
     case Kind::Cylinder:
+    case Kind::LyingCylinder:
       return std::hypot(h.x(), h.z());
     case Kind::Box:
       return h.norm();
@@ -100,6 +107,7 @@ double ObjectShape::support(const Eigen::Vector3d& direction) const {
     case Kind::Apple:
       return h.cwiseProduct(d).norm();
     case Kind::Cylinder:
+    case Kind::LyingCylinder:
       return h.x() * std::hypot(d.x(), d.y()) + h.z() * std::abs(d.z());
     case Kind::Box:
       return h.dot(d.cwiseAbs());
@@ -114,6 +122,7 @@ DensityRange typical_density(ObjectShape::Kind kind) {
     case ObjectShape::Kind::Apple:
       return {800.0, 950.0};  // apples float
     case ObjectShape::Kind::Cylinder:
+    case ObjectShape::Kind::LyingCylinder:
       return {35.0, 920.0};  // an empty aluminium can .. a full one (its envelope's volume)
     case ObjectShape::Kind::Box:
       return {90.0, 970.0};  // a cereal box .. a full juice carton
@@ -131,17 +140,20 @@ std::string_view shape_name(ObjectShape::Kind kind) {
       return "cylinder";
     case ObjectShape::Kind::Box:
       return "box";
+    case ObjectShape::Kind::LyingCylinder:
+      return "lying-cylinder";
   }
   return "?";
 }
 
 ObjectShape::Kind parse_shape(std::string_view name, std::string_view where) {
   for (auto kind : {ObjectShape::Kind::Sphere, ObjectShape::Kind::Apple,
-                    ObjectShape::Kind::Cylinder, ObjectShape::Kind::Box}) {
+                    ObjectShape::Kind::Cylinder, ObjectShape::Kind::Box,
+                    ObjectShape::Kind::LyingCylinder}) {
     if (name == shape_name(kind)) return kind;
   }
   throw ConfigError(std::string(where) + " = \"" + std::string(name) +
-                    "\": expected sphere, apple, cylinder or box");
+                    "\": expected sphere, apple, cylinder, box or lying-cylinder");
 }
 
 std::vector<ObjectShape::Kind> parse_shape_list(std::string_view text, std::string_view where) {

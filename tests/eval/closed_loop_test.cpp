@@ -179,6 +179,27 @@ TEST(TurnHand, TheExpertLinesTheFingersUpWithABoxsNarrowSideAndLiftsIt) {
   EXPECT_THROW(c.validate(), ConfigError);
 }
 
+TEST(TurnHand, TheExpertLiftsACanLyingOnItsSideAndAFixedHandIsToldItDoesNotFit) {
+  EvalConfig c = small(ControllerKind::Expert, 2);
+  c.objects = {sim::ObjectShape::Kind::LyingCylinder};
+  c.funnel_slope = 0.5;
+  c.turn_hand = true;
+  const Evaluation e = evaluate(c);
+  for (const EpisodeResult& r : e.episodes) {
+    expect_lifted(r, c);
+    EXPECT_LT(r.object_width, 0.0705);  // its diameter, at most 70 mm
+  }
+  // Facing its length the hand cannot close on it: refused, naming the episode and the fix.
+  c.turn_hand = false;
+  c.episodes = 20;
+  try {
+    evaluate(c);
+    ADD_FAILURE() << "expected a lying cylinder wider than the hand in 20 random yaws";
+  } catch (const ConfigError& error) {
+    EXPECT_NE(std::string(error.what()).find("--turn-hand"), std::string::npos) << error.what();
+  }
+}
+
 TEST(ClosedLoop, DensityMassesFollowTheObjectsVolume) {
   EvalConfig c = small(ControllerKind::Expert, 3);
   c.mass_model = MassModel::Density;

@@ -71,5 +71,22 @@ TEST(GraspAxis, RoundObjectsAndAnAxisSeenEndOnHaveNoAngle) {
   EXPECT_NEAR(grasp_axis_width(ObjectShape::sphere(0.03), turned(0.4)), 0.06, 1e-12);
 }
 
+TEST(GraspAxis, ALyingCylinderIsGraspedAcrossItsAxis) {
+  const ObjectShape can = ObjectShape::lying_cylinder(0.03, 0.09);
+  // Lying as it rests (its axis along the camera's x when the object is not turned): the
+  // fingers, along the camera's y, already close across it.
+  const Eigen::Matrix3d lying =
+      Eigen::AngleAxisd(kPi / 2, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  EXPECT_NEAR(std::abs(*grasp_axis_angle(can, turned(kPi / 2) * lying)), 0.0, 1e-12);
+  EXPECT_NEAR(*grasp_axis_angle(can, turned(kPi / 2 + 0.4) * lying), 0.4, 1e-12);
+  EXPECT_NEAR(grasp_axis_width(can, turned(0.3) * lying), 0.06, 1e-12);  // its diameter
+  // Its body is the upright can's.
+  const ObjectShape upright = ObjectShape::cylinder(0.03, 0.09);
+  EXPECT_EQ(can.volume(), upright.volume());
+  EXPECT_EQ(can.support(Eigen::Vector3d(0.3, 0.4, 0.5)), upright.support(Eigen::Vector3d(0.3, 0.4, 0.5)));
+  EXPECT_TRUE(can.cylindrical());
+  EXPECT_EQ(parse_shape("lying-cylinder", "--objects"), ObjectShape::Kind::LyingCylinder);
+}
+
 }  // namespace
 }  // namespace seegrasp::sim

@@ -28,7 +28,8 @@ bool ray_hits(const ObjectShape& shape, const Eigen::Vector3d& o, const Eigen::V
       return disc >= 0 && (-b + std::sqrt(disc)) > 0;
     }
     case ObjectShape::Kind::Box:
-    case ObjectShape::Kind::Cylinder: {
+    case ObjectShape::Kind::Cylinder:
+    case ObjectShape::Kind::LyingCylinder: {
       // Slabs in z (and x, y for the box); for the cylinder the radial quadratic.
       double t0 = 0.0, t1 = std::numeric_limits<double>::infinity();
       const int slabs = shape.kind == ObjectShape::Kind::Box ? 3 : 1;
@@ -42,7 +43,7 @@ bool ray_hits(const ObjectShape& shape, const Eigen::Vector3d& o, const Eigen::V
         t0 = std::max(t0, a);
         t1 = std::min(t1, b);
       }
-      if (shape.kind == ObjectShape::Kind::Cylinder) {
+      if (shape.cylindrical()) {
         const double a = d.x() * d.x() + d.y() * d.y();
         const double b = o.x() * d.x() + o.y() * d.y();
         const double c = o.x() * o.x() + o.y() * o.y() - h.x() * h.x();

@@ -27,6 +27,10 @@ sim::ObjectShape draw_shape(sim::ObjectShape::Kind kind, double size, Rng& rng);
 // The orientation of an object standing upright on `table` (its z along the table's normal),
 // turned by `yaw` (rad) about that normal.
 Eigen::Matrix3d upright_on(const sim::TableConfig& table, double yaw);
+// How an object of `kind` rests on `table` turned by `yaw`: upright_on, and for a lying cylinder
+// its axis (object z) laid level by a quarter turn about its x.
+Eigen::Matrix3d rest_orientation(sim::ObjectShape::Kind kind, const sim::TableConfig& table,
+                                 double yaw);
 
 // The radius of the sphere whose grasp distance is `grasp_distance` (m) at `fov_deg`: the inverse
 // of sim::grasp_distance. The expert's field scales its distances by the object's radius so that

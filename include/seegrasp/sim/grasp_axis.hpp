@@ -6,8 +6,9 @@
 //
 // The grasp axis of a box is across its narrower horizontal side (the fingers squeeze the thin
 // dimension); a box whose two horizontal sides are within 5% of each other is square for this
-// purpose (symmetry a quarter turn). Spheres, apples and upright cylinders are round seen from
-// above: any closing direction is as good, so there is no angle (std::nullopt).
+// purpose (symmetry a quarter turn). A lying cylinder's is across its axis, level (a half turn).
+// Spheres, apples and upright cylinders are round seen from above: any closing direction is as
+// good, so there is no angle (std::nullopt).
 //
 // The angle is what the image shows: the grasp axis projected into the image plane, its image
 // angle (atan2(y, x) in the image's own axes, x right, y down) minus the closing direction's

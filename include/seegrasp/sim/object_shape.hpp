@@ -5,10 +5,12 @@
 //   Apple     an ellipsoid, slightly flattened and slightly asymmetric: semi-axes a > b across and
 //             c < b along its axis (a fruit is wider than tall and rarely round in plan view);
 //   Cylinder  an upright can: radius r, height h, axis along the object's z;
+//   LyingCylinder  the same body on its side: radius r, length h, axis along the object's z,
+//             which lies horizontal when it rests (expert::rest_orientation);
 //   Box       a cuboid.
 //
 // Object frame: origin at the centre, which is also the centre of mass; z is the axis that points
-// up when the object rests upright. half_extents are the semi-axes along the object's x, y, z:
+// up when the object rests upright (a lying cylinder's rests horizontal). half_extents are the semi-axes along the object's x, y, z:
 // (R, R, R), (a, b, c), (r, r, h / 2) or the box's half sides.
 //
 // Units: m, kg. Threading: plain values and pure functions.
@@ -19,7 +21,7 @@
 namespace seegrasp::sim {
 
 struct ObjectShape {
-  enum class Kind { Sphere, Apple, Cylinder, Box };
+  enum class Kind { Sphere, Apple, Cylinder, Box, LyingCylinder };
   Kind kind = Kind::Sphere;
   Eigen::Vector3d half_extents{0.03, 0.03, 0.03};  // m, each > 0 (see the file comment)
 
@@ -27,6 +29,9 @@ struct ObjectShape {
   static ObjectShape apple(double a, double b, double c);
   static ObjectShape cylinder(double radius, double height);
   static ObjectShape box(const Eigen::Vector3d& half_sides);
+  static ObjectShape lying_cylinder(double radius, double length);
+  // Cylinder or LyingCylinder: the same geometry in the object frame.
+  bool cylindrical() const { return kind == Kind::Cylinder || kind == Kind::LyingCylinder; }
 
   // Throws ConfigError naming the field: non-finite or non-positive sizes, a sphere whose three
   // radii differ, a cylinder whose x and y radii differ.
@@ -53,11 +58,12 @@ struct DensityRange {
 };
 DensityRange typical_density(ObjectShape::Kind kind);
 
-// "sphere" | "apple" | "cylinder" | "box".
+// "sphere" | "apple" | "cylinder" | "box" | "lying-cylinder".
 std::string_view shape_name(ObjectShape::Kind kind);
 // Throws ConfigError naming `where` and the allowed names.
 ObjectShape::Kind parse_shape(std::string_view name, std::string_view where);
-// A comma-separated list of names ("sphere,apple"); "mix" stands for all four. Throws ConfigError
+// A comma-separated list of names ("sphere,apple"); "mix" stands for the four upright ones
+// (sphere, apple, cylinder, box), as before the lying cylinder existed. Throws ConfigError
 // naming `where` for an unknown or empty name.
 std::vector<ObjectShape::Kind> parse_shape_list(std::string_view text, std::string_view where);
 

@@ -237,6 +237,7 @@ constexpr RealField kRealFields[] = {
     {"time_to_grasp_s_p90", &Aggregate::time_to_grasp_s_p90},
     {"lift_success_rate", &Aggregate::lift_success_rate},
     {"knocked_rate", &Aggregate::knocked_rate},
+    {"collision_reflex_rate", &Aggregate::collision_reflex_rate},
     {"time_to_lift_s_median", &Aggregate::time_to_lift_s_median},
     {"time_to_lift_s_p10", &Aggregate::time_to_lift_s_p10},
     {"time_to_lift_s_p90", &Aggregate::time_to_lift_s_p90},
@@ -419,6 +420,10 @@ void summarise_precision(const EpisodeSamples& s, Aggregate& a) {
 void summarise_physical(const EpisodeSamples& s, Aggregate& a) {
   a.lift_success_rate = a.success_rate;
   a.knocked_rate = a.episodes > 0 ? static_cast<double>(s.knocked) / a.episodes : 0.0;
+  const auto reflex = s.outcomes.find(to_string(Outcome::CollisionReflex));
+  a.collision_reflex_rate =
+      a.episodes > 0 && reflex != s.outcomes.end() ? static_cast<double>(reflex->second) / a.episodes
+                                                   : 0.0;
   a.time_to_lift_s_median = median(s.lift);
   a.time_to_lift_s_p10 = percentile(s.lift, 0.1);
   a.time_to_lift_s_p90 = percentile(s.lift, 0.9);

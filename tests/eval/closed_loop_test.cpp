@@ -200,6 +200,21 @@ TEST(TurnHand, TheExpertLiftsACanLyingOnItsSideAndAFixedHandIsToldItDoesNotFit) 
   }
 }
 
+TEST(ClosedLoop, TheReflexRateCountsTheEpisodesTheReflexStopped) {
+  // Tall cans put the palm on the lid: with a reflex at 2 N some approaches are stopped.
+  EvalConfig c = small(ControllerKind::Expert, 8);
+  c.objects = {sim::ObjectShape::Kind::Cylinder};
+  c.program.collision_reflex_force = 2.0;
+  const Evaluation e = evaluate(c);
+  int stopped = 0;
+  for (const EpisodeResult& r : e.episodes) stopped += r.outcome == Outcome::CollisionReflex;
+  ASSERT_GT(stopped, 0) << "expected the reflex to stop at least one of 8 can approaches";
+  EXPECT_DOUBLE_EQ(e.aggregate.collision_reflex_rate, stopped / 8.0);
+  EXPECT_NE(to_json(e).find("\"collision_reflex_rate\""), std::string::npos);
+  c.program.collision_reflex_force.reset();
+  EXPECT_EQ(evaluate(c).aggregate.collision_reflex_rate, 0.0);
+}
+
 TEST(ClosedLoop, DensityMassesFollowTheObjectsVolume) {
   EvalConfig c = small(ControllerKind::Expert, 3);
   c.mass_model = MassModel::Density;

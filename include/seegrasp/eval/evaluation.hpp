@@ -57,6 +57,7 @@ struct Aggregate {
   bool physical = false;
   double lift_success_rate = kNaN;             // lifted / episodes (= success_rate)
   double knocked_rate = kNaN;                  // pushed > knock_distance before the grasp closed
+  double collision_reflex_rate = kNaN;  // stopped by the contact reflex (0 without the reflex)
   double time_to_lift_s_median = kNaN;         // s, lifted episodes
   double time_to_lift_s_p10 = kNaN, time_to_lift_s_p90 = kNaN;
   double displacement_before_grasp_mm_median = kNaN;  // mm, episodes that ran

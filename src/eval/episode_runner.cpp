@@ -551,16 +551,25 @@ ApproachEnd EpisodeRunner::Impl::approach(const EpisodeSetup& setup,
   end.trace.reserve(static_cast<std::size_t>(max_ticks) + 1);
   r.ticks.reserve(static_cast<std::size_t>(max_ticks));
   double camera_moved = std::numeric_limits<double>::infinity();
+  // A round object in clutter has no grasp axis of its own: turning the hand, the fingers close
+  // along the line clearest of the neighbours, chosen once from where they stand at the start.
+  std::optional<Eigen::Vector3d> clutter_line;
+  if (config.turn_hand && !sim::grasp_axis_angle(world.object(), Eigen::Matrix3d::Identity())) {
+    std::vector<Eigen::Vector3d> neighbours;
+    for (const Eigen::Isometry3d& t : world.base_T_neighbours()) neighbours.push_back(t.translation());
+    clutter_line = sim::clearest_closing_line(world.base_p_object(), neighbours);
+  }
   for (int k = 0; k < max_ticks; ++k) {
     const Eigen::Vector3d camera_p_goal =
         world.camera_p_object() - grasp_distance * Eigen::Vector3d::UnitZ();
     truth.camera_p_goal = camera_p_goal;
     truth.camera_v_ball = world.base_T_camera().linear().transpose() * world.base_v_object();
     if (config.turn_hand) {
-      truth.grasp_axis_angle =
-          sim::grasp_axis_angle(world.object(), world.base_T_camera().linear().transpose() *
-                                                    world.base_T_object().linear())
-              .value_or(0.0);
+      const Eigen::Matrix3d camera_R_base = world.base_T_camera().linear().transpose();
+      std::optional<double> angle =
+          sim::grasp_axis_angle(world.object(), camera_R_base * world.base_T_object().linear());
+      if (!angle && clutter_line) angle = sim::closing_line_angle(camera_R_base * *clutter_line);
+      truth.grasp_axis_angle = angle.value_or(0.0);
     }
     const control::Observation observation = source->observe(world);
     const bool was_converged = controller.converged();

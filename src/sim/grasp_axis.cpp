@@ -1,5 +1,6 @@
 #include "seegrasp/sim/grasp_axis.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 
@@ -47,6 +48,32 @@ std::optional<double> grasp_axis_angle(const ObjectShape& shape,
   // Both directions as image angles (from x toward y); the fingers close along y: pi/2.
   const double angle = std::atan2(seen.y(), seen.x()) - 0.5 * std::numbers::pi;
   return wrap(angle, square(shape) ? 0.5 * std::numbers::pi : std::numbers::pi);
+}
+
+std::optional<double> closing_line_angle(const Eigen::Vector3d& camera_axis) {
+  if (std::hypot(camera_axis.x(), camera_axis.y()) < std::sin(kEndOn) * camera_axis.norm()) {
+    return std::nullopt;
+  }
+  return wrap(std::atan2(camera_axis.y(), camera_axis.x()) - 0.5 * std::numbers::pi,
+              std::numbers::pi);
+}
+
+std::optional<Eigen::Vector3d> clearest_closing_line(
+    const Eigen::Vector3d& base_p_object, const std::vector<Eigen::Vector3d>& base_p_neighbours) {
+  std::vector<double> directions;
+  for (const Eigen::Vector3d& p : base_p_neighbours) {
+    const Eigen::Vector2d d = (p - base_p_object).head<2>();
+    if (d.norm() > 1e-9) directions.push_back(std::atan2(d.y(), d.x()));
+  }
+  if (directions.empty()) return std::nullopt;
+  double best = 0.0, best_clearance = -1.0;
+  for (int step = 0; step < 180; ++step) {
+    const double t = step * std::numbers::pi / 180.0;
+    double clearance = std::numbers::pi;
+    for (double a : directions) clearance = std::min(clearance, std::abs(wrap(a - t, std::numbers::pi)));
+    if (clearance > best_clearance) best = t, best_clearance = clearance;
+  }
+  return Eigen::Vector3d(std::cos(best), std::sin(best), 0.0);
 }
 
 double grasp_axis_width(const ObjectShape& shape, const Eigen::Matrix3d& camera_R_object) {

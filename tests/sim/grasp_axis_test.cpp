@@ -88,5 +88,24 @@ TEST(GraspAxis, ALyingCylinderIsGraspedAcrossItsAxis) {
   EXPECT_EQ(parse_shape("lying-cylinder", "--objects"), ObjectShape::Kind::LyingCylinder);
 }
 
+TEST(GraspAxis, InClutterTheFingersCloseAlongTheLineClearestOfTheNeighbours) {
+  const Eigen::Vector3d at(0.5, 0.1, 0.02);
+  EXPECT_FALSE(clearest_closing_line(at, {}));
+  // Neighbours to the east and the north: the diagonal clears both by 45 degrees.
+  const Eigen::Vector3d line =
+      *clearest_closing_line(at, {at + Eigen::Vector3d(0.08, 0, 0), at + Eigen::Vector3d(0, 0.09, 0)});
+  EXPECT_NEAR(std::abs(line.x()), std::sqrt(0.5), 0.01);
+  EXPECT_NEAR(std::abs(line.y()), std::sqrt(0.5), 0.01);
+  EXPECT_EQ(line.z(), 0.0);
+  // One neighbour: the line across it.
+  const Eigen::Vector3d across = *clearest_closing_line(at, {at + Eigen::Vector3d(0.07, 0.07, 0)});
+  EXPECT_NEAR(std::abs(across.dot(Eigen::Vector3d(1, 1, 0).normalized())), 0.0, 0.02);
+  // Its image angle is measured as a grasp axis's: along the camera's y is lined up.
+  EXPECT_NEAR(*closing_line_angle(Eigen::Vector3d(0, 1, 0)), 0.0, 1e-12);
+  EXPECT_NEAR(*closing_line_angle(Eigen::Vector3d(0, -1, 0)), 0.0, 1e-12);
+  EXPECT_NEAR(*closing_line_angle(Eigen::Vector3d(1, 0, 0)), kPi / 2, 1e-12);
+  EXPECT_FALSE(closing_line_angle(Eigen::Vector3d(0, 0, 1)));
+}
+
 }  // namespace
 }  // namespace seegrasp::sim

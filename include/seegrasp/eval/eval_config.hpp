@@ -121,7 +121,8 @@ struct EvalConfig {
   // so on a random azimuth the fingers often close up and down the slope.
   bool align_fingers = false;
   // The expert turns the hand about its optical axis while it approaches, so that the fingers
-  // close along the object's grasp axis (a box across its narrower side; sim/grasp_axis.hpp), at
+  // close along the object's grasp axis (a box across its narrower side; a round object in
+  // clutter along the line clearest of its neighbours, chosen at the start; sim/grasp_axis.hpp), at
   // a yaw rate read from the grasp axis's angle in the image; each object's w_s is then its width
   // across that axis. Expert only: no model has a yaw output yet. Off: the hand keeps its yaw.
   bool turn_hand = false;

@@ -19,6 +19,7 @@
 // Units: rad. Threading: pure function.
 #include <Eigen/Core>
 #include <optional>
+#include <vector>
 
 #include "seegrasp/sim/object_shape.hpp"
 
@@ -29,6 +30,18 @@ namespace seegrasp::sim {
 // axis, where the image shows no direction).
 std::optional<double> grasp_axis_angle(const ObjectShape& shape,
                                        const Eigen::Matrix3d& camera_R_object);
+
+// The image angle of any direction `camera_axis` (camera frame) from the fingers' closing
+// direction, as grasp_axis_angle measures a grasp axis: wrapped into (-pi/2, pi/2] (a direction
+// and its opposite are one closing line); nullopt within 0.1 rad of the optical axis.
+std::optional<double> closing_line_angle(const Eigen::Vector3d& camera_axis);
+
+// The closing line through the object that keeps the fingers farthest from its neighbours: the
+// horizontal unit vector (base frame, z up) whose line makes the largest smallest angle with the
+// directions from the object's centre to the neighbours' (1 degree steps). For a round object in
+// clutter, a grasp planner's choice from where the neighbours stand. nullopt without neighbours.
+std::optional<Eigen::Vector3d> clearest_closing_line(const Eigen::Vector3d& base_p_object,
+                                                     const std::vector<Eigen::Vector3d>& base_p_neighbours);
 
 // The object's width across the fingers once they close along its grasp axis (m): a box's
 // narrower horizontal side; for a round object its width across the camera's y.

@@ -82,8 +82,8 @@ void run_dagger(const DaggerOptions& o) {
   c.episode.mass_model = eval::parse_mass_model(o.mass, "--mass");
   c.episode.perception.camera = eval::parse_camera(o.camera, "--camera");
   c.episode.perception.detector = vision::parse_detector_spec(
-      !o.detector.empty() ? o.detector
-                          : (c.episode.perception.camera == eval::CameraKind::Rgb ? "hsv" : "exact"),
+      !o.detector.empty() ? std::string_view(o.detector)
+                          : eval::default_detector(c.episode.perception.camera),
       "--detector");
   c.threads = o.threads;
   c.resume = o.resume;

@@ -112,7 +112,7 @@ eval::PerceptionConfig perception_from(const EvalOptions& o) {
   eval::PerceptionConfig p;
   p.camera = eval::parse_camera(o.camera, "--camera");
   p.detector = vision::parse_detector_spec(
-      !o.detector.empty() ? o.detector : (p.camera == eval::CameraKind::Rgb ? "hsv" : "exact"),
+      !o.detector.empty() ? std::string_view(o.detector) : eval::default_detector(p.camera),
       "--detector");
   p.onnx = o.onnx;
   p.noise = vision::parse_detection_noise(o.detection_noise, "--detection-noise");

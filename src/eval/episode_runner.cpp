@@ -554,7 +554,7 @@ ApproachEnd EpisodeRunner::Impl::approach(const EpisodeSetup& setup,
   // A round object in clutter has no grasp axis of its own: turning the hand, the fingers close
   // along the line clearest of the neighbours, chosen once from where they stand at the start.
   std::optional<Eigen::Vector3d> clutter_line;
-  if (config.turn_hand && !sim::grasp_axis_angle(world.object(), Eigen::Matrix3d::Identity())) {
+  if (config.turn_hand && !sim::has_grasp_axis(world.object())) {
     std::vector<Eigen::Vector3d> neighbours;
     for (const Eigen::Isometry3d& t : world.base_T_neighbours()) neighbours.push_back(t.translation());
     clutter_line = sim::clearest_closing_line(world.base_p_object(), neighbours);

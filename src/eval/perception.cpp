@@ -13,6 +13,10 @@ std::string_view camera_name(CameraKind kind) {
   return kind == CameraKind::Rgb ? "rgb" : "exact";
 }
 
+std::string_view default_detector(CameraKind kind) {
+  return kind == CameraKind::Rgb ? "hsv" : "exact";
+}
+
 CameraKind parse_camera(std::string_view name, std::string_view where) {
   if (name == "exact") return CameraKind::Exact;
   if (name == "rgb") return CameraKind::Rgb;

@@ -36,26 +36,29 @@ double wrap(double angle, double period) {
   return angle;
 }
 
+// A direction's image angle from the fingers' closing direction (the image's y, pi/2), wrapped
+// to `period`; none for a direction within kEndOn of the optical axis.
+std::optional<double> image_angle(const Eigen::Vector3d& camera_axis, double period) {
+  if (std::hypot(camera_axis.x(), camera_axis.y()) < std::sin(kEndOn) * camera_axis.norm()) {
+    return std::nullopt;
+  }
+  return wrap(std::atan2(camera_axis.y(), camera_axis.x()) - 0.5 * std::numbers::pi, period);
+}
+
 }  // namespace
+
+bool has_grasp_axis(const ObjectShape& shape) { return grasp_axis(shape).has_value(); }
 
 std::optional<double> grasp_axis_angle(const ObjectShape& shape,
                                        const Eigen::Matrix3d& camera_R_object) {
   const std::optional<Eigen::Vector3d> axis = grasp_axis(shape);
   if (!axis) return std::nullopt;
-  const Eigen::Vector3d seen = camera_R_object * *axis;
-  const double in_plane = std::hypot(seen.x(), seen.y());
-  if (in_plane < std::sin(kEndOn)) return std::nullopt;
-  // Both directions as image angles (from x toward y); the fingers close along y: pi/2.
-  const double angle = std::atan2(seen.y(), seen.x()) - 0.5 * std::numbers::pi;
-  return wrap(angle, square(shape) ? 0.5 * std::numbers::pi : std::numbers::pi);
+  return image_angle(camera_R_object * *axis,
+                     square(shape) ? 0.5 * std::numbers::pi : std::numbers::pi);
 }
 
 std::optional<double> closing_line_angle(const Eigen::Vector3d& camera_axis) {
-  if (std::hypot(camera_axis.x(), camera_axis.y()) < std::sin(kEndOn) * camera_axis.norm()) {
-    return std::nullopt;
-  }
-  return wrap(std::atan2(camera_axis.y(), camera_axis.x()) - 0.5 * std::numbers::pi,
-              std::numbers::pi);
+  return image_angle(camera_axis, std::numbers::pi);
 }
 
 std::optional<Eigen::Vector3d> clearest_closing_line(

@@ -39,6 +39,9 @@ enum class CameraKind { Exact, Rgb };
 // "exact" | "rgb"; parse throws ConfigError naming `where` and the allowed names.
 std::string_view camera_name(CameraKind kind);
 CameraKind parse_camera(std::string_view name, std::string_view where);
+// The detector a camera is read with when none is named: "exact" (the silhouette) for the exact
+// camera, "hsv" (the rendered object's colour range) for the colour camera.
+std::string_view default_detector(CameraKind kind);
 
 struct PerceptionConfig {
   CameraKind camera = CameraKind::Exact;

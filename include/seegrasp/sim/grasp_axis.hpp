@@ -25,6 +25,9 @@
 
 namespace seegrasp::sim {
 
+// Whether the shape has a grasp axis of its own (a box, a lying cylinder), whatever its pose.
+bool has_grasp_axis(const ObjectShape& shape);
+
 // `camera_R_object`: the object's axes in the camera frame (z of the object up, as it rests).
 // nullopt for a round object, or for a grasp axis seen end-on (within 0.1 rad of the optical
 // axis, where the image shows no direction).

@@ -52,7 +52,7 @@ nlohmann::json one_precision(const nn::Model& model, int threads, int batch, int
   std::uint64_t step = 0;
   const auto run = [&] {
     gradients.set_zero();
-    session.forward_backward(trained.weights, {current.views, target.views, labels}, gradients,
+    session.forward_backward(trained.weights, {current.views, target.views, labels, {}}, gradients,
                              step++);
     adam.step(trained.weights, gradients, threads);
   };

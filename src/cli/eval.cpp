@@ -509,10 +509,11 @@ Given::Options add_scene_options(CLI::App* cmd, EvalOptions* o, const eval::Eval
                   "spare on each side) (default " + std::to_string(defaults.ball_radius_min) +
                       "," + std::to_string(defaults.ball_radius_max) + ", the training range)");
   cmd->add_flag("--turn-hand", o->turn_hand,
-                "Expert only: turn the hand about the optical axis while approaching so the "
+                "The expert turns the hand about the optical axis while approaching so the "
                 "fingers close along the object's grasp axis (a box across its narrower side; a "
                 "round object in clutter along the line clearest of its neighbours), at a yaw "
-                "rate read from that axis's angle in the image (default off)");
+                "rate read from that axis's angle in the image; a policy whose model has a yaw "
+                "output always turns (on by itself), one without is refused (default off)");
   cmd->add_flag("--align-fingers", o->align_fingers,
                 "On a tilted table: turn the hand about its approach axis at the start so the "
                 "fingers close along the slope's level line (a grasp-planning choice; the iconic "

@@ -53,6 +53,8 @@ struct GenerateOptions {
   bool per_camera_target = false;
   double bracket = expert::GeneratorConfig{}.bracket_reach;
   bool hand_in_view = false;
+  bool turn_hand = false;
+  std::string iconic = "disc";
   int size_classes = expert::GeneratorConfig{}.size_classes;
   double recovery_fraction = -1.0;  // < 0: the default (RecoveryStartsConfig)
   double funnel = expert::ExpertFieldConfig{}.funnel_slope;
@@ -159,6 +161,8 @@ expert::GeneratorConfig make_config(const GenerateOptions& o) {
   config.size_classes = o.size_classes;
   if (o.recovery_fraction >= 0.0) config.recovery.fraction = o.recovery_fraction;
   config.field.funnel_slope = o.funnel;
+  config.turn_hand = o.turn_hand;
+  config.image.shape = vision::parse_iconic_shape(o.iconic, "--iconic");
   config.validate();
   return config;
 }
@@ -432,6 +436,16 @@ void add_generate_command(CLI::App& app) {
   cmd->add_flag("--hand-in-view", o->hand_in_view,
                 "The fingers in the camera's view: the images lose what they hide of the object; "
                 "recorded as env_args world.hand_in_view (default off)");
+  cmd->add_flag("--turn-hand", o->turn_hand,
+                "The expert turns the hand about the optical axis to the object's grasp axis "
+                "(a box across its narrower side, a lying can across its axis; round objects "
+                "not at all) and the dataset records the yaw rate as a fifth label, so the "
+                "trained network turns the hand too (docs/expert.md; default off)");
+  cmd->add_option("--iconic", o->iconic,
+                  "What the iconic images draw: disc (the paper's) or ellipse (the silhouette's "
+                  "moments where it is at least 1.15 long, so a network can see which way an "
+                  "object lies; needed for --turn-hand to be learnable) " +
+                      default_text(o->iconic));
   cmd->add_flag("--robust", o->robust,
                 "The robust-training recipe: --fov-range 60,140 --per-camera-target with the "
                 "training noise, so one model serves cameras of 60-140 deg; explicit options "

@@ -20,9 +20,11 @@ void inspect_model(const InspectOptions& options) {
   summary["branch_channels"] = a.branch_channels();
   std::vector<int> head;
   for (int l = 0; l < a.head_layers(); ++l) head.push_back(a.head_in(l));
-  head.push_back(nn::kOutputs);
+  head.push_back(a.outputs());
   summary["head"] = head;
   summary["dropout"] = a.dropout;
+  summary["outputs"] = a.yaw_output ? std::vector<std::string>{"vx", "vy", "vz", "width", "yaw_rate"}
+                                    : std::vector<std::string>{"vx", "vy", "vz", "width"};
   summary["parameters"] = a.parameter_count();
   const std::size_t channels = a.input_channels();
   const std::vector<float> mean(model.input_normalization.mean.begin(),
@@ -34,6 +36,7 @@ void inspect_model(const InspectOptions& options) {
   if (model.label_normalization) {
     summary["action_min"] = model.label_normalization->action_min;
     summary["action_max"] = model.label_normalization->action_max;
+    summary["yaw_rate_limit"] = model.label_normalization->yaw_rate_limit;  // 0: no yaw output
   }
   if (model.setup) {
     const nn::ModelSetup& s = *model.setup;
@@ -64,6 +67,10 @@ void inspect_model(const InspectOptions& options) {
               << nlohmann::json(model.label_normalization->action_min).dump() << ", action_max "
               << nlohmann::json(model.label_normalization->action_max).dump()
               << " ([vx, vy, vz] m/s camera frame, width)\n";
+    if (model.label_normalization->has_yaw()) {
+      std::cout << "  yaw output   +-" << model.label_normalization->yaw_rate_limit
+                << " rad/s about the optical axis\n";
+    }
   } else {
     std::cout << "  labels       no label normalisation recorded (raw outputs only)\n";
   }

@@ -44,6 +44,10 @@ vision::IconicConfig NetworkPolicy::input() const {
   vision::IconicConfig c;
   c.size = model_->architecture.input_size;
   c.channels = model_->architecture.input_channels();
+  if (model_->setup) {
+    c.shape = model_->setup->iconic_shape;
+    c.min_elongation = model_->setup->min_elongation;
+  }
   return c;
 }
 
@@ -57,6 +61,15 @@ void NetworkPolicy::set_target(const cv::Mat& target) {
 
 std::array<float, 4> NetworkPolicy::predict(const cv::Mat& current) {
   return session_.predict(view_of(current));
+}
+
+PolicyOutput NetworkPolicy::act(const cv::Mat& current) {
+  PolicyOutput out{predict(current), 0.0};
+  if (model_->architecture.yaw_output) {
+    const nn::LabelNormalization& n = *model_->label_normalization;
+    out.yaw_rate = n.yaw_to_physical(session_.last_outputs()[nn::kYawOutput]);
+  }
+  return out;
 }
 
 Controller Controller::from_model(std::shared_ptr<const nn::Model> model,

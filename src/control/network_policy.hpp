@@ -22,6 +22,9 @@ class NetworkPolicy final : public Policy {
   std::optional<nn::ModelSetup> setup() const override { return model_->setup; }
   void set_target(const cv::Mat& target) override;
   std::array<float, 4> predict(const cv::Mat& current) override;
+  // predict() and the yaw output in rad/s (LabelNormalization::yaw_to_physical); 0 for a model
+  // without one.
+  PolicyOutput act(const cv::Mat& current) override;
   std::string describe() const override { return name_; }
 
  private:

@@ -140,6 +140,7 @@ std::string Reader::content_digest() const {
           kBallPosition, kCommand, kTime}) {
       add(d.group_path + "/" + std::string(relative));
     }
+    if (m.yaw_rate_limit > 0.0) add(d.group_path + "/" + std::string(kYawActions));
   }
   for (const auto& split : m.splits) add("/mask/" + split.first);
   char text[17];

@@ -89,6 +89,17 @@ void Demo::validate(const ImageFormat& image, std::string_view where) const {
   expect_size(where, "states.command", states.command.size(), n * kCommandDim, "num_samples x 4");
   expect_size(where, "states.time", states.time.size(), n, "num_samples");
 
+  if (!yaw_actions.empty()) {
+    expect_size(where, "yaw_actions", yaw_actions.size(), n, "num_samples (or none)");
+    for (std::size_t i = 0; i < yaw_actions.size(); ++i) {
+      if (!(yaw_actions[i] >= 0.0f && yaw_actions[i] <= 1.0f)) {
+        std::ostringstream out;
+        out << where << ".yaw_actions[" << i << "] = " << yaw_actions[i]
+            << ": expected a normalised label in [0, 1]";
+        throw ConfigError(out.str());
+      }
+    }
+  }
   expect_finite(where, "actions", actions, kActionDim);
   for (std::size_t i = 0; i < actions.size(); ++i) {
     if (!(actions[i] >= 0.0f && actions[i] <= 1.0f)) {

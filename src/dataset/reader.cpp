@@ -218,6 +218,7 @@ const DemoInfo& Reader::demo(std::uint32_t demo) const {
 const std::vector<std::string>& Reader::action_names() const { return impl_->action_names; }
 const std::array<double, kActionDim>& Reader::action_min() const { return impl_->action_min; }
 const std::array<double, kActionDim>& Reader::action_max() const { return impl_->action_max; }
+double Reader::yaw_rate_limit() const { return impl_->yaw_rate_limit; }
 const std::string& Reader::env_args() const { return impl_->env_args; }
 std::string Reader::storage_summary() const { return impl_->storage; }
 std::vector<std::string> Reader::datasets_without_checksum() const {
@@ -241,6 +242,10 @@ std::vector<std::string> Reader::split_names() const {
 
 std::span<const float> Reader::actions(std::uint32_t demo) const {
   return impl_->demos[impl_->position(demo)].actions;
+}
+
+std::span<const float> Reader::yaw_actions(std::uint32_t demo) const {
+  return impl_->demos[impl_->position(demo)].yaw_actions;
 }
 
 void Reader::read_samples(std::span<const SampleRef> refs, std::span<std::uint8_t> images,

@@ -32,6 +32,7 @@ struct DemoEntry {
   DemoInfo info;
   std::string group_path;      // "/data/demo_<i>"
   std::vector<float> actions;  // N × 4
+  std::vector<float> yaw_actions;  // N, or empty in a dataset without yaw
   bool direct = false;         // chunks (k, H, W, C), Storage::own_filters: read and undone here
   Storage storage;             // of the images
   hsize_t chunk_images = 1;    // images per chunk (1 when chunks do not hold whole images)
@@ -52,6 +53,7 @@ struct Reader::Impl {
   std::vector<std::string> action_names;
   std::array<double, kActionDim> action_min{};
   std::array<double, kActionDim> action_max{};
+  double yaw_rate_limit = 0.0;  // rad/s; 0: no yaw labels
   std::vector<detail::DemoEntry> demos;  // sorted by demo index
   std::vector<DemoInfo> infos;
   std::vector<std::pair<std::string, std::vector<std::uint32_t>>> splits;
@@ -100,6 +102,8 @@ struct Reader::Impl {
   detail::Hid open_sample_datasets(hid_t group, const detail::DatasetChecker& checker,
                                    const detail::DemoEntry& entry) const;
   void validate_labels(hid_t actions, detail::DemoEntry& entry) const;
+  void validate_yaw_labels(hid_t group, const detail::DatasetChecker& checker,
+                           detail::DemoEntry& entry) const;
   void validate_masks(const detail::DatasetChecker& checker);
   std::vector<std::uint32_t> read_split(hid_t mask, const std::string& split,
                                         const detail::DatasetChecker& checker);

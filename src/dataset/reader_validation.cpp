@@ -137,6 +137,16 @@ void Reader::Impl::read_action_attributes(hid_t data) {
       throw_format(wdata, out.str());
     }
   }
+  if (H5Aexists(data, "yaw_rate_limit") > 0) {
+    yaw_rate_limit = read_float_attribute(data, "yaw_rate_limit", 1, wdata)[0];
+    if (!(yaw_rate_limit > 0.0 && yaw_rate_limit <= 10.0)) {
+      std::ostringstream out;
+      out << "yaw_rate_limit = " << yaw_rate_limit << ", expected rad/s in (0, 10]";
+      throw_format(wdata, out.str());
+    }
+  } else {
+    H5Eclear2(H5E_DEFAULT);
+  }
 }
 
 void Reader::Impl::validate_demos(hid_t data, std::int64_t claimed_total,
@@ -191,6 +201,7 @@ void Reader::Impl::validate_demo(hid_t data, std::uint32_t index, const DatasetC
   validate_images(group.get(), checker, entry);
   const Hid actions = open_sample_datasets(group.get(), checker, entry);
   validate_labels(actions.get(), entry);
+  if (yaw_rate_limit > 0.0) validate_yaw_labels(group.get(), checker, entry);
 }
 
 void Reader::Impl::validate_images(hid_t group, const DatasetChecker& checker, DemoEntry& entry) {
@@ -262,6 +273,28 @@ detail::Hid Reader::Impl::open_sample_datasets(hid_t group, const DatasetChecker
   checker.open(group, g, kCommand, Kind::Float64, rows(kCommandDim), dims);
   checker.open(group, g, kTime, Kind::Float64, {{n}, "(" + ns + ",)"}, dims);
   return actions;
+}
+
+void Reader::Impl::validate_yaw_labels(hid_t group, const DatasetChecker& checker,
+                                       DemoEntry& entry) const {
+  // Small like the labels: read and checked here, with them.
+  const auto n = static_cast<std::int64_t>(entry.info.num_samples);
+  const std::string ns = std::to_string(n);
+  const Where wy = where(entry.group_path + "/" + std::string(kYawActions));
+  std::vector<hsize_t> dims;
+  Hid yaw = checker.open(group, entry.group_path, kYawActions, Kind::Float32,
+                         {{n}, "(" + ns + ",)"}, dims);
+  entry.yaw_actions.resize(static_cast<std::size_t>(n));
+  detail::read_whole(yaw.get(), H5T_NATIVE_FLOAT, entry.yaw_actions.data(), wy,
+                     "cannot read the labels");
+  for (std::size_t i = 0; i < entry.yaw_actions.size(); ++i) {
+    const float v = entry.yaw_actions[i];
+    if (!(v >= 0.0f && v <= 1.0f)) {
+      std::ostringstream out;
+      out << "sample " << i << ": yaw label = " << v << ", expected a normalised value in [0, 1]";
+      throw_format(wy, out.str());
+    }
+  }
 }
 
 void Reader::Impl::validate_labels(hid_t actions, DemoEntry& entry) const {

@@ -125,6 +125,9 @@ void WriterConfig::validate() const {
       check::fail(where, "action_max" + index, action_max[i], rule.str());
     }
   }
+  if (!(yaw_rate_limit == 0.0 || (yaw_rate_limit > 0.0 && yaw_rate_limit <= 10.0))) {
+    check::fail(where, "yaw_rate_limit", yaw_rate_limit, "0 (no yaw labels) or rad/s in (0, 10]");
+  }
   if (!(valid_fraction >= 0.0 && valid_fraction < 1.0)) {
     check::fail(where, "valid_fraction", valid_fraction, "a fraction in [0, 1)");
   }
@@ -264,6 +267,9 @@ void Writer::Impl::open_file() {
   write_attribute_strings(data.get(), "action_names", config.action_names, false, wdata);
   write_attribute_f64(data.get(), "action_min", config.action_min, false, wdata);
   write_attribute_f64(data.get(), "action_max", config.action_max, false, wdata);
+  if (config.yaw_rate_limit > 0.0) {
+    write_attribute_f64(data.get(), "yaw_rate_limit", {config.yaw_rate_limit}, false, wdata);
+  }
 }
 
 Hid Writer::Impl::checksummed_dcpl(const std::vector<hsize_t>& dims, const Where& w) const {
@@ -375,6 +381,9 @@ void Writer::Impl::write_demo(EncodedDemo& e) {
              "cannot write (disk full?)");
   };
   write_plain(kActions, H5T_IEEE_F32LE, H5T_NATIVE_FLOAT, {n, kActionDim}, d.actions.data());
+  if (!d.yaw_actions.empty()) {
+    write_plain(kYawActions, H5T_IEEE_F32LE, H5T_NATIVE_FLOAT, {n}, d.yaw_actions.data());
+  }
   const DemoStates& s = d.states;
   write_plain(kJointPositions, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {n, kJointDim},
               s.joint_positions.data());
@@ -559,6 +568,14 @@ Writer::~Writer() {
 void Writer::add_demo(std::size_t index, Demo demo) {
   Impl& m = *impl_;
   demo.validate(m.config.image, "Writer.add_demo: demo " + std::to_string(index));
+  if (demo.yaw_actions.empty() != (m.config.yaw_rate_limit == 0.0)) {
+    throw ConfigError("Writer.add_demo: demo " + std::to_string(index) +
+                      (demo.yaw_actions.empty() ? " has no yaw_actions, expected " +
+                                                      std::to_string(demo.num_samples) +
+                                                      " (WriterConfig.yaw_rate_limit > 0)"
+                                                : std::string(" has yaw_actions, expected none "
+                                                              "(WriterConfig.yaw_rate_limit = 0)")));
+  }
   {
     std::unique_lock<std::mutex> lock(m.mutex);
     if (m.error) std::rethrow_exception(m.error);

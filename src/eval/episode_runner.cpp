@@ -74,7 +74,12 @@ vision::IconicConfig input_for(const EvalConfig& config, const nn::Model* model)
                         ": the model does not record its input size: expected a model written "
                         "by seegrasp train");
     }
-    return vision::IconicConfig{.size = a.input_size, .channels = a.input_channels()};
+    vision::IconicConfig input{.size = a.input_size, .channels = a.input_channels()};
+    if (model->setup) {
+      input.shape = model->setup->iconic_shape;
+      input.min_elongation = model->setup->min_elongation;
+    }
+    return input;
   }
   return vision::IconicConfig{.size = config.image_size > 0 ? config.image_size : 96,
                               .channels = 1};
@@ -180,6 +185,16 @@ struct EpisodeRunner::Impl {
         source(make_observation_source(c)),
         ik_workspace(world.kinematics().make_state()) {
     vision::render_target_image(input, sampling.world.target, target);
+    if (config.controller == ControllerKind::Policy) {
+      if (model->architecture.yaw_output) {
+        config.turn_hand = true;
+      } else if (config.turn_hand) {
+        throw ConfigError(config.model.string() +
+                          ": the model has no yaw output, so it cannot turn the hand "
+                          "(EvalConfig.turn_hand): train one on a dataset made with "
+                          "seegrasp generate --turn-hand");
+      }
+    }
     if (config.controller == ControllerKind::Policy) {
       probe.emplace(*model, nn::InferenceOptions{.threads = 1});
       probe->set_target(view(target));

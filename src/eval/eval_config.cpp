@@ -216,11 +216,11 @@ void EvalConfig::validate() const {
                 "false for the " + std::string(controller_name(controller)) +
                     " controller (it applies to expert and sequential)");
   }
-  // Only the expert has a yaw to command (no model has a yaw output, nor do the baselines).
-  if (turn_hand && controller != ControllerKind::Expert) {
+  // The expert and a model with a yaw output turn the hand; the baselines have no yaw.
+  if (turn_hand && controller != ControllerKind::Expert && controller != ControllerKind::Policy) {
     check::fail(kWhere, "turn_hand", "true",
                 "false for the " + std::string(controller_name(controller)) +
-                    " controller (only the expert turns the hand)");
+                    " controller (the expert and a policy with a yaw output turn the hand)");
   }
   limits.validate();
   ibvs.validate();

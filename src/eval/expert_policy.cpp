@@ -40,26 +40,21 @@ std::array<float, 4> ExpertPolicy::predict(const cv::Mat&) {
 }
 
 control::PolicyOutput ExpertPolicy::act(const cv::Mat& current) {
-  constexpr double kAligned = 0.1;       // rad
-  constexpr double kTurnAbove = 0.04;    // m before the goal along the optical axis
   std::array<float, 4> raw = predict(current);
   if (!turn_hand) return {raw, 0.0};
-  const double angle = truth_->grasp_axis_angle;
-  if (std::abs(angle) > kAligned && truth_->camera_p_goal.z() < kTurnAbove) {
-    const nn::LabelNormalization n = label_normalization();
-    std::array<double, 4> physical = n.to_physical(raw);
-    physical[2] = std::min(physical[2], 0.0);  // no nearer along the axis until lined up
-    raw = n.to_normalized(physical);
+  // The generator's turning expert (expert/hand_turn.hpp), on the same normalised labels.
+  const nn::LabelNormalization n = label_normalization();
+  const std::array<double, 4> physical = n.to_physical(raw);
+  expert::ExpertCommand command{Eigen::Vector3d(physical[0], physical[1], physical[2]),
+                                physical[3]};
+  const double rate =
+      expert::apply_hand_turn(command, truth_->grasp_axis_angle, truth_->camera_p_goal);
+  if (command.velocity.z() != physical[2]) {
+    raw = n.to_normalized({physical[0], physical[1], command.velocity.z(), physical[3]});
   }
-  // The closing schedule is keyed to the width across the grasp axis; until the fingers face
-  // it the object is wider across them, so the hand stays open.
-  if (std::abs(angle) > kAligned) raw[3] = 1.0f;
+  if (command.width_fraction != physical[3]) raw[3] = 1.0f;
   last_ = raw;
-  return {raw, expert_yaw_rate(angle)};
-}
-
-double expert_yaw_rate(double angle, double max_rate, double knee) {
-  return max_rate * angle / std::sqrt(angle * angle + knee * knee);
+  return {raw, rate};
 }
 
 }  // namespace seegrasp::eval

@@ -26,6 +26,7 @@ inline dataset::WriterConfig dataset_writer_config(const GeneratorConfig& config
   const auto lo = config.action_min(), hi = config.action_max();
   wc.action_min.assign(lo.begin(), lo.end());
   wc.action_max.assign(hi.begin(), hi.end());
+  wc.yaw_rate_limit = config.turn_hand ? config.yaw_rate_limit : 0.0;
   wc.env_args = to_json(config, options.seed);
   wc.valid_fraction = options.valid_fraction;
   std::uint64_t split_state = options.seed ^ 0x5eed5911ca7e0000ULL;  // split seed from the seed

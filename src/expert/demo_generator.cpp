@@ -10,6 +10,7 @@
 #include "seegrasp/core/error.hpp"
 #include "seegrasp/core/rng.hpp"
 #include "seegrasp/sim/camera.hpp"
+#include "seegrasp/sim/grasp_axis.hpp"
 #include "seegrasp/sim/hand_view.hpp"
 #include "seegrasp/sim/inverse_kinematics.hpp"
 #include "seegrasp/sim/panda.hpp"
@@ -157,8 +158,12 @@ struct DemoGenerator::Impl {
     s.fov_deg = fov_deg;
     s.ball_radius =
         kind == sim::ObjectShape::Kind::Sphere ? size : equivalent_radius(d, fov_deg, target);
-    // The fingers close along the camera's y axis.
-    s.object_width = 2.0 * s.object.support(camera_R_object.transpose() * Eigen::Vector3d::UnitY());
+    // The fingers close along the camera's y axis, or once the hand has turned, along the
+    // object's grasp axis.
+    s.object_width =
+        config.turn_hand
+            ? sim::grasp_axis_width(s.object, camera_R_object)
+            : 2.0 * s.object.support(camera_R_object.transpose() * Eigen::Vector3d::UnitY());
     draw_offset(rng, index, s);
     camera_T_object = Eigen::Isometry3d::Identity();
     camera_T_object.linear() = camera_R_object;
@@ -307,10 +312,15 @@ struct DemoGenerator::Impl {
           camera_T_object.translation() - start.grasp_distance * Eigen::Vector3d::UnitZ();
       record_image(k, camera, start, camera_T_object, rng, result);
       const double t = world.time();
-      const ExpertCommand command = clip_label(expert(camera_p_goal, t), result);
+      ExpertCommand command = clip_label(expert(camera_p_goal, t), result);
+      const double yaw_rate = turn(command, start, camera_T_object, camera_p_goal);
       const double n = std::clamp(command.width_fraction, 0.0, 1.0);
       const double width = start.object_width + n * (config.gripper_max_width - start.object_width);
       record_sample(command, n, width, t, result.demo);
+      if (config.turn_hand) {
+        const double label = (yaw_rate + config.yaw_rate_limit) / (2.0 * config.yaw_rate_limit);
+        result.demo.yaw_actions.push_back(static_cast<float>(std::clamp(label, 0.0, 1.0)));
+      }
       result.final_error = camera_p_goal.norm();
       // The end: the goal held for goal_ticks samples (consistent), or the fixed duration plus
       // goal_ticks samples (paper-literal).
@@ -321,9 +331,19 @@ struct DemoGenerator::Impl {
       }
       // 4. Act.
       world.set_finger_width(width);
-      world.step(command.velocity);
+      world.step(command.velocity, yaw_rate);
     }
     return result;
+  }
+
+  // With turn_hand: the turning expert's command (expert/hand_turn.hpp) from the grasp axis the
+  // image shows now, and its yaw rate; 0 and the command as it was otherwise.
+  double turn(ExpertCommand& command, const DemoStart& start,
+              const Eigen::Isometry3d& camera_T_object, const Eigen::Vector3d& camera_p_goal) const {
+    if (!config.turn_hand) return 0.0;
+    const double angle =
+        sim::grasp_axis_angle(start.object, camera_T_object.linear()).value_or(0.0);
+    return apply_hand_turn(command, angle, camera_p_goal, config.hand_turn);
   }
 
   // The scene of the start, the arm at q0 and the fingers where the expert's first command puts
@@ -338,8 +358,14 @@ struct DemoGenerator::Impl {
     world.set_scene(scene);
     const double object_width = start.object_width;  // w_s
     const double open_width = config.gripper_max_width;
-    world.set_finger_width(object_width + expert(start.camera_p_goal, 0.0).width_fraction *
-                                              (open_width - object_width));
+    ExpertCommand first = expert(start.camera_p_goal, 0.0);
+    if (config.turn_hand) {
+      Eigen::Isometry3d camera_T_object = Eigen::Isometry3d::Identity();
+      camera_T_object.linear() = base_R_camera.transpose() * start.base_R_object;
+      turn(first, start, camera_T_object, start.camera_p_goal);
+    }
+    world.set_finger_width(object_width +
+                           std::clamp(first.width_fraction, 0.0, 1.0) * (open_width - object_width));
     world.reset(q0, 0.0);
     noise.reset();
     // Hold the exact start orientation, not the one IK reached to within its tolerance.
@@ -358,6 +384,7 @@ struct DemoGenerator::Impl {
     const std::size_t expected = 64;  // typical length: avoids most regrowth
     demo.current_images.reserve(expected * bytes);
     demo.actions.reserve(expected * dataset::kActionDim);
+    if (config.turn_hand) demo.yaw_actions.reserve(expected);
   }
 
   // 1. Sample k's image, rendered straight into the demonstration's buffer: the exact

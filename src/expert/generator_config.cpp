@@ -151,6 +151,12 @@ void GeneratorConfig::validate() const {
   nested("GeneratorConfig.image", [&] { image.validate(); });
   nested("GeneratorConfig.noise", [&] { noise.validate(); });
   check::positive(where, "velocity_limit", velocity_limit);
+  hand_turn.validate();
+  if (!(yaw_rate_limit >= hand_turn.max_rate && yaw_rate_limit <= 10.0)) {
+    check::fail(where, "yaw_rate_limit", yaw_rate_limit,
+                ">= hand_turn.max_rate = " + std::to_string(hand_turn.max_rate) +
+                    " rad/s (the labels' range holds every rate the expert commands) and <= 10");
+  }
   // Every velocity component of the field is at most its speed, which is at most max_speed: a
   // limit below it would clip labels of the consistent expert.
   if (velocity_limit < field.max_speed) {
@@ -327,9 +333,20 @@ std::string to_json(const GeneratorConfig& c, std::uint64_t seed) {
   out["image"] = {{"size_px", c.image.size},
                   {"channels", c.image.channels},
                   {"min_radius_px", c.image.min_radius_px}};
+  if (c.image.shape != vision::IconicShape::Disc) {
+    out["image"]["shape"] = vision::iconic_shape_name(c.image.shape);
+    out["image"]["min_elongation"] = c.image.min_elongation;
+  }
+  if (c.turn_hand) {
+    out["turn_hand"] = {{"max_rate_rad_s", c.hand_turn.max_rate},
+                        {"knee_rad", c.hand_turn.knee},
+                        {"aligned_rad", c.hand_turn.aligned},
+                        {"hold_within_m", c.hand_turn.hold_within}};
+  }
   out["noise"] = nlohmann::json::object();
   for (const auto& [name, value] : vision::noise_fields(c.noise)) out["noise"][name] = value;
   out["labels"] = labels_json(c);
+  if (c.turn_hand) out["labels"]["yaw_rate_limit_rad_s"] = c.yaw_rate_limit;
   if (c.fov_drawn()) out["fov_range_deg"] = {c.fov_range_deg[0], c.fov_range_deg[1]};
   if (c.per_camera_target) out["per_camera_target"] = true;
   if (c.bracket()) {

@@ -303,6 +303,8 @@ GenerationStats merge_shards(const std::filesystem::path& out, const GeneratorCo
     d.current_images.resize(d.num_samples * format.bytes());
     d.actions.resize(d.num_samples * 4);
     reader.read_samples(refs, d.current_images, d.actions);
+    const std::span<const float> yaw = reader.yaw_actions(j);
+    d.yaw_actions.assign(yaw.begin(), yaw.end());
     d.states = reader.read_states(j);
     writer.add_demo(std::size_t(i), std::move(d));
   }

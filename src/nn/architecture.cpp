@@ -77,7 +77,7 @@ int Architecture::head_in(int layer) const {
 }
 
 int Architecture::head_out(int layer) const {
-  return layer == static_cast<int>(head_hidden.size()) ? kOutputs : head_hidden[layer];
+  return layer == static_cast<int>(head_hidden.size()) ? outputs() : head_hidden[layer];
 }
 
 std::int64_t Architecture::parameter_count() const {

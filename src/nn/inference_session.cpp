@@ -299,6 +299,11 @@ RawOutput InferenceSession::predict(const ImageView& current, std::string_view w
 RawOutput InferenceSession::predict_pair(const ImageView& current, const ImageView& target) {
   return impl_->predict_pair(current, target);
 }
+
+std::span<const float> InferenceSession::last_outputs() const {
+  const FloatBuffer& y = impl_->outputs.back();
+  return {y.data(), y.size()};
+}
 const Model& InferenceSession::model() const { return *impl_->model; }
 int InferenceSession::input_size() const { return impl_->architecture.input_size; }
 int InferenceSession::threads() const { return impl_->threads; }

@@ -24,6 +24,10 @@ void LabelNormalization::validate() const {
                   "a bound > action_min" + index + " = " + std::to_string(action_min[i]));
     }
   }
+  if (!(yaw_rate_limit == 0.0 || (yaw_rate_limit > 0.0 && yaw_rate_limit <= kMaxYawRate))) {
+    check::fail("label_normalization", "yaw_rate_limit", yaw_rate_limit,
+                "0 (no yaw output) or a rate in (0, 10] rad/s");
+  }
 }
 
 std::array<double, 4> LabelNormalization::to_physical(const std::array<float, 4>& raw) const {

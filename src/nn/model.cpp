@@ -25,9 +25,14 @@ const std::set<std::string>& owned_keys() {
       "head_hidden",       "dropout",     "input_mean",     "input_std",
       "action_min",        "action_max",  "gripper_max_width", "width_label",
       "object_width",      "camera_fov_deg", "target_radius_fraction",
-      "target_reference_fov_deg", "bracket_reach", "size_classes", "size_range"};
+      "target_reference_fov_deg", "bracket_reach", "size_classes", "size_range",
+      "outputs",           "yaw_rate_limit", "iconic_shape", "min_elongation"};
   return keys;
 }
+
+// The network's output set (metadata "outputs").
+constexpr const char* kOutputNames4 = "vx,vy,vz,width";
+constexpr const char* kOutputNames5 = "vx,vy,vz,width,yaw_rate";
 
 // The setup's keys: all of them or none (a file written before the setup was recorded).
 constexpr const char* kSetupKeys[] = {"gripper_max_width", "width_label", "object_width",
@@ -125,6 +130,15 @@ Architecture architecture_from_metadata(const std::map<std::string, std::string>
     a.head_hidden.push_back(static_cast<int>(h));
   }
   a.dropout = parse_double(path, "dropout", required(meta, path, "dropout"));
+  // Optional: absent in files written before the yaw output (4 outputs).
+  if (const auto it = meta.find("outputs"); it != meta.end()) {
+    if (it->second == kOutputNames5) {
+      a.yaw_output = true;
+    } else if (it->second != kOutputNames4) {
+      bad_metadata(path, "outputs", it->second,
+                   std::string("\"") + kOutputNames4 + "\" or \"" + kOutputNames5 + "\"");
+    }
+  }
   try {
     a.validate();
   } catch (const ConfigError& e) {
@@ -188,6 +202,17 @@ std::optional<ModelSetup> setup_from_metadata(const std::map<std::string, std::s
     s.size_min = range[0];
     s.size_max = range[1];
   }
+  // Optional: absent in files written before the ellipse (the disc).
+  if (const auto it = meta.find("iconic_shape"); it != meta.end()) {
+    try {
+      s.iconic_shape = vision::parse_iconic_shape(it->second, "iconic_shape");
+    } catch (const ConfigError& e) {
+      throw FormatError(path.string() + ": metadata " + e.what());
+    }
+    if (const auto e = meta.find("min_elongation"); e != meta.end()) {
+      s.min_elongation = parse_double(path, "min_elongation", e->second);
+    }
+  }
   try {
     s.validate();
   } catch (const ConfigError& e) {
@@ -221,6 +246,11 @@ Architecture architecture_from_shapes(const safetensors::Header& header,
   int layers = 0;
   while (header.find("head." + std::to_string(layers) + ".weight") != nullptr) ++layers;
   if (layers == 0) throw FormatError(path.string() + ": tensor head.0.weight missing");
+  {
+    // A PyTorch model with the yaw output ends in 5 rows.
+    const auto& last = header.find("head." + std::to_string(layers - 1) + ".weight")->shape;
+    a.yaw_output = last.size() == 2 && last[0] == kOutputs + 1;
+  }
   for (int l = 0; l + 1 < layers; ++l) {
     const auto& shape = header.find("head." + std::to_string(l) + ".weight")->shape;
     if (shape.size() != 2 || shape[0] < 1 || shape[0] > 65536) {
@@ -275,6 +305,13 @@ void Model::validate() const {
   architecture.validate();
   input_normalization.validate();
   if (label_normalization) label_normalization->validate();
+  if (label_normalization && label_normalization->has_yaw() != architecture.yaw_output) {
+    throw ConfigError(std::string("model: architecture.yaw_output is ") +
+                      (architecture.yaw_output ? "true" : "false") +
+                      " but label_normalization.yaw_rate_limit is " +
+                      std::to_string(label_normalization->yaw_rate_limit) +
+                      ": expected a limit > 0 exactly when the network has a yaw output");
+  }
   if (setup) setup->validate();
   if (!weights.matches(architecture)) {
     throw ConfigError("model: the weights' tensors do not match the architecture");
@@ -298,12 +335,16 @@ std::map<std::string, std::string> model_metadata(const Model& model) {
   meta["width_multiplier"] = number(a.width_multiplier);
   meta["head_hidden"] = number_list(a.head_hidden.data(), a.head_hidden.size(), 10);
   meta["dropout"] = number(a.dropout);
+  meta["outputs"] = a.yaw_output ? kOutputNames5 : kOutputNames4;
   const std::size_t channels = a.input_channels();
   meta["input_mean"] = number_list(model.input_normalization.mean.data(), channels, 9);
   meta["input_std"] = number_list(model.input_normalization.std.data(), channels, 9);
   if (model.label_normalization) {
     meta["action_min"] = number_list(model.label_normalization->action_min.data(), 4, 17);
     meta["action_max"] = number_list(model.label_normalization->action_max.data(), 4, 17);
+    if (model.label_normalization->has_yaw()) {
+      meta["yaw_rate_limit"] = number(model.label_normalization->yaw_rate_limit);
+    }
   }
   if (model.setup) {
     const ModelSetup& s = *model.setup;
@@ -319,6 +360,10 @@ std::map<std::string, std::string> model_metadata(const Model& model) {
       meta["size_classes"] = std::to_string(s.size_classes);
       const double range[2] = {s.size_min, s.size_max};
       meta["size_range"] = number_list(range, 2, 17);
+    }
+    if (s.iconic_shape != vision::IconicShape::Disc) {
+      meta["iconic_shape"] = vision::iconic_shape_name(s.iconic_shape);
+      meta["min_elongation"] = number(s.min_elongation);
     }
   }
   return meta;
@@ -419,6 +464,12 @@ std::optional<LabelNormalization> read_label_normalization(
                    i < 3 ? "velocity bounds within +-10 m/s" : "width bounds within +-1");
     }
   }
+  if (const auto it = meta.find("yaw_rate_limit"); it != meta.end()) {
+    labels.yaw_rate_limit = parse_double(path, "yaw_rate_limit", it->second);
+    if (!(labels.yaw_rate_limit > 0.0 && labels.yaw_rate_limit <= LabelNormalization::kMaxYawRate)) {
+      bad_metadata(path, "yaw_rate_limit", it->second, "a rate in (0, 10] rad/s");
+    }
+  }
   return labels;
 }
 
@@ -450,6 +501,12 @@ Model load_model(const std::filesystem::path& path, const LoadOptions& options) 
   }
   read_input_normalization(meta, path, a.input_channels(), model.input_normalization);
   model.label_normalization = read_label_normalization(meta, path);
+  if (model.label_normalization && model.label_normalization->has_yaw() != a.yaw_output) {
+    throw FormatError(path.string() + ": metadata outputs = " +
+                      quoted_for_message(meta.count("outputs") ? meta.at("outputs") : "(absent)") +
+                      (a.yaw_output ? " without yaw_rate_limit" : " with yaw_rate_limit") +
+                      ": expected yaw_rate_limit exactly when the outputs include yaw_rate");
+  }
   model.setup = setup_from_metadata(meta, path);
   for (const auto& [key, value] : meta) {
     if (!owned_keys().count(key)) model.extra_metadata[key] = value;

@@ -48,6 +48,9 @@ void ModelSetup::validate() const {
       check::fail(kWhere, "size_max", size_max, ">= size_min = " + std::to_string(size_min));
     }
   }
+  if (!(std::isfinite(min_elongation) && min_elongation >= 1.0 && min_elongation <= 20.0)) {
+    check::fail(kWhere, "min_elongation", min_elongation, "a ratio in [1, 20]");
+  }
   if (width_label != WidthLabel::OpeningFraction) {
     check::fail(kWhere, "width_label", static_cast<int>(width_label), "opening_fraction");
   }
@@ -72,6 +75,10 @@ std::string ModelSetup::to_string() const {
     out << ", camera bracket " << bracket_reach << " m, " << size_classes << " size classes over "
         << 1e3 * size_min << "-" << 1e3 * size_max << " mm";
   }
+  if (iconic_shape != vision::IconicShape::Disc) {
+    out << ", iconic " << vision::iconic_shape_name(iconic_shape) << " from elongation "
+        << min_elongation;
+  }
   return out.str();
 }
 
@@ -81,7 +88,8 @@ bool ModelSetup::operator==(const ModelSetup& o) const {
          camera_fov_deg_max == o.camera_fov_deg_max &&
          target_radius_fraction == o.target_radius_fraction &&
          target_reference_fov_deg == o.target_reference_fov_deg &&
-         bracket_reach == o.bracket_reach &&
+         bracket_reach == o.bracket_reach && iconic_shape == o.iconic_shape &&
+         (iconic_shape == vision::IconicShape::Disc || min_elongation == o.min_elongation) &&
          (!bracket() || (size_classes == o.size_classes && size_min == o.size_min &&
                          size_max == o.size_max));
 }

@@ -165,7 +165,7 @@ struct TrainingSession::Impl {
       }
       gradient_a = FloatBuffer(std::size_t(batch) * widest);
       gradient_b = FloatBuffer(std::size_t(batch) * widest);
-      labels = FloatBuffer(std::size_t(batch) * kOutputs);
+      labels = FloatBuffer(std::size_t(batch) * architecture.outputs());
       batch_capacity = batch;
       size_scratch(batch);
     }
@@ -213,6 +213,14 @@ struct TrainingSession::Impl {
     if ((need_labels || !batch.labels.empty()) && batch.labels.size() != b) {
       throw ConfigError("training batch: " + std::to_string(batch.labels.size()) + " labels for " +
                         std::to_string(b) + " pairs");
+    }
+    const std::size_t yaw_wanted = architecture.yaw_output && !batch.labels.empty() ? b : 0;
+    if (batch.yaw_labels.size() != yaw_wanted) {
+      throw ConfigError("training batch: " + std::to_string(batch.yaw_labels.size()) +
+                        " yaw labels for " + std::to_string(b) + " pairs: expected " +
+                        std::to_string(yaw_wanted) +
+                        (architecture.yaw_output ? " (the network has a yaw output)"
+                                                 : " (the network has no yaw output)"));
     }
     const auto check = [&](const ImageView& image, const char* which, std::size_t i) {
       const std::string problem =
@@ -353,11 +361,13 @@ struct TrainingSession::Impl {
 
   double loss(const TrainingBatch& batch, float* d_output) {
     const int b = static_cast<int>(batch.current.size());
+    const int width = architecture.outputs();
     for (int n = 0; n < b; ++n) {
-      std::memcpy(labels.data() + std::size_t(n) * kOutputs, batch.labels[n].data(),
-                  sizeof(float) * kOutputs);
+      float* row = labels.data() + std::size_t(n) * width;
+      std::memcpy(row, batch.labels[n].data(), sizeof(float) * kOutputs);
+      if (architecture.yaw_output) row[kYawOutput] = batch.yaw_labels[n];
     }
-    const std::size_t count = std::size_t(b) * kOutputs;
+    const std::size_t count = std::size_t(b) * width;
     return layers::mse_loss({outputs.back().data(), count}, {labels.data(), count},
                             d_output ? std::span<float>(d_output, count) : std::span<float>());
   }
@@ -598,18 +608,27 @@ double TrainingSession::forward_backward(const Parameters& weights, const Traini
 }
 
 double TrainingSession::evaluate(const Parameters& weights, const TrainingBatch& batch,
-                                 std::span<std::array<float, 4>> outputs) {
+                                 std::span<std::array<float, 4>> outputs,
+                                 std::span<float> yaw_outputs) {
   impl_->check_weights(weights);
   const bool shared = impl_->check_batch(batch, /*need_labels=*/false);
   if (!outputs.empty() && outputs.size() != batch.current.size()) {
     throw ConfigError("training session: evaluate() got " + std::to_string(outputs.size()) +
                       " output slots for " + std::to_string(batch.current.size()) + " pairs");
   }
+  const int width = impl_->architecture.outputs();
+  if (!yaw_outputs.empty() &&
+      (!impl_->architecture.yaw_output || yaw_outputs.size() != batch.current.size())) {
+    throw ConfigError("training session: evaluate() got " + std::to_string(yaw_outputs.size()) +
+                      " yaw output slots for " + std::to_string(batch.current.size()) +
+                      " pairs" + (impl_->architecture.yaw_output ? "" : " of a network without yaw"));
+  }
   impl_->forward(weights, batch, shared, /*train=*/false, 0);
   const float* y = impl_->outputs.back().data();
   for (std::size_t n = 0; n < outputs.size(); ++n) {
-    for (int k = 0; k < kOutputs; ++k) outputs[n][k] = y[n * kOutputs + k];
+    for (int k = 0; k < kOutputs; ++k) outputs[n][k] = y[n * width + k];
   }
+  for (std::size_t n = 0; n < yaw_outputs.size(); ++n) yaw_outputs[n] = y[n * width + kYawOutput];
   return batch.labels.empty() ? 0.0 : impl_->loss(batch, nullptr);
 }
 

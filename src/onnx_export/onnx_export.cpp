@@ -204,6 +204,15 @@ constexpr std::string_view kOutputText =
     "raw float32 [batch, 4]: normalised [vx, vy, vz, width]; physical = action_min + raw * "
     "(action_max - action_min) per component (metadata), vx, vy, vz in m/s in the camera "
     "frame";
+constexpr std::string_view kYawOutputText =
+    "raw float32 [batch, 5]: normalised [vx, vy, vz, width, yaw_rate]; the first four as "
+    "physical = action_min + raw * (action_max - action_min) (metadata), vx, vy, vz in m/s in "
+    "the camera frame; yaw_rate = (2 raw - 1) * yaw_rate_limit (metadata), rad/s about the "
+    "optical axis";
+
+std::string output_text(const nn::Architecture& a) {
+  return std::string(a.yaw_output ? kYawOutputText : kOutputText);
+}
 
 void write_metadata(onnx::ModelProto& proto, const nn::Model& model) {
   const auto add = [&](const std::string& key, const std::string& value) {
@@ -214,7 +223,7 @@ void write_metadata(onnx::ModelProto& proto, const nn::Model& model) {
   for (const auto& [key, value] : nn::model_metadata(model)) add(key, value);
   add("onnx_input_layout", layout_text(model.architecture));
   add("onnx_input_normalization", std::string(kNormalizationText));
-  add("onnx_output", std::string(kOutputText));
+  add("onnx_output", output_text(model.architecture));
 }
 
 }  // namespace
@@ -253,12 +262,12 @@ std::string onnx_model_bytes(const nn::Model& model, const OnnxExportOptions& op
   graph.set_name("seegrasp_siamese_alexnet");
   const std::string input_doc = layout_text(a) + "; normalised: " + std::string(kNormalizationText);
   graph.set_doc_string("inputs current and target: " + input_doc + ". output " +
-                       std::string(kOutputText) + ".");
+                       output_text(a) + ".");
   GraphWriter g(graph);
   const std::int64_t c = a.input_channels(), s = a.input_size;
   g.value(true, "current", {c, s, s}, options.batch, "the camera's iconic image now; " + input_doc);
   g.value(true, "target", {c, s, s}, options.batch, "the target image; " + input_doc);
-  g.value(false, "raw", {nn::kOutputs}, options.batch, std::string(kOutputText));
+  g.value(false, "raw", {a.outputs()}, options.batch, output_text(a));
   write_initializers(g, model);
   const std::string current = write_branch(g, a, "current");
   const std::string target = write_branch(g, a, "target");

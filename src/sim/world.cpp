@@ -120,7 +120,13 @@ void World::set_held_orientation(const Eigen::Matrix3d& base_R_camera) {
   impl_->grasp_distance = -1.0;
 }
 
-StepReport World::step(const Eigen::Vector3d& tool_velocity) {
+StepReport World::step(const Eigen::Vector3d& tool_velocity) { return step(tool_velocity, 0.0); }
+
+StepReport World::step(const Eigen::Vector3d& tool_velocity, double yaw_rate) {
+  if (!std::isfinite(yaw_rate)) {
+    throw ConfigError("World::step: yaw_rate = " + std::to_string(yaw_rate) +
+                      " rad/s: expected a finite number");
+  }
   if (!tool_velocity.allFinite()) {
     std::ostringstream out;
     out << "World::step: tool_velocity = (" << tool_velocity.transpose()
@@ -129,8 +135,14 @@ StepReport World::step(const Eigen::Vector3d& tool_velocity) {
   }
   Impl& w = *impl_;
   StepReport report;
+  const Eigen::Vector3d w_tool(0.0, 0.0, yaw_rate);
   for (int s = 0; s < w.config.substeps_per_tick; ++s) {
-    report.command = w.controller.solve(w.state, tool_velocity, &w.held, w.dt);
+    if (yaw_rate != 0.0) {
+      w.held = w.held * Eigen::AngleAxisd(yaw_rate * w.dt, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+      report.command = w.controller.solve(w.state, tool_velocity, &w.held, w.dt, w_tool);
+    } else {
+      report.command = w.controller.solve(w.state, tool_velocity, &w.held, w.dt);
+    }
     w.physics_step(report.command.joint_velocities);
   }
   report.max_tracking_error = w.tracking_error();

@@ -73,6 +73,11 @@ void BatchLoader::fill(LoadedBatch& batch, std::uint64_t k) {
   for (std::size_t i = 0; i < n; ++i) {
     std::memcpy(batch.labels[i].data(), batch.raw_labels.data() + 4 * i, 4 * sizeof(float));
   }
+  batch.yaw_labels.resize(reader_.has_yaw() ? n : 0);
+  for (std::size_t i = 0; i < batch.yaw_labels.size(); ++i) {
+    const dataset::SampleRef& ref = batch.refs[i];
+    batch.yaw_labels[i] = reader_.yaw_actions(ref.demo)[ref.index];
+  }
   batch.current.resize(n);
   for (std::size_t i = 0; i < n; ++i) {
     batch.current[i] = {batch.images.data() + i * bytes, format.height, format.width,

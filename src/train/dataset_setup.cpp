@@ -81,6 +81,18 @@ std::optional<nn::ModelSetup> setup_from_env_args(const std::string& env_args,
     s.size_min = number_at(root, "object.radius_min_m", name);
     s.size_max = number_at(root, "object.radius_max_m", name);
   }
+  if (const Json* shape = at_path(root, "image.shape")) {
+    if (!shape->is_string()) {
+      throw FormatError(name + ": env_args image.shape = " + shape->dump() +
+                        ": expected \"disc\" or \"ellipse\"");
+    }
+    try {
+      s.iconic_shape = vision::parse_iconic_shape(shape->get<std::string>(), "env_args image.shape");
+    } catch (const ConfigError& e) {
+      throw FormatError(name + ": " + e.what());
+    }
+    s.min_elongation = number_at(root, "image.min_elongation", name);
+  }
   try {
     s.validate();
   } catch (const ConfigError& e) {

@@ -153,11 +153,19 @@ struct Trainer::Impl {
             std::to_string(f.height) + "-pixel images");
         model.architecture.input_size = f.height;
       }
+      if (a.yaw_output != reader.has_yaw()) {
+        throw ConfigError(config.init.string() + ": a network " +
+                          (a.yaw_output ? "with" : "without") + " a yaw output, but " +
+                          reader.name() + (reader.has_yaw() ? " has" : " has no") +
+                          " yaw labels: start from a model with the dataset's output set, or "
+                          "from random weights (no --init)");
+      }
       identity.init_hash = detail::hash_file(config.init);
     } else {
       nn::Architecture a = nn::Architecture::preset(config.preset);
       a.input_size = f.height;
       a.pixel_format = format;
+      a.yaw_output = reader.has_yaw();  // the network outputs what the dataset labels
       model = nn::Model::random(a, stream_seed(config.seed, kWeightsStream));
     }
     if (config.dropout >= 0) model.architecture.dropout = config.dropout;
@@ -165,6 +173,7 @@ struct Trainer::Impl {
     nn::LabelNormalization labels;
     labels.action_min = reader.action_min();
     labels.action_max = reader.action_max();
+    labels.yaw_rate_limit = reader.yaw_rate_limit();
     labels.validate();
     model.label_normalization = labels;
     // What the labels mean on a robot, from how the dataset was made (an --init model's own
@@ -292,8 +301,11 @@ struct Trainer::Impl {
     const std::uint64_t b = std::uint64_t(config.batch_size);
     const std::uint64_t batches = (n + b - 1) / b;
     // Sums in double, batch by batch in file order: the same figures for any thread count.
-    std::array<double, 8> sums{};  // sse[4], sse of final samples, count, count final, spare
+    // sse[4], sse of final samples, count, count final, sse of the yaw output
+    std::array<double, 8> sums{};
     std::vector<std::array<float, 4>> outputs;
+    std::vector<float> yaw_outputs;
+    const bool yaw = model.architecture.yaw_output;
     {
       BatchLoader loader(
           reader, *targets, batches,
@@ -310,7 +322,8 @@ struct Trainer::Impl {
         const LoadedBatch& batch = loader.next();
         if (batch.size() == 0) continue;
         outputs.resize(batch.size());
-        session->evaluate(model.weights, batch.view(), outputs);
+        yaw_outputs.resize(yaw ? batch.size() : 0);
+        session->evaluate(model.weights, batch.view(), outputs, yaw_outputs);
         for (std::size_t i = 0; i < batch.size(); ++i) {
           const auto& ref = batch.refs[i];
           const std::uint64_t length = reader.demo(ref.demo).num_samples;
@@ -319,6 +332,11 @@ struct Trainer::Impl {
           for (int c = 0; c < 4; ++c) {
             const double e = double(outputs[i][c]) - double(batch.labels[i][c]);
             sums[c] += e * e;
+            sample += e * e;
+          }
+          if (yaw) {
+            const double e = double(yaw_outputs[i]) - double(batch.yaw_labels[i]);
+            sums[7] += e * e;
             sample += e * e;
           }
           if (final) {
@@ -337,8 +355,13 @@ struct Trainer::Impl {
       v.mse[c] = sums[c] / std::max(1.0, sums[5]);
       total += sums[c];
     }
-    v.loss = total / (4.0 * std::max(1.0, sums[5]));
-    v.loss_final = sums[4] / (4.0 * std::max(1.0, sums[6]));
+    const double outputs_per_sample = model.architecture.outputs();
+    if (yaw) {
+      v.yaw_mse = sums[7] / std::max(1.0, sums[5]);
+      total += sums[7];
+    }
+    v.loss = total / (outputs_per_sample * std::max(1.0, sums[5]));
+    v.loss_final = sums[4] / (outputs_per_sample * std::max(1.0, sums[6]));
     return v;
   }
 

@@ -14,6 +14,7 @@ void IconicConfig::validate() const {
   if (size < 8 || size > 4096) check::fail("IconicConfig", "size", size, "an integer in [8, 4096]");
   if (channels != 1 && channels != 3) check::fail("IconicConfig", "channels", channels, "1 or 3");
   check::non_negative("IconicConfig", "min_radius_px", min_radius_px);
+  check::in_range("IconicConfig", "min_elongation", min_elongation, 1.0, kMaxElongation);
 }
 
 const char* to_string(DetectionStatus status) {
@@ -54,7 +55,7 @@ cv::Point2d SourceCrop::to_iconic(cv::Point2d p) const {
 }
 
 Circle SourceCrop::to_iconic(const Circle& c) const {
-  return Circle{to_iconic(c.centre), c.radius * scale};
+  return Circle{to_iconic(c.centre), c.radius * scale, c.elongation, c.angle};
 }
 
 namespace {
@@ -75,16 +76,19 @@ void clear(cv::Mat& out) {
 
 bool finite_circle(const Circle& c) {
   return std::isfinite(c.centre.x) && std::isfinite(c.centre.y) && std::isfinite(c.radius) &&
-         c.radius >= 0;
+         c.radius >= 0 && std::isfinite(c.elongation) && c.elongation >= 1.0 &&
+         std::isfinite(c.angle);
 }
 
 // The disc can light a pixel only if it reaches within half a pixel of it: the image square
 // [-0.5, size - 0.5]^2 grown by nothing more (coverage is zero at radius + 0.5 from the centre).
+// An ellipse is bounded by the circle of its major semi-axis (conservative: an ellipse beside
+// a corner may count as in view with nothing lit, and is then drawn as nothing).
 bool touches_image(const Circle& c, int size) {
   const double lo = 0.0, hi = size - 1.0;
   const double dx = c.centre.x < lo ? lo - c.centre.x : (c.centre.x > hi ? c.centre.x - hi : 0.0);
   const double dy = c.centre.y < lo ? lo - c.centre.y : (c.centre.y > hi ? c.centre.y - hi : 0.0);
-  const double reach = c.radius + 0.5;
+  const double reach = c.radius * std::sqrt(c.elongation) + 0.5;
   return dx * dx + dy * dy < reach * reach;
 }
 
@@ -98,6 +102,11 @@ Detection finish(const Circle& source_circle, cv::Size source, const IconicConfi
   }
   d.source = source_circle;
   d.iconic = SourceCrop::for_sizes(source, config.size).to_iconic(source_circle);
+  d.iconic.elongation = std::min(d.iconic.elongation, kMaxElongation);
+  if (config.shape == IconicShape::Disc || d.iconic.elongation < config.min_elongation) {
+    d.iconic.elongation = 1.0;  // what is drawn: the disc
+    d.iconic.angle = 0.0;
+  }
   if (d.iconic.radius < config.min_radius_px || d.iconic.radius <= 0.0) {
     d.status = DetectionStatus::TooSmall;
   } else if (!touches_image(d.iconic, config.size)) {
@@ -123,6 +132,45 @@ int pixel_index(double v, int n) {
   return static_cast<int>(std::clamp(v, -1.0, static_cast<double>(n)));
 }
 
+// The ellipse of draw_disc's contract. The coverage of a pixel is 0.5 minus its signed distance
+// to the boundary, that distance taken to first order: (rho - 1) / |grad rho| with rho the
+// ellipse's normalised radius; exact on a circle, within a few percent of a pixel at the
+// elongations a box shows.
+void draw_ellipse(const Circle& c, cv::Mat& out) {
+  const int channels = out.channels();
+  const double root = std::sqrt(std::min(c.elongation, kMaxElongation));
+  const double a = c.radius * root, b = c.radius / root;  // semi-axes, px
+  const double cos_a = std::cos(c.angle), sin_a = std::sin(c.angle);
+  // The axis-aligned half extents of the ellipse, grown by the half pixel of its edge.
+  const double half_w = std::sqrt(a * a * cos_a * cos_a + b * b * sin_a * sin_a) + 0.5;
+  const double half_h = std::sqrt(a * a * sin_a * sin_a + b * b * cos_a * cos_a) + 0.5;
+  const int row_lo = std::max(0, pixel_index(std::ceil(c.centre.y - half_h), out.rows));
+  const int row_hi = std::min(out.rows - 1, pixel_index(std::floor(c.centre.y + half_h), out.rows));
+  const int col_lo = std::max(0, pixel_index(std::ceil(c.centre.x - half_w), out.cols));
+  const int col_hi = std::min(out.cols - 1, pixel_index(std::floor(c.centre.x + half_w), out.cols));
+  for (int row = row_lo; row <= row_hi; ++row) {
+    const double dy = row - c.centre.y;
+    std::uint8_t* p = out.ptr<std::uint8_t>(row);
+    for (int col = col_lo; col <= col_hi; ++col) {
+      const double dx = col - c.centre.x;
+      const double u = (dx * cos_a + dy * sin_a) / a;   // along the major axis, in semi-axes
+      const double v = (-dx * sin_a + dy * cos_a) / b;  // along the minor axis
+      const double rho = std::sqrt(u * u + v * v);
+      double distance;  // px, signed: < 0 inside
+      if (rho < 1e-9) {
+        distance = -b;
+      } else {
+        const double gu = u / (a * rho), gv = v / (b * rho);  // grad rho, 1/px
+        distance = (rho - 1.0) / std::sqrt(gu * gu + gv * gv);
+      }
+      const std::uint8_t value = coverage_byte(0.5 - distance);
+      if (value == 0) continue;
+      std::uint8_t* px = p + static_cast<std::ptrdiff_t>(col) * channels;
+      for (int ch = 0; ch < channels; ++ch) px[ch] = value;
+    }
+  }
+}
+
 }  // namespace
 
 void draw_disc(const Circle& c, cv::Mat& out) {
@@ -134,6 +182,10 @@ void draw_disc(const Circle& c, cv::Mat& out) {
   }
   clear(out);
   if (!finite_circle(c) || c.radius <= 0) return;
+  if (c.elongation > 1.0) {
+    draw_ellipse(c, out);
+    return;
+  }
   const int channels = out.channels();
   const double outer = c.radius + 0.5;
   const double inner = c.radius - 0.5;

@@ -108,6 +108,44 @@ void expect_round_trip(int channels) {
 TEST(DatasetWriter, RoundTripsEveryArrayAndAttributeInGray) { expect_round_trip(1); }
 TEST(DatasetWriter, RoundTripsEveryArrayAndAttributeInRgb) { expect_round_trip(3); }
 
+TEST(DatasetWriter, YawLabelsRoundTripAndComeWithTheirRangeOrNotAtAll) {
+  TempDir dir;
+  WriterConfig config = small_config(16, 1);
+  config.yaw_rate_limit = 0.8;
+  {
+    Writer writer(dir / "yaw.h5", config);
+    Demo plain = make_demo(0, 4, config.image);
+    EXPECT_THROW(writer.add_demo(0, plain), ConfigError) << "a yaw dataset needs every demo's";
+    for (std::size_t i = 0; i < 3; ++i) {
+      Demo d = make_demo(i, 4, config.image);
+      for (std::size_t k = 0; k < d.num_samples; ++k) d.yaw_actions.push_back(0.1f * (i + k));
+      writer.add_demo(i, std::move(d));
+    }
+    writer.finish();
+  }
+  const Reader reader(dir / "yaw.h5");
+  EXPECT_TRUE(reader.has_yaw());
+  EXPECT_EQ(reader.yaw_rate_limit(), 0.8);
+  for (std::uint32_t i = 0; i < 3; ++i) {
+    const auto yaw = reader.yaw_actions(i);
+    ASSERT_EQ(yaw.size(), 4u);
+    for (std::size_t k = 0; k < 4; ++k) EXPECT_EQ(yaw[k], 0.1f * (i + k));
+  }
+  // A dataset without yaw has none, and refuses a demo carrying them.
+  const WriterConfig plain_config = small_config(16, 1);
+  write_dataset(dir / "plain.h5", plain_config, 2, 4);
+  EXPECT_FALSE(Reader(dir / "plain.h5").has_yaw());
+  EXPECT_TRUE(Reader(dir / "plain.h5").yaw_actions(0).empty());
+  Writer other(dir / "other.h5", plain_config);
+  Demo with = make_demo(0, 2, plain_config.image);
+  with.yaw_actions = {0.5f, 0.5f};
+  EXPECT_THROW(other.add_demo(0, with), ConfigError);
+  with.yaw_actions = {0.5f, 1.5f};
+  EXPECT_THROW(with.validate(plain_config.image), ConfigError) << "outside [0, 1]";
+  config.yaw_rate_limit = -1.0;
+  EXPECT_THROW(config.validate(), ConfigError);
+}
+
 TEST(DatasetWriter, ValidatesItsConfigNamingTheField) {
   const auto message = [](WriterConfig c) -> std::string {
     try {

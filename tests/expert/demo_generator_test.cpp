@@ -8,6 +8,8 @@
 
 #include "expert_test_util.hpp"
 #include "seegrasp/core/error.hpp"
+#include "seegrasp/expert/hand_turn.hpp"
+#include "seegrasp/sim/grasp_axis.hpp"
 #include "seegrasp/sim/sphere_renderer.hpp"
 #include "seegrasp/sim/world.hpp"
 #include "seegrasp/vision/circle.hpp"
@@ -521,6 +523,39 @@ TEST(DemoGenerator, PerCameraTargetsKeepOneStoppingDistanceAndEndAtEachCamerasDi
   } catch (const ConfigError& e) {
     EXPECT_NE(std::string(e.what()).find("per_camera_target"), std::string::npos) << e.what();
   }
+}
+
+// With turn_hand the expert turns a box's closing direction to its grasp axis, and the fifth
+// label is its yaw rate: a function of the grasp axis the recorded camera pose sees.
+TEST(DemoGenerator, TurningTheHandLabelsTheYawRateOfTheGraspAxisTheCameraSees) {
+  GeneratorConfig config = small_config();
+  config.object.shapes = {sim::ObjectShape::Kind::Box};
+  config.turn_hand = true;
+  config.image.shape = vision::IconicShape::Ellipse;
+  DemoGenerator generator(config, panda());
+  int turned = 0;
+  for (std::uint64_t i = 0; i < 6; ++i) {
+    const DemoResult r = generator.generate(21, i);
+    ASSERT_TRUE(r.converged) << "demo " << i;
+    const dataset::Demo& d = r.demo;
+    ASSERT_EQ(d.yaw_actions.size(), d.num_samples);
+    double largest = 0.0, last_angle = 0.0;
+    for (std::size_t k = 0; k < d.num_samples; ++k) {
+      const Eigen::Isometry3d base_T_camera = test::pose_from(&d.states.camera_pose[7 * k]);
+      const Eigen::Matrix3d camera_R_object = base_T_camera.linear().transpose() * r.start.base_R_object;
+      const double angle = sim::grasp_axis_angle(r.start.object, camera_R_object).value_or(0.0);
+      const double rate = (2.0 * d.yaw_actions[k] - 1.0) * config.yaw_rate_limit;
+      EXPECT_NEAR(rate, expert_yaw_rate(angle, config.hand_turn), 1e-5) << i << ":" << k;
+      largest = std::max(largest, std::abs(rate));
+      last_angle = angle;
+    }
+    EXPECT_LE(std::abs(last_angle), config.hand_turn.aligned) << "ends lined up, demo " << i;
+    turned += largest > 0.3 ? 1 : 0;
+  }
+  EXPECT_GE(turned, 3) << "boxes at random yaw: most demonstrations turn";
+  // Without turn_hand: no yaw labels.
+  DemoGenerator plain(small_config(), panda());
+  EXPECT_TRUE(plain.generate(21, 0).demo.yaw_actions.empty());
 }
 
 TEST(DemoGenerator, RejectsABadConfiguration) {

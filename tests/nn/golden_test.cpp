@@ -92,7 +92,7 @@ TEST_P(Golden_, ForwardMatchesPyTorch) {
               GetParam().c_str(), relative(pair, expected), relative(tick, expected));
   TrainingSession training(g.model.architecture, g.model.input_normalization, {.threads = 2});
   std::vector<std::array<float, 4>> out(g.batch);
-  const double loss = training.evaluate(g.model.weights, {g.current(), g.target(), g.labels}, out);
+  const double loss = training.evaluate(g.model.weights, {g.current(), g.target(), g.labels, {}}, out);
   EXPECT_LE(relative({&out[0][0], expected.size()}, expected), 1e-4);
   EXPECT_NEAR(loss, g.tensor("loss")[0], 1e-4 * g.tensor("loss")[0]);
 }
@@ -104,7 +104,7 @@ TEST_P(Golden_, GradientsMatchPyTorchWithSharedAndPerSampleTargets) {
   for (const auto targets : {g.target(), std::span<const ImageView>(repeated)}) {
     Gradients grads(g.model.architecture);
     const double loss =
-        training.forward_backward(g.model.weights, {g.current(), targets, g.labels}, grads);
+        training.forward_backward(g.model.weights, {g.current(), targets, g.labels, {}}, grads);
     EXPECT_NEAR(loss, g.tensor("loss")[0], 1e-4 * g.tensor("loss")[0]);
     double worst = 0;
     for (const auto& t : grads.tensors()) {
@@ -134,7 +134,7 @@ TEST_P(Golden_, Bf16GradientsMatchPyTorchWithinBf16PrecisionOrTorchsOwnBf16) {
                            {.threads = 2, .precision = TrainingPrecision::Bf16});
   Gradients grads(g.model.architecture);
   const double loss =
-      training.forward_backward(g.model.weights, {g.current(), g.target(), g.labels}, grads);
+      training.forward_backward(g.model.weights, {g.current(), g.target(), g.labels, {}}, grads);
   EXPECT_NEAR(loss, g.tensor("loss")[0], bound * g.tensor("loss")[0]);
   double worst = 0, torch_worst = 0;
   for (const auto& t : grads.tensors()) {

@@ -145,9 +145,9 @@ TEST(TrainingSession, SteadyStateStepAllocatesNothing) {
     if (!training_precision_supported(precision)) continue;
     TrainingSession training(arch, {}, {.threads = 2, .precision = precision});
     Gradients g(arch);
-    training.forward_backward(model.weights, {current, target, labels}, g, 1);
+    training.forward_backward(model.weights, {current, target, labels, {}}, g, 1);
     const test::AllocationScope scope;
-    training.forward_backward(model.weights, {current, target, labels}, g, 2);
+    training.forward_backward(model.weights, {current, target, labels, {}}, g, 2);
     EXPECT_EQ(scope.count(), 0u) << training_precision_name(precision);
   }
 }

@@ -319,6 +319,60 @@ TEST_F(ModelFile, ExtraMetadataCannotShadowTheFormatsKeys) {
   EXPECT_THROW(save_model(model, path("x.safetensors")), ConfigError);
 }
 
+TEST_F(ModelFile, YawOutputAndEllipseRoundTripAndOlderFilesHaveNeither) {
+  Architecture a = small();
+  a.yaw_output = true;
+  Model model = Model::random(a, 3);
+  model.label_normalization = LabelNormalization{{-0.5, -0.5, -0.5, 0.0}, {0.5, 0.5, 0.5, 1.0}};
+  EXPECT_THROW(model.validate(), ConfigError) << "a yaw network needs the yaw's label range";
+  model.label_normalization->yaw_rate_limit = 0.8;
+  model.setup = ModelSetup{};
+  model.setup->iconic_shape = vision::IconicShape::Ellipse;
+  model.setup->min_elongation = 1.2;
+  save_model(model, path("yaw.safetensors"));
+  const Model back = load_model(path("yaw.safetensors"));
+  EXPECT_TRUE(back.architecture.yaw_output);
+  EXPECT_EQ(back.architecture.outputs(), 5);
+  EXPECT_EQ(back.weights.head_weight(back.architecture.head_layers() - 1).shape[0], 5);
+  EXPECT_EQ(back.label_normalization->yaw_rate_limit, 0.8);
+  EXPECT_EQ(*back.setup, *model.setup);
+  const auto meta = safetensors::Reader::open(path("yaw.safetensors")).metadata();
+  EXPECT_EQ(meta.at("outputs"), "vx,vy,vz,width,yaw_rate");
+  EXPECT_EQ(meta.at("iconic_shape"), "ellipse");
+  EXPECT_NEAR(back.label_normalization->yaw_to_physical(1.0f), 0.8, 1e-12);
+  EXPECT_NEAR(back.label_normalization->yaw_to_physical(back.label_normalization->yaw_to_normalized(-0.3)),
+              -0.3, 1e-6);
+
+  // A file from before the yaw output: no "outputs" key, four outputs, the disc.
+  Model old = Model::random(small(), 3);
+  old.label_normalization = LabelNormalization{{-0.5, -0.5, -0.5, 0.0}, {0.5, 0.5, 0.5, 1.0}};
+  old.setup = ModelSetup{};
+  auto old_meta = model_metadata(old);
+  old_meta.erase("outputs");
+  write_raw(path("old.safetensors"), old, old_meta);
+  const Model four = load_model(path("old.safetensors"));
+  EXPECT_FALSE(four.architecture.yaw_output);
+  EXPECT_FALSE(four.label_normalization->has_yaw());
+  EXPECT_EQ(four.setup->iconic_shape, vision::IconicShape::Disc);
+
+  // The output set and the yaw's range come together; the tensors must have the rows.
+  auto meta5 = model_metadata(model);
+  meta5.erase("yaw_rate_limit");
+  write_raw(path("no_limit.safetensors"), model, meta5);
+  EXPECT_NE(error_of([&] { load_model(path("no_limit.safetensors")); }).find("yaw_rate_limit"),
+            std::string::npos);
+  auto meta_bad = model_metadata(model);
+  meta_bad["outputs"] = "vx,vy,vz,width,roll";
+  write_raw(path("bad.safetensors"), model, meta_bad);
+  EXPECT_NE(error_of([&] { load_model(path("bad.safetensors")); }).find("metadata outputs"),
+            std::string::npos);
+  write_raw(path("rows.safetensors"), old, model_metadata(model));
+  EXPECT_NE(error_of([&] { load_model(path("rows.safetensors")); }).find("head."), std::string::npos);
+  // Without metadata, the last layer's rows tell.
+  write_raw(path("torch.safetensors"), model, {});
+  EXPECT_TRUE(load_model(path("torch.safetensors"), {.input_size = 64}).architecture.yaw_output);
+}
+
 TEST_F(ModelFile, SetupRoundTripsAndAFileWithoutItHasNone) {
   Model model = Model::random(small(), 3);
   model.label_normalization = LabelNormalization{{-0.5, -0.5, -0.5, 0.0}, {0.5, 0.5, 0.5, 1.0}};

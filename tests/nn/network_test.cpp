@@ -49,7 +49,8 @@ std::vector<std::array<float, 4>> random_labels(int count, std::uint64_t seed) {
 
 double reference_loss(const Model& m, const reference::Weights& w, const Images& current,
                       const Images& target, const std::vector<std::array<float, 4>>& labels,
-                      reference::Rounding round = nullptr) {
+                      reference::Rounding round = nullptr,
+                      const std::vector<float>& yaw_labels = {}) {
   double sum = 0;
   const int b = static_cast<int>(current.views.size());
   for (int n = 0; n < b; ++n) {
@@ -58,8 +59,9 @@ double reference_loss(const Model& m, const reference::Weights& w, const Images&
                                      reference::preprocess(current.views[n], m.input_normalization),
                                      reference::preprocess(t, m.input_normalization), round);
     for (int k = 0; k < 4; ++k) sum += (y[k] - labels[n][k]) * (y[k] - labels[n][k]);
+    if (m.architecture.yaw_output) sum += (y[4] - yaw_labels[n]) * (y[4] - yaw_labels[n]);
   }
-  return sum / (4.0 * b);
+  return sum / (double(m.architecture.outputs()) * b);
 }
 
 double max_relative_difference(const Parameters& a, const Parameters& b) {
@@ -117,7 +119,7 @@ TEST_P(Network, TrainingForwardMatchesInference) {
   Images current(3, model.architecture, 300), target(3, model.architecture, 400);
   TrainingSession training(model.architecture, model.input_normalization, {.threads = 2});
   std::vector<std::array<float, 4>> out(3);
-  training.evaluate(model.weights, {current.views, target.views, {}}, out);
+  training.evaluate(model.weights, {current.views, target.views, {}, {}}, out);
   InferenceSession inference(model, {.threads = 2});
   for (int n = 0; n < 3; ++n) {
     const RawOutput y = inference.predict_pair(current.views[n], target.views[n]);
@@ -128,16 +130,24 @@ TEST_P(Network, TrainingForwardMatchesInference) {
 // d loss / d w against central differences of the double reference, on sampled coordinates of
 // every tensor. A coordinate whose difference quotient changes with the step sits on a ReLU or
 // max-pool kink and is skipped (rare: the step is 1e-5).
-void check_gradients_by_finite_differences(PixelFormat format, bool shared) {
-  Model model = Model::random(tiny(format), 4);
+void check_gradients_by_finite_differences(PixelFormat format, bool shared, bool yaw = false) {
+  Architecture a = tiny(format);
+  a.yaw_output = yaw;
+  Model model = Model::random(a, 4);
   Images current(2, model.architecture, 500), target(shared ? 1 : 2, model.architecture, 600);
   const auto labels = random_labels(2, 7);
+  const std::vector<float> yaw_labels = yaw ? std::vector<float>{0.2f, 0.9f} : std::vector<float>{};
   TrainingSession training(model.architecture, model.input_normalization, {.threads = 2});
   Gradients g(model.architecture);
-  const double loss =
-      training.forward_backward(model.weights, {current.views, target.views, labels}, g);
+  const double loss = training.forward_backward(
+      model.weights, {current.views, target.views, labels, yaw_labels}, g);
 
   reference::Weights w(model.weights);
+  const auto reference_loss = [&](const Model& m, const reference::Weights& weights,
+                                  const Images& c, const Images& t,
+                                  const std::vector<std::array<float, 4>>& l) {
+    return seegrasp::nn::reference_loss(m, weights, c, t, l, nullptr, yaw_labels);
+  };
   EXPECT_NEAR(loss, reference_loss(model, w, current, target, labels), 1e-6 * (1 + loss));
   Rng pick(8);
   int checked = 0, skipped = 0;
@@ -181,6 +191,41 @@ TEST_P(Network, GradientsMatchFiniteDifferencesWithPerSampleTargets) {
   check_gradients_by_finite_differences(GetParam(), /*shared=*/false);
 }
 
+// The fifth output (the yaw rate) joins the loss and its gradient reaches every weight.
+TEST_P(Network, GradientsMatchFiniteDifferencesWithTheYawOutput) {
+  check_gradients_by_finite_differences(GetParam(), /*shared=*/true, /*yaw=*/true);
+}
+
+TEST_P(Network, YawOutputOfTrainingAndInferenceAgree) {
+  Architecture a = tiny(GetParam());
+  a.yaw_output = true;
+  const Model model = Model::random(a, 11);
+  Images current(3, model.architecture, 900), target(1, model.architecture, 901);
+  TrainingSession training(model.architecture, model.input_normalization, {.threads = 2});
+  std::vector<std::array<float, 4>> out(3);
+  std::vector<float> yaw(3);
+  training.evaluate(model.weights, {current.views, target.views, {}, {}}, out, yaw);
+  InferenceSession inference(model, {.threads = 2});
+  inference.set_target(target.views[0]);
+  for (int n = 0; n < 3; ++n) {
+    const RawOutput y = inference.predict(current.views[n]);
+    const auto all = inference.last_outputs();
+    ASSERT_EQ(all.size(), 5u);
+    for (int k = 0; k < 4; ++k) EXPECT_EQ(all[k], y[k]);
+    EXPECT_NEAR(all[4], yaw[n], 1e-6 + 1e-5 * std::abs(yaw[n]));
+  }
+  // A batch without its yaw labels is refused for a yaw network, and one with them for another.
+  Gradients g(model.architecture);
+  const auto labels = random_labels(3, 2);
+  EXPECT_THROW(training.forward_backward(model.weights, {current.views, target.views, labels, {}}, g),
+               ConfigError);
+  TrainingSession plain(tiny(GetParam()), model.input_normalization, {.threads = 2});
+  const Model four = Model::random(tiny(GetParam()), 11);
+  Gradients g4(four.architecture);
+  EXPECT_THROW(plain.forward_backward(four.weights, {current.views, target.views, labels, yaw}, g4),
+               ConfigError);
+}
+
 // The bf16 forward pass against the reference with every product's operands rounded as the
 // kernels round them: only float32 summation differs (and, rarely, an activation whose float32
 // and double values round to different bf16 neighbours), while bf16 itself moves the loss far
@@ -194,7 +239,7 @@ TEST_P(Network, Bf16ForwardMatchesTheReferenceWithRoundedOperands) {
                            {.threads = 2, .precision = TrainingPrecision::Bf16});
   Gradients g(model.architecture);
   const double loss =
-      training.forward_backward(model.weights, {current.views, target.views, labels}, g);
+      training.forward_backward(model.weights, {current.views, target.views, labels, {}}, g);
   const reference::Weights w(model.weights);
   const double rounded = reference_loss(model, w, current, target, labels, reference::bf16_round);
   const double exact = reference_loss(model, w, current, target, labels);
@@ -289,9 +334,9 @@ TEST(TrainingSession, SharedTargetGivesTheGradientOfTheRepeatedTarget) {
   TrainingSession training(model.architecture, {}, {.threads = 2});
   Gradients shared(model.architecture), separate(model.architecture);
   const double l1 =
-      training.forward_backward(model.weights, {current.views, one.views, labels}, shared);
+      training.forward_backward(model.weights, {current.views, one.views, labels, {}}, shared);
   const double l2 =
-      training.forward_backward(model.weights, {current.views, repeated, labels}, separate);
+      training.forward_backward(model.weights, {current.views, repeated, labels, {}}, separate);
   EXPECT_NEAR(l1, l2, 1e-6 * l1);
   EXPECT_LT(max_relative_difference(shared, separate), 1e-5);
 }
@@ -310,7 +355,7 @@ TEST(TrainingSession, StepIsBitIdenticalForAnyThreadCount) {
       TrainingSession training(a, {}, {.threads = threads, .precision = precision});
       Gradients g(a);
       losses.push_back(
-          training.forward_backward(model.weights, {current.views, target.views, labels}, g, 77));
+          training.forward_backward(model.weights, {current.views, target.views, labels, {}}, g, 77));
       results.push_back(std::move(g));
     }
     for (std::size_t r = 1; r < results.size(); ++r) {
@@ -333,18 +378,18 @@ TEST(TrainingSession, DropoutIsSeededAndOffInEvaluation) {
   TrainingSession training(a, {}, {.threads = 2});
   Gradients g1(a), g2(a), g3(a);
   const double l1 =
-      training.forward_backward(model.weights, {current.views, target.views, labels}, g1, 1);
+      training.forward_backward(model.weights, {current.views, target.views, labels, {}}, g1, 1);
   const double l2 =
-      training.forward_backward(model.weights, {current.views, target.views, labels}, g2, 1);
+      training.forward_backward(model.weights, {current.views, target.views, labels, {}}, g2, 1);
   const double l3 =
-      training.forward_backward(model.weights, {current.views, target.views, labels}, g3, 2);
+      training.forward_backward(model.weights, {current.views, target.views, labels, {}}, g3, 2);
   EXPECT_EQ(l1, l2);
   EXPECT_NE(l1, l3);
-  const double e1 = training.evaluate(model.weights, {current.views, target.views, labels});
+  const double e1 = training.evaluate(model.weights, {current.views, target.views, labels, {}});
   Model no_dropout = model;
   no_dropout.architecture.dropout = 0.0;
   TrainingSession plain(no_dropout.architecture, {}, {.threads = 2});
-  EXPECT_EQ(e1, plain.evaluate(model.weights, {current.views, target.views, labels}));
+  EXPECT_EQ(e1, plain.evaluate(model.weights, {current.views, target.views, labels, {}}));
 }
 
 TEST(TrainingSession, GradientsAccumulateAcrossCalls) {
@@ -353,9 +398,9 @@ TEST(TrainingSession, GradientsAccumulateAcrossCalls) {
   const auto labels = random_labels(3, 12);
   TrainingSession training(model.architecture, {}, {.threads = 2});
   Gradients once(model.architecture), twice(model.architecture);
-  training.forward_backward(model.weights, {current.views, target.views, labels}, once);
-  training.forward_backward(model.weights, {current.views, target.views, labels}, twice);
-  training.forward_backward(model.weights, {current.views, target.views, labels}, twice);
+  training.forward_backward(model.weights, {current.views, target.views, labels, {}}, once);
+  training.forward_backward(model.weights, {current.views, target.views, labels, {}}, twice);
+  training.forward_backward(model.weights, {current.views, target.views, labels, {}}, twice);
   once.scale(2.0f);
   EXPECT_LT(max_relative_difference(twice, once), 1e-6);
 }
@@ -368,12 +413,12 @@ TEST(TrainingSession, RefusesInconsistentBatches) {
   const auto labels = random_labels(2, 13);
   TrainingSession training(a, {}, {.threads = 1});
   Gradients g(a);
-  EXPECT_THROW(training.forward_backward(model.weights, {{}, target.views, {}}, g), ConfigError);
+  EXPECT_THROW(training.forward_backward(model.weights, {{}, target.views, {}, {}}, g), ConfigError);
   EXPECT_THROW(training.forward_backward(
-                   model.weights, {current.views, target.views, std::span(labels).first(1)}, g),
+                   model.weights, {current.views, target.views, std::span(labels).first(1), {}}, g),
                ConfigError);
   try {
-    training.forward_backward(model.weights, {current.views, rgb.views, labels}, g);
+    training.forward_backward(model.weights, {current.views, rgb.views, labels, {}}, g);
     FAIL() << "an RGB target for a gray model was accepted";
   } catch (const ConfigError& e) {
     EXPECT_NE(std::string(e.what()).find("target[0]"), std::string::npos) << e.what();
@@ -382,7 +427,7 @@ TEST(TrainingSession, RefusesInconsistentBatches) {
   }
   Gradients wrong(tiny(PixelFormat::Rgb));
   EXPECT_THROW(
-      training.forward_backward(model.weights, {current.views, target.views, labels}, wrong),
+      training.forward_backward(model.weights, {current.views, target.views, labels, {}}, wrong),
       ConfigError);
 }
 

@@ -56,6 +56,64 @@ TEST(CircleFromMask, RejectsWrongMaskType) {
   EXPECT_THROW(circle_from_mask(cv::Mat()), ConfigError);
 }
 
+TEST(CircleFromMask, ReadsTheElongationAndDirectionOfARotatedRectangle) {
+  // A 120 x 40 px rectangle turned by 30 degrees: its second moments are those of an ellipse with
+  // semi-axes in the ratio 3, the major axis at 30 degrees (image axes, y down).
+  cv::Mat mask = cv::Mat::zeros(200, 200, CV_8UC1);
+  const cv::RotatedRect box({100.0f, 90.0f}, {120.0f, 40.0f}, 30.0f);
+  cv::Point2f corners[4];
+  box.points(corners);
+  std::vector<cv::Point> polygon;
+  for (const auto& p : corners) polygon.emplace_back(cvRound(p.x), cvRound(p.y));
+  cv::fillConvexPoly(mask, polygon, 255);
+  const auto c = circle_from_mask(mask);
+  ASSERT_TRUE(c);
+  EXPECT_NEAR(c->elongation, 3.0, 0.1);  // the rasteriser adds a boundary row
+  EXPECT_NEAR(c->angle, 30.0 * std::numbers::pi / 180.0, 0.02);
+  // A disc has none: elongation 1 to within the pixel grid.
+  const auto round = circle_from_mask(disc_mask({200, 150}, {91.3, 70.8}, 23.7));
+  ASSERT_TRUE(round);
+  EXPECT_NEAR(round->elongation, 1.0, 1e-3);
+}
+
+TEST(IconicImage, EllipseShapeDrawsTheSilhouettesMomentsAndKeepsRoundOnesADisc) {
+  const IconicConfig ellipse{.size = 96, .shape = IconicShape::Ellipse};
+  for (const double angle : {-1.2, -0.4, 0.0, 0.7, 1.5}) {
+    const Circle seen{{47.0, 52.0}, 14.0, 2.2, angle};
+    const auto result = iconic_from_circle(seen, {96, 96}, ellipse);
+    ASSERT_TRUE(result.detection.detected());
+    const auto measured = circle_from_mask(result.image);
+    ASSERT_TRUE(measured);
+    EXPECT_NEAR(measured->centre.x, 47.0, 0.02) << angle;
+    EXPECT_NEAR(measured->centre.y, 52.0, 0.02) << angle;
+    EXPECT_NEAR(measured->radius, 14.0, 0.1) << angle;  // the size cue is the disc's
+    EXPECT_NEAR(measured->elongation, 2.2, 0.05) << angle;
+    EXPECT_NEAR(measured->angle, angle, 0.01) << angle;
+  }
+  // Below the threshold, and with the paper's disc shape, the same detection is the disc.
+  const Circle slight{{47.0, 52.0}, 14.0, 1.1, 0.5};
+  const auto kept = iconic_from_circle(slight, {96, 96}, ellipse);
+  EXPECT_EQ(kept.detection.iconic.elongation, 1.0);
+  const IconicConfig disc{.size = 96};
+  const auto paper = iconic_from_circle(Circle{{47.0, 52.0}, 14.0, 2.2, 0.5}, {96, 96}, disc);
+  const auto plain = iconic_from_circle(Circle{{47.0, 52.0}, 14.0}, {96, 96}, disc);
+  EXPECT_EQ(cv::norm(paper.image, plain.image, cv::NORM_INF), 0.0);
+  EXPECT_EQ(cv::norm(kept.image, plain.image, cv::NORM_INF), 0.0);
+}
+
+TEST(IconicImage, NonFiniteOrImpossibleElongationIsInvalidInput) {
+  const IconicConfig ellipse{.size = 96, .shape = IconicShape::Ellipse};
+  for (const Circle bad : {Circle{{40, 40}, 10, std::nan(""), 0.0}, Circle{{40, 40}, 10, 0.5, 0.0},
+                           Circle{{40, 40}, 10, 2.0, std::numeric_limits<double>::infinity()}}) {
+    const auto result = iconic_from_circle(bad, {96, 96}, ellipse);
+    EXPECT_EQ(result.detection.status, DetectionStatus::InvalidInput);
+    EXPECT_TRUE(all_black(result.image));
+  }
+  EXPECT_THROW((IconicConfig{.min_elongation = 0.9}.validate()), ConfigError);
+  EXPECT_EQ(parse_iconic_shape("ellipse", "x"), IconicShape::Ellipse);
+  EXPECT_THROW(parse_iconic_shape("oval", "--iconic"), ConfigError);
+}
+
 TEST(CircleFromBox, UsesTheCentreAndTheInscribedEllipsesEqualAreaRadius) {
   const Circle c = circle_from_box(cv::Rect2d(10, 20, 40, 10));
   EXPECT_DOUBLE_EQ(c.centre.x, 30);

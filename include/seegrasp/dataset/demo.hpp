@@ -40,6 +40,9 @@ struct Demo {
   std::vector<std::uint8_t> target_image;
   // N × 4, [vx, vy, vz, width] normalised to [0, 1] by the dataset's action_min/action_max.
   std::vector<float> actions;
+  // N yaw-rate labels normalised to [0, 1] by the dataset's yaw_rate_limit, or empty in a dataset
+  // without yaw (layout.hpp).
+  std::vector<float> yaw_actions;
 
   DemoStates states;
 

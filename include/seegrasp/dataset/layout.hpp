@@ -7,6 +7,10 @@
 //     obs/current_image        uint8   (N, H, W, C)   C = 3 (RGB) or 1 (gray)
 //     target_image             uint8   (H, W, C)
 //     actions                  float32 (N, 4)   [vx, vy, vz, width] normalised to [0, 1]
+//     yaw_action               float32 (N,)     the yaw rate about the optical axis, normalised
+//                                               to [0, 1] over +-yaw_rate_limit; only in a
+//                                               dataset with /data attr yaw_rate_limit (rad/s),
+//                                               and then in every demo
 //     states/joint_positions   float64 (N, 7)   rad
 //     states/tcp_pose          float64 (N, 7)   base frame, [x, y, z, qx, qy, qz, qw] (m)
 //     states/camera_pose       float64 (N, 7)   base frame, same convention
@@ -37,6 +41,7 @@ inline constexpr std::size_t kCommandDim = 4;       // [vx, vy, vz, width]
 inline constexpr std::string_view kCurrentImage = "obs/current_image";
 inline constexpr std::string_view kTargetImage = "target_image";
 inline constexpr std::string_view kActions = "actions";
+inline constexpr std::string_view kYawActions = "yaw_action";
 inline constexpr std::string_view kJointPositions = "states/joint_positions";
 inline constexpr std::string_view kTcpPose = "states/tcp_pose";
 inline constexpr std::string_view kCameraPose = "states/camera_pose";

@@ -121,6 +121,9 @@ class Reader {
   // Label limits: value = min + label * (max - min); [vx, vy, vz] m/s camera frame, width m.
   const std::array<double, kActionDim>& action_min() const;
   const std::array<double, kActionDim>& action_max() const;
+  // rad/s: the yaw labels' range (/data attr yaw_rate_limit); 0 for a dataset without yaw labels.
+  double yaw_rate_limit() const;
+  bool has_yaw() const { return yaw_rate_limit() > 0.0; }
   // /data attr env_args, verbatim (the generator's configuration as JSON).
   const std::string& env_args() const;
 
@@ -139,6 +142,8 @@ class Reader {
   void read_target_image(std::uint32_t demo, std::span<std::uint8_t> out) const;
   // The N × 4 normalised labels of `demo`, held in memory since the constructor.
   std::span<const float> actions(std::uint32_t demo) const;
+  // The N normalised yaw labels of `demo` (empty without yaw), held in memory likewise.
+  std::span<const float> yaw_actions(std::uint32_t demo) const;
   // All states of `demo` (N rows each; see DemoStates). Throws as read_samples.
   DemoStates read_states(std::uint32_t demo) const;
 

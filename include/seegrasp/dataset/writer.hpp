@@ -49,6 +49,9 @@ struct WriterConfig {
   std::vector<std::string> action_names = {"vx", "vy", "vz", "width"};
   std::vector<double> action_min;  // 4 values: [vx, vy, vz] m/s (camera frame), width m
   std::vector<double> action_max;  // 4 values, each > its action_min
+  // rad/s: > 0 writes the yaw labels (every demo must carry them, Demo::yaw_actions) normalised
+  // over +-yaw_rate_limit; 0: a dataset without yaw (no demo may carry them).
+  double yaw_rate_limit = 0.0;
 
   // JSON of the full generator configuration and seed, stored verbatim as /data attr env_args
   // (a fixed-length string: at most kMaxEnvArgsBytes, no NUL).

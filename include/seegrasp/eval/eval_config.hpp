@@ -124,7 +124,9 @@ struct EvalConfig {
   // close along the object's grasp axis (a box across its narrower side; a round object in
   // clutter along the line clearest of its neighbours, chosen at the start; sim/grasp_axis.hpp), at
   // a yaw rate read from the grasp axis's angle in the image; each object's w_s is then its width
-  // across that axis. Expert only: no model has a yaw output yet. Off: the hand keeps its yaw.
+  // across that axis. The expert, or a policy whose model has a yaw output (for one, the runner
+  // turns it on by itself: the network turns the hand whatever the option says, and each
+  // object's w_s must be the one it closes on). Off: the hand keeps its yaw.
   bool turn_hand = false;
   // The expert and sequential baselines add the ball's velocity to the field's command (a
   // feed-forward, expert/expert_label.hpp): the expert DAgger labels moving states with. Off:

@@ -17,6 +17,7 @@
 #include "seegrasp/control/policy.hpp"
 #include "seegrasp/eval/records_output.hpp"
 #include "seegrasp/expert/expert_field.hpp"
+#include "seegrasp/expert/hand_turn.hpp"
 
 namespace seegrasp::eval {
 
@@ -32,12 +33,6 @@ struct GroundTruth {
   double grasp_axis_angle = 0.0;
 };
 
-// The expert's yaw rate for a grasp-axis angle `angle` (rad): proportional near zero (gain
-// max_rate / knee, 1/s) and bending smoothly into max_rate (rad/s) far from it,
-//   rate = max_rate * angle / sqrt(angle^2 + knee^2),
-// so the command is smooth in the angle (the Controller's limiter then shapes it in time).
-double expert_yaw_rate(double angle, double max_rate = 0.75, double knee = 0.15);
-
 class ExpertPolicy final : public control::Policy, public RecordsOutput {
  public:
   // `truth` must outlive the policy. `velocity_limit`: m/s, the label range per component (the
@@ -51,9 +46,8 @@ class ExpertPolicy final : public control::Policy, public RecordsOutput {
   nn::LabelNormalization label_normalization() const override;
   void set_target(const cv::Mat&) override {}
   std::array<float, 4> predict(const cv::Mat& current) override;
-  // predict() and, with turn_hand, expert_yaw_rate of the truth's grasp-axis angle; while the
-  // hand is still more than 0.1 rad off the grasp axis, the last 4 cm of the approach along the
-  // optical axis wait (the open fingers would sweep into the object's sides turning there).
+  // predict() and, with turn_hand, the turning expert of expert/hand_turn.hpp on the truth's
+  // grasp-axis angle (the rule the generator records with GeneratorConfig::turn_hand).
   control::PolicyOutput act(const cv::Mat& current) override;
   bool turn_hand = false;
   std::string describe() const override { return "expert"; }

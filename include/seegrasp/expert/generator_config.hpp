@@ -24,6 +24,7 @@
 #include <vector>
 
 #include "seegrasp/expert/expert_field.hpp"
+#include "seegrasp/expert/hand_turn.hpp"
 #include "seegrasp/sim/object_shape.hpp"
 #include "seegrasp/sim/scene.hpp"
 #include "seegrasp/sim/world.hpp"
@@ -180,6 +181,14 @@ struct GeneratorConfig {
   vision::DetectionNoiseConfig noise = vision::DetectionNoiseConfig::training_default();
 
   double velocity_limit = 0.5;      // m/s per component: the velocity labels' range, >= field.max_speed
+  // The expert turns the hand about the optical axis to the object's grasp axis as it approaches
+  // (expert/hand_turn.hpp; a box across its narrower side, a lying can across its axis, a round
+  // object not at all), the fingers' w_s is the width across that axis, and the dataset records
+  // the yaw rate as a fifth label, normalised over +-yaw_rate_limit (rad/s, >= hand_turn's
+  // max_rate). Recorded in env_args ("turn_hand", labels.yaw_rate_limit_rad_s).
+  bool turn_hand = false;
+  HandTurnConfig hand_turn;
+  double yaw_rate_limit = 0.8;
   // m, w_max: the Franka Hand's full opening. The widest object plus grasp_margin on each side must
   // fit: 2 object.radius_max + 2 grasp_margin <= gripper_max_width (refused otherwise, never
   // clamped).

@@ -9,7 +9,8 @@
 //   network = the same branch (same weights) on the current and the target image, features
 //             concatenated as [current, target], then head_hidden.size() + 1 fully connected
 //             layers (ReLU between them, none after the last) -> 4 raw outputs
-//             [vx, vy, vz, width] (normalised labels, see LabelNormalization).
+//             [vx, vy, vz, width] (normalised labels, see LabelNormalization), and a fifth,
+//             the yaw rate about the optical axis, in a model trained to turn the hand.
 //
 // Max-pooling uses PyTorch's floor mode; the adaptive pool uses PyTorch's bins (start =
 // floor(i*in/6), end = ceil((i+1)*in/6)), so maps smaller than 6x6 are upsampled exactly as
@@ -32,8 +33,10 @@ inline int channel_count(PixelFormat format) { return format == PixelFormat::Gra
 
 // AlexNet's branch channels before scaling.
 inline constexpr std::array<int, 5> kAlexNetChannels = {64, 192, 384, 256, 256};
-// The network always ends in [vx, vy, vz, width].
+// The network always ends in [vx, vy, vz, width] ...
 inline constexpr int kOutputs = 4;
+// ... and, with Architecture::yaw_output, the yaw rate after them (index 4).
+inline constexpr int kYawOutput = 4;
 // The adaptive pool's output side (6x6).
 inline constexpr int kPooledSide = 6;
 // The smallest square input the branch accepts: every max-pool needs a 3x3 window.
@@ -54,6 +57,9 @@ struct Architecture {
   // concatenated branch features, so the target's share of the first layer stays exact and
   // cacheable). Inference never drops.
   double dropout = 0.0;
+  // A fifth output, the yaw rate about the optical axis (LabelNormalization::yaw_rate_limit maps
+  // it to rad/s). Off in every model before orientation: such a model turns nothing.
+  bool yaw_output = false;
 
   // The paper's network: 224x224 RGB, full width, the paper's head, no dropout.
   static Architecture paper();
@@ -68,12 +74,14 @@ struct Architecture {
   void validate() const;
 
   int input_channels() const { return channel_count(pixel_format); }
+  // The network's outputs: 4, or 5 with the yaw rate.
+  int outputs() const { return yaw_output ? kOutputs + 1 : kOutputs; }
   std::array<int, 5> branch_channels() const;
   // Features per image after the adaptive pool: c5 * 6 * 6.
   int feature_size() const;
   // Fully connected layer count (head_hidden.size() + 1).
   int head_layers() const { return static_cast<int>(head_hidden.size()) + 1; }
-  // Input and output width of head layer i: in(0) = 2 * feature_size(), out(last) = 4.
+  // Input and output width of head layer i: in(0) = 2 * feature_size(), out(last) = outputs().
   int head_in(int layer) const;
   int head_out(int layer) const;
   // Total trainable parameters (weights and biases).

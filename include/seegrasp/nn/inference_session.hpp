@@ -25,7 +25,8 @@
 
 namespace seegrasp::nn {
 
-// The 4 raw network outputs [vx, vy, vz, width], normalised (see LabelNormalization).
+// The 4 raw network outputs [vx, vy, vz, width], normalised (see LabelNormalization). A model
+// with a yaw output has a fifth: last_outputs().
 using RawOutput = std::array<float, 4>;
 
 struct InferenceOptions {
@@ -64,6 +65,10 @@ class InferenceSession {
   // The full Siamese forward (both branches, no cache; the cached target is left as it was), for
   // validation and parity checks. Same throws as predict(). Allocates nothing.
   RawOutput predict_pair(const ImageView& current, const ImageView& target);
+
+  // Every raw output of the last predict() or predict_pair() (Architecture::outputs() floats:
+  // RawOutput's four, then the yaw rate's when the model has it); zeros before the first call.
+  std::span<const float> last_outputs() const;
 
   const Model& model() const;
   int input_size() const;

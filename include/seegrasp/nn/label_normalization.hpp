@@ -22,9 +22,19 @@ struct LabelNormalization {
 
   std::array<double, 4> action_min = {0.0, 0.0, 0.0, 0.0};
   std::array<double, 4> action_max = {1.0, 1.0, 1.0, 1.0};
+  // rad/s: the yaw output's range, normalised = (yaw_rate + limit) / (2 limit); 0 = the model has
+  // no yaw output (metadata "yaw_rate_limit", absent then). At most kMaxYawRate.
+  double yaw_rate_limit = 0.0;
+  static constexpr double kMaxYawRate = 10.0;
+  bool has_yaw() const { return yaw_rate_limit > 0.0; }
+  // Raw yaw output -> rad/s, and back (the label).
+  double yaw_to_physical(float raw) const { return (2.0 * raw - 1.0) * yaw_rate_limit; }
+  float yaw_to_normalized(double yaw_rate) const {
+    return static_cast<float>((yaw_rate + yaw_rate_limit) / (2.0 * yaw_rate_limit));
+  }
 
   // Throws ConfigError: every bound finite, within kMaxSpeed (velocities) or kMaxWidth (the
-  // width), and action_max[i] > action_min[i].
+  // width), and action_max[i] > action_min[i]; yaw_rate_limit 0 or in (0, kMaxYawRate].
   void validate() const;
 
   // Raw network output (normalised) -> physical command [vx, vy, vz (m/s), width].
@@ -33,7 +43,8 @@ struct LabelNormalization {
   std::array<float, 4> to_normalized(const std::array<double, 4>& physical) const;
 
   bool operator==(const LabelNormalization& other) const {
-    return action_min == other.action_min && action_max == other.action_max;
+    return action_min == other.action_min && action_max == other.action_max &&
+           yaw_rate_limit == other.yaw_rate_limit;
   }
   bool operator!=(const LabelNormalization& other) const { return !(*this == other); }
 };

@@ -31,6 +31,8 @@
 #include <string>
 #include <string_view>
 
+#include "seegrasp/vision/iconic_shape.hpp"
+
 namespace seegrasp::nn {
 
 // How the width output is defined. One definition so far; recorded so that a model trained on
@@ -71,6 +73,11 @@ struct ModelSetup {
   int size_classes = 1;
   double size_min = 0.0, size_max = 0.0;
   bool bracket() const { return bracket_reach > 0.0; }
+
+  // What the iconic images of the training data drew (vision/iconic_shape.hpp); a controller
+  // draws the same. Disc for every model before orientation (metadata "iconic_shape" absent).
+  vision::IconicShape iconic_shape = vision::IconicShape::Disc;
+  double min_elongation = 1.15;  // Ellipse: the least elongation drawn as one, in [1, 20]
 
   // Throws ConfigError naming the field: "ModelSetup.gripper_max_width = -1: expected ...".
   void validate() const;

@@ -51,6 +51,9 @@ struct TrainingBatch {
   std::span<const ImageView> current;            // B images
   std::span<const ImageView> target;             // 1 image (shared by all pairs) or B images
   std::span<const std::array<float, 4>> labels;  // B normalised labels [vx, vy, vz, width]
+  // B normalised yaw-rate labels, exactly when the architecture has the yaw output and labels
+  // are given. The loss is the mean squared error over all outputs of all pairs.
+  std::span<const float> yaw_labels;
 };
 
 class TrainingSession {
@@ -71,10 +74,12 @@ class TrainingSession {
   double forward_backward(const Parameters& weights, const TrainingBatch& batch,
                           Gradients& gradients, std::uint64_t dropout_seed = 0);
 
-  // Forward only, no dropout. Writes the raw outputs to `outputs` (if not empty: B entries) and
-  // returns the MSE loss against batch.labels (0 when labels is empty). Same throws.
+  // Forward only, no dropout. Writes the raw outputs to `outputs` (if not empty: B entries) and,
+  // for a yaw model, the yaw outputs to `yaw_outputs` (if not empty: B entries); returns the MSE
+  // loss against batch.labels (0 when labels is empty). Same throws.
   double evaluate(const Parameters& weights, const TrainingBatch& batch,
-                  std::span<std::array<float, 4>> outputs = {});
+                  std::span<std::array<float, 4>> outputs = {},
+                  std::span<float> yaw_outputs = {});
 
   const Architecture& architecture() const;
   int threads() const;

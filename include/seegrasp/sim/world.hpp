@@ -136,6 +136,9 @@ class World {
   // One control tick with a commanded tool-frame linear velocity (m/s) and zero angular
   // velocity. Throws ConfigError for a non-finite velocity (nothing is stepped then).
   StepReport step(const Eigen::Vector3d& tool_velocity);
+  // The same with a yaw rate (rad/s) about the camera's optical axis, fed forward as substep()
+  // does it; yaw_rate 0 is step(tool_velocity) exactly. Throws ConfigError for a non-finite one.
+  StepReport step(const Eigen::Vector3d& tool_velocity, double yaw_rate);
   // One control tick with joint velocity targets (rad/s, DOF order), clamped to the velocity
   // limits and braked before the position limits. Throws ConfigError for a wrong size/non-finite.
   StepReport step_joint_velocities(const JointVectorRef& joint_velocities);

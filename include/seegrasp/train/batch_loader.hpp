@@ -55,11 +55,12 @@ struct LoadedBatch {
   std::vector<std::uint8_t> images;          // size() x H x W x C bytes, sample after sample
   std::vector<float> raw_labels;             // size() x 4, as read
   std::vector<std::array<float, 4>> labels;  // the same, as the session takes them
+  std::vector<float> yaw_labels;             // size() yaw labels; empty without yaw
   std::vector<nn::ImageView> current;        // views into images
   std::vector<nn::ImageView> target;         // 1 view (all pairs share it) or size() views
 
   std::size_t size() const { return refs.size(); }
-  nn::TrainingBatch view() const { return {current, target, labels}; }
+  nn::TrainingBatch view() const { return {current, target, labels, yaw_labels}; }
 };
 
 class BatchLoader {

@@ -59,8 +59,9 @@ class DivergedError : public Error {
 
 // Validation on mask/valid: MSE of the normalised outputs (the training loss's definition).
 struct ValidationResult {
-  double loss = 0.0;                   // mean over samples and the 4 outputs
+  double loss = 0.0;                   // mean over samples and the outputs (4, or 5 with yaw)
   std::array<double, 4> mse{};         // per output [vx, vy, vz, width]
+  double yaw_mse = -1.0;               // the yaw output's; -1 for a network without one
   // The same MSE over the last quarter of each demonstration's samples (the approach to the
   // goal, where the controller must stop and close the gripper).
   double loss_final = 0.0;

@@ -26,6 +26,7 @@
 #include <optional>
 
 #include "seegrasp/vision/circle.hpp"
+#include "seegrasp/vision/iconic_shape.hpp"
 
 namespace seegrasp::vision {
 
@@ -34,6 +35,8 @@ struct IconicConfig {
   int size = 224;              // px, width = height of the iconic image, in [8, 4096]
   int channels = 1;            // 1 (gray) or 3 (three equal channels, so RGB = BGR)
   double min_radius_px = 1.0;  // px in the iconic image; a smaller disc is "too small", >= 0
+  IconicShape shape = IconicShape::Disc;  // iconic_shape.hpp
+  double min_elongation = 1.15;  // Ellipse only: the least elongation drawn as one, in [1, 20]
   // Throws ConfigError naming the field.
   void validate() const;
 };
@@ -97,9 +100,11 @@ Detection render_iconic_from_box(const cv::Rect2d& box, cv::Size source, const I
 // Draws an anti-aliased white disc (already in iconic coordinates) onto black. Each pixel's value
 // is 255 * clamp(radius + 0.5 - distance(pixel centre, centre), 0, 1): the disc's area is
 // pi * (radius^2 + 1/12), so re-measuring it with circle_from_mask gives back the centre and the
-// radius to within 1/(24 * radius) px. Only the rows and columns the disc touches are computed;
-// the rest is cleared with memset. `out` must already be CV_8UC1 or CV_8UC3 (any size);
-// throws ConfigError otherwise.
+// radius to within 1/(24 * radius) px. With elongation > 1 it draws the ellipse instead
+// (semi-axes radius * sqrt(elongation) and radius / sqrt(elongation), major axis at `angle`),
+// its edge anti-aliased by the first-order distance to the boundary. Only the rows and columns
+// the shape touches are computed; the rest is cleared with memset. `out` must already be
+// CV_8UC1 or CV_8UC3 (any size); throws ConfigError otherwise.
 void draw_disc(const Circle& iconic_circle, cv::Mat& out);
 
 // ---- Allocating conveniences (tools, tests, dataset code) ----

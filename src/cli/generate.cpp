@@ -54,7 +54,7 @@ struct GenerateOptions {
   double bracket = expert::GeneratorConfig{}.bracket_reach;
   bool hand_in_view = false;
   bool turn_hand = false;
-  std::string iconic = "disc";
+  std::string iconic;  // empty: disc, ellipse with --turn-hand
   int size_classes = expert::GeneratorConfig{}.size_classes;
   double recovery_fraction = -1.0;  // < 0: the default (RecoveryStartsConfig)
   double funnel = expert::ExpertFieldConfig{}.funnel_slope;
@@ -162,7 +162,15 @@ expert::GeneratorConfig make_config(const GenerateOptions& o) {
   if (o.recovery_fraction >= 0.0) config.recovery.fraction = o.recovery_fraction;
   config.field.funnel_slope = o.funnel;
   config.turn_hand = o.turn_hand;
-  config.image.shape = vision::parse_iconic_shape(o.iconic, "--iconic");
+  if (o.turn_hand && o.detection_noise.empty()) {
+    // A detector that reports boxes cannot show the grasp axis; a model that turns the hand
+    // runs on a mask detector (exact or hsv), so its training noise has no box detections.
+    config.noise.box_probability = 0.0;
+  }
+  // The ellipse is what lets a network see the grasp axis it is to turn to.
+  config.image.shape = o.iconic.empty() ? (o.turn_hand ? vision::IconicShape::Ellipse
+                                                       : vision::IconicShape::Disc)
+                                        : vision::parse_iconic_shape(o.iconic, "--iconic");
   config.validate();
   return config;
 }
@@ -440,12 +448,12 @@ void add_generate_command(CLI::App& app) {
                 "The expert turns the hand about the optical axis to the object's grasp axis "
                 "(a box across its narrower side, a lying can across its axis; round objects "
                 "not at all) and the dataset records the yaw rate as a fifth label, so the "
-                "trained network turns the hand too (docs/expert.md; default off)");
+                "trained network turns the hand too; implies --iconic ellipse and training noise "
+                "without box detections, which show no direction (docs/expert.md; default off)");
   cmd->add_option("--iconic", o->iconic,
                   "What the iconic images draw: disc (the paper's) or ellipse (the silhouette's "
                   "moments where it is at least 1.15 long, so a network can see which way an "
-                  "object lies; needed for --turn-hand to be learnable) " +
-                      default_text(o->iconic));
+                  "object lies; --turn-hand needs it) (default disc, ellipse with --turn-hand)");
   cmd->add_flag("--robust", o->robust,
                 "The robust-training recipe: --fov-range 60,140 --per-camera-target with the "
                 "training noise, so one model serves cameras of 60-140 deg; explicit options "

@@ -58,6 +58,14 @@ Observation Observation::from_circle(cv::Point2d centre, double radius, cv::Size
   return circle_in(vision::Circle{centre, radius}, image);
 }
 
+Observation Observation::from_circle(const vision::Circle& circle, cv::Size image) {
+  if (!std::isfinite(circle.elongation) || circle.elongation < 1.0 ||
+      !std::isfinite(circle.angle)) {
+    return invalid("invalid detection: non-finite elongation or direction, or elongation < 1");
+  }
+  return circle_in(circle, image);
+}
+
 Observation Observation::from_iconic(const cv::Mat& image) {
   if (image.empty()) return invalid("invalid iconic image: empty (0x0)");
   if (image.type() != CV_8UC1 && image.type() != CV_8UC3) {

@@ -209,7 +209,7 @@ control::Observation Perception::observe(const sim::PinholeCamera& camera,
   const std::optional<vision::Circle> seen =
       m.noise.apply(m.detection.circle(), camera.image_size(), m.noise_rng, &m.applied);
   if (!seen) return control::Observation::none();
-  return control::Observation::from_circle(seen->centre, seen->radius, camera.image_size());
+  return control::Observation::from_circle(*seen, camera.image_size());
 }
 
 const cv::Mat& Perception::last_image() const { return impl_->image; }

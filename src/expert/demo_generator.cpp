@@ -161,7 +161,7 @@ struct DemoGenerator::Impl {
     // The fingers close along the camera's y axis, or once the hand has turned, along the
     // object's grasp axis.
     s.object_width =
-        config.turn_hand
+        turns(s.object)
             ? sim::grasp_axis_width(s.object, camera_R_object)
             : 2.0 * s.object.support(camera_R_object.transpose() * Eigen::Vector3d::UnitY());
     draw_offset(rng, index, s);
@@ -336,11 +336,23 @@ struct DemoGenerator::Impl {
     return result;
   }
 
+  // Whether the expert turns the hand for `object`: with turn_hand, an object with a grasp axis
+  // whose top view is at least image.min_elongation long, i.e. one whose direction the iconic
+  // ellipse shows at the goal (a box nearer square is drawn as a disc: its label must not turn
+  // by what the image does not show, and either of its sides fits the hand).
+  bool turns(const sim::ObjectShape& object) const {
+    if (!config.turn_hand || !sim::has_grasp_axis(object)) return false;
+    const Eigen::Vector3d& h = object.half_extents;
+    const bool lying = object.kind == sim::ObjectShape::Kind::LyingCylinder;
+    const double a = h.x(), b = lying ? h.z() : h.y();
+    return std::max(a, b) >= config.image.min_elongation * std::min(a, b);
+  }
+
   // With turn_hand: the turning expert's command (expert/hand_turn.hpp) from the grasp axis the
   // image shows now, and its yaw rate; 0 and the command as it was otherwise.
   double turn(ExpertCommand& command, const DemoStart& start,
               const Eigen::Isometry3d& camera_T_object, const Eigen::Vector3d& camera_p_goal) const {
-    if (!config.turn_hand) return 0.0;
+    if (!turns(start.object)) return 0.0;
     const double angle =
         sim::grasp_axis_angle(start.object, camera_T_object.linear()).value_or(0.0);
     return apply_hand_turn(command, angle, camera_p_goal, config.hand_turn);

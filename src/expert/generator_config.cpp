@@ -152,6 +152,11 @@ void GeneratorConfig::validate() const {
   nested("GeneratorConfig.noise", [&] { noise.validate(); });
   check::positive(where, "velocity_limit", velocity_limit);
   hand_turn.validate();
+  if (turn_hand && image.shape != vision::IconicShape::Ellipse) {
+    check::fail(where, "image.shape", vision::iconic_shape_name(image.shape),
+                "ellipse with turn_hand (a disc does not show the grasp axis the yaw label "
+                "turns to)");
+  }
   if (!(yaw_rate_limit >= hand_turn.max_rate && yaw_rate_limit <= 10.0)) {
     check::fail(where, "yaw_rate_limit", yaw_rate_limit,
                 ">= hand_turn.max_rate = " + std::to_string(hand_turn.max_rate) +

@@ -23,7 +23,9 @@ sim::ObjectShape draw_shape(sim::ObjectShape::Kind kind, double size, Rng& rng) 
     case sim::ObjectShape::Kind::LyingCylinder:
       return sim::ObjectShape::lying_cylinder(size, rng.uniform(2.0, 3.0) * size);
     case sim::ObjectShape::Kind::Box: {
-      const double x = rng.uniform(0.55, 0.70), y = rng.uniform(0.55, 0.70);
+      // A narrow side and a long one, as a carton has: thickness 0.9-1.1 s, length 1.24-1.4 s
+      // (sides in ratios 1.13-1.56), so the long side still fits the open hand at any yaw.
+      const double x = rng.uniform(0.45, 0.55), y = rng.uniform(0.62, 0.70);
       const double z = rng.uniform(0.8, 1.3);
       return sim::ObjectShape::box(size * Eigen::Vector3d(x, y, z));
     }

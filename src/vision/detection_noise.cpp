@@ -206,7 +206,12 @@ std::optional<Circle> occlude_circle(const Circle& circle, double fraction, bool
   // The visible part's centroid moves away from the cut.
   const double shift = removed * removed_arm / left;
   const double sign = top ? 1.0 : -1.0;
-  Circle out{{circle.centre.x, circle.centre.y + sign * shift}, std::sqrt(left / std::numbers::pi)};
+  // An ellipse's cut is taken as its equal-area disc's; its direction is kept (approximate: the
+  // cut shortens the silhouette along the image's y too).
+  Circle out{{circle.centre.x, circle.centre.y + sign * shift},
+             std::sqrt(left / std::numbers::pi),
+             circle.elongation,
+             circle.angle};
   if (visible_box != nullptr) {
     const double half_width = d >= 0 ? r : half_chord;
     const double y0 = top ? circle.centre.y - d : circle.centre.y - r;

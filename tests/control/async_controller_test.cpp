@@ -121,6 +121,28 @@ TEST(AsyncController, TicksWithoutFramesWhenStaleAndResumes) {
   ASSERT_TRUE(eventually([&] { return async.latest().status == Status::Approaching; }));
 }
 
+// The yaw rate travels with the rest of the command: published, limited, and ramped to zero
+// with the linear velocity when the camera goes stale.
+TEST(AsyncController, PublishesTheYawRateAndRampsItToZeroWhenStale) {
+  auto policy = std::make_unique<FakePolicy>(32, 1, [](const cv::Mat&) {
+    return raw_for(0.0, 0, 0, 0.5);
+  });
+  policy->yaw = [] { return 0.5; };  // rad/s, within max_yaw_rate
+  const ControllerConfig config{.stale_after_s = 0.05, .period_s = 0.01};
+  AsyncController async(Controller(std::move(policy), config));
+  for (int i = 0; i < 40; ++i) {
+    async.submit(detection(), 0.01 * i);
+    std::this_thread::sleep_for(2ms);
+  }
+  ASSERT_TRUE(eventually([&] { return async.frame_ticks() >= 10; }));
+  const Command turning = async.latest();
+  EXPECT_GT(turning.camera_yaw_rate, 0.0);
+  EXPECT_LE(turning.camera_yaw_rate, config.max_yaw_rate);
+  ASSERT_TRUE(eventually([&] { return async.latest().status == Status::Fault; }));
+  ASSERT_TRUE(eventually([&] { return async.latest().camera_yaw_rate == 0.0; }))
+      << "a stale camera ramps the turn to zero too";
+}
+
 TEST(AsyncController, ResetAndStop) {
   AsyncRig rig;
   AsyncController async(rig.make(ControllerConfig{.stale_after_s = 0}));

@@ -129,6 +129,31 @@ TEST(ControllerConfig, ValidateRejectsInconsistentFields) {
   EXPECT_NE(message_of({.stop_yaw_rate = -0.1}).find("stop_yaw_rate"), std::string::npos);
 }
 
+// A detection's direction reaches a policy that draws ellipses, and stays out of one that draws
+// the paper's disc.
+TEST(Controller, DrawsTheDetectionsEllipseForAPolicyThatTakesOne) {
+  for (const auto shape : {vision::IconicShape::Ellipse, vision::IconicShape::Disc}) {
+    std::optional<vision::Circle> seen;
+    auto policy = std::make_unique<FakePolicy>(64, 1, [&](const cv::Mat& current) {
+      seen = vision::circle_from_mask(current);
+      return raw_for(0.0, 0.0, 0.0, 0.5);
+    });
+    policy->shape = shape;
+    Controller controller(std::move(policy), ControllerConfig{});
+    const vision::Circle detection{{300.0, 250.0}, 60.0, 2.0, 0.5};
+    controller.tick(Observation::from_circle(detection, {640, 480}), 0.04);
+    ASSERT_TRUE(seen.has_value());
+    if (shape == vision::IconicShape::Ellipse) {
+      EXPECT_NEAR(seen->elongation, 2.0, 0.05);
+      EXPECT_NEAR(seen->angle, 0.5, 0.02);
+    } else {
+      EXPECT_NEAR(seen->elongation, 1.0, 0.01);
+    }
+  }
+  const vision::Circle bad{{300.0, 250.0}, 60.0, 0.5, 0.0};
+  EXPECT_EQ(Observation::from_circle(bad, {640, 480}).kind(), Observation::Kind::Invalid);
+}
+
 TEST(Controller, RefusesAnInvalidConfigOrANullPolicy) {
   EXPECT_THROW(Controller(nullptr), ConfigError);
   auto p =

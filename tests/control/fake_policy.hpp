@@ -41,6 +41,7 @@ class FakePolicy : public Policy {
     vision::IconicConfig c;
     c.size = size_;
     c.channels = channels_;
+    c.shape = shape;
     return c;
   }
   nn::LabelNormalization label_normalization() const override { return test_normalization(); }
@@ -65,6 +66,8 @@ class FakePolicy : public Policy {
   }
   std::string describe() const override { return "fake policy"; }
   std::function<double()> yaw{};
+  // What the policy's input draws of a detection (a model's ModelSetup::iconic_shape).
+  vision::IconicShape shape = vision::IconicShape::Disc;
 
   // What it was "trained for": the Franka Hand's opening and the default target disc; reset it
   // to give the ControllerConfig's max_width the say.

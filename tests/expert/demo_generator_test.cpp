@@ -539,20 +539,29 @@ TEST(DemoGenerator, TurningTheHandLabelsTheYawRateOfTheGraspAxisTheCameraSees) {
     ASSERT_TRUE(r.converged) << "demo " << i;
     const dataset::Demo& d = r.demo;
     ASSERT_EQ(d.yaw_actions.size(), d.num_samples);
+    // A box nearer square than the ellipse's threshold is drawn as a disc: no turn is labelled.
+    const Eigen::Vector3d& h = r.start.object.half_extents;
+    const bool shows = std::max(h.x(), h.y()) >= config.image.min_elongation * std::min(h.x(), h.y());
     double largest = 0.0, last_angle = 0.0;
     for (std::size_t k = 0; k < d.num_samples; ++k) {
       const Eigen::Isometry3d base_T_camera = test::pose_from(&d.states.camera_pose[7 * k]);
       const Eigen::Matrix3d camera_R_object = base_T_camera.linear().transpose() * r.start.base_R_object;
       const double angle = sim::grasp_axis_angle(r.start.object, camera_R_object).value_or(0.0);
       const double rate = (2.0 * d.yaw_actions[k] - 1.0) * config.yaw_rate_limit;
-      EXPECT_NEAR(rate, expert_yaw_rate(angle, config.hand_turn), 1e-5) << i << ":" << k;
+      EXPECT_NEAR(rate, shows ? expert_yaw_rate(angle, config.hand_turn) : 0.0, 1e-5) << i << ":" << k;
       largest = std::max(largest, std::abs(rate));
       last_angle = angle;
     }
-    EXPECT_LE(std::abs(last_angle), config.hand_turn.aligned) << "ends lined up, demo " << i;
+    if (shows) {
+      EXPECT_LE(std::abs(last_angle), config.hand_turn.aligned) << "lined up, demo " << i;
+    }
     turned += largest > 0.3 ? 1 : 0;
   }
   EXPECT_GE(turned, 3) << "boxes at random yaw: most demonstrations turn";
+  // A disc cannot show the grasp axis: turn_hand without the ellipse is refused.
+  GeneratorConfig disc = config;
+  disc.image.shape = vision::IconicShape::Disc;
+  EXPECT_THROW(disc.validate(), ConfigError);
   // Without turn_hand: no yaw labels.
   DemoGenerator plain(small_config(), panda());
   EXPECT_TRUE(plain.generate(21, 0).demo.yaw_actions.empty());

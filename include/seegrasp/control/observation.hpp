@@ -49,6 +49,10 @@ class Observation {
   static Observation from_box(const cv::Rect2d& box, cv::Size image);
   // A circle (px) in an image of size `image`.
   static Observation from_circle(cv::Point2d centre, double radius, cv::Size image);
+  // The same with the detection's elongation and direction (vision::Circle), which a model drawing
+  // ellipses (ModelSetup::iconic_shape) sees; a non-finite one or an elongation below 1 is an
+  // invalid detection.
+  static Observation from_circle(const vision::Circle& circle, cv::Size image);
   // An image that is already iconic: CV_8UC1 or CV_8UC3 (equal channels, as vision renders
   // them), exactly the model's input size (Controller::iconic_config()). Copied.
   static Observation from_iconic(const cv::Mat& image);

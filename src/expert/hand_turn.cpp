@@ -7,12 +7,24 @@
 
 namespace seegrasp::expert {
 
+namespace {
+
+constexpr double kHoldRamp = 0.02;  // m over which the hold comes in
+
+// 0 at and below `lo`, 1 at and above `hi`, C1 in between (lo < hi, or lo > hi for a falling one).
+double smoothstep(double x, double lo, double hi) {
+  const double t = std::clamp((x - lo) / (hi - lo), 0.0, 1.0);
+  return t * t * (3.0 - 2.0 * t);
+}
+
+}  // namespace
+
 void HandTurnConfig::validate() const {
   constexpr const char* kWhere = "HandTurnConfig";
   check::positive(kWhere, "max_rate", max_rate);
   check::positive(kWhere, "knee", knee);
-  check::non_negative(kWhere, "aligned", aligned);
-  check::non_negative(kWhere, "hold_within", hold_within);
+  check::positive(kWhere, "aligned", aligned);
+  if (!(hold_within >= kHoldRamp)) check::fail(kWhere, "hold_within", hold_within, "m >= 0.02");
 }
 
 double expert_yaw_rate(double angle, const HandTurnConfig& config) {
@@ -21,12 +33,12 @@ double expert_yaw_rate(double angle, const HandTurnConfig& config) {
 
 double apply_hand_turn(ExpertCommand& command, double angle, const Eigen::Vector3d& camera_p_goal,
                        const HandTurnConfig& config) {
-  if (std::abs(angle) > config.aligned) {
-    if (camera_p_goal.z() < config.hold_within) {
-      command.velocity.z() = std::min(command.velocity.z(), 0.0);
-    }
-    command.width_fraction = 1.0;
-  }
+  const double off = smoothstep(std::abs(angle), config.aligned, 2.0 * config.aligned);
+  const double hold =
+      smoothstep(camera_p_goal.z(), config.hold_within, config.hold_within - kHoldRamp);
+  if (command.velocity.z() > 0.0) command.velocity.z() *= 1.0 - off * hold;
+  const double n = std::clamp(command.width_fraction, 0.0, 1.0);
+  command.width_fraction = n + off * (1.0 - n);
   return expert_yaw_rate(angle, config);
 }
 

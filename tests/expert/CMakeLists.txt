@@ -22,3 +22,4 @@ if(TARGET seegrasp)
   set_tests_properties(generate_cli_rejects_a_bad_fov_range PROPERTIES
     PASS_REGULAR_EXPRESSION "--fov-range = \"10,50\": expected MIN,MAX in degrees")
 endif()
+seegrasp_add_test(expert_hand_turn_test SOURCES hand_turn_test.cpp LIBS seegrasp::expert)

@@ -8,10 +8,16 @@
 //   rate = max_rate * angle / sqrt(angle^2 + knee^2),
 // proportional near zero (gain max_rate / knee, 1/s) and bending smoothly into max_rate far from
 // it, so the command is smooth in the angle (the Controller's limiter then shapes it in time, as
-// Eq. 2's profile shapes the approach). While the hand is still more than `aligned` off the axis
-// it stays open (the closing schedule is keyed to the width across the grasp axis; until the
-// fingers face it the object is wider across them), and the last `hold_within` of the approach
-// along the optical axis waits (open fingers turning there would sweep into the object's sides).
+// Eq. 2's profile shapes the approach). While the hand is still off the axis it stays open (the
+// closing schedule is keyed to the width across the grasp axis; until the fingers face it the
+// object is wider across them), and the last `hold_within` of the approach along the optical axis
+// waits (open fingers turning there would sweep into the object's sides). Both are smooth too, so
+// that the labels are a continuous function of what the image shows (a network cannot read a
+// hard threshold on an angle from an ellipse of elongation 1.2): with
+//   g = smoothstep(|angle|; aligned, 2 aligned)       0 lined up, 1 off the axis
+//   h = smoothstep(z; hold_within, hold_within - 2 cm) 0 before the hold, 1 inside it
+// (z the remaining approach along the optical axis), the opening is n + g (1 - n) and a forward
+// vz is scaled by 1 - g h.
 //
 // Units: rad, rad/s, m. Pure functions.
 #include <Eigen/Core>
@@ -23,8 +29,8 @@ namespace seegrasp::expert {
 struct HandTurnConfig {
   double max_rate = 0.75;     // rad/s, > 0: within the Controller's max_yaw_rate (0.8)
   double knee = 0.15;         // rad, > 0
-  double aligned = 0.1;       // rad, >= 0: closer than this the hand closes and comes down
-  double hold_within = 0.04;  // m, >= 0: along the optical axis before the goal
+  double aligned = 0.1;       // rad, > 0: closer than this the hand closes and comes down
+  double hold_within = 0.04;  // m, >= 0.02: along the optical axis before the goal
   // Throws ConfigError naming the field.
   void validate() const;
 };

@@ -81,10 +81,14 @@ void run_predict(const PredictOptions& o) {
   session.set_target(view(target), o.target.string());
   const nn::RawOutput raw = session.predict(view(current), o.current.string());
   nlohmann::json out;
-  out["raw"] = raw;
+  const std::span<const float> all = session.last_outputs();
+  out["raw"] = std::vector<float>(all.begin(), all.end());
   if (model.label_normalization) {
     const auto c = model.label_normalization->to_physical(raw);
     out["command"] = {{"vx", c[0]}, {"vy", c[1]}, {"vz", c[2]}, {"width", c[3]}};
+    if (model.architecture.yaw_output) {
+      out["command"]["yaw_rate"] = model.label_normalization->yaw_to_physical(all[nn::kYawOutput]);
+    }
   }
   std::cout << out.dump() << "\n";
 }
@@ -96,9 +100,11 @@ void add_predict_command(CLI::App& app) {
   auto* cmd = app.add_subcommand(
       "predict",
       "Run the network on one image pair and print JSON: {\"raw\": [vx, vy, vz, width]} (the 4 "
-      "normalised outputs) and, when the model records its label normalisation, \"command\": "
-      "{vx, vy, vz in m/s (camera frame), width in the dataset's unit}. Images must have the "
-      "model's input size; they are converted to its pixel format (gray or RGB).");
+      "normalised outputs, a fifth, yaw_rate, for a model that turns the hand) and, when the "
+      "model records its label normalisation, \"command\": {vx, vy, vz in m/s (camera frame), "
+      "width in the dataset's unit, and yaw_rate in rad/s about the optical axis for such a "
+      "model}. Images must have the model's input size; they are converted to its pixel format "
+      "(gray or RGB).");
   cmd->add_option("--model", options->model, "Model file (.safetensors)")->required();
   cmd->add_option("--current", options->current,
                   "Current camera image (PNG or JPEG, 8-bit, at most 64 MB, complete; its "

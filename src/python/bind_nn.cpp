@@ -201,8 +201,8 @@ void PyModel::edit(const std::function<void(nn::Model&)>& change) {
   change(*model_);
 }
 
-nn::RawOutput PyModel::predict(const nn::ImageView& current, const nn::ImageView& target,
-                               int threads) {
+std::vector<float> PyModel::predict(const nn::ImageView& current, const nn::ImageView& target,
+                                    int threads) {
   std::lock_guard<std::mutex> lock(mutex_);
   if (!session_ || session_threads_ != threads) {
     session_.reset();
@@ -210,7 +210,9 @@ nn::RawOutput PyModel::predict(const nn::ImageView& current, const nn::ImageView
         std::make_unique<nn::InferenceSession>(*model_, nn::InferenceOptions{.threads = threads});
     session_threads_ = threads;
   }
-  return session_->predict_pair(current, target);
+  session_->predict_pair(current, target);
+  const std::span<const float> all = session_->last_outputs();
+  return {all.begin(), all.end()};
 }
 
 // ---- the bindings ------------------------------------------------------------------------------
@@ -314,12 +316,12 @@ void bind_model_compute(ModelClass& model) {
         const ChannelOrder order = parse_channel_order(channels, "channels");
         const NumpyImage c = image_from_numpy(current, "current image", order);
         const NumpyImage t = image_from_numpy(target, "target image", order);
-        nn::RawOutput raw;
+        std::vector<float> raw;
         {
           py::gil_scoped_release release;
           raw = self.predict(c.view, t.view, threads);
         }
-        py::array_t<float> out(4);
+        py::array_t<float> out(static_cast<py::ssize_t>(raw.size()));
         std::copy(raw.begin(), raw.end(), out.mutable_data());
         return out;
       },
@@ -330,14 +332,16 @@ void bind_model_compute(ModelClass& model) {
       [](const PyModel& self, const py::array_t<float, py::array::forcecast>& raw) {
         const auto& n = self.get().label_normalization;
         if (!n) throw_config_error("the model records no label normalisation (action_min/max)");
-        if (raw.ndim() != 1 || raw.shape(0) != 4) {
+        const py::ssize_t outputs = self.get().architecture.outputs();
+        if (raw.ndim() != 1 || raw.shape(0) != outputs) {
           throw_config_error("raw output has " + std::to_string(raw.size()) +
-                             " values: expected the network's 4");
+                             " values: expected the network's " + std::to_string(outputs));
         }
         const std::array<float, 4> r = {raw.at(0), raw.at(1), raw.at(2), raw.at(3)};
         const std::array<double, 4> p = n->to_physical(r);
-        py::array_t<double> out(4);
+        py::array_t<double> out(outputs);
         std::copy(p.begin(), p.end(), out.mutable_data());
+        if (outputs > 4) out.mutable_at(4) = n->yaw_to_physical(raw.at(4));
         return out;
       },
       py::arg("raw"));

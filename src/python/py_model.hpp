@@ -27,7 +27,9 @@ class PyModel {
   // Applies `change` to the model (a copy of it, when it is shared) and drops the session.
   void edit(const std::function<void(nn::Model&)>& change);
   // Both branches and the head on one pair (InferenceSession::predict_pair). Throws as it does.
-  nn::RawOutput predict(const nn::ImageView& current, const nn::ImageView& target, int threads);
+  // Every raw output: [vx, vy, vz, width], and the yaw rate's for a model with one.
+  std::vector<float> predict(const nn::ImageView& current, const nn::ImageView& target,
+                             int threads);
 
  private:
   mutable std::mutex mutex_;

@@ -112,3 +112,46 @@ def test_to_physical_uses_the_models_label_ranges(quick):
     np.testing.assert_allclose(physical, [-0.3, 0.0, 0.3, 0.25])
     with pytest.raises(seegrasp.ConfigError, match="no label normalisation"):
         seegrasp.Model.random("quick").to_physical(np.zeros(4))
+
+
+def write_safetensors(path, tensors, metadata):
+    """A safetensors file by its spec: 8-byte little-endian header length, the JSON header
+    (tensors' dtype, shape, data_offsets, and __metadata__), then the data."""
+    header, blobs, offset = {"__metadata__": metadata}, [], 0
+    for name, array in tensors.items():
+        data = np.ascontiguousarray(array, dtype=np.float32).tobytes()
+        header[name] = {"dtype": "F32", "shape": list(array.shape),
+                        "data_offsets": [offset, offset + len(data)]}
+        blobs.append(data)
+        offset += len(data)
+    text = json.dumps(header).encode()
+    with open(path, "wb") as f:
+        f.write(len(text).to_bytes(8, "little") + text + b"".join(blobs))
+
+
+def test_a_model_that_turns_the_hand_gives_five_outputs_and_its_yaw_in_rad_s(tmp_path, quick):
+    weights = {name: np.array(t) for name, t in quick.weights().items()}
+    last = max(int(n.split(".")[1]) for n in weights if n.startswith("head."))
+    rng = np.random.default_rng(3)
+    w, b = weights[f"head.{last}.weight"], weights[f"head.{last}.bias"]
+    weights[f"head.{last}.weight"] = np.vstack([w, rng.uniform(-0.1, 0.1, (1, w.shape[1]))])
+    weights[f"head.{last}.bias"] = np.append(b, 0.05)
+    metadata = dict(quick.metadata, outputs="vx,vy,vz,width,yaw_rate", yaw_rate_limit="0.8")
+    write_safetensors(tmp_path / "yaw.safetensors", weights, metadata)
+    model = seegrasp.Model.load(tmp_path / "yaw.safetensors")  # warns: no tensor checksums
+    side = model.architecture["input_size"]
+    current, target = random_images(2, side, 1, seed=9)
+    raw = model.predict(current, target)
+    assert raw.shape == (5,)
+    # The first four are the four-output network's: the fifth row adds an output, nothing else.
+    np.testing.assert_array_equal(raw[:4], quick.predict(current, target))
+    physical = model.to_physical(raw)
+    assert physical.shape == (5,)
+    assert physical[4] == pytest.approx((2 * float(raw[4]) - 1) * 0.8, rel=1e-6)
+    with pytest.raises(seegrasp.ConfigError, match="expected the network's 5"):
+        model.to_physical(raw[:4])
+    # Without yaw_rate_limit the output set is refused, naming the key.
+    del metadata["yaw_rate_limit"]
+    write_safetensors(tmp_path / "bad.safetensors", weights, metadata)
+    with pytest.raises(seegrasp.FormatError, match="yaw_rate_limit"):
+        seegrasp.Model.load(tmp_path / "bad.safetensors")

@@ -69,10 +69,12 @@ class Model:
     def predict(self, current: Image, target: Image, *, channels: Channels = "rgb",
                 threads: int = 0) -> npt.NDArray[np.float32]:
         """The network on one image pair (both branches and the head): the 4 raw outputs
-        [vx, vy, vz, width]. Images (S, S) or (S, S, C) uint8 at the model's input size and
+        [vx, vy, vz, width], and a fifth, the yaw rate's, for a model that turns the hand
+        (Model.metadata["outputs"]). Images (S, S) or (S, S, C) uint8 at the model's input size and
         pixel format; channels says the order of 3-channel images. Releases the GIL."""
     def to_physical(self, raw: npt.ArrayLike) -> npt.NDArray[np.float64]:
-        """Raw outputs -> [vx, vy, vz (m/s, camera frame), width] with the label ranges."""
+        """Raw outputs -> [vx, vy, vz (m/s, camera frame), width] with the label ranges, and
+        the yaw rate (rad/s about the optical axis) for a model with that fifth output."""
     def export_onnx(self, path: PathLike, options: OnnxExportOptions | None = None,
                     **fields: int) -> None:
         """Writes the network as ONNX (docs/python.md, "ONNX export"); keyword arguments set

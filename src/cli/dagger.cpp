@@ -50,6 +50,7 @@ struct DaggerOptions {
   std::string camera{eval::camera_name(kDefaults.episode.perception.camera)};
   std::string detector;  // empty: exact, or hsv with --camera rgb (as seegrasp eval)
   std::string mass{eval::mass_model_name(kDefaults.episode.mass_model)};
+  std::string objects = "sphere";
   int threads = kDefaults.threads;
   bool resume = false;
 };
@@ -80,6 +81,7 @@ void run_dagger(const DaggerOptions& o) {
   c.episode.latency_s = o.latency;
   c.episode.hand_in_view = o.hand_in_view;
   c.episode.mass_model = eval::parse_mass_model(o.mass, "--mass");
+  c.episode.objects = sim::parse_shape_list(o.objects, "--objects");
   c.episode.perception.camera = eval::parse_camera(o.camera, "--camera");
   c.episode.perception.detector = vision::parse_detector_spec(
       !o.detector.empty() ? std::string_view(o.detector)
@@ -199,6 +201,10 @@ void add_run_options(CLI::App* cmd, DaggerOptions* o) {
   cmd->add_option("--mass", o->mass,
                   "The objects' masses: uniform or density (as seegrasp eval) " +
                       default_text(o->mass));
+  cmd->add_option("--objects", o->objects,
+                  "Object shapes in rollouts and evaluation, as seegrasp eval --objects (a "
+                  "learner with a yaw output turns the hand; its dataset must hold yaw labels) " +
+                      default_text(o->objects));
   cmd->add_option("--threads", o->threads,
                   "Rollout, evaluation and training threads (default 0 = all cores); results do "
                   "not depend on it")

@@ -72,6 +72,9 @@ AggregateDataset::AggregateDataset(const std::filesystem::path& previous,
   wc.action_min.assign(reader.action_min().begin(), reader.action_min().end());
   wc.action_max.assign(reader.action_max().begin(), reader.action_max().end());
   wc.env_args = m.env_args;
+  // A dataset of the turning expert keeps its yaw labels; the rollouts must then carry them too
+  // (the writer refuses a demo without).
+  wc.yaw_rate_limit = reader.yaw_rate_limit();
   wc.compression_threads = options.compression_threads;
   m.writer = std::make_unique<dataset::Writer>(out, wc);
 
@@ -97,6 +100,8 @@ AggregateDataset::AggregateDataset(const std::filesystem::path& previous,
     demo.target_image.resize(bytes);
     reader.read_target_image(info.demo, demo.target_image);
     demo.states = reader.read_states(info.demo);
+    const std::span<const float> yaw = reader.yaw_actions(info.demo);
+    demo.yaw_actions.assign(yaw.begin(), yaw.end());
     if (m.next == 0) {
       m.target = demo.target_image;
     } else if (shared && demo.target_image != m.target) {

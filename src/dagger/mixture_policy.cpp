@@ -34,6 +34,7 @@ void MixtureConfig::validate() const {
   check::in_range("MixtureConfig", "beta", beta, 0.0, 1.0);
   field.validate();
   check::positive("MixtureConfig", "velocity_limit", velocity_limit);
+  hand_turn.validate();
 }
 
 MixturePolicy::MixturePolicy(std::shared_ptr<const nn::Model> model, const MixtureConfig& config,
@@ -52,22 +53,46 @@ MixturePolicy::MixturePolicy(std::shared_ptr<const nn::Model> model, const Mixtu
 
 void MixturePolicy::set_target(const cv::Mat& target) { session_.set_target(view(target)); }
 
-std::array<float, 4> MixturePolicy::predict(const cv::Mat& current) {
+std::array<float, 4> MixturePolicy::predict(const cv::Mat& current) { return act(current).raw; }
+
+control::PolicyOutput MixturePolicy::act(const cv::Mat& current) {
   current.copyTo(image_);
   last_.calls += 1;
   last_.truth = *truth_;
   last_.network = session_.predict(view(current));
-  last_.label = expert::expert_label(config_.field, config_.velocity_limit,
-                                     {.camera_p_goal = truth_->camera_p_goal,
-                                      .object_radius = truth_->ball_radius,
-                                      .camera_v_object = truth_->camera_v_ball},
-                                     config_.feed_forward);
+  expert::ExpertLabel label =
+      expert::expert_label(config_.field, config_.velocity_limit,
+                           {.camera_p_goal = truth_->camera_p_goal,
+                            .object_radius = truth_->ball_radius,
+                            .camera_v_object = truth_->camera_v_ball},
+                           config_.feed_forward);
+  last_.network_yaw_rate = 0.0;
+  last_.label_yaw_rate = 0.0;
+  if (turns_hand()) {
+    last_.network_yaw_rate =
+        normalization_.yaw_to_physical(session_.last_outputs()[nn::kYawOutput]);
+    // The turning expert opens the hand and holds the approach while it is off the axis: the
+    // label the generator records, normalised as expert_label() normalises.
+    expert::ExpertCommand command{label.velocity, label.width_fraction};
+    last_.label_yaw_rate = expert::apply_hand_turn(command, truth_->grasp_axis_angle,
+                                                   truth_->camera_p_goal, config_.hand_turn);
+    label.velocity = command.velocity;
+    label.width_fraction = command.width_fraction;
+    const double limit = config_.velocity_limit;
+    for (int i = 0; i < 3; ++i) {
+      label.normalized[static_cast<std::size_t>(i)] =
+          static_cast<float>((label.velocity[i] + limit) / (2.0 * limit));
+    }
+    label.normalized[3] = static_cast<float>(label.width_fraction);
+  }
+  last_.label = label;
   // One coin per call whatever beta is, so the stream does not depend on it.
   last_.expert_acted = coin_.uniform() < config_.beta;
-  if (!last_.expert_acted) return last_.network;
+  if (!last_.expert_acted) return {last_.network, last_.network_yaw_rate};
   const expert::ExpertLabel& l = last_.label;
-  return normalization_.to_normalized(
-      {l.velocity.x(), l.velocity.y(), l.velocity.z(), l.width_fraction});
+  return {normalization_.to_normalized(
+              {l.velocity.x(), l.velocity.y(), l.velocity.z(), l.width_fraction}),
+          last_.label_yaw_rate};
 }
 
 std::string MixturePolicy::describe() const {

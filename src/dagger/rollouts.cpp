@@ -62,6 +62,11 @@ class EpisodeRecording final : public eval::TickObserver {
       const double e = double(call.network[i]) - double(call.label.normalized[i]);
       e2[i] = e * e;
     }
+    if (policy_->turns_hand()) {
+      // Normalised over the model's yaw range, which check_pair holds equal to the dataset's.
+      const float yaw = policy_->label_normalization().yaw_to_normalized(call.label_yaw_rate);
+      demo.yaw_actions.push_back(std::clamp(yaw, 0.0f, 1.0f));
+    }
     squared_errors.push_back(e2);
     expert_acted.push_back(call.expert_acted);
 
@@ -99,6 +104,7 @@ class EpisodeRecording final : public eval::TickObserver {
     };
     demo.num_samples = thin(demo.current_images, bytes);
     thin(demo.actions, dataset::kActionDim);
+    if (!demo.yaw_actions.empty()) thin(demo.yaw_actions, 1);
     dataset::DemoStates& s = demo.states;
     thin(s.joint_positions, dataset::kJointDim);
     thin(s.tcp_pose, dataset::kPoseDim);

@@ -100,6 +100,26 @@ void DaggerRun::Impl::check_pair(const nn::Model& model, const dataset::Reader& 
                         "]): expected the dataset the model was trained on");
     }
   }
+  // The yaw labels: the rollouts record the model's yaw output range, the aggregate keeps the
+  // dataset's, so the two must be one (and both present or both absent).
+  const double model_yaw = model.label_normalization->yaw_rate_limit;
+  if (model_yaw != reader.yaw_rate_limit()) {
+    std::ostringstream m;
+    m << model_name << ": ";
+    if (model_yaw > 0.0) {
+      m << "turns the hand (yaw_rate_limit " << model_yaw << " rad/s)";
+    } else {
+      m << "has no yaw output";
+    }
+    m << ", but " << reader.name() << " ";
+    if (reader.has_yaw()) {
+      m << "holds yaw labels over +-" << reader.yaw_rate_limit() << " rad/s";
+    } else {
+      m << "holds no yaw labels";
+    }
+    m << " (/data attribute yaw_rate_limit): expected the dataset the model was trained on";
+    throw ConfigError(m.str());
+  }
   // The rollouts and the aggregate assume the fixed target disc (checked again per round).
   if (model.setup && model.setup->per_camera_target()) {
     std::ostringstream m;

@@ -22,6 +22,7 @@
 #include "seegrasp/eval/records_output.hpp"
 #include "seegrasp/eval/sequential_policy.hpp"
 #include "seegrasp/expert/demo_generator.hpp"
+#include "seegrasp/expert/hand_turn.hpp"
 #include "seegrasp/nn/inference_session.hpp"
 #include "seegrasp/sim/grasp_axis.hpp"
 #include "seegrasp/sim/inverse_kinematics.hpp"
@@ -569,6 +570,9 @@ ApproachEnd EpisodeRunner::Impl::approach(const EpisodeSetup& setup,
   // A round object in clutter has no grasp axis of its own: turning the hand, the fingers close
   // along the line clearest of the neighbours, chosen once from where they stand at the start.
   std::optional<Eigen::Vector3d> clutter_line;
+  // An object whose top view is too near round for the iconic ellipse is not turned for: the
+  // generator's rule (expert::turns_for), so that the labels follow what the image shows.
+  const bool turns = config.turn_hand && expert::turns_for(world.object(), input.min_elongation);
   if (config.turn_hand && !sim::has_grasp_axis(world.object())) {
     std::vector<Eigen::Vector3d> neighbours;
     for (const Eigen::Isometry3d& t : world.base_T_neighbours()) neighbours.push_back(t.translation());
@@ -581,8 +585,11 @@ ApproachEnd EpisodeRunner::Impl::approach(const EpisodeSetup& setup,
     truth.camera_v_ball = world.base_T_camera().linear().transpose() * world.base_v_object();
     if (config.turn_hand) {
       const Eigen::Matrix3d camera_R_base = world.base_T_camera().linear().transpose();
-      std::optional<double> angle =
-          sim::grasp_axis_angle(world.object(), camera_R_base * world.base_T_object().linear());
+      std::optional<double> angle;
+      if (turns) {
+        angle =
+            sim::grasp_axis_angle(world.object(), camera_R_base * world.base_T_object().linear());
+      }
       if (!angle && clutter_line) angle = sim::closing_line_angle(camera_R_base * *clutter_line);
       truth.grasp_axis_angle = angle.value_or(0.0);
     }

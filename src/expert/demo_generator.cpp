@@ -336,16 +336,10 @@ struct DemoGenerator::Impl {
     return result;
   }
 
-  // Whether the expert turns the hand for `object`: with turn_hand, an object with a grasp axis
-  // whose top view is at least image.min_elongation long, i.e. one whose direction the iconic
-  // ellipse shows at the goal (a box nearer square is drawn as a disc: its label must not turn
-  // by what the image does not show, and either of its sides fits the hand).
+  // Whether the expert turns the hand for `object` (hand_turn.hpp's rule on the ellipse's
+  // threshold).
   bool turns(const sim::ObjectShape& object) const {
-    if (!config.turn_hand || !sim::has_grasp_axis(object)) return false;
-    const Eigen::Vector3d& h = object.half_extents;
-    const bool lying = object.kind == sim::ObjectShape::Kind::LyingCylinder;
-    const double a = h.x(), b = lying ? h.z() : h.y();
-    return std::max(a, b) >= config.image.min_elongation * std::min(a, b);
+    return config.turn_hand && turns_for(object, config.image.min_elongation);
   }
 
   // With turn_hand: the turning expert's command (expert/hand_turn.hpp) from the grasp axis the

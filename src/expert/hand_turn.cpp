@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "seegrasp/core/config_check.hpp"
+#include "seegrasp/sim/grasp_axis.hpp"
 
 namespace seegrasp::expert {
 
@@ -29,6 +30,14 @@ void HandTurnConfig::validate() const {
 
 double expert_yaw_rate(double angle, const HandTurnConfig& config) {
   return config.max_rate * angle / std::sqrt(angle * angle + config.knee * config.knee);
+}
+
+bool turns_for(const sim::ObjectShape& object, double min_elongation) {
+  if (!sim::has_grasp_axis(object)) return false;
+  const Eigen::Vector3d& h = object.half_extents;
+  const bool lying = object.kind == sim::ObjectShape::Kind::LyingCylinder;
+  const double a = h.x(), b = lying ? h.z() : h.y();
+  return std::max(a, b) >= min_elongation * std::min(a, b);
 }
 
 double apply_hand_turn(ExpertCommand& command, double angle, const Eigen::Vector3d& camera_p_goal,

@@ -381,3 +381,72 @@ TEST(DaggerRun, RefusesAModelThatOpensWiderThanItsDatasetsLabels) {
 
 }  // namespace
 }  // namespace seegrasp::dagger
+
+namespace seegrasp::dagger {
+namespace {
+
+// A dataset of the turning expert (boxes at random yaw) and a random learner with a yaw output.
+Files turning_inputs(const TempDir& dir) {
+  Files f{dir / "d0.h5", dir / "start.safetensors"};
+  expert::GeneratorConfig g = testing::small_generator();
+  g.object.shapes = {sim::ObjectShape::Kind::Box};
+  g.turn_hand = true;
+  g.image.shape = vision::IconicShape::Ellipse;
+  expert::GenerationOptions options;
+  options.pairs = 150;
+  options.threads = 1;
+  options.valid_fraction = 0.25;
+  expert::generate_dataset(f.dataset, g, options);
+  testing::write_small_model(f.model, f.dataset);
+  nn::Model m = nn::load_model(f.model);
+  nn::Architecture a = m.architecture;
+  a.yaw_output = true;
+  nn::Model turning = nn::Model::random(a, 5);
+  turning.label_normalization = m.label_normalization;
+  turning.label_normalization->yaw_rate_limit = g.yaw_rate_limit;
+  turning.setup = m.setup;
+  turning.setup->iconic_shape = vision::IconicShape::Ellipse;
+  turning.setup->min_elongation = g.image.min_elongation;
+  nn::save_model(turning, f.model);
+  return f;
+}
+
+// A round of a learner that turns the hand keeps the dataset's yaw labels and labels its own
+// states' yaw with the turning expert; a learner of the other output set is refused.
+TEST(DaggerRound, ALearnerThatTurnsTheHandGetsYawLabelsInTheAggregate) {
+  TempDir dir("yaw");
+  const Files in = turning_inputs(dir);
+  DaggerConfig config = testing::small_config(in.model, in.dataset, dir / "run");
+  config.rollouts = parse_scenario_list("static", "test");
+  config.episode.objects = {sim::ObjectShape::Kind::Box};
+  DaggerRun(config, quiet()).run();
+  const dataset::Reader before(in.dataset), after(dir / "run/round_1/dataset.h5");
+  ASSERT_TRUE(after.has_yaw()) << "the aggregate dropped the yaw labels";
+  EXPECT_EQ(after.yaw_rate_limit(), before.yaw_rate_limit());
+  ASSERT_GT(after.demos().size(), before.demos().size());
+  for (std::size_t i = 0; i < before.demos().size(); ++i) {
+    const auto a = before.yaw_actions(before.demos()[i].demo);
+    const auto b = after.yaw_actions(after.demos()[i].demo);
+    EXPECT_TRUE(std::equal(a.begin(), a.end(), b.begin(), b.end())) << "demo " << i << " changed";
+  }
+  int turning = 0;
+  for (std::size_t i = before.demos().size(); i < after.demos().size(); ++i) {
+    const dataset::DemoInfo& d = after.demos()[i];
+    const auto yaw = after.yaw_actions(d.demo);
+    ASSERT_EQ(yaw.size(), d.num_samples) << "rollout demo " << i;
+    for (float y : yaw) turning += std::abs(y - 0.5f) > 0.05f;
+  }
+  EXPECT_GT(turning, 0) << "boxes at random yaw: some rollout labels turn the hand";
+
+  // The plain learner on the turning dataset: refused, naming the yaw labels.
+  testing::write_small_model(in.model, in.dataset);
+  try {
+    DaggerRun(testing::small_config(in.model, in.dataset, dir / "run2"), quiet());
+    FAIL() << "a learner without a yaw output was rolled out on yaw labels";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("yaw_rate_limit"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace seegrasp::dagger

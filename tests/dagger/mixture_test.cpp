@@ -78,6 +78,59 @@ TEST(MixturePolicy, BetaZeroIsTheLearnerAndBetaOneTheExpert) {
   EXPECT_EQ(expert.last_call().calls, 1u);
 }
 
+// A model with a yaw output: the label is the turning expert's (open hand, the yaw rate of the
+// grasp axis), and whoever acts gives the yaw too.
+TEST(MixturePolicy, AModelThatTurnsTheHandGetsTheTurningExpertsLabelAndYaw) {
+  Fixture f;
+  nn::Model m = *f.model;
+  m.architecture.yaw_output = true;
+  m = nn::Model::random(m.architecture, 11);
+  m.label_normalization = f.model->label_normalization;
+  m.label_normalization->yaw_rate_limit = 0.8;
+  auto model = std::make_shared<const nn::Model>(std::move(m));
+  f.truth.grasp_axis_angle = 0.5;  // well off the axis: the hand opens fully
+  f.truth.camera_p_goal = {0.01, 0.0, 0.03};  // inside the hold: the approach waits
+  nn::InferenceSession session(*model, {.threads = 1});
+  session.set_target({f.target.data, 64, 64, 1, 64});
+  session.predict({f.current.data, 64, 64, 1, 64});
+  const double network_yaw = model->label_normalization->yaw_to_physical(
+      session.last_outputs()[nn::kYawOutput]);
+
+  MixtureConfig config;
+  config.beta = 1.0;
+  MixturePolicy expert(model, config, &f.truth, Rng(1));
+  expert.set_target(f.target);
+  ASSERT_TRUE(expert.turns_hand());
+  const control::PolicyOutput e = expert.act(f.current);
+  const double rate = expert::expert_yaw_rate(0.5, config.hand_turn);
+  EXPECT_NEAR(e.yaw_rate, rate, 1e-12);
+  EXPECT_NEAR(expert.last_call().label_yaw_rate, rate, 1e-12);
+  EXPECT_NEAR(expert.last_call().network_yaw_rate, network_yaw, 1e-6);
+  EXPECT_EQ(e.raw[3], 1.0f) << "off the axis the turning expert keeps the hand open";
+  EXPECT_EQ(expert.last_call().label.width_fraction, 1.0);
+  const expert::ExpertLabel plain = expert::expert_label(
+      expert::ExpertFieldConfig{}, 0.5,
+      {.camera_p_goal = f.truth.camera_p_goal,
+       .object_radius = f.truth.ball_radius,
+       .camera_v_object = f.truth.camera_v_ball},
+      true);
+  EXPECT_LT(plain.width_fraction, 1.0) << "the plain expert would be closing here";
+  EXPECT_GT(plain.velocity.z(), 0.0);
+  EXPECT_LT(expert.last_call().label.velocity.z(), 0.75 * plain.velocity.z())
+      << "off the axis, inside the hold, the approach waits";
+
+  config.beta = 0.0;
+  MixturePolicy learner(model, config, &f.truth, Rng(1));
+  learner.set_target(f.target);
+  EXPECT_NEAR(learner.act(f.current).yaw_rate, network_yaw, 1e-6);
+  EXPECT_NEAR(learner.last_call().label_yaw_rate, rate, 1e-12) << "labelled whoever acts";
+
+  // A model without yaw: no rotation, whatever the angle.
+  MixturePolicy flat = f.make(1.0);
+  EXPECT_FALSE(flat.turns_hand());
+  EXPECT_EQ(flat.act(f.current).yaw_rate, 0.0);
+}
+
 TEST(MixturePolicy, LetsTheExpertActOnAboutBetaOfTheTicksFromItsOwnStream) {
   Fixture f;
   MixturePolicy a = f.make(0.3, 7), b = f.make(0.3, 7);

@@ -12,6 +12,11 @@
 // network, the same inference threads' result), with beta = 1 the expert of eval's ExpertPolicy
 // (with the feed-forward option).
 //
+// A model with a yaw output turns the hand: the expert's label is then the turning expert's
+// (expert/hand_turn.hpp, on the runner's grasp-axis angle, as eval's ExpertPolicy with
+// turn_hand), its yaw rate labelled too, and the coin picks the network's or the expert's yaw with
+// the rest of the command.
+//
 // Threading: one instance per Controller (one episode), used by the thread that ticks it.
 // Allocation: predict() allocates nothing after its first call.
 #include <array>
@@ -24,6 +29,7 @@
 #include "seegrasp/core/rng.hpp"
 #include "seegrasp/eval/expert_policy.hpp"
 #include "seegrasp/expert/expert_label.hpp"
+#include "seegrasp/expert/hand_turn.hpp"
 #include "seegrasp/nn/inference_session.hpp"
 #include "seegrasp/nn/model.hpp"
 
@@ -34,6 +40,7 @@ struct MixtureConfig {
   expert::ExpertFieldConfig field{};
   double velocity_limit = 0.5;  // m/s, the label range per component (the dataset's)
   bool feed_forward = true;     // the expert's label includes the object's velocity
+  expert::HandTurnConfig hand_turn{};  // the turning expert, for a model with a yaw output
   // Throws ConfigError naming the field.
   void validate() const;
 };
@@ -45,6 +52,9 @@ struct MixtureCall {
   std::array<float, 4> network{};  // the learner's raw output (the model's normalisation)
   expert::ExpertLabel label;       // the expert's label of this frame (dataset normalisation)
   eval::GroundTruth truth;         // the ground truth it was computed from
+  // rad/s, for a model with a yaw output (0 otherwise): the learner's and the expert's yaw rate
+  double network_yaw_rate = 0.0;
+  double label_yaw_rate = 0.0;
 };
 
 class MixturePolicy final : public control::Policy {
@@ -59,7 +69,10 @@ class MixturePolicy final : public control::Policy {
   nn::LabelNormalization label_normalization() const override { return normalization_; }
   void set_target(const cv::Mat& target) override;
   std::array<float, 4> predict(const cv::Mat& current) override;
+  // predict() and the yaw rate of whoever acted (0 for a model without a yaw output).
+  control::PolicyOutput act(const cv::Mat& current) override;
   std::string describe() const override;
+  bool turns_hand() const { return model_->architecture.yaw_output; }
 
   const MixtureCall& last_call() const { return last_; }
   // A copy of the image the latest call received (the network's input), CV_8UC(channels).

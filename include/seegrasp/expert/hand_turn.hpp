@@ -23,6 +23,7 @@
 #include <Eigen/Core>
 
 #include "seegrasp/expert/expert_field.hpp"
+#include "seegrasp/sim/object_shape.hpp"
 
 namespace seegrasp::expert {
 
@@ -36,6 +37,12 @@ struct HandTurnConfig {
 };
 
 double expert_yaw_rate(double angle, const HandTurnConfig& config = {});
+
+// Whether the turning expert turns for `object`: one with a grasp axis whose top view is at least
+// `min_elongation` long (vision::IconicConfig::min_elongation), i.e. one whose direction the
+// iconic ellipse shows at the goal. A box nearer square is drawn as a disc: its label must not
+// turn by what the image does not show, and either of its sides fits the hand.
+bool turns_for(const sim::ObjectShape& object, double min_elongation);
 
 // Turns `command` (the expert's field at `camera_p_goal`, physical units) into the turning
 // expert's and returns the yaw rate (rad/s, command.hpp's sign). A round object's angle is 0:

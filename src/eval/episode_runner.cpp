@@ -328,7 +328,7 @@ struct EpisodeRunner::Impl {
     t.base_p_camera = camera.translation();
     t.base_p_grasp = world.base_p_grasp();
     t.base_p_ball = world.base_p_object();
-    t.camera_error = world.camera_p_object() - grasp_distance * Eigen::Vector3d::UnitZ();
+    t.camera_error = world.camera_p_grasp_point() - grasp_distance * Eigen::Vector3d::UnitZ();
     t.phase = phase;
     t.finger_width = world.finger_width();
     t.grasp_force = world.contacts().grasp_force();
@@ -580,7 +580,7 @@ ApproachEnd EpisodeRunner::Impl::approach(const EpisodeSetup& setup,
   }
   for (int k = 0; k < max_ticks; ++k) {
     const Eigen::Vector3d camera_p_goal =
-        world.camera_p_object() - grasp_distance * Eigen::Vector3d::UnitZ();
+        world.camera_p_grasp_point() - grasp_distance * Eigen::Vector3d::UnitZ();
     truth.camera_p_goal = camera_p_goal;
     truth.camera_v_ball = world.base_T_camera().linear().transpose() * world.base_v_object();
     if (config.turn_hand) {
@@ -702,7 +702,7 @@ void EpisodeRunner::Impl::grasp_and_lift(EpisodeResult& r, GraspJudge& judge,
   const int grasp_ticks = static_cast<int>(std::ceil(program.grasp_timeout_s / period));
   bool stopped = false;
   for (int i = 0; i < grasp_ticks && !stopped; ++i) {
-    truth.camera_p_goal = world.camera_p_object() - r.grasp_distance * Eigen::Vector3d::UnitZ();
+    truth.camera_p_goal = world.camera_p_grasp_point() - r.grasp_distance * Eigen::Vector3d::UnitZ();
     truth.camera_v_ball = world.base_T_camera().linear().transpose() * world.base_v_object();
     const control::Command c = controller.tick(source->observe(world), period);
     sequence = c.sequence;

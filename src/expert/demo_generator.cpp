@@ -218,13 +218,14 @@ struct DemoGenerator::Impl {
     const double d = s.grasp_distance;
     const Eigen::Vector3d u = base_R_camera.col(0), v = base_R_camera.col(1);
     const Eigen::Vector3d axis = base_R_camera.col(2);
-    const Eigen::Vector3d base_p_goal = s.base_p_ball - d * axis;
+    const Eigen::Vector3d base_p_grasp = s.base_p_ball + s.base_R_object * sim::grasp_point(s.object);
+    const Eigen::Vector3d base_p_goal = base_p_grasp - d * axis;
     const Eigen::Vector3d start = base_p_goal - s.height * axis +
                                   s.ring_radius * (std::cos(s.angle) * u + std::sin(s.angle) * v);
     s.base_T_camera.linear() = base_R_camera;
     s.base_T_camera.translation() = start;
     const Eigen::Vector3d camera_p_ball = s.base_T_camera.inverse() * s.base_p_ball;
-    s.camera_p_goal = camera_p_ball - d * Eigen::Vector3d::UnitZ();
+    s.camera_p_goal = s.base_T_camera.inverse() * base_p_grasp - d * Eigen::Vector3d::UnitZ();
     return camera_p_ball;
   }
 
@@ -308,8 +309,8 @@ struct DemoGenerator::Impl {
     int at_goal = 0;
     for (int k = 0; k < config.max_ticks; ++k) {
       const Eigen::Isometry3d camera_T_object = world.camera_T_object();
-      const Eigen::Vector3d camera_p_goal =
-          camera_T_object.translation() - start.grasp_distance * Eigen::Vector3d::UnitZ();
+      const Eigen::Vector3d camera_p_goal = camera_T_object * sim::grasp_point(start.object) -
+                                            start.grasp_distance * Eigen::Vector3d::UnitZ();
       record_image(k, camera, start, camera_T_object, rng, result);
       const double t = world.time();
       ExpertCommand command = clip_label(expert(camera_p_goal, t), result);

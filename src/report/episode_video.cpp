@@ -249,7 +249,7 @@ class VideoRecorder final : public TickObserver {
     cv::putText(img, line, {10, 24}, cv::FONT_HERSHEY_SIMPLEX, 0.45, kInk, 1, cv::LINE_AA);
     const Eigen::Vector3d vel = v.command.camera_linear_velocity * 1e3;
     const Eigen::Vector3d error =
-        v.world.camera_p_object() - v.world.grasp_distance() * Eigen::Vector3d::UnitZ();
+        v.world.camera_p_grasp_point() - v.world.grasp_distance() * Eigen::Vector3d::UnitZ();
     std::snprintf(line, sizeof line,
                   "v = (%+6.1f, %+6.1f, %+6.1f) mm/s (camera frame)   width %5.1f mm "
                   "(fingers %4.1f, object %4.1f)   to grasp %5.1f mm   pads %4.1f N",

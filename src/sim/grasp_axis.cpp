@@ -86,4 +86,11 @@ double grasp_axis_width(const ObjectShape& shape, const Eigen::Matrix3d& camera_
   return 2.0 * shape.support(camera_R_object.transpose() * Eigen::Vector3d::UnitY());
 }
 
+Eigen::Vector3d grasp_point(const ObjectShape& shape) {
+  if (shape.kind != ObjectShape::Kind::Cylinder && shape.kind != ObjectShape::Kind::Box) {
+    return Eigen::Vector3d::Zero();
+  }
+  return Eigen::Vector3d(0.0, 0.0, std::max(0.0, shape.half_extents.z() - kGraspDepthBelowTop));
+}
+
 }  // namespace seegrasp::sim

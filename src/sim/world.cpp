@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "seegrasp/core/error.hpp"
+#include "seegrasp/sim/grasp_axis.hpp"
 #include "seegrasp/sim/hand_view.hpp"
 #include "world_impl.hpp"
 
@@ -234,6 +235,10 @@ Eigen::Isometry3d World::camera_T_object() const {
 Eigen::Vector3d World::base_p_object() const { return base_T_object().translation(); }
 Eigen::Vector3d World::camera_p_object() const {
   return base_T_camera().inverse() * base_p_object();
+}
+
+Eigen::Vector3d World::camera_p_grasp_point() const {
+  return camera_T_object() * grasp_point(object());
 }
 
 Eigen::Vector3d World::base_v_object() const {

@@ -567,6 +567,32 @@ TEST(DemoGenerator, TurningTheHandLabelsTheYawRateOfTheGraspAxisTheCameraSees) {
   EXPECT_TRUE(plain.generate(21, 0).demo.yaw_actions.empty());
 }
 
+// A tall can is grasped a fixed depth below its lid, not at its centre (where the palm would
+// land on the lid): at the end of each demonstration the TCP is sim::kGraspDepthBelowTop under
+// the top.
+TEST(DemoGenerator, ATallCanIsGraspedAFixedDepthBelowItsTop) {
+  GeneratorConfig config = small_config();
+  config.object.shapes = {sim::ObjectShape::Kind::Cylinder};
+  DemoGenerator generator(config, panda());
+  int tall = 0;
+  for (std::uint64_t i = 0; i < 8; ++i) {
+    const DemoResult r = generator.generate(5, i);
+    ASSERT_TRUE(r.converged) << "demo " << i;
+    const dataset::Demo& d = r.demo;
+    const std::size_t last = d.num_samples - 1;
+    const Eigen::Isometry3d base_T_tcp = test::pose_from(&d.states.tcp_pose[7 * last]);
+    const Eigen::Vector3d centre(&d.states.ball_position[3 * last]);
+    const Eigen::Vector3d object_p_tcp =
+        r.start.base_R_object.transpose() * (base_T_tcp.translation() - centre);
+    const double h = r.start.object.half_extents.z();
+    const double expected = std::max(0.0, h - sim::kGraspDepthBelowTop);
+    EXPECT_NEAR(object_p_tcp.z(), expected, 0.004) << "demo " << i << ", can half height " << h;
+    EXPECT_NEAR(object_p_tcp.head<2>().norm(), 0.0, 0.004) << "demo " << i;
+    tall += h - sim::kGraspDepthBelowTop > 0.008;
+  }
+  EXPECT_GE(tall, 3) << "cans 2-3 radii tall: most are taller than twice the depth";
+}
+
 TEST(DemoGenerator, RejectsABadConfiguration) {
   GeneratorConfig c = small_config();
   c.object.radius_min = 0.05;

@@ -109,3 +109,21 @@ TEST(GraspAxis, InClutterTheFingersCloseAlongTheLineClearestOfTheNeighbours) {
 
 }  // namespace
 }  // namespace seegrasp::sim
+
+namespace seegrasp::sim {
+namespace {
+
+TEST(GraspPoint, ATallCanOrBoxIsGraspedAFixedDepthBelowItsTopTheRestAtTheCentre) {
+  // A 100 mm can: 25 mm below its lid, i.e. 25 mm above its centre.
+  EXPECT_NEAR(grasp_point(ObjectShape::cylinder(0.03, 0.10)).z(), 0.025, 1e-12);
+  EXPECT_NEAR(grasp_point(ObjectShape::box({0.02, 0.03, 0.045})).z(), 0.020, 1e-12);
+  EXPECT_EQ(grasp_point(ObjectShape::box({0.02, 0.03, 0.045})).head<2>(), Eigen::Vector2d::Zero());
+  // A short one (top within 25 mm of its centre) and the round shapes: the centre.
+  EXPECT_EQ(grasp_point(ObjectShape::cylinder(0.03, 0.04)), Eigen::Vector3d::Zero());
+  EXPECT_EQ(grasp_point(ObjectShape::sphere(0.035)), Eigen::Vector3d::Zero());
+  EXPECT_EQ(grasp_point(ObjectShape::apple(0.035, 0.032, 0.03)), Eigen::Vector3d::Zero());
+  EXPECT_EQ(grasp_point(ObjectShape::lying_cylinder(0.035, 0.1)), Eigen::Vector3d::Zero());
+}
+
+}  // namespace
+}  // namespace seegrasp::sim

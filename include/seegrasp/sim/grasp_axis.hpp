@@ -46,6 +46,16 @@ std::optional<double> closing_line_angle(const Eigen::Vector3d& camera_axis);
 std::optional<Eigen::Vector3d> clearest_closing_line(const Eigen::Vector3d& base_p_object,
                                                      const std::vector<Eigen::Vector3d>& base_p_neighbours);
 
+// Where the fingers close on the object (object frame, m): its centre, or for an object that
+// stands tall (an upright can or box whose top is more than kGraspDepthBelowTop above its centre)
+// that depth below its top, on its upright axis. The palm sits 43.4 mm above the pads' centre
+// (docs/simulation.md), so a centre grasp of a can taller than 87 mm puts the palm on its lid;
+// a fixed depth below the top clears it for any height, and the camera, which sees the top, sees
+// the same thing at the goal for every height of a given width. Round objects and lying
+// cylinders (top at most one radius, 35 mm, above the centre) are grasped at the centre.
+inline constexpr double kGraspDepthBelowTop = 0.025;
+Eigen::Vector3d grasp_point(const ObjectShape& shape);
+
 // The object's width across the fingers once they close along its grasp axis (m): a box's
 // narrower horizontal side; for a round object its width across the camera's y.
 double grasp_axis_width(const ObjectShape& shape, const Eigen::Matrix3d& camera_R_object);

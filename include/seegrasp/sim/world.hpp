@@ -173,6 +173,9 @@ class World {
   Eigen::Isometry3d camera_T_object() const;
   Eigen::Vector3d base_p_object() const;    // m, the object's centre
   Eigen::Vector3d camera_p_object() const;  // m, the same in the camera frame
+  // m, camera frame: where the fingers are to close (sim::grasp_point; the centre but for a tall
+  // can or box). The goal is grasp_distance() behind it along the optical axis.
+  Eigen::Vector3d camera_p_grasp_point() const;
   Eigen::Vector3d base_v_object() const;    // m/s, the centre's velocity (virtual: the path's)
   // The scene's neighbours now, in SceneConfig::neighbours' order (virtual: where they were put).
   std::vector<Eigen::Isometry3d> base_T_neighbours() const;
@@ -182,7 +185,8 @@ class World {
   // The stopping distance D: camera to object centre when the object, seen along the held
   // approach axis, makes the target image (object_grasp_distance; for a sphere
   // grasp_distance(R, FOV, target)). base_p_grasp() = camera origin + D * optical axis: where the
-  // object's centre is at the goal; with set_camera_reach(D) it is the TCP.
+  // object's grasp point (camera_p_grasp_point) is at the goal; with set_camera_reach(D) it is
+  // the TCP.
   double grasp_distance() const;
   Eigen::Vector3d base_p_grasp() const;
 

@@ -64,27 +64,22 @@ control::PolicyOutput MixturePolicy::act(const cv::Mat& current) {
       expert::expert_label(config_.field, config_.velocity_limit,
                            {.camera_p_goal = truth_->camera_p_goal,
                             .object_radius = truth_->ball_radius,
-                            .camera_v_object = truth_->camera_v_ball},
+                            .camera_v_object = truth_->camera_v_ball,
+                            .top = truth_->top_clearance.pass},
                            config_.feed_forward);
   last_.network_yaw_rate = 0.0;
   last_.label_yaw_rate = 0.0;
+  // The rules the generator applies on top of the field: the turn (for a model with a yaw
+  // output: the hand open and the approach held while off the axis) and the top clearance.
+  expert::ExpertCommand command{label.velocity, label.width_fraction};
   if (turns_hand()) {
     last_.network_yaw_rate =
         normalization_.yaw_to_physical(session_.last_outputs()[nn::kYawOutput]);
-    // The turning expert opens the hand and holds the approach while it is off the axis: the
-    // label the generator records, normalised as expert_label() normalises.
-    expert::ExpertCommand command{label.velocity, label.width_fraction};
     last_.label_yaw_rate = expert::apply_hand_turn(command, truth_->grasp_axis_angle,
                                                    truth_->camera_p_goal, config_.hand_turn);
-    label.velocity = command.velocity;
-    label.width_fraction = command.width_fraction;
-    const double limit = config_.velocity_limit;
-    for (int i = 0; i < 3; ++i) {
-      label.normalized[static_cast<std::size_t>(i)] =
-          static_cast<float>((label.velocity[i] + limit) / (2.0 * limit));
-    }
-    label.normalized[3] = static_cast<float>(label.width_fraction);
   }
+  expert::clear_top(command, truth_->camera_p_goal, truth_->top_clearance);
+  expert::set_command(label, command, config_.velocity_limit);
   last_.label = label;
   // One coin per call whatever beta is, so the stream does not depend on it.
   last_.expert_acted = coin_.uniform() < config_.beta;

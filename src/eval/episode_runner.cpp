@@ -23,6 +23,7 @@
 #include "seegrasp/eval/sequential_policy.hpp"
 #include "seegrasp/expert/demo_generator.hpp"
 #include "seegrasp/expert/hand_turn.hpp"
+#include "seegrasp/expert/top_clearance.hpp"
 #include "seegrasp/nn/inference_session.hpp"
 #include "seegrasp/sim/grasp_axis.hpp"
 #include "seegrasp/sim/inverse_kinematics.hpp"
@@ -363,6 +364,10 @@ EpisodeResult EpisodeRunner::Impl::run(std::uint64_t index, const EpisodeOptions
   }
   GroundTruth truth;
   truth.ball_radius = setup->start.ball_radius;
+  // On the controller's width scale (its w_s is the closing width), as the generator keeps it.
+  truth.top_clearance =
+      expert::top_clearance(setup->start.object, setup->start.object_width, setup->cc.object_width,
+                            *setup->cc.max_width, sampling.grasp_margin);
   EpisodeController ec = controller_for(*setup, index, options, truth);
   if (probe && sampling.bracket()) probe->set_target(view(ec.controller.target_image()));
   detail::ArmDriver driver(world, setup->cc, config.latency_s);

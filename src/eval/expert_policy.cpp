@@ -27,34 +27,29 @@ nn::LabelNormalization ExpertPolicy::label_normalization() const {
   return nn::LabelNormalization{{-limit_, -limit_, -limit_, 0.0}, {limit_, limit_, limit_, 1.0}};
 }
 
-std::array<float, 4> ExpertPolicy::predict(const cv::Mat&) {
-  // Exactly what the generator records as the label (the same normalisation as
-  // label_normalization()).
-  last_ = expert::expert_label(field_, limit_,
-                               {.camera_p_goal = truth_->camera_p_goal,
-                                .object_radius = truth_->ball_radius,
-                                .camera_v_object = truth_->camera_v_ball},
-                               feed_forward_)
-              .normalized;
-  return last_;
+std::array<float, 4> ExpertPolicy::predict(const cv::Mat& current) {
+  return act(current).raw;
 }
 
-control::PolicyOutput ExpertPolicy::act(const cv::Mat& current) {
-  std::array<float, 4> raw = predict(current);
-  if (!turn_hand) return {raw, 0.0};
-  // The generator's turning expert (expert/hand_turn.hpp), on the same normalised labels.
-  const nn::LabelNormalization n = label_normalization();
-  const std::array<double, 4> physical = n.to_physical(raw);
-  expert::ExpertCommand command{Eigen::Vector3d(physical[0], physical[1], physical[2]),
-                                physical[3]};
+control::PolicyOutput ExpertPolicy::act(const cv::Mat&) {
+  // Exactly what the generator records as the label (the same normalisation as
+  // label_normalization()), the same rules in the same order: the field, with turn_hand the
+  // turning expert (expert/hand_turn.hpp) on the truth's grasp-axis angle, then the top clearance.
+  expert::ExpertLabel label = expert::expert_label(field_, limit_,
+                                                   {.camera_p_goal = truth_->camera_p_goal,
+                                                    .object_radius = truth_->ball_radius,
+                                                    .camera_v_object = truth_->camera_v_ball,
+                            .top = truth_->top_clearance.pass},
+                                                   feed_forward_);
+  expert::ExpertCommand command{label.velocity, label.width_fraction};
   const double rate =
-      expert::apply_hand_turn(command, truth_->grasp_axis_angle, truth_->camera_p_goal);
-  if (command.velocity.z() != physical[2]) {
-    raw = n.to_normalized({physical[0], physical[1], command.velocity.z(), physical[3]});
-  }
-  if (command.width_fraction != physical[3]) raw[3] = 1.0f;
-  last_ = raw;
-  return {raw, rate};
+      turn_hand
+          ? expert::apply_hand_turn(command, truth_->grasp_axis_angle, truth_->camera_p_goal)
+          : 0.0;
+  expert::clear_top(command, truth_->camera_p_goal, truth_->top_clearance);
+  expert::set_command(label, command, limit_);
+  last_ = label.normalized;
+  return {last_, rate};
 }
 
 }  // namespace seegrasp::eval

@@ -15,6 +15,7 @@
 #include "seegrasp/sim/inverse_kinematics.hpp"
 #include "seegrasp/sim/panda.hpp"
 #include "seegrasp/expert/object_sampling.hpp"
+#include "seegrasp/expert/top_clearance.hpp"
 #include "seegrasp/sim/object_renderer.hpp"
 #include "seegrasp/vision/circle.hpp"
 #include "seegrasp/vision/detection_noise.hpp"
@@ -282,8 +283,9 @@ struct DemoGenerator::Impl {
     const GeneratorConfig& config;
     std::optional<PaperLiteralExpert> paper;
     double radius;
+    TopPass top;
     ExpertCommand operator()(const Eigen::Vector3d& camera_p_goal, double t) const {
-      return paper ? paper->command(t) : expert_command(config.field, camera_p_goal, radius);
+      return paper ? paper->command(t) : expert_command(config.field, camera_p_goal, radius, top);
     }
   };
 
@@ -297,11 +299,15 @@ struct DemoGenerator::Impl {
     // The expert's field scales with the object's (equivalent) radius; the width label's zero is
     // the object's width across the fingers.
     const bool literal = config.mode == ExpertMode::PaperLiteral;
+    // A full-width top is passed open and centred (top_clearance.hpp).
+    const TopClearance clearance =
+        top_clearance(start.object, start.object_width, start.object_width,
+                      config.gripper_max_width, config.grasp_margin);
     const Expert expert{config,
                         literal ? std::optional<PaperLiteralExpert>(PaperLiteralExpert(
                                       start.camera_p_goal, config.paper_literal_duration))
                                 : std::nullopt,
-                        start.ball_radius};
+                        start.ball_radius, clearance.pass};
     reset_world(start, q0, expert);
     begin_demo(start, result.demo);
     const int literal_ticks =
@@ -315,6 +321,7 @@ struct DemoGenerator::Impl {
       const double t = world.time();
       ExpertCommand command = clip_label(expert(camera_p_goal, t), result);
       const double yaw_rate = turn(command, start, camera_T_object, camera_p_goal);
+      clear_top(command, camera_p_goal, clearance);
       const double n = std::clamp(command.width_fraction, 0.0, 1.0);
       const double width = start.object_width + n * (config.gripper_max_width - start.object_width);
       record_sample(command, n, width, t, result.demo);

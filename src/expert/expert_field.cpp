@@ -30,9 +30,37 @@ double ExpertFieldConfig::closed_distance() const {
 namespace {
 
 // The speed profile before the cap: Eq. 2's sqrt(2 a d), the proportional tail below d_c.
+// 0 at and below `lo`, 1 at and above `hi`, C1 in between.
+double smoothstep(double x, double lo, double hi) {
+  const double t = std::clamp((x - lo) / (hi - lo), 0.0, 1.0);
+  return t * t * (3.0 - 2.0 * t);
+}
+
 double uncapped_speed(const ExpertFieldConfig& config, double d_ref) {
   const double d = std::max(d_ref, 0.0);
   return std::min(std::sqrt(2.0 * config.deceleration * d), config.final_gain * d);
+}
+
+// The field's velocity towards `camera_p_goal` (the straight line, or the funnel).
+Eigen::Vector3d field_velocity(const ExpertFieldConfig& config, const Eigen::Vector3d& camera_p_goal,
+                               double radius) {
+  const double d = camera_p_goal.norm();
+  if (!(d > 0.0)) return Eigen::Vector3d::Zero();
+  const double d_ref = d * config.reference_radius / radius;
+  if (config.funnel_slope == 0.0) {
+    return camera_p_goal * (std::min(config.max_speed, uncapped_speed(config, d_ref)) / d);
+  }
+  Eigen::Vector3d aim = camera_p_goal;
+  aim.z() -= config.funnel_slope * camera_p_goal.head<2>().norm();
+  const Eigen::Vector3d direction = aim.normalized();
+  // The speed along the bent path is raised by 1 / cos(angle to the goal), so the distance to
+  // the goal still falls as Eq. 2 says (its rate is the straight field's speed) and the width
+  // stays linear in time (Eq. 3); the cap still holds. cos > 0 for any slope < 2: even below
+  // the cone the field closes in on the goal.
+  const double cos_to_goal = direction.dot(camera_p_goal) / d;
+  const double speed =
+      std::min(config.max_speed, uncapped_speed(config, d_ref) / std::max(cos_to_goal, 0.25));
+  return direction * speed;
 }
 
 }  // namespace
@@ -52,30 +80,27 @@ double expert_width_fraction(const ExpertFieldConfig& config, double d_ref) {
 }
 
 ExpertCommand expert_command(const ExpertFieldConfig& config, const Eigen::Vector3d& camera_p_goal,
-                             double radius) {
+                             double radius, const TopPass& top) {
   if (!camera_p_goal.allFinite()) {
     throw ConfigError("expert_command: camera_p_goal is not finite: expected metres");
   }
   check::positive("expert_command", "radius", radius);
-  const double d = camera_p_goal.norm();
-  const double d_ref = d * config.reference_radius / radius;
-  ExpertCommand command;
-  command.width_fraction = expert_width_fraction(config, d_ref);
-  if (d > 0.0 && config.funnel_slope == 0.0) {
-    command.velocity = camera_p_goal * (expert_speed(config, d_ref) / d);
-  } else if (d > 0.0) {
-    Eigen::Vector3d aim = camera_p_goal;
-    aim.z() -= config.funnel_slope * camera_p_goal.head<2>().norm();
-    const Eigen::Vector3d direction = aim.normalized();
-    // The speed along the bent path is raised by 1 / cos(angle to the goal), so the distance to
-    // the goal still falls as Eq. 2 says (its rate is the straight field's speed) and the width
-    // stays linear in time (Eq. 3); the cap still holds. cos > 0 for any slope < 2: even below
-    // the cone the field closes in on the goal.
-    const double cos_to_goal = direction.dot(camera_p_goal) / d;
-    const double speed =
-        std::min(config.max_speed, uncapped_speed(config, d_ref) / std::max(cos_to_goal, 0.25));
-    command.velocity = direction * speed;
+  if (!(top.height >= 0.0) || (top.height > 0.0 && !(top.slack > 0.0))) {
+    throw ConfigError("expert_command: top: expected height >= 0 and, with a height, slack > 0");
   }
+  const double d = camera_p_goal.norm();
+  ExpertCommand command;
+  // The width closes by the distance to the goal itself (Eq. 3).
+  command.width_fraction = expert_width_fraction(config, d * config.reference_radius / radius);
+  // Past a full-width top the motion heads for the goal raised above the top while the hand is
+  // off its axis: at that height the field's own tail centres it (gain final_gain, no overshoot),
+  // and the raised goal comes down as the lateral error falls within the slack.
+  Eigen::Vector3d aim_goal = camera_p_goal;
+  if (top.height > 0.0) {
+    aim_goal.z() -=
+        top.height * smoothstep(camera_p_goal.head<2>().norm(), 0.5 * top.slack, top.slack);
+  }
+  command.velocity = field_velocity(config, aim_goal, radius);
   return command;
 }
 

@@ -21,7 +21,9 @@ sim::ObjectShape draw_shape(sim::ObjectShape::Kind kind, double size, Rng& rng) 
     case sim::ObjectShape::Kind::Cylinder:
       return sim::ObjectShape::cylinder(size, rng.uniform(2.0, 3.0) * size);
     case sim::ObjectShape::Kind::LyingCylinder:
-      return sim::ObjectShape::lying_cylinder(size, rng.uniform(2.0, 3.0) * size);
+      // 2.4-3 radii long: its top view at least 1.2 times longer than wide, so the iconic
+      // ellipse (min_elongation 1.15) always shows its axis and the hand always turns to it.
+      return sim::ObjectShape::lying_cylinder(size, rng.uniform(2.4, 3.0) * size);
     case sim::ObjectShape::Kind::Box: {
       // A narrow side and a long one, as a carton has: thickness 0.9-1.1 s, length 1.24-1.4 s
       // (sides in ratios 1.13-1.56), so the long side still fits the open hand at any yaw.

@@ -200,16 +200,31 @@ TEST(TurnHand, TheExpertLiftsACanLyingOnItsSideAndAFixedHandIsToldItDoesNotFit) 
   }
 }
 
-TEST(ClosedLoop, TheReflexRateCountsTheEpisodesTheReflexStopped) {
-  // Tall cans put the palm on the lid: with a reflex at 2 N some approaches are stopped.
-  EvalConfig c = small(ControllerKind::Expert, 8);
+TEST(ClosedLoop, TheExpertLiftsTallCansWithoutPressingOnThem) {
+  // Cans up to 105 mm tall and 70 mm wide: grasped 25 mm below the lid, passed open and centred.
+  EvalConfig c = small(ControllerKind::Expert, 6);
   c.objects = {sim::ObjectShape::Kind::Cylinder};
+  c.funnel_slope = 0.5;
+  const Evaluation e = evaluate(c);
+  for (const EpisodeResult& r : e.episodes) {
+    EXPECT_EQ(r.outcome, Outcome::Lifted) << "episode " << r.index << ": " << to_string(r.outcome);
+    EXPECT_LT(r.peak_contact_force_before_grasp, 10.0) << "episode " << r.index;
+  }
+}
+
+TEST(ClosedLoop, TheReflexRateCountsTheEpisodesTheReflexStopped) {
+  // The straight field's oblique approaches brush some cans lying on their side with a pad
+  // (the funnel is what avoids most of it): with a reflex at 2 N some are stopped.
+  EvalConfig c = small(ControllerKind::Expert, 12);
+  c.objects = {sim::ObjectShape::Kind::LyingCylinder};
+  c.turn_hand = true;
+  c.funnel_slope = 0.0;
   c.program.collision_reflex_force = 2.0;
   const Evaluation e = evaluate(c);
   int stopped = 0;
   for (const EpisodeResult& r : e.episodes) stopped += r.outcome == Outcome::CollisionReflex;
-  ASSERT_GT(stopped, 0) << "expected the reflex to stop at least one of 8 can approaches";
-  EXPECT_DOUBLE_EQ(e.aggregate.collision_reflex_rate, stopped / 8.0);
+  ASSERT_GT(stopped, 0) << "expected the reflex to stop at least one of 12 straight approaches to a lying can";
+  EXPECT_DOUBLE_EQ(e.aggregate.collision_reflex_rate, stopped / 12.0);
   EXPECT_NE(to_json(e).find("\"collision_reflex_rate\""), std::string::npos);
   c.program.collision_reflex_force.reset();
   EXPECT_EQ(evaluate(c).aggregate.collision_reflex_rate, 0.0);

@@ -18,6 +18,7 @@
 #include "seegrasp/eval/records_output.hpp"
 #include "seegrasp/expert/expert_field.hpp"
 #include "seegrasp/expert/hand_turn.hpp"
+#include "seegrasp/expert/top_clearance.hpp"
 
 namespace seegrasp::eval {
 
@@ -31,6 +32,9 @@ struct GroundTruth {
   // rad, the object's grasp axis in the image from the fingers' closing direction
   // (sim::grasp_axis_angle); 0 for a round object, or when the hand is not to turn.
   double grasp_axis_angle = 0.0;
+  // The hand kept open past a full-width top (expert/top_clearance.hpp), on the controller's
+  // width scale; the default changes nothing (a round object).
+  expert::TopClearance top_clearance{};
 };
 
 class ExpertPolicy final : public control::Policy, public RecordsOutput {

@@ -73,11 +73,24 @@ struct ExpertCommand {
   double width_fraction = 1.0;  // 1 = fully open (w_max), 0 = closed to the object (w_s)
 };
 
+// A full-width top the fingertips must come down past centred on it (an upright can or box;
+// expert/top_clearance.hpp computes it). While the lateral error |(x, y)| of camera_p_goal is
+// beyond `slack` the motion heads for the goal raised by `height` along the optical axis
+// (smoothly, from slack / 2 to slack), i.e. to a point with the fingertips above the top; there
+// the field's own tail centres the hand, and the raised goal comes down as the lateral error
+// falls. The width still closes by the distance to the goal itself. The default (height 0) is no
+// top: the field as it was.
+struct TopPass {
+  double height = 0.0;  // m, >= 0: the aim's rise, along the optical axis
+  double slack = 0.0;   // m, > 0 with a height: the lateral error the open hand tolerates
+};
+
 // The expert's command for a camera that must move to `camera_p_goal` (m, in the camera frame:
-// where the camera sits at the grasp pose, the "goal") to grasp a ball of `radius` m.
-// Pure and deterministic. Throws ConfigError on a non-finite displacement or radius <= 0.
+// where the camera sits at the grasp pose, the "goal") to grasp a ball of `radius` m, past
+// `top` if there is one. Pure and deterministic. Throws ConfigError on a non-finite displacement,
+// radius <= 0 or a top with height > 0 and slack <= 0.
 ExpertCommand expert_command(const ExpertFieldConfig& config, const Eigen::Vector3d& camera_p_goal,
-                             double radius);
+                             double radius, const TopPass& top = {});
 
 // Speed of the field at scaled distance `d_ref` (m at the reference radius), m/s.
 double expert_speed(const ExpertFieldConfig& config, double d_ref);

@@ -27,6 +27,7 @@ struct LabelState {
   double object_radius = 0.0;  // m, > 0
   // m/s: the object's velocity (base frame motion) expressed in the current camera axes
   Eigen::Vector3d camera_v_object = Eigen::Vector3d::Zero();
+  TopPass top{};  // a full-width top to come down past centred (expert_field.hpp)
 };
 
 struct ExpertLabel {
@@ -37,6 +38,11 @@ struct ExpertLabel {
   std::array<float, 4> normalized{};
   int clipped = 0;  // velocity components cut to +-velocity_limit
 };
+
+// Replaces the label's command by `command` (physical units, e.g. the field's after the turning
+// or top-clearance rules; velocities within +-velocity_limit), normalised as expert_label()
+// normalises. `clipped` is kept.
+void set_command(ExpertLabel& label, const ExpertCommand& command, double velocity_limit);
 
 // The label of `state`. `feed_forward`: add the object's velocity to the field's (see above).
 // `velocity_limit` (m/s, > 0): the label range per component. Throws ConfigError for a

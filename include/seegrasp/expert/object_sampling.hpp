@@ -6,6 +6,8 @@
 //   apple     semi-axes s across, 0.88-0.96 s across the other way, 0.78-0.90 s tall: a fruit,
 //             slightly flattened and not round in plan view (an ellipsoid);
 //   cylinder  radius s, height 2-3 s (a can), standing;
+//   lying cylinder  radius s, length 2.4-3 s, on its side (its top view 1.2-1.5 times longer
+//             than wide, always an ellipse to the iconic image);
 //   box       half sides 0.45-0.55 s and 0.62-0.70 s across (a narrow and a long side, in
 //             ratios 1.13-1.56), 0.8-1.3 s tall, standing.
 // Across its upright axis every shape is at most 2 s wide (the box's diagonal is under 2 s), so the

@@ -157,6 +157,12 @@ std::string summary(const eval::Evaluation& e) {
       by_size += line;
     }
     if (a.per_size.size() > 1) physical += "  lifted by object size: " + by_size + "\n";
+    if (std::isfinite(a.yaw_rate_abs_at_target_median)) {
+      std::snprintf(line, sizeof line,
+                    "  at the target the yaw rate |yaw| median %.3f rad/s (p90 %.3f)\n",
+                    a.yaw_rate_abs_at_target_median, a.yaw_rate_abs_at_target_p90);
+      physical += line;
+    }
     for (const eval::Aggregate::PerObject& po : a.per_object) {
       std::snprintf(line, sizeof line, "    %-8s %d/%d lifted\n", po.shape.c_str(),
                     po.successes, po.episodes);

@@ -669,6 +669,9 @@ void EpisodeRunner::Impl::paper_metrics(EpisodeResult& r, const EpisodeControlle
   r.gamma = gamma_metric(Eigen::Vector3d(physical_out[0], physical_out[1], physical_out[2]));
   // The width output is already the normalised opening n = (w - w_s) / (w_max - w_s).
   r.ew = physical_out[3];
+  if (probe && model->architecture.yaw_output) {
+    r.yaw_rate = normalization.yaw_to_physical(probe->last_outputs()[nn::kYawOutput]);
+  }
 }
 
 // The program after the trigger (grasp_program.hpp): grasp with force while the servo keeps

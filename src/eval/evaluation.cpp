@@ -197,6 +197,7 @@ Json episode_json(const EpisodeResult& e) {
   j["lift_height_mm"] = mm(e.lift_height);
   j["gamma"] = number(e.gamma);
   j["ew"] = number(e.ew);
+  j["yaw_rate_rad_s"] = number(e.yaw_rate);
   j["synergy_rank_correlation"] = number(e.synergy_rank_correlation);
   j["synergy_max_far"] = number(e.synergy_max_far);
   j["synergy_mean_near"] = number(e.synergy_mean_near);
@@ -228,6 +229,8 @@ constexpr RealField kRealFields[] = {
     {"ew_abs_at_target_mean", &Aggregate::ew_abs_at_target_mean},
     {"ew_abs_at_target_median", &Aggregate::ew_abs_at_target_median},
     {"ew_abs_at_target_p90", &Aggregate::ew_abs_at_target_p90},
+    {"yaw_rate_abs_at_target_median", &Aggregate::yaw_rate_abs_at_target_median},
+    {"yaw_rate_abs_at_target_p90", &Aggregate::yaw_rate_abs_at_target_p90},
     {"final_error_mm_median", &Aggregate::final_error_mm_median},
     {"final_error_mm_mean", &Aggregate::final_error_mm_mean},
     {"final_error_mm_p90", &Aggregate::final_error_mm_p90},
@@ -337,7 +340,7 @@ struct EpisodeSamples {
       arm_j, rank, near;
   std::vector<double> pooled_synergy, pooled_distance;  // every tick of every episode
   std::vector<double> lift, displacement_mm, force, contact_force;
-  std::vector<double> gamma_at_target, ew_abs_at_target;
+  std::vector<double> gamma_at_target, ew_abs_at_target, yaw_abs_at_target;
   std::map<std::string, int> outcomes;
   std::map<sim::ObjectShape::Kind, Aggregate::PerObject> per_object;
   std::map<int, Aggregate::PerSize> per_size;
@@ -373,6 +376,7 @@ void collect(const EpisodeResult& e, Aggregate& a, EpisodeSamples& s) {
     ++a.at_target;
     s.gamma_at_target.push_back(e.gamma);
     s.ew_abs_at_target.push_back(std::abs(e.ew));
+    if (std::isfinite(e.yaw_rate)) s.yaw_abs_at_target.push_back(std::abs(e.yaw_rate));
   } else {
     ++a.not_at_target;
   }
@@ -411,6 +415,8 @@ void summarise_precision(const EpisodeSamples& s, Aggregate& a) {
   a.ew_abs_at_target_mean = mean(s.ew_abs_at_target);
   a.ew_abs_at_target_median = median(s.ew_abs_at_target);
   a.ew_abs_at_target_p90 = percentile(s.ew_abs_at_target, 0.9);
+  a.yaw_rate_abs_at_target_median = median(s.yaw_abs_at_target);
+  a.yaw_rate_abs_at_target_p90 = percentile(s.yaw_abs_at_target, 0.9);
   a.final_error_mm_median = median(s.error_mm);
   a.final_error_mm_mean = mean(s.error_mm);
   a.final_error_mm_p90 = percentile(s.error_mm, 0.9);

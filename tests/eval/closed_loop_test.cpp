@@ -556,7 +556,23 @@ TEST(ClosedLoop, PolicyWithATinyRandomModelRunsThroughControllerLoad) {
   EXPECT_NE(r.outcome, Outcome::StartFailed);
   EXPECT_TRUE(std::isfinite(r.gamma));
   EXPECT_TRUE(std::isfinite(r.ew));
+  EXPECT_TRUE(std::isnan(r.yaw_rate)) << "a model without a yaw output has no yaw to report";
   expect_within_limits(r, c.limits);
+  // A model that turns the hand reports the yaw rate it still commands beside gamma and e_w,
+  // within its range.
+  nn::Architecture turning = nn::Architecture::quick();
+  turning.yaw_output = true;
+  nn::Model t = nn::Model::random(turning, 3);
+  t.label_normalization = m.label_normalization;
+  t.label_normalization->yaw_rate_limit = 0.8;
+  t.setup = nn::ModelSetup{};
+  t.setup->iconic_shape = vision::IconicShape::Ellipse;
+  nn::save_model(t, model);
+  c.objects = {sim::ObjectShape::Kind::Box};
+  const EpisodeResult y = evaluate(c).episodes.front();
+  ASSERT_TRUE(std::isfinite(y.yaw_rate));
+  EXPECT_LE(std::abs(y.yaw_rate), 0.8);
+  EXPECT_NE(to_json(evaluate(c)).find("\"yaw_rate_rad_s\""), std::string::npos);
   fs::remove(model);
 }
 

@@ -115,6 +115,9 @@ struct EpisodeResult {
   // ---- the paper's metrics at the policy's last evaluation (convergence or standstill) ----
   double gamma = kNaN;   // m/s, Eq. 5 on the policy's de-normalised output
   double ew = kNaN;      // Eq. 6, normalised, signed (Table 1)
+  // rad/s: the yaw rate the network still commands there (beside gamma and e_w), for a model
+  // with a yaw output; NaN otherwise.
+  double yaw_rate = kNaN;
   // ---- synergy (Eq. 7) ----
   double synergy_rank_correlation = kNaN;  // Spearman(s, distance): < 0 = grows as d shrinks
   // Largest s while farther than kSynergyNearDistance from the grasp pose (before arrival: the

@@ -47,6 +47,9 @@ struct Aggregate {
   double ew_abs_at_target_mean = kNaN;     // |e_w|
   double ew_abs_at_target_median = kNaN;
   double ew_abs_at_target_p90 = kNaN;
+  // rad/s, |yaw rate| at the target, a model with a yaw output (NaN otherwise)
+  double yaw_rate_abs_at_target_median = kNaN;
+  double yaw_rate_abs_at_target_p90 = kNaN;
   double final_error_mm_median = kNaN;       // mm, all episodes that ran
   double final_error_mm_mean = kNaN;
   double final_error_mm_p90 = kNaN;

@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "seegrasp/core/config_check.hpp"
+#include "seegrasp/core/smoothstep.hpp"
 
 namespace seegrasp::expert {
 
@@ -30,12 +31,6 @@ double ExpertFieldConfig::closed_distance() const {
 namespace {
 
 // The speed profile before the cap: Eq. 2's sqrt(2 a d), the proportional tail below d_c.
-// 0 at and below `lo`, 1 at and above `hi`, C1 in between.
-double smoothstep(double x, double lo, double hi) {
-  const double t = std::clamp((x - lo) / (hi - lo), 0.0, 1.0);
-  return t * t * (3.0 - 2.0 * t);
-}
-
 double uncapped_speed(const ExpertFieldConfig& config, double d_ref) {
   const double d = std::max(d_ref, 0.0);
   return std::min(std::sqrt(2.0 * config.deceleration * d), config.final_gain * d);

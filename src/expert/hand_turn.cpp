@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "seegrasp/core/config_check.hpp"
+#include "seegrasp/core/smoothstep.hpp"
 #include "seegrasp/sim/grasp_axis.hpp"
 
 namespace seegrasp::expert {
@@ -11,12 +12,6 @@ namespace seegrasp::expert {
 namespace {
 
 constexpr double kHoldRamp = 0.02;  // m over which the hold comes in
-
-// 0 at and below `lo`, 1 at and above `hi`, C1 in between (lo < hi, or lo > hi for a falling one).
-double smoothstep(double x, double lo, double hi) {
-  const double t = std::clamp((x - lo) / (hi - lo), 0.0, 1.0);
-  return t * t * (3.0 - 2.0 * t);
-}
 
 }  // namespace
 

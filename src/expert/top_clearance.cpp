@@ -3,6 +3,7 @@
 #include <algorithm>
 
 #include "seegrasp/core/error.hpp"
+#include "seegrasp/core/smoothstep.hpp"
 #include "seegrasp/sim/grasp_axis.hpp"
 
 namespace seegrasp::expert {
@@ -11,11 +12,6 @@ namespace {
 
 constexpr double kRamp = 0.005;        // m either side of z_pass
 constexpr double kHoverAbove = 0.005;  // m: the fingertips over the top while the hand centres
-
-double smoothstep(double x, double lo, double hi) {
-  const double t = std::clamp((x - lo) / (hi - lo), 0.0, 1.0);
-  return t * t * (3.0 - 2.0 * t);
-}
 
 }  // namespace
 

@@ -40,16 +40,18 @@ NetworkPolicy::NetworkPolicy(std::shared_ptr<const nn::Model> model,
                              const nn::InferenceOptions& options, std::string name)
     : model_(checked(std::move(model), name)), session_(*model_, options), name_(std::move(name)) {}
 
-vision::IconicConfig NetworkPolicy::input() const {
+vision::IconicConfig iconic_input_of(const nn::Model& model) {
   vision::IconicConfig c;
-  c.size = model_->architecture.input_size;
-  c.channels = model_->architecture.input_channels();
-  if (model_->setup) {
-    c.shape = model_->setup->iconic_shape;
-    c.min_elongation = model_->setup->min_elongation;
+  c.size = model.architecture.input_size;
+  c.channels = model.architecture.input_channels();
+  if (model.setup) {
+    c.shape = model.setup->iconic_shape;
+    c.min_elongation = model.setup->min_elongation;
   }
   return c;
 }
+
+vision::IconicConfig NetworkPolicy::input() const { return iconic_input_of(*model_); }
 
 nn::LabelNormalization NetworkPolicy::label_normalization() const {
   return *model_->label_normalization;

@@ -46,8 +46,8 @@ MixturePolicy::MixturePolicy(std::shared_ptr<const nn::Model> model, const Mixtu
       session_(checked(model_), nn::InferenceOptions{.threads = 1}) {
   config_.validate();
   if (truth_ == nullptr) throw ConfigError("MixturePolicy: truth is null: expected a GroundTruth");
-  const nn::Architecture& a = model_->architecture;
-  input_ = vision::IconicConfig{.size = a.input_size, .channels = a.input_channels()};
+  // The model's own iconic image (a turning model's ellipse), as the Controller's network draws.
+  input_ = control::iconic_input_of(*model_);
   normalization_ = *model_->label_normalization;
 }
 

@@ -76,12 +76,7 @@ vision::IconicConfig input_for(const EvalConfig& config, const nn::Model* model)
                         ": the model does not record its input size: expected a model written "
                         "by seegrasp train");
     }
-    vision::IconicConfig input{.size = a.input_size, .channels = a.input_channels()};
-    if (model->setup) {
-      input.shape = model->setup->iconic_shape;
-      input.min_elongation = model->setup->min_elongation;
-    }
-    return input;
+    return control::iconic_input_of(*model);
   }
   return vision::IconicConfig{.size = config.image_size > 0 ? config.image_size : 96,
                               .channels = 1};

@@ -101,6 +101,18 @@ TEST(MixturePolicy, AModelThatTurnsTheHandGetsTheTurningExpertsLabelAndYaw) {
   MixturePolicy expert(model, config, &f.truth, Rng(1));
   expert.set_target(f.target);
   ASSERT_TRUE(expert.turns_hand());
+  // It draws the image the model was trained on: a model without a setup the disc, a turning
+  // model's setup the ellipse (drawn as a disc the network cannot see the grasp axis).
+  EXPECT_EQ(expert.input().shape, vision::IconicShape::Disc);
+  {
+    nn::Model with_setup = *model;
+    with_setup.setup = nn::ModelSetup{};
+    with_setup.setup->iconic_shape = vision::IconicShape::Ellipse;
+    with_setup.setup->min_elongation = 1.3;
+    const MixturePolicy p(std::make_shared<const nn::Model>(with_setup), config, &f.truth, Rng(1));
+    EXPECT_EQ(p.input().shape, vision::IconicShape::Ellipse);
+    EXPECT_EQ(p.input().min_elongation, 1.3);
+  }
   const control::PolicyOutput e = expert.act(f.current);
   const double rate = expert::expert_yaw_rate(0.5, config.hand_turn);
   EXPECT_NEAR(e.yaw_rate, rate, 1e-12);

@@ -8,6 +8,7 @@
 #include <string>
 
 #include "seegrasp/nn/label_normalization.hpp"
+#include "seegrasp/nn/model.hpp"
 #include "seegrasp/nn/model_setup.hpp"
 #include "seegrasp/vision/iconic.hpp"
 
@@ -20,6 +21,13 @@ struct PolicyOutput {
   // 0 for a policy that does not turn the hand.
   double yaw_rate = 0.0;
 };
+
+// The iconic image a network model takes: its input size and pixel format, and the shape its
+// setup records (the disc, or the moment ellipse for a model that turns the hand; a model
+// without a setup: the disc). What every policy built on a model (the Controller's network,
+// DAgger's mixture, evaluation's probe) must draw, or the network sees another image than it was
+// trained on.
+vision::IconicConfig iconic_input_of(const nn::Model& model);
 
 class Policy {
  public:

@@ -8,9 +8,12 @@
 #include <string>
 
 #include "seegrasp/nn/label_normalization.hpp"
-#include "seegrasp/nn/model.hpp"
 #include "seegrasp/nn/model_setup.hpp"
 #include "seegrasp/vision/iconic.hpp"
+
+namespace seegrasp::nn {
+struct Model;  // nn/model.hpp (C++20); these headers stay C++17 (docs/integration.md)
+}  // namespace seegrasp::nn
 
 namespace seegrasp::control {
 

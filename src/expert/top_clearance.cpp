@@ -1,6 +1,7 @@
 #include "seegrasp/expert/top_clearance.hpp"
 
 #include <algorithm>
+#include <cmath>
 
 #include "seegrasp/core/error.hpp"
 #include "seegrasp/core/smoothstep.hpp"
@@ -17,8 +18,8 @@ constexpr double kHoverAbove = 0.005;  // m: the fingertips over the top while t
 
 TopClearance top_clearance(const sim::ObjectShape& object, double object_width,
                            double closed_width, double open_width, double margin) {
-  if (!(open_width > closed_width) || !(margin >= 0.0)) {
-    throw ConfigError("top_clearance: expected open_width > closed_width and margin >= 0");
+  if (!(margin >= 0.0) || !std::isfinite(open_width) || !std::isfinite(closed_width)) {
+    throw ConfigError("top_clearance: expected finite widths and margin >= 0");
   }
   if (object.kind != sim::ObjectShape::Kind::Cylinder && object.kind != sim::ObjectShape::Kind::Box) {
     return {};
@@ -28,7 +29,10 @@ TopClearance top_clearance(const sim::ObjectShape& object, double object_width,
   const double pass_height = top_above_grasp + kFingertipPastTcp;
   return TopClearance{
       .pass_height = pass_height,
-      .open_fraction = std::clamp((needed - closed_width) / (open_width - closed_width), 0.0, 1.0),
+      // A scale with no room (w_s at the hand's full opening): fully open is all there is.
+      .open_fraction = open_width > closed_width
+                           ? std::clamp((needed - closed_width) / (open_width - closed_width), 0.0, 1.0)
+                           : 1.0,
       .pass = TopPass{.height = pass_height + kHoverAbove, .slack = std::max(margin, 0.001)}};
 }
 

@@ -45,7 +45,10 @@ TEST(TopClearance, RoundObjectsAndLyingCansAreLeftAsTheyWere) {
     clear_top(command, Eigen::Vector3d(0.0, 0.0, 0.03), c);
     EXPECT_EQ(command.width_fraction, 0.3);
   }
-  EXPECT_THROW(top_clearance(kCan, 0.07, 0.08, 0.08), ConfigError);
+  // No room on the label scale (w_s at the full opening): fully open, never an exception in the
+  // loop; a negative margin is a configuration error.
+  EXPECT_DOUBLE_EQ(top_clearance(kCan, 0.07, 0.08, 0.08).open_fraction, 1.0);
+  EXPECT_THROW(top_clearance(kCan, 0.07, 0.07, 0.08, -0.001), ConfigError);
 }
 
 TEST(TopPass, OffTheAxisTheFieldCentresAboveTheTopThenComesDown) {

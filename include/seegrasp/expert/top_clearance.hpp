@@ -36,7 +36,9 @@ struct TopClearance {
 };
 
 // For `object` (w its width across the fingers), on a label scale whose n = 0 is `closed_width`
-// and n = 1 `open_width` (m; closed_width < open_width), with `margin` (m, >= 0) each side.
+// and n = 1 `open_width` (m), with `margin` (m, >= 0) each side; a scale without room
+// (closed_width >= open_width) keeps the hand fully open. Throws ConfigError for a negative
+// margin or a non-finite width.
 TopClearance top_clearance(const sim::ObjectShape& object, double object_width,
                            double closed_width, double open_width, double margin = 0.005);
 

@@ -19,13 +19,8 @@ ExpertLabel expert_label(const ExpertFieldConfig& field, double velocity_limit,
   if (feed_forward) v += state.camera_v_object;
   for (int i = 0; i < 3; ++i) {
     if (std::abs(v[i]) > velocity_limit) ++label.clipped;
-    label.velocity[i] = std::clamp(v[i], -velocity_limit, velocity_limit);
-    label.normalized[static_cast<std::size_t>(i)] = std::clamp(
-        static_cast<float>((label.velocity[i] + velocity_limit) / (2.0 * velocity_limit)), 0.0f,
-        1.0f);
   }
-  label.width_fraction = std::clamp(command.width_fraction, 0.0, 1.0);
-  label.normalized[3] = static_cast<float>(label.width_fraction);
+  set_command(label, ExpertCommand{v, command.width_fraction}, velocity_limit);
   return label;
 }
 
